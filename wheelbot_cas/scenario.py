@@ -1,0 +1,362 @@
+"""Scenario files (TOML) → validated, frozen dataclasses.
+
+The schema is documented in the README ("Scenario files"). Every violated condition
+raises :class:`ScenarioError` naming the file, the key and the condition; the CLI
+turns it into exit code 2 before anything is written.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import tomllib
+import warnings
+import dataclasses
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+from .laws import FIELD_LAWS, LAWS
+
+
+class ScenarioError(ValueError):
+    """A scenario violates the schema or a condition of the paper.
+
+    Attributes
+    ----------
+    file : str or None
+        The scenario file, when the scenario came from one.
+    key : str
+        Dotted key path, e.g. ``gains.Kp`` or ``obstacles[1].x``.
+    condition : str
+        The violated condition in words.
+    """
+
+    def __init__(self, key: str, condition: str, file: str | None = None):
+        self.key, self.condition, self.file = key, condition, file
+        where = f"{file}: " if file else ""
+        super().__init__(f"{where}[{key}] {condition}")
+
+
+class ScenarioWarning(UserWarning):
+    """A scenario is valid but questionable (e.g. a target inside an obstacle's field)."""
+
+
+# ---------------------------------------------------------------------------
+# schema: per law, the gain keys (None = required, else the default) and field keys
+_GAINS: dict[str, dict[str, float | None]] = {
+    "positioning": {"K1": None, "Kp": None, "Ki": None},
+    "ipc": {"K1": None, "Kp": None, "Ki": None, "K_r": 0.025, "sample_time": 0.05},
+    "villela": {"K_r": 0.025},
+    "siegwart": {"k_rho": None, "k_alpha": None, "k_beta": None, "psi_goal": 0.0},
+    "avoidance": {"K1": None, "Ks": None},
+    "apf": {"K1": None, "Ks": None},
+    "gaussian": {"K1": None, "Ks": None},
+}
+#: gains that may be any real number (all others must be > 0, k_beta < 0)
+_SIGNED_GAINS = {"psi_goal"}
+_NEGATIVE_GAINS = {"k_beta"}
+
+_FIELD: dict[str, dict[str, float | int | None]] = {
+    "avoidance": {"beta": None, "delta": None, "n": None, "chi_a": None, "chi_b": None},
+    "gaussian": {"beta": None, "delta": None, "delta0": None, "chi_a": math.nan, "chi_b": math.nan},
+    "apf": {"beta": None, "delta0": None, "mu": 1.0, "chi_a": math.nan, "chi_b": math.nan},
+}
+_OBSTACLE_KEYS = {"avoidance": ("beta", "delta"), "gaussian": ("beta", "delta"), "apf": ("beta",)}
+_TOP = {"name", "description", "law", "robot", "start", "target", "gains", "field", "obstacles", "sim"}
+_NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
+
+
+def _number(value, key: str, *, positive=False, negative=False, integer=False):
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        kind = "an integer" if integer else "a number"
+        raise ScenarioError(key, f"must be {kind}, got {type(value).__name__} {value!r}")
+    if integer and not isinstance(value, int):
+        raise ScenarioError(key, f"must be an integer, got {value!r}")
+    if not math.isfinite(value):
+        raise ScenarioError(key, f"must be finite, got {value!r}")
+    if positive and value <= 0:
+        raise ScenarioError(key, f"must be > 0, got {value!r}")
+    if negative and value >= 0:
+        raise ScenarioError(key, f"must be < 0, got {value!r}")
+    return value if integer else float(value)
+
+
+def _table(data, key: str, allowed, required=()) -> dict:
+    if not isinstance(data, dict):
+        raise ScenarioError(key, f"must be a table, got {type(data).__name__}")
+    for k in data:
+        if k not in allowed:
+            raise ScenarioError(f"{key}.{k}" if key else k, f"unknown key; allowed: {', '.join(sorted(allowed))}")
+    for k in required:
+        if k not in data:
+            raise ScenarioError(f"{key}.{k}" if key else k, "missing required key")
+    return data
+
+
+@dataclass(frozen=True)
+class Robot:
+    """Input limits of the unicycle (1): |u| ≤ u_max, |ω| ≤ ω_max = u_max / R_min."""
+
+    u_max: float
+    omega_max: float
+
+    def __post_init__(self):
+        _number(self.u_max, "robot.u_max", positive=True)
+        _number(self.omega_max, "robot.omega_max", positive=True)
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    """A circular obstacle centre; ``beta``/``delta`` override the field's values."""
+
+    x: float
+    y: float
+    beta: float
+    delta: float
+
+
+@dataclass(frozen=True)
+class Field:
+    """Field parameters: β, δ, n, χ_a, χ_b of (19)–(21), δ₀ and µ of (6)–(7), (18)."""
+
+    beta: float = math.nan
+    delta: float = math.nan
+    n: int = 1
+    chi_a: float = math.nan
+    chi_b: float = math.nan
+    delta0: float = math.nan
+    mu: float = 1.0
+
+
+@dataclass(frozen=True)
+class Sim:
+    """Fixed-step RK4 settings: samples t_k = k·dt, k = 0 … round(t_final/dt)."""
+
+    t_final: float
+    dt: float
+    tol: float
+
+    def __post_init__(self):
+        _number(self.t_final, "sim.t_final", positive=True)
+        _number(self.dt, "sim.dt", positive=True)
+        _number(self.tol, "sim.tol", positive=True)
+        if self.dt >= self.t_final:
+            raise ScenarioError("sim.dt", f"must be < sim.t_final ({self.t_final}), got {self.dt}")
+
+    @property
+    def steps(self) -> int:
+        """Number of RK4 steps, round(t_final/dt)."""
+        return round(self.t_final / self.dt)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario: law, robot limits, start, target, gains, field, obstacles, sim."""
+
+    name: str
+    law: str
+    robot: Robot
+    start: tuple[float, float, float]
+    target: tuple[float, float]
+    gains: dict[str, float]
+    sim: Sim
+    field: Field = Field()
+    obstacles: tuple[Obstacle, ...] = ()
+    description: str = ""
+    source: str | None = None
+    warnings: tuple[str, ...] = dataclasses.field(default=(), compare=False)
+
+
+# ---------------------------------------------------------------------------
+def check_gain_constraints(law: str, gains: dict[str, float], robot: Robot) -> list[tuple[str, str]]:
+    """Violations of the law's gain constraints, as (key, condition) pairs.
+
+    ``positioning``: eq. (11), 0 < u_max K₁ < K_p and K_p + √K_i π < ω_max.
+    ``avoidance``, ``apf``, ``gaussian``: eq. (25), K₁ u_max ≤ ω_max, K_s > 0.
+    ``siegwart``: the stability condition of [8], k_α − k_ρ > 0.
+    """
+    out = []
+    if law == "positioning":
+        if not robot.u_max * gains["K1"] < gains["Kp"]:
+            out.append(("gains.K1", f"violates (11): u_max*K1 = {robot.u_max * gains['K1']:g} must be < Kp = {gains['Kp']:g}"))
+        bound = gains["Kp"] + math.sqrt(gains["Ki"]) * math.pi
+        if not bound < robot.omega_max:
+            out.append(("gains.Kp", f"violates (11): Kp + sqrt(Ki)*pi = {bound:g} must be < omega_max = {robot.omega_max:g}"))
+    elif law in FIELD_LAWS:
+        if not gains["K1"] * robot.u_max <= robot.omega_max:
+            out.append(("gains.K1", f"violates (25): K1*u_max = {gains['K1'] * robot.u_max:g} must be <= omega_max = {robot.omega_max:g}"))
+    elif law == "siegwart":
+        if not gains["k_alpha"] - gains["k_rho"] > 0:
+            out.append(("gains.k_alpha", "violates the stability condition of [8]: k_alpha - k_rho must be > 0"))
+    return out
+
+
+def _parse(data: dict, allow_constraint_violation: bool) -> tuple[dict, list[str]]:
+    """Validate raw TOML data; returns Scenario keyword arguments and warnings."""
+    notes: list[str] = []
+    _table(data, "", _TOP, required=("name", "law", "robot", "start", "target", "gains", "sim"))
+    name = data["name"]
+    if not isinstance(name, str) or not _NAME_RE.match(name):
+        raise ScenarioError("name", f"must be a file stem of letters, digits, '_', '-', '.', got {name!r}")
+    description = data.get("description", "")
+    if not isinstance(description, str):
+        raise ScenarioError("description", "must be a string")
+    law = data["law"]
+    if law not in LAWS:
+        raise ScenarioError("law", f"must be one of {', '.join(LAWS)}, got {law!r}")
+
+    rob = _table(data["robot"], "robot", {"u_max", "omega_max", "r_min"}, required=("u_max",))
+    u_max = _number(rob["u_max"], "robot.u_max", positive=True)
+    if ("omega_max" in rob) == ("r_min" in rob):
+        raise ScenarioError("robot.omega_max", "give exactly one of robot.omega_max and robot.r_min")
+    if "omega_max" in rob:
+        omega_max = _number(rob["omega_max"], "robot.omega_max", positive=True)
+    else:
+        omega_max = u_max / _number(rob["r_min"], "robot.r_min", positive=True)
+    robot = Robot(u_max, omega_max)
+
+    st = _table(data["start"], "start", {"x", "y", "psi"}, required=("x", "y", "psi"))
+    start = tuple(_number(st[k], f"start.{k}") for k in ("x", "y", "psi"))
+    tg = _table(data["target"], "target", {"x", "y"}, required=("x", "y"))
+    target = tuple(_number(tg[k], f"target.{k}") for k in ("x", "y"))
+
+    spec = _GAINS[law]
+    g = _table(data["gains"], "gains", set(spec), required=[k for k, v in spec.items() if v is None])
+    gains = {}
+    for k, default in spec.items():
+        value = g.get(k, default)
+        gains[k] = _number(
+            value,
+            f"gains.{k}",
+            positive=k not in _SIGNED_GAINS | _NEGATIVE_GAINS,
+            negative=k in _NEGATIVE_GAINS,
+        )
+    for key, condition in check_gain_constraints(law, gains, robot):
+        if not allow_constraint_violation:
+            raise ScenarioError(key, condition + " (use --allow-constraint-violation to run anyway)")
+        notes.append(f"[{key}] {condition}; running anyway (--allow-constraint-violation)")
+
+    fld = Field()
+    if law in FIELD_LAWS:
+        fspec = _FIELD[law]
+        if "field" not in data:
+            raise ScenarioError("field", f"missing required table for law {law!r}")
+        f = _table(data["field"], "field", set(fspec), required=[k for k, v in fspec.items() if v is None])
+        values = {}
+        for k, default in fspec.items():
+            if k in f:
+                values[k] = _number(f[k], f"field.{k}", positive=True, integer=(k == "n"))
+            else:
+                values[k] = default
+        fld = Field(**values)
+        if fld.chi_a <= fld.chi_b:
+            raise ScenarioError("field.chi_a", f"must be > field.chi_b ({fld.chi_b:g}), got {fld.chi_a:g}")
+        if math.isnan(fld.chi_a) != math.isnan(fld.chi_b):
+            raise ScenarioError("field.chi_a", "give both field.chi_a and field.chi_b, or neither")
+    elif "field" in data:
+        raise ScenarioError("field", f"law {law!r} uses no potential field; remove the [field] table")
+
+    obstacles = []
+    raw_obs = data.get("obstacles", [])
+    if not isinstance(raw_obs, list):
+        raise ScenarioError("obstacles", "must be an array of tables ([[obstacles]])")
+    per_obstacle = _OBSTACLE_KEYS.get(law, ())
+    for i, ob in enumerate(raw_obs):
+        key = f"obstacles[{i}]"
+        o = _table(ob, key, {"x", "y", *per_obstacle}, required=("x", "y"))
+        obstacles.append(
+            Obstacle(
+                x=_number(o["x"], f"{key}.x"),
+                y=_number(o["y"], f"{key}.y"),
+                beta=_number(o["beta"], f"{key}.beta", positive=True) if "beta" in o else fld.beta,
+                delta=_number(o["delta"], f"{key}.delta", positive=True) if "delta" in o else fld.delta,
+            )
+        )
+    for i, ob in enumerate(obstacles):
+        chi_start = math.hypot(start[0] - ob.x, start[1] - ob.y)
+        if chi_start <= fld.chi_b:
+            raise ScenarioError(
+                "start",
+                f"start is within chi_b = {fld.chi_b:g} of obstacles[{i}] (distance {chi_start:.4g})",
+            )
+        chi_target = math.hypot(target[0] - ob.x, target[1] - ob.y)
+        if chi_target < fld.chi_a:
+            notes.append(
+                f"[target] target is within chi_a = {fld.chi_a:g} of obstacles[{i}] "
+                f"(distance {chi_target:.4g}); the robot may stop short of it"
+            )
+
+    s = _table(data["sim"], "sim", {"t_final", "dt", "tol"}, required=("t_final", "dt", "tol"))
+    sim = Sim(
+        _number(s["t_final"], "sim.t_final", positive=True),
+        _number(s["dt"], "sim.dt", positive=True),
+        _number(s["tol"], "sim.tol", positive=True),
+    )
+    kwargs = dict(
+        name=name,
+        law=law,
+        robot=robot,
+        start=start,
+        target=target,
+        gains=gains,
+        sim=sim,
+        field=fld,
+        obstacles=tuple(obstacles),
+        description=description,
+    )
+    return kwargs, notes
+
+
+def parse_scenario(data: dict, *, source: str | None = None, allow_constraint_violation=False) -> Scenario:
+    """Validate a scenario given as a dict (the parsed TOML); see :func:`load_scenario`."""
+    try:
+        kwargs, notes = _parse(data, allow_constraint_violation)
+    except ScenarioError as err:
+        raise ScenarioError(err.key, err.condition, source) from None
+    for note in notes:
+        warnings.warn(f"{source or kwargs['name']}: {note}", ScenarioWarning, stacklevel=2)
+    return Scenario(**kwargs, source=source, warnings=tuple(notes))
+
+
+def load_scenario(path: str | Path, *, allow_constraint_violation: bool = False) -> Scenario:
+    """Load and validate a scenario TOML file.
+
+    Parameters
+    ----------
+    path : str or Path
+        A TOML file, or the name of a bundled scenario (see :func:`bundled_scenarios`).
+    allow_constraint_violation : bool
+        Turn violations of the gain constraints (11)/(25) into warnings.
+
+    Raises
+    ------
+    ScenarioError
+        Naming the file, the key and the violated condition.
+    """
+    path = resolve_scenario(path)
+    try:
+        with open(path, "rb") as fh:
+            data = tomllib.load(fh)
+    except tomllib.TOMLDecodeError as err:
+        raise ScenarioError("(file)", f"is not valid TOML: {err}", str(path)) from None
+    except OSError as err:
+        raise ScenarioError("(file)", f"cannot be read: {err.strerror}", str(path)) from None
+    return parse_scenario(data, source=str(path), allow_constraint_violation=allow_constraint_violation)
+
+
+def bundled_scenarios() -> list[Path]:
+    """Paths of the paper's scenarios shipped with the package, sorted by name."""
+    root = resources.files("wheelbot_cas") / "scenarios"
+    return sorted(Path(str(p)) for p in root.iterdir() if p.name.endswith(".toml"))
+
+
+def resolve_scenario(path: str | Path) -> Path:
+    """A path as given, or the bundled scenario of that stem when no such file exists."""
+    p = Path(path)
+    if p.exists() or p.suffix == ".toml":
+        return p
+    for b in bundled_scenarios():
+        if b.stem == str(path):
+            return b
+    return p
