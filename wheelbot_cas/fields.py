@@ -109,8 +109,7 @@ def _check_order(n: int) -> None:
 def _field_expr(q, obstacles, beta, delta, chi_a, chi_b, n):
     chi2 = _obstacle_chi2(q, obstacles)
     terms = [
-        beta[i] * ca.exp(-chi2[i] / delta[i]) * _h_of_chi2(chi2[i], chi_a, chi_b, n)
-        for i in range(obstacles.shape[1])
+        beta[i] * ca.exp(-chi2[i] / delta[i]) * _h_of_chi2(chi2[i], chi_a, chi_b, n) for i in range(obstacles.shape[1])
     ]
     return ca.sum1(ca.vertcat(0, *terms))
 

@@ -7,11 +7,11 @@ turns it into exit code 2 before anything is written.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 import tomllib
 import warnings
-import dataclasses
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -179,13 +179,22 @@ def check_gain_constraints(law: str, gains: dict[str, float], robot: Robot) -> l
     out = []
     if law == "positioning":
         if not robot.u_max * gains["K1"] < gains["Kp"]:
-            out.append(("gains.K1", f"violates (11): u_max*K1 = {robot.u_max * gains['K1']:g} must be < Kp = {gains['Kp']:g}"))
+            out.append(
+                ("gains.K1", f"violates (11): u_max*K1 = {robot.u_max * gains['K1']:g} must be < Kp = {gains['Kp']:g}")
+            )
         bound = gains["Kp"] + math.sqrt(gains["Ki"]) * math.pi
         if not bound < robot.omega_max:
-            out.append(("gains.Kp", f"violates (11): Kp + sqrt(Ki)*pi = {bound:g} must be < omega_max = {robot.omega_max:g}"))
+            out.append(
+                ("gains.Kp", f"violates (11): Kp + sqrt(Ki)*pi = {bound:g} must be < omega_max = {robot.omega_max:g}")
+            )
     elif law in FIELD_LAWS:
         if not gains["K1"] * robot.u_max <= robot.omega_max:
-            out.append(("gains.K1", f"violates (25): K1*u_max = {gains['K1'] * robot.u_max:g} must be <= omega_max = {robot.omega_max:g}"))
+            out.append(
+                (
+                    "gains.K1",
+                    f"violates (25): K1*u_max = {gains['K1'] * robot.u_max:g} must be <= omega_max = {robot.omega_max:g}",
+                )
+            )
     elif law == "siegwart":
         if not gains["k_alpha"] - gains["k_rho"] > 0:
             out.append(("gains.k_alpha", "violates the stability condition of [8]: k_alpha - k_rho must be > 0"))

@@ -1,0 +1,126 @@
+"""Command line: ``wheelbot-cas <command>``.
+
+Exit codes: 0 success, 2 bad input (scenario or arguments; nothing written),
+3 simulation failure (non-finite trajectory; nothing written).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import textwrap
+import time
+import warnings
+from pathlib import Path
+
+from .scenario import ScenarioError, ScenarioWarning, bundled_scenarios, load_scenario
+
+
+def _warn(message, category, filename, lineno, file=None, line=None):
+    print(f"warning: {message}", file=sys.stderr)
+
+
+def cmd_simulate(args) -> int:
+    from .sim_io import write_simulation
+    from .simulate import simulate
+
+    scenario = load_scenario(args.scenario, allow_constraint_violation=args.allow_constraint_violation)
+    result = simulate(scenario, backend=args.backend)
+    paths = write_simulation(result, Path(args.out))
+    m = result.metrics
+    reach = f"reached at t = {m['t_reach']:g} s" if m["reached"] else f"not reached (d = {m['final_distance']:.3g} m)"
+    print(f"{scenario.name}: {reach}")
+    for p in paths:
+        print(f"  wrote {p}")
+    return 0
+
+
+def cmd_list(args) -> int:
+    for p in bundled_scenarios():
+        s = load_scenario(p)
+        print(f"{s.name:24s} {s.law:12s} {textwrap.shorten(s.description, 90)}")
+    return 0
+
+
+def cmd_report(args) -> int:
+    from .report import write_report
+
+    for p in write_report(Path(args.out), progress=_progress):
+        print(f"  wrote {p}")
+    return 0
+
+
+def _progress(msg: str) -> None:
+    print(msg, flush=True)
+
+
+#: The generators run by ``wheelbot-cas all``, in order: (name, output folder, runner).
+#: Each runner takes the output folder and a progress callback and returns the paths written.
+def _all_steps():
+    from .report import write_report
+
+    return [("report", "reports", write_report)]
+
+
+def cmd_all(args) -> int:
+    root = Path(args.root)
+    steps = _all_steps()
+    t_all = time.perf_counter()
+    for i, (name, folder, run) in enumerate(steps, 1):
+        t0 = time.perf_counter()
+        _progress(f"[{i}/{len(steps)}] {name} -> {root / folder}")
+        written = run(root / folder, progress=_progress)
+        _progress(f"[{i}/{len(steps)}] {name}: {len(written)} files in {time.perf_counter() - t0:.1f} s")
+    _progress(f"all: done in {time.perf_counter() - t_all:.1f} s")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="wheelbot-cas",
+        description="Anti-saturation positioning and obstacle-avoidance control of wheeled robots (CasADi).",
+    )
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("simulate", help="simulate one scenario: writes <name>.json, .csv, .png")
+    p.add_argument("scenario", help="scenario TOML file, or the name of a bundled scenario (see `list`)")
+    p.add_argument("--out", default=".", help="output folder (default: current folder)")
+    p.add_argument("--backend", default="vm", choices=["vm"], help="integrator backend (default: vm)")
+    p.add_argument(
+        "--allow-constraint-violation",
+        action="store_true",
+        help="run even when the gains violate (11)/(25), with a warning",
+    )
+    p.set_defaults(func=cmd_simulate)
+
+    p = sub.add_parser("list", help="list the bundled scenarios")
+    p.set_defaults(func=cmd_list)
+
+    p = sub.add_parser("report", help="regenerate the reproduction report (figures + README.md)")
+    p.add_argument("--out", default="reports", help="output folder (default: reports)")
+    p.set_defaults(func=cmd_report)
+
+    p = sub.add_parser("all", help="run every generator (report, ...) into the repository folders")
+    p.add_argument("--root", default=".", help="folder holding reports/ etc. (default: current folder)")
+    p.set_defaults(func=cmd_all)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    from .simulate import SimulationError
+
+    args = build_parser().parse_args(argv)
+    warnings.showwarning = _warn
+    warnings.simplefilter("always", ScenarioWarning)
+    try:
+        return args.func(args)
+    except ScenarioError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    except SimulationError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 3
+
+
+if __name__ == "__main__":
+    sys.exit(main())

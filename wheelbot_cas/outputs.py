@@ -1,0 +1,63 @@
+"""Atomic output writing: every file goes to a temporary name first and is renamed
+into place only when all files of a command are ready, so a failure leaves nothing
+half-written."""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+
+
+class AtomicWriter:
+    """Collect files, then move them into place together on :meth:`commit`.
+
+    Use as a context manager: on an exception every temporary file is removed and
+    nothing appears under the destination.
+    """
+
+    def __init__(self):
+        self._pending: list[tuple[Path, Path]] = []
+
+    def path(self, dest: str | Path) -> Path:
+        """A temporary path to write ``dest``'s content to (same folder, so rename is atomic)."""
+        dest = Path(dest)
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp" + dest.suffix, dir=dest.parent)
+        os.close(fd)
+        self._pending.append((Path(tmp), dest))
+        return Path(tmp)
+
+    def text(self, dest: str | Path, content: str) -> None:
+        self.path(dest).write_text(content, encoding="utf-8")
+
+    def json(self, dest: str | Path, obj) -> None:
+        self.text(dest, json.dumps(obj, indent=2, sort_keys=False) + "\n")
+
+    def call(self, dest: str | Path, write: Callable[[Path], None]) -> None:
+        """Let ``write(tmp_path)`` produce the file (e.g. ``fig.savefig``)."""
+        write(self.path(dest))
+
+    def commit(self) -> list[Path]:
+        for tmp, dest in self._pending:
+            os.replace(tmp, dest)
+        done = [d for _, d in self._pending]
+        self._pending.clear()
+        return done
+
+    def discard(self) -> None:
+        for tmp, _ in self._pending:
+            tmp.unlink(missing_ok=True)
+        self._pending.clear()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, exc_type, exc, tb):
+        if exc_type is None:
+            self.commit()
+        else:
+            self.discard()
+        return False
