@@ -188,13 +188,9 @@ def check_gain_constraints(law: str, gains: dict[str, float], robot: Robot) -> l
                 ("gains.Kp", f"violates (11): Kp + sqrt(Ki)*pi = {bound:g} must be < omega_max = {robot.omega_max:g}")
             )
     elif law in FIELD_LAWS:
-        if not gains["K1"] * robot.u_max <= robot.omega_max:
-            out.append(
-                (
-                    "gains.K1",
-                    f"violates (25): K1*u_max = {gains['K1'] * robot.u_max:g} must be <= omega_max = {robot.omega_max:g}",
-                )
-            )
+        k1u = gains["K1"] * robot.u_max
+        if not k1u <= robot.omega_max:
+            out.append(("gains.K1", f"violates (25): K1*u_max = {k1u:g} must be <= omega_max = {robot.omega_max:g}"))
     elif law == "siegwart":
         if not gains["k_alpha"] - gains["k_rho"] > 0:
             out.append(("gains.k_alpha", "violates the stability condition of [8]: k_alpha - k_rho must be > 0"))
