@@ -26,6 +26,10 @@ PI = ca.pi
 LAWS = ("positioning", "ipc", "villela", "siegwart", "avoidance", "apf", "gaussian")
 #: Laws driven by a potential field (they take obstacles).
 FIELD_LAWS = ("avoidance", "apf", "gaussian")
+#: Controllers that are not a ``casadi.Function`` law (receding horizon, :mod:`wheelbot_cas.mpc`).
+RECEDING_HORIZON = ("mpc",)
+#: Every value of a scenario's ``law`` key.
+ALL_LAWS = LAWS + RECEDING_HORIZON
 
 
 def _p(x):
@@ -207,6 +211,8 @@ def law_function(law: str, n: int = 1, m: int = 0) -> ca.Function:
         return apf(m)
     if law == "gaussian":
         return gaussian(m)
+    if law in RECEDING_HORIZON:
+        raise ValueError(f"law {law!r} is a receding-horizon controller, not a Function; see wheelbot_cas.mpc")
     builders = {"positioning": positioning, "ipc": ipc, "villela": villela, "siegwart": siegwart}
     if law not in builders:
         raise ValueError(f"unknown law {law!r}; expected one of {', '.join(LAWS)}")

@@ -16,7 +16,8 @@ from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
-from .laws import FIELD_LAWS, LAWS
+from .laws import ALL_LAWS, FIELD_LAWS
+from .mpc_settings import MPCSettings, MPCSettingsError
 
 
 class ScenarioError(ValueError):
@@ -52,6 +53,7 @@ _GAINS: dict[str, dict[str, float | None]] = {
     "avoidance": {"K1": None, "Ks": None},
     "apf": {"K1": None, "Ks": None},
     "gaussian": {"K1": None, "Ks": None},
+    "mpc": {},
 }
 #: gains that may be any real number (all others must be > 0, k_beta < 0)
 _SIGNED_GAINS = {"psi_goal"}
@@ -61,9 +63,16 @@ _FIELD: dict[str, dict[str, float | int | None]] = {
     "avoidance": {"beta": None, "delta": None, "n": None, "chi_a": None, "chi_b": None},
     "gaussian": {"beta": None, "delta": None, "delta0": None, "chi_a": math.nan, "chi_b": math.nan},
     "apf": {"beta": None, "delta0": None, "mu": 1.0, "chi_a": math.nan, "chi_b": math.nan},
+    # MPC: the field (20)/(21) of the avoidance law, for the obstacle constraints and the BLF terminal cost
+    "mpc": {"beta": None, "delta": None, "n": None, "chi_a": None, "chi_b": None},
 }
-_OBSTACLE_KEYS = {"avoidance": ("beta", "delta"), "gaussian": ("beta", "delta"), "apf": ("beta",)}
-_TOP = {"name", "description", "law", "robot", "start", "target", "gains", "field", "obstacles", "sim"}
+_OBSTACLE_KEYS = {
+    "avoidance": ("beta", "delta"),
+    "gaussian": ("beta", "delta"),
+    "apf": ("beta",),
+    "mpc": ("beta", "delta"),
+}
+_TOP = {"name", "description", "law", "robot", "start", "target", "gains", "field", "obstacles", "sim", "mpc"}
 _NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 
 
@@ -163,6 +172,7 @@ class Scenario:
     sim: Sim
     field: Field = Field()
     obstacles: tuple[Obstacle, ...] = ()
+    mpc: MPCSettings | None = None
     description: str = ""
     source: str | None = None
     warnings: tuple[str, ...] = dataclasses.field(default=(), compare=False)
@@ -200,7 +210,8 @@ def check_gain_constraints(law: str, gains: dict[str, float], robot: Robot) -> l
 def _parse(data: dict, allow_constraint_violation: bool) -> tuple[dict, list[str]]:
     """Validate raw TOML data; returns Scenario keyword arguments and warnings."""
     notes: list[str] = []
-    _table(data, "", _TOP, required=("name", "law", "robot", "start", "target", "gains", "sim"))
+    gains_required = () if data.get("law") == "mpc" else ("gains",)
+    _table(data, "", _TOP, required=("name", "law", "robot", "start", "target", *gains_required, "sim"))
     name = data["name"]
     if not isinstance(name, str) or not _NAME_RE.match(name):
         raise ScenarioError("name", f"must be a file stem of letters, digits, '_', '-', '.', got {name!r}")
@@ -208,8 +219,8 @@ def _parse(data: dict, allow_constraint_violation: bool) -> tuple[dict, list[str
     if not isinstance(description, str):
         raise ScenarioError("description", "must be a string")
     law = data["law"]
-    if law not in LAWS:
-        raise ScenarioError("law", f"must be one of {', '.join(LAWS)}, got {law!r}")
+    if law not in ALL_LAWS:
+        raise ScenarioError("law", f"must be one of {', '.join(ALL_LAWS)}, got {law!r}")
 
     rob = _table(data["robot"], "robot", {"u_max", "omega_max", "r_min"}, required=("u_max",))
     u_max = _number(rob["u_max"], "robot.u_max", positive=True)
@@ -227,7 +238,7 @@ def _parse(data: dict, allow_constraint_violation: bool) -> tuple[dict, list[str
     target = tuple(_number(tg[k], f"target.{k}") for k in ("x", "y"))
 
     spec = _GAINS[law]
-    g = _table(data["gains"], "gains", set(spec), required=[k for k, v in spec.items() if v is None])
+    g = _table(data.get("gains", {}), "gains", set(spec), required=[k for k, v in spec.items() if v is None])
     gains = {}
     for k, default in spec.items():
         value = g.get(k, default)
@@ -243,10 +254,12 @@ def _parse(data: dict, allow_constraint_violation: bool) -> tuple[dict, list[str
         notes.append(f"[{key}] {condition}; running anyway (--allow-constraint-violation)")
 
     fld = Field()
-    if law in FIELD_LAWS:
+    field_needed = law in FIELD_LAWS or (law == "mpc" and data.get("obstacles"))
+    if field_needed or (law == "mpc" and "field" in data):
         fspec = _FIELD[law]
         if "field" not in data:
-            raise ScenarioError("field", f"missing required table for law {law!r}")
+            what = "with obstacles (constraints chi >= chi_b + margin, BLF terminal cost)" if law == "mpc" else ""
+            raise ScenarioError("field", f"missing required table for law {law!r} {what}".rstrip())
         f = _table(data["field"], "field", set(fspec), required=[k for k, v in fspec.items() if v is None])
         values = {}
         for k, default in fspec.items():
@@ -298,6 +311,19 @@ def _parse(data: dict, allow_constraint_violation: bool) -> tuple[dict, list[str
         _number(s["dt"], "sim.dt", positive=True),
         _number(s["tol"], "sim.tol", positive=True),
     )
+    mpc = None
+    if law == "mpc":
+        try:
+            mpc = MPCSettings.from_table(data.get("mpc", {}))
+        except MPCSettingsError as err:
+            raise ScenarioError(f"mpc.{err.key}", err.condition) from None
+        ratio = mpc.Ts / sim.dt
+        if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio) or round(ratio) < 1:
+            raise ScenarioError("mpc.Ts", f"must be a positive multiple of sim.dt = {sim.dt:g}, got {mpc.Ts:g}")
+        if mpc.Ts > sim.t_final:
+            raise ScenarioError("mpc.Ts", f"must be <= sim.t_final = {sim.t_final:g}, got {mpc.Ts:g}")
+    elif "mpc" in data:
+        raise ScenarioError("mpc", f"law {law!r} is not the MPC; remove the [mpc] table")
     kwargs = dict(
         name=name,
         law=law,
@@ -308,6 +334,7 @@ def _parse(data: dict, allow_constraint_violation: bool) -> tuple[dict, list[str
         sim=sim,
         field=fld,
         obstacles=tuple(obstacles),
+        mpc=mpc,
         description=description,
     )
     return kwargs, notes

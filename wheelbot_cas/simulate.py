@@ -191,6 +191,12 @@ def simulate(scenario: Scenario, backend: str = "vm") -> SimulationResult:
     -------
     SimulationResult
     """
+    if scenario.law == "mpc":  # receding horizon: not a Function law, same RK4 plant (wheelbot_cas.mpc)
+        from .mpc import simulate_mpc
+
+        if backend not in BACKENDS:
+            raise ValueError(f"unknown backend {backend!r}; available: {', '.join(BACKENDS)}")
+        return simulate_mpc(scenario)
     problem = build_problem(scenario)
     X = integrate(problem, backend)
     u, omega = _inputs(problem, X)

@@ -1,0 +1,485 @@
+"""Input-constrained nonlinear MPC on the same graph (Canudas de Wit–style point stabilisation).
+
+The prediction model is the unicycle (1) of :func:`wheelbot_cas.model.unicycle`, under a
+zero-order-hold input, stepped by the very RK4 Function the simulator uses
+(:func:`wheelbot_cas.simulate.rk4_step` of :func:`held_input`). The optional terminal cost
+is the BLF V of (21), :func:`wheelbot_cas.fields.blf`, the Function the avoidance law (22)
+descends. Nothing here re-states a model or field formula.
+
+Optimal control problem at every update (multiple shooting, N intervals of Ts)::
+
+    min  Σ_{k<N} [ w_pos·½‖p_k − q_p‖² + w_u (u_k/u_max)² + w_ω (ω_k/ω_max)²
+                   + w_du ((u_k − u_{k−1})/u_max)² + w_dω ((ω_k − ω_{k−1})/ω_max)² ]
+         + terminal(q_N)  [+ w_slack Σ (s + s²)]
+    s.t. q_0 = q(t),  q_{k+1} = RK4(q_k, v_k, Ts),  |u_k| ≤ u_max,  |ω_k| ≤ ω_max,
+         χᵢ(q_k)² ≥ (χ_b + margin)² [− s_{k,i}],  k = 1 … N,
+
+with terminal(q) = w_T·½‖p − q_p‖² (``quadratic``) or w_T·V(q) (``blf``).
+
+The closed loop (:func:`simulate_mpc`) integrates the plant with the simulator's RK4 at
+``sim.dt`` between updates every ``Ts``; a failed solve is counted and the previous plan,
+shifted, is applied (a safe stop v = 0 when no plan is left).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from functools import cache
+
+import casadi as ca
+import numpy as np
+
+from . import fields
+from .mpc_settings import MPCSettings
+from .scenario import Scenario
+from .simulate import SimulationError, SimulationResult, Trajectory, _chunk, metrics, rk4_step
+
+#: Extra metrics keys of an MPC closed loop (after :data:`wheelbot_cas.simulate.METRIC_KEYS`).
+#: ``solve_time_*`` are wall-clock seconds per control update (machine dependent).
+MPC_METRIC_KEYS = (
+    "solver",
+    "terminal",
+    "updates",
+    "failed_updates",
+    "status_counts",
+    "iterations_total",
+    "iterations_median",
+    "solve_time_median",
+    "solve_time_p95",
+    "solve_time_max",
+)
+#: Status recorded when the solver raised instead of returning.
+STATUS_EXCEPTION = "exception"
+
+
+@cache
+def held_input() -> ca.Function:
+    """The zero-order hold as a "law": ``(q, v) -> (u, ω) = v`` (input held over a step).
+
+    Plugged into :func:`wheelbot_cas.simulate.closed_loop`, it turns the simulator's RK4
+    into the RK4 of the unicycle (1) under a constant input.
+    """
+    q = ca.SX.sym("q", 3)
+    v = ca.SX.sym("v", 2)
+    return ca.Function("zoh", [q, v], [v[0], v[1]], ["q", "v"], ["u", "omega"])
+
+
+@cache
+def prediction_step(substeps: int) -> ca.Function:
+    """``(q, v, Ts) -> q_next``: ``substeps`` RK4 steps of (1) with v held, from the simulator's RK4."""
+    step = rk4_step(held_input())
+    q, v, Ts = ca.SX.sym("q", 3), ca.SX.sym("v", 2), ca.SX.sym("Ts")
+    x = q
+    for _ in range(substeps):
+        x = step(x, v, Ts / substeps)
+    return ca.Function(f"predict_rk4x{substeps}", [q, v, Ts], [x], ["q", "v", "Ts"], ["q_next"])
+
+
+# ---------------------------------------------------------------------------
+# the NLP
+@dataclass(frozen=True)
+class _Layout:
+    """Index sets into the decision vector w = (q_0, v_0, [s_0], q_1, v_1, …, q_N)."""
+
+    N: int
+    m: int
+    slack: bool
+
+    @property
+    def stage(self) -> int:
+        return 5 + (self.m if self.slack else 0)
+
+    @property
+    def n_w(self) -> int:
+        return self.N * self.stage + 3
+
+    def q(self, k: int) -> slice:
+        return slice(k * self.stage, k * self.stage + 3)
+
+    def v(self, k: int) -> slice:
+        return slice(k * self.stage + 3, k * self.stage + 5)
+
+    def s(self, k: int) -> slice:
+        return slice(k * self.stage + 5, k * self.stage + self.stage)
+
+
+def _param_layout(m: int) -> dict[str, int]:
+    return {
+        "q0": 3,
+        "target": 2,
+        "v_prev": 2,
+        "obstacles": 2 * m,
+        "beta": m,
+        "delta": m,
+        "chi_a": 1,
+        "chi_b": 1,
+        "r_safe": 1,
+        "u_max": 1,
+        "omega_max": 1,
+    }
+
+
+@dataclass
+class _NLP:
+    solver: ca.Function
+    layout: _Layout
+    lbg: np.ndarray
+    ubg: np.ndarray
+    settings: MPCSettings
+
+
+@cache
+def build_nlp(settings: MPCSettings, n: int, m: int) -> _NLP:
+    """The OCP of the module docstring as a CasADi ``nlpsol`` (IPOPT or sqpmethod).
+
+    ``n`` is the switch order of (19) (used by the ``blf`` terminal), ``m`` the number
+    of obstacles. Parameters p stack ``q0, target, v_prev, obstacles, beta, delta,
+    chi_a, chi_b, r_safe = χ_b + margin, u_max, omega_max``.
+    """
+    s = settings
+    N, lay = s.N, _Layout(s.N, m, s.slack)
+    sizes = _param_layout(m)
+    P = ca.MX.sym("p", sum(sizes.values()))
+    par, k0 = {}, 0
+    for name, size in sizes.items():
+        par[name] = P[k0 : k0 + size]
+        k0 += size
+    obstacles = ca.reshape(par["obstacles"], 2, m)
+    W = ca.MX.sym("w", lay.n_w)
+    F = prediction_step(s.substeps)
+    u_max, omega_max = par["u_max"], par["omega_max"]
+
+    residuals = []  # least-squares terms: cost = Σ r² (+ linear slack term)
+    g, lbg, ubg = [W[lay.q(0)] - par["q0"]], [0.0] * 3, [0.0] * 3
+    v_prev = par["v_prev"]
+    linear = 0
+    for k in range(N):
+        qk, vk = W[lay.q(k)], W[lay.v(k)]
+        if k > 0:
+            residuals.append(np.sqrt(s.w_pos / 2) * (qk[:2] - par["target"]))
+        residuals += [
+            np.sqrt(s.w_u) * vk[0] / u_max,
+            np.sqrt(s.w_omega) * vk[1] / omega_max,
+            np.sqrt(s.w_du) * (vk[0] - v_prev[0]) / u_max,
+            np.sqrt(s.w_domega) * (vk[1] - v_prev[1]) / omega_max,
+        ]
+        v_prev = vk
+        q_next = W[lay.q(k + 1)]
+        g.append(q_next - F(qk, vk, s.Ts))
+        lbg += [0.0] * 3
+        ubg += [0.0] * 3
+        for i in range(m):
+            chi2 = ca.sumsqr(q_next[:2] - obstacles[:, i])
+            con = chi2 - par["r_safe"] ** 2
+            if s.slack:
+                sk = W[lay.s(k)][i]
+                con = con + sk
+                residuals.append(np.sqrt(s.w_slack) * sk)
+                linear += s.w_slack * sk
+            g.append(con)
+            lbg.append(0.0)
+            ubg.append(np.inf)
+    qN = W[lay.q(N)]
+    if s.terminal == "quadratic":
+        residuals.append(np.sqrt(s.w_terminal / 2) * (qN[:2] - par["target"]))
+        terminal = 0
+    else:
+        V = fields.blf(n, m)
+        terminal = s.w_terminal * V(
+            qN[:2], par["target"], obstacles, par["beta"], par["delta"], par["chi_a"], par["chi_b"]
+        )
+    r = ca.vertcat(*residuals)
+    f = ca.sumsqr(r) + linear + terminal
+    G = ca.vertcat(*g)
+    nlp = {"x": W, "p": P, "f": f, "g": G}
+    if s.solver == "ipopt":
+        opts = {
+            "expand": True,
+            "print_time": False,
+            "error_on_fail": False,
+            "ipopt.print_level": 0,
+            "ipopt.sb": "yes",
+            "ipopt.max_iter": s.max_iter,
+            "ipopt.tol": s.tol,
+            "ipopt.honor_original_bounds": "yes",
+        }
+        solver = ca.nlpsol("mpc_ipopt", "ipopt", nlp, opts)
+    else:
+        solver = ca.nlpsol("mpc_sqp", "sqpmethod", nlp, _sqp_options(s, W, P, r, terminal, G))
+    return _NLP(solver, lay, np.array(lbg), np.array(ubg), s)
+
+
+def _sqp_options(s: MPCSettings, W, P, r, terminal, G) -> dict:
+    """sqpmethod with a Gauss–Newton Hessian: λ_f·(JᵣᵀJᵣ + Hessian of the terminal field, clipped).
+
+    The exact Lagrangian Hessian is indefinite on this problem (the obstacle constraints
+    are concave), so a QP solver fails on it; Gauss–Newton drops the constraint curvature.
+    The BLF terminal is not a sum of squares: its Hessian is added and the QP solver's
+    regularisation keeps the result convex.
+    """
+    lam_f = ca.MX.sym("lam_f")
+    lam_g = ca.MX.sym("lam_g", G.shape[0])
+    J = ca.jacobian(r, W)
+    H = 2 * ca.mtimes(J.T, J)
+    if not (isinstance(terminal, int) and terminal == 0):
+        H = H + ca.hessian(terminal, W)[0]
+    H = lam_f * (H + 1e-8 * ca.MX.eye(W.shape[0]))
+    hess = ca.Function("gn_hess", [W, P, lam_f, lam_g], [H], ["x", "p", "lam_f", "lam_g"], ["hess"])
+    return {
+        "expand": True,
+        "print_time": False,
+        "error_on_fail": False,
+        "hess_lag": hess.expand(),
+        "convexify_strategy": "regularize",
+        "max_iter": s.max_iter,
+        "tol_pr": s.tol,
+        "tol_du": s.tol,
+        "print_header": False,
+        "print_iteration": False,
+        "print_status": False,
+        "qpsol": "qrqp",
+        "qpsol_options": {"print_iter": False, "print_header": False, "print_info": False, "error_on_fail": False},
+    }
+
+
+def _shift_blocks(vec: np.ndarray, head: int, block: int, n_blocks: int, tail: int) -> np.ndarray:
+    """``vec`` = head, n_blocks blocks, tail: drop the first block, repeat the last one."""
+    out = vec.copy()
+    a, b = head, head + n_blocks * block
+    out[a : b - block] = vec[a + block : b]
+    return out
+
+
+# ---------------------------------------------------------------------------
+# the controller
+@dataclass(frozen=True)
+class UpdateLog:
+    """One record per control update k (time t_k = k·Ts)."""
+
+    t: np.ndarray  # (K,)
+    v: np.ndarray  # (2, K) input applied over [t_k, t_k + Ts)
+    success: np.ndarray  # (K,) bool
+    status: tuple[str, ...]
+    iterations: np.ndarray  # (K,) int
+    solve_time: np.ndarray  # (K,) wall-clock seconds of the solver call
+
+
+class MPCController:
+    """Receding-horizon controller for one scenario (law ``mpc``).
+
+    Call :meth:`update` with the measured state and the input applied before; it solves
+    the OCP, and returns the first input of the plan. A failed or non-converged solve
+    (or an exception) is counted; the previous plan, shifted, is applied instead, or
+    v = 0 (safe stop) when no plan is left.
+    """
+
+    def __init__(self, scenario: Scenario, settings: MPCSettings | None = None):
+        s = settings or scenario.mpc or MPCSettings()
+        self.scenario, self.settings = scenario, s
+        m = len(scenario.obstacles)
+        self.nlp = build_nlp(s, scenario.field.n, m)
+        lay = self.nlp.layout
+        self._fixed = self._fixed_params(scenario, s)
+        self.lbw = np.full(lay.n_w, -np.inf)
+        self.ubw = np.full(lay.n_w, np.inf)
+        for k in range(s.N):
+            self.lbw[lay.v(k)] = [-scenario.robot.u_max, -scenario.robot.omega_max]
+            self.ubw[lay.v(k)] = [scenario.robot.u_max, scenario.robot.omega_max]
+            if lay.slack:
+                self.lbw[lay.s(k)] = 0.0
+        self._plan: np.ndarray | None = None  # decision vector valid at the *current* update
+        self._lam: tuple[np.ndarray, np.ndarray] | None = None
+        self._plan_age = 0
+
+    @staticmethod
+    def _fixed_params(sc: Scenario, s: MPCSettings) -> np.ndarray:
+        m = len(sc.obstacles)
+        obstacles = np.array([[o.x for o in sc.obstacles], [o.y for o in sc.obstacles]]).reshape(2, m)
+        nan_free = lambda x: 0.0 if np.isnan(x) else x  # noqa: E731  (unused field entries: no obstacles)
+        return np.concatenate(
+            [
+                np.asarray(sc.target, float),
+                np.ravel(obstacles, order="F"),
+                [nan_free(o.beta) for o in sc.obstacles],
+                [nan_free(o.delta) for o in sc.obstacles],
+                [nan_free(sc.field.chi_a), nan_free(sc.field.chi_b), nan_free(sc.field.chi_b) + s.margin],
+                [sc.robot.u_max, sc.robot.omega_max],
+            ]
+        )
+
+    def params(self, q: np.ndarray, v_prev: np.ndarray) -> np.ndarray:
+        """The NLP parameter vector for state ``q`` and previous input ``v_prev``."""
+        f = self._fixed
+        return np.concatenate([q, f[:2], v_prev, f[2:]])
+
+    def cold_guess(self, q: np.ndarray) -> np.ndarray:
+        """The state held over the horizon, zero inputs, zero slacks (feasible outside the margin)."""
+        lay = self.nlp.layout
+        w = np.zeros(lay.n_w)
+        for k in range(lay.N + 1):
+            w[lay.q(k)] = q
+        return w
+
+    def shift(self, w: np.ndarray) -> np.ndarray:
+        """Plan ``w`` moved one interval on: drop the first stage, repeat the last input.
+
+        The appended last state is the prediction of the repeated input.
+        """
+        lay, s = self.nlp.layout, self.settings
+        out = np.empty_like(w)
+        out[: lay.n_w - lay.stage - 3] = w[lay.stage : lay.n_w - 3]
+        last = lay.N - 1
+        out[lay.v(last)] = w[lay.v(last)]
+        if lay.slack:
+            out[lay.s(last)] = w[lay.s(last)]
+        q_last = w[lay.q(lay.N)]
+        out[lay.q(last)] = q_last
+        out[lay.q(lay.N)] = prediction_step(s.substeps)(q_last, w[lay.v(last)], s.Ts).full().ravel()
+        return out
+
+    def shift_multipliers_x(self, lam: np.ndarray) -> np.ndarray:
+        """Bound multipliers moved one interval on (same block structure as :meth:`shift`)."""
+        lay = self.nlp.layout
+        return _shift_blocks(lam, 0, lay.stage, lay.N, 3)
+
+    def shift_multipliers_g(self, lam: np.ndarray) -> np.ndarray:
+        """Constraint multipliers moved one interval on: initial-state block, then N stage blocks."""
+        lay = self.nlp.layout
+        return _shift_blocks(lam, 3, 3 + lay.m, lay.N, 0)
+
+    def solve(self, w0: np.ndarray, p: np.ndarray, lam_x0=None, lam_g0=None):
+        """One NLP solve; returns (w, lam_x, lam_g, success, status, iterations)."""
+        nlp = self.nlp
+        args = dict(x0=w0, p=p, lbx=self.lbw, ubx=self.ubw, lbg=nlp.lbg, ubg=nlp.ubg)
+        if lam_x0 is not None:
+            args.update(lam_x0=lam_x0, lam_g0=lam_g0)
+        res = nlp.solver(**args)
+        st = nlp.solver.stats()
+        status = str(st.get("return_status", "unknown"))
+        iters = int(st.get("iter_count", -1))
+        w = res["x"].full().ravel()
+        success = bool(st.get("success", False)) and bool(np.all(np.isfinite(w)))
+        return w, res["lam_x"].full().ravel(), res["lam_g"].full().ravel(), success, status, iters
+
+    def update(self, q: np.ndarray, v_prev: np.ndarray) -> tuple[np.ndarray, bool, str, int, float]:
+        """Solve at state ``q``; returns (v, success, status, iterations, solve wall time [s])."""
+        s = self.settings
+        q = np.asarray(q, float)
+        warm = s.warm_start and self._plan is not None
+        w0 = self._plan.copy() if warm else self.cold_guess(q)
+        if warm:
+            w0[self.nlp.layout.q(0)] = q
+        lam = self._lam if (warm and s.solver == "ipopt" and self._lam is not None) else (None, None)
+        t0 = time.perf_counter()
+        try:
+            w, lam_x, lam_g, success, status, iters = self.solve(w0, self.params(q, v_prev), *lam)
+        except RuntimeError:
+            w, lam_x, lam_g, success, status, iters = None, None, None, False, STATUS_EXCEPTION, -1
+        elapsed = time.perf_counter() - t0
+        lay = self.nlp.layout
+        if success:
+            self._plan_age = 0
+            v = w[lay.v(0)].copy()
+            self._plan = self.shift(w)
+            self._lam = (self.shift_multipliers_x(lam_x), self.shift_multipliers_g(lam_g))
+        elif self._plan is not None and self._plan_age < lay.N - 1:
+            self._plan_age += 1
+            v = self._plan[lay.v(0)].copy()
+            self._plan = self.shift(self._plan)
+            self._lam = None
+        else:
+            v = np.zeros(2)  # safe stop: no plan left
+            self._plan = None
+            self._lam = None
+        return v, success, status, iters, elapsed
+
+
+# ---------------------------------------------------------------------------
+# closed loop
+@dataclass(frozen=True)
+class MPCSimulationResult(SimulationResult):
+    """A :class:`~wheelbot_cas.simulate.SimulationResult` plus the per-update log."""
+
+    log: UpdateLog | None = None
+
+
+def _samples_per_update(scenario: Scenario, s: MPCSettings) -> int:
+    ratio = s.Ts / scenario.sim.dt
+    n = round(ratio)
+    if n < 1 or abs(ratio - n) > 1e-9 * max(1.0, ratio):
+        raise ValueError(f"mpc.Ts = {s.Ts} must be a positive multiple of sim.dt = {scenario.sim.dt}")
+    return n
+
+
+def simulate_mpc(
+    scenario: Scenario, settings: MPCSettings | None = None, controller: MPCController | None = None
+) -> MPCSimulationResult:
+    """Receding-horizon closed loop of ``scenario`` (law ``mpc``).
+
+    The plant is the simulator's RK4 of (1) at ``sim.dt`` with the input held between
+    updates every ``Ts`` (zero-order hold); samples t_k = k·dt as for every other law.
+
+    Returns
+    -------
+    MPCSimulationResult
+        Trajectory and metrics (:data:`~wheelbot_cas.simulate.METRIC_KEYS` followed by
+        :data:`MPC_METRIC_KEYS`), and the per-update log.
+    """
+    ctrl = controller or MPCController(scenario, settings)
+    s = ctrl.settings
+    sim = scenario.sim
+    n_per = _samples_per_update(scenario, s)
+    steps = sim.steps
+    X = np.empty((3, steps + 1))
+    X[:, 0] = scenario.start
+    Vs = np.empty((2, steps + 1))
+    v_prev = np.zeros(2)
+    rec = {"t": [], "v": [], "success": [], "status": [], "iterations": [], "solve_time": []}
+    k = 0
+    while k < steps:
+        v, ok, status, iters, elapsed = ctrl.update(X[:, k], v_prev)
+        for key, val in zip(rec, (k * sim.dt, v, ok, status, iters, elapsed), strict=True):
+            rec[key].append(val)
+        n = min(n_per, steps - k)
+        block = _chunk(held_input(), n)(X[:, k], v, sim.dt).full()
+        if not np.all(np.isfinite(block)):
+            raise SimulationError(f"{scenario.name}: the state became non-finite after t = {k * sim.dt:.6g} s")
+        X[:, k + 1 : k + 1 + n] = block
+        Vs[:, k : k + n] = v[:, None]
+        v_prev = v
+        k += n
+    Vs[:, steps] = v_prev
+    t = np.arange(steps + 1) * sim.dt
+    traj = Trajectory(t, X[0], X[1], X[2], Vs[0], Vs[1], np.zeros((0, steps + 1)))
+    log = UpdateLog(
+        t=np.array(rec["t"]),
+        v=np.array(rec["v"]).T.reshape(2, -1),
+        success=np.array(rec["success"], bool),
+        status=tuple(rec["status"]),
+        iterations=np.array(rec["iterations"], int),
+        solve_time=np.array(rec["solve_time"]),
+    )
+    met = metrics(scenario, traj)
+    met.update(mpc_metrics(s, log))
+    return MPCSimulationResult(scenario, traj, met, log)
+
+
+def mpc_metrics(s: MPCSettings, log: UpdateLog) -> dict:
+    """The :data:`MPC_METRIC_KEYS` of a run: solver, terminal, update counts, status counts, times."""
+    counts: dict[str, int] = {}
+    for st in log.status:
+        counts[st] = counts.get(st, 0) + 1
+    times = log.solve_time
+    return {
+        "solver": s.solver,
+        "terminal": s.terminal,
+        "updates": int(log.t.size),
+        "failed_updates": int(np.count_nonzero(~log.success)),
+        "status_counts": dict(sorted(counts.items())),
+        "iterations_total": int(np.sum(np.maximum(log.iterations, 0))),
+        "iterations_median": float(np.median(log.iterations)) if log.iterations.size else None,
+        "solve_time_median": float(np.median(times)) if times.size else None,
+        "solve_time_p95": float(np.percentile(times, 95)) if times.size else None,
+        "solve_time_max": float(np.max(times)) if times.size else None,
+    }

@@ -1,0 +1,140 @@
+"""Settings of the input-constrained NMPC (the ``[mpc]`` table of a scenario file).
+
+A frozen dataclass that validates itself: every bad value raises
+:class:`MPCSettingsError` naming the key and the violated condition (the scenario
+loader turns it into a :class:`~wheelbot_cas.scenario.ScenarioError` on ``mpc.<key>``).
+Kept apart from :mod:`wheelbot_cas.mpc` so that the scenario loader can import it
+without building any CasADi graph.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+#: Terminal costs: ``quadratic`` = w_T·½‖q_N − q_p‖²; ``blf`` = w_T·V(q_N) with V the BLF (21).
+TERMINALS = ("quadratic", "blf")
+#: NLP solvers: IPOPT (interior point) or ``sqp`` (CasADi sqpmethod, Gauss–Newton Hessian, qrqp).
+SOLVERS = ("ipopt", "sqp")
+
+
+class MPCSettingsError(ValueError):
+    """An MPC setting is invalid: ``key`` (e.g. ``N``) violates ``condition``."""
+
+    def __init__(self, key: str, condition: str):
+        self.key, self.condition = key, condition
+        super().__init__(f"[mpc.{key}] {condition}")
+
+
+def _check_number(name, value, *, integer=False, positive=False, nonnegative=False):
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise MPCSettingsError(name, f"must be {'an integer' if integer else 'a number'}, got {value!r}")
+    if integer and not isinstance(value, int):
+        raise MPCSettingsError(name, f"must be an integer, got {value!r}")
+    if not math.isfinite(value):
+        raise MPCSettingsError(name, f"must be finite, got {value!r}")
+    if positive and value <= 0:
+        raise MPCSettingsError(name, f"must be > 0, got {value!r}")
+    if nonnegative and value < 0:
+        raise MPCSettingsError(name, f"must be >= 0, got {value!r}")
+
+
+@dataclass(frozen=True)
+class MPCSettings:
+    """Receding-horizon controller settings.
+
+    Parameters
+    ----------
+    N : int
+        Horizon length in control intervals (≥ 1).
+    Ts : float
+        Control update period and shooting interval [s]; the input is held
+        (zero-order hold) between updates. Must be a multiple of ``sim.dt``.
+    substeps : int
+        RK4 steps of the unicycle (1) per shooting interval in the prediction.
+    w_pos : float
+        Stage weight on ½‖q_k − q_p‖² (position error to the target).
+    w_u, w_omega : float
+        Stage weights on the input effort (u/u_max)², (ω/ω_max)².
+    w_du, w_domega : float
+        Stage weights on the input rate ((u_k − u_{k−1})/u_max)², likewise ω;
+        u_{−1} is the input applied before the update.
+    terminal : {"quadratic", "blf"}
+        Terminal cost: w_T·½‖q_N − q_p‖², or w_T·V(q_N) with V the BLF (21),
+        the same Function the avoidance law (22) descends.
+    w_terminal : float
+        Terminal weight w_T.
+    margin : float
+        Obstacle constraint χᵢ ≥ χ_b + margin at every shooting node (≥ 0).
+    slack : bool
+        ``False``: hard obstacle constraints. ``True``: softened by slacks
+        s ≥ 0 with penalty w_slack·(s + s²).
+    w_slack : float
+        Penalty weight of the slacks.
+    solver : {"ipopt", "sqp"}
+    max_iter : int
+        Iteration limit of the NLP solver (a solve that hits it counts as failed).
+    tol : float
+        Convergence tolerance of the NLP solver.
+    warm_start : bool
+        Initialise each solve from the previous plan shifted by one interval
+        (primal, and multipliers for IPOPT); otherwise from the current state held.
+    """
+
+    N: int = 40
+    Ts: float = 0.5
+    substeps: int = 1
+    w_pos: float = 1.0
+    w_u: float = 0.1
+    w_omega: float = 0.1
+    w_du: float = 1.0
+    w_domega: float = 1.0
+    terminal: str = "quadratic"
+    w_terminal: float = 10.0
+    margin: float = 0.05
+    slack: bool = False
+    w_slack: float = 1000.0
+    solver: str = "ipopt"
+    max_iter: int = 100
+    tol: float = 1e-6
+    warm_start: bool = True
+
+    def __post_init__(self):
+        _check_number("N", self.N, integer=True, positive=True)
+        _check_number("substeps", self.substeps, integer=True, positive=True)
+        _check_number("max_iter", self.max_iter, integer=True, positive=True)
+        for name in ("Ts", "tol", "w_pos", "w_terminal"):
+            _check_number(name, getattr(self, name), positive=True)
+        for name in ("w_u", "w_omega", "w_du", "w_domega", "margin", "w_slack"):
+            _check_number(name, getattr(self, name), nonnegative=True)
+        for name in ("slack", "warm_start"):
+            if not isinstance(getattr(self, name), bool):
+                raise MPCSettingsError(name, f"must be true or false, got {getattr(self, name)!r}")
+        if self.terminal not in TERMINALS:
+            raise MPCSettingsError("terminal", f"must be one of {', '.join(TERMINALS)}, got {self.terminal!r}")
+        if self.solver not in SOLVERS:
+            raise MPCSettingsError("solver", f"must be one of {', '.join(SOLVERS)}, got {self.solver!r}")
+        if self.slack and self.w_slack <= 0:
+            raise MPCSettingsError("w_slack", f"must be > 0 when slack = true, got {self.w_slack!r}")
+
+    @classmethod
+    def from_table(cls, table: dict) -> MPCSettings:
+        """Settings from a TOML table; unknown keys raise :class:`MPCSettingsError`."""
+        if not isinstance(table, dict):
+            raise MPCSettingsError("(table)", f"must be a table, got {type(table).__name__}")
+        allowed = [f.name for f in dataclasses.fields(cls)]
+        for key in table:
+            if key not in allowed:
+                raise MPCSettingsError(key, f"unknown key; allowed: {', '.join(sorted(allowed))}")
+        values = dict(table)
+        if isinstance(values.get("Ts"), int) and not isinstance(values.get("Ts"), bool):
+            values["Ts"] = float(values["Ts"])
+        for name in ("w_pos", "w_u", "w_omega", "w_du", "w_domega", "w_terminal", "margin", "w_slack", "tol"):
+            if isinstance(values.get(name), int) and not isinstance(values.get(name), bool):
+                values[name] = float(values[name])
+        return cls(**values)
+
+    def to_dict(self) -> dict:
+        """The settings as a plain dict (the keys of the ``[mpc]`` table)."""
+        return dataclasses.asdict(self)
