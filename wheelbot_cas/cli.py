@@ -50,6 +50,14 @@ def cmd_report(args) -> int:
     return 0
 
 
+def cmd_compare(args) -> int:
+    from .compare import write_compare
+
+    for p in write_compare(Path(args.out), progress=_progress):
+        print(f"  wrote {p}")
+    return 0
+
+
 def _progress(msg: str) -> None:
     print(msg, flush=True)
 
@@ -57,9 +65,10 @@ def _progress(msg: str) -> None:
 #: The generators run by ``wheelbot-cas all``, in order: (name, output folder, runner).
 #: Each runner takes the output folder and a progress callback and returns the paths written.
 def _all_steps():
+    from .compare import write_compare
     from .report import write_report
 
-    return [("report", "reports", write_report)]
+    return [("report", "reports", write_report), ("compare", "reports", write_compare)]
 
 
 def cmd_all(args) -> int:
@@ -99,6 +108,12 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("report", help="regenerate the reproduction report (figures + README.md)")
     p.add_argument("--out", default="reports", help="output folder (default: reports)")
     p.set_defaults(func=cmd_report)
+
+    p = sub.add_parser(
+        "compare", help="run the comparison suite (BLF law vs predecessors vs MPC): compare.md, .json, figures"
+    )
+    p.add_argument("--out", default="reports", help="output folder (default: reports)")
+    p.set_defaults(func=cmd_compare)
 
     p = sub.add_parser("all", help="run every generator (report, ...) into the repository folders")
     p.add_argument("--root", default=".", help="folder holding reports/ etc. (default: current folder)")

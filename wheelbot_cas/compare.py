@@ -1,0 +1,690 @@
+"""Comparison suite: the paper's BLF law (22) vs its predecessors vs the NMPC.
+
+``wheelbot-cas compare [--out DIR]`` simulates every case of :data:`CASES` with every
+controller of :data:`CONTROLLERS` and writes, under ``DIR`` (default ``reports/``):
+
+* ``compare.md`` and ``compare.json`` — closed-loop metrics only, rounded to
+  :data:`SIGNIFICANT` significant digits; deterministic, byte-compared by the tests;
+* ``compare-timings.md`` and ``compare-timings.json`` — CPU time per control update,
+  solver iterations and status counts, and the solve-time benchmark; machine dependent,
+  checked by schema only (:func:`validate_timings`);
+* ``figures/compare-<case>.png`` — overlaid paths and inputs with their bounds.
+
+Every controller runs on the same geometry (start, target, obstacles), input limits,
+sample grid and t_final; each case is a scenario dict validated by
+:func:`wheelbot_cas.scenario.parse_scenario`, so nothing here bypasses the schema.
+"""
+
+from __future__ import annotations
+
+import math
+import platform
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .outputs import AtomicWriter
+from .scenario import parse_scenario
+from .simulate import SimulationResult, simulate
+
+SCHEMA = "wheelbot-cas/compare/1"
+TIMINGS_SCHEMA = "wheelbot-cas/compare-timings/1"
+#: Significant digits of the numbers in the byte-compared files.
+SIGNIFICANT = 4
+
+#: Table 1 of the paper (and our choices of the scenario files for what it leaves open).
+ROBOT = {"u_max": 0.2, "omega_max": 1.0}
+SIM = {"t_final": 400.0, "dt": 0.01, "tol": 0.05}
+GAINS = {"K1": 0.1, "Ks": 1.0}
+FIELDS = {
+    "avoidance": {"beta": 100.0, "delta": 1.0, "n": 1, "chi_a": 2.0, "chi_b": 1.0},
+    "gaussian": {"beta": 100.0, "delta": 1.0, "delta0": 2.0, "chi_a": 2.0, "chi_b": 1.0},
+    "apf": {"beta": 100.0, "delta0": 3.0, "mu": 1.0, "chi_a": 2.0, "chi_b": 1.0},
+    "mpc": {"beta": 100.0, "delta": 1.0, "n": 1, "chi_a": 2.0, "chi_b": 1.0},
+}
+
+
+@dataclass(frozen=True)
+class Case:
+    """Geometry of one comparison case: start (x, y, ψ), target, obstacle centres."""
+
+    name: str
+    description: str
+    start: tuple[float, float, float]
+    target: tuple[float, float] = (0.0, 0.0)
+    obstacles: tuple[tuple[float, float], ...] = ()
+
+
+@dataclass(frozen=True)
+class Controller:
+    """A controller of the suite: a law of :mod:`wheelbot_cas.laws`, or the MPC with a table."""
+
+    name: str
+    law: str
+    description: str
+    mpc: dict = field(default_factory=dict)
+
+
+_DIAG = -3 * math.pi / 4  # heading from (10, 10) straight at the origin
+CASES = (
+    Case(
+        "fig10",
+        "Figs. 10 and 13: one obstacle at (4, 4) near the start-target diagonal",
+        (10.0, 10.0, 0.0),
+        obstacles=((4.0, 4.0),),
+    ),
+    Case("fig11", "Fig. 11: one obstacle at (8, 8), close to the start", (10.0, 10.0, 0.0), obstacles=((8.0, 8.0),)),
+    Case("fig12", "Fig. 12: obstacles at (3, 3) and (8, 8)", (10.0, 10.0, 0.0), obstacles=((3.0, 3.0), (8.0, 8.0))),
+    Case(
+        "on-line",
+        "obstacle exactly on the start-target line at (5, 5), heading aligned with the target",
+        (10.0, 10.0, _DIAG),
+        obstacles=((5.0, 5.0),),
+    ),
+    Case(
+        "narrow-gap",
+        "two obstacles at (4, 6) and (6, 4): a 0.83 m gap between their chi_b circles on the line",
+        (10.0, 10.0, _DIAG),
+        obstacles=((4.0, 6.0), (6.0, 4.0)),
+    ),
+    Case(
+        "distant",
+        "one obstacle at (8, 2), 4.2 m off the line (outside chi_a)",
+        (10.0, 10.0, 0.0),
+        obstacles=((8.0, 2.0),),
+    ),
+    Case(
+        "facing-away",
+        "start heading straight away from the target (psi = pi/4), Fig. 10's obstacle at (4, 4) on the line",
+        (10.0, 10.0, math.pi / 4),
+        obstacles=((4.0, 4.0),),
+    ),
+    Case(
+        "target-near",
+        "target 1.7 m from an obstacle at (1.2, 1.2), inside its chi_a",
+        (10.0, 10.0, 0.0),
+        obstacles=((1.2, 1.2),),
+    ),
+)
+
+CONTROLLERS = (
+    Controller("avoidance", "avoidance", "the paper's law (22)-(24) on the BLF (21)"),
+    Controller("apf", "apf", "(22)'s structure on the classic APF (6)+(7)"),
+    Controller("gaussian", "gaussian", "(22) on the hard-switched Gaussian (18)"),
+    Controller(
+        "mpc-ipopt-quadratic",
+        "mpc",
+        "NMPC, IPOPT, quadratic terminal cost",
+        {"solver": "ipopt", "terminal": "quadratic"},
+    ),
+    Controller("mpc-ipopt-blf", "mpc", "NMPC, IPOPT, BLF (21) terminal cost", {"solver": "ipopt", "terminal": "blf"}),
+)
+
+
+def scenario_data(case: Case, ctrl: Controller, t_final: float | None = None) -> dict:
+    """The scenario dict (TOML layout) of ``ctrl`` on ``case``."""
+    data = {
+        "name": f"{case.name}--{ctrl.name}",
+        "description": f"{case.description}; {ctrl.description}",
+        "law": ctrl.law,
+        "robot": dict(ROBOT),
+        "start": dict(zip(("x", "y", "psi"), case.start, strict=True)),
+        "target": dict(zip(("x", "y"), case.target, strict=True)),
+        "field": dict(FIELDS[ctrl.law]),
+        "obstacles": [{"x": x, "y": y} for x, y in case.obstacles],
+        "sim": {**SIM, **({"t_final": t_final} if t_final else {})},
+    }
+    if ctrl.law == "mpc":
+        data["mpc"] = dict(ctrl.mpc)
+    else:
+        data["gains"] = dict(GAINS)
+    return data
+
+
+# ---------------------------------------------------------------------------
+# metrics
+def _round(x):
+    """Round to :data:`SIGNIFICANT` significant digits (None, bool and int unchanged)."""
+    if x is None or isinstance(x, bool | int):
+        return x
+    x = float(x)
+    if x == 0 or not math.isfinite(x):
+        return x
+    return float(f"{x:.{SIGNIFICANT}g}")
+
+
+#: Keys of one entry of ``compare.json``'s ``results`` (documented in the README).
+RESULT_KEYS = (
+    "case",
+    "controller",
+    "reached",
+    "t_reach",
+    "final_distance",
+    "path_length",
+    "min_clearance",
+    "saturation_u",
+    "saturation_omega",
+    "tv_u",
+    "tv_omega",
+    "failed_updates",
+)
+#: Keys of one entry of ``compare-timings.json``'s ``results``.
+TIMING_KEYS = (
+    "case",
+    "controller",
+    "updates",
+    "time_median",
+    "time_p95",
+    "time_max",
+    "iterations_median",
+    "iterations_total",
+    "status_counts",
+)
+
+
+def result_metrics(case: Case, ctrl: Controller, r: SimulationResult) -> dict:
+    """One ``results`` entry (:data:`RESULT_KEYS`): deterministic closed-loop numbers, rounded."""
+    m, tr, rob = r.metrics, r.trajectory, r.scenario.robot
+    return {
+        "case": case.name,
+        "controller": ctrl.name,
+        "reached": m["reached"],
+        "t_reach": _round(m["t_reach"]),
+        "final_distance": _round(m["final_distance"]),
+        "path_length": _round(m["path_length"]),
+        "min_clearance": _round(m["min_clearance"]),
+        "saturation_u": _round(np.max(np.abs(tr.u)) / rob.u_max),
+        "saturation_omega": _round(np.max(np.abs(tr.omega)) / rob.omega_max),
+        "tv_u": _round(np.sum(np.abs(np.diff(tr.u)))),
+        "tv_omega": _round(np.sum(np.abs(np.diff(tr.omega)))),
+        "failed_updates": m.get("failed_updates"),
+    }
+
+
+def _law_timing(r: SimulationResult, samples: int = 200) -> np.ndarray:
+    """Wall-clock seconds of single calls of the law Function at states along the path."""
+    from .problem import build_problem
+
+    problem = build_problem(r.scenario)
+    idx = np.linspace(0, r.trajectory.t.size - 1, samples).astype(int)
+    times = np.empty(samples)
+    law, params = problem.law, problem.params
+    for j, i in enumerate(idx):
+        q = np.array([r.trajectory.x[i], r.trajectory.y[i], r.trajectory.psi[i]])
+        t0 = time.perf_counter()
+        law.call({"q": q, **params})
+        times[j] = time.perf_counter() - t0
+    return times
+
+
+def timing_metrics(case: Case, ctrl: Controller, r: SimulationResult) -> dict:
+    """One ``compare-timings.json`` entry (:data:`TIMING_KEYS`): per-update wall-clock time [s]."""
+    if ctrl.law == "mpc":
+        times, its = r.log.solve_time, r.log.iterations
+        iters = {"iterations_median": float(np.median(its)), "iterations_total": int(np.sum(np.maximum(its, 0)))}
+        counts = r.metrics["status_counts"]
+    else:
+        times = _law_timing(r)
+        iters, counts = {"iterations_median": None, "iterations_total": None}, None
+    return {
+        "case": case.name,
+        "controller": ctrl.name,
+        "updates": int(times.size),
+        "time_median": float(np.median(times)),
+        "time_p95": float(np.percentile(times, 95)),
+        "time_max": float(np.max(times)),
+        **iters,
+        "status_counts": counts,
+    }
+
+
+# ---------------------------------------------------------------------------
+# schema
+def _fail(where: str, what: str):
+    raise ValueError(f"{where}: {what}")
+
+
+def _check_entry(entry, keys, where):
+    if not isinstance(entry, dict):
+        _fail(where, "must be an object")
+    if tuple(entry) != keys:
+        _fail(where, f"keys must be {list(keys)}, got {list(entry)}")
+
+
+def _num_or_null(v, where, *, nonneg=True):
+    if v is None:
+        return
+    if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v) or (nonneg and v < 0):
+        _fail(where, f"must be a finite number{' >= 0' if nonneg else ''} or null, got {v!r}")
+
+
+def validate_compare(obj: dict) -> None:
+    """Check ``compare.json`` against its schema (README, "Comparison outputs"); raises ValueError."""
+    if not isinstance(obj, dict) or obj.get("schema") != SCHEMA:
+        _fail("compare.json", f"schema must be {SCHEMA!r}")
+    _check_entry(obj, ("schema", "sim", "robot", "cases", "controllers", "results"), "compare.json")
+    names_c = [c["name"] for c in obj["cases"]]
+    names_k = [k["name"] for k in obj["controllers"]]
+    for c in obj["cases"]:
+        _check_entry(c, ("name", "description", "start", "target", "obstacles"), f"cases[{c.get('name')}]")
+    for k in obj["controllers"]:
+        _check_entry(k, ("name", "law", "description", "mpc"), f"controllers[{k.get('name')}]")
+    pairs = [(r.get("case"), r.get("controller")) for r in obj["results"]]
+    if sorted(pairs) != sorted((c, k) for c in names_c for k in names_k):
+        _fail("compare.json results", "must hold exactly one entry per case x controller")
+    for r in obj["results"]:
+        where = f"results[{r.get('case')}, {r.get('controller')}]"
+        _check_entry(r, RESULT_KEYS, where)
+        if not isinstance(r["reached"], bool):
+            _fail(where + ".reached", "must be true or false")
+        if r["reached"] != (r["t_reach"] is not None):
+            _fail(where + ".t_reach", "must be a number exactly when reached is true")
+        for key in RESULT_KEYS[3:-1]:
+            _num_or_null(r[key], f"{where}.{key}")
+        fu = r["failed_updates"]
+        if fu is not None and (isinstance(fu, bool) or not isinstance(fu, int) or fu < 0):
+            _fail(where + ".failed_updates", "must be an integer >= 0 or null")
+
+
+def validate_timings(obj: dict) -> None:
+    """Check ``compare-timings.json`` against its schema; raises ValueError."""
+    if not isinstance(obj, dict) or obj.get("schema") != TIMINGS_SCHEMA:
+        _fail("compare-timings.json", f"schema must be {TIMINGS_SCHEMA!r}")
+    _check_entry(obj, ("schema", "machine", "results", "benchmark"), "compare-timings.json")
+    for r in obj["results"]:
+        where = f"timings[{r.get('case')}, {r.get('controller')}]"
+        _check_entry(r, TIMING_KEYS, where)
+        if not isinstance(r["updates"], int) or r["updates"] < 1:
+            _fail(where + ".updates", "must be an integer >= 1")
+        for key in ("time_median", "time_p95", "time_max"):
+            _num_or_null(r[key], f"{where}.{key}")
+            if r[key] is None:
+                _fail(f"{where}.{key}", "must be a number")
+        if not r["time_median"] <= r["time_p95"] <= r["time_max"]:
+            _fail(where, "must have time_median <= time_p95 <= time_max")
+        _num_or_null(r["iterations_median"], where + ".iterations_median")
+        sc = r["status_counts"]
+        if sc is not None:
+            if not isinstance(sc, dict) or not all(isinstance(v, int) and v >= 0 for v in sc.values()):
+                _fail(where + ".status_counts", "must map status strings to counts >= 0, or be null")
+            if sum(sc.values()) != r["updates"]:
+                _fail(where + ".status_counts", "counts must add up to updates")
+    for b in obj["benchmark"]:
+        _check_entry(
+            b, ("solver", "N", "obstacles", "solves", "failed", "time_median", "time_p95", "target"), "benchmark"
+        )
+        _num_or_null(b["time_median"], "benchmark.time_median")
+
+
+# ---------------------------------------------------------------------------
+# benchmark
+def benchmark(solvers=("ipopt",), N: int = 40, solves: int = 100) -> list[dict]:
+    """Median solve time of the OCP at N intervals with two obstacles (Fig. 12), side by side.
+
+    The controller runs in closed loop from the start of Fig. 12 (warm-started, as in
+    the suite) for ``solves`` updates; targets: IPOPT ≤ 5 ms, SQP ≤ 1 ms (issue 5).
+    """
+    from .mpc import simulate_mpc
+
+    out = []
+    case, targets = CASES[2], {"ipopt": 5e-3, "sqp": 1e-3}
+    for solver in solvers:
+        ctrl = Controller(f"bench-{solver}", "mpc", "benchmark", {"solver": solver, "N": N})
+        data = scenario_data(case, ctrl)
+        ts = parse_scenario(data).mpc.Ts
+        data["sim"]["t_final"] = solves * ts
+        r = simulate_mpc(parse_scenario(data))
+        t = r.log.solve_time
+        out.append(
+            {
+                "solver": solver,
+                "N": N,
+                "obstacles": len(case.obstacles),
+                "solves": int(t.size),
+                "failed": int(r.metrics["failed_updates"]),
+                "time_median": float(np.median(t)),
+                "time_p95": float(np.percentile(t, 95)),
+                "target": targets[solver],
+            }
+        )
+    return out
+
+
+# ---------------------------------------------------------------------------
+# the suite
+def run_suite(cases=CASES, controllers=CONTROLLERS, t_final: float | None = None, progress=None):
+    """Simulate every case × controller; returns {(case, controller): SimulationResult}."""
+    results = {}
+    for case in cases:
+        for ctrl in controllers:
+            t0 = time.perf_counter()
+            results[case.name, ctrl.name] = simulate(parse_scenario(scenario_data(case, ctrl, t_final)))
+            if progress:
+                progress(f"  compare: {case.name} / {ctrl.name} ({time.perf_counter() - t0:.1f} s)")
+    return results
+
+
+def compare_json(cases, controllers, results) -> dict:
+    first = parse_scenario(scenario_data(cases[0], controllers[0], None))
+    sim = next(iter(results.values())).scenario.sim
+    return {
+        "schema": SCHEMA,
+        "sim": {"t_final": sim.t_final, "dt": sim.dt, "tol": sim.tol},
+        "robot": {"u_max": first.robot.u_max, "omega_max": first.robot.omega_max},
+        "cases": [
+            {
+                "name": c.name,
+                "description": c.description,
+                "start": list(c.start),
+                "target": list(c.target),
+                "obstacles": [list(o) for o in c.obstacles],
+            }
+            for c in cases
+        ],
+        "controllers": [
+            {
+                "name": k.name,
+                "law": k.law,
+                "description": k.description,
+                "mpc": parse_scenario(scenario_data(cases[0], k)).mpc.to_dict() if k.law == "mpc" else None,
+            }
+            for k in controllers
+        ],
+        "results": [result_metrics(c, k, results[c.name, k.name]) for c in cases for k in controllers],
+    }
+
+
+def _fmt(v, digits=4):
+    if v is None:
+        return "—"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, int):
+        return str(v)
+    return f"{v:.{digits}g}"
+
+
+def _winners(rows: list[dict], key: str, best=min, only_reached=True) -> list[str]:
+    pool = [r for r in rows if r[key] is not None and (r["reached"] or not only_reached)]
+    if not pool:
+        return []
+    b = best(r[key] for r in pool)
+    return [r["controller"] for r in pool if r[key] == b]
+
+
+def compare_markdown(obj: dict) -> str:
+    """``compare.md``: the tables, the figures and the plain verdicts; no timings."""
+    ctrl_names = [k["name"] for k in obj["controllers"]]
+    by_case: dict[str, list[dict]] = {}
+    for r in obj["results"]:
+        by_case.setdefault(r["case"], []).append(r)
+    sim, rob = obj["sim"], obj["robot"]
+    L = [
+        "# Comparison: the paper's BLF law vs its predecessors vs NMPC",
+        "",
+        "Generated by `wheelbot-cas compare`; do not edit. Every controller runs on the same",
+        f"geometry, input limits (u_max = {rob['u_max']:g} m/s, ω_max = {rob['omega_max']:g} rad/s), RK4 plant",
+        f"(dt = {sim['dt']:g} s) and horizon t_final = {sim['t_final']:g} s; reached means distance",
+        f"≤ {sim['tol']:g} m.",
+        "Numbers are rounded to 4 significant digits. Compute cost (CPU time per control update,",
+        "solver iterations and status counts) is machine dependent and lives in",
+        "[compare-timings.md](compare-timings.md) / `compare-timings.json`, which are not byte-compared.",
+        "",
+        "## Controllers",
+        "",
+        "| controller | law | what |",
+        "|---|---|---|",
+    ]
+    for k in obj["controllers"]:
+        what = k["description"]
+        if k["mpc"]:
+            s = k["mpc"]
+            hard = "soft" if s["slack"] else "hard"
+            what += f" (N = {s['N']}, Ts = {s['Ts']:g} s, margin = {s['margin']:g} m, {hard} obstacle constraints)"
+        L.append(f"| `{k['name']}` | `{k['law']}` | {what} |")
+    L += [
+        "",
+        "Columns: t_reach [s]; path length [m]; min clearance = min distance to an obstacle centre [m]",
+        "(χ_b = 1 m is the obstacle boundary); sat u, sat ω = max |u|/u_max, max |ω|/ω_max (1 = saturated);",
+        "TV u, TV ω = total variation Σ|Δu|, Σ|Δω| over the samples (smaller = smoother); failed = failed",
+        "MPC solves (a failed solve applies the shifted previous plan).",
+        "",
+    ]
+    wins: dict[str, dict[str, int]] = {k: {} for k in ctrl_names}
+    for case in obj["cases"]:
+        rows = by_case[case["name"]]
+        L += [f"## {case['name']}", "", case["description"] + ".", ""]
+        L += [
+            "| controller | reached | t_reach | path | min clearance | sat u | sat ω | TV u | TV ω | failed |",
+            "|---|---|---|---|---|---|---|---|---|---|",
+        ]
+        for r in rows:
+            L.append(
+                f"| `{r['controller']}` | {_fmt(r['reached'])} | {_fmt(r['t_reach'])} | {_fmt(r['path_length'])} | "
+                f"{_fmt(r['min_clearance'])} | {_fmt(r['saturation_u'])} | {_fmt(r['saturation_omega'])} | "
+                f"{_fmt(r['tv_u'])} | {_fmt(r['tv_omega'])} | {_fmt(r['failed_updates'])} |"
+            )
+        verdicts = []
+        reached = [r["controller"] for r in rows if r["reached"]]
+        missed = [r["controller"] for r in rows if not r["reached"]]
+        if missed:
+            verdicts.append(f"not reached: {', '.join(f'`{c}`' for c in missed)}")
+        for key, label, best in (
+            ("t_reach", "fastest", min),
+            ("path_length", "shortest path", min),
+            ("min_clearance", "largest clearance", max),
+            ("tv_omega", "smoothest ω", min),
+        ):
+            w = _winners(rows, key, best)
+            if w:
+                verdicts.append(f"{label}: {', '.join(f'`{c}`' for c in w)}")
+                for c in w:
+                    wins[c][label] = wins[c].get(label, 0) + 1
+        if not reached:
+            verdicts.append("no controller reached the target")
+        L += ["", "Verdict (among the controllers that reached): " + "; ".join(verdicts) + ".", ""]
+        L += [f"![{case['name']}](figures/compare-{case['name']}.png)", ""]
+    L += ["## Where each controller wins", ""]
+    L += ["Cases won per criterion (among the controllers that reached the target; ties count for each):", ""]
+    crit = ["fastest", "shortest path", "largest clearance", "smoothest ω"]
+    L += ["| controller | reached | " + " | ".join(crit) + " |", "|---|---" + "|---" * len(crit) + "|"]
+    n_cases = len(obj["cases"])
+    for k in ctrl_names:
+        n_reached = sum(1 for r in obj["results"] if r["controller"] == k and r["reached"])
+        L.append(f"| `{k}` | {n_reached}/{n_cases} | " + " | ".join(str(wins[k].get(c, 0)) for c in crit) + " |")
+    L += ["", *_reading(obj)]
+    L += [
+        "",
+        "The price: the laws evaluate one closed-form Function per update; the MPC solves a",
+        "nonlinear program of N stages every Ts. See [compare-timings.md](compare-timings.md)",
+        "for the measured CPU time per update on the machine that generated it.",
+        "",
+    ]
+    return "\n".join(L)
+
+
+def _reading(obj: dict) -> list[str]:
+    """Plain statements derived from the numbers (which controller wins what, and why)."""
+    res = obj["results"]
+    rob, gains = obj["robot"], GAINS
+    mpc_names = [k["name"] for k in obj["controllers"] if k["law"] == "mpc"]
+    law_names = [k["name"] for k in obj["controllers"] if k["law"] != "mpc"]
+
+    def vals(names, key, only_reached=True):
+        return [
+            r[key]
+            for r in res
+            if r["controller"] in names and r[key] is not None and (r["reached"] or not only_reached)
+        ]
+
+    L = ["Reading the numbers:", ""]
+    t_mpc, t_law = vals(mpc_names, "t_reach"), vals(law_names, "t_reach")
+    if t_mpc and t_law:
+        L.append(
+            f"- **Time to target.** Where they reach, the MPC takes {min(t_mpc):.4g}–{max(t_mpc):.4g} s and the laws "
+            f"{min(t_law):.4g}–{max(t_law):.4g} s. The MPC drives at u_max = {rob['u_max']:g} m/s most of the way; the "
+            f"laws' speed tanh(K1·|∇V|)·u_max with K1 = {gains['K1']:g} (Table 1) decays linearly once |∇V| < 1/K1 "
+            f"= {1 / gains['K1']:g} m, so their last metres are an exponential tail. This is the anti-saturation "
+            "design (the input stays inside its bound by construction, sat u < 1), not a defect of a run."
+        )
+    missed = sorted({(r["case"], r["controller"]) for r in res if not r["reached"]})
+    if missed:
+        by_ctrl: dict[str, list[str]] = {}
+        for c, k in missed:
+            by_ctrl.setdefault(k, []).append(c)
+        L.append(
+            "- **Not reached.** "
+            + "; ".join(f"`{k}`: {', '.join(cs)}" for k, cs in by_ctrl.items())
+            + ". A gradient law stops where ∇V = 0 (a saddle in front of an obstacle on the line, or the BLF minimum "
+            "shifted off a target inside χ_a); the MPC's constraints and horizon let it go around or through."
+        )
+    clear_mpc = vals(mpc_names, "min_clearance", only_reached=False)
+    if clear_mpc:
+        L.append(
+            "- **Clearance.** The MPC keeps exactly the constraint it is given "
+            f"(min clearance ≥ {min(clear_mpc):.4g} m, χ_b + margin at the shooting nodes); "
+            "the field laws keep a larger, field-dependent distance."
+        )
+    tv = {k: vals([k], "tv_omega", only_reached=False) for k in law_names + mpc_names}
+    tv = {k: float(np.median(v)) for k, v in tv.items() if v}
+    if tv:
+        L.append(
+            "- **Smoothness.** Median TV ω over the cases: "
+            + ", ".join(f"`{k}` {v:.4g}" for k, v in tv.items())
+            + " (the hard switch of (18) makes the Gaussian law chatter)."
+        )
+    sat = {k: max(vals([k], "saturation_u", only_reached=False) or [0]) for k in law_names + mpc_names}
+    L.append(
+        "- **Saturation.** Max |u|/u_max: "
+        + ", ".join(f"`{k}` {v:.4g}" for k, v in sat.items())
+        + "; the MPC rides its bound, the laws stay below it."
+    )
+    return L
+
+
+def timings_json(cases, controllers, results, bench) -> dict:
+    import casadi
+
+    return {
+        "schema": TIMINGS_SCHEMA,
+        "machine": {
+            "platform": platform.platform(),
+            "processor": platform.processor() or platform.machine(),
+            "python": platform.python_version(),
+            "casadi": casadi.__version__,
+        },
+        "results": [timing_metrics(c, k, results[c.name, k.name]) for c in cases for k in controllers],
+        "benchmark": bench,
+    }
+
+
+def timings_markdown(obj: dict) -> str:
+    """``compare-timings.md``: CPU time per update and the benchmark (machine dependent)."""
+    mach = obj["machine"]
+    L = [
+        "# Comparison: compute cost (machine dependent)",
+        "",
+        f"Measured on {mach['platform']} ({mach['processor']}), Python {mach['python']}, CasADi {mach['casadi']}.",
+        "Wall-clock seconds per control update: for the laws one call of the law Function from",
+        "Python (CasADi VM, call overhead included); for the MPC one NLP solve (warm-started).",
+        "Not byte-compared by the tests (checked by schema only): rerunning gives other numbers.",
+        "",
+        "## Per case and controller",
+        "",
+        "| case | controller | updates | median [ms] | p95 [ms] | max [ms] | iterations (median) | status |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in obj["results"]:
+        status = ", ".join(f"{k}: {v}" for k, v in r["status_counts"].items()) if r["status_counts"] else "—"
+        L.append(
+            f"| {r['case']} | `{r['controller']}` | {r['updates']} | {r['time_median'] * 1e3:.3g} | "
+            f"{r['time_p95'] * 1e3:.3g} | {r['time_max'] * 1e3:.3g} | {_fmt(r['iterations_median'])} | {status} |"
+        )
+    L += ["", "## Benchmark: solve time at N = 40, two obstacles (Fig. 12 start, closed loop)", ""]
+    L += [
+        "| solver | solves | failed | median [ms] | p95 [ms] | target [ms] | median / target |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for b in obj["benchmark"]:
+        L.append(
+            f"| {b['solver']} | {b['solves']} | {b['failed']} | {b['time_median'] * 1e3:.3g} | "
+            f"{b['time_p95'] * 1e3:.3g} | {b['target'] * 1e3:g} | {b['time_median'] / b['target']:.2f} |"
+        )
+    law_med = [r["time_median"] for r in obj["results"] if r["status_counts"] is None]
+    mpc_med = [r["time_median"] for r in obj["results"] if r["status_counts"] is not None]
+    if law_med and mpc_med:
+        L += [
+            "",
+            f"Median over the suite: law update {np.median(law_med) * 1e6:.3g} µs, MPC update "
+            f"{np.median(mpc_med) * 1e3:.3g} ms — ratio {np.median(mpc_med) / np.median(law_med):.0f}×.",
+        ]
+    return "\n".join(L) + "\n"
+
+
+def figure_case(case: Case, controllers, results):
+    """Overlay of the paths (with χ_a/χ_b circles) and of u(t), ω(t) with the bounds drawn."""
+    import matplotlib.pyplot as plt
+
+    from .plotting import draw_obstacles, plot_path, plot_signal
+
+    fig, axes = plt.subplot_mosaic([["path", "u"], ["path", "omega"]], figsize=(12, 6.5), constrained_layout=True)
+    first = results[case.name, controllers[0].name]
+    draw_obstacles(first.scenario, axes["path"])
+    for i, k in enumerate(controllers):
+        r = results[case.name, k.name]
+        plot_path(r, axes["path"], label=k.name, start_target=(i == 0), lw=1.2)
+        for sig in ("u", "omega"):
+            plot_signal(r, sig, axes[sig], label=k.name, lw=0.9)
+    rob = first.scenario.robot
+    for sig, b in (("u", rob.u_max), ("omega", rob.omega_max)):
+        for y in (b, -b):
+            axes[sig].axhline(y, color="grey", ls="--", lw=0.8)
+    axes["path"].legend(fontsize=7)
+    axes["path"].set_title("paths")
+    axes["u"].set_title(r"u(t), $\pm u_{max}$ dashed")
+    axes["omega"].set_title(r"$\omega$(t), $\pm\omega_{max}$ dashed")
+    fig.suptitle(f"{case.name}: {case.description}", fontsize=10)
+    return fig
+
+
+def write_compare(
+    out: Path,
+    progress: Callable[[str], None] | None = None,
+    *,
+    cases=CASES,
+    controllers=CONTROLLERS,
+    t_final: float | None = None,
+    bench_solvers=("ipopt",),
+    bench_solves: int = 100,
+) -> list[Path]:
+    """Run the suite and write the comparison files under ``out`` (see the module docstring)."""
+    import matplotlib.pyplot as plt
+
+    out = Path(out)
+    results = run_suite(cases, controllers, t_final, progress)
+    obj = compare_json(cases, controllers, results)
+    validate_compare(obj)
+    if progress:
+        progress("  compare: benchmark")
+    bench = benchmark(bench_solvers, solves=bench_solves)
+    tim = timings_json(cases, controllers, results, bench)
+    validate_timings(tim)
+    with AtomicWriter() as w:
+        w.json(out / "compare.json", obj)
+        w.text(out / "compare.md", compare_markdown(obj))
+        w.json(out / "compare-timings.json", tim)
+        w.text(out / "compare-timings.md", timings_markdown(tim))
+        for case in cases:
+            fig = figure_case(case, controllers, results)
+            try:
+                w.call(
+                    out / "figures" / f"compare-{case.name}.png", lambda p, f=fig: f.savefig(p, dpi=100, format="png")
+                )
+            finally:
+                plt.close(fig)
+        written = [out / n for n in ("compare.json", "compare.md", "compare-timings.json", "compare-timings.md")]
+        written += [out / "figures" / f"compare-{c.name}.png" for c in cases]
+    return written
