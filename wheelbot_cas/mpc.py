@@ -49,6 +49,15 @@ MPC_METRIC_KEYS = (
     "solve_time_p95",
     "solve_time_max",
 )
+#: IPOPT options of the warm-started solves (the shifted plan and multipliers are the
+#: initial point; a small barrier parameter keeps it). Halves the iterations and the
+#: solve time against IPOPT's cold defaults (README, "MPC").
+IPOPT_WARM_OPTIONS = {
+    "ipopt.warm_start_init_point": "yes",
+    "ipopt.mu_init": 1e-4,
+    "ipopt.warm_start_bound_push": 1e-6,
+    "ipopt.warm_start_mult_bound_push": 1e-6,
+}
 #: Status recorded when the solver raised instead of returning.
 STATUS_EXCEPTION = "exception"
 
@@ -122,7 +131,8 @@ def _param_layout(m: int) -> dict[str, int]:
 
 @dataclass
 class _NLP:
-    solver: ca.Function
+    solver: ca.Function  # cold start (no multipliers)
+    warm_solver: ca.Function  # warm start from a shifted plan and its multipliers
     layout: _Layout
     lbg: np.ndarray
     ubg: np.ndarray
@@ -205,9 +215,10 @@ def build_nlp(settings: MPCSettings, n: int, m: int) -> _NLP:
             "ipopt.honor_original_bounds": "yes",
         }
         solver = ca.nlpsol("mpc_ipopt", "ipopt", nlp, opts)
+        warm = ca.nlpsol("mpc_ipopt_warm", "ipopt", nlp, {**opts, **IPOPT_WARM_OPTIONS})
     else:
-        solver = ca.nlpsol("mpc_sqp", "sqpmethod", nlp, _sqp_options(s, W, P, r, terminal, G))
-    return _NLP(solver, lay, np.array(lbg), np.array(ubg), s)
+        solver = warm = ca.nlpsol("mpc_sqp", "sqpmethod", nlp, _sqp_options(s, W, P, r, terminal, G))
+    return _NLP(solver, warm, lay, np.array(lbg), np.array(ubg), s)
 
 
 def _sqp_options(s: MPCSettings, W, P, r, terminal, G) -> dict:
@@ -352,10 +363,12 @@ class MPCController:
         """One NLP solve; returns (w, lam_x, lam_g, success, status, iterations)."""
         nlp = self.nlp
         args = dict(x0=w0, p=p, lbx=self.lbw, ubx=self.ubw, lbg=nlp.lbg, ubg=nlp.ubg)
+        solver = nlp.solver
         if lam_x0 is not None:
             args.update(lam_x0=lam_x0, lam_g0=lam_g0)
-        res = nlp.solver(**args)
-        st = nlp.solver.stats()
+            solver = nlp.warm_solver
+        res = solver(**args)
+        st = solver.stats()
         status = str(st.get("return_status", "unknown"))
         iters = int(st.get("iter_count", -1))
         w = res["x"].full().ravel()
@@ -370,7 +383,7 @@ class MPCController:
         w0 = self._plan.copy() if warm else self.cold_guess(q)
         if warm:
             w0[self.nlp.layout.q(0)] = q
-        lam = self._lam if (warm and s.solver == "ipopt" and self._lam is not None) else (None, None)
+        lam = self._lam if (warm and self._lam is not None) else (None, None)
         t0 = time.perf_counter()
         try:
             w, lam_x, lam_g, success, status, iters = self.solve(w0, self.params(q, v_prev), *lam)

@@ -79,7 +79,7 @@ class MPCSettings:
         Convergence tolerance of the NLP solver.
     warm_start : bool
         Initialise each solve from the previous plan shifted by one interval
-        (primal, and multipliers for IPOPT); otherwise from the current state held.
+        (primal and multipliers); otherwise from the current state held.
     """
 
     N: int = 40
