@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from wheelbot_cas import fields, mpc
-from wheelbot_cas.mpc_settings import MPCSettings, MPCSettingsError
+from wheelbot_cas.mpc_settings import SOLVERS, TERMINALS, MPCSettings, MPCSettingsError
 from wheelbot_cas.scenario import ScenarioError, parse_scenario, resolve_scenario
 from wheelbot_cas.simulate import rk4_step, simulate
 
@@ -37,7 +37,7 @@ def mpc_scenario(name: str, t_final: float, **table):
 # --------------------------------------------------------------------------- settings
 def test_settings_defaults_are_valid_and_fail_loudly():
     s = MPCSettings()
-    assert s.terminal in ("quadratic", "blf") and s.solver in ("ipopt", "sqp")
+    assert s.terminal in TERMINALS and s.solver in SOLVERS
     for key, value in [("N", 0), ("N", 2.5), ("Ts", -1.0), ("terminal", "cubic"), ("solver", "snopt"), ("slack", 1)]:
         with pytest.raises(MPCSettingsError) as err:
             MPCSettings(**{key: value})
@@ -169,6 +169,8 @@ def test_warm_start_reduces_iterations():
     assert warm.log.iterations[0] == cold.log.iterations[0]  # same first solve
     assert warm.metrics["iterations_total"] < 0.7 * cold.metrics["iterations_total"]
     assert warm.metrics["iterations_median"] < cold.metrics["iterations_median"]
+    primal = mpc.simulate_mpc(sc, dataclasses.replace(sc.mpc, warm_duals=False))
+    assert warm.metrics["iterations_total"] < primal.metrics["iterations_total"] < cold.metrics["iterations_total"]
 
 
 def test_iteration_limit_failure_is_counted_and_safe_stop_applied():

@@ -34,6 +34,8 @@ SCHEMA = "wheelbot-cas/compare/1"
 TIMINGS_SCHEMA = "wheelbot-cas/compare-timings/1"
 #: Significant digits of the numbers in the byte-compared files.
 SIGNIFICANT = 4
+#: Magnitudes below this are written as 0 (round-off such as a TV ω of 1e-14 on a straight path).
+TINY = 1e-9
 
 #: Table 1 of the paper (and our choices of the scenario files for what it leaves open).
 ROBOT = {"u_max": 0.2, "omega_max": 1.0}
@@ -151,7 +153,9 @@ def _round(x):
     if x is None or isinstance(x, bool | int):
         return x
     x = float(x)
-    if x == 0 or not math.isfinite(x):
+    if abs(x) < TINY:
+        return 0.0
+    if not math.isfinite(x):
         return x
     return float(f"{x:.{SIGNIFICANT}g}")
 
@@ -313,41 +317,52 @@ def validate_timings(obj: dict) -> None:
             if sum(sc.values()) != r["updates"]:
                 _fail(where + ".status_counts", "counts must add up to updates")
     for b in obj["benchmark"]:
-        _check_entry(
-            b, ("solver", "N", "obstacles", "solves", "failed", "time_median", "time_p95", "target"), "benchmark"
-        )
+        keys = ("variant", "solver", "N", "obstacles", "solves", "failed", "iterations_median", "time_median")
+        _check_entry(b, (*keys, "time_p95", "target"), "benchmark")
         _num_or_null(b["time_median"], "benchmark.time_median")
 
 
 # ---------------------------------------------------------------------------
 # benchmark
-def benchmark(solvers=("ipopt",), N: int = 40, solves: int = 100) -> list[dict]:
-    """Median solve time of the OCP at N intervals with two obstacles (Fig. 12), side by side.
+#: Benchmark variants, side by side: (name, [mpc] overrides).
+BENCH_VARIANTS = (
+    ("ipopt warm primal-dual (default)", {}),
+    ("ipopt warm primal only", {"warm_duals": False}),
+    ("ipopt cold (state held)", {"warm_start": False}),
+)
+#: Targets of issue 5 for the median solve time at N = 40 with two obstacles [s].
+BENCH_TARGETS = {"ipopt": 5e-3, "sqp": 1e-3}
 
-    The controller runs in closed loop from the start of Fig. 12 (warm-started, as in
-    the suite) for ``solves`` updates; targets: IPOPT ≤ 5 ms, SQP ≤ 1 ms (issue 5).
+
+def benchmark(variants=BENCH_VARIANTS, N: int = 40, solves: int = 100) -> list[dict]:
+    """Solve time of the OCP at N intervals with two obstacles (Fig. 12), variants side by side.
+
+    Each variant runs the closed loop from the start of Fig. 12 for ``solves`` updates
+    (the approach phase, where the plan changes most).
     """
     from .mpc import simulate_mpc
 
     out = []
-    case, targets = CASES[2], {"ipopt": 5e-3, "sqp": 1e-3}
-    for solver in solvers:
-        ctrl = Controller(f"bench-{solver}", "mpc", "benchmark", {"solver": solver, "N": N})
+    case = CASES[2]
+    for name, overrides in variants:
+        ctrl = Controller("bench", "mpc", "benchmark", {"N": N, **overrides})
         data = scenario_data(case, ctrl)
-        ts = parse_scenario(data).mpc.Ts
-        data["sim"]["t_final"] = solves * ts
-        r = simulate_mpc(parse_scenario(data))
+        data["sim"]["t_final"] = solves * parse_scenario(data).mpc.Ts
+        sc = parse_scenario(data)
+        r = simulate_mpc(sc)
         t = r.log.solve_time
         out.append(
             {
-                "solver": solver,
+                "variant": name,
+                "solver": sc.mpc.solver,
                 "N": N,
                 "obstacles": len(case.obstacles),
                 "solves": int(t.size),
                 "failed": int(r.metrics["failed_updates"]),
+                "iterations_median": float(np.median(r.log.iterations)),
                 "time_median": float(np.median(t)),
                 "time_p95": float(np.percentile(t, 95)),
-                "target": targets[solver],
+                "target": BENCH_TARGETS[sc.mpc.solver],
             }
         )
     return out
@@ -605,13 +620,16 @@ def timings_markdown(obj: dict) -> str:
         )
     L += ["", "## Benchmark: solve time at N = 40, two obstacles (Fig. 12 start, closed loop)", ""]
     L += [
-        "| solver | solves | failed | median [ms] | p95 [ms] | target [ms] | median / target |",
-        "|---|---|---|---|---|---|---|",
+        "| variant | solves | failed | iterations (median) | median [ms] | p95 [ms] | ratio to first | "
+        "target [ms] | median / target |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
+    ref = obj["benchmark"][0]["time_median"] if obj["benchmark"] else None
     for b in obj["benchmark"]:
         L.append(
-            f"| {b['solver']} | {b['solves']} | {b['failed']} | {b['time_median'] * 1e3:.3g} | "
-            f"{b['time_p95'] * 1e3:.3g} | {b['target'] * 1e3:g} | {b['time_median'] / b['target']:.2f} |"
+            f"| {b['variant']} | {b['solves']} | {b['failed']} | {b['iterations_median']:g} | "
+            f"{b['time_median'] * 1e3:.3g} | {b['time_p95'] * 1e3:.3g} | {b['time_median'] / ref:.2f} | "
+            f"{b['target'] * 1e3:g} | {b['time_median'] / b['target']:.2f} |"
         )
     law_med = [r["time_median"] for r in obj["results"] if r["status_counts"] is None]
     mpc_med = [r["time_median"] for r in obj["results"] if r["status_counts"] is not None]
@@ -657,7 +675,7 @@ def write_compare(
     cases=CASES,
     controllers=CONTROLLERS,
     t_final: float | None = None,
-    bench_solvers=("ipopt",),
+    bench_variants=BENCH_VARIANTS,
     bench_solves: int = 100,
 ) -> list[Path]:
     """Run the suite and write the comparison files under ``out`` (see the module docstring)."""
@@ -669,7 +687,7 @@ def write_compare(
     validate_compare(obj)
     if progress:
         progress("  compare: benchmark")
-    bench = benchmark(bench_solvers, solves=bench_solves)
+    bench = benchmark(bench_variants, solves=bench_solves)
     tim = timings_json(cases, controllers, results, bench)
     validate_timings(tim)
     with AtomicWriter() as w:

@@ -141,7 +141,7 @@ class _NLP:
 
 @cache
 def build_nlp(settings: MPCSettings, n: int, m: int) -> _NLP:
-    """The OCP of the module docstring as a CasADi ``nlpsol`` (IPOPT or sqpmethod).
+    """The OCP of the module docstring as a CasADi ``nlpsol`` (IPOPT, ``expand=True``).
 
     ``n`` is the switch order of (19) (used by the ``blf`` terminal), ``m`` the number
     of obstacles. Parameters p stack ``q0, target, v_prev, obstacles, beta, delta,
@@ -216,42 +216,9 @@ def build_nlp(settings: MPCSettings, n: int, m: int) -> _NLP:
         }
         solver = ca.nlpsol("mpc_ipopt", "ipopt", nlp, opts)
         warm = ca.nlpsol("mpc_ipopt_warm", "ipopt", nlp, {**opts, **IPOPT_WARM_OPTIONS})
-    else:
-        solver = warm = ca.nlpsol("mpc_sqp", "sqpmethod", nlp, _sqp_options(s, W, P, r, terminal, G))
+    else:  # pragma: no cover - MPCSettings admits only the solvers of SOLVERS
+        raise ValueError(f"unknown solver {s.solver!r}")
     return _NLP(solver, warm, lay, np.array(lbg), np.array(ubg), s)
-
-
-def _sqp_options(s: MPCSettings, W, P, r, terminal, G) -> dict:
-    """sqpmethod with a Gauss–Newton Hessian: λ_f·(JᵣᵀJᵣ + Hessian of the terminal field, clipped).
-
-    The exact Lagrangian Hessian is indefinite on this problem (the obstacle constraints
-    are concave), so a QP solver fails on it; Gauss–Newton drops the constraint curvature.
-    The BLF terminal is not a sum of squares: its Hessian is added and the QP solver's
-    regularisation keeps the result convex.
-    """
-    lam_f = ca.MX.sym("lam_f")
-    lam_g = ca.MX.sym("lam_g", G.shape[0])
-    J = ca.jacobian(r, W)
-    H = 2 * ca.mtimes(J.T, J)
-    if not (isinstance(terminal, int) and terminal == 0):
-        H = H + ca.hessian(terminal, W)[0]
-    H = lam_f * (H + 1e-8 * ca.MX.eye(W.shape[0]))
-    hess = ca.Function("gn_hess", [W, P, lam_f, lam_g], [H], ["x", "p", "lam_f", "lam_g"], ["hess"])
-    return {
-        "expand": True,
-        "print_time": False,
-        "error_on_fail": False,
-        "hess_lag": hess.expand(),
-        "convexify_strategy": "regularize",
-        "max_iter": s.max_iter,
-        "tol_pr": s.tol,
-        "tol_du": s.tol,
-        "print_header": False,
-        "print_iteration": False,
-        "print_status": False,
-        "qpsol": "qrqp",
-        "qpsol_options": {"print_iter": False, "print_header": False, "print_info": False, "error_on_fail": False},
-    }
 
 
 def _shift_blocks(vec: np.ndarray, head: int, block: int, n_blocks: int, tail: int) -> np.ndarray:
@@ -383,7 +350,7 @@ class MPCController:
         w0 = self._plan.copy() if warm else self.cold_guess(q)
         if warm:
             w0[self.nlp.layout.q(0)] = q
-        lam = self._lam if (warm and self._lam is not None) else (None, None)
+        lam = self._lam if (warm and s.warm_duals and self._lam is not None) else (None, None)
         t0 = time.perf_counter()
         try:
             w, lam_x, lam_g, success, status, iters = self.solve(w0, self.params(q, v_prev), *lam)

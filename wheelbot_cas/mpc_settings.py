@@ -15,8 +15,9 @@ from dataclasses import dataclass
 
 #: Terminal costs: ``quadratic`` = w_T·½‖q_N − q_p‖²; ``blf`` = w_T·V(q_N) with V the BLF (21).
 TERMINALS = ("quadratic", "blf")
-#: NLP solvers: IPOPT (interior point) or ``sqp`` (CasADi sqpmethod, Gauss–Newton Hessian, qrqp).
-SOLVERS = ("ipopt", "sqp")
+#: NLP solvers. Only IPOPT: CasADi's sqpmethod (qrqp/osqp, exact Hessian convexified or
+#: Gauss–Newton) and fatrop did not converge on this OCP here (README, "MPC").
+SOLVERS = ("ipopt",)
 
 
 class MPCSettingsError(ValueError):
@@ -72,14 +73,17 @@ class MPCSettings:
         s ≥ 0 with penalty w_slack·(s + s²).
     w_slack : float
         Penalty weight of the slacks.
-    solver : {"ipopt", "sqp"}
+    solver : {"ipopt"}
     max_iter : int
         Iteration limit of the NLP solver (a solve that hits it counts as failed).
     tol : float
         Convergence tolerance of the NLP solver.
     warm_start : bool
-        Initialise each solve from the previous plan shifted by one interval
-        (primal and multipliers); otherwise from the current state held.
+        Initialise each solve from the previous plan shifted by one interval;
+        otherwise from the current state held with zero inputs.
+    warm_duals : bool
+        With ``warm_start``, also shift the multipliers and start IPOPT at that
+        primal-dual point (``warm_start_init_point``, small ``mu_init``).
     """
 
     N: int = 40
@@ -99,6 +103,7 @@ class MPCSettings:
     max_iter: int = 100
     tol: float = 1e-6
     warm_start: bool = True
+    warm_duals: bool = True
 
     def __post_init__(self):
         _check_number("N", self.N, integer=True, positive=True)
@@ -108,7 +113,7 @@ class MPCSettings:
             _check_number(name, getattr(self, name), positive=True)
         for name in ("w_u", "w_omega", "w_du", "w_domega", "margin", "w_slack"):
             _check_number(name, getattr(self, name), nonnegative=True)
-        for name in ("slack", "warm_start"):
+        for name in ("slack", "warm_start", "warm_duals"):
             if not isinstance(getattr(self, name), bool):
                 raise MPCSettingsError(name, f"must be true or false, got {getattr(self, name)!r}")
         if self.terminal not in TERMINALS:
