@@ -209,17 +209,25 @@ def result_metrics(case: Case, ctrl: Controller, r: SimulationResult) -> dict:
 
 
 def _law_timing(r: SimulationResult, samples: int = 200) -> np.ndarray:
-    """Wall-clock seconds of single calls of the law Function at states along the path."""
+    """Wall-clock seconds of single positional calls of the law Function at states along the path.
+
+    The parameters are converted to ``casadi.DM`` once, as a controller would hold them.
+    """
+    import casadi as ca
+
     from .problem import build_problem
 
     problem = build_problem(r.scenario)
+    law = problem.law
+    names = law.name_in()
+    fixed = {n: ca.DM(problem.params[n]) for n in names if n in problem.params}
     idx = np.linspace(0, r.trajectory.t.size - 1, samples).astype(int)
     times = np.empty(samples)
-    law, params = problem.law, problem.params
     for j, i in enumerate(idx):
-        q = np.array([r.trajectory.x[i], r.trajectory.y[i], r.trajectory.psi[i]])
+        q = ca.DM([r.trajectory.x[i], r.trajectory.y[i], r.trajectory.psi[i]])
+        args = [q if n == "q" else fixed[n] for n in names]
         t0 = time.perf_counter()
-        law.call({"q": q, **params})
+        law(*args)
         times[j] = time.perf_counter() - t0
     return times
 
@@ -603,8 +611,9 @@ def timings_markdown(obj: dict) -> str:
         "# Comparison: compute cost (machine dependent)",
         "",
         f"Measured on {mach['platform']} ({mach['processor']}), Python {mach['python']}, CasADi {mach['casadi']}.",
-        "Wall-clock seconds per control update: for the laws one call of the law Function from",
-        "Python (CasADi VM, call overhead included); for the MPC one NLP solve (warm-started).",
+        "Wall-clock seconds per control update: for the laws one positional call of the law Function",
+        "from Python (CasADi VM, call overhead included); for the MPC one NLP solve (warm-started),",
+        "from the Python call to its return.",
         "Not byte-compared by the tests (checked by schema only): rerunning gives other numbers.",
         "",
         "## Per case and controller",
