@@ -115,10 +115,10 @@ def test_terminal_cost_is_the_graph_blf(terminal):
 
 
 # --------------------------------------------------------------------------- closed loop
-@pytest.fixture(scope="module")
-def paper_runs():
-    """MPC (defaults) on the paper's obstacle scenarios, long enough to pass every obstacle and reach."""
-    return {name: simulate(mpc_scenario(name, 90.0)) for name in PAPER_OBSTACLE_CASES}
+@pytest.fixture(scope="module", params=SOLVERS)
+def paper_runs(request):
+    """MPC (defaults, each solver) on the paper's obstacle scenarios, long enough to pass every obstacle and reach."""
+    return {name: simulate(mpc_scenario(name, 90.0, solver=request.param)) for name in PAPER_OBSTACLE_CASES}
 
 
 def test_inputs_within_bounds_at_every_update(paper_runs):
@@ -160,6 +160,22 @@ def test_metrics_keys_extend_simulate_keys(paper_runs):
     assert tuple(r.metrics) == METRIC_KEYS + mpc.MPC_METRIC_KEYS
     assert sum(r.metrics["status_counts"].values()) == r.metrics["updates"]
     json.dumps(r.metrics)
+
+
+def test_ipopt_and_fatrop_solve_the_same_ocp():
+    """One OCP (Fig. 12 start): fatrop, started near IPOPT's optimum, returns that optimum.
+
+    (From the cold guess the two may reach different local optima of this nonconvex OCP.)
+    """
+    ctrl = {solver: mpc.MPCController(mpc_scenario("fig12-two-obstacles", 10.0, solver=solver)) for solver in SOLVERS}
+    q = np.array(ctrl["ipopt"].scenario.start)
+    p = ctrl["ipopt"].params(q, np.zeros(2))
+    w_ip, _, _, ok, status, _ = ctrl["ipopt"].solve(ctrl["ipopt"].cold_guess(q), p)
+    assert ok, status
+    guess = w_ip + 1e-3 * np.random.default_rng(1).standard_normal(w_ip.size)
+    w_ft, _, _, ok, status, _ = ctrl["fatrop"].solve(guess, p)
+    assert ok, status
+    np.testing.assert_allclose(w_ft, w_ip, atol=1e-5)
 
 
 def test_warm_start_reduces_iterations():

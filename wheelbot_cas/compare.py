@@ -123,6 +123,15 @@ CONTROLLERS = (
         {"solver": "ipopt", "terminal": "quadratic"},
     ),
     Controller("mpc-ipopt-blf", "mpc", "NMPC, IPOPT, BLF (21) terminal cost", {"solver": "ipopt", "terminal": "blf"}),
+    Controller(
+        "mpc-fatrop-quadratic",
+        "mpc",
+        "NMPC, fatrop, quadratic terminal cost",
+        {"solver": "fatrop", "terminal": "quadratic"},
+    ),
+    Controller(
+        "mpc-fatrop-blf", "mpc", "NMPC, fatrop, BLF (21) terminal cost", {"solver": "fatrop", "terminal": "blf"}
+    ),
 )
 
 
@@ -337,9 +346,11 @@ BENCH_VARIANTS = (
     ("ipopt warm primal-dual (default)", {}),
     ("ipopt warm primal only", {"warm_duals": False}),
     ("ipopt cold (state held)", {"warm_start": False}),
+    ("fatrop warm primal-dual", {"solver": "fatrop"}),
+    ("fatrop warm primal only", {"solver": "fatrop", "warm_duals": False}),
 )
 #: Targets of issue 5 for the median solve time at N = 40 with two obstacles [s].
-BENCH_TARGETS = {"ipopt": 5e-3, "sqp": 1e-3}
+BENCH_TARGETS = {"ipopt": 5e-3, "fatrop": 1e-3}  # the 1 ms target was set for "the SQP path"
 
 
 def benchmark(variants=BENCH_VARIANTS, N: int = 40, solves: int = 100) -> list[dict]:

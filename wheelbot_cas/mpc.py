@@ -58,6 +58,8 @@ IPOPT_WARM_OPTIONS = {
     "ipopt.warm_start_bound_push": 1e-6,
     "ipopt.warm_start_mult_bound_push": 1e-6,
 }
+#: fatrop options of the warm-started solves (the shifted primal-dual point, small barrier).
+FATROP_WARM_OPTIONS = {"mu_init": 1e-4}
 #: Status recorded when the solver raised instead of returning.
 STATUS_EXCEPTION = "exception"
 
@@ -89,28 +91,71 @@ def prediction_step(substeps: int) -> ca.Function:
 # the NLP
 @dataclass(frozen=True)
 class _Layout:
-    """Index sets into the decision vector w = (q_0, v_0, [s_0], q_1, v_1, …, q_N)."""
+    """Index sets of the decision vector w and of the constraint vector g (fatrop's stage order).
+
+    Stage k = 0 … N−1 holds the lifted state x̃_k = (q_k, v_{k−1}) (5; v_{−1} is the input
+    applied before the update, so the input-rate cost stays inside a stage), the input
+    v_k (2) and, with slacks, s_k (m, the slack of node k; s_0 is fixed to 0); stage N
+    holds x̃_N (and s_N). g, per stage k < N: the gap x̃_{k+1} − (RK4(q_k, v_k), v_k) (5),
+    then the stage's own constraints: x̃_0 = (q(t), v_prev) (5) for k = 0, the obstacle
+    constraints at q_k (m) for k ≥ 1; then the obstacle constraints at q_N (m).
+    """
 
     N: int
     m: int
     slack: bool
 
     @property
+    def ns(self) -> int:
+        return self.m if self.slack else 0
+
+    @property
     def stage(self) -> int:
-        return 5 + (self.m if self.slack else 0)
+        return 7 + self.ns
 
     @property
     def n_w(self) -> int:
-        return self.N * self.stage + 3
+        return self.N * self.stage + 5 + self.ns
 
-    def q(self, k: int) -> slice:
-        return slice(k * self.stage, k * self.stage + 3)
+    def x(self, k: int) -> np.ndarray:
+        """Lifted state x̃_k = (q_k, v_{k−1})."""
+        return np.arange(k * self.stage, k * self.stage + 5)
 
-    def v(self, k: int) -> slice:
-        return slice(k * self.stage + 3, k * self.stage + 5)
+    def q(self, k: int) -> np.ndarray:
+        return self.x(k)[:3]
 
-    def s(self, k: int) -> slice:
-        return slice(k * self.stage + 5, k * self.stage + self.stage)
+    def v(self, k: int) -> np.ndarray:
+        if not 0 <= k < self.N:
+            raise IndexError(k)
+        return np.arange(k * self.stage + 5, k * self.stage + 7)
+
+    def s(self, k: int) -> np.ndarray:
+        start = k * self.stage + (7 if k < self.N else 5)
+        return np.arange(start, start + self.ns)
+
+    def gap(self, k: int) -> np.ndarray:
+        start = 5 * k + 5 + self.m * max(k - 1, 0) if k > 0 else 0
+        return np.arange(start, start + 5)
+
+    def path(self, k: int) -> np.ndarray:
+        """Rows of stage k's own constraints (x̃_0 fixing for k = 0, obstacles at q_k otherwise)."""
+        if k == 0:
+            return np.arange(5, 10)
+        start = 10 + (k - 1) * (5 + self.m) + (5 if k < self.N else 0)
+        return np.arange(start, start + self.m)
+
+    @property
+    def n_g(self) -> int:
+        return 10 + (self.N - 1) * (5 + self.m) + self.m
+
+    def fatrop_structure(self) -> dict:
+        """The ``nx``, ``nu``, ``ng``, ``N`` options of fatrop's manual structure."""
+        return {
+            "N": self.N,
+            "nx": [5] * (self.N + 1),
+            "nu": [2 + self.ns] * self.N + [self.ns],
+            "ng": [5] + [self.m] * self.N,
+        }
 
 
 def _param_layout(m: int) -> dict[str, int]:
@@ -141,11 +186,12 @@ class _NLP:
 
 @cache
 def build_nlp(settings: MPCSettings, n: int, m: int) -> _NLP:
-    """The OCP of the module docstring as a CasADi ``nlpsol`` (IPOPT, ``expand=True``).
+    """The OCP of the module docstring as a CasADi ``nlpsol`` (IPOPT or fatrop, ``expand=True``).
 
     ``n`` is the switch order of (19) (used by the ``blf`` terminal), ``m`` the number
     of obstacles. Parameters p stack ``q0, target, v_prev, obstacles, beta, delta,
-    chi_a, chi_b, r_safe = χ_b + margin, u_max, omega_max``.
+    chi_a, chi_b, r_safe = χ_b + margin, u_max, omega_max``. The variables and
+    constraints are ordered stage by stage (:class:`_Layout`), as fatrop requires.
     """
     s = settings
     N, lay = s.N, _Layout(s.N, m, s.slack)
@@ -161,35 +207,47 @@ def build_nlp(settings: MPCSettings, n: int, m: int) -> _NLP:
     u_max, omega_max = par["u_max"], par["omega_max"]
 
     residuals = []  # least-squares terms: cost = Σ r² (+ linear slack term)
-    g, lbg, ubg = [W[lay.q(0)] - par["q0"]], [0.0] * 3, [0.0] * 3
-    v_prev = par["v_prev"]
     linear = 0
+    g: list = [None] * lay.n_g
+    lbg, ubg = np.zeros(lay.n_g), np.zeros(lay.n_g)
+
+    def put(rows, expr, lower, upper):
+        for j, row in enumerate(rows):
+            g[row] = expr[j]
+            lbg[row], ubg[row] = lower, upper
+
+    def obstacle_rows(k):
+        nonlocal linear
+        qk = W[lay.q(k)]
+        cons = []
+        for i in range(m):
+            con = ca.sumsqr(qk[:2] - obstacles[:, i]) - par["r_safe"] ** 2
+            if s.slack:
+                sk = W[lay.s(k)[i]]
+                con = con + sk
+                residuals.append(np.sqrt(s.w_slack) * sk)
+                linear += s.w_slack * sk
+            cons.append(con)
+        put(lay.path(k), cons, 0.0, np.inf)
+
     for k in range(N):
-        qk, vk = W[lay.q(k)], W[lay.v(k)]
+        xk, vk = W[lay.x(k)], W[lay.v(k)]
+        qk, v_before = xk[:3], xk[3:]
         if k > 0:
             residuals.append(np.sqrt(s.w_pos / 2) * (qk[:2] - par["target"]))
         residuals += [
             np.sqrt(s.w_u) * vk[0] / u_max,
             np.sqrt(s.w_omega) * vk[1] / omega_max,
-            np.sqrt(s.w_du) * (vk[0] - v_prev[0]) / u_max,
-            np.sqrt(s.w_domega) * (vk[1] - v_prev[1]) / omega_max,
+            np.sqrt(s.w_du) * (vk[0] - v_before[0]) / u_max,
+            np.sqrt(s.w_domega) * (vk[1] - v_before[1]) / omega_max,
         ]
-        v_prev = vk
-        q_next = W[lay.q(k + 1)]
-        g.append(q_next - F(qk, vk, s.Ts))
-        lbg += [0.0] * 3
-        ubg += [0.0] * 3
-        for i in range(m):
-            chi2 = ca.sumsqr(q_next[:2] - obstacles[:, i])
-            con = chi2 - par["r_safe"] ** 2
-            if s.slack:
-                sk = W[lay.s(k)][i]
-                con = con + sk
-                residuals.append(np.sqrt(s.w_slack) * sk)
-                linear += s.w_slack * sk
-            g.append(con)
-            lbg.append(0.0)
-            ubg.append(np.inf)
+        gap = W[lay.x(k + 1)] - ca.vertcat(F(qk, vk, s.Ts), vk)
+        put(lay.gap(k), ca.vertsplit(gap), 0.0, 0.0)
+        if k == 0:
+            put(lay.path(0), ca.vertsplit(xk - ca.vertcat(par["q0"], par["v_prev"])), 0.0, 0.0)
+        else:
+            obstacle_rows(k)
+    obstacle_rows(N)
     qN = W[lay.q(N)]
     if s.terminal == "quadratic":
         residuals.append(np.sqrt(s.w_terminal / 2) * (qN[:2] - par["target"]))
@@ -201,13 +259,11 @@ def build_nlp(settings: MPCSettings, n: int, m: int) -> _NLP:
         )
     r = ca.vertcat(*residuals)
     f = ca.sumsqr(r) + linear + terminal
-    G = ca.vertcat(*g)
-    nlp = {"x": W, "p": P, "f": f, "g": G}
+    nlp = {"x": W, "p": P, "f": f, "g": ca.vertcat(*g)}
+    base = {"expand": True, "print_time": False, "error_on_fail": False}
     if s.solver == "ipopt":
         opts = {
-            "expand": True,
-            "print_time": False,
-            "error_on_fail": False,
+            **base,
             "ipopt.print_level": 0,
             "ipopt.sb": "yes",
             "ipopt.max_iter": s.max_iter,
@@ -216,17 +272,45 @@ def build_nlp(settings: MPCSettings, n: int, m: int) -> _NLP:
         }
         solver = ca.nlpsol("mpc_ipopt", "ipopt", nlp, opts)
         warm = ca.nlpsol("mpc_ipopt_warm", "ipopt", nlp, {**opts, **IPOPT_WARM_OPTIONS})
+    elif s.solver == "fatrop":
+        opts = {
+            **base,
+            "structure_detection": "manual",
+            **lay.fatrop_structure(),
+            "equality": [bool(lo == hi) for lo, hi in zip(lbg, ubg, strict=True)],
+            "fatrop": {"print_level": 0, "max_iter": s.max_iter, "tol": s.tol},
+        }
+        solver = ca.nlpsol("mpc_fatrop", "fatrop", nlp, opts)
+        warm = ca.nlpsol(
+            "mpc_fatrop_warm", "fatrop", nlp, {**opts, "fatrop": {**opts["fatrop"], **FATROP_WARM_OPTIONS}}
+        )
     else:  # pragma: no cover - MPCSettings admits only the solvers of SOLVERS
         raise ValueError(f"unknown solver {s.solver!r}")
-    return _NLP(solver, warm, lay, np.array(lbg), np.array(ubg), s)
+    return _NLP(solver, warm, lay, lbg, ubg, s)
 
 
-def _shift_blocks(vec: np.ndarray, head: int, block: int, n_blocks: int, tail: int) -> np.ndarray:
-    """``vec`` = head, n_blocks blocks, tail: drop the first block, repeat the last one."""
-    out = vec.copy()
-    a, b = head, head + n_blocks * block
-    out[a : b - block] = vec[a + block : b]
-    return out
+def _shift_w_indices(lay: _Layout) -> np.ndarray:
+    """Source index of every entry of the shifted w (−1: the predicted last state)."""
+    src = np.empty(lay.n_w, int)
+    for k in range(lay.N):
+        src[lay.x(k)] = lay.x(k + 1)
+        src[lay.v(k)] = lay.v(min(k + 1, lay.N - 1))
+    src[lay.s(0)] = lay.s(0)  # fixed to 0
+    for k in range(1, lay.N + 1):
+        src[lay.s(k)] = lay.s(min(k + 1, lay.N))
+    src[lay.x(lay.N)] = -1
+    return src
+
+
+def _shift_g_indices(lay: _Layout) -> np.ndarray:
+    """Source row of every constraint multiplier after a shift (the last stage repeated)."""
+    src = np.empty(lay.n_g, int)
+    for k in range(lay.N):
+        src[lay.gap(k)] = lay.gap(min(k + 1, lay.N - 1))
+    src[lay.path(0)] = lay.path(0)
+    for k in range(1, lay.N + 1):
+        src[lay.path(k)] = lay.path(min(k + 1, lay.N))
+    return src
 
 
 # ---------------------------------------------------------------------------
@@ -264,8 +348,11 @@ class MPCController:
         for k in range(s.N):
             self.lbw[lay.v(k)] = [-scenario.robot.u_max, -scenario.robot.omega_max]
             self.ubw[lay.v(k)] = [scenario.robot.u_max, scenario.robot.omega_max]
-            if lay.slack:
-                self.lbw[lay.s(k)] = 0.0
+        for k in range(s.N + 1):
+            self.lbw[lay.s(k)] = 0.0
+        self.ubw[lay.s(0)] = 0.0  # node 0 has no obstacle constraint
+        self._w_src = _shift_w_indices(lay)
+        self._g_src = _shift_g_indices(lay)
         self._plan: np.ndarray | None = None  # decision vector valid at the *current* update
         self._lam: tuple[np.ndarray, np.ndarray] | None = None
         self._plan_age = 0
@@ -305,26 +392,23 @@ class MPCController:
         The appended last state is the prediction of the repeated input.
         """
         lay, s = self.nlp.layout, self.settings
-        out = np.empty_like(w)
-        out[: lay.n_w - lay.stage - 3] = w[lay.stage : lay.n_w - 3]
-        last = lay.N - 1
-        out[lay.v(last)] = w[lay.v(last)]
-        if lay.slack:
-            out[lay.s(last)] = w[lay.s(last)]
-        q_last = w[lay.q(lay.N)]
-        out[lay.q(last)] = q_last
-        out[lay.q(lay.N)] = prediction_step(s.substeps)(q_last, w[lay.v(last)], s.Ts).full().ravel()
+        src = self._w_src
+        out = np.where(src >= 0, w[np.maximum(src, 0)], 0.0)
+        v_last = w[lay.v(lay.N - 1)]
+        q_next = prediction_step(s.substeps)(w[lay.q(lay.N)], v_last, s.Ts).full().ravel()
+        out[lay.x(lay.N)] = np.concatenate([q_next, v_last])
         return out
 
     def shift_multipliers_x(self, lam: np.ndarray) -> np.ndarray:
-        """Bound multipliers moved one interval on (same block structure as :meth:`shift`)."""
+        """Bound multipliers moved one interval on (the index map of :meth:`shift`)."""
+        src = self._w_src.copy()
         lay = self.nlp.layout
-        return _shift_blocks(lam, 0, lay.stage, lay.N, 3)
+        src[lay.x(lay.N)] = lay.x(lay.N)
+        return lam[src]
 
     def shift_multipliers_g(self, lam: np.ndarray) -> np.ndarray:
-        """Constraint multipliers moved one interval on: initial-state block, then N stage blocks."""
-        lay = self.nlp.layout
-        return _shift_blocks(lam, 3, 3 + lay.m, lay.N, 0)
+        """Constraint multipliers moved one interval on, stage by stage (last stage repeated)."""
+        return lam[self._g_src]
 
     def solve(self, w0: np.ndarray, p: np.ndarray, lam_x0=None, lam_g0=None):
         """One NLP solve; returns (w, lam_x, lam_g, success, status, iterations)."""
@@ -336,7 +420,8 @@ class MPCController:
             solver = nlp.warm_solver
         res = solver(**args)
         st = solver.stats()
-        status = str(st.get("return_status", "unknown"))
+        raw = st.get("return_status", "unknown")
+        status = raw if isinstance(raw, str) else f"{self.settings.solver} return code {raw}"
         iters = int(st.get("iter_count", -1))
         w = res["x"].full().ravel()
         success = bool(st.get("success", False)) and bool(np.all(np.isfinite(w)))

@@ -15,9 +15,9 @@ from dataclasses import dataclass
 
 #: Terminal costs: ``quadratic`` = w_T·½‖q_N − q_p‖²; ``blf`` = w_T·V(q_N) with V the BLF (21).
 TERMINALS = ("quadratic", "blf")
-#: NLP solvers. Only IPOPT: CasADi's sqpmethod (qrqp/osqp, exact Hessian convexified or
-#: Gauss–Newton) and fatrop did not converge on this OCP here (README, "MPC").
-SOLVERS = ("ipopt",)
+#: NLP solvers: IPOPT (general sparse interior point) and fatrop (interior point exploiting the
+#: stage structure). CasADi's sqpmethod did not converge on this OCP (README, "MPC").
+SOLVERS = ("ipopt", "fatrop")
 
 
 class MPCSettingsError(ValueError):
@@ -73,7 +73,7 @@ class MPCSettings:
         s ≥ 0 with penalty w_slack·(s + s²).
     w_slack : float
         Penalty weight of the slacks.
-    solver : {"ipopt"}
+    solver : {"ipopt", "fatrop"}
     max_iter : int
         Iteration limit of the NLP solver (a solve that hits it counts as failed).
     tol : float
