@@ -14,7 +14,10 @@ Optimal control problem at every update (multiple shooting, N intervals of Ts)::
     s.t. q_0 = q(t),  q_{k+1} = RK4(q_k, v_k, Ts),  |u_k| ≤ u_max,  |ω_k| ≤ ω_max,
          χᵢ(q_k)² ≥ (χ_b + margin)² [− s_{k,i}],  k = 1 … N,
 
-with terminal(q) = w_T·½‖p − q_p‖² (``quadratic``) or w_T·V(q) (``blf``).
+with terminal(q) = w_T·½‖p − q_p‖² (``quadratic``) or w_T·V(q) (``blf``). The previous
+input is carried as a lifted state x̃_k = (q_k, v_{k−1}), and variables and constraints are
+ordered stage by stage, so the one NLP suits IPOPT and fatrop (a structure-exploiting
+interior point method) alike.
 
 The closed loop (:func:`simulate_mpc`) integrates the plant with the simulator's RK4 at
 ``sim.dt`` between updates every ``Ts``; a failed solve is counted and the previous plan,
