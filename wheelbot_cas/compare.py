@@ -596,6 +596,13 @@ def _reading(obj: dict) -> list[str]:
         + ", ".join(f"`{k}` {v:.4g}" for k, v in sat.items())
         + "; the MPC rides its bound, the laws stay below it."
     )
+    over = [r for r in res if r["saturation_omega"] is not None and r["saturation_omega"] > 1]
+    if over:
+        L.append(
+            "- **ω bound.** Only the MPC enforces |ω| ≤ ω_max; exceeded (max |ω|/ω_max > 1) by "
+            + ", ".join(f"`{r['controller']}` in {r['case']} ({r['saturation_omega']:.4g})" for r in over)
+            + "."
+        )
     return L
 
 
