@@ -230,6 +230,18 @@ def test_forced_failures_apply_shifted_plan():
     assert np.linalg.norm(r.log.v[:, 5]) > 0  # back on a fresh plan
 
 
+def test_consecutive_failures_exhaust_the_plan_then_safe_stop():
+    sc = mpc_scenario("fig12-two-obstacles", 6.0, N=5)
+    ctrl = _Flaky(sc, fail_at=set(range(3, 12)), raise_at=set())
+    r = mpc.simulate_mpc(sc, controller=ctrl)
+    lay = ctrl.nlp.layout
+    plan2 = dict(ctrl.plans)[2]
+    for j, k in enumerate(range(3, 7)):  # the shifted plan of update 2, interval by interval
+        np.testing.assert_array_equal(r.log.v[:, k], plan2[lay.v(j + 1)])
+    assert np.all(r.log.v[:, 7:] == 0)  # N - 1 = 4 failures used the plan up: safe stop
+    assert r.metrics["failed_updates"] == 9
+
+
 def test_slack_option_solves():
     sc = mpc_scenario("fig11-avoidance", 30.0, slack=True, N=20)
     r = simulate(sc)
