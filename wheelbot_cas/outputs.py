@@ -11,6 +11,12 @@ from collections.abc import Callable
 from pathlib import Path
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 class AtomicWriter:
     """Collect files, then move them into place together on :meth:`commit`.
 
@@ -40,8 +46,15 @@ class AtomicWriter:
         """Let ``write(tmp_path)`` produce the file (e.g. ``fig.savefig``)."""
         write(self.path(dest))
 
+    @property
+    def destinations(self) -> list[Path]:
+        """Destinations of the files written so far (not yet committed)."""
+        return [d for _, d in self._pending]
+
     def commit(self) -> list[Path]:
+        mode = 0o666 & ~_umask()
         for tmp, dest in self._pending:
+            os.chmod(tmp, mode)
             os.replace(tmp, dest)
         done = [d for _, d in self._pending]
         self._pending.clear()
