@@ -13,6 +13,7 @@ x_s = y_s = 0, so ψ̇_s = 0 there.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from functools import cache
 
 import casadi as ca
@@ -197,6 +198,60 @@ def gaussian(m: int) -> ca.Function:
     """Law (22) on the hard-switched Gaussian field (18), the comparison of Fig. 10."""
     V = fields.gaussian_potential(m)
     return _gradient_law(f"gaussian_m{m}", V, _potential_symbols(V))
+
+
+@dataclass(frozen=True)
+class GainConstraint:
+    """One gain constraint of a law: ``margin(gains, u_max, omega_max) > 0`` (or ≥ 0).
+
+    ``margin`` is a Function whose inputs are the gain names plus ``u_max`` and
+    ``omega_max``; ``key`` is the gain the scenario error names.
+    """
+
+    equation: str
+    key: str
+    text: str
+    strict: bool
+    margin: ca.Function
+
+
+def _constraint(name, equation, key, text, strict, expr, syms):
+    f = ca.Function(name, list(syms.values()), [expr], list(syms), ["margin"])
+    return GainConstraint(equation, key, text, strict, f)
+
+
+@cache
+def gain_constraints(law: str) -> tuple[GainConstraint, ...]:
+    """The gain constraints of ``law`` as Functions of the gains.
+
+    ``positioning``: eq. (11), 0 < u_max K₁ < K_p and K_p + √K_i π < ω_max.
+    ``avoidance``, ``apf``, ``gaussian``: eq. (25), K₁ u_max ≤ ω_max (K_s > 0 is a sign condition).
+    ``siegwart``: the local stability condition of [8], k_α − k_ρ > 0 (k_ρ > 0, k_β < 0 are sign conditions).
+    """
+    if law == "positioning":
+        syms = {n: ca.SX.sym(n) for n in ("K1", "Kp", "Ki", "u_max", "omega_max")}
+        K1, Kp, Ki, u_max, omega_max = syms.values()
+        return (
+            _constraint("eq11_a", "(11)", "gains.K1", "u_max*K1 < Kp", True, Kp - u_max * K1, syms),
+            _constraint(
+                "eq11_b",
+                "(11)",
+                "gains.Kp",
+                "Kp + sqrt(Ki)*pi < omega_max",
+                True,
+                omega_max - (Kp + ca.sqrt(Ki) * PI),
+                syms,
+            ),
+        )
+    if law in FIELD_LAWS:
+        syms = {n: ca.SX.sym(n) for n in ("K1", "u_max", "omega_max")}
+        K1, u_max, omega_max = syms.values()
+        return (_constraint("eq25", "(25)", "gains.K1", "K1*u_max <= omega_max", False, omega_max - K1 * u_max, syms),)
+    if law == "siegwart":
+        syms = {n: ca.SX.sym(n) for n in ("k_rho", "k_alpha")}
+        k_rho, k_alpha = syms.values()
+        return (_constraint("siegwart", "[8]", "gains.k_alpha", "k_alpha - k_rho > 0", True, k_alpha - k_rho, syms),)
+    return ()
 
 
 def law_function(law: str, n: int = 1, m: int = 0) -> ca.Function:

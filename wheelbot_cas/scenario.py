@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
-from .laws import FIELD_LAWS, LAWS
+from .laws import FIELD_LAWS, LAWS, gain_constraints
 
 
 class ScenarioError(ValueError):
@@ -170,30 +170,18 @@ class Scenario:
 
 # ---------------------------------------------------------------------------
 def check_gain_constraints(law: str, gains: dict[str, float], robot: Robot) -> list[tuple[str, str]]:
-    """Violations of the law's gain constraints, as (key, condition) pairs.
+    """Violations of the law's gain constraints ((11), (25), [8]), as (key, condition) pairs.
 
-    ``positioning``: eq. (11), 0 < u_max K₁ < K_p and K_p + √K_i π < ω_max.
-    ``avoidance``, ``apf``, ``gaussian``: eq. (25), K₁ u_max ≤ ω_max, K_s > 0.
-    ``siegwart``: the stability condition of [8], k_α − k_ρ > 0.
+    The constraints are the Functions of :func:`wheelbot_cas.laws.gain_constraints`.
     """
+    values = {**gains, "u_max": robot.u_max, "omega_max": robot.omega_max}
     out = []
-    if law == "positioning":
-        if not robot.u_max * gains["K1"] < gains["Kp"]:
-            out.append(
-                ("gains.K1", f"violates (11): u_max*K1 = {robot.u_max * gains['K1']:g} must be < Kp = {gains['Kp']:g}")
-            )
-        bound = gains["Kp"] + math.sqrt(gains["Ki"]) * math.pi
-        if not bound < robot.omega_max:
-            out.append(
-                ("gains.Kp", f"violates (11): Kp + sqrt(Ki)*pi = {bound:g} must be < omega_max = {robot.omega_max:g}")
-            )
-    elif law in FIELD_LAWS:
-        k1u = gains["K1"] * robot.u_max
-        if not k1u <= robot.omega_max:
-            out.append(("gains.K1", f"violates (25): K1*u_max = {k1u:g} must be <= omega_max = {robot.omega_max:g}"))
-    elif law == "siegwart":
-        if not gains["k_alpha"] - gains["k_rho"] > 0:
-            out.append(("gains.k_alpha", "violates the stability condition of [8]: k_alpha - k_rho must be > 0"))
+    for c in gain_constraints(law):
+        f = c.margin
+        margin = float(f.call({n: values[n] for n in f.name_in()})["margin"])
+        if not (margin > 0 if c.strict else margin >= 0):
+            args = ", ".join(f"{n} = {values[n]:g}" for n in f.name_in())
+            out.append((c.key, f"violates {c.equation}: {c.text} fails ({args}; margin {margin:.4g})"))
     return out
 
 
