@@ -50,6 +50,26 @@ def cmd_report(args) -> int:
     return 0
 
 
+def cmd_codegen(args) -> int:
+    from .codegen.controllers import ControllerSpec
+    from .codegen.project import write_codegen
+
+    spec = ControllerSpec(max_obstacles=args.max_obstacles, n=args.switch_order)
+    for p in write_codegen(Path(args.out), progress=_progress, spec=spec):
+        print(f"  wrote {p}")
+    return 0
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {v}")
+    return v
+
+
 def _progress(msg: str) -> None:
     print(msg, flush=True)
 
@@ -57,9 +77,10 @@ def _progress(msg: str) -> None:
 #: The generators run by ``wheelbot-cas all``, in order: (name, output folder, runner).
 #: Each runner takes the output folder and a progress callback and returns the paths written.
 def _all_steps():
+    from .codegen.project import write_codegen
     from .report import write_report
 
-    return [("report", "reports", write_report)]
+    return [("report", "reports", write_report), ("codegen", "codegen", write_codegen)]
 
 
 def cmd_all(args) -> int:
@@ -99,6 +120,14 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("report", help="regenerate the reproduction report (figures + README.md)")
     p.add_argument("--out", default="reports", help="output folder (default: reports)")
     p.set_defaults(func=cmd_report)
+
+    p = sub.add_parser("codegen", help="regenerate the embedded C controllers (codegen/)")
+    p.add_argument("--out", default="codegen", help="output folder (default: codegen)")
+    p.add_argument(
+        "--max-obstacles", type=_positive_int, default=4, help="obstacle slots of the avoidance controller (default 4)"
+    )
+    p.add_argument("--switch-order", type=_positive_int, default=1, help="switch order n of (19) (default 1)")
+    p.set_defaults(func=cmd_codegen)
 
     p = sub.add_parser("all", help="run every generator (report, ...) into the repository folders")
     p.add_argument("--root", default=".", help="folder holding reports/ etc. (default: current folder)")

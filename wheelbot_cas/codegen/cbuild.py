@@ -1,0 +1,146 @@
+"""Compile generated C with the system compiler into a content-addressed cache.
+
+A shared library is stored as ``<cache>/<key>/<name>.so`` where ``key`` hashes the
+source files, the flags and the compiler's identity (its ``--version`` text), so a
+changed source or flag gives a new build and an unchanged one is reused. Builds go
+to a temporary folder renamed into place, so concurrent builds never see half a file.
+
+Cache folder: ``$WHEELBOT_CAS_CACHE``, else ``$XDG_CACHE_HOME/wheelbot-cas``, else
+``~/.cache/wheelbot-cas``. Compiler: ``$CC``, else the first of ``cc``, ``gcc``,
+``clang`` on ``PATH``.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+from dataclasses import dataclass
+from functools import cache
+from pathlib import Path
+
+#: Flags of every strict build (what CI checks the generated C with).
+STRICT_FLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic")
+#: Optimisation flags of the shared libraries loaded by Python.
+OPT_FLAGS = ("-O3", "-fPIC")
+
+
+class CompilerNotFoundError(RuntimeError):
+    """No C compiler is available; the ``vm`` backend still works."""
+
+
+class CompileError(RuntimeError):
+    """The C compiler rejected a source (message holds its output)."""
+
+
+def compiler() -> str:
+    """Path of the C compiler (``$CC`` or ``cc``/``gcc``/``clang`` on ``PATH``).
+
+    Raises
+    ------
+    CompilerNotFoundError
+        With the places searched, and the hint that ``backend="vm"`` needs none.
+    """
+    cc = os.environ.get("CC")
+    candidates = [cc] if cc else ["cc", "gcc", "clang"]
+    for c in candidates:
+        path = shutil.which(c)
+        if path:
+            return path
+    where = f"$CC={cc!r}" if cc else "cc, gcc, clang on PATH"
+    raise CompilerNotFoundError(
+        f"no C compiler found (looked for {where}); install gcc or clang, set CC, "
+        "or use the CasADi virtual machine (backend='vm'), which needs no compiler"
+    )
+
+
+@cache
+def _compiler_identity(cc: str) -> str:
+    try:
+        out = subprocess.run([cc, "--version"], capture_output=True, text=True, timeout=30, check=False)
+    except OSError as err:
+        raise CompilerNotFoundError(f"C compiler {cc!r} cannot be run: {err}") from None
+    return out.stdout.strip()
+
+
+def cache_dir() -> Path:
+    """The cache root (see the module docstring)."""
+    if os.environ.get("WHEELBOT_CAS_CACHE"):
+        return Path(os.environ["WHEELBOT_CAS_CACHE"])
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "wheelbot-cas"
+
+
+@dataclass(frozen=True)
+class Build:
+    """A compiled shared library: ``path``, its cache ``key`` and whether it was ``fresh``ly built."""
+
+    path: Path
+    key: str
+    fresh: bool
+
+
+def build_key(sources: dict[str, str], flags: tuple[str, ...], cc: str) -> str:
+    """Hash of the sources (names and text), the flags and the compiler identity."""
+    h = hashlib.sha256()
+    for name in sorted(sources):
+        h.update(name.encode() + b"\0" + sources[name].encode() + b"\0")
+    h.update("\0".join(flags).encode() + b"\0")
+    h.update(_compiler_identity(cc).encode())
+    return h.hexdigest()[:24]
+
+
+def build_shared(
+    name: str,
+    sources: dict[str, str],
+    flags: tuple[str, ...] = (),
+    *,
+    compile_only: tuple[str, ...] | None = None,
+    link_flags: tuple[str, ...] = ("-lm",),
+) -> Build:
+    """Compile ``sources`` (``{file name: text}``, headers included) into ``<name>.so``.
+
+    Parameters
+    ----------
+    name : str
+        Library stem.
+    sources : dict
+        Every file the build needs; the ``.c`` ones (or ``compile_only``) are compiled.
+    flags : tuple of str
+        Extra compiler flags (e.g. ``-DWHEELBOT_FLOAT``, ``-fopenmp``).
+
+    Raises
+    ------
+    CompilerNotFoundError, CompileError
+    """
+    cc = compiler()
+    all_flags = (*STRICT_FLAGS, *OPT_FLAGS, *flags)
+    key = build_key(sources, all_flags + tuple(link_flags), cc)
+    dest = cache_dir() / key / f"{name}.so"
+    if dest.exists():
+        return Build(dest, key, False)
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    c_files = compile_only if compile_only is not None else tuple(n for n in sorted(sources) if n.endswith(".c"))
+    with tempfile.TemporaryDirectory(dir=dest.parent) as tmp:
+        for fname, text in sources.items():
+            Path(tmp, fname).write_text(text)
+        out = Path(tmp, f"{name}.so")
+        cmd = [cc, *all_flags, "-shared", "-o", str(out), *c_files, *link_flags]
+        proc = subprocess.run(cmd, cwd=tmp, capture_output=True, text=True, check=False)
+        if proc.returncode != 0:
+            raise CompileError(f"{' '.join(cmd)} failed:\n{proc.stderr.strip()}")
+        os.replace(out, dest)
+    return Build(dest, key, True)
+
+
+def load(build: Build) -> ctypes.CDLL:
+    """Load a built library with ctypes (kept alive by the cache of loaded libraries)."""
+    return _load(str(build.path))
+
+
+@cache
+def _load(path: str) -> ctypes.CDLL:
+    return ctypes.CDLL(path)
