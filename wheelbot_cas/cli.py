@@ -106,7 +106,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("simulate", help="simulate one scenario: writes <name>.json, .csv, .png")
     p.add_argument("scenario", help="scenario TOML file, or the name of a bundled scenario (see `list`)")
     p.add_argument("--out", default=".", help="output folder (default: current folder)")
-    p.add_argument("--backend", default="vm", choices=["vm"], help="integrator backend (default: vm)")
+    p.add_argument("--backend", default="vm", choices=["vm", "c"], help="integrator backend (default: vm)")
     p.add_argument(
         "--allow-constraint-violation",
         action="store_true",
@@ -136,6 +136,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    from .codegen.cbuild import CompilerNotFoundError
     from .simulate import SimulationError
 
     args = build_parser().parse_args(argv)
@@ -144,6 +145,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return args.func(args)
     except ScenarioError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    except CompilerNotFoundError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
     except SimulationError as err:

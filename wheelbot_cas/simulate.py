@@ -31,7 +31,7 @@ METRIC_KEYS = (
     "path_length",
     "steps",
 )
-BACKENDS = ("vm",)
+BACKENDS = ("vm", "c")
 _CHUNK = 2000
 
 
@@ -122,6 +122,10 @@ def integrate(problem: Problem, backend: str = "vm") -> np.ndarray:
     """
     if backend not in BACKENDS:
         raise ValueError(f"unknown backend {backend!r}; available: {', '.join(BACKENDS)}")
+    if backend == "c":
+        from .batch import integrate_c
+
+        return integrate_c(problem)
     sim = problem.scenario.sim
     N, dt = sim.steps, sim.dt
     p = problem.param_vector()
@@ -184,8 +188,9 @@ def simulate(scenario: Scenario, backend: str = "vm") -> SimulationResult:
     Parameters
     ----------
     scenario : Scenario
-    backend : {"vm"}
-        ``"vm"``: the CasADi virtual machine.
+    backend : {"vm", "c"}
+        ``"vm"``: the CasADi virtual machine; ``"c"``: the same RK4 step as generated C
+        (:mod:`wheelbot_cas.batch`, needs a C compiler).
 
     Returns
     -------

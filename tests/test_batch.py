@@ -1,0 +1,121 @@
+"""The C batch integrator: backend "c" equals the vm backend; batch metrics, early exit, errors."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from wheelbot_cas import batch
+from wheelbot_cas.cli import main
+from wheelbot_cas.scenario import Sim, load_scenario
+from wheelbot_cas.simulate import BACKENDS, SimulationError, simulate
+
+
+def _short(name, t_final):
+    s = load_scenario(name)
+    return dataclasses.replace(s, sim=Sim(t_final, s.sim.dt, s.sim.tol))
+
+
+def test_c_is_a_backend():
+    assert "c" in BACKENDS
+
+
+@pytest.mark.parametrize(
+    ("name", "t_final"),
+    [("fig12-two-obstacles", 400.0), ("fig07-positioning", 120.0), ("fig13-apf", 50.0), ("extra-siegwart", 30.0)],
+)
+def test_backend_c_equals_vm(name, t_final):
+    s = _short(name, t_final)
+    a, b = simulate(s, backend="vm"), simulate(s, backend="c")
+    for k in ("x", "y", "psi", "u", "omega", "z"):
+        np.testing.assert_allclose(getattr(b.trajectory, k), getattr(a.trajectory, k), rtol=0, atol=1e-9)
+    assert a.metrics.keys() == b.metrics.keys()
+    for k, v in a.metrics.items():
+        if isinstance(v, float):
+            assert b.metrics[k] == pytest.approx(v, rel=1e-9, abs=1e-9), k
+        else:
+            assert b.metrics[k] == v, k
+
+
+def test_batch_metrics_equal_the_single_run_metrics():
+    s = _short("fig12-two-obstacles", 400.0)
+    ref = simulate(s, backend="vm").metrics
+    starts = np.array([s.start, (9.0, 11.0, 1.0)])
+    r = batch.simulate_batch(s, starts, early_exit=False, threads=2)
+    assert r.status[0] == 0 and r.metrics["steps"][0] == s.sim.steps
+    for k in ("t_reach", "final_distance", "min_clearance", "max_abs_u", "max_abs_omega", "path_length"):
+        assert r.metrics[k][0] == pytest.approx(ref[k], rel=1e-9), k
+    assert bool(r.metrics["reached"][0]) == ref["reached"]
+    other = simulate(dataclasses.replace(s, start=(9.0, 11.0, 1.0)), backend="vm")
+    np.testing.assert_allclose(
+        r.final[1, :3], [other.trajectory.x[-1], other.trajectory.y[-1], other.trajectory.psi[-1]], atol=1e-9
+    )
+
+
+def test_early_exit_stops_at_the_first_sample_within_tol():
+    s = _short("fig07-positioning", 120.0)
+    ref = simulate(s, backend="vm")
+    r = batch.simulate_batch(s, np.array([s.start]), stride=1)
+    k = round(ref.metrics["t_reach"] / s.sim.dt)
+    assert r.status[0] == 1 and r.metrics["steps"][0] == k
+    assert r.metrics["t_reach"][0] == pytest.approx(ref.metrics["t_reach"])
+    np.testing.assert_allclose(r.trajectory[: k + 1, 0, 0], ref.trajectory.x[: k + 1], atol=1e-9)
+    assert np.all(np.isnan(r.trajectory[k + 1 :]))
+    np.testing.assert_allclose(
+        r.final[0, :3], [ref.trajectory.x[k], ref.trajectory.y[k], ref.trajectory.psi[k]], atol=1e-9
+    )
+
+
+def test_collision_exit_and_stride():
+    s = _short("fig12-two-obstacles", 100.0)
+    # aim straight at the obstacle at (8, 8) from (8, 12): with a collision radius of 3 m it exits early
+    r = batch.simulate_batch(s, np.array([(8.0, 12.0, -np.pi / 2), s.start]), collision_radius=3.0, stride=100)
+    assert list(r.status) == [2, 2]
+    assert np.all(r.metrics["min_clearance"] <= 3.0)
+    assert r.trajectory.shape == (s.sim.steps // 100 + 1, 3, 2)
+    np.testing.assert_array_equal(r.trajectory[0, :, 1], s.start)
+
+
+def test_many_starts_threads_agree():
+    s = _short("fig12-two-obstacles", 60.0)
+    rng = np.random.default_rng(0)
+    starts = np.column_stack([rng.uniform(6, 12, 64), rng.uniform(6, 12, 64), rng.uniform(-3, 3, 64)])
+    one = batch.simulate_batch(s, starts, threads=1)
+    two = batch.simulate_batch(s, starts, threads=2)
+    np.testing.assert_array_equal(one.final, two.final)
+    for k in one.metrics:
+        np.testing.assert_array_equal(one.metrics[k], two.metrics[k])
+
+
+def test_non_finite_state_raises_like_vm():
+    s = load_scenario("fig07-positioning")
+    bad = dataclasses.replace(s, start=(s.start[0], s.start[1], float("nan")))
+    with pytest.raises(SimulationError) as vm_err:
+        simulate(bad, backend="vm")
+    with pytest.raises(SimulationError) as c_err:
+        simulate(bad, backend="c")
+    assert str(c_err.value) == str(vm_err.value)
+    r = batch.simulate_batch(bad, np.array([bad.start]))
+    assert r.status[0] == 3
+
+
+def test_bad_starts_shape():
+    with pytest.raises(ValueError, match="starts must have shape"):
+        batch.simulate_batch(load_scenario("fig07-positioning"), np.zeros((2, 7)))
+
+
+def test_cli_simulate_backend_c(tmp_path, capsys):
+    assert main(["simulate", "fig07-positioning", "--out", str(tmp_path), "--backend", "c"]) == 0
+    assert "reached" in capsys.readouterr().out
+
+
+def test_cli_backend_c_without_compiler_is_a_clear_error(tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv("WHEELBOT_CAS_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setenv("CC", "no-such-compiler-wheelbot")
+    batch.batch_library.cache_clear()
+    try:
+        assert main(["simulate", "fig07-positioning", "--out", str(tmp_path / "o"), "--backend", "c"]) == 2
+    finally:
+        batch.batch_library.cache_clear()
+    assert "no C compiler found" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
