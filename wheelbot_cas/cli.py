@@ -60,6 +60,14 @@ def cmd_codegen(args) -> int:
     return 0
 
 
+def cmd_bench(args) -> int:
+    from .bench import write_bench
+
+    for p in write_bench(Path(args.out), progress=_progress, quick=args.quick):
+        print(f"  wrote {p}")
+    return 0
+
+
 def _positive_int(text: str) -> int:
     try:
         v = int(text)
@@ -77,10 +85,15 @@ def _progress(msg: str) -> None:
 #: The generators run by ``wheelbot-cas all``, in order: (name, output folder, runner).
 #: Each runner takes the output folder and a progress callback and returns the paths written.
 def _all_steps():
+    from .bench import write_bench_quick
     from .codegen.project import write_codegen
     from .report import write_report
 
-    return [("report", "reports", write_report), ("codegen", "codegen", write_codegen)]
+    return [
+        ("report", "reports", write_report),
+        ("codegen", "codegen", write_codegen),
+        ("bench (quick)", "reports", write_bench_quick),
+    ]
 
 
 def cmd_all(args) -> int:
@@ -128,6 +141,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--switch-order", type=_positive_int, default=1, help="switch order n of (19) (default 1)")
     p.set_defaults(func=cmd_codegen)
+
+    p = sub.add_parser("bench", help="benchmark integrators and controllers side by side (bench.md, bench.json)")
+    p.add_argument("--out", default="reports", help="output folder (default: reports)")
+    p.add_argument("--quick", action="store_true", help="short sizes (seconds; what `all` runs)")
+    p.set_defaults(func=cmd_bench)
 
     p = sub.add_parser("all", help="run every generator (report, ...) into the repository folders")
     p.add_argument("--root", default=".", help="folder holding reports/ etc. (default: current folder)")

@@ -100,6 +100,7 @@ def build_shared(
     *,
     compile_only: tuple[str, ...] | None = None,
     link_flags: tuple[str, ...] = ("-lm",),
+    strict: bool = True,
 ) -> Build:
     """Compile ``sources`` (``{file name: text}``, headers included) into ``<name>.so``.
 
@@ -111,13 +112,15 @@ def build_shared(
         Every file the build needs; the ``.c`` ones (or ``compile_only``) are compiled.
     flags : tuple of str
         Extra compiler flags (e.g. ``-DWHEELBOT_FLOAT``, ``-fopenmp``).
+    strict : bool
+        Prepend :data:`STRICT_FLAGS` (off only for third-party C such as CasADi's raw output).
 
     Raises
     ------
     CompilerNotFoundError, CompileError
     """
     cc = compiler()
-    all_flags = (*STRICT_FLAGS, *OPT_FLAGS, *flags)
+    all_flags = (*(STRICT_FLAGS if strict else ()), *OPT_FLAGS, *flags)
     key = build_key(sources, all_flags + tuple(link_flags), cc)
     dest = cache_dir() / key / f"{name}.so"
     if dest.exists():
