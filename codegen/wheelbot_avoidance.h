@@ -9,7 +9,8 @@
  * (gradient and Hessian by automatic differentiation of V.)
  *
  * At most WHEELBOT_AVOIDANCE_MAX_OBSTACLES obstacles (fixed at generation);
- * n_obstacles of them are active, the others are ignored.
+ * n_obstacles of them are active, the others are ignored; of the active ones only
+ * those within chi_a of the robot cost computation (the others add exactly zero).
  * No malloc, no stdio, no static state (reentrant).
  */
 #ifndef WHEELBOT_AVOIDANCE_H

@@ -33,6 +33,10 @@ extern "C" {
 
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
+#define casadi_f1 CASADI_PREFIX(f1)
+#define casadi_f2 CASADI_PREFIX(f2)
+#define casadi_f3 CASADI_PREFIX(f3)
+#define casadi_f4 CASADI_PREFIX(f4)
 #define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_fmin CASADI_PREFIX(fmin)
 #define casadi_s0 CASADI_PREFIX(s0)
@@ -40,6 +44,10 @@ extern "C" {
 #define casadi_s2 CASADI_PREFIX(s2)
 #define casadi_s3 CASADI_PREFIX(s3)
 #define casadi_s4 CASADI_PREFIX(s4)
+#define casadi_s5 CASADI_PREFIX(s5)
+#define casadi_s6 CASADI_PREFIX(s6)
+#define casadi_s7 CASADI_PREFIX(s7)
+#define casadi_s8 CASADI_PREFIX(s8)
 #define casadi_sq CASADI_PREFIX(sq)
 
 casadi_real casadi_sq(casadi_real x) { return x*x;}
@@ -73,12 +81,1384 @@ int wheelbot_avoidance_graph_casadi_real_size(void) { return (int) sizeof(casadi
 
 static const casadi_int casadi_s0[3] = {3, 1, 1};
 static const casadi_int casadi_s1[3] = {2, 1, 1};
-static const casadi_int casadi_s2[3] = {2, 4, 1};
-static const casadi_int casadi_s3[3] = {4, 1, 1};
+static const casadi_int casadi_s2[3] = {2, 0, 1};
+static const casadi_int casadi_s3[3] = {0, 1, 1};
 static const casadi_int casadi_s4[3] = {1, 1, 1};
+static const casadi_int casadi_s5[3] = {2, 2, 1};
+static const casadi_int casadi_s6[3] = {2, 3, 1};
+static const casadi_int casadi_s7[3] = {2, 4, 1};
+static const casadi_int casadi_s8[3] = {4, 1, 1};
 
-/* wheelbot_avoidance_graph:(q[3],target[2],obstacles[2x4],beta[4],delta[4],chi_a,chi_b,K1,Ks,u_max)->(u,omega) */
+/* wheelbot_avoidance_graph_k0:(q[3],target[2],obstacles[2x0],beta[0],delta[0],chi_a,chi_b,K1,Ks,u_max)->(u,omega) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) { (void)iw; (void)w; (void)mem;
+  casadi_real a0, a1, a2, a3, a4, a5, a6, a7;
+  a0=arg[7]? arg[7][0] : 0;
+  a1=arg[0]? arg[0][0] : 0;
+  a2=arg[1]? arg[1][0] : 0;
+  a1=(a1-a2);
+  a2=casadi_sq(a1);
+  a3=arg[0]? arg[0][1] : 0;
+  a4=arg[1]? arg[1][1] : 0;
+  a3=(a3-a4);
+  a4=casadi_sq(a3);
+  a2=(a2+a4);
+  a4=WB_MATH(sqrt)(a2);
+  a0=(a0*a4);
+  a4=WB_C(9.8696044010893580e+00);
+  a5=WB_MATH(atan2)(a3,a1);
+  a6=arg[0]? arg[0][2] : 0;
+  a5=(a5-a6);
+  a7=WB_MATH(sin)(a5);
+  a5=WB_MATH(cos)(a5);
+  a7=WB_MATH(atan2)(a7,a5);
+  a5=casadi_sq(a7);
+  a5=(a4-a5);
+  a5=(a5/a4);
+  a0=(a0*a5);
+  a0=WB_MATH(tanh)(a0);
+  a5=arg[9]? arg[9][0] : 0;
+  a0=(a0*a5);
+  a5=(-a0);
+  if (res[0]!=0) res[0][0]=a5;
+  a5=WB_MATH(cos)(a6);
+  a5=(a0*a5);
+  a3=(a3*a5);
+  a6=WB_MATH(sin)(a6);
+  a0=(a0*a6);
+  a0=(a0*a1);
+  a3=(a3-a0);
+  a0=WB_C(9.9999999999999998e-13);
+  a2=casadi_fmax(a2,a0);
+  a3=(a3/a2);
+  a2=arg[8]? arg[8][0] : 0;
+  a7=WB_MATH(tanh)(a7);
+  a2=(a2*a7);
+  a3=(a3+a2);
+  if (res[1]!=0) res[1][0]=a3;
+  return 0;
+}
+
+int wheelbot_avoidance_graph_k0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f0(arg, res, iw, w, mem);
+}
+
+int wheelbot_avoidance_graph_k0_checkout(void) {
+  return 0;
+}
+
+void wheelbot_avoidance_graph_k0_release(int mem) { (void)mem;
+}
+
+void wheelbot_avoidance_graph_k0_incref(void) {
+}
+
+void wheelbot_avoidance_graph_k0_decref(void) {
+}
+
+casadi_int wheelbot_avoidance_graph_k0_n_in(void) { return 10;}
+
+casadi_int wheelbot_avoidance_graph_k0_n_out(void) { return 2;}
+
+casadi_real wheelbot_avoidance_graph_k0_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* wheelbot_avoidance_graph_k0_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "target";
+    case 2: return "obstacles";
+    case 3: return "beta";
+    case 4: return "delta";
+    case 5: return "chi_a";
+    case 6: return "chi_b";
+    case 7: return "K1";
+    case 8: return "Ks";
+    case 9: return "u_max";
+    default: return 0;
+  }
+}
+
+const char* wheelbot_avoidance_graph_k0_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "u";
+    case 1: return "omega";
+    default: return 0;
+  }
+}
+
+const casadi_int* wheelbot_avoidance_graph_k0_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s1;
+    case 2: return casadi_s2;
+    case 3: return casadi_s3;
+    case 4: return casadi_s3;
+    case 5: return casadi_s4;
+    case 6: return casadi_s4;
+    case 7: return casadi_s4;
+    case 8: return casadi_s4;
+    case 9: return casadi_s4;
+    default: return 0;
+  }
+}
+
+const casadi_int* wheelbot_avoidance_graph_k0_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s4;
+    case 1: return casadi_s4;
+    default: return 0;
+  }
+}
+
+int wheelbot_avoidance_graph_k0_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 10;
+  if (sz_res) *sz_res = 2;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int wheelbot_avoidance_graph_k0_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 10*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* wheelbot_avoidance_graph_k1:(q[3],target[2],obstacles[2],beta,delta,chi_a,chi_b,K1,Ks,u_max)->(u,omega) */
+static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) { (void)iw; (void)w; (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28;
+  a00=arg[7]? arg[7][0] : 0;
+  a01=arg[5]? arg[5][0] : 0;
+  a01=casadi_sq(a01);
+  a02=arg[0]? arg[0][0] : 0;
+  a03=arg[2]? arg[2][0] : 0;
+  a03=(a02-a03);
+  a04=casadi_sq(a03);
+  a05=arg[0]? arg[0][1] : 0;
+  a06=arg[2]? arg[2][1] : 0;
+  a06=(a05-a06);
+  a07=casadi_sq(a06);
+  a04=(a04+a07);
+  a07=(a01<=a04);
+  a07=(!a07);
+  a03=(WB_C(2.)*a03);
+  a08=arg[6]? arg[6][0] : 0;
+  a08=casadi_sq(a08);
+  a09=(a08<=a04);
+  a10=(a04<=a08);
+  a10=(a09+a10);
+  a09=(a09/a10);
+  a10=casadi_fmax(a04,a08);
+  a11=(a10<=a01);
+  a12=(a01<=a10);
+  a12=(a11+a12);
+  a11=(a11/a12);
+  a12=WB_C(1.5707963267948966e+00);
+  a10=casadi_fmin(a10,a01);
+  a10=(a10-a08);
+  a10=(a12*a10);
+  a01=(a01-a08);
+  a10=(a10/a01);
+  a08=WB_MATH(cos)(a10);
+  a10=WB_MATH(sin)(a10);
+  a13=(a12*a10);
+  a14=WB_MATH(sin)(a13);
+  a15=arg[3]? arg[3][0] : 0;
+  a16=arg[4]? arg[4][0] : 0;
+  a04=(a04/a16);
+  a04=(-a04);
+  a04=WB_MATH(exp)(a04);
+  a17=(a15*a04);
+  a18=(a14*a17);
+  a18=(a12*a18);
+  a19=(a08*a18);
+  a19=(a19/a01);
+  a19=(a12*a19);
+  a19=(a11*a19);
+  a19=(a09*a19);
+  a13=WB_MATH(cos)(a13);
+  a20=(a15*a13);
+  a21=(a04*a20);
+  a21=(a21/a16);
+  a19=(a19+a21);
+  a21=(a03*a19);
+  a21=(-a21);
+  a21=(a07?a21:0);
+  a22=arg[1]? arg[1][0] : 0;
+  a02=(a02-a22);
+  a21=(a21+a02);
+  a02=casadi_sq(a21);
+  a06=(WB_C(2.)*a06);
+  a22=(a06*a19);
+  a22=(-a22);
+  a22=(a07?a22:0);
+  a23=arg[1]? arg[1][1] : 0;
+  a05=(a05-a23);
+  a22=(a22+a05);
+  a05=casadi_sq(a22);
+  a02=(a02+a05);
+  a05=WB_MATH(sqrt)(a02);
+  a00=(a00*a05);
+  a05=WB_C(9.8696044010893580e+00);
+  a23=WB_MATH(atan2)(a22,a21);
+  a24=arg[0]? arg[0][2] : 0;
+  a23=(a23-a24);
+  a25=WB_MATH(sin)(a23);
+  a23=WB_MATH(cos)(a23);
+  a25=WB_MATH(atan2)(a25,a23);
+  a23=casadi_sq(a25);
+  a23=(a05-a23);
+  a23=(a23/a05);
+  a00=(a00*a23);
+  a00=WB_MATH(tanh)(a00);
+  a23=arg[9]? arg[9][0] : 0;
+  a00=(a00*a23);
+  a23=(-a00);
+  if (res[0]!=0) res[0][0]=a23;
+  a23=(a09*a06);
+  a23=(a11*a23);
+  a23=(a12*a23);
+  a23=(a23/a01);
+  a05=(a08*a23);
+  a05=(a12*a05);
+  a26=(a13*a05);
+  a26=(a17*a26);
+  a27=(a06/a16);
+  a27=(a04*a27);
+  a28=(a15*a27);
+  a28=(a14*a28);
+  a26=(a26-a28);
+  a26=(a12*a26);
+  a26=(a08*a26);
+  a23=(a10*a23);
+  a23=(a18*a23);
+  a26=(a26-a23);
+  a26=(a26/a01);
+  a26=(a12*a26);
+  a26=(a11*a26);
+  a26=(a09*a26);
+  a27=(a20*a27);
+  a05=(a14*a05);
+  a05=(a15*a05);
+  a05=(a04*a05);
+  a27=(a27+a05);
+  a27=(a27/a16);
+  a26=(a26-a27);
+  a27=(a03*a26);
+  a05=WB_MATH(cos)(a24);
+  a05=(a00*a05);
+  a23=(a27*a05);
+  a23=(a07?a23:0);
+  a19=(WB_C(2.)*a19);
+  a06=(a06*a26);
+  a06=(a19+a06);
+  a06=(-a06);
+  a06=(a07?a06:0);
+  a26=WB_C(1.);
+  a06=(a06+a26);
+  a24=WB_MATH(sin)(a24);
+  a00=(a00*a24);
+  a06=(a06*a00);
+  a23=(a23-a06);
+  a23=(a23*a21);
+  a27=(a27*a00);
+  a27=(a07?a27:0);
+  a00=(a09*a03);
+  a00=(a11*a00);
+  a00=(a12*a00);
+  a00=(a00/a01);
+  a21=(a08*a00);
+  a21=(a12*a21);
+  a13=(a13*a21);
+  a17=(a17*a13);
+  a13=(a03/a16);
+  a13=(a04*a13);
+  a06=(a15*a13);
+  a06=(a14*a06);
+  a17=(a17-a06);
+  a17=(a12*a17);
+  a08=(a08*a17);
+  a10=(a10*a00);
+  a18=(a18*a10);
+  a08=(a08-a18);
+  a08=(a08/a01);
+  a12=(a12*a08);
+  a11=(a11*a12);
+  a09=(a09*a11);
+  a20=(a20*a13);
+  a14=(a14*a21);
+  a15=(a15*a14);
+  a04=(a04*a15);
+  a20=(a20+a04);
+  a20=(a20/a16);
+  a09=(a09-a20);
+  a03=(a03*a09);
+  a19=(a19+a03);
+  a19=(-a19);
+  a07=(a07?a19:0);
+  a07=(a07+a26);
+  a07=(a07*a05);
+  a27=(a27-a07);
+  a22=(a22*a27);
+  a23=(a23-a22);
+  a22=WB_C(9.9999999999999998e-13);
+  a02=casadi_fmax(a02,a22);
+  a23=(a23/a02);
+  a02=arg[8]? arg[8][0] : 0;
+  a25=WB_MATH(tanh)(a25);
+  a02=(a02*a25);
+  a23=(a23+a02);
+  if (res[1]!=0) res[1][0]=a23;
+  return 0;
+}
+
+int wheelbot_avoidance_graph_k1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f1(arg, res, iw, w, mem);
+}
+
+int wheelbot_avoidance_graph_k1_checkout(void) {
+  return 0;
+}
+
+void wheelbot_avoidance_graph_k1_release(int mem) { (void)mem;
+}
+
+void wheelbot_avoidance_graph_k1_incref(void) {
+}
+
+void wheelbot_avoidance_graph_k1_decref(void) {
+}
+
+casadi_int wheelbot_avoidance_graph_k1_n_in(void) { return 10;}
+
+casadi_int wheelbot_avoidance_graph_k1_n_out(void) { return 2;}
+
+casadi_real wheelbot_avoidance_graph_k1_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* wheelbot_avoidance_graph_k1_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "target";
+    case 2: return "obstacles";
+    case 3: return "beta";
+    case 4: return "delta";
+    case 5: return "chi_a";
+    case 6: return "chi_b";
+    case 7: return "K1";
+    case 8: return "Ks";
+    case 9: return "u_max";
+    default: return 0;
+  }
+}
+
+const char* wheelbot_avoidance_graph_k1_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "u";
+    case 1: return "omega";
+    default: return 0;
+  }
+}
+
+const casadi_int* wheelbot_avoidance_graph_k1_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s1;
+    case 2: return casadi_s1;
+    case 3: return casadi_s4;
+    case 4: return casadi_s4;
+    case 5: return casadi_s4;
+    case 6: return casadi_s4;
+    case 7: return casadi_s4;
+    case 8: return casadi_s4;
+    case 9: return casadi_s4;
+    default: return 0;
+  }
+}
+
+const casadi_int* wheelbot_avoidance_graph_k1_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s4;
+    case 1: return casadi_s4;
+    default: return 0;
+  }
+}
+
+int wheelbot_avoidance_graph_k1_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 10;
+  if (sz_res) *sz_res = 2;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int wheelbot_avoidance_graph_k1_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 10*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* wheelbot_avoidance_graph_k2:(q[3],target[2],obstacles[2x2],beta[2],delta[2],chi_a,chi_b,K1,Ks,u_max)->(u,omega) */
+static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) { (void)iw; (void)w; (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45;
+  a00=arg[7]? arg[7][0] : 0;
+  a01=arg[5]? arg[5][0] : 0;
+  a01=casadi_sq(a01);
+  a02=arg[0]? arg[0][0] : 0;
+  a03=arg[2]? arg[2][2] : 0;
+  a03=(a02-a03);
+  a04=casadi_sq(a03);
+  a05=arg[0]? arg[0][1] : 0;
+  a06=arg[2]? arg[2][3] : 0;
+  a06=(a05-a06);
+  a07=casadi_sq(a06);
+  a04=(a04+a07);
+  a07=(a01<=a04);
+  a07=(!a07);
+  a03=(WB_C(2.)*a03);
+  a08=arg[6]? arg[6][0] : 0;
+  a08=casadi_sq(a08);
+  a09=(a08<=a04);
+  a10=(a04<=a08);
+  a10=(a09+a10);
+  a09=(a09/a10);
+  a10=casadi_fmax(a04,a08);
+  a11=(a10<=a01);
+  a12=(a01<=a10);
+  a12=(a11+a12);
+  a11=(a11/a12);
+  a12=WB_C(1.5707963267948966e+00);
+  a10=casadi_fmin(a10,a01);
+  a10=(a10-a08);
+  a10=(a12*a10);
+  a13=(a01-a08);
+  a10=(a10/a13);
+  a14=WB_MATH(cos)(a10);
+  a10=WB_MATH(sin)(a10);
+  a15=(a12*a10);
+  a16=WB_MATH(sin)(a15);
+  a17=arg[3]? arg[3][1] : 0;
+  a18=arg[4]? arg[4][1] : 0;
+  a04=(a04/a18);
+  a04=(-a04);
+  a04=WB_MATH(exp)(a04);
+  a19=(a17*a04);
+  a20=(a16*a19);
+  a20=(a12*a20);
+  a21=(a14*a20);
+  a21=(a21/a13);
+  a21=(a12*a21);
+  a21=(a11*a21);
+  a21=(a09*a21);
+  a15=WB_MATH(cos)(a15);
+  a22=(a17*a15);
+  a23=(a04*a22);
+  a23=(a23/a18);
+  a21=(a21+a23);
+  a23=(a03*a21);
+  a23=(-a23);
+  a23=(a07?a23:0);
+  a24=arg[2]? arg[2][0] : 0;
+  a24=(a02-a24);
+  a25=casadi_sq(a24);
+  a26=arg[2]? arg[2][1] : 0;
+  a26=(a05-a26);
+  a27=casadi_sq(a26);
+  a25=(a25+a27);
+  a27=(a01<=a25);
+  a27=(!a27);
+  a24=(WB_C(2.)*a24);
+  a28=(a08<=a25);
+  a29=(a25<=a08);
+  a29=(a28+a29);
+  a28=(a28/a29);
+  a29=casadi_fmax(a25,a08);
+  a30=(a29<=a01);
+  a31=(a01<=a29);
+  a31=(a30+a31);
+  a30=(a30/a31);
+  a29=casadi_fmin(a29,a01);
+  a29=(a29-a08);
+  a29=(a12*a29);
+  a29=(a29/a13);
+  a08=WB_MATH(cos)(a29);
+  a29=WB_MATH(sin)(a29);
+  a01=(a12*a29);
+  a31=WB_MATH(sin)(a01);
+  a32=arg[3]? arg[3][0] : 0;
+  a33=arg[4]? arg[4][0] : 0;
+  a25=(a25/a33);
+  a25=(-a25);
+  a25=WB_MATH(exp)(a25);
+  a34=(a32*a25);
+  a35=(a31*a34);
+  a35=(a12*a35);
+  a36=(a08*a35);
+  a36=(a36/a13);
+  a36=(a12*a36);
+  a36=(a30*a36);
+  a36=(a28*a36);
+  a01=WB_MATH(cos)(a01);
+  a37=(a32*a01);
+  a38=(a25*a37);
+  a38=(a38/a33);
+  a36=(a36+a38);
+  a38=(a24*a36);
+  a38=(-a38);
+  a38=(a27?a38:0);
+  a23=(a23+a38);
+  a38=arg[1]? arg[1][0] : 0;
+  a02=(a02-a38);
+  a23=(a23+a02);
+  a02=casadi_sq(a23);
+  a06=(WB_C(2.)*a06);
+  a38=(a06*a21);
+  a38=(-a38);
+  a38=(a07?a38:0);
+  a26=(WB_C(2.)*a26);
+  a39=(a26*a36);
+  a39=(-a39);
+  a39=(a27?a39:0);
+  a38=(a38+a39);
+  a39=arg[1]? arg[1][1] : 0;
+  a05=(a05-a39);
+  a38=(a38+a05);
+  a05=casadi_sq(a38);
+  a02=(a02+a05);
+  a05=WB_MATH(sqrt)(a02);
+  a00=(a00*a05);
+  a05=WB_C(9.8696044010893580e+00);
+  a39=WB_MATH(atan2)(a38,a23);
+  a40=arg[0]? arg[0][2] : 0;
+  a39=(a39-a40);
+  a41=WB_MATH(sin)(a39);
+  a39=WB_MATH(cos)(a39);
+  a41=WB_MATH(atan2)(a41,a39);
+  a39=casadi_sq(a41);
+  a39=(a05-a39);
+  a39=(a39/a05);
+  a00=(a00*a39);
+  a00=WB_MATH(tanh)(a00);
+  a39=arg[9]? arg[9][0] : 0;
+  a00=(a00*a39);
+  a39=(-a00);
+  if (res[0]!=0) res[0][0]=a39;
+  a21=(WB_C(2.)*a21);
+  a39=(a09*a03);
+  a39=(a11*a39);
+  a39=(a12*a39);
+  a39=(a39/a13);
+  a05=(a14*a39);
+  a05=(a12*a05);
+  a42=(a15*a05);
+  a42=(a19*a42);
+  a43=(a03/a18);
+  a43=(a04*a43);
+  a44=(a17*a43);
+  a44=(a16*a44);
+  a42=(a42-a44);
+  a42=(a12*a42);
+  a42=(a14*a42);
+  a39=(a10*a39);
+  a39=(a20*a39);
+  a42=(a42-a39);
+  a42=(a42/a13);
+  a42=(a12*a42);
+  a42=(a11*a42);
+  a42=(a09*a42);
+  a43=(a22*a43);
+  a05=(a16*a05);
+  a05=(a17*a05);
+  a05=(a04*a05);
+  a43=(a43+a05);
+  a43=(a43/a18);
+  a42=(a42-a43);
+  a42=(a03*a42);
+  a42=(a21+a42);
+  a42=(-a42);
+  a42=(a07?a42:0);
+  a36=(WB_C(2.)*a36);
+  a43=(a28*a24);
+  a43=(a30*a43);
+  a43=(a12*a43);
+  a43=(a43/a13);
+  a05=(a08*a43);
+  a05=(a12*a05);
+  a39=(a01*a05);
+  a39=(a34*a39);
+  a44=(a24/a33);
+  a44=(a25*a44);
+  a45=(a32*a44);
+  a45=(a31*a45);
+  a39=(a39-a45);
+  a39=(a12*a39);
+  a39=(a08*a39);
+  a43=(a29*a43);
+  a43=(a35*a43);
+  a39=(a39-a43);
+  a39=(a39/a13);
+  a39=(a12*a39);
+  a39=(a30*a39);
+  a39=(a28*a39);
+  a44=(a37*a44);
+  a05=(a31*a05);
+  a05=(a32*a05);
+  a05=(a25*a05);
+  a44=(a44+a05);
+  a44=(a44/a33);
+  a39=(a39-a44);
+  a39=(a24*a39);
+  a39=(a36+a39);
+  a39=(-a39);
+  a39=(a27?a39:0);
+  a42=(a42+a39);
+  a39=WB_C(1.);
+  a42=(a42+a39);
+  a44=WB_MATH(cos)(a40);
+  a44=(a00*a44);
+  a42=(a42*a44);
+  a05=(a09*a06);
+  a05=(a11*a05);
+  a05=(a12*a05);
+  a05=(a05/a13);
+  a43=(a14*a05);
+  a43=(a12*a43);
+  a15=(a15*a43);
+  a19=(a19*a15);
+  a15=(a06/a18);
+  a15=(a04*a15);
+  a45=(a17*a15);
+  a45=(a16*a45);
+  a19=(a19-a45);
+  a19=(a12*a19);
+  a14=(a14*a19);
+  a10=(a10*a05);
+  a20=(a20*a10);
+  a14=(a14-a20);
+  a14=(a14/a13);
+  a14=(a12*a14);
+  a11=(a11*a14);
+  a09=(a09*a11);
+  a22=(a22*a15);
+  a16=(a16*a43);
+  a17=(a17*a16);
+  a04=(a04*a17);
+  a22=(a22+a04);
+  a22=(a22/a18);
+  a09=(a09-a22);
+  a03=(a03*a09);
+  a03=(-a03);
+  a03=(a07?a03:0);
+  a22=(a28*a26);
+  a22=(a30*a22);
+  a22=(a12*a22);
+  a22=(a22/a13);
+  a18=(a08*a22);
+  a18=(a12*a18);
+  a01=(a01*a18);
+  a34=(a34*a01);
+  a01=(a26/a33);
+  a01=(a25*a01);
+  a04=(a32*a01);
+  a04=(a31*a04);
+  a34=(a34-a04);
+  a34=(a12*a34);
+  a08=(a08*a34);
+  a29=(a29*a22);
+  a35=(a35*a29);
+  a08=(a08-a35);
+  a08=(a08/a13);
+  a12=(a12*a08);
+  a30=(a30*a12);
+  a28=(a28*a30);
+  a37=(a37*a01);
+  a31=(a31*a18);
+  a32=(a32*a31);
+  a25=(a25*a32);
+  a37=(a37+a25);
+  a37=(a37/a33);
+  a28=(a28-a37);
+  a24=(a24*a28);
+  a24=(-a24);
+  a24=(a27?a24:0);
+  a03=(a03+a24);
+  a40=WB_MATH(sin)(a40);
+  a00=(a00*a40);
+  a40=(a03*a00);
+  a42=(a42+a40);
+  a38=(a38*a42);
+  a03=(a03*a44);
+  a06=(a06*a09);
+  a21=(a21+a06);
+  a21=(-a21);
+  a07=(a07?a21:0);
+  a26=(a26*a28);
+  a36=(a36+a26);
+  a36=(-a36);
+  a27=(a27?a36:0);
+  a07=(a07+a27);
+  a07=(a07+a39);
+  a07=(a07*a00);
+  a03=(a03+a07);
+  a03=(a03*a23);
+  a38=(a38-a03);
+  a03=WB_C(9.9999999999999998e-13);
+  a02=casadi_fmax(a02,a03);
+  a38=(a38/a02);
+  a02=arg[8]? arg[8][0] : 0;
+  a41=WB_MATH(tanh)(a41);
+  a02=(a02*a41);
+  a38=(a38+a02);
+  if (res[1]!=0) res[1][0]=a38;
+  return 0;
+}
+
+int wheelbot_avoidance_graph_k2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f2(arg, res, iw, w, mem);
+}
+
+int wheelbot_avoidance_graph_k2_checkout(void) {
+  return 0;
+}
+
+void wheelbot_avoidance_graph_k2_release(int mem) { (void)mem;
+}
+
+void wheelbot_avoidance_graph_k2_incref(void) {
+}
+
+void wheelbot_avoidance_graph_k2_decref(void) {
+}
+
+casadi_int wheelbot_avoidance_graph_k2_n_in(void) { return 10;}
+
+casadi_int wheelbot_avoidance_graph_k2_n_out(void) { return 2;}
+
+casadi_real wheelbot_avoidance_graph_k2_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* wheelbot_avoidance_graph_k2_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "target";
+    case 2: return "obstacles";
+    case 3: return "beta";
+    case 4: return "delta";
+    case 5: return "chi_a";
+    case 6: return "chi_b";
+    case 7: return "K1";
+    case 8: return "Ks";
+    case 9: return "u_max";
+    default: return 0;
+  }
+}
+
+const char* wheelbot_avoidance_graph_k2_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "u";
+    case 1: return "omega";
+    default: return 0;
+  }
+}
+
+const casadi_int* wheelbot_avoidance_graph_k2_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s1;
+    case 2: return casadi_s5;
+    case 3: return casadi_s1;
+    case 4: return casadi_s1;
+    case 5: return casadi_s4;
+    case 6: return casadi_s4;
+    case 7: return casadi_s4;
+    case 8: return casadi_s4;
+    case 9: return casadi_s4;
+    default: return 0;
+  }
+}
+
+const casadi_int* wheelbot_avoidance_graph_k2_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s4;
+    case 1: return casadi_s4;
+    default: return 0;
+  }
+}
+
+int wheelbot_avoidance_graph_k2_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 10;
+  if (sz_res) *sz_res = 2;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int wheelbot_avoidance_graph_k2_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 10*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* wheelbot_avoidance_graph_k3:(q[3],target[2],obstacles[2x3],beta[3],delta[3],chi_a,chi_b,K1,Ks,u_max)->(u,omega) */
+static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) { (void)iw; (void)w; (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
+  casadi_real a48, a49, a50, a51, a52, a53, a54, a55, a56, a57, a58, a59;
+  casadi_real a60, a61;
+  a00=arg[7]? arg[7][0] : 0;
+  a01=arg[5]? arg[5][0] : 0;
+  a01=casadi_sq(a01);
+  a02=arg[0]? arg[0][0] : 0;
+  a03=arg[2]? arg[2][4] : 0;
+  a03=(a02-a03);
+  a04=casadi_sq(a03);
+  a05=arg[0]? arg[0][1] : 0;
+  a06=arg[2]? arg[2][5] : 0;
+  a06=(a05-a06);
+  a07=casadi_sq(a06);
+  a04=(a04+a07);
+  a07=(a01<=a04);
+  a07=(!a07);
+  a03=(WB_C(2.)*a03);
+  a08=arg[6]? arg[6][0] : 0;
+  a08=casadi_sq(a08);
+  a09=(a08<=a04);
+  a10=(a04<=a08);
+  a10=(a09+a10);
+  a09=(a09/a10);
+  a10=casadi_fmax(a04,a08);
+  a11=(a10<=a01);
+  a12=(a01<=a10);
+  a12=(a11+a12);
+  a11=(a11/a12);
+  a12=WB_C(1.5707963267948966e+00);
+  a10=casadi_fmin(a10,a01);
+  a10=(a10-a08);
+  a10=(a12*a10);
+  a13=(a01-a08);
+  a10=(a10/a13);
+  a14=WB_MATH(cos)(a10);
+  a10=WB_MATH(sin)(a10);
+  a15=(a12*a10);
+  a16=WB_MATH(sin)(a15);
+  a17=arg[3]? arg[3][2] : 0;
+  a18=arg[4]? arg[4][2] : 0;
+  a04=(a04/a18);
+  a04=(-a04);
+  a04=WB_MATH(exp)(a04);
+  a19=(a17*a04);
+  a20=(a16*a19);
+  a20=(a12*a20);
+  a21=(a14*a20);
+  a21=(a21/a13);
+  a21=(a12*a21);
+  a21=(a11*a21);
+  a21=(a09*a21);
+  a15=WB_MATH(cos)(a15);
+  a22=(a17*a15);
+  a23=(a04*a22);
+  a23=(a23/a18);
+  a21=(a21+a23);
+  a23=(a03*a21);
+  a23=(-a23);
+  a23=(a07?a23:0);
+  a24=arg[2]? arg[2][2] : 0;
+  a24=(a02-a24);
+  a25=casadi_sq(a24);
+  a26=arg[2]? arg[2][3] : 0;
+  a26=(a05-a26);
+  a27=casadi_sq(a26);
+  a25=(a25+a27);
+  a27=(a01<=a25);
+  a27=(!a27);
+  a24=(WB_C(2.)*a24);
+  a28=(a08<=a25);
+  a29=(a25<=a08);
+  a29=(a28+a29);
+  a28=(a28/a29);
+  a29=casadi_fmax(a25,a08);
+  a30=(a29<=a01);
+  a31=(a01<=a29);
+  a31=(a30+a31);
+  a30=(a30/a31);
+  a29=casadi_fmin(a29,a01);
+  a29=(a29-a08);
+  a29=(a12*a29);
+  a29=(a29/a13);
+  a31=WB_MATH(cos)(a29);
+  a29=WB_MATH(sin)(a29);
+  a32=(a12*a29);
+  a33=WB_MATH(sin)(a32);
+  a34=arg[3]? arg[3][1] : 0;
+  a35=arg[4]? arg[4][1] : 0;
+  a25=(a25/a35);
+  a25=(-a25);
+  a25=WB_MATH(exp)(a25);
+  a36=(a34*a25);
+  a37=(a33*a36);
+  a37=(a12*a37);
+  a38=(a31*a37);
+  a38=(a38/a13);
+  a38=(a12*a38);
+  a38=(a30*a38);
+  a38=(a28*a38);
+  a32=WB_MATH(cos)(a32);
+  a39=(a34*a32);
+  a40=(a25*a39);
+  a40=(a40/a35);
+  a38=(a38+a40);
+  a40=(a24*a38);
+  a40=(-a40);
+  a40=(a27?a40:0);
+  a23=(a23+a40);
+  a40=arg[2]? arg[2][0] : 0;
+  a40=(a02-a40);
+  a41=casadi_sq(a40);
+  a42=arg[2]? arg[2][1] : 0;
+  a42=(a05-a42);
+  a43=casadi_sq(a42);
+  a41=(a41+a43);
+  a43=(a01<=a41);
+  a43=(!a43);
+  a40=(WB_C(2.)*a40);
+  a44=(a08<=a41);
+  a45=(a41<=a08);
+  a45=(a44+a45);
+  a44=(a44/a45);
+  a45=casadi_fmax(a41,a08);
+  a46=(a45<=a01);
+  a47=(a01<=a45);
+  a47=(a46+a47);
+  a46=(a46/a47);
+  a45=casadi_fmin(a45,a01);
+  a45=(a45-a08);
+  a45=(a12*a45);
+  a45=(a45/a13);
+  a08=WB_MATH(cos)(a45);
+  a45=WB_MATH(sin)(a45);
+  a01=(a12*a45);
+  a47=WB_MATH(sin)(a01);
+  a48=arg[3]? arg[3][0] : 0;
+  a49=arg[4]? arg[4][0] : 0;
+  a41=(a41/a49);
+  a41=(-a41);
+  a41=WB_MATH(exp)(a41);
+  a50=(a48*a41);
+  a51=(a47*a50);
+  a51=(a12*a51);
+  a52=(a08*a51);
+  a52=(a52/a13);
+  a52=(a12*a52);
+  a52=(a46*a52);
+  a52=(a44*a52);
+  a01=WB_MATH(cos)(a01);
+  a53=(a48*a01);
+  a54=(a41*a53);
+  a54=(a54/a49);
+  a52=(a52+a54);
+  a54=(a40*a52);
+  a54=(-a54);
+  a54=(a43?a54:0);
+  a23=(a23+a54);
+  a54=arg[1]? arg[1][0] : 0;
+  a02=(a02-a54);
+  a23=(a23+a02);
+  a02=casadi_sq(a23);
+  a06=(WB_C(2.)*a06);
+  a54=(a06*a21);
+  a54=(-a54);
+  a54=(a07?a54:0);
+  a26=(WB_C(2.)*a26);
+  a55=(a26*a38);
+  a55=(-a55);
+  a55=(a27?a55:0);
+  a54=(a54+a55);
+  a42=(WB_C(2.)*a42);
+  a55=(a42*a52);
+  a55=(-a55);
+  a55=(a43?a55:0);
+  a54=(a54+a55);
+  a55=arg[1]? arg[1][1] : 0;
+  a05=(a05-a55);
+  a54=(a54+a05);
+  a05=casadi_sq(a54);
+  a02=(a02+a05);
+  a05=WB_MATH(sqrt)(a02);
+  a00=(a00*a05);
+  a05=WB_C(9.8696044010893580e+00);
+  a55=WB_MATH(atan2)(a54,a23);
+  a56=arg[0]? arg[0][2] : 0;
+  a55=(a55-a56);
+  a57=WB_MATH(sin)(a55);
+  a55=WB_MATH(cos)(a55);
+  a57=WB_MATH(atan2)(a57,a55);
+  a55=casadi_sq(a57);
+  a55=(a05-a55);
+  a55=(a55/a05);
+  a00=(a00*a55);
+  a00=WB_MATH(tanh)(a00);
+  a55=arg[9]? arg[9][0] : 0;
+  a00=(a00*a55);
+  a55=(-a00);
+  if (res[0]!=0) res[0][0]=a55;
+  a21=(WB_C(2.)*a21);
+  a55=(a09*a03);
+  a55=(a11*a55);
+  a55=(a12*a55);
+  a55=(a55/a13);
+  a05=(a14*a55);
+  a05=(a12*a05);
+  a58=(a15*a05);
+  a58=(a19*a58);
+  a59=(a03/a18);
+  a59=(a04*a59);
+  a60=(a17*a59);
+  a60=(a16*a60);
+  a58=(a58-a60);
+  a58=(a12*a58);
+  a58=(a14*a58);
+  a55=(a10*a55);
+  a55=(a20*a55);
+  a58=(a58-a55);
+  a58=(a58/a13);
+  a58=(a12*a58);
+  a58=(a11*a58);
+  a58=(a09*a58);
+  a59=(a22*a59);
+  a05=(a16*a05);
+  a05=(a17*a05);
+  a05=(a04*a05);
+  a59=(a59+a05);
+  a59=(a59/a18);
+  a58=(a58-a59);
+  a58=(a03*a58);
+  a58=(a21+a58);
+  a58=(-a58);
+  a58=(a07?a58:0);
+  a38=(WB_C(2.)*a38);
+  a59=(a28*a24);
+  a59=(a30*a59);
+  a59=(a12*a59);
+  a59=(a59/a13);
+  a05=(a31*a59);
+  a05=(a12*a05);
+  a55=(a32*a05);
+  a55=(a36*a55);
+  a60=(a24/a35);
+  a60=(a25*a60);
+  a61=(a34*a60);
+  a61=(a33*a61);
+  a55=(a55-a61);
+  a55=(a12*a55);
+  a55=(a31*a55);
+  a59=(a29*a59);
+  a59=(a37*a59);
+  a55=(a55-a59);
+  a55=(a55/a13);
+  a55=(a12*a55);
+  a55=(a30*a55);
+  a55=(a28*a55);
+  a60=(a39*a60);
+  a05=(a33*a05);
+  a05=(a34*a05);
+  a05=(a25*a05);
+  a60=(a60+a05);
+  a60=(a60/a35);
+  a55=(a55-a60);
+  a55=(a24*a55);
+  a55=(a38+a55);
+  a55=(-a55);
+  a55=(a27?a55:0);
+  a58=(a58+a55);
+  a52=(WB_C(2.)*a52);
+  a55=(a44*a40);
+  a55=(a46*a55);
+  a55=(a12*a55);
+  a55=(a55/a13);
+  a60=(a08*a55);
+  a60=(a12*a60);
+  a05=(a01*a60);
+  a05=(a50*a05);
+  a59=(a40/a49);
+  a59=(a41*a59);
+  a61=(a48*a59);
+  a61=(a47*a61);
+  a05=(a05-a61);
+  a05=(a12*a05);
+  a05=(a08*a05);
+  a55=(a45*a55);
+  a55=(a51*a55);
+  a05=(a05-a55);
+  a05=(a05/a13);
+  a05=(a12*a05);
+  a05=(a46*a05);
+  a05=(a44*a05);
+  a59=(a53*a59);
+  a60=(a47*a60);
+  a60=(a48*a60);
+  a60=(a41*a60);
+  a59=(a59+a60);
+  a59=(a59/a49);
+  a05=(a05-a59);
+  a05=(a40*a05);
+  a05=(a52+a05);
+  a05=(-a05);
+  a05=(a43?a05:0);
+  a58=(a58+a05);
+  a05=WB_C(1.);
+  a58=(a58+a05);
+  a59=WB_MATH(cos)(a56);
+  a59=(a00*a59);
+  a58=(a58*a59);
+  a60=(a09*a06);
+  a60=(a11*a60);
+  a60=(a12*a60);
+  a60=(a60/a13);
+  a55=(a14*a60);
+  a55=(a12*a55);
+  a15=(a15*a55);
+  a19=(a19*a15);
+  a15=(a06/a18);
+  a15=(a04*a15);
+  a61=(a17*a15);
+  a61=(a16*a61);
+  a19=(a19-a61);
+  a19=(a12*a19);
+  a14=(a14*a19);
+  a10=(a10*a60);
+  a20=(a20*a10);
+  a14=(a14-a20);
+  a14=(a14/a13);
+  a14=(a12*a14);
+  a11=(a11*a14);
+  a09=(a09*a11);
+  a22=(a22*a15);
+  a16=(a16*a55);
+  a17=(a17*a16);
+  a04=(a04*a17);
+  a22=(a22+a04);
+  a22=(a22/a18);
+  a09=(a09-a22);
+  a03=(a03*a09);
+  a03=(-a03);
+  a03=(a07?a03:0);
+  a22=(a28*a26);
+  a22=(a30*a22);
+  a22=(a12*a22);
+  a22=(a22/a13);
+  a18=(a31*a22);
+  a18=(a12*a18);
+  a32=(a32*a18);
+  a36=(a36*a32);
+  a32=(a26/a35);
+  a32=(a25*a32);
+  a04=(a34*a32);
+  a04=(a33*a04);
+  a36=(a36-a04);
+  a36=(a12*a36);
+  a31=(a31*a36);
+  a29=(a29*a22);
+  a37=(a37*a29);
+  a31=(a31-a37);
+  a31=(a31/a13);
+  a31=(a12*a31);
+  a30=(a30*a31);
+  a28=(a28*a30);
+  a39=(a39*a32);
+  a33=(a33*a18);
+  a34=(a34*a33);
+  a25=(a25*a34);
+  a39=(a39+a25);
+  a39=(a39/a35);
+  a28=(a28-a39);
+  a24=(a24*a28);
+  a24=(-a24);
+  a24=(a27?a24:0);
+  a03=(a03+a24);
+  a24=(a44*a42);
+  a24=(a46*a24);
+  a24=(a12*a24);
+  a24=(a24/a13);
+  a39=(a08*a24);
+  a39=(a12*a39);
+  a01=(a01*a39);
+  a50=(a50*a01);
+  a01=(a42/a49);
+  a01=(a41*a01);
+  a35=(a48*a01);
+  a35=(a47*a35);
+  a50=(a50-a35);
+  a50=(a12*a50);
+  a08=(a08*a50);
+  a45=(a45*a24);
+  a51=(a51*a45);
+  a08=(a08-a51);
+  a08=(a08/a13);
+  a12=(a12*a08);
+  a46=(a46*a12);
+  a44=(a44*a46);
+  a53=(a53*a01);
+  a47=(a47*a39);
+  a48=(a48*a47);
+  a41=(a41*a48);
+  a53=(a53+a41);
+  a53=(a53/a49);
+  a44=(a44-a53);
+  a40=(a40*a44);
+  a40=(-a40);
+  a40=(a43?a40:0);
+  a03=(a03+a40);
+  a56=WB_MATH(sin)(a56);
+  a00=(a00*a56);
+  a56=(a03*a00);
+  a58=(a58+a56);
+  a54=(a54*a58);
+  a03=(a03*a59);
+  a06=(a06*a09);
+  a21=(a21+a06);
+  a21=(-a21);
+  a07=(a07?a21:0);
+  a26=(a26*a28);
+  a38=(a38+a26);
+  a38=(-a38);
+  a27=(a27?a38:0);
+  a07=(a07+a27);
+  a42=(a42*a44);
+  a52=(a52+a42);
+  a52=(-a52);
+  a43=(a43?a52:0);
+  a07=(a07+a43);
+  a07=(a07+a05);
+  a07=(a07*a00);
+  a03=(a03+a07);
+  a03=(a03*a23);
+  a54=(a54-a03);
+  a03=WB_C(9.9999999999999998e-13);
+  a02=casadi_fmax(a02,a03);
+  a54=(a54/a02);
+  a02=arg[8]? arg[8][0] : 0;
+  a57=WB_MATH(tanh)(a57);
+  a02=(a02*a57);
+  a54=(a54+a02);
+  if (res[1]!=0) res[1][0]=a54;
+  return 0;
+}
+
+int wheelbot_avoidance_graph_k3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f3(arg, res, iw, w, mem);
+}
+
+int wheelbot_avoidance_graph_k3_checkout(void) {
+  return 0;
+}
+
+void wheelbot_avoidance_graph_k3_release(int mem) { (void)mem;
+}
+
+void wheelbot_avoidance_graph_k3_incref(void) {
+}
+
+void wheelbot_avoidance_graph_k3_decref(void) {
+}
+
+casadi_int wheelbot_avoidance_graph_k3_n_in(void) { return 10;}
+
+casadi_int wheelbot_avoidance_graph_k3_n_out(void) { return 2;}
+
+casadi_real wheelbot_avoidance_graph_k3_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* wheelbot_avoidance_graph_k3_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "target";
+    case 2: return "obstacles";
+    case 3: return "beta";
+    case 4: return "delta";
+    case 5: return "chi_a";
+    case 6: return "chi_b";
+    case 7: return "K1";
+    case 8: return "Ks";
+    case 9: return "u_max";
+    default: return 0;
+  }
+}
+
+const char* wheelbot_avoidance_graph_k3_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "u";
+    case 1: return "omega";
+    default: return 0;
+  }
+}
+
+const casadi_int* wheelbot_avoidance_graph_k3_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s1;
+    case 2: return casadi_s6;
+    case 3: return casadi_s0;
+    case 4: return casadi_s0;
+    case 5: return casadi_s4;
+    case 6: return casadi_s4;
+    case 7: return casadi_s4;
+    case 8: return casadi_s4;
+    case 9: return casadi_s4;
+    default: return 0;
+  }
+}
+
+const casadi_int* wheelbot_avoidance_graph_k3_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s4;
+    case 1: return casadi_s4;
+    default: return 0;
+  }
+}
+
+int wheelbot_avoidance_graph_k3_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 10;
+  if (sz_res) *sz_res = 2;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int wheelbot_avoidance_graph_k3_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 10*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* wheelbot_avoidance_graph_k4:(q[3],target[2],obstacles[2x4],beta[4],delta[4],chi_a,chi_b,K1,Ks,u_max)->(u,omega) */
+static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) { (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -652,34 +2032,34 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int wheelbot_avoidance_graph(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f0(arg, res, iw, w, mem);
+int wheelbot_avoidance_graph_k4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f4(arg, res, iw, w, mem);
 }
 
-int wheelbot_avoidance_graph_checkout(void) {
+int wheelbot_avoidance_graph_k4_checkout(void) {
   return 0;
 }
 
-void wheelbot_avoidance_graph_release(int mem) { (void)mem;
+void wheelbot_avoidance_graph_k4_release(int mem) { (void)mem;
 }
 
-void wheelbot_avoidance_graph_incref(void) {
+void wheelbot_avoidance_graph_k4_incref(void) {
 }
 
-void wheelbot_avoidance_graph_decref(void) {
+void wheelbot_avoidance_graph_k4_decref(void) {
 }
 
-casadi_int wheelbot_avoidance_graph_n_in(void) { return 10;}
+casadi_int wheelbot_avoidance_graph_k4_n_in(void) { return 10;}
 
-casadi_int wheelbot_avoidance_graph_n_out(void) { return 2;}
+casadi_int wheelbot_avoidance_graph_k4_n_out(void) { return 2;}
 
-casadi_real wheelbot_avoidance_graph_default_in(casadi_int i) {
+casadi_real wheelbot_avoidance_graph_k4_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-const char* wheelbot_avoidance_graph_name_in(casadi_int i) {
+const char* wheelbot_avoidance_graph_k4_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     case 1: return "target";
@@ -695,7 +2075,7 @@ const char* wheelbot_avoidance_graph_name_in(casadi_int i) {
   }
 }
 
-const char* wheelbot_avoidance_graph_name_out(casadi_int i) {
+const char* wheelbot_avoidance_graph_k4_name_out(casadi_int i) {
   switch (i) {
     case 0: return "u";
     case 1: return "omega";
@@ -703,13 +2083,13 @@ const char* wheelbot_avoidance_graph_name_out(casadi_int i) {
   }
 }
 
-const casadi_int* wheelbot_avoidance_graph_sparsity_in(casadi_int i) {
+const casadi_int* wheelbot_avoidance_graph_k4_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s1;
-    case 2: return casadi_s2;
-    case 3: return casadi_s3;
-    case 4: return casadi_s3;
+    case 2: return casadi_s7;
+    case 3: return casadi_s8;
+    case 4: return casadi_s8;
     case 5: return casadi_s4;
     case 6: return casadi_s4;
     case 7: return casadi_s4;
@@ -719,7 +2099,7 @@ const casadi_int* wheelbot_avoidance_graph_sparsity_in(casadi_int i) {
   }
 }
 
-const casadi_int* wheelbot_avoidance_graph_sparsity_out(casadi_int i) {
+const casadi_int* wheelbot_avoidance_graph_k4_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s4;
     case 1: return casadi_s4;
@@ -727,7 +2107,7 @@ const casadi_int* wheelbot_avoidance_graph_sparsity_out(casadi_int i) {
   }
 }
 
-int wheelbot_avoidance_graph_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int wheelbot_avoidance_graph_k4_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 10;
   if (sz_res) *sz_res = 2;
   if (sz_iw) *sz_iw = 0;
@@ -735,7 +2115,7 @@ int wheelbot_avoidance_graph_work(casadi_int *sz_arg, casadi_int* sz_res, casadi
   return 0;
 }
 
-int wheelbot_avoidance_graph_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int wheelbot_avoidance_graph_k4_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 10*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 2*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);

@@ -22,24 +22,96 @@ extern "C" {
 #define casadi_int int
 #endif
 
-int wheelbot_avoidance_graph(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int wheelbot_avoidance_graph_checkout(void);
-void wheelbot_avoidance_graph_release(int mem);
-void wheelbot_avoidance_graph_incref(void);
-void wheelbot_avoidance_graph_decref(void);
-casadi_int wheelbot_avoidance_graph_n_in(void);
-casadi_int wheelbot_avoidance_graph_n_out(void);
-casadi_real wheelbot_avoidance_graph_default_in(casadi_int i);
-const char* wheelbot_avoidance_graph_name_in(casadi_int i);
-const char* wheelbot_avoidance_graph_name_out(casadi_int i);
-const casadi_int* wheelbot_avoidance_graph_sparsity_in(casadi_int i);
-const casadi_int* wheelbot_avoidance_graph_sparsity_out(casadi_int i);
-int wheelbot_avoidance_graph_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int wheelbot_avoidance_graph_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define wheelbot_avoidance_graph_SZ_ARG 10
-#define wheelbot_avoidance_graph_SZ_RES 2
-#define wheelbot_avoidance_graph_SZ_IW 0
-#define wheelbot_avoidance_graph_SZ_W 0
+int wheelbot_avoidance_graph_k0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int wheelbot_avoidance_graph_k0_checkout(void);
+void wheelbot_avoidance_graph_k0_release(int mem);
+void wheelbot_avoidance_graph_k0_incref(void);
+void wheelbot_avoidance_graph_k0_decref(void);
+casadi_int wheelbot_avoidance_graph_k0_n_in(void);
+casadi_int wheelbot_avoidance_graph_k0_n_out(void);
+casadi_real wheelbot_avoidance_graph_k0_default_in(casadi_int i);
+const char* wheelbot_avoidance_graph_k0_name_in(casadi_int i);
+const char* wheelbot_avoidance_graph_k0_name_out(casadi_int i);
+const casadi_int* wheelbot_avoidance_graph_k0_sparsity_in(casadi_int i);
+const casadi_int* wheelbot_avoidance_graph_k0_sparsity_out(casadi_int i);
+int wheelbot_avoidance_graph_k0_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int wheelbot_avoidance_graph_k0_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define wheelbot_avoidance_graph_k0_SZ_ARG 10
+#define wheelbot_avoidance_graph_k0_SZ_RES 2
+#define wheelbot_avoidance_graph_k0_SZ_IW 0
+#define wheelbot_avoidance_graph_k0_SZ_W 0
+int wheelbot_avoidance_graph_k1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int wheelbot_avoidance_graph_k1_checkout(void);
+void wheelbot_avoidance_graph_k1_release(int mem);
+void wheelbot_avoidance_graph_k1_incref(void);
+void wheelbot_avoidance_graph_k1_decref(void);
+casadi_int wheelbot_avoidance_graph_k1_n_in(void);
+casadi_int wheelbot_avoidance_graph_k1_n_out(void);
+casadi_real wheelbot_avoidance_graph_k1_default_in(casadi_int i);
+const char* wheelbot_avoidance_graph_k1_name_in(casadi_int i);
+const char* wheelbot_avoidance_graph_k1_name_out(casadi_int i);
+const casadi_int* wheelbot_avoidance_graph_k1_sparsity_in(casadi_int i);
+const casadi_int* wheelbot_avoidance_graph_k1_sparsity_out(casadi_int i);
+int wheelbot_avoidance_graph_k1_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int wheelbot_avoidance_graph_k1_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define wheelbot_avoidance_graph_k1_SZ_ARG 10
+#define wheelbot_avoidance_graph_k1_SZ_RES 2
+#define wheelbot_avoidance_graph_k1_SZ_IW 0
+#define wheelbot_avoidance_graph_k1_SZ_W 0
+int wheelbot_avoidance_graph_k2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int wheelbot_avoidance_graph_k2_checkout(void);
+void wheelbot_avoidance_graph_k2_release(int mem);
+void wheelbot_avoidance_graph_k2_incref(void);
+void wheelbot_avoidance_graph_k2_decref(void);
+casadi_int wheelbot_avoidance_graph_k2_n_in(void);
+casadi_int wheelbot_avoidance_graph_k2_n_out(void);
+casadi_real wheelbot_avoidance_graph_k2_default_in(casadi_int i);
+const char* wheelbot_avoidance_graph_k2_name_in(casadi_int i);
+const char* wheelbot_avoidance_graph_k2_name_out(casadi_int i);
+const casadi_int* wheelbot_avoidance_graph_k2_sparsity_in(casadi_int i);
+const casadi_int* wheelbot_avoidance_graph_k2_sparsity_out(casadi_int i);
+int wheelbot_avoidance_graph_k2_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int wheelbot_avoidance_graph_k2_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define wheelbot_avoidance_graph_k2_SZ_ARG 10
+#define wheelbot_avoidance_graph_k2_SZ_RES 2
+#define wheelbot_avoidance_graph_k2_SZ_IW 0
+#define wheelbot_avoidance_graph_k2_SZ_W 0
+int wheelbot_avoidance_graph_k3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int wheelbot_avoidance_graph_k3_checkout(void);
+void wheelbot_avoidance_graph_k3_release(int mem);
+void wheelbot_avoidance_graph_k3_incref(void);
+void wheelbot_avoidance_graph_k3_decref(void);
+casadi_int wheelbot_avoidance_graph_k3_n_in(void);
+casadi_int wheelbot_avoidance_graph_k3_n_out(void);
+casadi_real wheelbot_avoidance_graph_k3_default_in(casadi_int i);
+const char* wheelbot_avoidance_graph_k3_name_in(casadi_int i);
+const char* wheelbot_avoidance_graph_k3_name_out(casadi_int i);
+const casadi_int* wheelbot_avoidance_graph_k3_sparsity_in(casadi_int i);
+const casadi_int* wheelbot_avoidance_graph_k3_sparsity_out(casadi_int i);
+int wheelbot_avoidance_graph_k3_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int wheelbot_avoidance_graph_k3_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define wheelbot_avoidance_graph_k3_SZ_ARG 10
+#define wheelbot_avoidance_graph_k3_SZ_RES 2
+#define wheelbot_avoidance_graph_k3_SZ_IW 0
+#define wheelbot_avoidance_graph_k3_SZ_W 0
+int wheelbot_avoidance_graph_k4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int wheelbot_avoidance_graph_k4_checkout(void);
+void wheelbot_avoidance_graph_k4_release(int mem);
+void wheelbot_avoidance_graph_k4_incref(void);
+void wheelbot_avoidance_graph_k4_decref(void);
+casadi_int wheelbot_avoidance_graph_k4_n_in(void);
+casadi_int wheelbot_avoidance_graph_k4_n_out(void);
+casadi_real wheelbot_avoidance_graph_k4_default_in(casadi_int i);
+const char* wheelbot_avoidance_graph_k4_name_in(casadi_int i);
+const char* wheelbot_avoidance_graph_k4_name_out(casadi_int i);
+const casadi_int* wheelbot_avoidance_graph_k4_sparsity_in(casadi_int i);
+const casadi_int* wheelbot_avoidance_graph_k4_sparsity_out(casadi_int i);
+int wheelbot_avoidance_graph_k4_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int wheelbot_avoidance_graph_k4_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define wheelbot_avoidance_graph_k4_SZ_ARG 10
+#define wheelbot_avoidance_graph_k4_SZ_RES 2
+#define wheelbot_avoidance_graph_k4_SZ_IW 0
+#define wheelbot_avoidance_graph_k4_SZ_W 0
 void wheelbot_avoidance_graph_casadi_version(int* major, int* minor, int* patch);
 int wheelbot_avoidance_graph_casadi_int_size(void);
 int wheelbot_avoidance_graph_casadi_real_size(void);

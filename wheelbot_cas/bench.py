@@ -12,9 +12,10 @@ Fig. 12 two-obstacle closed loop (law (22) on the BLF (21), RK4, dt = 0.01 s):
 * ``batch-c-1-thread`` / ``batch-c-all-threads`` — :func:`wheelbot_cas.batch.simulate_batch`
   over many trajectories (no early exit, so every trajectory runs every step).
 
-Controller latency: one call of law (22) with two obstacles — generated C in double
-and float (a C loop of calls, :mod:`wheelbot_cas.codegen.harness`), the CasADi VM called
-from Python, and the VM's ``map`` (per evaluation).
+Controller latency: one call of law (22) with two obstacles, at 256 states along the
+Fig. 12 trajectory — generated C in double and float (a C loop of calls,
+:mod:`wheelbot_cas.codegen.harness`), the CasADi VM called from Python, and the VM's
+``map`` (per evaluation).
 
 Each number is the best of a few repeats. Timings differ between runs and machines:
 ``bench.json``/``bench.md`` are checked by schema only, never byte-compared.
@@ -160,7 +161,12 @@ def measure(quick: bool = False, progress: Callable[[str], None] = lambda _m: No
     progress("bench: controller latency")
     ctrl: dict[str, float] = {}
     rec = from_scenario(s)
-    states = np.column_stack([rng.uniform(4, 12, 64), rng.uniform(4, 12, 64), rng.uniform(-3, 3, 64)])
+    # states along the Fig. 12 trajectory (the vm backend), so near/far obstacles occur as in use
+    from .simulate import simulate
+
+    tr = simulate(s, backend="vm").trajectory
+    pick = np.linspace(0, tr.t.size - 1, 256).astype(int)
+    states = np.column_stack([tr.x[pick], tr.y[pick], tr.psi[pick]])
     for prec in ("double", "float"):
         lib = controller_library(prec)
         r = rec.record(prec, lib.spec.max_obstacles)
@@ -171,7 +177,7 @@ def measure(quick: bool = False, progress: Callable[[str], None] = lambda _m: No
     law(q, *args)
     ctrl["casadi-vm-call"] = _best(lambda: [law(q, *args) for _ in range(z["vm_calls"])], reps) / z["vm_calls"] * 1e9
     Fm = law.map(z["vm_map"])
-    qs = np.tile(states.T, (1, z["vm_map"] // 64 + 1))[:, : z["vm_map"]]
+    qs = np.tile(states.T, (1, z["vm_map"] // states.shape[0] + 1))[:, : z["vm_map"]]
     Fm(qs, *args)
     ctrl["casadi-vm-map"] = _best(lambda: Fm(qs, *args), reps) / z["vm_map"] * 1e9
 
@@ -239,7 +245,7 @@ def markdown(result: dict) -> str:
         "same `mapaccum` as `casadi-vm`, one trajectory. `batch-c-*`: `simulate_batch`, "
         f"{result['sizes']['batch_traj']} trajectories × {result['sizes']['batch_steps']} steps, no early exit.",
         "",
-        "## Controller call latency (law (22), two obstacles)",
+        "## Controller call latency (law (22), two obstacles, 256 states along the Fig. 12 trajectory)",
         "",
         "| variant | ns per call |",
         "|---|---:|",

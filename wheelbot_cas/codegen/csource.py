@@ -160,18 +160,26 @@ def _add_include(src: str, guard: str | None) -> str:
     return head + inc + body
 
 
-def generate(fn: ca.Function) -> dict[str, str]:
-    """C source and header of ``fn`` (file names ``<fn.name()>.c/.h``), precision-generic.
+def generate(fn: ca.Function | list[ca.Function], name: str | None = None) -> dict[str, str]:
+    """C source and header of ``fn`` (one Function or several in one file), precision-generic.
+
+    Parameters
+    ----------
+    fn : Function or list of Function
+    name : str, optional
+        File stem (default: the name of the first Function).
 
     Returns
     -------
     dict
         ``{"<name>.c": text, "<name>.h": text}``.
     """
-    name = fn.name()
+    fns = fn if isinstance(fn, list) else [fn]
+    name = name or fns[0].name()
     with tempfile.TemporaryDirectory() as tmp:
         cg = ca.CodeGenerator(f"{name}.c", CODEGEN_OPTIONS)
-        cg.add(fn)
+        for f in fns:
+            cg.add(f)
         cg.generate(tmp + "/")
         c_text = Path(tmp, f"{name}.c").read_text()
         h_text = Path(tmp, f"{name}.h").read_text()

@@ -468,9 +468,12 @@ Constraint (11), checked by Python only: 0 < u_max K₁ < K_p and K_p + √K_i �
 
 Constraint (25), checked by Python only: K₁ u_max ≤ ω_max. The maximum obstacle count
 ({m}) and the switch order (n = {n}) are fixed at generation
-(`wheelbot-cas codegen --max-obstacles M --switch-order N` regenerates them). Inactive
-slots are passed to the generated law with β = 0, which zeroes every term they add to
-V, ∇V and ∇²V, so the output equals the law with exactly `n_obstacles` obstacles.
+(`wheelbot-cas codegen --max-obstacles M --switch-order N` regenerates them). Slots past
+`n_obstacles` are ignored. An active obstacle farther than χ_a from the robot adds exactly zero to
+V, ∇V and ∇²V (h of (19) is the constant 0 there), so the wrapper hands only the obstacles within
+χ_a (plus a relative margin of 1e-5 on χ_a²) to the generated law for that many obstacles
+(`wheelbot_avoidance_graph_k0` … `_k{m}`): the output equals the law with all `n_obstacles`
+obstacles, and a call costs only what the near obstacles cost.
 
 ## Precision and accuracy
 
