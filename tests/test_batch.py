@@ -7,6 +7,7 @@ import pytest
 
 from wheelbot_cas import batch
 from wheelbot_cas.cli import main
+from wheelbot_cas.problem import build_problem
 from wheelbot_cas.scenario import Sim, load_scenario
 from wheelbot_cas.simulate import BACKENDS, SimulationError, simulate
 
@@ -119,3 +120,21 @@ def test_cli_backend_c_without_compiler_is_a_clear_error(tmp_path, monkeypatch, 
         batch.batch_library.cache_clear()
     assert "no C compiler found" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
+
+
+def test_skipping_far_obstacles_changes_nothing():
+    """Law (22): steps with only the obstacles within chi_a + dt*u_max equal the steps with all of them."""
+    s = _short("fig12-two-obstacles", 150.0)
+    rng = np.random.default_rng(1)
+    starts = np.column_stack([rng.uniform(0, 12, 32), rng.uniform(0, 12, 32), rng.uniform(-3, 3, 32)])
+    starts[0] = (3.0, 5.5, 0.0)  # starts just outside chi_a of (3, 3) and drives past it
+    fast = batch.simulate_batch(s, starts, skip_far_obstacles=True, stride=10)
+    full = batch.simulate_batch(s, starts, skip_far_obstacles=False, stride=10)
+    assert (
+        batch.batch_library(build_problem(s).law, skip=True).build.key
+        != batch.batch_library(build_problem(s).law, skip=False).build.key
+    )
+    np.testing.assert_array_equal(fast.trajectory, full.trajectory)
+    for k in fast.metrics:
+        np.testing.assert_array_equal(fast.metrics[k], full.metrics[k])
+    assert np.nanmin(fast.metrics["min_clearance"]) < s.field.chi_a  # some trajectories do come near

@@ -23,12 +23,14 @@ from __future__ import annotations
 
 import ctypes
 import os
+import re
 from dataclasses import dataclass
 from functools import cache
 
 import casadi as ca
 import numpy as np
 
+from . import laws
 from .codegen import cbuild, csource
 from .problem import Problem, build_problem
 from .scenario import Scenario
@@ -41,9 +43,41 @@ DRIVER_C = """\
 #include <math.h>
 #include <stddef.h>
 #include "wheelbot_real.h"
-#include "wb_batch_step.h"
+#include "{header}"
 
 #define NX {nx}
+#define WB_SKIP {skip}
+#if WB_SKIP
+/* Avoidance law with WB_M obstacles: an obstacle farther than chi_a + dt*u_max from the
+ * robot adds exactly zero to every RK4 stage (|u| <= u_max, h of (19) is 0 beyond chi_a),
+ * so the step of the k near obstacles gives the same x_next. Parameter layout of the
+ * k-obstacle law: target(2), obstacles(2k), beta(k), delta(k), then WB_NTAIL scalars. */
+#define WB_M {m}
+#define WB_NTAIL {ntail}
+#define WB_IDX_CHI_A {idx_chi_a}
+#define WB_IDX_U_MAX {idx_u_max}
+typedef int (*wb_step_fn)(const double **arg, double **res, int *iw, double *w, int mem);
+static const wb_step_fn wb_steps[WB_M + 1] = {{ {table} }};
+
+static int wb_compact(const double *x, const double *pf, double reach2, double *pk)
+{{
+    int j, t, k = 0, sel[WB_M];
+    for (j = 0; j < WB_M; ++j) {{
+        double dx = x[0] - pf[2 + 2 * j], dy = x[1] - pf[3 + 2 * j];
+        if (!(dx * dx + dy * dy >= reach2)) sel[k++] = j; /* near (or NaN): keep */
+    }}
+    pk[0] = pf[0];
+    pk[1] = pf[1];
+    for (j = 0; j < k; ++j) {{
+        pk[2 + 2 * j] = pf[2 + 2 * sel[j]];
+        pk[3 + 2 * j] = pf[3 + 2 * sel[j]];
+        pk[2 + 2 * k + j] = pf[2 + 2 * WB_M + sel[j]];
+        pk[2 + 3 * k + j] = pf[2 + 3 * WB_M + sel[j]];
+    }}
+    for (t = 0; t < WB_NTAIL; ++t) pk[2 + 4 * k + t] = pf[2 + 4 * WB_M + t];
+    return k;
+}}
+#endif
 
 /* One trajectory: integrate, accumulate metrics, optionally store samples. */
 static void wb_run_one(int i, int M, int N, double dt, const double *p, double *X, double tol, double tx,
@@ -56,9 +90,16 @@ static void wb_run_one(int i, int M, int N, double dt, const double *p, double *
     const double *arg[3];
     double *res[3];
     int c, j, k, st = 0, last;
+#if WB_SKIP
+    double pk[2 + 4 * WB_M + WB_NTAIL];
+    double reach = p[WB_IDX_CHI_A] + dt * p[WB_IDX_U_MAX];
+    double reach2 = reach * reach * 1.00001; /* margin: never drop an obstacle that counts */
+    arg[1] = pk;
+#else
+    arg[1] = p;
+#endif
     for (c = 0; c < NX; ++c) x[c] = X[(size_t)c * M + i];
     arg[0] = x;
-    arg[1] = p;
     res[0] = xn;
     res[1] = &u;
     res[2] = &w;
@@ -77,7 +118,11 @@ static void wb_run_one(int i, int M, int N, double dt, const double *p, double *
         if (early_exit && d <= tol) {{ st = 1; last = 1; }}
         if (early_exit && chi <= r_col) {{ st = 2; last = 1; }}
         arg[2] = last ? &zero : &h; /* dt = 0: only (u, omega) at the last sample */
+#if WB_SKIP
+        wb_steps[wb_compact(x, p, reach2, pk)](arg, res, 0, 0, 0);
+#else
         wb_batch_step(arg, res, 0, 0, 0);
+#endif
         if (fabs(u) > mu) mu = fabs(u);
         if (fabs(w) > mw) mw = fabs(w);
         if (last) break;
@@ -115,7 +160,7 @@ int wb_batch_run(int M, int N, double dt, const double *P, int p_stride, double 
 """
 
 
-def step_function(law: ca.Function) -> ca.Function:
+def step_function(law: ca.Function, name: str = "wb_batch_step") -> ca.Function:
     """``(x, p, dt) -> (x_next, u, omega)``: :func:`rk4_step` plus the law's inputs at ``x``."""
     f = rk4_step(law)
     x = ca.SX.sym("x", f.size1_in(0))
@@ -126,7 +171,7 @@ def step_function(law: ca.Function) -> ca.Function:
         args["z"] = x[3:]
     res = law.call(args)
     outs = [f(x, p, h), res["u"], res["omega"]]
-    return ca.Function("wb_batch_step", [x, p, h], outs, ["x", "p", "dt"], ["x_next", "u", "omega"], {"cse": True})
+    return ca.Function(name, [x, p, h], outs, ["x", "p", "dt"], ["x_next", "u", "omega"], {"cse": True})
 
 
 @dataclass(frozen=True)
@@ -140,17 +185,44 @@ class BatchLibrary:
     build: cbuild.Build
 
 
-def batch_sources(law: ca.Function) -> dict[str, str]:
-    """C files of the batch integrator for ``law`` (step from the graph + driver)."""
-    step = step_function(law)
-    files = csource.generate(step)
+_AVOIDANCE_NAME = re.compile(r"avoidance_n(\d+)_m(\d+)$")
+_AVOIDANCE_PARAMS = ["target", "obstacles", "beta", "delta", "chi_a", "chi_b", "K1", "Ks", "u_max"]
+
+
+def batch_sources(law: ca.Function, skip: bool = True) -> dict[str, str]:
+    """C files of the batch integrator for ``law`` (steps from the graph + driver).
+
+    With ``skip`` and the avoidance law (22) with m ≥ 1 obstacles, the steps of the law
+    with k = 0 … m obstacles are generated and the driver passes only the obstacles within
+    χ_a + dt·u_max of the robot (see :data:`DRIVER_C`).
+    """
+    match = _AVOIDANCE_NAME.match(law.name())
+    m = int(match.group(2)) if match else 0
+    params = [n for n in law.name_in() if n not in ("q", "z")]
+    if skip and m >= 1 and params == _AVOIDANCE_PARAMS:
+        n = int(match.group(1))
+        steps = [step_function(laws.avoidance(n, k), f"wb_batch_step_k{k}") for k in range(m + 1)]
+        files = csource.generate(steps, "wb_batch_step")
+        tail = params[4:]
+        fmt = {
+            "skip": 1,
+            "m": m,
+            "ntail": len(tail),
+            "idx_chi_a": 2 + 4 * m + tail.index("chi_a"),
+            "idx_u_max": 2 + 4 * m + tail.index("u_max"),
+            "table": ", ".join(f.name() for f in steps),
+        }
+    else:
+        steps = [step_function(law)]
+        files = csource.generate(steps, "wb_batch_step")
+        fmt = {"skip": 0, "m": 0, "ntail": 0, "idx_chi_a": 0, "idx_u_max": 0, "table": ""}
     files["wheelbot_real.h"] = csource.REAL_HEADER
-    files["wb_batch.c"] = DRIVER_C.format(nx=step.size1_in(0))
+    files["wb_batch.c"] = DRIVER_C.format(nx=steps[0].size1_in(0), header="wb_batch_step.h", **fmt)
     return files
 
 
 @cache
-def batch_library(law: ca.Function, openmp: bool = True) -> BatchLibrary:
+def batch_library(law: ca.Function, openmp: bool = True, skip: bool = True) -> BatchLibrary:
     """Compile (or reuse from the cache) and load the batch integrator of ``law``.
 
     Raises
@@ -158,7 +230,7 @@ def batch_library(law: ca.Function, openmp: bool = True) -> BatchLibrary:
     CompilerNotFoundError
         No C compiler: use ``backend="vm"``.
     """
-    sources = batch_sources(law)
+    sources = batch_sources(law, skip)
     name = f"wb_batch_{law.name()}"
     build, used_openmp = None, False
     if openmp:
@@ -202,9 +274,11 @@ class BatchResult:
     trajectory: np.ndarray | None
 
 
-def _run(problem: Problem, starts: np.ndarray, *, early_exit: bool, stride: int, threads: int, collision_radius):
+def _run(
+    problem: Problem, starts: np.ndarray, *, early_exit: bool, stride: int, threads: int, collision_radius, skip=True
+):
     s = problem.scenario
-    lib = batch_library(problem.law)
+    lib = batch_library(problem.law, skip=skip)
     starts = np.asarray(starts, dtype=float)
     if starts.ndim != 2 or starts.shape[1] not in (3, lib.nx):
         raise ValueError(f"starts must have shape (M, 3) or (M, {lib.nx}), got {starts.shape}")
@@ -246,6 +320,7 @@ def simulate_batch(
     stride: int = 0,
     threads: int | None = None,
     collision_radius: float | None = None,
+    skip_far_obstacles: bool = True,
 ) -> BatchResult:
     """Simulate ``scenario``'s closed loop from many starts at once, in C.
 
@@ -262,6 +337,9 @@ def simulate_batch(
         Keep every ``stride``-th sample in ``BatchResult.trajectory`` (0: none).
     threads : int, optional
         OpenMP threads (default: all cores).
+    skip_far_obstacles : bool
+        Law (22) only: evaluate each step with only the obstacles within χ_a + dt·u_max
+        (the others add exactly zero); ``False`` evaluates all of them (for comparison).
 
     Raises
     ------
@@ -278,6 +356,7 @@ def simulate_batch(
         stride=stride,
         threads=default_threads() if threads is None else threads,
         collision_radius=collision_radius,
+        skip=skip_far_obstacles,
     )
     metrics = {
         "reached": ~np.isnan(out_d["t_reach"]),

@@ -157,6 +157,10 @@ def measure(quick: bool = False, progress: Callable[[str], None] = lambda _m: No
     for key, th in (("batch-c-1-thread", 1), ("batch-c-all-threads", threads)):
         wall = _best(lambda th=th: batch.simulate_batch(sb, starts, early_exit=False, threads=th), reps)
         sim[key] = wall / (M * z["batch_steps"]) * 1e9
+    # design choice measured side by side: skipping obstacles beyond chi_a (kept) vs evaluating all
+    batch.simulate_batch(sb, starts[:2], early_exit=False, skip_far_obstacles=False)
+    wall = _best(lambda: batch.simulate_batch(sb, starts, early_exit=False, threads=1, skip_far_obstacles=False), reps)
+    choices = {"skip-far-obstacles": sim["batch-c-1-thread"], "all-obstacles": wall / (M * z["batch_steps"]) * 1e9}
 
     progress("bench: controller latency")
     ctrl: dict[str, float] = {}
@@ -197,6 +201,7 @@ def measure(quick: bool = False, progress: Callable[[str], None] = lambda _m: No
         "sim_ns_per_step": sim,
         "ratio_vs_vm": ratio,
         "controller_ns_per_call": ctrl,
+        "batch_choices_ns_per_step": choices,
         "targets": targets,
         "sizes": z,
         "notes": notes,
@@ -251,6 +256,16 @@ def markdown(result: dict) -> str:
         "|---|---:|",
     ]
     lines += [f"| `{k}` | {_fmt_ns(ctrl[k])} |" for k in CONTROLLER_KEYS]
+    ch = result["batch_choices_ns_per_step"]
+    lines += [
+        "",
+        "## Batch integrator design choices (1 thread, same trajectories)",
+        "",
+        "| choice | ns per step |",
+        "|---|---:|",
+        f"| skip obstacles beyond χa + dt·u_max (kept: exact, they add zero) | {_fmt_ns(ch['skip-far-obstacles'])} |",
+        f"| evaluate every obstacle | {_fmt_ns(ch['all-obstacles'])} |",
+    ]
     b, c = tg["batch_c_all_threads_vs_vm"], tg["controller_c_double_ns"]
     lines += [
         "",
