@@ -138,3 +138,24 @@ def test_skipping_far_obstacles_changes_nothing():
     for k in fast.metrics:
         np.testing.assert_array_equal(fast.metrics[k], full.metrics[k])
     assert np.nanmin(fast.metrics["min_clearance"]) < s.field.chi_a  # some trajectories do come near
+
+
+@pytest.mark.parametrize(
+    ("name", "t_final"), [("fig12-two-obstacles", 400.0), ("fig13-apf", 60.0), ("fig07-positioning", 60.0)]
+)
+def test_simd_lanes_match_the_scalar_path(name, t_final):
+    """SIMD (libmvec) vs scalar: same statuses and step counts, states and metrics within 1e-9."""
+    assert batch.simd_available()  # CI machines are x86-64 with AVX2 and glibc
+    s = _short(name, t_final)
+    rng = np.random.default_rng(2)
+    c = np.array(s.start)
+    M = 11  # not a multiple of the 4 lanes
+    starts = np.column_stack([c[0] + rng.uniform(-1, 1, M), c[1] + rng.uniform(-1, 1, M), rng.uniform(-3, 3, M)])
+    a = batch.simulate_batch(s, starts, simd=False, stride=50)
+    b = batch.simulate_batch(s, starts, simd=True, stride=50)
+    np.testing.assert_array_equal(a.status, b.status)
+    np.testing.assert_array_equal(a.metrics["steps"], b.metrics["steps"])
+    np.testing.assert_allclose(b.final, a.final, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(b.trajectory, a.trajectory, rtol=0, atol=1e-9)
+    for k in ("t_reach", "final_distance", "min_clearance", "max_abs_u", "max_abs_omega", "path_length"):
+        np.testing.assert_allclose(b.metrics[k], a.metrics[k], rtol=1e-9, atol=1e-12)

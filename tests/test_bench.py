@@ -35,8 +35,9 @@ def test_bench_json_schema(quick_bench):
         )
     assert data["ratio_vs_vm"]["casadi-vm"] == 1.0
     assert all(_positive(v) for v in data["controller_ns_per_call"].values())
-    assert set(data["batch_choices_ns_per_step"]) == {"skip-far-obstacles", "all-obstacles"}
-    assert all(_positive(v) for v in data["batch_choices_ns_per_step"].values())
+    choices = data["batch_choices_ns_per_step"]
+    assert set(choices) == {"scalar, all obstacles", "scalar, skip far obstacles", "simd, skip far obstacles"}
+    assert all(_positive(v) for v in choices.values())  # this machine has AVX2 + libmvec
     for t in data["targets"].values():
         assert set(t) == {"target", "measured", "met"} and isinstance(t["met"], bool)
     m = data["machine"]

@@ -12,7 +12,12 @@ A hand-written C driver (:data:`DRIVER_C`, no formula in it) loops it:
   accumulated on the fly (over the samples up to the exit), the trajectory is kept at
   a stride if asked;
 * OpenMP ``parallel for`` across trajectories (``dynamic`` schedule: trajectories
-  that exit early free their thread).
+  that exit early free their thread);
+* law (22): each step sees only the obstacles within χ_a + dt·u_max (the others add
+  exactly zero), through the generated steps of the law with k = 0 … m obstacles;
+* optionally SIMD: 4 trajectories per AVX2 vector, the step's tape as vector C with
+  libmvec (:mod:`wheelbot_cas.batch_simd`), the default of :func:`simulate_batch`
+  where the machine has it.
 
 Compiled by :mod:`wheelbot_cas.codegen.cbuild` into the cache (key: source + flags),
 loaded with ctypes. ``simulate(scenario, backend="c")`` uses it for one trajectory
@@ -31,6 +36,7 @@ import casadi as ca
 import numpy as np
 
 from . import laws
+from .batch_simd import simd_available
 from .codegen import cbuild, csource
 from .problem import Problem, build_problem
 from .scenario import Scenario
@@ -189,7 +195,7 @@ _AVOIDANCE_NAME = re.compile(r"avoidance_n(\d+)_m(\d+)$")
 _AVOIDANCE_PARAMS = ["target", "obstacles", "beta", "delta", "chi_a", "chi_b", "K1", "Ks", "u_max"]
 
 
-def batch_sources(law: ca.Function, skip: bool = True) -> dict[str, str]:
+def batch_sources(law: ca.Function, skip: bool = True, simd: bool = False) -> dict[str, str]:
     """C files of the batch integrator for ``law`` (steps from the graph + driver).
 
     With ``skip`` and the avoidance law (22) with m ≥ 1 obstacles, the steps of the law
@@ -217,12 +223,24 @@ def batch_sources(law: ca.Function, skip: bool = True) -> dict[str, str]:
         files = csource.generate(steps, "wb_batch_step")
         fmt = {"skip": 0, "m": 0, "ntail": 0, "idx_chi_a": 0, "idx_u_max": 0, "table": ""}
     files["wheelbot_real.h"] = csource.REAL_HEADER
-    files["wb_batch.c"] = DRIVER_C.format(nx=steps[0].size1_in(0), header="wb_batch_step.h", **fmt)
+    nx = steps[0].size1_in(0)
+    if not simd:
+        files["wb_batch.c"] = DRIVER_C.format(nx=nx, header="wb_batch_step.h", **fmt)
+        return files
+    from . import batch_simd
+
+    lanes = [batch_simd.lane_function(f, f.name().replace("wb_batch_step", "wb_lanes")) for f in steps]
+    head = '#include <math.h>\n#include <stddef.h>\n#include "wheelbot_real.h"\n#include "wb_batch_step.h"\n'
+    fmt["np"] = steps[-1].size1_in(1)
+    fmt["lanes_table"] = ", ".join(f.name().replace("wb_batch_step", "wb_lanes") for f in steps)
+    fmt["steps_table"] = ", ".join(f.name() for f in steps)
+    driver = batch_simd.DRIVER_SIMD_C.format(nx=nx, **{k: v for k, v in fmt.items() if k != "table"})
+    files["wb_batch.c"] = head + batch_simd.vector_header() + "\n".join(lanes) + driver
     return files
 
 
 @cache
-def batch_library(law: ca.Function, openmp: bool = True, skip: bool = True) -> BatchLibrary:
+def batch_library(law: ca.Function, openmp: bool = True, skip: bool = True, simd: bool = False) -> BatchLibrary:
     """Compile (or reuse from the cache) and load the batch integrator of ``law``.
 
     Raises
@@ -230,17 +248,24 @@ def batch_library(law: ca.Function, openmp: bool = True, skip: bool = True) -> B
     CompilerNotFoundError
         No C compiler: use ``backend="vm"``.
     """
-    sources = batch_sources(law, skip)
+    sources = batch_sources(law, skip, simd)
     name = f"wb_batch_{law.name()}"
     build, used_openmp = None, False
+    extra, link, strict = (), ("-lm",), True
+    if simd:
+        from .batch_simd import SIMD_FLAGS
+
+        extra, link, strict = SIMD_FLAGS, ("-lmvec", "-lm"), False  # GCC vector extensions are not ISO C
     if openmp:
         try:
-            build = cbuild.build_shared(name, sources, ("-fopenmp",), link_flags=("-fopenmp", "-lm"))
+            build = cbuild.build_shared(
+                name, sources, (*extra, "-fopenmp"), link_flags=("-fopenmp", *link), strict=strict
+            )
             used_openmp = True
         except cbuild.CompileError:
             build = None  # compiler without OpenMP: serial build below
     if build is None:
-        build = cbuild.build_shared(name, sources)
+        build = cbuild.build_shared(name, sources, extra, link_flags=link, strict=strict)
     lib = cbuild.load(build)
     d, i, vp = ctypes.c_double, ctypes.c_int, ctypes.c_void_p
     lib.wb_batch_run.argtypes = [i, i, d, vp, i, vp, d, d, d, i, vp, d, i, i, vp, i, *([vp] * 8), i]
@@ -275,10 +300,18 @@ class BatchResult:
 
 
 def _run(
-    problem: Problem, starts: np.ndarray, *, early_exit: bool, stride: int, threads: int, collision_radius, skip=True
+    problem: Problem,
+    starts: np.ndarray,
+    *,
+    early_exit: bool,
+    stride: int,
+    threads: int,
+    collision_radius,
+    skip=True,
+    simd=False,
 ):
     s = problem.scenario
-    lib = batch_library(problem.law, skip=skip)
+    lib = batch_library(problem.law, skip=skip, simd=simd)
     starts = np.asarray(starts, dtype=float)
     if starts.ndim != 2 or starts.shape[1] not in (3, lib.nx):
         raise ValueError(f"starts must have shape (M, 3) or (M, {lib.nx}), got {starts.shape}")
@@ -321,6 +354,7 @@ def simulate_batch(
     threads: int | None = None,
     collision_radius: float | None = None,
     skip_far_obstacles: bool = True,
+    simd: bool | None = None,
 ) -> BatchResult:
     """Simulate ``scenario``'s closed loop from many starts at once, in C.
 
@@ -340,6 +374,11 @@ def simulate_batch(
     skip_far_obstacles : bool
         Law (22) only: evaluate each step with only the obstacles within χ_a + dt·u_max
         (the others add exactly zero); ``False`` evaluates all of them (for comparison).
+    simd : bool, optional
+        4 trajectories per AVX2 vector (:mod:`wheelbot_cas.batch_simd`); default: where
+        available. The vector sin/cos/exp/tanh/atan2 of libmvec differ from the scalar
+        libm by a few ulp, so states differ from ``backend="vm"`` at round-off level
+        (``simd=False`` reproduces it bit for bit).
 
     Raises
     ------
@@ -348,6 +387,8 @@ def simulate_batch(
     """
     if stride < 0:
         raise ValueError(f"stride must be >= 0, got {stride}")
+    if simd and not simd_available():
+        raise ValueError("simd=True needs x86-64 with AVX2 and glibc's libmvec; use simd=False")
     problem = build_problem(scenario)
     X, out_i, out_d, traj = _run(
         problem,
@@ -357,6 +398,7 @@ def simulate_batch(
         threads=default_threads() if threads is None else threads,
         collision_radius=collision_radius,
         skip=skip_far_obstacles,
+        simd=simd_available() if simd is None else simd,
     )
     metrics = {
         "reached": ~np.isnan(out_d["t_reach"]),

@@ -157,10 +157,21 @@ def measure(quick: bool = False, progress: Callable[[str], None] = lambda _m: No
     for key, th in (("batch-c-1-thread", 1), ("batch-c-all-threads", threads)):
         wall = _best(lambda th=th: batch.simulate_batch(sb, starts, early_exit=False, threads=th), reps)
         sim[key] = wall / (M * z["batch_steps"]) * 1e9
+
     # design choice measured side by side: skipping obstacles beyond chi_a (kept) vs evaluating all
-    batch.simulate_batch(sb, starts[:2], early_exit=False, skip_far_obstacles=False)
-    wall = _best(lambda: batch.simulate_batch(sb, starts, early_exit=False, threads=1, skip_far_obstacles=False), reps)
-    choices = {"skip-far-obstacles": sim["batch-c-1-thread"], "all-obstacles": wall / (M * z["batch_steps"]) * 1e9}
+    def one_thread(**kw):
+        batch.simulate_batch(sb, starts[:2], early_exit=False, **kw)
+        wall = _best(lambda: batch.simulate_batch(sb, starts, early_exit=False, threads=1, **kw), reps)
+        return wall / (M * z["batch_steps"]) * 1e9
+
+    simd = batch.simd_available()
+    choices = {
+        "scalar, all obstacles": one_thread(simd=False, skip_far_obstacles=False),
+        "scalar, skip far obstacles": one_thread(simd=False),
+        "simd, skip far obstacles": one_thread(simd=True) if simd else None,
+    }
+    if not simd:
+        notes.append("simd: this machine has no AVX2 + libmvec; the batch rows are scalar.")
 
     progress("bench: controller latency")
     ctrl: dict[str, float] = {}
@@ -263,8 +274,13 @@ def markdown(result: dict) -> str:
         "",
         "| choice | ns per step |",
         "|---|---:|",
-        f"| skip obstacles beyond χa + dt·u_max (kept: exact, they add zero) | {_fmt_ns(ch['skip-far-obstacles'])} |",
-        f"| evaluate every obstacle | {_fmt_ns(ch['all-obstacles'])} |",
+    ]
+    lines += [f"| {k} | {_fmt_ns(v)} |" for k, v in ch.items()]
+    lines += [
+        "",
+        "Kept: skipping obstacles beyond χa + dt·u_max (exact: they add zero) and, where available, SIMD "
+        '(4 trajectories per AVX2 vector, libmvec; round-off-level differences from the VM). `backend="c"` '
+        "for one trajectory uses the scalar path, bit-identical to the VM.",
     ]
     b, c = tg["batch_c_all_threads_vs_vm"], tg["controller_c_double_ns"]
     lines += [
