@@ -109,6 +109,7 @@ def measure(quick: bool = False, progress: Callable[[str], None] = lambda _m: No
 
     z = _sizes(quick)
     reps = z["repeats"]
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
     s = load_scenario(SCENARIO)
     problem = build_problem(s)
     law, p, x0, dt = problem.law, problem.param_vector(), problem.x0, s.sim.dt
@@ -218,6 +219,7 @@ def measure(quick: bool = False, progress: Callable[[str], None] = lambda _m: No
         "notes": notes,
         "machine": {
             "cores": os.cpu_count(),
+            "load_average_1min": load,
             "threads": threads,
             "cpu": _cpu(),
             "compiler": _compiler_line(),
@@ -292,16 +294,24 @@ def markdown(result: dict) -> str:
         f"- Controller call ≤ {c['target']:g} ns in double: measured {c['measured']:.0f} ns — "
         + ("met." if c["met"] else "**missed**."),
     ]
+    load = m.get("load_average_1min")
+    busy = f"the 1-minute load average was {load:.2f} on {m['cores']} cores when the run started" if load else ""
     if not b["met"]:
         per_core = ratio["batch-c-1-thread"]
         lines += [
             "",
-            f"Why the batch target is missed: one core of the batch integrator is {per_core:.3g}× the VM "
-            f'(scalar C of the graph\'s RK4 step, compiled `-O3` without fast-math so that `backend="c"` '
-            f"reproduces the VM bit for bit), and this machine has {m['cores']} cores. Reaching "
-            f"{b['target']:g}× would need ≈ {b['target'] / max(per_core, 1e-9):.2g}× per core on "
-            f"{m['cores']} cores: SIMD across trajectories (vector libm) is the remaining lever; see the "
-            "README section on the C backends.",
+            f"Why the batch target is missed: one thread of the batch integrator runs at {per_core:.3g}× the VM; "
+            f"all {m['threads']} threads give {ratio['batch-c-all-threads']:.3g}× "
+            f"({ratio['batch-c-all-threads'] / max(per_core, 1e-9):.2g}× the 1-thread row; {busy}). "
+            f"At this per-thread speed {b['target']:g}× needs ≈ {b['target'] / max(per_core, 1e-9):.2g} "
+            "fully available cores.",
+        ]
+    if not c["met"]:
+        lines += [
+            "",
+            f"Controller: {c['measured']:.0f} ns per call in double, {ctrl['c-float']:.0f} ns in float. A call "
+            "checks the struct, gates the obstacles by χa and, near an obstacle, evaluates the law with the "
+            f"obstacle's Gaussian, its gradient and Hessian; {busy}.",
         ]
     for n in result["notes"]:
         lines += ["", n]
