@@ -8,7 +8,7 @@ import pytest
 from wheelbot_cas import batch
 from wheelbot_cas.cli import main
 from wheelbot_cas.problem import build_problem
-from wheelbot_cas.scenario import Sim, load_scenario
+from wheelbot_cas.scenario import Sim, bundled_scenarios, load_scenario
 from wheelbot_cas.simulate import BACKENDS, SimulationError, simulate
 
 
@@ -159,3 +159,12 @@ def test_simd_lanes_match_the_scalar_path(name, t_final):
     np.testing.assert_allclose(b.trajectory, a.trajectory, rtol=0, atol=1e-9)
     for k in ("t_reach", "final_distance", "min_clearance", "max_abs_u", "max_abs_omega", "path_length"):
         np.testing.assert_allclose(b.metrics[k], a.metrics[k], rtol=1e-9, atol=1e-12)
+
+
+@pytest.mark.parametrize("path", bundled_scenarios(), ids=lambda p: p.stem)
+def test_backend_c_equals_vm_on_every_bundled_scenario(path):
+    s = load_scenario(path)
+    s = dataclasses.replace(s, sim=Sim(min(s.sim.t_final, 5.0), s.sim.dt, s.sim.tol))
+    a, b = simulate(s, backend="vm"), simulate(s, backend="c")
+    for k in ("x", "y", "psi", "z"):
+        np.testing.assert_allclose(getattr(b.trajectory, k), getattr(a.trajectory, k), rtol=0, atol=1e-9)
