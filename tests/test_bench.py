@@ -34,6 +34,11 @@ def test_bench_json_schema(quick_bench):
             data["sim_ns_per_step"]["casadi-vm"] / data["sim_ns_per_step"][k]
         )
     assert data["ratio_vs_vm"]["casadi-vm"] == 1.0
+    assert tuple(data["sim_cpu_ns_per_step"]) == bench.SIM_KEYS
+    assert tuple(data["controller_cpu_ns_per_call"]) == bench.CONTROLLER_KEYS
+    assert all(
+        _positive(v) for v in (*data["sim_cpu_ns_per_step"].values(), *data["controller_cpu_ns_per_call"].values())
+    )
     assert all(_positive(v) for v in data["controller_ns_per_call"].values())
     choices = data["batch_choices_ns_per_step"]
     assert set(choices) == {"scalar, all obstacles", "scalar, skip far obstacles", "simd, skip far obstacles"}

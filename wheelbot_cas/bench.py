@@ -46,12 +46,14 @@ TARGET_BATCH_SPEEDUP = 50.0
 TARGET_CONTROLLER_NS = 200.0
 
 
-def _best(fn, repeats: int) -> float:
-    best = math.inf
+def _best(fn, repeats: int) -> tuple[float, float]:
+    """(wall, CPU) seconds of the repeat with the least wall time; CPU is the process time
+    (all threads), which excludes time the process waited for a core on a shared machine."""
+    best = (math.inf, math.inf)
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         fn()
-        best = min(best, time.perf_counter() - t0)
+        best = min(best, (time.perf_counter() - t0, time.process_time() - c0))
     return best
 
 
@@ -114,7 +116,14 @@ def measure(quick: bool = False, progress: Callable[[str], None] = lambda _m: No
     problem = build_problem(s)
     law, p, x0, dt = problem.law, problem.param_vector(), problem.x0, s.sim.dt
     sim: dict[str, float | None] = {}
+    ctrl: dict[str, float] = {}
+    cpu_sim: dict[str, float | None] = {}
+    cpu_ctrl: dict[str, float] = {}
     notes: list[str] = []
+
+    def put(table, key, wall_cpu, n):
+        cpu = cpu_sim if table is sim else cpu_ctrl
+        table[key], cpu[key] = wall_cpu[0] / n * 1e9, wall_cpu[1] / n * 1e9
 
     progress("bench: python rhs + scipy solve_ivp")
     try:
@@ -129,20 +138,20 @@ def measure(quick: bool = False, progress: Callable[[str], None] = lambda _m: No
             return solve_ivp(lambda t, x: rhs(x, plist)[0], (0, z["scipy_steps"] * dt), x0, max_step=dt, first_step=dt)
 
         sol = run_scipy()
-        sim["python-scipy"] = _best(run_scipy, reps) / (sol.t.size - 1) * 1e9
+        put(sim, "python-scipy", _best(run_scipy, reps), sol.t.size - 1)
     except ImportError:
-        sim["python-scipy"] = None
+        sim["python-scipy"] = cpu_sim["python-scipy"] = None
         notes.append("python-scipy: scipy is not installed (pip install scipy), not measured.")
 
     progress("bench: casadi vm mapaccum")
     F = _chunk(law, z["vm_steps"])
     F(x0, p, dt)
-    sim["casadi-vm"] = _best(lambda: F(x0, p, dt), reps) / z["vm_steps"] * 1e9
+    put(sim, "casadi-vm", _best(lambda: F(x0, p, dt), reps), z["vm_steps"])
 
     progress("bench: casadi generated C of the mapaccum")
     G = _casadi_c_mapaccum(law, z["c_steps"])
     G(x0, p, dt)
-    sim["casadi-c"] = _best(lambda: G(x0, p, dt), reps) / z["c_steps"] * 1e9
+    put(sim, "casadi-c", _best(lambda: G(x0, p, dt), reps), z["c_steps"])
 
     progress("bench: batch C integrator")
     threads = batch.default_threads()
@@ -156,13 +165,13 @@ def measure(quick: bool = False, progress: Callable[[str], None] = lambda _m: No
     sb = dataclasses.replace(s, sim=Sim(z["batch_steps"] * dt, dt, s.sim.tol))
     batch.simulate_batch(sb, starts[:2], early_exit=False)
     for key, th in (("batch-c-1-thread", 1), ("batch-c-all-threads", threads)):
-        wall = _best(lambda th=th: batch.simulate_batch(sb, starts, early_exit=False, threads=th), reps)
-        sim[key] = wall / (M * z["batch_steps"]) * 1e9
+        t = _best(lambda th=th: batch.simulate_batch(sb, starts, early_exit=False, threads=th), reps)
+        put(sim, key, t, M * z["batch_steps"])
 
     # design choice measured side by side: skipping obstacles beyond chi_a (kept) vs evaluating all
     def one_thread(**kw):
         batch.simulate_batch(sb, starts[:2], early_exit=False, **kw)
-        wall = _best(lambda: batch.simulate_batch(sb, starts, early_exit=False, threads=1, **kw), reps)
+        wall, _ = _best(lambda: batch.simulate_batch(sb, starts, early_exit=False, threads=1, **kw), reps)
         return wall / (M * z["batch_steps"]) * 1e9
 
     simd = batch.simd_available()
@@ -175,7 +184,6 @@ def measure(quick: bool = False, progress: Callable[[str], None] = lambda _m: No
         notes.append("simd: this machine has no AVX2 + libmvec; the batch rows are scalar.")
 
     progress("bench: controller latency")
-    ctrl: dict[str, float] = {}
     rec = from_scenario(s)
     # states along the Fig. 12 trajectory (the vm backend), so near/far obstacles occur as in use
     from .simulate import simulate
@@ -187,15 +195,16 @@ def measure(quick: bool = False, progress: Callable[[str], None] = lambda _m: No
         lib = controller_library(prec)
         r = rec.record(prec, lib.spec.max_obstacles)
         lib.latency_ns("avoidance", states, r, 1000)
-        ctrl[f"c-{prec}"] = min(lib.latency_ns("avoidance", states, r, z["ctrl_reps"]) for _ in range(reps))
+        t = _best(lambda lib=lib, r=r: lib.latency_ns("avoidance", states, r, z["ctrl_reps"]), reps)
+        put(ctrl, f"c-{prec}", t, z["ctrl_reps"])
     args = [problem.params[n] for n in problem.param_names]
     q = states[0]
     law(q, *args)
-    ctrl["casadi-vm-call"] = _best(lambda: [law(q, *args) for _ in range(z["vm_calls"])], reps) / z["vm_calls"] * 1e9
+    put(ctrl, "casadi-vm-call", _best(lambda: [law(q, *args) for _ in range(z["vm_calls"])], reps), z["vm_calls"])
     Fm = law.map(z["vm_map"])
     qs = np.tile(states.T, (1, z["vm_map"] // states.shape[0] + 1))[:, : z["vm_map"]]
     Fm(qs, *args)
-    ctrl["casadi-vm-map"] = _best(lambda: Fm(qs, *args), reps) / z["vm_map"] * 1e9
+    put(ctrl, "casadi-vm-map", _best(lambda: Fm(qs, *args), reps), z["vm_map"])
 
     vm = sim["casadi-vm"]
     ratio = {k: (None if v is None else vm / v) for k, v in sim.items()}
@@ -213,6 +222,8 @@ def measure(quick: bool = False, progress: Callable[[str], None] = lambda _m: No
         "sim_ns_per_step": sim,
         "ratio_vs_vm": ratio,
         "controller_ns_per_call": ctrl,
+        "sim_cpu_ns_per_step": {k: cpu_sim[k] for k in sim},
+        "controller_cpu_ns_per_call": {k: cpu_ctrl[k] for k in ctrl},
         "batch_choices_ns_per_step": choices,
         "targets": targets,
         "sizes": z,
@@ -248,14 +259,17 @@ def markdown(result: dict) -> str:
         "",
         "Generated by `wheelbot-cas bench`" + (" --quick" if result["quick"] else "") + f" in one run on {m['cpu']}, "
         f"{m['cores']} cores, {m['compiler']}, flags `{m['flags']}`, Python {m['python']}, CasADi {m['casadi']}.",
-        "Timings vary between runs and machines; this file and `bench.json` are regenerated, not byte-compared.",
+        "Timings vary between runs and machines; this file and `bench.json` are regenerated, not byte-compared. "
+        "ns = wall time (best of the repeats); CPU ns = process time of that repeat, summed over threads "
+        "(on a shared machine wall > CPU when the process waited for a core).",
         "",
         f"## Closed loop of {result['scenario']} (law (22), RK4, dt = {result['dt']} s)",
         "",
-        "| backend | ns per closed-loop step | throughput vs CasADi VM |",
-        "|---|---:|---:|",
+        "| backend | ns per closed-loop step | throughput vs CasADi VM | CPU ns per step |",
+        "|---|---:|---:|---:|",
     ]
-    lines += [f"| `{k}` | {_fmt_ns(sim[k])} | {_fmt_ratio(ratio[k])} |" for k in SIM_KEYS]
+    cs, cc = result["sim_cpu_ns_per_step"], result["controller_cpu_ns_per_call"]
+    lines += [f"| `{k}` | {_fmt_ns(sim[k])} | {_fmt_ratio(ratio[k])} | {_fmt_ns(cs[k])} |" for k in SIM_KEYS]
     lines += [
         "",
         "`python-scipy`: plain-Python right-hand side (translated from the graph's tape) in "
@@ -265,10 +279,10 @@ def markdown(result: dict) -> str:
         "",
         "## Controller call latency (law (22), two obstacles, 256 states along the Fig. 12 trajectory)",
         "",
-        "| variant | ns per call |",
-        "|---|---:|",
+        "| variant | ns per call | CPU ns per call |",
+        "|---|---:|---:|",
     ]
-    lines += [f"| `{k}` | {_fmt_ns(ctrl[k])} |" for k in CONTROLLER_KEYS]
+    lines += [f"| `{k}` | {_fmt_ns(ctrl[k])} | {_fmt_ns(cc[k])} |" for k in CONTROLLER_KEYS]
     ch = result["batch_choices_ns_per_step"]
     lines += [
         "",
@@ -304,12 +318,16 @@ def markdown(result: dict) -> str:
             f"all {m['threads']} threads give {ratio['batch-c-all-threads']:.3g}× "
             f"({ratio['batch-c-all-threads'] / max(per_core, 1e-9):.2g}× the 1-thread row; {busy}). "
             f"At this per-thread speed {b['target']:g}× needs ≈ {b['target'] / max(per_core, 1e-9):.2g} "
-            "fully available cores.",
+            "fully available cores. In CPU time (which excludes waiting for a core) one thread costs "
+            f"{cs['batch-c-1-thread']:,.0f} ns per step against the VM's {cs['casadi-vm']:,.0f} ns, i.e. "
+            f"{cs['casadi-vm'] / cs['batch-c-1-thread']:.3g}× per core; on {m['cores']} free cores that would be "
+            f"≈ {m['cores'] * cs['casadi-vm'] / cs['batch-c-1-thread']:.3g}×.",
         ]
     if not c["met"]:
         lines += [
             "",
-            f"Controller: {c['measured']:.0f} ns per call in double, {ctrl['c-float']:.0f} ns in float. A call "
+            f"Controller: {c['measured']:.0f} ns per call in double ({cc['c-double']:.0f} ns CPU), "
+            f"{ctrl['c-float']:.0f} ns in float. A call "
             "checks the struct, gates the obstacles by χa and, near an obstacle, evaluates the law with the "
             f"obstacle's Gaussian, its gradient and Hessian; {busy}.",
         ]
