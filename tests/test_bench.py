@@ -2,8 +2,6 @@
 
 import json
 import math
-import sys
-import types
 
 import pytest
 
@@ -56,12 +54,7 @@ def test_bench_md_reports_every_backend_and_the_targets(quick_bench):
     assert "## Targets" in md and "50×" in md and "200 ns" in md
 
 
-def test_all_runs_codegen_and_a_quick_bench(monkeypatch):
-    if "wheelbot_cas.report" not in sys.modules:
-        try:
-            import wheelbot_cas.report  # noqa: F401  (on main)
-        except ImportError:  # this branch predates report.py; only the step list is under test here
-            monkeypatch.setitem(sys.modules, "wheelbot_cas.report", types.SimpleNamespace(write_report=None))
+def test_all_runs_codegen_and_a_quick_bench():
     steps = {name: (folder, run) for name, folder, run in _all_steps()}
     assert steps["codegen"][0] == "codegen"
     assert steps["bench (quick)"] == ("reports", bench.write_bench_quick)
