@@ -1,0 +1,113 @@
+"""The checkers on toy claims whose truth is known."""
+
+import casadi as ca
+import numpy as np
+import pytest
+import sympy
+
+from wheelbot_cas import checkers as C
+from wheelbot_cas import tape as T
+
+x, y = ca.SX.sym("x"), ca.SX.sym("y")
+BOX = C.Domain("box", (("x", -2.0, 2.0), ("y", -1.0, 3.0)), lambda v: v)
+
+
+def fn(expr, name="f"):
+    return ca.Function(name, [x, y], [expr], ["x", "y"], ["out"])
+
+
+def test_exact_constant_recognises_pi_and_decimals():
+    assert T.exact_constant(np.pi) == sympy.pi
+    assert T.exact_constant(np.pi**2 / 2) == sympy.pi**2 / 2
+    assert T.exact_constant(0.2) == sympy.Rational(1, 5)
+    assert T.exact_constant(7e-05) == sympy.Rational(7, 100000)
+
+
+def test_tape_mp_matches_casadi():
+    f = fn(ca.if_else(x > y, ca.sin(x) * ca.atan2(y, x), ca.tanh(y) / (1 + x**2)) + ca.fmax(x, y) ** 3)
+    for p in [(0.3, -0.7), (-1.2, 2.5)]:
+        mp = T.evaluate_mp(f, [[p[0]], [p[1]]])[0][0]
+        assert abs(float(mp) - float(f(*p))) < 1e-14
+
+
+def test_identity_true_is_proved():
+    r = C.check_identity(fn(ca.sin(x) ** 2 + ca.cos(x) ** 2), fn(1 + 0 * x), BOX, n_points=200)
+    assert r.verdict == "proved"
+    r = C.check_identity(fn((x + y) ** 2), fn(x**2 + 2 * x * y + y**2), BOX, n_points=200)
+    assert r.verdict == "proved"
+
+
+def test_identity_false_is_refuted_with_point():
+    r = C.check_identity(fn(ca.sin(2 * x)), fn(2 * ca.sin(x)), BOX, n_points=200)
+    assert r.verdict == "refuted"
+    p = r.evidence["counterexample"]["point"]
+    assert abs(np.sin(2 * p["x"]) - 2 * np.sin(p["x"])) > 1e-6
+
+
+def test_identity_tiny_difference_is_caught():
+    # differs by 1e-12 relative: double precision would call it equal, 50 digits does not
+    r = C.check_identity(fn(x**2 + 1), fn((x**2 + 1) * (1 + 1e-12)), BOX, n_points=100)
+    assert r.verdict == "refuted"
+
+
+def test_identity_branchwise_proof():
+    box = C.Domain("box", (("x", -2.0, 3.0), ("y", -1.0, 3.0)), lambda v: v)  # no sample at the kink x = 0
+    r = C.check_identity(fn(ca.if_else(x > 0, x, -x) * ca.fabs(x)), fn(x**2), box, n_points=200)
+    assert r.verdict == "proved"
+    assert r.evidence["branch_groups"] == 2
+
+
+def test_inequality_true_holds_false_refuted():
+    r = C.check_inequality(fn(-(x**2) - y**2), BOX, n_samples=300)
+    assert r.verdict == "holds-numerically"
+    assert 0 <= r.evidence["margin"] < 1e-9  # IPOPT finds the maximum 0 at the origin
+    unit = C.Domain("unit", (("x", 0.0, 1.0), ("y", 0.0, 0.0)), lambda v: v)
+    r = C.check_inequality(fn(x - x**2 - 0.2), unit, n_samples=50)  # max 0.05 at x = 1/2
+    assert r.verdict == "refuted"
+    assert abs(r.evidence["counterexample"]["point"]["x"] - 0.5) < 1e-3
+
+
+def _smoothstep(poly):
+    f = ca.if_else(x < 0, 0, ca.if_else(x > 1, 1, poly))
+    return ca.Function("s", [x, y], [f], ["x", "y"], ["s"])
+
+
+@pytest.mark.parametrize(
+    "poly, order",
+    [(3 * x**2 - 2 * x**3, 1), (6 * x**5 - 15 * x**4 + 10 * x**3, 2), (x, 0)],
+)
+def test_smoothness_of_smoothsteps(poly, order):
+    f = _smoothstep(poly)
+    ok = C.check_smoothness(f, "x", [0.0, 1.0], {"y": 0.0}, order)
+    assert ok.verdict == "proved" and ok.evidence["order_found"] == order
+    bad = C.check_smoothness(f, "x", [0.0, 1.0], {"y": 0.0}, order + 1)
+    assert bad.verdict == "refuted"
+    assert bad.evidence["counterexample"]["derivative"] == order + 1
+
+
+def test_smoothness_of_a_jump():
+    f = ca.Function("j", [x, y], [ca.if_else(x < 0, 0, 1 + x)], ["x", "y"], ["j"])
+    r = C.check_smoothness(f, "x", [0.0], {"y": 0.0}, 0)
+    assert r.verdict == "refuted" and r.evidence["order_found"] == -1
+
+
+def test_runs_and_relations():
+    ok = C.RunOutcome("a", True, False, 2.0, 0.0, {})
+    stuck = C.RunOutcome("b", False, True, 2.0, 3.0, {})
+    moving = C.RunOutcome("c", False, False, 2.0, 3.0, {})
+    close = C.RunOutcome("d", True, False, 0.5, 0.0, {})
+    assert C.check_runs([ok]).verdict == "holds-numerically"
+    assert C.check_runs([ok, stuck]).verdict == "refuted"
+    assert C.check_runs([ok, moving]).verdict == "inconclusive"
+    assert C.check_runs([ok, close], clearance=1.0).verdict == "refuted"
+    assert C.check_runs([ok, close], clearance=0.1).verdict == "holds-numerically"
+    rel = [("a < b", lambda v: v["a"] < v["b"])]
+    assert C.check_relations({"a": 1.0, "b": 2.0}, rel).verdict == "holds-numerically"
+    assert C.check_relations({"a": 3.0, "b": 2.0}, rel).verdict == "refuted"
+
+
+def test_combine():
+    p, h, r = C.Result("proved"), C.Result("holds-numerically"), C.Result("refuted")
+    assert C.combine({"a": p, "b": p}).verdict == "proved"
+    assert C.combine({"a": p, "b": h}).verdict == "holds-numerically"
+    assert C.combine({"a": p, "b": r}).verdict == "refuted"

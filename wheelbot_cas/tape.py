@@ -1,0 +1,487 @@
+"""One interpreter of an SX Function's tape, in other arithmetics.
+
+A ``casadi.Function`` over SX is a straight-line program (its *tape*:
+``n_instructions``, ``instruction_id``, ``instruction_input``, ``instruction_output``,
+``instruction_constant``). :class:`Tape` reads it once and re-evaluates it in
+
+* :class:`SympyArithmetic` — exact symbolic expressions (for LaTeX and simplification),
+* :class:`MpArithmetic` — mpmath multiple precision (high-precision identity checks),
+* :class:`BranchedSympyArithmetic` — symbolic, with every comparison, ``fmin``/``fmax``
+  and ``fabs`` decided at a numeric reference point: the expression of the *branch*
+  active there (how piecewise formulas are differentiated branch by branch, and how the
+  derivation sheet prints a formula valid on one region).
+
+This is how the verification compares the paper's printed formulas with the graph
+without writing any formula twice: the printed formula and the derived one are both
+CasADi graphs, and both are read through the same tape interpreter.
+
+Float constants of the tape are mapped back to exact numbers by :func:`exact_constant`
+(short decimals become rationals, rational multiples of powers of π become those).
+"""
+
+from __future__ import annotations
+
+import math
+from fractions import Fraction
+from functools import cache
+
+import casadi as ca
+import mpmath
+import sympy
+
+__all__ = [
+    "Tape",
+    "SympyArithmetic",
+    "MpArithmetic",
+    "BranchedSympyArithmetic",
+    "exact_constant",
+    "tape",
+    "to_sympy",
+    "symbols_for",
+]
+
+_OP_NAMES = {getattr(ca, n): n[3:].lower() for n in dir(ca) if n.startswith("OP_")}
+
+
+@cache
+def exact_constant(c: float) -> sympy.Expr:
+    """The exact number a float tape constant stands for.
+
+    Short decimals (at most 10 significant digits, e.g. ``0.2``, ``7e-05``, ``1e-12``)
+    become rationals; rational multiples (denominator ≤ 1000) of π^k, k = 1 … 4, within
+    4 ulp become those; anything else is the float's exact binary value.
+    """
+    c = float(c)
+    if c == 0.0:
+        return sympy.Integer(0)
+    if not math.isfinite(c):
+        return {math.inf: sympy.oo, -math.inf: -sympy.oo}.get(c, sympy.nan)
+    text = repr(c)
+    mantissa = text.split("e")[0].replace("-", "").replace(".", "").lstrip("0")
+    if len(mantissa) <= 10:
+        return sympy.Rational(text)
+    for k in (1, 2, 3, 4):
+        q = Fraction(c / math.pi**k).limit_denominator(1000)
+        if q == 0:
+            continue
+        cand = sympy.Rational(q.numerator, q.denominator) * sympy.pi**k
+        if abs(float(cand) - c) <= 4 * math.ulp(c):
+            return cand
+    return sympy.Rational(Fraction(c))
+
+
+class Tape:
+    """The instructions of an SX Function, read once.
+
+    Parameters
+    ----------
+    f : casadi.Function
+        An SX Function (MX Functions are expanded first).
+    """
+
+    def __init__(self, f: ca.Function):
+        if not f.is_a("SXFunction"):
+            f = f.expand()
+        self.function = f
+        self.n_in, self.n_out = f.n_in(), f.n_out()
+        self.name_in = list(f.name_in())
+        self.name_out = list(f.name_out())
+        self.nnz_in = [f.nnz_in(i) for i in range(self.n_in)]
+        self.nnz_out = [f.nnz_out(i) for i in range(self.n_out)]
+        self.size_out = [f.size_out(i) for i in range(self.n_out)]
+        self.sparsity_out = [f.sparsity_out(i) for i in range(self.n_out)]
+        prog = []
+        for k in range(f.n_instructions()):
+            op = f.instruction_id(k)
+            const = f.instruction_constant(k) if op == ca.OP_CONST else None
+            prog.append((op, tuple(f.instruction_input(k)), tuple(f.instruction_output(k)), const))
+        self.program = prog
+        self.n_work = f.sz_w()
+        ops = {op for op, *_ in prog}
+        unknown = ops - set(_SUPPORTED)
+        if unknown:
+            names = ", ".join(sorted(_OP_NAMES.get(o, str(o)) for o in unknown))
+            raise NotImplementedError(f"tape of {f.name()}: unsupported operations {names}")
+
+    def evaluate(self, arith, inputs):
+        """Run the tape in ``arith`` on ``inputs`` (one sequence of nonzeros per input).
+
+        Returns one list of nonzeros per output.
+        """
+        if len(inputs) != self.n_in:
+            raise ValueError(f"{self.function.name()}: expected {self.n_in} inputs, got {len(inputs)}")
+        for i, (vals, n) in enumerate(zip(inputs, self.nnz_in, strict=True)):
+            if len(vals) != n:
+                raise ValueError(f"{self.function.name()}: input {self.name_in[i]} needs {n} values, got {len(vals)}")
+        w = [None] * max(self.n_work, 1)
+        out = [[arith.const(0.0)] * n for n in self.nnz_out]
+        table = arith.table
+        for op, a, r, c in self.program:
+            if op == ca.OP_INPUT:
+                w[r[0]] = inputs[a[0]][a[1]]
+            elif op == ca.OP_OUTPUT:
+                out[r[0]][r[1]] = w[a[0]]
+            elif op == ca.OP_CONST:
+                w[r[0]] = arith.const(c)
+            elif len(a) == 1:
+                w[r[0]] = table[op](w[a[0]])
+            else:
+                w[r[0]] = table[op](w[a[0]], w[a[1]])
+        return out
+
+    def dense(self, arith, outputs):
+        """Outputs as dense, column-major lists (structural zeros filled in)."""
+        res = []
+        for sp, vals in zip(self.sparsity_out, outputs, strict=True):
+            full = [arith.const(0.0)] * sp.numel()
+            for k, idx in enumerate(sp.find()):
+                full[idx] = vals[k]
+            res.append(full)
+        return res
+
+
+_SUPPORTED = [
+    ca.OP_INPUT,
+    ca.OP_OUTPUT,
+    ca.OP_CONST,
+    ca.OP_ASSIGN,
+    ca.OP_ADD,
+    ca.OP_SUB,
+    ca.OP_MUL,
+    ca.OP_DIV,
+    ca.OP_NEG,
+    ca.OP_EXP,
+    ca.OP_LOG,
+    ca.OP_POW,
+    ca.OP_CONSTPOW,
+    ca.OP_SQRT,
+    ca.OP_SQ,
+    ca.OP_TWICE,
+    ca.OP_SIN,
+    ca.OP_COS,
+    ca.OP_TAN,
+    ca.OP_ASIN,
+    ca.OP_ACOS,
+    ca.OP_ATAN,
+    ca.OP_LT,
+    ca.OP_LE,
+    ca.OP_EQ,
+    ca.OP_NE,
+    ca.OP_NOT,
+    ca.OP_AND,
+    ca.OP_OR,
+    ca.OP_FABS,
+    ca.OP_SIGN,
+    ca.OP_IF_ELSE_ZERO,
+    ca.OP_FMIN,
+    ca.OP_FMAX,
+    ca.OP_INV,
+    ca.OP_SINH,
+    ca.OP_COSH,
+    ca.OP_TANH,
+    ca.OP_ASINH,
+    ca.OP_ACOSH,
+    ca.OP_ATANH,
+    ca.OP_ATAN2,
+]
+
+
+def _common_table(m):
+    """Operations that are the same formula in every arithmetic ``m`` (a namespace)."""
+    return {
+        ca.OP_ASSIGN: lambda x: x,
+        ca.OP_ADD: lambda x, y: x + y,
+        ca.OP_SUB: lambda x, y: x - y,
+        ca.OP_MUL: lambda x, y: x * y,
+        ca.OP_DIV: lambda x, y: x / y,
+        ca.OP_NEG: lambda x: -x,
+        ca.OP_POW: lambda x, y: x**y,
+        ca.OP_CONSTPOW: lambda x, y: x**y,
+        ca.OP_SQ: lambda x: x * x,
+        ca.OP_TWICE: lambda x: 2 * x,
+        ca.OP_INV: lambda x: 1 / x,
+        ca.OP_EXP: m.exp,
+        ca.OP_LOG: m.log,
+        ca.OP_SQRT: m.sqrt,
+        ca.OP_SIN: m.sin,
+        ca.OP_COS: m.cos,
+        ca.OP_TAN: m.tan,
+        ca.OP_ASIN: m.asin,
+        ca.OP_ACOS: m.acos,
+        ca.OP_ATAN: m.atan,
+        ca.OP_SINH: m.sinh,
+        ca.OP_COSH: m.cosh,
+        ca.OP_TANH: m.tanh,
+        ca.OP_ASINH: m.asinh,
+        ca.OP_ACOSH: m.acosh,
+        ca.OP_ATANH: m.atanh,
+        ca.OP_ATAN2: m.atan2,
+    }
+
+
+class MpArithmetic:
+    """mpmath arithmetic at the working precision of the caller (``mpmath.workdps``).
+
+    Comparisons give 1 or 0; ``if_else_zero(c, x)`` is ``x`` if ``c`` else 0 (the
+    untaken branch may be NaN or infinite without harm, as in CasADi). When
+    ``record`` is a list, every comparison / min / max / abs outcome is appended to it
+    (the *branch signature* of the point).
+    """
+
+    def __init__(self, record: list | None = None):
+        self.record = record
+        m = mpmath.mp
+        t = _common_table(m)
+        t[ca.OP_SQ] = lambda x: x * x
+        t[ca.OP_ATAN2] = m.atan2
+        t[ca.OP_POW] = lambda x, y: m.power(x, y)
+        t[ca.OP_CONSTPOW] = lambda x, y: m.power(x, y) if y != int(y) else x ** int(y)
+        t[ca.OP_LT] = lambda x, y: self._b(x < y)
+        t[ca.OP_LE] = lambda x, y: self._b(x <= y)
+        t[ca.OP_EQ] = lambda x, y: self._b(x == y)
+        t[ca.OP_NE] = lambda x, y: self._b(x != y)
+        t[ca.OP_NOT] = lambda x: m.mpf(int(x == 0))
+        t[ca.OP_AND] = lambda x, y: m.mpf(int(x != 0 and y != 0))
+        t[ca.OP_OR] = lambda x, y: m.mpf(int(x != 0 or y != 0))
+        t[ca.OP_FABS] = lambda x: self._pick(x >= 0, x, -x)
+        t[ca.OP_SIGN] = m.sign
+        t[ca.OP_IF_ELSE_ZERO] = lambda c, x: x if c != 0 else m.mpf(0)
+        t[ca.OP_FMIN] = lambda x, y: self._pick(x <= y, x, y)
+        t[ca.OP_FMAX] = lambda x, y: self._pick(x >= y, x, y)
+        self.table = t
+
+    def _b(self, flag):
+        if self.record is not None:
+            self.record.append(bool(flag))
+        return mpmath.mpf(int(bool(flag)))
+
+    def _pick(self, flag, a, b):
+        if self.record is not None:
+            self.record.append(bool(flag))
+        return a if flag else b
+
+    def const(self, c):
+        return mp_constant(c, mpmath.mp.dps)
+
+
+@cache
+def mp_constant(c: float, dps: int):
+    """:func:`exact_constant` of ``c`` as an mpmath number at ``dps`` digits."""
+    e = exact_constant(c)
+    with mpmath.workdps(dps):
+        if e.is_Rational:
+            return mpmath.mpf(int(e.p)) / int(e.q)
+        return mpmath.mpf(str(sympy.N(e, dps + 10)))
+
+
+_BOOLEAN_TYPES = (
+    sympy.logic.boolalg.BooleanAtom,
+    sympy.logic.boolalg.BooleanFunction,
+    sympy.core.relational.Relational,
+)
+
+
+def _as_number(x):
+    """A sympy Boolean used as a number (1/0)."""
+    if isinstance(x, _BOOLEAN_TYPES):
+        if x is sympy.true:
+            return sympy.Integer(1)
+        if x is sympy.false:
+            return sympy.Integer(0)
+        return sympy.Piecewise((1, x), (0, True))
+    return x
+
+
+def _as_bool(c):
+    if isinstance(c, _BOOLEAN_TYPES):
+        return c
+    return sympy.Ne(c, 0)
+
+
+class SympyArithmetic:
+    """Exact symbolic arithmetic: every operation becomes a sympy expression.
+
+    Comparisons are sympy relations, ``if_else_zero`` a ``Piecewise``, ``fmin``/``fmax``
+    ``Min``/``Max``.
+    """
+
+    def __init__(self):
+        s = sympy
+        t = {k: self._numeric(f) for k, f in _common_table(s).items()}
+        t[ca.OP_SQ] = self._numeric(lambda x: x**2)
+        t[ca.OP_LT] = lambda x, y: s.Lt(_as_number(x), _as_number(y))
+        t[ca.OP_LE] = lambda x, y: s.Le(_as_number(x), _as_number(y))
+        t[ca.OP_EQ] = lambda x, y: s.Eq(_as_number(x), _as_number(y))
+        t[ca.OP_NE] = lambda x, y: s.Ne(_as_number(x), _as_number(y))
+        t[ca.OP_NOT] = lambda x: s.Not(_as_bool(x))
+        t[ca.OP_AND] = lambda x, y: s.And(_as_bool(x), _as_bool(y))
+        t[ca.OP_OR] = lambda x, y: s.Or(_as_bool(x), _as_bool(y))
+        t[ca.OP_FABS] = self._numeric(s.Abs)
+        t[ca.OP_SIGN] = self._numeric(s.sign)
+        t[ca.OP_IF_ELSE_ZERO] = lambda c, x: s.Piecewise((_as_number(x), _as_bool(c)), (0, True))
+        t[ca.OP_FMIN] = self._numeric(s.Min)
+        t[ca.OP_FMAX] = self._numeric(s.Max)
+        self.table = t
+
+    @staticmethod
+    def _numeric(f):
+        def g(*args):
+            return f(*(_as_number(a) for a in args))
+
+        return g
+
+    def const(self, c):
+        return exact_constant(c)
+
+
+class _Dual:
+    """A symbolic expression together with its value at the reference point."""
+
+    __slots__ = ("e", "v")
+
+    def __init__(self, e, v):
+        self.e, self.v = e, v
+
+
+class BranchedSympyArithmetic:
+    """Symbolic arithmetic with branches chosen at a numeric reference point.
+
+    Values are pairs (sympy expression, mpmath value at the reference). Comparisons
+    evaluate to constants there; ``fmin``/``fmax``/``fabs`` pick the argument that wins
+    there. The result is the expression of the branch active at the reference point,
+    valid on every point with the same branch signature (see :class:`MpArithmetic`'s
+    ``record``). ``self.record`` is the reference point's signature.
+    """
+
+    def __init__(self):
+        self.record: list[bool] = []
+        self._mp = MpArithmetic(record=None)
+        self._sym = SympyArithmetic()
+        self.table = {}
+        for op in _SUPPORTED:
+            if op in (ca.OP_INPUT, ca.OP_OUTPUT, ca.OP_CONST):
+                continue
+            self.table[op] = self._lift(op)
+        cmp = {
+            ca.OP_LT: lambda a, b: a < b,
+            ca.OP_LE: lambda a, b: a <= b,
+            ca.OP_EQ: lambda a, b: a == b,
+            ca.OP_NE: lambda a, b: a != b,
+        }
+        for op, f in cmp.items():
+            self.table[op] = self._compare(f)
+        self.table[ca.OP_FMIN] = self._choose(lambda a, b: a.v <= b.v)
+        self.table[ca.OP_FMAX] = self._choose(lambda a, b: a.v >= b.v)
+        self.table[ca.OP_FABS] = self._abs
+        self.table[ca.OP_IF_ELSE_ZERO] = self._if_else_zero
+        self.table[ca.OP_SIGN] = self._sign
+
+    def _lift(self, op):
+        fs, fm = self._sym.table[op], self._mp.table[op]
+
+        def g(*args):
+            return _Dual(fs(*(a.e for a in args)), fm(*(a.v for a in args)))
+
+        return g
+
+    def _flag(self, flag):
+        self.record.append(bool(flag))
+        one = int(bool(flag))
+        return _Dual(sympy.Integer(one), mpmath.mpf(one))
+
+    def _compare(self, f):
+        def g(a, b):
+            return self._flag(f(a.v, b.v))
+
+        return g
+
+    def _choose(self, first_wins):
+        def g(a, b):
+            flag = first_wins(a, b)
+            self.record.append(bool(flag))
+            return a if flag else b
+
+        return g
+
+    def _abs(self, a):
+        flag = a.v >= 0
+        self.record.append(bool(flag))
+        return a if flag else _Dual(-a.e, -a.v)
+
+    def _sign(self, a):
+        s = int(mpmath.sign(a.v))
+        return _Dual(sympy.Integer(s), mpmath.mpf(s))
+
+    def _if_else_zero(self, c, x):
+        if c.v != 0:
+            return x
+        return _Dual(sympy.Integer(0), mpmath.mpf(0))
+
+    def const(self, c):
+        return _Dual(exact_constant(c), self._mp.const(c))
+
+
+@cache
+def tape(f: ca.Function) -> Tape:
+    """The (cached) :class:`Tape` of ``f``."""
+    return Tape(f)
+
+
+def symbols_for(f: ca.Function, assumptions: dict | None = None) -> list[list[sympy.Symbol]]:
+    """sympy symbols for the nonzeros of every input of ``f``, named after the input.
+
+    A scalar input ``chi_a`` becomes ``Symbol("chi_a", real=True)`` (LaTeX ``\\chi_{a}``);
+    vector inputs get an index suffix. ``assumptions`` maps input names to extra sympy
+    assumptions (e.g. ``{"d": {"positive": True}}``).
+    """
+    assumptions = assumptions or {}
+    res = []
+    for i in range(f.n_in()):
+        name = f.name_in(i)
+        extra = {"real": True, **assumptions.get(name, {})}
+        n = f.nnz_in(i)
+        names = [name] if n == 1 else [f"{name}{k}" for k in range(n)]
+        res.append([sympy.Symbol(nm, **extra) for nm in names])
+    return res
+
+
+def to_sympy(f: ca.Function, values=None, *, reference=None, assumptions=None):
+    """Outputs of ``f`` as sympy expressions (dense, column-major, one list per output).
+
+    Parameters
+    ----------
+    values : list of sequences, optional
+        Input values (sympy expressions or numbers); default: :func:`symbols_for`.
+    reference : list of sequences of numbers, optional
+        A numeric point (one sequence per input): when given, branches are resolved
+        there (:class:`BranchedSympyArithmetic`) and the result is the active branch.
+    """
+    t = tape(f)
+    if values is None:
+        values = symbols_for(f, assumptions)
+    if reference is None:
+        arith = SympyArithmetic()
+        return t.dense(arith, t.evaluate(arith, values))
+    arith = BranchedSympyArithmetic()
+    with mpmath.workdps(30):
+        args = [
+            [_Dual(sympy.sympify(e), mpmath.mpf(r)) for e, r in zip(ev, rv, strict=True)]
+            for ev, rv in zip(values, reference, strict=True)
+        ]
+        outs = t.evaluate(arith, args)
+        dense = t.dense(_DualConst(), outs)
+    return [[v.e for v in o] for o in dense]
+
+
+class _DualConst:
+    def const(self, c):
+        return _Dual(exact_constant(c), mp_constant(c, mpmath.mp.dps))
+
+
+def evaluate_mp(f: ca.Function, values, dps: int = 50, record: list | None = None):
+    """Outputs of ``f`` at ``values`` (one sequence per input) in mpmath at ``dps`` digits."""
+    t = tape(f)
+    with mpmath.workdps(dps):
+        arith = MpArithmetic(record)
+        args = [[mpmath.mpf(v) if not isinstance(v, mpmath.mpf) else v for v in vals] for vals in values]
+        return t.dense(arith, t.evaluate(arith, args))
