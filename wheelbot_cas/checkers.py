@@ -23,11 +23,11 @@ box around an obstacle, or encode a gain constraint such as (11)).
 from __future__ import annotations
 
 import itertools
+import re
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import casadi as ca
-import mpmath
 import numpy as np
 import sympy
 
@@ -39,7 +39,11 @@ REFUTE_RTOL = 1e-20
 #: relative mismatch below which it holds numerically (at 50 digits)
 HOLD_RTOL = 1e-25
 #: sympy works on a difference only when it has at most this many operations
-SYMBOLIC_MAX_OPS = 400
+SYMBOLIC_MAX_OPS = 150
+#: … and only when the joint tape of lhs and rhs has at most this many instructions
+SYMBOLIC_MAX_TAPE = 250
+#: … and runs ``simplify`` only on a rewritten difference of at most this many operations
+SIMPLIFY_MAX_OPS = 60
 
 
 @dataclass
@@ -124,7 +128,8 @@ class Domain:
                 raise KeyError(f"domain {self.name!r} gives no value for input {name!r} of {f.name()}")
             args.append(values[name])
         outs = f.call(args)
-        return ca.Function(f"{f.name()}_on_{self.name}", list(v.values()), outs, self.names, list(f.name_out()))
+        label = re.sub(r"[^A-Za-z0-9]+", "_", f"{f.name()}_on_{self.name}").strip("_")
+        return ca.Function(label, list(v.values()), outs, self.names, list(f.name_out()))
 
     def points(self, n: int, seed: int = 0) -> np.ndarray:
         """``n`` points (rows): box corners (at most 256), face centres, centre, then uniform random."""
@@ -164,8 +169,7 @@ def _eval_float(F: ca.Function, pts: np.ndarray) -> list[np.ndarray]:
 
 
 def _mp_point(F: ca.Function, p, dps, record=None):
-    vals = [[mpmath.mpf(float(v))] for v in p]
-    return T.evaluate_mp(F, vals, dps=dps, record=record)
+    return T.evaluate_hp(F, [[float(v)] for v in p], dps=dps, record=record)
 
 
 def _point_dict(domain: Domain, p) -> dict:
@@ -184,29 +188,39 @@ def _sym_vars(domain: Domain):
 
 
 def is_zero(expr) -> tuple[bool, str]:
-    """Whether sympy shows ``expr`` ≡ 0 (expand / cancel, then simplify when small)."""
+    """Whether sympy shows ``expr`` ≡ 0, by a fixed, deterministic sequence of rewrites.
+
+    expand; expand_trig + expand + cancel; ``simplify`` only for small differences
+    (at most :data:`SIMPLIFY_MAX_OPS` operations) — the outcome does not depend on timing.
+    """
     expr = sympy.sympify(expr)
     if expr == 0:
         return True, "identical"
     ops = sympy.count_ops(expr)
     if ops > SYMBOLIC_MAX_OPS:
-        return False, f"too large for sympy ({ops} operations)"
+        return False, f"not tried: the difference has {ops} operations"
     e = sympy.expand(expr)
     if e == 0:
         return True, "expand"
-    e = sympy.cancel(sympy.together(e))
+    if sympy.count_ops(e) > 20 * SYMBOLIC_MAX_OPS:
+        return False, "not tried further: the expanded difference is too large"
+    e = sympy.cancel(sympy.together(sympy.expand(sympy.expand_trig(e))))
     if e == 0:
-        return True, "cancel"
-    e = sympy.simplify(e)
-    if e == 0:
+        return True, "expand_trig + cancel"
+    if sympy.count_ops(e) <= SIMPLIFY_MAX_OPS and sympy.simplify(e) == 0:
         return True, "simplify"
-    e = sympy.simplify(sympy.expand_trig(e))
-    if e == 0:
-        return True, "expand_trig + simplify"
-    return False, "sympy could not reduce the difference to 0"
+    return False, "sympy's fixed rewrites did not reduce the difference to 0"
 
 
-# ---------------------------------------------------------------------------
+def _joint(L: ca.Function, R: ca.Function) -> ca.Function:
+    v = [ca.SX.sym(L.name_in(i)) for i in range(L.n_in())]
+    return ca.Function(f"{L.name()}_vs_{R.name()}", v, [L(*v), R(*v)], L.name_in(), ["lhs", "rhs"], {"cse": True})
+
+
+def _rel_errors(lo, ro, floor):
+    return max(abs(a - b) / max(abs(a), abs(b), floor) for a, b in zip(lo, ro, strict=True))
+
+
 def check_identity(
     lhs: ca.Function,
     rhs: ca.Function,
@@ -221,60 +235,87 @@ def check_identity(
     """Check lhs ≡ rhs (componentwise) on ``domain``.
 
     Both Functions have scalar inputs named like the domain's inputs and one output
-    each (same shape). mpmath at ``dps`` digits on ``n_points`` points; the relative
-    mismatch at a point is |l − r| / max(|l|, |r|, 1e-12·S), S the largest |value| on the
-    domain. ``refuted`` above :data:`REFUTE_RTOL` (re-checked at 2·dps digits at the
-    worst point); below :data:`HOLD_RTOL` the points are grouped by branch signature and
-    sympy tries to reduce the difference to 0 on each group's branch: ``proved`` when it
-    does on all, else ``holds-numerically``.
+    each (same shape). The relative mismatch at a point is |l − r| / max(|l|, |r|,
+    1e-12·S), S the largest |value| on the domain.
+
+    1. Double precision on all ``n_points`` points (screen). Where it shows a mismatch
+       > 1e-6, the worst points are re-evaluated at ``dps`` and 2·``dps`` digits:
+       ``refuted`` when the mismatch stays above :data:`REFUTE_RTOL` (the point and both
+       values are the evidence).
+    2. Otherwise every point at ``dps`` digits: above :data:`REFUTE_RTOL` refuted (as
+       above), below :data:`HOLD_RTOL` it holds; then the points are grouped by branch
+       signature and sympy tries to reduce the difference to 0 on each group's branch
+       (the tape read with branches resolved at the group's first point): ``proved``
+       when it does on all groups, else ``holds-numerically``.
     """
-    L, R = domain.compose(lhs), domain.compose(rhs)
+    J = _joint(domain.compose(lhs), domain.compose(rhs))
     pts = domain.points(n_points, seed)
-    sigs, lv, rv = [], [], []
-    for p in pts:
-        rec_l, rec_r = [], []
-        lo = _mp_point(L, p, dps, rec_l)[0]
-        ro = _mp_point(R, p, dps, rec_r)[0]
-        if len(lo) != len(ro):
-            raise ValueError(f"lhs and rhs of different sizes ({len(lo)} vs {len(ro)})")
-        sigs.append((tuple(rec_l), tuple(rec_r)))
-        lv.append(lo)
-        rv.append(ro)
-    with mpmath.workdps(dps):
-        finite = [all(mpmath.isfinite(a) for a in lo + ro) for lo, ro in zip(lv, rv, strict=True)]
-        scale = max([max(abs(a) for a in lo + ro) for lo, ro, ok in zip(lv, rv, finite, strict=True) if ok] or [1])
-        floor = max(scale * mpmath.mpf("1e-12"), mpmath.mpf("1e-300"))
-        errs = []
-        for lo, ro, ok in zip(lv, rv, finite, strict=True):
-            if not ok:
-                errs.append(mpmath.inf)
+    lf, rf = _eval_float(J, pts)
+    if lf.shape != rf.shape:
+        raise ValueError(f"lhs and rhs of different sizes ({lf.shape[1]} vs {rf.shape[1]})")
+    ok = np.all(np.isfinite(lf) & np.isfinite(rf), axis=1)
+    scale_f = float(np.max(np.abs(np.concatenate([lf[ok], rf[ok]])))) if ok.any() else 1.0
+    err_f = np.max(np.abs(lf - rf) / np.maximum(np.maximum(np.abs(lf), np.abs(rf)), 1e-12 * scale_f + 1e-300), axis=1)
+    err_f = np.where(ok, err_f, np.inf)
+    ev = {"points": len(pts), "digits": dps, "domain": domain.describe()}
+
+    def refute_at(indices, errs_known=None):
+        best = None
+        with T.hp_context(2 * dps):
+            floor = T.hp_number(1e-12 * scale_f + 1e-300)
+            for i in indices:
+                p = pts[i]
+                out1 = _mp_point(J, p, dps)
+                out2 = _mp_point(J, p, 2 * dps)
+                e1 = _rel_errors(out1[0], out1[1], floor)
+                e2 = _rel_errors(out2[0], out2[1], floor)
+                if e1 > REFUTE_RTOL and e2 > REFUTE_RTOL and (best is None or e2 > best[0]):
+                    best = (e2, i, out2)
+            if best is None:
+                return None
+            e2, i, out2 = best
+            return {
+                "point": _point_dict(domain, pts[i]),
+                "lhs": [T.hp_str(a) for a in out2[0]],
+                "rhs": [T.hp_str(b) for b in out2[1]],
+                "rel_error": num(float(e2), 3),
+                "digits": [dps, 2 * dps],
+            }
+
+    bad_f = np.flatnonzero(err_f > 1e-6)
+    if bad_f.size:
+        worst = bad_f[np.argsort(-np.where(np.isfinite(err_f[bad_f]), err_f[bad_f], 1e300))[:5]]
+        cex = refute_at(worst)
+        if cex is not None:
+            ev["screen"] = "double precision"
+            ev["mismatching_points"] = int(bad_f.size)
+            ev["max_rel_error_double"] = num(float(np.max(np.where(np.isfinite(err_f), err_f, 0))), 3)
+            ev["counterexample"] = cex
+            return Result("refuted", ev)
+    sigs, errs = [], []
+    with T.hp_context(dps):
+        floor = T.hp_number(1e-12 * scale_f + 1e-300)
+        n_bad = 0
+        for p in pts:
+            rec: list = []
+            lo, ro = _mp_point(J, p, dps, rec)
+            sigs.append(tuple(rec))
+            if not all(T.hp_isfinite(a) for a in lo + ro):
+                n_bad += 1
                 continue
-            errs.append(max(abs(a - b) / max(abs(a), abs(b), floor) for a, b in zip(lo, ro, strict=True)))
-        worst = int(np.argmax([float(min(e, 1e300)) for e in errs]))
-        max_err = errs[worst]
-    ev = {
-        "points": len(pts),
-        "digits": dps,
-        "max_rel_error": num(float(min(max_err, 1e300)), 3),
-        "domain": domain.describe(),
-    }
-    n_bad = sum(not ok for ok in finite)
+            errs.append(float(_rel_errors(lo, ro, floor)))
+    max_err = max(errs) if errs else float("inf")
+    ev["max_rel_error"] = num(max_err, 3)
     if n_bad:
         ev["non_finite_points"] = n_bad
     if max_err > REFUTE_RTOL:
-        p = pts[worst]
-        lo2, ro2 = _mp_point(L, p, 2 * dps)[0], _mp_point(R, p, 2 * dps)[0]
-        with mpmath.workdps(2 * dps):
-            err2 = max(abs(a - b) / max(abs(a), abs(b), floor) for a, b in zip(lo2, ro2, strict=True))
-        ev["counterexample"] = {
-            "point": _point_dict(domain, p),
-            "lhs": [mpmath.nstr(a, 12) for a in lo2],
-            "rhs": [mpmath.nstr(b, 12) for b in ro2],
-            "rel_error_at_2x_digits": num(float(min(err2, 1e300)), 3),
-        }
-        ev["mismatching_points"] = sum(e > REFUTE_RTOL for e in errs)
-        return Result("refuted" if err2 > REFUTE_RTOL else "inconclusive", ev)
-    if max_err > HOLD_RTOL:
+        order = np.argsort(-np.array([e for e in errs]))[:5]
+        cex = refute_at([int(i) for i in order])
+        if cex is not None:
+            ev["counterexample"] = cex
+            return Result("refuted", ev)
+        return Result("inconclusive", ev)
+    if max_err > HOLD_RTOL or n_bad:
         return Result("inconclusive", ev)
     if not symbolic:
         return Result("holds-numerically", ev)
@@ -285,16 +326,18 @@ def check_identity(
     if len(groups) > max_groups:
         ev["symbolic"] = f"not tried: {len(groups)} branch groups on the domain"
         return Result("holds-numerically", ev)
+    if J.n_instructions() > SYMBOLIC_MAX_TAPE:
+        ev["symbolic"] = f"not tried: the tape has {J.n_instructions()} instructions (> {SYMBOLIC_MAX_TAPE})"
+        return Result("holds-numerically", ev)
     sym = _sym_vars(domain)
     methods = []
     for ref in groups.values():
         refv = [[float(v)] for v in ref]
         vals = [[s] for s in sym]
-        le = T.to_sympy(L, vals, reference=refv)[0]
-        re = T.to_sympy(R, vals, reference=refv)[0]
-        for a, b in zip(le, re, strict=True):
-            ok, how = is_zero(a - b)
-            if not ok:
+        le, re_ = T.to_sympy(J, vals, reference=refv)
+        for a, b in zip(le, re_, strict=True):
+            ok_, how = is_zero(a - b)
+            if not ok_:
                 ev["symbolic"] = how
                 return Result("holds-numerically", ev)
             methods.append(how)
@@ -363,21 +406,32 @@ def check_inequality(
     if x_opt is not None:
         cand.append((g_opt, x_opt))
     g_best, x_best = max(cand, key=lambda t: t[0])
-    with mpmath.workdps(dps):
+    with T.hp_context(2 * dps):
         g_mp = _mp_point(G, x_best, dps)[0][0]
     ev = {
         "samples": len(pts),
         "starts": len(starts),
         "max_g": num(g_best),
-        "max_g_mp": mpmath.nstr(g_mp, 12),
+        "max_g_hp": T.hp_str(g_mp),
         "argmax": _point_dict(domain, x_best),
         "domain": domain.describe(),
     }
     if (~finite).any():
         ev["non_finite_samples"] = int((~finite).sum())
     if g_mp > 0:
-        ev["counterexample"] = {"point": _point_dict(domain, x_best), "g": mpmath.nstr(g_mp, 12), "digits": dps}
-        return Result("refuted", ev)
+        # a real violation is stable under more digits; rounding noise of a max g = 0 is not
+        with T.hp_context(2 * dps):
+            g2 = _mp_point(G, x_best, 2 * dps)[0][0]
+            stable = g2 > 0 and abs(g2 - g_mp) <= T.hp_number("1e-6") * abs(g2)
+        if stable:
+            ev["counterexample"] = {
+                "point": _point_dict(domain, x_best),
+                "g": T.hp_str(g_mp),
+                "g_at_2x_digits": T.hp_str(g2),
+                "digits": dps,
+            }
+            return Result("refuted", ev)
+        ev["note"] = "max g = 0 within rounding (g > 0 at one precision only: not stable under twice the digits)"
     ev["margin"] = num(-g_best)
     if prover is not None and prover(domain):
         return Result("proved", ev)

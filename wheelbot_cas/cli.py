@@ -50,6 +50,14 @@ def cmd_report(args) -> int:
     return 0
 
 
+def cmd_verify(args) -> int:
+    from .verify import write_verification
+
+    for p in write_verification(Path(args.out), progress=_progress):
+        print(f"  wrote {p}")
+    return 0
+
+
 def _progress(msg: str) -> None:
     print(msg, flush=True)
 
@@ -58,8 +66,9 @@ def _progress(msg: str) -> None:
 #: Each runner takes the output folder and a progress callback and returns the paths written.
 def _all_steps():
     from .report import write_report
+    from .verify import write_verification
 
-    return [("report", "reports", write_report)]
+    return [("report", "reports", write_report), ("verify", "symbolic", write_verification)]
 
 
 def cmd_all(args) -> int:
@@ -99,6 +108,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("report", help="regenerate the reproduction report (figures + README.md)")
     p.add_argument("--out", default="reports", help="output folder (default: reports)")
     p.set_defaults(func=cmd_report)
+
+    p = sub.add_parser("verify", help="check every printed formula and claim; writes the derivation sheets")
+    p.add_argument("--out", default="symbolic", help="output folder (default: symbolic)")
+    p.set_defaults(func=cmd_verify)
 
     p = sub.add_parser("all", help="run every generator (report, ...) into the repository folders")
     p.add_argument("--root", default=".", help="folder holding reports/ etc. (default: current folder)")

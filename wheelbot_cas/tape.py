@@ -43,13 +43,16 @@ __all__ = [
 _OP_NAMES = {getattr(ca, n): n[3:].lower() for n in dir(ca) if n.startswith("OP_")}
 
 
+_BASES = (sympy.pi, sympy.pi**2, sympy.pi**3, sympy.pi**4, sympy.sqrt(2), sympy.sqrt(3))
+
+
 @cache
 def exact_constant(c: float) -> sympy.Expr:
     """The exact number a float tape constant stands for.
 
     Short decimals (at most 10 significant digits, e.g. ``0.2``, ``7e-05``, ``1e-12``)
-    become rationals; rational multiples (denominator ≤ 1000) of π^k, k = 1 … 4, within
-    4 ulp become those; anything else is the float's exact binary value.
+    become rationals; rational multiples (denominator ≤ 1000) of π^k, k = 1 … 4, √2 and
+    √3 within 4 ulp become those; anything else is the float's exact binary value.
     """
     c = float(c)
     if c == 0.0:
@@ -60,11 +63,11 @@ def exact_constant(c: float) -> sympy.Expr:
     mantissa = text.split("e")[0].replace("-", "").replace(".", "").lstrip("0")
     if len(mantissa) <= 10:
         return sympy.Rational(text)
-    for k in (1, 2, 3, 4):
-        q = Fraction(c / math.pi**k).limit_denominator(1000)
+    for base in _BASES:
+        q = Fraction(c / float(base)).limit_denominator(1000)
         if q == 0:
             continue
-        cand = sympy.Rational(q.numerator, q.denominator) * sympy.pi**k
+        cand = sympy.Rational(q.numerator, q.denominator) * base
         if abs(float(cand) - c) <= 4 * math.ulp(c):
             return cand
     return sympy.Rational(Fraction(c))
@@ -128,6 +131,31 @@ class Tape:
             else:
                 w[r[0]] = table[op](w[a[0]], w[a[1]])
         return out
+
+    def compile(self, arith):
+        """The tape as straight-line Python code over ``arith`` (same result as :meth:`evaluate`, faster).
+
+        Returns ``run(inputs) -> outputs`` (nonzeros, like :meth:`evaluate`). Constants are
+        converted once, at compile time, in the caller's precision context.
+        """
+        ns = {"_zero": arith.const(0.0)}
+        lines = ["def run(inputs):"]
+        lines.append("    out = [" + ", ".join(f"[_zero] * {n}" for n in self.nnz_out) + "]")
+        for k, (op, a, r, c) in enumerate(self.program):
+            if op == ca.OP_INPUT:
+                lines.append(f"    w{r[0]} = inputs[{a[0]}][{a[1]}]")
+            elif op == ca.OP_OUTPUT:
+                lines.append(f"    out[{r[0]}][{r[1]}] = w{a[0]}")
+            elif op == ca.OP_CONST:
+                ns[f"c{k}"] = arith.const(c)
+                lines.append(f"    w{r[0]} = c{k}")
+            else:
+                ns.setdefault(f"f{op}", arith.table[op])
+                args = ", ".join(f"w{i}" for i in a)
+                lines.append(f"    w{r[0]} = f{op}({args})")
+        lines.append("    return out")
+        exec(compile("\n".join(lines), f"<tape {self.function.name()}>", "exec"), ns)  # noqa: S102
+        return ns["run"]
 
     def dense(self, arith, outputs):
         """Outputs as dense, column-major lists (structural zeros filled in)."""
@@ -279,6 +307,57 @@ _BOOLEAN_TYPES = (
     sympy.logic.boolalg.BooleanFunction,
     sympy.core.relational.Relational,
 )
+
+
+class GmpyArithmetic:
+    """gmpy2 ``mpfr`` arithmetic (MPFR, correctly rounded) at the caller's precision.
+
+    Same semantics as :class:`MpArithmetic` (comparisons 1/0, ``record`` of branch
+    outcomes); about 3× faster. Used by :func:`evaluate_hp` when gmpy2 is installed.
+    """
+
+    def __init__(self, record: list | None = None):
+        import gmpy2 as g
+
+        self.record = record
+        self._g = g
+        one, zero = g.mpfr(1), g.mpfr(0)
+        self._one, self._zero = one, zero
+        t = _common_table(g)
+        t[ca.OP_SQ] = lambda x: x * x
+        t[ca.OP_POW] = lambda x, y: x**y
+        t[ca.OP_CONSTPOW] = lambda x, y: x ** int(y) if y == int(y) else x**y
+        t[ca.OP_LT] = lambda x, y: self._b(x < y)
+        t[ca.OP_LE] = lambda x, y: self._b(x <= y)
+        t[ca.OP_EQ] = lambda x, y: self._b(x == y)
+        t[ca.OP_NE] = lambda x, y: self._b(x != y)
+        t[ca.OP_NOT] = lambda x: one if x == 0 else zero
+        t[ca.OP_AND] = lambda x, y: one if (x != 0 and y != 0) else zero
+        t[ca.OP_OR] = lambda x, y: one if (x != 0 or y != 0) else zero
+        t[ca.OP_FABS] = lambda x: self._pick(x >= 0, x, -x)
+        t[ca.OP_SIGN] = lambda x: g.mpfr(g.sign(x))
+        t[ca.OP_IF_ELSE_ZERO] = lambda c, x: x if c != 0 else zero
+        t[ca.OP_FMIN] = lambda x, y: self._pick(x <= y, x, y)
+        t[ca.OP_FMAX] = lambda x, y: self._pick(x >= y, x, y)
+        self.table = t
+
+    def _b(self, flag):
+        if self.record is not None:
+            self.record.append(bool(flag))
+        return self._one if flag else self._zero
+
+    def _pick(self, flag, a, b):
+        if self.record is not None:
+            self.record.append(bool(flag))
+        return a if flag else b
+
+    def const(self, c):
+        e = exact_constant(c)
+        g = self._g
+        if e.is_Rational:
+            return g.mpfr(int(e.p)) / int(e.q)
+        digits = int(g.get_context().precision / 3.32) + 10
+        return g.mpfr(str(sympy.N(e, digits)))
 
 
 def _as_number(x):
@@ -476,6 +555,63 @@ def to_sympy(f: ca.Function, values=None, *, reference=None, assumptions=None):
 class _DualConst:
     def const(self, c):
         return _Dual(exact_constant(c), mp_constant(c, mpmath.mp.dps))
+
+
+try:
+    import gmpy2 as _gmpy2
+except ImportError:  # pragma: no cover - gmpy2 is in the test extra
+    _gmpy2 = None
+
+_COMPILED: dict = {}
+
+
+def hp_context(dps: int):
+    """Precision context for :func:`evaluate_hp` numbers (gmpy2 if installed, else mpmath)."""
+    if _gmpy2 is not None:
+        return _gmpy2.context(_gmpy2.get_context(), precision=int(dps * 3.3220) + 8)
+    return mpmath.workdps(dps)
+
+
+def hp_number(x):
+    """``x`` (float or str) as a high-precision number of the current :func:`hp_context`."""
+    if _gmpy2 is not None:
+        return _gmpy2.mpfr(x)
+    return mpmath.mpf(x)
+
+
+def evaluate_hp(f: ca.Function, values, dps: int = 50, record: list | None = None):
+    """Outputs of ``f`` at ``values`` (floats, one sequence per input) at ``dps`` digits.
+
+    gmpy2 (MPFR) when installed, else mpmath; the tape is compiled to Python once per
+    precision. Must be called inside ``hp_context(dps)`` when the numbers are to be
+    combined afterwards (they are returned as they are).
+    """
+    key = (id(f), dps)
+    t = tape(f)
+    if key not in _COMPILED:
+        with hp_context(dps):
+            arith = GmpyArithmetic(record=None) if _gmpy2 is not None else MpArithmetic(record=None)
+            _COMPILED[key] = (f, arith, t.compile(arith))
+    _, arith, run = _COMPILED[key]
+    with hp_context(dps):
+        arith.record = record
+        args = [[hp_number(float(v)) for v in vals] for vals in values]
+        out = t.dense(arith, run(args))
+        arith.record = None
+    return out
+
+
+def hp_isfinite(x) -> bool:
+    if _gmpy2 is not None and isinstance(x, type(_gmpy2.mpfr(0))):
+        return bool(_gmpy2.is_finite(x))
+    return bool(mpmath.isfinite(x))
+
+
+def hp_str(x, digits: int = 12) -> str:
+    """A high-precision number as text with ``digits`` significant digits."""
+    if _gmpy2 is not None and isinstance(x, type(_gmpy2.mpfr(0))):
+        return format(x, f".{digits}g")
+    return mpmath.nstr(x, digits)
 
 
 def evaluate_mp(f: ca.Function, values, dps: int = 50, record: list | None = None):
