@@ -111,3 +111,10 @@ def test_combine():
     assert C.combine({"a": p, "b": p}).verdict == "proved"
     assert C.combine({"a": p, "b": h}).verdict == "holds-numerically"
     assert C.combine({"a": p, "b": r}).verdict == "refuted"
+
+
+def test_bound_along_runs():
+    ok = C.check_bound_along({"a": np.array([0.1, -0.5]), "b": np.array([0.2])}, {"a": 0.6, "b": 0.3})
+    assert ok.verdict == "holds-numerically" and abs(ok.evidence["margin"] - 0.1) < 1e-12
+    bad = C.check_bound_along({"a": np.array([0.1, -0.7])}, {"a": 0.6})
+    assert bad.verdict == "refuted" and bad.evidence["counterexample"]["sample"] == 1

@@ -38,6 +38,8 @@ VERDICTS = ("proved", "holds-numerically", "refuted", "inconclusive")
 REFUTE_RTOL = 1e-20
 #: relative mismatch below which it holds numerically (at 50 digits)
 HOLD_RTOL = 1e-25
+#: numbers below this (at ≥ 50 digits) are reported as a bound, not as rounding noise
+NOISE = 1e-30
 #: sympy works on a difference only when it has at most this many operations
 SYMBOLIC_MAX_OPS = 150
 #: … and only when the joint tape of lhs and rhs has at most this many instructions
@@ -305,7 +307,8 @@ def check_identity(
                 continue
             errs.append(float(_rel_errors(lo, ro, floor)))
     max_err = max(errs) if errs else float("inf")
-    ev["max_rel_error"] = num(max_err, 3)
+    # below NOISE the value is rounding noise of the arithmetic (MPFR or mpmath): report the bound only
+    ev["max_rel_error"] = num(max_err, 3) if max_err >= NOISE else f"< {NOISE:g}"
     if n_bad:
         ev["non_finite_points"] = n_bad
     if max_err > REFUTE_RTOL:
@@ -412,7 +415,7 @@ def check_inequality(
         "samples": len(pts),
         "starts": len(starts),
         "max_g": num(g_best),
-        "max_g_hp": T.hp_str(g_mp),
+        "max_g_hp": T.hp_str(g_mp) if abs(g_mp) >= NOISE else f"|g| < {NOISE:g}",
         "argmax": _point_dict(domain, x_best),
         "domain": domain.describe(),
     }
@@ -562,6 +565,34 @@ def check_runs(outcomes: list[RunOutcome], *, clearance: float | None = None, ne
     if open_:
         ev["open_runs"] = open_
         return Result("inconclusive", ev)
+    return Result("holds-numerically", ev)
+
+
+def check_bound_along(samples: dict[str, np.ndarray], bound: dict[str, float]) -> Result:
+    """max |sample| ≤ bound for every named run (e.g. |ω(t)| along closed-loop trajectories).
+
+    ``refuted`` names the run and the sample index of the largest excess; otherwise
+    ``holds-numerically`` with the smallest margin over all runs.
+    """
+    worst, excess = None, -np.inf
+    for name, vals in samples.items():
+        over = np.abs(np.asarray(vals, float)) - bound[name]
+        k = int(np.argmax(over))
+        if over[k] > excess:
+            excess, worst = float(over[k]), (name, k, float(np.abs(vals[k])), bound[name])
+    name, k, value, b = worst
+    ev = {
+        "runs": len(samples),
+        "trajectory_samples": int(sum(np.size(v) for v in samples.values())),
+        "bound": num(b),
+        "max_abs": num(value),
+        "worst_run": name,
+        "worst_sample": k,
+        "margin": num(-excess),
+    }
+    if excess > 0:
+        ev["counterexample"] = {"run": name, "sample": k, "value": num(value), "bound": num(b)}
+        return Result("refuted", ev)
     return Result("holds-numerically", ev)
 
 

@@ -630,27 +630,9 @@ def _thm1(ctx):
 
 def _eq11_omega(ctx):
     runs = [ctx.sim(s) for s in thm1_scenarios()]
-    worst, margin = None, -np.inf
-    for res in runs:
-        g = res.scenario.gains
-        bound = g["Kp"] + math.sqrt(g["Ki"]) * math.pi
-        over = np.abs(res.trajectory.omega) - bound
-        k = int(np.argmax(over))
-        if over[k] > margin:
-            margin, worst = float(over[k]), (res, k, bound)
-    res, k, bound = worst
-    ev = {
-        "runs": len(runs),
-        "trajectory_samples": int(sum(r.trajectory.t.size for r in runs)),
-        "bound": C.num(bound),
-        "max_abs_omega": C.num(abs(res.trajectory.omega[k])),
-        "worst_run": res.scenario.name,
-        "margin": C.num(-margin),
-    }
-    if margin > 0:
-        ev["counterexample"] = {"run": res.scenario.name, "t": C.num(res.trajectory.t[k])}
-        return C.Result("refuted", ev)
-    return C.Result("holds-numerically", ev)
+    samples = {r.scenario.name: r.trajectory.omega for r in runs}
+    bounds = {r.scenario.name: r.scenario.gains["Kp"] + math.sqrt(r.scenario.gains["Ki"]) * math.pi for r in runs}
+    return C.check_bound_along(samples, bounds)
 
 
 def _thm2_runs(ctx):
@@ -721,6 +703,11 @@ def _h_smooth(ctx):
         if "counterexample" in x.evidence:
             ev[f"n={n}"]["first_jump"] = x.evidence["counterexample"]
     return C.Result(r.verdict, ev)
+
+
+def _h_smooth_correct(ctx):
+    params = {"chi_a": TABLE1["chi_a"], "chi_b": TABLE1["chi_b"]}
+    return C.combine({f"n={n}": C.check_smoothness(_h_function(n), "chi", [1.0, 2.0], params, 2) for n in (2, 3)})
 
 
 def _fig5_order(ctx):
@@ -1258,6 +1245,7 @@ def registry() -> tuple[Claim, ...]:
             _h_smooth,
             printed=(Formula("h n=1 (band)", fields.switch_h(1), band),),
             assumptions="χ_a = 2, χ_b = 1 (Table 1); verdict for n = 1, evidence for n = 1, 2, 3",
+            correct=_h_smooth_correct,
             correction=(
                 r"h \in C^1 \text{ for } n = 1 \text{ (} h'' \text{ jumps at } \chi_b \text{ and } \chi_a\text{)}; h"
                 r" \in C^2 \text{ for } n \ge 2"

@@ -62,6 +62,10 @@ def formula_latex(formula: K.Formula) -> str:
 
 
 # ---------------------------------------------------------------------------
+def _g(x) -> str:
+    return f"{x:.3g}" if isinstance(x, float | int) else str(x)
+
+
 def _fmt_point(p: dict) -> str:
     return ", ".join(f"{k} = {v:.6g}" if isinstance(v, float) else f"{k} = {v}" for k, v in p.items())
 
@@ -76,14 +80,13 @@ def evidence_text(ev: dict, verdict: str) -> list[str]:
             where = "double-precision screen" if ev.get("screen") else f"{ev['digits']} digits"
             lines.append(
                 f"- {ev.get('mismatching_points', 'some')} of {ev['points']} points disagree ({where}); "
-                f"re-checked at {c['digits'][0]} and {c['digits'][1]} digits at {_fmt_point(c['point'])}: "(
-                    f"printed = {', '.join(c['lhs'])}, derived = {', '.join(c['rhs'])} (relative error"
-                    f" {c['rel_error']:.3g})."
-                )
+                f"re-checked at {c['digits'][0]} and {c['digits'][1]} digits at {_fmt_point(c['point'])}: "
+                f"printed = {', '.join(c['lhs'])}, derived = {', '.join(c['rhs'])} (relative error"
+                f" {c['rel_error']:.3g})."
             )
         else:
             lines.append(
-                f"- {ev['points']} points at {ev['digits']} digits: max relative error {ev['max_rel_error']:.3g}."
+                f"- {ev['points']} points at {ev['digits']} digits: max relative error {_g(ev['max_rel_error'])}."
             )
             if "symbolic" in ev:
                 lines.append(f"- Symbolic: {ev['symbolic']}.")
@@ -99,7 +102,10 @@ def evidence_text(ev: dict, verdict: str) -> list[str]:
         else:
             lines.append(f"- Best margin found: {ev['margin']:.6g}." + (f" {ev['note']}." if "note" in ev else ""))
     elif "order_found" in ev:
-        lines.append(f"- Continuous derivatives found: {ev['order_found']} (claimed {ev['claimed_order']}).")
+        lines.append(
+            f"- Continuous derivatives found: {ev['order_found']} (claimed {ev['claimed_order']}; "
+            f"checked up to {ev['claimed_order'] + 1})."
+        )
         for b in ev["breakpoints"]:
             lines.append(
                 f"- At {ev['variable']} = {b['breakpoint']:g}: one-sided derivatives 0…{len(b['left']) - 1} "
@@ -126,7 +132,7 @@ def evidence_text(ev: dict, verdict: str) -> list[str]:
             lines.append(f"- Failed: {'; '.join(ev['failed'])}.")
     elif "bound" in ev:
         lines.append(
-            f"- {ev['runs']} runs ({ev['trajectory_samples']} samples): max |ω| = {ev['max_abs_omega']:.6g} vs"
+            f"- {ev['runs']} runs ({ev['trajectory_samples']} samples): max |ω| = {ev['max_abs']:.6g} vs"
             f" K_p + √K_i π = {ev['bound']:.6g} (worst run `{ev['worst_run']}`, margin {ev['margin']:.6g})."
         )
     extra = {k: v for k, v in ev.items() if k in ("verdict_for", "max_abs_omega_along_bundled_runs", "t_reach_max")}
