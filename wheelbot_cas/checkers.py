@@ -175,7 +175,8 @@ def _mp_point(F: ca.Function, p, dps, record=None):
 
 
 def _point_dict(domain: Domain, p) -> dict:
-    return {n: num(v, 12) for n, v in zip(domain.names, p, strict=True)}
+    """A point as {variable: value}, 8 significant digits, |v| < 1e-9 shown as 0 (optimiser noise)."""
+    return {n: (0.0 if abs(v) < 1e-9 else num(v, 8)) for n, v in zip(domain.names, p, strict=True)}
 
 
 def _sym_vars(domain: Domain):
@@ -414,7 +415,7 @@ def check_inequality(
     ev = {
         "samples": len(pts),
         "starts": len(starts),
-        "max_g": num(g_best),
+        "max_g": 0.0 if abs(g_best) < 1e-12 else num(g_best),
         "max_g_hp": T.hp_str(g_mp) if abs(g_mp) >= NOISE else f"|g| < {NOISE:g}",
         "argmax": _point_dict(domain, x_best),
         "domain": domain.describe(),
@@ -435,7 +436,8 @@ def check_inequality(
             }
             return Result("refuted", ev)
         ev["note"] = "max g = 0 within rounding (g > 0 at one precision only: not stable under twice the digits)"
-    ev["margin"] = num(-g_best)
+    # a max of g within double rounding of 0 is reported as margin 0 (the bound is attained)
+    ev["margin"] = 0.0 if g_best > -1e-12 else num(-g_best)
     if prover is not None and prover(domain):
         return Result("proved", ev)
     return Result("holds-numerically", ev)

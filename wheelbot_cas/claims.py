@@ -873,6 +873,20 @@ def _xs1_derived():
     return [_ddt(xs) / S["u"], _ddt(ys) / S["u"]]
 
 
+def _xs1_with_printed_hdot(n=TABLE1_N):
+    """d/dt of the print's (23) / u, by AD, where h and Δ_s change at the print's rates ḣ (26) and Δṡ (29).
+
+    The chain rule on the graph: (23) is written with h and Δ_s as independent symbols, differentiated
+    along the unicycle, and their rates are the printed ones; then h, Δ_s are put back.
+    """
+    H, DS = ca.SX.sym("H"), ca.SX.sym("DS")
+    k = S["beta"] * ca.exp(-_sigma()) * (-2 * H / S["delta"] - DS)
+    xs = ca.vertcat(S["x"] + k * (S["x"] - S["x_i"]), S["y"] + k * (S["y"] - S["y_i"]))
+    rate = _ddt(xs) + ca.jacobian(xs, H) * hdot_printed(n) + ca.jacobian(xs, DS) * delta_s_dot_printed(n)
+    rate = ca.substitute(rate, ca.vertcat(H, DS), ca.vertcat(_h(n, _chi()), delta_s_printed(n)))
+    return [rate[0] / S["u"], rate[1] / S["u"]]
+
+
 def _xs1_ys1(ctx):
     dom = obstacle_domain()
     pxs, pys = xs_ys_printed(TABLE1_N)
@@ -881,6 +895,9 @@ def _xs1_ys1(ctx):
         {
             "vs derived (the graph's x_s'/u)": _ident2(xs1_ys1_printed(TABLE1_N), _xs1_derived(), dom, "xs1"),
             "vs the print's own (23) differentiated": _ident2(xs1_ys1_printed(TABLE1_N), own, dom, "xs1_own"),
+            "vs the print's own (23) differentiated with the print's ḣ (26)": _ident2(
+                xs1_ys1_printed(TABLE1_N), _xs1_with_printed_hdot(), dom, "xs1_own_hdot"
+            ),
         }
     )
 
@@ -1457,7 +1474,10 @@ ERRATA = {
     "eq26": "(26): the first line of V̇ does not match the derivative of (21).",
     "eq27": "(27): V̇ = u d_s cos e_ψs does not hold.",
     "eq29": "(29): ė_ψs as printed does not match the derivative of e_ψs.",
-    "xs1_ys1": "(29): x_s1, y_s1 carry the sign error of (23): Δ_s and Δṡ must enter with the opposite signs.",
+    "xs1_ys1": (
+        "(29): x_s1, y_s1 are d/dt of the printed (23) taken with the printed ḣ of (26), so they carry its sign "
+        "error (and the printed Δṡ): Δ_s and Δṡ must enter with the opposite signs."
+    ),
     "dsdot": "(29): the printed Δṡ is not d/dt[(dh/dχ)/χ]; correct: Δṡ = (d²h/dχ² − Δ_s)·χ̇/χ with χ̇ = uϱ/χ.",
     "eq30": "(30): ė_ψs = −K_s tanh(e_ψs) does not hold under (22).",
     "eq_vdot_final": (

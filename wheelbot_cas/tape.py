@@ -610,7 +610,8 @@ def hp_isfinite(x) -> bool:
 def hp_str(x, digits: int = 12) -> str:
     """A high-precision number as text with ``digits`` significant digits."""
     if _gmpy2 is not None and isinstance(x, type(_gmpy2.mpfr(0))):
-        return format(x, f".{digits}g")
+        with mpmath.workdps(digits + 20):  # the same text as the mpmath fallback gives
+            return mpmath.nstr(mpmath.mpf(format(x, f".{digits + 15}e")), digits)
     return mpmath.nstr(x, digits)
 
 
