@@ -146,3 +146,25 @@ def test_latex_comes_from_the_tape():
     tex = formula_latex(K.Formula("p", K.fn("p", K.p_printed(K.S["e_psi"]))))
     assert "e_{\\psi}" in tex and "\\pi" in tex
     assert re.search(r"\\pi\^\{2\}", tex)
+
+
+def test_cli_verify_rejects_a_file_as_out_folder(tmp_path, capsys):
+    from wheelbot_cas.cli import main
+
+    target = tmp_path / "not-a-folder"
+    target.write_text("x")
+    assert main(["verify", "--out", str(target)]) == 2
+    assert "--out" in capsys.readouterr().err
+    assert target.read_text() == "x" and sorted(tmp_path.iterdir()) == [target]
+
+
+def test_all_runs_verify_into_symbolic(monkeypatch):
+    import sys
+    import types
+
+    from wheelbot_cas import cli, verify
+
+    # the report generator lives in another module; only the order and folders of the steps matter here
+    monkeypatch.setitem(sys.modules, "wheelbot_cas.report", types.SimpleNamespace(write_report=lambda *a, **k: []))
+    steps = {name: (folder, run) for name, folder, run in cli._all_steps()}
+    assert steps["verify"] == ("symbolic", verify.write_verification)

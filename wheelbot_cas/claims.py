@@ -1142,6 +1142,7 @@ def registry() -> tuple[Claim, ...]:
             "ḋ = −u cos(e_ψ), ė_ψ = (u/d) sin(e_ψ) − ω",
             _eq5,
             printed=(_F("printed (5)", [-u * ca.cos(e), u / d * ca.sin(e) - w]),),
+            derived=(_F("derived d-dot, e-dot along (1)", [_ddt(_polar()[0]), _ddt(_polar()[2])]),),
         ),
         Claim(
             "eq10",
@@ -1171,6 +1172,7 @@ def registry() -> tuple[Claim, ...]:
             "L₁ = e_ψ²/2 + K_i z²/2, L̇₁ = e_ψ {u_max tanh[K₁ d p(e_ψ)]/d − K_p} sin(e_ψ)",
             _eq_L1dot,
             printed=(_F("printed L1dot", e * (um * t / d - Kp) * ca.sin(e)),),
+            derived=(_F("derived L1dot", _L1dot_parts()[0]),),
         ),
         Claim(
             "eq16",
@@ -1188,6 +1190,7 @@ def registry() -> tuple[Claim, ...]:
             "L̇₂ = −d u_max tanh[K₁ d p(e_ψ)] cos(e_ψ) ≤ −(√2/2) d u_max tanh[K₁ d p(e_ψ)]",
             _eq17,
             printed=(_F("printed L2dot", -d * um * t * ca.cos(e)), _F("printed bound", -(ca.sqrt(2) / 2) * d * um * t)),
+            derived=(_F("derived L2dot", _L2_parts()[0]),),
             correction=(
                 r"\dot L_2 = -d\,u_{max}\tanh[K_1 d\,p(e_\psi)]\cos e_\psi \le -\tfrac{\sqrt2}{2}\,d\,u_{max}"
                 r"\tanh[K_1 d\,p(e_\psi)] \text{ only where } \cos e_\psi \ge \tfrac{\sqrt2}{2}\ (|e_\psi| \le \pi/4)"
@@ -1282,6 +1285,7 @@ def registry() -> tuple[Claim, ...]:
             "x_s = x + Σ βᵢ e^{−σᵢ}(−2h/δᵢ − Δ_s)(x − xᵢ), y_s likewise, is ∇V of (21)",
             _eq23,
             printed=(_F("printed x_s", xs_ys_printed(n1)[0], BAND_REF),),
+            derived=(_F("derived dV/dx", _grad()[0], BAND_REF),),
             correction=(
                 r"x_s = x + \sum_i \beta_i e^{-\sigma_i}\left(-\frac{2h}{\delta_i} + \Delta_s\right)(x - x_i),\ y_s"
                 r" \text{ likewise}"
@@ -1296,6 +1300,7 @@ def registry() -> tuple[Claim, ...]:
             "ḣ = (dh/dχᵢ) χ̇ᵢ = −Δ_s [(x − xᵢ) u cos ψ + (y − yᵢ) u sin ψ]",
             _eq26_hdot,
             printed=(_F("printed hdot", hdot_printed(n1), BAND_REF),),
+            derived=(_F("derived hdot", _true_hdot(), BAND_REF),),
             correction=r"\dot h = +\Delta_s\left[(x - x_i) u\cos\psi + (y - y_i) u \sin\psi\right]",
             correct=_eq26_hdot_correct,
         ),

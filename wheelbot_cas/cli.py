@@ -53,7 +53,10 @@ def cmd_report(args) -> int:
 def cmd_verify(args) -> int:
     from .verify import write_verification
 
-    for p in write_verification(Path(args.out), progress=_progress):
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise ScenarioError("--out", f"must be a folder, but {out} is a file", None)
+    for p in write_verification(out, progress=_progress):
         print(f"  wrote {p}")
     return 0
 
