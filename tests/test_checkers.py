@@ -118,3 +118,14 @@ def test_bound_along_runs():
     assert ok.verdict == "holds-numerically" and abs(ok.evidence["margin"] - 0.1) < 1e-12
     bad = C.check_bound_along({"a": np.array([0.1, -0.7])}, {"a": 0.6})
     assert bad.verdict == "refuted" and bad.evidence["counterexample"]["sample"] == 1
+
+
+def test_is_zero_in_transcendental_atoms():
+    a, b = sympy.symbols("a b", real=True)
+    e = sympy.exp(sympy.sin(a)) * (1 + b) / sympy.sqrt(a**2 + 1)
+    ok, how = C.is_zero(
+        e - sympy.exp(sympy.sin(a)) / sympy.sqrt(a**2 + 1) - b * sympy.exp(sympy.sin(a)) / sympy.sqrt(1 + a**2)
+    )
+    assert ok and how == "rational in its transcendental atoms"
+    ok, _ = C.is_zero(sympy.exp(a) - sympy.exp(b))
+    assert not ok

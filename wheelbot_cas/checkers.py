@@ -42,8 +42,10 @@ HOLD_RTOL = 1e-25
 NOISE = 1e-30
 #: sympy works on a difference only when it has at most this many operations
 SYMBOLIC_MAX_OPS = 150
+#: … except the cheap rewrite in transcendental atoms, tried up to this many operations
+ATOMS_MAX_OPS = 2000
 #: … and only when the joint tape of lhs and rhs has at most this many instructions
-SYMBOLIC_MAX_TAPE = 250
+SYMBOLIC_MAX_TAPE = 1500
 #: … and runs ``simplify`` only on a rewritten difference of at most this many operations
 SIMPLIFY_MAX_OPS = 60
 
@@ -200,8 +202,12 @@ def is_zero(expr) -> tuple[bool, str]:
     if expr == 0:
         return True, "identical"
     ops = sympy.count_ops(expr)
-    if ops > SYMBOLIC_MAX_OPS:
+    if ops > ATOMS_MAX_OPS:
         return False, f"not tried: the difference has {ops} operations"
+    if _rational_in_atoms(expr) == 0:
+        return True, "rational in its transcendental atoms"
+    if ops > SYMBOLIC_MAX_OPS:
+        return False, f"not reduced with transcendental atoms; too large ({ops} operations) for further rewrites"
     e = sympy.expand(expr)
     if e == 0:
         return True, "expand"
@@ -213,6 +219,32 @@ def is_zero(expr) -> tuple[bool, str]:
     if sympy.count_ops(e) <= SIMPLIFY_MAX_OPS and sympy.simplify(e) == 0:
         return True, "simplify"
     return False, "sympy's fixed rewrites did not reduce the difference to 0"
+
+
+def _rational_in_atoms(expr):
+    """``expr`` with every outermost non-rational function application (sin, exp, sqrt, …) replaced by
+    a fresh symbol — equal applications by the same symbol — then put over a common denominator.
+
+    If that rational function is 0, so is ``expr`` (the converse need not hold): a sound, cheap proof
+    for identities that need no trigonometric or exponential relation.
+    """
+    table: dict = {}
+
+    def atom(e):
+        if e not in table:
+            table[e] = sympy.Dummy(f"a{len(table)}")
+        return table[e]
+
+    def walk(e):
+        if e.is_Atom:
+            return e
+        if isinstance(e, sympy.Pow) and e.exp.is_Integer:
+            return walk(e.base) ** e.exp
+        if isinstance(e, sympy.Add | sympy.Mul):
+            return e.func(*[walk(a) for a in e.args])
+        return atom(e)
+
+    return sympy.cancel(sympy.together(walk(expr)))
 
 
 def _joint(L: ca.Function, R: ca.Function) -> ca.Function:
