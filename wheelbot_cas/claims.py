@@ -793,6 +793,27 @@ def _eq7_correct(ctx):
     return _ident2(_eq7_printed(True), [_khatib_force()[0], _khatib_force()[1]], _khatib_domain(), "eq7c")
 
 
+def _eq6(ctx):
+    q2, qg = _q()[:2], ca.vertcat(S["x_p"], S["y_p"])
+    phi = fields.attractive()(q2, qg, S["mu"])
+    force = -ca.gradient(phi, q2)
+    printed = -S["mu"] * ca.norm_2(q2 - qg)
+    dom = C.Domain(
+        "attractive",
+        (("x", -3.0, 3.0), ("y", -3.0, 3.0), ("x_p", -1.0, 1.0), ("y_p", -1.0, 1.0), ("mu", 0.1, 10.0)),
+        lambda v: v,
+        "robot in [−3, 3]², goal in [−1, 1]², µ ∈ [0.1, 10]",
+    )
+    # the print gives a signed magnitude; compare it with minus the length of the derived force vector
+    return _ident2(printed, -ca.norm_2(force), dom, "eq6")
+
+
+def _remark3(ctx):
+    dom = obstacle_domain(region="all")
+    V = _V(TABLE1_N)
+    return _ineq(V - (S["x"] ** 2 + S["y"] ** 2) / 2 - S["beta"], dom, "remark3")
+
+
 # ---------------------------------------------------------------------------
 # the avoidance part (Sec. 3.2), n = 1 (Table 1)
 def _grad(n=TABLE1_N):
@@ -1214,6 +1235,14 @@ def registry() -> tuple[Claim, ...]:
             assumptions="the runs of thm1",
         ),
         Claim(
+            "eq6_force",
+            "(6)",
+            "identity",
+            "φ_f = ½ µ ‖q − q_g‖², F_f = −φ̇_f = −µ ‖q − q_g‖ (read as the signed length of −∇φ_f)",
+            _eq6,
+            extra=True,
+        ),
+        Claim(
             "eq7_force",
             "(7)",
             "identity",
@@ -1277,6 +1306,14 @@ def registry() -> tuple[Claim, ...]:
             "figure",
             "a larger n gives a smaller rate of change of dh/dχ at the switching node",
             _fig5_order,
+        ),
+        Claim(
+            "remark3_bounded",
+            "Remark 3",
+            "inequality",
+            "V does not grow to infinity near the obstacle: V ≤ (x² + y²)/2 + β",
+            _remark3,
+            extra=True,
         ),
         Claim(
             "eq23",
@@ -1499,6 +1536,8 @@ ERRATA = {
     "eq11_omega_bound": "(11): |ω| exceeds K_p + √K_i π along a closed-loop run.",
     "eq10": "(10): p leaves [0, 1] on [−π, π].",
     "eq16": "(16): the bound L̇₁ ≤ −W fails.",
+    "eq6_force": "(6): |F_f| is not µ‖q − q_g‖.",
+    "remark3_bounded": "Remark 3: V exceeds (x² + y²)/2 + β near the obstacle.",
     "fig7_10s_earlier": (
         "Figs. 7–8: law (9) does not arrive about 10 s earlier than [17] (our reconstruction of [17]; times in the"
         " sheet)."
