@@ -50,6 +50,17 @@ def cmd_report(args) -> int:
     return 0
 
 
+def cmd_verify(args) -> int:
+    from .verify import write_verification
+
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise ScenarioError("--out", f"must be a folder, but {out} is a file", None)
+    for p in write_verification(out, progress=_progress):
+        print(f"  wrote {p}")
+    return 0
+
+
 def cmd_codegen(args) -> int:
     from .codegen.controllers import ControllerSpec
     from .codegen.project import write_codegen
@@ -88,9 +99,11 @@ def _all_steps():
     from .bench import write_bench_quick
     from .codegen.project import write_codegen
     from .report import write_report
+    from .verify import write_verification
 
     return [
         ("report", "reports", write_report),
+        ("verify", "symbolic", write_verification),
         ("codegen", "codegen", write_codegen),
         ("bench (quick)", "reports", write_bench_quick),
     ]
@@ -146,6 +159,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="reports", help="output folder (default: reports)")
     p.add_argument("--quick", action="store_true", help="short sizes (seconds; what `all` runs)")
     p.set_defaults(func=cmd_bench)
+    p = sub.add_parser("verify", help="check every printed formula and claim; writes the derivation sheets")
+    p.add_argument("--out", default="symbolic", help="output folder (default: symbolic)")
+    p.set_defaults(func=cmd_verify)
 
     p = sub.add_parser("all", help="run every generator (report, ...) into the repository folders")
     p.add_argument("--root", default=".", help="folder holding reports/ etc. (default: current folder)")
