@@ -35,7 +35,7 @@ def test_writes_every_file(small):
         "compare.json",
         "compare-timings.md",
         "compare-timings.json",
-        *(f"figures/compare-{c.name}.png" for c in cases),
+        *(f"compare-figures/{c.name}.png" for c in cases),
     }
     assert all(p.stat().st_size > 0 for p in written)
 
@@ -110,4 +110,4 @@ def test_committed_comparison_is_regenerated(tmp_path):
         assert (tmp_path / name).read_text() == (REPORTS / name).read_text(), f"reports/{name} is stale"
     compare.validate_timings(json.loads((REPORTS / "compare-timings.json").read_text()))
     for case in compare.CASES:
-        assert (REPORTS / "figures" / f"compare-{case.name}.png").stat().st_size > 0
+        assert (REPORTS / "compare-figures" / f"{case.name}.png").stat().st_size > 0

@@ -50,12 +50,51 @@ def cmd_report(args) -> int:
     return 0
 
 
+def cmd_verify(args) -> int:
+    from .verify import write_verification
+
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise ScenarioError("--out", f"must be a folder, but {out} is a file", None)
+    for p in write_verification(out, progress=_progress):
+        print(f"  wrote {p}")
+    return 0
+
+
+def cmd_codegen(args) -> int:
+    from .codegen.controllers import ControllerSpec
+    from .codegen.project import write_codegen
+
+    spec = ControllerSpec(max_obstacles=args.max_obstacles, n=args.switch_order)
+    for p in write_codegen(Path(args.out), progress=_progress, spec=spec):
+        print(f"  wrote {p}")
+    return 0
+
+
+def cmd_bench(args) -> int:
+    from .bench import write_bench
+
+    for p in write_bench(Path(args.out), progress=_progress, quick=args.quick):
+        print(f"  wrote {p}")
+    return 0
+
+
 def cmd_compare(args) -> int:
     from .compare import write_compare
 
     for p in write_compare(Path(args.out), progress=_progress):
         print(f"  wrote {p}")
     return 0
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {v}")
+    return v
 
 
 def _progress(msg: str) -> None:
@@ -65,10 +104,19 @@ def _progress(msg: str) -> None:
 #: The generators run by ``wheelbot-cas all``, in order: (name, output folder, runner).
 #: Each runner takes the output folder and a progress callback and returns the paths written.
 def _all_steps():
+    from .bench import write_bench_quick
+    from .codegen.project import write_codegen
     from .compare import write_compare
     from .report import write_report
+    from .verify import write_verification
 
-    return [("report", "reports", write_report), ("compare", "reports", write_compare)]
+    return [
+        ("report", "reports", write_report),
+        ("verify", "symbolic", write_verification),
+        ("codegen", "codegen", write_codegen),
+        ("bench (quick)", "reports", write_bench_quick),
+        ("compare", "reports", write_compare),
+    ]
 
 
 def cmd_all(args) -> int:
@@ -94,7 +142,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("simulate", help="simulate one scenario: writes <name>.json, .csv, .png")
     p.add_argument("scenario", help="scenario TOML file, or the name of a bundled scenario (see `list`)")
     p.add_argument("--out", default=".", help="output folder (default: current folder)")
-    p.add_argument("--backend", default="vm", choices=["vm"], help="integrator backend (default: vm)")
+    p.add_argument("--backend", default="vm", choices=["vm", "c"], help="integrator backend (default: vm)")
     p.add_argument(
         "--allow-constraint-violation",
         action="store_true",
@@ -109,6 +157,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="reports", help="output folder (default: reports)")
     p.set_defaults(func=cmd_report)
 
+    p = sub.add_parser("codegen", help="regenerate the embedded C controllers (codegen/)")
+    p.add_argument("--out", default="codegen", help="output folder (default: codegen)")
+    p.add_argument(
+        "--max-obstacles", type=_positive_int, default=4, help="obstacle slots of the avoidance controller (default 4)"
+    )
+    p.add_argument("--switch-order", type=_positive_int, default=1, help="switch order n of (19) (default 1)")
+    p.set_defaults(func=cmd_codegen)
+
+    p = sub.add_parser("bench", help="benchmark integrators and controllers side by side (bench.md, bench.json)")
+    p.add_argument("--out", default="reports", help="output folder (default: reports)")
+    p.add_argument("--quick", action="store_true", help="short sizes (seconds; what `all` runs)")
+    p.set_defaults(func=cmd_bench)
+    p = sub.add_parser("verify", help="check every printed formula and claim; writes the derivation sheets")
+    p.add_argument("--out", default="symbolic", help="output folder (default: symbolic)")
+    p.set_defaults(func=cmd_verify)
+
     p = sub.add_parser(
         "compare", help="run the comparison suite (BLF law vs predecessors vs MPC): compare.md, .json, figures"
     )
@@ -122,6 +186,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    from .codegen.cbuild import CompilerNotFoundError
     from .simulate import SimulationError
 
     args = build_parser().parse_args(argv)
@@ -130,6 +195,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return args.func(args)
     except ScenarioError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    except CompilerNotFoundError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
     except SimulationError as err:

@@ -8,7 +8,8 @@ controller of :data:`CONTROLLERS` and writes, under ``DIR`` (default ``reports/`
 * ``compare-timings.md`` and ``compare-timings.json`` — CPU time per control update,
   solver iterations and status counts, and the solve-time benchmark; machine dependent,
   checked by schema only (:func:`validate_timings`);
-* ``figures/compare-<case>.png`` — overlaid paths and inputs with their bounds.
+* ``compare-figures/<case>.png`` — overlaid paths and inputs with their bounds (a folder of
+  their own: ``figures/`` belongs to the reproduction report).
 
 Every controller runs on the same geometry (start, target, obstacles), input limits,
 sample grid and t_final; each case is a scenario dict validated by
@@ -32,6 +33,8 @@ from .simulate import SimulationResult, simulate
 
 SCHEMA = "wheelbot-cas/compare/1"
 TIMINGS_SCHEMA = "wheelbot-cas/compare-timings/1"
+#: Folder (under the output folder) of the comparison figures.
+FIGURES = "compare-figures"
 #: Significant digits of the numbers in the byte-compared files.
 SIGNIFICANT = 4
 #: Magnitudes below this are written as 0 (round-off such as a TV ω of 1e-14 on a straight path).
@@ -520,7 +523,7 @@ def compare_markdown(obj: dict) -> str:
         if not reached:
             verdicts.append("no controller reached the target")
         L += ["", "Verdict (among the controllers that reached): " + "; ".join(verdicts) + ".", ""]
-        L += [f"![{case['name']}](figures/compare-{case['name']}.png)", ""]
+        L += [f"![{case['name']}](compare-figures/{case['name']}.png)", ""]
     L += ["## Where each controller wins", ""]
     L += ["Cases won per criterion (among the controllers that reached the target; ties count for each):", ""]
     crit = ["fastest", "shortest path", "largest clearance", "smoothest ω"]
@@ -725,11 +728,9 @@ def write_compare(
         for case in cases:
             fig = figure_case(case, controllers, results)
             try:
-                w.call(
-                    out / "figures" / f"compare-{case.name}.png", lambda p, f=fig: f.savefig(p, dpi=100, format="png")
-                )
+                w.call(out / FIGURES / f"{case.name}.png", lambda p, f=fig: f.savefig(p, dpi=100, format="png"))
             finally:
                 plt.close(fig)
         written = [out / n for n in ("compare.json", "compare.md", "compare-timings.json", "compare-timings.md")]
-        written += [out / "figures" / f"compare-{c.name}.png" for c in cases]
+        written += [out / FIGURES / f"{c.name}.png" for c in cases]
     return written

@@ -16,7 +16,7 @@ import numpy as np
 
 from .model import unicycle
 from .problem import Problem, build_problem
-from .scenario import Scenario
+from .scenario import Scenario, ScenarioError
 
 #: Metrics keys written by :func:`simulate` (documented in the README).
 METRIC_KEYS = (
@@ -31,7 +31,7 @@ METRIC_KEYS = (
     "path_length",
     "steps",
 )
-BACKENDS = ("vm",)
+BACKENDS = ("vm", "c")
 _CHUNK = 2000
 
 
@@ -122,6 +122,10 @@ def integrate(problem: Problem, backend: str = "vm") -> np.ndarray:
     """
     if backend not in BACKENDS:
         raise ValueError(f"unknown backend {backend!r}; available: {', '.join(BACKENDS)}")
+    if backend == "c":
+        from .batch import integrate_c
+
+        return integrate_c(problem)
     sim = problem.scenario.sim
     N, dt = sim.steps, sim.dt
     p = problem.param_vector()
@@ -184,8 +188,9 @@ def simulate(scenario: Scenario, backend: str = "vm") -> SimulationResult:
     Parameters
     ----------
     scenario : Scenario
-    backend : {"vm"}
-        ``"vm"``: the CasADi virtual machine.
+    backend : {"vm", "c"}
+        ``"vm"``: the CasADi virtual machine; ``"c"``: the same RK4 step as generated C
+        (:mod:`wheelbot_cas.batch`, needs a C compiler).
 
     Returns
     -------
@@ -194,8 +199,8 @@ def simulate(scenario: Scenario, backend: str = "vm") -> SimulationResult:
     if scenario.law == "mpc":  # receding horizon: not a Function law, same RK4 plant (wheelbot_cas.mpc)
         from .mpc import simulate_mpc
 
-        if backend not in BACKENDS:
-            raise ValueError(f"unknown backend {backend!r}; available: {', '.join(BACKENDS)}")
+        if backend != "vm":  # the C backend integrates whole runs of a Function law, not held segments
+            raise ScenarioError("--backend", f"law 'mpc' runs its plant on backend 'vm' only, got {backend!r}")
         return simulate_mpc(scenario)
     problem = build_problem(scenario)
     X = integrate(problem, backend)
