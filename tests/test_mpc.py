@@ -293,3 +293,5 @@ def test_cli_simulate_mpc_scenario(tmp_path):
     bad.write_text(MPC_TOML.replace("N = 10", "N = -1").replace("mpc-short", "bad"))
     assert main(["simulate", str(bad), "--out", str(tmp_path / "bad")]) == 2
     assert not (tmp_path / "bad").exists()
+    assert main(["simulate", str(path), "--backend", "c", "--out", str(tmp_path / "c")]) == 2
+    assert not (tmp_path / "c").exists()
