@@ -45,6 +45,19 @@ from .simulate import SimulationError, _split_params, rk4_step
 #: Status codes of a trajectory (``BatchResult.status``).
 STATUS = {0: "ran all steps", 1: "reached", 2: "collision", 3: "non-finite state"}
 
+#: C that packs the k selected obstacles (indices ``sel``) of the full parameter vector ``pf``
+#: into the k-obstacle law's parameter vector ``pk``; shared by the scalar and SIMD drivers.
+PACK_SELECTED_C = """\
+    pk[0] = pf[0];
+    pk[1] = pf[1];
+    for (j = 0; j < k; ++j) {
+        pk[2 + 2 * j] = pf[2 + 2 * sel[j]];
+        pk[3 + 2 * j] = pf[3 + 2 * sel[j]];
+        pk[2 + 2 * k + j] = pf[2 + 2 * WB_M + sel[j]];
+        pk[2 + 3 * k + j] = pf[2 + 3 * WB_M + sel[j]];
+    }
+    for (t = 0; t < WB_NTAIL; ++t) pk[2 + 4 * k + t] = pf[2 + 4 * WB_M + t];"""
+
 DRIVER_C = """\
 #include <math.h>
 #include <stddef.h>
@@ -72,15 +85,7 @@ static int wb_compact(const double *x, const double *pf, double reach2, double *
         double dx = x[0] - pf[2 + 2 * j], dy = x[1] - pf[3 + 2 * j];
         if (!(dx * dx + dy * dy >= reach2)) sel[k++] = j; /* near (or NaN): keep */
     }}
-    pk[0] = pf[0];
-    pk[1] = pf[1];
-    for (j = 0; j < k; ++j) {{
-        pk[2 + 2 * j] = pf[2 + 2 * sel[j]];
-        pk[3 + 2 * j] = pf[3 + 2 * sel[j]];
-        pk[2 + 2 * k + j] = pf[2 + 2 * WB_M + sel[j]];
-        pk[2 + 3 * k + j] = pf[2 + 3 * WB_M + sel[j]];
-    }}
-    for (t = 0; t < WB_NTAIL; ++t) pk[2 + 4 * k + t] = pf[2 + 4 * WB_M + t];
+{pack_selected}
     return k;
 }}
 #endif
@@ -223,6 +228,7 @@ def batch_sources(law: ca.Function, skip: bool = True, simd: bool = False) -> di
         files = csource.generate(steps, "wb_batch_step")
         fmt = {"skip": 0, "m": 0, "ntail": 0, "idx_chi_a": 0, "idx_u_max": 0, "table": ""}
     files["wheelbot_real.h"] = csource.REAL_HEADER
+    fmt["pack_selected"] = PACK_SELECTED_C
     nx = steps[0].size1_in(0)
     if not simd:
         files["wb_batch.c"] = DRIVER_C.format(nx=nx, header="wb_batch_step.h", **fmt)

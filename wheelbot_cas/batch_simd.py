@@ -173,15 +173,7 @@ static int wb_select(const wbv *xv, const int *act, const double *pf, double rea
         }}
         if (near) sel[k++] = j;
     }}
-    pk[0] = pf[0];
-    pk[1] = pf[1];
-    for (j = 0; j < k; ++j) {{
-        pk[2 + 2 * j] = pf[2 + 2 * sel[j]];
-        pk[3 + 2 * j] = pf[3 + 2 * sel[j]];
-        pk[2 + 2 * k + j] = pf[2 + 2 * WB_M + sel[j]];
-        pk[2 + 3 * k + j] = pf[2 + 3 * WB_M + sel[j]];
-    }}
-    for (t = 0; t < WB_NTAIL; ++t) pk[2 + 4 * k + t] = pf[2 + 4 * WB_M + t];
+{pack_selected}
 #else
     (void)xv; (void)act; (void)reach2; (void)l; (void)t;
     for (j = 0; j < WB_NP; ++j) pk[j] = pf[j];
