@@ -129,3 +129,15 @@ def test_is_zero_in_transcendental_atoms():
     assert ok and how == "rational in its transcendental atoms"
     ok, _ = C.is_zero(sympy.exp(a) - sympy.exp(b))
     assert not ok
+
+
+def test_identity_counterexample_is_the_worst_point_when_some_points_are_not_finite():
+    # sqrt(x) is NaN for x < 0 (about half the box); the mismatch 1e-12 is below the double screen,
+    # so the counterexample comes from the high-precision pass, which must skip the NaN points
+    # without losing track of which error belongs to which point
+    lhs, rhs = fn(ca.sqrt(x) * (1 + 1e-12) + y), fn(ca.sqrt(x) + y)
+    r = C.check_identity(lhs, rhs, BOX, n_points=200)
+    assert r.verdict == "refuted" and r.evidence["non_finite_points"] > 0
+    cex = r.evidence["counterexample"]
+    assert cex["rel_error"] == pytest.approx(r.evidence["max_rel_error"], rel=1e-2)
+    assert cex["point"]["x"] >= 0

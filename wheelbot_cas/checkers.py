@@ -136,7 +136,7 @@ class Domain:
         return ca.Function(label, list(v.values()), outs, self.names, list(f.name_out()))
 
     def points(self, n: int, seed: int = 0) -> np.ndarray:
-        """``n`` points (rows): box corners (at most 256), face centres, centre, then uniform random."""
+        """At least ``n`` points (rows): box corners (at most 256), face centres, centre, then uniform random."""
         lo, hi = self.lo, self.hi
         k = len(lo)
         free = [i for i in range(k) if hi[i] > lo[i]]
@@ -153,7 +153,7 @@ class Domain:
         rng = np.random.default_rng(seed)
         rest = max(n - len(pts), 0)
         pts.extend(lo + (hi - lo) * rng.random((rest, k)))
-        return np.array(pts[: max(n, len(pts))])
+        return np.array(pts)
 
     def describe(self) -> dict:
         return {
@@ -327,26 +327,25 @@ def check_identity(
             ev["max_rel_error_double"] = num(float(np.max(np.where(np.isfinite(err_f), err_f, 0))), 3)
             ev["counterexample"] = cex
             return Result("refuted", ev)
-    sigs, errs = [], []
+    sigs, errs = [], {}  # errs: point index -> relative error, finite points only
     with T.hp_context(dps):
         floor = T.hp_number(1e-12 * scale_f + 1e-300)
         n_bad = 0
-        for p in pts:
+        for i, p in enumerate(pts):
             rec: list = []
             lo, ro = _mp_point(J, p, dps, rec)
             sigs.append(tuple(rec))
             if not all(T.hp_isfinite(a) for a in lo + ro):
                 n_bad += 1
                 continue
-            errs.append(float(_rel_errors(lo, ro, floor)))
-    max_err = max(errs) if errs else float("inf")
+            errs[i] = float(_rel_errors(lo, ro, floor))
+    max_err = max(errs.values()) if errs else float("inf")
     # below NOISE the value is rounding noise of the arithmetic (MPFR or mpmath): report the bound only
     ev["max_rel_error"] = num(max_err, 3) if max_err >= NOISE else f"< {NOISE:g}"
     if n_bad:
         ev["non_finite_points"] = n_bad
     if max_err > REFUTE_RTOL:
-        order = np.argsort(-np.array([e for e in errs]))[:5]
-        cex = refute_at([int(i) for i in order])
+        cex = refute_at(sorted(errs, key=errs.get, reverse=True)[:5])
         if cex is not None:
             ev["counterexample"] = cex
             return Result("refuted", ev)
