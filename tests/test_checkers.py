@@ -141,3 +141,17 @@ def test_identity_counterexample_is_the_worst_point_when_some_points_are_not_fin
     cex = r.evidence["counterexample"]
     assert cex["rel_error"] == pytest.approx(r.evidence["max_rel_error"], rel=1e-2)
     assert cex["point"]["x"] >= 0
+
+
+def test_sign_is_part_of_the_branch_signature():
+    # a proof on the branch of one point must not cover points where sign(x) differs
+    box = C.Domain("box", (("x", -2.0, 3.0), ("y", -1.0, 3.0)), lambda v: v)
+    r = C.check_identity(fn(ca.sign(x) * x), fn(ca.sqrt(x**2)), box, n_points=100)
+    assert r.verdict in ("proved", "holds-numerically")
+    assert r.evidence["branch_groups"] == 2
+    f = fn(ca.sign(x))
+    rec_pos, rec_neg = [], []
+    with T.hp_context(50):
+        T.evaluate_hp(f, [[1.0], [0.0]], record=rec_pos)
+        T.evaluate_hp(f, [[-1.0], [0.0]], record=rec_neg)
+    assert rec_pos != rec_neg

@@ -247,46 +247,60 @@ def _common_table(m):
     }
 
 
-class MpArithmetic:
+class _RecordingArithmetic:
+    """Comparisons, logic, ``fabs``/``fmin``/``fmax``, ``sign`` and ``if_else_zero`` of a numeric arithmetic.
+
+    Comparisons give ``one`` or ``zero``; ``if_else_zero(c, x)`` is ``x`` if ``c`` else 0 (the
+    untaken branch may be NaN or infinite without harm, as in CasADi). When ``record`` is a
+    list, every comparison / min / max / abs / sign outcome is appended to it (the *branch
+    signature* of the point).
+    """
+
+    def _branch_ops(self, t: dict, one, zero, sign) -> None:
+        self._one, self._zero = one, zero
+        t[ca.OP_LT] = lambda x, y: self._b(x < y)
+        t[ca.OP_LE] = lambda x, y: self._b(x <= y)
+        t[ca.OP_EQ] = lambda x, y: self._b(x == y)
+        t[ca.OP_NE] = lambda x, y: self._b(x != y)
+        t[ca.OP_NOT] = lambda x: one if x == 0 else zero
+        t[ca.OP_AND] = lambda x, y: one if (x != 0 and y != 0) else zero
+        t[ca.OP_OR] = lambda x, y: one if (x != 0 or y != 0) else zero
+        t[ca.OP_FABS] = lambda x: self._pick(x >= 0, x, -x)
+        t[ca.OP_SIGN] = lambda x: self._signed(x, sign)
+        t[ca.OP_IF_ELSE_ZERO] = lambda c, x: x if c != 0 else zero
+        t[ca.OP_FMIN] = lambda x, y: self._pick(x <= y, x, y)
+        t[ca.OP_FMAX] = lambda x, y: self._pick(x >= y, x, y)
+
+    def _b(self, flag):
+        if self.record is not None:
+            self.record.append(bool(flag))
+        return self._one if flag else self._zero
+
+    def _pick(self, flag, a, b):
+        if self.record is not None:
+            self.record.append(bool(flag))
+        return a if flag else b
+
+    def _signed(self, x, sign):
+        if self.record is not None:
+            self.record.extend((bool(x > 0), bool(x < 0)))
+        return sign(x)
+
+
+class MpArithmetic(_RecordingArithmetic):
     """mpmath arithmetic at the working precision of the caller (``mpmath.workdps``).
 
-    Comparisons give 1 or 0; ``if_else_zero(c, x)`` is ``x`` if ``c`` else 0 (the
-    untaken branch may be NaN or infinite without harm, as in CasADi). When
-    ``record`` is a list, every comparison / min / max / abs outcome is appended to it
-    (the *branch signature* of the point).
+    Branch semantics and ``record`` as in :class:`_RecordingArithmetic`.
     """
 
     def __init__(self, record: list | None = None):
         self.record = record
         m = mpmath.mp
         t = _common_table(m)
-        t[ca.OP_SQ] = lambda x: x * x
-        t[ca.OP_ATAN2] = m.atan2
         t[ca.OP_POW] = lambda x, y: m.power(x, y)
         t[ca.OP_CONSTPOW] = lambda x, y: m.power(x, y) if y != int(y) else x ** int(y)
-        t[ca.OP_LT] = lambda x, y: self._b(x < y)
-        t[ca.OP_LE] = lambda x, y: self._b(x <= y)
-        t[ca.OP_EQ] = lambda x, y: self._b(x == y)
-        t[ca.OP_NE] = lambda x, y: self._b(x != y)
-        t[ca.OP_NOT] = lambda x: m.mpf(int(x == 0))
-        t[ca.OP_AND] = lambda x, y: m.mpf(int(x != 0 and y != 0))
-        t[ca.OP_OR] = lambda x, y: m.mpf(int(x != 0 or y != 0))
-        t[ca.OP_FABS] = lambda x: self._pick(x >= 0, x, -x)
-        t[ca.OP_SIGN] = m.sign
-        t[ca.OP_IF_ELSE_ZERO] = lambda c, x: x if c != 0 else m.mpf(0)
-        t[ca.OP_FMIN] = lambda x, y: self._pick(x <= y, x, y)
-        t[ca.OP_FMAX] = lambda x, y: self._pick(x >= y, x, y)
+        self._branch_ops(t, m.mpf(1), m.mpf(0), m.sign)
         self.table = t
-
-    def _b(self, flag):
-        if self.record is not None:
-            self.record.append(bool(flag))
-        return mpmath.mpf(int(bool(flag)))
-
-    def _pick(self, flag, a, b):
-        if self.record is not None:
-            self.record.append(bool(flag))
-        return a if flag else b
 
     def const(self, c):
         return mp_constant(c, mpmath.mp.dps)
@@ -309,7 +323,7 @@ _BOOLEAN_TYPES = (
 )
 
 
-class GmpyArithmetic:
+class GmpyArithmetic(_RecordingArithmetic):
     """gmpy2 ``mpfr`` arithmetic (MPFR, correctly rounded) at the caller's precision.
 
     Same semantics as :class:`MpArithmetic` (comparisons 1/0, ``record`` of branch
@@ -321,35 +335,10 @@ class GmpyArithmetic:
 
         self.record = record
         self._g = g
-        one, zero = g.mpfr(1), g.mpfr(0)
-        self._one, self._zero = one, zero
         t = _common_table(g)
-        t[ca.OP_SQ] = lambda x: x * x
-        t[ca.OP_POW] = lambda x, y: x**y
         t[ca.OP_CONSTPOW] = lambda x, y: x ** int(y) if y == int(y) else x**y
-        t[ca.OP_LT] = lambda x, y: self._b(x < y)
-        t[ca.OP_LE] = lambda x, y: self._b(x <= y)
-        t[ca.OP_EQ] = lambda x, y: self._b(x == y)
-        t[ca.OP_NE] = lambda x, y: self._b(x != y)
-        t[ca.OP_NOT] = lambda x: one if x == 0 else zero
-        t[ca.OP_AND] = lambda x, y: one if (x != 0 and y != 0) else zero
-        t[ca.OP_OR] = lambda x, y: one if (x != 0 or y != 0) else zero
-        t[ca.OP_FABS] = lambda x: self._pick(x >= 0, x, -x)
-        t[ca.OP_SIGN] = lambda x: g.mpfr(g.sign(x))
-        t[ca.OP_IF_ELSE_ZERO] = lambda c, x: x if c != 0 else zero
-        t[ca.OP_FMIN] = lambda x, y: self._pick(x <= y, x, y)
-        t[ca.OP_FMAX] = lambda x, y: self._pick(x >= y, x, y)
+        self._branch_ops(t, g.mpfr(1), g.mpfr(0), lambda x: g.mpfr(g.sign(x)))
         self.table = t
-
-    def _b(self, flag):
-        if self.record is not None:
-            self.record.append(bool(flag))
-        return self._one if flag else self._zero
-
-    def _pick(self, flag, a, b):
-        if self.record is not None:
-            self.record.append(bool(flag))
-        return a if flag else b
 
     def const(self, c):
         e = exact_constant(c)
@@ -488,6 +477,7 @@ class BranchedSympyArithmetic:
         return a if flag else _Dual(-a.e, -a.v)
 
     def _sign(self, a):
+        self.record.extend((bool(a.v > 0), bool(a.v < 0)))
         s = int(mpmath.sign(a.v))
         return _Dual(sympy.Integer(s), mpmath.mpf(s))
 
@@ -548,13 +538,8 @@ def to_sympy(f: ca.Function, values=None, *, reference=None, assumptions=None):
             for ev, rv in zip(values, reference, strict=True)
         ]
         outs = t.evaluate(arith, args)
-        dense = t.dense(_DualConst(), outs)
+        dense = t.dense(arith, outs)
     return [[v.e for v in o] for o in dense]
-
-
-class _DualConst:
-    def const(self, c):
-        return _Dual(exact_constant(c), mp_constant(c, mpmath.mp.dps))
 
 
 try:
