@@ -450,17 +450,18 @@ def _eq5(ctx):
     return _ident2(printed, derived, positioning_domain(gains="fig6"), "eq5")
 
 
+def _angles_domain(description):
+    """The robot in [−1, 1]², unwrapped heading ψ ∈ [−2π, 2π], target at the origin (for (4))."""
+    box = (("x", -1.0, 1.0), ("y", -1.0, 1.0), ("psi", -2 * math.pi, 2 * math.pi), ("x_p", 0.0, 0.0), ("y_p", 0.0, 0.0))
+    return C.Domain("angles", box, lambda v: v, description)
+
+
 def _eq4(ctx):
     _, alpha, _ = _polar()
     e_printed = alpha - S["psi"]
-    dom = C.Domain(
-        "angles",
-        (("x", -1.0, 1.0), ("y", -1.0, 1.0), ("psi", -2 * math.pi, 2 * math.pi), ("x_p", 0.0, 0.0), ("y_p", 0.0, 0.0)),
-        lambda v: v,
-        (
-            "robot anywhere in [−1, 1]² (d > 0 almost surely), heading ψ ∈ [−2π, 2π] (headings are not wrapped),"
-            " target at the origin"
-        ),
+    dom = _angles_domain(
+        "robot anywhere in [−1, 1]² (d > 0 almost surely), heading ψ ∈ [−2π, 2π] (headings are not wrapped),"
+        " target at the origin"
     )
     return C.combine(
         {
@@ -473,12 +474,7 @@ def _eq4(ctx):
 def _eq4_correct(ctx):
     _, alpha, _ = _polar()
     e = model.wrap(alpha - S["psi"])
-    dom = C.Domain(
-        "angles",
-        (("x", -1.0, 1.0), ("y", -1.0, 1.0), ("psi", -2 * math.pi, 2 * math.pi), ("x_p", 0.0, 0.0), ("y_p", 0.0, 0.0)),
-        lambda v: v,
-        "as for the print",
-    )
+    dom = _angles_domain("as for the print")
     return C.combine({"upper": _ineq(e - PI, dom, "eq4c_upper"), "lower": _ineq(-PI - e, dom, "eq4c_lower")})
 
 
@@ -488,14 +484,9 @@ def _eq10(ctx):
     return C.combine({"p >= 0": _ineq(-p, dom, "eq10_lower"), "p <= 1": _ineq(p - 1, dom, "eq10_upper")})
 
 
-def _closed_positioning():
-    u, omega, zdot = _positioning_law()
-    return u, omega, zdot
-
-
 def _eq13_15(ctx):
     d, _, e = _polar()
-    u, omega, zdot = _closed_positioning()
+    u, omega, zdot = _positioning_law()
     derived = [_ddt(d, u, omega), _ddt(e, u, omega), zdot]
     um, K1, Kp, Ki, z = S["u_max"], S["K1"], S["Kp"], S["Ki"], S["z"]
     t = ca.tanh(K1 * d * p_printed(e))
@@ -505,7 +496,7 @@ def _eq13_15(ctx):
 
 def _L1dot_parts():
     d, _, e = _polar()
-    u, omega, zdot = _closed_positioning()
+    u, omega, zdot = _positioning_law()
     L1 = e**2 / 2 + S["Ki"] * S["z"] ** 2 / 2
     state = ca.vertcat(_q(), S["z"])
     rate = ca.vertcat(_qdot(u, omega), zdot)
@@ -534,7 +525,7 @@ def _eq16(ctx):
 
 def _L2_parts():
     d, _, e = _polar()
-    u, omega, _ = _closed_positioning()
+    u, omega, _ = _positioning_law()
     derived = _ddt(d**2 / 2, u, omega)
     um, K1 = S["u_max"], S["K1"]
     t = ca.tanh(K1 * d * p_printed(e))
@@ -603,7 +594,7 @@ def thm2_scenarios():
     return out
 
 
-def _outcome(res, chi_b):
+def _outcome(res):
     from .problem import build_problem
     from .simulate import closed_loop
 
@@ -623,7 +614,7 @@ def _outcome(res, chi_b):
 
 def _thm1(ctx):
     runs = [ctx.sim(s) for s in thm1_scenarios()]
-    r = C.check_runs([_outcome(x, None) for x in runs])
+    r = C.check_runs([_outcome(x) for x in runs])
     r.evidence["t_reach_max"] = C.num(max(x.metrics["t_reach"] or 0 for x in runs))
     return r
 
@@ -641,13 +632,13 @@ def _thm2_runs(ctx):
 
 def _thm2_convergence(ctx):
     runs = _thm2_runs(ctx)
-    r = C.check_runs([_outcome(x, 1.0) for x in runs])
+    r = C.check_runs([_outcome(x) for x in runs])
     return r
 
 
 def _thm2_collision(ctx):
     runs = _thm2_runs(ctx)
-    return C.check_runs([_outcome(x, 1.0) for x in runs], clearance=TABLE1["chi_b"], need_reach=False)
+    return C.check_runs([_outcome(x) for x in runs], clearance=TABLE1["chi_b"], need_reach=False)
 
 
 # ---------------------------------------------------------------------------
@@ -680,15 +671,11 @@ def _d2h_correct(ctx):
     )
 
 
-def _h_function(n):
-    return fields.switch_h(n)
-
-
 def _h_smooth(ctx):
     params = {"chi_a": TABLE1["chi_a"], "chi_b": TABLE1["chi_b"]}
     per_n = {}
     for n in (1, 2, 3):
-        per_n[n] = C.check_smoothness(_h_function(n), "chi", [1.0, 2.0], params, 2)
+        per_n[n] = C.check_smoothness(fields.switch_h(n), "chi", [1.0, 2.0], params, 2)
     r = per_n[TABLE1_N]
     ev = {"verdict_for": f"n = {TABLE1_N} (Table 1)"}
     for n, x in per_n.items():
@@ -707,7 +694,7 @@ def _h_smooth(ctx):
 
 def _h_smooth_correct(ctx):
     params = {"chi_a": TABLE1["chi_a"], "chi_b": TABLE1["chi_b"]}
-    return C.combine({f"n={n}": C.check_smoothness(_h_function(n), "chi", [1.0, 2.0], params, 2) for n in (2, 3)})
+    return C.combine({f"n={n}": C.check_smoothness(fields.switch_h(n), "chi", [1.0, 2.0], params, 2) for n in (2, 3)})
 
 
 def _fig5_order(ctx):
@@ -715,7 +702,7 @@ def _fig5_order(ctx):
     vals = {}
     d2 = {n: fn(f"d2h{n}", _d2h(n)) for n in (1, 2, 3)}
     for n in (1, 2, 3):
-        f = _h_function(n)
+        f = fields.switch_h(n)
         at_b = C.one_sided_derivatives(f, "chi", 1.0, params, 2, +1)[2]
         at_a = C.one_sided_derivatives(f, "chi", 2.0, params, 2, -1)[2]
         vals[f"|h''(chi_b+)| n={n}"] = abs(float(at_b))
@@ -1114,22 +1101,17 @@ def _fig13_conservative(ctx):
 
 def _fig6(ctx):
     runs = [ctx.sim(load_scenario(f"fig06-start{k}")) for k in range(1, 6)]
-    return C.check_runs([_outcome(x, None) for x in runs])
+    return C.check_runs([_outcome(x) for x in runs])
 
 
 def _fig11_12(ctx):
     runs = [ctx.sim(load_scenario(n)) for n in ("fig11-avoidance", "fig12-two-obstacles")]
-    return C.check_runs([_outcome(x, 1.0) for x in runs], clearance=TABLE1["chi_b"])
+    return C.check_runs([_outcome(x) for x in runs], clearance=TABLE1["chi_b"])
 
 
 # ---------------------------------------------------------------------------
 def _F(label, expr, ref=None):
     return Formula(label, fn("f_" + re.sub(r"[^A-Za-z0-9]+", "_", label).strip("_"), expr), ref)
-
-
-def _formulas_positioning():
-    d, e = S["d"], S["e_psi"]
-    return d, e
 
 
 @cache
@@ -1140,7 +1122,6 @@ def registry() -> tuple[Claim, ...]:
     pe = p_printed(e)
     t = ca.tanh(K1 * d * pe)
     n1 = TABLE1_N
-    chi = S["chi"]
     band = {"chi": 1.5, "chi_a": 2.0, "chi_b": 1.0}
     claims = [
         Claim(
@@ -1488,7 +1469,6 @@ def registry() -> tuple[Claim, ...]:
             extra=True,
         ),
     ]
-    del chi
     return tuple(claims)
 
 

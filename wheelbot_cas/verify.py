@@ -22,7 +22,7 @@ import sympy
 
 from . import claims as K
 from . import tape as T
-from .checkers import Result
+from .checkers import VERDICTS, Result
 from .outputs import AtomicWriter
 
 #: Formulas with more sympy operations than this are not printed in full.
@@ -409,10 +409,7 @@ def write_verification(out_dir: str | Path = "symbolic", progress=None) -> list[
         records.append(_record(r, lt))
     doc = {
         "claims": records,
-        "summary": {
-            v: sum(r["verdict"] == v for r in records)
-            for v in ("proved", "holds-numerically", "refuted", "inconclusive")
-        },
+        "summary": {v: sum(r["verdict"] == v for r in records) for v in VERDICTS},
         "total_seconds": round(total, 3),
     }
     w = AtomicWriter()
