@@ -111,3 +111,26 @@ def test_committed_comparison_is_regenerated(tmp_path):
     compare.validate_timings(json.loads((REPORTS / "compare-timings.json").read_text()))
     for case in compare.CASES:
         assert (REPORTS / "compare-figures" / f"{case.name}.png").stat().st_size > 0
+
+
+def test_reading_follows_the_numbers():
+    """The plain statements of compare.md are conditioned on compare.json, not written in."""
+    obj = json.loads((REPORTS / "compare.json").read_text())
+    text = compare.compare_markdown(obj)
+    assert text == (REPORTS / "compare.md").read_text()
+    statements = (
+        "the laws stay below it",
+        "the field laws keep a larger",
+        "makes the Gaussian law chatter",
+    )
+    assert all(s in text for s in statements)
+    bad = copy.deepcopy(obj)
+    for r in bad["results"]:
+        if r["controller"] == "avoidance":
+            r["saturation_u"] = 1.0
+            r["min_clearance"] = 1.0
+        if r["controller"] == "gaussian":
+            r["tv_omega"] = 0.0
+    text = compare.compare_markdown(bad)
+    assert not any(s in text for s in statements)
+    assert "a field law comes as close as an MPC in: " + ", ".join(sorted(c["name"] for c in obj["cases"])) in text

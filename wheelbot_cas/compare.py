@@ -580,24 +580,43 @@ def _reading(obj: dict) -> list[str]:
         )
     clear_mpc = vals(mpc_names, "min_clearance", only_reached=False)
     if clear_mpc:
+        mpc_clear = {}  # case -> largest MPC clearance there
+        for r in res:
+            if r["controller"] in mpc_names and r["min_clearance"] is not None:
+                mpc_clear[r["case"]] = max(mpc_clear.get(r["case"], -math.inf), r["min_clearance"])
+        closer = sorted(
+            {
+                r["case"]
+                for r in res
+                if r["controller"] in law_names
+                and r["min_clearance"] is not None
+                and r["min_clearance"] <= mpc_clear.get(r["case"], -math.inf)
+            }
+        )
+        laws_text = (
+            "the field laws keep a larger, field-dependent distance."
+            if not closer
+            else f"a field law comes as close as an MPC in: {', '.join(closer)}."
+        )
         L.append(
             "- **Clearance.** The MPC keeps exactly the constraint it is given "
-            f"(min clearance ≥ {min(clear_mpc):.4g} m, χ_b + margin at the shooting nodes); "
-            "the field laws keep a larger, field-dependent distance."
+            f"(min clearance ≥ {min(clear_mpc):.4g} m, χ_b + margin at the shooting nodes); " + laws_text
         )
     tv = {k: vals([k], "tv_omega", only_reached=False) for k in law_names + mpc_names}
     tv = {k: float(np.median(v)) for k, v in tv.items() if v}
     if tv:
+        chatter = "gaussian" in tv and tv["gaussian"] == max(tv.values())
         L.append(
             "- **Smoothness.** Median TV ω over the cases: "
             + ", ".join(f"`{k}` {v:.4g}" for k, v in tv.items())
-            + " (the hard switch of (18) makes the Gaussian law chatter)."
+            + (" (the hard switch of (18) makes the Gaussian law chatter)." if chatter else ".")
         )
     sat = {k: max(vals([k], "saturation_u", only_reached=False) or [0]) for k in law_names + mpc_names}
+    rides = all(sat[k] >= 0.999 for k in mpc_names) and all(sat[k] < 1 for k in law_names)
     L.append(
         "- **Saturation.** Max |u|/u_max: "
         + ", ".join(f"`{k}` {v:.4g}" for k, v in sat.items())
-        + "; the MPC rides its bound, the laws stay below it."
+        + ("; the MPC rides its bound, the laws stay below it." if rides else ".")
     )
     over = [r for r in res if r["saturation_omega"] is not None and r["saturation_omega"] > 1]
     if over:
