@@ -164,7 +164,7 @@ def evidence_markdown(result: Result) -> list[str]:
                     j = sub["first_jump"]
                     lines.append(
                         f"  - first jump: derivative {j['derivative']} at χ = {j['breakpoint']:g}: "
-                        f"left {j['left']} , right {j['right']} ({j['right_value']:.6g})"
+                        f"left {j['left']} ({j['left_value']:.6g}), right {j['right']} ({j['right_value']:.6g})"
                     )
                 continue
         lines.extend("  " + x for x in evidence_text(sub, sub["verdict"]))
