@@ -227,6 +227,9 @@ def test_forced_failures_apply_shifted_plan():
     np.testing.assert_array_equal(r.log.v[:, 3], plan2[lay.v(1)])
     np.testing.assert_array_equal(r.log.v[:, 4], plan2[lay.v(2)])
     assert r.log.success[5] and not r.log.success[3] and not r.log.success[4]
+    assert r.log.iterations[4] == -1  # the raising solve has no iteration count, and is not in the median
+    assert r.metrics["iterations_median"] == float(np.median(np.delete(r.log.iterations, 4)))
+    assert r.metrics["iterations_total"] == int(np.sum(np.delete(r.log.iterations, 4)))
     assert np.linalg.norm(r.log.v[:, 5]) > 0  # back on a fresh plan
 
 

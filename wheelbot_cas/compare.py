@@ -247,9 +247,9 @@ def _law_timing(r: SimulationResult, samples: int = 200) -> np.ndarray:
 def timing_metrics(case: Case, ctrl: Controller, r: SimulationResult) -> dict:
     """One ``compare-timings.json`` entry (:data:`TIMING_KEYS`): per-update wall-clock time [s]."""
     if ctrl.law == "mpc":
-        times, its = r.log.solve_time, r.log.iterations
-        iters = {"iterations_median": float(np.median(its)), "iterations_total": int(np.sum(np.maximum(its, 0)))}
-        counts = r.metrics["status_counts"]
+        times, m = r.log.solve_time, r.metrics
+        iters = {"iterations_median": m["iterations_median"], "iterations_total": m["iterations_total"]}
+        counts = m["status_counts"]
     else:
         times = _law_timing(r)
         iters, counts = {"iterations_median": None, "iterations_total": None}, None
@@ -381,7 +381,7 @@ def benchmark(variants=BENCH_VARIANTS, N: int = 40, solves: int = 100) -> list[d
                 "obstacles": len(case.obstacles),
                 "solves": int(t.size),
                 "failed": int(r.metrics["failed_updates"]),
-                "iterations_median": float(np.median(r.log.iterations)),
+                "iterations_median": r.metrics["iterations_median"],
                 "time_median": float(np.median(t)),
                 "time_p95": float(np.percentile(t, 95)),
                 "target": BENCH_TARGETS[sc.mpc.solver],
@@ -676,7 +676,7 @@ def timings_markdown(obj: dict) -> str:
     ref = obj["benchmark"][0]["time_median"] if obj["benchmark"] else None
     for b in obj["benchmark"]:
         L.append(
-            f"| {b['variant']} | {b['solves']} | {b['failed']} | {b['iterations_median']:g} | "
+            f"| {b['variant']} | {b['solves']} | {b['failed']} | {_fmt(b['iterations_median'])} | "
             f"{b['time_median'] * 1e3:.3g} | {b['time_p95'] * 1e3:.3g} | {b['time_median'] / ref:.2f} | "
             f"{b['target'] * 1e3:g} | {b['time_median'] / b['target']:.2f} |"
         )

@@ -534,19 +534,23 @@ def simulate_mpc(
 
 
 def mpc_metrics(s: MPCSettings, log: UpdateLog) -> dict:
-    """The :data:`MPC_METRIC_KEYS` of a run: solver, terminal, update counts, status counts, times."""
+    """The :data:`MPC_METRIC_KEYS` of a run: solver, terminal, update counts, status counts, times.
+
+    The iteration counts are over the solves that returned (a solver that raised has no count).
+    """
     counts: dict[str, int] = {}
     for st in log.status:
         counts[st] = counts.get(st, 0) + 1
     times = log.solve_time
+    its = log.iterations[log.iterations >= 0]
     return {
         "solver": s.solver,
         "terminal": s.terminal,
         "updates": int(log.t.size),
         "failed_updates": int(np.count_nonzero(~log.success)),
         "status_counts": dict(sorted(counts.items())),
-        "iterations_total": int(np.sum(np.maximum(log.iterations, 0))),
-        "iterations_median": float(np.median(log.iterations)) if log.iterations.size else None,
+        "iterations_total": int(np.sum(its)),
+        "iterations_median": float(np.median(its)) if its.size else None,
         "solve_time_median": float(np.median(times)) if times.size else None,
         "solve_time_p95": float(np.percentile(times, 95)) if times.size else None,
         "solve_time_max": float(np.max(times)) if times.size else None,
