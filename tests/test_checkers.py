@@ -155,3 +155,12 @@ def test_sign_is_part_of_the_branch_signature():
         T.evaluate_hp(f, [[1.0], [0.0]], record=rec_pos)
         T.evaluate_hp(f, [[-1.0], [0.0]], record=rec_neg)
     assert rec_pos != rec_neg
+
+
+@pytest.mark.parametrize(
+    "samples, bound, word",
+    [({}, {}, "no runs"), ({"a": np.array([0.1])}, {}, "'a' has no bound"), ({"a": np.array([])}, {"a": 1.0}, "'a'")],
+)
+def test_bound_along_rejects_missing_data(samples, bound, word):
+    with pytest.raises(ValueError, match=word):
+        C.check_bound_along(samples, bound)

@@ -419,7 +419,6 @@ def check_inequality(
     n_starts: int = 6,
     dps: int = 50,
     seed: int = 0,
-    prover: Callable | None = None,
 ) -> Result:
     """Check g ≤ 0 on ``domain`` (``g`` a Function with one scalar output).
 
@@ -427,7 +426,6 @@ def check_inequality(
     from the ``n_starts`` best samples. The best point found is re-evaluated in mpmath at
     ``dps`` digits: ``refuted`` when g > 0 there (the counterexample), otherwise
     ``holds-numerically`` with the number of points and the best margin −max g.
-    ``prover(domain) -> bool`` (optional) may turn a hold into ``proved``.
     """
     G = domain.compose(g)
     pts = domain.points(n_samples, seed)
@@ -469,8 +467,6 @@ def check_inequality(
         ev["note"] = "max g = 0 within rounding (g > 0 at one precision only: not stable under twice the digits)"
     # a max of g within double rounding of 0 is reported as margin 0 (the bound is attained)
     ev["margin"] = 0.0 if g_best > -1e-12 else num(-g_best)
-    if prover is not None and prover(domain):
-        return Result("proved", ev)
     return Result("holds-numerically", ev)
 
 
@@ -605,8 +601,16 @@ def check_bound_along(samples: dict[str, np.ndarray], bound: dict[str, float]) -
     """max |sample| ≤ bound for every named run (e.g. |ω(t)| along closed-loop trajectories).
 
     ``refuted`` names the run and the sample index of the largest excess; otherwise
-    ``holds-numerically`` with the smallest margin over all runs.
+    ``holds-numerically`` with the smallest margin over all runs. Raises ``ValueError`` when
+    there are no runs, a run has no samples or no bound.
     """
+    if not samples:
+        raise ValueError("check_bound_along: no runs")
+    for name, vals in samples.items():
+        if name not in bound:
+            raise ValueError(f"check_bound_along: run {name!r} has no bound")
+        if np.size(vals) == 0:
+            raise ValueError(f"check_bound_along: run {name!r} has no samples")
     worst, excess = None, -np.inf
     for name, vals in samples.items():
         over = np.abs(np.asarray(vals, float)) - bound[name]
