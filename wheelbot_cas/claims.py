@@ -25,6 +25,7 @@ import numpy as np
 
 from . import checkers as C
 from . import fields, laws, model
+from . import report as R
 from .scenario import Sim, load_scenario
 
 PI = ca.pi
@@ -993,14 +994,9 @@ def _eq25_omega(ctx):
 # ---------------------------------------------------------------------------
 # figures
 def _t_at_fraction(res, frac=0.95):
-    u, t = np.abs(res.trajectory.u), res.trajectory.t
-    umax = res.scenario.robot.u_max
-    k = np.flatnonzero(u >= frac * umax)
-    return float(t[k[0]]) if k.size else math.inf
-
-
-def _total_variation(a):
-    return float(np.sum(np.abs(np.diff(a))))
+    """First time with |u| ≥ frac·u_max (∞ if never), :func:`report.time_to_fraction_of_u_max`."""
+    t = R.time_to_fraction_of_u_max(res, frac)
+    return math.inf if t is None else t
 
 
 def _fig7(ctx):
@@ -1025,12 +1021,11 @@ def _fig7_umax(ctx):
 
 def _fig7_smooth(ctx):
     pos, ipc = ctx.sim(load_scenario("fig07-positioning")), ctx.sim(load_scenario("fig07-ipc"))
-    dt = pos.scenario.sim.dt
     v = {
-        "max |du/dt| (9)": float(np.max(np.abs(np.diff(pos.trajectory.u))) / dt),
-        "max |du/dt| [17]": float(np.max(np.abs(np.diff(ipc.trajectory.u))) / dt),
-        "TV(u) (9)": _total_variation(pos.trajectory.u),
-        "TV(u) [17]": _total_variation(ipc.trajectory.u),
+        "max |du/dt| (9)": R.max_rate(pos, "u"),
+        "max |du/dt| [17]": R.max_rate(ipc, "u"),
+        "TV(u) (9)": R.total_variation(pos.trajectory.u),
+        "TV(u) [17]": R.total_variation(ipc.trajectory.u),
     }
     return C.check_relations(
         v, [("max |du/dt| of (9) smaller", lambda x: x["max |du/dt| (9)"] < x["max |du/dt| [17]"])]
@@ -1038,9 +1033,8 @@ def _fig7_smooth(ctx):
 
 
 def _path_smoothness(res):
-    tr = res.trajectory
-    dt = res.scenario.sim.dt
-    return float(np.max(np.abs(np.diff(tr.omega))) / dt), float(np.sum(np.abs(tr.omega)) * dt)
+    """max |dω/dt| and the total turning ∫|ω| dt of a run."""
+    return R.max_rate(res, "omega"), float(np.sum(np.abs(res.trajectory.omega)) * res.scenario.sim.dt)
 
 
 def _fig10(ctx):

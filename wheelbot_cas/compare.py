@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from .outputs import AtomicWriter
+from .report import total_variation
 from .scenario import parse_scenario
 from .simulate import SimulationResult, simulate
 
@@ -214,8 +215,8 @@ def result_metrics(case: Case, ctrl: Controller, r: SimulationResult) -> dict:
         "min_clearance": _round(m["min_clearance"]),
         "saturation_u": _round(np.max(np.abs(tr.u)) / rob.u_max),
         "saturation_omega": _round(np.max(np.abs(tr.omega)) / rob.omega_max),
-        "tv_u": _round(np.sum(np.abs(np.diff(tr.u)))),
-        "tv_omega": _round(np.sum(np.abs(np.diff(tr.omega)))),
+        "tv_u": _round(total_variation(tr.u)),
+        "tv_omega": _round(total_variation(tr.omega)),
         "failed_updates": m.get("failed_updates"),
     }
 
