@@ -134,3 +134,14 @@ def test_reading_follows_the_numbers():
     text = compare.compare_markdown(bad)
     assert not any(s in text for s in statements)
     assert "a field law comes as close as an MPC in: " + ", ".join(sorted(c["name"] for c in obj["cases"])) in text
+
+
+def test_cli_compare_rejects_a_file_as_out_folder(tmp_path, capsys):
+    """Refused before the suite runs: exit 2, the error names --out, nothing written."""
+    from wheelbot_cas.cli import main
+
+    target = tmp_path / "not-a-folder"
+    target.write_text("x")
+    assert main(["compare", "--out", str(target)]) == 2
+    assert "--out" in capsys.readouterr().err
+    assert target.read_text() == "x" and sorted(tmp_path.iterdir()) == [target]

@@ -29,7 +29,7 @@ import numpy as np
 
 from .outputs import AtomicWriter
 from .report import total_variation
-from .scenario import parse_scenario
+from .scenario import ScenarioError, parse_scenario
 from .simulate import SimulationResult, simulate
 
 SCHEMA = "wheelbot-cas/compare/1"
@@ -728,10 +728,16 @@ def write_compare(
     bench_variants=BENCH_VARIANTS,
     bench_solves: int = 100,
 ) -> list[Path]:
-    """Run the suite and write the comparison files under ``out`` (see the module docstring)."""
+    """Run the suite and write the comparison files under ``out`` (see the module docstring).
+
+    Raises :class:`~wheelbot_cas.scenario.ScenarioError` on key ``--out`` before any run when
+    ``out`` is an existing file (the CLI exits 2, nothing written).
+    """
     import matplotlib.pyplot as plt
 
     out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise ScenarioError("--out", f"must be a folder, but {out} is a file", None)
     results = run_suite(cases, controllers, t_final, progress)
     obj = compare_json(cases, controllers, results)
     validate_compare(obj)
