@@ -164,3 +164,12 @@ def test_sign_is_part_of_the_branch_signature():
 def test_bound_along_rejects_missing_data(samples, bound, word):
     with pytest.raises(ValueError, match=word):
         C.check_bound_along(samples, bound)
+
+
+@pytest.mark.parametrize(
+    "call",
+    [lambda: C.combine({}), lambda: C.check_runs([]), lambda: C.check_relations({"a": 1.0}, [])],
+)
+def test_no_verdict_without_anything_checked(call):
+    with pytest.raises(ValueError, match="a verdict needs at least one"):
+        call()

@@ -64,6 +64,8 @@ class Result:
 
 def combine(results: dict[str, Result]) -> Result:
     """One verdict for several sub-checks: refuted if any is, proved if all are, …"""
+    if not results:
+        raise ValueError("combine: no sub-checks (a verdict needs at least one)")
     verdicts = [r.verdict for r in results.values()]
     if "refuted" in verdicts:
         v = "refuted"
@@ -572,6 +574,8 @@ def check_runs(outcomes: list[RunOutcome], *, clearance: float | None = None, ne
     when a run neither reaches nor stalls (still moving at the horizon); otherwise
     ``holds-numerically`` with the number of runs.
     """
+    if not outcomes:
+        raise ValueError("check_runs: no runs (a verdict needs at least one)")
     fails, open_ = [], []
     for o in outcomes:
         if clearance is not None and o.min_clearance is not None and o.min_clearance < clearance:
@@ -635,6 +639,8 @@ def check_bound_along(samples: dict[str, np.ndarray], bound: dict[str, float]) -
 
 def check_relations(values: dict, relations: list[tuple[str, Callable[[dict], bool]]]) -> Result:
     """A figure's claim as named relations between named numbers (all must hold)."""
+    if not relations:
+        raise ValueError("check_relations: no relations (a verdict needs at least one)")
     failed = [text for text, rel in relations if not rel(values)]
     ev = {"values": {k: num(v) if isinstance(v, float | int) else v for k, v in values.items()}}
     ev["relations"] = [text for text, _ in relations]
