@@ -67,6 +67,27 @@ def test_inequality_true_holds_false_refuted():
     assert abs(r.evidence["counterexample"]["point"]["x"] - 0.5) < 1e-3
 
 
+def test_inequality_prover_hook_needs_evidence_and_a_hold():
+    """A prover's proof turns a hold into `proved`; it is never asked once a counterexample exists."""
+    asked = []
+
+    def corner_prover(g, domain):  # toy: g = x - 2 is increasing in x, so its max is at the upper corner
+        asked.append(domain.name)
+        top = float(g(*domain.hi))
+        return {"method": "monotone in x: max at the upper corner", "max": top} if top <= 0 else None
+
+    unit = C.Domain("unit", (("x", 0.0, 1.0), ("y", 0.0, 0.0)), lambda v: v)
+    r = C.check_inequality(fn(x - 2), unit, n_samples=50, prover=corner_prover)
+    assert r.verdict == "proved" and r.evidence["proof"]["max"] == -1.0
+    r = C.check_inequality(fn(x - 2), unit, n_samples=50, prover=lambda g, d: None)
+    assert r.verdict == "holds-numerically"
+    asked.clear()
+    r = C.check_inequality(fn(x - 0.5), unit, n_samples=50, prover=corner_prover)
+    assert r.verdict == "refuted" and asked == []
+    with pytest.raises(TypeError, match="evidence"):
+        C.check_inequality(fn(x - 2), unit, n_samples=50, prover=lambda g, d: True)
+
+
 def _smoothstep(poly):
     f = ca.if_else(x < 0, 0, ca.if_else(x > 1, 1, poly))
     return ca.Function("s", [x, y], [f], ["x", "y"], ["s"])

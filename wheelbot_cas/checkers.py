@@ -421,6 +421,7 @@ def check_inequality(
     n_starts: int = 6,
     dps: int = 50,
     seed: int = 0,
+    prover: Callable | None = None,
 ) -> Result:
     """Check g ≤ 0 on ``domain`` (``g`` a Function with one scalar output).
 
@@ -428,6 +429,11 @@ def check_inequality(
     from the ``n_starts`` best samples. The best point found is re-evaluated in mpmath at
     ``dps`` digits: ``refuted`` when g > 0 there (the counterexample), otherwise
     ``holds-numerically`` with the number of points and the best margin −max g.
+
+    ``prover(g, domain) -> dict | None`` (optional; e.g. an interval-arithmetic branch and
+    bound, to come) is asked only when no counterexample was found. It returns the
+    evidence of a proof of g ≤ 0 on the whole box (a dict, recorded under ``proof``) or
+    None; only a returned proof turns the verdict into ``proved``.
     """
     G = domain.compose(g)
     pts = domain.points(n_samples, seed)
@@ -469,6 +475,12 @@ def check_inequality(
         ev["note"] = "max g = 0 within rounding (g > 0 at one precision only: not stable under twice the digits)"
     # a max of g within double rounding of 0 is reported as margin 0 (the bound is attained)
     ev["margin"] = 0.0 if g_best > -1e-12 else num(-g_best)
+    proof = prover(g, domain) if prover is not None else None
+    if proof is not None:
+        if not isinstance(proof, dict) or not proof:
+            raise TypeError("prover must return the proof's evidence (a non-empty dict) or None")
+        ev["proof"] = proof
+        return Result("proved", ev)
     return Result("holds-numerically", ev)
 
 
