@@ -48,6 +48,22 @@ def test_bad_cli_arguments_exit_2(tmp_path):
     assert not list(tmp_path.iterdir())
 
 
+COMMANDS_WITH_OUT = [["simulate", "fig06-start1"], ["report"], ["codegen"], ["bench"], ["verify"], ["compare"]]
+
+
+@pytest.mark.parametrize("below", [False, True], ids=["a file", "below a file"])
+@pytest.mark.parametrize("command", COMMANDS_WITH_OUT + [["all"]], ids=lambda c: c[0])
+def test_output_folder_that_is_a_file_exits_2_before_any_work(command, below, tmp_path, capsys):
+    f = tmp_path / "not-a-folder"
+    f.write_text("x")
+    option = "--root" if command == ["all"] else "--out"
+    out = f / "sub" if below else f
+    assert main([*command, option, str(out)]) == 2
+    err = capsys.readouterr().err
+    assert f"[{option}]" in err and "not a folder" in err
+    assert sorted(tmp_path.iterdir()) == [f] and f.read_text() == "x"
+
+
 @pytest.mark.parametrize("name", ["README.md", "metrics.json"])
 def test_committed_report_text_equals_regeneration(bundled_results, name):
     figures = sorted(p.name for p in (ROOT / "reports" / "figures").iterdir())

@@ -53,10 +53,7 @@ def cmd_report(args) -> int:
 def cmd_verify(args) -> int:
     from .verify import write_verification
 
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise ScenarioError("--out", f"must be a folder, but {out} is a file", None)
-    for p in write_verification(out, progress=_progress):
+    for p in write_verification(Path(args.out), progress=_progress):
         print(f"  wrote {p}")
     return 0
 
@@ -85,6 +82,17 @@ def cmd_compare(args) -> int:
     for p in write_compare(Path(args.out), progress=_progress):
         print(f"  wrote {p}")
     return 0
+
+
+def _check_folder(option: str, folder: str) -> None:
+    """Refuse an output folder that is, or lies below, something other than a folder (before any work)."""
+    p = Path(folder)
+    for q in (p, *p.parents):
+        if q.exists():
+            if not q.is_dir():
+                where = "is" if q == p else f"lies below {q}, which is"
+                raise ScenarioError(option, f"must be a folder, but {p} {where} not a folder")
+            return
 
 
 def _positive_int(text: str) -> int:
@@ -193,6 +201,9 @@ def main(argv: list[str] | None = None) -> int:
     warnings.showwarning = _warn
     warnings.simplefilter("always", ScenarioWarning)
     try:
+        for option in ("out", "root"):
+            if hasattr(args, option):
+                _check_folder(f"--{option}", getattr(args, option))
         return args.func(args)
     except ScenarioError as err:
         print(f"error: {err}", file=sys.stderr)
