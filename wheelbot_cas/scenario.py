@@ -138,6 +138,11 @@ class Field:
     mu: float = 1.0
 
 
+#: Most RK4 steps a scenario may ask for: the samples are kept in memory (and written as CSV),
+#: and the C backend counts steps in a C ``int``.
+MAX_STEPS = 10_000_000
+
+
 @dataclass(frozen=True)
 class Sim:
     """Fixed-step RK4 settings: samples t_k = k·dt, k = 0 … round(t_final/dt)."""
@@ -152,6 +157,13 @@ class Sim:
         _number(self.tol, "sim.tol", positive=True)
         if self.dt >= self.t_final:
             raise ScenarioError("sim.dt", f"must be < sim.t_final ({self.t_final}), got {self.dt}")
+        ratio = self.t_final / self.dt
+        if not math.isfinite(ratio) or round(ratio) > MAX_STEPS:  # inf: a subnormal dt
+            raise ScenarioError(
+                "sim.dt",
+                f"gives round(t_final/dt) = {ratio:.4g} steps, more than the {MAX_STEPS:.0e} allowed "
+                f"(every sample is kept), with t_final = {self.t_final:g}, dt = {self.dt:g}",
+            )
 
     @property
     def steps(self) -> int:
@@ -267,6 +279,12 @@ def _parse(data: dict, allow_constraint_violation: bool) -> tuple[dict, list[str
     raw_obs = data.get("obstacles", [])
     if not isinstance(raw_obs, list):
         raise ScenarioError("obstacles", "must be an array of tables ([[obstacles]])")
+    if raw_obs and law not in _OBSTACLE_KEYS:  # the law would ignore them: the robot would not avoid them
+        raise ScenarioError(
+            "obstacles",
+            f"law {law!r} does not avoid obstacles (only {', '.join(_OBSTACLE_KEYS)} do); "
+            "remove the [[obstacles]] tables",
+        )
     per_obstacle = _OBSTACLE_KEYS.get(law, ())
     for i, ob in enumerate(raw_obs):
         key = f"obstacles[{i}]"
