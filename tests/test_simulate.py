@@ -70,7 +70,7 @@ def test_fig12_keeps_clear_of_both_obstacles(bundled_results):
 
 def test_ipc_stops_inside_K_r(bundled_results):
     r = bundled_results["fig07-ipc"]
-    d = np.hypot(r.trajectory.x - 0.8, r.trajectory.y)
+    d = np.hypot(r.trajectory.x - r.scenario.target[0], r.trajectory.y - r.scenario.target[1])
     assert d[-1] < r.scenario.gains["K_r"]
     assert np.all(r.trajectory.u[d < r.scenario.gains["K_r"]] == 0)
 

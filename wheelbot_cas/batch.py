@@ -40,7 +40,7 @@ from .batch_simd import simd_available
 from .codegen import cbuild, csource
 from .problem import Problem, build_problem
 from .scenario import Scenario
-from .simulate import SimulationError, _split_params, rk4_step
+from .simulate import _split_params, non_finite_error, rk4_step
 
 #: Status codes of a trajectory (``BatchResult.status``).
 STATUS = {0: "ran all steps", 1: "reached", 2: "collision", 3: "non-finite state"}
@@ -425,15 +425,9 @@ def integrate_c(problem: Problem) -> np.ndarray:
     Same contract as :func:`wheelbot_cas.simulate.integrate`: raises
     :class:`SimulationError` at the first non-finite sample.
     """
-    s = problem.scenario
-    X, out_i, _, traj = _run(problem, problem.x0[None], early_exit=False, stride=1, threads=1, collision_radius=None)
+    _, out_i, _, traj = _run(problem, problem.x0[None], early_exit=False, stride=1, threads=1, collision_radius=None)
     samples = traj[:, :, 0].T
     if out_i["status"][0] == 3:
         k = int(out_i["steps"][0])
-        good = samples[:, k]
-        raise SimulationError(
-            f"{s.name}: the state became non-finite at t = {(k + 1) * s.sim.dt:.6g} s; "
-            f"last finite state (x, y, psi{', z' if problem.n_z else ''}) = "
-            f"{np.array2string(good, precision=6)} at t = {k * s.sim.dt:.6g} s"
-        )
+        raise non_finite_error(problem, k, samples[:, k])
     return samples

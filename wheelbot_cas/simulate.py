@@ -112,6 +112,16 @@ def _chunk(law: ca.Function, n: int) -> ca.Function:
     return rk4_step(law).mapaccum(f"rk4_{law.name()}_x{n}", n)
 
 
+def non_finite_error(problem: Problem, k: int, good: np.ndarray) -> SimulationError:
+    """The error for a state that is finite at sample ``k`` (value ``good``) and not at k + 1."""
+    dt = problem.scenario.sim.dt
+    return SimulationError(
+        f"{problem.scenario.name}: the state became non-finite at t = {(k + 1) * dt:.6g} s; "
+        f"last finite state (x, y, psi{', z' if problem.n_z else ''}) = "
+        f"{np.array2string(good, precision=6)} at t = {k * dt:.6g} s"
+    )
+
+
 def integrate(problem: Problem, backend: str = "vm") -> np.ndarray:
     """States at t_k = k·dt, k = 0 … N (shape (3 + n_z, N + 1)), RK4 at ``sim.dt``.
 
@@ -138,12 +148,7 @@ def integrate(problem: Problem, backend: str = "vm") -> np.ndarray:
         bad = ~np.all(np.isfinite(block), axis=0)
         if bad.any():
             j = int(np.argmax(bad))
-            good = X[:, k] if j == 0 else block[:, j - 1]
-            raise SimulationError(
-                f"{problem.scenario.name}: the state became non-finite at t = {(k + j + 1) * dt:.6g} s; "
-                f"last finite state (x, y, psi{', z' if problem.n_z else ''}) = "
-                f"{np.array2string(good, precision=6)} at t = {(k + j) * dt:.6g} s"
-            )
+            raise non_finite_error(problem, k + j, X[:, k] if j == 0 else block[:, j - 1])
         X[:, k + 1 : k + 1 + n] = block
         k += n
     return X
