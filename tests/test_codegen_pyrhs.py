@@ -1,0 +1,51 @@
+"""The benchmark's plain-Python baseline (tape -> Python source) computes what the graph computes."""
+
+import math
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from wheelbot_cas.codegen.pyrhs import _div, python_function, python_source
+from wheelbot_cas.problem import build_problem
+from wheelbot_cas.scenario import load_scenario
+from wheelbot_cas.simulate import closed_loop
+
+SCENARIOS = ["fig12-two-obstacles", "fig13-apf", "fig10-gaussian", "fig07-positioning", "fig07-ipc", "extra-siegwart"]
+
+
+@pytest.mark.parametrize("name", SCENARIOS)
+def test_python_rhs_equals_the_closed_loop_function(name):
+    problem = build_problem(load_scenario(name))
+    f = closed_loop(problem.law)
+    rhs = python_function(f)
+    p = problem.param_vector()
+    s = problem.scenario
+    rng = np.random.default_rng(0)
+    states = rng.uniform([-2, -2, -4], [12, 12, 4], size=(300, 3)).tolist()
+    # singular points: on the target, on (and at chi_a, chi_b of) each obstacle, heading error +-pi
+    states += [[*s.target, 0.3], [s.target[0] + 1.0, s.target[1], 0.0]]
+    for o in s.obstacles:
+        states += [[o.x, o.y, 0.2], [o.x + s.field.chi_a, o.y, 0.2], [o.x, o.y + s.field.chi_b, 0.2]]
+    for q in states:
+        x = np.concatenate([q, np.full(problem.n_z, 0.1)])
+        want = f(x, p).full().ravel()
+        got = np.array(rhs(list(x), list(p))[0])
+        assert np.all(np.isfinite(want)), q
+        np.testing.assert_allclose(got, want, rtol=1e-13, atol=1e-300)
+
+
+def test_ieee_division():
+    assert _div(1.0, 0.0) == math.inf and _div(-1.0, 0.0) == -math.inf
+    assert _div(1.0, -0.0) == -math.inf and math.isnan(_div(0.0, 0.0))
+    assert _div(3.0, 2.0) == 1.5
+
+
+def test_an_operation_without_translation_is_refused():
+    x = ca.SX.sym("x")
+    f = ca.Function("f", [x], [ca.erf(x)])
+    with pytest.raises(NotImplementedError, match="no Python translation"):
+        python_source(f)
+    y = ca.MX.sym("y")
+    with pytest.raises(TypeError, match="not an SX Function"):
+        python_source(ca.Function("g", [y], [2 * y]))
