@@ -195,6 +195,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     from .codegen.cbuild import CompilerNotFoundError
+    from .outputs import OutputError
     from .simulate import SimulationError
 
     args = build_parser().parse_args(argv)
@@ -208,7 +209,7 @@ def main(argv: list[str] | None = None) -> int:
     except ScenarioError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
-    except CompilerNotFoundError as err:
+    except (CompilerNotFoundError, OutputError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
     except SimulationError as err:

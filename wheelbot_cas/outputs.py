@@ -17,6 +17,10 @@ def _umask() -> int:
     return mask
 
 
+class OutputError(OSError):
+    """An output file cannot be put in place (checked for all files before any is moved)."""
+
+
 class AtomicWriter:
     """Collect files, then move them into place together on :meth:`commit`.
 
@@ -52,6 +56,17 @@ class AtomicWriter:
         return [d for _, d in self._pending]
 
     def commit(self) -> list[Path]:
+        """Move every file into place; a destination that is a folder refuses them all first.
+
+        Raises
+        ------
+        OutputError
+            Some destination exists as a folder: nothing is moved, the temporary files are removed.
+        """
+        blocked = [d for _, d in self._pending if d.is_dir()]
+        if blocked:
+            self.discard()
+            raise OutputError(f"cannot write {blocked[0]}: a folder of that name exists (nothing written)")
         mode = 0o666 & ~_umask()
         for tmp, dest in self._pending:
             os.chmod(tmp, mode)
