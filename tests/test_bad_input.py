@@ -96,6 +96,15 @@ def test_target_within_chi_a_is_a_warning():
     assert any("[target]" in w for w in s.warnings)
 
 
+def test_ipc_tolerance_below_its_stop_radius_is_a_warning():
+    import tomllib
+
+    text = BUNDLED["fig07-ipc"].read_text().replace("\ntol = 0.025", "\ntol = 0.01")
+    with pytest.warns(ScenarioWarning, match=r"\[sim.tol\] tol = 0.01 < gains.K_r = 0.025"):
+        s = parse_scenario(tomllib.loads(text), source="t.toml")
+    assert any("[sim.tol]" in w for w in s.warnings)
+
+
 def test_r_min_sets_omega_max():
     import tomllib
 

@@ -317,6 +317,11 @@ def _parse(data: dict, allow_constraint_violation: bool) -> tuple[dict, list[str
         _number(s["dt"], "sim.dt", positive=True),
         _number(s["tol"], "sim.tol", positive=True),
     )
+    if law == "ipc" and sim.tol < gains["K_r"]:
+        notes.append(
+            f"[sim.tol] tol = {sim.tol:g} < gains.K_r = {gains['K_r']:g}: the law of [17] stops (u = 0) "
+            "once d < K_r, so the run may never count as reached"
+        )
     mpc = None
     if law == "mpc":
         try:
