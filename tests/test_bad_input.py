@@ -77,6 +77,20 @@ def test_missing_file_exits_2(tmp_path, capsys):
     assert not (tmp_path / "o").exists()
 
 
+@pytest.mark.parametrize("what", ["a folder", "not UTF-8"])
+def test_unreadable_scenario_file_exits_2(what, tmp_path, capsys):
+    f = tmp_path / "s.toml"
+    if what == "a folder":
+        f.mkdir()
+    else:
+        f.write_bytes(b"\xff\xfe" + FIG12.encode())
+    out = tmp_path / "o"
+    assert main(["simulate", str(f), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert f"{f}: [(file)]" in err and ("Is a directory" in err or "not UTF-8" in err)
+    assert not out.exists()
+
+
 def test_constraint_violation_can_be_allowed_with_a_warning(tmp_path, capsys):
     f = tmp_path / "study.toml"
     f.write_text(FIG06.replace("Kp = 0.75", "Kp = 0.99").replace("t_final = 120.0", "t_final = 2.0"))

@@ -383,6 +383,10 @@ def load_scenario(path: str | Path, *, allow_constraint_violation: bool = False)
             data = tomllib.load(fh)
     except tomllib.TOMLDecodeError as err:
         raise ScenarioError("(file)", f"is not valid TOML: {err}", str(path)) from None
+    except UnicodeDecodeError as err:
+        raise ScenarioError(
+            "(file)", f"is not UTF-8 text (TOML must be): {err.reason} at byte {err.start}", str(path)
+        ) from None
     except OSError as err:
         raise ScenarioError("(file)", f"cannot be read: {err.strerror}", str(path)) from None
     return parse_scenario(data, source=str(path), allow_constraint_violation=allow_constraint_violation)
