@@ -8,10 +8,9 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
 from matplotlib.patches import Circle  # noqa: E402
 
-from .simulate import SimulationResult  # noqa: E402
+from .simulate import SimulationResult, target_distance  # noqa: E402
 
 #: Colours of the paper's Fig. 10: χ_a circle black, χ_b circle purple.
 CHI_A_COLOR, CHI_B_COLOR = "black", "tab:purple"
@@ -77,7 +76,7 @@ def plot_distance(result: SimulationResult, ax=None, label=None, **kw):
     """Distance to the target d(t), eq. (2), with the stop tolerance drawn."""
     ax = _ax(ax)
     tr, s = result.trajectory, result.scenario
-    d = np.hypot(tr.x - s.target[0], tr.y - s.target[1])
+    d = target_distance(s, tr)
     (line,) = ax.plot(tr.t, d, label=label or s.name, **kw)
     tol = ax.axhline(s.sim.tol, color="grey", ls=":", lw=0.8, label="tol")
     ax.set_xlabel("t [s]")

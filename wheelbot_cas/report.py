@@ -16,7 +16,7 @@ import numpy as np
 from . import fields
 from .outputs import AtomicWriter
 from .scenario import bundled_scenarios, load_scenario
-from .simulate import SimulationResult, simulate
+from .simulate import SimulationResult, obstacle_clearances, simulate
 
 #: Relative threshold used for "reaches u_max": the first time |u| ≥ 0.95 u_max.
 U_MAX_FRACTION = 0.95
@@ -66,12 +66,6 @@ def time_to_fraction_of_u_max(result: SimulationResult, fraction: float = U_MAX_
     """First sample time with |u| ≥ fraction · u_max, else None."""
     hit = np.flatnonzero(np.abs(result.trajectory.u) >= fraction * result.scenario.robot.u_max)
     return float(result.trajectory.t[hit[0]]) if hit.size else None
-
-
-def clearance_per_obstacle(result: SimulationResult) -> list[float]:
-    """Minimum distance to each obstacle centre over the samples."""
-    tr = result.trajectory
-    return [float(np.min(np.hypot(tr.x - o.x, tr.y - o.y))) for o in result.scenario.obstacles]
 
 
 def switch_derivatives(n: int, chi: np.ndarray, chi_a=2.0, chi_b=1.0):
@@ -171,7 +165,7 @@ def findings(results: dict[str, SimulationResult]) -> list[dict]:
 
     for fig, name in (("Fig. 11", "fig11-avoidance"), ("Fig. 12", "fig12-two-obstacles")):
         r = results[name]
-        cl = clearance_per_obstacle(r)
+        cl = obstacle_clearances(r.scenario, r.trajectory)
         ok = r.metrics["reached"] and all(c > r.scenario.field.chi_b for c in cl)
         rows.append(
             dict(

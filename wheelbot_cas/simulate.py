@@ -164,15 +164,22 @@ def _inputs(problem: Problem, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return res["u"].full().ravel(), res["omega"].full().ravel()
 
 
+def target_distance(scenario: Scenario, traj: Trajectory) -> np.ndarray:
+    """Distance to the target at every sample [m]."""
+    return np.hypot(traj.x - scenario.target[0], traj.y - scenario.target[1])
+
+
+def obstacle_clearances(scenario: Scenario, traj: Trajectory) -> list[float]:
+    """Minimum over the samples of the distance to each obstacle centre [m], one per obstacle."""
+    return [float(np.min(np.hypot(traj.x - o.x, traj.y - o.y))) for o in scenario.obstacles]
+
+
 def metrics(scenario: Scenario, traj: Trajectory) -> dict:
     """Metrics of a trajectory (keys :data:`METRIC_KEYS`, documented in the README)."""
-    d = np.hypot(traj.x - scenario.target[0], traj.y - scenario.target[1])
+    d = target_distance(scenario, traj)
     hit = np.flatnonzero(d <= scenario.sim.tol)
-    if scenario.obstacles:
-        chi = [np.hypot(traj.x - o.x, traj.y - o.y) for o in scenario.obstacles]
-        min_clearance = float(np.min(chi))
-    else:
-        min_clearance = None
+    clearances = obstacle_clearances(scenario, traj)
+    min_clearance = min(clearances) if clearances else None
     return {
         "scenario": scenario.name,
         "law": scenario.law,
