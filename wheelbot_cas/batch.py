@@ -38,7 +38,7 @@ import numpy as np
 from . import laws
 from .batch_simd import simd_available
 from .codegen import cbuild, csource
-from .problem import Problem, build_problem
+from .problem import Problem, build_problem, controller_state_size, param_names, param_size
 from .scenario import Scenario
 from .simulate import _split_params, non_finite_error, rk4_step
 
@@ -209,7 +209,7 @@ def batch_sources(law: ca.Function, skip: bool = True, simd: bool = False) -> di
     """
     match = _AVOIDANCE_NAME.match(law.name())
     m = int(match.group(2)) if match else 0
-    params = [n for n in law.name_in() if n not in ("q", "z")]
+    params = param_names(law)
     if skip and m >= 1 and params == _AVOIDANCE_PARAMS:
         n = int(match.group(1))
         steps = [step_function(laws.avoidance(n, k), f"wb_batch_step_k{k}") for k in range(m + 1)]
@@ -276,8 +276,8 @@ def batch_library(law: ca.Function, openmp: bool = True, skip: bool = True, simd
     d, i, vp = ctypes.c_double, ctypes.c_int, ctypes.c_void_p
     lib.wb_batch_run.argtypes = [i, i, d, vp, i, vp, d, d, d, i, vp, d, i, i, vp, i, *([vp] * 8), i]
     lib.wb_batch_run.restype = i
-    nx = law.numel_in("q") + (law.numel_in("z") if "z" in law.name_in() else 0)
-    n_p = sum(law.numel_in(n) for n in law.name_in() if n not in ("q", "z"))
+    nx = law.numel_in("q") + controller_state_size(law)
+    n_p = param_size(law)
     return BatchLibrary(lib, nx, n_p, used_openmp, build)
 
 

@@ -18,6 +18,21 @@ from .scenario import Scenario
 STATE_INPUTS = ("q", "z")
 
 
+def param_names(law: ca.Function) -> list[str]:
+    """The law's parameter inputs (every input but the states ``q``, ``z``), in input order."""
+    return [n for n in law.name_in() if n not in STATE_INPUTS]
+
+
+def param_size(law: ca.Function) -> int:
+    """Number of scalars in the law's parameters (the length of :meth:`Problem.param_vector`)."""
+    return sum(law.numel_in(n) for n in param_names(law))
+
+
+def controller_state_size(law: ca.Function) -> int:
+    """Dimension of the controller state z (1 for positioning and ipc, else 0)."""
+    return law.numel_in("z") if "z" in law.name_in() else 0
+
+
 @dataclass(frozen=True)
 class Problem:
     """A scenario bound to the graph.
@@ -49,7 +64,7 @@ class Problem:
 
     @property
     def param_names(self) -> list[str]:
-        return [n for n in self.law.name_in() if n not in STATE_INPUTS]
+        return param_names(self.law)
 
 
 def build_problem(scenario: Scenario) -> Problem:
@@ -73,7 +88,5 @@ def build_problem(scenario: Scenario) -> Problem:
             delta0=s.field.delta0,
             mu=s.field.mu,
         )
-    names = [n for n in law.name_in() if n not in STATE_INPUTS]
-    params = {n: np.asarray(values[n], dtype=float) for n in names}
-    n_z = law.numel_in("z") if "z" in law.name_in() else 0
-    return Problem(s, law, params, n_z)
+    params = {n: np.asarray(values[n], dtype=float) for n in param_names(law)}
+    return Problem(s, law, params, controller_state_size(law))

@@ -15,7 +15,7 @@ import casadi as ca
 import numpy as np
 
 from .model import unicycle
-from .problem import Problem, build_problem
+from .problem import Problem, build_problem, controller_state_size, param_names, param_size
 from .scenario import Scenario, ScenarioError
 
 #: Metrics keys written by :func:`simulate` (documented in the README).
@@ -63,9 +63,7 @@ class SimulationResult:
 
 def _split_params(law: ca.Function, p: ca.SX) -> dict:
     out, k = {}, 0
-    for name in law.name_in():
-        if name in ("q", "z"):
-            continue
+    for name in param_names(law):
         sp = law.sparsity_in(name)
         n = sp.numel()
         out[name] = ca.reshape(p[k : k + n], sp.size1(), sp.size2())
@@ -79,8 +77,7 @@ def closed_loop(law: ca.Function) -> ca.Function:
 
     ``x = (x, y, ψ, z…)``; ``p`` stacks the law's parameter inputs in input order.
     """
-    n_z = law.numel_in("z") if "z" in law.name_in() else 0
-    n_p = sum(law.numel_in(n) for n in law.name_in() if n not in ("q", "z"))
+    n_z, n_p = controller_state_size(law), param_size(law)
     x = ca.SX.sym("x", 3 + n_z)
     p = ca.SX.sym("p", n_p)
     args = {"q": x[:3], **_split_params(law, p)}
