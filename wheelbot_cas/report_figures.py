@@ -43,6 +43,12 @@ def fig03(ax_pair):
     ax_pair[1].set_title(r"influence of $\delta$ (field (20))")
 
 
+def _obstacles_at(result: SimulationResult) -> str:
+    """``obstacle at (4, 4)`` / ``obstacles at (3, 3), (8, 8)``, read from the scenario."""
+    obs = result.scenario.obstacles
+    return ("obstacle at " if len(obs) == 1 else "obstacles at ") + ", ".join(f"({o.x:g}, {o.y:g})" for o in obs)
+
+
 def _fig(rows=1, cols=1, size=(6.4, 4.8)):
     return plt.subplots(rows, cols, figsize=size, constrained_layout=True, squeeze=False)
 
@@ -117,16 +123,18 @@ def write_figures(
 
     pos, ipc = results["fig07-positioning"], results["fig07-ipc"]
     fig, ax = _fig(1, 1)
-    plot_signal(pos, "x", ax[0, 0], label="law (9), K1 = 4")
-    plot_signal(ipc, "x", ax[0, 0], label="[17] (reconstruction), K1 = 0.1")
+    label_pos = f"law (9), K1 = {pos.scenario.gains['K1']:g}"
+    label_ipc = f"[17] (reconstruction), K1 = {ipc.scenario.gains['K1']:g}"
+    plot_signal(pos, "x", ax[0, 0], label=label_pos)
+    plot_signal(ipc, "x", ax[0, 0], label=label_ipc)
     ax[0, 0].axhline(pos.scenario.target[0], color="tab:red", ls=":", lw=0.8, label="target x")
     ax[0, 0].set_title("Fig. 7: horizontal position")
     ax[0, 0].legend()
     save(fig, "fig07_x_comparison.png")
 
     fig, ax = _fig(1, 1)
-    plot_signal(pos, "u", ax[0, 0], label="law (9), K1 = 4", bound=pos.scenario.robot.u_max)
-    plot_signal(ipc, "u", ax[0, 0], label="[17] (reconstruction), K1 = 0.1")
+    plot_signal(pos, "u", ax[0, 0], label=label_pos, bound=pos.scenario.robot.u_max)
+    plot_signal(ipc, "u", ax[0, 0], label=label_ipc)
     ax[0, 0].set_title(r"Fig. 8: linear velocity ($\pm u_{max}$ dashed)")
     ax[0, 0].legend()
     save(fig, "fig08_u_comparison.png")
@@ -149,13 +157,16 @@ def write_figures(
     save(
         _paths_and_inputs(
             [(results["fig10-avoidance"], "(20) with h"), (results["fig10-gaussian"], "(18) hard-switched")],
-            "Fig. 10: obstacle at (4, 4)",
+            f"Fig. 10: {_obstacles_at(results['fig10-avoidance'])}",
         ),
         "fig10_smooth_vs_gaussian.png",
     )
-    save(_paths_and_inputs([(results["fig11-avoidance"], "law (22)")], "Fig. 11: obstacle at (8, 8)"), "fig11.png")
+    fig11 = results["fig11-avoidance"]
+    save(_paths_and_inputs([(fig11, "law (22)")], f"Fig. 11: {_obstacles_at(fig11)}"), "fig11.png")
     save(
-        _paths_and_inputs([(results["fig12-two-obstacles"], "law (22)")], "Fig. 12: obstacles at (3, 3), (8, 8)"),
+        _paths_and_inputs(
+            [(results["fig12-two-obstacles"], "law (22)")], f"Fig. 12: {_obstacles_at(results['fig12-two-obstacles'])}"
+        ),
         "fig12_two_obstacles.png",
     )
     save(
