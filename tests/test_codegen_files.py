@@ -188,3 +188,14 @@ def test_plain_make_builds_and_tests(tmp_path):
     proc = subprocess.run(["make", "-C", str(work), "test"], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "avoidance (float): 128 rows, 0 failures" in proc.stdout
+
+
+def test_precision_generic_rewrites_calls_and_literals():
+    from wheelbot_cas.codegen.csource import precision_generic
+
+    src = "/* head 1.0 */\nstatic double f(double x, double y) { return sin(x) * 2.5 + atan2(x, 1e-12) + s2.v; }\n"
+    out = precision_generic(src)
+    assert out.startswith("/* head 1.0 */")  # the header comment is left alone
+    assert "WB_MATH(sin)(x)" in out and "WB_MATH(atan2)(x, WB_C(1e-12))" in out and "WB_C(2.5)" in out
+    assert "s2.v" in out  # not a literal
+    assert "(void)y;" in out

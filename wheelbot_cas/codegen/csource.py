@@ -140,7 +140,7 @@ def precision_generic(src: str) -> str:
     Raises
     ------
     CodegenError
-        If a libm call or a double literal survives the rewrite.
+        If a libm call survives the rewrite.
     """
     head, body = _split_header_comment(src)
     body = _CALL.sub(lambda m: f"WB_MATH({m.group(1)})(", body)
