@@ -195,3 +195,25 @@ def test_extended_system_is_eq5_plus_integrator():
     sdot = np.ravel(model.extended_system()(s, v).full())
     d_dot, e_dot = (float(x) for x in model.polar_error()(s[0], s[1], v[0], v[1]))
     assert sdot.tolist() == [d_dot, e_dot, s[1]]
+
+
+@pytest.mark.parametrize("d", [0.0, -0.0, 5e-324])
+@pytest.mark.parametrize("e", [math.pi, -math.pi, 0.0])
+def test_error_systems_finite_at_d_zero(d, e):
+    """(5) and (12) divide u by d: with max(d, EPS) they stay finite at d = 0."""
+    rates = model.polar_error()(d, e, 0.2, 0.1)
+    assert all(np.isfinite(float(r)) for r in rates)
+    assert np.all(np.isfinite(model.extended_system()([d, e, 0.3], [0.2, 0.1]).full()))
+
+
+def test_polar_coordinates_on_the_target_and_wrapped():
+    d, alpha, e = (float(v) for v in model.polar_coordinates()([1.0, 2.0, 0.5], [1.0, 2.0]))
+    assert (d, alpha) == (0.0, 0.0) and e == pytest.approx(-0.5)  # atan2(0, 0) = 0
+    _, _, e = (float(v) for v in model.polar_coordinates()([0.0, 0.0, 3 * math.pi], [1.0, 0.0]))
+    assert -math.pi <= e <= math.pi and abs(abs(e) - math.pi) < 1e-12
+
+
+def test_repulsive_fields_finite_at_the_obstacle_centre():
+    assert math.isfinite(float(fields.khatib_repulsive()(0.0, 100.0, 2.0)))
+    assert float(fields.gaussian_repulsive()(0.0, 100.0, 1.0, 2.0)) == 100.0
+    assert float(fields.switch_h(2)(0.0, 2.0, 1.0)) == 1.0
