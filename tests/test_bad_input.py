@@ -42,7 +42,11 @@ CASES = [
     ("neither omega_max nor r_min", FIG12, "omega_max = 1.0\n", "", "robot.omega_max"),
     ("unknown law", FIG12, 'law = "avoidance"', 'law = "pid"', "law"),
     ("field for a law without one", FIG06, "[sim]", "[field]\nbeta = 1.0\n\n[sim]", "field"),
-    ("missing field table", FIG12, "[field]\n", "[notfield]\n", "notfield"),
+    ("unknown table", FIG12, "[field]\n", "[notfield]\n", "notfield"),
+    ("missing field table", FIG12, FIG12[FIG12.index("[field]") : FIG12.index("[[obstacles]]")], "", "field"),
+    ("obstacles for a law without a field", FIG06, "[sim]", "[[obstacles]]\nx = 3.0\ny = 3.0\n\n[sim]", "obstacles"),
+    ("more steps than allowed", FIG12, "t_final = 400.0", "t_final = 1e12", "sim.dt"),
+    ("subnormal dt (t_final/dt = inf)", FIG12, "dt = 0.01\ntol", "dt = 1e-320\ntol", "sim.dt"),
     ("bad obstacle key", FIG12, "x = 3.0\ny = 3.0", "x = 3.0\ny = 3.0\nradius = 1.0", "obstacles[0].radius"),
     ("obstacle beta <= 0", FIG12, "x = 3.0\ny = 3.0", "x = 3.0\ny = 3.0\nbeta = 0.0", "obstacles[0].beta"),
     ("bad name", FIG12, 'name = "fig12-two-obstacles"', 'name = "../evil"', "name"),
@@ -73,6 +77,20 @@ def test_missing_file_exits_2(tmp_path, capsys):
     assert not (tmp_path / "o").exists()
 
 
+@pytest.mark.parametrize("what", ["a folder", "not UTF-8"])
+def test_unreadable_scenario_file_exits_2(what, tmp_path, capsys):
+    f = tmp_path / "s.toml"
+    if what == "a folder":
+        f.mkdir()
+    else:
+        f.write_bytes(b"\xff\xfe" + FIG12.encode())
+    out = tmp_path / "o"
+    assert main(["simulate", str(f), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert f"{f}: [(file)]" in err and ("Is a directory" in err or "not UTF-8" in err)
+    assert not out.exists()
+
+
 def test_constraint_violation_can_be_allowed_with_a_warning(tmp_path, capsys):
     f = tmp_path / "study.toml"
     f.write_text(FIG06.replace("Kp = 0.75", "Kp = 0.99").replace("t_final = 120.0", "t_final = 2.0"))
@@ -90,6 +108,15 @@ def test_target_within_chi_a_is_a_warning():
     with pytest.warns(ScenarioWarning, match="target is within chi_a"):
         s = parse_scenario(tomllib.loads(text), source="t.toml")
     assert any("[target]" in w for w in s.warnings)
+
+
+def test_ipc_tolerance_below_its_stop_radius_is_a_warning():
+    import tomllib
+
+    text = BUNDLED["fig07-ipc"].read_text().replace("\ntol = 0.025", "\ntol = 0.01")
+    with pytest.warns(ScenarioWarning, match=r"\[sim.tol\] tol = 0.01 < gains.K_r = 0.025"):
+        s = parse_scenario(tomllib.loads(text), source="t.toml")
+    assert any("[sim.tol]" in w for w in s.warnings)
 
 
 def test_r_min_sets_omega_max():

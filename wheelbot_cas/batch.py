@@ -38,9 +38,9 @@ import numpy as np
 from . import laws
 from .batch_simd import simd_available
 from .codegen import cbuild, csource
-from .problem import Problem, build_problem
+from .problem import Problem, build_problem, controller_state_size, param_names, param_size
 from .scenario import Scenario
-from .simulate import SimulationError, _split_params, rk4_step
+from .simulate import _split_params, non_finite_error, rk4_step
 
 #: Status codes of a trajectory (``BatchResult.status``).
 STATUS = {0: "ran all steps", 1: "reached", 2: "collision", 3: "non-finite state"}
@@ -209,7 +209,7 @@ def batch_sources(law: ca.Function, skip: bool = True, simd: bool = False) -> di
     """
     match = _AVOIDANCE_NAME.match(law.name())
     m = int(match.group(2)) if match else 0
-    params = [n for n in law.name_in() if n not in ("q", "z")]
+    params = param_names(law)
     if skip and m >= 1 and params == _AVOIDANCE_PARAMS:
         n = int(match.group(1))
         steps = [step_function(laws.avoidance(n, k), f"wb_batch_step_k{k}") for k in range(m + 1)]
@@ -276,8 +276,8 @@ def batch_library(law: ca.Function, openmp: bool = True, skip: bool = True, simd
     d, i, vp = ctypes.c_double, ctypes.c_int, ctypes.c_void_p
     lib.wb_batch_run.argtypes = [i, i, d, vp, i, vp, d, d, d, i, vp, d, i, i, vp, i, *([vp] * 8), i]
     lib.wb_batch_run.restype = i
-    nx = law.numel_in("q") + (law.numel_in("z") if "z" in law.name_in() else 0)
-    n_p = sum(law.numel_in(n) for n in law.name_in() if n not in ("q", "z"))
+    nx = law.numel_in("q") + controller_state_size(law)
+    n_p = param_size(law)
     return BatchLibrary(lib, nx, n_p, used_openmp, build)
 
 
@@ -425,15 +425,9 @@ def integrate_c(problem: Problem) -> np.ndarray:
     Same contract as :func:`wheelbot_cas.simulate.integrate`: raises
     :class:`SimulationError` at the first non-finite sample.
     """
-    s = problem.scenario
-    X, out_i, _, traj = _run(problem, problem.x0[None], early_exit=False, stride=1, threads=1, collision_radius=None)
+    _, out_i, _, traj = _run(problem, problem.x0[None], early_exit=False, stride=1, threads=1, collision_radius=None)
     samples = traj[:, :, 0].T
     if out_i["status"][0] == 3:
         k = int(out_i["steps"][0])
-        good = samples[:, k]
-        raise SimulationError(
-            f"{s.name}: the state became non-finite at t = {(k + 1) * s.sim.dt:.6g} s; "
-            f"last finite state (x, y, psi{', z' if problem.n_z else ''}) = "
-            f"{np.array2string(good, precision=6)} at t = {k * s.sim.dt:.6g} s"
-        )
+        raise non_finite_error(problem, k, samples[:, k])
     return samples

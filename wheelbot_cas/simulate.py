@@ -15,7 +15,7 @@ import casadi as ca
 import numpy as np
 
 from .model import unicycle
-from .problem import Problem, build_problem
+from .problem import Problem, build_problem, controller_state_size, param_names, param_size
 from .scenario import Scenario, ScenarioError
 
 #: Metrics keys written by :func:`simulate` (documented in the README).
@@ -63,9 +63,7 @@ class SimulationResult:
 
 def _split_params(law: ca.Function, p: ca.SX) -> dict:
     out, k = {}, 0
-    for name in law.name_in():
-        if name in ("q", "z"):
-            continue
+    for name in param_names(law):
         sp = law.sparsity_in(name)
         n = sp.numel()
         out[name] = ca.reshape(p[k : k + n], sp.size1(), sp.size2())
@@ -79,8 +77,7 @@ def closed_loop(law: ca.Function) -> ca.Function:
 
     ``x = (x, y, ψ, z…)``; ``p`` stacks the law's parameter inputs in input order.
     """
-    n_z = law.numel_in("z") if "z" in law.name_in() else 0
-    n_p = sum(law.numel_in(n) for n in law.name_in() if n not in ("q", "z"))
+    n_z, n_p = controller_state_size(law), param_size(law)
     x = ca.SX.sym("x", 3 + n_z)
     p = ca.SX.sym("p", n_p)
     args = {"q": x[:3], **_split_params(law, p)}
@@ -112,6 +109,16 @@ def _chunk(law: ca.Function, n: int) -> ca.Function:
     return rk4_step(law).mapaccum(f"rk4_{law.name()}_x{n}", n)
 
 
+def non_finite_error(problem: Problem, k: int, good: np.ndarray) -> SimulationError:
+    """The error for a state that is finite at sample ``k`` (value ``good``) and not at k + 1."""
+    dt = problem.scenario.sim.dt
+    return SimulationError(
+        f"{problem.scenario.name}: the state became non-finite at t = {(k + 1) * dt:.6g} s; "
+        f"last finite state (x, y, psi{', z' if problem.n_z else ''}) = "
+        f"{np.array2string(good, precision=6)} at t = {k * dt:.6g} s"
+    )
+
+
 def integrate(problem: Problem, backend: str = "vm") -> np.ndarray:
     """States at t_k = k·dt, k = 0 … N (shape (3 + n_z, N + 1)), RK4 at ``sim.dt``.
 
@@ -138,12 +145,7 @@ def integrate(problem: Problem, backend: str = "vm") -> np.ndarray:
         bad = ~np.all(np.isfinite(block), axis=0)
         if bad.any():
             j = int(np.argmax(bad))
-            good = X[:, k] if j == 0 else block[:, j - 1]
-            raise SimulationError(
-                f"{problem.scenario.name}: the state became non-finite at t = {(k + j + 1) * dt:.6g} s; "
-                f"last finite state (x, y, psi{', z' if problem.n_z else ''}) = "
-                f"{np.array2string(good, precision=6)} at t = {(k + j) * dt:.6g} s"
-            )
+            raise non_finite_error(problem, k + j, X[:, k] if j == 0 else block[:, j - 1])
         X[:, k + 1 : k + 1 + n] = block
         k += n
     return X
@@ -159,15 +161,22 @@ def _inputs(problem: Problem, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return res["u"].full().ravel(), res["omega"].full().ravel()
 
 
+def target_distance(scenario: Scenario, traj: Trajectory) -> np.ndarray:
+    """Distance to the target at every sample [m]."""
+    return np.hypot(traj.x - scenario.target[0], traj.y - scenario.target[1])
+
+
+def obstacle_clearances(scenario: Scenario, traj: Trajectory) -> list[float]:
+    """Minimum over the samples of the distance to each obstacle centre [m], one per obstacle."""
+    return [float(np.min(np.hypot(traj.x - o.x, traj.y - o.y))) for o in scenario.obstacles]
+
+
 def metrics(scenario: Scenario, traj: Trajectory) -> dict:
     """Metrics of a trajectory (keys :data:`METRIC_KEYS`, documented in the README)."""
-    d = np.hypot(traj.x - scenario.target[0], traj.y - scenario.target[1])
+    d = target_distance(scenario, traj)
     hit = np.flatnonzero(d <= scenario.sim.tol)
-    if scenario.obstacles:
-        chi = [np.hypot(traj.x - o.x, traj.y - o.y) for o in scenario.obstacles]
-        min_clearance = float(np.min(chi))
-    else:
-        min_clearance = None
+    clearances = obstacle_clearances(scenario, traj)
+    min_clearance = min(clearances) if clearances else None
     return {
         "scenario": scenario.name,
         "law": scenario.law,
