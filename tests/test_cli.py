@@ -112,3 +112,25 @@ def test_all_includes_report():
     from wheelbot_cas import cli
 
     assert [s[0] for s in cli._all_steps()][:1] == ["report"]
+
+
+def test_list_into_a_closed_pipe_is_quiet():
+    r = subprocess.run(
+        f"{sys.executable} -m wheelbot_cas list | head -1", shell=True, capture_output=True, text=True, check=True
+    )
+    assert "Traceback" not in r.stderr and r.stdout.count("\n") == 1
+
+
+def test_unwritable_build_cache_exits_4_with_a_message(tmp_path, monkeypatch, capsys):
+    from wheelbot_cas import batch
+
+    batch.batch_library.cache_clear()  # libraries loaded by earlier tests would skip the build
+    blocker = tmp_path / "not-a-folder"
+    blocker.write_text("x")
+    monkeypatch.delenv("WHEELBOT_CAS_CACHE", raising=False)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(blocker))
+    out = tmp_path / "out"
+    assert main(["simulate", "fig06-start1", "--backend", "c", "--out", str(out)]) == 4
+    err = capsys.readouterr().err
+    assert "C build failed" in err and "cache" in err
+    assert not out.exists()

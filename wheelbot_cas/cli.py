@@ -1,7 +1,8 @@
 """Command line: ``wheelbot-cas <command>``.
 
 Exit codes: 0 success, 2 bad input (scenario or arguments; nothing written),
-3 simulation failure (non-finite trajectory; nothing written).
+3 simulation failure (non-finite trajectory; nothing written), 4 a C build failed
+(compiler error or an unwritable build cache).
 """
 
 from __future__ import annotations
@@ -194,7 +195,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from .codegen.cbuild import CompilerNotFoundError
+    from .codegen.cbuild import CompileError, CompilerNotFoundError
     from .outputs import OutputError
     from .simulate import SimulationError
 
@@ -215,6 +216,12 @@ def main(argv: list[str] | None = None) -> int:
     except SimulationError as err:
         print(f"error: {err}", file=sys.stderr)
         return 3
+    except CompileError as err:
+        print(f"error: the C build failed: {err}", file=sys.stderr)
+        return 4
+    except BrokenPipeError:  # e.g. `wheelbot-cas list | head`: the reader went away
+        sys.stderr.close()
+        return 0
 
 
 if __name__ == "__main__":

@@ -125,7 +125,11 @@ def build_shared(
     dest = cache_dir() / key / f"{name}.so"
     if dest.exists():
         return Build(dest, key, False)
-    dest.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        dest.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        msg = f"cannot create the build cache folder {dest.parent}: {err.strerror} (set $XDG_CACHE_HOME)"
+        raise CompileError(msg) from None
     c_files = compile_only if compile_only is not None else tuple(n for n in sorted(sources) if n.endswith(".c"))
     with tempfile.TemporaryDirectory(dir=dest.parent) as tmp:
         for fname, text in sources.items():
