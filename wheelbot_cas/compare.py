@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 import platform
 import time
+import tomllib
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -29,7 +30,7 @@ import numpy as np
 
 from .outputs import AtomicWriter
 from .report import total_variation
-from .scenario import ScenarioError, parse_scenario
+from .scenario import ScenarioError, parse_scenario, resolve_scenario
 from .simulate import SimulationResult, simulate
 
 SCHEMA = "wheelbot-cas/compare/1"
@@ -41,15 +42,23 @@ SIGNIFICANT = 4
 #: Magnitudes below this are written as 0 (round-off such as a TV ω of 1e-14 on a straight path).
 TINY = 1e-9
 
-#: Table 1 of the paper (and our choices of the scenario files for what it leaves open).
-ROBOT = {"u_max": 0.2, "omega_max": 1.0}
-SIM = {"t_final": 400.0, "dt": 0.01, "tol": 0.05}
-GAINS = {"K1": 0.1, "Ks": 1.0}
+
+def _bundled(name: str) -> dict:
+    with open(resolve_scenario(name), "rb") as fh:
+        return tomllib.load(fh)
+
+
+#: Table 1 of the paper and our choices for what it leaves open, read from the bundled
+#: scenario files (one source: the files document every choice in their descriptions).
+_FIG10 = _bundled("fig10-avoidance")
+ROBOT = dict(_FIG10["robot"])
+SIM = dict(_FIG10["sim"])
+GAINS = dict(_FIG10["gains"])
 FIELDS = {
-    "avoidance": {"beta": 100.0, "delta": 1.0, "n": 1, "chi_a": 2.0, "chi_b": 1.0},
-    "gaussian": {"beta": 100.0, "delta": 1.0, "delta0": 2.0, "chi_a": 2.0, "chi_b": 1.0},
-    "apf": {"beta": 100.0, "delta0": 3.0, "mu": 1.0, "chi_a": 2.0, "chi_b": 1.0},
-    "mpc": {"beta": 100.0, "delta": 1.0, "n": 1, "chi_a": 2.0, "chi_b": 1.0},
+    "avoidance": dict(_FIG10["field"]),
+    "gaussian": dict(_bundled("fig10-gaussian")["field"]),
+    "apf": dict(_bundled("fig13-apf")["field"]),
+    "mpc": dict(_FIG10["field"]),
 }
 
 
