@@ -10,8 +10,9 @@ without building any CasADi graph.
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass
+
+from .validation import check_number
 
 #: Terminal costs: ``quadratic`` = w_T·½‖q_N − q_p‖²; ``blf`` = w_T·V(q_N) with V the BLF (21).
 TERMINALS = ("quadratic", "blf")
@@ -28,17 +29,8 @@ class MPCSettingsError(ValueError):
         super().__init__(f"[mpc.{key}] {condition}")
 
 
-def _check_number(name, value, *, integer=False, positive=False, nonnegative=False):
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise MPCSettingsError(name, f"must be {'an integer' if integer else 'a number'}, got {value!r}")
-    if integer and not isinstance(value, int):
-        raise MPCSettingsError(name, f"must be an integer, got {value!r}")
-    if not math.isfinite(value):
-        raise MPCSettingsError(name, f"must be finite, got {value!r}")
-    if positive and value <= 0:
-        raise MPCSettingsError(name, f"must be > 0, got {value!r}")
-    if nonnegative and value < 0:
-        raise MPCSettingsError(name, f"must be >= 0, got {value!r}")
+def _check_number(name, value, **conditions):
+    check_number(value, name, error=MPCSettingsError, **conditions)
 
 
 @dataclass(frozen=True)

@@ -18,6 +18,7 @@ from pathlib import Path
 
 from .laws import ALL_LAWS, FIELD_LAWS, gain_constraints
 from .mpc_settings import MPCSettings, MPCSettingsError
+from .validation import check_number
 
 
 class ScenarioError(ValueError):
@@ -76,19 +77,8 @@ _TOP = {"name", "description", "law", "robot", "start", "target", "gains", "fiel
 _NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 
 
-def _number(value, key: str, *, positive=False, negative=False, integer=False):
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        kind = "an integer" if integer else "a number"
-        raise ScenarioError(key, f"must be {kind}, got {type(value).__name__} {value!r}")
-    if integer and not isinstance(value, int):
-        raise ScenarioError(key, f"must be an integer, got {value!r}")
-    if not math.isfinite(value):
-        raise ScenarioError(key, f"must be finite, got {value!r}")
-    if positive and value <= 0:
-        raise ScenarioError(key, f"must be > 0, got {value!r}")
-    if negative and value >= 0:
-        raise ScenarioError(key, f"must be < 0, got {value!r}")
-    return value if integer else float(value)
+def _number(value, key: str, **conditions):
+    return check_number(value, key, error=ScenarioError, **conditions)
 
 
 def _table(data, key: str, allowed, required=()) -> dict:

@@ -11,12 +11,12 @@ the key and the violated condition.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..scenario import Robot, Scenario, ScenarioError, check_gain_constraints
+from ..validation import check_number
 
 PRECISIONS = ("double", "float")
 
@@ -43,15 +43,8 @@ def avoidance_dtype(precision: str, max_obstacles: int) -> np.dtype:
     return np.dtype(fields, align=True)
 
 
-def _finite(key: str, v: float, *, positive=False, nonnegative=False) -> float:
-    v = float(v)
-    if not math.isfinite(v):
-        raise ScenarioError(key, f"must be finite, got {v!r}")
-    if positive and not v > 0:
-        raise ScenarioError(key, f"must be > 0, got {v!r}")
-    if nonnegative and not v >= 0:
-        raise ScenarioError(key, f"must be >= 0, got {v!r}")
-    return v
+def _finite(key: str, v: float, **conditions) -> float:
+    return check_number(float(v), key, error=ScenarioError, **conditions)
 
 
 @dataclass(frozen=True)
