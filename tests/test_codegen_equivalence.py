@@ -11,7 +11,7 @@ from functools import partial
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from wheelbot_cas.codegen import reference as R
@@ -70,6 +70,9 @@ def test_positioning_c_equals_graph(prec, seed, extra):
 @pytest.mark.parametrize("prec", ["double", "float"])
 @SETTINGS
 @given(seed=st.integers(0, 2**63), extra=extra_states)
+# CI found this batch: one row 1.4e-3 χ_a inside a tight χ_b–χ_a band, with κ(ω) = 2.4e5
+# (float rounding of the inputs alone moves ω by 1.4e-2); it must fall outside the region.
+@example(seed=1_132_314_874_996, extra=[(0.0, PI, PI)])
 def test_avoidance_c_equals_graph(prec, seed, extra):
     _total(BATCH)
     lib = controller_library(prec)
@@ -89,6 +92,17 @@ def test_avoidance_c_equals_graph(prec, seed, extra):
     g = R.avoidance_graph(s, p)
     c, rc = lib.avoidance(s, p.astype(ad(prec)))
     _check(prec, c, rc, g[:, :2], R.avoidance_scale(s, p), R.avoidance_region(s, p, g)[:, None].repeat(2, 1))
+
+
+def test_condition_number_is_the_jacobian_weighted_by_the_inputs():
+    """κ of y = x·p at a point is |∂y/∂x||x| + |∂y/∂p||p| = 2|x p| (from the graph's AD)."""
+    import casadi as ca
+
+    x, p = ca.SX.sym("x"), ca.SX.sym("p")
+    F = ca.Function("f", [x, p], [x * p, x + p], ["x", "p"], ["y", "w"])
+    K = R._condition_function(F, ("y", "w"))
+    kappa = K(x=3.0, p=-2.0)["kappa"].full().ravel()
+    assert kappa.tolist() == [12.0, 5.0]
 
 
 def test_the_cases_cover_the_singular_points():

@@ -488,7 +488,10 @@ d = 0, e_ψ = ±π, χ = 0, χ at and around χ_a and χ_b, x_s = y_s = 0) and b
   every active obstacle and at least 1e-3 χ_a from its χ_a circle (for n = 1 the switch
   (19) is C¹ but not C² at χ_a and χ_b, so ω, which uses ∇²V, jumps across them),
   |∇V| ≥ 1e-2 (ψ_s = atan2(y_s, x_s) is ill-conditioned where ∇V vanishes) and e_ψs at
-  least 1e-3 from ±π; finite everywhere. The float objects reference only the float
+  least 1e-3 from ±π; both laws only where the state is well conditioned (relative
+  condition number Σ|∂g/∂a|·|a|/(|g| + s) over all inputs a, by AD on the graph, at most
+  {kappa_max:g}: beyond that, rounding the inputs to float alone moves the output by more
+  than the tolerance allows, whatever the code); finite everywhere. The float objects reference only the float
   libm (`sinf`, `tanhf`, `atan2f`, …) and contain no double-precision instruction
   (checked with `nm` and `objdump` by the tests).
 """
@@ -509,6 +512,7 @@ def codegen_files(spec: ControllerSpec = DEFAULT_SPEC) -> dict[str, str]:
         sources=", ".join(f"`{s}`" for s in LIBRARY_SOURCES),
         tol_double=TOL_DOUBLE,
         tol_float=TOL_FLOAT,
+        kappa_max=R.KAPPA_MAX,
     )
     return files
 

@@ -16,12 +16,22 @@ the robot outside χ_b(1 + 1e-3) of every active obstacle and at least 1e-3 χ_a
 its χ_a circle (ψ̇_s uses ∇²V, and for n = 1 the switch (19) is C¹ but not C² at χ_a
 and χ_b, so ω jumps across those circles), d ≥ 1e-3 m, |e_ψs| at least 1e-3
 from π, and |∇V| ≥ 1e-2 (ψ_s = atan2(y_s, x_s) is ill-conditioned where ∇V vanishes).
+Both laws, in addition: the state is **well conditioned**, i.e. the relative condition
+number of every output, ``κ = Σ_j |∂g/∂a_j|·|a_j| / (|g| + s)`` over all inputs a_j
+(states and parameters, derivatives by AD on the graph), is at most :data:`KAPPA_MAX`.
+Rounding each input (or an intermediate of its size) to float moves an output by up
+to κ·2⁻²⁴ of its scale whatever the code does, so no float evaluation can be held to
+1e-4 where κ is large — e.g. law (22) next to the χ_a circle of a tight χ_b–χ_a band,
+where ω (from ∇²V) changes by 10⁵ per metre. The explicit bands above keep the
+discontinuities out, where κ (a derivative) says nothing.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 
+import casadi as ca
 import numpy as np
 
 from .. import laws
@@ -30,9 +40,31 @@ from .params import avoidance_dtype, positioning_dtype
 
 PI = math.pi
 
+#: Largest relative condition number (see the module docstring) of the float operating
+#: region: input rounding alone then moves an output by at most ≈ 6e-5 of its scale.
+KAPPA_MAX = 1e3
+
 
 def _log_uniform(rng, lo, hi, n):
     return np.exp(rng.uniform(math.log(lo), math.log(hi), n))
+
+
+POSITIONING_OUTPUTS = ("u", "omega", "z_dot")
+
+
+@functools.cache
+def _condition_function(law: ca.Function, outputs: tuple[str, ...]) -> ca.Function:
+    """``law``'s inputs → ``kappa``: Σ_j |∂y/∂a_j|·|a_j| for each output y in ``outputs``.
+
+    The absolute condition numbers, from the Jacobian of the graph (AD) over every
+    scalar input a_j; divide by ``|y| + s`` for the relative ones.
+    """
+    args = [ca.SX.sym(name, law.sparsity_in(name)) for name in law.name_in()]
+    res = law.call(dict(zip(law.name_in(), args, strict=True)))
+    a = ca.vertcat(*(ca.vec(v) for v in args))
+    y = ca.vertcat(*(res[name] for name in outputs))
+    kappa = ca.mtimes(ca.fabs(ca.jacobian(y, a)), ca.fabs(a))
+    return ca.Function(f"{law.name()}_condition", args, [kappa], law.name_in(), ["kappa"])
 
 
 # ----------------------------------------------------------------------------- positioning
@@ -58,22 +90,19 @@ def positioning_inputs(rng: np.random.Generator, n: int) -> tuple[np.ndarray, np
     return np.column_stack([x, y, psi, z]), p
 
 
+def _positioning_args(states: np.ndarray, params: np.ndarray) -> dict:
+    return {
+        "q": states[:, :3].T,
+        "z": states[:, 3][None],
+        "target": np.vstack([params["target_x"], params["target_y"]]),
+        **{k: params[k][None].astype(float) for k in ("K1", "Kp", "Ki", "u_max")},
+    }
+
+
 def positioning_graph(states: np.ndarray, params: np.ndarray) -> np.ndarray:
     """Law (9) of the graph (``laws.positioning()``), n×3 (u, ω, ż), in one mapped call."""
-    n = states.shape[0]
-    res = (
-        laws.positioning()
-        .map(n)
-        .call(
-            {
-                "q": states[:, :3].T,
-                "z": states[:, 3][None],
-                "target": np.vstack([params["target_x"], params["target_y"]]),
-                **{k: params[k][None].astype(float) for k in ("K1", "Kp", "Ki", "u_max")},
-            }
-        )
-    )
-    return np.column_stack([res[k].full().ravel() for k in ("u", "omega", "z_dot")])
+    res = laws.positioning().map(states.shape[0]).call(_positioning_args(states, params))
+    return np.column_stack([res[k].full().ravel() for k in POSITIONING_OUTPUTS])
 
 
 def positioning_scale(states: np.ndarray, params: np.ndarray) -> np.ndarray:
@@ -82,10 +111,18 @@ def positioning_scale(states: np.ndarray, params: np.ndarray) -> np.ndarray:
     return np.column_stack([params["u_max"], params["Kp"] + params["Ki"] * np.abs(states[:, 3]), np.full(n, PI)])
 
 
+def positioning_condition(states: np.ndarray, params: np.ndarray, ref: np.ndarray) -> np.ndarray:
+    """Relative condition numbers κ of (u, ω, ż) of law (9), n×3 (see the module docstring)."""
+    F = _condition_function(laws.positioning(), POSITIONING_OUTPUTS)
+    kappa = F.map(states.shape[0]).call(_positioning_args(states, params))["kappa"].full().T
+    return kappa / (np.abs(ref) + positioning_scale(states, params))
+
+
 def positioning_region(states: np.ndarray, params: np.ndarray, ref: np.ndarray) -> np.ndarray:
     """Mask of the float operating region of law (9) (see the module docstring)."""
     d = np.hypot(params["target_x"] - states[:, 0], params["target_y"] - states[:, 1])
-    return (d >= 1e-3) & (np.abs(np.abs(ref[:, 2]) - PI) >= 1e-3)
+    ok = (d >= 1e-3) & (np.abs(np.abs(ref[:, 2]) - PI) >= 1e-3)
+    return ok & (positioning_condition(states, params, ref).max(axis=1) <= KAPPA_MAX)
 
 
 # ----------------------------------------------------------------------------- avoidance
@@ -137,35 +174,51 @@ def _avoidance_law(n: int, m: int):
     return laws.avoidance(n, m)
 
 
+def _avoidance_calls(fun_of_k, states: np.ndarray, params: np.ndarray):
+    """``{k: (rows, result dict)}``: one mapped call of ``fun_of_k(k)`` per active count k."""
+    calls = {}
+    for k in np.unique(params["n_obstacles"]):
+        idx = np.flatnonzero(params["n_obstacles"] == k)
+        P = params[idx]
+        obs = P["obstacles"][:, : int(k)]
+        args = {
+            "q": states[idx].T,
+            "target": np.vstack([P["target_x"], P["target_y"]]),
+            "obstacles": np.stack([obs["x"], obs["y"]]).reshape(2, idx.size * int(k)),
+            "beta": obs["beta"].T,
+            "delta": obs["delta"].T,
+            **{c: P[c][None].astype(float) for c in ("chi_a", "chi_b", "K1", "Ks", "u_max")},
+        }
+        calls[int(k)] = idx, fun_of_k(int(k)).map(idx.size).call(args)
+    return calls
+
+
 def avoidance_graph(states: np.ndarray, params: np.ndarray, spec: ControllerSpec = DEFAULT_SPEC) -> np.ndarray:
     """Law (22) of the graph with exactly ``n_obstacles`` obstacles per case: n×4 (u, ω, ψ_s, |∇V|).
 
     One mapped call of ``laws.avoidance(n, k)`` per active count k present.
     """
     out = np.full((states.shape[0], 4), np.nan)
-    for k in np.unique(params["n_obstacles"]):
-        idx = np.flatnonzero(params["n_obstacles"] == k)
-        P = params[idx]
-        obs = P["obstacles"][:, :k]
-        res = (
-            _avoidance_law(spec.n, int(k))
-            .map(idx.size)
-            .call(
-                {
-                    "q": states[idx].T,
-                    "target": np.vstack([P["target_x"], P["target_y"]]),
-                    "obstacles": np.stack([obs["x"], obs["y"]]).reshape(2, idx.size * int(k)),
-                    "beta": obs["beta"].T,
-                    "delta": obs["delta"].T,
-                    **{c: P[c][None].astype(float) for c in ("chi_a", "chi_b", "K1", "Ks", "u_max")},
-                }
-            )
-        )
+    for idx, res in _avoidance_calls(lambda k: _avoidance_law(spec.n, k), states, params).values():
         g = res["grad_V"].full()
         out[idx] = np.column_stack(
             [res["u"].full().ravel(), res["omega"].full().ravel(), res["psi_s"].full().ravel(), np.hypot(g[0], g[1])]
         )
     return out
+
+
+def avoidance_condition(
+    states: np.ndarray, params: np.ndarray, ref: np.ndarray, spec: ControllerSpec = DEFAULT_SPEC
+) -> np.ndarray:
+    """Relative condition numbers κ of (u, ω) of law (22), n×2 (see the module docstring)."""
+    kappa = np.full((states.shape[0], 2), np.nan)
+
+    def fun(k):
+        return _condition_function(_avoidance_law(spec.n, k), ("u", "omega"))
+
+    for idx, res in _avoidance_calls(fun, states, params).values():
+        kappa[idx] = res["kappa"].full().T
+    return kappa / (np.abs(ref[:, :2]) + avoidance_scale(states, params))
 
 
 def avoidance_flip_headings(rng, states: np.ndarray, ref: np.ndarray, fraction: float = 0.15) -> np.ndarray:
@@ -196,7 +249,7 @@ def avoidance_region(states: np.ndarray, params: np.ndarray, ref: np.ndarray) ->
         chi = np.hypot(states[:, 0] - obs["x"][:, i], states[:, 1] - obs["y"][:, i])
         a, b = params["chi_a"], params["chi_b"]
         ok &= ~active | ((chi >= b * (1 + 1e-3)) & (np.abs(chi - a) >= 1e-3 * a))
-    return ok
+    return ok & (avoidance_condition(states, params, ref).max(axis=1) <= KAPPA_MAX)
 
 
 def rel_error(c: np.ndarray, g: np.ndarray, scale: np.ndarray) -> np.ndarray:
