@@ -38,7 +38,15 @@ def mpc_scenario(name: str, t_final: float, **table):
 def test_settings_defaults_are_valid_and_fail_loudly():
     s = MPCSettings()
     assert s.terminal in TERMINALS and s.solver in SOLVERS
-    for key, value in [("N", 0), ("N", 2.5), ("Ts", -1.0), ("terminal", "cubic"), ("solver", "snopt"), ("slack", 1)]:
+    for key, value in [
+        ("N", 0),
+        ("N", 2.5),
+        ("Ts", -1.0),
+        ("terminal", "cubic"),
+        ("solver", "snopt"),
+        ("slack", 1),
+        ("codegen", "gcc"),
+    ]:
         with pytest.raises(MPCSettingsError) as err:
             MPCSettings(**{key: value})
         assert err.value.key == key
@@ -176,6 +184,73 @@ def test_ipopt_and_fatrop_solve_the_same_ocp():
     w_ft, _, _, ok, status, _ = ctrl["fatrop"].solve(guess, p)
     assert ok, status
     np.testing.assert_allclose(w_ft, w_ip, atol=1e-5)
+
+
+# --------------------------------------------------------------------------- compiled NLP functions
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_compiled_and_vm_functions_give_the_same_closed_loop(solver):
+    """codegen = "c" (CasADi's C of the same expanded graph, compiled) and "vm" agree to solver tolerance."""
+    sc = mpc_scenario("fig12-two-obstacles", 10.0, solver=solver)
+    runs = {cg: mpc.simulate_mpc(sc, dataclasses.replace(sc.mpc, codegen=cg)) for cg in ("c", "vm")}
+    assert mpc.build_nlp(dataclasses.replace(sc.mpc, codegen="c"), sc.field.n, 2).functions == "c"
+    assert mpc.build_nlp(dataclasses.replace(sc.mpc, codegen="vm"), sc.field.n, 2).functions == "vm"
+    c, vm = runs["c"], runs["vm"]
+    assert c.metrics["failed_updates"] == vm.metrics["failed_updates"] == 0
+    np.testing.assert_allclose(c.log.v, vm.log.v, atol=sc.mpc.tol)
+    for attr in ("x", "y", "psi"):
+        np.testing.assert_allclose(getattr(c.trajectory, attr), getattr(vm.trajectory, attr), atol=sc.mpc.tol)
+
+
+@pytest.mark.parametrize(
+    "cc, message, w_u", [("no-such-compiler-wheelbot", "no C compiler found", 0.1234), ("false", "failed", 0.4321)]
+)
+def test_codegen_without_working_compiler_warns_and_uses_the_vm(tmp_path, monkeypatch, cc, message, w_u):
+    """No compiler (or one that fails): a RuntimeWarning saying so, then the VM solves the same OCP."""
+    monkeypatch.setenv("WHEELBOT_CAS_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setenv("CC", cc)
+    # an NLP no other test builds (w_u; build_nlp is cached)
+    sc = mpc_scenario("fig11-avoidance", 2.0, N=4, solver="fatrop", w_u=w_u)
+    with pytest.warns(RuntimeWarning, match=f"(?s)mpc codegen: .*{message}.*CasADi virtual machine"):
+        ctrl = mpc.MPCController(sc)
+    assert ctrl.nlp.functions == "vm"
+    assert not any((tmp_path / "cache").rglob("*.so"))
+    r = mpc.simulate_mpc(sc, controller=ctrl)
+    assert r.metrics["failed_updates"] == 0
+
+
+@pytest.mark.parametrize("codegen", ("c", "vm"))
+def test_buffered_call_matches_the_keyword_call(codegen):
+    """The zero-copy call returns what ``solver(x0=..., ...)`` returns, and per-solve stats (not running sums)."""
+    sc = mpc_scenario("fig12-two-obstacles", 10.0, solver="fatrop", codegen=codegen)
+    ctrl = mpc.MPCController(sc)
+    q = np.array(sc.start)
+    w0, p = ctrl.cold_guess(q), ctrl.params(q, np.zeros(2))
+    nlp = ctrl.nlp
+    ref = nlp.solver(x0=w0, p=p, lbx=ctrl.lbw, ubx=ctrl.ubw, lbg=nlp.lbg, ubg=nlp.ubg)
+    ref_stats = nlp.solver.stats()
+    ctrl.solve(w0, p)  # (its counters may include the keyword call's, see _BufferedCall.stats)
+    for _ in range(2):  # twice more: the counters of the buffer's memory must not add up
+        w, lam_x, lam_g, ok, _, iters = ctrl.solve(w0, p)
+        np.testing.assert_array_equal(w, ref["x"].full().ravel())
+        np.testing.assert_array_equal(lam_g, ref["lam_g"].full().ravel())
+        np.testing.assert_array_equal(lam_x, ref["lam_x"].full().ravel())
+        assert ok and iters == ref_stats["iter_count"]
+        for key in ("n_call_nlp_f", "n_call_nlp_jac_g", "n_call_nlp_hess_l"):
+            assert ctrl.last_stats[key] == ref_stats[key] > 0
+        assert 0 < ctrl.last_stats["t_wall_nlp_hess_l"] <= ctrl.last_stats["t_wall_total"]
+
+
+def test_fatrop_takes_no_dual_warm_start():
+    """fatrop ignores the multipliers passed in (README): zero and shifted duals give the same solve."""
+    sc = mpc_scenario("fig12-two-obstacles", 3.0, solver="fatrop")
+    ctrl = mpc.MPCController(sc)
+    mpc.simulate_mpc(sc, controller=ctrl)
+    w0, (lx, lg) = ctrl._plan, ctrl._lam
+    assert np.any(lg != 0)
+    p = ctrl.params(w0[:3], np.zeros(2))
+    a, b = ctrl.solve(w0, p, lx, lg), ctrl.solve(w0, p, 0 * lx, 0 * lg)
+    np.testing.assert_array_equal(a[0], b[0])
+    assert a[5] == b[5]
 
 
 def test_warm_start_reduces_iterations():

@@ -348,8 +348,12 @@ def validate_timings(obj: dict) -> None:
                 _fail(where + ".status_counts", "counts must add up to updates")
     for b in obj["benchmark"]:
         keys = ("variant", "solver", "N", "obstacles", "solves", "failed", "iterations_median", "time_median")
-        _check_entry(b, (*keys, "time_p95", "target"), "benchmark")
-        _num_or_null(b["time_median"], "benchmark.time_median")
+        split = ("time_solver_median", "time_functions_median", "time_linsol_median")
+        _check_entry(b, (*keys, "time_p95", "functions", *split, "target"), "benchmark")
+        for key in ("time_median", *split):
+            _num_or_null(b[key], f"benchmark.{key}")
+        if b["functions"] not in ("c", "vm"):
+            _fail("benchmark.functions", f"must be 'c' or 'vm', got {b['functions']!r}")
 
 
 # ---------------------------------------------------------------------------
@@ -357,11 +361,15 @@ def validate_timings(obj: dict) -> None:
 #: Benchmark variants, side by side: (name, [mpc] overrides).
 BENCH_VARIANTS = (
     ("ipopt warm primal-dual (default)", {}),
+    ("ipopt warm primal-dual, VM functions", {"codegen": "vm"}),
     ("ipopt warm primal only", {"warm_duals": False}),
     ("ipopt cold (state held)", {"warm_start": False}),
-    ("fatrop warm primal-dual", {"solver": "fatrop"}),
-    ("fatrop warm primal only", {"solver": "fatrop", "warm_duals": False}),
+    ("fatrop warm", {"solver": "fatrop"}),
+    ("fatrop warm, VM functions", {"solver": "fatrop", "codegen": "vm"}),
+    ("fatrop warm, fatrop's default options (warm_duals = false)", {"solver": "fatrop", "warm_duals": False}),
 )
+#: Stats of the NLP functions summed into ``time_functions_median`` (CasADi's ``t_wall_<name>``).
+NLP_FUNCTIONS = ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l")
 #: Targets of issue 5 for the median solve time at N = 40 with two obstacles [s].
 BENCH_TARGETS = {"ipopt": 5e-3, "fatrop": 1e-3}  # the 1 ms target was set for "the SQP path"
 
@@ -370,9 +378,22 @@ def benchmark(variants=BENCH_VARIANTS, N: int = 40, solves: int = 100) -> list[d
     """Solve time of the OCP at N intervals with two obstacles (Fig. 12), variants side by side.
 
     Each variant runs the closed loop from the start of Fig. 12 for ``solves`` updates
-    (the approach phase, where the plan changes most).
+    (the approach phase, where the plan changes most). Besides the wall time of the solve
+    call, each entry splits it (medians over the solves, from the solver's ``stats()``):
+    ``time_solver_median`` inside the solver, ``time_functions_median`` in the NLP functions
+    (:data:`NLP_FUNCTIONS`), ``time_linsol_median`` in fatrop's search direction (its
+    linear algebra; ``null`` for IPOPT, whose stats do not report it).
     """
-    from .mpc import simulate_mpc
+    from .mpc import MPCController, simulate_mpc
+
+    class Recording(MPCController):
+        def solve(self, *args, **kwargs):
+            out = super().solve(*args, **kwargs)
+            self.stats.append(self.last_stats)
+            return out
+
+    def median(values):
+        return float(np.median(values)) if len(values) else None
 
     out = []
     case = CASES[2]
@@ -381,8 +402,11 @@ def benchmark(variants=BENCH_VARIANTS, N: int = 40, solves: int = 100) -> list[d
         data = scenario_data(case, ctrl)
         data["sim"]["t_final"] = solves * parse_scenario(data).mpc.Ts
         sc = parse_scenario(data)
-        r = simulate_mpc(sc)
+        rec = Recording(sc)
+        rec.stats = []
+        r = simulate_mpc(sc, controller=rec)
         t = r.log.solve_time
+        st = rec.stats
         out.append(
             {
                 "variant": name,
@@ -394,6 +418,10 @@ def benchmark(variants=BENCH_VARIANTS, N: int = 40, solves: int = 100) -> list[d
                 "iterations_median": r.metrics["iterations_median"],
                 "time_median": float(np.median(t)),
                 "time_p95": float(np.percentile(t, 95)),
+                "functions": rec.nlp.functions,
+                "time_solver_median": median([x["t_wall_total"] for x in st]),
+                "time_functions_median": median([sum(x[f"t_wall_{f}"] for f in NLP_FUNCTIONS) for x in st]),
+                "time_linsol_median": median([x["fatrop"]["compute_sd_time"] for x in st if "fatrop" in x]),
                 "target": BENCH_TARGETS[sc.mpc.solver],
             }
         )
@@ -679,17 +707,30 @@ def timings_markdown(obj: dict) -> str:
         )
     L += ["", "## Benchmark: solve time at N = 40, two obstacles (Fig. 12 start, closed loop)", ""]
     L += [
-        "| variant | solves | failed | iterations (median) | median [ms] | p95 [ms] | ratio to first | "
-        "target [ms] | median / target |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| variant | functions | solves | failed | iterations (median) | median [ms] | p95 [ms] | "
+        "ratio to first | target [ms] | median / target | in solver [ms] | NLP functions [ms] | "
+        "linear algebra [ms] |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     ref = obj["benchmark"][0]["time_median"] if obj["benchmark"] else None
+
+    def ms(v):
+        return "—" if v is None else f"{v * 1e3:.3g}"
+
     for b in obj["benchmark"]:
         L.append(
-            f"| {b['variant']} | {b['solves']} | {b['failed']} | {_fmt(b['iterations_median'])} | "
-            f"{b['time_median'] * 1e3:.3g} | {b['time_p95'] * 1e3:.3g} | {b['time_median'] / ref:.2f} | "
-            f"{b['target'] * 1e3:g} | {b['time_median'] / b['target']:.2f} |"
+            f"| {b['variant']} | {b['functions']} | {b['solves']} | {b['failed']} | "
+            f"{_fmt(b['iterations_median'])} | {ms(b['time_median'])} | {ms(b['time_p95'])} | "
+            f"{b['time_median'] / ref:.2f} | {b['target'] * 1e3:g} | {b['time_median'] / b['target']:.2f} | "
+            f"{ms(b['time_solver_median'])} | {ms(b['time_functions_median'])} | {ms(b['time_linsol_median'])} |"
         )
+    L += [
+        "",
+        "Median over the solves: wall time of the solve call from Python; in solver = wall time of the "
+        "solver's evaluation; NLP functions = Σ `t_wall_` of "
+        + ", ".join(f"`{f}`" for f in NLP_FUNCTIONS)
+        + "; linear algebra = fatrop's `compute_sd_time` (IPOPT's stats do not report it).",
+    ]
     law_med = [r["time_median"] for r in obj["results"] if r["status_counts"] is None]
     mpc_med = [r["time_median"] for r in obj["results"] if r["status_counts"] is not None]
     if law_med and mpc_med:

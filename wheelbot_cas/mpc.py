@@ -26,7 +26,9 @@ shifted, is applied (a safe stop v = 0 when no plan is left).
 
 from __future__ import annotations
 
+import tempfile
 import time
+import warnings
 from dataclasses import dataclass
 from functools import cache
 
@@ -34,6 +36,7 @@ import casadi as ca
 import numpy as np
 
 from . import fields
+from .codegen import cbuild
 from .mpc_settings import MPCSettings
 from .scenario import Scenario
 from .simulate import SimulationError, SimulationResult, Trajectory, _chunk, metrics, rk4_step
@@ -54,15 +57,23 @@ MPC_METRIC_KEYS = (
 )
 #: IPOPT options of the warm-started solves (the shifted plan and multipliers are the
 #: initial point; a small barrier parameter keeps it). Halves the iterations and the
-#: solve time against IPOPT's cold defaults (README, "MPC").
+#: solve time against IPOPT's cold defaults; MUMPS without its permuting scaling takes
+#: 0.94× the time, same iterations (README, "MPC").
 IPOPT_WARM_OPTIONS = {
     "ipopt.warm_start_init_point": "yes",
     "ipopt.mu_init": 1e-4,
     "ipopt.warm_start_bound_push": 1e-6,
     "ipopt.warm_start_mult_bound_push": 1e-6,
+    "ipopt.mumps_permuting_scaling": 0,
 }
-#: fatrop options of the warm-started solves (the shifted primal-dual point, small barrier).
-FATROP_WARM_OPTIONS = {"mu_init": 1e-4}
+#: fatrop options of the warm-started solves. fatrop takes the shifted plan as its initial
+#: primal point (it has no dual warm start); a tiny barrier parameter and bound push keep that
+#: point instead of pushing the inputs at their bounds inwards: 11 → 4 median iterations on the
+#: benchmark (README, "MPC").
+FATROP_WARM_OPTIONS = {"mu_init": 1e-8, "bound_push": 1e-10, "bound_frac": 1e-10}
+#: Optimisation flag of the compiled NLP functions (``codegen``): ``-O1`` gave the run time of
+#: ``-O2`` for half its compile time (README, "MPC").
+CODEGEN_FLAGS = ("-O1",)
 #: Status recorded when the solver raised instead of returning.
 STATUS_EXCEPTION = "exception"
 
@@ -185,6 +196,44 @@ class _NLP:
     lbg: np.ndarray
     ubg: np.ndarray
     settings: MPCSettings
+    functions: str  # where the NLP's functions run: "c" (compiled library) or "vm"
+
+
+def compile_nlp_functions(solver: ca.Function, name: str) -> str | None:
+    """The NLP functions ``solver`` evaluates, as CasADi-generated C compiled into the build cache.
+
+    The oracle ``nlp`` and the functions the solver derived from it (``nlp_f``, ``nlp_g``,
+    their derivatives, ``nlp_hess_l``) are generated
+    from the solver's own (expanded) graph and compiled by
+    :func:`wheelbot_cas.codegen.cbuild.build_shared` with :data:`CODEGEN_FLAGS`; the cache
+    key hashes the source and the flags, so an unchanged NLP is compiled once.
+
+    Returns
+    -------
+    str or None
+        Path of the shared library to pass to ``nlpsol``; ``None``, after a
+        :class:`RuntimeWarning` saying why, when there is no compiler or the build fails
+        (the caller then keeps the CasADi virtual machine: same operations, same results).
+    """
+    cg = ca.CodeGenerator(f"{name}.c", {"with_header": False})
+    cg.add(solver.oracle())  # what Function.generate_dependencies writes, into a folder of ours
+    for fname in solver.get_function():
+        cg.add(solver.get_function(fname))
+    with tempfile.TemporaryDirectory() as tmp:
+        cg.generate(tmp + "/")
+        with open(f"{tmp}/{name}.c") as fh:
+            src = fh.read()
+    try:
+        build = cbuild.build_shared(name, {f"{name}.c": src}, CODEGEN_FLAGS, strict=False)
+    except (cbuild.CompilerNotFoundError, cbuild.CompileError) as err:
+        warnings.warn(
+            f"mpc codegen: {err}; the NLP functions run in the CasADi virtual machine instead "
+            '(same results, slower; set [mpc] codegen = "vm" to silence this)',
+            RuntimeWarning,
+            stacklevel=2,
+        )
+        return None
+    return str(build.path)
 
 
 @cache
@@ -263,7 +312,20 @@ def build_nlp(settings: MPCSettings, n: int, m: int) -> _NLP:
     r = ca.vertcat(*residuals)
     f = ca.sumsqr(r) + linear + terminal
     nlp = {"x": W, "p": P, "f": f, "g": ca.vertcat(*g)}
-    base = {"expand": True, "print_time": False, "error_on_fail": False}
+    base = {"expand": True, "print_time": False, "record_time": True, "error_on_fail": False}
+    functions = "vm"
+
+    def make(name, plugin, opts, warm_opts):
+        """Cold and warm solver; with ``codegen``, both on one compiled library of the functions."""
+        nonlocal functions
+        cold = ca.nlpsol(name, plugin, nlp, opts)
+        lib = compile_nlp_functions(cold, f"wb_{name}_nlp") if s.codegen == "c" else None
+        if lib is None:
+            return cold, ca.nlpsol(f"{name}_warm", plugin, nlp, warm_opts)
+        functions = "c"
+        unexpanded = [{k: v for k, v in o.items() if k != "expand"} for o in (opts, warm_opts)]
+        return ca.nlpsol(name, plugin, lib, unexpanded[0]), ca.nlpsol(f"{name}_warm", plugin, lib, unexpanded[1])
+
     if s.solver == "ipopt":
         opts = {
             **base,
@@ -273,8 +335,7 @@ def build_nlp(settings: MPCSettings, n: int, m: int) -> _NLP:
             "ipopt.tol": s.tol,
             "ipopt.honor_original_bounds": "yes",
         }
-        solver = ca.nlpsol("mpc_ipopt", "ipopt", nlp, opts)
-        warm = ca.nlpsol("mpc_ipopt_warm", "ipopt", nlp, {**opts, **IPOPT_WARM_OPTIONS})
+        solver, warm = make("mpc_ipopt", "ipopt", opts, {**opts, **IPOPT_WARM_OPTIONS})
     elif s.solver == "fatrop":
         opts = {
             **base,
@@ -283,13 +344,11 @@ def build_nlp(settings: MPCSettings, n: int, m: int) -> _NLP:
             "equality": [bool(lo == hi) for lo, hi in zip(lbg, ubg, strict=True)],
             "fatrop": {"print_level": 0, "max_iter": s.max_iter, "tol": s.tol},
         }
-        solver = ca.nlpsol("mpc_fatrop", "fatrop", nlp, opts)
-        warm = ca.nlpsol(
-            "mpc_fatrop_warm", "fatrop", nlp, {**opts, "fatrop": {**opts["fatrop"], **FATROP_WARM_OPTIONS}}
-        )
+        warm_opts = {**opts, "fatrop": {**opts["fatrop"], **FATROP_WARM_OPTIONS}}
+        solver, warm = make("mpc_fatrop", "fatrop", opts, warm_opts)
     else:  # pragma: no cover - MPCSettings admits only the solvers of SOLVERS
         raise ValueError(f"unknown solver {s.solver!r}")
-    return _NLP(solver, warm, lay, lbg, ubg, s)
+    return _NLP(solver, warm, lay, lbg, ubg, s, functions)
 
 
 def _shift_w_indices(lay: _Layout) -> np.ndarray:
@@ -330,6 +389,59 @@ class UpdateLog:
     solve_time: np.ndarray  # (K,) wall-clock seconds of the solver call
 
 
+class _BufferedCall:
+    """A solver ``Function`` called on numpy arrays bound once (CasADi ``Function.buffer``).
+
+    The inputs are copied into arrays the Function reads in place, and its outputs are
+    written into arrays of ours, so a call converts no ``DM``: with the keyword call
+    ``solver(x0=..., ...)`` the conversions of 8 inputs and 3 outputs cost ~0.4 ms per
+    solve, a third of a warm fatrop solve (README, "MPC"). ``fixed`` inputs (the bounds)
+    are set once; inputs not passed to a call are zero (the multipliers of a cold start).
+    """
+
+    def __init__(self, solver: ca.Function, fixed: dict[str, np.ndarray]):
+        self._buffer, self._eval = solver.buffer()
+        self._args = {solver.name_in(i): np.zeros(solver.nnz_in(i)) for i in range(solver.n_in())}
+        self._res = {solver.name_out(i): np.zeros(solver.nnz_out(i)) for i in range(solver.n_out())}
+        self._fixed = set(fixed)
+        self._totals: dict = {}
+        self._t_wall = 0.0
+        for name, value in fixed.items():
+            self._args[name][:] = value
+        for i, arr in enumerate(self._args.values()):
+            self._buffer.set_arg(i, memoryview(arr))
+        for i, arr in enumerate(self._res.values()):
+            self._buffer.set_res(i, memoryview(arr))
+
+    def __call__(self, **inputs: np.ndarray) -> dict[str, np.ndarray]:
+        """Evaluate with ``inputs`` (the others: fixed or zero); returns copies of the outputs."""
+        for name, arr in self._args.items():
+            if name in inputs:
+                arr[:] = inputs[name]
+            elif name not in self._fixed:
+                arr[:] = 0.0
+        t0 = time.perf_counter()
+        self._eval()
+        self._t_wall = time.perf_counter() - t0
+        return {name: arr.copy() for name, arr in self._res.items()}
+
+    def stats(self) -> dict:
+        """The solver's ``stats()`` of the last call, as the keyword call would report them.
+
+        The buffer has its own solver memory, whose ``n_call_*``, ``t_wall_*`` and
+        ``t_proc_*`` counters add up over the calls and whose ``t_wall_total`` stays 0:
+        the counters are returned as differences to the previous call, ``t_wall_total``
+        as the wall time of the evaluation. (With compiled functions CasADi keeps the
+        counters with the solver, so a call of it by another path in between is counted in.)
+        """
+        st = self._buffer.stats()
+        totals = {k: v for k, v in st.items() if k.startswith(("n_call_", "t_wall_", "t_proc_"))}
+        st.update({k: v - self._totals.get(k, 0) for k, v in totals.items()})
+        self._totals = totals
+        st["t_wall_total"] = self._t_wall
+        return st
+
+
 class MPCController:
     """Receding-horizon controller for one scenario (law ``mpc``).
 
@@ -354,8 +466,14 @@ class MPCController:
         for k in range(s.N + 1):
             self.lbw[lay.s(k)] = 0.0
         self.ubw[lay.s(0)] = 0.0  # node 0 has no obstacle constraint
+        bounds = {"lbx": self.lbw, "ubx": self.ubw, "lbg": self.nlp.lbg, "ubg": self.nlp.ubg}
+        self._calls = {
+            "cold": _BufferedCall(self.nlp.solver, bounds),
+            "warm": _BufferedCall(self.nlp.warm_solver, bounds),
+        }
         self._w_src = _shift_w_indices(lay)
         self._g_src = _shift_g_indices(lay)
+        self.last_stats: dict = {}  # the solver's stats() of the last solve
         self._plan: np.ndarray | None = None  # decision vector valid at the *current* update
         self._lam: tuple[np.ndarray, np.ndarray] | None = None
         self._plan_age = 0
@@ -415,20 +533,19 @@ class MPCController:
 
     def solve(self, w0: np.ndarray, p: np.ndarray, lam_x0=None, lam_g0=None):
         """One NLP solve; returns (w, lam_x, lam_g, success, status, iterations)."""
-        nlp = self.nlp
-        args = dict(x0=w0, p=p, lbx=self.lbw, ubx=self.ubw, lbg=nlp.lbg, ubg=nlp.ubg)
-        solver = nlp.solver
-        if lam_x0 is not None:
-            args.update(lam_x0=lam_x0, lam_g0=lam_g0)
-            solver = nlp.warm_solver
-        res = solver(**args)
-        st = solver.stats()
+        if lam_x0 is None:
+            call = self._calls["cold"]
+            res = call(x0=w0, p=p)
+        else:
+            call = self._calls["warm"]
+            res = call(x0=w0, p=p, lam_x0=lam_x0, lam_g0=lam_g0)
+        st = self.last_stats = call.stats()
         raw = st.get("return_status", "unknown")
         status = raw if isinstance(raw, str) else f"{self.settings.solver} return code {raw}"
         iters = int(st.get("iter_count", -1))
-        w = res["x"].full().ravel()
+        w = res["x"]
         success = bool(st.get("success", False)) and bool(np.all(np.isfinite(w)))
-        return w, res["lam_x"].full().ravel(), res["lam_g"].full().ravel(), success, status, iters
+        return w, res["lam_x"], res["lam_g"], success, status, iters
 
     def update(self, q: np.ndarray, v_prev: np.ndarray) -> tuple[np.ndarray, bool, str, int, float]:
         """Solve at state ``q``; returns (v, success, status, iterations, solve wall time [s])."""

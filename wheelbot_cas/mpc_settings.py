@@ -19,6 +19,11 @@ TERMINALS = ("quadratic", "blf")
 #: NLP solvers: IPOPT (general sparse interior point) and fatrop (interior point exploiting the
 #: stage structure). CasADi's sqpmethod did not converge on this OCP (README, "MPC").
 SOLVERS = ("ipopt", "fatrop")
+#: Where the NLP's functions are evaluated: ``c`` = CasADi-generated C compiled into the build
+#: cache (:func:`wheelbot_cas.mpc.compile_nlp_functions`), ``vm`` = CasADi's virtual machine.
+#: ``c`` is the default: 0.55× the fatrop and 0.85× the IPOPT solve time of ``vm`` on the
+#: benchmark, for ~8 s of compiling per NLP on a clean cache (README, "MPC").
+CODEGEN = ("c", "vm")
 
 
 class MPCSettingsError(ValueError):
@@ -75,7 +80,12 @@ class MPCSettings:
         otherwise from the current state held with zero inputs.
     warm_duals : bool
         With ``warm_start``, also shift the multipliers and start IPOPT at that
-        primal-dual point (``warm_start_init_point``, small ``mu_init``).
+        primal-dual point (``warm_start_init_point``, small ``mu_init``). fatrop
+        takes only the primal point; ``warm_duals`` selects its warm options
+        (tiny ``mu_init`` and bound push).
+    codegen : {"c", "vm"}
+        Where the NLP functions run (:data:`CODEGEN`). Without a C compiler ``c``
+        warns and uses the virtual machine (the same operations: same results).
     """
 
     N: int = 40
@@ -96,6 +106,7 @@ class MPCSettings:
     tol: float = 1e-6
     warm_start: bool = True
     warm_duals: bool = True
+    codegen: str = "c"
 
     def __post_init__(self):
         _check_number("N", self.N, integer=True, positive=True)
@@ -110,6 +121,8 @@ class MPCSettings:
                 raise MPCSettingsError(name, f"must be true or false, got {getattr(self, name)!r}")
         if self.terminal not in TERMINALS:
             raise MPCSettingsError("terminal", f"must be one of {', '.join(TERMINALS)}, got {self.terminal!r}")
+        if self.codegen not in CODEGEN:
+            raise MPCSettingsError("codegen", f"must be one of {', '.join(CODEGEN)}, got {self.codegen!r}")
         if self.solver not in SOLVERS:
             raise MPCSettingsError("solver", f"must be one of {', '.join(SOLVERS)}, got {self.solver!r}")
         if self.slack and self.w_slack <= 0:
