@@ -67,10 +67,11 @@ IPOPT_WARM_OPTIONS = {
     "ipopt.mumps_permuting_scaling": 0,
 }
 #: fatrop options of the warm-started solves. fatrop takes the shifted plan as its initial
-#: primal point (it has no dual warm start); a tiny barrier parameter and bound push keep that
-#: point instead of pushing the inputs at their bounds inwards: 11 → 4 median iterations on the
-#: benchmark (README, "MPC").
-FATROP_WARM_OPTIONS = {"mu_init": 1e-8, "bound_push": 1e-10, "bound_frac": 1e-10}
+#: primal point (it has no dual warm start); a small barrier parameter and bound push keep that
+#: point instead of pushing the inputs at their bounds inwards: 11 → 5 median iterations on the
+#: benchmark, no failed update in the comparison suite (``mu_init = 1e-8``, push ``1e-10``: 4
+#: iterations, but 2 solves of the suite hit ``max_iter``; README, "MPC").
+FATROP_WARM_OPTIONS = {"mu_init": 1e-6, "bound_push": 1e-8, "bound_frac": 1e-8}
 #: Optimisation flag of the compiled NLP functions (``codegen``): ``-O1`` gave the run time of
 #: ``-O2`` for half its compile time (README, "MPC").
 CODEGEN_FLAGS = ("-O1",)
