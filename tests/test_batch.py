@@ -89,8 +89,9 @@ def test_many_starts_threads_agree():
 
 
 def test_non_finite_state_raises_like_vm():
-    s = load_scenario("fig07-positioning")
-    bad = dataclasses.replace(s, start=(s.start[0], s.start[1], float("nan")))
+    """An unstable discretisation (huge gains, dt = 1 s) overflows; a NaN start is refused by Scenario."""
+    s = load_scenario("extra-siegwart")
+    bad = dataclasses.replace(s, gains={**s.gains, "k_rho": 50.0, "k_alpha": 60.0}, sim=Sim(5000.0, 1.0, s.sim.tol))
     with pytest.raises(SimulationError) as vm_err:
         simulate(bad, backend="vm")
     with pytest.raises(SimulationError) as c_err:

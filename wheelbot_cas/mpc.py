@@ -26,6 +26,7 @@ shifted, is applied (a safe stop v = 0 when no plan is left).
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass
 from functools import cache
@@ -35,7 +36,7 @@ import numpy as np
 
 from . import fields
 from .mpc_settings import MPCSettings
-from .scenario import Scenario
+from .scenario import Scenario, ScenarioError
 from .simulate import SimulationError, SimulationResult, Trajectory, _chunk, metrics, rk4_step
 
 #: Extra metrics keys of an MPC closed loop (after :data:`wheelbot_cas.simulate.METRIC_KEYS`).
@@ -340,7 +341,11 @@ class MPCController:
     """
 
     def __init__(self, scenario: Scenario, settings: MPCSettings | None = None):
-        s = settings or scenario.mpc or MPCSettings()
+        if scenario.law != "mpc":
+            raise ScenarioError("law", f"must be 'mpc' for the MPC controller, got {scenario.law!r}", scenario.source)
+        if settings is not None and settings != scenario.mpc:  # re-validated with them (mpc.Ts vs sim.dt)
+            scenario = dataclasses.replace(scenario, mpc=settings)
+        s = scenario.mpc
         self.scenario, self.settings = scenario, s
         m = len(scenario.obstacles)
         self.nlp = build_nlp(s, scenario.field.n, m)
@@ -472,14 +477,6 @@ class MPCSimulationResult(SimulationResult):
     log: UpdateLog | None = None
 
 
-def _samples_per_update(scenario: Scenario, s: MPCSettings) -> int:
-    ratio = s.Ts / scenario.sim.dt
-    n = round(ratio)
-    if n < 1 or abs(ratio - n) > 1e-9 * max(1.0, ratio):
-        raise ValueError(f"mpc.Ts = {s.Ts} must be a positive multiple of sim.dt = {scenario.sim.dt}")
-    return n
-
-
 def simulate_mpc(
     scenario: Scenario, settings: MPCSettings | None = None, controller: MPCController | None = None
 ) -> MPCSimulationResult:
@@ -492,12 +489,21 @@ def simulate_mpc(
     -------
     MPCSimulationResult
         Trajectory and metrics (:data:`~wheelbot_cas.simulate.METRIC_KEYS` followed by
-        :data:`MPC_METRIC_KEYS`), and the per-update log.
+        :data:`MPC_METRIC_KEYS`), and the per-update log; its scenario carries the
+        settings the controller ran with.
+
+    Raises
+    ------
+    ScenarioError
+        ``mpc.Ts`` when the settings' Ts is not a positive multiple of ``sim.dt``
+        (checked by :class:`~wheelbot_cas.scenario.Scenario`, re-validated with them).
     """
     ctrl = controller or MPCController(scenario, settings)
     s = ctrl.settings
+    if s != scenario.mpc:  # run with the controller's settings: Scenario re-validates them (mpc.Ts vs sim.dt)
+        scenario = dataclasses.replace(scenario, mpc=s)
     sim = scenario.sim
-    n_per = _samples_per_update(scenario, s)
+    n_per = scenario.samples_per_update
     steps = sim.steps
     X = np.empty((3, steps + 1))
     X[:, 0] = scenario.start
