@@ -97,7 +97,12 @@ HAND_BUILT = [
     ("start within chi_b", lambda: fig12_by_hand(start=(3.5, 3.5, 0.0)), "start", "within chi_b = 1 of obstacles[0]"),
     ("unknown law", lambda: fig12_by_hand(law="pid"), "law", "must be one of"),
     ("bad name", lambda: fig12_by_hand(name="../evil"), "name", "must be a file stem"),
-    ("obstacle not an Obstacle", lambda: fig12_by_hand(obstacles=(Obstacle(3.0, 3.0), (8.0, 8.0))), "obstacles[1]", "must be an Obstacle"),
+    (
+        "obstacle not an Obstacle",
+        lambda: fig12_by_hand(obstacles=(Obstacle(3.0, 3.0), (8.0, 8.0))),
+        "obstacles[1]",
+        "must be an Obstacle",
+    ),
     (
         "obstacles for a law without a field",
         lambda: fig12_by_hand(law="siegwart", gains={"k_rho": 0.04, "k_alpha": 0.5, "k_beta": -0.1}, field=Field()),

@@ -3,6 +3,11 @@
 The schema is documented in the README ("Scenario files"). Every violated condition
 raises :class:`ScenarioError` naming the file, the key and the condition; the CLI
 turns it into exit code 2 before anything is written.
+
+The values are checked by the dataclasses themselves (``__post_init__``), so an object
+built in Python or by :func:`dataclasses.replace` gets the same checks and messages as
+a file; :func:`parse_scenario` checks only the TOML's structure (tables, unknown and
+required keys) and adds the file name to the error.
 """
 
 from __future__ import annotations
