@@ -41,6 +41,7 @@ CASES = [
     ("both omega_max and r_min", FIG12, "omega_max = 1.0", "omega_max = 1.0\nr_min = 0.2", "robot.omega_max"),
     ("neither omega_max nor r_min", FIG12, "omega_max = 1.0\n", "", "robot.omega_max"),
     ("unknown law", FIG12, 'law = "avoidance"', 'law = "pid"', "law"),
+    ("law not a string", FIG12, 'law = "avoidance"', 'law = ["avoidance"]', "law"),
     ("field for a law without one", FIG06, "[sim]", "[field]\nbeta = 1.0\n\n[sim]", "field"),
     ("unknown table", FIG12, "[field]\n", "[notfield]\n", "notfield"),
     ("missing field table", FIG12, FIG12[FIG12.index("[field]") : FIG12.index("[[obstacles]]")], "", "field"),

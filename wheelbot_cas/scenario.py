@@ -425,6 +425,7 @@ def check_gain_constraints(law: str, gains: dict[str, float], robot: Robot) -> l
 def _from_toml(data: dict, source: str | None, allow_constraint_violation: bool) -> Scenario:
     """The TOML's structure (tables, known and required keys) → the dataclasses, which check the values."""
     law = data.get("law") if isinstance(data, dict) else None
+    known = law if law in ALL_LAWS else None  # for the per-law keys; Scenario reports a bad law
     gains_required = () if law == "mpc" else ("gains",)
     _table(data, "", _TOP, required=("name", "law", "robot", "start", "target", *gains_required, "sim"))
 
@@ -443,7 +444,7 @@ def _from_toml(data: dict, source: str | None, allow_constraint_violation: bool)
 
     fld = Field()
     if "field" in data:
-        spec = _FIELD.get(law)
+        spec = _FIELD.get(known)
         allowed = set(spec) if spec else {f.name for f in dataclasses.fields(Field)}  # Scenario refuses it
         # n has a Python default (1), but a file must give it where the law uses it (README schema)
         f = _table(data["field"], "field", allowed, required=("n",) if spec and "n" in spec else ())
@@ -455,7 +456,7 @@ def _from_toml(data: dict, source: str | None, allow_constraint_violation: bool)
     obstacles = []
     for i, ob in enumerate(raw_obs):
         key = f"obstacles[{i}]"
-        o = _table(ob, key, {"x", "y", *_OBSTACLE_KEYS.get(law, ())}, required=("x", "y"))
+        o = _table(ob, key, {"x", "y", *_OBSTACLE_KEYS.get(known, ())}, required=("x", "y"))
         try:
             obstacles.append(Obstacle(**o))
         except ScenarioError as err:
