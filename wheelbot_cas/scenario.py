@@ -112,7 +112,8 @@ def _table(data, key: str, allowed, required=()) -> dict:
         raise ScenarioError(key, f"must be a table, got {type(data).__name__}")
     for k in data:
         if k not in allowed:
-            raise ScenarioError(f"{key}.{k}" if key else k, f"unknown key; allowed: {', '.join(sorted(allowed))}")
+            keys = ", ".join(sorted(allowed)) or "none (this law takes no such key)"
+            raise ScenarioError(f"{key}.{k}" if key else k, f"unknown key; allowed: {keys}")
     for k in required:
         if k not in data:
             raise ScenarioError(f"{key}.{k}" if key else k, "missing required key")
