@@ -373,3 +373,18 @@ def test_cli_simulate_mpc_scenario(tmp_path):
     assert not (tmp_path / "bad").exists()
     assert main(["simulate", str(path), "--backend", "c", "--out", str(tmp_path / "c")]) == 2
     assert not (tmp_path / "c").exists()
+
+
+def test_cli_simulate_mpc_without_compiler_warns_and_succeeds(tmp_path, monkeypatch, capsys):
+    """The CLI runs an MPC scenario without a C compiler: one clear warning on stderr, exit 0."""
+    from wheelbot_cas.cli import main
+
+    monkeypatch.setenv("WHEELBOT_CAS_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setenv("CC", "no-such-compiler-wheelbot")
+    path = tmp_path / "mpc-nocc.toml"
+    path.write_text(MPC_TOML.replace("mpc-short", "mpc-nocc").replace("N = 10", "N = 7"))  # an NLP not yet built
+    assert main(["simulate", str(path), "--out", str(tmp_path / "out")]) == 0
+    err = capsys.readouterr().err
+    assert "warning: mpc codegen: no C compiler found" in err and "CasADi virtual machine" in err
+    met = json.loads((tmp_path / "out" / "mpc-nocc.json").read_text())
+    assert met["failed_updates"] == 0 and met["updates"] == 6
