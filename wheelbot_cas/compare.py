@@ -598,12 +598,23 @@ def _reading(obj: dict) -> list[str]:
     L = ["Reading the numbers:", ""]
     t_mpc, t_law = vals(mpc_names, "t_reach"), vals(law_names, "t_reach")
     if t_mpc and t_law:
+        sat_mpc, sat_law = max(vals(mpc_names, "saturation_u")), max(vals(law_names, "saturation_u"))
+        mpc_speed = (
+            f"The MPC drives at its bound u_max = {rob['u_max']:g} m/s (max |u|/u_max = {sat_mpc:.4g})"
+            if sat_mpc >= 0.999
+            else f"The MPC stays below u_max = {rob['u_max']:g} m/s (max |u|/u_max = {sat_mpc:.4g})"
+        )
+        law_bound = (
+            f"the input stays inside its bound by construction, max |u|/u_max = {sat_law:.4g} < 1"
+            if sat_law < 1
+            else f"yet a law reaches its bound here, max |u|/u_max = {sat_law:.4g}"
+        )
         L.append(
             f"- **Time to target.** Where they reach, the MPC takes {min(t_mpc):.4g}–{max(t_mpc):.4g} s and the laws "
-            f"{min(t_law):.4g}–{max(t_law):.4g} s. The MPC drives at u_max = {rob['u_max']:g} m/s most of the way; the "
+            f"{min(t_law):.4g}–{max(t_law):.4g} s. {mpc_speed}; the "
             f"laws' speed tanh(K1·|∇V|)·u_max with K1 = {gains['K1']:g} (Table 1) decays linearly once |∇V| < 1/K1 "
             f"= {1 / gains['K1']:g} m, so their last metres are an exponential tail. This is the anti-saturation "
-            "design (the input stays inside its bound by construction, sat u < 1), not a defect of a run."
+            f"design ({law_bound}), not a defect of a run."
         )
     missed = sorted({(r["case"], r["controller"]) for r in res if not r["reached"]})
     if missed:
