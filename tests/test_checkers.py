@@ -58,8 +58,8 @@ def test_identity_branchwise_proof():
 
 
 def test_inequality_true_holds_false_refuted():
-    r = C.check_inequality(fn(-(x**2) - y**2), BOX, n_samples=300)
-    assert r.verdict == "holds-numerically"
+    r = C.check_inequality(fn(-(x**2) - y**2), BOX, n_samples=300, prover=None)
+    assert r.verdict == "holds-numerically" and "proof" not in r.evidence
     assert 0 <= r.evidence["margin"] < 1e-9  # IPOPT finds the maximum 0 at the origin
     unit = C.Domain("unit", (("x", 0.0, 1.0), ("y", 0.0, 0.0)), lambda v: v)
     r = C.check_inequality(fn(x - x**2 - 0.2), unit, n_samples=50)  # max 0.05 at x = 1/2
@@ -74,18 +74,22 @@ def test_inequality_prover_hook_needs_evidence_and_a_hold():
     def corner_prover(g, domain):  # toy: g = x - 2 is increasing in x, so its max is at the upper corner
         asked.append(domain.name)
         top = float(g(*domain.hi))
-        return {"method": "monotone in x: max at the upper corner", "max": top} if top <= 0 else None
+        return {"proved": top <= 0, "method": "monotone in x: max at the upper corner", "max": top}
 
     unit = C.Domain("unit", (("x", 0.0, 1.0), ("y", 0.0, 0.0)), lambda v: v)
     r = C.check_inequality(fn(x - 2), unit, n_samples=50, prover=corner_prover)
     assert r.verdict == "proved" and r.evidence["proof"]["max"] == -1.0
     r = C.check_inequality(fn(x - 2), unit, n_samples=50, prover=lambda g, d: None)
     assert r.verdict == "holds-numerically"
+    r = C.check_inequality(fn(x - 2), unit, n_samples=50, prover=lambda g, d: {"proved": False, "boxes": 3})
+    assert r.verdict == "holds-numerically" and r.evidence["proof"]["boxes"] == 3
     asked.clear()
     r = C.check_inequality(fn(x - 0.5), unit, n_samples=50, prover=corner_prover)
     assert r.verdict == "refuted" and asked == []
     with pytest.raises(TypeError, match="evidence"):
         C.check_inequality(fn(x - 2), unit, n_samples=50, prover=lambda g, d: True)
+    with pytest.raises(TypeError, match="proved"):
+        C.check_inequality(fn(x - 2), unit, n_samples=50, prover=lambda g, d: {"max": -1.0})
 
 
 def _smoothstep(poly):

@@ -118,6 +118,37 @@ def test_eq17_bound_and_omega_bound(audit):
     assert by_id["eq11_omega_bound"]["verdict"] == "holds-numerically"
 
 
+def _inequality_checks(ev):
+    """Every inequality check's evidence in a record's evidence (nested sub-checks included)."""
+    if isinstance(ev, dict):
+        if "samples" in ev and "max_g" in ev:
+            yield ev
+        for v in ev.values():
+            yield from _inequality_checks(v)
+
+
+def test_inequality_proofs_are_consistent_with_the_sampling(audit):
+    """Without a counterexample, every inequality check carries an interval proof attempt; a rigorous
+    margin lower bound never exceeds the best margin the sampling found, and a proof covers the whole box."""
+    n_attempts = n_proved = 0
+    for c in audit[2]["claims"]:
+        for ev in [*_inequality_checks(c["evidence"]), *_inequality_checks(c["correction_evidence"] or {})]:
+            if "counterexample" in ev:
+                assert "proof" not in ev, c["id"]
+                continue
+            p = ev["proof"]
+            n_attempts += 1
+            assert 0 <= p["proved_volume_fraction"] <= 1 and p["violated_boxes"] == 0, c["id"]
+            if p["min_margin_lower_bound"] is not None:
+                assert p["min_margin_lower_bound"] <= ev["margin"] + 1e-12, c["id"]
+            if p["proved"]:
+                n_proved += 1
+                assert p["proved_volume_fraction"] == 1 and p["unresolved_boxes"] == 0, c["id"]
+    assert n_attempts >= 5
+    assert audit[3]["remark3_bounded"]["verdict"] == "proved"  # V ≤ |x|²/2 + β: Remark 3, on χ ≥ 0.05
+    assert audit[3]["eq10"]["evidence"]["p >= 0"]["verdict"] == "proved"
+
+
 # --- the tape interpreter on the real graph ------------------------------------------------------
 @pytest.mark.parametrize("law", [laws.avoidance(1, 2), laws.avoidance(3, 1), laws.positioning(), laws.apf(1)])
 def test_tape_in_high_precision_agrees_with_casadi(law):

@@ -7,7 +7,8 @@ Verdicts (:data:`VERDICTS`): ``proved`` (symbolic, or exact), ``holds-numericall
   points (corners, face centres and random points of the box), then sympy on the tape
   (branch by branch) for a proof.
 * :func:`check_inequality` — g ≤ 0 on a domain: dense sampling plus multi-start IPOPT
-  maximising g on the same graph; a violation is re-checked in mpmath.
+  maximising g on the same graph; a violation is re-checked in mpmath; without one, an
+  interval-arithmetic branch and bound (:func:`intervals.prove_inequality`) tries a proof.
 * :func:`check_smoothness` — one-sided derivatives of each branch at each breakpoint
   (the branch expressions come from the tape, differentiated in sympy and evaluated
   exactly at the breakpoint; no ``limit`` of a ``Piecewise``).
@@ -31,6 +32,7 @@ import casadi as ca
 import numpy as np
 import sympy
 
+from . import intervals as IV
 from . import tape as T
 
 VERDICTS = ("proved", "holds-numerically", "refuted", "inconclusive")
@@ -421,7 +423,7 @@ def check_inequality(
     n_starts: int = 6,
     dps: int = 50,
     seed: int = 0,
-    prover: Callable | None = None,
+    prover: Callable | None = IV.prove_inequality,
 ) -> Result:
     """Check g ≤ 0 on ``domain`` (``g`` a Function with one scalar output).
 
@@ -430,10 +432,11 @@ def check_inequality(
     ``dps`` digits: ``refuted`` when g > 0 there (the counterexample), otherwise
     ``holds-numerically`` with the number of points and the best margin −max g.
 
-    ``prover(g, domain) -> dict | None`` (optional; e.g. an interval-arithmetic branch and
-    bound, to come) is asked only when no counterexample was found. It returns the
-    evidence of a proof of g ≤ 0 on the whole box (a dict, recorded under ``proof``) or
-    None; only a returned proof turns the verdict into ``proved``.
+    ``prover(g, domain) -> dict | None`` (default: the interval-arithmetic branch and bound
+    :func:`intervals.prove_inequality`; None: no proof attempt) is asked only when no
+    counterexample was found. It returns the evidence of its attempt (a dict, recorded
+    under ``proof``) with ``proved`` True when g ≤ 0 is shown on the whole box — only
+    then is the verdict ``proved`` — or None when it has nothing to say.
     """
     G = domain.compose(g)
     pts = domain.points(n_samples, seed)
@@ -477,10 +480,11 @@ def check_inequality(
     ev["margin"] = 0.0 if g_best > -1e-12 else num(-g_best)
     proof = prover(g, domain) if prover is not None else None
     if proof is not None:
-        if not isinstance(proof, dict) or not proof:
-            raise TypeError("prover must return the proof's evidence (a non-empty dict) or None")
+        if not isinstance(proof, dict) or not isinstance(proof.get("proved"), bool):
+            raise TypeError("prover must return its evidence (a dict with a boolean 'proved') or None")
         ev["proof"] = proof
-        return Result("proved", ev)
+        if proof["proved"]:
+            return Result("proved", ev)
     return Result("holds-numerically", ev)
 
 

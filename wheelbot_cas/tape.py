@@ -211,6 +211,7 @@ _SUPPORTED = [
     ca.OP_ACOSH,
     ca.OP_ATANH,
     ca.OP_ATAN2,
+    ca.OP_FMOD,
 ]
 
 
@@ -299,6 +300,7 @@ class MpArithmetic(_RecordingArithmetic):
         t = _common_table(m)
         t[ca.OP_POW] = lambda x, y: m.power(x, y)
         t[ca.OP_CONSTPOW] = lambda x, y: m.power(x, y) if y != int(y) else x ** int(y)
+        t[ca.OP_FMOD] = lambda x, y: m.sign(x) * m.fmod(abs(x), abs(y))  # C's fmod (mpmath's is floored)
         self._branch_ops(t, m.mpf(1), m.mpf(0), m.sign)
         self.table = t
 
@@ -337,6 +339,7 @@ class GmpyArithmetic(_RecordingArithmetic):
         self._g = g
         t = _common_table(g)
         t[ca.OP_CONSTPOW] = lambda x, y: x ** int(y) if y == int(y) else x**y
+        t[ca.OP_FMOD] = g.fmod  # C's fmod: the sign of x
         self._branch_ops(t, g.mpfr(1), g.mpfr(0), lambda x: g.mpfr(g.sign(x)))
         self.table = t
 
@@ -389,6 +392,7 @@ class SympyArithmetic:
         t[ca.OP_IF_ELSE_ZERO] = lambda c, x: s.Piecewise((_as_number(x), _as_bool(c)), (0, True))
         t[ca.OP_FMIN] = self._numeric(s.Min)
         t[ca.OP_FMAX] = self._numeric(s.Max)
+        t[ca.OP_FMOD] = self._numeric(lambda x, y: s.sign(x) * s.Mod(s.Abs(x), s.Abs(y)))  # C's fmod
         self.table = t
 
     @staticmethod

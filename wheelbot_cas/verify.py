@@ -70,6 +70,25 @@ def _fmt_point(p: dict) -> str:
     return ", ".join(f"{k} = {v:.6g}" if isinstance(v, float) else f"{k} = {v}" for k, v in p.items())
 
 
+def proof_text(p: dict) -> str:
+    """A prover's evidence (:func:`intervals.prove_inequality`) in one markdown line."""
+    head = "Proof" if p["proved"] else "Proof attempt"
+    text = f"- {head} ({p['method']}): {p['boxes']} boxes"
+    if p["proved"]:
+        text += f", g ≤ 0 on all {p['proved_boxes']}"
+    else:
+        text += (
+            f", g ≤ 0 shown on {p['proved_boxes']} covering {p['proved_volume_fraction']:.6g} of the box's volume;"
+            f" {p['unresolved_boxes']} unresolved (budget: {p['budget']['max_boxes']} boxes,"
+            f" {p['budget']['max_work']} box × instruction evaluations)"
+        )
+        if p.get("violated_boxes"):
+            text += f"; g > 0 on the whole of {p['violated_boxes']} boxes"
+    if p["min_margin_lower_bound"] is not None:
+        text += f"; smallest margin lower bound {p['min_margin_lower_bound']:.6g}"
+    return text + f". Excluded: {p['excluded']}"
+
+
 def evidence_text(ev: dict, verdict: str) -> list[str]:
     """The evidence of one check in words (lines of markdown)."""
     lines = []
@@ -101,6 +120,8 @@ def evidence_text(ev: dict, verdict: str) -> list[str]:
             lines.append(f"- Counterexample (stable at {c['digits']} and {2 * c['digits']} digits): g = {c['g']} > 0.")
         else:
             lines.append(f"- Best margin found: {ev['margin']:.6g}." + (f" {ev['note']}." if "note" in ev else ""))
+        if "proof" in ev:
+            lines.append(proof_text(ev["proof"]))
     elif "order_found" in ev:
         lines.append(
             f"- Continuous derivatives found: {ev['order_found']} (claimed {ev['claimed_order']}; "
