@@ -198,3 +198,34 @@ def test_bound_along_rejects_missing_data(samples, bound, word):
 def test_no_verdict_without_anything_checked(call):
     with pytest.raises(ValueError, match="a verdict needs at least one"):
         call()
+
+
+def test_is_zero_modulo_the_relations_between_atoms():
+    """sin² + cos² = 1, sin/cos of atan2 and (√A)² = A prove true identities and no false ones."""
+    a, b = sympy.Symbol("a", real=True), sympy.Symbol("b", real=True)
+    d = sympy.Symbol("d", positive=True)
+    r = sympy.sqrt(a**2 + b**2)
+    true = [
+        sympy.sin(sympy.atan2(b, a) + a) * r - b * sympy.cos(a) - a * sympy.sin(a),
+        sympy.cos(sympy.atan2(-d * sympy.sin(b), -d * sympy.cos(b)) - b + a) + sympy.cos(a),  # atan2 = b + π
+        sympy.sin(a) ** 4 + 2 * sympy.sin(a) ** 2 * sympy.cos(a) ** 2 + sympy.cos(a) ** 4 - 1,
+        sympy.exp(a * (sympy.sin(b) ** 2 + sympy.cos(b) ** 2)) - sympy.exp(a),
+        sympy.sqrt(d**2 * sympy.sin(b) ** 2 + d**2 * sympy.cos(b) ** 2) - d,
+        sympy.cos(sympy.atan2(b, a)) / sympy.sqrt(sympy.sin(sympy.atan2(b, a)) ** 2 + sympy.cos(sympy.atan2(b, a)) ** 2)
+        - a / r,
+    ]
+    for e in true:
+        assert e != 0 and C._zero_modulo_relations(e), e
+        assert C.is_zero(e)[0], e
+    assert "modulo" in C.is_zero(true[1])[1]  # the cheaper rational-in-atoms step does not see it
+    false = [
+        sympy.sin(a) ** 2 - sympy.cos(a) ** 2,
+        sympy.cos(sympy.atan2(b, a)) * r - b,
+        sympy.sqrt(a**2) - a,  # |a| - a
+        sympy.sqrt(a**2 + b**2) - a - b,
+        sympy.exp(sympy.sin(b) ** 2) - sympy.exp(sympy.cos(b) ** 2),
+        sympy.sin(sympy.atan2(b, a)) - b,
+    ]
+    for e in false:
+        assert not C._zero_modulo_relations(e), e
+        assert not C.is_zero(e)[0], e

@@ -46,6 +46,8 @@ NOISE = 1e-30
 SYMBOLIC_MAX_OPS = 150
 #: … except the cheap rewrite in transcendental atoms, tried up to this many operations
 ATOMS_MAX_OPS = 2000
+#: … and reduces modulo at most this many algebraic relations between atoms (sin² + cos² = 1, (√A)² = A)
+RELATIONS_MAX = 10
 #: … and only when the joint tape of lhs and rhs has at most this many instructions
 SYMBOLIC_MAX_TAPE = 1500
 #: … and runs ``simplify`` only on a rewritten difference of at most this many operations
@@ -199,8 +201,10 @@ def _sym_vars(domain: Domain):
 def is_zero(expr) -> tuple[bool, str]:
     """Whether sympy shows ``expr`` ≡ 0, by a fixed, deterministic sequence of rewrites.
 
-    expand; expand_trig + expand + cancel; ``simplify`` only for small differences
-    (at most :data:`SIMPLIFY_MAX_OPS` operations) — the outcome does not depend on timing.
+    A rational function of the transcendental atoms; the same modulo the algebraic
+    relations of its atoms (:func:`_zero_modulo_relations`); expand; expand_trig + expand +
+    cancel; ``simplify`` only for small differences (at most :data:`SIMPLIFY_MAX_OPS`
+    operations) — the outcome does not depend on timing.
     """
     expr = sympy.sympify(expr)
     if expr == 0:
@@ -210,6 +214,8 @@ def is_zero(expr) -> tuple[bool, str]:
         return False, f"not tried: the difference has {ops} operations"
     if _rational_in_atoms(expr) == 0:
         return True, "rational in its transcendental atoms"
+    if _zero_modulo_relations(expr):
+        return True, "zero modulo sin² + cos² = 1 and (√A)² = A (polynomial reduction, Gröbner basis)"
     if ops > SYMBOLIC_MAX_OPS:
         return False, f"not reduced with transcendental atoms; too large ({ops} operations) for further rewrites"
     e = sympy.expand(expr)
@@ -249,6 +255,100 @@ def _rational_in_atoms(expr):
         return atom(e)
 
     return sympy.cancel(sympy.together(walk(expr)))
+
+
+def _zero_modulo_relations(expr) -> bool:
+    """Whether ``expr`` is 0 as a polynomial modulo the algebraic relations between its atoms.
+
+    1. ``expand_trig`` (sin/cos of sums and multiples as products), and sin, cos, tan of
+       ``atan2(Y, X)`` as Y/√(X² + Y²), X/√(X² + Y²), Y/X (valid off the origin).
+    2. Every sin a / cos a becomes a pair of fresh symbols (s, c) with s² + c² = 1; every
+       √A a fresh r with r² = A — A first reduced modulo the relations met so far, and a
+       √A that sympy can take exactly (√(d²) = d for a positive d) taken; every other
+       function application a fresh symbol, equal applications (arguments reduced alike)
+       the same symbol.
+    3. The numerator of the resulting rational function, reduced by a Gröbner basis of the
+       relations: remainder 0 means ``expr`` = 0 wherever it is defined (sound; the
+       relations only say what holds between the atoms, so the converse need not hold).
+
+    Gives up (False) on more than :data:`RELATIONS_MAX` relations.
+    """
+    s = sympy
+
+    def of_atan2(e):
+        y_, x_ = e.args[0].args
+        r = s.sqrt(x_**2 + y_**2)
+        return {s.sin: y_ / r, s.cos: x_ / r, s.tan: y_ / x_}[e.func]
+
+    e = s.expand_trig(expr)
+    e = e.replace(lambda z: isinstance(z, s.sin | s.cos | s.tan) and isinstance(z.args[0], s.atan2), of_atan2)
+    e = s.expand_trig(e)
+    atoms, trig, roots, rels = {}, {}, {}, []
+
+    def is_root(z):
+        return isinstance(z, s.Pow) and z.exp.is_Rational and z.exp.q == 2
+
+    def reduce_(expr_):
+        """numerator, denominator of ``expr_``, powers of roots and sin² + cos² reduced."""
+        num, den = s.fraction(s.cancel(s.together(expr_)))
+        if roots:  # r**k -> A**(k // 2) * r**(k % 2) for every root r = √A met so far
+
+            def sub(q):
+                return s.expand(q).replace(
+                    lambda z: z.is_Pow and z.base in roots and z.exp.is_Integer and abs(z.exp) >= 2,
+                    lambda z: roots[z.base] ** (z.exp // 2) * z.base ** (z.exp % 2),
+                )
+
+            num, den = s.fraction(s.cancel(s.together(sub(num) / sub(den))))
+        if trig:
+            pairs = [v for p in trig.values() for v in p]
+            circle = [a**2 + b**2 - 1 for a, b in trig.values()]  # a Gröbner basis already
+            gens = sorted(num.free_symbols | den.free_symbols | set(pairs), key=str)
+            num = s.reduced(s.expand(num), circle, *gens, order="grevlex")[1]
+            den = s.reduced(s.expand(den), circle, *gens, order="grevlex")[1]
+        return num, den
+
+    def walk(z):
+        if z.is_Atom:
+            return z
+        if isinstance(z, s.Pow) and z.exp.is_Integer:
+            return walk(z.base) ** z.exp
+        if isinstance(z, s.Add | s.Mul):
+            return z.func(*[walk(a) for a in z.args])
+        if isinstance(z, s.sin | s.cos):
+            a = s.expand(z.args[0])
+            if a not in trig:
+                trig[a] = (s.Dummy(f"s{len(trig)}"), s.Dummy(f"c{len(trig)}"))
+                rels.append(trig[a][0] ** 2 + trig[a][1] ** 2 - 1)
+            return trig[a][0] if isinstance(z, s.sin) else trig[a][1]
+        if is_root(z):
+            num, den = reduce_(walk(z.base))
+            exact = s.sqrt(s.factor(num)) / s.sqrt(s.factor(den))
+            if not any(is_root(q) for q in s.preorder_traversal(exact)):
+                return walk(exact) ** z.exp.p
+            key = ("sqrt", num, den)
+            if key not in atoms:
+                r = atoms[key] = s.Dummy(f"r{len(atoms)}")
+                roots[r] = num / den
+                rels.append(r**2 * den - num)
+            return atoms[key] ** z.exp.p
+        key = z.func(*[n / d for n, d in (reduce_(walk(a)) for a in z.args)])
+        if key not in atoms:
+            atoms[key] = s.Dummy(f"a{len(atoms)}")
+        return atoms[key]
+
+    num, _ = reduce_(walk(e))
+    num = s.expand(num)
+    if num == 0:
+        return True
+    if not rels or len(rels) > RELATIONS_MAX:
+        return False
+    gens = sorted(num.free_symbols.union(*[r.free_symbols for r in rels]), key=str)
+    try:
+        basis = list(s.groebner(rels, *gens, order="grevlex"))
+        return s.reduced(num, basis, *gens, order="grevlex")[1] == 0  # constants such as π: a joint domain
+    except s.polys.polyerrors.BasePolynomialError:
+        return False  # not a polynomial in these generators after all: no proof
 
 
 def _joint(L: ca.Function, R: ca.Function) -> ca.Function:
@@ -369,17 +469,21 @@ def check_identity(
         ev["symbolic"] = f"not tried: the tape has {J.n_instructions()} instructions (> {SYMBOLIC_MAX_TAPE})"
         return Result("holds-numerically", ev)
     sym = _sym_vars(domain)
-    methods = []
+    diffs = []
     for ref in groups.values():
-        refv = [[float(v)] for v in ref]
-        vals = [[s] for s in sym]
-        le, re_ = T.to_sympy(J, vals, reference=refv)
-        for a, b in zip(le, re_, strict=True):
-            ok_, how = is_zero(a - b)
-            if not ok_:
-                ev["symbolic"] = how
-                return Result("holds-numerically", ev)
-            methods.append(how)
+        le, re_ = T.to_sympy(J, [[s] for s in sym], reference=[[float(v)] for v in ref])
+        diffs.extend(sympy.sympify(a - b) for a, b in zip(le, re_, strict=True))
+    largest = max(sympy.count_ops(d) for d in diffs)
+    if largest > ATOMS_MAX_OPS:  # one group too large: the others are not worth the time
+        ev["symbolic"] = f"not tried: a branch group's difference has {largest} operations"
+        return Result("holds-numerically", ev)
+    methods = []
+    for d in diffs:
+        ok_, how = is_zero(d)
+        if not ok_:
+            ev["symbolic"] = how
+            return Result("holds-numerically", ev)
+        methods.append(how)
     ev["symbolic"] = "difference reduced to 0 by sympy on every branch group (" + ", ".join(sorted(set(methods))) + ")"
     return Result("proved", ev)
 

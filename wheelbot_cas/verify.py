@@ -72,13 +72,16 @@ def _fmt_point(p: dict) -> str:
 
 def proof_text(p: dict) -> str:
     """A prover's evidence (:func:`intervals.prove_inequality`) in one markdown line."""
-    head = "Proof" if p["proved"] else "Proof attempt"
-    text = f"- {head} ({p['method']}): {p['boxes']} boxes"
+    faces = f", {p['monotone_faces']} of them replaced by a face where g is monotone" if p.get("monotone_faces") else ""
     if p["proved"]:
-        text += f", g ≤ 0 on all {p['proved_boxes']}"
+        text = (
+            f"- Proof ({p['method']}): g ≤ 0 on each of {p['proved_boxes']} boxes covering the domain's box"
+            f" ({p['boxes']} boxes evaluated{faces})"
+        )
     else:
-        text += (
-            f", g ≤ 0 shown on {p['proved_boxes']} covering {p['proved_volume_fraction']:.6g} of the box's volume;"
+        text = (
+            f"- Proof attempt ({p['method']}): g ≤ 0 shown on {p['proved_boxes']} boxes covering"
+            f" {p['proved_volume_fraction']:.6g} of the box's volume ({p['boxes']} boxes evaluated{faces});"
             f" {p['unresolved_boxes']} unresolved (budget: {p['budget']['max_boxes']} boxes,"
             f" {p['budget']['max_work']} box × instruction evaluations)"
         )
