@@ -225,3 +225,15 @@ def test_budget_and_determinism():
     ev = I.prove_inequality(fn(x - x**2 - 0.3), UNIT)
     line = C.Domain("line", (("x", 0.0, 1.0), ("y", 0.0, 0.0)), lambda v: v)
     assert ev["proved"] and ev["boxes"] == I.prove_inequality(fn(x - x**2 - 0.3), line)["boxes"]
+
+
+def test_an_arithmetic_failure_leaves_the_box_undecided(monkeypatch):
+    """An exception of the interval arithmetic (say mpmath's ComplexResult) proves nothing and stops nothing."""
+    assert I.prove_inequality(fn(ca.sqrt(x) - 2, "ok"), UNIT)["proved"]
+
+    def broken(self, x):
+        raise mpmath.libmp.ComplexResult("square root of a negative number")
+
+    monkeypatch.setattr(I.IntervalArithmetic, "_sqrt", broken)
+    ev = I.prove_inequality(fn(ca.sqrt(x) - 2, "broken"), UNIT, max_boxes=20)
+    assert not ev["proved"] and ev["proved_volume_fraction"] == 0 and ev["boxes"] == 20

@@ -129,7 +129,7 @@ def _inequality_checks(ev):
 
 def test_inequality_proofs_are_consistent_with_the_sampling(audit):
     """Without a counterexample, every inequality check carries an interval proof attempt; a rigorous
-    margin lower bound never exceeds the best margin the sampling found, and a proof covers the whole box."""
+    margin lower bound of a proof never exceeds the best margin the sampling found, and a proof covers the box."""
     n_attempts = n_proved = 0
     for c in audit[2]["claims"]:
         for ev in [*_inequality_checks(c["evidence"]), *_inequality_checks(c["correction_evidence"] or {})]:
@@ -139,9 +139,8 @@ def test_inequality_proofs_are_consistent_with_the_sampling(audit):
             p = ev["proof"]
             n_attempts += 1
             assert 0 <= p["proved_volume_fraction"] <= 1 and p["violated_boxes"] == 0, c["id"]
-            if p["min_margin_lower_bound"] is not None:
+            if p["proved"]:  # then the margin lower bound holds on the whole box, where the sampling looked
                 assert p["min_margin_lower_bound"] <= ev["margin"] + 1e-12, c["id"]
-            if p["proved"]:
                 n_proved += 1
                 assert p["proved_volume_fraction"] == 1 and p["unresolved_boxes"] == 0, c["id"]
     assert n_attempts >= 5

@@ -60,14 +60,7 @@ def _le(a, b) -> bool:
     return L.mpf_le(a, b)
 
 
-def _min_max(vals):
-    lo = hi = vals[0]
-    for v in vals[1:]:
-        if L.mpf_lt(v, lo):
-            lo = v
-        if L.mpf_lt(hi, v):
-            hi = v
-    return lo, hi
+_min_max = LI.mpf_min_max  # (min, max) of a sequence of raw floats
 
 
 def _strict(f):
@@ -467,7 +460,8 @@ def prove_inequality(
         ``proved`` (True when the whole box is), ``method``, ``boxes`` (evaluated),
         ``proved_boxes``, ``proved_volume_fraction`` (of the box, exact from the bisection
         depths, rounded down), ``min_margin_lower_bound`` (the smallest −(upper bound of g)
-        over the proved boxes, rounded down), ``unresolved_boxes``, ``violated_boxes``
+        over the proved boxes, rounded down: a lower bound of −max g on the box only when
+        ``proved``), ``unresolved_boxes``, ``violated_boxes``
         (> 0 only for a false claim), ``monotone_faces`` (boxes replaced by a face),
         ``tape_instructions`` (of g and its gradient), ``budget`` and ``excluded`` (the
         domain's exclusions).
@@ -484,12 +478,22 @@ def prove_inequality(
         outs.append(ca.densify(ca.gradient(out, ca.vertcat(*[args[i] for i in free]))))
     H = ca.Function(f"{G.name()}_grad", args, outs, {"cse": True})
     arith, run = _runner(H, prec)
+    outs_nnz = [H.nnz_out(k) for k in range(H.n_out())]
     n_ins = max(H.n_instructions(), 1)
     root = [arith.interval(lo, hi) for _, lo, hi in domain.box]
     widths = {i: domain.box[i][2] - domain.box[i][1] for i in free}
     queue = deque([(root, 0, [0] * len(root))])  # box, depth, splits per variable
     proved_vol, n_proved, n_violated, n_eval, n_faces = Fraction(0), 0, 0, 0, 0
     margin, undecided = None, 0
+
+    def evaluate(box):
+        """g (and its gradient) enclosed on ``box``; an arithmetic failure there leaves the box undecided."""
+        arith.jump = False
+        try:
+            return run([[b] for b in box])
+        except (ArithmeticError, ValueError):  # e.g. mpmath's ComplexResult: sound to decide nothing
+            arith.jump = True
+            return [[UNDEFINED] * n for n in outs_nnz]
 
     def settle(r, depth) -> bool:
         """Count a box (of bisection depth ``depth``) proved or violated by the enclosure ``r`` of g."""
@@ -513,8 +517,7 @@ def prove_inequality(
             break
         box, depth, splits = queue.popleft()
         n_eval += 1
-        arith.jump = False
-        res = run([[b] for b in box])
+        res = evaluate(box)
         r = res[0][0]
         if settle(r, depth):
             continue
@@ -535,7 +538,7 @@ def prove_inequality(
             if face != box and n_eval < max_boxes and (n_eval + 1) * n_ins < max_work:
                 # a corner: decide it now, and split the box when it cannot be decided
                 n_eval += 1
-                if settle(run([[b] for b in face])[0][0], depth):
+                if settle(evaluate(face)[0][0], depth):
                     n_faces += 1
                     continue
         if not split:

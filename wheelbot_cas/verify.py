@@ -88,7 +88,8 @@ def proof_text(p: dict) -> str:
         if p.get("violated_boxes"):
             text += f"; g > 0 on the whole of {p['violated_boxes']} boxes"
     if p["min_margin_lower_bound"] is not None:
-        text += f"; smallest margin lower bound {p['min_margin_lower_bound']:.6g}"
+        where = "" if p["proved"] else " on the proved boxes"
+        text += f"; smallest margin lower bound{where} {p['min_margin_lower_bound']:.6g}"
     return text + f". Excluded: {p['excluded']}"
 
 
