@@ -58,8 +58,8 @@ def test_identity_branchwise_proof():
 
 
 def test_inequality_true_holds_false_refuted():
-    r = C.check_inequality(fn(-(x**2) - y**2), BOX, n_samples=300)
-    assert r.verdict == "holds-numerically"
+    r = C.check_inequality(fn(-(x**2) - y**2), BOX, n_samples=300, prover=None)
+    assert r.verdict == "holds-numerically" and "proof" not in r.evidence
     assert 0 <= r.evidence["margin"] < 1e-9  # IPOPT finds the maximum 0 at the origin
     unit = C.Domain("unit", (("x", 0.0, 1.0), ("y", 0.0, 0.0)), lambda v: v)
     r = C.check_inequality(fn(x - x**2 - 0.2), unit, n_samples=50)  # max 0.05 at x = 1/2
@@ -74,18 +74,22 @@ def test_inequality_prover_hook_needs_evidence_and_a_hold():
     def corner_prover(g, domain):  # toy: g = x - 2 is increasing in x, so its max is at the upper corner
         asked.append(domain.name)
         top = float(g(*domain.hi))
-        return {"method": "monotone in x: max at the upper corner", "max": top} if top <= 0 else None
+        return {"proved": top <= 0, "method": "monotone in x: max at the upper corner", "max": top}
 
     unit = C.Domain("unit", (("x", 0.0, 1.0), ("y", 0.0, 0.0)), lambda v: v)
     r = C.check_inequality(fn(x - 2), unit, n_samples=50, prover=corner_prover)
     assert r.verdict == "proved" and r.evidence["proof"]["max"] == -1.0
     r = C.check_inequality(fn(x - 2), unit, n_samples=50, prover=lambda g, d: None)
     assert r.verdict == "holds-numerically"
+    r = C.check_inequality(fn(x - 2), unit, n_samples=50, prover=lambda g, d: {"proved": False, "boxes": 3})
+    assert r.verdict == "holds-numerically" and r.evidence["proof"]["boxes"] == 3
     asked.clear()
     r = C.check_inequality(fn(x - 0.5), unit, n_samples=50, prover=corner_prover)
     assert r.verdict == "refuted" and asked == []
     with pytest.raises(TypeError, match="evidence"):
         C.check_inequality(fn(x - 2), unit, n_samples=50, prover=lambda g, d: True)
+    with pytest.raises(TypeError, match="proved"):
+        C.check_inequality(fn(x - 2), unit, n_samples=50, prover=lambda g, d: {"max": -1.0})
 
 
 def _smoothstep(poly):
@@ -194,3 +198,34 @@ def test_bound_along_rejects_missing_data(samples, bound, word):
 def test_no_verdict_without_anything_checked(call):
     with pytest.raises(ValueError, match="a verdict needs at least one"):
         call()
+
+
+def test_is_zero_modulo_the_relations_between_atoms():
+    """sin² + cos² = 1, sin/cos of atan2 and (√A)² = A prove true identities and no false ones."""
+    a, b = sympy.Symbol("a", real=True), sympy.Symbol("b", real=True)
+    d = sympy.Symbol("d", positive=True)
+    r = sympy.sqrt(a**2 + b**2)
+    true = [
+        sympy.sin(sympy.atan2(b, a) + a) * r - b * sympy.cos(a) - a * sympy.sin(a),
+        sympy.cos(sympy.atan2(-d * sympy.sin(b), -d * sympy.cos(b)) - b + a) + sympy.cos(a),  # atan2 = b + π
+        sympy.sin(a) ** 4 + 2 * sympy.sin(a) ** 2 * sympy.cos(a) ** 2 + sympy.cos(a) ** 4 - 1,
+        sympy.exp(a * (sympy.sin(b) ** 2 + sympy.cos(b) ** 2)) - sympy.exp(a),
+        sympy.sqrt(d**2 * sympy.sin(b) ** 2 + d**2 * sympy.cos(b) ** 2) - d,
+        sympy.cos(sympy.atan2(b, a)) / sympy.sqrt(sympy.sin(sympy.atan2(b, a)) ** 2 + sympy.cos(sympy.atan2(b, a)) ** 2)
+        - a / r,
+    ]
+    for e in true:
+        assert e != 0 and C._zero_modulo_relations(e), e
+        assert C.is_zero(e)[0], e
+    assert "modulo" in C.is_zero(true[1])[1]  # the cheaper rational-in-atoms step does not see it
+    false = [
+        sympy.sin(a) ** 2 - sympy.cos(a) ** 2,
+        sympy.cos(sympy.atan2(b, a)) * r - b,
+        sympy.sqrt(a**2) - a,  # |a| - a
+        sympy.sqrt(a**2 + b**2) - a - b,
+        sympy.exp(sympy.sin(b) ** 2) - sympy.exp(sympy.cos(b) ** 2),
+        sympy.sin(sympy.atan2(b, a)) - b,
+    ]
+    for e in false:
+        assert not C._zero_modulo_relations(e), e
+        assert not C.is_zero(e)[0], e
