@@ -49,3 +49,15 @@ def test_an_operation_without_translation_is_refused():
     y = ca.MX.sym("y")
     with pytest.raises(TypeError, match="not an SX Function"):
         python_source(ca.Function("g", [y], [2 * y]))
+
+
+def test_fmin_fmax_follow_casadi_on_nan_and_signed_zero():
+    x, y = ca.SX.sym("x"), ca.SX.sym("y")
+    f = ca.Function("f", [x, y], [ca.vertcat(ca.fmin(x, y), ca.fmax(x, y))])
+    rhs = python_function(f)
+    nan = math.nan
+    for a, b in [(nan, 1.0), (1.0, nan), (nan, nan), (-0.0, 0.0), (0.0, -0.0), (2.0, -3.0), (-3.0, 2.0)]:
+        want = f(a, b).full().ravel()
+        got = rhs([a], [b])[0]
+        for g, w in zip(got, want, strict=True):
+            assert (math.isnan(g) and math.isnan(w)) or (g == w and math.copysign(1, g) == math.copysign(1, w)), (a, b)

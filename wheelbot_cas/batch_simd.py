@@ -1,7 +1,7 @@
 """SIMD lanes for the batch integrator: the RK4 step's SX tape as 4-wide vector C.
 
-Each instruction of the step Function's tape (``instruction_id``, ``instruction_input``,
-``instruction_output``, ``instruction_constant``) becomes one operation on a GCC vector
+Each instruction of the step Function's tape (read by :meth:`wheelbot_cas.tape.Tape.translate`,
+the one walk over a tape) becomes one operation on a GCC vector
 of 4 doubles (one lane per trajectory); the transcendental functions call glibc's vector
 math library (libmvec, AVX2: ``_ZGVdN4v_sin`` …). The arithmetic is the tape's, in the
 tape's order, so +, −, ×, ÷, √, comparisons and selections give the scalar results bit
@@ -20,6 +20,8 @@ from functools import cache
 from pathlib import Path
 
 import casadi as ca
+
+from .tape import Tape
 
 LANES = 4
 #: Extra flags of the SIMD build.
@@ -44,7 +46,7 @@ static inline wbv wbv_fabs(wbv a) { wbl s = {0x7fffffffffffffffLL, 0x7ffffffffff
                                              0x7fffffffffffffffLL}; return (wbv)((wbl)a & s); }
 """
 
-_BINARY = {
+_TEMPLATES = {
     ca.OP_ADD: "{0} + {1}",
     ca.OP_SUB: "{0} - {1}",
     ca.OP_MUL: "{0} * {1}",
@@ -60,8 +62,6 @@ _BINARY = {
     ca.OP_AND: "wbv_b2d(({0} != 0) & ({1} != 0))",
     ca.OP_OR: "wbv_b2d(({0} != 0) | ({1} != 0))",
     ca.OP_IF_ELSE_ZERO: "wbv_sel({0} != 0, {1}, zero)",
-}
-_UNARY = {
     ca.OP_ASSIGN: "{0}",
     ca.OP_NEG: "-{0}",
     ca.OP_SQ: "{0} * {0}",
@@ -85,6 +85,19 @@ def vector_header() -> str:
     return _VEC_HEADER
 
 
+def _read(i: int, nz: int) -> str:
+    """Input 0 (x) per lane, inputs 1 (p) and 2 (h) the same in every lane."""
+    return ("x[{1}]", "zero + p[{1}]", "zero + h")[i].format(i, nz)
+
+
+def _literal(k: int, c: float) -> str:
+    if math.isnan(c):
+        return 'zero + __builtin_nan("")'
+    if math.isinf(c):
+        return "zero + __builtin_inf()" if c > 0 else "zero + -__builtin_inf()"
+    return f"zero + {c!r}"
+
+
 def lane_function(fn: ca.Function, name: str) -> str:
     """C of ``static void name(const wbv *x, const double *p, double h, wbv *o0, wbv *o1, wbv *o2)``.
 
@@ -93,7 +106,6 @@ def lane_function(fn: ca.Function, name: str) -> str:
     """
     if not fn.is_a("SXFunction") or fn.n_in() != 3 or fn.n_out() != 3:
         raise TypeError(f"{fn.name()}: expected an SX step Function (x, p, dt) -> (x_next, u, omega)")
-    src = ["x", "p", "h"]
     lines = [
         f"static void {name}(const wbv *x, const double *p, double h, wbv *o0, wbv *o1, wbv *o2)",
         "{",
@@ -101,33 +113,7 @@ def lane_function(fn: ca.Function, name: str) -> str:
         f"    wbv {', '.join(f'w{i}' for i in range(fn.sz_w()))};",
         "    (void)h; (void)p;",
     ]
-    for k in range(fn.n_instructions()):
-        op = fn.instruction_id(k)
-        a, r = fn.instruction_input(k), fn.instruction_output(k)
-        if op == ca.OP_INPUT:
-            if a[0] == 0:
-                lines.append(f"    w{r[0]} = x[{a[1]}];")
-            elif a[0] == 1:
-                lines.append(f"    w{r[0]} = zero + p[{a[1]}];")
-            else:
-                lines.append(f"    w{r[0]} = zero + {src[a[0]]};")
-        elif op == ca.OP_OUTPUT:
-            lines.append(f"    o{r[0]}[{r[1]}] = w{a[0]};")
-        elif op == ca.OP_CONST:
-            c = float(fn.instruction_constant(k))
-            if math.isnan(c):
-                lit = '__builtin_nan("")'
-            elif math.isinf(c):
-                lit = "__builtin_inf()" if c > 0 else "-__builtin_inf()"
-            else:
-                lit = repr(c)
-            lines.append(f"    w{r[0]} = zero + {lit};")
-        elif op in _BINARY:
-            lines.append(f"    w{r[0]} = " + _BINARY[op].format(f"w{a[0]}", f"w{a[1]}") + ";")
-        elif op in _UNARY:
-            lines.append(f"    w{r[0]} = " + _UNARY[op].format(f"w{a[0]}") + ";")
-        else:
-            raise NotImplementedError(f"{fn.name()}: CasADi operation {op} has no SIMD translation")
+    lines += Tape(fn).translate(_TEMPLATES, _read, "o{0}[{1}]".format, _literal, "    {0} = {1};", "SIMD")
     lines.append("}")
     return "\n".join(lines) + "\n"
 

@@ -158,7 +158,7 @@ class IntervalArithmetic:
             ca.OP_OR: S(lambda x, y: self._not(self._and(self._not(x), self._not(y)))),
             ca.OP_IF_ELSE_ZERO: self._if_else_zero,
         }
-        missing = set(T._SUPPORTED) - set(t) - {ca.OP_INPUT, ca.OP_OUTPUT, ca.OP_CONST}
+        missing = set(T.MpArithmetic().table) - set(t)  # the operations every arithmetic has
         if missing:  # pragma: no cover - a new tape operation must get its interval rule
             raise NotImplementedError(f"IntervalArithmetic: no rule for operations {sorted(missing)}")
         self.table = t

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import math
 from fractions import Fraction
-from functools import cache
+from functools import cache, cached_property
 
 import casadi as ca
 import mpmath
@@ -31,6 +31,7 @@ import sympy
 
 __all__ = [
     "Tape",
+    "OP_NAMES",
     "SympyArithmetic",
     "MpArithmetic",
     "BranchedSympyArithmetic",
@@ -40,7 +41,8 @@ __all__ = [
     "symbols_for",
 ]
 
-_OP_NAMES = {getattr(ca, n): n[3:].lower() for n in dir(ca) if n.startswith("OP_")}
+#: CasADi's operation codes -> names (``ca.OP_ADD`` -> ``"add"``)
+OP_NAMES = {getattr(ca, n): n[3:].lower() for n in dir(ca) if n.startswith("OP_")}
 
 
 _BASES = (sympy.pi, sympy.pi**2, sympy.pi**3, sympy.pi**4, sympy.sqrt(2), sympy.sqrt(3))
@@ -73,8 +75,24 @@ def exact_constant(c: float) -> sympy.Expr:
     return sympy.Rational(Fraction(c))
 
 
+_IO = frozenset((ca.OP_INPUT, ca.OP_OUTPUT, ca.OP_CONST))
+
+
+def _names(ops) -> str:
+    return ", ".join(sorted(OP_NAMES.get(o, str(o)) for o in ops))
+
+
 class Tape:
     """The instructions of an SX Function, read once.
+
+    ``program`` holds one ``(op, args, res, const)`` per instruction: CasADi's op code, the
+    work-vector operands (``OP_INPUT``: input index and nonzero), the work-vector result
+    (``OP_OUTPUT``: output index and nonzero) and the value of an ``OP_CONST`` (else
+    ``None``); ``ops`` maps the tape's operations (reads of inputs and constants and writes
+    of outputs excluded) to their number of operands. :meth:`translate` is the one walk
+    over them; :meth:`compile` / :meth:`evaluate` run it in an arithmetic,
+    :mod:`wheelbot_cas.codegen.pyrhs` and :mod:`wheelbot_cas.batch_simd` write it as
+    Python and as vector C.
 
     Parameters
     ----------
@@ -96,15 +114,62 @@ class Tape:
         prog = []
         for k in range(f.n_instructions()):
             op = f.instruction_id(k)
-            const = f.instruction_constant(k) if op == ca.OP_CONST else None
+            const = float(f.instruction_constant(k)) if op == ca.OP_CONST else None
             prog.append((op, tuple(f.instruction_input(k)), tuple(f.instruction_output(k)), const))
         self.program = prog
         self.n_work = f.sz_w()
-        ops = {op for op, *_ in prog}
-        unknown = ops - set(_SUPPORTED)
-        if unknown:
-            names = ", ".join(sorted(_OP_NAMES.get(o, str(o)) for o in unknown))
-            raise NotImplementedError(f"tape of {f.name()}: unsupported operations {names}")
+        self.ops = {op: len(a) for op, a, _, _ in prog if op not in _IO}
+
+    def translate(self, ops, read, write, const, assign="    {0} = {1}", language="Python") -> list[str]:
+        """The tape as source, one ``assign.format(target, value)`` per instruction.
+
+        ``w<k>`` names work-vector element k. ``ops`` maps op codes to the value as a format
+        string over the operands' names (``{0}``, ``{1}``); ``read(i, nz)`` is the value of
+        nonzero ``nz`` of input ``i``, ``write(o, nz)`` the target of nonzero ``nz`` of output
+        ``o``, ``const(k, c)`` the value of constant ``c`` (instruction ``k``). An operation
+        missing from ``ops`` is a ``NotImplementedError`` naming it and ``language``.
+        """
+        missing = set(self.ops) - set(ops)
+        if missing:
+            name = self.function.name()
+            raise NotImplementedError(f"{name}: CasADi operation {_names(missing)} has no {language} translation")
+        lines = []
+        for k, (op, a, r, c) in enumerate(self.program):
+            if op == ca.OP_INPUT:
+                target, value = f"w{r[0]}", read(*a)
+            elif op == ca.OP_OUTPUT:
+                target, value = write(*r), f"w{a[0]}"
+            elif op == ca.OP_CONST:
+                target, value = f"w{r[0]}", const(k, c)
+            else:
+                target, value = f"w{r[0]}", ops[op].format(*(f"w{i}" for i in a))
+            lines.append(assign.format(target, value))
+        return lines
+
+    @cached_property
+    def _code(self):
+        """:meth:`compile`'s code: calls of ``f<op>`` (the arithmetic's table) on constants ``c<k>``."""
+        ops = {op: f"f{op}({', '.join(f'{{{j}}}' for j in range(n))})" for op, n in self.ops.items()}
+        lines = self.translate(ops, "inputs[{0}][{1}]".format, "out[{0}][{1}]".format, lambda k, c: f"c{k}")
+        out = ", ".join(f"[_zero] * {n}" for n in self.nnz_out)
+        src = "\n".join(["def run(inputs):", f"    out = [{out}]", *lines, "    return out"])
+        return compile(src, f"<tape {self.function.name()}>", "exec")
+
+    def compile(self, arith):
+        """The tape as straight-line Python code over ``arith``.
+
+        Returns ``run(inputs) -> outputs`` (one sequence of nonzeros per input, one list of
+        nonzeros per output). Constants are converted once, here, in the caller's precision
+        context; the source is compiled once per tape, an arithmetic only binds its table.
+        """
+        missing = set(self.ops) - set(arith.table)
+        if missing:
+            raise NotImplementedError(f"tape of {self.function.name()}: unsupported operations {_names(missing)}")
+        ns = {f"f{op}": arith.table[op] for op in self.ops}
+        ns.update({f"c{k}": arith.const(c) for k, (op, _, _, c) in enumerate(self.program) if op == ca.OP_CONST})
+        ns["_zero"] = arith.const(0.0)
+        exec(self._code, ns)  # noqa: S102
+        return ns["run"]
 
     def evaluate(self, arith, inputs):
         """Run the tape in ``arith`` on ``inputs`` (one sequence of nonzeros per input).
@@ -116,46 +181,7 @@ class Tape:
         for i, (vals, n) in enumerate(zip(inputs, self.nnz_in, strict=True)):
             if len(vals) != n:
                 raise ValueError(f"{self.function.name()}: input {self.name_in[i]} needs {n} values, got {len(vals)}")
-        w = [None] * max(self.n_work, 1)
-        out = [[arith.const(0.0)] * n for n in self.nnz_out]
-        table = arith.table
-        for op, a, r, c in self.program:
-            if op == ca.OP_INPUT:
-                w[r[0]] = inputs[a[0]][a[1]]
-            elif op == ca.OP_OUTPUT:
-                out[r[0]][r[1]] = w[a[0]]
-            elif op == ca.OP_CONST:
-                w[r[0]] = arith.const(c)
-            elif len(a) == 1:
-                w[r[0]] = table[op](w[a[0]])
-            else:
-                w[r[0]] = table[op](w[a[0]], w[a[1]])
-        return out
-
-    def compile(self, arith):
-        """The tape as straight-line Python code over ``arith`` (same result as :meth:`evaluate`, faster).
-
-        Returns ``run(inputs) -> outputs`` (nonzeros, like :meth:`evaluate`). Constants are
-        converted once, at compile time, in the caller's precision context.
-        """
-        ns = {"_zero": arith.const(0.0)}
-        lines = ["def run(inputs):"]
-        lines.append("    out = [" + ", ".join(f"[_zero] * {n}" for n in self.nnz_out) + "]")
-        for k, (op, a, r, c) in enumerate(self.program):
-            if op == ca.OP_INPUT:
-                lines.append(f"    w{r[0]} = inputs[{a[0]}][{a[1]}]")
-            elif op == ca.OP_OUTPUT:
-                lines.append(f"    out[{r[0]}][{r[1]}] = w{a[0]}")
-            elif op == ca.OP_CONST:
-                ns[f"c{k}"] = arith.const(c)
-                lines.append(f"    w{r[0]} = c{k}")
-            else:
-                ns.setdefault(f"f{op}", arith.table[op])
-                args = ", ".join(f"w{i}" for i in a)
-                lines.append(f"    w{r[0]} = f{op}({args})")
-        lines.append("    return out")
-        exec(compile("\n".join(lines), f"<tape {self.function.name()}>", "exec"), ns)  # noqa: S102
-        return ns["run"]
+        return self.compile(arith)(inputs)
 
     def dense(self, arith, outputs):
         """Outputs as dense, column-major lists (structural zeros filled in)."""
@@ -166,53 +192,6 @@ class Tape:
                 full[idx] = vals[k]
             res.append(full)
         return res
-
-
-_SUPPORTED = [
-    ca.OP_INPUT,
-    ca.OP_OUTPUT,
-    ca.OP_CONST,
-    ca.OP_ASSIGN,
-    ca.OP_ADD,
-    ca.OP_SUB,
-    ca.OP_MUL,
-    ca.OP_DIV,
-    ca.OP_NEG,
-    ca.OP_EXP,
-    ca.OP_LOG,
-    ca.OP_POW,
-    ca.OP_CONSTPOW,
-    ca.OP_SQRT,
-    ca.OP_SQ,
-    ca.OP_TWICE,
-    ca.OP_SIN,
-    ca.OP_COS,
-    ca.OP_TAN,
-    ca.OP_ASIN,
-    ca.OP_ACOS,
-    ca.OP_ATAN,
-    ca.OP_LT,
-    ca.OP_LE,
-    ca.OP_EQ,
-    ca.OP_NE,
-    ca.OP_NOT,
-    ca.OP_AND,
-    ca.OP_OR,
-    ca.OP_FABS,
-    ca.OP_SIGN,
-    ca.OP_IF_ELSE_ZERO,
-    ca.OP_FMIN,
-    ca.OP_FMAX,
-    ca.OP_INV,
-    ca.OP_SINH,
-    ca.OP_COSH,
-    ca.OP_TANH,
-    ca.OP_ASINH,
-    ca.OP_ACOSH,
-    ca.OP_ATANH,
-    ca.OP_ATAN2,
-    ca.OP_FMOD,
-]
 
 
 def _common_table(m):
@@ -429,11 +408,7 @@ class BranchedSympyArithmetic:
         self.record: list[bool] = []
         self._mp = MpArithmetic(record=None)
         self._sym = SympyArithmetic()
-        self.table = {}
-        for op in _SUPPORTED:
-            if op in (ca.OP_INPUT, ca.OP_OUTPUT, ca.OP_CONST):
-                continue
-            self.table[op] = self._lift(op)
+        self.table = {op: self._lift(op) for op in self._mp.table}
         cmp = {
             ca.OP_LT: lambda a, b: a < b,
             ca.OP_LE: lambda a, b: a <= b,

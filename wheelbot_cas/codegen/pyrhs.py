@@ -3,9 +3,9 @@
 The benchmark compares the toolkit's backends with what a user would do by hand: a
 Python right-hand side handed to ``scipy.integrate.solve_ivp``. Instead of typing the
 closed loop a second time (a second copy of the formula), the right-hand side is
-translated instruction by instruction from the SX tape (``instruction_id``,
-``instruction_input``, ``instruction_output``, ``instruction_constant``) into Python
-source over ``math`` — the same work a hand-written scalar function does.
+translated instruction by instruction from the SX tape (by :meth:`wheelbot_cas.tape.Tape.translate`,
+the one walk over a tape) into Python source over ``math`` — the same work a
+hand-written scalar function does.
 """
 
 from __future__ import annotations
@@ -14,14 +14,18 @@ import math
 
 import casadi as ca
 
-_BINARY = {
+from ..tape import Tape
+
+#: op code -> Python over ``math``; fmin / fmax as C's (and CasADi's): a NaN argument loses,
+#: ties go to the first argument
+_TEMPLATES = {
     ca.OP_ADD: "{0} + {1}",
     ca.OP_SUB: "{0} - {1}",
     ca.OP_MUL: "{0} * {1}",
     ca.OP_DIV: "_div({0}, {1})",
     ca.OP_ATAN2: "_m.atan2({0}, {1})",
-    ca.OP_FMIN: "min({0}, {1})",
-    ca.OP_FMAX: "max({0}, {1})",
+    ca.OP_FMIN: "({1} if {1} < {0} or {0} != {0} else {0})",
+    ca.OP_FMAX: "({1} if {1} > {0} or {0} != {0} else {0})",
     ca.OP_LE: "float({0} <= {1})",
     ca.OP_LT: "float({0} < {1})",
     ca.OP_EQ: "float({0} == {1})",
@@ -30,8 +34,6 @@ _BINARY = {
     ca.OP_OR: "float(bool({0}) or bool({1}))",
     ca.OP_IF_ELSE_ZERO: "({1} if {0} else 0.0)",
     ca.OP_POW: "{0} ** {1}",
-}
-_UNARY = {
     ca.OP_ASSIGN: "{0}",
     ca.OP_NEG: "-{0}",
     ca.OP_SQ: "{0} * {0}",
@@ -52,6 +54,10 @@ _UNARY = {
 }
 
 
+def _literal(k: int, c: float) -> str:
+    return repr(c) if math.isfinite(c) else f"float('{c!r}')"
+
+
 def _div(a: float, b: float) -> float:
     """IEEE division (Python raises on a zero divisor)."""
     try:
@@ -64,27 +70,11 @@ def python_source(fn: ca.Function, name: str = "f") -> str:
     """Python source of ``def name(*inputs) -> list of outputs`` (dense vectors as lists)."""
     if not fn.is_a("SXFunction"):
         raise TypeError(f"{fn.name()} is not an SX Function")
-    ins = [f"i{j}" for j in range(fn.n_in())]
-    lines = [f"def {name}({', '.join(ins)}):"]
-    for j in range(fn.n_out()):
-        lines.append(f"    o{j} = [0.0] * {fn.nnz_out(j)}")
-    for k in range(fn.n_instructions()):
-        op = fn.instruction_id(k)
-        a, r = fn.instruction_input(k), fn.instruction_output(k)
-        if op == ca.OP_INPUT:
-            lines.append(f"    w{r[0]} = i{a[0]}[{a[1]}]")
-        elif op == ca.OP_OUTPUT:
-            lines.append(f"    o{r[0]}[{r[1]}] = w{a[0]}")
-        elif op == ca.OP_CONST:
-            c = float(fn.instruction_constant(k))
-            lines.append(f"    w{r[0]} = {c!r}" if math.isfinite(c) else f"    w{r[0]} = float('{c!r}')")
-        elif op in _BINARY:
-            lines.append(f"    w{r[0]} = " + _BINARY[op].format(f"w{a[0]}", f"w{a[1]}"))
-        elif op in _UNARY:
-            lines.append(f"    w{r[0]} = " + _UNARY[op].format(f"w{a[0]}"))
-        else:
-            raise NotImplementedError(f"{fn.name()}: CasADi operation {op} has no Python translation")
-    lines.append(f"    return [{', '.join(f'o{j}' for j in range(fn.n_out()))}]")
+    t = Tape(fn)
+    lines = [f"def {name}({', '.join(f'i{j}' for j in range(t.n_in))}):"]
+    lines += [f"    o{j} = [0.0] * {n}" for j, n in enumerate(t.nnz_out)]
+    lines += t.translate(_TEMPLATES, "i{0}[{1}]".format, "o{0}[{1}]".format, _literal)
+    lines.append(f"    return [{', '.join(f'o{j}' for j in range(t.n_out))}]")
     return "\n".join(lines) + "\n"
 
 
