@@ -21,7 +21,7 @@ from pathlib import Path
 
 import casadi as ca
 
-from .tape import Tape
+from .tape import INFIX, Tape
 
 LANES = 4
 #: Extra flags of the SIMD build.
@@ -47,9 +47,7 @@ static inline wbv wbv_fabs(wbv a) { wbl s = {0x7fffffffffffffffLL, 0x7ffffffffff
 """
 
 _TEMPLATES = {
-    ca.OP_ADD: "{0} + {1}",
-    ca.OP_SUB: "{0} - {1}",
-    ca.OP_MUL: "{0} * {1}",
+    **INFIX,
     ca.OP_DIV: "{0} / {1}",
     ca.OP_ATAN2: "_ZGVdN4vv_atan2({0}, {1})",
     ca.OP_POW: "_ZGVdN4vv_pow({0}, {1})",
@@ -62,9 +60,6 @@ _TEMPLATES = {
     ca.OP_AND: "wbv_b2d(({0} != 0) & ({1} != 0))",
     ca.OP_OR: "wbv_b2d(({0} != 0) | ({1} != 0))",
     ca.OP_IF_ELSE_ZERO: "wbv_sel({0} != 0, {1}, zero)",
-    ca.OP_ASSIGN: "{0}",
-    ca.OP_NEG: "-{0}",
-    ca.OP_SQ: "{0} * {0}",
     ca.OP_TWICE: "2. * {0}",
     ca.OP_INV: "1. / {0}",
     ca.OP_FABS: "wbv_fabs({0})",

@@ -32,6 +32,7 @@ import sympy
 __all__ = [
     "Tape",
     "OP_NAMES",
+    "INFIX",
     "SympyArithmetic",
     "MpArithmetic",
     "BranchedSympyArithmetic",
@@ -75,6 +76,9 @@ def exact_constant(c: float) -> sympy.Expr:
     return sympy.Rational(Fraction(c))
 
 
+#: operations written alike in Python and C (format strings over the operands ``{0}``, ``{1}``)
+INFIX = {ca.OP_ASSIGN: "{0}", ca.OP_ADD: "{0} + {1}", ca.OP_SUB: "{0} - {1}", ca.OP_MUL: "{0} * {1}"}
+INFIX |= {ca.OP_NEG: "-{0}", ca.OP_SQ: "{0} * {0}"}
 _IO = frozenset((ca.OP_INPUT, ca.OP_OUTPUT, ca.OP_CONST))
 
 

@@ -14,14 +14,12 @@ import math
 
 import casadi as ca
 
-from ..tape import Tape
+from ..tape import INFIX, Tape
 
 #: op code -> Python over ``math``; fmin / fmax as C's (and CasADi's): a NaN argument loses,
 #: ties go to the first argument
 _TEMPLATES = {
-    ca.OP_ADD: "{0} + {1}",
-    ca.OP_SUB: "{0} - {1}",
-    ca.OP_MUL: "{0} * {1}",
+    **INFIX,
     ca.OP_DIV: "_div({0}, {1})",
     ca.OP_ATAN2: "_m.atan2({0}, {1})",
     ca.OP_FMIN: "({1} if {1} < {0} or {0} != {0} else {0})",
@@ -34,9 +32,6 @@ _TEMPLATES = {
     ca.OP_OR: "float(bool({0}) or bool({1}))",
     ca.OP_IF_ELSE_ZERO: "({1} if {0} else 0.0)",
     ca.OP_POW: "{0} ** {1}",
-    ca.OP_ASSIGN: "{0}",
-    ca.OP_NEG: "-{0}",
-    ca.OP_SQ: "{0} * {0}",
     ca.OP_TWICE: "2.0 * {0}",
     ca.OP_INV: "_div(1.0, {0})",
     ca.OP_FABS: "abs({0})",
