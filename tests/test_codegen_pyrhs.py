@@ -1,4 +1,5 @@
-"""The benchmark's plain-Python baseline (tape -> Python source) computes what the graph computes."""
+"""The benchmark's plain-Python baseline (tape -> Python source) computes what the graph computes; translations
+of a tape refuse operations they lack."""
 
 import math
 
@@ -6,10 +7,12 @@ import casadi as ca
 import numpy as np
 import pytest
 
+from wheelbot_cas.batch_simd import lane_function
 from wheelbot_cas.codegen.pyrhs import _div, python_function, python_source
 from wheelbot_cas.problem import build_problem
 from wheelbot_cas.scenario import load_scenario
 from wheelbot_cas.simulate import closed_loop
+from wheelbot_cas.tape import to_sympy
 
 SCENARIOS = ["fig12-two-obstacles", "fig13-apf", "fig10-gaussian", "fig07-positioning", "fig07-ipc", "extra-siegwart"]
 
@@ -44,8 +47,13 @@ def test_ieee_division():
 def test_an_operation_without_translation_is_refused():
     x = ca.SX.sym("x")
     f = ca.Function("f", [x], [ca.erf(x)])
-    with pytest.raises(NotImplementedError, match="no Python translation"):
+    with pytest.raises(NotImplementedError, match="f: CasADi operation erf has no Python translation"):
         python_source(f)
+    step = ca.Function("s", [x, ca.SX.sym("p"), ca.SX.sym("h")], [ca.erf(x), x, x])
+    with pytest.raises(NotImplementedError, match="s: CasADi operation erf has no SIMD translation"):
+        lane_function(step, "s")
+    with pytest.raises(NotImplementedError, match="tape of f: unsupported operations erf"):
+        to_sympy(f)
     y = ca.MX.sym("y")
     with pytest.raises(TypeError, match="not an SX Function"):
         python_source(ca.Function("g", [y], [2 * y]))
