@@ -2,7 +2,10 @@
 
 A ``casadi.Function`` over SX is a straight-line program (its *tape*:
 ``n_instructions``, ``instruction_id``, ``instruction_input``, ``instruction_output``,
-``instruction_constant``). :class:`Tape` reads it once and re-evaluates it in
+``instruction_constant``). :class:`Tape` reads it once; :meth:`Tape.translate` is the one
+walk over it (inputs, constants, operations, outputs), which writes it as Python over an
+arithmetic (:meth:`Tape.compile`), as plain Python (``codegen.pyrhs``) or as vector C
+(``batch_simd``). It re-evaluates the tape in
 
 * :class:`SympyArithmetic` — exact symbolic expressions (for LaTeX and simplification),
 * :class:`MpArithmetic` — mpmath multiple precision (high-precision identity checks),
