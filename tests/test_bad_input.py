@@ -50,6 +50,11 @@ CASES = [
     ("subnormal dt (t_final/dt = inf)", FIG12, "dt = 0.01\ntol", "dt = 1e-320\ntol", "sim.dt"),
     ("bad obstacle key", FIG12, "x = 3.0\ny = 3.0", "x = 3.0\ny = 3.0\nradius = 1.0", "obstacles[0].radius"),
     ("obstacle beta <= 0", FIG12, "x = 3.0\ny = 3.0", "x = 3.0\ny = 3.0\nbeta = 0.0", "obstacles[0].beta"),
+    # nan means "not given" to Obstacle/Field built in Python; in a file it is a given, non-finite value
+    ("obstacle beta nan", FIG12, "x = 3.0\ny = 3.0", "x = 3.0\ny = 3.0\nbeta = nan", "obstacles[0].beta"),
+    ("obstacle delta nan", FIG12, "x = 3.0\ny = 3.0", "x = 3.0\ny = 3.0\ndelta = nan", "obstacles[0].delta"),
+    ("field chi_b nan", FIG12, "chi_b = 1.0", "chi_b = nan", "field.chi_b"),
+    ("optional field chi_b nan", BUNDLED["fig13-apf"].read_text(), "chi_b = 1.0", "chi_b = nan", "field.chi_b"),
     ("bad name", FIG12, 'name = "fig12-two-obstacles"', 'name = "../evil"', "name"),
     ("not TOML", FIG12, "[sim]", "[sim", "(file)"),
 ]

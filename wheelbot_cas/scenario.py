@@ -102,6 +102,13 @@ def _unset_or_positive(value, key: str) -> float:
     return _number(value, key, positive=True)
 
 
+def _refuse_nan(table: dict, key: str) -> None:
+    """In a file, ``nan`` is a value given (and refused as non-finite), not the dataclasses' "not given"."""
+    for k, v in table.items():
+        if isinstance(v, float) and math.isnan(v):
+            _number(v, f"{key}.{k}")  # raises: must be finite
+
+
 def _set(obj, name: str, value) -> None:
     """Store a validated (normalised) value on a frozen dataclass, in ``__post_init__``."""
     object.__setattr__(obj, name, value)
@@ -449,6 +456,7 @@ def _from_toml(data: dict, source: str | None, allow_constraint_violation: bool)
         allowed = set(spec) if spec else {f.name for f in dataclasses.fields(Field)}  # Scenario refuses it
         # n has a Python default (1), but a file must give it where the law uses it (README schema)
         f = _table(data["field"], "field", allowed, required=("n",) if spec and "n" in spec else ())
+        _refuse_nan(f, "field")
         fld = Field(**f)
 
     raw_obs = data.get("obstacles", [])
@@ -458,6 +466,7 @@ def _from_toml(data: dict, source: str | None, allow_constraint_violation: bool)
     for i, ob in enumerate(raw_obs):
         key = f"obstacles[{i}]"
         o = _table(ob, key, {"x", "y", *_OBSTACLE_KEYS.get(known, ())}, required=("x", "y"))
+        _refuse_nan(o, key)
         try:
             obstacles.append(Obstacle(**o))
         except ScenarioError as err:
