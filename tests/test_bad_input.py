@@ -39,6 +39,7 @@ CASES = [
     ),
     ("start within chi_b", FIG12, "x = 10.0\ny = 10.0", "x = 8.5\ny = 8.5", "start"),
     ("both omega_max and r_min", FIG12, "omega_max = 1.0", "omega_max = 1.0\nr_min = 0.2", "robot.omega_max"),
+    ("r_min so small that omega_max = inf", FIG12, "omega_max = 1.0", "r_min = 1e-320", "robot.r_min"),
     ("neither omega_max nor r_min", FIG12, "omega_max = 1.0\n", "", "robot.omega_max"),
     ("unknown law", FIG12, 'law = "avoidance"', 'law = "pid"', "law"),
     ("law not a string", FIG12, 'law = "avoidance"', 'law = ["avoidance"]', "law"),

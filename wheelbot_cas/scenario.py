@@ -445,7 +445,12 @@ def _from_toml(data: dict, source: str | None, allow_constraint_violation: bool)
     else:  # ω_max = u_max / R_min; a bad u_max is reported by Robot, which checks it first
         r_min = _number(rob["r_min"], "robot.r_min", positive=True)
         u_max = rob["u_max"]
-        robot = Robot(u_max, u_max / r_min if isinstance(u_max, int | float) else math.nan)
+        omega_max = u_max / r_min if isinstance(u_max, int | float) and not isinstance(u_max, bool) else math.nan
+        if math.isinf(omega_max):  # a finite u_max over a subnormal r_min
+            raise ScenarioError(
+                "robot.r_min", f"gives omega_max = u_max / r_min = inf (r_min = {r_min:g}); must be larger"
+            )
+        robot = Robot(u_max, omega_max)
 
     st = _table(data["start"], "start", {"x", "y", "psi"}, required=("x", "y", "psi"))
     tg = _table(data["target"], "target", {"x", "y"}, required=("x", "y"))
