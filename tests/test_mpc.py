@@ -60,6 +60,9 @@ def test_settings_defaults_are_valid_and_fail_loudly():
         ({"Ts": 0.105}, "mpc.Ts"),  # not a multiple of sim.dt = 0.01
         ({"w_u": -1.0}, "mpc.w_u"),
         ({"terminal": "blff"}, "mpc.terminal"),
+        ({"N": 10**11}, "mpc.N"),  # was std::bad_alloc while building the OCP
+        ({"N": 100, "substeps": 101}, "mpc.substeps"),
+        ({"substeps": 10**6}, "mpc.substeps"),
     ],
 )
 def test_bad_mpc_table_names_the_key(table, key):

@@ -25,6 +25,10 @@ SOLVERS = ("ipopt", "fatrop")
 #: benchmark, for ~8 s of compiling per NLP on a clean cache (README, "MPC").
 CODEGEN = ("c", "vm")
 
+#: Most RK4 steps in the prediction, N·substeps: the OCP is built (and compiled) as one graph,
+#: about 4.5 ms of building per step; a horizon of 10¹¹ ran out of memory (``std::bad_alloc``).
+MAX_PREDICTION_STEPS = 10_000
+
 
 class MPCSettingsError(ValueError):
     """An MPC setting is invalid: ``key`` (e.g. ``N``) violates ``condition``."""
@@ -45,7 +49,7 @@ class MPCSettings:
     Parameters
     ----------
     N : int
-        Horizon length in control intervals (≥ 1).
+        Horizon length in control intervals (≥ 1; N·substeps ≤ :data:`MAX_PREDICTION_STEPS`).
     Ts : float
         Control update period and shooting interval [s]; the input is held
         (zero-order hold) between updates. Must be a multiple of ``sim.dt``.
@@ -112,6 +116,12 @@ class MPCSettings:
         _check_number("N", self.N, integer=True, positive=True)
         _check_number("substeps", self.substeps, integer=True, positive=True)
         _check_number("max_iter", self.max_iter, integer=True, positive=True)
+        if self.N * self.substeps > MAX_PREDICTION_STEPS:
+            raise MPCSettingsError(
+                "N" if self.N > MAX_PREDICTION_STEPS else "substeps",
+                f"N*substeps = {self.N}*{self.substeps} RK4 steps in the prediction, "
+                f"more than the {MAX_PREDICTION_STEPS} allowed (the OCP is built as one graph)",
+            )
         for name in ("Ts", "tol", "w_pos", "w_terminal"):
             _check_number(name, getattr(self, name), positive=True)
         for name in ("w_u", "w_omega", "w_du", "w_domega", "margin", "w_slack"):
