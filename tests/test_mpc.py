@@ -63,12 +63,14 @@ def test_settings_defaults_are_valid_and_fail_loudly():
         ({"N": 10**11}, "mpc.N"),  # was std::bad_alloc while building the OCP
         ({"N": 100, "substeps": 101}, "mpc.substeps"),
         ({"substeps": 10**6}, "mpc.substeps"),
+        (3, "mpc"),  # `mpc = 3`: the table itself (was named `mpc.(table)`)
     ],
 )
 def test_bad_mpc_table_names_the_key(table, key):
     with pytest.raises(ScenarioError) as err:
         parse_scenario(mpc_data("fig12-two-obstacles", 10.0, table))
     assert err.value.key == key
+    assert str(err.value).startswith(f"[{key}] ")
 
 
 def test_mpc_table_rejected_for_other_laws_and_field_required_with_obstacles():

@@ -31,11 +31,16 @@ MAX_PREDICTION_STEPS = 10_000
 
 
 class MPCSettingsError(ValueError):
-    """An MPC setting is invalid: ``key`` (e.g. ``N``) violates ``condition``."""
+    """An MPC setting is invalid: ``key`` (e.g. ``N``; empty: the whole table) violates ``condition``."""
 
     def __init__(self, key: str, condition: str):
         self.key, self.condition = key, condition
-        super().__init__(f"[mpc.{key}] {condition}")
+        super().__init__(f"[{self.scenario_key}] {condition}")
+
+    @property
+    def scenario_key(self) -> str:
+        """The key in a scenario file: ``mpc.<key>``, or ``mpc`` for the table itself."""
+        return f"mpc.{self.key}" if self.key else "mpc"
 
 
 def _check_number(name, value, **conditions):
@@ -142,7 +147,7 @@ class MPCSettings:
     def from_table(cls, table: dict) -> MPCSettings:
         """Settings from a TOML table; unknown keys raise :class:`MPCSettingsError`."""
         if not isinstance(table, dict):
-            raise MPCSettingsError("(table)", f"must be a table, got {type(table).__name__}")
+            raise MPCSettingsError("", f"must be a table, got {type(table).__name__}")
         allowed = [f.name for f in dataclasses.fields(cls)]
         for key in table:
             if key not in allowed:

@@ -484,7 +484,7 @@ def _from_toml(data: dict, source: str | None, allow_constraint_violation: bool)
         try:
             mpc = MPCSettings.from_table(data["mpc"])
         except MPCSettingsError as err:
-            raise ScenarioError(f"mpc.{err.key}", err.condition) from None
+            raise ScenarioError(err.scenario_key, err.condition) from None
     return Scenario(
         name=data["name"],
         law=law,
