@@ -8,6 +8,7 @@ Exit codes: 0 success, 2 bad input (scenario or arguments; nothing written),
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import textwrap
 import time
@@ -86,13 +87,16 @@ def cmd_compare(args) -> int:
 
 
 def _check_folder(option: str, folder: str) -> None:
-    """Refuse an output folder that is, or lies below, something other than a folder (before any work)."""
+    """Refuse an output folder that is, or lies below, something other than a writable folder (before any work)."""
     p = Path(folder)
     for q in (p, *p.parents):
         if q.exists():
             if not q.is_dir():
                 where = "is" if q == p else f"lies below {q}, which is"
                 raise ScenarioError(option, f"must be a folder, but {p} {where} not a folder")
+            if not os.access(q, os.W_OK | os.X_OK):
+                where = "" if q == p else f" (it would be created in {q})"
+                raise ScenarioError(option, f"must be a writable folder, but {q} is not writable{where}")
             return
 
 

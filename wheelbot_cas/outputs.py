@@ -18,7 +18,7 @@ def _umask() -> int:
 
 
 class OutputError(OSError):
-    """An output file cannot be put in place (checked for all files before any is moved)."""
+    """An output file cannot be written or put in place (nothing of the command is left behind)."""
 
 
 class AtomicWriter:
@@ -34,14 +34,21 @@ class AtomicWriter:
     def path(self, dest: str | Path) -> Path:
         """A temporary path to write ``dest``'s content to (same folder, so rename is atomic)."""
         dest = Path(dest)
-        dest.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp" + dest.suffix, dir=dest.parent)
+        try:
+            dest.parent.mkdir(parents=True, exist_ok=True)
+            fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp" + dest.suffix, dir=dest.parent)
+        except OSError as err:  # e.g. a read-only or missing mount: the command's files are discarded
+            raise OutputError(f"cannot write {dest}: {err.strerror or err} (nothing written)") from None
         os.close(fd)
         self._pending.append((Path(tmp), dest))
         return Path(tmp)
 
     def text(self, dest: str | Path, content: str) -> None:
-        self.path(dest).write_text(content, encoding="utf-8")
+        tmp = self.path(dest)
+        try:
+            tmp.write_text(content, encoding="utf-8")
+        except OSError as err:  # e.g. a full disk
+            raise OutputError(f"cannot write {dest}: {err.strerror or err} (nothing written)") from None
 
     def json(self, dest: str | Path, obj) -> None:
         self.text(dest, json.dumps(obj, indent=2, sort_keys=False) + "\n")
