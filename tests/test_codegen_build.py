@@ -27,6 +27,24 @@ def test_cache_reuses_and_recompiles_when_the_source_changes(tmp_path, monkeypat
     assert lib.wbx_answer() == 43.0
 
 
+@pytest.mark.parametrize("damage", ["truncated", "emptied"])
+def test_a_damaged_cached_library_is_rebuilt_not_loaded(damage, tmp_path, monkeypatch):
+    import ctypes
+
+    monkeypatch.setenv("WHEELBOT_CAS_CACHE", str(tmp_path))
+    src = {"y.c": SRC["x.c"].replace("42.0", "7.0").replace("wbx_", f"wby_{damage}_")}
+    built = cbuild.build_shared("y", src)
+    size = built.path.stat().st_size
+    with open(built.path, "r+b") as fh:
+        fh.truncate(size // 2 if damage == "truncated" else 0)
+    again = cbuild.build_shared("y", src)
+    assert again.fresh and again.path == built.path and again.path.stat().st_size == size
+    f = getattr(ctypes.CDLL(str(again.path)), f"wby_{damage}_answer")
+    f.restype = ctypes.c_double
+    assert f() == 7.0
+    assert not cbuild.build_shared("y", src).fresh
+
+
 def test_compile_error_carries_the_compiler_message(tmp_path, monkeypatch):
     monkeypatch.setenv("WHEELBOT_CAS_CACHE", str(tmp_path))
     with pytest.raises(cbuild.CompileError, match="error"):

@@ -4,6 +4,8 @@ A shared library is stored as ``<cache>/<key>/<name>.so`` where ``key`` hashes t
 source files, the flags and the compiler's identity (its ``--version`` text), so a
 changed source or flag gives a new build and an unchanged one is reused. Builds go
 to a temporary folder renamed into place, so concurrent builds never see half a file.
+Next to each library, ``<name>.so.sha256`` holds its digest: a library that no longer
+matches it (truncated or damaged in the cache) is rebuilt instead of loaded.
 
 Cache folder: ``$WHEELBOT_CAS_CACHE``, else ``$XDG_CACHE_HOME/wheelbot-cas``, else
 ``~/.cache/wheelbot-cas``. Compiler: ``$CC``, else the first of ``cc``, ``gcc``,
@@ -123,7 +125,8 @@ def build_shared(
     all_flags = (*(STRICT_FLAGS if strict else ()), *OPT_FLAGS, *flags)
     key = build_key(sources, all_flags + tuple(link_flags), cc)
     dest = cache_dir() / key / f"{name}.so"
-    if dest.exists():
+    stamp = dest.with_name(dest.name + ".sha256")
+    if _intact(dest, stamp):
         return Build(dest, key, False)
     try:
         dest.parent.mkdir(parents=True, exist_ok=True)
@@ -139,8 +142,22 @@ def build_shared(
         proc = subprocess.run(cmd, cwd=tmp, capture_output=True, text=True, check=False)
         if proc.returncode != 0:
             raise CompileError(f"{' '.join(cmd)} failed:\n{proc.stderr.strip()}")
+        Path(tmp, stamp.name).write_text(_digest(out))
+        os.replace(Path(tmp, stamp.name), stamp)  # the digest first: a reader sees a match only once both are in
         os.replace(out, dest)
     return Build(dest, key, True)
+
+
+def _digest(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _intact(lib: Path, stamp: Path) -> bool:
+    """Whether a cached library exists and still has the digest recorded when it was built."""
+    try:
+        return stamp.read_text().strip() == _digest(lib)
+    except OSError:  # missing (not built yet, or built before digests were kept)
+        return False
 
 
 def load(build: Build) -> ctypes.CDLL:
