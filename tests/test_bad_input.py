@@ -77,6 +77,15 @@ def test_bad_scenario_exits_2_names_key_and_writes_nothing(case, tmp_path, capsy
     assert not out.exists() or not any(out.iterdir())
 
 
+@pytest.mark.parametrize("given", ["fig12-two-obstacle", "fig12_two_obstacles.toml"])
+def test_misspelt_bundled_name_exits_2_and_suggests_the_close_ones(given, tmp_path, capsys):
+    code = main(["simulate", given, "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert code == 2 and given in err and "No such file" in err
+    assert "close name: fig12-two-obstacles" in err
+    assert not (tmp_path / "o").exists()
+
+
 def test_missing_file_exits_2(tmp_path, capsys):
     code = main(["simulate", str(tmp_path / "nope.toml"), "--out", str(tmp_path / "o")])
     assert code == 2

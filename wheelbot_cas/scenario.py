@@ -13,6 +13,7 @@ required keys) and adds the file name to the error.
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import math
 import re
 import tomllib
@@ -541,7 +542,8 @@ def load_scenario(path: str | Path, *, allow_constraint_violation: bool = False)
             "(file)", f"is not UTF-8 text (TOML must be): {err.reason} at byte {err.start}", str(path)
         ) from None
     except OSError as err:
-        raise ScenarioError("(file)", f"cannot be read: {err.strerror}", str(path)) from None
+        hint = _close_bundled_names(path) if isinstance(err, FileNotFoundError) else ""
+        raise ScenarioError("(file)", f"cannot be read: {err.strerror}{hint}", str(path)) from None
     return parse_scenario(data, source=str(path), allow_constraint_violation=allow_constraint_violation)
 
 
@@ -549,6 +551,12 @@ def bundled_scenarios() -> list[Path]:
     """Paths of the paper's scenarios shipped with the package, sorted by name."""
     root = resources.files("wheelbot_cas") / "scenarios"
     return sorted(Path(str(p)) for p in root.iterdir() if p.name.endswith(".toml"))
+
+
+def _close_bundled_names(path: Path) -> str:
+    """For a file not found: the bundled scenarios of a close name, as a hint (empty if none)."""
+    close = difflib.get_close_matches(path.stem, [b.stem for b in bundled_scenarios()], n=3, cutoff=0.6)
+    return f"; bundled scenarios of a close name: {', '.join(close)} (see `wheelbot-cas list`)" if close else ""
 
 
 def resolve_scenario(path: str | Path) -> Path:
