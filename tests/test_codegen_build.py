@@ -51,6 +51,13 @@ def test_compile_error_carries_the_compiler_message(tmp_path, monkeypatch):
         cbuild.build_shared("bad", {"bad.c": "int f(void) { return }\n"})
 
 
+def test_a_silent_failing_compiler_still_gives_a_message(tmp_path, monkeypatch):
+    monkeypatch.setenv("WHEELBOT_CAS_CACHE", str(tmp_path))
+    monkeypatch.setenv("CC", "false")  # exits 1 without a word
+    with pytest.raises(cbuild.CompileError, match=r"failed with exit status 1:\n\(no output\)$"):
+        cbuild.build_shared("x", SRC)
+
+
 def test_missing_compiler_is_a_clear_error_and_vm_still_works(tmp_path, monkeypatch):
     from wheelbot_cas.simulate import simulate
 

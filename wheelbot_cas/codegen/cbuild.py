@@ -141,7 +141,8 @@ def build_shared(
         cmd = [cc, *all_flags, "-shared", "-o", str(out), *c_files, *link_flags]
         proc = subprocess.run(cmd, cwd=tmp, capture_output=True, text=True, check=False)
         if proc.returncode != 0:
-            raise CompileError(f"{' '.join(cmd)} failed:\n{proc.stderr.strip()}")
+            said = proc.stderr.strip() or proc.stdout.strip() or "(no output)"
+            raise CompileError(f"{' '.join(cmd)} failed with exit status {proc.returncode}:\n{said}")
         Path(tmp, stamp.name).write_text(_digest(out))
         os.replace(Path(tmp, stamp.name), stamp)  # the digest first: a reader sees a match only once both are in
         os.replace(out, dest)
