@@ -240,3 +240,39 @@ def test_mpc_settings_given_apart_are_checked_against_sim_dt():
     with pytest.raises(ScenarioError) as err:
         mpc.MPCController(fig12_by_hand())
     assert err.value.key == "law" and "'mpc'" in err.value.condition
+
+
+def test_numpy_scalars_are_numbers_and_come_out_as_python_numbers():
+    """Values computed with numpy (np.int64 from an int array, np.float32) are accepted and normalised."""
+    import json
+
+    import numpy as np
+
+    from wheelbot_cas.codegen.params import from_scenario
+
+    by_numpy = fig12_by_hand(
+        robot=Robot(u_max=np.float32(0.25), omega_max=np.int64(1)),
+        start=(np.int64(10), np.float32(10.0), 0),
+        field=Field(beta=np.float32(100.0), delta=1.0, n=np.int64(1), chi_a=np.int32(2), chi_b=1.0),
+    )
+    assert type(by_numpy.field.n) is int and type(by_numpy.robot.omega_max) is float
+    assert by_numpy.start == (10.0, 10.0, 0.0) and all(type(v) is float for v in by_numpy.start)
+    assert from_scenario(by_numpy).chi_a == 2.0
+    s = MPCSettings(N=np.int64(5), Ts=np.float32(0.5), w_u=1, max_iter=np.uint16(50))
+    assert (type(s.N), type(s.Ts), type(s.w_u), type(s.max_iter)) == (int, float, float, int)
+    json.dumps(s.to_dict())  # no numpy scalar left
+    assert MPCSettings(Ts=1) == MPCSettings(Ts=1.0) and type(MPCSettings(Ts=1).Ts) is float
+
+
+@pytest.mark.parametrize("value", ["0.1", True, "np.bool_"])
+def test_strings_and_booleans_are_not_numbers_for_the_c_parameter_structs_either(value):
+    """The C structs' checks took float(v): a string '0.1' got through (or raised a bare ValueError)."""
+    import numpy as np
+
+    from wheelbot_cas.codegen.params import PositioningParams
+
+    value = np.bool_(True) if value == "np.bool_" else value
+    with pytest.raises(ScenarioError, match=r"\[gains.K1\] must be a number"):
+        PositioningParams((0.0, 0.0), value, 0.75, 7e-5, 0.2, 1.0)
+    with pytest.raises(ScenarioError, match=r"\[field.n\] must be an integer"):
+        Field(n=value)

@@ -43,8 +43,10 @@ class MPCSettingsError(ValueError):
         return f"mpc.{self.key}" if self.key else "mpc"
 
 
-def _check_number(name, value, **conditions):
-    check_number(value, name, error=MPCSettingsError, **conditions)
+def _check_number(settings, name, **conditions):
+    """Validate ``settings.name`` and store it normalised (Python ``int``/``float``) on the frozen dataclass."""
+    value = check_number(getattr(settings, name), name, error=MPCSettingsError, **conditions)
+    object.__setattr__(settings, name, value)
 
 
 @dataclass(frozen=True)
@@ -118,9 +120,8 @@ class MPCSettings:
     codegen: str = "c"
 
     def __post_init__(self):
-        _check_number("N", self.N, integer=True, positive=True)
-        _check_number("substeps", self.substeps, integer=True, positive=True)
-        _check_number("max_iter", self.max_iter, integer=True, positive=True)
+        for name in ("N", "substeps", "max_iter"):
+            _check_number(self, name, integer=True, positive=True)
         if self.N * self.substeps > MAX_PREDICTION_STEPS:
             raise MPCSettingsError(
                 "N" if self.N > MAX_PREDICTION_STEPS else "substeps",
@@ -128,9 +129,9 @@ class MPCSettings:
                 f"more than the {MAX_PREDICTION_STEPS} allowed (the OCP is built as one graph)",
             )
         for name in ("Ts", "tol", "w_pos", "w_terminal"):
-            _check_number(name, getattr(self, name), positive=True)
+            _check_number(self, name, positive=True)
         for name in ("w_u", "w_omega", "w_du", "w_domega", "margin", "w_slack"):
-            _check_number(name, getattr(self, name), nonnegative=True)
+            _check_number(self, name, nonnegative=True)
         for name in ("slack", "warm_start", "warm_duals"):
             if not isinstance(getattr(self, name), bool):
                 raise MPCSettingsError(name, f"must be true or false, got {getattr(self, name)!r}")
@@ -152,13 +153,7 @@ class MPCSettings:
         for key in table:
             if key not in allowed:
                 raise MPCSettingsError(key, f"unknown key; allowed: {', '.join(sorted(allowed))}")
-        values = dict(table)
-        if isinstance(values.get("Ts"), int) and not isinstance(values.get("Ts"), bool):
-            values["Ts"] = float(values["Ts"])
-        for name in ("w_pos", "w_u", "w_omega", "w_du", "w_domega", "w_terminal", "margin", "w_slack", "tol"):
-            if isinstance(values.get(name), int) and not isinstance(values.get(name), bool):
-                values[name] = float(values[name])
-        return cls(**values)
+        return cls(**table)  # the dataclass normalises (an integer Ts becomes a float)
 
     def to_dict(self) -> dict:
         """The settings as a plain dict (the keys of the ``[mpc]`` table)."""

@@ -44,7 +44,7 @@ def avoidance_dtype(precision: str, max_obstacles: int) -> np.dtype:
 
 
 def _finite(key: str, v: float, **conditions) -> float:
-    return check_number(float(v), key, error=ScenarioError, **conditions)
+    return check_number(v, key, error=ScenarioError, **conditions)
 
 
 @dataclass(frozen=True)
