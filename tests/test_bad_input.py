@@ -86,6 +86,15 @@ def test_misspelt_bundled_name_exits_2_and_suggests_the_close_ones(given, tmp_pa
     assert not (tmp_path / "o").exists()
 
 
+def test_a_folder_named_like_a_bundled_scenario_does_not_hide_it(tmp_path, monkeypatch, capsys):
+    """`simulate fig06-start1 --out fig06-start1` twice: the second run read the output folder."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "fig06-start1").mkdir()
+    assert main(["simulate", "fig06-start1", "--out", "fig06-start1"]) == 0
+    assert (tmp_path / "fig06-start1" / "fig06-start1.json").is_file()
+    assert main(["simulate", str(tmp_path / "fig06-start1.toml"), "--out", "o"]) == 2  # a .toml path is taken as given
+
+
 def test_missing_file_exits_2(tmp_path, capsys):
     code = main(["simulate", str(tmp_path / "nope.toml"), "--out", str(tmp_path / "o")])
     assert code == 2

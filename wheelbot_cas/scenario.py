@@ -560,9 +560,13 @@ def _close_bundled_names(path: Path) -> str:
 
 
 def resolve_scenario(path: str | Path) -> Path:
-    """A path as given, or the bundled scenario of that stem when no such file exists."""
+    """A path as given, or the bundled scenario of that stem when no such file exists.
+
+    A folder of that name does not hide the bundled scenario (``simulate NAME --out NAME``
+    creates one).
+    """
     p = Path(path)
-    if p.exists() or p.suffix == ".toml":
+    if p.is_file() or p.suffix == ".toml":
         return p
     for b in bundled_scenarios():
         if b.stem == str(path):
