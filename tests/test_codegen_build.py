@@ -45,6 +45,29 @@ def test_a_damaged_cached_library_is_rebuilt_not_loaded(damage, tmp_path, monkey
     assert not cbuild.build_shared("y", src).fresh
 
 
+def test_cc_with_arguments_is_split_like_a_shell(tmp_path, monkeypatch):
+    """CC="gcc -DX=5" (or "ccache gcc") is a command, not a program name; its arguments reach the build."""
+    import ctypes
+
+    monkeypatch.setenv("WHEELBOT_CAS_CACHE", str(tmp_path))
+    monkeypatch.delenv("CC", raising=False)
+    src = {"z.c": "double wbz_from_cc(void);\ndouble wbz_from_cc(void) { return WBZ_VALUE; }\n"}
+    (gcc,) = cbuild.compiler()  # the default compiler's full path
+    values = {}
+    for v in ("5.0", "6.0"):
+        monkeypatch.setenv("CC", f"  {gcc} '-DWBZ_VALUE={v}' ")
+        assert cbuild.compiler() == (gcc, f"-DWBZ_VALUE={v}")
+        build = cbuild.build_shared("z", src)
+        f = ctypes.CDLL(str(build.path)).wbz_from_cc
+        f.restype = ctypes.c_double
+        values[v] = (build.key, f())
+    assert values["5.0"][1] == 5.0 and values["6.0"][1] == 6.0
+    assert values["5.0"][0] != values["6.0"][0]  # the arguments are part of the cache key
+    monkeypatch.setenv("CC", "gcc '-DWBZ")
+    with pytest.raises(cbuild.CompilerNotFoundError, match="cannot be split"):
+        cbuild.compiler()
+
+
 def test_compile_error_carries_the_compiler_message(tmp_path, monkeypatch):
     monkeypatch.setenv("WHEELBOT_CAS_CACHE", str(tmp_path))
     with pytest.raises(cbuild.CompileError, match="error"):

@@ -27,7 +27,6 @@ import json
 import math
 import os
 import platform
-import subprocess
 import tempfile
 import time
 from collections.abc import Callable
@@ -66,11 +65,11 @@ def _sizes(quick: bool) -> dict:
 
 
 def _compiler_line() -> str:
-    from .codegen.cbuild import compiler
+    from .codegen.cbuild import compiler, compiler_identity
 
     cc = compiler()
-    out = subprocess.run([cc, "--version"], capture_output=True, text=True, check=False).stdout
-    return out.splitlines()[0] if out else cc
+    out = compiler_identity(cc)
+    return out.splitlines()[0] if out else " ".join(cc)
 
 
 def _cpu() -> str:

@@ -17,6 +17,7 @@ from __future__ import annotations
 import ctypes
 import hashlib
 import os
+import shlex
 import shutil
 import subprocess
 import tempfile
@@ -38,20 +39,25 @@ class CompileError(RuntimeError):
     """The C compiler rejected a source (message holds its output)."""
 
 
-def compiler() -> str:
-    """Path of the C compiler (``$CC`` or ``cc``/``gcc``/``clang`` on ``PATH``).
+def compiler() -> tuple[str, ...]:
+    """Command of the C compiler: ``$CC`` (split like a shell, so ``"ccache gcc"`` or
+    ``"gcc -m64"`` work) or the first of ``cc``/``gcc``/``clang`` on ``PATH``; the program
+    as a full path.
 
     Raises
     ------
     CompilerNotFoundError
         With the places searched, and the hint that ``backend="vm"`` needs none.
     """
-    cc = os.environ.get("CC")
-    candidates = [cc] if cc else ["cc", "gcc", "clang"]
-    for c in candidates:
-        path = shutil.which(c)
+    cc = os.environ.get("CC", "").strip()
+    try:
+        candidates = [shlex.split(cc)] if cc else [["cc"], ["gcc"], ["clang"]]
+    except ValueError as err:  # unbalanced quotes
+        raise CompilerNotFoundError(f"$CC={cc!r} cannot be split into a command: {err}") from None
+    for program, *args in candidates:
+        path = shutil.which(program)
         if path:
-            return path
+            return (path, *args)
     where = f"$CC={cc!r}" if cc else "cc, gcc, clang on PATH"
     raise CompilerNotFoundError(
         f"no C compiler found (looked for {where}); install gcc or clang, set CC, "
@@ -60,9 +66,10 @@ def compiler() -> str:
 
 
 @cache
-def _compiler_identity(cc: str) -> str:
+def compiler_identity(cc: tuple[str, ...]) -> str:
+    """The compiler's ``--version`` text (part of the cache key; the benchmark reports its first line)."""
     try:
-        out = subprocess.run([cc, "--version"], capture_output=True, text=True, timeout=30, check=False)
+        out = subprocess.run([*cc, "--version"], capture_output=True, text=True, timeout=30, check=False)
     except OSError as err:
         raise CompilerNotFoundError(f"C compiler {cc!r} cannot be run: {err}") from None
     return out.stdout.strip()
@@ -85,13 +92,13 @@ class Build:
     fresh: bool
 
 
-def build_key(sources: dict[str, str], flags: tuple[str, ...], cc: str) -> str:
+def build_key(sources: dict[str, str], flags: tuple[str, ...], cc: tuple[str, ...]) -> str:
     """Hash of the sources (names and text), the flags and the compiler identity."""
     h = hashlib.sha256()
     for name in sorted(sources):
         h.update(name.encode() + b"\0" + sources[name].encode() + b"\0")
     h.update("\0".join(flags).encode() + b"\0")
-    h.update(_compiler_identity(cc).encode())
+    h.update("\0".join(cc).encode() + b"\0" + compiler_identity(cc).encode())
     return h.hexdigest()[:24]
 
 
@@ -138,7 +145,7 @@ def build_shared(
         for fname, text in sources.items():
             Path(tmp, fname).write_text(text)
         out = Path(tmp, f"{name}.so")
-        cmd = [cc, *all_flags, "-shared", "-o", str(out), *c_files, *link_flags]
+        cmd = [*cc, *all_flags, "-shared", "-o", str(out), *c_files, *link_flags]
         proc = subprocess.run(cmd, cwd=tmp, capture_output=True, text=True, check=False)
         if proc.returncode != 0:
             said = proc.stderr.strip() or proc.stdout.strip() or "(no output)"
