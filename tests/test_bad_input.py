@@ -39,6 +39,7 @@ CASES = [
     ),
     ("start within chi_b", FIG12, "x = 10.0\ny = 10.0", "x = 8.5\ny = 8.5", "start"),
     ("both omega_max and r_min", FIG12, "omega_max = 1.0", "omega_max = 1.0\nr_min = 0.2", "robot.omega_max"),
+    ("r_min so small that omega_max = inf", FIG12, "omega_max = 1.0", "r_min = 1e-320", "robot.r_min"),
     ("neither omega_max nor r_min", FIG12, "omega_max = 1.0\n", "", "robot.omega_max"),
     ("unknown law", FIG12, 'law = "avoidance"', 'law = "pid"', "law"),
     ("law not a string", FIG12, 'law = "avoidance"', 'law = ["avoidance"]', "law"),
@@ -50,6 +51,11 @@ CASES = [
     ("subnormal dt (t_final/dt = inf)", FIG12, "dt = 0.01\ntol", "dt = 1e-320\ntol", "sim.dt"),
     ("bad obstacle key", FIG12, "x = 3.0\ny = 3.0", "x = 3.0\ny = 3.0\nradius = 1.0", "obstacles[0].radius"),
     ("obstacle beta <= 0", FIG12, "x = 3.0\ny = 3.0", "x = 3.0\ny = 3.0\nbeta = 0.0", "obstacles[0].beta"),
+    # nan means "not given" to Obstacle/Field built in Python; in a file it is a given, non-finite value
+    ("obstacle beta nan", FIG12, "x = 3.0\ny = 3.0", "x = 3.0\ny = 3.0\nbeta = nan", "obstacles[0].beta"),
+    ("obstacle delta nan", FIG12, "x = 3.0\ny = 3.0", "x = 3.0\ny = 3.0\ndelta = nan", "obstacles[0].delta"),
+    ("field chi_b nan", FIG12, "chi_b = 1.0", "chi_b = nan", "field.chi_b"),
+    ("optional field chi_b nan", BUNDLED["fig13-apf"].read_text(), "chi_b = 1.0", "chi_b = nan", "field.chi_b"),
     ("bad name", FIG12, 'name = "fig12-two-obstacles"', 'name = "../evil"', "name"),
     ("not TOML", FIG12, "[sim]", "[sim", "(file)"),
 ]
@@ -69,6 +75,24 @@ def test_bad_scenario_exits_2_names_key_and_writes_nothing(case, tmp_path, capsy
     assert str(f) in err
     assert f"[{key}]" in err
     assert not out.exists() or not any(out.iterdir())
+
+
+@pytest.mark.parametrize("given", ["fig12-two-obstacle", "fig12_two_obstacles.toml"])
+def test_misspelt_bundled_name_exits_2_and_suggests_the_close_ones(given, tmp_path, capsys):
+    code = main(["simulate", given, "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert code == 2 and given in err and "No such file" in err
+    assert "close name: fig12-two-obstacles" in err
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_folder_named_like_a_bundled_scenario_does_not_hide_it(tmp_path, monkeypatch, capsys):
+    """`simulate fig06-start1 --out fig06-start1` twice: the second run read the output folder."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "fig06-start1").mkdir()
+    assert main(["simulate", "fig06-start1", "--out", "fig06-start1"]) == 0
+    assert (tmp_path / "fig06-start1" / "fig06-start1.json").is_file()
+    assert main(["simulate", str(tmp_path / "fig06-start1.toml"), "--out", "o"]) == 2  # a .toml path is taken as given
 
 
 def test_missing_file_exits_2(tmp_path, capsys):

@@ -27,10 +27,58 @@ def test_cache_reuses_and_recompiles_when_the_source_changes(tmp_path, monkeypat
     assert lib.wbx_answer() == 43.0
 
 
+@pytest.mark.parametrize("damage", ["truncated", "emptied"])
+def test_a_damaged_cached_library_is_rebuilt_not_loaded(damage, tmp_path, monkeypatch):
+    import ctypes
+
+    monkeypatch.setenv("WHEELBOT_CAS_CACHE", str(tmp_path))
+    src = {"y.c": SRC["x.c"].replace("42.0", "7.0").replace("wbx_", f"wby_{damage}_")}
+    built = cbuild.build_shared("y", src)
+    size = built.path.stat().st_size
+    with open(built.path, "r+b") as fh:
+        fh.truncate(size // 2 if damage == "truncated" else 0)
+    again = cbuild.build_shared("y", src)
+    assert again.fresh and again.path == built.path and again.path.stat().st_size == size
+    f = getattr(ctypes.CDLL(str(again.path)), f"wby_{damage}_answer")
+    f.restype = ctypes.c_double
+    assert f() == 7.0
+    assert not cbuild.build_shared("y", src).fresh
+
+
+def test_cc_with_arguments_is_split_like_a_shell(tmp_path, monkeypatch):
+    """CC="gcc -DX=5" (or "ccache gcc") is a command, not a program name; its arguments reach the build."""
+    import ctypes
+
+    monkeypatch.setenv("WHEELBOT_CAS_CACHE", str(tmp_path))
+    monkeypatch.delenv("CC", raising=False)
+    src = {"z.c": "double wbz_from_cc(void);\ndouble wbz_from_cc(void) { return WBZ_VALUE; }\n"}
+    (gcc,) = cbuild.compiler()  # the default compiler's full path
+    values = {}
+    for v in ("5.0", "6.0"):
+        monkeypatch.setenv("CC", f"  {gcc} '-DWBZ_VALUE={v}' ")
+        assert cbuild.compiler() == (gcc, f"-DWBZ_VALUE={v}")
+        build = cbuild.build_shared("z", src)
+        f = ctypes.CDLL(str(build.path)).wbz_from_cc
+        f.restype = ctypes.c_double
+        values[v] = (build.key, f())
+    assert values["5.0"][1] == 5.0 and values["6.0"][1] == 6.0
+    assert values["5.0"][0] != values["6.0"][0]  # the arguments are part of the cache key
+    monkeypatch.setenv("CC", "gcc '-DWBZ")
+    with pytest.raises(cbuild.CompilerNotFoundError, match="cannot be split"):
+        cbuild.compiler()
+
+
 def test_compile_error_carries_the_compiler_message(tmp_path, monkeypatch):
     monkeypatch.setenv("WHEELBOT_CAS_CACHE", str(tmp_path))
     with pytest.raises(cbuild.CompileError, match="error"):
         cbuild.build_shared("bad", {"bad.c": "int f(void) { return }\n"})
+
+
+def test_a_silent_failing_compiler_still_gives_a_message(tmp_path, monkeypatch):
+    monkeypatch.setenv("WHEELBOT_CAS_CACHE", str(tmp_path))
+    monkeypatch.setenv("CC", "false")  # exits 1 without a word
+    with pytest.raises(cbuild.CompileError, match=r"failed with exit status 1:\n\(no output\)$"):
+        cbuild.build_shared("x", SRC)
 
 
 def test_missing_compiler_is_a_clear_error_and_vm_still_works(tmp_path, monkeypatch):

@@ -25,17 +25,28 @@ SOLVERS = ("ipopt", "fatrop")
 #: benchmark, for ~8 s of compiling per NLP on a clean cache (README, "MPC").
 CODEGEN = ("c", "vm")
 
+#: Most RK4 steps in the prediction, N·substeps: the OCP is built (and compiled) as one graph,
+#: about 4.5 ms of building per step; a horizon of 10¹¹ ran out of memory (``std::bad_alloc``).
+MAX_PREDICTION_STEPS = 10_000
+
 
 class MPCSettingsError(ValueError):
-    """An MPC setting is invalid: ``key`` (e.g. ``N``) violates ``condition``."""
+    """An MPC setting is invalid: ``key`` (e.g. ``N``; empty: the whole table) violates ``condition``."""
 
     def __init__(self, key: str, condition: str):
         self.key, self.condition = key, condition
-        super().__init__(f"[mpc.{key}] {condition}")
+        super().__init__(f"[{self.scenario_key}] {condition}")
+
+    @property
+    def scenario_key(self) -> str:
+        """The key in a scenario file: ``mpc.<key>``, or ``mpc`` for the table itself."""
+        return f"mpc.{self.key}" if self.key else "mpc"
 
 
-def _check_number(name, value, **conditions):
-    check_number(value, name, error=MPCSettingsError, **conditions)
+def _check_number(settings, name, **conditions):
+    """Validate ``settings.name`` and store it normalised (Python ``int``/``float``) on the frozen dataclass."""
+    value = check_number(getattr(settings, name), name, error=MPCSettingsError, **conditions)
+    object.__setattr__(settings, name, value)
 
 
 @dataclass(frozen=True)
@@ -45,7 +56,7 @@ class MPCSettings:
     Parameters
     ----------
     N : int
-        Horizon length in control intervals (≥ 1).
+        Horizon length in control intervals (≥ 1; N·substeps ≤ :data:`MAX_PREDICTION_STEPS`).
     Ts : float
         Control update period and shooting interval [s]; the input is held
         (zero-order hold) between updates. Must be a multiple of ``sim.dt``.
@@ -109,13 +120,18 @@ class MPCSettings:
     codegen: str = "c"
 
     def __post_init__(self):
-        _check_number("N", self.N, integer=True, positive=True)
-        _check_number("substeps", self.substeps, integer=True, positive=True)
-        _check_number("max_iter", self.max_iter, integer=True, positive=True)
+        for name in ("N", "substeps", "max_iter"):
+            _check_number(self, name, integer=True, positive=True)
+        if self.N * self.substeps > MAX_PREDICTION_STEPS:
+            raise MPCSettingsError(
+                "N" if self.N > MAX_PREDICTION_STEPS else "substeps",
+                f"N*substeps = {self.N}*{self.substeps} RK4 steps in the prediction, "
+                f"more than the {MAX_PREDICTION_STEPS} allowed (the OCP is built as one graph)",
+            )
         for name in ("Ts", "tol", "w_pos", "w_terminal"):
-            _check_number(name, getattr(self, name), positive=True)
+            _check_number(self, name, positive=True)
         for name in ("w_u", "w_omega", "w_du", "w_domega", "margin", "w_slack"):
-            _check_number(name, getattr(self, name), nonnegative=True)
+            _check_number(self, name, nonnegative=True)
         for name in ("slack", "warm_start", "warm_duals"):
             if not isinstance(getattr(self, name), bool):
                 raise MPCSettingsError(name, f"must be true or false, got {getattr(self, name)!r}")
@@ -132,18 +148,12 @@ class MPCSettings:
     def from_table(cls, table: dict) -> MPCSettings:
         """Settings from a TOML table; unknown keys raise :class:`MPCSettingsError`."""
         if not isinstance(table, dict):
-            raise MPCSettingsError("(table)", f"must be a table, got {type(table).__name__}")
+            raise MPCSettingsError("", f"must be a table, got {type(table).__name__}")
         allowed = [f.name for f in dataclasses.fields(cls)]
         for key in table:
             if key not in allowed:
                 raise MPCSettingsError(key, f"unknown key; allowed: {', '.join(sorted(allowed))}")
-        values = dict(table)
-        if isinstance(values.get("Ts"), int) and not isinstance(values.get("Ts"), bool):
-            values["Ts"] = float(values["Ts"])
-        for name in ("w_pos", "w_u", "w_omega", "w_du", "w_domega", "w_terminal", "margin", "w_slack", "tol"):
-            if isinstance(values.get(name), int) and not isinstance(values.get(name), bool):
-                values[name] = float(values[name])
-        return cls(**values)
+        return cls(**table)  # the dataclass normalises (an integer Ts becomes a float)
 
     def to_dict(self) -> dict:
         """The settings as a plain dict (the keys of the ``[mpc]`` table)."""

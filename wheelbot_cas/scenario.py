@@ -13,6 +13,7 @@ required keys) and adds the file name to the error.
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import math
 import re
 import tomllib
@@ -100,6 +101,13 @@ def _unset_or_positive(value, key: str) -> float:
     if isinstance(value, float) and math.isnan(value):
         return value
     return _number(value, key, positive=True)
+
+
+def _refuse_nan(table: dict, key: str) -> None:
+    """In a file, ``nan`` is a value given (and refused as non-finite), not the dataclasses' "not given"."""
+    for k, v in table.items():
+        if isinstance(v, float) and math.isnan(v):
+            _number(v, f"{key}.{k}")  # raises: must be finite
 
 
 def _set(obj, name: str, value) -> None:
@@ -438,7 +446,12 @@ def _from_toml(data: dict, source: str | None, allow_constraint_violation: bool)
     else:  # ω_max = u_max / R_min; a bad u_max is reported by Robot, which checks it first
         r_min = _number(rob["r_min"], "robot.r_min", positive=True)
         u_max = rob["u_max"]
-        robot = Robot(u_max, u_max / r_min if isinstance(u_max, int | float) else math.nan)
+        omega_max = u_max / r_min if isinstance(u_max, int | float) and not isinstance(u_max, bool) else math.nan
+        if math.isinf(omega_max):  # a finite u_max over a subnormal r_min
+            raise ScenarioError(
+                "robot.r_min", f"gives omega_max = u_max / r_min = inf (r_min = {r_min:g}); must be larger"
+            )
+        robot = Robot(u_max, omega_max)
 
     st = _table(data["start"], "start", {"x", "y", "psi"}, required=("x", "y", "psi"))
     tg = _table(data["target"], "target", {"x", "y"}, required=("x", "y"))
@@ -449,6 +462,7 @@ def _from_toml(data: dict, source: str | None, allow_constraint_violation: bool)
         allowed = set(spec) if spec else {f.name for f in dataclasses.fields(Field)}  # Scenario refuses it
         # n has a Python default (1), but a file must give it where the law uses it (README schema)
         f = _table(data["field"], "field", allowed, required=("n",) if spec and "n" in spec else ())
+        _refuse_nan(f, "field")
         fld = Field(**f)
 
     raw_obs = data.get("obstacles", [])
@@ -458,6 +472,7 @@ def _from_toml(data: dict, source: str | None, allow_constraint_violation: bool)
     for i, ob in enumerate(raw_obs):
         key = f"obstacles[{i}]"
         o = _table(ob, key, {"x", "y", *_OBSTACLE_KEYS.get(known, ())}, required=("x", "y"))
+        _refuse_nan(o, key)
         try:
             obstacles.append(Obstacle(**o))
         except ScenarioError as err:
@@ -470,7 +485,7 @@ def _from_toml(data: dict, source: str | None, allow_constraint_violation: bool)
         try:
             mpc = MPCSettings.from_table(data["mpc"])
         except MPCSettingsError as err:
-            raise ScenarioError(f"mpc.{err.key}", err.condition) from None
+            raise ScenarioError(err.scenario_key, err.condition) from None
     return Scenario(
         name=data["name"],
         law=law,
@@ -527,7 +542,8 @@ def load_scenario(path: str | Path, *, allow_constraint_violation: bool = False)
             "(file)", f"is not UTF-8 text (TOML must be): {err.reason} at byte {err.start}", str(path)
         ) from None
     except OSError as err:
-        raise ScenarioError("(file)", f"cannot be read: {err.strerror}", str(path)) from None
+        hint = _close_bundled_names(path) if isinstance(err, FileNotFoundError) else ""
+        raise ScenarioError("(file)", f"cannot be read: {err.strerror}{hint}", str(path)) from None
     return parse_scenario(data, source=str(path), allow_constraint_violation=allow_constraint_violation)
 
 
@@ -537,10 +553,20 @@ def bundled_scenarios() -> list[Path]:
     return sorted(Path(str(p)) for p in root.iterdir() if p.name.endswith(".toml"))
 
 
+def _close_bundled_names(path: Path) -> str:
+    """For a file not found: the bundled scenarios of a close name, as a hint (empty if none)."""
+    close = difflib.get_close_matches(path.stem, [b.stem for b in bundled_scenarios()], n=3, cutoff=0.6)
+    return f"; bundled scenarios of a close name: {', '.join(close)} (see `wheelbot-cas list`)" if close else ""
+
+
 def resolve_scenario(path: str | Path) -> Path:
-    """A path as given, or the bundled scenario of that stem when no such file exists."""
+    """A path as given, or the bundled scenario of that stem when no such file exists.
+
+    A folder of that name does not hide the bundled scenario (``simulate NAME --out NAME``
+    creates one).
+    """
     p = Path(path)
-    if p.exists() or p.suffix == ".toml":
+    if p.is_file() or p.suffix == ".toml":
         return p
     for b in bundled_scenarios():
         if b.stem == str(path):

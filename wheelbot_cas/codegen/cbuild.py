@@ -4,6 +4,8 @@ A shared library is stored as ``<cache>/<key>/<name>.so`` where ``key`` hashes t
 source files, the flags and the compiler's identity (its ``--version`` text), so a
 changed source or flag gives a new build and an unchanged one is reused. Builds go
 to a temporary folder renamed into place, so concurrent builds never see half a file.
+Next to each library, ``<name>.so.sha256`` holds its digest: a library that no longer
+matches it (truncated or damaged in the cache) is rebuilt instead of loaded.
 
 Cache folder: ``$WHEELBOT_CAS_CACHE``, else ``$XDG_CACHE_HOME/wheelbot-cas``, else
 ``~/.cache/wheelbot-cas``. Compiler: ``$CC``, else the first of ``cc``, ``gcc``,
@@ -15,6 +17,7 @@ from __future__ import annotations
 import ctypes
 import hashlib
 import os
+import shlex
 import shutil
 import subprocess
 import tempfile
@@ -36,20 +39,25 @@ class CompileError(RuntimeError):
     """The C compiler rejected a source (message holds its output)."""
 
 
-def compiler() -> str:
-    """Path of the C compiler (``$CC`` or ``cc``/``gcc``/``clang`` on ``PATH``).
+def compiler() -> tuple[str, ...]:
+    """Command of the C compiler: ``$CC`` (split like a shell, so ``"ccache gcc"`` or
+    ``"gcc -m64"`` work) or the first of ``cc``/``gcc``/``clang`` on ``PATH``; the program
+    as a full path.
 
     Raises
     ------
     CompilerNotFoundError
         With the places searched, and the hint that ``backend="vm"`` needs none.
     """
-    cc = os.environ.get("CC")
-    candidates = [cc] if cc else ["cc", "gcc", "clang"]
-    for c in candidates:
-        path = shutil.which(c)
+    cc = os.environ.get("CC", "").strip()
+    try:
+        candidates = [shlex.split(cc)] if cc else [["cc"], ["gcc"], ["clang"]]
+    except ValueError as err:  # unbalanced quotes
+        raise CompilerNotFoundError(f"$CC={cc!r} cannot be split into a command: {err}") from None
+    for program, *args in candidates:
+        path = shutil.which(program)
         if path:
-            return path
+            return (path, *args)
     where = f"$CC={cc!r}" if cc else "cc, gcc, clang on PATH"
     raise CompilerNotFoundError(
         f"no C compiler found (looked for {where}); install gcc or clang, set CC, "
@@ -58,9 +66,10 @@ def compiler() -> str:
 
 
 @cache
-def _compiler_identity(cc: str) -> str:
+def compiler_identity(cc: tuple[str, ...]) -> str:
+    """The compiler's ``--version`` text (part of the cache key; the benchmark reports its first line)."""
     try:
-        out = subprocess.run([cc, "--version"], capture_output=True, text=True, timeout=30, check=False)
+        out = subprocess.run([*cc, "--version"], capture_output=True, text=True, timeout=30, check=False)
     except OSError as err:
         raise CompilerNotFoundError(f"C compiler {cc!r} cannot be run: {err}") from None
     return out.stdout.strip()
@@ -83,13 +92,13 @@ class Build:
     fresh: bool
 
 
-def build_key(sources: dict[str, str], flags: tuple[str, ...], cc: str) -> str:
+def build_key(sources: dict[str, str], flags: tuple[str, ...], cc: tuple[str, ...]) -> str:
     """Hash of the sources (names and text), the flags and the compiler identity."""
     h = hashlib.sha256()
     for name in sorted(sources):
         h.update(name.encode() + b"\0" + sources[name].encode() + b"\0")
     h.update("\0".join(flags).encode() + b"\0")
-    h.update(_compiler_identity(cc).encode())
+    h.update("\0".join(cc).encode() + b"\0" + compiler_identity(cc).encode())
     return h.hexdigest()[:24]
 
 
@@ -123,7 +132,8 @@ def build_shared(
     all_flags = (*(STRICT_FLAGS if strict else ()), *OPT_FLAGS, *flags)
     key = build_key(sources, all_flags + tuple(link_flags), cc)
     dest = cache_dir() / key / f"{name}.so"
-    if dest.exists():
+    stamp = dest.with_name(dest.name + ".sha256")
+    if _intact(dest, stamp):
         return Build(dest, key, False)
     try:
         dest.parent.mkdir(parents=True, exist_ok=True)
@@ -135,12 +145,27 @@ def build_shared(
         for fname, text in sources.items():
             Path(tmp, fname).write_text(text)
         out = Path(tmp, f"{name}.so")
-        cmd = [cc, *all_flags, "-shared", "-o", str(out), *c_files, *link_flags]
+        cmd = [*cc, *all_flags, "-shared", "-o", str(out), *c_files, *link_flags]
         proc = subprocess.run(cmd, cwd=tmp, capture_output=True, text=True, check=False)
         if proc.returncode != 0:
-            raise CompileError(f"{' '.join(cmd)} failed:\n{proc.stderr.strip()}")
+            said = proc.stderr.strip() or proc.stdout.strip() or "(no output)"
+            raise CompileError(f"{' '.join(cmd)} failed with exit status {proc.returncode}:\n{said}")
+        Path(tmp, stamp.name).write_text(_digest(out))
+        os.replace(Path(tmp, stamp.name), stamp)  # the digest first: a reader sees a match only once both are in
         os.replace(out, dest)
     return Build(dest, key, True)
+
+
+def _digest(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _intact(lib: Path, stamp: Path) -> bool:
+    """Whether a cached library exists and still has the digest recorded when it was built."""
+    try:
+        return stamp.read_text().strip() == _digest(lib)
+    except OSError:  # missing (not built yet, or built before digests were kept)
+        return False
 
 
 def load(build: Build) -> ctypes.CDLL:
