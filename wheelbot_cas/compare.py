@@ -605,16 +605,16 @@ def _reading(obj: dict) -> list[str]:
             else f"The MPC stays below u_max = {rob['u_max']:g} m/s (max |u|/u_max = {sat_mpc:.4g})"
         )
         law_bound = (
-            f"the input stays inside its bound by construction, max |u|/u_max = {sat_law:.4g} < 1"
+            "This is the anti-saturation design (the input stays inside its bound by construction, "
+            f"max |u|/u_max = {sat_law:.4g} < 1), not a defect of a run."
             if sat_law < 1
-            else f"yet a law reaches its bound here, max |u|/u_max = {sat_law:.4g}"
+            else f"Yet a law does reach its bound in this suite (max |u|/u_max = {sat_law:.4g})."
         )
         L.append(
             f"- **Time to target.** Where they reach, the MPC takes {min(t_mpc):.4g}–{max(t_mpc):.4g} s and the laws "
             f"{min(t_law):.4g}–{max(t_law):.4g} s. {mpc_speed}; the "
             f"laws' speed tanh(K1·|∇V|)·u_max with K1 = {gains['K1']:g} (Table 1) decays linearly once |∇V| < 1/K1 "
-            f"= {1 / gains['K1']:g} m, so their last metres are an exponential tail. This is the anti-saturation "
-            f"design ({law_bound}), not a defect of a run."
+            f"= {1 / gains['K1']:g} m, so their last metres are an exponential tail. {law_bound}"
         )
     missed = sorted({(r["case"], r["controller"]) for r in res if not r["reached"]})
     if missed:
