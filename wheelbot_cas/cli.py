@@ -159,7 +159,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--allow-constraint-violation",
         action="store_true",
-        help="run even when the gains violate (11)/(25), with a warning",
+        help="run even when the gains violate (11)/(25)/[8], with a warning",
     )
     p.set_defaults(func=cmd_simulate)
 

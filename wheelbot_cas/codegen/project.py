@@ -411,8 +411,10 @@ external symbol prefixed `wheelbot_`, `extern "C"` guards for C++ (ROS 2 nodes).
 Compile the four library sources {sources} with `-I codegen` (add
 `-DWHEELBOT_FLOAT` for single precision, the same define for every file that
 includes the headers) and link `-lm`. From CMake: `add_subdirectory(codegen)` and
-link `wheelbot` or `wheelbot_float`. Plain make: `make -C codegen` builds
-`build/libwheelbot.a`, `build/libwheelbot_float.a`; `make -C codegen test` runs the test.
+link `wheelbot` or `wheelbot_float`; on its own: `cmake -S codegen -B build && cmake --build build
+&& ctest --test-dir build`. Plain make: `make -C codegen` builds, under `codegen/build/`,
+`libwheelbot.a`, `libwheelbot_float.a`, the example programs `example_double`, `example_float`
+and the tests; `make -C codegen test` runs the test in both precisions.
 
 ```c
 #include "wheelbot_avoidance.h"
