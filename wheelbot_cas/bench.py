@@ -196,7 +196,9 @@ def measure(quick: bool = False, progress: Callable[[str], None] = lambda _m: No
         lib.latency_ns("avoidance", states, r, 1000)
         t = _best(lambda lib=lib, r=r: lib.latency_ns("avoidance", states, r, z["ctrl_reps"]), reps)
         put(ctrl, f"c-{prec}", t, z["ctrl_reps"])
-    args = [problem.params[n] for n in problem.param_names]
+    # parameters converted to DM once, as a controller loop would hold them; the state
+    # (a numpy array) is converted on every call
+    args = [ca.DM(problem.params[n]) for n in problem.param_names]
     q = states[0]
     law(q, *args)
     put(ctrl, "casadi-vm-call", _best(lambda: [law(q, *args) for _ in range(z["vm_calls"])], reps), z["vm_calls"])
@@ -282,6 +284,12 @@ def markdown(result: dict) -> str:
         "|---|---:|---:|",
     ]
     lines += [f"| `{k}` | {_fmt_ns(ctrl[k])} | {_fmt_ns(cc[k])} |" for k in CONTROLLER_KEYS]
+    lines += [
+        "",
+        "`casadi-vm-call`: one positional call of the law Function from Python per state, the parameters "
+        "held as `DM` (converting them from numpy on every call would triple it); `casadi-vm-map`: "
+        "the 256 states in one mapped call, per state. `c-*`: the generated step function, per call, from C.",
+    ]
     ch = result["batch_choices_ns_per_step"]
     lines += [
         "",
