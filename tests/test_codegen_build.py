@@ -27,6 +27,27 @@ def test_cache_reuses_and_recompiles_when_the_source_changes(tmp_path, monkeypat
     assert lib.wbx_answer() == 43.0
 
 
+def test_a_build_that_is_not_cached_is_announced_once(tmp_path, monkeypatch, caplog):
+    """The first build says 'compiling …' (INFO, shown by the CLI); a cache hit says nothing."""
+    monkeypatch.setenv("WHEELBOT_CAS_CACHE", str(tmp_path))
+    with caplog.at_level("INFO", logger="wheelbot_cas"):
+        cbuild.build_shared("x", SRC)
+        cbuild.build_shared("x", SRC)
+    said = [r.getMessage() for r in caplog.records if r.name == cbuild.log.name]
+    assert len(said) == 1 and said[0].startswith("compiling the C library x (once; cached in ")
+
+
+def test_the_cli_shows_a_build_on_stderr(tmp_path, monkeypatch, capsys):
+    from wheelbot_cas.cli import main
+
+    monkeypatch.setenv("WHEELBOT_CAS_CACHE", str(tmp_path / "cache"))
+    out = tmp_path / "out"
+    assert main(["simulate", "fig07-positioning", "--backend", "c", "--out", str(out)]) == 0
+    assert "compiling the C library" in capsys.readouterr().err
+    assert main(["simulate", "fig07-positioning", "--backend", "c", "--out", str(out)]) == 0
+    assert "compiling" not in capsys.readouterr().err
+
+
 @pytest.mark.parametrize("damage", ["truncated", "emptied"])
 def test_a_damaged_cached_library_is_rebuilt_not_loaded(damage, tmp_path, monkeypatch):
     import ctypes

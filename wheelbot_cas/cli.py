@@ -8,6 +8,7 @@ Exit codes: 0 success, 2 bad input (scenario or arguments; nothing written),
 from __future__ import annotations
 
 import argparse
+import logging
 import os
 import sys
 import textwrap
@@ -198,6 +199,24 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class _StderrHandler(logging.Handler):
+    """Writes each record's message to the *current* ``sys.stderr`` (which tests may swap)."""
+
+    def emit(self, record: logging.LogRecord) -> None:
+        try:
+            print(f"  {self.format(record)}", file=sys.stderr)
+        except Exception:  # noqa: BLE001 - logging's own convention
+            self.handleError(record)
+
+
+def _log_to_stderr() -> None:
+    """Show the package's INFO messages (e.g. a C build that is not cached yet) on stderr."""
+    logger = logging.getLogger("wheelbot_cas")
+    logger.setLevel(logging.INFO)
+    if not any(isinstance(h, _StderrHandler) for h in logger.handlers):
+        logger.addHandler(_StderrHandler())
+
+
 def main(argv: list[str] | None = None) -> int:
     from .codegen.cbuild import CompileError, CompilerNotFoundError
     from .outputs import OutputError
@@ -205,6 +224,7 @@ def main(argv: list[str] | None = None) -> int:
 
     args = build_parser().parse_args(argv)
     warnings.showwarning = _warn
+    _log_to_stderr()
     warnings.simplefilter("always", ScenarioWarning)
     try:
         for option in ("out", "root"):

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import ctypes
 import hashlib
+import logging
 import os
 import shlex
 import shutil
@@ -24,6 +25,9 @@ import tempfile
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
+
+#: Says ``compiling NAME …`` (level INFO) before each build that is not cached; the CLI shows it.
+log = logging.getLogger(__name__)
 
 #: Flags of every strict build (what CI checks the generated C with).
 STRICT_FLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic")
@@ -141,6 +145,7 @@ def build_shared(
         msg = f"cannot create the build cache folder {dest.parent}: {err.strerror} (set $XDG_CACHE_HOME)"
         raise CompileError(msg) from None
     c_files = compile_only if compile_only is not None else tuple(n for n in sorted(sources) if n.endswith(".c"))
+    log.info("compiling the C library %s (once; cached in %s)", name, dest.parent)
     with tempfile.TemporaryDirectory(dir=dest.parent) as tmp:
         for fname, text in sources.items():
             Path(tmp, fname).write_text(text)
