@@ -105,6 +105,20 @@ def test_condition_number_is_the_jacobian_weighted_by_the_inputs():
     assert kappa.tolist() == [12.0, 5.0]
 
 
+def test_the_float_region_uses_the_generated_switch_order():
+    """With ``--switch-order 2`` the region's κ bound is κ of the n = 2 law (the C's), not of n = 1."""
+    import dataclasses
+
+    from wheelbot_cas.codegen.controllers import DEFAULT_SPEC
+
+    spec = dataclasses.replace(DEFAULT_SPEC, n=2)
+    s, p = R.avoidance_inputs(np.random.default_rng(0), BATCH)
+    g = R.avoidance_graph(s, p, spec)
+    region = R.avoidance_region(s, p, g, spec)
+    assert region.sum() > 0.2 * region.size
+    assert np.all(R.avoidance_condition(s, p, g, spec)[region].max(axis=1) <= R.KAPPA_MAX)
+
+
 def test_the_cases_cover_the_singular_points():
     """The random batch does contain d = 0, chi = 0, chi = chi_a, chi_b and grad V = 0 exactly."""
     rng = np.random.default_rng(0)

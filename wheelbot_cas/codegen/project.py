@@ -372,7 +372,7 @@ def reference_files(spec: ControllerSpec = DEFAULT_SPEC) -> dict[str, str]:
             s, p = R.round_to("float", s, p, lambda prec: avoidance_dtype(prec, spec.max_obstacles))
         g = R.avoidance_graph(s, p, spec)
         sc = R.avoidance_scale(s, p)
-        flag = _flags(R.avoidance_region(s, p, g), float_exact)
+        flag = _flags(R.avoidance_region(s, p, g, spec), float_exact)
         obs = p["obstacles"]
         obs_cols = np.stack([obs["x"], obs["y"], obs["beta"], obs["delta"]], axis=2).reshape(n, -1)
         scal = [p[k][:, None] for k in ("target_x", "target_y", "K1", "Ks", "u_max", "chi_a", "chi_b", "n_obstacles")]

@@ -175,8 +175,7 @@ def _avoidance_law(n: int, m: int):
 
 
 def _avoidance_calls(fun_of_k, states: np.ndarray, params: np.ndarray):
-    """``{k: (rows, result dict)}``: one mapped call of ``fun_of_k(k)`` per active count k."""
-    calls = {}
+    """``(rows, result dict)`` of one mapped call of ``fun_of_k(k)`` per active count k present."""
     for k in np.unique(params["n_obstacles"]):
         idx = np.flatnonzero(params["n_obstacles"] == k)
         P = params[idx]
@@ -189,8 +188,7 @@ def _avoidance_calls(fun_of_k, states: np.ndarray, params: np.ndarray):
             "delta": obs["delta"].T,
             **{c: P[c][None].astype(float) for c in ("chi_a", "chi_b", "K1", "Ks", "u_max")},
         }
-        calls[int(k)] = idx, fun_of_k(int(k)).map(idx.size).call(args)
-    return calls
+        yield idx, fun_of_k(int(k)).map(idx.size).call(args)
 
 
 def avoidance_graph(states: np.ndarray, params: np.ndarray, spec: ControllerSpec = DEFAULT_SPEC) -> np.ndarray:
@@ -199,7 +197,7 @@ def avoidance_graph(states: np.ndarray, params: np.ndarray, spec: ControllerSpec
     One mapped call of ``laws.avoidance(n, k)`` per active count k present.
     """
     out = np.full((states.shape[0], 4), np.nan)
-    for idx, res in _avoidance_calls(lambda k: _avoidance_law(spec.n, k), states, params).values():
+    for idx, res in _avoidance_calls(lambda k: _avoidance_law(spec.n, k), states, params):
         g = res["grad_V"].full()
         out[idx] = np.column_stack(
             [res["u"].full().ravel(), res["omega"].full().ravel(), res["psi_s"].full().ravel(), np.hypot(g[0], g[1])]
@@ -216,7 +214,7 @@ def avoidance_condition(
     def fun(k):
         return _condition_function(_avoidance_law(spec.n, k), ("u", "omega"))
 
-    for idx, res in _avoidance_calls(fun, states, params).values():
+    for idx, res in _avoidance_calls(fun, states, params):
         kappa[idx] = res["kappa"].full().T
     return kappa / (np.abs(ref[:, :2]) + avoidance_scale(states, params))
 
@@ -236,8 +234,10 @@ def avoidance_scale(states: np.ndarray, params: np.ndarray) -> np.ndarray:
     return np.column_stack([params["u_max"], params["Ks"]])
 
 
-def avoidance_region(states: np.ndarray, params: np.ndarray, ref: np.ndarray) -> np.ndarray:
-    """Mask of the float operating region of law (22) (see the module docstring)."""
+def avoidance_region(
+    states: np.ndarray, params: np.ndarray, ref: np.ndarray, spec: ControllerSpec = DEFAULT_SPEC
+) -> np.ndarray:
+    """Mask of the float operating region of law (22) with switch order ``spec.n`` (see the module docstring)."""
     d = np.hypot(params["target_x"] - states[:, 0], params["target_y"] - states[:, 1])
     ok = (d >= 1e-3) & (ref[:, 3] >= 1e-2)
     e = np.angle(np.exp(1j * (ref[:, 2] - states[:, 2])))
@@ -249,7 +249,7 @@ def avoidance_region(states: np.ndarray, params: np.ndarray, ref: np.ndarray) ->
         chi = np.hypot(states[:, 0] - obs["x"][:, i], states[:, 1] - obs["y"][:, i])
         a, b = params["chi_a"], params["chi_b"]
         ok &= ~active | ((chi >= b * (1 + 1e-3)) & (np.abs(chi - a) >= 1e-3 * a))
-    return ok & (avoidance_condition(states, params, ref).max(axis=1) <= KAPPA_MAX)
+    return ok & (avoidance_condition(states, params, ref, spec).max(axis=1) <= KAPPA_MAX)
 
 
 def rel_error(c: np.ndarray, g: np.ndarray, scale: np.ndarray) -> np.ndarray:
