@@ -33,6 +33,7 @@ import numpy as np
 import sympy
 
 from . import intervals as IV
+from . import stable
 from . import tape as T
 
 VERDICTS = ("proved", "holds-numerically", "refuted", "inconclusive")
@@ -423,7 +424,9 @@ def check_identity(
 
     bad_f = np.flatnonzero(err_f > 1e-6)
     if bad_f.size:
-        worst = bad_f[np.argsort(-np.where(np.isfinite(err_f[bad_f]), err_f[bad_f], 1e300))[:5]]
+        worst = bad_f[
+            stable.stable_order(np.where(np.isfinite(err_f[bad_f]), err_f[bad_f], 1e300), descending=True)[:5]
+        ]
         cex = refute_at(worst)
         if cex is not None:
             ev["screen"] = "double precision"
@@ -449,7 +452,8 @@ def check_identity(
     if n_bad:
         ev["non_finite_points"] = n_bad
     if max_err > REFUTE_RTOL:
-        cex = refute_at(sorted(errs, key=errs.get, reverse=True)[:5])
+        keys = list(errs)
+        cex = refute_at([keys[i] for i in stable.stable_order([errs[k] for k in keys], descending=True)[:5]])
         if cex is not None:
             ev["counterexample"] = cex
             return Result("refuted", ev)
@@ -546,14 +550,14 @@ def check_inequality(
     pts = domain.points(n_samples, seed)
     vals = _eval_float(G, pts)[0][:, 0]
     finite = np.isfinite(vals)
-    order = np.argsort(np.where(finite, -vals, np.inf))
+    order = stable.stable_order(np.where(finite, vals, -np.inf), descending=True)
     starts = pts[order[:n_starts]]
     x_opt, g_opt = _nlp_maximise(G, domain, starts)
     best_i = int(order[0])
     cand = [(float(vals[best_i]), pts[best_i])]
     if x_opt is not None:
         cand.append((g_opt, x_opt))
-    g_best, x_best = max(cand, key=lambda t: t[0])
+    g_best, x_best = cand[stable.stable_argmax([c[0] for c in cand])]  # the sample on a tie with IPOPT's noise
     with T.hp_context(2 * dps):
         g_mp = _mp_point(G, x_best, dps)[0][0]
     ev = {
@@ -570,8 +574,8 @@ def check_inequality(
         # a real violation is stable under more digits; rounding noise of a max g = 0 is not
         with T.hp_context(2 * dps):
             g2 = _mp_point(G, x_best, 2 * dps)[0][0]
-            stable = g2 > 0 and abs(g2 - g_mp) <= T.hp_number("1e-6") * abs(g2)
-        if stable:
+            is_stable = g2 > 0 and abs(g2 - g_mp) <= T.hp_number("1e-6") * abs(g2)
+        if is_stable:
             ev["counterexample"] = {
                 "point": _point_dict(domain, x_best),
                 "g": T.hp_str(g_mp),

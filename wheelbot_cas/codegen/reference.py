@@ -34,7 +34,7 @@ import math
 import casadi as ca
 import numpy as np
 
-from .. import laws
+from .. import laws, stable
 from .controllers import DEFAULT_SPEC, ControllerSpec
 from .params import avoidance_dtype, positioning_dtype
 
@@ -46,7 +46,7 @@ KAPPA_MAX = 1e3
 
 
 def _log_uniform(rng, lo, hi, n):
-    return np.exp(rng.uniform(math.log(lo), math.log(hi), n))
+    return stable.exp(rng.uniform(float(stable.log(lo)), float(stable.log(hi)), n))
 
 
 POSITIONING_OUTPUTS = ("u", "omega", "z_dot")
@@ -80,8 +80,8 @@ def positioning_inputs(rng: np.random.Generator, n: int) -> tuple[np.ndarray, np
     d = _log_uniform(rng, 1e-4, 30, n)
     d = np.where(family == 1, rng.choice([0.0, 1e-300, 1e-15, 1e-10, 1e-6], n), d)
     theta = rng.uniform(-PI, PI, n)
-    x = p["target_x"] - d * np.cos(theta)  # bearing from robot to target = theta
-    y = p["target_y"] - d * np.sin(theta)
+    x = p["target_x"] - d * stable.cos(theta)  # bearing from robot to target = theta
+    y = p["target_y"] - d * stable.sin(theta)
     psi = rng.uniform(-PI, PI, n)
     flip = theta + rng.choice([-PI, PI], n) + rng.choice([0.0, 0.0, 1e-12, -1e-12, 1e-6, -1e-6], n)
     psi = np.where(family == 2, flip, psi)
@@ -120,7 +120,7 @@ def positioning_condition(states: np.ndarray, params: np.ndarray, ref: np.ndarra
 
 def positioning_region(states: np.ndarray, params: np.ndarray, ref: np.ndarray) -> np.ndarray:
     """Mask of the float operating region of law (9) (see the module docstring)."""
-    d = np.hypot(params["target_x"] - states[:, 0], params["target_y"] - states[:, 1])
+    d = stable.hypot(params["target_x"] - states[:, 0], params["target_y"] - states[:, 1])
     ok = (d >= 1e-3) & (np.abs(np.abs(ref[:, 2]) - PI) >= 1e-3)
     return ok & (positioning_condition(states, params, ref).max(axis=1) <= KAPPA_MAX)
 
@@ -158,13 +158,13 @@ def avoidance_inputs(rng: np.random.Generator, n: int, spec: ControllerSpec = DE
     chi = np.where(family == 2, rng.uniform(0, 1.2, n) * p["chi_a"], chi)
     chi = np.where(family == 4, 0.0, chi)
     near = np.isin(family, (1, 2, 4))
-    x = np.where(near, obs["x"][:, 0] + chi * np.cos(ang), x)
-    y = np.where(near, obs["y"][:, 0] + chi * np.sin(ang), y)
+    x = np.where(near, obs["x"][:, 0] + chi * stable.cos(ang), x)
+    y = np.where(near, obs["y"][:, 0] + chi * stable.sin(ang), y)
     # families 3, 5: on or next to the target
     dd = rng.choice([0.0, 1e-300, 1e-12, 1e-6], n)
     at_target = np.isin(family, (3, 5))
-    x = np.where(at_target, p["target_x"] + dd * np.cos(ang), x)
-    y = np.where(at_target, p["target_y"] + dd * np.sin(ang), y)
+    x = np.where(at_target, p["target_x"] + dd * stable.cos(ang), x)
+    y = np.where(at_target, p["target_y"] + dd * stable.sin(ang), y)
     psi = rng.uniform(-PI, PI, n)
     psi = np.where(family == 7, rng.uniform(-20, 20, n), psi)
     return np.column_stack([x, y, psi]), p
@@ -200,7 +200,12 @@ def avoidance_graph(states: np.ndarray, params: np.ndarray, spec: ControllerSpec
     for idx, res in _avoidance_calls(lambda k: _avoidance_law(spec.n, k), states, params):
         g = res["grad_V"].full()
         out[idx] = np.column_stack(
-            [res["u"].full().ravel(), res["omega"].full().ravel(), res["psi_s"].full().ravel(), np.hypot(g[0], g[1])]
+            [
+                res["u"].full().ravel(),
+                res["omega"].full().ravel(),
+                res["psi_s"].full().ravel(),
+                stable.hypot(g[0], g[1]),
+            ]
         )
     return out
 
@@ -238,15 +243,15 @@ def avoidance_region(
     states: np.ndarray, params: np.ndarray, ref: np.ndarray, spec: ControllerSpec = DEFAULT_SPEC
 ) -> np.ndarray:
     """Mask of the float operating region of law (22) with switch order ``spec.n`` (see the module docstring)."""
-    d = np.hypot(params["target_x"] - states[:, 0], params["target_y"] - states[:, 1])
+    d = stable.hypot(params["target_x"] - states[:, 0], params["target_y"] - states[:, 1])
     ok = (d >= 1e-3) & (ref[:, 3] >= 1e-2)
-    e = np.angle(np.exp(1j * (ref[:, 2] - states[:, 2])))
+    e = stable.wrap_angle(ref[:, 2] - states[:, 2])
     ok &= np.abs(np.abs(e) - PI) >= 1e-3
     obs = params["obstacles"]
     M = obs.shape[1]
     for i in range(M):
         active = params["n_obstacles"] > i
-        chi = np.hypot(states[:, 0] - obs["x"][:, i], states[:, 1] - obs["y"][:, i])
+        chi = stable.hypot(states[:, 0] - obs["x"][:, i], states[:, 1] - obs["y"][:, i])
         a, b = params["chi_a"], params["chi_b"]
         ok &= ~active | ((chi >= b * (1 + 1e-3)) & (np.abs(chi - a) >= 1e-3 * a))
     return ok & (avoidance_condition(states, params, ref, spec).max(axis=1) <= KAPPA_MAX)
