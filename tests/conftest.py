@@ -1,6 +1,6 @@
 import pytest
 
-from wheelbot_cas.report import run_scenarios
+from wheelbot_cas.reporting.report import run_scenarios
 
 
 @pytest.fixture(scope="session")

@@ -9,8 +9,8 @@ from pathlib import Path
 import pytest
 
 from wheelbot_cas.cli import main
-from wheelbot_cas.report import metrics_document, render_markdown
-from wheelbot_cas.simulate import METRIC_KEYS
+from wheelbot_cas.reporting.report import metrics_document, render_markdown
+from wheelbot_cas.sim.result import METRIC_KEYS
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -122,7 +122,7 @@ def test_list_into_a_closed_pipe_is_quiet():
 
 
 def test_unwritable_build_cache_exits_4_with_a_message(tmp_path, monkeypatch, capsys):
-    from wheelbot_cas import batch
+    from wheelbot_cas.sim import batch
 
     batch.batch_library.cache_clear()  # libraries loaded by earlier tests would skip the build
     blocker = tmp_path / "not-a-folder"

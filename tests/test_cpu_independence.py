@@ -3,7 +3,7 @@
 numpy picks AVX2 or AVX-512 code for its math functions and its sort at run time, so a
 value computed through them can differ in the last bit between an AMD (AVX2) and an Intel
 (AVX-512) machine. The generators use correctly rounded functions and stable tie-breaking
-(:mod:`wheelbot_cas.stable`) instead. These tests regenerate the committed text files in a
+(:mod:`wheelbot_cas.base.stable`) instead. These tests regenerate the committed text files in a
 subprocess where numpy runs its *baseline* code only (``NPY_DISABLE_CPU_FEATURES`` set to
 every dispatchable feature this CPU has) and require the committed bytes; the rest of the
 suite regenerates them with numpy's best code for this CPU and requires the same bytes.
@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from wheelbot_cas import stable
+from wheelbot_cas.base import stable
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -16,7 +16,7 @@ import time
 import warnings
 from pathlib import Path
 
-from .scenario import ScenarioError, ScenarioWarning, bundled_scenarios, load_scenario
+from wheelbot_cas.config.scenario import ScenarioError, ScenarioWarning, bundled_scenarios, load_scenario
 
 
 def _warn(message, category, filename, lineno, file=None, line=None):
@@ -24,8 +24,8 @@ def _warn(message, category, filename, lineno, file=None, line=None):
 
 
 def cmd_simulate(args) -> int:
-    from .sim_io import write_simulation
-    from .simulate import simulate
+    from wheelbot_cas.reporting.simulation_files import write_simulation
+    from wheelbot_cas.simulation import simulate
 
     scenario = load_scenario(args.scenario, allow_constraint_violation=args.allow_constraint_violation)
     result = simulate(scenario, backend=args.backend)
@@ -46,7 +46,7 @@ def cmd_list(args) -> int:
 
 
 def cmd_report(args) -> int:
-    from .report import write_report
+    from wheelbot_cas.reporting.report import write_report
 
     for p in write_report(Path(args.out), progress=_progress):
         print(f"  wrote {p}")
@@ -54,7 +54,7 @@ def cmd_report(args) -> int:
 
 
 def cmd_verify(args) -> int:
-    from .verify import write_verification
+    from wheelbot_cas.verify.audit import write_verification
 
     for p in write_verification(Path(args.out), progress=_progress):
         print(f"  wrote {p}")
@@ -62,8 +62,8 @@ def cmd_verify(args) -> int:
 
 
 def cmd_codegen(args) -> int:
-    from .codegen.controllers import ControllerSpec
-    from .codegen.project import write_codegen
+    from wheelbot_cas.codegen.controllers import ControllerSpec
+    from wheelbot_cas.codegen.project import write_codegen
 
     spec = ControllerSpec(max_obstacles=args.max_obstacles, n=args.switch_order)
     for p in write_codegen(Path(args.out), progress=_progress, spec=spec):
@@ -72,7 +72,7 @@ def cmd_codegen(args) -> int:
 
 
 def cmd_bench(args) -> int:
-    from .bench import write_bench
+    from wheelbot_cas.reporting.bench import write_bench
 
     for p in write_bench(Path(args.out), progress=_progress, quick=args.quick):
         print(f"  wrote {p}")
@@ -80,7 +80,7 @@ def cmd_bench(args) -> int:
 
 
 def cmd_compare(args) -> int:
-    from .compare import write_compare
+    from wheelbot_cas.reporting.compare import write_compare
 
     for p in write_compare(Path(args.out), progress=_progress):
         print(f"  wrote {p}")
@@ -118,11 +118,11 @@ def _progress(msg: str) -> None:
 #: The generators run by ``wheelbot-cas all``, in order: (name, output folder, runner).
 #: Each runner takes the output folder and a progress callback and returns the paths written.
 def _all_steps():
-    from .bench import write_bench_quick
-    from .codegen.project import write_codegen
-    from .compare import write_compare
-    from .report import write_report
-    from .verify import write_verification
+    from wheelbot_cas.codegen.project import write_codegen
+    from wheelbot_cas.reporting.bench import write_bench_quick
+    from wheelbot_cas.reporting.compare import write_compare
+    from wheelbot_cas.reporting.report import write_report
+    from wheelbot_cas.verify.audit import write_verification
 
     return [
         ("report", "reports", write_report),
@@ -218,9 +218,9 @@ def _log_to_stderr() -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from .codegen.cbuild import CompileError, CompilerNotFoundError
-    from .outputs import OutputError
-    from .simulate import SimulationError
+    from wheelbot_cas.base.atomic import OutputError
+    from wheelbot_cas.build.compiler import CompileError, CompilerNotFoundError
+    from wheelbot_cas.sim.result import SimulationError
 
     args = build_parser().parse_args(argv)
     warnings.showwarning = _warn

@@ -3,7 +3,7 @@
 Each law becomes two layers of C:
 
 * ``wheelbot_<law>_graph.c/.h`` — CasADi's code of the law Function of
-  :mod:`wheelbot_cas.laws` (outputs restricted to what a robot needs, common
+  :mod:`wheelbot_cas.graph.laws` (outputs restricted to what a robot needs, common
   subexpressions merged), made precision-generic by :mod:`.csource`;
 * ``wheelbot_<law>.c/.h`` — a hand-friendly wrapper: a parameter struct, a check
   of the struct, one step function. No malloc, no stdio, no static state: the law
@@ -31,7 +31,7 @@ from functools import cache
 
 import casadi as ca
 
-from .. import laws
+from wheelbot_cas.graph import laws
 
 #: Default maximum obstacle count of the generated avoidance controller.
 DEFAULT_MAX_OBSTACLES = 4
@@ -355,7 +355,7 @@ def _check_input_order(fn: ca.Function, expected: list[str]) -> None:
 
 def controller_files(spec: ControllerSpec = DEFAULT_SPEC) -> dict[str, str]:
     """Every C file of the two controllers, ``{file name: text}`` (deterministic)."""
-    from . import csource
+    from wheelbot_cas.build import csource
 
     pos = positioning_function()
     avo = [avoidance_function(spec, k) for k in range(spec.max_obstacles + 1)]

@@ -16,9 +16,9 @@ from functools import cache
 
 import numpy as np
 
-from . import cbuild
-from .controllers import DEFAULT_SPEC, ControllerSpec, controller_files
-from .params import avoidance_dtype, positioning_dtype, real_dtype
+from wheelbot_cas.build import compiler as cbuild
+from wheelbot_cas.codegen.controllers import DEFAULT_SPEC, ControllerSpec, controller_files
+from wheelbot_cas.codegen.params import avoidance_dtype, positioning_dtype, real_dtype
 
 HARNESS_C = """\
 #include <stddef.h>

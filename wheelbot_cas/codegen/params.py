@@ -15,8 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..scenario import Robot, Scenario, ScenarioError, check_gain_constraints
-from ..validation import check_number
+from wheelbot_cas.config.numbers import check_number
+from wheelbot_cas.config.scenario import Robot, Scenario, ScenarioError, check_gain_constraints
 
 PRECISIONS = ("double", "float")
 

@@ -3,7 +3,7 @@
 Cases mix random states with the singular ones: d → 0 and d = 0, e_ψ = ±π, the robot
 on an obstacle centre (χ = 0), χ at and around χ_a and χ_b, x_s = y_s = 0 (no active
 obstacle, robot on the target), headings far outside [-π, π]. The graph values come
-from the law Functions of :mod:`wheelbot_cas.laws`, evaluated by the CasADi virtual
+from the law Functions of :mod:`wheelbot_cas.graph.laws`, evaluated by the CasADi virtual
 machine with ``Function.map`` (one call per batch).
 
 Error measure, per output: ``|c − g| / (|g| + s)`` with ``s`` the output's natural
@@ -34,9 +34,10 @@ import math
 import casadi as ca
 import numpy as np
 
-from .. import laws, stable
-from .controllers import DEFAULT_SPEC, ControllerSpec
-from .params import avoidance_dtype, positioning_dtype
+from wheelbot_cas.base import stable
+from wheelbot_cas.codegen.controllers import DEFAULT_SPEC, ControllerSpec
+from wheelbot_cas.codegen.params import avoidance_dtype, positioning_dtype
+from wheelbot_cas.graph import laws
 
 PI = math.pi
 

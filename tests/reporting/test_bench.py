@@ -1,0 +1,60 @@
+"""bench.md / bench.json: timings are not reproducible, so they are checked by schema only."""
+
+import json
+import math
+
+import pytest
+
+from wheelbot_cas.cli import _all_steps, main
+from wheelbot_cas.reporting import bench
+
+
+def _positive(v):
+    return isinstance(v, float) and math.isfinite(v) and v > 0
+
+
+@pytest.fixture(scope="module")
+def quick_bench(tmp_path_factory):
+    out = tmp_path_factory.mktemp("bench")
+    assert main(["bench", "--out", str(out), "--quick"]) == 0
+    return out
+
+
+def test_bench_json_schema(quick_bench):
+    data = json.loads((quick_bench / "bench.json").read_text())
+    assert data["quick"] is True and data["scenario"] == "fig12-two-obstacles" and data["dt"] == 0.01
+    assert tuple(data["sim_ns_per_step"]) == bench.SIM_KEYS
+    assert tuple(data["ratio_vs_vm"]) == bench.SIM_KEYS
+    assert tuple(data["controller_ns_per_call"]) == bench.CONTROLLER_KEYS
+    for k in bench.SIM_KEYS:
+        assert _positive(data["sim_ns_per_step"][k]), k  # scipy is in the test extra: measured too
+        assert data["ratio_vs_vm"][k] == pytest.approx(
+            data["sim_ns_per_step"]["casadi-vm"] / data["sim_ns_per_step"][k]
+        )
+    assert data["ratio_vs_vm"]["casadi-vm"] == 1.0
+    assert tuple(data["sim_cpu_ns_per_step"]) == bench.SIM_KEYS
+    assert tuple(data["controller_cpu_ns_per_call"]) == bench.CONTROLLER_KEYS
+    assert all(
+        _positive(v) for v in (*data["sim_cpu_ns_per_step"].values(), *data["controller_cpu_ns_per_call"].values())
+    )
+    assert all(_positive(v) for v in data["controller_ns_per_call"].values())
+    choices = data["batch_choices_ns_per_step"]
+    assert set(choices) == {"scalar, all obstacles", "scalar, skip far obstacles", "simd, skip far obstacles"}
+    assert all(_positive(v) for v in choices.values())  # this machine has AVX2 + libmvec
+    for t in data["targets"].values():
+        assert set(t) == {"target", "measured", "met"} and isinstance(t["met"], bool)
+    m = data["machine"]
+    assert isinstance(m["cores"], int) and m["cores"] >= 1 and m["compiler"] and "-O3" in m["flags"]
+
+
+def test_bench_md_reports_every_backend_and_the_targets(quick_bench):
+    md = (quick_bench / "bench.md").read_text()
+    for k in (*bench.SIM_KEYS, *bench.CONTROLLER_KEYS):
+        assert f"`{k}`" in md
+    assert "## Targets" in md and "50×" in md and "200 ns" in md
+
+
+def test_all_runs_codegen_and_a_quick_bench():
+    steps = {name: (folder, run) for name, folder, run in _all_steps()}
+    assert steps["codegen"][0] == "codegen"
+    assert steps["bench (quick)"] == ("reports", bench.write_bench_quick)

@@ -1,0 +1,173 @@
+"""The C batch integrator: backend "c" equals the vm backend; batch metrics, early exit, errors."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from wheelbot_cas.cli import main
+from wheelbot_cas.config.scenario import Sim, bundled_scenarios, load_scenario
+from wheelbot_cas.sim import batch
+from wheelbot_cas.sim.problem import build_problem
+from wheelbot_cas.sim.result import SimulationError
+from wheelbot_cas.sim.simulate import BACKENDS
+from wheelbot_cas.simulation import simulate
+
+
+def _short(name, t_final):
+    s = load_scenario(name)
+    return dataclasses.replace(s, sim=Sim(t_final, s.sim.dt, s.sim.tol))
+
+
+def test_c_is_a_backend():
+    assert "c" in BACKENDS
+
+
+@pytest.mark.parametrize(
+    ("name", "t_final"),
+    [("fig12-two-obstacles", 400.0), ("fig07-positioning", 120.0), ("fig13-apf", 50.0), ("extra-siegwart", 30.0)],
+)
+def test_backend_c_equals_vm(name, t_final):
+    s = _short(name, t_final)
+    a, b = simulate(s, backend="vm"), simulate(s, backend="c")
+    for k in ("x", "y", "psi", "u", "omega", "z"):
+        np.testing.assert_allclose(getattr(b.trajectory, k), getattr(a.trajectory, k), rtol=0, atol=1e-9)
+    assert a.metrics.keys() == b.metrics.keys()
+    for k, v in a.metrics.items():
+        if isinstance(v, float):
+            assert b.metrics[k] == pytest.approx(v, rel=1e-9, abs=1e-9), k
+        else:
+            assert b.metrics[k] == v, k
+
+
+def test_batch_metrics_equal_the_single_run_metrics():
+    s = _short("fig12-two-obstacles", 400.0)
+    ref = simulate(s, backend="vm").metrics
+    starts = np.array([s.start, (9.0, 11.0, 1.0)])
+    r = batch.simulate_batch(s, starts, early_exit=False, threads=2)
+    assert r.status[0] == 0 and r.metrics["steps"][0] == s.sim.steps
+    for k in ("t_reach", "final_distance", "min_clearance", "max_abs_u", "max_abs_omega", "path_length"):
+        assert r.metrics[k][0] == pytest.approx(ref[k], rel=1e-9), k
+    assert bool(r.metrics["reached"][0]) == ref["reached"]
+    other = simulate(dataclasses.replace(s, start=(9.0, 11.0, 1.0)), backend="vm")
+    np.testing.assert_allclose(
+        r.final[1, :3], [other.trajectory.x[-1], other.trajectory.y[-1], other.trajectory.psi[-1]], atol=1e-9
+    )
+
+
+def test_early_exit_stops_at_the_first_sample_within_tol():
+    s = _short("fig07-positioning", 120.0)
+    ref = simulate(s, backend="vm")
+    r = batch.simulate_batch(s, np.array([s.start]), stride=1)
+    k = round(ref.metrics["t_reach"] / s.sim.dt)
+    assert r.status[0] == 1 and r.metrics["steps"][0] == k
+    assert r.metrics["t_reach"][0] == pytest.approx(ref.metrics["t_reach"])
+    np.testing.assert_allclose(r.trajectory[: k + 1, 0, 0], ref.trajectory.x[: k + 1], atol=1e-9)
+    assert np.all(np.isnan(r.trajectory[k + 1 :]))
+    np.testing.assert_allclose(
+        r.final[0, :3], [ref.trajectory.x[k], ref.trajectory.y[k], ref.trajectory.psi[k]], atol=1e-9
+    )
+
+
+def test_collision_exit_and_stride():
+    s = _short("fig12-two-obstacles", 100.0)
+    # aim straight at the obstacle at (8, 8) from (8, 12): with a collision radius of 3 m it exits early
+    r = batch.simulate_batch(s, np.array([(8.0, 12.0, -np.pi / 2), s.start]), collision_radius=3.0, stride=100)
+    assert list(r.status) == [2, 2]
+    assert np.all(r.metrics["min_clearance"] <= 3.0)
+    assert r.trajectory.shape == (s.sim.steps // 100 + 1, 3, 2)
+    np.testing.assert_array_equal(r.trajectory[0, :, 1], s.start)
+
+
+def test_many_starts_threads_agree():
+    s = _short("fig12-two-obstacles", 60.0)
+    rng = np.random.default_rng(0)
+    starts = np.column_stack([rng.uniform(6, 12, 64), rng.uniform(6, 12, 64), rng.uniform(-3, 3, 64)])
+    one = batch.simulate_batch(s, starts, threads=1)
+    two = batch.simulate_batch(s, starts, threads=2)
+    np.testing.assert_array_equal(one.final, two.final)
+    for k in one.metrics:
+        np.testing.assert_array_equal(one.metrics[k], two.metrics[k])
+
+
+def test_non_finite_state_raises_like_vm():
+    """An unstable discretisation (huge gains, dt = 1 s) overflows; a NaN start is refused by Scenario."""
+    s = load_scenario("extra-siegwart")
+    bad = dataclasses.replace(s, gains={**s.gains, "k_rho": 50.0, "k_alpha": 60.0}, sim=Sim(5000.0, 1.0, s.sim.tol))
+    with pytest.raises(SimulationError) as vm_err:
+        simulate(bad, backend="vm")
+    with pytest.raises(SimulationError) as c_err:
+        simulate(bad, backend="c")
+    assert str(c_err.value) == str(vm_err.value)
+    r = batch.simulate_batch(bad, np.array([bad.start]))
+    assert r.status[0] == 3
+
+
+def test_bad_starts_shape():
+    with pytest.raises(ValueError, match="starts must have shape"):
+        batch.simulate_batch(load_scenario("fig07-positioning"), np.zeros((2, 7)))
+
+
+def test_cli_simulate_backend_c(tmp_path, capsys):
+    assert main(["simulate", "fig07-positioning", "--out", str(tmp_path), "--backend", "c"]) == 0
+    assert "reached" in capsys.readouterr().out
+
+
+def test_cli_backend_c_without_compiler_is_a_clear_error(tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv("WHEELBOT_CAS_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setenv("CC", "no-such-compiler-wheelbot")
+    batch.batch_library.cache_clear()
+    try:
+        assert main(["simulate", "fig07-positioning", "--out", str(tmp_path / "o"), "--backend", "c"]) == 2
+    finally:
+        batch.batch_library.cache_clear()
+    assert "no C compiler found" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
+
+
+def test_skipping_far_obstacles_changes_nothing():
+    """Law (22): steps with only the obstacles within chi_a + dt*u_max equal the steps with all of them."""
+    s = _short("fig12-two-obstacles", 150.0)
+    rng = np.random.default_rng(1)
+    starts = np.column_stack([rng.uniform(0, 12, 32), rng.uniform(0, 12, 32), rng.uniform(-3, 3, 32)])
+    starts[0] = (3.0, 5.5, 0.0)  # starts just outside chi_a of (3, 3) and drives past it
+    fast = batch.simulate_batch(s, starts, skip_far_obstacles=True, stride=10)
+    full = batch.simulate_batch(s, starts, skip_far_obstacles=False, stride=10)
+    assert (
+        batch.batch_library(build_problem(s).law, skip=True).build.key
+        != batch.batch_library(build_problem(s).law, skip=False).build.key
+    )
+    np.testing.assert_array_equal(fast.trajectory, full.trajectory)
+    for k in fast.metrics:
+        np.testing.assert_array_equal(fast.metrics[k], full.metrics[k])
+    assert np.nanmin(fast.metrics["min_clearance"]) < s.field.chi_a  # some trajectories do come near
+
+
+@pytest.mark.parametrize(
+    ("name", "t_final"), [("fig12-two-obstacles", 400.0), ("fig13-apf", 60.0), ("fig07-positioning", 60.0)]
+)
+def test_simd_lanes_match_the_scalar_path(name, t_final):
+    """SIMD (libmvec) vs scalar: same statuses and step counts, states and metrics within 1e-9."""
+    assert batch.simd_available()  # CI machines are x86-64 with AVX2 and glibc
+    s = _short(name, t_final)
+    rng = np.random.default_rng(2)
+    c = np.array(s.start)
+    M = 11  # not a multiple of the 4 lanes
+    starts = np.column_stack([c[0] + rng.uniform(-1, 1, M), c[1] + rng.uniform(-1, 1, M), rng.uniform(-3, 3, M)])
+    a = batch.simulate_batch(s, starts, simd=False, stride=50)
+    b = batch.simulate_batch(s, starts, simd=True, stride=50)
+    np.testing.assert_array_equal(a.status, b.status)
+    np.testing.assert_array_equal(a.metrics["steps"], b.metrics["steps"])
+    np.testing.assert_allclose(b.final, a.final, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(b.trajectory, a.trajectory, rtol=0, atol=1e-9)
+    for k in ("t_reach", "final_distance", "min_clearance", "max_abs_u", "max_abs_omega", "path_length"):
+        np.testing.assert_allclose(b.metrics[k], a.metrics[k], rtol=1e-9, atol=1e-12)
+
+
+@pytest.mark.parametrize("path", bundled_scenarios(), ids=lambda p: p.stem)
+def test_backend_c_equals_vm_on_every_bundled_scenario(path):
+    s = load_scenario(path)
+    s = dataclasses.replace(s, sim=Sim(min(s.sim.t_final, 5.0), s.sim.dt, s.sim.tol))
+    a, b = simulate(s, backend="vm"), simulate(s, backend="c")
+    for k in ("x", "y", "psi", "z"):
+        np.testing.assert_allclose(getattr(b.trajectory, k), getattr(a.trajectory, k), rtol=0, atol=1e-9)

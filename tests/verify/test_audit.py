@@ -1,0 +1,196 @@
+"""The audit: every claim has a computed verdict; symbolic/ is what the code regenerates."""
+
+import json
+import re
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from wheelbot_cas.graph import laws
+from wheelbot_cas.tape import interpreter
+from wheelbot_cas.verify import checkers, claims
+from wheelbot_cas.verify.audit import formula_latex, write_verification
+
+ROOT = Path(__file__).resolve().parents[2]
+SYMBOLIC = ROOT / "symbolic"
+TIMING_KEYS = {"seconds", "total_seconds"}
+
+
+@pytest.fixture(scope="session")
+def audit(tmp_path_factory):
+    """One audit run per test session (about half a minute), shared by the tests below."""
+    out = tmp_path_factory.mktemp("symbolic")
+    written = write_verification(out)
+    doc = json.loads((out / "claims.json").read_text())
+    return out, written, doc, {c["id"]: c for c in doc["claims"]}
+
+
+def _drop_timings(obj):
+    if isinstance(obj, dict):
+        return {k: _drop_timings(v) for k, v in obj.items() if k not in TIMING_KEYS}
+    if isinstance(obj, list):
+        return [_drop_timings(v) for v in obj]
+    return obj
+
+
+def test_every_required_claim_has_a_verdict(audit):
+    _, _, doc, by_id = audit
+    for cid in claims.REQUIRED_IDS:
+        assert cid in by_id, cid
+        assert by_id[cid]["verdict"] in checkers.VERDICTS
+        assert by_id[cid]["evidence"], cid
+    for c in doc["claims"]:
+        assert set(c) >= {"id", "equation", "kind", "statement", "verdict", "evidence", "correction", "seconds"}
+        assert c["kind"] in claims.KINDS
+        if c["verdict"] == "refuted" and c["correction"]:
+            assert c["correction_verdict"] in checkers.VERDICTS, c["id"]
+
+
+def test_no_verdict_is_written_into_the_registry():
+    """Verdicts come from checkers: claims.py names no verdict."""
+    src = (ROOT / "wheelbot_cas" / "verify" / "claims.py").read_text()
+    for v in checkers.VERDICTS:
+        assert f'"{v}"' not in src and f"'{v}'" not in src
+
+
+def test_symbolic_folder_is_what_verify_regenerates(audit):
+    out, written, _, _ = audit
+    for name in ("README.md", "errata.md"):
+        assert (SYMBOLIC / name).read_text() == (out / name).read_text(), (
+            f"symbolic/{name} is stale: run wheelbot-cas verify"
+        )
+    committed = json.loads((SYMBOLIC / "claims.json").read_text())
+    fresh = json.loads((out / "claims.json").read_text())
+    assert _drop_timings(committed) == _drop_timings(fresh), "symbolic/claims.json is stale: run wheelbot-cas verify"
+    figures = sorted(p.name for p in (out / "figures").iterdir())
+    assert figures == sorted(p.name for p in (SYMBOLIC / "figures").iterdir())
+    assert all(p.stat().st_size > 1000 for p in written if p.suffix == ".png")
+
+
+def test_timings_are_reported(audit):
+    _, _, doc, _ = audit
+    assert doc["total_seconds"] > 0
+    assert all(c["seconds"] >= 0 for c in doc["claims"])
+    assert abs(sum(c["seconds"] for c in doc["claims"]) - doc["total_seconds"]) < 0.5 * doc["total_seconds"] + 1
+
+
+# --- the lead's hints, checked against the audit (each could come out otherwise) ---------------
+def test_eq23_sign_of_delta_s(audit):
+    c = audit[3]["eq23"]
+    assert c["verdict"] == "refuted"
+    assert c["correction_verdict"] in ("proved", "holds-numerically")
+    cx = c["evidence"]["counterexample"]["point"]
+    assert 1.0 < cx["chi"] < 2.0  # the mismatch is in the band, where Δs ≠ 0
+    assert audit[3]["eq26_hdot"]["verdict"] == "refuted"
+    assert audit[3]["eq26"]["verdict"] in ("proved", "holds-numerically")
+
+
+def test_p_range_and_switch_smoothness(audit):
+    by_id = audit[3]
+    assert by_id["eq10"]["verdict"] in ("proved", "holds-numerically")
+    h = by_id["h_smooth_c2"]
+    assert h["verdict"] == "refuted"
+    assert h["evidence"]["n=1"]["order_found"] == 1
+    assert h["evidence"]["n=2"]["order_found"] >= 2 and h["evidence"]["n=3"]["order_found"] >= 2
+
+
+def test_closing_vdot_needs_cos_e_nonnegative(audit):
+    c = audit[3]["eq_vdot_final"]
+    assert c["verdict"] == "refuted"
+    point = c["evidence"]["Vdot <= 0"]["counterexample"]["point"]
+    psi = point["psi"]
+    # the counterexample has |e_psi_s| > pi/2: recompute e_psi_s from the graph at that point
+    dom = claims.obstacle_domain()
+    e = dom.compose(claims.fn("e", claims.avoidance_outputs(1)[5]))
+    args = {**point, "psi": psi}
+    val = float(e(*[args[n] for n in e.name_in()]))
+    assert abs(val) > np.pi / 2
+    assert c["correction_verdict"] in ("proved", "holds-numerically")
+
+
+def test_eq17_bound_and_omega_bound(audit):
+    by_id = audit[3]
+    assert by_id["eq17"]["verdict"] == "refuted"
+    assert by_id["eq17"]["correction_verdict"] in ("proved", "holds-numerically")
+    assert by_id["eq25_omega_bound"]["verdict"] == "refuted"
+    assert by_id["eq11_omega_bound"]["verdict"] == "holds-numerically"
+
+
+def _inequality_checks(ev):
+    """Every inequality check's evidence in a record's evidence (nested sub-checks included)."""
+    if isinstance(ev, dict):
+        if "samples" in ev and "max_g" in ev:
+            yield ev
+        for v in ev.values():
+            yield from _inequality_checks(v)
+
+
+def test_inequality_proofs_are_consistent_with_the_sampling(audit):
+    """Without a counterexample, every inequality check carries an interval proof attempt; a rigorous
+    margin lower bound of a proof never exceeds the best margin the sampling found, and a proof covers the box."""
+    n_attempts = n_proved = 0
+    for c in audit[2]["claims"]:
+        for ev in [*_inequality_checks(c["evidence"]), *_inequality_checks(c["correction_evidence"] or {})]:
+            if "counterexample" in ev:
+                assert "proof" not in ev, c["id"]
+                continue
+            p = ev["proof"]
+            n_attempts += 1
+            assert 0 <= p["proved_volume_fraction"] <= 1 and p["violated_boxes"] == 0, c["id"]
+            if p["proved"]:  # then the margin lower bound holds on the whole box, where the sampling looked
+                assert p["min_margin_lower_bound"] <= ev["margin"] + 1e-12, c["id"]
+                n_proved += 1
+                assert p["proved_volume_fraction"] == 1 and p["unresolved_boxes"] == 0, c["id"]
+    assert n_attempts >= 5
+    assert audit[3]["remark3_bounded"]["verdict"] == "proved"  # V ≤ |x|²/2 + β: Remark 3, on χ ≥ 0.05
+    assert audit[3]["eq10"]["evidence"]["p >= 0"]["verdict"] == "proved"
+
+
+# --- the tape interpreter on the real graph ------------------------------------------------------
+@pytest.mark.parametrize("law", [laws.avoidance(1, 2), laws.avoidance(3, 1), laws.positioning(), laws.apf(1)])
+def test_tape_in_high_precision_agrees_with_casadi(law):
+    rng = np.random.default_rng(1)
+    args = []
+    for i in range(law.n_in()):
+        n = law.nnz_in(i)
+        name = law.name_in(i)
+        if name == "obstacles":
+            args.append([4.0, 4.0, 8.0, 7.0][:n])
+        elif name in ("chi_a", "delta0"):
+            args.append([2.0])
+        elif name == "chi_b":
+            args.append([1.0])
+        else:
+            args.append(list(rng.uniform(0.5, 3.0, n)))
+    hp = interpreter.evaluate_hp(law, args)
+    ref = law(*[ca.reshape(ca.DM(a), law.size1_in(i), law.size2_in(i)) for i, a in enumerate(args)])
+    ref = ref if isinstance(ref, tuple | list) else [ref]
+    for h, r in zip(hp, ref, strict=True):
+        r = np.array(ca.DM(r).full()).ravel(order="F")
+        assert np.allclose([float(v) for v in h], r, rtol=1e-12, atol=1e-12)
+
+
+def test_latex_comes_from_the_tape():
+    tex = formula_latex(claims.Formula("p", claims.fn("p", claims.p_printed(claims.S["e_psi"]))))
+    assert "e_{\\psi}" in tex and "\\pi" in tex
+    assert re.search(r"\\pi\^\{2\}", tex)
+
+
+def test_cli_verify_rejects_a_file_as_out_folder(tmp_path, capsys):
+    from wheelbot_cas.cli import main
+
+    target = tmp_path / "not-a-folder"
+    target.write_text("x")
+    assert main(["verify", "--out", str(target)]) == 2
+    assert "--out" in capsys.readouterr().err
+    assert target.read_text() == "x" and sorted(tmp_path.iterdir()) == [target]
+
+
+def test_all_runs_verify_into_symbolic():
+    from wheelbot_cas import cli
+    from wheelbot_cas.verify import audit as verify
+
+    steps = {name: (folder, run) for name, folder, run in cli._all_steps()}
+    assert steps["verify"] == ("symbolic", verify.write_verification)

@@ -1,0 +1,160 @@
+"""Settings of the input-constrained NMPC (the ``[mpc]`` table of a scenario file).
+
+A frozen dataclass that validates itself: every bad value raises
+:class:`MPCSettingsError` naming the key and the violated condition (the scenario
+loader turns it into a :class:`~wheelbot_cas.config.scenario.ScenarioError` on ``mpc.<key>``).
+Kept apart from :mod:`wheelbot_cas.mpc.controller` so that the scenario loader can import it
+without building any CasADi graph.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+from wheelbot_cas.config.numbers import check_number
+
+#: Terminal costs: ``quadratic`` = w_T·½‖q_N − q_p‖²; ``blf`` = w_T·V(q_N) with V the BLF (21).
+TERMINALS = ("quadratic", "blf")
+#: NLP solvers: IPOPT (general sparse interior point) and fatrop (interior point exploiting the
+#: stage structure). CasADi's sqpmethod did not converge on this OCP (README, "MPC").
+SOLVERS = ("ipopt", "fatrop")
+#: Where the NLP's functions are evaluated: ``c`` = CasADi-generated C compiled into the build
+#: cache (:func:`wheelbot_cas.mpc.controller.compile_nlp_functions`), ``vm`` = CasADi's virtual machine.
+#: ``c`` is the default: 0.55× the fatrop and 0.85× the IPOPT solve time of ``vm`` on the
+#: benchmark, for ~8 s of compiling per NLP on a clean cache (README, "MPC").
+CODEGEN = ("c", "vm")
+
+#: Most RK4 steps in the prediction, N·substeps: the OCP is built (and compiled) as one graph,
+#: about 4.5 ms of building per step; a horizon of 10¹¹ ran out of memory (``std::bad_alloc``).
+MAX_PREDICTION_STEPS = 10_000
+
+
+class MPCSettingsError(ValueError):
+    """An MPC setting is invalid: ``key`` (e.g. ``N``; empty: the whole table) violates ``condition``."""
+
+    def __init__(self, key: str, condition: str):
+        self.key, self.condition = key, condition
+        super().__init__(f"[{self.scenario_key}] {condition}")
+
+    @property
+    def scenario_key(self) -> str:
+        """The key in a scenario file: ``mpc.<key>``, or ``mpc`` for the table itself."""
+        return f"mpc.{self.key}" if self.key else "mpc"
+
+
+def _check_number(settings, name, **conditions):
+    """Validate ``settings.name`` and store it normalised (Python ``int``/``float``) on the frozen dataclass."""
+    value = check_number(getattr(settings, name), name, error=MPCSettingsError, **conditions)
+    object.__setattr__(settings, name, value)
+
+
+@dataclass(frozen=True)
+class MPCSettings:
+    """Receding-horizon controller settings.
+
+    Parameters
+    ----------
+    N : int
+        Horizon length in control intervals (≥ 1; N·substeps ≤ :data:`MAX_PREDICTION_STEPS`).
+    Ts : float
+        Control update period and shooting interval [s]; the input is held
+        (zero-order hold) between updates. Must be a multiple of ``sim.dt``.
+    substeps : int
+        RK4 steps of the unicycle (1) per shooting interval in the prediction.
+    w_pos : float
+        Stage weight on ½‖q_k − q_p‖² (position error to the target).
+    w_u, w_omega : float
+        Stage weights on the input effort (u/u_max)², (ω/ω_max)².
+    w_du, w_domega : float
+        Stage weights on the input rate ((u_k − u_{k−1})/u_max)², likewise ω;
+        u_{−1} is the input applied before the update.
+    terminal : {"quadratic", "blf"}
+        Terminal cost: w_T·½‖q_N − q_p‖², or w_T·V(q_N) with V the BLF (21),
+        the same Function the avoidance law (22) descends.
+    w_terminal : float
+        Terminal weight w_T.
+    margin : float
+        Obstacle constraint χᵢ ≥ χ_b + margin at every shooting node (≥ 0).
+    slack : bool
+        ``False``: hard obstacle constraints. ``True``: softened by slacks
+        s ≥ 0 with penalty w_slack·(s + s²).
+    w_slack : float
+        Penalty weight of the slacks.
+    solver : {"ipopt", "fatrop"}
+    max_iter : int
+        Iteration limit of the NLP solver (a solve that hits it counts as failed).
+    tol : float
+        Convergence tolerance of the NLP solver.
+    warm_start : bool
+        Initialise each solve from the previous plan shifted by one interval;
+        otherwise from the current state held with zero inputs.
+    warm_duals : bool
+        With ``warm_start``, also shift the multipliers and start IPOPT at that
+        primal-dual point (``warm_start_init_point``, small ``mu_init``). fatrop
+        takes only the primal point; ``warm_duals`` selects its warm options
+        (tiny ``mu_init`` and bound push).
+    codegen : {"c", "vm"}
+        Where the NLP functions run (:data:`CODEGEN`). Without a C compiler ``c``
+        warns and uses the virtual machine (the same operations: same results).
+    """
+
+    N: int = 40
+    Ts: float = 0.5
+    substeps: int = 1
+    w_pos: float = 1.0
+    w_u: float = 0.1
+    w_omega: float = 0.1
+    w_du: float = 1.0
+    w_domega: float = 1.0
+    terminal: str = "quadratic"
+    w_terminal: float = 10.0
+    margin: float = 0.05
+    slack: bool = False
+    w_slack: float = 1000.0
+    solver: str = "ipopt"
+    max_iter: int = 100
+    tol: float = 1e-6
+    warm_start: bool = True
+    warm_duals: bool = True
+    codegen: str = "c"
+
+    def __post_init__(self):
+        for name in ("N", "substeps", "max_iter"):
+            _check_number(self, name, integer=True, positive=True)
+        if self.N * self.substeps > MAX_PREDICTION_STEPS:
+            raise MPCSettingsError(
+                "N" if self.N > MAX_PREDICTION_STEPS else "substeps",
+                f"N*substeps = {self.N}*{self.substeps} RK4 steps in the prediction, "
+                f"more than the {MAX_PREDICTION_STEPS} allowed (the OCP is built as one graph)",
+            )
+        for name in ("Ts", "tol", "w_pos", "w_terminal"):
+            _check_number(self, name, positive=True)
+        for name in ("w_u", "w_omega", "w_du", "w_domega", "margin", "w_slack"):
+            _check_number(self, name, nonnegative=True)
+        for name in ("slack", "warm_start", "warm_duals"):
+            if not isinstance(getattr(self, name), bool):
+                raise MPCSettingsError(name, f"must be true or false, got {getattr(self, name)!r}")
+        if self.terminal not in TERMINALS:
+            raise MPCSettingsError("terminal", f"must be one of {', '.join(TERMINALS)}, got {self.terminal!r}")
+        if self.codegen not in CODEGEN:
+            raise MPCSettingsError("codegen", f"must be one of {', '.join(CODEGEN)}, got {self.codegen!r}")
+        if self.solver not in SOLVERS:
+            raise MPCSettingsError("solver", f"must be one of {', '.join(SOLVERS)}, got {self.solver!r}")
+        if self.slack and self.w_slack <= 0:
+            raise MPCSettingsError("w_slack", f"must be > 0 when slack = true, got {self.w_slack!r}")
+
+    @classmethod
+    def from_table(cls, table: dict) -> MPCSettings:
+        """Settings from a TOML table; unknown keys raise :class:`MPCSettingsError`."""
+        if not isinstance(table, dict):
+            raise MPCSettingsError("", f"must be a table, got {type(table).__name__}")
+        allowed = [f.name for f in dataclasses.fields(cls)]
+        for key in table:
+            if key not in allowed:
+                raise MPCSettingsError(key, f"unknown key; allowed: {', '.join(sorted(allowed))}")
+        return cls(**table)  # the dataclass normalises (an integer Ts becomes a float)
+
+    def to_dict(self) -> dict:
+        """The settings as a plain dict (the keys of the ``[mpc]`` table)."""
+        return dataclasses.asdict(self)

@@ -1,0 +1,832 @@
+"""Comparison suite: the paper's BLF law (22) vs its predecessors vs the NMPC.
+
+``wheelbot-cas compare [--out DIR]`` simulates every case of :data:`CASES` with every
+controller of :data:`CONTROLLERS` and writes, under ``DIR`` (default ``reports/``):
+
+* ``compare.md`` and ``compare.json`` — closed-loop metrics only, rounded to
+  :data:`SIGNIFICANT` significant digits; deterministic, byte-compared by the tests;
+* ``compare-timings.md`` and ``compare-timings.json`` — CPU time per control update,
+  solver iterations and status counts, and the solve-time benchmark; machine dependent,
+  checked by schema only (:func:`validate_timings`);
+* ``compare-figures/<case>.png`` — overlaid paths and inputs with their bounds (a folder of
+  their own: ``figures/`` belongs to the reproduction report).
+
+Every controller runs on the same geometry (start, target, obstacles), input limits,
+sample grid and t_final; each case is a scenario dict validated by
+:func:`wheelbot_cas.config.scenario.parse_scenario`, so nothing here bypasses the schema.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import platform
+import time
+import tomllib
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from wheelbot_cas.base.atomic import AtomicWriter
+from wheelbot_cas.config.scenario import ScenarioError, parse_scenario, resolve_scenario
+from wheelbot_cas.sim.result import SimulationResult, total_variation
+from wheelbot_cas.simulation import simulate
+
+SCHEMA = "wheelbot-cas/compare/1"
+TIMINGS_SCHEMA = "wheelbot-cas/compare-timings/1"
+#: Folder (under the output folder) of the comparison figures.
+FIGURES = "compare-figures"
+#: Significant digits of the numbers in the byte-compared files.
+SIGNIFICANT = 4
+#: Magnitudes below this are written as 0 (round-off such as a TV ω of 1e-14 on a straight path).
+TINY = 1e-9
+
+
+@functools.cache
+def _bundled(name: str) -> dict:
+    with open(resolve_scenario(name), "rb") as fh:
+        return tomllib.load(fh)
+
+
+@functools.cache
+def table1() -> dict:
+    """Table 1 of the paper and our choices for what it leaves open (robot, sim, gains, field per law).
+
+    Read from the bundled scenario files (one source: the files document every choice in their
+    descriptions), on first use, not at import.
+    """
+    fig10 = _bundled("fig10-avoidance")
+    return {
+        "robot": dict(fig10["robot"]),
+        "sim": dict(fig10["sim"]),
+        "gains": dict(fig10["gains"]),
+        "fields": {
+            "avoidance": dict(fig10["field"]),
+            "gaussian": dict(_bundled("fig10-gaussian")["field"]),
+            "apf": dict(_bundled("fig13-apf")["field"]),
+            "mpc": dict(fig10["field"]),
+        },
+    }
+
+
+@dataclass(frozen=True)
+class Case:
+    """Geometry of one comparison case: start (x, y, ψ), target, obstacle centres."""
+
+    name: str
+    description: str
+    start: tuple[float, float, float]
+    target: tuple[float, float] = (0.0, 0.0)
+    obstacles: tuple[tuple[float, float], ...] = ()
+
+
+@dataclass(frozen=True)
+class Controller:
+    """A controller of the suite: a law of :mod:`wheelbot_cas.graph.laws`, or the MPC with a table."""
+
+    name: str
+    law: str
+    description: str
+    mpc: dict = field(default_factory=dict)
+
+
+_DIAG = -3 * math.pi / 4  # heading from (10, 10) straight at the origin
+CASES = (
+    Case(
+        "fig10",
+        "Figs. 10 and 13: one obstacle at (4, 4) near the start-target diagonal",
+        (10.0, 10.0, 0.0),
+        obstacles=((4.0, 4.0),),
+    ),
+    Case("fig11", "Fig. 11: one obstacle at (8, 8), close to the start", (10.0, 10.0, 0.0), obstacles=((8.0, 8.0),)),
+    Case("fig12", "Fig. 12: obstacles at (3, 3) and (8, 8)", (10.0, 10.0, 0.0), obstacles=((3.0, 3.0), (8.0, 8.0))),
+    Case(
+        "on-line",
+        "obstacle exactly on the start-target line at (5, 5), heading aligned with the target",
+        (10.0, 10.0, _DIAG),
+        obstacles=((5.0, 5.0),),
+    ),
+    Case(
+        "narrow-gap",
+        "two obstacles at (4, 6) and (6, 4): a 0.83 m gap between their chi_b circles on the line",
+        (10.0, 10.0, _DIAG),
+        obstacles=((4.0, 6.0), (6.0, 4.0)),
+    ),
+    Case(
+        "distant",
+        "one obstacle at (8, 2), 4.2 m off the line (outside chi_a)",
+        (10.0, 10.0, 0.0),
+        obstacles=((8.0, 2.0),),
+    ),
+    Case(
+        "facing-away",
+        "start heading straight away from the target (psi = pi/4), Fig. 10's obstacle at (4, 4) on the line",
+        (10.0, 10.0, math.pi / 4),
+        obstacles=((4.0, 4.0),),
+    ),
+    Case(
+        "target-near",
+        "target 1.7 m from an obstacle at (1.2, 1.2), inside its chi_a",
+        (10.0, 10.0, 0.0),
+        obstacles=((1.2, 1.2),),
+    ),
+)
+
+CONTROLLERS = (
+    Controller("avoidance", "avoidance", "the paper's law (22)-(24) on the BLF (21)"),
+    Controller("apf", "apf", "(22)'s structure on the classic APF (6)+(7)"),
+    Controller("gaussian", "gaussian", "(22) on the hard-switched Gaussian (18)"),
+    Controller(
+        "mpc-ipopt-quadratic",
+        "mpc",
+        "NMPC, IPOPT, quadratic terminal cost",
+        {"solver": "ipopt", "terminal": "quadratic"},
+    ),
+    Controller("mpc-ipopt-blf", "mpc", "NMPC, IPOPT, BLF (21) terminal cost", {"solver": "ipopt", "terminal": "blf"}),
+    Controller(
+        "mpc-fatrop-quadratic",
+        "mpc",
+        "NMPC, fatrop, quadratic terminal cost",
+        {"solver": "fatrop", "terminal": "quadratic"},
+    ),
+    Controller(
+        "mpc-fatrop-blf", "mpc", "NMPC, fatrop, BLF (21) terminal cost", {"solver": "fatrop", "terminal": "blf"}
+    ),
+)
+
+
+def scenario_data(case: Case, ctrl: Controller, t_final: float | None = None) -> dict:
+    """The scenario dict (TOML layout) of ``ctrl`` on ``case``."""
+    data = {
+        "name": f"{case.name}--{ctrl.name}",
+        "description": f"{case.description}; {ctrl.description}",
+        "law": ctrl.law,
+        "robot": dict(table1()["robot"]),
+        "start": dict(zip(("x", "y", "psi"), case.start, strict=True)),
+        "target": dict(zip(("x", "y"), case.target, strict=True)),
+        "field": dict(table1()["fields"][ctrl.law]),
+        "obstacles": [{"x": x, "y": y} for x, y in case.obstacles],
+        "sim": {**table1()["sim"], **({"t_final": t_final} if t_final else {})},
+    }
+    if ctrl.law == "mpc":
+        data["mpc"] = dict(ctrl.mpc)
+    else:
+        data["gains"] = dict(table1()["gains"])
+    return data
+
+
+# ---------------------------------------------------------------------------
+# metrics
+def _round(x):
+    """Round to :data:`SIGNIFICANT` significant digits (None, bool and int unchanged)."""
+    if x is None or isinstance(x, bool | int):
+        return x
+    x = float(x)
+    if abs(x) < TINY:
+        return 0.0
+    if not math.isfinite(x):
+        return x
+    return float(f"{x:.{SIGNIFICANT}g}")
+
+
+#: Keys of one entry of ``compare.json``'s ``results`` (documented in the README).
+RESULT_KEYS = (
+    "case",
+    "controller",
+    "reached",
+    "t_reach",
+    "final_distance",
+    "path_length",
+    "min_clearance",
+    "saturation_u",
+    "saturation_omega",
+    "tv_u",
+    "tv_omega",
+    "failed_updates",
+)
+#: Keys of one entry of ``compare-timings.json``'s ``results``.
+TIMING_KEYS = (
+    "case",
+    "controller",
+    "updates",
+    "time_median",
+    "time_p95",
+    "time_max",
+    "iterations_median",
+    "iterations_total",
+    "status_counts",
+)
+
+
+def result_metrics(case: Case, ctrl: Controller, r: SimulationResult) -> dict:
+    """One ``results`` entry (:data:`RESULT_KEYS`): deterministic closed-loop numbers, rounded."""
+    m, tr, rob = r.metrics, r.trajectory, r.scenario.robot
+    return {
+        "case": case.name,
+        "controller": ctrl.name,
+        "reached": m["reached"],
+        "t_reach": _round(m["t_reach"]),
+        "final_distance": _round(m["final_distance"]),
+        "path_length": _round(m["path_length"]),
+        "min_clearance": _round(m["min_clearance"]),
+        "saturation_u": _round(np.max(np.abs(tr.u)) / rob.u_max),
+        "saturation_omega": _round(np.max(np.abs(tr.omega)) / rob.omega_max),
+        "tv_u": _round(total_variation(tr.u)),
+        "tv_omega": _round(total_variation(tr.omega)),
+        "failed_updates": m.get("failed_updates"),
+    }
+
+
+def _law_timing(r: SimulationResult, samples: int = 200) -> np.ndarray:
+    """Wall-clock seconds of single positional calls of the law Function at states along the path.
+
+    The parameters are converted to ``casadi.DM`` once, as a controller would hold them.
+    """
+    import casadi as ca
+
+    from wheelbot_cas.sim.problem import build_problem
+
+    problem = build_problem(r.scenario)
+    law = problem.law
+    names = law.name_in()
+    fixed = {n: ca.DM(problem.params[n]) for n in names if n in problem.params}
+    idx = np.linspace(0, r.trajectory.t.size - 1, samples).astype(int)
+    times = np.empty(samples)
+    for j, i in enumerate(idx):
+        q = ca.DM([r.trajectory.x[i], r.trajectory.y[i], r.trajectory.psi[i]])
+        args = [q if n == "q" else fixed[n] for n in names]
+        t0 = time.perf_counter()
+        law(*args)
+        times[j] = time.perf_counter() - t0
+    return times
+
+
+def timing_metrics(case: Case, ctrl: Controller, r: SimulationResult) -> dict:
+    """One ``compare-timings.json`` entry (:data:`TIMING_KEYS`): per-update wall-clock time [s]."""
+    if ctrl.law == "mpc":
+        times, m = r.log.solve_time, r.metrics
+        iters = {"iterations_median": m["iterations_median"], "iterations_total": m["iterations_total"]}
+        counts = m["status_counts"]
+    else:
+        times = _law_timing(r)
+        iters, counts = {"iterations_median": None, "iterations_total": None}, None
+    return {
+        "case": case.name,
+        "controller": ctrl.name,
+        "updates": int(times.size),
+        "time_median": float(np.median(times)),
+        "time_p95": float(np.percentile(times, 95)),
+        "time_max": float(np.max(times)),
+        **iters,
+        "status_counts": counts,
+    }
+
+
+# ---------------------------------------------------------------------------
+# schema
+def _fail(where: str, what: str):
+    raise ValueError(f"{where}: {what}")
+
+
+def _check_entry(entry, keys, where):
+    if not isinstance(entry, dict):
+        _fail(where, "must be an object")
+    if tuple(entry) != keys:
+        _fail(where, f"keys must be {list(keys)}, got {list(entry)}")
+
+
+def _num_or_null(v, where, *, nonneg=True):
+    if v is None:
+        return
+    if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v) or (nonneg and v < 0):
+        _fail(where, f"must be a finite number{' >= 0' if nonneg else ''} or null, got {v!r}")
+
+
+def validate_compare(obj: dict) -> None:
+    """Check ``compare.json`` against its schema (README, "Comparison outputs"); raises ValueError."""
+    if not isinstance(obj, dict) or obj.get("schema") != SCHEMA:
+        _fail("compare.json", f"schema must be {SCHEMA!r}")
+    _check_entry(obj, ("schema", "sim", "robot", "cases", "controllers", "results"), "compare.json")
+    names_c = [c["name"] for c in obj["cases"]]
+    names_k = [k["name"] for k in obj["controllers"]]
+    for c in obj["cases"]:
+        _check_entry(c, ("name", "description", "start", "target", "obstacles"), f"cases[{c.get('name')}]")
+    for k in obj["controllers"]:
+        _check_entry(k, ("name", "law", "description", "mpc"), f"controllers[{k.get('name')}]")
+    pairs = [(r.get("case"), r.get("controller")) for r in obj["results"]]
+    if sorted(pairs) != sorted((c, k) for c in names_c for k in names_k):
+        _fail("compare.json results", "must hold exactly one entry per case x controller")
+    for r in obj["results"]:
+        where = f"results[{r.get('case')}, {r.get('controller')}]"
+        _check_entry(r, RESULT_KEYS, where)
+        if not isinstance(r["reached"], bool):
+            _fail(where + ".reached", "must be true or false")
+        if r["reached"] != (r["t_reach"] is not None):
+            _fail(where + ".t_reach", "must be a number exactly when reached is true")
+        for key in RESULT_KEYS[3:-1]:
+            _num_or_null(r[key], f"{where}.{key}")
+        fu = r["failed_updates"]
+        if fu is not None and (isinstance(fu, bool) or not isinstance(fu, int) or fu < 0):
+            _fail(where + ".failed_updates", "must be an integer >= 0 or null")
+
+
+def validate_timings(obj: dict) -> None:
+    """Check ``compare-timings.json`` against its schema; raises ValueError."""
+    if not isinstance(obj, dict) or obj.get("schema") != TIMINGS_SCHEMA:
+        _fail("compare-timings.json", f"schema must be {TIMINGS_SCHEMA!r}")
+    _check_entry(obj, ("schema", "machine", "results", "benchmark"), "compare-timings.json")
+    for r in obj["results"]:
+        where = f"timings[{r.get('case')}, {r.get('controller')}]"
+        _check_entry(r, TIMING_KEYS, where)
+        if not isinstance(r["updates"], int) or r["updates"] < 1:
+            _fail(where + ".updates", "must be an integer >= 1")
+        for key in ("time_median", "time_p95", "time_max"):
+            _num_or_null(r[key], f"{where}.{key}")
+            if r[key] is None:
+                _fail(f"{where}.{key}", "must be a number")
+        if not r["time_median"] <= r["time_p95"] <= r["time_max"]:
+            _fail(where, "must have time_median <= time_p95 <= time_max")
+        _num_or_null(r["iterations_median"], where + ".iterations_median")
+        sc = r["status_counts"]
+        if sc is not None:
+            if not isinstance(sc, dict) or not all(isinstance(v, int) and v >= 0 for v in sc.values()):
+                _fail(where + ".status_counts", "must map status strings to counts >= 0, or be null")
+            if sum(sc.values()) != r["updates"]:
+                _fail(where + ".status_counts", "counts must add up to updates")
+    for b in obj["benchmark"]:
+        keys = ("variant", "solver", "N", "obstacles", "solves", "failed", "iterations_median", "time_median")
+        split = ("time_solver_median", "time_functions_median", "time_linsol_median")
+        _check_entry(b, (*keys, "time_p95", "functions", *split, "target"), "benchmark")
+        for key in ("time_median", *split):
+            _num_or_null(b[key], f"benchmark.{key}")
+        if b["functions"] not in ("c", "vm"):
+            _fail("benchmark.functions", f"must be 'c' or 'vm', got {b['functions']!r}")
+
+
+# ---------------------------------------------------------------------------
+# benchmark
+#: Benchmark variants, side by side: (name, [mpc] overrides).
+BENCH_VARIANTS = (
+    ("ipopt warm primal-dual (default)", {}),
+    ("ipopt warm primal-dual, VM functions", {"codegen": "vm"}),
+    ("ipopt warm primal only", {"warm_duals": False}),
+    ("ipopt cold (state held)", {"warm_start": False}),
+    ("fatrop warm", {"solver": "fatrop"}),
+    ("fatrop warm, VM functions", {"solver": "fatrop", "codegen": "vm"}),
+    ("fatrop warm, fatrop's default options (warm_duals = false)", {"solver": "fatrop", "warm_duals": False}),
+)
+#: Stats of the NLP functions summed into ``time_functions_median`` (CasADi's ``t_wall_<name>``).
+NLP_FUNCTIONS = ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l")
+#: Targets of issue 5 for the median solve time at N = 40 with two obstacles [s].
+BENCH_TARGETS = {"ipopt": 5e-3, "fatrop": 1e-3}  # the 1 ms target was set for "the SQP path"
+
+
+def benchmark(variants=BENCH_VARIANTS, N: int = 40, solves: int = 100) -> list[dict]:
+    """Solve time of the OCP at N intervals with two obstacles (Fig. 12), variants side by side.
+
+    Each variant runs the closed loop from the start of Fig. 12 for ``solves`` updates
+    (the approach phase, where the plan changes most). Besides the wall time of the solve
+    call, each entry splits it (medians over the solves, from the solver's ``stats()``):
+    ``time_solver_median`` inside the solver, ``time_functions_median`` in the NLP functions
+    (:data:`NLP_FUNCTIONS`), ``time_linsol_median`` in fatrop's search direction (its
+    linear algebra; ``null`` for IPOPT, whose stats do not report it).
+    """
+    from wheelbot_cas.mpc.controller import MPCController, simulate_mpc
+
+    class Recording(MPCController):
+        def solve(self, *args, **kwargs):
+            out = super().solve(*args, **kwargs)
+            self.stats.append(self.last_stats)
+            return out
+
+    def median(values):
+        return float(np.median(values)) if len(values) else None
+
+    out = []
+    case = CASES[2]
+    for name, overrides in variants:
+        ctrl = Controller("bench", "mpc", "benchmark", {"N": N, **overrides})
+        data = scenario_data(case, ctrl)
+        data["sim"]["t_final"] = solves * parse_scenario(data).mpc.Ts
+        sc = parse_scenario(data)
+        rec = Recording(sc)
+        rec.stats = []
+        r = simulate_mpc(sc, controller=rec)
+        t = r.log.solve_time
+        st = rec.stats
+        out.append(
+            {
+                "variant": name,
+                "solver": sc.mpc.solver,
+                "N": N,
+                "obstacles": len(case.obstacles),
+                "solves": int(t.size),
+                "failed": int(r.metrics["failed_updates"]),
+                "iterations_median": r.metrics["iterations_median"],
+                "time_median": float(np.median(t)),
+                "time_p95": float(np.percentile(t, 95)),
+                "functions": rec.nlp.functions,
+                "time_solver_median": median([x["t_wall_total"] for x in st]),
+                "time_functions_median": median([sum(x[f"t_wall_{f}"] for f in NLP_FUNCTIONS) for x in st]),
+                "time_linsol_median": median([x["fatrop"]["compute_sd_time"] for x in st if "fatrop" in x]),
+                "target": BENCH_TARGETS[sc.mpc.solver],
+            }
+        )
+    return out
+
+
+# ---------------------------------------------------------------------------
+# the suite
+def run_suite(cases=CASES, controllers=CONTROLLERS, t_final: float | None = None, progress=None):
+    """Simulate every case × controller; returns {(case, controller): SimulationResult}."""
+    results = {}
+    for case in cases:
+        for ctrl in controllers:
+            t0 = time.perf_counter()
+            results[case.name, ctrl.name] = simulate(parse_scenario(scenario_data(case, ctrl, t_final)))
+            if progress:
+                progress(f"  compare: {case.name} / {ctrl.name} ({time.perf_counter() - t0:.1f} s)")
+    return results
+
+
+def compare_json(cases, controllers, results) -> dict:
+    first = parse_scenario(scenario_data(cases[0], controllers[0], None))
+    sim = next(iter(results.values())).scenario.sim
+    return {
+        "schema": SCHEMA,
+        "sim": {"t_final": sim.t_final, "dt": sim.dt, "tol": sim.tol},
+        "robot": {"u_max": first.robot.u_max, "omega_max": first.robot.omega_max},
+        "cases": [
+            {
+                "name": c.name,
+                "description": c.description,
+                "start": list(c.start),
+                "target": list(c.target),
+                "obstacles": [list(o) for o in c.obstacles],
+            }
+            for c in cases
+        ],
+        "controllers": [
+            {
+                "name": k.name,
+                "law": k.law,
+                "description": k.description,
+                "mpc": parse_scenario(scenario_data(cases[0], k)).mpc.to_dict() if k.law == "mpc" else None,
+            }
+            for k in controllers
+        ],
+        "results": [result_metrics(c, k, results[c.name, k.name]) for c in cases for k in controllers],
+    }
+
+
+def _fmt(v, digits=4):
+    if v is None:
+        return "—"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, int):
+        return str(v)
+    return f"{v:.{digits}g}"
+
+
+def _winners(rows: list[dict], key: str, best=min, only_reached=True) -> list[str]:
+    pool = [r for r in rows if r[key] is not None and (r["reached"] or not only_reached)]
+    if not pool:
+        return []
+    b = best(r[key] for r in pool)
+    return [r["controller"] for r in pool if r[key] == b]
+
+
+def compare_markdown(obj: dict) -> str:
+    """``compare.md``: the tables, the figures and the plain verdicts; no timings."""
+    ctrl_names = [k["name"] for k in obj["controllers"]]
+    by_case: dict[str, list[dict]] = {}
+    for r in obj["results"]:
+        by_case.setdefault(r["case"], []).append(r)
+    sim, rob = obj["sim"], obj["robot"]
+    L = [
+        "# Comparison: the paper's BLF law vs its predecessors vs NMPC",
+        "",
+        "Generated by `wheelbot-cas compare`; do not edit. Every controller runs on the same",
+        f"geometry, input limits (u_max = {rob['u_max']:g} m/s, ω_max = {rob['omega_max']:g} rad/s), RK4 plant",
+        f"(dt = {sim['dt']:g} s) and horizon t_final = {sim['t_final']:g} s; reached means distance",
+        f"≤ {sim['tol']:g} m.",
+        "Numbers are rounded to 4 significant digits. Compute cost (CPU time per control update,",
+        "solver iterations and status counts) is machine dependent and lives in",
+        "[compare-timings.md](compare-timings.md) / `compare-timings.json`, which are not byte-compared.",
+        "",
+        "## Controllers",
+        "",
+        "| controller | law | what |",
+        "|---|---|---|",
+    ]
+    for k in obj["controllers"]:
+        what = k["description"]
+        if k["mpc"]:
+            s = k["mpc"]
+            hard = "soft" if s["slack"] else "hard"
+            what += f" (N = {s['N']}, Ts = {s['Ts']:g} s, margin = {s['margin']:g} m, {hard} obstacle constraints)"
+        L.append(f"| `{k['name']}` | `{k['law']}` | {what} |")
+    L += [
+        "",
+        "Columns: t_reach [s]; path length [m]; min clearance = min distance to an obstacle centre [m]",
+        "(χ_b = 1 m is the obstacle boundary); sat u, sat ω = max |u|/u_max, max |ω|/ω_max (1 = saturated);",
+        "TV u, TV ω = total variation Σ|Δu|, Σ|Δω| over the samples (smaller = smoother); failed = failed",
+        "MPC solves (a failed solve applies the shifted previous plan).",
+        "",
+    ]
+    wins: dict[str, dict[str, int]] = {k: {} for k in ctrl_names}
+    for case in obj["cases"]:
+        rows = by_case[case["name"]]
+        L += [f"## {case['name']}", "", case["description"] + ".", ""]
+        L += [
+            "| controller | reached | t_reach | path | min clearance | sat u | sat ω | TV u | TV ω | failed |",
+            "|---|---|---|---|---|---|---|---|---|---|",
+        ]
+        for r in rows:
+            L.append(
+                f"| `{r['controller']}` | {_fmt(r['reached'])} | {_fmt(r['t_reach'])} | {_fmt(r['path_length'])} | "
+                f"{_fmt(r['min_clearance'])} | {_fmt(r['saturation_u'])} | {_fmt(r['saturation_omega'])} | "
+                f"{_fmt(r['tv_u'])} | {_fmt(r['tv_omega'])} | {_fmt(r['failed_updates'])} |"
+            )
+        verdicts = []
+        reached = [r["controller"] for r in rows if r["reached"]]
+        missed = [r["controller"] for r in rows if not r["reached"]]
+        if missed:
+            verdicts.append(f"not reached: {', '.join(f'`{c}`' for c in missed)}")
+        for key, label, best in (
+            ("t_reach", "fastest", min),
+            ("path_length", "shortest path", min),
+            ("min_clearance", "largest clearance", max),
+            ("tv_omega", "smoothest ω", min),
+        ):
+            w = _winners(rows, key, best)
+            if w:
+                verdicts.append(f"{label}: {', '.join(f'`{c}`' for c in w)}")
+                for c in w:
+                    wins[c][label] = wins[c].get(label, 0) + 1
+        if not reached:
+            verdicts.append("no controller reached the target")
+        L += ["", "Verdict (among the controllers that reached): " + "; ".join(verdicts) + ".", ""]
+        L += [f"![{case['name']}](compare-figures/{case['name']}.png)", ""]
+    L += ["## Where each controller wins", ""]
+    L += ["Cases won per criterion (among the controllers that reached the target; ties count for each):", ""]
+    crit = ["fastest", "shortest path", "largest clearance", "smoothest ω"]
+    L += ["| controller | reached | " + " | ".join(crit) + " |", "|---|---" + "|---" * len(crit) + "|"]
+    n_cases = len(obj["cases"])
+    for k in ctrl_names:
+        n_reached = sum(1 for r in obj["results"] if r["controller"] == k and r["reached"])
+        L.append(f"| `{k}` | {n_reached}/{n_cases} | " + " | ".join(str(wins[k].get(c, 0)) for c in crit) + " |")
+    L += ["", *_reading(obj)]
+    L += [
+        "",
+        "The price: the laws evaluate one closed-form Function per update; the MPC solves a",
+        "nonlinear program of N stages every Ts. See [compare-timings.md](compare-timings.md)",
+        "for the measured CPU time per update on the machine that generated it.",
+        "",
+    ]
+    return "\n".join(L)
+
+
+def _reading(obj: dict) -> list[str]:
+    """Plain statements derived from the numbers (which controller wins what, and why)."""
+    res = obj["results"]
+    rob, gains = obj["robot"], table1()["gains"]
+    mpc_names = [k["name"] for k in obj["controllers"] if k["law"] == "mpc"]
+    law_names = [k["name"] for k in obj["controllers"] if k["law"] != "mpc"]
+
+    def vals(names, key, only_reached=True):
+        return [
+            r[key]
+            for r in res
+            if r["controller"] in names and r[key] is not None and (r["reached"] or not only_reached)
+        ]
+
+    L = ["Reading the numbers:", ""]
+    t_mpc, t_law = vals(mpc_names, "t_reach"), vals(law_names, "t_reach")
+    if t_mpc and t_law:
+        sat_mpc, sat_law = max(vals(mpc_names, "saturation_u")), max(vals(law_names, "saturation_u"))
+        mpc_speed = (
+            f"The MPC drives at its bound u_max = {rob['u_max']:g} m/s (max |u|/u_max = {sat_mpc:.4g})"
+            if sat_mpc >= 0.999
+            else f"The MPC stays below u_max = {rob['u_max']:g} m/s (max |u|/u_max = {sat_mpc:.4g})"
+        )
+        law_bound = (
+            "This is the anti-saturation design (the input stays inside its bound by construction, "
+            f"max |u|/u_max = {sat_law:.4g} < 1), not a defect of a run."
+            if sat_law < 1
+            else f"Yet a law does reach its bound in this suite (max |u|/u_max = {sat_law:.4g})."
+        )
+        L.append(
+            f"- **Time to target.** Where they reach, the MPC takes {min(t_mpc):.4g}–{max(t_mpc):.4g} s and the laws "
+            f"{min(t_law):.4g}–{max(t_law):.4g} s. {mpc_speed}; the "
+            f"laws' speed tanh(K1·|∇V|)·u_max with K1 = {gains['K1']:g} (Table 1) decays linearly once |∇V| < 1/K1 "
+            f"= {1 / gains['K1']:g} m, so their last metres are an exponential tail. {law_bound}"
+        )
+    missed = sorted({(r["case"], r["controller"]) for r in res if not r["reached"]})
+    if missed:
+        by_ctrl: dict[str, list[str]] = {}
+        for c, k in missed:
+            by_ctrl.setdefault(k, []).append(c)
+        L.append(
+            "- **Not reached.** "
+            + "; ".join(f"`{k}`: {', '.join(cs)}" for k, cs in by_ctrl.items())
+            + ". A gradient law stops where ∇V = 0 (a saddle in front of an obstacle on the line, or the BLF minimum "
+            "shifted off a target inside χ_a); the MPC's constraints and horizon let it go around or through."
+        )
+    clear_mpc = vals(mpc_names, "min_clearance", only_reached=False)
+    if clear_mpc:
+        mpc_clear = {}  # case -> largest MPC clearance there
+        for r in res:
+            if r["controller"] in mpc_names and r["min_clearance"] is not None:
+                mpc_clear[r["case"]] = max(mpc_clear.get(r["case"], -math.inf), r["min_clearance"])
+        closer = sorted(
+            {
+                r["case"]
+                for r in res
+                if r["controller"] in law_names
+                and r["min_clearance"] is not None
+                and r["min_clearance"] <= mpc_clear.get(r["case"], -math.inf)
+            }
+        )
+        laws_text = (
+            "the field laws keep a larger, field-dependent distance."
+            if not closer
+            else f"a field law comes as close as an MPC in: {', '.join(closer)}."
+        )
+        L.append(
+            "- **Clearance.** The MPC keeps exactly the constraint it is given "
+            f"(min clearance ≥ {min(clear_mpc):.4g} m, χ_b + margin at the shooting nodes); " + laws_text
+        )
+    tv = {k: vals([k], "tv_omega", only_reached=False) for k in law_names + mpc_names}
+    tv = {k: float(np.median(v)) for k, v in tv.items() if v}
+    if tv:
+        chatter = "gaussian" in tv and tv["gaussian"] == max(tv.values())
+        L.append(
+            "- **Smoothness.** Median TV ω over the cases: "
+            + ", ".join(f"`{k}` {v:.4g}" for k, v in tv.items())
+            + (" (the hard switch of (18) makes the Gaussian law chatter)." if chatter else ".")
+        )
+    sat = {k: max(vals([k], "saturation_u", only_reached=False) or [0]) for k in law_names + mpc_names}
+    rides = all(sat[k] >= 0.999 for k in mpc_names) and all(sat[k] < 1 for k in law_names)
+    L.append(
+        "- **Saturation.** Max |u|/u_max: "
+        + ", ".join(f"`{k}` {v:.4g}" for k, v in sat.items())
+        + ("; the MPC rides its bound, the laws stay below it." if rides else ".")
+    )
+    over = [r for r in res if r["saturation_omega"] is not None and r["saturation_omega"] > 1]
+    if over:
+        L.append(
+            "- **ω bound.** Only the MPC enforces |ω| ≤ ω_max; exceeded (max |ω|/ω_max > 1) by "
+            + ", ".join(f"`{r['controller']}` in {r['case']} ({r['saturation_omega']:.4g})" for r in over)
+            + "."
+        )
+    return L
+
+
+def timings_json(cases, controllers, results, bench) -> dict:
+    import casadi
+
+    return {
+        "schema": TIMINGS_SCHEMA,
+        "machine": {
+            "platform": platform.platform(),
+            "processor": platform.processor() or platform.machine(),
+            "python": platform.python_version(),
+            "casadi": casadi.__version__,
+        },
+        "results": [timing_metrics(c, k, results[c.name, k.name]) for c in cases for k in controllers],
+        "benchmark": bench,
+    }
+
+
+def timings_markdown(obj: dict) -> str:
+    """``compare-timings.md``: CPU time per update and the benchmark (machine dependent)."""
+    mach = obj["machine"]
+    L = [
+        "# Comparison: compute cost (machine dependent)",
+        "",
+        f"Measured on {mach['platform']} ({mach['processor']}), Python {mach['python']}, CasADi {mach['casadi']}.",
+        "Wall-clock seconds per control update: for the laws one positional call of the law Function",
+        "from Python (CasADi VM, call overhead included); for the MPC one NLP solve (warm-started),",
+        "from the Python call to its return.",
+        "Not byte-compared by the tests (checked by schema only): rerunning gives other numbers.",
+        "",
+        "## Per case and controller",
+        "",
+        "| case | controller | updates | median [ms] | p95 [ms] | max [ms] | iterations (median) | status |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in obj["results"]:
+        status = ", ".join(f"{k}: {v}" for k, v in r["status_counts"].items()) if r["status_counts"] else "—"
+        L.append(
+            f"| {r['case']} | `{r['controller']}` | {r['updates']} | {r['time_median'] * 1e3:.3g} | "
+            f"{r['time_p95'] * 1e3:.3g} | {r['time_max'] * 1e3:.3g} | {_fmt(r['iterations_median'])} | {status} |"
+        )
+    L += ["", "## Benchmark: solve time at N = 40, two obstacles (Fig. 12 start, closed loop)", ""]
+    L += [
+        "| variant | functions | solves | failed | iterations (median) | median [ms] | p95 [ms] | "
+        "ratio to first | target [ms] | median / target | in solver [ms] | NLP functions [ms] | "
+        "linear algebra [ms] |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    ref = obj["benchmark"][0]["time_median"] if obj["benchmark"] else None
+
+    def ms(v):
+        return "—" if v is None else f"{v * 1e3:.3g}"
+
+    for b in obj["benchmark"]:
+        L.append(
+            f"| {b['variant']} | {b['functions']} | {b['solves']} | {b['failed']} | "
+            f"{_fmt(b['iterations_median'])} | {ms(b['time_median'])} | {ms(b['time_p95'])} | "
+            f"{b['time_median'] / ref:.2f} | {b['target'] * 1e3:g} | {b['time_median'] / b['target']:.2f} | "
+            f"{ms(b['time_solver_median'])} | {ms(b['time_functions_median'])} | {ms(b['time_linsol_median'])} |"
+        )
+    L += [
+        "",
+        "Median over the solves: wall time of the solve call from Python; in solver = wall time of the "
+        "solver's evaluation; NLP functions = Σ `t_wall_` of "
+        + ", ".join(f"`{f}`" for f in NLP_FUNCTIONS)
+        + "; linear algebra = fatrop's `compute_sd_time` (IPOPT's stats do not report it).",
+    ]
+    law_med = [r["time_median"] for r in obj["results"] if r["status_counts"] is None]
+    mpc_med = [r["time_median"] for r in obj["results"] if r["status_counts"] is not None]
+    if law_med and mpc_med:
+        L += [
+            "",
+            f"Median over the suite: law update {np.median(law_med) * 1e6:.3g} µs, MPC update "
+            f"{np.median(mpc_med) * 1e3:.3g} ms — ratio {np.median(mpc_med) / np.median(law_med):.0f}×.",
+        ]
+    return "\n".join(L) + "\n"
+
+
+def figure_case(case: Case, controllers, results):
+    """Overlay of the paths (with χ_a/χ_b circles) and of u(t), ω(t) with the bounds drawn."""
+    import matplotlib.pyplot as plt
+
+    from wheelbot_cas.reporting.plotting import draw_obstacles, plot_path, plot_signal
+
+    fig, axes = plt.subplot_mosaic([["path", "u"], ["path", "omega"]], figsize=(12, 6.5), constrained_layout=True)
+    first = results[case.name, controllers[0].name]
+    draw_obstacles(first.scenario, axes["path"])
+    for i, k in enumerate(controllers):
+        r = results[case.name, k.name]
+        plot_path(r, axes["path"], label=k.name, start_target=(i == 0), lw=1.2)
+        for sig in ("u", "omega"):
+            plot_signal(r, sig, axes[sig], label=k.name, lw=0.9)
+    rob = first.scenario.robot
+    for sig, b in (("u", rob.u_max), ("omega", rob.omega_max)):
+        for y in (b, -b):
+            axes[sig].axhline(y, color="grey", ls="--", lw=0.8)
+    axes["path"].legend(fontsize=7)
+    axes["path"].set_title("paths")
+    axes["u"].set_title(r"u(t), $\pm u_{max}$ dashed")
+    axes["omega"].set_title(r"$\omega$(t), $\pm\omega_{max}$ dashed")
+    fig.suptitle(f"{case.name}: {case.description}", fontsize=10)
+    return fig
+
+
+def write_compare(
+    out: Path,
+    progress: Callable[[str], None] | None = None,
+    *,
+    cases=CASES,
+    controllers=CONTROLLERS,
+    t_final: float | None = None,
+    bench_variants=BENCH_VARIANTS,
+    bench_solves: int = 100,
+) -> list[Path]:
+    """Run the suite and write the comparison files under ``out`` (see the module docstring).
+
+    Raises :class:`~wheelbot_cas.config.scenario.ScenarioError` on key ``--out`` before any run when
+    ``out`` is an existing file (the CLI exits 2, nothing written).
+    """
+    import matplotlib.pyplot as plt
+
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise ScenarioError("--out", f"must be a folder, but {out} is a file", None)
+    results = run_suite(cases, controllers, t_final, progress)
+    obj = compare_json(cases, controllers, results)
+    validate_compare(obj)
+    if progress:
+        progress("  compare: benchmark")
+    bench = benchmark(bench_variants, solves=bench_solves)
+    tim = timings_json(cases, controllers, results, bench)
+    validate_timings(tim)
+    with AtomicWriter() as w:
+        w.json(out / "compare.json", obj)
+        w.text(out / "compare.md", compare_markdown(obj))
+        w.json(out / "compare-timings.json", tim)
+        w.text(out / "compare-timings.md", timings_markdown(tim))
+        for case in cases:
+            fig = figure_case(case, controllers, results)
+            try:
+                w.call(out / FIGURES / f"{case.name}.png", lambda p, f=fig: f.savefig(p, dpi=100, format="png"))
+            finally:
+                plt.close(fig)
+        written = [out / n for n in ("compare.json", "compare.md", "compare-timings.json", "compare-timings.md")]
+        written += [out / FIGURES / f"{c.name}.png" for c in cases]
+    return written

@@ -1,0 +1,92 @@
+"""Scenario → the graph: the law Function, its numeric parameters and the initial state.
+
+This is the one place where scenario fields are mapped onto the named inputs of the
+law Functions in :mod:`wheelbot_cas.graph.laws`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from wheelbot_cas.config.scenario import Scenario
+from wheelbot_cas.graph.laws import FIELD_LAWS, law_function
+
+#: Inputs of a law Function that are states rather than parameters.
+STATE_INPUTS = ("q", "z")
+
+
+def param_names(law: ca.Function) -> list[str]:
+    """The law's parameter inputs (every input but the states ``q``, ``z``), in input order."""
+    return [n for n in law.name_in() if n not in STATE_INPUTS]
+
+
+def param_size(law: ca.Function) -> int:
+    """Number of scalars in the law's parameters (the length of :meth:`Problem.param_vector`)."""
+    return sum(law.numel_in(n) for n in param_names(law))
+
+
+def controller_state_size(law: ca.Function) -> int:
+    """Dimension of the controller state z (1 for positioning and ipc, else 0)."""
+    return law.numel_in("z") if "z" in law.name_in() else 0
+
+
+@dataclass(frozen=True)
+class Problem:
+    """A scenario bound to the graph.
+
+    Attributes
+    ----------
+    scenario : Scenario
+    law : casadi.Function
+        The law, inputs ``q`` (and ``z`` for integrating laws) plus parameters.
+    params : dict[str, numpy.ndarray]
+        Numeric value of every non-state input of ``law``.
+    n_z : int
+        Dimension of the controller state z (1 for positioning and ipc, else 0).
+    """
+
+    scenario: Scenario
+    law: ca.Function
+    params: dict
+    n_z: int
+
+    @property
+    def x0(self) -> np.ndarray:
+        """Initial closed-loop state (x, y, ψ, z…), z(0) = 0."""
+        return np.concatenate([np.asarray(self.scenario.start, float), np.zeros(self.n_z)])
+
+    def param_vector(self) -> np.ndarray:
+        """Parameters flattened in the order of the law's inputs (column-major)."""
+        return np.concatenate([np.ravel(self.params[n], order="F") for n in self.param_names])
+
+    @property
+    def param_names(self) -> list[str]:
+        return param_names(self.law)
+
+
+def build_problem(scenario: Scenario) -> Problem:
+    """Bind ``scenario`` to its law Function (eqs. (9), (22), … per ``scenario.law``)."""
+    s = scenario
+    m = len(s.obstacles)
+    law = law_function(s.law, n=s.field.n, m=m)
+    values: dict[str, object] = {
+        "target": np.array(s.target),
+        "u_max": s.robot.u_max,
+        "omega_max": s.robot.omega_max,
+        **s.gains,
+    }
+    if s.law in FIELD_LAWS:
+        values.update(
+            obstacles=np.array([[o.x for o in s.obstacles], [o.y for o in s.obstacles]]).reshape(2, m),
+            beta=np.array([o.beta for o in s.obstacles]),
+            delta=np.array([o.delta for o in s.obstacles]),
+            chi_a=s.field.chi_a,
+            chi_b=s.field.chi_b,
+            delta0=s.field.delta0,
+            mu=s.field.mu,
+        )
+    params = {n: np.asarray(values[n], dtype=float) for n in param_names(law)}
+    return Problem(s, law, params, controller_state_size(law))

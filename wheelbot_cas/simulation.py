@@ -1,0 +1,46 @@
+"""One entry point for simulating any scenario: feedback laws on sim's backends, the MPC on its loop.
+
+This module sits above :mod:`wheelbot_cas.sim` and :mod:`wheelbot_cas.mpc` (both import
+nothing from each other's closed loops but the shared RK4 building blocks of ``sim``), so the
+dispatch is an import pointing down, not a cycle.
+"""
+
+from __future__ import annotations
+
+from wheelbot_cas.config.scenario import Scenario, ScenarioError
+from wheelbot_cas.graph.laws import RECEDING_HORIZON
+from wheelbot_cas.mpc.controller import simulate_mpc
+from wheelbot_cas.sim.result import SimulationResult
+from wheelbot_cas.sim.simulate import simulate_feedback
+
+
+def simulate(scenario: Scenario, backend: str = "vm") -> SimulationResult:
+    """Simulate a scenario in closed loop with fixed-step RK4 at ``sim.dt``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A validated scenario (:func:`wheelbot_cas.load_scenario`).
+    backend : {"vm", "c"}
+        ``"vm"``: the CasADi virtual machine; ``"c"``: the same RK4 step as generated C
+        (needs a C compiler; feedback laws only).
+
+    Returns
+    -------
+    SimulationResult
+        The trajectory and its metrics (keys :data:`wheelbot_cas.sim.result.METRIC_KEYS`).
+
+    Raises
+    ------
+    ScenarioError
+        When the law runs on the VM only and another backend is asked for.
+    SimulationError
+        When the state becomes NaN or infinite.
+    """
+    if scenario.law in RECEDING_HORIZON:  # not a Function law; same RK4 plant (wheelbot_cas.mpc)
+        if backend != "vm":  # the C backend integrates whole runs of a Function law, not held segments
+            raise ScenarioError(
+                "--backend", f"law {scenario.law!r} runs its plant on backend 'vm' only, got {backend!r}"
+            )
+        return simulate_mpc(scenario)
+    return simulate_feedback(scenario, backend)

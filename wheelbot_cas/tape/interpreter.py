@@ -1,0 +1,595 @@
+"""One interpreter of an SX Function's tape, in other arithmetics.
+
+A ``casadi.Function`` over SX is a straight-line program (its *tape*:
+``n_instructions``, ``instruction_id``, ``instruction_input``, ``instruction_output``,
+``instruction_constant``). :class:`Tape` reads it once; :meth:`Tape.translate` is the one
+walk over it (inputs, constants, operations, outputs), which writes it as Python over an
+arithmetic (:meth:`Tape.compile`), as plain Python (``codegen.pyrhs``) or as vector C
+(``batch_simd``). It re-evaluates the tape in
+
+* :class:`SympyArithmetic` — exact symbolic expressions (for LaTeX and simplification),
+* :class:`MpArithmetic` — mpmath multiple precision (high-precision identity checks),
+* :class:`BranchedSympyArithmetic` — symbolic, with every comparison, ``fmin``/``fmax``
+  and ``fabs`` decided at a numeric reference point: the expression of the *branch*
+  active there (how piecewise formulas are differentiated branch by branch, and how the
+  derivation sheet prints a formula valid on one region).
+
+This is how the verification compares the paper's printed formulas with the graph
+without writing any formula twice: the printed formula and the derived one are both
+CasADi graphs, and both are read through the same tape interpreter.
+
+Float constants of the tape are mapped back to exact numbers by :func:`exact_constant`
+(short decimals become rationals, rational multiples of powers of π become those).
+"""
+
+from __future__ import annotations
+
+import math
+from fractions import Fraction
+from functools import cache, cached_property
+
+import casadi as ca
+import mpmath
+import sympy
+
+__all__ = [
+    "Tape",
+    "OP_NAMES",
+    "INFIX",
+    "SympyArithmetic",
+    "MpArithmetic",
+    "BranchedSympyArithmetic",
+    "exact_constant",
+    "tape",
+    "to_sympy",
+    "symbols_for",
+]
+
+#: CasADi's operation codes -> names (``ca.OP_ADD`` -> ``"add"``)
+OP_NAMES = {getattr(ca, n): n[3:].lower() for n in dir(ca) if n.startswith("OP_")}
+
+
+_BASES = (sympy.pi, sympy.pi**2, sympy.pi**3, sympy.pi**4, sympy.sqrt(2), sympy.sqrt(3))
+
+
+@cache
+def exact_constant(c: float) -> sympy.Expr:
+    """The exact number a float tape constant stands for.
+
+    Short decimals (at most 10 significant digits, e.g. ``0.2``, ``7e-05``, ``1e-12``)
+    become rationals; rational multiples (denominator ≤ 1000) of π^k, k = 1 … 4, √2 and
+    √3 within 4 ulp become those; anything else is the float's exact binary value.
+    """
+    c = float(c)
+    if c == 0.0:
+        return sympy.Integer(0)
+    if not math.isfinite(c):
+        return {math.inf: sympy.oo, -math.inf: -sympy.oo}.get(c, sympy.nan)
+    text = repr(c)
+    mantissa = text.split("e")[0].replace("-", "").replace(".", "").lstrip("0")
+    if len(mantissa) <= 10:
+        return sympy.Rational(text)
+    for base in _BASES:
+        q = Fraction(c / float(base)).limit_denominator(1000)
+        if q == 0:
+            continue
+        cand = sympy.Rational(q.numerator, q.denominator) * base
+        if abs(float(cand) - c) <= 4 * math.ulp(c):
+            return cand
+    return sympy.Rational(Fraction(c))
+
+
+#: operations written alike in Python and C (format strings over the operands ``{0}``, ``{1}``)
+INFIX = {ca.OP_ASSIGN: "{0}", ca.OP_ADD: "{0} + {1}", ca.OP_SUB: "{0} - {1}", ca.OP_MUL: "{0} * {1}"}
+INFIX |= {ca.OP_NEG: "-{0}", ca.OP_SQ: "{0} * {0}"}
+_IO = frozenset((ca.OP_INPUT, ca.OP_OUTPUT, ca.OP_CONST))
+
+
+def _names(ops) -> str:
+    return ", ".join(sorted(OP_NAMES.get(o, str(o)) for o in ops))
+
+
+class Tape:
+    """The instructions of an SX Function, read once.
+
+    ``program`` holds one ``(op, args, res, const)`` per instruction: CasADi's op code, the
+    work-vector operands (``OP_INPUT``: input index and nonzero), the work-vector result
+    (``OP_OUTPUT``: output index and nonzero) and the value of an ``OP_CONST`` (else
+    ``None``); ``ops`` maps the tape's operations (reads of inputs and constants and writes
+    of outputs excluded) to their number of operands. :meth:`translate` is the one walk
+    over them; :meth:`compile` / :meth:`evaluate` run it in an arithmetic,
+    :mod:`wheelbot_cas.tape.python_code` and :mod:`wheelbot_cas.tape.vector_c` write it as
+    Python and as vector C.
+
+    Parameters
+    ----------
+    f : casadi.Function
+        An SX Function (MX Functions are expanded first).
+    """
+
+    def __init__(self, f: ca.Function):
+        if not f.is_a("SXFunction"):
+            f = f.expand()
+        self.function = f
+        self.n_in, self.n_out = f.n_in(), f.n_out()
+        self.name_in = list(f.name_in())
+        self.name_out = list(f.name_out())
+        self.nnz_in = [f.nnz_in(i) for i in range(self.n_in)]
+        self.nnz_out = [f.nnz_out(i) for i in range(self.n_out)]
+        self.size_out = [f.size_out(i) for i in range(self.n_out)]
+        self.sparsity_out = [f.sparsity_out(i) for i in range(self.n_out)]
+        prog = []
+        for k in range(f.n_instructions()):
+            op = f.instruction_id(k)
+            const = float(f.instruction_constant(k)) if op == ca.OP_CONST else None
+            prog.append((op, tuple(f.instruction_input(k)), tuple(f.instruction_output(k)), const))
+        self.program = prog
+        self.n_work = f.sz_w()
+        self.ops = {op: len(a) for op, a, _, _ in prog if op not in _IO}
+
+    def translate(self, ops, read, write, const, assign="    {0} = {1}", language="Python") -> list[str]:
+        """The tape as source, one ``assign.format(target, value)`` per instruction.
+
+        ``w<k>`` names work-vector element k. ``ops`` maps op codes to the value as a format
+        string over the operands' names (``{0}``, ``{1}``); ``read(i, nz)`` is the value of
+        nonzero ``nz`` of input ``i``, ``write(o, nz)`` the target of nonzero ``nz`` of output
+        ``o``, ``const(k, c)`` the value of constant ``c`` (instruction ``k``). An operation
+        missing from ``ops`` is a ``NotImplementedError`` naming it and ``language``.
+        """
+        missing = set(self.ops) - set(ops)
+        if missing:
+            name = self.function.name()
+            raise NotImplementedError(f"{name}: CasADi operation {_names(missing)} has no {language} translation")
+        lines = []
+        for k, (op, a, r, c) in enumerate(self.program):
+            if op == ca.OP_INPUT:
+                target, value = f"w{r[0]}", read(*a)
+            elif op == ca.OP_OUTPUT:
+                target, value = write(*r), f"w{a[0]}"
+            elif op == ca.OP_CONST:
+                target, value = f"w{r[0]}", const(k, c)
+            else:
+                target, value = f"w{r[0]}", ops[op].format(*(f"w{i}" for i in a))
+            lines.append(assign.format(target, value))
+        return lines
+
+    @cached_property
+    def _code(self):
+        """:meth:`compile`'s code: calls of ``f<op>`` (the arithmetic's table) on constants ``c<k>``."""
+        ops = {op: f"f{op}({', '.join(f'{{{j}}}' for j in range(n))})" for op, n in self.ops.items()}
+        lines = self.translate(ops, "inputs[{0}][{1}]".format, "out[{0}][{1}]".format, lambda k, c: f"c{k}")
+        out = ", ".join(f"[_zero] * {n}" for n in self.nnz_out)
+        src = "\n".join(["def run(inputs):", f"    out = [{out}]", *lines, "    return out"])
+        return compile(src, f"<tape {self.function.name()}>", "exec")
+
+    def compile(self, arith):
+        """The tape as straight-line Python code over ``arith``.
+
+        Returns ``run(inputs) -> outputs`` (one sequence of nonzeros per input, one list of
+        nonzeros per output). Constants are converted once, here, in the caller's precision
+        context; the source is compiled once per tape, an arithmetic only binds its table.
+        """
+        missing = set(self.ops) - set(arith.table)
+        if missing:
+            raise NotImplementedError(f"tape of {self.function.name()}: unsupported operations {_names(missing)}")
+        ns = {f"f{op}": arith.table[op] for op in self.ops}
+        ns.update({f"c{k}": arith.const(c) for k, (op, _, _, c) in enumerate(self.program) if op == ca.OP_CONST})
+        ns["_zero"] = arith.const(0.0)
+        exec(self._code, ns)  # noqa: S102
+        return ns["run"]
+
+    def evaluate(self, arith, inputs):
+        """Run the tape in ``arith`` on ``inputs`` (one sequence of nonzeros per input).
+
+        Returns one list of nonzeros per output.
+        """
+        if len(inputs) != self.n_in:
+            raise ValueError(f"{self.function.name()}: expected {self.n_in} inputs, got {len(inputs)}")
+        for i, (vals, n) in enumerate(zip(inputs, self.nnz_in, strict=True)):
+            if len(vals) != n:
+                raise ValueError(f"{self.function.name()}: input {self.name_in[i]} needs {n} values, got {len(vals)}")
+        return self.compile(arith)(inputs)
+
+    def dense(self, arith, outputs):
+        """Outputs as dense, column-major lists (structural zeros filled in)."""
+        res = []
+        for sp, vals in zip(self.sparsity_out, outputs, strict=True):
+            full = [arith.const(0.0)] * sp.numel()
+            for k, idx in enumerate(sp.find()):
+                full[idx] = vals[k]
+            res.append(full)
+        return res
+
+
+def _common_table(m):
+    """Operations that are the same formula in every arithmetic ``m`` (a namespace)."""
+    return {
+        ca.OP_ASSIGN: lambda x: x,
+        ca.OP_ADD: lambda x, y: x + y,
+        ca.OP_SUB: lambda x, y: x - y,
+        ca.OP_MUL: lambda x, y: x * y,
+        ca.OP_DIV: lambda x, y: x / y,
+        ca.OP_NEG: lambda x: -x,
+        ca.OP_POW: lambda x, y: x**y,
+        ca.OP_CONSTPOW: lambda x, y: x**y,
+        ca.OP_SQ: lambda x: x * x,
+        ca.OP_TWICE: lambda x: 2 * x,
+        ca.OP_INV: lambda x: 1 / x,
+        ca.OP_EXP: m.exp,
+        ca.OP_LOG: m.log,
+        ca.OP_SQRT: m.sqrt,
+        ca.OP_SIN: m.sin,
+        ca.OP_COS: m.cos,
+        ca.OP_TAN: m.tan,
+        ca.OP_ASIN: m.asin,
+        ca.OP_ACOS: m.acos,
+        ca.OP_ATAN: m.atan,
+        ca.OP_SINH: m.sinh,
+        ca.OP_COSH: m.cosh,
+        ca.OP_TANH: m.tanh,
+        ca.OP_ASINH: m.asinh,
+        ca.OP_ACOSH: m.acosh,
+        ca.OP_ATANH: m.atanh,
+        ca.OP_ATAN2: m.atan2,
+    }
+
+
+class _RecordingArithmetic:
+    """Comparisons, logic, ``fabs``/``fmin``/``fmax``, ``sign`` and ``if_else_zero`` of a numeric arithmetic.
+
+    Comparisons give ``one`` or ``zero``; ``if_else_zero(c, x)`` is ``x`` if ``c`` else 0 (the
+    untaken branch may be NaN or infinite without harm, as in CasADi). When ``record`` is a
+    list, every comparison / min / max / abs / sign outcome is appended to it (the *branch
+    signature* of the point).
+    """
+
+    def _branch_ops(self, t: dict, one, zero, sign) -> None:
+        self._one, self._zero = one, zero
+        t[ca.OP_LT] = lambda x, y: self._b(x < y)
+        t[ca.OP_LE] = lambda x, y: self._b(x <= y)
+        t[ca.OP_EQ] = lambda x, y: self._b(x == y)
+        t[ca.OP_NE] = lambda x, y: self._b(x != y)
+        t[ca.OP_NOT] = lambda x: one if x == 0 else zero
+        t[ca.OP_AND] = lambda x, y: one if (x != 0 and y != 0) else zero
+        t[ca.OP_OR] = lambda x, y: one if (x != 0 or y != 0) else zero
+        t[ca.OP_FABS] = lambda x: self._pick(x >= 0, x, -x)
+        t[ca.OP_SIGN] = lambda x: self._signed(x, sign)
+        t[ca.OP_IF_ELSE_ZERO] = lambda c, x: x if c != 0 else zero
+        t[ca.OP_FMIN] = lambda x, y: self._pick(x <= y, x, y)
+        t[ca.OP_FMAX] = lambda x, y: self._pick(x >= y, x, y)
+
+    def _b(self, flag):
+        if self.record is not None:
+            self.record.append(bool(flag))
+        return self._one if flag else self._zero
+
+    def _pick(self, flag, a, b):
+        if self.record is not None:
+            self.record.append(bool(flag))
+        return a if flag else b
+
+    def _signed(self, x, sign):
+        if self.record is not None:
+            self.record.extend((bool(x > 0), bool(x < 0)))
+        return sign(x)
+
+
+class MpArithmetic(_RecordingArithmetic):
+    """mpmath arithmetic at the working precision of the caller (``mpmath.workdps``).
+
+    Branch semantics and ``record`` as in :class:`_RecordingArithmetic`.
+    """
+
+    def __init__(self, record: list | None = None):
+        self.record = record
+        m = mpmath.mp
+        t = _common_table(m)
+        t[ca.OP_POW] = lambda x, y: m.power(x, y)
+        t[ca.OP_CONSTPOW] = lambda x, y: m.power(x, y) if y != int(y) else x ** int(y)
+        t[ca.OP_FMOD] = lambda x, y: m.sign(x) * m.fmod(abs(x), abs(y))  # C's fmod (mpmath's is floored)
+        self._branch_ops(t, m.mpf(1), m.mpf(0), m.sign)
+        self.table = t
+
+    def const(self, c):
+        return mp_constant(c, mpmath.mp.dps)
+
+
+@cache
+def mp_constant(c: float, dps: int):
+    """:func:`exact_constant` of ``c`` as an mpmath number at ``dps`` digits."""
+    e = exact_constant(c)
+    with mpmath.workdps(dps):
+        if e.is_Rational:
+            return mpmath.mpf(int(e.p)) / int(e.q)
+        return mpmath.mpf(str(sympy.N(e, dps + 10)))
+
+
+_BOOLEAN_TYPES = (
+    sympy.logic.boolalg.BooleanAtom,
+    sympy.logic.boolalg.BooleanFunction,
+    sympy.core.relational.Relational,
+)
+
+
+class GmpyArithmetic(_RecordingArithmetic):
+    """gmpy2 ``mpfr`` arithmetic (MPFR, correctly rounded) at the caller's precision.
+
+    Same semantics as :class:`MpArithmetic` (comparisons 1/0, ``record`` of branch
+    outcomes); about 3× faster. Used by :func:`evaluate_hp` when gmpy2 is installed.
+    """
+
+    def __init__(self, record: list | None = None):
+        import gmpy2 as g
+
+        self.record = record
+        self._g = g
+        t = _common_table(g)
+        t[ca.OP_CONSTPOW] = lambda x, y: x ** int(y) if y == int(y) else x**y
+        t[ca.OP_FMOD] = g.fmod  # C's fmod: the sign of x
+        self._branch_ops(t, g.mpfr(1), g.mpfr(0), lambda x: g.mpfr(g.sign(x)))
+        self.table = t
+
+    def const(self, c):
+        e = exact_constant(c)
+        g = self._g
+        if e.is_Rational:
+            return g.mpfr(int(e.p)) / int(e.q)
+        digits = int(g.get_context().precision / 3.32) + 10
+        return g.mpfr(str(sympy.N(e, digits)))
+
+
+def _as_number(x):
+    """A sympy Boolean used as a number (1/0)."""
+    if isinstance(x, _BOOLEAN_TYPES):
+        if x is sympy.true:
+            return sympy.Integer(1)
+        if x is sympy.false:
+            return sympy.Integer(0)
+        return sympy.Piecewise((1, x), (0, True))
+    return x
+
+
+def _as_bool(c):
+    if isinstance(c, _BOOLEAN_TYPES):
+        return c
+    return sympy.Ne(c, 0)
+
+
+class SympyArithmetic:
+    """Exact symbolic arithmetic: every operation becomes a sympy expression.
+
+    Comparisons are sympy relations, ``if_else_zero`` a ``Piecewise``, ``fmin``/``fmax``
+    ``Min``/``Max``.
+    """
+
+    def __init__(self):
+        s = sympy
+        t = {k: self._numeric(f) for k, f in _common_table(s).items()}
+        t[ca.OP_SQ] = self._numeric(lambda x: x**2)
+        t[ca.OP_LT] = lambda x, y: s.Lt(_as_number(x), _as_number(y))
+        t[ca.OP_LE] = lambda x, y: s.Le(_as_number(x), _as_number(y))
+        t[ca.OP_EQ] = lambda x, y: s.Eq(_as_number(x), _as_number(y))
+        t[ca.OP_NE] = lambda x, y: s.Ne(_as_number(x), _as_number(y))
+        t[ca.OP_NOT] = lambda x: s.Not(_as_bool(x))
+        t[ca.OP_AND] = lambda x, y: s.And(_as_bool(x), _as_bool(y))
+        t[ca.OP_OR] = lambda x, y: s.Or(_as_bool(x), _as_bool(y))
+        t[ca.OP_FABS] = self._numeric(s.Abs)
+        t[ca.OP_SIGN] = self._numeric(s.sign)
+        t[ca.OP_IF_ELSE_ZERO] = lambda c, x: s.Piecewise((_as_number(x), _as_bool(c)), (0, True))
+        t[ca.OP_FMIN] = self._numeric(s.Min)
+        t[ca.OP_FMAX] = self._numeric(s.Max)
+        t[ca.OP_FMOD] = self._numeric(lambda x, y: s.sign(x) * s.Mod(s.Abs(x), s.Abs(y)))  # C's fmod
+        self.table = t
+
+    @staticmethod
+    def _numeric(f):
+        def g(*args):
+            return f(*(_as_number(a) for a in args))
+
+        return g
+
+    def const(self, c):
+        return exact_constant(c)
+
+
+class _Dual:
+    """A symbolic expression together with its value at the reference point."""
+
+    __slots__ = ("e", "v")
+
+    def __init__(self, e, v):
+        self.e, self.v = e, v
+
+
+class BranchedSympyArithmetic:
+    """Symbolic arithmetic with branches chosen at a numeric reference point.
+
+    Values are pairs (sympy expression, mpmath value at the reference). Comparisons
+    evaluate to constants there; ``fmin``/``fmax``/``fabs`` pick the argument that wins
+    there. The result is the expression of the branch active at the reference point,
+    valid on every point with the same branch signature (see :class:`MpArithmetic`'s
+    ``record``). ``self.record`` is the reference point's signature.
+    """
+
+    def __init__(self):
+        self.record: list[bool] = []
+        self._mp = MpArithmetic(record=None)
+        self._sym = SympyArithmetic()
+        self.table = {op: self._lift(op) for op in self._mp.table}
+        cmp = {
+            ca.OP_LT: lambda a, b: a < b,
+            ca.OP_LE: lambda a, b: a <= b,
+            ca.OP_EQ: lambda a, b: a == b,
+            ca.OP_NE: lambda a, b: a != b,
+        }
+        for op, f in cmp.items():
+            self.table[op] = self._compare(f)
+        self.table[ca.OP_FMIN] = self._choose(lambda a, b: a.v <= b.v)
+        self.table[ca.OP_FMAX] = self._choose(lambda a, b: a.v >= b.v)
+        self.table[ca.OP_FABS] = self._abs
+        self.table[ca.OP_IF_ELSE_ZERO] = self._if_else_zero
+        self.table[ca.OP_SIGN] = self._sign
+
+    def _lift(self, op):
+        fs, fm = self._sym.table[op], self._mp.table[op]
+
+        def g(*args):
+            return _Dual(fs(*(a.e for a in args)), fm(*(a.v for a in args)))
+
+        return g
+
+    def _flag(self, flag):
+        self.record.append(bool(flag))
+        one = int(bool(flag))
+        return _Dual(sympy.Integer(one), mpmath.mpf(one))
+
+    def _compare(self, f):
+        def g(a, b):
+            return self._flag(f(a.v, b.v))
+
+        return g
+
+    def _choose(self, first_wins):
+        def g(a, b):
+            flag = first_wins(a, b)
+            self.record.append(bool(flag))
+            return a if flag else b
+
+        return g
+
+    def _abs(self, a):
+        flag = a.v >= 0
+        self.record.append(bool(flag))
+        return a if flag else _Dual(-a.e, -a.v)
+
+    def _sign(self, a):
+        self.record.extend((bool(a.v > 0), bool(a.v < 0)))
+        s = int(mpmath.sign(a.v))
+        return _Dual(sympy.Integer(s), mpmath.mpf(s))
+
+    def _if_else_zero(self, c, x):
+        if c.v != 0:
+            return x
+        return _Dual(sympy.Integer(0), mpmath.mpf(0))
+
+    def const(self, c):
+        return _Dual(exact_constant(c), self._mp.const(c))
+
+
+@cache
+def tape(f: ca.Function) -> Tape:
+    """The (cached) :class:`Tape` of ``f``."""
+    return Tape(f)
+
+
+def symbols_for(f: ca.Function, assumptions: dict | None = None) -> list[list[sympy.Symbol]]:
+    """sympy symbols for the nonzeros of every input of ``f``, named after the input.
+
+    A scalar input ``chi_a`` becomes ``Symbol("chi_a", real=True)`` (LaTeX ``\\chi_{a}``);
+    vector inputs get an index suffix. ``assumptions`` maps input names to extra sympy
+    assumptions (e.g. ``{"d": {"positive": True}}``).
+    """
+    assumptions = assumptions or {}
+    res = []
+    for i in range(f.n_in()):
+        name = f.name_in(i)
+        extra = {"real": True, **assumptions.get(name, {})}
+        n = f.nnz_in(i)
+        names = [name] if n == 1 else [f"{name}{k}" for k in range(n)]
+        res.append([sympy.Symbol(nm, **extra) for nm in names])
+    return res
+
+
+def to_sympy(f: ca.Function, values=None, *, reference=None, assumptions=None):
+    """Outputs of ``f`` as sympy expressions (dense, column-major, one list per output).
+
+    Parameters
+    ----------
+    values : list of sequences, optional
+        Input values (sympy expressions or numbers); default: :func:`symbols_for`.
+    reference : list of sequences of numbers, optional
+        A numeric point (one sequence per input): when given, branches are resolved
+        there (:class:`BranchedSympyArithmetic`) and the result is the active branch.
+    """
+    t = tape(f)
+    if values is None:
+        values = symbols_for(f, assumptions)
+    if reference is None:
+        arith = SympyArithmetic()
+        return t.dense(arith, t.evaluate(arith, values))
+    arith = BranchedSympyArithmetic()
+    with mpmath.workdps(30):
+        args = [
+            [_Dual(sympy.sympify(e), mpmath.mpf(r)) for e, r in zip(ev, rv, strict=True)]
+            for ev, rv in zip(values, reference, strict=True)
+        ]
+        outs = t.evaluate(arith, args)
+        dense = t.dense(arith, outs)
+    return [[v.e for v in o] for o in dense]
+
+
+try:
+    import gmpy2 as _gmpy2
+except ImportError:  # pragma: no cover - gmpy2 is in the test extra
+    _gmpy2 = None
+
+_COMPILED: dict = {}
+
+
+def hp_context(dps: int):
+    """Precision context for :func:`evaluate_hp` numbers (gmpy2 if installed, else mpmath)."""
+    if _gmpy2 is not None:
+        return _gmpy2.context(_gmpy2.get_context(), precision=int(dps * 3.3220) + 8)
+    return mpmath.workdps(dps)
+
+
+def hp_number(x):
+    """``x`` (float or str) as a high-precision number of the current :func:`hp_context`."""
+    if _gmpy2 is not None:
+        return _gmpy2.mpfr(x)
+    return mpmath.mpf(x)
+
+
+def evaluate_hp(f: ca.Function, values, dps: int = 50, record: list | None = None):
+    """Outputs of ``f`` at ``values`` (floats, one sequence per input) at ``dps`` digits.
+
+    gmpy2 (MPFR) when installed, else mpmath; the tape is compiled to Python once per
+    precision. Must be called inside ``hp_context(dps)`` when the numbers are to be
+    combined afterwards (they are returned as they are).
+    """
+    key = (id(f), dps)
+    t = tape(f)
+    if key not in _COMPILED:
+        with hp_context(dps):
+            arith = GmpyArithmetic(record=None) if _gmpy2 is not None else MpArithmetic(record=None)
+            _COMPILED[key] = (f, arith, t.compile(arith))
+    _, arith, run = _COMPILED[key]
+    with hp_context(dps):
+        arith.record = record
+        args = [[hp_number(float(v)) for v in vals] for vals in values]
+        out = t.dense(arith, run(args))
+        arith.record = None
+    return out
+
+
+def hp_isfinite(x) -> bool:
+    if _gmpy2 is not None and isinstance(x, type(_gmpy2.mpfr(0))):
+        return bool(_gmpy2.is_finite(x))
+    return bool(mpmath.isfinite(x))
+
+
+def hp_str(x, digits: int = 12) -> str:
+    """A high-precision number as text with ``digits`` significant digits."""
+    if _gmpy2 is not None and isinstance(x, type(_gmpy2.mpfr(0))):
+        with mpmath.workdps(digits + 20):  # the same text as the mpmath fallback gives
+            return mpmath.nstr(mpmath.mpf(format(x, f".{digits + 15}e")), digits)
+    return mpmath.nstr(x, digits)
+
+
+def evaluate_mp(f: ca.Function, values, dps: int = 50, record: list | None = None):
+    """Outputs of ``f`` at ``values`` (one sequence per input) in mpmath at ``dps`` digits."""
+    t = tape(f)
+    with mpmath.workdps(dps):
+        arith = MpArithmetic(record)
+        args = [[mpmath.mpf(v) if not isinstance(v, mpmath.mpf) else v for v in vals] for vals in values]
+        return t.dense(arith, t.evaluate(arith, args))

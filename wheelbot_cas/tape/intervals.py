@@ -1,0 +1,573 @@
+"""Interval arithmetic on an SX tape, and a branch-and-bound prover of g ≤ 0 on a box.
+
+:class:`IntervalArithmetic` is one more arithmetic for :class:`tape.Tape` (next to sympy,
+mpmath and MPFR): every value is an enclosure ``(lo, hi)`` of mpmath's raw binary floats
+(``mpmath.libmp``, the engine of ``mpmath.iv``), rounded outward at ``prec`` bits, or
+:data:`UNDEFINED` when the operation may leave the reals somewhere on the box (√ or log of
+a possibly negative number, a result that may be infinite, …). The enclosure of the
+output contains the value of the tape at every point of the input box, read in exact real
+arithmetic with the tape's constants as the exact numbers they stand for
+(:func:`tape.exact_constant`: ``3.141592653589793`` is π).
+
+:func:`prove_inequality` bisects the domain's box until the enclosure of g has an upper
+bound ≤ 0 on every sub-box (``proved``), or its box budget is spent (then the evidence
+says which fraction of the box's volume is proved). The box is the domain's box with its
+binary (double) endpoints; regions the domain excludes (neighbourhoods of singular points)
+lie outside it and stay excluded.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections import deque
+from fractions import Fraction
+
+import casadi as ca
+import sympy
+from mpmath import libmp
+from mpmath.libmp import libmpi
+
+from wheelbot_cas.tape import interpreter
+
+__all__ = ["UNDEFINED", "IntervalArithmetic", "enclose", "prove_inequality", "PROOF_PREC", "MAX_BOXES", "MAX_WORK"]
+
+#: bits of the interval endpoints in proofs
+PROOF_PREC = 100
+#: box budget of :func:`prove_inequality` (evaluated boxes)
+MAX_BOXES = 3000
+#: … and work budget: evaluated boxes × tape instructions (deterministic, unlike seconds)
+MAX_WORK = 600_000
+
+#: the value of an operation that may be undefined (or infinite) somewhere on its box
+UNDEFINED = None
+
+_FLOOR, _CEIL = libmp.round_floor, libmp.round_ceiling
+_ZERO, _ONE, _MONE = libmp.fzero, libmp.fone, libmp.fnone
+_INF, _NINF = libmp.finf, libmp.fninf
+_I0, _I1, _I01 = (_ZERO, _ZERO), (_ONE, _ONE), (_ZERO, _ONE)
+
+
+def _bounded(x) -> bool:
+    return x is not None and x[0] not in (_INF, _NINF, libmp.fnan) and x[1] not in (_INF, _NINF, libmp.fnan)
+
+
+def _lt(a, b) -> bool:
+    return libmp.mpf_lt(a, b)
+
+
+def _le(a, b) -> bool:
+    return libmp.mpf_le(a, b)
+
+
+_min_max = libmpi.mpf_min_max  # (min, max) of a sequence of raw floats
+
+
+def _strict(f):
+    """``f`` on enclosures, :data:`UNDEFINED` when an argument is undefined or unbounded or the result is unbounded."""
+
+    def g(*args):
+        if not all(_bounded(a) for a in args):
+            return UNDEFINED
+        r = f(*args)
+        return r if _bounded(r) else UNDEFINED
+
+    return g
+
+
+class IntervalArithmetic:
+    """Outward-rounded interval arithmetic for :meth:`tape.Tape.evaluate` / :meth:`tape.Tape.compile`.
+
+    Parameters
+    ----------
+    prec : int
+        Bits of the endpoints (results of the elementary functions are computed 20 bits
+        further and widened outward by one unit of ``prec`` bits on top of their directed
+        rounding, so the enclosure does not rest on mpmath's last-bit accuracy).
+
+    Notes
+    -----
+    Soundness of the operations on an enclosure X (Y):
+
+    * ``+ − × /``, √, x² and integer powers: mpmath's outward-rounded interval operations;
+      X / Y with 0 ∈ Y is the whole line (then :data:`UNDEFINED`: unbounded); √X, log X,
+      asin, acos, acosh, atanh and non-integer powers are :data:`UNDEFINED` unless X lies in
+      the function's domain (log, non-integer powers: X > 0).
+    * monotone functions (exp, log, atan, sinh, tanh, asinh, …) at the endpoints; cosh
+      with its minimum 1 when 0 ∈ X; sin / cos by quadrants (mpmath); tan through sin / cos.
+    * ``fmod(X, Y)`` (C's, the sign of x): X − k|Y| when Y is a point and trunc(x/|Y|) = k on
+      all of X, else [0, max|Y|] (or its negative) for X of one sign, [−max|Y|, max|Y|] across 0.
+    * ``atan2(Y, X)``: at the corners of the rectangle when it cannot meet the branch cut
+      {x ≤ 0, y = 0} (the angle is continuous there and a rectangle missing the origin
+      sees its extreme rays through corners); [0, π] on the closed upper half plane;
+      otherwise [−π, π].
+    * :attr:`jump` records whether an operation may be discontinuous on the box (then a
+      derivative enclosure says nothing about monotonicity there).
+    * comparisons and logic give [1, 1], [0, 0] or [0, 1] (undecided); ``if_else_zero(C, X)``
+      is X when 0 ∉ C, 0 when C = 0 (X may then be undefined, as in CasADi), else the hull
+      of X and 0; ``fmin``/``fmax``/``fabs``/``sign`` from the endpoints.
+    """
+
+    def __init__(self, prec: int = PROOF_PREC):
+        self.prec = prec
+        #: set when an operation may jump on its box (an undecided comparison, sign across 0, atan2
+        #: across its cut, fmod across a multiple): the tape may then be discontinuous there
+        self.jump = False
+        p, wp = prec, prec + 20
+        self._pi = (self._dn(libmp.mpf_pi(wp, _FLOOR)), self._up(libmp.mpf_pi(wp, _CEIL)))
+        S = _strict
+        t = {
+            ca.OP_ASSIGN: lambda x: x,
+            ca.OP_ADD: S(lambda x, y: libmpi.mpi_add(x, y, p)),
+            ca.OP_SUB: S(lambda x, y: libmpi.mpi_sub(x, y, p)),
+            ca.OP_MUL: S(lambda x, y: libmpi.mpi_mul(x, y, p)),
+            ca.OP_DIV: S(self._div),
+            ca.OP_INV: S(lambda x: self._div(_I1, x)),
+            ca.OP_NEG: S(libmpi.mpi_neg),
+            ca.OP_SQ: S(lambda x: libmpi.mpi_square(x, p)),
+            ca.OP_TWICE: S(lambda x: libmpi.mpi_add(x, x, p)),
+            ca.OP_SQRT: S(self._sqrt),
+            ca.OP_POW: S(self._pow),
+            ca.OP_CONSTPOW: S(self._pow),
+            ca.OP_EXP: S(self._mono(libmp.mpf_exp)),
+            ca.OP_LOG: S(self._on(self._mono(libmp.mpf_log), lo=_ZERO, lo_open=True)),
+            ca.OP_SIN: S(lambda x: self._cos_sin(x)[1]),
+            ca.OP_COS: S(lambda x: self._cos_sin(x)[0]),
+            ca.OP_TAN: S(self._tan),
+            ca.OP_ASIN: S(self._on(self._mono(libmp.mpf_asin), lo=_MONE, hi=_ONE)),
+            ca.OP_ACOS: S(self._on(self._mono(libmp.mpf_acos, increasing=False), lo=_MONE, hi=_ONE)),
+            ca.OP_ATAN: S(self._mono(libmp.mpf_atan)),
+            ca.OP_SINH: S(self._mono(libmp.mpf_sinh)),
+            ca.OP_COSH: S(self._cosh),
+            ca.OP_TANH: S(self._mono(libmp.mpf_tanh)),
+            ca.OP_ASINH: S(self._mono(libmp.mpf_asinh)),
+            ca.OP_ACOSH: S(self._on(self._mono(libmp.mpf_acosh), lo=_ONE)),
+            ca.OP_ATANH: S(self._on(self._mono(libmp.mpf_atanh), lo=_MONE, hi=_ONE, lo_open=True, hi_open=True)),
+            ca.OP_ATAN2: S(self._atan2),
+            ca.OP_FMOD: S(self._fmod),
+            ca.OP_FABS: S(libmpi.mpi_abs),
+            ca.OP_SIGN: S(self._sign),
+            ca.OP_FMIN: S(lambda x, y: (_min_max([x[0], y[0]])[0], _min_max([x[1], y[1]])[0])),
+            ca.OP_FMAX: S(lambda x, y: (_min_max([x[0], y[0]])[1], _min_max([x[1], y[1]])[1])),
+            ca.OP_LT: S(self._less(strict=True)),
+            ca.OP_LE: S(self._less(strict=False)),
+            ca.OP_EQ: S(self._eq),
+            ca.OP_NE: S(lambda x, y: self._not(self._eq(x, y))),
+            ca.OP_NOT: S(self._not),
+            ca.OP_AND: S(self._and),
+            ca.OP_OR: S(lambda x, y: self._not(self._and(self._not(x), self._not(y)))),
+            ca.OP_IF_ELSE_ZERO: self._if_else_zero,
+        }
+        missing = set(interpreter.MpArithmetic().table) - set(t)  # the operations every arithmetic has
+        if missing:  # pragma: no cover - a new tape operation must get its interval rule
+            raise NotImplementedError(f"IntervalArithmetic: no rule for operations {sorted(missing)}")
+        self.table = t
+
+    # -- rounding helpers ---------------------------------------------------
+    def _dn(self, v):
+        """A number ≤ v: v less one unit of ``prec`` bits (relative), rounded down."""
+        return libmp.mpf_sub(v, libmp.mpf_shift(libmp.mpf_abs(v), -self.prec), self.prec, _FLOOR)
+
+    def _up(self, v):
+        return libmp.mpf_add(v, libmp.mpf_shift(libmp.mpf_abs(v), -self.prec), self.prec, _CEIL)
+
+    def const(self, c):
+        """The enclosure of a tape constant: the exact number :func:`tape.exact_constant` gives."""
+        return _const_enclosure(float(c), self.prec)
+
+    def point(self, x: float):
+        """The degenerate enclosure of a float (its exact binary value)."""
+        v = libmp.from_float(float(x))
+        return (v, v)
+
+    def interval(self, lo: float, hi: float):
+        if not lo <= hi:
+            raise ValueError(f"interval: lo = {lo!r} must be ≤ hi = {hi!r}")
+        return (libmp.from_float(float(lo)), libmp.from_float(float(hi)))
+
+    # -- operations -----------------------------------------------------------
+    def _div(self, x, y):
+        if not (_lt(_ZERO, y[0]) or _lt(y[1], _ZERO)):
+            return (_NINF, _INF)  # 0 in the denominator: the whole line
+        return libmpi.mpi_div(x, y, self.prec)
+
+    def _sqrt(self, x):
+        if _lt(x[0], _ZERO):
+            return UNDEFINED
+        return libmpi.mpi_sqrt(x, self.prec)
+
+    def _pow(self, x, y):
+        if y[0] == y[1]:
+            n = libmp.to_int(y[0])
+            if libmp.from_int(n) == y[0]:
+                if n < 0 and not (_lt(_ZERO, x[0]) or _lt(x[1], _ZERO)):
+                    return UNDEFINED
+                return libmpi.mpi_pow_int(x, n, self.prec)
+            if y[0] == libmp.fhalf:
+                return self._sqrt(x)
+        if not _lt(_ZERO, x[0]):
+            return UNDEFINED  # x^y with x ≤ 0 and y not an integer
+        wp = self.prec + 20
+        lg = self._mono(libmp.mpf_log)(x, wp)
+        return self._mono(libmp.mpf_exp)(libmpi.mpi_mul(lg, y, wp))
+
+    def _mono(self, f, increasing=True):
+        """A monotone function on an enclosure (endpoints at prec + 20 bits, then widened)."""
+
+        def g(x, wp=None):
+            wp = wp or self.prec + 20
+            a, b = (x[0], x[1]) if increasing else (x[1], x[0])
+            lo, hi = f(a, wp, _FLOOR), f(b, wp, _CEIL)
+            return (self._dn(lo), self._up(hi))
+
+        return g
+
+    def _on(self, f, lo=None, hi=None, lo_open=False, hi_open=False):
+        """``f`` only on enclosures inside its domain [lo, hi] (open ends where asked), else undefined."""
+
+        def g(x):
+            if lo is not None and (_le(x[0], lo) if lo_open else _lt(x[0], lo)):
+                return UNDEFINED
+            if hi is not None and (_le(hi, x[1]) if hi_open else _lt(hi, x[1])):
+                return UNDEFINED
+            return f(x)
+
+        return g
+
+    def _cos_sin(self, x):
+        c, s = libmpi.mpi_cos_sin(x, self.prec + 20)
+        clip = lambda v: (_min_max([_MONE, self._dn(v[0])])[1], _min_max([_ONE, self._up(v[1])])[0])  # noqa: E731
+        return clip(c), clip(s)
+
+    def _tan(self, x):
+        c, s = self._cos_sin(x)
+        return self._div(s, c)
+
+    def _cosh(self, x):
+        if _lt(x[0], _ZERO) and _lt(_ZERO, x[1]):
+            m = _min_max([libmp.mpf_neg(x[0]), x[1]])[1]
+            return (_ONE, self._mono(libmp.mpf_cosh)((m, m))[1])
+        if _lt(x[1], _ZERO) or x[1] == _ZERO:
+            return self._mono(libmp.mpf_cosh, increasing=False)(x)
+        return self._mono(libmp.mpf_cosh)(x)
+
+    def _atan2(self, y, x):
+        wp = self.prec + 20
+        off_cut = _lt(_ZERO, x[0]) or _lt(_ZERO, y[0]) or _lt(y[1], _ZERO)  # misses {x ≤ 0, y = 0}
+        upper = y[0] == _ZERO and not (_le(x[0], _ZERO) and _le(_ZERO, x[1]))  # y ≥ 0 without the origin
+        if not (off_cut or upper):
+            self.jump = True
+            return (libmp.mpf_neg(self._pi[1]), self._pi[1])
+        vals = [libmp.mpf_atan2(b, a, wp) for b in y for a in x]
+        lo, hi = _min_max(vals)
+        lo = _min_max([self._dn(lo), libmp.mpf_neg(self._pi[1])])[1]
+        hi = _min_max([self._up(hi), self._pi[1]])[0]
+        return (lo, hi)
+
+    def _fmod(self, x, y):
+        """C's fmod(x, y) = x − trunc(x/y)·y: x − k|y| where trunc(x/|y|) = k on all of X, else [0, |y|) signed as x."""
+        if not (_lt(_ZERO, y[0]) or _lt(y[1], _ZERO)):
+            return UNDEFINED  # fmod(x, 0) is NaN
+        ay = libmpi.mpi_abs(y)
+        m = ay[1]
+        if _lt(x[0], _ZERO) and _lt(_ZERO, x[1]):
+            self.jump = True
+            return (libmp.mpf_neg(m), m)
+        neg = _lt(x[0], _ZERO)
+        ax = libmpi.mpi_neg(x) if neg else x  # now 0 ≤ ax
+        if ay[0] == ay[1]:
+            k0 = libmp.to_int(libmp.mpf_div(ax[0], ay[0], self.prec, _FLOOR), _FLOOR)
+            k1 = libmp.to_int(libmp.mpf_div(ax[1], ay[0], self.prec, _CEIL), _FLOOR)
+            off_integer = libmp.mpf_div(ax[1], ay[0], self.prec, _CEIL) != libmp.from_int(k1)  # (then k1 is exact)
+            if k0 == k1 and off_integer:
+                k = libmp.from_int(k0)
+                r = libmpi.mpi_sub(ax, libmpi.mpi_mul((k, k), ay, self.prec), self.prec)
+                r = (_min_max([r[0], _ZERO])[1], r[1])
+                return libmpi.mpi_neg(r) if neg else r
+        self.jump = True
+        return libmpi.mpi_neg((_ZERO, m)) if neg else (_ZERO, m)
+
+    def _sign(self, x):
+        s0, s1 = libmp.mpf_sign(x[0]), libmp.mpf_sign(x[1])
+        self.jump = self.jump or s0 != s1
+        return (libmp.from_int(s0), libmp.from_int(s1))
+
+    def _less(self, strict):
+        def g(x, y):
+            if (_lt if strict else _le)(x[1], y[0]):
+                return _I1
+            if (_le if strict else _lt)(y[1], x[0]):
+                return _I0
+            self.jump = True
+            return _I01
+
+        return g
+
+    def _eq(self, x, y):
+        if x[0] == x[1] == y[0] == y[1]:
+            return _I1
+        if _lt(x[1], y[0]) or _lt(y[1], x[0]):
+            return _I0
+        self.jump = True
+        return _I01
+
+    @staticmethod
+    def _truth(x):
+        """1 (nonzero everywhere), 0 (zero everywhere) or None (undecided)."""
+        if x[0] == x[1] == _ZERO:
+            return 0
+        if _lt(_ZERO, x[0]) or _lt(x[1], _ZERO):
+            return 1
+        return None
+
+    def _undecided(self):
+        self.jump = True
+        return _I01
+
+    def _not(self, x):
+        t = self._truth(x)
+        return self._undecided() if t is None else (_I0 if t else _I1)
+
+    def _and(self, x, y):
+        tx, ty = self._truth(x), self._truth(y)
+        if tx == 0 or ty == 0:
+            return _I0
+        if tx == 1 and ty == 1:
+            return _I1
+        return self._undecided()
+
+    def _if_else_zero(self, c, x):
+        if not _bounded(c):
+            return UNDEFINED
+        t = self._truth(c)
+        if t == 0:
+            return _I0
+        if not _bounded(x):
+            return UNDEFINED
+        if t == 1:
+            return x
+        self.jump = True
+        return (_min_max([x[0], _ZERO])[0], _min_max([x[1], _ZERO])[1])
+
+
+_CONSTS: dict = {}
+
+
+def _const_enclosure(c: float, prec: int):
+    key = (c, prec)
+    if key not in _CONSTS:
+        e = interpreter.exact_constant(c)
+        if e.is_Rational:
+            p, q = libmp.from_int(int(e.p)), libmp.from_int(int(e.q))
+            enc = (libmp.mpf_div(p, q, prec, _FLOOR), libmp.mpf_div(p, q, prec, _CEIL))
+        elif e.is_finite and e.is_real:
+            # sympy's N gives the digits asked for (relative error < 10^(1 - digits) ≪ 2^-prec);
+            # one unit of prec bits either side then encloses the exact number
+            v = sympy.Float(sympy.N(e, int(prec * 0.302) + 30))._mpf_
+            rel = libmp.mpf_shift(libmp.mpf_abs(v), -prec)
+            enc = (libmp.mpf_sub(v, rel, prec, _FLOOR), libmp.mpf_add(v, rel, prec, _CEIL))
+        else:
+            enc = UNDEFINED
+        _CONSTS[key] = enc
+    return _CONSTS[key]
+
+
+# ---------------------------------------------------------------------------
+_RUNS: dict = {}
+
+
+def _runner(f: ca.Function, prec: int):
+    """The tape of ``f`` compiled over :class:`IntervalArithmetic` (cached per Function and precision)."""
+    key = (id(f), prec)
+    if key not in _RUNS:
+        arith = IntervalArithmetic(prec)
+        _RUNS[key] = (f, arith, interpreter.tape(f).compile(arith))  # f kept alive: its id stays unique
+    return _RUNS[key][1:]
+
+
+def enclose(f: ca.Function, box, prec: int = PROOF_PREC):
+    """Enclosures of the outputs of ``f`` (scalar inputs) over a box.
+
+    Parameters
+    ----------
+    box : sequence of (lo, hi)
+        One float range per input of ``f`` (lo == hi: a point).
+
+    Returns
+    -------
+    list of lists
+        One list per output (its nonzeros) of ``(lo, hi)`` float pairs — ``lo`` rounded
+        down, ``hi`` up from the exact enclosure — or ``None`` where the value may be
+        undefined or infinite on the box.
+    """
+    arith, run = _runner(f, prec)
+    out = run([[arith.interval(lo, hi)] for lo, hi in box])
+    return [[None if v is None else (_to_float(v[0], _FLOOR), _to_float(v[1], _CEIL)) for v in o] for o in out]
+
+
+def _to_float(v, rnd):
+    return libmp.to_float(libmp.mpf_pos(v, 53, rnd))
+
+
+def _floor6(x: Fraction) -> float:
+    """``x`` rounded down to 6 significant digits (a rounded lower bound stays a lower bound)."""
+    if x == 0:
+        return 0.0
+    e = math.floor(math.log10(abs(float(x)))) - 5
+    q = Fraction(10) ** e
+    return float(math.floor(x / q) * q)
+
+
+def _excluded(domain) -> str:
+    """What the domain excludes, as its description states it (the text after "Excluded:")."""
+    text = domain.description or ""
+    if "Excluded:" in text:
+        return text.split("Excluded:", 1)[1].strip()
+    return "nothing stated beyond the box"
+
+
+def prove_inequality(
+    g: ca.Function,
+    domain,
+    *,
+    max_boxes: int = MAX_BOXES,
+    max_work: int = MAX_WORK,
+    max_seconds: float | None = None,
+    prec: int = PROOF_PREC,
+    monotonicity: bool = True,
+) -> dict:
+    """Branch and bound: prove g ≤ 0 on the whole box of ``domain`` by interval arithmetic.
+
+    The box (the domain's box variables, mapped onto the inputs of ``g`` by
+    :meth:`checkers.Domain.compose`, so the mapping is part of the enclosed tape) is
+    bisected breadth-first, always along the variable widest relative to its range among
+    those g depends on (structurally, on the SX graph).
+    A box is *proved* when the enclosure of g there is defined with upper bound ≤ 0,
+    *violated* when its lower bound is > 0, and split otherwise, until every box is
+    proved or violated or a budget is spent: ``max_boxes`` evaluated boxes, ``max_work``
+    box evaluations × tape instructions, or ``max_seconds`` (off by default: a time
+    budget makes the result depend on the machine).
+
+    With ``monotonicity`` the tape also encloses the gradient of g (CasADi's AD on the same
+    graph): where no operation may jump on the box (:attr:`IntervalArithmetic.jump`) and
+    ∂g/∂x_i has one sign on it, g is monotone in x_i there, so its maximum over the box is
+    on the face x_i = hi (∂g/∂x_i ≥ 0) or x_i = lo (≤ 0); the box is replaced by that face
+    (for every such i at once) and stands for the whole box's volume.
+
+    Returns
+    -------
+    dict
+        ``proved`` (True when the whole box is), ``method``, ``boxes`` (evaluated),
+        ``proved_boxes``, ``proved_volume_fraction`` (of the box, exact from the bisection
+        depths, rounded down), ``min_margin_lower_bound`` (the smallest −(upper bound of g)
+        over the proved boxes, rounded down: a lower bound of −max g on the box only when
+        ``proved``), ``unresolved_boxes``, ``violated_boxes``
+        (> 0 only for a false claim), ``monotone_faces`` (boxes replaced by a face),
+        ``tape_instructions`` (of g and its gradient), ``budget`` and ``excluded`` (the
+        domain's exclusions).
+    """
+    G = domain.compose(g)
+    if G.n_out() != 1 or G.nnz_out(0) != 1:
+        raise ValueError(f"prove_inequality: {g.name()} must have one scalar output")
+    args = G.sx_in()
+    out = G.call(args)[0]
+    # only the variables g depends on are split (the others keep their whole range)
+    free = [i for i, (_, lo, hi) in enumerate(domain.box) if hi > lo and ca.depends_on(out, args[i])]
+    outs = [out]
+    if monotonicity and free:
+        outs.append(ca.densify(ca.gradient(out, ca.vertcat(*[args[i] for i in free]))))
+    H = ca.Function(f"{G.name()}_grad", args, outs, {"cse": True})
+    arith, run = _runner(H, prec)
+    outs_nnz = [H.nnz_out(k) for k in range(H.n_out())]
+    n_ins = max(H.n_instructions(), 1)
+    root = [arith.interval(lo, hi) for _, lo, hi in domain.box]
+    widths = {i: domain.box[i][2] - domain.box[i][1] for i in free}
+    queue = deque([(root, 0, [0] * len(root))])  # box, depth, splits per variable
+    proved_vol, n_proved, n_violated, n_eval, n_faces = Fraction(0), 0, 0, 0, 0
+    margin, undecided = None, 0
+
+    def evaluate(box):
+        """g (and its gradient) enclosed on ``box``; an arithmetic failure there leaves the box undecided."""
+        arith.jump = False
+        try:
+            return run([[b] for b in box])
+        except (ArithmeticError, ValueError):  # e.g. mpmath's ComplexResult: sound to decide nothing
+            arith.jump = True
+            return [[UNDEFINED] * n for n in outs_nnz]
+
+    def settle(r, depth) -> bool:
+        """Count a box (of bisection depth ``depth``) proved or violated by the enclosure ``r`` of g."""
+        nonlocal proved_vol, n_proved, n_violated, margin
+        if r is not UNDEFINED and libmp.mpf_le(r[1], _ZERO):
+            n_proved += 1
+            proved_vol += Fraction(1, 2**depth)
+            m = libmp.mpf_neg(r[1])
+            margin = m if margin is None or libmp.mpf_lt(m, margin) else margin
+            return True
+        if r is not UNDEFINED and libmp.mpf_lt(_ZERO, r[0]):
+            n_violated += 1
+            return True
+        return False
+
+    t0 = time.perf_counter()
+    while queue:
+        if n_eval >= max_boxes or n_eval * n_ins >= max_work:
+            break
+        if max_seconds is not None and time.perf_counter() - t0 > max_seconds:
+            break
+        box, depth, splits = queue.popleft()
+        n_eval += 1
+        res = evaluate(box)
+        r = res[0][0]
+        if settle(r, depth):
+            continue
+        split = [i for i in free if box[i][0] != box[i][1]]
+        if len(outs) > 1 and r is not UNDEFINED and not arith.jump:
+            face = list(box)
+            for i, d in zip(free, res[1], strict=True):
+                if d is UNDEFINED or box[i][0] == box[i][1]:
+                    continue
+                if libmp.mpf_le(_ZERO, d[0]):
+                    face[i] = (box[i][1], box[i][1])
+                elif libmp.mpf_le(d[1], _ZERO):
+                    face[i] = (box[i][0], box[i][0])
+            if face != box and any(face[i][0] != face[i][1] for i in free):
+                n_faces += 1
+                queue.appendleft((face, depth, splits))  # the face stands for the whole box
+                continue
+            if face != box and n_eval < max_boxes and (n_eval + 1) * n_ins < max_work:
+                # a corner: decide it now, and split the box when it cannot be decided
+                n_eval += 1
+                if settle(evaluate(face)[0][0], depth):
+                    n_faces += 1
+                    continue
+        if not split:
+            undecided += 1  # a point that interval arithmetic cannot decide
+            continue
+        k = max(split, key=lambda i: (widths[i] / 2 ** splits[i], -i))  # widest relative to its range
+        a, b = box[k]
+        mid = libmp.mpf_shift(libmp.mpf_add(a, b), -1)  # exact
+        ns = list(splits)
+        ns[k] += 1
+        queue.append((box[:k] + [(a, mid)] + box[k + 1 :], depth + 1, ns))
+        queue.append((box[:k] + [(mid, b)] + box[k + 1 :], depth + 1, ns))
+    complete = not queue and n_violated == 0 and undecided == 0 and proved_vol == 1
+    ev = {
+        "proved": complete,
+        "method": (
+            f"interval arithmetic on the SX tape ({prec}-bit outward rounding, mpmath libmpi; tape constants as"
+            " exact numbers), branch and bound by bisection of the domain's box (its double endpoints)"
+            + (", monotone variables fixed at a face by the gradient's enclosure" if len(outs) > 1 else "")
+        ),
+        "boxes": n_eval,
+        "proved_boxes": n_proved,
+        "monotone_faces": n_faces,
+        "proved_volume_fraction": _floor6(proved_vol),
+        "min_margin_lower_bound": None if margin is None else _floor6(Fraction(_to_float(margin, _FLOOR))),
+        "unresolved_boxes": len(queue) + undecided,
+        "violated_boxes": n_violated,
+        "tape_instructions": n_ins,
+        "budget": {"max_boxes": max_boxes, "max_work": max_work},
+        "excluded": _excluded(domain),
+    }
+    return ev

@@ -1,0 +1,453 @@
+"""The audit: run every claim's checker and write the derivation sheets.
+
+``wheelbot-cas verify [--out DIR]`` (default ``symbolic/``) writes
+
+* ``claims.json`` — one record per claim (schema in the README, "Verification"),
+* ``README.md`` — the derivation sheet: printed and derived formulas in LaTeX (rendered
+  from the graph through the tape → sympy), verdicts, evidence, corrections,
+* ``errata.md`` — one line per refuted formula or claim,
+* ``figures/*.png`` — pictures of counterexamples.
+
+All text is deterministic (fixed seeds, rounded numbers) except the timing fields
+``seconds`` / ``total_seconds`` of ``claims.json``, which the regeneration test drops.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+import sympy
+
+from wheelbot_cas.base.atomic import AtomicWriter
+from wheelbot_cas.tape import interpreter
+from wheelbot_cas.verify import claims
+from wheelbot_cas.verify.checkers import VERDICTS, Result
+
+#: Formulas with more sympy operations than this are not printed in full.
+LATEX_MAX_OPS = 120
+#: … and tapes longer than this are not rendered at all (sympy would take too long).
+LATEX_MAX_TAPE = 100
+#: sympy ``simplify`` runs only on formulas of at most this many operations.
+SIMPLIFY_MAX_OPS = 20
+
+
+def _default_reference(f, ref: dict | None) -> list[list[float]]:
+    ref = ref or {}
+    out = []
+    for i in range(f.n_in()):
+        name = f.name_in(i)
+        out.append([float(ref.get(name, claims.TABLE1.get(name, 0.3 + 0.1 * i)))])
+    return out
+
+
+def formula_latex(formula: claims.Formula) -> str:
+    """LaTeX of a :class:`claims.Formula`, read from its tape (branch chosen at its reference)."""
+    f = formula.function
+    if f.n_instructions() > LATEX_MAX_TAPE:
+        return rf"\text{{(a tape of {f.n_instructions()} instructions; too long to print)}}"
+    exprs = interpreter.to_sympy(f, reference=_default_reference(f, formula.reference))[0]
+    parts = []
+    for e in exprs:
+        n_ops = sympy.count_ops(e)
+        if n_ops <= SIMPLIFY_MAX_OPS:
+            e = sympy.simplify(e)
+            n_ops = sympy.count_ops(e)
+        if n_ops > LATEX_MAX_OPS:
+            parts.append(rf"\text{{(an expression of {n_ops} operations; not printed)}}")
+        else:
+            parts.append(sympy.latex(e))
+    return r",\quad ".join(parts)
+
+
+# ---------------------------------------------------------------------------
+def _g(x) -> str:
+    return f"{x:.3g}" if isinstance(x, float | int) else str(x)
+
+
+def _fmt_point(p: dict) -> str:
+    return ", ".join(f"{k} = {v:.6g}" if isinstance(v, float) else f"{k} = {v}" for k, v in p.items())
+
+
+def proof_text(p: dict) -> str:
+    """A prover's evidence (:func:`intervals.prove_inequality`) in one markdown line."""
+    faces = f", {p['monotone_faces']} of them replaced by a face where g is monotone" if p.get("monotone_faces") else ""
+    if p["proved"]:
+        text = (
+            f"- Proof ({p['method']}): g ≤ 0 on each of {p['proved_boxes']} boxes covering the domain's box"
+            f" ({p['boxes']} boxes evaluated{faces})"
+        )
+    else:
+        text = (
+            f"- Proof attempt ({p['method']}): g ≤ 0 shown on {p['proved_boxes']} boxes covering"
+            f" {p['proved_volume_fraction']:.6g} of the box's volume ({p['boxes']} boxes evaluated{faces});"
+            f" {p['unresolved_boxes']} unresolved (budget: {p['budget']['max_boxes']} boxes,"
+            f" {p['budget']['max_work']} box × instruction evaluations)"
+        )
+        if p.get("violated_boxes"):
+            text += f"; g > 0 on the whole of {p['violated_boxes']} boxes"
+    if p["min_margin_lower_bound"] is not None:
+        where = "" if p["proved"] else " on the proved boxes"
+        text += f"; smallest margin lower bound{where} {p['min_margin_lower_bound']:.6g}"
+    return text + f". Excluded: {p['excluded']}"
+
+
+def evidence_text(ev: dict, verdict: str) -> list[str]:
+    """The evidence of one check in words (lines of markdown)."""
+    lines = []
+    if "max_rel_error" in ev or "screen" in ev:
+        lines.append(f"- Domain: {ev['domain']['description']}")
+        if "counterexample" in ev:
+            c = ev["counterexample"]
+            where = "double-precision screen" if ev.get("screen") else f"{ev['digits']} digits"
+            lines.append(
+                f"- {ev.get('mismatching_points', 'some')} of {ev['points']} points disagree ({where}); "
+                f"re-checked at {c['digits'][0]} and {c['digits'][1]} digits at {_fmt_point(c['point'])}: "
+                f"printed = {', '.join(c['lhs'])}, derived = {', '.join(c['rhs'])} (relative error"
+                f" {c['rel_error']:.3g})."
+            )
+        else:
+            lines.append(
+                f"- {ev['points']} points at {ev['digits']} digits: max relative error {_g(ev['max_rel_error'])}."
+            )
+            if "symbolic" in ev:
+                lines.append(f"- Symbolic: {ev['symbolic']}.")
+    elif "samples" in ev:
+        lines.append(f"- Domain: {ev['domain']['description']}")
+        lines.append(
+            f"- {ev['samples']} samples + IPOPT from the {ev['starts']} best: max of the violation g ="
+            f" {ev['max_g']:.6g} at {_fmt_point(ev['argmax'])} (g at high precision: {ev['max_g_hp']})."
+        )
+        if "counterexample" in ev:
+            c = ev["counterexample"]
+            lines.append(f"- Counterexample (stable at {c['digits']} and {2 * c['digits']} digits): g = {c['g']} > 0.")
+        else:
+            lines.append(f"- Best margin found: {ev['margin']:.6g}." + (f" {ev['note']}." if "note" in ev else ""))
+        if "proof" in ev:
+            lines.append(proof_text(ev["proof"]))
+    elif "order_found" in ev:
+        lines.append(
+            f"- Continuous derivatives found: {ev['order_found']} (claimed {ev['claimed_order']}; "
+            f"checked up to {ev['claimed_order'] + 1})."
+        )
+        for b in ev["breakpoints"]:
+            lines.append(
+                f"- At {ev['variable']} = {b['breakpoint']:g}: one-sided derivatives 0…{len(b['left']) - 1} "
+                f"left [{', '.join(b['left'])}], right [{', '.join(b['right'])}]."
+            )
+    elif "runs" in ev and "failures" in ev:
+        lines.append(f"- {ev['runs']} simulated runs, {ev['failures']} failing.")
+        if "min_clearance" in ev:
+            lines.append(f"- Smallest distance to an obstacle centre over all runs: {ev['min_clearance']:.6g}.")
+        if "counterexample" in ev:
+            c = ev["counterexample"]
+            lines.append(
+                f"- Counterexample: run `{c['run']}` from (x, y, ψ) = {tuple(c['start'])}: {c['why']} "
+                f"(final position {tuple(c['final'])}, t = {c['t_final']:g} s, |ẋ| = {c['final_speed']:.3g})."
+            )
+            lines.append(f"- Failing runs: {', '.join('`' + r + '`' for r in ev['failing_runs'])}.")
+        for o in ev.get("open_runs", []):
+            lines.append(f"- Open: run `{o['run']}` {o['why']}.")
+    elif "values" in ev:
+        vals = "; ".join(f"{k} = {v:.6g}" if isinstance(v, float) else f"{k} = {v}" for k, v in ev["values"].items())
+        lines.append(f"- Values: {vals}.")
+        lines.append(f"- Relations checked: {'; '.join(ev['relations'])}.")
+        if "failed" in ev:
+            lines.append(f"- Failed: {'; '.join(ev['failed'])}.")
+    elif "bound" in ev:
+        lines.append(
+            f"- {ev['runs']} runs ({ev['trajectory_samples']} samples): max |ω| = {ev['max_abs']:.6g} vs"
+            f" K_p + √K_i π = {ev['bound']:.6g} (worst run `{ev['worst_run']}`, margin {ev['margin']:.6g})."
+        )
+    extra = {k: v for k, v in ev.items() if k in ("verdict_for", "max_abs_omega_along_bundled_runs", "t_reach_max")}
+    for k, v in extra.items():
+        lines.append(f"- {k}: {v}")
+    return lines
+
+
+def _sub_results(ev: dict) -> dict | None:
+    subs = {k: v for k, v in ev.items() if isinstance(v, dict) and "verdict" in v}
+    return subs or None
+
+
+def evidence_markdown(result: Result) -> list[str]:
+    subs = _sub_results(result.evidence)
+    if not subs:
+        return evidence_text(result.evidence, result.verdict)
+    lines = []
+    for label, sub in subs.items():
+        lines.append(f"- **{label}**: {sub['verdict']}")
+        if "order_found" in sub and "breakpoints" in sub and isinstance(sub["breakpoints"][0], dict):
+            bp = sub["breakpoints"]
+            if "left" not in bp[0]:
+                lines.append(
+                    "  - continuous derivatives per breakpoint: "
+                    + ", ".join(f"χ = {b['chi']:g}: {b['continuous_derivatives']}" for b in bp)
+                )
+                if "first_jump" in sub:
+                    j = sub["first_jump"]
+                    lines.append(
+                        f"  - first jump: derivative {j['derivative']} at χ = {j['breakpoint']:g}: "
+                        f"left {j['left']} ({j['left_value']:.6g}), right {j['right']} ({j['right_value']:.6g})"
+                    )
+                continue
+        lines.extend("  " + x for x in evidence_text(sub, sub["verdict"]))
+    lines.extend(evidence_text({k: v for k, v in result.evidence.items() if k not in subs}, result.verdict))
+    return lines
+
+
+# ---------------------------------------------------------------------------
+def run_claim(claim: claims.Claim, ctx: claims.Context) -> dict:
+    t0 = time.perf_counter()
+    result = claim.run(ctx)
+    corr = claim.correct(ctx) if claim.correct is not None and result.verdict == "refuted" else None
+    seconds = time.perf_counter() - t0
+    return {"claim": claim, "result": result, "correction_result": corr, "seconds": seconds}
+
+
+def _record(r: dict, latex: dict) -> dict:
+    c: claims.Claim = r["claim"]
+    res: Result = r["result"]
+    corr: Result | None = r["correction_result"]
+    return {
+        "id": c.id,
+        "equation": c.equation,
+        "kind": c.kind,
+        "statement": c.statement,
+        "extra": c.extra,
+        "assumptions": c.assumptions or None,
+        "verdict": res.verdict,
+        "evidence": res.evidence,
+        "printed_latex": latex["printed"],
+        "derived_latex": latex["derived"],
+        "correction": c.correction if res.verdict == "refuted" else None,
+        "correction_verdict": corr.verdict if corr is not None else None,
+        "correction_evidence": corr.evidence if corr is not None else None,
+        "seconds": round(r["seconds"], 3),
+    }
+
+
+def audit(progress=None) -> tuple[list[dict], claims.Context, float]:
+    """Run every claim; returns the per-claim results, the shared context and the total seconds."""
+    ctx = claims.Context()
+    t0 = time.perf_counter()
+    out = []
+    for c in claims.registry():
+        r = run_claim(c, ctx)
+        if progress:
+            progress(f"  {c.id:24s} {r['result'].verdict:18s} {r['seconds']:6.2f} s")
+        out.append(r)
+    return out, ctx, time.perf_counter() - t0
+
+
+def _latex(c: claims.Claim, refuted: bool) -> dict:
+    return {
+        "printed": [{"label": f.label, "latex": formula_latex(f)} for f in c.printed],
+        "derived": [{"label": f.label, "latex": formula_latex(f)} for f in c.derived],
+        "corrected": [{"label": f.label, "latex": formula_latex(f)} for f in c.corrected] if refuted else [],
+    }
+
+
+def sheet(records: list[dict], latex: dict) -> str:
+    """The derivation sheet (markdown with LaTeX)."""
+    counts = {}
+    for r in records:
+        counts[r["verdict"]] = counts.get(r["verdict"], 0) + 1
+    lines = [
+        "# Derivation sheet",
+        "",
+        "Generated by `wheelbot-cas verify` from the CasADi graph — do not edit. Every printed formula of",
+        "the paper is transcribed in `wheelbot_cas/verify/claims.py` as printed (errors included) and compared with",
+        "its counterpart derived from the graph by automatic differentiation; each verdict below comes from",
+        "a checker of `wheelbot_cas/verify/checkers.py`. LaTeX is rendered from the graph through the tape → sympy",
+        "(`wheelbot_cas/tape/interpreter.py`), on the branch active at a representative point",
+        "(χ = 1.5, in the band, for the switch). `claims.json` holds the same records with the full evidence;",
+        "its `seconds` fields are",
+        "timings and the only non-reproducible content of this folder. `errata.md` lists the refuted items.",
+        "",
+        "Verdicts: " + ", ".join(f"{k}: {v}" for k, v in sorted(counts.items())) + ".",
+        "",
+        "| id | equation | kind | verdict | correction |",
+        "|---|---|---|---|---|",
+    ]
+    for r in records:
+        corr = r["correction_verdict"] or ""
+        lines.append(f"| [`{r['id']}`](#{r['id']}) | {r['equation']} | {r['kind']} | {r['verdict']} | {corr} |")
+    lines.append("")
+    for r in records:
+        lt = latex[r["id"]]
+        lines.append(f'<a id="{r["id"]}"></a>')
+        lines.append(f"## `{r['id']}` — {r['equation']} ({r['kind']}){' — extra' if r['extra'] else ''}")
+        lines.append("")
+        lines.append(f"**As printed:** {r['statement']}")
+        if r["assumptions"]:
+            lines.append(f"  \n**Assumptions:** {r['assumptions']}")
+        lines.append("")
+        for item in lt["printed"]:
+            lines.append(f"Printed, {item['label']} (tape → sympy):")
+            lines.append("")
+            lines.append(f"$$ {item['latex']} $$")
+            lines.append("")
+        for item in lt["derived"]:
+            lines.append(f"Derived, {item['label']} (AD on the graph, tape → sympy):")
+            lines.append("")
+            lines.append(f"$$ {item['latex']} $$")
+            lines.append("")
+        lines.append(f"**Verdict: {r['verdict']}**")
+        lines.append("")
+        lines.extend(evidence_markdown(Result(r["verdict"], r["evidence"])))
+        lines.append("")
+        if r["correction"]:
+            lines.append("**Correction:**")
+            lines.append("")
+            lines.append(f"$$ {r['correction']} $$")
+            lines.append("")
+            for item in lt["corrected"]:
+                lines.append(f"Corrected, {item['label']} (tape → sympy):")
+                lines.append("")
+                lines.append(f"$$ {item['latex']} $$")
+                lines.append("")
+            if r["correction_verdict"]:
+                lines.append(f"Correction checked by the same checker: **{r['correction_verdict']}**")
+                lines.append("")
+                lines.extend(evidence_markdown(Result(r["correction_verdict"], r["correction_evidence"])))
+                lines.append("")
+        elif r["verdict"] == "refuted":
+            lines.append("No closed-form correction: the evidence above gives the measured values.")
+            lines.append("")
+        if r["id"] in FIGURES:
+            lines.append(f"![{r['id']}](figures/{r['id']}.png)")
+            lines.append("")
+    return "\n".join(lines).rstrip() + "\n"
+
+
+def errata(records: list[dict]) -> str:
+    lines = [
+        "# Errata",
+        "",
+        "A reader's errata list for *anti-saturation positioning and obstacle-avoidance control of wheeled",
+        "robots*, generated by `wheelbot-cas verify` (one line per printed formula or claim that the",
+        "verification refutes; evidence and corrected forms in [README.md](README.md)).",
+        "",
+    ]
+    for r in records:
+        if r["verdict"] != "refuted":
+            continue
+        text = claims.ERRATA.get(r["id"], f"{r['equation']}: {r['statement']} — refuted.")
+        check = f" Correction {r['correction_verdict']}." if r["correction_verdict"] else ""
+        lines.append(f"- [`{r['id']}`](README.md#{r['id']}) {text}{check}")
+    return "\n".join(lines) + "\n"
+
+
+# ---------------------------------------------------------------------------
+def _fig_thm2(ctx, records, path):
+    import matplotlib.pyplot as plt
+
+    ev = next(r for r in records if r["id"] == "thm2_convergence")["evidence"]
+    fig, ax = plt.subplots(figsize=(6, 6))
+    failing = set(ev.get("failing_runs", []))
+    for name, res in sorted(ctx.sims.items()):
+        if not name.startswith("thm2") and name not in ("fig10-avoidance", "fig12-two-obstacles"):
+            continue
+        tr = res.trajectory
+        bad = name in failing
+        ax.plot(tr.x, tr.y, color="C3" if bad else "0.6", lw=1.5 if bad else 0.8, label=name if bad else None)
+        if bad:
+            ax.plot(tr.x[-1], tr.y[-1], "x", color="C3", ms=8)
+    for res in ctx.sims.values():
+        for o in res.scenario.obstacles:
+            for r, ls in ((res.scenario.field.chi_b, "-"), (res.scenario.field.chi_a, "--")):
+                ax.add_patch(plt.Circle((o.x, o.y), r, fill=False, ls=ls, color="k", lw=0.6))
+    ax.plot(0, 0, "k*", ms=10)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title("Theorem 2: runs (grey reach the target, red stop at an equilibrium)")
+    ax.legend(fontsize=7, loc="lower right")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _fig_h(ctx, records, path):
+    import casadi as ca
+    import matplotlib.pyplot as plt
+
+    chi = np.linspace(0.8, 2.2, 1401)
+    fig, axs = plt.subplots(1, 3, figsize=(12, 3.6))
+    for n in (1, 2, 3):
+        c = claims.S["chi"]
+        f = ca.Function(
+            "h", [c, claims.S["chi_a"], claims.S["chi_b"]], [claims.h_sym(n), claims.dh_sym(n), claims.d2h_sym(n)]
+        )
+        h, dh, d2h = (np.array(v).ravel() for v in f.map(chi.size)(chi, 2.0, 1.0))
+        for ax, y in zip(axs, (h, dh, d2h), strict=True):
+            ax.plot(chi, y, label=f"n = {n}")
+    for ax, t in zip(axs, ("h", "dh/dχ", "d²h/dχ² (jumps for n = 1)"), strict=True):
+        ax.set_title(t)
+        ax.set_xlabel("χ")
+        for b in (1.0, 2.0):
+            ax.axvline(b, color="k", lw=0.5, ls=":")
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _fig_vdot(ctx, records, path):
+    import casadi as ca
+    import matplotlib.pyplot as plt
+
+    vdot = claims.vdot_law()
+    dom = claims.obstacle_domain(e=(-np.pi, np.pi))
+    f = dom.compose(claims.fn("vdot", vdot))
+    e = np.linspace(-np.pi, np.pi, 721)
+    fig, ax = plt.subplots(figsize=(6, 3.6))
+    for chi in (1.5, 2.5, 3.5):
+        args = {"chi": chi, "theta": np.pi / 4, "e_psi": e, "u": -0.1, "omega": 0.0}
+        vals = f.map(e.size)(*[args[n] if n != "e_psi" else e for n in f.name_in()])
+        ax.plot(e, np.array(ca.DM(vals)).ravel(), label=f"χ = {chi:g}, θ = π/4")
+    ax.axhline(0, color="k", lw=0.5)
+    for b in (-np.pi / 2, np.pi / 2):
+        ax.axvline(b, color="k", lw=0.5, ls=":")
+    ax.set_xlabel("e_ψs [rad]")
+    ax.set_ylabel("V̇ under (22)")
+    ax.set_title("V̇ > 0 for |e_ψs| > π/2")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+#: Figures for claims where a picture says it better: claim id -> writer(ctx, records, path).
+FIGURES = {"thm2_convergence": _fig_thm2, "h_smooth_c2": _fig_h, "eq_vdot_final": _fig_vdot}
+
+
+def write_verification(out_dir: str | Path = "symbolic", progress=None) -> list[Path]:
+    """Run the audit and write claims.json, README.md, errata.md and figures/ under ``out_dir``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    out = Path(out_dir)
+    results, ctx, total = audit(progress)
+    latex, records = {}, []
+    for r in results:
+        lt = _latex(r["claim"], r["result"].verdict == "refuted")
+        latex[r["claim"].id] = lt
+        records.append(_record(r, lt))
+    doc = {
+        "claims": records,
+        "summary": {v: sum(r["verdict"] == v for r in records) for v in VERDICTS},
+        "total_seconds": round(total, 3),
+    }
+    w = AtomicWriter()
+    try:
+        w.json(out / "claims.json", doc)
+        w.text(out / "README.md", sheet(records, latex))
+        w.text(out / "errata.md", errata(records))
+        for cid, make in FIGURES.items():
+            w.call(out / "figures" / f"{cid}.png", lambda p, m=make: m(ctx, records, p))
+    except BaseException:
+        w.discard()
+        raise
+    return w.commit()

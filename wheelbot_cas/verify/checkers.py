@@ -1,0 +1,773 @@
+"""Checkers that turn a claim on the graph into a verdict with evidence.
+
+Verdicts (:data:`VERDICTS`): ``proved`` (symbolic, or exact), ``holds-numerically``,
+``refuted`` (with a counterexample re-checked at high precision) and ``inconclusive``.
+
+* :func:`check_identity` — lhs ≡ rhs on a domain: mpmath at ≥ 50 digits on ≥ 1000
+  points (corners, face centres and random points of the box), then sympy on the tape
+  (branch by branch) for a proof.
+* :func:`check_inequality` — g ≤ 0 on a domain: dense sampling plus multi-start IPOPT
+  maximising g on the same graph; a violation is re-checked in mpmath; without one, an
+  interval-arithmetic branch and bound (:func:`intervals.prove_inequality`) tries a proof.
+* :func:`check_smoothness` — one-sided derivatives of each branch at each breakpoint
+  (the branch expressions come from the tape, differentiated in sympy and evaluated
+  exactly at the breakpoint; no ``limit`` of a ``Piecewise``).
+* :func:`check_runs` — a stability claim by simulation: every run must reach the
+  target (an equilibrium elsewhere is a counterexample) and keep its clearance.
+* :func:`check_relations` — a figure's comparison (named numbers, named relations).
+
+Every checker works on ``casadi.Function`` objects with scalar, named inputs; a
+:class:`Domain` maps its box variables onto those inputs (so a domain can be a polar
+box around an obstacle, or encode a gain constraint such as (11)).
+"""
+
+from __future__ import annotations
+
+import itertools
+import re
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+import sympy
+
+from wheelbot_cas.base import stable
+from wheelbot_cas.tape import interpreter, intervals
+
+VERDICTS = ("proved", "holds-numerically", "refuted", "inconclusive")
+#: relative mismatch above which an identity is refuted (confirmed at twice the digits)
+REFUTE_RTOL = 1e-20
+#: relative mismatch below which it holds numerically (at 50 digits)
+HOLD_RTOL = 1e-25
+#: numbers below this (at ≥ 50 digits) are reported as a bound, not as rounding noise
+NOISE = 1e-30
+#: sympy works on a difference only when it has at most this many operations
+SYMBOLIC_MAX_OPS = 150
+#: … except the cheap rewrite in transcendental atoms, tried up to this many operations
+ATOMS_MAX_OPS = 2000
+#: … and reduces modulo at most this many algebraic relations between atoms (sin² + cos² = 1, (√A)² = A)
+RELATIONS_MAX = 10
+#: … and only when the joint tape of lhs and rhs has at most this many instructions
+SYMBOLIC_MAX_TAPE = 1500
+#: … and runs ``simplify`` only on a rewritten difference of at most this many operations
+SIMPLIFY_MAX_OPS = 60
+
+
+@dataclass
+class Result:
+    """A verdict with its evidence (JSON-ready numbers and strings)."""
+
+    verdict: str
+    evidence: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        if self.verdict not in VERDICTS:
+            raise ValueError(f"verdict must be one of {VERDICTS}, got {self.verdict!r}")
+
+
+def combine(results: dict[str, Result]) -> Result:
+    """One verdict for several sub-checks: refuted if any is, proved if all are, …"""
+    if not results:
+        raise ValueError("combine: no sub-checks (a verdict needs at least one)")
+    verdicts = [r.verdict for r in results.values()]
+    if "refuted" in verdicts:
+        v = "refuted"
+    elif all(x == "proved" for x in verdicts):
+        v = "proved"
+    elif "inconclusive" in verdicts:
+        v = "inconclusive"
+    else:
+        v = "holds-numerically"
+    return Result(v, {k: {"verdict": r.verdict, **r.evidence} for k, r in results.items()})
+
+
+def num(x, digits: int = 6):
+    """A float rounded to ``digits`` significant digits (stable text in the outputs)."""
+    if x is None:
+        return None
+    x = float(x)
+    if not np.isfinite(x):
+        return str(x)
+    return float(f"{x:.{digits}g}")
+
+
+# ---------------------------------------------------------------------------
+# domains
+@dataclass(frozen=True)
+class Domain:
+    """A box in some variables, mapped onto a claim's inputs.
+
+    Attributes
+    ----------
+    name : str
+    box : tuple of (name, lo, hi)
+        The variables and their ranges (lo == hi fixes a variable).
+    inputs : callable
+        ``inputs(v) -> dict``: from the variables (dict name -> SX) to a value (SX or
+        number) for every input name a claim Function may have.
+    description : str
+        In words, including what is excluded (singular points) and why.
+    """
+
+    name: str
+    box: tuple
+    inputs: Callable
+    description: str = ""
+
+    @property
+    def names(self) -> list[str]:
+        return [b[0] for b in self.box]
+
+    @property
+    def lo(self) -> np.ndarray:
+        return np.array([b[1] for b in self.box], float)
+
+    @property
+    def hi(self) -> np.ndarray:
+        return np.array([b[2] for b in self.box], float)
+
+    def compose(self, f: ca.Function) -> ca.Function:
+        """``f`` as a Function of the box variables (each a scalar input)."""
+        v = {n: ca.SX.sym(n) for n in self.names}
+        values = self.inputs(dict(v))
+        args = []
+        for i in range(f.n_in()):
+            name = f.name_in(i)
+            if name not in values:
+                raise KeyError(f"domain {self.name!r} gives no value for input {name!r} of {f.name()}")
+            args.append(values[name])
+        outs = f.call(args)
+        label = re.sub(r"[^A-Za-z0-9]+", "_", f"{f.name()}_on_{self.name}").strip("_")
+        return ca.Function(label, list(v.values()), outs, self.names, list(f.name_out()))
+
+    def points(self, n: int, seed: int = 0) -> np.ndarray:
+        """At least ``n`` points (rows): box corners (at most 256), face centres, centre, then uniform random."""
+        lo, hi = self.lo, self.hi
+        k = len(lo)
+        free = [i for i in range(k) if hi[i] > lo[i]]
+        pts = []
+        corners = itertools.product(*[(lo[i], hi[i]) if i in free else (lo[i],) for i in range(k)])
+        pts.extend(np.array(c) for c in itertools.islice(corners, 256))
+        mid = (lo + hi) / 2
+        for i in free:
+            for side in (lo[i], hi[i]):
+                p = mid.copy()
+                p[i] = side
+                pts.append(p)
+        pts.append(mid)
+        rng = np.random.default_rng(seed)
+        rest = max(n - len(pts), 0)
+        pts.extend(lo + (hi - lo) * rng.random((rest, k)))
+        return np.array(pts)
+
+    def describe(self) -> dict:
+        return {
+            "name": self.name,
+            "box": {b[0]: [num(b[1]), num(b[2])] for b in self.box},
+            "description": self.description,
+        }
+
+
+def _eval_float(F: ca.Function, pts: np.ndarray) -> list[np.ndarray]:
+    """Outputs of ``F`` (scalar inputs) at every row of ``pts``; one (n_pts, nnz) array per output."""
+    Fm = F.map(pts.shape[0])
+    res = Fm(*[pts[:, i] for i in range(pts.shape[1])])
+    if F.n_out() == 1:
+        res = [res]
+    return [np.array(ca.DM(r).full(), float).reshape(F.nnz_out(i), pts.shape[0]).T for i, r in enumerate(res)]
+
+
+def _mp_point(F: ca.Function, p, dps, record=None):
+    return interpreter.evaluate_hp(F, [[float(v)] for v in p], dps=dps, record=record)
+
+
+def _point_dict(domain: Domain, p) -> dict:
+    """A point as {variable: value}, 8 significant digits, |v| < 1e-9 shown as 0 (optimiser noise)."""
+    return {n: (0.0 if abs(v) < 1e-9 else num(v, 8)) for n, v in zip(domain.names, p, strict=True)}
+
+
+def _sym_vars(domain: Domain):
+    out = []
+    for name, lo, hi in domain.box:
+        if lo == hi:
+            out.append(interpreter.exact_constant(lo))
+        else:
+            extra = {"positive": True} if lo > 0 else ({"negative": True} if hi < 0 else {})
+            out.append(sympy.Symbol(name, real=True, **extra))
+    return out
+
+
+def is_zero(expr) -> tuple[bool, str]:
+    """Whether sympy shows ``expr`` ≡ 0, by a fixed, deterministic sequence of rewrites.
+
+    A rational function of the transcendental atoms; the same modulo the algebraic
+    relations of its atoms (:func:`_zero_modulo_relations`); expand; expand_trig + expand +
+    cancel; ``simplify`` only for small differences (at most :data:`SIMPLIFY_MAX_OPS`
+    operations) — the outcome does not depend on timing.
+    """
+    expr = sympy.sympify(expr)
+    if expr == 0:
+        return True, "identical"
+    ops = sympy.count_ops(expr)
+    if ops > ATOMS_MAX_OPS:
+        return False, f"not tried: the difference has {ops} operations"
+    if _rational_in_atoms(expr) == 0:
+        return True, "rational in its transcendental atoms"
+    if _zero_modulo_relations(expr):
+        return True, "zero modulo sin² + cos² = 1 and (√A)² = A (polynomial reduction, Gröbner basis)"
+    if ops > SYMBOLIC_MAX_OPS:
+        return False, f"not reduced with transcendental atoms; too large ({ops} operations) for further rewrites"
+    e = sympy.expand(expr)
+    if e == 0:
+        return True, "expand"
+    if sympy.count_ops(e) > 20 * SYMBOLIC_MAX_OPS:
+        return False, "not tried further: the expanded difference is too large"
+    e = sympy.cancel(sympy.together(sympy.expand(sympy.expand_trig(e))))
+    if e == 0:
+        return True, "expand_trig + cancel"
+    if sympy.count_ops(e) <= SIMPLIFY_MAX_OPS and sympy.simplify(e) == 0:
+        return True, "simplify"
+    return False, "sympy's fixed rewrites did not reduce the difference to 0"
+
+
+def _rational_in_atoms(expr):
+    """``expr`` with every outermost non-rational function application (sin, exp, sqrt, …) replaced by
+    a fresh symbol — equal applications by the same symbol — then put over a common denominator.
+
+    If that rational function is 0, so is ``expr`` (the converse need not hold): a sound, cheap proof
+    for identities that need no trigonometric or exponential relation.
+    """
+    table: dict = {}
+
+    def atom(e):
+        if e not in table:
+            table[e] = sympy.Dummy(f"a{len(table)}")
+        return table[e]
+
+    def walk(e):
+        if e.is_Atom:
+            return e
+        if isinstance(e, sympy.Pow) and e.exp.is_Integer:
+            return walk(e.base) ** e.exp
+        if isinstance(e, sympy.Add | sympy.Mul):
+            return e.func(*[walk(a) for a in e.args])
+        return atom(e)
+
+    return sympy.cancel(sympy.together(walk(expr)))
+
+
+def _zero_modulo_relations(expr) -> bool:
+    """Whether ``expr`` is 0 as a polynomial modulo the algebraic relations between its atoms.
+
+    1. ``expand_trig`` (sin/cos of sums and multiples as products), and sin, cos, tan of
+       ``atan2(Y, X)`` as Y/√(X² + Y²), X/√(X² + Y²), Y/X (valid off the origin).
+    2. Every sin a / cos a becomes a pair of fresh symbols (s, c) with s² + c² = 1; every
+       √A a fresh r with r² = A — A first reduced modulo the relations met so far, and a
+       √A that sympy can take exactly (√(d²) = d for a positive d) taken; every other
+       function application a fresh symbol, equal applications (arguments reduced alike)
+       the same symbol.
+    3. The numerator of the resulting rational function, reduced by a Gröbner basis of the
+       relations: remainder 0 means ``expr`` = 0 wherever it is defined (sound; the
+       relations only say what holds between the atoms, so the converse need not hold).
+
+    Gives up (False) on more than :data:`RELATIONS_MAX` relations.
+    """
+    s = sympy
+
+    def of_atan2(e):
+        y_, x_ = e.args[0].args
+        r = s.sqrt(x_**2 + y_**2)
+        return {s.sin: y_ / r, s.cos: x_ / r, s.tan: y_ / x_}[e.func]
+
+    e = s.expand_trig(expr)
+    e = e.replace(lambda z: isinstance(z, s.sin | s.cos | s.tan) and isinstance(z.args[0], s.atan2), of_atan2)
+    e = s.expand_trig(e)
+    atoms, trig, roots, rels = {}, {}, {}, []
+
+    def is_root(z):
+        return isinstance(z, s.Pow) and z.exp.is_Rational and z.exp.q == 2
+
+    def reduce_(expr_):
+        """numerator, denominator of ``expr_``, powers of roots and sin² + cos² reduced."""
+        num, den = s.fraction(s.cancel(s.together(expr_)))
+        if roots:  # r**k -> A**(k // 2) * r**(k % 2) for every root r = √A met so far
+
+            def sub(q):
+                return s.expand(q).replace(
+                    lambda z: z.is_Pow and z.base in roots and z.exp.is_Integer and abs(z.exp) >= 2,
+                    lambda z: roots[z.base] ** (z.exp // 2) * z.base ** (z.exp % 2),
+                )
+
+            num, den = s.fraction(s.cancel(s.together(sub(num) / sub(den))))
+        if trig:
+            pairs = [v for p in trig.values() for v in p]
+            circle = [a**2 + b**2 - 1 for a, b in trig.values()]  # a Gröbner basis already
+            gens = sorted(num.free_symbols | den.free_symbols | set(pairs), key=str)
+            num = s.reduced(s.expand(num), circle, *gens, order="grevlex")[1]
+            den = s.reduced(s.expand(den), circle, *gens, order="grevlex")[1]
+        return num, den
+
+    def walk(z):
+        if z.is_Atom:
+            return z
+        if isinstance(z, s.Pow) and z.exp.is_Integer:
+            return walk(z.base) ** z.exp
+        if isinstance(z, s.Add | s.Mul):
+            return z.func(*[walk(a) for a in z.args])
+        if isinstance(z, s.sin | s.cos):
+            a = s.expand(z.args[0])
+            if a not in trig:
+                trig[a] = (s.Dummy(f"s{len(trig)}"), s.Dummy(f"c{len(trig)}"))
+                rels.append(trig[a][0] ** 2 + trig[a][1] ** 2 - 1)
+            return trig[a][0] if isinstance(z, s.sin) else trig[a][1]
+        if is_root(z):
+            num, den = reduce_(walk(z.base))
+            exact = s.sqrt(s.factor(num)) / s.sqrt(s.factor(den))
+            if not any(is_root(q) for q in s.preorder_traversal(exact)):
+                return walk(exact) ** z.exp.p
+            key = ("sqrt", num, den)
+            if key not in atoms:
+                r = atoms[key] = s.Dummy(f"r{len(atoms)}")
+                roots[r] = num / den
+                rels.append(r**2 * den - num)
+            return atoms[key] ** z.exp.p
+        key = z.func(*[n / d for n, d in (reduce_(walk(a)) for a in z.args)])
+        if key not in atoms:
+            atoms[key] = s.Dummy(f"a{len(atoms)}")
+        return atoms[key]
+
+    num, _ = reduce_(walk(e))
+    num = s.expand(num)
+    if num == 0:
+        return True
+    if not rels or len(rels) > RELATIONS_MAX:
+        return False
+    gens = sorted(num.free_symbols.union(*[r.free_symbols for r in rels]), key=str)
+    try:
+        basis = list(s.groebner(rels, *gens, order="grevlex"))
+        return s.reduced(num, basis, *gens, order="grevlex")[1] == 0  # constants such as π: a joint domain
+    except s.polys.polyerrors.BasePolynomialError:
+        return False  # not a polynomial in these generators after all: no proof
+
+
+def _joint(L: ca.Function, R: ca.Function) -> ca.Function:
+    v = [ca.SX.sym(L.name_in(i)) for i in range(L.n_in())]
+    return ca.Function(f"{L.name()}_vs_{R.name()}", v, [L(*v), R(*v)], L.name_in(), ["lhs", "rhs"], {"cse": True})
+
+
+def _rel_errors(lo, ro, floor):
+    return max(abs(a - b) / max(abs(a), abs(b), floor) for a, b in zip(lo, ro, strict=True))
+
+
+def check_identity(
+    lhs: ca.Function,
+    rhs: ca.Function,
+    domain: Domain,
+    *,
+    n_points: int = 1000,
+    dps: int = 50,
+    seed: int = 0,
+    symbolic: bool = True,
+    max_groups: int = 4,
+) -> Result:
+    """Check lhs ≡ rhs (componentwise) on ``domain``.
+
+    Both Functions have scalar inputs named like the domain's inputs and one output
+    each (same shape). The relative mismatch at a point is |l − r| / max(|l|, |r|,
+    1e-12·S), S the largest |value| on the domain.
+
+    1. Double precision on all ``n_points`` points (screen). Where it shows a mismatch
+       > 1e-6, the worst points are re-evaluated at ``dps`` and 2·``dps`` digits:
+       ``refuted`` when the mismatch stays above :data:`REFUTE_RTOL` (the point and both
+       values are the evidence).
+    2. Otherwise every point at ``dps`` digits: above :data:`REFUTE_RTOL` refuted (as
+       above), below :data:`HOLD_RTOL` it holds; then the points are grouped by branch
+       signature and sympy tries to reduce the difference to 0 on each group's branch
+       (the tape read with branches resolved at the group's first point): ``proved``
+       when it does on all groups, else ``holds-numerically``.
+    """
+    J = _joint(domain.compose(lhs), domain.compose(rhs))
+    pts = domain.points(n_points, seed)
+    lf, rf = _eval_float(J, pts)
+    if lf.shape != rf.shape:
+        raise ValueError(f"lhs and rhs of different sizes ({lf.shape[1]} vs {rf.shape[1]})")
+    ok = np.all(np.isfinite(lf) & np.isfinite(rf), axis=1)
+    scale_f = float(np.max(np.abs(np.concatenate([lf[ok], rf[ok]])))) if ok.any() else 1.0
+    err_f = np.max(np.abs(lf - rf) / np.maximum(np.maximum(np.abs(lf), np.abs(rf)), 1e-12 * scale_f + 1e-300), axis=1)
+    err_f = np.where(ok, err_f, np.inf)
+    ev = {"points": len(pts), "digits": dps, "domain": domain.describe()}
+
+    def refute_at(indices, errs_known=None):
+        best = None
+        with interpreter.hp_context(2 * dps):
+            floor = interpreter.hp_number(1e-12 * scale_f + 1e-300)
+            for i in indices:
+                p = pts[i]
+                out1 = _mp_point(J, p, dps)
+                out2 = _mp_point(J, p, 2 * dps)
+                e1 = _rel_errors(out1[0], out1[1], floor)
+                e2 = _rel_errors(out2[0], out2[1], floor)
+                if e1 > REFUTE_RTOL and e2 > REFUTE_RTOL and (best is None or e2 > best[0]):
+                    best = (e2, i, out2)
+            if best is None:
+                return None
+            e2, i, out2 = best
+            return {
+                "point": _point_dict(domain, pts[i]),
+                "lhs": [interpreter.hp_str(a) for a in out2[0]],
+                "rhs": [interpreter.hp_str(b) for b in out2[1]],
+                "rel_error": num(float(e2), 3),
+                "digits": [dps, 2 * dps],
+            }
+
+    bad_f = np.flatnonzero(err_f > 1e-6)
+    if bad_f.size:
+        worst = bad_f[
+            stable.stable_order(np.where(np.isfinite(err_f[bad_f]), err_f[bad_f], 1e300), descending=True)[:5]
+        ]
+        cex = refute_at(worst)
+        if cex is not None:
+            ev["screen"] = "double precision"
+            ev["mismatching_points"] = int(bad_f.size)
+            ev["max_rel_error_double"] = num(float(np.max(np.where(np.isfinite(err_f), err_f, 0))), 3)
+            ev["counterexample"] = cex
+            return Result("refuted", ev)
+    sigs, errs = [], {}  # errs: point index -> relative error, finite points only
+    with interpreter.hp_context(dps):
+        floor = interpreter.hp_number(1e-12 * scale_f + 1e-300)
+        n_bad = 0
+        for i, p in enumerate(pts):
+            rec: list = []
+            lo, ro = _mp_point(J, p, dps, rec)
+            sigs.append(tuple(rec))
+            if not all(interpreter.hp_isfinite(a) for a in lo + ro):
+                n_bad += 1
+                continue
+            errs[i] = float(_rel_errors(lo, ro, floor))
+    max_err = max(errs.values()) if errs else float("inf")
+    # below NOISE the value is rounding noise of the arithmetic (MPFR or mpmath): report the bound only
+    ev["max_rel_error"] = num(max_err, 3) if max_err >= NOISE else f"< {NOISE:g}"
+    if n_bad:
+        ev["non_finite_points"] = n_bad
+    if max_err > REFUTE_RTOL:
+        keys = list(errs)
+        cex = refute_at([keys[i] for i in stable.stable_order([errs[k] for k in keys], descending=True)[:5]])
+        if cex is not None:
+            ev["counterexample"] = cex
+            return Result("refuted", ev)
+        return Result("inconclusive", ev)
+    if max_err > HOLD_RTOL or n_bad:
+        return Result("inconclusive", ev)
+    if not symbolic:
+        return Result("holds-numerically", ev)
+    groups: dict = {}
+    for p, s in zip(pts, sigs, strict=True):
+        groups.setdefault(s, p)
+    ev["branch_groups"] = len(groups)
+    if len(groups) > max_groups:
+        ev["symbolic"] = f"not tried: {len(groups)} branch groups on the domain"
+        return Result("holds-numerically", ev)
+    if J.n_instructions() > SYMBOLIC_MAX_TAPE:
+        ev["symbolic"] = f"not tried: the tape has {J.n_instructions()} instructions (> {SYMBOLIC_MAX_TAPE})"
+        return Result("holds-numerically", ev)
+    sym = _sym_vars(domain)
+    diffs = []
+    for ref in groups.values():
+        le, re_ = interpreter.to_sympy(J, [[s] for s in sym], reference=[[float(v)] for v in ref])
+        diffs.extend(sympy.sympify(a - b) for a, b in zip(le, re_, strict=True))
+    largest = max(sympy.count_ops(d) for d in diffs)
+    if largest > ATOMS_MAX_OPS:  # one group too large: the others are not worth the time
+        ev["symbolic"] = f"not tried: a branch group's difference has {largest} operations"
+        return Result("holds-numerically", ev)
+    methods = []
+    for d in diffs:
+        ok_, how = is_zero(d)
+        if not ok_:
+            ev["symbolic"] = how
+            return Result("holds-numerically", ev)
+        methods.append(how)
+    ev["symbolic"] = "difference reduced to 0 by sympy on every branch group (" + ", ".join(sorted(set(methods))) + ")"
+    return Result("proved", ev)
+
+
+# ---------------------------------------------------------------------------
+def _nlp_maximise(G: ca.Function, domain: Domain, starts: np.ndarray):
+    """Multi-start IPOPT: maximise the scalar output of G over the box; best (x, g)."""
+    free = [i for i, b in enumerate(domain.box) if b[2] > b[1]]
+    v = ca.SX.sym("v", len(free))
+    full = []
+    k = 0
+    for i, b in enumerate(domain.box):
+        if i in free:
+            full.append(v[k])
+            k += 1
+        else:
+            full.append(b[1])
+    g = G(*full)
+    opts = {"ipopt.print_level": 0, "print_time": 0, "ipopt.sb": "yes", "ipopt.max_iter": 200}
+    solver = ca.nlpsol("maximise", "ipopt", {"x": v, "f": -g}, opts)
+    lo, hi = domain.lo[free], domain.hi[free]
+    best_x, best_g = None, -np.inf
+    for s in starts:
+        try:
+            sol = solver(x0=s[free], lbx=lo, ubx=hi)
+        except RuntimeError:
+            continue
+        gx = -float(sol["f"])
+        if np.isfinite(gx) and gx > best_g:
+            x = s.copy()
+            x[free] = np.clip(np.array(sol["x"]).ravel(), lo, hi)
+            best_x, best_g = x, gx
+    return best_x, best_g
+
+
+def check_inequality(
+    g: ca.Function,
+    domain: Domain,
+    *,
+    n_samples: int = 4000,
+    n_starts: int = 6,
+    dps: int = 50,
+    seed: int = 0,
+    prover: Callable | None = intervals.prove_inequality,
+) -> Result:
+    """Check g ≤ 0 on ``domain`` (``g`` a Function with one scalar output).
+
+    Dense sampling (the domain's points) in double precision, then IPOPT maximising g
+    from the ``n_starts`` best samples. The best point found is re-evaluated in mpmath at
+    ``dps`` digits: ``refuted`` when g > 0 there (the counterexample), otherwise
+    ``holds-numerically`` with the number of points and the best margin −max g.
+
+    ``prover(g, domain) -> dict | None`` (default: the interval-arithmetic branch and bound
+    :func:`intervals.prove_inequality`; None: no proof attempt) is asked only when no
+    counterexample was found. It returns the evidence of its attempt (a dict, recorded
+    under ``proof``) with ``proved`` True when g ≤ 0 is shown on the whole box — only
+    then is the verdict ``proved`` — or None when it has nothing to say.
+    """
+    G = domain.compose(g)
+    pts = domain.points(n_samples, seed)
+    vals = _eval_float(G, pts)[0][:, 0]
+    finite = np.isfinite(vals)
+    order = stable.stable_order(np.where(finite, vals, -np.inf), descending=True)
+    starts = pts[order[:n_starts]]
+    x_opt, g_opt = _nlp_maximise(G, domain, starts)
+    best_i = int(order[0])
+    cand = [(float(vals[best_i]), pts[best_i])]
+    if x_opt is not None:
+        cand.append((g_opt, x_opt))
+    g_best, x_best = cand[stable.stable_argmax([c[0] for c in cand])]  # the sample on a tie with IPOPT's noise
+    with interpreter.hp_context(2 * dps):
+        g_mp = _mp_point(G, x_best, dps)[0][0]
+    ev = {
+        "samples": len(pts),
+        "starts": len(starts),
+        "max_g": 0.0 if abs(g_best) < 1e-12 else num(g_best),
+        "max_g_hp": interpreter.hp_str(g_mp) if abs(g_mp) >= NOISE else f"|g| < {NOISE:g}",
+        "argmax": _point_dict(domain, x_best),
+        "domain": domain.describe(),
+    }
+    if (~finite).any():
+        ev["non_finite_samples"] = int((~finite).sum())
+    if g_mp > 0:
+        # a real violation is stable under more digits; rounding noise of a max g = 0 is not
+        with interpreter.hp_context(2 * dps):
+            g2 = _mp_point(G, x_best, 2 * dps)[0][0]
+            is_stable = g2 > 0 and abs(g2 - g_mp) <= interpreter.hp_number("1e-6") * abs(g2)
+        if is_stable:
+            ev["counterexample"] = {
+                "point": _point_dict(domain, x_best),
+                "g": interpreter.hp_str(g_mp),
+                "g_at_2x_digits": interpreter.hp_str(g2),
+                "digits": dps,
+            }
+            return Result("refuted", ev)
+        ev["note"] = "max g = 0 within rounding (g > 0 at one precision only: not stable under twice the digits)"
+    # a max of g within double rounding of 0 is reported as margin 0 (the bound is attained)
+    ev["margin"] = 0.0 if g_best > -1e-12 else num(-g_best)
+    proof = prover(g, domain) if prover is not None else None
+    if proof is not None:
+        if not isinstance(proof, dict) or not isinstance(proof.get("proved"), bool):
+            raise TypeError("prover must return its evidence (a dict with a boolean 'proved') or None")
+        ev["proof"] = proof
+        if proof["proved"]:
+            return Result("proved", ev)
+    return Result("holds-numerically", ev)
+
+
+# ---------------------------------------------------------------------------
+def one_sided_derivatives(f: ca.Function, var: str, point, params: dict, order: int, side: int, offset=1e-6):
+    """Exact derivatives 0 … ``order`` of the branch of ``f`` active just ``side`` (±1) of ``point``.
+
+    The branch expression comes from the tape (branches resolved at point + side·offset),
+    is differentiated by sympy in ``var`` and evaluated at ``point``; the other inputs
+    are the exact numbers ``params``.
+    """
+    x = sympy.Symbol(var, real=True)
+    p_exact = interpreter.exact_constant(float(point))
+    values, ref = [], []
+    for i in range(f.n_in()):
+        name = f.name_in(i)
+        if name == var:
+            values.append([x])
+            ref.append([float(point) + side * offset * max(1.0, abs(float(point)))])
+        else:
+            values.append([interpreter.exact_constant(float(params[name]))])
+            ref.append([float(params[name])])
+    expr = interpreter.to_sympy(f, values, reference=ref)[0][0]
+    out = []
+    for j in range(order + 1):
+        out.append(sympy.simplify(sympy.diff(expr, x, j).subs(x, p_exact)))
+    return out
+
+
+def check_smoothness(
+    f: ca.Function,
+    var: str,
+    breakpoints,
+    params: dict,
+    claimed_order: int,
+    *,
+    dps: int = 50,
+) -> Result:
+    """Check that ``f`` is C^claimed_order in ``var`` across each breakpoint.
+
+    At every breakpoint the one-sided derivatives 0 … claimed_order + 1 of the branches
+    left and right are computed exactly (:func:`one_sided_derivatives`). The order of
+    continuity found is the largest k with equal derivatives 0 … k at every breakpoint.
+    ``proved`` when k ≥ claimed_order (exact equality), ``refuted`` otherwise, naming the
+    breakpoint, the derivative order and both one-sided values.
+    """
+    per_bp = []
+    order_found = claimed_order + 1
+    first_jump = None
+    for b in breakpoints:
+        left = one_sided_derivatives(f, var, b, params, claimed_order + 1, -1)
+        right = one_sided_derivatives(f, var, b, params, claimed_order + 1, +1)
+        k_here = claimed_order + 1
+        for j, (a, c) in enumerate(zip(left, right, strict=True)):
+            if sympy.simplify(a - c) != 0:
+                k_here = j - 1
+                if first_jump is None or j - 1 < order_found:
+                    first_jump = {"breakpoint": num(b), "derivative": j, "left": str(a), "right": str(c)}
+                    first_jump["left_value"] = num(sympy.N(a, dps))
+                    first_jump["right_value"] = num(sympy.N(c, dps))
+                break
+        order_found = min(order_found, k_here)
+        per_bp.append(
+            {
+                "breakpoint": num(b),
+                "continuous_derivatives": k_here,
+                "left": [str(v) for v in left],
+                "right": [str(v) for v in right],
+            }
+        )
+    ev = {
+        "variable": var,
+        "params": {k: num(v) for k, v in params.items()},
+        "claimed_order": claimed_order,
+        "order_found": order_found,
+        "breakpoints": per_bp,
+        "method": "branch expressions from the tape; sympy derivatives evaluated exactly at the breakpoint",
+    }
+    if order_found >= claimed_order:
+        return Result("proved", ev)
+    ev["counterexample"] = first_jump
+    return Result("refuted", ev)
+
+
+# ---------------------------------------------------------------------------
+@dataclass(frozen=True)
+class RunOutcome:
+    """What one simulated run says about a stability claim."""
+
+    label: str
+    reached: bool
+    stalled: bool
+    min_clearance: float | None
+    final_distance: float
+    details: dict
+
+
+def check_runs(outcomes: list[RunOutcome], *, clearance: float | None = None, need_reach=True) -> Result:
+    """A stability claim over simulated runs.
+
+    ``refuted`` by a run that stalls at an equilibrium away from the target (when
+    ``need_reach``) or comes closer than ``clearance`` to an obstacle; ``inconclusive``
+    when a run neither reaches nor stalls (still moving at the horizon); otherwise
+    ``holds-numerically`` with the number of runs.
+    """
+    if not outcomes:
+        raise ValueError("check_runs: no runs (a verdict needs at least one)")
+    fails, open_ = [], []
+    for o in outcomes:
+        if clearance is not None and o.min_clearance is not None and o.min_clearance < clearance:
+            fails.append({"run": o.label, "why": f"clearance {o.min_clearance:.4g} < {clearance:g}", **o.details})
+        elif need_reach and not o.reached:
+            if o.stalled:
+                fails.append(
+                    {"run": o.label, "why": f"stalls at an equilibrium at distance {o.final_distance:.4g}", **o.details}
+                )
+            else:
+                open_.append({"run": o.label, "why": "still moving at the horizon", **o.details})
+    ev = {"runs": len(outcomes), "failures": len(fails)}
+    clear = [o.min_clearance for o in outcomes if o.min_clearance is not None]
+    if clear:
+        ev["min_clearance"] = num(min(clear))
+    if fails:
+        ev["counterexample"] = fails[0]
+        ev["failing_runs"] = [f["run"] for f in fails]
+        return Result("refuted", ev)
+    if open_:
+        ev["open_runs"] = open_
+        return Result("inconclusive", ev)
+    return Result("holds-numerically", ev)
+
+
+def check_bound_along(samples: dict[str, np.ndarray], bound: dict[str, float]) -> Result:
+    """max |sample| ≤ bound for every named run (e.g. |ω(t)| along closed-loop trajectories).
+
+    ``refuted`` names the run and the sample index of the largest excess; otherwise
+    ``holds-numerically`` with the smallest margin over all runs. Raises ``ValueError`` when
+    there are no runs, a run has no samples or no bound.
+    """
+    if not samples:
+        raise ValueError("check_bound_along: no runs")
+    for name, vals in samples.items():
+        if name not in bound:
+            raise ValueError(f"check_bound_along: run {name!r} has no bound")
+        if np.size(vals) == 0:
+            raise ValueError(f"check_bound_along: run {name!r} has no samples")
+    worst, excess = None, -np.inf
+    for name, vals in samples.items():
+        over = np.abs(np.asarray(vals, float)) - bound[name]
+        k = int(np.argmax(over))
+        if over[k] > excess:
+            excess, worst = float(over[k]), (name, k, float(np.abs(vals[k])), bound[name])
+    name, k, value, b = worst
+    ev = {
+        "runs": len(samples),
+        "trajectory_samples": int(sum(np.size(v) for v in samples.values())),
+        "bound": num(b),
+        "max_abs": num(value),
+        "worst_run": name,
+        "worst_sample": k,
+        "margin": num(-excess),
+    }
+    if excess > 0:
+        ev["counterexample"] = {"run": name, "sample": k, "value": num(value), "bound": num(b)}
+        return Result("refuted", ev)
+    return Result("holds-numerically", ev)
+
+
+def check_relations(values: dict, relations: list[tuple[str, Callable[[dict], bool]]]) -> Result:
+    """A figure's claim as named relations between named numbers (all must hold)."""
+    if not relations:
+        raise ValueError("check_relations: no relations (a verdict needs at least one)")
+    failed = [text for text, rel in relations if not rel(values)]
+    ev = {"values": {k: num(v) if isinstance(v, float | int) else v for k, v in values.items()}}
+    ev["relations"] = [text for text, _ in relations]
+    if failed:
+        ev["failed"] = failed
+        return Result("refuted", ev)
+    return Result("holds-numerically", ev)
