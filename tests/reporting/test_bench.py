@@ -2,6 +2,7 @@
 
 import json
 import math
+from pathlib import Path
 
 import pytest
 
@@ -58,3 +59,19 @@ def test_all_runs_codegen_and_a_quick_bench():
     steps = {name: (folder, run) for name, folder, run in _all_steps()}
     assert steps["codegen"][0] == "codegen"
     assert steps["bench (quick)"] == ("reports", bench.write_bench_quick)
+
+
+def test_the_quick_bench_of_all_does_not_replace_the_full_one(tmp_path, monkeypatch):
+    """`wheelbot-cas all` writes bench-quick.*: the committed full bench.md/json stay as they are."""
+    calls = []
+
+    def fake_measure(quick, progress):
+        calls.append(quick)
+        return json.loads((Path(__file__).resolve().parents[2] / "reports" / "bench.json").read_text())
+
+    monkeypatch.setattr(bench, "measure", fake_measure)
+    (tmp_path / "bench.md").write_text("full")
+    written = bench.write_bench_quick(tmp_path)
+    assert calls == [True]
+    assert sorted(p.name for p in written) == ["bench-quick.json", "bench-quick.md"]
+    assert (tmp_path / "bench.md").read_text() == "full" and not (tmp_path / "bench.json").exists()

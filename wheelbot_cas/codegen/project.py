@@ -522,7 +522,22 @@ def codegen_files(spec: ControllerSpec = DEFAULT_SPEC) -> dict[str, str]:
 def write_codegen(
     out: Path, progress: Callable[[str], None] = lambda _m: None, spec: ControllerSpec = DEFAULT_SPEC
 ) -> list[Path]:
-    """Write the ``codegen/`` folder under ``out`` atomically; returns the paths written."""
+    """Write the ``codegen/`` folder under ``out`` atomically (laws (9) and (22) as C).
+
+    Parameters
+    ----------
+    out : path-like
+        The folder (created; files replaced atomically, nothing half-written on failure).
+    progress : callable
+        Called with one line of text per step.
+    spec : ControllerSpec
+        Switch order n of (19) and the number of obstacle slots of the avoidance controller.
+
+    Returns
+    -------
+    list of Path
+        The files written.
+    """
     out = Path(out)
     progress(f"codegen: positioning (9) and avoidance (22), n = {spec.n}, {spec.max_obstacles} obstacle slots")
     files = codegen_files(spec)

@@ -343,16 +343,46 @@ def markdown(result: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_bench(out: Path, progress: Callable[[str], None] = lambda _m: None, quick: bool = False) -> list[Path]:
-    """Measure and write ``bench.json`` and ``bench.md`` under ``out`` (atomically)."""
+def write_bench(
+    out: Path, progress: Callable[[str], None] = lambda _m: None, quick: bool = False, stem: str = "bench"
+) -> list[Path]:
+    """Measure and write ``<stem>.json`` and ``<stem>.md`` under ``out`` (atomically).
+
+    Parameters
+    ----------
+    out : path-like
+        The folder.
+    progress : callable
+        Called with one line of text per measurement.
+    quick : bool
+        The short sizes (seconds, not minutes; ratios are noisier, targets are not judged on them).
+    stem : str
+        File stem: ``bench`` for the committed full benchmark.
+
+    Returns
+    -------
+    list of Path
+        The two files written.
+    """
     out = Path(out)
     result = measure(quick=quick, progress=progress)
     with AtomicWriter() as w:
-        w.text(out / "bench.json", json.dumps(result, indent=2) + "\n")
-        w.text(out / "bench.md", markdown(result))
-    return [out / "bench.json", out / "bench.md"]
+        w.text(out / f"{stem}.json", json.dumps(result, indent=2) + "\n")
+        w.text(out / f"{stem}.md", markdown(result))
+    return [out / f"{stem}.json", out / f"{stem}.md"]
 
 
 def write_bench_quick(out: Path, progress: Callable[[str], None] = lambda _m: None) -> list[Path]:
-    """:func:`write_bench` with the short ``--quick`` sizes (the ``wheelbot-cas all`` step)."""
-    return write_bench(out, progress=progress, quick=True)
+    """The ``wheelbot-cas all`` step: :func:`write_bench` with the short sizes, as ``bench-quick.*``.
+
+    The committed ``bench.md`` / ``bench.json`` are the full benchmark (``wheelbot-cas bench``);
+    a quick run must not replace them with a weaker measurement, so it is written beside them.
+
+    Parameters
+    ----------
+    out : path-like
+        The folder.
+    progress : callable
+        Called with one line of text per measurement.
+    """
+    return write_bench(out, progress=progress, quick=True, stem="bench-quick")
