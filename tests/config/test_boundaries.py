@@ -1,0 +1,139 @@
+"""Every gain constraint and numeric bound of the scenario schema at its edge.
+
+At equality, just inside and just outside (relative 1e-12): a constraint accepting a
+violation of 50 %, or a strict bound written as non-strict, fails here.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import tomllib
+import warnings
+
+import pytest
+
+from wheelbot_cas.config.scenario import MAX_STEPS, ScenarioError, ScenarioWarning, parse_scenario, resolve_scenario
+
+EPS = 1e-12
+
+
+def _data(name: str) -> dict:
+    with open(resolve_scenario(name), "rb") as fh:
+        return tomllib.load(fh)
+
+
+def _accepts(data: dict) -> bool:
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ScenarioWarning)
+            parse_scenario(copy.deepcopy(data))
+    except ScenarioError:
+        return False
+    return True
+
+
+def _with(data: dict, **tables) -> dict:
+    out = copy.deepcopy(data)
+    for table, values in tables.items():
+        out[table] = {**out.get(table, {}), **values}
+    return out
+
+
+# ------------------------------------------------------------------ (11): 0 < u_max K1 < Kp
+def test_eq11a_strict_at_equality():
+    base = _data("fig06-start1")  # u_max = 0.05, K1 = 4: u_max K1 = 0.2 exactly in double (×4 is exact)
+    assert 0.05 * 4.0 == 0.2
+    assert not _accepts(_with(base, gains={"Kp": 0.2}))  # equality violates the strict (11)
+    assert _accepts(_with(base, gains={"Kp": 0.2 * (1 + EPS)}))
+    assert not _accepts(_with(base, gains={"Kp": 0.2 * (1 - EPS)}))
+
+
+def test_eq11b_strict_at_equality():
+    base = _data("fig06-start1")
+    Kp, Ki = 0.75, 0.00007
+    edge = Kp + math.sqrt(Ki) * math.pi  # the margin ω_max − (Kp + √Ki π) is exactly 0 in double
+    assert not _accepts(_with(base, robot={"omega_max": edge}))
+    assert _accepts(_with(base, robot={"omega_max": edge * (1 + EPS)}))
+    assert not _accepts(_with(base, robot={"omega_max": edge * (1 - EPS)}))
+
+
+def test_eq11_error_names_the_gain_and_the_equation():
+    with pytest.raises(ScenarioError) as err:
+        parse_scenario(_with(_data("fig06-start1"), gains={"Kp": 0.2 * (1 - EPS)}), source="x.toml")
+    text = str(err.value)
+    assert "x.toml" in text and "gains.K1" in text and "(11)" in text
+
+
+def test_constraint_violation_allowed_is_a_warning():
+    data = _with(_data("fig06-start1"), gains={"Kp": 0.2 * (1 - EPS)})
+    with pytest.warns(ScenarioWarning, match=r"\(11\)"):
+        parse_scenario(data, allow_constraint_violation=True)
+
+
+# ------------------------------------------------------------------ (25): K1 u_max ≤ ω_max
+def test_eq25_non_strict_at_equality():
+    base = _data("fig10-avoidance")  # u_max = 0.2
+    u_max = base["robot"]["u_max"]
+    K1 = 5.0  # 5 · 0.2 = 1.0000000000000000 in double
+    assert K1 * u_max == 1.0
+    robot = {k: v for k, v in base["robot"].items() if k != "r_min"}
+    assert _accepts(_with(base, robot={**robot, "omega_max": 1.0}, gains={"K1": K1}))  # equality allowed
+    assert _accepts(_with(base, robot={**robot, "omega_max": 1.0}, gains={"K1": K1 * (1 - EPS)}))
+    assert not _accepts(_with(base, robot={**robot, "omega_max": 1.0}, gains={"K1": K1 * (1 + EPS)}))
+
+
+# ------------------------------------------------------------------ [8]: k_alpha − k_rho > 0
+def test_siegwart_strict_at_equality():
+    base = _data("extra-siegwart")  # k_rho = 0.04
+    assert not _accepts(_with(base, gains={"k_alpha": 0.04}))
+    assert _accepts(_with(base, gains={"k_alpha": 0.04 * (1 + EPS)}))
+    assert not _accepts(_with(base, gains={"k_alpha": 0.04 * (1 - EPS)}))
+
+
+# ------------------------------------------------------------------ numeric bounds of the schema
+def test_dt_below_t_final_strictly():
+    base = _data("fig06-start1")
+    t = base["sim"]["t_final"]
+    assert not _accepts(_with(base, sim={"dt": t}))
+    assert _accepts(_with(base, sim={"dt": t * (1 - EPS)}))
+    assert not _accepts(_with(base, sim={"dt": 0.0}))
+    assert _accepts(_with(base, sim={"dt": 1e-3}))
+
+
+def test_step_count_limit():
+    base = _data("fig06-start1")
+    assert _accepts(_with(base, sim={"t_final": float(MAX_STEPS), "dt": 1.0}))
+    assert not _accepts(_with(base, sim={"t_final": float(MAX_STEPS + 1), "dt": 1.0}))
+
+
+def test_chi_a_above_chi_b_strictly():
+    base = _data("fig10-avoidance")
+    chi_b = base["field"]["chi_b"]
+    assert not _accepts(_with(base, field={"chi_a": chi_b}))
+    assert _accepts(_with(base, field={"chi_a": chi_b * (1 + 1e-9)}))
+    assert not _accepts(_with(base, field={"chi_a": chi_b * (1 - EPS)}))
+
+
+def test_switch_order_at_least_one():
+    base = _data("fig10-avoidance")
+    assert _accepts(_with(base, field={"n": 1}))
+    assert not _accepts(_with(base, field={"n": 0}))
+
+
+@pytest.mark.parametrize(
+    "table, key", [("robot", "u_max"), ("sim", "tol"), ("gains", "K1"), ("gains", "Ks"), ("field", "beta")]
+)
+def test_positive_quantities_at_zero(table, key):
+    base = _data("fig10-avoidance")
+    assert not _accepts(_with(base, **{table: {key: 0.0}}))
+    assert not _accepts(_with(base, **{table: {key: -base[table][key]}}))
+    assert _accepts(_with(base, **{table: {key: base[table][key] * (1 - EPS)}}))
+
+
+def test_start_at_chi_b_of_an_obstacle():
+    base = _data("fig10-avoidance")  # obstacle at (4, 4), χ_b = 1
+    ox, oy = base["obstacles"][0]["x"], base["obstacles"][0]["y"]
+    chi_b = base["field"]["chi_b"]
+    assert not _accepts(_with(base, start={"x": ox + chi_b * (1 - 1e-9), "y": oy}))
+    assert _accepts(_with(base, start={"x": ox + chi_b * (1 + 1e-9), "y": oy}))
