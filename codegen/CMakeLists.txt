@@ -5,6 +5,12 @@
 cmake_minimum_required(VERSION 3.13)
 project(wheelbot_controllers LANGUAGES C)
 
+# Optimised unless the user chooses: an empty CMAKE_BUILD_TYPE would build with no -O at all.
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES AND CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
+  message(STATUS "wheelbot: CMAKE_BUILD_TYPE not set, using Release (-O3 -DNDEBUG with GCC/Clang)")
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type (Debug, Release, RelWithDebInfo, MinSizeRel)" FORCE)
+endif()
+
 set(WHEELBOT_SOURCES wheelbot_positioning.c wheelbot_positioning_graph.c wheelbot_avoidance.c wheelbot_avoidance_graph.c)
 
 if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)

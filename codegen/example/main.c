@@ -3,11 +3,26 @@
  *
  * Fig. 12 set-up (Table 1): obstacles at (3, 3) and (8, 8), start (10, 10, 0),
  * target (0, 0). Forward Euler at 100 Hz stands in for the robot; on a robot, read
- * the pose from odometry and send (u, omega) to the motors instead.
+ * the pose from odometry and send (u, omega) to the motors instead. Each run prints
+ * the final position, the target and the distance, and PASS when the robot is within
+ * the tolerance of the bundled scenario (0.05 m for Fig. 12, 0.01 m for Figs. 7-8);
+ * the exit status is 0 when both pass.
  */
 #include <stdio.h>
+#include <math.h>
 #include "wheelbot_avoidance.h"
 #include "wheelbot_positioning.h"
+
+/* Prints where the robot ended, the target and the distance; PASS when within tol. */
+static int report(const char *law, long steps, wb_real dt, const wb_real q[2], wb_real tx, wb_real ty, double tol)
+{
+    double dx = (double)q[0] - (double)tx, dy = (double)q[1] - (double)ty, d = sqrt(dx * dx + dy * dy);
+    int pass = d <= tol;
+    printf("%-24s after %6g s at (%8.4f, %8.4f); target (%g, %g), distance %.4g m: %s (tolerance %g m)\n",
+           law, (double)steps * (double)dt, (double)q[0], (double)q[1], (double)tx, (double)ty, d,
+           pass ? "PASS" : "FAIL", tol);
+    return pass;
+}
 
 static void unicycle_euler(wb_real q[3], wb_real u, wb_real omega, wb_real dt)
 {
@@ -23,7 +38,7 @@ int main(void)
     wheelbot_positioning_params pp;
     wb_real q[3], s[4], out[3];
     long k;
-    int rc;
+    int rc, ok = 1;
 
     pa.target_x = 0; pa.target_y = 0;
     pa.K1 = WB_C(0.1); pa.Ks = 1; pa.u_max = WB_C(0.2);
@@ -37,7 +52,7 @@ int main(void)
         if (rc != WHEELBOT_OK) { printf("avoidance: error %d\n", rc); return 1; }
         unicycle_euler(q, out[0], out[1], dt);
     }
-    printf("avoidance   (law (22)): after %g s at (%.4f, %.4f)\n", (double)(k * dt), (double)q[0], (double)q[1]);
+    ok &= report("avoidance (law (22)):", k, dt, q, pa.target_x, pa.target_y, 0.05);
 
     /* Law (9): the integral state z is ours (s[3]); integrate z_dot = out[2]. */
     pp.target_x = WB_C(0.8); pp.target_y = 0;
@@ -49,6 +64,6 @@ int main(void)
         unicycle_euler(s, out[0], out[1], dt);
         s[3] += dt * out[2];
     }
-    printf("positioning (law (9)):  after %g s at (%.4f, %.4f)\n", (double)(k * dt), (double)s[0], (double)s[1]);
-    return 0;
+    ok &= report("positioning (law (9)):", k, dt, s, pp.target_x, pp.target_y, 0.01);
+    return ok ? 0 : 1;
 }

@@ -109,10 +109,16 @@ def test_example_runs_and_reaches_the_targets(objects, prec):
     exe = _link(out, objs, prec, "main")
     proc = subprocess.run([str(exe)], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
-    pos = [tuple(map(float, m)) for m in re.findall(r"at \(([-\d.]+), ([-\d.]+)\)", proc.stdout)]
-    assert len(pos) == 2
-    assert abs(pos[0][0]) < 0.1 and abs(pos[0][1]) < 0.1  # avoidance: target (0, 0)
-    assert abs(pos[1][0] - 0.8) < 0.05 and abs(pos[1][1]) < 0.05  # positioning: target (0.8, 0)
+    rows = re.findall(
+        r"at \(\s*([-\d.]+),\s*([-\d.]+)\); target \(([-\d.]+), ([-\d.]+)\), distance ([-\d.e+]+) m: (PASS|FAIL) "
+        r"\(tolerance ([\d.]+) m\)",
+        proc.stdout,
+    )
+    assert len(rows) == 2, proc.stdout
+    for x, y, tx, ty, d, verdict, tol in rows:
+        assert verdict == "PASS" and float(d) <= float(tol)
+        assert abs(float(x) - float(tx)) <= float(tol) and abs(float(y) - float(ty)) <= float(tol)
+    assert [(float(r[2]), float(r[3])) for r in rows] == [(0.0, 0.0), (0.8, 0.0)]  # Fig. 12, Figs. 7-8 targets
 
 
 def _nm(obj):
@@ -172,13 +178,23 @@ def test_library_uses_no_malloc_and_no_stdio(objects):
 def test_cmake_builds_and_ctest_passes(tmp_path):
     build = tmp_path / "build"
     for cmd in (
-        ["cmake", "-S", str(CODEGEN), "-B", str(build), "-DCMAKE_BUILD_TYPE=Release"],
+        ["cmake", "-S", str(CODEGEN), "-B", str(build)],  # no build type: the default must be Release
         ["cmake", "--build", str(build)],
         ["ctest", "--test-dir", str(build), "--output-on-failure"],
     ):
         proc = subprocess.run(cmd, capture_output=True, text=True)
         assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "100% tests passed" in proc.stdout
+    assert "CMAKE_BUILD_TYPE:STRING=Release" in (build / "CMakeCache.txt").read_text()
+
+
+def test_cmake_keeps_the_users_build_type(tmp_path):
+    build = tmp_path / "build"
+    proc = subprocess.run(
+        ["cmake", "-S", str(CODEGEN), "-B", str(build), "-DCMAKE_BUILD_TYPE=Debug"], capture_output=True, text=True
+    )
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "CMAKE_BUILD_TYPE:STRING=Debug" in (build / "CMakeCache.txt").read_text()
 
 
 @pytest.mark.slow

@@ -19,59 +19,7 @@ import numpy as np
 from wheelbot_cas.build import compiler as cbuild
 from wheelbot_cas.codegen.controllers import DEFAULT_SPEC, ControllerSpec, controller_files
 from wheelbot_cas.codegen.params import avoidance_dtype, positioning_dtype, real_dtype
-
-HARNESS_C = """\
-#include <stddef.h>
-#include "wheelbot_positioning.h"
-#include "wheelbot_avoidance.h"
-
-void wbh_positioning_many(int n, const wb_real *states, const wheelbot_positioning_params *p, wb_real *out, int *rc)
-{
-    int i;
-    for (i = 0; i < n; ++i) rc[i] = wheelbot_positioning_step(states + 4 * i, p + i, out + 3 * i);
-}
-
-void wbh_avoidance_many(int n, const wb_real *states, const wheelbot_avoidance_params *p, wb_real *out, int *rc)
-{
-    int i;
-    for (i = 0; i < n; ++i) rc[i] = wheelbot_avoidance_step(states + 3 * i, p + i, out + 2 * i);
-}
-
-/* Latency loop: reps calls cycling through n states with one parameter struct. */
-wb_real wbh_positioning_repeat(long reps, int n, const wb_real *states, const wheelbot_positioning_params *p)
-{
-    long k;
-    wb_real out[3], acc = 0;
-    for (k = 0; k < reps; ++k) {
-        wheelbot_positioning_step(states + 4 * (k % n), p, out);
-        acc += out[0];
-    }
-    return acc;
-}
-
-wb_real wbh_avoidance_repeat(long reps, int n, const wb_real *states, const wheelbot_avoidance_params *p)
-{
-    long k;
-    wb_real out[2], acc = 0;
-    for (k = 0; k < reps; ++k) {
-        wheelbot_avoidance_step(states + 3 * (k % n), p, out);
-        acc += out[0];
-    }
-    return acc;
-}
-
-long wbh_layout(int which)
-{
-    switch (which) {
-    case 0: return (long)sizeof(wheelbot_positioning_params);
-    case 1: return (long)sizeof(wheelbot_avoidance_params);
-    case 2: return (long)offsetof(wheelbot_avoidance_params, n_obstacles);
-    case 3: return (long)offsetof(wheelbot_avoidance_params, obstacles);
-    case 4: return (long)sizeof(wheelbot_obstacle);
-    default: return -1;
-    }
-}
-"""
+from wheelbot_cas.codegen.templates import template
 
 
 @dataclass(frozen=True)
@@ -146,7 +94,7 @@ def controller_library(precision: str = "double", spec: ControllerSpec = DEFAULT
         No C compiler (the CasADi VM path of the toolkit still works).
     """
     real_dtype(precision)
-    sources = {**controller_files(spec), "wbh_harness.c": HARNESS_C}
+    sources = {**controller_files(spec), "wbh_harness.c": template("wbh_harness.c")}
     flags = ("-DWHEELBOT_FLOAT",) if precision == "float" else ()
     build = cbuild.build_shared(f"wheelbot_controllers_{precision}", sources, flags)
     lib = cbuild.load(build)
