@@ -137,3 +137,16 @@ def test_start_at_chi_b_of_an_obstacle():
     chi_b = base["field"]["chi_b"]
     assert not _accepts(_with(base, start={"x": ox + chi_b * (1 - 1e-9), "y": oy}))
     assert _accepts(_with(base, start={"x": ox + chi_b * (1 + 1e-9), "y": oy}))
+
+
+def test_a_400_digit_integer_is_bad_input_not_a_traceback(tmp_path, capsys):
+    from wheelbot_cas.cli import main
+    from wheelbot_cas.config.scenario import Sim
+
+    with pytest.raises(ScenarioError, match=r"sim\.t_final.*401 digits"):
+        Sim(10**400, 0.01, 0.05)
+    text = resolve_scenario("fig10-avoidance").read_text().replace("K1 = 0.1", "K1 = 1" + "0" * 400)
+    f = tmp_path / "big.toml"
+    f.write_text(text)
+    assert main(["simulate", str(f), "--out", str(tmp_path / "out")]) == 2
+    assert "gains.K1" in capsys.readouterr().err and not (tmp_path / "out").exists()

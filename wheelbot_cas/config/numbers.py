@@ -20,7 +20,12 @@ def check_number(value, key: str, *, error, positive=False, negative=False, nonn
         raise error(key, f"must be {kind}, got {type(value).__name__} {value!r}")
     if integer and not isinstance(value, numbers.Integral):
         raise error(key, f"must be an integer, got {value!r}")
-    if not math.isfinite(value):
+    try:
+        as_float = float(value)
+    except OverflowError:  # an int (or Fraction) beyond the double range: 10**400
+        digits = len(str(abs(int(value))))
+        raise error(key, f"must be finite (within the double range, |x| < 1.8e308), got a number of {digits} digits")
+    if not math.isfinite(as_float):
         raise error(key, f"must be finite, got {value!r}")
     if positive and value <= 0:
         raise error(key, f"must be > 0, got {value!r}")
@@ -28,4 +33,4 @@ def check_number(value, key: str, *, error, positive=False, negative=False, nonn
         raise error(key, f"must be < 0, got {value!r}")
     if nonnegative and value < 0:
         raise error(key, f"must be >= 0, got {value!r}")
-    return int(value) if integer else float(value)
+    return int(value) if integer else as_float
