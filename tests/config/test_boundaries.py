@@ -143,10 +143,12 @@ def test_a_400_digit_integer_is_bad_input_not_a_traceback(tmp_path, capsys):
     from wheelbot_cas.cli import main
     from wheelbot_cas.config.scenario import Sim
 
-    with pytest.raises(ScenarioError, match=r"sim\.t_final.*401 digits"):
+    with pytest.raises(ScenarioError, match=r"sim\.t_final.*about 401 digits"):
         Sim(10**400, 0.01, 0.05)
     text = resolve_scenario("fig10-avoidance").read_text().replace("K1 = 0.1", "K1 = 1" + "0" * 400)
     f = tmp_path / "big.toml"
     f.write_text(text)
     assert main(["simulate", str(f), "--out", str(tmp_path / "out")]) == 2
+    with pytest.raises(ScenarioError, match="digits"):
+        Sim(10**5000, 0.01, 0.05)  # beyond Python's int -> str limit too
     assert "gains.K1" in capsys.readouterr().err and not (tmp_path / "out").exists()

@@ -23,8 +23,10 @@ def check_number(value, key: str, *, error, positive=False, negative=False, nonn
     try:
         as_float = float(value)
     except OverflowError:  # an int (or Fraction) beyond the double range: 10**400
-        digits = len(str(abs(int(value))))
-        raise error(key, f"must be finite (within the double range, |x| < 1.8e308), got a number of {digits} digits")
+        digits = int(abs(int(value)).bit_length() * math.log10(2)) + 1  # str() of a huge int is refused
+        raise error(
+            key, f"must be finite (within the double range, |x| < 1.8e308), got a number of about {digits} digits"
+        ) from None
     if not math.isfinite(as_float):
         raise error(key, f"must be finite, got {value!r}")
     if positive and value <= 0:
