@@ -147,3 +147,57 @@ def test_struct_from_a_scenario_matches_its_values():
     assert rec["K1"] == np.float32(0.1) and rec.dtype["K1"] == np.float32
     with pytest.raises(ScenarioError, match="law"):
         from_scenario(load_scenario("fig13-apf"))
+
+
+def test_two_builds_of_one_name_say_what_differs(tmp_path, monkeypatch, caplog):
+    monkeypatch.setenv("WHEELBOT_CAS_CACHE", str(tmp_path))
+    with caplog.at_level("INFO", logger="wheelbot_cas"):
+        cbuild.build_shared("x", SRC, variant="n = 1")
+        cbuild.build_shared("x", SRC, ("-DOTHER",), variant="n = 2")
+    said = [r.getMessage() for r in caplog.records if r.name == cbuild.log.name]
+    assert [m.split(";")[0] for m in said] == ["compiling the C library x (n = 1", "compiling the C library x (n = 2"]
+
+
+@pytest.mark.parametrize("which", ["library", "digest"])
+def test_a_folder_in_the_cache_where_a_file_belongs_is_a_build_error(which, tmp_path, monkeypatch):
+    monkeypatch.setenv("WHEELBOT_CAS_CACHE", str(tmp_path))
+    built = cbuild.build_shared("x", SRC)
+    target = built.path if which == "library" else built.path.with_name(built.path.name + ".sha256")
+    target.unlink()
+    target.mkdir()
+    with pytest.raises(cbuild.CompileError, match="holds a folder"):
+        cbuild.build_shared("x", SRC)
+
+
+def test_a_damaged_library_in_a_read_only_cache_is_a_build_error(tmp_path, monkeypatch):
+    import os
+
+    monkeypatch.setenv("WHEELBOT_CAS_CACHE", str(tmp_path))
+    built = cbuild.build_shared("x", SRC)
+    if os.geteuid() == 0:  # root writes into read-only folders: emulate the failure of the write
+        monkeypatch.setattr(cbuild.tempfile, "TemporaryDirectory", _refuse)
+    built.path.write_bytes(b"damaged")
+    built.path.parent.chmod(0o555)
+    try:
+        with pytest.raises(cbuild.CompileError, match="cannot write the build cache"):
+            cbuild.build_shared("x", SRC)
+    finally:
+        built.path.parent.chmod(0o755)
+
+
+def _refuse(*args, **kwargs):
+    raise PermissionError(13, "Permission denied")
+
+
+def test_garbage_with_a_matching_digest_is_a_build_error_not_a_dlopen_traceback(tmp_path, monkeypatch):
+    import hashlib
+
+    monkeypatch.setenv("WHEELBOT_CAS_CACHE", str(tmp_path))
+    src = {"z.c": SRC["x.c"].replace("wbx_", "wbz_")}
+    built = cbuild.build_shared("z", src)
+    built.path.write_bytes(b"not an ELF file")
+    built.path.with_name(built.path.name + ".sha256").write_text(hashlib.sha256(b"not an ELF file").hexdigest())
+    again = cbuild.build_shared("z", src)
+    assert not again.fresh  # the digest matches: the cache cannot tell
+    with pytest.raises(cbuild.CompileError, match="cannot load"):
+        cbuild.load(again)

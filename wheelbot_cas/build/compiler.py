@@ -114,6 +114,7 @@ def build_shared(
     compile_only: tuple[str, ...] | None = None,
     link_flags: tuple[str, ...] = ("-lm",),
     strict: bool = True,
+    variant: str = "",
 ) -> Build:
     """Compile ``sources`` (``{file name: text}``, headers included) into ``<name>.so``.
 
@@ -127,16 +128,27 @@ def build_shared(
         Extra compiler flags (e.g. ``-DWHEELBOT_FLOAT``, ``-fopenmp``).
     strict : bool
         Prepend :data:`STRICT_FLAGS` (off only for third-party C such as CasADi's raw output).
+    variant : str
+        What distinguishes this build from others of the same ``name`` (e.g. ``"n = 2, 3
+        obstacle slots"``), said in the ``compiling …`` message so that two builds of one name
+        do not read like a rebuild.
 
     Raises
     ------
-    CompilerNotFoundError, CompileError
+    CompilerNotFoundError
+        No C compiler.
+    CompileError
+        The compiler failed, or the build cache cannot hold the library (unwritable, or a
+        folder where the library or its digest belongs).
     """
     cc = compiler()
     all_flags = (*(STRICT_FLAGS if strict else ()), *OPT_FLAGS, *flags)
     key = build_key(sources, all_flags + tuple(link_flags), cc)
     dest = cache_dir() / key / f"{name}.so"
     stamp = dest.with_name(dest.name + ".sha256")
+    for path in (dest, stamp):
+        if path.is_dir():
+            raise CompileError(f"the build cache holds a folder where {path} belongs: remove {dest.parent}")
     if _intact(dest, stamp):
         return Build(dest, key, False)
     try:
@@ -145,7 +157,17 @@ def build_shared(
         msg = f"cannot create the build cache folder {dest.parent}: {err.strerror} (set $XDG_CACHE_HOME)"
         raise CompileError(msg) from None
     c_files = compile_only if compile_only is not None else tuple(n for n in sorted(sources) if n.endswith(".c"))
-    log.info("compiling the C library %s (once; cached in %s)", name, dest.parent)
+    what = f"{name} ({variant}; " if variant else f"{name} ("
+    log.info("compiling the C library %sonce; cached in %s)", what, dest.parent)
+    try:
+        return _compile(name, sources, cc, all_flags, c_files, link_flags, dest, stamp, key)
+    except OSError as err:  # an unwritable cache (read-only, full): a build failure, exit 4 in the CLI
+        raise CompileError(
+            f"cannot write the build cache {dest.parent}: {err.strerror or err} (set $XDG_CACHE_HOME)"
+        ) from None
+
+
+def _compile(name, sources, cc, all_flags, c_files, link_flags, dest: Path, stamp: Path, key: str) -> Build:
     with tempfile.TemporaryDirectory(dir=dest.parent) as tmp:
         for fname, text in sources.items():
             Path(tmp, fname).write_text(text)
@@ -174,8 +196,17 @@ def _intact(lib: Path, stamp: Path) -> bool:
 
 
 def load(build: Build) -> ctypes.CDLL:
-    """Load a built library with ctypes (kept alive by the cache of loaded libraries)."""
-    return _load(str(build.path))
+    """Load a built library with ctypes (kept alive by the cache of loaded libraries).
+
+    Raises
+    ------
+    CompileError
+        The file is not a loadable library (e.g. replaced in the cache together with its digest).
+    """
+    try:
+        return _load(str(build.path))
+    except OSError as err:
+        raise CompileError(f"cannot load {build.path}: {err}; remove {build.path.parent} to rebuild it") from None
 
 
 @cache
