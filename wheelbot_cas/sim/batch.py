@@ -8,7 +8,10 @@ A hand-written C driver (:data:`DRIVER_C`, no formula in it) loops it:
 * states in structure-of-arrays layout (``X[c·M + i]``: component c of trajectory i);
 * per trajectory: early exit on reach (distance to the target ≤ ``sim.tol``) or on
   collision (distance to an obstacle centre ≤ ``collision_radius``), stop on a
-  non-finite state; the metrics of :data:`wheelbot_cas.sim.simulate.METRIC_KEYS` are
+  non-finite state; optionally (scalar driver) stop on a stall: within a radius of one point
+  for a set time away from the target (status 4), and parameters / collision obstacles
+  per trajectory (searches over gains and obstacle placements); the metrics of
+  :data:`wheelbot_cas.sim.simulate.METRIC_KEYS` are
   accumulated on the fly (over the samples up to the exit), the trajectory is kept at
   a stride if asked;
 * OpenMP ``parallel for`` across trajectories (``dynamic`` schedule: trajectories
@@ -44,7 +47,7 @@ from wheelbot_cas.sim.problem import Problem, build_problem, controller_state_si
 from wheelbot_cas.tape.vector_c import simd_available
 
 #: Status codes of a trajectory (``BatchResult.status``).
-STATUS = {0: "ran all steps", 1: "reached", 2: "collision", 3: "non-finite state"}
+STATUS = {0: "ran all steps", 1: "reached", 2: "collision", 3: "non-finite state", 4: "stalled"}
 
 #: C that packs the k selected obstacles (indices ``sel``) of the full parameter vector ``pf``
 #: into the k-obstacle law's parameter vector ``pk``; shared by the scalar and SIMD drivers.
@@ -95,10 +98,12 @@ static int wb_compact(const double *x, const double *pf, double reach2, double *
 static void wb_run_one(int i, int M, int N, double dt, const double *p, double *X, double tol, double tx,
                        double ty, int n_obs, const double *obs, double r_col, int early_exit, int stride,
                        double *traj, int n_samples, int *status, int *steps, double *t_reach, double *final_d,
-                       double *min_clear, double *max_u, double *max_w, double *path)
+                       double *min_clear, double *max_u, double *max_w, double *path, double r_stall, double d_stall,
+                       int n_stall)
 {{
     double x[NX], xn[NX], u = 0, w = 0, h = dt, zero = 0, d, chi, clear = INFINITY;
-    double mu = 0, mw = 0, len = 0, tr = NAN;
+    double mu = 0, mw = 0, len = 0, tr = NAN, ax = 0, ay = 0;
+    int k_anchor = 0;
     const double *arg[3];
     double *res[3];
     int c, j, k, st = 0, last;
@@ -127,6 +132,10 @@ static void wb_run_one(int i, int M, int N, double dt, const double *p, double *
         if (traj && k % stride == 0 && k / stride < n_samples)
             for (c = 0; c < NX; ++c) traj[((size_t)(k / stride) * NX + c) * M + i] = x[c];
         last = k == N;
+        /* stall: within r_stall of an anchor for n_stall steps, away from the target (the anchor
+         * moves to the state whenever the state leaves that disc) */
+        if (k == 0 || !(hypot(x[0] - ax, x[1] - ay) <= r_stall)) {{ ax = x[0]; ay = x[1]; k_anchor = k; }}
+        if (n_stall > 0 && k - k_anchor >= n_stall && d > d_stall) {{ st = 4; last = 1; }}
         if (early_exit && d <= tol) {{ st = 1; last = 1; }}
         if (early_exit && chi <= r_col) {{ st = 2; last = 1; }}
         arg[2] = last ? &zero : &h; /* dt = 0: only (u, omega) at the last sample */
@@ -154,10 +163,15 @@ static void wb_run_one(int i, int M, int N, double dt, const double *p, double *
     path[i] = len;
 }}
 
-int wb_batch_run(int M, int N, double dt, const double *P, int p_stride, double *X, double tol, double tx,
-                 double ty, int n_obs, const double *obs, double r_col, int early_exit, int stride, double *traj,
-                 int n_samples, int *status, int *steps, double *t_reach, double *final_d, double *min_clear,
-                 double *max_u, double *max_w, double *path, int n_threads)
+/* Per trajectory i: parameters P + i*p_stride, collision obstacles obs + i*obs_stride and radius
+ * r_col[i*r_col_stride]; stall
+ * detection (status 4) when n_stall > 0. */
+int wb_batch_run_ex(int M, int N, double dt, const double *P, int p_stride, double *X, double tol, double tx,
+                    double ty, int n_obs, const double *obs, int obs_stride, const double *r_col, int r_col_stride,
+                    int early_exit,
+                    int stride, double *traj, int n_samples, int *status, int *steps, double *t_reach,
+                    double *final_d, double *min_clear, double *max_u, double *max_w, double *path,
+                    double r_stall, double d_stall, int n_stall, int n_threads)
 {{
     int i;
     (void)n_threads;
@@ -165,9 +179,20 @@ int wb_batch_run(int M, int N, double dt, const double *P, int p_stride, double 
 #pragma omp parallel for schedule(dynamic, 4) num_threads(n_threads)
 #endif
     for (i = 0; i < M; ++i)
-        wb_run_one(i, M, N, dt, P + (size_t)i * p_stride, X, tol, tx, ty, n_obs, obs, r_col, early_exit, stride,
-                   traj, n_samples, status, steps, t_reach, final_d, min_clear, max_u, max_w, path);
+        wb_run_one(i, M, N, dt, P + (size_t)i * p_stride, X, tol, tx, ty, n_obs, obs + (size_t)i * obs_stride,
+                   r_col[(size_t)i * r_col_stride], early_exit, stride, traj, n_samples, status, steps, t_reach,
+                   final_d, min_clear, max_u, max_w, path, r_stall, d_stall, n_stall);
     return 0;
+}}
+
+int wb_batch_run(int M, int N, double dt, const double *P, int p_stride, double *X, double tol, double tx,
+                 double ty, int n_obs, const double *obs, double r_col, int early_exit, int stride, double *traj,
+                 int n_samples, int *status, int *steps, double *t_reach, double *final_d, double *min_clear,
+                 double *max_u, double *max_w, double *path, int n_threads)
+{{
+    return wb_batch_run_ex(M, N, dt, P, p_stride, X, tol, tx, ty, n_obs, obs, 0, &r_col, 0, early_exit, stride, traj,
+                           n_samples, status, steps, t_reach, final_d, min_clear, max_u, max_w, path, 0.0, tol, 0,
+                           n_threads);
 }}
 """
 
@@ -277,6 +302,10 @@ def batch_library(law: ca.Function, openmp: bool = True, skip: bool = True, simd
     d, i, vp = ctypes.c_double, ctypes.c_int, ctypes.c_void_p
     lib.wb_batch_run.argtypes = [i, i, d, vp, i, vp, d, d, d, i, vp, d, i, i, vp, i, *([vp] * 8), i]
     lib.wb_batch_run.restype = i
+    if not simd:  # the scalar driver's entry with per-run parameters/obstacles and stall detection
+        ex = [i, i, d, vp, i, vp, d, d, d, i, vp, i, vp, i, i, i, vp, i, *([vp] * 8), d, d, i, i]
+        lib.wb_batch_run_ex.argtypes = ex
+        lib.wb_batch_run_ex.restype = i
     nx = law.numel_in("q") + controller_state_size(law)
     n_p = param_size(law)
     return BatchLibrary(lib, nx, n_p, used_openmp, build)
@@ -291,7 +320,7 @@ class BatchResult:
     final : ndarray (M, nx)
         State at the last sample (exit, last finite state, or step N).
     status : ndarray of int
-        0 ran all steps, 1 reached (early exit), 2 collision, 3 non-finite state.
+        0 ran all steps, 1 reached (early exit), 2 collision, 3 non-finite state, 4 stalled.
     metrics : dict of ndarray
         The keys of :data:`wheelbot_cas.sim.simulate.METRIC_KEYS` but ``scenario``/``law``;
         over the samples up to the exit; ``t_reach``/``min_clearance`` are NaN where the
@@ -316,6 +345,9 @@ def _run(
     collision_radius,
     skip=True,
     simd=False,
+    params=None,
+    obstacles=None,
+    stall=None,
 ):
     s = problem.scenario
     lib = batch_library(problem.law, skip=skip, simd=simd)
@@ -328,6 +360,21 @@ def _run(
     X = np.ascontiguousarray(X)
     p = np.ascontiguousarray(problem.param_vector(), dtype=float)
     obs = np.ascontiguousarray([[o.x, o.y] for o in s.obstacles], dtype=float).reshape(-1)
+    p_stride = obs_stride = 0
+    if params is not None:
+        p = np.ascontiguousarray(params, dtype=float)
+        if p.shape != (M, lib.np):
+            raise ValueError(f"params must have shape (M, {lib.np}) = ({M}, {lib.np}), got {p.shape}")
+        p_stride = lib.np
+    if obstacles is not None:
+        obs = np.ascontiguousarray(obstacles, dtype=float)
+        if obs.shape != (M, len(s.obstacles), 2):
+            raise ValueError(f"obstacles must have shape (M, {len(s.obstacles)}, 2), got {obs.shape}")
+        obs_stride = 2 * len(s.obstacles)
+    r_stall, d_stall, n_stall = 0.0, s.sim.tol, 0
+    if stall is not None:
+        r_stall, n_stall = float(stall[0]), max(round(float(stall[1]) / dt), 1)
+        d_stall = max(s.sim.tol, float(stall[2])) if len(stall) > 2 else s.sim.tol
     n_samples = N // stride + 1 if stride else 0
     traj = np.full((n_samples, lib.nx, M), np.nan) if stride else None
     out_i = {k: np.zeros(M, np.int32) for k in ("status", "steps")}
@@ -337,13 +384,29 @@ def _run(
     def ptr(a):
         return None if a is None else a.ctypes.data_as(ctypes.c_void_p)
 
-    r_col = -np.inf if collision_radius is None else float(collision_radius)
-    lib.lib.wb_batch_run(
-        M, N, dt, ptr(p), 0, ptr(X), s.sim.tol, s.target[0], s.target[1], len(s.obstacles), ptr(obs), r_col,
-        int(early_exit), max(stride, 1), ptr(traj), n_samples, ptr(out_i["status"]), ptr(out_i["steps"]),
+    if collision_radius is None:
+        r_col = np.array([-np.inf])
+    else:
+        r_col = np.ascontiguousarray(np.broadcast_to(np.asarray(collision_radius, dtype=float), (M,)))
+        if simd and np.any(r_col != r_col[0]):
+            raise ValueError("a collision_radius per trajectory needs the scalar driver (simd=False)")
+    r_stride = 1 if np.ndim(collision_radius) > 0 else 0
+    outs = (
+        ptr(out_i["status"]), ptr(out_i["steps"]),
         *(ptr(out_d[k]) for k in ("t_reach", "final_distance", "min_clearance", "max_abs_u", "max_abs_omega")),
-        ptr(out_d["path_length"]), max(int(threads), 1),
+        ptr(out_d["path_length"]),
     )  # fmt: skip
+    if simd:
+        lib.lib.wb_batch_run(
+            M, N, dt, ptr(p), 0, ptr(X), s.sim.tol, s.target[0], s.target[1], len(s.obstacles), ptr(obs),
+            float(r_col[0]), int(early_exit), max(stride, 1), ptr(traj), n_samples, *outs, max(int(threads), 1),
+        )  # fmt: skip
+    else:
+        lib.lib.wb_batch_run_ex(
+            M, N, dt, ptr(p), p_stride, ptr(X), s.sim.tol, s.target[0], s.target[1], len(s.obstacles), ptr(obs),
+            obs_stride, ptr(r_col), r_stride, int(early_exit), max(stride, 1), ptr(traj), n_samples, *outs, r_stall,
+            d_stall, n_stall, max(int(threads), 1),
+        )  # fmt: skip
     return X, out_i, out_d, traj
 
 
@@ -359,9 +422,12 @@ def simulate_batch(
     early_exit: bool = True,
     stride: int = 0,
     threads: int | None = None,
-    collision_radius: float | None = None,
+    collision_radius=None,
     skip_far_obstacles: bool = True,
     simd: bool | None = None,
+    params=None,
+    obstacles=None,
+    stall: tuple[float, ...] | None = None,
 ) -> BatchResult:
     """Simulate ``scenario``'s closed loop from many starts at once, in C.
 
@@ -374,6 +440,8 @@ def simulate_batch(
     early_exit : bool
         Stop a trajectory at its first sample with distance to the target ≤ ``sim.tol``
         or (if ``collision_radius`` is given) with distance to an obstacle ≤ it.
+    collision_radius : float or array (M,), optional
+        The collision exit's radius (status 2); one per trajectory needs the scalar driver.
     stride : int
         Keep every ``stride``-th sample in ``BatchResult.trajectory`` (0: none).
     threads : int, optional
@@ -386,6 +454,21 @@ def simulate_batch(
         available. The vector sin/cos/exp/tanh/atan2 of libmvec differ from the scalar
         libm by a few ulp, so states differ from ``backend="vm"`` at round-off level
         (``simd=False`` reproduces it bit for bit).
+    params : array (M, n_p), optional
+        One parameter vector per trajectory (the layout of
+        :meth:`wheelbot_cas.sim.problem.Problem.param_vector`, e.g. gains sampled per run);
+        default: the scenario's for all. Scalar driver only (``simd`` must not be True).
+    obstacles : array (M, n_obs, 2), optional
+        Per trajectory, the obstacle centres used for the clearance metric and the collision
+        exit (give them with ``params`` that move the obstacles); default: the scenario's.
+        Scalar driver only.
+    stall : (radius, time[, distance]), optional
+        Stop a trajectory with status 4 ("stalled") once it has stayed within ``radius`` of
+        one point for ``time`` seconds while farther than ``distance`` (default and at least
+        ``sim.tol``) from the target (the point moves to the state whenever the state leaves
+        that disc). A law that converges slowly near the target (law (9)/(22): rate K₁ u_max)
+        needs ``distance`` ≥ radius / (1 − exp(−K₁ u_max time)) not to count as stalled.
+        Scalar driver only.
 
     Raises
     ------
@@ -396,6 +479,11 @@ def simulate_batch(
         raise ValueError(f"stride must be >= 0, got {stride}")
     if simd and not simd_available():
         raise ValueError("simd=True needs x86-64 with AVX2 and glibc's libmvec; use simd=False")
+    per_run = params is not None or obstacles is not None or stall is not None or np.ndim(collision_radius) > 0
+    if per_run and simd:
+        raise ValueError("params, obstacles and stall need the scalar driver: use simd=False (or leave it unset)")
+    if stall is not None and not (len(stall) in (2, 3) and stall[0] >= 0 and stall[1] > 0):
+        raise ValueError(f"stall must be (radius >= 0, time > 0[, distance]), got {stall!r}")
     problem = build_problem(scenario)
     X, out_i, out_d, traj = _run(
         problem,
@@ -405,7 +493,10 @@ def simulate_batch(
         threads=default_threads() if threads is None else threads,
         collision_radius=collision_radius,
         skip=skip_far_obstacles,
-        simd=simd_available() if simd is None else simd,
+        simd=(simd_available() and not per_run) if simd is None else simd,
+        params=params,
+        obstacles=obstacles,
+        stall=stall,
     )
     metrics = {
         "reached": ~np.isnan(out_d["t_reach"]),
