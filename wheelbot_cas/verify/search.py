@@ -62,6 +62,8 @@ DEFAULT_BUDGET = 10_000
 DEEP_BUDGET = 1_000_000
 #: smallest and largest budgets accepted (a sample, then the local search)
 MIN_BUDGET, MAX_BUDGET = 200, 20_000_000
+#: sampled runs repeated at dt/2 to check the step
+DT_CHECK_RUNS = 256
 #: far away: an obstacle slot a run does not use (beyond χ_a + dt·u_max, it adds exactly zero)
 _FAR = 1.0e7
 
@@ -120,7 +122,7 @@ THM1 = Family(
         "psi0": "uniform [−π, π)",
         "z0": "0 for a quarter of the runs, else Ki·z0 uniform in ±0.9·(Kp − K1·u_max)",
     },
-    dt=0.1,
+    dt=0.2,
     tol=0.01,
     t_cap=1200.0,
 )
@@ -152,8 +154,29 @@ THM2 = Family(
     name="theorem2-law22-under-eq25",
     law="avoidance",
     coordinates=(
-        "n", "m", "chi_b", "chi_a", "u_max", "c", "Ks", "D1", "bearing", "start_gap", "collinear", "psi0",
-        "beta1", "beta2", "beta3", "delta1", "delta2", "delta3", "v2", "v3", "lat1", "lat2", "lat3",
+        "n",
+        "m",
+        "chi_b",
+        "chi_a",
+        "u_max",
+        "c",
+        "Ks",
+        "D1",
+        "bearing",
+        "start_gap",
+        "collinear",
+        "psi0",
+        "beta1",
+        "beta2",
+        "beta3",
+        "delta1",
+        "delta2",
+        "delta3",
+        "v2",
+        "v3",
+        "lat1",
+        "lat2",
+        "lat3",
     ),  # fmt: skip
     ranges={
         "n": "{1, 2, 3} (switch order of (19)), uniform",
@@ -484,6 +507,13 @@ def _search(family: Family, make: Callable, budget, seed, progress, deep, thread
     order = stable.stable_order(score)
     say(f"{label}: local search from the {n_local_starts} worst runs")
     Ub, sb, used = local_search(make, family, U[order[:n_local_starts]], rng, iters, pop, threads)
+    # the step: the first DT_CHECK_RUNS sampled runs again at dt/2 (same outcomes?)
+    k = min(DT_CHECK_RUNS, n_sample)
+    half = dataclasses.replace(family, dt=family.dt / 2)
+    oh = simulate_runs(make(U[:k], half), threads)
+    same = int(np.sum(oh.status == o.status[:k]))
+    both = np.isfinite(oh.min_clearance) & np.isfinite(o.min_clearance[:k])
+    dclear = float(np.max(np.abs(oh.min_clearance[both] - o.min_clearance[:k][both]))) if both.any() else 0.0
     t3 = time.perf_counter()
     counts = {batch.STATUS[k]: int(np.sum(o.status == k)) for k in sorted(batch.STATUS)}
     ev = {
@@ -508,6 +538,12 @@ def _search(family: Family, make: Callable, budget, seed, progress, deep, thread
     if family.law == "avoidance":
         ratio = o.min_clearance / run.values["chi_b"]
         ev["min_clearance_over_chi_b"] = checkers.num(np.nanmin(ratio))
+    ev["dt_check"] = {
+        "runs": k,
+        "dt_half": half.dt,
+        "same_status": same,
+        "max_abs_change_min_clearance": checkers.num(dclear, 3),
+    }
     ev["local_search_best_score"] = [checkers.num(x) for x in sb]
     # failures: sampled and local-search ones, worst first, confirmed on the vm backend
     fails = np.flatnonzero(np.isin(o.status, (2, 3, 4)))
@@ -532,7 +568,7 @@ def _search(family: Family, make: Callable, budget, seed, progress, deep, thread
     ev["seconds"] = {
         "sampling": checkers.num(t1 - t0, 3),
         "batch": checkers.num(t2 - t1, 3),
-        "local_search": checkers.num(t3 - t2, 3),
+        "local_search_and_dt_check": checkers.num(t3 - t2, 3),
         "confirmation": checkers.num(t4 - t3, 3),
     }
     confirmed = [e for e in examples if e["confirmation"].get("confirmed")]
@@ -563,7 +599,7 @@ def _example(run: Run, i: int, o: SearchOutcome, s, conf, kind):
              checkers.num(v["delta"][i, j], 8)] for j in range(m)
         ]  # fmt: skip
         params["obstacle_distance_from_target"] = [
-            checkers.num(math.hypot(float(v["ox"][i, j]), float(v["oy"][i, j])), 6) for j in range(m)
+            checkers.num(stable.hypot(v["ox"][i, j], v["oy"][i, j]), 6) for j in range(m)
         ]
     ex = {
         "kind": kind,
@@ -589,12 +625,12 @@ def _why_theorem2(run: Run, i: int, kind: str) -> str:
     v = run.values
     if kind != "collision":
         return "the field (20) has an equilibrium of (x_s, y_s) = 0 away from the target (a saddle of V)"
-    j = int(stable.stable_argmax([-math.hypot(v["ox"][i, k] - run.starts[i, 0], v["oy"][i, k] - run.starts[i, 1])
-                                  for k in range(int(v["m"][i]))]))  # fmt: skip
+    m = int(v["m"][i])
+    j = int(stable.stable_argmax(-stable.hypot(v["ox"][i, :m] - run.starts[i, 0], v["oy"][i, :m] - run.starts[i, 1])))
     beta, delta, chi_b = float(v["beta"][i, j]), float(v["delta"][i, j]), float(v["chi_b"][i])
-    D = math.hypot(float(v["ox"][i, j]), float(v["oy"][i, j]))
+    D = float(stable.hypot(v["ox"][i, j], v["oy"][i, j]))
     # inside χ_b, h = 1 and Δ_s = 0: the repulsion in (23) is (2β/δ)·χ·e^{−χ²/δ}, at most β·√(2/δ)·e^{−1/2}
-    push = beta * math.sqrt(2.0 / delta) * math.exp(-0.5)
+    push = beta * math.sqrt(2.0 / delta) * float(stable.exp(-0.5))
     return (
         f"inside chi_b the field's term of (23) is (2 beta/delta) chi e^(-chi^2/delta) <= beta sqrt(2/delta) "
         f"e^(-1/2) = {push:.4g} m, while the attraction |(x, y)| near the obstacle is about {D:.4g} m: "

@@ -1,0 +1,77 @@
+"""Counterexample search (verify.search): a planted counterexample is found, confirmed, written and reproduced."""
+
+import json
+
+import numpy as np
+import pytest
+
+from wheelbot_cas.cli import main
+from wheelbot_cas.reporting.counterexamples import write_counterexamples
+from wheelbot_cas.verify import search
+
+
+def _planted(U, family=search.THM2):
+    """Theorem 2's family pinned where the field must lose: one obstacle 200 m out, on the line, head-on."""
+    U = np.array(U, float)
+    U[:, 1] = 0.0  # one obstacle
+    U[:, 7] = 1.0  # D = 200 m from the target
+    U[:, 10] = 0.05  # collinear, heading at the target
+    U[:, 12] = 0.0  # beta = 1
+    return search.theorem2_runs(U, family)
+
+
+def _planted_search(seed=0):
+    return search._search(search.THM2, _planted, 300, seed, None, False, 2, "planted")
+
+
+@pytest.fixture(scope="module")
+def planted():
+    return _planted_search()
+
+
+def test_planted_counterexample_is_found_and_confirmed(planted):
+    assert planted.verdict == "refuted"
+    ex = planted.evidence["counterexample"]
+    assert ex["kind"] == "collision" and ex["confirmation"]["confirmed"]
+    assert ex["confirmation"]["vm_min_clearance"] < ex["params"]["chi_b"]
+    assert planted.evidence["outcomes"]["collision"] >= 0.2 * planted.evidence["size"]["sampled_runs"]
+    assert "cannot reverse" in ex["why"]
+
+
+def test_written_scenario_reproduces_the_collision_via_the_cli(planted, tmp_path):
+    paths = write_counterexamples(tmp_path / "cx", results={"planted": planted}, figures=False)
+    toml = [p for p in paths if p.suffix == ".toml"]
+    assert toml, paths
+    assert main(["simulate", str(toml[0]), "--out", str(tmp_path / "run")]) == 0
+    metrics = json.loads((tmp_path / "run" / f"{toml[0].stem}.json").read_text())
+    chi_b = planted.evidence["counterexample"]["params"]["chi_b"]
+    assert metrics["min_clearance"] < chi_b and not metrics["reached"]
+
+
+def test_same_seed_same_files(planted, tmp_path):
+    again = _planted_search()
+    a = write_counterexamples(tmp_path / "a", results={"planted": planted}, figures=False)
+    b = write_counterexamples(tmp_path / "b", results={"planted": again}, figures=False)
+    assert [p.name for p in a] == [p.name for p in b]
+    for p, q in zip(a, b, strict=True):
+        assert p.read_bytes() == q.read_bytes(), p.name
+
+
+def test_theorem1_search_small_budget_reports_family_and_size():
+    r = search.search_theorem1(300, 1)
+    assert r.verdict in ("holds-numerically", "inconclusive", "refuted")
+    ev = r.evidence
+    assert ev["size"]["total_runs"] >= 300 and ev["family"] == search.THM1.name
+    assert set(ev["seconds"]) == {"sampling", "batch", "local_search_and_dt_check", "confirmation"}
+    assert sum(ev["outcomes"].values()) == ev["size"]["sampled_runs"]
+
+
+@pytest.mark.parametrize("budget", [0, 10, -5, 1.5, True, "100", search.MAX_BUDGET + 1])
+def test_bad_budgets_are_refused(budget):
+    with pytest.raises(ValueError, match="budget"):
+        search.search_theorem2(budget, 0)
+
+
+def test_bad_seed_is_refused():
+    with pytest.raises(ValueError, match="seed"):
+        search.search_theorem1(300, -1)
