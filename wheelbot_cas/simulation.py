@@ -8,7 +8,7 @@ dispatch is an import pointing down, not a cycle.
 from __future__ import annotations
 
 from wheelbot_cas.config.scenario import Scenario, ScenarioError
-from wheelbot_cas.graph.laws import RECEDING_HORIZON
+from wheelbot_cas.graph.registry import LAW_SPECS
 from wheelbot_cas.mpc.controller import simulate_mpc
 from wheelbot_cas.sim.result import SimulationResult
 from wheelbot_cas.sim.simulate import simulate_feedback
@@ -37,7 +37,7 @@ def simulate(scenario: Scenario, backend: str = "vm") -> SimulationResult:
     SimulationError
         When the state becomes NaN or infinite.
     """
-    if scenario.law in RECEDING_HORIZON:  # not a Function law; same RK4 plant (wheelbot_cas.mpc)
+    if LAW_SPECS[scenario.law].receding_horizon:  # not a Function law; same RK4 plant (wheelbot_cas.mpc)
         if backend != "vm":  # the C backend integrates whole runs of a Function law, not held segments
             raise ScenarioError(
                 "--backend", f"law {scenario.law!r} runs its plant on backend 'vm' only, got {backend!r}"

@@ -6,21 +6,21 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from wheelbot_cas.graph import fields, laws, model
+from wheelbot_cas.graph import fields, laws, model, registry
 
 TABLE1 = dict(chi_a=2.0, chi_b=1.0)
 
 
 def test_every_law_returns_u_and_omega_first():
-    for name in laws.LAWS:
-        f = laws.law_function(name, n=2, m=3)
+    for name in registry.LAWS:
+        f = registry.law_function(name, n=2, m=3)
         assert f.name_out()[:2] == ["u", "omega"]
         assert "q" in f.name_in()
 
 
 def test_unknown_law_is_refused():
     with pytest.raises(ValueError, match="unknown law"):
-        laws.law_function("pid")
+        registry.law_function("pid")
 
 
 @pytest.mark.parametrize("n", [1, 2, 3])
@@ -126,7 +126,7 @@ SINGULAR_POSITIONS = {
 @pytest.mark.parametrize("name", ["positioning", "ipc", "villela", "siegwart"])
 def test_positioning_type_laws_finite_at_singular_points(name, case):
     q, target = SINGULAR_POSITIONS[case]
-    f = laws.law_function(name)
+    f = registry.law_function(name)
     args = {"q": q, "target": target}
     for i in range(f.n_in()):
         args.setdefault(f.name_in(i), 0.5 if f.name_in(i) != "k_beta" else -0.5)
@@ -147,11 +147,11 @@ def _field_law_args(name, q, obstacle=(3.0, 3.0)):
         u_max=0.2,
         **TABLE1,
     )
-    f = laws.law_function(name, n=1, m=1)
+    f = registry.law_function(name, n=1, m=1)
     return f, {k: base[k] for k in f.name_in()}
 
 
-@pytest.mark.parametrize("name", laws.FIELD_LAWS)
+@pytest.mark.parametrize("name", registry.FIELD_LAWS)
 @pytest.mark.parametrize(
     "where",
     ["target (x_s = y_s = 0)", "obstacle centre (chi = 0)", "chi = chi_b", "chi = chi_a", "chi = delta0", "e = pi"],

@@ -133,9 +133,10 @@ def test_skipping_far_obstacles_changes_nothing():
     starts[0] = (3.0, 5.5, 0.0)  # starts just outside chi_a of (3, 3) and drives past it
     fast = batch.simulate_batch(s, starts, skip_far_obstacles=True, stride=10)
     full = batch.simulate_batch(s, starts, skip_far_obstacles=False, stride=10)
+    p = build_problem(s)
     assert (
-        batch.batch_library(build_problem(s).law, skip=True).build.key
-        != batch.batch_library(build_problem(s).law, skip=False).build.key
+        batch.batch_library(p.law, skip=True, spec=p.spec, n=s.field.n).build.key
+        != batch.batch_library(p.law, skip=False, spec=p.spec, n=s.field.n).build.key
     )
     np.testing.assert_array_equal(fast.trajectory, full.trajectory)
     for k in fast.metrics:

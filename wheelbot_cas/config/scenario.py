@@ -24,7 +24,7 @@ from pathlib import Path
 
 from wheelbot_cas.config.mpc_settings import MPCSettings, MPCSettingsError
 from wheelbot_cas.config.numbers import check_number
-from wheelbot_cas.graph.laws import ALL_LAWS, gain_constraints
+from wheelbot_cas.graph.registry import ALL_LAWS, LAW_SPECS, gain_constraints
 
 
 class ScenarioError(ValueError):
@@ -60,34 +60,8 @@ class ScenarioWarning(UserWarning):
 
 
 # ---------------------------------------------------------------------------
-# schema: per law, the gain keys (None = required, else the default) and field keys
-_GAINS: dict[str, dict[str, float | None]] = {
-    "positioning": {"K1": None, "Kp": None, "Ki": None},
-    "ipc": {"K1": None, "Kp": None, "Ki": None, "K_r": 0.025, "sample_time": 0.05},
-    "villela": {"K_r": 0.025},
-    "siegwart": {"k_rho": None, "k_alpha": None, "k_beta": None, "psi_goal": 0.0},
-    "avoidance": {"K1": None, "Ks": None},
-    "apf": {"K1": None, "Ks": None},
-    "gaussian": {"K1": None, "Ks": None},
-    "mpc": {},
-}
-#: gains that may be any real number (all others must be > 0, k_beta < 0)
-_SIGNED_GAINS = {"psi_goal"}
-_NEGATIVE_GAINS = {"k_beta"}
-
-_FIELD: dict[str, dict[str, float | int | None]] = {
-    "avoidance": {"beta": None, "delta": None, "n": None, "chi_a": None, "chi_b": None},
-    "gaussian": {"beta": None, "delta": None, "delta0": None, "chi_a": math.nan, "chi_b": math.nan},
-    "apf": {"beta": None, "delta0": None, "mu": 1.0, "chi_a": math.nan, "chi_b": math.nan},
-    # MPC: the field (20)/(21) of the avoidance law, for the obstacle constraints and the BLF terminal cost
-    "mpc": {"beta": None, "delta": None, "n": None, "chi_a": None, "chi_b": None},
-}
-_OBSTACLE_KEYS = {
-    "avoidance": ("beta", "delta"),
-    "gaussian": ("beta", "delta"),
-    "apf": ("beta",),
-    "mpc": ("beta", "delta"),
-}
+# schema: per law, the gain keys, field keys and obstacle keys are the registry's
+# (wheelbot_cas.graph.registry.LAW_SPECS); here only the tables every scenario has
 _TOP = {"name", "description", "law", "robot", "start", "target", "gains", "field", "obstacles", "sim", "mpc"}
 _NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 
@@ -164,10 +138,6 @@ class Obstacle:
         _set(self, "delta", _unset_or_positive(self.delta, "obstacle.delta"))
 
 
-#: Field parameters that are NaN when not given (n and mu have numeric defaults).
-_FIELD_FLOATS = ("beta", "delta", "chi_a", "chi_b", "delta0")
-
-
 @dataclass(frozen=True)
 class Field:
     """Field parameters: β, δ, n, χ_a, χ_b of (19)–(21), δ₀ and µ of (6)–(7), (18).
@@ -201,6 +171,12 @@ class Field:
     def given(self) -> bool:
         """Whether any of β, δ, χ_a, χ_b, δ₀ is given (not NaN)."""
         return any(not math.isnan(getattr(self, k)) for k in _FIELD_FLOATS)
+
+
+#: Field parameters that are NaN when not given (n and mu have numeric defaults).
+_FIELD_FLOATS = tuple(
+    f.name for f in dataclasses.fields(Field) if isinstance(f.default, float) and math.isnan(f.default)
+)
 
 
 #: Most RK4 steps a scenario may ask for: the samples are kept in memory (and written as CSV),
@@ -321,15 +297,15 @@ class Scenario:
         """The law's gains: known keys, required ones given, signs, defaults; the constraints (11)/(25)/[8]."""
         if not isinstance(self.gains, dict):
             raise ScenarioError("gains", f"must be a table (dict), got {type(self.gains).__name__}")
-        spec = _GAINS[self.law]
-        _table(self.gains, "gains", set(spec), required=[k for k, v in spec.items() if v is None])
+        spec = LAW_SPECS[self.law].gains
+        _table(self.gains, "gains", {g.name for g in spec}, required=[g.name for g in spec if g.required])
         gains = {}
-        for k, default in spec.items():
-            gains[k] = _number(
-                self.gains.get(k, default),
-                f"gains.{k}",
-                positive=k not in _SIGNED_GAINS | _NEGATIVE_GAINS,
-                negative=k in _NEGATIVE_GAINS,
+        for g in spec:
+            gains[g.name] = _number(
+                self.gains.get(g.name, g.default),
+                f"gains.{g.name}",
+                positive=g.sign == "positive",
+                negative=g.sign == "negative",
             )
         _set(self, "gains", gains)
         notes = []
@@ -342,17 +318,17 @@ class Scenario:
     def _check_field(self) -> None:
         """The field parameters the law needs are given; a law without a field has none."""
         law, fld = self.law, self.field
-        if law not in _FIELD:
+        spec = LAW_SPECS[law]
+        if not spec.field:
             if fld.given:
                 raise ScenarioError("field", f"law {law!r} uses no potential field; remove the [field] table")
             return
-        if law == "mpc" and not (self.obstacles or fld.given):
+        if spec.field_only_with_obstacles and not (self.obstacles or fld.given):
             return
-        required = [k for k, v in _FIELD[law].items() if v is None and k in _FIELD_FLOATS]
+        required = [k.name for k in spec.field if k.required and k.name in _FIELD_FLOATS]
         missing = [k for k in required if math.isnan(getattr(fld, k))]
         if missing == required:
-            what = "with obstacles (constraints chi >= chi_b + margin, BLF terminal cost)" if law == "mpc" else ""
-            raise ScenarioError("field", f"missing required table for law {law!r} {what}".rstrip())
+            raise ScenarioError("field", f"missing required table for law {law!r} {spec.field_note}".rstrip())
         if missing:
             raise ScenarioError(f"field.{missing[0]}", f"missing required key (law {law!r} uses it)")
 
@@ -361,10 +337,11 @@ class Scenario:
         if not isinstance(self.obstacles, tuple | list):
             raise ScenarioError("obstacles", "must be an array of tables ([[obstacles]])")
         law, fld = self.law, self.field
-        if self.obstacles and law not in _OBSTACLE_KEYS:  # the law would ignore them: the robot would not avoid them
+        if self.obstacles and not LAW_SPECS[law].takes_obstacles:  # the robot would not avoid them
+            avoiding = [n for n, s in LAW_SPECS.items() if s.takes_obstacles]
             raise ScenarioError(
                 "obstacles",
-                f"law {law!r} does not avoid obstacles (only {', '.join(_OBSTACLE_KEYS)} do); "
+                f"law {law!r} does not avoid obstacles (only {', '.join(avoiding)} do); "
                 "remove the [[obstacles]] tables",
             )
         obstacles, notes = [], []
@@ -392,8 +369,8 @@ class Scenario:
         return notes
 
     def _check_mpc(self) -> None:
-        """MPC settings only for law ``mpc`` (default ``MPCSettings()``); Ts a multiple of sim.dt, ≤ t_final."""
-        if self.law != "mpc":
+        """MPC settings only for a receding-horizon law (default ``MPCSettings()``); Ts = k·sim.dt ≤ t_final."""
+        if not LAW_SPECS[self.law].receding_horizon:
             if self.mpc is not None:
                 raise ScenarioError("mpc", f"law {self.law!r} is not the MPC; remove the [mpc] table")
             return
@@ -418,7 +395,8 @@ class Scenario:
 def check_gain_constraints(law: str, gains: dict[str, float], robot: Robot) -> list[tuple[str, str]]:
     """Violations of the law's gain constraints ((11), (25), [8]), as (key, condition) pairs.
 
-    The constraints are the Functions of :func:`wheelbot_cas.graph.laws.gain_constraints`.
+    The constraints are the Functions of the law's record,
+    :meth:`wheelbot_cas.graph.registry.LawSpec.gain_constraints`.
     """
     values = {**gains, "u_max": robot.u_max, "omega_max": robot.omega_max}
     out = []
@@ -434,8 +412,8 @@ def check_gain_constraints(law: str, gains: dict[str, float], robot: Robot) -> l
 def _from_toml(data: dict, source: str | None, allow_constraint_violation: bool) -> Scenario:
     """The TOML's structure (tables, known and required keys) → the dataclasses, which check the values."""
     law = data.get("law") if isinstance(data, dict) else None
-    known = law if law in ALL_LAWS else None  # for the per-law keys; Scenario reports a bad law
-    gains_required = () if law == "mpc" else ("gains",)
+    known = LAW_SPECS.get(law) if isinstance(law, str) else None  # per-law keys; Scenario reports a bad law
+    gains_required = ("gains",) if known is None or known.gains else ()  # a law without gains needs no table
     _table(data, "", _TOP, required=("name", "law", "robot", "start", "target", *gains_required, "sim"))
 
     rob = _table(data["robot"], "robot", {"u_max", "omega_max", "r_min"}, required=("u_max",))
@@ -458,7 +436,7 @@ def _from_toml(data: dict, source: str | None, allow_constraint_violation: bool)
 
     fld = Field()
     if "field" in data:
-        spec = _FIELD.get(known)
+        spec = known.field_defaults if known else None
         allowed = set(spec) if spec else {f.name for f in dataclasses.fields(Field)}  # Scenario refuses it
         # n has a Python default (1), but a file must give it where the law uses it (README schema)
         f = _table(data["field"], "field", allowed, required=("n",) if spec and "n" in spec else ())
@@ -471,7 +449,7 @@ def _from_toml(data: dict, source: str | None, allow_constraint_violation: bool)
     obstacles = []
     for i, ob in enumerate(raw_obs):
         key = f"obstacles[{i}]"
-        o = _table(ob, key, {"x", "y", *_OBSTACLE_KEYS.get(known, ())}, required=("x", "y"))
+        o = _table(ob, key, {"x", "y", *(known.obstacle_keys if known else ())}, required=("x", "y"))
         _refuse_nan(o, key)
         try:
             obstacles.append(Obstacle(**o))

@@ -23,15 +23,6 @@ from wheelbot_cas.graph.model import EPS, polar_coordinates, wrap
 
 PI = ca.pi
 
-#: Names of the laws, in the order the CLI lists them.
-LAWS = ("positioning", "ipc", "villela", "siegwart", "avoidance", "apf", "gaussian")
-#: Laws driven by a potential field (they take obstacles).
-FIELD_LAWS = ("avoidance", "apf", "gaussian")
-#: Controllers that are not a ``casadi.Function`` law (receding horizon, :mod:`wheelbot_cas.mpc.controller`).
-RECEDING_HORIZON = ("mpc",)
-#: Every value of a scenario's ``law`` key.
-ALL_LAWS = LAWS + RECEDING_HORIZON
-
 
 def _p(x):
     return (PI**2 - x**2) / PI**2
@@ -225,52 +216,35 @@ def _constraint(name, equation, key, text, strict, expr, syms):
 
 
 @cache
-def gain_constraints(law: str) -> tuple[GainConstraint, ...]:
-    """The gain constraints of ``law`` as Functions of the gains.
-
-    ``positioning``: eq. (11), 0 < u_max K₁ < K_p and K_p + √K_i π < ω_max.
-    ``avoidance``, ``apf``, ``gaussian``: eq. (25), K₁ u_max ≤ ω_max (K_s > 0 is a sign condition).
-    ``siegwart``: the local stability condition of [8], k_α − k_ρ > 0 (k_ρ > 0, k_β < 0 are sign conditions).
-    """
-    if law == "positioning":
-        syms = {n: ca.SX.sym(n) for n in ("K1", "Kp", "Ki", "u_max", "omega_max")}
-        K1, Kp, Ki, u_max, omega_max = syms.values()
-        return (
-            _constraint("eq11_a", "(11)", "gains.K1", "u_max*K1 < Kp", True, Kp - u_max * K1, syms),
-            _constraint(
-                "eq11_b",
-                "(11)",
-                "gains.Kp",
-                "Kp + sqrt(Ki)*pi < omega_max",
-                True,
-                omega_max - (Kp + ca.sqrt(Ki) * PI),
-                syms,
-            ),
-        )
-    if law in FIELD_LAWS:
-        syms = {n: ca.SX.sym(n) for n in ("K1", "u_max", "omega_max")}
-        K1, u_max, omega_max = syms.values()
-        return (_constraint("eq25", "(25)", "gains.K1", "K1*u_max <= omega_max", False, omega_max - K1 * u_max, syms),)
-    if law == "siegwart":
-        syms = {n: ca.SX.sym(n) for n in ("k_rho", "k_alpha")}
-        k_rho, k_alpha = syms.values()
-        return (_constraint("siegwart", "[8]", "gains.k_alpha", "k_alpha - k_rho > 0", True, k_alpha - k_rho, syms),)
-    return ()
+def positioning_constraints() -> tuple[GainConstraint, ...]:
+    """The gain constraints (11) of the positioning law (9)–(10): 0 < u_max K₁ < K_p, K_p + √K_i π < ω_max."""
+    syms = {n: ca.SX.sym(n) for n in ("K1", "Kp", "Ki", "u_max", "omega_max")}
+    K1, Kp, Ki, u_max, omega_max = syms.values()
+    return (
+        _constraint("eq11_a", "(11)", "gains.K1", "u_max*K1 < Kp", True, Kp - u_max * K1, syms),
+        _constraint(
+            "eq11_b",
+            "(11)",
+            "gains.Kp",
+            "Kp + sqrt(Ki)*pi < omega_max",
+            True,
+            omega_max - (Kp + ca.sqrt(Ki) * PI),
+            syms,
+        ),
+    )
 
 
-def law_function(law: str, n: int = 1, m: int = 0) -> ca.Function:
-    """The Function of ``law`` (one of :data:`LAWS`) for switch order n and m obstacles."""
-    if law == "avoidance":
-        return avoidance(n, m)
-    if law == "apf":
-        return apf(m)
-    if law == "gaussian":
-        return gaussian(m)
-    if law in RECEDING_HORIZON:
-        raise ValueError(
-            f"law {law!r} is a receding-horizon controller, not a Function; see wheelbot_cas.mpc.controller"
-        )
-    builders = {"positioning": positioning, "ipc": ipc, "villela": villela, "siegwart": siegwart}
-    if law not in builders:
-        raise ValueError(f"unknown law {law!r}; expected one of {', '.join(LAWS)}")
-    return builders[law]()
+@cache
+def field_law_constraints() -> tuple[GainConstraint, ...]:
+    """The gain constraint (25) of the obstacle laws (22): K₁ u_max ≤ ω_max (K_s > 0 is a sign condition)."""
+    syms = {n: ca.SX.sym(n) for n in ("K1", "u_max", "omega_max")}
+    K1, u_max, omega_max = syms.values()
+    return (_constraint("eq25", "(25)", "gains.K1", "K1*u_max <= omega_max", False, omega_max - K1 * u_max, syms),)
+
+
+@cache
+def siegwart_constraints() -> tuple[GainConstraint, ...]:
+    """The local stability condition of [8], k_α − k_ρ > 0 (k_ρ > 0, k_β < 0 are sign conditions)."""
+    syms = {n: ca.SX.sym(n) for n in ("k_rho", "k_alpha")}
+    k_rho, k_alpha = syms.values()
+    return (_constraint("siegwart", "[8]", "gains.k_alpha", "k_alpha - k_rho > 0", True, k_alpha - k_rho, syms),)

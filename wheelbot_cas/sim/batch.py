@@ -13,8 +13,9 @@ A hand-written C driver (:data:`DRIVER_C`, no formula in it) loops it:
   a stride if asked;
 * OpenMP ``parallel for`` across trajectories (``dynamic`` schedule: trajectories
   that exit early free their thread);
-* law (22): each step sees only the obstacles within χ_a + dt·u_max (the others add
-  exactly zero), through the generated steps of the law with k = 0 … m obstacles;
+* law (22) (a record with ``skip_far_obstacles`` in :data:`wheelbot_cas.graph.registry.LAW_SPECS`):
+  each step sees only the obstacles within χ_a + dt·u_max (the others add exactly zero),
+  through the generated steps of the law with k = 0 … m obstacles;
 * optionally SIMD: 4 trajectories per AVX2 vector, the step's tape as vector C with
   libmvec (:mod:`wheelbot_cas.tape.vector_c`), the default of :func:`simulate_batch`
   where the machine has it.
@@ -28,7 +29,6 @@ from __future__ import annotations
 
 import ctypes
 import os
-import re
 from dataclasses import dataclass
 from functools import cache
 
@@ -38,7 +38,7 @@ import numpy as np
 from wheelbot_cas.build import compiler as cbuild
 from wheelbot_cas.build import csource
 from wheelbot_cas.config.scenario import Scenario
-from wheelbot_cas.graph import laws
+from wheelbot_cas.graph.registry import LawSpec
 from wheelbot_cas.sim.integrator import non_finite_error, rk4_step, split_params
 from wheelbot_cas.sim.problem import Problem, build_problem, controller_state_size, param_names, param_size
 from wheelbot_cas.tape.vector_c import simd_available
@@ -197,23 +197,39 @@ class BatchLibrary:
     build: cbuild.Build
 
 
-_AVOIDANCE_NAME = re.compile(r"avoidance_n(\d+)_m(\d+)$")
-_AVOIDANCE_PARAMS = ["target", "obstacles", "beta", "delta", "chi_a", "chi_b", "K1", "Ks", "u_max"]
+#: The parameter layout the driver's obstacle packing (:data:`PACK_SELECTED_C`) assumes.
+SKIP_LAYOUT = ["target", "obstacles", "beta", "delta", "chi_a", "chi_b", "K1", "Ks", "u_max"]
 
 
-def batch_sources(law: ca.Function, skip: bool = True, simd: bool = False) -> dict[str, str]:
+def _obstacle_count(law: ca.Function) -> int:
+    """Number of obstacles m of a law Function: the columns of its ``obstacles`` input (0 without)."""
+    return law.size2_in("obstacles") if "obstacles" in law.name_in() else 0
+
+
+def batch_sources(
+    law: ca.Function, skip: bool = True, simd: bool = False, spec: LawSpec | None = None, n: int = 1
+) -> dict[str, str]:
     """C files of the batch integrator for ``law`` (steps from the graph + driver).
 
-    With ``skip`` and the avoidance law (22) with m ≥ 1 obstacles, the steps of the law
-    with k = 0 … m obstacles are generated and the driver passes only the obstacles within
-    χ_a + dt·u_max of the robot (see :data:`DRIVER_C`).
+    With ``skip``, a ``spec`` whose law skips far obstacles (the avoidance law (22) on the
+    BLF (21)) and m ≥ 1 obstacles, the steps of ``spec``'s law with switch order ``n`` and
+    k = 0 … m obstacles are generated and the driver passes only the obstacles within
+    χ_a + dt·u_max of the robot (see :data:`DRIVER_C`). Without ``spec``, one step of ``law``.
+
+    Raises
+    ------
+    ValueError
+        When ``law`` is not ``spec``'s Function for ``n`` and m, or its parameters are not in
+        the layout the driver packs (:data:`SKIP_LAYOUT`).
     """
-    match = _AVOIDANCE_NAME.match(law.name())
-    m = int(match.group(2)) if match else 0
+    m = _obstacle_count(law)
     params = param_names(law)
-    if skip and m >= 1 and params == _AVOIDANCE_PARAMS:
-        n = int(match.group(1))
-        steps = [step_function(laws.avoidance(n, k), f"wb_batch_step_k{k}") for k in range(m + 1)]
+    if skip and spec is not None and spec.skip_far_obstacles and m >= 1:
+        if spec.function(n, m).name() != law.name():
+            raise ValueError(f"{law.name()} is not the Function of law {spec.name!r} for n = {n}, m = {m}")
+        if params != SKIP_LAYOUT:
+            raise ValueError(f"law {spec.name!r}: parameters {params} are not the driver's layout {SKIP_LAYOUT}")
+        steps = [step_function(spec.function(n, k), f"wb_batch_step_k{k}") for k in range(m + 1)]
         files = csource.generate(steps, "wb_batch_step")
         tail = params[4:]
         fmt = {
@@ -247,15 +263,25 @@ def batch_sources(law: ca.Function, skip: bool = True, simd: bool = False) -> di
 
 
 @cache
-def batch_library(law: ca.Function, openmp: bool = True, skip: bool = True, simd: bool = False) -> BatchLibrary:
+def batch_library(
+    law: ca.Function,
+    openmp: bool = True,
+    skip: bool = True,
+    simd: bool = False,
+    spec: LawSpec | None = None,
+    n: int = 1,
+) -> BatchLibrary:
     """Compile (or reuse from the cache) and load the batch integrator of ``law``.
+
+    ``spec`` and ``n``: the law's record and switch order, for skipping far obstacles
+    (see :func:`batch_sources`).
 
     Raises
     ------
     CompilerNotFoundError
         No C compiler: use ``backend="vm"``.
     """
-    sources = batch_sources(law, skip, simd)
+    sources = batch_sources(law, skip, simd, spec, n)
     name = f"wb_batch_{law.name()}"
     build, used_openmp = None, False
     extra, link, strict = (), ("-lm",), True
@@ -318,7 +344,7 @@ def _run(
     simd=False,
 ):
     s = problem.scenario
-    lib = batch_library(problem.law, skip=skip, simd=simd)
+    lib = batch_library(problem.law, skip=skip, simd=simd, spec=problem.spec, n=s.field.n)
     starts = np.asarray(starts, dtype=float)
     if starts.ndim != 2 or starts.shape[1] not in (3, lib.nx):
         raise ValueError(f"starts must have shape (M, 3) or (M, {lib.nx}), got {starts.shape}")

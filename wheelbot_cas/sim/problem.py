@@ -1,7 +1,8 @@
 """Scenario → the graph: the law Function, its numeric parameters and the initial state.
 
 This is the one place where scenario fields are mapped onto the named inputs of the
-law Functions in :mod:`wheelbot_cas.graph.laws`.
+law Functions in :mod:`wheelbot_cas.graph.laws`; which law, and whether it takes the
+obstacles and the field, is its record in :data:`wheelbot_cas.graph.registry.LAW_SPECS`.
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ import casadi as ca
 import numpy as np
 
 from wheelbot_cas.config.scenario import Scenario
-from wheelbot_cas.graph.laws import FIELD_LAWS, law_function
+from wheelbot_cas.graph.registry import LAW_SPECS, LawSpec
 
 #: Inputs of a law Function that are states rather than parameters.
 STATE_INPUTS = ("q", "z")
@@ -64,21 +65,34 @@ class Problem:
 
     @property
     def param_names(self) -> list[str]:
+        """The law's parameter inputs, in input order (:func:`param_names`)."""
         return param_names(self.law)
+
+    @property
+    def spec(self) -> LawSpec:
+        """The record of the scenario's law (:data:`wheelbot_cas.graph.registry.LAW_SPECS`)."""
+        return LAW_SPECS[self.scenario.law]
 
 
 def build_problem(scenario: Scenario) -> Problem:
-    """Bind ``scenario`` to its law Function (eqs. (9), (22), … per ``scenario.law``)."""
+    """Bind ``scenario`` to its law Function (eqs. (9), (22), … per ``scenario.law``).
+
+    Raises
+    ------
+    ValueError
+        For a receding-horizon law (the MPC is not a Function; see :mod:`wheelbot_cas.mpc`).
+    """
     s = scenario
     m = len(s.obstacles)
-    law = law_function(s.law, n=s.field.n, m=m)
+    spec = LAW_SPECS[s.law]
+    law = spec.function(n=s.field.n, m=m)
     values: dict[str, object] = {
         "target": np.array(s.target),
         "u_max": s.robot.u_max,
         "omega_max": s.robot.omega_max,
         **s.gains,
     }
-    if s.law in FIELD_LAWS:
+    if spec.takes_obstacles:
         values.update(
             obstacles=np.array([[o.x for o in s.obstacles], [o.y for o in s.obstacles]]).reshape(2, m),
             beta=np.array([o.beta for o in s.obstacles]),
