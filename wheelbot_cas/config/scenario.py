@@ -24,7 +24,7 @@ from pathlib import Path
 
 from wheelbot_cas.config.mpc_settings import MPCSettings, MPCSettingsError
 from wheelbot_cas.config.numbers import check_number
-from wheelbot_cas.graph.registry import ALL_LAWS, LAW_SPECS, gain_constraints
+from wheelbot_cas.graph.registry import LAW_SPECS, gain_constraints
 
 
 class ScenarioError(ValueError):
@@ -266,8 +266,8 @@ class Scenario:
         if not isinstance(self.description, str):
             raise ScenarioError("description", "must be a string")
         law = self.law
-        if law not in ALL_LAWS:
-            raise ScenarioError("law", f"must be one of {', '.join(ALL_LAWS)}, got {law!r}")
+        if not isinstance(law, str) or law not in LAW_SPECS:
+            raise ScenarioError("law", f"must be one of {', '.join(LAW_SPECS)}, got {law!r}")
         for key, cls in (("robot", Robot), ("sim", Sim), ("field", Field)):
             if not isinstance(getattr(self, key), cls):
                 raise ScenarioError(key, f"must be a {cls.__name__}, got {type(getattr(self, key)).__name__}")

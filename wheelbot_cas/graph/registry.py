@@ -72,11 +72,17 @@ class FieldKey:
         (the same as :class:`~wheelbot_cas.config.scenario.Field`'s).
     doc : str
         A note on the key for the README's table, e.g. ``"cut-off of (18)"``.
+    function_input : bool
+        Whether the key is an input of the law's Function of the same name; ``False`` for
+        the switch order ``n`` of (19) (an argument of the builder) and for keys only the
+        scenario checks and the plots use (χ_a, χ_b of ``apf``/``gaussian``: the start
+        check, the drawn circles).
     """
 
     name: str
     default: float | None = None
     doc: str = ""
+    function_input: bool = True
 
     @property
     def required(self) -> bool:
@@ -105,8 +111,7 @@ class LawSpec:
         the builder's Function.
     field : tuple of FieldKey
         The ``[field]`` keys the law uses (empty: the law has no field and refuses a
-        ``[field]`` table); each is an input of the builder's Function, but ``n`` (the
-        switch order, a builder argument).
+        ``[field]`` table); those with ``function_input`` are inputs of the builder's Function.
     obstacle_keys : tuple of str
         Keys an ``[[obstacles]]`` table may give besides ``x``, ``y`` (they override the
         field's value for that obstacle).
@@ -215,7 +220,7 @@ _K1_KS = (
 _BLF_FIELD = (
     FieldKey("beta"),
     FieldKey("delta"),
-    FieldKey("n"),
+    FieldKey("n", function_input=False),
     FieldKey("chi_a"),
     FieldKey("chi_b", doc="χa > χb"),
 )
@@ -301,8 +306,8 @@ LAW_SPECS: dict[str, LawSpec] = {
                 FieldKey("beta"),
                 FieldKey("delta0", doc="influence distance of (7)"),
                 FieldKey("mu", default=1.0),
-                FieldKey("chi_a", default=math.nan),
-                FieldKey("chi_b", default=math.nan),
+                FieldKey("chi_a", default=math.nan, function_input=False),
+                FieldKey("chi_b", default=math.nan, function_input=False),
             ),
             obstacle_keys=("beta",),
             takes_obstacles=True,
@@ -320,8 +325,8 @@ LAW_SPECS: dict[str, LawSpec] = {
                 FieldKey("beta"),
                 FieldKey("delta", doc="Gaussian width"),
                 FieldKey("delta0", doc="cut-off of (18)"),
-                FieldKey("chi_a", default=math.nan),
-                FieldKey("chi_b", default=math.nan, doc="drawn; start check"),
+                FieldKey("chi_a", default=math.nan, function_input=False),
+                FieldKey("chi_b", default=math.nan, doc="drawn; start check", function_input=False),
             ),
             obstacle_keys=("beta", "delta"),
             takes_obstacles=True,
@@ -433,7 +438,9 @@ def gains_table() -> str:
     rows = ["| law | equation | gains | gain constraint checked |", "|---|---|---|---|"]
     shown: set[str] = set()
     for spec in LAW_SPECS.values():
-        gains = ", ".join(_gain_cell(g) for g in spec.gains) or "—"
+        gains = ", ".join(_gain_cell(g) for g in spec.gains) or (
+            "— (settings: the `[mpc]` table)" if spec.receding_horizon else "—"
+        )
         rows.append(f"| `{spec.name}` | {spec.equation} | {gains} | {_constraint_cell(spec, shown)} |")
     return "\n".join(rows) + "\n"
 
@@ -445,8 +452,8 @@ def field_table() -> str:
         if not spec.field:
             continue
         required = ", ".join(_field_cell(k) for k in spec.field if k.required)
-        if spec.field_note:
-            required += f"; {spec.field_note}"
+        if spec.field_only_with_obstacles:
+            required += f"; only {spec.field_note}" if spec.field_note else "; only with obstacles"
         optional = ", ".join(_field_cell(k) for k in spec.field if not k.required) or "—"
         rows.append(f"| `{spec.name}` | {required} | {optional} |")
     return "\n".join(rows) + "\n"
