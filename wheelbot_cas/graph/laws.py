@@ -9,6 +9,9 @@ from their potential: the gradient (x_s, y_s) = ∇V by automatic differentiatio
 Singular-point conventions: ``atan2(0, 0) = 0``; angle errors are wrapped to [-π, π];
 ψ̇_s = (ẏ_s x_s − y_s ẋ_s)/max(x_s² + y_s², EPS), whose numerator vanishes with
 x_s = y_s = 0, so ψ̇_s = 0 there.
+
+Which laws there are, their gains, field keys and constraints: the records of
+:data:`wheelbot_cas.graph.registry.LAW_SPECS` (this module only builds the Functions).
 """
 
 from __future__ import annotations
