@@ -359,19 +359,6 @@ RECEDING_HORIZON = tuple(n for n, s in LAW_SPECS.items() if s.receding_horizon)
 ALL_LAWS = tuple(LAW_SPECS)
 
 
-def law_spec(law: str) -> LawSpec:
-    """The record of ``law``.
-
-    Raises
-    ------
-    ValueError
-        For a name that is not in :data:`LAW_SPECS`.
-    """
-    if law not in LAW_SPECS:
-        raise ValueError(f"unknown law {law!r}; expected one of {', '.join(ALL_LAWS)}")
-    return LAW_SPECS[law]
-
-
 def law_function(law: str, n: int = 1, m: int = 0) -> ca.Function:
     """The Function of ``law`` (one of :data:`LAWS`) for switch order n of (19) and m obstacles.
 
