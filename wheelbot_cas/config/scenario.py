@@ -486,7 +486,24 @@ def parse_scenario(data: dict, *, source: str | None = None, allow_constraint_vi
 
     Only the TOML's structure is checked here; the values are checked by the dataclasses
     (:class:`Scenario` and its parts), the same checks as for objects built by hand.
-    Errors get ``source`` as their file.
+
+    Parameters
+    ----------
+    data : dict
+        The tables of a scenario file (``tomllib.load`` of it, or built in Python).
+    source : str, optional
+        The file name errors carry.
+    allow_constraint_violation : bool
+        Turn violations of the gain constraints (11)/(25)/[8] into warnings.
+
+    Returns
+    -------
+    Scenario
+
+    Raises
+    ------
+    ScenarioError
+        Naming ``source``, the key and the violated condition.
     """
     try:
         return _from_toml(data, source, allow_constraint_violation)
