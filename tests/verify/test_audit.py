@@ -49,10 +49,32 @@ def test_every_required_claim_has_a_verdict(audit):
 
 
 def test_no_verdict_is_written_into_the_registry():
-    """Verdicts come from checkers: claims.py names no verdict."""
-    src = (ROOT / "wheelbot_cas" / "verify" / "claims.py").read_text()
-    for v in checkers.VERDICTS:
-        assert f'"{v}"' not in src and f"'{v}'" not in src
+    """Verdicts come from checkers: no module of the claims package names a verdict."""
+    files = sorted((ROOT / "wheelbot_cas" / "verify" / "claims").glob("*.py"))
+    assert len(files) >= 5
+    for path in files:
+        src = path.read_text()
+        for v in checkers.VERDICTS:
+            assert f'"{v}"' not in src and f"'{v}'" not in src, path.name
+
+
+def test_one_record_per_claim():
+    """Each id is written once (its decorator); the registry, required ids and errata are derived from it."""
+    reg = claims.registry()
+    ids = [c.id for c in reg]
+    assert len(ids) == len(set(ids)) == len(claims.CLAIMS)
+    assert claims.REQUIRED_IDS == [c.id for c in reg if c.required]
+    assert claims.ERRATA == {c.id: c.erratum for c in reg if c.erratum}
+    assert set(claims.ERRATA) <= set(ids)
+    assert [c.run.__module__.rsplit(".", 1)[1] for c in reg] == sorted(
+        (c.run.__module__.rsplit(".", 1)[1] for c in reg), key=["positioning", "fields", "avoidance", "figures"].index
+    ), "the registry lists the sections in paper order"
+    for c in reg:
+        assert claims.by_id(c.id) is c
+        src = Path(__import__(c.run.__module__, fromlist=["x"]).__file__).read_text()
+        assert src.count(f'id="{c.id}"') == 1, c.id
+    with pytest.raises(ValueError, match="registered twice"):
+        claims.claim(id="eq5", equation="(5)", kind="identity", statement="again")(lambda ctx: None)
 
 
 def test_symbolic_folder_is_what_verify_regenerates(audit):

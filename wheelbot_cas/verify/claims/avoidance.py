@@ -1,0 +1,469 @@
+"""Sec. 3.2, the avoidance law (22)-(24) on the BLF (21), n = 1 (Table 1): (23), (26)-(30), (25), Theorem 2."""
+
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+
+from wheelbot_cas.config.scenario import load_scenario
+from wheelbot_cas.verify import checkers
+from wheelbot_cas.verify.claims.common import (
+    BAND_REF,
+    OBSTACLE,
+    OMEGA_MAX,
+    PI,
+    TABLE1,
+    TABLE1_N,
+    F,
+    S,
+    avoidance_outputs,
+    blf_V,
+    chi_expr,
+    ddt,
+    dh_sym,
+    h_sym,
+    ident2,
+    in_band,
+    ineq,
+    obstacle_domain,
+    obstacle_inputs,
+    p_printed,
+    run_outcome,
+    varpi_sigma,
+    with_start,
+)
+from wheelbot_cas.verify.claims.fields import d2h_corrected, lambda_printed
+from wheelbot_cas.verify.claims.record import claim
+
+
+def sigma_expr():
+    return ((S["x"] - S["x_i"]) ** 2 + (S["y"] - S["y_i"]) ** 2) / S["delta"]
+
+
+def varrho_expr():
+    return (S["x"] - S["x_i"]) * ca.cos(S["psi"]) + (S["y"] - S["y_i"]) * ca.sin(S["psi"])
+
+
+def delta_s_printed(n):
+    """Δ_s = (dh/dχᵢ)(1/χᵢ), with the printed λ."""
+    chi = chi_expr()
+    return lambda_printed(n, chi) / chi
+
+
+def xs_ys_printed(n, sign=-1):
+    """(23) x_s = x + Σ β e^{−σ}(−2h/δ − Δ_s)(x − xᵢ) (``sign=+1``: the corrected +Δ_s)."""
+    k = S["beta"] * ca.exp(-sigma_expr()) * (-2 * h_sym(n, chi_expr()) / S["delta"] + sign * delta_s_printed(n))
+    return [S["x"] + k * (S["x"] - S["x_i"]), S["y"] + k * (S["y"] - S["y_i"])]
+
+
+def hdot_printed(n, sign=-1):
+    """(26) ḣ = −Δ_s [(x − xᵢ) u cos ψ + (y − yᵢ) u sin ψ] (``sign=+1``: corrected)."""
+    c, s = ca.cos(S["psi"]), ca.sin(S["psi"])
+    return sign * delta_s_printed(n) * ((S["x"] - S["x_i"]) * S["u"] * c + (S["y"] - S["y_i"]) * S["u"] * s)
+
+
+def vdot_printed(n, hdot):
+    """(26), first line, with a given ḣ."""
+    c, s = ca.cos(S["psi"]), ca.sin(S["psi"])
+    u = S["u"]
+    inner = (
+        -(2 * h_sym(n, chi_expr()) / S["delta"]) * ((S["x"] - S["x_i"]) * u * c + (S["y"] - S["y_i"]) * u * s) + hdot
+    )
+    return S["x"] * u * c + S["y"] * u * s + S["beta"] * ca.exp(-sigma_expr()) * inner
+
+
+def delta_s_dot_printed(n, hdot=None):
+    """Printed Δṡ of (29) (A, B, C, D, γ as printed; ḣ the print's (26) unless given)."""
+    chi = chi_expr()
+    w, s = varpi_sigma(chi, n)
+    gamma = 1 / (S["chi_a"] ** 2 - S["chi_b"] ** 2)
+    chidot = S["u"] * varrho_expr() / chi
+    A = ca.sin(s) * ca.sin(w) ** (n - 1) * ca.cos(w) * gamma
+    B = ca.cos(s) ** (n - 1) * ca.sin(w) ** (n - 1) * ca.cos(w) * gamma
+    Cc = ca.cos(s) ** (n - 1) * ca.sin(s) * ca.cos(w) * gamma
+    D = ca.cos(s) ** (n - 1) * ca.sin(s) * ca.sin(w) ** (n - 1) * gamma
+    cos_nm2 = ca.cos(s) ** (n - 2) if n >= 2 else 0
+    sin_nm2 = ca.sin(w) ** (n - 2) if n >= 2 else 0
+    bracket = (
+        A * (PI**2 / 2) * n * (n - 1) * cos_nm2 * ca.sin(w) ** (n - 1) * gamma
+        + B * (PI**2 / 2) * n * ca.cos(s) * ca.sin(w) ** (n - 1) * gamma
+        + Cc * PI * (n - 1) * sin_nm2 * gamma
+        - D * PI * ca.sin(w) * gamma
+    )
+    hd = hdot_printed(n) if hdot is None else hdot
+    return in_band(chi, -(PI**2 / 2) * n**2 * bracket * chidot) - hd / chi**2
+
+
+def delta_s_dot_corrected(n):
+    """Corrected Δṡ = (d²h/dχ² − Δ_s) χ̇/χ, χ̇ = uϱ/χ, with the corrected d²h/dχ²."""
+    chi = chi_expr()
+    chidot = S["u"] * varrho_expr() / chi
+    return (d2h_corrected(n, chi) - delta_s_printed(n)) * chidot / chi
+
+
+def xs1_ys1_printed(n, sign=-1, dsdot=None):
+    """(29) x_s1, y_s1 as printed (reading: 4ϱ/δᵢ); ``sign=+1`` flips Δ_s and Δṡ (the correction)."""
+    h = h_sym(n, chi_expr())
+    ds = delta_s_printed(n)
+    dsd = delta_s_dot_printed(n) if dsdot is None else dsdot
+    rho = varrho_expr()
+    d = S["delta"]
+    k = S["beta"] * ca.exp(-sigma_expr())
+    lead = (4 * rho / d) * (h / d - sign * ds) + sign * dsd / S["u"]
+    tail = 2 * h / d - sign * ds
+    c, s = ca.cos(S["psi"]), ca.sin(S["psi"])
+    return [c + k * (lead * (S["x"] - S["x_i"]) - tail * c), s + k * (lead * (S["y"] - S["y_i"]) - tail * s)]
+
+
+def thm2_scenarios():
+    """Systematic starts for Theorem 2 (Table 1, obstacle at (4, 4), and Fig. 12's two obstacles)."""
+    base = load_scenario("fig10-avoidance")
+    out = [base]
+    ox, oy = OBSTACLE
+    for k in range(8):  # a ring of radius 10 about the target, off the obstacle's diagonal
+        a = 2 * math.pi * k / 8 + math.pi / 8
+        x0, y0 = 10 * math.cos(a), 10 * math.sin(a)
+        out.append(with_start(base, f"thm2-ring{k}", (x0, y0, math.atan2(y0, x0)), t_final=300.0, dt=0.02))
+    # symmetric: start, obstacle and target on one line, heading along it
+    out.append(with_start(base, "thm2-symmetric", (10.0, 10.0, math.pi / 4), t_final=300.0, dt=0.02))
+    out.append(with_start(base, "thm2-symmetric-far", (7.0, 7.0, math.pi / 4), t_final=300.0, dt=0.02))
+    # starts inside the band, moving towards the obstacle (u <= 0: the robot drives backwards)
+    for k in range(6):
+        a = 2 * math.pi * k / 6
+        x0, y0 = ox + 1.2 * math.cos(a), oy + 1.2 * math.sin(a)
+        out.append(with_start(base, f"thm2-band{k}", (x0, y0, a), t_final=300.0, dt=0.02))
+    two = load_scenario("fig12-two-obstacles")
+    out.append(two)
+    for k, st in enumerate([(11.0, 11.0, 5 * math.pi / 4), (5.5, 5.5, math.pi / 4), (9.0, 4.0, 0.0)]):
+        out.append(with_start(two, f"thm2-two{k}", st, t_final=300.0, dt=0.02))
+    return out
+
+
+def _thm2_runs(ctx):
+    return [ctx.sim(s) for s in thm2_scenarios()]
+
+
+def _grad(n=TABLE1_N):
+    g = avoidance_outputs(n)[3]
+    return [g[0], g[1]]
+
+
+def _eq23_correct(ctx):
+    return ident2(xs_ys_printed(TABLE1_N, +1), _grad(), obstacle_domain(), "eq23c")
+
+
+def _true_hdot(n=TABLE1_N):
+    return ddt(h_sym(n, chi_expr()))
+
+
+def _eq26_hdot_correct(ctx):
+    return ident2(hdot_printed(TABLE1_N, +1), _true_hdot(), obstacle_domain(), "eq26_hdot_c")
+
+
+def _vdot(n=TABLE1_N, u=None, omega=None):
+    return ddt(blf_V(n), u, omega)
+
+
+def _hence(xs, ys):
+    return S["u"] * xs * ca.cos(S["psi"]) + S["u"] * ys * ca.sin(S["psi"])
+
+
+def _eq26_hence_correct(ctx):
+    xs, ys = xs_ys_printed(TABLE1_N, +1)
+    return ident2(_hence(xs, ys), _vdot(), obstacle_domain(), "eq26_hence_c")
+
+
+def _xs1_derived():
+    xs, ys = _grad()
+    return [ddt(xs) / S["u"], ddt(ys) / S["u"]]
+
+
+def _xs1_with_printed_hdot(n=TABLE1_N):
+    """d/dt of the print's (23) / u, by AD, where h and Δ_s change at the print's rates ḣ (26) and Δṡ (29).
+
+    The chain rule on the graph: (23) is written with h and Δ_s as independent symbols, differentiated
+    along the unicycle, and their rates are the printed ones; then h, Δ_s are put back.
+    """
+    H, DS = ca.SX.sym("H"), ca.SX.sym("DS")
+    k = S["beta"] * ca.exp(-sigma_expr()) * (-2 * H / S["delta"] - DS)
+    xs = ca.vertcat(S["x"] + k * (S["x"] - S["x_i"]), S["y"] + k * (S["y"] - S["y_i"]))
+    rate = ddt(xs) + ca.jacobian(xs, H) * hdot_printed(n) + ca.jacobian(xs, DS) * delta_s_dot_printed(n)
+    rate = ca.substitute(rate, ca.vertcat(H, DS), ca.vertcat(h_sym(n, chi_expr()), delta_s_printed(n)))
+    return [rate[0] / S["u"], rate[1] / S["u"]]
+
+
+def _xs1_ys1_correct(ctx):
+    c = xs1_ys1_printed(TABLE1_N, +1, dsdot=delta_s_dot_corrected(TABLE1_N))
+    return ident2(c, _xs1_derived(), obstacle_domain(), "xs1c")
+
+
+def _delta_s_derived(n):
+    chi = chi_expr()
+    return ddt(dh_sym(n, chi) / chi)
+
+
+def _dsdot_correct(ctx):
+    dom = obstacle_domain("band")
+    return checkers.combine(
+        {f"n={n}": ident2(delta_s_dot_corrected(n), _delta_s_derived(n), dom, f"dsdotc_n{n}") for n in (1, 2, 3)}
+    )
+
+
+def _law_uw():
+    out = avoidance_outputs(TABLE1_N)
+    return out[0], out[1]
+
+
+def vdot_law():
+    u, w = _law_uw()
+    return _vdot(TABLE1_N, u, w)
+
+
+def _vdot_final_printed():
+    out = avoidance_outputs(TABLE1_N)
+    g, e = out[3], out[5]
+    ds = ca.sqrt(g[0] ** 2 + g[1] ** 2)
+    return -ca.tanh(S["K1"] * ds * p_printed(e)) * ds * S["u_max"] * ca.cos(e)
+
+
+def _eq_vdot_final_correct(ctx):
+    dom = obstacle_domain(e=(-math.pi / 2, math.pi / 2))
+    return ineq(vdot_law(), dom, "vdot_final_half")
+
+
+@claim(
+    id="eq23",
+    equation="(23)",
+    kind="identity",
+    statement="x_s = x + Σ βᵢ e^{−σᵢ}(−2h/δᵢ − Δ_s)(x − xᵢ), y_s likewise, is ∇V of (21)",
+    printed=lambda: (F("printed x_s", xs_ys_printed(TABLE1_N)[0], BAND_REF),),
+    derived=lambda: (F("derived dV/dx", _grad()[0], BAND_REF),),
+    correction=r"x_s = x + \sum_i \beta_i e^{-\sigma_i}\left(-\frac{2h}{\delta_i} + \Delta_s\right)(x - x_i),\ y_s"
+    r" \text{ likewise}",
+    correct=_eq23_correct,
+    corrected=lambda: (F("corrected x_s", xs_ys_printed(TABLE1_N, +1)[0], BAND_REF),),
+    erratum="(23): wrong sign of Δ_s: ∇V of (21) is x_s = x + Σ βᵢe^{−σᵢ}(−2h/δᵢ + Δ_s)(x − xᵢ), y_s likewise.",
+)
+def _eq23(ctx):
+    return ident2(xs_ys_printed(TABLE1_N), _grad(), obstacle_domain(), "eq23")
+
+
+@claim(
+    id="eq26_hdot",
+    equation="(26)",
+    kind="identity",
+    statement="ḣ = (dh/dχᵢ) χ̇ᵢ = −Δ_s [(x − xᵢ) u cos ψ + (y − yᵢ) u sin ψ]",
+    printed=lambda: (F("printed hdot", hdot_printed(TABLE1_N), BAND_REF),),
+    derived=lambda: (F("derived hdot", _true_hdot(), BAND_REF),),
+    correction=r"\dot h = +\Delta_s\left[(x - x_i) u\cos\psi + (y - y_i) u \sin\psi\right]",
+    correct=_eq26_hdot_correct,
+    erratum="(26): ḣ = +Δ_s[(x − xᵢ)u cos ψ + (y − yᵢ)u sin ψ]; the print has −Δ_s.",
+)
+def _eq26_hdot(ctx):
+    return ident2(hdot_printed(TABLE1_N), _true_hdot(), obstacle_domain(), "eq26_hdot")
+
+
+@claim(
+    id="eq26",
+    equation="(26)",
+    kind="identity",
+    statement="V̇ = x u cos ψ + y u sin ψ + Σ βᵢ e^{−σᵢ}{−(2h/δᵢ)[(x − xᵢ)u cos ψ + (y − yᵢ)u sin ψ] + ḣ} (ḣ the"
+    " true derivative)",
+    erratum="(26): the first line of V̇ does not match the derivative of (21).",
+)
+def _eq26(ctx):
+    return ident2(vdot_printed(TABLE1_N, _true_hdot()), _vdot(), obstacle_domain(), "eq26")
+
+
+@claim(
+    id="eq26_hence",
+    equation="(26)",
+    kind="identity",
+    statement="hence V̇ = u x_s cos ψ + u y_s sin ψ, with x_s, y_s of (23) as printed",
+    correction=r"\dot V = u x_s\cos\psi + u y_s\sin\psi \text{ with } x_s, y_s = \nabla V"
+    r" \text{ (corrected (23))}",
+    correct=_eq26_hence_correct,
+    required=False,
+    erratum="(26), 'hence': V̇ = u x_s cos ψ + u y_s sin ψ holds for x_s, y_s = ∇V (corrected (23)), not for the printed"
+    " (23).",
+)
+def _eq26_hence(ctx):
+    xs, ys = xs_ys_printed(TABLE1_N)
+    return ident2(_hence(xs, ys), _vdot(), obstacle_domain(), "eq26_hence")
+
+
+@claim(
+    id="eq27",
+    equation="(27)",
+    kind="identity",
+    statement="V̇ = u √(x_s² + y_s²) cos(e_ψs), e_ψs = ψ_s − ψ (28)",
+    erratum="(27): V̇ = u d_s cos e_ψs does not hold.",
+)
+def _eq27(ctx):
+    out = avoidance_outputs(TABLE1_N)
+    g, e = out[3], out[5]
+    ds = ca.sqrt(g[0] ** 2 + g[1] ** 2)
+    return ident2(S["u"] * ds * ca.cos(e), _vdot(), obstacle_domain(), "eq27")
+
+
+@claim(
+    id="eq29",
+    equation="(29)",
+    kind="identity",
+    statement="ė_ψs = (ẏ_s x_s − y_s ẋ_s)/(x_s² + y_s²) − ω = u (y_s1 cos ψ_s − x_s1 sin ψ_s)/d_s − ω, ẋ_s = u x_s1",
+    erratum="(29): ė_ψs as printed does not match the derivative of e_ψs.",
+)
+def _eq29(ctx):
+    out = avoidance_outputs(TABLE1_N)
+    g, psi_s, e = out[3], out[4], out[5]
+    xs, ys = g[0], g[1]
+    xsd, ysd = ddt(xs), ddt(ys)
+    derived = ddt(e)
+    form1 = (ysd * xs - ys * xsd) / (xs**2 + ys**2) - S["omega"]
+    xs1, ys1 = xsd / S["u"], ysd / S["u"]
+    ds = ca.sqrt(xs**2 + ys**2)
+    form2 = S["u"] * (ys1 * ca.cos(psi_s) - xs1 * ca.sin(psi_s)) / ds - S["omega"]
+    dom = obstacle_domain()
+    return checkers.combine(
+        {
+            "first form": ident2(form1, derived, dom, "eq29_a", n_points=1000),
+            "second form (x_s1 := x_s'/u)": ident2(form2, derived, dom, "eq29_b", n_points=1000),
+        }
+    )
+
+
+@claim(
+    id="xs1_ys1",
+    equation="(29)",
+    kind="identity",
+    statement="x_s1 = cos ψ + Σ βᵢ e^{−σᵢ}[{(4ϱ/δᵢ)(h/δᵢ + Δ_s) − Δṡ/u}(x − xᵢ) − (2h/δᵢ + Δ_s) cos ψ], y_s1 likewise",
+    printed=lambda: (F("printed x_s1", xs1_ys1_printed(TABLE1_N)[0], BAND_REF),),
+    correction=r"x_{s1} = \cos\psi + \sum_i \beta_i"
+    r" e^{-\sigma_i}\left[\left\{\frac{4\varrho}{\delta_i}\left(\frac{h}{\delta_i}"
+    r" - \Delta_s\right) + \frac{\dot\Delta_s}{u}\right\}(x - x_i) - \left(\frac{2h}{\delta_i} -"
+    r" \Delta_s\right)\cos\psi"
+    r"\right]\text{ with the corrected }\dot\Delta_s",
+    correct=_xs1_ys1_correct,
+    erratum="(29): x_s1, y_s1 are d/dt of the printed (23) taken with the printed ḣ of (26), so they carry its sign "
+    "error (and the printed Δṡ): Δ_s and Δṡ must enter with the opposite signs.",
+)
+def _xs1_ys1(ctx):
+    dom = obstacle_domain()
+    pxs, pys = xs_ys_printed(TABLE1_N)
+    own = [ddt(pxs) / S["u"], ddt(pys) / S["u"]]
+    return checkers.combine(
+        {
+            "vs derived (the graph's x_s'/u)": ident2(xs1_ys1_printed(TABLE1_N), _xs1_derived(), dom, "xs1"),
+            "vs the print's own (23) differentiated": ident2(xs1_ys1_printed(TABLE1_N), own, dom, "xs1_own"),
+            "vs the print's own (23) differentiated with the print's ḣ (26)": ident2(
+                xs1_ys1_printed(TABLE1_N), _xs1_with_printed_hdot(), dom, "xs1_own_hdot"
+            ),
+        }
+    )
+
+
+@claim(
+    id="dsdot",
+    equation="(29)",
+    kind="identity",
+    statement="Δṡ = −(π²/2) n² [A (π²/2) n(n−1) cosⁿ⁻²ς sinⁿ⁻¹ϖ γ + B (π²/2) n cos ς sinⁿ⁻¹ϖ γ + C π(n−1) sinⁿ⁻²ϖ"
+    " γ − D π sin ϖ γ] χ̇ − ḣ/χ²",
+    correction=r"\dot\Delta_s = \left(\frac{d^2h}{d\chi^2} - \Delta_s\right)\frac{\dot\chi}{\chi},\ \dot\chi ="
+    r" \frac{u\varrho}{\chi}",
+    correct=_dsdot_correct,
+    erratum="(29): the printed Δṡ is not d/dt[(dh/dχ)/χ]; correct: Δṡ = (d²h/dχ² − Δ_s)·χ̇/χ with χ̇ = uϱ/χ.",
+)
+def _dsdot(ctx):
+    dom = obstacle_domain("band")
+    return checkers.combine(
+        {f"n={n}": ident2(delta_s_dot_printed(n), _delta_s_derived(n), dom, f"dsdot_n{n}") for n in (1, 2, 3)}
+    )
+
+
+@claim(
+    id="eq30",
+    equation="(30)",
+    kind="identity",
+    statement="with (22): ė_ψs = −K_s tanh(e_ψs)",
+    erratum="(30): ė_ψs = −K_s tanh(e_ψs) does not hold under (22).",
+)
+def _eq30(ctx):
+    u, w = _law_uw()
+    e = avoidance_outputs(TABLE1_N)[5]
+    derived = ddt(e, u, w)
+    return ident2(-S["Ks"] * ca.tanh(e), derived, obstacle_domain(), "eq30")
+
+
+@claim(
+    id="eq_vdot_final",
+    equation="after (30)",
+    kind="inequality",
+    statement="V̇ = −tanh[K₁ d_s p(e_ψs)] d_s u_max cos(e_ψs) ≤ 0",
+    correction=r"\dot V = -\tanh[K_1 d_s p(e_{\psi s})]\,d_s u_{max}\cos e_{\psi s} \le 0 \text{ only where }"
+    r" |e_{\psi s}| \le \pi/2",
+    correct=_eq_vdot_final_correct,
+    erratum="after (30): V̇ = −tanh[K₁ d_s p(e_ψs)] d_s u_max cos e_ψs ≤ 0 only while |e_ψs| ≤ π/2; "
+    "for larger heading errors V increases until (30) has turned the robot.",
+)
+def _eq_vdot_final(ctx):
+    dom = obstacle_domain()
+    return checkers.combine(
+        {
+            "Vdot = -tanh[K1 d_s p] d_s u_max cos e": ident2(_vdot_final_printed(), vdot_law(), dom, "vdot_final_id"),
+            "Vdot <= 0": ineq(vdot_law(), dom, "vdot_final_sign"),
+        }
+    )
+
+
+@claim(
+    id="eq25_omega_bound",
+    equation="(25)",
+    kind="inequality",
+    statement="(25) K₁ u_max ≤ ω_max, K_s > 0 keeps |ω| ≤ ω_max (anti-saturation)",
+    assumptions=f"Table 1, ω_max = {OMEGA_MAX:g} rad/s",
+    erratum="(25): K₁u_max ≤ ω_max, K_s > 0 do not keep |ω| of (22) below ω_max near an obstacle.",
+)
+def _eq25_omega(ctx):
+    _, w = _law_uw()
+    dom = checkers.Domain(
+        "obstacle-field",
+        (("chi", 1.0, 6.0), ("theta", -math.pi, math.pi), ("psi", -math.pi, math.pi)),
+        obstacle_inputs,
+        "robot at χ ∈ [χ_b, 6] from the obstacle at (4, 4), any angle and heading; Table 1, n = 1, "
+        f"ω_max = {OMEGA_MAX:g} rad/s (the bundled scenarios' choice; (25) asks K1 u_max = 0.02 ≤ ω_max).",
+    )
+    r = ineq(ca.fabs(w) - OMEGA_MAX, dom, "eq25_omega")
+    sims = {}
+    for name in ("fig10-avoidance", "fig11-avoidance", "fig12-two-obstacles", "fig13-avoidance"):
+        sims[name] = checkers.num(ctx.sim(load_scenario(name)).metrics["max_abs_omega"])
+    r.evidence["max_abs_omega_along_bundled_runs"] = sims
+    return r
+
+
+@claim(
+    id="thm2_convergence",
+    equation="Theorem 2",
+    kind="stability",
+    statement="with (19), (21), (22) under (25) the robot is globally asymptotically stable (reaches the target)",
+    assumptions="Table 1; systematic starts (ring, symmetric line, inside the band, two obstacles)",
+    erratum="Theorem 2: not global — a start on the line through the target and the obstacle ends at a saddle "
+    "equilibrium of V behind the obstacle (the robot stops there).",
+)
+def _thm2_convergence(ctx):
+    runs = _thm2_runs(ctx)
+    r = checkers.check_runs([run_outcome(x) for x in runs])
+    return r
+
+
+@claim(
+    id="thm2_collision_free",
+    equation="Theorem 2",
+    kind="stability",
+    statement="… without obstacle collision (never within χ_b of an obstacle)",
+    assumptions="the runs of thm2_convergence",
+    erratum="Theorem 2: a run comes within χ_b of an obstacle.",
+)
+def _thm2_collision(ctx):
+    runs = _thm2_runs(ctx)
+    return checkers.check_runs([run_outcome(x) for x in runs], clearance=TABLE1["chi_b"], need_reach=False)

@@ -1,0 +1,304 @@
+"""What every claim shares: the paper's symbols, the graph on them, the domains, the checker calls.
+
+Every printed formula is transcribed **as printed** in ``shared/paper/EQUATIONS.md``
+(errors included; where the extraction is ambiguous the reading of EQUATIONS.md is
+used) as a CasADi expression on the same SX symbols :data:`S` as the graph of
+:mod:`wheelbot_cas.graph` (model, fields, laws). Its derived counterpart comes from the graph by
+automatic differentiation or substitution; the two are compared by a checker of
+:mod:`wheelbot_cas.verify.checkers`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import re
+from functools import cache
+
+import casadi as ca
+import numpy as np
+
+from wheelbot_cas.config.scenario import Sim
+from wheelbot_cas.graph import fields, laws, model
+from wheelbot_cas.verify import checkers
+from wheelbot_cas.verify.claims.record import Formula
+
+PI = ca.pi
+
+# ---------------------------------------------------------------------------
+# symbols shared by every claim (the paper's names)
+NAMES = ("x y psi x_p y_p u omega z d e_psi K1 Kp Ki u_max x_i y_i beta delta chi chi_a chi_b delta0 Ks mu").split()
+S = {n: ca.SX.sym(n) for n in NAMES}
+
+#: Table 1 of the paper (Figs. 9-13), obstacle of Fig. 10 at (4, 4), target at the origin.
+TABLE1 = {"beta": 100.0, "delta": 1.0, "chi_a": 2.0, "chi_b": 1.0, "K1": 0.1, "u_max": 0.2, "Ks": 1.0}
+TABLE1_N = 1
+OBSTACLE = (4.0, 4.0)
+#: ω_max of the bundled Table-1 scenarios (the paper gives none; (25) needs K1 u_max ≤ ω_max)
+OMEGA_MAX = 1.0
+#: Fig. 6 gains
+FIG6 = {"K1": 4.0, "Kp": 0.75, "Ki": 0.00007, "u_max": 0.05}
+
+
+def fn(name: str, exprs, order=None) -> ca.Function:
+    """A Function of the pool symbols that ``exprs`` depends on (scalar inputs, one output)."""
+    e = ca.vertcat(*exprs) if isinstance(exprs, list | tuple) else exprs
+    used = {s.name() for s in ca.symvar(e)}
+    names = [n for n in (order or NAMES) if n in used]
+    unknown = used - set(NAMES)
+    if unknown:
+        raise ValueError(f"{name}: symbols outside the pool: {sorted(unknown)}")
+    return ca.Function(name, [S[n] for n in names], [e], names, ["out"])
+
+
+# ---------------------------------------------------------------------------
+# the graph, on the pool symbols
+def q_state():
+    return ca.vertcat(S["x"], S["y"], S["psi"])
+
+
+def q_dot(u=None, omega=None):
+    return model.unicycle()(q_state(), ca.vertcat(S["u"] if u is None else u, S["omega"] if omega is None else omega))
+
+
+def ddt(expr, u=None, omega=None):
+    """Time derivative of ``expr(q)`` along the unicycle (1): ∂expr/∂q · q̇ (AD)."""
+    return ca.jtimes(expr, q_state(), q_dot(u, omega))
+
+
+def polar():
+    return model.polar_coordinates()(q_state(), ca.vertcat(S["x_p"], S["y_p"]))
+
+
+def positioning_law():
+    g = {k: S[k] for k in ("K1", "Kp", "Ki", "u_max")}
+    return laws.positioning()(q_state(), S["z"], ca.vertcat(S["x_p"], S["y_p"]), g["K1"], g["Kp"], g["Ki"], g["u_max"])
+
+
+def obstacle_pos():
+    return ca.vertcat(S["x_i"], S["y_i"])
+
+
+def chi_expr():
+    """χᵢ, the distance to the obstacle (its definition)."""
+    return ca.sqrt((S["x"] - S["x_i"]) ** 2 + (S["y"] - S["y_i"]) ** 2)
+
+
+@cache
+def avoidance_outputs(n: int):
+    """Outputs (u, ω, V, ∇V, ψ_s, e_ψs) of the law (22)-(24) on the BLF (21), target at the origin."""
+    law = laws.avoidance(n, 1)
+    return law(
+        q_state(),
+        ca.DM([0, 0]),
+        obstacle_pos(),
+        S["beta"],
+        S["delta"],
+        S["chi_a"],
+        S["chi_b"],
+        S["K1"],
+        S["Ks"],
+        S["u_max"],
+    )
+
+
+def blf_V(n):
+    return fields.blf(n, 1)(q_state()[:2], ca.DM([0, 0]), obstacle_pos(), S["beta"], S["delta"], S["chi_a"], S["chi_b"])
+
+
+def h_sym(n, chi=None):
+    return fields.switch_h(n)(S["chi"] if chi is None else chi, S["chi_a"], S["chi_b"])
+
+
+def dh_sym(n, chi=None):
+    """dh/dχ by AD of the graph's h (19); at ``chi`` (default the symbol χ)."""
+    c = S["chi"]
+    d = ca.jacobian(h_sym(n, c), c)
+    return d if chi is None else ca.substitute(d, c, chi)
+
+
+def d2h_sym(n, chi=None):
+    c = S["chi"]
+    d = ca.jacobian(ca.jacobian(h_sym(n, c), c), c)
+    return d if chi is None else ca.substitute(d, c, chi)
+
+
+# ---------------------------------------------------------------------------
+# printed formulas, as printed
+def p_printed(x):
+    """(10) p(x) = (π² − x²)/π² (the graph's p is this transcription)."""
+    return laws.p_function()(x)
+
+
+def in_band(chi, expr):
+    """The print's "for χ_b ≤ |χ| ≤ χ_a (0 otherwise)"."""
+    a = ca.fabs(chi)
+    return ca.if_else(ca.logic_and(a >= S["chi_b"], a <= S["chi_a"]), expr, 0)
+
+
+def varpi_sigma(chi, n):
+    varpi = PI / 2 * (chi**2 - S["chi_b"] ** 2) / (S["chi_a"] ** 2 - S["chi_b"] ** 2)
+    vs = PI / 2 * ca.sin(varpi) ** n
+    return varpi, vs
+
+
+# ---------------------------------------------------------------------------
+# domains
+def _positioning_inputs(v):
+    """Robot at distance d and bearing θ from the target, heading error e_ψ."""
+    xp, yp = v.get("x_p", 0.3), v.get("y_p", -0.2)
+    x = xp + v["d"] * ca.cos(v["theta"])
+    y = yp + v["d"] * ca.sin(v["theta"])
+    alpha = v["theta"] + PI
+    out = dict(v)
+    out.update(x=x, y=y, psi=alpha - v["e_psi"], x_p=xp, y_p=yp)
+    if "t" in v:  # Kp = K1 u_max (1 + t): the constraint (11) 0 < u_max K1 < Kp
+        out["Kp"] = v["K1"] * v["u_max"] * (1 + v["t"])
+    return out
+
+
+def positioning_domain(name="polar", e=(-math.pi, math.pi), d=(0.05, 3.0), gains="box", description=""):
+    box = [
+        ("d", *d),
+        ("theta", -math.pi, math.pi),
+        ("e_psi", *e),
+        ("x_p", -1.0, 1.0),
+        ("y_p", -1.0, 1.0),
+        ("u", -1.0, 1.0),
+        ("omega", -2.0, 2.0),
+        ("z", -50.0, 50.0),
+    ]
+    if gains == "box":
+        box += [("K1", 0.1, 10.0), ("Kp", 0.1, 5.0), ("Ki", 1e-5, 1.0), ("u_max", 0.01, 1.0)]
+        gtext = "gains in the box K1 ∈ [0.1, 10], Kp ∈ [0.1, 5], Ki ∈ [1e-5, 1], u_max ∈ [0.01, 1]"
+    elif gains == "eq11":
+        box += [("K1", 0.1, 10.0), ("t", 0.01, 2.0), ("Ki", 1e-5, 1.0), ("u_max", 0.01, 1.0)]
+        gtext = (
+            "gains satisfying (11): Kp = K1 u_max (1 + t), t ∈ [0.01, 2], K1 ∈ [0.1, 10], Ki ∈ [1e-5, 1], u_max ∈"
+            " [0.01, 1]"
+        )
+    else:
+        box += [(k, v, v) for k, v in FIG6.items()]
+        gtext = "Fig. 6 gains K1 = 4, Kp = 0.75, Ki = 7e-5, u_max = 0.05"
+    text = (
+        f"robot at distance d ∈ [{d[0]:g}, {d[1]:g}] and any bearing θ from the target (x_p, y_p) ∈ [−1, 1]², "
+        f"heading error e_ψ ∈ [{e[0]:.4g}, {e[1]:.4g}], u ∈ [−1, 1], ω ∈ [−2, 2], z ∈ [−50, 50]; {gtext}. "
+        f"Excluded: d < {d[0]:g} (d = 0 is singular: u/d and α)."
+    )
+    return checkers.Domain(name, tuple(box), _positioning_inputs, (description + " " + text).strip())
+
+
+def obstacle_inputs(v):
+    """Robot at distance χ and angle θ from the obstacle; Table-1 parameters unless in the box."""
+    xi, yi = OBSTACLE
+    out = {**TABLE1, "x_i": xi, "y_i": yi, **v}
+    out["x"] = xi + v["chi"] * ca.cos(v["theta"])
+    out["y"] = yi + v["chi"] * ca.sin(v["theta"])
+    if "e_psi" in v:  # heading from the error of (28): ψ = ψ_s − e_ψs
+        psi_s = avoidance_outputs(TABLE1_N)[4]
+        f = fn("psi_s_tmp", psi_s)
+        args = [out[f.name_in(i)] for i in range(f.n_in())]
+        out["psi"] = f(*args) - v["e_psi"]
+    return out
+
+
+REGIONS = {
+    "inner": (0.05, 1.0 - 1e-9, "inside χ_b (h = 1)"),
+    "band": (1.0 + 1e-9, 2.0 - 1e-9, "the switching band χ_b < χ < χ_a"),
+    "outer": (2.0 + 1e-9, 4.0, "outside χ_a (h = 0)"),
+    "all": (0.05, 4.0, "inside, across and outside the band"),
+}
+
+
+def obstacle_domain(region="all", extra=(), e=None, u=(-0.2, -0.01)):
+    lo, hi, words = REGIONS[region]
+    box = [("chi", lo, hi), ("theta", -math.pi, math.pi)]
+    if e is None:
+        box.append(("psi", -math.pi, math.pi))
+    else:
+        box.append(("e_psi", *e))
+    box += [("u", *u), ("omega", -1.0, 1.0), *extra]
+    text = (
+        f"robot at distance χ ∈ [{lo:.10g}, {hi:.10g}] ({words}) and any angle from the obstacle at (4, 4), "
+        + ("any heading ψ" if e is None else f"heading with e_ψs ∈ [{e[0]:.4g}, {e[1]:.4g}]")
+        + f", u ∈ [{u[0]:g}, {u[1]:g}] (the law's sign, u ≠ 0 for Δṡ/u), ω ∈ [−1, 1]; Table 1 "
+        "(β = 100, δ = 1, χ_a = 2, χ_b = 1, K1 = 0.1, u_max = 0.2, K_s = 1), n = 1, target at the origin. "
+        "Excluded: χ < 0.05 (χ = 0 is singular for Δ_s = (dh/dχ)/χ); the breakpoints are inset by 1e-9 in "
+        "the region boxes."
+    )
+    return checkers.Domain(f"obstacle-{region}", tuple(box), obstacle_inputs, text)
+
+
+def _switch_inputs(v):
+    out = dict(v)
+    out["chi_a"] = v["chi_b"] + v["w"]
+    out["chi"] = v["chi_b"] + v["s"] * v["w"]
+    return out
+
+
+def switch_domain(s=(-0.5, 1.5), name="switch"):
+    box = (("chi_b", 0.5, 1.5), ("w", 0.25, 2.0), ("s", *s))
+    text = f"χ = χ_b + s(χ_a − χ_b), s ∈ [{s[0]:.10g}, {s[1]:.10g}], χ_b ∈ [0.5, 1.5], χ_a − χ_b ∈ [0.25, 2]" + (
+        " (inside, across and outside the band)" if s[0] < 0 else " (the band's interior; h'' jumps at the breakpoints)"
+    )
+    return checkers.Domain(name, box, _switch_inputs, text)
+
+
+#: a point in the switching band (χ = 1.5) that picks the band branch when a formula is printed
+BAND = {"chi": 1.5, "chi_a": 2.0, "chi_b": 1.0}
+BAND_REF = {"chi": 1.5, "chi_a": 2.0, "chi_b": 1.0, "x": 4.0 + 1.5 * 0.6, "y": 4.0 + 1.5 * 0.8, "x_i": 4.0, "y_i": 4.0}
+
+
+def ident(lhs, rhs, domain, name, **kw):
+    return checkers.check_identity(fn(f"{name}_lhs", lhs), fn(f"{name}_rhs", rhs), domain, **kw)
+
+
+def ident2(lhs, rhs, domain, name, **kw):
+    """Identity of two expressions that may use different symbols (both get all inputs)."""
+    e_l = ca.vertcat(*lhs) if isinstance(lhs, list) else lhs
+    e_r = ca.vertcat(*rhs) if isinstance(rhs, list) else rhs
+    used = {s.name() for s in ca.symvar(ca.vertcat(e_l, e_r))}
+    names = [n for n in NAMES if n in used]
+    fl = ca.Function(f"{name}_lhs", [S[n] for n in names], [e_l], names, ["out"])
+    fr = ca.Function(f"{name}_rhs", [S[n] for n in names], [e_r], names, ["out"])
+    return checkers.check_identity(fl, fr, domain, **kw)
+
+
+def ineq(g, domain, name, **kw):
+    used = {s.name() for s in ca.symvar(g)}
+    names = [n for n in NAMES if n in used]
+    f = ca.Function(name, [S[n] for n in names], [g], names, ["g"])
+    return checkers.check_inequality(f, domain, **kw)
+
+
+# ---------------------------------------------------------------------------
+# simulations
+def with_start(scenario, name, start, t_final=None, dt=None, tol=None, **changes):
+    sim = scenario.sim
+    sim = Sim(t_final or sim.t_final, dt or sim.dt, tol or sim.tol)
+    return dataclasses.replace(scenario, name=name, start=tuple(float(s) for s in start), sim=sim, **changes)
+
+
+def run_outcome(res):
+    from wheelbot_cas.sim.integrator import closed_loop
+    from wheelbot_cas.sim.problem import build_problem
+
+    tr, m = res.trajectory, res.metrics
+    problem = build_problem(res.scenario)
+    x_last = np.concatenate([[tr.x[-1], tr.y[-1], tr.psi[-1]], tr.z[:, -1]])
+    speed = float(np.linalg.norm(np.array(closed_loop(problem.law)(x_last, problem.param_vector())).ravel()))
+    stalled = speed < 1e-6 and not m["reached"]
+    details = {
+        "start": [checkers.num(s, 8) for s in res.scenario.start],
+        "final": [checkers.num(tr.x[-1], 6), checkers.num(tr.y[-1], 6)],
+        "t_final": checkers.num(tr.t[-1]),
+        "final_speed": checkers.num(speed, 3),
+    }
+    return checkers.RunOutcome(
+        res.scenario.name, m["reached"], stalled, m["min_clearance"], m["final_distance"], details
+    )
+
+
+# ---------------------------------------------------------------------------
+def F(label, expr, ref=None):
+    return Formula(label, fn("f_" + re.sub(r"[^A-Za-z0-9]+", "_", label).strip("_"), expr), ref)

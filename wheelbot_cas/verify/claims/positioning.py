@@ -1,0 +1,272 @@
+"""Sec. 3.1, the positioning law: (4), (5), (10), (13)-(17), Theorem 1 and the bound (11) on ω."""
+
+from __future__ import annotations
+
+import math
+from functools import cache
+
+import casadi as ca
+
+from wheelbot_cas.config.scenario import load_scenario
+from wheelbot_cas.graph import model
+from wheelbot_cas.verify import checkers
+from wheelbot_cas.verify.claims.common import (
+    PI,
+    F,
+    S,
+    ddt,
+    ident2,
+    ineq,
+    p_printed,
+    polar,
+    positioning_domain,
+    positioning_law,
+    q_dot,
+    q_state,
+    run_outcome,
+    with_start,
+)
+from wheelbot_cas.verify.claims.record import claim
+
+
+@cache
+def _pe():
+    """p(e_ψ) of (10), one node shared by the formulas that use it."""
+    return p_printed(S["e_psi"])
+
+
+@cache
+def _t():
+    """tanh[K₁ d p(e_ψ)], one node shared by the formulas that use it."""
+    return ca.tanh(S["K1"] * S["d"] * _pe())
+
+
+def _angles_domain(description):
+    """The robot in [−1, 1]², unwrapped heading ψ ∈ [−2π, 2π], target at the origin (for (4))."""
+    box = (("x", -1.0, 1.0), ("y", -1.0, 1.0), ("psi", -2 * math.pi, 2 * math.pi), ("x_p", 0.0, 0.0), ("y_p", 0.0, 0.0))
+    return checkers.Domain("angles", box, lambda v: v, description)
+
+
+def _eq4_correct(ctx):
+    _, alpha, _ = polar()
+    e = model.wrap(alpha - S["psi"])
+    dom = _angles_domain("as for the print")
+    return checkers.combine({"upper": ineq(e - PI, dom, "eq4c_upper"), "lower": ineq(-PI - e, dom, "eq4c_lower")})
+
+
+def _L1dot_parts():
+    d, _, e = polar()
+    u, omega, zdot = positioning_law()
+    L1 = e**2 / 2 + S["Ki"] * S["z"] ** 2 / 2
+    state = ca.vertcat(q_state(), S["z"])
+    rate = ca.vertcat(q_dot(u, omega), zdot)
+    derived = ca.jtimes(L1, state, rate)
+    um, K1, Kp = S["u_max"], S["K1"], S["Kp"]
+    printed = e * (um * ca.tanh(K1 * d * p_printed(e)) / d - Kp) * ca.sin(e)
+    bound = e * (um * K1 * p_printed(e) - Kp) * ca.sin(e)
+    return derived, printed, bound
+
+
+def _L2_parts():
+    d, _, e = polar()
+    u, omega, _ = positioning_law()
+    derived = ddt(d**2 / 2, u, omega)
+    um, K1 = S["u_max"], S["K1"]
+    t = ca.tanh(K1 * d * p_printed(e))
+    printed = -d * um * t * ca.cos(e)
+    bound = -(ca.sqrt(2) / 2) * d * um * t
+    return derived, printed, bound
+
+
+def _eq17_correct(ctx):
+    derived, _, bound = _L2_parts()
+    dom = positioning_domain("polar-quarter", e=(-math.pi / 4, math.pi / 4))
+    return ineq(derived - bound, dom, "eq17_corrected")
+
+
+def thm1_scenarios():
+    """Fig. 6's five starts plus a grid in (d, e_ψ(0)): the law is invariant under rotations about the target."""
+    base = load_scenario("fig06-start1")
+    out = [load_scenario(f"fig06-start{k}") for k in range(1, 6)]
+    for d0 in (0.05, 0.4, 1.5, 5.0):
+        for e0 in (0.0, math.pi / 4, math.pi / 2, 3 * math.pi / 4, 0.99 * math.pi, math.pi):
+            # robot at (-d0, 0): the target is at bearing α = 0, so ψ = α − e_ψ = −e_ψ
+            t_final = round(2 * d0 / base.robot.u_max + 300.0)
+            out.append(
+                with_start(base, f"thm1-d{d0:g}-e{e0 / math.pi:.3g}pi", (-d0, 0.0, -e0), t_final=t_final, dt=0.02)
+            )
+    return out
+
+
+@claim(
+    id="eq4",
+    equation="(4)",
+    kind="inequality",
+    statement="e_ψ = α − ψ, claimed e_ψ ∈ [−π, π]",
+    correction=r"e_\psi = \operatorname{wrap}(\alpha - \psi) = \operatorname{atan2}(\sin(\alpha-\psi),"
+    r" \cos(\alpha-\psi))",
+    correct=_eq4_correct,
+    required=False,
+    erratum="(4): e_ψ = α − ψ is not in [−π, π] once the heading ψ is unwrapped; use e_ψ = wrap(α − ψ).",
+)
+def _eq4(ctx):
+    _, alpha, _ = polar()
+    e_printed = alpha - S["psi"]
+    dom = _angles_domain(
+        "robot anywhere in [−1, 1]² (d > 0 almost surely), heading ψ ∈ [−2π, 2π] (headings are not wrapped),"
+        " target at the origin"
+    )
+    return checkers.combine(
+        {
+            "e_psi <= pi": ineq(e_printed - PI, dom, "eq4_upper"),
+            "e_psi >= -pi": ineq(-PI - e_printed, dom, "eq4_lower"),
+        }
+    )
+
+
+@claim(
+    id="eq5",
+    equation="(5)",
+    kind="identity",
+    statement="ḋ = −u cos(e_ψ), ė_ψ = (u/d) sin(e_ψ) − ω",
+    printed=lambda: (
+        F("printed (5)", [-S["u"] * ca.cos(S["e_psi"]), S["u"] / S["d"] * ca.sin(S["e_psi"]) - S["omega"]]),
+    ),
+    derived=lambda: (F("derived d-dot, e-dot along (1)", [ddt(polar()[0]), ddt(polar()[2])]),),
+)
+def _eq5(ctx):
+    d, _, e = polar()
+    derived = [ddt(d), ddt(e)]
+    printed = [-S["u"] * ca.cos(e), S["u"] / d * ca.sin(e) - S["omega"]]
+    return ident2(printed, derived, positioning_domain(gains="fig6"), "eq5")
+
+
+@claim(
+    id="eq10",
+    equation="(10)",
+    kind="inequality",
+    statement="p(x) = (π² − x²)/π², claimed 0 ≤ p ≤ 1 on [−π, π]",
+    printed=lambda: (F("p", p_printed(S["e_psi"])),),
+    erratum="(10): p leaves [0, 1] on [−π, π].",
+)
+def _eq10(ctx):
+    p = p_printed(S["e_psi"])
+    dom = checkers.Domain("e", (("e_psi", -math.pi, math.pi),), lambda v: v, "e ∈ [−π, π]")
+    return checkers.combine({"p >= 0": ineq(-p, dom, "eq10_lower"), "p <= 1": ineq(p - 1, dom, "eq10_upper")})
+
+
+@claim(
+    id="eq13_15",
+    equation="(13)-(15)",
+    kind="identity",
+    statement="(12) under (9): ḋ = −u_max tanh[K₁ d p(e_ψ)] cos e_ψ, ė_ψ = (u_max tanh[K₁dp]/d) sin e_ψ − K_p sin"
+    " e_ψ − K_i z, ż = e_ψ",
+    printed=lambda: (
+        F(
+            "printed (13)-(15)",
+            [
+                -S["u_max"] * _t() * ca.cos(S["e_psi"]),
+                (S["u_max"] * _t() / S["d"]) * ca.sin(S["e_psi"]) - S["Kp"] * ca.sin(S["e_psi"]) - S["Ki"] * S["z"],
+                S["e_psi"],
+            ],
+        ),
+    ),
+)
+def _eq13_15(ctx):
+    d, _, e = polar()
+    u, omega, zdot = positioning_law()
+    derived = [ddt(d, u, omega), ddt(e, u, omega), zdot]
+    um, K1, Kp, Ki, z = S["u_max"], S["K1"], S["Kp"], S["Ki"], S["z"]
+    t = ca.tanh(K1 * d * p_printed(e))
+    printed = [-um * t * ca.cos(e), (um * t / d) * ca.sin(e) - Kp * ca.sin(e) - Ki * z, e]
+    return ident2(printed, derived, positioning_domain(), "eq13_15")
+
+
+@claim(
+    id="eq_L1dot",
+    equation="(15)",
+    kind="identity",
+    statement="L₁ = e_ψ²/2 + K_i z²/2, L̇₁ = e_ψ {u_max tanh[K₁ d p(e_ψ)]/d − K_p} sin(e_ψ)",
+    printed=lambda: (F("printed L1dot", S["e_psi"] * (S["u_max"] * _t() / S["d"] - S["Kp"]) * ca.sin(S["e_psi"])),),
+    derived=lambda: (F("derived L1dot", _L1dot_parts()[0]),),
+)
+def _eq_L1dot(ctx):
+    derived, printed, _ = _L1dot_parts()
+    return ident2(printed, derived, positioning_domain(), "eq_L1dot")
+
+
+@claim(
+    id="eq16",
+    equation="(16)",
+    kind="inequality",
+    statement="L̇₁ ≤ e_ψ [u_max K₁ p(e_ψ) − K_p] sin(e_ψ) = −W(e_ψ), with W ≥ 0 under (11)",
+    printed=lambda: (F("printed -W", S["e_psi"] * (S["u_max"] * S["K1"] * _pe() - S["Kp"]) * ca.sin(S["e_psi"])),),
+    assumptions="(11): 0 < u_max K₁ < K_p",
+    erratum="(16): the bound L̇₁ ≤ −W fails.",
+)
+def _eq16(ctx):
+    derived, _, bound = _L1dot_parts()
+    dom = positioning_domain(gains="eq11", d=(0.01, 5.0))
+    return checkers.combine(
+        {
+            "L1dot <= -W": ineq(derived - bound, dom, "eq16_bound"),
+            "W >= 0 under (11)": ineq(bound, dom, "eq16_W"),
+        }
+    )
+
+
+@claim(
+    id="eq17",
+    equation="(17)",
+    kind="inequality",
+    statement="L̇₂ = −d u_max tanh[K₁ d p(e_ψ)] cos(e_ψ) ≤ −(√2/2) d u_max tanh[K₁ d p(e_ψ)]",
+    printed=lambda: (
+        F("printed L2dot", -S["d"] * S["u_max"] * _t() * ca.cos(S["e_psi"])),
+        F("printed bound", -(ca.sqrt(2) / 2) * S["d"] * S["u_max"] * _t()),
+    ),
+    derived=lambda: (F("derived L2dot", _L2_parts()[0]),),
+    correction=r"\dot L_2 = -d\,u_{max}\tanh[K_1 d\,p(e_\psi)]\cos e_\psi \le -\tfrac{\sqrt2}{2}\,d\,u_{max}"
+    r"\tanh[K_1 d\,p(e_\psi)] \text{ only where } \cos e_\psi \ge \tfrac{\sqrt2}{2}\ (|e_\psi| \le \pi/4)",
+    correct=_eq17_correct,
+    erratum=(
+        "(17): L̇₂ ≤ −(√2/2) d u_max tanh[K₁ d p(e_ψ)] needs cos e_ψ ≥ √2/2 (|e_ψ| ≤ π/4); it fails for larger |e_ψ|."
+    ),
+)
+def _eq17(ctx):
+    derived, printed, bound = _L2_parts()
+    return checkers.combine(
+        {
+            "L2dot as printed": ident2(printed, derived, positioning_domain(), "eq17_identity"),
+            "L2dot <= -(sqrt2/2) d u_max tanh": ineq(derived - bound, positioning_domain(), "eq17_bound"),
+        }
+    )
+
+
+@claim(
+    id="thm1",
+    equation="Theorem 1",
+    kind="stability",
+    statement="with (9) under (11), system (12) is globally asymptotically stable: x → x_p, y → y_p",
+    assumptions="Fig. 6 gains (satisfy (11) with ω_max = 1 rad/s)",
+    erratum="Theorem 1: a run does not converge to the target.",
+)
+def _thm1(ctx):
+    runs = [ctx.sim(s) for s in thm1_scenarios()]
+    r = checkers.check_runs([run_outcome(x) for x in runs])
+    r.evidence["t_reach_max"] = checkers.num(max(x.metrics["t_reach"] or 0 for x in runs))
+    return r
+
+
+@claim(
+    id="eq11_omega_bound",
+    equation="(11)",
+    kind="inequality",
+    statement="|ω| ≤ K_p + √K_i·π along closed-loop trajectories of (9)",
+    assumptions="the runs of thm1",
+    erratum="(11): |ω| exceeds K_p + √K_i π along a closed-loop run.",
+)
+def _eq11_omega(ctx):
+    runs = [ctx.sim(s) for s in thm1_scenarios()]
+    samples = {r.scenario.name: r.trajectory.omega for r in runs}
+    bounds = {r.scenario.name: r.scenario.gains["Kp"] + math.sqrt(r.scenario.gains["Ki"]) * math.pi for r in runs}
+    return checkers.check_bound_along(samples, bounds)

@@ -1,0 +1,109 @@
+"""One record per claim: :class:`Claim`, the :func:`claim` decorator that registers it, :class:`Context`.
+
+A claim's id is written once, in its ``@claim(id=...)`` decorator on the run function; the
+registry, the list of required ids and the errata are derived from these records
+(:mod:`wheelbot_cas.verify.claims`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import casadi as ca
+
+KINDS = ("identity", "inequality", "smoothness", "stability", "figure")
+
+
+@dataclass(frozen=True)
+class Formula:
+    """A formula to print in the derivation sheet: a Function and a point that picks its branch."""
+
+    label: str
+    function: ca.Function
+    reference: dict | None = None
+
+
+def _formulas(x) -> tuple:
+    return tuple(x() if callable(x) else x)
+
+
+@dataclass(frozen=True)
+class Claim:
+    """One printed formula or claim of the paper.
+
+    ``run(ctx)`` calls the checkers and returns a :class:`checkers.Result`;
+    ``correct(ctx)`` (refuted formulas) checks the corrected form with the same checker.
+    ``erratum`` is the reader's errata line, written to errata.md only when the computed verdict
+    is ``refuted``; ``required`` marks the ids issue 3 asks for (the others are "extra").
+    ``printed``/``derived``/``corrected`` are :class:`Formula` tuples, or functions returning one
+    (built on first use by :meth:`resolved`, not at import).
+    """
+
+    id: str
+    equation: str
+    kind: str
+    statement: str
+    run: Callable
+    printed: tuple | Callable = ()
+    derived: tuple | Callable = ()
+    correction: str | None = None
+    correct: Callable | None = None
+    corrected: tuple | Callable = ()
+    assumptions: str = ""
+    erratum: str | None = None
+    required: bool = True
+
+    def __post_init__(self):
+        if self.kind not in KINDS:
+            raise ValueError(f"{self.id}: kind must be one of {KINDS}, got {self.kind!r}")
+
+    @property
+    def extra(self) -> bool:
+        """Not one of issue 3's ids (marked "extra" in the sheet)."""
+        return not self.required
+
+    def resolved(self) -> Claim:
+        """The record with its formulas built."""
+        return dataclasses.replace(
+            self,
+            printed=_formulas(self.printed),
+            derived=_formulas(self.derived),
+            corrected=_formulas(self.corrected),
+        )
+
+
+#: Every claim, in the order the section modules register them (paper order).
+CLAIMS: list[Claim] = []
+
+
+def claim(*, id: str, equation: str, kind: str, statement: str, **fields) -> Callable[[Callable], Callable]:
+    """Register the decorated run function as the claim ``id`` (other fields: those of :class:`Claim`)."""
+
+    def register(run: Callable) -> Callable:
+        if any(c.id == id for c in CLAIMS):
+            raise ValueError(f"claim id {id!r} registered twice")
+        CLAIMS.append(Claim(id, equation, kind, statement, run, **fields))
+        return run
+
+    return register
+
+
+@dataclass
+class Context:
+    """Shared state of one audit: a cache of simulations keyed by scenario name (thm1 and eq11 share runs).
+
+    A caller that has simulated the bundled scenarios already (the report) passes them as ``sims``;
+    the claims then judge those runs.
+    """
+
+    sims: dict = field(default_factory=dict)
+
+    def sim(self, scenario):
+        from wheelbot_cas.simulation import simulate
+
+        key = scenario.name
+        if key not in self.sims:
+            self.sims[key] = simulate(scenario)
+        return self.sims[key]
