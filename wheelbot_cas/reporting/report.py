@@ -2,7 +2,9 @@
 and ``reports/README.md`` (per figure: the paper's claim, the measured metrics, a verdict).
 
 Every number in the report comes from simulating the bundled scenarios through the graph
-or from evaluating the graph's Functions; verdicts are computed, never written by hand.
+or from evaluating the graph's Functions. The report judges nothing itself: each row names the
+claims of :mod:`wheelbot_cas.verify.claims` it shows, and their verdicts are those claims' run
+functions applied to the report's own simulations — the same criteria as the audit (``symbolic/``).
 """
 
 from __future__ import annotations
@@ -24,8 +26,8 @@ from wheelbot_cas.sim.result import (
     total_variation,
 )
 from wheelbot_cas.simulation import simulate
+from wheelbot_cas.verify import claims
 
-#: Relative threshold used for "reaches u_max": the first time |u| ≥ 0.95 u_max.
 #: Report numbers are rounded to this many significant digits (stable across machines).
 DIGITS = 6
 
@@ -56,11 +58,39 @@ def run_scenarios(progress: Callable[[str], None] = lambda m: None) -> dict[str,
 
 
 # ---------------------------------------------------------------------------
-# derived quantities (from trajectories)
-# ---------------------------------------------------------------------------
-# per-figure findings: (figure, paper claim, measured text, verdict)
+# per-figure findings: (figure, paper claim, measured text, verdict read from the claims registry)
+#: The claims each row of the report shows, by figure (ids of :mod:`wheelbot_cas.verify.claims`).
+FIGURE_CLAIMS = {
+    "Figs. 4–5": ("h_smooth_c2", "fig5_order"),
+    "Fig. 6": ("fig6_all_reach",),
+    "Fig. 7": ("fig7_10s_earlier",),
+    "Fig. 8": ("fig7_umax_sooner", "fig7_smoother_u"),
+    "Fig. 10": ("fig10_shorter_smoother",),
+    "Fig. 11": ("fig11_12_avoid",),
+    "Fig. 12": ("fig11_12_avoid",),
+    "Fig. 13": ("fig13_shorter", "fig13_less_conservative"),
+}
+
+
+def claim_verdicts(results: dict[str, SimulationResult], ids) -> dict[str, str]:
+    """The audit's verdict of each claim in ``ids``, judged by the claim's own run function on ``results``.
+
+    The claims read their simulations from a :class:`claims.Context` holding the report's runs (keyed
+    by scenario name), so the report judges nothing itself: one criterion, in the claims registry.
+    """
+    ctx = claims.Context(sims=dict(results))
+    return {cid: claims.by_id(cid).run(ctx).verdict for cid in dict.fromkeys(ids)}
+
+
+def _verdict_cell(ids, verdicts: dict[str, str]) -> str:
+    return "; ".join(f"[`{cid}`](../symbolic/README.md#{cid}): {verdicts[cid]}" for cid in ids)
+
+
 def findings(results: dict[str, SimulationResult]) -> list[dict]:
-    """The report's table rows, one per figure, computed from the results."""
+    """The report's table rows, one per figure: the measured numbers and the verdicts of the claims it shows.
+
+    ``claims`` maps each shown claim id to its verdict (:func:`claim_verdicts`); ``verdict`` is that, as text.
+    """
     rows = []
     m = {k: r.metrics for k, r in results.items()}
 
@@ -73,58 +103,38 @@ def findings(results: dict[str, SimulationResult]) -> list[dict]:
             "of dh/dχ at the switching node χ_b",
             measured="d²h/dχ² just inside χ_b / χ_a (0 outside): "
             + "; ".join(f"n={n}: {_fmt(d2[n][0])} / {_fmt(d2[n][1])}" for n in d2),
-            verdict=_verdict_c2(d2),
         )
     )
 
     f6 = [k for k in m if k.startswith("fig06-")]
-    all6 = all(m[k]["reached"] for k in f6)
     rows.append(
         dict(
             figure="Fig. 6",
             claim="law (9) reaches the target from every one of the five starts",
             measured="; ".join(f"{k.removeprefix('fig06-')}: t_reach {_fmt(m[k]['t_reach'], ' s')}" for k in f6),
-            verdict=("reproduced" if all6 else "NOT reproduced")
-            + f": {sum(m[k]['reached'] for k in f6)}/{len(f6)} reach",
         )
     )
 
     pos, ipc = results["fig07-positioning"], results["fig07-ipc"]
     tp, ti = pos.metrics["t_reach"], ipc.metrics["t_reach"]
-    if tp is None or ti is None:
-        v7 = "undecided: a law did not reach"
-    else:
-        gain = ti - tp
-        if gain > 0:
-            v7 = f"law (9) arrives {gain:.3g} s earlier" + (
-                " — reproduced (within 5 s of 10 s)" if abs(gain - 10) <= 5 else " — not about 10 s"
-            )
-        else:
-            v7 = f"NOT reproduced: [17] arrives {-gain:.3g} s earlier than law (9)"
-    rows.append(
-        dict(
-            figure="Fig. 7",
-            claim="law (9) reaches the target about 10 s earlier than the law of [17]",
-            measured=f"t_reach: law (9) {_fmt(tp, ' s')}, [17] {_fmt(ti, ' s')} (tol {pos.scenario.sim.tol:g} m)",
-            verdict=v7,
-        )
+    row7 = dict(
+        figure="Fig. 7",
+        claim="law (9) reaches the target about 10 s earlier than the law of [17]",
+        measured=f"t_reach: law (9) {_fmt(tp, ' s')}, [17] {_fmt(ti, ' s')} (tol {pos.scenario.sim.tol:g} m)",
     )
+    if tp is not None and ti is not None and tp != ti:  # who arrives first, in words (a measurement, not a verdict)
+        first, second = ("law (9)", "[17]") if tp < ti else ("[17]", "law (9)")
+        row7["note"] = f"{first} arrives {abs(ti - tp):.3g} s earlier than {second}"
+    rows.append(row7)
 
     up, ui = time_to_fraction_of_u_max(pos), time_to_fraction_of_u_max(ipc)
     rp, ri = max_rate(pos, "u"), max_rate(ipc, "u")
-    if up is None:
-        sooner = "NO (law (9) never gets there)"
-    elif ui is None or up < ui:
-        sooner = "yes"
-    else:
-        sooner = "tie" if up == ui else "NO"
     rows.append(
         dict(
             figure="Fig. 8",
             claim="under law (9) the robot reaches u_max sooner, and its u is smoother than under [17]",
             measured=f"first |u| ≥ {U_MAX_FRACTION:g} u_max: (9) {_fmt(up, ' s')}, [17] {_fmt(ui, ' s')}; "
             f"max |du/dt|: (9) {_fmt(rp, ' m/s²')}, [17] {_fmt(ri, ' m/s²')}",
-            verdict=f"sooner: {sooner}; smoother (smaller max |du/dt|): {'yes' if rp < ri else 'NO'}",
         )
     )
 
@@ -137,14 +147,12 @@ def findings(results: dict[str, SimulationResult]) -> list[dict]:
             claim="with the smooth switch (20) the path is shorter and smoother than with the Gaussian (18)",
             measured=f"path length: (20) {_fmt(la, ' m')}, (18) {_fmt(lg, ' m')}; "
             f"total variation of ω: (20) {_fmt(wa, ' rad/s')}, (18) {_fmt(wg, ' rad/s')}",
-            verdict=f"shorter: {'yes' if la < lg else 'NO'}; smoother: {'yes' if wa < wg else 'NO'}",
         )
     )
 
     for fig, name in (("Fig. 11", "fig11-avoidance"), ("Fig. 12", "fig12-two-obstacles")):
         r = results[name]
         cl = obstacle_clearances(r.scenario, r.trajectory)
-        ok = r.metrics["reached"] and all(c > r.scenario.field.chi_b for c in cl)
         rows.append(
             dict(
                 figure=fig,
@@ -154,7 +162,6 @@ def findings(results: dict[str, SimulationResult]) -> list[dict]:
                 measured="min distance to each centre: "
                 + ", ".join(_fmt(c, " m") for c in cl)
                 + f" (χ_b = {r.scenario.field.chi_b:g} m); t_reach {_fmt(r.metrics['t_reach'], ' s')}",
-                verdict="reproduced" if ok else "NOT reproduced",
             )
         )
 
@@ -167,26 +174,15 @@ def findings(results: dict[str, SimulationResult]) -> list[dict]:
             claim="the proposed law's path is shorter and less conservative than the traditional APF's",
             measured=f"path length: (22) {_fmt(la, ' m')}, APF {_fmt(lp, ' m')}; "
             f"min clearance: (22) {_fmt(ca_, ' m')}, APF {_fmt(cp, ' m')}",
-            verdict=f"shorter: {'yes' if la < lp else 'NO'}; less conservative (closer pass): "
-            f"{'yes' if ca_ < cp else 'NO'}",
         )
     )
+
+    verdicts = claim_verdicts(results, [cid for ids in FIGURE_CLAIMS.values() for cid in ids])
+    for row in rows:
+        ids = FIGURE_CLAIMS[row["figure"]]
+        row["claims"] = {cid: verdicts[cid] for cid in ids}
+        row["verdict"] = _verdict_cell(ids, verdicts) + (f" — {row.pop('note')}" if "note" in row else "")
     return rows
-
-
-def _verdict_c2(d2: dict) -> str:
-    jumps = {n: max(abs(v[0]), abs(v[1])) for n, v in d2.items()}
-    c2 = [n for n, j in jumps.items() if j < 1e-3]
-    not_c2 = [n for n in jumps if n not in c2]
-    at_b = [abs(d2[n][0]) for n in sorted(d2)]
-    decreasing = all(a >= b for a, b in zip(at_b, at_b[1:], strict=False))
-    parts = []
-    parts.append(
-        ("C² (no jump of d²h/dχ²) for n = " + ", ".join(map(str, c2)) if c2 else "C² for no n tested")
-        + (("; NOT C² for n = " + ", ".join(map(str, not_c2))) if not_c2 else "")
-    )
-    parts.append(f"rate of change of dh/dχ at χ_b {'decreases' if decreasing else 'does NOT decrease'} with n")
-    return "; ".join(parts)
 
 
 # ---------------------------------------------------------------------------

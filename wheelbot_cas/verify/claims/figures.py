@@ -23,8 +23,25 @@ def _t_at_fraction(res, frac=0.95):
 
 
 def _path_smoothness(res):
-    """max |dω/dt| and the total turning ∫|ω| dt of a run."""
-    return max_rate(res, "omega"), float(np.sum(np.abs(res.trajectory.omega)) * res.scenario.sim.dt)
+    """Total variation of ω, max |dω/dt| and the total turning ∫|ω| dt of a run."""
+    tr = res.trajectory
+    return total_variation(tr.omega), max_rate(res, "omega"), float(np.sum(np.abs(tr.omega)) * res.scenario.sim.dt)
+
+
+#: Why Fig. 10's "smoother" is judged by the total variation of ω (the report once used it, the audit
+#: max |dω/dt|; one criterion now, shown by both).
+FIG10_CRITERION = (
+    "smoother = smaller total variation of ω, ∫|dω/dt| dt: the paper says the (18) path 'may wobble due to the large"
+    " repulsive force immediately upon entry and the large reaction right at the edge of the repulsive field', i.e."
+    " the heading oscillates; the total variation counts every back-and-forth turn, while max |dω/dt| (shown, not"
+    " judged) sees only the largest single step, Δω/dt for any jump of ω"
+)
+#: Why a tie refutes Fig. 8's "reaches u_max sooner" (the report once printed "tie" for it).
+FIG8_SOONER_CRITERION = (
+    "sooner = a strictly earlier first time with |u| ≥ 0.95 u_max: the paper says 'under the control law (9) the robot"
+    " reaches u_max faster'; equal times (here both t = 0: from this start either law begins at ≥ 0.95 u_max) do not"
+    " show that, so a tie refutes it"
+)
 
 
 @claim(
@@ -70,9 +87,11 @@ def _fig7(ctx):
 def _fig7_umax(ctx):
     pos, ipc = ctx.sim(load_scenario("fig07-positioning")), ctx.sim(load_scenario("fig07-ipc"))
     v = {"t(|u| >= 0.95 u_max) (9)": _t_at_fraction(pos), "t(|u| >= 0.95 u_max) [17]": _t_at_fraction(ipc)}
-    return checkers.check_relations(
+    r = checkers.check_relations(
         v, [("(9) reaches 0.95 u_max sooner", lambda x: x["t(|u| >= 0.95 u_max) (9)"] < x["t(|u| >= 0.95 u_max) [17]"])]
     )
+    r.evidence["criterion"] = FIG8_SOONER_CRITERION
+    return r
 
 
 @claim(
@@ -104,10 +123,12 @@ def _fig7_smooth(ctx):
 )
 def _fig10(ctx):
     a, g = ctx.sim(load_scenario("fig10-avoidance")), ctx.sim(load_scenario("fig10-gaussian"))
-    (ja, ta), (jg, tg) = _path_smoothness(a), _path_smoothness(g)
+    (va, ja, ta), (vg, jg, tg) = _path_smoothness(a), _path_smoothness(g)
     v = {
         "path length (20)": a.metrics["path_length"],
         "path length (18)": g.metrics["path_length"],
+        "TV(ω) (20)": va,
+        "TV(ω) (18)": vg,
         "max |dω/dt| (20)": ja,
         "max |dω/dt| (18)": jg,
         "total turning ∫|ω|dt (20)": ta,
@@ -115,14 +136,16 @@ def _fig10(ctx):
         "reached (20)": a.metrics["reached"],
         "reached (18)": g.metrics["reached"],
     }
-    return checkers.check_relations(
+    r = checkers.check_relations(
         v,
         [
             ("both reach the target", lambda x: x["reached (20)"] and x["reached (18)"]),
             ("(20) path shorter", lambda x: x["path length (20)"] < x["path length (18)"]),
-            ("(20) smoother: smaller max |dω/dt|", lambda x: x["max |dω/dt| (20)"] < x["max |dω/dt| (18)"]),
+            ("(20) smoother: smaller total variation of ω", lambda x: x["TV(ω) (20)"] < x["TV(ω) (18)"]),
         ],
     )
+    r.evidence["criterion"] = FIG10_CRITERION
+    return r
 
 
 @claim(
