@@ -38,10 +38,12 @@ from wheelbot_cas.verify.claims.record import claim
 
 
 def sigma_expr():
+    """σᵢ = ‖q − qᵢ‖²/δᵢ of (21)."""
     return ((S["x"] - S["x_i"]) ** 2 + (S["y"] - S["y_i"]) ** 2) / S["delta"]
 
 
 def varrho_expr():
+    """ϱ = (x − xᵢ) cos ψ + (y − yᵢ) sin ψ of (29)."""
     return (S["x"] - S["x_i"]) * ca.cos(S["psi"]) + (S["y"] - S["y_i"]) * ca.sin(S["psi"])
 
 
@@ -216,6 +218,7 @@ def _law_uw():
 
 
 def vdot_law():
+    """V̇ along the closed loop of the law (22) (n = 1, Table 1)."""
     u, w = _law_uw()
     return _vdot(TABLE1_N, u, w)
 

@@ -54,10 +54,12 @@ def fn(name: str, exprs, order=None) -> ca.Function:
 # ---------------------------------------------------------------------------
 # the graph, on the pool symbols
 def q_state():
+    """The robot's pose q = (x, y, ψ) on the pool symbols."""
     return ca.vertcat(S["x"], S["y"], S["psi"])
 
 
 def q_dot(u=None, omega=None):
+    """q̇ of the unicycle (1) with inputs (u, ω) (default: the symbols u, ω)."""
     return model.unicycle()(q_state(), ca.vertcat(S["u"] if u is None else u, S["omega"] if omega is None else omega))
 
 
@@ -67,15 +69,18 @@ def ddt(expr, u=None, omega=None):
 
 
 def polar():
+    """(d, α, e_ψ) of the polar coordinates (4) about the target (x_p, y_p)."""
     return model.polar_coordinates()(q_state(), ca.vertcat(S["x_p"], S["y_p"]))
 
 
 def positioning_law():
+    """(u, ω, ż) of the positioning law (9) on the pool symbols."""
     g = {k: S[k] for k in ("K1", "Kp", "Ki", "u_max")}
     return laws.positioning()(q_state(), S["z"], ca.vertcat(S["x_p"], S["y_p"]), g["K1"], g["Kp"], g["Ki"], g["u_max"])
 
 
 def obstacle_pos():
+    """The obstacle centre (x_i, y_i)."""
     return ca.vertcat(S["x_i"], S["y_i"])
 
 
@@ -103,10 +108,12 @@ def avoidance_outputs(n: int):
 
 
 def blf_V(n):
+    """The BLF V of (21) for one obstacle, target at the origin."""
     return fields.blf(n, 1)(q_state()[:2], ca.DM([0, 0]), obstacle_pos(), S["beta"], S["delta"], S["chi_a"], S["chi_b"])
 
 
 def h_sym(n, chi=None):
+    """The graph's switch h (19) at ``chi`` (default the symbol χ)."""
     return fields.switch_h(n)(S["chi"] if chi is None else chi, S["chi_a"], S["chi_b"])
 
 
@@ -118,6 +125,7 @@ def dh_sym(n, chi=None):
 
 
 def d2h_sym(n, chi=None):
+    """d²h/dχ² by AD of the graph's h (19); at ``chi`` (default the symbol χ)."""
     c = S["chi"]
     d = ca.jacobian(ca.jacobian(h_sym(n, c), c), c)
     return d if chi is None else ca.substitute(d, c, chi)
@@ -137,6 +145,7 @@ def in_band(chi, expr):
 
 
 def varpi_sigma(chi, n):
+    """ϖ and ς of (19) at ``chi``."""
     varpi = PI / 2 * (chi**2 - S["chi_b"] ** 2) / (S["chi_a"] ** 2 - S["chi_b"] ** 2)
     vs = PI / 2 * ca.sin(varpi) ** n
     return varpi, vs
@@ -158,6 +167,7 @@ def _positioning_inputs(v):
 
 
 def positioning_domain(name="polar", e=(-math.pi, math.pi), d=(0.05, 3.0), gains="box", description=""):
+    """The sampling domain of the positioning claims (polar about the target)."""
     box = [
         ("d", *d),
         ("theta", -math.pi, math.pi),
@@ -211,6 +221,7 @@ REGIONS = {
 
 
 def obstacle_domain(region="all", extra=(), e=None, u=(-0.2, -0.01)):
+    """The sampling domain of the avoidance claims: around the obstacle at (4, 4), Table 1."""
     lo, hi, words = REGIONS[region]
     box = [("chi", lo, hi), ("theta", -math.pi, math.pi)]
     if e is None:
@@ -237,6 +248,7 @@ def _switch_inputs(v):
 
 
 def switch_domain(s=(-0.5, 1.5), name="switch"):
+    """The sampling domain of the switch h (19): χ across or inside the band."""
     box = (("chi_b", 0.5, 1.5), ("w", 0.25, 2.0), ("s", *s))
     text = f"χ = χ_b + s(χ_a − χ_b), s ∈ [{s[0]:.10g}, {s[1]:.10g}], χ_b ∈ [0.5, 1.5], χ_a − χ_b ∈ [0.25, 2]" + (
         " (inside, across and outside the band)" if s[0] < 0 else " (the band's interior; h'' jumps at the breakpoints)"
@@ -250,6 +262,7 @@ BAND_REF = {"chi": 1.5, "chi_a": 2.0, "chi_b": 1.0, "x": 4.0 + 1.5 * 0.6, "y": 4
 
 
 def ident(lhs, rhs, domain, name, **kw):
+    """check_identity of two expressions of the pool symbols."""
     return checkers.check_identity(fn(f"{name}_lhs", lhs), fn(f"{name}_rhs", rhs), domain, **kw)
 
 
@@ -265,6 +278,7 @@ def ident2(lhs, rhs, domain, name, **kw):
 
 
 def ineq(g, domain, name, **kw):
+    """check_inequality of g ≤ 0 over ``domain``."""
     used = {s.name() for s in ca.symvar(g)}
     names = [n for n in NAMES if n in used]
     f = ca.Function(name, [S[n] for n in names], [g], names, ["g"])
@@ -274,12 +288,14 @@ def ineq(g, domain, name, **kw):
 # ---------------------------------------------------------------------------
 # simulations
 def with_start(scenario, name, start, t_final=None, dt=None, tol=None, **changes):
+    """``scenario`` renamed, from another start (and optionally horizon, step, tolerance)."""
     sim = scenario.sim
     sim = Sim(t_final or sim.t_final, dt or sim.dt, tol or sim.tol)
     return dataclasses.replace(scenario, name=name, start=tuple(float(s) for s in start), sim=sim, **changes)
 
 
 def run_outcome(res):
+    """A simulated run as a :class:`checkers.RunOutcome` (reached, stalled, clearance, details)."""
     from wheelbot_cas.sim.integrator import closed_loop
     from wheelbot_cas.sim.problem import build_problem
 
@@ -301,4 +317,5 @@ def run_outcome(res):
 
 # ---------------------------------------------------------------------------
 def F(label, expr, ref=None):
+    """A :class:`Formula` named ``label`` (for the sheet), branch picked at ``ref``."""
     return Formula(label, fn("f_" + re.sub(r"[^A-Za-z0-9]+", "_", label).strip("_"), expr), ref)
