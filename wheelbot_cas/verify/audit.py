@@ -136,6 +136,8 @@ def evidence_text(ev: dict, verdict: str) -> list[str]:
                 f"- At {ev['variable']} = {b['breakpoint']:g}: one-sided derivatives 0…{len(b['left']) - 1} "
                 f"left [{', '.join(b['left'])}], right [{', '.join(b['right'])}]."
             )
+    elif "family" in ev and "size" in ev:
+        lines.extend(search_text(ev))
     elif "runs" in ev and "failures" in ev:
         lines.append(f"- {ev['runs']} simulated runs, {ev['failures']} failing.")
         if "min_clearance" in ev:
@@ -164,6 +166,34 @@ def evidence_text(ev: dict, verdict: str) -> list[str]:
     extra = {k: v for k, v in ev.items() if k in extra_keys}
     for k, v in extra.items():
         lines.append(f"- {k}: {v}")
+    return lines
+
+
+def search_text(ev: dict) -> list[str]:
+    """A counterexample search (:mod:`wheelbot_cas.verify.search`) in words: family, size, outcomes, failures."""
+    size, out = ev["size"], ev["outcomes"]
+    lines = [
+        f"- Searched family `{ev['family']}` (law {ev['law']}): "
+        + "; ".join(f"{k}: {v}" for k, v in ev["ranges"].items())
+        + ".",
+        f"- Size: {size['total_runs']} closed-loop runs ({size['sampled_runs']} sampled, {size['local_search_runs']} "
+        f"in the local search: {size['local_search']}), seed {size['seed']}, RK4 at dt = {size['dt']:g} s "
+        f"({size['rk4_steps']} steps), reached when within {size['tol']:g} m; horizon {size['horizon']}.",
+        "- Outcomes of the sampled runs: " + ", ".join(f"{k} {v}" for k, v in out.items()) + f" (open fraction "
+        f"{ev['open_fraction']:.3g}). Step check: {ev['dt_check']['same_status']} of {ev['dt_check']['runs']} runs "
+        f"end alike at dt/2.",
+    ]
+    if "counts_against_this_claim" in ev:
+        lines.append(f"- Counted against this claim: {', '.join(ev['counts_against_this_claim'])}.")
+    for c in ev.get("counterexamples", []):
+        conf = c["confirmation"]
+        lines.append(
+            f"- Counterexample ({c['kind']}, confirmed on the vm backend: final distance "
+            f"{conf['vm_final_distance']:.6g} m, min clearance {conf.get('vm_min_clearance', 'n/a')}): start "
+            f"{tuple(c['start'])}, {', '.join(f'{k} = {v}' for k, v in c['params'].items())}; scenario file "
+            f"`counterexamples/{c['scenario']['name']}.toml` (`wheelbot-cas simulate` reproduces it)."
+            + (f" Why: {c['why']}." if c.get("why") else "")
+        )
     return lines
 
 

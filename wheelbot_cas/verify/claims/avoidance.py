@@ -449,14 +449,43 @@ def _eq25_omega(ctx):
     equation="Theorem 2",
     kind="stability",
     statement="with (19), (21), (22) under (25) the robot is globally asymptotically stable (reaches the target)",
-    assumptions="Table 1; systematic starts (ring, symmetric line, inside the band, two obstacles)",
+    assumptions="Table 1 with systematic starts (ring, symmetric line, inside the band, two obstacles); and a "
+    "sampled family searched in the batch engine: n ∈ {1, 2, 3}, 1-3 obstacles 1-200 m from the target, β, δ, "
+    "χa, χb and gains within (25) (wheelbot_cas.verify.search, family and size in the evidence)",
     erratum="Theorem 2: not global — a start on the line through the target and the obstacle ends at a saddle "
     "equilibrium of V behind the obstacle (the robot stops there).",
 )
 def _thm2_convergence(ctx):
     runs = _thm2_runs(ctx)
     r = checkers.check_runs([run_outcome(x) for x in runs])
-    return r
+    return checkers.combine({"hand-picked runs": r, "search": search_part(ctx.search("theorem2"), STALL_KINDS)})
+
+
+#: failure kinds of the Theorem 2 search that refute convergence / collision-freedom
+STALL_KINDS = ("stalled", "non-finite state")
+COLLISION_KINDS = ("collision",)
+
+
+def search_part(full: checkers.Result, kinds: tuple[str, ...]) -> checkers.Result:
+    """The part of a search result that bears on one claim: its counterexamples of ``kinds`` only.
+
+    The search of Theorem 2 finds collisions and stalls in one family; collision-freedom is
+    refuted by a collision, convergence by a stall (a run that collided stopped there, so it
+    says nothing about convergence). Without a counterexample of its kinds the claim keeps the
+    search's verdict, at most *holds-numerically* (open runs make it *inconclusive*).
+    """
+    ev = {k: v for k, v in full.evidence.items() if k not in ("counterexample", "counterexamples")}
+    mine = [e for e in full.evidence.get("counterexamples", []) if e["kind"] in kinds]
+    ev["counts_against_this_claim"] = list(kinds)
+    if mine:
+        ev["counterexample"], ev["counterexamples"] = mine[0], mine
+        return checkers.Result("refuted", ev)
+    others = [e for e in full.evidence.get("unconfirmed_failures", []) if e["kind"] in kinds]
+    open_fraction = full.evidence.get("open_fraction", 0) or 0
+    verdict = (
+        "inconclusive" if others or full.verdict == "inconclusive" or open_fraction > 0.01 else "holds-numerically"
+    )
+    return checkers.Result(verdict, ev)
 
 
 @claim(
@@ -464,9 +493,10 @@ def _thm2_convergence(ctx):
     equation="Theorem 2",
     kind="stability",
     statement="… without obstacle collision (never within χ_b of an obstacle)",
-    assumptions="the runs of thm2_convergence",
+    assumptions="the runs and the searched family of thm2_convergence",
     erratum="Theorem 2: a run comes within χ_b of an obstacle.",
 )
 def _thm2_collision(ctx):
     runs = _thm2_runs(ctx)
-    return checkers.check_runs([run_outcome(x) for x in runs], clearance=TABLE1["chi_b"], need_reach=False)
+    r = checkers.check_runs([run_outcome(x) for x in runs], clearance=TABLE1["chi_b"], need_reach=False)
+    return checkers.combine({"hand-picked runs": r, "search": search_part(ctx.search("theorem2"), COLLISION_KINDS)})

@@ -247,14 +247,16 @@ def _eq17(ctx):
     equation="Theorem 1",
     kind="stability",
     statement="with (9) under (11), system (12) is globally asymptotically stable: x → x_p, y → y_p",
-    assumptions="Fig. 6 gains (satisfy (11) with ω_max = 1 rad/s)",
+    assumptions="Fig. 6 gains (satisfy (11) with ω_max = 1 rad/s) on systematic starts; and a sampled family "
+    "searched in the batch engine: gains inside (11), starts 0.02-20 m at any bearing and heading, z0 "
+    "(wheelbot_cas.verify.search, family and size in the evidence)",
     erratum="Theorem 1: a run does not converge to the target.",
 )
 def _thm1(ctx):
     runs = [ctx.sim(s) for s in thm1_scenarios()]
     r = checkers.check_runs([run_outcome(x) for x in runs])
     r.evidence["t_reach_max"] = checkers.num(max(x.metrics["t_reach"] or 0 for x in runs))
-    return r
+    return checkers.combine({"hand-picked runs": r, "search": ctx.search("theorem1")})
 
 
 @claim(

@@ -99,6 +99,20 @@ class Context:
     """
 
     sims: dict = field(default_factory=dict)
+    #: results of the counterexample searches (:mod:`wheelbot_cas.verify.search`), keyed "theorem1" / "theorem2"
+    searches: dict = field(default_factory=dict)
+    #: budget of each search (closed-loop runs); ``--deep`` raises it
+    search_budget: int = 10_000
+    search_seed: int = 0
+
+    def search(self, theorem: str):
+        """The search falsifying Theorem 1 or 2 (``"theorem1"``/``"theorem2"``), run once per audit."""
+        from wheelbot_cas.verify import search
+
+        if theorem not in self.searches:
+            run = {"theorem1": search.search_theorem1, "theorem2": search.search_theorem2}[theorem]
+            self.searches[theorem] = run(self.search_budget, self.search_seed)
+        return self.searches[theorem]
 
     def sim(self, scenario):
         from wheelbot_cas.simulation import simulate
