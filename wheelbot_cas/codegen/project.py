@@ -28,6 +28,16 @@ TOL_DOUBLE = 1e-12
 TOL_FLOAT = 1e-4
 
 
+#: Microcontroller files of ``codegen/arm/`` and the template each is copied from.
+ARM_FILES_FROM_TEMPLATES = {
+    "arm/toolchain-arm-none-eabi.cmake": "arm_toolchain.cmake",
+    "arm/startup.c": "arm_startup.c",
+    "arm/mps2-an386.ld": "arm_mps2_an386.ld",
+    "arm/bench.c": "arm_bench.c",
+    "arm/probe.c": "arm_probe.c",
+}
+
+
 def _fmt(v) -> str:
     v = float(v)
     if v == int(v) and abs(v) < 1e15:
@@ -94,6 +104,7 @@ def codegen_files(spec: ControllerSpec = DEFAULT_SPEC) -> dict[str, str]:
     files["Makefile"] = template("Makefile.in").format(sources=sources)
     files["example/main.c"] = template("example_main.c")
     files["test/test_wheelbot.c"] = template("test_wheelbot.c.in").format(tol_double=TOL_DOUBLE, tol_float=TOL_FLOAT)
+    files.update({rel: template(name) for rel, name in ARM_FILES_FROM_TEMPLATES.items()})
     files.update(reference_files(spec))
     files["README.md"] = template("README.md.in").format(
         n=spec.n,
