@@ -8,7 +8,8 @@
  * loop and call overhead, subtracted from each row. For every row of the reference vectors
  * it prints the ticks of REPS calls and the stack high-water mark of one call (the stack
  * below the caller is painted, the call made, the untouched paint found): that measured
- * depth includes libm and the compiler's run-time (soft-float) routines.
+ * depth includes libm and the compiler's run-time (soft-float) routines. Every 8th avoidance row
+ * is measured a second time with all obstacle slots active and within chi_a (the worst case).
  * `python -m wheelbot_cas.codegen.footprint` turns the output into codegen/FOOTPRINT.md.
  */
 #include <stdint.h>
@@ -131,12 +132,23 @@ static int bench(const char *dir, int law)
             }
             p = &pa;
         }
-        rc = call_step(s, p, out);
-        base = time_calls(nop_step, s, p, out);
-        ticks = time_calls(call_step, s, p, out);
-        stack = stack_of_call(s, p, out);
-        printf("row %s %d k %d rc %d ticks %lu base %lu stack %lu\n", law ? "avoidance" : "positioning", i, k, rc,
-               (unsigned long)ticks, (unsigned long)base, (unsigned long)stack);
+        for (;;) {
+            rc = call_step(s, p, out);
+            base = time_calls(nop_step, s, p, out);
+            ticks = time_calls(call_step, s, p, out);
+            stack = stack_of_call(s, p, out);
+            printf("row %s %d k %d rc %d ticks %lu base %lu stack %lu\n", law ? "avoidance" : "positioning", i, k, rc,
+                   (unsigned long)ticks, (unsigned long)base, (unsigned long)stack);
+            if (law == 0 || k == WHEELBOT_AVOIDANCE_MAX_OBSTACLES || i % 8 != 0) break;
+            /* the worst case: every slot active and within chi_a (at chi_a / 2 around the robot) */
+            for (j = 0; j < WHEELBOT_AVOIDANCE_MAX_OBSTACLES; ++j) {
+                wb_real a = WB_C(0.3) + WB_C(1.5707963) * (wb_real)j;
+                pa.obstacles[j].x = s[0] + WB_C(0.5) * pa.chi_a * WB_MATH(cos)(a);
+                pa.obstacles[j].y = s[1] + WB_C(0.5) * pa.chi_a * WB_MATH(sin)(a);
+                if (!(pa.obstacles[j].delta > 0)) pa.obstacles[j].delta = WB_C(1.0);
+            }
+            pa.n_obstacles = k = WHEELBOT_AVOIDANCE_MAX_OBSTACLES;
+        }
     }
     fclose(f);
     return 0;

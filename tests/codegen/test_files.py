@@ -17,13 +17,15 @@ from wheelbot_cas.codegen.project import codegen_files
 ROOT = Path(__file__).resolve().parents[2]
 CODEGEN = ROOT / "codegen"
 CC = shutil.which("gcc") or shutil.which("cc")
+#: Measured (not regenerated) files of codegen/: checked by digest in test_arm.py.
+MEASURED = {"FOOTPRINT.md"}
 
 
 def _committed_files():
     return {
         p.relative_to(CODEGEN).as_posix(): p.read_text()
         for p in CODEGEN.rglob("*")
-        if p.is_file() and "build" not in p.relative_to(CODEGEN).parts
+        if p.is_file() and "build" not in p.relative_to(CODEGEN).parts and p.name not in MEASURED
     }
 
 
