@@ -28,6 +28,7 @@ int wheelbot_avoidance_check(const wheelbot_avoidance_params *p)
     if (!isfinite(p->u_max) || !(p->u_max > 0)) return WHEELBOT_EPARAM;
     if (!isfinite(p->chi_b) || !(p->chi_b > 0)) return WHEELBOT_EPARAM;
     if (!isfinite(p->chi_a) || !(p->chi_a > p->chi_b)) return WHEELBOT_EPARAM;
+    if (!isfinite(p->omega_max) || !(p->omega_max >= 0)) return WHEELBOT_EPARAM;
     if (p->n_obstacles < 0 || p->n_obstacles > WHEELBOT_AVOIDANCE_MAX_OBSTACLES) return WHEELBOT_EPARAM;
     for (i = 0; i < p->n_obstacles; ++i) {
         const wheelbot_obstacle *o = &p->obstacles[i];
@@ -77,5 +78,10 @@ int wheelbot_avoidance_step(const wb_real state[3], const wheelbot_avoidance_par
     res[1] = out + 1;
     wheelbot_avoidance_graphs[k](arg, res, 0, 0, 0);
     if (!isfinite(out[0]) || !isfinite(out[1])) return WHEELBOT_ENONFINITE;
+    /* optional output clamp (a departure from law (22)) */
+    if (p->omega_max > 0) {
+        if (out[1] > p->omega_max) out[1] = p->omega_max;
+        if (out[1] < -p->omega_max) out[1] = -p->omega_max;
+    }
     return WHEELBOT_OK;
 }

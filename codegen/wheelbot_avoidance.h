@@ -11,6 +11,7 @@
  * At most WHEELBOT_AVOIDANCE_MAX_OBSTACLES obstacles (fixed at generation);
  * n_obstacles of them are active, the others are ignored; of the active ones only
  * those within chi_a of the robot cost computation (the others add exactly zero).
+ * Optional, off by default: omega_max > 0 clamps omega to [-omega_max, omega_max] (not in the paper).
  * No malloc, no stdio, no static state (reentrant).
  */
 #ifndef WHEELBOT_AVOIDANCE_H
@@ -45,6 +46,9 @@ typedef struct {
     wb_real u_max;    /**< speed limit [m/s], > 0 */
     wb_real chi_a;    /**< outer radius of the switch (19) [m], > chi_b */
     wb_real chi_b;    /**< inner radius of the switch (19) [m], > 0 */
+    wb_real omega_max; /**< OPTIONAL clamp of omega [rad/s], >= 0: 0 = off (the paper's law, the default
+                            of a zeroed struct); > 0: out[1] is limited to [-omega_max, omega_max].
+                            A departure from law (22), which does not saturate omega: see README. */
     int n_obstacles;  /**< active obstacles, 0 .. WHEELBOT_AVOIDANCE_MAX_OBSTACLES */
     wheelbot_obstacle obstacles[WHEELBOT_AVOIDANCE_MAX_OBSTACLES]; /**< the first n_obstacles are used */
 } wheelbot_avoidance_params;

@@ -4,6 +4,7 @@
  *   u     = tanh[K1 d p(e_psi)] u_max,   p(x) = (pi^2 - x^2)/pi^2      (9), (10)
  *   omega = Kp sin(e_psi) + Ki z,        z_dot = e_psi                  (9), (12)
  *
+ * Optional, off by default: omega_max > 0 clamps omega to [-omega_max, omega_max] (not in the paper).
  * The integral state z is the CALLER's: pass it as state[3], and integrate the
  * returned z_dot = out[2] (e.g. z += dt * out[2] each control period).
  * No malloc, no stdio, no static state (reentrant).
@@ -26,6 +27,9 @@ typedef struct {
     wb_real Kp;       /**< proportional heading gain [rad/s], > 0 */
     wb_real Ki;       /**< integral heading gain [1/s^2], >= 0 */
     wb_real u_max;    /**< speed limit [m/s], > 0 */
+    wb_real omega_max; /**< OPTIONAL clamp of omega [rad/s], >= 0: 0 = off (the paper's law, the default
+                            of a zeroed struct); > 0: out[1] is limited to [-omega_max, omega_max].
+                            A departure from law (9), which does not saturate omega: see README. */
 } wheelbot_positioning_params;
 
 /** WHEELBOT_OK if every field is finite and in range, else WHEELBOT_EPARAM. */

@@ -43,6 +43,7 @@ int main(void)
     pa.target_x = 0; pa.target_y = 0;
     pa.K1 = WB_C(0.1); pa.Ks = 1; pa.u_max = WB_C(0.2);
     pa.chi_a = 2; pa.chi_b = 1;
+    pa.omega_max = 0; /* no output clamp (the paper's law) */
     pa.n_obstacles = 2;
     pa.obstacles[0].x = 3; pa.obstacles[0].y = 3; pa.obstacles[0].beta = 100; pa.obstacles[0].delta = 1;
     pa.obstacles[1].x = 8; pa.obstacles[1].y = 8; pa.obstacles[1].beta = 100; pa.obstacles[1].delta = 1;
@@ -57,6 +58,7 @@ int main(void)
     /* Law (9): the integral state z is ours (s[3]); integrate z_dot = out[2]. */
     pp.target_x = WB_C(0.8); pp.target_y = 0;
     pp.K1 = 4; pp.Kp = WB_C(0.75); pp.Ki = WB_C(0.00007); pp.u_max = WB_C(0.05);
+    pp.omega_max = 0;
     s[0] = WB_C(-0.4); s[1] = 0; s[2] = WB_C(1.5707963); s[3] = 0;
     for (k = 0; k < 12000; ++k) {
         rc = wheelbot_positioning_step(s, &pp, out);

@@ -84,6 +84,7 @@ static int test_positioning(const char *dir)
         for (j = 0; j < 4; ++j) s[j] = (wb_real)v[j];
         p.target_x = (wb_real)v[4]; p.target_y = (wb_real)v[5]; p.K1 = (wb_real)v[6];
         p.Kp = (wb_real)v[7]; p.Ki = (wb_real)v[8]; p.u_max = (wb_real)v[9];
+        p.omega_max = 0; /* no clamp: the paper's law */
         rc = wheelbot_positioning_step(s, &p, out);
         if (rc != WHEELBOT_OK) { fprintf(stderr, "positioning row %d: rc %d\n", i, rc); ++fails; continue; }
         fails += check("positioning", i, (int)v[16], 3, out, v + 10, v + 13, &worst);
@@ -108,6 +109,7 @@ static int test_avoidance(const char *dir)
         for (j = 0; j < 3; ++j) s[j] = (wb_real)v[j];
         p.target_x = (wb_real)v[3]; p.target_y = (wb_real)v[4]; p.K1 = (wb_real)v[5]; p.Ks = (wb_real)v[6];
         p.u_max = (wb_real)v[7]; p.chi_a = (wb_real)v[8]; p.chi_b = (wb_real)v[9]; p.n_obstacles = (int)v[10];
+        p.omega_max = 0; /* no clamp: the paper's law */
         for (j = 0; j < M; ++j) {
             p.obstacles[j].x = (wb_real)v[11 + 4 * j];
             p.obstacles[j].y = (wb_real)v[12 + 4 * j];

@@ -31,14 +31,14 @@ def real_dtype(precision: str) -> np.dtype:
 def positioning_dtype(precision: str) -> np.dtype:
     """C layout of ``wheelbot_positioning_params``."""
     r = real_dtype(precision)
-    return np.dtype([(k, r) for k in ("target_x", "target_y", "K1", "Kp", "Ki", "u_max")], align=True)
+    return np.dtype([(k, r) for k in ("target_x", "target_y", "K1", "Kp", "Ki", "u_max", "omega_max")], align=True)
 
 
 def avoidance_dtype(precision: str, max_obstacles: int) -> np.dtype:
     """C layout of ``wheelbot_avoidance_params`` for ``max_obstacles`` slots."""
     r = real_dtype(precision)
     obstacle = np.dtype([(k, r) for k in ("x", "y", "beta", "delta")], align=True)
-    fields = [(k, r) for k in ("target_x", "target_y", "K1", "Ks", "u_max", "chi_a", "chi_b")]
+    fields = [(k, r) for k in ("target_x", "target_y", "K1", "Ks", "u_max", "chi_a", "chi_b", "omega_max")]
     fields += [("n_obstacles", np.int32), ("obstacles", obstacle, (max_obstacles,))]
     return np.dtype(fields, align=True)
 
@@ -49,7 +49,12 @@ def _finite(key: str, v: float, **conditions) -> float:
 
 @dataclass(frozen=True)
 class PositioningParams:
-    """Parameters of law (9); ``omega_max`` is only used to check (11)."""
+    """Parameters of law (9); ``omega_max`` checks (11) and, with ``clamp_omega``, clamps ω.
+
+    ``clamp_omega=True`` writes ``omega_max`` into the struct's ``omega_max`` field, so the C
+    step limits ω to [−ω_max, ω_max] (a departure from the paper's law, which does not
+    saturate ω); by default the field is 0 (off) and the step is the paper's law.
+    """
 
     target: tuple[float, float]
     K1: float
@@ -57,6 +62,7 @@ class PositioningParams:
     Ki: float
     u_max: float
     omega_max: float
+    clamp_omega: bool = False
 
     def __post_init__(self):
         for i, k in enumerate(("target.x", "target.y")):
@@ -78,12 +84,17 @@ class PositioningParams:
         rec["target_x"], rec["target_y"] = self.target
         for k in ("K1", "Kp", "Ki", "u_max"):
             rec[k] = getattr(self, k)
+        rec["omega_max"] = self.omega_max if self.clamp_omega else 0.0
         return rec
 
 
 @dataclass(frozen=True)
 class AvoidanceParams:
-    """Parameters of law (22); ``obstacles`` rows are (x, y, β, δ); ``omega_max`` checks (25)."""
+    """Parameters of law (22); ``obstacles`` rows are (x, y, β, δ); ``omega_max`` checks (25).
+
+    ``clamp_omega=True`` also writes ``omega_max`` into the struct (the C step then clamps ω,
+    a departure from the paper's law); by default that field is 0 (off).
+    """
 
     target: tuple[float, float]
     K1: float
@@ -93,6 +104,7 @@ class AvoidanceParams:
     chi_a: float
     chi_b: float
     obstacles: tuple[tuple[float, float, float, float], ...] = ()
+    clamp_omega: bool = False
 
     def __post_init__(self):
         for i, k in enumerate(("target.x", "target.y")):
@@ -132,6 +144,7 @@ class AvoidanceParams:
         rec["target_x"], rec["target_y"] = self.target
         for k in ("K1", "Ks", "u_max", "chi_a", "chi_b"):
             rec[k] = getattr(self, k)
+        rec["omega_max"] = self.omega_max if self.clamp_omega else 0.0
         rec["n_obstacles"] = len(self.obstacles)
         for i, o in enumerate(self.obstacles):
             rec["obstacles"][i] = o

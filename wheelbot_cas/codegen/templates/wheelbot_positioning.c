@@ -12,6 +12,7 @@ int wheelbot_positioning_check(const wheelbot_positioning_params *p)
     if (!isfinite(p->Kp) || !(p->Kp > 0)) return WHEELBOT_EPARAM;
     if (!isfinite(p->Ki) || !(p->Ki >= 0)) return WHEELBOT_EPARAM;
     if (!isfinite(p->u_max) || !(p->u_max > 0)) return WHEELBOT_EPARAM;
+    if (!isfinite(p->omega_max) || !(p->omega_max >= 0)) return WHEELBOT_EPARAM;
     return WHEELBOT_OK;
 }
 
@@ -36,5 +37,10 @@ int wheelbot_positioning_step(const wb_real state[4], const wheelbot_positioning
     res[2] = out + 2;
     wheelbot_positioning_graph(arg, res, 0, 0, 0);
     if (!isfinite(out[0]) || !isfinite(out[1]) || !isfinite(out[2])) return WHEELBOT_ENONFINITE;
+    /* optional output clamp (a departure from law (9); z_dot is left as the law gives it) */
+    if (p->omega_max > 0) {
+        if (out[1] > p->omega_max) out[1] = p->omega_max;
+        if (out[1] < -p->omega_max) out[1] = -p->omega_max;
+    }
     return WHEELBOT_OK;
 }
