@@ -5,6 +5,7 @@ measured footprint file up to date.
 Tests needing arm-none-eabi-gcc/newlib or qemu-system-arm skip when those are absent (.ci/run
 installs them, so CI runs them)."""
 
+import os
 import re
 import shutil
 import subprocess
@@ -29,6 +30,14 @@ needs_qemu = pytest.mark.skipif(
     not (HAVE_ARM and HAVE_QEMU),
     reason="qemu-system-arm or the ARM toolchain not installed (apt-get install qemu-system-arm)",
 )
+
+
+def test_ci_runs_the_microcontroller_tests():
+    """.ci/run installs the tools and sets WHEELBOT_CAS_REQUIRE_ARM=1: there, a skip would hide a failure."""
+    if os.environ.get("WHEELBOT_CAS_REQUIRE_ARM") == "1":
+        assert HAVE_ARM and HAVE_QEMU and Path("/usr/lib/arm-none-eabi/include/math.h").exists()
+
+
 QEMU = ["qemu-system-arm", *footprint.QEMU[1:-3], "-kernel"]  # the bench command without -icount
 VARIANTS = [f"{cpu}-{opt}/{prec}" for cpu in ("m4f", "m0plus") for opt in ("Os", "O2") for prec in ("double", "float")]
 DOUBLE_RUNTIME = re.compile(r"^__aeabi_(d[a-z0-9]+|f2d|d2f|[ul]?l2d|[ui]2d)$")
