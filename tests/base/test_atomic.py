@@ -58,3 +58,28 @@ def test_unwritable_output_folder_exits_2_before_any_work(tmp_path, monkeypatch,
     err = capsys.readouterr().err
     assert "[--out]" in err and "not writable" in err and str(tmp_path) in err
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_name_of_250_characters_is_written(tmp_path):
+    """The temporary name does not grow with the destination's (it was refused above ~232 characters)."""
+    dest = tmp_path / ("n" * 246 + ".csv")
+    with AtomicWriter() as w:
+        w.text(dest, "x")
+    assert dest.read_text() == "x" and len(dest.name) == 250
+
+
+def test_a_failed_write_removes_the_folders_it_created(tmp_path):
+    (tmp_path / "out" / "b.txt").mkdir(parents=True)  # blocks the second file
+    with pytest.raises(OutputError), AtomicWriter() as w:
+        w.text(tmp_path / "new" / "deeper" / "a.txt", "a")
+        w.text(tmp_path / "out" / "b.txt", "b")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]  # new/deeper/ is gone again
+    assert list((tmp_path / "out").iterdir()) == [tmp_path / "out" / "b.txt"]
+
+
+def test_temporary_files_keep_the_destination_suffix(tmp_path):
+    """Writers such as savefig and PIL read the format off the file name."""
+    w = AtomicWriter()
+    tmp = w.path(tmp_path / "fig.png")
+    assert tmp.name.startswith(".wb-") and tmp.suffix == ".png"
+    w.discard()

@@ -30,14 +30,30 @@ class AtomicWriter:
 
     def __init__(self):
         self._pending: list[tuple[Path, Path]] = []
+        self._created: list[Path] = []  # folders this writer made, removed again if nothing is committed
+
+    def _mkdirs(self, folder: Path) -> None:
+        missing = []
+        while not folder.exists() and not folder.is_symlink():
+            missing.append(folder)
+            folder = folder.parent
+        for f in reversed(missing):
+            f.mkdir()
+            self._created.append(f)
 
     def path(self, dest: str | Path) -> Path:
-        """A temporary path to write ``dest``'s content to (same folder, so rename is atomic)."""
+        """A temporary path to write ``dest``'s content to (same folder, so rename is atomic).
+
+        The temporary name is short (``.wb-<random>.tmp.<suffix>``) whatever the length of
+        ``dest``'s name, so any name the file system accepts for ``dest`` works.
+        """
         dest = Path(dest)
         try:
-            dest.parent.mkdir(parents=True, exist_ok=True)
-            fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp" + dest.suffix, dir=dest.parent)
+            self._mkdirs(dest.parent)
+            suffix = ".tmp" + (dest.suffix if len(dest.suffix) <= 16 else "")  # writers read the format off it
+            fd, tmp = tempfile.mkstemp(prefix=".wb-", suffix=suffix, dir=dest.parent)
         except OSError as err:  # e.g. a read-only or missing mount: the command's files are discarded
+            self.discard()
             raise OutputError(f"cannot write {dest}: {err.strerror or err} (nothing written)") from None
         os.close(fd)
         self._pending.append((Path(tmp), dest))
@@ -80,12 +96,20 @@ class AtomicWriter:
             os.replace(tmp, dest)
         done = [d for _, d in self._pending]
         self._pending.clear()
+        self._created.clear()
         return done
 
     def discard(self) -> None:
+        """Remove every temporary file, and the folders this writer created (if empty)."""
         for tmp, _ in self._pending:
             tmp.unlink(missing_ok=True)
         self._pending.clear()
+        for folder in reversed(self._created):
+            try:
+                folder.rmdir()
+            except OSError:  # not empty (someone else wrote there) or already gone
+                pass
+        self._created.clear()
 
     def __enter__(self):
         return self
