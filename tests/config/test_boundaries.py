@@ -152,3 +152,29 @@ def test_a_400_digit_integer_is_bad_input_not_a_traceback(tmp_path, capsys):
     with pytest.raises(ScenarioError, match="digits"):
         Sim(10**5000, 0.01, 0.05)  # beyond Python's int -> str limit too
     assert "gains.K1" in capsys.readouterr().err and not (tmp_path / "out").exists()
+
+
+def test_a_file_with_several_errors_reports_all_of_them(tmp_path):
+    data = _data("fig10-avoidance")
+    data["sim"]["dt"] = -1.0  # sim
+    data["robot"]["u_max"] = 0.0  # robot
+    data["obstacles"][0]["radius"] = 1.0  # obstacles[0]: unknown key
+    data["field"]["chi_a"] = 0.5  # field: chi_a <= chi_b
+    data["gains"]["Ks"] = -1.0  # gains: checked across tables, on stand-ins for the broken ones
+    with pytest.raises(ScenarioError) as err:
+        parse_scenario(data, source="many.toml")
+    keys = [e.key for e in err.value.errors]
+    assert keys[0] == err.value.key
+    for key in ("robot.u_max", "obstacles[0].radius", "sim.dt", "gains.Ks"):
+        assert key in keys, keys
+    assert any(k.startswith("field.chi") for k in keys), keys
+    text = str(err.value)
+    assert text.count("many.toml: [") == len(keys) and len(keys) == len(set(keys))
+
+
+def test_one_error_is_reported_alone():
+    data = _data("fig10-avoidance")
+    data["sim"]["dt"] = -1.0
+    with pytest.raises(ScenarioError) as err:
+        parse_scenario(data)
+    assert [e.key for e in err.value.errors] == ["sim.dt"]

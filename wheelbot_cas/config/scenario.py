@@ -40,19 +40,40 @@ class ScenarioError(ValueError):
         The violated condition in words.
     """
 
-    def __init__(self, key: str, condition: str, file: str | None = None):
+    def __init__(self, key: str, condition: str, file: str | None = None, others: tuple = ()):
         self.key, self.condition, self.file = key, condition, file
+        #: further errors of the same file, reported together (:attr:`errors` has them all)
+        self.others = tuple(ScenarioError(o.key, o.condition, file) for o in others)
         where = f"{file}: " if file else ""
-        super().__init__(f"{where}[{key}] {condition}")
+        text = f"{where}[{key}] {condition}"
+        if self.others:
+            text += "".join(f"\n{where}[{o.key}] {o.condition}" for o in self.others)
+        super().__init__(text)
+
+    @property
+    def errors(self) -> tuple[ScenarioError, ...]:
+        """Every error of this report, the first (:attr:`key`, :attr:`condition`) included."""
+        return (ScenarioError(self.key, self.condition, self.file), *self.others)
+
+    @classmethod
+    def combined(cls, errors: list[ScenarioError]) -> ScenarioError:
+        """One error reporting all of ``errors`` (at least one), in order, duplicates dropped."""
+        seen, unique = set(), []
+        for e in errors:
+            if (e.key, e.condition) not in seen:
+                seen.add((e.key, e.condition))
+                unique.append(e)
+        first = unique[0]
+        return cls(first.key, first.condition, first.file, tuple(unique[1:]))
 
     def in_file(self, file: str | None) -> ScenarioError:
         """The same error, naming ``file`` (e.g. when a scenario file was being parsed)."""
-        return ScenarioError(self.key, self.condition, file)
+        return ScenarioError(self.key, self.condition, file, self.others)
 
     def renamed(self, old: str, new: str) -> ScenarioError:
         """The same error with the key's leading ``old`` replaced by ``new`` (``obstacle`` → ``obstacles[1]``)."""
         key = new + self.key[len(old) :] if self.key.startswith(old) else self.key
-        return ScenarioError(key, self.condition, self.file)
+        return ScenarioError(key, self.condition, self.file, tuple(o.renamed(old, new) for o in self.others))
 
 
 class ScenarioWarning(UserWarning):
@@ -410,75 +431,116 @@ def check_gain_constraints(law: str, gains: dict[str, float], robot: Robot) -> l
 
 
 def _from_toml(data: dict, source: str | None, allow_constraint_violation: bool) -> Scenario:
-    """The TOML's structure (tables, known and required keys) → the dataclasses, which check the values."""
+    """The TOML's structure (tables, known and required keys) → the dataclasses, which check the values.
+
+    Every table is checked even when another one is wrong, and all their errors are reported
+    together (:meth:`ScenarioError.combined`); the checks across tables (gains and their
+    constraint, the start against the obstacles) run once the tables they need are valid.
+    """
     law = data.get("law") if isinstance(data, dict) else None
     known = LAW_SPECS.get(law) if isinstance(law, str) else None  # per-law keys; Scenario reports a bad law
     gains_required = ("gains",) if known is None or known.gains else ()  # a law without gains needs no table
     _table(data, "", _TOP, required=("name", "law", "robot", "start", "target", *gains_required, "sim"))
+    errors: list[ScenarioError] = []
+    failed: set[str] = set()
 
-    rob = _table(data["robot"], "robot", {"u_max", "omega_max", "r_min"}, required=("u_max",))
+    def attempt(table: str, build):
+        try:
+            return build()
+        except ScenarioError as err:
+            errors.extend(err.errors)
+            failed.add(table)
+            return None
+
+    robot = attempt("robot", lambda: _robot(data["robot"]))
+    st = attempt("start", lambda: _table(data["start"], "start", {"x", "y", "psi"}, required=("x", "y", "psi")))
+    tg = attempt("target", lambda: _table(data["target"], "target", {"x", "y"}, required=("x", "y")))
+    fld = attempt("field", lambda: _field(data, known)) if "field" in data else Field()
+    obstacles = attempt("obstacles", lambda: _obstacles(data, known))
+    s = attempt("sim", lambda: _table(data["sim"], "sim", {"t_final", "dt", "tol"}, required=("t_final", "dt", "tol")))
+    sim = attempt("sim", lambda: Sim(s["t_final"], s["dt"], s["tol"])) if s is not None else None
+    mpc = attempt("mpc", lambda: _mpc(data["mpc"])) if "mpc" in data else None
+
+    def build(check_constraints: bool) -> Scenario:
+        return Scenario(
+            name=data["name"],
+            law=law,
+            robot=robot if robot is not None else Robot(1.0, 1.0),
+            start=tuple(st[k] for k in ("x", "y", "psi")) if st is not None else (1e9, 1e9, 0.0),
+            target=tuple(tg[k] for k in ("x", "y")) if tg is not None else (0.0, 0.0),
+            gains=data.get("gains", {}),
+            sim=sim if sim is not None else Sim(2.0, 1.0, 1.0),
+            field=fld if fld is not None else Field(),
+            obstacles=tuple(obstacles or ()),
+            mpc=mpc,
+            description=data.get("description", ""),
+            source=source,
+            allow_constraint_violation=allow_constraint_violation or not check_constraints,
+        )
+
+    if not errors:
+        return build(True)
+    # the checks across tables, on stand-ins for the broken tables; their errors about a stand-in are dropped
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ScenarioWarning)
+            build(check_constraints="robot" not in failed)
+    except ScenarioError as err:
+        errors.extend(e for e in err.errors if e.key.split(".")[0].split("[")[0] not in failed | {"start"})
+    raise ScenarioError.combined(errors)
+
+
+def _robot(table) -> Robot:
+    rob = _table(table, "robot", {"u_max", "omega_max", "r_min"}, required=("u_max",))
     if ("omega_max" in rob) == ("r_min" in rob):
         raise ScenarioError("robot.omega_max", "give exactly one of robot.omega_max and robot.r_min")
     if "omega_max" in rob:
-        robot = Robot(rob["u_max"], rob["omega_max"])
-    else:  # ω_max = u_max / R_min; a bad u_max is reported by Robot, which checks it first
-        r_min = _number(rob["r_min"], "robot.r_min", positive=True)
-        u_max = rob["u_max"]
-        omega_max = u_max / r_min if isinstance(u_max, int | float) and not isinstance(u_max, bool) else math.nan
-        if math.isinf(omega_max):  # a finite u_max over a subnormal r_min
-            raise ScenarioError(
-                "robot.r_min", f"gives omega_max = u_max / r_min = inf (r_min = {r_min:g}); must be larger"
-            )
-        robot = Robot(u_max, omega_max)
+        return Robot(rob["u_max"], rob["omega_max"])
+    # ω_max = u_max / R_min; a bad u_max is reported by Robot, which checks it first
+    r_min = _number(rob["r_min"], "robot.r_min", positive=True)
+    u_max = rob["u_max"]
+    omega_max = u_max / r_min if isinstance(u_max, int | float) and not isinstance(u_max, bool) else math.nan
+    if math.isinf(omega_max):  # a finite u_max over a subnormal r_min
+        raise ScenarioError("robot.r_min", f"gives omega_max = u_max / r_min = inf (r_min = {r_min:g}); must be larger")
+    return Robot(u_max, omega_max)
 
-    st = _table(data["start"], "start", {"x", "y", "psi"}, required=("x", "y", "psi"))
-    tg = _table(data["target"], "target", {"x", "y"}, required=("x", "y"))
 
-    fld = Field()
-    if "field" in data:
-        spec = known.field_defaults if known else None
-        allowed = set(spec) if spec else {f.name for f in dataclasses.fields(Field)}  # Scenario refuses it
-        # n has a Python default (1), but a file must give it where the law uses it (README schema)
-        f = _table(data["field"], "field", allowed, required=("n",) if spec and "n" in spec else ())
-        _refuse_nan(f, "field")
-        fld = Field(**f)
+def _field(data: dict, known) -> Field:
+    spec = known.field_defaults if known else None
+    allowed = set(spec) if spec else {f.name for f in dataclasses.fields(Field)}  # Scenario refuses it
+    # n has a Python default (1), but a file must give it where the law uses it (README schema)
+    f = _table(data["field"], "field", allowed, required=("n",) if spec and "n" in spec else ())
+    _refuse_nan(f, "field")
+    return Field(**f)
 
+
+def _obstacles(data: dict, known) -> list[Obstacle]:
     raw_obs = data.get("obstacles", [])
     if not isinstance(raw_obs, list):
         raise ScenarioError("obstacles", "must be an array of tables ([[obstacles]])")
-    obstacles = []
+    obstacles, errors = [], []
     for i, ob in enumerate(raw_obs):
         key = f"obstacles[{i}]"
-        o = _table(ob, key, {"x", "y", *(known.obstacle_keys if known else ())}, required=("x", "y"))
-        _refuse_nan(o, key)
+        try:
+            o = _table(ob, key, {"x", "y", *(known.obstacle_keys if known else ())}, required=("x", "y"))
+            _refuse_nan(o, key)
+        except ScenarioError as err:
+            errors.extend(err.errors)
+            continue
         try:
             obstacles.append(Obstacle(**o))
-        except ScenarioError as err:
-            raise err.renamed("obstacle", key) from None
+        except ScenarioError as err:  # a lone Obstacle names its keys obstacle.<key>
+            errors.extend(err.renamed("obstacle", key).errors)
+    if errors:
+        raise ScenarioError.combined(errors)
+    return obstacles
 
-    s = _table(data["sim"], "sim", {"t_final", "dt", "tol"}, required=("t_final", "dt", "tol"))
-    sim = Sim(s["t_final"], s["dt"], s["tol"])
-    mpc = None
-    if "mpc" in data:
-        try:
-            mpc = MPCSettings.from_table(data["mpc"])
-        except MPCSettingsError as err:
-            raise ScenarioError(err.scenario_key, err.condition) from None
-    return Scenario(
-        name=data["name"],
-        law=law,
-        robot=robot,
-        start=tuple(st[k] for k in ("x", "y", "psi")),
-        target=tuple(tg[k] for k in ("x", "y")),
-        gains=data.get("gains", {}),
-        sim=sim,
-        field=fld,
-        obstacles=tuple(obstacles),
-        mpc=mpc,
-        description=data.get("description", ""),
-        source=source,
-        allow_constraint_violation=allow_constraint_violation,
-    )
+
+def _mpc(table) -> MPCSettings:
+    try:
+        return MPCSettings.from_table(table)
+    except MPCSettingsError as err:
+        raise ScenarioError(err.scenario_key, err.condition) from None
 
 
 def parse_scenario(data: dict, *, source: str | None = None, allow_constraint_violation=False) -> Scenario:
