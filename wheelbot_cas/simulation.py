@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from wheelbot_cas.config.scenario import Scenario, ScenarioError
 from wheelbot_cas.graph.laws import RECEDING_HORIZON
-from wheelbot_cas.mpc.controller import simulate_mpc
+from wheelbot_cas.mpc.closed_loop import simulate_mpc
 from wheelbot_cas.sim.result import SimulationResult
 from wheelbot_cas.sim.simulate import simulate_feedback
 

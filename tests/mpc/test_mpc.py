@@ -1,4 +1,4 @@
-"""NMPC on the graph (wheelbot_cas.mpc.controller): settings, cost from the graph, closed loop, failures."""
+"""NMPC on the graph (wheelbot_cas.mpc): settings, solver records, cost from the graph, closed loop, failures."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ import pytest
 from wheelbot_cas.config.mpc_settings import SOLVERS, TERMINALS, MPCSettings, MPCSettingsError
 from wheelbot_cas.config.scenario import ScenarioError, parse_scenario, resolve_scenario
 from wheelbot_cas.graph import fields
-from wheelbot_cas.mpc import controller as mpc
+from wheelbot_cas.mpc import closed_loop, controller, ocp, solvers
 from wheelbot_cas.sim.integrator import rk4_step
 from wheelbot_cas.simulation import simulate
 
@@ -99,11 +99,11 @@ def test_scenario_without_mpc_table_gets_defaults_and_obstacle_free_needs_no_fie
 
 # --------------------------------------------------------------------------- the graph
 def test_prediction_is_the_simulator_rk4_of_the_unicycle():
-    step = rk4_step(mpc.held_input())
+    step = rk4_step(ocp.held_input())
     q, v = np.array([0.3, -1.0, 0.7]), np.array([0.2, -0.4])
-    one = mpc.prediction_step(1)(q, v, 0.5).full().ravel()
+    one = ocp.prediction_step(1)(q, v, 0.5).full().ravel()
     np.testing.assert_array_equal(one, step(q, v, 0.5).full().ravel())
-    two = mpc.prediction_step(2)(q, v, 0.5).full().ravel()
+    two = ocp.prediction_step(2)(q, v, 0.5).full().ravel()
     np.testing.assert_array_equal(two, step(step(q, v, 0.25), v, 0.25).full().ravel())
 
 
@@ -112,7 +112,7 @@ def test_terminal_cost_is_the_graph_blf(terminal):
     """N = 1, no stage weights on inputs: the objective is the terminal cost alone."""
     sc = mpc_scenario("fig12-two-obstacles", 10.0)
     s = MPCSettings(N=1, w_u=0.0, w_omega=0.0, w_du=0.0, w_domega=0.0, terminal=terminal, w_terminal=3.0)
-    ctrl = mpc.MPCController(sc, s)
+    ctrl = controller.MPCController(sc, s)
     f = ctrl.nlp.solver.get_function("nlp_f")
     rng = np.random.default_rng(0)
     V = fields.blf(sc.field.n, 2)
@@ -172,7 +172,7 @@ def test_metrics_keys_extend_simulate_keys(paper_runs):
     from wheelbot_cas.sim.result import METRIC_KEYS
 
     r = paper_runs["fig12-two-obstacles"]
-    assert tuple(r.metrics) == METRIC_KEYS + mpc.MPC_METRIC_KEYS
+    assert tuple(r.metrics) == METRIC_KEYS + closed_loop.MPC_METRIC_KEYS
     assert sum(r.metrics["status_counts"].values()) == r.metrics["updates"]
     json.dumps(r.metrics)
 
@@ -182,7 +182,9 @@ def test_ipopt_and_fatrop_solve_the_same_ocp():
 
     (From the cold guess the two may reach different local optima of this nonconvex OCP.)
     """
-    ctrl = {solver: mpc.MPCController(mpc_scenario("fig12-two-obstacles", 10.0, solver=solver)) for solver in SOLVERS}
+    ctrl = {
+        solver: controller.MPCController(mpc_scenario("fig12-two-obstacles", 10.0, solver=solver)) for solver in SOLVERS
+    }
     q = np.array(ctrl["ipopt"].scenario.start)
     p = ctrl["ipopt"].params(q, np.zeros(2))
     w_ip, _, _, ok, status, _ = ctrl["ipopt"].solve(ctrl["ipopt"].cold_guess(q), p)
@@ -198,9 +200,9 @@ def test_ipopt_and_fatrop_solve_the_same_ocp():
 def test_compiled_and_vm_functions_give_the_same_closed_loop(solver):
     """codegen = "c" (CasADi's C of the same expanded graph, compiled) and "vm" agree to solver tolerance."""
     sc = mpc_scenario("fig12-two-obstacles", 10.0, solver=solver)
-    runs = {cg: mpc.simulate_mpc(sc, dataclasses.replace(sc.mpc, codegen=cg)) for cg in ("c", "vm")}
-    assert mpc.build_nlp(dataclasses.replace(sc.mpc, codegen="c"), sc.field.n, 2).functions == "c"
-    assert mpc.build_nlp(dataclasses.replace(sc.mpc, codegen="vm"), sc.field.n, 2).functions == "vm"
+    runs = {cg: closed_loop.simulate_mpc(sc, dataclasses.replace(sc.mpc, codegen=cg)) for cg in ("c", "vm")}
+    assert solvers.build_nlp(dataclasses.replace(sc.mpc, codegen="c"), sc.field.n, 2).functions == "c"
+    assert solvers.build_nlp(dataclasses.replace(sc.mpc, codegen="vm"), sc.field.n, 2).functions == "vm"
     c, vm = runs["c"], runs["vm"]
     assert c.metrics["failed_updates"] == vm.metrics["failed_updates"] == 0
     np.testing.assert_allclose(c.log.v, vm.log.v, atol=sc.mpc.tol)
@@ -218,10 +220,10 @@ def test_codegen_without_working_compiler_warns_and_uses_the_vm(tmp_path, monkey
     # an NLP no other test builds (w_u; build_nlp is cached)
     sc = mpc_scenario("fig11-avoidance", 2.0, N=4, solver="fatrop", w_u=w_u)
     with pytest.warns(RuntimeWarning, match=f"(?s)mpc codegen: .*{message}.*CasADi virtual machine"):
-        ctrl = mpc.MPCController(sc)
+        ctrl = controller.MPCController(sc)
     assert ctrl.nlp.functions == "vm"
     assert not any((tmp_path / "cache").rglob("*.so"))
-    r = mpc.simulate_mpc(sc, controller=ctrl)
+    r = closed_loop.simulate_mpc(sc, controller=ctrl)
     assert r.metrics["failed_updates"] == 0
 
 
@@ -229,7 +231,7 @@ def test_codegen_without_working_compiler_warns_and_uses_the_vm(tmp_path, monkey
 def test_buffered_call_matches_the_keyword_call(codegen):
     """The zero-copy call returns what ``solver(x0=..., ...)`` returns, and per-solve stats (not running sums)."""
     sc = mpc_scenario("fig12-two-obstacles", 10.0, solver="fatrop", codegen=codegen)
-    ctrl = mpc.MPCController(sc)
+    ctrl = controller.MPCController(sc)
     q = np.array(sc.start)
     w0, p = ctrl.cold_guess(q), ctrl.params(q, np.zeros(2))
     nlp = ctrl.nlp
@@ -250,8 +252,8 @@ def test_buffered_call_matches_the_keyword_call(codegen):
 def test_fatrop_takes_no_dual_warm_start():
     """fatrop ignores the multipliers passed in (README): zero and shifted duals give the same solve."""
     sc = mpc_scenario("fig12-two-obstacles", 3.0, solver="fatrop")
-    ctrl = mpc.MPCController(sc)
-    mpc.simulate_mpc(sc, controller=ctrl)
+    ctrl = controller.MPCController(sc)
+    closed_loop.simulate_mpc(sc, controller=ctrl)
     w0, (lx, lg) = ctrl._plan, ctrl._lam
     assert np.any(lg != 0)
     p = ctrl.params(w0[:3], np.zeros(2))
@@ -262,12 +264,12 @@ def test_fatrop_takes_no_dual_warm_start():
 
 def test_warm_start_reduces_iterations():
     sc = mpc_scenario("fig12-two-obstacles", 20.0)
-    warm = mpc.simulate_mpc(sc, dataclasses.replace(sc.mpc, warm_start=True))
-    cold = mpc.simulate_mpc(sc, dataclasses.replace(sc.mpc, warm_start=False))
+    warm = closed_loop.simulate_mpc(sc, dataclasses.replace(sc.mpc, warm_start=True))
+    cold = closed_loop.simulate_mpc(sc, dataclasses.replace(sc.mpc, warm_start=False))
     assert warm.log.iterations[0] == cold.log.iterations[0]  # same first solve
     assert warm.metrics["iterations_total"] < 0.7 * cold.metrics["iterations_total"]
     assert warm.metrics["iterations_median"] < cold.metrics["iterations_median"]
-    primal = mpc.simulate_mpc(sc, dataclasses.replace(sc.mpc, warm_duals=False))
+    primal = closed_loop.simulate_mpc(sc, dataclasses.replace(sc.mpc, warm_duals=False))
     assert warm.metrics["iterations_total"] < primal.metrics["iterations_total"] < cold.metrics["iterations_total"]
 
 
@@ -279,7 +281,7 @@ def test_iteration_limit_failure_is_counted_and_safe_stop_applied():
     assert np.all(r.log.v == 0) and np.all(r.trajectory.x == sc.start[0]) and np.all(r.trajectory.y == sc.start[1])
 
 
-class _Flaky(mpc.MPCController):
+class _Flaky(controller.MPCController):
     """Fails the solves at the given update indices (one returns failure, one raises)."""
 
     def __init__(self, sc, fail_at, raise_at):
@@ -300,10 +302,10 @@ class _Flaky(mpc.MPCController):
 def test_forced_failures_apply_shifted_plan():
     sc = mpc_scenario("fig12-two-obstacles", 5.0)
     ctrl = _Flaky(sc, fail_at={3}, raise_at={4})
-    r = mpc.simulate_mpc(sc, controller=ctrl)
+    r = closed_loop.simulate_mpc(sc, controller=ctrl)
     assert r.metrics["failed_updates"] == 2
     assert r.metrics["status_counts"]["forced_failure"] == 1
-    assert r.metrics["status_counts"][mpc.STATUS_EXCEPTION] == 1
+    assert r.metrics["status_counts"][controller.STATUS_EXCEPTION] == 1
     lay = ctrl.nlp.layout
     plan2 = dict(ctrl.plans)[2]
     np.testing.assert_array_equal(r.log.v[:, 3], plan2[lay.v(1)])
@@ -318,7 +320,7 @@ def test_forced_failures_apply_shifted_plan():
 def test_consecutive_failures_exhaust_the_plan_then_safe_stop():
     sc = mpc_scenario("fig12-two-obstacles", 6.0, N=5)
     ctrl = _Flaky(sc, fail_at=set(range(3, 12)), raise_at=set())
-    r = mpc.simulate_mpc(sc, controller=ctrl)
+    r = closed_loop.simulate_mpc(sc, controller=ctrl)
     lay = ctrl.nlp.layout
     plan2 = dict(ctrl.plans)[2]
     for j, k in enumerate(range(3, 7)):  # the shifted plan of update 2, interval by interval

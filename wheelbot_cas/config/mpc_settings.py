@@ -3,8 +3,9 @@
 A frozen dataclass that validates itself: every bad value raises
 :class:`MPCSettingsError` naming the key and the violated condition (the scenario
 loader turns it into a :class:`~wheelbot_cas.config.scenario.ScenarioError` on ``mpc.<key>``).
-Kept apart from :mod:`wheelbot_cas.mpc.controller` so that the scenario loader can import it
-without building any CasADi graph.
+Kept apart from :mod:`wheelbot_cas.mpc` so that the scenario loader can import it
+without building any CasADi graph; the solvers it admits are the records of
+:mod:`wheelbot_cas.config.mpc_solvers`.
 """
 
 from __future__ import annotations
@@ -12,15 +13,16 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
+from wheelbot_cas.config.mpc_solvers import SOLVER_RECORDS
 from wheelbot_cas.config.numbers import check_number
 
 #: Terminal costs: ``quadratic`` = w_T·½‖q_N − q_p‖²; ``blf`` = w_T·V(q_N) with V the BLF (21).
 TERMINALS = ("quadratic", "blf")
-#: NLP solvers: IPOPT (general sparse interior point) and fatrop (interior point exploiting the
-#: stage structure). CasADi's sqpmethod did not converge on this OCP (README, "MPC").
-SOLVERS = ("ipopt", "fatrop")
+#: NLP solvers: the names of the records of :data:`wheelbot_cas.config.mpc_solvers.SOLVER_RECORDS`
+#: (IPOPT, general sparse interior point; fatrop, interior point exploiting the stage structure).
+SOLVERS = tuple(SOLVER_RECORDS)
 #: Where the NLP's functions are evaluated: ``c`` = CasADi-generated C compiled into the build
-#: cache (:func:`wheelbot_cas.mpc.controller.compile_nlp_functions`), ``vm`` = CasADi's virtual machine.
+#: cache (:func:`wheelbot_cas.mpc.solvers.compile_nlp_functions`), ``vm`` = CasADi's virtual machine.
 #: ``c`` is the default: 0.55× the fatrop and 0.85× the IPOPT solve time of ``vm`` on the
 #: benchmark, for ~8 s of compiling per NLP on a clean cache (README, "MPC").
 CODEGEN = ("c", "vm")
@@ -82,6 +84,7 @@ class MPCSettings:
     w_slack : float
         Penalty weight of the slacks.
     solver : {"ipopt", "fatrop"}
+        NLP solver, a name of :data:`SOLVERS` (one record each).
     max_iter : int
         Iteration limit of the NLP solver (a solve that hits it counts as failed).
     tol : float

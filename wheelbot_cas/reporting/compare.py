@@ -30,6 +30,8 @@ from pathlib import Path
 import numpy as np
 
 from wheelbot_cas.base.atomic import AtomicWriter
+from wheelbot_cas.config.mpc_settings import TERMINALS
+from wheelbot_cas.config.mpc_solvers import NLP_FUNCTIONS, SOLVER_RECORDS
 from wheelbot_cas.config.scenario import ScenarioError, parse_scenario, resolve_scenario
 from wheelbot_cas.sim.result import SimulationResult, total_variation
 from wheelbot_cas.simulation import simulate
@@ -134,25 +136,23 @@ CASES = (
     ),
 )
 
+#: How the MPC controllers of the suite describe their terminal cost (one per ``[mpc] terminal``).
+TERMINAL_LABELS = {"quadratic": "quadratic terminal cost", "blf": "BLF (21) terminal cost"}
+
+#: The laws of the suite, then the MPC with every solver of the registry and every terminal cost.
 CONTROLLERS = (
     Controller("avoidance", "avoidance", "the paper's law (22)-(24) on the BLF (21)"),
     Controller("apf", "apf", "(22)'s structure on the classic APF (6)+(7)"),
     Controller("gaussian", "gaussian", "(22) on the hard-switched Gaussian (18)"),
-    Controller(
-        "mpc-ipopt-quadratic",
-        "mpc",
-        "NMPC, IPOPT, quadratic terminal cost",
-        {"solver": "ipopt", "terminal": "quadratic"},
-    ),
-    Controller("mpc-ipopt-blf", "mpc", "NMPC, IPOPT, BLF (21) terminal cost", {"solver": "ipopt", "terminal": "blf"}),
-    Controller(
-        "mpc-fatrop-quadratic",
-        "mpc",
-        "NMPC, fatrop, quadratic terminal cost",
-        {"solver": "fatrop", "terminal": "quadratic"},
-    ),
-    Controller(
-        "mpc-fatrop-blf", "mpc", "NMPC, fatrop, BLF (21) terminal cost", {"solver": "fatrop", "terminal": "blf"}
+    *(
+        Controller(
+            f"mpc-{r.name}-{terminal}",
+            "mpc",
+            f"NMPC, {r.label}, {TERMINAL_LABELS[terminal]}",
+            {"solver": r.name, "terminal": terminal},
+        )
+        for r in SOLVER_RECORDS.values()
+        for terminal in TERMINALS
     ),
 )
 
@@ -367,20 +367,14 @@ def validate_timings(obj: dict) -> None:
 
 # ---------------------------------------------------------------------------
 # benchmark
-#: Benchmark variants, side by side: (name, [mpc] overrides).
-BENCH_VARIANTS = (
-    ("ipopt warm primal-dual (default)", {}),
-    ("ipopt warm primal-dual, VM functions", {"codegen": "vm"}),
-    ("ipopt warm primal only", {"warm_duals": False}),
-    ("ipopt cold (state held)", {"warm_start": False}),
-    ("fatrop warm", {"solver": "fatrop"}),
-    ("fatrop warm, VM functions", {"solver": "fatrop", "codegen": "vm"}),
-    ("fatrop warm, fatrop's default options (warm_duals = false)", {"solver": "fatrop", "warm_duals": False}),
+#: Benchmark variants, side by side: (name, [mpc] overrides), each solver's of its record.
+BENCH_VARIANTS = tuple(
+    (f"{r.name} {label}", {"solver": r.name, **overrides})
+    for r in SOLVER_RECORDS.values()
+    for label, overrides in r.bench_variants
 )
-#: Stats of the NLP functions summed into ``time_functions_median`` (CasADi's ``t_wall_<name>``).
-NLP_FUNCTIONS = ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l")
-#: Targets of issue 5 for the median solve time at N = 40 with two obstacles [s].
-BENCH_TARGETS = {"ipopt": 5e-3, "fatrop": 1e-3}  # the 1 ms target was set for "the SQP path"
+#: Targets of issue 5 for the median solve time at N = 40 with two obstacles [s], of the records.
+BENCH_TARGETS = {r.name: r.bench_target for r in SOLVER_RECORDS.values()}
 
 
 def benchmark(variants=BENCH_VARIANTS, N: int = 40, solves: int = 100) -> list[dict]:
@@ -393,7 +387,8 @@ def benchmark(variants=BENCH_VARIANTS, N: int = 40, solves: int = 100) -> list[d
     (:data:`NLP_FUNCTIONS`), ``time_linsol_median`` in fatrop's search direction (its
     linear algebra; ``null`` for IPOPT, whose stats do not report it).
     """
-    from wheelbot_cas.mpc.controller import MPCController, simulate_mpc
+    from wheelbot_cas.mpc.closed_loop import simulate_mpc
+    from wheelbot_cas.mpc.controller import MPCController
 
     class Recording(MPCController):
         def solve(self, *args, **kwargs):
@@ -402,6 +397,7 @@ def benchmark(variants=BENCH_VARIANTS, N: int = 40, solves: int = 100) -> list[d
             return out
 
     def median(values):
+        values = [v for v in values if v is not None]
         return float(np.median(values)) if len(values) else None
 
     out = []
@@ -415,7 +411,7 @@ def benchmark(variants=BENCH_VARIANTS, N: int = 40, solves: int = 100) -> list[d
         rec.stats = []
         r = simulate_mpc(sc, controller=rec)
         t = r.log.solve_time
-        st = rec.stats
+        st = [rec.nlp.record.read(x) for x in rec.stats]
         out.append(
             {
                 "variant": name,
@@ -428,9 +424,9 @@ def benchmark(variants=BENCH_VARIANTS, N: int = 40, solves: int = 100) -> list[d
                 "time_median": float(np.median(t)),
                 "time_p95": float(np.percentile(t, 95)),
                 "functions": rec.nlp.functions,
-                "time_solver_median": median([x["t_wall_total"] for x in st]),
-                "time_functions_median": median([sum(x[f"t_wall_{f}"] for f in NLP_FUNCTIONS) for x in st]),
-                "time_linsol_median": median([x["fatrop"]["compute_sd_time"] for x in st if "fatrop" in x]),
+                "time_solver_median": median([x.time_solver for x in st]),
+                "time_functions_median": median([x.time_functions for x in st]),
+                "time_linsol_median": median([x.time_linsol for x in st]),
                 "target": BENCH_TARGETS[sc.mpc.solver],
             }
         )

@@ -1,0 +1,77 @@
+"""The solver records (wheelbot_cas.config.mpc_solvers): one record per NLP solver, the rest derived."""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from wheelbot_cas.config.mpc_settings import SOLVERS, TERMINALS, MPCSettings, MPCSettingsError
+from wheelbot_cas.config.mpc_solvers import NLP_FUNCTIONS, SOLVER_RECORDS
+from wheelbot_cas.mpc import ocp
+from wheelbot_cas.reporting import compare
+
+
+def test_settings_admit_exactly_the_registered_solvers():
+    assert SOLVERS == tuple(SOLVER_RECORDS) == ("ipopt", "fatrop")
+    for name in SOLVERS:
+        assert MPCSettings(solver=name).solver == name
+    with pytest.raises(MPCSettingsError, match="must be one of ipopt, fatrop") as err:
+        MPCSettings(solver="sqpmethod")
+    assert err.value.scenario_key == "mpc.solver"
+
+
+@pytest.mark.parametrize("record", SOLVER_RECORDS.values(), ids=lambda r: r.name)
+def test_record_plugin_is_in_casadi(record):
+    assert record.name in SOLVERS and ca.has_nlpsol(record.plugin)
+    assert record.description and "\n" not in record.description
+
+
+@pytest.mark.parametrize("record", SOLVER_RECORDS.values(), ids=lambda r: r.name)
+def test_warm_options_change_only_the_record_warm_options(record):
+    s = MPCSettings(N=5, max_iter=17, tol=1e-7)
+    problem = ocp.build_ocp(s, 1, 2)
+    cold = record.options(s, problem.structure, warm=False)
+    warm = record.options(s, problem.structure, warm=True)
+    assert {k: v for k, v in cold.items() if k != record.group} == {k: v for k, v in warm.items() if k != record.group}
+    assert warm[record.group] == {**cold[record.group], **record.warm_options}
+    assert cold[record.group]["max_iter"] == 17 and cold[record.group]["tol"] == 1e-7
+
+
+def test_stage_structure_covers_the_nlp():
+    """fatrop's manual structure adds up to the decision and constraint vectors of the layout."""
+    for slack in (False, True):
+        problem = ocp.build_ocp(MPCSettings(N=6, slack=slack), 1, 2)
+        st, lay = problem.structure, problem.layout
+        assert st.N == 6 and len(st.nx) == 7 and len(st.nu) == 7 and len(st.ng) == 7
+        assert sum(st.nx) + sum(st.nu) == lay.n_w
+        assert sum(st.ng) + 5 * st.N == lay.n_g == len(st.equality)  # the stages' own rows and the gaps
+        assert st.equality == tuple(bool(lo == hi) for lo, hi in zip(problem.lbg, problem.ubg, strict=True))
+        opts = SOLVER_RECORDS["fatrop"].options(MPCSettings(), st, warm=False)
+        assert opts["structure_detection"] == "manual" and opts["nx"] == list(st.nx)
+
+
+def test_read_stats():
+    stats = {"success": True, "return_status": "Solve_Succeeded", "iter_count": 4, "t_wall_total": 2e-3}
+    stats |= {f"t_wall_{f}": 1e-4 for f in NLP_FUNCTIONS}
+    read = SOLVER_RECORDS["ipopt"].read(stats)
+    assert (read.success, read.status, read.iterations, read.time_solver) == (True, "Solve_Succeeded", 4, 2e-3)
+    assert read.time_functions == pytest.approx(5e-4) and read.time_linsol is None
+    read = SOLVER_RECORDS["fatrop"].read({"return_status": 3, "fatrop": {"compute_sd_time": 1e-4}})
+    assert (read.success, read.status, read.iterations) == (False, "fatrop return code 3", -1)
+    assert read.time_functions is None and read.time_linsol == 1e-4
+
+
+def test_comparison_derives_its_mpc_controllers_and_benchmark_from_the_registry():
+    mpc = [k for k in compare.CONTROLLERS if k.law == "mpc"]
+    assert [(k.mpc["solver"], k.mpc["terminal"]) for k in mpc] == [(s, t) for s in SOLVERS for t in TERMINALS]
+    assert all(k.name == f"mpc-{k.mpc['solver']}-{k.mpc['terminal']}" for k in mpc)
+    assert {o["solver"] for _, o in compare.BENCH_VARIANTS} == set(SOLVERS)
+    assert all(name.startswith(o["solver"] + " ") for name, o in compare.BENCH_VARIANTS)
+    assert compare.BENCH_TARGETS == {r.name: r.bench_target for r in SOLVER_RECORDS.values()}
+    assert len({name for name, _ in compare.BENCH_VARIANTS}) == len(compare.BENCH_VARIANTS)
+
+
+def test_structure_of_an_obstacle_free_ocp():
+    problem = ocp.build_ocp(MPCSettings(N=3), 1, 0)
+    assert problem.structure.ng == (5, 0, 0, 0) and np.all(problem.lbg == problem.ubg)

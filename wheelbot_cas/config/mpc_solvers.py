@@ -1,0 +1,195 @@
+"""The NLP solvers of the MPC: one record per solver, and the registry :data:`SOLVER_RECORDS`.
+
+A record is plain data and pure functions of plain data (no CasADi import): the CasADi
+``nlpsol`` plugin, the options of a cold and of a warm-started solve built from the
+:class:`~wheelbot_cas.config.mpc_settings.MPCSettings` and the NLP's stage structure, how to
+read a solve's status, iterations and timings from the solver's ``stats()``, and its entry in
+the comparison benchmark. Everything else derives from the registry: the ``solver`` values
+``MPCSettings`` admits, the solvers ``mpc`` builds, the MPC controllers and benchmark variants
+of ``wheelbot-cas compare``, and their targets.
+
+The records sit in the config layer, below :mod:`wheelbot_cas.mpc`, because the settings
+validate ``solver`` against them when a scenario is loaded (without building a CasADi graph);
+the layer above instantiates them (:mod:`wheelbot_cas.mpc.solvers`). Adding a solver is adding
+one record here.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Protocol
+
+
+class SolverLimits(Protocol):
+    """What a record's options read from the settings (:class:`MPCSettings` has both)."""
+
+    max_iter: int
+    tol: float
+
+
+@dataclass(frozen=True)
+class StageStructure:
+    """The NLP's stage structure, as a structure-exploiting solver needs it (fatrop's manual structure).
+
+    ``N`` stages; per stage k the state size ``nx[k]`` (k = 0 … N), input size ``nu[k]``
+    and number of the stage's own constraints ``ng[k]``; ``equality[i]`` says whether
+    constraint row i has equal lower and upper bounds.
+    """
+
+    N: int
+    nx: tuple[int, ...]
+    nu: tuple[int, ...]
+    ng: tuple[int, ...]
+    equality: tuple[bool, ...]
+
+
+#: The NLP functions whose ``t_wall_<name>`` CasADi's ``nlpsol`` stats report (any plugin);
+#: summed into :attr:`SolveStats.time_functions`.
+NLP_FUNCTIONS = ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l")
+
+
+@dataclass(frozen=True)
+class SolveStats:
+    """What one solve reports, read from the solver's ``stats()`` by :meth:`SolverRecord.read`."""
+
+    success: bool
+    status: str  # the solver's return status (a number: "<solver> return code <n>")
+    iterations: int  # -1 when the stats hold none
+    time_solver: float | None  # wall time inside the solver [s]
+    time_functions: float | None  # wall time in the NLP functions (Σ of NLP_FUNCTIONS) [s]
+    time_linsol: float | None  # wall time in the linear algebra, where the solver reports it [s]
+
+
+@dataclass(frozen=True)
+class SolverRecord:
+    """One NLP solver of the MPC.
+
+    Parameters
+    ----------
+    name : str
+        The ``[mpc] solver`` value.
+    plugin : str
+        CasADi ``nlpsol`` plugin.
+    label : str
+        Display name (in the comparison's controller descriptions).
+    description : str
+        One line: what the solver is.
+    group : str
+        The option under which the plugin's own options are passed (``nlpsol(..., {group: {...}})``).
+    plugin_options : callable
+        ``(settings, structure) -> dict``: the plugin's own options of a cold solve.
+    solver_options : callable
+        ``(settings, structure) -> dict``: ``nlpsol`` options besides the common ones and ``group``.
+    warm_options : mapping
+        The plugin's own options changed for the warm-started solves.
+    linsol_time : callable
+        ``stats -> seconds or None``: time in the linear algebra, where the stats report it.
+    bench_target : float
+        Target median solve time of the benchmark (N = 40, two obstacles) [s].
+    bench_variants : tuple of (str, dict)
+        The solver's variants in the benchmark: (label, ``[mpc]`` overrides besides ``solver``).
+    """
+
+    name: str
+    plugin: str
+    label: str
+    description: str
+    group: str
+    plugin_options: Callable[[SolverLimits, StageStructure], dict]
+    warm_options: Mapping[str, object]
+    bench_target: float
+    bench_variants: tuple[tuple[str, Mapping[str, object]], ...]
+    solver_options: Callable[[SolverLimits, StageStructure], dict] = lambda _s, _st: {}
+    linsol_time: Callable[[dict], float | None] = lambda _stats: None
+
+    def options(self, settings: SolverLimits, structure: StageStructure, *, warm: bool) -> dict:
+        """``nlpsol`` options of this solver (without the common ones such as ``expand``)."""
+        own = self.plugin_options(settings, structure)
+        if warm:
+            own = {**own, **self.warm_options}
+        return {**self.solver_options(settings, structure), self.group: own}
+
+    def read(self, stats: dict) -> SolveStats:
+        """Status, iterations and timings of one solve from the solver's ``stats()``."""
+        raw = stats.get("return_status", "unknown")
+        functions = [stats.get(f"t_wall_{f}") for f in NLP_FUNCTIONS]
+        return SolveStats(
+            success=bool(stats.get("success", False)),
+            status=raw if isinstance(raw, str) else f"{self.name} return code {raw}",
+            iterations=int(stats.get("iter_count", -1)),
+            time_solver=stats.get("t_wall_total"),
+            time_functions=None if None in functions else sum(functions),
+            time_linsol=self.linsol_time(stats),
+        )
+
+
+#: IPOPT options of the warm-started solves (the shifted plan and multipliers are the
+#: initial point; a small barrier parameter keeps it). Halves the iterations and the
+#: solve time against IPOPT's cold defaults; MUMPS without its permuting scaling takes
+#: 0.94× the time, same iterations (README, "MPC").
+IPOPT_WARM_OPTIONS = {
+    "warm_start_init_point": "yes",
+    "mu_init": 1e-4,
+    "warm_start_bound_push": 1e-6,
+    "warm_start_mult_bound_push": 1e-6,
+    "mumps_permuting_scaling": 0,
+}
+#: fatrop options of the warm-started solves. fatrop takes the shifted plan as its initial
+#: primal point (it has no dual warm start); a small barrier parameter and bound push keep that
+#: point instead of pushing the inputs at their bounds inwards: 11 → 5 median iterations on the
+#: benchmark, no failed update in the comparison suite (``mu_init = 1e-8``, push ``1e-10``: 4
+#: iterations, but 2 solves of the suite hit ``max_iter``; README, "MPC").
+FATROP_WARM_OPTIONS = {"mu_init": 1e-6, "bound_push": 1e-8, "bound_frac": 1e-8}
+
+IPOPT = SolverRecord(
+    name="ipopt",
+    plugin="ipopt",
+    label="IPOPT",
+    description="IPOPT: general sparse interior point (MUMPS), primal-dual warm start",
+    group="ipopt",
+    plugin_options=lambda s, _st: {
+        "print_level": 0,
+        "sb": "yes",
+        "max_iter": s.max_iter,
+        "tol": s.tol,
+        "honor_original_bounds": "yes",
+    },
+    warm_options=IPOPT_WARM_OPTIONS,
+    bench_target=5e-3,
+    bench_variants=(
+        ("warm primal-dual (default)", {}),
+        ("warm primal-dual, VM functions", {"codegen": "vm"}),
+        ("warm primal only", {"warm_duals": False}),
+        ("cold (state held)", {"warm_start": False}),
+    ),
+)
+
+FATROP = SolverRecord(
+    name="fatrop",
+    plugin="fatrop",
+    label="fatrop",
+    description="fatrop: interior point exploiting the stage structure (manual), primal warm start only",
+    group="fatrop",
+    plugin_options=lambda s, _st: {"print_level": 0, "max_iter": s.max_iter, "tol": s.tol},
+    solver_options=lambda _s, st: {
+        "structure_detection": "manual",
+        "N": st.N,
+        "nx": list(st.nx),
+        "nu": list(st.nu),
+        "ng": list(st.ng),
+        "equality": list(st.equality),
+    },
+    warm_options=FATROP_WARM_OPTIONS,
+    linsol_time=lambda stats: stats["fatrop"]["compute_sd_time"] if "fatrop" in stats else None,
+    bench_target=1e-3,  # the 1 ms target was set for "the SQP path"
+    bench_variants=(
+        ("warm", {}),
+        ("warm, VM functions", {"codegen": "vm"}),
+        ("warm, fatrop's default options (warm_duals = false)", {"warm_duals": False}),
+    ),
+)
+
+#: The registry: ``[mpc] solver`` value -> record, in the order of the comparison.
+#: CasADi's sqpmethod did not converge on this OCP (README, "MPC").
+SOLVER_RECORDS: dict[str, SolverRecord] = {r.name: r for r in (IPOPT, FATROP)}

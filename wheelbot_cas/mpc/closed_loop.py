@@ -1,0 +1,140 @@
+"""The MPC's closed loop: the plant between control updates, the per-update log and the MPC metrics.
+
+:func:`simulate_mpc` integrates the plant with the simulator's RK4 at ``sim.dt`` between
+updates every ``Ts`` (the input held); a failed solve is counted and the controller applies its
+previous plan, shifted (:class:`~wheelbot_cas.mpc.controller.MPCController`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+from wheelbot_cas.config.mpc_settings import MPCSettings
+from wheelbot_cas.config.scenario import Scenario
+from wheelbot_cas.mpc.controller import MPCController
+from wheelbot_cas.mpc.ocp import held_input
+from wheelbot_cas.sim.integrator import chunk
+from wheelbot_cas.sim.result import SimulationError, SimulationResult, Trajectory, metrics
+
+#: Extra metrics keys of an MPC closed loop (after :data:`wheelbot_cas.sim.result.METRIC_KEYS`).
+#: ``solve_time_*`` are wall-clock seconds per control update (machine dependent).
+MPC_METRIC_KEYS = (
+    "solver",
+    "terminal",
+    "updates",
+    "failed_updates",
+    "status_counts",
+    "iterations_total",
+    "iterations_median",
+    "solve_time_median",
+    "solve_time_p95",
+    "solve_time_max",
+)
+
+
+@dataclass(frozen=True)
+class UpdateLog:
+    """One record per control update k (time t_k = k·Ts)."""
+
+    t: np.ndarray  # (K,)
+    v: np.ndarray  # (2, K) input applied over [t_k, t_k + Ts)
+    success: np.ndarray  # (K,) bool
+    status: tuple[str, ...]
+    iterations: np.ndarray  # (K,) int
+    solve_time: np.ndarray  # (K,) wall-clock seconds of the solver call
+
+
+@dataclass(frozen=True)
+class MPCSimulationResult(SimulationResult):
+    """A :class:`~wheelbot_cas.sim.result.SimulationResult` plus the per-update log."""
+
+    log: UpdateLog | None = None
+
+
+def simulate_mpc(
+    scenario: Scenario, settings: MPCSettings | None = None, controller: MPCController | None = None
+) -> MPCSimulationResult:
+    """Receding-horizon closed loop of ``scenario`` (law ``mpc``).
+
+    The plant is the simulator's RK4 of (1) at ``sim.dt`` with the input held between
+    updates every ``Ts`` (zero-order hold); samples t_k = k·dt as for every other law.
+
+    Returns
+    -------
+    MPCSimulationResult
+        Trajectory and metrics (:data:`~wheelbot_cas.sim.result.METRIC_KEYS` followed by
+        :data:`MPC_METRIC_KEYS`), and the per-update log; its scenario carries the
+        settings the controller ran with.
+
+    Raises
+    ------
+    ScenarioError
+        ``mpc.Ts`` when the settings' Ts is not a positive multiple of ``sim.dt``
+        (checked by :class:`~wheelbot_cas.config.scenario.Scenario`, re-validated with them).
+    """
+    ctrl = controller or MPCController(scenario, settings)
+    s = ctrl.settings
+    if s != scenario.mpc:  # run with the controller's settings: Scenario re-validates them (mpc.Ts vs sim.dt)
+        scenario = dataclasses.replace(scenario, mpc=s)
+    sim = scenario.sim
+    n_per = scenario.samples_per_update
+    steps = sim.steps
+    X = np.empty((3, steps + 1))
+    X[:, 0] = scenario.start
+    Vs = np.empty((2, steps + 1))
+    v_prev = np.zeros(2)
+    rec = {"t": [], "v": [], "success": [], "status": [], "iterations": [], "solve_time": []}
+    k = 0
+    while k < steps:
+        v, ok, status, iters, elapsed = ctrl.update(X[:, k], v_prev)
+        for key, val in zip(rec, (k * sim.dt, v, ok, status, iters, elapsed), strict=True):
+            rec[key].append(val)
+        n = min(n_per, steps - k)
+        block = chunk(held_input(), n)(X[:, k], v, sim.dt).full()
+        if not np.all(np.isfinite(block)):
+            raise SimulationError(f"{scenario.name}: the state became non-finite after t = {k * sim.dt:.6g} s")
+        X[:, k + 1 : k + 1 + n] = block
+        Vs[:, k : k + n] = v[:, None]
+        v_prev = v
+        k += n
+    Vs[:, steps] = v_prev
+    t = np.arange(steps + 1) * sim.dt
+    traj = Trajectory(t, X[0], X[1], X[2], Vs[0], Vs[1], np.zeros((0, steps + 1)))
+    log = UpdateLog(
+        t=np.array(rec["t"]),
+        v=np.array(rec["v"]).T.reshape(2, -1),
+        success=np.array(rec["success"], bool),
+        status=tuple(rec["status"]),
+        iterations=np.array(rec["iterations"], int),
+        solve_time=np.array(rec["solve_time"]),
+    )
+    met = metrics(scenario, traj)
+    met.update(mpc_metrics(s, log))
+    return MPCSimulationResult(scenario, traj, met, log)
+
+
+def mpc_metrics(s: MPCSettings, log: UpdateLog) -> dict:
+    """The :data:`MPC_METRIC_KEYS` of a run: solver, terminal, update counts, status counts, times.
+
+    The iteration counts are over the solves that returned (a solver that raised has no count).
+    """
+    counts: dict[str, int] = {}
+    for st in log.status:
+        counts[st] = counts.get(st, 0) + 1
+    times = log.solve_time
+    its = log.iterations[log.iterations >= 0]
+    return {
+        "solver": s.solver,
+        "terminal": s.terminal,
+        "updates": int(log.t.size),
+        "failed_updates": int(np.count_nonzero(~log.success)),
+        "status_counts": dict(sorted(counts.items())),
+        "iterations_total": int(np.sum(its)),
+        "iterations_median": float(np.median(its)) if its.size else None,
+        "solve_time_median": float(np.median(times)) if times.size else None,
+        "solve_time_p95": float(np.percentile(times, 95)) if times.size else None,
+        "solve_time_max": float(np.max(times)) if times.size else None,
+    }

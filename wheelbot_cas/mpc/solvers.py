@@ -1,0 +1,115 @@
+"""The MPC's NLP solvers: a record of :data:`~wheelbot_cas.config.mpc_solvers.SOLVER_RECORDS`
+instantiated on the OCP of :mod:`wheelbot_cas.mpc.ocp` as CasADi ``nlpsol`` Functions.
+
+:func:`build_nlp` makes two solvers of one record on one NLP — a cold one (no multipliers) and
+a warm-started one (the record's warm options) — with :data:`COMMON_OPTIONS`; with
+``codegen = "c"`` both load one compiled library of the NLP functions
+(:func:`compile_nlp_functions`). Nothing here names a solver: that is the record's business.
+"""
+
+from __future__ import annotations
+
+import tempfile
+import warnings
+from dataclasses import dataclass
+from functools import cache
+
+import casadi as ca
+import numpy as np
+
+from wheelbot_cas.build import compiler as cbuild
+from wheelbot_cas.config.mpc_settings import MPCSettings
+from wheelbot_cas.config.mpc_solvers import SOLVER_RECORDS, SolverRecord
+from wheelbot_cas.mpc.ocp import OCP, Layout, build_ocp
+
+#: ``nlpsol`` options of every solver: the NLP expanded to SX, no printing, per-function
+#: timings in ``stats()``, a failed solve reported in the stats (not raised).
+COMMON_OPTIONS = {"expand": True, "print_time": False, "record_time": True, "error_on_fail": False}
+#: Optimisation flag of the compiled NLP functions (``codegen``): ``-O1`` gave the run time of
+#: ``-O2`` for half its compile time (README, "MPC").
+CODEGEN_FLAGS = ("-O1",)
+
+
+@dataclass
+class NLP:
+    """The solvers of one OCP, with what the controller needs to call them."""
+
+    solver: ca.Function  # cold start (no multipliers)
+    warm_solver: ca.Function  # warm start from a shifted plan and its multipliers
+    layout: Layout
+    lbg: np.ndarray
+    ubg: np.ndarray
+    settings: MPCSettings
+    functions: str  # where the NLP's functions run: "c" (compiled library) or "vm"
+    record: SolverRecord
+
+
+def compile_nlp_functions(solver: ca.Function, name: str) -> str | None:
+    """The NLP functions ``solver`` evaluates, as CasADi-generated C compiled into the build cache.
+
+    The oracle ``nlp`` and the functions the solver derived from it (``nlp_f``, ``nlp_g``,
+    their derivatives, ``nlp_hess_l``) are generated
+    from the solver's own (expanded) graph and compiled by
+    :func:`wheelbot_cas.build.compiler.build_shared` with :data:`CODEGEN_FLAGS`; the cache
+    key hashes the source and the flags, so an unchanged NLP is compiled once.
+
+    Returns
+    -------
+    str or None
+        Path of the shared library to pass to ``nlpsol``; ``None``, after a
+        :class:`RuntimeWarning` saying why, when there is no compiler or the build fails
+        (the caller then keeps the CasADi virtual machine: same operations, same results).
+    """
+    cg = ca.CodeGenerator(f"{name}.c", {"with_header": False})
+    cg.add(solver.oracle())  # what Function.generate_dependencies writes, into a folder of ours
+    for fname in solver.get_function():
+        cg.add(solver.get_function(fname))
+    with tempfile.TemporaryDirectory() as tmp:
+        cg.generate(tmp + "/")
+        with open(f"{tmp}/{name}.c") as fh:
+            src = fh.read()
+    try:
+        build = cbuild.build_shared(name, {f"{name}.c": src}, CODEGEN_FLAGS, strict=False)
+    except (cbuild.CompilerNotFoundError, cbuild.CompileError) as err:
+        warnings.warn(
+            f"mpc codegen: {err}; the NLP functions run in the CasADi virtual machine instead "
+            '(same results, slower; set [mpc] codegen = "vm" to silence this)',
+            RuntimeWarning,
+            stacklevel=2,
+        )
+        return None
+    return str(build.path)
+
+
+def make_solvers(record: SolverRecord, ocp: OCP, settings: MPCSettings) -> tuple[ca.Function, ca.Function, str]:
+    """Cold and warm ``nlpsol`` of ``record`` on ``ocp``, and where their functions run (``c`` or ``vm``).
+
+    With ``settings.codegen == "c"`` both solvers load one compiled library of the NLP
+    functions (:func:`compile_nlp_functions`; the VM when that fails, with a warning).
+    """
+    structure = ocp.structure
+    cold_opts = {**COMMON_OPTIONS, **record.options(settings, structure, warm=False)}
+    warm_opts = {**COMMON_OPTIONS, **record.options(settings, structure, warm=True)}
+    name, plugin = f"mpc_{record.name}", record.plugin
+    cold = ca.nlpsol(name, plugin, ocp.nlp, cold_opts)
+    lib = compile_nlp_functions(cold, f"wb_{name}_nlp") if settings.codegen == "c" else None
+    if lib is None:
+        return cold, ca.nlpsol(f"{name}_warm", plugin, ocp.nlp, warm_opts), "vm"
+    unexpanded = [{k: v for k, v in o.items() if k != "expand"} for o in (cold_opts, warm_opts)]
+    return (
+        ca.nlpsol(name, plugin, lib, unexpanded[0]),
+        ca.nlpsol(f"{name}_warm", plugin, lib, unexpanded[1]),
+        "c",
+    )
+
+
+@cache
+def build_nlp(settings: MPCSettings, n: int, m: int) -> NLP:
+    """The OCP (:func:`~wheelbot_cas.mpc.ocp.build_ocp`) with the solvers of ``settings.solver``.
+
+    ``n`` is the switch order of (19) (the ``blf`` terminal), ``m`` the number of obstacles.
+    """
+    record = SOLVER_RECORDS[settings.solver]
+    ocp = build_ocp(settings, n, m)
+    solver, warm, functions = make_solvers(record, ocp, settings)
+    return NLP(solver, warm, ocp.layout, ocp.lbg, ocp.ubg, settings, functions, record)
