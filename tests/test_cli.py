@@ -1,6 +1,7 @@
 """The CLI end to end, and the committed reports/ text equal to what the code regenerates."""
 
 import csv
+import dataclasses
 import json
 import subprocess
 import sys
@@ -134,3 +135,106 @@ def test_unwritable_build_cache_exits_4_with_a_message(tmp_path, monkeypatch, ca
     err = capsys.readouterr().err
     assert "C build failed" in err and "cache" in err
     assert not out.exists()
+
+
+# --------------------------------------------------------------------------- the table of commands
+def test_version_is_the_installed_package_version(capsys):
+    from importlib.metadata import version
+
+    with pytest.raises(SystemExit) as exit_:
+        main(["--version"])
+    assert exit_.value.code == 0
+    assert capsys.readouterr().out.strip() == f"wheelbot-cas {version('wheelbot-cas')}"
+    r = subprocess.run([sys.executable, "-m", "wheelbot_cas", "--version"], capture_output=True, text=True, check=True)
+    assert r.stdout.strip() == f"wheelbot-cas {version('wheelbot-cas')}"
+
+
+def test_parser_has_exactly_the_commands_of_the_table():
+    from wheelbot_cas import cli
+
+    sub = next(a for a in cli.build_parser()._actions if a.dest == "command")
+    assert list(sub.choices) == [c.name for c in cli.COMMANDS]
+    assert len(cli.COMMANDS_BY_NAME) == len(cli.COMMANDS)
+
+
+@pytest.mark.parametrize("name", ["simulate", "list", "report", "codegen", "bench", "verify", "compare", "all"])
+def test_every_command_help_has_its_summary_and_example(name, capsys):
+    from wheelbot_cas import cli
+
+    cmd = cli.COMMANDS_BY_NAME[name]
+    assert cmd.summary and "\n" not in cmd.summary and cmd.example.startswith(f"wheelbot-cas {name}")
+    with pytest.raises(SystemExit) as exit_:
+        main([name, "--help"])
+    assert exit_.value.code == 0
+    out = capsys.readouterr().out
+    assert cmd.summary in out and f"example:\n  {cmd.example}" in out
+    if cmd.out is not None:
+        assert "--out" in out and "default output folder" in out
+
+
+def test_top_level_help_lists_every_command_and_the_exit_codes(capsys):
+    from wheelbot_cas import cli
+
+    with pytest.raises(SystemExit) as exit_:
+        main(["--help"])
+    assert exit_.value.code == 0
+    out = " ".join(capsys.readouterr().out.split())  # argparse wraps the summaries
+    for cmd in cli.COMMANDS:
+        assert f"{cmd.name} {cmd.summary}" in out
+    assert "--version" in out and "exit codes: 0 success, 2 bad input" in out
+
+
+@pytest.mark.parametrize("name", ["simulate", "list", "report", "codegen", "bench", "verify", "compare", "all"])
+def test_every_example_parses_to_its_command(name):
+    import shlex
+
+    from wheelbot_cas import cli
+
+    cmd = cli.COMMANDS_BY_NAME[name]
+    args = cli.build_parser().parse_args(shlex.split(cmd.example)[1:])
+    assert args.command == name and args.func is cmd
+
+
+def test_all_steps_come_from_the_table_in_order():
+    """`all` runs report, verify, codegen, bench --quick, compare with their default folders (as before the table)."""
+    from wheelbot_cas import cli
+    from wheelbot_cas.codegen.controllers import DEFAULT_SPEC
+
+    steps = cli._all_steps()
+    assert [(name, folder) for name, folder, _ in steps] == [
+        ("report", "reports"),
+        ("verify", "symbolic"),
+        ("codegen", "codegen"),
+        ("bench (quick)", "reports"),
+        ("compare", "reports"),
+    ]
+    codegen = cli.build_parser().parse_args(["codegen"])  # the arguments `all` runs codegen with
+    assert (codegen.max_obstacles, codegen.switch_order) == (DEFAULT_SPEC.max_obstacles, DEFAULT_SPEC.n)
+    assert cli.build_parser().parse_args(["bench", *cli.COMMANDS_BY_NAME["bench"].all_args]).quick
+
+
+def test_all_step_runs_its_command_with_the_all_arguments(tmp_path, monkeypatch):
+    from wheelbot_cas import cli
+
+    seen = []
+    bench = cli.COMMANDS_BY_NAME["bench"]
+    fake = dataclasses.replace(bench, write=lambda args, out, progress: seen.append((args.quick, out)) or [out])
+    monkeypatch.setattr(cli, "COMMANDS", tuple(fake if c is bench else c for c in cli.COMMANDS))
+    step = next(s for s in cli._all_steps() if s[0] == "bench (quick)")
+    assert step[2](tmp_path, progress=print) == [tmp_path] and seen == [(True, tmp_path)]
+
+
+def test_list_shows_whole_descriptions(capsys, monkeypatch):
+    from wheelbot_cas.config.scenario import bundled_scenarios, load_scenario
+
+    monkeypatch.setenv("COLUMNS", "80")
+    assert main(["list"]) == 0
+    out = capsys.readouterr().out
+    assert max(len(line) for line in out.splitlines()) <= 80
+    words = out.split()
+    for p in bundled_scenarios():
+        s = load_scenario(p)
+        assert "[...]" not in out
+        i = words.index(s.name)
+        assert words[i + 1] == s.law
+        assert words[i + 2 : i + 2 + len(s.description.split())] == s.description.split()

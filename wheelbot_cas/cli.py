@@ -1,4 +1,8 @@
-"""Command line: ``wheelbot-cas <command>``.
+"""Command line: ``wheelbot-cas <command>``, built from one table of commands (:data:`COMMANDS`).
+
+Each :class:`Command` record holds a command's name, one-line summary, an example, its
+arguments, its default output folder, the function that runs it and its place in
+``wheelbot-cas all``; the parser, the ``all`` steps and the help are derived from the table.
 
 Exit codes: 0 success, 2 bad input (scenario or arguments; nothing written),
 3 simulation failure (non-finite trajectory; nothing written), 4 a C build failed
@@ -8,13 +12,19 @@ Exit codes: 0 success, 2 bad input (scenario or arguments; nothing written),
 from __future__ import annotations
 
 import argparse
+import functools
+import importlib.metadata
 import logging
 import os
+import shutil
 import sys
 import textwrap
 import time
 import warnings
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from wheelbot_cas.config.scenario import ScenarioError, ScenarioWarning, bundled_scenarios, load_scenario
 
@@ -39,52 +49,47 @@ def cmd_simulate(args) -> int:
 
 
 def cmd_list(args) -> int:
+    """One entry per bundled scenario: name, law and the whole description, wrapped to the terminal."""
+    width = max(shutil.get_terminal_size().columns, 60)
     for p in bundled_scenarios():
         s = load_scenario(p)
-        print(f"{s.name:24s} {s.law:12s} {textwrap.shorten(s.description, 90)}")
+        head = f"{s.name:24s} {s.law:12s} "
+        text = s.description or "-"
+        indent = " " * len(head)
+        print(textwrap.fill(text, width, initial_indent=head, subsequent_indent=indent, break_on_hyphens=False))
     return 0
 
 
-def cmd_report(args) -> int:
-    from wheelbot_cas.reporting.report import write_report
+# The generators: (parsed arguments, output folder, progress callback) -> the paths written.
+def _write_report(args, out: Path, progress) -> list[Path]:
+    from wheelbot_cas.reporting.report import write_report as write
 
-    for p in write_report(Path(args.out), progress=_progress):
-        print(f"  wrote {p}")
-    return 0
+    return write(out, progress=progress)
 
 
-def cmd_verify(args) -> int:
+def _write_verify(args, out: Path, progress) -> list[Path]:
     from wheelbot_cas.verify.audit import write_verification
 
-    for p in write_verification(Path(args.out), progress=_progress):
-        print(f"  wrote {p}")
-    return 0
+    return write_verification(out, progress=progress)
 
 
-def cmd_codegen(args) -> int:
+def _write_codegen(args, out: Path, progress) -> list[Path]:
     from wheelbot_cas.codegen.controllers import ControllerSpec
-    from wheelbot_cas.codegen.project import write_codegen
+    from wheelbot_cas.codegen.project import write_codegen as write
 
-    spec = ControllerSpec(max_obstacles=args.max_obstacles, n=args.switch_order)
-    for p in write_codegen(Path(args.out), progress=_progress, spec=spec):
-        print(f"  wrote {p}")
-    return 0
+    return write(out, progress=progress, spec=ControllerSpec(max_obstacles=args.max_obstacles, n=args.switch_order))
 
 
-def cmd_bench(args) -> int:
-    from wheelbot_cas.reporting.bench import write_bench
+def _write_bench(args, out: Path, progress) -> list[Path]:
+    from wheelbot_cas.reporting.bench import write_bench as write
 
-    for p in write_bench(Path(args.out), progress=_progress, quick=args.quick):
-        print(f"  wrote {p}")
-    return 0
+    return write(out, progress=progress, quick=args.quick)
 
 
-def cmd_compare(args) -> int:
-    from wheelbot_cas.reporting.compare import write_compare
+def _write_compare(args, out: Path, progress) -> list[Path]:
+    from wheelbot_cas.reporting.compare import write_compare as write
 
-    for p in write_compare(Path(args.out), progress=_progress):
-        print(f"  wrote {p}")
-    return 0
+    return write(out, progress=progress)
 
 
 def _check_folder(option: str, folder: str) -> None:
@@ -115,22 +120,22 @@ def _progress(msg: str) -> None:
     print(msg, flush=True)
 
 
-#: The generators run by ``wheelbot-cas all``, in order: (name, output folder, runner).
-#: Each runner takes the output folder and a progress callback and returns the paths written.
 def _all_steps():
-    from wheelbot_cas.codegen.project import write_codegen
-    from wheelbot_cas.reporting.bench import write_bench_quick
-    from wheelbot_cas.reporting.compare import write_compare
-    from wheelbot_cas.reporting.report import write_report
-    from wheelbot_cas.verify.audit import write_verification
+    """The generators run by ``wheelbot-cas all``, in order: (name, output folder, runner).
 
-    return [
-        ("report", "reports", write_report),
-        ("verify", "symbolic", write_verification),
-        ("codegen", "codegen", write_codegen),
-        ("bench (quick)", "reports", write_bench_quick),
-        ("compare", "reports", write_compare),
-    ]
+    Derived from :data:`COMMANDS` (the commands with an ``all_step``). Each runner takes the
+    output folder and a progress callback and returns the paths written; it runs its command
+    with the default arguments plus the command's ``all_args``.
+    """
+    steps = []
+    for cmd in _all_commands():
+        args = build_parser().parse_args([cmd.name, *cmd.all_args])
+        steps.append((cmd.all_label, cmd.out, functools.partial(_run_step, cmd.write, args)))
+    return steps
+
+
+def _run_step(write, args, out: Path, progress) -> list[Path]:
+    return write(args, out, progress)
 
 
 def cmd_all(args) -> int:
@@ -146,56 +151,219 @@ def cmd_all(args) -> int:
     return 0
 
 
+# ---------------------------------------------------------------------------
+# the table of commands
+@dataclass(frozen=True)
+class Argument:
+    """One command-line argument: the flags and keywords of ``argparse``'s ``add_argument``."""
+
+    flags: tuple[str, ...]
+    options: Mapping[str, Any] = field(default_factory=dict)
+
+
+def _arg(*flags: str, **options: Any) -> Argument:
+    return Argument(flags, options)
+
+
+@dataclass(frozen=True)
+class Command:
+    """One ``wheelbot-cas`` command; the parser, the ``all`` steps and the help are built from these.
+
+    Parameters
+    ----------
+    name : str
+        The subcommand.
+    summary : str
+        One line: what it does (``--help``, the command list).
+    example : str
+        One example invocation, starting with ``wheelbot-cas``.
+    arguments : tuple of Argument
+        Its arguments besides ``--out``.
+    out : str or None
+        Default output folder; a command with one gets ``--out`` (checked before any work).
+    write : callable or None
+        A generator ``(args, out, progress) -> paths``; the command prints each path written.
+    run : callable or None
+        Any other command: ``args -> exit code``.
+    all_step : int or None
+        Position in ``wheelbot-cas all`` (None: not part of it).
+    all_args : tuple of str
+        Arguments ``all`` passes to it (e.g. ``--quick``).
+    """
+
+    name: str
+    summary: str
+    example: str
+    arguments: tuple[Argument, ...] = ()
+    out: str | None = None
+    write: Callable[[argparse.Namespace, Path, Callable[[str], None]], list[Path]] | None = None
+    run: Callable[[argparse.Namespace], int] | None = None
+    all_step: int | None = None
+    all_args: tuple[str, ...] = ()
+
+    @property
+    def all_label(self) -> str:
+        """The step's name in ``all``'s progress, e.g. ``bench (quick)``."""
+        extra = " ".join(a.lstrip("-") for a in self.all_args)
+        return f"{self.name} ({extra})" if extra else self.name
+
+    def __call__(self, args: argparse.Namespace) -> int:
+        if self.run is not None:
+            return self.run(args)
+        for p in self.write(args, Path(args.out), _progress):
+            print(f"  wrote {p}")
+        return 0
+
+
+COMMANDS: tuple[Command, ...] = (
+    Command(
+        "simulate",
+        "simulate one scenario: writes <name>.json (metrics), .csv (samples), .png (path and inputs)",
+        "wheelbot-cas simulate fig12-two-obstacles --out my-run",
+        (
+            _arg("scenario", help="scenario TOML file, or the name of a bundled scenario (see `list`)"),
+            _arg("--backend", default="vm", choices=["vm", "c"], help="integrator backend (default: vm)"),
+            _arg(
+                "--allow-constraint-violation",
+                action="store_true",
+                help="run even when the gains violate (11)/(25)/[8], with a warning",
+            ),
+        ),
+        out=".",
+        run=cmd_simulate,
+    ),
+    Command(
+        "list",
+        "list the bundled scenarios: name, law and description",
+        "wheelbot-cas list",
+        run=cmd_list,
+    ),
+    Command(
+        "report",
+        "regenerate the reproduction report (figures, README.md, metrics.json)",
+        "wheelbot-cas report --out reports",
+        out="reports",
+        write=_write_report,
+        all_step=1,
+    ),
+    Command(
+        "codegen",
+        "regenerate the embedded C controllers of laws (9) and (22), with build files and tests",
+        "wheelbot-cas codegen --max-obstacles 2 --out my-codegen",
+        (
+            _arg(
+                "--max-obstacles",
+                type=_positive_int,
+                default=4,
+                help="obstacle slots of the avoidance controller (default 4)",
+            ),
+            _arg("--switch-order", type=_positive_int, default=1, help="switch order n of (19) (default 1)"),
+        ),
+        out="codegen",
+        write=_write_codegen,
+        all_step=3,
+    ),
+    Command(
+        "bench",
+        "benchmark integrators and controllers side by side (bench.md, bench.json)",
+        "wheelbot-cas bench --quick --out my-bench",
+        (_arg("--quick", action="store_true", help="short sizes (seconds; what `all` runs)"),),
+        out="reports",
+        write=_write_bench,
+        all_step=4,
+        all_args=("--quick",),
+    ),
+    Command(
+        "verify",
+        "check every printed formula and claim of the paper; writes the derivation sheets",
+        "wheelbot-cas verify --out symbolic",
+        out="symbolic",
+        write=_write_verify,
+        all_step=2,
+    ),
+    Command(
+        "compare",
+        "run the comparison suite (BLF law vs predecessors vs MPC): compare.md, .json, figures",
+        "wheelbot-cas compare --out reports",
+        out="reports",
+        write=_write_compare,
+        all_step=5,
+    ),
+    Command(
+        "all",
+        "run every generator in order, into the repository folders under --root",
+        "wheelbot-cas all --root .",
+        (_arg("--root", default=".", help="folder holding reports/ etc. (default: current folder)"),),
+        run=cmd_all,
+    ),
+)
+#: The commands by name.
+COMMANDS_BY_NAME = {c.name: c for c in COMMANDS}
+
+
+def _version() -> str:
+    """The installed package's version (its metadata), or ``unknown`` when it is not installed."""
+    try:
+        return importlib.metadata.version("wheelbot-cas")
+    except importlib.metadata.PackageNotFoundError:
+        return "unknown"
+
+
+def _folder(folder: str) -> str:
+    return "the current folder" if folder == "." else folder
+
+
+def _all_commands() -> list[Command]:
+    """The commands ``wheelbot-cas all`` runs, in its order."""
+    return sorted((c for c in COMMANDS if c.all_step is not None), key=lambda c: c.all_step)
+
+
+def _epilog(cmd: Command) -> str:
+    """A command's ``--help`` epilog: its example, default output folder, its part in ``all``."""
+    lines = ["example:", f"  {cmd.example}", ""]
+    if cmd.out is not None:
+        lines.append(f"default output folder: {_folder(cmd.out)}")
+    steps = _all_commands()
+    if cmd.name == "all":
+        lines.append("steps, in order:")
+        lines += [f"  wheelbot-cas {' '.join((c.name, *c.all_args))} --out ROOT/{c.out}" for c in steps]
+    elif cmd in steps:
+        with_args = f", with {' '.join(cmd.all_args)}" if cmd.all_args else ""
+        lines.append(f"part of `wheelbot-cas all` (step {steps.index(cmd) + 1} of {len(steps)}{with_args})")
+    return "\n".join(lines).rstrip()
+
+
 def build_parser() -> argparse.ArgumentParser:
+    """The argument parser, built from :data:`COMMANDS`."""
     parser = argparse.ArgumentParser(
         prog="wheelbot-cas",
         description="Anti-saturation positioning and obstacle-avoidance control of wheeled robots (CasADi).",
+        epilog=(
+            "`wheelbot-cas COMMAND --help` shows a command's options and an example.\n"
+            "exit codes: 0 success, 2 bad input (nothing written), 3 non-finite trajectory (nothing written), "
+            "4 a C build failed"
+        ),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    sub = parser.add_subparsers(dest="command", required=True)
-
-    p = sub.add_parser("simulate", help="simulate one scenario: writes <name>.json, .csv, .png")
-    p.add_argument("scenario", help="scenario TOML file, or the name of a bundled scenario (see `list`)")
-    p.add_argument("--out", default=".", help="output folder (default: current folder)")
-    p.add_argument("--backend", default="vm", choices=["vm", "c"], help="integrator backend (default: vm)")
-    p.add_argument(
-        "--allow-constraint-violation",
-        action="store_true",
-        help="run even when the gains violate (11)/(25)/[8], with a warning",
-    )
-    p.set_defaults(func=cmd_simulate)
-
-    p = sub.add_parser("list", help="list the bundled scenarios")
-    p.set_defaults(func=cmd_list)
-
-    p = sub.add_parser("report", help="regenerate the reproduction report (figures + README.md)")
-    p.add_argument("--out", default="reports", help="output folder (default: reports)")
-    p.set_defaults(func=cmd_report)
-
-    p = sub.add_parser("codegen", help="regenerate the embedded C controllers (codegen/)")
-    p.add_argument("--out", default="codegen", help="output folder (default: codegen)")
-    p.add_argument(
-        "--max-obstacles", type=_positive_int, default=4, help="obstacle slots of the avoidance controller (default 4)"
-    )
-    p.add_argument("--switch-order", type=_positive_int, default=1, help="switch order n of (19) (default 1)")
-    p.set_defaults(func=cmd_codegen)
-
-    p = sub.add_parser("bench", help="benchmark integrators and controllers side by side (bench.md, bench.json)")
-    p.add_argument("--out", default="reports", help="output folder (default: reports)")
-    p.add_argument("--quick", action="store_true", help="short sizes (seconds; what `all` runs)")
-    p.set_defaults(func=cmd_bench)
-    p = sub.add_parser("verify", help="check every printed formula and claim; writes the derivation sheets")
-    p.add_argument("--out", default="symbolic", help="output folder (default: symbolic)")
-    p.set_defaults(func=cmd_verify)
-
-    p = sub.add_parser(
-        "compare", help="run the comparison suite (BLF law vs predecessors vs MPC): compare.md, .json, figures"
-    )
-    p.add_argument("--out", default="reports", help="output folder (default: reports)")
-    p.set_defaults(func=cmd_compare)
-
-    p = sub.add_parser("all", help="run every generator (report, ...) into the repository folders")
-    p.add_argument("--root", default=".", help="folder holding reports/ etc. (default: current folder)")
-    p.set_defaults(func=cmd_all)
+    parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for cmd in COMMANDS:
+        p = sub.add_parser(
+            cmd.name,
+            help=cmd.summary,
+            description=cmd.summary,
+            epilog=_epilog(cmd),
+            formatter_class=argparse.RawDescriptionHelpFormatter,
+        )
+        positional = [a for a in cmd.arguments if not a.flags[0].startswith("-")]
+        for a in positional:
+            p.add_argument(*a.flags, **a.options)
+        if cmd.out is not None:
+            p.add_argument("--out", default=cmd.out, help=f"output folder (default: {_folder(cmd.out)})")
+        for a in cmd.arguments:
+            if a not in positional:
+                p.add_argument(*a.flags, **a.options)
+        p.set_defaults(func=cmd)
     return parser
 
 
