@@ -24,7 +24,8 @@ from wheelbot_cas.config.scenario import (
     parse_scenario,
     resolve_scenario,
 )
-from wheelbot_cas.mpc import controller as mpc
+from wheelbot_cas.mpc.closed_loop import simulate_mpc
+from wheelbot_cas.mpc.controller import MPCController
 
 NAN = math.nan
 
@@ -235,10 +236,10 @@ def test_mpc_settings_given_apart_are_checked_against_sim_dt():
     """The controller re-validates its scenario with the settings it is given (one Ts check, in Scenario)."""
     sc = fig12_by_hand(law="mpc", gains={}, sim=Sim(5.0, 0.01, 0.05))
     with pytest.raises(ScenarioError) as err:
-        mpc.simulate_mpc(sc, MPCSettings(Ts=0.105))
+        simulate_mpc(sc, MPCSettings(Ts=0.105))
     assert err.value.key == "mpc.Ts" and "multiple of sim.dt = 0.01" in err.value.condition
     with pytest.raises(ScenarioError) as err:
-        mpc.MPCController(fig12_by_hand())
+        MPCController(fig12_by_hand())
     assert err.value.key == "law" and "'mpc'" in err.value.condition
 
 
