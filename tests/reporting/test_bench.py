@@ -54,7 +54,11 @@ def test_bench_md_reports_every_backend_and_the_targets(quick_bench):
     assert "## Targets" in md and "50×" in md and "200 ns" in md
 
 
-def test_all_runs_codegen_and_a_quick_bench():
+def test_all_runs_codegen_and_a_quick_bench(tmp_path, monkeypatch):
     steps = {name: (folder, run) for name, folder, run in _all_steps()}
     assert steps["codegen"][0] == "codegen"
-    assert steps["bench (quick)"] == ("reports", bench.write_bench_quick)
+    folder, run = steps["bench (quick)"]
+    calls = []
+    monkeypatch.setattr(bench, "write_bench", lambda out, progress, quick: calls.append((out, quick)) or [out])
+    assert folder == "reports" and run(tmp_path, progress=print) == [tmp_path]
+    assert calls == [(tmp_path, True)]  # what bench.write_bench_quick does
