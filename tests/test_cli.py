@@ -1,7 +1,6 @@
 """The CLI end to end, and the committed reports/ text equal to what the code regenerates."""
 
 import csv
-import dataclasses
 import json
 import subprocess
 import sys
@@ -215,13 +214,22 @@ def test_all_steps_come_from_the_table_in_order():
 
 def test_all_step_runs_its_command_with_the_all_arguments(tmp_path, monkeypatch):
     from wheelbot_cas import cli
+    from wheelbot_cas.reporting import bench
 
     seen = []
-    bench = cli.COMMANDS_BY_NAME["bench"]
-    fake = dataclasses.replace(bench, write=lambda args, out, progress: seen.append((args.quick, out)) or [out])
-    monkeypatch.setattr(cli, "COMMANDS", tuple(fake if c is bench else c for c in cli.COMMANDS))
+    monkeypatch.setattr(bench, "write_bench", lambda out, progress, quick: seen.append((quick, out)) or [out])
     step = next(s for s in cli._all_steps() if s[0] == "bench (quick)")
     assert step[2](tmp_path, progress=print) == [tmp_path] and seen == [(True, tmp_path)]
+
+
+def test_every_generator_is_importable():
+    """The table names its generators as strings (imported when run): each must resolve."""
+    from wheelbot_cas import cli
+
+    for cmd in cli.COMMANDS:
+        assert (cmd.writer is None) != (cmd.run is None), cmd.name
+        if cmd.writer:
+            assert callable(cli._resolve(cmd.writer)), cmd.writer
 
 
 def test_list_shows_whole_descriptions(capsys, monkeypatch):

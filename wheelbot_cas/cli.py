@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import functools
+import importlib
 import importlib.metadata
 import logging
 import os
@@ -60,36 +61,17 @@ def cmd_list(args) -> int:
     return 0
 
 
-# The generators: (parsed arguments, output folder, progress callback) -> the paths written.
-def _write_report(args, out: Path, progress) -> list[Path]:
-    from wheelbot_cas.reporting.report import write_report as write
-
-    return write(out, progress=progress)
-
-
-def _write_verify(args, out: Path, progress) -> list[Path]:
-    from wheelbot_cas.verify.audit import write_verification
-
-    return write_verification(out, progress=progress)
-
-
-def _write_codegen(args, out: Path, progress) -> list[Path]:
+def _codegen_options(args) -> dict:
+    """``write_codegen``'s keywords from ``--max-obstacles`` and ``--switch-order``."""
     from wheelbot_cas.codegen.controllers import ControllerSpec
-    from wheelbot_cas.codegen.project import write_codegen as write
 
-    return write(out, progress=progress, spec=ControllerSpec(max_obstacles=args.max_obstacles, n=args.switch_order))
-
-
-def _write_bench(args, out: Path, progress) -> list[Path]:
-    from wheelbot_cas.reporting.bench import write_bench as write
-
-    return write(out, progress=progress, quick=args.quick)
+    return {"spec": ControllerSpec(max_obstacles=args.max_obstacles, n=args.switch_order)}
 
 
-def _write_compare(args, out: Path, progress) -> list[Path]:
-    from wheelbot_cas.reporting.compare import write_compare as write
-
-    return write(out, progress=progress)
+def _resolve(target: str) -> Callable:
+    """The function named ``module:function``, imported now (a command imports what it runs only when run)."""
+    module, _, name = target.partition(":")
+    return getattr(importlib.import_module(module), name)
 
 
 def _check_folder(option: str, folder: str) -> None:
@@ -130,12 +112,8 @@ def _all_steps():
     steps = []
     for cmd in _all_commands():
         args = build_parser().parse_args([cmd.name, *cmd.all_args])
-        steps.append((cmd.all_label, cmd.out, functools.partial(_run_step, cmd.write, args)))
+        steps.append((cmd.all_label, cmd.out, cmd.generator(args)))
     return steps
-
-
-def _run_step(write, args, out: Path, progress) -> list[Path]:
-    return write(args, out, progress)
 
 
 def cmd_all(args) -> int:
@@ -181,8 +159,11 @@ class Command:
         Its arguments besides ``--out``.
     out : str or None
         Default output folder; a command with one gets ``--out`` (checked before any work).
-    write : callable or None
-        A generator ``(args, out, progress) -> paths``; the command prints each path written.
+    writer : str or None
+        A generator, ``"module:function"`` with ``function(out, progress=..., **options) -> paths``
+        (imported when the command runs); the command prints each path written.
+    options : callable
+        ``args -> dict``: the generator's keyword arguments from the parsed arguments.
     run : callable or None
         Any other command: ``args -> exit code``.
     all_step : int or None
@@ -196,7 +177,8 @@ class Command:
     example: str
     arguments: tuple[Argument, ...] = ()
     out: str | None = None
-    write: Callable[[argparse.Namespace, Path, Callable[[str], None]], list[Path]] | None = None
+    writer: str | None = None
+    options: Callable[[argparse.Namespace], dict] = lambda _args: {}
     run: Callable[[argparse.Namespace], int] | None = None
     all_step: int | None = None
     all_args: tuple[str, ...] = ()
@@ -210,9 +192,14 @@ class Command:
     def __call__(self, args: argparse.Namespace) -> int:
         if self.run is not None:
             return self.run(args)
-        for p in self.write(args, Path(args.out), _progress):
+        for p in self.generator(args)(Path(args.out), progress=_progress):
             print(f"  wrote {p}")
         return 0
+
+    def generator(self, args: argparse.Namespace) -> Callable[..., list[Path]]:
+        """The generator with its options from ``args``: ``(out, progress=...) -> paths``."""
+        write, options = _resolve(self.writer), self.options(args)
+        return functools.partial(write, **options) if options else write
 
 
 COMMANDS: tuple[Command, ...] = (
@@ -243,7 +230,7 @@ COMMANDS: tuple[Command, ...] = (
         "regenerate the reproduction report (figures, README.md, metrics.json)",
         "wheelbot-cas report --out reports",
         out="reports",
-        write=_write_report,
+        writer="wheelbot_cas.reporting.report:write_report",
         all_step=1,
     ),
     Command(
@@ -260,7 +247,8 @@ COMMANDS: tuple[Command, ...] = (
             _arg("--switch-order", type=_positive_int, default=1, help="switch order n of (19) (default 1)"),
         ),
         out="codegen",
-        write=_write_codegen,
+        writer="wheelbot_cas.codegen.project:write_codegen",
+        options=_codegen_options,
         all_step=3,
     ),
     Command(
@@ -269,7 +257,8 @@ COMMANDS: tuple[Command, ...] = (
         "wheelbot-cas bench --quick --out my-bench",
         (_arg("--quick", action="store_true", help="short sizes (seconds; what `all` runs)"),),
         out="reports",
-        write=_write_bench,
+        writer="wheelbot_cas.reporting.bench:write_bench",
+        options=lambda args: {"quick": args.quick},
         all_step=4,
         all_args=("--quick",),
     ),
@@ -278,7 +267,7 @@ COMMANDS: tuple[Command, ...] = (
         "check every printed formula and claim of the paper; writes the derivation sheets",
         "wheelbot-cas verify --out symbolic",
         out="symbolic",
-        write=_write_verify,
+        writer="wheelbot_cas.verify.audit:write_verification",
         all_step=2,
     ),
     Command(
@@ -286,7 +275,7 @@ COMMANDS: tuple[Command, ...] = (
         "run the comparison suite (BLF law vs predecessors vs MPC): compare.md, .json, figures",
         "wheelbot-cas compare --out reports",
         out="reports",
-        write=_write_compare,
+        writer="wheelbot_cas.reporting.compare:write_compare",
         all_step=5,
     ),
     Command(

@@ -55,10 +55,10 @@ def test_bench_md_reports_every_backend_and_the_targets(quick_bench):
 
 
 def test_all_runs_codegen_and_a_quick_bench(tmp_path, monkeypatch):
+    calls = []
+    monkeypatch.setattr(bench, "write_bench", lambda out, progress, quick: calls.append((out, quick)) or [out])
     steps = {name: (folder, run) for name, folder, run in _all_steps()}
     assert steps["codegen"][0] == "codegen"
     folder, run = steps["bench (quick)"]
-    calls = []
-    monkeypatch.setattr(bench, "write_bench", lambda out, progress, quick: calls.append((out, quick)) or [out])
     assert folder == "reports" and run(tmp_path, progress=print) == [tmp_path]
     assert calls == [(tmp_path, True)]  # what bench.write_bench_quick does
