@@ -76,7 +76,9 @@ def test_codegen_verify_report_do_not_depend_on_numpy_vector_code(tmp_path):
     texts = [p.relative_to(cg).as_posix() for p in cg.rglob("*") if p.is_file() and "build" not in p.parts]
     texts = [t for t in texts if not t.endswith(".png")]
     _same_text(cg, out / "codegen", texts)
-    _same_text(ROOT / "symbolic", out / "verify", ["README.md", "errata.md", "claims.json"])
+    folder = ROOT / "symbolic" / "counterexamples"
+    cex = sorted(f"counterexamples/{p.name}" for p in folder.iterdir() if p.suffix in (".toml", ".json"))
+    _same_text(ROOT / "symbolic", out / "verify", ["README.md", "errata.md", "claims.json", *cex])
     _same_text(ROOT / "reports", out / "report", ["README.md", "metrics.json"])
 
 

@@ -78,6 +78,8 @@ def _check_folder(option: str, folder: str) -> None:
     """Refuse an output folder that is, or lies below, something other than a writable folder (before any work)."""
     p = Path(folder)
     for q in (p, *p.parents):
+        if q.is_symlink() and not q.exists():
+            raise ScenarioError(option, f"must be a folder, but {q} is a symbolic link to nothing ({os.readlink(q)})")
         if q.exists():
             if not q.is_dir():
                 where = "is" if q == p else f"lies below {q}, which is"
@@ -270,10 +272,18 @@ COMMANDS: tuple[Command, ...] = (
     ),
     Command(
         "verify",
-        "check every printed formula and claim of the paper; writes the derivation sheets",
+        "check every printed formula and claim of the paper; writes the derivation sheet and counterexamples",
         "wheelbot-cas verify --out symbolic",
+        (
+            _arg(
+                "--deep",
+                action="store_true",
+                help="the long audit: 10^6 closed-loop runs per stability search (minutes, not seconds)",
+            ),
+        ),
         out="symbolic",
-        writer="wheelbot_cas.verify.audit:write_verification",
+        writer="wheelbot_cas.reporting.counterexamples:write_symbolic",
+        options=lambda args: {"deep": args.deep} if args.deep else {},
         all_step=2,
     ),
     Command(
@@ -381,6 +391,21 @@ def _log_to_stderr() -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """``wheelbot-cas``: exit 0 ok, 2 bad input, 3 non-finite trajectory, 4 C build failure, 130 Ctrl-C, 143 SIGTERM."""
+    from wheelbot_cas.base.signals import EXIT_INTERRUPTED, Terminated, terminate_as_exit
+
+    terminate_as_exit()  # SIGTERM unwinds like an error: temporary files removed, a running compiler killed
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:
+        print("wheelbot-cas: interrupted (nothing written)", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except Terminated as stop:
+        print("wheelbot-cas: terminated (nothing written)", file=sys.stderr)
+        return stop.code
+
+
+def _main(argv: list[str] | None) -> int:
     from wheelbot_cas.base.atomic import OutputError
     from wheelbot_cas.build.compiler import CompileError, CompilerNotFoundError
     from wheelbot_cas.sim.result import SimulationError

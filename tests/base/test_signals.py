@@ -43,3 +43,38 @@ def test_sigterm_kills_a_running_child_and_removes_its_folder(tmp_path):
     )
     assert proc.returncode == EXIT_TERMINATED, proc.stderr
     assert list(tmp_path.iterdir()) == []  # the child was killed before its folder was removed
+
+
+def test_the_cli_cleans_up_on_sigterm_and_says_so_in_one_line(tmp_path):
+    """A long simulation killed mid-run: exit 143, one line on stderr, nothing in --out."""
+    import signal
+    import time
+
+    scenario = tmp_path / "long.toml"
+    from wheelbot_cas.config.scenario import resolve_scenario
+
+    scenario.write_text(
+        resolve_scenario("fig12-two-obstacles").read_text().replace("t_final = 400.0", "t_final = 50000.0")
+    )
+    out = tmp_path / "out"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "wheelbot_cas", "simulate", str(scenario), "--out", str(out)],
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    time.sleep(4.0)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == EXIT_TERMINATED
+    assert err.strip().splitlines()[-1] == "wheelbot-cas: terminated (nothing written)"
+    assert "Traceback" not in err
+    assert not out.exists() or list(out.iterdir()) == []
+
+
+def test_the_cli_refuses_a_dangling_symlink_as_out_before_any_work(tmp_path, capsys):
+    from wheelbot_cas.cli import main
+
+    link = tmp_path / "out"
+    link.symlink_to(tmp_path / "nowhere")
+    assert main(["simulate", "fig06-start1", "--out", str(link)]) == 2
+    assert "symbolic link to nothing" in capsys.readouterr().err

@@ -9,9 +9,10 @@ import numpy as np
 import pytest
 
 from wheelbot_cas.graph import laws
+from wheelbot_cas.reporting.counterexamples import write_symbolic
 from wheelbot_cas.tape import interpreter
 from wheelbot_cas.verify import checkers, claims
-from wheelbot_cas.verify.audit import formula_latex, write_verification
+from wheelbot_cas.verify.audit import formula_latex
 
 ROOT = Path(__file__).resolve().parents[2]
 SYMBOLIC = ROOT / "symbolic"
@@ -22,7 +23,7 @@ TIMING_KEYS = {"seconds", "total_seconds"}
 def audit(tmp_path_factory):
     """One audit run per test session (about half a minute), shared by the tests below."""
     out = tmp_path_factory.mktemp("symbolic")
-    written = write_verification(out)
+    written = write_symbolic(out)  # what `wheelbot-cas verify` writes: the sheet and the counterexample files
     doc = json.loads((out / "claims.json").read_text())
     return out, written, doc, {c["id"]: c for c in doc["claims"]}
 
@@ -86,6 +87,12 @@ def test_symbolic_folder_is_what_verify_regenerates(audit):
     committed = json.loads((SYMBOLIC / "claims.json").read_text())
     fresh = json.loads((out / "claims.json").read_text())
     assert _drop_timings(committed) == _drop_timings(fresh), "symbolic/claims.json is stale: run wheelbot-cas verify"
+    for p in sorted((SYMBOLIC / "counterexamples").glob("*")):
+        if p.suffix in (".toml", ".json"):
+            assert p.read_text() == (out / "counterexamples" / p.name).read_text(), f"symbolic/counterexamples/{p.name}"
+    assert sorted(p.name for p in (out / "counterexamples").iterdir()) == sorted(
+        p.name for p in (SYMBOLIC / "counterexamples").iterdir()
+    )
     figures = sorted(p.name for p in (out / "figures").iterdir())
     assert figures == sorted(p.name for p in (SYMBOLIC / "figures").iterdir())
     assert all(p.stat().st_size > 1000 for p in written if p.suffix == ".png")
@@ -212,7 +219,7 @@ def test_cli_verify_rejects_a_file_as_out_folder(tmp_path, capsys):
 
 def test_all_runs_verify_into_symbolic():
     from wheelbot_cas import cli
-    from wheelbot_cas.verify import audit as verify
+    from wheelbot_cas.reporting import counterexamples
 
     steps = {name: (folder, run) for name, folder, run in cli._all_steps()}
-    assert steps["verify"] == ("symbolic", verify.write_verification)
+    assert steps["verify"] == ("symbolic", counterexamples.write_symbolic)

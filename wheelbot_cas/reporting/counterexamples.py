@@ -29,33 +29,76 @@ def write_counterexamples(
     import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from wheelbot_cas.reporting.plotting import figure_simulation
-    from wheelbot_cas.simulation import simulate
 
     if results is None:
         results = {
             "theorem1": search.search_theorem1(budget, seed, progress),
             "theorem2": search.search_theorem2(budget, seed, progress),
         }
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    with AtomicWriter() as w:
+        add_counterexample_files(w, Path(out), results, figures=figures)
+        return w.commit()
+
+
+def add_counterexample_files(w: AtomicWriter, out: Path, results: dict, *, figures: bool = True) -> None:
+    """Add the files of the searches' ``results`` under ``out`` to the writer ``w`` (committed by the caller).
+
+    Parameters
+    ----------
+    w : AtomicWriter
+        The writer of the whole command (its files appear together).
+    out : Path
+        The folder of the counterexample files.
+    results : dict
+        ``{"theorem1": Result, "theorem2": Result}`` of :mod:`wheelbot_cas.verify.search`.
+    figures : bool
+        Also the PNG of each counterexample (re-simulated on the ``vm`` backend).
+    """
+    import matplotlib.pyplot as plt
+
+    from wheelbot_cas.reporting.plotting import figure_simulation
+    from wheelbot_cas.simulation import simulate
+
     # wall-clock seconds are left out: the file is the same for the same seed and budget
     summary = {
         k: {"verdict": r.verdict, **{e: v for e, v in r.evidence.items() if e != "seconds"}} for k, r in results.items()
     }
-    with AtomicWriter() as w:
-        for r in results.values():
-            for s, desc in search.counterexample_scenarios(r):
-                w.text(out / f"{s.name}.toml", search.scenario_toml(s, desc))
-                if figures:
-                    fig = figure_simulation(simulate(s, backend="vm"))
+    for r in results.values():
+        for s, desc in search.counterexample_scenarios(r):
+            w.text(out / f"{s.name}.toml", search.scenario_toml(s, desc))
+            if figures:
+                fig = figure_simulation(simulate(s, backend="vm"))
 
-                    def save(path, fig=fig):
-                        fig.savefig(path, format="png", dpi=90)
+                def save(path, fig=fig):
+                    fig.savefig(path, format="png", dpi=90)
 
-                    w.call(out / f"{s.name}.png", save)
-                    plt.close(fig)
-        w.text(out / "search.json", json.dumps(summary, indent=1, sort_keys=True, ensure_ascii=False) + "\n")
-        return w.commit()
+                w.call(out / f"{s.name}.png", save)
+                plt.close(fig)
+    w.text(out / "search.json", json.dumps(summary, indent=1, sort_keys=True, ensure_ascii=False) + "\n")
+
+
+def write_symbolic(out: str | Path = "symbolic", progress=None, *, deep: bool = False) -> list[Path]:
+    """``wheelbot-cas verify``: the audit's derivation sheet and, from the same searches, the counterexample files.
+
+    Everything under ``out`` is written together (one atomic commit): ``claims.json``, ``README.md``,
+    ``errata.md``, ``figures/`` (:func:`wheelbot_cas.verify.audit.write_verification`) and
+    ``counterexamples/`` (:func:`add_counterexample_files`, from the searches the stability claims ran).
+
+    Parameters
+    ----------
+    out : path-like
+        The folder (default ``symbolic``).
+    progress : callable, optional
+        Called with one line per claim.
+    deep : bool
+        The long audit: searches of :data:`wheelbot_cas.verify.search.DEEP_BUDGET` runs per theorem.
+    """
+    from wheelbot_cas.verify.audit import write_verification
+
+    out = Path(out)
+
+    def extra(ctx, w):
+        results = {k: ctx.search(k) for k in ("theorem1", "theorem2")}  # run already by the claims
+        add_counterexample_files(w, out / "counterexamples", results)
+
+    return write_verification(out, progress, deep=deep, extra=extra)

@@ -259,9 +259,20 @@ def _record(r: dict, latex: dict) -> dict:
     }
 
 
-def audit(progress=None) -> tuple[list[dict], claims.Context, float]:
-    """Run every claim; returns the per-claim results, the shared context and the total seconds."""
-    ctx = claims.Context()
+def audit(progress=None, *, deep: bool = False) -> tuple[list[dict], claims.Context, float]:
+    """Run every claim; returns the per-claim results, the shared context and the total seconds.
+
+    Parameters
+    ----------
+    progress : callable, optional
+        Called with one line per claim (id, verdict, seconds).
+    deep : bool
+        The long audit (``verify --deep``): counterexample searches of
+        :data:`wheelbot_cas.verify.search.DEEP_BUDGET` closed-loop runs per theorem.
+    """
+    from wheelbot_cas.verify import search
+
+    ctx = claims.Context(search_budget=search.DEEP_BUDGET if deep else search.DEFAULT_BUDGET)
     t0 = time.perf_counter()
     out = []
     for c in claims.registry():
@@ -454,13 +465,33 @@ def _fig_vdot(ctx, records, path):
 FIGURES = {"thm2_convergence": _fig_thm2, "h_smooth_c2": _fig_h, "eq_vdot_final": _fig_vdot}
 
 
-def write_verification(out_dir: str | Path = "symbolic", progress=None) -> list[Path]:
-    """Run the audit and write claims.json, README.md, errata.md and figures/ under ``out_dir``."""
+def write_verification(
+    out_dir: str | Path = "symbolic", progress=None, *, deep: bool = False, extra=None
+) -> list[Path]:
+    """Run the audit and write claims.json, README.md, errata.md and figures/ under ``out_dir``.
+
+    Parameters
+    ----------
+    out_dir : path-like
+        The folder (default ``symbolic``); every file appears together or none does.
+    progress : callable, optional
+        Called with one line per claim.
+    deep : bool
+        The long audit (see :func:`audit`).
+    extra : callable, optional
+        ``extra(context, writer)`` adds more files to the same atomic writer before it commits
+        (the CLI adds the counterexample files of the searches).
+
+    Returns
+    -------
+    list of Path
+        The files written.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     out = Path(out_dir)
-    results, ctx, total = audit(progress)
+    results, ctx, total = audit(progress, deep=deep)
     latex, records = {}, []
     for r in results:
         lt = _latex(r["claim"], r["result"].verdict == "refuted")
@@ -478,6 +509,8 @@ def write_verification(out_dir: str | Path = "symbolic", progress=None) -> list[
         w.text(out / "errata.md", errata(records))
         for cid, make in FIGURES.items():
             w.call(out / "figures" / f"{cid}.png", lambda p, m=make: m(ctx, records, p))
+        if extra is not None:
+            extra(ctx, w)
     except BaseException:
         w.discard()
         raise
