@@ -65,7 +65,11 @@ def _codegen_options(args) -> dict:
     """``write_codegen``'s keywords from ``--max-obstacles`` and ``--switch-order``."""
     from wheelbot_cas.codegen.controllers import ControllerSpec
 
-    return {"spec": ControllerSpec(max_obstacles=args.max_obstacles, n=args.switch_order)}
+    try:
+        return {"spec": ControllerSpec(max_obstacles=args.max_obstacles, n=args.switch_order)}
+    except ValueError as err:  # refused before any work, like every bad argument
+        option = "--max-obstacles" if "max_obstacles" in str(err) else "--switch-order"
+        raise ScenarioError(option, str(err)) from None
 
 
 def _resolve(target: str) -> Callable:

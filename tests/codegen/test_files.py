@@ -217,3 +217,13 @@ def test_precision_generic_rewrites_calls_and_literals():
     assert "WB_MATH(sin)(x)" in out and "WB_MATH(atan2)(x, WB_C(1e-12))" in out and "WB_C(2.5)" in out
     assert "s2.v" in out  # not a literal
     assert "(void)y;" in out
+
+
+def test_cli_codegen_refuses_more_obstacle_slots_than_the_limit_before_any_work(tmp_path, capsys):
+    from wheelbot_cas.codegen.controllers import MAX_OBSTACLE_SLOTS
+
+    assert main(["codegen", "--out", str(tmp_path / "x"), "--max-obstacles", str(10**12)]) == 2
+    err = capsys.readouterr().err
+    assert "--max-obstacles" in err and f"at most {MAX_OBSTACLE_SLOTS}" in err
+    assert not (tmp_path / "x").exists()
+    ControllerSpec(max_obstacles=MAX_OBSTACLE_SLOTS)  # the limit itself is allowed

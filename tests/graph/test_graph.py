@@ -217,3 +217,17 @@ def test_repulsive_fields_finite_at_the_obstacle_centre():
     assert math.isfinite(float(fields.khatib_repulsive()(0.0, 100.0, 2.0)))
     assert float(fields.gaussian_repulsive()(0.0, 100.0, 1.0, 2.0)) == 100.0
     assert float(fields.switch_h(2)(0.0, 2.0, 1.0)) == 1.0
+
+
+def test_law_builders_refuse_bad_orders_and_counts():
+    import numpy as np
+
+    from wheelbot_cas.graph import laws as graph_laws
+
+    for n, m in ((0, 2), (1.5, 2), (True, 1), (1, -1), (1, 1.5)):
+        with pytest.raises(ValueError, match="switch order n|number of obstacles m"):
+            graph_laws.avoidance(n, m)
+    for f in (graph_laws.apf, graph_laws.gaussian):
+        with pytest.raises(ValueError, match="number of obstacles m"):
+            f(-1)
+    assert graph_laws.avoidance(np.int64(2), np.int64(1)).n_in() == graph_laws.avoidance(2, 1).n_in()

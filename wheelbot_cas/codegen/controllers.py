@@ -59,7 +59,15 @@ class ControllerSpec:
         for key, v in (("max_obstacles", self.max_obstacles), ("n", self.n)):
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise ValueError(f"{key} must be an integer >= 1, got {v!r}")
+        if self.max_obstacles > MAX_OBSTACLE_SLOTS:
+            raise ValueError(
+                f"max_obstacles must be at most {MAX_OBSTACLE_SLOTS}, got {self.max_obstacles}: the generated C "
+                "grows with the square of the slot count (measured: 64 slots take 12 s and 6 MB of C, 128 take 50 s)"
+            )
 
+
+#: Most obstacle slots of a generated avoidance controller (generation time and code size grow quadratically).
+MAX_OBSTACLE_SLOTS = 64
 
 #: The default generation settings.
 DEFAULT_SPEC = ControllerSpec()

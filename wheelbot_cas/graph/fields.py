@@ -8,6 +8,7 @@ obstacle centre is then huge but finite).
 
 from __future__ import annotations
 
+import numbers
 from functools import cache
 
 import casadi as ca
@@ -25,6 +26,7 @@ def _h_of_chi2(chi2, chi_a, chi_b, n: int):
     exactly cosⁿ(0) = 1, so only the outer branch needs a selector. Both selector
     branches are finite everywhere, which keeps every AD derivative finite.
     """
+    n = check_order(n)
     s = ca.fmin(ca.fmax(chi2, chi_b**2), chi_a**2)
     varpi = PI / 2 * (s - chi_b**2) / (chi_a**2 - chi_b**2)
     inner = ca.cos(PI / 2 * ca.sin(varpi) ** n) ** n
@@ -38,6 +40,7 @@ def _obstacle_chi2(q, obstacles):
 
 
 def _obstacle_symbols(m: int):
+    m = check_obstacle_count(m)
     return ca.SX.sym("obstacles", 2, m), ca.SX.sym("beta", m), ca.SX.sym("delta", m)
 
 
@@ -96,15 +99,24 @@ def switch_h(n: int) -> ca.Function:
     h = 1 for |χ| ≤ χ_b, 0 for |χ| ≥ χ_a, otherwise
     cosⁿ[(π/2) sinⁿ((π/2)(χ² − χ_b²)/(χ_a² − χ_b²))].
     """
-    _check_order(n)
+    check_order(n)
     chi, chi_a, chi_b = ca.SX.sym("chi"), ca.SX.sym("chi_a"), ca.SX.sym("chi_b")
     h = _h_of_chi2(chi**2, chi_a, chi_b, n)
     return ca.Function(f"switch_h_n{n}", [chi, chi_a, chi_b], [h], ["chi", "chi_a", "chi_b"], ["h"])
 
 
-def _check_order(n: int) -> None:
-    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-        raise ValueError(f"switch order n must be an integer >= 1, got {n!r}")
+def check_order(n) -> int:
+    """The switch order n of (19) as an ``int``: an integer ≥ 1 (``ValueError`` otherwise)."""
+    if isinstance(n, bool) or not isinstance(n, numbers.Integral) or n < 1:
+        raise ValueError(f"switch order n of (19) must be an integer >= 1, got {n!r}")
+    return int(n)
+
+
+def check_obstacle_count(m) -> int:
+    """The number of obstacles m as an ``int``: an integer ≥ 0 (``ValueError`` otherwise)."""
+    if isinstance(m, bool) or not isinstance(m, numbers.Integral) or m < 0:
+        raise ValueError(f"the number of obstacles m must be an integer >= 0, got {m!r}")
+    return int(m)
 
 
 def _field_expr(q, obstacles, beta, delta, chi_a, chi_b, n):
@@ -121,7 +133,7 @@ def field(n: int, m: int) -> ca.Function:
 
     ``m`` obstacles (columns of ``obstacles``), switch order ``n``.
     """
-    _check_order(n)
+    check_order(n)
     q = ca.SX.sym("q", 2)
     obstacles, beta, delta = _obstacle_symbols(m)
     chi_a, chi_b = ca.SX.sym("chi_a"), ca.SX.sym("chi_b")
