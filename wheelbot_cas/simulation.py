@@ -7,6 +7,8 @@ dispatch is an import pointing down, not a cycle.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from wheelbot_cas.config.scenario import Scenario, ScenarioError
 from wheelbot_cas.graph.registry import LAW_SPECS
 from wheelbot_cas.mpc.closed_loop import simulate_mpc
@@ -32,11 +34,16 @@ def simulate(scenario: Scenario, backend: str = "vm") -> SimulationResult:
 
     Raises
     ------
+    TypeError
+        When ``scenario`` is not a :class:`Scenario` (a file name, say).
     ScenarioError
         When the law runs on the VM only and another backend is asked for.
     SimulationError
         When the state becomes NaN or infinite.
     """
+    if not isinstance(scenario, Scenario):
+        hint = f" (load it first: load_scenario({str(scenario)!r}))" if isinstance(scenario, str | Path) else ""
+        raise TypeError(f"simulate() takes a Scenario, got {type(scenario).__name__}{hint}")
     if LAW_SPECS[scenario.law].receding_horizon:  # not a Function law; same RK4 plant (wheelbot_cas.mpc)
         if backend != "vm":  # the C backend integrates whole runs of a Function law, not held segments
             raise ScenarioError(

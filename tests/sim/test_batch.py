@@ -172,3 +172,31 @@ def test_backend_c_equals_vm_on_every_bundled_scenario(path):
     a, b = simulate(s, backend="vm"), simulate(s, backend="c")
     for k in ("x", "y", "psi", "z"):
         np.testing.assert_allclose(getattr(b.trajectory, k), getattr(a.trajectory, k), rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"stride": 2**32}, "stride must be in"),
+        ({"stride": -1}, "stride must be in"),
+        ({"stride": 1.5}, "stride must be an integer"),
+        ({"threads": 2**31}, "threads must be in"),
+        ({"threads": 0}, "threads must be in"),
+        ({"threads": True}, "threads must be an integer"),
+    ],
+)
+def test_arguments_reaching_c_are_checked_not_truncated(kwargs, match):
+    """A Python int is never cut to a C int (stride 2**32 became 0: a division by zero in C)."""
+    sc = load_scenario("fig06-start1")
+    with pytest.raises(ValueError, match=match):
+        batch.simulate_batch(sc, np.array([[-0.4, 0.0, 0.0]]), **kwargs)
+
+
+def test_starts_shape_and_memory_are_checked_before_c_runs():
+    sc = load_scenario("fig06-start1")  # law (9): controller state z, so (M, 3) or (M, 4)
+    with pytest.raises(ValueError, match=r"\(M, 3\) or \(M, 4\)"):
+        batch.simulate_batch(sc, np.zeros((2, 5)))
+    with pytest.raises(ValueError, match="finite"):
+        batch.simulate_batch(sc, np.array([[np.nan, 0.0, 0.0]]))
+    with pytest.raises(ValueError, match="GiB"):
+        batch.simulate_batch(sc, np.zeros((200_000, 3)), stride=1)  # 200 000 x 12 001 samples x 4 doubles

@@ -106,3 +106,9 @@ def test_positioning_integral_state_is_integral_of_heading_error(bundled_results
     e = np.ravel(f(q, np.array(r.scenario.target))[2].full())
     z_trap = np.concatenate([[0], np.cumsum((e[1:] + e[:-1]) / 2 * r.scenario.sim.dt)])
     assert np.allclose(r.trajectory.z[0], z_trap, atol=1e-3)
+
+
+@pytest.mark.parametrize("bad", ["fig12-two-obstacles", None, 3.0])
+def test_simulate_takes_a_scenario_and_says_so(bad):
+    with pytest.raises(TypeError, match="takes a Scenario"):
+        simulate(bad)

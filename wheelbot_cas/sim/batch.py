@@ -378,8 +378,11 @@ def _run(
     s = problem.scenario
     lib = batch_library(problem.law, skip=skip, simd=simd, spec=problem.spec, n=s.field.n)
     starts = np.asarray(starts, dtype=float)
-    if starts.ndim != 2 or starts.shape[1] not in (3, lib.nx):
-        raise ValueError(f"starts must have shape (M, 3) or (M, {lib.nx}), got {starts.shape}")
+    if starts.ndim != 2 or starts.shape[1] not in (3, lib.nx) or starts.shape[0] < 1:
+        shapes = "(M, 3)" if lib.nx == 3 else f"(M, 3) or (M, {lib.nx}) with the controller state"
+        raise ValueError(f"starts must have shape {shapes}, M >= 1, got {starts.shape}")
+    if not np.all(np.isfinite(starts)):
+        raise ValueError("starts must be finite")
     M, N, dt = starts.shape[0], s.sim.steps, s.sim.dt
     X = np.zeros((lib.nx, M))
     X[: starts.shape[1]] = starts.T
@@ -402,6 +405,12 @@ def _run(
         r_stall, n_stall = float(stall[0]), max(round(float(stall[1]) / dt), 1)
         d_stall = max(s.sim.tol, float(stall[2])) if len(stall) > 2 else s.sim.tol
     n_samples = N // stride + 1 if stride else 0
+    need = 8 * (n_samples * lib.nx * M + 16 * M)
+    if need > memory_limit():
+        raise ValueError(
+            f"{M} runs x {n_samples} kept samples need {need / 2**30:.3g} GiB, more than the "
+            f"{memory_limit() / 2**30:.3g} GiB this machine can give (raise stride, or run fewer starts at once)"
+        )
     traj = np.full((n_samples, lib.nx, M), np.nan) if stride else None
     out_i = {k: np.zeros(M, np.int32) for k in ("status", "steps")}
     out_d = {k: np.zeros(M) for k in ("t_reach", "final_distance", "min_clearance", "max_abs_u", "max_abs_omega")}
@@ -441,6 +450,31 @@ def default_threads() -> int:
     return os.cpu_count() or 1
 
 
+#: largest value of a C ``int``
+C_INT_MAX = 2**31 - 1
+#: most OpenMP threads asked for (each has a stack; beyond the cores they only add overhead)
+MAX_THREADS = 1024
+
+
+def memory_limit() -> int:
+    """Bytes a run may allocate: half the machine's physical memory (the rest is the OS's and Python's)."""
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") // 2
+    except (ValueError, OSError, AttributeError):  # not POSIX: no limit known
+        return 2**62
+
+
+def _c_int(name: str, value, lo: int, hi: int) -> int:
+    """``value`` as a Python int in [lo, hi] for a C ``int`` argument (no silent truncation)."""
+    import numbers
+
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise ValueError(f"{name} must be an integer, got {value!r}")
+    if not lo <= value <= hi:
+        raise ValueError(f"{name} must be in [{lo}, {hi}], got {value}")
+    return int(value)
+
+
 def simulate_batch(
     scenario: Scenario,
     starts,
@@ -469,9 +503,9 @@ def simulate_batch(
     collision_radius : float or array (M,), optional
         The collision exit's radius (status 2); one per trajectory needs the scalar driver.
     stride : int
-        Keep every ``stride``-th sample in ``BatchResult.trajectory`` (0: none).
+        Keep every ``stride``-th sample in ``BatchResult.trajectory`` (0: none); at most 2³¹ − 1.
     threads : int, optional
-        OpenMP threads (default: all cores).
+        OpenMP threads, 1 … :data:`MAX_THREADS` (default: all cores).
     skip_far_obstacles : bool
         Law (22) only: evaluate each step with only the obstacles within χ_a + dt·u_max
         (the others add exactly zero); ``False`` evaluates all of them (for comparison).
@@ -501,8 +535,9 @@ def simulate_batch(
     CompilerNotFoundError
         No C compiler (``simulate(..., backend="vm")`` still works).
     """
-    if stride < 0:
-        raise ValueError(f"stride must be >= 0, got {stride}")
+    stride = _c_int("stride", stride, 0, C_INT_MAX)
+    if threads is not None:
+        threads = _c_int("threads", threads, 1, MAX_THREADS)
     if simd and not simd_available():
         raise ValueError("simd=True needs x86-64 with AVX2 and glibc's libmvec; use simd=False")
     per_run = params is not None or obstacles is not None or stall is not None or np.ndim(collision_radius) > 0
