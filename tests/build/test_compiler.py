@@ -40,7 +40,10 @@ def test_a_build_that_is_not_cached_is_announced_once(tmp_path, monkeypatch, cap
 def test_the_cli_shows_a_build_on_stderr(tmp_path, monkeypatch, capsys):
     from wheelbot_cas.cli import main
 
+    from wheelbot_cas.sim import batch
+
     monkeypatch.setenv("WHEELBOT_CAS_CACHE", str(tmp_path / "cache"))
+    batch.batch_library.cache_clear()  # a library loaded by an earlier test would not be built again
     out = tmp_path / "out"
     assert main(["simulate", "fig07-positioning", "--backend", "c", "--out", str(out)]) == 0
     assert "compiling the C library" in capsys.readouterr().err

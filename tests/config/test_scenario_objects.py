@@ -277,3 +277,18 @@ def test_strings_and_booleans_are_not_numbers_for_the_c_parameter_structs_either
         PositioningParams((0.0, 0.0), value, 0.75, 7e-5, 0.2, 1.0)
     with pytest.raises(ScenarioError, match=r"\[field.n\] must be an integer"):
         Field(n=value)
+
+
+def test_a_validated_scenario_cannot_be_changed_behind_its_checks():
+    """Scenario.gains is read-only: s.gains["K1"] = 1000 used to run although (25) was violated."""
+    import dataclasses
+
+    from wheelbot_cas.config.scenario import load_scenario as load
+
+    s = load("fig10-avoidance")
+    with pytest.raises(TypeError):
+        s.gains["K1"] = 1000.0
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        s.gains = {"K1": 1000.0, "Ks": 1.0}
+    with pytest.raises(ScenarioError, match=r"gains\.K1.*\(25\)"):
+        dataclasses.replace(s, gains={**s.gains, "K1": 1000.0})  # a change goes through the checks

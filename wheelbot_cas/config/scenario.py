@@ -18,9 +18,11 @@ import math
 import re
 import tomllib
 import warnings
+from collections.abc import Mapping
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
+from types import MappingProxyType
 
 from wheelbot_cas.config.mpc_settings import MPCSettings, MPCSettingsError
 from wheelbot_cas.config.numbers import check_number
@@ -264,7 +266,7 @@ class Scenario:
     robot: Robot
     start: tuple[float, float, float]
     target: tuple[float, float]
-    gains: dict[str, float]
+    gains: Mapping[str, float]
     sim: Sim
     field: Field = Field()
     obstacles: tuple[Obstacle, ...] = ()
@@ -316,10 +318,10 @@ class Scenario:
 
     def _check_gains(self) -> list[str]:
         """The law's gains: known keys, required ones given, signs, defaults; the constraints (11)/(25)/[8]."""
-        if not isinstance(self.gains, dict):
+        if not isinstance(self.gains, Mapping):
             raise ScenarioError("gains", f"must be a table (dict), got {type(self.gains).__name__}")
         spec = LAW_SPECS[self.law].gains
-        _table(self.gains, "gains", {g.name for g in spec}, required=[g.name for g in spec if g.required])
+        _table(dict(self.gains), "gains", {g.name for g in spec}, required=[g.name for g in spec if g.required])
         gains = {}
         for g in spec:
             gains[g.name] = _number(
@@ -328,7 +330,8 @@ class Scenario:
                 positive=g.sign == "positive",
                 negative=g.sign == "negative",
             )
-        _set(self, "gains", gains)
+        # read-only: a validated scenario cannot be changed behind its checks (s.gains["K1"] = 1000 raises)
+        _set(self, "gains", MappingProxyType(gains))
         notes = []
         for key, condition in check_gain_constraints(self.law, gains, self.robot):
             if not self.allow_constraint_violation:
