@@ -178,3 +178,25 @@ def test_one_error_is_reported_alone():
     with pytest.raises(ScenarioError) as err:
         parse_scenario(data)
     assert [e.key for e in err.value.errors] == ["sim.dt"]
+
+
+def test_a_utf8_bom_is_read_past(tmp_path):
+    f = tmp_path / "bom.toml"
+    f.write_bytes(b"\xef\xbb\xbf" + resolve_scenario("fig06-start1").read_bytes())
+    from wheelbot_cas.config.scenario import load_scenario
+
+    assert load_scenario(f).name == "fig06-start1"
+
+
+@pytest.mark.parametrize(
+    "given, expected",
+    [("fig12", ["fig12-two-obstacles"]), ("start3", ["fig06-start3"]), ("fig07", ["fig07-ipc", "fig07-positioning"])],
+)
+def test_a_partial_name_suggests_the_matching_bundled_scenarios(given, expected, tmp_path, monkeypatch):
+    from wheelbot_cas.config.scenario import load_scenario
+
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(given)
+    text = str(err.value)
+    assert "bundled scenarios matching: " + ", ".join(expected) in text

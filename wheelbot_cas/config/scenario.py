@@ -594,7 +594,9 @@ def load_scenario(path: str | Path, *, allow_constraint_violation: bool = False)
     path = resolve_scenario(path)
     try:
         with open(path, "rb") as fh:
-            data = tomllib.load(fh)
+            raw = fh.read()
+        # a UTF-8 byte-order mark (some Windows editors write one) is not TOML: read past it
+        data = tomllib.loads(raw.removeprefix(b"\xef\xbb\xbf").decode("utf-8"))
     except tomllib.TOMLDecodeError as err:
         raise ScenarioError("(file)", f"is not valid TOML: {err}", str(path)) from None
     except UnicodeDecodeError as err:
@@ -615,8 +617,13 @@ def bundled_scenarios() -> list[Path]:
 
 def _close_bundled_names(path: Path) -> str:
     """For a file not found: the bundled scenarios of a close name, as a hint (empty if none)."""
-    close = difflib.get_close_matches(path.stem, [b.stem for b in bundled_scenarios()], n=3, cutoff=0.6)
-    return f"; bundled scenarios of a close name: {', '.join(close)} (see `wheelbot-cas list`)" if close else ""
+    names = [b.stem for b in bundled_scenarios()]
+    stem = path.stem.lower()
+    # a partial name (`fig12`, `start3`) matches every bundled name containing it; else the close spellings
+    partial = [n for n in names if stem and stem in n.lower()]
+    close = partial or difflib.get_close_matches(path.stem, names, n=3, cutoff=0.6)
+    what = "matching" if partial else "of a close name"
+    return f"; bundled scenarios {what}: {', '.join(close)} (see `wheelbot-cas list`)" if close else ""
 
 
 def resolve_scenario(path: str | Path) -> Path:
