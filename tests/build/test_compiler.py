@@ -39,7 +39,6 @@ def test_a_build_that_is_not_cached_is_announced_once(tmp_path, monkeypatch, cap
 
 def test_the_cli_shows_a_build_on_stderr(tmp_path, monkeypatch, capsys):
     from wheelbot_cas.cli import main
-
     from wheelbot_cas.sim import batch
 
     monkeypatch.setenv("WHEELBOT_CAS_CACHE", str(tmp_path / "cache"))

@@ -83,12 +83,14 @@ def test_bad_scenario_exits_2_names_key_and_writes_nothing(case, tmp_path, capsy
     assert not out.exists() or not any(out.iterdir())
 
 
-@pytest.mark.parametrize("given", ["fig12-two-obstacle", "fig12_two_obstacles.toml"])
-def test_misspelt_bundled_name_exits_2_and_suggests_the_close_ones(given, tmp_path, capsys):
+@pytest.mark.parametrize(
+    "given, hint", [("fig12-two-obstacle", "matching"), ("fig12_two_obstacles.toml", "of a close name")]
+)
+def test_misspelt_bundled_name_exits_2_and_suggests_the_close_ones(given, hint, tmp_path, capsys):
     code = main(["simulate", given, "--out", str(tmp_path / "o")])
     err = capsys.readouterr().err
     assert code == 2 and given in err and "No such file" in err
-    assert "close name: fig12-two-obstacles" in err
+    assert f"bundled scenarios {hint}: fig12-two-obstacles" in err
     assert not (tmp_path / "o").exists()
 
 
