@@ -67,3 +67,12 @@ def test_where_the_criteria_disagreed_the_claim_says_which_it_uses(bundled_resul
     ctx = claims.Context(sims=dict(bundled_results))
     ev = claims.by_id(cid).run(ctx).evidence
     assert "criterion" in ev and "paper" in ev["criterion"]
+
+
+def test_every_report_figure_has_a_caption():
+    from pathlib import Path
+
+    from wheelbot_cas.reporting.figures import CAPTIONS
+
+    committed = {p.name for p in (Path(__file__).resolve().parents[2] / "reports" / "figures").iterdir()}
+    assert set(CAPTIONS) == committed

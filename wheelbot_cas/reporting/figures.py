@@ -18,6 +18,29 @@ from wheelbot_cas.sim.result import SimulationResult
 
 CHI_A, CHI_B = 2.0, 1.0  # Table 1
 
+#: One caption per figure file (shown under the figure in reports/README.md).
+CAPTIONS = {
+    "fig03_parameter_influence.png": "Field (20) of one obstacle along a line through it: larger β raises it, "
+    "larger δ widens it; it is exactly 0 beyond χ_a (dashed lines: χ_b, χ_a).",
+    "fig04_switch_h.png": "The smooth switch h(χ) of (19) for n = 1, 2, 3: 1 inside χ_b, 0 beyond χ_a.",
+    "fig05_switch_derivatives.png": "dh/dχ and d²h/dχ² by automatic differentiation of the graph: for n = 1 the "
+    "second derivative jumps at χ_b and χ_a (h is C¹, not the C² the paper claims); n = 2, 3 are C².",
+    "fig06_positioning_starts.png": "Fig. 6: law (9) from the paper's five starts; every run reaches the target "
+    "(distance on a log scale, the stop tolerance dotted).",
+    "fig07_x_comparison.png": "Fig. 7: x(t) of law (9) and of the reconstruction of [17] on the Figs. 7–8 case.",
+    "fig08_u_comparison.png": "Fig. 8: u(t) of both laws; both start at u_max (dashed), [17] switches, (9) "
+    "decreases smoothly.",
+    "extra_positioning_laws.png": "Not a paper figure: laws (9), [17], [16] and [8] on the Figs. 7–8 case (later "
+    "runs dashed so coinciding curves stay visible).",
+    "fig09_h_vs_gaussian.png": "Fig. 9: the switched field (20) against the hard cut-off of (18).",
+    "fig10_smooth_vs_gaussian.png": "Fig. 10: law (22) on the field (20) with h and on the hard-switched (18); "
+    "(18) makes ω chatter where the field is cut off.",
+    "fig11.png": "Fig. 11: law (22) past one obstacle at (8, 8). u < 0: the law as printed drives backwards.",
+    "fig12_two_obstacles.png": "Fig. 12: law (22) past two obstacles in turn (χ_a dashed, χ_b solid).",
+    "fig13_avoidance_vs_apf.png": "Fig. 13: law (22) on (20) against the traditional APF (6)+(7).",
+    "fig12_two_obstacles.gif": "Fig. 12 as an animation: position and heading along the path.",
+}
+
 
 def _field_profile(beta, delta, chi):
     """Field (20) for one obstacle at the origin, along the x axis (Table 1 χ_a, χ_b, n = 1)."""
@@ -33,8 +56,8 @@ def fig03(ax_pair):
     for delta in (0.5, 1.0, 2.0):
         ax_pair[1].plot(chi, _field_profile(100, delta, chi), label=rf"$\beta$ = 100, $\delta$ = {delta:g}")
     for ax in ax_pair:
-        for r, c in ((CHI_B, "tab:purple"), (CHI_A, "black")):
-            ax.axvline(r, color=c, ls="--", lw=0.8)
+        for r, c, name in ((CHI_B, "tab:purple", r"$\chi_b$ = 1"), (CHI_A, "black", r"$\chi_a$ = 2")):
+            ax.axvline(r, color=c, ls="--", lw=0.8, label=name)
         ax.set_xlabel(r"$\chi$ [m]")
         ax.set_ylabel(r"$\beta e^{-\chi^2/\delta} h(\chi)$")
         ax.legend()
@@ -60,15 +83,26 @@ def _paths_and_inputs(runs: list[tuple[SimulationResult, str]], title: str):
     ax_p = fig.add_subplot(gs[:, 0])
     ax_u, ax_w = fig.add_subplot(gs[0, 1]), fig.add_subplot(gs[1, 1])
     draw_obstacles(runs[0][0].scenario, ax_p)
+    # later runs dashed and thinner over the first: a path or input that coincides with another stays visible
+    styles = [{"lw": 2.4, "ls": "-"}, {"lw": 1.6, "ls": "--"}, {"lw": 1.2, "ls": "-."}, {"lw": 1.0, "ls": ":"}]
     for i, (r, label) in enumerate(runs):
-        plot_path(r, ax_p, label=label)
+        style = styles[i % len(styles)] if len(runs) > 1 else {}
+        plot_path(r, ax_p, label=label, **style)
         bounds = i == 0
-        plot_signal(r, "u", ax_u, label=label, bound=r.scenario.robot.u_max if bounds else None)
-        plot_signal(r, "omega", ax_w, label=label, bound=r.scenario.robot.omega_max if bounds else None)
+        plot_signal(r, "u", ax_u, label=label, bound=r.scenario.robot.u_max if bounds else None, **style)
+        plot_signal(r, "omega", ax_w, label=label, bound=r.scenario.robot.omega_max if bounds else None, **style)
     ax_p.legend(fontsize=8)
     ax_u.legend(fontsize=8)
-    ax_u.set_title(r"linear velocity ($\pm u_{max}$ dashed)")
-    ax_w.set_title(r"angular velocity ($\pm\omega_{max}$ dashed)")
+    ax_u.set_title("linear velocity (input limits dashed)")
+    ax_w.set_title("angular velocity (input limits dashed)")
+    if any(r.trajectory.u.min() < 0 for r, _ in runs):
+        ax_u.annotate(
+            "u < 0: the robot drives backwards (law (22) as printed)",
+            xy=(0.02, 0.93),
+            xycoords="axes fraction",
+            fontsize=8,
+            color="dimgrey",
+        )
     fig.suptitle(title)
     return fig
 
@@ -93,7 +127,7 @@ def write_figures(
     fig, ax = _fig(1, 1)
     for n in (1, 2, 3):
         ax[0, 0].plot(chi, switch_derivatives(n, chi, CHI_A, CHI_B)[0], label=f"n = {n}")
-    ax[0, 0].set(xlabel=r"$\chi$ [m]", ylabel=r"$h(\chi)$", title=r"switch (19), $\chi_a$ = 2, $\chi_b$ = 1")
+    ax[0, 0].set(xlabel=r"$\chi$ [m]", ylabel=r"$h(\chi)$ [-]", title=r"switch (19), $\chi_a$ = 2, $\chi_b$ = 1")
     ax[0, 0].legend()
     ax[0, 0].grid(True, alpha=0.3)
     save(fig, "fig04_switch_h.png")
@@ -103,8 +137,8 @@ def write_figures(
         _, d1, d2 = switch_derivatives(n, chi, CHI_A, CHI_B)
         ax[0, 0].plot(chi, d1, label=f"n = {n}")
         ax[0, 1].plot(chi, d2, label=f"n = {n}")
-    ax[0, 0].set(xlabel=r"$\chi$ [m]", ylabel=r"$dh/d\chi$", title="(a) first derivative (AD of the graph)")
-    ax[0, 1].set(xlabel=r"$\chi$ [m]", ylabel=r"$d^2h/d\chi^2$", title="(b) second derivative (AD of the graph)")
+    ax[0, 0].set(xlabel=r"$\chi$ [m]", ylabel=r"$dh/d\chi$ [1/m]", title="(a) first derivative (AD of the graph)")
+    ax[0, 1].set(xlabel=r"$\chi$ [m]", ylabel=r"$d^2h/d\chi^2$ [1/m²]", title="(b) second derivative (AD of the graph)")
     for a in ax[0]:
         a.legend()
         a.grid(True, alpha=0.3)
@@ -118,7 +152,9 @@ def write_figures(
         plot_distance(r, ax[0, 1], label=label)
     ax[0, 0].set_title("Fig. 6: law (9) from five starts")
     ax[0, 1].set_title("distance to the target")
+    ax[0, 1].set_yscale("log")
     ax[0, 0].legend(fontsize=8)
+    ax[0, 1].legend(fontsize=8)
     save(fig, "fig06_positioning_starts.png")
 
     pos, ipc = results["fig07-positioning"], results["fig07-ipc"]
@@ -135,8 +171,8 @@ def write_figures(
     fig, ax = _fig(1, 1)
     plot_signal(pos, "u", ax[0, 0], label=label_pos, bound=pos.scenario.robot.u_max)
     plot_signal(ipc, "u", ax[0, 0], label=label_ipc)
-    ax[0, 0].set_title(r"Fig. 8: linear velocity ($\pm u_{max}$ dashed)")
-    ax[0, 0].legend()
+    ax[0, 0].set_title("Fig. 8: linear velocity (input limit dashed)")
+    ax[0, 0].legend(loc="center right")
     save(fig, "fig08_u_comparison.png")
 
     extra = [(results[k], results[k].scenario.law) for k in ("fig07-positioning", "fig07-ipc")]

@@ -37,15 +37,20 @@ def draw_obstacles(scenario, ax=None, legend=True):
     return artists
 
 
+def _new_label(ax, label: str) -> str | None:
+    """``label`` if the axes have no artist of that label yet (one legend entry per kind)."""
+    return None if label in ax.get_legend_handles_labels()[1] else label
+
+
 def plot_path(result: SimulationResult, ax=None, label=None, start_target=True, **kw):
-    """Plot the path y(x) of a simulation, with start (o) and target (*) markers."""
+    """Plot the path y(x) of a simulation, with start (o) and target (*) markers (in the legend once)."""
     ax = _ax(ax)
     tr, s = result.trajectory, result.scenario
     (line,) = ax.plot(tr.x, tr.y, label=label or s.name, **kw)
     artists = [line]
     if start_target:
-        artists.append(ax.plot(tr.x[0], tr.y[0], "o", color=line.get_color(), ms=5)[0])
-        artists.append(ax.plot(*s.target, "*", color="tab:red", ms=10)[0])
+        artists.append(ax.plot(tr.x[0], tr.y[0], "o", color=line.get_color(), ms=5, label=_new_label(ax, "start"))[0])
+        artists.append(ax.plot(*s.target, "*", color="tab:red", ms=10, label=_new_label(ax, "target"))[0])
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_aspect("equal", adjustable="datalim")
@@ -56,15 +61,21 @@ def plot_path(result: SimulationResult, ax=None, label=None, start_target=True, 
 def plot_signal(result: SimulationResult, name: str, ax=None, label=None, bound=None, **kw):
     """Plot a trajectory signal (``x``, ``y``, ``psi``, ``u``, ``omega``) against time.
 
-    ``bound`` draws ±bound as dashed grey lines (the input limits).
+    ``bound`` draws the input limit as dashed grey lines: +bound, and −bound too when the
+    signal goes below zero (a one-signed signal would leave half the axes empty).
     """
     ax = _ax(ax)
     tr = result.trajectory
-    (line,) = ax.plot(tr.t, getattr(tr, name), label=label or result.scenario.name, **kw)
+    values = getattr(tr, name)
+    (line,) = ax.plot(tr.t, values, label=label or result.scenario.name, **kw)
     artists = [line]
     if bound is not None:
-        for b in (bound, -bound):
-            artists.append(ax.axhline(b, color="grey", ls="--", lw=0.8))
+        symbol = {"u": r"u_{max}", "omega": r"\omega_{max}"}.get(name, "bound")
+        sides = (bound, -bound) if values.min() < 0 else (bound,)
+        text = rf"$\pm {symbol}$" if len(sides) == 2 else rf"${symbol}$"
+        for i, b in enumerate(sides):
+            lab = _new_label(ax, text) if i == 0 else None
+            artists.append(ax.axhline(b, color="grey", ls="--", lw=0.8, label=lab))
     units = {"x": "x [m]", "y": "y [m]", "psi": r"$\psi$ [rad]", "u": "u [m/s]", "omega": r"$\omega$ [rad/s]"}
     ax.set_xlabel("t [s]")
     ax.set_ylabel(units[name])
@@ -78,7 +89,7 @@ def plot_distance(result: SimulationResult, ax=None, label=None, **kw):
     tr, s = result.trajectory, result.scenario
     d = target_distance(s, tr)
     (line,) = ax.plot(tr.t, d, label=label or s.name, **kw)
-    tol = ax.axhline(s.sim.tol, color="grey", ls=":", lw=0.8, label="tol")
+    tol = ax.axhline(s.sim.tol, color="grey", ls=":", lw=0.8, label=_new_label(ax, f"tolerance {s.sim.tol:g} m"))
     ax.set_xlabel("t [s]")
     ax.set_ylabel("d [m]")
     ax.grid(True, alpha=0.3)

@@ -17,6 +17,7 @@ import numpy as np
 from wheelbot_cas.base.atomic import AtomicWriter
 from wheelbot_cas.config.scenario import bundled_scenarios, load_scenario
 from wheelbot_cas.graph import fields
+from wheelbot_cas.reporting.figures import CAPTIONS
 from wheelbot_cas.sim.result import (
     U_MAX_FRACTION,
     SimulationResult,
@@ -224,8 +225,8 @@ def render_markdown(results: dict[str, SimulationResult], figures: list[str]) ->
         )
     lines += ["", "## Figures", ""]
     for f in figures:
-        lines.append(f"- [`figures/{f}`](figures/{f})")
-    lines.append("")
+        caption = CAPTIONS.get(f, f)
+        lines += [f"![{caption}](figures/{f})", "", f"*{caption}* (`figures/{f}`)", ""]
     return "\n".join(lines)
 
 
