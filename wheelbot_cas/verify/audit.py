@@ -387,26 +387,38 @@ def _fig_thm2(ctx, records, path):
     import matplotlib.pyplot as plt
 
     ev = next(r for r in records if r["id"] == "thm2_convergence")["evidence"]
-    fig, ax = plt.subplots(figsize=(6, 6))
-    failing = set(ev.get("failing_runs", []))
-    for name, res in sorted(ctx.sims.items()):
-        if not name.startswith("thm2") and name not in ("fig10-avoidance", "fig12-two-obstacles"):
-            continue
-        tr = res.trajectory
-        bad = name in failing
-        ax.plot(tr.x, tr.y, color="C3" if bad else "0.6", lw=1.5 if bad else 0.8, label=name if bad else None)
-        if bad:
-            ax.plot(tr.x[-1], tr.y[-1], "x", color="C3", ms=8)
-    for res in ctx.sims.values():
-        for o in res.scenario.obstacles:
-            for r, ls in ((res.scenario.field.chi_b, "-"), (res.scenario.field.chi_a, "--")):
-                ax.add_patch(plt.Circle((o.x, o.y), r, fill=False, ls=ls, color="k", lw=0.6))
-    ax.plot(0, 0, "k*", ms=10)
-    ax.set_aspect("equal")
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.set_title("Theorem 2: runs (grey reach the target, red stop at an equilibrium)")
-    ax.legend(fontsize=7, loc="lower right")
+    ev = ev.get("hand-picked runs", ev)  # the claim combines these runs with a search
+    failing = sorted(set(ev.get("failing_runs", [])))
+    colours = {name: f"C{(i + 1) % 10}" for i, name in enumerate(failing)}
+    runs = {n: r for n, r in sorted(ctx.sims.items()) if n.startswith("thm2")}
+    fig, axes = plt.subplots(1, 2, figsize=(12, 6), constrained_layout=True)
+    groups = (
+        ("one obstacle at (4, 4)", [n for n in runs if len(runs[n].scenario.obstacles) == 1]),
+        ("two obstacles at (3, 3) and (8, 8)", [n for n in runs if len(runs[n].scenario.obstacles) == 2]),
+    )
+    for ax, (title, names) in zip(axes, groups, strict=True):
+        for name in names:
+            tr = runs[name].trajectory
+            if name in colours:
+                ax.plot(tr.x, tr.y, color=colours[name], lw=1.8, label=f"{name}: stops at an equilibrium")
+                ax.plot(tr.x[-1], tr.y[-1], "x", color=colours[name], ms=9)
+            else:
+                ax.plot(tr.x, tr.y, color="0.65", lw=0.8, label="reaches the target" if name == names[0] else None)
+        if names:  # the obstacles of this group's runs (all runs of a group share them)
+            sc = runs[names[0]].scenario
+            for o in sc.obstacles:
+                for r, ls, lab in ((sc.field.chi_b, "-", r"$\chi_b$"), (sc.field.chi_a, "--", r"$\chi_a$")):
+                    first = o is sc.obstacles[0]
+                    ax.add_patch(
+                        plt.Circle((o.x, o.y), r, fill=False, ls=ls, color="k", lw=0.7, label=lab if first else None)
+                    )
+        ax.plot(0, 0, "*", color="tab:red", ms=11, label="target")
+        ax.set_aspect("equal")
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+        ax.set_title(f"Theorem 2, Table 1: {title}")
+        ax.legend(fontsize=7, loc="lower right")
+        ax.grid(True, alpha=0.3)
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
