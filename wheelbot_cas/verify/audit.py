@@ -437,9 +437,15 @@ def _fig_h(ctx, records, path):
         h, dh, d2h = (np.array(v).ravel() for v in f.map(chi.size)(chi, 2.0, 1.0))
         for ax, y in zip(axs, (h, dh, d2h), strict=True):
             ax.plot(chi, y, label=f"n = {n}")
-    for ax, t in zip(axs, ("h", "dh/dχ", "d²h/dχ² (jumps for n = 1)"), strict=True):
+    labels = (
+        ("h(χ) [-]", "switch h (19)"),
+        ("dh/dχ [1/m]", "first derivative"),
+        ("d²h/dχ² [1/m²]", "second derivative (jumps for n = 1)"),
+    )
+    for ax, (ylabel, t) in zip(axs, labels, strict=True):
         ax.set_title(t)
-        ax.set_xlabel("χ")
+        ax.set_xlabel("χ [m]  (χ_b = 1, χ_a = 2 dotted)")
+        ax.set_ylabel(ylabel)
         for b in (1.0, 2.0):
             ax.axvline(b, color="k", lw=0.5, ls=":")
         ax.legend(fontsize=8)
