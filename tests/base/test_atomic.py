@@ -83,3 +83,24 @@ def test_temporary_files_keep_the_destination_suffix(tmp_path):
     tmp = w.path(tmp_path / "fig.png")
     assert tmp.name.startswith(".wb-") and tmp.suffix == ".png"
     w.discard()
+
+
+def test_a_file_size_limit_while_the_png_is_written_exits_2_with_nothing_left(tmp_path):
+    """RLIMIT_FSIZE (like a full disk) during savefig: an OutputError (exit 2), not a traceback."""
+    import subprocess
+    import sys
+    import textwrap
+
+    code = textwrap.dedent(
+        f"""
+        import resource, signal, sys
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # EFBIG instead of a kill
+        resource.setrlimit(resource.RLIMIT_FSIZE, (60_000, 60_000))  # the CSV fits, the PNG does not
+        from wheelbot_cas.cli import main
+        sys.exit(main(["simulate", "fig06-start1", "--out", {str(tmp_path / "out")!r}]))
+        """
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2, proc.stderr
+    assert "cannot write" in proc.stderr and "Traceback" not in proc.stderr
+    assert not (tmp_path / "out").exists() or list((tmp_path / "out").iterdir()) == []

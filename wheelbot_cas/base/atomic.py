@@ -70,8 +70,13 @@ class AtomicWriter:
         self.text(dest, json.dumps(obj, indent=2, sort_keys=False) + "\n")
 
     def call(self, dest: str | Path, write: Callable[[Path], None]) -> None:
-        """Let ``write(tmp_path)`` produce the file (e.g. ``fig.savefig``)."""
-        write(self.path(dest))
+        """Let ``write(tmp_path)`` produce the file (e.g. ``fig.savefig``); an OSError (a full disk, a
+        file-size limit) becomes an :class:`OutputError` naming ``dest``, like a failed :meth:`text`."""
+        tmp = self.path(dest)
+        try:
+            write(tmp)
+        except OSError as err:
+            raise OutputError(f"cannot write {dest}: {err.strerror or err} (nothing written)") from None
 
     @property
     def destinations(self) -> list[Path]:

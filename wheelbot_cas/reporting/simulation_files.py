@@ -14,12 +14,26 @@ from wheelbot_cas.sim.result import SimulationResult
 CSV_COLUMNS = ("t", "x", "y", "psi", "u", "omega")
 
 
-def trajectory_csv(result: SimulationResult) -> str:
-    """CSV text: header ``t,x,y,psi,u,omega``, one row per sample, 17 significant digits."""
+#: rows formatted at a time when a CSV is streamed to its file
+CSV_CHUNK_ROWS = 50_000
+
+
+def write_trajectory_csv(result: SimulationResult, fh) -> None:
+    """Stream the CSV to the text file ``fh``: header ``t,x,y,psi,u,omega``, one row per sample,
+    17 significant digits (a double round-trips), :data:`CSV_CHUNK_ROWS` rows at a time (a 10⁷-row
+    file is never one string in memory)."""
     tr = result.trajectory
-    data = np.column_stack([getattr(tr, c) for c in CSV_COLUMNS])
+    columns = [getattr(tr, c) for c in CSV_COLUMNS]
+    fh.write(",".join(CSV_COLUMNS) + "\n")
+    for k in range(0, columns[0].size, CSV_CHUNK_ROWS):
+        block = np.column_stack([c[k : k + CSV_CHUNK_ROWS] for c in columns])
+        np.savetxt(fh, block, delimiter=",", fmt="%.17g")
+
+
+def trajectory_csv(result: SimulationResult) -> str:
+    """The CSV of :func:`write_trajectory_csv` as one string (for small runs and tests)."""
     buf = io.StringIO()
-    np.savetxt(buf, data, delimiter=",", header=",".join(CSV_COLUMNS), comments="", fmt="%.17g")
+    write_trajectory_csv(result, buf)
     return buf.getvalue()
 
 
@@ -32,10 +46,15 @@ def write_simulation(result: SimulationResult, out: Path) -> list[Path]:
     name = result.scenario.name
     with AtomicWriter() as w:
         w.json(out / f"{name}.json", result.metrics)
-        w.text(out / f"{name}.csv", trajectory_csv(result))
+        w.call(out / f"{name}.csv", lambda p: _stream_csv(result, p))
         fig = figure_simulation(result)
         try:
             w.call(out / f"{name}.png", lambda p: fig.savefig(p, dpi=110, format="png"))
         finally:
             plt.close(fig)
     return [out / f"{name}.{ext}" for ext in ("json", "csv", "png")]
+
+
+def _stream_csv(result: SimulationResult, path: Path) -> None:
+    with open(path, "w", encoding="utf-8", newline="") as fh:  # an OSError: AtomicWriter.call reports it
+        write_trajectory_csv(result, fh)

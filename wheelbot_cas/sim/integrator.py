@@ -106,12 +106,30 @@ def integrate_vm(problem: Problem) -> np.ndarray:
     return X
 
 
+#: samples per mapped call of the law when its inputs are recomputed (bounds the memory of long runs)
+INPUT_CHUNK = 100_000
+
+
 def law_inputs(problem: Problem, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The law's (u, ω) at every sample of the states ``X`` (one mapped call)."""
+    """The law's (u, ω) at every sample of the states ``X``, in mapped calls of :data:`INPUT_CHUNK` samples.
+
+    One call over 10⁷ samples held several GB of CasADi work vectors; chunks keep the memory
+    at that of the result.
+    """
     law = problem.law
-    F = law.map(X.shape[1])
-    args = {"q": X[:3], **problem.params}
-    if problem.n_z:
-        args["z"] = X[3:]
-    res = F.call(args)
-    return res["u"].full().ravel(), res["omega"].full().ravel()
+    n = X.shape[1]
+    u, omega = np.empty(n), np.empty(n)
+    for k in range(0, n, INPUT_CHUNK):
+        cols = slice(k, min(k + INPUT_CHUNK, n))
+        m = cols.stop - cols.start
+        args = {"q": X[:3, cols], **problem.params}
+        if problem.n_z:
+            args["z"] = X[3:, cols]
+        res = _mapped(law, m).call(args)
+        u[cols], omega[cols] = res["u"].full().ravel(), res["omega"].full().ravel()
+    return u, omega
+
+
+@cache
+def _mapped(law: ca.Function, m: int) -> ca.Function:
+    return law.map(m)
