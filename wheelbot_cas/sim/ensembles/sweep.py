@@ -46,6 +46,7 @@ __all__ = [
     "sweep_points",
     "sweep_starts",
     "run_sweep",
+    "check_sweep",
     "pareto_front",
 ]
 
@@ -228,7 +229,14 @@ class SweepResult:
         return [p.values for p in self.settings.params]
 
 
-def _check(base: Scenario, settings: SweepSettings):
+def check_sweep(base: Scenario, settings: SweepSettings) -> Scenario:
+    """Validate ``settings`` for ``base`` (before any work); the scenario at the sweep's step.
+
+    Raises
+    ------
+    EnsembleError
+        Naming the option (``--param``, ``--starts``, ``--chunk``, ``--extent``, ``--dt``).
+    """
     spec = LAW_SPECS[base.law]
     if spec.receding_horizon or not spec.c_batch:
         raise EnsembleError("SCENARIO", f"law {base.law!r} does not run in the batch engine (a Function law does)")
@@ -281,7 +289,7 @@ def run_sweep(base: Scenario, settings: SweepSettings, *, store: Path | None = N
     EnsembleError
         Bad settings (option named), before any work.
     """
-    s0 = _check(base, settings)
+    s0 = check_sweep(base, settings)
     points, scenarios = sweep_points(s0, settings.params)
     chi_b = [s.field.chi_b for s in scenarios if not math.isnan(s.field.chi_b)]
     starts = sweep_starts(s0, settings, max(chi_b) if chi_b else math.nan)
