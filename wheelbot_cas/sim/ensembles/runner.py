@@ -204,7 +204,7 @@ def check_memory(option: str, runs: int, per_run_extra: int = 0) -> int:
 
 # ---------------------------------------------------------------------------
 # Dask
-def dask_client(spec: str):
+def dask_client(spec: str, timeout: float = 5.0):
     """A ``distributed.Client`` for ``--dask SPEC``: ``local`` / ``local:N`` (a LocalCluster of N
     single-threaded worker processes, default: the cores) or a scheduler address.
 
@@ -233,7 +233,7 @@ def dask_client(spec: str):
         return distributed.Client(cluster)
     address = spec if "://" in spec else f"tcp://{spec}"
     try:
-        return distributed.Client(address, timeout="5s")
+        return distributed.Client(address, timeout=f"{timeout}s")
     except (OSError, TimeoutError, ValueError) as err:
         raise EnsembleError("--dask", f"cannot reach a dask scheduler at {spec!r}: {err}") from None
 

@@ -1,0 +1,252 @@
+"""Ensembles: basin maps, sweeps, chunked runs (resume after a kill), Dask, critical points, bad input."""
+
+import dataclasses
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from wheelbot_cas.config.scenario import load_scenario
+from wheelbot_cas.sim.ensembles import critical
+from wheelbot_cas.sim.ensembles.basin import BasinSettings, outcome_agreement, run_basin
+from wheelbot_cas.sim.ensembles.runner import EnsembleError, dask_client
+from wheelbot_cas.sim.ensembles.sweep import SweepSettings, pareto_front, parse_param, run_sweep
+from wheelbot_cas.sim.problem import build_problem
+
+FIG12 = "fig12-two-obstacles"
+SMALL = BasinSettings(nx=7, ny=6, headings=2, dt=0.25, chunk_size=16)
+
+
+@pytest.fixture(scope="module")
+def fig12():
+    return load_scenario(FIG12)
+
+
+@pytest.fixture(scope="module")
+def small_basin(fig12):
+    return run_basin(fig12, SMALL)
+
+
+def test_basin_outcomes_and_shapes(fig12, small_basin):
+    r = small_basin
+    assert r.status.shape == (2, 6, 7) and r.t_reach.shape == r.status.shape
+    fr = r.fractions()
+    assert set(fr) == {"reached", "stalled", "collision", "timeout", "non-finite"}
+    assert sum(fr.values()) == pytest.approx(1.0)
+    assert fr["reached"] > 0.8
+    reached = r.status == 1
+    assert np.all(np.isfinite(r.t_reach[reached])) and np.all(np.isnan(r.t_reach[~reached]))
+    # starts within chi_b of an obstacle: collisions at t = 0
+    X, Y = np.meshgrid(r.x, r.y)
+    inside = np.zeros(X.shape, bool)
+    for o in fig12.obstacles:
+        inside |= np.hypot(X - o.x, Y - o.y) <= fig12.field.chi_b
+    assert np.all(r.status[:, inside] == 2)
+    assert np.all(r.worst()[inside] == 2)
+
+
+def test_chunking_does_not_change_results(fig12, small_basin):
+    one = run_basin(fig12, dataclasses.replace(SMALL, chunk_size=1000), threads=1)
+    assert small_basin.run.chunks > 1 and one.run.chunks == 1
+    for k in ("status", "t_reach", "min_clearance", "steps"):
+        np.testing.assert_array_equal(getattr(one, k), getattr(small_basin, k))
+
+
+class _Stop(Exception):
+    pass
+
+
+def test_interrupted_run_resumes_from_the_store(fig12, small_basin, tmp_path):
+    def stop_after_two(i, seen=[]):  # noqa: B006 - a counter
+        seen.append(i)
+        if len(seen) == 2:
+            raise _Stop
+
+    with pytest.raises(_Stop):
+        run_basin(fig12, SMALL, store=tmp_path, on_chunk=stop_after_two)
+    (key_dir,) = tmp_path.iterdir()
+    manifest = json.loads((key_dir / "manifest.json").read_text())
+    assert len(manifest["done"]) == 2 and manifest["chunks"] == small_basin.run.chunks
+    again = run_basin(fig12, SMALL, store=tmp_path)
+    assert again.run.chunks_reused == 2
+    np.testing.assert_array_equal(again.status, small_basin.status)
+    np.testing.assert_array_equal(again.t_reach, small_basin.t_reach)
+    # other settings: another key, nothing reused
+    other = run_basin(fig12, dataclasses.replace(SMALL, headings=1), store=tmp_path)
+    assert other.run.chunks_reused == 0 and len(list(tmp_path.iterdir())) == 2
+
+
+_KILL_SCRIPT = """
+import sys
+from wheelbot_cas.config.scenario import load_scenario
+from wheelbot_cas.reporting.basin import write_basin
+from wheelbot_cas.sim.ensembles.basin import BasinSettings
+s = load_scenario("fig12-two-obstacles")
+write_basin(s, BasinSettings(nx=24, ny=24, headings=2, dt=0.1, chunk_size=32), sys.argv[1], progress=False, threads=1)
+"""
+
+
+@pytest.mark.slow
+def test_killed_run_loses_only_chunks_in_flight(tmp_path):
+    killed, fresh = tmp_path / "killed", tmp_path / "fresh"
+    proc = subprocess.Popen([sys.executable, "-c", _KILL_SCRIPT, str(killed)], start_new_session=True)
+    deadline = time.time() + 120
+    done = []
+    while time.time() < deadline and proc.poll() is None:
+        ms = list(killed.glob(".*-basin.chunks/*/manifest.json"))
+        if ms:
+            try:
+                done = json.loads(ms[0].read_text())["done"]
+            except (ValueError, OSError):
+                done = []
+            if len(done) >= 3:
+                break
+        time.sleep(0.05)
+    assert proc.poll() is None, "the run finished before it could be killed"
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert not (killed / "fig12-two-obstacles-basin.json").exists()
+    subprocess.run([sys.executable, "-c", _KILL_SCRIPT, str(killed)], check=True)
+    subprocess.run([sys.executable, "-c", _KILL_SCRIPT, str(fresh)], check=True)
+    a, b = (np.load(d / "fig12-two-obstacles-basin.npz") for d in (killed, fresh))
+    for k in ("status", "t_reach", "min_clearance", "steps"):
+        np.testing.assert_array_equal(a[k], b[k])
+    summary = json.loads((killed / "fig12-two-obstacles-basin.json").read_text())
+    assert summary["timings"]["chunks_reused"] >= len(done) >= 3
+
+
+def test_dask_local_cluster_matches_local_run(fig12, small_basin, tmp_path):
+    pytest.importorskip("distributed")
+    client = dask_client("local:2")
+    try:
+        assert len(client.scheduler_info()["workers"]) == 2
+        r = run_basin(fig12, SMALL, client=client, store=tmp_path)
+    finally:
+        client.close()
+        client.cluster.close()
+    assert r.run.backend == "dask"
+    for k in ("status", "t_reach", "min_clearance", "steps"):
+        np.testing.assert_array_equal(getattr(r, k), getattr(small_basin, k))
+
+
+def test_critical_points_of_fig12(fig12):
+    pts = critical.critical_points(build_problem(fig12), (-2, 12, -2, 12))
+    kinds = sorted(p.kind for p in pts)
+    assert kinds == ["maximum", "maximum", "minimum", "saddle", "saddle"]
+    (m,) = [p for p in pts if p.kind == "minimum"]
+    assert abs(m.x) < 1e-9 and abs(m.y) < 1e-9
+    for p in pts:
+        assert p.grad_norm <= 1e-9
+        if p.kind == "saddle":  # behind each obstacle, on the diagonal through the target
+            assert p.x == pytest.approx(p.y, abs=1e-9) and p.det < 0
+            assert min(np.hypot(p.x - o.x, p.y - o.y) for o in fig12.obstacles) < fig12.field.chi_a
+
+
+def test_sweep_metrics_pareto_and_constraint(fig12):
+    st = SweepSettings(params=(parse_param("K1=1:7:3", "avoidance"), parse_param("Ks=0.5:2:2")), starts=(2, 2, 1),
+                       dt=0.25)  # fmt: skip
+    r = run_sweep(fig12, st)
+    assert r.shape == (3, 2)
+    assert np.all((r.metrics["success_rate"] >= 0) & (r.metrics["success_rate"] <= 1))
+    (margin,) = r.constraints.values()  # (25): omega_max - K1 u_max = 1 - 0.2 K1
+    np.testing.assert_allclose(margin[:, 0], [0.8, 0.2, -0.4])
+    assert r.runs["status"].shape == (6, r.starts.shape[0])
+    np.testing.assert_array_equal(r.starts[0], fig12.start)
+
+
+def test_pareto_front_is_the_non_dominated_set():
+    t = np.array([1.0, 2.0, 1.0, 3.0, np.nan])
+    c = np.array([1.0, 2.0, 0.5, 2.0, 5.0])
+    s = np.array([1.0, 1.0, 1.0, 0.5, 0.0])
+    assert pareto_front(t, c, s).tolist() == [0, 1, 3]
+
+
+@pytest.mark.slow
+def test_coarse_step_gives_the_outcomes_of_dt_001(fig12):
+    """The step of the 256 × 256 × 4 target: outcome identical to dt = 0.01 on >= 99.5 % of a 32 × 32 subgrid."""
+    frac, n, _, _ = outcome_agreement(fig12, BasinSettings(nx=256, ny=256, headings=4), dt=0.2, dt_ref=0.01, sub=32)
+    assert n == 32 * 32 * 4
+    assert frac >= 0.995
+
+
+# ---------------------------------------------------------------------------
+# bad input: a clear message naming the option, before any work
+@pytest.mark.parametrize(
+    ("settings", "option", "text"),
+    [
+        (BasinSettings(nx=0), "--grid", ">= 1"),
+        (BasinSettings(ny=-3), "--grid", ">= 1"),
+        (BasinSettings(nx=10**6, ny=10**6), "--grid", "GiB of memory"),
+        (BasinSettings(headings=0), "--headings", ">= 1"),
+        (BasinSettings(extent=(5.0, 1.0, 0.0, 1.0)), "--extent", "reversed"),
+        (BasinSettings(extent=(1.0, 1.0, 0.0, 1.0)), "--extent", "XMIN < XMAX"),
+        (BasinSettings(dt=0.0), "--dt", "must be in"),
+    ],
+)
+def test_bad_basin_settings(fig12, settings, option, text, tmp_path):
+    with pytest.raises(EnsembleError, match=text) as err:
+        run_basin(fig12, settings, store=tmp_path)
+    assert err.value.key == option
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    ("text", "msg"),
+    [
+        ("foo=1:2:3", "unknown parameter 'foo'"),
+        ("Kp=1:2:3", "law 'avoidance' has no parameter 'Kp'"),
+        ("K1=2:1:3", "reversed"),
+        ("K1=1:1:3", "empty"),
+        ("K1=1:2:0", "empty"),
+        ("K1=1:2", "NAME=LO:HI:N"),
+        ("K1=a:2:3", "numbers"),
+        ("n=1.5:3:2", "integers"),
+    ],
+)
+def test_bad_param(text, msg):
+    with pytest.raises(EnsembleError, match=msg) as err:
+        parse_param(text, "avoidance")
+    assert err.value.key == "--param"
+
+
+def test_sweep_point_that_is_no_scenario(fig12):
+    st = SweepSettings(params=(parse_param("chi_b=1:3:2"),))  # chi_b = 3 > chi_a = 2
+    with pytest.raises(EnsembleError, match="chi_b = 3 is not a valid scenario") as err:
+        run_sweep(fig12, st)
+    assert err.value.key == "--param"
+
+
+def test_unreachable_scheduler():
+    pytest.importorskip("distributed")
+    with pytest.raises(EnsembleError, match="cannot reach a dask scheduler") as err:
+        dask_client("tcp://127.0.0.1:9", timeout=1.0)
+    assert err.value.key == "--dask"
+    with pytest.raises(EnsembleError, match="local:N"):
+        dask_client("local:zero")
+
+
+def test_dask_missing_says_how_to_install(monkeypatch):
+    import builtins
+
+    real = builtins.__import__
+
+    def no_distributed(name, *a, **k):
+        if name.split(".")[0] in ("distributed", "dask"):
+            raise ImportError(name)
+        return real(name, *a, **k)
+
+    monkeypatch.setattr(builtins, "__import__", no_distributed)
+    with pytest.raises(EnsembleError, match=r"pip install .*cluster") as err:
+        dask_client("local:2")
+    assert err.value.key == "--dask"
+
+
+def test_no_store_written_for_bad_input(fig12, tmp_path):
+    with pytest.raises(EnsembleError):
+        run_basin(fig12, BasinSettings(nx=0), store=tmp_path / "store")
+    assert not (tmp_path / "store").exists()
