@@ -22,7 +22,7 @@ def quick_bench(tmp_path_factory):
 
 
 def test_bench_json_schema(quick_bench):
-    data = json.loads((quick_bench / "bench.json").read_text())
+    data = json.loads((quick_bench / "bench-quick.json").read_text())
     assert data["quick"] is True and data["scenario"] == "fig12-two-obstacles" and data["dt"] == 0.01
     assert tuple(data["sim_ns_per_step"]) == bench.SIM_KEYS
     assert tuple(data["ratio_vs_vm"]) == bench.SIM_KEYS
@@ -49,16 +49,22 @@ def test_bench_json_schema(quick_bench):
 
 
 def test_bench_md_reports_every_backend_and_the_targets(quick_bench):
-    md = (quick_bench / "bench.md").read_text()
+    md = (quick_bench / "bench-quick.md").read_text()
     for k in (*bench.SIM_KEYS, *bench.CONTROLLER_KEYS):
         assert f"`{k}`" in md
     assert "## Targets" in md and "50×" in md and "200 ns" in md
 
 
-def test_all_runs_codegen_and_a_quick_bench():
+def test_all_runs_codegen_and_a_quick_bench(tmp_path, monkeypatch):
+    calls = []
+    monkeypatch.setattr(
+        bench, "write_bench", lambda out, progress, quick, stem: calls.append((out, quick, stem)) or [out]
+    )
     steps = {name: (folder, run) for name, folder, run in _all_steps()}
     assert steps["codegen"][0] == "codegen"
-    assert steps["bench (quick)"] == ("reports", bench.write_bench_quick)
+    folder, run = steps["bench (quick)"]
+    assert folder == "reports" and run(tmp_path, progress=print) == [tmp_path]
+    assert calls == [(tmp_path, True, "bench-quick")]  # what bench.write_bench_quick does
 
 
 def test_the_quick_bench_of_all_does_not_replace_the_full_one(tmp_path, monkeypatch):
