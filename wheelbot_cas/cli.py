@@ -137,6 +137,50 @@ def cmd_all(args) -> int:
 
 # ---------------------------------------------------------------------------
 # the table of commands
+def _ensemble_progress(args) -> bool:
+    return not args.no_progress
+
+
+def cmd_basin(args) -> int:
+    """``basin``: outcome per start of a grid × headings (see :mod:`wheelbot_cas.reporting.basin`)."""
+    from wheelbot_cas.reporting.basin import write_basin
+    from wheelbot_cas.sim.ensembles.basin import BasinSettings
+
+    scenario = load_scenario(args.scenario, allow_constraint_violation=args.allow_constraint_violation)
+    settings = BasinSettings(
+        nx=args.grid[0], ny=args.grid[1], headings=args.headings, extent=tuple(args.extent) if args.extent else None,
+        dt=args.dt, chunk_size=args.chunk,
+    )  # fmt: skip
+    paths, result = write_basin(scenario, settings, Path(args.out), dask=args.dask, progress=_ensemble_progress(args))
+    fr = ", ".join(f"{k} {100 * v:.2f} %" for k, v in result.fractions().items() if v)
+    t = result.timings
+    print(f"{scenario.name}: {result.status.size:,} starts in {t['simulate_s']:.1f} s ({t['chunks']} chunks, "
+          f"{t['chunks_reused']} reused, {t['backend']}): {fr}")  # fmt: skip
+    for p in paths:
+        print(f"  wrote {p}")
+    return 0
+
+
+def cmd_sweep(args) -> int:
+    """``sweep``: metrics per point of a grid over gains/field parameters (:mod:`wheelbot_cas.reporting.sweep`)."""
+    from wheelbot_cas.reporting.sweep import write_sweep
+    from wheelbot_cas.sim.ensembles.sweep import SweepSettings, parse_param
+
+    scenario = load_scenario(args.scenario, allow_constraint_violation=args.allow_constraint_violation)
+    params = tuple(parse_param(p, scenario.law) for p in args.param)
+    settings = SweepSettings(
+        params=params, starts=tuple(args.starts), extent=tuple(args.extent) if args.extent else None, dt=args.dt,
+        chunk_size=args.chunk,
+    )  # fmt: skip
+    paths, result = write_sweep(scenario, settings, Path(args.out), dask=args.dask, progress=_ensemble_progress(args))
+    t = result.timings
+    print(f"{scenario.name}: {len(result.points)} points x {result.starts.shape[0]} starts in "
+          f"{t['simulate_s']:.1f} s ({t['chunks']} chunks, {t['chunks_reused']} reused, {t['backend']})")  # fmt: skip
+    for p in paths:
+        print(f"  wrote {p}")
+    return 0
+
+
 @dataclass(frozen=True)
 class Argument:
     """One command-line argument: the flags and keywords of ``argparse``'s ``add_argument``."""
@@ -147,6 +191,22 @@ class Argument:
 
 def _arg(*flags: str, **options: Any) -> Argument:
     return Argument(flags, options)
+
+
+def _ensemble_arguments(chunk: int) -> tuple:
+    """Arguments shared by ``basin`` and ``sweep``."""
+    return (
+        _arg("--extent", nargs=4, type=float, metavar=("XMIN", "XMAX", "YMIN", "YMAX"),
+             help="rectangle of the starts (default: around start, target and obstacles)"),
+        _arg("--dt", type=float, default=None, help="RK4 step (default: the scenario's sim.dt)"),
+        _arg("--chunk", type=int, default=chunk, help=f"closed loops per chunk (default {chunk})"),
+        _arg("--dask", default=None, metavar="ADDRESS|local[:N]",
+             help="run the chunks on a dask.distributed scheduler, or a LocalCluster of N workers "
+             "(needs the 'cluster' extra)"),
+        _arg("--no-progress", action="store_true", help="no progress bar"),
+        _arg("--allow-constraint-violation", action="store_true",
+             help="run even when the scenario's gains violate (11)/(25)/[8]"),
+    )  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -297,6 +357,52 @@ COMMANDS: tuple[Command, ...] = (
         out="reports",
         writer="wheelbot_cas.reporting.compare:write_compare",
         all_step=5,
+    ),
+    Command(
+        "basin",
+        "basin map: the law from every start of a grid x K headings; <name>-basin.json, .npz, .png",
+        "wheelbot-cas basin fig12-two-obstacles --grid 64 64 --headings 4 --dt 0.2 --out my-basin",
+        (
+            _arg("scenario", help="scenario TOML file, or the name of a bundled scenario (see `list`)"),
+            _arg(
+                "--grid",
+                nargs=2,
+                type=int,
+                default=[64, 64],
+                metavar=("NX", "NY"),
+                help="grid points in x and y (default 64 64)",
+            ),
+            _arg("--headings", type=int, default=4, metavar="K", help="initial headings 2*pi*k/K (default 4)"),
+            *_ensemble_arguments(4096),
+        ),  # fmt: skip
+        out=".",
+        run=cmd_basin,
+    ),
+    Command(
+        "sweep",
+        "sweep gains and field parameters over a fixed start family; <name>-sweep.json, .npz, .png",
+        "wheelbot-cas sweep fig12-two-obstacles --param K1=0.05:0.5:8 --param Ks=0.5:4:8 --dt 0.2 --out my-sweep",
+        (
+            _arg("scenario", help="scenario TOML file, or the name of a bundled scenario (see `list`)"),
+            _arg(
+                "--param",
+                action="append",
+                required=True,
+                metavar="NAME=LO:HI:N",
+                help="a parameter and its range (repeat for more; the first two are the heat maps' axes)",
+            ),
+            _arg(
+                "--starts",
+                nargs=3,
+                type=int,
+                default=[5, 5, 2],
+                metavar=("NX", "NY", "K"),
+                help="the start family: a grid NX x NY x K headings, plus the scenario's start (default 5 5 2)",
+            ),
+            *_ensemble_arguments(1024),
+        ),  # fmt: skip
+        out=".",
+        run=cmd_sweep,
     ),
     Command(
         "all",
