@@ -159,7 +159,8 @@ def figure_basin(result: BasinResult, max_headings: int = 4):
     pts = draw_critical_points(result.critical, row[0])
     if pts:
         row[0].add_artist(outcome_legend)  # a second legend would replace it otherwise
-        row[0].legend(handles=[a for a in pts if not a.get_label().startswith("_")], fontsize=7, loc="lower right", framealpha=0.8)
+        labelled = [a for a in pts if not a.get_label().startswith("_")]
+        row[0].legend(handles=labelled, fontsize=7, loc="lower right", framealpha=0.8)
     plot_t_reach_map(result, None, row[1])
     draw_obstacles(s, row[1], legend=False)
     for a in row[2:]:
