@@ -30,28 +30,26 @@ def test_c_is_a_backend():
 def test_backend_c_equals_vm(name, t_final):
     s = _short(name, t_final)
     a, b = simulate(s, backend="vm"), simulate(s, backend="c")
+    # bit for bit, as the README promises: the same tape, the same IEEE operations, the same scalar libm
     for k in ("x", "y", "psi", "u", "omega", "z"):
-        np.testing.assert_allclose(getattr(b.trajectory, k), getattr(a.trajectory, k), rtol=0, atol=1e-9)
-    assert a.metrics.keys() == b.metrics.keys()
-    for k, v in a.metrics.items():
-        if isinstance(v, float):
-            assert b.metrics[k] == pytest.approx(v, rel=1e-9, abs=1e-9), k
-        else:
-            assert b.metrics[k] == v, k
+        np.testing.assert_array_equal(getattr(b.trajectory, k), getattr(a.trajectory, k), err_msg=k)
+    assert a.metrics == b.metrics
 
 
 def test_batch_metrics_equal_the_single_run_metrics():
     s = _short("fig12-two-obstacles", 400.0)
     ref = simulate(s, backend="vm").metrics
     starts = np.array([s.start, (9.0, 11.0, 1.0)])
-    r = batch.simulate_batch(s, starts, early_exit=False, threads=2)
+    r = batch.simulate_batch(s, starts, early_exit=False, threads=2, simd=False)
     assert r.status[0] == 0 and r.metrics["steps"][0] == s.sim.steps
+    # the batch driver's scalar path (simd=False) is the same arithmetic as the vm: states bit for bit;
+    # its metrics accumulate in C (a sum of hypot for the path length), so they agree to rounding
     for k in ("t_reach", "final_distance", "min_clearance", "max_abs_u", "max_abs_omega", "path_length"):
-        assert r.metrics[k][0] == pytest.approx(ref[k], rel=1e-9), k
+        assert r.metrics[k][0] == pytest.approx(ref[k], rel=1e-12), k
     assert bool(r.metrics["reached"][0]) == ref["reached"]
     other = simulate(dataclasses.replace(s, start=(9.0, 11.0, 1.0)), backend="vm")
-    np.testing.assert_allclose(
-        r.final[1, :3], [other.trajectory.x[-1], other.trajectory.y[-1], other.trajectory.psi[-1]], atol=1e-9
+    np.testing.assert_array_equal(
+        r.final[1, :3], [other.trajectory.x[-1], other.trajectory.y[-1], other.trajectory.psi[-1]]
     )
 
 
@@ -171,7 +169,7 @@ def test_backend_c_equals_vm_on_every_bundled_scenario(path):
     s = dataclasses.replace(s, sim=Sim(min(s.sim.t_final, 5.0), s.sim.dt, s.sim.tol))
     a, b = simulate(s, backend="vm"), simulate(s, backend="c")
     for k in ("x", "y", "psi", "z"):
-        np.testing.assert_allclose(getattr(b.trajectory, k), getattr(a.trajectory, k), rtol=0, atol=1e-9)
+        np.testing.assert_array_equal(getattr(b.trajectory, k), getattr(a.trajectory, k), err_msg=k)
 
 
 @pytest.mark.parametrize(
