@@ -249,3 +249,25 @@ def test_list_shows_whole_descriptions(capsys, monkeypatch):
         i = words.index(s.name)
         assert words[i + 1] == s.law
         assert words[i + 2 : i + 2 + len(s.description.split())] == s.description.split()
+
+
+def test_a_repeated_warning_is_shown_once_with_its_count(capsys, monkeypatch):
+    import warnings
+
+    from wheelbot_cas import cli
+    from wheelbot_cas.config.scenario import ScenarioWarning
+
+    def noisy(args):
+        for _ in range(7):
+            warnings.warn("target within chi_a of an obstacle", ScenarioWarning, stacklevel=1)
+        warnings.warn("another one", ScenarioWarning, stacklevel=1)
+        return 0
+
+    args = cli.build_parser().parse_args(["list"])
+    monkeypatch.setattr(cli, "build_parser", lambda: type("P", (), {"parse_args": lambda self, a: args})())
+    args.func = noisy
+    assert cli.main(["list"]) == 0
+    err = capsys.readouterr().err.splitlines()
+    assert err.count("warning: target within chi_a of an obstacle") == 1
+    assert "warning (raised 7 times, shown once): target within chi_a of an obstacle" in err
+    assert err.count("warning: another one") == 1 and not any("raised 1 times" in e for e in err)

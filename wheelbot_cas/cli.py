@@ -29,9 +29,23 @@ from typing import Any
 
 from wheelbot_cas.config.scenario import ScenarioError, ScenarioWarning, bundled_scenarios, load_scenario
 
+#: how often each warning text was raised in this command (shown once, the count at the end)
+_WARNED: dict[str, int] = {}
+
 
 def _warn(message, category, filename, lineno, file=None, line=None):
-    print(f"warning: {message}", file=sys.stderr)
+    text = str(message)
+    _WARNED[text] = _WARNED.get(text, 0) + 1
+    if _WARNED[text] == 1:
+        print(f"warning: {text}", file=sys.stderr)
+
+
+def _warning_counts() -> None:
+    """After a command: each warning raised more than once, with its count (it was shown once)."""
+    for text, n in _WARNED.items():
+        if n > 1:
+            print(f"warning (raised {n} times, shown once): {text}", file=sys.stderr)
+    _WARNED.clear()
 
 
 def cmd_simulate(args) -> int:
@@ -524,6 +538,7 @@ def _main(argv: list[str] | None) -> int:
     warnings.showwarning = _warn
     _log_to_stderr()
     warnings.simplefilter("always", ScenarioWarning)
+    _WARNED.clear()
     try:
         for option in ("out", "root"):
             if hasattr(args, option):
@@ -544,6 +559,9 @@ def _main(argv: list[str] | None) -> int:
     except BrokenPipeError:  # e.g. `wheelbot-cas list | head`: the reader went away
         sys.stderr.close()
         return 0
+    finally:
+        if not sys.stderr.closed:
+            _warning_counts()
 
 
 if __name__ == "__main__":
