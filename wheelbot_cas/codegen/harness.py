@@ -96,7 +96,8 @@ def controller_library(precision: str = "double", spec: ControllerSpec = DEFAULT
     real_dtype(precision)
     sources = {**controller_files(spec), "wbh_harness.c": template("wbh_harness.c")}
     flags = ("-DWHEELBOT_FLOAT",) if precision == "float" else ()
-    build = cbuild.build_shared(f"wheelbot_controllers_{precision}", sources, flags)
+    variant = f"{precision}, switch order n = {spec.n}, {spec.max_obstacles} obstacle slots"
+    build = cbuild.build_shared(f"wheelbot_controllers_{precision}", sources, flags, variant=variant)
     lib = cbuild.load(build)
     restype = ctypes.c_double if precision == "double" else ctypes.c_float
     for name in ("wbh_positioning_repeat", "wbh_avoidance_repeat"):
