@@ -6,7 +6,8 @@ arguments, its default output folder, the function that runs it and its place in
 
 Exit codes: 0 success, 2 bad input (scenario or arguments; nothing written),
 3 simulation failure (non-finite trajectory; nothing written), 4 a C build failed
-(compiler error or an unwritable build cache).
+(compiler error or an unwritable build cache), 130 interrupted (Ctrl-C), 143 terminated
+(SIGTERM); after 130 and 143 nothing is half-written either.
 """
 
 from __future__ import annotations
@@ -470,7 +471,7 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=(
             "`wheelbot-cas COMMAND --help` shows a command's options and an example.\n"
             "exit codes: 0 success, 2 bad input (nothing written), 3 non-finite trajectory (nothing written), "
-            "4 a C build failed"
+            "4 a C build failed, 130 Ctrl-C, 143 SIGTERM (nothing half-written)"
         ),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
