@@ -18,8 +18,10 @@ This is how the verification compares the paper's printed formulas with the grap
 without writing any formula twice: the printed formula and the derived one are both
 CasADi graphs, and both are read through the same tape interpreter.
 
-Float constants of the tape are mapped back to exact numbers by :func:`exact_constant`
-(short decimals become rationals, rational multiples of powers of π become those).
+Float constants of the tape are the exact binary values of their doubles
+(:func:`exact_constant`); a claim that needs the exact π passes it as an input fixed to
+:data:`PI` (an :class:`ExactConstant`). :func:`display_constant` guesses readable numbers
+(0.2 as 1/5, π) for printing only.
 """
 
 from __future__ import annotations
@@ -40,6 +42,9 @@ __all__ = [
     "MpArithmetic",
     "BranchedSympyArithmetic",
     "exact_constant",
+    "display_constant",
+    "ExactConstant",
+    "PI",
     "tape",
     "to_sympy",
     "symbols_for",
@@ -54,17 +59,41 @@ _BASES = (sympy.pi, sympy.pi**2, sympy.pi**3, sympy.pi**4, sympy.sqrt(2), sympy.
 
 @cache
 def exact_constant(c: float) -> sympy.Expr:
-    """The exact number a float tape constant stands for.
+    """The exact number a float tape constant *is*: the double's binary value, as a rational.
 
-    Short decimals (at most 10 significant digits, e.g. ``0.2``, ``7e-05``, ``1e-12``)
-    become rationals; rational multiples (denominator ≤ 1000) of π^k, k = 1 … 4, √2 and
-    √3 within 4 ulp become those; anything else is the float's exact binary value.
+    A tape holds doubles; the claim a checker verifies is the tape read in exact real
+    arithmetic, so a constant means the number its double is and nothing else. Reading
+    ``0.1`` as 1/10 (it is 3602879701896397 / 2**55) or ``3.141592653589793`` as π would
+    check a different claim: a constant 1 ulp from π (``3.1415926535897936``) would be
+    read as π too, and ``x * 3.1415926535897936 == x * ca.pi`` would be "proved". Short
+    decimals are not special either: no rule can tell a ``0.3`` meant as 3/10 from a
+    ``0.3`` that is the result of a computation, so the sound reading is the binary one.
+    A claim that needs an exact π (or √2, e, …) says so with an :class:`ExactConstant`
+    input (:data:`PI`): see :mod:`wheelbot_cas.verify`.
+
+    ``±inf`` become ``±oo``, NaN ``nan``. For printing (LaTeX of the derivation sheet) the
+    old readable guess is :func:`display_constant`; it must not be used for proofs.
     """
     c = float(c)
     if c == 0.0:
         return sympy.Integer(0)
     if not math.isfinite(c):
         return {math.inf: sympy.oo, -math.inf: -sympy.oo}.get(c, sympy.nan)
+    return sympy.Rational(Fraction(c))
+
+
+@cache
+def display_constant(c: float) -> sympy.Expr:
+    """A readable number for a float tape constant, for *printing only* (never for proofs).
+
+    Short decimals (at most 10 significant digits, e.g. ``0.2``, ``7e-05``, ``1e-12``)
+    become rationals; rational multiples (denominator ≤ 1000) of π^k, k = 1 … 4, √2 and
+    √3 within 4 ulp become those; anything else is the float's exact binary value. This
+    guesses what the author meant, which is why :func:`exact_constant` does not.
+    """
+    c = float(c)
+    if c == 0.0 or not math.isfinite(c):
+        return exact_constant(c)
     text = repr(c)
     mantissa = text.split("e")[0].replace("-", "").replace(".", "").lstrip("0")
     if len(mantissa) <= 10:
@@ -77,6 +106,46 @@ def exact_constant(c: float) -> sympy.Expr:
         if abs(float(cand) - c) <= 4 * math.ulp(c):
             return cand
     return sympy.Rational(Fraction(c))
+
+
+class ExactConstant(float):
+    """A named real number (π, √2, …) a claim passes *as an input*, to be read exactly.
+
+    Tape constants are their doubles (:func:`exact_constant`); a claim that needs the exact
+    π takes an input (say ``pi``) and the box fixes it to :data:`PI`. As a float it is the
+    nearest double (so double-precision code, sampling and IPOPT run unchanged); the
+    high-precision, interval and symbolic arithmetics use :attr:`exact` instead.
+
+    Parameters
+    ----------
+    name : str
+        For the evidence (``"pi"``).
+    exact : sympy.Expr
+        The real number (``sympy.pi``); its double is ``float(exact)``.
+    """
+
+    def __new__(cls, name: str, exact):
+        exact = sympy.sympify(exact)
+        obj = super().__new__(cls, float(sympy.N(exact, 30)))
+        obj.name, obj.exact = name, exact
+        return obj
+
+    def __repr__(self):
+        return f"ExactConstant({self.name!r}, {self.exact})"
+
+    def __reduce__(self):
+        return (ExactConstant, (self.name, self.exact))
+
+    def digits(self, dps: int) -> str:
+        """The number's decimal expansion to ``dps`` + 10 significant digits."""
+        return str(sympy.N(self.exact, dps + 10))
+
+
+#: π read exactly (for a claim input; a tape constant ``3.141592653589793`` is not π)
+PI = ExactConstant("pi", sympy.pi)
+#: √2 and e read exactly
+SQRT2 = ExactConstant("sqrt2", sympy.sqrt(2))
+E = ExactConstant("e", sympy.E)
 
 
 #: operations written alike in Python and C (format strings over the operands ``{0}``, ``{1}``)
@@ -234,17 +303,56 @@ def _common_table(m):
     }
 
 
+#: operations whose value depends on a discrete outcome at a point (the *branch* operations):
+#: one outcome each in a branch signature, in tape order (:class:`_RecordingArithmetic`)
+BRANCH_OPS = frozenset(
+    (
+        ca.OP_LT,
+        ca.OP_LE,
+        ca.OP_EQ,
+        ca.OP_NE,
+        ca.OP_FMIN,
+        ca.OP_FMAX,
+        ca.OP_FABS,
+        ca.OP_SIGN,
+        ca.OP_IF_ELSE_ZERO,
+        ca.OP_FLOOR,
+        ca.OP_CEIL,
+        ca.OP_FMOD,
+        ca.OP_ATAN2,
+    )
+)
+#: … of which these only mark a region (atan2's side of its cut): the value's formula is the same on all
+COVERAGE_ONLY_OPS = frozenset((ca.OP_ATAN2,))
+
+
+def atan2_region(y, x) -> str:
+    """Where (x, y) lies for atan2: ``R`` x > 0, ``U`` x < 0 ≤ y, ``L`` x < 0 and y < 0 (below the cut),
+    ``N``/``S`` x = 0 and y > 0 / y < 0, ``O`` the origin."""
+    if x > 0:
+        return "R"
+    if x < 0:
+        return "U" if y >= 0 else "L"
+    return "N" if y > 0 else ("S" if y < 0 else "O")
+
+
 class _RecordingArithmetic:
-    """Comparisons, logic, ``fabs``/``fmin``/``fmax``, ``sign`` and ``if_else_zero`` of a numeric arithmetic.
+    """Comparisons, logic, ``fabs``/``fmin``/``fmax``, ``sign``, ``floor``/``ceil``/``fmod``, ``atan2`` and
+    ``if_else_zero`` of a numeric arithmetic.
 
     Comparisons give ``one`` or ``zero``; ``if_else_zero(c, x)`` is ``x`` if ``c`` else 0 (the
     untaken branch may be NaN or infinite without harm, as in CasADi). When ``record`` is a
-    list, every comparison / min / max / abs / sign outcome is appended to it (the *branch
-    signature* of the point).
+    list, the outcome of every branch operation (:data:`BRANCH_OPS`, in tape order) is appended
+    to it — the *branch signature* of the point: a bool for a comparison (``x < y``), for
+    ``fmin``/``fmax`` whether the first argument wins (``x ≤ y`` / ``x ≥ y``), for ``fabs(x)``
+    ``x ≥ 0``, for ``if_else_zero(c, x)`` ``c ≠ 0``; an int for ``sign`` (−1, 0, 1), ``floor``,
+    ``ceil`` (the value) and ``fmod(x, y)`` (the quotient trunc(x / y)); for ``atan2`` the
+    region of :func:`atan2_region`; None where an argument is not a finite number.
     """
 
-    def _branch_ops(self, t: dict, one, zero, sign) -> None:
+    def _branch_ops(self, t: dict, one, zero, sign, floor, ceil, fmod, isfinite) -> None:
         self._one, self._zero = one, zero
+        self._isfinite = isfinite
         t[ca.OP_LT] = lambda x, y: self._b(x < y)
         t[ca.OP_LE] = lambda x, y: self._b(x <= y)
         t[ca.OP_EQ] = lambda x, y: self._b(x == y)
@@ -253,31 +361,54 @@ class _RecordingArithmetic:
         t[ca.OP_AND] = lambda x, y: one if (x != 0 and y != 0) else zero
         t[ca.OP_OR] = lambda x, y: one if (x != 0 or y != 0) else zero
         t[ca.OP_FABS] = lambda x: self._pick(x >= 0, x, -x)
-        t[ca.OP_SIGN] = lambda x: self._signed(x, sign)
-        t[ca.OP_IF_ELSE_ZERO] = lambda c, x: x if c != 0 else zero
+        t[ca.OP_SIGN] = lambda x: self._rec_int(sign(x), x)
+        t[ca.OP_IF_ELSE_ZERO] = self._if_else_zero
         t[ca.OP_FMIN] = lambda x, y: self._pick(x <= y, x, y)
         t[ca.OP_FMAX] = lambda x, y: self._pick(x >= y, x, y)
+        t[ca.OP_FLOOR] = lambda x: self._rec_int(floor(x), x)
+        t[ca.OP_CEIL] = lambda x: self._rec_int(ceil(x), x)
+        t[ca.OP_FMOD] = lambda x, y: self._fmod(fmod, x, y)
+        atan2 = t[ca.OP_ATAN2]
+        t[ca.OP_ATAN2] = lambda y, x: self._atan2(atan2, y, x)
+
+    def _rec(self, outcome):
+        if self.record is not None:
+            self.record.append(outcome)
 
     def _b(self, flag):
-        if self.record is not None:
-            self.record.append(bool(flag))
+        self._rec(bool(flag))
         return self._one if flag else self._zero
 
     def _pick(self, flag, a, b):
-        if self.record is not None:
-            self.record.append(bool(flag))
+        self._rec(bool(flag))
         return a if flag else b
 
-    def _signed(self, x, sign):
+    def _rec_int(self, v, x):
+        self._rec(int(v) if self._isfinite(x) else None)
+        return v
+
+    def _if_else_zero(self, c, x):
+        self._rec(bool(c != 0))
+        return x if c != 0 else self._zero
+
+    def _fmod(self, fmod, x, y):
+        r = fmod(x, y)
         if self.record is not None:
-            self.record.extend((bool(x > 0), bool(x < 0)))
-        return sign(x)
+            ok = self._isfinite(x) and self._isfinite(y) and y != 0
+            self.record.append(int(round((x - r) / y)) if ok else None)  # trunc(x / y), exact from the exact fmod
+        return r
+
+    def _atan2(self, atan2, y, x):
+        if self.record is not None:
+            self.record.append(atan2_region(y, x) if self._isfinite(x) and self._isfinite(y) else None)
+        return atan2(y, x)
 
 
 class MpArithmetic(_RecordingArithmetic):
     """mpmath arithmetic at the working precision of the caller (``mpmath.workdps``).
 
-    Branch semantics and ``record`` as in :class:`_RecordingArithmetic`.
+    Branch semantics and ``record`` as in :class:`_RecordingArithmetic`. Tape constants are
+    their doubles, exactly (:func:`exact_constant`).
     """
 
     def __init__(self, record: list | None = None):
@@ -286,8 +417,8 @@ class MpArithmetic(_RecordingArithmetic):
         t = _common_table(m)
         t[ca.OP_POW] = lambda x, y: m.power(x, y)
         t[ca.OP_CONSTPOW] = lambda x, y: m.power(x, y) if y != int(y) else x ** int(y)
-        t[ca.OP_FMOD] = lambda x, y: m.sign(x) * m.fmod(abs(x), abs(y))  # C's fmod (mpmath's is floored)
-        self._branch_ops(t, m.mpf(1), m.mpf(0), m.sign)
+        fmod = lambda x, y: m.sign(x) * m.fmod(abs(x), abs(y))  # noqa: E731 - C's fmod (mpmath's is floored)
+        self._branch_ops(t, m.mpf(1), m.mpf(0), m.sign, m.floor, m.ceil, fmod, m.isfinite)
         self.table = t
 
     def const(self, c):
@@ -296,12 +427,9 @@ class MpArithmetic(_RecordingArithmetic):
 
 @cache
 def mp_constant(c: float, dps: int):
-    """:func:`exact_constant` of ``c`` as an mpmath number at ``dps`` digits."""
-    e = exact_constant(c)
-    with mpmath.workdps(dps):
-        if e.is_Rational:
-            return mpmath.mpf(int(e.p)) / int(e.q)
-        return mpmath.mpf(str(sympy.N(e, dps + 10)))
+    """:func:`exact_constant` of ``c`` as an mpmath number at ``dps`` digits (a double: exact)."""
+    with mpmath.workdps(max(dps, 16)):
+        return mpmath.mpf(float(c))
 
 
 _BOOLEAN_TYPES = (
@@ -325,17 +453,12 @@ class GmpyArithmetic(_RecordingArithmetic):
         self._g = g
         t = _common_table(g)
         t[ca.OP_CONSTPOW] = lambda x, y: x ** int(y) if y == int(y) else x**y
-        t[ca.OP_FMOD] = g.fmod  # C's fmod: the sign of x
-        self._branch_ops(t, g.mpfr(1), g.mpfr(0), lambda x: g.mpfr(g.sign(x)))
+        sign = lambda x: g.mpfr(g.sign(x))  # noqa: E731
+        self._branch_ops(t, g.mpfr(1), g.mpfr(0), sign, g.floor, g.ceil, g.fmod, g.is_finite)  # C's fmod
         self.table = t
 
     def const(self, c):
-        e = exact_constant(c)
-        g = self._g
-        if e.is_Rational:
-            return g.mpfr(int(e.p)) / int(e.q)
-        digits = int(g.get_context().precision / 3.32) + 10
-        return g.mpfr(str(sympy.N(e, digits)))
+        return self._g.mpfr(float(c))  # a double is exact at ≥ 53 bits
 
 
 def _as_number(x):
@@ -359,10 +482,12 @@ class SympyArithmetic:
     """Exact symbolic arithmetic: every operation becomes a sympy expression.
 
     Comparisons are sympy relations, ``if_else_zero`` a ``Piecewise``, ``fmin``/``fmax``
-    ``Min``/``Max``.
+    ``Min``/``Max``. ``constants`` reads the tape's doubles: :func:`exact_constant` (their
+    binary values, the default: what proofs need) or :func:`display_constant` (printing).
     """
 
-    def __init__(self):
+    def __init__(self, constants=None):
+        self._constant = constants or exact_constant
         s = sympy
         t = {k: self._numeric(f) for k, f in _common_table(s).items()}
         t[ca.OP_SQ] = self._numeric(lambda x: x**2)
@@ -379,6 +504,8 @@ class SympyArithmetic:
         t[ca.OP_FMIN] = self._numeric(s.Min)
         t[ca.OP_FMAX] = self._numeric(s.Max)
         t[ca.OP_FMOD] = self._numeric(lambda x, y: s.sign(x) * s.Mod(s.Abs(x), s.Abs(y)))  # C's fmod
+        t[ca.OP_FLOOR] = self._numeric(s.floor)
+        t[ca.OP_CEIL] = self._numeric(s.ceiling)
         self.table = t
 
     @staticmethod
@@ -389,7 +516,7 @@ class SympyArithmetic:
         return g
 
     def const(self, c):
-        return exact_constant(c)
+        return self._constant(c)
 
 
 class _Dual:
@@ -408,13 +535,15 @@ class BranchedSympyArithmetic:
     evaluate to constants there; ``fmin``/``fmax``/``fabs`` pick the argument that wins
     there. The result is the expression of the branch active at the reference point,
     valid on every point with the same branch signature (see :class:`MpArithmetic`'s
-    ``record``). ``self.record`` is the reference point's signature.
+    ``record``). ``self.record`` is the reference point's signature. Branches are decided by
+    the tape's doubles (exactly); ``constants`` only chooses how they are written in the
+    expression (:class:`SympyArithmetic`).
     """
 
-    def __init__(self):
-        self.record: list[bool] = []
-        self._mp = MpArithmetic(record=None)
-        self._sym = SympyArithmetic()
+    def __init__(self, constants=None):
+        self.record: list = []
+        self._mp = MpArithmetic(record=self.record)
+        self._sym = SympyArithmetic(constants)
         self.table = {op: self._lift(op) for op in self._mp.table}
         cmp = {
             ca.OP_LT: lambda a, b: a < b,
@@ -429,6 +558,23 @@ class BranchedSympyArithmetic:
         self.table[ca.OP_FABS] = self._abs
         self.table[ca.OP_IF_ELSE_ZERO] = self._if_else_zero
         self.table[ca.OP_SIGN] = self._sign
+        self.table[ca.OP_FLOOR] = self._integer(ca.OP_FLOOR)
+        self.table[ca.OP_CEIL] = self._integer(ca.OP_CEIL)
+        self.table[ca.OP_FMOD] = self._fmod
+
+    def _integer(self, op):
+        fm = self._mp.table[op]
+
+        def g(a):
+            v = fm(a.v)
+            return _Dual(sympy.Integer(int(v)), v)
+
+        return g
+
+    def _fmod(self, a, b):
+        v = self._mp.table[ca.OP_FMOD](a.v, b.v)
+        k = self.record[-1]
+        return _Dual(a.e - k * b.e, v)
 
     def _lift(self, op):
         fs, fm = self._sym.table[op], self._mp.table[op]
@@ -463,17 +609,18 @@ class BranchedSympyArithmetic:
         return a if flag else _Dual(-a.e, -a.v)
 
     def _sign(self, a):
-        self.record.extend((bool(a.v > 0), bool(a.v < 0)))
         s = int(mpmath.sign(a.v))
+        self.record.append(s)
         return _Dual(sympy.Integer(s), mpmath.mpf(s))
 
     def _if_else_zero(self, c, x):
+        self.record.append(bool(c.v != 0))
         if c.v != 0:
             return x
         return _Dual(sympy.Integer(0), mpmath.mpf(0))
 
     def const(self, c):
-        return _Dual(exact_constant(c), self._mp.const(c))
+        return _Dual(self._sym.const(c), self._mp.const(c))
 
 
 @cache
@@ -500,8 +647,13 @@ def symbols_for(f: ca.Function, assumptions: dict | None = None) -> list[list[sy
     return res
 
 
-def to_sympy(f: ca.Function, values=None, *, reference=None, assumptions=None):
+def to_sympy(f: ca.Function, values=None, *, reference=None, assumptions=None, constants="display"):
     """Outputs of ``f`` as sympy expressions (dense, column-major, one list per output).
+
+    For printing by default: ``constants="display"`` writes the tape's doubles as readable
+    numbers (:func:`display_constant`: ``0.2`` as 1/5, ``3.141592653589793`` as π), which is
+    *not* what the tape computes; a proof must pass ``constants="exact"`` (their binary
+    values, :func:`exact_constant`).
 
     Parameters
     ----------
@@ -514,10 +666,11 @@ def to_sympy(f: ca.Function, values=None, *, reference=None, assumptions=None):
     t = tape(f)
     if values is None:
         values = symbols_for(f, assumptions)
+    read = {"display": display_constant, "exact": exact_constant}[constants]
     if reference is None:
-        arith = SympyArithmetic()
+        arith = SympyArithmetic(read)
         return t.dense(arith, t.evaluate(arith, values))
-    arith = BranchedSympyArithmetic()
+    arith = BranchedSympyArithmetic(read)
     with mpmath.workdps(30):
         args = [
             [_Dual(sympy.sympify(e), mpmath.mpf(r)) for e, r in zip(ev, rv, strict=True)]
@@ -555,7 +708,9 @@ def evaluate_hp(f: ca.Function, values, dps: int = 50, record: list | None = Non
 
     gmpy2 (MPFR) when installed, else mpmath; the tape is compiled to Python once per
     precision. Must be called inside ``hp_context(dps)`` when the numbers are to be
-    combined afterwards (they are returned as they are).
+    combined afterwards (they are returned as they are). A value that is an
+    :class:`ExactConstant` is its exact number (rounded to the working precision), any
+    other float its double. ``record``: the branch signature (:class:`_RecordingArithmetic`).
     """
     key = (id(f), dps)
     t = tape(f)
@@ -566,10 +721,17 @@ def evaluate_hp(f: ca.Function, values, dps: int = 50, record: list | None = Non
     _, arith, run = _COMPILED[key]
     with hp_context(dps):
         arith.record = record
-        args = [[hp_number(float(v)) for v in vals] for vals in values]
+        args = [[hp_value(v, dps) for v in vals] for vals in values]
         out = t.dense(arith, run(args))
         arith.record = None
     return out
+
+
+def hp_value(v, dps: int):
+    """A float (its double) or an :class:`ExactConstant` (its exact number) as a number of the current context."""
+    if isinstance(v, ExactConstant):
+        return hp_number(v.digits(dps))
+    return hp_number(float(v))
 
 
 def hp_isfinite(x) -> bool:

@@ -45,7 +45,11 @@ UNDEFINED = None
 _FLOOR, _CEIL = libmp.round_floor, libmp.round_ceiling
 _ZERO, _ONE, _MONE = libmp.fzero, libmp.fone, libmp.fnone
 _INF, _NINF = libmp.finf, libmp.fninf
+_ZERO_ROUND = libmp.round_down  # towards zero
 _I0, _I1, _I01 = (_ZERO, _ZERO), (_ONE, _ONE), (_ZERO, _ONE)
+_BOOL_OPS = frozenset((ca.OP_LT, ca.OP_LE, ca.OP_EQ, ca.OP_NE, ca.OP_FMIN, ca.OP_FMAX, ca.OP_FABS))
+#: floor/ceil/fmod with more possible values than this on a box: "any outcome"
+MAX_INTEGER_OUTCOMES = 64
 
 
 def _bounded(x) -> bool:
@@ -157,11 +161,94 @@ class IntervalArithmetic:
             ca.OP_AND: S(self._and),
             ca.OP_OR: S(lambda x, y: self._not(self._and(self._not(x), self._not(y)))),
             ca.OP_IF_ELSE_ZERO: self._if_else_zero,
+            ca.OP_FLOOR: S(self._integer(_FLOOR)),
+            ca.OP_CEIL: S(self._integer(_CEIL)),
         }
+        #: when a list, every branch operation (:data:`interpreter.BRANCH_OPS`, in tape order) appends the
+        #: set of its possible outcomes on the box (:meth:`outcomes_of`; None: any outcome)
+        self.outcomes = None
+        for op in interpreter.BRANCH_OPS:
+            t[op] = self._recording(op, t[op])
+        self.table_raw = {op: S(f) for op, f in ((ca.OP_LT, self._less(True)), (ca.OP_LE, self._less(False)))}
+        self.table_raw |= {ca.OP_EQ: S(self._eq), ca.OP_NE: S(lambda x, y: self._not(self._eq(x, y)))}
         missing = set(interpreter.MpArithmetic().table) - set(t)  # the operations every arithmetic has
         if missing:  # pragma: no cover - a new tape operation must get its interval rule
             raise NotImplementedError(f"IntervalArithmetic: no rule for operations {sorted(missing)}")
         self.table = t
+
+    def _recording(self, op, f):
+        def g(*args):
+            if self.outcomes is not None:
+                self.outcomes.append(self.outcomes_of(op, args))
+            return f(*args)
+
+        return g
+
+    def outcomes_of(self, op, args):
+        """The outcomes (as :class:`interpreter._RecordingArithmetic` records them) branch operation ``op``
+        can have on the enclosures ``args``: a frozenset (one element: decided on the box), or None
+        (unbounded: any outcome)."""
+        T, F, both = frozenset((True,)), frozenset((False,)), frozenset((True, False))
+        if op == ca.OP_IF_ELSE_ZERO:
+            c = args[0]
+            t = self._truth(c) if _bounded(c) else None
+            return both if t is None else (T if t else F)
+        if not all(_bounded(a) for a in args):
+            return both if op in _BOOL_OPS else None
+        if op in (ca.OP_LT, ca.OP_LE, ca.OP_EQ, ca.OP_NE):
+            jump = self.jump
+            r = self.table_raw[op](*args)
+            self.jump = jump
+            return T if r == _I1 else (F if r == _I0 else both)
+        if op in (ca.OP_FMIN, ca.OP_FMAX, ca.OP_FABS):
+            x, y = (args[0], _I0) if op == ca.OP_FABS else args
+            if op == ca.OP_FMIN:
+                x, y = y, x  # fmin picks x when x <= y, i.e. y >= x
+            if _le(y[1], x[0]):
+                return T  # x >= y on the whole box
+            if _lt(x[1], y[0]):
+                return F
+            return both
+        if op == ca.OP_SIGN:
+            x = args[0]
+            out = set()
+            if _lt(x[0], _ZERO):
+                out.add(-1)
+            if _le(x[0], _ZERO) and _le(_ZERO, x[1]):
+                out.add(0)
+            if _lt(_ZERO, x[1]):
+                out.add(1)
+            return frozenset(out)
+        if op in (ca.OP_FLOOR, ca.OP_CEIL, ca.OP_FMOD):
+            if op == ca.OP_FMOD:
+                y = args[1]
+                if not (_lt(_ZERO, y[0]) or _lt(y[1], _ZERO)):
+                    return None
+                q = libmpi.mpi_div(args[0], y, self.prec)
+                lo, hi = libmp.to_int(q[0], _ZERO_ROUND), libmp.to_int(q[1], _ZERO_ROUND)  # trunc is monotone
+            else:
+                rnd = _FLOOR if op == ca.OP_FLOOR else _CEIL
+                lo, hi = libmp.to_int(args[0][0], rnd), libmp.to_int(args[0][1], rnd)
+            return frozenset(range(lo, hi + 1)) if hi - lo < MAX_INTEGER_OUTCOMES else None
+        if op == ca.OP_ATAN2:
+            y, x = args
+            out = set()
+            if _lt(_ZERO, x[1]):
+                out.add("R")
+            if _lt(x[0], _ZERO):
+                if _le(_ZERO, y[1]):
+                    out.add("U")
+                if _lt(y[0], _ZERO):
+                    out.add("L")
+            if _le(x[0], _ZERO) and _le(_ZERO, x[1]):
+                if _lt(_ZERO, y[1]):
+                    out.add("N")
+                if _lt(y[0], _ZERO):
+                    out.add("S")
+                if _le(y[0], _ZERO) and _le(_ZERO, y[1]):
+                    out.add("O")
+            return frozenset(out)
+        raise NotImplementedError(f"no outcome rule for operation {op}")  # pragma: no cover
 
     # -- rounding helpers ---------------------------------------------------
     def _dn(self, v):
@@ -181,9 +268,16 @@ class IntervalArithmetic:
         return (v, v)
 
     def interval(self, lo: float, hi: float):
+        """The enclosure of [lo, hi]: their doubles, or for an :class:`interpreter.ExactConstant` its number."""
         if not lo <= hi:
             raise ValueError(f"interval: lo = {lo!r} must be ≤ hi = {hi!r}")
-        return (libmp.from_float(float(lo)), libmp.from_float(float(hi)))
+        a = self.exact(lo) if isinstance(lo, interpreter.ExactConstant) else (libmp.from_float(float(lo)),) * 2
+        b = self.exact(hi) if isinstance(hi, interpreter.ExactConstant) else (libmp.from_float(float(hi)),) * 2
+        return (a[0], b[1])
+
+    def exact(self, c):
+        """An enclosure of the real number of an :class:`interpreter.ExactConstant`."""
+        return _sympy_enclosure(c.exact, self.prec)
 
     # -- operations -----------------------------------------------------------
     def _div(self, x, y):
@@ -287,6 +381,14 @@ class IntervalArithmetic:
         self.jump = True
         return libmpi.mpi_neg((_ZERO, m)) if neg else (_ZERO, m)
 
+    def _integer(self, rnd):
+        def g(x):
+            lo, hi = libmp.to_int(x[0], rnd), libmp.to_int(x[1], rnd)
+            self.jump = self.jump or lo != hi
+            return (libmp.from_int(lo), libmp.from_int(hi))
+
+        return g
+
     def _sign(self, x):
         s0, s1 = libmp.mpf_sign(x[0]), libmp.mpf_sign(x[1])
         self.jump = self.jump or s0 != s1
@@ -354,9 +456,13 @@ _CONSTS: dict = {}
 
 
 def _const_enclosure(c: float, prec: int):
-    key = (c, prec)
+    return _sympy_enclosure(interpreter.exact_constant(c), prec)
+
+
+def _sympy_enclosure(e, prec: int):
+    """An enclosure of the real number ``e`` (a sympy number) at ``prec`` bits."""
+    key = (e, prec)
     if key not in _CONSTS:
-        e = interpreter.exact_constant(c)
         if e.is_Rational:
             p, q = libmp.from_int(int(e.p)), libmp.from_int(int(e.q))
             enc = (libmp.mpf_div(p, q, prec, _FLOOR), libmp.mpf_div(p, q, prec, _CEIL))
@@ -571,3 +677,125 @@ def prove_inequality(
         "excluded": _excluded(domain),
     }
     return ev
+
+
+# ---------------------------------------------------------------------------
+#: budget of :func:`branch_cover`: evaluated boxes, and boxes × tape instructions
+COVER_MAX_BOXES = 4000
+COVER_MAX_WORK = 400_000
+#: … and the width floor: a box is not split below 2**-COVER_MAX_DEPTH of a variable's range
+COVER_MAX_DEPTH = 48
+
+
+def _used_inputs(f: ca.Function) -> set:
+    """Inputs (scalar) the outputs of ``f`` depend on, structurally."""
+    if not f.is_a("SXFunction"):
+        f = f.expand()
+    args = f.sx_in()
+    outs = ca.vertcat(*[ca.vec(o) for o in f.call(args)])
+    return {i for i, a in enumerate(args) if a.nnz() and ca.depends_on(outs, a)}
+
+
+def _box_floats(box):
+    return [(_to_float(a, _FLOOR), _to_float(b, _CEIL)) for a, b in box]
+
+
+def _centre(box):
+    """The centre of a box as doubles (each inside its range: a double between the endpoints)."""
+    out = []
+    for a, b in box:
+        lo, hi = _to_float(a, _CEIL), _to_float(b, _FLOOR)
+        m = libmp.to_float(libmp.mpf_shift(libmp.mpf_add(a, b), -1))
+        out.append(min(max(m, lo), hi) if lo <= hi else lo)
+    return out
+
+
+def branch_cover(
+    f: ca.Function,
+    box,
+    *,
+    max_boxes: int = COVER_MAX_BOXES,
+    max_work: int = COVER_MAX_WORK,
+    max_depth: int = COVER_MAX_DEPTH,
+    prec: int = PROOF_PREC,
+    on_decided=None,
+) -> dict:
+    """Where each branch of ``f``'s tape is taken on a box: bisection until every branch operation is decided.
+
+    Every branch operation of the tape (comparisons, ``if_else``, ``fmin``/``fmax``, ``fabs``, ``sign``,
+    ``floor``/``ceil``/``fmod``, ``atan2``'s side of its cut; :data:`interpreter.BRANCH_OPS`) is
+    enclosed on the box (:meth:`IntervalArithmetic.outcomes_of`). A box where all have one outcome
+    has one *branch signature* (the tuple of outcomes, as :class:`interpreter.MpArithmetic` records
+    them at a point): every point of it takes that branch. Other boxes are bisected (breadth first,
+    the widest variable relative to its range) until decided, or ``max_depth`` bisections of every
+    variable (the width floor), or the budget (``max_boxes`` evaluated boxes, ``max_work`` boxes ×
+    instructions) is spent.
+
+    Parameters
+    ----------
+    box : sequence of (lo, hi)
+        One range per (scalar) input of ``f``; lo == hi fixes an input (an
+        :class:`interpreter.ExactConstant` endpoint is its exact number).
+    on_decided : callable, optional
+        ``on_decided(signature, box_floats, centre) -> bool`` is called on the first box of each new
+        signature; True stops the cover (e.g. a counterexample was found there).
+
+    Returns
+    -------
+    dict
+        ``decided`` (signature -> {"box", "centre", "volume"}: the first box found, its centre
+        as doubles, the volume fraction of all boxes with that signature as a Fraction),
+        ``undecided`` (list of (box_floats, outcome sets, volume Fraction): boxes left at the
+        width floor or by the budget, with what each branch operation may do there),
+        ``boxes`` (evaluated), ``complete`` (no box left by the budget), ``stopped``. Only the
+        inputs the outputs depend on are split; the volumes are fractions of the box in those.
+    """
+    arith, run = _runner(f, prec)
+    n_ins = max(f.n_instructions(), 1)
+    root = [arith.interval(lo, hi) for lo, hi in box]
+    free = [i for i, (lo, hi) in enumerate(box) if hi > lo and i in _used_inputs(f)]
+    queue = deque([(root, 0, [0] * len(root), None)])
+    decided: dict = {}
+    undecided: list = []
+    n_eval, complete, stopped = 0, True, False
+    while queue:
+        if n_eval >= max_boxes or n_eval * n_ins >= max_work:
+            complete = False
+            for b, depth, _, outs in queue:
+                undecided.append((_box_floats(b), outs, Fraction(1, 2**depth)))
+            break
+        b, depth, splits, _ = queue.popleft()
+        n_eval += 1
+        arith.outcomes, arith.jump = [], False
+        try:
+            run([[v] for v in b])
+            outs = arith.outcomes
+        except (ArithmeticError, ValueError):
+            outs = None
+        finally:
+            arith.outcomes = None
+        open_ = outs is None or any(o is None or len(o) != 1 for o in outs)
+        if not open_:
+            sig = tuple(next(iter(o)) for o in outs)
+            vol = Fraction(1, 2**depth)
+            if sig in decided:
+                decided[sig]["volume"] += vol
+                continue
+            bf = _box_floats(b)
+            decided[sig] = {"box": bf, "centre": _centre(b), "volume": vol}
+            if on_decided is not None and on_decided(sig, bf, decided[sig]["centre"]):
+                stopped, complete = True, False
+                break
+            continue
+        split = [i for i in free if b[i][0] != b[i][1] and splits[i] < max_depth]
+        if not split:
+            undecided.append((_box_floats(b), outs, Fraction(1, 2**depth)))
+            continue
+        k = min(split, key=lambda i: (splits[i], i))  # the widest relative to its range
+        lo, hi = b[k]
+        mid = libmp.mpf_shift(libmp.mpf_add(lo, hi), -1)
+        ns = list(splits)
+        ns[k] += 1
+        queue.append((b[:k] + [(lo, mid)] + b[k + 1 :], depth + 1, ns, outs))
+        queue.append((b[:k] + [(mid, hi)] + b[k + 1 :], depth + 1, ns, outs))
+    return {"decided": decided, "undecided": undecided, "boxes": n_eval, "complete": complete, "stopped": stopped}
