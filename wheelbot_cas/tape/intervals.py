@@ -18,6 +18,7 @@ lie outside it and stay excluded.
 
 from __future__ import annotations
 
+import heapq
 import math
 import time
 from collections import deque
@@ -564,8 +565,9 @@ def prove_inequality(
     -------
     dict
         ``proved`` (True when the whole box is), ``method``, ``boxes`` (evaluated),
-        ``proved_boxes``, ``proved_volume_fraction`` (of the box, exact from the bisection
-        depths, rounded down), ``min_margin_lower_bound`` (the smallest −(upper bound of g)
+        ``violated_at`` (only when a box is violated: the centre of the first such box, as doubles
+        in the domain's box variables), ``proved_boxes``, ``proved_volume_fraction`` (of the box,
+        exact from the bisection depths, rounded down), ``min_margin_lower_bound`` (the smallest −(upper bound of g)
         over the proved boxes, rounded down: a lower bound of −max g on the box only when
         ``proved``), ``unresolved_boxes``, ``violated_boxes``
         (> 0 only for a false claim), ``monotone_faces`` (boxes replaced by a face),
@@ -591,6 +593,8 @@ def prove_inequality(
     queue = deque([(root, 0, [0] * len(root))])  # box, depth, splits per variable
     proved_vol, n_proved, n_violated, n_eval, n_faces = Fraction(0), 0, 0, 0, 0
     margin, undecided = None, 0
+    violated_at: list = []  # the centre (doubles) of the first box where g > 0 on the whole box
+    current = [None]
 
     def evaluate(box):
         """g (and its gradient) enclosed on ``box``; an arithmetic failure there leaves the box undecided."""
@@ -612,6 +616,8 @@ def prove_inequality(
             return True
         if r is not UNDEFINED and libmp.mpf_lt(_ZERO, r[0]):
             n_violated += 1
+            if not violated_at:
+                violated_at.append(current[0])
             return True
         return False
 
@@ -623,6 +629,7 @@ def prove_inequality(
             break
         box, depth, splits = queue.popleft()
         n_eval += 1
+        current[0] = box
         res = evaluate(box)
         r = res[0][0]
         if settle(r, depth):
@@ -644,6 +651,7 @@ def prove_inequality(
             if face != box and n_eval < max_boxes and (n_eval + 1) * n_ins < max_work:
                 # a corner: decide it now, and split the box when it cannot be decided
                 n_eval += 1
+                current[0] = face
                 if settle(evaluate(face)[0][0], depth):
                     n_faces += 1
                     continue
@@ -676,6 +684,8 @@ def prove_inequality(
         "budget": {"max_boxes": max_boxes, "max_work": max_work},
         "excluded": _excluded(domain),
     }
+    if violated_at:
+        ev["violated_at"] = _centre(violated_at[0])
     return ev
 
 
@@ -694,6 +704,10 @@ def _used_inputs(f: ca.Function) -> set:
     args = f.sx_in()
     outs = ca.vertcat(*[ca.vec(o) for o in f.call(args)])
     return {i for i, a in enumerate(args) if a.nnz() and ca.depends_on(outs, a)}
+
+
+def _floats(v):
+    return (_to_float(v[0], _FLOOR), _to_float(v[1], _CEIL))
 
 
 def _box_floats(box):
@@ -719,6 +733,7 @@ def branch_cover(
     max_depth: int = COVER_MAX_DEPTH,
     prec: int = PROOF_PREC,
     on_decided=None,
+    priority=None,
 ) -> dict:
     """Where each branch of ``f``'s tape is taken on a box: bisection until every branch operation is decided.
 
@@ -739,6 +754,11 @@ def branch_cover(
     on_decided : callable, optional
         ``on_decided(signature, box_floats, centre) -> bool`` is called on the first box of each new
         signature; True stops the cover (e.g. a counterexample was found there).
+    priority : callable, optional
+        ``priority(outputs) -> float`` of a box's output enclosures (lists of ``(lo, hi)`` float
+        pairs or None): its sub-boxes are split first when larger (e.g. how far lhs − rhs may be
+        from 0 there), so a small region where the claim may fail is reached within the budget.
+        Default: breadth first.
 
     Returns
     -------
@@ -754,24 +774,24 @@ def branch_cover(
     n_ins = max(f.n_instructions(), 1)
     root = [arith.interval(lo, hi) for lo, hi in box]
     free = [i for i, (lo, hi) in enumerate(box) if hi > lo and i in _used_inputs(f)]
-    queue = deque([(root, 0, [0] * len(root), None)])
+    queue = [(0.0, 0, 0, root, [0] * len(root), None)]  # a heap: (-priority, depth, order, box, splits, outcomes)
     decided: dict = {}
     undecided: list = []
-    n_eval, complete, stopped = 0, True, False
+    n_eval, n_pushed, complete, stopped = 0, 1, True, False
     while queue:
         if n_eval >= max_boxes or n_eval * n_ins >= max_work:
             complete = False
-            for b, depth, _, outs in queue:
+            for _, depth, _, b, _, outs in sorted(queue, key=lambda q: q[2]):
                 undecided.append((_box_floats(b), outs, Fraction(1, 2**depth)))
             break
-        b, depth, splits, _ = queue.popleft()
+        _, depth, _, b, splits, _ = heapq.heappop(queue)
         n_eval += 1
         arith.outcomes, arith.jump = [], False
         try:
-            run([[v] for v in b])
+            res = run([[v] for v in b])
             outs = arith.outcomes
         except (ArithmeticError, ValueError):
-            outs = None
+            res, outs = None, None
         finally:
             arith.outcomes = None
         open_ = outs is None or any(o is None or len(o) != 1 for o in outs)
@@ -796,6 +816,12 @@ def branch_cover(
         mid = libmp.mpf_shift(libmp.mpf_add(lo, hi), -1)
         ns = list(splits)
         ns[k] += 1
-        queue.append((b[:k] + [(lo, mid)] + b[k + 1 :], depth + 1, ns, outs))
-        queue.append((b[:k] + [(mid, hi)] + b[k + 1 :], depth + 1, ns, outs))
+        pr = 0.0
+        if priority is not None:
+            enc = None if res is None else [[None if v is None else _floats(v) for v in o] for o in res]
+            pr = float(priority(enc))
+            pr = pr if pr == pr else math.inf  # NaN: first
+        for half in ((lo, mid), (mid, hi)):
+            heapq.heappush(queue, (-pr, depth + 1, n_pushed, b[:k] + [half] + b[k + 1 :], ns, outs))
+            n_pushed += 1
     return {"decided": decided, "undecided": undecided, "boxes": n_eval, "complete": complete, "stopped": stopped}

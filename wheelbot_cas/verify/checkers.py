@@ -24,16 +24,18 @@ box around an obstacle, or encode a gain constraint such as (11)).
 from __future__ import annotations
 
 import itertools
+import math
 import re
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from fractions import Fraction
 
 import casadi as ca
 import numpy as np
 import sympy
 
 from wheelbot_cas.base import stable
-from wheelbot_cas.tape import interpreter, intervals
+from wheelbot_cas.tape import branches, interpreter, intervals
 
 VERDICTS = ("proved", "holds-numerically", "refuted", "inconclusive")
 #: relative mismatch above which an identity is refuted (confirmed at twice the digits)
@@ -56,10 +58,22 @@ SIMPLIFY_MAX_OPS = 60
 
 @dataclass
 class Result:
-    """A verdict with its evidence (JSON-ready numbers and strings)."""
+    """A verdict with its evidence (JSON-ready numbers and strings).
+
+    Attributes
+    ----------
+    verdict : str
+        One of :data:`VERDICTS`.
+    evidence : dict
+        JSON-ready: what was computed (points, digits, boxes, volumes, proofs).
+    counterexample : dict or None
+        For ``refuted`` by a point: input name -> value (a double) at which the claim was
+        re-evaluated at high precision and fails; else None.
+    """
 
     verdict: str
     evidence: dict = field(default_factory=dict)
+    counterexample: dict | None = None
 
     def __post_init__(self):
         if self.verdict not in VERDICTS:
@@ -79,7 +93,8 @@ def combine(results: dict[str, Result]) -> Result:
         v = "inconclusive"
     else:
         v = "holds-numerically"
-    return Result(v, {k: {"verdict": r.verdict, **r.evidence} for k, r in results.items()})
+    cex = next((r.counterexample for r in results.values() if r.verdict == "refuted" and r.counterexample), None)
+    return Result(v, {k: {"verdict": r.verdict, **r.evidence} for k, r in results.items()}, cex)
 
 
 def num(x, digits: int = 6):
@@ -178,8 +193,27 @@ def _eval_float(F: ca.Function, pts: np.ndarray) -> list[np.ndarray]:
     return [np.array(ca.DM(r).full(), float).reshape(F.nnz_out(i), pts.shape[0]).T for i, r in enumerate(res)]
 
 
-def _mp_point(F: ca.Function, p, dps, record=None):
-    return interpreter.evaluate_hp(F, [[float(v)] for v in p], dps=dps, record=record)
+def _exact_point(domain: Domain, p) -> list:
+    """A point of the box with every fixed :class:`interpreter.ExactConstant` variable as that constant."""
+    out = []
+    for (_, lo, hi), v in zip(domain.box, p, strict=True):
+        out.append(lo if isinstance(lo, interpreter.ExactConstant) and lo == hi else float(v))
+    return out
+
+
+def _mp_point(F: ca.Function, p, dps, record=None, domain: Domain | None = None):
+    vals = _exact_point(domain, p) if domain is not None else [float(v) for v in p]
+    return interpreter.evaluate_hp(F, [[v] for v in vals], dps=dps, record=record)
+
+
+def _ranges(domain: Domain) -> list:
+    """The box as (lo, hi) per variable (an :class:`interpreter.ExactConstant` kept as it is)."""
+    return [(lo, hi) for _, lo, hi in domain.box]
+
+
+def _full_point(domain: Domain, p) -> dict:
+    """A point as {variable: double} (every digit: a counterexample that is re-evaluated as it is)."""
+    return {n: float(v) for n, v in zip(domain.names, p, strict=True)}
 
 
 def _point_dict(domain: Domain, p) -> dict:
@@ -190,7 +224,9 @@ def _point_dict(domain: Domain, p) -> dict:
 def _sym_vars(domain: Domain):
     out = []
     for name, lo, hi in domain.box:
-        if lo == hi:
+        if isinstance(lo, interpreter.ExactConstant) and lo == hi:
+            out.append(lo.exact)
+        elif lo == hi:
             out.append(interpreter.exact_constant(lo))
         else:
             extra = {"positive": True} if lo > 0 else ({"negative": True} if hi < 0 else {})
@@ -360,6 +396,96 @@ def _rel_errors(lo, ro, floor):
     return max(abs(a - b) / max(abs(a), abs(b), floor) for a, b in zip(lo, ro, strict=True))
 
 
+#: a mismatch (relative) below this at the working digits is taken for rounding noise: 10**-(0.8 · dps)
+def _noise(dps: int) -> float:
+    return 10.0 ** (-0.8 * dps)
+
+
+#: at most this many distinct branch signatures get a symbolic proof (else: holds-numerically at most)
+MAX_BRANCHES = 24
+#: … and at most this many outcome combinations are enumerated on one undecided box
+MAX_COMBINATIONS = 256
+#: … and at most this many undecided boxes are searched for a counterexample on a branch boundary
+MAX_BOUNDARY_BOXES = 64
+
+
+def _branch_ops(F: ca.Function) -> list[int]:
+    """The branch operations of ``F``'s tape, in tape order (one outcome each in a signature)."""
+    return [op for op, *_ in interpreter.tape(F).program if op in interpreter.BRANCH_OPS]
+
+
+def _project(sig, ops) -> tuple:
+    """A signature with the outcomes that do not change the formula (atan2's side) replaced by ``"*"``."""
+    return tuple("*" if op in interpreter.COVERAGE_ONLY_OPS else o for o, op in zip(sig, ops, strict=True))
+
+
+def _combinations(outs, ops):
+    """Every signature an undecided box may hold (outcome sets → tuples), or None if too many / unknown."""
+    choices = []
+    n = 1
+    for o, op in zip(outs, ops, strict=True):
+        if op in interpreter.COVERAGE_ONLY_OPS:
+            choices.append(("*",))
+            continue
+        if o is None:
+            return None
+        choices.append(tuple(sorted(o, key=repr)))
+        n *= len(o)
+        if n > MAX_COMBINATIONS:
+            return None
+    return itertools.product(*choices)
+
+
+def _volume(v) -> float:
+    """A volume fraction for the evidence (rounded up: an undecided volume is not understated)."""
+    return 0.0 if v == 0 else float(f"{float(v) * (1 + 1e-9):.3g}")
+
+
+def _boundary_points(F: ca.Function, domain: Domain, box, outs, ops, sym, dps) -> list:
+    """Candidate points on the branch boundaries crossing an undecided box.
+
+    The tape is read symbolically on the branch of the box's centre; for every branch operation
+    undecided on the box, its argument is set to each value where the outcome changes (0 for a
+    comparison, integers for floor/ceil/fmod) and solved for a variable it is linear in (the others
+    at the centre). The points (and their neighbouring doubles) are candidates, re-evaluated as any.
+    """
+    centre = [(a + b) / 2 for a, b in box]
+    rec: list = []
+    with interpreter.hp_context(dps):
+        _mp_point(F, centre, dps, rec, domain)
+    if any(o is None for o in rec) or len(rec) != len(ops):
+        return []
+    try:
+        _, arith = branches.branch_expressions(F, [[v] for v in sym], _project(rec, ops))
+    except (branches.Infeasible, branches.NoBranch):
+        return []
+    names = {v: i for i, v in enumerate(sym) if isinstance(v, sympy.Symbol)}
+    out = []
+    for i, (e, values) in enumerate(arith.boundaries):
+        o = outs[i] if outs is not None else None
+        if o is not None and len(o) == 1:
+            continue
+        if ops[i] in (ca.OP_FLOOR, ca.OP_CEIL, ca.OP_FMOD) and o:
+            values = range(min(o) - 1, max(o) + 2)
+        for v in values:
+            sol = branches.linear_solution(sympy.sympify(e), sympy.Integer(v), list(names))
+            if sol is None:
+                continue
+            s, expr = sol
+            at = {t: sympy.Rational(Fraction(float(centre[j]))) for t, j in names.items() if t != s}
+            try:
+                x = float(sympy.N(expr.subs(at), 30))
+            except (TypeError, ValueError):
+                continue
+            j = names[s]
+            for cand in (x, np.nextafter(x, -np.inf), np.nextafter(x, np.inf)):
+                if domain.box[j][1] <= cand <= domain.box[j][2]:
+                    p = list(centre)
+                    p[j] = float(cand)
+                    out.append(p)
+    return out
+
+
 def check_identity(
     lhs: ca.Function,
     rhs: ca.Function,
@@ -369,7 +495,8 @@ def check_identity(
     dps: int = 50,
     seed: int = 0,
     symbolic: bool = True,
-    max_groups: int = 4,
+    max_groups: int = MAX_BRANCHES,
+    cover: bool = True,
 ) -> Result:
     """Check lhs ≡ rhs (componentwise) on ``domain``.
 
@@ -377,15 +504,26 @@ def check_identity(
     each (same shape). The relative mismatch at a point is |l − r| / max(|l|, |r|,
     1e-12·S), S the largest |value| on the domain.
 
-    1. Double precision on all ``n_points`` points (screen). Where it shows a mismatch
-       > 1e-6, the worst points are re-evaluated at ``dps`` and 2·``dps`` digits:
-       ``refuted`` when the mismatch stays above :data:`REFUTE_RTOL` (the point and both
-       values are the evidence).
-    2. Otherwise every point at ``dps`` digits: above :data:`REFUTE_RTOL` refuted (as
-       above), below :data:`HOLD_RTOL` it holds; then the points are grouped by branch
-       signature and sympy tries to reduce the difference to 0 on each group's branch
-       (the tape read with branches resolved at the group's first point): ``proved``
-       when it does on all groups, else ``holds-numerically``.
+    1. Double precision on all ``n_points`` points (screen), then every point at ``dps``
+       digits. A mismatch is *real* when it is above the noise of the digits
+       (10^−0.8·dps) and the same, to 1e-3, at 2·``dps`` digits: then ``refuted`` with that
+       point (and both values) as the counterexample.
+    2. Branch coverage (``cover``): every branch operation of the tape (comparisons,
+       ``if_else``, ``fmin``/``fmax``, ``fabs``, ``sign``, ``floor``/``ceil``/``fmod``, atan2's
+       side of its cut) is decided on sub-boxes by interval arithmetic
+       (:func:`intervals.branch_cover`: bisection until decided or a width floor). Each
+       branch signature found is sampled at the centre of its first box, and each box left
+       undecided at points on the branch boundaries crossing it
+       (:func:`_boundary_points`), all at ``dps`` digits, refuting as in 1.
+    3. Proof (``symbolic``): every signature decided on a box or met at a point, and every
+       combination of outcomes an undecided box may hold, gets the tape's expression on that
+       branch (:func:`branches.branch_expressions`, constants as their exact doubles): a
+       combination whose conditions contradict each other is empty; on the others sympy
+       must reduce lhs − rhs to 0 (after substituting what the branch pins: sign(u) = 0
+       pins u = 0). ``proved`` only when every branch is proved or empty and no part of
+       the box is left uncovered; a branch only possible on undecided boxes whose
+       difference is not 0 at the box's centre makes the verdict ``inconclusive``;
+       otherwise ``holds-numerically``, with the undecided volume in the evidence.
     """
     J = _joint(domain.compose(lhs), domain.compose(rhs))
     pts = domain.points(n_points, seed)
@@ -397,50 +535,77 @@ def check_identity(
     err_f = np.max(np.abs(lf - rf) / np.maximum(np.maximum(np.abs(lf), np.abs(rf)), 1e-12 * scale_f + 1e-300), axis=1)
     err_f = np.where(ok, err_f, np.inf)
     ev = {"points": len(pts), "digits": dps, "domain": domain.describe()}
+    noise = _noise(dps)
 
-    def refute_at(indices, errs_known=None):
-        best = None
-        with interpreter.hp_context(2 * dps):
+    def mismatch(p, digits):
+        with interpreter.hp_context(digits):
             floor = interpreter.hp_number(1e-12 * scale_f + 1e-300)
-            for i in indices:
-                p = pts[i]
-                out1 = _mp_point(J, p, dps)
-                out2 = _mp_point(J, p, 2 * dps)
-                e1 = _rel_errors(out1[0], out1[1], floor)
-                e2 = _rel_errors(out2[0], out2[1], floor)
-                if e1 > REFUTE_RTOL and e2 > REFUTE_RTOL and (best is None or e2 > best[0]):
-                    best = (e2, i, out2)
-            if best is None:
-                return None
-            e2, i, out2 = best
-            return {
-                "point": _point_dict(domain, pts[i]),
-                "lhs": [interpreter.hp_str(a) for a in out2[0]],
-                "rhs": [interpreter.hp_str(b) for b in out2[1]],
-                "rel_error": num(float(e2), 3),
-                "digits": [dps, 2 * dps],
-            }
+            out = _mp_point(J, p, digits, None, domain)
+            if not all(interpreter.hp_isfinite(a) for a in out[0] + out[1]):
+                return None, out
+            return _rel_errors(out[0], out[1], floor), out
+
+    def refute_at(points):
+        """The counterexample among ``points`` with the largest real mismatch, or None."""
+        best = None
+        for p in points:
+            e1, _ = mismatch(p, dps)
+            if e1 is None or not e1 > noise:
+                continue
+            e2, out2 = mismatch(p, 2 * dps)
+            if e2 is None or not (e2 > noise and abs(e1 - e2) <= 1e-3 * e2):
+                continue
+            if best is None or e2 > best[0]:
+                best = (e2, p, out2)
+        if best is None:
+            return None
+        e2, p, out2 = best
+        shown = _point_dict(domain, p)  # 8 digits: kept only when it is a counterexample itself
+        e_shown, _ = mismatch([shown[n] for n in domain.names], 2 * dps)
+        if e_shown is None or not (e_shown > noise and abs(e_shown - e2) <= 1e-3 * max(e2, e_shown)):
+            shown = _full_point(domain, p)
+        else:
+            p = [shown[n] for n in domain.names]
+            e2, out2 = mismatch(p, 2 * dps)
+        cex = {
+            "point": shown,
+            "lhs": [interpreter.hp_str(a) for a in out2[0]],
+            "rhs": [interpreter.hp_str(b) for b in out2[1]],
+            "rel_error": num(float(e2), 3),
+            "digits": [dps, 2 * dps],
+        }
+        return cex, {n: float(v) for n, v in zip(domain.names, p, strict=True)}
+
+    def refuted(found, **extra):
+        cex, point = found
+        ev.update(extra)
+        ev["counterexample"] = cex
+        return Result("refuted", ev, point)
 
     bad_f = np.flatnonzero(err_f > 1e-6)
     if bad_f.size:
         worst = bad_f[
             stable.stable_order(np.where(np.isfinite(err_f[bad_f]), err_f[bad_f], 1e300), descending=True)[:5]
         ]
-        cex = refute_at(worst)
-        if cex is not None:
-            ev["screen"] = "double precision"
-            ev["mismatching_points"] = int(bad_f.size)
-            ev["max_rel_error_double"] = num(float(np.max(np.where(np.isfinite(err_f), err_f, 0))), 3)
-            ev["counterexample"] = cex
-            return Result("refuted", ev)
-    sigs, errs = [], {}  # errs: point index -> relative error, finite points only
+        found = refute_at([pts[i] for i in worst])
+        if found is not None:
+            return refuted(
+                found,
+                screen="double precision",
+                mismatching_points=int(bad_f.size),
+                max_rel_error_double=num(float(np.max(np.where(np.isfinite(err_f), err_f, 0))), 3),
+            )
+    ops = _branch_ops(J)
+    samples: dict = {}  # projected signature -> a point of it
+    errs: dict = {}  # errs: point index -> relative error, finite points only
     with interpreter.hp_context(dps):
         floor = interpreter.hp_number(1e-12 * scale_f + 1e-300)
         n_bad = 0
         for i, p in enumerate(pts):
             rec: list = []
-            lo, ro = _mp_point(J, p, dps, rec)
-            sigs.append(tuple(rec))
+            lo, ro = _mp_point(J, p, dps, rec, domain)
+            if None not in rec:
+                samples.setdefault(_project(rec, ops), list(p))
             if not all(interpreter.hp_isfinite(a) for a in lo + ro):
                 n_bad += 1
                 continue
@@ -450,45 +615,168 @@ def check_identity(
     ev["max_rel_error"] = num(max_err, 3) if max_err >= NOISE else f"< {NOISE:g}"
     if n_bad:
         ev["non_finite_points"] = n_bad
-    if max_err > REFUTE_RTOL:
+    if max_err > noise:
         keys = list(errs)
-        cex = refute_at([keys[i] for i in stable.stable_order([errs[k] for k in keys], descending=True)[:5]])
-        if cex is not None:
-            ev["counterexample"] = cex
-            return Result("refuted", ev)
-        return Result("inconclusive", ev)
+        found = refute_at([pts[keys[i]] for i in stable.stable_order([errs[k] for k in keys], descending=True)[:5]])
+        if found is not None:
+            return refuted(found)
     if max_err > HOLD_RTOL or n_bad:
         return Result("inconclusive", ev)
+    # -- branch coverage ----------------------------------------------------------------
+    cov = None
+    if ops and cover:
+        hit: list = []
+
+        def on_decided(sig, box, centre):
+            samples.setdefault(_project(sig, ops), list(centre))
+            e1, _ = mismatch(centre, dps)
+            if e1 is not None and e1 > noise:
+                found = refute_at([centre])
+                if found is not None:
+                    hit.append(found)
+                    return True
+            return False
+
+        cov = intervals.branch_cover(J, _ranges(domain), on_decided=on_decided, priority=_identity_priority)
+        und_vol = sum((u[2] for u in cov["undecided"]), Fraction(0))
+        ev["branch_cover"] = {
+            "branch_operations": len(ops),
+            "boxes": cov["boxes"],
+            "signatures_decided": len(cov["decided"]),
+            "undecided_boxes": len(cov["undecided"]),
+            "undecided_volume_fraction": _volume(und_vol),
+            "complete": cov["complete"] or cov["stopped"],
+        }
+        if hit:
+            where = "branch cover (centre of a box where interval arithmetic decides every branch)"
+            return refuted(hit[0], screen=where)
+        if cov["undecided"] and J.n_instructions() <= SYMBOLIC_MAX_TAPE:
+            sym = _sym_vars(domain)
+            cands = []
+            for box, outs, _ in cov["undecided"][:MAX_BOUNDARY_BOXES]:
+                cands.extend(_boundary_points(J, domain, box, outs, ops, sym, dps))
+            found = refute_at(cands)
+            if found is not None:
+                return refuted(found, screen="branch cover (a point on a branch boundary)")
     if not symbolic:
         return Result("holds-numerically", ev)
-    groups: dict = {}
-    for p, s in zip(pts, sigs, strict=True):
-        groups.setdefault(s, p)
-    ev["branch_groups"] = len(groups)
-    if len(groups) > max_groups:
-        ev["symbolic"] = f"not tried: {len(groups)} branch groups on the domain"
+    # -- symbolic proof, branch by branch ----------------------------------------------
+    to_prove: dict = {sig: ("sampled", p) for sig, p in samples.items()}
+    uncovered = Fraction(0)
+    if cov is not None:
+        for sig, d in cov["decided"].items():
+            to_prove.setdefault(_project(sig, ops), ("sampled", d["centre"]))
+        for box, outs, vol in cov["undecided"]:
+            combos = None if outs is None else _combinations(outs, ops)
+            if combos is None:
+                uncovered += vol
+                continue
+            for c in combos:
+                to_prove.setdefault(tuple(c), ("boundary", [(a + b) / 2 for a, b in box]))
+    elif ops:
+        uncovered = Fraction(1)
+    if not ops:
+        to_prove = {(): ("sampled", None)}
+    ev["branch_groups"] = len(to_prove)
+    if cov is not None:
+        ev["branch_cover"]["uncovered_volume_fraction"] = _volume(uncovered)
+    if len(to_prove) > max_groups:
+        ev["symbolic"] = f"not tried: {len(to_prove)} branch signatures on the domain (> {max_groups})"
         return Result("holds-numerically", ev)
     if J.n_instructions() > SYMBOLIC_MAX_TAPE:
         ev["symbolic"] = f"not tried: the tape has {J.n_instructions()} instructions (> {SYMBOLIC_MAX_TAPE})"
         return Result("holds-numerically", ev)
     sym = _sym_vars(domain)
-    diffs = []
-    for ref in groups.values():
-        le, re_ = interpreter.to_sympy(J, [[s] for s in sym], reference=[[float(v)] for v in ref])
-        diffs.extend(sympy.sympify(a - b) for a, b in zip(le, re_, strict=True))
-    largest = max(sympy.count_ops(d) for d in diffs)
+    names = [v for v in sym if isinstance(v, sympy.Symbol)]
+    work = []  # (kind, where, differences)
+    n_empty = 0
+    for sig in stable_signatures(to_prove):
+        kind, where = to_prove[sig]
+        try:
+            (le, re_), arith = branches.branch_expressions(J, [[v] for v in sym], sig)
+        except branches.Infeasible:
+            n_empty += 1
+            continue
+        except branches.NoBranch as e:
+            ev["symbolic"] = f"a branch cannot be written symbolically ({e})"
+            return Result("holds-numerically", ev)
+        if not arith.feasible():
+            n_empty += 1
+            continue
+        diffs = [sympy.sympify(a - b) for a, b in zip(le, re_, strict=True)]
+        for p, v in arith.pinned():
+            sol = branches.linear_solution(p, v, names)
+            if sol is not None:
+                diffs = [d.subs(sol[0], sol[1]) for d in diffs]
+        work.append((kind, where, diffs))
+    if n_empty:
+        ev["empty_branches"] = n_empty
+    largest = max((sympy.count_ops(d) for _, _, ds in work for d in ds), default=0)
     if largest > ATOMS_MAX_OPS:  # one group too large: the others are not worth the time
         ev["symbolic"] = f"not tried: a branch group's difference has {largest} operations"
         return Result("holds-numerically", ev)
-    methods = []
-    for d in diffs:
-        ok_, how = is_zero(d)
-        if not ok_:
-            ev["symbolic"] = how
-            return Result("holds-numerically", ev)
-        methods.append(how)
-    ev["symbolic"] = "difference reduced to 0 by sympy on every branch group (" + ", ".join(sorted(set(methods))) + ")"
+    methods, open_nonzero, failed = [], 0, None
+    for kind, where, diffs in work:
+        for d in diffs:
+            ok_, how = is_zero(d)
+            if ok_:
+                methods.append(how)
+                continue
+            failed = failed or how
+            if kind == "boundary" and _nonzero_at(d, sym, where):
+                open_nonzero += 1
+            break
+    if open_nonzero:
+        ev["symbolic"] = (
+            f"{open_nonzero} branch combination(s) possible on undecided boxes have a nonzero difference"
+            " (no point of them found)"
+        )
+        return Result("inconclusive", ev)
+    if failed is not None:
+        ev["symbolic"] = failed
+        return Result("holds-numerically", ev)
+    if uncovered:
+        ev["symbolic"] = "every branch found reduces to 0, but part of the box is not covered by the branch analysis"
+        return Result("holds-numerically", ev)
+    how = ", ".join(sorted(set(methods))) or "identical"
+    ev["symbolic"] = f"difference reduced to 0 by sympy on every branch ({how})"
     return Result("proved", ev)
+
+
+def _identity_priority(enc) -> float:
+    """How far lhs − rhs may be from 0 on a box (relative), from the enclosures of both: split first where large."""
+    if enc is None or any(v is None for o in enc for v in o):
+        return math.inf
+    n = len(enc[0])
+    worst = 0.0
+    for (a, b), (c, d) in zip(enc[0], enc[1][:n], strict=True):
+        gap = max(b - c, d - a)
+        scale = max(abs(a), abs(b), abs(c), abs(d), 1e-300)
+        worst = max(worst, gap / scale)
+    return worst
+
+
+def _upper_priority(enc) -> float:
+    """The upper bound of g on a box: split first where it is largest."""
+    if enc is None or enc[0][0] is None:
+        return math.inf
+    return enc[0][0][1]
+
+
+def stable_signatures(sigs) -> list:
+    """Signatures in a deterministic order (by their text)."""
+    return sorted(sigs, key=repr)
+
+
+def _nonzero_at(d, sym, where) -> bool:
+    """Whether the expression ``d`` is clearly nonzero at the point ``where`` (30 digits)."""
+    pairs = zip(sym, where, strict=True)
+    subs = {v: sympy.Rational(Fraction(float(x))) for v, x in pairs if isinstance(v, sympy.Symbol)}
+    try:
+        val = sympy.N(d.subs(subs), 30)
+        return bool(abs(val) > 1e-20)
+    except (TypeError, ValueError):
+        return True
 
 
 # ---------------------------------------------------------------------------
@@ -558,7 +846,7 @@ def check_inequality(
         cand.append((g_opt, x_opt))
     g_best, x_best = cand[stable.stable_argmax([c[0] for c in cand])]  # the sample on a tie with IPOPT's noise
     with interpreter.hp_context(2 * dps):
-        g_mp = _mp_point(G, x_best, dps)[0][0]
+        g_mp = _mp_point(G, x_best, dps, None, domain)[0][0]
     ev = {
         "samples": len(pts),
         "starts": len(starts),
@@ -569,19 +857,39 @@ def check_inequality(
     }
     if (~finite).any():
         ev["non_finite_samples"] = int((~finite).sum())
+
+    def violation(p):
+        """(g at dps, g at 2·dps) when g > 0 at ``p`` stably under twice the digits, else None."""
+        with interpreter.hp_context(2 * dps):
+            g1 = _mp_point(G, p, dps, None, domain)[0][0]
+            if not (interpreter.hp_isfinite(g1) and g1 > 0):
+                return None
+            g2 = _mp_point(G, p, 2 * dps, None, domain)[0][0]
+            if g2 > 0 and abs(g2 - g1) <= interpreter.hp_number("1e-6") * abs(g2):
+                return g1, g2
+        return None
+
+    def refuted(p, found, **extra):
+        shown = _point_dict(domain, p)  # 8 digits, kept only when it is a counterexample itself
+        again = violation([shown[n] for n in domain.names])
+        if again is None:
+            shown = _full_point(domain, p)
+        else:
+            p, found = [shown[n] for n in domain.names], again
+        ev.update(extra)
+        ev["counterexample"] = {
+            "point": shown,
+            "g": interpreter.hp_str(found[0]),
+            "g_at_2x_digits": interpreter.hp_str(found[1]),
+            "digits": dps,
+        }
+        return Result("refuted", ev, {n: float(v) for n, v in zip(domain.names, p, strict=True)})
+
     if g_mp > 0:
         # a real violation is stable under more digits; rounding noise of a max g = 0 is not
-        with interpreter.hp_context(2 * dps):
-            g2 = _mp_point(G, x_best, 2 * dps)[0][0]
-            is_stable = g2 > 0 and abs(g2 - g_mp) <= interpreter.hp_number("1e-6") * abs(g2)
-        if is_stable:
-            ev["counterexample"] = {
-                "point": _point_dict(domain, x_best),
-                "g": interpreter.hp_str(g_mp),
-                "g_at_2x_digits": interpreter.hp_str(g2),
-                "digits": dps,
-            }
-            return Result("refuted", ev)
+        found = violation(x_best)
+        if found is not None:
+            return refuted(x_best, found)
         ev["note"] = "max g = 0 within rounding (g > 0 at one precision only: not stable under twice the digits)"
     # a max of g within double rounding of 0 is reported as margin 0 (the bound is attained)
     ev["margin"] = 0.0 if g_best > -1e-12 else num(-g_best)
@@ -589,9 +897,40 @@ def check_inequality(
     if proof is not None:
         if not isinstance(proof, dict) or not isinstance(proof.get("proved"), bool):
             raise TypeError("prover must return its evidence (a dict with a boolean 'proved') or None")
-        ev["proof"] = proof
+        ev["proof"] = {k: v for k, v in proof.items() if k != "violated_at"}
         if proof["proved"]:
             return Result("proved", ev)
+        if proof.get("violated_at") is not None:
+            # interval arithmetic shows g > 0 on a whole box: its centre, re-evaluated, is the counterexample
+            p = list(proof["violated_at"])
+            found = violation(p)
+            if found is not None:
+                return refuted(p, found, screen="interval arithmetic: g > 0 on a whole box (its centre re-evaluated)")
+    ops = _branch_ops(G)
+    if ops and G.n_instructions() <= SYMBOLIC_MAX_TAPE:
+        # branches no sample met: the centre of each branch's box, and points on undecided boundaries
+        hit: list = []
+
+        def on_decided(sig, box, centre):
+            found = violation(centre)
+            if found is not None:
+                hit.append((centre, found))
+                return True
+            return False
+
+        cov = intervals.branch_cover(G, _ranges(domain), on_decided=on_decided, priority=_upper_priority)
+        if not hit:
+            sym = _sym_vars(domain)
+            for box, outs, _ in cov["undecided"][:MAX_BOUNDARY_BOXES]:
+                for p in _boundary_points(G, domain, box, outs, ops, sym, dps):
+                    found = violation(p)
+                    if found is not None:
+                        hit.append((p, found))
+                        break
+                if hit:
+                    break
+        if hit:
+            return refuted(*hit[0], screen="branch cover (a point of a branch no sample met)")
     return Result("holds-numerically", ev)
 
 
