@@ -365,6 +365,14 @@ class IntervalArithmetic:
             return UNDEFINED  # fmod(x, 0) is NaN
         ay = libmpi.mpi_abs(y)
         m = ay[1]
+        if x[0] == x[1] and ay[0] == ay[1]:  # a point: exact when the quotient is (e.g. fmod(1, 1) = 0)
+            ax = libmp.mpf_abs(x[0])
+            q0, q1 = libmp.mpf_div(ax, ay[0], self.prec, _FLOOR), libmp.mpf_div(ax, ay[0], self.prec, _CEIL)
+            if q0 == q1:
+                k = libmp.from_int(libmp.to_int(q0, _FLOOR))
+                r = libmp.mpf_sub(ax, libmp.mpf_mul(k, ay[0]))  # exact (no precision given)
+                r = libmp.mpf_neg(r) if _lt(x[0], _ZERO) else r
+                return (r, r)
         if _lt(x[0], _ZERO) and _lt(_ZERO, x[1]):
             self.jump = True
             return (libmp.mpf_neg(m), m)
@@ -658,7 +666,7 @@ def prove_inequality(
         if not split:
             undecided += 1  # a point that interval arithmetic cannot decide
             continue
-        k = max(split, key=lambda i: (widths[i] / 2 ** splits[i], -i))  # widest relative to its range
+        k = max(split, key=lambda i: (math.ldexp(widths[i], -splits[i]), -splits[i], -i))  # widest (relative)
         a, b = box[k]
         mid = libmp.mpf_shift(libmp.mpf_add(a, b), -1)  # exact
         ns = list(splits)
@@ -686,6 +694,7 @@ def prove_inequality(
     }
     if violated_at:
         ev["violated_at"] = _centre(violated_at[0])
+        ev["violated_box"] = [list(_floats(v)) for v in violated_at[0]]
     return ev
 
 
@@ -825,3 +834,42 @@ def branch_cover(
             heapq.heappush(queue, (-pr, depth + 1, n_pushed, b[:k] + [half] + b[k + 1 :], ns, outs))
             n_pushed += 1
     return {"decided": decided, "undecided": undecided, "boxes": n_eval, "complete": complete, "stopped": stopped}
+
+
+#: precisions (bits) tried in turn to certify a counterexample point
+CERTIFY_PRECS = (200, 800)
+
+
+def _point_outputs(f: ca.Function, point, prec: int):
+    arith, run = _runner(f, prec)
+    arith.jump = False
+    try:
+        return run([[arith.interval(v, v)] for v in point])
+    except (ArithmeticError, ValueError):
+        return None
+
+
+def certify_mismatch(f: ca.Function, point, precs=CERTIFY_PRECS) -> bool:
+    """Whether interval arithmetic shows output 0 ≠ output 1 of ``f`` at ``point`` (some nonzero's enclosures disjoint).
+
+    ``f`` has two outputs of the same sparsity (lhs, rhs); ``point`` one value per input (a float is
+    its double, an :class:`interpreter.ExactConstant` its number). True is a proof that the two differ
+    there in exact real arithmetic (the tape read with its constants as their doubles).
+    """
+    for prec in precs:
+        out = _point_outputs(f, point, prec)
+        if out is None:
+            continue
+        for a, b in zip(out[0], out[1], strict=True):
+            if a is not UNDEFINED and b is not UNDEFINED and (_lt(a[1], b[0]) or _lt(b[1], a[0])):
+                return True
+    return False
+
+
+def certify_positive(f: ca.Function, point, precs=CERTIFY_PRECS) -> bool:
+    """Whether interval arithmetic shows the (scalar) output of ``f`` at ``point`` is > 0 (a proof, as above)."""
+    for prec in precs:
+        out = _point_outputs(f, point, prec)
+        if out is not None and out[0][0] is not UNDEFINED and _lt(_ZERO, out[0][0][0]):
+            return True
+    return False

@@ -262,6 +262,9 @@ def is_zero(expr) -> tuple[bool, str]:
     e = sympy.cancel(sympy.together(sympy.expand(sympy.expand_trig(e))))
     if e == 0:
         return True, "expand_trig + cancel"
+    hyp = (sympy.tanh, sympy.sinh, sympy.cosh)
+    if e.has(*hyp) and sympy.cancel(sympy.together(sympy.expand(e.rewrite(sympy.exp)))) == 0:
+        return True, "hyperbolic functions as exponentials + cancel"
     if sympy.count_ops(e) <= SIMPLIFY_MAX_OPS and sympy.simplify(e) == 0:
         return True, "simplify"
     return False, "sympy's fixed rewrites did not reduce the difference to 0"
@@ -402,7 +405,7 @@ def _noise(dps: int) -> float:
 
 
 #: at most this many distinct branch signatures get a symbolic proof (else: holds-numerically at most)
-MAX_BRANCHES = 24
+MAX_BRANCHES = 64
 #: … and at most this many outcome combinations are enumerated on one undecided box
 MAX_COMBINATIONS = 256
 #: … and at most this many undecided boxes are searched for a counterexample on a branch boundary
@@ -555,14 +558,18 @@ def check_identity(
             e2, out2 = mismatch(p, 2 * dps)
             if e2 is None or not (e2 > noise and abs(e1 - e2) <= 1e-3 * e2):
                 continue
+            if not intervals.certify_mismatch(J, _exact_point(domain, p)):
+                continue  # high precision says they differ, interval arithmetic cannot confirm it: no refutation
             if best is None or e2 > best[0]:
                 best = (e2, p, out2)
         if best is None:
             return None
         e2, p, out2 = best
         shown = _point_dict(domain, p)  # 8 digits: kept only when it is a counterexample itself
-        e_shown, _ = mismatch([shown[n] for n in domain.names], 2 * dps)
-        if e_shown is None or not (e_shown > noise and abs(e_shown - e2) <= 1e-3 * max(e2, e_shown)):
+        p_shown = [shown[n] for n in domain.names]
+        e_shown, _ = mismatch(p_shown, 2 * dps)
+        real = e_shown is not None and e_shown > noise and abs(e_shown - e2) <= 1e-3 * max(e2, e_shown)
+        if not (real and intervals.certify_mismatch(J, _exact_point(domain, p_shown))):
             shown = _full_point(domain, p)
         else:
             p = [shown[n] for n in domain.names]
@@ -573,6 +580,7 @@ def check_identity(
             "rhs": [interpreter.hp_str(b) for b in out2[1]],
             "rel_error": num(float(e2), 3),
             "digits": [dps, 2 * dps],
+            "certified": "lhs and rhs enclosures disjoint at the point (interval arithmetic)",
         }
         return cex, {n: float(v) for n, v in zip(domain.names, p, strict=True)}
 
@@ -744,16 +752,10 @@ def check_identity(
 
 
 def _identity_priority(enc) -> float:
-    """How far lhs − rhs may be from 0 on a box (relative), from the enclosures of both: split first where large."""
+    """How far lhs − rhs may be from 0 on a box, from the enclosures of both: split first where large."""
     if enc is None or any(v is None for o in enc for v in o):
         return math.inf
-    n = len(enc[0])
-    worst = 0.0
-    for (a, b), (c, d) in zip(enc[0], enc[1][:n], strict=True):
-        gap = max(b - c, d - a)
-        scale = max(abs(a), abs(b), abs(c), abs(d), 1e-300)
-        worst = max(worst, gap / scale)
-    return worst
+    return max(max(b - c, d - a) for (a, b), (c, d) in zip(enc[0], enc[1], strict=True))
 
 
 def _upper_priority(enc) -> float:
@@ -865,8 +867,9 @@ def check_inequality(
             if not (interpreter.hp_isfinite(g1) and g1 > 0):
                 return None
             g2 = _mp_point(G, p, 2 * dps, None, domain)[0][0]
-            if g2 > 0 and abs(g2 - g1) <= interpreter.hp_number("1e-6") * abs(g2):
-                return g1, g2
+            stable_ = g2 > 0 and abs(g2 - g1) <= interpreter.hp_number("1e-6") * abs(g2)
+        if stable_ and intervals.certify_positive(G, _exact_point(domain, p)):
+            return g1, g2
         return None
 
     def refuted(p, found, **extra):
@@ -897,7 +900,7 @@ def check_inequality(
     if proof is not None:
         if not isinstance(proof, dict) or not isinstance(proof.get("proved"), bool):
             raise TypeError("prover must return its evidence (a dict with a boolean 'proved') or None")
-        ev["proof"] = {k: v for k, v in proof.items() if k != "violated_at"}
+        ev["proof"] = {k: v for k, v in proof.items() if k not in ("violated_at", "violated_box")}
         if proof["proved"]:
             return Result("proved", ev)
         if proof.get("violated_at") is not None:
@@ -906,6 +909,13 @@ def check_inequality(
             found = violation(p)
             if found is not None:
                 return refuted(p, found, screen="interval arithmetic: g > 0 on a whole box (its centre re-evaluated)")
+            # g > 0 on a whole box of reals that holds no double (narrower than the float grid there):
+            # false on the reals, and certified so, but no floating-point counterexample exists
+            ev["counterexample"] = {
+                "box": {n: list(b) for n, b in zip(domain.names, proof["violated_box"], strict=True)},
+                "why": "interval arithmetic: g > 0 on the whole box, which holds no double",
+            }
+            return Result("refuted", ev, None)
     ops = _branch_ops(G)
     if ops and G.n_instructions() <= SYMBOLIC_MAX_TAPE:
         # branches no sample met: the centre of each branch's box, and points on undecided boundaries
