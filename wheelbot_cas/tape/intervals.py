@@ -715,6 +715,23 @@ def _used_inputs(f: ca.Function) -> set:
     return {i for i, a in enumerate(args) if a.nnz() and ca.depends_on(outs, a)}
 
 
+def _branch_inputs(f: ca.Function) -> list[frozenset]:
+    """For every branch operation of ``f``'s tape (in order), the inputs its arguments depend on."""
+    deps: dict = {}
+    out = []
+    for op, a, r, _ in interpreter.tape(f).program:
+        if op == ca.OP_INPUT:
+            deps[r[0]] = frozenset((a[0],))
+        elif op == ca.OP_CONST:
+            deps[r[0]] = frozenset()
+        elif op != ca.OP_OUTPUT:
+            d = frozenset().union(*(deps.get(i, frozenset()) for i in a))
+            if op in interpreter.BRANCH_OPS:
+                out.append(d)
+            deps[r[0]] = d
+    return out
+
+
 def _floats(v):
     return (_to_float(v[0], _FLOOR), _to_float(v[1], _CEIL))
 
@@ -783,6 +800,7 @@ def branch_cover(
     n_ins = max(f.n_instructions(), 1)
     root = [arith.interval(lo, hi) for lo, hi in box]
     free = [i for i, (lo, hi) in enumerate(box) if hi > lo and i in _used_inputs(f)]
+    op_inputs = _branch_inputs(f)
     queue = [(0.0, 0, 0, root, [0] * len(root), None)]  # a heap: (-priority, depth, order, box, splits, outcomes)
     decided: dict = {}
     undecided: list = []
@@ -817,6 +835,9 @@ def branch_cover(
                 break
             continue
         split = [i for i in free if b[i][0] != b[i][1] and splits[i] < max_depth]
+        if outs is not None and len(outs) == len(op_inputs):  # only what the undecided operations depend on
+            need = frozenset().union(*(d for o, d in zip(outs, op_inputs, strict=True) if o is None or len(o) != 1))
+            split = [i for i in split if i in need]
         if not split:
             undecided.append((_box_floats(b), outs, Fraction(1, 2**depth)))
             continue
@@ -873,3 +894,60 @@ def certify_positive(f: ca.Function, point, precs=CERTIFY_PRECS) -> bool:
         if out is not None and out[0][0] is not UNDEFINED and _lt(_ZERO, out[0][0][0]):
             return True
     return False
+
+
+def search_box(
+    f: ca.Function,
+    box,
+    priority,
+    found,
+    *,
+    max_boxes: int = COVER_MAX_BOXES,
+    max_work: int = COVER_MAX_WORK,
+    prec: int = PROOF_PREC,
+):
+    """Best-first bisection for a sub-box on which ``found(enclosures)`` holds (e.g. lhs ≠ rhs on all of it).
+
+    ``priority(enclosures) -> float`` orders the boxes (largest first); ``box`` as for
+    :func:`branch_cover`. Returns the first such box as (box_floats, centre as doubles), or None
+    when the budget is spent first.
+    """
+    arith, run = _runner(f, prec)
+    n_ins = max(f.n_instructions(), 1)
+    root = [arith.interval(lo, hi) for lo, hi in box]
+    free = [i for i, (lo, hi) in enumerate(box) if hi > lo and i in _used_inputs(f)]
+    queue = [(0.0, 0, root, [0] * len(root))]
+    n_eval, n_pushed = 0, 1
+    while queue and n_eval < max_boxes and n_eval * n_ins < max_work:
+        _, _, b, splits = heapq.heappop(queue)
+        n_eval += 1
+        arith.jump = False
+        try:
+            res = run([[v] for v in b])
+            enc = [[None if v is None else _floats(v) for v in o] for o in res]
+        except (ArithmeticError, ValueError):
+            res, enc = None, None
+        if res is not None and found(res):
+            return _box_floats(b), _centre(b)
+        split = [i for i in free if b[i][0] != b[i][1] and splits[i] < COVER_MAX_DEPTH]
+        if not split:
+            continue
+        pr = float(priority(enc))
+        pr = pr if pr == pr else math.inf
+        k = min(split, key=lambda i: (splits[i], i))
+        lo, hi = b[k]
+        mid = libmp.mpf_shift(libmp.mpf_add(lo, hi), -1)
+        ns = list(splits)
+        ns[k] += 1
+        for half in ((lo, mid), (mid, hi)):
+            heapq.heappush(queue, (-pr, n_pushed, b[:k] + [half] + b[k + 1 :], ns))
+            n_pushed += 1
+    return None
+
+
+def disjoint_outputs(res) -> bool:
+    """Whether raw enclosures of two outputs (lhs, rhs) are disjoint in some nonzero: lhs ≠ rhs on the whole box."""
+    return any(
+        a is not UNDEFINED and b is not UNDEFINED and (_lt(a[1], b[0]) or _lt(b[1], a[0]))
+        for a, b in zip(res[0], res[1], strict=True)
+    )

@@ -406,8 +406,10 @@ def _noise(dps: int) -> float:
 
 #: at most this many distinct branch signatures get a symbolic proof (else: holds-numerically at most)
 MAX_BRANCHES = 64
+#: … and at most this many signatures (before the empty ones are removed) are written symbolically
+MAX_SIGNATURES = 1024
 #: … and at most this many outcome combinations are enumerated on one undecided box
-MAX_COMBINATIONS = 256
+MAX_COMBINATIONS = 1024
 #: … and at most this many undecided boxes are searched for a counterexample on a branch boundary
 MAX_BOUNDARY_BOXES = 64
 
@@ -590,6 +592,29 @@ def check_identity(
         ev["counterexample"] = cex
         return Result("refuted", ev, point)
 
+    def search():
+        """No proof: look for a sub-box on which interval arithmetic shows |lhs − rhs| well above 0 (certified)."""
+        args = J.sx_in()
+        lo_, ro_ = J.call(args)
+        D = ca.Function("difference", args, [lo_ - ro_])  # SX cancels what the two sides share: (x + s) − x is s
+        thr = 1e-30 * scale_f + 1e-300
+
+        def priority(enc):
+            if enc is None or any(v is None for v in enc[0]):
+                return math.inf
+            return max(max(abs(a), abs(b)) for a, b in enc[0])
+
+        def found(res):
+            return any(v is not None and (float(v[0]) > thr or float(v[1]) < -thr) for v in (res[0]))
+
+        hit = intervals.search_box(D, _ranges(domain), priority, lambda res: found(_raw_floats(res)))
+        if hit is None:
+            return None
+        found_ = refute_at([hit[1]])
+        if found_ is None:
+            return None
+        return refuted(found_, found_by="interval search: lhs − rhs enclosed away from 0 on a sub-box (its centre)")
+
     bad_f = np.flatnonzero(err_f > 1e-6)
     if bad_f.size:
         worst = bad_f[
@@ -657,7 +682,7 @@ def check_identity(
         }
         if hit:
             where = "branch cover (centre of a box where interval arithmetic decides every branch)"
-            return refuted(hit[0], screen=where)
+            return refuted(hit[0], found_by=where)
         if cov["undecided"] and J.n_instructions() <= SYMBOLIC_MAX_TAPE:
             sym = _sym_vars(domain)
             cands = []
@@ -665,9 +690,9 @@ def check_identity(
                 cands.extend(_boundary_points(J, domain, box, outs, ops, sym, dps))
             found = refute_at(cands)
             if found is not None:
-                return refuted(found, screen="branch cover (a point on a branch boundary)")
+                return refuted(found, found_by="branch cover (a point on a branch boundary)")
     if not symbolic:
-        return Result("holds-numerically", ev)
+        return search() or Result("holds-numerically", ev)
     # -- symbolic proof, branch by branch ----------------------------------------------
     to_prove: dict = {sig: ("sampled", p) for sig, p in samples.items()}
     uncovered = Fraction(0)
@@ -685,15 +710,16 @@ def check_identity(
         uncovered = Fraction(1)
     if not ops:
         to_prove = {(): ("sampled", None)}
-    ev["branch_groups"] = len(to_prove)
     if cov is not None:
         ev["branch_cover"]["uncovered_volume_fraction"] = _volume(uncovered)
-    if len(to_prove) > max_groups:
-        ev["symbolic"] = f"not tried: {len(to_prove)} branch signatures on the domain (> {max_groups})"
-        return Result("holds-numerically", ev)
+    if len(to_prove) > MAX_SIGNATURES:
+        ev["branch_groups"] = len(to_prove)
+        ev["symbolic"] = f"not tried: {len(to_prove)} branch signatures on the domain (> {MAX_SIGNATURES})"
+        return search() or Result("holds-numerically", ev)
     if J.n_instructions() > SYMBOLIC_MAX_TAPE:
+        ev["branch_groups"] = len(to_prove)
         ev["symbolic"] = f"not tried: the tape has {J.n_instructions()} instructions (> {SYMBOLIC_MAX_TAPE})"
-        return Result("holds-numerically", ev)
+        return search() or Result("holds-numerically", ev)
     sym = _sym_vars(domain)
     names = [v for v in sym if isinstance(v, sympy.Symbol)]
     work = []  # (kind, where, differences)
@@ -707,7 +733,7 @@ def check_identity(
             continue
         except branches.NoBranch as e:
             ev["symbolic"] = f"a branch cannot be written symbolically ({e})"
-            return Result("holds-numerically", ev)
+            return search() or Result("holds-numerically", ev)
         if not arith.feasible():
             n_empty += 1
             continue
@@ -717,12 +743,16 @@ def check_identity(
             if sol is not None:
                 diffs = [d.subs(sol[0], sol[1]) for d in diffs]
         work.append((kind, where, diffs))
+    ev["branch_groups"] = len(work)
+    if len(work) > max_groups:
+        ev["symbolic"] = f"not tried: {len(work)} non-empty branch signatures on the domain (> {max_groups})"
+        return search() or Result("holds-numerically", ev)
     if n_empty:
         ev["empty_branches"] = n_empty
     largest = max((sympy.count_ops(d) for _, _, ds in work for d in ds), default=0)
     if largest > ATOMS_MAX_OPS:  # one group too large: the others are not worth the time
         ev["symbolic"] = f"not tried: a branch group's difference has {largest} operations"
-        return Result("holds-numerically", ev)
+        return search() or Result("holds-numerically", ev)
     methods, open_nonzero, failed = [], 0, None
     for kind, where, diffs in work:
         for d in diffs:
@@ -734,6 +764,10 @@ def check_identity(
             if kind == "boundary" and _nonzero_at(d, sym, where):
                 open_nonzero += 1
             break
+    if open_nonzero or failed is not None or uncovered:
+        found = search()
+        if found is not None:
+            return found
     if open_nonzero:
         ev["symbolic"] = (
             f"{open_nonzero} branch combination(s) possible on undecided boxes have a nonzero difference"
@@ -749,6 +783,11 @@ def check_identity(
     how = ", ".join(sorted(set(methods))) or "identical"
     ev["symbolic"] = f"difference reduced to 0 by sympy on every branch ({how})"
     return Result("proved", ev)
+
+
+def _raw_floats(res):
+    """Raw interval enclosures as (lo, hi) doubles rounded outward (None stays None)."""
+    return [[None if v is None else intervals._floats(v) for v in o] for o in res]
 
 
 def _identity_priority(enc) -> float:
@@ -908,7 +947,7 @@ def check_inequality(
             p = list(proof["violated_at"])
             found = violation(p)
             if found is not None:
-                return refuted(p, found, screen="interval arithmetic: g > 0 on a whole box (its centre re-evaluated)")
+                return refuted(p, found, found_by="interval arithmetic: g > 0 on a whole box (its centre re-evaluated)")
             # g > 0 on a whole box of reals that holds no double (narrower than the float grid there):
             # false on the reals, and certified so, but no floating-point counterexample exists
             ev["counterexample"] = {
@@ -940,7 +979,7 @@ def check_inequality(
                 if hit:
                     break
         if hit:
-            return refuted(*hit[0], screen="branch cover (a point of a branch no sample met)")
+            return refuted(*hit[0], found_by="branch cover (a point of a branch no sample met)")
     return Result("holds-numerically", ev)
 
 
