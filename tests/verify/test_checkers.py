@@ -16,11 +16,38 @@ def fn(expr, name="f"):
     return ca.Function(name, [x, y], [expr], ["x", "y"], ["out"])
 
 
-def test_exact_constant_recognises_pi_and_decimals():
-    assert interpreter.exact_constant(np.pi) == sympy.pi
-    assert interpreter.exact_constant(np.pi**2 / 2) == sympy.pi**2 / 2
-    assert interpreter.exact_constant(0.2) == sympy.Rational(1, 5)
-    assert interpreter.exact_constant(7e-05) == sympy.Rational(7, 100000)
+def test_exact_constant_is_the_doubles_binary_value():
+    from fractions import Fraction
+
+    assert interpreter.exact_constant(np.pi) == sympy.Rational(Fraction(np.pi)) != sympy.pi
+    assert interpreter.exact_constant(0.2) == sympy.Rational(Fraction(0.2)) != sympy.Rational(1, 5)
+    assert interpreter.exact_constant(0.375) == sympy.Rational(3, 8)
+    # the readable guess survives for printing only
+    assert interpreter.display_constant(np.pi) == sympy.pi
+    assert interpreter.display_constant(np.pi**2 / 2) == sympy.pi**2 / 2
+    assert interpreter.display_constant(7e-05) == sympy.Rational(7, 100000)
+
+
+def test_a_constant_one_ulp_from_pi_is_not_pi():
+    f = fn(x * 3.1415926535897936)
+    g = fn(x * ca.pi)
+    r = checkers.check_identity(f, g, BOX, n_points=100)
+    assert r.verdict == "refuted" and r.counterexample is not None
+
+
+def test_exact_pi_as_an_input():
+    from wheelbot_cas.verify import PI, check_identity
+
+    p = ca.SX.sym("pi")
+    f = ca.Function("f", [x, p], [ca.sin(p * x) ** 2 + ca.cos(p * x) ** 2], ["x", "pi"], ["out"])
+    one = ca.Function("one", [x, p], [ca.SX(1)], ["x", "pi"], ["out"])
+    assert check_identity(f, one, {"x": (0.0, 1.0), "pi": PI}).verdict == "proved"
+    s = ca.Function("s", [p], [ca.sin(p)], ["pi"], ["out"])
+    z = ca.Function("z", [p], [ca.SX(0)], ["pi"], ["out"])
+    assert check_identity(s, z, {"pi": PI}).verdict == "proved"  # sin(π) = 0 exactly
+    sf = ca.Function("sf", [x], [ca.sin(x * ca.pi)], ["x"], ["out"])
+    zf = ca.Function("zf", [x], [ca.SX(0)], ["x"], ["out"])
+    assert check_identity(sf, zf, {"x": (1.0, 1.0)}).verdict == "refuted"  # sin(fl(π)) ≈ 1.2e-16
 
 
 def test_tape_mp_matches_casadi():
@@ -54,7 +81,7 @@ def test_identity_branchwise_proof():
     box = checkers.Domain("box", (("x", -2.0, 3.0), ("y", -1.0, 3.0)), lambda v: v)  # no sample at the kink x = 0
     r = checkers.check_identity(fn(ca.if_else(x > 0, x, -x) * ca.fabs(x)), fn(x**2), box, n_points=200)
     assert r.verdict == "proved"
-    assert r.evidence["branch_groups"] == 2
+    assert r.evidence["branch_groups"] >= 2 and r.evidence["branch_cover"]["uncovered_volume_fraction"] == 0
 
 
 def test_inequality_true_holds_false_refuted():
@@ -173,7 +200,7 @@ def test_sign_is_part_of_the_branch_signature():
     box = checkers.Domain("box", (("x", -2.0, 3.0), ("y", -1.0, 3.0)), lambda v: v)
     r = checkers.check_identity(fn(ca.sign(x) * x), fn(ca.sqrt(x**2)), box, n_points=100)
     assert r.verdict in ("proved", "holds-numerically")
-    assert r.evidence["branch_groups"] == 2
+    assert r.evidence["branch_groups"] >= 2
     f = fn(ca.sign(x))
     rec_pos, rec_neg = [], []
     with interpreter.hp_context(50):

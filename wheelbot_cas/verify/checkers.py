@@ -23,6 +23,7 @@ box around an obstacle, or encode a gain constraint such as (11)).
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 import re
@@ -234,8 +235,34 @@ def _sym_vars(domain: Domain):
     return out
 
 
+def _generalised(expr):
+    """``expr`` with its long rationals (the binary values of doubles such as fl(π), 0.1) as symbols.
+
+    Each long rational r becomes (p/q)·c for a positive symbol c shared by all long rationals that
+    are small rational multiples of one another (fl(π)/2 and fl(π) share c); if the result is 0 as a
+    function of those symbols, it is 0 at their values (sound: an identity for all c > 0 holds at one).
+    """
+    bases: list = []  # (rational, symbol)
+    table = {}
+    for r in sorted(expr.atoms(sympy.Rational), key=lambda q: (abs(q.q), abs(q.p))):
+        if r == 0 or (abs(r.p) < 10**6 and r.q < 10**6):
+            continue
+        a = abs(r)
+        for b, c in bases:
+            k = a / b
+            if k.p < 1000 and k.q < 1000:
+                table[r] = sympy.sign(r) * k * c
+                break
+        else:
+            c = sympy.Dummy(f"c{len(bases)}", positive=True)
+            bases.append((a, c))
+            table[r] = sympy.sign(r) * c
+    return expr.xreplace(table) if table else None
+
+
 def is_zero(expr) -> tuple[bool, str]:
-    """Whether sympy shows ``expr`` ≡ 0, by a fixed, deterministic sequence of rewrites.
+    """Whether sympy shows ``expr`` ≡ 0: first with its long rationals as symbols (:func:`_generalised`;
+    fast, and enough for identities that hold whatever the doubles' values), then as it is.
 
     A rational function of the transcendental atoms; the same modulo the algebraic
     relations of its atoms (:func:`_zero_modulo_relations`); expand; expand_trig + expand +
@@ -243,6 +270,17 @@ def is_zero(expr) -> tuple[bool, str]:
     operations) — the outcome does not depend on timing.
     """
     expr = sympy.sympify(expr)
+    if expr == 0:
+        return True, "identical"
+    gen = _generalised(expr)
+    if gen is not None and sympy.count_ops(gen) <= ATOMS_MAX_OPS and _rational_in_atoms(gen) == 0:
+        return True, "rational in its transcendental atoms, with the doubles' long rationals as symbols"
+    return _is_zero(expr, gen)
+
+
+@functools.lru_cache(maxsize=256)
+def _is_zero(expr, gen=None) -> tuple[bool, str]:
+    """:func:`is_zero`'s rewrites (the last ones on ``gen``, the generalised form, when given: faster)."""
     if expr == 0:
         return True, "identical"
     ops = sympy.count_ops(expr)
@@ -254,7 +292,7 @@ def is_zero(expr) -> tuple[bool, str]:
         return True, "zero modulo sin² + cos² = 1 and (√A)² = A (polynomial reduction, Gröbner basis)"
     if ops > SYMBOLIC_MAX_OPS:
         return False, f"not reduced with transcendental atoms; too large ({ops} operations) for further rewrites"
-    e = sympy.expand(expr)
+    e = sympy.expand(expr if gen is None else gen)
     if e == 0:
         return True, "expand"
     if sympy.count_ops(e) > 20 * SYMBOLIC_MAX_OPS:
@@ -705,7 +743,9 @@ def check_identity(
                 uncovered += vol
                 continue
             for c in combos:
-                to_prove.setdefault(tuple(c), ("boundary", [(a + b) / 2 for a, b in box]))
+                entry = to_prove.setdefault(tuple(c), ("boundary", []))
+                if entry[0] == "boundary":
+                    entry[1].append(box)
     elif ops:
         uncovered = Fraction(1)
     if not ops:
@@ -724,8 +764,11 @@ def check_identity(
     names = [v for v in sym if isinstance(v, sympy.Symbol)]
     work = []  # (kind, where, differences)
     n_empty = 0
+    cache: dict = {}
     for sig in stable_signatures(to_prove):
         kind, where = to_prove[sig]
+        boxes = where if kind == "boundary" else None
+        where = [(a + b) / 2 for a, b in where[0]] if kind == "boundary" else where
         try:
             (le, re_), arith = branches.branch_expressions(J, [[v] for v in sym], sig)
         except branches.Infeasible:
@@ -736,6 +779,9 @@ def check_identity(
             return search() or Result("holds-numerically", ev)
         if not arith.feasible():
             n_empty += 1
+            continue
+        if boxes is not None and all(_impossible_on(arith.conditions, sym, b, cache) for b in boxes):
+            n_empty += 1  # on every box it came from, some condition's enclosure misses what it requires
             continue
         diffs = [sympy.sympify(a - b) for a, b in zip(le, re_, strict=True)]
         for p, v in arith.pinned():
@@ -783,6 +829,97 @@ def check_identity(
     how = ", ".join(sorted(set(methods))) or "identical"
     ev["symbolic"] = f"difference reduced to 0 by sympy on every branch ({how})"
     return Result("proved", ev)
+
+
+_TO_CASADI = {
+    sympy.sin: ca.sin,
+    sympy.cos: ca.cos,
+    sympy.tan: ca.tan,
+    sympy.exp: ca.exp,
+    sympy.log: ca.log,
+    sympy.atan: ca.atan,
+    sympy.tanh: ca.tanh,
+    sympy.sinh: ca.sinh,
+    sympy.cosh: ca.cosh,
+    sympy.asin: ca.asin,
+    sympy.acos: ca.acos,
+    sympy.Abs: ca.fabs,
+}
+
+
+def _sx_of(e, syms: dict, consts: dict):
+    """A sympy expression as SX; every non-integer rational becomes an input fixed to its exact value."""
+    if e.is_Symbol:
+        return syms[e]
+    if e.is_Integer:
+        return ca.SX(int(e))
+    if e.is_Rational:
+        if e not in consts:
+            consts[e] = ca.SX.sym(f"q{len(consts)}")
+        return consts[e]
+    if e is sympy.pi:
+        if e not in consts:
+            consts[e] = ca.SX.sym(f"q{len(consts)}")
+        return consts[e]
+    args = [_sx_of(a, syms, consts) for a in e.args]
+    if e.is_Add:
+        return sum(args[1:], args[0])
+    if e.is_Mul:
+        out = args[0]
+        for a in args[1:]:
+            out = out * a
+        return out
+    if e.is_Pow:
+        if e.exp.is_Integer:
+            return args[0] ** int(e.exp)
+        if e.exp == sympy.Rational(1, 2):
+            return ca.sqrt(args[0])
+        if e.exp == sympy.Rational(-1, 2):
+            return 1 / ca.sqrt(args[0])
+        return args[0] ** args[1]
+    if isinstance(e, sympy.atan2):
+        return ca.atan2(args[0], args[1])
+    if e.func in _TO_CASADI:
+        return _TO_CASADI[e.func](*args)
+    raise NotImplementedError(str(e.func))
+
+
+def _impossible_on(conditions, sym, box, cache) -> bool:
+    """Whether interval arithmetic shows one of ``conditions`` (expr, interval) false on all of ``box``.
+
+    The expression is sympy's (so what cancels symbolically, χ_b + s·w − χ_b = s·w, cancels before it
+    is enclosed: tighter than the tape's enclosure on the same box), its rational constants enclosed
+    exactly. Sound: True only when the required interval and the enclosure are disjoint.
+    """
+    names = {v: i for i, v in enumerate(sym) if isinstance(v, sympy.Symbol)}
+    for e, iv in conditions:
+        if e not in cache:
+            cache[e] = None
+            try:
+                xs = {v: ca.SX.sym(str(v)) for v in names}
+                consts: dict = {}
+                # factored, what cancels symbolically does not widen the enclosure: w·(s − 1), not w·s − w
+                e_ = sympy.factor(e) if sympy.count_ops(e) <= 60 else e
+                out = _sx_of(e_, xs, consts)
+                F = ca.Function("condition", [xs[v] for v in names] + list(consts.values()), [out])
+                cache[e] = (F, [(interpreter.ExactConstant("q", c),) * 2 for c in consts])
+            except (NotImplementedError, RuntimeError, TypeError, ValueError):
+                pass
+        if cache[e] is None:
+            continue
+        F, fixed = cache[e]
+        try:
+            enc = intervals.enclose(F, [tuple(box[i]) for i in names.values()] + fixed)[0][0]
+        except (ArithmeticError, ValueError):
+            enc = None
+        if enc is None:
+            continue
+        lo, lc, hi, hc = iv
+        below = bool(enc[1] < lo) or (not lc and bool(enc[1] <= lo)) if lo != -sympy.oo else False
+        above = bool(enc[0] > hi) or (not hc and bool(enc[0] >= hi)) if hi != sympy.oo else False
+        if below or above:
+            return True
+    return False
 
 
 def _raw_floats(res):

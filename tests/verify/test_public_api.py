@@ -1,0 +1,55 @@
+"""The public entry points check_identity(f, g, box) and check_inequality(g, box)."""
+
+import json
+
+import casadi as ca
+import pytest
+
+from wheelbot_cas.verify import PI, check_identity, check_inequality
+
+x, y = ca.SX.sym("x"), ca.SX.sym("y")
+
+
+def F(name, expr, names=("x",)):
+    syms = {"x": x, "y": y, "pi": ca.SX.sym("pi")}
+    return ca.Function(name, [syms[n] for n in names], [expr], list(names), ["out"])
+
+
+def test_issue_identity_is_refuted_with_a_point():
+    f = F("f", x + ca.fmax(0, 1e-10 - (x - 0.3) ** 2), ("x", "y"))
+    g = F("g", x, ("x", "y"))
+    r = check_identity(f, g, {"x": (0.0, 1.0), "y": (-1.0, 1.0)})
+    assert r.verdict == "refuted"
+    assert set(r.counterexample) == {"x", "y"} and abs(r.counterexample["x"] - 0.3) < 1e-5
+    json.dumps(r.evidence)
+
+
+def test_issue_inequality_is_refuted():
+    g = F("g", -0.5 + 0.5 * ca.exp(-((x - 0.9) ** 2) / 0.01) + 0.5000001 * ca.exp(-((x - 0.3) ** 2) / 1e-10))
+    r = check_inequality(g, {"x": (0.0, 1.0)})
+    assert r.verdict == "refuted"
+    assert abs(r.counterexample["x"] - 0.3) < 1e-5
+    json.dumps(r.evidence)
+
+
+def test_true_claims_are_proved():
+    assert check_identity(F("a", ca.sin(x) ** 2 + ca.cos(x) ** 2), F("b", ca.SX(1)), {"x": (-3, 3)}).verdict == "proved"
+    assert check_inequality(F("c", ca.sin(x) - 1), {"x": (-10.0, 10.0)}).verdict == "proved"
+
+
+def test_pi_must_be_asked_for():
+    p = ca.SX.sym("pi")
+    s = ca.Function("s", [x, p], [ca.sin(p * x)], ["x", "pi"], ["out"])
+    z = ca.Function("z", [x, p], [ca.SX(0)], ["x", "pi"], ["out"])
+    assert check_identity(s, z, {"x": 1.0, "pi": PI}).verdict == "proved"
+    assert check_identity(s, z, {"x": 1.0, "pi": ca.pi}).verdict == "refuted"  # the double is not π
+
+
+def test_bad_boxes_are_rejected():
+    f, g = F("f", x), F("g", x)
+    with pytest.raises(KeyError, match="no range"):
+        check_identity(f, g, {})
+    with pytest.raises(KeyError, match="not inputs"):
+        check_identity(f, g, {"x": (0, 1), "z": (0, 1)})
+    with pytest.raises(ValueError, match="lo must be"):
+        check_identity(f, g, {"x": (1, 0)})
