@@ -31,7 +31,21 @@ from mpmath.libmp import libmpi
 
 from wheelbot_cas.tape import interpreter
 
-__all__ = ["UNDEFINED", "IntervalArithmetic", "enclose", "prove_inequality", "PROOF_PREC", "MAX_BOXES", "MAX_WORK"]
+__all__ = [
+    "UNDEFINED",
+    "IntervalArithmetic",
+    "enclose",
+    "prove_inequality",
+    "branch_cover",
+    "search_box",
+    "certify_mismatch",
+    "certify_positive",
+    "disjoint_outputs",
+    "to_floats",
+    "PROOF_PREC",
+    "MAX_BOXES",
+    "MAX_WORK",
+]
 
 #: bits of the interval endpoints in proofs
 PROOF_PREC = 100
@@ -732,8 +746,14 @@ def _branch_inputs(f: ca.Function) -> list[frozenset]:
     return out
 
 
-def _floats(v):
+def to_floats(v):
+    """A raw enclosure (lo, hi) as doubles rounded outward (None stays None)."""
+    if v is None:
+        return None
     return (_to_float(v[0], _FLOOR), _to_float(v[1], _CEIL))
+
+
+_floats = to_floats
 
 
 def _box_floats(box):

@@ -924,7 +924,7 @@ def _impossible_on(conditions, sym, box, cache) -> bool:
 
 def _raw_floats(res):
     """Raw interval enclosures as (lo, hi) doubles rounded outward (None stays None)."""
-    return [[None if v is None else intervals._floats(v) for v in o] for o in res]
+    return [[intervals.to_floats(v) for v in o] for o in res]
 
 
 def _identity_priority(enc) -> float:
