@@ -19,7 +19,16 @@ from wheelbot_cas.graph.model import EPS
 PI = ca.pi
 
 
-def _h_of_chi2(chi2, chi_a, chi_b, n: int):
+def _pi_symbol(pi_input: bool):
+    """π of a Function: the double ``ca.pi`` baked in, or an input named ``pi`` (``pi_input``).
+
+    With the input, a checker can give π exactly (:data:`wheelbot_cas.tape.interpreter.PI`):
+    a claim about the paper's formulas is then about π, not about its nearest double.
+    """
+    return ca.SX.sym("pi") if pi_input else PI
+
+
+def _h_of_chi2(chi2, chi_a, chi_b, n: int, pi=None):
     """Switch h of eq. (19) as a function of χ².
 
     The middle branch is evaluated at χ² clamped to [χ_b², χ_a²]; at χ² = χ_b² it is
@@ -27,9 +36,10 @@ def _h_of_chi2(chi2, chi_a, chi_b, n: int):
     branches are finite everywhere, which keeps every AD derivative finite.
     """
     n = check_order(n)
+    pi = PI if pi is None else pi
     s = ca.fmin(ca.fmax(chi2, chi_b**2), chi_a**2)
-    varpi = PI / 2 * (s - chi_b**2) / (chi_a**2 - chi_b**2)
-    inner = ca.cos(PI / 2 * ca.sin(varpi) ** n) ** n
+    varpi = pi / 2 * (s - chi_b**2) / (chi_a**2 - chi_b**2)
+    inner = ca.cos(pi / 2 * ca.sin(varpi) ** n) ** n
     return ca.if_else(chi2 >= chi_a**2, 0, inner)
 
 
@@ -93,16 +103,20 @@ def gaussian_repulsive() -> ca.Function:
 
 
 @cache
-def switch_h(n: int) -> ca.Function:
+def switch_h(n: int, pi_input: bool = False) -> ca.Function:
     """n-th order smooth switch h(χ), eq. (19).
 
     h = 1 for |χ| ≤ χ_b, 0 for |χ| ≥ χ_a, otherwise
-    cosⁿ[(π/2) sinⁿ((π/2)(χ² − χ_b²)/(χ_a² − χ_b²))].
+    cosⁿ[(π/2) sinⁿ((π/2)(χ² − χ_b²)/(χ_a² − χ_b²))]. ``pi_input``: π is a last input ``pi``.
     """
     check_order(n)
     chi, chi_a, chi_b = ca.SX.sym("chi"), ca.SX.sym("chi_a"), ca.SX.sym("chi_b")
-    h = _h_of_chi2(chi**2, chi_a, chi_b, n)
-    return ca.Function(f"switch_h_n{n}", [chi, chi_a, chi_b], [h], ["chi", "chi_a", "chi_b"], ["h"])
+    pi = _pi_symbol(pi_input)
+    h = _h_of_chi2(chi**2, chi_a, chi_b, n, pi)
+    ins, names = [chi, chi_a, chi_b], ["chi", "chi_a", "chi_b"]
+    if pi_input:
+        ins, names = [*ins, pi], [*names, "pi"]
+    return ca.Function(f"switch_h_n{n}" + ("_pi" if pi_input else ""), ins, [h], names, ["h"])
 
 
 def check_order(n) -> int:
@@ -119,10 +133,11 @@ def check_obstacle_count(m) -> int:
     return int(m)
 
 
-def _field_expr(q, obstacles, beta, delta, chi_a, chi_b, n):
+def _field_expr(q, obstacles, beta, delta, chi_a, chi_b, n, pi=None):
     chi2 = _obstacle_chi2(q, obstacles)
     terms = [
-        beta[i] * ca.exp(-chi2[i] / delta[i]) * _h_of_chi2(chi2[i], chi_a, chi_b, n) for i in range(obstacles.shape[1])
+        beta[i] * ca.exp(-chi2[i] / delta[i]) * _h_of_chi2(chi2[i], chi_a, chi_b, n, pi)
+        for i in range(obstacles.shape[1])
     ]
     return ca.sum1(ca.vertcat(0, *terms))
 
@@ -148,23 +163,22 @@ def field(n: int, m: int) -> ca.Function:
 
 
 @cache
-def blf(n: int, m: int) -> ca.Function:
+def blf(n: int, m: int, pi_input: bool = False) -> ca.Function:
     """Gaussian Barrier Lyapunov Function, eq. (21), for a target anywhere.
 
     V = ‖q − q_p‖²/2 + Σᵢ βᵢ e^{−χᵢ²/δᵢ} h(χᵢ); the paper puts q_p at the origin
-    (Remark 3), here the coordinates are shifted.
+    (Remark 3), here the coordinates are shifted. ``pi_input``: π is a last input ``pi``.
     """
     q, target = ca.SX.sym("q", 2), ca.SX.sym("target", 2)
     obstacles, beta, delta = _obstacle_symbols(m)
     chi_a, chi_b = ca.SX.sym("chi_a"), ca.SX.sym("chi_b")
-    V = 0.5 * ca.sumsqr(q - target) + _field_expr(q, obstacles, beta, delta, chi_a, chi_b, n)
-    return ca.Function(
-        f"blf_n{n}_m{m}",
-        [q, target, obstacles, beta, delta, chi_a, chi_b],
-        [V],
-        ["q", "target", "obstacles", "beta", "delta", "chi_a", "chi_b"],
-        ["V"],
-    )
+    pi = _pi_symbol(pi_input)
+    V = 0.5 * ca.sumsqr(q - target) + _field_expr(q, obstacles, beta, delta, chi_a, chi_b, n, pi)
+    ins, names = [q, target, obstacles, beta, delta, chi_a, chi_b], ["q", "target", "obstacles", "beta", "delta"]
+    names += ["chi_a", "chi_b"]
+    if pi_input:
+        ins, names = [*ins, pi], [*names, "pi"]
+    return ca.Function(f"blf_n{n}_m{m}" + ("_pi" if pi_input else ""), ins, [V], names, ["V"])
 
 
 @cache

@@ -27,15 +27,18 @@ from wheelbot_cas.graph.model import EPS, polar_coordinates, wrap
 PI = ca.pi
 
 
-def _p(x):
-    return (PI**2 - x**2) / PI**2
+def _p(x, pi=PI):
+    return (pi**2 - x**2) / pi**2
 
 
 @cache
-def p_function() -> ca.Function:
-    """Heading weight p(x) = (π² − x²)/π², eq. (10)."""
+def p_function(pi_input: bool = False) -> ca.Function:
+    """Heading weight p(x) = (π² − x²)/π², eq. (10); ``pi_input``: π is a second input ``pi``."""
     x = ca.SX.sym("x")
-    return ca.Function("p", [x], [_p(x)], ["x"], ["p"])
+    if not pi_input:
+        return ca.Function("p", [x], [_p(x)], ["x"], ["p"])
+    pi = ca.SX.sym("pi")
+    return ca.Function("p_pi", [x, pi], [_p(x, pi)], ["x", "pi"], ["p"])
 
 
 def _scalars(*names):
@@ -43,24 +46,22 @@ def _scalars(*names):
 
 
 @cache
-def positioning() -> ca.Function:
+def positioning(pi_input: bool = False) -> ca.Function:
     """Anti-saturation positioning law, eqs. (9)–(10).
 
     u = tanh[K₁ d p(e_ψ)] u_max,  ω = K_p sin e_ψ + K_i z,  ż = e_ψ (eq. (12)),
-    with e_ψ wrapped to [-π, π].
+    with e_ψ wrapped to [-π, π]. ``pi_input``: π is a last input ``pi`` (for exact checks).
     """
     q, z, target = ca.SX.sym("q", 3), ca.SX.sym("z"), ca.SX.sym("target", 2)
     K1, Kp, Ki, u_max = _scalars("K1", "Kp", "Ki", "u_max")
+    pi = ca.SX.sym("pi") if pi_input else PI
     d, _, e = polar_coordinates()(q, target)
-    u = ca.tanh(K1 * d * _p(e)) * u_max
+    u = ca.tanh(K1 * d * _p(e, pi)) * u_max
     omega = Kp * ca.sin(e) + Ki * z
-    return ca.Function(
-        "positioning",
-        [q, z, target, K1, Kp, Ki, u_max],
-        [u, omega, e],
-        ["q", "z", "target", "K1", "Kp", "Ki", "u_max"],
-        ["u", "omega", "z_dot"],
-    )
+    ins, names = [q, z, target, K1, Kp, Ki, u_max], ["q", "z", "target", "K1", "Kp", "Ki", "u_max"]
+    if pi_input:
+        ins, names = [*ins, pi], [*names, "pi"]
+    return ca.Function("positioning" + ("_pi" if pi_input else ""), ins, [u, omega, e], names, ["u", "omega", "z_dot"])
 
 
 @cache
@@ -151,7 +152,7 @@ def _gradient_law(name, potential: ca.Function, fixed: dict[str, ca.SX]) -> ca.F
     ds2 = xs**2 + ys**2
     psi_s = ca.atan2(ys, xs)
     e = wrap(psi_s - q[2])
-    u = -ca.tanh(K1 * ca.sqrt(ds2) * _p(e)) * u_max
+    u = -ca.tanh(K1 * ca.sqrt(ds2) * _p(e, fixed.get("pi", PI))) * u_max  # the potential's π, if an input
     grad_dot = ca.mtimes(hess, ca.vertcat(u * ca.cos(q[2]), u * ca.sin(q[2])))
     psi_s_dot = (grad_dot[1] * xs - ys * grad_dot[0]) / ca.fmax(ds2, EPS)
     omega = psi_s_dot + Ks * ca.tanh(e)
@@ -175,13 +176,14 @@ def _potential_symbols(potential: ca.Function) -> dict[str, ca.SX]:
 
 
 @cache
-def avoidance(n: int, m: int) -> ca.Function:
+def avoidance(n: int, m: int, pi_input: bool = False) -> ca.Function:
     """Anti-saturation obstacle-avoidance law, eqs. (22)–(24), on the BLF (21).
 
-    ``n`` is the switch order of (19), ``m`` the number of obstacles.
+    ``n`` is the switch order of (19), ``m`` the number of obstacles; ``pi_input``: π is an
+    input ``pi`` (after ``chi_b``), for checks that need π exactly.
     """
-    V = fields.blf(n, m)
-    return _gradient_law(f"avoidance_n{n}_m{m}", V, _potential_symbols(V))
+    V = fields.blf(n, m, pi_input)
+    return _gradient_law(f"avoidance_n{n}_m{m}" + ("_pi" if pi_input else ""), V, _potential_symbols(V))
 
 
 @cache

@@ -431,10 +431,9 @@ def _fig_h(ctx, records, path):
     fig, axs = plt.subplots(1, 3, figsize=(12, 3.6))
     for n in (1, 2, 3):
         c = claims.S["chi"]
-        f = ca.Function(
-            "h", [c, claims.S["chi_a"], claims.S["chi_b"]], [claims.h_sym(n), claims.dh_sym(n), claims.d2h_sym(n)]
-        )
-        h, dh, d2h = (np.array(v).ravel() for v in f.map(chi.size)(chi, 2.0, 1.0))
+        pool = [c, claims.S["chi_a"], claims.S["chi_b"], claims.S["pi"]]
+        f = ca.Function("h", pool, [claims.h_sym(n), claims.dh_sym(n), claims.d2h_sym(n)])
+        h, dh, d2h = (np.array(v).ravel() for v in f.map(chi.size)(chi, 2.0, 1.0, np.pi))  # a figure: π's double
         for ax, y in zip(axs, (h, dh, d2h), strict=True):
             ax.plot(chi, y, label=f"n = {n}")
     labels = (
@@ -464,7 +463,7 @@ def _fig_vdot(ctx, records, path):
     e = np.linspace(-np.pi, np.pi, 721)
     fig, ax = plt.subplots(figsize=(6, 3.6))
     for chi in (1.5, 2.5, 3.5):
-        args = {"chi": chi, "theta": np.pi / 4, "e_psi": e, "u": -0.1, "omega": 0.0}
+        args = {"chi": chi, "theta": np.pi / 4, "e_psi": e, "u": -0.1, "omega": 0.0, "pi": np.pi}
         vals = f.map(e.size)(*[args[n] if n != "e_psi" else e for n in f.name_in()])
         ax.plot(e, np.array(ca.DM(vals)).ravel(), label=f"χ = {chi:g}, θ = π/4")
     ax.axhline(0, color="k", lw=0.5)

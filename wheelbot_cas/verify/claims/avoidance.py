@@ -31,6 +31,7 @@ from wheelbot_cas.verify.claims.common import (
     p_printed,
     run_outcome,
     varpi_sigma,
+    with_exact_pi,
     with_start,
 )
 from wheelbot_cas.verify.claims.fields import d2h_corrected, lambda_printed
@@ -431,7 +432,7 @@ def _eq25_omega(ctx):
     _, w = _law_uw()
     dom = checkers.Domain(
         "obstacle-field",
-        (("chi", 1.0, 6.0), ("theta", -math.pi, math.pi), ("psi", -math.pi, math.pi)),
+        with_exact_pi((("chi", 1.0, 6.0), ("theta", -math.pi, math.pi), ("psi", -math.pi, math.pi))),
         obstacle_inputs,
         "robot at χ ∈ [χ_b, 6] from the obstacle at (4, 4), any angle and heading; Table 1, n = 1, "
         f"ω_max = {OMEGA_MAX:g} rad/s (the bundled scenarios' choice; (25) asks K1 u_max = 0.02 ≤ ω_max).",

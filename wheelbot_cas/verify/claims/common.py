@@ -20,15 +20,26 @@ import numpy as np
 
 from wheelbot_cas.config.scenario import Sim
 from wheelbot_cas.graph import fields, laws, model
+from wheelbot_cas.tape import interpreter
 from wheelbot_cas.verify import checkers
 from wheelbot_cas.verify.claims.record import Formula
 
-PI = ca.pi
+#: π in every claim is a symbol, which each domain fixes to the exact π (``("pi", PI_EXACT, PI_EXACT)``): the
+#: paper's formulas are about π, and the graph's Functions take it as an input (``pi_input=True``) for these
+#: checks, so no check compares two roundings of π (the graph that runs uses its double, ``ca.pi``)
+PI = None  # set below, once the pool exists
+PI_EXACT = interpreter.PI
+#: √2 of the printed (17), likewise a symbol fixed to the exact √2
+SQRT2 = None  # set below
 
 # ---------------------------------------------------------------------------
 # symbols shared by every claim (the paper's names)
-NAMES = ("x y psi x_p y_p u omega z d e_psi K1 Kp Ki u_max x_i y_i beta delta chi chi_a chi_b delta0 Ks mu").split()
+NAMES = (
+    "x y psi x_p y_p u omega z d e_psi K1 Kp Ki u_max x_i y_i beta delta chi chi_a chi_b delta0 Ks mu pi sqrt2"
+).split()
 S = {n: ca.SX.sym(n) for n in NAMES}
+PI = S["pi"]
+SQRT2 = S["sqrt2"]
 
 #: Table 1 of the paper (Figs. 9-13), obstacle of Fig. 10 at (4, 4), target at the origin.
 TABLE1 = {"beta": 100.0, "delta": 1.0, "chi_a": 2.0, "chi_b": 1.0, "K1": 0.1, "u_max": 0.2, "Ks": 1.0}
@@ -76,7 +87,8 @@ def polar():
 def positioning_law():
     """(u, ω, ż) of the positioning law (9) on the pool symbols."""
     g = {k: S[k] for k in ("K1", "Kp", "Ki", "u_max")}
-    return laws.positioning()(q_state(), S["z"], ca.vertcat(S["x_p"], S["y_p"]), g["K1"], g["Kp"], g["Ki"], g["u_max"])
+    target = ca.vertcat(S["x_p"], S["y_p"])
+    return laws.positioning(pi_input=True)(q_state(), S["z"], target, g["K1"], g["Kp"], g["Ki"], g["u_max"], PI)
 
 
 def obstacle_pos():
@@ -92,7 +104,7 @@ def chi_expr():
 @cache
 def avoidance_outputs(n: int):
     """Outputs (u, ω, V, ∇V, ψ_s, e_ψs) of the law (22)-(24) on the BLF (21), target at the origin."""
-    law = laws.avoidance(n, 1)
+    law = laws.avoidance(n, 1, pi_input=True)
     return law(
         q_state(),
         ca.DM([0, 0]),
@@ -101,6 +113,7 @@ def avoidance_outputs(n: int):
         S["delta"],
         S["chi_a"],
         S["chi_b"],
+        PI,
         S["K1"],
         S["Ks"],
         S["u_max"],
@@ -109,12 +122,13 @@ def avoidance_outputs(n: int):
 
 def blf_V(n):
     """The BLF V of (21) for one obstacle, target at the origin."""
-    return fields.blf(n, 1)(q_state()[:2], ca.DM([0, 0]), obstacle_pos(), S["beta"], S["delta"], S["chi_a"], S["chi_b"])
+    args = (q_state()[:2], ca.DM([0, 0]), obstacle_pos(), S["beta"], S["delta"], S["chi_a"], S["chi_b"], PI)
+    return fields.blf(n, 1, pi_input=True)(*args)
 
 
 def h_sym(n, chi=None):
     """The graph's switch h (19) at ``chi`` (default the symbol χ)."""
-    return fields.switch_h(n)(S["chi"] if chi is None else chi, S["chi_a"], S["chi_b"])
+    return fields.switch_h(n, pi_input=True)(S["chi"] if chi is None else chi, S["chi_a"], S["chi_b"], PI)
 
 
 def dh_sym(n, chi=None):
@@ -135,7 +149,7 @@ def d2h_sym(n, chi=None):
 # printed formulas, as printed
 def p_printed(x):
     """(10) p(x) = (π² − x²)/π² (the graph's p is this transcription)."""
-    return laws.p_function()(x)
+    return laws.p_function(pi_input=True)(x, PI)
 
 
 def in_band(chi, expr):
@@ -153,12 +167,17 @@ def varpi_sigma(chi, n):
 
 # ---------------------------------------------------------------------------
 # domains
+def with_exact_pi(box) -> tuple:
+    """``box`` plus the variables ``pi`` and ``sqrt2`` fixed to the exact π and √2 (every claim domain has them)."""
+    return (*tuple(box), ("pi", PI_EXACT, PI_EXACT), ("sqrt2", interpreter.SQRT2, interpreter.SQRT2))
+
+
 def _positioning_inputs(v):
     """Robot at distance d and bearing θ from the target, heading error e_ψ."""
     xp, yp = v.get("x_p", 0.3), v.get("y_p", -0.2)
     x = xp + v["d"] * ca.cos(v["theta"])
     y = yp + v["d"] * ca.sin(v["theta"])
-    alpha = v["theta"] + PI
+    alpha = v["theta"] + v["pi"]
     out = dict(v)
     out.update(x=x, y=y, psi=alpha - v["e_psi"], x_p=xp, y_p=yp)
     if "t" in v:  # Kp = K1 u_max (1 + t): the constraint (11) 0 < u_max K1 < Kp
@@ -195,7 +214,7 @@ def positioning_domain(name="polar", e=(-math.pi, math.pi), d=(0.05, 3.0), gains
         f"heading error e_ψ ∈ [{e[0]:.4g}, {e[1]:.4g}], u ∈ [−1, 1], ω ∈ [−2, 2], z ∈ [−50, 50]; {gtext}. "
         f"Excluded: d < {d[0]:g} (d = 0 is singular: u/d and α)."
     )
-    return checkers.Domain(name, tuple(box), _positioning_inputs, (description + " " + text).strip())
+    return checkers.Domain(name, with_exact_pi(box), _positioning_inputs, (description + " " + text).strip())
 
 
 def obstacle_inputs(v):
@@ -237,7 +256,7 @@ def obstacle_domain(region="all", extra=(), e=None, u=(-0.2, -0.01)):
         "Excluded: χ < 0.05 (χ = 0 is singular for Δ_s = (dh/dχ)/χ); the breakpoints are inset by 1e-9 in "
         "the region boxes."
     )
-    return checkers.Domain(f"obstacle-{region}", tuple(box), obstacle_inputs, text)
+    return checkers.Domain(f"obstacle-{region}", with_exact_pi(box), obstacle_inputs, text)
 
 
 def _switch_inputs(v):
@@ -253,7 +272,7 @@ def switch_domain(s=(-0.5, 1.5), name="switch"):
     text = f"χ = χ_b + s(χ_a − χ_b), s ∈ [{s[0]:.10g}, {s[1]:.10g}], χ_b ∈ [0.5, 1.5], χ_a − χ_b ∈ [0.25, 2]" + (
         " (inside, across and outside the band)" if s[0] < 0 else " (the band's interior; h'' jumps at the breakpoints)"
     )
-    return checkers.Domain(name, box, _switch_inputs, text)
+    return checkers.Domain(name, with_exact_pi(box), _switch_inputs, text)
 
 
 #: a point in the switching band (χ = 1.5) that picks the band branch when a formula is printed

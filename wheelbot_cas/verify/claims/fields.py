@@ -30,6 +30,7 @@ from wheelbot_cas.verify.claims.common import (
     q_state,
     switch_domain,
     varpi_sigma,
+    with_exact_pi,
 )
 from wheelbot_cas.verify.claims.record import Formula, claim
 
@@ -127,7 +128,7 @@ def _khatib_domain():
     )
     return checkers.Domain(
         "khatib",
-        box,
+        with_exact_pi(box),
         inputs,
         "robot at χ = s δ₀, s ∈ [0.05, 0.95] (inside the influence distance, where the force is nonzero), any "
         "angle; δ₀ ∈ [1, 5], β ∈ [1, 100], obstacle in [−2, 2]². Excluded: χ = 0 (singular).",
@@ -171,7 +172,7 @@ def _eq6(ctx):
     printed = -S["mu"] * ca.norm_2(q2 - qg)
     dom = checkers.Domain(
         "attractive",
-        (("x", -3.0, 3.0), ("y", -3.0, 3.0), ("x_p", -1.0, 1.0), ("y_p", -1.0, 1.0), ("mu", 0.1, 10.0)),
+        with_exact_pi((("x", -3.0, 3.0), ("y", -3.0, 3.0), ("x_p", -1.0, 1.0), ("y_p", -1.0, 1.0), ("mu", 0.1, 10.0))),
         lambda v: v,
         "robot in [−3, 3]², goal in [−1, 1]², µ ∈ [0.1, 10]",
     )
@@ -290,8 +291,8 @@ def _fig5_order(ctx):
         at_a = checkers.one_sided_derivatives(f, "chi", 2.0, params, 2, -1)[2]
         vals[f"|h''(chi_b+)| n={n}"] = abs(float(at_b))
         vals[f"|h''(chi_a-)| n={n}"] = abs(float(at_a))
-        vals[f"|h''(chi_b+0.05)| n={n}"] = abs(float(d2[n](1.05, 2.0, 1.0)))
-        vals[f"|h''(chi_a-0.05)| n={n}"] = abs(float(d2[n](1.95, 2.0, 1.0)))
+        vals[f"|h''(chi_b+0.05)| n={n}"] = abs(float(d2[n](1.05, 2.0, 1.0, math.pi)))
+        vals[f"|h''(chi_a-0.05)| n={n}"] = abs(float(d2[n](1.95, 2.0, 1.0, math.pi)))
     rel = []
     for where in ("chi_b+", "chi_a-"):
         rel.append(

@@ -12,6 +12,7 @@ from wheelbot_cas.graph import model
 from wheelbot_cas.verify import checkers
 from wheelbot_cas.verify.claims.common import (
     PI,
+    SQRT2,
     F,
     S,
     ddt,
@@ -24,6 +25,7 @@ from wheelbot_cas.verify.claims.common import (
     q_dot,
     q_state,
     run_outcome,
+    with_exact_pi,
     with_start,
 )
 from wheelbot_cas.verify.claims.record import claim
@@ -44,7 +46,7 @@ def _t():
 def _angles_domain(description):
     """The robot in [−1, 1]², unwrapped heading ψ ∈ [−2π, 2π], target at the origin (for (4))."""
     box = (("x", -1.0, 1.0), ("y", -1.0, 1.0), ("psi", -2 * math.pi, 2 * math.pi), ("x_p", 0.0, 0.0), ("y_p", 0.0, 0.0))
-    return checkers.Domain("angles", box, lambda v: v, description)
+    return checkers.Domain("angles", with_exact_pi(box), lambda v: v, description)
 
 
 def _eq4_correct(ctx):
@@ -74,7 +76,7 @@ def _L2_parts():
     um, K1 = S["u_max"], S["K1"]
     t = ca.tanh(K1 * d * p_printed(e))
     printed = -d * um * t * ca.cos(e)
-    bound = -(ca.sqrt(2) / 2) * d * um * t
+    bound = -(SQRT2 / 2) * d * um * t
     return derived, printed, bound
 
 
@@ -151,7 +153,7 @@ def _eq5(ctx):
 )
 def _eq10(ctx):
     p = p_printed(S["e_psi"])
-    dom = checkers.Domain("e", (("e_psi", -math.pi, math.pi),), lambda v: v, "e ∈ [−π, π]")
+    dom = checkers.Domain("e", with_exact_pi((("e_psi", -math.pi, math.pi),)), lambda v: v, "e ∈ [−π, π]")
     return checkers.combine({"p >= 0": ineq(-p, dom, "eq10_lower"), "p <= 1": ineq(p - 1, dom, "eq10_upper")})
 
 
@@ -222,7 +224,7 @@ def _eq16(ctx):
     statement="L̇₂ = −d u_max tanh[K₁ d p(e_ψ)] cos(e_ψ) ≤ −(√2/2) d u_max tanh[K₁ d p(e_ψ)]",
     printed=lambda: (
         F("printed L2dot", -S["d"] * S["u_max"] * _t() * ca.cos(S["e_psi"])),
-        F("printed bound", -(ca.sqrt(2) / 2) * S["d"] * S["u_max"] * _t()),
+        F("printed bound", -(SQRT2 / 2) * S["d"] * S["u_max"] * _t()),
     ),
     derived=lambda: (F("derived L2dot", _L2_parts()[0]),),
     correction=r"\dot L_2 = -d\,u_{max}\tanh[K_1 d\,p(e_\psi)]\cos e_\psi \le -\tfrac{\sqrt2}{2}\,d\,u_{max}"
