@@ -32,6 +32,15 @@ CODEGEN = ("c", "vm")
 MAX_PREDICTION_STEPS = 10_000
 
 
+#: The cost weights, each 0 or within [MIN_WEIGHT, MAX_WEIGHT] (w_pos, w_terminal > 0).
+WEIGHTS = ("w_pos", "w_u", "w_omega", "w_du", "w_domega", "w_terminal", "w_slack")
+#: Largest and smallest nonzero weight. The cost terms are of order 1 at the default weights
+#: (0.1 … 1000); fatrop looped inside one solve, ignoring max_iter and Ctrl-C, at w_pos = 1e308
+#: (the cost overflows to inf), so the weights stay within 1e6 of order 1.
+MAX_WEIGHT = 1e6
+MIN_WEIGHT = 1e-6
+
+
 class MPCSettingsError(ValueError):
     """An MPC setting is invalid: ``key`` (e.g. ``N``; empty: the whole table) violates ``condition``."""
 
@@ -100,6 +109,12 @@ class MPCSettings:
     codegen : {"c", "vm"}
         Where the NLP functions run (:data:`CODEGEN`). Without a C compiler ``c``
         warns and uses the virtual machine (the same operations: same results).
+    time_limit : float
+        Wall-clock limit of one solve [s] (> 0): a solve that takes longer counts as failed
+        (status ``time_limit``; IPOPT also stops at it, ``max_wall_time``).
+    deadline : float
+        Reporting only: the fraction of ``Ts`` (0 < deadline ≤ 1) a solve should take at most;
+        the comparison counts the updates whose solve exceeded it.
     """
 
     N: int = 40
@@ -121,6 +136,8 @@ class MPCSettings:
     warm_start: bool = True
     warm_duals: bool = True
     codegen: str = "c"
+    time_limit: float = 1.0
+    deadline: float = 0.01
 
     def __post_init__(self):
         for name in ("N", "substeps", "max_iter"):
@@ -131,10 +148,21 @@ class MPCSettings:
                 f"N*substeps = {self.N}*{self.substeps} RK4 steps in the prediction, "
                 f"more than the {MAX_PREDICTION_STEPS} allowed (the OCP is built as one graph)",
             )
-        for name in ("Ts", "tol", "w_pos", "w_terminal"):
+        for name in ("Ts", "tol", "w_pos", "w_terminal", "time_limit", "deadline"):
             _check_number(self, name, positive=True)
         for name in ("w_u", "w_omega", "w_du", "w_domega", "margin", "w_slack"):
             _check_number(self, name, nonnegative=True)
+        if self.deadline > 1:
+            raise MPCSettingsError("deadline", f"must be a fraction of Ts in (0, 1], got {self.deadline!r}")
+        for name in WEIGHTS:
+            w = getattr(self, name)
+            if w > MAX_WEIGHT or 0 < w < MIN_WEIGHT:
+                raise MPCSettingsError(
+                    name,
+                    f"must be 0 or within [{MIN_WEIGHT:g}, {MAX_WEIGHT:g}], got {w!r}: the cost terms are "
+                    "scaled to order 1 (positions in m, inputs by their bounds), and weights 1e6 apart from "
+                    'the others already leave the solvers\' tolerances below round-off (README, "MPC")',
+                )
         for name in ("slack", "warm_start", "warm_duals"):
             if not isinstance(getattr(self, name), bool):
                 raise MPCSettingsError(name, f"must be true or false, got {getattr(self, name)!r}")

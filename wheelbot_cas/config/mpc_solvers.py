@@ -22,10 +22,11 @@ from typing import Protocol
 
 
 class SolverLimits(Protocol):
-    """What a record's options read from the settings (:class:`MPCSettings` has both)."""
+    """What a record's options read from the settings (:class:`MPCSettings` has them)."""
 
     max_iter: int
     tol: float
+    time_limit: float
 
 
 @dataclass(frozen=True)
@@ -89,6 +90,10 @@ class SolverRecord:
         Target median solve time of the benchmark (N = 40, two obstacles) [s].
     bench_variants : tuple of (str, dict)
         The solver's variants in the benchmark: (label, ``[mpc]`` overrides besides ``solver``).
+    kind : {"nlpsol", "rti"}
+        ``nlpsol``: ``plugin`` is a CasADi NLP solver run to convergence at every update.
+        ``rti``: a real-time iteration (one SQP step per update, :mod:`wheelbot_cas.mpc.rti`);
+        ``plugin`` is the CasADi QP solver (``conic``) of the step, ``options`` its options.
     """
 
     name: str
@@ -102,6 +107,7 @@ class SolverRecord:
     bench_variants: tuple[tuple[str, Mapping[str, object]], ...]
     solver_options: Callable[[SolverLimits, StageStructure], dict] = lambda _s, _st: {}
     linsol_time: Callable[[dict], float | None] = lambda _stats: None
+    kind: str = "nlpsol"
 
     def options(self, settings: SolverLimits, structure: StageStructure, *, warm: bool) -> dict:
         """``nlpsol`` options of this solver (without the common ones such as ``expand``)."""
@@ -154,6 +160,7 @@ IPOPT = SolverRecord(
         "max_iter": s.max_iter,
         "tol": s.tol,
         "honor_original_bounds": "yes",
+        "max_wall_time": s.time_limit,
     },
     warm_options=IPOPT_WARM_OPTIONS,
     bench_target=5e-3,
@@ -190,6 +197,39 @@ FATROP = SolverRecord(
     ),
 )
 
+RTI = SolverRecord(
+    name="rti",
+    plugin="hpipm",
+    label="RTI (HPIPM)",
+    description="real-time iteration: one SQP step per update (exact Hessian, modified Cholesky per stage), "
+    "QP by HPIPM; cold start by IPOPT",
+    group="hpipm",
+    plugin_options=lambda s, _st: {
+        "mode": "speed",
+        "iter_max": s.max_iter,
+        "res_g_max": s.tol,
+        "res_b_max": s.tol,
+        "res_d_max": s.tol,
+        "res_m_max": s.tol,
+    },
+    solver_options=lambda _s, st: {
+        "N": st.N,
+        "nx": list(st.nx),
+        "nu": list(st.nu),
+        "ng": list(st.ng),
+        "print_time": False,
+        "error_on_fail": False,
+    },
+    warm_options={},
+    bench_target=0.5e-3,
+    bench_variants=(
+        ("(default)", {}),
+        ("VM functions", {"codegen": "vm"}),
+    ),
+    kind="rti",
+)
+
 #: The registry: ``[mpc] solver`` value -> record, in the order of the comparison.
-#: CasADi's sqpmethod did not converge on this OCP (README, "MPC").
-SOLVER_RECORDS: dict[str, SolverRecord] = {r.name: r for r in (IPOPT, FATROP)}
+#: CasADi's sqpmethod did not converge on this OCP (README, "MPC"); the RTI is one SQP step of
+#: our own (:mod:`wheelbot_cas.mpc.rti`) on HPIPM.
+SOLVER_RECORDS: dict[str, SolverRecord] = {r.name: r for r in (IPOPT, FATROP, RTI)}

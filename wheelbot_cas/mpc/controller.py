@@ -22,6 +22,8 @@ from wheelbot_cas.mpc.solvers import build_nlp
 
 #: Status recorded when the solver raised instead of returning.
 STATUS_EXCEPTION = "exception"
+#: Status recorded when a solve took longer than ``[mpc] time_limit`` (counted as failed).
+STATUS_TIME_LIMIT = "time_limit"
 
 
 class _BufferedCall:
@@ -116,6 +118,9 @@ class MPCController:
         self._plan: np.ndarray | None = None  # decision vector valid at the *current* update
         self._lam: tuple[np.ndarray, np.ndarray] | None = None
         self._plan_age = 0
+        self._prepared = False  # RTI: a QP is prepared around the shifted plan
+        self.last_feedback_time = 0.0
+        self.last_cold = True
 
     @staticmethod
     def _fixed_params(sc: Scenario, s: MPCSettings) -> np.ndarray:
@@ -185,10 +190,18 @@ class MPCController:
         return w, res["lam_x"], res["lam_g"], success, read.status, read.iterations
 
     def update(self, q: np.ndarray, v_prev: np.ndarray) -> tuple[np.ndarray, bool, str, int, float]:
-        """Solve at state ``q``; returns (v, success, status, iterations, solve wall time [s])."""
+        """Solve at state ``q``; returns (v, success, status, iterations, solve wall time [s]).
+
+        The wall time is the whole update (with the RTI: feedback and the next preparation);
+        :attr:`last_feedback_time` is the part after the state was known (the latency), and
+        :attr:`last_cold` says whether this was a cold solve (no prepared plan).
+        """
         s = self.settings
         q = np.asarray(q, float)
+        if self.nlp.rti is not None and self._prepared:
+            return self._rti_update(q)
         warm = s.warm_start and self._plan is not None
+        self.last_cold = not warm
         w0 = self._plan.copy() if warm else self.cold_guess(q)
         if warm:
             w0[self.nlp.layout.q(0)] = q
@@ -198,6 +211,8 @@ class MPCController:
             w, lam_x, lam_g, success, status, iters = self.solve(w0, self.params(q, v_prev), *lam)
         except RuntimeError:
             w, lam_x, lam_g, success, status, iters = None, None, None, False, STATUS_EXCEPTION, -1
+        if success and time.perf_counter() - t0 > s.time_limit:
+            success, status = False, STATUS_TIME_LIMIT
         elapsed = time.perf_counter() - t0
         lay = self.nlp.layout
         if success:
@@ -205,16 +220,60 @@ class MPCController:
             v = w[lay.v(0)].copy()
             self._plan = self.shift(w)
             self._lam = (self.shift_multipliers_x(lam_x), self.shift_multipliers_g(lam_g))
-        elif self._plan is not None and self._plan_age < lay.N - 1:
+        else:
+            v = self._fallback()
+        self.last_feedback_time = elapsed
+        if self.nlp.rti is not None:
+            elapsed += self._rti_prepare(v)
+        return v, success, status, iters, elapsed
+
+    def _fallback(self) -> np.ndarray:
+        """The input after a failed solve: the shifted previous plan, or v = 0 when none is left."""
+        lay = self.nlp.layout
+        if self._plan is not None and self._plan_age < lay.N - 1:
             self._plan_age += 1
             v = self._plan[lay.v(0)].copy()
             self._plan = self.shift(self._plan)
-            self._lam = None
+            if self.nlp.rti is not None and self._lam is not None:  # the RTI keeps linearising at the shifted plan
+                self._lam = (self._lam[0], self.shift_multipliers_g(self._lam[1]))
+            else:
+                self._lam = None
+            return v
+        self._plan = None  # safe stop: no plan left
+        self._lam = None
+        return np.zeros(2)
+
+    def _rti_prepare(self, v: np.ndarray) -> float:
+        """RTI preparation for the next update around the shifted plan (before its state is known)."""
+        rti = self.nlp.rti
+        if self._plan is None or self._lam is None:
+            self._prepared = False
+            return 0.0
+        self._prepared = True
+        w = self._plan
+        lam_g = rti.sign * self._lam[1]
+        return rti.prepare(w, lam_g, self.params(w[self.nlp.layout.q(0)], v), self.lbw, self.ubw)
+
+    def _rti_update(self, q: np.ndarray):
+        """One real-time iteration: feedback with ``q`` (timed apart), then the next preparation."""
+        rti, lay = self.nlp.rti, self.nlp.layout
+        self.last_cold = False
+        step = rti.feedback(q)
+        success, status = step.success, step.status
+        if success and step.time_feedback > self.settings.time_limit:
+            success, status = False, STATUS_TIME_LIMIT
+        self.last_stats = {"iter_count": step.iterations, "t_wall_total": step.time_feedback}
+        t0 = time.perf_counter()
+        if success:
+            self._plan_age = 0
+            v = step.w[lay.v(0)].copy()
+            self._plan = self.shift(step.w)
+            self._lam = (np.zeros(lay.n_w), self.shift_multipliers_g(rti.sign * step.lam_g))
         else:
-            v = np.zeros(2)  # safe stop: no plan left
-            self._plan = None
-            self._lam = None
-        return v, success, status, iters, elapsed
+            v = self._fallback()
+        self.last_feedback_time = step.time_feedback
+        elapsed = step.time_feedback + (time.perf_counter() - t0) + self._rti_prepare(v)
+        return v, success, status, step.iterations, elapsed
 
 
 # ---------------------------------------------------------------------------

@@ -21,6 +21,7 @@ from wheelbot_cas.build import compiler as cbuild
 from wheelbot_cas.config.mpc_settings import MPCSettings
 from wheelbot_cas.config.mpc_solvers import SOLVER_RECORDS, SolverRecord
 from wheelbot_cas.mpc.ocp import OCP, Layout, build_ocp
+from wheelbot_cas.mpc.rti import RTI
 
 #: ``nlpsol`` options of every solver: the NLP expanded to SX, no printing, per-function
 #: timings in ``stats()``, a failed solve reported in the stats (not raised).
@@ -42,6 +43,7 @@ class NLP:
     settings: MPCSettings
     functions: str  # where the NLP's functions run: "c" (compiled library) or "vm"
     record: SolverRecord
+    rti: RTI | None = None  # kind "rti": the real-time iteration; solver/warm_solver then are IPOPT's (cold start)
 
 
 def compile_nlp_functions(solver: ca.Function, name: str) -> str | None:
@@ -111,5 +113,9 @@ def build_nlp(settings: MPCSettings, n: int, m: int) -> NLP:
     """
     record = SOLVER_RECORDS[settings.solver]
     ocp = build_ocp(settings, n, m)
+    if record.kind == "rti":  # IPOPT for the cold solves (the same NLP and compiled library as solver "ipopt")
+        solver, warm, _ = make_solvers(SOLVER_RECORDS["ipopt"], ocp, settings)
+        rti = RTI(ocp, record.plugin, record.options(settings, ocp.structure, warm=False), settings.codegen)
+        return NLP(solver, warm, ocp.layout, ocp.lbg, ocp.ubg, settings, rti.functions, record, rti)
     solver, warm, functions = make_solvers(record, ocp, settings)
     return NLP(solver, warm, ocp.layout, ocp.lbg, ocp.ubg, settings, functions, record)

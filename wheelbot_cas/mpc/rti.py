@@ -1,0 +1,261 @@
+"""Real-time iteration (RTI) of the MPC: one SQP iteration per update, split in two phases.
+
+The OCP is the NLP of :func:`wheelbot_cas.mpc.ocp.build_ocp` (the same graph IPOPT and fatrop
+solve). Around a linearisation point w̄ (the previous plan shifted by one interval) and its
+shifted constraint multipliers λ̄, one SQP step solves the QP in Δw::
+
+    min ½ Δwᵀ H̃ Δw + ∇f(w̄)ᵀ Δw
+    s.t. lbg − g(w̄) ≤ J_g(w̄) Δw ≤ ubg − g(w̄),   lbw − w̄ ≤ Δw ≤ ubw − w̄,
+
+with H̃ the exact Hessian of the Lagrangian f + λ̄ᵀg, made positive definite stage by stage
+(:func:`modified_cholesky`: the Gill–Murray modified Cholesky of each stage's diagonal block,
+inside the compiled graph, so it costs no Python), and the new plan w̄ + Δw with the QP's
+multipliers. The QP goes to HPIPM (``ca.conic(..., "hpipm")``, a structure-exploiting interior
+point method bundled with CasADi) with the stage structure of :class:`~wheelbot_cas.mpc.ocp.Layout`.
+
+* **Preparation** (:meth:`RTI.prepare`, before the new state is known): one call of one
+  Function of the graph evaluates the Hessian, its regularisation, the gradient, the
+  constraint Jacobian and every bound of the QP, at the *predicted* state (the shifted plan's
+  first node), straight into the QP's input arrays.
+* **Feedback** (:meth:`RTI.feedback`, with the measured state): only the bounds of the initial
+  state depend on it (x̃₀ = (q(t), v_prev) is linear, posed as bounds of Δx̃₀), so the feedback
+  writes those three numbers and solves the QP — the latency a robot sees.
+"""
+
+from __future__ import annotations
+
+import tempfile
+import time
+import warnings
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from wheelbot_cas.build import compiler as cbuild
+from wheelbot_cas.mpc.ocp import OCP, Layout, param_layout
+
+#: Smallest pivot of the modified Cholesky (the smallest curvature the QP sees in a direction
+#: the exact Hessian has none, e.g. the heading in the terminal stage).
+REGULARISATION = 1e-6
+#: Compiler flags of the RTI's preparation Function (as for the NLP functions: ``-O1``).
+RTI_FLAGS = ("-O1",)
+
+
+def modified_cholesky(H: ca.SX, delta: float = REGULARISATION) -> ca.SX:
+    """Positive definite L·D·Lᵀ ≈ H (Gill–Murray–Wright modified Cholesky), as an expression.
+
+    H itself (up to round-off) when H is positive definite enough; otherwise the diagonal is
+    raised just as much as keeps every pivot ≥ ``delta`` and the factor bounded (β, as in
+    Gill, Murray & Wright, *Practical Optimization*, 4.4.2.2). Only ``fmax``/``fabs``: no branch,
+    so it compiles into the preparation Function.
+    """
+    n = H.size1()
+    gamma = ca.mmax(ca.fabs(ca.diag(H)))
+    xi = ca.mmax(ca.fabs(H - ca.diag(ca.diag(H)))) if n > 1 else ca.SX(0)
+    beta2 = ca.fmax(ca.fmax(gamma, xi / np.sqrt(max(n * n - 1, 1))), 1e-12)
+    C = [[H[i, j] for j in range(n)] for i in range(n)]
+    L = [[ca.SX(0) for _ in range(n)] for _ in range(n)]
+    d = [None] * n
+    for j in range(n):
+        cjj = H[j, j] - sum((L[j][k] ** 2 * d[k] for k in range(j)), ca.SX(0))
+        for i in range(j + 1, n):
+            C[i][j] = H[i, j] - sum((L[i][k] * L[j][k] * d[k] for k in range(j)), ca.SX(0))
+        theta = ca.mmax(ca.vertcat(*[ca.fabs(C[i][j]) for i in range(j + 1, n)])) if j + 1 < n else ca.SX(0)
+        d[j] = ca.fmax(ca.fmax(ca.fabs(cjj), theta**2 / beta2), delta)
+        L[j][j] = ca.SX(1)
+        for i in range(j + 1, n):
+            L[i][j] = C[i][j] / d[j]
+    Lm = ca.SX(n, n)
+    for i in range(n):
+        for j in range(i + 1):
+            Lm[i, j] = L[i][j]
+    return ca.mtimes([Lm, ca.diag(ca.vertcat(*d)), Lm.T])
+
+
+def stage_blocks(lay: Layout) -> list[np.ndarray]:
+    """Indices of w per stage block of the Hessian (x̃_k, v_k, s_k; the last: x̃_N, s_N)."""
+    return [np.arange(k * lay.stage, min((k + 1) * lay.stage, lay.n_w)) for k in range(lay.N + 1)]
+
+
+def hessian_sparsity(lay: Layout) -> ca.Sparsity:
+    """The QP Hessian's pattern: a dense block per stage (block diagonal)."""
+    return ca.diagcat(*[ca.Sparsity.dense(len(b), len(b)) for b in stage_blocks(lay)])
+
+
+def gap_signs(lay: Layout) -> np.ndarray:
+    """±1 per constraint row: the QP's rows are ``sign·g``, the gaps negated.
+
+    HPIPM's CasADi interface reads a gap as A x_k + B u_k − x_{k+1} (the −I block); the NLP's
+    gap is x̃_{k+1} − RK4(…). Passed as they are, its steps were off by 1e-2 at a converged
+    IPOPT point (0 to 1e-5 once negated, as with DAQP).
+    """
+    sign = np.ones(lay.n_g)
+    for k in range(lay.N):
+        sign[lay.gap(k)] = -1.0
+    return sign
+
+
+def preparation_function(ocp: OCP) -> ca.Function:
+    """``(w, p, lam_g, lbw, ubw) -> (h, g, a, lba, uba, lbx, ubx)``: the RTI's QP at w (SX, expanded).
+
+    ``h`` holds the nonzeros of :func:`hessian_sparsity` (each stage's block of the Lagrangian's
+    Hessian, modified by :func:`modified_cholesky`), ``g`` = ∇f(w), ``a`` = J(w) of the rows
+    ``sign·g`` (:func:`gap_signs`; ``lam_g`` are their multipliers), and the bounds are those of
+    the step Δw.
+    """
+    lay = ocp.layout
+    sign = gap_signs(lay)
+    if not np.all(ocp.lbg[sign < 0] == ocp.ubg[sign < 0]):
+        raise ValueError("the gap rows of the OCP must be equalities")
+    nlp = ca.Function("nlp", [ocp.nlp["x"], ocp.nlp["p"]], [ocp.nlp["f"], ocp.nlp["g"]]).expand()
+    w, p = ca.SX.sym("w", lay.n_w), ca.SX.sym("p", nlp.size1_in(1))
+    lam, lbw, ubw = ca.SX.sym("lam_g", lay.n_g), ca.SX.sym("lbw", lay.n_w), ca.SX.sym("ubw", lay.n_w)
+    f, g = nlp(w, p)
+    g = g * ca.DM(sign)
+    lbg, ubg = sign * ocp.lbg, sign * ocp.ubg  # equal on the negated rows
+    lagrangian = f + ca.dot(lam, g)
+    blocks = []
+    for idx in stage_blocks(lay):
+        wk = w[idx.tolist()]
+        Hk = ca.hessian(lagrangian, wk)[0]
+        blocks.append(ca.vec(modified_cholesky(ca.densify(Hk))))
+    a = ca.jacobian(g, w)
+    # x̃₀ = (q0, v_prev) as bounds of stage 0 (HPIPM's own way of fixing the initial state; as
+    # general rows the QP steps missed it by up to 1e-2): those rows are left free in the QP.
+    lba, uba = lbg - g, ubg - g
+    free = lay.path(0).tolist()
+    lba[free], uba[free] = -np.inf, np.inf
+    offsets = np.cumsum([0, *param_layout(lay.m).values()])
+    names = list(param_layout(lay.m))
+    q0 = p[offsets[names.index("q0")] : offsets[names.index("q0")] + 3]
+    v_prev = p[offsets[names.index("v_prev")] : offsets[names.index("v_prev")] + 2]
+    lbx, ubx = lbw - w, ubw - w
+    x0 = lay.x(0).tolist()
+    lbx[x0] = ca.vertcat(q0, v_prev) - w[x0]
+    ubx[x0] = ca.vertcat(q0, v_prev) - w[x0]
+    out = [ca.vertcat(*blocks), ca.gradient(f, w), a.nonzeros(), lba, uba, lbx, ubx]
+    a_sp = a.sparsity()
+    fn = ca.Function(
+        "rti_prep",
+        [w, p, lam, lbw, ubw],
+        [ca.vertcat(*o) if isinstance(o, list) else o for o in out],
+        ["w", "p", "lam_g", "lbw", "ubw"],
+        ["h", "g", "a", "lba", "uba", "lbx", "ubx"],
+    )
+    fn.a_sparsity = a_sp  # the Jacobian's pattern, for the QP solver
+    return fn
+
+
+def compile_function(fn: ca.Function, name: str) -> ca.Function | None:
+    """``fn`` as CasADi-generated C in the build cache, loaded back (``None`` after a warning)."""
+    cg = ca.CodeGenerator(f"{name}.c", {"with_header": False})
+    cg.add(fn)
+    with tempfile.TemporaryDirectory() as tmp:
+        cg.generate(tmp + "/")
+        with open(f"{tmp}/{name}.c") as fh:
+            src = fh.read()
+    try:
+        build = cbuild.build_shared(name, {f"{name}.c": src}, RTI_FLAGS, strict=False)
+    except (cbuild.CompilerNotFoundError, cbuild.CompileError) as err:
+        warnings.warn(
+            f"mpc codegen: {err}; the RTI's preparation runs in the CasADi virtual machine instead "
+            '(same results, slower; set [mpc] codegen = "vm" to silence this)',
+            RuntimeWarning,
+            stacklevel=2,
+        )
+        return None
+    return ca.external(fn.name(), str(build.path))
+
+
+class _Buffered:
+    """A Function evaluated in place on numpy arrays (``Function.buffer``), some shared with others."""
+
+    def __init__(self, fn: ca.Function, args: dict[str, np.ndarray], res: dict[str, np.ndarray]):
+        self._buffer, self.eval = fn.buffer()
+        self.args = {fn.name_in(i): args.get(fn.name_in(i), np.zeros(fn.nnz_in(i))) for i in range(fn.n_in())}
+        self.res = {fn.name_out(i): res.get(fn.name_out(i), np.zeros(fn.nnz_out(i))) for i in range(fn.n_out())}
+        for i, arr in enumerate(self.args.values()):
+            self._buffer.set_arg(i, memoryview(arr))
+        for i, arr in enumerate(self.res.values()):
+            self._buffer.set_res(i, memoryview(arr))
+
+    def stats(self) -> dict:
+        return self._buffer.stats()
+
+
+@dataclass
+class RTIStep:
+    """One feedback phase: the new plan (not yet shifted), its multipliers, status and timing."""
+
+    w: np.ndarray
+    lam_g: np.ndarray
+    success: bool
+    status: str
+    iterations: int  # HPIPM's interior-point iterations
+    time_feedback: float  # [s]
+
+
+class RTI:
+    """The two phases of a real-time iteration on one OCP (module docstring).
+
+    ``conic_options`` are the ``ca.conic`` options of the QP solver (the solver record's);
+    ``codegen`` ``"c"`` compiles the preparation Function (the VM after a warning when that fails).
+    """
+
+    def __init__(self, ocp: OCP, plugin: str, conic_options: dict, codegen: str):
+        lay = self.layout = ocp.layout
+        prep = preparation_function(ocp)
+        a_sp = prep.a_sparsity
+        compiled = compile_function(prep, "wb_mpc_rti_prep") if codegen == "c" else None
+        self.functions = "vm" if compiled is None else "c"
+        self.qp = ca.conic("mpc_rti_qp", plugin, {"h": hessian_sparsity(lay), "a": a_sp}, conic_options)
+        qp_in = {self.qp.name_in(i): np.zeros(self.qp.nnz_in(i)) for i in range(self.qp.n_in())}
+        self.w_bar = np.zeros(lay.n_w)
+        self.p = np.zeros(prep.nnz_in(1))
+        self.lam_bar = np.zeros(lay.n_g)
+        self.lbw, self.ubw = np.zeros(lay.n_w), np.zeros(lay.n_w)
+        self._prep = _Buffered(
+            compiled or prep,
+            {"w": self.w_bar, "p": self.p, "lam_g": self.lam_bar, "lbw": self.lbw, "ubw": self.ubw},
+            {k: qp_in[k] for k in ("h", "g", "a", "lba", "uba", "lbx", "ubx")},
+        )
+        self._qp_in = qp_in
+        self._qp = _Buffered(self.qp, qp_in, {})
+        self.sign = gap_signs(lay)  # multipliers: QP rows = sign * NLP rows
+        self._q0 = lay.q(0)
+        self._totals: dict = {}
+
+    def prepare(self, w_bar: np.ndarray, lam_g: np.ndarray, p: np.ndarray, lbw: np.ndarray, ubw: np.ndarray) -> float:
+        """Linearise at ``w_bar`` with multipliers ``lam_g`` and parameters ``p``; returns its wall time [s]."""
+        t0 = time.perf_counter()
+        self.w_bar[:] = w_bar
+        self.lam_bar[:] = lam_g
+        self.p[:] = p
+        self.lbw[:] = lbw
+        self.ubw[:] = ubw
+        self._prep.eval()
+        # A fresh buffer per QP: a reused buffer of CasADi 3.8.2's HPIPM conic returned its first
+        # solution on every later call, whatever the inputs (measured; a fresh one costs ~0.1 ms).
+        self._qp = _Buffered(self.qp, self._qp_in, {})
+        return time.perf_counter() - t0
+
+    def feedback(self, q: np.ndarray) -> RTIStep:
+        """Solve the prepared QP with the measured state ``q``; the new plan w̄ + Δw."""
+        t0 = time.perf_counter()
+        args = self._qp.args
+        dx0 = q - self.w_bar[self._q0]
+        args["lbx"][self._q0] = dx0
+        args["ubx"][self._q0] = dx0
+        self._qp.eval()
+        elapsed = time.perf_counter() - t0
+        st = self._qp.stats()
+        res = self._qp.res
+        dw = res["x"]
+        w = self.w_bar + dw
+        success = bool(st.get("success", False)) and bool(np.all(np.isfinite(w)))
+        iters = int(st.get("iter_count", -1))
+        iters_diff = iters  # the buffer's counters are per call for conic
+        raw = st.get("return_status", "unknown")
+        status = "Solve_Succeeded" if success else (raw if isinstance(raw, str) else f"hpipm return code {raw}")
+        return RTIStep(w, res["lam_a"].copy(), success, status, iters_diff, elapsed)
