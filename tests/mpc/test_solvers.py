@@ -13,17 +13,18 @@ from wheelbot_cas.reporting import compare
 
 
 def test_settings_admit_exactly_the_registered_solvers():
-    assert SOLVERS == tuple(SOLVER_RECORDS) == ("ipopt", "fatrop")
+    assert SOLVERS == tuple(SOLVER_RECORDS) == ("ipopt", "fatrop", "rti")
     for name in SOLVERS:
         assert MPCSettings(solver=name).solver == name
-    with pytest.raises(MPCSettingsError, match="must be one of ipopt, fatrop") as err:
+    with pytest.raises(MPCSettingsError, match="must be one of ipopt, fatrop, rti") as err:
         MPCSettings(solver="sqpmethod")
     assert err.value.scenario_key == "mpc.solver"
 
 
 @pytest.mark.parametrize("record", SOLVER_RECORDS.values(), ids=lambda r: r.name)
 def test_record_plugin_is_in_casadi(record):
-    assert record.name in SOLVERS and ca.has_nlpsol(record.plugin)
+    has = ca.has_conic if record.kind == "rti" else ca.has_nlpsol
+    assert record.name in SOLVERS and has(record.plugin)
     assert record.description and "\n" not in record.description
 
 
@@ -35,7 +36,8 @@ def test_warm_options_change_only_the_record_warm_options(record):
     warm = record.options(s, problem.structure, warm=True)
     assert {k: v for k, v in cold.items() if k != record.group} == {k: v for k, v in warm.items() if k != record.group}
     assert warm[record.group] == {**cold[record.group], **record.warm_options}
-    assert cold[record.group]["max_iter"] == 17 and cold[record.group]["tol"] == 1e-7
+    limit = "iter_max" if record.kind == "rti" else "max_iter"
+    assert cold[record.group][limit] == 17
 
 
 def test_stage_structure_covers_the_nlp():

@@ -30,6 +30,10 @@ CODEGEN = ("c", "vm")
 #: Most RK4 steps in the prediction, N·substeps: the OCP is built (and compiled) as one graph,
 #: about 4.5 ms of building per step; a horizon of 10¹¹ ran out of memory (``std::bad_alloc``).
 MAX_PREDICTION_STEPS = 10_000
+#: Most RK4 steps, N·substeps, with ``codegen = "c"``: gcc compiles the NLP functions as one file.
+#: Measured (IPOPT's functions, two obstacles, ``-O1``, 2 shared cores): N = 40: 5 s, 80: 31 s,
+#: 160: 45 s, 320: 142 s and 1.2 GB; N = 1000 was still compiling after 9.7 min at 5.4 GB.
+MAX_CODEGEN_STEPS = 320
 
 
 #: The cost weights, each 0 or within [MIN_WEIGHT, MAX_WEIGHT] (w_pos, w_terminal > 0).
@@ -147,6 +151,13 @@ class MPCSettings:
                 "N" if self.N > MAX_PREDICTION_STEPS else "substeps",
                 f"N*substeps = {self.N}*{self.substeps} RK4 steps in the prediction, "
                 f"more than the {MAX_PREDICTION_STEPS} allowed (the OCP is built as one graph)",
+            )
+        if self.codegen == "c" and self.N * self.substeps > MAX_CODEGEN_STEPS:
+            raise MPCSettingsError(
+                "N" if self.N > MAX_CODEGEN_STEPS else "substeps",
+                f"N*substeps = {self.N}*{self.substeps} RK4 steps with codegen = \"c\", more than the "
+                f"{MAX_CODEGEN_STEPS} allowed: gcc compiles the NLP as one file (320 steps took 2.4 min and "
+                '1.2 GB, 1000 did not finish in 10 min); use codegen = "vm" for a longer horizon',
             )
         for name in ("Ts", "tol", "w_pos", "w_terminal", "time_limit", "deadline"):
             _check_number(self, name, positive=True)

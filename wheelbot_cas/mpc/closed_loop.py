@@ -44,7 +44,9 @@ class UpdateLog:
     success: np.ndarray  # (K,) bool
     status: tuple[str, ...]
     iterations: np.ndarray  # (K,) int
-    solve_time: np.ndarray  # (K,) wall-clock seconds of the solver call
+    solve_time: np.ndarray  # (K,) wall-clock seconds of the whole update (RTI: feedback + next preparation)
+    feedback_time: np.ndarray | None = None  # (K,) the part after the state was known (NLP solvers: all of it)
+    cold: np.ndarray | None = None  # (K,) bool: a cold solve (no previous plan)
 
 
 @dataclass(frozen=True)
@@ -87,15 +89,25 @@ def simulate_mpc(
     Vs = np.empty((2, steps + 1))
     v_prev = np.zeros(2)
     rec = {"t": [], "v": [], "success": [], "status": [], "iterations": [], "solve_time": []}
+    feedback, cold = [], []
     k = 0
     while k < steps:
         v, ok, status, iters, elapsed = ctrl.update(X[:, k], v_prev)
         for key, val in zip(rec, (k * sim.dt, v, ok, status, iters, elapsed), strict=True):
             rec[key].append(val)
+        feedback.append(ctrl.last_feedback_time)
+        cold.append(ctrl.last_cold)
         n = min(n_per, steps - k)
         block = chunk(held_input(), n)(X[:, k], v, sim.dt).full()
-        if not np.all(np.isfinite(block)):
-            raise SimulationError(f"{scenario.name}: the state became non-finite after t = {k * sim.dt:.6g} s")
+        bad = ~np.all(np.isfinite(block), axis=0)
+        if bad.any():  # as the feedback laws' simulator reports it (sim.integrator.non_finite_error)
+            j = int(np.argmax(bad))
+            good = X[:, k] if j == 0 else block[:, j - 1]
+            raise SimulationError(
+                f"{scenario.name}: the state became non-finite at t = {(k + j + 1) * sim.dt:.6g} s; "
+                f"last finite state (x, y, psi) = {np.array2string(good, precision=6)} at t = {(k + j) * sim.dt:.6g} s "
+                f"(input v = (u, omega) = {np.array2string(np.asarray(v), precision=6)})"
+            )
         X[:, k + 1 : k + 1 + n] = block
         Vs[:, k : k + n] = v[:, None]
         v_prev = v
@@ -110,6 +122,8 @@ def simulate_mpc(
         status=tuple(rec["status"]),
         iterations=np.array(rec["iterations"], int),
         solve_time=np.array(rec["solve_time"]),
+        feedback_time=np.array(feedback),
+        cold=np.array(cold, bool),
     )
     met = metrics(scenario, traj)
     met.update(mpc_metrics(s, log))

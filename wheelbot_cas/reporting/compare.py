@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import functools
 import math
+import os
 import platform
 import time
 import tomllib
@@ -211,9 +212,14 @@ TIMING_KEYS = (
     "case",
     "controller",
     "updates",
+    "time_first",
     "time_median",
     "time_p95",
+    "time_p99",
     "time_max",
+    "deadline",
+    "deadline_misses",
+    "feedback_median",
     "iterations_median",
     "iterations_total",
     "status_counts",
@@ -263,22 +269,45 @@ def _law_timing(r: SimulationResult, samples: int = 200) -> np.ndarray:
     return times
 
 
+def tail_latency(times: np.ndarray, deadline: float | None, feedback: np.ndarray | None = None) -> dict:
+    """First (cold) time apart, then median, p95, p99, max over the others, and deadline misses [s].
+
+    ``deadline_misses`` counts the updates after the first whose time exceeded ``deadline``
+    (``None``: no deadline, no count); ``feedback_median`` is the median of ``feedback``
+    (the part of an update after the state was known) over the same updates.
+    """
+    times = np.asarray(times, float)
+    rest = times[1:] if times.size > 1 else times
+    fb = None if feedback is None else np.asarray(feedback, float)
+    fb = None if fb is None else (fb[1:] if fb.size > 1 else fb)
+    return {
+        "time_first": float(times[0]),
+        "time_median": float(np.median(rest)),
+        "time_p95": float(np.percentile(rest, 95)),
+        "time_p99": float(np.percentile(rest, 99)),
+        "time_max": float(np.max(rest)),
+        "deadline": deadline,
+        "deadline_misses": None if deadline is None else int(np.count_nonzero(rest > deadline)),
+        "feedback_median": None if fb is None else float(np.median(fb)),
+    }
+
+
 def timing_metrics(case: Case, ctrl: Controller, r: SimulationResult) -> dict:
     """One ``compare-timings.json`` entry (:data:`TIMING_KEYS`): per-update wall-clock time [s]."""
     if ctrl.law == "mpc":
-        times, m = r.log.solve_time, r.metrics
+        times, m, s = r.log.solve_time, r.metrics, r.scenario.mpc
         iters = {"iterations_median": m["iterations_median"], "iterations_total": m["iterations_total"]}
         counts = m["status_counts"]
+        tails = tail_latency(times, s.deadline * s.Ts, r.log.feedback_time)
     else:
         times = _law_timing(r)
         iters, counts = {"iterations_median": None, "iterations_total": None}, None
+        tails = tail_latency(times, None)
     return {
         "case": case.name,
         "controller": ctrl.name,
         "updates": int(times.size),
-        "time_median": float(np.median(times)),
-        "time_p95": float(np.percentile(times, 95)),
-        "time_max": float(np.max(times)),
+        **tails,
         **iters,
         "status_counts": counts,
     }
@@ -342,12 +371,17 @@ def validate_timings(obj: dict) -> None:
         _check_entry(r, TIMING_KEYS, where)
         if not isinstance(r["updates"], int) or r["updates"] < 1:
             _fail(where + ".updates", "must be an integer >= 1")
-        for key in ("time_median", "time_p95", "time_max"):
+        for key in ("time_first", "time_median", "time_p95", "time_p99", "time_max"):
             _num_or_null(r[key], f"{where}.{key}")
             if r[key] is None:
                 _fail(f"{where}.{key}", "must be a number")
-        if not r["time_median"] <= r["time_p95"] <= r["time_max"]:
-            _fail(where, "must have time_median <= time_p95 <= time_max")
+        if not r["time_median"] <= r["time_p95"] <= r["time_p99"] <= r["time_max"]:
+            _fail(where, "must have time_median <= time_p95 <= time_p99 <= time_max")
+        _num_or_null(r["deadline"], where + ".deadline")
+        _num_or_null(r["feedback_median"], where + ".feedback_median")
+        dm = r["deadline_misses"]
+        if (dm is None) != (r["deadline"] is None) or (dm is not None and (not isinstance(dm, int) or dm < 0)):
+            _fail(where + ".deadline_misses", "must be an integer >= 0 exactly when deadline is a number")
         _num_or_null(r["iterations_median"], where + ".iterations_median")
         sc = r["status_counts"]
         if sc is not None:
@@ -356,10 +390,9 @@ def validate_timings(obj: dict) -> None:
             if sum(sc.values()) != r["updates"]:
                 _fail(where + ".status_counts", "counts must add up to updates")
     for b in obj["benchmark"]:
-        keys = ("variant", "solver", "N", "obstacles", "solves", "failed", "iterations_median", "time_median")
+        _check_entry(b, BENCH_KEYS, "benchmark")
         split = ("time_solver_median", "time_functions_median", "time_linsol_median")
-        _check_entry(b, (*keys, "time_p95", "functions", *split, "target"), "benchmark")
-        for key in ("time_median", *split):
+        for key in ("time_first", "time_median", "time_p95", "time_p99", "time_max", "feedback_median", *split):
             _num_or_null(b[key], f"benchmark.{key}")
         if b["functions"] not in ("c", "vm"):
             _fail("benchmark.functions", f"must be 'c' or 'vm', got {b['functions']!r}")
@@ -375,6 +408,33 @@ BENCH_VARIANTS = tuple(
 )
 #: Targets of issue 5 for the median solve time at N = 40 with two obstacles [s], of the records.
 BENCH_TARGETS = {r.name: r.bench_target for r in SOLVER_RECORDS.values()}
+
+
+#: Keys of one entry of ``compare-timings.json``'s ``benchmark``.
+BENCH_KEYS = (
+    "variant",
+    "solver",
+    "N",
+    "obstacles",
+    "solves",
+    "failed",
+    "iterations_median",
+    "time_first",
+    "time_median",
+    "time_p95",
+    "time_p99",
+    "time_max",
+    "deadline",
+    "deadline_misses",
+    "feedback_median",
+    "feedback_p99",
+    "functions",
+    "time_solver_median",
+    "time_functions_median",
+    "time_linsol_median",
+    "target",
+    "load",
+)
 
 
 def benchmark(variants=BENCH_VARIANTS, N: int = 40, solves: int = 100) -> list[dict]:
@@ -412,6 +472,7 @@ def benchmark(variants=BENCH_VARIANTS, N: int = 40, solves: int = 100) -> list[d
         r = simulate_mpc(sc, controller=rec)
         t = r.log.solve_time
         st = [rec.nlp.record.read(x) for x in rec.stats]
+        fb = r.log.feedback_time[1:]
         out.append(
             {
                 "variant": name,
@@ -421,13 +482,14 @@ def benchmark(variants=BENCH_VARIANTS, N: int = 40, solves: int = 100) -> list[d
                 "solves": int(t.size),
                 "failed": int(r.metrics["failed_updates"]),
                 "iterations_median": r.metrics["iterations_median"],
-                "time_median": float(np.median(t)),
-                "time_p95": float(np.percentile(t, 95)),
+                **{k: v for k, v in tail_latency(t, sc.mpc.deadline * sc.mpc.Ts, r.log.feedback_time).items()},
+                "feedback_p99": float(np.percentile(fb, 99)) if fb.size else None,
                 "functions": rec.nlp.functions,
                 "time_solver_median": median([x.time_solver for x in st]),
                 "time_functions_median": median([x.time_functions for x in st]),
                 "time_linsol_median": median([x.time_linsol for x in st]),
                 "target": BENCH_TARGETS[sc.mpc.solver],
+                "load": list(os.getloadavg()),
             }
         )
     return out
@@ -712,37 +774,49 @@ def timings_markdown(obj: dict) -> str:
         "",
         "## Per case and controller",
         "",
-        "| case | controller | updates | median [ms] | p95 [ms] | max [ms] | iterations (median) | status |",
-        "|---|---|---|---|---|---|---|---|",
-    ]
-    for r in obj["results"]:
-        status = ", ".join(f"{k}: {v}" for k, v in r["status_counts"].items()) if r["status_counts"] else "—"
-        L.append(
-            f"| {r['case']} | `{r['controller']}` | {r['updates']} | {r['time_median'] * 1e3:.3g} | "
-            f"{r['time_p95'] * 1e3:.3g} | {r['time_max'] * 1e3:.3g} | {_fmt(r['iterations_median'])} | {status} |"
-        )
-    L += ["", "## Benchmark: solve time at N = 40, two obstacles (Fig. 12 start, closed loop)", ""]
-    L += [
-        "| variant | functions | solves | failed | iterations (median) | median [ms] | p95 [ms] | "
-        "ratio to first | target [ms] | median / target | in solver [ms] | NLP functions [ms] | "
-        "linear algebra [ms] |",
+        "The first update (cold: no previous plan) is reported apart; median, p95, p99 and max are over",
+        "the others; misses = updates (after the first) whose time exceeded the deadline",
+        "(`[mpc] deadline` × Ts); feedback = the part of an update after the state was known (the RTI's",
+        "feedback phase; for the NLP solvers the whole solve).",
+        "",
+        "| case | controller | updates | first [ms] | median [ms] | p95 [ms] | p99 [ms] | max [ms] | "
+        "deadline [ms] | misses | feedback median [ms] | iterations (median) | status |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
-    ref = obj["benchmark"][0]["time_median"] if obj["benchmark"] else None
 
     def ms(v):
         return "—" if v is None else f"{v * 1e3:.3g}"
 
+    for r in obj["results"]:
+        status = ", ".join(f"{k}: {v}" for k, v in r["status_counts"].items()) if r["status_counts"] else "—"
+        L.append(
+            f"| {r['case']} | `{r['controller']}` | {r['updates']} | {ms(r['time_first'])} | {ms(r['time_median'])} | "
+            f"{ms(r['time_p95'])} | {ms(r['time_p99'])} | {ms(r['time_max'])} | {ms(r['deadline'])} | "
+            f"{_fmt(r['deadline_misses'])} | {ms(r['feedback_median'])} | {_fmt(r['iterations_median'])} | {status} |"
+        )
+    L += ["", "## Benchmark: solve time at N = 40, two obstacles (Fig. 12 start, closed loop)", ""]
+    L += [
+        "| variant | functions | solves | failed | iterations (median) | first [ms] | median [ms] | p95 [ms] | "
+        "p99 [ms] | max [ms] | p99 / median | misses | feedback median [ms] | feedback p99 [ms] | "
+        "ratio to first | target [ms] | median / target | in solver [ms] | NLP functions [ms] | "
+        "linear algebra [ms] | load (1 min) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    ref = obj["benchmark"][0]["time_median"] if obj["benchmark"] else None
     for b in obj["benchmark"]:
         L.append(
             f"| {b['variant']} | {b['functions']} | {b['solves']} | {b['failed']} | "
-            f"{_fmt(b['iterations_median'])} | {ms(b['time_median'])} | {ms(b['time_p95'])} | "
+            f"{_fmt(b['iterations_median'])} | {ms(b['time_first'])} | {ms(b['time_median'])} | {ms(b['time_p95'])} | "
+            f"{ms(b['time_p99'])} | {ms(b['time_max'])} | {b['time_p99'] / b['time_median']:.2f} | "
+            f"{_fmt(b['deadline_misses'])} | {ms(b['feedback_median'])} | {ms(b['feedback_p99'])} | "
             f"{b['time_median'] / ref:.2f} | {b['target'] * 1e3:g} | {b['time_median'] / b['target']:.2f} | "
-            f"{ms(b['time_solver_median'])} | {ms(b['time_functions_median'])} | {ms(b['time_linsol_median'])} |"
+            f"{ms(b['time_solver_median'])} | {ms(b['time_functions_median'])} | {ms(b['time_linsol_median'])} | "
+            f"{b['load'][0]:.2f} |"
         )
     L += [
         "",
-        "Median over the solves: wall time of the solve call from Python; in solver = wall time of the "
+        "Over the solves after the first (cold, reported apart): wall time of the update from Python (the RTI: "
+        "feedback + the next preparation); feedback = the part after the state was known; in solver = wall time of the "
         "solver's evaluation; NLP functions = Σ `t_wall_` of "
         + ", ".join(f"`{f}`" for f in NLP_FUNCTIONS)
         + "; linear algebra = fatrop's `compute_sd_time` (IPOPT's stats do not report it).",
