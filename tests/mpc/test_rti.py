@@ -105,12 +105,12 @@ def test_largest_weight_fails_in_bounded_time():
 
 
 def test_every_solve_has_a_wall_clock_limit():
-    sc = parse_scenario(fig12(2.0, solver="ipopt", codegen="vm", time_limit=1e-9))
+    sc = parse_scenario(fig12(2.0, solver="ipopt", codegen="vm", max_solve_time=1e-9))
     r = closed_loop.simulate_mpc(sc)
     assert r.metrics["failed_updates"] == r.metrics["updates"]
-    assert set(r.metrics["status_counts"]) <= {"time_limit", "Maximum_WallTime_Exceeded"}
-    with pytest.raises(MPCSettingsError, match="time_limit"):
-        MPCSettings(time_limit=0.0)
+    assert set(r.metrics["status_counts"]) <= {"max_solve_time", "Maximum_WallTime_Exceeded"}
+    with pytest.raises(MPCSettingsError, match="max_solve_time"):
+        MPCSettings(max_solve_time=0.0)
     with pytest.raises(MPCSettingsError, match="deadline"):
         MPCSettings(deadline=1.5)
 

@@ -113,9 +113,9 @@ class MPCSettings:
     codegen : {"c", "vm"}
         Where the NLP functions run (:data:`CODEGEN`). Without a C compiler ``c``
         warns and uses the virtual machine (the same operations: same results).
-    time_limit : float
+    max_solve_time : float
         Wall-clock limit of one solve [s] (> 0): a solve that takes longer counts as failed
-        (status ``time_limit``; IPOPT also stops at it, ``max_wall_time``).
+        (status ``max_solve_time``; IPOPT also stops at it, ``max_wall_time``).
     deadline : float
         Reporting only: the fraction of ``Ts`` (0 < deadline ≤ 1) a solve should take at most;
         the comparison counts the updates whose solve exceeded it.
@@ -140,7 +140,7 @@ class MPCSettings:
     warm_start: bool = True
     warm_duals: bool = True
     codegen: str = "c"
-    time_limit: float = 1.0
+    max_solve_time: float = 1.0
     deadline: float = 0.01
 
     def __post_init__(self):
@@ -155,11 +155,11 @@ class MPCSettings:
         if self.codegen == "c" and self.N * self.substeps > MAX_CODEGEN_STEPS:
             raise MPCSettingsError(
                 "N" if self.N > MAX_CODEGEN_STEPS else "substeps",
-                f"N*substeps = {self.N}*{self.substeps} RK4 steps with codegen = \"c\", more than the "
+                f'N*substeps = {self.N}*{self.substeps} RK4 steps with codegen = "c", more than the '
                 f"{MAX_CODEGEN_STEPS} allowed: gcc compiles the NLP as one file (320 steps took 2.4 min and "
                 '1.2 GB, 1000 did not finish in 10 min); use codegen = "vm" for a longer horizon',
             )
-        for name in ("Ts", "tol", "w_pos", "w_terminal", "time_limit", "deadline"):
+        for name in ("Ts", "tol", "w_pos", "w_terminal", "max_solve_time", "deadline"):
             _check_number(self, name, positive=True)
         for name in ("w_u", "w_omega", "w_du", "w_domega", "margin", "w_slack"):
             _check_number(self, name, nonnegative=True)

@@ -26,7 +26,7 @@ class SolverLimits(Protocol):
 
     max_iter: int
     tol: float
-    time_limit: float
+    max_solve_time: float
 
 
 @dataclass(frozen=True)
@@ -160,7 +160,7 @@ IPOPT = SolverRecord(
         "max_iter": s.max_iter,
         "tol": s.tol,
         "honor_original_bounds": "yes",
-        "max_wall_time": s.time_limit,
+        "max_wall_time": s.max_solve_time,
     },
     warm_options=IPOPT_WARM_OPTIONS,
     bench_target=5e-3,

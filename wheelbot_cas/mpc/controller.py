@@ -22,8 +22,8 @@ from wheelbot_cas.mpc.solvers import build_nlp
 
 #: Status recorded when the solver raised instead of returning.
 STATUS_EXCEPTION = "exception"
-#: Status recorded when a solve took longer than ``[mpc] time_limit`` (counted as failed).
-STATUS_TIME_LIMIT = "time_limit"
+#: Status recorded when a solve took longer than ``[mpc] max_solve_time`` (counted as failed).
+STATUS_SOLVE_LIMIT = "max_solve_time"
 
 
 class _BufferedCall:
@@ -211,8 +211,8 @@ class MPCController:
             w, lam_x, lam_g, success, status, iters = self.solve(w0, self.params(q, v_prev), *lam)
         except RuntimeError:
             w, lam_x, lam_g, success, status, iters = None, None, None, False, STATUS_EXCEPTION, -1
-        if success and time.perf_counter() - t0 > s.time_limit:
-            success, status = False, STATUS_TIME_LIMIT
+        if success and time.perf_counter() - t0 > s.max_solve_time:
+            success, status = False, STATUS_SOLVE_LIMIT
         elapsed = time.perf_counter() - t0
         lay = self.nlp.layout
         if success:
@@ -260,8 +260,8 @@ class MPCController:
         self.last_cold = False
         step = rti.feedback(q)
         success, status = step.success, step.status
-        if success and step.time_feedback > self.settings.time_limit:
-            success, status = False, STATUS_TIME_LIMIT
+        if success and step.time_feedback > self.settings.max_solve_time:
+            success, status = False, STATUS_SOLVE_LIMIT
         self.last_stats = {"iter_count": step.iterations, "t_wall_total": step.time_feedback}
         t0 = time.perf_counter()
         if success:
