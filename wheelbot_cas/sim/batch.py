@@ -44,7 +44,7 @@ from wheelbot_cas.config.scenario import Scenario
 from wheelbot_cas.graph.registry import LawSpec
 from wheelbot_cas.sim.integrator import non_finite_error, rk4_step, split_params
 from wheelbot_cas.sim.problem import Problem, build_problem, controller_state_size, param_names, param_size
-from wheelbot_cas.tape.vector_c import simd_available
+from wheelbot_cas.tape.vector_c import TARGETS, SimdTarget, available_isas, simd_available, simd_isa
 
 #: Status codes of a trajectory (``BatchResult.status``).
 STATUS = {0: "ran all steps", 1: "reached", 2: "collision", 3: "non-finite state", 4: "stalled"}
@@ -220,6 +220,7 @@ class BatchLibrary:
     np: int
     openmp: bool
     build: cbuild.Build
+    simd: SimdTarget | None = None
 
 
 #: The parameter layout the driver's obstacle packing (:data:`PACK_SELECTED_C`) assumes.
@@ -232,7 +233,12 @@ def _obstacle_count(law: ca.Function) -> int:
 
 
 def batch_sources(
-    law: ca.Function, skip: bool = True, simd: bool = False, spec: LawSpec | None = None, n: int = 1
+    law: ca.Function,
+    skip: bool = True,
+    simd: bool | SimdTarget = False,
+    spec: LawSpec | None = None,
+    n: int = 1,
+    lean: bool = True,
 ) -> dict[str, str]:
     """C files of the batch integrator for ``law`` (steps from the graph + driver).
 
@@ -240,6 +246,8 @@ def batch_sources(
     BLF (21)) and m ≥ 1 obstacles, the steps of ``spec``'s law with switch order ``n`` and
     k = 0 … m obstacles are generated and the driver passes only the obstacles within
     χ_a + dt·u_max of the robot (see :data:`DRIVER_C`). Without ``spec``, one step of ``law``.
+    ``simd``: a :class:`~wheelbot_cas.tape.vector_c.SimdTarget` (``True``: AVX2 double) for
+    the SIMD driver, ``lean`` its step rewrites (:func:`~wheelbot_cas.tape.vector_c.lane_code`).
 
     Raises
     ------
@@ -277,13 +285,18 @@ def batch_sources(
         return files
     from wheelbot_cas.tape import vector_c
 
-    lanes = [vector_c.lane_function(f, f.name().replace("wb_batch_step", "wb_lanes")) for f in steps]
+    tg = vector_c.TARGETS["avx2", "double"] if simd is True else simd
+    names = [f.name().replace("wb_batch_step", "wb_lanes") for f in steps]
+    codes = [vector_c.lane_code(f, nm, tg, lean) for f, nm in zip(steps, names, strict=True)]
     head = '#include <math.h>\n#include <stddef.h>\n#include "wheelbot_real.h"\n#include "wb_batch_step.h"\n'
     fmt["np"] = steps[-1].size1_in(1)
-    fmt["lanes_table"] = ", ".join(f.name().replace("wb_batch_step", "wb_lanes") for f in steps)
+    fmt["npre"] = max(c.n_pre for c in codes)
+    fmt["lanes_table"] = ", ".join(names)
+    fmt["prep_table"] = ", ".join(f"{nm}_prep" for nm in names)
     fmt["steps_table"] = ", ".join(f.name() for f in steps)
     driver = vector_c.DRIVER_SIMD_C.format(nx=nx, **{k: v for k, v in fmt.items() if k != "table"})
-    files["wb_batch.c"] = head + vector_c.vector_header() + "\n".join(lanes) + driver
+    lanes = "".join(c.prep + c.lanes for c in codes)
+    files["wb_batch.c"] = head + vector_c.vector_header(tg) + lanes + driver
     return files
 
 
@@ -292,9 +305,10 @@ def batch_library(
     law: ca.Function,
     openmp: bool = True,
     skip: bool = True,
-    simd: bool = False,
+    simd: bool | SimdTarget = False,
     spec: LawSpec | None = None,
     n: int = 1,
+    lean: bool = True,
 ) -> BatchLibrary:
     """Compile (or reuse from the cache) and load the batch integrator of ``law``.
 
@@ -306,14 +320,14 @@ def batch_library(
     CompilerNotFoundError
         No C compiler: use ``backend="vm"``.
     """
-    sources = batch_sources(law, skip, simd, spec, n)
+    if simd is True:
+        simd = TARGETS["avx2", "double"]
+    sources = batch_sources(law, skip, simd, spec, n, lean)
     name = f"wb_batch_{law.name()}"
     build, used_openmp = None, False
     extra, link, strict = (), ("-lm",), True
-    if simd:
-        from wheelbot_cas.tape.vector_c import SIMD_FLAGS
-
-        extra, link, strict = SIMD_FLAGS, ("-lmvec", "-lm"), False  # GCC vector extensions are not ISO C
+    if simd:  # the target's flags (and so its lanes) are part of the cache key
+        extra, link, strict = simd.flags, ("-lmvec", "-lm"), False  # GCC vector extensions are not ISO C
     if openmp:
         try:
             build = cbuild.build_shared(
@@ -334,7 +348,7 @@ def batch_library(
         lib.wb_batch_run_ex.restype = i
     nx = law.numel_in("q") + controller_state_size(law)
     n_p = param_size(law)
-    return BatchLibrary(lib, nx, n_p, used_openmp, build)
+    return BatchLibrary(lib, nx, n_p, used_openmp, build, simd or None)
 
 
 @dataclass(frozen=True)
@@ -475,6 +489,15 @@ def _c_int(name: str, value, lo: int, hi: int) -> int:
     return int(value)
 
 
+def simd_target(simd: bool | str | None = None, per_run: bool = False, precision: str = "double"):
+    """The :class:`~wheelbot_cas.tape.vector_c.SimdTarget` :func:`simulate_batch` uses for ``simd``
+    (``None`` where it runs the scalar driver)."""
+    if simd is False or (simd is None and (per_run or not simd_available())):
+        return None
+    isa = simd if isinstance(simd, str) else simd_isa()
+    return TARGETS[isa, precision]
+
+
 def simulate_batch(
     scenario: Scenario,
     starts,
@@ -484,10 +507,11 @@ def simulate_batch(
     threads: int | None = None,
     collision_radius=None,
     skip_far_obstacles: bool = True,
-    simd: bool | None = None,
+    simd: bool | str | None = None,
     params=None,
     obstacles=None,
     stall: tuple[float, ...] | None = None,
+    precision: str = "double",
 ) -> BatchResult:
     """Simulate ``scenario``'s closed loop from many starts at once, in C.
 
@@ -509,11 +533,18 @@ def simulate_batch(
     skip_far_obstacles : bool
         Law (22) only: evaluate each step with only the obstacles within χ_a + dt·u_max
         (the others add exactly zero); ``False`` evaluates all of them (for comparison).
-    simd : bool, optional
-        4 trajectories per AVX2 vector (:mod:`wheelbot_cas.tape.vector_c`); default: where
-        available. The vector sin/cos/exp/tanh/atan2 of libmvec differ from the scalar
-        libm by a few ulp, so states differ from ``backend="vm"`` at round-off level
-        (``simd=False`` reproduces it bit for bit).
+    simd : bool or str, optional
+        Trajectories in vector lanes (:mod:`wheelbot_cas.tape.vector_c`): ``True`` or ``None``
+        (the default, where available) the widest instruction set of this machine, chosen at
+        run time (8 doubles per AVX-512 vector, 4 per AVX2 one), or ``"avx512"`` / ``"avx2"``
+        by name. libmvec's vector functions differ from the scalar libm by a few ulp and the
+        lean step rounds differently, so states differ from ``backend="vm"`` at round-off
+        level (``simd=False`` reproduces it bit for bit).
+    precision : {"double", "single"}
+        ``"single"`` (opt-in, SIMD only): the lanes in float, twice as many per vector
+        (16 with AVX-512, 8 with AVX2); states and metrics are float-accurate (≈ 1e-6
+        relative), outcomes (status) agree with double on almost every start (the tests
+        measure it on a grid). Inputs and outputs stay double arrays.
     params : array (M, n_p), optional
         One parameter vector per trajectory (the layout of
         :meth:`wheelbot_cas.sim.problem.Problem.param_vector`, e.g. gains sampled per run);
@@ -538,11 +569,18 @@ def simulate_batch(
     stride = _c_int("stride", stride, 0, C_INT_MAX)
     if threads is not None:
         threads = _c_int("threads", threads, 1, MAX_THREADS)
+    if precision not in ("double", "single"):
+        raise ValueError(f"precision must be 'double' or 'single', got {precision!r}")
     if simd and not simd_available():
         raise ValueError("simd=True needs x86-64 with AVX2 and glibc's libmvec; use simd=False")
+    if isinstance(simd, str) and simd not in available_isas():
+        have = ", ".join(available_isas()) or "none"
+        raise ValueError(f"simd={simd!r}: this machine runs {have} (of avx512, avx2)")
     per_run = params is not None or obstacles is not None or stall is not None or np.ndim(collision_radius) > 0
     if per_run and simd:
         raise ValueError("params, obstacles and stall need the scalar driver: use simd=False (or leave it unset)")
+    if precision == "single" and (simd is False or per_run or not simd_available()):
+        raise ValueError("precision='single' needs the SIMD driver (AVX2 or AVX-512, no params/obstacles/stall)")
     if stall is not None and not (len(stall) in (2, 3) and stall[0] >= 0 and stall[1] > 0):
         raise ValueError(f"stall must be (radius >= 0, time > 0[, distance]), got {stall!r}")
     problem = build_problem(scenario)
@@ -554,7 +592,7 @@ def simulate_batch(
         threads=default_threads() if threads is None else threads,
         collision_radius=collision_radius,
         skip=skip_far_obstacles,
-        simd=(simd_available() and not per_run) if simd is None else simd,
+        simd=simd_target(simd, per_run, precision),
         params=params,
         obstacles=obstacles,
         stall=stall,

@@ -1,21 +1,38 @@
-"""SIMD lanes for the batch integrator: the RK4 step's SX tape as 4-wide vector C.
+"""SIMD lanes for the batch integrator: the RK4 step's SX tape as vector C (AVX2 or AVX-512).
 
-Each instruction of the step Function's tape (read by :meth:`wheelbot_cas.tape.interpreter.Tape.translate`,
-the one walk over a tape) becomes one operation on a GCC vector
-of 4 doubles (one lane per trajectory); the transcendental functions call glibc's vector
-math library (libmvec, AVX2: ``_ZGVdN4v_sin`` …). The arithmetic is the tape's, in the
-tape's order, so +, −, ×, ÷, √, comparisons and selections give the scalar results bit
-for bit; libmvec's sin/cos/exp/tanh/atan2 are accurate to a few ulp but not identical to
-the scalar libm, so trajectories differ from the ``vm`` backend at round-off level
-(the tests bound it). This path needs x86-64 with AVX2, GCC or Clang (vector extensions)
-and glibc's libmvec; :func:`simd_available` says whether this machine has them.
+The step Function's tape (read by :class:`wheelbot_cas.tape.interpreter.Tape`) becomes
+straight-line C over a GCC vector of W lanes (one trajectory per lane): W = 4 doubles
+(AVX2, libmvec ``_ZGVdN4v_*``) or 8 doubles (AVX-512, ``_ZGVeN8v_*``), or in the opt-in
+single precision 8 / 16 floats (``_ZGVdN8v_*f`` / ``_ZGVeN16v_*f``). :func:`simd_isa` picks
+the widest instruction set this machine runs (see :data:`TARGETS`), at run time.
+
+Before it is written as C the step is made *lean* (:func:`lean_step`, :func:`lane_function`),
+by rules applied to the tape, never by a second copy of a formula:
+
+* the wrap of a heading error, ``atan2(sin(atan2(y, x) − b), cos(atan2(y, x) − b))``, becomes
+  ``atan2(y cos b − x sin b, x cos b + y sin b)`` (the same angle, ρ = |(x, y)| cancels; at
+  x = y = 0, where ``atan2(0, 0) = 0``, it is ``atan2(−sin b, cos b)``): two sin/cos and one
+  atan2 fewer per stage, and the sin b, cos b it needs are the unicycle's own;
+* the instructions that depend only on the parameters and dt (gains, χ_a², 1/δ, …) are
+  computed once per parameter set (a *prep* function, in scalar double), not once per step;
+* a division by such an invariant becomes a multiplication by its reciprocal (computed once);
+* in double, a sin and a cos of the same value are one libmvec ``sincos`` call.
+
+The other operations are the tape's, in the tape's order (+, −, ×, √, comparisons and
+selections as in scalar C, no FMA contraction); libmvec's functions are accurate to a few
+ulp but not identical to the scalar libm, and the rewrites above round differently, so
+trajectories differ from the ``vm`` backend at round-off level (the tests bound it).
+Needs x86-64, GCC or Clang (vector extensions) and glibc's libmvec.
 """
 
 from __future__ import annotations
 
 import ctypes.util
+import itertools
 import math
+import os
 import platform
+from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
 
@@ -23,111 +40,449 @@ import casadi as ca
 
 from wheelbot_cas.tape.interpreter import INFIX, Tape
 
-LANES = 4
-#: Extra flags of the SIMD build.
-SIMD_FLAGS = ("-mavx2", "-fno-math-errno")
 
-_VEC_HEADER = """\
-typedef double wbv __attribute__((vector_size(32)));
-typedef long long wbl __attribute__((vector_size(32)));
-extern wbv _ZGVdN4v_sin(wbv);
-extern wbv _ZGVdN4v_cos(wbv);
-extern wbv _ZGVdN4v_tan(wbv);
-extern wbv _ZGVdN4v_exp(wbv);
-extern wbv _ZGVdN4v_log(wbv);
-extern wbv _ZGVdN4v_tanh(wbv);
-extern wbv _ZGVdN4v_atan(wbv);
-extern wbv _ZGVdN4vv_atan2(wbv, wbv);
-extern wbv _ZGVdN4vv_pow(wbv, wbv);
-static inline wbv wbv_b2d(wbl m) { return __builtin_convertvector(-m, wbv); } /* -1/0 mask -> 1.0/0.0 */
-static inline wbv wbv_sel(wbl m, wbv a, wbv b) { return (wbv)(((wbl)a & m) | ((wbl)b & ~m)); }
-static inline wbv wbv_sqrt(wbv a) { wbv r; int l; for (l = 0; l < 4; ++l) r[l] = __builtin_sqrt(a[l]); return r; }
-static inline wbv wbv_fabs(wbv a) { wbl s = {0x7fffffffffffffffLL, 0x7fffffffffffffffLL, 0x7fffffffffffffffLL,
-                                             0x7fffffffffffffffLL}; return (wbv)((wbl)a & s); }
-"""
+@dataclass(frozen=True)
+class SimdTarget:
+    """One vector instruction set and precision of the SIMD lanes.
 
-_TEMPLATES = {
-    **INFIX,
-    ca.OP_DIV: "{0} / {1}",
-    ca.OP_ATAN2: "_ZGVdN4vv_atan2({0}, {1})",
-    ca.OP_POW: "_ZGVdN4vv_pow({0}, {1})",
-    ca.OP_FMIN: "wbv_sel(({0} < {1}) | ({1} != {1}), {0}, {1})",
-    ca.OP_FMAX: "wbv_sel(({0} > {1}) | ({1} != {1}), {0}, {1})",
-    ca.OP_LE: "wbv_b2d({0} <= {1})",
-    ca.OP_LT: "wbv_b2d({0} < {1})",
-    ca.OP_EQ: "wbv_b2d({0} == {1})",
-    ca.OP_NE: "wbv_b2d({0} != {1})",
-    ca.OP_AND: "wbv_b2d(({0} != 0) & ({1} != 0))",
-    ca.OP_OR: "wbv_b2d(({0} != 0) | ({1} != 0))",
-    ca.OP_IF_ELSE_ZERO: "wbv_sel({0} != 0, {1}, zero)",
-    ca.OP_TWICE: "2. * {0}",
-    ca.OP_INV: "1. / {0}",
-    ca.OP_FABS: "wbv_fabs({0})",
-    ca.OP_NOT: "wbv_b2d({0} == 0)",
-    ca.OP_SQRT: "wbv_sqrt({0})",
-    ca.OP_SIN: "_ZGVdN4v_sin({0})",
-    ca.OP_COS: "_ZGVdN4v_cos({0})",
-    ca.OP_TAN: "_ZGVdN4v_tan({0})",
-    ca.OP_EXP: "_ZGVdN4v_exp({0})",
-    ca.OP_LOG: "_ZGVdN4v_log({0})",
-    ca.OP_TANH: "_ZGVdN4v_tanh({0})",
-    ca.OP_ATAN: "_ZGVdN4v_atan({0})",
-}
-
-
-def vector_header() -> str:
-    """Vector type, libmvec declarations and helpers shared by the lane functions."""
-    return _VEC_HEADER
-
-
-def _read(i: int, nz: int) -> str:
-    """Input 0 (x) per lane, inputs 1 (p) and 2 (h) the same in every lane."""
-    return ("x[{1}]", "zero + p[{1}]", "zero + h")[i].format(i, nz)
-
-
-def _literal(k: int, c: float) -> str:
-    if math.isnan(c):
-        return 'zero + __builtin_nan("")'
-    if math.isinf(c):
-        return "zero + __builtin_inf()" if c > 0 else "zero + -__builtin_inf()"
-    return f"zero + {c!r}"
-
-
-def lane_function(fn: ca.Function, name: str) -> str:
-    """C of ``static void name(const wbv *x, const double *p, double h, wbv *o0, wbv *o1, wbv *o2)``.
-
-    ``fn`` is a step Function ``(x, p, dt) -> (x_next, u, omega)``: input 0 is per lane,
-    inputs 1 and 2 are the same for every lane.
+    ``isa`` is ``"avx2"`` or ``"avx512"``, ``precision`` ``"double"`` or ``"single"``,
+    ``lanes`` the trajectories per vector, ``flags`` the compiler flags, ``cpu_flag`` the
+    ``/proc/cpuinfo`` flag the machine needs.
     """
-    if not fn.is_a("SXFunction") or fn.n_in() != 3 or fn.n_out() != 3:
-        raise TypeError(f"{fn.name()}: expected an SX step Function (x, p, dt) -> (x_next, u, omega)")
-    lines = [
-        f"static void {name}(const wbv *x, const double *p, double h, wbv *o0, wbv *o1, wbv *o2)",
-        "{",
-        "    const wbv zero = {0, 0, 0, 0};",
-        f"    wbv {', '.join(f'w{i}' for i in range(fn.sz_w()))};",
-        "    (void)h; (void)p;",
-    ]
-    lines += Tape(fn).translate(_TEMPLATES, _read, "o{0}[{1}]".format, _literal, "    {0} = {1};", "SIMD")
-    lines.append("}")
-    return "\n".join(lines) + "\n"
+
+    isa: str
+    precision: str
+    lanes: int
+    flags: tuple[str, ...]
+    cpu_flag: str
+
+    @property
+    def real(self) -> str:
+        """C element type."""
+        return "double" if self.precision == "double" else "float"
+
+    @property
+    def bytes(self) -> int:
+        """Vector size in bytes."""
+        return self.lanes * (8 if self.precision == "double" else 4)
+
+    def mvec(self, fn: str, nargs: int = 1) -> str:
+        """libmvec name of ``fn`` (vector function ABI: ``_ZGV`` + d/e + N + lanes + v… + name)."""
+        code = {"avx2": "d", "avx512": "e"}[self.isa]
+        return f"_ZGV{code}N{self.lanes}{'v' * nargs}_{fn}{'' if self.precision == 'double' else 'f'}"
+
+
+_COMMON = ("-fno-math-errno", "-ffp-contract=off")  # no FMA contraction: the tape's roundings
+#: The SIMD targets by (isa, precision).
+TARGETS = {
+    ("avx2", "double"): SimdTarget("avx2", "double", 4, ("-mavx2", *_COMMON), "avx2"),
+    ("avx512", "double"): SimdTarget("avx512", "double", 8, ("-mavx512f", *_COMMON), "avx512f"),
+    ("avx2", "single"): SimdTarget("avx2", "single", 8, ("-mavx2", *_COMMON), "avx2"),
+    ("avx512", "single"): SimdTarget("avx512", "single", 16, ("-mavx512f", *_COMMON), "avx512f"),
+}
+#: Instruction sets, widest first.
+ISAS = ("avx512", "avx2")
+#: Lanes of the AVX2 double target (the narrowest SIMD width).
+LANES = 4
+#: Extra flags of the AVX2 double build.
+SIMD_FLAGS = TARGETS["avx2", "double"].flags
 
 
 @cache
-def simd_available() -> bool:
-    """x86-64 with AVX2 and glibc's libmvec present (the SIMD path can run here)."""
-    if platform.machine() not in ("x86_64", "AMD64"):
+def cpu_flags() -> frozenset[str]:
+    """The CPU's feature flags (``/proc/cpuinfo``; empty where it cannot be read)."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("flags"):
+                return frozenset(line.split(":", 1)[1].split())
+    except OSError:
+        pass
+    return frozenset()
+
+
+@cache
+def _libmvec() -> str | None:
+    return ctypes.util.find_library("mvec")
+
+
+@cache
+def has_libmvec_symbol(name: str) -> bool:
+    """Whether glibc's libmvec on this machine exports ``name``."""
+    path = _libmvec()
+    if path is None:
         return False
     try:
-        flags = Path("/proc/cpuinfo").read_text()
+        return hasattr(ctypes.CDLL(path), name)
     except OSError:
         return False
-    return " avx2" in flags and ctypes.util.find_library("mvec") is not None
+
+
+def available_isas() -> tuple[str, ...]:
+    """The instruction sets of :data:`ISAS` this machine runs (CPU flag and libmvec), widest first.
+
+    ``$WHEELBOT_CAS_SIMD`` = ``avx2`` / ``avx512`` caps the choice, ``off`` disables SIMD
+    (to reproduce a narrower machine's run).
+    """
+    if platform.machine() not in ("x86_64", "AMD64") or _libmvec() is None:
+        return ()
+    cap = os.environ.get("WHEELBOT_CAS_SIMD", "").strip().lower()
+    if cap == "off":
+        return ()
+    flags = cpu_flags()
+    out = []
+    for isa in ISAS:
+        t = TARGETS[isa, "double"]
+        if t.cpu_flag in flags and has_libmvec_symbol(t.mvec("sin")):
+            out.append(isa)
+    if cap in ISAS:
+        out = out[out.index(cap) :] if cap in out else [i for i in out if ISAS.index(i) > ISAS.index(cap)]
+    return tuple(out)
+
+
+def simd_isa() -> str | None:
+    """The widest instruction set :func:`available_isas` finds, or None (scalar only)."""
+    isas = available_isas()
+    return isas[0] if isas else None
+
+
+def simd_available() -> bool:
+    """x86-64 with AVX2 (or AVX-512) and glibc's libmvec: the SIMD path can run here."""
+    return simd_isa() is not None
+
+
+def target(isa: str | None = None, precision: str = "double") -> SimdTarget:
+    """The :class:`SimdTarget` of ``isa`` (default: :func:`simd_isa`) and ``precision``.
+
+    Raises
+    ------
+    ValueError
+        Unknown precision, or an instruction set this machine does not run.
+    """
+    if precision not in ("double", "single"):
+        raise ValueError(f"precision must be 'double' or 'single', got {precision!r}")
+    isa = isa or simd_isa()
+    if isa not in available_isas():
+        have = ", ".join(available_isas()) or "none"
+        raise ValueError(f"SIMD instruction set {isa!r} is not available on this machine (available: {have})")
+    return TARGETS[isa, precision]
+
+
+# --------------------------------------------------------------------------- lean step
+
+
+def lean_step(fn: ca.Function) -> ca.Function:
+    """``fn`` with every wrapped heading error ``atan2(sin(atan2(y, x) − b), cos(atan2(y, x) − b))``
+    rewritten as ``atan2(y cos b − x sin b, x cos b + y sin b)`` (see the module docstring).
+
+    The tape is re-evaluated over SX with each value tagged by how it was made; the rewrite
+    fires only on that exact pattern. Returns an SX Function of the same signature (CSE on).
+    """
+    t = Tape(fn)
+    ins = [ca.SX.sym(fn.name_in(i), fn.sparsity_in(i)) for i in range(fn.n_in())]
+    outs = [[ca.SX(0)] * fn.nnz_out(i) for i in range(fn.n_out())]
+    work: list = [None] * t.n_work
+    tag: list = [None] * t.n_work
+    ids = itertools.count()
+    for op, a, r, c in t.program:
+        if op == ca.OP_OUTPUT:
+            outs[r[0]][r[1]] = work[a[0]]
+            continue
+        tg = None
+        if op == ca.OP_INPUT:
+            v = ins[a[0]].nz[a[1]]
+        elif op == ca.OP_CONST:
+            v = ca.SX(c)
+        else:
+            args = [work[i] for i in a]
+            tags = [tag[i] for i in a]
+            v = None
+            if op == ca.OP_ATAN2:
+                s, co = tags
+                if s and co and s[0] == "sin" and co[0] == "cos" and s[1] == co[1]:
+                    _, _, y, x, b = s[2]
+                    sb, cb = ca.sin(b), ca.cos(b)
+                    zero = ca.logic_and(x == 0, y == 0)
+                    v = ca.atan2(ca.if_else(zero, -sb, y * cb - x * sb), ca.if_else(zero, cb, x * cb + y * sb))
+                else:
+                    tg = ("polar", next(ids), args[0], args[1])
+            elif op == ca.OP_SUB and tags[0] and tags[0][0] == "polar":
+                tg = ("diff", next(ids), tags[0][2], tags[0][3], args[1])
+            elif op in (ca.OP_SIN, ca.OP_COS) and tags[0] and tags[0][0] == "diff":
+                tg = ("sin" if op == ca.OP_SIN else "cos", tags[0][1], tags[0])
+            if v is None:
+                v = ca.SX.binary(op, *args) if len(args) == 2 else ca.SX.unary(op, args[0])
+        work[r[0]], tag[r[0]] = v, tg
+    res = [ca.vertcat(*o) if o else ca.SX(0, 1) for o in outs]
+    res = [ca.SX(fn.sparsity_out(i), e) if e.numel() else e for i, e in enumerate(res)]
+    return ca.Function(fn.name(), ins, res, list(fn.name_in()), list(fn.name_out()), {"cse": True})
+
+
+# --------------------------------------------------------------------------- C text
+
+
+def vector_header(tg: SimdTarget | None = None) -> str:
+    """Vector type ``wbv`` (and mask ``wbl``), libmvec declarations and helpers of ``tg``."""
+    tg = tg or TARGETS["avx2", "double"]
+    real, mask = tg.real, ("long long" if tg.precision == "double" else "int")
+    sq = {
+        ("avx2", "double"): "_mm256_sqrt_pd((__m256d)a)",
+        ("avx512", "double"): "_mm512_sqrt_pd((__m512d)a)",
+        ("avx2", "single"): "_mm256_sqrt_ps((__m256)a)",
+        ("avx512", "single"): "_mm512_sqrt_ps((__m512)a)",
+    }[tg.isa, tg.precision]
+    lines = [
+        "#include <immintrin.h>",
+        f"#define WB_W {tg.lanes}",
+        f"typedef {real} wbs;",
+        f"typedef {real} wbv __attribute__((vector_size({tg.bytes})));",
+        f"typedef {mask} wbl __attribute__((vector_size({tg.bytes})));",
+    ]
+    for fn in ("sin", "cos", "tan", "exp", "log", "tanh", "atan"):
+        lines.append(f"extern wbv {tg.mvec(fn)}(wbv);")
+    lines += [f"extern wbv {tg.mvec('atan2', 2)}(wbv, wbv);", f"extern wbv {tg.mvec('pow', 2)}(wbv, wbv);"]
+    if tg.precision == "double":
+        lines.append(f"extern void {tg.mvec('sincos', 3)}(wbv, wbl, wbl);")
+    lines += [
+        "static inline wbv wbv_b2d(wbl m) { return __builtin_convertvector(-m, wbv); } /* -1/0 mask -> 1/0 */",
+        "static inline wbv wbv_sel(wbl m, wbv a, wbv b) { return (wbv)(((wbl)a & m) | ((wbl)b & ~m)); }",
+        f"static inline wbv wbv_sqrt(wbv a) {{ return (wbv){sq}; }}",
+        "static inline wbv wbv_fabs(wbv a) { const wbv z = {0}; return (wbv)((wbl)a & ~(wbl)(-z)); }",
+        "static inline int wbl_any(wbl m) { int l; for (l = 0; l < WB_W; ++l) if (m[l]) return 1; return 0; }",
+    ]
+    if tg.precision == "double":
+        lines += [
+            "static inline void wbv_sincos(wbv a, wbv *s, wbv *c)",
+            "{",
+            "    wbl ps, pc; int l;",
+            "    for (l = 0; l < WB_W; ++l) { ps[l] = (long long)((wbs *)s + l); pc[l] = (long long)((wbs *)c + l); }",
+            f"    {tg.mvec('sincos', 3)}(a, ps, pc);",
+            "}",
+        ]
+    return "\n".join(lines) + "\n"
+
+
+def _vector_ops(tg: SimdTarget) -> dict:
+    f = "" if tg.precision == "double" else "f"
+    return {
+        **INFIX,
+        ca.OP_DIV: "{0} / {1}",
+        ca.OP_ATAN2: tg.mvec("atan2", 2) + "({0}, {1})",
+        ca.OP_POW: tg.mvec("pow", 2) + "({0}, {1})",
+        ca.OP_FMIN: "wbv_sel(({0} < {1}) | ({1} != {1}), {0}, {1})",
+        ca.OP_FMAX: "wbv_sel(({0} > {1}) | ({1} != {1}), {0}, {1})",
+        ca.OP_LE: "wbv_b2d({0} <= {1})",
+        ca.OP_LT: "wbv_b2d({0} < {1})",
+        ca.OP_EQ: "wbv_b2d({0} == {1})",
+        ca.OP_NE: "wbv_b2d({0} != {1})",
+        ca.OP_AND: "wbv_b2d(({0} != 0) & ({1} != 0))",
+        ca.OP_OR: "wbv_b2d(({0} != 0) | ({1} != 0))",
+        ca.OP_IF_ELSE_ZERO: "wbv_sel({0} != 0, {1}, zero)",
+        ca.OP_TWICE: f"2.{f} * {{0}}",
+        ca.OP_INV: f"1.{f} / {{0}}",
+        ca.OP_FABS: "wbv_fabs({0})",
+        ca.OP_NOT: "wbv_b2d({0} == 0)",
+        ca.OP_SQRT: "wbv_sqrt({0})",
+        **{op: tg.mvec(n) + "({0})" for op, n in _UNARY_MVEC.items()},
+    }
+
+
+_COMPARISONS = frozenset((ca.OP_LE, ca.OP_LT, ca.OP_EQ, ca.OP_NE, ca.OP_NOT, ca.OP_AND, ca.OP_OR))
+_UNARY_MVEC = {
+    ca.OP_SIN: "sin",
+    ca.OP_COS: "cos",
+    ca.OP_TAN: "tan",
+    ca.OP_EXP: "exp",
+    ca.OP_LOG: "log",
+    ca.OP_TANH: "tanh",
+    ca.OP_ATAN: "atan",
+}
+
+#: Scalar double C of the invariant (parameter-only) instructions, with the vector semantics.
+_SCALAR_OPS = {
+    **INFIX,
+    ca.OP_DIV: "{0} / {1}",
+    ca.OP_ATAN2: "atan2({0}, {1})",
+    ca.OP_POW: "pow({0}, {1})",
+    ca.OP_FMIN: "(({0} < {1}) || ({1} != {1}) ? {0} : {1})",
+    ca.OP_FMAX: "(({0} > {1}) || ({1} != {1}) ? {0} : {1})",
+    ca.OP_LE: "(double)({0} <= {1})",
+    ca.OP_LT: "(double)({0} < {1})",
+    ca.OP_EQ: "(double)({0} == {1})",
+    ca.OP_NE: "(double)({0} != {1})",
+    ca.OP_AND: "(double)({0} != 0 && {1} != 0)",
+    ca.OP_OR: "(double)({0} != 0 || {1} != 0)",
+    ca.OP_IF_ELSE_ZERO: "({0} != 0 ? {1} : 0.)",
+    ca.OP_TWICE: "2. * {0}",
+    ca.OP_INV: "1. / {0}",
+    ca.OP_FABS: "fabs({0})",
+    ca.OP_NOT: "(double)({0} == 0)",
+    ca.OP_SQRT: "sqrt({0})",
+    **{op: n + "({0})" for op, n in _UNARY_MVEC.items()},
+}
+
+
+def _literal(c: float) -> str:
+    if math.isnan(c):
+        return '__builtin_nan("")'
+    if math.isinf(c):
+        return "__builtin_inf()" if c > 0 else "-__builtin_inf()"
+    return repr(c)
+
+
+@dataclass(frozen=True)
+class LaneCode:
+    """C of one step as SIMD lanes: ``prep(p, h, pre)`` (``n_pre`` invariants) and ``lanes(x, pre, o…)``."""
+
+    prep: str
+    lanes: str
+    n_pre: int
+
+
+def lane_function(fn: ca.Function, name: str, tg: SimdTarget | None = None, lean: bool = True) -> str:
+    """C of ``{name}_prep`` and ``{name}`` for the step Function ``fn`` ``(x, p, dt) -> (x_next, u, omega)``.
+
+    ``static void {name}_prep(const double *p, double h, double *pre)`` computes the
+    instructions that depend only on ``p`` and ``dt``; ``static void {name}(const wbv *x,
+    const double *pre, wbv *o0, wbv *o1, wbv *o2)`` the rest, one trajectory per lane.
+    ``lean=False`` writes the tape as it is (no rewrite, no reciprocal, no sincos): the
+    comparison the benchmark counts instructions of.
+    """
+    code = lane_code(fn, name, tg, lean)
+    return code.prep + code.lanes
+
+
+def lane_code(fn: ca.Function, name: str, tg: SimdTarget | None = None, lean: bool = True) -> LaneCode:
+    """:func:`lane_function` with the number of invariants (the driver's ``pre`` buffer size)."""
+    tg = tg or TARGETS["avx2", "double"]
+    if not fn.is_a("SXFunction") or fn.n_in() != 3 or fn.n_out() != 3:
+        raise TypeError(f"{fn.name()}: expected an SX step Function (x, p, dt) -> (x_next, u, omega)")
+    vops = _vector_ops(tg)
+    tape = Tape(fn)
+    missing = set(tape.ops) - set(vops)
+    if missing:  # the one message for an operation without a translation
+        tape.translate(vops, str, str, str, language="SIMD")
+    if lean:
+        fn = lean_step(fn)
+        tape = Tape(fn)
+    prog = tape.program
+    # def-use in SSA: the instruction k that last wrote each work slot
+    cur: dict[int, int] = {}
+    src: list[tuple[int, ...]] = []
+    for k, (op, a, r, _c) in enumerate(prog):
+        src.append(tuple(cur[i] for i in a) if op not in (ca.OP_INPUT, ca.OP_CONST) else ())
+        if op != ca.OP_OUTPUT:
+            cur[r[0]] = k
+    inv = [False] * len(prog)
+    for k, (op, a, _r, _c) in enumerate(prog):
+        if not lean:
+            break
+        if op == ca.OP_INPUT:
+            inv[k] = a[0] != 0
+        elif op == ca.OP_CONST:
+            inv[k] = True
+        elif op != ca.OP_OUTPUT:
+            inv[k] = all(inv[j] for j in src[k])
+    # sin/cos pairs of one value (double: one sincos)
+    pair: dict[tuple[int, int], int] = {}
+    if lean and tg.precision == "double":
+        for k, (op, _a, _r, _c) in enumerate(prog):
+            if op in (ca.OP_SIN, ca.OP_COS) and not inv[k]:
+                pair.setdefault((op, src[k][0]), k)
+    prep = [f"static void {name}_prep(const double *p, double h, double *pre)", "{", "    (void)p; (void)h;"]
+    body: list[str] = []
+    exported: dict[int, int] = {}
+    recip: dict[int, int] = {}
+
+    def s_name(k):  # scalar invariant
+        return f"s{k}"
+
+    def export(k) -> str:
+        """The vector broadcast of invariant k (a slot of pre)."""
+        if k not in exported:
+            exported[k] = len(exported)
+            prep.append(f"    pre[{exported[k]}] = {s_name(k)};")
+        return f"c{exported[k]}"
+
+    def operand(j) -> str:
+        return export(j) if inv[j] else f"t{j}"
+
+    done: set[int] = set()
+    # values that are a comparison (0/1) or a sum of two: x / that is x times 1, 1/2 or 1/0, exactly
+    boolean = {k for k, (op, *_r) in enumerate(prog) if op in _COMPARISONS}
+    boolsum = {k for k, (op, *_r) in enumerate(prog) if op == ca.OP_ADD and all(j in boolean for j in src[k])}
+    for k, (op, a, r, c) in enumerate(prog):
+        if op == ca.OP_OUTPUT:
+            j = src[k][0]
+            body.append(f"    o{r[0]}[{r[1]}] = {operand(j)};")
+            continue
+        if inv[k]:
+            if op == ca.OP_INPUT:
+                val = f"p[{a[1]}]" if a[0] == 1 else "h"
+            elif op == ca.OP_CONST:
+                val = _literal(c)
+            else:
+                val = _SCALAR_OPS[op].format(*(s_name(j) for j in src[k]))
+            prep.append(f"    const double {s_name(k)} = {val};")
+            continue
+        if k in done:
+            continue
+        if op == ca.OP_INPUT:  # lean: only x; plain: p and dt broadcast from pre (copied by prep)
+            j = (0, a[1], fn.nnz_in(1))[a[0]]
+            val = f"x[{a[1]}]" if a[0] == 0 else f"zero + ({tg.real})pre[{j}]"
+            body.append(f"    const wbv t{k} = {val};")
+            continue
+        if op == ca.OP_CONST:
+            body.append(f"    const wbv t{k} = zero + ({tg.real})({_literal(c)});")
+            continue
+        js = src[k]
+        if lean and op == ca.OP_DIV and inv[js[1]]:
+            d = js[1]
+            if d not in recip:
+                recip[d] = len(recip)
+                prep.append(f"    const double r{d} = 1. / {s_name(d)};")
+            key = -1 - d
+            if key not in exported:
+                exported[key] = len(exported)
+                prep.append(f"    pre[{exported[key]}] = r{d};")
+            body.append(f"    const wbv t{k} = {operand(js[0])} * c{exported[key]};")
+            continue
+        if lean and op == ca.OP_DIV and js[1] in boolsum and not inv[js[1]]:
+            y = operand(js[1])
+            body.append(
+                f"    const wbv t{k} = {operand(js[0])} * wbv_sel({y} == 1, zero + 1, "
+                f"wbv_sel({y} == 2, zero + 0.5f, zero + __builtin_inff()));"
+            )
+            continue
+        if op in (ca.OP_SIN, ca.OP_COS) and pair:
+            other = pair.get((ca.OP_COS if op == ca.OP_SIN else ca.OP_SIN, js[0]))
+            if other is not None:
+                s, co = (k, other) if op == ca.OP_SIN else (other, k)
+                body.append(f"    wbv t{s}, t{co}; wbv_sincos({operand(js[0])}, &t{s}, &t{co});")
+                done.add(other)
+                continue
+        body.append(f"    const wbv t{k} = {vops[op].format(*(operand(j) for j in js))};")
+    if not lean:
+        n_p = fn.nnz_in(1)
+        prep.append(f"    {{ int j; for (j = 0; j < {n_p}; ++j) pre[j] = p[j]; }} pre[{n_p}] = h;")
+        exported = {i: i for i in range(n_p + 1)}
+    prep.append("}")
+    n = len(exported) if lean else 0
+    head = [
+        f"static void {name}(const wbv *x, const double *pre, wbv *o0, wbv *o1, wbv *o2)",
+        "{",
+        "    const wbv zero = {0};",
+        "    (void)pre; (void)zero;",
+    ]
+    head += [f"    const wbv c{i} = zero + ({tg.real})pre[{i}];" for i in range(n)]
+    lanes = "\n".join([*head, *body, "}"]) + "\n"
+    return LaneCode("\n".join(prep) + "\n", lanes, max(len(exported), 1))
 
 
 DRIVER_SIMD_C = """\
-/* SIMD driver: blocks of 4 trajectories, one per vector lane; per-lane bookkeeping as in the
- * scalar driver (wb_batch.c), the step itself in the lane functions above. */
+/* SIMD driver: blocks of WB_W trajectories, one per vector lane. The per-sample checks
+ * (reach, collision, clearance, path length, limits, finiteness) are vector operations on
+ * all lanes at once; only a lane's exit (and kept samples) is handled lane by lane. */
+#include <string.h>
 #define NX {nx}
 #define WB_SKIP {skip}
 #define WB_M {m}
@@ -135,28 +490,27 @@ DRIVER_SIMD_C = """\
 #define WB_IDX_CHI_A {idx_chi_a}
 #define WB_IDX_U_MAX {idx_u_max}
 #define WB_NP {np}
-typedef void (*wb_lanes_fn)(const wbv *x, const double *p, double h, wbv *o0, wbv *o1, wbv *o2);
+#define WB_NPRE {npre}
+typedef void (*wb_prep_fn)(const double *p, double h, double *pre);
+typedef void (*wb_lanes_fn)(const wbv *x, const double *pre, wbv *o0, wbv *o1, wbv *o2);
 typedef int (*wb_step_fn)(const double **arg, double **res, int *iw, double *w, int mem);
+static const wb_prep_fn wb_prep_tab[] = {{ {prep_table} }};
 static const wb_lanes_fn wb_lanes_tab[] = {{ {lanes_table} }};
 static const wb_step_fn wb_steps_tab[] = {{ {steps_table} }};
 
 /* Parameters of the law restricted to the obstacles near any active lane (all of them without WB_SKIP). */
-static int wb_select(const wbv *xv, const int *act, const double *pf, double reach2, double *pk)
+static int wb_select(const wbv *xv, wbl act, const double *pf, double reach2, double *pk)
 {{
-    int j, t, l, k = 0;
+    int j, t, k = 0;
 #if WB_SKIP
     int sel[WB_M + 1];
     for (j = 0; j < WB_M; ++j) {{
-        int near = 0;
-        for (l = 0; l < 4; ++l) {{
-            double dx = xv[0][l] - pf[2 + 2 * j], dy = xv[1][l] - pf[3 + 2 * j];
-            if (act[l] && !(dx * dx + dy * dy >= reach2)) near = 1;
-        }}
-        if (near) sel[k++] = j;
+        wbv dx = xv[0] - (wbs)pf[2 + 2 * j], dy = xv[1] - (wbs)pf[3 + 2 * j];
+        if (wbl_any(act & ~(dx * dx + dy * dy >= (wbs)reach2))) sel[k++] = j; /* near (or NaN): keep */
     }}
 {pack_selected}
 #else
-    (void)xv; (void)act; (void)reach2; (void)l; (void)t;
+    (void)xv; (void)act; (void)reach2; (void)t;
     for (j = 0; j < WB_NP; ++j) pk[j] = pf[j];
 #endif
     return k;
@@ -168,10 +522,18 @@ static void wb_law_at(const double *x, const double *pf, double reach2, double *
     double pk[WB_NP + 1], xn[NX], zero = 0;
     const double *arg[3];
     double *res[3];
-    wbv xv[NX];
-    int c, act[4] = {{1, 0, 0, 0}}, k;
-    for (c = 0; c < NX; ++c) {{ wbv v = {{x[c], x[c], x[c], x[c]}}; xv[c] = v; }}
-    k = wb_select(xv, act, pf, reach2, pk);
+    int j, t, k = 0;
+#if WB_SKIP
+    int sel[WB_M + 1];
+    for (j = 0; j < WB_M; ++j) {{
+        double dx = x[0] - pf[2 + 2 * j], dy = x[1] - pf[3 + 2 * j];
+        if (!(dx * dx + dy * dy >= reach2)) sel[k++] = j;
+    }}
+{pack_selected}
+#else
+    (void)reach2; (void)t;
+    for (j = 0; j < WB_NP; ++j) pk[j] = pf[j];
+#endif
     arg[0] = x; arg[1] = pk; arg[2] = &zero;
     res[0] = xn; res[1] = u; res[2] = w;
     wb_steps_tab[k](arg, res, 0, 0, 0);
@@ -182,70 +544,85 @@ static void wb_run_block(int i0, int nl, int M, int N, double dt, const double *
                          double *traj, int n_samples, int *status, int *steps, double *t_reach, double *final_d,
                          double *min_clear, double *max_u, double *max_w, double *path)
 {{
-    wbv xv[NX], xn[NX], uv[1], wv[1];
-    double pk[WB_NP + 1], reach2 = 0, tr[4], clear[4], mu[4], mw[4], len[4], dcur[4];
-    int act[4], st[4], nst[4], c, j, l, k, kq, nact;
+    const wbv zero = {{0}};
+    wbv xv[NX], xn[NX], uv[1], wv[1], clear2 = zero + __builtin_inff(), mu = zero, mw = zero, len = zero;
+    double pk[WB_NP + 1], pk_prev[WB_NP + 1], pre[WB_NPRE], reach2 = 0, tr[WB_W], fd[WB_W];
+    double tol2 = tol >= 0 ? tol * tol : -1, rcol2 = r_col >= 0 ? r_col * r_col : -1;
+    int st[WB_W], nst[WB_W], c, j, l, k, kq, kq_prev = -1;
+    wbl act;
 #if WB_SKIP
     double reach = p[WB_IDX_CHI_A] + dt * p[WB_IDX_U_MAX];
     reach2 = reach * reach * 1.00001;
 #endif
-    for (l = 0; l < 4; ++l) {{
+    for (l = 0; l < WB_W; ++l) {{
         int src = l < nl ? l : 0;
-        for (c = 0; c < NX; ++c) xv[c][l] = X[(size_t)c * M + i0 + src];
-        act[l] = l < nl; st[l] = 0; nst[l] = 0; tr[l] = NAN; clear[l] = INFINITY;
-        mu[l] = mw[l] = len[l] = 0; dcur[l] = 0;
+        for (c = 0; c < NX; ++c) xv[c][l] = (wbs)X[(size_t)c * M + i0 + src];
+        act[l] = l < nl ? -1 : 0;
+        st[l] = 0; nst[l] = 0; tr[l] = NAN; fd[l] = 0;
     }}
+    memset(pk, 0, sizeof pk);
+    memset(pk_prev, 0, sizeof pk_prev);
     for (k = 0;; ++k) {{
-        nact = 0;
-        for (l = 0; l < nl; ++l) {{
-            double d, chi = INFINITY, x0, x1;
-            int last;
-            if (!act[l]) continue;
-            x0 = xv[0][l]; x1 = xv[1][l];
-            d = hypot(x0 - tx, x1 - ty);
-            dcur[l] = d;
-            if (isnan(tr[l]) && d <= tol) tr[l] = k * dt;
-            for (j = 0; j < n_obs; ++j) {{
-                double cj = hypot(x0 - obs[2 * j], x1 - obs[2 * j + 1]);
-                if (cj < chi) chi = cj;
-            }}
-            if (chi < clear[l]) clear[l] = chi;
-            if (traj && k % stride == 0 && k / stride < n_samples)
+        wbv dx = xv[0] - (wbs)tx, dy = xv[1] - (wbs)ty, d2 = dx * dx + dy * dy, c2 = zero + __builtin_inff();
+        wbl near, ev;
+        for (j = 0; j < n_obs; ++j) {{
+            wbv ex = xv[0] - (wbs)obs[2 * j], ey = xv[1] - (wbs)obs[2 * j + 1], e2 = ex * ex + ey * ey;
+            c2 = wbv_sel(e2 < c2, e2, c2);
+        }}
+        clear2 = wbv_sel(act & (c2 < clear2), c2, clear2);
+        near = act & (d2 <= (wbs)tol2);
+        if (wbl_any(near))
+            for (l = 0; l < nl; ++l) if (near[l] && isnan(tr[l])) tr[l] = k * dt;
+        if (traj && k % stride == 0 && k / stride < n_samples)
+            for (l = 0; l < nl; ++l) if (act[l])
                 for (c = 0; c < NX; ++c) traj[((size_t)(k / stride) * NX + c) * M + i0 + l] = xv[c][l];
-            last = k == N;
-            if (early_exit && d <= tol) {{ st[l] = 1; last = 1; }}
-            if (early_exit && chi <= r_col) {{ st[l] = 2; last = 1; }}
-            if (last) {{
+        ev = k == N ? act : (act ^ act);
+        if (early_exit) ev |= near | (act & (c2 <= (wbs)rcol2));
+        if (wbl_any(ev)) {{
+            for (l = 0; l < nl; ++l) {{
                 double xs[NX], u, w;
+                if (!ev[l]) continue;
+                if (early_exit && c2[l] <= rcol2) st[l] = 2;
+                else if (early_exit && d2[l] <= tol2) st[l] = 1;
                 for (c = 0; c < NX; ++c) xs[c] = xv[c][l];
                 wb_law_at(xs, p, reach2, &u, &w);
-                if (fabs(u) > mu[l]) mu[l] = fabs(u);
-                if (fabs(w) > mw[l]) mw[l] = fabs(w);
-                act[l] = 0;
+                if (fabs(u) > mu[l]) mu[l] = (wbs)fabs(u);
+                if (fabs(w) > mw[l]) mw[l] = (wbs)fabs(w);
+                fd[l] = hypot(xs[0] - tx, xs[1] - ty);
                 nst[l] = k;
-            }} else {{
-                ++nact;
             }}
+            act &= ~ev;
         }}
-        if (nact == 0) break;
+        if (!wbl_any(act)) break;
         kq = wb_select(xv, act, p, reach2, pk);
-        wb_lanes_tab[kq](xv, pk, dt, xn, uv, wv);
-        for (l = 0; l < nl; ++l) {{
-            int bad = 0;
-            if (!act[l]) continue;
-            if (fabs(uv[0][l]) > mu[l]) mu[l] = fabs(uv[0][l]);
-            if (fabs(wv[0][l]) > mw[l]) mw[l] = fabs(wv[0][l]);
-            for (c = 0; c < NX; ++c) if (!isfinite(xn[c][l])) bad = 1;
-            if (bad) {{ st[l] = 3; act[l] = 0; nst[l] = k; continue; }}
-            len[l] += hypot(xn[0][l] - xv[0][l], xn[1][l] - xv[1][l]);
-            for (c = 0; c < NX; ++c) xv[c][l] = xn[c][l];
+        if (kq != kq_prev || memcmp(pk, pk_prev, sizeof pk) != 0) {{
+            wb_prep_tab[kq](pk, dt, pre);
+            memcpy(pk_prev, pk, sizeof pk);
+            kq_prev = kq;
+        }}
+        wb_lanes_tab[kq](xv, pre, xn, uv, wv);
+        mu = wbv_sel(act & (wbv_fabs(uv[0]) > mu), wbv_fabs(uv[0]), mu);
+        mw = wbv_sel(act & (wbv_fabs(wv[0]) > mw), wbv_fabs(wv[0]), mw);
+        {{
+            wbl fin = act;
+            wbv ex, ey;
+            for (c = 0; c < NX; ++c) fin &= (xn[c] - xn[c]) == 0; /* NaN and inf give NaN */
+            if (wbl_any(act & ~fin)) {{
+                for (l = 0; l < nl; ++l) if (act[l] && !fin[l]) {{
+                    st[l] = 3; nst[l] = k; fd[l] = hypot(xv[0][l] - tx, xv[1][l] - ty);
+                }}
+                act = fin;
+            }}
+            ex = xn[0] - xv[0]; ey = xn[1] - xv[1];
+            len += wbv_sel(act, wbv_sqrt(ex * ex + ey * ey), zero);
+            for (c = 0; c < NX; ++c) xv[c] = wbv_sel(act, xn[c], xv[c]);
         }}
     }}
     for (l = 0; l < nl; ++l) {{
         int i = i0 + l;
         for (c = 0; c < NX; ++c) X[(size_t)c * M + i] = xv[c][l];
-        status[i] = st[l]; steps[i] = nst[l]; t_reach[i] = tr[l]; final_d[i] = dcur[l];
-        min_clear[i] = n_obs ? clear[l] : NAN; max_u[i] = mu[l]; max_w[i] = mw[l]; path[i] = len[l];
+        status[i] = st[l]; steps[i] = nst[l]; t_reach[i] = tr[l]; final_d[i] = fd[l];
+        min_clear[i] = n_obs ? sqrt((double)clear2[l]) : NAN; max_u[i] = mu[l]; max_w[i] = mw[l]; path[i] = len[l];
     }}
 }}
 
@@ -254,13 +631,13 @@ int wb_batch_run(int M, int N, double dt, const double *P, int p_stride, double 
                  int n_samples, int *status, int *steps, double *t_reach, double *final_d, double *min_clear,
                  double *max_u, double *max_w, double *path, int n_threads)
 {{
-    int b, nb = (M + 3) / 4;
+    int b, nb = (M + WB_W - 1) / WB_W;
     (void)n_threads; (void)p_stride;
 #ifdef _OPENMP
 #pragma omp parallel for schedule(dynamic, 1) num_threads(n_threads)
 #endif
     for (b = 0; b < nb; ++b) {{
-        int i0 = 4 * b, nl = M - i0 < 4 ? M - i0 : 4;
+        int i0 = WB_W * b, nl = M - i0 < WB_W ? M - i0 : WB_W;
         wb_run_block(i0, nl, M, N, dt, P, X, tol, tx, ty, n_obs, obs, r_col, early_exit, stride, traj, n_samples,
                      status, steps, t_reach, final_d, min_clear, max_u, max_w, path);
     }}
