@@ -2,6 +2,7 @@
 
 import dataclasses
 
+import casadi as ca
 import numpy as np
 import pytest
 
@@ -12,6 +13,7 @@ from wheelbot_cas.sim.problem import build_problem
 from wheelbot_cas.sim.result import SimulationError
 from wheelbot_cas.sim.simulate import BACKENDS
 from wheelbot_cas.simulation import simulate
+from wheelbot_cas.tape.vector_c import TARGETS, available_isas, lean_step
 
 
 def _short(name, t_final):
@@ -144,19 +146,26 @@ def test_skipping_far_obstacles_changes_nothing():
     assert np.nanmin(fast.metrics["min_clearance"]) < s.field.chi_a  # some trajectories do come near
 
 
+ISAS = available_isas()
+
+
+@pytest.mark.parametrize("isa", ["avx2", "avx512"])
 @pytest.mark.parametrize(
     ("name", "t_final"), [("fig12-two-obstacles", 400.0), ("fig13-apf", 60.0), ("fig07-positioning", 60.0)]
 )
-def test_simd_lanes_match_the_scalar_path(name, t_final):
-    """SIMD (libmvec) vs scalar: same statuses and step counts, states and metrics within 1e-9."""
+def test_simd_lanes_match_the_scalar_path(name, t_final, isa):
+    """SIMD (libmvec, lean step) vs scalar, each width this machine runs: same statuses and step
+    counts, states and metrics within 1e-9."""
     assert batch.simd_available()  # CI machines are x86-64 with AVX2 and glibc
+    if isa not in ISAS:
+        pytest.skip(f"this machine has no {isa}")
     s = _short(name, t_final)
     rng = np.random.default_rng(2)
     c = np.array(s.start)
-    M = 11  # not a multiple of the 4 lanes
+    M = 11  # not a multiple of the 4 or 8 lanes
     starts = np.column_stack([c[0] + rng.uniform(-1, 1, M), c[1] + rng.uniform(-1, 1, M), rng.uniform(-3, 3, M)])
     a = batch.simulate_batch(s, starts, simd=False, stride=50)
-    b = batch.simulate_batch(s, starts, simd=True, stride=50)
+    b = batch.simulate_batch(s, starts, simd=isa, stride=50)
     np.testing.assert_array_equal(a.status, b.status)
     np.testing.assert_array_equal(a.metrics["steps"], b.metrics["steps"])
     np.testing.assert_allclose(b.final, a.final, rtol=0, atol=1e-9)
@@ -200,3 +209,60 @@ def test_starts_shape_and_memory_are_checked_before_c_runs():
         batch.simulate_batch(sc, np.array([[np.nan, 0.0, 0.0]]))
     with pytest.raises(ValueError, match="GiB"):
         batch.simulate_batch(sc, np.zeros((200_000, 3)), stride=1)  # 200 000 x 12 001 samples x 4 doubles
+
+
+def test_the_widest_simd_width_is_the_default_and_part_of_the_cache_key(monkeypatch):
+    assert batch.simd_target().isa == ISAS[0]
+    assert batch.simd_target(True, precision="single").lanes == 2 * batch.simd_target().lanes
+    assert batch.simd_target(None, per_run=True) is None and batch.simd_target(False) is None
+    p = build_problem(_short("fig12-two-obstacles", 1.0))
+    keys = {batch.batch_library(p.law, simd=t, spec=p.spec, n=1).build.key for t in TARGETS.values() if t.isa in ISAS}
+    assert len(keys) == 2 * len(ISAS)
+    monkeypatch.setenv("WHEELBOT_CAS_SIMD", "avx2")
+    assert available_isas() == ("avx2",)
+    monkeypatch.setenv("WHEELBOT_CAS_SIMD", "off")
+    assert available_isas() == () and batch.simd_target() is None
+    with pytest.raises(ValueError, match="simd='avx2' needs x86-64 with AVX2"):
+        batch.simulate_batch(_short("fig07-positioning", 1.0), np.zeros((1, 3)), simd="avx2")
+
+
+def test_lean_step_equals_the_step():
+    """The wrap rewrite is the same map: the lean step agrees with the graph's step to round-off."""
+    s = _short("fig12-two-obstacles", 1.0)
+    p = build_problem(s)
+    f = batch.step_function(p.spec.function(1, 2))
+    g = lean_step(f)
+    assert g.n_instructions() < f.n_instructions() + 60  # a few selects for the zero gradient
+    count = [sum(F.instruction_id(k) == ca.OP_ATAN2 for k in range(F.n_instructions())) for F in (f, g)]
+    assert count == [8, 4]
+    rng = np.random.default_rng(0)
+    pv = p.param_vector()
+    for x in [*np.column_stack([rng.uniform(0, 12, 300), rng.uniform(0, 12, 300), rng.uniform(-4, 4, 300)]),
+              np.array([0.0, 0.0, 1.0])]:  # fmt: skip  # the target: zero gradient
+        for a, b in zip(f(x, pv, 0.01), g(x, pv, 0.01), strict=True):
+            np.testing.assert_allclose(np.array(b), np.array(a), rtol=1e-13, atol=1e-13)
+
+
+def test_single_precision_outcomes_equal_double_on_a_grid():
+    """precision='single': the status (reached / collision / ran all steps) of >= 99.9 % of a grid of
+    starts equals double's; the differing starts are reported."""
+    s = _short("fig12-two-obstacles", 300.0)  # reaching takes ~190 s
+    g = np.linspace(0.5, 11.5, 16)
+    xx, yy, pp = np.meshgrid(g, g, np.linspace(-np.pi, np.pi, 6, endpoint=False), indexing="ij")
+    starts = np.column_stack([xx.ravel(), yy.ravel(), pp.ravel()])
+    d = batch.simulate_batch(s, starts, collision_radius=0.5)
+    f = batch.simulate_batch(s, starts, collision_radius=0.5, precision="single")
+    assert set(d.status) >= {1, 2}  # both outcomes occur on the grid
+    differ = np.flatnonzero(d.status != f.status)
+    print(f"single vs double: {differ.size} of {len(starts)} starts differ: {starts[differ].tolist()}")
+    assert differ.size <= 0.001 * len(starts)
+    ok = d.status == f.status
+    np.testing.assert_allclose(f.final[ok & (d.status == 1), :2], d.final[ok & (d.status == 1), :2], atol=1e-3)
+
+
+def test_single_precision_needs_the_simd_driver():
+    s = _short("fig07-positioning", 1.0)
+    with pytest.raises(ValueError, match="precision='single' needs the SIMD driver"):
+        batch.simulate_batch(s, np.zeros((1, 3)), simd=False, precision="single")
+    with pytest.raises(ValueError, match="precision must be"):
+        batch.simulate_batch(s, np.zeros((1, 3)), precision="half")

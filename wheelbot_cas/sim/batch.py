@@ -572,7 +572,7 @@ def simulate_batch(
     if precision not in ("double", "single"):
         raise ValueError(f"precision must be 'double' or 'single', got {precision!r}")
     if simd and not simd_available():
-        raise ValueError("simd=True needs x86-64 with AVX2 and glibc's libmvec; use simd=False")
+        raise ValueError(f"simd={simd!r} needs x86-64 with AVX2 and glibc's libmvec; use simd=False")
     if isinstance(simd, str) and simd not in available_isas():
         have = ", ".join(available_isas()) or "none"
         raise ValueError(f"simd={simd!r}: this machine runs {have} (of avx512, avx2)")

@@ -16,7 +16,11 @@ by rules applied to the tape, never by a second copy of a formula:
 * the instructions that depend only on the parameters and dt (gains, χ_a², 1/δ, …) are
   computed once per parameter set (a *prep* function, in scalar double), not once per step;
 * a division by such an invariant becomes a multiplication by its reciprocal (computed once);
-* in double, a sin and a cos of the same value are one libmvec ``sincos`` call.
+* tanh x = expm1(2x) / (expm1(2x) + 2) (±1 beyond |x| ≥ 20): libmvec's expm1 and a division
+  cost less than its tanh.
+
+(libmvec's exported ``sincos`` takes vectors of pointers; one sincos instead of a sin and a cos
+of the same value was measured slower, so it is off: ``_OPTS``.)
 
 The other operations are the tape's, in the tape's order (+, −, ×, √, comparisons and
 selections as in scalar C, no FMA contraction); libmvec's functions are accurate to a few
@@ -239,6 +243,7 @@ def vector_header(tg: SimdTarget | None = None) -> str:
     ]
     for fn in ("sin", "cos", "tan", "exp", "log", "tanh", "atan"):
         lines.append(f"extern wbv {tg.mvec(fn)}(wbv);")
+    lines.append(f"extern wbv {tg.mvec('expm1')}(wbv);")
     lines += [f"extern wbv {tg.mvec('atan2', 2)}(wbv, wbv);", f"extern wbv {tg.mvec('pow', 2)}(wbv, wbv);"]
     if tg.precision == "double":
         lines.append(f"extern void {tg.mvec('sincos', 3)}(wbv, wbl, wbl);")
@@ -286,6 +291,10 @@ def _vector_ops(tg: SimdTarget) -> dict:
     }
 
 
+#: Optional rewrites of the lean step: ``"tanh"`` (tanh from expm1, kept: faster than libmvec's tanh)
+#: and ``"sincos"`` (libmvec's exported sincos takes vectors of pointers; measured slower than a sin
+#: and a cos, so off).
+_OPTS = frozenset({"tanh"})
 _COMPARISONS = frozenset((ca.OP_LE, ca.OP_LT, ca.OP_EQ, ca.OP_NE, ca.OP_NOT, ca.OP_AND, ca.OP_OR))
 _UNARY_MVEC = {
     ca.OP_SIN: "sin",
@@ -384,7 +393,7 @@ def lane_code(fn: ca.Function, name: str, tg: SimdTarget | None = None, lean: bo
             inv[k] = all(inv[j] for j in src[k])
     # sin/cos pairs of one value (double: one sincos)
     pair: dict[tuple[int, int], int] = {}
-    if lean and tg.precision == "double":
+    if lean and tg.precision == "double" and "sincos" in _OPTS:
         for k, (op, _a, _r, _c) in enumerate(prog):
             if op in (ca.OP_SIN, ca.OP_COS) and not inv[k]:
                 pair.setdefault((op, src[k][0]), k)
@@ -460,6 +469,14 @@ def lane_code(fn: ca.Function, name: str, tg: SimdTarget | None = None, lean: bo
                 body.append(f"    wbv t{s}, t{co}; wbv_sincos({operand(js[0])}, &t{s}, &t{co});")
                 done.add(other)
                 continue
+        if lean and op == ca.OP_TANH and "tanh" in _OPTS:  # tanh x = expm1(2x) / (expm1(2x) + 2)
+            body.append(f"    const wbv e{k} = {tg.mvec('expm1')}(2 * {operand(js[0])});")
+            x = operand(js[0])
+            body.append(
+                f"    const wbv t{k} = wbv_sel(wbv_fabs({x}) >= 20, wbv_sel({x} < 0, zero - 1, zero + 1), "
+                f"e{k} / (e{k} + 2));"
+            )
+            continue
         body.append(f"    const wbv t{k} = {vops[op].format(*(operand(j) for j in js))};")
     if not lean:
         n_p = fn.nnz_in(1)
