@@ -40,8 +40,20 @@ def test_bench_json_schema(quick_bench):
     )
     assert all(_positive(v) for v in data["controller_ns_per_call"].values())
     choices = data["batch_choices_ns_per_step"]
-    assert set(choices) == {"scalar, all obstacles", "scalar, skip far obstacles", "simd, skip far obstacles"}
+    assert {"scalar, all obstacles", "scalar, skip far obstacles", "simd avx2 (4 doubles), lean step"} <= set(choices)
     assert all(_positive(v) for v in choices.values())  # this machine has AVX2 + libmvec
+    assert data["per_core_vs_casadi_c"] == pytest.approx(
+        data["sim_ns_per_step"]["casadi-c"] / data["sim_ns_per_step"]["batch-c-1-thread"]
+    )
+    sc = data["scaling"]
+    assert sc["wall_ratio"] == pytest.approx(
+        data["sim_ns_per_step"]["batch-c-1-thread"] / data["sim_ns_per_step"]["batch-c-all-threads"]
+    )
+    assert _positive(sc["cpu_ns_per_step_all_threads"]) and _positive(sc["cores_busy_all_threads"])
+    assert data["simd"]["isa"] == data["simd"]["available"][0] and data["simd"]["lanes"] in (4, 8)
+    assert "avx2" in data["machine"]["vector_features"]
+    ir = data["callgrind_ir_per_step"]
+    assert "scalar, skip far obstacles" in ir and all(v is None or _positive(v) for v in ir.values())
     for t in data["targets"].values():
         assert set(t) == {"target", "measured", "met"} and isinstance(t["met"], bool)
     m = data["machine"]
@@ -52,7 +64,8 @@ def test_bench_md_reports_every_backend_and_the_targets(quick_bench):
     md = (quick_bench / "bench-quick.md").read_text()
     for k in (*bench.SIM_KEYS, *bench.CONTROLLER_KEYS):
         assert f"`{k}`" in md
-    assert "## Targets" in md and "50×" in md and "200 ns" in md
+    assert "## Targets" in md and "15×" in md and "100 ns" in md and "1.8×" in md and "50×" in md
+    assert "per_core_vs_casadi_c" in md and "load" in md and "callgrind" in md
 
 
 def test_all_runs_codegen_and_a_quick_bench(tmp_path, monkeypatch):

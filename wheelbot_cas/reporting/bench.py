@@ -42,7 +42,14 @@ SIM_KEYS = ("python-scipy", "casadi-vm", "casadi-c", "batch-c-1-thread", "batch-
 CONTROLLER_KEYS = ("c-double", "c-float", "casadi-vm-call", "casadi-vm-map")
 #: Targets of the issue (for the report, never for tests).
 TARGET_BATCH_SPEEDUP = 50.0
-TARGET_CONTROLLER_NS = 200.0
+TARGET_CONTROLLER_NS = 100.0
+TARGET_PER_CORE_VS_CASADI_C = 15.0
+TARGET_SCALING = 1.8
+#: CPU features the report lists (those the batch engine can use, and their relatives)
+VECTOR_FEATURES = ("sse4_2", "avx", "avx2", "fma", "avx512f", "avx512dq", "avx512vl", "avx512bw")
+#: callgrind instruction counts per trajectory step of the pre-change engine (commit 8d00682, same
+#: harness and sizes as :func:`callgrind_ir_per_step`): the "before" of the lean step
+BEFORE_IR_PER_STEP = {"scalar": 4137, "simd avx2": 1143}
 
 
 def _best(fn, repeats: int) -> tuple[float, float]:
@@ -82,6 +89,12 @@ def _cpu() -> str:
     return platform.processor() or platform.machine()
 
 
+def _cpu_flags() -> frozenset[str]:
+    from wheelbot_cas.tape.vector_c import cpu_flags
+
+    return cpu_flags()
+
+
 def _casadi_c_mapaccum(law, n: int):
     """CasADi-generated C of the ``n``-step mapaccum, compiled and loaded with ``casadi.external``."""
     from wheelbot_cas.build import compiler as cbuild
@@ -96,6 +109,57 @@ def _casadi_c_mapaccum(law, n: int):
         src = Path(tmp, f"{name}.c").read_text()
     build = cbuild.build_shared(name, {f"{name}.c": src}, strict=False)
     return ca.external(chunk.name(), str(build.path))
+
+
+def callgrind_ir_per_step(lib_path: str, problem, starts: np.ndarray, nx: int, steps: int) -> float | None:
+    """Instructions (valgrind's callgrind, ``Ir``) inside ``wb_batch_run`` per trajectory step, one thread.
+
+    A small C program loads the library and runs ``starts`` for ``steps`` steps without early exit;
+    load-independent, unlike timings. None without valgrind, or where it cannot run the code
+    (valgrind has no AVX-512).
+    """
+    import re
+    import shutil
+    import subprocess
+
+    from wheelbot_cas.build.compiler import compiler
+
+    if shutil.which("valgrind") is None:
+        return None
+    s = problem.scenario
+    M = starts.shape[0]
+    X = np.zeros((nx, M))
+    X[:3] = starts.T
+    obs = np.array([[o.x, o.y] for o in s.obstacles], dtype=float).ravel()
+
+    def arr(name, a):
+        return f"static double {name}[] = {{{', '.join(repr(float(v)) for v in np.ravel(a))}}};"
+
+    src = "\n".join([
+        "#include <dlfcn.h>", "#include <math.h>", "#include <stdio.h>",
+        "typedef int (*run_fn)(int, int, double, const double *, int, double *, double, double, double, int,",
+        "    const double *, double, int, int, double *, int, int *, int *, double *, double *, double *, double *,",
+        "    double *, double *, int);",
+        arr("P", problem.param_vector()), arr("X", X), arr("OBS", obs if obs.size else [0.0]),
+        f"static int st[{M}], sp[{M}]; static double a[{M}], b[{M}], c[{M}], d[{M}], e[{M}], f[{M}];",
+        "int main(void)", "{",
+        f"    void *h = dlopen({json.dumps(lib_path)}, RTLD_NOW);",
+        "    run_fn run;",
+        '    if (!h) { fprintf(stderr, "%s\\n", dlerror()); return 1; }',
+        '    run = (run_fn)dlsym(h, "wb_batch_run");',
+        f"    run({M}, {steps}, {s.sim.dt!r}, P, 0, X, {s.sim.tol!r}, {s.target[0]!r}, {s.target[1]!r}, "
+        f"{obs.size // 2}, OBS, -INFINITY, 0, 1, 0, 0, st, sp, a, b, c, d, e, f, 1);",
+        '    printf("%g\\n", X[0]);', "    return 0;", "}",
+    ])  # fmt: skip
+    with tempfile.TemporaryDirectory() as tmp:
+        Path(tmp, "harness.c").write_text(src)
+        exe, out = str(Path(tmp, "harness")), str(Path(tmp, "cg.out"))
+        subprocess.run([*compiler(), "-O2", "-o", exe, str(Path(tmp, "harness.c")), "-ldl", "-lm"], check=True)
+        cmd = ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", "--toggle-collect=wb_batch_run", exe]
+        if subprocess.run(cmd, capture_output=True, check=False).returncode != 0:
+            return None
+        m = re.search(r"^(?:summary|totals):\s*(\d+)", Path(out).read_text(), re.M)
+    return int(m.group(1)) / (M * steps) if m else None
 
 
 def measure(quick: bool = False, progress: Callable[[str], None] = lambda _m: None) -> dict:
@@ -166,21 +230,48 @@ def measure(quick: bool = False, progress: Callable[[str], None] = lambda _m: No
     for key, th in (("batch-c-1-thread", 1), ("batch-c-all-threads", threads)):
         t = _best(lambda th=th: batch.simulate_batch(sb, starts, early_exit=False, threads=th), reps)
         put(sim, key, t, M * z["batch_steps"])
+    tg = batch.simd_target()
 
-    # design choice measured side by side: skipping obstacles beyond chi_a (kept) vs evaluating all
+    # design choices measured side by side, one thread: the library of each is swapped in
     def one_thread(**kw):
-        batch.simulate_batch(sb, starts[:2], early_exit=False, **kw)
-        wall, _ = _best(lambda: batch.simulate_batch(sb, starts, early_exit=False, threads=1, **kw), reps)
-        return wall / (M * z["batch_steps"]) * 1e9
+        lib = batch.batch_library(law, spec=problem.spec, n=s.field.n, **kw)
+        orig = batch.batch_library
+        batch.batch_library = lambda *_a, **_k: lib
+        try:
+            simd = kw.get("simd") or False
+            run = {"simd": simd is not False}
+            batch.simulate_batch(sb, starts[:2], early_exit=False, **run)
+            wall, cpu = _best(lambda: batch.simulate_batch(sb, starts, early_exit=False, threads=1, **run), reps)
+        finally:
+            batch.batch_library = orig
+        return wall / (M * z["batch_steps"]) * 1e9, cpu / (M * z["batch_steps"]) * 1e9
 
-    simd = batch.simd_available()
-    choices = {
-        "scalar, all obstacles": one_thread(simd=False, skip_far_obstacles=False),
-        "scalar, skip far obstacles": one_thread(simd=False),
-        "simd, skip far obstacles": one_thread(simd=True) if simd else None,
-    }
-    if not simd:
+    from wheelbot_cas.tape.vector_c import TARGETS, available_isas
+
+    variants = {"scalar, all obstacles": {"simd": False, "skip": False}, "scalar, skip far obstacles": {"simd": False}}
+    for isa in reversed(available_isas()):
+        t_d = TARGETS[isa, "double"]
+        variants[f"simd {isa} ({t_d.lanes} doubles), plain tape"] = {"simd": t_d, "lean": False}
+        variants[f"simd {isa} ({t_d.lanes} doubles), lean step"] = {"simd": t_d}
+        t_s = TARGETS[isa, "single"]
+        variants[f"simd {isa} ({t_s.lanes} floats, opt-in single), lean step"] = {"simd": t_s}
+    choices, choices_cpu = {}, {}
+    for name, kw in variants.items():
+        choices[name], choices_cpu[name] = one_thread(**kw)
+    if tg is None:
         notes.append("simd: this machine has no AVX2 + libmvec; the batch rows are scalar.")
+
+    progress("bench: callgrind instruction counts of the batch step")
+    ir: dict[str, float | None] = {}
+    cg_starts, cg_steps = starts[:16], 300
+    cg = {"scalar, skip far obstacles": {"simd": False}}
+    if "avx2" in available_isas():
+        cg["simd avx2, plain tape"] = {"simd": TARGETS["avx2", "double"], "lean": False}
+        cg["simd avx2, lean step"] = {"simd": TARGETS["avx2", "double"]}
+        cg["simd avx2 single, lean step"] = {"simd": TARGETS["avx2", "single"]}
+    for name, kw in cg.items():
+        lib = batch.batch_library(law, spec=problem.spec, n=s.field.n, **kw)
+        ir[name] = callgrind_ir_per_step(str(lib.build.path), problem, cg_starts, lib.nx, cg_steps)
 
     progress("bench: controller latency")
     rec = from_scenario(s)
@@ -210,12 +301,19 @@ def measure(quick: bool = False, progress: Callable[[str], None] = lambda _m: No
     vm = sim["casadi-vm"]
     ratio = {k: (None if v is None else vm / v) for k, v in sim.items()}
     speedup = ratio["batch-c-all-threads"]
+    per_core = sim["casadi-c"] / sim["batch-c-1-thread"]
+    scaling = sim["batch-c-1-thread"] / sim["batch-c-all-threads"]
+    load_end = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
     targets = {
-        "batch_c_all_threads_vs_vm": {"target": TARGET_BATCH_SPEEDUP, "measured": speedup,
-                                      "met": bool(speedup >= TARGET_BATCH_SPEEDUP)},
+        "per_core_vs_casadi_c": {"target": TARGET_PER_CORE_VS_CASADI_C, "measured": per_core,
+                                 "met": bool(per_core >= TARGET_PER_CORE_VS_CASADI_C)},
+        "scaling": {"target": TARGET_SCALING, "measured": scaling, "met": bool(scaling >= TARGET_SCALING)},
         "controller_c_double_ns": {"target": TARGET_CONTROLLER_NS, "measured": ctrl["c-double"],
                                    "met": bool(ctrl["c-double"] <= TARGET_CONTROLLER_NS)},
+        "batch_c_all_threads_vs_vm": {"target": TARGET_BATCH_SPEEDUP, "measured": speedup,
+                                      "met": bool(speedup >= TARGET_BATCH_SPEEDUP)},
     }  # fmt: skip
+    flags = _cpu_flags()
     return {
         "scenario": SCENARIO,
         "dt": dt,
@@ -225,7 +323,27 @@ def measure(quick: bool = False, progress: Callable[[str], None] = lambda _m: No
         "controller_ns_per_call": ctrl,
         "sim_cpu_ns_per_step": {k: cpu_sim[k] for k in sim},
         "controller_cpu_ns_per_call": {k: cpu_ctrl[k] for k in ctrl},
+        "per_core_vs_casadi_c": per_core,
+        "per_core_vs_casadi_c_cpu": cpu_sim["casadi-c"] / cpu_sim["batch-c-1-thread"],
+        "scaling": {
+            "threads": threads,
+            "wall_ratio": scaling,
+            "cpu_ns_per_step_1_thread": cpu_sim["batch-c-1-thread"],
+            "cpu_ns_per_step_all_threads": cpu_sim["batch-c-all-threads"],
+            "cores_busy_all_threads": cpu_sim["batch-c-all-threads"] / sim["batch-c-all-threads"],
+            "load_average_1min_start": load,
+            "load_average_1min_end": load_end,
+        },
+        "simd": {
+            "isa": tg.isa if tg else None,
+            "lanes": tg.lanes if tg else 1,
+            "precision": "double",
+            "available": list(available_isas()),
+        },
         "batch_choices_ns_per_step": choices,
+        "batch_choices_cpu_ns_per_step": choices_cpu,
+        "callgrind_ir_per_step": ir,
+        "callgrind_ir_per_step_before": BEFORE_IR_PER_STEP,
         "targets": targets,
         "sizes": z,
         "notes": notes,
@@ -234,6 +352,7 @@ def measure(quick: bool = False, progress: Callable[[str], None] = lambda _m: No
             "load_average_1min": load,
             "threads": threads,
             "cpu": _cpu(),
+            "vector_features": [f for f in VECTOR_FEATURES if f in flags],
             "compiler": _compiler_line(),
             "flags": " ".join((*STRICT_FLAGS, *OPT_FLAGS, "-fopenmp")),
             "python": platform.python_version(),
@@ -255,28 +374,54 @@ def markdown(result: dict) -> str:
     """``bench.md`` text of a :func:`measure` result."""
     m, sim, ratio, ctrl, tg = (result[k] for k in ("machine", "sim_ns_per_step", "ratio_vs_vm",
                                                     "controller_ns_per_call", "targets"))  # fmt: skip
+    sc, sd = result["scaling"], result["simd"]
+    cs, cc = result["sim_cpu_ns_per_step"], result["controller_cpu_ns_per_call"]
+    feats = ", ".join(m.get("vector_features", [])) or "none listed"
+    width = f"{sd['isa']} ({sd['lanes']} double lanes)" if sd["isa"] else "scalar (no SIMD)"
+
+    def ld(v):
+        return "unknown" if v is None else f"{v:.2f}"
+
     lines = [
         "# Benchmark: integrators and controllers side by side",
         "",
-        "Generated by `wheelbot-cas bench`" + (" --quick" if result["quick"] else "") + f" in one run on {m['cpu']}, "
-        f"{m['cores']} cores, {m['compiler']}, flags `{m['flags']}`, Python {m['python']}, CasADi {m['casadi']}.",
+        "Generated by `wheelbot-cas bench`" + (" --quick" if result["quick"] else "") + f" in one run on {m['cpu']} "
+        f"(vector features: {feats}), {m['cores']} cores, {m['compiler']}, flags `{m['flags']}`, "
+        f"Python {m['python']}, CasADi {m['casadi']}.",
+        f"Machine load (1-minute average): {ld(sc['load_average_1min_start'])} at the start, "
+        f"{ld(sc['load_average_1min_end'])} at the end, on {m['cores']} cores.",
         "Timings vary between runs and machines; this file and `bench.json` are regenerated, not byte-compared. "
         "ns = wall time (best of the repeats); CPU ns = process time of that repeat, summed over threads "
         "(on a shared machine wall > CPU when the process waited for a core).",
         "",
+        "## Headline",
+        "",
+        f"- **Per core vs CasADi's generated C** (`per_core_vs_casadi_c`, batch 1 thread vs `casadi-c`, same run): "
+        f"**{result['per_core_vs_casadi_c']:.3g}×** wall ({result['per_core_vs_casadi_c_cpu']:.3g}× in CPU time); "
+        f"SIMD width used: {width}.",
+        f"- **Scaling** (`scaling`, {sc['threads']} threads vs 1): **{sc['wall_ratio']:.3g}×** wall; CPU "
+        f"{sc['cpu_ns_per_step_1_thread']:,.0f} ns per step on 1 thread, {sc['cpu_ns_per_step_all_threads']:,.0f} ns "
+        f"summed over {sc['threads']}; the process kept {sc['cores_busy_all_threads']:.2f} cores busy "
+        f"(load {ld(sc['load_average_1min_start'])}: other processes held the rest).",
+        "",
         f"## Closed loop of {result['scenario']} (law (22), RK4, dt = {result['dt']} s)",
         "",
-        "| backend | ns per closed-loop step | throughput vs CasADi VM | CPU ns per step |",
-        "|---|---:|---:|---:|",
+        "| backend | ns per closed-loop step | vs CasADi C | vs CasADi VM | CPU ns per step |",
+        "|---|---:|---:|---:|---:|",
     ]
-    cs, cc = result["sim_cpu_ns_per_step"], result["controller_cpu_ns_per_call"]
-    lines += [f"| `{k}` | {_fmt_ns(sim[k])} | {_fmt_ratio(ratio[k])} | {_fmt_ns(cs[k])} |" for k in SIM_KEYS]
+    cref = sim["casadi-c"]
+    lines += [
+        f"| `{k}` | {_fmt_ns(sim[k])} | {_fmt_ratio(None if sim[k] is None else cref / sim[k])} | "
+        f"{_fmt_ratio(ratio[k])} | {_fmt_ns(cs[k])} |"
+        for k in SIM_KEYS
+    ]
     lines += [
         "",
         "`python-scipy`: plain-Python right-hand side (translated from the graph's tape) in "
         "`scipy.integrate.solve_ivp` (RK45, max_step = dt), per solver step. `casadi-c`: CasADi's C of the "
-        "same `mapaccum` as `casadi-vm`, one trajectory. `batch-c-*`: `simulate_batch`, "
-        f"{result['sizes']['batch_traj']} trajectories × {result['sizes']['batch_steps']} steps, no early exit.",
+        "same `mapaccum` as `casadi-vm`, one trajectory. `batch-c-*`: `simulate_batch` (double, the default "
+        f"SIMD width), {result['sizes']['batch_traj']} trajectories × {result['sizes']['batch_steps']} steps, "
+        "no early exit. The VM's speed differs much between CPUs; CasADi's C is the steadier reference.",
         "",
         "## Controller call latency (law (22), two obstacles, 256 states along the Fig. 12 trajectory)",
         "",
@@ -290,53 +435,68 @@ def markdown(result: dict) -> str:
         "held as `DM` (converting them from numpy on every call would triple it); `casadi-vm-map`: "
         "the 256 states in one mapped call, per state. `c-*`: the generated step function, per call, from C.",
     ]
-    ch = result["batch_choices_ns_per_step"]
+    ch, chc = result["batch_choices_ns_per_step"], result["batch_choices_cpu_ns_per_step"]
     lines += [
         "",
         "## Batch integrator design choices (1 thread, same trajectories)",
         "",
-        "| choice | ns per step |",
+        "| choice | ns per step | CPU ns per step |",
+        "|---|---:|---:|",
+    ]
+    lines += [f"| {k} | {_fmt_ns(v)} | {_fmt_ns(chc.get(k))} |" for k, v in ch.items()]
+    lines += [
+        "",
+        "Kept: skipping obstacles beyond χa + dt·u_max (exact: they add zero); SIMD at the widest width the "
+        "CPU runs, chosen at run time (AVX-512: 8 doubles, AVX2: 4; libmvec); the lean step (the wrapped "
+        "heading error without its sin/cos/atan2, parameter-only instructions once per parameter set, "
+        "reciprocals of invariant divisors, tanh from expm1): round-off-level differences from the VM. "
+        "`plain tape`: the step's tape as it is, same driver. Single precision is opt-in "
+        '(`precision="single"`). `backend="c"` for one trajectory uses the scalar path, bit-identical to the VM.',
+    ]
+    ir, before = result["callgrind_ir_per_step"], result["callgrind_ir_per_step_before"]
+    lines += [
+        "",
+        "## Instructions per trajectory step (valgrind callgrind, inside `wb_batch_run`, 1 thread)",
+        "",
+        "| variant | instructions per step |",
         "|---|---:|",
     ]
-    lines += [f"| {k} | {_fmt_ns(v)} |" for k, v in ch.items()]
+    lines += [f"| before (commit 8d00682): {k} | {v:,.0f} |" for k, v in before.items()]
+    lines += [f"| now: {k} | {_fmt_ns(v)} |" for k, v in ir.items()]
     lines += [
         "",
-        "Kept: skipping obstacles beyond χa + dt·u_max (exact: they add zero) and, where available, SIMD "
-        '(4 trajectories per AVX2 vector, libmvec; round-off-level differences from the VM). `backend="c"` '
-        "for one trajectory uses the scalar path, bit-identical to the VM.",
+        "16 trajectories × 300 steps from the benchmark's starts; load-independent. Valgrind cannot run "
+        "AVX-512 code, so the counts are of the AVX2 and scalar builds. Instruction counts are not time: "
+        "the lean step trades divisions (tens of cycles) for multiplications and selects, and libmvec's "
+        "functions differ in cost per instruction.",
     ]
-    b, c = tg["batch_c_all_threads_vs_vm"], tg["controller_c_double_ns"]
-    lines += [
-        "",
-        "## Targets",
-        "",
-        f"- Batch C over all cores ≥ {b['target']:g}× the CasADi VM: measured {b['measured']:.3g}× — "
-        + ("met." if b["met"] else "**missed** (see below)."),
-        f"- Controller call ≤ {c['target']:g} ns in double: measured {c['measured']:.0f} ns — "
-        + ("met." if c["met"] else "**missed**."),
-    ]
-    load = m.get("load_average_1min")
-    busy = f"the 1-minute load average was {load:.2f} on {m['cores']} cores when the run started" if load else ""
-    if not b["met"]:
-        per_core = ratio["batch-c-1-thread"]
+    lines += ["", "## Targets", ""]
+    names = {
+        "per_core_vs_casadi_c": ("Batch 1 thread vs CasADi's C, per core ≥ {t:g}×", "{v:.3g}×"),
+        "scaling": ("Scaling all threads vs 1 ≥ {t:g}× (when the machine is idle)", "{v:.3g}×"),
+        "controller_c_double_ns": ("Controller call ≤ {t:g} ns in double", "{v:.0f} ns"),
+        "batch_c_all_threads_vs_vm": ("Batch C over all cores ≥ {t:g}× the CasADi VM (secondary)", "{v:.3g}×"),
+    }
+    for key, (text, val) in names.items():
+        t = tg[key]
+        lines.append(
+            f"- {text.format(t=t['target'])}: measured {val.format(v=t['measured'])} — "
+            + ("met." if t["met"] else "**missed**.")
+        )
+    if not tg["scaling"]["met"]:
         lines += [
             "",
-            f"Why the batch target is missed: one thread of the batch integrator runs at {per_core:.3g}× the VM; "
-            f"all {m['threads']} threads give {ratio['batch-c-all-threads']:.3g}× "
-            f"({ratio['batch-c-all-threads'] / max(per_core, 1e-9):.2g}× the 1-thread row; {busy}). "
-            f"At this per-thread speed {b['target']:g}× needs ≈ {b['target'] / max(per_core, 1e-9):.2g} "
-            "fully available cores. In CPU time (which excludes waiting for a core) one thread costs "
-            f"{cs['batch-c-1-thread']:,.0f} ns per step against the VM's {cs['casadi-vm']:,.0f} ns, i.e. "
-            f"{cs['casadi-vm'] / cs['batch-c-1-thread']:.3g}× per core; on {m['cores']} free cores that would be "
-            f"≈ {m['cores'] * cs['casadi-vm'] / cs['batch-c-1-thread']:.3g}×.",
+            f"Scaling: the process kept {sc['cores_busy_all_threads']:.2f} of {m['cores']} cores busy with "
+            f"{sc['threads']} threads; with the 1-minute load at {ld(sc['load_average_1min_start'])} other "
+            "processes held the rest, so the wall-time ratio cannot reach the target on this run. CPU time per "
+            f"step with all threads ({sc['cpu_ns_per_step_all_threads']:,.0f} ns) against one "
+            f"({sc['cpu_ns_per_step_1_thread']:,.0f} ns) shows the parallel overhead.",
         ]
-    if not c["met"]:
+    if not tg["controller_c_double_ns"]["met"]:
         lines += [
             "",
-            f"Controller: {c['measured']:.0f} ns per call in double ({cc['c-double']:.0f} ns CPU), "
-            f"{ctrl['c-float']:.0f} ns in float. A call "
-            "checks the struct, gates the obstacles by χa and, near an obstacle, evaluates the law with the "
-            f"obstacle's Gaussian, its gradient and Hessian; {busy}.",
+            f"Controller: {ctrl['c-double']:.0f} ns per call in double ({cc['c-double']:.0f} ns CPU), "
+            f"{ctrl['c-float']:.0f} ns in float (the generated controllers of `codegen/`, not the batch engine).",
         ]
     for n in result["notes"]:
         lines += ["", n]
