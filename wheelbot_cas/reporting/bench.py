@@ -263,7 +263,10 @@ def measure(quick: bool = False, progress: Callable[[str], None] = lambda _m: No
 
     progress("bench: callgrind instruction counts of the batch step")
     ir: dict[str, float | None] = {}
-    cg_starts, cg_steps = starts[:16], 300
+    # fixed starts (those BEFORE_IR_PER_STEP was counted on), whatever the sizes
+    g = np.random.default_rng(0)
+    cg_starts = np.column_stack([g.uniform(9, 11, 16), g.uniform(9, 11, 16), g.uniform(-3, 3, 16)])
+    cg_steps = 300
     cg = {"scalar, skip far obstacles": {"simd": False}}
     if "avx2" in available_isas():
         cg["simd avx2, plain tape"] = {"simd": TARGETS["avx2", "double"], "lean": False}
@@ -465,7 +468,7 @@ def markdown(result: dict) -> str:
     lines += [f"| now: {k} | {_fmt_ns(v)} |" for k, v in ir.items()]
     lines += [
         "",
-        "16 trajectories × 300 steps from the benchmark's starts; load-independent. Valgrind cannot run "
+        "16 fixed trajectories (starts in [9, 11]², the before's) × 300 steps; load-independent. Valgrind cannot run "
         "AVX-512 code, so the counts are of the AVX2 and scalar builds. Instruction counts are not time: "
         "the lean step trades divisions (tens of cycles) for multiplications and selects, and libmvec's "
         "functions differ in cost per instruction.",
