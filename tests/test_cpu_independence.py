@@ -74,7 +74,8 @@ def test_codegen_verify_report_do_not_depend_on_numpy_vector_code(tmp_path):
     out = _regenerate(tmp_path, "codegen", "verify", "report")
     cg = ROOT / "codegen"
     texts = [p.relative_to(cg).as_posix() for p in cg.rglob("*") if p.is_file() and "build" not in p.parts]
-    texts = [t for t in texts if not t.endswith(".png")]
+    # FOOTPRINT.md is measured on the ARM tools by its own command (python -m wheelbot_cas.codegen.footprint)
+    texts = [t for t in texts if not t.endswith(".png") and t != "FOOTPRINT.md"]
     _same_text(cg, out / "codegen", texts)
     folder = ROOT / "symbolic" / "counterexamples"
     cex = sorted(f"counterexamples/{p.name}" for p in folder.iterdir() if p.suffix in (".toml", ".json"))

@@ -109,16 +109,21 @@ def test_timings_are_reported(audit):
 def test_eq23_sign_of_delta_s(audit):
     c = audit[3]["eq23"]
     assert c["verdict"] == "refuted"
-    assert c["correction_verdict"] in ("proved", "holds-numerically")
+    # the correction agrees at every sample (< 1e-30), but interval arithmetic leaves part of the box with
+    # undecided branches (the clamp of h at χ_b, χ_a) whose combinations sympy cannot all show empty: not proved
+    assert c["correction_verdict"] == "inconclusive"
+    cover = c["correction_evidence"]["branch_cover"]
+    assert not cover["complete"] and 0 < cover["undecided_volume_fraction"] < 1
     cx = c["evidence"]["counterexample"]["point"]
     assert 1.0 < cx["chi"] < 2.0  # the mismatch is in the band, where Δs ≠ 0
     assert audit[3]["eq26_hdot"]["verdict"] == "refuted"
-    assert audit[3]["eq26"]["verdict"] in ("proved", "holds-numerically")
+    assert audit[3]["eq26"]["verdict"] == "proved"
 
 
 def test_p_range_and_switch_smoothness(audit):
     by_id = audit[3]
-    assert by_id["eq10"]["verdict"] in ("proved", "holds-numerically")
+    assert by_id["eq10"]["verdict"] == "holds-numerically"  # p ≥ 0 proved; p ≤ 1 is tight at 0 (not by bisection)
+    assert by_id["eq10"]["evidence"]["p >= 0"]["verdict"] == "proved"
     h = by_id["h_smooth_c2"]
     assert h["verdict"] == "refuted"
     assert h["evidence"]["n=1"]["order_found"] == 1
@@ -136,13 +141,13 @@ def test_closing_vdot_needs_cos_e_nonnegative(audit):
     args = {**point, "psi": psi}
     val = float(e(*[args[n] for n in e.name_in()]))
     assert abs(val) > np.pi / 2
-    assert c["correction_verdict"] in ("proved", "holds-numerically")
+    assert c["correction_verdict"] == "holds-numerically"
 
 
 def test_eq17_bound_and_omega_bound(audit):
     by_id = audit[3]
     assert by_id["eq17"]["verdict"] == "refuted"
-    assert by_id["eq17"]["correction_verdict"] in ("proved", "holds-numerically")
+    assert by_id["eq17"]["correction_verdict"] == "holds-numerically"  # with the exact √2 (a double's √2/2 failed)
     assert by_id["eq25_omega_bound"]["verdict"] == "refuted"
     assert by_id["eq11_omega_bound"]["verdict"] == "holds-numerically"
 
@@ -162,8 +167,8 @@ def test_inequality_proofs_are_consistent_with_the_sampling(audit):
     n_attempts = n_proved = 0
     for c in audit[2]["claims"]:
         for ev in [*_inequality_checks(c["evidence"]), *_inequality_checks(c["correction_evidence"] or {})]:
-            if "counterexample" in ev:
-                assert "proof" not in ev, c["id"]
+            if "counterexample" in ev:  # a refutation: a proof attempt, if any, must not have succeeded
+                assert "proof" not in ev or not ev["proof"]["proved"], c["id"]
                 continue
             p = ev["proof"]
             n_attempts += 1

@@ -199,7 +199,7 @@ def test_sign_is_part_of_the_branch_signature():
     # a proof on the branch of one point must not cover points where sign(x) differs
     box = checkers.Domain("box", (("x", -2.0, 3.0), ("y", -1.0, 3.0)), lambda v: v)
     r = checkers.check_identity(fn(ca.sign(x) * x), fn(ca.sqrt(x**2)), box, n_points=100)
-    assert r.verdict in ("proved", "holds-numerically")
+    assert r.verdict == "proved"  # sign(x)·x = |x| = √(x²) on every branch, sign(0) = 0 included
     assert r.evidence["branch_groups"] >= 2
     f = fn(ca.sign(x))
     rec_pos, rec_neg = [], []

@@ -59,7 +59,7 @@ def test_same_seed_same_files(planted, tmp_path):
 
 def test_theorem1_search_small_budget_reports_family_and_size():
     r = search.search_theorem1(300, 1)
-    assert r.verdict in ("holds-numerically", "inconclusive", "refuted")
+    assert r.verdict == "holds-numerically"  # Theorem 1 survives the search (L̇1 ≤ 0 holds under (11))
     ev = r.evidence
     assert ev["size"]["total_runs"] >= 300 and ev["family"] == search.THM1.name
     assert set(ev["seconds"]) == {"sampling", "batch", "local_search_and_dt_check", "confirmation"}
