@@ -200,3 +200,13 @@ def test_a_partial_name_suggests_the_matching_bundled_scenarios(given, expected,
         load_scenario(given)
     text = str(err.value)
     assert "bundled scenarios matching: " + ", ".join(expected) in text
+
+
+@pytest.mark.parametrize("table, key", [("start", "x"), ("target", "y"), ("start", "psi")])
+def test_coordinates_beyond_the_limit_are_refused(table, key):
+    from wheelbot_cas.config.scenario import MAX_COORDINATE
+
+    base = _data("fig06-start1")
+    assert _accepts(_with(base, **{table: {key: MAX_COORDINATE}}))
+    assert not _accepts(_with(base, **{table: {key: 1.7e308}}))
+    assert not _accepts(_with(base, **{table: {key: -MAX_COORDINATE * (1 + EPS)}}))

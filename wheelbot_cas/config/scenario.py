@@ -93,6 +93,18 @@ def _number(value, key: str, **conditions):
     return check_number(value, key, error=ScenarioError, **conditions)
 
 
+#: largest |coordinate| [m] of a start, target or obstacle (and |ψ| [rad]): squares of larger ones overflow
+#: the distances (1.7e308 passed validation and broke the plots); 1e6 m is a thousand kilometres
+MAX_COORDINATE = 1e6
+
+
+def _coordinate(value, key: str) -> float:
+    v = _number(value, key)
+    if abs(v) > MAX_COORDINATE:
+        raise ScenarioError(key, f"must be within ±{MAX_COORDINATE:.0e} (squared distances overflow beyond), got {v!r}")
+    return v
+
+
 def _unset_or_positive(value, key: str) -> float:
     """A parameter that a law may not use: NaN (not given) or a finite number > 0."""
     if isinstance(value, float) and math.isnan(value):
@@ -155,8 +167,8 @@ class Obstacle:
     delta: float = math.nan
 
     def __post_init__(self):
-        _set(self, "x", _number(self.x, "obstacle.x"))
-        _set(self, "y", _number(self.y, "obstacle.y"))
+        _set(self, "x", _coordinate(self.x, "obstacle.x"))
+        _set(self, "y", _coordinate(self.y, "obstacle.y"))
         _set(self, "beta", _unset_or_positive(self.beta, "obstacle.beta"))
         _set(self, "delta", _unset_or_positive(self.delta, "obstacle.delta"))
 
@@ -314,7 +326,7 @@ class Scenario:
     def _point(key: str, value, names: tuple[str, ...]) -> tuple[float, ...]:
         if not isinstance(value, tuple | list) or len(value) != len(names):
             raise ScenarioError(key, f"must be ({', '.join(names)}), got {value!r}")
-        return tuple(_number(v, f"{key}.{k}") for k, v in zip(names, value, strict=True))
+        return tuple(_coordinate(v, f"{key}.{k}") for k, v in zip(names, value, strict=True))
 
     def _check_gains(self) -> list[str]:
         """The law's gains: known keys, required ones given, signs, defaults; the constraints (11)/(25)/[8]."""
