@@ -14,9 +14,9 @@ import pytest
 
 from wheelbot_cas.graph import fields, laws, model
 
-mp = mpmath.mp
-mp.dps = 40
-PI = mpmath.pi
+MP = mpmath.MPContext()  # a context of our own: the global mpmath precision is other tests' business
+MP.dps = 40
+PI = MP.pi
 
 
 def _out(f: ca.Function, *args) -> list[float]:
@@ -34,25 +34,25 @@ def close(got: float, want, rel: float = 1e-14, abs_: float = 1e-15) -> bool:
 def test_eq1_unicycle():
     # ẋ = u cos ψ, ẏ = u sin ψ, ψ̇ = ω at ψ = π/3, u = 0.5, ω = 0.2: (0.25, 0.5·√3/2, 0.2)
     xd, yd, pd = _out(model.unicycle(), ca.DM([1.0, 2.0, float(PI / 3)]), ca.DM([0.5, 0.2]))
-    assert close(xd, 0.25) and close(yd, mpmath.sqrt(3) / 4) and pd == 0.2
+    assert close(xd, 0.25) and close(yd, MP.sqrt(3) / 4) and pd == 0.2
 
 
 # ---------------------------------------------------------------------------- (2)-(4)
 def test_eq2_to_4_distance_bearing_and_wrapped_heading_error():
     # robot (1, 1), target (4, 5): d = √(3² + 4²) = 5, α = atan2(4, 3), e_ψ = α − ψ with ψ = 0.25
     d, alpha, e = _out(model.polar_coordinates(), ca.DM([1.0, 1.0, 0.25]), ca.DM([4.0, 5.0]))
-    assert d == 5.0 and close(alpha, mpmath.atan2(4, 3)) and close(e, mpmath.atan2(4, 3) - mpmath.mpf(0.25))
+    assert d == 5.0 and close(alpha, MP.atan2(4, 3)) and close(e, MP.atan2(4, 3) - MP.mpf(0.25))
     # e_ψ wrapped to (−π, π]: α = atan2(−1e-3, −1) ≈ −π + 1e-3, ψ = 3: α − ψ ≈ −6.14 → +0.1426…
     _, alpha, e = _out(model.polar_coordinates(), ca.DM([0.0, 0.0, 3.0]), ca.DM([-1.0, -1e-3]))
-    want = mpmath.atan2(-1e-3, -1) - 3 + 2 * PI
-    assert close(alpha, mpmath.atan2(-1e-3, -1)) and close(e, want, rel=1e-13)
+    want = MP.atan2(-1e-3, -1) - 3 + 2 * PI
+    assert close(alpha, MP.atan2(-1e-3, -1)) and close(e, want, rel=1e-13)
 
 
 # ---------------------------------------------------------------------------- (5)
 def test_eq5_polar_error_dynamics():
     # ḋ = −u cos e_ψ, ė_ψ = (u/d) sin e_ψ − ω at d = 2, e_ψ = π/6, u = 1, ω = 0.3: (−√3/2, 1/4 − 0.3)
     dd, ed = _out(model.polar_error(), 2.0, float(PI / 6), 1.0, 0.3)
-    assert close(dd, -mpmath.sqrt(3) / 2) and close(ed, mpmath.mpf(0.25) - mpmath.mpf(0.3), rel=1e-13)
+    assert close(dd, -MP.sqrt(3) / 2) and close(ed, MP.mpf(0.25) - MP.mpf(0.3), rel=1e-13)
 
 
 # ---------------------------------------------------------------------------- (6), (7)
@@ -87,10 +87,10 @@ def test_eq9_positioning_law():
     # robot (0, 0), ψ = 0, target (3, 4): d = 5, e_ψ = α = atan2(4, 3), sin α = 4/5
     # u = tanh[K1 d p(e_ψ)] u_max;  ω = Kp sin e_ψ + Ki z (z = ∫ e_ψ);  ż = e_ψ
     K1, Kp, Ki, u_max, z = 0.2, 0.75, 0.01, 0.05, 0.5
-    a = mpmath.atan2(4, 3)
+    a = MP.atan2(4, 3)
     u, w, zd = _out(laws.positioning(), ca.DM([0.0, 0.0, 0.0]), z, ca.DM([3.0, 4.0]), K1, Kp, Ki, u_max)
-    assert close(u, mpmath.tanh(K1 * 5 * (PI**2 - a**2) / PI**2) * u_max, rel=1e-13)
-    assert close(w, Kp * mpmath.mpf(4) / 5 + Ki * z, rel=1e-13)
+    assert close(u, MP.tanh(K1 * 5 * (PI**2 - a**2) / PI**2) * u_max, rel=1e-13)
+    assert close(w, Kp * MP.mpf(4) / 5 + Ki * z, rel=1e-13)
     assert close(zd, a)
 
 
@@ -98,7 +98,7 @@ def test_eq9_positioning_law():
 def test_eq18_gaussian_repulsive_hard_switched():
     f = fields.gaussian_repulsive()
     # g_r = β e^{−χ²/δ} for χ ≤ δ₀: χ = 1, β = 100, δ = 1 (the Gaussian width), δ₀ = 2: 100/e
-    assert close(_out(f, 1.0, 100.0, 1.0, 2.0)[0], 100 * mpmath.exp(-1))
+    assert close(_out(f, 1.0, 100.0, 1.0, 2.0)[0], 100 * MP.exp(-1))
     assert _out(f, 3.0, 100.0, 1.0, 2.0) == [0.0]
 
 
@@ -109,8 +109,8 @@ def test_eq19_switch_h(n):
     assert _out(h, 0.5, chi_a, chi_b) == [1.0] and _out(h, chi_b, chi_a, chi_b) == [1.0]
     assert _out(h, 2.5, chi_a, chi_b) == [0.0] and abs(_out(h, chi_a, chi_a, chi_b)[0]) < 1e-15
     # χ² = 2.5: ϖ = (π/2)(2.5 − 1)/(4 − 1) = π/4, h = cosⁿ[(π/2) sinⁿ(π/4)]; n = 2: cos²(π/4) = 1/2
-    chi = mpmath.sqrt(mpmath.mpf(2.5))
-    want = mpmath.cos(PI / 2 * mpmath.sin(PI / 4) ** n) ** n
+    chi = MP.sqrt(MP.mpf(2.5))
+    want = MP.cos(PI / 2 * MP.sin(PI / 4) ** n) ** n
     assert close(_out(h, float(chi), chi_a, chi_b)[0], want, rel=1e-13)
     if n == 2:
         assert close(_out(h, float(chi), chi_a, chi_b)[0], 0.5, rel=1e-13)
@@ -118,7 +118,7 @@ def test_eq19_switch_h(n):
 
 def _printed_field(q, obstacles, beta, delta, chi_a, chi_b, n):
     """(20) as printed: Σᵢ βᵢ e^{−χᵢ²/δᵢ} h(χᵢ), with (19) as printed (mpmath)."""
-    total = mpmath.mpf(0)
+    total = MP.mpf(0)
     for (ox, oy), b in zip(obstacles, beta, strict=True):
         c2 = (q[0] - ox) ** 2 + (q[1] - oy) ** 2
         if c2 <= chi_b**2:
@@ -126,18 +126,18 @@ def _printed_field(q, obstacles, beta, delta, chi_a, chi_b, n):
         elif c2 >= chi_a**2:
             h = 0
         else:
-            h = mpmath.cos(PI / 2 * mpmath.sin(PI / 2 * (c2 - chi_b**2) / (chi_a**2 - chi_b**2)) ** n) ** n
-        total += b * mpmath.exp(-c2 / delta) * h
+            h = MP.cos(PI / 2 * MP.sin(PI / 2 * (c2 - chi_b**2) / (chi_a**2 - chi_b**2)) ** n) ** n
+        total += b * MP.exp(-c2 / delta) * h
     return total
 
 
 def test_eq20_field_and_eq21_blf():
     obstacles, beta, delta, chi_a, chi_b = [(4.0, 4.0), (0.0, 9.0)], [3.0, 100.0], 0.5, 2.0, 1.0
-    q = (4.0 + float(mpmath.sqrt(2.5)), 4.0)  # χ₁² = 2.5 (in the band), χ₂ far away (h = 0)
+    q = (4.0 + float(MP.sqrt(2.5)), 4.0)  # χ₁² = 2.5 (in the band), χ₂ far away (h = 0)
     args = (ca.DM(q), ca.DM(obstacles).T, ca.DM(beta).T, ca.DM([delta, delta]).T, chi_a, chi_b)
     want = _printed_field(q, obstacles, beta, delta, chi_a, chi_b, 2)  # n = 2: 3 e^{−5}·½
     assert close(_out(fields.field(2, 2), *args)[0], want, rel=1e-12)
-    assert close(float(want), 1.5 * mpmath.exp(-5), rel=1e-12)
+    assert close(float(want), 1.5 * MP.exp(-5), rel=1e-12)
     # (21): V = ‖q − target‖²/2 + (20), target (1, −2)
     blf = fields.blf(2, 2)
     V = _out(blf, ca.DM(q), ca.DM([1.0, -2.0]), *args[1:])[0]
@@ -153,26 +153,26 @@ def _printed_avoidance(q, psi, target, obstacle, beta, delta, chi_a, chi_b, n, K
             (x, y), [obstacle], [beta], delta, chi_a, chi_b, n
         )
 
-    x, y = mpmath.mpf(q[0]), mpmath.mpf(q[1])
-    xs, ys = mpmath.diff(V, (x, y), (1, 0)), mpmath.diff(V, (x, y), (0, 1))
-    psi_s = mpmath.atan2(ys, xs)
+    x, y = MP.mpf(q[0]), MP.mpf(q[1])
+    xs, ys = MP.diff(V, (x, y), (1, 0)), MP.diff(V, (x, y), (0, 1))
+    psi_s = MP.atan2(ys, xs)
     # e_ψs = ψ_s − ψ (28), wrapped to (−π, π] like every angle error of the paper ((4): e ∈ [−π, π])
     e = psi_s - psi
-    e = e - 2 * PI * mpmath.floor((e + PI) / (2 * PI))
-    u = -mpmath.tanh(K1 * mpmath.sqrt(xs**2 + ys**2) * (PI**2 - e**2) / PI**2) * u_max
+    e = e - 2 * PI * MP.floor((e + PI) / (2 * PI))
+    u = -MP.tanh(K1 * MP.sqrt(xs**2 + ys**2) * (PI**2 - e**2) / PI**2) * u_max
     # ẋ_s, ẏ_s: the time derivative of ∇V along q̇ = (u cos ψ, u sin ψ): the Hessian of V times q̇
-    vx, vy = u * mpmath.cos(psi), u * mpmath.sin(psi)
-    Hxx = mpmath.diff(V, (x, y), (2, 0))
-    Hxy = mpmath.diff(V, (x, y), (1, 1))
-    Hyy = mpmath.diff(V, (x, y), (0, 2))
+    vx, vy = u * MP.cos(psi), u * MP.sin(psi)
+    Hxx = MP.diff(V, (x, y), (2, 0))
+    Hxy = MP.diff(V, (x, y), (1, 1))
+    Hyy = MP.diff(V, (x, y), (0, 2))
     xsd, ysd = Hxx * vx + Hxy * vy, Hxy * vx + Hyy * vy
-    omega = (ysd * xs - ys * xsd) / (xs**2 + ys**2) + Ks * mpmath.tanh(e)
+    omega = (ysd * xs - ys * xsd) / (xs**2 + ys**2) + Ks * MP.tanh(e)
     return u, omega, psi_s
 
 
 @pytest.mark.parametrize(
     "q, psi",
-    # away from the breakpoints χ_b, χ_a, where V's Hessian jumps for n = 1 (mpmath.diff would straddle them)
+    # away from the breakpoints χ_b, χ_a, where V's Hessian jumps for n = 1 (MP.diff would straddle them)
     [((-3.0, 5.0), 0.0), ((4.0 + 1.3, 4.0 + 0.6), 2.0), ((4.0 - 0.2, 4.0 + 1.5), -1.0), ((4.3, 3.6), 0.5)],
     ids=["outside-every-field", "in-the-band", "band-heading-error-wrapped", "inside-chi-b"],
 )

@@ -146,14 +146,16 @@ def test_enclosure_rules_at_the_edges():
     assert intervals.enclose(fn(ca.sign(x)), [(0, 0), (0, 0)]) == [[(0.0, 0.0)]]
 
 
-def test_constants_are_the_exact_numbers_they_stand_for():
-    """π in the tape is π: (π² − e²)/π² ≥ 0 is proved on [−π, π] (the double ends lie inside)."""
+def test_constants_are_the_doubles_they_are():
+    """The tape's ``ca.pi`` is its double fl(π) < π, not π: its enclosure is that double, and
+    (fl(π)² − e²)/fl(π)² ≥ 0 is proved on the box [−fl(π), fl(π)] (the claim the graph states)."""
     e_dom = checkers.Domain("e", (("x", -math.pi, math.pi), ("y", 0.0, 0.0)), lambda v: v, "e ∈ [−π, π]")
     ev = intervals.prove_inequality(fn(-(math.pi**2 - x**2) / math.pi**2), e_dom)
-    assert ev["proved"] and 0 < ev["min_margin_lower_bound"] < 1e-15
+    assert ev["proved"] and 0 <= ev["min_margin_lower_bound"] < 1e-15
     lo, hi = intervals.enclose(fn(ca.SX(math.pi) - 0 * x), [(0, 0), (0, 0)])[0][0]
-    assert lo < math.pi < hi or lo == math.pi or hi == math.pi  # an enclosure of the real π
-    assert mpmath.mpf(lo) <= mpmath.pi <= mpmath.mpf(hi)
+    assert lo == hi == math.pi
+    with mpmath.workdps(50):
+        assert mpmath.mpf(hi) < mpmath.pi  # the real π is not in it: a claim needing π must say so (PI)
 
 
 UNIT = checkers.Domain("unit", (("x", 0.0, 1.0), ("y", -1.0, 1.0)), lambda v: v, "x ∈ [0, 1], y ∈ [−1, 1]")

@@ -94,8 +94,8 @@ def _number(value, key: str, **conditions):
 
 
 #: largest |coordinate| [m] of a start, target or obstacle (and |ψ| [rad]): squares of larger ones overflow
-#: the distances (1.7e308 passed validation and broke the plots); 1e6 m is a thousand kilometres
-MAX_COORDINATE = 1e6
+#: the distances (1.7e308 passed validation and broke the plots); 1e9 m is a million kilometres
+MAX_COORDINATE = 1e9
 
 
 def _coordinate(value, key: str) -> float:

@@ -9,7 +9,7 @@ obstacle centre is then huge but finite).
 from __future__ import annotations
 
 import numbers
-from functools import cache
+from functools import cache, lru_cache
 
 import casadi as ca
 import numpy as np
@@ -102,7 +102,7 @@ def gaussian_repulsive() -> ca.Function:
     )
 
 
-@cache
+@lru_cache(maxsize=None, typed=True)
 def switch_h(n: int, pi_input: bool = False) -> ca.Function:
     """n-th order smooth switch h(χ), eq. (19).
 
@@ -122,7 +122,7 @@ def switch_h(n: int, pi_input: bool = False) -> ca.Function:
 def check_order(n) -> int:
     """The switch order n of (19) as an ``int``: an integer ≥ 1 (``ValueError`` otherwise)."""
     if isinstance(n, bool) or not isinstance(n, numbers.Integral) or n < 1:
-        raise ValueError(f"switch order n of (19) must be an integer >= 1, got {n!r}")
+        raise ValueError(f"switch order n must be an integer >= 1 (the n of (19)), got {n!r}")
     return int(n)
 
 
@@ -142,7 +142,7 @@ def _field_expr(q, obstacles, beta, delta, chi_a, chi_b, n, pi=None):
     return ca.sum1(ca.vertcat(0, *terms))
 
 
-@cache
+@lru_cache(maxsize=None, typed=True)
 def field(n: int, m: int) -> ca.Function:
     """Smoothly switched Gaussian repulsive field, eq. (20): Σᵢ βᵢ e^{−χᵢ²/δᵢ} h(χᵢ).
 
@@ -162,7 +162,7 @@ def field(n: int, m: int) -> ca.Function:
     )
 
 
-@cache
+@lru_cache(maxsize=None, typed=True)
 def blf(n: int, m: int, pi_input: bool = False) -> ca.Function:
     """Gaussian Barrier Lyapunov Function, eq. (21), for a target anywhere.
 
@@ -181,7 +181,7 @@ def blf(n: int, m: int, pi_input: bool = False) -> ca.Function:
     return ca.Function(f"blf_n{n}_m{m}" + ("_pi" if pi_input else ""), ins, [V], names, ["V"])
 
 
-@cache
+@lru_cache(maxsize=None, typed=True)
 def apf_potential(m: int) -> ca.Function:
     """Classic artificial potential U = φ_f + Σᵢ φ_r, eqs. (6)–(8), Khatib field (7)."""
     q, target, mu = ca.SX.sym("q", 2), ca.SX.sym("target", 2), ca.SX.sym("mu")
@@ -200,7 +200,7 @@ def apf_potential(m: int) -> ca.Function:
     )
 
 
-@cache
+@lru_cache(maxsize=None, typed=True)
 def gaussian_potential(m: int) -> ca.Function:
     """Potential ‖q − q_p‖²/2 + Σᵢ g_r(χᵢ) with the hard-switched Gaussian (18)."""
     q, target = ca.SX.sym("q", 2), ca.SX.sym("target", 2)

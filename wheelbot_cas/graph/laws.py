@@ -17,7 +17,7 @@ Which laws there are, their gains, field keys and constraints: the records of
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cache
+from functools import cache, lru_cache
 
 import casadi as ca
 
@@ -175,7 +175,7 @@ def _potential_symbols(potential: ca.Function) -> dict[str, ca.SX]:
     }
 
 
-@cache
+@lru_cache(maxsize=None, typed=True)  # typed: True is not 1, 1.0 is not 1 (validated, not cached)
 def avoidance(n: int, m: int, pi_input: bool = False) -> ca.Function:
     """Anti-saturation obstacle-avoidance law, eqs. (22)–(24), on the BLF (21).
 
@@ -186,14 +186,14 @@ def avoidance(n: int, m: int, pi_input: bool = False) -> ca.Function:
     return _gradient_law(f"avoidance_n{n}_m{m}" + ("_pi" if pi_input else ""), V, _potential_symbols(V))
 
 
-@cache
+@lru_cache(maxsize=None, typed=True)  # typed: True is not 1, 1.0 is not 1 (validated, not cached)
 def apf(m: int) -> ca.Function:
     """Traditional APF law of Fig. 13: the structure of (22) on the classic field (6)+(7)."""
     U = fields.apf_potential(m)
     return _gradient_law(f"apf_m{m}", U, _potential_symbols(U))
 
 
-@cache
+@lru_cache(maxsize=None, typed=True)  # typed: True is not 1, 1.0 is not 1 (validated, not cached)
 def gaussian(m: int) -> ca.Function:
     """Law (22) on the hard-switched Gaussian field (18), the comparison of Fig. 10."""
     V = fields.gaussian_potential(m)

@@ -730,3 +730,30 @@ def counterexample_scenarios(result: checkers.Result) -> list[tuple[Scenario, st
         ).strip()
         out.append((s, desc))
     return out
+
+
+#: failure kinds of the Theorem 2 search that refute convergence / collision-freedom
+STALL_KINDS = ("stalled", "non-finite state")
+COLLISION_KINDS = ("collision",)
+
+
+def part_against(full: checkers.Result, kinds: tuple[str, ...]) -> checkers.Result:
+    """The part of a search result that bears on one claim: its counterexamples of ``kinds`` only.
+
+    The search of Theorem 2 finds collisions and stalls in one family; collision-freedom is
+    refuted by a collision, convergence by a stall (a run that collided stopped there, so it
+    says nothing about convergence). Without a counterexample of its kinds the claim keeps the
+    search's verdict, at most *holds-numerically* (open runs make it *inconclusive*).
+    """
+    ev = {k: v for k, v in full.evidence.items() if k not in ("counterexample", "counterexamples")}
+    mine = [e for e in full.evidence.get("counterexamples", []) if e["kind"] in kinds]
+    ev["counts_against_this_claim"] = list(kinds)
+    if mine:
+        ev["counterexample"], ev["counterexamples"] = mine[0], mine
+        return checkers.Result("refuted", ev)
+    others = [e for e in full.evidence.get("unconfirmed_failures", []) if e["kind"] in kinds]
+    open_fraction = full.evidence.get("open_fraction", 0) or 0
+    verdict = (
+        "inconclusive" if others or full.verdict == "inconclusive" or open_fraction > 0.01 else "holds-numerically"
+    )
+    return checkers.Result(verdict, ev)

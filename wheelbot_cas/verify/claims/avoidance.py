@@ -7,7 +7,7 @@ import math
 import casadi as ca
 
 from wheelbot_cas.config.scenario import load_scenario
-from wheelbot_cas.verify import checkers
+from wheelbot_cas.verify import checkers, search
 from wheelbot_cas.verify.claims.common import (
     BAND_REF,
     OBSTACLE,
@@ -459,34 +459,9 @@ def _eq25_omega(ctx):
 def _thm2_convergence(ctx):
     runs = _thm2_runs(ctx)
     r = checkers.check_runs([run_outcome(x) for x in runs])
-    return checkers.combine({"hand-picked runs": r, "search": search_part(ctx.search("theorem2"), STALL_KINDS)})
-
-
-#: failure kinds of the Theorem 2 search that refute convergence / collision-freedom
-STALL_KINDS = ("stalled", "non-finite state")
-COLLISION_KINDS = ("collision",)
-
-
-def search_part(full: checkers.Result, kinds: tuple[str, ...]) -> checkers.Result:
-    """The part of a search result that bears on one claim: its counterexamples of ``kinds`` only.
-
-    The search of Theorem 2 finds collisions and stalls in one family; collision-freedom is
-    refuted by a collision, convergence by a stall (a run that collided stopped there, so it
-    says nothing about convergence). Without a counterexample of its kinds the claim keeps the
-    search's verdict, at most *holds-numerically* (open runs make it *inconclusive*).
-    """
-    ev = {k: v for k, v in full.evidence.items() if k not in ("counterexample", "counterexamples")}
-    mine = [e for e in full.evidence.get("counterexamples", []) if e["kind"] in kinds]
-    ev["counts_against_this_claim"] = list(kinds)
-    if mine:
-        ev["counterexample"], ev["counterexamples"] = mine[0], mine
-        return checkers.Result("refuted", ev)
-    others = [e for e in full.evidence.get("unconfirmed_failures", []) if e["kind"] in kinds]
-    open_fraction = full.evidence.get("open_fraction", 0) or 0
-    verdict = (
-        "inconclusive" if others or full.verdict == "inconclusive" or open_fraction > 0.01 else "holds-numerically"
+    return checkers.combine(
+        {"hand-picked runs": r, "search": search.part_against(ctx.search("theorem2"), search.STALL_KINDS)}
     )
-    return checkers.Result(verdict, ev)
 
 
 @claim(
@@ -500,4 +475,6 @@ def search_part(full: checkers.Result, kinds: tuple[str, ...]) -> checkers.Resul
 def _thm2_collision(ctx):
     runs = _thm2_runs(ctx)
     r = checkers.check_runs([run_outcome(x) for x in runs], clearance=TABLE1["chi_b"], need_reach=False)
-    return checkers.combine({"hand-picked runs": r, "search": search_part(ctx.search("theorem2"), COLLISION_KINDS)})
+    return checkers.combine(
+        {"hand-picked runs": r, "search": search.part_against(ctx.search("theorem2"), search.COLLISION_KINDS)}
+    )
