@@ -76,6 +76,7 @@ def test_committed_report_text_equals_regeneration(bundled_results, name):
         assert committed == json.dumps(metrics_document(bundled_results), indent=2) + "\n"
 
 
+@pytest.mark.slow
 def test_report_end_to_end(tmp_path, bundled_results):
     """`wheelbot-cas report` writes every figure and the same text as committed."""
     assert main(["report", "--out", str(tmp_path)]) == 0

@@ -17,6 +17,9 @@ from wheelbot_cas.codegen import footprint
 from wheelbot_cas.codegen.controllers import LIBRARY_SOURCES
 from wheelbot_cas.codegen.project import codegen_files
 
+#: cross-builds and emulator runs of every variant
+pytestmark = pytest.mark.slow
+
 ROOT = Path(__file__).resolve().parents[2]
 CODEGEN = ROOT / "codegen"
 HAVE_ARM = all(shutil.which(t) for t in ("make", "arm-none-eabi-gcc", "arm-none-eabi-nm", "arm-none-eabi-objdump"))

@@ -47,6 +47,7 @@ def _check(prec, c, rc, g, scale, region):
         assert err[region].max() <= TOL["float"], err[region].max()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("prec", ["double", "float"])
 @SETTINGS
 @given(seed=st.integers(0, 2**63), extra=extra_states)
@@ -69,6 +70,7 @@ def test_positioning_c_equals_graph(prec, seed, extra):
     )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("prec", ["double", "float"])
 @SETTINGS
 @given(seed=st.integers(0, 2**63), extra=extra_states)

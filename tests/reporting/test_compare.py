@@ -11,6 +11,9 @@ import pytest
 
 from wheelbot_cas.reporting import compare
 
+#: runs the comparison suite (MPC solves)
+pytestmark = pytest.mark.slow
+
 REPO = Path(__file__).resolve().parents[2]
 REPORTS = REPO / "reports"
 #: byte-compared outputs (no timings); compare-timings.* are checked by schema only

@@ -9,6 +9,9 @@ import pytest
 from wheelbot_cas.reporting import report
 from wheelbot_cas.verify import claims
 
+#: runs the figure claims on the bundled simulations
+pytestmark = pytest.mark.slow
+
 ROOT = Path(__file__).resolve().parents[2]
 CELL = re.compile(r"\[`(\w+)`\]\(\.\./symbolic/README\.md#(\w+)\): ([a-z-]+)")
 

@@ -14,6 +14,9 @@ from wheelbot_cas.tape import interpreter
 from wheelbot_cas.verify import checkers, claims
 from wheelbot_cas.verify.audit import formula_latex
 
+#: the whole audit (about two minutes) behind these tests
+pytestmark = pytest.mark.slow
+
 ROOT = Path(__file__).resolve().parents[2]
 SYMBOLIC = ROOT / "symbolic"
 TIMING_KEYS = {"seconds", "total_seconds"}

@@ -41,6 +41,9 @@ import sympy
 
 from wheelbot_cas.verify import check_identity, check_inequality
 
+#: 88 claims through every checker (minutes): the full run; `-m 'not slow'` keeps tests/verify/test_checkers.py
+pytestmark = pytest.mark.slow
+
 
 # -------------------------------------------------------------------------------------
 # An independent high-precision evaluator of an SX Function's tape (mpmath).
