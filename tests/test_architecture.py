@@ -157,3 +157,22 @@ def test_no_file_is_read_at_import_time():
                     if name in readers:
                         bad.append(f"{_module_name(p)}:{sub.lineno} calls {name} at import")
     assert not bad, "; ".join(bad)
+
+
+def test_every_file_the_package_reads_is_package_data():
+    """A non-editable install (CI's `pip install .`) ships every template and scenario the code reads."""
+    import tomllib
+
+    data = tomllib.loads((PKG.parent / "pyproject.toml").read_text())["tool"]["setuptools"]["package-data"]
+    for folder in (PKG / "codegen" / "templates", PKG / "config" / "scenarios"):
+        package = ".".join(
+            folder.relative_to(PKG.parent).parts[:-1]
+            if folder.name == "scenarios"
+            else folder.relative_to(PKG.parent).parts
+        )
+        patterns = data[package]
+        for f in folder.iterdir():
+            if f.suffix == ".py" or f.name == "__pycache__":
+                continue
+            rel = f.name if folder.name != "scenarios" else f"scenarios/{f.name}"
+            assert any(Path(rel).match(p) for p in patterns), f"{f} is not package data of {package}: {patterns}"
