@@ -17,7 +17,6 @@ started outside χ_b [m]), ``critical_points`` (x, y, kind, V, grad_norm, det, t
 
 from __future__ import annotations
 
-import io
 import math
 from pathlib import Path
 
@@ -29,11 +28,10 @@ import numpy as np  # noqa: E402
 from matplotlib.colors import BoundaryNorm, ListedColormap  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 
-from wheelbot_cas.base.atomic import AtomicWriter  # noqa: E402
+from wheelbot_cas.reporting.ensemble_files import write_ensemble  # noqa: E402
 from wheelbot_cas.reporting.plotting import draw_obstacles  # noqa: E402
 from wheelbot_cas.sim.ensembles import critical  # noqa: E402
 from wheelbot_cas.sim.ensembles.basin import OUTCOMES, BasinResult, BasinSettings, check_basin, run_basin  # noqa: E402
-from wheelbot_cas.sim.ensembles.runner import close_client, dask_client  # noqa: E402
 from wheelbot_cas.sim.problem import build_problem  # noqa: E402
 
 __all__ = [
@@ -225,12 +223,6 @@ def basin_arrays(result: BasinResult) -> dict[str, np.ndarray]:
     }
 
 
-def _npz_bytes(arrays: dict) -> bytes:
-    buf = io.BytesIO()
-    np.savez_compressed(buf, **arrays)
-    return buf.getvalue()
-
-
 def write_basin(
     scenario,
     settings: BasinSettings,
@@ -252,27 +244,18 @@ def write_basin(
     EnsembleError
         Bad settings or an unreachable scheduler (option named; nothing written).
     """
-    out = Path(out)
-    check_basin(scenario, settings)
-    client = dask_client(dask) if dask else None
-    try:
-        store = out / f".{scenario.name}-basin.chunks"
-        result = run_basin(scenario, settings, store=store, client=client, threads=threads, progress=progress,
-                           on_chunk=on_chunk)  # fmt: skip
-    finally:
-        if client is not None:
-            close_client(client)
-    name = scenario.name
-    paths = [out / f"{name}-basin.json", out / f"{name}-basin.npz"]
-    with AtomicWriter() as w:
-        w.json(paths[0], basin_summary(result))
-        data = _npz_bytes(basin_arrays(result))
-        w.call(paths[1], lambda p: p.write_bytes(data))
-        if figure:
-            fig = figure_basin(result)
-            try:
-                w.call(out / f"{name}-basin.png", lambda p: fig.savefig(p, dpi=110, format="png"))
-            finally:
-                plt.close(fig)
-            paths.append(out / f"{name}-basin.png")
-    return paths, result
+    check_basin(scenario, settings)  # before the scheduler is reached and anything written
+    return write_ensemble(
+        "basin",
+        scenario,
+        out,
+        lambda sc, **kw: run_basin(sc, settings, **kw),
+        basin_summary,
+        basin_arrays,
+        figure_basin if figure else None,
+        dpi=110,
+        dask=dask,
+        progress=progress,
+        threads=threads,
+        on_chunk=on_chunk,
+    )

@@ -17,7 +17,6 @@ array shaped like the grid, ``starts``, ``run_<key>`` per-run arrays (points × 
 
 from __future__ import annotations
 
-import io
 import math
 from pathlib import Path
 
@@ -27,9 +26,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from wheelbot_cas.base.atomic import AtomicWriter  # noqa: E402
 from wheelbot_cas.graph.registry import LAW_SPECS  # noqa: E402
-from wheelbot_cas.sim.ensembles.runner import close_client, dask_client  # noqa: E402
+from wheelbot_cas.reporting.ensemble_files import write_ensemble  # noqa: E402
 from wheelbot_cas.sim.ensembles.sweep import POINT_METRICS, SweepResult, SweepSettings, pareto_front, run_sweep  # noqa: E402
 
 __all__ = ["HEATMAP_METRICS", "sweep_summary", "sweep_arrays", "plot_sweep_heatmap", "draw_gain_constraint",
@@ -231,28 +229,18 @@ def write_sweep(
     """
     from wheelbot_cas.sim.ensembles.sweep import check_sweep
 
-    out = Path(out)
-    check_sweep(scenario, settings)
-    client = dask_client(dask) if dask else None
-    try:
-        store = out / f".{scenario.name}-sweep.chunks"
-        result = run_sweep(scenario, settings, store=store, client=client, threads=threads, progress=progress,
-                           on_chunk=on_chunk)  # fmt: skip
-    finally:
-        if client is not None:
-            close_client(client)
-    name = scenario.name
-    paths = [out / f"{name}-sweep.json", out / f"{name}-sweep.npz"]
-    with AtomicWriter() as w:
-        w.json(paths[0], sweep_summary(result))
-        buf = io.BytesIO()
-        np.savez_compressed(buf, **sweep_arrays(result))
-        w.call(paths[1], lambda p: p.write_bytes(buf.getvalue()))
-        if figure:
-            fig = figure_sweep(result)
-            try:
-                w.call(out / f"{name}-sweep.png", lambda p: fig.savefig(p, dpi=100, format="png"))
-            finally:
-                plt.close(fig)
-            paths.append(out / f"{name}-sweep.png")
-    return paths, result
+    check_sweep(scenario, settings)  # before the scheduler is reached and anything written
+    return write_ensemble(
+        "sweep",
+        scenario,
+        out,
+        lambda sc, **kw: run_sweep(sc, settings, **kw),
+        sweep_summary,
+        sweep_arrays,
+        figure_sweep if figure else None,
+        dpi=100,
+        dask=dask,
+        progress=progress,
+        threads=threads,
+        on_chunk=on_chunk,
+    )
