@@ -24,15 +24,13 @@ point method bundled with CasADi) with the stage structure of :class:`~wheelbot_
 
 from __future__ import annotations
 
-import tempfile
 import time
-import warnings
 from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
-from wheelbot_cas.build import compiler as cbuild
+from wheelbot_cas.mpc.generated import compile_generated
 from wheelbot_cas.mpc.ocp import OCP, Layout, param_layout
 
 #: Smallest pivot of the modified Cholesky (the smallest curvature the QP sees in a direction
@@ -149,23 +147,8 @@ def preparation_function(ocp: OCP) -> ca.Function:
 
 def compile_function(fn: ca.Function, name: str) -> ca.Function | None:
     """``fn`` as CasADi-generated C in the build cache, loaded back (``None`` after a warning)."""
-    cg = ca.CodeGenerator(f"{name}.c", {"with_header": False})
-    cg.add(fn)
-    with tempfile.TemporaryDirectory() as tmp:
-        cg.generate(tmp + "/")
-        with open(f"{tmp}/{name}.c") as fh:
-            src = fh.read()
-    try:
-        build = cbuild.build_shared(name, {f"{name}.c": src}, RTI_FLAGS, strict=False)
-    except (cbuild.CompilerNotFoundError, cbuild.CompileError) as err:
-        warnings.warn(
-            f"mpc codegen: {err}; the RTI's preparation runs in the CasADi virtual machine instead "
-            '(same results, slower; set [mpc] codegen = "vm" to silence this)',
-            RuntimeWarning,
-            stacklevel=2,
-        )
-        return None
-    return ca.external(fn.name(), str(build.path))
+    lib = compile_generated([fn], name, RTI_FLAGS, "the RTI's preparation runs")
+    return None if lib is None else ca.external(fn.name(), str(lib))
 
 
 class _Buffered:

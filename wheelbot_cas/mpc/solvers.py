@@ -9,17 +9,15 @@ a warm-started one (the record's warm options) — with :data:`COMMON_OPTIONS`; 
 
 from __future__ import annotations
 
-import tempfile
-import warnings
 from dataclasses import dataclass
 from functools import cache
 
 import casadi as ca
 import numpy as np
 
-from wheelbot_cas.build import compiler as cbuild
 from wheelbot_cas.config.mpc_settings import MPCSettings
 from wheelbot_cas.config.mpc_solvers import SOLVER_RECORDS, SolverRecord
+from wheelbot_cas.mpc.generated import compile_generated
 from wheelbot_cas.mpc.ocp import OCP, Layout, build_ocp
 from wheelbot_cas.mpc.rti import RTI
 
@@ -62,25 +60,10 @@ def compile_nlp_functions(solver: ca.Function, name: str) -> str | None:
         :class:`RuntimeWarning` saying why, when there is no compiler or the build fails
         (the caller then keeps the CasADi virtual machine: same operations, same results).
     """
-    cg = ca.CodeGenerator(f"{name}.c", {"with_header": False})
-    cg.add(solver.oracle())  # what Function.generate_dependencies writes, into a folder of ours
-    for fname in solver.get_function():
-        cg.add(solver.get_function(fname))
-    with tempfile.TemporaryDirectory() as tmp:
-        cg.generate(tmp + "/")
-        with open(f"{tmp}/{name}.c") as fh:
-            src = fh.read()
-    try:
-        build = cbuild.build_shared(name, {f"{name}.c": src}, CODEGEN_FLAGS, strict=False)
-    except (cbuild.CompilerNotFoundError, cbuild.CompileError) as err:
-        warnings.warn(
-            f"mpc codegen: {err}; the NLP functions run in the CasADi virtual machine instead "
-            '(same results, slower; set [mpc] codegen = "vm" to silence this)',
-            RuntimeWarning,
-            stacklevel=2,
-        )
-        return None
-    return str(build.path)
+    # the oracle and what the solver derived from it: what Function.generate_dependencies writes
+    functions = [solver.oracle(), *(solver.get_function(f) for f in solver.get_function())]
+    lib = compile_generated(functions, name, CODEGEN_FLAGS, "the NLP functions run")
+    return None if lib is None else str(lib)
 
 
 def make_solvers(record: SolverRecord, ocp: OCP, settings: MPCSettings) -> tuple[ca.Function, ca.Function, str]:
