@@ -247,6 +247,9 @@ class Command:
         ``args -> dict``: the generator's keyword arguments from the parsed arguments.
     run : callable or None
         Any other command: ``args -> exit code``.
+    before : callable or None
+        ``args -> exit code or None``, run before the generator: an exit code ends the command there
+        (``verify --replay`` replays the certificates instead of regenerating), None goes on.
     all_step : int or None
         Position in ``wheelbot-cas all`` (None: not part of it).
     all_args : tuple of str
@@ -261,6 +264,7 @@ class Command:
     writer: str | None = None
     options: Callable[[argparse.Namespace], dict] = lambda _args: {}
     run: Callable[[argparse.Namespace], int] | None = None
+    before: Callable[[argparse.Namespace], int | None] | None = None
     all_step: int | None = None
     all_args: tuple[str, ...] = ()
 
@@ -273,6 +277,8 @@ class Command:
     def __call__(self, args: argparse.Namespace) -> int:
         if self.run is not None:
             return self.run(args)
+        if self.before is not None and (code := self.before(args)) is not None:
+            return code
         for p in self.generator(args)(Path(args.out), progress=_progress):
             print(f"  wrote {p}")
         return 0
@@ -281,6 +287,24 @@ class Command:
         """The generator with its options from ``args``: ``(out, progress=...) -> paths``."""
         write, options = _resolve(self.writer), self.options(args)
         return functools.partial(write, **options) if options else write
+
+
+def _verify_replay(args: argparse.Namespace) -> int | None:
+    """``verify --replay``: replay the certificates (0: all replay, 1: one fails, 2: missing or unreadable files)."""
+    if not args.replay:
+        return None
+    from wheelbot_cas.verify import certificates
+
+    try:
+        done = certificates.replay(args.out, progress=_progress)
+    except certificates.ReplayError as err:
+        print(f"wheelbot-cas verify --replay: {err}", file=sys.stderr)
+        return 1
+    except (FileNotFoundError, ValueError, KeyError) as err:
+        print(f"wheelbot-cas verify --replay: {err}", file=sys.stderr)
+        return 2
+    print(f"  {len(done)} certificates replayed in arb interval arithmetic ({sum(d['boxes'] for d in done)} boxes)")
+    return 0
 
 
 COMMANDS: tuple[Command, ...] = (
@@ -359,10 +383,17 @@ COMMANDS: tuple[Command, ...] = (
                 action="store_true",
                 help="the long audit: 10^6 closed-loop runs per stability search (minutes, not seconds)",
             ),
+            _arg(
+                "--replay",
+                action="store_true",
+                help="regenerate nothing: replay the certificates of OUT/certificates in arb (python-flint);"
+                " exit 1 naming the certificate and box that fail",
+            ),
         ),
         out="symbolic",
         writer="wheelbot_cas.reporting.counterexamples:write_symbolic",
         options=lambda args: {"deep": args.deep} if args.deep else {},
+        before=_verify_replay,
         all_step=2,
     ),
     Command(

@@ -18,6 +18,7 @@ lie outside it and stay excluded.
 
 from __future__ import annotations
 
+import contextvars
 import heapq
 import math
 import time
@@ -45,6 +46,7 @@ __all__ = [
     "PROOF_PREC",
     "MAX_BOXES",
     "MAX_WORK",
+    "PROOF_LOG",
 ]
 
 #: bits of the interval endpoints in proofs
@@ -555,6 +557,25 @@ def _excluded(domain) -> str:
     return "nothing stated beyond the box"
 
 
+#: When set to a list, every :func:`prove_inequality` call appends its certificate data: ``function``
+#: (the composed tape G of the box variables), ``domain``, ``prec`` and ``leaves`` (None unless proved; else
+#: per proved box of the bisection: the cell (raw enclosures per variable), the monotone steps that replaced
+#: it by a face (per step the (variable, "lo"/"hi", range) collapsed at once) and the upper bound of g's
+#: enclosure there); and, proved or not, ``proved_cells``, ``violated_cells`` (g > 0 on the whole box or face)
+#: and ``open_cells`` (left by the budget or undecidable). Read by :mod:`wheelbot_cas.verify.certificates`
+#: and the V̇ map (:mod:`wheelbot_cas.verify.vdot_map`).
+PROOF_LOG: contextvars.ContextVar = contextvars.ContextVar("PROOF_LOG", default=None)
+
+
+def _cell(box, steps):
+    """The bisection cell of a (face) box: every variable a monotone step collapsed gets its range back."""
+    cell = list(box)
+    for step in steps:
+        for i, _, rng in step:
+            cell[i] = rng
+    return cell
+
+
 def prove_inequality(
     g: ca.Function,
     domain,
@@ -612,7 +633,11 @@ def prove_inequality(
     n_ins = max(H.n_instructions(), 1)
     root = [arith.interval(lo, hi) for _, lo, hi in domain.box]
     widths = {i: domain.box[i][2] - domain.box[i][1] for i in free}
-    queue = deque([(root, 0, [0] * len(root))])  # box, depth, splits per variable
+    queue = deque([(root, 0, [0] * len(root), ())])  # box, depth, splits per variable, monotone steps taken
+    log = PROOF_LOG.get()
+    leaves: list = []  # for a certificate (PROOF_LOG): (cell, monotone steps, upper bound of g), per proved box
+    violated_cells: list = []  # … cells where g > 0 on the whole (face) box
+    open_cells: list = []  # … cells left undecided (points interval arithmetic cannot decide)
     proved_vol, n_proved, n_violated, n_eval, n_faces = Fraction(0), 0, 0, 0, 0
     margin, undecided = None, 0
     violated_at: list = []  # the centre (doubles) of the first box where g > 0 on the whole box
@@ -627,16 +652,20 @@ def prove_inequality(
             arith.jump = True
             return [[UNDEFINED] * n for n in outs_nnz]
 
-    def settle(r, depth) -> bool:
+    def settle(r, depth, box=None, steps=()) -> bool:
         """Count a box (of bisection depth ``depth``) proved or violated by the enclosure ``r`` of g."""
         nonlocal proved_vol, n_proved, n_violated, margin
         if r is not UNDEFINED and libmp.mpf_le(r[1], _ZERO):
+            if log is not None:
+                leaves.append((_cell(box, steps), steps, r[1]))
             n_proved += 1
             proved_vol += Fraction(1, 2**depth)
             m = libmp.mpf_neg(r[1])
             margin = m if margin is None or libmp.mpf_lt(m, margin) else margin
             return True
         if r is not UNDEFINED and libmp.mpf_lt(_ZERO, r[0]):
+            if log is not None:
+                violated_cells.append(_cell(box, steps))
             n_violated += 1
             if not violated_at:
                 violated_at.append(current[0])
@@ -649,45 +678,63 @@ def prove_inequality(
             break
         if max_seconds is not None and time.perf_counter() - t0 > max_seconds:
             break
-        box, depth, splits = queue.popleft()
+        box, depth, splits, steps = queue.popleft()
         n_eval += 1
         current[0] = box
         res = evaluate(box)
         r = res[0][0]
-        if settle(r, depth):
+        if settle(r, depth, box, steps):
             continue
         split = [i for i in free if box[i][0] != box[i][1]]
         if len(outs) > 1 and r is not UNDEFINED and not arith.jump:
-            face = list(box)
+            face, step = list(box), []
             for i, d in zip(free, res[1], strict=True):
                 if d is UNDEFINED or box[i][0] == box[i][1]:
                     continue
                 if libmp.mpf_le(_ZERO, d[0]):
                     face[i] = (box[i][1], box[i][1])
+                    step.append((i, "hi", box[i]))
                 elif libmp.mpf_le(d[1], _ZERO):
                     face[i] = (box[i][0], box[i][0])
+                    step.append((i, "lo", box[i]))
+            face_steps = (*steps, tuple(step))
             if face != box and any(face[i][0] != face[i][1] for i in free):
                 n_faces += 1
-                queue.appendleft((face, depth, splits))  # the face stands for the whole box
+                queue.appendleft((face, depth, splits, face_steps))  # the face stands for the whole box
                 continue
             if face != box and n_eval < max_boxes and (n_eval + 1) * n_ins < max_work:
                 # a corner: decide it now, and split the box when it cannot be decided
                 n_eval += 1
                 current[0] = face
-                if settle(evaluate(face)[0][0], depth):
+                if settle(evaluate(face)[0][0], depth, face, face_steps):
                     n_faces += 1
                     continue
         if not split:
             undecided += 1  # a point that interval arithmetic cannot decide
+            if log is not None:
+                open_cells.append(_cell(box, steps))
             continue
         k = max(split, key=lambda i: (math.ldexp(widths[i], -splits[i]), -splits[i], -i))  # widest (relative)
         a, b = box[k]
         mid = libmp.mpf_shift(libmp.mpf_add(a, b), -1)  # exact
         ns = list(splits)
         ns[k] += 1
-        queue.append((box[:k] + [(a, mid)] + box[k + 1 :], depth + 1, ns))
-        queue.append((box[:k] + [(mid, b)] + box[k + 1 :], depth + 1, ns))
+        queue.append((box[:k] + [(a, mid)] + box[k + 1 :], depth + 1, ns, steps))
+        queue.append((box[:k] + [(mid, b)] + box[k + 1 :], depth + 1, ns, steps))
     complete = not queue and n_violated == 0 and undecided == 0 and proved_vol == 1
+    if log is not None:
+        open_cells += [_cell(b, st) for b, _, _, st in queue]
+        log.append(
+            {
+                "function": G,
+                "domain": domain,
+                "prec": prec,
+                "leaves": leaves if complete else None,
+                "proved_cells": [c for c, _, _ in leaves],
+                "violated_cells": violated_cells,
+                "open_cells": open_cells,
+            }
+        )
     ev = {
         "proved": complete,
         "method": (

@@ -22,7 +22,7 @@ import sympy
 
 from wheelbot_cas.base.atomic import AtomicWriter
 from wheelbot_cas.tape import interpreter
-from wheelbot_cas.verify import claims
+from wheelbot_cas.verify import certificates, claims
 from wheelbot_cas.verify.checkers import VERDICTS, Result
 
 #: Formulas with more sympy operations than this are not printed in full.
@@ -231,10 +231,11 @@ def evidence_markdown(result: Result) -> list[str]:
 # ---------------------------------------------------------------------------
 def run_claim(claim: claims.Claim, ctx: claims.Context) -> dict:
     t0 = time.perf_counter()
-    result = claim.run(ctx)
+    with certificates.collect() as proofs:  # the prover calls of the run: certificates of the proved ones
+        result = claim.run(ctx)
     corr = claim.correct(ctx) if claim.correct is not None and result.verdict == "refuted" else None
     seconds = time.perf_counter() - t0
-    return {"claim": claim, "result": result, "correction_result": corr, "seconds": seconds}
+    return {"claim": claim, "result": result, "correction_result": corr, "seconds": seconds, "proofs": proofs}
 
 
 def _record(r: dict, latex: dict) -> dict:
@@ -526,6 +527,8 @@ def write_verification(
         w.text(out / "errata.md", errata(records))
         for cid, make in FIGURES.items():
             w.call(out / "figures" / f"{cid}.png", lambda p, m=make: m(ctx, records, p))
+        proofs = {r["claim"].id: r["proofs"] for r in results}
+        certificates.add_certificate_files(w, out / "certificates", proofs)
         if extra is not None:
             extra(ctx, w)
     except BaseException:

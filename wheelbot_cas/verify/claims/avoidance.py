@@ -218,10 +218,10 @@ def _law_uw():
     return out[0], out[1]
 
 
-def vdot_law():
-    """V̇ along the closed loop of the law (22) (n = 1, Table 1)."""
-    u, w = _law_uw()
-    return _vdot(TABLE1_N, u, w)
+def vdot_law(n: int = TABLE1_N):
+    """V̇ along the closed loop of the law (22) (switch order ``n``, default 1; Table 1)."""
+    out = avoidance_outputs(n)
+    return _vdot(n, out[0], out[1])
 
 
 def _vdot_final_printed():

@@ -1,0 +1,419 @@
+"""Certificates of the proved inequalities, and their replay in a second interval arithmetic.
+
+Every :func:`intervals.prove_inequality` that proves g ≤ 0 during the audit leaves a
+certificate (:func:`collect`, :func:`documents`): the hash of the tape it enclosed (g composed
+with the domain's map, over the box variables), the domain, and per proved box of the
+bisection its cell, the monotone steps that replaced the cell by a face (if any) and the upper
+bound of g's enclosure there. ``wheelbot-cas verify`` writes them to
+``symbolic/certificates/<claim>-<k>.json`` (``k``: the k-th prover call of the claim's run) with an
+``index.json``; all numbers are exact text (:func:`dyadic_text`: ``[-]0x<hex mantissa>p<exponent>``,
+the exact binary value; the bounds are doubles), so the files do not depend on the CPU.
+
+:func:`replay` (``wheelbot-cas verify --replay``) checks them independently of the prover:
+
+1. it rebuilds each claim's tapes from the current graph (re-running the claim's checks) and
+   compares their hashes and domains with the certificate's;
+2. it checks that the cells tile the domain's box exactly: they must form a bisection tree of
+   it (exact midpoints, in rational arithmetic), so no gap and no overlap;
+3. on each cell it re-evaluates the tape in :class:`arb_intervals.ArbIntervalArithmetic`
+   (interval endpoints as exact arb numbers of python-flint: a second implementation on a second
+   multiple-precision library): a monotone step is accepted when the enclosure of ∂g/∂x_i (CasADi's
+   AD on the rebuilt graph) has the stated sign on the box and no operation may jump there; the
+   box is accepted when g's enclosure (on the face) is ≤ the stated bound and the bound ≤ 0 (arb
+   may bisect a box up to :data:`REFINE_DEPTH` times more when its enclosure is wider);
+4. a box or a certificate that rests on a lemma (``"lemma": "<certificate id>"``, or
+   ``"lemmas"`` with a ``link`` claim) is accepted when that certificate replays (and, for a box,
+   has the same tape and a domain containing the box; for a chain, the link claim is ``proved``).
+
+Identities proved symbolically are not inequalities and have no certificate: their evidence is
+the sympy reduction recorded in ``claims.json`` (evaluating both sides at points in arb would not
+be a proof, so it is not offered as one).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import json
+from dataclasses import dataclass
+from fractions import Fraction
+from pathlib import Path
+
+import casadi as ca
+from mpmath import libmp
+
+from wheelbot_cas.tape import arb_intervals, intervals
+from wheelbot_cas.tape.interpreter import OP_NAMES, ExactConstant, tape
+
+__all__ = [
+    "FORMAT",
+    "REFINE_DEPTH",
+    "collect",
+    "tape_hash",
+    "dyadic_text",
+    "parse_dyadic",
+    "certificate",
+    "documents",
+    "add_certificate_files",
+    "replay_certificate",
+    "replay",
+    "ReplayError",
+]
+
+FORMAT = "wheelbot-cas inequality certificate 1"
+#: extra bisections the replay may make of a box whose arb enclosure is wider than the stated bound
+REFINE_DEPTH = 4
+
+
+class ReplayError(Exception):
+    """A certificate that does not replay: the message names the certificate and the failing box."""
+
+
+@contextlib.contextmanager
+def collect():
+    """Record every :func:`intervals.prove_inequality` call inside the block (a list of its records)."""
+    log: list = []
+    token = intervals.PROOF_LOG.set(log)
+    try:
+        yield log
+    finally:
+        intervals.PROOF_LOG.reset(token)
+
+
+def tape_hash(G: ca.Function) -> str:
+    """SHA-256 of a tape's canonical text: input names, then per instruction op, operands, result, constant."""
+    t = tape(G)
+    lines = [" ".join(t.name_in)]
+    for op, a, r, c in t.program:
+        lines.append(f"{OP_NAMES.get(op, op)} {a} {r} {'' if c is None else float(c).hex()}")
+    return hashlib.sha256("\n".join(lines).encode()).hexdigest()
+
+
+def dyadic_text(v) -> str:
+    """The exact text of a dyadic number (an mpmath raw float or a Fraction): ``[-]0x<mantissa>p<exponent>``."""
+    q = Fraction(v) if isinstance(v, Fraction | int) else Fraction(*libmp.to_rational(v))
+    if q == 0:
+        return "0x0p0"
+    den = q.denominator
+    if den & (den - 1):
+        raise ValueError(f"dyadic_text: {q} is not dyadic")
+    man, exp = abs(q.numerator), -(den.bit_length() - 1)
+    while man % 2 == 0:
+        man, exp = man // 2, exp + 1
+    return f"{'-' if q < 0 else ''}0x{man:x}p{exp}"
+
+
+def parse_dyadic(s: str) -> Fraction:
+    """The Fraction of :func:`dyadic_text`'s text (a ``ValueError`` for anything else)."""
+    neg = s.startswith("-")
+    body = s[1:] if neg else s
+    if not body.startswith("0x") or "p" not in body:
+        raise ValueError(f"not an exact dyadic text: {s!r}")
+    man, exp = body[2:].split("p")
+    q = Fraction(int(man, 16)) * Fraction(2) ** int(exp)
+    return -q if neg else q
+
+
+def _end_text(v) -> str | dict:
+    if isinstance(v, ExactConstant):
+        return {"exact": v.name, "value": str(v.exact)}
+    return dyadic_text(Fraction(float(v)))
+
+
+def _domain_text(domain) -> list:
+    return [[n, _end_text(lo), _end_text(hi)] for n, lo, hi in domain.box]
+
+
+def certificate(claim_id: str, index: int, record: dict) -> dict:
+    """The certificate document of one proved :func:`intervals.prove_inequality` record."""
+    G, domain = record["function"], record["domain"]
+    root = _domain_text(domain)
+    boxes = []
+    for cell, steps, upper in record["leaves"]:
+        entry: dict = {}
+        changed = {}
+        for i, (a, b) in enumerate(cell):
+            text = [dyadic_text(a), dyadic_text(b)]
+            if not isinstance(domain.box[i][1], ExactConstant) and text != root[i][1:]:
+                changed[str(i)] = text
+        entry["cell"] = changed
+        if steps:
+            entry["monotone"] = [[[i, side] for i, side, _ in step] for step in steps]
+        up = intervals.to_floats((upper, upper))[1]  # rounded up to a double: still ≤ 0
+        entry["upper"] = dyadic_text(Fraction(up))
+        boxes.append(entry)
+    return {
+        "format": FORMAT,
+        "id": f"{claim_id}-{index}",
+        "claim": claim_id,
+        "index": index,
+        "function": G.name(),
+        "statement": "g <= 0 on the domain's box: the tape's output over the box variables (its constants exact)",
+        "tape_sha256": tape_hash(G),
+        "domain": root,
+        "prover": {"arithmetic": "mpmath libmpi (intervals.IntervalArithmetic)", "prec": record["prec"]},
+        "boxes": boxes,
+    }
+
+
+def documents(proofs: dict) -> dict:
+    """Certificate documents by id from ``{claim id: [PROOF_LOG records in call order]}`` (only proved ones)."""
+    out = {}
+    for cid, records in proofs.items():
+        for k, rec in enumerate(records):
+            if rec.get("leaves") is not None:
+                doc = certificate(cid, k, rec)
+                out[doc["id"]] = doc
+    return out
+
+
+def add_certificate_files(w, out: Path, proofs: dict) -> None:
+    """Write the certificates and ``index.json`` under ``out`` with the atomic writer ``w``."""
+    docs = documents(proofs)
+    for cid, doc in docs.items():
+        w.json(out / f"{cid}.json", doc)
+    index = {
+        "format": FORMAT,
+        "certificates": [{"id": d["id"], "claim": d["claim"], "boxes": len(d["boxes"])} for d in docs.values()],
+    }
+    w.json(out / "index.json", index)
+
+
+# ---------------------------------------------------------------------------
+# replay
+@dataclass
+class _Rebuilt:
+    function: ca.Function
+    domain: object
+
+
+def _fail(cert: dict, msg: str):
+    raise ReplayError(f"certificate {cert.get('id', '?')}: {msg}")
+
+
+def _box_fractions(cert: dict, domain) -> tuple[list, list]:
+    """The domain's box as exact endpoints (Fractions, or ExactConstants for fixed exact inputs); free indices."""
+    root, free = [], []
+    for i, (_, lo, hi) in enumerate(domain.box):
+        if isinstance(lo, ExactConstant) or isinstance(hi, ExactConstant):
+            root.append((lo, hi))
+            continue
+        root.append((Fraction(float(lo)), Fraction(float(hi))))
+        if float(hi) > float(lo):
+            free.append(i)
+    return root, free
+
+
+def _cells(cert: dict, root: list, free: list) -> list:
+    cells = []
+    n = len(root)
+    for k, entry in enumerate(cert["boxes"]):
+        cell = list(root)
+        for key, (a, b) in entry.get("cell", {}).items():
+            i = int(key)
+            if not 0 <= i < n or i not in free:
+                _fail(cert, f"box {k}: variable {key} is not a free variable of the domain")
+            cell[i] = (parse_dyadic(a), parse_dyadic(b))
+            if not root[i][0] <= cell[i][0] < cell[i][1] <= root[i][1]:
+                _fail(cert, f"box {k}: variable {i} range {a}, {b} is not inside the domain")
+        cells.append(cell)
+    return cells
+
+
+def _tile(cert, box, members, cells, free, path="root"):
+    """Check that the cells ``members`` (indices) form a bisection tree of ``box`` (exact midpoints)."""
+    if not members:
+        _fail(cert, f"gap: no box covers {_describe(box, free)} ({path})")
+    if len(members) == 1 and cells[members[0]] == box:
+        return
+    for i in free:
+        a, b = box[i]
+        if a == b:
+            continue
+        mid = (a + b) / 2
+        left = [m for m in members if cells[m][i][1] <= mid]
+        right = [m for m in members if cells[m][i][0] >= mid]
+        if len(left) + len(right) == len(members) and left and right:
+            _tile(cert, box[:i] + [(a, mid)] + box[i + 1 :], left, cells, free, f"{path}/{i}lo")
+            _tile(cert, box[:i] + [(mid, b)] + box[i + 1 :], right, cells, free, f"{path}/{i}hi")
+            return
+        if len(left) + len(right) == len(members) and (left or right):
+            half = (mid, b) if left else (a, mid)
+            _fail(cert, f"gap: no box covers {_describe(box[:i] + [half] + box[i + 1 :], free)} ({path})")
+    _fail(cert, f"boxes {sorted(members)[:5]} overlap or do not bisect {_describe(box, free)} ({path})")
+
+
+def _describe(box, free) -> str:
+    return "{" + ", ".join(f"{i}: [{float(box[i][0]):.9g}, {float(box[i][1]):.9g}]" for i in free) + "}"
+
+
+def _gradient_function(G: ca.Function, free: list) -> ca.Function:
+    args = G.sx_in()
+    out = G.call(args)[0]
+    grad = ca.densify(ca.gradient(out, ca.vertcat(*[args[i] for i in free]))) if free else ca.SX(0, 1)
+    return ca.Function(f"{G.name()}_replay_grad", args, [out, grad])
+
+
+def _upper_ok(G, box, bound: Fraction, depth: int, free: list) -> bool:
+    """Whether arb shows g ≤ ``bound`` on ``box`` (bisecting it up to ``depth`` more times)."""
+    enc = arb_intervals.enclose_arb(G, box)[0][0]
+    if enc is not None and enc[1] <= bound:
+        return True
+    if depth == 0:
+        return False
+    split = [i for i in free if box[i][0] != box[i][1]]
+    if not split:
+        return False
+    i = max(split, key=lambda j: (box[j][1] - box[j][0], -j))
+    a, b = box[i]
+    mid = (a + b) / 2
+    return all(_upper_ok(G, box[:i] + [h] + box[i + 1 :], bound, depth - 1, free) for h in ((a, mid), (mid, b)))
+
+
+def replay_certificate(cert: dict, G: ca.Function, domain, resolve=None) -> dict:
+    """Replay one certificate against the tape ``G`` and ``domain`` rebuilt from the current graph.
+
+    ``resolve(id) -> dict`` replays a referenced lemma certificate (returns its document) or raises
+    :class:`ReplayError`. Returns a summary (``id``, ``boxes``, ``refined``); raises
+    :class:`ReplayError` naming the certificate and the failing box otherwise.
+    """
+    if cert.get("format") != FORMAT:
+        _fail(cert, f"format must be {FORMAT!r}, got {cert.get('format')!r}")
+    if cert.get("tape_sha256") != tape_hash(G):
+        _fail(cert, f"tape hash {cert.get('tape_sha256')} is not that of {G.name()} rebuilt from the graph")
+    if cert.get("domain") != _domain_text(domain):
+        _fail(cert, "domain differs from the claim's domain rebuilt from the graph")
+    root, free = _box_fractions(cert, domain)
+    cells = _cells(cert, root, free)
+    _tile(cert, list(root), list(range(len(cells))), cells, free)
+    H = _gradient_function(G, free)
+    arith, _ = arb_intervals.runner(H)
+    n_refined = 0
+    for k, (entry, cell) in enumerate(zip(cert["boxes"], cells, strict=True)):
+        where = f"box {k} {_describe(cell, free)}"
+        if "lemma" in entry:
+            lemma = resolve(entry["lemma"]) if resolve is not None else None
+            if lemma is None:
+                _fail(cert, f"{where}: lemma {entry['lemma']!r} cannot be resolved")
+            if lemma["tape_sha256"] != cert["tape_sha256"]:
+                _fail(cert, f"{where}: lemma {entry['lemma']} is about another tape")
+            for i in free:
+                lo, hi = (parse_dyadic(t) for t in lemma["domain"][i][1:])
+                if not lo <= cell[i][0] <= cell[i][1] <= hi:
+                    _fail(cert, f"{where}: lemma {entry['lemma']}'s domain does not contain the box")
+            continue
+        try:
+            bound = parse_dyadic(entry["upper"])
+        except (KeyError, ValueError) as err:
+            _fail(cert, f"{where}: no exact upper bound ({err})")
+        if bound > 0:
+            _fail(cert, f"{where}: stated upper bound {float(bound):.6g} > 0 is no proof of g <= 0")
+        box = list(cell)
+        for step in entry.get("monotone", []):
+            enc = arb_intervals.enclose_arb(H, box)
+            if arith.jump:
+                _fail(cert, f"{where}: a monotone step on a box where an operation may jump")
+            grad = enc[1]
+            for i, side in step:
+                d = grad[free.index(i)] if i in free else None
+                ok = d is not None and ((side == "hi" and d[0] >= 0) or (side == "lo" and d[1] <= 0))
+                if not ok:
+                    _fail(cert, f"{where}: dg/d{domain.names[i]} has no sign for the monotone step to {side}")
+                box[i] = (box[i][1], box[i][1]) if side == "hi" else (box[i][0], box[i][0])
+        enc = arb_intervals.enclose_arb(G, box)[0][0]
+        if enc is None or enc[1] > bound:
+            if not _upper_ok(G, box, bound, REFINE_DEPTH, free):
+                shown = "undefined" if enc is None else f"{float(enc[1]):.6g}"
+                _fail(cert, f"{where}: arb encloses g with upper bound {shown} > stated {float(bound):.6g}")
+            n_refined += 1
+    return {"id": cert["id"], "boxes": len(cells), "refined": n_refined}
+
+
+def _proved_counts(claims_doc: dict) -> dict:
+    """Per claim id, the number of proved prover calls its evidence records (``proof.proved`` true)."""
+    counts: dict = {}
+
+    def walk(e, cid):
+        if isinstance(e, dict):
+            p = e.get("proof")
+            if isinstance(p, dict) and p.get("proved") is True:
+                counts[cid] = counts.get(cid, 0) + 1
+            for v in e.values():
+                walk(v, cid)
+        elif isinstance(e, list):
+            for v in e:
+                walk(v, cid)
+
+    for c in claims_doc.get("claims", []):
+        walk(c.get("evidence"), c["id"])
+    return counts
+
+
+def rebuild(claim_ids) -> dict:
+    """Per claim id, the (tape, domain) of every prover call of its run, rebuilt from the current graph."""
+    from wheelbot_cas.verify import claims
+
+    out = {}
+    for cid in claim_ids:
+        with collect() as log:
+            claims.by_id(cid).run(claims.Context())
+        out[cid] = [_Rebuilt(r["function"], r["domain"]) for r in log]
+    return out
+
+
+def replay(folder: str | Path = "symbolic", progress=None) -> list[dict]:
+    """Replay every certificate of ``folder/certificates`` (``wheelbot-cas verify --replay``).
+
+    Checks the index against ``folder/claims.json`` (every proved inequality has its certificate),
+    rebuilds the claims' tapes from the graph and replays each certificate
+    (:func:`replay_certificate`). Returns the summaries; raises :class:`ReplayError` at the first
+    failure (the message names the certificate and the box), ``FileNotFoundError`` / ``ValueError``
+    for a missing or unreadable file.
+    """
+    folder = Path(folder)
+    cdir = folder / "certificates"
+    index = _read_json(cdir / "index.json")
+    ids = [e["id"] for e in index.get("certificates", [])]
+    docs = {i: _read_json(cdir / f"{i}.json") for i in ids}
+    claims_file = folder / "claims.json"
+    if claims_file.exists():
+        counts = _proved_counts(_read_json(claims_file))
+        for cid, n in counts.items():
+            have = sum(d["claim"] == cid for d in docs.values())
+            if have != n:
+                raise ReplayError(f"claim {cid}: {n} proved inequalities in claims.json, {have} certificates")
+    built = rebuild(sorted({d["claim"] for d in docs.values()}))
+    done: dict = {}
+    active: set = set()
+
+    def resolve(cid):
+        if cid in done:
+            return docs[cid]
+        if cid not in docs:
+            raise ReplayError(f"certificate {cid!r} is referenced but not in the index")
+        if cid in active:
+            raise ReplayError(f"certificate {cid}: a circular lemma chain")
+        active.add(cid)
+        doc = docs[cid]
+        calls = built.get(doc["claim"], [])
+        if not 0 <= doc.get("index", -1) < len(calls):
+            raise ReplayError(f"certificate {cid}: claim {doc['claim']} makes no prover call {doc.get('index')}")
+        call = calls[doc["index"]]
+        done[cid] = replay_certificate(doc, call.function, call.domain, resolve)
+        active.discard(cid)
+        if progress:
+            progress(f"  {cid:28s} replayed: {done[cid]['boxes']} boxes ({done[cid]['refined']} refined in arb)")
+        return doc
+
+    for cid in ids:
+        resolve(cid)
+    return [done[c] for c in ids]
+
+
+def _read_json(path: Path):
+    try:
+        return json.loads(Path(path).read_text())
+    except FileNotFoundError:
+        raise FileNotFoundError(f"{path}: not found (run wheelbot-cas verify first)") from None
+    except json.JSONDecodeError as err:
+        raise ValueError(f"{path}: not JSON ({err})") from None
