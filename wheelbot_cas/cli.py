@@ -397,6 +397,13 @@ COMMANDS: tuple[Command, ...] = (
         all_step=2,
     ),
     Command(
+        "vdot-map",
+        "certified map of where V̇ ≤ 0 along the avoidance law (n = 1, 2): vdot-map/vdot-map.json, .png",
+        "wheelbot-cas vdot-map --out symbolic",
+        out="symbolic",
+        writer="wheelbot_cas.reporting.vdot_map:write_vdot_map",
+    ),
+    Command(
         "compare",
         "run the comparison suite (BLF law vs predecessors vs MPC): compare.md, .json, figures",
         "wheelbot-cas compare --out reports",

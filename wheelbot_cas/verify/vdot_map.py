@@ -100,7 +100,7 @@ def vdot_map(n: int, max_boxes: int = MAX_BOXES) -> dict:
     for status, group in groups:
         for cell in group:
             if status == "open":
-                status_ = "positive" if intervals.certify_positive(G, _centre(cell, dom)) else "undecided"
+                status_ = "positive" if intervals.certify_positive(G, _centre(cell, dom), precs=(200,)) else "undecided"
             else:
                 status_ = status
             cells.append([*_floats(cell), status_])
