@@ -201,3 +201,33 @@ def test_verify_replay_names_the_tampered_certificate_and_box(tmp_path):
     (tmp_path / "certificates" / "index.json").unlink()
     r = _cli("verify", "--replay", "--out", str(tmp_path))
     assert r.returncode == 2 and "index.json" in r.stderr
+
+
+def test_a_chain_certificate_rests_on_its_lemmas():
+    """g = f0 · f1 with f0 ≤ 0 and −f1 ≤ 0 proved: the chain lists both and replays when both do."""
+    x = ca.SX.sym("x")
+    dom = _domain([("x", 0.5, 2.0)])
+    f0 = ca.Function("f0", [x], [x - 3], ["x"], ["g"])
+    f1 = ca.Function("f1", [x], [-(x * x + 1)], ["x"], ["g"])
+    g = ca.Function("g", [x], [(x - 3) * (x * x + 1)], ["x"], ["g"])
+    with certificates.collect() as log:
+        assert intervals.prove_inequality(f0, dom)["proved"]
+        assert intervals.prove_inequality(f1, dom)["proved"]
+        certificates.record_chain(dom.compose(g), dom, [0, 1], "g = f0 * (-f1), f0 <= 0, -f1 >= 0")
+        with pytest.raises(ValueError, match="earlier proved calls"):
+            certificates.record_chain(dom.compose(g), dom, [5], "no such lemma")
+    docs = certificates.documents({"toy": log})
+    assert sorted(docs) == ["toy-0", "toy-1", "toy-2"] and docs["toy-2"]["lemmas"] == ["toy-0", "toy-1"]
+
+    def resolve(cid):
+        if cid not in docs:
+            raise certificates.ReplayError(f"certificate {cid!r} is not in the index")
+        rec = log[docs[cid]["index"]]
+        certificates.replay_certificate(docs[cid], rec["function"], rec["domain"], resolve)
+        return docs[cid]
+
+    out = certificates.replay_certificate(docs["toy-2"], log[2]["function"], dom, resolve)
+    assert out["lemmas"] == ["toy-0", "toy-1"]
+    docs["toy-0"]["boxes"][0]["upper"] = "-0x1p40"  # a lemma that no longer replays sinks the chain
+    with pytest.raises(certificates.ReplayError, match="toy-0"):
+        certificates.replay_certificate(docs["toy-2"], log[2]["function"], dom, resolve)

@@ -21,9 +21,10 @@ the exact binary value; the bounds are doubles), so the files do not depend on t
    AD on the rebuilt graph) has the stated sign on the box and no operation may jump there; the
    box is accepted when g's enclosure (on the face) is ≤ the stated bound and the bound ≤ 0 (arb
    may bisect a box up to :data:`REFINE_DEPTH` times more when its enclosure is wider);
-4. a box or a certificate that rests on a lemma (``"lemma": "<certificate id>"``, or
-   ``"lemmas"`` with a ``link`` claim) is accepted when that certificate replays (and, for a box,
-   has the same tape and a domain containing the box; for a chain, the link claim is ``proved``).
+4. a box that rests on a lemma (``"lemma": "<certificate id>"``) is accepted when that certificate
+   replays, is about the same tape and its domain contains the box; a *chain* certificate
+   (:func:`record_chain`: ``"lemmas"`` and a ``link``, no boxes) when every lemma replays — its link
+   (an algebraic step such as g = f₀·f₁) is reported, not replayed.
 
 Identities proved symbolically are not inequalities and have no certificate: their evidence is
 the sympy reduction recorded in ``claims.json`` (evaluating both sides at points in arb would not
@@ -55,6 +56,7 @@ __all__ = [
     "certificate",
     "documents",
     "add_certificate_files",
+    "record_chain",
     "replay_certificate",
     "replay",
     "ReplayError",
@@ -78,6 +80,23 @@ def collect():
         yield log
     finally:
         intervals.PROOF_LOG.reset(token)
+
+
+def record_chain(G: ca.Function, domain, lemmas: list[int], link: str) -> None:
+    """Record, inside :func:`collect`, that g ≤ 0 (tape ``G`` on ``domain``) follows from earlier prover calls.
+
+    ``lemmas`` are the indices (in call order within the same claim run) of the prover calls it rests on,
+    ``link`` says how (e.g. ``"g = f0 * f1 with f0 <= 0 and f1 >= 0: identity proved in claim X"``). The
+    certificate lists the lemma certificates; the replay replays each of them, checks this tape and
+    domain against the graph, and reports the link as not replayed (it is an algebraic step, proved
+    symbolically if at all).
+    """
+    log = intervals.PROOF_LOG.get()
+    if log is None:
+        return
+    if any(not 0 <= k < len(log) or log[k].get("leaves") is None for k in lemmas):
+        raise ValueError(f"record_chain: lemmas {lemmas} must be earlier proved calls (0 … {len(log) - 1})")
+    log.append({"function": G, "domain": domain, "prec": None, "leaves": None, "chain": (list(lemmas), link)})
 
 
 def tape_hash(G: ca.Function) -> str:
@@ -128,6 +147,21 @@ def certificate(claim_id: str, index: int, record: dict) -> dict:
     """The certificate document of one proved :func:`intervals.prove_inequality` record."""
     G, domain = record["function"], record["domain"]
     root = _domain_text(domain)
+    if record.get("chain") is not None:
+        lemmas, link = record["chain"]
+        return {
+            "format": FORMAT,
+            "id": f"{claim_id}-{index}",
+            "claim": claim_id,
+            "index": index,
+            "function": G.name(),
+            "statement": "g <= 0 on the domain's box, from the lemmas by the link",
+            "tape_sha256": tape_hash(G),
+            "domain": root,
+            "lemmas": [f"{claim_id}-{k}" for k in lemmas],
+            "link": link,
+            "boxes": [],
+        }
     boxes = []
     for cell, steps, upper in record["leaves"]:
         entry: dict = {}
@@ -161,7 +195,7 @@ def documents(proofs: dict) -> dict:
     out = {}
     for cid, records in proofs.items():
         for k, rec in enumerate(records):
-            if rec.get("leaves") is not None:
+            if rec.get("leaves") is not None or rec.get("chain") is not None:
                 doc = certificate(cid, k, rec)
                 out[doc["id"]] = doc
     return out
@@ -283,6 +317,11 @@ def replay_certificate(cert: dict, G: ca.Function, domain, resolve=None) -> dict
         _fail(cert, f"tape hash {cert.get('tape_sha256')} is not that of {G.name()} rebuilt from the graph")
     if cert.get("domain") != _domain_text(domain):
         _fail(cert, "domain differs from the claim's domain rebuilt from the graph")
+    if "lemmas" in cert:
+        for lemma in cert["lemmas"]:
+            if resolve is None or resolve(lemma) is None:
+                _fail(cert, f"lemma {lemma!r} cannot be resolved")
+        return {"id": cert["id"], "boxes": 0, "refined": 0, "lemmas": list(cert["lemmas"]), "link": cert.get("link")}
     root, free = _box_fractions(cert, domain)
     cells = _cells(cert, root, free)
     _tile(cert, list(root), list(range(len(cells))), cells, free)
@@ -401,7 +440,9 @@ def replay(folder: str | Path = "symbolic", progress=None) -> list[dict]:
         call = calls[doc["index"]]
         done[cid] = replay_certificate(doc, call.function, call.domain, resolve)
         active.discard(cid)
-        if progress:
+        if progress and "lemmas" in done[cid]:
+            progress(f"  {cid:28s} replayed: rests on {', '.join(done[cid]['lemmas'])} (link not replayed)")
+        elif progress:
             progress(f"  {cid:28s} replayed: {done[cid]['boxes']} boxes ({done[cid]['refined']} refined in arb)")
         return doc
 
