@@ -231,3 +231,25 @@ def test_a_chain_certificate_rests_on_its_lemmas():
     docs["toy-0"]["boxes"][0]["upper"] = "-0x1p40"  # a lemma that no longer replays sinks the chain
     with pytest.raises(certificates.ReplayError, match="toy-0"):
         certificates.replay_certificate(docs["toy-2"], log[2]["function"], dom, resolve)
+
+
+def test_a_malformed_certificate_is_a_replay_error(toy):
+    cert, G, dom = toy
+    bad = copy.deepcopy(cert)
+    del bad["boxes"][0]["upper"]
+    with pytest.raises(certificates.ReplayError, match=r"certificate toy-0: box 0 .*no exact upper bound"):
+        certificates.replay_certificate(bad, G, dom)
+    bad = copy.deepcopy(cert)
+    bad["boxes"][0]["cell"] = {"0": ["not a number", "0x1p0"]}
+    with pytest.raises(certificates.ReplayError, match=r"certificate toy-0: malformed \(ValueError"):
+        certificates.replay_certificate(bad, G, dom)
+
+
+def test_a_forged_monotone_step_across_a_kink_is_rejected():
+    x = ca.SX.sym("x")
+    cert, G, dom = _proved(ca.fabs(x) - 2, [x], [("x", -1.0, 1.0)])
+    certificates.replay_certificate(cert, G, dom)
+    bad = copy.deepcopy(cert)
+    bad["boxes"][0]["monotone"] = [[[0, "hi"]]]  # |x| is not monotone on [-1, 1]: its derivative jumps at 0
+    with pytest.raises(certificates.ReplayError, match="monotone step on a box where g may be undefined or"):
+        certificates.replay_certificate(bad, G, dom)

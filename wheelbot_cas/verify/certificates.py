@@ -309,8 +309,18 @@ def replay_certificate(cert: dict, G: ca.Function, domain, resolve=None) -> dict
 
     ``resolve(id) -> dict`` replays a referenced lemma certificate (returns its document) or raises
     :class:`ReplayError`. Returns a summary (``id``, ``boxes``, ``refined``); raises
-    :class:`ReplayError` naming the certificate and the failing box otherwise.
+    :class:`ReplayError` naming the certificate and the failing box otherwise (also for a malformed
+    document: a missing key or a value of the wrong form).
     """
+    if not isinstance(cert, dict):
+        raise ReplayError(f"certificate: expected a JSON object, got {type(cert).__name__}")
+    try:
+        return _replay(cert, G, domain, resolve)
+    except (KeyError, TypeError, ValueError, IndexError, AttributeError) as err:
+        _fail(cert, f"malformed ({type(err).__name__}: {err})")
+
+
+def _replay(cert: dict, G: ca.Function, domain, resolve) -> dict:
     if cert.get("format") != FORMAT:
         _fail(cert, f"format must be {FORMAT!r}, got {cert.get('format')!r}")
     if cert.get("tape_sha256") != tape_hash(G):
@@ -350,8 +360,8 @@ def replay_certificate(cert: dict, G: ca.Function, domain, resolve=None) -> dict
         box = list(cell)
         for step in entry.get("monotone", []):
             enc = arb_intervals.enclose_arb(H, box)
-            if arith.jump:
-                _fail(cert, f"{where}: a monotone step on a box where an operation may jump")
+            if arith.jump or enc[0][0] is None:
+                _fail(cert, f"{where}: a monotone step on a box where g may be undefined or an operation may jump")
             grad = enc[1]
             for i, side in step:
                 d = grad[free.index(i)] if i in free else None
