@@ -328,16 +328,20 @@ def batch_library(
     extra, link, strict = (), ("-lm",), True
     if simd:  # the target's flags (and so its lanes) are part of the cache key
         extra, link, strict = simd.flags, ("-lmvec", "-lm"), False  # GCC vector extensions are not ISO C
+    lean_text = ", lean step" if lean else ""
+    lanes = f"{simd.isa} {simd.precision}, {simd.lanes} lanes{lean_text}" if simd else "scalar double"
+    m = _obstacle_count(law)
+    variant = f"{lanes}, {m} obstacle slot{'' if m == 1 else 's'}"
     if openmp:
         try:
             build = cbuild.build_shared(
-                name, sources, (*extra, "-fopenmp"), link_flags=("-fopenmp", *link), strict=strict
+                name, sources, (*extra, "-fopenmp"), link_flags=("-fopenmp", *link), strict=strict, variant=variant
             )
             used_openmp = True
         except cbuild.CompileError:
             build = None  # compiler without OpenMP: serial build below
     if build is None:
-        build = cbuild.build_shared(name, sources, extra, link_flags=link, strict=strict)
+        build = cbuild.build_shared(name, sources, extra, link_flags=link, strict=strict, variant=variant + ", serial")
     lib = cbuild.load(build)
     d, i, vp = ctypes.c_double, ctypes.c_int, ctypes.c_void_p
     lib.wb_batch_run.argtypes = [i, i, d, vp, i, vp, d, d, d, i, vp, d, i, i, vp, i, *([vp] * 8), i]
