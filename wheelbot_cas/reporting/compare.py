@@ -575,11 +575,8 @@ def compare_markdown(obj: dict) -> str:
         "solver iterations and status counts) is machine dependent and lives in",
         "[compare-timings.md](compare-timings.md) / `compare-timings.json`, which are not byte-compared.",
         "",
-        "## Controllers",
-        "",
-        "| controller | law | what |",
-        "|---|---|---|",
     ]
+    head, L = L, ["## Controllers", "", "| controller | law | what |", "|---|---|---|"]
     for k in obj["controllers"]:
         what = k["description"]
         if k["mpc"]:
@@ -629,23 +626,24 @@ def compare_markdown(obj: dict) -> str:
             verdicts.append("no controller reached the target")
         L += ["", "Verdict (among the controllers that reached): " + "; ".join(verdicts) + ".", ""]
         L += [f"![{case['name']}](compare-figures/{case['name']}.png)", ""]
-    L += ["## Where each controller wins", ""]
-    L += ["Cases won per criterion (among the controllers that reached the target; ties count for each):", ""]
+    S = ["## Summary: where each controller wins", ""]
+    S += ["Cases won per criterion (among the controllers that reached the target; ties count for each):", ""]
     crit = ["fastest", "shortest path", "largest clearance", "smoothest ω"]
-    L += ["| controller | reached | " + " | ".join(crit) + " |", "|---|---" + "|---" * len(crit) + "|"]
+    S += ["| controller | reached | " + " | ".join(crit) + " |", "|---|---" + "|---" * len(crit) + "|"]
     n_cases = len(obj["cases"])
     for k in ctrl_names:
         n_reached = sum(1 for r in obj["results"] if r["controller"] == k and r["reached"])
-        L.append(f"| `{k}` | {n_reached}/{n_cases} | " + " | ".join(str(wins[k].get(c, 0)) for c in crit) + " |")
-    L += ["", *_reading(obj)]
-    L += [
+        S.append(f"| `{k}` | {n_reached}/{n_cases} | " + " | ".join(str(wins[k].get(c, 0)) for c in crit) + " |")
+    S += ["", *_reading(obj)]
+    S += [
         "",
         "The price: the laws evaluate one closed-form Function per update; the MPC solves a",
         "nonlinear program of N stages every Ts. See [compare-timings.md](compare-timings.md)",
-        "for the measured CPU time per update on the machine that generated it.",
+        "for the measured CPU time per update on the machine that generated it. The cases, their",
+        "tables and figures follow.",
         "",
     ]
-    return "\n".join(L)
+    return "\n".join(head + S + L)
 
 
 def _reading(obj: dict) -> list[str]:
@@ -832,29 +830,51 @@ def timings_markdown(obj: dict) -> str:
     return "\n".join(L) + "\n"
 
 
+def _path_gap(a: SimulationResult, b: SimulationResult) -> float:
+    """Largest distance between two paths at the same sample times (over the samples both have) [m]."""
+    n = min(a.trajectory.t.size, b.trajectory.t.size)
+    ta, tb = a.trajectory, b.trajectory
+    return float(np.max(np.hypot(ta.x[:n] - tb.x[:n], ta.y[:n] - tb.y[:n])))
+
+
 def figure_case(case: Case, controllers, results):
-    """Overlay of the paths (with χ_a/χ_b circles) and of u(t), ω(t) with the bounds drawn."""
+    """Overlay of the paths (with χ_a/χ_b circles) and of u(t), ω(t) with the bounds drawn.
+
+    The field laws and one MPC (the first of ``controllers``) are drawn prominently; the other
+    MPC variants thin and dashed, with their largest distance from it in the legend (they
+    nearly coincide); where a run stops short of the target (a law at a stall) its end is marked.
+    """
     import matplotlib.pyplot as plt
 
-    from wheelbot_cas.reporting.plotting import draw_obstacles, plot_path, plot_signal
+    from wheelbot_cas.reporting.plotting import draw_obstacles, mark_stop, plot_path, plot_signal
 
-    fig, axes = plt.subplot_mosaic([["path", "u"], ["path", "omega"]], figsize=(12, 6.5), constrained_layout=True)
+    fig, axes = plt.subplot_mosaic([["path", "u"], ["path", "omega"]], figsize=(12, 8), constrained_layout=True)
     first = results[case.name, controllers[0].name]
     draw_obstacles(first.scenario, axes["path"])
+    mpcs = [k for k in controllers if k.law == "mpc"]
+    lead = results[case.name, mpcs[0].name] if mpcs else None
     for i, k in enumerate(controllers):
         r = results[case.name, k.name]
-        plot_path(r, axes["path"], label=k.name, start_target=(i == 0), lw=1.2)
+        label, style = k.name, {"lw": 1.4}
+        if mpcs and k.law == "mpc" and k is not mpcs[0]:
+            label = f"{k.name} (≤ {_path_gap(r, lead):.2g} m from {mpcs[0].name})"
+            style = {"lw": 0.8, "ls": "--", "alpha": 0.7}
+        line = plot_path(r, axes["path"], label=label, start_target=(i == 0), **style)[0]
         for sig in ("u", "omega"):
-            plot_signal(r, sig, axes[sig], label=k.name, lw=0.9)
+            plot_signal(r, sig, axes[sig], label=k.name, **{**style, "lw": style["lw"] * 0.7})
+        if not r.metrics["reached"]:
+            mark_stop(r, axes["path"], color=line.get_color())
     rob = first.scenario.robot
     for sig, b in (("u", rob.u_max), ("omega", rob.omega_max)):
         for y in (b, -b):
             axes[sig].axhline(y, color="grey", ls="--", lw=0.8)
-    axes["path"].legend(fontsize=7)
-    axes["path"].set_title("paths")
-    axes["u"].set_title(r"u(t), $\pm u_{max}$ dashed")
+    axes["path"].legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=2)
+    axes["path"].set_title("paths (other MPC variants thin dashed)" if len(mpcs) > 1 else "paths")
+    backwards = any(np.min(results[case.name, k.name].trajectory.u) < 0 for k in controllers)
+    axes["u"].set_title(r"u(t), $\pm u_{max}$ dashed" + (" (u < 0: drives backwards)" if backwards else ""))
     axes["omega"].set_title(r"$\omega$(t), $\pm\omega_{max}$ dashed")
-    fig.suptitle(f"{case.name}: {case.description}", fontsize=10)
+    title = case.description if case.description.startswith("Fig") else f"{case.name}: {case.description}"
+    fig.suptitle(title, fontsize=10)
     return fig
 
 

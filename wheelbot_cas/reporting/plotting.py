@@ -58,6 +58,17 @@ def plot_path(result: SimulationResult, ax=None, label=None, start_target=True, 
     return artists
 
 
+def mark_stop(result: SimulationResult, ax=None, color=None, **kw):
+    """Mark where a run that did not reach the target ended (a stall, a collision or the horizon).
+
+    A square at the last sample in the run's ``color``; one legend entry for every such mark.
+    """
+    ax = _ax(ax)
+    tr = result.trajectory
+    style = {"marker": "s", "ms": 9, "mfc": "none", "mec": color or "tab:red", "mew": 1.6, "ls": "none", **kw}
+    return ax.plot(tr.x[-1], tr.y[-1], label=_new_label(ax, "not reached: where the run ends"), **style)
+
+
 def plot_signal(result: SimulationResult, name: str, ax=None, label=None, bound=None, **kw):
     """Plot a trajectory signal (``x``, ``y``, ``psi``, ``u``, ``omega``) against time.
 
