@@ -368,9 +368,32 @@ COMMANDS: tuple[Command, ...] = (
     Command(
         "compare",
         "run the comparison suite (BLF law vs predecessors vs MPC): compare.md, .json, figures",
-        "wheelbot-cas compare --out reports",
+        "wheelbot-cas compare --suite random --cases 24 --seed 1 --out reports",
+        (
+            _arg(
+                "--suite",
+                choices=["named", "random"],
+                default="named",
+                help="named: the 8 fixed cases (compare.*); random: the statistical comparison on seeded random "
+                "cases, laws tuned on a third of them (compare-random.*; not part of `all`: minutes)",
+            ),
+            _arg(
+                "--cases",
+                type=int,
+                default=None,
+                metavar="N",
+                help="random suite: number of cases, a third tunes (default 24)",
+            ),
+            _arg("--seed", type=int, default=None, metavar="S", help="random suite: seed of the cases (default 1)"),
+            _arg("--no-progress", action="store_true", help="random suite: no progress bars"),
+        ),  # fmt: skip
         out="reports",
-        writer="wheelbot_cas.reporting.compare:write_compare",
+        writer="wheelbot_cas.reporting.compare_random:write_comparison",
+        options=lambda args: (
+            {"suite": args.suite, "cases": args.cases, "seed": args.seed, "bars": not args.no_progress}
+            if args.suite == "random" or args.cases is not None or args.seed is not None
+            else {}
+        ),
         all_step=5,
     ),
     Command(

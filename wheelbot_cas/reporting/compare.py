@@ -180,7 +180,7 @@ def scenario_data(case: Case, ctrl: Controller, t_final: float | None = None) ->
 
 # ---------------------------------------------------------------------------
 # metrics
-def _round(x):
+def round_significant(x):
     """Round to :data:`SIGNIFICANT` significant digits (None, bool and int unchanged)."""
     if x is None or isinstance(x, bool | int):
         return x
@@ -233,14 +233,14 @@ def result_metrics(case: Case, ctrl: Controller, r: SimulationResult) -> dict:
         "case": case.name,
         "controller": ctrl.name,
         "reached": m["reached"],
-        "t_reach": _round(m["t_reach"]),
-        "final_distance": _round(m["final_distance"]),
-        "path_length": _round(m["path_length"]),
-        "min_clearance": _round(m["min_clearance"]),
-        "saturation_u": _round(np.max(np.abs(tr.u)) / rob.u_max),
-        "saturation_omega": _round(np.max(np.abs(tr.omega)) / rob.omega_max),
-        "tv_u": _round(total_variation(tr.u)),
-        "tv_omega": _round(total_variation(tr.omega)),
+        "t_reach": round_significant(m["t_reach"]),
+        "final_distance": round_significant(m["final_distance"]),
+        "path_length": round_significant(m["path_length"]),
+        "min_clearance": round_significant(m["min_clearance"]),
+        "saturation_u": round_significant(np.max(np.abs(tr.u)) / rob.u_max),
+        "saturation_omega": round_significant(np.max(np.abs(tr.omega)) / rob.omega_max),
+        "tv_u": round_significant(total_variation(tr.u)),
+        "tv_omega": round_significant(total_variation(tr.omega)),
         "failed_updates": m.get("failed_updates"),
     }
 
