@@ -367,7 +367,7 @@ COMMANDS: tuple[Command, ...] = (
     ),
     Command(
         "compare",
-        "run the comparison suite (BLF law vs predecessors vs MPC): compare.md, .json, figures",
+        "compare the BLF law with its predecessors and the MPC: 8 named cases (compare.*) or a random suite",
         "wheelbot-cas compare --suite random --cases 24 --seed 1 --out reports",
         (
             _arg(
@@ -375,7 +375,7 @@ COMMANDS: tuple[Command, ...] = (
                 choices=["named", "random"],
                 default="named",
                 help="named: the 8 fixed cases (compare.*); random: the statistical comparison on seeded random "
-                "cases, laws tuned on a third of them (compare-random.*; not part of `all`: minutes)",
+                "cases, laws tuned on a third of them (compare-random.*; minutes: `all` runs the named suite only)",
             ),
             _arg(
                 "--cases",

@@ -303,7 +303,7 @@ def bootstrap_mean_ci(d: np.ndarray, seed: int, resamples: int = BOOTSTRAP) -> t
         return (math.nan, math.nan)
     rng = np.random.default_rng(seed)
     idx = rng.integers(0, d.size, (resamples, d.size))
-    means = np.sort(d[idx].sum(axis=1) / d.size)  # a sum, not np.mean's pairwise-vector order
+    means = sorted(math.fsum(row) / d.size for row in d[idx])  # exact sums: no dependence on vector math
     lo, hi = means[int(0.025 * resamples)], means[int(math.ceil(0.975 * resamples)) - 1]
     return (float(lo), float(hi))
 
@@ -357,7 +357,7 @@ def statistics(obj: dict) -> dict:
                     "law_only": len(ra - rb),
                     "mpc_only": len(rb - ra),
                     "mcnemar_p": _num(mcnemar_exact(len(ra - rb), len(rb - ra))),
-                    "t_reach_diff_mean": _num(float(d.sum() / d.size)) if d.size else None,
+                    "t_reach_diff_mean": _num(math.fsum(d) / d.size) if d.size else None,
                     "t_reach_diff_low": _num(lo) if d.size else None,
                     "t_reach_diff_high": _num(hi) if d.size else None,
                     "t_reach_diff_median": _num(_median(list(d))),
@@ -483,7 +483,8 @@ def random_markdown(obj: dict) -> str:
 
 
 def figure_random(obj: dict):
-    """Box plots per controller over the test cases: t_reach (reached runs), path length, clearance, saturation."""
+    """Success rates with their Wilson intervals, then box plots per controller over the test cases:
+    t_reach and path length (reached runs), min clearance and saturation of u (all runs)."""
     import matplotlib.pyplot as plt
 
     names = [k["name"] for k in obj["controllers"]]
@@ -493,8 +494,17 @@ def figure_random(obj: dict):
         ("min_clearance", "min clearance [m] (all runs)", False),
         ("saturation_u", "max |u| / u_max (all runs)", False),
     )
-    fig, axes = plt.subplots(len(panels), 1, figsize=(10, 11), constrained_layout=True, sharex=True)
-    for ax, (key, label, reached_only) in zip(axes, panels, strict=True):
+    fig, axes = plt.subplots(len(panels) + 1, 1, figsize=(10, 13), constrained_layout=True, sharex=True)
+    per = obj["statistics"]["controllers"]
+    rate = np.array([per[k]["success_rate"] for k in names])
+    low, high = (np.array([per[k][w] for k in names]) for w in ("wilson_low", "wilson_high"))
+    x = np.arange(1, len(names) + 1)
+    axes[0].bar(x, rate, color="tab:blue", alpha=0.6)
+    axes[0].errorbar(x, rate, yerr=[rate - low, high - rate], fmt="none", ecolor="black", capsize=4)
+    axes[0].set_ylim(0, 1.05)
+    axes[0].set_ylabel("success rate\n(95 % Wilson interval)", fontsize=8)
+    axes[0].grid(True, alpha=0.3)
+    for ax, (key, label, reached_only) in zip(axes[1:], panels, strict=True):
         data = [
             [
                 r[key]
