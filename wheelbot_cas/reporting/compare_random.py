@@ -25,14 +25,13 @@ from __future__ import annotations
 
 import math
 import time
-import warnings
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
 from wheelbot_cas.base.atomic import AtomicWriter
-from wheelbot_cas.config.scenario import ScenarioError, ScenarioWarning, parse_scenario
+from wheelbot_cas.config.scenario import ScenarioError, parse_scenario
 from wheelbot_cas.reporting.compare import CONTROLLERS, Case, Controller, round_significant, scenario_data, table1
 
 SCHEMA = "wheelbot-cas/compare-random/1"
@@ -538,9 +537,7 @@ def write_random(out: Path, progress: Callable[[str], None] | None = None, *, ca
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise ScenarioError("--out", f"must be a folder, but {out} is a file", None)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", ScenarioWarning)  # the cases keep obstacles off start and target
-        obj = run_random(cases, seed, mpc, progress, bars)
+    obj = run_random(cases, seed, mpc, progress, bars)
     fig = figure_random(obj)
     try:
         with AtomicWriter() as w:
