@@ -33,7 +33,7 @@ def test_figure_singles_out_one_mpc_and_marks_the_stops():
         assert len(stops) == len(ctrls)  # one mark per run that did not reach
         lead, other = (next(ln for ln in ax.lines if ln.get_label().startswith(k.name)) for k in mpcs)
         assert lead.get_linestyle() == "-" and other.get_linestyle() == "--"
-        assert f"m from {mpcs[0].name})" in other.get_label()
+        assert other.get_label().endswith(f" of {mpcs[0].name})")
         title = fig._suptitle.get_text()
         assert title.startswith("Fig. 12") and not title.startswith("fig12:")
     finally:

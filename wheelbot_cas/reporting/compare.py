@@ -857,7 +857,9 @@ def figure_case(case: Case, controllers, results):
         r = results[case.name, k.name]
         label, style = k.name, {"lw": 1.4}
         if mpcs and k.law == "mpc" and k is not mpcs[0]:
-            label = f"{k.name} (≤ {_path_gap(r, lead):.2g} m from {mpcs[0].name})"
+            gap = _path_gap(r, lead)
+            within = "within 1 mm" if gap < 1e-3 else f"≤ {gap:.2g} m"
+            label = f"{k.name} ({within} of {mpcs[0].name})"
             style = {"lw": 0.8, "ls": "--", "alpha": 0.7}
         line = plot_path(r, axes["path"], label=label, start_target=(i == 0), **style)[0]
         for sig in ("u", "omega"):

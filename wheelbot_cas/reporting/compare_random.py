@@ -231,9 +231,12 @@ def run_random(
         ctrl = next(k for k in CONTROLLERS if k.name == name)
         controllers.append({"name": name, "law": "mpc", "gains": None, "mpc": dict(ctrl.mpc)})
         for c in test:
+            t1 = time.perf_counter()
             results.append({"case": c.name, "controller": name, **_mpc_row(c, name)})
             if bar is not None:
                 bar.update(1)
+            else:
+                say(f"  compare --suite random: {c.name} / {name} ({time.perf_counter() - t1:.1f} s)")
     if bar is not None:
         bar.close()
     say(f"  compare --suite random: {len(mpc) * len(test)} MPC runs in {time.perf_counter() - t0:.1f} s")
