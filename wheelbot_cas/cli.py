@@ -385,13 +385,25 @@ COMMANDS: tuple[Command, ...] = (
                 help="random suite: number of cases, a third tunes (default 24)",
             ),
             _arg("--seed", type=int, default=None, metavar="S", help="random suite: seed of the cases (default 1)"),
+            _arg(
+                "--mpc",
+                default=None,
+                metavar="NAME[,NAME]",
+                help="random suite: the MPC controllers, comma-separated (default mpc-rti-blf; see compare.md)",
+            ),
             _arg("--no-progress", action="store_true", help="random suite: no progress bars"),
         ),  # fmt: skip
         out="reports",
         writer="wheelbot_cas.reporting.compare_random:write_comparison",
         options=lambda args: (
-            {"suite": args.suite, "cases": args.cases, "seed": args.seed, "bars": not args.no_progress}
-            if args.suite == "random" or args.cases is not None or args.seed is not None
+            {
+                "suite": args.suite,
+                "cases": args.cases,
+                "seed": args.seed,
+                "bars": not args.no_progress,
+                "mpc": None if args.mpc is None else tuple(args.mpc.split(",")),
+            }
+            if args.suite == "random" or args.cases is not None or args.seed is not None or args.mpc is not None
             else {}
         ),
         all_step=5,

@@ -108,6 +108,9 @@ def test_reduced_suite_is_deterministic(tmp_path):
         (["--suite", "random", "--seed", "-1"], "--seed"),
         (["--cases", "30"], "--cases"),  # the named suite has fixed cases
         (["--seed", "3"], "--seed"),
+        (["--suite", "random", "--mpc", "mpc-nope"], "--mpc"),
+        (["--suite", "random", "--mpc", "mpc-rti-blf,mpc-rti-blf"], "--mpc"),
+        (["--mpc", "mpc-rti-blf"], "--mpc"),
     ],
 )
 def test_cli_refuses_bad_random_settings_before_any_work(argv, option, tmp_path, capsys):

@@ -42,8 +42,13 @@ MAX_CASES = 2000
 DEFAULT_SEED = 1
 #: The field laws compared (each with its field of Table 1).
 LAWS = ("avoidance", "apf", "gaussian")
-#: The MPC controllers of the suite (names of :data:`wheelbot_cas.reporting.compare.CONTROLLERS`).
-MPC_VARIANTS = ("mpc-ipopt-quadratic", "mpc-rti-blf")
+#: The MPC controllers of the suite by default (names of :data:`wheelbot_cas.reporting.compare.CONTROLLERS`;
+#: ``--mpc`` picks others): the real-time iteration, one QP per update, so a case costs seconds
+#: whatever the geometry. The iterating solvers are not bounded so: on a random case where its solves
+#: struggle, IPOPT spent minutes in line searches (measured on 2 shared cores).
+MPC_VARIANTS = ("mpc-rti-blf",)
+#: Every MPC controller ``--mpc`` accepts.
+MPC_NAMES = tuple(k.name for k in CONTROLLERS if k.law == "mpc")
 #: The tuning grid of the laws' gains (points violating a law's gain constraint are skipped).
 GRID = {"K1": (0.05, 0.1, 0.2, 0.5, 1.0, 2.0), "Ks": (0.5, 1.0, 2.0)}
 #: Bootstrap resamples of the paired-difference intervals.
@@ -537,6 +542,10 @@ def write_random(out: Path, progress: Callable[[str], None] | None = None, *, ca
         raise ScenarioError("--cases", f"must be an integer in 3 … {MAX_CASES} (a third tunes), got {cases!r}")
     if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**63:
         raise ScenarioError("--seed", f"must be an integer in 0 … 2**63 - 1, got {seed!r}")
+    mpc = tuple(mpc)
+    unknown = [m for m in mpc if m not in MPC_NAMES]
+    if not mpc or unknown or len(set(mpc)) != len(mpc):
+        raise ScenarioError("--mpc", f"must name distinct MPC controllers of {', '.join(MPC_NAMES)}; got {list(mpc)}")
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise ScenarioError("--out", f"must be a folder, but {out} is a file", None)
@@ -553,7 +562,8 @@ def write_random(out: Path, progress: Callable[[str], None] | None = None, *, ca
 
 
 def write_comparison(out: Path, progress: Callable[[str], None] | None = None, *, suite: str = "named",
-                     cases: int | None = None, seed: int | None = None, bars: bool = True) -> list[Path]:  # fmt: skip
+                     cases: int | None = None, seed: int | None = None, mpc: tuple[str, ...] | None = None,
+                     bars: bool = True) -> list[Path]:  # fmt: skip
     """``wheelbot-cas compare``: the named suite (:func:`~wheelbot_cas.reporting.compare.write_compare`)
     or, with ``suite="random"``, this module's (:func:`write_random`).
 
@@ -568,11 +578,12 @@ def write_comparison(out: Path, progress: Callable[[str], None] | None = None, *
             progress,
             cases=DEFAULT_CASES if cases is None else cases,
             seed=DEFAULT_SEED if seed is None else seed,
+            mpc=MPC_VARIANTS if mpc is None else mpc,
             bars=bars,
         )
     if suite != "named":
         raise ScenarioError("--suite", f"must be 'named' or 'random', got {suite!r}")
-    for option, value in (("--cases", cases), ("--seed", seed)):
+    for option, value in (("--cases", cases), ("--seed", seed), ("--mpc", mpc)):
         if value is not None:
             raise ScenarioError(option, "applies to --suite random only (the named suite has its 8 fixed cases)")
     return write_compare(out, progress)
