@@ -65,6 +65,7 @@ RESULT_KEYS = (
     "min_clearance",
     "saturation_u",
     "saturation_omega",
+    "failed_updates",
 )
 FILES = ("compare-random.json", "compare-random.md", "compare-random.png")
 
@@ -155,6 +156,7 @@ def _run_laws(jobs: list[tuple[Case, str, dict]], progress: bool, label: str) ->
             "min_clearance": float(r["min_clearance"][i]),
             "saturation_u": float(r["max_abs_u"][i]) / rob["u_max"],
             "saturation_omega": float(r["max_abs_omega"][i]) / rob["omega_max"],
+            "failed_updates": None,
         }
         for i in range(len(jobs))
     ]
@@ -192,6 +194,7 @@ def _mpc_row(case: Case, name: str) -> dict:
         "min_clearance": m["min_clearance"],
         "saturation_u": float(np.max(np.abs(tr.u))) / rob.u_max,
         "saturation_omega": float(np.max(np.abs(tr.omega))) / rob.omega_max,
+        "failed_updates": int(m["failed_updates"]),
     }
 
 
@@ -245,7 +248,8 @@ def run_random(
     if bar is not None:
         bar.close()
     say(f"  compare --suite random: {len(mpc) * len(test)} MPC runs in {time.perf_counter() - t0:.1f} s")
-    results = [{k: _num(v) if k not in ("case", "controller", "outcome") else v for k, v in r.items()} for r in results]
+    keep = ("case", "controller", "outcome", "failed_updates")
+    results = [{k: v if k in keep else _num(v) for k, v in r.items()} for r in results]
     sim = table1()["sim"]
     obj = {
         "schema": SCHEMA,
@@ -342,6 +346,9 @@ def statistics(obj: dict) -> dict:
                 min((r["min_clearance"] for r in rs if r["min_clearance"] is not None), default=None)
             ),  # fmt: skip
             "saturation_u_median": _num(_median([r["saturation_u"] for r in rs])),
+            "runs_with_failed_updates": None
+            if rs[0]["failed_updates"] is None
+            else sum(r["failed_updates"] > 0 for r in rs),
         }
     laws = [k["name"] for k in obj["controllers"] if k["law"] != "mpc"]
     mpcs = [k["name"] for k in obj["controllers"] if k["law"] == "mpc"]
@@ -434,6 +441,14 @@ def random_markdown(obj: dict) -> str:
                 f"{per[p['mpc']]['success_rate']:.0%} of {p['cases']}; only the law {p['law_only']}, only the MPC "
                 f"{p['mpc_only']} (McNemar exact p = {_fmt(p['mcnemar_p'])}); {diff}."
             )
+    failed = [r for r in obj["results"] if r["failed_updates"] and r["outcome"] != "reached"]
+    if failed:
+        L.append(
+            f"- {len(failed)} MPC run(s) that did not reach had failed solves ("
+            + ", ".join(f"{r['case']}: {r['failed_updates']}" for r in failed)
+            + "). A solve over `[mpc] max_solve_time` (wall clock) counts as failed, and after a failed cold "
+            "solve the next update is cold again: on loaded cores these outcomes depend on the load."
+        )
     L += [
         "",
         f"(`{best_law}`: the law with the highest success rate; all pairs below.)",
@@ -441,8 +456,8 @@ def random_markdown(obj: dict) -> str:
         "## Success per controller (test cases)",
         "",
         "| controller | gains | reached | rate | 95 % Wilson | stalled | collision | timeout | non-finite | "
-        "t_reach median [s] | path median [m] | min clearance [m] | sat u median |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "t_reach median [s] | path median [m] | min clearance [m] | sat u median | runs with failed solves |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for k in obj["controllers"]:
         c = per[k["name"]]
@@ -452,7 +467,8 @@ def random_markdown(obj: dict) -> str:
             f"| `{k['name']}` | {gains} | {o['reached']}/{c['runs']} | {_fmt(c['success_rate'])} | "
             f"{_fmt(c['wilson_low'])} … {_fmt(c['wilson_high'])} | {o['stalled']} | {o['collision']} | "
             f"{o['timeout']} | {o['non-finite']} | {_fmt(c['t_reach_median'])} | {_fmt(c['path_length_median'])} | "
-            f"{_fmt(c['min_clearance_min'])} | {_fmt(c['saturation_u_median'])} |"
+            f"{_fmt(c['min_clearance_min'])} | {_fmt(c['saturation_u_median'])} | "
+            f"{_fmt(c['runs_with_failed_updates'])} |"
         )
     L += [
         "",
