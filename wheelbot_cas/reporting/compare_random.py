@@ -446,8 +446,9 @@ def random_markdown(obj: dict) -> str:
         L.append(
             f"- {len(failed)} MPC run(s) that did not reach had failed solves ("
             + ", ".join(f"{r['case']}: {r['failed_updates']}" for r in failed)
-            + "). A solve over `[mpc] max_solve_time` (wall clock) counts as failed, and after a failed cold "
-            "solve the next update is cold again: on loaded cores these outcomes depend on the load."
+            + " failed updates). A failed solve applies the shifted previous plan, and v = 0 when none is left, "
+            "so a run whose every update fails does not move; `[mpc] max_solve_time` (wall clock) also counts a "
+            "slow solve as failed."
         )
     L += [
         "",
