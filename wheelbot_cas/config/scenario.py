@@ -26,6 +26,7 @@ from types import MappingProxyType
 
 from wheelbot_cas.config.mpc_settings import MPCSettings, MPCSettingsError
 from wheelbot_cas.config.numbers import check_number
+from wheelbot_cas.config.plant import PlantSettings, PlantSettingsError
 from wheelbot_cas.graph.registry import LAW_SPECS, gain_constraints
 
 
@@ -85,7 +86,7 @@ class ScenarioWarning(UserWarning):
 # ---------------------------------------------------------------------------
 # schema: per law, the gain keys, field keys and obstacle keys are the registry's
 # (wheelbot_cas.graph.registry.LAW_SPECS); here only the tables every scenario has
-_TOP = {"name", "description", "law", "robot", "start", "target", "gains", "field", "obstacles", "sim", "mpc"}
+_TOP = {"name", "description", "law", "robot", "start", "target", "gains", "field", "obstacles", "sim", "mpc", "plant"}
 _NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 
 
@@ -264,6 +265,9 @@ class Scenario:
 
     Parameters
     ----------
+    plant : PlantSettings
+        The plant between the law and the unicycle (:mod:`wheelbot_cas.config.plant`); the default
+        is the ideal plant of the paper.
     allow_constraint_violation : bool
         Turn violations of the gain constraints ((11), (25), [8]) into warnings.
 
@@ -285,6 +289,7 @@ class Scenario:
     mpc: MPCSettings | None = None
     description: str = ""
     source: str | None = None
+    plant: PlantSettings = PlantSettings()
     allow_constraint_violation: bool = dataclasses.field(default=False, compare=False)
     warnings: tuple[str, ...] = dataclasses.field(default=(), compare=False, init=False)
 
@@ -320,6 +325,7 @@ class Scenario:
                 "once d < K_r, so the run may never count as reached"
             )
         self._check_mpc()
+        self._check_plant()
         return notes
 
     @staticmethod
@@ -415,16 +421,68 @@ class Scenario:
         mpc, sim = self.mpc, self.sim
         if not isinstance(mpc, MPCSettings):
             raise ScenarioError("mpc", f"must be MPCSettings, got {type(mpc).__name__}")
-        ratio = mpc.Ts / sim.dt
-        if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio) or round(ratio) < 1:
+        if not _multiple_of(mpc.Ts, sim.dt):
             raise ScenarioError("mpc.Ts", f"must be a positive multiple of sim.dt = {sim.dt:g}, got {mpc.Ts:g}")
         if mpc.Ts > sim.t_final:
             raise ScenarioError("mpc.Ts", f"must be <= sim.t_final = {sim.t_final:g}, got {mpc.Ts:g}")
+
+    def _check_plant(self) -> None:
+        """The plant against the sim: delay shorter than the run, control period k·sim.dt ≤ t_final (not MPC)."""
+        plant, sim = self.plant, self.sim
+        if not isinstance(plant, PlantSettings):
+            raise ScenarioError("plant", f"must be PlantSettings, got {type(plant).__name__}")
+        errors = []
+        if plant.delay_steps >= sim.steps:
+            errors.append(
+                ScenarioError(
+                    "plant.delay_steps",
+                    f"must be < the run's {sim.steps} steps (round(sim.t_final/sim.dt)): a delay of "
+                    f"{plant.delay_steps} steps ({plant.delay_steps * sim.dt:g} s) never lets an input reach "
+                    "the robot",
+                )
+            )
+        if plant.control_period > 0:
+            if LAW_SPECS[self.law].receding_horizon:
+                errors.append(
+                    ScenarioError(
+                        "plant.control_period",
+                        f"law {self.law!r} updates every mpc.Ts; remove plant.control_period (got "
+                        f"{plant.control_period:g})",
+                    )
+                )
+            else:
+                if not _multiple_of(plant.control_period, sim.dt):
+                    errors.append(
+                        ScenarioError(
+                            "plant.control_period",
+                            f"must be a positive multiple of sim.dt = {sim.dt:g}, got {plant.control_period:g}",
+                        )
+                    )
+                elif plant.control_period > sim.t_final:
+                    errors.append(
+                        ScenarioError(
+                            "plant.control_period",
+                            f"must be <= sim.t_final = {sim.t_final:g}, got {plant.control_period:g}",
+                        )
+                    )
+        if errors:
+            raise ScenarioError.combined(errors)
+
+    @property
+    def samples_per_control(self) -> int:
+        """Simulation samples per evaluation of a sampled law, round(plant.control_period / sim.dt) (1 if 0)."""
+        return max(round(self.plant.control_period / self.sim.dt), 1)
 
     @property
     def samples_per_update(self) -> int:
         """Law ``mpc``: simulation samples per control update, round(mpc.Ts / sim.dt) (≥ 1)."""
         return round(self.mpc.Ts / self.sim.dt)
+
+
+def _multiple_of(period: float, dt: float) -> bool:
+    """Whether ``period`` is k·dt for an integer k ≥ 1 (to 1e-9 relative: 0.3/0.1 is 2.9999999999999996)."""
+    ratio = period / dt
+    return abs(ratio - round(ratio)) <= 1e-9 * max(1.0, ratio) and round(ratio) >= 1
 
 
 # ---------------------------------------------------------------------------
@@ -475,6 +533,7 @@ def _from_toml(data: dict, source: str | None, allow_constraint_violation: bool)
     s = attempt("sim", lambda: _table(data["sim"], "sim", {"t_final", "dt", "tol"}, required=("t_final", "dt", "tol")))
     sim = attempt("sim", lambda: Sim(s["t_final"], s["dt"], s["tol"])) if s is not None else None
     mpc = attempt("mpc", lambda: _mpc(data["mpc"])) if "mpc" in data else None
+    plant = attempt("plant", lambda: _plant(data["plant"])) if "plant" in data else PlantSettings()
 
     def build(check_constraints: bool) -> Scenario:
         return Scenario(
@@ -490,6 +549,7 @@ def _from_toml(data: dict, source: str | None, allow_constraint_violation: bool)
             mpc=mpc,
             description=data.get("description", ""),
             source=source,
+            plant=plant if plant is not None else PlantSettings(),
             allow_constraint_violation=allow_constraint_violation or not check_constraints,
         )
 
@@ -501,7 +561,9 @@ def _from_toml(data: dict, source: str | None, allow_constraint_violation: bool)
             warnings.simplefilter("ignore", ScenarioWarning)
             build(check_constraints="robot" not in failed)
     except ScenarioError as err:
-        errors.extend(e for e in err.errors if e.key.split(".")[0].split("[")[0] not in failed | {"start"})
+        # the plant's checks against [sim] are about the stand-in when [sim] failed
+        dropped = failed | {"start"} | ({"plant"} if "sim" in failed else set())
+        errors.extend(e for e in err.errors if e.key.split(".")[0].split("[")[0] not in dropped)
     raise ScenarioError.combined(errors)
 
 
@@ -556,6 +618,13 @@ def _mpc(table) -> MPCSettings:
         return MPCSettings.from_table(table)
     except MPCSettingsError as err:
         raise ScenarioError(err.scenario_key, err.condition) from None
+
+
+def _plant(table) -> PlantSettings:
+    try:
+        return PlantSettings.from_table(table)
+    except PlantSettingsError as err:
+        raise ScenarioError.combined([ScenarioError(k, c) for k, c in err.scenario_keys]) from None
 
 
 def parse_scenario(data: dict, *, source: str | None = None, allow_constraint_violation=False) -> Scenario:

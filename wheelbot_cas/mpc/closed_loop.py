@@ -17,7 +17,10 @@ from wheelbot_cas.config.scenario import Scenario
 from wheelbot_cas.mpc.controller import MPCController
 from wheelbot_cas.mpc.ocp import held_input
 from wheelbot_cas.sim.integrator import chunk
-from wheelbot_cas.sim.result import SimulationError, SimulationResult, Trajectory, metrics
+from wheelbot_cas.sim.noise import measurement_noise
+from wheelbot_cas.sim.plant import plant_model
+from wheelbot_cas.sim.plant_graph import plant_chunk, plant_step
+from wheelbot_cas.sim.result import SimulationError, SimulationResult, Trajectory, metrics, plant_metrics
 
 #: Extra metrics keys of an MPC closed loop (after :data:`wheelbot_cas.sim.result.METRIC_KEYS`).
 #: ``solve_time_*`` are wall-clock seconds per control update (machine dependent).
@@ -63,6 +66,10 @@ def simulate_mpc(
 
     The plant is the simulator's RK4 of (1) at ``sim.dt`` with the input held between
     updates every ``Ts`` (zero-order hold); samples t_k = k·dt as for every other law.
+    A ``[plant]`` (:mod:`wheelbot_cas.config.plant`) puts its delay, saturation and lag between
+    the held input and the unicycle (the graph of :mod:`wheelbot_cas.sim.plant_graph` with the
+    held input as its law), and the controller measures the state plus the plant's noise at
+    each update (:func:`wheelbot_cas.sim.noise.measurement_noise`, the samples k = update·Ts/dt).
 
     Returns
     -------
@@ -84,25 +91,37 @@ def simulate_mpc(
     sim = scenario.sim
     n_per = scenario.samples_per_update
     steps = sim.steps
-    X = np.empty((3, steps + 1))
-    X[:, 0] = scenario.start
+    model = plant_model(scenario, 0, zoh=True)
+    noise = measurement_noise(scenario.plant, steps) if scenario.plant.noisy else None
+    if model is None:
+
+        def advance(x, v, k, n):
+            return chunk(held_input(), n)(x, v, sim.dt)
+
+    else:
+
+        def advance(x, v, k, n):
+            return plant_chunk(held_input(), model, n)(x, v, sim.dt, np.zeros((3, n)))[0]
+
+    X = np.zeros((model.layout.size if model else 3, steps + 1))
+    X[:3, 0] = scenario.start
     Vs = np.empty((2, steps + 1))
     v_prev = np.zeros(2)
     rec = {"t": [], "v": [], "success": [], "status": [], "iterations": [], "solve_time": []}
     feedback, cold = [], []
     k = 0
     while k < steps:
-        v, ok, status, iters, elapsed = ctrl.update(X[:, k], v_prev)
+        v, ok, status, iters, elapsed = ctrl.update(X[:3, k] + noise[k] if noise is not None else X[:3, k], v_prev)
         for key, val in zip(rec, (k * sim.dt, v, ok, status, iters, elapsed), strict=True):
             rec[key].append(val)
         feedback.append(ctrl.last_feedback_time)
         cold.append(ctrl.last_cold)
         n = min(n_per, steps - k)
-        block = chunk(held_input(), n)(X[:, k], v, sim.dt).full()
+        block = advance(X[:, k], v, k, n).full()
         bad = ~np.all(np.isfinite(block), axis=0)
         if bad.any():  # as the feedback laws' simulator reports it (sim.integrator.non_finite_error)
             j = int(np.argmax(bad))
-            good = X[:, k] if j == 0 else block[:, j - 1]
+            good = X[:3, k] if j == 0 else block[:3, j - 1]
             raise SimulationError(
                 f"{scenario.name}: the state became non-finite at t = {(k + j + 1) * sim.dt:.6g} s; "
                 f"last finite state (x, y, psi) = {np.array2string(good, precision=6)} at t = {(k + j) * sim.dt:.6g} s "
@@ -114,7 +133,11 @@ def simulate_mpc(
         k += n
     Vs[:, steps] = v_prev
     t = np.arange(steps + 1) * sim.dt
-    traj = Trajectory(t, X[0], X[1], X[2], Vs[0], Vs[1], np.zeros((0, steps + 1)))
+    applied = {}
+    if model is not None:  # the inputs reaching the unicycle: the plant step's outputs at dt = 0
+        res = plant_step(held_input(), model).map(steps + 1)(X, Vs, 0.0, np.zeros((3, steps + 1)))
+        applied = {"u_applied": res[3].full().ravel(), "omega_applied": res[4].full().ravel()}
+    traj = Trajectory(t, X[0], X[1], X[2], Vs[0], Vs[1], np.zeros((0, steps + 1)), **applied)
     log = UpdateLog(
         t=np.array(rec["t"]),
         v=np.array(rec["v"]).T.reshape(2, -1),
@@ -126,6 +149,8 @@ def simulate_mpc(
         cold=np.array(cold, bool),
     )
     met = metrics(scenario, traj)
+    if not scenario.plant.ideal:
+        met.update(plant_metrics(scenario, traj))
     met.update(mpc_metrics(s, log))
     return MPCSimulationResult(scenario, traj, met, log)
 

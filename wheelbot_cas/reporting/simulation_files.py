@@ -12,6 +12,8 @@ from wheelbot_cas.base.atomic import AtomicWriter
 from wheelbot_cas.sim.result import SimulationResult
 
 CSV_COLUMNS = ("t", "x", "y", "psi", "u", "omega")
+#: further columns of a run on a non-ideal plant (``[plant]``): the inputs reaching the unicycle
+PLANT_CSV_COLUMNS = ("u_applied", "omega_applied")
 
 
 #: rows formatted at a time when a CSV is streamed to its file
@@ -19,12 +21,13 @@ CSV_CHUNK_ROWS = 50_000
 
 
 def write_trajectory_csv(result: SimulationResult, fh) -> None:
-    """Stream the CSV to the text file ``fh``: header ``t,x,y,psi,u,omega``, one row per sample,
-    17 significant digits (a double round-trips), :data:`CSV_CHUNK_ROWS` rows at a time (a 10⁷-row
-    file is never one string in memory)."""
+    """Stream the CSV to the text file ``fh``: header ``t,x,y,psi,u,omega`` (then ``u_applied,omega_applied``
+    on a non-ideal plant), one row per sample, 17 significant digits (a double round-trips),
+    :data:`CSV_CHUNK_ROWS` rows at a time (a 10⁷-row file is never one string in memory)."""
     tr = result.trajectory
-    columns = [getattr(tr, c) for c in CSV_COLUMNS]
-    fh.write(",".join(CSV_COLUMNS) + "\n")
+    names = CSV_COLUMNS + (PLANT_CSV_COLUMNS if tr.u_applied is not None else ())
+    columns = [getattr(tr, c) for c in names]
+    fh.write(",".join(names) + "\n")
     for k in range(0, columns[0].size, CSV_CHUNK_ROWS):
         block = np.column_stack([c[k : k + CSV_CHUNK_ROWS] for c in columns])
         np.savetxt(fh, block, delimiter=",", fmt="%.17g")

@@ -43,6 +43,8 @@ from wheelbot_cas.build import csource
 from wheelbot_cas.config.scenario import Scenario
 from wheelbot_cas.graph.registry import LawSpec
 from wheelbot_cas.sim.integrator import non_finite_error, rk4_step, split_params
+from wheelbot_cas.sim.plant import PlantModel
+from wheelbot_cas.sim.plant_graph import STEP_OUTPUTS, plant_step
 from wheelbot_cas.sim.problem import Problem, build_problem, controller_state_size, param_names, param_size
 from wheelbot_cas.tape.vector_c import TARGETS, SimdTarget, available_isas, simd_available, simd_isa
 
@@ -70,6 +72,9 @@ DRIVER_C = """\
 
 #define NX {nx}
 #define WB_SKIP {skip}
+/* WB_PLANT: the step is the plant's (wheelbot_cas.sim.plant_graph.plant_step): a fourth input, the
+ * measurement noise of the sample, and two more outputs, the applied inputs */
+#define WB_PLANT {plant}
 #if WB_SKIP
 /* Avoidance law with WB_M obstacles: an obstacle farther than chi_a + dt*u_max from the
  * robot adds exactly zero to every RK4 stage (|u| <= u_max, h of (19) is 0 beyond chi_a),
@@ -99,13 +104,23 @@ static void wb_run_one(int i, int M, int N, double dt, const double *p, double *
                        double ty, int n_obs, const double *obs, double r_col, int early_exit, int stride,
                        double *traj, int n_samples, int *status, int *steps, double *t_reach, double *final_d,
                        double *min_clear, double *max_u, double *max_w, double *path, double r_stall, double d_stall,
-                       int n_stall)
+                       int n_stall, const double *noise, double u_lim, double w_lim, double *max_ua, double *max_wa,
+                       int *sat_u, int *sat_w)
 {{
     double x[NX], xn[NX], u = 0, w = 0, h = dt, zero = 0, d, chi, clear = INFINITY;
     double mu = 0, mw = 0, len = 0, tr = NAN, ax = 0, ay = 0;
     int k_anchor = 0;
+#if WB_PLANT
+    static const double zero3[3] = {{0, 0, 0}};
+    double ua = 0, wa = 0, mua = 0, mwa = 0;
+    int nsu = 0, nsw = 0;
+    const double *arg[4];
+    double *res[5];
+#else
     const double *arg[3];
     double *res[3];
+    (void)noise; (void)u_lim; (void)w_lim; (void)max_ua; (void)max_wa; (void)sat_u; (void)sat_w;
+#endif
     int c, j, k, st = 0, last;
 #if WB_SKIP
     double pk[2 + 4 * WB_M + WB_NTAIL];
@@ -120,6 +135,10 @@ static void wb_run_one(int i, int M, int N, double dt, const double *p, double *
     res[0] = xn;
     res[1] = &u;
     res[2] = &w;
+#if WB_PLANT
+    res[3] = &ua;
+    res[4] = &wa;
+#endif
     for (k = 0;; ++k) {{
         d = hypot(x[0] - tx, x[1] - ty);
         if (isnan(tr) && d <= tol) tr = k * dt;
@@ -139,6 +158,9 @@ static void wb_run_one(int i, int M, int N, double dt, const double *p, double *
         if (early_exit && d <= tol) {{ st = 1; last = 1; }}
         if (early_exit && chi <= r_col) {{ st = 2; last = 1; }}
         arg[2] = last ? &zero : &h; /* dt = 0: only (u, omega) at the last sample */
+#if WB_PLANT
+        arg[3] = noise ? noise + (size_t)k * 3 : zero3;
+#endif
 #if WB_SKIP
         wb_steps[wb_compact(x, p, reach2, pk)](arg, res, 0, 0, 0);
 #else
@@ -146,6 +168,12 @@ static void wb_run_one(int i, int M, int N, double dt, const double *p, double *
 #endif
         if (fabs(u) > mu) mu = fabs(u);
         if (fabs(w) > mw) mw = fabs(w);
+#if WB_PLANT
+        if (fabs(ua) > mua) mua = fabs(ua);
+        if (fabs(wa) > mwa) mwa = fabs(wa);
+        if (fabs(u) > u_lim) ++nsu;
+        if (fabs(w) > w_lim) ++nsw;
+#endif
         if (last) break;
         for (c = 0; c < NX; ++c) if (!isfinite(xn[c])) st = 3;
         if (st == 3) break;
@@ -161,17 +189,26 @@ static void wb_run_one(int i, int M, int N, double dt, const double *p, double *
     max_u[i] = mu;
     max_w[i] = mw;
     path[i] = len;
+#if WB_PLANT
+    max_ua[i] = mua;
+    max_wa[i] = mwa;
+    sat_u[i] = nsu;
+    sat_w[i] = nsw;
+#endif
 }}
 
 /* Per trajectory i: parameters P + i*p_stride, collision obstacles obs + i*obs_stride and radius
  * r_col[i*r_col_stride]; stall
- * detection (status 4) when n_stall > 0. */
+ * detection (status 4) when n_stall > 0; with WB_PLANT, the noise noise + i*noise_stride ((N+1) x 3,
+ * NULL: none), the limits of the saturation counts and the applied-input metrics. */
 int wb_batch_run_ex(int M, int N, double dt, const double *P, int p_stride, double *X, double tol, double tx,
                     double ty, int n_obs, const double *obs, int obs_stride, const double *r_col, int r_col_stride,
                     int early_exit,
                     int stride, double *traj, int n_samples, int *status, int *steps, double *t_reach,
                     double *final_d, double *min_clear, double *max_u, double *max_w, double *path,
-                    double r_stall, double d_stall, int n_stall, int n_threads)
+                    double r_stall, double d_stall, int n_stall, int n_threads, const double *noise,
+                    int noise_stride, double u_lim, double w_lim, double *max_ua, double *max_wa, int *sat_u,
+                    int *sat_w)
 {{
     int i;
     (void)n_threads;
@@ -181,7 +218,8 @@ int wb_batch_run_ex(int M, int N, double dt, const double *P, int p_stride, doub
     for (i = 0; i < M; ++i)
         wb_run_one(i, M, N, dt, P + (size_t)i * p_stride, X, tol, tx, ty, n_obs, obs + (size_t)i * obs_stride,
                    r_col[(size_t)i * r_col_stride], early_exit, stride, traj, n_samples, status, steps, t_reach,
-                   final_d, min_clear, max_u, max_w, path, r_stall, d_stall, n_stall);
+                   final_d, min_clear, max_u, max_w, path, r_stall, d_stall, n_stall,
+                   noise ? noise + (size_t)i * noise_stride : 0, u_lim, w_lim, max_ua, max_wa, sat_u, sat_w);
     return 0;
 }}
 
@@ -192,7 +230,7 @@ int wb_batch_run(int M, int N, double dt, const double *P, int p_stride, double 
 {{
     return wb_batch_run_ex(M, N, dt, P, p_stride, X, tol, tx, ty, n_obs, obs, 0, &r_col, 0, early_exit, stride, traj,
                            n_samples, status, steps, t_reach, final_d, min_clear, max_u, max_w, path, 0.0, tol, 0,
-                           n_threads);
+                           n_threads, 0, 0, 0.0, 0.0, 0, 0, 0, 0);
 }}
 """
 
@@ -209,6 +247,13 @@ def step_function(law: ca.Function, name: str = "wb_batch_step") -> ca.Function:
     res = law.call(args)
     outs = [f(x, p, h), res["u"], res["omega"]]
     return ca.Function(name, [x, p, h], outs, ["x", "p", "dt"], ["x_next", "u", "omega"], {"cse": True})
+
+
+def plant_step_function(law: ca.Function, plant: PlantModel, name: str = "wb_batch_step") -> ca.Function:
+    """:func:`~wheelbot_cas.sim.plant_graph.plant_step` of ``law`` through ``plant``, named ``name`` for the driver."""
+    f = plant_step(law, plant)
+    ins = [ca.SX.sym(n, f.sparsity_in(n)) for n in f.name_in()]
+    return ca.Function(name, ins, f(*ins), f.name_in(), list(STEP_OUTPUTS), {"cse": True})
 
 
 @dataclass(frozen=True)
@@ -239,6 +284,7 @@ def batch_sources(
     spec: LawSpec | None = None,
     n: int = 1,
     lean: bool = True,
+    plant: PlantModel | None = None,
 ) -> dict[str, str]:
     """C files of the batch integrator for ``law`` (steps from the graph + driver).
 
@@ -248,16 +294,24 @@ def batch_sources(
     χ_a + dt·u_max of the robot (see :data:`DRIVER_C`). Without ``spec``, one step of ``law``.
     ``simd``: a :class:`~wheelbot_cas.tape.vector_c.SimdTarget` (``True``: AVX2 double) for
     the SIMD driver, ``lean`` its step rewrites (:func:`~wheelbot_cas.tape.vector_c.lane_code`).
+    ``plant``: the step of :func:`plant_step_function` (scalar driver only, all obstacles: the law
+    may measure a noisy position, so the driver's choice of the near obstacles would not be its own).
 
     Raises
     ------
     ValueError
         When ``law`` is not ``spec``'s Function for ``n`` and m, or its parameters are not in
-        the layout the driver packs (:data:`SKIP_LAYOUT`).
+        the layout the driver packs (:data:`SKIP_LAYOUT`); for a ``plant`` with ``simd``.
     """
     m = _obstacle_count(law)
     params = param_names(law)
-    if skip and spec is not None and spec.skip_far_obstacles and m >= 1:
+    if plant is not None:
+        if simd:
+            raise ValueError("a plant ([plant]) runs on the scalar driver only (simd=False)")
+        steps = [plant_step_function(law, plant)]
+        files = csource.generate(steps, "wb_batch_step")
+        fmt = {"skip": 0, "m": 0, "ntail": 0, "idx_chi_a": 0, "idx_u_max": 0, "table": ""}
+    elif skip and spec is not None and spec.skip_far_obstacles and m >= 1:
         if spec.function(n, m).name() != law.name():
             raise ValueError(f"{law.name()} is not the Function of law {spec.name!r} for n = {n}, m = {m}")
         if params != SKIP_LAYOUT:
@@ -279,6 +333,7 @@ def batch_sources(
         fmt = {"skip": 0, "m": 0, "ntail": 0, "idx_chi_a": 0, "idx_u_max": 0, "table": ""}
     files["wheelbot_real.h"] = csource.REAL_HEADER
     fmt["pack_selected"] = PACK_SELECTED_C
+    fmt["plant"] = int(plant is not None)
     nx = steps[0].size1_in(0)
     if not simd:
         files["wb_batch.c"] = DRIVER_C.format(nx=nx, header="wb_batch_step.h", **fmt)
@@ -294,7 +349,7 @@ def batch_sources(
     fmt["lanes_table"] = ", ".join(names)
     fmt["prep_table"] = ", ".join(f"{nm}_prep" for nm in names)
     fmt["steps_table"] = ", ".join(f.name() for f in steps)
-    driver = vector_c.DRIVER_SIMD_C.format(nx=nx, **{k: v for k, v in fmt.items() if k != "table"})
+    driver = vector_c.DRIVER_SIMD_C.format(nx=nx, **{k: v for k, v in fmt.items() if k not in ("table", "plant")})
     lanes = "".join(c.prep + c.lanes for c in codes)
     files["wb_batch.c"] = head + vector_c.vector_header(tg) + lanes + driver
     return files
@@ -309,11 +364,12 @@ def batch_library(
     spec: LawSpec | None = None,
     n: int = 1,
     lean: bool = True,
+    plant: PlantModel | None = None,
 ) -> BatchLibrary:
     """Compile (or reuse from the cache) and load the batch integrator of ``law``.
 
-    ``spec`` and ``n``: the law's record and switch order, for skipping far obstacles
-    (see :func:`batch_sources`).
+    ``spec`` and ``n``: the law's record and switch order, for skipping far obstacles;
+    ``plant``: the plant the step runs through (see :func:`batch_sources`).
 
     Raises
     ------
@@ -322,8 +378,8 @@ def batch_library(
     """
     if simd is True:
         simd = TARGETS["avx2", "double"]
-    sources = batch_sources(law, skip, simd, spec, n, lean)
-    name = f"wb_batch_{law.name()}"
+    sources = batch_sources(law, skip, simd, spec, n, lean, plant)
+    name = f"wb_batch_{law.name()}" + (f"_{plant.tag}" if plant is not None else "")
     build, used_openmp = None, False
     extra, link, strict = (), ("-lm",), True
     if simd:  # the target's flags (and so its lanes) are part of the cache key
@@ -343,10 +399,11 @@ def batch_library(
     lib.wb_batch_run.argtypes = [i, i, d, vp, i, vp, d, d, d, i, vp, d, i, i, vp, i, *([vp] * 8), i]
     lib.wb_batch_run.restype = i
     if not simd:  # the scalar driver's entry with per-run parameters/obstacles and stall detection
-        ex = [i, i, d, vp, i, vp, d, d, d, i, vp, i, vp, i, i, i, vp, i, *([vp] * 8), d, d, i, i]
+        ex = [i, i, d, vp, i, vp, d, d, d, i, vp, i, vp, i, i, i, vp, i, *([vp] * 8), d, d, i, i, vp, i, d, d]
+        ex += [vp] * 4
         lib.wb_batch_run_ex.argtypes = ex
         lib.wb_batch_run_ex.restype = i
-    nx = law.numel_in("q") + controller_state_size(law)
+    nx = plant.layout.size if plant is not None else law.numel_in("q") + controller_state_size(law)
     n_p = param_size(law)
     return BatchLibrary(lib, nx, n_p, used_openmp, build, simd or None)
 
@@ -388,9 +445,13 @@ def _run(
     params=None,
     obstacles=None,
     stall=None,
+    noise=None,
 ):
     s = problem.scenario
-    lib = batch_library(problem.law, skip=skip, simd=simd, spec=problem.spec, n=s.field.n)
+    plant = problem.plant
+    lib = batch_library(
+        problem.law, skip=skip and plant is None, simd=simd, spec=problem.spec, n=s.field.n, plant=plant
+    )
     starts = np.asarray(starts, dtype=float)
     if starts.ndim != 2 or starts.shape[1] not in (3, lib.nx) or starts.shape[0] < 1:
         shapes = "(M, 3)" if lib.nx == 3 else f"(M, 3) or (M, {lib.nx}) with the controller state"
@@ -429,6 +490,14 @@ def _run(
     out_i = {k: np.zeros(M, np.int32) for k in ("status", "steps")}
     out_d = {k: np.zeros(M) for k in ("t_reach", "final_distance", "min_clearance", "max_abs_u", "max_abs_omega")}
     out_d["path_length"] = np.zeros(M)
+    plant_d = {k: np.zeros(M) for k in ("max_abs_u_applied", "max_abs_omega_applied")}
+    plant_i = {k: np.zeros(M, np.int32) for k in ("u_saturated", "omega_saturated")}
+    noise_stride = 0
+    if noise is not None:
+        noise = np.ascontiguousarray(noise, dtype=float)
+        if noise.shape not in ((N + 1, 3), (M, N + 1, 3)):
+            raise ValueError(f"noise must have shape ({N + 1}, 3) or ({M}, {N + 1}, 3), got {noise.shape}")
+        noise_stride = 3 * (N + 1) if noise.ndim == 3 else 0
 
     def ptr(a):
         return None if a is None else a.ctypes.data_as(ctypes.c_void_p)
@@ -454,8 +523,12 @@ def _run(
         lib.lib.wb_batch_run_ex(
             M, N, dt, ptr(p), p_stride, ptr(X), s.sim.tol, s.target[0], s.target[1], len(s.obstacles), ptr(obs),
             obs_stride, ptr(r_col), r_stride, int(early_exit), max(stride, 1), ptr(traj), n_samples, *outs, r_stall,
-            d_stall, n_stall, max(int(threads), 1),
+            d_stall, n_stall, max(int(threads), 1), ptr(noise), noise_stride, s.robot.u_max, s.robot.omega_max,
+            *(ptr(plant_d[k]) for k in plant_d), *(ptr(plant_i[k]) for k in plant_i),
         )  # fmt: skip
+    if plant is not None:
+        out_d.update(plant_d)
+        out_i.update(plant_i)
     return X, out_i, out_d, traj
 
 
@@ -512,6 +585,7 @@ def simulate_batch(
     obstacles=None,
     stall: tuple[float, ...] | None = None,
     precision: str = "double",
+    noise_seeds=None,
 ) -> BatchResult:
     """Simulate ``scenario``'s closed loop from many starts at once, in C.
 
@@ -560,6 +634,19 @@ def simulate_batch(
         that disc). A law that converges slowly near the target (law (9)/(22): rate K₁ u_max)
         needs ``distance`` ≥ radius / (1 − exp(−K₁ u_max time)) not to count as stalled.
         Scalar driver only.
+    noise_seeds : array of int (M,), optional
+        A scenario whose ``[plant]`` has noise: one seed per trajectory (the noise of
+        :func:`wheelbot_cas.sim.noise.measurement_noise` with that seed); default: the plant's
+        seed for all.
+
+    Notes
+    -----
+    A scenario with a ``[plant]`` (:mod:`wheelbot_cas.config.plant`) runs the plant's step
+    (:func:`wheelbot_cas.sim.plant_graph.plant_step`) on the scalar driver (``simd`` must not be
+    True; ``None`` picks the scalar driver), with every obstacle at every step; its states equal
+    ``simulate(..., backend="vm")``'s bit for bit, and the metrics gain ``max_abs_u_applied``,
+    ``max_abs_omega_applied`` and the ``*_saturated_time`` / ``*_saturated_fraction`` of
+    :data:`wheelbot_cas.sim.result.PLANT_METRIC_KEYS` (over the samples up to the exit).
 
     Raises
     ------
@@ -579,11 +666,25 @@ def simulate_batch(
     per_run = params is not None or obstacles is not None or stall is not None or np.ndim(collision_radius) > 0
     if per_run and simd:
         raise ValueError("params, obstacles and stall need the scalar driver: use simd=False (or leave it unset)")
+    has_plant = not scenario.plant.ideal
+    if has_plant and simd:
+        raise ValueError("a scenario with a [plant] runs on the scalar driver only: use simd=False (or leave it unset)")
+    if noise_seeds is not None and not scenario.plant.noisy:
+        raise ValueError("noise_seeds needs a [plant] with noise (sigma_x, sigma_y or sigma_psi > 0)")
+    per_run = per_run or has_plant
     if precision == "single" and (simd is False or per_run or not simd_available()):
         raise ValueError("precision='single' needs the SIMD driver (AVX2 or AVX-512, no params/obstacles/stall)")
     if stall is not None and not (len(stall) in (2, 3) and stall[0] >= 0 and stall[1] > 0):
         raise ValueError(f"stall must be (radius >= 0, time > 0[, distance]), got {stall!r}")
     problem = build_problem(scenario)
+    noise = None
+    if noise_seeds is not None:
+        seeds = np.asarray(noise_seeds)
+        if seeds.shape != (np.shape(starts)[0],):
+            raise ValueError(f"noise_seeds must have shape (M,) = ({np.shape(starts)[0]},), got {seeds.shape}")
+        noise = np.stack([problem.noise(int(k)) for k in seeds])
+    elif scenario.plant.noisy:
+        noise = problem.noise()
     X, out_i, out_d, traj = _run(
         problem,
         starts,
@@ -596,6 +697,7 @@ def simulate_batch(
         params=params,
         obstacles=obstacles,
         stall=stall,
+        noise=noise,
     )
     metrics = {
         "reached": ~np.isnan(out_d["t_reach"]),
@@ -607,6 +709,13 @@ def simulate_batch(
         "path_length": out_d["path_length"],
         "steps": out_i["steps"].astype(int),
     }
+    if has_plant:
+        metrics["max_abs_u_applied"] = out_d["max_abs_u_applied"]
+        metrics["max_abs_omega_applied"] = out_d["max_abs_omega_applied"]
+        for name in ("u", "omega"):
+            count = out_i[f"{name}_saturated"].astype(int)
+            metrics[f"{name}_saturated_time"] = count * scenario.sim.dt
+            metrics[f"{name}_saturated_fraction"] = count / (metrics["steps"] + 1)
     return BatchResult(X.T.copy(), out_i["status"].astype(int), metrics, traj)
 
 
@@ -616,7 +725,10 @@ def integrate_c(problem: Problem) -> np.ndarray:
     Same contract as :func:`wheelbot_cas.sim.simulate.integrate`: raises
     :class:`SimulationError` at the first non-finite sample.
     """
-    _, out_i, _, traj = _run(problem, problem.x0[None], early_exit=False, stride=1, threads=1, collision_radius=None)
+    noise = problem.noise() if problem.plant is not None and problem.scenario.plant.noisy else None
+    _, out_i, _, traj = _run(
+        problem, problem.x0[None], early_exit=False, stride=1, threads=1, collision_radius=None, noise=noise
+    )
     samples = traj[:, :, 0].T
     if out_i["status"][0] == 3:
         k = int(out_i["steps"][0])

@@ -49,10 +49,8 @@ def closed_loop(law: ca.Function) -> ca.Function:
     return ca.Function(f"closed_loop_{law.name()}", [x, p], [xdot], ["x", "p"], ["xdot"])
 
 
-@cache
-def rk4_step(law: ca.Function) -> ca.Function:
-    """One classic RK4 step ``(x, p, dt) -> x_next`` of :func:`closed_loop`."""
-    f = closed_loop(law)
+def rk4(f: ca.Function, name: str) -> ca.Function:
+    """One classic RK4 step ``(x, p, dt) -> x_next`` of the right-hand side ``f(x, p) -> xdot``."""
     x = ca.SX.sym("x", f.size1_in(0))
     p = ca.SX.sym("p", f.size1_in(1))
     h = ca.SX.sym("dt")
@@ -61,7 +59,13 @@ def rk4_step(law: ca.Function) -> ca.Function:
     k3 = f(x + h / 2 * k2, p)
     k4 = f(x + h * k3, p)
     x_next = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    return ca.Function(f"rk4_{law.name()}", [x, p, h], [x_next], ["x", "p", "dt"], ["x_next"])
+    return ca.Function(name, [x, p, h], [x_next], ["x", "p", "dt"], ["x_next"])
+
+
+@cache
+def rk4_step(law: ca.Function) -> ca.Function:
+    """One classic RK4 step ``(x, p, dt) -> x_next`` of :func:`closed_loop`."""
+    return rk4(closed_loop(law), f"rk4_{law.name()}")
 
 
 @cache
@@ -80,8 +84,11 @@ def non_finite_error(problem: Problem, k: int, good: np.ndarray) -> SimulationEr
     )
 
 
-def integrate_vm(problem: Problem) -> np.ndarray:
+def integrate_vm(problem: Problem, steps=None) -> np.ndarray:
     """States at t_k = k·dt, k = 0 … N (shape (3 + n_z, N + 1)), RK4 at ``sim.dt``.
+
+    ``steps(x, k, n)``: the states after steps k … k + n − 1 from ``x`` (shape (nx, n)); default
+    the :func:`chunk` of the law (the plant's chunks: :func:`wheelbot_cas.sim.plant_graph.integrate_plant_vm`).
 
     Raises
     ------
@@ -91,12 +98,17 @@ def integrate_vm(problem: Problem) -> np.ndarray:
     sim = problem.scenario.sim
     N, dt = sim.steps, sim.dt
     p = problem.param_vector()
+    if steps is None:
+
+        def steps(x, k, n):
+            return chunk(problem.law, n)(x, p, dt)
+
     X = np.empty((problem.x0.size, N + 1))
     X[:, 0] = problem.x0
     k = 0
     while k < N:
         n = min(CHUNK_STEPS, N - k)
-        block = chunk(problem.law, n)(X[:, k], p, dt).full()
+        block = steps(X[:, k], k, n).full()
         bad = ~np.all(np.isfinite(block), axis=0)
         if bad.any():
             j = int(np.argmax(bad))

@@ -14,6 +14,8 @@ import numpy as np
 
 from wheelbot_cas.config.scenario import Scenario
 from wheelbot_cas.graph.registry import LAW_SPECS, LawSpec
+from wheelbot_cas.sim.noise import measurement_noise
+from wheelbot_cas.sim.plant import PlantModel, plant_model
 
 #: Inputs of a law Function that are states rather than parameters.
 STATE_INPUTS = ("q", "z")
@@ -47,17 +49,31 @@ class Problem:
         Numeric value of every non-state input of ``law``.
     n_z : int
         Dimension of the controller state z (1 for positioning and ipc, else 0).
+    plant : PlantModel or None
+        The scenario's plant (:mod:`wheelbot_cas.sim.plant`); ``None``: the ideal plant.
     """
 
     scenario: Scenario
     law: ca.Function
     params: dict
     n_z: int
+    plant: PlantModel | None = None
+
+    @property
+    def nx(self) -> int:
+        """Dimension of the closed-loop state: 3 + n_z, plus the plant's states."""
+        return self.plant.layout.size if self.plant else 3 + self.n_z
 
     @property
     def x0(self) -> np.ndarray:
-        """Initial closed-loop state (x, y, ψ, z…), z(0) = 0."""
-        return np.concatenate([np.asarray(self.scenario.start, float), np.zeros(self.n_z)])
+        """Initial closed-loop state (x, y, ψ, z…, plant states…), z(0) = 0 and the plant's states 0."""
+        x0 = np.zeros(self.nx)
+        x0[:3] = self.scenario.start
+        return x0
+
+    def noise(self, seed: int | None = None) -> np.ndarray:
+        """The measurement noise at the samples, (N + 1, 3) (:func:`~wheelbot_cas.sim.noise.measurement_noise`)."""
+        return measurement_noise(self.scenario.plant, self.scenario.sim.steps, seed)
 
     def param_vector(self) -> np.ndarray:
         """Parameters flattened in the order of the law's inputs (column-major)."""
@@ -103,4 +119,5 @@ def build_problem(scenario: Scenario) -> Problem:
             mu=s.field.mu,
         )
     params = {n: np.asarray(values[n], dtype=float) for n in param_names(law)}
-    return Problem(s, law, params, controller_state_size(law))
+    n_z = controller_state_size(law)
+    return Problem(s, law, params, n_z, plant_model(s, n_z))

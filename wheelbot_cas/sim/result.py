@@ -25,6 +25,16 @@ METRIC_KEYS = (
     "path_length",
     "steps",
 )
+#: Extra metrics keys of a run on a non-ideal plant (``[plant]``), after :data:`METRIC_KEYS` (README).
+PLANT_METRIC_KEYS = (
+    "plant",
+    "max_abs_u_applied",
+    "max_abs_omega_applied",
+    "u_saturated_time",
+    "u_saturated_fraction",
+    "omega_saturated_time",
+    "omega_saturated_fraction",
+)
 #: |u| ≥ this fraction of u_max counts as "at the bound" (Figs. 7–8: the anti-saturation claims)
 U_MAX_FRACTION = 0.95
 
@@ -35,7 +45,11 @@ class SimulationError(RuntimeError):
 
 @dataclass(frozen=True)
 class Trajectory:
-    """Samples t_k = k·dt of the closed loop: states, controller state and inputs."""
+    """Samples t_k = k·dt of the closed loop: states, controller state and inputs.
+
+    ``u``, ``omega`` are the controller's (commanded) inputs; on a non-ideal plant
+    ``u_applied``, ``omega_applied`` are those reaching the unicycle (``None`` otherwise: the same).
+    """
 
     t: np.ndarray
     x: np.ndarray
@@ -44,6 +58,8 @@ class Trajectory:
     u: np.ndarray
     omega: np.ndarray
     z: np.ndarray  # shape (n_z, N+1)
+    u_applied: np.ndarray | None = None
+    omega_applied: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -83,6 +99,26 @@ def metrics(scenario: Scenario, traj: Trajectory) -> dict:
         "path_length": float(np.sum(np.hypot(np.diff(traj.x), np.diff(traj.y)))),
         "steps": int(traj.t.size - 1),
     }
+
+
+def plant_metrics(scenario: Scenario, traj: Trajectory) -> dict:
+    """The :data:`PLANT_METRIC_KEYS` of a run on a non-ideal plant.
+
+    A sample is *at saturation* for an input when the commanded |input| exceeds the robot's limit
+    (the plant clips it, ``delay_steps`` later, when it saturates); time = samples · dt, fraction
+    of the N + 1 samples.
+    """
+    dt, n = scenario.sim.dt, traj.t.size
+    out = {
+        "plant": scenario.plant.to_dict(),
+        "max_abs_u_applied": float(np.max(np.abs(traj.u_applied))),
+        "max_abs_omega_applied": float(np.max(np.abs(traj.omega_applied))),
+    }
+    for name, lim in (("u", scenario.robot.u_max), ("omega", scenario.robot.omega_max)):
+        count = int(np.count_nonzero(np.abs(getattr(traj, name)) > lim))
+        out[f"{name}_saturated_time"] = count * dt
+        out[f"{name}_saturated_fraction"] = count / n
+    return out
 
 
 def total_variation(signal: np.ndarray) -> float:

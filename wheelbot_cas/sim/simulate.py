@@ -17,11 +17,14 @@ import numpy as np
 from wheelbot_cas.config.scenario import Scenario
 from wheelbot_cas.sim.batch import integrate_c
 from wheelbot_cas.sim.integrator import integrate_vm, law_inputs
+from wheelbot_cas.sim.plant_graph import integrate_plant_vm, plant_inputs
 from wheelbot_cas.sim.problem import Problem, build_problem
-from wheelbot_cas.sim.result import SimulationResult, Trajectory, metrics
+from wheelbot_cas.sim.result import SimulationResult, Trajectory, metrics, plant_metrics
 
-#: backend name -> integrator ``(problem) -> states (3 + n_z, N + 1)``
+#: backend name -> integrator ``(problem) -> states (nx, N + 1)`` (the C one runs the plant too)
 INTEGRATORS: dict[str, Callable[[Problem], np.ndarray]] = {"vm": integrate_vm, "c": integrate_c}
+#: the same for a problem with a plant (:attr:`Problem.plant` not ``None``)
+PLANT_INTEGRATORS: dict[str, Callable[[Problem], np.ndarray]] = {"vm": integrate_plant_vm, "c": integrate_c}
 BACKENDS = tuple(INTEGRATORS)
 
 
@@ -42,7 +45,7 @@ def integrate(problem: Problem, backend: str = "vm") -> np.ndarray:
     """
     if backend not in INTEGRATORS:
         raise ValueError(f"unknown backend {backend!r}; available: {', '.join(BACKENDS)}")
-    return INTEGRATORS[backend](problem)
+    return (PLANT_INTEGRATORS if problem.plant else INTEGRATORS)[backend](problem)
 
 
 def simulate_feedback(scenario: Scenario, backend: str = "vm") -> SimulationResult:
@@ -60,7 +63,11 @@ def simulate_feedback(scenario: Scenario, backend: str = "vm") -> SimulationResu
     """
     problem = build_problem(scenario)
     X = integrate(problem, backend)
-    u, omega = law_inputs(problem, X)
     t = np.arange(X.shape[1]) * scenario.sim.dt
-    traj = Trajectory(t, X[0], X[1], X[2], u, omega, X[3:])
-    return SimulationResult(scenario, traj, metrics(scenario, traj))
+    if problem.plant is None:
+        u, omega = law_inputs(problem, X)
+        traj = Trajectory(t, X[0], X[1], X[2], u, omega, X[3:])
+        return SimulationResult(scenario, traj, metrics(scenario, traj))
+    inputs = plant_inputs(problem, X)
+    traj = Trajectory(t, X[0], X[1], X[2], z=X[3 : 3 + problem.n_z], **inputs)
+    return SimulationResult(scenario, traj, {**metrics(scenario, traj), **plant_metrics(scenario, traj)})
