@@ -108,7 +108,7 @@ def test_delay_applies_the_command_of_d_steps_before(d):
 
 # --------------------------------------------------------------------------- lag
 def test_lag_step_response_is_the_first_order_solution():
-    """A unit step held on the lag: a_k is the RK4 solution 1 − R^k of ȧ = (1 − a)/τ, within RK4's error of 1 − e^(−t/τ)."""
+    """A unit step held on the lag: a_k is RK4's 1 − R^k of ȧ = (1 − a)/τ, within RK4's error of 1 − e^(−t/τ)."""
     tau, dt, n = 0.2, 0.01, 200
     model = PlantModel(False, 1.0, 1.0, tau, 0, 1, False, (False, False, False), 0)
     X = plant_chunk(held_input(), model, n)(np.zeros(5), [1.0, 1.0], dt, np.zeros((3, n)))[0].full()
