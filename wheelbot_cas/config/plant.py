@@ -137,6 +137,19 @@ class PlantSettings:
             raise PlantSettingsError(*unknown[0], others=tuple(unknown[1:]))
         return settings
 
+    def describe(self) -> str:
+        """The non-default settings in words, e.g. ``saturate; tau = 0.2 s; delay 3 steps`` (``ideal`` if none)."""
+        parts = ["saturate"] if self.saturate else []
+        if self.tau:
+            parts.append(f"tau = {self.tau:g} s")
+        if self.delay_steps:
+            parts.append(f"delay {self.delay_steps} steps")
+        if self.noisy:
+            parts.append(f"sigma (x, y, psi) = ({', '.join(f'{v:g}' for v in self.sigma)}), seed {self.seed}")
+        if self.control_period:
+            parts.append(f"control period {self.control_period:g} s")
+        return "; ".join(parts) or "ideal"
+
     def to_dict(self) -> dict:
         """The settings as a plain dict (the keys of the ``[plant]`` table)."""
         return dataclasses.asdict(self)

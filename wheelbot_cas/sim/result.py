@@ -110,7 +110,7 @@ def plant_metrics(scenario: Scenario, traj: Trajectory) -> dict:
     """
     dt, n = scenario.sim.dt, traj.t.size
     out = {
-        "plant": scenario.plant.to_dict(),
+        "plant": scenario.plant.describe(),
         "max_abs_u_applied": float(np.max(np.abs(traj.u_applied))),
         "max_abs_omega_applied": float(np.max(np.abs(traj.omega_applied))),
     }
