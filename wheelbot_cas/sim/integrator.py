@@ -80,7 +80,7 @@ def non_finite_error(problem: Problem, k: int, good: np.ndarray) -> SimulationEr
     return SimulationError(
         f"{problem.scenario.name}: the state became non-finite at t = {(k + 1) * dt:.6g} s; "
         f"last finite state (x, y, psi{', z' if problem.n_z else ''}) = "
-        f"{np.array2string(good, precision=6)} at t = {k * dt:.6g} s"
+        f"{np.array2string(good[: 3 + problem.n_z], precision=6)} at t = {k * dt:.6g} s"
     )
 
 

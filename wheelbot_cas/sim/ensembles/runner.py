@@ -430,4 +430,4 @@ def _warm_up(blocks: list[Block]) -> None:
 
     for blk in blocks:
         p = build_problem(blk.scenario)
-        batch.batch_library(p.law, skip=True, simd=False, spec=p.spec, n=blk.scenario.field.n)
+        batch.batch_library(p.law, skip=p.plant is None, simd=False, spec=p.spec, n=blk.scenario.field.n, plant=p.plant)
