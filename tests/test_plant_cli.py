@@ -21,6 +21,7 @@ FIG12 = resolve_scenario("fig12-two-obstacles").read_text()
         ("delay_steps = 2.5", [("plant.delay_steps", "must be an integer, got 2.5")]),
         ("control_period = 0.025", [("plant.control_period", "must be a positive multiple of sim.dt = 0.01")]),
         ("lag = 1.0", [("plant.lag", "unknown key; allowed: control_period, delay_steps, saturate, seed")]),
+        ("tau = 0.004", [("plant.tau", "must be 0 (no lag) or >= sim.dt / 2 = 0.005")]),
         ("saturate = 1", [("plant.saturate", "must be true or false, got 1")]),
         (
             "tau = -1.0\nsigma_psi = -0.5\ncolour = 1",

@@ -5,7 +5,7 @@ import pytest
 
 from wheelbot_cas.config.scenario import bundled_scenarios, load_scenario
 from wheelbot_cas.sim.problem import build_problem
-from wheelbot_cas.sim.result import METRIC_KEYS
+from wheelbot_cas.sim.result import METRIC_KEYS, PLANT_METRIC_KEYS
 from wheelbot_cas.sim.simulate import integrate
 from wheelbot_cas.simulation import simulate
 
@@ -25,7 +25,7 @@ def test_bundled_scenarios_cover_the_paper():
 def test_samples_and_metric_keys(bundled_results):
     for r in bundled_results.values():
         s = r.scenario
-        assert tuple(r.metrics) == METRIC_KEYS
+        assert tuple(r.metrics) == METRIC_KEYS + (() if s.plant.ideal else PLANT_METRIC_KEYS)
         assert r.trajectory.t.size == round(s.sim.t_final / s.sim.dt) + 1 == r.metrics["steps"] + 1
         assert r.trajectory.t[0] == 0.0 and r.trajectory.t[-1] == pytest.approx(s.sim.t_final)
         assert (r.trajectory.x[0], r.trajectory.y[0], r.trajectory.psi[0]) == s.start

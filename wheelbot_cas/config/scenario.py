@@ -441,6 +441,14 @@ class Scenario:
                     "the robot",
                 )
             )
+        if 0 < plant.tau < sim.dt / 2:
+            errors.append(
+                ScenarioError(
+                    "plant.tau",
+                    f"must be 0 (no lag) or >= sim.dt / 2 = {sim.dt / 2:g}: the RK4 step of the lag is "
+                    f"inaccurate beyond dt/tau = 2 and diverges beyond 2.79, got {plant.tau:g}",
+                )
+            )
         if plant.control_period > 0:
             if LAW_SPECS[self.law].receding_horizon:
                 errors.append(

@@ -453,7 +453,7 @@ def _run(
         problem.law, skip=skip and plant is None, simd=simd, spec=problem.spec, n=s.field.n, plant=plant
     )
     starts = np.asarray(starts, dtype=float)
-    if starts.ndim != 2 or starts.shape[1] not in (3, lib.nx) or starts.shape[0] < 1:
+    if starts.ndim != 2 or starts.shape[1] not in (3, 3 + problem.n_z, lib.nx) or starts.shape[0] < 1:
         shapes = "(M, 3)" if lib.nx == 3 else f"(M, 3) or (M, {lib.nx}) with the controller state"
         raise ValueError(f"starts must have shape {shapes}, M >= 1, got {starts.shape}")
     if not np.all(np.isfinite(starts)):
