@@ -58,3 +58,14 @@ def test_the_bundled_saturating_example_writes_commanded_and_applied_inputs(tmp_
     assert m["reached"] and m["min_clearance"] > 1.0
     header = (tmp_path / "plant-fig12-saturating.csv").read_text().splitlines()[0]
     assert header == "t,x,y,psi,u,omega,u_applied,omega_applied"
+
+
+def test_an_empty_plant_table_is_the_ideal_plant(tmp_path):
+    base = resolve_scenario("fig06-start1").read_text()
+    f = tmp_path / "fig06-start1.toml"
+    f.write_text(base + "\n[plant]\n")
+    a, b = tmp_path / "a", tmp_path / "b"
+    assert main(["simulate", str(f), "--out", str(a)]) == 0
+    assert main(["simulate", "fig06-start1", "--out", str(b)]) == 0
+    for ext in ("json", "csv"):
+        assert (a / f"fig06-start1.{ext}").read_bytes() == (b / f"fig06-start1.{ext}").read_bytes()
