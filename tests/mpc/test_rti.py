@@ -154,3 +154,47 @@ def test_non_finite_state_names_the_time_and_the_last_finite_state():
     ) as err:
         closed_loop.simulate_mpc(sc, controller=_Diverging(sc))
     assert "at t = 1 s" in str(err.value)
+
+
+# --------------------------------------------------------------------------- condensing
+def _prepared(condensing: int) -> controller.MPCController:
+    """An RTI controller after 3 s of Fig. 12: a QP is prepared around the shifted plan."""
+    sc = parse_scenario(fig12(3.0, solver="rti", codegen="vm", condensing=condensing))
+    ctrl = controller.MPCController(sc)
+    closed_loop.simulate_mpc(sc, controller=ctrl)
+    return ctrl
+
+
+def test_condensed_step_solves_the_uncondensed_qp():
+    """Blocks of 5 intervals: the expanded step meets every gap of the uncondensed QP, the recovered
+    multipliers make it stationary in the eliminated states, and it is the step of the uncondensed QP."""
+    cond5, cond1 = _prepared(5), _prepared(1)
+    rt5, rt1 = cond5.nlp.rti, cond1.nlp.rti
+    assert rt5.condensing.structure.N == 8 and rt5.condensing.structure.nu[0] == 10
+    assert rt1.condensing.structure.N == 40 and rt1.condensing.eliminated.size == 0
+    lay = rt5.layout
+    # the same linearisation for both
+    rt1.prepare(rt5.w_bar, rt5.lam_bar, rt5.p, rt5.lbw, rt5.ubw)
+    q = rt5.w_bar[lay.q(0)] + np.array([0.01, -0.02, 0.03])  # the state off the prediction
+    s5, s1 = rt5.feedback(q), rt1.feedback(q)
+    assert s5.success and s1.success
+    H = ca.DM(rt5.full_sparsity["h"], rt5.full["h"])
+    A = ca.DM(rt5.full_sparsity["a"], rt5.full["a"])
+    dw = s5.w - rt5.w_bar
+    gaps = np.concatenate([lay.gap(k) for k in range(lay.N)])
+    residual = (A @ dw).full().ravel() - rt5.full["lba"]
+    np.testing.assert_allclose(residual[gaps], 0.0, atol=1e-9)
+    stationarity = (H @ dw).full().ravel() + rt5.full["g"] + (A.T @ s5.lam_g).full().ravel()
+    np.testing.assert_allclose(stationarity[rt5.condensing.eliminated], 0.0, atol=1e-8)
+    np.testing.assert_allclose(dw[lay.q(0)], q - rt5.w_bar[lay.q(0)], atol=1e-12)
+    np.testing.assert_allclose(s5.w, s1.w, atol=1e-3)
+    assert np.max(np.abs(s5.w - s1.w)) > 0  # two solves, not one
+
+
+def test_condensing_is_a_positive_integer_and_at_most_n_merges_all():
+    with pytest.raises(MPCSettingsError, match="condensing"):
+        MPCSettings(condensing=0)
+    with pytest.raises(MPCSettingsError, match="condensing"):
+        MPCSettings(condensing=2.5)
+    ctrl = controller.MPCController(parse_scenario(fig12(1.0, solver="rti", codegen="vm", N=4, condensing=9)))
+    assert ctrl.nlp.rti.condensing.structure.N == 1 and ctrl.nlp.rti.condensing.M == 4

@@ -96,7 +96,7 @@ class MPCSettings:
         s ≥ 0 with penalty w_slack·(s + s²).
     w_slack : float
         Penalty weight of the slacks.
-    solver : {"ipopt", "fatrop"}
+    solver : {"ipopt", "fatrop", "rti"}
         NLP solver, a name of :data:`SOLVERS` (one record each).
     max_iter : int
         Iteration limit of the NLP solver (a solve that hits it counts as failed).
@@ -116,6 +116,11 @@ class MPCSettings:
     max_solve_time : float
         Wall-clock limit of one solve [s] (> 0): a solve that takes longer counts as failed
         (status ``max_solve_time``; IPOPT also stops at it, ``max_wall_time``).
+    condensing : int
+        ``solver = "rti"`` only: shooting intervals merged into one stage of the QP (≥ 1; 1 = none,
+        at most N are merged): the states inside a block are eliminated through the linearised
+        gaps (:mod:`wheelbot_cas.mpc.condensing`), so HPIPM runs over N/condensing larger stages.
+        5 (8 stages at N = 40) took 0.57× the QP time of 1 on the benchmark (README, "MPC").
     deadline : float
         Reporting only: the fraction of ``Ts`` (0 < deadline ≤ 1) a solve should take at most;
         the comparison counts the updates whose solve exceeded it.
@@ -141,10 +146,11 @@ class MPCSettings:
     warm_duals: bool = True
     codegen: str = "c"
     max_solve_time: float = 1.0
+    condensing: int = 5
     deadline: float = 0.01
 
     def __post_init__(self):
-        for name in ("N", "substeps", "max_iter"):
+        for name in ("N", "substeps", "max_iter", "condensing"):
             _check_number(self, name, integer=True, positive=True)
         if self.N * self.substeps > MAX_PREDICTION_STEPS:
             raise MPCSettingsError(

@@ -194,6 +194,7 @@ FATROP = SolverRecord(
         ("warm", {}),
         ("warm, VM functions", {"codegen": "vm"}),
         ("warm, fatrop's default options (warm_duals = false)", {"warm_duals": False}),
+        ("warm, max_iter = 15 (then the shifted plan)", {"max_iter": 15}),
     ),
 )
 
@@ -223,8 +224,10 @@ RTI = SolverRecord(
     warm_options={},
     bench_target=0.5e-3,
     bench_variants=(
-        ("(default)", {}),
+        ("(default: 5 intervals per QP stage)", {}),
         ("VM functions", {"codegen": "vm"}),
+        ("no condensing (condensing = 1)", {"condensing": 1}),
+        ("10 intervals per QP stage", {"condensing": 10}),
     ),
     kind="rti",
 )

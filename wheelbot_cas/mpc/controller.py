@@ -272,7 +272,7 @@ class MPCController:
         else:
             v = self._fallback()
         self.last_feedback_time = step.time_feedback
-        elapsed = step.time_feedback + (time.perf_counter() - t0) + self._rti_prepare(v)
+        elapsed = step.time_feedback + step.time_expand + (time.perf_counter() - t0) + self._rti_prepare(v)
         return v, success, status, step.iterations, elapsed
 
 

@@ -25,11 +25,14 @@ point method bundled with CasADi) with the stage structure of :class:`~wheelbot_
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
+from wheelbot_cas.config.mpc_solvers import StageStructure
+from wheelbot_cas.mpc.condensing import QP_NAMES, Condensing, condensing
 from wheelbot_cas.mpc.generated import compile_generated
 from wheelbot_cas.mpc.ocp import OCP, Layout, param_layout
 
@@ -145,19 +148,39 @@ def preparation_function(ocp: OCP) -> ca.Function:
     return fn
 
 
-def compile_function(fn: ca.Function, name: str) -> ca.Function | None:
-    """``fn`` as CasADi-generated C in the build cache, loaded back (``None`` after a warning)."""
-    lib = compile_generated([fn], name, RTI_FLAGS, "the RTI's preparation runs")
-    return None if lib is None else ca.external(fn.name(), str(lib))
+def compile_functions(fns: list[ca.Function], name: str) -> list[ca.Function] | None:
+    """``fns`` as CasADi-generated C in the build cache, loaded back (``None`` after a warning)."""
+    lib = compile_generated(fns, name, RTI_FLAGS, "the RTI's preparation runs")
+    return None if lib is None else [ca.external(fn.name(), str(lib)) for fn in fns]
+
+
+def condensed_preparation(prep: ca.Function, cond: Condensing) -> ca.Function:
+    """``prep`` followed by the condensing: the condensed QP (named as the QP solver's inputs) and,
+    for the expansion, the uncondensed ``h_full``, ``g_full``, ``a_full``, ``lba_full``."""
+    ins = [ca.SX.sym(prep.name_in(i), prep.sparsity_in(i)) for i in range(prep.n_in())]
+    full = prep(*ins)
+    condensed = cond.condense(*full)
+    return ca.Function(
+        "rti_prep",
+        ins,
+        [*condensed, *full[:4]],
+        prep.name_in(),
+        [*QP_NAMES, *(f"{n}_full" for n in QP_NAMES[:4])],
+    )
 
 
 class _Buffered:
     """A Function evaluated in place on numpy arrays (``Function.buffer``), some shared with others."""
 
     def __init__(self, fn: ca.Function, args: dict[str, np.ndarray], res: dict[str, np.ndarray]):
-        self._buffer, self.eval = fn.buffer()
+        self._fn = fn
         self.args = {fn.name_in(i): args.get(fn.name_in(i), np.zeros(fn.nnz_in(i))) for i in range(fn.n_in())}
         self.res = {fn.name_out(i): res.get(fn.name_out(i), np.zeros(fn.nnz_out(i))) for i in range(fn.n_out())}
+        self.renew()
+
+    def renew(self) -> None:
+        """A fresh buffer (its own memory) on the same arrays."""
+        self._buffer, self.eval = self._fn.buffer()
         for i, arr in enumerate(self.args.values()):
             self._buffer.set_arg(i, memoryview(arr))
         for i, arr in enumerate(self.res.values()):
@@ -176,38 +199,55 @@ class RTIStep:
     success: bool
     status: str
     iterations: int  # HPIPM's interior-point iterations
-    time_feedback: float  # [s]
+    time_feedback: float  # [s] from the state to the first input
+    time_expand: float  # [s] after it: the uncondensed step and multipliers (before the next preparation)
 
 
 class RTI:
     """The two phases of a real-time iteration on one OCP (module docstring).
 
-    ``conic_options`` are the ``ca.conic`` options of the QP solver (the solver record's);
-    ``codegen`` ``"c"`` compiles the preparation Function (the VM after a warning when that fails).
+    ``conic_options`` gives the ``ca.conic`` options of the QP solver for the condensed QP's stage
+    structure (the solver record's); ``block`` intervals are merged into one QP stage
+    (:mod:`wheelbot_cas.mpc.condensing`; at most N); ``codegen`` ``"c"`` compiles the preparation and
+    expansion Functions (the VM after a warning when that fails).
     """
 
-    def __init__(self, ocp: OCP, plugin: str, conic_options: dict, codegen: str):
+    def __init__(
+        self, ocp: OCP, plugin: str, conic_options: Callable[[StageStructure], dict], codegen: str, block: int = 1
+    ):
         lay = self.layout = ocp.layout
-        prep = preparation_function(ocp)
-        a_sp = prep.a_sparsity
-        compiled = compile_function(prep, "wb_mpc_rti_prep") if codegen == "c" else None
+        full = preparation_function(ocp)
+        self.condensing = cond = condensing(lay, min(block, lay.N), hessian_sparsity(lay), full.a_sparsity)
+        fns = [condensed_preparation(full, cond), cond.expand]
+        compiled = compile_functions(fns, "wb_mpc_rti_prep") if codegen == "c" else None
         self.functions = "vm" if compiled is None else "c"
-        self.qp = ca.conic("mpc_rti_qp", plugin, {"h": hessian_sparsity(lay), "a": a_sp}, conic_options)
+        prep, expand = compiled or fns
+        self.qp = ca.conic(
+            "mpc_rti_qp", plugin, {"h": cond.h_sparsity, "a": cond.a_sparsity}, conic_options(cond.structure)
+        )
         qp_in = {self.qp.name_in(i): np.zeros(self.qp.nnz_in(i)) for i in range(self.qp.n_in())}
         self.w_bar = np.zeros(lay.n_w)
-        self.p = np.zeros(prep.nnz_in(1))
+        self.p = np.zeros(full.nnz_in(1))
         self.lam_bar = np.zeros(lay.n_g)
         self.lbw, self.ubw = np.zeros(lay.n_w), np.zeros(lay.n_w)
+        full_qp = {f"{n}_full": np.zeros(full.nnz_out(i)) for i, n in enumerate(QP_NAMES[:4])}
+        #: the last prepared uncondensed QP's h, g, a, lba (nonzeros of ``full_sparsity``), for checks
+        self.full = {n: full_qp[f"{n}_full"] for n in QP_NAMES[:4]}
+        self.full_sparsity = {"h": hessian_sparsity(lay), "a": full.a_sparsity}
         self._prep = _Buffered(
-            compiled or prep,
+            prep,
             {"w": self.w_bar, "p": self.p, "lam_g": self.lam_bar, "lbw": self.lbw, "ubw": self.ubw},
-            {k: qp_in[k] for k in ("h", "g", "a", "lba", "uba", "lbx", "ubx")},
+            {**{k: qp_in[k] for k in QP_NAMES}, **full_qp},
         )
-        self._qp_in = qp_in
         self._qp = _Buffered(self.qp, qp_in, {})
+        self._expand = _Buffered(expand, {n: full_qp[f"{n}_full"] for n in QP_NAMES[:4]}, {})
         self.sign = gap_signs(lay)  # multipliers: QP rows = sign * NLP rows
         self._q0 = lay.q(0)
-        self._totals: dict = {}
+        # where x̃_0's position and v_0 sit in the condensed variables (the block-0 start and first inputs)
+        z_pos = {int(c): i for i, c in enumerate(cond.z_index)}
+        self._z_q0 = np.array([z_pos[int(c)] for c in lay.q(0)])
+        self._z_v0 = np.array([z_pos[int(c)] for c in lay.v(0)])
+        self._v0 = lay.v(0)
 
     def prepare(self, w_bar: np.ndarray, lam_g: np.ndarray, p: np.ndarray, lbw: np.ndarray, ubw: np.ndarray) -> float:
         """Linearise at ``w_bar`` with multipliers ``lam_g`` and parameters ``p``; returns its wall time [s]."""
@@ -217,28 +257,38 @@ class RTI:
         self.p[:] = p
         self.lbw[:] = lbw
         self.ubw[:] = ubw
+        if not np.all(np.isinf(lbw[self.condensing.eliminated]) & np.isinf(ubw[self.condensing.eliminated])):
+            raise ValueError("RTI condensing: the eliminated states must be unbounded")
         self._prep.eval()
-        # A fresh buffer per QP: a reused buffer of CasADi 3.8.2's HPIPM conic returned its first
-        # solution on every later call, whatever the inputs (measured; a fresh one costs ~0.1 ms).
-        self._qp = _Buffered(self.qp, self._qp_in, {})
+        # A fresh buffer per QP: a reused buffer of CasADi 3.8.2's HPIPM conic (also as generated C)
+        # returned its second solution on every later call, whatever the inputs (measured; ~25 µs).
+        self._qp.renew()
         return time.perf_counter() - t0
 
     def feedback(self, q: np.ndarray) -> RTIStep:
-        """Solve the prepared QP with the measured state ``q``; the new plan w̄ + Δw."""
+        """Solve the prepared QP with the measured state ``q``; the new plan w̄ + Δw.
+
+        The feedback time ends with the first input (w̄'s v_0 + its step, read from the condensed
+        solution); the expansion to every stage's step and multiplier is timed apart.
+        """
         t0 = time.perf_counter()
         args = self._qp.args
         dx0 = q - self.w_bar[self._q0]
-        args["lbx"][self._q0] = dx0
-        args["ubx"][self._q0] = dx0
+        args["lbx"][self._z_q0] = dx0
+        args["ubx"][self._z_q0] = dx0
         self._qp.eval()
+        z = self._qp.res["x"]
+        self.v0 = self.w_bar[self._v0] + z[self._z_v0]  # the input to send (w's v_0 after the expansion)
         elapsed = time.perf_counter() - t0
+        t1 = time.perf_counter()
+        ex = self._expand
+        ex.args["z"][:] = z
+        ex.args["lam_a"][:] = self._qp.res["lam_a"]
+        ex.eval()
+        w = self.w_bar + ex.res["dw"]
         st = self._qp.stats()
-        res = self._qp.res
-        dw = res["x"]
-        w = self.w_bar + dw
         success = bool(st.get("success", False)) and bool(np.all(np.isfinite(w)))
         iters = int(st.get("iter_count", -1))
-        iters_diff = iters  # the buffer's counters are per call for conic
         raw = st.get("return_status", "unknown")
         status = "Solve_Succeeded" if success else (raw if isinstance(raw, str) else f"hpipm return code {raw}")
-        return RTIStep(w, res["lam_a"].copy(), success, status, iters_diff, elapsed)
+        return RTIStep(w, ex.res["lam_g"].copy(), success, status, iters, elapsed, time.perf_counter() - t1)

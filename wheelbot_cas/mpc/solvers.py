@@ -98,7 +98,13 @@ def build_nlp(settings: MPCSettings, n: int, m: int) -> NLP:
     ocp = build_ocp(settings, n, m)
     if record.kind == "rti":  # IPOPT for the cold solves (the same NLP and compiled library as solver "ipopt")
         solver, warm, _ = make_solvers(SOLVER_RECORDS["ipopt"], ocp, settings)
-        rti = RTI(ocp, record.plugin, record.options(settings, ocp.structure, warm=False), settings.codegen)
+        rti = RTI(
+            ocp,
+            record.plugin,
+            lambda structure: record.options(settings, structure, warm=False),
+            settings.codegen,
+            settings.condensing,
+        )
         return NLP(solver, warm, ocp.layout, ocp.lbg, ocp.ubg, settings, rti.functions, record, rti)
     solver, warm, functions = make_solvers(record, ocp, settings)
     return NLP(solver, warm, ocp.layout, ocp.lbg, ocp.ubg, settings, functions, record)

@@ -816,11 +816,30 @@ def timings_markdown(obj: dict) -> str:
     L += [
         "",
         "Over the solves after the first (cold, reported apart): wall time of the update from Python (the RTI: "
-        "feedback + the next preparation); feedback = the part after the state was known; in solver = wall time of the "
+        "feedback, the expansion of the condensed step and the next preparation); feedback = from the state to the "
+        "first input; in solver = wall time of the "
         "solver's evaluation; NLP functions = Σ `t_wall_` of "
         + ", ".join(f"`{f}`" for f in NLP_FUNCTIONS)
         + "; linear algebra = fatrop's `compute_sd_time` (IPOPT's stats do not report it).",
     ]
+    defaults: dict[str, dict] = {}
+    for b in obj["benchmark"]:
+        defaults.setdefault(b["solver"], b)  # each solver's first variant: its default
+    if len(defaults) > 1:
+        names = list(defaults)
+        ratios = [
+            f"{a}/{b} {defaults[a]['time_median'] / defaults[b]['time_median']:.2f}"
+            for i, a in enumerate(names)
+            for b in names[:i]
+        ]
+        L += [
+            "",
+            "Default variants side by side (update median): "
+            + ", ".join(f"{n} {ms(d['time_median'])} ms" for n, d in defaults.items())
+            + "; ratios "
+            + ", ".join(ratios)
+            + ".",
+        ]
     law_med = [r["time_median"] for r in obj["results"] if r["status_counts"] is None]
     mpc_med = [r["time_median"] for r in obj["results"] if r["status_counts"] is not None]
     if law_med and mpc_med:
