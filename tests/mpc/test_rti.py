@@ -198,3 +198,19 @@ def test_condensing_is_a_positive_integer_and_at_most_n_merges_all():
         MPCSettings(condensing=2.5)
     ctrl = controller.MPCController(parse_scenario(fig12(1.0, solver="rti", codegen="vm", N=4, condensing=9)))
     assert ctrl.nlp.rti.condensing.structure.N == 1 and ctrl.nlp.rti.condensing.M == 4
+
+
+def test_warm_solves_have_their_own_iteration_cap():
+    """max_iter_warm = 1: every primal-dual warm fatrop solve stops after one iteration (fatrop counts 2) and fails
+    (the shifted plan is applied; the next solve, without multipliers, keeps max_iter and succeeds);
+    the cold first solve keeps max_iter. 0 (the default) means max_iter: no failure."""
+    capped = closed_loop.simulate_mpc(parse_scenario(fig12(5.0, solver="fatrop", codegen="vm", max_iter_warm=1)))
+    log = capped.log
+    assert log.success[0] and log.iterations[0] > 1
+    assert np.all(log.iterations[~log.success] <= 2) and (~log.success).sum() >= (log.t.size - 1) // 2
+    assert np.all(log.success[1:][~log.success[:-1]])  # after a capped solve, a full one
+    free = closed_loop.simulate_mpc(parse_scenario(fig12(5.0, solver="fatrop", codegen="vm")))
+    assert free.metrics["failed_updates"] == 0
+    assert MPCSettings(max_iter_warm=0).max_iter_warm == 0
+    with pytest.raises(MPCSettingsError, match="max_iter_warm"):
+        MPCSettings(max_iter_warm=-1)

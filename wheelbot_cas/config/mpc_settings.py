@@ -100,6 +100,10 @@ class MPCSettings:
         NLP solver, a name of :data:`SOLVERS` (one record each).
     max_iter : int
         Iteration limit of the NLP solver (a solve that hits it counts as failed).
+    max_iter_warm : int
+        Iteration limit of the warm-started solves (0: ``max_iter``). A warm solve that hits it
+        counts as failed, and the shifted previous plan is applied: a cap on the tail latency
+        (the cold solves keep ``max_iter``; they need more iterations).
     tol : float
         Convergence tolerance of the NLP solver.
     warm_start : bool
@@ -141,6 +145,7 @@ class MPCSettings:
     w_slack: float = 1000.0
     solver: str = "ipopt"
     max_iter: int = 100
+    max_iter_warm: int = 0
     tol: float = 1e-6
     warm_start: bool = True
     warm_duals: bool = True
@@ -167,6 +172,7 @@ class MPCSettings:
             )
         for name in ("Ts", "tol", "w_pos", "w_terminal", "max_solve_time", "deadline"):
             _check_number(self, name, positive=True)
+        _check_number(self, "max_iter_warm", integer=True, nonnegative=True)
         for name in ("w_u", "w_omega", "w_du", "w_domega", "margin", "w_slack"):
             _check_number(self, name, nonnegative=True)
         if self.deadline > 1:

@@ -25,6 +25,7 @@ class SolverLimits(Protocol):
     """What a record's options read from the settings (:class:`MPCSettings` has them)."""
 
     max_iter: int
+    max_iter_warm: int
     tol: float
     max_solve_time: float
 
@@ -114,6 +115,8 @@ class SolverRecord:
         own = self.plugin_options(settings, structure)
         if warm:
             own = {**own, **self.warm_options}
+            if settings.max_iter_warm and "max_iter" in own:  # the warm solves' own cap
+                own["max_iter"] = settings.max_iter_warm
         return {**self.solver_options(settings, structure), self.group: own}
 
     def read(self, stats: dict) -> SolveStats:
@@ -194,7 +197,7 @@ FATROP = SolverRecord(
         ("warm", {}),
         ("warm, VM functions", {"codegen": "vm"}),
         ("warm, fatrop's default options (warm_duals = false)", {"warm_duals": False}),
-        ("warm, max_iter = 15 (then the shifted plan)", {"max_iter": 15}),
+        ("warm, max_iter_warm = 10 (then the shifted plan)", {"max_iter_warm": 10}),
     ),
 )
 
