@@ -11,15 +11,17 @@ with H̃ the exact Hessian of the Lagrangian f + λ̄ᵀg, made positive definit
 (:func:`modified_cholesky`: the Gill–Murray modified Cholesky of each stage's diagonal block,
 inside the compiled graph, so it costs no Python), and the new plan w̄ + Δw with the QP's
 multipliers. The QP goes to HPIPM (``ca.conic(..., "hpipm")``, a structure-exploiting interior
-point method bundled with CasADi) with the stage structure of :class:`~wheelbot_cas.mpc.ocp.Layout`.
+point method bundled with CasADi), condensed into blocks of consecutive intervals
+(:mod:`wheelbot_cas.mpc.condensing`: fewer, larger stages for HPIPM's Riccati recursion).
 
 * **Preparation** (:meth:`RTI.prepare`, before the new state is known): one call of one
   Function of the graph evaluates the Hessian, its regularisation, the gradient, the
   constraint Jacobian and every bound of the QP, at the *predicted* state (the shifted plan's
-  first node), straight into the QP's input arrays.
+  first node), and condenses it, straight into the QP's input arrays.
 * **Feedback** (:meth:`RTI.feedback`, with the measured state): only the bounds of the initial
   state depend on it (x̃₀ = (q(t), v_prev) is linear, posed as bounds of Δx̃₀), so the feedback
-  writes those three numbers and solves the QP — the latency a robot sees.
+  writes those three numbers, solves the QP and reads the first input off the condensed solution —
+  the latency a robot sees. The expansion to every stage's step and multiplier follows.
 """
 
 from __future__ import annotations
