@@ -113,6 +113,15 @@ class MPCController:
             "warm": _BufferedCall(self.nlp.warm_solver, bounds),
         }
         self._w_src = shift_w_indices(lay)
+        # the prediction of the shifted plan's last state, evaluated in place (a keyword call with its
+        # DM conversions took ~40 µs of every update)
+        predict = prediction_step(s.substeps)
+        self._predict_io = (np.zeros(3), np.zeros(2), np.zeros(3))
+        self._predict_Ts = np.array([s.Ts])  # kept alive: the buffer reads its arrays in place
+        self._predict_buffer, self._predict = predict.buffer()
+        for i, arr in enumerate((*self._predict_io[:2], self._predict_Ts)):
+            self._predict_buffer.set_arg(i, memoryview(arr))
+        self._predict_buffer.set_res(0, memoryview(self._predict_io[2]))
         self._g_src = shift_g_indices(lay)
         self.last_stats: dict = {}  # the solver's stats() of the last solve
         self._plan: np.ndarray | None = None  # decision vector valid at the *current* update
@@ -156,12 +165,14 @@ class MPCController:
 
         The appended last state is the prediction of the repeated input.
         """
-        lay, s = self.nlp.layout, self.settings
+        lay = self.nlp.layout
         src = self._w_src
         out = np.where(src >= 0, w[np.maximum(src, 0)], 0.0)
-        v_last = w[lay.v(lay.N - 1)]
-        q_next = prediction_step(s.substeps)(w[lay.q(lay.N)], v_last, s.Ts).full().ravel()
-        out[lay.x(lay.N)] = np.concatenate([q_next, v_last])
+        q_in, v_in, q_next = self._predict_io
+        q_in[:] = w[lay.q(lay.N)]
+        v_in[:] = w[lay.v(lay.N - 1)]
+        self._predict()
+        out[lay.x(lay.N)] = np.concatenate([q_next, v_in])
         return out
 
     def shift_multipliers_x(self, lam: np.ndarray) -> np.ndarray:
