@@ -83,7 +83,8 @@ def test_timings_json_follows_schema(small):
     mpc = [r for r in obj["results"] if r["status_counts"] is not None]
     assert mpc and all(sum(r["status_counts"].values()) == r["updates"] for r in mpc)
     assert [b["variant"] for b in obj["benchmark"]] == [v[0] for v in compare.BENCH_VARIANTS]
-    assert all(b["N"] == 40 and b["obstacles"] == 2 and b["solves"] == 5 for b in obj["benchmark"])
+    pooled = 5 + (compare.BENCH_ROUNDS - 1) * 4  # the first round's 5 updates, the others' without their cold one
+    assert all(b["N"] == 40 and b["obstacles"] == 2 and b["solves"] == pooled for b in obj["benchmark"])
     bad = copy.deepcopy(obj)
     bad["results"][0]["time_median"] = bad["results"][0]["time_max"] + 1
     with pytest.raises(ValueError):

@@ -437,14 +437,21 @@ BENCH_KEYS = (
 )
 
 
-def benchmark(variants=BENCH_VARIANTS, N: int = 40, solves: int = 100) -> list[dict]:
+#: Rounds of the benchmark: every variant once per round, the rounds one after another, so that a
+#: change of the machine's load (2 cores shared) reaches every variant alike.
+BENCH_ROUNDS = 3
+
+
+def benchmark(variants=BENCH_VARIANTS, N: int = 40, solves: int = 100, rounds: int = BENCH_ROUNDS) -> list[dict]:
     """Solve time of the OCP at N intervals with two obstacles (Fig. 12), variants side by side.
 
     Each variant runs the closed loop from the start of Fig. 12 for ``solves`` updates
-    (the approach phase, where the plan changes most). Besides the wall time of the solve
-    call, each entry splits it (medians over the solves, from the solver's ``stats()``):
-    ``time_solver_median`` inside the solver, ``time_functions_median`` in the NLP functions
-    (:data:`NLP_FUNCTIONS`), ``time_linsol_median`` in fatrop's search direction (its
+    (the approach phase, where the plan changes most), once in each of ``rounds`` rounds (all
+    variants per round, in turn); its entry pools the rounds' updates (the first, cold, update
+    of the first round reported apart, the other rounds' cold updates left out). Besides the
+    wall time of the solve call, each entry splits it (medians over the solves, from the solver's
+    ``stats()``): ``time_solver_median`` inside the solver, ``time_functions_median`` in the NLP
+    functions (:data:`NLP_FUNCTIONS`), ``time_linsol_median`` in fatrop's search direction (its
     linear algebra; ``null`` for IPOPT, whose stats do not report it).
     """
     from wheelbot_cas.mpc.closed_loop import simulate_mpc
@@ -460,19 +467,28 @@ def benchmark(variants=BENCH_VARIANTS, N: int = 40, solves: int = 100) -> list[d
         values = [v for v in values if v is not None]
         return float(np.median(values)) if len(values) else None
 
-    out = []
     case = CASES[2]
-    for name, overrides in variants:
-        ctrl = Controller("bench", "mpc", "benchmark", {"N": N, **overrides})
-        data = scenario_data(case, ctrl)
-        data["sim"]["t_final"] = solves * parse_scenario(data).mpc.Ts
-        sc = parse_scenario(data)
-        rec = Recording(sc)
-        rec.stats = []
-        r = simulate_mpc(sc, controller=rec)
-        t = r.log.solve_time
-        st = [rec.nlp.record.read(x) for x in rec.stats]
-        fb = r.log.feedback_time[1:]
+    runs: dict[str, list] = {name: [] for name, _ in variants}
+    loads: dict[str, list] = {}
+    for _ in range(rounds):
+        for name, overrides in variants:
+            ctrl = Controller("bench", "mpc", "benchmark", {"N": N, **overrides})
+            data = scenario_data(case, ctrl)
+            data["sim"]["t_final"] = solves * parse_scenario(data).mpc.Ts
+            sc = parse_scenario(data)
+            rec = Recording(sc)
+            rec.stats = []
+            runs[name].append((sc, rec, simulate_mpc(sc, controller=rec)))
+            loads[name] = list(os.getloadavg())
+    out = []
+    for name, _ in variants:
+        sc, rec, first = runs[name][0]
+        logs = [r.log for _, _, r in runs[name]]
+        t = np.concatenate([first.log.solve_time] + [log.solve_time[1:] for log in logs[1:]])
+        fb_all = np.concatenate([first.log.feedback_time] + [log.feedback_time[1:] for log in logs[1:]])
+        fb = fb_all[1:]
+        st = [rec_k.nlp.record.read(x) for _, rec_k, _ in runs[name] for x in rec_k.stats]
+        its = np.concatenate([log.iterations for log in logs])
         out.append(
             {
                 "variant": name,
@@ -480,16 +496,16 @@ def benchmark(variants=BENCH_VARIANTS, N: int = 40, solves: int = 100) -> list[d
                 "N": N,
                 "obstacles": len(case.obstacles),
                 "solves": int(t.size),
-                "failed": int(r.metrics["failed_updates"]),
-                "iterations_median": r.metrics["iterations_median"],
-                **{k: v for k, v in tail_latency(t, sc.mpc.deadline * sc.mpc.Ts, r.log.feedback_time).items()},
+                "failed": int(sum(r.metrics["failed_updates"] for _, _, r in runs[name])),
+                "iterations_median": float(np.median(its[its >= 0])) if np.any(its >= 0) else None,
+                **tail_latency(t, sc.mpc.deadline * sc.mpc.Ts, fb_all),
                 "feedback_p99": float(np.percentile(fb, 99)) if fb.size else None,
                 "functions": rec.nlp.functions,
                 "time_solver_median": median([x.time_solver for x in st]),
                 "time_functions_median": median([x.time_functions for x in st]),
                 "time_linsol_median": median([x.time_linsol for x in st]),
                 "target": BENCH_TARGETS[sc.mpc.solver],
-                "load": list(os.getloadavg()),
+                "load": loads[name],
             }
         )
     return out
@@ -794,7 +810,13 @@ def timings_markdown(obj: dict) -> str:
             f"{ms(r['time_p95'])} | {ms(r['time_p99'])} | {ms(r['time_max'])} | {ms(r['deadline'])} | "
             f"{_fmt(r['deadline_misses'])} | {ms(r['feedback_median'])} | {_fmt(r['iterations_median'])} | {status} |"
         )
-    L += ["", "## Benchmark: solve time at N = 40, two obstacles (Fig. 12 start, closed loop)", ""]
+    L += [
+        "",
+        "## Benchmark: solve time at N = 40, two obstacles (Fig. 12 start, closed loop)",
+        "",
+        f"Every variant once per round, {BENCH_ROUNDS} rounds one after another; each row pools its rounds' updates.",
+        "",
+    ]
     L += [
         "| variant | functions | solves | failed | iterations (median) | first [ms] | median [ms] | p95 [ms] | "
         "p99 [ms] | max [ms] | p99 / median | misses | feedback median [ms] | feedback p99 [ms] | "
