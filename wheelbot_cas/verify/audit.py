@@ -93,9 +93,30 @@ def proof_text(p: dict) -> str:
     return text + f". Excluded: {p['excluded']}"
 
 
+def chain_text(ev: dict) -> list[str]:
+    """A proof from lemmas (:func:`decompose.chain`) in words: the rule, each lemma, the direct check."""
+    lines = [f"- Proof from lemmas of: {ev['conclusion']}." + (f" Rule: {ev['rule']}." if ev.get("rule") else "")]
+    if ev.get("not_proved"):
+        lines.append(f"- Not proved: {', '.join(ev['not_proved'])} (so neither is the conclusion).")
+    for key, sub in ev.items():
+        if not (isinstance(sub, dict) and "verdict" in sub):
+            continue
+        if key.startswith("lemma: "):
+            uses = f" (uses {', '.join(sub['uses'])})" if sub.get("uses") else ""
+            lines.append(f"- Lemma `{key[7:]}` — {sub['statement']}{uses}: **{sub['verdict']}**")
+        else:
+            lines.append(f"- {key[:1].upper()}{key[1:]}: {sub['verdict']}")
+        lines.extend("  " + x for x in evidence_text(sub, sub["verdict"]))
+    return lines
+
+
 def evidence_text(ev: dict, verdict: str) -> list[str]:
     """The evidence of one check in words (lines of markdown)."""
+    if "chain" in ev and "conclusion" in ev:
+        return chain_text(ev)
     lines = []
+    if "by" in ev:
+        lines.append(f"- By {ev['by']}.")
     if "max_rel_error" in ev or "screen" in ev:
         lines.append(f"- Domain: {ev['domain']['description']}")
         if "counterexample" in ev:
@@ -203,6 +224,8 @@ def _sub_results(ev: dict) -> dict | None:
 
 
 def evidence_markdown(result: Result) -> list[str]:
+    if "chain" in result.evidence:
+        return chain_text(result.evidence)
     subs = _sub_results(result.evidence)
     if not subs:
         return evidence_text(result.evidence, result.verdict)
@@ -231,7 +254,8 @@ def evidence_markdown(result: Result) -> list[str]:
 # ---------------------------------------------------------------------------
 def run_claim(claim: claims.Claim, ctx: claims.Context) -> dict:
     t0 = time.perf_counter()
-    result = claim.run(ctx)
+    result = ctx.results[claim.id] if claim.id in ctx.results else claim.run(ctx)
+    ctx.results[claim.id] = result
     corr = claim.correct(ctx) if claim.correct is not None and result.verdict == "refuted" else None
     seconds = time.perf_counter() - t0
     return {"claim": claim, "result": result, "correction_result": corr, "seconds": seconds}
@@ -272,7 +296,7 @@ def audit(progress=None, *, deep: bool = False) -> tuple[list[dict], claims.Cont
     """
     from wheelbot_cas.verify import search
 
-    ctx = claims.Context(search_budget=search.DEEP_BUDGET if deep else search.DEFAULT_BUDGET)
+    ctx = claims.Context(search_budget=search.DEEP_BUDGET if deep else search.DEFAULT_BUDGET, deep=deep)
     t0 = time.perf_counter()
     out = []
     for c in claims.registry():

@@ -21,7 +21,7 @@ import numpy as np
 from wheelbot_cas.config.scenario import Sim
 from wheelbot_cas.graph import fields, laws, model
 from wheelbot_cas.tape import interpreter
-from wheelbot_cas.verify import checkers
+from wheelbot_cas.verify import checkers, decompose
 from wheelbot_cas.verify.claims.record import Formula
 
 #: π in every claim is a symbol, which each domain fixes to the exact π (``("pi", PI_EXACT, PI_EXACT)``): the
@@ -35,8 +35,11 @@ SQRT2 = None  # set below
 # ---------------------------------------------------------------------------
 # symbols shared by every claim (the paper's names)
 NAMES = (
-    "x y psi x_p y_p u omega z d e_psi K1 Kp Ki u_max x_i y_i beta delta chi chi_a chi_b delta0 Ks mu pi sqrt2"
+    "x y psi x_p y_p u omega z d e_psi K1 Kp Ki u_max x_i y_i beta delta chi chi_a chi_b delta0 Ks mu pi sqrt2 t xi eta"
 ).split()
+#: ``t`` is the gain variable of (11) in the domains (K_p = K₁u_max(1 + t)); ``xi`` a variable that stands for
+#: a sub-expression in a decomposed proof (:class:`wheelbot_cas.verify.decompose.Abstraction`), ``eta`` a variable a
+#: piece of a domain is parametrised by (e_ψ = π − η near π)
 S = {n: ca.SX.sym(n) for n in NAMES}
 PI = S["pi"]
 SQRT2 = S["sqrt2"]
@@ -298,10 +301,34 @@ def ident2(lhs, rhs, domain, name, **kw):
 
 def ineq(g, domain, name, **kw):
     """check_inequality of g ≤ 0 over ``domain``."""
+    return checkers.check_inequality(g_fn(g, name), domain, **kw)
+
+
+def g_fn(g, name) -> ca.Function:
+    """The Function g(pool symbols it uses) -> "g" of an inequality g ≤ 0."""
     used = {s.name() for s in ca.symvar(g)}
     names = [n for n in NAMES if n in used]
-    f = ca.Function(name, [S[n] for n in names], [g], names, ["g"])
-    return checkers.check_inequality(f, domain, **kw)
+    return ca.Function(name, [S[n] for n in names], [g], names, ["g"])
+
+
+def factor(label, expr, sign, *abstractions) -> decompose.Factor:
+    """A factor (an expression of the pool symbols) with its claimed sign (+1: ≥ 0, −1: ≤ 0)."""
+    return decompose.Factor(
+        label, fn("factor_" + re.sub(r"[^A-Za-z0-9]+", "_", label).strip("_"), expr), sign, tuple(abstractions)
+    )
+
+
+def abstraction(expr, lo, hi, text, name="xi") -> decompose.Abstraction:
+    """The pool symbol ``name`` standing for ``expr`` (of the pool symbols) on [lo, hi]."""
+    return decompose.Abstraction(name, fn(f"def_{name}", expr), lo, hi, text)
+
+
+def ineq_by_factors(g, factors, domain, name, conclusion, **kw):
+    """g ≤ 0 on ``domain`` by :func:`decompose.factor_bound`, after a direct check (sampling + IPOPT, no
+    interval proof: a counterexample refutes whatever the lemmas say)."""
+    G = g_fn(g, name)
+    direct = checkers.check_inequality(G, domain, prover=None)
+    return decompose.factor_bound(G, factors, domain, conclusion=conclusion, direct=direct, **kw)
 
 
 # ---------------------------------------------------------------------------

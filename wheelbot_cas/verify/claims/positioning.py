@@ -6,18 +6,24 @@ import math
 from functools import cache
 
 import casadi as ca
+import sympy
 
 from wheelbot_cas.config.scenario import load_scenario
 from wheelbot_cas.graph import model
-from wheelbot_cas.verify import checkers
+from wheelbot_cas.tape.interpreter import ExactConstant
+from wheelbot_cas.verify import checkers, decompose
 from wheelbot_cas.verify.claims.common import (
     PI,
     SQRT2,
     F,
     S,
+    abstraction,
     ddt,
+    factor,
+    g_fn,
     ident2,
     ineq,
+    ineq_by_factors,
     p_printed,
     polar,
     positioning_domain,
@@ -56,10 +62,12 @@ def _eq4_correct(ctx):
     return checkers.combine({"upper": ineq(e - PI, dom, "eq4c_upper"), "lower": ineq(-PI - e, dom, "eq4c_lower")})
 
 
-def _L1dot_parts():
-    d, _, e = polar()
+def _L1dot_parts(e=None):
+    """(derived L̇₁, printed (15), printed bound (16)); the printed ones in the graph's e_ψ, or in ``e``."""
+    d_graph, _, e_graph = polar()
+    d, e = (d_graph, e_graph) if e is None else (S["d"], e)
     u, omega, zdot = positioning_law()
-    L1 = e**2 / 2 + S["Ki"] * S["z"] ** 2 / 2
+    L1 = e_graph**2 / 2 + S["Ki"] * S["z"] ** 2 / 2
     state = ca.vertcat(q_state(), S["z"])
     rate = ca.vertcat(q_dot(u, omega), zdot)
     derived = ca.jtimes(L1, state, rate)
@@ -153,8 +161,12 @@ def _eq5(ctx):
 )
 def _eq10(ctx):
     p = p_printed(S["e_psi"])
+    e = S["e_psi"]
     dom = checkers.Domain("e", with_exact_pi((("e_psi", -math.pi, math.pi),)), lambda v: v, "e ∈ [−π, π]")
-    return checkers.combine({"p >= 0": ineq(-p, dom, "eq10_lower"), "p <= 1": ineq(p - 1, dom, "eq10_upper")})
+    # π² enclosed once in the numerator and once in the denominator never gives p − 1 ≤ 0 at e = 0: the
+    # rewrite p − 1 = −e²/π² (a proved identity) cancels it before it is enclosed
+    upper = ineq_by_factors(p - 1, [factor("-e^2/pi^2", -(e**2) / PI**2, -1)], dom, "eq10_upper", "p ≤ 1")
+    return checkers.combine({"p >= 0": ineq(-p, dom, "eq10_lower"), "p <= 1": upper})
 
 
 @claim(
@@ -207,14 +219,125 @@ def _eq_L1dot(ctx):
     erratum="(16): the bound L̇₁ ≤ −W fails.",
 )
 def _eq16(ctx):
-    derived, _, bound = _L1dot_parts()
+    derived, printed, bound = _L1dot_parts()
     dom = positioning_domain(gains="eq11", d=(0.01, 5.0))
-    return checkers.combine(
-        {
-            "L1dot <= -W": ineq(derived - bound, dom, "eq16_bound"),
-            "W >= 0 under (11)": ineq(bound, dom, "eq16_W"),
-        }
+    _, printed_e, bound_e = _L1dot_parts(S["e_psi"])
+    # g = 0 on the whole plane e_ψ = 0: bisection alone never closes. The graph's L̇₁ is (15) as printed (an
+    # identity), a function of the graph's e_ψ ∈ [−π, π]; on that interval, in pieces, g is a product of factors
+    # of proved signs
+    link = decompose.Lemma(
+        "L1dot = (15) as printed",
+        "the graph's L̇₁ equals the printed (15), in the graph's e_ψ and d",
+        ident2(printed, derived, dom, "eq16_link"),
     )
+    lower = _by_pieces(
+        derived - bound,
+        dom,
+        printed_e - bound_e,
+        "L̇₁ ≤ −W",
+        link,
+        "eq16_bound",
+        lambda piece: [_esin(piece), factor("u_max/d", S["u_max"] / S["d"], 1), _tanh_factor(piece)],
+    )
+    w = _by_pieces(
+        bound,
+        dom,
+        bound_e,
+        "W ≥ 0 under (11)",
+        None,
+        "eq16_W",
+        lambda piece: [
+            _esin(piece),
+            factor("K1 u_max", S["K1"] * S["u_max"], 1),
+            factor("p(e) - 1 - t", _p_piece(piece) - 1 - S["t"], -1),
+        ],
+    )
+    return checkers.combine({"L1dot <= -W": lower, "W >= 0 under (11)": w})
+
+
+#: sampling before the interval proof of a lemma (its sign is proved; the samples only refute a wrong one fast)
+LEMMA_SAMPLING = {"n_samples": 400, "n_starts": 2}
+#: the pieces of e_ψ ∈ [−π, π]: the middle one in e_ψ itself, the outer ones in η = π ∓ e_ψ ∈ [0, π − 1]
+PIECES = ("middle", "right", "left")
+_PI_MINUS_1 = ExactConstant("pi - 1", sympy.pi - 1)
+
+
+def _piece_domain(piece, box=None):
+    """The low-dimensional domain of (16) on one piece of e_ψ ∈ [−π, π], gains satisfying (11)."""
+    gains = [("d", 0.01, 5.0), ("K1", 0.1, 10.0), ("t", 0.01, 2.0), ("u_max", 0.01, 1.0)]
+    if piece == "middle":
+        first, words = ("e_psi", -1.0, 1.0), "e_ψ ∈ [−1, 1]"
+    else:
+        first = ("eta", 0.0, _PI_MINUS_1)
+        words = "e_ψ = π − η" if piece == "right" else "e_ψ = η − π"
+        words += ", η ∈ [0, π − 1]"
+
+    def inputs(v):
+        out = dict(v)
+        if piece == "right":
+            out["e_psi"] = v["pi"] - v["eta"]
+        elif piece == "left":
+            out["e_psi"] = v["eta"] - v["pi"]
+        out["Kp"] = v["K1"] * v["u_max"] * (1 + v["t"])
+        return out
+
+    text = (
+        f"{words}; d ∈ [0.01, 5]; gains satisfying (11): Kp = K1 u_max (1 + t), t ∈ [0.01, 2], K1 ∈ [0.1, 10],"
+        " u_max ∈ [0.01, 1]"
+    )
+    return checkers.Domain(f"eq16-{piece}", with_exact_pi([first, *gains]), inputs, text)
+
+
+def _p_piece(piece):
+    """p(e_ψ) on a piece: p itself in the middle, η(2π − η)/π² = p(π ∓ η) outside (no π² − π² to enclose)."""
+    if piece == "middle":
+        return _pe()
+    eta = S["eta"]
+    return eta * (2 * PI - eta) / PI**2
+
+
+def _esin(piece):
+    """e_ψ sin e_ψ ≥ 0 on a piece: e sin e in the middle, (π − η) sin η outside."""
+    if piece == "middle":
+        return factor("e sin e", S["e_psi"] * ca.sin(S["e_psi"]), 1)
+    return factor("(pi - eta) sin eta", (PI - S["eta"]) * ca.sin(S["eta"]), 1)
+
+
+def _tanh_factor(piece):
+    """tanh(x) − x ≤ 0 for x = K1 d p(e_ψ) ∈ [0, 60]."""
+    x = abstraction(S["K1"] * S["d"] * _p_piece(piece), 0.0, 60.0, "x = K1 d p(e)")
+    return factor("tanh(x) - x", ca.tanh(S["xi"]) - S["xi"], -1, x)
+
+
+def _by_pieces(g, dom, g_low, conclusion, link, name, factors_of):
+    """g ≤ 0 on ``dom`` from g_low(e_ψ) ≤ 0 on each piece of [−π, π] (the graph's e_ψ lies there)."""
+    direct = checkers.check_inequality(g_fn(g, name), dom, prover=None)
+    lemmas = [] if link is None else [link]
+    lemmas.append(
+        decompose.fact(
+            "e_psi in [-pi, pi]",
+            "the graph's e_ψ = wrap(α − ψ) = atan2(sin, cos) lies in [−π, π]",
+            "definition: atan2 returns values in [−π, π] (C99 7.12.4.4; CasADi's atan2 is C's)",
+        )
+    )
+    spans = {"middle": (-1, 1), "right": (1, sympy.pi), "left": (-sympy.pi, -1)}
+    lemmas.append(decompose.cover_lemma("pieces cover [-pi, pi]", (-sympy.pi, sympy.pi), list(spans.values())))
+    for piece in PIECES:
+        r = decompose.factor_bound(
+            g_fn(g_low, f"{name}_{piece}"),
+            factors_of(piece),
+            _piece_domain(piece),
+            conclusion=f"{conclusion} on the piece {piece}",
+            inequality_options=LEMMA_SAMPLING,
+        )
+        lemmas.append(
+            decompose.Lemma(f"piece {piece}", f"{conclusion} for e_ψ on the piece {piece}", r, ("e_psi in [-pi, pi]",))
+        )
+    rule = (
+        "the graph's g is the printed low-dimensional g at the graph's e_ψ ∈ [−π, π] (and d, gains in the"
+        " domain); g ≤ 0 there on every piece, and the pieces cover [−π, π]"
+    )
+    return decompose.chain(conclusion, lemmas, direct, rule=rule)
 
 
 @claim(

@@ -104,6 +104,19 @@ class Context:
     #: budget of each search (closed-loop runs); ``--deep`` raises it
     search_budget: int = 10_000
     search_seed: int = 0
+    #: ``verify --deep``: claims whose proofs are long run them (else they say they left them to ``--deep``)
+    deep: bool = False
+    #: every claim's result once it has run (claim id -> checkers.Result): a later claim's proof may use it
+    results: dict = field(default_factory=dict)
+
+    def result(self, claim_id: str):
+        """The result of claim ``claim_id``: the one of this audit, or the claim run now (and kept)."""
+        if claim_id not in self.results:
+            found = [c for c in CLAIMS if c.id == claim_id]
+            if not found:
+                raise KeyError(f"no claim {claim_id!r}")
+            self.results[claim_id] = found[0].run(self)
+        return self.results[claim_id]
 
     def search(self, theorem: str):
         """The search falsifying Theorem 1 or 2 (``"theorem1"``/``"theorem2"``), run once per audit."""

@@ -1,0 +1,469 @@
+"""Proofs by decomposition: a claim proved from lemmas, each proved by the existing checkers.
+
+An inequality that is tight on a set (g = 0 on the whole plane e_ψ = 0) never closes by
+bisection alone, and an identity that is algebraic in ∇V and ∇²V is too large once they are
+expanded. Both close when the claim is split into smaller statements that the checkers of
+:mod:`wheelbot_cas.verify.checkers` prove one by one, and a rule combines them:
+
+* :func:`factor_bound` — g ≤ 0 from g ≡ f₁·f₂·…·f_k (an identity, proved by
+  :func:`checkers.check_identity`) and a proved sign of every factor (each an inequality,
+  proved by :func:`checkers.check_inequality`, i.e. the interval prover): the product of
+  the signs is the sign of g. One factor is a *rewrite*: g ≡ h with h ≤ 0 (common factors
+  cancelled symbolically before h is enclosed: −e²/π² rather than (π² − e²)/π² − 1).
+* :class:`Abstraction` — a factor written in a new variable X that stands for a
+  sub-expression s(v) (x = K₁ d p(e_ψ)): the factor's sign is proved on the domain × [lo, hi]
+  and lo ≤ s ≤ hi on the domain (two more inequalities). Sound: every point v of the domain
+  has (v, s(v)) in the larger box.
+* :func:`cut` — a Function's tape with the values of some of its nodes (∇V, ∇²V) replaced by
+  new inputs; the original is the cut Function with those inputs set to the nodes' values
+  (by construction, and checked: the re-composed tape is the original one instruction by
+  instruction, :func:`same_tape`).
+* :func:`chain` — the conclusion from its lemmas: ``proved`` only when every lemma is; a
+  lemma that is not proved leaves the claim to its direct check (a refuted lemma says that
+  the decomposition is wrong, not that the claim is). Evidence: the lemmas, what each one
+  states and which other results it uses, and the rule.
+
+A lemma may be the result of another claim (the audit keeps every claim's result:
+:meth:`claims.record.Context.result`), so a chain can say "eq11's bound uses eq16".
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import casadi as ca
+
+from wheelbot_cas.tape import interpreter
+from wheelbot_cas.verify import checkers
+from wheelbot_cas.verify.checkers import Domain, Result
+
+__all__ = [
+    "Lemma",
+    "Factor",
+    "Abstraction",
+    "chain",
+    "fact",
+    "cover_lemma",
+    "factor_bound",
+    "product",
+    "extended_domain",
+    "range_lemmas",
+    "cut",
+    "same_tape",
+]
+
+
+@dataclass(frozen=True)
+class Lemma:
+    """A statement with the result of the checker that decided it.
+
+    Attributes
+    ----------
+    name : str
+        Short label (unique within a chain).
+    statement : str
+        What it says, in words (the domain is in the result's evidence).
+    result : Result
+        The checker's verdict and evidence.
+    uses : tuple of str
+        Other results it rests on (claim ids or lemma names), for the record.
+    """
+
+    name: str
+    statement: str
+    result: Result
+    uses: tuple = ()
+
+    @property
+    def proved(self) -> bool:
+        return self.result.verdict == "proved"
+
+
+def chain(conclusion: str, lemmas: Sequence[Lemma], direct: Result | None = None, *, rule: str = "") -> Result:
+    """The conclusion proved from ``lemmas``: ``proved`` exactly when every lemma is proved.
+
+    Parameters
+    ----------
+    conclusion : str
+        What follows from the lemmas.
+    lemmas : sequence of Lemma
+        At least one.
+    direct : Result, optional
+        A direct check of the conclusion (sampling, IPOPT, …). A refutation there is the
+        verdict (with its counterexample); when a lemma is not proved, its verdict stands.
+    rule : str
+        How the lemmas give the conclusion (the sign rule, the chain rule, …).
+
+    Returns
+    -------
+    Result
+        Evidence: ``chain`` (one line per lemma: name, verdict, uses), ``conclusion``, ``rule``,
+        one sub-record per lemma (``lemma: <name>``, with ``statement`` and ``uses``) and the
+        direct check (``direct check``).
+    """
+    if not lemmas:
+        raise ValueError("chain: no lemmas (a proof needs at least one)")
+    names = [lem.name for lem in lemmas]
+    if len(set(names)) != len(names):
+        raise ValueError(f"chain: lemma names must be unique, got {names}")
+    ev: dict = {
+        "conclusion": conclusion,
+        "rule": rule,
+        "chain": [
+            f"{lem.name}: {lem.result.verdict}" + (f" (uses {', '.join(lem.uses)})" if lem.uses else "")
+            for lem in lemmas
+        ],
+    }
+    for lem in lemmas:
+        ev[f"lemma: {lem.name}"] = {
+            "verdict": lem.result.verdict,
+            "statement": lem.statement,
+            "uses": list(lem.uses),
+            **lem.result.evidence,
+        }
+    if direct is not None:
+        ev["direct check"] = {"verdict": direct.verdict, **direct.evidence}
+        if direct.verdict == "refuted":
+            return Result("refuted", ev, direct.counterexample)
+    if all(lem.proved for lem in lemmas):
+        return Result("proved", ev)
+    open_ = [lem.name for lem in lemmas if not lem.proved]
+    ev["not_proved"] = open_
+    verdict = direct.verdict if direct is not None else "holds-numerically"
+    if verdict == "proved":  # the direct check proved it on its own
+        return Result("proved", ev)
+    return Result(verdict if verdict != "refuted" else "holds-numerically", ev)
+
+
+def fact(name: str, statement: str, reason: str, uses: tuple = ()) -> Lemma:
+    """A lemma that holds by definition or by exact arithmetic done here (``reason`` says which), not by a checker."""
+    return Lemma(name, statement, Result("proved", {"by": reason}), uses)
+
+
+def cover_lemma(name: str, target: tuple, pieces: Sequence[tuple]) -> Lemma:
+    """The intervals ``pieces`` (exact sympy endpoints, each (lo, hi)) cover ``target`` (lo, hi): checked exactly.
+
+    ``ValueError`` when they do not (sorted by their lower ends, each must start at or before the end
+    reached so far; the first at or before the target's start; the last reaches its end).
+    """
+    import sympy
+
+    lo, hi = (sympy.nsimplify(x) if not isinstance(x, sympy.Basic) else x for x in target)
+    reach = lo
+    for a, b in sorted(pieces, key=lambda ab: float(ab[0])):
+        if bool(sympy.simplify(a - reach) > 0):
+            raise ValueError(f"{name}: the pieces leave a gap at {reach}")
+        if bool(sympy.simplify(b - reach) > 0):
+            reach = b
+    if bool(sympy.simplify(hi - reach) > 0):
+        raise ValueError(f"{name}: the pieces end at {reach}, before {hi}")
+    text = " ∪ ".join(f"[{a}, {b}]" for a, b in pieces)
+    return fact(name, f"{text} covers [{lo}, {hi}]", "exact endpoints (sympy)")
+
+
+# ---------------------------------------------------------------------------
+# factors, abstractions
+@dataclass(frozen=True)
+class Abstraction:
+    """A new variable ``name`` standing for ``definition`` (a Function of the domain's inputs) on ``[lo, hi]``.
+
+    ``lo ≤ definition ≤ hi`` on the domain is proved (:func:`range_lemmas`) before a statement in
+    the new variable, proved for every value in [lo, hi], is used for the definition.
+    """
+
+    name: str
+    definition: ca.Function
+    lo: float
+    hi: float
+    text: str = ""
+
+    def __post_init__(self):
+        if not self.lo <= self.hi:
+            raise ValueError(f"abstraction {self.name!r}: lo = {self.lo!r} must be ≤ hi = {self.hi!r}")
+        if self.definition.n_out() != 1 or self.definition.nnz_out(0) != 1:
+            raise ValueError(f"abstraction {self.name!r}: the definition must have one scalar output")
+
+
+@dataclass(frozen=True)
+class Factor:
+    """One factor of a product: a Function (scalar output), its claimed sign (+1: ≥ 0, −1: ≤ 0).
+
+    Inputs are matched by name to the domain's inputs, or to the ``name`` of one of
+    ``abstractions`` (the factor is then proved with that input ranging over [lo, hi]).
+    """
+
+    label: str
+    function: ca.Function
+    sign: int
+    abstractions: tuple = field(default=())
+
+    def __post_init__(self):
+        if self.sign not in (1, -1):
+            raise ValueError(f"factor {self.label!r}: sign must be +1 (≥ 0) or -1 (≤ 0), got {self.sign!r}")
+        if self.function.n_out() != 1 or self.function.nnz_out(0) != 1:
+            raise ValueError(f"factor {self.label!r}: the function must have one scalar output")
+
+
+def _call_by_name(f: ca.Function, values: dict):
+    """``f``'s (first) output with every input taken from ``values`` by name."""
+    missing = [f.name_in(i) for i in range(f.n_in()) if f.name_in(i) not in values]
+    if missing:
+        raise KeyError(f"{f.name()}: no value for input(s) {missing}")
+    return f.call([values[f.name_in(i)] for i in range(f.n_in())])[0]
+
+
+def _input_names(fs) -> list[str]:
+    names: list[str] = []
+    for f in fs:
+        for i in range(f.n_in()):
+            if f.name_in(i) not in names:
+                names.append(f.name_in(i))
+    return names
+
+
+def substituted(f: ca.Function, abstractions: Sequence[Abstraction], name: str | None = None) -> ca.Function:
+    """``f`` with each abstraction's input replaced by its definition (a Function of the domain's inputs)."""
+    by_name = {a.name: a for a in abstractions}
+    names = [n for n in _input_names([f, *[a.definition for a in abstractions]]) if n not in by_name]
+    v = {n: ca.SX.sym(n) for n in names}
+    vals = dict(v)
+    for a in abstractions:
+        vals[a.name] = _call_by_name(a.definition, v)
+    out = _call_by_name(f, vals)
+    return ca.Function(name or f"{f.name()}_substituted", list(v.values()), [out], names, ["out"])
+
+
+def product(factors: Sequence[Factor], name: str = "product") -> ca.Function:
+    """The product of the factors (abstractions substituted by their definitions), inputs by name."""
+    fs = [substituted(fa.function, fa.abstractions, f"{name}_{k}") for k, fa in enumerate(factors)]
+    names = _input_names(fs)
+    v = {n: ca.SX.sym(n) for n in names}
+    out = ca.SX(1)
+    for f in fs:
+        out = out * _call_by_name(f, v)
+    return ca.Function(name, list(v.values()), [out], names, ["out"])
+
+
+def extended_domain(domain: Domain, abstractions: Sequence[Abstraction]) -> Domain:
+    """``domain`` with one more box variable per abstraction, ranging over its [lo, hi]."""
+    if not abstractions:
+        return domain
+    clash = [a.name for a in abstractions if a.name in domain.names]
+    if clash:
+        raise ValueError(f"abstraction names {clash} are already variables of domain {domain.name!r}")
+    extra = tuple((a.name, a.lo, a.hi) for a in abstractions)
+    inputs = domain.inputs
+
+    def ext(v):
+        out = dict(inputs({k: x for k, x in v.items() if k not in {a.name for a in abstractions}}))
+        out.update({a.name: v[a.name] for a in abstractions})
+        return out
+
+    words = "; ".join(f"{a.name} ∈ [{a.lo:g}, {a.hi:g}]" + (f" ({a.text})" if a.text else "") for a in abstractions)
+    return Domain(
+        f"{domain.name}+{'+'.join(a.name for a in abstractions)}",
+        domain.box + extra,
+        ext,
+        f"{domain.description} Abstracted: {words}.",
+    )
+
+
+def _scalar_fn(name: str, f: ca.Function, transform: Callable) -> ca.Function:
+    """A Function with ``f``'s inputs and output ``transform(f(...))``."""
+    args = [ca.SX.sym(f.name_in(i)) for i in range(f.n_in())]
+    return ca.Function(name, args, [transform(f.call(args)[0])], list(f.name_in()), ["g"])
+
+
+def range_lemmas(a: Abstraction, domain: Domain, **kw) -> list[Lemma]:
+    """lo ≤ definition ≤ hi on ``domain`` (two inequalities, each proved by :func:`checkers.check_inequality`)."""
+    lo = checkers.check_inequality(_scalar_fn(f"{a.name}_lower", a.definition, lambda s: a.lo - s), domain, **kw)
+    hi = checkers.check_inequality(_scalar_fn(f"{a.name}_upper", a.definition, lambda s: s - a.hi), domain, **kw)
+    what = a.text or a.name
+    return [
+        Lemma(f"{a.name} >= {a.lo:g}", f"{what} ≥ {a.lo:g} on the domain", lo),
+        Lemma(f"{a.name} <= {a.hi:g}", f"{what} ≤ {a.hi:g} on the domain", hi),
+    ]
+
+
+def sign_lemma(fa: Factor, domain: Domain, **kw) -> list[Lemma]:
+    """The factor's sign on the domain (× the abstractions' ranges), and the abstractions' range lemmas."""
+    out = []
+    for a in fa.abstractions:
+        out.extend(range_lemmas(a, domain, **kw))
+    dom = extended_domain(domain, fa.abstractions)
+    g = _scalar_fn(f"sign_{fa.function.name()}", fa.function, (lambda s: -s) if fa.sign > 0 else (lambda s: s))
+    r = checkers.check_inequality(g, dom, **kw)
+    rel = "≥ 0" if fa.sign > 0 else "≤ 0"
+    uses = tuple(f"{a.name} >= {a.lo:g}" for a in fa.abstractions) + tuple(
+        f"{a.name} <= {a.hi:g}" for a in fa.abstractions
+    )
+    out.append(
+        Lemma(
+            f"{fa.label} {rel}",
+            f"{fa.label} {rel}"
+            + (
+                " for every value of " + ", ".join(a.name for a in fa.abstractions) + " in its range"
+                if fa.abstractions
+                else ""
+            ),
+            r,
+            uses,
+        )
+    )
+    return out
+
+
+def factor_bound(
+    g: ca.Function,
+    factors: Sequence[Factor],
+    domain: Domain,
+    *,
+    conclusion: str = "g ≤ 0",
+    direct: Result | None = None,
+    identity_domain: Domain | None = None,
+    extra_lemmas: Sequence[Lemma] = (),
+    identity_options: dict | None = None,
+    inequality_options: dict | None = None,
+) -> Result:
+    """g ≤ 0 on ``domain`` from g ≡ ∏ factors and the proved sign of each factor.
+
+    Lemmas: (1) ``g ≡ ∏ fᵢ`` on ``identity_domain`` (default ``domain``; must contain it),
+    :func:`checkers.check_identity` — the link between the graph's form and the factored one;
+    (2) per factor, fᵢ ≥ 0 or fᵢ ≤ 0 on the domain (× the ranges of its abstractions) and the
+    abstractions' ranges, :func:`checkers.check_inequality`. Rule: a product of factors of
+    proved signs has the product of the signs; it must be ≤ 0 (an odd number of ≤ 0 factors),
+    else ``ValueError`` (the decomposition cannot give g ≤ 0).
+    """
+    if not factors:
+        raise ValueError("factor_bound: no factors")
+    neg = sum(1 for f in factors if f.sign < 0)
+    if neg % 2 != 1:
+        raise ValueError(f"factor_bound: {neg} factors ≤ 0 give a product ≥ 0, not g ≤ 0")
+    labels = [f.label for f in factors]
+    prod = product(factors, f"{g.name()}_factored")
+    ident = checkers.check_identity(g, prod, identity_domain or domain, **(identity_options or {}))
+    lemmas = [
+        Lemma(
+            "g = " + " · ".join(f"({x})" for x in labels),
+            "the graph's g equals the product of the factors (the link between the graph's form and the factored form)",
+            ident,
+        )
+    ]
+    for fa in factors:
+        lemmas.extend(sign_lemma(fa, domain, **(inequality_options or {})))
+    lemmas.extend(extra_lemmas)
+    rule = (
+        f"sign rule: a product of {len(factors)} factors of proved signs ({neg} of them ≤ 0) is ≤ 0, so g ≤ 0"
+        if len(factors) > 1
+        else "g equals a function proved ≤ 0"
+    )
+    return chain(conclusion, lemmas, direct, rule=rule)
+
+
+# ---------------------------------------------------------------------------
+# cutting a tape at some of its nodes
+def _rebuild(f: ca.Function, args: list, cut_at: dict | None = None) -> list:
+    """``f``'s tape read back into SX on ``args`` (one SX per scalar input): one list of SX per output.
+
+    ``cut_at`` maps instruction indices to SX values used instead of what the instruction computes.
+    """
+    t = interpreter.tape(f)
+    w: dict = {}
+    outs = [[ca.SX(0)] * n for n in t.nnz_out]
+    cut_at = cut_at or {}
+    for k, (op, a, r, c) in enumerate(t.program):
+        if op == ca.OP_INPUT:
+            w[r[0]] = args[a[0]][a[1]]
+        elif op == ca.OP_OUTPUT:
+            outs[r[0]][r[1]] = w[a[0]]
+            continue
+        elif op == ca.OP_CONST:
+            w[r[0]] = ca.SX(c)
+        elif len(a) == 1:
+            w[r[0]] = ca.SX.unary(op, w[a[0]])
+        else:
+            w[r[0]] = ca.SX.binary(op, w[a[0]], w[a[1]])
+        if k in cut_at:
+            w[r[0]] = cut_at[k]
+    return outs
+
+
+def _node_rows(f: ca.Function, n_cuts: int) -> dict:
+    """For each of ``f``'s last ``n_cuts`` (scalar) outputs, the index of the instruction that computes it."""
+    prog = interpreter.tape(f).program
+    last_write: dict = {}
+    rows: dict = {}
+    n_main = f.n_out() - n_cuts
+    for k, (op, a, r, _) in enumerate(prog):
+        if op == ca.OP_OUTPUT:
+            if r[0] >= n_main:
+                rows[r[0] - n_main] = last_write.get(a[0])
+            continue
+        last_write[r[0]] = k
+    return rows
+
+
+def cut(f: ca.Function, nodes: dict, name: str | None = None) -> ca.Function:
+    """``f`` with the values of ``nodes`` (name -> SX expression of ``f``'s inputs) as new inputs.
+
+    ``f`` has scalar inputs; ``nodes`` are expressions its outputs are computed through (the
+    same SX nodes, e.g. the gradient the law was built on). The joint tape of ``f`` and the
+    nodes (common subexpressions merged) is read back into SX, and where it computes a node
+    the new input is used instead, so every later use of the node sees the input. The result
+    has inputs ``f``'s inputs + the node names and ``f``'s outputs.
+
+    By construction ``f(v) = cut(f)(v, nodes(v))``; :func:`relinked` rebuilds that composition
+    and :func:`same_tape` compares it with ``f`` instruction by instruction. A node that is not
+    on the tape (an input, a constant) or that the outputs are not computed through raises ``ValueError``.
+    """
+    args = f.sx_in()
+    for i, a in enumerate(args):
+        if a.numel() != 1:
+            raise ValueError(f"cut: input {f.name_in(i)!r} of {f.name()} is not a scalar")
+    outs = f.call(args)
+    node_names = list(nodes)
+    node_exprs = [ca.SX(nodes[k]) for k in node_names]
+    for k, e in zip(node_names, node_exprs, strict=True):
+        if e.numel() != 1:
+            raise ValueError(f"cut: node {k!r} is not a scalar")
+    J = ca.Function("joint", args, [*outs, *node_exprs], {"cse": True})
+    rows = _node_rows(J, len(node_exprs))
+    new = {k: ca.SX.sym(k) for k in node_names}
+    cut_at = {}
+    for i, k in enumerate(node_names):
+        row = rows.get(i)
+        if row is None or interpreter.tape(J).program[row][0] in (ca.OP_INPUT, ca.OP_CONST):
+            raise ValueError(f"cut: node {k!r} is not computed on the tape of {f.name()}")
+        cut_at[row] = new[k]
+    values = _rebuild(J, [[a] for a in args], cut_at)
+    every = ca.vertcat(*[v for vals in values[: len(outs)] for v in vals]) if outs else ca.SX()
+    unused = [k for k in node_names if not ca.depends_on(every, new[k])]
+    if unused:
+        raise ValueError(f"cut: the outputs of {f.name()} are not computed through node(s) {unused}")
+    parts = []
+    for o, vals in zip(outs, values[: len(outs)], strict=True):
+        sp = o.sparsity()
+        parts.append(ca.SX(sp, ca.vertcat(*vals)) if vals else ca.SX(sp))
+    return ca.Function(
+        name or f"{f.name()}_cut", [*args, *new.values()], parts, [*f.name_in(), *node_names], list(f.name_out())
+    )
+
+
+def relinked(fc: ca.Function, f: ca.Function, nodes: dict) -> ca.Function:
+    """``fc`` (a :func:`cut` of ``f``) with its node inputs set to the nodes' expressions: ``f`` again."""
+    args = f.sx_in()
+    vals = fc.call([*args, *[ca.SX(nodes[k]) for k in nodes]])
+    return ca.Function(f"{f.name()}_relinked", args, vals, list(f.name_in()), list(f.name_out()), {"cse": True})
+
+
+def same_tape(f: ca.Function, g: ca.Function) -> bool:
+    """Whether two Functions have the same tape: the same instructions on the same work slots, the same constants.
+
+    Identical tapes compute identical values at every point in every arithmetic (a structural proof
+    of f ≡ g).
+    """
+    if f.n_in() != g.n_in() or f.n_out() != g.n_out():
+        return False
+    a, b = interpreter.tape(f).program, interpreter.tape(g).program
+    return len(a) == len(b) and all(x == y for x, y in zip(a, b, strict=True))
