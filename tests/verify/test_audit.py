@@ -125,8 +125,16 @@ def test_eq23_sign_of_delta_s(audit):
 
 def test_p_range_and_switch_smoothness(audit):
     by_id = audit[3]
-    assert by_id["eq10"]["verdict"] == "holds-numerically"  # p ≥ 0 proved; p ≤ 1 is tight at 0 (not by bisection)
+    # p ≥ 0 by bisection; p ≤ 1 is tight at 0 and closes as −e²/π² ≤ 0, linked to p − 1 by a proved identity
+    assert by_id["eq10"]["verdict"] == "proved"
     assert by_id["eq10"]["evidence"]["p >= 0"]["verdict"] == "proved"
+    upper = by_id["eq10"]["evidence"]["p <= 1"]
+    assert upper["evidence" if "evidence" in upper else "lemma: g = (-e^2/pi^2)"]["verdict"] == "proved"
+    # eq16 is tight on e_ψ = 0: proved only through its lemmas, each of them proved
+    eq16 = by_id["eq16"]
+    assert eq16["verdict"] == "proved"
+    for part in eq16["evidence"].values():
+        assert all(v["verdict"] == "proved" for k, v in part.items() if k.startswith("lemma: "))
     h = by_id["h_smooth_c2"]
     assert h["verdict"] == "refuted"
     assert h["evidence"]["n=1"]["order_found"] == 1
@@ -172,6 +180,8 @@ def test_inequality_proofs_are_consistent_with_the_sampling(audit):
         for ev in [*_inequality_checks(c["evidence"]), *_inequality_checks(c["correction_evidence"] or {})]:
             if "counterexample" in ev:  # a refutation: a proof attempt, if any, must not have succeeded
                 assert "proof" not in ev or not ev["proof"]["proved"], c["id"]
+                continue
+            if "no_proof_attempt" in ev:  # the direct check of a proof from lemmas (the lemmas carry the proofs)
                 continue
             p = ev["proof"]
             n_attempts += 1

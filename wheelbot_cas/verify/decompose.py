@@ -124,6 +124,8 @@ def chain(conclusion: str, lemmas: Sequence[Lemma], direct: Result | None = None
         }
     if direct is not None:
         ev["direct check"] = {"verdict": direct.verdict, **direct.evidence}
+        if "proof" not in direct.evidence:
+            ev["direct check"]["no_proof_attempt"] = "a search for a counterexample only: the lemmas are the proof"
         if direct.verdict == "refuted":
             return Result("refuted", ev, direct.counterexample)
     if all(lem.proved for lem in lemmas):
