@@ -128,8 +128,7 @@ def test_p_range_and_switch_smoothness(audit):
     # p ≥ 0 by bisection; p ≤ 1 is tight at 0 and closes as −e²/π² ≤ 0, linked to p − 1 by a proved identity
     assert by_id["eq10"]["verdict"] == "proved"
     assert by_id["eq10"]["evidence"]["p >= 0"]["verdict"] == "proved"
-    upper = by_id["eq10"]["evidence"]["p <= 1"]
-    assert upper["evidence" if "evidence" in upper else "lemma: g = (-e^2/pi^2)"]["verdict"] == "proved"
+    assert by_id["eq10"]["evidence"]["p <= 1"]["lemma: g = (-e^2/pi^2)"]["verdict"] == "proved"
     # eq16 is tight on e_ψ = 0: proved only through its lemmas, each of them proved
     eq16 = by_id["eq16"]
     assert eq16["verdict"] == "proved"

@@ -183,7 +183,7 @@ def evidence_text(ev: dict, verdict: str) -> list[str]:
             f"- {ev['runs']} runs ({ev['trajectory_samples']} samples): max |ω| = {ev['max_abs']:.6g} vs"
             f" K_p + √K_i π = {ev['bound']:.6g} (worst run `{ev['worst_run']}`, margin {ev['margin']:.6g})."
         )
-    extra_keys = ("verdict_for", "max_abs_omega_along_bundled_runs", "t_reach_max", "criterion")
+    extra_keys = ("verdict_for", "max_abs_omega_along_bundled_runs", "t_reach_max", "criterion", "left_to_deep")
     extra = {k: v for k, v in ev.items() if k in extra_keys}
     for k, v in extra.items():
         lines.append(f"- {k}: {v}")

@@ -50,6 +50,10 @@ __all__ = [
     "extended_domain",
     "range_lemmas",
     "cut",
+    "cut_lemma",
+    "rate",
+    "relinked",
+    "relinks",
     "same_tape",
 ]
 
@@ -457,6 +461,38 @@ def relinked(fc: ca.Function, f: ca.Function, nodes: dict) -> ca.Function:
     args = f.sx_in()
     vals = fc.call([*args, *[ca.SX(nodes[k]) for k in nodes]])
     return ca.Function(f"{f.name()}_relinked", args, vals, list(f.name_in()), list(f.name_out()), {"cse": True})
+
+
+def relinks(fc: ca.Function, f: ca.Function, nodes: dict) -> bool:
+    """Whether ``fc`` with the nodes put back has ``f``'s tape (both with common subexpressions merged)."""
+    args = f.sx_in()
+    g = ca.Function("original", args, f.call(args), {"cse": True})
+    return same_tape(relinked(fc, f, nodes), g)
+
+
+def cut_lemma(name: str, f: ca.Function, nodes: dict, statement: str) -> tuple[ca.Function, Lemma]:
+    """:func:`cut` of ``f`` at ``nodes`` and the lemma that it is ``f`` with the nodes as inputs (:func:`relinks`)."""
+    fc = cut(f, nodes)
+    ok = relinks(fc, f, nodes)
+    ev = {
+        "by": "the tape read back with the nodes' values as inputs ("
+        + ", ".join(nodes)
+        + "); with the nodes put back, the same tape instruction by instruction"
+        + ("" if ok else " — NOT the same tape"),
+        "instructions": [f.n_instructions(), fc.n_instructions()],
+    }
+    return fc, Lemma(name, statement, Result("proved" if ok else "inconclusive", ev))
+
+
+def rate(fc: ca.Function, rates: dict, values: dict) -> ca.SX:
+    """The time derivative of ``fc``'s (scalar) output by the chain rule: Σᵢ ∂fc/∂vᵢ · rates[vᵢ].
+
+    ``values`` gives every input of ``fc`` (name -> SX); ``rates`` the rate of each input that changes
+    (name -> SX; the others are constant).
+    """
+    out = fc.call([values[fc.name_in(i)] for i in range(fc.n_in())])[0]
+    names = [n for n in rates if n in fc.name_in()]
+    return ca.jtimes(out, ca.vertcat(*[values[n] for n in names]), ca.vertcat(*[rates[n] for n in names]))
 
 
 def same_tape(f: ca.Function, g: ca.Function) -> bool:

@@ -3,16 +3,20 @@
 from __future__ import annotations
 
 import math
+import re
 
 import casadi as ca
+import sympy
 
 from wheelbot_cas.config.scenario import load_scenario
-from wheelbot_cas.verify import checkers, search
+from wheelbot_cas.tape.interpreter import ExactConstant
+from wheelbot_cas.verify import checkers, decompose, search
 from wheelbot_cas.verify.claims.common import (
     BAND_REF,
     OBSTACLE,
     OMEGA_MAX,
     PI,
+    PI_EXACT,
     TABLE1,
     TABLE1_N,
     F,
@@ -22,6 +26,7 @@ from wheelbot_cas.verify.claims.common import (
     chi_expr,
     ddt,
     dh_sym,
+    fn,
     h_sym,
     ident2,
     in_band,
@@ -329,11 +334,136 @@ def _eq29(ctx):
     ds = ca.sqrt(xs**2 + ys**2)
     form2 = S["u"] * (ys1 * ca.cos(psi_s) - xs1 * ca.sin(psi_s)) / ds - S["omega"]
     dom = obstacle_domain()
-    return checkers.combine(
-        {
-            "first form": ident2(form1, derived, dom, "eq29_a", n_points=1000),
-            "second form (x_s1 := x_s'/u)": ident2(form2, derived, dom, "eq29_b", n_points=1000),
-        }
+    direct = {
+        "first form": ident2(form1, derived, dom, "eq29_a", n_points=1000),
+        "second form (x_s1 := x_s'/u)": ident2(form2, derived, dom, "eq29_b", n_points=1000),
+    }
+    if not ctx.deep:  # the proof from lemmas takes longer than the default audit's budget allows
+        r = checkers.combine(direct)
+        r.evidence["left_to_deep"] = DEEP_EQ29
+        return r
+    nodes = {"Gx": xs, "Gy": ys, "Gdx": xsd, "Gdy": ysd}
+    shared = _gradient_lemmas(e, xs, ys, xsd, ysd, dom)
+    res = {}
+    for (label, form), tag in zip(((k, f) for k, f in zip(direct, (form1, form2), strict=True)), "ab", strict=True):
+        fc, link = decompose.cut_lemma(
+            f"(29) {tag} in ∇V",
+            fn(f"eq29_{tag}", form),
+            nodes,
+            "the printed form is a function of ∇V = (x_s, y_s),"
+            " its rate (ẋ_s, ẏ_s) and ψ, u, ω (its tape with those nodes as inputs)",
+        )
+        res[label] = _abstract_identity(fc, link, shared, f"(29) {tag}", direct[label])
+    return checkers.combine(res)
+
+
+DEEP_EQ29 = (
+    "the proof from lemmas (both forms as functions of ∇V and its rate: the abstract identity in those variables,"
+    " proved by sympy; the chain rule; the ranges of ∇V and its rate on the domain) runs with `verify --deep`"
+)
+#: ∇V and its rate as the variables of the abstract identities (29), (30): |∇V| ∈ [GRAD_MIN, GRAD_MAX] (polar),
+#: |ẋ_s|, |ẏ_s| ≤ RATE_MAX; the range lemmas prove the upper bounds on the domain; |∇V| ≥ GRAD_MIN is assumed
+GRAD_MIN, GRAD_MAX, RATE_MAX = 1e-6, 1e4, 1e4
+_MINUS_PI = ExactConstant("-pi", -sympy.pi)
+_ABSTRACT = ("Gx", "Gy", "Gdx", "Gdy", "psi", "u", "omega")
+
+
+def _abstract_domain():
+    box = (
+        ("r", GRAD_MIN, GRAD_MAX),
+        ("phi", _MINUS_PI, PI_EXACT),
+        ("Gdx", -RATE_MAX, RATE_MAX),
+        ("Gdy", -RATE_MAX, RATE_MAX),
+        ("psi", -math.pi, math.pi),
+        ("u", -0.2, -0.01),
+        ("omega", -1.0, 1.0),
+    )
+
+    def inputs(v):
+        out = dict(v)
+        out["Gx"], out["Gy"] = v["r"] * ca.cos(v["phi"]), v["r"] * ca.sin(v["phi"])
+        return out
+
+    text = (
+        f"∇V = r (cos φ, sin φ), r ∈ [{GRAD_MIN:g}, {GRAD_MAX:g}], φ ∈ [−π, π];"
+        f" ẋ_s, ẏ_s ∈ [−{RATE_MAX:g}, {RATE_MAX:g}]; ψ ∈ [−π, π], u ∈ [−0.2, −0.01], ω ∈ [−1, 1]"
+        " (the obstacle domain's ψ, u, ω)"
+    )
+    return checkers.Domain("abstract-gradient", box, inputs, text)
+
+
+def _abstract_fn(name, fc, expr=None):
+    """``fc``'s output (or ``expr``) as a Function of the abstract variables (``ValueError`` if it needs others)."""
+    syms = {n: ca.SX.sym(n) for n in _ABSTRACT}
+    vals = {**syms, **{fc.name_in(i): syms.get(fc.name_in(i), ca.SX.sym(fc.name_in(i))) for i in range(fc.n_in())}}
+    out = fc.call([vals[fc.name_in(i)] for i in range(fc.n_in())])[0] if expr is None else expr(vals)
+    extra = sorted({s.name() for s in ca.symvar(out)} - set(_ABSTRACT))
+    if extra:
+        raise ValueError(f"{name}: depends on {extra} besides ∇V, its rate, ψ, u, ω")
+    label = re.sub(r"[^A-Za-z0-9]+", "_", name).strip("_")
+    return ca.Function(f"f_{label}", list(syms.values()), [out], list(_ABSTRACT), ["out"])
+
+
+def _gradient_lemmas(e, xs, ys, xsd, ysd, dom):
+    """e_ψs = E(ψ, ∇V) (a cut), its rate by the chain rule, and the ranges of ∇V and its rate on ``dom``."""
+    ec, link = decompose.cut_lemma(
+        "e_psis = E(psi, grad V)",
+        fn("e_psi_s", e),
+        {"Gx": xs, "Gy": ys},
+        "the graph's e_ψs is a function E of ψ and ∇V = (x_s, y_s) only (its tape with ∇V as an input)",
+    )
+
+    def edot(v):
+        return decompose.rate(ec, {"psi": v["omega"], "Gx": v["Gdx"], "Gy": v["Gdy"]}, v)
+
+    chain_rule = decompose.fact(
+        "chain rule",
+        "the graph's ė_ψs = ∂E/∂ψ ω + ∂E/∂∇V · (ẋ_s, ẏ_s), (ẋ_s, ẏ_s) = d∇V/dt along (1)",
+        "the chain rule for e_ψs = E(ψ, ∇V(x, y)) (lemma e_psis = E(psi, grad V)): d/dt along (1), ψ̇ = ω",
+        ("e_psis = E(psi, grad V)",),
+    )
+    ranges = [
+        decompose.Lemma(
+            f"|grad V| <= {GRAD_MAX:g}",
+            f"|∇V| ≤ {GRAD_MAX:g} on the domain",
+            ineq(xs**2 + ys**2 - GRAD_MAX**2, dom, "grad_max", n_samples=500, n_starts=2),
+        ),
+        decompose.Lemma(
+            f"|x_s dot| <= {RATE_MAX:g}",
+            f"|ẋ_s| ≤ {RATE_MAX:g} on the domain",
+            ineq(ca.fabs(xsd) - RATE_MAX, dom, "xsd_max", n_samples=500, n_starts=2),
+        ),
+        decompose.Lemma(
+            f"|y_s dot| <= {RATE_MAX:g}",
+            f"|ẏ_s| ≤ {RATE_MAX:g} on the domain",
+            ineq(ca.fabs(ysd) - RATE_MAX, dom, "ysd_max", n_samples=500, n_starts=2),
+        ),
+    ]
+    return {"link": link, "chain_rule": chain_rule, "ranges": ranges, "edot": _abstract_fn("edot", ec, edot)}
+
+
+def _abstract_identity(fc, link_form, shared, label, direct):
+    """The printed form (cut at ∇V and its rate) ≡ the chain-rule ė_ψs, in the abstract variables; the lemma chain."""
+    ident_abs = checkers.check_identity(_abstract_fn(f"{label} abstract", fc), shared["edot"], _abstract_domain())
+    lemmas = [
+        shared["link"],
+        shared["chain_rule"],
+        link_form,
+        decompose.Lemma(
+            f"{label} = E rate",
+            "in the variables ∇V = r(cos φ, sin φ), its rate (ẋ_s, ẏ_s) and ψ, u, ω: the printed"
+            " form equals ∂E/∂ψ ω + ∂E/∂∇V · (ẋ_s, ẏ_s)",
+            ident_abs,
+        ),
+        *shared["ranges"],
+    ]
+    return decompose.chain(
+        f"{label} = ė_ψs at every point of the domain where |∇V| ≥ {GRAD_MIN:g} (assumed: ψ_s = atan2(y_s, x_s) and"
+        " the printed quotients are undefined where ∇V = 0, at the critical points of V)",
+        lemmas,
+        direct,
+        rule="the graph's ė_ψs and the printed form are the same function of (∇V, its rate, ψ, u, ω), evaluated at"
+        " the graph's values, which lie in the abstract box (range lemmas; |∇V| ≥ 1e-06 assumed)",
     )
 
 
