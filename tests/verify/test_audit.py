@@ -159,7 +159,13 @@ def test_eq17_bound_and_omega_bound(audit):
     assert by_id["eq17"]["verdict"] == "refuted"
     assert by_id["eq17"]["correction_verdict"] == "holds-numerically"  # with the exact √2 (a double's √2/2 failed)
     assert by_id["eq25_omega_bound"]["verdict"] == "refuted"
-    assert by_id["eq11_omega_bound"]["verdict"] == "holds-numerically"
+    # proved from eq16 (L₁ non-increasing keeps K_i z² ≤ π² from z(0) = 0) and the bound on that set
+    eq11 = by_id["eq11_omega_bound"]
+    assert eq11["verdict"] == "proved"
+    assert (
+        eq11["evidence"]["lemma: eq16"]["uses"] == ["eq16"] and eq11["evidence"]["lemma: eq16"]["verdict"] == "proved"
+    )
+    assert eq11["evidence"]["direct check"]["verdict"] == "holds-numerically"  # the runs of thm1
 
 
 def _inequality_checks(ev):

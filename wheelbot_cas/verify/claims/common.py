@@ -35,11 +35,12 @@ SQRT2 = None  # set below
 # ---------------------------------------------------------------------------
 # symbols shared by every claim (the paper's names)
 NAMES = (
-    "x y psi x_p y_p u omega z d e_psi K1 Kp Ki u_max x_i y_i beta delta chi chi_a chi_b delta0 Ks mu pi sqrt2 t xi eta"
+    "x y psi x_p y_p u omega z d e_psi K1 Kp Ki u_max x_i y_i beta delta chi chi_a chi_b delta0 Ks mu pi sqrt2"
+    " t xi eta s"
 ).split()
 #: ``t`` is the gain variable of (11) in the domains (K_p = K₁u_max(1 + t)); ``xi`` a variable that stands for
 #: a sub-expression in a decomposed proof (:class:`wheelbot_cas.verify.decompose.Abstraction`), ``eta`` a variable a
-#: piece of a domain is parametrised by (e_ψ = π − η near π)
+#: piece of a domain is parametrised by (e_ψ = π − η near π), ``s`` the integrator's state in units of π/√K_i
 S = {n: ca.SX.sym(n) for n in NAMES}
 PI = S["pi"]
 SQRT2 = S["sqrt2"]
@@ -188,8 +189,10 @@ def _positioning_inputs(v):
     return out
 
 
-def positioning_domain(name="polar", e=(-math.pi, math.pi), d=(0.05, 3.0), gains="box", description=""):
-    """The sampling domain of the positioning claims (polar about the target)."""
+def positioning_domain(
+    name="polar", e=(-math.pi, math.pi), d=(0.05, 3.0), gains="box", description="", z=(-50.0, 50.0), t=(0.01, 2.0)
+):
+    """The sampling domain of the positioning claims (polar about the target); ``z``, ``t``: their ranges."""
     box = [
         ("d", *d),
         ("theta", -math.pi, math.pi),
@@ -198,26 +201,41 @@ def positioning_domain(name="polar", e=(-math.pi, math.pi), d=(0.05, 3.0), gains
         ("y_p", -1.0, 1.0),
         ("u", -1.0, 1.0),
         ("omega", -2.0, 2.0),
-        ("z", -50.0, 50.0),
+        ("z", *z),
     ]
     if gains == "box":
         box += [("K1", 0.1, 10.0), ("Kp", 0.1, 5.0), ("Ki", 1e-5, 1.0), ("u_max", 0.01, 1.0)]
         gtext = "gains in the box K1 ∈ [0.1, 10], Kp ∈ [0.1, 5], Ki ∈ [1e-5, 1], u_max ∈ [0.01, 1]"
     elif gains == "eq11":
-        box += [("K1", 0.1, 10.0), ("t", 0.01, 2.0), ("Ki", 1e-5, 1.0), ("u_max", 0.01, 1.0)]
+        box += [("K1", 0.1, 10.0), ("t", *t), ("Ki", 1e-5, 1.0), ("u_max", 0.01, 1.0)]
         gtext = (
-            "gains satisfying (11): Kp = K1 u_max (1 + t), t ∈ [0.01, 2], K1 ∈ [0.1, 10], Ki ∈ [1e-5, 1], u_max ∈"
-            " [0.01, 1]"
+            f"gains satisfying (11): Kp = K1 u_max (1 + t), t ∈ [{t[0]:g}, {t[1]:g}], K1 ∈ [0.1, 10], Ki ∈ [1e-5, 1],"
+            " u_max ∈ [0.01, 1]"
         )
     else:
         box += [(k, v, v) for k, v in FIG6.items()]
         gtext = "Fig. 6 gains K1 = 4, Kp = 0.75, Ki = 7e-5, u_max = 0.05"
+    ztext = f"[{z[0]:g}, {z[1]:g}]".replace("-", "−")
     text = (
         f"robot at distance d ∈ [{d[0]:g}, {d[1]:g}] and any bearing θ from the target (x_p, y_p) ∈ [−1, 1]², "
-        f"heading error e_ψ ∈ [{e[0]:.4g}, {e[1]:.4g}], u ∈ [−1, 1], ω ∈ [−2, 2], z ∈ [−50, 50]; {gtext}. "
+        f"heading error e_ψ ∈ [{e[0]:.4g}, {e[1]:.4g}], u ∈ [−1, 1], ω ∈ [−2, 2], z ∈ {ztext}; {gtext}. "
         f"Excluded: d < {d[0]:g} (d = 0 is singular: u/d and α)."
     )
     return checkers.Domain(name, with_exact_pi(box), _positioning_inputs, (description + " " + text).strip())
+
+
+def omega_set_domain(d, t):
+    """The states with K_i z² ≤ π² (z = s π/√K_i, s ∈ [−1, 1]) of the positioning domain, gains satisfying (11)."""
+    base = positioning_domain(gains="eq11", d=d, t=t)
+    box = tuple(b if b[0] != "z" else ("s", -1.0, 1.0) for b in base.box)
+
+    def inputs(v):
+        out = _positioning_inputs(v)
+        out["z"] = v["s"] * v["pi"] / ca.sqrt(v["Ki"])
+        return out
+
+    text = base.description.replace("z ∈ [−50, 50]", "z = s π/√K_i, s ∈ [−1, 1] (K_i z² ≤ π²)")
+    return checkers.Domain("polar-Ki-z2-le-pi2", box, inputs, text)
 
 
 def obstacle_inputs(v):

@@ -24,6 +24,7 @@ from wheelbot_cas.verify.claims.common import (
     ident2,
     ineq,
     ineq_by_factors,
+    omega_set_domain,
     p_printed,
     polar,
     positioning_domain,
@@ -209,6 +210,18 @@ def _eq_L1dot(ctx):
     return ident2(printed, derived, positioning_domain(), "eq_L1dot")
 
 
+#: the ranges of (16)'s domain: wide enough for the trajectories of eq11's proof (Fig. 6's gains have t = 2.75;
+#: K_i z² ≤ π² gives |z| ≤ π/√K_i ≤ 994 for K_i ≥ 1e-5); the identities and factor signs do not get harder with them
+EQ16_D, EQ16_T, EQ16_Z = (0.01, 50.0), (0.01, 10.0), (-1000.0, 1000.0)
+#: x = K1 d p(e) ≤ K1 d ≤ 10 · 50 on (16)'s domain
+EQ16_X_MAX = 600.0
+
+
+def eq16_domain():
+    """The domain of (16): polar about the target, gains satisfying (11) (K_p = K₁u_max(1 + t))."""
+    return positioning_domain(gains="eq11", d=EQ16_D, z=EQ16_Z, t=EQ16_T)
+
+
 @claim(
     id="eq16",
     equation="(16)",
@@ -220,7 +233,7 @@ def _eq_L1dot(ctx):
 )
 def _eq16(ctx):
     derived, printed, bound = _L1dot_parts()
-    dom = positioning_domain(gains="eq11", d=(0.01, 5.0))
+    dom = eq16_domain()
     _, printed_e, bound_e = _L1dot_parts(S["e_psi"])
     # g = 0 on the whole plane e_ψ = 0: bisection alone never closes. The graph's L̇₁ is (15) as printed (an
     # identity), a function of the graph's e_ψ ∈ [−π, π]; on that interval, in pieces, g is a product of factors
@@ -264,7 +277,7 @@ _PI_MINUS_1 = ExactConstant("pi - 1", sympy.pi - 1)
 
 def _piece_domain(piece, box=None):
     """The low-dimensional domain of (16) on one piece of e_ψ ∈ [−π, π], gains satisfying (11)."""
-    gains = [("d", 0.01, 5.0), ("K1", 0.1, 10.0), ("t", 0.01, 2.0), ("u_max", 0.01, 1.0)]
+    gains = [("d", *EQ16_D), ("K1", 0.1, 10.0), ("t", *EQ16_T), ("u_max", 0.01, 1.0)]
     if piece == "middle":
         first, words = ("e_psi", -1.0, 1.0), "e_ψ ∈ [−1, 1]"
     else:
@@ -282,8 +295,8 @@ def _piece_domain(piece, box=None):
         return out
 
     text = (
-        f"{words}; d ∈ [0.01, 5]; gains satisfying (11): Kp = K1 u_max (1 + t), t ∈ [0.01, 2], K1 ∈ [0.1, 10],"
-        " u_max ∈ [0.01, 1]"
+        f"{words}; d ∈ [{EQ16_D[0]:g}, {EQ16_D[1]:g}]; gains satisfying (11): Kp = K1 u_max (1 + t), t ∈"
+        f" [{EQ16_T[0]:g}, {EQ16_T[1]:g}], K1 ∈ [0.1, 10], u_max ∈ [0.01, 1]"
     )
     return checkers.Domain(f"eq16-{piece}", with_exact_pi([first, *gains]), inputs, text)
 
@@ -304,8 +317,8 @@ def _esin(piece):
 
 
 def _tanh_factor(piece):
-    """tanh(x) − x ≤ 0 for x = K1 d p(e_ψ) ∈ [0, 60]."""
-    x = abstraction(S["K1"] * S["d"] * _p_piece(piece), 0.0, 60.0, "x = K1 d p(e)")
+    """tanh(x) − x ≤ 0 for x = K1 d p(e_ψ) ∈ [0, EQ16_X_MAX]."""
+    x = abstraction(S["K1"] * S["d"] * _p_piece(piece), 0.0, EQ16_X_MAX, "x = K1 d p(e)")
     return factor("tanh(x) - x", ca.tanh(S["xi"]) - S["xi"], -1, x)
 
 
@@ -389,11 +402,73 @@ def _thm1(ctx):
     equation="(11)",
     kind="inequality",
     statement="|ω| ≤ K_p + √K_i·π along closed-loop trajectories of (9)",
-    assumptions="the runs of thm1",
+    assumptions="z(0) = 0 (the integrator starts empty), gains satisfying (11) in the box of eq16, while d stays in"
+    " eq16's range; the runs of thm1 as a direct check",
     erratum="(11): |ω| exceeds K_p + √K_i π along a closed-loop run.",
 )
 def _eq11_omega(ctx):
     runs = [ctx.sim(s) for s in thm1_scenarios()]
     samples = {r.scenario.name: r.trajectory.omega for r in runs}
     bounds = {r.scenario.name: r.scenario.gains["Kp"] + math.sqrt(r.scenario.gains["Ki"]) * math.pi for r in runs}
-    return checkers.check_bound_along(samples, bounds)
+    direct = checkers.check_bound_along(samples, bounds)
+    # L₁ non-increasing (eq16) keeps K_i z² ≤ π² from z(0) = 0; on that set |ω| ≤ K_p + √K_i π (two rewrites)
+    omega = positioning_law()[1]
+    B = S["Kp"] + ca.sqrt(S["Ki"]) * PI
+    e, s = S["e_psi"], S["s"]
+    dom = omega_set_domain(EQ16_D, EQ16_T)
+    lemmas = [
+        decompose.Lemma(
+            "eq16",
+            "L̇₁ ≤ −W ≤ 0 on (16)'s domain (both parts of eq16)",
+            checkers.Result(ctx.result("eq16").verdict, {"by": "the claim eq16 (its evidence is in its own record)"}),
+            ("eq16",),
+        ),
+        decompose.fact(
+            "e_psi in [-pi, pi]",
+            "the graph's e_ψ = atan2(sin, cos) lies in [−π, π]",
+            "definition: atan2 returns values in [−π, π] (C99 7.12.4.4; CasADi's atan2 is C's)",
+        ),
+        decompose.fact(
+            "L1 non-increasing",
+            "along a trajectory of (12) that stays in (16)'s domain, L₁(t) ≤ L₁(0)",
+            "L₁ = e_ψ²/2 + K_i z²/2 is continuous (e_ψ² is, across the wrap of e_ψ at ±π) and L̇₁ ≤ 0 where it is"
+            " differentiable (mean value theorem)",
+            ("eq16",),
+        ),
+        decompose.fact(
+            "K_i z^2 <= pi^2",
+            "from z(0) = 0: K_i z(t)² ≤ 2 L₁(t) ≤ 2 L₁(0) = e_ψ(0)² ≤ π²",
+            "arithmetic on the two lemmas it uses",
+            ("L1 non-increasing", "e_psi in [-pi, pi]"),
+        ),
+    ]
+    for sign, tag in ((1, "omega"), (-1, "-omega")):
+        rewrite = S["Kp"] * (sign * ca.sin(e) - 1) + ca.sqrt(S["Ki"]) * PI * (sign * s - 1)
+        r = decompose.factor_bound(
+            g_fn(sign * omega - B, f"eq11_{'pos' if sign > 0 else 'neg'}"),
+            [
+                factor(
+                    f"Kp({'' if sign > 0 else '-'}sin e - 1) + sqrt(Ki) pi ({'' if sign > 0 else '-'}s - 1)",
+                    rewrite,
+                    -1,
+                )
+            ],
+            dom,
+            conclusion=f"{tag} ≤ K_p + √K_i π where K_i z² ≤ π²",
+            inequality_options=LEMMA_SAMPLING,
+        )
+        lemmas.append(
+            decompose.Lemma(
+                f"{tag} <= Kp + sqrt(Ki) pi",
+                f"{tag} ≤ K_p + √K_i π on the states with K_i z² ≤ π²",
+                r,
+                ("K_i z^2 <= pi^2",),
+            )
+        )
+    return decompose.chain(
+        f"|ω(t)| ≤ K_p + √K_i π along every trajectory of (12) under (11) (gains in eq16's box) from z(0) = 0,"
+        f" while d ∈ [{EQ16_D[0]:g}, {EQ16_D[1]:g}]",
+        lemmas,
+        direct,
+        rule="the state stays where K_i z² ≤ π² (L₁ non-increasing, eq16), and there |ω| ≤ K_p + √K_i π",
+    )
