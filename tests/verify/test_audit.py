@@ -154,6 +154,18 @@ def test_closing_vdot_needs_cos_e_nonnegative(audit):
     assert c["correction_verdict"] == "holds-numerically"
 
 
+def test_eq29_proved_in_the_gradient_variables(audit):
+    """(29) closes only through its chain: the abstract identity in ∇V and its rate, the ranges through χ² pieces."""
+    c = audit[3]["eq29"]
+    assert c["verdict"] == "proved"
+    for form in c["evidence"].values():
+        if not (isinstance(form, dict) and "chain" in form):
+            continue
+        assert all(v["verdict"] == "proved" for k, v in form.items() if k.startswith("lemma: "))
+        assert "|∇V| ≥ 1e-06" in form["conclusion"]  # the assumption is stated, not hidden
+    assert "left_to_deep" in c["evidence"]
+
+
 def test_eq17_bound_and_omega_bound(audit):
     by_id = audit[3]
     assert by_id["eq17"]["verdict"] == "refuted"

@@ -55,6 +55,7 @@ __all__ = [
     "relinked",
     "relinks",
     "same_tape",
+    "bound_through_node",
 ]
 
 
@@ -505,3 +506,46 @@ def same_tape(f: ca.Function, g: ca.Function) -> bool:
         return False
     a, b = interpreter.tape(f).program, interpreter.tape(g).program
     return len(a) == len(b) and all(x == y for x, y in zip(a, b, strict=True))
+
+
+def bound_through_node(
+    g: ca.Function,
+    name: str,
+    node,
+    pieces: Sequence[tuple],
+    domain: Domain,
+    *,
+    conclusion: str = "g ≤ 0",
+    inequality_options: dict | None = None,
+) -> Result:
+    """g ≤ 0 on ``domain`` with one of its nodes (``node``, an SX expression of g's inputs) as a variable.
+
+    Lemmas: g is a function gc of its inputs and the node's value (:func:`cut_lemma`); the node lies in
+    [min lo, max hi] of ``pieces`` on the domain (two range inequalities); the pieces cover that interval
+    (:func:`cover_lemma`); gc ≤ 0 on the domain × each piece (``check_inequality``). A piece boundary
+    placed where a branch of g changes (the clamp of h at χ² = χ_b²) makes every box of that piece decide
+    the branch there, which a box of the domain straddling the boundary never does.
+    """
+    gc, link = cut_lemma(f"g = gc(v, {name})", g, {name: node}, f"g is a function of its inputs and {name}")
+    lo, hi = min(p[0] for p in pieces), max(p[1] for p in pieces)
+    a = Abstraction(name, _node_function(g, node, name), lo, hi, name)
+    opts = inequality_options or {}
+    lemmas = [link, *range_lemmas(a, domain, **opts), cover_lemma(f"pieces cover {name}", (lo, hi), list(pieces))]
+    for k, (plo, phi) in enumerate(pieces):
+        piece = Abstraction(name, a.definition, plo, phi, name)
+        r = checkers.check_inequality(gc, extended_domain(domain, [piece]), **opts)
+        lemmas.append(
+            Lemma(
+                f"piece {k}: {name} in [{plo:g}, {phi:g}]",
+                f"gc ≤ 0 for {name} ∈ [{plo:g}, {phi:g}]",
+                r,
+                (f"g = gc(v, {name})",),
+            )
+        )
+    return chain(conclusion, lemmas, rule=f"g(v) = gc(v, {name}(v)) with {name}(v) in one of the pieces")
+
+
+def _node_function(g: ca.Function, node, name: str) -> ca.Function:
+    """The node as a Function of g's inputs."""
+    args = g.sx_in()
+    return ca.Function(f"node_{name}", args, [node], list(g.name_in()), ["out"])

@@ -27,6 +27,7 @@ from wheelbot_cas.verify.claims.common import (
     ddt,
     dh_sym,
     fn,
+    g_fn,
     h_sym,
     ident2,
     in_band,
@@ -334,18 +335,18 @@ def _eq29(ctx):
     ds = ca.sqrt(xs**2 + ys**2)
     form2 = S["u"] * (ys1 * ca.cos(psi_s) - xs1 * ca.sin(psi_s)) / ds - S["omega"]
     dom = obstacle_domain()
-    direct = {
-        "first form": ident2(form1, derived, dom, "eq29_a", n_points=1000),
-        "second form (x_s1 := x_s'/u)": ident2(form2, derived, dom, "eq29_b", n_points=1000),
-    }
-    if not ctx.deep:  # the proof from lemmas takes longer than the default audit's budget allows
-        r = checkers.combine(direct)
-        r.evidence["left_to_deep"] = DEEP_EQ29
-        return r
+    labels = ("first form", "second form (x_s1 := x_s'/u)")
+    if ctx.deep:  # the direct comparison on the graph (1000 points, branch cover; no proof: too large for sympy)
+        direct = {
+            labels[0]: ident2(form1, derived, dom, "eq29_a", n_points=1000),
+            labels[1]: ident2(form2, derived, dom, "eq29_b", n_points=1000),
+        }
+    else:
+        direct = dict.fromkeys(labels)
     nodes = {"Gx": xs, "Gy": ys, "Gdx": xsd, "Gdy": ysd}
     shared = _gradient_lemmas(e, xs, ys, xsd, ysd, dom)
     res = {}
-    for (label, form), tag in zip(((k, f) for k, f in zip(direct, (form1, form2), strict=True)), "ab", strict=True):
+    for (label, form), tag in zip(zip(labels, (form1, form2), strict=True), "ab", strict=True):
         fc, link = decompose.cut_lemma(
             f"(29) {tag} in ∇V",
             fn(f"eq29_{tag}", form),
@@ -354,12 +355,15 @@ def _eq29(ctx):
             " its rate (ẋ_s, ẏ_s) and ψ, u, ω (its tape with those nodes as inputs)",
         )
         res[label] = _abstract_identity(fc, link, shared, f"(29) {tag}", direct[label])
-    return checkers.combine(res)
+    r = checkers.combine(res)
+    if not ctx.deep:
+        r.evidence["left_to_deep"] = DEEP_EQ29
+    return r
 
 
 DEEP_EQ29 = (
-    "the proof from lemmas (both forms as functions of ∇V and its rate: the abstract identity in those variables,"
-    " proved by sympy; the chain rule; the ranges of ∇V and its rate on the domain) runs with `verify --deep`"
+    "the direct comparison of both forms with the graph's ė_ψs (1000 points at 50 digits, branch cover; the proof"
+    " is the lemma chain) runs with `verify --deep`"
 )
 #: ∇V and its rate as the variables of the abstract identities (29), (30): |∇V| ∈ [GRAD_MIN, GRAD_MAX] (polar),
 #: |ẋ_s|, |ẏ_s| ≤ RATE_MAX; the range lemmas prove the upper bounds on the domain; |∇V| ≥ GRAD_MIN is assumed
@@ -422,23 +426,20 @@ def _gradient_lemmas(e, xs, ys, xsd, ysd, dom):
         "the chain rule for e_ψs = E(ψ, ∇V(x, y)) (lemma e_psis = E(psi, grad V)): d/dt along (1), ψ̇ = ω",
         ("e_psis = E(psi, grad V)",),
     )
-    ranges = [
-        decompose.Lemma(
-            f"|grad V| <= {GRAD_MAX:g}",
-            f"|∇V| ≤ {GRAD_MAX:g} on the domain",
-            ineq(xs**2 + ys**2 - GRAD_MAX**2, dom, "grad_max", n_samples=500, n_starts=2),
-        ),
-        decompose.Lemma(
-            f"|x_s dot| <= {RATE_MAX:g}",
-            f"|ẋ_s| ≤ {RATE_MAX:g} on the domain",
-            ineq(ca.fabs(xsd) - RATE_MAX, dom, "xsd_max", n_samples=500, n_starts=2),
-        ),
-        decompose.Lemma(
-            f"|y_s dot| <= {RATE_MAX:g}",
-            f"|ẏ_s| ≤ {RATE_MAX:g} on the domain",
-            ineq(ca.fabs(ysd) - RATE_MAX, dom, "ysd_max", n_samples=500, n_starts=2),
-        ),
-    ]
+    # the clamp of h at χ² = χ_b², χ_a² leaves every enclosure undefined on boxes across it; with χ² as a variable
+    # on pieces that end there, each piece decides the clamp
+    chi2 = (S["x"] - S["x_i"]) ** 2 + (S["y"] - S["y_i"]) ** 2
+    ca_, cb_ = TABLE1["chi_a"] ** 2, TABLE1["chi_b"] ** 2
+    pieces = [(0.0, cb_), (cb_, ca_), (ca_, 17.0)]
+    opts = {"inequality_options": {"n_samples": 300, "n_starts": 1}}
+    ranges = []
+    for key, text, g_ in (
+        (f"|grad V| <= {GRAD_MAX:g}", f"|∇V| ≤ {GRAD_MAX:g} on the domain", xs**2 + ys**2 - GRAD_MAX**2),
+        (f"|x_s dot| <= {RATE_MAX:g}", f"|ẋ_s| ≤ {RATE_MAX:g} on the domain", ca.fabs(xsd) - RATE_MAX),
+        (f"|y_s dot| <= {RATE_MAX:g}", f"|ẏ_s| ≤ {RATE_MAX:g} on the domain", ca.fabs(ysd) - RATE_MAX),
+    ):
+        r = decompose.bound_through_node(g_fn(g_, "range"), "chi2", chi2, pieces, dom, conclusion=text, **opts)
+        ranges.append(decompose.Lemma(key, text, r))
     return {"link": link, "chain_rule": chain_rule, "ranges": ranges, "edot": _abstract_fn("edot", ec, edot)}
 
 
