@@ -145,3 +145,29 @@ def test_cut_relinks_to_the_same_tape_and_rejects_foreign_nodes():
         decompose.cut(f, {"H": 3 * X * Y})
     with pytest.raises(ValueError, match="not computed"):
         decompose.cut(f, {"H": X})
+
+
+def _clamped(bound):
+    """A derivative through a clamp (CasADi's tie-splitting rule for fmax/fmin) plus x² bounded by ``bound``."""
+    c = ca.fmin(ca.fmax(X**2 + Y**2, 1.0), 4.0)
+    g = ca.gradient(ca.sin(c), X) ** 2 + c - bound
+    return fn("g", g, [X, Y]), X**2 + Y**2
+
+
+def test_bound_through_a_node_on_pieces_proves_what_a_clamp_blocks():
+    g, node = _clamped(5.0)  # (2x cos c)² · [clamp active] + c ≤ 4·… : true with room on |x|, |y| ≤ 0.5
+    box = domain((("x", -0.5, 0.5), ("y", -0.5, 0.5)))
+    r = decompose.bound_through_node(g, "c2", node, [(0.0, 1.0), (1.0, 4.0)], box, inequality_options=FAST)
+    assert r.verdict == "proved", r.evidence.get("not_proved")
+
+
+def test_bound_through_a_node_refutes_a_false_piece_and_a_short_cover():
+    g, node = _clamped(0.9)  # c ≥ 1 everywhere: false
+    box = domain((("x", -0.5, 0.5), ("y", -0.5, 0.5)))
+    r = decompose.bound_through_node(g, "c2", node, [(0.0, 1.0), (1.0, 4.0)], box, inequality_options=FAST)
+    assert r.verdict != "proved"
+    g, node = _clamped(5.0)
+    with pytest.raises(ValueError, match="gap"):
+        decompose.bound_through_node(g, "c2", node, [(0.0, 0.4), (0.6, 4.0)], box, inequality_options=FAST)
+    r = decompose.bound_through_node(g, "c2", node, [(0.0, 0.3)], box, inequality_options=FAST)  # x² + y² reaches 0.5
+    assert r.verdict != "proved" and "c2 <= 0.3" in r.evidence["not_proved"]
