@@ -17,6 +17,7 @@ from functools import cache
 
 import casadi as ca
 import numpy as np
+import sympy
 
 from wheelbot_cas.config.scenario import Sim
 from wheelbot_cas.graph import fields, laws, model
@@ -29,6 +30,8 @@ from wheelbot_cas.verify.claims.record import Formula
 #: checks, so no check compares two roundings of π (the graph that runs uses its double, ``ca.pi``)
 PI = None  # set below, once the pool exists
 PI_EXACT = interpreter.PI
+#: −π exactly, for a box that must reach the heading errors ±π themselves (the graph's e_ψ = atan2(…) can be π)
+MINUS_PI_EXACT = interpreter.ExactConstant("-pi", -sympy.pi)
 #: √2 of the printed (17), likewise a symbol fixed to the exact √2
 SQRT2 = None  # set below
 
@@ -225,8 +228,9 @@ def positioning_domain(
 
 
 def omega_set_domain(d, t):
-    """The states with K_i z² ≤ π² (z = s π/√K_i, s ∈ [−1, 1]) of the positioning domain, gains satisfying (11)."""
-    base = positioning_domain(gains="eq11", d=d, t=t)
+    """The states with K_i z² ≤ π² (z = s π/√K_i, s ∈ [−1, 1]) of the positioning domain, gains satisfying (11),
+    every heading error e_ψ ∈ [−π, π] (exact ends)."""
+    base = positioning_domain(gains="eq11", d=d, t=t, e=(MINUS_PI_EXACT, PI_EXACT))
     box = tuple(b if b[0] != "z" else ("s", -1.0, 1.0) for b in base.box)
 
     def inputs(v):

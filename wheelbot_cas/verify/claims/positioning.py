@@ -13,7 +13,9 @@ from wheelbot_cas.graph import model
 from wheelbot_cas.tape.interpreter import ExactConstant
 from wheelbot_cas.verify import checkers, decompose
 from wheelbot_cas.verify.claims.common import (
+    MINUS_PI_EXACT,
     PI,
+    PI_EXACT,
     SQRT2,
     F,
     S,
@@ -219,7 +221,10 @@ EQ16_X_MAX = 600.0
 
 def eq16_domain():
     """The domain of (16): polar about the target, gains satisfying (11) (K_p = K₁u_max(1 + t))."""
-    return positioning_domain(gains="eq11", d=EQ16_D, z=EQ16_Z, t=EQ16_T)
+    exact = "Heading errors e_ψ ∈ [−π, π] with exact ends (the graph's e_ψ = atan2(…) can be π itself)."
+    return positioning_domain(
+        gains="eq11", d=EQ16_D, z=EQ16_Z, t=EQ16_T, e=(MINUS_PI_EXACT, PI_EXACT), description=exact
+    )
 
 
 @claim(
@@ -243,12 +248,17 @@ def _eq16(ctx):
         "the graph's L̇₁ equals the printed (15), in the graph's e_ψ and d",
         ident2(printed, derived, dom, "eq16_link"),
     )
+    d_link = decompose.Lemma(
+        "d of (4) = d",
+        "the graph's distance d of (4) is the domain's d (so it lies in its range)",
+        ident2(polar()[0], S["d"], dom, "eq16_d"),
+    )
     lower = _by_pieces(
         derived - bound,
         dom,
         printed_e - bound_e,
         "L̇₁ ≤ −W",
-        link,
+        (link, d_link),
         "eq16_bound",
         lambda piece: [_esin(piece), factor("u_max/d", S["u_max"] / S["d"], 1), _tanh_factor(piece)],
     )
@@ -325,7 +335,7 @@ def _tanh_factor(piece):
 def _by_pieces(g, dom, g_low, conclusion, link, name, factors_of):
     """g ≤ 0 on ``dom`` from g_low(e_ψ) ≤ 0 on each piece of [−π, π] (the graph's e_ψ lies there)."""
     direct = checkers.check_inequality(g_fn(g, name), dom, prover=None)
-    lemmas = [] if link is None else [link]
+    lemmas = [] if link is None else list(link)
     lemmas.append(
         decompose.fact(
             "e_psi in [-pi, pi]",
@@ -466,8 +476,8 @@ def _eq11_omega(ctx):
             )
         )
     return decompose.chain(
-        f"|ω(t)| ≤ K_p + √K_i π along every trajectory of (12) under (11) (gains in eq16's box) from z(0) = 0,"
-        f" while d ∈ [{EQ16_D[0]:g}, {EQ16_D[1]:g}]",
+        f"|ω(t)| ≤ K_p + √K_i π along every trajectory of (12) under (11) (gains in eq16's box, target in"
+        f" [−1, 1]²) from z(0) = 0, while d ∈ [{EQ16_D[0]:g}, {EQ16_D[1]:g}]",
         lemmas,
         direct,
         rule="the state stays where K_i z² ≤ π² (L₁ non-increasing, eq16), and there |ω| ≤ K_p + √K_i π",
