@@ -171,3 +171,22 @@ def test_bound_through_a_node_refutes_a_false_piece_and_a_short_cover():
         decompose.bound_through_node(g, "c2", node, [(0.0, 0.4), (0.6, 4.0)], box, inequality_options=FAST)
     r = decompose.bound_through_node(g, "c2", node, [(0.0, 0.3)], box, inequality_options=FAST)  # x² + y² reaches 0.5
     assert r.verdict != "proved" and "c2 <= 0.3" in r.evidence["not_proved"]
+
+
+# --- checkers: identities whose only branch operations are atan2's sides (proof first, cover on failure) ----------
+def test_atan2_sides_only_identity_proved_without_the_cover():
+    lhs = fn("l", ca.cos(ca.atan2(Y, X)) * ca.sqrt(X**2 + Y**2), [X, Y])
+    rhs = fn("r", X + 0 * Y, [X, Y])
+    r = checkers.check_identity(lhs, rhs, XY)
+    assert r.verdict == "proved"
+    assert r.evidence["branch_cover"]["skipped"] == checkers.SIDES_ONLY
+
+
+def test_atan2_sides_only_false_identity_still_refuted():
+    """atan2(y, x) = atan(y/x) only for x > 0: the shortcut fails to reduce it, the cover and the points refute it."""
+    lhs = fn("l", ca.atan2(Y, X), [X, Y])
+    rhs = fn("r", ca.atan(Y / X), [X, Y])
+    r = checkers.check_identity(lhs, rhs, domain((("x", -2.0, -0.5), ("y", -1.0, 1.0))))
+    assert r.verdict == "refuted"
+    r = checkers.check_identity(lhs, rhs, domain((("x", 0.5, 2.0), ("y", -1.0, 1.0))))
+    assert r.verdict != "refuted"  # true for x > 0 (sympy may or may not reduce atan2 − atan there)

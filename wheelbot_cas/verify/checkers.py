@@ -693,6 +693,13 @@ def check_identity(
             return refuted(found)
     if max_err > HOLD_RTOL or n_bad:
         return Result("inconclusive", ev)
+    if cover and symbolic:
+        how = _proof_on_every_side(J, domain, ops)
+        if how is not None:  # the cover could not change this proof (it runs when the proof fails)
+            ev["branch_cover"] = {"branch_operations": len(ops), "skipped": SIDES_ONLY}
+            ev["branch_groups"] = 1
+            ev["symbolic"] = f"difference reduced to 0 by sympy on every branch ({how})"
+            return Result("proved", ev)
     # -- branch coverage ----------------------------------------------------------------
     cov = None
     if ops and cover:
@@ -829,6 +836,41 @@ def check_identity(
     how = ", ".join(sorted(set(methods))) or "identical"
     ev["symbolic"] = f"difference reduced to 0 by sympy on every branch ({how})"
     return Result("proved", ev)
+
+
+#: why an identity whose only branch operations are atan2's sides is proved without the branch cover
+SIDES_ONLY = (
+    "every branch operation is atan2's side of its cut, which does not change the formula: one symbolic proof holds"
+    " on every side (the cover runs only when that proof fails)"
+)
+
+
+def _proof_on_every_side(J: ca.Function, domain: Domain, ops) -> str | None:
+    """How sympy reduces lhs − rhs to 0 when every branch operation of ``J`` only records atan2's side of its cut.
+
+    Those outcomes do not change the formula (the tape's expression is one and the same on every side), so one
+    reduction to 0 proves the identity wherever both sides are defined; the branch cover would only look for
+    points of each side. None when not applicable or not reduced (the caller then runs the usual cover).
+    """
+    if not ops or not all(op in interpreter.COVERAGE_ONLY_OPS for op in ops):
+        return None
+    if J.n_instructions() > SYMBOLIC_MAX_TAPE:
+        return None
+    sym = _sym_vars(domain)
+    try:
+        (le, re_), _ = branches.branch_expressions(J, [[v] for v in sym], tuple("*" for _ in ops))
+    except (branches.Infeasible, branches.NoBranch):
+        return None
+    methods = []
+    for a, b in zip(le, re_, strict=True):
+        d = sympy.sympify(a - b)
+        if sympy.count_ops(d) > ATOMS_MAX_OPS:
+            return None
+        ok, how = is_zero(d)
+        if not ok:
+            return None
+        methods.append(how)
+    return ", ".join(sorted(set(methods))) or "identical"
 
 
 _TO_CASADI = {
