@@ -239,6 +239,7 @@ def omega_set_domain(d, t):
         return out
 
     text = base.description.replace("z ∈ [−50, 50]", "z = s π/√K_i, s ∈ [−1, 1] (K_i z² ≤ π²)")
+    text = text.replace("e_ψ ∈ [-3.142, 3.142]", "e_ψ ∈ [−π, π] (exact ends)")
     return checkers.Domain("polar-Ki-z2-le-pi2", box, inputs, text)
 
 
