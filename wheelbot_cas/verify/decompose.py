@@ -18,6 +18,11 @@ expanded. Both close when the claim is split into smaller statements that the ch
   new inputs; the original is the cut Function with those inputs set to the nodes' values
   (by construction, and checked: the re-composed tape is the original one instruction by
   instruction, :func:`same_tape`).
+* :func:`bound_through_node` — g ≤ 0 with one of its nodes (χ²) as a variable on pieces that end
+  where a branch of g changes (χ_b², χ_a²): each piece decides the branch, which a box of the
+  domain across the breakpoint never does.
+* :func:`fact`, :func:`cover_lemma` — lemmas that hold by definition (atan2's range, the chain
+  rule) or by exact arithmetic (pieces with exact endpoints cover an interval), with their reason.
 * :func:`chain` — the conclusion from its lemmas: ``proved`` only when every lemma is; a
   lemma that is not proved leaves the claim to its direct check (a refuted lemma says that
   the decomposition is wrong, not that the claim is). Evidence: the lemmas, what each one
@@ -47,6 +52,8 @@ __all__ = [
     "cover_lemma",
     "factor_bound",
     "product",
+    "substituted",
+    "sign_lemma",
     "extended_domain",
     "range_lemmas",
     "cut",
