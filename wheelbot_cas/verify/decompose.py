@@ -34,6 +34,7 @@ A lemma may be the result of another claim (the audit keeps every claim's result
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
@@ -49,6 +50,7 @@ __all__ = [
     "Abstraction",
     "chain",
     "fact",
+    "timed",
     "cover_lemma",
     "factor_bound",
     "product",
@@ -148,6 +150,14 @@ def chain(conclusion: str, lemmas: Sequence[Lemma], direct: Result | None = None
     if verdict == "proved":  # the direct check proved it on its own
         return Result("proved", ev)
     return Result(verdict if verdict != "refuted" else "holds-numerically", ev)
+
+
+def timed(check: Callable, *args, **kw) -> Result:
+    """``check(*args, **kw)`` with its wall-clock ``seconds`` in the evidence (a timing: not reproducible)."""
+    t0 = time.perf_counter()
+    r = check(*args, **kw)
+    r.evidence["seconds"] = round(time.perf_counter() - t0, 3)
+    return r
 
 
 def fact(name: str, statement: str, reason: str, uses: tuple = ()) -> Lemma:
@@ -291,8 +301,8 @@ def _scalar_fn(name: str, f: ca.Function, transform: Callable) -> ca.Function:
 
 def range_lemmas(a: Abstraction, domain: Domain, **kw) -> list[Lemma]:
     """lo ≤ definition ≤ hi on ``domain`` (two inequalities, each proved by :func:`checkers.check_inequality`)."""
-    lo = checkers.check_inequality(_scalar_fn(f"{a.name}_lower", a.definition, lambda s: a.lo - s), domain, **kw)
-    hi = checkers.check_inequality(_scalar_fn(f"{a.name}_upper", a.definition, lambda s: s - a.hi), domain, **kw)
+    lo = timed(checkers.check_inequality, _scalar_fn(f"{a.name}_lower", a.definition, lambda s: a.lo - s), domain, **kw)
+    hi = timed(checkers.check_inequality, _scalar_fn(f"{a.name}_upper", a.definition, lambda s: s - a.hi), domain, **kw)
     what = a.text or a.name
     return [
         Lemma(f"{a.name} >= {a.lo:g}", f"{what} ≥ {a.lo:g} on the domain", lo),
@@ -307,7 +317,7 @@ def sign_lemma(fa: Factor, domain: Domain, **kw) -> list[Lemma]:
         out.extend(range_lemmas(a, domain, **kw))
     dom = extended_domain(domain, fa.abstractions)
     g = _scalar_fn(f"sign_{fa.function.name()}", fa.function, (lambda s: -s) if fa.sign > 0 else (lambda s: s))
-    r = checkers.check_inequality(g, dom, **kw)
+    r = timed(checkers.check_inequality, g, dom, **kw)
     rel = "≥ 0" if fa.sign > 0 else "≤ 0"
     uses = tuple(f"{a.name} >= {a.lo:g}" for a in fa.abstractions) + tuple(
         f"{a.name} <= {a.hi:g}" for a in fa.abstractions
@@ -356,7 +366,7 @@ def factor_bound(
         raise ValueError(f"factor_bound: {neg} factors ≤ 0 give a product ≥ 0, not g ≤ 0")
     labels = [f.label for f in factors]
     prod = product(factors, f"{g.name()}_factored")
-    ident = checkers.check_identity(g, prod, identity_domain or domain, **(identity_options or {}))
+    ident = timed(checkers.check_identity, g, prod, identity_domain or domain, **(identity_options or {}))
     lemmas = [
         Lemma(
             "g = " + " · ".join(f"({x})" for x in labels),
@@ -540,7 +550,7 @@ def bound_through_node(
     lemmas = [link, *range_lemmas(a, domain, **opts), cover_lemma(f"pieces cover {name}", (lo, hi), list(pieces))]
     for k, (plo, phi) in enumerate(pieces):
         piece = Abstraction(name, a.definition, plo, phi, name)
-        r = checkers.check_inequality(gc, extended_domain(domain, [piece]), **opts)
+        r = timed(checkers.check_inequality, gc, extended_domain(domain, [piece]), **opts)
         lemmas.append(
             Lemma(
                 f"piece {k}: {name} in [{plo:g}, {phi:g}]",

@@ -445,7 +445,9 @@ def _gradient_lemmas(e, xs, ys, xsd, ysd, dom):
 
 def _abstract_identity(fc, link_form, shared, label, direct):
     """The printed form (cut at ∇V and its rate) ≡ the chain-rule ė_ψs, in the abstract variables; the lemma chain."""
-    ident_abs = checkers.check_identity(_abstract_fn(f"{label} abstract", fc), shared["edot"], _abstract_domain())
+    ident_abs = decompose.timed(
+        checkers.check_identity, _abstract_fn(f"{label} abstract", fc), shared["edot"], _abstract_domain()
+    )
     lemmas = [
         shared["link"],
         shared["chain_rule"],

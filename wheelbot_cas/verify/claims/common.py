@@ -350,7 +350,7 @@ def ineq_by_factors(g, factors, domain, name, conclusion, **kw):
     """g ≤ 0 on ``domain`` by :func:`decompose.factor_bound`, after a direct check (sampling + IPOPT, no
     interval proof: a counterexample refutes whatever the lemmas say)."""
     G = g_fn(g, name)
-    direct = checkers.check_inequality(G, domain, prover=None)
+    direct = decompose.timed(checkers.check_inequality, G, domain, prover=None)
     return decompose.factor_bound(G, factors, domain, conclusion=conclusion, direct=direct, **kw)
 
 

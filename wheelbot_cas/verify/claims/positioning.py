@@ -246,12 +246,12 @@ def _eq16(ctx):
     link = decompose.Lemma(
         "L1dot = (15) as printed",
         "the graph's L̇₁ equals the printed (15), in the graph's e_ψ and d",
-        ident2(printed, derived, dom, "eq16_link"),
+        decompose.timed(ident2, printed, derived, dom, "eq16_link"),
     )
     d_link = decompose.Lemma(
         "d of (4) = d",
         "the graph's distance d of (4) is the domain's d (so it lies in its range)",
-        ident2(polar()[0], S["d"], dom, "eq16_d"),
+        decompose.timed(ident2, polar()[0], S["d"], dom, "eq16_d"),
     )
     lower = _by_pieces(
         derived - bound,
@@ -334,7 +334,7 @@ def _tanh_factor(piece):
 
 def _by_pieces(g, dom, g_low, conclusion, link, name, factors_of):
     """g ≤ 0 on ``dom`` from g_low(e_ψ) ≤ 0 on each piece of [−π, π] (the graph's e_ψ lies there)."""
-    direct = checkers.check_inequality(g_fn(g, name), dom, prover=None)
+    direct = decompose.timed(checkers.check_inequality, g_fn(g, name), dom, prover=None)
     lemmas = [] if link is None else list(link)
     lemmas.append(
         decompose.fact(
