@@ -125,8 +125,15 @@ def test_eq23_sign_of_delta_s(audit):
 
 def test_p_range_and_switch_smoothness(audit):
     by_id = audit[3]
-    assert by_id["eq10"]["verdict"] == "holds-numerically"  # p ≥ 0 proved; p ≤ 1 is tight at 0 (not by bisection)
+    # p ≥ 0 by bisection; p ≤ 1 is tight at 0 and closes as −e²/π² ≤ 0, linked to p − 1 by a proved identity
+    assert by_id["eq10"]["verdict"] == "proved"
     assert by_id["eq10"]["evidence"]["p >= 0"]["verdict"] == "proved"
+    assert by_id["eq10"]["evidence"]["p <= 1"]["lemma: g = (-e^2/pi^2)"]["verdict"] == "proved"
+    # eq16 is tight on e_ψ = 0: proved only through its lemmas, each of them proved
+    eq16 = by_id["eq16"]
+    assert eq16["verdict"] == "proved"
+    for part in eq16["evidence"].values():
+        assert all(v["verdict"] == "proved" for k, v in part.items() if k.startswith("lemma: "))
     h = by_id["h_smooth_c2"]
     assert h["verdict"] == "refuted"
     assert h["evidence"]["n=1"]["order_found"] == 1
@@ -147,12 +154,30 @@ def test_closing_vdot_needs_cos_e_nonnegative(audit):
     assert c["correction_verdict"] == "holds-numerically"
 
 
+def test_eq29_proved_in_the_gradient_variables(audit):
+    """(29) closes only through its chain: the abstract identity in ∇V and its rate, the ranges through χ² pieces."""
+    c = audit[3]["eq29"]
+    assert c["verdict"] == "proved"
+    for form in c["evidence"].values():
+        if not (isinstance(form, dict) and "chain" in form):
+            continue
+        assert all(v["verdict"] == "proved" for k, v in form.items() if k.startswith("lemma: "))
+        assert "|∇V| ≥ 1e-06" in form["conclusion"]  # the assumption is stated, not hidden
+    assert "left_to_deep" in c["evidence"]
+
+
 def test_eq17_bound_and_omega_bound(audit):
     by_id = audit[3]
     assert by_id["eq17"]["verdict"] == "refuted"
     assert by_id["eq17"]["correction_verdict"] == "holds-numerically"  # with the exact √2 (a double's √2/2 failed)
     assert by_id["eq25_omega_bound"]["verdict"] == "refuted"
-    assert by_id["eq11_omega_bound"]["verdict"] == "holds-numerically"
+    # proved from eq16 (L₁ non-increasing keeps K_i z² ≤ π² from z(0) = 0) and the bound on that set
+    eq11 = by_id["eq11_omega_bound"]
+    assert eq11["verdict"] == "proved"
+    assert (
+        eq11["evidence"]["lemma: eq16"]["uses"] == ["eq16"] and eq11["evidence"]["lemma: eq16"]["verdict"] == "proved"
+    )
+    assert eq11["evidence"]["direct check"]["verdict"] == "holds-numerically"  # the runs of thm1
 
 
 def _inequality_checks(ev):
@@ -172,6 +197,8 @@ def test_inequality_proofs_are_consistent_with_the_sampling(audit):
         for ev in [*_inequality_checks(c["evidence"]), *_inequality_checks(c["correction_evidence"] or {})]:
             if "counterexample" in ev:  # a refutation: a proof attempt, if any, must not have succeeded
                 assert "proof" not in ev or not ev["proof"]["proved"], c["id"]
+                continue
+            if "no_proof_attempt" in ev:  # the direct check of a proof from lemmas (the lemmas carry the proofs)
                 continue
             p = ev["proof"]
             n_attempts += 1

@@ -17,11 +17,12 @@ from functools import cache
 
 import casadi as ca
 import numpy as np
+import sympy
 
 from wheelbot_cas.config.scenario import Sim
 from wheelbot_cas.graph import fields, laws, model
 from wheelbot_cas.tape import interpreter
-from wheelbot_cas.verify import checkers
+from wheelbot_cas.verify import checkers, decompose
 from wheelbot_cas.verify.claims.record import Formula
 
 #: π in every claim is a symbol, which each domain fixes to the exact π (``("pi", PI_EXACT, PI_EXACT)``): the
@@ -29,6 +30,8 @@ from wheelbot_cas.verify.claims.record import Formula
 #: checks, so no check compares two roundings of π (the graph that runs uses its double, ``ca.pi``)
 PI = None  # set below, once the pool exists
 PI_EXACT = interpreter.PI
+#: −π exactly, for a box that must reach the heading errors ±π themselves (the graph's e_ψ = atan2(…) can be π)
+MINUS_PI_EXACT = interpreter.ExactConstant("-pi", -sympy.pi)
 #: √2 of the printed (17), likewise a symbol fixed to the exact √2
 SQRT2 = None  # set below
 
@@ -36,7 +39,11 @@ SQRT2 = None  # set below
 # symbols shared by every claim (the paper's names)
 NAMES = (
     "x y psi x_p y_p u omega z d e_psi K1 Kp Ki u_max x_i y_i beta delta chi chi_a chi_b delta0 Ks mu pi sqrt2"
+    " t xi eta s"
 ).split()
+#: ``t`` is the gain variable of (11) in the domains (K_p = K₁u_max(1 + t)); ``xi`` a variable that stands for
+#: a sub-expression in a decomposed proof (:class:`wheelbot_cas.verify.decompose.Abstraction`), ``eta`` a variable a
+#: piece of a domain is parametrised by (e_ψ = π − η near π), ``s`` the integrator's state in units of π/√K_i
 S = {n: ca.SX.sym(n) for n in NAMES}
 PI = S["pi"]
 SQRT2 = S["sqrt2"]
@@ -185,8 +192,10 @@ def _positioning_inputs(v):
     return out
 
 
-def positioning_domain(name="polar", e=(-math.pi, math.pi), d=(0.05, 3.0), gains="box", description=""):
-    """The sampling domain of the positioning claims (polar about the target)."""
+def positioning_domain(
+    name="polar", e=(-math.pi, math.pi), d=(0.05, 3.0), gains="box", description="", z=(-50.0, 50.0), t=(0.01, 2.0)
+):
+    """The sampling domain of the positioning claims (polar about the target); ``z``, ``t``: their ranges."""
     box = [
         ("d", *d),
         ("theta", -math.pi, math.pi),
@@ -195,26 +204,43 @@ def positioning_domain(name="polar", e=(-math.pi, math.pi), d=(0.05, 3.0), gains
         ("y_p", -1.0, 1.0),
         ("u", -1.0, 1.0),
         ("omega", -2.0, 2.0),
-        ("z", -50.0, 50.0),
+        ("z", *z),
     ]
     if gains == "box":
         box += [("K1", 0.1, 10.0), ("Kp", 0.1, 5.0), ("Ki", 1e-5, 1.0), ("u_max", 0.01, 1.0)]
         gtext = "gains in the box K1 ∈ [0.1, 10], Kp ∈ [0.1, 5], Ki ∈ [1e-5, 1], u_max ∈ [0.01, 1]"
     elif gains == "eq11":
-        box += [("K1", 0.1, 10.0), ("t", 0.01, 2.0), ("Ki", 1e-5, 1.0), ("u_max", 0.01, 1.0)]
+        box += [("K1", 0.1, 10.0), ("t", *t), ("Ki", 1e-5, 1.0), ("u_max", 0.01, 1.0)]
         gtext = (
-            "gains satisfying (11): Kp = K1 u_max (1 + t), t ∈ [0.01, 2], K1 ∈ [0.1, 10], Ki ∈ [1e-5, 1], u_max ∈"
-            " [0.01, 1]"
+            f"gains satisfying (11): Kp = K1 u_max (1 + t), t ∈ [{t[0]:g}, {t[1]:g}], K1 ∈ [0.1, 10], Ki ∈ [1e-5, 1],"
+            " u_max ∈ [0.01, 1]"
         )
     else:
         box += [(k, v, v) for k, v in FIG6.items()]
         gtext = "Fig. 6 gains K1 = 4, Kp = 0.75, Ki = 7e-5, u_max = 0.05"
+    ztext = f"[{z[0]:g}, {z[1]:g}]".replace("-", "−")
     text = (
         f"robot at distance d ∈ [{d[0]:g}, {d[1]:g}] and any bearing θ from the target (x_p, y_p) ∈ [−1, 1]², "
-        f"heading error e_ψ ∈ [{e[0]:.4g}, {e[1]:.4g}], u ∈ [−1, 1], ω ∈ [−2, 2], z ∈ [−50, 50]; {gtext}. "
+        f"heading error e_ψ ∈ [{e[0]:.4g}, {e[1]:.4g}], u ∈ [−1, 1], ω ∈ [−2, 2], z ∈ {ztext}; {gtext}. "
         f"Excluded: d < {d[0]:g} (d = 0 is singular: u/d and α)."
     )
     return checkers.Domain(name, with_exact_pi(box), _positioning_inputs, (description + " " + text).strip())
+
+
+def omega_set_domain(d, t):
+    """The states with K_i z² ≤ π² (z = s π/√K_i, s ∈ [−1, 1]) of the positioning domain, gains satisfying (11),
+    every heading error e_ψ ∈ [−π, π] (exact ends)."""
+    base = positioning_domain(gains="eq11", d=d, t=t, e=(MINUS_PI_EXACT, PI_EXACT))
+    box = tuple(b if b[0] != "z" else ("s", -1.0, 1.0) for b in base.box)
+
+    def inputs(v):
+        out = _positioning_inputs(v)
+        out["z"] = v["s"] * v["pi"] / ca.sqrt(v["Ki"])
+        return out
+
+    text = base.description.replace("z ∈ [−50, 50]", "z = s π/√K_i, s ∈ [−1, 1] (K_i z² ≤ π²)")
+    text = text.replace("e_ψ ∈ [-3.142, 3.142]", "e_ψ ∈ [−π, π] (exact ends)")
+    return checkers.Domain("polar-Ki-z2-le-pi2", box, inputs, text)
 
 
 def obstacle_inputs(v):
@@ -298,10 +324,34 @@ def ident2(lhs, rhs, domain, name, **kw):
 
 def ineq(g, domain, name, **kw):
     """check_inequality of g ≤ 0 over ``domain``."""
+    return checkers.check_inequality(g_fn(g, name), domain, **kw)
+
+
+def g_fn(g, name) -> ca.Function:
+    """The Function g(pool symbols it uses) -> "g" of an inequality g ≤ 0."""
     used = {s.name() for s in ca.symvar(g)}
     names = [n for n in NAMES if n in used]
-    f = ca.Function(name, [S[n] for n in names], [g], names, ["g"])
-    return checkers.check_inequality(f, domain, **kw)
+    return ca.Function(name, [S[n] for n in names], [g], names, ["g"])
+
+
+def factor(label, expr, sign, *abstractions) -> decompose.Factor:
+    """A factor (an expression of the pool symbols) with its claimed sign (+1: ≥ 0, −1: ≤ 0)."""
+    return decompose.Factor(
+        label, fn("factor_" + re.sub(r"[^A-Za-z0-9]+", "_", label).strip("_"), expr), sign, tuple(abstractions)
+    )
+
+
+def abstraction(expr, lo, hi, text, name="xi") -> decompose.Abstraction:
+    """The pool symbol ``name`` standing for ``expr`` (of the pool symbols) on [lo, hi]."""
+    return decompose.Abstraction(name, fn(f"def_{name}", expr), lo, hi, text)
+
+
+def ineq_by_factors(g, factors, domain, name, conclusion, **kw):
+    """g ≤ 0 on ``domain`` by :func:`decompose.factor_bound`, after a direct check (sampling + IPOPT, no
+    interval proof: a counterexample refutes whatever the lemmas say)."""
+    G = g_fn(g, name)
+    direct = decompose.timed(checkers.check_inequality, G, domain, prover=None)
+    return decompose.factor_bound(G, factors, domain, conclusion=conclusion, direct=direct, **kw)
 
 
 # ---------------------------------------------------------------------------
