@@ -198,16 +198,24 @@ def test_ipopt_and_fatrop_solve_the_same_ocp():
 # --------------------------------------------------------------------------- compiled NLP functions
 @pytest.mark.parametrize("solver", SOLVERS)
 def test_compiled_and_vm_functions_give_the_same_closed_loop(solver):
-    """codegen = "c" (CasADi's C of the same expanded graph, compiled) and "vm" agree to solver tolerance."""
+    """codegen = "c" (CasADi's C of the same expanded graph, compiled) and "vm" give bit-identical solves.
+
+    The compiled functions perform the VM's operations in the VM's order (CasADi writes the C from the same
+    SX algorithm; ``-O1`` on x86-64 contracts no FMA and libm is the same), and the solver's own arithmetic
+    sees the same numbers, so every iterate, hence every plan, input and state, is the same double
+    (measured: 0 difference for ipopt, fatrop and rti): exact equality, no tolerance.
+    """
     sc = mpc_scenario("fig12-two-obstacles", 10.0, solver=solver)
     runs = {cg: closed_loop.simulate_mpc(sc, dataclasses.replace(sc.mpc, codegen=cg)) for cg in ("c", "vm")}
     assert solvers.build_nlp(dataclasses.replace(sc.mpc, codegen="c"), sc.field.n, 2).functions == "c"
     assert solvers.build_nlp(dataclasses.replace(sc.mpc, codegen="vm"), sc.field.n, 2).functions == "vm"
     c, vm = runs["c"], runs["vm"]
     assert c.metrics["failed_updates"] == vm.metrics["failed_updates"] == 0
-    np.testing.assert_allclose(c.log.v, vm.log.v, atol=sc.mpc.tol)
+    np.testing.assert_array_equal(c.log.v, vm.log.v)
+    np.testing.assert_array_equal(c.log.iterations, vm.log.iterations)
+    assert list(c.log.status) == list(vm.log.status)
     for attr in ("x", "y", "psi"):
-        np.testing.assert_allclose(getattr(c.trajectory, attr), getattr(vm.trajectory, attr), atol=sc.mpc.tol)
+        np.testing.assert_array_equal(getattr(c.trajectory, attr), getattr(vm.trajectory, attr))
 
 
 @pytest.mark.parametrize(
