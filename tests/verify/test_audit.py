@@ -231,3 +231,12 @@ def test_all_runs_verify_into_symbolic():
 
     steps = {name: (folder, run) for name, folder, run in cli._all_steps()}
     assert steps["verify"] == ("symbolic", counterexamples.write_symbolic)
+
+
+def test_mutation_score_of_the_transcriptions_is_at_least_95_percent(audit):
+    """The audit's mutation score (computed by this session's audit, not read from a file) and its section."""
+    _, out, doc, _ = audit
+    score = doc["mutation_score"]
+    t = score["total"]
+    assert t["killed"] + t["survived"] >= 5 and t["score"] >= 0.95, score["lists"]["survived"]
+    assert f"**Score: {t['killed']} / {t['killed'] + t['survived']} = " in (out / "README.md").read_text()

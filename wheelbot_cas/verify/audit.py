@@ -22,7 +22,7 @@ import sympy
 
 from wheelbot_cas.base.atomic import AtomicWriter
 from wheelbot_cas.tape import interpreter
-from wheelbot_cas.verify import claims
+from wheelbot_cas.verify import claims, mutation
 from wheelbot_cas.verify.checkers import VERDICTS, Result
 
 #: Formulas with more sympy operations than this are not printed in full.
@@ -509,6 +509,10 @@ def write_verification(
     matplotlib.use("Agg")
     out = Path(out_dir)
     results, ctx, total = audit(progress, deep=deep)
+    t0 = time.perf_counter()
+    score = mutation.mutation_score(claims.registry(), deep=deep, progress=progress)
+    score["seconds"] = round(time.perf_counter() - t0, 3)
+    total += score["seconds"]
     latex, records = {}, []
     for r in results:
         lt = _latex(r["claim"], r["result"].verdict == "refuted")
@@ -518,11 +522,12 @@ def write_verification(
         "claims": records,
         "summary": {v: sum(r["verdict"] == v for r in records) for v in VERDICTS},
         "total_seconds": round(total, 3),
+        "mutation_score": score,
     }
     w = AtomicWriter()
     try:
         w.json(out / "claims.json", doc)
-        w.text(out / "README.md", sheet(records, latex))
+        w.text(out / "README.md", sheet(records, latex) + "\n" + "\n".join(mutation.markdown(score)) + "\n")
         w.text(out / "errata.md", errata(records))
         for cid, make in FIGURES.items():
             w.call(out / "figures" / f"{cid}.png", lambda p, m=make: m(ctx, records, p))

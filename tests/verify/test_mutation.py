@@ -1,0 +1,114 @@
+"""Mutation score of the printed formulas' transcriptions (wheelbot_cas.verify.mutation)."""
+
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from wheelbot_cas.verify import checkers, claims, mutation
+
+X, Y = ca.SX.sym("x"), ca.SX.sym("y")
+BOX = checkers.Domain("xy", (("x", 0.5, 2.0), ("y", 0.5, 2.0)), lambda v: v, "toy box")
+
+
+def _f(expr) -> ca.Function:
+    return ca.Function("f", [X, Y], [expr], ["x", "y"], ["out"])
+
+
+def _values(f: ca.Function, points) -> list[float]:
+    return [float(f(*p)) for p in points]
+
+
+POINTS = [(0.7, 1.3), (1.9, 0.6), (1.1, 1.7)]
+
+
+def test_rebuild_without_change_is_the_function():
+    f = _f(ca.sin(X) ** 3 * Y / (1 + X**2) + ca.fmax(X, Y))
+    assert mutation.build(f, ("swap", (0, 0))) is None  # swapping a symbol with itself folds back
+    assert _values(mutation.mutants(f)[0].function, [(0.0, 0.0)]) is not None
+    same = mutation._rebuild(f)
+    assert _values(same, POINTS) == _values(f, POINTS)
+
+
+def test_each_operator_changes_what_it_says():
+    # f = x³·y + x: at (x, y) = (0.7, 1.3): 0.343·1.3 + 0.7 = 1.1459
+    f = _f(X**3 * Y + X)
+    by_op = {}
+    for m in mutation.mutants(f):
+        by_op.setdefault(m.operator, []).append(_values(m.function, [(0.7, 1.3)])[0])
+    assert set(by_op) == set(mutation.OPERATORS)
+    assert any(math.isclose(v, -(0.343 * 1.3) + 0.7) for v in by_op["neg"])  # x³y negated
+    assert any(math.isclose(v, 2 * 0.343 * 1.3 + 0.7) for v in by_op["twice"])  # x³y doubled
+    assert any(math.isclose(v, 0.7**4 * 1.3 + 0.7) for v in by_op["power"])  # x³ → x⁴
+    assert by_op["swap"] == pytest.approx([1.3**3 * 0.7 + 1.3])  # x ↔ y
+
+
+def test_captured_checks_are_the_claims_checker_calls():
+    eq5 = mutation.captured_checks(claims.by_id("eq5"))
+    assert [c.kind for c in eq5] == ["identity"]
+    assert eq5[0].derived is not None and eq5[0].domain.name == "polar"
+    eq10 = mutation.captured_checks(claims.by_id("eq10"))
+    assert [c.kind for c in eq10] == ["inequality", "inequality"]
+    # a claim that simulates after its inequality check: the check is still captured, nothing is simulated
+    assert [c.kind for c in mutation.captured_checks(claims.by_id("eq25_omega_bound"))] == ["inequality"]
+    assert mutation.captured_checks(claims.by_id("thm1")) == []
+
+
+def test_judge_kills_a_wrong_mutant_and_excludes_an_equivalent_one():
+    printed, derived = _f(X * Y + X), _f(X * Y + X)
+    check = mutation.Check("toy", 0, "identity", printed, derived, BOX)
+    outcomes = {m.site: mutation.judge(check, m)[0] for m in mutation.mutants(printed) if m.operator == "swap"}
+    assert outcomes == {"x <-> y": "killed"}  # x·y + y ≠ x·y + x
+    sym = _f((X - Y) ** 2)
+    check = mutation.Check("toy", 0, "identity", sym, sym, BOX)
+    swap = [m for m in mutation.mutants(sym) if m.operator == "swap"]
+    assert [mutation.judge(check, m)[0] for m in swap] == ["equivalent"]  # (y − x)² ≡ (x − y)², proved
+
+
+def test_judge_of_an_inequality_counts_a_still_true_mutant_as_true():
+    # g = x·y − 4 ≤ 0 on [0.5, 2]² (max 0 at (2, 2)); 2·(x·y) − 4 ≤ 0 fails (8 − 4 > 0); −(x·y) − 4 ≤ 0 holds
+    g = _f(X * Y - 5)
+    check = mutation.Check("toy", 0, "inequality", g, None, BOX)
+    got = {}
+    for m in mutation.mutants(g):
+        if m.operator in ("neg", "twice") and "mul" in m.site:
+            got[m.operator] = mutation.judge(check, m)[0]
+    assert got == {"neg": "true", "twice": "killed"}
+
+
+def _claims(*ids):
+    return [claims.by_id(i) for i in ids]
+
+
+def test_identity_transcriptions_score_at_least_95_percent():
+    """Identity claims proved or holding as printed, 3 mutants per check, judged now: ≥ 95 % killed."""
+    score = mutation.mutation_score(_claims("eq5", "eq13_15", "eq_L1dot", "eq27"), per_check=3)
+    row = score["per_kind"]["identity"]
+    assert row["killed"] + row["survived"] >= 10, score
+    assert row["score"] >= 0.95, score["lists"]["survived"]
+
+
+def test_a_checker_that_never_refutes_drops_the_score():
+    """The score measures the checker: one that never refutes (and proves nothing) kills nothing."""
+
+    def never_refutes(*args, **kw):
+        return checkers.Result("holds-numerically", {})
+
+    registry = _claims("eq5", "eq13_15", "eq_L1dot")
+    real = mutation.mutation_score(registry, per_check=3)
+    weak = mutation.mutation_score(registry, per_check=3, by=mutation.Checkers(never_refutes, never_refutes))
+    assert real["mutants"] == weak["mutants"] >= 9
+    assert real["total"]["score"] >= 0.95
+    assert weak["total"]["killed"] == 0 and weak["total"]["score"] == 0.0
+
+
+def test_markdown_states_the_score_and_the_lists():
+    score = mutation.mutation_score(_claims("eq10"), per_check=2)
+    text = "\n".join(mutation.markdown(score))
+    t = score["total"]
+    assert f"**Score: {t['killed']} / {t['killed'] + t['survived']} = " in text
+    assert "| inequality |" in text and "[`eq10`](#eq10)" in text
+    assert np.isfinite(t["score"])
