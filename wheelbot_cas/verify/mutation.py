@@ -393,7 +393,8 @@ def markdown(score: dict) -> list[str]:
     """The derivation sheet's section on the mutation score (lines of markdown)."""
     t = score["total"]
     how = {
-        "subset": f"the default audit's deterministic subset — one mutant of every {SUBSET_EVERY}-th claim, the"
+        "subset": f"the default audit's deterministic subset — one mutant of claims 1, 1 + {SUBSET_EVERY},"
+        f" 1 + {2 * SUBSET_EVERY}, … (those with checks, in paper order), the"
         " operators in turn, at the middle of that operator's sites (`wheelbot_cas.verify.mutation.subset`);"
         " `wheelbot-cas verify --deep`"
         " judges every mutant of every check",
@@ -444,6 +445,7 @@ def markdown(score: dict) -> list[str]:
     }
     for key, title in words.items():
         rows = score["lists"][key]
-        lines += ["", f"{title}: {len(rows) or 'none'}" + (":" if rows else "."), ""]
-        lines += [f"- `{r['check']}` {r['operator']} at {r['site']} — {r['verdict']}" for r in rows]
+        lines += ["", f"{title}: {len(rows) or 'none'}" + (":" if rows else ".")]
+        if rows:
+            lines += ["", *(f"- `{r['check']}` {r['operator']} at {r['site']} — {r['verdict']}" for r in rows)]
     return lines
