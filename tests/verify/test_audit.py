@@ -235,7 +235,7 @@ def test_all_runs_verify_into_symbolic():
 
 def test_mutation_score_of_the_transcriptions_is_at_least_95_percent(audit):
     """The audit's mutation score (computed by this session's audit, not read from a file) and its section."""
-    _, out, doc, _ = audit
+    out, _, doc, _ = audit
     score = doc["mutation_score"]
     t = score["total"]
     assert t["killed"] + t["survived"] >= 5 and t["score"] >= 0.95, score["lists"]["survived"]
