@@ -51,7 +51,10 @@ def test_captured_checks_are_the_claims_checker_calls():
     assert [c.kind for c in eq5] == ["identity"]
     assert eq5[0].derived is not None and eq5[0].domain.name == "polar"
     eq10 = mutation.captured_checks(claims.by_id("eq10"))
-    assert [c.kind for c in eq10] == ["inequality", "inequality"]
+    # p >= 0 by the prover; p <= 1 through the rewrite p - 1 = -e^2/pi^2 (a link identity, then the prover)
+    assert [c.kind for c in eq10] == ["inequality", "identity", "inequality", "inequality"]
+    # a lemma chain that rests on another claim's result (eq11 on eq16): capture stops there
+    assert mutation.captured_checks(claims.by_id("eq11_omega_bound")) == []
     # a claim that simulates after its inequality check: the check is still captured, nothing is simulated
     assert [c.kind for c in mutation.captured_checks(claims.by_id("eq25_omega_bound"))] == ["inequality"]
     assert mutation.captured_checks(claims.by_id("thm1")) == []

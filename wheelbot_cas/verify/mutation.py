@@ -89,8 +89,15 @@ class _CaptureContext:
 
     sims: dict = {}
     searches: dict = {}
+    results: dict = {}
+    #: the default audit's claims (a claim's ``--deep`` part is not mutated)
+    deep = False
 
     def sim(self, scenario):
+        raise _StopCapture
+
+    def result(self, claim_id):
+        """Another claim's result (a lemma chain): the checks before it are this claim's own."""
         raise _StopCapture
 
     def search(self, theorem):
