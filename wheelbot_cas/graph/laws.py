@@ -133,14 +133,62 @@ def siegwart() -> ca.Function:
 _GRADIENT_OUTPUTS = ["u", "omega", "V", "grad_V", "psi_s", "e_psi_s"]
 
 
-def _gradient_law(name, potential: ca.Function, fixed: dict[str, ca.SX]) -> ca.Function:
+def law_from_derivatives(psi, grad, hess, K1, Ks, u_max, pi):
+    """(u, ω, ψ_s, e_ψs) of the law (22)–(24) from the heading ψ, ∇V and ∇²V: every gradient law's construction.
+
+    Parameters
+    ----------
+    psi : SX
+        The heading ψ.
+    grad, hess : SX
+        ∇V = (x_s, y_s) (2×1) and ∇²V (2×2; ẏ_s is read through its (1, 0) entry).
+    K1, Ks, u_max, pi : SX or float
+        The gains of (22) and π (a symbol for exact checks).
+
+    Returns
+    -------
+    tuple of SX
+        u, ω, ψ_s = atan2(y_s, x_s) (24), e_ψs = wrap(ψ_s − ψ) (28).
+    """
+    xs, ys = grad[0], grad[1]
+    ds2 = xs**2 + ys**2
+    psi_s = ca.atan2(ys, xs)
+    e = wrap(psi_s - psi)
+    u = -ca.tanh(K1 * ca.sqrt(ds2) * _p(e, pi)) * u_max  # the potential's π, if an input
+    grad_dot = ca.mtimes(hess, ca.vertcat(u * ca.cos(psi), u * ca.sin(psi)))
+    psi_s_dot = (grad_dot[1] * xs - ys * grad_dot[0]) / ca.fmax(ds2, EPS)
+    omega = psi_s_dot + Ks * ca.tanh(e)
+    return u, omega, psi_s, e
+
+
+@cache
+def gradient_law_on_derivatives() -> ca.Function:
+    """The law (22)–(24) with ∇V and ∇²V as inputs: (ψ, grad_V, hess_V, K1, Ks, u_max, pi) -> (u, ω, ψ_s, e_ψs).
+
+    The same construction as every gradient law's outputs (:func:`_gradient_law`), for the checks of
+    eq. (30) in the variables ∇V, ∇²V (``hess_V`` is a full 2×2 input: the law reads its (1, 0) entry
+    for ẏ_s).
+    """
+    psi, grad, hess = ca.SX.sym("psi"), ca.SX.sym("grad_V", 2), ca.SX.sym("hess_V", 2, 2)
+    K1, Ks, u_max, pi = _scalars("K1", "Ks", "u_max", "pi")
+    return ca.Function(
+        "gradient_law_on_derivatives",
+        [psi, grad, hess, K1, Ks, u_max, pi],
+        list(law_from_derivatives(psi, grad, hess, K1, Ks, u_max, pi)),
+        ["psi", "grad_V", "hess_V", "K1", "Ks", "u_max", "pi"],
+        ["u", "omega", "psi_s", "e_psi_s"],
+    )
+
+
+def _gradient_law(name, potential: ca.Function, fixed: dict[str, ca.SX], with_hessian: bool = False) -> ca.Function:
     """Law (22)–(24) on a potential V(q, …): the structure shared by the obstacle laws.
 
     (x_s, y_s) = ∇V (the derived counterpart of (23)), ψ_s = atan2(y_s, x_s) (24),
     e_ψs = wrap(ψ_s − ψ) (28),
     u = −tanh[K₁ √(x_s² + y_s²) p(e_ψs)] u_max,
     ω = ψ̇_s + K_s tanh(e_ψs), ψ̇_s = (ẏ_s x_s − y_s ẋ_s)/(x_s² + y_s²)   (22),
-    with (ẋ_s, ẏ_s) = ∇²V · (u cos ψ, u sin ψ).
+    with (ẋ_s, ẏ_s) = ∇²V · (u cos ψ, u sin ψ). ``with_hessian``: a last output ``hess_V``, the
+    ∇²V node the law's ω is computed through (the other outputs are the same expressions).
     """
     q = ca.SX.sym("q", 3)
     K1, Ks, u_max = _scalars("K1", "Ks", "u_max")
@@ -148,22 +196,12 @@ def _gradient_law(name, potential: ca.Function, fixed: dict[str, ca.SX]) -> ca.F
     V = potential.call(pot_inputs)[potential.name_out(0)]
     grad = ca.gradient(V, q[:2])
     hess, _ = ca.hessian(V, q[:2])
-    xs, ys = grad[0], grad[1]
-    ds2 = xs**2 + ys**2
-    psi_s = ca.atan2(ys, xs)
-    e = wrap(psi_s - q[2])
-    u = -ca.tanh(K1 * ca.sqrt(ds2) * _p(e, fixed.get("pi", PI))) * u_max  # the potential's π, if an input
-    grad_dot = ca.mtimes(hess, ca.vertcat(u * ca.cos(q[2]), u * ca.sin(q[2])))
-    psi_s_dot = (grad_dot[1] * xs - ys * grad_dot[0]) / ca.fmax(ds2, EPS)
-    omega = psi_s_dot + Ks * ca.tanh(e)
+    u, omega, psi_s, e = law_from_derivatives(q[2], grad, hess, K1, Ks, u_max, fixed.get("pi", PI))
     names = ["q", *fixed.keys(), "K1", "Ks", "u_max"]
-    return ca.Function(
-        name,
-        [q, *fixed.values(), K1, Ks, u_max],
-        [u, omega, V, grad, psi_s, e],
-        names,
-        _GRADIENT_OUTPUTS,
-    )
+    outs, out_names = [u, omega, V, grad, psi_s, e], _GRADIENT_OUTPUTS
+    if with_hessian:
+        outs, out_names = [*outs, hess], [*out_names, "hess_V"]
+    return ca.Function(name, [q, *fixed.values(), K1, Ks, u_max], outs, names, out_names)
 
 
 def _potential_symbols(potential: ca.Function) -> dict[str, ca.SX]:
@@ -184,6 +222,18 @@ def avoidance(n: int, m: int, pi_input: bool = False) -> ca.Function:
     """
     V = fields.blf(n, m, pi_input)
     return _gradient_law(f"avoidance_n{n}_m{m}" + ("_pi" if pi_input else ""), V, _potential_symbols(V))
+
+
+@lru_cache(maxsize=None, typed=True)  # typed: True is not 1, 1.0 is not 1 (validated, not cached)
+def avoidance_with_hessian(n: int, m: int, pi_input: bool = False) -> ca.Function:
+    """:func:`avoidance` with a last output ``hess_V``: the Hessian ∇²V that its ω is computed through.
+
+    A separate Function for the checks (eq. (30) cut at ∇V, ∇²V); the outputs it shares with
+    :func:`avoidance` are the same expressions (the law itself is unchanged).
+    """
+    V = fields.blf(n, m, pi_input)
+    name = f"avoidance_n{n}_m{m}" + ("_pi" if pi_input else "") + "_hess"
+    return _gradient_law(name, V, _potential_symbols(V), with_hessian=True)
 
 
 @lru_cache(maxsize=None, typed=True)  # typed: True is not 1, 1.0 is not 1 (validated, not cached)

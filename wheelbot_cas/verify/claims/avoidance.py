@@ -9,6 +9,8 @@ import casadi as ca
 import sympy
 
 from wheelbot_cas.config.scenario import load_scenario
+from wheelbot_cas.graph import laws
+from wheelbot_cas.graph.model import EPS
 from wheelbot_cas.tape.interpreter import ExactConstant
 from wheelbot_cas.verify import checkers, decompose, search
 from wheelbot_cas.verify.claims.common import (
@@ -34,7 +36,9 @@ from wheelbot_cas.verify.claims.common import (
     ineq,
     obstacle_domain,
     obstacle_inputs,
+    obstacle_pos,
     p_printed,
+    q_state,
     run_outcome,
     varpi_sigma,
     with_exact_pi,
@@ -408,14 +412,31 @@ def _abstract_fn(name, fc, expr=None):
     return ca.Function(f"f_{label}", list(syms.values()), [out], list(_ABSTRACT), ["out"])
 
 
-def _gradient_lemmas(e, xs, ys, xsd, ysd, dom):
-    """e_ψs = E(ψ, ∇V) (a cut), its rate by the chain rule, and the ranges of ∇V and its rate on ``dom``."""
-    ec, link = decompose.cut_lemma(
+def _e_cut(e, xs, ys):
+    """e_ψs = E(ψ, ∇V): the graph's e_ψs cut at ∇V, and the lemma that it relinks."""
+    return decompose.cut_lemma(
         "e_psis = E(psi, grad V)",
         fn("e_psi_s", e),
         {"Gx": xs, "Gy": ys},
         "the graph's e_ψs is a function E of ψ and ∇V = (x_s, y_s) only (its tape with ∇V as an input)",
     )
+
+
+def _through_chi2(key, text, g_, dom):
+    """The range lemma g_ ≤ 0 on ``dom`` with χ² as a variable on pieces ending at χ_b², χ_a² (the clamp of h)."""
+    # the clamp of h at χ² = χ_b², χ_a² leaves every enclosure undefined on boxes across it; with χ² as a variable
+    # on pieces that end there, each piece decides the clamp
+    chi2 = (S["x"] - S["x_i"]) ** 2 + (S["y"] - S["y_i"]) ** 2
+    ca_, cb_ = TABLE1["chi_a"] ** 2, TABLE1["chi_b"] ** 2
+    pieces = [(0.0, cb_), (cb_, ca_), (ca_, 17.0)]
+    opts = {"inequality_options": {"n_samples": 300, "n_starts": 1}}
+    r = decompose.bound_through_node(g_fn(g_, "range"), "chi2", chi2, pieces, dom, conclusion=text, **opts)
+    return decompose.Lemma(key, text, r)
+
+
+def _gradient_lemmas(e, xs, ys, xsd, ysd, dom):
+    """e_ψs = E(ψ, ∇V) (a cut), its rate by the chain rule, and the ranges of ∇V and its rate on ``dom``."""
+    ec, link = _e_cut(e, xs, ys)
 
     def edot(v):
         return decompose.rate(ec, {"psi": v["omega"], "Gx": v["Gdx"], "Gy": v["Gdy"]}, v)
@@ -426,21 +447,22 @@ def _gradient_lemmas(e, xs, ys, xsd, ysd, dom):
         "the chain rule for e_ψs = E(ψ, ∇V(x, y)) (lemma e_psis = E(psi, grad V)): d/dt along (1), ψ̇ = ω",
         ("e_psis = E(psi, grad V)",),
     )
-    # the clamp of h at χ² = χ_b², χ_a² leaves every enclosure undefined on boxes across it; with χ² as a variable
-    # on pieces that end there, each piece decides the clamp
-    chi2 = (S["x"] - S["x_i"]) ** 2 + (S["y"] - S["y_i"]) ** 2
-    ca_, cb_ = TABLE1["chi_a"] ** 2, TABLE1["chi_b"] ** 2
-    pieces = [(0.0, cb_), (cb_, ca_), (ca_, 17.0)]
-    opts = {"inequality_options": {"n_samples": 300, "n_starts": 1}}
-    ranges = []
-    for key, text, g_ in (
-        (f"|grad V| <= {GRAD_MAX:g}", f"|∇V| ≤ {GRAD_MAX:g} on the domain", xs**2 + ys**2 - GRAD_MAX**2),
-        (f"|x_s dot| <= {RATE_MAX:g}", f"|ẋ_s| ≤ {RATE_MAX:g} on the domain", ca.fabs(xsd) - RATE_MAX),
-        (f"|y_s dot| <= {RATE_MAX:g}", f"|ẏ_s| ≤ {RATE_MAX:g} on the domain", ca.fabs(ysd) - RATE_MAX),
-    ):
-        r = decompose.bound_through_node(g_fn(g_, "range"), "chi2", chi2, pieces, dom, conclusion=text, **opts)
-        ranges.append(decompose.Lemma(key, text, r))
+    ranges = [
+        _grad_range(xs, ys, dom),
+        _through_chi2(
+            f"|x_s dot| <= {RATE_MAX:g}", f"|ẋ_s| ≤ {RATE_MAX:g} on the domain", ca.fabs(xsd) - RATE_MAX, dom
+        ),
+        _through_chi2(
+            f"|y_s dot| <= {RATE_MAX:g}", f"|ẏ_s| ≤ {RATE_MAX:g} on the domain", ca.fabs(ysd) - RATE_MAX, dom
+        ),
+    ]
     return {"link": link, "chain_rule": chain_rule, "ranges": ranges, "edot": _abstract_fn("edot", ec, edot)}
+
+
+def _grad_range(xs, ys, dom):
+    return _through_chi2(
+        f"|grad V| <= {GRAD_MAX:g}", f"|∇V| ≤ {GRAD_MAX:g} on the domain", xs**2 + ys**2 - GRAD_MAX**2, dom
+    )
 
 
 def _abstract_identity(fc, link_form, shared, label, direct):
@@ -526,10 +548,176 @@ def _dsdot(ctx):
     erratum="(30): ė_ψs = −K_s tanh(e_ψs) does not hold under (22).",
 )
 def _eq30(ctx):
-    u, w = _law_uw()
-    e = avoidance_outputs(TABLE1_N)[5]
-    derived = ddt(e, u, w)
-    return ident2(-S["Ks"] * ca.tanh(e), derived, obstacle_domain(), "eq30")
+    dom = obstacle_domain()
+    direct = None
+    if ctx.deep:  # the direct comparison on the graph (1000 points, branch cover; no proof: too large for sympy)
+        u, w = _law_uw()
+        e = avoidance_outputs(TABLE1_N)[5]
+        direct = ident2(-S["Ks"] * ca.tanh(e), ddt(e, u, w), dom, "eq30")
+    r = _eq30_chain(dom, direct)
+    if not ctx.deep:
+        r.evidence["left_to_deep"] = DEEP_EQ30
+    return r
+
+
+DEEP_EQ30 = (
+    "the direct comparison of −K_s tanh e_ψs with the graph's ė_ψs under (22) (1000 points at 50 digits, branch"
+    " cover; the proof is the lemma chain) runs with `verify --deep`"
+)
+#: the entries of ∇²V as variables of the abstract identity (30); the range lemmas prove |∂²V/∂xᵢ∂xⱼ| ≤ HESS_MAX
+HESS_MAX = 1e4
+#: |∇V| ≥ LAW_GRAD_MIN assumed in (30): the law divides by max(x_s² + y_s², EPS), which is x_s² + y_s² only where
+#: |∇V|² ≥ EPS = 1e-12 (where it is below, (30) fails by the ratio); 2e-6 keeps the box end above it in floats
+LAW_GRAD_MIN = 2e-6
+_LAW_ABSTRACT = ("Gx", "Gy", "H00", "H01", "H11", "psi")
+_LAW_GAINS = ("K1", "Ks", "u_max")
+
+
+def _law_with_hessian():
+    """The outputs of :func:`laws.avoidance_with_hessian` on the pool symbols (those of ``avoidance_outputs``)."""
+    law = laws.avoidance_with_hessian(TABLE1_N, 1, pi_input=True)
+    pot = (S["beta"], S["delta"], S["chi_a"], S["chi_b"], PI, S["K1"], S["Ks"], S["u_max"])
+    return law, law(q_state(), ca.DM([0, 0]), obstacle_pos(), *pot)
+
+
+def _law_link_lemmas(o):
+    """The law's (u, ω, ψ_s, e_ψs) are :func:`laws.law_from_derivatives` at the graph's ψ, ∇V, ∇²V, and that is
+    :func:`laws.gradient_law_on_derivatives` at their values.
+
+    ``o``: the outputs of the law with its ∇²V node as an extra output (on the pool symbols).
+    """
+    rec = laws.law_from_derivatives(S["psi"], o[3], o[6], S["K1"], S["Ks"], S["u_max"], PI)
+    plain = dict(zip(laws.avoidance(TABLE1_N, 1).name_out(), avoidance_outputs(TABLE1_N), strict=True))
+    names = laws.gradient_law_on_derivatives().name_out()
+    same = [_tape_equal_lemma(k, "", plain[k], r) for k, r in zip(names, rec, strict=True)]
+    ok = all(lem.proved for lem in same)
+    by = "the tapes of u, ω, ψ_s, e_ψs compared instruction by instruction" + ("" if ok else ": DIFFERENT")
+    return [
+        decompose.Lemma(
+            "law = law(psi, grad V, hess V)",
+            "the law's u, ω, ψ_s, e_ψs are law_from_derivatives (the construction every gradient law uses) at ψ, the"
+            " graph's ∇V and the ∇²V node of the law (exposed by avoidance_with_hessian, a separate Function)",
+            checkers.Result("proved" if ok else "inconclusive", {"by": by}),
+        ),
+        decompose.fact(
+            "one construction",
+            "law_from_derivatives at the graph's ∇V, ∇²V has the values of gradient_law_on_derivatives at theirs",
+            "gradient_law_on_derivatives is law_from_derivatives on symbols; built on expressions, CasADi rewrites"
+            " some operations as it builds them (x + (−y) as x − y, if_else_zero(c, v)·w as if_else_zero(c, v·w)),"
+            " exact for the finite values of the domain (range lemmas)",
+            ("law = law(psi, grad V, hess V)",),
+        ),
+    ]
+
+
+def _tape_equal_lemma(name, statement, a, b):
+    """a ≡ b (expressions of the pool symbols) because their Functions have the same tape."""
+    both = fn("both", [a, b])  # the same inputs for both (the symbols either uses)
+    ins = both.sx_in()
+    a_b = both.call(ins)[0]
+    ok = decompose.same_tape(ca.Function("a", ins, [a_b[0]]), ca.Function("b", ins, [a_b[1]]))
+    by = "the same tape instruction by instruction" + ("" if ok else ": NOT the same tape")
+    return decompose.Lemma(name, statement, checkers.Result("proved" if ok else "inconclusive", {"by": by}))
+
+
+def _law_abstract_domain():
+    box = (
+        ("r", LAW_GRAD_MIN, GRAD_MAX),
+        ("phi", _MINUS_PI, PI_EXACT),
+        *((h, -HESS_MAX, HESS_MAX) for h in ("H00", "H01", "H10", "H11")),
+        ("psi", -math.pi, math.pi),
+    )
+
+    def inputs(v):
+        out = {**{k: TABLE1[k] for k in _LAW_GAINS}, **v}
+        out["Gx"], out["Gy"] = v["r"] * ca.cos(v["phi"]), v["r"] * ca.sin(v["phi"])
+        return out
+
+    text = (
+        f"∇V = r (cos φ, sin φ), r ∈ [{LAW_GRAD_MIN:g}, {GRAD_MAX:g}], φ ∈ [−π, π]; the four entries of ∇²V in"
+        f" [−{HESS_MAX:g}, {HESS_MAX:g}]; ψ ∈ [−π, π]; Table 1's K1, K_s, u_max"
+    )
+    return checkers.Domain("abstract-law", with_exact_pi(box), inputs, text)
+
+
+def _law_abstract_fns(rate_entries=("H00", "H01", "H10", "H11")):
+    """The graph's ė_ψs under (22) by the chain rule, and −K_s tanh e_ψs, as Functions of ∇V, ∇²V, ψ and the gains.
+
+    ``rate_entries``: the entries of ∇²V the rate of ∇V is computed with (row by row; tests give wrong ones).
+    """
+    names = ("Gx", "Gy", "H00", "H01", "H10", "H11", "psi", *_LAW_GAINS, "pi")
+    syms = {n: ca.SX.sym(n) for n in names}
+    od = laws.gradient_law_on_derivatives()
+    grad = ca.vertcat(syms["Gx"], syms["Gy"])
+    hess = ca.blockcat([[syms["H00"], syms["H01"]], [syms["H10"], syms["H11"]]])
+    vals = {**syms, "grad_V": grad, "hess_V": hess}
+    u, omega, _, e = od.call([vals[n] for n in od.name_in()])
+    a, b = u * ca.cos(syms["psi"]), u * ca.sin(syms["psi"])
+    # the rate of ∇V along (1) is its Jacobian times (ẋ, ẏ); the Hessian lemmas say that is the law's ∇²V
+    h00, h01, h10, h11 = (syms[k] for k in rate_entries)
+    g_dot = ca.vertcat(h00 * a + h01 * b, h10 * a + h11 * b)
+    edot = ca.jtimes(e, ca.vertcat(syms["psi"], grad), ca.vertcat(omega, g_dot))
+    return [
+        ca.Function(f"f_{label}", list(syms.values()), [expr], list(names), ["out"])
+        for label, expr in (("edot_law", edot), ("minus_Ks_tanh_e", -syms["Ks"] * ca.tanh(e)))
+    ]
+
+
+def _eq30_chain(dom, direct):
+    """(30) from lemmas: the law cut at ∇V and ∇²V, the graph's ∇²V is the Jacobian of ∇V, an abstract identity."""
+    _, o = _law_with_hessian()
+    g, hess = o[3], o[6]
+    xs, ys = g[0], g[1]
+    jac = ca.jacobian(g, q_state()[:2])
+    hess_lemmas = [
+        _tape_equal_lemma(
+            "H10 = H01", "the law's ∇²V is symmetric: its (1, 0) entry is its (0, 1) entry", hess[1, 0], hess[0, 1]
+        ),
+        _tape_equal_lemma("H00 = d(x_s)/dx", "the law's ∂²V/∂x² is AD's ∂x_s/∂x", hess[0, 0], jac[0, 0]),
+        _tape_equal_lemma("H01 = d(x_s)/dy", "the law's ∂²V/∂x∂y is AD's ∂x_s/∂y", hess[0, 1], jac[0, 1]),
+        _tape_equal_lemma("H11 = d(y_s)/dy", "the law's ∂²V/∂y² is AD's ∂y_s/∂y", hess[1, 1], jac[1, 1]),
+        decompose.Lemma(
+            "d(x_s)/dy = d(y_s)/dx",
+            "AD's ∂x_s/∂y ≡ ∂y_s/∂x on the domain (so the law's (1, 0) entry is the rate of y_s in x)",
+            decompose.timed(ident2, jac[0, 1], jac[1, 0], dom, "eq30_schwarz"),
+        ),
+    ]
+    chain_rule = decompose.fact(
+        "chain rule",
+        "the graph's ė_ψs under (22) = ∂E/∂ψ ω + ∂E/∂∇V · J(u cos ψ, u sin ψ), J the Jacobian of the graph's ∇V",
+        "the chain rule for e_ψs = E(ψ, ∇V(x, y)) along (1) with (u, ω) of (22): ψ̇ = ω, (ẋ, ẏ) = u(cos ψ, sin ψ)",
+        ("law = law(psi, grad V, hess V)", "one construction"),
+    )
+    entries = {"H00": hess[0, 0], "H01": hess[0, 1], "H10": hess[1, 0], "H11": hess[1, 1]}
+    ranges = [_grad_range(xs, ys, dom)] + [
+        _through_chi2(f"|{k}| <= {HESS_MAX:g}", f"|{k}| ≤ {HESS_MAX:g} on the domain", ca.fabs(v) - HESS_MAX, dom)
+        for k, v in entries.items()
+        if k != "H10"  # the same tape as H01 (lemma H10 = H01)
+    ]
+    lhs, rhs = _law_abstract_fns()
+    ident_abs = decompose.timed(checkers.check_identity, lhs, rhs, _law_abstract_domain())
+    lemmas = [
+        *_law_link_lemmas(o),
+        *hess_lemmas,
+        chain_rule,
+        decompose.Lemma(
+            "(30) abstract",
+            "in the variables ∇V = r(cos φ, sin φ), ∇²V and ψ: ∂E/∂ψ Ω + ∂E/∂∇V · ∇²V (U cos ψ, U sin ψ) ≡"
+            " −K_s tanh E, (U, Ω, E) the law on ∇V, ∇²V (gradient_law_on_derivatives)",
+            ident_abs,
+        ),
+        *ranges,
+    ]
+    return decompose.chain(
+        f"with (22): ė_ψs = −K_s tanh e_ψs at every point of the domain where |∇V| ≥ {LAW_GRAD_MIN:g} (assumed:"
+        f" ψ_s = atan2(y_s, x_s) is undefined where ∇V = 0, at the critical points of V; the law's"
+        f" max(x_s² + y_s², {EPS:g}) is x_s² + y_s² there)",
+        lemmas,
+        direct,
+        rule="the law's ∇²V times (u cos ψ, u sin ψ) is the rate of ∇V (the Hessian lemmas), so the graph's ė_ψs and"
+        " −K_s tanh e_ψs are the two abstract functions at the graph's ∇V, ∇²V, ψ, which lie in the abstract box"
+        f" (range lemmas; |∇V| ≥ {LAW_GRAD_MIN:g} assumed)",
+    )
 
 
 @claim(
@@ -567,6 +755,7 @@ def _eq25_omega(ctx):
         "obstacle-field",
         with_exact_pi((("chi", 1.0, 6.0), ("theta", -math.pi, math.pi), ("psi", -math.pi, math.pi))),
         obstacle_inputs,
+        obstacle_pos,
         "robot at χ ∈ [χ_b, 6] from the obstacle at (4, 4), any angle and heading; Table 1, n = 1, "
         f"ω_max = {OMEGA_MAX:g} rad/s (the bundled scenarios' choice; (25) asks K1 u_max = 0.02 ≤ ω_max).",
     )
