@@ -755,7 +755,6 @@ def _eq25_omega(ctx):
         "obstacle-field",
         with_exact_pi((("chi", 1.0, 6.0), ("theta", -math.pi, math.pi), ("psi", -math.pi, math.pi))),
         obstacle_inputs,
-        obstacle_pos,
         "robot at χ ∈ [χ_b, 6] from the obstacle at (4, 4), any angle and heading; Table 1, n = 1, "
         f"ω_max = {OMEGA_MAX:g} rad/s (the bundled scenarios' choice; (25) asks K1 u_max = 0.02 ≤ ω_max).",
     )
