@@ -359,10 +359,17 @@ def _eq29(ctx):
             " its rate (ẋ_s, ẏ_s) and ψ, u, ω (its tape with those nodes as inputs)",
         )
         res[label] = _abstract_identity(fc, link, shared, f"(29) {tag}", direct[label])
+        shared = {**shared, "ranges": [_same_as(lem, labels[0]) for lem in shared["ranges"]]}
     r = checkers.combine(res)
     if not ctx.deep:
         r.evidence["left_to_deep"] = DEEP_EQ29
     return r
+
+
+def _same_as(lem, where):
+    """``lem`` again, recorded by reference (its proof, and its certificates, are in ``where``'s chain)."""
+    ev = {"same_as": f"the lemma {lem.name!r} of the {where}'s chain (one proof, recorded once)"}
+    return decompose.Lemma(lem.name, lem.statement, checkers.Result(lem.result.verdict, ev), lem.uses)
 
 
 DEEP_EQ29 = (
