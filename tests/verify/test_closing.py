@@ -66,3 +66,11 @@ def test_eq30_chain_proved_with_its_assumption():
     assert r.verdict == "proved"
     assert f"|∇V| ≥ {A.LAW_GRAD_MIN:g}" in r.evidence["conclusion"]
     assert all(line.endswith("proved") or "proved (uses" in line for line in r.evidence["chain"])
+
+
+@pytest.mark.parametrize("verdict", ["proved", "inconclusive", "holds-numerically"])
+def test_lemma_by_reference_keeps_the_verdict(verdict):
+    lem = A.decompose.Lemma("r", "a range", checkers.Result(verdict, {"proof": {"proved": verdict == "proved"}}))
+    ref = A._same_as(lem, "first form")
+    assert ref.result.verdict == verdict and ref.proved == (verdict == "proved")
+    assert "proof" not in ref.result.evidence  # counted (and certified) once, in the first chain
