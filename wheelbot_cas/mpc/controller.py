@@ -3,7 +3,9 @@
 :class:`MPCController` holds the solvers of :func:`wheelbot_cas.mpc.solvers.build_nlp` for one
 scenario, calls them on numpy arrays bound once, warm-starts each solve from the previous plan
 (and its multipliers) shifted by one interval, and falls back to that shifted plan — a safe stop
-v = 0 when no plan is left — when a solve fails. The closed loop around it is
+v = 0 when no plan is left — when a solve fails. With the real-time iteration (``solver = "rti"``)
+a failed cold solve still gives the next QP its linearisation point (its last iterate), so the RTI
+does not depend on a converged first NLP solve. The closed loop around it is
 :func:`wheelbot_cas.mpc.closed_loop.simulate_mpc`.
 """
 
@@ -85,7 +87,8 @@ class MPCController:
     Call :meth:`update` with the measured state and the input applied before; it solves
     the OCP, and returns the first input of the plan. A failed or non-converged solve
     (or an exception) is counted; the previous plan, shifted, is applied instead, or
-    v = 0 (safe stop) when no plan is left.
+    v = 0 (safe stop) when no plan is left. The RTI then linearises at the failed cold solve's
+    last iterate (:meth:`_rti_start`) instead of solving cold again at the next update.
     """
 
     def __init__(self, scenario: Scenario, settings: MPCSettings | None = None):
@@ -233,10 +236,30 @@ class MPCController:
             self._lam = (self.shift_multipliers_x(lam_x), self.shift_multipliers_g(lam_g))
         else:
             v = self._fallback()
+            if self.nlp.rti is not None and self._plan is None:
+                self._rti_start(q, w, lam_g)
         self.last_feedback_time = elapsed
         if self.nlp.rti is not None:
             elapsed += self._rti_prepare(v)
         return v, success, status, iters, elapsed
+
+    def _rti_start(self, q: np.ndarray, w: np.ndarray | None, lam_g: np.ndarray | None) -> None:
+        """After a failed cold solve with no plan left: linearise the next RTI at its last iterate.
+
+        An RTI needs a linearisation point, not a converged NLP (acados' RTI starts from a guess):
+        the cold solve's last iterate ``w`` with its multipliers ``lam_g``, or, when it has none
+        or a non-finite one (an exception), :meth:`cold_guess` with zero multipliers. The point is
+        not shifted (the safe stop v = 0 was applied, so the next state is about ``q``) and is no
+        plan: none of its inputs is ever applied (``_plan_age`` at its limit, so a failed first QP
+        stops safely and the next update solves cold again). Without this every update re-tried
+        the cold solve, and a start it cannot solve within ``max_iter`` never moved the robot.
+        """
+        lay = self.nlp.layout
+        finite = w is not None and lam_g is not None and bool(np.all(np.isfinite(w)) and np.all(np.isfinite(lam_g)))
+        self._plan = w.copy() if finite else self.cold_guess(q)
+        self._plan[lay.q(0)] = q
+        self._lam = (np.zeros(lay.n_w), lam_g.copy() if finite else np.zeros(lay.n_g))
+        self._plan_age = lay.N - 1
 
     def _fallback(self) -> np.ndarray:
         """The input after a failed solve: the shifted previous plan, or v = 0 when none is left."""
