@@ -131,6 +131,7 @@ class MPCController:
         self._lam: tuple[np.ndarray, np.ndarray] | None = None
         self._plan_age = 0
         self._prepared = False  # RTI: a QP is prepared around the shifted plan
+        self._restart: np.ndarray | None = None  # the next cold solve's guess (a failed cold solve's iterate)
         self.last_feedback_time = 0.0
         self.last_cold = True
 
@@ -216,7 +217,7 @@ class MPCController:
             return self._rti_update(q)
         warm = s.warm_start and self._plan is not None
         self.last_cold = not warm
-        w0 = self._plan.copy() if warm else self.cold_guess(q)
+        w0 = self._plan.copy() if warm else self._cold_start(q)
         if warm:
             w0[self.nlp.layout.q(0)] = q
         lam = self._lam if (warm and s.warm_duals and self._lam is not None) else (None, None)
@@ -236,12 +237,27 @@ class MPCController:
             self._lam = (self.shift_multipliers_x(lam_x), self.shift_multipliers_g(lam_g))
         else:
             v = self._fallback()
-            if self.nlp.rti is not None and self._plan is None:
+            if self._plan is None and self.nlp.rti is not None:
                 self._rti_start(q, w, lam_g)
+            elif self._plan is None and not warm and w is not None and np.all(np.isfinite(w)):
+                self._restart = w.copy()
         self.last_feedback_time = elapsed
         if self.nlp.rti is not None:
             elapsed += self._rti_prepare(v)
         return v, success, status, iters, elapsed
+
+    def _cold_start(self, q: np.ndarray) -> np.ndarray:
+        """Initial guess of a cold solve: a failed cold solve's last iterate (once), else :meth:`cold_guess`.
+
+        A cold solve that stopped at ``max_iter`` (IPOPT needs 103 iterations from the held state on
+        ``compare --suite random``'s case r007, ``max_iter`` is 100) goes on from where it stopped at
+        the next update instead of starting over from the same guess and failing the same way.
+        """
+        w, self._restart = self._restart, None
+        if w is None:
+            return self.cold_guess(q)
+        w[self.nlp.layout.q(0)] = q
+        return w
 
     def _rti_start(self, q: np.ndarray, w: np.ndarray | None, lam_g: np.ndarray | None) -> None:
         """After a failed cold solve with no plan left: linearise the next RTI at its last iterate.
