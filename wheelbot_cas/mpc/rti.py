@@ -22,6 +22,10 @@ point method bundled with CasADi), condensed into blocks of consecutive interval
   state depend on it (x̃₀ = (q(t), v_prev) is linear, posed as bounds of Δx̃₀), so the feedback
   writes those three numbers, solves the QP and reads the first input off the condensed solution —
   the latency a robot sees. The expansion to every stage's step and multiplier follows.
+
+The first linearisation point comes from one cold IPOPT solve; it need not converge (as acados'
+RTI starts from a guess): a failed cold solve's last iterate — or the state held over the horizon
+when it has none — is linearised at instead (:class:`~wheelbot_cas.mpc.controller.MPCController`).
 """
 
 from __future__ import annotations
