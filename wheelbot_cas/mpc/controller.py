@@ -88,7 +88,8 @@ class MPCController:
     the OCP, and returns the first input of the plan. A failed or non-converged solve
     (or an exception) is counted; the previous plan, shifted, is applied instead, or
     v = 0 (safe stop) when no plan is left. The RTI then linearises at the failed cold solve's
-    last iterate (:meth:`_rti_start`) instead of solving cold again at the next update.
+    last iterate (:meth:`_rti_start`) instead of solving cold again at the next update; the NLP
+    solvers start their next cold solve from it (:meth:`_cold_start`).
     """
 
     def __init__(self, scenario: Scenario, settings: MPCSettings | None = None):
