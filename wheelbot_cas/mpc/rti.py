@@ -46,7 +46,7 @@ from wheelbot_cas.mpc.ocp import OCP, Layout, param_layout
 #: the exact Hessian has none, e.g. the heading in the terminal stage).
 REGULARISATION = 1e-6
 #: Compiler flags of the RTI's preparation Function (as for the NLP functions: ``-O1``).
-RTI_FLAGS = ("-O1",)
+RTI_FLAGS = ("-O1", "-ffp-contract=off")  # no FMA contraction: the rounding of the VM
 
 
 def modified_cholesky(H: ca.SX, delta: float = REGULARISATION) -> ca.SX:

@@ -25,8 +25,10 @@ from wheelbot_cas.mpc.rti import RTI
 #: timings in ``stats()``, a failed solve reported in the stats (not raised).
 COMMON_OPTIONS = {"expand": True, "print_time": False, "record_time": True, "error_on_fail": False}
 #: Optimisation flag of the compiled NLP functions (``codegen``): ``-O1`` gave the run time of
-#: ``-O2`` for half its compile time (README, "MPC").
-CODEGEN_FLAGS = ("-O1",)
+#: ``-O2`` for half its compile time (README, "MPC"). ``-ffp-contract=off``: no fused multiply-add
+#: (gcc contracts by default where the target has FMA, e.g. aarch64), so the compiled functions
+#: round as the CasADi VM does and the C and VM solves stay bit-identical (tested).
+CODEGEN_FLAGS = ("-O1", "-ffp-contract=off")
 
 
 @dataclass
