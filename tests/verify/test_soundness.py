@@ -688,6 +688,36 @@ FALSE_CLAIMS = [
         must_refute=False,
         exact_witness=lambda: sympy.Piecewise((1, sympy.Eq(sympy.sqrt(2) ** 2, 2)), (0, True)) != 0,
     ),
+    # ---- sympy's form undefined where the tape is not (review of `proofs`, finding 1) ------------------------
+    F(
+        "atan2_origin_identity",
+        "identity",
+        {"y": (-1.0, 2.0), "x": (-1.0, 2.0)},
+        lambda v: (ca.cos(ca.atan2(v["y"], v["x"])), -ca.cos(ca.atan2((1 - v["y"]) - 1, (1 - v["x"]) - 1))),
+        "Off the origin the rhs is -cos(atan2(-y, -x)) = cos(atan2(y, x)), but at (0, 0) the tape's atan2(0, 0) = 0 "
+        "gives lhs = 1, rhs = -1. sympy writes cos(atan2(y, x)) as x/sqrt(x^2 + y^2), undefined exactly there.",
+        witness={"y": 0.0, "x": 0.0},
+    ),
+    F(
+        "atan2_origin_inequality",
+        "inequality",
+        {"y": (-1.0, 2.0), "x": (-1.0, 2.0)},
+        lambda v: ca.cos(ca.atan2(v["y"], v["x"])) * ca.cos(ca.atan2((1 - v["y"]) - 1, (1 - v["x"]) - 1)),
+        "g = -cos^2(atan2(y, x)) <= 0 off the origin; at (0, 0) the tape gives cos(0) cos(0) = 1 > 0.",
+        witness={"y": 0.0, "x": 0.0},
+    ),
+    F(
+        "tan_atan2_times_x",
+        "identity",
+        {"y": (-1.0, 2.0), "x": (-1.0, 2.0)},
+        lambda v: (ca.tan(ca.atan2(v["y"], v["x"])) * v["x"], v["y"]),
+        "sympy writes tan(atan2(y, x)) * x as y/x * x = y; at x = 0, y = 0.7 the tape (and any finite-precision "
+        "reading) gives tan(atan2(0.7, 0)) * 0 = 0 != 0.7. In exact reals tan(pi/2) is undefined, so no point where "
+        "both sides are defined and differ exists: a sound method cannot refute it, only refuse to prove it "
+        "(inconclusive).",
+        must_refute=False,
+        witness={"y": 0.7, "x": 0.0},
+    ),
     F(
         "margin_below_float_grid",
         "inequality",
@@ -706,6 +736,17 @@ FALSE_CLAIMS = [
 
 TRUE_CLAIMS = [
     # ---- identities ----------------------------------------------------------------------
+    T(
+        "atan2_pythagoras_at_origin",
+        "identity",
+        {"y": (-1.0, 2.0), "x": (-1.0, 2.0)},
+        lambda v: (
+            2 * ca.sin(ca.atan2(v["y"], v["x"])) * ca.cos(ca.atan2(v["y"], v["x"])),
+            ca.sin(2 * ca.atan2(v["y"], v["x"])),
+        ),
+        "2 sin t cos t = sin 2t, t = atan2(y, x), also at the origin, where atan2(0, 0) = 0 (the slice y = x = 0 is"
+        " checked on its own).",
+    ),
     T(
         "pythagoras_trig",
         "identity",

@@ -30,7 +30,7 @@ import sympy
 
 from wheelbot_cas.tape import interpreter
 
-__all__ = ["AssignedSympyArithmetic", "NoBranch", "Infeasible", "branch_expressions"]
+__all__ = ["AssignedSympyArithmetic", "NoBranch", "Infeasible", "branch_expressions", "undefined_where"]
 
 _OO = sympy.oo
 
@@ -143,8 +143,41 @@ class AssignedSympyArithmetic:
         t[ca.OP_NOT] = lambda x: sympy.Integer(int(self._const(x) == 0))
         t[ca.OP_AND] = lambda x, y: sympy.Integer(int(self._const(x) != 0 and self._const(y) != 0))
         t[ca.OP_OR] = lambda x, y: sympy.Integer(int(self._const(x) != 0 or self._const(y) != 0))
-        self.table = t
+        for op, fn in _UNEVALUATED_OF_ATAN2.items():
+            t[op] = _trig_of_atan2(fn, t[op])
+        self._scanned: list = []
+        self._seen: set = set()
+        self.table = {k: self._watched(k, f) for k, f in t.items()}
         self._sym = sym
+
+    def _watched(self, op, f):
+        """``f`` whose every result is scanned for where sympy's form of it is undefined (:func:`undefined_where`)."""
+
+        def g(*args):
+            if op in _TAPE_NODE:  # the operation itself, before sympy rewrites it (x/x is 1 at once)
+                node = _TAPE_NODE[op](*(sympy.sympify(a) for a in args))
+                for c in _node_conditions(node):
+                    c = _normalised(c)
+                    if c not in self._scanned and not any(a.is_number and _contains(iv, a) is False for a, iv in c):
+                        self._scanned.append(c)
+            r = f(*args)
+            if isinstance(r, sympy.Basic):
+                for c in undefined_where(r, self._seen):
+                    if c not in self._scanned:
+                        self._scanned.append(c)
+            return r
+
+        return g
+
+    @property
+    def undefined(self) -> list:
+        """Where sympy's form of the branch, or one of the tape's operations read in real arithmetic, is undefined.
+
+        A conjunction ((expr, interval), …) each. A reduction of lhs − rhs to 0 holds only off these sets. They
+        are all kept, also those where the real operation is undefined: the tape's C arithmetic may still give a
+        number there (atan2(0, 0) = 0, 1/±0 = ±inf and atan(±inf) = ±π/2, fmin(NaN, y) = y, tan(fl(π/2)) finite).
+        """
+        return list(self._scanned)
 
     def const(self, c):
         return interpreter.exact_constant(c)
@@ -224,6 +257,8 @@ class AssignedSympyArithmetic:
 
     def _atan2(self, y, x):
         self._next()  # the side of the cut: the formula atan2(y, x) is the same on every side
+        if sympy.sympify(y) == 0 and sympy.sympify(x) == 0:
+            return sympy.Integer(0)  # C's atan2(0, 0) = 0 (sympy's is undefined)
         return sympy.atan2(y, x)
 
     # -- after the walk -----------------------------------------------------------
@@ -258,6 +293,123 @@ class AssignedSympyArithmetic:
         return [(p, iv[0]) for p, iv in keyed.items() if iv[0] == iv[2] and iv[1] and iv[3]]
 
 
+#: functions defined (finite, real) at every real argument: no condition
+_TOTAL = (
+    sympy.sin,
+    sympy.cos,
+    sympy.exp,
+    sympy.atan,
+    sympy.sinh,
+    sympy.cosh,
+    sympy.tanh,
+    sympy.asinh,
+    sympy.Abs,
+    sympy.sign,
+    sympy.Min,
+    sympy.Max,
+    sympy.floor,
+    sympy.ceiling,
+)
+_OUTSIDE_UNIT = (_interval(-_OO, 0, -1, 0), _interval(1, 0, _OO, 0))  # |u| > 1
+_UNDEFINED_ARGS = {
+    sympy.log: (_NONPOS,),
+    sympy.asin: _OUTSIDE_UNIT,
+    sympy.acos: _OUTSIDE_UNIT,
+    sympy.atanh: (_interval(-_OO, 0, -1, 1), _interval(1, 1, _OO, 0)),
+    sympy.acosh: (_interval(-_OO, 0, 1, 0),),
+}
+#: a condition that holds everywhere (0 ∈ {0}): sympy's form is undefined on the whole box
+_ALWAYS = ((sympy.Integer(0), _ZERO),)
+
+
+def _node_conditions(e) -> list:
+    """Where the outermost operation of the sympy expression ``e`` is undefined, given its arguments are defined.
+
+    Each condition is a conjunction ((expr, interval), …): ``e`` is undefined where every expr lies in its
+    interval. An operation this does not know is undefined nowhere only if it is listed as total; any other
+    gets a condition that holds everywhere (so no proof rests on it).
+    """
+    if e in (sympy.nan, sympy.zoo, sympy.oo, -sympy.oo, sympy.I):
+        return [_ALWAYS]
+    if e.is_Atom or isinstance(e, sympy.Add | sympy.Mul):
+        return []
+    if isinstance(e, sympy.Pow):
+        b, x = e.args
+        if x.is_Integer:
+            return [((b, _ZERO),)] if x < 0 else []
+        if x.is_Rational:  # a root: b < 0 is not real; b = 0 with a negative exponent is infinite
+            return [((b, _NEG),)] + ([((b, _ZERO),)] if x < 0 else [])
+        return [((b, _NONPOS),)]
+    if isinstance(e, sympy.atan2):  # the tape's atan2(0, 0) is 0; sympy's is undefined
+        return [((e.args[0], _ZERO), (e.args[1], _ZERO))]
+    if isinstance(e, sympy.tan):
+        return [((sympy.cos(e.args[0]), _ZERO),)]
+    if e.func in _UNDEFINED_ARGS:
+        return [((e.args[0], iv),) for iv in _UNDEFINED_ARGS[e.func]]
+    if e.func in _TOTAL:
+        return []
+    return [_ALWAYS]
+
+
+def _normalised(c) -> tuple:
+    return tuple((sympy.sympify(a), iv) for a, iv in c)
+
+
+#: the tape's operations as unevaluated sympy nodes (where they are undefined in real arithmetic, before sympy
+#: simplifies the result: x/x is 1 at once, sqrt(x)**2 is x)
+_TAPE_NODE = {
+    ca.OP_DIV: lambda a, b: sympy.Pow(b, -1, evaluate=False),
+    ca.OP_INV: lambda a: sympy.Pow(a, -1, evaluate=False),
+    ca.OP_SQRT: lambda a: sympy.Pow(a, sympy.Rational(1, 2), evaluate=False),
+    ca.OP_POW: lambda a, b: sympy.Pow(a, b, evaluate=False),
+    ca.OP_CONSTPOW: lambda a, b: sympy.Pow(a, b, evaluate=False),
+    ca.OP_LOG: lambda a: sympy.log(a, evaluate=False),
+    ca.OP_TAN: lambda a: sympy.tan(a, evaluate=False),
+    ca.OP_ASIN: lambda a: sympy.asin(a, evaluate=False),
+    ca.OP_ACOS: lambda a: sympy.acos(a, evaluate=False),
+    ca.OP_ATANH: lambda a: sympy.atanh(a, evaluate=False),
+    ca.OP_ACOSH: lambda a: sympy.acosh(a, evaluate=False),
+}
+#: sin, cos, tan of an atan2 are kept unevaluated: sympy would write cos(atan2(y, x)) as x/√(x² + y²), whose
+#: undefined set (x² + y² = 0) is the origin again but not as a linear condition the checkers can pin
+_UNEVALUATED_OF_ATAN2 = {ca.OP_SIN: sympy.sin, ca.OP_COS: sympy.cos, ca.OP_TAN: sympy.tan}
+
+
+def _trig_of_atan2(fn, evaluated):
+    def g(a):
+        if isinstance(a, sympy.atan2):
+            return fn(a, evaluate=False)
+        return evaluated(a)
+
+    return g
+
+
+def undefined_where(e, seen: set | None = None) -> list:
+    """The conditions under which the sympy expression ``e`` (or a sub-expression) is undefined.
+
+    A symbolic proof about ``e`` (a reduction of lhs − rhs to 0) holds only where ``e`` is defined; the tape it
+    was read from may be defined elsewhere: C's atan2(0, 0) = 0, and sympy rewrites as it builds
+    (cos(atan2(y, x)) → x/√(x² + y²), tan(atan2(y, x)) → y/x, then y/x·x → y), so the conditions are collected
+    from every result as it is built (``seen``: sub-expressions already scanned). Each condition is a
+    conjunction of (expr, interval); the caller must show each one empty on its box.
+    """
+    seen = set() if seen is None else seen
+    out: list = []
+    stack = [sympy.sympify(e)]
+    while stack:
+        z = stack.pop()
+        if z in seen:
+            continue
+        seen.add(z)
+        for c in _node_conditions(z):
+            c = _normalised(c)
+            if any(a.is_number and _contains(iv, a) is False for a, iv in c):
+                continue  # a number outside the interval: never undefined
+            out.append(c)
+        stack.extend(z.args)
+    return out
+
+
 def linear_solution(p, v, variables):
     """A variable s and its value from p = v when p is linear in s with a nonzero numeric coefficient, else None."""
     for s in sorted(p.free_symbols & set(variables), key=str):
@@ -279,3 +431,8 @@ def branch_expressions(f: ca.Function, values, outcomes):
     if arith.i != len(arith.outcomes):
         raise NoBranch("more outcomes than branch operations")
     return out, arith
+
+
+def interval_zero():
+    """The interval {0} (a condition ``expr = 0``)."""
+    return _ZERO

@@ -121,7 +121,7 @@ class IntervalArithmetic:
     * ``atan2(Y, X)``: at the corners of the rectangle when it cannot meet the branch cut
       {x ≤ 0, y = 0} (the angle is continuous there and a rectangle missing the origin
       sees its extreme rays through corners); [0, π] on the closed upper half plane;
-      otherwise [−π, π].
+      0 at the point (0, 0) (C's atan2(0, 0)); otherwise [−π, π].
     * :attr:`jump` records whether an operation may be discontinuous on the box (then a
       derivative enclosure says nothing about monotonicity there).
     * comparisons and logic give [1, 1], [0, 0] or [0, 1] (undecided); ``if_else_zero(C, X)``
@@ -366,6 +366,8 @@ class IntervalArithmetic:
         wp = self.prec + 20
         off_cut = _lt(_ZERO, x[0]) or _lt(_ZERO, y[0]) or _lt(y[1], _ZERO)  # misses {x ≤ 0, y = 0}
         upper = y[0] == _ZERO and not (_le(x[0], _ZERO) and _le(_ZERO, x[1]))  # y ≥ 0 without the origin
+        if y == (_ZERO, _ZERO) and x == (_ZERO, _ZERO):
+            return (_ZERO, _ZERO)  # C's atan2(0, 0) = 0 (the tape's meaning at the origin; sympy's is undefined)
         if not (off_cut or upper):
             self.jump = True
             return (libmp.mpf_neg(self._pi[1]), self._pi[1])

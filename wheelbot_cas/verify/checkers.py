@@ -526,6 +526,10 @@ def _boundary_points(F: ca.Function, domain: Domain, box, outs, ops, sym, dps) -
                     p = list(centre)
                     p[j] = float(cand)
                     out.append(p)
+    for cond in arith.undefined:  # where sympy's form is undefined, the tape may not be (atan2(0, 0) = 0)
+        p = _on_undefined(cond, box, sym)
+        if p is not None:
+            out.append(p)
     return out
 
 
@@ -693,11 +697,73 @@ def check_identity(
             return refuted(found)
     if max_err > HOLD_RTOL or n_bad:
         return Result("inconclusive", ev)
+
+    def where_undefined(undefined, how):
+        """None when sympy's forms are defined on the whole box (the proof stands), else the verdict without it.
+
+        A condition not shown empty by interval arithmetic that pins box variables to numbers (atan2's
+        origin: Y = X = 0 with Y, X linear) is its own branch: the identity is checked again on that slice of
+        the box (the variables fixed exactly), where the tape's value (C's atan2(0, 0) = 0) is used.
+        """
+        left = _undefined_left(undefined, _sym_vars(domain), _ranges(domain), {})
+        slices = []
+        for cond in list(left):
+            pinned = _pinned_domain(cond, domain, _sym_vars(domain))
+            if pinned is None:
+                continue
+            if pinned == "outside":
+                left.remove(cond)
+                continue
+            sub = check_identity(
+                lhs,
+                rhs,
+                pinned,
+                n_points=min(n_points, 200),
+                dps=dps,
+                seed=seed,
+                symbolic=symbolic,
+                max_groups=max_groups,
+                cover=cover,
+            )
+            slices.append(
+                {"slice": pinned.describe()["box"], "verdict": sub.verdict, "symbolic": sub.evidence.get("symbolic")}
+            )
+            if sub.verdict == "refuted":
+                ev["undefined_in_sympy_slices"] = slices
+                ev["counterexample"] = sub.evidence.get("counterexample")
+                ev["found_by"] = "the slice of the box where sympy's form is undefined but the tape is not"
+                return Result("refuted", ev, sub.counterexample)
+            if sub.verdict == "proved":
+                left.remove(cond)
+        if slices:
+            ev["undefined_in_sympy_slices"] = slices
+        if not left:
+            if undefined:
+                ev["defined"] = (
+                    f"{len(undefined)} condition(s) where sympy's form (or an operation in real arithmetic) is"
+                    " undefined: each empty on the box (interval arithmetic) or proved on its own slice"
+                )
+            return None
+        ev["undefined_in_sympy"] = [_condition_text(c) for c in left[:5]]
+        points = [p for p in (_on_undefined(c, _ranges(domain), _sym_vars(domain)) for c in left) if p is not None]
+        found = refute_at(points)
+        if found is not None:
+            return refuted(found, found_by="a point where sympy's form is undefined but the tape is not")
+        ev["symbolic"] = (
+            f"difference reduced to 0 by sympy ({how}) only where sympy's form is defined: {len(left)} condition(s)"
+            " where it is undefined (the tape may be defined there) not shown empty on the box"
+        )
+        return Result("inconclusive", ev)
+
     if cover and symbolic:
-        how = _proof_on_every_side(J, domain, ops)
-        if how is not None:  # the cover could not change this proof (it runs when the proof fails)
+        shortcut = _proof_on_every_side(J, domain, ops)
+        if shortcut is not None:  # the cover could not change this proof (it runs when the proof fails)
+            how, undefined = shortcut
             ev["branch_cover"] = {"branch_operations": len(ops), "skipped": SIDES_ONLY}
             ev["branch_groups"] = 1
+            not_defined = where_undefined(undefined, how)
+            if not_defined is not None:
+                return not_defined
             ev["symbolic"] = f"difference reduced to 0 by sympy on every branch ({how})"
             return Result("proved", ev)
     # -- branch coverage ----------------------------------------------------------------
@@ -770,6 +836,7 @@ def check_identity(
     sym = _sym_vars(domain)
     names = [v for v in sym if isinstance(v, sympy.Symbol)]
     work = []  # (kind, where, differences)
+    undefined: list = []  # where sympy's form of a branch is undefined (the proof holds only off these sets)
     n_empty = 0
     cache: dict = {}
     for sig in stable_signatures(to_prove):
@@ -791,6 +858,7 @@ def check_identity(
             n_empty += 1  # on every box it came from, some condition's enclosure misses what it requires
             continue
         diffs = [sympy.sympify(a - b) for a, b in zip(le, re_, strict=True)]
+        undefined.extend(c for c in arith.undefined if c not in undefined)
         for p, v in arith.pinned():
             sol = branches.linear_solution(p, v, names)
             if sol is not None:
@@ -834,6 +902,9 @@ def check_identity(
         ev["symbolic"] = "every branch found reduces to 0, but part of the box is not covered by the branch analysis"
         return Result("holds-numerically", ev)
     how = ", ".join(sorted(set(methods))) or "identical"
+    not_defined = where_undefined(undefined, how)
+    if not_defined is not None:
+        return not_defined
     ev["symbolic"] = f"difference reduced to 0 by sympy on every branch ({how})"
     return Result("proved", ev)
 
@@ -845,12 +916,24 @@ SIDES_ONLY = (
 )
 
 
-def _proof_on_every_side(J: ca.Function, domain: Domain, ops) -> str | None:
+def _condition_text(cond) -> str:
+    """A condition of :func:`branches.undefined_where` as text: ``x**2 + y**2 in [0, 0]`` and …"""
+
+    def iv_text(iv):
+        lo, lc, hi, hc = iv
+        return f"{'[' if lc else '('}{lo}, {hi}{']' if hc else ')'}"
+
+    return " and ".join(f"{sympy.sstr(e)[:200]} in {iv_text(iv)}" for e, iv in cond)
+
+
+def _proof_on_every_side(J: ca.Function, domain: Domain, ops) -> tuple | None:
     """How sympy reduces lhs − rhs to 0 when every branch operation of ``J`` only records atan2's side of its cut.
 
     Those outcomes do not change the formula (the tape's expression is one and the same on every side), so one
-    reduction to 0 proves the identity wherever both sides are defined; the branch cover would only look for
-    points of each side. None when not applicable or not reduced (the caller then runs the usual cover).
+    reduction to 0 proves the identity wherever sympy's forms of both sides are defined (the caller must show
+    the conditions returned, :func:`branches.undefined_where`, empty on the box); the branch cover would only look
+    for points of each side. (how, conditions), or None when not applicable or not reduced (the caller then runs
+    the usual cover).
     """
     if not ops or not all(op in interpreter.COVERAGE_ONLY_OPS for op in ops):
         return None
@@ -858,7 +941,7 @@ def _proof_on_every_side(J: ca.Function, domain: Domain, ops) -> str | None:
         return None
     sym = _sym_vars(domain)
     try:
-        (le, re_), _ = branches.branch_expressions(J, [[v] for v in sym], tuple("*" for _ in ops))
+        (le, re_), arith = branches.branch_expressions(J, [[v] for v in sym], tuple("*" for _ in ops))
     except (branches.Infeasible, branches.NoBranch):
         return None
     methods = []
@@ -870,7 +953,7 @@ def _proof_on_every_side(J: ca.Function, domain: Domain, ops) -> str | None:
         if not ok:
             return None
         methods.append(how)
-    return ", ".join(sorted(set(methods))) or "identical"
+    return ", ".join(sorted(set(methods))) or "identical", arith.undefined
 
 
 _TO_CASADI = {
@@ -926,42 +1009,186 @@ def _sx_of(e, syms: dict, consts: dict):
     raise NotImplementedError(str(e.func))
 
 
+def _enclosure_of(e, names: dict, box, cache):
+    """Interval enclosure (lo, hi) of the sympy expression ``e`` over ``box`` (None when unknown or undefined).
+
+    The expression is sympy's (so what cancels symbolically, χ_b + s·w − χ_b = s·w, cancels before it is
+    enclosed: tighter than the tape's enclosure on the same box), factored when small (w·(s − 1), not w·s − w),
+    its rational constants and π enclosed exactly.
+    """
+    if e not in cache:
+        cache[e] = None
+        try:
+            xs = {v: ca.SX.sym(str(v)) for v in names}
+            consts: dict = {}
+            e_ = sympy.factor(e) if sympy.count_ops(e) <= 60 else e
+            out = _sx_of(e_, xs, consts)
+            F = ca.Function("condition", [xs[v] for v in names] + list(consts.values()), [out])
+            cache[e] = (F, [(interpreter.ExactConstant("q", c),) * 2 for c in consts])
+        except (NotImplementedError, RuntimeError, TypeError, ValueError, AttributeError):
+            pass
+    if cache[e] is None:
+        return None
+    F, fixed = cache[e]
+    try:
+        return intervals.enclose(F, [tuple(box[i]) for i in names.values()] + fixed)[0][0]
+    except (ArithmeticError, ValueError):
+        return None
+
+
+def _misses(enc, iv) -> bool:
+    """Whether the enclosure ``enc`` (lo, hi) and the interval ``iv`` (lo, lo_closed, hi, hi_closed) are disjoint."""
+    if enc is None:
+        return False
+    lo, lc, hi, hc = iv
+    below = bool(enc[1] < lo) or (not lc and bool(enc[1] <= lo)) if lo != -sympy.oo else False
+    above = bool(enc[0] > hi) or (not hc and bool(enc[0] >= hi)) if hi != sympy.oo else False
+    return below or above
+
+
 def _impossible_on(conditions, sym, box, cache) -> bool:
     """Whether interval arithmetic shows one of ``conditions`` (expr, interval) false on all of ``box``.
 
-    The expression is sympy's (so what cancels symbolically, χ_b + s·w − χ_b = s·w, cancels before it
-    is enclosed: tighter than the tape's enclosure on the same box), its rational constants enclosed
-    exactly. Sound: True only when the required interval and the enclosure are disjoint.
+    Sound: True only when the required interval and the enclosure (:func:`_enclosure_of`) are disjoint.
     """
     names = {v: i for i, v in enumerate(sym) if isinstance(v, sympy.Symbol)}
-    for e, iv in conditions:
-        if e not in cache:
-            cache[e] = None
-            try:
-                xs = {v: ca.SX.sym(str(v)) for v in names}
-                consts: dict = {}
-                # factored, what cancels symbolically does not widen the enclosure: w·(s − 1), not w·s − w
-                e_ = sympy.factor(e) if sympy.count_ops(e) <= 60 else e
-                out = _sx_of(e_, xs, consts)
-                F = ca.Function("condition", [xs[v] for v in names] + list(consts.values()), [out])
-                cache[e] = (F, [(interpreter.ExactConstant("q", c),) * 2 for c in consts])
-            except (NotImplementedError, RuntimeError, TypeError, ValueError):
-                pass
-        if cache[e] is None:
+    return any(_misses(_enclosure_of(e, names, box, cache), iv) for e, iv in conditions)
+
+
+#: at most this many sub-boxes are enclosed to show one condition of :func:`branches.undefined_where` empty
+UNDEFINED_MAX_BOXES = 256
+
+
+def _undefined_left(undefined, sym, box, cache) -> list:
+    """The conditions of ``undefined`` (where sympy's form is undefined) not shown empty on ``box``.
+
+    Each condition is a conjunction ((expr, interval), …) (:func:`branches.undefined_where`); it is empty on a
+    sub-box when one conjunct's enclosure misses its interval. Bisection (widest variable of the condition
+    first) up to :data:`UNDEFINED_MAX_BOXES` sub-boxes; a condition left with an undecided sub-box is returned.
+    Sound: a condition is dropped only when every sub-box of a cover of ``box`` excludes it.
+    """
+    names = {v: i for i, v in enumerate(sym) if isinstance(v, sympy.Symbol)}
+    left = []
+    for cond in undefined:
+        free = {i for e, _ in cond for v, i in names.items() if v in e.free_symbols}
+        cond = (*cond, *_implied_zero(cond))
+        queue, budget, ok = [list(map(tuple, box))], UNDEFINED_MAX_BOXES, True
+        while queue:
+            b = queue.pop()
+            budget -= 1
+            if any(_misses(_enclosure_of(e, names, b, cache), iv) for e, iv in cond):
+                continue
+            widths = {i: Fraction(b[i][1]) - Fraction(b[i][0]) for i in free}
+            if budget <= 0 or not widths or max(widths.values()) == 0:
+                ok = False
+                break
+            i = max(sorted(widths), key=lambda k: widths[k])
+            m = (b[i][0] + b[i][1]) / 2
+            queue.extend([b[:i] + [(b[i][0], m)] + b[i + 1 :], b[:i] + [(m, b[i][1])] + b[i + 1 :]])
+        if not ok:
+            left.append(cond)
+    return left
+
+
+#: sums of squares with more operations than this are not simplified (:func:`_implied_zero`)
+IMPLIED_MAX_OPS = 200
+
+
+def _implied_zero(cond) -> tuple:
+    """A condition implied by several conjuncts ``eᵢ = 0``: Σ eᵢ² = 0, simplified (sin² u + cos² u is 1).
+
+    atan2(d sin θ, d cos θ) is undefined where both arguments are 0, which no box of θ excludes for each
+    argument alone; their sum of squares d² does. Sound: a conjunction with a condition it implies is the same set.
+    """
+    zeros = [e for e, iv in cond if iv == branches.interval_zero()]
+    if len(zeros) < 2:
+        return ()
+    total = sum(e**2 for e in zeros)
+    if sympy.count_ops(total) > IMPLIED_MAX_OPS:
+        return ()
+    return ((sympy.factor(sympy.trigsimp(total)), branches.interval_zero()),)
+
+
+def _pinned_domain(cond, domain: Domain, sym):
+    """``domain`` with the variables that ``cond`` pins (conjuncts ``expr = 0``, linear) fixed exactly, or None.
+
+    "outside" when a pinned value lies outside the box (the condition is empty there, exactly).
+    """
+    names = [v for v in sym if isinstance(v, sympy.Symbol)]
+    sol: dict = {}
+    for e, iv in cond:
+        if iv != branches.interval_zero():
+            return None  # an inequality does not pin: no slice
+        e = sympy.sympify(e).subs(sol)
+        if e.is_number:
+            if e != 0:
+                return "outside"
             continue
-        F, fixed = cache[e]
+        found = branches.linear_solution(e, 0, [v for v in names if v not in sol])
+        if found is None:
+            return None
+        sol = {k: v.subs(found[0], found[1]) for k, v in sol.items()}
+        sol[found[0]] = found[1]
+    if not sol or any(not v.is_number for v in sol.values()):
+        return None
+    box = []
+    for (n, lo, hi), v in zip(domain.box, sym, strict=True):
+        if v not in sol:
+            box.append((n, lo, hi))
+            continue
+        x = sympy.nsimplify(sol[v]) if not sol[v].is_Rational else sol[v]
+        lo_, hi_ = (b.exact if isinstance(b, interpreter.ExactConstant) else sympy.Rational(b) for b in (lo, hi))
         try:
-            enc = intervals.enclose(F, [tuple(box[i]) for i in names.values()] + fixed)[0][0]
-        except (ArithmeticError, ValueError):
-            enc = None
-        if enc is None:
+            if bool(x < lo_) or bool(x > hi_):
+                return "outside"
+        except TypeError:
+            return None
+        if x.is_Rational and sympy.Rational(float(x)) == x:
+            box.append((n, float(x), float(x)))
+        else:
+            c = interpreter.ExactConstant(str(x), x)
+            box.append((n, c, c))
+    fixed = ", ".join(f"{v} = {sol[v]}" for v in sorted(sol, key=str))
+    return Domain(f"{domain.name}|{fixed}", tuple(box), domain.inputs, f"{domain.description} Slice: {fixed}.")
+
+
+def _on_undefined(cond, box, sym) -> list | None:
+    """A point of the box on the set where ``cond`` pins its expressions to 0 (solved for linear variables), or None.
+
+    Candidate counterexamples: the tape is often defined where sympy's form is not (atan2(0, 0) = 0), so the
+    identity may fail exactly there.
+    """
+    names = [v for v in sym if isinstance(v, sympy.Symbol)]
+    sol: dict = {}
+    for e, iv in cond:
+        if iv != branches.interval_zero():
             continue
-        lo, lc, hi, hc = iv
-        below = bool(enc[1] < lo) or (not lc and bool(enc[1] <= lo)) if lo != -sympy.oo else False
-        above = bool(enc[0] > hi) or (not hc and bool(enc[0] >= hi)) if hi != sympy.oo else False
-        if below or above:
-            return True
-    return False
+        e = sympy.sympify(e).subs(sol)
+        found = branches.linear_solution(e, 0, [v for v in names if v not in sol])
+        if found is None:
+            return None
+        sol = {k: v.subs(found[0], found[1]) for k, v in sol.items()}
+        sol[found[0]] = found[1]
+    if not sol:
+        return None
+    centre = {
+        v: sympy.Rational(Fraction((lo + hi) / 2))
+        for v, (lo, hi) in zip(sym, box, strict=True)
+        if isinstance(v, sympy.Symbol)
+    }
+    p = []
+    for v, (lo, hi) in zip(sym, box, strict=True):
+        if not isinstance(v, sympy.Symbol):
+            p.append(lo)
+            continue
+        x = sympy.sympify(sol.get(v, centre[v])).subs(centre)
+        if not x.is_number:
+            return None
+        x = float(x)
+        if not lo <= x <= hi:
+            return None
+        p.append(x)
+    return p
 
 
 def _raw_floats(res):
@@ -1149,7 +1376,9 @@ def check_inequality(
         cov = intervals.branch_cover(G, _ranges(domain), on_decided=on_decided, priority=_upper_priority)
         if not hit:
             sym = _sym_vars(domain)
-            for box, outs, _ in cov["undecided"][:MAX_BOUNDARY_BOXES]:
+            # the whole box first: the points where sympy's form is undefined (atan2(0, 0)) lie on no branch boundary
+            boxes = [(_ranges(domain), None, None)] + cov["undecided"][:MAX_BOUNDARY_BOXES]
+            for box, outs, _ in boxes:
                 for p in _boundary_points(G, domain, box, outs, ops, sym, dps):
                     found = violation(p)
                     if found is not None:

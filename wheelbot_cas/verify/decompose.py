@@ -146,10 +146,16 @@ def chain(conclusion: str, lemmas: Sequence[Lemma], direct: Result | None = None
         return Result("proved", ev)
     open_ = [lem.name for lem in lemmas if not lem.proved]
     ev["not_proved"] = open_
-    verdict = direct.verdict if direct is not None else "holds-numerically"
-    if verdict == "proved":  # the direct check proved it on its own
+    if direct is None:
+        # no direct check: the lemmas are all there is. Only when each open lemma holds numerically does the
+        # conclusion (by the rule); a refuted or undecided lemma leaves it undecided
+        if all(lem.result.verdict in ("proved", "holds-numerically") for lem in lemmas):
+            return Result("holds-numerically", ev)
+        ev["undecided"] = "a lemma is refuted or inconclusive and there is no direct check of the conclusion"
+        return Result("inconclusive", ev)
+    if direct.verdict == "proved":  # the direct check proved it on its own
         return Result("proved", ev)
-    return Result(verdict if verdict != "refuted" else "holds-numerically", ev)
+    return Result(direct.verdict, ev)
 
 
 def timed(check: Callable, *args, **kw) -> Result:
@@ -173,14 +179,31 @@ def cover_lemma(name: str, target: tuple, pieces: Sequence[tuple]) -> Lemma:
     """
     import sympy
 
-    lo, hi = (sympy.nsimplify(x) if not isinstance(x, sympy.Basic) else x for x in target)
+    def exact(x):
+        """A double as its exact binary value (not the short decimal it prints as), a sympy number as it is."""
+        if isinstance(x, sympy.Basic):
+            return x
+        if isinstance(x, interpreter.ExactConstant):
+            return x.exact
+        return sympy.Rational(x)  # exact for int and float
+
+    def above(a, b) -> bool:
+        """a > b, decided exactly (ValueError when sympy cannot decide)."""
+        d = sympy.simplify(a - b)
+        try:
+            return bool(d > 0)
+        except TypeError as e:
+            raise ValueError(f"{name}: cannot compare {a} and {b} exactly") from e
+
+    lo, hi = (exact(x) for x in target)
+    pieces = [(exact(a), exact(b)) for a, b in pieces]
     reach = lo
-    for a, b in sorted(pieces, key=lambda ab: float(ab[0])):
-        if bool(sympy.simplify(a - reach) > 0):
+    for a, b in sorted(pieces, key=lambda ab: (sympy.N(ab[0], 50), sympy.N(ab[1], 50))):
+        if above(a, reach):
             raise ValueError(f"{name}: the pieces leave a gap at {reach}")
-        if bool(sympy.simplify(b - reach) > 0):
+        if above(b, reach):
             reach = b
-    if bool(sympy.simplify(hi - reach) > 0):
+    if above(hi, reach):
         raise ValueError(f"{name}: the pieces end at {reach}, before {hi}")
     text = " ∪ ".join(f"[{a}, {b}]" for a, b in pieces)
     return fact(name, f"{text} covers [{lo}, {hi}]", "exact endpoints (sympy)")
@@ -365,6 +388,8 @@ def factor_bound(
     if neg % 2 != 1:
         raise ValueError(f"factor_bound: {neg} factors ≤ 0 give a product ≥ 0, not g ≤ 0")
     labels = [f.label for f in factors]
+    if identity_domain is not None:
+        _require_contains(identity_domain, domain)
     prod = product(factors, f"{g.name()}_factored")
     ident = timed(checkers.check_identity, g, prod, identity_domain or domain, **(identity_options or {}))
     lemmas = [
@@ -383,6 +408,27 @@ def factor_bound(
         else "g equals a function proved ≤ 0"
     )
     return chain(conclusion, lemmas, direct, rule=rule)
+
+
+def _require_contains(outer: Domain, inner: Domain) -> None:
+    """``ValueError`` unless ``outer`` contains ``inner``: the same box variables, each range containing inner's,
+    and the same map onto the inputs (the same callable: a link proved on ``outer`` then holds on ``inner``)."""
+    if [n for n, _, _ in outer.box] != [n for n, _, _ in inner.box]:
+        raise ValueError(f"identity_domain {outer.name!r} has other variables than domain {inner.name!r}")
+    for (n, olo, ohi), (_, ilo, ihi) in zip(outer.box, inner.box, strict=True):
+        if not (_exact(olo) <= _exact(ilo) and _exact(ihi) <= _exact(ohi)):
+            raise ValueError(
+                f"identity_domain {outer.name!r}: {n} ∈ [{olo}, {ohi}] does not contain"
+                f" [{ilo}, {ihi}] of {inner.name!r}"
+            )
+    if outer.inputs is not inner.inputs:
+        raise ValueError(f"identity_domain {outer.name!r} maps its variables onto the inputs unlike {inner.name!r}")
+
+
+def _exact(x):
+    import sympy
+
+    return x.exact if isinstance(x, interpreter.ExactConstant) else sympy.Rational(x)
 
 
 # ---------------------------------------------------------------------------
@@ -502,14 +548,27 @@ def cut_lemma(name: str, f: ca.Function, nodes: dict, statement: str) -> tuple[c
     return fc, Lemma(name, statement, Result("proved" if ok else "inconclusive", ev))
 
 
-def rate(fc: ca.Function, rates: dict, values: dict) -> ca.SX:
+def rate(fc: ca.Function, rates: dict, values: dict, constant: Sequence[str] = ()) -> ca.SX:
     """The time derivative of ``fc``'s (scalar) output by the chain rule: Σᵢ ∂fc/∂vᵢ · rates[vᵢ].
 
     ``values`` gives every input of ``fc`` (name -> SX); ``rates`` the rate of each input that changes
-    (name -> SX; the others are constant).
+    (name -> SX); ``constant`` names the inputs declared constant. ``ValueError`` when a rate names no input
+    of ``fc``, or when ``fc`` depends on an input that has no rate and is not declared constant (its term of
+    the chain rule would be dropped silently).
     """
+    inputs = list(fc.name_in())
+    stray = [n for n in [*rates, *constant] if n not in inputs]
+    if stray:
+        raise ValueError(f"rate: {stray} are not inputs of {fc.name()} (inputs: {inputs})")
+    args = fc.sx_in()
+    out_ = fc.call(args)[0]
+    missing = [
+        n for n, a in zip(inputs, args, strict=True) if n not in rates and n not in constant and ca.depends_on(out_, a)
+    ]
+    if missing:
+        raise ValueError(f"rate: {fc.name()} depends on {missing}, which have no rate and are not declared constant")
     out = fc.call([values[fc.name_in(i)] for i in range(fc.n_in())])[0]
-    names = [n for n in rates if n in fc.name_in()]
+    names = [n for n in rates if n in inputs]
     return ca.jtimes(out, ca.vertcat(*[values[n] for n in names]), ca.vertcat(*[rates[n] for n in names]))
 
 
