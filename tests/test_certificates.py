@@ -162,9 +162,7 @@ def test_committed_certificates_are_what_the_claims_regenerate(tmp_path):
     ids = _committed_ids()
     proofs = {}
     for cid in sorted({json.loads((SYMBOLIC / "certificates" / f"{i}.json").read_text())["claim"] for i in ids}):
-        with certificates.collect() as log:
-            claims.by_id(cid).run(claims.Context())
-        proofs[cid] = log
+        proofs[cid] = certificates.claim_proofs(claims.by_id(cid))  # with its chain certificate, if a chain
     w = AtomicWriter()
     certificates.add_certificate_files(w, tmp_path, proofs)
     w.commit()

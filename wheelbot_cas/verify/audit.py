@@ -256,6 +256,9 @@ def run_claim(claim: claims.Claim, ctx: claims.Context) -> dict:
     t0 = time.perf_counter()
     with certificates.collect() as proofs:  # the prover calls of the run: certificates of the proved ones
         result = ctx.results[claim.id] if claim.id in ctx.results else claim.run(ctx)
+    if claim.id in ctx.proofs:  # run inside another claim's run (ctx.result): its prover calls were kept apart
+        proofs = ctx.proofs[claim.id]
+    certificates.add_claim_chain(claim.id, result, proofs)  # a claim proved from lemmas: its chain certificate
     ctx.results[claim.id] = result
     corr = claim.correct(ctx) if claim.correct is not None and result.verdict == "refuted" else None
     seconds = time.perf_counter() - t0

@@ -24,7 +24,14 @@ the exact binary value; the bounds are doubles), so the files do not depend on t
 4. a box that rests on a lemma (``"lemma": "<certificate id>"``) is accepted when that certificate
    replays, is about the same tape and its domain contains the box; a *chain* certificate
    (:func:`record_chain`: ``"lemmas"`` and a ``link``, no boxes) when every lemma replays — its link
-   (an algebraic step such as g = f₀·f₁) is reported, not replayed.
+   (an algebraic step such as g = f₀·f₁) is reported, not replayed;
+5. a claim proved from lemmas (a :func:`decompose.chain` result: eq16, eq11_omega_bound, …) has a
+   *claim chain* certificate ``<claim>-chain`` (:func:`add_claim_chain`): the ids of every proved prover
+   call of its run, the other claims its lemmas use, its rule and the list of the lemmas that no
+   certificate stands for (identities reduced by sympy, facts, tape cuts, exact covers). The replay
+   rebuilds the chain from the graph and requires the same lemmas, claims and list (a lemma dropped or
+   renamed, a step hidden, is rejected), replays every lemma and used claim, and prints each step it
+   does **not** replay, with a count at the end.
 
 Identities proved symbolically are not inequalities and have no certificate: their evidence is
 the sympy reduction recorded in ``claims.json`` (evaluating both sides at points in arb would not
@@ -57,6 +64,10 @@ __all__ = [
     "documents",
     "add_certificate_files",
     "record_chain",
+    "CHAIN",
+    "claim_chain",
+    "add_claim_chain",
+    "claim_proofs",
     "replay_certificate",
     "replay",
     "ReplayError",
@@ -97,6 +108,103 @@ def record_chain(G: ca.Function, domain, lemmas: list[int], link: str) -> None:
     if any(not 0 <= k < len(log) or log[k].get("leaves") is None for k in lemmas):
         raise ValueError(f"record_chain: lemmas {lemmas} must be earlier proved calls (0 … {len(log) - 1})")
     log.append({"function": G, "domain": domain, "prec": None, "leaves": None, "chain": (list(lemmas), link)})
+
+
+#: the id suffix of a claim's chain certificate (``<claim>-chain``)
+CHAIN = "chain"
+
+
+def _is_chain(ev) -> bool:
+    return isinstance(ev, dict) and "chain" in ev and "conclusion" in ev
+
+
+def _has_chain(ev) -> bool:
+    """Whether a result's evidence is, or combines (parts with their own verdict), a chain of lemmas."""
+    if _is_chain(ev):
+        return True
+    return isinstance(ev, dict) and any(
+        isinstance(v, dict) and "verdict" in v and _has_chain(v) for k, v in ev.items() if not k.startswith("lemma: ")
+    )
+
+
+def _parts(ev: dict) -> list:
+    """(name, evidence) of the statements a result rests on: a chain's lemmas, or a combined result's parts."""
+    if _is_chain(ev):
+        return [(k[len("lemma: ") :], v) for k, v in ev.items() if k.startswith("lemma: ") and isinstance(v, dict)]
+    return [(k, v) for k, v in ev.items() if isinstance(v, dict) and "verdict" in v]
+
+
+def _not_replayed(evidence: dict, prefix: str = "") -> list[str]:
+    """The proved statements of a chain (or of a combination of parts) that no certificate stands for, as text.
+
+    A statement proved by the interval prover has a certificate (it is replayed); a chain or a combination
+    is walked into; every other proved statement is an algebraic or symbolic step (an identity reduced by
+    sympy, a fact, a tape cut, an exact cover): named here with how it was decided.
+    """
+    out = []
+    for name, ev in _parts(evidence):
+        name = prefix + name
+        if _is_chain(ev) or (not _is_chain(evidence) and _has_chain(ev)):
+            out.extend(_not_replayed(ev, f"{name} / "))
+            continue
+        proof = ev.get("proof")
+        if isinstance(proof, dict) and proof.get("proved") is True:
+            continue
+        how = ev.get("symbolic") or ev.get("by") or "see claims.json"
+        what = ev.get("statement", "")
+        out.append(f"{name}: {ev.get('verdict')}" + (f" — {what}" if what else "") + f" [{how}]")
+    return out
+
+
+def _claims_used(evidence: dict, known: set) -> list[str]:
+    """Other claims the chain's lemmas use (``uses`` naming a claim id), walked into nested chains and parts."""
+    out: set = set()
+    for _, ev in _parts(evidence):
+        out.update(u for u in ev.get("uses", []) if u in known)
+        if _has_chain(ev):
+            out.update(_claims_used(ev, known))
+    return sorted(out)
+
+
+def claim_chain(claim_id: str, result, log: list) -> dict | None:
+    """The chain record of a claim proved from lemmas (a :func:`decompose.chain` result), or None.
+
+    It rests on every proved prover call of the claim's run (``log``, its certificates), on the claims its
+    lemmas use (their certificates), and lists the lemmas no certificate stands for (identities reduced by
+    sympy, facts, tape cuts, exact covers): those the replay reports as *not replayed*.
+    """
+    ev = result.evidence
+    if result.verdict != "proved" or not _has_chain(ev):
+        return None
+    from wheelbot_cas.verify import claims
+
+    known = {c.id for c in claims.CLAIMS} - {claim_id}
+    return {
+        "function": None,
+        "domain": None,
+        "prec": None,
+        "leaves": None,
+        "chain": ([k for k, r in enumerate(log) if r.get("leaves") is not None], _rule(ev)),
+        "claim_chain": {
+            "conclusion": ev.get("conclusion")
+            or "; ".join(_is_chain(v) and v["conclusion"] or k for k, v in _parts(ev)),
+            "claims": _claims_used(ev, known),
+            "not_replayed": _not_replayed(ev),
+        },
+    }
+
+
+def _rule(ev: dict) -> str:
+    if _is_chain(ev):
+        return ev.get("rule", "")
+    return "every part proved: " + "; ".join(f"{k}: {_rule(v) or 'a direct proof'}" for k, v in _parts(ev))
+
+
+def add_claim_chain(claim_id: str, result, log: list) -> None:
+    """Append :func:`claim_chain`'s record to the claim's prover-call ``log`` (when the claim is a proved chain)."""
+    rec = claim_chain(claim_id, result, log)
+    if rec is not None:
+        log.append(rec)
 
 
 def tape_hash(G: ca.Function) -> str:
@@ -145,6 +253,21 @@ def _domain_text(domain) -> list:
 
 def certificate(claim_id: str, index: int, record: dict) -> dict:
     """The certificate document of one proved :func:`intervals.prove_inequality` record."""
+    if record.get("claim_chain") is not None:
+        lemmas, rule = record["chain"]
+        cc = record["claim_chain"]
+        return {
+            "format": FORMAT,
+            "id": f"{claim_id}-{CHAIN}",
+            "claim": claim_id,
+            "index": index,
+            "statement": f"claim {claim_id} (proved from lemmas): {cc['conclusion']}",
+            "lemmas": [f"{claim_id}-{k}" for k in lemmas],
+            "claims": cc["claims"],
+            "link": rule,
+            "not_replayed": cc["not_replayed"],
+            "boxes": [],
+        }
     G, domain = record["function"], record["domain"]
     root = _domain_text(domain)
     if record.get("chain") is not None:
@@ -217,8 +340,11 @@ def add_certificate_files(w, out: Path, proofs: dict) -> None:
 # replay
 @dataclass
 class _Rebuilt:
-    function: ca.Function
+    function: ca.Function | None
     domain: object
+    #: the chain record's (lemma indices, link) and claim-chain part, rebuilt: a certificate must state the same
+    chain: tuple | None = None
+    claim_chain: dict | None = None
 
 
 def _fail(cert: dict, msg: str):
@@ -304,17 +430,28 @@ def _upper_ok(G, box, bound: Fraction, depth: int, free: list) -> bool:
     return all(_upper_ok(G, box[:i] + [h] + box[i + 1 :], bound, depth - 1, free) for h in ((a, mid), (mid, b)))
 
 
-def replay_certificate(cert: dict, G: ca.Function, domain, resolve=None) -> dict:
+def replay_certificate(cert: dict, G: ca.Function | None, domain, resolve=None, rebuilt=None) -> dict:
     """Replay one certificate against the tape ``G`` and ``domain`` rebuilt from the current graph.
 
     ``resolve(id) -> dict`` replays a referenced lemma certificate (returns its document) or raises
-    :class:`ReplayError`. Returns a summary (``id``, ``boxes``, ``refined``); raises
+    :class:`ReplayError` (``id`` = ("claim", claim id) for every certificate of a claim a chain uses).
+    ``rebuilt``: the prover-call record rebuilt from the graph (a chain's lemmas, link and unreplayed steps
+    must be the rebuilt ones: a lemma dropped or renamed is rejected).
+    Returns a summary (``id``, ``boxes``, ``refined``); raises
     :class:`ReplayError` naming the certificate and the failing box otherwise (also for a malformed
     document: a missing key or a value of the wrong form).
     """
     if not isinstance(cert, dict):
         raise ReplayError(f"certificate: expected a JSON object, got {type(cert).__name__}")
+    if isinstance(rebuilt, dict):  # a PROOF_LOG record, as :func:`collect` and :func:`add_claim_chain` leave it
+        rebuilt = _Rebuilt(rebuilt["function"], rebuilt["domain"], rebuilt.get("chain"), rebuilt.get("claim_chain"))
     try:
+        if cert.get("id", "").endswith(f"-{CHAIN}") or (rebuilt is not None and rebuilt.claim_chain is not None):
+            return _replay_claim_chain(cert, rebuilt, resolve)
+        if "lemmas" in cert and rebuilt is not None:
+            if rebuilt.chain is None:
+                _fail(cert, "states lemmas, but the call rebuilt from the graph is a prover call, not a chain")
+            _same_lemmas(cert, [f"{cert['claim']}-{k}" for k in rebuilt.chain[0]], rebuilt.chain[1])
         return _replay(cert, G, domain, resolve)
     except (KeyError, TypeError, ValueError, IndexError, AttributeError) as err:
         _fail(cert, f"malformed ({type(err).__name__}: {err})")
@@ -378,6 +515,43 @@ def _replay(cert: dict, G: ca.Function, domain, resolve) -> dict:
     return {"id": cert["id"], "boxes": len(cells), "refined": n_refined}
 
 
+def _same_lemmas(cert: dict, lemmas: list, link: str) -> None:
+    """The certificate's lemmas and link must be those of the chain rebuilt from the graph (none dropped or renamed)."""
+    if cert.get("lemmas") != lemmas:
+        _fail(cert, f"lemmas {cert.get('lemmas')} are not those of the chain rebuilt from the graph ({lemmas})")
+    if cert.get("link") != link:
+        _fail(cert, "its link differs from the chain rebuilt from the graph")
+
+
+def _replay_claim_chain(cert: dict, rebuilt, resolve) -> dict:
+    """A claim's chain certificate: the same lemmas, used claims and unreplayed steps as rebuilt; each lemma replays."""
+    if cert.get("format") != FORMAT:
+        _fail(cert, f"format must be {FORMAT!r}, got {cert.get('format')!r}")
+    if rebuilt is None or rebuilt.claim_chain is None:
+        _fail(cert, "the claim's run rebuilt from the graph is no proved chain of lemmas")
+    _same_lemmas(cert, [f"{cert['claim']}-{k}" for k in rebuilt.chain[0]], rebuilt.chain[1])
+    cc = rebuilt.claim_chain
+    if cert.get("claims") != cc["claims"]:
+        _fail(cert, f"the claims it uses {cert.get('claims')} differ from the rebuilt chain's {cc['claims']}")
+    if cert.get("not_replayed") != cc["not_replayed"]:
+        _fail(cert, "its list of steps not replayed differs from the rebuilt chain's (a step hidden or added)")
+    for lemma in cert["lemmas"]:
+        if resolve is None or resolve(lemma) is None:
+            _fail(cert, f"lemma {lemma!r} cannot be resolved")
+    for other in cert["claims"]:
+        if resolve is None or resolve(("claim", other)) is None:
+            _fail(cert, f"claim {other!r} it uses has no certificate that replays")
+    return {
+        "id": cert["id"],
+        "boxes": 0,
+        "refined": 0,
+        "lemmas": list(cert["lemmas"]),
+        "claims": list(cert["claims"]),
+        "link": cert.get("link"),
+        "not_replayed": list(cert["not_replayed"]),
+    }
+
+
 def _proved_counts(claims_doc: dict) -> dict:
     """Per claim id, the number of proved prover calls its evidence records (``proof.proved`` true)."""
     counts: dict = {}
@@ -404,10 +578,26 @@ def rebuild(claim_ids) -> dict:
 
     out = {}
     for cid in claim_ids:
-        with collect() as log:
-            claims.by_id(cid).run(claims.Context())
-        out[cid] = [_Rebuilt(r["function"], r["domain"]) for r in log]
+        log = claim_proofs(claims.by_id(cid))
+        out[cid] = [_Rebuilt(r["function"], r["domain"], r.get("chain"), r.get("claim_chain")) for r in log]
     return out
+
+
+def claim_proofs(claim) -> list:
+    """The prover-call records of one claim run in a fresh audit context, with its chain record (if a chain)."""
+    from wheelbot_cas.verify import claims
+
+    with collect() as log:
+        result = claim.run(claims.Context())
+    add_claim_chain(claim.id, result, log)
+    return log
+
+
+def _chain_claims(claims_doc: dict) -> list[str]:
+    """Ids of the claims in ``claims.json`` proved from lemmas (a chain in the evidence): each needs a certificate."""
+    return [
+        c["id"] for c in claims_doc.get("claims", []) if c.get("verdict") == "proved" and _has_chain(c.get("evidence"))
+    ]
 
 
 def replay(folder: str | Path = "symbolic", progress=None) -> list[dict]:
@@ -426,16 +616,25 @@ def replay(folder: str | Path = "symbolic", progress=None) -> list[dict]:
     docs = {i: _read_json(cdir / f"{i}.json") for i in ids}
     claims_file = folder / "claims.json"
     if claims_file.exists():
-        counts = _proved_counts(_read_json(claims_file))
+        claims_doc = _read_json(claims_file)
+        counts = _proved_counts(claims_doc)
         for cid, n in counts.items():
-            have = sum(d["claim"] == cid for d in docs.values())
+            have = sum(d["claim"] == cid and "lemmas" not in d for d in docs.values())
             if have != n:
                 raise ReplayError(f"claim {cid}: {n} proved inequalities in claims.json, {have} certificates")
+        for cid in _chain_claims(claims_doc):
+            if f"{cid}-{CHAIN}" not in docs:
+                raise ReplayError(f"claim {cid}: proved from lemmas in claims.json, but no certificate {cid}-{CHAIN}")
     built = rebuild(sorted({d["claim"] for d in docs.values()}))
     done: dict = {}
     active: set = set()
 
     def resolve(cid):
+        if isinstance(cid, tuple):  # ("claim", id): every certificate of that claim
+            mine = [i for i, d in docs.items() if d.get("claim") == cid[1]]
+            if not mine:
+                raise ReplayError(f"claim {cid[1]!r} is used by a chain but has no certificate")
+            return [resolve(i) for i in mine]
         if cid in done:
             return docs[cid]
         if cid not in docs:
@@ -448,17 +647,34 @@ def replay(folder: str | Path = "symbolic", progress=None) -> list[dict]:
         if not 0 <= doc.get("index", -1) < len(calls):
             raise ReplayError(f"certificate {cid}: claim {doc['claim']} makes no prover call {doc.get('index')}")
         call = calls[doc["index"]]
-        done[cid] = replay_certificate(doc, call.function, call.domain, resolve)
+        done[cid] = replay_certificate(doc, call.function, call.domain, resolve, call)
         active.discard(cid)
         if progress and "lemmas" in done[cid]:
-            progress(f"  {cid:28s} replayed: rests on {', '.join(done[cid]['lemmas'])} (link not replayed)")
+            d = done[cid]
+            rests = ", ".join(d["lemmas"] + [f"claim {c}" for c in d.get("claims", [])]) or "nothing"
+            progress(f"  {cid:28s} replayed: rests on {rests}")
+            steps = d.get("not_replayed")
+            if steps is None:  # a chain of one claim's prover calls: its link is an algebraic step
+                progress(f"  {'':28s}   NOT replayed (algebraic step): {d.get('link')}")
+            for step in steps or []:
+                progress(f"  {'':28s}   NOT replayed: {step}")
         elif progress:
             progress(f"  {cid:28s} replayed: {done[cid]['boxes']} boxes ({done[cid]['refined']} refined in arb)")
         return doc
 
     for cid in ids:
         resolve(cid)
-    return [done[c] for c in ids]
+    out = [done[c] for c in ids]
+    if progress:
+        chains = [d for d in out if "lemmas" in d]
+        steps = sum(len(d.get("not_replayed") or [1]) for d in chains)
+        if chains:
+            progress(
+                f"  {len(chains)} chain certificate(s): their inequality lemmas replayed in arb; {steps} step(s) NOT"
+                " replayed (identities reduced by sympy, facts, tape cuts, exact covers: their evidence is in"
+                " claims.json, not re-checked here)"
+            )
+    return out
 
 
 def _read_json(path: Path):

@@ -1013,27 +1013,35 @@ def _enclosure_of(e, names: dict, box, cache):
     """Interval enclosure (lo, hi) of the sympy expression ``e`` over ``box`` (None when unknown or undefined).
 
     The expression is sympy's (so what cancels symbolically, χ_b + s·w − χ_b = s·w, cancels before it is
-    enclosed: tighter than the tape's enclosure on the same box), factored when small (w·(s − 1), not w·s − w),
+    enclosed: tighter than the tape's enclosure on the same box), as it is and factored when small
+    (w·(s − 1), not w·s − w; but factor expands (x − a)² + (y − b)²): the intersection of both enclosures,
     its rational constants and π enclosed exactly.
     """
     if e not in cache:
-        cache[e] = None
+        forms = [e]
+        if sympy.count_ops(e) <= 60:
+            f = sympy.factor(e)
+            if f != e:
+                forms.append(f)
+        cache[e] = []
+        for form in forms:
+            try:
+                xs = {v: ca.SX.sym(str(v)) for v in names}
+                consts: dict = {}
+                out = _sx_of(form, xs, consts)
+                F = ca.Function("condition", [xs[v] for v in names] + list(consts.values()), [out])
+                cache[e].append((F, [(interpreter.ExactConstant("q", c),) * 2 for c in consts]))
+            except (NotImplementedError, RuntimeError, TypeError, ValueError, AttributeError):
+                pass
+    lo, hi = -math.inf, math.inf
+    for F, fixed in cache[e]:
         try:
-            xs = {v: ca.SX.sym(str(v)) for v in names}
-            consts: dict = {}
-            e_ = sympy.factor(e) if sympy.count_ops(e) <= 60 else e
-            out = _sx_of(e_, xs, consts)
-            F = ca.Function("condition", [xs[v] for v in names] + list(consts.values()), [out])
-            cache[e] = (F, [(interpreter.ExactConstant("q", c),) * 2 for c in consts])
-        except (NotImplementedError, RuntimeError, TypeError, ValueError, AttributeError):
-            pass
-    if cache[e] is None:
-        return None
-    F, fixed = cache[e]
-    try:
-        return intervals.enclose(F, [tuple(box[i]) for i in names.values()] + fixed)[0][0]
-    except (ArithmeticError, ValueError):
-        return None
+            enc = intervals.enclose(F, [tuple(box[i]) for i in names.values()] + fixed)[0][0]
+        except (ArithmeticError, ValueError):
+            enc = None
+        if enc is not None:
+            lo, hi = max(lo, enc[0]), min(hi, enc[1])
+    return None if lo == -math.inf and hi == math.inf else (lo, hi)
 
 
 def _misses(enc, iv) -> bool:

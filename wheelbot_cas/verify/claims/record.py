@@ -13,6 +13,8 @@ from dataclasses import dataclass, field
 
 import casadi as ca
 
+from wheelbot_cas.tape import intervals
+
 KINDS = ("identity", "inequality", "smoothness", "stability", "figure")
 
 
@@ -108,6 +110,9 @@ class Context:
     deep: bool = False
     #: every claim's result once it has run (claim id -> checkers.Result): a later claim's proof may use it
     results: dict = field(default_factory=dict)
+    #: the prover calls (:data:`intervals.PROOF_LOG` records) of each claim run by :meth:`result` inside another
+    #: claim's run: kept apart, so that they are certificates of that claim, not of the one that asked for it
+    proofs: dict = field(default_factory=dict)
 
     def result(self, claim_id: str):
         """The result of claim ``claim_id``: the one of this audit, or the claim run now (and kept)."""
@@ -115,7 +120,13 @@ class Context:
             found = [c for c in CLAIMS if c.id == claim_id]
             if not found:
                 raise KeyError(f"no claim {claim_id!r}")
-            self.results[claim_id] = found[0].run(self)
+            log: list = []
+            token = intervals.PROOF_LOG.set(log)
+            try:
+                self.results[claim_id] = found[0].run(self)
+            finally:
+                intervals.PROOF_LOG.reset(token)
+            self.proofs[claim_id] = log
         return self.results[claim_id]
 
     def search(self, theorem: str):
