@@ -48,6 +48,7 @@ from fractions import Fraction
 from pathlib import Path
 
 import casadi as ca
+import sympy
 from mpmath import libmp
 
 from wheelbot_cas.tape import arb_intervals, intervals
@@ -291,7 +292,11 @@ def certificate(claim_id: str, index: int, record: dict) -> dict:
         changed = {}
         for i, (a, b) in enumerate(cell):
             text = [dyadic_text(a), dyadic_text(b)]
-            if not isinstance(domain.box[i][1], ExactConstant) and text != root[i][1:]:
+            fixed = domain.box[i][1] is domain.box[i][2] or (
+                isinstance(domain.box[i][1], ExactConstant)
+                and _exact_value(domain.box[i][1]) == _exact_value(domain.box[i][2])
+            )
+            if not fixed and text != root[i][1:]:
                 changed[str(i)] = text
         entry["cell"] = changed
         if steps:
@@ -345,6 +350,8 @@ class _Rebuilt:
     #: the chain record's (lemma indices, link) and claim-chain part, rebuilt: a certificate must state the same
     chain: tuple | None = None
     claim_chain: dict | None = None
+    #: a prover call that proved its inequality (it must have a certificate)
+    proved: bool = False
 
 
 def _fail(cert: dict, msg: str):
@@ -354,14 +361,36 @@ def _fail(cert: dict, msg: str):
 def _box_fractions(cert: dict, domain) -> tuple[list, list]:
     """The domain's box as exact endpoints (Fractions, or ExactConstants for fixed exact inputs); free indices."""
     root, free = [], []
-    for i, (_, lo, hi) in enumerate(domain.box):
-        if isinstance(lo, ExactConstant) or isinstance(hi, ExactConstant):
-            root.append((lo, hi))
+    for i, (name, lo, hi) in enumerate(domain.box):
+        exact_end = isinstance(lo, ExactConstant) or isinstance(hi, ExactConstant)
+        if exact_end and (lo is hi or _exact_value(lo) == _exact_value(hi)):
+            root.append((lo, hi))  # a fixed exact input
+            continue
+        if exact_end:
+            # a free variable with an irrational end (η ∈ [0, π − 1]): the prover bisected an outward dyadic
+            # enclosure of it; the cells must tile the hull of their ranges, which must contain the exact range
+            ranges = []
+            for k, entry in enumerate(cert["boxes"]):
+                if str(i) not in entry.get("cell", {}):
+                    _fail(cert, f"box {k}: no range of {name} (a variable with an exact end needs it in every cell)")
+                ranges.append(tuple(parse_dyadic(t) for t in entry["cell"][str(i)]))
+            if not ranges:
+                _fail(cert, f"no boxes to cover {name}")
+            a, b = min(r[0] for r in ranges), max(r[1] for r in ranges)
+            if not (sympy.Rational(a) <= _exact_value(lo) and _exact_value(hi) <= sympy.Rational(b)):
+                _fail(cert, f"the cells' range [{float(a):.17g}, {float(b):.17g}] of {name} misses part of its domain")
+            root.append((a, b))
+            free.append(i)
             continue
         root.append((Fraction(float(lo)), Fraction(float(hi))))
         if float(hi) > float(lo):
             free.append(i)
     return root, free
+
+
+def _exact_value(v):
+    """An endpoint as an exact sympy number (an ExactConstant's expression, a double's binary value)."""
+    return v.exact if isinstance(v, ExactConstant) else sympy.Rational(float(v))
 
 
 def _cells(cert: dict, root: list, free: list) -> list:
@@ -579,7 +608,10 @@ def rebuild(claim_ids) -> dict:
     out = {}
     for cid in claim_ids:
         log = claim_proofs(claims.by_id(cid))
-        out[cid] = [_Rebuilt(r["function"], r["domain"], r.get("chain"), r.get("claim_chain")) for r in log]
+        out[cid] = [
+            _Rebuilt(r["function"], r["domain"], r.get("chain"), r.get("claim_chain"), r.get("leaves") is not None)
+            for r in log
+        ]
     return out
 
 
@@ -615,17 +647,21 @@ def replay(folder: str | Path = "symbolic", progress=None) -> list[dict]:
     ids = [e["id"] for e in index.get("certificates", [])]
     docs = {i: _read_json(cdir / f"{i}.json") for i in ids}
     claims_file = folder / "claims.json"
+    needed: set = set()
     if claims_file.exists():
         claims_doc = _read_json(claims_file)
-        counts = _proved_counts(claims_doc)
-        for cid, n in counts.items():
-            have = sum(d["claim"] == cid and "lemmas" not in d for d in docs.values())
-            if have != n:
-                raise ReplayError(f"claim {cid}: {n} proved inequalities in claims.json, {have} certificates")
+        needed = set(_proved_counts(claims_doc))  # claims whose evidence records a proved inequality
         for cid in _chain_claims(claims_doc):
             if f"{cid}-{CHAIN}" not in docs:
                 raise ReplayError(f"claim {cid}: proved from lemmas in claims.json, but no certificate {cid}-{CHAIN}")
-    built = rebuild(sorted({d["claim"] for d in docs.values()}))
+    built = rebuild(sorted({d["claim"] for d in docs.values()} | needed))
+    for cid, calls in built.items():
+        # the claim's run rebuilt from the graph says how many inequalities it proves (claims.json may show
+        # one lemma under several chains): each needs its certificate, so a removed file is found
+        n = sum(c.proved for c in calls)
+        have = sum(d["claim"] == cid and "lemmas" not in d for d in docs.values())
+        if have != n:
+            raise ReplayError(f"claim {cid}: its run proves {n} inequalities, {have} certificates")
     done: dict = {}
     active: set = set()
 
