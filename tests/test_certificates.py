@@ -161,7 +161,9 @@ def test_committed_certificates_are_what_the_claims_regenerate(tmp_path):
 
     ids = _committed_ids()
     proofs = {}
-    for cid in sorted({json.loads((SYMBOLIC / "certificates" / f"{i}.json").read_text())["claim"] for i in ids}):
+    # the claims in the index's order (the audit's), each run in a fresh context
+    order = dict.fromkeys(json.loads((SYMBOLIC / "certificates" / f"{i}.json").read_text())["claim"] for i in ids)
+    for cid in order:
         proofs[cid] = certificates.claim_proofs(claims.by_id(cid))  # with its chain certificate, if a chain
     w = AtomicWriter()
     certificates.add_certificate_files(w, tmp_path, proofs)
