@@ -99,6 +99,7 @@ def write_symbolic(out: str | Path = "symbolic", progress=None, *, deep: bool = 
 
     def extra(ctx, w):
         results = {k: ctx.search(k) for k in ("theorem1", "theorem2")}  # run already by the claims
+        results.update(ctx.searches)  # and the claims' other searches (e.g. on a saturating plant)
         add_counterexample_files(w, out / "counterexamples", results)
 
     return write_verification(out, progress, deep=deep, extra=extra)

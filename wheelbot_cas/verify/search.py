@@ -38,6 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from wheelbot_cas.base import stable
+from wheelbot_cas.config.plant import PlantSettings
 from wheelbot_cas.config.scenario import Field, Obstacle, Robot, Scenario, Sim
 from wheelbot_cas.sim import batch
 from wheelbot_cas.sim.problem import Problem, build_problem
@@ -46,10 +47,12 @@ from wheelbot_cas.verify import checkers
 __all__ = [
     "DEFAULT_BUDGET",
     "DEEP_BUDGET",
+    "FAMILIES",
     "Family",
     "Run",
     "SearchOutcome",
     "search_theorem1",
+    "search_family",
     "search_theorem2",
     "theorem1_runs",
     "theorem2_runs",
@@ -81,10 +84,27 @@ class Family:
     dt: float
     tol: float
     t_cap: float
+    #: the plant the runs drive (default: the paper's ideal plant)
+    plant: PlantSettings = PlantSettings()
+    #: unit-cube coordinates held at a value, as (name, value) pairs (the sample and the local search
+    #: move them; the map sets them back): e.g. the robot's limits of a saturating plant, compiled into its C
+    pinned: tuple = ()
+    #: (u_max, ω_max) of every run when the limits are pinned (the saturating plant clips to them)
+    limits: tuple | None = None
 
     @property
     def dim(self) -> int:
         return len(self.coordinates)
+
+    def pin(self, U: np.ndarray) -> np.ndarray:
+        """``U`` with the pinned coordinates set (a copy when there are any)."""
+        U = np.asarray(U, float)
+        if not self.pinned:
+            return U
+        U = U.copy()
+        for name, value in self.pinned:
+            U[:, self.coordinates.index(name)] = value
+        return U
 
 
 @dataclass(frozen=True)
@@ -130,7 +150,7 @@ THM1 = Family(
 
 def theorem1_runs(U: np.ndarray, family: Family = THM1) -> Run:
     """Law (9) runs at the unit-cube points ``U`` (M × 10): gains inside (11), start, heading, z(0)."""
-    U = np.asarray(U, float)
+    U = family.pin(U)
     Kp = _log_uniform(U[:, 0], 0.05, 2.0)
     f = _log_uniform(U[:, 1], np.maximum(0.02, 0.02 / Kp), 0.98)
     u_max = _log_uniform(U[:, 2], 0.02, 1.0)
@@ -203,7 +223,7 @@ THM2 = Family(
 
 def theorem2_runs(U: np.ndarray, family: Family = THM2) -> Run:
     """Law (22) runs at the unit-cube points ``U`` (M × 23); see :data:`THM2` for the ranges."""
-    U = np.asarray(U, float)
+    U = family.pin(U)
     M = U.shape[0]
     n = np.minimum((U[:, 0] * 3).astype(int), 2) + 1
     m = np.minimum((U[:, 1] * 3).astype(int), 2) + 1
@@ -263,7 +283,8 @@ def run_scenario(run: Run, i: int, name: str, t_final: float | None = None, dt: 
     if fam.law == "positioning":
         gains = {k: _num(v[k][i]) for k in ("K1", "Kp", "Ki")}
         # z(0) is not a scenario key: a start with z(0) ≠ 0 is written with its z as a comment
-        return Scenario(name, "positioning", robot, (_num(st[0]), _num(st[1]), _num(st[2])), (0.0, 0.0), gains, sim)
+        start = (_num(st[0]), _num(st[1]), _num(st[2]))
+        return Scenario(name, "positioning", robot, start, (0.0, 0.0), gains, sim, plant=fam.plant)
     m = int(v["m"][i])
     obstacles = tuple(
         Obstacle(_num(v["ox"][i, j]), _num(v["oy"][i, j]), _num(v["beta"][i, j]), _num(v["delta"][i, j]))
@@ -275,10 +296,19 @@ def run_scenario(run: Run, i: int, name: str, t_final: float | None = None, dt: 
     )  # fmt: skip
     gains = {"K1": _num(v["K1"][i]), "Ks": _num(v["Ks"][i])}
     start = (_num(st[0]), _num(st[1]), _num(st[2]))
-    return Scenario(name, "avoidance", robot, start, (0.0, 0.0), gains, sim, field=fld, obstacles=obstacles)
+    return Scenario(
+        name, "avoidance", robot, start, (0.0, 0.0), gains, sim, field=fld, obstacles=obstacles, plant=fam.plant
+    )
 
 
 def _base_scenario(family: Family, n: int) -> Scenario:
+    s = _ideal_base_scenario(family, n)
+    if family.limits is None:
+        return s
+    return dataclasses.replace(s, robot=Robot(*family.limits), plant=family.plant)
+
+
+def _ideal_base_scenario(family: Family, n: int) -> Scenario:
     if family.law == "positioning":
         gains = {"K1": 1.0, "Kp": 1.0, "Ki": 1e-4}
         return Scenario("search", "positioning", Robot(0.5, 10.0), (1.0, 0.0, 0.0), (0.0, 0.0), gains,
@@ -318,6 +348,9 @@ class SearchOutcome:
     steps: np.ndarray
     runs: int = 0
     steps_total: int = 0
+    #: the commanded peaks max |u|, max |ω| over each run's samples (the law's, before a saturating plant)
+    max_abs_u: np.ndarray | None = None
+    max_abs_omega: np.ndarray | None = None
 
 
 def simulate_runs(run: Run, threads: int | None = None) -> SearchOutcome:
@@ -325,6 +358,7 @@ def simulate_runs(run: Run, threads: int | None = None) -> SearchOutcome:
     fam = run.family
     M = run.U.shape[0]
     out = SearchOutcome(np.zeros(M, int), np.full(M, np.nan), np.zeros(M), np.full(M, np.nan), np.zeros(M, int))
+    out.max_abs_u, out.max_abs_omega = np.full(M, np.nan), np.full(M, np.nan)
     ns = run.values["n"] if fam.law == "avoidance" else np.ones(M, int)
     c = run.values["K1"] * run.values["u_max"]
     edges = 60.0 * 2.0 ** np.arange(0, 12)
@@ -355,6 +389,8 @@ def simulate_runs(run: Run, threads: int | None = None) -> SearchOutcome:
             out.final_distance[idx] = r.metrics["final_distance"]
             out.t_reach[idx] = r.metrics["t_reach"]
             out.steps[idx] = r.metrics["steps"]
+            out.max_abs_u[idx] = r.metrics["max_abs_u"]
+            out.max_abs_omega[idx] = r.metrics["max_abs_omega"]
     out.runs, out.steps_total = M, int(out.steps.sum())
     return out
 
@@ -642,6 +678,25 @@ def _why_theorem2(run: Run, i: int, kind: str) -> str:
     )
 
 
+#: the searched families by name (the counterexample files rebuild their runs from it)
+FAMILIES = {THM1.name: THM1, THM2.name: THM2}
+_MAKERS = {"positioning": theorem1_runs, "avoidance": theorem2_runs}
+_THEOREMS = {"positioning": "Theorem 1", "avoidance": "Theorem 2"}
+
+
+def search_family(family: Family, budget: int, seed: int = 0, progress=None, *, label: str, deep=False, threads=None):
+    """Search ``family`` (a variant of :data:`THM1` or :data:`THM2`, e.g. on another plant) like the theorems.
+
+    The family is registered in :data:`FAMILIES` (its counterexample files rebuild from its name);
+    ``label`` prefixes the counterexamples' names. Parameters and result as :func:`search_theorem1`.
+    """
+    known = FAMILIES.setdefault(family.name, family)
+    if known != family:
+        raise ValueError(f"another family is registered as {family.name!r}")
+    make = _MAKERS[family.law]
+    return _search(family, lambda U, f=family: make(U, f), budget, seed, progress, deep, threads, label)
+
+
 def search_theorem1(budget: int = DEFAULT_BUDGET, seed: int = 0, progress=None, *, deep=False, threads=None):
     """Search for a counterexample to Theorem 1: law (9) under (11) (family :data:`THM1`).
 
@@ -704,6 +759,13 @@ def scenario_toml(s: Scenario, description: str) -> str:
             lines += [f"beta = {_toml_value(o.beta)}", f"delta = {_toml_value(o.delta)}", ""]
     lines += ["[sim]", f"t_final = {_toml_value(s.sim.t_final)}", f"dt = {_toml_value(s.sim.dt)}"]
     lines += [f"tol = {_toml_value(s.sim.tol)}", ""]
+    if s.plant != PlantSettings():  # the keys off their defaults
+        lines += ["[plant]"]
+        for f in dataclasses.fields(PlantSettings):
+            v = getattr(s.plant, f.name)
+            if v != f.default:
+                lines += [f"{f.name} = {_toml_value(v)}"]
+        lines += [""]
     return "\n".join(lines)
 
 
@@ -714,17 +776,18 @@ def counterexample_scenarios(result: checkers.Result) -> list[tuple[Scenario, st
     scenario is exactly the run the search simulated (numbers rounded to 10 digits).
     """
     fam = result.evidence["family"]
-    make = {THM1.name: theorem1_runs, THM2.name: theorem2_runs}[fam]
+    family = FAMILIES[fam]
+    theorem = _THEOREMS[family.law] + (" on a saturating plant" if family.plant.saturate else "")
     out = []
     for e in result.evidence.get("counterexamples", []):
         sc = e.get("scenario")
         if sc is None:
             continue
-        run = make(np.array([sc["U"]]))
+        run = _MAKERS[family.law](np.array([sc["U"]]), family)
         s = run_scenario(run, 0, sc["name"], t_final=sc["t_final"])
         why = e.get("why", "")
         desc = (
-            f"Counterexample to {'Theorem 1' if fam == THM1.name else 'Theorem 2'} found by "
+            f"Counterexample to {theorem} found by "
             f"wheelbot_cas.verify.search (family {fam}, seed {result.evidence['size']['seed']}): {e['kind']} at "
             f"t = {e['batch']['t_exit']:g} s in the batch engine, confirmed on the vm backend. {why}"
         ).strip()

@@ -4,7 +4,8 @@
 * :mod:`.positioning` — Sec. 3.1: (4), (5), (10), (13)-(17), Theorem 1, (11);
 * :mod:`.fields` — the fields (6), (7), the switch (19) with its derivatives, Fig. 5, Remark 3;
 * :mod:`.avoidance` — Sec. 3.2: (23), (26)-(30), (25), Theorem 2;
-* :mod:`.figures` — the simulation figures, Figs. 6-13.
+* :mod:`.figures` — the simulation figures, Figs. 6-13;
+* :mod:`.plant` — extra: the laws (9), (22) on a saturating plant (issue 16).
 
 Each claim is registered once, by ``@claim(id=..., equation=..., kind=..., statement=...,
 erratum=..., required=...)`` on its run function (:mod:`.record`); :func:`registry`,
@@ -17,7 +18,7 @@ from __future__ import annotations
 from functools import cache
 
 # the sections, imported in paper order: their decorators register the claims in this order
-from wheelbot_cas.verify.claims import avoidance, fields, figures, positioning  # noqa: F401  (registration)
+from wheelbot_cas.verify.claims import avoidance, fields, figures, plant, positioning  # noqa: F401  (registration)
 from wheelbot_cas.verify.claims.avoidance import thm2_scenarios, vdot_law
 from wheelbot_cas.verify.claims.common import (
     FIG6,
@@ -81,7 +82,7 @@ __all__ = [
 
 
 #: The sections in paper order; the registry lists their claims in this order.
-SECTIONS = (positioning, fields, avoidance, figures)
+SECTIONS = (positioning, fields, avoidance, figures, plant)
 
 
 def _in_paper_order() -> list[Claim]:

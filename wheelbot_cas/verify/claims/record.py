@@ -105,12 +105,17 @@ class Context:
     search_budget: int = 10_000
     search_seed: int = 0
 
-    def search(self, theorem: str):
-        """The search falsifying Theorem 1 or 2 (``"theorem1"``/``"theorem2"``), run once per audit."""
+    def search(self, theorem: str, run: Callable | None = None):
+        """The search falsifying Theorem 1 or 2 (``"theorem1"``/``"theorem2"``), run once per audit.
+
+        Another key needs ``run(budget, seed) -> Result`` (another family, e.g. on a saturating plant);
+        it is cached under that key like the theorems' and its counterexamples are written with theirs.
+        """
         from wheelbot_cas.verify import search
 
         if theorem not in self.searches:
-            run = {"theorem1": search.search_theorem1, "theorem2": search.search_theorem2}[theorem]
+            if run is None:
+                run = {"theorem1": search.search_theorem1, "theorem2": search.search_theorem2}[theorem]
             self.searches[theorem] = run(self.search_budget, self.search_seed)
         return self.searches[theorem]
 
