@@ -79,13 +79,49 @@ def test_another_family_under_a_registered_name_is_refused():
         search.search_family(other, search.MIN_BUDGET, 0, label="x")
 
 
-def _fake_run(name, u_sat, u_max=0.5, max_u=0.5):
-    metrics = {"u_saturated_time": u_sat, "omega_saturated_time": 0.0, "max_abs_u": max_u}
-    return SimpleNamespace(scenario=SimpleNamespace(name=name, robot=SimpleNamespace(u_max=u_max)), metrics=metrics)
+def _fake_run(name, max_u, u_max=0.5, max_omega=0.5, omega_max=1.0):
+    metrics = {"max_abs_u": max_u, "max_abs_omega": max_omega}
+    robot = SimpleNamespace(u_max=u_max, omega_max=omega_max)
+    return SimpleNamespace(scenario=SimpleNamespace(name=name, robot=robot), metrics=metrics)
 
 
 def test_u_saturation_check_refutes_a_run_that_saturates():
-    ok = plant._u_never_saturated([_fake_run("a", 0.0)])
-    bad = plant._u_never_saturated([_fake_run("a", 0.0), _fake_run("b", 0.2, max_u=0.6)])
+    ok = plant._u_never_saturated([_fake_run("a", 0.5)])
+    bad = plant._u_never_saturated([_fake_run("a", 0.5), _fake_run("b", 0.6)])
     assert ok.verdict == "holds-numerically"
-    assert bad.verdict == "refuted" and bad.evidence["u_saturated_time"] == {"b": 0.2}
+    assert bad.verdict == "refuted" and bad.evidence["runs_over_u_max"] == {"b": 1.2}
+
+
+class _Ctx:
+    def __init__(self, runs):
+        self.runs, self.asked = runs, []
+
+    def sim(self, s):
+        self.asked.append(s.name)
+        return self.runs[s.name]
+
+
+def test_only_runs_beyond_the_limits_are_simulated_anew():
+    s = load_scenario("fig12-two-obstacles")
+    inside, beyond = dataclasses.replace(s, name="in"), dataclasses.replace(s, name="out")
+    sat = _fake_run("out-saturating", 0.5, max_omega=1.5)
+    runs = {"in": _fake_run("in", 0.5), "out": _fake_run("out", 0.5, max_omega=1.5), "out-saturating": sat}
+    ctx = _Ctx(runs)
+    got, anew = plant.on_saturating_plant(ctx, [inside, beyond])
+    assert got == [runs["in"], sat] and anew == ["out-saturating"]
+    assert ctx.asked == ["in", "out", "out-saturating"]
+
+
+def test_saturating_scenario_is_renamed_and_clips():
+    s = plant.saturating(load_scenario("fig06-start1"))
+    assert s.name == "fig06-start1-saturating" and s.plant.saturate
+
+
+def test_integrate_from_starts_at_the_given_state_on_both_plants():
+    s = dataclasses.replace(load_scenario("fig06-start1"), sim=dataclasses.replace(load_scenario("fig06-start1").sim,
+                            t_final=2.0))  # fmt: skip
+    for sc in (s, plant.saturating(s)):
+        X = search.integrate_from(sc, (1.0, 2.0, 0.3, 0.7))
+        assert X.shape[0] == 4 and np.array_equal(X[:, 0], [1.0, 2.0, 0.3, 0.7])
+    ideal = search.integrate_from(s, (1.0, 2.0, 0.3, 0.0))
+    assert not np.array_equal(ideal[:, -1], search.integrate_from(s, (1.0, 2.0, 0.3, 0.7))[:, -1])

@@ -49,6 +49,7 @@ __all__ = [
     "DEEP_BUDGET",
     "FAMILIES",
     "Family",
+    "integrate_from",
     "Run",
     "SearchOutcome",
     "search_theorem1",
@@ -512,13 +513,25 @@ class _ProblemFrom(Problem):
         return np.asarray(self.state0, float)
 
 
+def integrate_from(scenario: Scenario, state0) -> np.ndarray:
+    """The samples (nx × (N + 1)) of ``scenario`` on the ``vm`` backend from the closed-loop state ``state0``.
+
+    ``state0`` is (x, y, ψ, z…) (a scenario file has no z(0)); a plant's own states start at 0.
+    """
+    from wheelbot_cas.sim.integrator import integrate_vm
+    from wheelbot_cas.sim.plant_graph import integrate_plant_vm
+
+    p = build_problem(scenario)
+    x0 = np.zeros(p.nx)
+    x0[: len(state0)] = state0
+    q = _ProblemFrom(**{f.name: getattr(p, f.name) for f in dataclasses.fields(p)}, state0=x0)
+    return integrate_vm(q) if p.plant is None else integrate_plant_vm(q)
+
+
 def _confirm_z(run: Run, i: int, o: SearchOutcome):
     """Theorem 1 with z(0) ≠ 0: the vm integrator of the problem from (x, y, ψ, z0)."""
-    from wheelbot_cas.sim.integrator import integrate_vm
-
     s = run_scenario(run, i, "z0", t_final=(int(o.steps[i]) + 1) * run.family.dt)
-    p = build_problem(s)
-    samples = integrate_vm(_ProblemFrom(p.scenario, p.law, p.params, p.n_z, run.starts[i].copy()))
+    samples = integrate_from(s, run.starts[i])
     d = float(np.hypot(samples[0, -1], samples[1, -1]))
     z0 = checkers.num(run.starts[i, 3])
     return None, {"confirmed": d > run.family.tol, "vm_final_distance": checkers.num(d), "z0": z0}

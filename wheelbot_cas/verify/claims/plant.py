@@ -19,6 +19,9 @@ import numpy as np
 
 from wheelbot_cas.config.plant import PlantSettings
 from wheelbot_cas.sim import batch
+from wheelbot_cas.sim.plant_graph import plant_inputs
+from wheelbot_cas.sim.problem import build_problem
+from wheelbot_cas.simulation import simulate
 from wheelbot_cas.verify import checkers, search
 from wheelbot_cas.verify.claims.common import run_outcome
 from wheelbot_cas.verify.claims.positioning import thm1_scenarios
@@ -48,6 +51,12 @@ _SAT2 = dataclasses.replace(
 #: the pinned u_max exactly as the family's map computes it (so the clipping and the law's u_max agree)
 U_MAX = float(search.theorem2_runs(np.full((1, _SAT2.dim), 0.5), _SAT2).values["u_max"][0])
 SAT2 = dataclasses.replace(_SAT2, limits=(U_MAX, 1.0))
+#: the same runs on the ideal plant (what the saturation changes)
+SAT2_IDEAL = dataclasses.replace(_SAT2, name="theorem2-law22-under-eq25-pinned-limits", plant=PlantSettings())
+
+
+#: Theorem 1's family on the saturating plant (its runs' limits differ: re-simulated one by one, vm)
+SAT1 = dataclasses.replace(search.THM1, name="theorem1-law9-under-eq11-saturating-plant", plant=SATURATING)
 
 
 def _search_saturated(ctx) -> checkers.Result:
@@ -55,9 +64,33 @@ def _search_saturated(ctx) -> checkers.Result:
 
     def run(budget, seed):
         b = max(search.MIN_BUDGET, budget // BUDGET_FRACTION)
-        return search.search_family(SAT2, b, seed, label="sat2")
+        r = search.search_family(SAT2, b, seed, label="sat2")
+        r.evidence["ideal_plant"] = _on_the_ideal_plant(r, seed)
+        return r
 
     return ctx.search("theorem2_saturated", run)
+
+
+def _on_the_ideal_plant(r: checkers.Result, seed: int) -> dict:
+    """What the saturation changed: the same sampled runs, and each counterexample, on the ideal plant.
+
+    The search's sample is the first draw of ``numpy.random.default_rng(seed)`` (as in
+    :mod:`wheelbot_cas.verify.search`); here it runs again with the same pinned limits, unclipped.
+    """
+    n = r.evidence["size"]["sampled_runs"]
+    U = np.random.default_rng(seed).random((n, SAT2.dim))
+    o = search.simulate_runs(search.theorem2_runs(U, SAT2_IDEAL))
+    out = {
+        "family": SAT2_IDEAL.name,
+        "sampled_runs": n,
+        "outcomes": {batch.STATUS[k]: int(np.sum(o.status == k)) for k in sorted(batch.STATUS)},
+    }
+    cx = []
+    for s, _ in search.counterexample_scenarios(r):
+        m = simulate(dataclasses.replace(s, plant=PlantSettings()), backend="vm").metrics
+        cx.append({"name": s.name, "vm_min_clearance": checkers.num(m["min_clearance"]), "vm_reached": m["reached"]})
+    out["counterexamples_on_the_ideal_plant"] = cx
+    return out
 
 
 def saturating(scenario):
@@ -65,27 +98,48 @@ def saturating(scenario):
     return dataclasses.replace(scenario, name=f"{scenario.name}-saturating", plant=SATURATING)
 
 
+def _within_limits(res) -> bool:
+    """The commanded |u| ≤ u_max and |ω| ≤ ω_max at every sample of the run ``res``."""
+    m, robot = res.metrics, res.scenario.robot
+    return m["max_abs_u"] <= robot.u_max and m["max_abs_omega"] <= robot.omega_max
+
+
+def on_saturating_plant(ctx, scenarios) -> tuple[list, list[str]]:
+    """The runs of ``scenarios`` on the saturating plant, and the names of those simulated anew.
+
+    A run on the ideal plant (shared with the other claims through ``ctx``) whose commanded inputs
+    stay within the limits is its own saturating-plant run (the clipping is the identity on it);
+    the others are simulated with ``[plant] saturate = true``.
+    """
+    runs, anew = [], []
+    for s in scenarios:
+        r = ctx.sim(s)
+        if not _within_limits(r):
+            r = ctx.sim(saturating(s))
+            anew.append(r.scenario.name)
+        runs.append(r)
+    return runs, anew
+
+
 def _u_never_saturated(runs) -> checkers.Result:
-    """The commanded |u| ≤ u_max at every sample of every run (u_saturated_time = 0)."""
-    over = {r.scenario.name: r.metrics["u_saturated_time"] for r in runs if r.metrics["u_saturated_time"] > 0}
-    ev = {
-        "runs": len(runs),
-        "max_abs_u_over_u_max": checkers.num(max(r.metrics["max_abs_u"] / r.scenario.robot.u_max for r in runs)),
-        "omega_saturated_time": {r.scenario.name: checkers.num(r.metrics["omega_saturated_time"]) for r in runs},
-    }
+    """The commanded |u| ≤ u_max at every sample of every run (the saturation of u is never active)."""
+    ratio = {r.scenario.name: r.metrics["max_abs_u"] / r.scenario.robot.u_max for r in runs}
+    ev = {"runs": len(runs), "max_abs_u_over_u_max": checkers.num(max(ratio.values()))}
+    over = {k: checkers.num(v) for k, v in ratio.items() if v > 1}
     if over:
-        ev["u_saturated_time"] = {k: checkers.num(v) for k, v in over.items()}
+        ev["runs_over_u_max"] = over
         return checkers.Result("refuted", ev)
     return checkers.Result("holds-numerically", ev)
 
 
-def _family_within_limits(ctx) -> checkers.Result:
-    """Theorem 1's family: runs whose commanded (u, ω) stay within the limits are the same on a saturating plant.
+def _family_on_the_saturating_plant(ctx) -> checkers.Result:
+    """Theorem 1's family on the saturating plant: reach, and the commanded |u| ≤ u_max.
 
-    The clipping is the identity on commands within the limits, so such a run's trajectory on the
-    saturating plant is its ideal-plant one (judged at the samples, where the plant's saturation
-    metrics count too). Runs whose commanded ω exceeds ω_max somewhere are not decided here and
-    make the verdict inconclusive; a commanded |u| > u_max would refute the claim.
+    A sample of the family (:data:`search.THM1`) runs on the ideal plant in the batch engine. A run
+    whose commanded |u| ≤ u_max and |ω| ≤ ω_max at every sample is unchanged by the saturation (the
+    clipping is the identity there) and keeps its outcome; the runs whose commanded ω exceeds ω_max
+    somewhere ((11) does not bound ω, see eq11_omega_bound) are re-simulated on the saturating plant
+    on the ``vm`` backend (their limits differ run by run, and the batch compiles the limits in).
     """
     n = max(search.MIN_BUDGET, ctx.search_budget // BUDGET_FRACTION)
     U = np.random.default_rng(ctx.search_seed).random((n, search.THM1.dim))
@@ -98,24 +152,74 @@ def _family_within_limits(ctx) -> checkers.Result:
         "family": search.THM1.name,
         "ranges": search.THM1.ranges,
         "size": {"sampled_runs": n, "seed": ctx.search_seed, "dt": search.THM1.dt, "rk4_steps": o.steps_total},
-        "outcomes": counts,
+        "ideal_plant_outcomes": counts,
         "runs_commanded_u_over_u_max": int(u_over.sum()),
         "runs_commanded_omega_over_omega_max": int(w_over.sum()),
         "max_abs_u_over_u_max": checkers.num(np.max(o.max_abs_u / run.values["u_max"])),
         "max_abs_omega_over_omega_max": checkers.num(np.max(o.max_abs_omega / run.values["omega_max"])),
         "why": "a run whose commanded |u| <= u_max and |omega| <= omega_max at every sample is unchanged by the "
-        "saturating plant (the clipping is the identity there), so it keeps its ideal-plant outcome",
+        "saturating plant (the clipping is the identity there); the others are re-simulated on it (vm backend)",
     }
-    failed = int(np.sum(np.isin(o.status, (2, 3, 4))))
+    sat = search.theorem1_runs(U[w_over], SAT1)
+    t_ideal = o.t_reach[w_over]
+    resim = [_resimulate(sat, k, t_ideal[k]) for k in range(sat.U.shape[0])]
+    ev["resimulated_on_the_saturating_plant"] = {
+        "runs": len(resim),
+        "reached": sum(r["reached"] for r in resim),
+        "stalled": sum(r["stalled"] for r in resim),
+        "runs_u_over_u_max": sum(r["max_abs_u_over_u_max"] > 1 for r in resim),
+        "max_t_reach_ratio_saturated_over_ideal": checkers.num(
+            max((r["t_reach"] / r["t_reach_ideal"] for r in resim if r["reached"] and r["t_reach_ideal"]), default=1.0)
+        ),
+        "slowest": max(resim, key=lambda r: (not r["reached"], r["t_reach"] or 0.0)) if resim else None,
+    }
+    bad = [r for r in resim if r["stalled"] or r["max_abs_u_over_u_max"] > 1]
+    open_runs = [r for r in resim if not r["reached"] and not r["stalled"]]
     open_fraction = counts["ran all steps"] / n
-    if u_over.any() or failed:
-        verdict = "inconclusive"  # a failure needs the vm confirmation of the Theorem 1 search (thm1)
-    elif w_over.any() or open_fraction > 0.01:
-        verdict = "inconclusive"
-    else:
-        verdict = "holds-numerically"
     ev["open_fraction"] = checkers.num(open_fraction, 4)
-    return checkers.Result(verdict, ev)
+    if bad:
+        ev["counterexample"] = bad[0]
+        return checkers.Result("refuted", ev)
+    failed = int(np.sum(np.isin(o.status, (2, 3, 4))))
+    # a failure on the ideal plant is Theorem 1's (thm1 confirms it); here it leaves the run undecided
+    undecided = u_over.any() or failed or open_fraction > 0.01 or open_runs
+    return checkers.Result("inconclusive" if undecided else "holds-numerically", ev)
+
+
+#: a re-simulated run that has not reached at its horizon runs on up to this many times it
+HORIZON_EXTENSION = 4.0
+
+
+def _resimulate(sat, k: int, t_ideal: float) -> dict:
+    """Run ``k`` of ``sat`` on the saturating plant (vm), to its horizon or up to 4× it until it reaches.
+
+    Reached: within tol at a sample; stalled (a counterexample): not reached and moved less than
+    2·search.STALL_RADIUS over the last 50 s (as the search's confirmation); else open.
+    """
+    fam = sat.family
+    for t_final in (float(sat.horizon[k]), HORIZON_EXTENSION * float(sat.horizon[k])):
+        s = search.run_scenario(sat, k, f"sat1-{k}", t_final=t_final)
+        X = search.integrate_from(s, sat.starts[k])
+        d = np.hypot(X[0], X[1])
+        hit = np.flatnonzero(d <= fam.tol)
+        if hit.size:
+            break
+    inputs = plant_inputs(build_problem(s), X)
+    n_tail = int(round(50.0 / fam.dt))
+    moved = float(np.hypot(X[0, -1] - X[0, -n_tail], X[1, -1] - X[1, -n_tail]))
+    return {
+        "start": [checkers.num(x, 8) for x in sat.starts[k]],
+        "gains": dict(s.gains),
+        "limits": [s.robot.u_max, s.robot.omega_max],
+        "t_final": checkers.num(t_final),
+        "reached": bool(hit.size),
+        "t_reach": checkers.num(hit[0] * fam.dt) if hit.size else None,
+        "t_reach_ideal": checkers.num(t_ideal) if np.isfinite(t_ideal) else None,
+        "stalled": (not hit.size) and moved <= 2 * search.STALL_RADIUS[fam.law],
+        "final_distance": checkers.num(d[-1]),
+        "max_abs_u_over_u_max": checkers.num(np.max(np.abs(inputs["u"])) / s.robot.u_max),
+        "omega_saturated_fraction": checkers.num(np.mean(np.abs(inputs["omega"]) > s.robot.omega_max), 4),
+    }
 
 
 @claim(
@@ -124,19 +228,22 @@ def _family_within_limits(ctx) -> checkers.Result:
     kind="stability",
     statement="on a saturating plant (u, ω clipped to u_max, ω_max), law (9) under (11) still reaches the target "
     "and its commanded |u| never exceeds u_max (the saturation of u is never active)",
-    assumptions="Fig. 6's five starts and the thm1 grid on the saturating plant (vm backend); and Theorem 1's "
+    assumptions="Fig. 6's five starts and the thm1 grid on the saturating plant (vm backend; a run that never "
+    "commands beyond the limits is its ideal-plant run); and Theorem 1's "
     "sampled family (gains inside (11), starts, headings, z0) in the batch engine, a tenth of the thm1 search's "
     "budget: its runs whose commanded (u, ω) stay within the limits are unchanged by the saturation",
     required=False,
     erratum="(9) on a saturating plant: the commanded |u| exceeds u_max, or a run does not reach the target.",
 )
 def _thm1_saturated(ctx):
-    runs = [ctx.sim(saturating(s)) for s in thm1_scenarios()]
+    runs, anew = on_saturating_plant(ctx, thm1_scenarios())
+    reach = checkers.check_runs([run_outcome(x) for x in runs])
+    reach.evidence["simulated_on_the_saturating_plant"] = anew  # the others never command beyond the limits
     return checkers.combine(
         {
-            "reach on the saturating plant": checkers.check_runs([run_outcome(x) for x in runs]),
+            "reach on the saturating plant": reach,
             "|u| <= u_max unsaturated": _u_never_saturated(runs),
-            "family within the limits": _family_within_limits(ctx),
+            "sampled family": _family_on_the_saturating_plant(ctx),
         }
     )
 
