@@ -125,3 +125,19 @@ def test_integrate_from_starts_at_the_given_state_on_both_plants():
         assert X.shape[0] == 4 and np.array_equal(X[:, 0], [1.0, 2.0, 0.3, 0.7])
     ideal = search.integrate_from(s, (1.0, 2.0, 0.3, 0.0))
     assert not np.array_equal(ideal[:, -1], search.integrate_from(s, (1.0, 2.0, 0.3, 0.7))[:, -1])
+
+
+def test_saturated_claims_share_one_search_and_compare_with_the_ideal_plant():
+    from wheelbot_cas.verify.claims.record import Context
+
+    ctx = Context(search_budget=plant.BUDGET_FRACTION * search.MIN_BUDGET)
+    col = claims.by_id("thm2_collision_free_saturated").run(ctx)
+    conv = claims.by_id("thm2_convergence_saturated").run(ctx)
+    assert list(ctx.searches) == ["theorem2_saturated"]  # one search, cached for both claims
+    assert col.evidence["counts_against_this_claim"] == list(search.COLLISION_KINDS)
+    assert conv.evidence["counts_against_this_claim"] == list(search.STALL_KINDS)
+    ideal = col.evidence["ideal_plant"]
+    assert sum(ideal["outcomes"].values()) == col.evidence["size"]["sampled_runs"]
+    assert "on the ideal plant" in col.evidence["in_words"]
+    names = {c["name"] for c in ideal["counterexamples_on_the_ideal_plant"]}
+    assert names == {e["scenario"]["name"] for e in ctx.searches["theorem2_saturated"].evidence["counterexamples"]}

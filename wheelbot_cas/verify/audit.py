@@ -162,6 +162,8 @@ def evidence_text(ev: dict, verdict: str) -> list[str]:
             f"- {ev['runs']} runs ({ev['trajectory_samples']} samples): max |ω| = {ev['max_abs']:.6g} vs"
             f" K_p + √K_i π = {ev['bound']:.6g} (worst run `{ev['worst_run']}`, margin {ev['margin']:.6g})."
         )
+    if "in_words" in ev:  # a check that states its evidence in a sentence (e.g. the claims on a saturating plant)
+        lines.append(f"- {ev['in_words']}")
     extra_keys = ("verdict_for", "max_abs_omega_along_bundled_runs", "t_reach_max", "criterion")
     extra = {k: v for k, v in ev.items() if k in extra_keys}
     for k, v in extra.items():

@@ -66,6 +66,7 @@ def _search_saturated(ctx) -> checkers.Result:
         b = max(search.MIN_BUDGET, budget // BUDGET_FRACTION)
         r = search.search_family(SAT2, b, seed, label="sat2")
         r.evidence["ideal_plant"] = _on_the_ideal_plant(r, seed)
+        r.evidence["in_words"] = r.evidence["ideal_plant"].pop("in_words")  # the sheet renders it
         return r
 
     return ctx.search("theorem2_saturated", run)
@@ -88,8 +89,27 @@ def _on_the_ideal_plant(r: checkers.Result, seed: int) -> dict:
     cx = []
     for s, _ in search.counterexample_scenarios(r):
         m = simulate(dataclasses.replace(s, plant=PlantSettings()), backend="vm").metrics
-        cx.append({"name": s.name, "vm_min_clearance": checkers.num(m["min_clearance"]), "vm_reached": m["reached"]})
+        cx.append(
+            {
+                "name": s.name,
+                "vm_min_clearance": checkers.num(m["min_clearance"]),
+                "vm_reached": bool(m["reached"]),
+                "collides": bool(m["min_clearance"] < s.field.chi_b),
+            }
+        )
     out["counterexamples_on_the_ideal_plant"] = cx
+    sat, ideal = r.evidence["outcomes"], out["outcomes"]
+    words = [
+        f"The same {n} sampled runs on the ideal plant (limits pinned alike, unclipped): "
+        + ", ".join(f"{k} {ideal[k]} (saturating: {sat[k]})" for k in ideal)
+        + "."
+    ]
+    for c in cx:
+        words.append(
+            f"`{c['name']}` on the ideal plant (vm): min clearance {c['vm_min_clearance']:.6g} m, "
+            f"{'collides' if c['collides'] else 'no collision'}, {'reaches' if c['vm_reached'] else 'does not reach'}."
+        )
+    out["in_words"] = " ".join(words)
     return out
 
 
@@ -124,8 +144,9 @@ def on_saturating_plant(ctx, scenarios) -> tuple[list, list[str]]:
 def _u_never_saturated(runs) -> checkers.Result:
     """The commanded |u| ≤ u_max at every sample of every run (the saturation of u is never active)."""
     ratio = {r.scenario.name: r.metrics["max_abs_u"] / r.scenario.robot.u_max for r in runs}
-    ev = {"runs": len(runs), "max_abs_u_over_u_max": checkers.num(max(ratio.values()))}
     over = {k: checkers.num(v) for k, v in ratio.items() if v > 1}
+    ev = {"runs": len(runs), "failures": len(over), "max_abs_u_over_u_max": checkers.num(max(ratio.values()))}
+    ev["in_words"] = f"Largest commanded |u|/u_max over the runs: {ev['max_abs_u_over_u_max']:.6g}."
     if over:
         ev["runs_over_u_max"] = over
         return checkers.Result("refuted", ev)
@@ -149,9 +170,9 @@ def _family_on_the_saturating_plant(ctx) -> checkers.Result:
     w_over = o.max_abs_omega > run.values["omega_max"]
     counts = {batch.STATUS[k]: int(np.sum(o.status == k)) for k in sorted(batch.STATUS)}
     ev = {
-        "family": search.THM1.name,
+        "sampled_family": search.THM1.name,
         "ranges": search.THM1.ranges,
-        "size": {"sampled_runs": n, "seed": ctx.search_seed, "dt": search.THM1.dt, "rk4_steps": o.steps_total},
+        "sample": {"runs": n, "seed": ctx.search_seed, "dt": search.THM1.dt, "rk4_steps": o.steps_total},
         "ideal_plant_outcomes": counts,
         "runs_commanded_u_over_u_max": int(u_over.sum()),
         "runs_commanded_omega_over_omega_max": int(w_over.sum()),
@@ -173,6 +194,18 @@ def _family_on_the_saturating_plant(ctx) -> checkers.Result:
         ),
         "slowest": max(resim, key=lambda r: (not r["reached"], r["t_reach"] or 0.0)) if resim else None,
     }
+    rs = ev["resimulated_on_the_saturating_plant"]
+    ev["in_words"] = (
+        f"Sampled family `{search.THM1.name}` ({'; '.join(f'{k}: {v}' for k, v in search.THM1.ranges.items())}): "
+        f"{n} runs, seed {ctx.search_seed}, RK4 at dt = {search.THM1.dt:g} s, on the ideal plant in the batch engine "
+        f"({', '.join(f'{k} {v}' for k, v in counts.items())}). Commanded |u| > u_max in {int(u_over.sum())} runs "
+        f"(largest |u|/u_max {ev['max_abs_u_over_u_max']:.6g}); commanded |ω| > ω_max in {int(w_over.sum())} runs "
+        f"(largest |ω|/ω_max {ev['max_abs_omega_over_omega_max']:.6g}: (11) does not bound ω), the others are "
+        f"unchanged by the clipping. Those {rs['runs']} re-simulated on the saturating plant (vm, horizon up to "
+        f"{HORIZON_EXTENSION:g}× if not reached): {rs['reached']} reach, {rs['stalled']} stall, "
+        f"{rs['runs_u_over_u_max']} command |u| > u_max; t_reach at most "
+        f"{rs['max_t_reach_ratio_saturated_over_ideal']:.4g}× the ideal plant's."
+    )
     bad = [r for r in resim if r["stalled"] or r["max_abs_u_over_u_max"] > 1]
     open_runs = [r for r in resim if not r["reached"] and not r["stalled"]]
     open_fraction = counts["ran all steps"] / n
@@ -258,7 +291,8 @@ def _thm1_saturated(ctx):
     "a tenth of the thm2 search's budget, local search and vm confirmation as for thm2 "
     "(wheelbot_cas.verify.claims.plant.SAT2)",
     required=False,
-    erratum="(22) on a saturating plant: a run comes within χ_b of an obstacle.",
+    erratum="(22) on a saturating plant: a run comes within χ_b of an obstacle (compare thm2_collision_free on the "
+    "ideal plant: the evidence runs the same sample unclipped).",
 )
 def _thm2_collision_saturated(ctx):
     return search.part_against(_search_saturated(ctx), search.COLLISION_KINDS)
@@ -271,7 +305,8 @@ def _thm2_collision_saturated(ctx):
     statement="on a saturating plant (ω clipped to ω_max), law (22) under (25) still reaches the target",
     assumptions="the searched family of thm2_collision_free_saturated",
     required=False,
-    erratum="(22) on a saturating plant: a run stalls away from the target.",
+    erratum="(22) on a saturating plant: a run stalls away from the target (compare thm2_convergence on the ideal "
+    "plant).",
 )
 def _thm2_convergence_saturated(ctx):
     return search.part_against(_search_saturated(ctx), search.STALL_KINDS)
