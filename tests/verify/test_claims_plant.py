@@ -82,14 +82,15 @@ def test_another_family_under_a_registered_name_is_refused():
 def _fake_run(name, max_u, u_max=0.5, max_omega=0.5, omega_max=1.0):
     metrics = {"max_abs_u": max_u, "max_abs_omega": max_omega}
     robot = SimpleNamespace(u_max=u_max, omega_max=omega_max)
-    return SimpleNamespace(scenario=SimpleNamespace(name=name, robot=robot), metrics=metrics)
+    traj = SimpleNamespace(u=np.array([0.0, max_u, -0.1]))
+    return SimpleNamespace(scenario=SimpleNamespace(name=name, robot=robot), metrics=metrics, trajectory=traj)
 
 
 def test_u_saturation_check_refutes_a_run_that_saturates():
     ok = plant._u_never_saturated([_fake_run("a", 0.5)])
     bad = plant._u_never_saturated([_fake_run("a", 0.5), _fake_run("b", 0.6)])
     assert ok.verdict == "holds-numerically"
-    assert bad.verdict == "refuted" and bad.evidence["runs_over_u_max"] == {"b": 1.2}
+    assert bad.verdict == "refuted" and bad.evidence["worst_run"] == "b"
 
 
 class _Ctx:

@@ -159,8 +159,9 @@ def evidence_text(ev: dict, verdict: str) -> list[str]:
             lines.append(f"- Failed: {'; '.join(ev['failed'])}.")
     elif "bound" in ev:
         lines.append(
-            f"- {ev['runs']} runs ({ev['trajectory_samples']} samples): max |ω| = {ev['max_abs']:.6g} vs"
-            f" K_p + √K_i π = {ev['bound']:.6g} (worst run `{ev['worst_run']}`, margin {ev['margin']:.6g})."
+            f"- {ev['runs']} runs ({ev['trajectory_samples']} samples): max {ev.get('quantity', '|ω|')} = "
+            f"{ev['max_abs']:.6g} vs {ev.get('bound_name', 'K_p + √K_i π')} = {ev['bound']:.6g} (worst run "
+            f"`{ev['worst_run']}`, margin {ev['margin']:.6g})."
         )
     if "in_words" in ev:  # a check that states its evidence in a sentence (e.g. the claims on a saturating plant)
         lines.append(f"- {ev['in_words']}")

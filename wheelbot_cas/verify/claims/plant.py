@@ -143,17 +143,17 @@ def on_saturating_plant(ctx, scenarios) -> tuple[list, list[str]]:
 
 def _u_never_saturated(runs) -> checkers.Result:
     """The commanded |u| ≤ u_max at every sample of every run (the saturation of u is never active)."""
-    ratio = {r.scenario.name: r.metrics["max_abs_u"] / r.scenario.robot.u_max for r in runs}
-    over = {k: checkers.num(v) for k, v in ratio.items() if v > 1}
-    ev = {"runs": len(runs), "failures": len(over), "max_abs_u_over_u_max": checkers.num(max(ratio.values()))}
-    ev["in_words"] = f"Largest commanded |u|/u_max over the runs: {ev['max_abs_u_over_u_max']:.6g}."
-    if over:
-        ev["runs_over_u_max"] = over
-        return checkers.Result("refuted", ev)
-    return checkers.Result("holds-numerically", ev)
+    samples = {r.scenario.name: r.trajectory.u for r in runs}
+    return _as_u_bound(checkers.check_bound_along(samples, {r.scenario.name: r.scenario.robot.u_max for r in runs}))
 
 
-def _family_on_the_saturating_plant(ctx) -> checkers.Result:
+def _as_u_bound(r: checkers.Result) -> checkers.Result:
+    """Name the bound of a :func:`checkers.check_bound_along` result on u for the sheet."""
+    r.evidence.update(quantity="|u|", bound_name="u_max")
+    return r
+
+
+def _family_on_the_saturating_plant(ctx) -> dict[str, checkers.Result]:
     """Theorem 1's family on the saturating plant: reach, and the commanded |u| ≤ u_max.
 
     A sample of the family (:data:`search.THM1`) runs on the ideal plant in the batch engine. A run
@@ -183,7 +183,8 @@ def _family_on_the_saturating_plant(ctx) -> checkers.Result:
     }
     sat = search.theorem1_runs(U[w_over], SAT1)
     t_ideal = o.t_reach[w_over]
-    resim = [_resimulate(sat, k, t_ideal[k]) for k in range(sat.U.shape[0])]
+    resim_u = [_resimulate(sat, k, t_ideal[k]) for k in range(sat.U.shape[0])]
+    resim = [r for r, _ in resim_u]
     ev["resimulated_on_the_saturating_plant"] = {
         "runs": len(resim),
         "reached": sum(r["reached"] for r in resim),
@@ -206,25 +207,40 @@ def _family_on_the_saturating_plant(ctx) -> checkers.Result:
         f"{rs['runs_u_over_u_max']} command |u| > u_max; t_reach at most "
         f"{rs['max_t_reach_ratio_saturated_over_ideal']:.4g}× the ideal plant's."
     )
-    bad = [r for r in resim if r["stalled"] or r["max_abs_u_over_u_max"] > 1]
-    open_runs = [r for r in resim if not r["reached"] and not r["stalled"]]
-    open_fraction = counts["ran all steps"] / n
-    ev["open_fraction"] = checkers.num(open_fraction, 4)
-    if bad:
-        ev["counterexample"] = bad[0]
-        return checkers.Result("refuted", ev)
-    failed = int(np.sum(np.isin(o.status, (2, 3, 4))))
-    # a failure on the ideal plant is Theorem 1's (thm1 confirms it); here it leaves the run undecided
-    undecided = u_over.any() or failed or open_fraction > 0.01 or open_runs
-    return checkers.Result("inconclusive" if undecided else "holds-numerically", ev)
+    ev["open_fraction"] = checkers.num(counts["ran all steps"] / n, 4)
+    # the runs within the limits keep their ideal-plant outcome; a batch failure is not confirmed here
+    # (thm1 confirms Theorem 1's), so it counts as undecided (open), never as a counterexample
+    within = [
+        checkers.RunOutcome(f"sample-{i}", bool(o.status[i] == 1), False, None, float(o.final_distance[i]), {})
+        for i in np.flatnonzero(~w_over)
+    ]
+    first = "family: within the limits, ideal-plant outcome (batch)"
+    checks = {first: checkers.check_runs(within)}
+    checks[first].evidence["in_words"] = ev["in_words"]
+    peaks = {f"sample-{i}": [o.max_abs_u[i]] for i in range(n)}
+    peak_bound = {f"sample-{i}": float(run.values["u_max"][i]) for i in range(n)}
+    if resim:
+        outcomes = [
+            checkers.RunOutcome(f"resim-{k}", r["reached"], r["stalled"], None, r["final_distance"], r)
+            for k, (r, _) in enumerate(resim_u)
+        ]
+        checks["family: beyond omega_max, re-simulated on the saturating plant (vm)"] = checkers.check_runs(outcomes)
+        peaks.update({f"resim-{k}": u for k, (_, u) in enumerate(resim_u)})
+        peak_bound.update({f"resim-{k}": r["limits"][0] for k, (r, _) in enumerate(resim_u)})
+    u_check = _as_u_bound(checkers.check_bound_along(peaks, peak_bound))
+    checks["family: |u| <= u_max (batch peaks, re-simulated samples)"] = u_check
+    checks[first].evidence["family"] = {k: v for k, v in ev.items() if k != "in_words"}
+    return checks
 
 
 #: a re-simulated run that has not reached at its horizon runs on up to this many times it
 HORIZON_EXTENSION = 4.0
 
 
-def _resimulate(sat, k: int, t_ideal: float) -> dict:
+def _resimulate(sat, k: int, t_ideal: float) -> tuple[dict, np.ndarray]:
     """Run ``k`` of ``sat`` on the saturating plant (vm), to its horizon or up to 4× it until it reaches.
+
+    Returns its record and its commanded u at the samples.
 
     Reached: within tol at a sample; stalled (a counterexample): not reached and moved less than
     2·search.STALL_RADIUS over the last 50 s (as the search's confirmation); else open.
@@ -240,7 +256,7 @@ def _resimulate(sat, k: int, t_ideal: float) -> dict:
     inputs = plant_inputs(build_problem(s), X)
     n_tail = int(round(50.0 / fam.dt))
     moved = float(np.hypot(X[0, -1] - X[0, -n_tail], X[1, -1] - X[1, -n_tail]))
-    return {
+    record = {
         "start": [checkers.num(x, 8) for x in sat.starts[k]],
         "gains": dict(s.gains),
         "limits": [s.robot.u_max, s.robot.omega_max],
@@ -253,6 +269,7 @@ def _resimulate(sat, k: int, t_ideal: float) -> dict:
         "max_abs_u_over_u_max": checkers.num(np.max(np.abs(inputs["u"])) / s.robot.u_max),
         "omega_saturated_fraction": checkers.num(np.mean(np.abs(inputs["omega"]) > s.robot.omega_max), 4),
     }
+    return record, inputs["u"]
 
 
 @claim(
@@ -276,7 +293,7 @@ def _thm1_saturated(ctx):
         {
             "reach on the saturating plant": reach,
             "|u| <= u_max unsaturated": _u_never_saturated(runs),
-            "sampled family": _family_on_the_saturating_plant(ctx),
+            **_family_on_the_saturating_plant(ctx),
         }
     )
 
