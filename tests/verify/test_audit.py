@@ -70,8 +70,10 @@ def test_one_record_per_claim():
     assert claims.REQUIRED_IDS == [c.id for c in reg if c.required]
     assert claims.ERRATA == {c.id: c.erratum for c in reg if c.erratum}
     assert set(claims.ERRATA) <= set(ids)
+    order = [m.__name__.rsplit(".", 1)[1] for m in claims.SECTIONS]
+    assert order[:4] == ["positioning", "fields", "avoidance", "figures"]
     assert [c.run.__module__.rsplit(".", 1)[1] for c in reg] == sorted(
-        (c.run.__module__.rsplit(".", 1)[1] for c in reg), key=["positioning", "fields", "avoidance", "figures"].index
+        (c.run.__module__.rsplit(".", 1)[1] for c in reg), key=order.index
     ), "the registry lists the sections in paper order"
     for c in reg:
         assert claims.by_id(c.id) is c
