@@ -572,6 +572,18 @@ def rate(fc: ca.Function, rates: dict, values: dict, constant: Sequence[str] = (
     return ca.jtimes(out, ca.vertcat(*[values[n] for n in names]), ca.vertcat(*[rates[n] for n in names]))
 
 
+def same_tape_lemma(name: str, statement: str, pairs: Sequence[tuple[ca.Function, ca.Function]], by: str) -> Lemma:
+    """The lemma that each pair of Functions has the same tape (:func:`same_tape`), so each pair is identical.
+
+    ``proved`` when every pair has the same tape instruction by instruction, ``inconclusive`` otherwise
+    (a different tape says nothing about the values); ``by`` says what was compared.
+    """
+    ok = all(same_tape(f, g) for f, g in pairs)
+    return Lemma(
+        name, statement, Result("proved" if ok else "inconclusive", {"by": by + ("" if ok else ": NOT the same tape")})
+    )
+
+
 def same_tape(f: ca.Function, g: ca.Function) -> bool:
     """Whether two Functions have the same tape: the same instructions on the same work slots, the same constants.
 

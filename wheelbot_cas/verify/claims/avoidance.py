@@ -596,15 +596,13 @@ def _law_link_lemmas(o):
     rec = laws.law_from_derivatives(S["psi"], o[3], o[6], S["K1"], S["Ks"], S["u_max"], PI)
     plain = dict(zip(laws.avoidance(TABLE1_N, 1).name_out(), avoidance_outputs(TABLE1_N), strict=True))
     names = laws.gradient_law_on_derivatives().name_out()
-    same = [_tape_equal_lemma(k, "", plain[k], r) for k, r in zip(names, rec, strict=True)]
-    ok = all(lem.proved for lem in same)
-    by = "the tapes of u, ω, ψ_s, e_ψs compared instruction by instruction" + ("" if ok else ": DIFFERENT")
     return [
-        decompose.Lemma(
+        decompose.same_tape_lemma(
             "law = law(psi, grad V, hess V)",
             "the law's u, ω, ψ_s, e_ψs are law_from_derivatives (the construction every gradient law uses) at ψ, the"
             " graph's ∇V and the ∇²V node of the law (exposed by avoidance_with_hessian, a separate Function)",
-            checkers.Result("proved" if ok else "inconclusive", {"by": by}),
+            [_tape_pair(plain[k], r) for k, r in zip(names, rec, strict=True)],
+            "the tapes of u, ω, ψ_s, e_ψs compared instruction by instruction",
         ),
         decompose.fact(
             "one construction",
@@ -617,14 +615,17 @@ def _law_link_lemmas(o):
     ]
 
 
-def _tape_equal_lemma(name, statement, a, b):
-    """a ≡ b (expressions of the pool symbols) because their Functions have the same tape."""
-    both = fn("both", [a, b])  # the same inputs for both (the symbols either uses)
+def _tape_pair(a, b):
+    """Functions of a and b (expressions of the pool symbols) on the same inputs (the symbols either uses)."""
+    both = fn("both", [a, b])
     ins = both.sx_in()
     a_b = both.call(ins)[0]
-    ok = decompose.same_tape(ca.Function("a", ins, [a_b[0]]), ca.Function("b", ins, [a_b[1]]))
-    by = "the same tape instruction by instruction" + ("" if ok else ": NOT the same tape")
-    return decompose.Lemma(name, statement, checkers.Result("proved" if ok else "inconclusive", {"by": by}))
+    return ca.Function("a", ins, [a_b[0]]), ca.Function("b", ins, [a_b[1]])
+
+
+def _tape_equal_lemma(name, statement, a, b):
+    """a ≡ b (expressions of the pool symbols) because their Functions have the same tape."""
+    return decompose.same_tape_lemma(name, statement, [_tape_pair(a, b)], "the same tape instruction by instruction")
 
 
 def _law_abstract_domain():
