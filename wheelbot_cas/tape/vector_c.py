@@ -234,6 +234,12 @@ def vector_header(tg: SimdTarget | None = None) -> str:
         ("avx2", "single"): "_mm256_sqrt_ps((__m256)a)",
         ("avx512", "single"): "_mm512_sqrt_ps((__m512)a)",
     }[tg.isa, tg.precision]
+    anyq = {  # one test instruction, not a loop over the lanes
+        ("avx2", "double"): "!_mm256_testz_si256((__m256i)m, (__m256i)m)",
+        ("avx512", "double"): "_mm512_test_epi64_mask((__m512i)m, (__m512i)m) != 0",
+        ("avx2", "single"): "!_mm256_testz_si256((__m256i)m, (__m256i)m)",
+        ("avx512", "single"): "_mm512_test_epi32_mask((__m512i)m, (__m512i)m) != 0",
+    }[tg.isa, tg.precision]
     lines = [
         "#include <immintrin.h>",
         f"#define WB_W {tg.lanes}",
@@ -252,7 +258,7 @@ def vector_header(tg: SimdTarget | None = None) -> str:
         "static inline wbv wbv_sel(wbl m, wbv a, wbv b) { return (wbv)(((wbl)a & m) | ((wbl)b & ~m)); }",
         f"static inline wbv wbv_sqrt(wbv a) {{ return (wbv){sq}; }}",
         "static inline wbv wbv_fabs(wbv a) { const wbv z = {0}; return (wbv)((wbl)a & ~(wbl)(-z)); }",
-        "static inline int wbl_any(wbl m) { int l; for (l = 0; l < WB_W; ++l) if (m[l]) return 1; return 0; }",
+        f"static inline int wbl_any(wbl m) {{ return {anyq}; }} /* some lane's mask set */",
     ]
     if tg.precision == "double":
         lines += [
