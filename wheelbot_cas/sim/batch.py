@@ -8,7 +8,7 @@ A hand-written C driver (:data:`DRIVER_C`, no formula in it) loops it:
 * states in structure-of-arrays layout (``X[c·M + i]``: component c of trajectory i);
 * per trajectory: early exit on reach (distance to the target ≤ ``sim.tol``) or on
   collision (distance to an obstacle centre ≤ ``collision_radius``), stop on a
-  non-finite state; optionally (scalar driver) stop on a stall: within a radius of one point
+  non-finite state; optionally (either driver) stop on a stall: within a radius of one point
   for a set time away from the target (status 4), and parameters / collision obstacles
   per trajectory (searches over gains and obstacle placements); the metrics of
   :data:`wheelbot_cas.sim.simulate.METRIC_KEYS` are
@@ -402,11 +402,11 @@ def batch_library(
     d, i, vp = ctypes.c_double, ctypes.c_int, ctypes.c_void_p
     lib.wb_batch_run.argtypes = [i, i, d, vp, i, vp, d, d, d, i, vp, d, i, i, vp, i, *([vp] * 8), i]
     lib.wb_batch_run.restype = i
-    if not simd:  # the scalar driver's entry with per-run parameters/obstacles and stall detection
-        ex = [i, i, d, vp, i, vp, d, d, d, i, vp, i, vp, i, i, i, vp, i, *([vp] * 8), d, d, i, i, vp, i, d, d]
-        ex += [vp] * 4
-        lib.wb_batch_run_ex.argtypes = ex
-        lib.wb_batch_run_ex.restype = i
+    # both drivers: per-run parameters/obstacles/collision radius and the stall exit
+    ex = [i, i, d, vp, i, vp, d, d, d, i, vp, i, vp, i, i, i, vp, i, *([vp] * 8), d, d, i, i, vp, i, d, d]
+    ex += [vp] * 4
+    lib.wb_batch_run_ex.argtypes = ex
+    lib.wb_batch_run_ex.restype = i
     nx = plant.layout.size if plant is not None else law.numel_in("q") + controller_state_size(law)
     n_p = param_size(law)
     return BatchLibrary(lib, nx, n_p, used_openmp, build, simd or None)
@@ -510,26 +510,19 @@ def _run(
         r_col = np.array([-np.inf])
     else:
         r_col = np.ascontiguousarray(np.broadcast_to(np.asarray(collision_radius, dtype=float), (M,)))
-        if simd and np.any(r_col != r_col[0]):
-            raise ValueError("a collision_radius per trajectory needs the scalar driver (simd=False)")
     r_stride = 1 if np.ndim(collision_radius) > 0 else 0
     outs = (
         ptr(out_i["status"]), ptr(out_i["steps"]),
         *(ptr(out_d[k]) for k in ("t_reach", "final_distance", "min_clearance", "max_abs_u", "max_abs_omega")),
         ptr(out_d["path_length"]),
     )  # fmt: skip
-    if simd:
-        lib.lib.wb_batch_run(
-            M, N, dt, ptr(p), 0, ptr(X), s.sim.tol, s.target[0], s.target[1], len(s.obstacles), ptr(obs),
-            float(r_col[0]), int(early_exit), max(stride, 1), ptr(traj), n_samples, *outs, max(int(threads), 1),
-        )  # fmt: skip
-    else:
-        lib.lib.wb_batch_run_ex(
-            M, N, dt, ptr(p), p_stride, ptr(X), s.sim.tol, s.target[0], s.target[1], len(s.obstacles), ptr(obs),
-            obs_stride, ptr(r_col), r_stride, int(early_exit), max(stride, 1), ptr(traj), n_samples, *outs, r_stall,
-            d_stall, n_stall, max(int(threads), 1), ptr(noise), noise_stride, s.robot.u_max, s.robot.omega_max,
-            *(ptr(plant_d[k]) for k in plant_d), *(ptr(plant_i[k]) for k in plant_i),
-        )  # fmt: skip
+    # the same entry in both drivers (the SIMD one has no plant: batch_sources refuses it)
+    lib.lib.wb_batch_run_ex(
+        M, N, dt, ptr(p), p_stride, ptr(X), s.sim.tol, s.target[0], s.target[1], len(s.obstacles), ptr(obs),
+        obs_stride, ptr(r_col), r_stride, int(early_exit), max(stride, 1), ptr(traj), n_samples, *outs, r_stall,
+        d_stall, n_stall, max(int(threads), 1), ptr(noise), noise_stride, s.robot.u_max, s.robot.omega_max,
+        *(ptr(plant_d[k]) for k in plant_d), *(ptr(plant_i[k]) for k in plant_i),
+    )  # fmt: skip
     if plant is not None:
         out_d.update(plant_d)
         out_i.update(plant_i)
@@ -603,7 +596,7 @@ def simulate_batch(
         Stop a trajectory at its first sample with distance to the target ≤ ``sim.tol``
         or (if ``collision_radius`` is given) with distance to an obstacle ≤ it.
     collision_radius : float or array (M,), optional
-        The collision exit's radius (status 2); one per trajectory needs the scalar driver.
+        The collision exit's radius (status 2), one for all or one per trajectory.
     stride : int
         Keep every ``stride``-th sample in ``BatchResult.trajectory`` (0: none); at most 2³¹ − 1.
     threads : int, optional
@@ -617,7 +610,10 @@ def simulate_batch(
         run time (8 doubles per AVX-512 vector, 4 per AVX2 one), or ``"avx512"`` / ``"avx2"``
         by name. libmvec's vector functions differ from the scalar libm by a few ulp and the
         lean step rounds differently, so states differ from ``backend="vm"`` at round-off
-        level (``simd=False`` reproduces it bit for bit).
+        level (``simd=False`` reproduces it bit for bit). With ``params``, ``obstacles``,
+        ``stall`` or a collision radius per run, ``None`` picks the scalar driver (bit-identical
+        and CPU-independent: the searches whose outcomes are written into ``symbolic/``);
+        ask for the SIMD one explicitly (``True`` or a name).
     precision : {"double", "single"}
         ``"single"`` (opt-in, SIMD only): the lanes in float, twice as many per vector
         (16 with AVX-512, 8 with AVX2); states and metrics are float-accurate (≈ 1e-6
@@ -626,18 +622,19 @@ def simulate_batch(
     params : array (M, n_p), optional
         One parameter vector per trajectory (the layout of
         :meth:`wheelbot_cas.sim.problem.Problem.param_vector`, e.g. gains sampled per run);
-        default: the scenario's for all. Scalar driver only (``simd`` must not be True).
+        default: the scenario's for all. Either driver; unset ``simd`` then picks the scalar one.
     obstacles : array (M, n_obs, 2), optional
         Per trajectory, the obstacle centres used for the clearance metric and the collision
         exit (give them with ``params`` that move the obstacles); default: the scenario's.
-        Scalar driver only.
+        Either driver (as ``params``).
     stall : (radius, time[, distance]), optional
         Stop a trajectory with status 4 ("stalled") once it has stayed within ``radius`` of
         one point for ``time`` seconds while farther than ``distance`` (default and at least
         ``sim.tol``) from the target (the point moves to the state whenever the state leaves
         that disc). A law that converges slowly near the target (law (9)/(22): rate K₁ u_max)
         needs ``distance`` ≥ radius / (1 − exp(−K₁ u_max time)) not to count as stalled.
-        Scalar driver only.
+        Either driver (the SIMD one compares squared distances: a state exactly on a radius may
+        be classified differently from the scalar driver's ``hypot``).
     noise_seeds : array of int (M,), optional
         A scenario whose ``[plant]`` has noise: one seed per trajectory (the noise of
         :func:`wheelbot_cas.sim.noise.measurement_noise` with that seed); default: the plant's
@@ -667,17 +664,18 @@ def simulate_batch(
     if isinstance(simd, str) and simd not in available_isas():
         have = ", ".join(available_isas()) or "none"
         raise ValueError(f"simd={simd!r}: this machine runs {have} (of avx512, avx2)")
+    # per-run inputs run on either driver; unset simd picks the scalar one for them (bit-identical to vm)
     per_run = params is not None or obstacles is not None or stall is not None or np.ndim(collision_radius) > 0
-    if per_run and simd:
-        raise ValueError("params, obstacles and stall need the scalar driver: use simd=False (or leave it unset)")
     has_plant = not scenario.plant.ideal
     if has_plant and simd:
         raise ValueError("a scenario with a [plant] runs on the scalar driver only: use simd=False (or leave it unset)")
     if noise_seeds is not None and not scenario.plant.noisy:
         raise ValueError("noise_seeds needs a [plant] with noise (sigma_x, sigma_y or sigma_psi > 0)")
+    if precision == "single" and (simd is False or has_plant or not simd_available()):
+        raise ValueError("precision='single' needs the SIMD driver (AVX2 or AVX-512, no [plant])")
+    if precision == "single" and simd is None:
+        simd = True
     per_run = per_run or has_plant
-    if precision == "single" and (simd is False or per_run or not simd_available()):
-        raise ValueError("precision='single' needs the SIMD driver (AVX2 or AVX-512, no params/obstacles/stall)")
     if stall is not None and not (len(stall) in (2, 3) and stall[0] >= 0 and stall[1] > 0):
         raise ValueError(f"stall must be (radius >= 0, time > 0[, distance]), got {stall!r}")
     problem = build_problem(scenario)

@@ -358,7 +358,8 @@ def lane_function(fn: ca.Function, name: str, tg: SimdTarget | None = None, lean
 
     ``static void {name}_prep(const double *p, double h, double *pre)`` computes the
     instructions that depend only on ``p`` and ``dt``; ``static void {name}(const wbv *x,
-    const double *pre, wbv *o0, wbv *o1, wbv *o2)`` the rest, one trajectory per lane.
+    const wbv *pre, wbv *o0, wbv *o1, wbv *o2)`` the rest, one trajectory per lane (``pre``: the
+    invariants as vectors, one lane per trajectory's parameter set, so the lanes may have their own).
     ``lean=False`` writes the tape as it is (no rewrite, no reciprocal, no sincos): the
     comparison the benchmark counts instructions of.
     """
@@ -443,7 +444,7 @@ def lane_code(fn: ca.Function, name: str, tg: SimdTarget | None = None, lean: bo
             continue
         if op == ca.OP_INPUT:  # lean: only x; plain: p and dt broadcast from pre (copied by prep)
             j = (0, a[1], fn.nnz_in(1))[a[0]]
-            val = f"x[{a[1]}]" if a[0] == 0 else f"zero + ({tg.real})pre[{j}]"
+            val = f"x[{a[1]}]" if a[0] == 0 else f"pre[{j}]"
             body.append(f"    const wbv t{k} = {val};")
             continue
         if op == ca.OP_CONST:
@@ -491,20 +492,21 @@ def lane_code(fn: ca.Function, name: str, tg: SimdTarget | None = None, lean: bo
     prep.append("}")
     n = len(exported) if lean else 0
     head = [
-        f"static void {name}(const wbv *x, const double *pre, wbv *o0, wbv *o1, wbv *o2)",
+        f"static void {name}(const wbv *x, const wbv *pre, wbv *o0, wbv *o1, wbv *o2)",
         "{",
         "    const wbv zero = {0};",
         "    (void)pre; (void)zero;",
     ]
-    head += [f"    const wbv c{i} = zero + ({tg.real})pre[{i}];" for i in range(n)]
+    head += [f"    const wbv c{i} = pre[{i}];" for i in range(n)]
     lanes = "\n".join([*head, *body, "}"]) + "\n"
     return LaneCode("\n".join(prep) + "\n", lanes, max(len(exported), 1))
 
 
 DRIVER_SIMD_C = """\
 /* SIMD driver: blocks of WB_W trajectories, one per vector lane. The per-sample checks
- * (reach, collision, clearance, path length, limits, finiteness) are vector operations on
- * all lanes at once; only a lane's exit (and kept samples) is handled lane by lane. */
+ * (reach, collision, stall, clearance, path length, limits, finiteness) are vector operations
+ * on all lanes at once; only a lane's exit (and kept samples) is handled lane by lane. Each
+ * lane may have its own parameters, obstacles (clearance, collision) and collision radius. */
 #include <string.h>
 #define NX {nx}
 #define WB_SKIP {skip}
@@ -515,26 +517,39 @@ DRIVER_SIMD_C = """\
 #define WB_NP {np}
 #define WB_NPRE {npre}
 typedef void (*wb_prep_fn)(const double *p, double h, double *pre);
-typedef void (*wb_lanes_fn)(const wbv *x, const double *pre, wbv *o0, wbv *o1, wbv *o2);
+typedef void (*wb_lanes_fn)(const wbv *x, const wbv *pre, wbv *o0, wbv *o1, wbv *o2);
 typedef int (*wb_step_fn)(const double **arg, double **res, int *iw, double *w, int mem);
 static const wb_prep_fn wb_prep_tab[] = {{ {prep_table} }};
 static const wb_lanes_fn wb_lanes_tab[] = {{ {lanes_table} }};
 static const wb_step_fn wb_steps_tab[] = {{ {steps_table} }};
 
-/* Parameters of the law restricted to the obstacles near any active lane (all of them without WB_SKIP). */
-static int wb_select(const wbv *xv, wbl act, const double *pf, double reach2, double *pk)
+#if WB_SKIP
+/* The parameters pf packed for the k obstacles sel into pk (the k-obstacle law's layout). */
+static void wb_pack(const double *pf, const int *sel, int k, double *pk)
 {{
-    int j, t, k = 0;
+    int j, t;
+{pack_selected}
+}}
+#endif
+
+/* Per lane, the parameters of the law restricted to the obstacles near any active lane (each
+ * lane with its own obstacles; all of them without WB_SKIP): pk[l * (WB_NP + 1) + ...]. */
+static int wb_select(const wbv *xv, wbl act, const double *const *pl, wbv reach2, double *pk)
+{{
+    int j, l, k = 0;
 #if WB_SKIP
     int sel[WB_M + 1];
     for (j = 0; j < WB_M; ++j) {{
-        wbv dx = xv[0] - (wbs)pf[2 + 2 * j], dy = xv[1] - (wbs)pf[3 + 2 * j];
-        if (wbl_any(act & ~(dx * dx + dy * dy >= (wbs)reach2))) sel[k++] = j; /* near (or NaN): keep */
+        wbv ox, oy, dx, dy;
+        for (l = 0; l < WB_W; ++l) {{ ox[l] = (wbs)pl[l][2 + 2 * j]; oy[l] = (wbs)pl[l][3 + 2 * j]; }}
+        dx = xv[0] - ox; dy = xv[1] - oy;
+        if (wbl_any(act & ~(dx * dx + dy * dy >= reach2))) sel[k++] = j; /* near (or NaN): keep */
     }}
-{pack_selected}
+    for (l = 0; l < WB_W; ++l) wb_pack(pl[l], sel, k, pk + (size_t)l * (WB_NP + 1));
 #else
-    (void)xv; (void)act; (void)reach2; (void)t;
-    for (j = 0; j < WB_NP; ++j) pk[j] = pf[j];
+    (void)xv; (void)act; (void)reach2;
+    for (l = 0; l < WB_W; ++l)
+        for (j = 0; j < WB_NP; ++j) pk[(size_t)l * (WB_NP + 1) + j] = pl[l][j];
 #endif
     return k;
 }}
@@ -545,16 +560,16 @@ static void wb_law_at(const double *x, const double *pf, double reach2, double *
     double pk[WB_NP + 1], xn[NX], zero = 0;
     const double *arg[3];
     double *res[3];
-    int j, t, k = 0;
+    int j, k = 0;
 #if WB_SKIP
     int sel[WB_M + 1];
     for (j = 0; j < WB_M; ++j) {{
         double dx = x[0] - pf[2 + 2 * j], dy = x[1] - pf[3 + 2 * j];
         if (!(dx * dx + dy * dy >= reach2)) sel[k++] = j;
     }}
-{pack_selected}
+    wb_pack(pf, sel, k, pk);
 #else
-    (void)reach2; (void)t;
+    (void)reach2;
     for (j = 0; j < WB_NP; ++j) pk[j] = pf[j];
 #endif
     arg[0] = x; arg[1] = pk; arg[2] = &zero;
@@ -562,34 +577,49 @@ static void wb_law_at(const double *x, const double *pf, double reach2, double *
     wb_steps_tab[k](arg, res, 0, 0, 0);
 }}
 
-static void wb_run_block(int i0, int nl, int M, int N, double dt, const double *p, double *X, double tol, double tx,
-                         double ty, int n_obs, const double *obs, double r_col, int early_exit, int stride,
-                         double *traj, int n_samples, int *status, int *steps, double *t_reach, double *final_d,
-                         double *min_clear, double *max_u, double *max_w, double *path)
+static void wb_run_block(int i0, int nl, int M, int N, double dt, const double *P, int p_stride, double *X,
+                         double tol, double tx, double ty, int n_obs, const double *obs, int obs_stride,
+                         const double *r_col, int r_col_stride, int early_exit, int stride, double *traj,
+                         int n_samples, int *status, int *steps, double *t_reach, double *final_d, double *min_clear,
+                         double *max_u, double *max_w, double *path, double r_stall, double d_stall, int n_stall)
 {{
     const wbv zero = {{0}};
     wbv xv[NX], xn[NX], uv[1], wv[1], clear2 = zero + __builtin_inff(), mu = zero, mw = zero, len = zero;
-    double pk[WB_NP + 1], pk_prev[WB_NP + 1], pre[WB_NPRE], reach2 = 0, tr[WB_W], fd[WB_W];
-    double tol2 = tol >= 0 ? tol * tol : -1, rcol2 = r_col >= 0 ? r_col * r_col : -1;
-    int st[WB_W], nst[WB_W], c, j, l, k, kq, kq_prev = -1;
+    wbv pre[WB_NPRE], reach2 = zero, rcol2, ax = zero, ay = zero, kanc = zero;
+    wbv obx[n_obs > 0 ? n_obs : 1], oby[n_obs > 0 ? n_obs : 1]; /* the lanes' obstacles (clearance, collision) */
+    double pk[WB_W * (WB_NP + 1)], pk_prev[WB_W * (WB_NP + 1)], pre1[WB_NPRE], tr[WB_W], fd[WB_W], rc2[WB_W];
+    double tol2 = tol >= 0 ? tol * tol : -1, rst2 = r_stall * r_stall, dst2 = d_stall >= 0 ? d_stall * d_stall : -1;
+    const double *pl[WB_W];
+    int st[WB_W], nst[WB_W], c, i, j, l, k, kq, kq_prev = -1;
     wbl act;
-#if WB_SKIP
-    double reach = p[WB_IDX_CHI_A] + dt * p[WB_IDX_U_MAX];
-    reach2 = reach * reach * 1.00001;
-#endif
     for (l = 0; l < WB_W; ++l) {{
-        int src = l < nl ? l : 0;
-        for (c = 0; c < NX; ++c) xv[c][l] = (wbs)X[(size_t)c * M + i0 + src];
+        int src = i0 + (l < nl ? l : 0);
+        double r = r_col[(size_t)src * r_col_stride];
+        pl[l] = P + (size_t)src * p_stride;
+        for (c = 0; c < NX; ++c) xv[c][l] = (wbs)X[(size_t)c * M + src];
+        for (j = 0; j < n_obs; ++j) {{
+            obx[j][l] = (wbs)obs[(size_t)src * obs_stride + 2 * j];
+            oby[j][l] = (wbs)obs[(size_t)src * obs_stride + 2 * j + 1];
+        }}
+        rc2[l] = r >= 0 ? r * r : -1;
+        rcol2[l] = (wbs)rc2[l];
         act[l] = l < nl ? -1 : 0;
         st[l] = 0; nst[l] = 0; tr[l] = NAN; fd[l] = 0;
+#if WB_SKIP
+        {{
+            double reach = pl[l][WB_IDX_CHI_A] + dt * pl[l][WB_IDX_U_MAX];
+            reach2[l] = (wbs)(reach * reach * 1.00001);
+        }}
+#endif
     }}
     memset(pk, 0, sizeof pk);
     memset(pk_prev, 0, sizeof pk_prev);
     for (k = 0;; ++k) {{
         wbv dx = xv[0] - (wbs)tx, dy = xv[1] - (wbs)ty, d2 = dx * dx + dy * dy, c2 = zero + __builtin_inff();
-        wbl near, ev;
+        wbv sx = xv[0] - ax, sy = xv[1] - ay;
+        wbl near, ev, stall, hit, leave;
         for (j = 0; j < n_obs; ++j) {{
-            wbv ex = xv[0] - (wbs)obs[2 * j], ey = xv[1] - (wbs)obs[2 * j + 1], e2 = ex * ex + ey * ey;
+            wbv ex = xv[0] - obx[j], ey = xv[1] - oby[j], e2 = ex * ex + ey * ey;
             c2 = wbv_sel(e2 < c2, e2, c2);
         }}
         clear2 = wbv_sel(act & (c2 < clear2), c2, clear2);
@@ -599,16 +629,25 @@ static void wb_run_block(int i0, int nl, int M, int N, double dt, const double *
         if (traj && k % stride == 0 && k / stride < n_samples)
             for (l = 0; l < nl; ++l) if (act[l])
                 for (c = 0; c < NX; ++c) traj[((size_t)(k / stride) * NX + c) * M + i0 + l] = xv[c][l];
-        ev = k == N ? act : (act ^ act);
-        if (early_exit) ev |= near | (act & (c2 <= (wbs)rcol2));
+        /* stall: within r_stall of an anchor for n_stall steps, away from the target (the anchor
+         * moves to the state whenever the state leaves that disc) */
+        leave = ~(sx * sx + sy * sy <= (wbs)rst2);
+        if (k == 0) leave = act | ~act;
+        ax = wbv_sel(leave, xv[0], ax); ay = wbv_sel(leave, xv[1], ay); kanc = wbv_sel(leave, zero + (wbs)k, kanc);
+        stall = act & (act ^ act);
+        if (n_stall > 0) stall = act & ((wbs)k - kanc >= (wbs)n_stall) & (d2 > (wbs)dst2);
+        hit = act & (c2 <= rcol2);
+        ev = (k == N ? act : (act ^ act)) | stall;
+        if (early_exit) ev |= near | hit;
         if (wbl_any(ev)) {{
             for (l = 0; l < nl; ++l) {{
                 double xs[NX], u, w;
                 if (!ev[l]) continue;
-                if (early_exit && c2[l] <= rcol2) st[l] = 2;
-                else if (early_exit && d2[l] <= tol2) st[l] = 1;
+                if (early_exit && hit[l]) st[l] = 2;
+                else if (early_exit && near[l]) st[l] = 1;
+                else if (stall[l]) st[l] = 4;
                 for (c = 0; c < NX; ++c) xs[c] = xv[c][l];
-                wb_law_at(xs, p, reach2, &u, &w);
+                wb_law_at(xs, pl[l], reach2[l], &u, &w);
                 if (fabs(u) > mu[l]) mu[l] = (wbs)fabs(u);
                 if (fabs(w) > mw[l]) mw[l] = (wbs)fabs(w);
                 fd[l] = hypot(xs[0] - tx, xs[1] - ty);
@@ -617,9 +656,17 @@ static void wb_run_block(int i0, int nl, int M, int N, double dt, const double *
             act &= ~ev;
         }}
         if (!wbl_any(act)) break;
-        kq = wb_select(xv, act, p, reach2, pk);
+        kq = wb_select(xv, act, pl, reach2, pk);
         if (kq != kq_prev || memcmp(pk, pk_prev, sizeof pk) != 0) {{
-            wb_prep_tab[kq](pk, dt, pre);
+            if (p_stride == 0) {{ /* one parameter set: one prep, broadcast */
+                wb_prep_tab[kq](pk, dt, pre1);
+                for (i = 0; i < WB_NPRE; ++i) pre[i] = zero + (wbs)pre1[i];
+            }} else {{
+                for (l = 0; l < WB_W; ++l) {{
+                    wb_prep_tab[kq](pk + (size_t)l * (WB_NP + 1), dt, pre1);
+                    for (i = 0; i < WB_NPRE; ++i) pre[i][l] = (wbs)pre1[i];
+                }}
+            }}
             memcpy(pk_prev, pk, sizeof pk);
             kq_prev = kq;
         }}
@@ -642,11 +689,38 @@ static void wb_run_block(int i0, int nl, int M, int N, double dt, const double *
         }}
     }}
     for (l = 0; l < nl; ++l) {{
-        int i = i0 + l;
+        i = i0 + l;
         for (c = 0; c < NX; ++c) X[(size_t)c * M + i] = xv[c][l];
         status[i] = st[l]; steps[i] = nst[l]; t_reach[i] = tr[l]; final_d[i] = fd[l];
         min_clear[i] = n_obs ? sqrt((double)clear2[l]) : NAN; max_u[i] = mu[l]; max_w[i] = mw[l]; path[i] = len[l];
     }}
+}}
+
+/* The scalar driver's entry (wheelbot_cas.sim.batch.DRIVER_C): per trajectory i the parameters
+ * P + i*p_stride, obstacles obs + i*obs_stride and collision radius r_col[i*r_col_stride]; the stall
+ * exit (status 4) when n_stall > 0. No plant: noise must be NULL (the plant arguments are unused). */
+int wb_batch_run_ex(int M, int N, double dt, const double *P, int p_stride, double *X, double tol, double tx,
+                    double ty, int n_obs, const double *obs, int obs_stride, const double *r_col, int r_col_stride,
+                    int early_exit, int stride, double *traj, int n_samples, int *status, int *steps,
+                    double *t_reach, double *final_d, double *min_clear, double *max_u, double *max_w, double *path,
+                    double r_stall, double d_stall, int n_stall, int n_threads, const double *noise,
+                    int noise_stride, double u_lim, double w_lim, double *max_ua, double *max_wa, int *sat_u,
+                    int *sat_w)
+{{
+    int b, nb = (M + WB_W - 1) / WB_W;
+    (void)n_threads; (void)noise_stride; (void)u_lim; (void)w_lim; (void)max_ua; (void)max_wa; (void)sat_u;
+    (void)sat_w;
+    if (noise) return -1;
+#ifdef _OPENMP
+#pragma omp parallel for schedule(dynamic, 1) num_threads(n_threads)
+#endif
+    for (b = 0; b < nb; ++b) {{
+        int i0 = WB_W * b, nl = M - i0 < WB_W ? M - i0 : WB_W;
+        wb_run_block(i0, nl, M, N, dt, P, p_stride, X, tol, tx, ty, n_obs, obs, obs_stride, r_col, r_col_stride,
+                     early_exit, stride, traj, n_samples, status, steps, t_reach, final_d, min_clear, max_u, max_w,
+                     path, r_stall, d_stall, n_stall);
+    }}
+    return 0;
 }}
 
 int wb_batch_run(int M, int N, double dt, const double *P, int p_stride, double *X, double tol, double tx,
@@ -654,16 +728,8 @@ int wb_batch_run(int M, int N, double dt, const double *P, int p_stride, double 
                  int n_samples, int *status, int *steps, double *t_reach, double *final_d, double *min_clear,
                  double *max_u, double *max_w, double *path, int n_threads)
 {{
-    int b, nb = (M + WB_W - 1) / WB_W;
-    (void)n_threads; (void)p_stride;
-#ifdef _OPENMP
-#pragma omp parallel for schedule(dynamic, 1) num_threads(n_threads)
-#endif
-    for (b = 0; b < nb; ++b) {{
-        int i0 = WB_W * b, nl = M - i0 < WB_W ? M - i0 : WB_W;
-        wb_run_block(i0, nl, M, N, dt, P, X, tol, tx, ty, n_obs, obs, r_col, early_exit, stride, traj, n_samples,
-                     status, steps, t_reach, final_d, min_clear, max_u, max_w, path);
-    }}
-    return 0;
+    return wb_batch_run_ex(M, N, dt, P, p_stride, X, tol, tx, ty, n_obs, obs, 0, &r_col, 0, early_exit, stride, traj,
+                           n_samples, status, steps, t_reach, final_d, min_clear, max_u, max_w, path, 0.0, tol, 0,
+                           n_threads, 0, 0, 0.0, 0.0, 0, 0, 0, 0);
 }}
 """
