@@ -532,23 +532,27 @@ static void wb_pack(const double *pf, const int *sel, int k, double *pk)
 }}
 #endif
 
-/* Per lane, the parameters of the law restricted to the obstacles near any active lane (each
- * lane with its own obstacles; all of them without WB_SKIP): pk[l * (WB_NP + 1) + ...]. */
-static int wb_select(const wbv *xv, wbl act, const double *const *pl, wbv reach2, double *pk)
+/* For the first nset lanes (1: one parameter set for all), the parameters of the law restricted
+ * to the obstacles near any active lane (each lane with its own obstacles; all of them without
+ * WB_SKIP): pk[l * (WB_NP + 1) + ...]. */
+static int wb_select(const wbv *xv, wbl act, const double *const *pl, int nset, wbv reach2, double *pk)
 {{
     int j, l, k = 0;
 #if WB_SKIP
     int sel[WB_M + 1];
     for (j = 0; j < WB_M; ++j) {{
         wbv ox, oy, dx, dy;
-        for (l = 0; l < WB_W; ++l) {{ ox[l] = (wbs)pl[l][2 + 2 * j]; oy[l] = (wbs)pl[l][3 + 2 * j]; }}
+        for (l = 0; l < WB_W; ++l) {{
+            ox[l] = (wbs)pl[nset == 1 ? 0 : l][2 + 2 * j];
+            oy[l] = (wbs)pl[nset == 1 ? 0 : l][3 + 2 * j];
+        }}
         dx = xv[0] - ox; dy = xv[1] - oy;
         if (wbl_any(act & ~(dx * dx + dy * dy >= reach2))) sel[k++] = j; /* near (or NaN): keep */
     }}
-    for (l = 0; l < WB_W; ++l) wb_pack(pl[l], sel, k, pk + (size_t)l * (WB_NP + 1));
+    for (l = 0; l < nset; ++l) wb_pack(pl[l], sel, k, pk + (size_t)l * (WB_NP + 1));
 #else
     (void)xv; (void)act; (void)reach2;
-    for (l = 0; l < WB_W; ++l)
+    for (l = 0; l < nset; ++l)
         for (j = 0; j < WB_NP; ++j) pk[(size_t)l * (WB_NP + 1) + j] = pl[l][j];
 #endif
     return k;
@@ -590,7 +594,8 @@ static void wb_run_block(int i0, int nl, int M, int N, double dt, const double *
     double pk[WB_W * (WB_NP + 1)], pk_prev[WB_W * (WB_NP + 1)], pre1[WB_NPRE], tr[WB_W], fd[WB_W], rc2[WB_W];
     double tol2 = tol >= 0 ? tol * tol : -1, rst2 = r_stall * r_stall, dst2 = d_stall >= 0 ? d_stall * d_stall : -1;
     const double *pl[WB_W];
-    int st[WB_W], nst[WB_W], c, i, j, l, k, kq, kq_prev = -1;
+    int st[WB_W], nst[WB_W], c, i, j, l, k, kq, kq_prev = -1, nset = p_stride == 0 ? 1 : WB_W;
+    size_t npk = (size_t)nset * (WB_NP + 1) * sizeof(double);
     wbl act;
     for (l = 0; l < WB_W; ++l) {{
         int src = i0 + (l < nl ? l : 0);
@@ -616,8 +621,7 @@ static void wb_run_block(int i0, int nl, int M, int N, double dt, const double *
     memset(pk_prev, 0, sizeof pk_prev);
     for (k = 0;; ++k) {{
         wbv dx = xv[0] - (wbs)tx, dy = xv[1] - (wbs)ty, d2 = dx * dx + dy * dy, c2 = zero + __builtin_inff();
-        wbv sx = xv[0] - ax, sy = xv[1] - ay;
-        wbl near, ev, stall, hit, leave;
+        wbl near, ev, stall = act & (act ^ act), hit;
         for (j = 0; j < n_obs; ++j) {{
             wbv ex = xv[0] - obx[j], ey = xv[1] - oby[j], e2 = ex * ex + ey * ey;
             c2 = wbv_sel(e2 < c2, e2, c2);
@@ -631,11 +635,15 @@ static void wb_run_block(int i0, int nl, int M, int N, double dt, const double *
                 for (c = 0; c < NX; ++c) traj[((size_t)(k / stride) * NX + c) * M + i0 + l] = xv[c][l];
         /* stall: within r_stall of an anchor for n_stall steps, away from the target (the anchor
          * moves to the state whenever the state leaves that disc) */
-        leave = ~(sx * sx + sy * sy <= (wbs)rst2);
-        if (k == 0) leave = act | ~act;
-        ax = wbv_sel(leave, xv[0], ax); ay = wbv_sel(leave, xv[1], ay); kanc = wbv_sel(leave, zero + (wbs)k, kanc);
-        stall = act & (act ^ act);
-        if (n_stall > 0) stall = act & ((wbs)k - kanc >= (wbs)n_stall) & (d2 > (wbs)dst2);
+        if (n_stall > 0) {{
+            wbv sx = xv[0] - ax, sy = xv[1] - ay;
+            wbl leave = ~(sx * sx + sy * sy <= (wbs)rst2);
+            if (k == 0) leave = act | ~act;
+            ax = wbv_sel(leave, xv[0], ax);
+            ay = wbv_sel(leave, xv[1], ay);
+            kanc = wbv_sel(leave, zero + (wbs)k, kanc);
+            stall = act & ((wbs)k - kanc >= (wbs)n_stall) & (d2 > (wbs)dst2);
+        }}
         hit = act & (c2 <= rcol2);
         ev = (k == N ? act : (act ^ act)) | stall;
         if (early_exit) ev |= near | hit;
@@ -656,9 +664,9 @@ static void wb_run_block(int i0, int nl, int M, int N, double dt, const double *
             act &= ~ev;
         }}
         if (!wbl_any(act)) break;
-        kq = wb_select(xv, act, pl, reach2, pk);
-        if (kq != kq_prev || memcmp(pk, pk_prev, sizeof pk) != 0) {{
-            if (p_stride == 0) {{ /* one parameter set: one prep, broadcast */
+        kq = wb_select(xv, act, pl, nset, reach2, pk);
+        if (kq != kq_prev || memcmp(pk, pk_prev, npk) != 0) {{
+            if (nset == 1) {{ /* one parameter set: one prep, broadcast */
                 wb_prep_tab[kq](pk, dt, pre1);
                 for (i = 0; i < WB_NPRE; ++i) pre[i] = zero + (wbs)pre1[i];
             }} else {{
@@ -667,7 +675,7 @@ static void wb_run_block(int i0, int nl, int M, int N, double dt, const double *
                     for (i = 0; i < WB_NPRE; ++i) pre[i][l] = (wbs)pre1[i];
                 }}
             }}
-            memcpy(pk_prev, pk, sizeof pk);
+            memcpy(pk_prev, pk, npk);
             kq_prev = kq;
         }}
         wb_lanes_tab[kq](xv, pre, xn, uv, wv);
