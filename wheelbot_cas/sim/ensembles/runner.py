@@ -103,10 +103,12 @@ class Chunk:
     params: np.ndarray | None
     collision_radius: np.ndarray | float | None
     stall: tuple[float, float, float] | None
+    simd: str | bool = False  # the instruction set of the SIMD lanes (the same on every worker), or False
 
 
-def make_chunks(blocks: list[Block], chunk_size: int, stall) -> list[Chunk]:
-    """The chunks of ``blocks`` in order (block by block, at most ``chunk_size`` runs each)."""
+def make_chunks(blocks: list[Block], chunk_size: int, stall, simd: str | bool = False) -> list[Chunk]:
+    """The chunks of ``blocks`` in order (block by block, at most ``chunk_size`` runs each); ``simd``:
+    an instruction set name (``"avx2"``, ``"avx512"``) for the SIMD lanes, or False."""
     chunks = []
     for b, blk in enumerate(blocks):
         radius = blk.collision_radius
@@ -125,13 +127,15 @@ def make_chunks(blocks: list[Block], chunk_size: int, stall) -> list[Chunk]:
                     None if blk.params is None else np.ascontiguousarray(blk.params[lo:hi]),
                     None if radius is None else np.ascontiguousarray(radius[lo:hi]),
                     stall,
+                    simd if blk.scenario.plant.ideal else False,  # the SIMD driver has no plant
                 )  # fmt: skip
             )
     return chunks
 
 
 def run_chunk(chunk: Chunk, threads: int = 1) -> dict[str, np.ndarray]:
-    """Run one chunk in the batch engine (scalar driver, early exit); the arrays of :data:`RESULT_KEYS`."""
+    """Run one chunk in the batch engine (early exit; the scalar driver, or the SIMD lanes if
+    ``chunk.simd``); the arrays of :data:`RESULT_KEYS`."""
     from wheelbot_cas.sim import batch
 
     r = batch.simulate_batch(
@@ -141,7 +145,7 @@ def run_chunk(chunk: Chunk, threads: int = 1) -> dict[str, np.ndarray]:
         collision_radius=chunk.collision_radius,
         stall=chunk.stall,
         threads=threads,
-        simd=False,
+        simd=chunk.simd or False,
     )
     out = {"status": r.status.astype(np.int8)}
     for k in RESULT_KEYS[1:]:
@@ -158,11 +162,16 @@ def _digest_array(h, a) -> None:
     h.update(a.tobytes())
 
 
-def ensemble_key(kind: str, settings: dict, blocks: list[Block], chunk_size: int, stall) -> str:
-    """A hash of everything that determines the chunks' results (settings, scenarios, arrays, chunking)."""
+def ensemble_key(
+    kind: str, settings: dict, blocks: list[Block], chunk_size: int, stall, simd: str | bool = False
+) -> str:
+    """A hash of everything that determines the chunks' results (settings, scenarios, arrays, chunking,
+    the driver: ``simd`` is hashed only when set, so the scalar runs keep their keys)."""
     h = hashlib.sha256()
-    h.update(json.dumps({"kind": kind, "settings": settings, "chunk_size": chunk_size, "stall": stall},
-                        sort_keys=True, default=repr).encode())  # fmt: skip
+    head = {"kind": kind, "settings": settings, "chunk_size": chunk_size, "stall": stall}
+    if simd:
+        head["simd"] = simd  # the width: AVX2 and AVX-512 lanes differ at round-off
+    h.update(json.dumps(head, sort_keys=True, default=repr).encode())
     for blk in blocks:
         h.update(repr(blk.scenario).encode())
         for a in (blk.starts, blk.params, blk.collision_radius):
@@ -362,6 +371,7 @@ def run_ensemble(
     threads: int | None = None,
     progress: bool = True,
     on_chunk: Callable[[int], None] | None = None,
+    simd: bool = False,
 ) -> EnsembleRun:
     """Run every block in chunks, locally or on a Dask ``client``, storing chunks in ``store``.
 
@@ -382,10 +392,23 @@ def run_ensemble(
         OpenMP threads of a local run (default: all cores).
     on_chunk : callable(i), optional
         Called after chunk ``i`` is stored (tests use it to interrupt a run).
+    simd : bool
+        Opt-in: run the chunks on the SIMD lanes (:mod:`wheelbot_cas.tape.vector_c`, about 4–6×
+        faster per core than the scalar driver). Their states differ from the scalar driver's at
+        round-off level (libmvec, the lean step) and between AVX2 and AVX-512 machines, so the
+        per-run numbers are not CPU-independent and an outcome on a decision boundary may differ;
+        the default (scalar) keeps every number bit-identical to the ``vm`` backend on any CPU.
+        Blocks with a ``[plant]`` always run on the scalar driver. The SIMD width is part of the key.
     """
     t0 = time.perf_counter()
-    chunks = make_chunks(blocks, chunk_size, stall)
-    key = ensemble_key(kind, settings or {}, blocks, chunk_size, stall)
+    if simd:
+        from wheelbot_cas.sim.batch import simd_isa
+
+        simd = simd_isa()  # chosen here, sent to every worker with its chunks
+        if simd is None:
+            raise EnsembleError("simd", "this machine has no AVX2 (or AVX-512) with glibc's libmvec; run without it")
+    chunks = make_chunks(blocks, chunk_size, stall, simd)
+    key = ensemble_key(kind, settings or {}, blocks, chunk_size, stall, simd)
     sizes = [c.hi - c.lo for c in chunks]
     st = ChunkStore(store, key, len(chunks), {"kind": kind, **(settings or {})}) if store is not None else None
     results: dict[int, dict] = st.load_done(sizes) if st is not None else {}
@@ -408,7 +431,7 @@ def run_ensemble(
         elif todo:
             from distributed import as_completed
 
-            _warm_up(blocks)  # build (or fetch) each library here first: workers then take it from the cache
+            _warm_up(blocks, simd)  # build (or fetch) each library here first: workers then take it from the cache
             futures = {client.submit(run_chunk, c, 1, pure=False): c.index for c in todo}
             try:
                 for fut in as_completed(futures):
@@ -423,11 +446,12 @@ def run_ensemble(
     return EnsembleRun(out, len(chunks), reused, time.perf_counter() - t0, key, backend)
 
 
-def _warm_up(blocks: list[Block]) -> None:
+def _warm_up(blocks: list[Block], simd: str | bool = False) -> None:
     """Build (or fetch from the build cache) the batch library of every block's law, in this process."""
     from wheelbot_cas.sim import batch
     from wheelbot_cas.sim.problem import build_problem
 
     for blk in blocks:
         p = build_problem(blk.scenario)
-        batch.batch_library(p.law, skip=p.plant is None, simd=False, spec=p.spec, n=blk.scenario.field.n, plant=p.plant)
+        tg = batch.simd_target(simd) if simd and p.plant is None else False
+        batch.batch_library(p.law, skip=p.plant is None, simd=tg, spec=p.spec, n=blk.scenario.field.n, plant=p.plant)
