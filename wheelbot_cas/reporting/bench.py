@@ -50,6 +50,12 @@ VECTOR_FEATURES = ("sse4_2", "avx", "avx2", "fma", "avx512f", "avx512dq", "avx51
 #: callgrind instruction counts per trajectory step of the pre-change engine (commit 8d00682, same
 #: harness and sizes as :func:`callgrind_ir_per_step`): the "before" of the lean step
 BEFORE_IR_PER_STEP = {"scalar": 4137, "simd avx2": 1143}
+#: the same count of the lean SIMD step at commit 1011430 (before its lanes took per-run parameters
+#: and the stall exit: the cost of that generality in the shared-parameter run)
+BEFORE_PER_RUN_IR_PER_STEP = {"simd avx2, lean step": 761}
+#: a process that kept at least this fraction of its threads' cores busy had the machine to itself
+#: for the scaling measurement (the rest is its own overhead, not other processes)
+BUSY_FRACTION_ALONE = 0.95
 
 
 def _best(fn, repeats: int) -> tuple[float, float]:
@@ -306,6 +312,9 @@ def measure(quick: bool = False, progress: Callable[[str], None] = lambda _m: No
     speedup = ratio["batch-c-all-threads"]
     per_core = sim["casadi-c"] / sim["batch-c-1-thread"]
     scaling = sim["batch-c-1-thread"] / sim["batch-c-all-threads"]
+    # the wall-time scaling the parallel work allows with every core to itself: 1-thread CPU time
+    # against the all-thread CPU time spread over the threads
+    cpu_scaling = threads * cpu_sim["batch-c-1-thread"] / cpu_sim["batch-c-all-threads"]
     load_end = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
     targets = {
         "per_core_vs_casadi_c": {"target": TARGET_PER_CORE_VS_CASADI_C, "measured": per_core,
@@ -331,6 +340,7 @@ def measure(quick: bool = False, progress: Callable[[str], None] = lambda _m: No
         "scaling": {
             "threads": threads,
             "wall_ratio": scaling,
+            "cpu_bound_ratio": cpu_scaling,
             "cpu_ns_per_step_1_thread": cpu_sim["batch-c-1-thread"],
             "cpu_ns_per_step_all_threads": cpu_sim["batch-c-all-threads"],
             "cores_busy_all_threads": cpu_sim["batch-c-all-threads"] / sim["batch-c-all-threads"],
@@ -347,6 +357,7 @@ def measure(quick: bool = False, progress: Callable[[str], None] = lambda _m: No
         "batch_choices_cpu_ns_per_step": choices_cpu,
         "callgrind_ir_per_step": ir,
         "callgrind_ir_per_step_before": BEFORE_IR_PER_STEP,
+        "callgrind_ir_per_step_before_per_run": BEFORE_PER_RUN_IR_PER_STEP,
         "targets": targets,
         "sizes": z,
         "notes": notes,
@@ -371,6 +382,36 @@ def _fmt_ns(v) -> str:
 
 def _fmt_ratio(v) -> str:
     return "—" if v is None else f"{v:.3g}×"
+
+
+def scaling_sentence(result: dict) -> str:
+    """What limited the thread scaling of a :func:`measure` result, from its CPU and wall times.
+
+    A process that kept at least :data:`BUSY_FRACTION_ALONE` of its threads' cores busy had them to
+    itself: the shortfall is the run's own extra CPU time (OpenMP, the wait for the last block, a
+    lower clock with every core busy). Otherwise other processes held cores for part of the run, and
+    the wall ratio measures the machine's load, not the engine.
+    """
+    sc = result["scaling"]
+    n, busy = sc["threads"], sc["cores_busy_all_threads"]
+    c1, call = sc["cpu_ns_per_step_1_thread"], sc["cpu_ns_per_step_all_threads"]
+    bound = sc.get("cpu_bound_ratio", n * c1 / call)
+    load = sc["load_average_1min_start"]
+    load_text = "unknown" if load is None else f"{load:.2f}"
+    cpu = (
+        f"CPU {c1:,.0f} ns per step on 1 thread, {call:,.0f} ns summed over {n} "
+        f"({100 * (call / c1 - 1):+.0f} %): with every core to itself the work allows {bound:.3f}×"
+    )
+    if busy >= BUSY_FRACTION_ALONE * n:
+        return (
+            f"{cpu}. The process kept {busy:.2f} of its {n} threads' cores busy (1-minute load {load_text} at "
+            "the start, this process included): it had the cores, so the shortfall from "
+            f"{n}× is its own extra CPU time, not other processes."
+        )
+    return (
+        f"{cpu}. The process kept only {busy:.2f} of {n} cores busy (1-minute load {load_text} at the start): "
+        "other processes held the rest, so the wall-time ratio measures the machine's load, not the engine."
+    )
 
 
 def markdown(result: dict) -> str:
@@ -402,10 +443,8 @@ def markdown(result: dict) -> str:
         f"- **Per core vs CasADi's generated C** (`per_core_vs_casadi_c`, batch 1 thread vs `casadi-c`, same run): "
         f"**{result['per_core_vs_casadi_c']:.3g}×** wall ({result['per_core_vs_casadi_c_cpu']:.3g}× in CPU time); "
         f"SIMD width used: {width}.",
-        f"- **Scaling** (`scaling`, {sc['threads']} threads vs 1): **{sc['wall_ratio']:.3g}×** wall; CPU "
-        f"{sc['cpu_ns_per_step_1_thread']:,.0f} ns per step on 1 thread, {sc['cpu_ns_per_step_all_threads']:,.0f} ns "
-        f"summed over {sc['threads']}; the process kept {sc['cores_busy_all_threads']:.2f} cores busy "
-        f"(load {ld(sc['load_average_1min_start'])}: other processes held the rest).",
+        f"- **Scaling** (`scaling`, {sc['threads']} threads vs 1): **{sc['wall_ratio']:.3f}×** wall; "
+        + scaling_sentence(result),
         "",
         f"## Closed loop of {result['scenario']} (law (22), RK4, dt = {result['dt']} s)",
         "",
@@ -465,6 +504,8 @@ def markdown(result: dict) -> str:
         "|---|---:|",
     ]
     lines += [f"| before (commit 8d00682): {k} | {v:,.0f} |" for k, v in before.items()]
+    per_run = result.get("callgrind_ir_per_step_before_per_run", {})
+    lines += [f"| before per-run lanes (commit 1011430): {k} | {v:,.0f} |" for k, v in per_run.items()]
     lines += [f"| now: {k} | {_fmt_ns(v)} |" for k, v in ir.items()]
     lines += [
         "",
@@ -476,7 +517,7 @@ def markdown(result: dict) -> str:
     lines += ["", "## Targets", ""]
     names = {
         "per_core_vs_casadi_c": ("Batch 1 thread vs CasADi's C, per core ≥ {t:g}×", "{v:.3g}×"),
-        "scaling": ("Scaling all threads vs 1 ≥ {t:g}× (when the machine is idle)", "{v:.3g}×"),
+        "scaling": ("Scaling all threads vs 1 ≥ {t:g}× (when the machine is idle)", "{v:.3f}×"),
         "controller_c_double_ns": ("Controller call ≤ {t:g} ns in double", "{v:.0f} ns"),
         "batch_c_all_threads_vs_vm": ("Batch C over all cores ≥ {t:g}× the CasADi VM (secondary)", "{v:.3g}×"),
     }
@@ -487,14 +528,7 @@ def markdown(result: dict) -> str:
             + ("met." if t["met"] else "**missed**.")
         )
     if not tg["scaling"]["met"]:
-        lines += [
-            "",
-            f"Scaling: the process kept {sc['cores_busy_all_threads']:.2f} of {m['cores']} cores busy with "
-            f"{sc['threads']} threads; with the 1-minute load at {ld(sc['load_average_1min_start'])} other "
-            "processes held the rest, so the wall-time ratio cannot reach the target on this run. CPU time per "
-            f"step with all threads ({sc['cpu_ns_per_step_all_threads']:,.0f} ns) against one "
-            f"({sc['cpu_ns_per_step_1_thread']:,.0f} ns) shows the parallel overhead.",
-        ]
+        lines += ["", "Scaling: " + scaling_sentence(result)]
     if not tg["controller_c_double_ns"]["met"]:
         lines += [
             "",

@@ -254,7 +254,8 @@ def vector_header(tg: SimdTarget | None = None) -> str:
     if tg.precision == "double":
         lines.append(f"extern void {tg.mvec('sincos', 3)}(wbv, wbl, wbl);")
     lines += [
-        "static inline wbv wbv_b2d(wbl m) { return __builtin_convertvector(-m, wbv); } /* -1/0 mask -> 1/0 */",
+        "static inline wbv wbv_b2d(wbl m) { const wbv one = {0}; return (wbv)(m & (wbl)(one + 1)); }"
+        " /* -1/0 mask -> 1.0/0.0: the bits of 1.0 or none (AVX2 has no int64 -> double conversion) */",
         "static inline wbv wbv_sel(wbl m, wbv a, wbv b) { return (wbv)(((wbl)a & m) | ((wbl)b & ~m)); }",
         f"static inline wbv wbv_sqrt(wbv a) {{ return (wbv){sq}; }}",
         "static inline wbv wbv_fabs(wbv a) { const wbv z = {0}; return (wbv)((wbl)a & ~(wbl)(-z)); }",
