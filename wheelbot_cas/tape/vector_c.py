@@ -36,6 +36,7 @@ import itertools
 import math
 import os
 import platform
+import re
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
@@ -51,7 +52,9 @@ class SimdTarget:
 
     ``isa`` is ``"avx2"`` or ``"avx512"``, ``precision`` ``"double"`` or ``"single"``,
     ``lanes`` the trajectories per vector, ``flags`` the compiler flags, ``cpu_flag`` the
-    ``/proc/cpuinfo`` flag the machine needs.
+    ``/proc/cpuinfo`` flag the machine needs, ``groups`` the vectors one call of the lanes
+    computes side by side (their instructions interleaved: independent chains that hide the
+    latency of the step's long dependency chain and of libmvec's calls).
     """
 
     isa: str
@@ -59,6 +62,12 @@ class SimdTarget:
     lanes: int
     flags: tuple[str, ...]
     cpu_flag: str
+    groups: int = 2
+
+    @property
+    def block(self) -> int:
+        """Trajectories per block of the driver (``lanes`` × ``groups``)."""
+        return self.lanes * self.groups
 
     @property
     def real(self) -> str:
@@ -76,13 +85,18 @@ class SimdTarget:
         return f"_ZGV{code}N{self.lanes}{'v' * nargs}_{fn}{'' if self.precision == 'double' else 'f'}"
 
 
-_COMMON = ("-fno-math-errno", "-ffp-contract=off")  # no FMA contraction: the tape's roundings
+# no FMA contraction: the tape's roundings; no strict aliasing: the lanes read the driver's wide
+# vectors (wbw, the block) as their narrow parts (wbv)
+_COMMON = ("-fno-math-errno", "-ffp-contract=off", "-fno-strict-aliasing")
 #: The SIMD targets by (isa, precision).
+#: Groups: 4 AVX2 vectors side by side (measured on the AVX2 bench run, CPU time per step, one
+#: thread: 1 group 181 ns, 2 160 ns, 4 128 ns, 8 128 ns); 2 AVX-512 vectors (32 registers, twice the
+#: lanes: the same 16 trajectories per block; not timed, no AVX-512 machine at hand).
 TARGETS = {
-    ("avx2", "double"): SimdTarget("avx2", "double", 4, ("-mavx2", *_COMMON), "avx2"),
-    ("avx512", "double"): SimdTarget("avx512", "double", 8, ("-mavx512f", *_COMMON), "avx512f"),
-    ("avx2", "single"): SimdTarget("avx2", "single", 8, ("-mavx2", *_COMMON), "avx2"),
-    ("avx512", "single"): SimdTarget("avx512", "single", 16, ("-mavx512f", *_COMMON), "avx512f"),
+    ("avx2", "double"): SimdTarget("avx2", "double", 4, ("-mavx2", *_COMMON), "avx2", 4),
+    ("avx512", "double"): SimdTarget("avx512", "double", 8, ("-mavx512f", *_COMMON), "avx512f", 2),
+    ("avx2", "single"): SimdTarget("avx2", "single", 8, ("-mavx2", *_COMMON), "avx2", 4),
+    ("avx512", "single"): SimdTarget("avx512", "single", 16, ("-mavx512f", *_COMMON), "avx512f", 2),
 }
 #: Instruction sets, widest first.
 ISAS = ("avx512", "avx2")
@@ -260,6 +274,18 @@ def vector_header(tg: SimdTarget | None = None) -> str:
         f"static inline wbv wbv_sqrt(wbv a) {{ return (wbv){sq}; }}",
         "static inline wbv wbv_fabs(wbv a) { const wbv z = {0}; return (wbv)((wbl)a & ~(wbl)(-z)); }",
         f"static inline int wbl_any(wbl m) {{ return {anyq}; }} /* some lane's mask set */",
+    ]
+    lines += [  # the driver's block: WB_G vectors of WB_W lanes
+        f"#define WB_G {tg.groups}",
+        "#define WB_L (WB_G * WB_W)",
+        f"typedef {real} wbw __attribute__((vector_size({tg.bytes * tg.groups})));",
+        f"typedef {mask} wbm __attribute__((vector_size({tg.bytes * tg.groups})));",
+        "static inline wbw wbw_sel(wbm m, wbw a, wbw b) { return (wbw)(((wbm)a & m) | ((wbm)b & ~m)); }",
+        "static inline wbw wbw_fabs(wbw a) { const wbw z = {0}; return (wbw)((wbm)a & ~(wbm)(-z)); }",
+        "static inline wbw wbw_sqrt(wbw a)",
+        "{ int g; for (g = 0; g < WB_G; ++g) ((wbv *)&a)[g] = wbv_sqrt(((wbv *)&a)[g]); return a; }",
+        "static inline int wbm_any(wbm m)",
+        "{ wbl o = ((wbl *)&m)[0]; int g; for (g = 1; g < WB_G; ++g) o |= ((wbl *)&m)[g]; return wbl_any(o); }",
     ]
     if tg.precision == "double":
         lines += [
@@ -492,19 +518,33 @@ def lane_code(fn: ca.Function, name: str, tg: SimdTarget | None = None, lean: bo
         exported = {i: i for i in range(n_p + 1)}
     prep.append("}")
     n = len(exported) if lean else 0
+    G = tg.groups
     head = [
-        f"static void {name}(const wbv *x, const wbv *pre, wbv *o0, wbv *o1, wbv *o2)",
+        f"static void {name}(const wbw *xw, const wbw *prew, wbw *o0w, wbw *o1w, wbw *o2w)",
         "{",
-        "    const wbv zero = {0};",
+        "    const wbv zero = {0}, *x = (const wbv *)xw, *pre = (const wbv *)prew;",
+        "    wbv *o0 = (wbv *)o0w, *o1 = (wbv *)o1w, *o2 = (wbv *)o2w;",
         "    (void)pre; (void)zero;",
     ]
-    head += [f"    const wbv c{i} = pre[{i}];" for i in range(n)]
-    lanes = "\n".join([*head, *body, "}"]) + "\n"
+    head += [f"    const wbv c{i}_{g} = pre[{i * G + g}];" for i in range(n) for g in range(G)]
+    # each statement once per group, the groups' copies side by side
+    lanes = "\n".join([*head, *(_group(line, g, G) for line in body for g in range(G)), "}"]) + "\n"
     return LaneCode("\n".join(prep) + "\n", lanes, max(len(exported), 1))
 
 
+_VALUE = re.compile(r"\b([tce])(\d+)\b")
+_INDEXED = re.compile(r"\b(x|pre|o[0-2])\[(\d+)\]")
+
+
+def _group(line: str, g: int, groups: int) -> str:
+    """A statement of the lanes for group ``g`` of ``groups``: its values suffixed ``_g``, the
+    inputs, invariants and outputs at their narrow vector ``[i · groups + g]`` of the wide block."""
+    line = _VALUE.sub(lambda m: f"{m.group(1)}{m.group(2)}_{g}", line)
+    return _INDEXED.sub(lambda m: f"{m.group(1)}[{int(m.group(2)) * groups + g}]", line)
+
+
 DRIVER_SIMD_C = """\
-/* SIMD driver: blocks of WB_W trajectories, one per vector lane. The per-sample checks
+/* SIMD driver: blocks of WB_L trajectories, one per vector lane. The per-sample checks
  * (reach, collision, stall, clearance, path length, limits, finiteness) are vector operations
  * on all lanes at once; only a lane's exit (and kept samples) is handled lane by lane. Each
  * lane may have its own parameters, obstacles (clearance, collision) and collision radius. */
@@ -518,7 +558,7 @@ DRIVER_SIMD_C = """\
 #define WB_NP {np}
 #define WB_NPRE {npre}
 typedef void (*wb_prep_fn)(const double *p, double h, double *pre);
-typedef void (*wb_lanes_fn)(const wbv *x, const wbv *pre, wbv *o0, wbv *o1, wbv *o2);
+typedef void (*wb_lanes_fn)(const wbw *x, const wbw *pre, wbw *o0, wbw *o1, wbw *o2);
 typedef int (*wb_step_fn)(const double **arg, double **res, int *iw, double *w, int mem);
 static const wb_prep_fn wb_prep_tab[] = {{ {prep_table} }};
 static const wb_lanes_fn wb_lanes_tab[] = {{ {lanes_table} }};
@@ -536,19 +576,19 @@ static void wb_pack(const double *pf, const int *sel, int k, double *pk)
 /* For the first nset lanes (1: one parameter set for all), the parameters of the law restricted
  * to the obstacles near any active lane (each lane with its own obstacles; all of them without
  * WB_SKIP): pk[l * (WB_NP + 1) + ...]. */
-static int wb_select(const wbv *xv, wbl act, const double *const *pl, int nset, wbv reach2, double *pk)
+static int wb_select(const wbw *xv, wbm act, const double *const *pl, int nset, wbw reach2, double *pk)
 {{
     int j, l, k = 0;
 #if WB_SKIP
     int sel[WB_M + 1];
     for (j = 0; j < WB_M; ++j) {{
-        wbv ox, oy, dx, dy;
-        for (l = 0; l < WB_W; ++l) {{
+        wbw ox, oy, dx, dy;
+        for (l = 0; l < WB_L; ++l) {{
             ox[l] = (wbs)pl[nset == 1 ? 0 : l][2 + 2 * j];
             oy[l] = (wbs)pl[nset == 1 ? 0 : l][3 + 2 * j];
         }}
         dx = xv[0] - ox; dy = xv[1] - oy;
-        if (wbl_any(act & ~(dx * dx + dy * dy >= reach2))) sel[k++] = j; /* near (or NaN): keep */
+        if (wbm_any(act & ~(dx * dx + dy * dy >= reach2))) sel[k++] = j; /* near (or NaN): keep */
     }}
     for (l = 0; l < nset; ++l) wb_pack(pl[l], sel, k, pk + (size_t)l * (WB_NP + 1));
 #else
@@ -588,17 +628,17 @@ static void wb_run_block(int i0, int nl, int M, int N, double dt, const double *
                          int n_samples, int *status, int *steps, double *t_reach, double *final_d, double *min_clear,
                          double *max_u, double *max_w, double *path, double r_stall, double d_stall, int n_stall)
 {{
-    const wbv zero = {{0}};
-    wbv xv[NX], xn[NX], uv[1], wv[1], clear2 = zero + __builtin_inff(), mu = zero, mw = zero, len = zero;
-    wbv pre[WB_NPRE], reach2 = zero, rcol2, ax = zero, ay = zero, kanc = zero;
-    wbv obx[n_obs > 0 ? n_obs : 1], oby[n_obs > 0 ? n_obs : 1]; /* the lanes' obstacles (clearance, collision) */
-    double pk[WB_W * (WB_NP + 1)], pk_prev[WB_W * (WB_NP + 1)], pre1[WB_NPRE], tr[WB_W], fd[WB_W], rc2[WB_W];
+    const wbw zero = {{0}};
+    wbw xv[NX], xn[NX], uv[1], wv[1], clear2 = zero + __builtin_inff(), mu = zero, mw = zero, len = zero;
+    wbw pre[WB_NPRE], reach2 = zero, rcol2, ax = zero, ay = zero, kanc = zero;
+    wbw obx[n_obs > 0 ? n_obs : 1], oby[n_obs > 0 ? n_obs : 1]; /* the lanes' obstacles (clearance, collision) */
+    double pk[WB_L * (WB_NP + 1)], pk_prev[WB_L * (WB_NP + 1)], pre1[WB_NPRE], tr[WB_L], fd[WB_L], rc2[WB_L];
     double tol2 = tol >= 0 ? tol * tol : -1, rst2 = r_stall * r_stall, dst2 = d_stall >= 0 ? d_stall * d_stall : -1;
-    const double *pl[WB_W];
-    int st[WB_W], nst[WB_W], c, i, j, l, k, kq, kq_prev = -1, nset = p_stride == 0 ? 1 : WB_W;
+    const double *pl[WB_L];
+    int st[WB_L], nst[WB_L], c, i, j, l, k, kq, kq_prev = -1, nset = p_stride == 0 ? 1 : WB_L;
     size_t npk = (size_t)nset * (WB_NP + 1) * sizeof(double);
-    wbl act;
-    for (l = 0; l < WB_W; ++l) {{
+    wbm act;
+    for (l = 0; l < WB_L; ++l) {{
         int src = i0 + (l < nl ? l : 0);
         double r = r_col[(size_t)src * r_col_stride];
         pl[l] = P + (size_t)src * p_stride;
@@ -621,15 +661,15 @@ static void wb_run_block(int i0, int nl, int M, int N, double dt, const double *
     memset(pk, 0, sizeof pk);
     memset(pk_prev, 0, sizeof pk_prev);
     for (k = 0;; ++k) {{
-        wbv dx = xv[0] - (wbs)tx, dy = xv[1] - (wbs)ty, d2 = dx * dx + dy * dy, c2 = zero + __builtin_inff();
-        wbl near, ev, stall = act & (act ^ act), hit;
+        wbw dx = xv[0] - (wbs)tx, dy = xv[1] - (wbs)ty, d2 = dx * dx + dy * dy, c2 = zero + __builtin_inff();
+        wbm near, ev, stall = act & (act ^ act), hit;
         for (j = 0; j < n_obs; ++j) {{
-            wbv ex = xv[0] - obx[j], ey = xv[1] - oby[j], e2 = ex * ex + ey * ey;
-            c2 = wbv_sel(e2 < c2, e2, c2);
+            wbw ex = xv[0] - obx[j], ey = xv[1] - oby[j], e2 = ex * ex + ey * ey;
+            c2 = wbw_sel(e2 < c2, e2, c2);
         }}
-        clear2 = wbv_sel(act & (c2 < clear2), c2, clear2);
+        clear2 = wbw_sel(act & (c2 < clear2), c2, clear2);
         near = act & (d2 <= (wbs)tol2);
-        if (wbl_any(near))
+        if (wbm_any(near))
             for (l = 0; l < nl; ++l) if (near[l] && isnan(tr[l])) tr[l] = k * dt;
         if (traj && k % stride == 0 && k / stride < n_samples)
             for (l = 0; l < nl; ++l) if (act[l])
@@ -637,18 +677,18 @@ static void wb_run_block(int i0, int nl, int M, int N, double dt, const double *
         /* stall: within r_stall of an anchor for n_stall steps, away from the target (the anchor
          * moves to the state whenever the state leaves that disc) */
         if (n_stall > 0) {{
-            wbv sx = xv[0] - ax, sy = xv[1] - ay;
-            wbl leave = ~(sx * sx + sy * sy <= (wbs)rst2);
+            wbw sx = xv[0] - ax, sy = xv[1] - ay;
+            wbm leave = ~(sx * sx + sy * sy <= (wbs)rst2);
             if (k == 0) leave = act | ~act;
-            ax = wbv_sel(leave, xv[0], ax);
-            ay = wbv_sel(leave, xv[1], ay);
-            kanc = wbv_sel(leave, zero + (wbs)k, kanc);
+            ax = wbw_sel(leave, xv[0], ax);
+            ay = wbw_sel(leave, xv[1], ay);
+            kanc = wbw_sel(leave, zero + (wbs)k, kanc);
             stall = act & ((wbs)k - kanc >= (wbs)n_stall) & (d2 > (wbs)dst2);
         }}
         hit = act & (c2 <= rcol2);
         ev = (k == N ? act : (act ^ act)) | stall;
         if (early_exit) ev |= near | hit;
-        if (wbl_any(ev)) {{
+        if (wbm_any(ev)) {{
             for (l = 0; l < nl; ++l) {{
                 double xs[NX], u, w;
                 if (!ev[l]) continue;
@@ -664,14 +704,14 @@ static void wb_run_block(int i0, int nl, int M, int N, double dt, const double *
             }}
             act &= ~ev;
         }}
-        if (!wbl_any(act)) break;
+        if (!wbm_any(act)) break;
         kq = wb_select(xv, act, pl, nset, reach2, pk);
         if (kq != kq_prev || memcmp(pk, pk_prev, npk) != 0) {{
             if (nset == 1) {{ /* one parameter set: one prep, broadcast */
                 wb_prep_tab[kq](pk, dt, pre1);
                 for (i = 0; i < WB_NPRE; ++i) pre[i] = zero + (wbs)pre1[i];
             }} else {{
-                for (l = 0; l < WB_W; ++l) {{
+                for (l = 0; l < WB_L; ++l) {{
                     wb_prep_tab[kq](pk + (size_t)l * (WB_NP + 1), dt, pre1);
                     for (i = 0; i < WB_NPRE; ++i) pre[i][l] = (wbs)pre1[i];
                 }}
@@ -680,21 +720,21 @@ static void wb_run_block(int i0, int nl, int M, int N, double dt, const double *
             kq_prev = kq;
         }}
         wb_lanes_tab[kq](xv, pre, xn, uv, wv);
-        mu = wbv_sel(act & (wbv_fabs(uv[0]) > mu), wbv_fabs(uv[0]), mu);
-        mw = wbv_sel(act & (wbv_fabs(wv[0]) > mw), wbv_fabs(wv[0]), mw);
+        mu = wbw_sel(act & (wbw_fabs(uv[0]) > mu), wbw_fabs(uv[0]), mu);
+        mw = wbw_sel(act & (wbw_fabs(wv[0]) > mw), wbw_fabs(wv[0]), mw);
         {{
-            wbl fin = act;
-            wbv ex, ey;
+            wbm fin = act;
+            wbw ex, ey;
             for (c = 0; c < NX; ++c) fin &= (xn[c] - xn[c]) == 0; /* NaN and inf give NaN */
-            if (wbl_any(act & ~fin)) {{
+            if (wbm_any(act & ~fin)) {{
                 for (l = 0; l < nl; ++l) if (act[l] && !fin[l]) {{
                     st[l] = 3; nst[l] = k; fd[l] = hypot(xv[0][l] - tx, xv[1][l] - ty);
                 }}
                 act = fin;
             }}
             ex = xn[0] - xv[0]; ey = xn[1] - xv[1];
-            len += wbv_sel(act, wbv_sqrt(ex * ex + ey * ey), zero);
-            for (c = 0; c < NX; ++c) xv[c] = wbv_sel(act, xn[c], xv[c]);
+            len += wbw_sel(act, wbw_sqrt(ex * ex + ey * ey), zero);
+            for (c = 0; c < NX; ++c) xv[c] = wbw_sel(act, xn[c], xv[c]);
         }}
     }}
     for (l = 0; l < nl; ++l) {{
@@ -716,7 +756,7 @@ int wb_batch_run_ex(int M, int N, double dt, const double *P, int p_stride, doub
                     int noise_stride, double u_lim, double w_lim, double *max_ua, double *max_wa, int *sat_u,
                     int *sat_w)
 {{
-    int b, nb = (M + WB_W - 1) / WB_W;
+    int b, nb = (M + WB_L - 1) / WB_L;
     (void)n_threads; (void)noise_stride; (void)u_lim; (void)w_lim; (void)max_ua; (void)max_wa; (void)sat_u;
     (void)sat_w;
     if (noise) return -1;
@@ -724,7 +764,7 @@ int wb_batch_run_ex(int M, int N, double dt, const double *P, int p_stride, doub
 #pragma omp parallel for schedule(dynamic, 1) num_threads(n_threads)
 #endif
     for (b = 0; b < nb; ++b) {{
-        int i0 = WB_W * b, nl = M - i0 < WB_W ? M - i0 : WB_W;
+        int i0 = WB_L * b, nl = M - i0 < WB_L ? M - i0 : WB_L;
         wb_run_block(i0, nl, M, N, dt, P, p_stride, X, tol, tx, ty, n_obs, obs, obs_stride, r_col, r_col_stride,
                      early_exit, stride, traj, n_samples, status, steps, t_reach, final_d, min_clear, max_u, max_w,
                      path, r_stall, d_stall, n_stall);
