@@ -284,6 +284,10 @@ def vector_header(tg: SimdTarget | None = None) -> str:
         "static inline wbw wbw_fabs(wbw a) { const wbw z = {0}; return (wbw)((wbm)a & ~(wbm)(-z)); }",
         "static inline wbw wbw_sqrt(wbw a)",
         "{ int g; for (g = 0; g < WB_G; ++g) ((wbv *)&a)[g] = wbv_sqrt(((wbv *)&a)[g]); return a; }",
+        "static inline wbm wbw_lt(wbw a, wbw b)  /* comparisons group by group (GCC scalarizes wider ones) */",
+        "{ wbm r; int g; for (g = 0; g < WB_G; ++g) ((wbl *)&r)[g] = ((wbv *)&a)[g] < ((wbv *)&b)[g]; return r; }",
+        "static inline wbm wbw_le(wbw a, wbw b)",
+        "{ wbm r; int g; for (g = 0; g < WB_G; ++g) ((wbl *)&r)[g] = ((wbv *)&a)[g] <= ((wbv *)&b)[g]; return r; }",
         "static inline int wbm_any(wbm m)",
         "{ wbl o = ((wbl *)&m)[0]; int g; for (g = 1; g < WB_G; ++g) o |= ((wbl *)&m)[g]; return wbl_any(o); }",
     ]
@@ -576,23 +580,19 @@ static void wb_pack(const double *pf, const int *sel, int k, double *pk)
 /* For the first nset lanes (1: one parameter set for all), the parameters of the law restricted
  * to the obstacles near any active lane (each lane with its own obstacles; all of them without
  * WB_SKIP): pk[l * (WB_NP + 1) + ...]. */
-static int wb_select(const wbw *xv, wbm act, const double *const *pl, int nset, wbw reach2, double *pk)
+static int wb_select(const wbw *xv, wbm act, const double *const *pl, int nset, const wbw *opx, const wbw *opy,
+                     wbw reach2, double *pk)
 {{
     int j, l, k = 0;
 #if WB_SKIP
     int sel[WB_M + 1];
     for (j = 0; j < WB_M; ++j) {{
-        wbw ox, oy, dx, dy;
-        for (l = 0; l < WB_L; ++l) {{
-            ox[l] = (wbs)pl[nset == 1 ? 0 : l][2 + 2 * j];
-            oy[l] = (wbs)pl[nset == 1 ? 0 : l][3 + 2 * j];
-        }}
-        dx = xv[0] - ox; dy = xv[1] - oy;
-        if (wbm_any(act & ~(dx * dx + dy * dy >= reach2))) sel[k++] = j; /* near (or NaN): keep */
+        wbw dx = xv[0] - opx[j], dy = xv[1] - opy[j];
+        if (wbm_any(act & ~wbw_le(reach2, dx * dx + dy * dy))) sel[k++] = j; /* near (or NaN): keep */
     }}
     for (l = 0; l < nset; ++l) wb_pack(pl[l], sel, k, pk + (size_t)l * (WB_NP + 1));
 #else
-    (void)xv; (void)act; (void)reach2;
+    (void)xv; (void)act; (void)reach2; (void)opx; (void)opy;
     for (l = 0; l < nset; ++l)
         for (j = 0; j < WB_NP; ++j) pk[(size_t)l * (WB_NP + 1) + j] = pl[l][j];
 #endif
@@ -632,6 +632,7 @@ static void wb_run_block(int i0, int nl, int M, int N, double dt, const double *
     wbw xv[NX], xn[NX], uv[1], wv[1], clear2 = zero + __builtin_inff(), mu = zero, mw = zero, len = zero;
     wbw pre[WB_NPRE], reach2 = zero, rcol2, ax = zero, ay = zero, kanc = zero;
     wbw obx[n_obs > 0 ? n_obs : 1], oby[n_obs > 0 ? n_obs : 1]; /* the lanes' obstacles (clearance, collision) */
+    wbw opx[WB_M + 1], opy[WB_M + 1]; /* the law's obstacles of the lanes' parameters (the selection) */
     double pk[WB_L * (WB_NP + 1)], pk_prev[WB_L * (WB_NP + 1)], pre1[WB_NPRE], tr[WB_L], fd[WB_L], rc2[WB_L];
     double tol2 = tol >= 0 ? tol * tol : -1, rst2 = r_stall * r_stall, dst2 = d_stall >= 0 ? d_stall * d_stall : -1;
     const double *pl[WB_L];
@@ -656,6 +657,10 @@ static void wb_run_block(int i0, int nl, int M, int N, double dt, const double *
             double reach = pl[l][WB_IDX_CHI_A] + dt * pl[l][WB_IDX_U_MAX];
             reach2[l] = (wbs)(reach * reach * 1.00001);
         }}
+        for (j = 0; j < WB_M; ++j) {{
+            opx[j][l] = (wbs)pl[l][2 + 2 * j];
+            opy[j][l] = (wbs)pl[l][3 + 2 * j];
+        }}
 #endif
     }}
     memset(pk, 0, sizeof pk);
@@ -665,10 +670,10 @@ static void wb_run_block(int i0, int nl, int M, int N, double dt, const double *
         wbm near, ev, stall = act & (act ^ act), hit;
         for (j = 0; j < n_obs; ++j) {{
             wbw ex = xv[0] - obx[j], ey = xv[1] - oby[j], e2 = ex * ex + ey * ey;
-            c2 = wbw_sel(e2 < c2, e2, c2);
+            c2 = wbw_sel(wbw_lt(e2, c2), e2, c2);
         }}
-        clear2 = wbw_sel(act & (c2 < clear2), c2, clear2);
-        near = act & (d2 <= (wbs)tol2);
+        clear2 = wbw_sel(act & wbw_lt(c2, clear2), c2, clear2);
+        near = act & wbw_le(d2, zero + (wbs)tol2);
         if (wbm_any(near))
             for (l = 0; l < nl; ++l) if (near[l] && isnan(tr[l])) tr[l] = k * dt;
         if (traj && k % stride == 0 && k / stride < n_samples)
@@ -678,14 +683,14 @@ static void wb_run_block(int i0, int nl, int M, int N, double dt, const double *
          * moves to the state whenever the state leaves that disc) */
         if (n_stall > 0) {{
             wbw sx = xv[0] - ax, sy = xv[1] - ay;
-            wbm leave = ~(sx * sx + sy * sy <= (wbs)rst2);
+            wbm leave = ~wbw_le(sx * sx + sy * sy, zero + (wbs)rst2);
             if (k == 0) leave = act | ~act;
             ax = wbw_sel(leave, xv[0], ax);
             ay = wbw_sel(leave, xv[1], ay);
             kanc = wbw_sel(leave, zero + (wbs)k, kanc);
-            stall = act & ((wbs)k - kanc >= (wbs)n_stall) & (d2 > (wbs)dst2);
+            stall = act & wbw_le(zero + (wbs)n_stall, (wbs)k - kanc) & wbw_lt(zero + (wbs)dst2, d2);
         }}
-        hit = act & (c2 <= rcol2);
+        hit = act & wbw_le(c2, rcol2);
         ev = (k == N ? act : (act ^ act)) | stall;
         if (early_exit) ev |= near | hit;
         if (wbm_any(ev)) {{
@@ -705,7 +710,7 @@ static void wb_run_block(int i0, int nl, int M, int N, double dt, const double *
             act &= ~ev;
         }}
         if (!wbm_any(act)) break;
-        kq = wb_select(xv, act, pl, nset, reach2, pk);
+        kq = wb_select(xv, act, pl, nset, opx, opy, reach2, pk);
         if (kq != kq_prev || memcmp(pk, pk_prev, npk) != 0) {{
             if (nset == 1) {{ /* one parameter set: one prep, broadcast */
                 wb_prep_tab[kq](pk, dt, pre1);
@@ -720,12 +725,12 @@ static void wb_run_block(int i0, int nl, int M, int N, double dt, const double *
             kq_prev = kq;
         }}
         wb_lanes_tab[kq](xv, pre, xn, uv, wv);
-        mu = wbw_sel(act & (wbw_fabs(uv[0]) > mu), wbw_fabs(uv[0]), mu);
-        mw = wbw_sel(act & (wbw_fabs(wv[0]) > mw), wbw_fabs(wv[0]), mw);
+        mu = wbw_sel(act & wbw_lt(mu, wbw_fabs(uv[0])), wbw_fabs(uv[0]), mu);
+        mw = wbw_sel(act & wbw_lt(mw, wbw_fabs(wv[0])), wbw_fabs(wv[0]), mw);
         {{
             wbm fin = act;
             wbw ex, ey;
-            for (c = 0; c < NX; ++c) fin &= (xn[c] - xn[c]) == 0; /* NaN and inf give NaN */
+            for (c = 0; c < NX; ++c) fin &= wbw_le(xn[c] - xn[c], zero); /* NaN and inf give NaN */
             if (wbm_any(act & ~fin)) {{
                 for (l = 0; l < nl; ++l) if (act[l] && !fin[l]) {{
                     st[l] = 3; nst[l] = k; fd[l] = hypot(xv[0][l] - tx, xv[1][l] - ty);
