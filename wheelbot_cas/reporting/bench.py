@@ -50,8 +50,8 @@ VECTOR_FEATURES = ("sse4_2", "avx", "avx2", "fma", "avx512f", "avx512dq", "avx51
 #: callgrind instruction counts per trajectory step of the pre-change engine (commit 8d00682, same
 #: harness and sizes as :func:`callgrind_ir_per_step`): the "before" of the lean step
 BEFORE_IR_PER_STEP = {"scalar": 4137, "simd avx2": 1143}
-#: the same count of the lean SIMD step at commit 1011430 (before its lanes took per-run parameters
-#: and the stall exit: the cost of that generality in the shared-parameter run)
+#: the same count of the lean SIMD step at commit 1011430 (before the lanes took per-run parameters,
+#: a comparison's 1.0/0.0 became a bit mask and the vectors were interleaved, 4 per call)
 BEFORE_PER_RUN_IR_PER_STEP = {"simd avx2, lean step": 761}
 #: a process that kept at least this fraction of its threads' cores busy had the machine to itself
 #: for the scaling measurement (the rest is its own overhead, not other processes)
@@ -492,6 +492,10 @@ def markdown(result: dict) -> str:
         "CPU runs, chosen at run time (AVX-512: 8 doubles, AVX2: 4; libmvec); the lean step (the wrapped "
         "heading error without its sin/cos/atan2, parameter-only instructions once per parameter set, "
         "reciprocals of invariant divisors, tanh from expm1): round-off-level differences from the VM. "
+        "Each call of the lanes computes several vectors side by side (4 with AVX2, 2 with AVX-512: their "
+        "statements interleaved, independent chains that hide the latency of libmvec's calls and divisions; a "
+        "block of 16 trajectories shares one obstacle selection, exact as above); a comparison's 1.0/0.0 is a "
+        "bit mask, not an int-to-double conversion (which AVX2 lacks). "
         "`plain tape`: the step's tape as it is, same driver. Single precision is opt-in "
         '(`precision="single"`). `backend="c"` for one trajectory uses the scalar path, bit-identical to the VM.',
     ]
@@ -505,14 +509,16 @@ def markdown(result: dict) -> str:
     ]
     lines += [f"| before (commit 8d00682): {k} | {v:,.0f} |" for k, v in before.items()]
     per_run = result.get("callgrind_ir_per_step_before_per_run", {})
-    lines += [f"| before per-run lanes (commit 1011430): {k} | {v:,.0f} |" for k, v in per_run.items()]
+    lines += [f"| before (commit 1011430): {k} | {v:,.0f} |" for k, v in per_run.items()]
     lines += [f"| now: {k} | {_fmt_ns(v)} |" for k, v in ir.items()]
     lines += [
         "",
         "16 fixed trajectories (starts in [9, 11]², the before's) × 300 steps; load-independent. Valgrind cannot run "
         "AVX-512 code, so the counts are of the AVX2 and scalar builds. Instruction counts are not time: "
-        "the lean step trades divisions (tens of cycles) for multiplications and selects, and libmvec's "
-        "functions differ in cost per instruction.",
+        "the lean step trades divisions (tens of cycles) for multiplications and selects, libmvec's "
+        "functions differ in cost per instruction, and a block of 16 trajectories that shares one obstacle "
+        "selection evaluates an obstacle for all 16 when one is near it (more instructions, less time: the "
+        "interleaved vectors run side by side).",
     ]
     lines += ["", "## Targets", ""]
     names = {
