@@ -19,9 +19,10 @@ A hand-written C driver (:data:`DRIVER_C`, no formula in it) loops it:
 * law (22) (a record with ``skip_far_obstacles`` in :data:`wheelbot_cas.graph.registry.LAW_SPECS`):
   each step sees only the obstacles within χ_a + dt·u_max (the others add exactly zero),
   through the generated steps of the law with k = 0 … m obstacles;
-* optionally SIMD: 4 trajectories per AVX2 vector, the step's tape as vector C with
-  libmvec (:mod:`wheelbot_cas.tape.vector_c`), the default of :func:`simulate_batch`
-  where the machine has it.
+* optionally SIMD: 4 trajectories per AVX2 vector (8 per AVX-512 one), several vectors per
+  call side by side, the step's tape as vector C with libmvec (:mod:`wheelbot_cas.tape.vector_c`),
+  the default of :func:`simulate_batch` where the machine has it (for runs without per-run
+  inputs); the SIMD driver has the scalar one's per-run inputs and stall exit, not the plant.
 
 Compiled by :mod:`wheelbot_cas.build.compiler` into the cache (key: source + flags),
 loaded with ctypes. ``simulate(scenario, backend="c")`` uses it for one trajectory

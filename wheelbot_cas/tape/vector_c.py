@@ -20,7 +20,16 @@ by rules applied to the tape, never by a second copy of a formula:
   cost less than its tanh.
 
 (libmvec's exported ``sincos`` takes vectors of pointers; one sincos instead of a sin and a cos
-of the same value was measured slower, so it is off: ``_OPTS``.)
+of the same value was measured slower, so it is off: ``_OPTS``. Inline Cephes polynomials for
+sin/cos/exp/tanh/atan2 instead of libmvec's calls were measured slower too, +5 to +20 % per step.)
+
+One call of the lanes computes ``groups`` vectors (:attr:`SimdTarget.groups`: 4 with AVX2,
+2 with AVX-512), each statement once per vector, the copies side by side: the step is one long
+dependency chain (RK4 stages, libmvec's calls, divisions), and independent chains interleaved
+hide its latency (1.4× per step with 4 AVX2 vectors, measured). The driver's block is then a
+wide vector (``wbw``) of ``groups × lanes`` trajectories; its comparisons run vector by vector
+(GCC scalarizes comparisons wider than the hardware's). A comparison's 1.0/0.0 is the mask ANDed
+with the bits of 1.0 (AVX2 has no 64-bit int → double conversion).
 
 The other operations are the tape's, in the tape's order (+, −, ×, √, comparisons and
 selections as in scalar C, no FMA contraction); libmvec's functions are accurate to a few
