@@ -94,3 +94,17 @@ def test_the_quick_bench_of_all_does_not_replace_the_full_one(tmp_path, monkeypa
     assert calls == [True]
     assert sorted(p.name for p in written) == ["bench-quick.json", "bench-quick.md"]
     assert (tmp_path / "bench.md").read_text() == "full" and not (tmp_path / "bench.json").exists()
+
+
+def _scaling(busy, wall_ratio=1.799):
+    return {"scaling": {"threads": 2, "wall_ratio": wall_ratio, "cores_busy_all_threads": busy,
+                        "cpu_ns_per_step_1_thread": 205.0, "cpu_ns_per_step_all_threads": 227.0,
+                        "load_average_1min_start": 1.18, "load_average_1min_end": 1.26}}  # fmt: skip
+
+
+def test_the_scaling_sentence_blames_other_processes_only_when_the_process_lacked_cores():
+    alone = bench.scaling_sentence(_scaling(1.99))
+    assert "it had the cores" in alone and "other processes held" not in alone
+    assert "1.806×" in alone  # 2 · 205 / 227: what the CPU time allows with every core
+    shared = bench.scaling_sentence(_scaling(1.2))
+    assert "other processes held the rest" in shared and "1.20 of 2" in shared
