@@ -108,9 +108,9 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a5=WB_MATH(atan2)(a3,a1);
   a6=arg[0]? arg[0][2] : 0;
   a5=(a5-a6);
-  a7=WB_MATH(sin)(a5);
-  a5=WB_MATH(cos)(a5);
-  a7=WB_MATH(atan2)(a7,a5);
+  /* wrap(a) = a for |a| <= 3 (< pi): no sin, cos, atan2 round trip */
+  if (WB_MATH(fabs)(a5) <= WB_C(3.0)) a7=a5;
+  else { a7=WB_MATH(sin)(a5); a5=WB_MATH(cos)(a5); a7=WB_MATH(atan2)(a7,a5); }
   a5=casadi_sq(a7);
   a5=(a4-a5);
   a5=(a5/a4);
@@ -310,9 +310,9 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a23=WB_MATH(atan2)(a22,a21);
   a24=arg[0]? arg[0][2] : 0;
   a23=(a23-a24);
-  a25=WB_MATH(sin)(a23);
-  a23=WB_MATH(cos)(a23);
-  a25=WB_MATH(atan2)(a25,a23);
+  /* wrap(a) = a for |a| <= 3 (< pi): no sin, cos, atan2 round trip */
+  if (WB_MATH(fabs)(a23) <= WB_C(3.0)) a25=a23;
+  else { a25=WB_MATH(sin)(a23); a23=WB_MATH(cos)(a23); a25=WB_MATH(atan2)(a25,a23); }
   a23=casadi_sq(a25);
   a23=(a05-a23);
   a23=(a23/a05);
@@ -646,9 +646,9 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a39=WB_MATH(atan2)(a38,a23);
   a40=arg[0]? arg[0][2] : 0;
   a39=(a39-a40);
-  a41=WB_MATH(sin)(a39);
-  a39=WB_MATH(cos)(a39);
-  a41=WB_MATH(atan2)(a41,a39);
+  /* wrap(a) = a for |a| <= 3 (< pi): no sin, cos, atan2 round trip */
+  if (WB_MATH(fabs)(a39) <= WB_C(3.0)) a41=a39;
+  else { a41=WB_MATH(sin)(a39); a39=WB_MATH(cos)(a39); a41=WB_MATH(atan2)(a41,a39); }
   a39=casadi_sq(a41);
   a39=(a05-a39);
   a39=(a39/a05);
@@ -1111,9 +1111,9 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a55=WB_MATH(atan2)(a54,a23);
   a56=arg[0]? arg[0][2] : 0;
   a55=(a55-a56);
-  a57=WB_MATH(sin)(a55);
-  a55=WB_MATH(cos)(a55);
-  a57=WB_MATH(atan2)(a57,a55);
+  /* wrap(a) = a for |a| <= 3 (< pi): no sin, cos, atan2 round trip */
+  if (WB_MATH(fabs)(a55) <= WB_C(3.0)) a57=a55;
+  else { a57=WB_MATH(sin)(a55); a55=WB_MATH(cos)(a55); a57=WB_MATH(atan2)(a57,a55); }
   a55=casadi_sq(a57);
   a55=(a05-a55);
   a55=(a55/a05);
@@ -1704,9 +1704,9 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a71=WB_MATH(atan2)(a70,a23);
   a72=arg[0]? arg[0][2] : 0;
   a71=(a71-a72);
-  a73=WB_MATH(sin)(a71);
-  a71=WB_MATH(cos)(a71);
-  a73=WB_MATH(atan2)(a73,a71);
+  /* wrap(a) = a for |a| <= 3 (< pi): no sin, cos, atan2 round trip */
+  if (WB_MATH(fabs)(a71) <= WB_C(3.0)) a73=a71;
+  else { a73=WB_MATH(sin)(a71); a71=WB_MATH(cos)(a71); a73=WB_MATH(atan2)(a73,a71); }
   a71=casadi_sq(a73);
   a71=(a05-a71);
   a71=(a71/a05);

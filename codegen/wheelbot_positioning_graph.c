@@ -72,9 +72,9 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a3=WB_MATH(atan2)(a3,a1);
   a1=arg[0]? arg[0][2] : 0;
   a3=(a3-a1);
-  a1=WB_MATH(sin)(a3);
-  a3=WB_MATH(cos)(a3);
-  a1=WB_MATH(atan2)(a1,a3);
+  /* wrap(a) = a for |a| <= 3 (< pi): no sin, cos, atan2 round trip */
+  if (WB_MATH(fabs)(a3) <= WB_C(3.0)) a1=a3;
+  else { a1=WB_MATH(sin)(a3); a3=WB_MATH(cos)(a3); a1=WB_MATH(atan2)(a1,a3); }
   a3=casadi_sq(a1);
   a3=(a2-a3);
   a3=(a3/a2);

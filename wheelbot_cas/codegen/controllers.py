@@ -22,10 +22,20 @@ derivative), so the wrapper passes only the obstacles within χ_a (with a relati
 margin of 1e-5 on χ_a², so no obstacle the graph counts as inside is dropped) to the
 k-obstacle Function: the result equals the law with all ``n_obstacles`` obstacles,
 at the cost of only the near ones.
+
+One rule is applied to CasADi's C of both laws, checked against the law's tape
+(:func:`wrap_fast_path`): the wrap of a heading error, ``atan2(sin a, cos a)`` of (4) and
+(28), is ``a`` itself for ``|a| ≤`` :data:`WRAP_FAST_BOUND` (< π), so there the C takes
+``a`` and skips a sin, a cos and an atan2 (the costliest libm calls of a step); farther out
+it evaluates the graph's round trip as before. The two differ by the round trip's rounding
+only (measured ≤ 1 ulp: 1.1e-16 in double, 2.4e-7 in float, over 2·10⁷ angles in
+[−3, 3]; 96 % bit-equal in double), far from the jump of the wrap at ±π, which keeps
+the graph's own arithmetic.
 """
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from functools import cache
 
@@ -99,6 +109,81 @@ def avoidance_function(spec: ControllerSpec = DEFAULT_SPEC, k: int | None = None
     return _restrict(law, f"wheelbot_avoidance_graph_k{k}", ["u", "omega"])
 
 
+#: |a| up to which the C takes the wrapped heading error atan2(sin a, cos a) to be ``a`` itself
+#: (exact in real arithmetic on (−π, π); 3 keeps the fast path 0.14 rad away from the jump at ±π).
+WRAP_FAST_BOUND = 3.0
+
+#: The three statements CasADi writes for atan2(sin a, cos a) when sin a and cos a have no other use:
+#: ``s=sin(a); a=cos(a); s=atan2(s,a);`` (registers reused, after the precision-generic rewrite).
+_WRAP_TEXT = re.compile(
+    r"^(?P<ind>[ \t]*)(?P<s>a\d+)=WB_MATH\(sin\)\((?P<a>a\d+)\);\n"
+    r"(?P=ind)(?P=a)=WB_MATH\(cos\)\((?P=a)\);\n"
+    r"(?P=ind)(?P=s)=WB_MATH\(atan2\)\((?P=s),(?P=a)\);\n",
+    re.MULTILINE,
+)
+
+
+def wrap_count(fn: ca.Function) -> int:
+    """Number of ``atan2(sin a, cos a)`` in ``fn``'s tape whose sin and cos feed nothing else.
+
+    Values are followed by the instruction that made them (the tape reuses work slots), so a
+    sin or cos with any second use, or an atan2 of a sin and cos of different values, is not
+    counted.
+    """
+    from wheelbot_cas.tape.interpreter import Tape
+
+    made: dict[int, int] = {}  # work slot -> instruction that wrote its current value
+    args_of: list[tuple[int, ...]] = []
+    uses: dict[int, int] = {}
+    prog = Tape(fn).program
+    for k, (op, a, r, _) in enumerate(prog):
+        src = () if op == ca.OP_INPUT else tuple(made[i] for i in a)
+        for j in src:
+            uses[j] = uses.get(j, 0) + 1
+        args_of.append(src)
+        if op != ca.OP_OUTPUT:
+            made[r[0]] = k
+    n = 0
+    for k, (op, _, _, _) in enumerate(prog):
+        if op != ca.OP_ATAN2:
+            continue
+        s, c = args_of[k]
+        if (prog[s][0], prog[c][0]) == (ca.OP_SIN, ca.OP_COS) and args_of[s] == args_of[c]:
+            n += uses[s] == 1 and uses[c] == 1
+    return n
+
+
+def wrap_fast_path(c_text: str, fns: list[ca.Function]) -> str:
+    """CasADi's C of ``fns`` with every wrap ``atan2(sin a, cos a)`` given the fast path ``a``.
+
+    ``s=sin(a); a=cos(a); s=atan2(s,a);`` becomes ``if (|a| <= B) s=a; else { …the same… }``
+    with B = :data:`WRAP_FAST_BOUND`: only the choice of the statements to run is added, no
+    arithmetic. Since sin a and cos a have no other use (checked on the tape by
+    :func:`wrap_count`), the register ``a`` is dead after the atan2 on both paths.
+
+    Raises
+    ------
+    RuntimeError
+        If the text holds a different number of such patterns than the tapes (CasADi wrote
+        them differently): the generation stops rather than guess.
+    """
+    want = sum(wrap_count(f) for f in fns)
+
+    def fast(m: re.Match) -> str:
+        ind, s, a = m["ind"], m["s"], m["a"]
+        slow = f"{s}=WB_MATH(sin)({a}); {a}=WB_MATH(cos)({a}); {s}=WB_MATH(atan2)({s},{a});"
+        return (
+            f"{ind}/* wrap(a) = a for |a| <= {WRAP_FAST_BOUND:g} (< pi): no sin, cos, atan2 round trip */\n"
+            f"{ind}if (WB_MATH(fabs)({a}) <= WB_C({WRAP_FAST_BOUND!r})) {s}={a};\n"
+            f"{ind}else {{ {slow} }}\n"
+        )
+
+    out, got = _WRAP_TEXT.subn(fast, c_text)
+    if got != want:
+        raise RuntimeError(f"{[f.name() for f in fns]}: {got} wrap patterns in CasADi's C, {want} in the tapes")
+    return out
+
+
 def _check_input_order(fn: ca.Function, expected: list[str]) -> None:
     if fn.name_in() != expected:
         raise RuntimeError(f"{fn.name()}: inputs {fn.name_in()} changed; the wrapper expects {expected}")
@@ -127,6 +212,8 @@ def controller_files(spec: ControllerSpec = DEFAULT_SPEC) -> dict[str, str]:
     }
     files.update(csource.generate(pos))
     files.update(csource.generate(avo, "wheelbot_avoidance_graph"))
+    files["wheelbot_positioning_graph.c"] = wrap_fast_path(files["wheelbot_positioning_graph.c"], [pos])
+    files["wheelbot_avoidance_graph.c"] = wrap_fast_path(files["wheelbot_avoidance_graph.c"], avo)
     return files
 
 
