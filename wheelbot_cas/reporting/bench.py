@@ -499,7 +499,10 @@ def markdown(result: dict) -> str:
         lines += [
             "",
             f"Controller: {ctrl['c-double']:.0f} ns per call in double ({cc['c-double']:.0f} ns CPU), "
-            f"{ctrl['c-float']:.0f} ns in float (the generated controllers of `codegen/`, not the batch engine).",
+            f"{ctrl['c-float']:.0f} ns in float (the generated controllers of `codegen/`, not the batch engine). "
+            "A call is bound by the latency of its libm calls in sequence: atan2 (ψ_s), sincos ψ and two tanh "
+            "on every call, and per obstacle within χ_a two sincos, an exp and about fourteen divisions; the "
+            "generated C keeps CasADi's arithmetic (double equal to the graph within 1e-12), so these stay.",
         ]
     for n in result["notes"]:
         lines += ["", n]
