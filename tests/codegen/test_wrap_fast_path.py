@@ -71,3 +71,14 @@ def test_c_equals_graph_on_both_sides_of_the_seam():
     assert np.any(e > B) and np.any(e <= B)
     err = reference.rel_error(c, g, reference.positioning_scale(s, p))
     assert err.max() <= 1e-12, err.max()
+
+
+def test_a_register_read_after_the_wrap_stops_the_generation():
+    a = ca.SX.sym("a")
+    plain = ca.Function("wbt_plain", [a], [ca.atan2(ca.sin(a), ca.cos(a))])
+    text = csource.generate(plain)["wbt_plain.c"]
+    m = controllers._WRAP_TEXT.search(text)
+    reg = m["a"]
+    bad = text[: m.end()] + f"  {m['s']}=({m['s']}+{reg});\n" + text[m.end() :]
+    with pytest.raises(RuntimeError, match="read after the wrap"):
+        controllers.wrap_fast_path(bad, [plain])

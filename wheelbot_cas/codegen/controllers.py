@@ -171,6 +171,7 @@ def wrap_fast_path(c_text: str, fns: list[ca.Function]) -> str:
 
     def fast(m: re.Match) -> str:
         ind, s, a = m["ind"], m["s"], m["a"]
+        _check_dead(c_text, m.end(), a)
         slow = f"{s}=WB_MATH(sin)({a}); {a}=WB_MATH(cos)({a}); {s}=WB_MATH(atan2)({s},{a});"
         return (
             f"{ind}/* wrap(a) = a for |a| <= {WRAP_FAST_BOUND:g} (< pi): no sin, cos, atan2 round trip */\n"
@@ -182,6 +183,24 @@ def wrap_fast_path(c_text: str, fns: list[ca.Function]) -> str:
     if got != want:
         raise RuntimeError(f"{[f.name() for f in fns]}: {got} wrap patterns in CasADi's C, {want} in the tapes")
     return out
+
+
+def _check_dead(c_text: str, pos: int, reg: str) -> None:
+    """Raise unless register ``reg`` is written before it is read again after ``pos`` (or never read).
+
+    The text-level twin of :func:`wrap_count`'s single-use condition: after the wrap the register
+    of ``a`` holds cos a on the slow path and a on the fast one, so nothing may read it.
+    """
+    name = re.compile(rf"\b{reg}\b")
+    for line in c_text[pos:].splitlines():
+        if line.startswith("}") or line.strip().startswith("return"):
+            return
+        if not name.search(line):
+            continue
+        lhs, eq, rhs = line.partition("=")
+        if eq and lhs.strip() == reg and not name.search(rhs):
+            return
+        raise RuntimeError(f"wrap fast path: {reg} is read after the wrap ({line.strip()!r})")
 
 
 def _check_input_order(fn: ca.Function, expected: list[str]) -> None:
