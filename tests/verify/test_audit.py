@@ -11,6 +11,7 @@ import pytest
 from wheelbot_cas.graph import laws
 from wheelbot_cas.reporting.counterexamples import write_symbolic
 from wheelbot_cas.tape import interpreter
+from wheelbot_cas.verify import audit as audit_module
 from wheelbot_cas.verify import checkers, claims
 from wheelbot_cas.verify.audit import formula_latex
 
@@ -107,7 +108,11 @@ def test_timings_are_reported(audit):
     _, _, doc, _ = audit
     assert doc["total_seconds"] > 0
     assert all(c["seconds"] >= 0 for c in doc["claims"])
-    assert abs(sum(c["seconds"] for c in doc["claims"]) - doc["total_seconds"]) < 0.5 * doc["total_seconds"] + 1
+    # the proof claims run in worker processes beside the parent (audit.audit): the claims' seconds add up to
+    # at most one total per process, and no claim takes longer than the whole audit
+    procs = audit_module.default_jobs() + 1
+    assert sum(c["seconds"] for c in doc["claims"]) <= procs * doc["total_seconds"] + 1
+    assert max(c["seconds"] for c in doc["claims"]) <= doc["total_seconds"] + 1
 
 
 # --- the lead's hints, checked against the audit (each could come out otherwise) ---------------

@@ -290,8 +290,78 @@ def _record(r: dict, latex: dict) -> dict:
     }
 
 
-def audit(progress=None, *, deep: bool = False) -> tuple[list[dict], claims.Context, float]:
-    """Run every claim; returns the per-claim results, the shared context and the total seconds.
+#: Kinds of claim whose checks are self-contained proofs (no simulation, no search): the audit runs them in
+#: worker processes. The others (stability, figure) share the simulations and searches of one
+#: :class:`claims.Context` and run in the parent process, as does any claim whose run asks for the shared
+#: context (a worker gives it back, see :class:`_WorkerContext`).
+PORTABLE_KINDS = ("identity", "inequality", "smoothness")
+
+
+class _NeedsSharedContext(BaseException):  # noqa: N818  (not an error: a signal, not caught by ``except Exception``)
+    """Raised in a worker when a claim asks for a simulation, a search or another claim's result."""
+
+
+class _WorkerContext(claims.Context):
+    """A :class:`claims.Context` without the shared parts: asking for them sends the claim back to the parent."""
+
+    def result(self, claim_id: str):
+        raise _NeedsSharedContext(f"result {claim_id}")
+
+    def search(self, theorem: str, run=None):
+        raise _NeedsSharedContext(f"search {theorem}")
+
+    def sim(self, scenario):
+        raise _NeedsSharedContext(f"sim {getattr(scenario, 'name', scenario)}")
+
+
+def _run_in_worker(claim_id: str, deep: bool, search_budget: int) -> dict | None:
+    """Run one claim in a worker process; None when it needs the shared context (the parent runs it then).
+
+    Returns what :func:`run_claim` returns, with the claim as its id and the prover records rendered as
+    certificate documents (a record holds a tape and a domain map, which do not pickle).
+    """
+    claim = claims.by_id(claim_id)
+    try:
+        r = run_claim(claim, _WorkerContext(search_budget=search_budget, deep=deep))
+    except _NeedsSharedContext:
+        return None
+    r["certificates"] = certificates.documents({claim_id: r.pop("proofs")})
+    r["proofs"] = None
+    r["claim"] = claim_id
+    return r
+
+
+def default_jobs() -> int:
+    """Worker processes of the audit: the CPUs this process may run on (``os.sched_getaffinity``), at most 8."""
+    import os
+
+    try:
+        n = len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        n = os.cpu_count() or 1
+    return max(1, min(n, 8))
+
+
+def _fork_context():
+    import multiprocessing
+
+    try:
+        return multiprocessing.get_context("fork")
+    except ValueError:  # no fork (Windows): the audit runs in one process
+        return None
+
+
+def audit(
+    progress=None, *, deep: bool = False, jobs: int | None = None, expected: dict | None = None, meanwhile=None
+) -> tuple[list[dict], claims.Context, float]:
+    """Run every claim; returns the per-claim results (registry order), the shared context and the total seconds.
+
+    With ``jobs`` > 1 the claims of :data:`PORTABLE_KINDS` run in a pool of ``jobs`` forked worker processes
+    (one fresh :class:`_WorkerContext` per claim), while the parent runs the others in registry order on the
+    shared context; a worker claim that asks for the shared context (a simulation, a search, another claim's
+    result) is run again by the parent after the pool's results are in ``ctx.results``. Every result depends
+    only on its claim (fixed seeds; no claim reads another's state except through ``ctx``), so the records
+    are the same as those of the sequential run (``jobs=1``); only the ``seconds`` differ.
 
     Parameters
     ----------
@@ -300,18 +370,88 @@ def audit(progress=None, *, deep: bool = False) -> tuple[list[dict], claims.Cont
     deep : bool
         The long audit (``verify --deep``): counterexample searches of
         :data:`wheelbot_cas.verify.search.DEEP_BUDGET` closed-loop runs per theorem.
+    jobs : int, optional
+        Processes for the claims (default :func:`default_jobs`); 1 runs everything in this process.
+    expected : dict, optional
+        Claim id -> seconds of an earlier run: the pool starts the longest first (a schedule only; the
+        results do not depend on it). Unknown claims go first, then registry order.
+    meanwhile : callable, optional
+        Called in the parent once its own claims have run, while the workers may still be busy.
     """
     from wheelbot_cas.verify import search
 
     ctx = claims.Context(search_budget=search.DEEP_BUDGET if deep else search.DEFAULT_BUDGET, deep=deep)
     t0 = time.perf_counter()
-    out = []
-    for c in claims.registry():
-        r = run_claim(c, ctx)
+    registry = claims.registry()
+    jobs = default_jobs() if jobs is None else jobs
+    mp = _fork_context() if jobs > 1 else None
+    done: dict = {}
+
+    def report(c, r):
         if progress:
             progress(f"  {c.id:24s} {r['result'].verdict:18s} {r['seconds']:6.2f} s")
-        out.append(r)
-    return out, ctx, time.perf_counter() - t0
+
+    if mp is None:
+        for c in registry:
+            done[c.id] = run_claim(c, ctx)
+            report(c, done[c.id])
+        if meanwhile is not None:
+            meanwhile()
+        return [done[c.id] for c in registry], ctx, time.perf_counter() - t0
+
+    portable = [c for c in registry if c.kind in PORTABLE_KINDS]
+    expected = expected or {}
+    rank = {c.id: i for i, c in enumerate(registry)}
+    order = sorted(portable, key=lambda c: (-expected.get(c.id, float("inf")), rank[c.id]))
+    pool = mp.Pool(jobs)  # forked before this process starts any thread of its own
+    try:
+        pending = {c.id: pool.apply_async(_run_in_worker, (c.id, deep, ctx.search_budget)) for c in order}
+        pool.close()
+        for c in registry:
+            if c.id not in pending:
+                done[c.id] = run_claim(c, ctx)
+                report(c, done[c.id])
+        if meanwhile is not None:
+            meanwhile()
+        deferred = []
+        for c in portable:
+            r = pending[c.id].get()
+            if r is None:
+                deferred.append(c)
+                continue
+            r["claim"] = c
+            ctx.results[c.id] = r["result"]
+            done[c.id] = r
+            report(c, r)
+        pool.join()
+    finally:
+        pool.terminate()
+    for c in deferred:
+        done[c.id] = run_claim(c, ctx)
+        report(c, done[c.id])
+    return [done[c.id] for c in registry], ctx, time.perf_counter() - t0
+
+
+def _expected_seconds(out: Path) -> dict:
+    """Claim id -> seconds of the run that wrote ``out/claims.json`` before (empty when unreadable)."""
+    import json
+
+    try:
+        doc = json.loads((out / "claims.json").read_text())
+        return {c["id"]: float(c["seconds"]) for c in doc["claims"]}
+    except (OSError, ValueError, KeyError, TypeError):
+        return {}
+
+
+def _certificate_documents(results: list[dict]) -> dict:
+    """Every claim's certificate documents, in registry order (rendered here or by a worker)."""
+    docs: dict = {}
+    for r in results:
+        if r.get("certificates") is not None:
+            docs.update(r["certificates"])
+        else:
+            docs.update(certificates.documents({r["claim"].id: r["proofs"]}))
+    return docs
 
 
 def _latex(c: claims.Claim, refuted: bool) -> dict:
@@ -514,7 +654,7 @@ FIGURES = {"thm2_convergence": _fig_thm2, "h_smooth_c2": _fig_h, "eq_vdot_final"
 
 
 def write_verification(
-    out_dir: str | Path = "symbolic", progress=None, *, deep: bool = False, extra=None
+    out_dir: str | Path = "symbolic", progress=None, *, deep: bool = False, extra=None, jobs: int | None = None
 ) -> list[Path]:
     """Run the audit and write claims.json, README.md, errata.md and figures/ under ``out_dir``.
 
@@ -529,6 +669,9 @@ def write_verification(
     extra : callable, optional
         ``extra(context, writer)`` adds more files to the same atomic writer before it commits
         (the CLI adds the counterexample files of the searches).
+    jobs : int, optional
+        Processes for the claims (:func:`audit`; default :func:`default_jobs`, 1: sequential). The files
+        written do not depend on it.
 
     Returns
     -------
@@ -539,11 +682,16 @@ def write_verification(
 
     matplotlib.use("Agg")
     out = Path(out_dir)
-    results, ctx, total = audit(progress, deep=deep)
-    t0 = time.perf_counter()
-    score = mutation.mutation_score(claims.registry(), deep=deep, progress=progress)
-    score["seconds"] = round(time.perf_counter() - t0, 3)
-    total += score["seconds"]
+    score: dict = {}
+
+    def mutation_score():  # in the parent while the workers prove
+        t0 = time.perf_counter()
+        score.update(mutation.mutation_score(claims.registry(), deep=deep, progress=progress))
+        score["seconds"] = round(time.perf_counter() - t0, 3)
+
+    results, ctx, total = audit(
+        progress, deep=deep, jobs=jobs, expected=_expected_seconds(out), meanwhile=mutation_score
+    )
     latex, records = {}, []
     for r in results:
         lt = _latex(r["claim"], r["result"].verdict == "refuted")
@@ -562,8 +710,7 @@ def write_verification(
         w.text(out / "errata.md", errata(records))
         for cid, make in FIGURES.items():
             w.call(out / "figures" / f"{cid}.png", lambda p, m=make: m(ctx, records, p))
-        proofs = {r["claim"].id: r["proofs"] for r in results}
-        certificates.add_certificate_files(w, out / "certificates", proofs)
+        certificates.add_certificate_documents(w, out / "certificates", _certificate_documents(results))
         if extra is not None:
             extra(ctx, w)
     except BaseException:

@@ -63,6 +63,7 @@ __all__ = [
     "parse_dyadic",
     "certificate",
     "documents",
+    "add_certificate_documents",
     "add_certificate_files",
     "record_chain",
     "CHAIN",
@@ -331,7 +332,16 @@ def documents(proofs: dict) -> dict:
 
 def add_certificate_files(w, out: Path, proofs: dict) -> None:
     """Write the certificates and ``index.json`` under ``out`` with the atomic writer ``w``."""
-    docs = documents(proofs)
+    add_certificate_documents(w, out, documents(proofs))
+
+
+def add_certificate_documents(w, out: Path, docs: dict) -> None:
+    """Write certificate documents (:func:`documents`, by id, in claim order) and ``index.json`` under ``out``.
+
+    The audit's worker processes render their claims' certificates with :func:`documents` (a prover
+    record holds a tape and a domain map, which do not cross a process boundary); the parent merges
+    them in registry order and writes them here, the same files as :func:`add_certificate_files`.
+    """
     for cid, doc in docs.items():
         w.json(out / f"{cid}.json", doc)
     index = {
