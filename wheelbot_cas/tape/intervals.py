@@ -67,10 +67,20 @@ _I0, _I1, _I01 = (_ZERO, _ZERO), (_ONE, _ONE), (_ZERO, _ONE)
 _BOOL_OPS = frozenset((ca.OP_LT, ca.OP_LE, ca.OP_EQ, ca.OP_NE, ca.OP_FMIN, ca.OP_FMAX, ca.OP_FABS))
 #: floor/ceil/fmod with more possible values than this on a box: "any outcome"
 MAX_INTEGER_OUTCOMES = 64
+#: arguments whose (cos, sin) enclosures an arithmetic keeps (:meth:`IntervalArithmetic._cos_sin`)
+_COS_SIN_CACHE = 64
 
 
 def _bounded(x) -> bool:
-    return x is not None and x[0] not in (_INF, _NINF, libmp.fnan) and x[1] not in (_INF, _NINF, libmp.fnan)
+    """Whether ``x`` is an enclosure with finite endpoints.
+
+    A raw mpf is ``(sign, man, exp, bc)``, normalised: a finite nonzero number has ``man`` ≠ 0, zero is
+    exactly ``fzero``, and ±inf and nan have ``man`` = 0 and are not ``fzero``. So an endpoint is finite
+    when its mantissa is nonzero or it is ``fzero`` (anything else is taken as unbounded: conservative).
+    This is the hot path of every interval operation (:func:`_strict`): no tuple comparisons with the
+    special values.
+    """
+    return x is not None and (x[0][1] or x[0] == _ZERO) and (x[1][1] or x[1] == _ZERO)
 
 
 def _lt(a, b) -> bool:
@@ -88,8 +98,9 @@ def _strict(f):
     """``f`` on enclosures, :data:`UNDEFINED` when an argument is undefined or unbounded or the result is unbounded."""
 
     def g(*args):
-        if not all(_bounded(a) for a in args):
-            return UNDEFINED
+        for a in args:  # _bounded, inlined (it runs on every operand of every operation)
+            if a is None or not ((a[0][1] or a[0] == _ZERO) and (a[1][1] or a[1] == _ZERO)):
+                return UNDEFINED
         r = f(*args)
         return r if _bounded(r) else UNDEFINED
 
@@ -135,6 +146,7 @@ class IntervalArithmetic:
         #: across its cut, fmod across a multiple): the tape may then be discontinuous there
         self.jump = False
         p, wp = prec, prec + 20
+        self._cos_sin_cache: dict = {}
         self._pi = (self._dn(libmp.mpf_pi(wp, _FLOOR)), self._up(libmp.mpf_pi(wp, _CEIL)))
         S = _strict
         t = {
@@ -346,9 +358,26 @@ class IntervalArithmetic:
         return g
 
     def _cos_sin(self, x):
+        """Enclosures of (cos X, sin X), clipped to [−1, 1].
+
+        Kept for the last few arguments (a tape takes sin and cos of the same node, on the same box): the
+        enclosure is a function of ``x`` and ``prec`` only, so a cached one is the one computed again.
+        """
+        x = tuple(x)
+        hit = self._cos_sin_cache.get(x)
+        if hit is not None:
+            return hit
         c, s = libmpi.mpi_cos_sin(x, self.prec + 20)
-        clip = lambda v: (_min_max([_MONE, self._dn(v[0])])[1], _min_max([_ONE, self._up(v[1])])[0])  # noqa: E731
-        return clip(c), clip(s)
+
+        def clip(v):
+            lo, hi = self._dn(v[0]), self._up(v[1])
+            return (lo if _lt(_MONE, lo) else _MONE, hi if _lt(hi, _ONE) else _ONE)
+
+        out = (clip(c), clip(s))
+        if len(self._cos_sin_cache) >= _COS_SIN_CACHE:
+            self._cos_sin_cache.clear()
+        self._cos_sin_cache[x] = out
+        return out
 
     def _tan(self, x):
         c, s = self._cos_sin(x)
