@@ -83,12 +83,9 @@ def _bounded(x) -> bool:
     return x is not None and (x[0][1] or x[0] == _ZERO) and (x[1][1] or x[1] == _ZERO)
 
 
-def _lt(a, b) -> bool:
-    return libmp.mpf_lt(a, b)
-
-
-def _le(a, b) -> bool:
-    return libmp.mpf_le(a, b)
+#: a < b, a ≤ b on raw mpfs (mpmath's comparisons themselves: no wrapper on this hot path)
+_lt = libmp.mpf_lt
+_le = libmp.mpf_le
 
 
 _min_max = libmpi.mpf_min_max  # (min, max) of a sequence of raw floats
