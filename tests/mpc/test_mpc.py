@@ -48,6 +48,9 @@ def test_settings_defaults_are_valid_and_fail_loudly():
         ("solver", "snopt"),
         ("slack", 1),
         ("codegen", "gcc"),
+        ("convexify", "eigen"),
+        ("rti_iterations", 0),
+        ("rti_iterations", 2),  # needs convexify = "reduced"
     ]:
         with pytest.raises(MPCSettingsError) as err:
             MPCSettings(**{key: value})
@@ -62,6 +65,8 @@ def test_settings_defaults_are_valid_and_fail_loudly():
         ({"Ts": 0.105}, "mpc.Ts"),  # not a multiple of sim.dt = 0.01
         ({"w_u": -1.0}, "mpc.w_u"),
         ({"terminal": "blff"}, "mpc.terminal"),
+        ({"convexify": "clip"}, "mpc.convexify"),
+        ({"rti_iterations": 1.5, "convexify": "reduced"}, "mpc.rti_iterations"),
         ({"N": 10**11}, "mpc.N"),  # was std::bad_alloc while building the OCP
         ({"N": 100, "substeps": 101}, "mpc.substeps"),
         ({"substeps": 10**6}, "mpc.substeps"),

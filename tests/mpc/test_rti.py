@@ -41,6 +41,98 @@ def test_modified_cholesky_keeps_a_positive_definite_block_and_convexifies_an_in
     assert np.linalg.eigvalsh(fn(indefinite).full()).min() >= rti.REGULARISATION * 0.5
 
 
+def _chain_qp(rng, n_st: int, nx: int, nu: int, negative: float):
+    """A random QP of a stage chain (HPIPM's layout: per stage (x, u), gap rows A x + B u − x⁺):
+    the Hessian blocks, A, the structure, and the dense reduced Hessian in the inputs (x_0 fixed)."""
+    from wheelbot_cas.config.mpc_solvers import StageStructure
+
+    st = StageStructure(N=n_st - 1, nx=(nx,) * n_st, nu=(nu,) * (n_st - 1) + (0,), ng=(0,) * n_st, equality=())
+    blocks = []
+    for j in range(n_st):
+        n = nx + st.nu[j]
+        G = rng.standard_normal((n, n))
+        Hj = G @ G.T + 0.5 * np.eye(n)
+        if j < n_st - 1:  # the stage's first input: curvature -negative, uncoupled in the stage block
+            Hj[nx, :] = Hj[:, nx] = 0.0
+            Hj[nx, nx] = -negative
+        blocks.append(Hj)
+    n_z = sum(nx + st.nu[j] for j in range(n_st))
+    A = np.zeros((nx * (n_st - 1), n_z))
+    z0 = 0
+    Fs = []
+    for j in range(n_st - 1):
+        F = rng.standard_normal((nx, nx + nu)) * 0.7
+        A[j * nx : (j + 1) * nx, z0 : z0 + nx + nu] = F
+        A[j * nx : (j + 1) * nx, z0 + nx + nu : z0 + 2 * nx + nu] = -np.eye(nx)
+        Fs.append(F)
+        z0 += nx + nu
+    H = np.zeros((n_z, n_z))
+    z0 = 0
+    for Hj in blocks:
+        H[z0 : z0 + len(Hj), z0 : z0 + len(Hj)] = Hj
+        z0 += len(Hj)
+
+    def reduced(Hm: np.ndarray) -> np.ndarray:
+        # z = T u with x_0 = 0: x_{j+1} = F_j (x_j, u_j)
+        n_u = nu * (n_st - 1)
+        T = np.zeros((n_z, n_u))
+        x = np.zeros((nx, n_u))
+        z0 = 0
+        for j in range(n_st - 1):
+            T[z0 : z0 + nx] = x
+            T[z0 + nx + np.arange(nu), j * nu + np.arange(nu)] = 1.0
+            x = Fs[j] @ T[z0 : z0 + nx + nu]
+            z0 += nx + nu
+        T[z0 : z0 + nx] = x
+        return T.T @ Hm @ T
+
+    return H, A, st, reduced
+
+
+def _project(H: np.ndarray, A: np.ndarray, st) -> tuple[np.ndarray, float]:
+    """:func:`rti.project_reduced_hessian` on numbers (the patterns those of H and A's nonzeros)."""
+    Hd, Ad = ca.sparsify(ca.DM(H)), ca.sparsify(ca.DM(A))
+    Hs, As = ca.SX.sym("H", Hd.sparsity()), ca.SX.sym("A", Ad.sparsity())
+    out, raised = rti.project_reduced_hessian(Hs, As, st)
+    Hp, r = ca.Function("proj", [Hs, As], [ca.densify(out), raised])(Hd, Ad)
+    return Hp.full(), float(r)
+
+
+def test_reduced_hessian_projection_keeps_compensated_negative_curvature_and_convexifies_the_rest():
+    """On a stage chain: stage blocks each indefinite in one input but with a positive definite reduced
+    Hessian are left exact (a per-stage modification would change them); with an indefinite reduced
+    Hessian the projection's reduced Hessian is positive definite, and its change lives on the stage blocks."""
+    rng = np.random.default_rng(3)
+    # compensated: the cost-to-go through the dynamics outweighs -0.05 (reduced Hessian positive definite)
+    H, A, st, reduced = _chain_qp(rng, 4, 3, 2, 0.05)
+    assert np.linalg.eigvalsh(H[:5, :5]).min() < 0 and np.linalg.eigvalsh(reduced(H)).min() > 1e-2
+    Hp, raised = _project(H, A, st)
+    np.testing.assert_allclose(Hp, H, atol=1e-10)
+    assert raised == 0.0
+    assert not np.allclose(_stagewise(H, st), H, atol=1e-3)  # the per-stage modification changes it
+    # not compensated: the reduced Hessian is indefinite; after the projection it is positive definite
+    H, A, st, reduced = _chain_qp(rng, 4, 3, 2, 40.0)
+    assert np.linalg.eigvalsh(reduced(H)).min() < 0
+    Hp, raised = _project(H, A, st)
+    assert np.linalg.eigvalsh(reduced(Hp)).min() > 0 and raised > rti.NONCONVEX
+    blocks = ca.diagcat(*[ca.DM.ones(st.nx[j] + st.nu[j], st.nx[j] + st.nu[j]) for j in range(st.N + 1)])
+    np.testing.assert_array_equal(Hp[blocks.full() == 0], 0.0)  # stage-block diagonal like H
+    np.testing.assert_allclose(Hp, Hp.T, atol=1e-10)
+
+
+def _stagewise(H: np.ndarray, st) -> np.ndarray:
+    """Every stage block of H through :func:`rti.modified_cholesky` on its own."""
+    out, z0 = np.zeros_like(H), 0
+    for j in range(st.N + 1):
+        n = st.nx[j] + st.nu[j]
+        Hs = ca.SX.sym("Hs", n, n)
+        out[z0 : z0 + n, z0 : z0 + n] = ca.Function("mc", [Hs], [rti.modified_cholesky(Hs)])(
+            H[z0 : z0 + n, z0 : z0 + n]
+        ).full()
+        z0 += n
+    return out
+
+
 def test_rti_first_input_within_tolerance_of_converged_ipopt_on_sampled_states():
     """Along IPOPT's closed loop (Fig. 12, two obstacles), one real-time iteration from the shifted
     plan gives IPOPT's converged first input to 1e-3 of the bounds at every sampled state."""
@@ -90,6 +182,53 @@ def test_rti_closed_loop_within_one_percent_of_ipopt_in_the_committed_comparison
         if not _within(res[case, f"mpc-rti-{terminal}"], res[case, f"mpc-ipopt-{terminal}"])
     }
     assert gaps == KNOWN_GAPS
+
+
+def test_reduced_projection_with_a_second_qp_leaves_the_head_on_saddle():
+    """on-line / quadratic (obstacle met head-on): the default RTI stops in front of it (:data:`KNOWN_GAPS`);
+    with the reduced-Hessian projection and up to 2 QPs per update where it is indefinite, it goes round,
+    within 1 % of the committed converged IPOPT run."""
+    from wheelbot_cas.reporting import compare
+
+    obj = json.loads((REPORTS / "compare.json").read_text())
+    ref = next(r for r in obj["results"] if r["case"] == "on-line" and r["controller"] == "mpc-ipopt-quadratic")
+    case = next(c for c in compare.CASES if c.name == "on-line")
+    ctrl = compare.Controller(
+        "mpc-rti-quadratic",
+        "mpc",
+        "rti, reduced, 2",
+        {"solver": "rti", "codegen": "vm", "convexify": "reduced", "rti_iterations": 2},
+    )
+    r = closed_loop.simulate_mpc(parse_scenario(compare.scenario_data(case, ctrl)))
+    assert _within(compare.result_metrics(case, ctrl, r), ref)
+
+
+def test_extra_qps_only_in_the_preparation_and_only_where_the_reduced_hessian_is_indefinite():
+    """rti_iterations = 3: some updates of Fig. 12's approach prepare more than one QP, none more than 3,
+    and only where the prepared reduced Hessian was indefinite; the feedback stays one QP (its HPIPM
+    iterations those of one solve); rti_iterations = 1 prepares one QP always."""
+    seen = {}
+    for its in (1, 3):
+        sc = parse_scenario(fig12(5.0, solver="rti", codegen="vm", convexify="reduced", rti_iterations=its))
+        ctrl = controller.MPCController(sc)
+        counts, raised = [], []
+        prepare = ctrl._rti_prepare
+
+        def counting(v, prepare=prepare, ctrl=ctrl, counts=counts, raised=raised):
+            out = prepare(v)
+            counts.append(ctrl.last_sqp_iterations)
+            raised.append(float(ctrl.nlp.rti.raised[0]))
+            return out
+
+        ctrl._rti_prepare = counting
+        r = closed_loop.simulate_mpc(sc, controller=ctrl)
+        assert r.metrics["failed_updates"] == 0
+        seen[its] = (np.array(counts), np.array(raised))
+    one, three = seen[1], seen[3]
+    assert np.all(one[0] == 1)
+    assert three[0].max() > 1 and three[0].max() <= 3
+    # a preparation that stopped early (fewer than 3 QPs) ended at a convex reduced Hessian
+    assert np.all(three[1][three[0] < 3] <= rti.NONCONVEX)
 
 
 def test_feedback_time_and_cold_solve_are_logged():

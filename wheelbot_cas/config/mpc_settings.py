@@ -26,6 +26,8 @@ SOLVERS = tuple(SOLVER_RECORDS)
 #: ``c`` is the default: 0.55× the fatrop and 0.85× the IPOPT solve time of ``vm`` on the
 #: benchmark, for ~8 s of compiling per NLP on a clean cache (README, "MPC").
 CODEGEN = ("c", "vm")
+#: How the RTI makes its QP convex (``[mpc] convexify``; :mod:`wheelbot_cas.mpc.rti`).
+CONVEXIFY = ("stage", "reduced")
 
 #: Most RK4 steps in the prediction, N·substeps: the OCP is built (and compiled) as one graph,
 #: about 4.5 ms of building per step; a horizon of 10¹¹ ran out of memory (``std::bad_alloc``).
@@ -125,6 +127,17 @@ class MPCSettings:
         at most N are merged): the states inside a block are eliminated through the linearised
         gaps (:mod:`wheelbot_cas.mpc.condensing`), so HPIPM runs over N/condensing larger stages.
         5 (8 stages at N = 40) took 0.57× the QP time of 1 on the benchmark (README, "MPC").
+    convexify : {"stage", "reduced"}
+        ``solver = "rti"`` only: how the QP Hessian is made positive definite (:data:`CONVEXIFY`):
+        ``"stage"`` modifies every stage block alone (Gill–Murray modified Cholesky), ``"reduced"``
+        projects the reduced Hessian of the condensed QP (its Riccati pivots, as acados'
+        ``PROJECT_REDUC_HESS``), leaving the exact Hessian where it is positive definite on the dynamics.
+    rti_iterations : int
+        ``solver = "rti"`` with ``convexify = "reduced"`` only (≥ 1): QPs per update at most. Past the
+        first, the preparation solves its QP at the predicted state and prepares again at the solution
+        while the reduced Hessian is not positive definite (a pivot raised by more than
+        ``wheelbot_cas.mpc.rti.NONCONVEX``: near a saddle of the OCP, which one step a sample leaves
+        only slowly); the feedback stays one QP. 1 = one SQP iteration per update.
     deadline : float
         Reporting only: the fraction of ``Ts`` (0 < deadline ≤ 1) a solve should take at most;
         the comparison counts the updates whose solve exceeded it.
@@ -152,10 +165,12 @@ class MPCSettings:
     codegen: str = "c"
     max_solve_time: float = 1.0
     condensing: int = 5
+    convexify: str = "stage"
+    rti_iterations: int = 1
     deadline: float = 0.01
 
     def __post_init__(self):
-        for name in ("N", "substeps", "max_iter", "condensing"):
+        for name in ("N", "substeps", "max_iter", "condensing", "rti_iterations"):
             _check_number(self, name, integer=True, positive=True)
         if self.N * self.substeps > MAX_PREDICTION_STEPS:
             raise MPCSettingsError(
@@ -193,6 +208,14 @@ class MPCSettings:
             raise MPCSettingsError("terminal", f"must be one of {', '.join(TERMINALS)}, got {self.terminal!r}")
         if self.codegen not in CODEGEN:
             raise MPCSettingsError("codegen", f"must be one of {', '.join(CODEGEN)}, got {self.codegen!r}")
+        if self.convexify not in CONVEXIFY:
+            raise MPCSettingsError("convexify", f"must be one of {', '.join(CONVEXIFY)}, got {self.convexify!r}")
+        if self.rti_iterations > 1 and self.convexify != "reduced":
+            raise MPCSettingsError(
+                "rti_iterations",
+                f'> 1 needs convexify = "reduced" (its test of the reduced Hessian decides when to iterate), '
+                f"got {self.rti_iterations!r} with convexify = {self.convexify!r}",
+            )
         if self.solver not in SOLVERS:
             raise MPCSettingsError("solver", f"must be one of {', '.join(SOLVERS)}, got {self.solver!r}")
         if self.slack and self.w_slack <= 0:

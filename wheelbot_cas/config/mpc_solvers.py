@@ -231,6 +231,11 @@ RTI = SolverRecord(
         ("VM functions", {"codegen": "vm"}),
         ("no condensing (condensing = 1)", {"condensing": 1}),
         ("10 intervals per QP stage", {"condensing": 10}),
+        ("reduced-Hessian projection (convexify = reduced)", {"convexify": "reduced"}),
+        (
+            "reduced-Hessian projection, up to 2 QPs per update where indefinite (rti_iterations = 2)",
+            {"convexify": "reduced", "rti_iterations": 2},
+        ),
     ),
     kind="rti",
 )

@@ -134,6 +134,7 @@ class MPCController:
         self._prepared = False  # RTI: a QP is prepared around the shifted plan
         self._restart: np.ndarray | None = None  # the next cold solve's guess (a failed cold solve's iterate)
         self.last_feedback_time = 0.0
+        self.last_sqp_iterations = 0  # RTI: SQP iterations of the last update (QPs solved)
         self.last_cold = True
 
     @staticmethod
@@ -215,7 +216,7 @@ class MPCController:
         s = self.settings
         q = np.asarray(q, float)
         if self.nlp.rti is not None and self._prepared:
-            return self._rti_update(q)
+            return self._rti_update(q, np.asarray(v_prev, float))
         warm = s.warm_start and self._plan is not None
         self.last_cold = not warm
         w0 = self._plan.copy() if warm else self._cold_start(q)
@@ -295,17 +296,40 @@ class MPCController:
         return np.zeros(2)
 
     def _rti_prepare(self, v: np.ndarray) -> float:
-        """RTI preparation for the next update around the shifted plan (before its state is known)."""
-        rti = self.nlp.rti
+        """RTI preparation for the next update around the shifted plan (before its state is known).
+
+        While the reduced Hessian of the prepared QP is not positive definite (``rti.raised`` above
+        :data:`~wheelbot_cas.mpc.rti.NONCONVEX`: the plan is near a saddle of the OCP, where one
+        step a sample leaves it only slowly) and fewer than ``[mpc] rti_iterations`` QPs were
+        prepared, the QP is solved at the *predicted* state (the plan's first node) and the next
+        one prepared at its solution: more SQP iterations before the state is known, while the
+        feedback stays one QP. A failed QP there keeps the point before it.
+        """
+        from wheelbot_cas.mpc.rti import NONCONVEX
+
+        rti, lay = self.nlp.rti, self.nlp.layout
         if self._plan is None or self._lam is None:
             self._prepared = False
             return 0.0
         self._prepared = True
         w = self._plan
         lam_g = rti.sign * self._lam[1]
-        return rti.prepare(w, lam_g, self.params(w[self.nlp.layout.q(0)], v), self.lbw, self.ubw)
+        elapsed = rti.prepare(w, lam_g, self.params(w[lay.q(0)], v), self.lbw, self.ubw)
+        its = 1
+        while its < self.settings.rti_iterations and rti.raised[0] > NONCONVEX:
+            q0 = w[lay.q(0)].copy()
+            step = rti.feedback(q0)
+            elapsed += step.time_feedback + step.time_expand
+            if not step.success:
+                elapsed += rti.prepare(w, lam_g, self.params(q0, v), self.lbw, self.ubw)
+                break
+            w, lam_g, its = step.w, step.lam_g, its + 1
+            self._plan, self._lam = w, (self._lam[0], rti.sign * lam_g)
+            elapsed += rti.prepare(w, lam_g, self.params(q0, v), self.lbw, self.ubw)
+        self.last_sqp_iterations = its
+        return elapsed
 
-    def _rti_update(self, q: np.ndarray):
+    def _rti_update(self, q: np.ndarray, v_prev: np.ndarray):
         """One real-time iteration: feedback with ``q`` (timed apart), then the next preparation."""
         rti, lay = self.nlp.rti, self.nlp.layout
         self.last_cold = False

@@ -37,6 +37,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from wheelbot_cas.config.mpc_settings import CONVEXIFY
 from wheelbot_cas.config.mpc_solvers import StageStructure
 from wheelbot_cas.mpc.condensing import QP_NAMES, Condensing, condensing
 from wheelbot_cas.mpc.generated import compile_generated
@@ -49,13 +50,12 @@ REGULARISATION = 1e-6
 RTI_FLAGS = ("-O1", "-ffp-contract=off")  # no FMA contraction: the rounding of the VM
 
 
-def modified_cholesky(H: ca.SX, delta: float = REGULARISATION) -> ca.SX:
-    """Positive definite L·D·Lᵀ ≈ H (Gill–Murray–Wright modified Cholesky), as an expression.
+def _modified_ldl(H: ca.SX, delta: float, reflect: bool = True) -> tuple[list[list], list, list]:
+    """The factors (L as nested lists, the pivots d) of :func:`modified_cholesky`, and the pivots
+    before their modification (d − c is how much each was raised; 0 where H needed none).
 
-    H itself (up to round-off) when H is positive definite enough; otherwise the diagonal is
-    raised just as much as keeps every pivot ≥ ``delta`` and the factor bounded (β, as in
-    Gill, Murray & Wright, *Practical Optimization*, 4.4.2.2). Only ``fmax``/``fabs``: no branch,
-    so it compiles into the preparation Function.
+    ``reflect``: a negative pivot c becomes |c| (Gill–Murray); otherwise it is clipped (to the
+    larger of ``delta`` and the bound θ²/β² that keeps L bounded).
     """
     n = H.size1()
     gamma = ca.mmax(ca.fabs(ca.diag(H)))
@@ -64,20 +64,92 @@ def modified_cholesky(H: ca.SX, delta: float = REGULARISATION) -> ca.SX:
     C = [[H[i, j] for j in range(n)] for i in range(n)]
     L = [[ca.SX(0) for _ in range(n)] for _ in range(n)]
     d = [None] * n
+    c = [None] * n
     for j in range(n):
-        cjj = H[j, j] - sum((L[j][k] ** 2 * d[k] for k in range(j)), ca.SX(0))
+        c[j] = cjj = H[j, j] - sum((L[j][k] ** 2 * d[k] for k in range(j)), ca.SX(0))
         for i in range(j + 1, n):
             C[i][j] = H[i, j] - sum((L[i][k] * L[j][k] * d[k] for k in range(j)), ca.SX(0))
         theta = ca.mmax(ca.vertcat(*[ca.fabs(C[i][j]) for i in range(j + 1, n)])) if j + 1 < n else ca.SX(0)
-        d[j] = ca.fmax(ca.fmax(ca.fabs(cjj), theta**2 / beta2), delta)
+        d[j] = ca.fmax(ca.fmax(ca.fabs(cjj) if reflect else cjj, theta**2 / beta2), delta)
         L[j][j] = ca.SX(1)
         for i in range(j + 1, n):
             L[i][j] = C[i][j] / d[j]
-    Lm = ca.SX(n, n)
-    for i in range(n):
+    return L, d, c
+
+
+def _ldl_product(L: list[list], d: list, rows: range) -> ca.SX:
+    """L D Lᵀ restricted to ``rows`` (and the same columns) of the factors of :func:`_modified_ldl`."""
+    n = len(rows)
+    Lm = ca.SX(n, len(d))
+    for a, i in enumerate(rows):
         for j in range(i + 1):
-            Lm[i, j] = L[i][j]
+            if not (isinstance(L[i][j], ca.SX) and L[i][j].is_zero()):
+                Lm[a, j] = L[i][j]
     return ca.mtimes([Lm, ca.diag(ca.vertcat(*d)), Lm.T])
+
+
+def modified_cholesky(H: ca.SX, delta: float = REGULARISATION) -> ca.SX:
+    """Positive definite L·D·Lᵀ ≈ H (Gill–Murray–Wright modified Cholesky), as an expression.
+
+    H itself (up to round-off) when H is positive definite enough; otherwise the diagonal is
+    raised just as much as keeps every pivot ≥ ``delta`` and the factor bounded (β, as in
+    Gill, Murray & Wright, *Practical Optimization*, 4.4.2.2). Only ``fmax``/``fabs``: no branch,
+    so it compiles into the preparation Function.
+    """
+    L, d, _ = _modified_ldl(H, delta)
+    return ca.densify(_ldl_product(L, d, range(H.size1())))
+
+
+def project_reduced_hessian(
+    H: ca.SX, A: ca.SX, structure: StageStructure, delta: float = REGULARISATION, reflect: bool = True
+) -> tuple[ca.SX, ca.SX]:
+    """The QP Hessian ``H`` (stage-block diagonal) made positive definite on the dynamics, stage by stage.
+
+    Returns the modified Hessian and the largest raise of a pivot (0 where the reduced Hessian was
+    positive definite enough: no pivot below ``delta`` and none raised by the bound on L).
+
+    The projection of the reduced Hessian (as acados' ``PROJECT_REDUC_HESS``), with the modified
+    Cholesky in place of an eigenvalue clip: backwards over the stages of ``structure``
+    (HPIPM's; the gap of stage j is the row block A x_j + B u_j − x_{j+1} at the start of its rows
+    in ``A``), stage j's block plus the cost-to-go of the stages after it,
+    M_j = H_j + F_jᵀ P_{j+1} F_j (x_{j+1} = F_j (x_j, u_j) + c_j), is factored by
+    :func:`_modified_ldl` in the order (u_j, x_j); its modification M̃_j − M_j is added to H_j,
+    and P_j is the Schur complement of M̃_j onto x_j (L_xx D_x L_xxᵀ, positive definite).
+    Where every M_j is positive definite enough the Hessian is left exact (up to round-off), so
+    unlike a per-stage modification (:func:`modified_cholesky` of each H_j) the negative
+    curvature of one stage that the stages after it compensate stays in the QP; and the QP
+    (x_0 fixed) is strictly convex in the inputs: every pivot of its Riccati recursion is ≥ ``delta``.
+    """
+    nx, nu, ng = structure.nx, structure.nu, structure.ng
+    n_st = structure.N + 1
+    z_off = np.cumsum([0, *(nx[j] + nu[j] for j in range(n_st))])
+    r_off = np.cumsum([0, *((nx[j + 1] if j < structure.N else 0) + ng[j] for j in range(n_st))])
+    blocks: list = [None] * n_st
+    raised: list = []
+    P = None
+    for j in reversed(range(n_st)):
+        idx = list(range(int(z_off[j]), int(z_off[j + 1])))
+        Hj = ca.densify(H[idx, idx])
+        Mj = Hj
+        if j < structure.N:
+            gap = list(range(int(r_off[j]), int(r_off[j]) + nx[j + 1]))
+            nxt = list(range(int(z_off[j + 1]), int(z_off[j + 1]) + nx[j + 1]))
+            D = A[gap, nxt]
+            if not D.sparsity().is_diag():
+                raise ValueError(f"reduced Hessian projection: the gap of stage {j} must be diagonal in x_{j + 1}")
+            F = -ca.mtimes(ca.diag(1 / ca.diag(D)), ca.densify(A[gap, idx]))
+            Mj = Mj + ca.mtimes([F.T, P, F])
+        n_x, n = nx[j], len(idx)
+        perm = [*range(n_x, n), *range(n_x)]  # (u, x): the Schur complement onto x is the factor's last block
+        Mp = Mj[perm, perm]
+        L, d, c = _modified_ldl(Mp, delta, reflect)
+        raised.append(ca.mmax(ca.vertcat(*d) - ca.vertcat(*c)))
+        Ep = _ldl_product(L, d, range(n)) - Mp
+        inv = np.argsort(perm).tolist()
+        blocks[j] = Hj + Ep[inv, inv]
+        n_u = n - n_x
+        P = _ldl_product([row[n_u:] for row in L[n_u:]], d[n_u:], range(n_x))
+    return ca.diagcat(*blocks), ca.mmax(ca.vertcat(*raised))
 
 
 def stage_blocks(lay: Layout) -> list[np.ndarray]:
@@ -103,11 +175,19 @@ def gap_signs(lay: Layout) -> np.ndarray:
     return sign
 
 
-def preparation_function(ocp: OCP) -> ca.Function:
+#: A reduced-Hessian pivot raised by more than this (:func:`project_reduced_hessian`) marks the
+#: linearisation point as not near a local minimum: the update iterates again (``[mpc]
+#: rti_iterations``). 100× the pivot floor, so the floor itself (the terminal heading, which no cost
+#: curves) does not count.
+NONCONVEX = 100 * REGULARISATION
+
+
+def preparation_function(ocp: OCP, convexify: str = "stage") -> ca.Function:
     """``(w, p, lam_g, lbw, ubw) -> (h, g, a, lba, uba, lbx, ubx)``: the RTI's QP at w (SX, expanded).
 
     ``h`` holds the nonzeros of :func:`hessian_sparsity` (each stage's block of the Lagrangian's
-    Hessian, modified by :func:`modified_cholesky`), ``g`` = ∇f(w), ``a`` = J(w) of the rows
+    Hessian, modified by :func:`modified_cholesky` when ``convexify`` is ``"stage"``, exact when it is
+    ``"reduced"``: :func:`condensed_preparation` projects it then), ``g`` = ∇f(w), ``a`` = J(w) of the rows
     ``sign·g`` (:func:`gap_signs`; ``lam_g`` are their multipliers), and the bounds are those of
     the step Δw.
     """
@@ -126,7 +206,8 @@ def preparation_function(ocp: OCP) -> ca.Function:
     for idx in stage_blocks(lay):
         wk = w[idx.tolist()]
         Hk = ca.hessian(lagrangian, wk)[0]
-        blocks.append(ca.vec(modified_cholesky(ca.densify(Hk))))
+        Hk = ca.densify(Hk)
+        blocks.append(ca.vec(modified_cholesky(Hk) if convexify == "stage" else Hk))
     a = ca.jacobian(g, w)
     # x̃₀ = (q0, v_prev) as bounds of stage 0 (HPIPM's own way of fixing the initial state; as
     # general rows the QP steps missed it by up to 1e-2): those rows are left free in the QP.
@@ -160,18 +241,30 @@ def compile_functions(fns: list[ca.Function], name: str) -> list[ca.Function] | 
     return None if lib is None else [ca.external(fn.name(), str(lib)) for fn in fns]
 
 
-def condensed_preparation(prep: ca.Function, cond: Condensing) -> ca.Function:
+def condensed_preparation(prep: ca.Function, cond: Condensing, convexify: str = "stage") -> ca.Function:
     """``prep`` followed by the condensing: the condensed QP (named as the QP solver's inputs) and,
-    for the expansion, the uncondensed ``h_full``, ``g_full``, ``a_full``, ``lba_full``."""
+    for the expansion, the uncondensed ``h_full``, ``g_full``, ``a_full``, ``lba_full``.
+
+    With ``convexify = "reduced"`` the condensed Hessian is :func:`project_reduced_hessian`'s. Its
+    modification lives on the condensed variables only (block-start states and inputs), so the
+    expansion's stationarity in the eliminated states holds with the uncondensed exact ``h_full``.
+    """
     ins = [ca.SX.sym(prep.name_in(i), prep.sparsity_in(i)) for i in range(prep.n_in())]
     full = prep(*ins)
-    condensed = cond.condense(*full)
+    condensed = list(cond.condense(*full))
+    if convexify == "reduced":
+        Hc, raised = project_reduced_hessian(
+            ca.SX(cond.h_sparsity, condensed[0]), ca.SX(cond.a_sparsity, condensed[2]), cond.structure
+        )
+        condensed[0] = ca.vertcat(*ca.project(Hc, cond.h_sparsity).nonzeros())
+    else:
+        raised = ca.SX(0)
     return ca.Function(
         "rti_prep",
         ins,
-        [*condensed, *full[:4]],
+        [*condensed, *full[:4], raised],
         prep.name_in(),
-        [*QP_NAMES, *(f"{n}_full" for n in QP_NAMES[:4])],
+        [*QP_NAMES, *(f"{n}_full" for n in QP_NAMES[:4]), "raised"],
     )
 
 
@@ -219,12 +312,21 @@ class RTI:
     """
 
     def __init__(
-        self, ocp: OCP, plugin: str, conic_options: Callable[[StageStructure], dict], codegen: str, block: int = 1
+        self,
+        ocp: OCP,
+        plugin: str,
+        conic_options: Callable[[StageStructure], dict],
+        codegen: str,
+        block: int = 1,
+        convexify: str = "stage",
     ):
+        if convexify not in CONVEXIFY:
+            raise ValueError(f"RTI convexify must be one of {CONVEXIFY}, got {convexify!r}")
         lay = self.layout = ocp.layout
-        full = preparation_function(ocp)
+        self.convexify = convexify
+        full = preparation_function(ocp, convexify)
         self.condensing = cond = condensing(lay, min(block, lay.N), hessian_sparsity(lay), full.a_sparsity)
-        fns = [condensed_preparation(full, cond), cond.expand]
+        fns = [condensed_preparation(full, cond, convexify), cond.expand]
         compiled = compile_functions(fns, "wb_mpc_rti_prep") if codegen == "c" else None
         self.functions = "vm" if compiled is None else "c"
         prep, expand = compiled or fns
@@ -240,10 +342,12 @@ class RTI:
         #: the last prepared uncondensed QP's h, g, a, lba (nonzeros of ``full_sparsity``), for checks
         self.full = {n: full_qp[f"{n}_full"] for n in QP_NAMES[:4]}
         self.full_sparsity = {"h": hessian_sparsity(lay), "a": full.a_sparsity}
+        #: the largest pivot raise of the last preparation's reduced-Hessian projection (0: convex there)
+        self.raised = np.zeros(1)
         self._prep = _Buffered(
             prep,
             {"w": self.w_bar, "p": self.p, "lam_g": self.lam_bar, "lbw": self.lbw, "ubw": self.ubw},
-            {**{k: qp_in[k] for k in QP_NAMES}, **full_qp},
+            {**{k: qp_in[k] for k in QP_NAMES}, **full_qp, "raised": self.raised},
         )
         self._qp = _Buffered(self.qp, qp_in, {})
         self._expand = _Buffered(expand, {n: full_qp[f"{n}_full"] for n in QP_NAMES[:4]}, {})

@@ -106,6 +106,7 @@ def build_nlp(settings: MPCSettings, n: int, m: int) -> NLP:
             lambda structure: record.options(settings, structure, warm=False),
             settings.codegen,
             settings.condensing,
+            settings.convexify,
         )
         return NLP(solver, warm, ocp.layout, ocp.lbg, ocp.ubg, settings, rti.functions, record, rti)
     solver, warm, functions = make_solvers(record, ocp, settings)

@@ -392,8 +392,14 @@ def validate_timings(obj: dict) -> None:
     for b in obj["benchmark"]:
         _check_entry(b, BENCH_KEYS, "benchmark")
         split = ("time_solver_median", "time_functions_median", "time_linsol_median")
-        for key in ("time_first", "time_median", "time_p95", "time_p99", "time_max", "feedback_median", *split):
+        cpu = ("cpu_median", "cpu_p95", "cpu_p99", "cpu_max", "iterations_p95")
+        for key in ("time_first", "time_median", "time_p95", "time_p99", "time_max", "feedback_median", *split, *cpu):
             _num_or_null(b[key], f"benchmark.{key}")
+        if not b["cpu_median"] <= b["cpu_p95"] <= b["cpu_p99"] <= b["cpu_max"]:
+            _fail("benchmark", "must have cpu_median <= cpu_p95 <= cpu_p99 <= cpu_max")
+        for key in ("iterations_max", "sqp_iterations_max"):
+            if b[key] is not None and (not isinstance(b[key], int) or b[key] < 0):
+                _fail(f"benchmark.{key}", "must be an integer >= 0 or null")
         if b["functions"] not in ("c", "vm"):
             _fail("benchmark.functions", f"must be 'c' or 'vm', got {b['functions']!r}")
 
@@ -428,6 +434,13 @@ BENCH_KEYS = (
     "deadline_misses",
     "feedback_median",
     "feedback_p99",
+    "cpu_median",
+    "cpu_p95",
+    "cpu_p99",
+    "cpu_max",
+    "iterations_p95",
+    "iterations_max",
+    "sqp_iterations_max",
     "functions",
     "time_solver_median",
     "time_functions_median",
@@ -463,6 +476,14 @@ def benchmark(variants=BENCH_VARIANTS, N: int = 40, solves: int = 100, rounds: i
             self.stats.append(self.last_stats)
             return out
 
+        def update(self, q, v_prev):
+            self.last_sqp_iterations = 1  # an NLP solve (or the RTI's cold one) counts as one
+            c0 = time.process_time()
+            out = super().update(q, v_prev)
+            self.cpu.append(time.process_time() - c0)
+            self.sqp.append(self.last_sqp_iterations)
+            return out
+
     def median(values):
         values = [v for v in values if v is not None]
         return float(np.median(values)) if len(values) else None
@@ -477,7 +498,7 @@ def benchmark(variants=BENCH_VARIANTS, N: int = 40, solves: int = 100, rounds: i
             data["sim"]["t_final"] = solves * parse_scenario(data).mpc.Ts
             sc = parse_scenario(data)
             rec = Recording(sc)
-            rec.stats = []
+            rec.stats, rec.cpu, rec.sqp = [], [], []
             runs[name].append((sc, rec, simulate_mpc(sc, controller=rec)))
             loads[name] = list(os.getloadavg())
     out = []
@@ -489,6 +510,12 @@ def benchmark(variants=BENCH_VARIANTS, N: int = 40, solves: int = 100, rounds: i
         fb = fb_all[1:]
         st = [rec_k.nlp.record.read(x) for _, rec_k, _ in runs[name] for x in rec_k.stats]
         its = np.concatenate([log.iterations for log in logs])
+        # process CPU time of every update (the same updates as t): load from other processes does
+        # not enter it as it enters the wall time (preemption), so its tail is the algorithm's
+        cpu = np.concatenate([runs[name][0][1].cpu] + [r_k.cpu[1:] for _, r_k, _ in runs[name][1:]])[1:]
+        warm_its = np.concatenate([log.iterations[1:] for log in logs])
+        warm_its = warm_its[warm_its >= 0]
+        sqp = np.concatenate([r_k.sqp[1:] for _, r_k, _ in runs[name]])
         out.append(
             {
                 "variant": name,
@@ -500,6 +527,13 @@ def benchmark(variants=BENCH_VARIANTS, N: int = 40, solves: int = 100, rounds: i
                 "iterations_median": float(np.median(its[its >= 0])) if np.any(its >= 0) else None,
                 **tail_latency(t, sc.mpc.deadline * sc.mpc.Ts, fb_all),
                 "feedback_p99": float(np.percentile(fb, 99)) if fb.size else None,
+                "cpu_median": float(np.median(cpu)),
+                "cpu_p95": float(np.percentile(cpu, 95)),
+                "cpu_p99": float(np.percentile(cpu, 99)),
+                "cpu_max": float(np.max(cpu)),
+                "iterations_p95": float(np.percentile(warm_its, 95)) if warm_its.size else None,
+                "iterations_max": int(np.max(warm_its)) if warm_its.size else None,
+                "sqp_iterations_max": int(np.max(sqp)) if sqp.size else None,
                 "functions": rec.nlp.functions,
                 "time_solver_median": median([x.time_solver for x in st]),
                 "time_functions_median": median([x.time_functions for x in st]),
@@ -832,6 +866,25 @@ def timings_markdown(obj: dict) -> str:
             f"{b['time_median'] / ref:.2f} | {b['target'] * 1e3:g} | {b['time_median'] / b['target']:.2f} | "
             f"{ms(b['time_solver_median'])} | {ms(b['time_functions_median'])} | {ms(b['time_linsol_median'])} | "
             f"{b['load'][0]:.2f} |"
+        )
+    L += [
+        "",
+        "Tails in process CPU time (`time.process_time()` around each update: a preempted update's wall time "
+        "grows, its CPU time does not, so a CPU-time tail is the algorithm's — iterations — and a wall-time "
+        "tail without one is the machine's load), and the iteration counts over the warm updates "
+        "(IPOPT/fatrop: NLP iterations; RTI: HPIPM's interior-point iterations, summed over its SQP "
+        "iterations; SQP iterations: the RTI's QPs per update, `[mpc] rti_iterations`):",
+        "",
+        "| variant | CPU median [ms] | CPU p95 [ms] | CPU p99 [ms] | CPU max [ms] | CPU p99 / median | "
+        "wall p99 / median | iterations median | p95 | max | SQP iterations max |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for b in obj["benchmark"]:
+        L.append(
+            f"| {b['variant']} | {ms(b['cpu_median'])} | {ms(b['cpu_p95'])} | {ms(b['cpu_p99'])} | "
+            f"{ms(b['cpu_max'])} | {b['cpu_p99'] / b['cpu_median']:.2f} | {b['time_p99'] / b['time_median']:.2f} | "
+            f"{_fmt(b['iterations_median'])} | {_fmt(b['iterations_p95'])} | {_fmt(b['iterations_max'])} | "
+            f"{_fmt(b['sqp_iterations_max'])} |"
         )
     L += [
         "",
