@@ -201,8 +201,10 @@ def test_ipopt_and_fatrop_solve_the_same_ocp():
 
 
 # --------------------------------------------------------------------------- compiled NLP functions
-@pytest.mark.parametrize("solver", SOLVERS)
-def test_compiled_and_vm_functions_give_the_same_closed_loop(solver):
+@pytest.mark.parametrize(
+    "solver, extra", [*((s, {}) for s in SOLVERS), ("rti", {"convexify": "reduced", "rti_iterations": 2})]
+)
+def test_compiled_and_vm_functions_give_the_same_closed_loop(solver, extra):
     """codegen = "c" (CasADi's C of the same expanded graph, compiled) and "vm" give bit-identical solves.
 
     The compiled functions perform the VM's operations in the VM's order (CasADi writes the C from the same
@@ -210,7 +212,7 @@ def test_compiled_and_vm_functions_give_the_same_closed_loop(solver):
     sees the same numbers, so every iterate, hence every plan, input and state, is the same double
     (measured: 0 difference for ipopt, fatrop and rti): exact equality, no tolerance.
     """
-    sc = mpc_scenario("fig12-two-obstacles", 10.0, solver=solver)
+    sc = mpc_scenario("fig12-two-obstacles", 10.0, solver=solver, **extra)
     runs = {cg: closed_loop.simulate_mpc(sc, dataclasses.replace(sc.mpc, codegen=cg)) for cg in ("c", "vm")}
     assert solvers.build_nlp(dataclasses.replace(sc.mpc, codegen="c"), sc.field.n, 2).functions == "c"
     assert solvers.build_nlp(dataclasses.replace(sc.mpc, codegen="vm"), sc.field.n, 2).functions == "vm"
