@@ -89,6 +89,12 @@ def test_timings_json_follows_schema(small):
     bad["results"][0]["time_median"] = bad["results"][0]["time_max"] + 1
     with pytest.raises(ValueError):
         compare.validate_timings(bad)
+    rti = next(b for b in obj["benchmark"] if b["solver"] == "rti")
+    assert rti["sqp_iterations_max"] >= 1 and rti["cpu_median"] > 0 and rti["iterations_max"] >= 1
+    bad = copy.deepcopy(obj)
+    bad["benchmark"][0]["cpu_p99"] = bad["benchmark"][0]["cpu_max"] * 2 + 1
+    with pytest.raises(ValueError, match="cpu"):
+        compare.validate_timings(bad)
 
 
 def test_byte_compared_files_hold_no_timings(small):

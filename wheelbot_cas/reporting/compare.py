@@ -872,8 +872,9 @@ def timings_markdown(obj: dict) -> str:
         "Tails in process CPU time (`time.process_time()` around each update: a preempted update's wall time "
         "grows, its CPU time does not, so a CPU-time tail is the algorithm's — iterations — and a wall-time "
         "tail without one is the machine's load), and the iteration counts over the warm updates "
-        "(IPOPT/fatrop: NLP iterations; RTI: HPIPM's interior-point iterations, summed over its SQP "
-        "iterations; SQP iterations: the RTI's QPs per update, `[mpc] rti_iterations`):",
+        "(IPOPT/fatrop: NLP iterations; RTI: HPIPM's interior-point iterations of the feedback QP; "
+        "SQP iterations: the RTI's QPs per update, the feedback's and the preparation's extra ones, "
+        "`[mpc] rti_iterations`):",
         "",
         "| variant | CPU median [ms] | CPU p95 [ms] | CPU p99 [ms] | CPU max [ms] | CPU p99 / median | "
         "wall p99 / median | iterations median | p95 | max | SQP iterations max |",
