@@ -10,8 +10,13 @@ shifted constraint multipliers λ̄, one SQP step solves the QP in Δw::
 with H̃ the exact Hessian of the Lagrangian f + λ̄ᵀg, made positive definite stage by stage
 (:func:`modified_cholesky`: the Gill–Murray modified Cholesky of each stage's diagonal block,
 inside the compiled graph, so it costs no Python), and the new plan w̄ + Δw with the QP's
-multipliers. The QP goes to HPIPM (``ca.conic(..., "hpipm")``, a structure-exploiting interior
-point method bundled with CasADi), condensed into blocks of consecutive intervals
+multipliers. With ``[mpc] convexify = "reduced"`` the stage blocks stay exact and the condensed
+QP's Hessian is made positive definite along its Riccati recursion instead
+(:func:`project_reduced_hessian`); with ``rti_iterations > 1`` the preparation then solves its QP
+at the predicted state and prepares again where that projection had to raise a pivot
+(:meth:`~wheelbot_cas.mpc.controller.MPCController._rti_prepare`; the feedback stays one QP).
+The QP goes to HPIPM (``ca.conic(..., "hpipm")``, a structure-exploiting interior point method
+bundled with CasADi), condensed into blocks of consecutive intervals
 (:mod:`wheelbot_cas.mpc.condensing`: fewer, larger stages for HPIPM's Riccati recursion).
 
 * **Preparation** (:meth:`RTI.prepare`, before the new state is known): one call of one
