@@ -430,6 +430,13 @@ COMMANDS: tuple[Command, ...] = (
                 help="random suite: the MPC controllers, comma-separated (default mpc-rti-blf; see compare.md)",
             ),
             _arg("--no-progress", action="store_true", help="random suite: no progress bars"),
+            _arg(
+                "--dask",
+                default=None,
+                metavar="ADDRESS|local[:N]",
+                help="random suite: run the law chunks and the MPC runs on a dask.distributed scheduler, or a "
+                "LocalCluster of N workers (needs the 'cluster' extra)",
+            ),
         ),  # fmt: skip
         out="reports",
         writer="wheelbot_cas.reporting.compare_random:write_comparison",
@@ -440,8 +447,9 @@ COMMANDS: tuple[Command, ...] = (
                 "seed": args.seed,
                 "bars": not args.no_progress,
                 "mpc": None if args.mpc is None else tuple(args.mpc.split(",")),
+                "dask": args.dask,
             }
-            if args.suite == "random" or args.cases is not None or args.seed is not None or args.mpc is not None
+            if args.suite == "random" or any(v is not None for v in (args.cases, args.seed, args.mpc, args.dask))
             else {}
         ),
         all_step=5,

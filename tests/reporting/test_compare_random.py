@@ -111,6 +111,10 @@ def test_reduced_suite_is_deterministic(tmp_path):
         (["--suite", "random", "--mpc", "mpc-nope"], "--mpc"),
         (["--suite", "random", "--mpc", "mpc-rti-blf,mpc-rti-blf"], "--mpc"),
         (["--mpc", "mpc-rti-blf"], "--mpc"),
+        (["--suite", "random", "--dask", "local:0"], "--dask"),
+        (["--suite", "random", "--dask", "local:two"], "--dask"),
+        (["--dask", "local:2"], "--dask"),  # the named suite runs in the process
+        pytest.param(["--suite", "random", "--dask", "127.0.0.1:9"], "--dask", marks=pytest.mark.slow),  # 5 s timeout
     ],
 )
 def test_cli_refuses_bad_random_settings_before_any_work(argv, option, tmp_path, capsys):
@@ -118,3 +122,65 @@ def test_cli_refuses_bad_random_settings_before_any_work(argv, option, tmp_path,
     assert main(["compare", *argv, "--out", str(out)]) == 2
     assert f"[{option}]" in capsys.readouterr().err
     assert not out.exists()
+
+
+@pytest.fixture(scope="module")
+def reduced(tmp_path_factory):
+    """The reduced suite (3 cases: one tunes, two test) run here, without a store."""
+    out = tmp_path_factory.mktemp("reduced")
+    cr.write_random(out, cases=3, seed=5, bars=False, store=False)
+    assert not (out / cr.STORE).exists()
+    return out
+
+
+@pytest.mark.slow
+def test_dask_local_cluster_matches_local_run(reduced, tmp_path):
+    """--dask local:2 (a LocalCluster of 2 workers): the law chunks and MPC runs on the workers, the same bytes."""
+    pytest.importorskip("distributed")
+    cr.write_random(tmp_path, cases=3, seed=5, bars=False, dask="local:2")
+    for name in cr.FILES[:2]:
+        assert (tmp_path / name).read_bytes() == (reduced / name).read_bytes(), name
+    assert list((tmp_path / cr.STORE).glob("mpc-*.json")), "the MPC runs were not stored"
+
+
+@pytest.mark.slow
+def test_killed_run_resumes_from_its_store(reduced, tmp_path, monkeypatch):
+    """A run interrupted after its first MPC run writes no report but keeps its finished runs; the rerun
+    runs only the rest (no law chunk again) and writes the same bytes as an uninterrupted run."""
+    from wheelbot_cas.sim.ensembles import runner
+
+    real_row, calls = cr._mpc_row, []
+
+    def interrupted(case, name):
+        if calls:
+            raise KeyboardInterrupt
+        calls.append(case.name)
+        return real_row(case, name)
+
+    monkeypatch.setattr(cr, "_mpc_row", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        cr.write_random(tmp_path, cases=3, seed=5, bars=False)
+    assert not any((tmp_path / f).exists() for f in cr.FILES)
+    assert len(list((tmp_path / cr.STORE).glob("mpc-*.json"))) == 1
+    chunks, mpc_runs = [], []
+    real_chunk = runner.run_chunk
+    monkeypatch.setattr(runner, "run_chunk", lambda c, threads=1: chunks.append(c.index) or real_chunk(c, threads))
+    monkeypatch.setattr(cr, "_mpc_row", lambda case, name: mpc_runs.append(case.name) or real_row(case, name))
+    cr.write_random(tmp_path, cases=3, seed=5, bars=False)
+    assert chunks == [] and len(mpc_runs) == 1 and mpc_runs[0] != calls[0]
+    for name in cr.FILES[:2]:
+        assert (tmp_path / name).read_bytes() == (reduced / name).read_bytes(), name
+
+
+def test_mpc_store_ignores_torn_and_foreign_files(tmp_path):
+    case = cr.random_cases(1, 0)[0]
+    st = cr._MPCStore(tmp_path)
+    assert st.load(case, "mpc-rti-blf") is None
+    row = {k: None for k in cr.RESULT_KEYS[2:]}
+    st.save(case, "mpc-rti-blf", row)
+    assert st.load(case, "mpc-rti-blf") == row and st.load(case, "mpc-ipopt-blf") is None
+    path = next(tmp_path.glob("mpc-*.json"))
+    path.write_text('{"outcome": ')  # torn
+    assert st.load(case, "mpc-rti-blf") is None
+    path.write_text('{"other": 1}')  # foreign
+    assert st.load(case, "mpc-rti-blf") is None

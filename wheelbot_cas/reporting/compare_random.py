@@ -116,20 +116,30 @@ def split(cases: tuple[Case, ...]) -> tuple[tuple[Case, ...], tuple[Case, ...]]:
     return tuning, tuple(c for i, c in enumerate(cases) if i % 3 != 0)
 
 
-def _scenario(case: Case, law: str, gains: dict | None = None, mpc: dict | None = None):
+def _scenario(case: Case, law: str, gains: dict | None = None, mpc: dict | None = None, plant: dict | None = None,
+              t_final: float | None = None):  # fmt: skip
+    """The scenario of ``law`` on ``case`` (Table 1), with ``gains``, ``[mpc]`` settings, a ``[plant]`` table
+    or another ``t_final``."""
     ctrl = Controller(law, law, law, mpc or {})
-    data = scenario_data(case, ctrl)
+    data = scenario_data(case, ctrl, t_final)
     if gains is not None:
         data["gains"] = dict(gains)
+    if plant:
+        data["plant"] = dict(plant)
     return parse_scenario(data)
 
 
-def grid_points(law: str) -> list[dict]:
-    """The points of :data:`GRID` that satisfy the law's gain constraints (checked by the scenario)."""
+def grid_points(law: str, grid: dict = GRID) -> list[dict]:
+    """The points of ``grid`` (K1 × Ks; default :data:`GRID`) that satisfy the law's gain constraints.
+
+    The constraints are the law's record's ((25) for the field laws (22), (11) for the positioning
+    law (9)), checked by :func:`~wheelbot_cas.config.scenario.parse_scenario`: a point it refuses is
+    left out.
+    """
     probe = random_cases(1, 0)[0]
     points = []
-    for k1 in GRID["K1"]:
-        for ks in GRID["Ks"]:
+    for k1 in grid["K1"]:
+        for ks in grid["Ks"]:
             try:
                 _scenario(probe, law, {"K1": k1, "Ks": ks})
             except ScenarioError:
@@ -138,15 +148,31 @@ def grid_points(law: str) -> list[dict]:
     return points
 
 
-def _run_laws(jobs: list[tuple[Case, str, dict]], progress: bool, label: str) -> list[dict]:
-    """Each (case, law, gains) once on the batch engine (stall exit on); one row of raw metrics each."""
+def _run_laws(
+    jobs: list[tuple[Case, str, dict]],
+    progress: bool,
+    label: str,
+    plant: dict | None = None,
+    *,
+    client=None,
+    store: Path | None = None,
+    t_final: float | None = None,
+) -> list[dict]:
+    """Each (case, law, gains) once on the batch engine (stall exit on); one row of raw metrics each.
+
+    ``plant``: a ``[plant]`` table for every run; ``client``: a Dask client (the runs as chunks on its
+    workers); ``store``: the chunk store's folder (:func:`~wheelbot_cas.sim.ensembles.runner.run_ensemble`).
+    """
     from wheelbot_cas.sim.ensembles.basin import stall_settings
     from wheelbot_cas.sim.ensembles.runner import Block, run_ensemble
 
-    scenarios = [_scenario(c, law, g) for c, law, g in jobs]
+    scenarios = [_scenario(c, law, g, plant=plant, t_final=t_final) for c, law, g in jobs]
     blocks = [Block(s, np.array([s.start], dtype=float)) for s in scenarios]
     c_min = min(s.gains["K1"] for s in scenarios) * table1()["robot"]["u_max"]
-    run = run_ensemble(blocks, stall=stall_settings(scenarios[0], c=c_min), chunk_size=1, progress=progress, kind=label)
+    run = run_ensemble(
+        blocks, stall=stall_settings(scenarios[0], c=c_min), chunk_size=1, progress=progress, kind=label,
+        client=client, store=store,
+    )  # fmt: skip
     r, rob = run.results, table1()["robot"]
     return [
         {
@@ -162,12 +188,29 @@ def _run_laws(jobs: list[tuple[Case, str, dict]], progress: bool, label: str) ->
     ]
 
 
-def tune(tuning: tuple[Case, ...], progress: bool = True) -> dict[str, dict]:
-    """Per law the best grid point on the tuning cases: most reached, then smallest median t_reach."""
+def tune(
+    tuning: tuple[Case, ...],
+    progress: bool = True,
+    *,
+    grid: dict = GRID,
+    plant: dict | None = None,
+    laws=LAWS,
+    client=None,
+    store: Path | None = None,
+    t_final: float | None = None,
+) -> dict[str, dict]:
+    """Per law the best point of ``grid`` on the ``tuning`` cases: most reached, then smallest median t_reach.
+
+    Every point of ``grid`` within the law's gain constraint (:func:`grid_points`) runs every tuning
+    case once on the batch engine (stall exit on), on the ideal plant or on ``plant`` (a ``[plant]``
+    table); ties go to the earlier grid point. Returns per law ``K1``, ``Ks``, ``reached``, ``of``
+    and ``median_t_reach`` (rounded; None if no case reached).
+    """
     out = {}
-    for law in LAWS:
-        points = grid_points(law)
-        rows = _run_laws([(c, law, p) for p in points for c in tuning], progress, f"tune {law}")
+    for law in laws:
+        points = grid_points(law, grid)
+        jobs = [(c, law, p) for p in points for c in tuning]
+        rows = _run_laws(jobs, progress, f"tune {law}", plant, client=client, store=store, t_final=t_final)
         scored = []
         for j in range(len(points)):
             mine = rows[j * len(tuning) : (j + 1) * len(tuning)]
@@ -179,6 +222,7 @@ def tune(tuning: tuple[Case, ...], progress: bool = True) -> dict[str, dict]:
 
 
 def _mpc_row(case: Case, name: str) -> dict:
+    """One closed-loop MPC run of controller ``name`` on ``case``: its row of raw metrics (picklable: Dask)."""
     from wheelbot_cas.simulation import simulate
 
     ctrl = next(k for k in CONTROLLERS if k.name == name)
@@ -211,15 +255,115 @@ def _bar(total: int, label: str, enabled: bool):
     return tqdm(total=total, desc=label, unit="run", file=sys.stderr, smoothing=0.1)
 
 
+class _MPCStore:
+    """Finished MPC rows of the random suite, one JSON file each (``store/mpc-<hash of the scenario>.json``)."""
+
+    def __init__(self, folder: Path | None):
+        self.dir = None if folder is None else Path(folder)
+
+    def _path(self, case: Case, name: str) -> Path:
+        import hashlib
+
+        ctrl = next(k for k in CONTROLLERS if k.name == name)
+        key = hashlib.sha256(repr(_scenario(case, "mpc", mpc=ctrl.mpc)).encode()).hexdigest()[:20]
+        return self.dir / f"mpc-{key}.json"
+
+    def load(self, case: Case, name: str) -> dict | None:
+        if self.dir is None:
+            return None
+        import json
+
+        try:
+            row = json.loads(self._path(case, name).read_text())
+        except (OSError, ValueError):
+            return None  # absent, torn or foreign: run it again
+        return row if isinstance(row, dict) and tuple(row) == RESULT_KEYS[2:] else None
+
+    def save(self, case: Case, name: str, row: dict) -> None:
+        if self.dir is None:
+            return
+        import json
+        import os
+        import tempfile
+
+        self.dir.mkdir(parents=True, exist_ok=True)
+        dest = self._path(case, name)
+        fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp", dir=self.dir)
+        try:
+            with os.fdopen(fd, "w") as fh:
+                json.dump(row, fh)
+            os.replace(tmp, dest)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+
+
+def _run_mpc(jobs: list[tuple[Case, str]], bars: bool, say, client=None, store: Path | None = None) -> list[dict]:
+    """Each (case, MPC controller) once in closed loop: here, or on the Dask ``client``'s workers (one task
+    each); finished rows are stored in ``store`` and reused by a rerun."""
+    st = _MPCStore(store)
+    rows: dict[int, dict] = {}
+    for i, (c, name) in enumerate(jobs):
+        row = st.load(c, name)
+        if row is not None:
+            rows[i] = row
+    bar = _bar(len(jobs), "test mpc", bars)
+    if bar is not None:
+        bar.update(len(rows))
+
+    def finished(i: int, row: dict, seconds: float | None = None) -> None:
+        rows[i] = row
+        st.save(*jobs[i], row)
+        if bar is not None:
+            bar.update(1)
+        else:
+            took = "" if seconds is None else f" ({seconds:.1f} s)"
+            say(f"  compare --suite random: {jobs[i][0].name} / {jobs[i][1]}{took}")
+
+    todo = [i for i in range(len(jobs)) if i not in rows]
+    try:
+        if client is None:
+            for i in todo:
+                t1 = time.perf_counter()
+                finished(i, _mpc_row(*jobs[i]), time.perf_counter() - t1)
+        elif todo:
+            from distributed import as_completed
+
+            futures = {client.submit(_mpc_row, *jobs[i], pure=False): i for i in todo}
+            try:
+                for fut in as_completed(futures):
+                    finished(futures[fut], fut.result())
+            finally:
+                for fut in futures:
+                    fut.cancel()
+    finally:
+        if bar is not None:
+            bar.close()
+    return [rows[i] for i in range(len(jobs))]
+
+
 def run_random(
-    n: int = DEFAULT_CASES, seed: int = DEFAULT_SEED, mpc=MPC_VARIANTS, progress=None, bars: bool = True
+    n: int = DEFAULT_CASES,
+    seed: int = DEFAULT_SEED,
+    mpc=MPC_VARIANTS,
+    progress=None,
+    bars: bool = True,
+    *,
+    client=None,
+    store: Path | None = None,
 ) -> dict:
-    """Run the random suite; returns the ``compare-random.json`` object (see the module docstring)."""
+    """Run the random suite; returns the ``compare-random.json`` object (see the module docstring).
+
+    ``client``: a Dask client: the law runs (as chunks of the batch engine) and the MPC runs (one task
+    each) go to its workers, with the same results as here. ``store``: a folder for the finished runs
+    (:func:`~wheelbot_cas.sim.ensembles.runner.run_ensemble`'s chunk store for the laws, a JSON file per
+    MPC run): a rerun of the same suite reuses them, so a killed run loses only the runs in flight.
+    """
     say = progress or (lambda _m: None)
     cases = random_cases(n, seed)
     tuning, test = split(cases)
     t0 = time.perf_counter()
-    tuned = tune(tuning, bars)
+    tuned = tune(tuning, bars, client=client, store=store)
     say(f"  compare --suite random: tuned on {len(tuning)} cases in {time.perf_counter() - t0:.1f} s")
     paper = {k: table1()["gains"][k] for k in ("K1", "Ks")}
     controllers, results = [], []
@@ -230,23 +374,17 @@ def run_random(
             controllers.append({"name": name, "law": law, "gains": gains, "mpc": None})
             jobs += [(c, law, gains, name) for c in test]
     t0 = time.perf_counter()
-    rows = _run_laws([j[:3] for j in jobs], bars, "test laws")
+    rows = _run_laws([j[:3] for j in jobs], bars, "test laws", client=client, store=store)
     results += [{"case": j[0].name, "controller": j[3], **r} for j, r in zip(jobs, rows, strict=True)]
     say(f"  compare --suite random: {len(jobs)} law runs in {time.perf_counter() - t0:.1f} s")
-    bar = _bar(len(mpc) * len(test), "test mpc", bars)
     t0 = time.perf_counter()
+    mpc_jobs = []
     for name in mpc:
         ctrl = next(k for k in CONTROLLERS if k.name == name)
         controllers.append({"name": name, "law": "mpc", "gains": None, "mpc": dict(ctrl.mpc)})
-        for c in test:
-            t1 = time.perf_counter()
-            results.append({"case": c.name, "controller": name, **_mpc_row(c, name)})
-            if bar is not None:
-                bar.update(1)
-            else:
-                say(f"  compare --suite random: {c.name} / {name} ({time.perf_counter() - t1:.1f} s)")
-    if bar is not None:
-        bar.close()
+        mpc_jobs += [(c, name) for c in test]
+    rows = _run_mpc(mpc_jobs, bars, say, client=client, store=store)
+    results += [{"case": c.name, "controller": name, **r} for (c, name), r in zip(mpc_jobs, rows, strict=True)]
     say(f"  compare --suite random: {len(mpc) * len(test)} MPC runs in {time.perf_counter() - t0:.1f} s")
     keep = ("case", "controller", "outcome", "failed_updates")
     results = [{k: v if k in keep else _num(v) for k, v in r.items()} for r in results]
@@ -281,6 +419,168 @@ def run_random(
     obj["statistics"] = statistics(obj)
     validate_random(obj)
     return obj
+
+
+# ---------------------------------------------------------------------------
+# compare.md's section "tuned, on a saturating plant"
+def tuned_row(case: str, name: str, m: dict, rob: dict) -> dict:
+    """One row of ``tuned.results`` (:data:`~wheelbot_cas.reporting.compare_tuned.RESULT_KEYS`) from a run's
+    metrics (``simulate``'s, or one batch run's as scalars)."""
+    t = m["t_reach"]
+    reached = bool(m["reached"])
+    return {
+        "case": case,
+        "controller": name,
+        "reached": reached,
+        "t_reach": _num(float(t)) if reached else None,
+        "path_length": _num(float(m["path_length"])),
+        "min_clearance": None if m["min_clearance"] is None else _num(float(m["min_clearance"])),
+        "omega_commanded": _num(float(m["max_abs_omega"]) / rob["omega_max"]),
+        "omega_applied": _num(float(m["max_abs_omega_applied"]) / rob["omega_max"]),
+        "omega_at_bound": _num(float(m["omega_saturated_fraction"])),
+        "saturation_u_applied": _num(float(m["max_abs_u_applied"]) / rob["u_max"]),
+        "failed_updates": None if m.get("failed_updates") is None else int(m["failed_updates"]),
+    }
+
+
+def _batch_metrics(scenario) -> dict:
+    """One law run of ``scenario`` from its start in the batch engine (all steps), metrics as scalars."""
+    from wheelbot_cas.sim.batch import simulate_batch
+
+    res = simulate_batch(scenario, np.array([scenario.start], dtype=float), early_exit=False, threads=1)
+    out = {k: v[0] for k, v in res.metrics.items() if isinstance(v, np.ndarray)}
+    out["min_clearance"] = None if math.isnan(out["min_clearance"]) else out["min_clearance"]
+    return out
+
+
+def _spread_row(case: str, name: str, spread, rob: dict) -> dict:
+    m = spread.metrics
+
+    def mmm(values, scale=1.0):
+        v = np.asarray(values, dtype=float)
+        v = v[~np.isnan(v)] / scale
+        if not v.size:
+            return None
+        return {"min": _num(float(np.min(v))), "median": _num(float(np.median(v))), "max": _num(float(np.max(v)))}
+
+    return {
+        "case": case,
+        "controller": name,
+        "seeds": int(spread.seeds.size),
+        "reached": int(np.count_nonzero(m["reached"])),
+        "t_reach": mmm(m["t_reach"]),
+        "min_clearance": mmm(m["min_clearance"]),
+        "omega_commanded": mmm(m["max_abs_omega"], rob["omega_max"]),
+        "failed_updates": int(np.sum(m["failed_updates"])) if "failed_updates" in m else None,
+    }
+
+
+#: The per-seed metrics of an MPC run in :func:`mpc_seed_spread` (besides ``reached`` and ``failed_updates``).
+MPC_SPREAD_KEYS = ("t_reach", "min_clearance", "final_distance", "max_abs_omega", "max_abs_omega_applied")
+
+
+def mpc_seed_spread(scenario, seeds):
+    """:func:`wheelbot_cas.sim.robustness.seed_spread` for the MPC, which the batch engine does not run:
+    ``simulate`` once per noise seed (``plant.seed = seeds[i]``), the metrics as arrays over the seeds.
+
+    Returns a :class:`~wheelbot_cas.sim.robustness.SeedSpread` (metrics :data:`MPC_SPREAD_KEYS`,
+    ``reached``, ``failed_updates``). Raises ValueError for a plant without noise or no seeds.
+    """
+    import dataclasses
+
+    from wheelbot_cas.sim.robustness import SeedSpread
+    from wheelbot_cas.simulation import simulate
+
+    seeds = np.asarray(seeds, dtype=np.int64).reshape(-1)
+    if seeds.size == 0:
+        raise ValueError("seeds must hold at least one seed")
+    if not scenario.plant.noisy:
+        raise ValueError(f"{scenario.name}: a seed spread needs a [plant] with noise (some sigma > 0)")
+    rows = []
+    for seed in seeds:
+        plant = dataclasses.replace(scenario.plant, seed=int(seed))
+        rows.append(simulate(dataclasses.replace(scenario, plant=plant)).metrics)
+    metrics = {"reached": np.array([bool(m["reached"]) for m in rows])}
+    for k in MPC_SPREAD_KEYS:
+        metrics[k] = np.array([np.nan if m[k] is None else float(m[k]) for m in rows])
+    metrics["failed_updates"] = np.array([int(m["failed_updates"]) for m in rows])
+    return SeedSpread(seeds, metrics)
+
+
+def run_tuned(cases, controllers, t_final: float | None = None, progress=None) -> dict | None:
+    """compare.md's section "tuned, on a saturating plant" (issue 16): ``compare.json``'s ``tuned`` object.
+
+    What it runs and why is in :mod:`wheelbot_cas.reporting.compare_tuned` (which renders and checks the
+    object; keys :data:`~wheelbot_cas.reporting.compare_tuned.KEYS`): :func:`tune` over
+    :data:`~wheelbot_cas.reporting.compare_tuned.GRID` on ``cases`` on the saturating plant, then each law
+    with its tuned and its paper gains and the MPC on that plant (laws: batch engine, all steps; MPC:
+    ``simulate``), then the tuned laws and the MPC on the noisy plant once per seed
+    (:func:`wheelbot_cas.sim.robustness.seed_spread`). The field laws are those of ``controllers``; the MPC
+    is :data:`~wheelbot_cas.reporting.compare_tuned.MPC` (or, when ``controllers`` lacks it, their first
+    MPC; none: laws only). Returns None without a field law. ``t_final`` overrides ``sim.t_final``.
+    """
+    from wheelbot_cas.reporting.compare_tuned import CRITERION, MPC, NOISY, SATURATING, SEEDS
+    from wheelbot_cas.reporting.compare_tuned import GRID as TGRID
+    from wheelbot_cas.sim.robustness import seed_spread
+    from wheelbot_cas.simulation import simulate
+
+    say = progress or (lambda _m: None)
+    laws = [k for k in controllers if k.law != "mpc"]
+    if not laws:
+        return None
+    mpcs = [k for k in controllers if k.law == "mpc"]
+    mpc = next((k for k in mpcs if k.name == MPC), mpcs[0] if mpcs else None)
+    rob, paper = table1()["robot"], {k: table1()["gains"][k] for k in ("K1", "Ks")}
+    t0 = time.perf_counter()
+    tuning = tune(tuple(cases), False, grid=TGRID, plant=SATURATING, laws=[k.law for k in laws], t_final=t_final)
+    n_grid = len(TGRID["K1"]) * len(TGRID["Ks"])
+    for law, t in tuning.items():
+        t["points"] = len(grid_points(law, TGRID))
+        t["skipped"] = n_grid - t["points"]
+    say(f"  compare: tuned on a saturating plant ({time.perf_counter() - t0:.1f} s)")
+    ctrls, jobs = [], []  # jobs: (controller name, law, gains or None, mpc Controller or None)
+    for k in laws:
+        tuned = {g: tuning[k.law][g] for g in ("K1", "Ks")}
+        for which, gains in (("tuned", tuned), ("paper", paper)):
+            ctrls.append({"name": f"{k.name}-{which}", "law": k.law, "gains": gains})
+            jobs.append((f"{k.name}-{which}", k.law, gains, None))
+    if mpc is not None:
+        ctrls.append({"name": mpc.name, "law": "mpc", "gains": None})
+        jobs.append((mpc.name, "mpc", None, mpc))
+
+    def scenario(case: Case, law, gains, ctrl: Controller | None, plant: dict):
+        return _scenario(case, law, gains, mpc=ctrl.mpc if ctrl else None, plant=plant, t_final=t_final)
+
+    t0 = time.perf_counter()
+    results = []
+    for case in cases:
+        for name, law, gains, ctrl in jobs:
+            sc = scenario(case, law, gains, ctrl, SATURATING)
+            m = simulate(sc).metrics if law == "mpc" else _batch_metrics(sc)
+            results.append(tuned_row(case.name, name, m, rob))
+    say(f"  compare: saturating plant ({time.perf_counter() - t0:.1f} s)")
+    t0 = time.perf_counter()
+    spread = []
+    for case in cases:
+        for name, law, gains, ctrl in jobs:
+            if name.endswith("-paper"):
+                continue  # noise and delay: the tuned laws and the MPC
+            sc = scenario(case, law, gains, ctrl, NOISY)
+            s = mpc_seed_spread(sc, SEEDS) if law == "mpc" else seed_spread(sc, SEEDS, threads=1)
+            spread.append(_spread_row(case.name, name, s, rob))
+    say(f"  compare: noise and delay, {len(SEEDS)} seeds ({time.perf_counter() - t0:.1f} s)")
+    return {
+        "grid": {k: list(v) for k, v in TGRID.items()},
+        "criterion": CRITERION,
+        "plant": dict(SATURATING),
+        "noisy_plant": dict(NOISY),
+        "seeds": list(SEEDS),
+        "mpc": None if mpc is None else mpc.name,
+        "tuning": tuning,
+        "controllers": ctrls,
+        "results": results,
+        "spread": spread,
+    }
 
 
 # ---------------------------------------------------------------------------
@@ -546,12 +846,22 @@ def figure_random(obj: dict):
     return fig
 
 
+#: The chunk store of the random suite, under the output folder (kept after success: a rerun reuses it).
+STORE = ".compare-random.chunks"
+
+
 def write_random(out: Path, progress: Callable[[str], None] | None = None, *, cases: int = DEFAULT_CASES,
-                 seed: int = DEFAULT_SEED, mpc=MPC_VARIANTS, bars: bool = True) -> list[Path]:  # fmt: skip
+                 seed: int = DEFAULT_SEED, mpc=MPC_VARIANTS, bars: bool = True, dask: str | None = None,
+                 store: bool = True) -> list[Path]:  # fmt: skip
     """Run the random suite and write :data:`FILES` under ``out`` in one atomic commit.
 
-    Raises :class:`~wheelbot_cas.config.scenario.ScenarioError` (``--cases``, ``--seed``, ``--out``)
-    before any run on bad settings.
+    ``dask``: ``local[:N]`` or a scheduler address (:func:`~wheelbot_cas.sim.ensembles.runner.dask_client`):
+    the runs go to its workers, with the same results. ``store``: keep finished runs in ``out/``:data:`STORE`
+    as they finish, and reuse them (a rerun after a kill loses only the runs in flight; delete the folder
+    to start over).
+
+    Raises :class:`~wheelbot_cas.config.scenario.ScenarioError` (``--cases``, ``--seed``, ``--mpc``, ``--out``,
+    ``--dask``) before any run and before anything is written, on bad settings or an unreachable scheduler.
     """
     import matplotlib.pyplot as plt
 
@@ -566,7 +876,16 @@ def write_random(out: Path, progress: Callable[[str], None] | None = None, *, ca
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise ScenarioError("--out", f"must be a folder, but {out} is a file", None)
-    obj = run_random(cases, seed, mpc, progress, bars)
+    client = None
+    if dask is not None:
+        from wheelbot_cas.sim.ensembles.runner import close_client, dask_client
+
+        client = dask_client(dask)
+    try:
+        obj = run_random(cases, seed, mpc, progress, bars, client=client, store=out / STORE if store else None)
+    finally:
+        if client is not None:
+            close_client(client)
     fig = figure_random(obj)
     try:
         with AtomicWriter() as w:
@@ -580,9 +899,10 @@ def write_random(out: Path, progress: Callable[[str], None] | None = None, *, ca
 
 def write_comparison(out: Path, progress: Callable[[str], None] | None = None, *, suite: str = "named",
                      cases: int | None = None, seed: int | None = None, mpc: tuple[str, ...] | None = None,
-                     bars: bool = True) -> list[Path]:  # fmt: skip
-    """``wheelbot-cas compare``: the named suite (:func:`~wheelbot_cas.reporting.compare.write_compare`)
-    or, with ``suite="random"``, this module's (:func:`write_random`).
+                     bars: bool = True, dask: str | None = None) -> list[Path]:  # fmt: skip
+    """``wheelbot-cas compare``: the named suite (:func:`~wheelbot_cas.reporting.compare.write_compare`, with
+    the section "tuned, on a saturating plant" of :func:`run_tuned`) or, with ``suite="random"``, this
+    module's (:func:`write_random`).
 
     Raises :class:`~wheelbot_cas.config.scenario.ScenarioError` on ``--cases``/``--seed`` given
     with the named suite (they would be ignored), before any work.
@@ -597,10 +917,11 @@ def write_comparison(out: Path, progress: Callable[[str], None] | None = None, *
             seed=DEFAULT_SEED if seed is None else seed,
             mpc=MPC_VARIANTS if mpc is None else mpc,
             bars=bars,
+            dask=dask,
         )
     if suite != "named":
         raise ScenarioError("--suite", f"must be 'named' or 'random', got {suite!r}")
-    for option, value in (("--cases", cases), ("--seed", seed), ("--mpc", mpc)):
+    for option, value in (("--cases", cases), ("--seed", seed), ("--mpc", mpc), ("--dask", dask)):
         if value is not None:
             raise ScenarioError(option, "applies to --suite random only (the named suite has its 8 fixed cases)")
-    return write_compare(out, progress)
+    return write_compare(out, progress, section=run_tuned)
