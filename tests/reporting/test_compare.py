@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from wheelbot_cas.reporting import compare
+from wheelbot_cas.reporting import compare, compare_random
 
 #: runs the comparison suite (MPC solves)
 pytestmark = pytest.mark.slow
@@ -26,7 +26,9 @@ def small(tmp_path_factory):
     out = tmp_path_factory.mktemp("compare")
     cases = (compare.CASES[1], compare.CASES[3])
     ctrls = (compare.CONTROLLERS[0], compare.CONTROLLERS[4])
-    written = compare.write_compare(out, cases=cases, controllers=ctrls, t_final=12.0, bench_solves=5)
+    written = compare.write_compare(
+        out, cases=cases, controllers=ctrls, t_final=12.0, bench_solves=5, section=compare_random.run_tuned
+    )
     return out, written, cases, ctrls
 
 
@@ -53,6 +55,10 @@ def test_compare_json_follows_schema(small):
     assert mpc_entry["failed_updates"] == 0 and mpc_entry["saturation_u"] <= 1 + 1e-6
     law_entry = next(r for r in obj["results"] if r["controller"] == ctrls[0].name)
     assert law_entry["failed_updates"] is None
+    tuned = obj["tuned"]  # the section "tuned, on a saturating plant" on the same cases
+    assert [k["name"] for k in tuned["controllers"]] == ["avoidance-tuned", "avoidance-paper", ctrls[1].name]
+    assert all(r["omega_applied"] <= 1 + 1e-9 for r in tuned["results"])  # the plant clips ω
+    assert all(r["seeds"] == len(tuned["seeds"]) for r in tuned["spread"])
 
 
 @pytest.mark.parametrize(
@@ -65,6 +71,8 @@ def test_compare_json_follows_schema(small):
         lambda o: o["results"][0].update(path_length=-1.0),
         lambda o: o["results"][0].update(failed_updates=1.5),
         lambda o: o["results"].append(dict(o["results"][0])),
+        lambda o: o.pop("tuned"),
+        lambda o: o["tuned"]["results"].pop(),
     ],
 )
 def test_schema_rejects_broken_compare_json(small, mutate):
@@ -100,7 +108,9 @@ def test_byte_compared_files_hold_no_timings(small):
 
 def test_deterministic(small, tmp_path):
     out, _, cases, ctrls = small
-    again = compare.write_compare(tmp_path, cases=cases, controllers=ctrls, t_final=12.0, bench_solves=5)
+    again = compare.write_compare(
+        tmp_path, cases=cases, controllers=ctrls, t_final=12.0, bench_solves=5, section=compare_random.run_tuned
+    )
     assert again
     for name in TEXT_FILES:
         assert (tmp_path / name).read_bytes() == (out / name).read_bytes(), name
@@ -109,7 +119,7 @@ def test_deterministic(small, tmp_path):
 @pytest.mark.slow
 def test_committed_comparison_is_regenerated(tmp_path):
     """reports/compare.md and compare.json equal what `wheelbot-cas compare` writes now."""
-    compare.write_compare(tmp_path)
+    compare_random.write_comparison(tmp_path)
     for name in TEXT_FILES:
         assert (tmp_path / name).read_text() == (REPORTS / name).read_text(), f"reports/{name} is stale"
     compare.validate_timings(json.loads((REPORTS / "compare-timings.json").read_text()))

@@ -37,7 +37,7 @@ from wheelbot_cas.config.scenario import ScenarioError, parse_scenario, resolve_
 from wheelbot_cas.sim.result import SimulationResult, total_variation
 from wheelbot_cas.simulation import simulate
 
-SCHEMA = "wheelbot-cas/compare/1"
+SCHEMA = "wheelbot-cas/compare/2"
 TIMINGS_SCHEMA = "wheelbot-cas/compare-timings/1"
 #: Folder (under the output folder) of the comparison figures.
 FIGURES = "compare-figures"
@@ -337,7 +337,7 @@ def validate_compare(obj: dict) -> None:
     """Check ``compare.json`` against its schema (README, "Comparison outputs"); raises ValueError."""
     if not isinstance(obj, dict) or obj.get("schema") != SCHEMA:
         _fail("compare.json", f"schema must be {SCHEMA!r}")
-    _check_entry(obj, ("schema", "sim", "robot", "cases", "controllers", "results"), "compare.json")
+    _check_entry(obj, ("schema", "sim", "robot", "cases", "controllers", "results", "tuned"), "compare.json")
     names_c = [c["name"] for c in obj["cases"]]
     names_k = [k["name"] for k in obj["controllers"]]
     for c in obj["cases"]:
@@ -359,6 +359,10 @@ def validate_compare(obj: dict) -> None:
         fu = r["failed_updates"]
         if fu is not None and (isinstance(fu, bool) or not isinstance(fu, int) or fu < 0):
             _fail(where + ".failed_updates", "must be an integer >= 0 or null")
+    if obj["tuned"] is not None:
+        from wheelbot_cas.reporting.compare_tuned import validate_tuned
+
+        validate_tuned(obj["tuned"], names_c)
 
 
 def validate_timings(obj: dict) -> None:
@@ -525,7 +529,9 @@ def run_suite(cases=CASES, controllers=CONTROLLERS, t_final: float | None = None
     return results
 
 
-def compare_json(cases, controllers, results) -> dict:
+def compare_json(cases, controllers, results, tuned: dict | None = None) -> dict:
+    """``compare.json``: the suite's cases, controllers and rounded results, and the section "tuned, on a
+    saturating plant" (``tuned``: :func:`wheelbot_cas.reporting.compare_tuned.run_tuned`'s object, or None)."""
     first = parse_scenario(scenario_data(cases[0], controllers[0], None))
     sim = next(iter(results.values())).scenario.sim
     return {
@@ -552,6 +558,7 @@ def compare_json(cases, controllers, results) -> dict:
             for k in controllers
         ],
         "results": [result_metrics(c, k, results[c.name, k.name]) for c in cases for k in controllers],
+        "tuned": tuned,
     }
 
 
@@ -651,6 +658,12 @@ def compare_markdown(obj: dict) -> str:
         n_reached = sum(1 for r in obj["results"] if r["controller"] == k and r["reached"])
         S.append(f"| `{k}` | {n_reached}/{n_cases} | " + " | ".join(str(wins[k].get(c, 0)) for c in crit) + " |")
     S += ["", *_reading(obj)]
+    if obj["tuned"] is not None:
+        S += [
+            "- **Tuned, on a saturating plant.** The same cases with the laws' gains searched within their "
+            "constraint, on a robot whose motors clip u and ω, then with noise and delay: "
+            "[the section at the end](#tuned-on-a-saturating-plant).",
+        ]
     S += [
         "",
         "The price: the laws evaluate one closed-form Function per update; the MPC solves a",
@@ -659,6 +672,10 @@ def compare_markdown(obj: dict) -> str:
         "tables and figures follow.",
         "",
     ]
+    if obj["tuned"] is not None:
+        from wheelbot_cas.reporting.compare_tuned import markdown as tuned_markdown
+
+        L += tuned_markdown(obj)
     return "\n".join(head + S + L)
 
 
@@ -930,8 +947,13 @@ def write_compare(
     t_final: float | None = None,
     bench_variants=BENCH_VARIANTS,
     bench_solves: int = 100,
+    section: Callable | None = None,
 ) -> list[Path]:
     """Run the suite and write the comparison files under ``out`` (see the module docstring).
+
+    ``section``: ``(cases, controllers, t_final, progress) -> dict``, the section "tuned, on a saturating
+    plant" (``compare.json``'s ``tuned``; :mod:`wheelbot_cas.reporting.compare_tuned`); ``wheelbot-cas
+    compare`` passes :func:`wheelbot_cas.reporting.compare_random.run_tuned`. None: no section.
 
     Raises :class:`~wheelbot_cas.config.scenario.ScenarioError` on key ``--out`` before any run when
     ``out`` is an existing file (the CLI exits 2, nothing written).
@@ -942,7 +964,8 @@ def write_compare(
     if out.exists() and not out.is_dir():
         raise ScenarioError("--out", f"must be a folder, but {out} is a file", None)
     results = run_suite(cases, controllers, t_final, progress)
-    obj = compare_json(cases, controllers, results)
+    tuned = None if section is None else section(cases, controllers, t_final, progress)
+    obj = compare_json(cases, controllers, results, tuned)
     validate_compare(obj)
     if progress:
         progress("  compare: benchmark")
