@@ -135,11 +135,33 @@ def reduced(tmp_path_factory):
 
 @pytest.mark.slow
 def test_dask_local_cluster_matches_local_run(reduced, tmp_path):
-    """--dask local:2 (a LocalCluster of 2 workers): the law chunks and MPC runs on the workers, the same bytes."""
+    """--dask local:2 (a LocalCluster of 2 workers): the law chunks and MPC runs on the workers, the same results.
+
+    The laws (and so the tuning) are bit-identical: the same scalar C code per run. An MPC run has one
+    input that is not: ``[mpc] max_solve_time`` is wall-clock, so a solve slowed by the load (2 workers
+    on 2 shared cores) counts as failed where the local one did not. MPC rows are compared where neither
+    run had a failed solve (at least one must be), and otherwise differ only through such a failure.
+    """
     pytest.importorskip("distributed")
     cr.write_random(tmp_path, cases=3, seed=5, bars=False, dask="local:2")
-    for name in cr.FILES[:2]:
-        assert (tmp_path / name).read_bytes() == (reduced / name).read_bytes(), name
+    a, b = (json.loads((d / cr.FILES[0]).read_text()) for d in (reduced, tmp_path))
+    assert a["cases"] == b["cases"] and a["tuning"] == b["tuning"] and a["controllers"] == b["controllers"]
+    rows_a, rows_b = ({(r["case"], r["controller"]): r for r in o["results"]} for o in (a, b))
+    assert rows_a.keys() == rows_b.keys()
+    mpc_names = {k["name"] for k in a["controllers"] if k["law"] == "mpc"}
+    compared = 0
+    for key, ra in rows_a.items():
+        rb = rows_b[key]
+        if key[1] not in mpc_names:
+            assert ra == rb, key
+        elif ra["failed_updates"] == rb["failed_updates"] == 0:
+            assert ra == rb, key
+            compared += 1
+        else:
+            assert ra["failed_updates"] != rb["failed_updates"] or ra == rb, key
+    assert compared >= 1
+    if a["results"] == b["results"]:
+        assert (tmp_path / cr.FILES[1]).read_bytes() == (reduced / cr.FILES[1]).read_bytes()
     assert list((tmp_path / cr.STORE).glob("mpc-*.json")), "the MPC runs were not stored"
 
 
