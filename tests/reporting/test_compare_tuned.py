@@ -82,13 +82,13 @@ def test_noise_verdict_names_what_noise_changed(committed):
         if (r["case"], r["controller"]) == (s["case"], s["controller"]) and s["reached"] and not r["reached"]
     ]
     text = "\n".join(compare_tuned.verdicts(committed))
-    assert ("noise breaks the symmetry" in text) == bool(newly)
+    assert ("noise and delay perturb it off such points" in text) == bool(newly)
     bad = copy.deepcopy(committed)
     by = {(r["case"], r["controller"]): r for r in bad["tuned"]["results"]}
     for s in bad["tuned"]["spread"]:
         if not by[s["case"], s["controller"]]["reached"]:
             s["reached"], s["t_reach"] = 0, None
-    assert "noise breaks the symmetry" not in "\n".join(compare_tuned.verdicts(bad))
+    assert "noise and delay perturb it off such points" not in "\n".join(compare_tuned.verdicts(bad))
 
 
 @pytest.mark.parametrize(

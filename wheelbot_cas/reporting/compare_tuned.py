@@ -228,7 +228,7 @@ def verdicts(compare_obj: dict) -> list[str]:
         cl = [r["min_clearance"]["min"] for r in rows if r["min_clearance"] is not None]
         txt = f"`{name}` reached in {reached}/{runs} runs"
         if newly:
-            txt += f", also where it stalls without noise: {', '.join(newly)}"
+            txt += f", also where it does not reach without noise: {', '.join(newly)}"
         if lost:
             txt += f"; missed some seeds where it reached without noise: {', '.join(lost)}"
         if cl:
@@ -237,8 +237,11 @@ def verdicts(compare_obj: dict) -> list[str]:
         parts.append(txt)
     why = []
     if any(spread[c, n]["reached"] and not sat[c, n]["reached"] for c in cases for n in noisy if n != mpc):
-        why.append("noise breaks the symmetry that holds a gradient law where ∇V = 0 (a saddle of V in front of "
-                   "an obstacle), so a law that stops there on the exact plant can pass")  # fmt: skip
+        why.append(
+            "a likely reason, not a proof: on the exact plant a gradient law that misses the target stops at or "
+            "circles near a point of ∇V = 0 in a symmetric geometry (a saddle of V in front of an obstacle); "
+            "noise and delay perturb it off such points"
+        )
     if mpc:
         cl = [spread[c, mpc]["min_clearance"]["min"] for c in cases if spread[c, mpc]["min_clearance"] is not None]
         free = [sat[c, mpc]["min_clearance"] for c in cases if sat[c, mpc]["min_clearance"] is not None]
