@@ -923,5 +923,6 @@ def write_comparison(out: Path, progress: Callable[[str], None] | None = None, *
         raise ScenarioError("--suite", f"must be 'named' or 'random', got {suite!r}")
     for option, value in (("--cases", cases), ("--seed", seed), ("--mpc", mpc), ("--dask", dask)):
         if value is not None:
-            raise ScenarioError(option, "applies to --suite random only (the named suite has its 8 fixed cases)")
+            why = "runs in this process" if option == "--dask" else "has its 8 fixed cases"
+            raise ScenarioError(option, f"applies to --suite random only (the named suite {why})")
     return write_compare(out, progress, section=run_tuned)
