@@ -213,3 +213,95 @@ def test_a_law_is_one_record(monkeypatch):
     r = simulate(s)
     assert r.metrics["final_distance"] < math.hypot(*s.start[:2])  # it drives toward the target
     assert "`toy` | (test) | `K_u` (default 1), `K_w` | — |" in registry.gains_table()
+
+
+# ---------------------------------------------------------------------------
+# the renderers themselves, without the README: what each cell says about its record (mutation
+# testing, issue 17: the README comparison above is a comparison with committed text and does not
+# count as a kill; these assertions are written from the records' meaning, not from the rendering)
+
+
+def _rows(table: str) -> dict[str, list[str]]:
+    """Law name -> its row's cells of a Markdown table whose first cell is ```name```."""
+    lines = table.splitlines()
+    out = {}
+    for line in lines[2:]:
+        cells = [c.strip() for c in line.strip("|").split(" | ")]
+        out[cells[0].strip("`")] = cells
+    return out
+
+
+def test_gains_table_has_one_row_per_law_with_its_equation_and_gains():
+    table = registry.gains_table()
+    lines = table.splitlines()
+    assert lines[:2] == ["| law | equation | gains | gain constraint checked |", "|---|---|---|---|"]
+    assert table.endswith("\n") and len(lines) == 2 + len(LAW_SPECS)
+    rows = _rows(table)
+    assert list(rows) == list(LAW_SPECS)
+    for name, spec in LAW_SPECS.items():
+        assert rows[name][1] == spec.equation
+        for g in spec.gains:
+            assert f"`{g.name}`" in rows[name][2]
+    # hand-read from the records: k_beta < 0 and psi_goal of any sign with default 0 ([8])
+    assert "`k_beta` (< 0)" in rows["siegwart"][2] and "`psi_goal` (any real, default 0)" in rows["siegwart"][2]
+    assert "`K_r` (default 0.025)" in rows["villela"][2]
+    assert rows["mpc"][2] == "— (settings: the `[mpc]` table)"
+
+
+def test_gains_table_shows_a_shared_constraint_in_full_once():
+    rows = _rows(registry.gains_table())
+    # avoidance's equation is (22)–(24), so its cell names the constraint's equation (25) before the words
+    assert rows["avoidance"][3] == f"(25): {LAW_SPECS['avoidance'].constraint_doc}"
+    assert rows["apf"][3] == rows["gaussian"][3] == "(25)"  # shown in full by avoidance's row already
+    assert rows["positioning"][3].startswith("(11): ") and "0 < u_max K1 < Kp" in rows["positioning"][3]
+    assert rows["siegwart"][3] == LAW_SPECS["siegwart"].constraint_doc  # equation [8] is the law's own
+    assert rows["ipc"][3] == rows["villela"][3] == rows["mpc"][3] == "—"
+
+
+def test_field_table_lists_required_and_optional_keys_with_their_notes():
+    table = registry.field_table()
+    lines = table.splitlines()
+    assert lines[:2] == ["| law | required | optional |", "|---|---|---|"]
+    rows = _rows(table)
+    assert list(rows) == [n for n, s in LAW_SPECS.items() if s.field]
+    for name, cells in rows.items():
+        for k in LAW_SPECS[name].field:
+            assert f"`{k.name}`" in cells[1 if k.required else 2], (name, k.name)
+    # apf: mu defaults to 1; chi_a/chi_b are optional with no default (NaN: "not given")
+    assert rows["apf"][2] == "`mu` (default 1), `chi_a`, `chi_b`"
+    assert rows["apf"][1] == "`beta`, `delta0` (influence distance of (7))"
+    assert rows["avoidance"][2] == "—"
+    # mpc needs the field only with obstacles, and says why
+    assert rows["mpc"][1].endswith(f"; only {LAW_SPECS['mpc'].field_note}")
+
+
+def test_obstacle_keys_sentence_names_each_key_with_its_laws():
+    assert registry.obstacle_keys_sentence() == (
+        "Per obstacle, `beta` (avoidance, apf, gaussian, mpc) and `delta` (avoidance, gaussian, mpc) "
+        "override the field's value.\n"
+    )
+
+
+def test_readme_law_tables_are_the_three_parts_under_their_headings():
+    text = registry.readme_law_tables()
+    assert text.startswith("Gains per law (all must be > 0 unless noted; *default* means optional):\n\n")
+    assert "\n" + registry.gains_table() in text
+    assert "\nField keys per law (all > 0; `n` an integer ≥ 1):\n\n" + registry.field_table() in text
+    assert text.endswith("\n" + registry.obstacle_keys_sentence())
+
+
+def test_builders_keep_the_graph_builders_name_and_doc():
+    from wheelbot_cas.graph import laws
+
+    for spec, build in ((LAW_SPECS["apf"], laws.apf), (LAW_SPECS["positioning"], laws.positioning)):
+        assert spec.builder.__name__ == build.__name__
+        assert spec.builder.__doc__ == build.__doc__ and build.__doc__  # help(registry builder) shows the law
+
+
+def test_law_function_passes_the_obstacle_count():
+    for m in (0, 1, 3):
+        f = registry.law_function("apf", 1, m)
+        assert f.size_in("obstacles") == LAW_SPECS["apf"].function(1, m).size_in("obstacles")
+    assert registry.law_function("apf", 1, 3).size_in("obstacles") != registry.law_function("apf", 1, 1).size_in(
+        "obstacles"
+    )
