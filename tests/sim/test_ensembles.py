@@ -250,3 +250,32 @@ def test_no_store_written_for_bad_input(fig12, tmp_path):
     with pytest.raises(EnsembleError):
         run_basin(fig12, BasinSettings(nx=0), store=tmp_path / "store")
     assert not (tmp_path / "store").exists()
+
+
+def test_point_metrics_at_hand_computed_values():
+    # two sweep points (u_max 0.5 / ω_max 2, u_max 1 / ω_max 1), three runs each; status 1 = reached
+    from types import SimpleNamespace
+
+    from wheelbot_cas.sim.ensembles.sweep import _point_metrics
+
+    robots = [
+        SimpleNamespace(robot=SimpleNamespace(u_max=0.5, omega_max=2.0)),
+        SimpleNamespace(robot=SimpleNamespace(u_max=1.0, omega_max=1.0)),
+    ]
+    runs = {
+        "status": np.array([[1, 1, 0], [0, 0, 0]]),
+        "t_reach": np.array([[4.0, 6.0, np.nan], [np.nan] * 3]),
+        "min_clearance": np.array([[0.3, np.inf, 0.2], [np.inf] * 3]),
+        # point 0: run 0 exactly at u_max (not saturated: the limit itself is allowed), run 1 above it
+        "max_abs_u": np.array([[0.5, 0.75, 0.25], [0.5, 0.5, 0.5]]),
+        "max_abs_omega": np.array([[1.0, 1.0, 1.0], [1.0, 0.5, 1.5]]),
+    }
+    out = _point_metrics(runs, robots, (2, 1))
+    assert all(v.shape == (2, 1) for v in out.values())
+    assert out["success_rate"].ravel().tolist() == [2 / 3, 0.0]
+    assert out["t_reach_median"][0, 0] == 5.0 and out["t_reach_worst"][0, 0] == 6.0
+    assert np.isnan(out["t_reach_median"][1, 0]) and np.isnan(out["t_reach_worst"][1, 0])
+    assert out["min_clearance"][0, 0] == 0.2 and np.isnan(out["min_clearance"][1, 0])  # no finite clearance
+    assert out["sat_u_peak"].ravel().tolist() == [1.5, 0.5]  # 0.75 / 0.5, 0.5 / 1
+    assert out["sat_omega_peak"].ravel().tolist() == [0.5, 1.5]  # 1 / 2, 1.5 / 1
+    assert out["sat_runs_fraction"].ravel().tolist() == [1 / 3, 1 / 3]  # run 1 (u); run 2 (ω)

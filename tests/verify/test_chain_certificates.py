@@ -115,3 +115,15 @@ def test_committed_chains_replay_and_say_what_they_do_not_replay():
     assert r.returncode == 0, r.stderr
     assert "eq16-chain" in r.stdout and "NOT replayed" in r.stdout
     assert "claim eq16" in r.stdout  # eq11's chain rests on eq16's certificates
+
+
+def test_not_replayed_lists_every_uncertified_lemma_after_a_certified_one():
+    # hand-made chain evidence: lemma a carries an interval proof (replayed), b and c do not
+    ev = {
+        "chain": ["a", "b", "c"],
+        "conclusion": "g <= 0",
+        "lemma: a": {"verdict": "proved", "proof": {"proved": True}},
+        "lemma: b": {"verdict": "proved", "symbolic": "sympy: 0", "statement": "x - x = 0"},
+        "lemma: c": {"verdict": "proved", "by": "exact cover"},
+    }
+    assert certificates._not_replayed(ev) == ["b: proved — x - x = 0 [sympy: 0]", "c: proved [exact cover]"]

@@ -115,3 +115,10 @@ def test_markdown_states_the_score_and_the_lists():
     assert f"**Score: {t['killed']} / {t['killed'] + t['survived']} = " in text
     assert "| inequality |" in text and "[`eq10`](#eq10)" in text
     assert np.isfinite(t["score"])
+
+
+def test_score_is_killed_over_judged():
+    # killed / (killed + survived); equivalent, true and corrects mutants are not in the denominator
+    assert mutation._score({"killed": 3, "survived": 1, "equivalent": 5}) == 0.75
+    assert mutation._score({"killed": 1, "survived": 3}) == 0.25
+    assert mutation._score({"killed": 0, "survived": 0, "equivalent": 2}) is None
