@@ -72,6 +72,9 @@ def test_interrupted_run_resumes_from_the_store(fig12, small_basin, tmp_path):
     (key_dir,) = tmp_path.iterdir()
     manifest = json.loads((key_dir / "manifest.json").read_text())
     assert len(manifest["done"]) == 2 and manifest["chunks"] == small_basin.run.chunks
+    # the manifest says what it is a store of: its key (the folder's name) and the settings hashed into it
+    assert sorted(manifest) == ["chunks", "done", "key", "settings"] and manifest["key"] == key_dir.name
+    assert manifest["settings"] and isinstance(manifest["settings"], dict)
     again = run_basin(fig12, SMALL, store=tmp_path)
     assert again.run.chunks_reused == 2
     np.testing.assert_array_equal(again.status, small_basin.status)
