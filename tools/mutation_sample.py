@@ -78,7 +78,7 @@ def _score(killed: int, judged: int) -> tuple[str, str]:
 def report(picked: dict[str, list[str]]) -> str:
     res = _results()
     head = (
-        "| layer | sample (of all) | killed | survived | no tests | timeout/other | score (reached) "
+        "| layer | sample (of all) | killed | survived | no tests | not run / timeout / other | score (reached) "
         "| 95 % Wilson | score (no tests = survived) | 95 % Wilson |"
     )
     lines = [head, "|---|---|---|---|---|---|---|---|---|---|"]
@@ -87,13 +87,14 @@ def report(picked: dict[str, list[str]]) -> str:
         status = [status_by_exit_code[res[n]] if res.get(n) is not None else "not run" for n in names]
         killed, survived, none = status.count("killed"), status.count("survived"), status.count("no tests")
         other = len(status) - killed - survived - none
-        cells = [_score(killed, survived), _score(killed, survived + none)]
+        cells = [_score(killed, killed + survived), _score(killed, killed + survived + none)]
         lines.append(
             f"| {layer} | {len(names)} ({total}) | {killed} | {survived} | {none} | {other} | "
             + " | ".join(c for pair in cells for c in pair)
             + " |"
         )
-        lines += [f"  - {s}: `{n}`" for n, s in zip(names, status, strict=True) if s not in ("killed", "no tests")]
+        shown = [(n, s) for n, s in zip(names, status, strict=True) if s not in ("killed", "no tests", "not run")]
+        lines += [f"  - {s}: `{n}`" for n, s in shown]
     return "\n".join(lines)
 
 
