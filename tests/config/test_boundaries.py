@@ -210,3 +210,24 @@ def test_coordinates_beyond_the_limit_are_refused(table, key):
     assert _accepts(_with(base, **{table: {key: MAX_COORDINATE}}))
     assert not _accepts(_with(base, **{table: {key: 1.7e308}}))
     assert not _accepts(_with(base, **{table: {key: -MAX_COORDINATE * (1 + EPS)}}))
+
+
+def test_mpc_codegen_step_limit_at_its_edge():
+    # codegen = "c": at most MAX_CODEGEN_STEPS = 320 RK4 steps (N * substeps); the VM has no such limit
+    from wheelbot_cas.config.mpc_settings import MAX_CODEGEN_STEPS, MPCSettings, MPCSettingsError
+
+    assert MAX_CODEGEN_STEPS == 320
+    MPCSettings(N=80, substeps=4, codegen="c")  # 320: allowed
+    with pytest.raises(MPCSettingsError) as e:
+        MPCSettings(N=81, substeps=4, codegen="c")  # 324
+    assert e.value.key == "substeps" and "codegen" in e.value.condition  # N alone is within the limit
+    MPCSettings(N=81, substeps=4, codegen="vm")
+
+
+@pytest.mark.parametrize("name", ["Ts", "tol", "w_pos", "w_terminal", "max_solve_time", "deadline"])
+def test_mpc_positive_settings_reject_zero(name):
+    from wheelbot_cas.config.mpc_settings import MPCSettings, MPCSettingsError
+
+    with pytest.raises(MPCSettingsError) as e:
+        MPCSettings(**{name: 0.0})
+    assert e.value.key == name
