@@ -224,6 +224,13 @@ def test_sweep_point_that_is_no_scenario(fig12):
     assert err.value.key == "--param"
 
 
+def test_a_sweep_parameter_given_twice_is_rejected(fig12):
+    st = SweepSettings(params=(parse_param("K1=1:2:2", "avoidance"), parse_param("K1=3:4:2", "avoidance")))
+    with pytest.raises(EnsembleError, match="'K1' is given twice") as err:
+        run_sweep(fig12, st)
+    assert err.value.key == "--param"
+
+
 def test_unreachable_scheduler():
     pytest.importorskip("distributed")
     with pytest.raises(EnsembleError, match="cannot reach a dask scheduler") as err:
