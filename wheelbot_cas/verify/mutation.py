@@ -35,12 +35,18 @@ four operators in turn); ``verify --deep`` judges every mutant of every check.
 
 from __future__ import annotations
 
+import inspect
 import itertools
+import math
+import random
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import casadi as ca
+import numpy as np
 
+from wheelbot_cas.base import stable
+from wheelbot_cas.tape import intervals
 from wheelbot_cas.tape.interpreter import OP_NAMES
 from wheelbot_cas.verify import checkers
 
@@ -233,37 +239,69 @@ def mutants(f: ca.Function) -> list[Mutant]:
     return [m for m in (build(f, s) for s in sites(f)) if m is not None]
 
 
-def sample(f: ca.Function, operator: str) -> Mutant | None:
-    """One mutant of ``f`` by ``operator``: the middle of that operator's sites (the next one if it folds away)."""
-    own = [s for s in sites(f) if s[0] == operator]
-    for s in own[len(own) // 2 :] + own[: len(own) // 2]:
-        m = build(f, s)
-        if m is not None:
-            return m
-    return None
+#: the default subset's spread over a claim's sites: the k-th pair takes the site at frac((k + 1)·φ⁻¹) of its list
+_SPREAD = 0.6180339887498949
 
 
 def subset(checks: list[Check]) -> list[tuple[Check, Mutant]]:
-    """The default audit's deterministic subset: one mutant of every :data:`SUBSET_EVERY`-th claim.
+    """The default audit's deterministic subset: one mutant per (claim, operator) pair that has a site.
 
-    Claim i (of those with checks, in paper order; i a multiple of :data:`SUBSET_EVERY`) gets one mutant of
-    its check (i / SUBSET_EVERY) mod (its number of checks) by :data:`OPERATORS` [i mod 4] (the next operator
-    that has a site when that one has none), at the middle of that operator's sites.
+    For each claim with checks (paper order) and each of :data:`OPERATORS` in turn, the operator's sites
+    over all the claim's checks (check order, then tape order) form a list; the k-th such pair (k counted
+    over all claims) takes the site at fraction frac((k + 1)·0.618…) of its list (a low-discrepancy
+    sequence: the picks spread over the checks and over each tape, from its inputs to its output), the next
+    site of the list when that one folds back to the print (:func:`build`). No outcome is looked at.
     """
     by_claim: dict[str, list[Check]] = {}
     for ch in checks:
         by_claim.setdefault(ch.claim_id, []).append(ch)
     out = []
-    for i, own in enumerate(by_claim.values()):
-        if i % SUBSET_EVERY:
-            continue
-        ch = own[(i // SUBSET_EVERY) % len(own)]
-        for j in range(len(OPERATORS)):
-            m = sample(ch.printed, OPERATORS[(i + j) % len(OPERATORS)])
-            if m is not None:
-                out.append((ch, m))
-                break
+    k = 0
+    for own in by_claim.values():
+        for operator in OPERATORS:
+            listed = [(ch, s) for ch in own for s in sites(ch.printed) if s[0] == operator]
+            if not listed:
+                continue
+            k += 1
+            start = int(((k * _SPREAD) % 1.0) * len(listed))
+            for j in range(len(listed)):
+                ch, s = listed[(start + j) % len(listed)]
+                m = build(ch.printed, s)
+                if m is not None:
+                    out.append((ch, m))
+                    break
     return out
+
+
+def sampled(checks: list[Check], n: int, seed: int) -> list[tuple[Check, Mutant]]:
+    """A uniform random sample of ``n`` mutants of all checks (``random.Random(seed)``), in drawing order.
+
+    Every (check, site) of :func:`sites` is drawn with equal probability without replacement; a site that
+    folds back to the print is no mutant and is drawn over (so the sample is uniform over the mutants). Any
+    prefix of the returned list is itself a uniform random sample (a time-bounded run may stop early).
+    """
+    every = [(ch, s) for ch in checks for s in sites(ch.printed)]
+    order = list(range(len(every)))
+    random.Random(seed).shuffle(order)
+    out = []
+    for i in order:
+        if len(out) >= n:
+            break
+        ch, s = every[i]
+        m = build(ch.printed, s)
+        if m is not None:
+            out.append((ch, m))
+    return out
+
+
+def wilson(k: int, n: int, z: float = 1.959963984540054) -> tuple[float, float] | None:
+    """The Wilson score interval of a proportion k / n (95 % for the default z), or None for n = 0."""
+    if n == 0:
+        return None
+    p = k / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return max(0.0, centre - half), min(1.0, centre + half)
 
 
 def _op_name(op: int) -> str:
@@ -288,28 +326,124 @@ class Checkers:
         return checkers.check_identity if kind == "identity" else checkers.check_inequality
 
 
+#: the screen tries to certify at most this many sample points per mutant (largest mismatch, or largest g, first)
+SCREEN_CANDIDATES = 5
+#: a double-precision relative mismatch above this makes a sample point a candidate for certification
+SCREEN_RTOL = 1e-6
+
+
+def _default(fn: Callable, name: str):
+    """The default of keyword ``name`` of checker ``fn`` (the screen samples the checker's own points)."""
+    return inspect.signature(fn).parameters[name].default
+
+
+def _rel_mismatch(lf: np.ndarray, rf: np.ndarray) -> np.ndarray:
+    """Per point: max over components of |l − r| / max(|l|, |r|, 1e-12·S) (as :func:`checkers.check_identity`)."""
+    ok = np.all(np.isfinite(lf) & np.isfinite(rf), axis=1)
+    scale = float(np.max(np.abs(np.concatenate([lf[ok], rf[ok]])))) if ok.any() else 1.0
+    den = np.maximum(np.maximum(np.abs(lf), np.abs(rf)), 1e-12 * scale + 1e-300)
+    with np.errstate(invalid="ignore"):
+        err = np.max(np.abs(lf - rf) / den, axis=1)
+    return np.where(ok, err, -np.inf)  # a non-finite side is no counterexample (the checker calls it inconclusive)
+
+
+def _certified_point(domain: checkers.Domain, pts: np.ndarray, score: np.ndarray, threshold: float, certify):
+    """The first of the :data:`SCREEN_CANDIDATES` best points (``score`` > ``threshold``) that ``certify`` proves."""
+    good = np.flatnonzero(score > threshold)
+    if not good.size:
+        return None
+    for i in good[stable.stable_order(score[good], descending=True)[:SCREEN_CANDIDATES]]:
+        point = checkers._exact_point(domain, pts[i])
+        if certify(point):
+            return {n: float(v) for n, v in zip(domain.names, pts[i], strict=True)}
+    return None
+
+
+def _differs(a: ca.Function, b: ca.Function, domain: checkers.Domain, pts: np.ndarray) -> dict | None:
+    """A point of ``pts`` at which interval arithmetic proves ``a`` ≠ ``b`` (both composed on ``domain``), or None."""
+    J = checkers._joint(domain.compose(a), domain.compose(b))
+    lf, rf = checkers._eval_float(J, pts)
+    return _certified_point(domain, pts, _rel_mismatch(lf, rf), SCREEN_RTOL, lambda p: intervals.certify_mismatch(J, p))
+
+
+def _screen_points(check: Check) -> np.ndarray:
+    """The points the claim's checker samples first (its ``n_points`` / ``n_samples``, ``seed``, or the defaults)."""
+    fn, key = (
+        (checkers.check_identity, "n_points") if check.kind == "identity" else (checkers.check_inequality, "n_samples")
+    )
+    n = check.options.get(key, _default(fn, key))
+    return check.domain.points(n, check.options.get("seed", _default(fn, "seed")))
+
+
+def _screen(check: Check, mutant: Mutant) -> tuple[dict | None, dict | None]:
+    """(a certified point refuting the mutated claim, one where the mutant ≠ the print); None for none found."""
+    dom, pts = check.domain, _screen_points(check)
+    if check.kind == "identity":
+        refuted_at = _differs(mutant.function, check.derived, dom, pts)
+    else:
+        G = dom.compose(mutant.function)
+        g = checkers._eval_float(G, pts)[0][:, 0]
+        g = np.where(np.isfinite(g), g, -np.inf)
+        refuted_at = _certified_point(dom, pts, g, 0.0, lambda p: intervals.certify_positive(G, p))
+    return refuted_at, _differs(mutant.function, check.printed, dom, pts)
+
+
+def screen(check: Check, mutant: Mutant) -> dict | None:
+    """A certified refutation of the mutated claim from the checker's own sample points, or None.
+
+    The cheap part of the claim's checker, made a verdict only where it is a proof: the mutant is
+    evaluated in double precision at the points the checker samples first (an identity's ``n_points``,
+    an inequality's ``n_samples``, same seed); the :data:`SCREEN_CANDIDATES` worst points — largest
+    relative mismatch against the derived side (above :data:`SCREEN_RTOL`), or largest g > 0 — are
+    re-evaluated in interval arithmetic at the point (:func:`intervals.certify_mismatch` /
+    :func:`intervals.certify_positive`, 200 then 800 bits: the certificates the checkers require for
+    *refuted*). A certified point refutes the mutated claim. It counts as *killed* only with a second
+    certificate: a point where the mutant differs from the print (so it is not an equivalent mutant of a
+    print that is itself refuted). Returns ``{"refuted_at": point, "differs_at": point}`` or None (then the
+    claim's checker judges the mutant, :func:`judge`).
+    """
+    refuted_at, differs_at = _screen(check, mutant)
+    if refuted_at is None or differs_at is None:
+        return None
+    return {"refuted_at": refuted_at, "differs_at": differs_at}
+
+
 def judge(check: Check, mutant: Mutant, by: Checkers = Checkers()) -> tuple[str, str]:
     """The outcome of ``mutant`` of ``check``'s printed side and the verdict that decided it.
 
-    The claim's checker, with the claim's keywords, on the claim's domain: refuted → ``killed``;
-    proved → ``true`` (the mutated claim holds); an identity that holds numerically while the mutant is
-    refuted against the print → ``corrects`` (the mutant is, numerically, the derived formula: a wrong print
-    made right); otherwise ``survived``. Before any of these, the identity checker on mutant ≡ printed:
-    proved → ``equivalent`` (then none of the others).
+    With the claims' own checkers (``by`` left as it is) the :func:`screen` comes first: a certified
+    refutation there is ``killed`` (verdict ``refuted``), at a few milliseconds. Otherwise the claim's
+    checker, with the claim's keywords, on the claim's domain: refuted → ``killed``; proved → ``true``
+    (the mutated claim holds); an identity that holds numerically while the mutant is refuted against the
+    print → ``corrects`` (the mutant is, numerically, the derived formula: a wrong print made right);
+    otherwise ``survived``. Before any of these, the identity checker on mutant ≡ printed: proved →
+    ``equivalent`` (then none of the others). That identity check is skipped when the screen certified a
+    point where the mutant differs from the print (it is refuted there, so it cannot be proved).
     """
+    differs = None
+    if by == Checkers():
+        refuted_at, differs = _screen(check, mutant)
+        if refuted_at is not None and differs is not None:
+            return "killed", "refuted"
+
+    def same() -> str:
+        if differs is not None:
+            return "refuted"  # a certified point where mutant ≠ printed
+        return by.get("identity")(mutant.function, check.printed, check.domain).verdict
+
     if check.kind == "identity":
         verdict = by.get("identity")(mutant.function, check.derived, check.domain, **check.options).verdict
     else:
         verdict = by.get("inequality")(mutant.function, check.domain, **check.options).verdict
     if verdict not in ("refuted", "proved"):
-        same = by.get("identity")(mutant.function, check.printed, check.domain).verdict
-        if same == "proved":
+        same_ = same()
+        if same_ == "proved":
             return "equivalent", verdict
-        if check.kind == "identity" and verdict == "holds-numerically" and same == "refuted":
+        if check.kind == "identity" and verdict == "holds-numerically" and same_ == "refuted":
             return "corrects", verdict  # a wrong print made right: it differs from the print, matches the graph
         return "survived", verdict
     # a mutant equivalent to the print is refuted (or proved) with it: neither a kill nor a true mutant
-    if by.get("identity")(mutant.function, check.printed, check.domain).verdict == "proved":
+    if same() == "proved":
         return "equivalent", verdict
     return ("killed" if verdict == "refuted" else "true"), verdict
 
@@ -338,53 +472,85 @@ def spaced(checks: list[Check], per_check: int) -> list[tuple[Check, Mutant]]:
     return out
 
 
-def mutation_score(
-    registry, *, deep: bool = False, per_check: int | None = None, by: Checkers = Checkers(), progress=None
-) -> dict:
-    """Judge the mutants of every printed side of ``registry``'s claims; the score and the lists.
+def judged_row(check: Check, mutant: Mutant, by: Checkers = Checkers()) -> dict:
+    """:func:`judge` of one mutant as a JSON-ready row: check, kind, operator, site, outcome, verdict."""
+    outcome, verdict = judge(check, mutant, by)
+    return {
+        "check": check.label,
+        "claim": check.claim_id,
+        "kind": check.kind,
+        "operator": mutant.operator,
+        "site": mutant.site,
+        "outcome": outcome,
+        "verdict": verdict,
+    }
 
-    ``deep``: every mutant; ``per_check``: that many per check (:func:`spaced`); else :func:`subset`.
-    Returns a JSON-ready dict: ``mode`` ("subset", "N per check" or "full"), ``mutants`` (judged), ``total`` (the count
-    per outcome and ``score`` = killed / (killed + survived), None without such mutants), the same per
-    check kind (``per_kind``) and per claim (``per_claim``), and ``lists``: the ``equivalent``, ``true``
-    and ``survived`` mutants (check, kind, operator, site, the claim checker's verdict).
-    """
-    checks = all_checks(registry)
-    if deep:
-        pairs = [(ch, m) for ch in checks for m in mutants(ch.printed)]
-    elif per_check is not None:
-        pairs = spaced(checks, per_check)
-    else:
-        pairs = subset(checks)
+
+def tally(rows: list[dict], mode: str) -> dict:
+    """The score of judged rows (:func:`judged_row`): counts per outcome in total, per check kind, per claim,
+    per operator, the lists of the excluded and surviving mutants, and for a random sample (``mode`` starting
+    with "sample") the 95 % Wilson interval of the score."""
     per_claim: dict = {}
     lists: dict = {"equivalent": [], "true": [], "corrects": [], "survived": []}
     kinds: dict = {k: dict.fromkeys(OUTCOMES, 0) for k in KINDS}
-    for ch, m in pairs:
-        outcome, verdict = judge(ch, m, by)
-        row = per_claim.setdefault(ch.claim_id, dict.fromkeys(OUTCOMES, 0))
-        row[outcome] += 1
-        kinds[ch.kind][outcome] += 1
-        if outcome in lists:
-            lists[outcome].append(
-                {"check": ch.label, "kind": ch.kind, "operator": m.operator, "site": m.site, "verdict": verdict}
-            )
-        if progress is not None:
-            progress(f"  mutant {ch.label:22s} {m.operator:6s} {m.site:32s} {outcome}")
+    ops: dict = {o: dict.fromkeys(OUTCOMES, 0) for o in OPERATORS}
+    for r in rows:
+        per_claim.setdefault(r["claim"], dict.fromkeys(OUTCOMES, 0))[r["outcome"]] += 1
+        kinds[r["kind"]][r["outcome"]] += 1
+        ops[r["operator"]][r["outcome"]] += 1
+        if r["outcome"] in lists:
+            lists[r["outcome"]].append({k: r[k] for k in ("check", "kind", "operator", "site", "verdict")})
     total = dict.fromkeys(OUTCOMES, 0)
     for row in per_claim.values():
         for k in OUTCOMES:
             total[k] += row[k]
+    for row in (*per_claim.values(), *kinds.values(), *ops.values()):
         row["score"] = _score(row)
-    for row in kinds.values():
-        row["score"] = _score(row)
-    return {
-        "mode": "full" if deep else ("subset" if per_check is None else f"{per_check} per check"),
-        "mutants": len(pairs),
+    out = {
+        "mode": mode,
+        "mutants": len(rows),
         "total": {**total, "score": _score(total)},
         "per_kind": kinds,
+        "per_operator": ops,
         "per_claim": per_claim,
         "lists": lists,
     }
+    if mode.startswith("sample"):
+        ci = wilson(total["killed"], total["killed"] + total["survived"])
+        out["total"]["wilson95"] = None if ci is None else [round(ci[0], 4), round(ci[1], 4)]
+    return out
+
+
+def mutation_score(
+    registry,
+    *,
+    deep: bool = False,
+    per_check: int | None = None,
+    sample: tuple[int, int] | None = None,
+    by: Checkers = Checkers(),
+    progress=None,
+) -> dict:
+    """Judge the mutants of every printed side of ``registry``'s claims; the score and the lists.
+
+    ``deep``: every mutant; ``per_check``: that many per check (:func:`spaced`); ``sample`` = (n, seed): a
+    uniform random sample (:func:`sampled`); else :func:`subset`. Returns :func:`tally`'s JSON-ready dict
+    (``mode`` "subset", "N per check", "sample N seed S" or "full").
+    """
+    checks = all_checks(registry)
+    if deep:
+        pairs, mode = [(ch, m) for ch in checks for m in mutants(ch.printed)], "full"
+    elif per_check is not None:
+        pairs, mode = spaced(checks, per_check), f"{per_check} per check"
+    elif sample is not None:
+        pairs, mode = sampled(checks, *sample), f"sample {sample[0]} seed {sample[1]}"
+    else:
+        pairs, mode = subset(checks), "subset"
+    rows = []
+    for ch, m in pairs:
+        rows.append(judged_row(ch, m, by))
+        if progress is not None:
+            progress(f"  mutant {ch.label:22s} {m.operator:6s} {m.site:32s} {rows[-1]['outcome']}")
+    return tally(rows, mode)
 
 
 def _score(row: dict) -> float | None:
