@@ -4,13 +4,17 @@ The default audit (``wheelbot-cas verify``) judges :func:`wheelbot_cas.verify.mu
 per claim and operator); ``wheelbot-cas verify --deep`` judges every mutant inside the deep audit. This
 script judges, without the rest of the audit, either every mutant (``--all``) or a uniform random sample
 (``--sample N --seed S``, :func:`~wheelbot_cas.verify.mutation.sampled`), on ``--jobs`` processes, and writes
-one JSON row per judged mutant (``--rows``, appended as they come: a stopped run keeps what it judged) and
-the score with its lists (``--out``; for a sample also the 95 % Wilson interval)::
+one JSON row per judged mutant (``--rows``, appended as they come: a stopped run keeps what it judged) and,
+under ``--out-dir``, ``score.json`` (the score, its lists, for a sample the 95 % Wilson interval, the CPU
+seconds) and ``README.md`` (the same as a page). ``wheelbot-cas verify`` quotes the run committed in
+``symbolic/transcription-mutants/`` in the sheet's mutation section::
 
-    python tools/transcription_mutants.py --sample 600 --seed 0 --jobs 2 --out reports/mutants_sample.json
-    python tools/transcription_mutants.py --all --jobs 2 --out reports/mutants_all.json
-    python tools/transcription_mutants.py --sample 600 --seed 0 --max-seconds 1800 ...   # a bounded run
+    python tools/transcription_mutants.py --sample 4000 --seed 0 --jobs 2 --max-seconds 2400 \
+        --rows sample0_rows.jsonl --out-dir symbolic/transcription-mutants
+    python tools/transcription_mutants.py --all --jobs 2 --out-dir /tmp/all      # every mutant: hours
+    python tools/transcription_mutants.py --sample 4000 --seed 0 --from-rows sample0_rows.jsonl --out-dir …
 
+``--from-rows``: score the rows of an earlier run (same mode) instead of judging again.
 ``--max-seconds``: stop drawing after that many seconds; the rows judged are the first k of the drawing
 order (results that arrive out of order beyond the first gap are dropped), so the judged part of a sample is
 itself a uniform random sample. The outcome of a mutant depends on the checkers only, not on timing.
@@ -46,7 +50,8 @@ def main(argv=None) -> int:
     ap.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
     ap.add_argument("--max-seconds", type=float, default=None, help="stop drawing after this many seconds")
     ap.add_argument("--rows", type=Path, default=None, help="append one JSON row per judged mutant here")
-    ap.add_argument("--out", type=Path, required=True, help="the score (JSON) is written here")
+    ap.add_argument("--from-rows", type=Path, default=None, help="score these rows of an earlier run, judge nothing")
+    ap.add_argument("--out-dir", type=Path, required=True, help="score.json and README.md are written here")
     args = ap.parse_args(argv)
     if args.sample is not None and args.sample <= 0:
         print(f"--sample must be positive, got {args.sample}", file=sys.stderr)
@@ -65,12 +70,23 @@ def main(argv=None) -> int:
         mode = f"sample {args.sample} seed {args.seed}"
     print(f"{len(_PAIRS)} mutants of {len(checks)} checks ({mode})", file=sys.stderr, flush=True)
 
+    population = sum(1 for ch in checks for s in mutation.sites(ch.printed) if mutation.build(ch.printed, s))
     done: dict[int, tuple[dict, float]] = {}
-    rows_file = args.rows.open("a") if args.rows else None
     stopped = False
+    if args.from_rows is not None:
+        for line in args.from_rows.read_text().splitlines():
+            r = json.loads(line)
+            ch, m = _PAIRS[r["index"]]
+            if (r["check"], r["operator"], r["site"]) != (ch.label, m.operator, m.site):
+                print(f"{args.from_rows}: row {r['index']} is not this run's mutant", file=sys.stderr)
+                return 2
+            done[r["index"]] = ({k: v for k, v in r.items() if k not in ("index", "cpu_seconds")}, r["cpu_seconds"])
+        stopped = len(done) < len(_PAIRS)
+    rows_file = args.rows.open("a") if args.rows and args.from_rows is None else None
     ctx = mp.get_context("fork")
     with ctx.Pool(args.jobs) as pool:
-        for i, row, cpu in pool.imap_unordered(_judge, range(len(_PAIRS))):
+        todo = range(len(_PAIRS)) if args.from_rows is None else range(0)
+        for i, row, cpu in pool.imap_unordered(_judge, todo):
             done[i] = (row, cpu)
             if rows_file:
                 rows_file.write(json.dumps({"index": i, **row, "cpu_seconds": round(cpu, 3)}) + "\n")
@@ -98,9 +114,10 @@ def main(argv=None) -> int:
             o: round(sum(c for r, c in zip(rows, cpu, strict=True) if r["outcome"] == o), 1) for o in mutation.OUTCOMES
         },
     }
-    score["wall_seconds"] = round(time.perf_counter() - t_start, 1)
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps(score, indent=1) + "\n")
+    score["population"] = population
+    args.out_dir.mkdir(parents=True, exist_ok=True)
+    (args.out_dir / "score.json").write_text(json.dumps(score, indent=1, ensure_ascii=False) + "\n")
+    (args.out_dir / "README.md").write_text("\n".join(mutation.measured_markdown(score)) + "\n")
     t = score["total"]
     ci = f", Wilson 95 % {t['wilson95']}" if "wilson95" in t else ""
     print(

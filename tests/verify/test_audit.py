@@ -11,7 +11,7 @@ import pytest
 from wheelbot_cas.graph import laws
 from wheelbot_cas.reporting.counterexamples import write_symbolic
 from wheelbot_cas.tape import interpreter
-from wheelbot_cas.verify import checkers, claims
+from wheelbot_cas.verify import checkers, claims, mutation
 from wheelbot_cas.verify.audit import formula_latex
 
 #: the whole audit (about two minutes) behind these tests
@@ -262,10 +262,20 @@ def test_all_runs_verify_into_symbolic():
     assert steps["verify"] == ("symbolic", counterexamples.write_symbolic)
 
 
-def test_mutation_score_of_the_transcriptions_is_at_least_95_percent(audit):
-    """The audit's mutation score (computed by this session's audit, not read from a file) and its section."""
+def test_mutation_subset_of_the_audit_covers_every_claim_and_operator(audit):
+    """The audit's mutation subset (computed by this session's audit, not read from a file) and its section.
+
+    The subset is judged by the certified screen alone: killed or left to the checker, never survived; the
+    score ≥ 95 % is asserted on fully judged mutants in tests/verify/test_mutation.py and measured on a
+    sample of all checks by tools/transcription_mutants.py.
+    """
     out, _, doc, _ = audit
     score = doc["mutation_score"]
     t = score["total"]
-    assert t["killed"] + t["survived"] >= 5 and t["score"] >= 0.95, score["lists"]["survived"]
-    assert f"**Score: {t['killed']} / {t['killed'] + t['survived']} = " in (out / "README.md").read_text()
+    assert score["mode"] == "subset" and t["killed"] + t["left"] == score["mutants"]
+    with_checks = {ch.claim_id for ch in mutation.all_checks(claims.registry())}
+    assert len(with_checks) >= 20 and set(score["per_claim"]) == with_checks
+    assert all(sum(v for k, v in row.items() if k != "score") > 0 for row in score["per_operator"].values())
+    assert t["killed"] >= 0.6 * score["mutants"], score["lists"]["left"]
+    text = (out / "README.md").read_text()
+    assert f"**Killed by the screen: {t['killed']} / {score['mutants']} = " in text

@@ -115,3 +115,91 @@ def test_markdown_states_the_score_and_the_lists():
     assert f"**Score: {t['killed']} / {t['killed'] + t['survived']} = " in text
     assert "| inequality |" in text and "[`eq10`](#eq10)" in text
     assert np.isfinite(t["score"])
+
+
+def test_screen_kills_a_wrong_mutant_with_two_certificates_and_leaves_an_equivalent_one():
+    # printed (x − y)² + 1 is a wrong transcription of (x − y)²; its swap (y − x)² + 1 is the same wrong print:
+    # refuted against the derived side, but no different from the print, so the screen does not count it killed
+    printed, derived = _f((X - Y) ** 2 + 1), _f((X - Y) ** 2)
+    check = mutation.Check("toy", 0, "identity", printed, derived, BOX)
+    swap = next(m for m in mutation.mutants(printed) if m.operator == "swap")
+    assert mutation.screen(check, swap) is None
+    assert mutation.judge(check, swap) == ("equivalent", "refuted")
+    right = mutation.Check("toy", 0, "identity", _f(X * Y), _f(X * Y), BOX)
+    doubled = next(m for m in mutation.mutants(right.printed) if m.operator == "twice" and "mul" in m.site)
+    found = mutation.screen(right, doubled)  # 2·x·y ≠ x·y anywhere on the box
+    assert found is not None and set(found["refuted_at"]) == {"x", "y"}
+    x, y = found["refuted_at"]["x"], found["refuted_at"]["y"]
+    assert 2 * x * y != x * y and 0.5 <= x <= 2 and 0.5 <= y <= 2
+
+
+def test_screen_refutes_an_inequality_only_where_g_is_certified_positive():
+    # g = x·y − 4.5 ≤ 0 holds on [0.5, 2]² (max −0.5); 2·(x·y) − 4.5 > 0 at (2, 2): the screen kills it,
+    # −(x·y) − 4.5 ≤ 0 still holds: the screen leaves it to the checker, which proves it (true)
+    g = _f(X * Y - 4.5)
+    check = mutation.Check("toy", 0, "inequality", g, None, BOX)
+    muts = {m.operator: m for m in mutation.mutants(g) if m.operator in ("neg", "twice") and "mul" in m.site}
+    hit = mutation.screen(check, muts["twice"])
+    assert hit is not None and 2 * hit["refuted_at"]["x"] * hit["refuted_at"]["y"] > 4.5
+    assert mutation.screen(check, muts["neg"]) is None
+    assert mutation.judge(check, muts["neg"])[0] == "true"
+
+
+def test_every_screen_kill_is_a_refutation_of_the_claims_checker():
+    """The screen is the cheap part of the checkers: what it kills, the claim's checker refutes too."""
+    checks = [ch for c in _claims("eq5", "eq10", "eq6_force") for ch in mutation.captured_checks(c)]
+    pairs = mutation.spaced(checks, 6)
+    killed = [(ch, m) for ch, m in pairs if mutation.screen(ch, m) is not None]
+    assert len(killed) >= 10
+    weak = mutation.Checkers(checkers.check_identity, checkers.check_inequality)  # not the default: no screen
+    for ch, m in killed:
+        assert mutation.judge(ch, m, weak)[0] == "killed", (ch.label, m.site)
+
+
+def test_subset_has_a_mutant_of_every_claim_and_operator_with_a_site():
+    checks = mutation.all_checks(claims.registry())
+    want = {(ch.claim_id, s[0]) for ch in checks for s in mutation.sites(ch.printed)}
+    pairs = mutation.subset(checks)
+    got = [(ch.claim_id, m.operator) for ch, m in pairs]
+    assert len(got) == len(set(got))  # one per pair
+    folded_everywhere = want - set(got)
+    for cid, op in folded_everywhere:  # only a pair whose every site folds back to the print is missing
+        assert all(
+            mutation.build(ch.printed, s) is None
+            for ch in checks
+            if ch.claim_id == cid
+            for s in mutation.sites(ch.printed)
+            if s[0] == op
+        )
+    spread = {ch.label for ch, _ in pairs}
+    assert len(spread) > len({c for c, _ in got})  # the picks are spread over a claim's checks, not its first one
+
+
+def test_default_mode_is_screen_only_and_its_score_a_lower_bound():
+    score = mutation.mutation_score(_claims("eq10", "eq6_force"))
+    assert score["mode"] == "subset"
+    t = score["total"]
+    assert t["killed"] + t["left"] == score["mutants"] > 0
+    assert t["survived"] == t["equivalent"] == t["true"] == t["corrects"] == 0
+    assert t["score"] == t["killed"] / score["mutants"]
+    text = "\n".join(mutation.markdown(score))
+    assert f"**Killed by the screen: {t['killed']} / {score['mutants']} = " in text or t["left"] == 0
+
+
+def test_sampled_is_seeded_uniform_without_replacement_and_its_prefixes_are_samples():
+    checks = [ch for c in _claims("eq5", "eq10") for ch in mutation.captured_checks(c)]
+    a = [(ch.label, m.site) for ch, m in mutation.sampled(checks, 12, 3)]
+    b = [(ch.label, m.site) for ch, m in mutation.sampled(checks, 6, 3)]
+    c = [(ch.label, m.site) for ch, m in mutation.sampled(checks, 12, 4)]
+    assert len(set(a)) == 12 and a[:6] == b and a != c
+
+
+def test_wilson_interval_closed_forms():
+    z2 = 1.959963984540054**2
+    lo, hi = mutation.wilson(0, 10)
+    assert lo == 0.0 and math.isclose(hi, z2 / (10 + z2))  # k = 0: upper bound z²/(n + z²)
+    lo, hi = mutation.wilson(10, 10)
+    assert math.isclose(hi, 1.0) and math.isclose(lo, 10 / (10 + z2))  # k = n: lower bound n/(n + z²)
+    lo, hi = mutation.wilson(50, 100)
+    assert math.isclose((lo + hi) / 2, 0.5) and lo < 0.5 < hi  # symmetric about 1/2
+    assert mutation.wilson(0, 0) is None

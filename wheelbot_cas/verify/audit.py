@@ -558,7 +558,10 @@ def write_verification(
     w = AtomicWriter()
     try:
         w.json(out / "claims.json", doc)
-        w.text(out / "README.md", sheet(records, latex) + "\n" + "\n".join(mutation.markdown(score)) + "\n")
+        w.text(
+            out / "README.md",
+            sheet(records, latex) + "\n" + "\n".join(mutation.markdown(score, mutation.load_measured(out))) + "\n",
+        )
         w.text(out / "errata.md", errata(records))
         for cid, make in FIGURES.items():
             w.call(out / "figures" / f"{cid}.png", lambda p, m=make: m(ctx, records, p))

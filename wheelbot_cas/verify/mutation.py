@@ -52,8 +52,6 @@ from wheelbot_cas.verify import checkers
 
 #: the claim kinds whose printed sides are mutated
 KINDS = ("identity", "inequality")
-#: the default audit judges one mutant of every this-many-th claim (an equivalence proof costs 5-12 s)
-SUBSET_EVERY = 3
 #: the mutation operators, in the order they are listed
 OPERATORS = ("neg", "twice", "power", "swap")
 
@@ -309,7 +307,8 @@ def _op_name(op: int) -> str:
 
 
 #: outcomes of a judged mutant (see the module docstring)
-OUTCOMES = ("killed", "survived", "equivalent", "true", "corrects")
+#: (``left``: not refuted by the :func:`screen` in a screen-only run; the claim's checker judges it in a full run)
+OUTCOMES = ("killed", "survived", "equivalent", "true", "corrects", "left")
 
 
 @dataclass(frozen=True)
@@ -472,9 +471,17 @@ def spaced(checks: list[Check], per_check: int) -> list[tuple[Check, Mutant]]:
     return out
 
 
-def judged_row(check: Check, mutant: Mutant, by: Checkers = Checkers()) -> dict:
-    """:func:`judge` of one mutant as a JSON-ready row: check, kind, operator, site, outcome, verdict."""
-    outcome, verdict = judge(check, mutant, by)
+def judged_row(check: Check, mutant: Mutant, by: Checkers = Checkers(), *, screen_only: bool = False) -> dict:
+    """:func:`judge` of one mutant as a JSON-ready row: check, kind, operator, site, outcome, verdict.
+
+    ``screen_only``: the :func:`screen` alone — ``killed`` (verdict ``refuted``) or ``left`` (verdict
+    ``not refuted by the screen``); the claim's checker is not asked.
+    """
+    if screen_only:
+        killed = screen(check, mutant) is not None
+        outcome, verdict = ("killed", "refuted") if killed else ("left", "not refuted by the screen")
+    else:
+        outcome, verdict = judge(check, mutant, by)
     return {
         "check": check.label,
         "claim": check.claim_id,
@@ -491,7 +498,7 @@ def tally(rows: list[dict], mode: str) -> dict:
     per operator, the lists of the excluded and surviving mutants, and for a random sample (``mode`` starting
     with "sample") the 95 % Wilson interval of the score."""
     per_claim: dict = {}
-    lists: dict = {"equivalent": [], "true": [], "corrects": [], "survived": []}
+    lists: dict = {"equivalent": [], "true": [], "corrects": [], "survived": [], "left": []}
     kinds: dict = {k: dict.fromkeys(OUTCOMES, 0) for k in KINDS}
     ops: dict = {o: dict.fromkeys(OUTCOMES, 0) for o in OPERATORS}
     for r in rows:
@@ -533,10 +540,13 @@ def mutation_score(
     """Judge the mutants of every printed side of ``registry``'s claims; the score and the lists.
 
     ``deep``: every mutant; ``per_check``: that many per check (:func:`spaced`); ``sample`` = (n, seed): a
-    uniform random sample (:func:`sampled`); else :func:`subset`. Returns :func:`tally`'s JSON-ready dict
+    uniform random sample (:func:`sampled`); else :func:`subset`, judged by the :func:`screen` alone (the
+    claim's checker costs seconds per mutant the screen does not refute; a test's own ``by`` is judged in
+    full). Returns :func:`tally`'s JSON-ready dict
     (``mode`` "subset", "N per check", "sample N seed S" or "full").
     """
     checks = all_checks(registry)
+    screen_only = False
     if deep:
         pairs, mode = [(ch, m) for ch in checks for m in mutants(ch.printed)], "full"
     elif per_check is not None:
@@ -544,17 +554,18 @@ def mutation_score(
     elif sample is not None:
         pairs, mode = sampled(checks, *sample), f"sample {sample[0]} seed {sample[1]}"
     else:
-        pairs, mode = subset(checks), "subset"
+        pairs, mode, screen_only = subset(checks), "subset", by == Checkers()
     rows = []
     for ch, m in pairs:
-        rows.append(judged_row(ch, m, by))
+        rows.append(judged_row(ch, m, by, screen_only=screen_only))
         if progress is not None:
             progress(f"  mutant {ch.label:22s} {m.operator:6s} {m.site:32s} {rows[-1]['outcome']}")
     return tally(rows, mode)
 
 
 def _score(row: dict) -> float | None:
-    n = row["killed"] + row["survived"]
+    """killed / (killed + survived + left): with mutants left by a screen-only run, a lower bound of the score."""
+    n = row["killed"] + row["survived"] + row.get("left", 0)
     return row["killed"] / n if n else None
 
 
@@ -562,63 +573,146 @@ def _pct(x) -> str:
     return "–" if x is None else f"{100 * x:.1f} %"
 
 
-def markdown(score: dict) -> list[str]:
-    """The derivation sheet's section on the mutation score (lines of markdown)."""
-    t = score["total"]
-    how = {
-        "subset": f"the default audit's deterministic subset — one mutant of claims 1, 1 + {SUBSET_EVERY},"
-        f" 1 + {2 * SUBSET_EVERY}, … (those with checks, in paper order), the"
-        " operators in turn, at the middle of that operator's sites (`wheelbot_cas.verify.mutation.subset`);"
-        " `wheelbot-cas verify --deep`"
-        " judges every mutant of every check",
-        "full": "every mutant of every check (`wheelbot-cas verify --deep`)",
-    }.get(score["mode"], score["mode"])
-    lines = [
-        '<a id="mutation-score"></a>',
-        "## Mutation score of the printed formulas' transcriptions",
-        "",
-        "Each identity and inequality claim's checker calls are captured; the printed side (an identity's lhs,",
-        "an inequality's g) is rebuilt from its tape with one change — a subexpression negated (`neg`), a",
-        "subexpression or leaf times 2 (`twice`), an integer power k → k + 1 (`power`), two inputs swapped",
-        "(`swap`) — and judged by the claim's own checker on the claim's domain: *killed* when refuted;",
-        "*equivalent* when the identity checker proves mutant ≡ printed, *true* when the claim's checker",
-        "proves the mutated claim, *corrects* when an identity mutant holds numerically against the graph while",
-        "it is refuted against the print (a wrong print made right); none of these can be refuted by a sound",
-        "checker: they are excluded from the denominator and listed. *Survived* otherwise.",
-        "Score = killed / (killed + survived).",
-        "",
-        f"Mutants: {how}.",
-        "",
-        f"**Score: {t['killed']} / {t['killed'] + t['survived']} = {_pct(t['score'])}** ({score['mutants']} mutants:"
-        f" {t['killed']} killed, {t['survived']} survived, {t['equivalent']} equivalent, {t['true']} true,"
-        f" {t['corrects']} corrects).",
-        "",
-        "| checks | killed | survived | equivalent | true | corrects | score |",
-        "|---|---|---|---|---|---|---|",
-    ]
-    for kind, row in score["per_kind"].items():
-        lines.append(
-            f"| {kind} | {row['killed']} | {row['survived']} | {row['equivalent']} | {row['true']} |"
-            f" {row['corrects']} |"
-            f" {_pct(row['score'])} |"
-        )
-    head = "| claim | killed | survived | equivalent | true | corrects | score |"
-    lines += ["", head, "|---|---|---|---|---|---|---|"]
-    for cid, row in score["per_claim"].items():
-        lines.append(
-            f"| [`{cid}`](#{cid}) | {row['killed']} | {row['survived']} | {row['equivalent']} | {row['true']} |"
-            f" {row['corrects']} |"
-            f" {_pct(row['score'])} |"
-        )
+#: where ``tools/transcription_mutants.py`` writes a measured run, relative to the derivation sheet's folder
+MEASURED = "transcription-mutants"
+#: the command that measured it (quoted in the sheet)
+MEASURE_COMMAND = "python tools/transcription_mutants.py --sample 4000 --seed 0 --jobs 2 --max-seconds 2400"
+
+_METHOD = [
+    "Each identity and inequality claim's checker calls are captured; the printed side (an identity's lhs,",
+    "an inequality's g) is rebuilt from its tape with one change — a subexpression negated (`neg`), a",
+    "subexpression or leaf times 2 (`twice`), an integer power k → k + 1 (`power`), two inputs swapped",
+    "(`swap`). A mutant is *killed* when the mutated claim is refuted: first by the certified screen (the",
+    "checker's own sample points in double precision, the worst few re-evaluated in interval arithmetic —",
+    "a certified mismatch with the derived side, or g > 0 — and a second certificate that the mutant differs",
+    "from the print), else by the claim's own checker on the claim's domain. Excluded from the denominator",
+    "(a sound checker cannot refute them) and listed: *equivalent* (the identity checker proves mutant ≡",
+    "printed), *true* (the claim's checker proves the mutated claim), *corrects* (an identity mutant that",
+    "holds numerically against the graph and is refuted against the print: a wrong print made right).",
+    "*Survived* otherwise. Score = killed / (killed + survived).",
+]
+
+
+def _table(title: str, rows: dict, link: bool = False) -> list[str]:
+    cols = [o for o in OUTCOMES if any(r.get(o, 0) for r in rows.values())] or ["killed"]
+    lines = [f"| {title} | " + " | ".join(cols) + " | score |", "|---|" + "---|" * (len(cols) + 1)]
+    for key, r in rows.items():
+        name = f"[`{key}`](#{key})" if link else key
+        lines.append(f"| {name} | " + " | ".join(str(r.get(o, 0)) for o in cols) + f" | {_pct(r['score'])} |")
+    return lines
+
+
+def _listing(score: dict, keys) -> list[str]:
     words = {
         "survived": "Survived (the claim's checker did not refute them)",
         "equivalent": "Equivalent (proved ≡ the print; excluded)",
         "true": "True (the claim's checker proves the mutated claim; excluded)",
         "corrects": "Corrects the print (holds numerically against the graph, refuted against the print; excluded)",
+        "left": "Left to the claim's checker (not refuted by the screen; judged in a full run)",
     }
-    for key, title in words.items():
-        rows = score["lists"][key]
-        lines += ["", f"{title}: {len(rows) or 'none'}" + (":" if rows else ".")]
+    lines = []
+    for key in keys:
+        rows = score["lists"].get(key, [])
+        lines += ["", f"{words[key]}: {len(rows) or 'none'}" + (":" if rows else ".")]
         if rows:
             lines += ["", *(f"- `{r['check']}` {r['operator']} at {r['site']} — {r['verdict']}" for r in rows)]
+    return lines
+
+
+def _headline(score: dict) -> str:
+    t = score["total"]
+    n = t["killed"] + t["survived"]
+    ci = t.get("wilson95")
+    interval = f", 95 % Wilson interval [{_pct(ci[0])}, {_pct(ci[1])}]" if ci else ""
+    return (
+        f"**Score: {t['killed']} / {n} = {_pct(t['score'])}**{interval} ({score['mutants']} mutants judged:"
+        f" {t['killed']} killed, {t['survived']} survived, {t['equivalent']} equivalent, {t['true']} true,"
+        f" {t['corrects']} corrects)."
+    )
+
+
+def measured_markdown(score: dict) -> list[str]:
+    """The page of a measured run (``tools/transcription_mutants.py``): headline, tables, every list."""
+    return [
+        "# Mutation score of the printed formulas' transcriptions: a measured run",
+        "",
+        *_METHOD,
+        "",
+        f"Mutants: {score['mode']} (of every site of every operator in every check; a uniform random sample"
+        " when the mode says so, its interval the 95 % Wilson score interval of killed / (killed + survived)).",
+        "",
+        _headline(score),
+        "",
+        *_table("checks", score["per_kind"]),
+        "",
+        *_table("operator", score["per_operator"]),
+        "",
+        *_table("claim", score["per_claim"]),
+        *_listing(score, ("survived", "corrects", "equivalent", "true")),
+    ]
+
+
+def load_measured(folder) -> dict | None:
+    """The measured run's score under ``folder`` / :data:`MEASURED` (``score.json``), or None when there is none."""
+    import json
+    from pathlib import Path
+
+    path = Path(folder) / MEASURED / "score.json"
+    if not path.is_file():
+        return None
+    return json.loads(path.read_text())
+
+
+def markdown(score: dict, measured: dict | None = None) -> list[str]:
+    """The derivation sheet's section on the mutation score (lines of markdown).
+
+    ``score``: this audit's (:func:`mutation_score`); ``measured``: a run of ``tools/transcription_mutants.py``
+    committed beside the sheet (:func:`load_measured`), quoted as measured, not re-run.
+    """
+    t = score["total"]
+    lines = ['<a id="mutation-score"></a>', "## Mutation score of the printed formulas' transcriptions", "", *_METHOD]
+    lines += ["", "### Measured on all checks", ""]
+    if measured is None:
+        lines.append(f"No measured run beside this sheet (`{MEASURE_COMMAND} --out-dir <folder>/{MEASURED}`).")
+    else:
+        lines += [
+            f"Mutants: {measured['mode']}, drawn uniformly from every site of every operator in every check"
+            f" ({measured.get('population', '?')} mutants), by `{MEASURE_COMMAND}`; committed in"
+            f" [`{MEASURED}/`]({MEASURED}/README.md) (per claim, per operator, every list), not re-run by"
+            " `wheelbot-cas verify`.",
+            "",
+            _headline(measured),
+            "",
+            *_table("checks", measured["per_kind"]),
+            "",
+            *_table("operator", measured["per_operator"]),
+            *_listing(measured, ("survived",)),
+        ]
+    if score["mode"] == "subset":
+        how = (
+            "the default audit's coverage subset — one mutant per (claim, operator) pair that has a site, the"
+            " k-th pair at fraction frac(k·0.618…) of that operator's sites over the claim's checks"
+            " (`wheelbot_cas.verify.mutation.subset`), judged by the certified screen alone (the claim's checker"
+            " takes seconds per mutant the screen leaves; the measured run above asks it)"
+        )
+    else:
+        how = {"full": "every mutant of every check (`wheelbot-cas verify --deep`)"}.get(score["mode"], score["mode"])
+    lines += ["", "### This audit", "", f"Mutants: {how}.", ""]
+    if t.get("left"):
+        lines.append(
+            f"**Killed by the screen: {t['killed']} / {score['mutants']} = {_pct(t['score'])}** (a lower bound of"
+            f" the subset's score: the {t['left']} left include equivalent and true mutants, which only the"
+            " claim's checker can exclude)."
+        )
+    else:
+        lines.append(_headline(score))
+    lines += [
+        "",
+        *_table("checks", score["per_kind"]),
+        "",
+        *_table("operator", score["per_operator"]),
+        "",
+        *_table("claim", score["per_claim"], link=True),
+        *_listing(score, ("survived", "left", "equivalent", "true", "corrects")),
+    ]
     return lines
