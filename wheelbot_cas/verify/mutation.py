@@ -653,14 +653,20 @@ def measured_markdown(score: dict) -> list[str]:
 
 
 def load_measured(folder) -> dict | None:
-    """The measured run's score under ``folder`` / :data:`MEASURED` (``score.json``), or None when there is none."""
+    """The measured run's score (``score.json`` under :data:`MEASURED`), or None when there is none.
+
+    Looked up under ``folder`` (where the sheet is written), then under the source tree's ``symbolic/``
+    (where it is committed: a sheet written elsewhere, e.g. by a test into a temporary folder, quotes the same
+    run, so the two sheets are the same text).
+    """
     import json
     from pathlib import Path
 
-    path = Path(folder) / MEASURED / "score.json"
-    if not path.is_file():
-        return None
-    return json.loads(path.read_text())
+    for base in (Path(folder), Path(__file__).resolve().parents[2] / "symbolic"):
+        path = base / MEASURED / "score.json"
+        if path.is_file():
+            return json.loads(path.read_text())
+    return None
 
 
 def markdown(score: dict, measured: dict | None = None) -> list[str]:
