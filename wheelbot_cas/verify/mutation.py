@@ -15,22 +15,26 @@ own checker about each mutant:
    (:func:`mutants`) with one change: a subexpression negated (``neg``), a subexpression or leaf
    times 2 (``twice``), an integer power k → k + 1 (``power``), or two distinct inputs swapped
    everywhere (``swap``). A mutant whose expression CasADi folds back to the original is dropped.
-3. **Judge** (:func:`judge`), with the claim's checker and keywords on the claim's domain:
+3. **Judge** (:func:`judge`). First the certified :func:`screen` (milliseconds): the mutant at the checker's
+   own sample points in double precision, the worst few re-evaluated in interval arithmetic; a certified
+   mismatch with the derived side (or g > 0) plus a certified point where the mutant differs from the print
+   is ``killed``. Otherwise the claim's checker and keywords on the claim's domain (seconds):
 
    * ``equivalent`` — :func:`checkers.check_identity` *proves* mutant ≡ printed (e.g. two symbols
      that enter symmetrically swapped); excluded from the denominator, listed;
    * ``true`` — the claim's checker *proves* the mutated claim (a mutated inequality that still
-     holds, or a mutated wrong print that became the correct formula); a sound checker must not
-     refute it, so it is excluded from the denominator, listed;
+     holds); a sound checker must not refute it, so it is excluded from the denominator, listed;
    * ``corrects`` — an identity mutant that the claim's checker finds to hold numerically, while the
      identity checker refutes it against the print: a wrong print made right by the mutation (the sign
      flip that is the erratum's correction); excluded, listed;
    * ``killed`` — the claim's checker refutes the mutated claim (a certified counterexample);
    * ``survived`` — anything else: the checker did not tell the wrong transcription apart.
 
-Score = killed / (killed + survived), per claim and in total (:func:`mutation_score`). The
-default audit judges a deterministic subset (:func:`subset`: one mutant of every third claim, the
-four operators in turn); ``verify --deep`` judges every mutant of every check.
+Score = killed / (killed + survived), per claim, per operator and in total (:func:`tally`). The default
+audit judges :func:`subset` (one mutant per claim and operator) by the screen alone: ``left`` counts what the
+screen does not refute, and killed / all is a lower bound. ``verify --deep`` judges every mutant in full;
+``tools/transcription_mutants.py`` judges every mutant or a uniform random sample (:func:`sampled`, with the
+95 % Wilson interval :func:`wilson`) outside the audit, and its committed run is quoted in the sheet.
 """
 
 from __future__ import annotations
