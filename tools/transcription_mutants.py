@@ -32,12 +32,13 @@ from pathlib import Path
 from wheelbot_cas.verify import claims, mutation
 
 _PAIRS: list = []
+_SCREEN_ONLY: list = [False]
 
 
 def _judge(i: int) -> tuple[int, dict, float]:
     t0 = time.process_time()
     ch, m = _PAIRS[i]
-    row = mutation.judged_row(ch, m)
+    row = mutation.judged_row(ch, m, screen_only=_SCREEN_ONLY[0])
     return i, row, time.process_time() - t0
 
 
@@ -47,6 +48,9 @@ def main(argv=None) -> int:
     which.add_argument("--all", action="store_true", help="every mutant of every check")
     which.add_argument("--sample", type=int, metavar="N", help="a uniform random sample of N mutants")
     ap.add_argument("--seed", type=int, default=0, help="the sample's seed (default 0)")
+    ap.add_argument(
+        "--screen-only", action="store_true", help="judge by the certified screen alone: killed or left (a lower bound)"
+    )
     ap.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
     ap.add_argument("--max-seconds", type=float, default=None, help="stop drawing after this many seconds")
     ap.add_argument("--rows", type=Path, default=None, help="append one JSON row per judged mutant here")
@@ -61,10 +65,11 @@ def main(argv=None) -> int:
         return 2
 
     t_start = time.perf_counter()
+    _SCREEN_ONLY[0] = args.screen_only
     checks = mutation.all_checks(claims.registry())
     if args.all:
         _PAIRS[:] = [(ch, m) for ch in checks for m in mutation.mutants(ch.printed)]
-        mode = "full"
+        mode = "full" + (", screen only" if args.screen_only else "")
     else:
         _PAIRS[:] = mutation.sampled(checks, args.sample, args.seed)
         mode = f"sample {args.sample} seed {args.seed}"

@@ -625,6 +625,12 @@ def _listing(score: dict, keys) -> list[str]:
 
 def _headline(score: dict) -> str:
     t = score["total"]
+    if t.get("left"):
+        return (
+            f"**Killed by the screen: {t['killed']} / {score['mutants']} = {_pct(t['score'])}** (a lower bound of the"
+            f" score: the {t['left']} left include equivalent and true mutants, which only the claim's checker can"
+            " exclude)."
+        )
     n = t["killed"] + t["survived"]
     ci = t.get("wilson95")
     interval = f", 95 % Wilson interval [{_pct(ci[0])}, {_pct(ci[1])}]" if ci else ""
