@@ -203,3 +203,21 @@ def test_wilson_interval_closed_forms():
     lo, hi = mutation.wilson(50, 100)
     assert math.isclose((lo + hi) / 2, 0.5) and lo < 0.5 < hi  # symmetric about 1/2
     assert mutation.wilson(0, 0) is None
+
+
+def test_committed_measured_run_is_what_its_rows_say_and_its_rows_are_the_seeded_sample():
+    """symbolic/transcription-mutants: the score is the tally of the rows; the rows are the sample's first mutants."""
+    import json
+    from pathlib import Path
+
+    folder = Path(__file__).resolve().parents[2] / "symbolic" / mutation.MEASURED
+    score = mutation.load_measured(folder.parent)
+    rows = [json.loads(line) for line in (folder / "rows.jsonl").read_text().splitlines()]
+    assert [r["index"] for r in rows] == list(range(len(rows))) and len(rows) == score["mutants"]
+    fresh = mutation.tally([{k: v for k, v in r.items() if k not in ("index", "cpu_seconds")} for r in rows], "sample")
+    assert fresh["total"] == score["total"] and fresh["per_claim"] == score["per_claim"]
+    n, seed = (int(w) for w in score["mode"].split(",")[0].split()[1::2])  # "sample N seed S, first k judged"
+    checks = mutation.all_checks(claims.registry())
+    drawn = [(ch.label, m.operator, m.site) for ch, m in mutation.sampled(checks, 8, seed)]
+    assert drawn == [(r["check"], r["operator"], r["site"]) for r in rows[:8]]
+    assert n >= len(rows)
