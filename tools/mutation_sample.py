@@ -104,12 +104,20 @@ def main() -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--report", action="store_true", help="only report the sample's results so far")
     ap.add_argument("--max-children", type=int, default=2)
+    ap.add_argument(
+        "--layers",
+        nargs="+",
+        choices=LAYERS,
+        default=list(LAYERS),
+        help="run (and report) only these layers; the sample of each is the same as without this option",
+    )
     args = ap.parse_args()
     prepare(args.max_children)
-    picked = sample(args.per_layer, args.seed)
+    # drawn over all layers first, so a layer's sample does not depend on --layers
+    picked = {k: v for k, v in sample(args.per_layer, args.seed).items() if k in args.layers}
     print(f"seed {args.seed}, {args.per_layer} per layer")
     if not args.report:
-        names = [n for layer in LAYERS for n in picked[layer]]
+        names = [n for layer in args.layers for n in picked[layer]]
         subprocess.run(["mutmut", "run", "--max-children", str(args.max_children), *names], check=False)
     print(report(picked))
     return 0

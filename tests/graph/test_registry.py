@@ -305,3 +305,17 @@ def test_law_function_passes_the_obstacle_count():
     assert registry.law_function("apf", 1, 3).size_in("obstacles") != registry.law_function("apf", 1, 1).size_in(
         "obstacles"
     )
+
+
+@pytest.mark.parametrize("law", [k for k, s in LAW_SPECS.items() if s.builder is not None])
+def test_every_law_input_symbol_is_named_after_its_input(law):
+    """The symbols a law Function is built from carry the names of its inputs (a scalar input ``K1`` is the
+    symbol ``K1``, the vector ``q`` is ``q_0, q_1, q_2``), so an expression derived from the graph prints in
+    the inputs' (the paper's) letters: a renamed symbol (``Ks`` built as ``ks``) would print a formula that
+    names no input. Checked element by element on the Function's own inputs (n = 2, m = 3)."""
+    f = registry.law_function(law, 2, 3)
+    for i in range(f.n_in()):
+        sym, name = f.sx_in(i), f.name_in(i)
+        got = [str(sym.nz[j]) for j in range(sym.nnz())]
+        want = [name] if sym.numel() == 1 else [f"{name}_{j}" for j in range(sym.nnz())]
+        assert got == want, f"{law}: input {name!r} is built from the symbols {got}"
