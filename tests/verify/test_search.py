@@ -75,3 +75,13 @@ def test_bad_budgets_are_refused(budget):
 def test_bad_seed_is_refused():
     with pytest.raises(ValueError, match="seed"):
         search.search_theorem1(300, -1)
+
+
+def test_theorem2_search_small_budget_runs_theorem2s_family():
+    """search_theorem2 searches law (22) under (25) (family THM2), not another family, with the runs it was
+    given; its verdict is not asserted here (the planted and audit tests judge verdicts)."""
+    r = search.search_theorem2(300, 1)
+    ev = r.evidence
+    assert ev["family"] == search.THM2.name != search.THM1.name
+    assert ev["size"]["total_runs"] >= 300
+    assert sum(ev["outcomes"].values()) == ev["size"]["sampled_runs"]
