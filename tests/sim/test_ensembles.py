@@ -289,3 +289,16 @@ def test_point_metrics_at_hand_computed_values():
     assert out["sat_u_peak"].ravel().tolist() == [1.5, 0.5]  # 0.75 / 0.5, 0.5 / 1
     assert out["sat_omega_peak"].ravel().tolist() == [0.5, 1.5]  # 1 / 2, 1.5 / 1
     assert out["sat_runs_fraction"].ravel().tolist() == [1 / 3, 1 / 3]  # run 1 (u); run 2 (ω)
+
+
+def test_sweep_store_is_written_and_reused(fig12, tmp_path):
+    """run_sweep(store=...) keeps its chunks in the store: the store gets one key folder whose manifest has
+    every chunk done, and the same sweep again (from the store) has the same outcomes."""
+    st = SweepSettings(params=(parse_param("K1=1:7:2", "avoidance"),), starts=(2, 1, 1), dt=0.25)
+    first = run_sweep(fig12, st, store=tmp_path)
+    (key_dir,) = tmp_path.iterdir()
+    manifest = json.loads((key_dir / "manifest.json").read_text())
+    assert len(manifest["done"]) == manifest["chunks"] >= 1
+    again = run_sweep(fig12, st, store=tmp_path)
+    assert [p.name for p in tmp_path.iterdir()] == [key_dir.name]
+    np.testing.assert_array_equal(again.runs["status"], first.runs["status"])
