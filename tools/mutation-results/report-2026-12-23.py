@@ -1,12 +1,14 @@
+"""Per-layer report of the direct judgement (2026-12-23.json); argv[1]: survivor judgements as JSON."""
+
 import json
 import sys
 
 from scipy.stats import binomtest
 
-order = [l.strip() for l in open("/tmp/mutmut2-order.txt") if l.strip()]
+order = [ln.strip() for ln in open("/tmp/mutmut2-order.txt") if ln.strip()]
 res = {}
-for l in open("/tmp/mutmut2-judge/results.txt"):
-    n, rc, t = l.split()
+for ln in open("/tmp/mutmut2-judge/results.txt"):
+    n, rc, t = ln.split()
     res[n] = (int(rc), int(t[:-1]))
 extra = json.loads(sys.argv[1]) if len(sys.argv) > 1 else {}
 out = {"layers": {}}
