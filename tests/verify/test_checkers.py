@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 import sympy
 
-from wheelbot_cas.tape import interpreter
+from wheelbot_cas.tape import interpreter, intervals
 from wheelbot_cas.verify import checkers
 
 x, y = ca.SX.sym("x"), ca.SX.sym("y")
@@ -256,3 +256,30 @@ def test_is_zero_modulo_the_relations_between_atoms():
     for e in false:
         assert not checkers._zero_modulo_relations(e), e
         assert not checkers.is_zero(e)[0], e
+
+
+def test_identity_with_one_side_undefined_where_the_other_is_defined_is_refuted():
+    # the mutation survivor dsdot#0: sqrt of a negative number on the whole box, no point with both sides finite
+    lhs, rhs = fn(ca.sqrt(-(x**2 + y**2 + 0.5))), fn(ca.sqrt(x**2 + y**2 + 0.5))
+    r = checkers.check_identity(lhs, rhs, BOX, n_points=100)
+    assert r.verdict == "refuted" and r.evidence["non_finite_points"] == 100
+    p = r.counterexample
+    assert BOX.lo[0] <= p["x"] <= BOX.hi[0] and BOX.lo[1] <= p["y"] <= BOX.hi[1]
+    assert np.isnan(float(lhs(p["x"], p["y"]))) and np.isfinite(float(rhs(p["x"], p["y"])))
+    # the same, the undefined side on the right: the rule is symmetric
+    assert checkers.check_identity(rhs, lhs, BOX, n_points=100).verdict == "refuted"
+
+
+def test_both_sides_undefined_or_an_undefined_value_that_does_not_reach_the_output_is_no_refutation():
+    # both sides NaN on x < 0 and equal elsewhere: not refuted (proved or left open, never refuted)
+    r = checkers.check_identity(fn(ca.sqrt(x) + y), fn(y + ca.sqrt(x)), BOX, n_points=100)
+    assert r.verdict != "refuted"
+    # fmin(NaN, v) is v in C: a NaN argument of fmin is no proof that the output is undefined
+    g = ca.Function("g", [x, y], [ca.fmin(ca.sqrt(-1 - x**2), y), y], ["x", "y"], ["l", "r"])
+    assert intervals.certify_undefined(g, [0.5, 1.0]) is None
+    # if_else picks the defined branch at x = 0.5: no certificate there; at x = 3 the undefined one is taken
+    h = ca.Function("h", [x, y], [ca.if_else(x > 2, ca.sqrt(-1 - x**2), y), y], ["x", "y"], ["l", "r"])
+    assert intervals.certify_undefined(h, [0.5, 1.0]) is None
+    assert intervals.certify_undefined(h, [3.0, 1.0]) is None  # if_else is not strict: may be, not certain
+    k = ca.Function("k", [x, y], [ca.sqrt(-1 - x**2) * (y - 1) + y, y], ["x", "y"], ["l", "r"])
+    assert intervals.certify_undefined(k, [0.5, 1.0]) == 0  # NaN · 0 is NaN: × and + are strict

@@ -584,6 +584,24 @@ FALSE_CLAIMS = [
         "sqrt(x^2) = |x| != x for x < 0 (control: half the box).",
         witness={"x": -0.5},
     ),
+    # ---- one side undefined on the whole box, the other defined (mutation survivor dsdot#0) ----
+    F(
+        "sqrt_of_negative_everywhere",
+        "identity",
+        {"x": (-1.0, 1.0), "y": (0.5, 2.0)},
+        lambda v: (ca.sqrt(-(v["x"] ** 2 + v["y"] ** 2)), ca.sqrt(v["x"] ** 2 + v["y"] ** 2)),
+        "sqrt(-(x^2 + y^2)) is not a real number anywhere on the box (x^2 + y^2 >= 0.25), the rhs is: not the "
+        "same function (no point has both sides finite, so no numerical mismatch exists).",
+        witness={"x": 0.5, "y": 1.0},
+    ),
+    F(
+        "log_of_negative_everywhere",
+        "identity",
+        {"x": U},
+        lambda v: (ca.log(-(1 + v["x"] ** 2)), v["x"]),
+        "log(-(1 + x^2)) is undefined on the whole box (argument <= -1), x is defined.",
+        witness={"x": 0.5},
+    ),
     # ---- constants a few ulp away from pi (and sqrt 2, pi^2) ----------------------------
     F(
         "pi_1ulp_scale",

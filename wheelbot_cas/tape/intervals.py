@@ -41,6 +41,7 @@ __all__ = [
     "search_box",
     "certify_mismatch",
     "certify_positive",
+    "certify_undefined",
     "disjoint_outputs",
     "to_floats",
     "PROOF_PREC",
@@ -980,6 +981,111 @@ def certify_mismatch(f: ca.Function, point, precs=CERTIFY_PRECS) -> bool:
             if a is not UNDEFINED and b is not UNDEFINED and (_lt(a[1], b[0]) or _lt(b[1], a[0])):
                 return True
     return False
+
+
+#: a value that is certainly not a real number (see :class:`_CertainlyUndefinedArithmetic`)
+_NOT_REAL = ("not a real number",)
+
+#: operations whose value is not a real number whenever one argument is not (IEEE: NaN in, NaN out;
+#: real arithmetic: undefined in, undefined out). Not here: comparisons, logic, if_else_zero, fmin /
+#: fmax, fabs, sign, floor / ceil, fmod, pow (C's pow(NaN, 0) = 1): a NaN argument makes them "may be".
+_STRICT_OPS = frozenset(
+    (
+        ca.OP_ASSIGN, ca.OP_ADD, ca.OP_SUB, ca.OP_MUL, ca.OP_DIV, ca.OP_INV, ca.OP_NEG, ca.OP_SQ, ca.OP_TWICE,
+        ca.OP_SQRT, ca.OP_EXP, ca.OP_LOG, ca.OP_SIN, ca.OP_COS, ca.OP_TAN, ca.OP_ASIN, ca.OP_ACOS, ca.OP_ATAN,
+        ca.OP_SINH, ca.OP_COSH, ca.OP_TANH, ca.OP_ASINH, ca.OP_ACOSH, ca.OP_ATANH, ca.OP_ATAN2,
+    )
+)  # fmt: skip
+
+
+def _is_zero_point(y) -> bool:
+    return y[0] == _ZERO and y[1] == _ZERO
+
+
+def _certainly_outside(op, args) -> bool:
+    """Whether interval arithmetic shows ``op`` on the enclosures ``args`` is outside its domain everywhere."""
+    x = args[0]
+    if op == ca.OP_SQRT:
+        return _lt(x[1], _ZERO)
+    if op == ca.OP_LOG:
+        return _le(x[1], _ZERO)
+    if op in (ca.OP_ASIN, ca.OP_ACOS):
+        return _lt(_ONE, x[0]) or _lt(x[1], _MONE)
+    if op == ca.OP_ACOSH:
+        return _lt(x[1], _ONE)
+    if op == ca.OP_ATANH:
+        return _le(_ONE, x[0]) or _le(x[1], _MONE)
+    if op == ca.OP_INV:
+        return _is_zero_point(x)
+    if op == ca.OP_DIV:
+        return _is_zero_point(args[1]) and (_lt(_ZERO, x[0]) or _lt(x[1], _ZERO) or _is_zero_point(x))
+    if op in (ca.OP_POW, ca.OP_CONSTPOW):
+        y = args[1]
+        if y[0] != y[1] or not _lt(x[1], _ZERO):
+            return False
+        return libmp.from_int(libmp.to_int(y[0])) != y[0]  # a negative base to a non-integer exponent
+    return False
+
+
+class _CertainlyUndefinedArithmetic(IntervalArithmetic):
+    """:class:`IntervalArithmetic` that also knows where a value is *certainly* not a real number.
+
+    An operation whose argument enclosures lie entirely outside its domain (√ or log of an enclosure < 0
+    (log: ≤ 0), asin / acos beyond [−1, 1], acosh below 1, atanh outside (−1, 1), x / 0 and 1 / 0 with 0
+    exactly, a negative base to a non-integer exponent) gives :data:`_NOT_REAL`, and so does every
+    operation of :data:`_STRICT_OPS` with such an argument; any other operation with such an argument
+    gives :data:`UNDEFINED` (may be anything). The rest is :class:`IntervalArithmetic`'s.
+    """
+
+    def __init__(self, prec: int = PROOF_PREC):
+        super().__init__(prec)
+        base = self.table
+
+        def rule(op, f):
+            def g(*args):
+                if any(a is _NOT_REAL for a in args):
+                    return _NOT_REAL if op in _STRICT_OPS else UNDEFINED
+                if any(a is UNDEFINED for a in args):
+                    return f(*args)
+                if _certainly_outside(op, args):
+                    return _NOT_REAL
+                return f(*args)
+
+            return g
+
+        self.table = {op: rule(op, f) for op, f in base.items()}
+
+
+_UNDEF_RUNS: dict = {}
+
+
+def certify_undefined(f: ca.Function, point, precs=CERTIFY_PRECS) -> int | None:
+    """A nonzero where one of output 0 and output 1 of ``f`` is certainly not a real number at ``point`` and the
+    other is certainly a finite real number (both by interval arithmetic), or None.
+
+    ``f`` has two outputs of the same sparsity (lhs, rhs); ``point`` as in :func:`certify_mismatch`. An index
+    k is a proof that, in exact real arithmetic (the tape read with its constants as their doubles), one side
+    is undefined at the point (an operation outside its domain whose value reaches the output through
+    operations undefined on an undefined argument) while the other is defined: the two are not the same
+    function there.
+    """
+    for prec in precs:
+        key = (id(f), prec)
+        if key not in _UNDEF_RUNS:
+            arith = _CertainlyUndefinedArithmetic(prec)
+            _UNDEF_RUNS[key] = (f, arith, interpreter.tape(f).compile(arith))
+        _, arith, run = _UNDEF_RUNS[key]
+        arith.jump = False
+        try:
+            out = run([[arith.interval(v, v)] for v in point])
+        except (ArithmeticError, ValueError):
+            continue
+        for k, (a, b) in enumerate(zip(out[0], out[1], strict=True)):
+            if (a is _NOT_REAL and b is not UNDEFINED and b is not _NOT_REAL) or (
+                b is _NOT_REAL and a is not UNDEFINED and a is not _NOT_REAL
+            ):
+                return k
+    return None
 
 
 def certify_positive(f: ca.Function, point, precs=CERTIFY_PRECS) -> bool:

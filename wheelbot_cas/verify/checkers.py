@@ -634,6 +634,29 @@ def check_identity(
         ev["counterexample"] = cex
         return Result("refuted", ev, point)
 
+    def undefined_at(points):
+        """``refuted`` at the first of ``points`` where interval arithmetic shows one side is not a real number
+        (an operation certainly outside its domain: √ of a negative enclosure, division by exactly 0, …,
+        :func:`intervals.certify_undefined`) while the other side is a finite real number; else None."""
+        for p in points:
+            k = intervals.certify_undefined(J, _exact_point(domain, p))
+            if k is None:
+                continue
+            with interpreter.hp_context(2 * dps):
+                out = _mp_point(J, p, 2 * dps, None, domain)
+            ev["counterexample"] = {
+                "point": _full_point(domain, p),
+                "lhs": [interpreter.hp_str(a) for a in out[0]],
+                "rhs": [interpreter.hp_str(b) for b in out[1]],
+                "nonzero": k,
+                "digits": [2 * dps],
+                "certified": "one side not a real number at the point (an operation certainly outside its domain,"
+                " interval arithmetic), the other a finite real number",
+            }
+            ev["found_by"] = "a sample point where one side is undefined and the other defined"
+            return Result("refuted", ev, {n: float(v) for n, v in zip(domain.names, p, strict=True)})
+        return None
+
     def search():
         """No proof: look for a sub-box on which interval arithmetic shows |lhs − rhs| well above 0 (certified)."""
         args = J.sx_in()
@@ -676,6 +699,7 @@ def check_identity(
     with interpreter.hp_context(dps):
         floor = interpreter.hp_number(1e-12 * scale_f + 1e-300)
         n_bad = 0
+        bad_points: list = []  # indices where exactly one side is finite at every nonzero
         for i, p in enumerate(pts):
             rec: list = []
             lo, ro = _mp_point(J, p, dps, rec, domain)
@@ -683,6 +707,8 @@ def check_identity(
                 samples.setdefault(_project(rec, ops), list(p))
             if not all(interpreter.hp_isfinite(a) for a in lo + ro):
                 n_bad += 1
+                if all(map(interpreter.hp_isfinite, lo)) != all(map(interpreter.hp_isfinite, ro)):
+                    bad_points.append(i)
                 continue
             errs[i] = float(_rel_errors(lo, ro, floor))
     max_err = max(errs.values()) if errs else float("inf")
@@ -695,6 +721,10 @@ def check_identity(
         found = refute_at([pts[keys[i]] for i in stable.stable_order([errs[k] for k in keys], descending=True)[:5]])
         if found is not None:
             return refuted(found)
+    if n_bad:
+        found = undefined_at([pts[i] for i in bad_points[:5]])
+        if found is not None:
+            return found
     if max_err > HOLD_RTOL or n_bad:
         return Result("inconclusive", ev)
 
