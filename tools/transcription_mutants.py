@@ -25,6 +25,7 @@ from __future__ import annotations
 import argparse
 import json
 import multiprocessing as mp
+import signal
 import sys
 import time
 from pathlib import Path
@@ -33,12 +34,42 @@ from wheelbot_cas.verify import claims, mutation
 
 _PAIRS: list = []
 _SCREEN_ONLY: list = [False]
+_BUDGET: list = [None]
+
+
+class _OverBudget(Exception):
+    pass
+
+
+def _over_budget(signum, frame):
+    raise _OverBudget
 
 
 def _judge(i: int) -> tuple[int, dict, float]:
     t0 = time.process_time()
     ch, m = _PAIRS[i]
-    row = mutation.judged_row(ch, m, screen_only=_SCREEN_ONLY[0])
+    if _BUDGET[0] is None:
+        row = mutation.judged_row(ch, m, screen_only=_SCREEN_ONLY[0])
+        return i, row, time.process_time() - t0
+    # CPU-time budget of one mutant (ITIMER_PROF counts the process's CPU time): a mutant whose checker
+    # exceeds it is counted *survived* (never killed: no refutation was certified).
+    signal.signal(signal.SIGPROF, _over_budget)
+    signal.setitimer(signal.ITIMER_PROF, _BUDGET[0])
+    try:
+        row = mutation.judged_row(ch, m, screen_only=_SCREEN_ONLY[0])
+    except _OverBudget:
+        row = {
+            "check": ch.label,
+            "claim": ch.claim_id,
+            "kind": ch.kind,
+            "origin": ch.origin,
+            "operator": m.operator,
+            "site": m.site,
+            "outcome": "survived",
+            "verdict": f"over the budget of {_BUDGET[0]:g} CPU s",
+        }
+    finally:
+        signal.setitimer(signal.ITIMER_PROF, 0)
     return i, row, time.process_time() - t0
 
 
@@ -55,6 +86,18 @@ def main(argv=None) -> int:
     ap.add_argument("--max-seconds", type=float, default=None, help="stop drawing after this many seconds")
     ap.add_argument("--rows", type=Path, default=None, help="append one JSON row per judged mutant here")
     ap.add_argument("--from-rows", type=Path, default=None, help="score these rows of an earlier run, judge nothing")
+    ap.add_argument(
+        "--resume-rows",
+        type=Path,
+        default=None,
+        help="rows of an earlier run of the same mode: kept as judged; the rest is judged (and appended to --rows)",
+    )
+    ap.add_argument(
+        "--mutant-seconds",
+        type=float,
+        default=None,
+        help="CPU budget per mutant; a mutant over it is counted survived (never killed)",
+    )
     ap.add_argument("--out-dir", type=Path, required=True, help="score.json and README.md are written here")
     args = ap.parse_args(argv)
     if args.sample is not None and args.sample <= 0:
@@ -66,6 +109,7 @@ def main(argv=None) -> int:
 
     t_start = time.perf_counter()
     _SCREEN_ONLY[0] = args.screen_only
+    _BUDGET[0] = args.mutant_seconds
     checks = mutation.all_checks(claims.registry())
     if args.all:
         _PAIRS[:] = [(ch, m) for ch in checks for m in mutation.mutants(ch.printed)]
@@ -78,19 +122,25 @@ def main(argv=None) -> int:
     population = sum(1 for ch in checks for s in mutation.sites(ch.printed) if mutation.build(ch.printed, s))
     done: dict[int, tuple[dict, float]] = {}
     stopped = False
-    if args.from_rows is not None:
-        for line in args.from_rows.read_text().splitlines():
+    earlier = args.from_rows if args.from_rows is not None else args.resume_rows
+    if earlier is not None:
+        for line in earlier.read_text().splitlines():
             r = json.loads(line)
             ch, m = _PAIRS[r["index"]]
             if (r["check"], r["operator"], r["site"]) != (ch.label, m.operator, m.site):
-                print(f"{args.from_rows}: row {r['index']} is not this run's mutant", file=sys.stderr)
+                print(f"{earlier}: row {r['index']} is not this run's mutant", file=sys.stderr)
                 return 2
-            done[r["index"]] = ({k: v for k, v in r.items() if k not in ("index", "cpu_seconds")}, r["cpu_seconds"])
-        stopped = len(done) < len(_PAIRS)
+            row = {k: v for k, v in r.items() if k not in ("index", "cpu_seconds")}
+            row.setdefault("origin", ch.origin)  # rows written before checks had an origin: the check's own
+            if row["origin"] != ch.origin:
+                print(f"{earlier}: row {r['index']}: origin {row['origin']!r}, check's {ch.origin!r}", file=sys.stderr)
+                return 2
+            done[r["index"]] = (row, r["cpu_seconds"])
+        stopped = args.from_rows is not None and len(done) < len(_PAIRS)
     rows_file = args.rows.open("a") if args.rows and args.from_rows is None else None
     ctx = mp.get_context("fork")
     with ctx.Pool(args.jobs) as pool:
-        todo = range(len(_PAIRS)) if args.from_rows is None else range(0)
+        todo = [i for i in range(len(_PAIRS)) if i not in done] if args.from_rows is None else []
         for i, row, cpu in pool.imap_unordered(_judge, todo):
             done[i] = (row, cpu)
             if rows_file:

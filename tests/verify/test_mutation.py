@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import sys
 
 import casadi as ca
 import numpy as np
@@ -228,3 +229,33 @@ def test_committed_measured_run_is_what_its_rows_say_and_its_rows_are_the_seeded
     drawn = [(ch.label, m.operator, m.site) for ch, m in mutation.sampled(checks, 8, seed)]
     assert drawn == [(r["check"], r["operator"], r["site"]) for r in rows[:8]]
     assert n >= len(rows)
+    origin = {ch.label: ch.origin for ch in checks}
+    assert all(r["origin"] == origin[r["check"]] for r in rows)
+    assert fresh["per_origin"] == score["per_origin"]
+    for o in mutation.ORIGINS:  # the printed formulas' score and the lemmas' are reported apart
+        assert sum(score["per_origin"][o][k] for k in mutation.OUTCOMES) == sum(r["origin"] == o for r in rows)
+
+
+def test_check_origin_is_who_called_the_checker():
+    """A check made by decompose (a chain certificate's lemma) is a "lemma", one a claim makes itself "printed";
+    read from the call stack, not from a list of labels."""
+    from wheelbot_cas.verify import decompose
+
+    checks = mutation.all_checks(claims.registry())
+    by = {ch.label: ch for ch in checks}
+    assert {ch.origin for ch in checks} == set(mutation.ORIGINS)
+    assert by["eq5#0"].origin == "printed" and by["dsdot#0"].origin == "printed"
+    # the range lemmas of (29)'s chain: decompose.range_lemma's two inequalities
+    assert by["eq29#0"].printed.name() == "chi2_lower" and by["eq29#0"].origin == "lemma"
+    # a check a claim asks for through decompose.timed (a thin wrapper) stays the claim's
+    assert by["eq29#15"].origin == "printed"
+    # direct: a checker call from inside decompose is a lemma, from here it is not
+    calls = []
+    real = mutation.checkers.check_inequality
+    try:
+        mutation.checkers.check_inequality = lambda *a, **k: calls.append(mutation._origin(sys._getframe(1)))
+        decompose.timed(mutation.checkers.check_inequality, None, None)
+        mutation.checkers.check_inequality(None, None)
+    finally:
+        mutation.checkers.check_inequality = real
+    assert calls == ["printed", "printed"]

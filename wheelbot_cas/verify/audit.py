@@ -122,6 +122,13 @@ def evidence_text(ev: dict, verdict: str) -> list[str]:
         if "counterexample" in ev:
             c = ev["counterexample"]
             where = "double-precision screen" if ev.get("screen") else f"{ev['digits']} digits"
+            if "rel_error" not in c:  # one side undefined where the other is defined (checkers.check_identity)
+                lines.append(
+                    f"- {ev.get('non_finite_points', 'some')} of {ev['points']} points not finite; at"
+                    f" {_fmt_point(c['point'])}: printed = {', '.join(c['lhs'])}, derived = {', '.join(c['rhs'])}"
+                    f" ({c['certified']})."
+                )
+                return lines
             lines.append(
                 f"- {ev.get('mismatching_points', 'some')} of {ev['points']} points disagree ({where}); "
                 f"re-checked at {c['digits'][0]} and {c['digits'][1]} digits at {_fmt_point(c['point'])}: "
@@ -701,7 +708,7 @@ def write_verification(
         "claims": records,
         "summary": {v: sum(r["verdict"] == v for r in records) for v in VERDICTS},
         "total_seconds": round(total, 3),
-        "mutation_score": score,
+        "mutation_score": {**score, "measured": mutation.measured_summary(mutation.load_measured(out))},
     }
     w = AtomicWriter()
     try:

@@ -43,6 +43,7 @@ import inspect
 import itertools
 import math
 import random
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -73,6 +74,9 @@ class Check:
     derived: ca.Function | None
     domain: checkers.Domain
     options: dict = field(default_factory=dict)
+    #: "printed" (a printed formula's transcription, checked by a claim) or "lemma" (a proof step of a chain
+    #: certificate: a checker call made by :mod:`wheelbot_cas.verify.decompose`, e.g. a range or sign lemma)
+    origin: str = "printed"
 
     @property
     def label(self) -> str:
@@ -112,17 +116,35 @@ class _CaptureContext:
         raise _StopCapture
 
 
+#: the check origins (:attr:`Check.origin`), in the order the scores are reported
+ORIGINS = ("printed", "lemma")
+_HELPERS = ("verify/claims/common.py",)  # the claims' thin wrappers around the checkers (not a caller of their own)
+
+
+def _origin(frame) -> str:
+    """Who made a checker call: the first frame above ``frame`` that is not a thin wrapper (the claims'
+    ``ident`` / ``ineq`` helpers, :func:`decompose.timed`); "lemma" when it is in :mod:`decompose`."""
+    f = frame
+    while f is not None:
+        path = f.f_code.co_filename.replace("\\", "/")
+        if not (path.endswith(_HELPERS) or (path.endswith("verify/decompose.py") and f.f_code.co_name == "timed")):
+            return "lemma" if path.endswith("verify/decompose.py") else "printed"
+        f = f.f_back
+    return "printed"
+
+
 def captured_checks(claim) -> list[Check]:
-    """The identity and inequality checker calls of ``claim.run``, recorded instead of run."""
+    """The identity and inequality checker calls of ``claim.run``, recorded instead of run (each with its
+    :attr:`Check.origin`, read from the call stack: which module asked)."""
     calls: list[Check] = []
     real_identity, real_inequality = checkers.check_identity, checkers.check_inequality
 
     def identity(lhs, rhs, domain, **kw):
-        calls.append(Check(claim.id, len(calls), "identity", lhs, rhs, domain, kw))
+        calls.append(Check(claim.id, len(calls), "identity", lhs, rhs, domain, kw, _origin(sys._getframe(1))))
         return checkers.Result("holds-numerically", {})
 
     def inequality(g, domain, **kw):
-        calls.append(Check(claim.id, len(calls), "inequality", g, None, domain, kw))
+        calls.append(Check(claim.id, len(calls), "inequality", g, None, domain, kw, _origin(sys._getframe(1))))
         return checkers.Result("holds-numerically", {})
 
     checkers.check_identity, checkers.check_inequality = identity, inequality
@@ -490,6 +512,7 @@ def judged_row(check: Check, mutant: Mutant, by: Checkers = Checkers(), *, scree
         "check": check.label,
         "claim": check.claim_id,
         "kind": check.kind,
+        "origin": check.origin,
         "operator": mutant.operator,
         "site": mutant.site,
         "outcome": outcome,
@@ -505,30 +528,34 @@ def tally(rows: list[dict], mode: str) -> dict:
     lists: dict = {"equivalent": [], "true": [], "corrects": [], "survived": [], "left": []}
     kinds: dict = {k: dict.fromkeys(OUTCOMES, 0) for k in KINDS}
     ops: dict = {o: dict.fromkeys(OUTCOMES, 0) for o in OPERATORS}
+    origins: dict = {o: dict.fromkeys(OUTCOMES, 0) for o in ORIGINS}
     for r in rows:
         per_claim.setdefault(r["claim"], dict.fromkeys(OUTCOMES, 0))[r["outcome"]] += 1
         kinds[r["kind"]][r["outcome"]] += 1
+        origins[r["origin"]][r["outcome"]] += 1
         ops[r["operator"]][r["outcome"]] += 1
         if r["outcome"] in lists:
-            lists[r["outcome"]].append({k: r[k] for k in ("check", "kind", "operator", "site", "verdict")})
+            lists[r["outcome"]].append({k: r[k] for k in ("check", "kind", "origin", "operator", "site", "verdict")})
     total = dict.fromkeys(OUTCOMES, 0)
     for row in per_claim.values():
         for k in OUTCOMES:
             total[k] += row[k]
-    for row in (*per_claim.values(), *kinds.values(), *ops.values()):
+    for row in (*per_claim.values(), *kinds.values(), *ops.values(), *origins.values()):
         row["score"] = _score(row)
     out = {
         "mode": mode,
         "mutants": len(rows),
         "total": {**total, "score": _score(total)},
+        "per_origin": origins,
         "per_kind": kinds,
         "per_operator": ops,
         "per_claim": per_claim,
         "lists": lists,
     }
     if mode.startswith("sample"):
-        ci = wilson(total["killed"], total["killed"] + total["survived"])
-        out["total"]["wilson95"] = None if ci is None else [round(ci[0], 4), round(ci[1], 4)]
+        for row in (out["total"], *origins.values()):
+            ci = wilson(row["killed"], row["killed"] + row["survived"])
+            row["wilson95"] = None if ci is None else [round(ci[0], 4), round(ci[1], 4)]
     return out
 
 
@@ -580,7 +607,10 @@ def _pct(x) -> str:
 #: where ``tools/transcription_mutants.py`` writes a measured run, relative to the derivation sheet's folder
 MEASURED = "transcription-mutants"
 #: the command that measured it (quoted in the sheet)
-MEASURE_COMMAND = "python tools/transcription_mutants.py --sample 4000 --seed 0 --jobs 2 --max-seconds 2400"
+MEASURE_COMMAND = (
+    "python tools/transcription_mutants.py --sample 4000 --seed 0 --mutant-seconds 30"
+    " (a mutant over 30 CPU s counted survived)"
+)
 
 _METHOD = [
     "Each identity and inequality claim's checker calls are captured; the printed side (an identity's lhs,",
@@ -619,7 +649,10 @@ def _listing(score: dict, keys) -> list[str]:
         rows = score["lists"].get(key, [])
         lines += ["", f"{words[key]}: {len(rows) or 'none'}" + (":" if rows else ".")]
         if rows:
-            lines += ["", *(f"- `{r['check']}` {r['operator']} at {r['site']} — {r['verdict']}" for r in rows)]
+            lines += [
+                "",
+                *(f"- `{r['check']}` ({r['origin']}) {r['operator']} at {r['site']} — {r['verdict']}" for r in rows),
+            ]
     return lines
 
 
@@ -631,13 +664,26 @@ def _headline(score: dict) -> str:
             f" score: the {t['left']} left include equivalent and true mutants, which only the claim's checker can"
             " exclude)."
         )
-    n = t["killed"] + t["survived"]
-    ci = t.get("wilson95")
-    interval = f", 95 % Wilson interval [{_pct(ci[0])}, {_pct(ci[1])}]" if ci else ""
+
+    def line(t, what, n_judged):
+        n = t["killed"] + t["survived"]
+        ci = t.get("wilson95")
+        interval = f", 95 % Wilson interval [{_pct(ci[0])}, {_pct(ci[1])}]" if ci else ""
+        return (
+            f"{what}: {t['killed']} / {n} = {_pct(t['score'])}{interval} ({n_judged} mutants judged:"
+            f" {t['killed']} killed, {t['survived']} survived, {t['equivalent']} equivalent, {t['true']} true,"
+            f" {t['corrects']} corrects)"
+        )
+
+    per = score.get("per_origin")
+    if not per:
+        return f"**{line(t, 'Score', score['mutants'])}**."
+    n_of = {o: sum(per[o][k] for k in OUTCOMES) for o in ORIGINS}
     return (
-        f"**Score: {t['killed']} / {n} = {_pct(t['score'])}**{interval} ({score['mutants']} mutants judged:"
-        f" {t['killed']} killed, {t['survived']} survived, {t['equivalent']} equivalent, {t['true']} true,"
-        f" {t['corrects']} corrects)."
+        f"**{line(per['printed'], 'Score of the printed formulas', n_of['printed'])}.** Lemma checks of the chain"
+        f" certificates (checker calls made by `decompose`: the toolkit's own proof steps, not printed formulas),"
+        f" apart: {line(per['lemma'], 'score', n_of['lemma'])}. All checks together:"
+        f" {line(t, 'score', score['mutants'])}."
     )
 
 
@@ -652,6 +698,8 @@ def measured_markdown(score: dict) -> list[str]:
         " when the mode says so, its interval the 95 % Wilson score interval of killed / (killed + survived)).",
         "",
         _headline(score),
+        "",
+        *_table("origin", score["per_origin"]),
         "",
         *_table("checks", score["per_kind"]),
         "",
@@ -679,6 +727,15 @@ def load_measured(folder) -> dict | None:
     return None
 
 
+def measured_summary(measured: dict | None) -> dict | None:
+    """The committed measured run (:func:`load_measured`) as claims.json quotes it: its mode, population, the
+    score over the printed formulas' checks and over the lemma checks apart (``per_origin``) and in total."""
+    if measured is None:
+        return None
+    keys = ("mode", "mutants", "population", "per_origin", "total")
+    return {"source": f"symbolic/{MEASURED}/score.json", **{k: measured[k] for k in keys if k in measured}}
+
+
 def markdown(score: dict, measured: dict | None = None) -> list[str]:
     """The derivation sheet's section on the mutation score (lines of markdown).
 
@@ -698,6 +755,8 @@ def markdown(score: dict, measured: dict | None = None) -> list[str]:
             " `wheelbot-cas verify`.",
             "",
             _headline(measured),
+            "",
+            *_table("origin", measured["per_origin"]),
             "",
             *_table("checks", measured["per_kind"]),
             "",
@@ -723,6 +782,8 @@ def markdown(score: dict, measured: dict | None = None) -> list[str]:
     else:
         lines.append(_headline(score))
     lines += [
+        "",
+        *_table("origin", score["per_origin"]),
         "",
         *_table("checks", score["per_kind"]),
         "",
