@@ -113,8 +113,12 @@ def test_markdown_states_the_score_and_the_lists():
     score = mutation.mutation_score(_claims("eq10"), per_check=2)
     text = "\n".join(mutation.markdown(score))
     t = score["total"]
-    assert f"**Score: {t['killed']} / {t['killed'] + t['survived']} = " in text
-    assert "| inequality |" in text and "[`eq10`](#eq10)" in text
+    p, lem = score["per_origin"]["printed"], score["per_origin"]["lemma"]
+    assert p["killed"] + p["survived"] + lem["killed"] + lem["survived"] == t["killed"] + t["survived"]
+    assert f"**Score of the printed formulas: {p['killed']} / {p['killed'] + p['survived']} = " in text
+    assert f"apart: score: {lem['killed']} / {lem['killed'] + lem['survived']} = " in text
+    assert f"All checks together: score: {t['killed']} / {t['killed'] + t['survived']} = " in text
+    assert "| inequality |" in text and "[`eq10`](#eq10)" in text and "| lemma |" in text
     assert np.isfinite(t["score"])
 
 
@@ -253,7 +257,12 @@ def test_check_origin_is_who_called_the_checker():
     calls = []
     real = mutation.checkers.check_inequality
     try:
-        mutation.checkers.check_inequality = lambda *a, **k: calls.append(mutation._origin(sys._getframe(1)))
+
+        def record(*a, **k):
+            calls.append(mutation._origin(sys._getframe(1)))
+            return checkers.Result("holds-numerically", {})
+
+        mutation.checkers.check_inequality = record
         decompose.timed(mutation.checkers.check_inequality, None, None)
         mutation.checkers.check_inequality(None, None)
     finally:
