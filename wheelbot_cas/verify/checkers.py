@@ -185,7 +185,7 @@ class Domain:
         }
 
 
-def _eval_float(F: ca.Function, pts: np.ndarray) -> list[np.ndarray]:
+def eval_float(F: ca.Function, pts: np.ndarray) -> list[np.ndarray]:
     """Outputs of ``F`` (scalar inputs) at every row of ``pts``; one (n_pts, nnz) array per output."""
     Fm = F.map(pts.shape[0])
     res = Fm(*[pts[:, i] for i in range(pts.shape[1])])
@@ -194,7 +194,7 @@ def _eval_float(F: ca.Function, pts: np.ndarray) -> list[np.ndarray]:
     return [np.array(ca.DM(r).full(), float).reshape(F.nnz_out(i), pts.shape[0]).T for i, r in enumerate(res)]
 
 
-def _exact_point(domain: Domain, p) -> list:
+def exact_point(domain: Domain, p) -> list:
     """A point of the box with every fixed :class:`interpreter.ExactConstant` variable as that constant."""
     out = []
     for (_, lo, hi), v in zip(domain.box, p, strict=True):
@@ -203,7 +203,7 @@ def _exact_point(domain: Domain, p) -> list:
 
 
 def _mp_point(F: ca.Function, p, dps, record=None, domain: Domain | None = None):
-    vals = _exact_point(domain, p) if domain is not None else [float(v) for v in p]
+    vals = exact_point(domain, p) if domain is not None else [float(v) for v in p]
     return interpreter.evaluate_hp(F, [[v] for v in vals], dps=dps, record=record)
 
 
@@ -428,7 +428,8 @@ def _zero_modulo_relations(expr) -> bool:
         return False  # not a polynomial in these generators after all: no proof
 
 
-def _joint(L: ca.Function, R: ca.Function) -> ca.Function:
+def joint(L: ca.Function, R: ca.Function) -> ca.Function:
+    """One Function of both sides of an identity (outputs ``lhs``, ``rhs``) on ``L``'s inputs, for joint sampling."""
     v = [ca.SX.sym(L.name_in(i)) for i in range(L.n_in())]
     return ca.Function(f"{L.name()}_vs_{R.name()}", v, [L(*v), R(*v)], L.name_in(), ["lhs", "rhs"], {"cse": True})
 
@@ -572,9 +573,9 @@ def check_identity(
        difference is not 0 at the box's centre makes the verdict ``inconclusive``;
        otherwise ``holds-numerically``, with the undecided volume in the evidence.
     """
-    J = _joint(domain.compose(lhs), domain.compose(rhs))
+    J = joint(domain.compose(lhs), domain.compose(rhs))
     pts = domain.points(n_points, seed)
-    lf, rf = _eval_float(J, pts)
+    lf, rf = eval_float(J, pts)
     if lf.shape != rf.shape:
         raise ValueError(f"lhs and rhs of different sizes ({lf.shape[1]} vs {rf.shape[1]})")
     ok = np.all(np.isfinite(lf) & np.isfinite(rf), axis=1)
@@ -602,7 +603,7 @@ def check_identity(
             e2, out2 = mismatch(p, 2 * dps)
             if e2 is None or not (e2 > noise and abs(e1 - e2) <= 1e-3 * e2):
                 continue
-            if not intervals.certify_mismatch(J, _exact_point(domain, p)):
+            if not intervals.certify_mismatch(J, exact_point(domain, p)):
                 continue  # high precision says they differ, interval arithmetic cannot confirm it: no refutation
             if best is None or e2 > best[0]:
                 best = (e2, p, out2)
@@ -613,7 +614,7 @@ def check_identity(
         p_shown = [shown[n] for n in domain.names]
         e_shown, _ = mismatch(p_shown, 2 * dps)
         real = e_shown is not None and e_shown > noise and abs(e_shown - e2) <= 1e-3 * max(e2, e_shown)
-        if not (real and intervals.certify_mismatch(J, _exact_point(domain, p_shown))):
+        if not (real and intervals.certify_mismatch(J, exact_point(domain, p_shown))):
             shown = _full_point(domain, p)
         else:
             p = [shown[n] for n in domain.names]
@@ -639,7 +640,7 @@ def check_identity(
         (an operation certainly outside its domain: √ of a negative enclosure, division by exactly 0, …,
         :func:`intervals.certify_undefined`) while the other side is a finite real number; else None."""
         for p in points:
-            k = intervals.certify_undefined(J, _exact_point(domain, p))
+            k = intervals.certify_undefined(J, exact_point(domain, p))
             if k is None:
                 continue
             with interpreter.hp_context(2 * dps):
@@ -1320,7 +1321,7 @@ def check_inequality(
     """
     G = domain.compose(g)
     pts = domain.points(n_samples, seed)
-    vals = _eval_float(G, pts)[0][:, 0]
+    vals = eval_float(G, pts)[0][:, 0]
     finite = np.isfinite(vals)
     order = stable.stable_order(np.where(finite, vals, -np.inf), descending=True)
     starts = pts[order[:n_starts]]
@@ -1351,7 +1352,7 @@ def check_inequality(
                 return None
             g2 = _mp_point(G, p, 2 * dps, None, domain)[0][0]
             stable_ = g2 > 0 and abs(g2 - g1) <= interpreter.hp_number("1e-6") * abs(g2)
-        if stable_ and intervals.certify_positive(G, _exact_point(domain, p)):
+        if stable_ and intervals.certify_positive(G, exact_point(domain, p)):
             return g1, g2
         return None
 

@@ -378,7 +378,7 @@ def _certified_point(domain: checkers.Domain, pts: np.ndarray, score: np.ndarray
     if not good.size:
         return None
     for i in good[stable.stable_order(score[good], descending=True)[:SCREEN_CANDIDATES]]:
-        point = checkers._exact_point(domain, pts[i])
+        point = checkers.exact_point(domain, pts[i])
         if certify(point):
             return {n: float(v) for n, v in zip(domain.names, pts[i], strict=True)}
     return None
@@ -386,8 +386,8 @@ def _certified_point(domain: checkers.Domain, pts: np.ndarray, score: np.ndarray
 
 def _differs(a: ca.Function, b: ca.Function, domain: checkers.Domain, pts: np.ndarray) -> dict | None:
     """A point of ``pts`` at which interval arithmetic proves ``a`` ≠ ``b`` (both composed on ``domain``), or None."""
-    J = checkers._joint(domain.compose(a), domain.compose(b))
-    lf, rf = checkers._eval_float(J, pts)
+    J = checkers.joint(domain.compose(a), domain.compose(b))
+    lf, rf = checkers.eval_float(J, pts)
     return _certified_point(domain, pts, _rel_mismatch(lf, rf), SCREEN_RTOL, lambda p: intervals.certify_mismatch(J, p))
 
 
@@ -407,7 +407,7 @@ def _screen(check: Check, mutant: Mutant) -> tuple[dict | None, dict | None]:
         refuted_at = _differs(mutant.function, check.derived, dom, pts)
     else:
         G = dom.compose(mutant.function)
-        g = checkers._eval_float(G, pts)[0][:, 0]
+        g = checkers.eval_float(G, pts)[0][:, 0]
         g = np.where(np.isfinite(g), g, -np.inf)
         refuted_at = _certified_point(dom, pts, g, 0.0, lambda p: intervals.certify_positive(G, p))
     return refuted_at, _differs(mutant.function, check.printed, dom, pts)
