@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -21,6 +22,7 @@ import numpy as np
 import pytest
 
 from wheelbot_cas.base import stable
+from wheelbot_cas.verify.mutation import MEASURED
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -41,6 +43,8 @@ def _regenerate(tmp_path: Path, *commands: str) -> Path:
     env.pop("NPY_ENABLE_CPU_FEATURES", None)
     for cmd in commands:
         out = tmp_path / cmd
+        if cmd == "verify":  # the committed measured mutation run is an input the sheet quotes (mutation.MEASURED)
+            shutil.copytree(ROOT / "symbolic" / MEASURED, out / MEASURED)
         proc = subprocess.run(
             [sys.executable, "-m", "wheelbot_cas", cmd, "--out", str(out)],
             capture_output=True,

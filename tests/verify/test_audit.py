@@ -2,6 +2,7 @@
 
 import json
 import re
+import shutil
 from pathlib import Path
 
 import casadi as ca
@@ -27,6 +28,8 @@ TIMING_KEYS = {"seconds", "total_seconds"}
 def audit(tmp_path_factory):
     """One audit run per test session (about half a minute), shared by the tests below."""
     out = tmp_path_factory.mktemp("symbolic")
+    # the committed measured mutation run is an input the sheet quotes (mutation.MEASURED), as in symbolic/
+    shutil.copytree(SYMBOLIC / mutation.MEASURED, out / mutation.MEASURED)
     written = write_symbolic(out)  # what `wheelbot-cas verify` writes: the sheet and the counterexample files
     doc = json.loads((out / "claims.json").read_text())
     return out, written, doc, {c["id"]: c for c in doc["claims"]}

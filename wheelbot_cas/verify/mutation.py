@@ -713,18 +713,15 @@ def measured_markdown(score: dict) -> list[str]:
 def load_measured(folder) -> dict | None:
     """The measured run's score (``score.json`` under :data:`MEASURED`), or None when there is none.
 
-    Looked up under ``folder`` (where the sheet is written), then under the source tree's ``symbolic/``
-    (where it is committed: a sheet written elsewhere, e.g. by a test into a temporary folder, quotes the same
-    run, so the two sheets are the same text).
+    Looked up under ``folder`` only (where the sheet is written; the run is committed in ``symbolic/``): the
+    sheet quotes what is beside it and says so when nothing is, so its text does not depend on where the package
+    is installed. A sheet regenerated elsewhere quotes the committed run when that folder is copied beside it.
     """
     import json
     from pathlib import Path
 
-    for base in (Path(folder), Path(__file__).resolve().parents[2] / "symbolic"):
-        path = base / MEASURED / "score.json"
-        if path.is_file():
-            return json.loads(path.read_text())
-    return None
+    path = Path(folder) / MEASURED / "score.json"
+    return json.loads(path.read_text()) if path.is_file() else None
 
 
 def measured_summary(measured: dict | None) -> dict | None:
