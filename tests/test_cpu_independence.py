@@ -22,6 +22,7 @@ import numpy as np
 import pytest
 
 from wheelbot_cas.base import stable
+from wheelbot_cas.verify.audit import without_timings
 from wheelbot_cas.verify.mutation import MEASURED
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -56,19 +57,11 @@ def _regenerate(tmp_path: Path, *commands: str) -> Path:
     return tmp_path
 
 
-def _drop_timings(obj):
-    if isinstance(obj, dict):
-        return {k: _drop_timings(v) for k, v in obj.items() if "seconds" not in k}
-    if isinstance(obj, list):
-        return [_drop_timings(v) for v in obj]
-    return obj
-
-
 def _same_text(committed: Path, fresh: Path, names: list[str]):
     for name in names:
         a, b = (committed / name).read_text(), (fresh / name).read_text()
         if name.endswith("claims.json"):
-            assert _drop_timings(json.loads(a)) == _drop_timings(json.loads(b)), f"{committed.name}/{name}"
+            assert without_timings(json.loads(a)) == without_timings(json.loads(b)), f"{committed.name}/{name}"
         else:
             assert a == b, f"{committed.name}/{name} differs when numpy runs its baseline code"
 

@@ -14,14 +14,13 @@ from wheelbot_cas.reporting.counterexamples import write_symbolic
 from wheelbot_cas.tape import interpreter
 from wheelbot_cas.verify import audit as audit_module
 from wheelbot_cas.verify import checkers, claims, mutation
-from wheelbot_cas.verify.audit import formula_latex
+from wheelbot_cas.verify.audit import formula_latex, without_timings
 
 #: the whole audit (about two minutes) behind these tests
 pytestmark = pytest.mark.slow
 
 ROOT = Path(__file__).resolve().parents[2]
 SYMBOLIC = ROOT / "symbolic"
-TIMING_KEYS = {"seconds", "total_seconds"}
 
 
 @pytest.fixture(scope="session")
@@ -33,14 +32,6 @@ def audit(tmp_path_factory):
     written = write_symbolic(out)  # what `wheelbot-cas verify` writes: the sheet and the counterexample files
     doc = json.loads((out / "claims.json").read_text())
     return out, written, doc, {c["id"]: c for c in doc["claims"]}
-
-
-def _drop_timings(obj):
-    if isinstance(obj, dict):
-        return {k: _drop_timings(v) for k, v in obj.items() if k not in TIMING_KEYS}
-    if isinstance(obj, list):
-        return [_drop_timings(v) for v in obj]
-    return obj
 
 
 def test_every_required_claim_has_a_verdict(audit):
@@ -95,7 +86,8 @@ def test_symbolic_folder_is_what_verify_regenerates(audit):
         )
     committed = json.loads((SYMBOLIC / "claims.json").read_text())
     fresh = json.loads((out / "claims.json").read_text())
-    assert _drop_timings(committed) == _drop_timings(fresh), "symbolic/claims.json is stale: run wheelbot-cas verify"
+    stale = "symbolic/claims.json is stale: run wheelbot-cas verify"
+    assert without_timings(committed) == without_timings(fresh), stale
     for p in sorted((SYMBOLIC / "counterexamples").glob("*")):
         if p.suffix in (".toml", ".json"):
             assert p.read_text() == (out / "counterexamples" / p.name).read_text(), f"symbolic/counterexamples/{p.name}"

@@ -30,15 +30,6 @@ def small_registry(monkeypatch):
     return chosen
 
 
-def _drop_timings(obj):
-    """The timing fields (``seconds`` of lemmas and searches), the only ones a run may change."""
-    if isinstance(obj, dict):
-        return {k: _drop_timings(v) for k, v in obj.items() if "seconds" not in k}
-    if isinstance(obj, list):
-        return [_drop_timings(v) for v in obj]
-    return obj
-
-
 def _records(results):
     out = []
     for r in results:
@@ -46,7 +37,7 @@ def _records(results):
             (
                 r["claim"].id,
                 r["result"].verdict,
-                _drop_timings(r["result"].evidence),
+                audit.without_timings(r["result"].evidence),
                 r["result"].counterexample,
                 None if r["correction_result"] is None else r["correction_result"].verdict,
             )
@@ -83,3 +74,14 @@ def test_a_worker_returns_certificate_documents_not_tapes():
 
 def test_default_jobs_is_a_positive_count():
     assert audit.default_jobs() >= 1
+
+
+def test_without_timings_drops_exactly_the_documented_timing_keys():
+    doc = {
+        "total_seconds": 84.1,
+        "claims": [
+            {"id": "x", "seconds": 1.5, "evidence": {"seconds": {"batch": 3}, "vm_moved_last_seconds": [2.0, 0.1]}}
+        ],
+    }
+    assert audit.without_timings(doc) == {"claims": [{"id": "x", "evidence": {"vm_moved_last_seconds": [2.0, 0.1]}}]}
+    assert doc["total_seconds"] == 84.1  # a copy: the input is not changed

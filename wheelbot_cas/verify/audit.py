@@ -9,7 +9,8 @@
 * ``figures/*.png`` — pictures of counterexamples.
 
 All text is deterministic (fixed seeds, rounded numbers) except the timing fields
-``seconds`` / ``total_seconds`` of ``claims.json``, which the regeneration test drops.
+``seconds`` / ``total_seconds`` of ``claims.json`` (:data:`TIMING_FIELDS`), which
+:func:`without_timings` drops before two runs are compared.
 """
 
 from __future__ import annotations
@@ -24,6 +25,32 @@ from wheelbot_cas.base.atomic import AtomicWriter
 from wheelbot_cas.tape import interpreter
 from wheelbot_cas.verify import certificates, claims, mutation
 from wheelbot_cas.verify.checkers import VERDICTS, Result
+
+#: The keys of ``claims.json`` (at any depth: claims, evidence, lemmas, searches) that hold wall-clock
+#: time, the only fields two runs of the same code may differ in (README, "Verification").
+TIMING_FIELDS = frozenset({"seconds", "total_seconds"})
+
+
+def without_timings(obj):
+    """``obj`` (a ``claims.json`` document or any part of it) without its :data:`TIMING_FIELDS`.
+
+    Parameters
+    ----------
+    obj : dict, list or scalar
+        Parsed JSON.
+
+    Returns
+    -------
+    dict, list or scalar
+        A copy in which every mapping has lost its timing keys; everything else is kept, so two
+        regenerations of the same code compare equal exactly when their reproducible content is equal.
+    """
+    if isinstance(obj, dict):
+        return {k: without_timings(v) for k, v in obj.items() if k not in TIMING_FIELDS}
+    if isinstance(obj, list):
+        return [without_timings(v) for v in obj]
+    return obj
+
 
 #: Formulas with more sympy operations than this are not printed in full.
 LATEX_MAX_OPS = 120
