@@ -13,6 +13,7 @@ Exit codes: 0 success, 2 bad input (scenario or arguments; nothing written),
 from __future__ import annotations
 
 import argparse
+import contextlib
 import functools
 import importlib
 import importlib.metadata
@@ -250,6 +251,8 @@ class Command:
     before : callable or None
         ``args -> exit code or None``, run before the generator: an exit code ends the command there
         (``verify --replay`` replays the certificates instead of regenerating), None goes on.
+    around : callable or None
+        ``args -> context manager`` the generator runs in (``verify --dask``: the searches' scale-out).
     all_step : int or None
         Position in ``wheelbot-cas all`` (None: not part of it).
     all_args : tuple of str
@@ -265,6 +268,7 @@ class Command:
     options: Callable[[argparse.Namespace], dict] = lambda _args: {}
     run: Callable[[argparse.Namespace], int] | None = None
     before: Callable[[argparse.Namespace], int | None] | None = None
+    around: Callable[[argparse.Namespace], contextlib.AbstractContextManager] | None = None
     all_step: int | None = None
     all_args: tuple[str, ...] = ()
 
@@ -279,7 +283,9 @@ class Command:
             return self.run(args)
         if self.before is not None and (code := self.before(args)) is not None:
             return code
-        for p in self.generator(args)(Path(args.out), progress=_progress):
+        with self.around(args) if self.around is not None else contextlib.nullcontext():
+            paths = self.generator(args)(Path(args.out), progress=_progress)
+        for p in paths:
             print(f"  wrote {p}")
         return 0
 
@@ -305,6 +311,16 @@ def _verify_replay(args: argparse.Namespace) -> int | None:
         return 2
     print(f"  {len(done)} certificates replayed in arb interval arithmetic ({sum(d['boxes'] for d in done)} boxes)")
     return 0
+
+
+def _verify_scale_out(args: argparse.Namespace):
+    """``verify --dask``: the audit inside :func:`wheelbot_cas.verify.search.scale_out` (its searches' large
+    batches in chunks on the cluster, stored in ``OUT/.search.chunks``; the scheduler checked before any work)."""
+    if args.dask is None:
+        return contextlib.nullcontext()
+    from wheelbot_cas.verify import search
+
+    return search.scale_out(args.dask, Path(args.out) / search.STORE, progress=not args.no_progress)
 
 
 COMMANDS: tuple[Command, ...] = (
@@ -389,11 +405,21 @@ COMMANDS: tuple[Command, ...] = (
                 help="regenerate nothing: replay the certificates of OUT/certificates in arb (python-flint);"
                 " exit 1 naming the certificate and box that fail",
             ),
+            _arg(
+                "--dask",
+                default=None,
+                metavar="ADDRESS|local[:N]",
+                help="run the stability searches' batches in chunks on a dask.distributed scheduler, or a "
+                "LocalCluster of N workers (needs the 'cluster' extra); chunks are stored in OUT/.search.chunks "
+                "as they finish (a rerun skips them); the same results as without it",
+            ),
+            _arg("--no-progress", action="store_true", help="with --dask: no progress bar"),
         ),
         out="symbolic",
         writer="wheelbot_cas.reporting.counterexamples:write_symbolic",
         options=lambda args: {"deep": args.deep} if args.deep else {},
         before=_verify_replay,
+        around=_verify_scale_out,
         all_step=2,
     ),
     Command(

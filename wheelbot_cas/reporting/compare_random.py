@@ -327,15 +327,9 @@ def _run_mpc(jobs: list[tuple[Case, str]], bars: bool, say, client=None, store: 
                 t1 = time.perf_counter()
                 finished(i, _mpc_row(*jobs[i]), time.perf_counter() - t1)
         elif todo:
-            from distributed import as_completed
+            from wheelbot_cas.sim.ensembles.runner import gather
 
-            futures = {client.submit(_mpc_row, *jobs[i], pure=False): i for i in todo}
-            try:
-                for fut in as_completed(futures):
-                    finished(futures[fut], fut.result())
-            finally:
-                for fut in futures:
-                    fut.cancel()
+            gather({client.submit(_mpc_row, *jobs[i], pure=False): i for i in todo}, finished)
     finally:
         if bar is not None:
             bar.close()

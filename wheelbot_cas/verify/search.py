@@ -29,8 +29,10 @@ result states their fraction.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
+import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -51,6 +53,8 @@ __all__ = [
     "Family",
     "integrate_from",
     "Run",
+    "scale_out",
+    "simulate_runs",
     "SearchOutcome",
     "search_theorem1",
     "search_family",
@@ -354,12 +358,14 @@ class SearchOutcome:
     max_abs_omega: np.ndarray | None = None
 
 
-def simulate_runs(run: Run, threads: int | None = None) -> SearchOutcome:
-    """All runs of ``run`` in the batch engine: grouped by law (n) and horizon (powers of 2)."""
+def _groups(run: Run):
+    """The batch calls of ``run``: (scenario, run indices, stall exit, keywords) per law (n) and horizon.
+
+    The stall exit of a group depends on its slowest approach rate, so the groups, not the chunks a
+    scale-out cuts them into, fix every run's settings (the same results however they are chunked).
+    """
     fam = run.family
     M = run.U.shape[0]
-    out = SearchOutcome(np.zeros(M, int), np.full(M, np.nan), np.zeros(M), np.full(M, np.nan), np.zeros(M, int))
-    out.max_abs_u, out.max_abs_omega = np.full(M, np.nan), np.full(M, np.nan)
     ns = run.values["n"] if fam.law == "avoidance" else np.ones(M, int)
     c = run.values["K1"] * run.values["u_max"]
     edges = 60.0 * 2.0 ** np.arange(0, 12)
@@ -381,19 +387,129 @@ def simulate_runs(run: Run, threads: int | None = None) -> SearchOutcome:
             if fam.law == "avoidance":
                 obs = np.stack([run.values["ox"][idx], run.values["oy"][idx]], axis=2)
                 kw = {"obstacles": obs, "collision_radius": run.values["chi_b"][idx]}
-            r = batch.simulate_batch(
-                s, run.starts[idx], params=_param_rows(run, idx), stall=(r_stall, t_stall, d_stall),
-                threads=threads, simd=False, **kw,
-            )  # fmt: skip
-            out.status[idx] = r.status
-            out.min_clearance[idx] = r.metrics["min_clearance"]
-            out.final_distance[idx] = r.metrics["final_distance"]
-            out.t_reach[idx] = r.metrics["t_reach"]
-            out.steps[idx] = r.metrics["steps"]
-            out.max_abs_u[idx] = r.metrics["max_abs_u"]
-            out.max_abs_omega[idx] = r.metrics["max_abs_omega"]
+            yield s, idx, (r_stall, t_stall, d_stall), kw
+
+
+def simulate_runs(run: Run, threads: int | None = None) -> SearchOutcome:
+    """All runs of ``run`` in the batch engine: grouped by law (n) and horizon (powers of 2).
+
+    Inside :func:`scale_out` (``verify --dask``) a call of at least its ``chunk_size`` runs goes through
+    :func:`wheelbot_cas.sim.ensembles.runner.run_ensemble` instead: chunks on the Dask workers, stored as
+    they finish; the same scalar driver and settings per run, so the same outcome arrays.
+    """
+    M = run.U.shape[0]
+    out = SearchOutcome(np.zeros(M, int), np.full(M, np.nan), np.zeros(M), np.full(M, np.nan), np.zeros(M, int))
+    out.max_abs_u, out.max_abs_omega = np.full(M, np.nan), np.full(M, np.nan)
+    so = _SCALE_OUT.get("active")
+    if so is not None and so.owner == os.getpid() and M >= so.chunk_size:
+        results = so.run(run, list(_groups(run)), threads)
+    else:
+        results = []
+        for s, idx, stall, kw in _groups(run):
+            r = batch.simulate_batch(s, run.starts[idx], params=_param_rows(run, idx), stall=stall, threads=threads,
+                                     simd=False, **kw)  # fmt: skip
+            results.append((idx, {"status": r.status, **r.metrics}))
+    for idx, r in results:
+        out.status[idx] = r["status"]
+        for k in ("min_clearance", "final_distance", "t_reach", "steps", "max_abs_u", "max_abs_omega"):
+            getattr(out, k)[idx] = r[k]
     out.runs, out.steps_total = M, int(out.steps.sum())
     return out
+
+
+# ---------------------------------------------------------------------------
+# scale-out (``verify --dask``)
+#: runs per chunk of a scaled-out search
+CHUNK_SIZE = 4096
+#: the chunk store's folder inside ``verify``'s output folder
+STORE = ".search.chunks"
+#: the active :class:`_ScaleOut` (key "active"), set by :func:`scale_out`
+_SCALE_OUT: dict = {}
+
+
+@dataclass
+class _ScaleOut:
+    """The searches' chunked runs: a Dask cluster (created on first use), a chunk store, progress."""
+
+    dask: str | None
+    store: object
+    chunk_size: int
+    progress: bool
+    on_chunk: Callable | None
+    owner: int
+    client: object = None
+    calls: int = 0
+
+    def run(self, run: Run, groups: list, threads: int | None) -> list:
+        from wheelbot_cas.sim.ensembles.runner import Block, dask_client, run_ensemble
+
+        if self.dask is not None and self.client is None:
+            self.client = dask_client(self.dask)  # here: after the audit's pool is forked
+        blocks = [
+            Block(s, run.starts[idx], params=_param_rows(run, idx), collision_radius=kw.get("collision_radius"),
+                  obstacles=kw.get("obstacles"), stall=stall)
+            for s, idx, stall, kw in groups
+        ]  # fmt: skip
+        self.calls += 1
+        info = {"family": run.family.name, "runs": int(run.U.shape[0])}
+        r = run_ensemble(
+            blocks, stall=None, chunk_size=self.chunk_size, store=self.store, kind=f"search {run.family.name}",
+            settings=info, client=self.client, threads=threads, progress=self.progress, on_chunk=self.on_chunk,
+        )  # fmt: skip
+        out, lo = [], 0
+        for (_, idx, _, _), blk in zip(groups, blocks, strict=True):
+            out.append((idx, {k: v[lo : lo + blk.size] for k, v in r.results.items()}))
+            lo += blk.size
+        return out
+
+
+@contextlib.contextmanager
+def scale_out(dask: str | None = None, store=None, *, chunk_size: int = CHUNK_SIZE, progress: bool = True,
+              on_chunk: Callable | None = None):  # fmt: skip
+    """Run the searches' large batches (``verify --dask``) in chunks: on a Dask cluster, stored as they finish.
+
+    Inside the ``with`` block every :func:`simulate_runs` call of at least ``chunk_size`` runs (the
+    sample of each search) is cut into chunks of the same groups (law, horizon, stall exit) and run
+    by :func:`wheelbot_cas.sim.ensembles.runner.run_ensemble`: on the workers of ``dask`` (a scheduler
+    address or ``local[:N]``; None: in this process), each chunk written to ``store`` as it finishes
+    (a rerun skips the chunks there, a killed run loses only those in flight), with chunks done /
+    total and an ETA on stderr. Every run is the same scalar C code with the same settings, so the
+    outcomes, verdicts and counterexample files equal those of the plain run.
+
+    Parameters
+    ----------
+    dask : str, optional
+        ``--dask``: checked now (installed, ``local:N`` well formed, the scheduler reachable), the
+        client created at the first chunked call (after the audit has forked its worker pool) and
+        closed on exit.
+    store : path-like, optional
+        Folder of the chunk store (None: nothing stored).
+    chunk_size : int
+        Runs per chunk (and the smallest call that is chunked).
+    progress : bool
+        The progress bar.
+    on_chunk : callable(i), optional
+        Called after each chunk is stored (tests interrupt a run with it).
+
+    Raises
+    ------
+    EnsembleError
+        (option ``--dask``) as :func:`wheelbot_cas.sim.ensembles.runner.check_dask`, before any work.
+    """
+    from wheelbot_cas.sim.ensembles.runner import check_dask, close_client
+
+    if dask is not None:
+        check_dask(dask)
+    if "active" in _SCALE_OUT:
+        raise RuntimeError("scale_out is already active")
+    so = _ScaleOut(dask, store, chunk_size, progress, on_chunk, os.getpid())
+    _SCALE_OUT["active"] = so
+    try:
+        yield so
+    finally:
+        del _SCALE_OUT["active"]
+        if so.client is not None:
+            close_client(so.client)
 
 
 # ---------------------------------------------------------------------------

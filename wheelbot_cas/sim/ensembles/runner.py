@@ -42,6 +42,9 @@ __all__ = [
     "run_chunk",
     "run_ensemble",
     "dask_client",
+    "check_dask",
+    "close_client",
+    "gather",
     "machine_memory",
     "check_memory",
 ]
@@ -78,12 +81,20 @@ class Block:
         Rows of :meth:`wheelbot_cas.sim.problem.Problem.param_vector` (None: the scenario's).
     collision_radius : ndarray (M,) or None
         The collision exit's radius per run (None: ``scenario.field.chi_b``, no exit without obstacles).
+    obstacles : ndarray (M, n_obs, 2) or None
+        Per run, the obstacle centres of the clearance metric and the collision exit, for ``params``
+        that move the obstacles (None: the scenario's); see :func:`wheelbot_cas.sim.batch.simulate_batch`.
+    stall : (radius, time, distance) or None
+        This block's stall exit (None: :func:`run_ensemble`'s ``stall``): the searches of
+        :mod:`wheelbot_cas.verify.search` set it per group of runs.
     """
 
     scenario: Scenario
     starts: np.ndarray
     params: np.ndarray | None = None
     collision_radius: np.ndarray | None = None
+    obstacles: np.ndarray | None = None
+    stall: tuple[float, float, float] | None = None
 
     @property
     def size(self) -> int:
@@ -104,6 +115,7 @@ class Chunk:
     collision_radius: np.ndarray | float | None
     stall: tuple[float, float, float] | None
     simd: str | bool = False  # the instruction set of the SIMD lanes (the same on every worker), or False
+    obstacles: np.ndarray | None = None  # per-run obstacle centres (M, n_obs, 2), or None: the scenario's
 
 
 def make_chunks(blocks: list[Block], chunk_size: int, stall, simd: str | bool = False) -> list[Chunk]:
@@ -126,8 +138,9 @@ def make_chunks(blocks: list[Block], chunk_size: int, stall, simd: str | bool = 
                     np.ascontiguousarray(blk.starts[lo:hi]),
                     None if blk.params is None else np.ascontiguousarray(blk.params[lo:hi]),
                     None if radius is None else np.ascontiguousarray(radius[lo:hi]),
-                    stall,
+                    stall if blk.stall is None else blk.stall,
                     simd if blk.scenario.plant.ideal else False,  # the SIMD driver has no plant
+                    None if blk.obstacles is None else np.ascontiguousarray(blk.obstacles[lo:hi]),
                 )  # fmt: skip
             )
     return chunks
@@ -146,6 +159,7 @@ def run_chunk(chunk: Chunk, threads: int = 1) -> dict[str, np.ndarray]:
         stall=chunk.stall,
         threads=threads,
         simd=chunk.simd or False,
+        obstacles=chunk.obstacles,
     )
     out = {"status": r.status.astype(np.int8)}
     for k in RESULT_KEYS[1:]:
@@ -166,7 +180,8 @@ def ensemble_key(
     kind: str, settings: dict, blocks: list[Block], chunk_size: int, stall, simd: str | bool = False
 ) -> str:
     """A hash of everything that determines the chunks' results (settings, scenarios, arrays, chunking,
-    the driver: ``simd`` is hashed only when set, so the scalar runs keep their keys)."""
+    the driver: ``simd`` and a block's ``obstacles`` and ``stall`` are hashed only when set, so the
+    ensembles without them keep their keys)."""
     h = hashlib.sha256()
     head = {"kind": kind, "settings": settings, "chunk_size": chunk_size, "stall": stall}
     if simd:
@@ -176,6 +191,10 @@ def ensemble_key(
         h.update(repr(blk.scenario).encode())
         for a in (blk.starts, blk.params, blk.collision_radius):
             _digest_array(h, a)
+        if blk.obstacles is not None:
+            _digest_array(h, blk.obstacles)
+        if blk.stall is not None:
+            h.update(json.dumps({"block_stall": blk.stall}, default=repr).encode())
     return h.hexdigest()[:20]
 
 
@@ -213,18 +232,16 @@ def check_memory(option: str, runs: int, per_run_extra: int = 0) -> int:
 
 # ---------------------------------------------------------------------------
 # Dask
-def dask_client(spec: str, timeout: float = 5.0):
-    """A ``distributed.Client`` for ``--dask SPEC``: ``local`` / ``local:N`` (a LocalCluster of N
-    single-threaded worker processes, default: the cores) or a scheduler address.
+def _dask_spec(spec: str) -> tuple[str, int | str]:
+    """``("local", N)`` or ``("address", "tcp://host:port")`` for ``--dask SPEC`` (dask/distributed imported).
 
     Raises
     ------
     EnsembleError
-        (option ``--dask``) dask/distributed not installed (with the install command), a bad
-        ``local:N``, or a scheduler that cannot be reached.
+        (option ``--dask``) dask/distributed not installed (with the install command), or a bad ``local:N``.
     """
     try:
-        import distributed
+        import distributed  # noqa: F401  (imports no thread: safe before the audit's forked pool)
     except ImportError:
         msg = f"needs dask and distributed, which are not installed: {INSTALL_CLUSTER}"
         raise EnsembleError("--dask", msg) from None
@@ -236,15 +253,76 @@ def dask_client(spec: str, timeout: float = 5.0):
             n = 0
         if n < 1:
             raise EnsembleError("--dask", f"local:N needs an integer N >= 1 (workers), got {spec!r}")
+        return "local", n
+    return "address", spec if "://" in spec else f"tcp://{spec}"
+
+
+def dask_client(spec: str, timeout: float = 5.0):
+    """A ``distributed.Client`` for ``--dask SPEC``: ``local`` / ``local:N`` (a LocalCluster of N
+    single-threaded worker processes, default: the cores) or a scheduler address.
+
+    Raises
+    ------
+    EnsembleError
+        (option ``--dask``) dask/distributed not installed (with the install command), a bad
+        ``local:N``, or a scheduler that cannot be reached.
+    """
+    kind, what = _dask_spec(spec)
+    import distributed
+
+    if kind == "local":
         cluster = distributed.LocalCluster(
-            n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=50
+            n_workers=what, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=50
         )
         return distributed.Client(cluster)
-    address = spec if "://" in spec else f"tcp://{spec}"
     try:
-        return distributed.Client(address, timeout=f"{timeout}s")
+        return distributed.Client(what, timeout=f"{timeout}s")
     except (OSError, TimeoutError, ValueError) as err:
         raise EnsembleError("--dask", f"cannot reach a dask scheduler at {spec!r}: {err}") from None
+
+
+def check_dask(spec: str, timeout: float = 5.0) -> None:
+    """Check ``--dask SPEC`` before any work, without a client (no thread, no process started).
+
+    dask/distributed installed, ``local:N`` well formed, a TCP scheduler address accepting a
+    connection within ``timeout`` seconds (other protocols are checked when the client connects).
+    For commands that create their client later (``verify``: after the audit's worker pool is forked).
+
+    Raises
+    ------
+    EnsembleError
+        As :func:`dask_client`.
+    """
+    import socket
+
+    kind, what = _dask_spec(spec)
+    if kind == "local" or not what.startswith("tcp://"):
+        return
+    host, _, port = what[len("tcp://") :].rpartition(":")
+    try:
+        with socket.create_connection((host.strip("[]"), int(port)), timeout=timeout):
+            pass
+    except ValueError:
+        raise EnsembleError("--dask", f"a scheduler address is HOST:PORT or tcp://HOST:PORT, got {spec!r}") from None
+    except OSError as err:
+        raise EnsembleError("--dask", f"cannot reach a dask scheduler at {spec!r}: {err}") from None
+
+
+def gather(futures: dict, finished: Callable[[object, object], None]) -> None:
+    """Call ``finished(futures[f], f.result())`` for each Dask future ``f`` as it completes.
+
+    ``futures`` maps each future to its label (a chunk's index, a job's). On any exit (done, an
+    error of a task or of ``finished``, Ctrl-C) the futures still pending are cancelled, so a
+    stopped command leaves no work running on the cluster.
+    """
+    from distributed import as_completed
+
+    try:
+        for fut in as_completed(futures):
+            finished(futures[fut], fut.result())
+    finally:
+        for fut in futures:
+            fut.cancel()
 
 
 def close_client(client) -> None:
@@ -429,16 +507,8 @@ def run_ensemble(
             for c in todo:
                 finished(c.index, run_chunk(c, threads=threads or os.cpu_count() or 1))
         elif todo:
-            from distributed import as_completed
-
             _warm_up(blocks, simd)  # build (or fetch) each library here first: workers then take it from the cache
-            futures = {client.submit(run_chunk, c, 1, pure=False): c.index for c in todo}
-            try:
-                for fut in as_completed(futures):
-                    finished(futures[fut], fut.result())
-            finally:
-                for fut in futures:
-                    fut.cancel()
+            gather({client.submit(run_chunk, c, 1, pure=False): c.index for c in todo}, finished)
     finally:
         bar.close()
     out = {k: np.concatenate([results[c.index][k] for c in chunks]) if chunks else np.zeros(0) for k in RESULT_KEYS}
