@@ -157,6 +157,13 @@ def _ensemble_progress(args) -> bool:
     return not args.no_progress
 
 
+def _driver(timings: dict) -> str:
+    """``scalar`` or ``simd avx2 x4`` (the driver of an ensemble run, as its JSON records it)."""
+    if timings.get("driver") != "simd":
+        return "scalar"
+    return f"simd {timings['simd_isa']} x{timings['simd_lanes']}, not byte-reproducible across CPUs"
+
+
 def cmd_basin(args) -> int:
     """``basin``: outcome per start of a grid × headings (see :mod:`wheelbot_cas.reporting.basin`)."""
     from wheelbot_cas.reporting.basin import write_basin
@@ -165,13 +172,13 @@ def cmd_basin(args) -> int:
     scenario = load_scenario(args.scenario, allow_constraint_violation=args.allow_constraint_violation)
     settings = BasinSettings(
         nx=args.grid[0], ny=args.grid[1], headings=args.headings, extent=tuple(args.extent) if args.extent else None,
-        dt=args.dt, chunk_size=args.chunk,
+        dt=args.dt, chunk_size=args.chunk, simd=args.simd,
     )  # fmt: skip
     paths, result = write_basin(scenario, settings, Path(args.out), dask=args.dask, progress=_ensemble_progress(args))
     fr = ", ".join(f"{k} {100 * v:.2f} %" for k, v in result.fractions().items() if v)
     t = result.timings
     print(f"{scenario.name}: {result.status.size:,} starts in {t['simulate_s']:.1f} s ({t['chunks']} chunks, "
-          f"{t['chunks_reused']} reused, {t['backend']}): {fr}")  # fmt: skip
+          f"{t['chunks_reused']} reused, {t['backend']}, {_driver(t)}): {fr}")  # fmt: skip
     for p in paths:
         print(f"  wrote {p}")
     return 0
@@ -186,12 +193,13 @@ def cmd_sweep(args) -> int:
     params = tuple(parse_param(p, scenario.law) for p in args.param)
     settings = SweepSettings(
         params=params, starts=tuple(args.starts), extent=tuple(args.extent) if args.extent else None, dt=args.dt,
-        chunk_size=args.chunk,
+        chunk_size=args.chunk, simd=args.simd,
     )  # fmt: skip
     paths, result = write_sweep(scenario, settings, Path(args.out), dask=args.dask, progress=_ensemble_progress(args))
     t = result.timings
     print(f"{scenario.name}: {len(result.points)} points x {result.starts.shape[0]} starts in "
-          f"{t['simulate_s']:.1f} s ({t['chunks']} chunks, {t['chunks_reused']} reused, {t['backend']})")  # fmt: skip
+          f"{t['simulate_s']:.1f} s ({t['chunks']} chunks, {t['chunks_reused']} reused, {t['backend']}, "
+          f"{_driver(t)})")  # fmt: skip
     for p in paths:
         print(f"  wrote {p}")
     return 0
@@ -220,6 +228,11 @@ def _ensemble_arguments(chunk: int) -> tuple:
              help="run the chunks on a dask.distributed scheduler, or a LocalCluster of N workers "
              "(needs the 'cluster' extra)"),
         _arg("--no-progress", action="store_true", help="no progress bar"),
+        _arg("--simd", action="store_true",
+             help="opt-in: the SIMD lanes (AVX2/AVX-512, about 4-6x faster per core); NOT byte-reproducible "
+             "across CPUs (round-off differs from the scalar default and between AVX2 and AVX-512; an outcome "
+             "on a decision boundary may differ); the JSON records the driver and SIMD width; refused for a "
+             "scenario with a [plant]"),
         _arg("--allow-constraint-violation", action="store_true",
              help="run even when the scenario's gains violate (11)/(25)/[8]"),
     )  # fmt: skip

@@ -57,7 +57,8 @@ def test_interrupted_run_resumes_from_the_store(sample, tmp_path):
         if len(seen) == 3:
             raise _Stop
 
-    with pytest.raises(_Stop), search.scale_out(store=tmp_path, chunk_size=16, progress=False, on_chunk=stop_after_three):
+    interrupted = search.scale_out(store=tmp_path, chunk_size=16, progress=False, on_chunk=stop_after_three)
+    with pytest.raises(_Stop), interrupted:
         search.simulate_runs(run)
     (key_dir,) = tmp_path.iterdir()
     total = json.loads((key_dir / "manifest.json").read_text())["chunks"]

@@ -26,7 +26,14 @@ from wheelbot_cas.base import stable
 from wheelbot_cas.config.scenario import MAX_STEPS, Scenario, ScenarioError, Sim
 from wheelbot_cas.graph.registry import LAW_SPECS
 from wheelbot_cas.sim.ensembles import critical
-from wheelbot_cas.sim.ensembles.runner import Block, EnsembleError, check_memory, run_ensemble
+from wheelbot_cas.sim.ensembles.runner import (
+    Block,
+    EnsembleError,
+    check_memory,
+    check_simd,
+    driver_info,
+    run_ensemble,
+)
 from wheelbot_cas.sim.problem import build_problem
 
 __all__ = [
@@ -74,6 +81,9 @@ class BasinSettings:
         Closed loops per chunk (``--chunk``).
     critical_seeds : int
         Newton seeds per axis for the critical points.
+    simd : bool
+        Opt-in (``--simd``): the runs on the SIMD lanes (:func:`~wheelbot_cas.sim.ensembles.runner.run_ensemble`);
+        not byte-reproducible across CPUs, refused for a scenario with a ``[plant]``.
     """
 
     nx: int = 64
@@ -85,6 +95,7 @@ class BasinSettings:
     stall_time: float | None = None
     chunk_size: int = 4096
     critical_seeds: int = 24
+    simd: bool = False
 
     @property
     def runs(self) -> int:
@@ -135,6 +146,7 @@ def check_basin(scenario: Scenario, settings: BasinSettings) -> tuple[BasinSetti
     _integer("--chunk", settings.chunk_size)
     _integer("--critical-seeds", settings.critical_seeds)
     check_memory("--grid", nx * ny * k)
+    check_simd([scenario], settings.simd)
     extent = settings.extent if settings.extent is not None else default_extent(scenario)
     if len(extent) != 4 or not all(isinstance(v, int | float) and math.isfinite(v) for v in extent):
         raise EnsembleError("--extent", f"must be four finite numbers XMIN XMAX YMIN YMAX, got {extent!r}")
@@ -269,7 +281,7 @@ def run_basin(
             "dt": s.sim.dt, "scenario": s.name}  # fmt: skip
     run = run_ensemble(
         [block], stall=stall, chunk_size=settings.chunk_size, store=store, kind="basin", settings=info,
-        client=client, threads=threads, progress=progress, on_chunk=on_chunk,
+        client=client, threads=threads, progress=progress, on_chunk=on_chunk, simd=settings.simd,
     )  # fmt: skip
     t_sim = time.perf_counter() - t0
     shape = (settings.headings, settings.ny, settings.nx)
@@ -286,6 +298,7 @@ def run_basin(
         "chunks": run.chunks,
         "chunks_reused": run.chunks_reused,
         "backend": run.backend,
+        **driver_info(run),
         "steps_total": int(np.sum(r["steps"], dtype=np.int64)),
     }
     return BasinResult(

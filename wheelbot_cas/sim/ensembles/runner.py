@@ -47,6 +47,8 @@ __all__ = [
     "gather",
     "machine_memory",
     "check_memory",
+    "check_simd",
+    "driver_info",
 ]
 
 #: per-run arrays of a chunk result (the batch engine's outcome and metrics)
@@ -435,6 +437,8 @@ class EnsembleRun:
     seconds: float
     key: str
     backend: str
+    #: the SIMD instruction set the chunks ran on (``"avx2"``, ``"avx512"``), or False: the scalar driver
+    simd: str | bool = False
 
 
 def run_ensemble(
@@ -484,7 +488,7 @@ def run_ensemble(
 
         simd = simd_isa()  # chosen here, sent to every worker with its chunks
         if simd is None:
-            raise EnsembleError("simd", "this machine has no AVX2 (or AVX-512) with glibc's libmvec; run without it")
+            raise EnsembleError("--simd", "this machine has no AVX2 (or AVX-512) with glibc's libmvec; run without it")
     chunks = make_chunks(blocks, chunk_size, stall, simd)
     key = ensemble_key(kind, settings or {}, blocks, chunk_size, stall, simd)
     sizes = [c.hi - c.lo for c in chunks]
@@ -513,7 +517,46 @@ def run_ensemble(
         bar.close()
     out = {k: np.concatenate([results[c.index][k] for c in chunks]) if chunks else np.zeros(0) for k in RESULT_KEYS}
     backend = "local" if client is None else "dask"
-    return EnsembleRun(out, len(chunks), reused, time.perf_counter() - t0, key, backend)
+    return EnsembleRun(out, len(chunks), reused, time.perf_counter() - t0, key, backend, simd)
+
+
+#: what ``--simd`` records and warns: its numbers are not byte-reproducible across CPUs
+SIMD_NOTE = (
+    "SIMD lanes: 4-6x faster per core, but the numbers differ from the scalar driver's at round-off and between "
+    "AVX2 and AVX-512 machines (not byte-reproducible across CPUs); an outcome on a decision boundary may differ"
+)
+
+
+def check_simd(scenarios, simd: bool) -> None:
+    """Refuse ``--simd`` (before any work) for a scenario with a ``[plant]`` or a machine without SIMD lanes.
+
+    Raises
+    ------
+    EnsembleError
+        (option ``--simd``) naming the scenario with the plant, or the missing instruction set.
+    """
+    if not simd:
+        return
+    for s in scenarios:
+        if not s.plant.ideal:
+            raise EnsembleError(
+                "--simd",
+                f"scenario {s.name!r} has a [plant]: a plant runs on the scalar driver only (run without --simd)",
+            )
+    from wheelbot_cas.sim.batch import simd_isa
+
+    if simd_isa() is None:
+        raise EnsembleError("--simd", "this machine has no AVX2 (or AVX-512) with glibc's libmvec; run without it")
+
+
+def driver_info(run: EnsembleRun) -> dict:
+    """The driver of ``run`` for the JSON outputs: ``{"driver": "scalar"}`` or the SIMD instruction set and
+    its width (doubles per vector), with :data:`SIMD_NOTE`."""
+    if not run.simd:
+        return {"driver": "scalar"}
+    from wheelbot_cas.sim.batch import simd_target
+
+    return {"driver": "simd", "simd_isa": run.simd, "simd_lanes": simd_target(run.simd).lanes, "simd_note": SIMD_NOTE}
 
 
 def _warm_up(blocks: list[Block], simd: str | bool = False) -> None:

@@ -33,7 +33,14 @@ from wheelbot_cas.config.scenario import Scenario, ScenarioError, ScenarioWarnin
 from wheelbot_cas.graph.registry import LAW_SPECS
 from wheelbot_cas.sim.ensembles.basin import OUTCOMES, check_basin, default_extent, headings, stall_settings
 from wheelbot_cas.sim.ensembles.basin import BasinSettings as _Grid
-from wheelbot_cas.sim.ensembles.runner import Block, EnsembleError, check_memory, run_ensemble
+from wheelbot_cas.sim.ensembles.runner import (
+    Block,
+    EnsembleError,
+    check_memory,
+    check_simd,
+    driver_info,
+    run_ensemble,
+)
 from wheelbot_cas.sim.problem import build_problem
 
 __all__ = [
@@ -144,7 +151,8 @@ class SweepSettings:
     """Settings of a sweep: the ranges and the start family (a grid × headings over the extent).
 
     ``starts``: (nx, ny, K) of the start family (``--starts``); starts within 1.05·max χ_b of an
-    obstacle are left out, the scenario's own start is added first.
+    obstacle are left out, the scenario's own start is added first. ``simd`` (``--simd``): as
+    :class:`~wheelbot_cas.sim.ensembles.basin.BasinSettings`.
     """
 
     params: tuple[ParamRange, ...]
@@ -154,6 +162,7 @@ class SweepSettings:
     stall_radius: float = 0.01
     stall_time: float | None = None
     chunk_size: int = 1024
+    simd: bool = False
 
 
 def _point_scenario(base: Scenario, values: dict[str, float]) -> Scenario:
@@ -263,6 +272,7 @@ def check_sweep(base: Scenario, settings: SweepSettings) -> Scenario:
     nx, ny, k = settings.starts
     n_p = build_problem(base).param_vector().size
     check_memory("--param", n_points * (nx * ny * k + 1), per_run_extra=8 * n_p)
+    check_simd([base], settings.simd)
     _, s = check_basin(base, _Grid(nx=1, ny=1, headings=1, extent=settings.extent, dt=settings.dt,
                                    stall_radius=settings.stall_radius, stall_time=settings.stall_time))  # fmt: skip
     return s
@@ -311,7 +321,8 @@ def run_sweep(base: Scenario, settings: SweepSettings, *, store: Path | None = N
     info = {"params": [p.text for p in settings.params], "starts": list(settings.starts), "dt": s0.sim.dt,
             "scenario": s0.name}  # fmt: skip
     run = run_ensemble(blocks, stall=stall, chunk_size=settings.chunk_size, store=store, kind="sweep",
-                       settings=info, client=client, threads=threads, progress=progress, on_chunk=on_chunk)  # fmt: skip
+                       settings=info, client=client, threads=threads, progress=progress, on_chunk=on_chunk,
+                       simd=settings.simd)  # fmt: skip
     # per-run arrays back in point order: (points, starts)
     inv = np.argsort(np.array(order))
     runs = {k: v.reshape(len(order), n_s)[inv] for k, v in run.results.items()}
@@ -321,7 +332,8 @@ def run_sweep(base: Scenario, settings: SweepSettings, *, store: Path | None = N
                  for code, name in OUTCOMES.items()}  # fmt: skip
     constraints = {k: v.reshape(shape) for k, v in _constraint_margins(scenarios).items()}
     timings = {"simulate_s": time.perf_counter() - t0, "chunks": run.chunks, "chunks_reused": run.chunks_reused,
-               "backend": run.backend, "steps_total": int(np.sum(runs["steps"], dtype=np.int64))}  # fmt: skip
+               "backend": run.backend, **driver_info(run),
+               "steps_total": int(np.sum(runs["steps"], dtype=np.int64))}  # fmt: skip
     return SweepResult(s0, settings, points, shape, metrics, fractions, constraints, starts, runs, stall, timings)
 
 
