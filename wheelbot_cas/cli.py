@@ -161,7 +161,8 @@ def _driver(timings: dict) -> str:
     """``scalar`` or ``simd avx2 x4`` (the driver of an ensemble run, as its JSON records it)."""
     if timings.get("driver") != "simd":
         return "scalar"
-    return f"simd {timings['simd_isa']} x{timings['simd_lanes']}, not byte-reproducible across CPUs"
+    kind = f"{timings['simd_isa']} {timings['simd_precision']} x{timings['simd_lanes']}"
+    return f"simd {kind}, not byte-reproducible across CPUs"
 
 
 def cmd_basin(args) -> int:
@@ -172,7 +173,7 @@ def cmd_basin(args) -> int:
     scenario = load_scenario(args.scenario, allow_constraint_violation=args.allow_constraint_violation)
     settings = BasinSettings(
         nx=args.grid[0], ny=args.grid[1], headings=args.headings, extent=tuple(args.extent) if args.extent else None,
-        dt=args.dt, chunk_size=args.chunk, simd=args.simd,
+        dt=args.dt, chunk_size=args.chunk, simd=args.simd, single=args.single,
     )  # fmt: skip
     paths, result = write_basin(scenario, settings, Path(args.out), dask=args.dask, progress=_ensemble_progress(args))
     fr = ", ".join(f"{k} {100 * v:.2f} %" for k, v in result.fractions().items() if v)
@@ -193,7 +194,7 @@ def cmd_sweep(args) -> int:
     params = tuple(parse_param(p, scenario.law) for p in args.param)
     settings = SweepSettings(
         params=params, starts=tuple(args.starts), extent=tuple(args.extent) if args.extent else None, dt=args.dt,
-        chunk_size=args.chunk, simd=args.simd,
+        chunk_size=args.chunk, simd=args.simd, single=args.single,
     )  # fmt: skip
     paths, result = write_sweep(scenario, settings, Path(args.out), dask=args.dask, progress=_ensemble_progress(args))
     t = result.timings
@@ -233,6 +234,10 @@ def _ensemble_arguments(chunk: int) -> tuple:
              "across CPUs (round-off differs from the scalar default and between AVX2 and AVX-512; an outcome "
              "on a decision boundary may differ); the JSON records the driver and SIMD width; refused for a "
              "scenario with a [plant]"),
+        _arg("--single", action="store_true",
+             help="opt-in, implies --simd: the SIMD lanes in single precision (twice the lanes; metrics "
+             "float-accurate, about 1e-6 relative; outcomes those of double on almost every start); NOT "
+             "byte-reproducible across CPUs"),
         _arg("--allow-constraint-violation", action="store_true",
              help="run even when the scenario's gains violate (11)/(25)/[8]"),
     )  # fmt: skip

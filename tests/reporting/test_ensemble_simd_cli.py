@@ -38,6 +38,28 @@ def test_basin_simd_has_the_scalar_outcomes_and_records_its_width(tmp_path):
 
 
 @needs_simd
+def test_basin_single_has_the_double_outcomes_within_the_documented_share(tmp_path):
+    """--single (float lanes): the status of >= 99.9 % of the starts equals the scalar double run's (the
+    tolerance of simulate_batch(precision="single")); the JSON records single precision, twice the lanes."""
+    doc0, z0 = _run(BASIN, tmp_path / "scalar")
+    doc1, z1 = _run([*BASIN, "--single"], tmp_path / "single")
+    t = doc1["timings"]
+    assert t["driver"] == "simd" and t["simd_precision"] == "single"
+    assert t["simd_lanes"] == 2 * batch.simd_target(t["simd_isa"]).lanes
+    differ = np.count_nonzero(z1["status"] != z0["status"])
+    assert differ <= 0.001 * z0["status"].size
+    ok = (z0["status"] == 1) & (z1["status"] == 1)
+    np.testing.assert_allclose(z1["t_reach"][ok], z0["t_reach"][ok], rtol=1e-3)
+
+
+def test_single_needs_the_simd_lanes():
+    from wheelbot_cas.sim.ensembles.runner import EnsembleError, run_ensemble
+
+    with pytest.raises(EnsembleError, match="SIMD lanes only"):
+        run_ensemble([], stall=None, progress=False, precision="single")
+
+
+@needs_simd
 def test_sweep_simd_has_the_scalar_outcomes(tmp_path):
     doc0, z0 = _run(SWEEP, tmp_path / "scalar")
     doc1, z1 = _run([*SWEEP, "--simd"], tmp_path / "simd")

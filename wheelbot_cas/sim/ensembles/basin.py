@@ -84,6 +84,9 @@ class BasinSettings:
     simd : bool
         Opt-in (``--simd``): the runs on the SIMD lanes (:func:`~wheelbot_cas.sim.ensembles.runner.run_ensemble`);
         not byte-reproducible across CPUs, refused for a scenario with a ``[plant]``.
+    single : bool
+        Opt-in (``--single``, implies ``simd``): the SIMD lanes in float, twice as many per vector;
+        metrics float-accurate, outcomes those of double on almost every start.
     """
 
     nx: int = 64
@@ -96,6 +99,7 @@ class BasinSettings:
     chunk_size: int = 4096
     critical_seeds: int = 24
     simd: bool = False
+    single: bool = False
 
     @property
     def runs(self) -> int:
@@ -146,7 +150,7 @@ def check_basin(scenario: Scenario, settings: BasinSettings) -> tuple[BasinSetti
     _integer("--chunk", settings.chunk_size)
     _integer("--critical-seeds", settings.critical_seeds)
     check_memory("--grid", nx * ny * k)
-    check_simd([scenario], settings.simd)
+    check_simd([scenario], settings.simd or settings.single)
     extent = settings.extent if settings.extent is not None else default_extent(scenario)
     if len(extent) != 4 or not all(isinstance(v, int | float) and math.isfinite(v) for v in extent):
         raise EnsembleError("--extent", f"must be four finite numbers XMIN XMAX YMIN YMAX, got {extent!r}")
@@ -281,7 +285,8 @@ def run_basin(
             "dt": s.sim.dt, "scenario": s.name}  # fmt: skip
     run = run_ensemble(
         [block], stall=stall, chunk_size=settings.chunk_size, store=store, kind="basin", settings=info,
-        client=client, threads=threads, progress=progress, on_chunk=on_chunk, simd=settings.simd,
+        client=client, threads=threads, progress=progress, on_chunk=on_chunk, simd=settings.simd or settings.single,
+        precision="single" if settings.single else "double",
     )  # fmt: skip
     t_sim = time.perf_counter() - t0
     shape = (settings.headings, settings.ny, settings.nx)

@@ -118,11 +118,15 @@ class Chunk:
     stall: tuple[float, float, float] | None
     simd: str | bool = False  # the instruction set of the SIMD lanes (the same on every worker), or False
     obstacles: np.ndarray | None = None  # per-run obstacle centres (M, n_obs, 2), or None: the scenario's
+    precision: str = "double"  # the SIMD lanes' floating point: "double" or "single" (opt-in, SIMD only)
 
 
-def make_chunks(blocks: list[Block], chunk_size: int, stall, simd: str | bool = False) -> list[Chunk]:
+def make_chunks(
+    blocks: list[Block], chunk_size: int, stall, simd: str | bool = False, precision: str = "double"
+) -> list[Chunk]:
     """The chunks of ``blocks`` in order (block by block, at most ``chunk_size`` runs each); ``simd``:
-    an instruction set name (``"avx2"``, ``"avx512"``) for the SIMD lanes, or False."""
+    an instruction set name (``"avx2"``, ``"avx512"``) for the SIMD lanes, or False; ``precision``:
+    the lanes' ``"double"`` or ``"single"``."""
     chunks = []
     for b, blk in enumerate(blocks):
         radius = blk.collision_radius
@@ -143,6 +147,7 @@ def make_chunks(blocks: list[Block], chunk_size: int, stall, simd: str | bool = 
                     stall if blk.stall is None else blk.stall,
                     simd if blk.scenario.plant.ideal else False,  # the SIMD driver has no plant
                     None if blk.obstacles is None else np.ascontiguousarray(blk.obstacles[lo:hi]),
+                    precision if simd and blk.scenario.plant.ideal else "double",
                 )  # fmt: skip
             )
     return chunks
@@ -162,6 +167,7 @@ def run_chunk(chunk: Chunk, threads: int = 1) -> dict[str, np.ndarray]:
         threads=threads,
         simd=chunk.simd or False,
         obstacles=chunk.obstacles,
+        precision=chunk.precision,
     )
     out = {"status": r.status.astype(np.int8)}
     for k in RESULT_KEYS[1:]:
@@ -179,15 +185,23 @@ def _digest_array(h, a) -> None:
 
 
 def ensemble_key(
-    kind: str, settings: dict, blocks: list[Block], chunk_size: int, stall, simd: str | bool = False
+    kind: str,
+    settings: dict,
+    blocks: list[Block],
+    chunk_size: int,
+    stall,
+    simd: str | bool = False,
+    precision: str = "double",
 ) -> str:
     """A hash of everything that determines the chunks' results (settings, scenarios, arrays, chunking,
-    the driver: ``simd`` and a block's ``obstacles`` and ``stall`` are hashed only when set, so the
-    ensembles without them keep their keys)."""
+    the driver: ``simd``, a single ``precision`` and a block's ``obstacles`` and ``stall`` are hashed
+    only when set, so the ensembles without them keep their keys)."""
     h = hashlib.sha256()
     head = {"kind": kind, "settings": settings, "chunk_size": chunk_size, "stall": stall}
     if simd:
         head["simd"] = simd  # the width: AVX2 and AVX-512 lanes differ at round-off
+    if simd and precision != "double":
+        head["precision"] = precision
     h.update(json.dumps(head, sort_keys=True, default=repr).encode())
     for blk in blocks:
         h.update(repr(blk.scenario).encode())
@@ -439,6 +453,8 @@ class EnsembleRun:
     backend: str
     #: the SIMD instruction set the chunks ran on (``"avx2"``, ``"avx512"``), or False: the scalar driver
     simd: str | bool = False
+    #: the SIMD lanes' floating point ("double", or "single": opt-in)
+    precision: str = "double"
 
 
 def run_ensemble(
@@ -454,6 +470,7 @@ def run_ensemble(
     progress: bool = True,
     on_chunk: Callable[[int], None] | None = None,
     simd: bool = False,
+    precision: str = "double",
 ) -> EnsembleRun:
     """Run every block in chunks, locally or on a Dask ``client``, storing chunks in ``store``.
 
@@ -481,16 +498,24 @@ def run_ensemble(
         per-run numbers are not CPU-independent and an outcome on a decision boundary may differ;
         the default (scalar) keeps every number bit-identical to the ``vm`` backend on any CPU.
         Blocks with a ``[plant]`` always run on the scalar driver. The SIMD width is part of the key.
+    precision : {"double", "single"}
+        With ``simd``: ``"single"`` runs the lanes in float, twice as many per vector; states and
+        metrics float-accurate (≈ 1e-6 relative), outcomes equal to double's on almost every start
+        (:func:`wheelbot_cas.sim.batch.simulate_batch`). Part of the key.
     """
     t0 = time.perf_counter()
+    if precision not in ("double", "single"):
+        raise EnsembleError("--single", f"precision must be 'double' or 'single', got {precision!r}")
+    if precision == "single" and not simd:
+        raise EnsembleError("--single", "single precision runs on the SIMD lanes only (simd=True)")
     if simd:
         from wheelbot_cas.sim.batch import simd_isa
 
         simd = simd_isa()  # chosen here, sent to every worker with its chunks
         if simd is None:
             raise EnsembleError("--simd", "this machine has no AVX2 (or AVX-512) with glibc's libmvec; run without it")
-    chunks = make_chunks(blocks, chunk_size, stall, simd)
-    key = ensemble_key(kind, settings or {}, blocks, chunk_size, stall, simd)
+    chunks = make_chunks(blocks, chunk_size, stall, simd, precision)
+    key = ensemble_key(kind, settings or {}, blocks, chunk_size, stall, simd, precision)
     sizes = [c.hi - c.lo for c in chunks]
     st = ChunkStore(store, key, len(chunks), {"kind": kind, **(settings or {})}) if store is not None else None
     results: dict[int, dict] = st.load_done(sizes) if st is not None else {}
@@ -511,13 +536,15 @@ def run_ensemble(
             for c in todo:
                 finished(c.index, run_chunk(c, threads=threads or os.cpu_count() or 1))
         elif todo:
-            _warm_up(blocks, simd)  # build (or fetch) each library here first: workers then take it from the cache
+            _warm_up(
+                blocks, simd, precision
+            )  # build (or fetch) each library here first: workers then take it from the cache
             gather({client.submit(run_chunk, c, 1, pure=False): c.index for c in todo}, finished)
     finally:
         bar.close()
     out = {k: np.concatenate([results[c.index][k] for c in chunks]) if chunks else np.zeros(0) for k in RESULT_KEYS}
     backend = "local" if client is None else "dask"
-    return EnsembleRun(out, len(chunks), reused, time.perf_counter() - t0, key, backend, simd)
+    return EnsembleRun(out, len(chunks), reused, time.perf_counter() - t0, key, backend, simd, precision)
 
 
 #: what ``--simd`` records and warns: its numbers are not byte-reproducible across CPUs
@@ -550,21 +577,23 @@ def check_simd(scenarios, simd: bool) -> None:
 
 
 def driver_info(run: EnsembleRun) -> dict:
-    """The driver of ``run`` for the JSON outputs: ``{"driver": "scalar"}`` or the SIMD instruction set and
-    its width (doubles per vector), with :data:`SIMD_NOTE`."""
+    """The driver of ``run`` for the JSON outputs: ``{"driver": "scalar"}`` or the SIMD instruction set, its
+    precision and width (numbers per vector), with :data:`SIMD_NOTE`."""
     if not run.simd:
         return {"driver": "scalar"}
     from wheelbot_cas.sim.batch import simd_target
 
-    return {"driver": "simd", "simd_isa": run.simd, "simd_lanes": simd_target(run.simd).lanes, "simd_note": SIMD_NOTE}
+    lanes = simd_target(run.simd, precision=run.precision).lanes
+    return {"driver": "simd", "simd_isa": run.simd, "simd_precision": run.precision, "simd_lanes": lanes,
+            "simd_note": SIMD_NOTE}  # fmt: skip
 
 
-def _warm_up(blocks: list[Block], simd: str | bool = False) -> None:
+def _warm_up(blocks: list[Block], simd: str | bool = False, precision: str = "double") -> None:
     """Build (or fetch from the build cache) the batch library of every block's law, in this process."""
     from wheelbot_cas.sim import batch
     from wheelbot_cas.sim.problem import build_problem
 
     for blk in blocks:
         p = build_problem(blk.scenario)
-        tg = batch.simd_target(simd) if simd and p.plant is None else False
+        tg = batch.simd_target(simd, precision=precision) if simd and p.plant is None else False
         batch.batch_library(p.law, skip=p.plant is None, simd=tg, spec=p.spec, n=blk.scenario.field.n, plant=p.plant)

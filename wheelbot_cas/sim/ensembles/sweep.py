@@ -151,8 +151,8 @@ class SweepSettings:
     """Settings of a sweep: the ranges and the start family (a grid × headings over the extent).
 
     ``starts``: (nx, ny, K) of the start family (``--starts``); starts within 1.05·max χ_b of an
-    obstacle are left out, the scenario's own start is added first. ``simd`` (``--simd``): as
-    :class:`~wheelbot_cas.sim.ensembles.basin.BasinSettings`.
+    obstacle are left out, the scenario's own start is added first. ``simd`` (``--simd``) and
+    ``single`` (``--single``): as :class:`~wheelbot_cas.sim.ensembles.basin.BasinSettings`.
     """
 
     params: tuple[ParamRange, ...]
@@ -163,6 +163,7 @@ class SweepSettings:
     stall_time: float | None = None
     chunk_size: int = 1024
     simd: bool = False
+    single: bool = False
 
 
 def _point_scenario(base: Scenario, values: dict[str, float]) -> Scenario:
@@ -272,7 +273,7 @@ def check_sweep(base: Scenario, settings: SweepSettings) -> Scenario:
     nx, ny, k = settings.starts
     n_p = build_problem(base).param_vector().size
     check_memory("--param", n_points * (nx * ny * k + 1), per_run_extra=8 * n_p)
-    check_simd([base], settings.simd)
+    check_simd([base], settings.simd or settings.single)
     _, s = check_basin(base, _Grid(nx=1, ny=1, headings=1, extent=settings.extent, dt=settings.dt,
                                    stall_radius=settings.stall_radius, stall_time=settings.stall_time))  # fmt: skip
     return s
@@ -322,7 +323,8 @@ def run_sweep(base: Scenario, settings: SweepSettings, *, store: Path | None = N
             "scenario": s0.name}  # fmt: skip
     run = run_ensemble(blocks, stall=stall, chunk_size=settings.chunk_size, store=store, kind="sweep",
                        settings=info, client=client, threads=threads, progress=progress, on_chunk=on_chunk,
-                       simd=settings.simd)  # fmt: skip
+                       simd=settings.simd or settings.single,
+                       precision="single" if settings.single else "double")  # fmt: skip
     # per-run arrays back in point order: (points, starts)
     inv = np.argsort(np.array(order))
     runs = {k: v.reshape(len(order), n_s)[inv] for k, v in run.results.items()}
