@@ -94,3 +94,44 @@ def test_verify_dask_without_distributed_says_how_to_install(monkeypatch, tmp_pa
     assert "pip install" in capsys.readouterr().err and not (tmp_path / "s").exists()
     with pytest.raises(EnsembleError, match="cluster"), search.scale_out("local"):
         pass
+
+
+_KILL_SCRIPT = """
+import json, sys
+from wheelbot_cas.verify import search
+ran = []
+with search.scale_out(store=sys.argv[1], chunk_size=64, progress=False, on_chunk=ran.append):
+    r = search.search_theorem2(3000, 4, threads=1)
+doc = {"verdict": r.verdict, "evidence": {k: v for k, v in r.evidence.items() if k != "seconds"}, "ran": len(ran)}
+open(sys.argv[2], "w").write(json.dumps(doc, sort_keys=True))
+"""
+
+
+@pytest.mark.slow
+def test_killed_search_loses_only_chunks_in_flight(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    store, out = tmp_path / "store", tmp_path / "killed.json"
+    proc = subprocess.Popen([sys.executable, "-c", _KILL_SCRIPT, str(store), str(out)], start_new_session=True)
+    deadline, done = time.time() + 300, []
+    while time.time() < deadline and proc.poll() is None and len(done) < 3:
+        for m in store.glob("*/manifest.json"):
+            try:
+                done = json.loads(m.read_text())["done"]
+            except (ValueError, OSError):
+                done = []
+        time.sleep(0.05)
+    assert proc.poll() is None, "the search finished before it could be killed"
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert not out.exists()
+    subprocess.run([sys.executable, "-c", _KILL_SCRIPT, str(store), str(out)], check=True)
+    fresh = tmp_path / "fresh.json"
+    subprocess.run([sys.executable, "-c", _KILL_SCRIPT, str(tmp_path / "store2"), str(fresh)], check=True)
+    a, b = json.loads(out.read_text()), json.loads(fresh.read_text())
+    assert a["verdict"] == b["verdict"] and a["evidence"] == b["evidence"]
+    assert a["ran"] <= b["ran"] - len(done) and len(done) >= 3  # the stored chunks did not run again
