@@ -158,7 +158,7 @@ def _ensemble_progress(args) -> bool:
 
 
 def _driver(timings: dict) -> str:
-    """``scalar`` or ``simd avx2 x4`` (the driver of an ensemble run, as its JSON records it)."""
+    """``scalar`` or e.g. ``simd avx2 double x4, ...`` (the driver of an ensemble run, as its JSON records it)."""
     if timings.get("driver") != "simd":
         return "scalar"
     kind = f"{timings['simd_isa']} {timings['simd_precision']} x{timings['simd_lanes']}"
