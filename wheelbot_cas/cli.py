@@ -13,6 +13,7 @@ Exit codes: 0 success, 2 bad input (scenario or arguments; nothing written),
 from __future__ import annotations
 
 import argparse
+import contextlib
 import functools
 import importlib
 import importlib.metadata
@@ -156,6 +157,14 @@ def _ensemble_progress(args) -> bool:
     return not args.no_progress
 
 
+def _driver(timings: dict) -> str:
+    """``scalar`` or e.g. ``simd avx2 double x4, ...`` (the driver of an ensemble run, as its JSON records it)."""
+    if timings.get("driver") != "simd":
+        return "scalar"
+    kind = f"{timings['simd_isa']} {timings['simd_precision']} x{timings['simd_lanes']}"
+    return f"simd {kind}, not byte-reproducible across CPUs"
+
+
 def cmd_basin(args) -> int:
     """``basin``: outcome per start of a grid × headings (see :mod:`wheelbot_cas.reporting.basin`)."""
     from wheelbot_cas.reporting.basin import write_basin
@@ -164,13 +173,13 @@ def cmd_basin(args) -> int:
     scenario = load_scenario(args.scenario, allow_constraint_violation=args.allow_constraint_violation)
     settings = BasinSettings(
         nx=args.grid[0], ny=args.grid[1], headings=args.headings, extent=tuple(args.extent) if args.extent else None,
-        dt=args.dt, chunk_size=args.chunk,
+        dt=args.dt, chunk_size=args.chunk, simd=args.simd, single=args.single,
     )  # fmt: skip
     paths, result = write_basin(scenario, settings, Path(args.out), dask=args.dask, progress=_ensemble_progress(args))
     fr = ", ".join(f"{k} {100 * v:.2f} %" for k, v in result.fractions().items() if v)
     t = result.timings
     print(f"{scenario.name}: {result.status.size:,} starts in {t['simulate_s']:.1f} s ({t['chunks']} chunks, "
-          f"{t['chunks_reused']} reused, {t['backend']}): {fr}")  # fmt: skip
+          f"{t['chunks_reused']} reused, {t['backend']}, {_driver(t)}): {fr}")  # fmt: skip
     for p in paths:
         print(f"  wrote {p}")
     return 0
@@ -185,12 +194,13 @@ def cmd_sweep(args) -> int:
     params = tuple(parse_param(p, scenario.law) for p in args.param)
     settings = SweepSettings(
         params=params, starts=tuple(args.starts), extent=tuple(args.extent) if args.extent else None, dt=args.dt,
-        chunk_size=args.chunk,
+        chunk_size=args.chunk, simd=args.simd, single=args.single,
     )  # fmt: skip
     paths, result = write_sweep(scenario, settings, Path(args.out), dask=args.dask, progress=_ensemble_progress(args))
     t = result.timings
     print(f"{scenario.name}: {len(result.points)} points x {result.starts.shape[0]} starts in "
-          f"{t['simulate_s']:.1f} s ({t['chunks']} chunks, {t['chunks_reused']} reused, {t['backend']})")  # fmt: skip
+          f"{t['simulate_s']:.1f} s ({t['chunks']} chunks, {t['chunks_reused']} reused, {t['backend']}, "
+          f"{_driver(t)})")  # fmt: skip
     for p in paths:
         print(f"  wrote {p}")
     return 0
@@ -219,6 +229,15 @@ def _ensemble_arguments(chunk: int) -> tuple:
              help="run the chunks on a dask.distributed scheduler, or a LocalCluster of N workers "
              "(needs the 'cluster' extra)"),
         _arg("--no-progress", action="store_true", help="no progress bar"),
+        _arg("--simd", action="store_true",
+             help="opt-in: the SIMD lanes (AVX2/AVX-512, about 4-6x faster per core); NOT byte-reproducible "
+             "across CPUs (round-off differs from the scalar default and between AVX2 and AVX-512; an outcome "
+             "on a decision boundary may differ); the JSON records the driver and SIMD width; refused for a "
+             "scenario with a [plant]"),
+        _arg("--single", action="store_true",
+             help="opt-in, implies --simd: the SIMD lanes in single precision (twice the lanes; metrics "
+             "float-accurate, about 1e-6 relative; outcomes those of double on almost every start); NOT "
+             "byte-reproducible across CPUs"),
         _arg("--allow-constraint-violation", action="store_true",
              help="run even when the scenario's gains violate (11)/(25)/[8]"),
     )  # fmt: skip
@@ -250,6 +269,8 @@ class Command:
     before : callable or None
         ``args -> exit code or None``, run before the generator: an exit code ends the command there
         (``verify --replay`` replays the certificates instead of regenerating), None goes on.
+    around : callable or None
+        ``args -> context manager`` the generator runs in (``verify --dask``: the searches' scale-out).
     all_step : int or None
         Position in ``wheelbot-cas all`` (None: not part of it).
     all_args : tuple of str
@@ -265,6 +286,7 @@ class Command:
     options: Callable[[argparse.Namespace], dict] = lambda _args: {}
     run: Callable[[argparse.Namespace], int] | None = None
     before: Callable[[argparse.Namespace], int | None] | None = None
+    around: Callable[[argparse.Namespace], contextlib.AbstractContextManager] | None = None
     all_step: int | None = None
     all_args: tuple[str, ...] = ()
 
@@ -279,7 +301,9 @@ class Command:
             return self.run(args)
         if self.before is not None and (code := self.before(args)) is not None:
             return code
-        for p in self.generator(args)(Path(args.out), progress=_progress):
+        with self.around(args) if self.around is not None else contextlib.nullcontext():
+            paths = self.generator(args)(Path(args.out), progress=_progress)
+        for p in paths:
             print(f"  wrote {p}")
         return 0
 
@@ -305,6 +329,16 @@ def _verify_replay(args: argparse.Namespace) -> int | None:
         return 2
     print(f"  {len(done)} certificates replayed in arb interval arithmetic ({sum(d['boxes'] for d in done)} boxes)")
     return 0
+
+
+def _verify_scale_out(args: argparse.Namespace):
+    """``verify --dask``: the audit inside :func:`wheelbot_cas.verify.search.scale_out` (its searches' large
+    batches in chunks on the cluster, stored in ``OUT/.search.chunks``; the scheduler checked before any work)."""
+    if args.dask is None:
+        return contextlib.nullcontext()
+    from wheelbot_cas.verify import search
+
+    return search.scale_out(args.dask, Path(args.out) / search.STORE, progress=not args.no_progress)
 
 
 COMMANDS: tuple[Command, ...] = (
@@ -389,11 +423,21 @@ COMMANDS: tuple[Command, ...] = (
                 help="regenerate nothing: replay the certificates of OUT/certificates in arb (python-flint);"
                 " exit 1 naming the certificate and box that fail",
             ),
+            _arg(
+                "--dask",
+                default=None,
+                metavar="ADDRESS|local[:N]",
+                help="run the stability searches' batches in chunks on a dask.distributed scheduler, or a "
+                "LocalCluster of N workers (needs the 'cluster' extra); chunks are stored in OUT/.search.chunks "
+                "as they finish (a rerun skips them); the same results as without it",
+            ),
+            _arg("--no-progress", action="store_true", help="with --dask: no progress bar"),
         ),
         out="symbolic",
         writer="wheelbot_cas.reporting.counterexamples:write_symbolic",
         options=lambda args: {"deep": args.deep} if args.deep else {},
         before=_verify_replay,
+        around=_verify_scale_out,
         all_step=2,
     ),
     Command(

@@ -42,8 +42,13 @@ __all__ = [
     "run_chunk",
     "run_ensemble",
     "dask_client",
+    "check_dask",
+    "close_client",
+    "gather",
     "machine_memory",
     "check_memory",
+    "check_simd",
+    "driver_info",
 ]
 
 #: per-run arrays of a chunk result (the batch engine's outcome and metrics)
@@ -78,12 +83,20 @@ class Block:
         Rows of :meth:`wheelbot_cas.sim.problem.Problem.param_vector` (None: the scenario's).
     collision_radius : ndarray (M,) or None
         The collision exit's radius per run (None: ``scenario.field.chi_b``, no exit without obstacles).
+    obstacles : ndarray (M, n_obs, 2) or None
+        Per run, the obstacle centres of the clearance metric and the collision exit, for ``params``
+        that move the obstacles (None: the scenario's); see :func:`wheelbot_cas.sim.batch.simulate_batch`.
+    stall : (radius, time, distance) or None
+        This block's stall exit (None: :func:`run_ensemble`'s ``stall``): the searches of
+        :mod:`wheelbot_cas.verify.search` set it per group of runs.
     """
 
     scenario: Scenario
     starts: np.ndarray
     params: np.ndarray | None = None
     collision_radius: np.ndarray | None = None
+    obstacles: np.ndarray | None = None
+    stall: tuple[float, float, float] | None = None
 
     @property
     def size(self) -> int:
@@ -104,11 +117,16 @@ class Chunk:
     collision_radius: np.ndarray | float | None
     stall: tuple[float, float, float] | None
     simd: str | bool = False  # the instruction set of the SIMD lanes (the same on every worker), or False
+    obstacles: np.ndarray | None = None  # per-run obstacle centres (M, n_obs, 2), or None: the scenario's
+    precision: str = "double"  # the SIMD lanes' floating point: "double" or "single" (opt-in, SIMD only)
 
 
-def make_chunks(blocks: list[Block], chunk_size: int, stall, simd: str | bool = False) -> list[Chunk]:
+def make_chunks(
+    blocks: list[Block], chunk_size: int, stall, simd: str | bool = False, precision: str = "double"
+) -> list[Chunk]:
     """The chunks of ``blocks`` in order (block by block, at most ``chunk_size`` runs each); ``simd``:
-    an instruction set name (``"avx2"``, ``"avx512"``) for the SIMD lanes, or False."""
+    an instruction set name (``"avx2"``, ``"avx512"``) for the SIMD lanes, or False; ``precision``:
+    the lanes' ``"double"`` or ``"single"``."""
     chunks = []
     for b, blk in enumerate(blocks):
         radius = blk.collision_radius
@@ -126,8 +144,10 @@ def make_chunks(blocks: list[Block], chunk_size: int, stall, simd: str | bool = 
                     np.ascontiguousarray(blk.starts[lo:hi]),
                     None if blk.params is None else np.ascontiguousarray(blk.params[lo:hi]),
                     None if radius is None else np.ascontiguousarray(radius[lo:hi]),
-                    stall,
+                    stall if blk.stall is None else blk.stall,
                     simd if blk.scenario.plant.ideal else False,  # the SIMD driver has no plant
+                    None if blk.obstacles is None else np.ascontiguousarray(blk.obstacles[lo:hi]),
+                    precision if simd and blk.scenario.plant.ideal else "double",
                 )  # fmt: skip
             )
     return chunks
@@ -146,6 +166,8 @@ def run_chunk(chunk: Chunk, threads: int = 1) -> dict[str, np.ndarray]:
         stall=chunk.stall,
         threads=threads,
         simd=chunk.simd or False,
+        obstacles=chunk.obstacles,
+        precision=chunk.precision,
     )
     out = {"status": r.status.astype(np.int8)}
     for k in RESULT_KEYS[1:]:
@@ -163,19 +185,32 @@ def _digest_array(h, a) -> None:
 
 
 def ensemble_key(
-    kind: str, settings: dict, blocks: list[Block], chunk_size: int, stall, simd: str | bool = False
+    kind: str,
+    settings: dict,
+    blocks: list[Block],
+    chunk_size: int,
+    stall,
+    simd: str | bool = False,
+    precision: str = "double",
 ) -> str:
     """A hash of everything that determines the chunks' results (settings, scenarios, arrays, chunking,
-    the driver: ``simd`` is hashed only when set, so the scalar runs keep their keys)."""
+    the driver: ``simd``, a single ``precision`` and a block's ``obstacles`` and ``stall`` are hashed
+    only when set, so the ensembles without them keep their keys)."""
     h = hashlib.sha256()
     head = {"kind": kind, "settings": settings, "chunk_size": chunk_size, "stall": stall}
     if simd:
         head["simd"] = simd  # the width: AVX2 and AVX-512 lanes differ at round-off
+    if simd and precision != "double":
+        head["precision"] = precision
     h.update(json.dumps(head, sort_keys=True, default=repr).encode())
     for blk in blocks:
         h.update(repr(blk.scenario).encode())
         for a in (blk.starts, blk.params, blk.collision_radius):
             _digest_array(h, a)
+        if blk.obstacles is not None:
+            _digest_array(h, blk.obstacles)
+        if blk.stall is not None:
+            h.update(json.dumps({"block_stall": blk.stall}, default=repr).encode())
     return h.hexdigest()[:20]
 
 
@@ -213,18 +248,16 @@ def check_memory(option: str, runs: int, per_run_extra: int = 0) -> int:
 
 # ---------------------------------------------------------------------------
 # Dask
-def dask_client(spec: str, timeout: float = 5.0):
-    """A ``distributed.Client`` for ``--dask SPEC``: ``local`` / ``local:N`` (a LocalCluster of N
-    single-threaded worker processes, default: the cores) or a scheduler address.
+def _dask_spec(spec: str) -> tuple[str, int | str]:
+    """``("local", N)`` or ``("address", "tcp://host:port")`` for ``--dask SPEC`` (dask/distributed imported).
 
     Raises
     ------
     EnsembleError
-        (option ``--dask``) dask/distributed not installed (with the install command), a bad
-        ``local:N``, or a scheduler that cannot be reached.
+        (option ``--dask``) dask/distributed not installed (with the install command), or a bad ``local:N``.
     """
     try:
-        import distributed
+        import distributed  # noqa: F401  (imports no thread: safe before the audit's forked pool)
     except ImportError:
         msg = f"needs dask and distributed, which are not installed: {INSTALL_CLUSTER}"
         raise EnsembleError("--dask", msg) from None
@@ -236,15 +269,76 @@ def dask_client(spec: str, timeout: float = 5.0):
             n = 0
         if n < 1:
             raise EnsembleError("--dask", f"local:N needs an integer N >= 1 (workers), got {spec!r}")
+        return "local", n
+    return "address", spec if "://" in spec else f"tcp://{spec}"
+
+
+def dask_client(spec: str, timeout: float = 5.0):
+    """A ``distributed.Client`` for ``--dask SPEC``: ``local`` / ``local:N`` (a LocalCluster of N
+    single-threaded worker processes, default: the cores) or a scheduler address.
+
+    Raises
+    ------
+    EnsembleError
+        (option ``--dask``) dask/distributed not installed (with the install command), a bad
+        ``local:N``, or a scheduler that cannot be reached.
+    """
+    kind, what = _dask_spec(spec)
+    import distributed
+
+    if kind == "local":
         cluster = distributed.LocalCluster(
-            n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=50
+            n_workers=what, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=50
         )
         return distributed.Client(cluster)
-    address = spec if "://" in spec else f"tcp://{spec}"
     try:
-        return distributed.Client(address, timeout=f"{timeout}s")
+        return distributed.Client(what, timeout=f"{timeout}s")
     except (OSError, TimeoutError, ValueError) as err:
         raise EnsembleError("--dask", f"cannot reach a dask scheduler at {spec!r}: {err}") from None
+
+
+def check_dask(spec: str, timeout: float = 5.0) -> None:
+    """Check ``--dask SPEC`` before any work, without a client (no thread, no process started).
+
+    dask/distributed installed, ``local:N`` well formed, a TCP scheduler address accepting a
+    connection within ``timeout`` seconds (other protocols are checked when the client connects).
+    For commands that create their client later (``verify``: after the audit's worker pool is forked).
+
+    Raises
+    ------
+    EnsembleError
+        As :func:`dask_client`.
+    """
+    import socket
+
+    kind, what = _dask_spec(spec)
+    if kind == "local" or not what.startswith("tcp://"):
+        return
+    host, _, port = what[len("tcp://") :].rpartition(":")
+    try:
+        with socket.create_connection((host.strip("[]"), int(port)), timeout=timeout):
+            pass
+    except ValueError:
+        raise EnsembleError("--dask", f"a scheduler address is HOST:PORT or tcp://HOST:PORT, got {spec!r}") from None
+    except OSError as err:
+        raise EnsembleError("--dask", f"cannot reach a dask scheduler at {spec!r}: {err}") from None
+
+
+def gather(futures: dict, finished: Callable[[object, object], None]) -> None:
+    """Call ``finished(futures[f], f.result())`` for each Dask future ``f`` as it completes.
+
+    ``futures`` maps each future to its label (a chunk's index, a job's). On any exit (done, an
+    error of a task or of ``finished``, Ctrl-C) the futures still pending are cancelled, so a
+    stopped command leaves no work running on the cluster.
+    """
+    from distributed import as_completed
+
+    try:
+        for fut in as_completed(futures):
+            finished(futures[fut], fut.result())
+    finally:
+        for fut in futures:
+            fut.cancel()
 
 
 def close_client(client) -> None:
@@ -357,6 +451,10 @@ class EnsembleRun:
     seconds: float
     key: str
     backend: str
+    #: the SIMD instruction set the chunks ran on (``"avx2"``, ``"avx512"``), or False: the scalar driver
+    simd: str | bool = False
+    #: the SIMD lanes' floating point ("double", or "single": opt-in)
+    precision: str = "double"
 
 
 def run_ensemble(
@@ -372,6 +470,7 @@ def run_ensemble(
     progress: bool = True,
     on_chunk: Callable[[int], None] | None = None,
     simd: bool = False,
+    precision: str = "double",
 ) -> EnsembleRun:
     """Run every block in chunks, locally or on a Dask ``client``, storing chunks in ``store``.
 
@@ -399,16 +498,24 @@ def run_ensemble(
         per-run numbers are not CPU-independent and an outcome on a decision boundary may differ;
         the default (scalar) keeps every number bit-identical to the ``vm`` backend on any CPU.
         Blocks with a ``[plant]`` always run on the scalar driver. The SIMD width is part of the key.
+    precision : {"double", "single"}
+        With ``simd``: ``"single"`` runs the lanes in float, twice as many per vector; states and
+        metrics float-accurate (≈ 1e-6 relative), outcomes equal to double's on almost every start
+        (:func:`wheelbot_cas.sim.batch.simulate_batch`). Part of the key.
     """
     t0 = time.perf_counter()
+    if precision not in ("double", "single"):
+        raise EnsembleError("--single", f"precision must be 'double' or 'single', got {precision!r}")
+    if precision == "single" and not simd:
+        raise EnsembleError("--single", "single precision runs on the SIMD lanes only (simd=True)")
     if simd:
         from wheelbot_cas.sim.batch import simd_isa
 
         simd = simd_isa()  # chosen here, sent to every worker with its chunks
         if simd is None:
-            raise EnsembleError("simd", "this machine has no AVX2 (or AVX-512) with glibc's libmvec; run without it")
-    chunks = make_chunks(blocks, chunk_size, stall, simd)
-    key = ensemble_key(kind, settings or {}, blocks, chunk_size, stall, simd)
+            raise EnsembleError("--simd", "this machine has no AVX2 (or AVX-512) with glibc's libmvec; run without it")
+    chunks = make_chunks(blocks, chunk_size, stall, simd, precision)
+    key = ensemble_key(kind, settings or {}, blocks, chunk_size, stall, simd, precision)
     sizes = [c.hi - c.lo for c in chunks]
     st = ChunkStore(store, key, len(chunks), {"kind": kind, **(settings or {})}) if store is not None else None
     results: dict[int, dict] = st.load_done(sizes) if st is not None else {}
@@ -429,29 +536,64 @@ def run_ensemble(
             for c in todo:
                 finished(c.index, run_chunk(c, threads=threads or os.cpu_count() or 1))
         elif todo:
-            from distributed import as_completed
-
-            _warm_up(blocks, simd)  # build (or fetch) each library here first: workers then take it from the cache
-            futures = {client.submit(run_chunk, c, 1, pure=False): c.index for c in todo}
-            try:
-                for fut in as_completed(futures):
-                    finished(futures[fut], fut.result())
-            finally:
-                for fut in futures:
-                    fut.cancel()
+            _warm_up(
+                blocks, simd, precision
+            )  # build (or fetch) each library here first: workers then take it from the cache
+            gather({client.submit(run_chunk, c, 1, pure=False): c.index for c in todo}, finished)
     finally:
         bar.close()
     out = {k: np.concatenate([results[c.index][k] for c in chunks]) if chunks else np.zeros(0) for k in RESULT_KEYS}
     backend = "local" if client is None else "dask"
-    return EnsembleRun(out, len(chunks), reused, time.perf_counter() - t0, key, backend)
+    return EnsembleRun(out, len(chunks), reused, time.perf_counter() - t0, key, backend, simd, precision)
 
 
-def _warm_up(blocks: list[Block], simd: str | bool = False) -> None:
+#: what ``--simd`` records and warns: its numbers are not byte-reproducible across CPUs
+SIMD_NOTE = (
+    "SIMD lanes: 4-6x faster per core, but the numbers differ from the scalar driver's at round-off and between "
+    "AVX2 and AVX-512 machines (not byte-reproducible across CPUs); an outcome on a decision boundary may differ"
+)
+
+
+def check_simd(scenarios, simd: bool) -> None:
+    """Refuse ``--simd`` (before any work) for a scenario with a ``[plant]`` or a machine without SIMD lanes.
+
+    Raises
+    ------
+    EnsembleError
+        (option ``--simd``) naming the scenario with the plant, or the missing instruction set.
+    """
+    if not simd:
+        return
+    for s in scenarios:
+        if not s.plant.ideal:
+            raise EnsembleError(
+                "--simd",
+                f"scenario {s.name!r} has a [plant]: a plant runs on the scalar driver only (run without --simd)",
+            )
+    from wheelbot_cas.sim.batch import simd_isa
+
+    if simd_isa() is None:
+        raise EnsembleError("--simd", "this machine has no AVX2 (or AVX-512) with glibc's libmvec; run without it")
+
+
+def driver_info(run: EnsembleRun) -> dict:
+    """The driver of ``run`` for the JSON outputs: ``{"driver": "scalar"}`` or the SIMD instruction set, its
+    precision and width (numbers per vector), with :data:`SIMD_NOTE`."""
+    if not run.simd:
+        return {"driver": "scalar"}
+    from wheelbot_cas.sim.batch import simd_target
+
+    lanes = simd_target(run.simd, precision=run.precision).lanes
+    return {"driver": "simd", "simd_isa": run.simd, "simd_precision": run.precision, "simd_lanes": lanes,
+            "simd_note": SIMD_NOTE}  # fmt: skip
+
+
+def _warm_up(blocks: list[Block], simd: str | bool = False, precision: str = "double") -> None:
     """Build (or fetch from the build cache) the batch library of every block's law, in this process."""
     from wheelbot_cas.sim import batch
     from wheelbot_cas.sim.problem import build_problem
 
     for blk in blocks:
         p = build_problem(blk.scenario)
-        tg = batch.simd_target(simd) if simd and p.plant is None else False
+        tg = batch.simd_target(simd, precision=precision) if simd and p.plant is None else False
         batch.batch_library(p.law, skip=p.plant is None, simd=tg, spec=p.spec, n=blk.scenario.field.n, plant=p.plant)
