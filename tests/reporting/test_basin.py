@@ -60,16 +60,14 @@ def test_sweep_command_writes_json_npz_png(tmp_path):
         (["basin", FIG12, "--headings", "0"], "--headings"),
         (["basin", FIG12, "--extent", "3", "1", "0", "1"], "--extent"),
         (["basin", FIG12, "--dt", "-1"], "--dt"),
-        pytest.param(["basin", FIG12, "--dask", "127.0.0.1:9"], "--dask", marks=pytest.mark.slow),  # 5 s timeout
+        (["basin", FIG12, "--dask", "127.0.0.1:9"], "--dask"),  # refused at once (runner.check_dask)
         (["basin", FIG12, "--dask", "local:0"], "--dask"),
         (["sweep", FIG12, "--param", "foo=1:2:2"], "--param"),
         (["sweep", FIG12, "--param", "Kp=1:2:2"], "--param"),
         (["sweep", FIG12, "--param", "K1=2:1:2"], "--param"),
         (["sweep", FIG12, "--param", "K1=1:2:0"], "--param"),
         (["sweep", FIG12, "--param", "K1=1:2:2", "--starts", "0", "2", "1"], "--starts"),
-        pytest.param(
-            ["sweep", FIG12, "--param", "K1=1:2:2", "--dask", "127.0.0.1:9"], "--dask", marks=pytest.mark.slow
-        ),
+        (["sweep", FIG12, "--param", "K1=1:2:2", "--dask", "127.0.0.1:9"], "--dask"),
     ],
 )
 def test_bad_input_exits_2_and_writes_nothing(tmp_path, capsys, argv, option):

@@ -114,7 +114,7 @@ def test_reduced_suite_is_deterministic(tmp_path):
         (["--suite", "random", "--dask", "local:0"], "--dask"),
         (["--suite", "random", "--dask", "local:two"], "--dask"),
         (["--dask", "local:2"], "--dask"),  # the named suite runs in the process
-        pytest.param(["--suite", "random", "--dask", "127.0.0.1:9"], "--dask", marks=pytest.mark.slow),  # 5 s timeout
+        (["--suite", "random", "--dask", "127.0.0.1:9"], "--dask"),  # refused at once (runner.check_dask)
     ],
 )
 def test_cli_refuses_bad_random_settings_before_any_work(argv, option, tmp_path, capsys):

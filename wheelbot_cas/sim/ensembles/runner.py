@@ -291,6 +291,7 @@ def dask_client(spec: str, timeout: float = 5.0):
             n_workers=what, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=50
         )
         return distributed.Client(cluster)
+    check_dask(spec, timeout)  # a refused TCP address fails at once, not after the client's retries
     try:
         return distributed.Client(what, timeout=f"{timeout}s")
     except (OSError, TimeoutError, ValueError) as err:
