@@ -1,5 +1,6 @@
 """The C batch integrator: backend "c" equals the vm backend; batch metrics, early exit, errors."""
 
+import ctypes
 import dataclasses
 
 import casadi as ca
@@ -170,6 +171,39 @@ def test_simd_lanes_match_the_scalar_path(name, t_final, isa):
     np.testing.assert_allclose(b.trajectory, a.trajectory, rtol=0, atol=1e-9)
     for k in ("t_reach", "final_distance", "min_clearance", "max_abs_u", "max_abs_omega", "path_length"):
         np.testing.assert_allclose(b.metrics[k], a.metrics[k], rtol=1e-9, atol=1e-12)
+
+
+@pytest.mark.parametrize("simd", [False, "avx2"])
+def test_wb_batch_run_is_one_wrapper_of_the_ex_entry_in_both_drivers(simd):
+    """Both drivers carry the one ``BATCH_RUN_C`` text, and calling it gives ``wb_batch_run_ex``'s run."""
+    if simd and simd not in ISAS:
+        pytest.skip(f"this machine has no {simd}")
+    s = _short("fig12-two-obstacles", 20.0)
+    p = build_problem(s)
+    tg = TARGETS[simd, "double"] if simd else False
+    src = batch.batch_sources(p.law, simd=tg, spec=p.spec, n=s.field.n)["wb_batch.c"]
+    assert src.count(batch.BATCH_RUN_C) == 1 and src.count("int wb_batch_run(") == 1
+    starts = np.array([s.start, (9.0, 11.0, 1.0), (11.0, 9.0, -2.0)])
+    ref = batch.simulate_batch(s, starts, early_exit=False, threads=1, simd=simd)
+    lib = batch.batch_library(p.law, simd=tg, spec=p.spec, n=s.field.n)
+    M, N = starts.shape[0], s.sim.steps
+    X = np.zeros((lib.nx, M))
+    X[:3] = starts.T
+    P = np.ascontiguousarray(p.param_vector(), dtype=float)
+    obs = np.array([[o.x, o.y] for o in s.obstacles], dtype=float).ravel()
+    ints = [np.zeros(M, np.int32) for _ in range(2)]
+    dbls = [np.zeros(M) for _ in range(6)]
+
+    def ptr(a):
+        return a.ctypes.data_as(ctypes.c_void_p)
+
+    rc = lib.lib.wb_batch_run(
+        M, N, s.sim.dt, ptr(P), 0, ptr(X), s.sim.tol, s.target[0], s.target[1], obs.size // 2, ptr(obs),
+        -np.inf, 0, 1, None, 0, *(ptr(a) for a in ints), *(ptr(a) for a in dbls), 1,
+    )  # fmt: skip
+    assert rc == 0
+    np.testing.assert_array_equal(X.T, ref.final)
+    np.testing.assert_array_equal(ints[1], ref.metrics["steps"])
 
 
 @pytest.mark.parametrize("path", bundled_scenarios(), ids=lambda p: p.stem)

@@ -223,16 +223,21 @@ int wb_batch_run_ex(int M, int N, double dt, const double *P, int p_stride, doub
                    noise ? noise + (size_t)i * noise_stride : 0, u_lim, w_lim, max_ua, max_wa, sat_u, sat_w);
     return 0;
 }}
+"""
 
+#: The entry ``wb_batch_run`` (one parameter set, one collision radius, no stall, no plant) as a
+#: wrapper of ``wb_batch_run_ex``; appended by :func:`batch_sources` to either driver (plain C, not a
+#: ``str.format`` template).
+BATCH_RUN_C = """\
 int wb_batch_run(int M, int N, double dt, const double *P, int p_stride, double *X, double tol, double tx,
                  double ty, int n_obs, const double *obs, double r_col, int early_exit, int stride, double *traj,
                  int n_samples, int *status, int *steps, double *t_reach, double *final_d, double *min_clear,
                  double *max_u, double *max_w, double *path, int n_threads)
-{{
+{
     return wb_batch_run_ex(M, N, dt, P, p_stride, X, tol, tx, ty, n_obs, obs, 0, &r_col, 0, early_exit, stride, traj,
                            n_samples, status, steps, t_reach, final_d, min_clear, max_u, max_w, path, 0.0, tol, 0,
                            n_threads, 0, 0, 0.0, 0.0, 0, 0, 0, 0);
-}}
+}
 """
 
 
@@ -337,7 +342,7 @@ def batch_sources(
     fmt["plant"] = int(plant is not None)
     nx = steps[0].size1_in(0)
     if not simd:
-        files["wb_batch.c"] = DRIVER_C.format(nx=nx, header="wb_batch_step.h", **fmt)
+        files["wb_batch.c"] = DRIVER_C.format(nx=nx, header="wb_batch_step.h", **fmt) + "\n" + BATCH_RUN_C
         return files
     from wheelbot_cas.tape import vector_c
 
@@ -352,7 +357,7 @@ def batch_sources(
     fmt["steps_table"] = ", ".join(f.name() for f in steps)
     driver = vector_c.DRIVER_SIMD_C.format(nx=nx, **{k: v for k, v in fmt.items() if k not in ("table", "plant")})
     lanes = "".join(c.prep + c.lanes for c in codes)
-    files["wb_batch.c"] = head + vector_c.vector_header(tg) + lanes + driver
+    files["wb_batch.c"] = head + vector_c.vector_header(tg) + lanes + driver + "\n" + BATCH_RUN_C
     return files
 
 

@@ -761,7 +761,8 @@ static void wb_run_block(int i0, int nl, int M, int N, double dt, const double *
 
 /* The scalar driver's entry (wheelbot_cas.sim.batch.DRIVER_C): per trajectory i the parameters
  * P + i*p_stride, obstacles obs + i*obs_stride and collision radius r_col[i*r_col_stride]; the stall
- * exit (status 4) when n_stall > 0. No plant: noise must be NULL (the plant arguments are unused). */
+ * exit (status 4) when n_stall > 0. No plant: noise must be NULL (the plant arguments are unused).
+ * wheelbot_cas.sim.batch.BATCH_RUN_C (wb_batch_run) follows, the same for both drivers. */
 int wb_batch_run_ex(int M, int N, double dt, const double *P, int p_stride, double *X, double tol, double tx,
                     double ty, int n_obs, const double *obs, int obs_stride, const double *r_col, int r_col_stride,
                     int early_exit, int stride, double *traj, int n_samples, int *status, int *steps,
@@ -784,15 +785,5 @@ int wb_batch_run_ex(int M, int N, double dt, const double *P, int p_stride, doub
                      path, r_stall, d_stall, n_stall);
     }}
     return 0;
-}}
-
-int wb_batch_run(int M, int N, double dt, const double *P, int p_stride, double *X, double tol, double tx,
-                 double ty, int n_obs, const double *obs, double r_col, int early_exit, int stride, double *traj,
-                 int n_samples, int *status, int *steps, double *t_reach, double *final_d, double *min_clear,
-                 double *max_u, double *max_w, double *path, int n_threads)
-{{
-    return wb_batch_run_ex(M, N, dt, P, p_stride, X, tol, tx, ty, n_obs, obs, 0, &r_col, 0, early_exit, stride, traj,
-                           n_samples, status, steps, t_reach, final_d, min_clear, max_u, max_w, path, 0.0, tol, 0,
-                           n_threads, 0, 0, 0.0, 0.0, 0, 0, 0, 0);
 }}
 """
