@@ -50,6 +50,11 @@ def test_bench_json_schema(quick_bench):
         data["sim_ns_per_step"]["batch-c-1-thread"] / data["sim_ns_per_step"]["batch-c-all-threads"]
     )
     assert _positive(sc["cpu_ns_per_step_all_threads"]) and _positive(sc["cores_busy_all_threads"])
+    pr = sc["machine_probe"]
+    assert set(pr) == {"throughput", "latency"}
+    for v in pr.values():
+        assert all(_positive(x) for x in v.values())
+        assert v["rise"] == pytest.approx(v["cpu_ns_per_iter_all_threads"] / v["cpu_ns_per_iter_1_thread"])
     assert data["simd"]["isa"] == data["simd"]["available"][0] and data["simd"]["lanes"] in (4, 8)
     assert "avx2" in data["machine"]["vector_features"]
     ir = data["callgrind_ir_per_step"]
@@ -108,3 +113,35 @@ def test_the_scaling_sentence_blames_other_processes_only_when_the_process_lacke
     assert "1.806×" in alone  # 2 · 205 / 227: what the CPU time allows with every core
     shared = bench.scaling_sentence(_scaling(1.2))
     assert "other processes held the rest" in shared and "1.20 of 2" in shared
+
+
+def _probed(engine_all, tp_rise, lt_rise):
+    r = _scaling(1.99)
+    r["scaling"]["cpu_ns_per_step_all_threads"] = engine_all  # 1 thread: 205 ns
+    r["scaling"]["machine_probe"] = {
+        k: {"cpu_ns_per_iter_1_thread": 2.0, "cpu_ns_per_iter_all_threads": 2.0 * v, "rise": v}
+        for k, v in (("throughput", tp_rise), ("latency", lt_rise))
+    }
+    return r
+
+
+def test_the_probe_sentence_says_whose_the_cpu_rise_is():
+    # engine +30 %, the register-only loop +28 % (throughput): the machine's
+    machine = bench.scaling_sentence(_probed(266.5, 1.28, 1.02))
+    assert "+28 %" in machine and "+2 %" in machine and "is the machine's" in machine
+    # engine +30 %, the loop +3 %: the engine's own
+    own = bench.probe_sentence(_probed(266.5, 1.03, 1.01))
+    assert "its own overhead beyond the machine's" in own and "+30 %" in own
+    assert bench.probe_sentence(_scaling(1.99)) == ""  # a result without the probe (older bench.json)
+    shared = _probed(266.5, 1.28, 1.02)
+    shared["scaling"]["cores_busy_all_threads"] = 1.2
+    assert "register-only" not in bench.scaling_sentence(shared)  # lacking cores: the load, not judged
+
+
+def test_the_machine_probe_measures_per_thread_cpu_of_a_register_loop():
+    pr = bench.machine_probe(2, quick=True, repeats=1)
+    assert pr is not None and set(pr) == {"throughput", "latency"}
+    for v in pr.values():
+        assert _positive(v["cpu_ns_per_iter_1_thread"]) and _positive(v["cpu_ns_per_iter_all_threads"])
+    # 24 chains per iteration cost more CPU than one multiply-add
+    assert pr["throughput"]["cpu_ns_per_iter_1_thread"] > pr["latency"]["cpu_ns_per_iter_1_thread"]

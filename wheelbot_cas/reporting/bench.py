@@ -56,6 +56,45 @@ BEFORE_PER_RUN_IR_PER_STEP = {"simd avx2, lean step": 761}
 #: a process that kept at least this fraction of its threads' cores busy had the machine to itself
 #: for the scaling measurement (the rest is its own overhead, not other processes)
 BUSY_FRACTION_ALONE = 0.95
+#: the engine's CPU rise with every thread counts as the machine's when it is within this many
+#: percentage points of the machine probe's (:func:`machine_probe`)
+PROBE_MARGIN_POINTS = 5.0
+
+#: C of the machine probe: per thread, ``n`` iterations of ``chains`` independent multiply-add chains
+#: (1: one dependent chain, latency-bound; 24: throughput-bound on the FP units), in registers (no
+#: memory traffic, no libm, no shared data, equal work per thread: nothing for OpenMP to wait on).
+PROBE_C = """\
+#define _POSIX_C_SOURCE 200112L
+#include <time.h>
+/* Returns the threads' CPU seconds inside the loop, summed (the implicit barrier's wait excluded). */
+double wb_probe(long n, int chains, int threads, double m, double c, double *check);
+double wb_probe(long n, int chains, int threads, double m, double c, double *check) /* m, c: unknown to the compiler */
+{
+    double s = 0, cpu = 0;
+    (void)threads;
+#ifdef _OPENMP
+#pragma omp parallel num_threads(threads) reduction(+ : s, cpu)
+#endif
+    {
+        double a[24];
+        long i;
+        int j;
+        struct timespec t0, t1;
+        for (j = 0; j < 24; ++j) a[j] = j + 1.0;
+        clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t0);
+        if (chains == 1)
+            for (i = 0; i < n; ++i) a[0] = a[0] * m + c;
+        else
+            for (i = 0; i < n; ++i)
+                for (j = 0; j < 24; ++j) a[j] = a[j] * m + c;
+        clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t1);
+        for (j = 0; j < 24; ++j) s += a[j];
+        cpu += (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
+    }
+    *check = s;
+    return cpu;
+}
+"""
 
 
 def _best(fn, repeats: int) -> tuple[float, float]:
@@ -168,6 +207,49 @@ def callgrind_ir_per_step(lib_path: str, problem, starts: np.ndarray, nx: int, s
     return int(m.group(1)) / (M * steps) if m else None
 
 
+def machine_probe(threads: int, quick: bool = False, repeats: int = 3) -> dict | None:
+    """CPU time per iteration of :data:`PROBE_C` on 1 thread and on ``threads`` threads at once
+    (each thread's CPU time inside its loop, so a wait at OpenMP's barrier does not count; best of
+    ``repeats``).
+
+    The probe has no memory traffic, no shared data and equal work per thread, so a rise of its
+    CPU time per iteration with every thread running is the machine's (a lower clock with every core
+    busy, physical cores shared between virtual CPUs or with other guests), not OpenMP's or the
+    engine's. ``throughput``: 24 independent chains (the FP units' throughput, what two hardware
+    threads on one core share); ``latency``: one dependent chain (the clock). Each entry:
+    ``cpu_ns_per_iter_1_thread``, ``cpu_ns_per_iter_all_threads`` (per thread), ``rise`` (their
+    ratio). None without a C compiler with OpenMP.
+    """
+    import ctypes
+
+    from wheelbot_cas.build import compiler as cbuild
+
+    try:
+        build = cbuild.build_shared(
+            "wb_probe", {"wb_probe.c": PROBE_C}, ("-fopenmp",), link_flags=("-fopenmp",), variant="machine probe"
+        )
+    except (cbuild.CompileError, cbuild.CompilerNotFoundError):
+        return None
+    fn = cbuild.load(build).wb_probe
+    fn.argtypes = [ctypes.c_long, ctypes.c_int, ctypes.c_int, ctypes.c_double, ctypes.c_double, ctypes.c_void_p]
+    fn.restype = ctypes.c_double
+    check = ctypes.c_double()
+    out = {}
+    for name, chains, n in (("throughput", 24, 2_000_000), ("latency", 1, 20_000_000)):
+        n = n // 10 if quick else n
+        per = {}
+        for th in (1, threads):
+            fn(n // 10, chains, th, 0.999999999, 1e-9, ctypes.byref(check))
+            cpu = min(fn(n, chains, th, 0.999999999, 1e-9, ctypes.byref(check)) for _ in range(repeats))
+            per[th] = cpu / (n * th) * 1e9
+        out[name] = {
+            "cpu_ns_per_iter_1_thread": per[1],
+            "cpu_ns_per_iter_all_threads": per[threads],
+            "rise": per[threads] / per[1],
+        }
+    return out
+
+
 def measure(quick: bool = False, progress: Callable[[str], None] = lambda _m: None) -> dict:
     """Run every measurement; returns the ``bench.json`` object."""
     from wheelbot_cas.build.compiler import OPT_FLAGS, STRICT_FLAGS
@@ -236,6 +318,8 @@ def measure(quick: bool = False, progress: Callable[[str], None] = lambda _m: No
     for key, th in (("batch-c-1-thread", 1), ("batch-c-all-threads", threads)):
         t = _best(lambda th=th: batch.simulate_batch(sb, starts, early_exit=False, threads=th), reps)
         put(sim, key, t, M * z["batch_steps"])
+    progress("bench: machine probe (register-only loop, 1 thread and all)")
+    probe = machine_probe(threads, quick, reps)  # right after the batch runs: the same machine state
     tg = batch.simd_target()
 
     # design choices measured side by side, one thread: the library of each is swapped in
@@ -346,6 +430,7 @@ def measure(quick: bool = False, progress: Callable[[str], None] = lambda _m: No
             "cores_busy_all_threads": cpu_sim["batch-c-all-threads"] / sim["batch-c-all-threads"],
             "load_average_1min_start": load,
             "load_average_1min_end": load_end,
+            "machine_probe": probe,
         },
         "simd": {
             "isa": tg.isa if tg else None,
@@ -389,7 +474,8 @@ def scaling_sentence(result: dict) -> str:
 
     A process that kept at least :data:`BUSY_FRACTION_ALONE` of its threads' cores busy had them to
     itself: the shortfall is the run's own extra CPU time (OpenMP, the wait for the last block, a
-    lower clock with every core busy). Otherwise other processes held cores for part of the run, and
+    lower clock with every core busy); :func:`probe_sentence` then says how much of its CPU rise
+    the machine itself shows. Otherwise other processes held cores for part of the run, and
     the wall ratio measures the machine's load, not the engine.
     """
     sc = result["scaling"]
@@ -406,12 +492,32 @@ def scaling_sentence(result: dict) -> str:
         return (
             f"{cpu}. The process kept {busy:.2f} of its {n} threads' cores busy (1-minute load {load_text} at "
             "the start, this process included): it had the cores, so the shortfall from "
-            f"{n}× is its own extra CPU time, not other processes."
+            f"{n}× is its own extra CPU time, not other processes." + probe_sentence(result)
         )
     return (
         f"{cpu}. The process kept only {busy:.2f} of {n} cores busy (1-minute load {load_text} at the start): "
         "other processes held the rest, so the wall-time ratio measures the machine's load, not the engine."
     )
+
+
+def probe_sentence(result: dict) -> str:
+    """Whose the CPU rise with every thread is, from the machine probe of a :func:`measure` result
+    (empty when the result has none): the machine's when the engine's rise is within
+    :data:`PROBE_MARGIN_POINTS` of the probe's larger one, else the engine's own beyond it."""
+    sc = result["scaling"]
+    pr = sc.get("machine_probe")
+    if not pr:
+        return ""
+    rise = 100 * (sc["cpu_ns_per_step_all_threads"] / sc["cpu_ns_per_step_1_thread"] - 1)
+    tp, lt = (100 * (pr[k]["rise"] - 1) for k in ("throughput", "latency"))
+    text = (
+        f" A register-only loop (no memory, no shared data, equal work per thread) on the same machine right "
+        f"after: CPU per iteration {tp:+.0f} % with every thread busy (24 independent chains), {lt:+.0f} % "
+        "(one dependent chain)"
+    )
+    if rise <= max(tp, lt) + PROBE_MARGIN_POINTS:
+        return text + f": the engine's {rise:+.0f} % is the machine's (its clock or shared cores), not its own."
+    return text + f": the engine's {rise:+.0f} % is more, its own overhead beyond the machine's."
 
 
 def markdown(result: dict) -> str:
