@@ -492,7 +492,7 @@ def scaling_sentence(result: dict) -> str:
         return (
             f"{cpu}. The process kept {busy:.2f} of its {n} threads' cores busy (1-minute load {load_text} at "
             "the start, this process included): it had the cores, so the shortfall from "
-            f"{n}× is its own extra CPU time, not other processes." + probe_sentence(result)
+            f"{n}× is extra CPU time of its own threads, not other processes." + probe_sentence(result)
         )
     return (
         f"{cpu}. The process kept only {busy:.2f} of {n} cores busy (1-minute load {load_text} at the start): "
