@@ -34,6 +34,7 @@ from wheelbot_cas.base.atomic import AtomicWriter
 from wheelbot_cas.config.mpc_settings import TERMINALS
 from wheelbot_cas.config.mpc_solvers import NLP_FUNCTIONS, SOLVER_RECORDS
 from wheelbot_cas.config.scenario import ScenarioError, parse_scenario, resolve_scenario
+from wheelbot_cas.reporting.cells import cell
 from wheelbot_cas.sim.result import SimulationResult, total_variation
 from wheelbot_cas.simulation import simulate
 
@@ -596,16 +597,6 @@ def compare_json(cases, controllers, results, tuned: dict | None = None) -> dict
     }
 
 
-def _fmt(v, digits=4):
-    if v is None:
-        return "—"
-    if isinstance(v, bool):
-        return "yes" if v else "no"
-    if isinstance(v, int):
-        return str(v)
-    return f"{v:.{digits}g}"
-
-
 def _winners(rows: list[dict], key: str, best=min, only_reached=True) -> list[str]:
     pool = [r for r in rows if r[key] is not None and (r["reached"] or not only_reached)]
     if not pool:
@@ -659,9 +650,9 @@ def compare_markdown(obj: dict) -> str:
         ]
         for r in rows:
             L.append(
-                f"| `{r['controller']}` | {_fmt(r['reached'])} | {_fmt(r['t_reach'])} | {_fmt(r['path_length'])} | "
-                f"{_fmt(r['min_clearance'])} | {_fmt(r['saturation_u'])} | {_fmt(r['saturation_omega'])} | "
-                f"{_fmt(r['tv_u'])} | {_fmt(r['tv_omega'])} | {_fmt(r['failed_updates'])} |"
+                f"| `{r['controller']}` | {cell(r['reached'])} | {cell(r['t_reach'])} | {cell(r['path_length'])} | "
+                f"{cell(r['min_clearance'])} | {cell(r['saturation_u'])} | {cell(r['saturation_omega'])} | "
+                f"{cell(r['tv_u'])} | {cell(r['tv_omega'])} | {cell(r['failed_updates'])} |"
             )
         verdicts = []
         reached = [r["controller"] for r in rows if r["reached"]]
@@ -857,7 +848,7 @@ def timings_markdown(obj: dict) -> str:
         L.append(
             f"| {r['case']} | `{r['controller']}` | {r['updates']} | {ms(r['time_first'])} | {ms(r['time_median'])} | "
             f"{ms(r['time_p95'])} | {ms(r['time_p99'])} | {ms(r['time_max'])} | {ms(r['deadline'])} | "
-            f"{_fmt(r['deadline_misses'])} | {ms(r['feedback_median'])} | {_fmt(r['iterations_median'])} | {status} |"
+            f"{cell(r['deadline_misses'])} | {ms(r['feedback_median'])} | {cell(r['iterations_median'])} | {status} |"
         )
     L += [
         "",
@@ -877,9 +868,9 @@ def timings_markdown(obj: dict) -> str:
     for b in obj["benchmark"]:
         L.append(
             f"| {b['variant']} | {b['functions']} | {b['solves']} | {b['failed']} | "
-            f"{_fmt(b['iterations_median'])} | {ms(b['time_first'])} | {ms(b['time_median'])} | {ms(b['time_p95'])} | "
+            f"{cell(b['iterations_median'])} | {ms(b['time_first'])} | {ms(b['time_median'])} | {ms(b['time_p95'])} | "
             f"{ms(b['time_p99'])} | {ms(b['time_max'])} | {b['time_p99'] / b['time_median']:.2f} | "
-            f"{_fmt(b['deadline_misses'])} | {ms(b['feedback_median'])} | {ms(b['feedback_p99'])} | "
+            f"{cell(b['deadline_misses'])} | {ms(b['feedback_median'])} | {ms(b['feedback_p99'])} | "
             f"{b['time_median'] / ref:.2f} | {b['target'] * 1e3:g} | {b['time_median'] / b['target']:.2f} | "
             f"{ms(b['time_solver_median'])} | {ms(b['time_functions_median'])} | {ms(b['time_linsol_median'])} | "
             f"{b['load'][0]:.2f} |"
@@ -901,8 +892,8 @@ def timings_markdown(obj: dict) -> str:
         L.append(
             f"| {b['variant']} | {ms(b['cpu_median'])} | {ms(b['cpu_p95'])} | {ms(b['cpu_p99'])} | "
             f"{ms(b['cpu_max'])} | {b['cpu_p99'] / b['cpu_median']:.2f} | {b['time_p99'] / b['time_median']:.2f} | "
-            f"{_fmt(b['iterations_median'])} | {_fmt(b['iterations_p95'])} | {_fmt(b['iterations_max'])} | "
-            f"{_fmt(b['sqp_iterations_max'])} |"
+            f"{cell(b['iterations_median'])} | {cell(b['iterations_p95'])} | {cell(b['iterations_max'])} | "
+            f"{cell(b['sqp_iterations_max'])} |"
         )
     L += [
         "",

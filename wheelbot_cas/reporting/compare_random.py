@@ -32,6 +32,7 @@ import numpy as np
 
 from wheelbot_cas.base.atomic import AtomicWriter
 from wheelbot_cas.config.scenario import ScenarioError, parse_scenario
+from wheelbot_cas.reporting.cells import cell
 from wheelbot_cas.reporting.compare import CONTROLLERS, Case, Controller, round_significant, scenario_data, table1
 
 SCHEMA = "wheelbot-cas/compare-random/1"
@@ -705,10 +706,6 @@ def validate_random(obj: dict) -> None:
 
 # ---------------------------------------------------------------------------
 # files
-def _fmt(v):
-    return "—" if v is None else (str(v) if isinstance(v, int) else f"{v:.4g}")
-
-
 def random_markdown(obj: dict) -> str:
     """``compare-random.md``: summary and statistics first, then the tuning and the settings."""
     st, s = obj["statistics"], obj["settings"]
@@ -730,16 +727,16 @@ def random_markdown(obj: dict) -> str:
     for p in st["paired"]:
         if p["law"] == best_law:
             diff = (
-                f"t_reach(law) − t_reach(MPC) = {_fmt(p['t_reach_diff_mean'])} s on average over the "
-                f"{p['both_reached']} cases both reached (95 % CI {_fmt(p['t_reach_diff_low'])} … "
-                f"{_fmt(p['t_reach_diff_high'])} s; the law faster in {p['law_faster']})"
+                f"t_reach(law) − t_reach(MPC) = {cell(p['t_reach_diff_mean'])} s on average over the "
+                f"{p['both_reached']} cases both reached (95 % CI {cell(p['t_reach_diff_low'])} … "
+                f"{cell(p['t_reach_diff_high'])} s; the law faster in {p['law_faster']})"
                 if p["both_reached"]
                 else "no case both reached"
             )
             L.append(
                 f"- `{p['law']}` vs `{p['mpc']}`: reached {per[p['law']]['success_rate']:.0%} vs "
                 f"{per[p['mpc']]['success_rate']:.0%} of {p['cases']}; only the law {p['law_only']}, only the MPC "
-                f"{p['mpc_only']} (McNemar exact p = {_fmt(p['mcnemar_p'])}); {diff}."
+                f"{p['mpc_only']} (McNemar exact p = {cell(p['mcnemar_p'])}); {diff}."
             )
     failed = [r for r in obj["results"] if r["failed_updates"] and r["outcome"] != "reached"]
     if failed:
@@ -765,11 +762,11 @@ def random_markdown(obj: dict) -> str:
         o = c["outcomes"]
         gains = ", ".join(f"{g} = {v:g}" for g, v in k["gains"].items()) if k["gains"] else "—"
         L.append(
-            f"| `{k['name']}` | {gains} | {o['reached']}/{c['runs']} | {_fmt(c['success_rate'])} | "
-            f"{_fmt(c['wilson_low'])} … {_fmt(c['wilson_high'])} | {o['stalled']} | {o['collision']} | "
-            f"{o['timeout']} | {o['non-finite']} | {_fmt(c['t_reach_median'])} | {_fmt(c['path_length_median'])} | "
-            f"{_fmt(c['min_clearance_min'])} | {_fmt(c['saturation_u_median'])} | "
-            f"{_fmt(c['runs_with_failed_updates'])} |"
+            f"| `{k['name']}` | {gains} | {o['reached']}/{c['runs']} | {cell(c['success_rate'])} | "
+            f"{cell(c['wilson_low'])} … {cell(c['wilson_high'])} | {o['stalled']} | {o['collision']} | "
+            f"{o['timeout']} | {o['non-finite']} | {cell(c['t_reach_median'])} | {cell(c['path_length_median'])} | "
+            f"{cell(c['min_clearance_min'])} | {cell(c['saturation_u_median'])} | "
+            f"{cell(c['runs_with_failed_updates'])} |"
         )
     L += [
         "",
@@ -786,8 +783,8 @@ def random_markdown(obj: dict) -> str:
     for p in st["paired"]:
         L.append(
             f"| `{p['law']}` | `{p['mpc']}` | {p['cases']} | {p['both_reached']} | {p['law_only']} | {p['mpc_only']} | "
-            f"{_fmt(p['mcnemar_p'])} | {_fmt(p['t_reach_diff_mean'])} | {_fmt(p['t_reach_diff_low'])} … "
-            f"{_fmt(p['t_reach_diff_high'])} | {_fmt(p['t_reach_diff_median'])} | {p['law_faster']} |"
+            f"{cell(p['mcnemar_p'])} | {cell(p['t_reach_diff_mean'])} | {cell(p['t_reach_diff_low'])} … "
+            f"{cell(p['t_reach_diff_high'])} | {cell(p['t_reach_diff_median'])} | {p['law_faster']} |"
         )
     grid = ", ".join(f"{k} ∈ {{{', '.join(f'{v:g}' for v in vs)}}}" for k, vs in s["grid"].items())
     L += [
@@ -801,7 +798,7 @@ def random_markdown(obj: dict) -> str:
         "|---|---|---|---|---|",
     ]
     for law, t in obj["tuning"].items():
-        L.append(f"| `{law}` | {t['K1']:g} | {t['Ks']:g} | {t['reached']}/{t['of']} | {_fmt(t['median_t_reach'])} |")
+        L.append(f"| `{law}` | {t['K1']:g} | {t['Ks']:g} | {t['reached']}/{t['of']} | {cell(t['median_t_reach'])} |")
     L += ["", "Distributions: [compare-random.png](compare-random.png) (box plots over the test cases).", ""]
     return "\n".join(L)
 

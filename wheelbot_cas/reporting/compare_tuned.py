@@ -32,6 +32,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from wheelbot_cas.reporting.cells import cell
+
 #: The saturating plant of the section (``[plant]``: u and ω clipped to the robot's limits).
 SATURATING = {"saturate": True}
 #: The plant with noise and delay: saturation, a 5-step (0.05 s) input delay, measurement noise.
@@ -101,18 +103,8 @@ def validate_tuned(obj: dict, cases: list[str], where: str = "compare.json tuned
 
 # ---------------------------------------------------------------------------
 # markdown
-def _f(v, digits=4):
-    if v is None:
-        return "—"
-    if isinstance(v, bool):
-        return "yes" if v else "no"
-    if isinstance(v, int):
-        return str(v)
-    return f"{v:.{digits}g}"
-
-
 def _mmm(d):
-    return "—" if d is None else f"{_f(d['min'])} / {_f(d['median'])} / {_f(d['max'])}"
+    return "—" if d is None else f"{cell(d['min'])} / {cell(d['median'])} / {cell(d['max'])}"
 
 
 def _pct(v):
@@ -293,7 +285,7 @@ def markdown(compare_obj: dict) -> list[str]:
         "|---|---|---|---|---|---|",
     ]
     for law, v in t["tuning"].items():
-        L.append(f"| `{law}` | {v['K1']:g} | {v['Ks']:g} | {v['reached']}/{v['of']} | {_f(v['median_t_reach'])} | "
+        L.append(f"| `{law}` | {v['K1']:g} | {v['Ks']:g} | {v['reached']}/{v['of']} | {cell(v['median_t_reach'])} | "
                  f"{v['points']} |")  # fmt: skip
     L += ["", "What changed from the paper-gains table, and why:", "", *verdicts(compare_obj), ""]
     L += [
@@ -309,10 +301,10 @@ def markdown(compare_obj: dict) -> list[str]:
         g = gains[r["controller"]]
         gtxt = f"{g['K1']:g}, {g['Ks']:g}" if g else "—"
         L.append(
-            f"| {r['case']} | `{r['controller']}` | {gtxt} | {_f(r['reached'])} | {_f(r['t_reach'])} | "
-            f"{_f(r['path_length'])} | {_f(r['min_clearance'])} | {_f(r['omega_commanded'])} | "
-            f"{_f(r['omega_applied'])} | "
-            f"{_pct(r['omega_at_bound'])} | {_f(r['saturation_u_applied'])} | {_f(r['failed_updates'])} |"
+            f"| {r['case']} | `{r['controller']}` | {gtxt} | {cell(r['reached'])} | {cell(r['t_reach'])} | "
+            f"{cell(r['path_length'])} | {cell(r['min_clearance'])} | {cell(r['omega_commanded'])} | "
+            f"{cell(r['omega_applied'])} | "
+            f"{_pct(r['omega_at_bound'])} | {cell(r['saturation_u_applied'])} | {cell(r['failed_updates'])} |"
         )
     n_seeds = len(t["seeds"])
     L += [
@@ -331,7 +323,7 @@ def markdown(compare_obj: dict) -> list[str]:
     for r in t["spread"]:
         L.append(
             f"| {r['case']} | `{r['controller']}` | {r['reached']}/{r['seeds']} | {_mmm(r['t_reach'])} | "
-            f"{_mmm(r['min_clearance'])} | {_mmm(r['omega_commanded'])} | {_f(r['failed_updates'])} |"
+            f"{_mmm(r['min_clearance'])} | {_mmm(r['omega_commanded'])} | {cell(r['failed_updates'])} |"
         )
     L.append("")
     return L

@@ -1,0 +1,29 @@
+"""The table cell of the comparison reports (compare.md, its tuned section, compare-random.md).
+
+One formatter for every number a comparison table prints, so the reports read alike. It lives in a
+module of its own, below :mod:`~wheelbot_cas.reporting.compare` and
+:mod:`~wheelbot_cas.reporting.compare_tuned`: ``compare`` renders and checks the tuned section
+(it imports ``compare_tuned``), so ``compare_tuned`` cannot import ``compare`` without an import
+cycle (tests/test_architecture.py).
+"""
+
+from __future__ import annotations
+
+
+def cell(v, digits: int = 4) -> str:
+    """One table cell: ``—`` for None, yes/no for a bool, an int as is, a float to ``digits`` significant digits.
+
+    Parameters
+    ----------
+    v : None, bool, int or float
+        The value (already rounded in the JSON; the cell only prints it).
+    digits : int
+        Significant digits of a float (``format(v, f".{digits}g")``).
+    """
+    if v is None:
+        return "—"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, int):
+        return str(v)
+    return f"{v:.{digits}g}"
