@@ -27,3 +27,13 @@ def cell(v, digits: int = 4) -> str:
     if isinstance(v, int):
         return str(v)
     return f"{v:.{digits}g}"
+
+
+def min_median_max(d: dict | None) -> str:
+    """A ``{"min", "median", "max"}`` spread (over noise seeds) as ``min / median / max``; ``—`` for None."""
+    return "—" if d is None else f"{cell(d['min'])} / {cell(d['median'])} / {cell(d['max'])}"
+
+
+def percent(v: float | None) -> str:
+    """A fraction as a percentage to 3 significant digits; ``—`` for None."""
+    return "—" if v is None else f"{100 * v:.3g} %"

@@ -32,10 +32,10 @@ import numpy as np
 
 from wheelbot_cas.base.atomic import AtomicWriter
 from wheelbot_cas.config.scenario import ScenarioError, parse_scenario
-from wheelbot_cas.reporting.cells import cell
+from wheelbot_cas.reporting.cells import cell, min_median_max, percent
 from wheelbot_cas.reporting.compare import CONTROLLERS, Case, Controller, round_significant, scenario_data, table1
 
-SCHEMA = "wheelbot-cas/compare-random/1"
+SCHEMA = "wheelbot-cas/compare-random/2"
 #: Default number of cases (a third tunes, the rest tests): a few minutes on 2 cores.
 DEFAULT_CASES = 24
 #: Most cases ``--cases`` takes (every case costs one closed-loop MPC run per variant: seconds each).
@@ -222,12 +222,15 @@ def tune(
     return out
 
 
-def _mpc_row(case: Case, name: str) -> dict:
-    """One closed-loop MPC run of controller ``name`` on ``case``: its row of raw metrics (picklable: Dask)."""
+def _mpc_row(case: Case, name: str, plant: dict | None = None) -> dict:
+    """One closed-loop MPC run of controller ``name`` on ``case``: its row of raw metrics (picklable: Dask).
+
+    ``plant``: a ``[plant]`` table (:data:`PLANT_ROW_KEYS` are then added: the applied peaks and the time
+    at saturation, :func:`plant_row`); default the ideal plant."""
     from wheelbot_cas.simulation import simulate
 
     ctrl = next(k for k in CONTROLLERS if k.name == name)
-    r = simulate(_scenario(case, "mpc", mpc=ctrl.mpc))
+    r = simulate(_scenario(case, "mpc", mpc=ctrl.mpc, plant=plant))
     m, tr, rob = r.metrics, r.trajectory, r.scenario.robot
     outcome = "reached" if m["reached"] else "timeout"
     if not m["reached"] and m["min_clearance"] is not None and m["min_clearance"] < r.scenario.field.chi_b:
@@ -240,6 +243,7 @@ def _mpc_row(case: Case, name: str) -> dict:
         "saturation_u": float(np.max(np.abs(tr.u))) / rob.u_max,
         "saturation_omega": float(np.max(np.abs(tr.omega))) / rob.omega_max,
         "failed_updates": int(m["failed_updates"]),
+        **({} if plant is None else plant_row(m, table1()["robot"])),
     }
 
 
@@ -262,25 +266,28 @@ class _MPCStore:
     def __init__(self, folder: Path | None):
         self.dir = None if folder is None else Path(folder)
 
-    def _path(self, case: Case, name: str) -> Path:
+    def _path(self, job: tuple) -> Path:
         import hashlib
 
+        case, name, plant = (*job, None)[:3]
         ctrl = next(k for k in CONTROLLERS if k.name == name)
-        key = hashlib.sha256(repr(_scenario(case, "mpc", mpc=ctrl.mpc)).encode()).hexdigest()[:20]
+        key = hashlib.sha256(repr(_scenario(case, "mpc", mpc=ctrl.mpc, plant=plant)).encode()).hexdigest()[:20]
         return self.dir / f"mpc-{key}.json"
 
-    def load(self, case: Case, name: str) -> dict | None:
+    def load(self, job: tuple) -> dict | None:
+        """The stored row of ``job`` = (case, MPC name[, plant]), or None."""
         if self.dir is None:
             return None
         import json
 
         try:
-            row = json.loads(self._path(case, name).read_text())
+            row = json.loads(self._path(job).read_text())
         except (OSError, ValueError):
             return None  # absent, torn or foreign: run it again
-        return row if isinstance(row, dict) and tuple(row) == RESULT_KEYS[2:] else None
+        keys = RESULT_KEYS[2:] + (PLANT_ROW_KEYS if len(job) > 2 and job[2] else ())
+        return row if isinstance(row, dict) and tuple(row) == keys else None
 
-    def save(self, case: Case, name: str, row: dict) -> None:
+    def save(self, job: tuple, row: dict) -> None:
         if self.dir is None:
             return
         import json
@@ -288,7 +295,7 @@ class _MPCStore:
         import tempfile
 
         self.dir.mkdir(parents=True, exist_ok=True)
-        dest = self._path(case, name)
+        dest = self._path(job)
         fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp", dir=self.dir)
         try:
             with os.fdopen(fd, "w") as fh:
@@ -299,22 +306,23 @@ class _MPCStore:
             raise
 
 
-def _run_mpc(jobs: list[tuple[Case, str]], bars: bool, say, client=None, store: Path | None = None) -> list[dict]:
-    """Each (case, MPC controller) once in closed loop: here, or on the Dask ``client``'s workers (one task
-    each); finished rows are stored in ``store`` and reused by a rerun."""
+def _run_mpc(jobs: list[tuple], bars: bool, say, client=None, store: Path | None = None,
+             label: str = "test mpc") -> list[dict]:  # fmt: skip
+    """Each (case, MPC controller[, plant]) once in closed loop (:func:`_mpc_row`): here, or on the Dask
+    ``client``'s workers (one task each); finished rows are stored in ``store`` and reused by a rerun."""
     st = _MPCStore(store)
     rows: dict[int, dict] = {}
-    for i, (c, name) in enumerate(jobs):
-        row = st.load(c, name)
+    for i, job in enumerate(jobs):
+        row = st.load(job)
         if row is not None:
             rows[i] = row
-    bar = _bar(len(jobs), "test mpc", bars)
+    bar = _bar(len(jobs), label, bars)
     if bar is not None:
         bar.update(len(rows))
 
     def finished(i: int, row: dict, seconds: float | None = None) -> None:
         rows[i] = row
-        st.save(*jobs[i], row)
+        st.save(jobs[i], row)
         if bar is not None:
             bar.update(1)
         else:
@@ -418,8 +426,259 @@ def run_random(
         "results": results,
     }
     obj["statistics"] = statistics(obj)
+    obj["saturating"] = run_saturating(tuning, test, mpc, seed, bars, progress, client=client, store=store)
     validate_random(obj)
     return obj
+
+
+# ---------------------------------------------------------------------------
+# compare-random.md's section "tuned, on a saturating plant" (issue 16, item 3 on the random suite)
+#: Keys a run on a non-ideal plant adds to its row (after :data:`RESULT_KEYS`, whose ``saturation_u`` and
+#: ``saturation_omega`` are then the *commanded* peaks max |u|/u_max, max |ω|/ω_max): the applied peaks (after
+#: the plant's clipping) and, per input, the fraction of the samples and the time [s] with the commanded
+#: |input| above its limit (:func:`wheelbot_cas.sim.result.plant_metrics`).
+PLANT_ROW_KEYS = (
+    "saturation_u_applied",
+    "saturation_omega_applied",
+    "u_at_bound",
+    "omega_at_bound",
+    "u_at_bound_time",
+    "omega_at_bound_time",
+)
+#: Keys of one ``saturating.results`` entry (one run per test case x controller on the saturating plant).
+SATURATING_RESULT_KEYS = RESULT_KEYS + PLANT_ROW_KEYS
+#: Keys of one ``saturating.noisy_results`` entry (one run per test case x controller x noise seed).
+NOISY_RESULT_KEYS = ("case", "controller", "seed") + RESULT_KEYS[2:] + PLANT_ROW_KEYS
+#: Keys of one ``saturating.spread`` entry: per test case x controller, over the noise seeds (min / median / max).
+SPREAD_KEYS = (
+    "case",
+    "controller",
+    "seeds",
+    "reached",
+    "t_reach",
+    "min_clearance",
+    "saturation_omega",
+    "omega_at_bound",
+    "u_at_bound",
+    "failed_updates",
+)
+#: Keys of ``compare-random.json``'s ``saturating`` object.
+SATURATING_KEYS = (
+    "plant",
+    "noisy_plant",
+    "seeds",
+    "grid",
+    "criterion",
+    "mpc",
+    "tuning",
+    "controllers",
+    "results",
+    "statistics",
+    "noisy_results",
+    "spread",
+)
+
+
+def plant_row(m: dict, rob: dict) -> dict:
+    """The :data:`PLANT_ROW_KEYS` of a run from its metrics (``simulate``'s, or one batch run's as scalars)
+    and the robot's limits ``rob`` (Table 1)."""
+    return {
+        "saturation_u_applied": float(m["max_abs_u_applied"]) / rob["u_max"],
+        "saturation_omega_applied": float(m["max_abs_omega_applied"]) / rob["omega_max"],
+        "u_at_bound": float(m["u_saturated_fraction"]),
+        "omega_at_bound": float(m["omega_saturated_fraction"]),
+        "u_at_bound_time": float(m["u_saturated_time"]),
+        "omega_at_bound_time": float(m["omega_saturated_time"]),
+    }
+
+
+def _run_plant_laws(jobs: list[tuple[Case, str, dict]], plant: dict, seeds=None) -> list[list[dict]]:
+    """Each (case, law, gains) on the plant ``plant`` in the batch engine with the exits of :func:`_run_laws`
+    (reached, collision at χ_b, stall with the smallest K1 of ``jobs``); per job its rows (one per noise seed of
+    ``seeds``, or one), with :data:`PLANT_ROW_KEYS`.
+
+    Not through ``run_ensemble``: its chunks keep the ideal plant's metrics only (no applied inputs, no time at
+    saturation). The scalar driver, bit-identical to ``simulate(..., backend="vm")``; one thread.
+    """
+    from wheelbot_cas.sim.batch import simulate_batch
+    from wheelbot_cas.sim.ensembles.basin import stall_settings
+
+    rob = table1()["robot"]
+    scenarios = [_scenario(c, law, g, plant=plant) for c, law, g in jobs]
+    stall = stall_settings(scenarios[0], c=min(s.gains["K1"] for s in scenarios) * rob["u_max"])
+    n = 1 if seeds is None else len(seeds)
+    out = []
+    for sc in scenarios:
+        starts = np.repeat(np.array([sc.start], dtype=float), n, axis=0)
+        radius = np.full(n, sc.field.chi_b) if sc.obstacles else None
+        res = simulate_batch(sc, starts, collision_radius=radius, stall=stall, threads=1, simd=False,
+                             noise_seeds=None if seeds is None else np.asarray(seeds, dtype=np.int64))  # fmt: skip
+        rows = []
+        for i in range(n):
+            m = {k: v[i] for k, v in res.metrics.items()}
+            rows.append(
+                {
+                    "outcome": OUTCOMES[int(res.status[i])],
+                    "t_reach": None if math.isnan(m["t_reach"]) else float(m["t_reach"]),
+                    "path_length": float(m["path_length"]),
+                    "min_clearance": None if math.isnan(m["min_clearance"]) else float(m["min_clearance"]),
+                    "saturation_u": float(m["max_abs_u"]) / rob["u_max"],
+                    "saturation_omega": float(m["max_abs_omega"]) / rob["omega_max"],
+                    "failed_updates": None,
+                    **plant_row(m, rob),
+                }
+            )
+        out.append(rows)
+    return out
+
+
+def _rounded(row: dict) -> dict:
+    keep = ("case", "controller", "seed", "outcome", "failed_updates")
+    return {k: v if k in keep else _num(v) for k, v in row.items()}
+
+
+def spread(noisy_results: list[dict], cases: list[str], names: list[str]) -> list[dict]:
+    """``saturating.spread``: per case x controller the spread over the seeds of the (rounded) ``noisy_results``:
+    seeds, seeds reached, min / median / max of t_reach (the seeds that reached), clearance, commanded |ω|
+    peak and the fractions at saturation; failed MPC updates summed (None for a law)."""
+    by: dict[tuple[str, str], list[dict]] = {}
+    for r in noisy_results:
+        by.setdefault((r["case"], r["controller"]), []).append(r)
+
+    def mmm(rs, key):
+        v = [r[key] for r in rs if r[key] is not None]
+        return {"min": min(v), "median": _num(_median(v)), "max": max(v)} if v else None
+
+    out = []
+    for c in cases:
+        for k in names:
+            rs = by.get((c, k), [])
+            out.append(
+                {
+                    "case": c,
+                    "controller": k,
+                    "seeds": len(rs),
+                    "reached": sum(r["outcome"] == "reached" for r in rs),
+                    "t_reach": mmm(rs, "t_reach"),
+                    "min_clearance": mmm(rs, "min_clearance"),
+                    "saturation_omega": mmm(rs, "saturation_omega"),
+                    "omega_at_bound": mmm(rs, "omega_at_bound"),
+                    "u_at_bound": mmm(rs, "u_at_bound"),
+                    "failed_updates": None
+                    if any(r["failed_updates"] is None for r in rs)
+                    else sum(r["failed_updates"] for r in rs),
+                }
+            )
+    return out
+
+
+def run_saturating(tuning: tuple[Case, ...], test: tuple[Case, ...], mpc, seed: int, bars: bool = True,
+                   progress=None, *, client=None, store: Path | None = None) -> dict:  # fmt: skip
+    """The random suite's section "tuned, on a saturating plant": ``compare-random.json``'s ``saturating``.
+
+    The named suite's section (:mod:`wheelbot_cas.reporting.compare_tuned`, whose settings it uses) on the
+    random suite's split:
+
+    1. :func:`tune` on the *tuning* cases on the saturating plant
+       (:data:`~wheelbot_cas.reporting.compare_tuned.SATURATING`) over
+       :data:`~wheelbot_cas.reporting.compare_tuned.GRID` (K1 up to ω_max/u_max = 5, the largest (25)
+       admits; the ideal-plant tuning's :data:`GRID` stops at 2);
+    2. on the *test* cases, on the saturating plant: each law with those gains and with the paper's (batch
+       engine, the exits of the ideal-plant table) and the MPC
+       :data:`~wheelbot_cas.reporting.compare_tuned.MPC` as it is (or, when ``mpc`` lacks it, ``mpc[0]``);
+       the statistics of :func:`statistics` (Wilson intervals, McNemar, bootstrap);
+    3. the tuned laws and the MPC on the noisy plant (:data:`~wheelbot_cas.reporting.compare_tuned.NOISY`),
+       once per seed of :data:`~wheelbot_cas.reporting.compare_tuned.SEEDS`: every run (``noisy_results``)
+       and the spread over the seeds per case (:func:`spread`).
+
+    The MPC runs go through the suite's MPC runner (``client``, ``store``: Dask and the resume store).
+    """
+    from wheelbot_cas.reporting.compare_tuned import CRITERION, MPC, NOISY, SATURATING, SEEDS
+    from wheelbot_cas.reporting.compare_tuned import GRID as TGRID
+
+    say = progress or (lambda _m: None)
+    t0 = time.perf_counter()
+    tuned = tune(tuning, bars, grid=TGRID, plant=SATURATING, client=client, store=store)
+    for law, t in tuned.items():
+        t["points"] = len(grid_points(law, TGRID))
+    say(f"  compare --suite random: tuned on a saturating plant in {time.perf_counter() - t0:.1f} s")
+    paper = {k: table1()["gains"][k] for k in ("K1", "Ks")}
+    mpc_name = MPC if MPC in mpc else mpc[0]
+    ctrl = next(k for k in CONTROLLERS if k.name == mpc_name)
+    controllers, jobs, noisy_jobs = [], [], []
+    for law in LAWS:
+        for which, gains in (("tuned", {k: tuned[law][k] for k in ("K1", "Ks")}), ("paper", paper)):
+            name = f"{law}-{which}"
+            controllers.append({"name": name, "law": law, "gains": gains, "mpc": None})
+            jobs += [(c, law, gains, name) for c in test]
+            if which == "tuned":
+                noisy_jobs += [(c, law, gains, name) for c in test]
+    controllers.append({"name": mpc_name, "law": "mpc", "gains": None, "mpc": dict(ctrl.mpc)})
+    t0 = time.perf_counter()
+    rows = _run_plant_laws([j[:3] for j in jobs], SATURATING)
+    results = [{"case": j[0].name, "controller": j[3], **r[0]} for j, r in zip(jobs, rows, strict=True)]
+    mpc_rows = _run_mpc([(c, mpc_name, dict(SATURATING)) for c in test], bars, say, client=client, store=store,
+                        label="saturating mpc")  # fmt: skip
+    results += [{"case": c.name, "controller": mpc_name, **r} for c, r in zip(test, mpc_rows, strict=True)]
+    say(f"  compare --suite random: {len(results)} runs on the saturating plant in {time.perf_counter() - t0:.1f} s")
+    t0 = time.perf_counter()
+    noisy: dict[tuple[str, str, int], dict] = {}
+    rows = _run_plant_laws([j[:3] for j in noisy_jobs], NOISY, seeds=SEEDS)
+    for j, rs in zip(noisy_jobs, rows, strict=True):
+        for s, r in zip(SEEDS, rs, strict=True):
+            noisy[j[0].name, j[3], s] = r
+    mjobs = [(c, mpc_name, {**NOISY, "seed": s}) for c in test for s in SEEDS]
+    for (c, _, p), r in zip(mjobs, _run_mpc(mjobs, bars, say, client=client, store=store, label="noisy mpc"),
+                            strict=True):  # fmt: skip
+        noisy[c.name, mpc_name, p["seed"]] = r
+    names = [k["name"] for k in controllers if not k["name"].endswith("-paper")]
+    noisy_results = [
+        _rounded({"case": c.name, "controller": k, "seed": s, **noisy[c.name, k, s]})
+        for c in test
+        for k in names
+        for s in SEEDS
+    ]
+    say(f"  compare --suite random: {len(noisy_results)} runs with noise and delay in {time.perf_counter() - t0:.1f} s")
+    results = [_rounded(r) for r in results]
+    sec = {
+        "plant": dict(SATURATING),
+        "noisy_plant": dict(NOISY),
+        "seeds": list(SEEDS),
+        "grid": {k: list(v) for k, v in TGRID.items()},
+        "criterion": CRITERION,
+        "mpc": mpc_name,
+        "tuning": tuned,
+        "controllers": controllers,
+        "results": results,
+        "statistics": statistics({"settings": {"seed": seed}, "controllers": controllers, "results": results}),
+        "noisy_results": noisy_results,
+        "spread": spread(noisy_results, [c.name for c in test], names),
+    }
+    return sec
+
+
+def validate_saturating(sec: dict, test: list[str], seed: int, where: str = "compare-random.json saturating") -> None:
+    """Check ``saturating``: keys, one run per test case x controller (x seed), statistics and spread recomputable."""
+    if not isinstance(sec, dict) or tuple(sec) != SATURATING_KEYS:
+        raise ValueError(f"{where}: keys must be {list(SATURATING_KEYS)}")
+    names = [k["name"] for k in sec["controllers"]]
+    noisy = [k for k in names if not k.endswith("-paper")]
+    if sorted((r["case"], r["controller"]) for r in sec["results"]) != sorted((c, k) for c in test for k in names):
+        raise ValueError(f"{where}.results: must hold exactly one entry per test case x controller")
+    want = sorted((c, k, s) for c in test for k in noisy for s in sec["seeds"])
+    if sorted((r["case"], r["controller"], r["seed"]) for r in sec["noisy_results"]) != want:
+        raise ValueError(f"{where}.noisy_results: must hold one entry per test case x controller (tuned, MPC) x seed")
+    for part, keys in (("results", SATURATING_RESULT_KEYS), ("noisy_results", NOISY_RESULT_KEYS)):
+        for r in sec[part]:
+            if tuple(r) != keys:
+                raise ValueError(f"{where}.{part}[{r.get('case')}, {r.get('controller')}]: keys must be {keys}")
+            if r["outcome"] not in OUTCOMES.values() or (r["outcome"] == "reached") != (r["t_reach"] is not None):
+                raise ValueError(f"{where}.{part}[{r['case']}, {r['controller']}]: t_reach exactly when reached")
+    if sec["statistics"] != statistics({"settings": {"seed": seed}, "controllers": sec["controllers"],
+                                        "results": sec["results"]}):  # fmt: skip
+        raise ValueError(f"{where}.statistics: not those of its results")
+    if sec["spread"] != spread(sec["noisy_results"], test, noisy):
+        raise ValueError(f"{where}.spread: not that of its noisy_results")
 
 
 # ---------------------------------------------------------------------------
@@ -687,7 +946,7 @@ def validate_random(obj: dict) -> None:
     where = "compare-random.json"
     if not isinstance(obj, dict) or obj.get("schema") != SCHEMA:
         raise ValueError(f"{where}: schema must be {SCHEMA!r}")
-    keys = ("schema", "settings", "cases", "tuning", "controllers", "results", "statistics")
+    keys = ("schema", "settings", "cases", "tuning", "controllers", "results", "statistics", "saturating")
     if tuple(obj) != keys:
         raise ValueError(f"{where}: keys must be {list(keys)}, got {list(obj)}")
     test = [c["name"] for c in obj["cases"] if c["split"] == "test"]
@@ -702,6 +961,7 @@ def validate_random(obj: dict) -> None:
             raise ValueError(f"{where}: results[{r['case']}, {r['controller']}]: t_reach exactly when reached")
     if obj["statistics"] != statistics(obj):
         raise ValueError(f"{where}: statistics are not those of its results")
+    validate_saturating(obj["saturating"], test, obj["settings"]["seed"])
 
 
 # ---------------------------------------------------------------------------
@@ -800,7 +1060,279 @@ def random_markdown(obj: dict) -> str:
     for law, t in obj["tuning"].items():
         L.append(f"| `{law}` | {t['K1']:g} | {t['Ks']:g} | {t['reached']}/{t['of']} | {cell(t['median_t_reach'])} |")
     L += ["", "Distributions: [compare-random.png](compare-random.png) (box plots over the test cases).", ""]
+    L += saturating_markdown(obj)
     return "\n".join(L)
+
+
+def _quartiles(values: list[float]) -> str:
+    """min / 25 % / median / 75 % / max of ``values`` (numpy's linear percentiles), or ``—``."""
+    if not values:
+        return "—"
+    q = np.percentile(np.asarray(values, dtype=float), [0, 25, 50, 75, 100])
+    return " / ".join(cell(_num(float(v))) for v in q)
+
+
+def _pairs(stats: dict) -> dict[tuple[str, str], dict]:
+    return {(p["law"], p["mpc"]): p for p in stats["paired"]}
+
+
+def _diff(p: dict | None) -> str:
+    if p is None or not p["both_reached"]:
+        return "no case both reached"
+    return (f"mean Δt = {cell(p['t_reach_diff_mean'])} s over {p['both_reached']} cases (95 % CI "
+            f"{cell(p['t_reach_diff_low'])} … {cell(p['t_reach_diff_high'])} s)")  # fmt: skip
+
+
+def saturating_verdicts(obj: dict) -> list[str]:
+    """The random-suite section's plain statements: what changed from the paper-gains table, and why.
+
+    Every clause is conditioned on the numbers of ``obj`` (``compare-random.json``): the ideal-plant table
+    (``results``, ``statistics``: the paper's gains and the ideal-plant tuning) against ``saturating``.
+    """
+    from wheelbot_cas.reporting.compare_tuned import gain_why, plant_words
+
+    sec, test = obj["saturating"], [c["name"] for c in obj["cases"] if c["split"] == "test"]
+    ideal = {(r["case"], r["controller"]): r for r in obj["results"]}
+    sat = {(r["case"], r["controller"]): r for r in sec["results"]}
+    per0, per = obj["statistics"]["controllers"], sec["statistics"]["controllers"]
+    pair0, pair = _pairs(obj["statistics"]), _pairs(sec["statistics"])
+    gains0 = {k["name"]: k["gains"] for k in obj["controllers"]}
+    mpc, n = sec["mpc"], len(test)
+    L = []
+    for k in sec["controllers"]:
+        if not k["name"].endswith("-tuned"):
+            continue
+        name, law, g = k["name"], k["law"], k["gains"]
+        paper = f"{law}-paper"
+        p_g, i_g = gains0.get(paper), gains0.get(name)
+        reached = [c for c in test if sat[c, name]["outcome"] == "reached"]
+        base = [c for c in test if (c, paper) in ideal and ideal[c, paper]["outcome"] == "reached"]
+        c = per[name]
+        s = f"- **`{law}` tuned on the saturating plant: K1 = {g['K1']:g}, Ks = {g['Ks']:g}**"
+        if i_g:
+            s += f" (tuned on the ideal plant: K1 = {i_g['K1']:g}, Ks = {i_g['Ks']:g}"
+            s += f"; Table 1: K1 = {p_g['K1']:g}, Ks = {p_g['Ks']:g})" if p_g else ")"
+        s += (f": reached {len(reached)}/{n} test cases on the saturating plant (rate {cell(c['success_rate'])}, "
+              f"95 % Wilson {cell(c['wilson_low'])} … {cell(c['wilson_high'])})")  # fmt: skip
+        if paper in per0:
+            gained = [x for x in reached if x not in base]
+            lost = [x for x in base if x not in reached]
+            s += f"; the paper's gains on the ideal plant {len(base)}/{n}"
+            s += (f" (now also {', '.join(gained)}" if gained else "") + (
+                (";" if gained else " (") + f" no longer {', '.join(lost)}" if lost else ""
+            ) + (")" if gained or lost else "")  # fmt: skip
+        s += "."
+        if mpc and (name, mpc) in pair:
+            p = pair[name, mpc]
+            s += f" Against `{mpc}` on the saturating plant (law − MPC): {_diff(p)}"
+            s += f", the law faster in {p['law_faster']}; only the law reached {p['law_only']}, only the MPC "
+            s += f"{p['mpc_only']} (McNemar p = {cell(p['mcnemar_p'])})"
+            if (paper, mpc) in pair0:
+                s += f"; with the paper's gains on the ideal plant {_diff(pair0[paper, mpc])}"
+            if (name, mpc) in pair0:
+                s += f"; with the ideal-plant tuning {_diff(pair0[name, mpc])}"
+            s += "."
+        if p_g:
+            s += gain_why(g["K1"], p_g["K1"])
+        rows = [sat[x, name] for x in test]
+        top = max(rows, key=lambda r: r["saturation_omega"])
+        if top["saturation_omega"] > 1:
+            at = max(rows, key=lambda r: r["omega_at_bound"])
+            clipped = sum(r["saturation_omega"] > 1 for r in rows)
+            applied = max(r["saturation_omega_applied"] for r in rows)
+            s += (f" Its commanded |ω| exceeds ω_max in {clipped}/{n} cases, up to "
+                  f"{cell(top['saturation_omega'])}·ω_max ({top['case']}): (25) bounds K1·u_max, not ω, so the plant "
+                  f"clips it (applied ≤ {cell(applied)}·ω_max; at the bound on up to {percent(at['omega_at_bound'])} "
+                  f"of the samples, {cell(at['omega_at_bound_time'])} s, {at['case']}).")  # fmt: skip
+        if max(r["u_at_bound"] for r in rows) == 0:
+            s += " Its commanded |u| never exceeds u_max (u = u_max·tanh(·))."
+        if paper in per:
+            keys = ("outcome", "t_reach", "path_length")
+            same = [
+                x for x in test if (x, paper) in ideal and all(sat[x, paper][f] == ideal[x, paper][f] for f in keys)
+            ]
+            s += (f" The paper's gains on the saturating plant: reached {per[paper]['outcomes']['reached']}/{n}, "
+                  f"outcome, t_reach and path as on the ideal plant in {len(same)}/{n} cases")  # fmt: skip
+            clip = [x for x in test if sat[x, paper]["saturation_omega"] > 1]
+            if len(same) == n:
+                s += " (so the gains, not the plant, make the difference)."
+            elif clip:
+                s += f" (its commanded |ω| exceeds ω_max in {len(clip)}/{n} cases: the clipping changes the path)."
+            else:
+                s += "."
+        L.append(s)
+    if mpc and mpc in per0:
+        same = [x for x in test if all(sat[x, mpc][f] == ideal[x, mpc][f]
+                                       for f in ("outcome", "t_reach", "path_length", "min_clearance"))]  # fmt: skip
+        s = (f"- **`{mpc}`** on the saturating plant: reached {per[mpc]['outcomes']['reached']}/{n} (ideal plant "
+             f"{per0[mpc]['outcomes']['reached']}/{n}); outcome, t_reach, path and clearance as on the ideal plant in "
+             f"{len(same)}/{n} cases")  # fmt: skip
+        over = [x for x in test if sat[x, mpc]["saturation_omega"] > 1 or sat[x, mpc]["saturation_u"] > 1]
+        if not over:
+            s += " (its input constraints keep the commanded u and ω within the limits: the clipping does nothing"
+            s += ")." if len(same) == n else "; the other cases differ although nothing was clipped, see the table)."
+        else:
+            s += f"; its commanded inputs exceed a limit in {', '.join(over)}."
+        L.append(s)
+    names = [k["name"] for k in sec["controllers"] if not k["name"].endswith("-paper")]
+    spread_ = {(r["case"], r["controller"]): r for r in sec["spread"]}
+    parts = []
+    for name in names:
+        rows = [spread_[x, name] for x in test]
+        runs, ok = sum(r["seeds"] for r in rows), sum(r["reached"] for r in rows)
+        newly = [f"{x} ({spread_[x, name]['reached']}/{spread_[x, name]['seeds']})" for x in test
+                 if spread_[x, name]["reached"] and sat[x, name]["outcome"] != "reached"]  # fmt: skip
+        lost = [f"{x} ({spread_[x, name]['reached']}/{spread_[x, name]['seeds']})" for x in test
+                if sat[x, name]["outcome"] == "reached"
+                and spread_[x, name]["reached"] < spread_[x, name]["seeds"]]  # fmt: skip
+        txt = f"`{name}` reached in {ok}/{runs} runs"
+        if newly:
+            txt += f", also where it does not reach without noise: {', '.join(newly)}"
+        if lost:
+            txt += f"; missed seeds where it reached without noise: {', '.join(lost)}"
+        cl = [r["min_clearance"]["min"] for r in rows if r["min_clearance"] is not None]
+        free = [sat[x, name]["min_clearance"] for x in test if sat[x, name]["min_clearance"] is not None]
+        if cl and free:
+            txt += f"; smallest clearance {cell(min(cl))} m (without noise {cell(min(free))} m)"
+        fails = sum(r["failed_updates"] or 0 for r in rows)
+        if fails:
+            txt += f"; {fails} failed MPC updates over all its runs"
+        parts.append(txt)
+    L.append(f"- **Noise and delay** ({plant_words(sec['noisy_plant'], obj['settings']['dt'])}; "
+             f"{len(sec['seeds'])} seeds per case): " + "; ".join(parts) + ".")  # fmt: skip
+    return L
+
+
+def saturating_markdown(obj: dict) -> list[str]:
+    """The lines of compare-random.md's section "Tuned, on a saturating plant" (:func:`run_saturating`)."""
+    from wheelbot_cas.reporting.compare_tuned import plant_words
+
+    sec, s = obj["saturating"], obj["settings"]
+    per = sec["statistics"]["controllers"]
+    grid = ", ".join(f"{k} ∈ {{{', '.join(f'{v:g}' for v in vs)}}}" for k, vs in sec["grid"].items())
+    L = [
+        "## Tuned, on a saturating plant",
+        "",
+        "The tables above run every controller on the paper's ideal plant. Here each at its best on a robot",
+        "whose motors clip (`[plant] saturate = true`: u, ω clipped to u_max, ω_max before the unicycle; a law",
+        "still computes its own values). Gains: per field law the grid",
+        f"{grid} within its gain constraint (25) K1·u_max ≤ ω_max,",
+        f"each point run on the {s['tuning']} tuning cases on the saturating plant; best = {sec['criterion']}",
+        "(`tune`, as above; K1 now up to ω_max/u_max = 5, the largest (25) admits). Then the",
+        f"{s['test']} test cases on the saturating plant: each law with these gains and with the paper's (batch",
+        f"engine, the exits above) and `{sec['mpc']}` as it is. Wilson, McNemar and bootstrap as above.",
+        "",
+        "| law | K1 | Ks | reached (tuning) | median t_reach [s] | grid points |",
+        "|---|---|---|---|---|---|",
+    ]
+    for law, t in sec["tuning"].items():
+        L.append(f"| `{law}` | {t['K1']:g} | {t['Ks']:g} | {t['reached']}/{t['of']} | {cell(t['median_t_reach'])} | "
+                 f"{t['points']} |")  # fmt: skip
+    L += ["", "What changed from the paper-gains table, and why:", "", *saturating_verdicts(obj), ""]
+    L += [
+        "### Success and t_reach on the saturating plant (test cases)",
+        "",
+        "| controller | gains | reached | rate | 95 % Wilson | stalled | collision | timeout | "
+        "t_reach min / 25 % / median / 75 % / max [s] | min clearance [m] |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for k in sec["controllers"]:
+        c, o = per[k["name"]], per[k["name"]]["outcomes"]
+        gains = ", ".join(f"{g} = {v:g}" for g, v in k["gains"].items()) if k["gains"] else "—"
+        t = [r["t_reach"] for r in sec["results"] if r["controller"] == k["name"] and r["outcome"] == "reached"]
+        L.append(
+            f"| `{k['name']}` | {gains} | {o['reached']}/{c['runs']} | {cell(c['success_rate'])} | "
+            f"{cell(c['wilson_low'])} … {cell(c['wilson_high'])} | {o['stalled']} | {o['collision']} | "
+            f"{o['timeout']} | "
+            f"{_quartiles(t)} | {cell(c['min_clearance_min'])} |"
+        )
+    L += [
+        "",
+        "Saturation per controller over the test cases: the commanded peak max |input|/limit (what the controller",
+        "asks for) and the applied one (after the clipping), and the fraction of the samples and the time with the",
+        "commanded |input| above its limit (median / max over the cases).",
+        "",
+        "| controller | cmd u max | applied u max | u at bound | u time at bound [s] | cmd ω median / max | "
+        "applied ω max | ω at bound | ω time at bound [s] |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+
+    def med_max(rows, key, fmt=cell):
+        v = [r[key] for r in rows]
+        return f"{fmt(_num(_median(v)))} / {fmt(max(v))}"
+
+    for k in sec["controllers"]:
+        rows = [r for r in sec["results"] if r["controller"] == k["name"]]
+        L.append(
+            f"| `{k['name']}` | {cell(max(r['saturation_u'] for r in rows))} | "
+            f"{cell(max(r['saturation_u_applied'] for r in rows))} | {med_max(rows, 'u_at_bound', percent)} | "
+            f"{med_max(rows, 'u_at_bound_time')} | {med_max(rows, 'saturation_omega')} | "
+            f"{cell(max(r['saturation_omega_applied'] for r in rows))} | {med_max(rows, 'omega_at_bound', percent)} | "
+            f"{med_max(rows, 'omega_at_bound_time')} |"
+        )
+    L += [
+        "",
+        "Paired per case (law − MPC, both on the saturating plant):",
+        "",
+        "| law | MPC | cases | both reached | law only | MPC only | McNemar p | mean Δt [s] | 95 % CI [s] | "
+        "median Δt [s] | law faster |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for p in sec["statistics"]["paired"]:
+        L.append(
+            f"| `{p['law']}` | `{p['mpc']}` | {p['cases']} | {p['both_reached']} | {p['law_only']} | {p['mpc_only']} | "
+            f"{cell(p['mcnemar_p'])} | {cell(p['t_reach_diff_mean'])} | {cell(p['t_reach_diff_low'])} … "
+            f"{cell(p['t_reach_diff_high'])} | {cell(p['t_reach_diff_median'])} | {p['law_faster']} |"
+        )
+    n_seeds = len(sec["seeds"])
+    L += [
+        "",
+        f"### With noise and delay ({plant_words(sec['noisy_plant'], s['dt'])})",
+        "",
+        f"The tuned gains and the MPC on the saturating plant plus an input delay and measurement noise, once per seed "
+        f"({', '.join(str(x) for x in sec['seeds'])}) on every test case (every run in `saturating.noisy_results`).",
+        "Per controller over all its runs, then per case min / median / max over the "
+        f"{n_seeds} seeds (t_reach over the seeds that reached). The runs of one case share its geometry, so the "
+        "rates are not of independent trials: no interval is given.",
+        "",
+        "| controller | runs | reached | stalled | collision | timeout | t_reach min / 25 % / median / 75 % / max [s] |"
+        " min clearance [m] | cmd ω max | ω at bound max | failed updates |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for name in [k["name"] for k in sec["controllers"] if not k["name"].endswith("-paper")]:
+        rows = [r for r in sec["noisy_results"] if r["controller"] == name]
+        o = {x: sum(r["outcome"] == x for r in rows) for x in OUTCOMES.values()}
+        cl = [r["min_clearance"] for r in rows if r["min_clearance"] is not None]
+        fails = None if rows[0]["failed_updates"] is None else sum(r["failed_updates"] for r in rows)
+        L.append(
+            f"| `{name}` | {len(rows)} | {o['reached']} | {o['stalled']} | {o['collision']} | {o['timeout']} | "
+            f"{_quartiles([r['t_reach'] for r in rows if r['outcome'] == 'reached'])} | "
+            f"{cell(min(cl, default=None))} | {cell(max(r['saturation_omega'] for r in rows))} | "
+            f"{percent(max(r['omega_at_bound'] for r in rows))} | {cell(fails)} |"
+        )
+    L += [
+        "",
+        "| case | controller | reached | t_reach [s] | min clearance [m] | cmd ω | ω at bound | u at bound | failed |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in sec["spread"]:
+        frac = (
+            "—"
+            if r["omega_at_bound"] is None
+            else " / ".join(percent(r["omega_at_bound"][x]) for x in ("min", "median", "max"))
+        )
+        ufrac = (
+            "—"
+            if r["u_at_bound"] is None
+            else " / ".join(percent(r["u_at_bound"][x]) for x in ("min", "median", "max"))
+        )
+        L.append(
+            f"| {r['case']} | `{r['controller']}` | {r['reached']}/{r['seeds']} | {min_median_max(r['t_reach'])} | "
+            f"{min_median_max(r['min_clearance'])} | {min_median_max(r['saturation_omega'])} | {frac} | {ufrac} | "
+            f"{cell(r['failed_updates'])} |"
+        )
+    L.append("")
+    return L
 
 
 def figure_random(obj: dict):

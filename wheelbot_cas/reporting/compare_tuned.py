@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from wheelbot_cas.reporting.cells import cell
+from wheelbot_cas.reporting.cells import cell, min_median_max, percent
 
 #: The saturating plant of the section (``[plant]``: u and ω clipped to the robot's limits).
 SATURATING = {"saturate": True}
@@ -103,14 +103,6 @@ def validate_tuned(obj: dict, cases: list[str], where: str = "compare.json tuned
 
 # ---------------------------------------------------------------------------
 # markdown
-def _mmm(d):
-    return "—" if d is None else f"{cell(d['min'])} / {cell(d['median'])} / {cell(d['max'])}"
-
-
-def _pct(v):
-    return "—" if v is None else f"{100 * v:.3g} %"
-
-
 def _by(rows: list[dict]) -> dict[tuple[str, str], dict]:
     return {(r["case"], r["controller"]): r for r in rows}
 
@@ -174,16 +166,14 @@ def verdicts(compare_obj: dict) -> list[str]:
                 if n0:
                     s += f", against {med0:.3g}× with the paper's gains on the ideal plant ({_span(tl0)})"
         s += "."
-        if paper and g["K1"] > paper["K1"]:
-            s += (" Why: a larger K1 keeps the speed u_max·tanh(K1·|∇V|) near u_max until "
-                  f"|∇V| ≈ 1/K1 = {1 / g['K1']:g} m "
-                  f"(the paper's K1 decays from |∇V| ≈ {1 / paper['K1']:g} m: an exponential tail).")  # fmt: skip
+        if paper:
+            s += gain_why(g["K1"], paper["K1"])
         cmd = max(r["omega_commanded"] for r in tuned.values())
         if cmd > 1:
             worst = max(tuned.values(), key=lambda r: r["omega_commanded"])
             at = max(r["omega_at_bound"] for r in tuned.values())
             s += (f" Its commanded |ω| reaches {cmd:.4g}·ω_max ({worst['case']}): (25) bounds K1·u_max, not ω, so the "
-                  f"plant clips it (applied |ω| ≤ ω_max; at the bound on up to {_pct(at)} of the samples)."
+                  f"plant clips it (applied |ω| ≤ ω_max; at the bound on up to {percent(at)} of the samples)."
                   )  # fmt: skip
         cl_t = [r["min_clearance"] for r in tuned.values() if r["min_clearance"] is not None]
         cl_i = [r["min_clearance"] for r in ideal.values() if r["min_clearance"] is not None]
@@ -241,7 +231,7 @@ def verdicts(compare_obj: dict) -> list[str]:
             why.append("the MPC constrains the measured position, so the true clearance falls below its noise-free "
                        "minimum")  # fmt: skip
     L.append(
-        f"- **Noise and delay** ({_plant_words(t['noisy_plant'], compare_obj['sim']['dt'])}; {n_seeds} seeds): "
+        f"- **Noise and delay** ({plant_words(t['noisy_plant'], compare_obj['sim']['dt'])}; {n_seeds} seeds): "
         + "; ".join(parts)
         + "."
         + (" Why: " + "; ".join(why) + "." if why else "")
@@ -249,7 +239,20 @@ def verdicts(compare_obj: dict) -> list[str]:
     return L
 
 
-def _plant_words(p: dict, dt: float) -> str:
+def gain_why(k1: float, k1_paper: float) -> str:
+    """The sentence why a larger K1 than the paper's reaches sooner ('' unless ``k1 > k1_paper``).
+
+    The speed of the field laws is u = u_max·tanh(K1·|∇V|) ((9), (22)): it stays near u_max until
+    |∇V| ≈ 1/K1 and then decays exponentially at the rate K1·u_max.
+    """
+    if not k1 > k1_paper:
+        return ""
+    return (" Why: a larger K1 keeps the speed u_max·tanh(K1·|∇V|) near u_max until "
+            f"|∇V| ≈ 1/K1 = {1 / k1:g} m "
+            f"(the paper's K1 decays from |∇V| ≈ {1 / k1_paper:g} m: an exponential tail).")  # fmt: skip
+
+
+def plant_words(p: dict, dt: float) -> str:
     """The ``[plant]`` table in words (the seed left out: the section gives its seeds); ``dt`` = ``sim.dt``."""
     words = ["saturate"] if p.get("saturate") else []
     if p.get("tau"):
@@ -304,12 +307,12 @@ def markdown(compare_obj: dict) -> list[str]:
             f"| {r['case']} | `{r['controller']}` | {gtxt} | {cell(r['reached'])} | {cell(r['t_reach'])} | "
             f"{cell(r['path_length'])} | {cell(r['min_clearance'])} | {cell(r['omega_commanded'])} | "
             f"{cell(r['omega_applied'])} | "
-            f"{_pct(r['omega_at_bound'])} | {cell(r['saturation_u_applied'])} | {cell(r['failed_updates'])} |"
+            f"{percent(r['omega_at_bound'])} | {cell(r['saturation_u_applied'])} | {cell(r['failed_updates'])} |"
         )
     n_seeds = len(t["seeds"])
     L += [
         "",
-        f"### With noise and delay ({_plant_words(t['noisy_plant'], compare_obj['sim']['dt'])})",
+        f"### With noise and delay ({plant_words(t['noisy_plant'], compare_obj['sim']['dt'])})",
         "",
         f"The tuned gains and the MPC on the plant above plus an input delay and measurement noise, once per seed "
         f"({', '.join(str(s) for s in t['seeds'])}; laws: `sim.robustness.seed_spread`, one batch; MPC: `simulate` per "
@@ -322,8 +325,9 @@ def markdown(compare_obj: dict) -> list[str]:
     ]
     for r in t["spread"]:
         L.append(
-            f"| {r['case']} | `{r['controller']}` | {r['reached']}/{r['seeds']} | {_mmm(r['t_reach'])} | "
-            f"{_mmm(r['min_clearance'])} | {_mmm(r['omega_commanded'])} | {cell(r['failed_updates'])} |"
+            f"| {r['case']} | `{r['controller']}` | {r['reached']}/{r['seeds']} | {min_median_max(r['t_reach'])} | "
+            f"{min_median_max(r['min_clearance'])} | {min_median_max(r['omega_commanded'])} | "
+            f"{cell(r['failed_updates'])} |"
         )
     L.append("")
     return L
