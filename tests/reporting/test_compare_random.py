@@ -146,13 +146,21 @@ def test_dask_local_cluster_matches_local_run(reduced, tmp_path):
     cr.write_random(tmp_path, cases=3, seed=5, bars=False, dask="local:2")
     a, b = (json.loads((d / cr.FILES[0]).read_text()) for d in (reduced, tmp_path))
     assert a["cases"] == b["cases"] and a["tuning"] == b["tuning"] and a["controllers"] == b["controllers"]
-    rows_a, rows_b = ({(r["case"], r["controller"]): r for r in o["results"]} for o in (a, b))
+    sa, sb = a["saturating"], b["saturating"]
+    assert sa["tuning"] == sb["tuning"] and sa["controllers"] == sb["controllers"]
+
+    def rows(o):  # every run: the ideal plant's, the saturating plant's, each noise seed's
+        out = {("ideal", r["case"], r["controller"]): r for r in o["results"]}
+        out |= {("saturating", r["case"], r["controller"]): r for r in o["saturating"]["results"]}
+        return out | {("noisy", r["case"], r["controller"], r["seed"]): r for r in o["saturating"]["noisy_results"]}
+
+    rows_a, rows_b = rows(a), rows(b)
     assert rows_a.keys() == rows_b.keys()
     mpc_names = {k["name"] for k in a["controllers"] if k["law"] == "mpc"}
     compared = 0
     for key, ra in rows_a.items():
         rb = rows_b[key]
-        if key[1] not in mpc_names:
+        if key[2] not in mpc_names:
             assert ra == rb, key
         elif ra["failed_updates"] == rb["failed_updates"] == 0:
             assert ra == rb, key
@@ -160,7 +168,7 @@ def test_dask_local_cluster_matches_local_run(reduced, tmp_path):
         else:
             assert ra["failed_updates"] != rb["failed_updates"] or ra == rb, key
     assert compared >= 1
-    if a["results"] == b["results"]:
+    if rows_a == rows_b:
         assert (tmp_path / cr.FILES[1]).read_bytes() == (reduced / cr.FILES[1]).read_bytes()
     assert list((tmp_path / cr.STORE).glob("mpc-*.json")), "the MPC runs were not stored"
 
@@ -173,11 +181,11 @@ def test_killed_run_resumes_from_its_store(reduced, tmp_path, monkeypatch):
 
     real_row, calls = cr._mpc_row, []
 
-    def interrupted(case, name):
+    def interrupted(*job):
         if calls:
             raise KeyboardInterrupt
-        calls.append(case.name)
-        return real_row(case, name)
+        calls.append(job[0].name)
+        return real_row(*job)
 
     monkeypatch.setattr(cr, "_mpc_row", interrupted)
     with pytest.raises(KeyboardInterrupt):
@@ -186,10 +194,13 @@ def test_killed_run_resumes_from_its_store(reduced, tmp_path, monkeypatch):
     assert len(list((tmp_path / cr.STORE).glob("mpc-*.json"))) == 1
     chunks, mpc_runs = [], []
     real_chunk = runner.run_chunk
-    monkeypatch.setattr(runner, "run_chunk", lambda c, threads=1: chunks.append(c.index) or real_chunk(c, threads))
-    monkeypatch.setattr(cr, "_mpc_row", lambda case, name: mpc_runs.append(case.name) or real_row(case, name))
+    monkeypatch.setattr(runner, "run_chunk", lambda c, threads=1: chunks.append(c) or real_chunk(c, threads))
+    monkeypatch.setattr(cr, "_mpc_row", lambda *job: mpc_runs.append(job) or real_row(*job))
     cr.write_random(tmp_path, cases=3, seed=5, bars=False)
-    assert chunks == [] and len(mpc_runs) == 1 and mpc_runs[0] != calls[0]
+    # the ideal plant's chunks and its first MPC run are not run again (the saturating section had not started)
+    assert all(not c.scenario.plant.ideal for c in chunks)
+    ideal = [job[0].name for job in mpc_runs if len(job) == 2]
+    assert len(ideal) == 1 and ideal[0] != calls[0]
     for name in cr.FILES[:2]:
         assert (tmp_path / name).read_bytes() == (reduced / name).read_bytes(), name
 
@@ -197,12 +208,20 @@ def test_killed_run_resumes_from_its_store(reduced, tmp_path, monkeypatch):
 def test_mpc_store_ignores_torn_and_foreign_files(tmp_path):
     case = cr.random_cases(1, 0)[0]
     st = cr._MPCStore(tmp_path)
-    assert st.load(case, "mpc-rti-blf") is None
+    job = (case, "mpc-rti-blf")
+    assert st.load(job) is None
     row = {k: None for k in cr.RESULT_KEYS[2:]}
-    st.save(case, "mpc-rti-blf", row)
-    assert st.load(case, "mpc-rti-blf") == row and st.load(case, "mpc-ipopt-blf") is None
-    path = next(tmp_path.glob("mpc-*.json"))
+    st.save(job, row)
+    assert st.load(job) == row and st.load((case, "mpc-ipopt-blf")) is None
+    # a plant is part of the key, and its rows carry the plant keys
+    sat = (case, "mpc-rti-blf", {"saturate": True})
+    assert st.load(sat) is None
+    st.save(sat, row)
+    assert st.load(sat) is None  # the ideal plant's keys only: foreign for a plant run
+    st.save(sat, {**row, **{k: 0.0 for k in cr.PLANT_ROW_KEYS}})
+    assert set(st.load(sat)) == set(cr.RESULT_KEYS[2:] + cr.PLANT_ROW_KEYS) and st.load(job) == row
+    path = st._path(job)
     path.write_text('{"outcome": ')  # torn
-    assert st.load(case, "mpc-rti-blf") is None
+    assert st.load(job) is None
     path.write_text('{"other": 1}')  # foreign
-    assert st.load(case, "mpc-rti-blf") is None
+    assert st.load(job) is None

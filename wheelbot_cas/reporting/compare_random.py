@@ -1168,9 +1168,14 @@ def saturating_verdicts(obj: dict) -> list[str]:
              f"{per0[mpc]['outcomes']['reached']}/{n}); outcome, t_reach, path and clearance as on the ideal plant in "
              f"{len(same)}/{n} cases")  # fmt: skip
         over = [x for x in test if sat[x, mpc]["saturation_omega"] > 1 or sat[x, mpc]["saturation_u"] > 1]
-        if not over:
-            s += " (its input constraints keep the commanded u and ω within the limits: the clipping does nothing"
-            s += ")." if len(same) == n else "; the other cases differ although nothing was clipped, see the table)."
+        if not over and len(same) == n:
+            s += " (its input constraints keep the commanded u and ω within the limits: the clipping does nothing)."
+        elif not over:
+            fails = ", ".join(f"{x} {ideal[x, mpc]['failed_updates']}/{sat[x, mpc]['failed_updates']}"
+                              for x in test if x not in same)  # fmt: skip
+            s += (" (nothing was clipped: its commanded u and ω stay within the limits; failed updates in the other "
+                  f"cases, ideal/saturating plant: {fails} — `[mpc] max_solve_time` is wall-clock)."
+                  )  # fmt: skip
         else:
             s += f"; its commanded inputs exceed a limit in {', '.join(over)}."
         L.append(s)
