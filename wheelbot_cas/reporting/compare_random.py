@@ -10,7 +10,10 @@ them into a tuning third and a test rest, and
   most cases reached, then the smallest median t_reach;
 * runs, on the test cases, each law with its tuned gains and with the paper's (Table 1) on the
   batch engine, and each MPC variant of :data:`MPC_VARIANTS` in closed loop (one run per case);
-* writes ``compare-random.json`` (cases, tuning, per-run results, statistics),
+* runs the section "tuned, on a saturating plant" (:func:`run_saturating`, issue 16): the laws tuned
+  again on the tuning cases on a plant that clips u and ω, then the tuned laws, the paper's and the MPC
+  on the test cases on that plant, then with noise and delay over seeds;
+* writes ``compare-random.json`` (cases, tuning, per-run results, statistics, ``saturating``),
   ``compare-random.md`` and ``compare-random.png`` (box plots of t_reach, path length,
   clearance, saturation per controller) under the output folder.
 
@@ -1007,6 +1010,21 @@ def random_markdown(obj: dict) -> str:
             "so a run whose every update fails does not move; `[mpc] max_solve_time` (wall clock) also counts a "
             "slow solve as failed."
         )
+    sec = obj["saturating"]
+    sper = sec["statistics"]["controllers"]
+    tuned = [k["name"] for k in sec["controllers"] if k["name"].endswith("-tuned")]
+    if tuned and sec["mpc"]:
+        mpc_rate = sper[sec["mpc"]]["success_rate"]
+        parts = []
+        for name in tuned:
+            p = next(p for p in sec["statistics"]["paired"] if p["law"] == name and p["mpc"] == sec["mpc"])
+            g = next(k["gains"] for k in sec["controllers"] if k["name"] == name)
+            parts.append(f"`{name}` (K1 = {g['K1']:g}, Ks = {g['Ks']:g}) reached {sper[name]['success_rate']:.0%}, "
+                         f"law − MPC {_diff(p)}")  # fmt: skip
+        L.append(
+            f"- On a saturating plant with the gains tuned there ([section](#tuned-on-a-saturating-plant)), "
+            f"`{sec['mpc']}` reached {mpc_rate:.0%}: " + "; ".join(parts) + "."
+        )
     L += [
         "",
         f"(`{best_law}`: the law with the highest success rate; all pairs below.)",
@@ -1089,7 +1107,12 @@ def saturating_verdicts(obj: dict) -> list[str]:
     Every clause is conditioned on the numbers of ``obj`` (``compare-random.json``): the ideal-plant table
     (``results``, ``statistics``: the paper's gains and the ideal-plant tuning) against ``saturating``.
     """
-    from wheelbot_cas.reporting.compare_tuned import gain_why, plant_words
+    from wheelbot_cas.reporting.compare_tuned import (
+        WHY_NOISE_CLEARANCE_MPC,
+        WHY_NOISE_HELPS_A_LAW,
+        gain_why,
+        plant_words,
+    )
 
     sec, test = obj["saturating"], [c["name"] for c in obj["cases"] if c["split"] == "test"]
     ideal = {(r["case"], r["controller"]): r for r in obj["results"]}
@@ -1130,10 +1153,14 @@ def saturating_verdicts(obj: dict) -> list[str]:
             if (paper, mpc) in pair0:
                 s += f"; with the paper's gains on the ideal plant {_diff(pair0[paper, mpc])}"
             if (name, mpc) in pair0:
-                s += f"; with the ideal-plant tuning {_diff(pair0[name, mpc])}"
+                s += f"; with the ideal-plant tuning on the ideal plant {_diff(pair0[name, mpc])}"
             s += "."
         if p_g:
             s += gain_why(g["K1"], p_g["K1"])
+        top_k1 = max(obj["settings"]["grid"]["K1"])
+        if i_g and g["K1"] > top_k1 >= i_g["K1"]:
+            s += (f" The ideal-plant tuning could not pick K1 = {g['K1']:g}: its grid stops at K1 = {top_k1:g}"
+                  f"{' (and it picked that)' if i_g['K1'] == top_k1 else ''}.")  # fmt: skip
         rows = [sat[x, name] for x in test]
         top = max(rows, key=lambda r: r["saturation_omega"])
         if top["saturation_omega"] > 1:
@@ -1203,8 +1230,17 @@ def saturating_verdicts(obj: dict) -> list[str]:
         if fails:
             txt += f"; {fails} failed MPC updates over all its runs"
         parts.append(txt)
+    why = []
+    if any(spread_[x, k]["reached"] and sat[x, k]["outcome"] != "reached" for x in test for k in names if k != mpc):
+        why.append(WHY_NOISE_HELPS_A_LAW)
+    if mpc in names:
+        cl = [spread_[x, mpc]["min_clearance"]["min"] for x in test if spread_[x, mpc]["min_clearance"] is not None]
+        free = [sat[x, mpc]["min_clearance"] for x in test if sat[x, mpc]["min_clearance"] is not None]
+        if cl and free and min(cl) < min(free):
+            why.append(WHY_NOISE_CLEARANCE_MPC)
     L.append(f"- **Noise and delay** ({plant_words(sec['noisy_plant'], obj['settings']['dt'])}; "
-             f"{len(sec['seeds'])} seeds per case): " + "; ".join(parts) + ".")  # fmt: skip
+             f"{len(sec['seeds'])} seeds per case): " + "; ".join(parts) + "."
+             + (" Why: " + "; ".join(why) + "." if why else ""))  # fmt: skip
     return L
 
 

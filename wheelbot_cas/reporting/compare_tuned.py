@@ -74,6 +74,16 @@ SPREAD_KEYS = (
 #: Keys of ``compare.json``'s ``tuned`` object.
 KEYS = ("grid", "criterion", "plant", "noisy_plant", "seeds", "mpc", "tuning", "controllers", "results", "spread")
 CRITERION = "most cases reached, then the smallest median t_reach"
+#: Why noise and delay can make a law reach where it does not on the exact plant (a clause of the verdicts).
+WHY_NOISE_HELPS_A_LAW = (
+    "a likely reason, not a proof: on the exact plant a gradient law that misses the target stops at or "
+    "circles near a point of ∇V = 0 in a symmetric geometry (a saddle of V in front of an obstacle); "
+    "noise and delay perturb it off such points"
+)
+#: Why the MPC's true clearance falls below its noise-free minimum under noise (a clause of the verdicts).
+WHY_NOISE_CLEARANCE_MPC = (
+    "the MPC constrains the measured position, so the true clearance falls below its noise-free minimum"
+)
 
 
 # ---------------------------------------------------------------------------
@@ -219,17 +229,12 @@ def verdicts(compare_obj: dict) -> list[str]:
         parts.append(txt)
     why = []
     if any(spread[c, n]["reached"] and not sat[c, n]["reached"] for c in cases for n in noisy if n != mpc):
-        why.append(
-            "a likely reason, not a proof: on the exact plant a gradient law that misses the target stops at or "
-            "circles near a point of ∇V = 0 in a symmetric geometry (a saddle of V in front of an obstacle); "
-            "noise and delay perturb it off such points"
-        )
+        why.append(WHY_NOISE_HELPS_A_LAW)
     if mpc:
         cl = [spread[c, mpc]["min_clearance"]["min"] for c in cases if spread[c, mpc]["min_clearance"] is not None]
         free = [sat[c, mpc]["min_clearance"] for c in cases if sat[c, mpc]["min_clearance"] is not None]
         if cl and free and min(cl) < min(free):
-            why.append("the MPC constrains the measured position, so the true clearance falls below its noise-free "
-                       "minimum")  # fmt: skip
+            why.append(WHY_NOISE_CLEARANCE_MPC)
     L.append(
         f"- **Noise and delay** ({plant_words(t['noisy_plant'], compare_obj['sim']['dt'])}; {n_seeds} seeds): "
         + "; ".join(parts)
