@@ -540,7 +540,7 @@ def _rounded(row: dict) -> dict:
     return {k: v if k in keep else _num(v) for k, v in row.items()}
 
 
-def spread(noisy_results: list[dict], cases: list[str], names: list[str]) -> list[dict]:
+def noisy_spread(noisy_results: list[dict], cases: list[str], names: list[str]) -> list[dict]:
     """``saturating.spread``: per case x controller the spread over the seeds of the (rounded) ``noisy_results``:
     seeds, seeds reached, min / median / max of t_reach (the seeds that reached), clearance, commanded |ω|
     peak and the fractions at saturation; failed MPC updates summed (None for a law)."""
@@ -592,7 +592,7 @@ def run_saturating(tuning: tuple[Case, ...], test: tuple[Case, ...], mpc, seed: 
        the statistics of :func:`statistics` (Wilson intervals, McNemar, bootstrap);
     3. the tuned laws and the MPC on the noisy plant (:data:`~wheelbot_cas.reporting.compare_tuned.NOISY`),
        once per seed of :data:`~wheelbot_cas.reporting.compare_tuned.SEEDS`: every run (``noisy_results``)
-       and the spread over the seeds per case (:func:`spread`).
+       and the spread over the seeds per case (:func:`noisy_spread`).
 
     The MPC runs go through the suite's MPC runner (``client``, ``store``: Dask and the resume store).
     """
@@ -655,7 +655,7 @@ def run_saturating(tuning: tuple[Case, ...], test: tuple[Case, ...], mpc, seed: 
         "results": results,
         "statistics": statistics({"settings": {"seed": seed}, "controllers": controllers, "results": results}),
         "noisy_results": noisy_results,
-        "spread": spread(noisy_results, [c.name for c in test], names),
+        "spread": noisy_spread(noisy_results, [c.name for c in test], names),
     }
     return sec
 
@@ -680,7 +680,7 @@ def validate_saturating(sec: dict, test: list[str], seed: int, where: str = "com
     if sec["statistics"] != statistics({"settings": {"seed": seed}, "controllers": sec["controllers"],
                                         "results": sec["results"]}):  # fmt: skip
         raise ValueError(f"{where}.statistics: not those of its results")
-    if sec["spread"] != spread(sec["noisy_results"], test, noisy):
+    if sec["spread"] != noisy_spread(sec["noisy_results"], test, noisy):
         raise ValueError(f"{where}.spread: not that of its noisy_results")
 
 
