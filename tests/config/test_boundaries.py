@@ -224,7 +224,7 @@ def test_mpc_codegen_step_limit_at_its_edge():
     MPCSettings(N=81, substeps=4, codegen="vm")
 
 
-@pytest.mark.parametrize("name", ["Ts", "tol", "w_pos", "w_terminal", "max_solve_time", "deadline"])
+@pytest.mark.parametrize("name", ["Ts", "tol", "w_pos", "w_terminal", "deadline"])  # max_solve_time: 0 = none
 def test_mpc_positive_settings_reject_zero(name):
     from wheelbot_cas.config.mpc_settings import MPCSettings, MPCSettingsError
 

@@ -258,15 +258,62 @@ def test_largest_weight_fails_in_bounded_time():
     assert r.metrics["updates"] == 4 and r.metrics["solve_time_max"] < 5.0
 
 
-def test_every_solve_has_a_wall_clock_limit():
+def test_a_wall_clock_limit_binds_only_when_set():
+    """``max_solve_time`` > 0 (real-time use) fails every solve slower than it; 0 (the default) is no limit."""
     sc = parse_scenario(fig12(2.0, solver="ipopt", codegen="vm", max_solve_time=1e-9))
     r = closed_loop.simulate_mpc(sc)
     assert r.metrics["failed_updates"] == r.metrics["updates"]
     assert set(r.metrics["status_counts"]) <= {"max_solve_time", "Maximum_WallTime_Exceeded"}
-    with pytest.raises(MPCSettingsError, match="max_solve_time"):
-        MPCSettings(max_solve_time=0.0)
+    assert MPCSettings().max_solve_time == 0.0
+    with pytest.raises(MPCSettingsError, match=r"max_solve_time\] must be >= 0"):
+        MPCSettings(max_solve_time=-1.0)
     with pytest.raises(MPCSettingsError, match="deadline"):
         MPCSettings(deadline=1.5)
+
+
+class _SlowClock:
+    """``time`` as the controller and the RTI see it, on a machine where every clock read is 10 s later."""
+
+    def __init__(self):
+        self.t = 0.0
+
+    def perf_counter(self) -> float:
+        self.t += 10.0
+        return self.t
+
+
+@pytest.mark.parametrize("solver", ["ipopt", "fatrop", "rti"])
+def test_a_slow_machine_changes_no_result_of_the_committed_comparison(solver, monkeypatch):
+    """Fig. 12 with the comparison's own MPC controller (``compare.CONTROLLERS``, 5 s): every solve taking
+    10 s of wall clock changes no input, status or iteration count. With the former default limit
+    (``max_solve_time = 1.0``) the same clock fails every solve: the test would see a limit that binds."""
+    from wheelbot_cas.reporting import compare
+
+    case = next(c for c in compare.CASES if c.name == "fig12")
+    ctrl = next(k for k in compare.CONTROLLERS if k.name == f"mpc-{solver}-blf")
+
+    def run(slow: bool, **extra):
+        data = compare.scenario_data(case, ctrl, 5.0)
+        data["mpc"] |= {"codegen": "vm", **extra}
+        sc = parse_scenario(data)
+        mpc = controller.MPCController(sc)
+        if slow:
+            clock = _SlowClock()
+            monkeypatch.setattr(controller, "time", clock)
+            monkeypatch.setattr(rti, "time", clock)
+        try:
+            log = closed_loop.simulate_mpc(sc, controller=mpc).log
+        finally:
+            monkeypatch.undo()
+        return log
+
+    fast, slow = run(False), run(True)
+    assert slow.solve_time.min() >= 10.0  # the clock was the slow one
+    np.testing.assert_array_equal(slow.v, fast.v)
+    assert slow.status == fast.status and np.array_equal(slow.iterations, fast.iterations)
+    assert np.all(fast.success)
+    limited = run(True, max_solve_time=1.0)
+    assert not np.any(limited.success) and set(limited.status) == {controller.STATUS_SOLVE_LIMIT}
 
 
 def test_long_horizon_with_codegen_is_refused_before_any_work():

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from wheelbot_cas.config.mpc_settings import SOLVERS, TERMINALS, MPCSettings, MPCSettingsError
-from wheelbot_cas.config.mpc_solvers import NLP_FUNCTIONS, SOLVER_RECORDS
+from wheelbot_cas.config.mpc_solvers import CLOCK_OPTIONS, NLP_FUNCTIONS, SOLVER_RECORDS, wall_clock_limit
 from wheelbot_cas.mpc import ocp
 from wheelbot_cas.reporting import compare
 
@@ -77,3 +77,41 @@ def test_comparison_derives_its_mpc_controllers_and_benchmark_from_the_registry(
 def test_structure_of_an_obstacle_free_ocp():
     problem = ocp.build_ocp(MPCSettings(N=3), 1, 0)
     assert problem.structure.ng == (5, 0, 0, 0) and np.all(problem.lbg == problem.ubg)
+
+
+def _clock_options(options: dict) -> set[str]:
+    """The keys of ``options`` (nested dicts included) that end a solve on the clock."""
+    found = set()
+    for key, value in options.items():
+        if key in CLOCK_OPTIONS:
+            found.add(key)
+        if isinstance(value, dict):
+            found |= _clock_options(value)
+    return found
+
+
+def test_no_solver_of_a_regenerated_report_stops_on_the_clock():
+    """Every MPC controller of the comparison (also those of compare-random and of the tuned section,
+    taken from ``compare.CONTROLLERS``) and every benchmark variant: its solvers' options, cold and warm
+    (the RTI's cold start is IPOPT's), hold no wall- or CPU-time limit, so an iteration limit ends every
+    solve and the committed rows do not depend on the machine. A real-time ``max_solve_time`` does add one."""
+    from wheelbot_cas.config.scenario import parse_scenario
+
+    structure = ocp.build_ocp(MPCSettings(N=5), 1, 1).structure
+    case = compare.CASES[0]
+    tables = [k.mpc for k in compare.CONTROLLERS if k.law == "mpc"]
+    tables += [{"solver": name.split()[0], **o} for name, o in compare.BENCH_VARIANTS]
+    assert len(tables) == len(SOLVERS) * len(TERMINALS) + len(compare.BENCH_VARIANTS)
+    for table in tables:
+        ctrl = compare.Controller("mpc-x", "mpc", "x", dict(table))
+        s = parse_scenario(compare.scenario_data(case, ctrl)).mpc
+        assert s.max_solve_time == 0.0, table
+        records = (SOLVER_RECORDS[s.solver], SOLVER_RECORDS["ipopt"])  # ipopt: the RTI's cold start
+        for record in records:
+            for warm in (False, True):
+                assert not _clock_options(record.options(s, structure, warm=warm)), (table, record.name)
+    limited = MPCSettings(max_solve_time=0.25)
+    assert _clock_options(SOLVER_RECORDS["ipopt"].options(limited, structure, warm=True)) == {"max_wall_time"}
+    assert wall_clock_limit(limited, "max_wall_time") == {"max_wall_time": 0.25}
+    with pytest.raises(ValueError, match="clock options"):
+        wall_clock_limit(limited, "max_iter")

@@ -120,8 +120,12 @@ class MPCSettings:
         Where the NLP functions run (:data:`CODEGEN`). Without a C compiler ``c``
         warns and uses the virtual machine (the same operations: same results).
     max_solve_time : float
-        Wall-clock limit of one solve [s] (> 0): a solve that takes longer counts as failed
-        (status ``max_solve_time``; IPOPT also stops at it, ``max_wall_time``).
+        Wall-clock limit of one solve [s], for real-time use only (≥ 0; 0, the default: none). A
+        solve that takes longer counts as failed (status ``max_solve_time``; IPOPT also stops at it,
+        ``max_wall_time``), so with a limit the trajectory depends on the machine and its load. Off
+        (0) the iteration limits (``max_iter``, ``max_iter_warm``) alone end a solve: every output
+        regenerated from the defaults (compare, compare-random) is the same on any machine; the
+        wall clock is then only reported (``deadline``).
     condensing : int
         ``solver = "rti"`` only: shooting intervals merged into one stage of the QP (≥ 1; 1 = none,
         at most N are merged): the states inside a block are eliminated through the linearised
@@ -140,7 +144,7 @@ class MPCSettings:
         only slowly); the feedback stays one QP. 1 = one SQP iteration per update.
     deadline : float
         Reporting only: the fraction of ``Ts`` (0 < deadline ≤ 1) a solve should take at most;
-        the comparison counts the updates whose solve exceeded it.
+        the comparison counts the updates whose solve exceeded it (it never changes a trajectory).
     """
 
     N: int = 40
@@ -163,7 +167,7 @@ class MPCSettings:
     warm_start: bool = True
     warm_duals: bool = True
     codegen: str = "c"
-    max_solve_time: float = 1.0
+    max_solve_time: float = 0.0
     condensing: int = 5
     convexify: str = "stage"
     rti_iterations: int = 1
@@ -185,8 +189,9 @@ class MPCSettings:
                 f"{MAX_CODEGEN_STEPS} allowed: gcc compiles the NLP as one file (320 steps took 2.4 min and "
                 '1.2 GB, 1000 did not finish in 10 min); use codegen = "vm" for a longer horizon',
             )
-        for name in ("Ts", "tol", "w_pos", "w_terminal", "max_solve_time", "deadline"):
+        for name in ("Ts", "tol", "w_pos", "w_terminal", "deadline"):
             _check_number(self, name, positive=True)
+        _check_number(self, "max_solve_time", nonnegative=True)
         _check_number(self, "max_iter_warm", integer=True, nonnegative=True)
         for name in ("w_u", "w_omega", "w_du", "w_domega", "margin", "w_slack"):
             _check_number(self, name, nonnegative=True)

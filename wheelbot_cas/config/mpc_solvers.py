@@ -133,6 +133,23 @@ class SolverRecord:
         )
 
 
+#: Options of the solvers that end a solve on the clock (wall or CPU time) instead of an iteration
+#: count: a record passes one only through :func:`wall_clock_limit`, so it is absent unless
+#: ``[mpc] max_solve_time`` > 0 (a real-time run). Tests check no regenerated report's solver has one.
+CLOCK_OPTIONS = ("max_wall_time", "max_cpu_time", "max_solve_time", "max_time")
+
+
+def wall_clock_limit(settings: SolverLimits, option: str) -> dict:
+    """``{option: settings.max_solve_time}`` with a limit set, else ``{}`` (the solver's default: none).
+
+    With no limit the iteration limits alone end a solve, so its result does not depend on the
+    machine or its load (README, "MPC").
+    """
+    if option not in CLOCK_OPTIONS:
+        raise ValueError(f"{option!r} is not one of the clock options {CLOCK_OPTIONS}")
+    return {option: settings.max_solve_time} if settings.max_solve_time > 0 else {}
+
+
 #: IPOPT options of the warm-started solves (the shifted plan and multipliers are the
 #: initial point; a small barrier parameter keeps it). Halves the iterations and the
 #: solve time against IPOPT's cold defaults; MUMPS without its permuting scaling takes
@@ -163,7 +180,7 @@ IPOPT = SolverRecord(
         "max_iter": s.max_iter,
         "tol": s.tol,
         "honor_original_bounds": "yes",
-        "max_wall_time": s.max_solve_time,
+        **wall_clock_limit(s, "max_wall_time"),
     },
     warm_options=IPOPT_WARM_OPTIONS,
     bench_target=5e-3,

@@ -24,8 +24,14 @@ from wheelbot_cas.mpc.solvers import build_nlp
 
 #: Status recorded when the solver raised instead of returning.
 STATUS_EXCEPTION = "exception"
-#: Status recorded when a solve took longer than ``[mpc] max_solve_time`` (counted as failed).
+#: Status recorded when a solve took longer than ``[mpc] max_solve_time`` (counted as failed; only
+#: with a limit set: by default none, and the wall clock never changes a trajectory).
 STATUS_SOLVE_LIMIT = "max_solve_time"
+
+
+def _over_time(seconds: float, settings: MPCSettings) -> bool:
+    """Whether a solve of ``seconds`` (wall clock) exceeded ``[mpc] max_solve_time`` (False without a limit)."""
+    return 0 < settings.max_solve_time < seconds
 
 
 class _BufferedCall:
@@ -228,9 +234,9 @@ class MPCController:
             w, lam_x, lam_g, success, status, iters = self.solve(w0, self.params(q, v_prev), *lam)
         except RuntimeError:
             w, lam_x, lam_g, success, status, iters = None, None, None, False, STATUS_EXCEPTION, -1
-        if success and time.perf_counter() - t0 > s.max_solve_time:
-            success, status = False, STATUS_SOLVE_LIMIT
         elapsed = time.perf_counter() - t0
+        if success and _over_time(elapsed, s):
+            success, status = False, STATUS_SOLVE_LIMIT
         lay = self.nlp.layout
         if success:
             self._plan_age = 0
@@ -335,7 +341,7 @@ class MPCController:
         self.last_cold = False
         step = rti.feedback(q)
         success, status = step.success, step.status
-        if success and step.time_feedback > self.settings.max_solve_time:
+        if success and _over_time(step.time_feedback, self.settings):
             success, status = False, STATUS_SOLVE_LIMIT
         self.last_stats = {"iter_count": step.iterations, "t_wall_total": step.time_feedback}
         t0 = time.perf_counter()

@@ -747,8 +747,8 @@ def random_markdown(obj: dict) -> str:
             f"- {len(failed)} MPC run(s) that did not reach had failed solves ("
             + ", ".join(f"{r['case']}: {r['failed_updates']}" for r in failed)
             + " failed updates). A failed solve applies the shifted previous plan, and v = 0 when none is left, "
-            "so a run whose every update fails does not move; `[mpc] max_solve_time` (wall clock) also counts a "
-            "slow solve as failed."
+            "so a run whose every update fails does not move (an iteration limit decides: `[mpc] max_solve_time`, a "
+            "wall-clock limit, is off unless set)."
         )
     L += [
         "",
