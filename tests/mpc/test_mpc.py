@@ -51,6 +51,8 @@ def test_settings_defaults_are_valid_and_fail_loudly():
         ("convexify", "eigen"),
         ("rti_iterations", 0),
         ("rti_iterations", 2),  # needs convexify = "reduced"
+        ("linearisation", "unshifted"),
+        ("max_solve_time", -0.5),  # 0 = no limit; negative is no limit either: refused
     ]:
         with pytest.raises(MPCSettingsError) as err:
             MPCSettings(**{key: value})
@@ -67,6 +69,7 @@ def test_settings_defaults_are_valid_and_fail_loudly():
         ({"terminal": "blff"}, "mpc.terminal"),
         ({"convexify": "clip"}, "mpc.convexify"),
         ({"rti_iterations": 1.5, "convexify": "reduced"}, "mpc.rti_iterations"),
+        ({"linearisation": 1}, "mpc.linearisation"),
         ({"N": 10**11}, "mpc.N"),  # was std::bad_alloc while building the OCP
         ({"N": 100, "substeps": 101}, "mpc.substeps"),
         ({"substeps": 10**6}, "mpc.substeps"),
@@ -202,7 +205,12 @@ def test_ipopt_and_fatrop_solve_the_same_ocp():
 
 # --------------------------------------------------------------------------- compiled NLP functions
 @pytest.mark.parametrize(
-    "solver, extra", [*((s, {}) for s in SOLVERS), ("rti", {"convexify": "reduced", "rti_iterations": 2})]
+    "solver, extra",
+    [
+        *((s, {}) for s in SOLVERS),
+        ("rti", {"convexify": "reduced", "rti_iterations": 2}),
+        ("rti", {"linearisation": "residual"}),
+    ],
 )
 def test_compiled_and_vm_functions_give_the_same_closed_loop(solver, extra):
     """codegen = "c" (CasADi's C of the same expanded graph, compiled) and "vm" give bit-identical solves.

@@ -400,3 +400,79 @@ def test_warm_solves_have_their_own_iteration_cap():
     assert MPCSettings(max_iter_warm=0).max_iter_warm == 0
     with pytest.raises(MPCSettingsError, match="max_iter_warm"):
         MPCSettings(max_iter_warm=-1)
+
+
+# --------------------------------------------------------------------------- linearisation = "residual"
+def test_candidate_makes_the_appended_stage_stationary_and_measures_the_kkt_residual():
+    """:func:`rti.candidate_function` at a shifted plan of Fig. 12 (BLF terminal), against the Lagrangian's
+    gradient taken here from the OCP's own graph: with ``tail`` the last gap's multipliers zero the
+    gradient in x̃_N and nothing else changes; without it the multipliers are returned as given; the
+    residual is the projected stationarity / infeasibility of its definition."""
+    sc = parse_scenario(fig12(3.0, solver="rti", codegen="vm", terminal="blf", linearisation="residual"))
+    mpc = controller.MPCController(sc)
+    closed_loop.simulate_mpc(sc, controller=mpc)
+    from wheelbot_cas.mpc.ocp import build_ocp
+
+    lay, o = mpc.nlp.layout, mpc.nlp.rti
+    ocp = build_ocp(mpc.settings, sc.field.n, len(sc.obstacles))
+    lam = ca.MX.sym("lam", lay.n_g)
+    grad = ca.Function(
+        "grad_l",
+        [ocp.nlp["x"], ocp.nlp["p"], lam],
+        [ca.gradient(ocp.nlp["f"] + ca.dot(lam, ocp.nlp["g"]), ocp.nlp["x"])],
+    )
+    g_fn = ca.Function("g", [ocp.nlp["x"], ocp.nlp["p"]], [ocp.nlp["g"]])
+    w = mpc.shift(mpc._plan)  # a shifted plan with its shifted multipliers (the appended stage repeated)
+    lam_in = mpc.shift_multipliers_g(mpc._lam[1])
+    p = mpc.params(w[lay.q(0)], w[lay.v(0)])
+    before = np.ravel(grad(w, p, lam_in).full())
+    assert np.abs(before[lay.x(lay.N)]).max() > 1e-3  # the repeated multipliers do not fit the new last stage
+    lam_t, res_t = o.candidate(w, lam_in, p, mpc.lbw, mpc.ubw, tail=True)
+    after = np.ravel(grad(w, p, lam_t).full())
+    np.testing.assert_allclose(after[lay.x(lay.N)], 0.0, atol=1e-9)
+    changed = np.nonzero(lam_t != lam_in)[0]
+    assert set(changed) <= set(lay.gap(lay.N - 1).tolist()) and changed.size > 0
+    lam_0, res_0 = o.candidate(w, lam_in, p, mpc.lbw, mpc.ubw, tail=False)
+    np.testing.assert_array_equal(lam_0, lam_in)
+    g = np.ravel(g_fn(w, p).full())
+    for res, gl in ((res_t, after), (res_0, before)):
+        stat = w - np.clip(w - gl, mpc.lbw, mpc.ubw)
+        viol = np.maximum(np.maximum(ocp.lbg - g, g - ocp.ubg), 0.0)
+        assert res == pytest.approx(max(np.abs(stat).max(), viol.max()), rel=1e-9, abs=1e-12)
+
+
+@pytest.mark.parametrize("extra", [{}, {"convexify": "reduced", "rti_iterations": 2}], ids=["stage", "reduced-2"])
+def test_residual_linearisation_holds_the_target_near_blf_pair_within_one_percent(extra):
+    """target-near / BLF terminal (the one pair :data:`KNOWN_GAPS` keeps with every convexification): with
+    ``linearisation = "residual"`` the RTI is within 1 % of the committed converged IPOPT row. It linearises
+    at the shifted plan while it moves (the first 60 s) and at the unshifted plan once it rests (from
+    t_reach + 20 s on: the plan postpones its motion to the horizon's end, so it is its own next solution)."""
+    from wheelbot_cas.reporting import compare
+
+    obj = json.loads((REPORTS / "compare.json").read_text())
+    ref = next(r for r in obj["results"] if r["case"] == "target-near" and r["controller"] == "mpc-ipopt-blf")
+    case = next(c for c in compare.CASES if c.name == "target-near")
+    ctrl = compare.Controller(
+        "mpc-rti-blf",
+        "mpc",
+        "rti, residual",
+        {"solver": "rti", "terminal": "blf", "codegen": "vm", "linearisation": "residual", **extra},
+    )
+    sc = parse_scenario(compare.scenario_data(case, ctrl))
+    mpc = controller.MPCController(sc)
+    unshifted = []
+    prepare = mpc._rti_prepare
+
+    def recording(v):
+        out = prepare(v)
+        unshifted.append(mpc.last_unshifted)
+        return out
+
+    mpc._rti_prepare = recording
+    r = closed_loop.simulate_mpc(sc, controller=mpc)
+    m = compare.result_metrics(case, ctrl, r)
+    assert _within(m, ref), (m, ref)
+    steps = np.array(unshifted)
+    per_s = round(1 / sc.mpc.Ts)
+    assert not steps[: 60 * per_s].any()
+    assert steps[round((m["t_reach"] + 20) * per_s) :].all()

@@ -28,6 +28,8 @@ SOLVERS = tuple(SOLVER_RECORDS)
 CODEGEN = ("c", "vm")
 #: How the RTI makes its QP convex (``[mpc] convexify``; :mod:`wheelbot_cas.mpc.rti`).
 CONVEXIFY = ("stage", "reduced")
+#: Where the RTI linearises the next update (``[mpc] linearisation``; :mod:`wheelbot_cas.mpc.rti`).
+LINEARISATION = ("shifted", "residual")
 
 #: Most RK4 steps in the prediction, N·substeps: the OCP is built (and compiled) as one graph,
 #: about 4.5 ms of building per step; a horizon of 10¹¹ ran out of memory (``std::bad_alloc``).
@@ -142,6 +144,14 @@ class MPCSettings:
         while the reduced Hessian is not positive definite (a pivot raised by more than
         ``wheelbot_cas.mpc.rti.NONCONVEX``: near a saddle of the OCP, which one step a sample leaves
         only slowly); the feedback stays one QP. 1 = one SQP iteration per update.
+    linearisation : {"shifted", "residual"}
+        ``solver = "rti"`` only: the next update's linearisation point (:data:`LINEARISATION`).
+        ``"shifted"``: the plan shifted by one interval. ``"residual"``: of the shifted plan (its
+        appended stage's multipliers made stationary, :func:`wheelbot_cas.mpc.rti.candidate_function`)
+        and the unshifted one, the one with the smaller KKT residual of the next OCP at the predicted
+        state: after arrival, where the plan postpones its motion to the horizon's end (the BLF (21)
+        terminal's minimum is not the target), the unshifted plan is the next solution, the shifted
+        one is a step off it. Preparation only: the feedback is unchanged.
     deadline : float
         Reporting only: the fraction of ``Ts`` (0 < deadline ≤ 1) a solve should take at most;
         the comparison counts the updates whose solve exceeded it (it never changes a trajectory).
@@ -171,6 +181,7 @@ class MPCSettings:
     condensing: int = 5
     convexify: str = "stage"
     rti_iterations: int = 1
+    linearisation: str = "shifted"
     deadline: float = 0.01
 
     def __post_init__(self):
@@ -215,6 +226,10 @@ class MPCSettings:
             raise MPCSettingsError("codegen", f"must be one of {', '.join(CODEGEN)}, got {self.codegen!r}")
         if self.convexify not in CONVEXIFY:
             raise MPCSettingsError("convexify", f"must be one of {', '.join(CONVEXIFY)}, got {self.convexify!r}")
+        if self.linearisation not in LINEARISATION:
+            raise MPCSettingsError(
+                "linearisation", f"must be one of {', '.join(LINEARISATION)}, got {self.linearisation!r}"
+            )
         if self.rti_iterations > 1 and self.convexify != "reduced":
             raise MPCSettingsError(
                 "rti_iterations",

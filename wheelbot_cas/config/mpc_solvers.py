@@ -253,6 +253,14 @@ RTI = SolverRecord(
             "reduced-Hessian projection, up to 2 QPs per update where indefinite (rti_iterations = 2)",
             {"convexify": "reduced", "rti_iterations": 2},
         ),
+        (
+            "linearised at the shifted or unshifted plan by KKT residual (linearisation = residual)",
+            {"linearisation": "residual"},
+        ),
+        (
+            "reduced-Hessian projection, up to 2 QPs per update, linearisation = residual",
+            {"convexify": "reduced", "rti_iterations": 2, "linearisation": "residual"},
+        ),
     ),
     kind="rti",
 )

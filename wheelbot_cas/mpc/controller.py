@@ -141,6 +141,8 @@ class MPCController:
         self._restart: np.ndarray | None = None  # the next cold solve's guess (a failed cold solve's iterate)
         self.last_feedback_time = 0.0
         self.last_sqp_iterations = 0  # RTI: SQP iterations of the last update (QPs solved)
+        self._unshifted: tuple[np.ndarray, np.ndarray] | None = None  # RTI "residual": this update's plan, unshifted
+        self.last_unshifted = False  # RTI "residual": the last preparation linearised at the unshifted plan
         self.last_cold = True
 
     @staticmethod
@@ -309,18 +311,25 @@ class MPCController:
         step a sample leaves it only slowly) and fewer than ``[mpc] rti_iterations`` QPs were
         prepared, the QP is solved at the *predicted* state (the plan's first node) and the next
         one prepared at its solution: more SQP iterations before the state is known, while the
-        feedback stays one QP. A failed QP there keeps the point before it.
+        feedback stays one QP. A failed QP there keeps the point before it. With ``[mpc] linearisation =
+        "residual"`` the point is first chosen between the shifted and the unshifted plan
+        (:meth:`_choose_linearisation`).
         """
         from wheelbot_cas.mpc.rti import NONCONVEX
 
         rti, lay = self.nlp.rti, self.nlp.layout
+        unshifted, self._unshifted = self._unshifted, None
+        self.last_unshifted = False
         if self._plan is None or self._lam is None:
             self._prepared = False
             return 0.0
         self._prepared = True
+        t0 = time.perf_counter()
+        if unshifted is not None:
+            self._choose_linearisation(unshifted, v)
         w = self._plan
         lam_g = rti.sign * self._lam[1]
-        elapsed = rti.prepare(w, lam_g, self.params(w[lay.q(0)], v), self.lbw, self.ubw)
+        elapsed = (time.perf_counter() - t0) + rti.prepare(w, lam_g, self.params(w[lay.q(0)], v), self.lbw, self.ubw)
         its = 1
         while its < self.settings.rti_iterations and rti.raised[0] > NONCONVEX:
             q0 = w[lay.q(0)].copy()
@@ -334,6 +343,28 @@ class MPCController:
             elapsed += rti.prepare(w, lam_g, self.params(q0, v), self.lbw, self.ubw)
         self.last_sqp_iterations = its
         return elapsed
+
+    def _choose_linearisation(self, unshifted: tuple[np.ndarray, np.ndarray], v: np.ndarray) -> None:
+        """``[mpc] linearisation = "residual"``: linearise the next update at the shifted plan (its last gap's
+        multipliers made stationary) or at ``unshifted`` (this update's plan and multipliers), whichever has
+        the smaller KKT residual (:func:`~wheelbot_cas.mpc.rti.candidate_function`) for the next OCP: its
+        initial state the shifted plan's first node (the prediction), its previous input ``v``.
+
+        A plan that is followed moves the state on, and the unshifted plan then violates the next initial
+        state by a step; a plan that postpones its motion (after arrival with the BLF (21) terminal, whose
+        minimum is not the target: the robot rests and the plan moves only at the horizon's end) is the next
+        solution itself, and its shift is off by a step of that motion. The shifted plan's appended stage
+        alone would give it a residual of order the terminal cost's gradient, hence the stationary tail.
+        """
+        rti, lay = self.nlp.rti, self.nlp.layout
+        p = self.params(self._plan[lay.q(0)], v)
+        lam_s, r_s = rti.candidate(self._plan, self._lam[1], p, self.lbw, self.ubw, tail=True)
+        lam_u, r_u = rti.candidate(unshifted[0], unshifted[1], p, self.lbw, self.ubw, tail=False)
+        if r_u < r_s:
+            self._plan, self._lam = unshifted[0], (self._lam[0], lam_u)
+            self.last_unshifted = True
+        else:
+            self._lam = (self._lam[0], lam_s)
 
     def _rti_update(self, q: np.ndarray, v_prev: np.ndarray):
         """One real-time iteration: feedback with ``q`` (timed apart), then the next preparation."""
@@ -350,6 +381,8 @@ class MPCController:
             v = step.w[lay.v(0)].copy()
             self._plan = self.shift(step.w)
             self._lam = (np.zeros(lay.n_w), self.shift_multipliers_g(rti.sign * step.lam_g))
+            if rti.linearisation == "residual":
+                self._unshifted = (step.w.copy(), rti.sign * step.lam_g)
         else:
             v = self._fallback()
         self.last_feedback_time = step.time_feedback

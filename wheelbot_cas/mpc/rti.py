@@ -14,7 +14,11 @@ multipliers. With ``[mpc] convexify = "reduced"`` the stage blocks stay exact an
 QP's Hessian is made positive definite along its Riccati recursion instead
 (:func:`project_reduced_hessian`); with ``rti_iterations > 1`` the preparation then solves its QP
 at the predicted state and prepares again where that projection had to raise a pivot
-(:meth:`~wheelbot_cas.mpc.controller.MPCController._rti_prepare`; the feedback stays one QP).
+(:meth:`~wheelbot_cas.mpc.controller.MPCController._rti_prepare`; the feedback stays one QP). With
+``[mpc] linearisation = "residual"`` the next linearisation point is the shifted plan (its appended
+stage's multipliers made stationary) or the unshifted one, whichever has the smaller KKT residual of
+the next OCP (:func:`candidate_function`): at rest after arrival, where the plan postpones its motion
+to the horizon's end, the unshifted plan is the next solution (preparation only).
 The QP goes to HPIPM (``ca.conic(..., "hpipm")``, a structure-exploiting interior point method
 bundled with CasADi), condensed into blocks of consecutive intervals
 (:mod:`wheelbot_cas.mpc.condensing`: fewer, larger stages for HPIPM's Riccati recursion).
@@ -42,7 +46,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from wheelbot_cas.config.mpc_settings import CONVEXIFY
+from wheelbot_cas.config.mpc_settings import CONVEXIFY, LINEARISATION
 from wheelbot_cas.config.mpc_solvers import StageStructure
 from wheelbot_cas.mpc.condensing import QP_NAMES, Condensing, condensing
 from wheelbot_cas.mpc.generated import compile_generated
@@ -240,6 +244,45 @@ def preparation_function(ocp: OCP, convexify: str = "stage") -> ca.Function:
     return fn
 
 
+def candidate_function(ocp: OCP) -> ca.Function:
+    """``(w, p, lam_g, lbw, ubw, tail) -> (lam_tail, residual)``: a linearisation point's KKT residual (SX, expanded).
+
+    ``lam_g`` are the NLP's constraint multipliers (its signs, not the QP's). With ``tail`` = 1 the
+    multipliers of the last gap (x̃_N − RK4(q_{N−1}, v_{N−1})) are first replaced by the ones that
+    make the last stage stationary, ∂L/∂x̃_N = 0 (the costate at the horizon's end from the terminal
+    cost's gradient at x̃_N and the obstacle rows' multipliers at q_N): a shifted plan's appended
+    stage has only the multipliers of the stage before it repeated, off by the terminal cost's
+    gradient change. ``residual`` = max(‖w − Π_[lbw, ubw](w − ∇_w L)‖∞, ‖violation of lbg ≤ g ≤ ubg‖∞)
+    with the returned multipliers (projected stationarity: no bound multipliers needed) — the
+    measure :class:`~wheelbot_cas.mpc.controller.MPCController` compares candidates by
+    (``[mpc] linearisation = "residual"``).
+    """
+    lay = ocp.layout
+    nlp = ca.Function("nlp", [ocp.nlp["x"], ocp.nlp["p"]], [ocp.nlp["f"], ocp.nlp["g"]]).expand()
+    w, p = ca.SX.sym("w", lay.n_w), ca.SX.sym("p", nlp.size1_in(1))
+    lam, lbw, ubw = ca.SX.sym("lam_g", lay.n_g), ca.SX.sym("lbw", lay.n_w), ca.SX.sym("ubw", lay.n_w)
+    tail = ca.SX.sym("tail")
+    f, g = nlp(w, p)
+    grad_f, jac_g = ca.gradient(f, w), ca.jacobian(g, w)
+    grad_l = grad_f + ca.mtimes(jac_g.T, lam)
+    last, x_n = lay.gap(lay.N - 1).tolist(), lay.x(lay.N).tolist()
+    # ∂g_gap/∂x̃_N = I: the stationarity of x̃_N is linear in the last gap's multipliers with coefficient I
+    fixed = ca.vertcat(*[lam[i] for i in range(lay.n_g)])
+    for row, col in zip(last, x_n, strict=True):
+        fixed[row] = lam[row] - tail * grad_l[col]
+    grad_fixed = grad_f + ca.mtimes(jac_g.T, fixed)
+    stationarity = w - ca.fmin(ca.fmax(w - grad_fixed, lbw), ubw)
+    violation = ca.fmax(ca.fmax(ca.DM(ocp.lbg) - g, g - ca.DM(ocp.ubg)), 0)
+    residual = ca.fmax(ca.mmax(ca.fabs(stationarity)), ca.mmax(violation))
+    return ca.Function(
+        "rti_candidate",
+        [w, p, lam, lbw, ubw, tail],
+        [fixed, residual],
+        ["w", "p", "lam_g", "lbw", "ubw", "tail"],
+        ["lam_tail", "residual"],
+    )
+
+
 def compile_functions(fns: list[ca.Function], name: str) -> list[ca.Function] | None:
     """``fns`` as CasADi-generated C in the build cache, loaded back (``None`` after a warning)."""
     lib = compile_generated(fns, name, RTI_FLAGS, "the RTI's preparation runs")
@@ -324,17 +367,26 @@ class RTI:
         codegen: str,
         block: int = 1,
         convexify: str = "stage",
+        linearisation: str = "shifted",
     ):
         if convexify not in CONVEXIFY:
             raise ValueError(f"RTI convexify must be one of {CONVEXIFY}, got {convexify!r}")
+        if linearisation not in LINEARISATION:
+            raise ValueError(f"RTI linearisation must be one of {LINEARISATION}, got {linearisation!r}")
         lay = self.layout = ocp.layout
-        self.convexify = convexify
+        self.convexify, self.linearisation = convexify, linearisation
         full = preparation_function(ocp, convexify)
         self.condensing = cond = condensing(lay, min(block, lay.N), hessian_sparsity(lay), full.a_sparsity)
         fns = [condensed_preparation(full, cond, convexify), cond.expand]
+        if linearisation == "residual":  # only then: the shifted default compiles the library it had
+            fns.append(candidate_function(ocp))
         compiled = compile_functions(fns, "wb_mpc_rti_prep") if codegen == "c" else None
         self.functions = "vm" if compiled is None else "c"
-        prep, expand = compiled or fns
+        prep, expand, *candidate = compiled or fns
+        self._candidate = None
+        if candidate:
+            arrays = {"w": np.zeros(lay.n_w), "lam_g": np.zeros(lay.n_g), "tail": np.zeros(1)}
+            self._candidate = _Buffered(candidate[0], arrays, {})
         self.qp = ca.conic(
             "mpc_rti_qp", plugin, {"h": cond.h_sparsity, "a": cond.a_sparsity}, conic_options(cond.structure)
         )
@@ -363,6 +415,23 @@ class RTI:
         self._z_q0 = np.array([z_pos[int(c)] for c in lay.q(0)])
         self._z_v0 = np.array([z_pos[int(c)] for c in lay.v(0)])
         self._v0 = lay.v(0)
+
+    def candidate(
+        self, w: np.ndarray, lam_g: np.ndarray, p: np.ndarray, lbw: np.ndarray, ubw: np.ndarray, *, tail: bool
+    ) -> tuple[np.ndarray, float]:
+        """The multipliers (NLP signs; the last gap's made stationary with ``tail``) and the KKT residual
+        of the linearisation point ``w`` (:func:`candidate_function`); ``linearisation = "residual"`` only."""
+        if self._candidate is None:
+            raise RuntimeError('RTI.candidate needs linearisation = "residual"')
+        c = self._candidate
+        c.args["w"][:] = w
+        c.args["lam_g"][:] = lam_g
+        c.args["p"][:] = p
+        c.args["lbw"][:] = lbw
+        c.args["ubw"][:] = ubw
+        c.args["tail"][:] = 1.0 if tail else 0.0
+        c.eval()
+        return c.res["lam_tail"].copy(), float(c.res["residual"][0])
 
     def prepare(self, w_bar: np.ndarray, lam_g: np.ndarray, p: np.ndarray, lbw: np.ndarray, ubw: np.ndarray) -> float:
         """Linearise at ``w_bar`` with multipliers ``lam_g`` and parameters ``p``; returns its wall time [s]."""

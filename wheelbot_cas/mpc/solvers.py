@@ -107,6 +107,7 @@ def build_nlp(settings: MPCSettings, n: int, m: int) -> NLP:
             settings.codegen,
             settings.condensing,
             settings.convexify,
+            settings.linearisation,
         )
         return NLP(solver, warm, ocp.layout, ocp.lbg, ocp.ubg, settings, rti.functions, record, rti)
     solver, warm, functions = make_solvers(record, ocp, settings)
