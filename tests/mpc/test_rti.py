@@ -157,9 +157,9 @@ def test_rti_first_input_within_tolerance_of_converged_ipopt_on_sampled_states()
 #: (case, terminal) where the RTI is NOT within 1 % of IPOPT (open, issue "MPC in real time"): with
 #: the quadratic terminal and the obstacle on the start-target line the RTI stalls in front of it
 #: (not reached, path 6.0 / 7.4 m against 14.4 m; closed by ``convexify = "reduced"``, ``rti_iterations = 2``).
-#: target-near with the BLF terminal (wandering at the target, path 17.5 against 15.1 m) is closed by the
-#: default ``linearisation = "residual"``. The test fails when one of them changes, either way.
-KNOWN_GAPS = {("on-line", "quadratic"), ("facing-away", "quadratic")}
+#: target-near with the BLF terminal (wandering at the target, path 17.5 against 15.1 m) is closed by
+#: ``linearisation = "residual"`` (both convexifications). The test fails when one of them changes, either way.
+KNOWN_GAPS = {("on-line", "quadratic"), ("facing-away", "quadratic"), ("target-near", "blf")}
 
 
 def _within(a: dict, b: dict) -> bool:

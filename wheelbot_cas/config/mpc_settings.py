@@ -151,9 +151,10 @@ class MPCSettings:
         and the unshifted one, the one with the smaller KKT residual of the next OCP at the predicted
         state: after arrival, where the plan postpones its motion to the horizon's end (the BLF (21)
         terminal's minimum is not the target), the unshifted plan is the next solution, the shifted
-        one is a step off it. Preparation only: the feedback is unchanged. The default: 14 of 16 compare
+        one is a step off it. Preparation only: the feedback is unchanged. ``"residual"``: 14 of 16 compare
         pairs within 1 % of converged IPOPT instead of 13 (16 with ``convexify = "reduced"``,
-        ``rti_iterations = 2``), feedback CPU 0.95× and update CPU 1.03× of ``"shifted"`` on the benchmark.
+        ``rti_iterations = 2``), feedback CPU 0.95× and update CPU 1.03× of ``"shifted"`` on the benchmark,
+        but TV ω up to 1.24× (fig12) where the unshifted plan is picked during the arrival: not the default.
     deadline : float
         Reporting only: the fraction of ``Ts`` (0 < deadline ≤ 1) a solve should take at most;
         the comparison counts the updates whose solve exceeded it (it never changes a trajectory).
@@ -183,7 +184,7 @@ class MPCSettings:
     condensing: int = 5
     convexify: str = "stage"
     rti_iterations: int = 1
-    linearisation: str = "residual"
+    linearisation: str = "shifted"
     deadline: float = 0.01
 
     def __post_init__(self):
