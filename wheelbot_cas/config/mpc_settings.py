@@ -28,6 +28,8 @@ SOLVERS = tuple(SOLVER_RECORDS)
 CODEGEN = ("c", "vm")
 #: How the RTI makes its QP convex (``[mpc] convexify``; :mod:`wheelbot_cas.mpc.rti`).
 CONVEXIFY = ("stage", "reduced")
+#: Where the RTI linearises the next update (``[mpc] linearisation``; :mod:`wheelbot_cas.mpc.rti`).
+LINEARISATION = ("shifted", "residual")
 
 #: Most RK4 steps in the prediction, N·substeps: the OCP is built (and compiled) as one graph,
 #: about 4.5 ms of building per step; a horizon of 10¹¹ ran out of memory (``std::bad_alloc``).
@@ -120,8 +122,12 @@ class MPCSettings:
         Where the NLP functions run (:data:`CODEGEN`). Without a C compiler ``c``
         warns and uses the virtual machine (the same operations: same results).
     max_solve_time : float
-        Wall-clock limit of one solve [s] (> 0): a solve that takes longer counts as failed
-        (status ``max_solve_time``; IPOPT also stops at it, ``max_wall_time``).
+        Wall-clock limit of one solve [s], for real-time use only (≥ 0; 0, the default: none). A
+        solve that takes longer counts as failed (status ``max_solve_time``; IPOPT also stops at it,
+        ``max_wall_time``), so with a limit the trajectory depends on the machine and its load. Off
+        (0) the iteration limits (``max_iter``, ``max_iter_warm``) alone end a solve: every output
+        regenerated from the defaults (compare, compare-random) is the same on any machine; the
+        wall clock is then only reported (``deadline``).
     condensing : int
         ``solver = "rti"`` only: shooting intervals merged into one stage of the QP (≥ 1; 1 = none,
         at most N are merged): the states inside a block are eliminated through the linearised
@@ -138,9 +144,20 @@ class MPCSettings:
         while the reduced Hessian is not positive definite (a pivot raised by more than
         ``wheelbot_cas.mpc.rti.NONCONVEX``: near a saddle of the OCP, which one step a sample leaves
         only slowly); the feedback stays one QP. 1 = one SQP iteration per update.
+    linearisation : {"shifted", "residual"}
+        ``solver = "rti"`` only: the next update's linearisation point (:data:`LINEARISATION`).
+        ``"shifted"``: the plan shifted by one interval. ``"residual"``: of the shifted plan (its
+        appended stage's multipliers made stationary, :func:`wheelbot_cas.mpc.rti.candidate_function`)
+        and the unshifted one, the one with the smaller KKT residual of the next OCP at the predicted
+        state: after arrival, where the plan postpones its motion to the horizon's end (the BLF (21)
+        terminal's minimum is not the target), the unshifted plan is the next solution, the shifted
+        one is a step off it. Preparation only: the feedback is unchanged. ``"residual"``: 14 of 16 compare
+        pairs within 1 % of converged IPOPT instead of 13 (16 with ``convexify = "reduced"``,
+        ``rti_iterations = 2``), feedback CPU 0.95× and update CPU 1.03× of ``"shifted"`` on the benchmark,
+        but TV ω up to 1.24× (fig12) where the unshifted plan is picked during the arrival: not the default.
     deadline : float
         Reporting only: the fraction of ``Ts`` (0 < deadline ≤ 1) a solve should take at most;
-        the comparison counts the updates whose solve exceeded it.
+        the comparison counts the updates whose solve exceeded it (it never changes a trajectory).
     """
 
     N: int = 40
@@ -163,10 +180,11 @@ class MPCSettings:
     warm_start: bool = True
     warm_duals: bool = True
     codegen: str = "c"
-    max_solve_time: float = 1.0
+    max_solve_time: float = 0.0
     condensing: int = 5
     convexify: str = "stage"
     rti_iterations: int = 1
+    linearisation: str = "shifted"
     deadline: float = 0.01
 
     def __post_init__(self):
@@ -185,8 +203,9 @@ class MPCSettings:
                 f"{MAX_CODEGEN_STEPS} allowed: gcc compiles the NLP as one file (320 steps took 2.4 min and "
                 '1.2 GB, 1000 did not finish in 10 min); use codegen = "vm" for a longer horizon',
             )
-        for name in ("Ts", "tol", "w_pos", "w_terminal", "max_solve_time", "deadline"):
+        for name in ("Ts", "tol", "w_pos", "w_terminal", "deadline"):
             _check_number(self, name, positive=True)
+        _check_number(self, "max_solve_time", nonnegative=True)
         _check_number(self, "max_iter_warm", integer=True, nonnegative=True)
         for name in ("w_u", "w_omega", "w_du", "w_domega", "margin", "w_slack"):
             _check_number(self, name, nonnegative=True)
@@ -210,6 +229,10 @@ class MPCSettings:
             raise MPCSettingsError("codegen", f"must be one of {', '.join(CODEGEN)}, got {self.codegen!r}")
         if self.convexify not in CONVEXIFY:
             raise MPCSettingsError("convexify", f"must be one of {', '.join(CONVEXIFY)}, got {self.convexify!r}")
+        if self.linearisation not in LINEARISATION:
+            raise MPCSettingsError(
+                "linearisation", f"must be one of {', '.join(LINEARISATION)}, got {self.linearisation!r}"
+            )
         if self.rti_iterations > 1 and self.convexify != "reduced":
             raise MPCSettingsError(
                 "rti_iterations",
