@@ -137,10 +137,9 @@ def reduced(tmp_path_factory):
 def test_dask_local_cluster_matches_local_run(reduced, tmp_path):
     """--dask local:2 (a LocalCluster of 2 workers): the law chunks and MPC runs on the workers, the same results.
 
-    The laws (and so the tuning) are bit-identical: the same scalar C code per run. An MPC run has one
-    input that is not: ``[mpc] max_solve_time`` is wall-clock, so a solve slowed by the load (2 workers
-    on 2 shared cores) counts as failed where the local one did not. MPC rows are compared where neither
-    run had a failed solve (at least one must be), and otherwise differ only through such a failure.
+    The laws (and so the tuning) are bit-identical: the same scalar C code per run; so are the MPC runs,
+    which no wall-clock limit ends (``[mpc] max_solve_time = 0``: iteration limits only), however loaded
+    the 2 workers are: every row and both files equal the local run's.
     """
     pytest.importorskip("distributed")
     cr.write_random(tmp_path, cases=3, seed=5, bars=False, dask="local:2")
@@ -156,20 +155,9 @@ def test_dask_local_cluster_matches_local_run(reduced, tmp_path):
 
     rows_a, rows_b = rows(a), rows(b)
     assert rows_a.keys() == rows_b.keys()
-    mpc_names = {k["name"] for k in a["controllers"] if k["law"] == "mpc"}
-    compared = 0
     for key, ra in rows_a.items():
-        rb = rows_b[key]
-        if key[2] not in mpc_names:
-            assert ra == rb, key
-        elif ra["failed_updates"] == rb["failed_updates"] == 0:
-            assert ra == rb, key
-            compared += 1
-        else:
-            assert ra["failed_updates"] != rb["failed_updates"] or ra == rb, key
-    assert compared >= 1
-    if rows_a == rows_b:
-        assert (tmp_path / cr.FILES[1]).read_bytes() == (reduced / cr.FILES[1]).read_bytes()
+        assert ra == rows_b[key], key
+    assert (tmp_path / cr.FILES[1]).read_bytes() == (reduced / cr.FILES[1]).read_bytes()
     assert list((tmp_path / cr.STORE).glob("mpc-*.json")), "the MPC runs were not stored"
 
 

@@ -113,13 +113,13 @@ def test_a_noisy_row_is_that_of_a_vm_run_with_its_seed(committed):
 
 
 def test_an_mpc_row_is_its_run(committed):
-    """An MPC row on the saturating plant is the closed-loop run's: equal, unless the rerun had a failed solve
-    (``[mpc] max_solve_time`` is wall-clock: a loaded machine can fail a solve the committed run did not)."""
+    """An MPC row on the saturating plant is the closed-loop run's, equal to it (no wall-clock limit ends a
+    solve: ``[mpc] max_solve_time = 0``, so a loaded machine reruns the committed row exactly)."""
     sec = committed["saturating"]
-    row = next(r for r in sec["results"] if r["controller"] == sec["mpc"] and r["failed_updates"] == 0)
+    row = next(r for r in sec["results"] if r["controller"] == sec["mpc"])
     again = cr._rounded(cr._mpc_row(_case(committed, row["case"]), sec["mpc"], sec["plant"]))
     again = {"case": row["case"], "controller": row["controller"], **again}
-    assert again == row or again["failed_updates"] > 0, "differs without a failed solve"
+    assert again == row
 
 
 def test_statistics_and_spread_are_those_of_the_rows(committed):
