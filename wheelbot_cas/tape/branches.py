@@ -25,12 +25,23 @@ branches.
 
 from __future__ import annotations
 
+import functools
+
 import casadi as ca
 import sympy
 
 from wheelbot_cas.tape import interpreter
 
-__all__ = ["AssignedSympyArithmetic", "NoBranch", "Infeasible", "branch_expressions", "undefined_where"]
+__all__ = [
+    "AssignedSympyArithmetic",
+    "NoBranch",
+    "Infeasible",
+    "branch_expressions",
+    "undefined_where",
+    "keyed",
+    "pinned_values",
+    "sign_reduced",
+]
 
 _OO = sympy.oo
 
@@ -86,6 +97,7 @@ def _empty(iv) -> bool:
 _EXPAND_MAX_OPS = 200
 
 
+@functools.lru_cache(maxsize=4096)
 def _canonical(e):
     """``e`` = k·p + c with p normalised (its first term has coefficient 1); (p, k, c), p None for a number."""
     if sympy.count_ops(e) <= _EXPAND_MAX_OPS:
@@ -263,22 +275,7 @@ class AssignedSympyArithmetic:
 
     # -- after the walk -----------------------------------------------------------
     def _keyed(self):
-        out: dict = {}
-        for e, iv in self.conditions:
-            p, k, c = _canonical(e)
-            if p is None:
-                if _contains(iv, c) is False:
-                    return None
-                continue
-            lo, lc, hi, hc = iv
-            lo, hi = (lo - c) / k, (hi - c) / k  # ±oo stay ±oo (k > 0) or swap sign
-            if k < 0:
-                lo, lc, hi, hc = hi, hc, lo, lc
-            new = _interval(lo, lc, hi, hc)
-            out[p] = _intersect(out[p], new) if p in out else new
-            if _empty(out[p]):
-                return None
-        return out
+        return keyed(self.conditions)
 
     def feasible(self) -> bool:
         """False when the conditions contradict each other (the signature is empty); True otherwise."""
@@ -289,8 +286,132 @@ class AssignedSympyArithmetic:
 
     def pinned(self) -> list:
         """Expressions the conditions pin to one value: (p, v) with p = v on the branch."""
-        keyed = self._keyed() or {}
-        return [(p, iv[0]) for p, iv in keyed.items() if iv[0] == iv[2] and iv[1] and iv[3]]
+        return pinned_values(self._keyed() or {})
+
+
+def keyed(conditions) -> dict | None:
+    """The conditions (expr, interval) merged per expression up to a constant factor and offset; None if empty.
+
+    ``k·p + c ∈ I`` becomes ``p ∈ (I − c)/k``; the intervals of one ``p`` are intersected. None when one
+    intersection is empty, or a condition on a number is false: no point satisfies all ``conditions``.
+    Raises ``TypeError`` when sympy cannot compare two endpoints.
+    """
+    out: dict = {}
+    for e, iv in conditions:
+        p, k, c = _canonical(e)
+        if p is None:
+            if _contains(iv, c) is False:
+                return None
+            continue
+        lo, lc, hi, hc = iv
+        lo, hi = (lo - c) / k, (hi - c) / k  # ±oo stay ±oo (k > 0) or swap sign
+        if k < 0:
+            lo, lc, hi, hc = hi, hc, lo, lc
+        new = _interval(lo, lc, hi, hc)
+        out[p] = _intersect(out[p], new) if p in out else new
+        if _empty(out[p]):
+            return None
+    return out
+
+
+def pinned_values(keyed_conditions: dict) -> list:
+    """(p, v) for the expressions that :func:`keyed`'s result pins to one value (p = v)."""
+    return [(p, iv[0]) for p, iv in keyed_conditions.items() if iv[0] == iv[2] and iv[1] and iv[3]]
+
+
+#: conditions with more operations than this are not factored (:func:`sign_reduced`)
+_FACTOR_MAX_OPS = 120
+_SIGN_INTERVALS = (_NEG, _NONPOS, _ZERO, _NONNEG, _POS)
+
+
+@functools.lru_cache(maxsize=4096)
+def _factor_list(e):
+    """sympy's ``factor_list`` of ``e`` (c, [(factor, multiplicity)]), or None when it cannot factor or ``e`` is large."""
+    if e.is_number or sympy.count_ops(e) > _FACTOR_MAX_OPS:
+        return None
+    try:
+        return sympy.factor_list(e)
+    except (sympy.PolynomialError, sympy.GeneratorsNeeded, NotImplementedError, TypeError, ValueError):
+        return None
+
+
+def _factors(e) -> list:
+    """The non-constant factors of ``e`` ([] when :func:`_factor_list` cannot factor it)."""
+    fl = _factor_list(e)
+    return [] if fl is None else [f for f, _ in fl[1]]
+
+
+def _strict_signs(conditions) -> dict:
+    """Signs the conditions themselves require: {p: ±1} for each ``k·p`` required > 0 or < 0.
+
+    ``k·p ∈ (0, ∞)`` or ``(−∞, 0)`` directly; ``k·p ∈ [0, ∞)`` (or ``(−∞, 0]``) when another condition requires
+    a product with the factor p to be nonzero (x·y < 0 makes x ≠ 0, so x ≥ 0 means x > 0).
+    """
+    nonzero = set()
+    for e, iv in conditions:
+        if iv in (_POS, _NEG):
+            for f in _factors(sympy.sympify(e)):
+                p, _, c = _canonical(f)
+                if p is not None and c == 0:
+                    nonzero.add(p)
+    out: dict = {}
+    for e, iv in conditions:
+        if iv not in (_POS, _NEG, _NONNEG, _NONPOS):
+            continue
+        p, k, c = _canonical(sympy.sympify(e))
+        if p is None or c != 0 or (iv in (_NONNEG, _NONPOS) and p not in nonzero):
+            continue
+        out[p] = (1 if iv in (_POS, _NONNEG) else -1) * (1 if k > 0 else -1)
+    return out
+
+
+def sign_reduced(conditions, strict_sign) -> list:
+    """The conditions with every factor of known strict sign divided out, at the points that satisfy them all.
+
+    A condition ``e ∈ I`` with I one of (−∞, 0), (−∞, 0], {0}, [0, ∞), (0, ∞) and e = c·∏ fᵢ^kᵢ (sympy's
+    ``factor_list``): a factor of known strict sign is dropped and its sign kept, so e ∈ I becomes e′ ∈ I with
+    e′ = ±c·∏ (the other factors) — equivalent at every point where those signs hold, since e = e′·(a positive
+    number) there. A factor's sign is known when ``strict_sign(fᵢ)`` = ±1 (the caller shows fᵢ > 0 or fᵢ < 0 on
+    its whole set, e.g. a box; None when it cannot), or when one of the conditions itself requires it
+    (``x < 0`` among them: x < 0 at every point that satisfies them all). Other conditions are kept as they
+    are; two passes, so that a condition made linear and strict by the first gives signs to the second.
+    ``s·w·(2χ_b + s·w) ≥ 0`` with w > 0 and 2χ_b + s·w > 0 on a box becomes ``s ≥ 0``: linear, so it can
+    contradict or pin another condition on s (:func:`keyed`, :func:`pinned_values`); ``x·y ≥ 0`` with ``x < 0``
+    among the conditions becomes ``y ≤ 0``.
+    """
+    out = list(conditions)
+    for _ in range(2):
+        known = _strict_signs(out)
+
+        def sign_of(f, own, known=known):
+            p, k, c = _canonical(f)
+            if p is not None and c == 0 and p in known and p != own:  # not a condition's sign from itself
+                return known[p] * (1 if k > 0 else -1)
+            return strict_sign(f)
+
+        out = _sign_reduced_once(out, sign_of)
+    return out
+
+
+def _sign_reduced_once(conditions, strict_sign) -> list:
+    out = []
+    for e, iv in conditions:
+        e = sympy.sympify(e)
+        fl = _factor_list(e) if iv in _SIGN_INTERVALS else None
+        if fl is None:
+            out.append((e, iv))
+            continue
+        c, factors = fl
+        own = _canonical(e)[0]
+        rest, sign = sympy.Integer(1), 1
+        for f, k in factors:
+            s = strict_sign(f, own)
+            if s is None:
+                rest = rest * f**k
+            elif s < 0 and k % 2:
+                sign = -sign
+        out.append((sign * c * rest, iv))
+    return out
 
 
 #: functions defined (finite, real) at every real argument: no condition

@@ -866,7 +866,7 @@ def check_identity(
         return search() or Result("holds-numerically", ev)
     sym = _sym_vars(domain)
     names = [v for v in sym if isinstance(v, sympy.Symbol)]
-    work = []  # (kind, where, differences)
+    work = []  # (kind, where, differences, conditions, boxes, signature)
     undefined: list = []  # where sympy's form of a branch is undefined (the proof holds only off these sets)
     n_empty = 0
     cache: dict = {}
@@ -894,28 +894,56 @@ def check_identity(
             sol = branches.linear_solution(p, v, names)
             if sol is not None:
                 diffs = [d.subs(sol[0], sol[1]) for d in diffs]
-        work.append((kind, where, diffs))
+        work.append((kind, where, diffs, arith.conditions, boxes, sig))
     ev["branch_groups"] = len(work)
     if len(work) > max_groups:
         ev["symbolic"] = f"not tried: {len(work)} non-empty branch signatures on the domain (> {max_groups})"
         return search() or Result("holds-numerically", ev)
     if n_empty:
         ev["empty_branches"] = n_empty
-    largest = max((sympy.count_ops(d) for _, _, ds in work for d in ds), default=0)
+    largest = max((sympy.count_ops(d) for _, _, ds, *_ in work for d in ds), default=0)
     if largest > ATOMS_MAX_OPS:  # one group too large: the others are not worth the time
         ev["symbolic"] = f"not tried: a branch group's difference has {largest} operations"
         return search() or Result("holds-numerically", ev)
     methods, open_nonzero, failed = [], 0, None
-    for kind, where, diffs in work:
+    pinning: list = []  # the combinations settled (or not) by pinning, for the evidence
+    dom_volume = _box_volume(_ranges(domain), {v: i for i, v in enumerate(sym) if isinstance(v, sympy.Symbol)})
+    zero_cache: dict = {}
+    slice_points: list = []  # points on pinned slices whose difference did not reduce to 0
+    for kind, where, diffs, conditions, boxes, sig in work:
         for d in diffs:
             ok_, how = is_zero(d)
             if ok_:
                 methods.append(how)
                 continue
+            # is the combination empty, or pinned to slices (a tie of a clamp) on which the difference is 0? Its
+            # points lie in the undecided boxes that may hold it (a combination only those boxes may hold), or
+            # anywhere in the domain (a signature met at a point or decided on a box, which may be a tie point)
+            region = boxes if kind == "boundary" and boxes else [_ranges(domain)]
+            settled = _settle_by_pinning(diffs, conditions, sym, region, dom_volume, cache, zero_cache)
+            slice_points.extend(settled.pop("points"))
+            pinning.append(
+                {"outcomes": _outcome_text(sig), "from": kind, "undecided_boxes": len(boxes or []), **settled}
+            )
+            if settled["settled"]:
+                methods.append("empty or pinned to slices where it reduces to 0 (branch pinning)")
+                break
             failed = failed or how
             if kind == "boundary" and _nonzero_at(d, sym, where):
                 open_nonzero += 1
             break
+    if pinning:
+        ev["branch_pinning"] = {
+            "combinations": len(pinning),
+            "settled": sum(p["settled"] for p in pinning),
+            "sub_boxes": sum(p["sub_boxes"] for p in pinning),
+            "undecided_volume_fraction": _volume(sum(Fraction(p["undecided_volume_fraction"]) for p in pinning)),
+            "detail": pinning,
+        }
+    if slice_points:
+        found = refute_at(slice_points)
+        if found is not None:
+            return refuted(found, found_by="branch pinning (a point of a slice a branch combination is pinned to)")
     if open_nonzero or failed is not None or uncovered:
         found = search()
         if found is not None:
@@ -1252,6 +1280,150 @@ def _upper_priority(enc) -> float:
 def stable_signatures(sigs) -> list:
     """Signatures in a deterministic order (by their text)."""
     return sorted(sigs, key=repr)
+
+
+#: at most this many sub-boxes are examined to settle one branch combination by pinning (:func:`_settle_by_pinning`)
+PIN_MAX_BOXES = 512
+
+
+def _strict_sign(e, names: dict, box, cache):
+    """+1 / −1 when interval arithmetic shows the sympy expression ``e`` > 0 / < 0 on all of ``box``, else None."""
+    if e.is_number:
+        try:
+            return 1 if bool(e > 0) else (-1 if bool(e < 0) else None)
+        except TypeError:
+            return None
+    enc = _enclosure_of(e, names, box, cache)
+    if enc is None:
+        return None
+    return 1 if enc[0] > 0 else (-1 if enc[1] < 0 else None)
+
+
+def _outcome_text(sig) -> str:
+    """A branch signature as short text: T/F per comparison-like outcome, the integer of floor/fmod, * for atan2."""
+    return "".join("*" if o == "*" else ("T" if o is True else "F" if o is False else f"[{o}]") for o in sig)
+
+
+def _settle_by_pinning(diffs, conditions, sym, boxes, domain_volume, cache, zero_cache) -> dict:
+    """Whether a branch combination that only undecided boxes may hold is empty or pinned to slices where it holds.
+
+    Its points lie in ``boxes`` (the undecided boxes of the cover that may hold it), so in their hull. The
+    hull is bisected; on each sub-box the combination's ``conditions`` (expr, interval) are
+
+    1. shown false by an enclosure (:func:`_impossible_on`): no point of the combination there;
+    2. reduced by the factors whose strict sign interval arithmetic shows on the sub-box
+       (:func:`branches.sign_reduced`: s·w·(2χ_b + s·w) ≥ 0 becomes s ≥ 0 where w > 0 and 2χ_b + s·w > 0),
+       then merged per expression (:func:`branches.keyed`): contradictory (s ≥ 0 and s < 0), or shown false by
+       the reduced expressions' enclosures, the sub-box holds no point of the combination; or
+    3. *pinned*: the reduced conditions fix an expression linear in a variable with a numeric coefficient
+       (s ≥ 0 and s ≤ 0: s = 0, a tie of the clamp). Every point of the combination in the sub-box then lies on
+       that slice; the differences with the pinned values substituted must reduce to 0 (:func:`is_zero`): the
+       identity holds on the combination there. A pinned value outside the sub-box: no point.
+
+    Otherwise the sub-box is bisected (its widest variable among the conditions'), at most
+    :data:`PIN_MAX_BOXES` sub-boxes. Sound: a sub-box is dismissed only when every point of the combination in it
+    is shown absent (an enclosure misses, or the reduced conditions contradict, which is exact where the divided
+    factors have their strict signs) or is a point of a slice on which sympy reduced lhs − rhs to 0 (where
+    sympy's forms are defined: the caller checks where they are not, as for every branch).
+
+    Returns ``{"settled": bool, "sub_boxes", "empty", "pinned": {"s = 0": count}, "undecided_volume_fraction"}``.
+    """
+    names = {v: i for i, v in enumerate(sym) if isinstance(v, sympy.Symbol)}
+    variables = list(names)
+    fixed = set(range(len(boxes[0]))) - set(names.values())  # the same exact inputs in every box
+    hull = [
+        boxes[0][i] if i in fixed else (min(b[i][0] for b in boxes), max(b[i][1] for b in boxes))
+        for i in range(len(boxes[0]))
+    ]
+    free = {i for e, _ in conditions for v, i in names.items() if v in sympy.sympify(e).free_symbols}
+    queue, seen, n_empty, pins, left, points = [hull], 0, 0, {}, [], []
+    while queue:
+        b = queue.pop()
+        seen += 1
+        if _impossible_on(conditions, sym, b, cache):
+            n_empty += 1
+            continue
+        reduced = branches.sign_reduced(conditions, lambda f, b=b: _strict_sign(f, names, b, cache))
+        try:
+            merged = branches.keyed(reduced)
+        except TypeError:
+            merged = {}
+        if merged is None or _impossible_on(reduced, sym, b, cache):
+            n_empty += 1
+            continue
+        sol: dict = {}
+        for p, v in branches.pinned_values(merged):
+            found = branches.linear_solution(sympy.sympify(p).subs(sol), v, [x for x in variables if x not in sol])
+            if found is not None:
+                sol = {k: val.subs(found[0], found[1]) for k, val in sol.items()}
+                sol[found[0]] = found[1]
+        if sol:
+            outside = False
+            for x, val in sol.items():
+                if not val.is_number:  # a slice x = f(others): no end of the box to compare with
+                    continue
+                lo, hi = b[names[x]]
+                try:
+                    outside = outside or bool(val < sympy.Rational(lo)) or bool(val > sympy.Rational(hi))
+                except TypeError:
+                    pass
+            if outside:
+                n_empty += 1
+                continue
+            zero = True
+            for d in diffs:
+                d_ = sympy.sympify(d).subs(sol)
+                if d_ not in zero_cache:  # a substitution that leaves nan or ∞ (0/0 on the slice) proves nothing
+                    zero_cache[d_] = not d_.has(sympy.nan, sympy.zoo, sympy.oo) and is_zero(d_)[0]
+                zero = zero and zero_cache[d_]
+            if zero:
+                key = ", ".join(f"{x} = {sol[x]}" for x in sorted(sol, key=str))
+                pins[key] = pins.get(key, 0) + 1
+                continue
+            if len(points) < 8:  # the slice may hold a counterexample: its point at the sub-box's centre
+                p_ = _slice_point(sol, b, names)
+                if p_ is not None:
+                    points.append(p_)
+        widths = {i: b[i][1] - b[i][0] for i in free}
+        if seen + len(queue) >= PIN_MAX_BOXES or not widths or max(widths.values()) == 0:
+            left.append(b)
+            continue
+        i = max(sorted(widths), key=lambda k: widths[k])
+        m = (b[i][0] + b[i][1]) / 2
+        queue.extend([b[:i] + [(b[i][0], m)] + b[i + 1 :], b[:i] + [(m, b[i][1])] + b[i + 1 :]])
+    vol = sum((_box_volume(b, names) for b in left), Fraction(0))
+    return {
+        "settled": not left,
+        "sub_boxes": seen,
+        "empty": n_empty,
+        "pinned": pins,
+        "undecided_volume_fraction": _volume(vol / domain_volume) if domain_volume else 0.0,
+        "points": points,
+    }
+
+
+def _slice_point(sol: dict, box, names: dict) -> list | None:
+    """The point of ``box`` at its centre with the pinned variables at their values (``sol``), or None if outside."""
+    centre = {v: sympy.Rational(Fraction((box[i][0] + box[i][1]) / 2)) for v, i in names.items() if v not in sol}
+    p = [lo if isinstance(lo, interpreter.ExactConstant) else (lo + hi) / 2 for lo, hi in box]
+    for v, val in sol.items():
+        try:
+            x = float(sympy.N(sympy.sympify(val).subs(centre), 30))
+        except (TypeError, ValueError):
+            return None
+        lo, hi = box[names[v]]
+        if not lo <= x <= hi:
+            return None
+        p[names[v]] = x
+    return p
+
+
+def _box_volume(box, names: dict) -> Fraction:
+    """The volume of ``box`` in its free variables (exact)."""
+    v = Fraction(1)
+    for i in names.values():
+        v *= Fraction(box[i][1]) - Fraction(box[i][0])
+    return v
 
 
 def _nonzero_at(d, sym, where) -> bool:
