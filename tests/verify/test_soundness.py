@@ -196,7 +196,47 @@ def spike(t, c, w):
     return ca.exp(-((t - c) ** 2) / w)
 
 
+def _switch_like(v, g_of, gp_of):
+    """(band formula 2χ g'(χ²) on χ_b ≤ |χ| ≤ χ_a, AD of g(clamp(χ²)) built as the switch (19)), χ = χ_b + s·w."""
+    cb, ca_ = v["chi_b"], v["chi_b"] + v["w"]
+    chi = cb + v["s"] * v["w"]
+    x = ca.SX.sym("x")
+    u = ca.fmin(ca.fmax(x**2, cb**2), ca_**2)
+    rhs = ca.substitute(ca.jacobian(ca.if_else(x**2 >= ca_**2, 0, g_of(u, cb, ca_)), x), x, chi)
+    a = ca.fabs(chi)
+    return ca.if_else(ca.logic_and(a >= cb, a <= ca_), 2 * chi * gp_of(chi**2, cb, ca_), 0), rhs
+
+
+#: the switch domain's shape with its ties s = 0, s = 1 inside the box (no sampled corner or face centre on them)
+TIE_BOX = {"chi_b": (0.5, 1.5), "w": (0.25, 2.0), "s": (-0.4, 1.3)}
+
+
+def _tie_chi(v):
+    return v["chi_b"] + v["s"] * v["w"]
+
+
 FALSE_CLAIMS = [
+    F(
+        "clamp_tie_strict_vs_closed",
+        "identity",
+        TIE_BOX,
+        lambda v: (ca.if_else(_tie_chi(v) > v["chi_b"], 1, 0), ca.if_else(_tie_chi(v) >= v["chi_b"], 1, 0)),
+        "1 for χ > χ_b vs 1 for χ ≥ χ_b, χ = χ_b + s·w: they differ exactly on the tie s = 0 (a plane inside the box, "
+        "which no sample hits; the conditions s·w ≤ 0 and s·w ≥ 0 pin it only once w > 0 is divided out).",
+        witness={"chi_b": 1.0, "w": 1.0, "s": 0.0},
+    ),
+    F(
+        "switch_ramp_at_clamp_ties",
+        "identity",
+        TIE_BOX,
+        lambda v: _switch_like(
+            v, lambda u, b, a: (a**2 - u) / (a**2 - b**2), lambda u, b, a: -1 / (a**2 - b**2) + 0 * u
+        ),
+        "dh_lambda's branch structure (fmin/fmax clamp of χ², if_else at χ_a, |χ| band) for a linear ramp g: AD takes "
+        "half of fmax's derivative at χ = χ_b and if_else's 0 at χ = χ_a, the closed band formula all of it: wrong "
+        "exactly at the ties s = 0 and s = 1.",
+        witness={"chi_b": 1.0, "w": 1.0, "s": 1.0},
+    ),
     # ---- thin slivers: the difference lives on an interval no sample hits ---------------
     F(
         "sliver_fmax_1e-10",
@@ -753,6 +793,29 @@ FALSE_CLAIMS = [
 
 
 TRUE_CLAIMS = [
+    T(
+        "clamp_tie_pinned",
+        "identity",
+        TIE_BOX,
+        lambda v: (
+            ca.if_else(_tie_chi(v) > v["chi_b"], (_tie_chi(v) - v["chi_b"]) ** 2, 0),
+            ca.if_else(_tie_chi(v) >= v["chi_b"], (_tie_chi(v) - v["chi_b"]) ** 2, 0),
+        ),
+        "(χ − χ_b)² for χ > χ_b vs for χ ≥ χ_b: the only difference is at the tie s = 0, where both are 0 (branch "
+        "pinning: the combination is pinned to s = 0 and its difference reduced there).",
+    ),
+    T(
+        "switch_smooth_at_clamp_ties",
+        "identity",
+        TIE_BOX,
+        lambda v: _switch_like(
+            v,
+            lambda u, b, a: (u - b**2) ** 2 * (a**2 - u) ** 2,
+            lambda u, b, a: 2 * (u - b**2) * (a**2 - u) ** 2 - 2 * (u - b**2) ** 2 * (a**2 - u),
+        ),
+        "dh_lambda's branch structure with g'(χ_b²) = g'(χ_a²) = 0, as for the paper's h: the band formula and AD "
+        "agree everywhere, also at the ties (both 0).",
+    ),
     # ---- identities ----------------------------------------------------------------------
     T(
         "atan2_pythagoras_at_origin",
@@ -1083,9 +1146,6 @@ TRUE_IDS = [c.id for c in TRUE_CLAIMS]
 #: true claims the machinery does not prove (yet): sound, but incomplete. Each must stay unproved-but-not-refuted
 #: or be proved (then remove it here: the xfail is strict).
 NOT_PROVED = {
-    "fabs_of_product": "|xy| = |x||y|: near x = 0 or y = 0 the boxes leave fabs(xy), fabs(x), fabs(y) undecided; the "
-    "combination fabs(xy) >= 0, x < 0, y > 0 is empty, but that takes sign reasoning on products, which the "
-    "conditions' linear keys do not do (inconclusive: a branch with a nonzero difference is not shown empty)",
     "neg_square_expanded": "-(x^2 - 2x + 1) <= 0 is tight (max 0 at x = 1): interval enclosures over a box around "
     "x = 1 always reach above 0 (dependency), so bisection never proves the last box",
     "gauss_le_1": "exp(-x^2) - 1 <= 0 is tight at x = 0: same as neg_square_expanded",

@@ -326,7 +326,7 @@ _SIGN_INTERVALS = (_NEG, _NONPOS, _ZERO, _NONNEG, _POS)
 
 @functools.lru_cache(maxsize=4096)
 def _factor_list(e):
-    """sympy's ``factor_list`` of ``e`` (c, [(factor, multiplicity)]), or None when it cannot factor or ``e`` is large."""
+    """sympy's ``factor_list`` of ``e`` (c, [(factor, multiplicity)]); None if it cannot factor or ``e`` is large."""
     if e.is_number or sympy.count_ops(e) > _FACTOR_MAX_OPS:
         return None
     try:
