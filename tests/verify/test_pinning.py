@@ -10,6 +10,8 @@ the tie — never are (they are refuted at a point of the slice), and pin the ve
 ``dh_lambda`` (below (20)) for n = 1, 2, 3.
 """
 
+from fractions import Fraction
+
 import casadi as ca
 import pytest
 import sympy
@@ -165,3 +167,77 @@ def test_dh_lambda_is_proved_for_n_1_2_3():
         assert pin["settled"] == pin["combinations"] and pin["undecided_volume_fraction"] == 0.0
         pinned = {k for d in pin["detail"] for k in d["pinned"]}
         assert {"s = 0", "s = 1"} <= pinned  # the clamp's ties χ = χ_b and χ = χ_a
+
+
+# -- the branch-pinning certificate and its replay in arb ------------------------------------------------------
+def _certified(build):
+    import json
+
+    from wheelbot_cas.verify import certificates
+
+    with certificates.collect() as log:
+        r = check_identity(*_pair(build), BOX)
+    assert r.verdict == "proved"
+    (doc,) = certificates.documents({"toy": log}).values()
+    return json.loads(json.dumps(doc)), log.pinning[0]
+
+
+def test_pinning_certificate_replays_in_arb():
+    from wheelbot_cas.verify import certificates
+
+    doc, rec = _certified(_strict_vs_closed(False))
+    assert doc["format"] == certificates.PIN_FORMAT and doc["id"] == "toy-pin0"
+    out = certificates.replay_pinning(doc, rec)
+    assert out["boxes"] == sum(len(c["leaves"]) for c in doc["combinations"]) >= 1
+    assert any(e["by"] == "pinned: s = 0" for c in doc["combinations"] for e in c["leaves"])
+
+
+def test_tampered_pinning_certificates_are_rejected():
+    import copy
+
+    from wheelbot_cas.verify import certificates
+
+    doc, rec = _certified(_strict_vs_closed(False))
+    k = next(i for i, c in enumerate(doc["combinations"]) if any(e["by"].startswith("pinned") for e in c["leaves"]))
+
+    def rejected(change) -> bool:
+        d = copy.deepcopy(doc)
+        change(d)
+        try:
+            certificates.replay_pinning(d, rec)
+        except certificates.ReplayError:
+            return True
+        return False
+
+    def drop_cell(d):
+        leaves = d["combinations"][k]["leaves"]
+        leaves.pop(next(j for j, e in enumerate(leaves) if e["by"].startswith("pinned")))
+
+    def other_slice(d):
+        e = next(e for e in d["combinations"][k]["leaves"] if e["by"].startswith("pinned"))
+        e["by"] = "pinned: s = 1"
+
+    def shrink_cell(d):
+        e = d["combinations"][k]["leaves"][0]
+        lo, hi = (certificates.parse_dyadic(t) for t in e["cell"]["2"])
+        e["cell"]["2"][1] = certificates.dyadic_text((lo + hi) / 2)
+
+    def hide_a_step(d):
+        d["not_replayed"] = d["not_replayed"][1:]
+
+    def other_tape(d):
+        d["tape_sha256"] = "0" * 64
+
+    def wider_hull(d):
+        d["combinations"][k]["hull"]["2"][1] = certificates.dyadic_text(Fraction(3, 2))
+
+    for change in (drop_cell, other_slice, shrink_cell, hide_a_step, other_tape, wider_hull):
+        assert rejected(change), change.__name__
+    assert not rejected(lambda d: None)
+    # another identity's record (the smooth switch) is not this certificate's
+    _, other = _certified(SMOOTH)
+    try:
+        certificates.replay_pinning(doc, other)
+        raise AssertionError("a certificate replayed against another identity")
+    except certificates.ReplayError:
+        pass

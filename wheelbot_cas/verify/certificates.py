@@ -73,6 +73,9 @@ __all__ = [
     "replay_certificate",
     "replay",
     "ReplayError",
+    "PIN_FORMAT",
+    "pinning_certificate",
+    "replay_pinning",
 ]
 
 FORMAT = "wheelbot-cas inequality certificate 1"
@@ -84,15 +87,31 @@ class ReplayError(Exception):
     """A certificate that does not replay: the message names the certificate and the failing box."""
 
 
+class _Log(list):
+    """The prover-call records of a run (a list), with the branch-pinning records of its identities (``pinning``)."""
+
+    def __init__(self):
+        super().__init__()
+        self.pinning: list = []
+
+
 @contextlib.contextmanager
 def collect():
-    """Record every :func:`intervals.prove_inequality` call inside the block (a list of its records)."""
-    log: list = []
+    """Record every :func:`intervals.prove_inequality` call inside the block (a list of its records).
+
+    The list's ``pinning`` attribute collects the identities proved with branch pinning
+    (:data:`checkers.PINNING_LOG`), each of which gets a branch-pinning certificate.
+    """
+    from wheelbot_cas.verify import checkers
+
+    log = _Log()
     token = intervals.PROOF_LOG.set(log)
+    token_pin = checkers.PINNING_LOG.set(log.pinning)
     try:
         yield log
     finally:
         intervals.PROOF_LOG.reset(token)
+        checkers.PINNING_LOG.reset(token_pin)
 
 
 def record_chain(G: ca.Function, domain, lemmas: list[int], link: str) -> None:
@@ -320,14 +339,197 @@ def certificate(claim_id: str, index: int, record: dict) -> dict:
 
 
 def documents(proofs: dict) -> dict:
-    """Certificate documents by id from ``{claim id: [PROOF_LOG records in call order]}`` (only proved ones)."""
+    """Certificate documents by id from ``{claim id: [PROOF_LOG records in call order]}`` (only proved ones).
+
+    A log of :func:`collect` also gives the branch-pinning certificates of its identities (``<claim>-pin<j>``).
+    """
     out = {}
     for cid, records in proofs.items():
         for k, rec in enumerate(records):
             if rec.get("leaves") is not None or rec.get("chain") is not None:
                 doc = certificate(cid, k, rec)
                 out[doc["id"]] = doc
+        for j, rec in enumerate(getattr(records, "pinning", [])):
+            doc = pinning_certificate(cid, j, rec)
+            out[doc["id"]] = doc
     return out
+
+
+# ---------------------------------------------------------------------------
+# branch pinning (identities)
+PIN_FORMAT = "wheelbot-cas branch-pinning certificate 1"
+#: the steps of an identity proof a branch-pinning certificate does not stand for (said by the replay)
+PIN_NOT_REPLAYED = (
+    "the branch cover that found which combinations of branch outcomes the box may hold (mpmath intervals)",
+    "the sympy reductions of lhs - rhs on every other branch, and on each pinned slice (re-done by sympy, not arb)",
+    "where sympy's forms are undefined (shown empty by mpmath intervals)",
+)
+
+
+def _pin_names(domain) -> dict:
+    from wheelbot_cas.verify import checkers
+
+    sym = checkers._sym_vars(domain)
+    return {v: i for i, v in enumerate(sym) if isinstance(v, sympy.Symbol)}
+
+
+def _cell_text(box, names: dict) -> dict:
+    return {str(i): [dyadic_text(Fraction(box[i][0])), dyadic_text(Fraction(box[i][1]))] for i in names.values()}
+
+
+def pinning_certificate(claim_id: str, index: int, record: dict) -> dict:
+    """The certificate of one identity proved with branch pinning (a :data:`checkers.PINNING_LOG` record).
+
+    Per combination of branch outcomes settled by pinning: the hull it was settled on and every sub-box
+    (``cell``: the free variables' ranges, exact) with the fact that dismissed it (``by``: ``miss``,
+    ``contradiction``, ``outside`` or ``pinned: s = 0``).
+    """
+    G, domain = record["function"], record["domain"]
+    names = _pin_names(domain)
+    combos = []
+    for c in record["combinations"]:
+        combos.append(
+            {
+                "outcomes": c["outcomes"],
+                "hull": _cell_text(c["hull"], names),
+                "leaves": [{"cell": _cell_text(b, names), "by": fact} for b, fact in c["leaves"]],
+            }
+        )
+    return {
+        "format": PIN_FORMAT,
+        "id": f"{claim_id}-pin{index}",
+        "claim": claim_id,
+        "index": index,
+        "function": G.name(),
+        "statement": "lhs = rhs (the tape's two outputs) on the branch combinations below: on every cell of each"
+        " hull the combination's conditions hold nowhere, or only on a slice where lhs - rhs reduces to 0",
+        "tape_sha256": tape_hash(G),
+        "domain": _domain_text(domain),
+        "combinations": combos,
+        "not_replayed": list(PIN_NOT_REPLAYED),
+        "boxes": [],
+    }
+
+
+def _arb_encloser(names: dict, fixed: list):
+    """``enclose(expr, cell)`` in arb for sympy expressions (as SX, their rationals and π as exact inputs)."""
+    from wheelbot_cas.tape.interpreter import ExactConstant as _Exact
+    from wheelbot_cas.verify import checkers
+
+    cache: dict = {}
+
+    def enclose(e, cell):
+        if e not in cache:
+            try:
+                xs = {v: ca.SX.sym(str(v)) for v in names}
+                consts: dict = {}
+                out = checkers._sx_of(e, xs, consts)
+                F = ca.Function("condition_arb", [xs[v] for v in names] + list(consts.values()), [out])
+                cache[e] = (F, [(_Exact("q", c),) * 2 for c in consts])
+            except (NotImplementedError, RuntimeError, TypeError, ValueError, AttributeError):
+                cache[e] = None
+        if cache[e] is None:
+            return None
+        F, consts = cache[e]
+        try:
+            enc = arb_intervals.enclose_arb(F, [cell[i] for i in names.values()] + consts)[0][0]
+        except (ArithmeticError, ValueError):
+            return None
+        return None if enc is None else (sympy.Rational(enc[0]), sympy.Rational(enc[1]))
+
+    return enclose
+
+
+def _cell_of(cert, text: dict, names: dict, n: int, where: str) -> list:
+    cell: list = [None] * n
+    if set(text) != {str(i) for i in names.values()}:
+        _fail(cert, f"{where}: the cell must give exactly the free variables {sorted(names.values())}")
+    for key, (a, b) in text.items():
+        lo, hi = parse_dyadic(a), parse_dyadic(b)
+        if not lo <= hi:
+            _fail(cert, f"{where}: empty range of variable {key}")
+        cell[int(key)] = (lo, hi)
+    return cell
+
+
+def _tiles(cert, box, members, cells, free, path):
+    """Whether the cells ``members`` tile ``box`` exactly: one of them is it, or a cut splits them into two tilings."""
+    if not members:
+        _fail(cert, f"gap: no cell covers {_describe(box, free)} ({path})")
+    if len(members) == 1:
+        if cells[members[0]] != box:
+            _fail(cert, f"cell {members[0]} is not the box {_describe(box, free)} it must cover ({path})")
+        return
+    for i in free:
+        a, b = box[i]
+        for m in sorted({cells[k][i][1] for k in members if a < cells[k][i][1] < b}):
+            left = [k for k in members if cells[k][i][1] <= m]
+            right = [k for k in members if cells[k][i][0] >= m]
+            if left and right and len(left) + len(right) == len(members):
+                _tiles(cert, box[:i] + [(a, m)] + box[i + 1 :], left, cells, free, f"{path}/{i}lo")
+                _tiles(cert, box[:i] + [(m, b)] + box[i + 1 :], right, cells, free, f"{path}/{i}hi")
+                return
+    _fail(cert, f"cells {sorted(members)[:5]} overlap or leave a gap in {_describe(box, free)} ({path})")
+
+
+def replay_pinning(cert: dict, record: dict | None) -> dict:
+    """Replay a branch-pinning certificate against the identity's record rebuilt from the graph.
+
+    Checks the tape hash and domain, that the combinations are the rebuilt ones (same outcomes, same hull),
+    that each combination's cells tile its hull exactly, and on every cell, in arb
+    (:class:`arb_intervals.ArbIntervalArithmetic`), that the combination's conditions are dismissed there
+    (:func:`checkers.pin_fact`: an enclosure misses, or the conditions with the factors of strict sign in arb
+    divided out contradict each other, or they pin a slice on which sympy reduces lhs − rhs to 0). What it does
+    not replay is listed in ``not_replayed``.
+    """
+    from wheelbot_cas.verify import checkers
+
+    if not isinstance(cert, dict):
+        raise ReplayError(f"certificate: expected a JSON object, got {type(cert).__name__}")
+    try:
+        if cert.get("format") != PIN_FORMAT:
+            _fail(cert, f"format must be {PIN_FORMAT!r}, got {cert.get('format')!r}")
+        if record is None:
+            _fail(cert, "the claim's run rebuilt from the graph proves no identity by branch pinning with this index")
+        G, domain = record["function"], record["domain"]
+        if cert.get("tape_sha256") != tape_hash(G):
+            _fail(cert, f"tape hash {cert.get('tape_sha256')} is not that of {G.name()} rebuilt from the graph")
+        if cert.get("domain") != _domain_text(domain):
+            _fail(cert, "domain differs from the claim's domain rebuilt from the graph")
+        if cert.get("not_replayed") != list(PIN_NOT_REPLAYED):
+            _fail(cert, "its list of steps not replayed differs from the replay's")
+        names = _pin_names(domain)
+        free = sorted(names.values())
+        n = len(domain.box)
+        combos = cert["combinations"]
+        rebuilt = record["combinations"]
+        if [c["outcomes"] for c in combos] != [c["outcomes"] for c in rebuilt]:
+            _fail(cert, "its branch combinations are not those of the identity rebuilt from the graph")
+        enclose = _arb_encloser(names, [])
+        zero_cache: dict = {}
+        n_cells = 0
+        for k, (c, r) in enumerate(zip(combos, rebuilt, strict=True)):
+            where = f"combination {k} ({c['outcomes']})"
+            if c["hull"] != _cell_text(r["hull"], names):
+                _fail(cert, f"{where}: its hull is not the rebuilt one")
+            hull = _cell_of(cert, c["hull"], names, n, where)
+            cells = [_cell_of(cert, e["cell"], names, n, f"{where} cell {j}") for j, e in enumerate(c["leaves"])]
+            for j, cell in enumerate(cells):
+                if any(not hull[i][0] <= cell[i][0] <= cell[i][1] <= hull[i][1] for i in free):
+                    _fail(cert, f"{where} cell {j}: not inside the hull")
+            _tiles(cert, hull, list(range(len(cells))), cells, free, where)
+            for j, (e, cell) in enumerate(zip(c["leaves"], cells, strict=True)):
+                fact, _ = checkers.pin_fact(r["conditions"], r["diffs"], names, cell, enclose, zero_cache)
+                if fact is None:
+                    _fail(
+                        cert, f"{where} cell {j} {_describe(cell, free)}: arb does not dismiss it (stated: {e['by']})"
+                    )
+                if e["by"].startswith("pinned") and fact.startswith("pinned") and e["by"] != fact:
+                    _fail(cert, f"{where} cell {j}: stated {e['by']!r}, arb and sympy find {fact!r}")
+            n_cells += len(cells)
+        return {"id": cert["id"], "boxes": n_cells, "refined": 0, "not_replayed": list(PIN_NOT_REPLAYED)}
+    except (KeyError, TypeError, ValueError, IndexError, AttributeError) as err:
+        _fail(cert, f"malformed ({type(err).__name__}: {err})")
 
 
 def add_certificate_files(w, out: Path, proofs: dict) -> None:
@@ -611,8 +813,11 @@ def _proved_counts(claims_doc: dict) -> dict:
     return counts
 
 
-def rebuild(claim_ids) -> dict:
-    """Per claim id, the (tape, domain) of every prover call of its run, rebuilt from the current graph."""
+def rebuild(claim_ids, pinning: dict | None = None) -> dict:
+    """Per claim id, the (tape, domain) of every prover call of its run, rebuilt from the current graph.
+
+    ``pinning``: a dict that receives, per claim id, the branch-pinning records of its identities.
+    """
     from wheelbot_cas.verify import claims
 
     out = {}
@@ -622,6 +827,8 @@ def rebuild(claim_ids) -> dict:
             _Rebuilt(r["function"], r["domain"], r.get("chain"), r.get("claim_chain"), r.get("leaves") is not None)
             for r in log
         ]
+        if pinning is not None:
+            pinning[cid] = list(getattr(log, "pinning", []))
     return out
 
 
@@ -633,6 +840,22 @@ def claim_proofs(claim) -> list:
         result = claim.run(claims.Context())
     add_claim_chain(claim.id, result, log)
     return log
+
+
+def _pinned_claims(claims_doc: dict) -> list[str]:
+    """Ids of the claims in ``claims.json`` with a proved identity that branch pinning settled (``branch_pinning``)."""
+
+    def walk(e) -> bool:
+        if isinstance(e, dict):
+            pin = e.get("branch_pinning")
+            if e.get("verdict", "proved") == "proved" and isinstance(pin, dict) and pin.get("settled"):
+                return True
+            return any(walk(v) for v in e.values())
+        if isinstance(e, list):
+            return any(walk(v) for v in e)
+        return False
+
+    return [c["id"] for c in claims_doc.get("claims", []) if c.get("verdict") == "proved" and walk(c.get("evidence"))]
 
 
 def _chain_claims(claims_doc: dict) -> list[str]:
@@ -664,14 +887,22 @@ def replay(folder: str | Path = "symbolic", progress=None) -> list[dict]:
         for cid in _chain_claims(claims_doc):
             if f"{cid}-{CHAIN}" not in docs:
                 raise ReplayError(f"claim {cid}: proved from lemmas in claims.json, but no certificate {cid}-{CHAIN}")
-    built = rebuild(sorted({d["claim"] for d in docs.values()} | needed))
+        needed |= set(_pinned_claims(claims_doc))  # claims whose identities were proved with branch pinning
+    pinning: dict = {}
+    built = rebuild(sorted({d["claim"] for d in docs.values()} | needed), pinning)
     for cid, calls in built.items():
         # the claim's run rebuilt from the graph says how many inequalities it proves (claims.json may show
         # one lemma under several chains): each needs its certificate, so a removed file is found
         n = sum(c.proved for c in calls)
-        have = sum(d["claim"] == cid and "lemmas" not in d for d in docs.values())
+        have = sum(d["claim"] == cid and "lemmas" not in d and d.get("format") == FORMAT for d in docs.values())
         if have != n:
             raise ReplayError(f"claim {cid}: its run proves {n} inequalities, {have} certificates")
+        n_pin = len(pinning.get(cid, []))
+        have_pin = sum(d["claim"] == cid and d.get("format") == PIN_FORMAT for d in docs.values())
+        if have_pin != n_pin:
+            raise ReplayError(
+                f"claim {cid}: its run proves {n_pin} identities by branch pinning, {have_pin} pinning certificates"
+            )
     done: dict = {}
     active: set = set()
 
@@ -689,6 +920,16 @@ def replay(folder: str | Path = "symbolic", progress=None) -> list[dict]:
             raise ReplayError(f"certificate {cid}: a circular lemma chain")
         active.add(cid)
         doc = docs[cid]
+        if isinstance(doc, dict) and doc.get("format") == PIN_FORMAT:
+            recs = pinning.get(doc.get("claim"), [])
+            j = doc.get("index", -1)
+            done[cid] = replay_pinning(doc, recs[j] if isinstance(j, int) and 0 <= j < len(recs) else None)
+            active.discard(cid)
+            if progress:
+                progress(f"  {cid:28s} replayed: {done[cid]['boxes']} branch-pinning cells in arb")
+                for step in PIN_NOT_REPLAYED:
+                    progress(f"  {'':28s}   NOT replayed: {step}")
+            return doc
         calls = built.get(doc["claim"], [])
         if not 0 <= doc.get("index", -1) < len(calls):
             raise ReplayError(f"certificate {cid}: claim {doc['claim']} makes no prover call {doc.get('index')}")

@@ -23,6 +23,7 @@ box around an obstacle, or encode a gain constraint such as (11)).
 
 from __future__ import annotations
 
+import contextvars
 import functools
 import itertools
 import math
@@ -910,6 +911,7 @@ def check_identity(
     dom_volume = _box_volume(_ranges(domain), {v: i for i, v in enumerate(sym) if isinstance(v, sympy.Symbol)})
     zero_cache: dict = {}
     slice_points: list = []  # points on pinned slices whose difference did not reduce to 0
+    pin_records: list = []  # per combination settled by pinning: its sub-boxes and facts (for a certificate)
     for kind, where, diffs, conditions, boxes, sig in work:
         for d in diffs:
             ok_, how = is_zero(d)
@@ -922,6 +924,15 @@ def check_identity(
             region = boxes if kind == "boundary" and boxes else [_ranges(domain)]
             settled = _settle_by_pinning(diffs, conditions, sym, region, dom_volume, cache, zero_cache)
             slice_points.extend(settled.pop("points"))
+            pin_records.append(
+                {
+                    "outcomes": _outcome_text(sig),
+                    "hull": settled.pop("hull"),
+                    "leaves": settled.pop("leaves"),
+                    "conditions": conditions,
+                    "diffs": diffs,
+                }
+            )
             pinning.append(
                 {"outcomes": _outcome_text(sig), "from": kind, "undecided_boxes": len(boxes or []), **settled}
             )
@@ -965,6 +976,9 @@ def check_identity(
     if not_defined is not None:
         return not_defined
     ev["symbolic"] = f"difference reduced to 0 by sympy on every branch ({how})"
+    log = PINNING_LOG.get()
+    if pin_records and log is not None:
+        log.append({"function": J, "domain": domain, "combinations": pin_records})
     return Result("proved", ev)
 
 
@@ -1284,19 +1298,11 @@ def stable_signatures(sigs) -> list:
 
 #: at most this many sub-boxes are examined to settle one branch combination by pinning (:func:`_settle_by_pinning`)
 PIN_MAX_BOXES = 512
-
-
-def _strict_sign(e, names: dict, box, cache):
-    """+1 / −1 when interval arithmetic shows the sympy expression ``e`` > 0 / < 0 on all of ``box``, else None."""
-    if e.is_number:
-        try:
-            return 1 if bool(e > 0) else (-1 if bool(e < 0) else None)
-        except TypeError:
-            return None
-    enc = _enclosure_of(e, names, box, cache)
-    if enc is None:
-        return None
-    return 1 if enc[0] > 0 else (-1 if enc[1] < 0 else None)
+#: when set to a list (:func:`certificates.collect`), every identity proved with branch pinning appends a record:
+#: ``function`` (the joint tape of lhs and rhs composed with the domain's map), ``domain`` and ``combinations``
+#: (per combination settled by pinning: ``outcomes``, ``hull``, ``leaves`` (sub-box, fact), ``conditions``,
+#: ``diffs``), from which :mod:`wheelbot_cas.verify.certificates` writes a certificate the replay re-checks in arb
+PINNING_LOG: contextvars.ContextVar = contextvars.ContextVar("PINNING_LOG", default=None)
 
 
 def _outcome_text(sig) -> str:
@@ -1329,61 +1335,33 @@ def _settle_by_pinning(diffs, conditions, sym, boxes, domain_volume, cache, zero
     Returns ``{"settled": bool, "sub_boxes", "empty", "pinned": {"s = 0": count}, "undecided_volume_fraction"}``.
     """
     names = {v: i for i, v in enumerate(sym) if isinstance(v, sympy.Symbol)}
-    variables = list(names)
     fixed = set(range(len(boxes[0]))) - set(names.values())  # the same exact inputs in every box
     hull = [
         boxes[0][i] if i in fixed else (min(b[i][0] for b in boxes), max(b[i][1] for b in boxes))
         for i in range(len(boxes[0]))
     ]
     free = {i for e, _ in conditions for v, i in names.items() if v in sympy.sympify(e).free_symbols}
-    queue, seen, n_empty, pins, left, points = [hull], 0, 0, {}, [], []
+    queue, seen, n_empty, pins, left, points, leaves = [hull], 0, 0, {}, [], [], []
+
+    def enclose(e, b):
+        return _enclosure_of(e, names, b, cache)
+
     while queue:
         b = queue.pop()
         seen += 1
-        if _impossible_on(conditions, sym, b, cache):
-            n_empty += 1
-            continue
-        reduced = branches.sign_reduced(conditions, lambda f, b=b: _strict_sign(f, names, b, cache))
-        try:
-            merged = branches.keyed(reduced)
-        except TypeError:
-            merged = {}
-        if merged is None or _impossible_on(reduced, sym, b, cache):
-            n_empty += 1
-            continue
-        sol: dict = {}
-        for p, v in branches.pinned_values(merged):
-            found = branches.linear_solution(sympy.sympify(p).subs(sol), v, [x for x in variables if x not in sol])
-            if found is not None:
-                sol = {k: val.subs(found[0], found[1]) for k, val in sol.items()}
-                sol[found[0]] = found[1]
-        if sol:
-            outside = False
-            for x, val in sol.items():
-                if not val.is_number:  # a slice x = f(others): no end of the box to compare with
-                    continue
-                lo, hi = b[names[x]]
-                try:
-                    outside = outside or bool(val < sympy.Rational(lo)) or bool(val > sympy.Rational(hi))
-                except TypeError:
-                    pass
-            if outside:
-                n_empty += 1
-                continue
-            zero = True
-            for d in diffs:
-                d_ = sympy.sympify(d).subs(sol)
-                if d_ not in zero_cache:  # a substitution that leaves nan or ∞ (0/0 on the slice) proves nothing
-                    zero_cache[d_] = not d_.has(sympy.nan, sympy.zoo, sympy.oo) and is_zero(d_)[0]
-                zero = zero and zero_cache[d_]
-            if zero:
-                key = ", ".join(f"{x} = {sol[x]}" for x in sorted(sol, key=str))
+        fact, sol = pin_fact(conditions, diffs, names, b, enclose, zero_cache)
+        if fact is not None:
+            leaves.append((b, fact))
+            if fact.startswith("pinned"):
+                key = fact[len("pinned: ") :]
                 pins[key] = pins.get(key, 0) + 1
-                continue
-            if len(points) < 8:  # the slice may hold a counterexample: its point at the sub-box's centre
-                p_ = _slice_point(sol, b, names)
-                if p_ is not None:
-                    points.append(p_)
+            else:
+                n_empty += 1
+            continue
+        if sol and len(points) < 8:  # the slice may hold a counterexample: its point at the sub-box's centre
+            p_ = _slice_point(sol, b, names)
+            if p_ is not None:
+                points.append(p_)
         widths = {i: b[i][1] - b[i][0] for i in free}
         if seen + len(queue) >= PIN_MAX_BOXES or not widths or max(widths.values()) == 0:
             left.append(b)
@@ -1399,7 +1377,71 @@ def _settle_by_pinning(diffs, conditions, sym, boxes, domain_volume, cache, zero
         "pinned": pins,
         "undecided_volume_fraction": _volume(vol / domain_volume) if domain_volume else 0.0,
         "points": points,
+        "leaves": leaves,
+        "hull": hull,
     }
+
+
+def _misses_any(conditions, b, enclose) -> bool:
+    return any(_misses(enclose(sympy.sympify(e), b), iv) for e, iv in conditions)
+
+
+def pin_fact(conditions, diffs, names: dict, b, enclose, zero_cache: dict) -> tuple:
+    """How branch pinning dismisses the sub-box ``b`` for one branch combination (:func:`_settle_by_pinning`).
+
+    ``enclose(expr, box)`` is an interval enclosure (lo, hi) of a sympy expression, or None (the prover's
+    mpmath intervals, or the certificate replay's arb). Returns (fact, solution): fact ``"miss"`` (a condition's
+    enclosure misses its interval), ``"contradiction"`` (the conditions with the factors of strict sign divided
+    out contradict each other, or a reduced condition's enclosure misses), ``"outside"`` (they pin a variable
+    to a value outside ``b``), ``"pinned: s = 0"`` (they pin variables, and lhs − rhs with those values reduces to
+    0), or None (not dismissed; the solution, if any, is where a counterexample may lie).
+    """
+    if _misses_any(conditions, b, enclose):
+        return "miss", None
+
+    def strict_sign(f):
+        if f.is_number:
+            try:
+                return 1 if bool(f > 0) else (-1 if bool(f < 0) else None)
+            except TypeError:
+                return None
+        enc = enclose(f, b)
+        if enc is None:
+            return None
+        return 1 if enc[0] > 0 else (-1 if enc[1] < 0 else None)
+
+    reduced = branches.sign_reduced(conditions, strict_sign)
+    try:
+        merged = branches.keyed(reduced)
+    except TypeError:
+        merged = {}
+    if merged is None or _misses_any(reduced, b, enclose):
+        return "contradiction", None
+    variables = list(names)
+    sol: dict = {}
+    for p, v in branches.pinned_values(merged):
+        found = branches.linear_solution(sympy.sympify(p).subs(sol), v, [x for x in variables if x not in sol])
+        if found is not None:
+            sol = {k: val.subs(found[0], found[1]) for k, val in sol.items()}
+            sol[found[0]] = found[1]
+    if not sol:
+        return None, None
+    for x, val in sol.items():
+        if not val.is_number:  # a slice x = f(others): no end of the box to compare with
+            continue
+        lo, hi = b[names[x]]
+        try:
+            if bool(val < sympy.Rational(lo)) or bool(val > sympy.Rational(hi)):
+                return "outside", None
+        except TypeError:
+            pass
+    for d in diffs:
+        d_ = sympy.sympify(d).subs(sol)
+        if d_ not in zero_cache:  # a substitution that leaves nan or ∞ (0/0 on the slice) proves nothing
+            zero_cache[d_] = not d_.has(sympy.nan, sympy.zoo, sympy.oo) and is_zero(d_)[0]
+        if not zero_cache[d_]:
+            return None, sol
+    return "pinned: " + ", ".join(f"{x} = {sol[x]}" for x in sorted(sol, key=str)), sol
 
 
 def _slice_point(sol: dict, box, names: dict) -> list | None:
