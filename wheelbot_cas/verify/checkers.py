@@ -569,7 +569,13 @@ def check_identity(
        branch (:func:`branches.branch_expressions`, constants as their exact doubles): a
        combination whose conditions contradict each other is empty; on the others sympy
        must reduce lhs − rhs to 0 (after substituting what the branch pins: sign(u) = 0
-       pins u = 0). ``proved`` only when every branch is proved or empty and no part of
+       pins u = 0). A branch whose difference does not reduce is given to *branch pinning*
+       (:func:`_settle_by_pinning`): on sub-boxes of where it may hold, its conditions with
+       the factors of strict sign divided out must contradict each other, or pin a slice
+       (a clamp's tie χ = χ_b, i.e. s = 0) on which the difference reduces to 0; evidence
+       ``branch_pinning`` (per combination: sub-boxes, empty ones, slices), and a
+       certificate the replay re-checks in arb (:data:`PINNING_LOG`). ``proved`` only when
+       every branch is proved, empty or pinned and no part of
        the box is left uncovered; a branch only possible on undecided boxes whose
        difference is not 0 at the box's centre makes the verdict ``inconclusive``;
        otherwise ``holds-numerically``, with the undecided volume in the evidence.
