@@ -369,7 +369,7 @@ PIN_NOT_REPLAYED = (
 def _pin_names(domain) -> dict:
     from wheelbot_cas.verify import checkers
 
-    sym = checkers._sym_vars(domain)
+    sym = checkers.sym_vars(domain)
     return {v: i for i, v in enumerate(sym) if isinstance(v, sympy.Symbol)}
 
 
@@ -423,7 +423,7 @@ def _arb_encloser(names: dict, fixed: list):
             try:
                 xs = {v: ca.SX.sym(str(v)) for v in names}
                 consts: dict = {}
-                out = checkers._sx_of(e, xs, consts)
+                out = checkers.sx_of(e, xs, consts)
                 F = ca.Function("condition_arb", [xs[v] for v in names] + list(consts.values()), [out])
                 cache[e] = (F, [(_Exact("q", c),) * 2 for c in consts])
             except (NotImplementedError, RuntimeError, TypeError, ValueError, AttributeError):

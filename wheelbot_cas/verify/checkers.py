@@ -223,7 +223,8 @@ def _point_dict(domain: Domain, p) -> dict:
     return {n: (0.0 if abs(v) < 1e-9 else num(v, 8)) for n, v in zip(domain.names, p, strict=True)}
 
 
-def _sym_vars(domain: Domain):
+def sym_vars(domain: Domain):
+    """The domain's box variables for sympy: a real Symbol per free variable, the exact number of a fixed one."""
     out = []
     for name, lo, hi in domain.box:
         if isinstance(lo, interpreter.ExactConstant) and lo == hi:
@@ -743,10 +744,10 @@ def check_identity(
         origin: Y = X = 0 with Y, X linear) is its own branch: the identity is checked again on that slice of
         the box (the variables fixed exactly), where the tape's value (C's atan2(0, 0) = 0) is used.
         """
-        left = _undefined_left(undefined, _sym_vars(domain), _ranges(domain), {})
+        left = _undefined_left(undefined, sym_vars(domain), _ranges(domain), {})
         slices = []
         for cond in list(left):
-            pinned = _pinned_domain(cond, domain, _sym_vars(domain))
+            pinned = _pinned_domain(cond, domain, sym_vars(domain))
             if pinned is None:
                 continue
             if pinned == "outside":
@@ -783,7 +784,7 @@ def check_identity(
                 )
             return None
         ev["undefined_in_sympy"] = [_condition_text(c) for c in left[:5]]
-        points = [p for p in (_on_undefined(c, _ranges(domain), _sym_vars(domain)) for c in left) if p is not None]
+        points = [p for p in (_on_undefined(c, _ranges(domain), sym_vars(domain)) for c in left) if p is not None]
         found = refute_at(points)
         if found is not None:
             return refuted(found, found_by="a point where sympy's form is undefined but the tape is not")
@@ -833,7 +834,7 @@ def check_identity(
             where = "branch cover (centre of a box where interval arithmetic decides every branch)"
             return refuted(hit[0], found_by=where)
         if cov["undecided"] and J.n_instructions() <= SYMBOLIC_MAX_TAPE:
-            sym = _sym_vars(domain)
+            sym = sym_vars(domain)
             cands = []
             for box, outs, _ in cov["undecided"][:MAX_BOUNDARY_BOXES]:
                 cands.extend(_boundary_points(J, domain, box, outs, ops, sym, dps))
@@ -871,7 +872,7 @@ def check_identity(
         ev["branch_groups"] = len(to_prove)
         ev["symbolic"] = f"not tried: the tape has {J.n_instructions()} instructions (> {SYMBOLIC_MAX_TAPE})"
         return search() or Result("holds-numerically", ev)
-    sym = _sym_vars(domain)
+    sym = sym_vars(domain)
     names = [v for v in sym if isinstance(v, sympy.Symbol)]
     work = []  # (kind, where, differences, conditions, boxes, signature)
     undefined: list = []  # where sympy's form of a branch is undefined (the proof holds only off these sets)
@@ -1018,7 +1019,7 @@ def _proof_on_every_side(J: ca.Function, domain: Domain, ops) -> tuple | None:
         return None
     if J.n_instructions() > SYMBOLIC_MAX_TAPE:
         return None
-    sym = _sym_vars(domain)
+    sym = sym_vars(domain)
     try:
         (le, re_), arith = branches.branch_expressions(J, [[v] for v in sym], tuple("*" for _ in ops))
     except (branches.Infeasible, branches.NoBranch):
@@ -1051,7 +1052,7 @@ _TO_CASADI = {
 }
 
 
-def _sx_of(e, syms: dict, consts: dict):
+def sx_of(e, syms: dict, consts: dict):
     """A sympy expression as SX; every non-integer rational becomes an input fixed to its exact value."""
     if e.is_Symbol:
         return syms[e]
@@ -1065,7 +1066,7 @@ def _sx_of(e, syms: dict, consts: dict):
         if e not in consts:
             consts[e] = ca.SX.sym(f"q{len(consts)}")
         return consts[e]
-    args = [_sx_of(a, syms, consts) for a in e.args]
+    args = [sx_of(a, syms, consts) for a in e.args]
     if e.is_Add:
         return sum(args[1:], args[0])
     if e.is_Mul:
@@ -1107,7 +1108,7 @@ def _enclosure_of(e, names: dict, box, cache):
             try:
                 xs = {v: ca.SX.sym(str(v)) for v in names}
                 consts: dict = {}
-                out = _sx_of(form, xs, consts)
+                out = sx_of(form, xs, consts)
                 F = ca.Function("condition", [xs[v] for v in names] + list(consts.values()), [out])
                 cache[e].append((F, [(interpreter.ExactConstant("q", c),) * 2 for c in consts]))
             except (NotImplementedError, RuntimeError, TypeError, ValueError, AttributeError):
@@ -1634,7 +1635,7 @@ def check_inequality(
 
         cov = intervals.branch_cover(G, _ranges(domain), on_decided=on_decided, priority=_upper_priority)
         if not hit:
-            sym = _sym_vars(domain)
+            sym = sym_vars(domain)
             # the whole box first: the points where sympy's form is undefined (atan2(0, 0)) lie on no branch boundary
             boxes = [(_ranges(domain), None, None)] + cov["undecided"][:MAX_BOUNDARY_BOXES]
             for box, outs, _ in boxes:
