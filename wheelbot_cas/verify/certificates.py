@@ -35,7 +35,12 @@ the exact binary value; the bounds are doubles), so the files do not depend on t
 
 Identities proved symbolically are not inequalities and have no certificate: their evidence is
 the sympy reduction recorded in ``claims.json`` (evaluating both sides at points in arb would not
-be a proof, so it is not offered as one).
+be a proof, so it is not offered as one). The exception is the interval part of *branch pinning*
+(:func:`checkers.check_identity`, the clamp ties of ``dh_lambda``): an identity proved with it leaves a
+branch-pinning certificate ``<claim>-pin<j>`` (:func:`pinning_certificate`) — per branch combination the
+hull it was settled on and every sub-box with the fact that dismissed it — which :func:`replay_pinning`
+re-checks in arb (exact tiling, and each sub-box dismissed again); the branch cover that found the
+combinations and the sympy reductions are listed in it as not replayed.
 """
 
 from __future__ import annotations
