@@ -23,6 +23,7 @@ box around an obstacle, or encode a gain constraint such as (11)).
 
 from __future__ import annotations
 
+import contextvars
 import functools
 import itertools
 import math
@@ -222,7 +223,8 @@ def _point_dict(domain: Domain, p) -> dict:
     return {n: (0.0 if abs(v) < 1e-9 else num(v, 8)) for n, v in zip(domain.names, p, strict=True)}
 
 
-def _sym_vars(domain: Domain):
+def sym_vars(domain: Domain):
+    """The domain's box variables for sympy: a real Symbol per free variable, the exact number of a fixed one."""
     out = []
     for name, lo, hi in domain.box:
         if isinstance(lo, interpreter.ExactConstant) and lo == hi:
@@ -568,7 +570,13 @@ def check_identity(
        branch (:func:`branches.branch_expressions`, constants as their exact doubles): a
        combination whose conditions contradict each other is empty; on the others sympy
        must reduce lhs − rhs to 0 (after substituting what the branch pins: sign(u) = 0
-       pins u = 0). ``proved`` only when every branch is proved or empty and no part of
+       pins u = 0). A branch whose difference does not reduce is given to *branch pinning*
+       (:func:`_settle_by_pinning`): on sub-boxes of where it may hold, its conditions with
+       the factors of strict sign divided out must contradict each other, or pin a slice
+       (a clamp's tie χ = χ_b, i.e. s = 0) on which the difference reduces to 0; evidence
+       ``branch_pinning`` (per combination: sub-boxes, empty ones, slices), and a
+       certificate the replay re-checks in arb (:data:`PINNING_LOG`). ``proved`` only when
+       every branch is proved, empty or pinned and no part of
        the box is left uncovered; a branch only possible on undecided boxes whose
        difference is not 0 at the box's centre makes the verdict ``inconclusive``;
        otherwise ``holds-numerically``, with the undecided volume in the evidence.
@@ -736,10 +744,10 @@ def check_identity(
         origin: Y = X = 0 with Y, X linear) is its own branch: the identity is checked again on that slice of
         the box (the variables fixed exactly), where the tape's value (C's atan2(0, 0) = 0) is used.
         """
-        left = _undefined_left(undefined, _sym_vars(domain), _ranges(domain), {})
+        left = _undefined_left(undefined, sym_vars(domain), _ranges(domain), {})
         slices = []
         for cond in list(left):
-            pinned = _pinned_domain(cond, domain, _sym_vars(domain))
+            pinned = _pinned_domain(cond, domain, sym_vars(domain))
             if pinned is None:
                 continue
             if pinned == "outside":
@@ -776,7 +784,7 @@ def check_identity(
                 )
             return None
         ev["undefined_in_sympy"] = [_condition_text(c) for c in left[:5]]
-        points = [p for p in (_on_undefined(c, _ranges(domain), _sym_vars(domain)) for c in left) if p is not None]
+        points = [p for p in (_on_undefined(c, _ranges(domain), sym_vars(domain)) for c in left) if p is not None]
         found = refute_at(points)
         if found is not None:
             return refuted(found, found_by="a point where sympy's form is undefined but the tape is not")
@@ -826,7 +834,7 @@ def check_identity(
             where = "branch cover (centre of a box where interval arithmetic decides every branch)"
             return refuted(hit[0], found_by=where)
         if cov["undecided"] and J.n_instructions() <= SYMBOLIC_MAX_TAPE:
-            sym = _sym_vars(domain)
+            sym = sym_vars(domain)
             cands = []
             for box, outs, _ in cov["undecided"][:MAX_BOUNDARY_BOXES]:
                 cands.extend(_boundary_points(J, domain, box, outs, ops, sym, dps))
@@ -864,9 +872,9 @@ def check_identity(
         ev["branch_groups"] = len(to_prove)
         ev["symbolic"] = f"not tried: the tape has {J.n_instructions()} instructions (> {SYMBOLIC_MAX_TAPE})"
         return search() or Result("holds-numerically", ev)
-    sym = _sym_vars(domain)
+    sym = sym_vars(domain)
     names = [v for v in sym if isinstance(v, sympy.Symbol)]
-    work = []  # (kind, where, differences)
+    work = []  # (kind, where, differences, conditions, boxes, signature)
     undefined: list = []  # where sympy's form of a branch is undefined (the proof holds only off these sets)
     n_empty = 0
     cache: dict = {}
@@ -894,28 +902,66 @@ def check_identity(
             sol = branches.linear_solution(p, v, names)
             if sol is not None:
                 diffs = [d.subs(sol[0], sol[1]) for d in diffs]
-        work.append((kind, where, diffs))
+        work.append((kind, where, diffs, arith.conditions, boxes, sig))
     ev["branch_groups"] = len(work)
     if len(work) > max_groups:
         ev["symbolic"] = f"not tried: {len(work)} non-empty branch signatures on the domain (> {max_groups})"
         return search() or Result("holds-numerically", ev)
     if n_empty:
         ev["empty_branches"] = n_empty
-    largest = max((sympy.count_ops(d) for _, _, ds in work for d in ds), default=0)
+    largest = max((sympy.count_ops(d) for _, _, ds, *_ in work for d in ds), default=0)
     if largest > ATOMS_MAX_OPS:  # one group too large: the others are not worth the time
         ev["symbolic"] = f"not tried: a branch group's difference has {largest} operations"
         return search() or Result("holds-numerically", ev)
     methods, open_nonzero, failed = [], 0, None
-    for kind, where, diffs in work:
+    pinning: list = []  # the combinations settled (or not) by pinning, for the evidence
+    dom_volume = _box_volume(_ranges(domain), {v: i for i, v in enumerate(sym) if isinstance(v, sympy.Symbol)})
+    zero_cache: dict = {}
+    slice_points: list = []  # points on pinned slices whose difference did not reduce to 0
+    pin_records: list = []  # per combination settled by pinning: its sub-boxes and facts (for a certificate)
+    for kind, where, diffs, conditions, boxes, sig in work:
         for d in diffs:
             ok_, how = is_zero(d)
             if ok_:
                 methods.append(how)
                 continue
+            # is the combination empty, or pinned to slices (a tie of a clamp) on which the difference is 0? Its
+            # points lie in the undecided boxes that may hold it (a combination only those boxes may hold), or
+            # anywhere in the domain (a signature met at a point or decided on a box, which may be a tie point)
+            region = boxes if kind == "boundary" and boxes else [_ranges(domain)]
+            settled = _settle_by_pinning(diffs, conditions, sym, region, dom_volume, cache, zero_cache)
+            slice_points.extend(settled.pop("points"))
+            pin_records.append(
+                {
+                    "outcomes": _outcome_text(sig),
+                    "hull": settled.pop("hull"),
+                    "leaves": settled.pop("leaves"),
+                    "conditions": conditions,
+                    "diffs": diffs,
+                }
+            )
+            pinning.append(
+                {"outcomes": _outcome_text(sig), "from": kind, "undecided_boxes": len(boxes or []), **settled}
+            )
+            if settled["settled"]:
+                methods.append("empty or pinned to slices where it reduces to 0 (branch pinning)")
+                break
             failed = failed or how
             if kind == "boundary" and _nonzero_at(d, sym, where):
                 open_nonzero += 1
             break
+    if pinning:
+        ev["branch_pinning"] = {
+            "combinations": len(pinning),
+            "settled": sum(p["settled"] for p in pinning),
+            "sub_boxes": sum(p["sub_boxes"] for p in pinning),
+            "undecided_volume_fraction": _volume(sum(Fraction(p["undecided_volume_fraction"]) for p in pinning)),
+            "detail": pinning,
+        }
+    if slice_points:
+        found = refute_at(slice_points)
+        if found is not None:
+            return refuted(found, found_by="branch pinning (a point of a slice a branch combination is pinned to)")
     if open_nonzero or failed is not None or uncovered:
         found = search()
         if found is not None:
@@ -937,6 +983,9 @@ def check_identity(
     if not_defined is not None:
         return not_defined
     ev["symbolic"] = f"difference reduced to 0 by sympy on every branch ({how})"
+    log = PINNING_LOG.get()
+    if pin_records and log is not None:
+        log.append({"function": J, "domain": domain, "combinations": pin_records})
     return Result("proved", ev)
 
 
@@ -970,7 +1019,7 @@ def _proof_on_every_side(J: ca.Function, domain: Domain, ops) -> tuple | None:
         return None
     if J.n_instructions() > SYMBOLIC_MAX_TAPE:
         return None
-    sym = _sym_vars(domain)
+    sym = sym_vars(domain)
     try:
         (le, re_), arith = branches.branch_expressions(J, [[v] for v in sym], tuple("*" for _ in ops))
     except (branches.Infeasible, branches.NoBranch):
@@ -1003,7 +1052,7 @@ _TO_CASADI = {
 }
 
 
-def _sx_of(e, syms: dict, consts: dict):
+def sx_of(e, syms: dict, consts: dict):
     """A sympy expression as SX; every non-integer rational becomes an input fixed to its exact value."""
     if e.is_Symbol:
         return syms[e]
@@ -1017,7 +1066,7 @@ def _sx_of(e, syms: dict, consts: dict):
         if e not in consts:
             consts[e] = ca.SX.sym(f"q{len(consts)}")
         return consts[e]
-    args = [_sx_of(a, syms, consts) for a in e.args]
+    args = [sx_of(a, syms, consts) for a in e.args]
     if e.is_Add:
         return sum(args[1:], args[0])
     if e.is_Mul:
@@ -1059,7 +1108,7 @@ def _enclosure_of(e, names: dict, box, cache):
             try:
                 xs = {v: ca.SX.sym(str(v)) for v in names}
                 consts: dict = {}
-                out = _sx_of(form, xs, consts)
+                out = sx_of(form, xs, consts)
                 F = ca.Function("condition", [xs[v] for v in names] + list(consts.values()), [out])
                 cache[e].append((F, [(interpreter.ExactConstant("q", c),) * 2 for c in consts]))
             except (NotImplementedError, RuntimeError, TypeError, ValueError, AttributeError):
@@ -1254,6 +1303,178 @@ def stable_signatures(sigs) -> list:
     return sorted(sigs, key=repr)
 
 
+#: at most this many sub-boxes are examined to settle one branch combination by pinning (:func:`_settle_by_pinning`)
+PIN_MAX_BOXES = 512
+#: when set to a list (:func:`certificates.collect`), every identity proved with branch pinning appends a record:
+#: ``function`` (the joint tape of lhs and rhs composed with the domain's map), ``domain`` and ``combinations``
+#: (per combination settled by pinning: ``outcomes``, ``hull``, ``leaves`` (sub-box, fact), ``conditions``,
+#: ``diffs``), from which :mod:`wheelbot_cas.verify.certificates` writes a certificate the replay re-checks in arb
+PINNING_LOG: contextvars.ContextVar = contextvars.ContextVar("PINNING_LOG", default=None)
+
+
+def _outcome_text(sig) -> str:
+    """A branch signature as short text: T/F per comparison-like outcome, the integer of floor/fmod, * for atan2."""
+    return "".join("*" if o == "*" else ("T" if o is True else "F" if o is False else f"[{o}]") for o in sig)
+
+
+def _settle_by_pinning(diffs, conditions, sym, boxes, domain_volume, cache, zero_cache) -> dict:
+    """Whether a branch combination that only undecided boxes may hold is empty or pinned to slices where it holds.
+
+    Its points lie in ``boxes`` (the undecided boxes of the cover that may hold it), so in their hull. The
+    hull is bisected; on each sub-box the combination's ``conditions`` (expr, interval) are
+
+    1. shown false by an enclosure (:func:`_impossible_on`): no point of the combination there;
+    2. reduced by the factors whose strict sign interval arithmetic shows on the sub-box
+       (:func:`branches.sign_reduced`: s·w·(2χ_b + s·w) ≥ 0 becomes s ≥ 0 where w > 0 and 2χ_b + s·w > 0),
+       then merged per expression (:func:`branches.keyed`): contradictory (s ≥ 0 and s < 0), or shown false by
+       the reduced expressions' enclosures, the sub-box holds no point of the combination; or
+    3. *pinned*: the reduced conditions fix an expression linear in a variable with a numeric coefficient
+       (s ≥ 0 and s ≤ 0: s = 0, a tie of the clamp). Every point of the combination in the sub-box then lies on
+       that slice; the differences with the pinned values substituted must reduce to 0 (:func:`is_zero`): the
+       identity holds on the combination there. A pinned value outside the sub-box: no point.
+
+    Otherwise the sub-box is bisected (its widest variable among the conditions'), at most
+    :data:`PIN_MAX_BOXES` sub-boxes. Sound: a sub-box is dismissed only when every point of the combination in it
+    is shown absent (an enclosure misses, or the reduced conditions contradict, which is exact where the divided
+    factors have their strict signs) or is a point of a slice on which sympy reduced lhs − rhs to 0 (where
+    sympy's forms are defined: the caller checks where they are not, as for every branch).
+
+    Returns ``{"settled": bool, "sub_boxes", "empty", "pinned": {"s = 0": count}, "undecided_volume_fraction"}``.
+    """
+    names = {v: i for i, v in enumerate(sym) if isinstance(v, sympy.Symbol)}
+    fixed = set(range(len(boxes[0]))) - set(names.values())  # the same exact inputs in every box
+    hull = [
+        boxes[0][i] if i in fixed else (min(b[i][0] for b in boxes), max(b[i][1] for b in boxes))
+        for i in range(len(boxes[0]))
+    ]
+    free = {i for e, _ in conditions for v, i in names.items() if v in sympy.sympify(e).free_symbols}
+    queue, seen, n_empty, pins, left, points, leaves = [hull], 0, 0, {}, [], [], []
+
+    def enclose(e, b):
+        return _enclosure_of(e, names, b, cache)
+
+    while queue:
+        b = queue.pop()
+        seen += 1
+        fact, sol = pin_fact(conditions, diffs, names, b, enclose, zero_cache)
+        if fact is not None:
+            leaves.append((b, fact))
+            if fact.startswith("pinned"):
+                key = fact[len("pinned: ") :]
+                pins[key] = pins.get(key, 0) + 1
+            else:
+                n_empty += 1
+            continue
+        if sol and len(points) < 8:  # the slice may hold a counterexample: its point at the sub-box's centre
+            p_ = _slice_point(sol, b, names)
+            if p_ is not None:
+                points.append(p_)
+        widths = {i: b[i][1] - b[i][0] for i in free}
+        if seen + len(queue) >= PIN_MAX_BOXES or not widths or max(widths.values()) == 0:
+            left.append(b)
+            continue
+        i = max(sorted(widths), key=lambda k: widths[k])
+        m = (b[i][0] + b[i][1]) / 2
+        queue.extend([b[:i] + [(b[i][0], m)] + b[i + 1 :], b[:i] + [(m, b[i][1])] + b[i + 1 :]])
+    vol = sum((_box_volume(b, names) for b in left), Fraction(0))
+    return {
+        "settled": not left,
+        "sub_boxes": seen,
+        "empty": n_empty,
+        "pinned": pins,
+        "undecided_volume_fraction": _volume(vol / domain_volume) if domain_volume else 0.0,
+        "points": points,
+        "leaves": leaves,
+        "hull": hull,
+    }
+
+
+def _misses_any(conditions, b, enclose) -> bool:
+    return any(_misses(enclose(sympy.sympify(e), b), iv) for e, iv in conditions)
+
+
+def pin_fact(conditions, diffs, names: dict, b, enclose, zero_cache: dict) -> tuple:
+    """How branch pinning dismisses the sub-box ``b`` for one branch combination (:func:`_settle_by_pinning`).
+
+    ``enclose(expr, box)`` is an interval enclosure (lo, hi) of a sympy expression, or None (the prover's
+    mpmath intervals, or the certificate replay's arb). Returns (fact, solution): fact ``"miss"`` (a condition's
+    enclosure misses its interval), ``"contradiction"`` (the conditions with the factors of strict sign divided
+    out contradict each other, or a reduced condition's enclosure misses), ``"outside"`` (they pin a variable
+    to a value outside ``b``), ``"pinned: s = 0"`` (they pin variables, and lhs − rhs with those values reduces to
+    0), or None (not dismissed; the solution, if any, is where a counterexample may lie).
+    """
+    if _misses_any(conditions, b, enclose):
+        return "miss", None
+
+    def strict_sign(f):
+        if f.is_number:
+            try:
+                return 1 if bool(f > 0) else (-1 if bool(f < 0) else None)
+            except TypeError:
+                return None
+        enc = enclose(f, b)
+        if enc is None:
+            return None
+        return 1 if enc[0] > 0 else (-1 if enc[1] < 0 else None)
+
+    reduced = branches.sign_reduced(conditions, strict_sign)
+    try:
+        merged = branches.keyed(reduced)
+    except TypeError:
+        merged = {}
+    if merged is None or _misses_any(reduced, b, enclose):
+        return "contradiction", None
+    variables = list(names)
+    sol: dict = {}
+    for p, v in branches.pinned_values(merged):
+        found = branches.linear_solution(sympy.sympify(p).subs(sol), v, [x for x in variables if x not in sol])
+        if found is not None:
+            sol = {k: val.subs(found[0], found[1]) for k, val in sol.items()}
+            sol[found[0]] = found[1]
+    if not sol:
+        return None, None
+    for x, val in sol.items():
+        if not val.is_number:  # a slice x = f(others): no end of the box to compare with
+            continue
+        lo, hi = b[names[x]]
+        try:
+            if bool(val < sympy.Rational(lo)) or bool(val > sympy.Rational(hi)):
+                return "outside", None
+        except TypeError:
+            pass
+    for d in diffs:
+        d_ = sympy.sympify(d).subs(sol)
+        if d_ not in zero_cache:  # a substitution that leaves nan or ∞ (0/0 on the slice) proves nothing
+            zero_cache[d_] = not d_.has(sympy.nan, sympy.zoo, sympy.oo) and is_zero(d_)[0]
+        if not zero_cache[d_]:
+            return None, sol
+    return "pinned: " + ", ".join(f"{x} = {sol[x]}" for x in sorted(sol, key=str)), sol
+
+
+def _slice_point(sol: dict, box, names: dict) -> list | None:
+    """The point of ``box`` at its centre with the pinned variables at their values (``sol``), or None if outside."""
+    centre = {v: sympy.Rational(Fraction((box[i][0] + box[i][1]) / 2)) for v, i in names.items() if v not in sol}
+    p = [lo if isinstance(lo, interpreter.ExactConstant) else (lo + hi) / 2 for lo, hi in box]
+    for v, val in sol.items():
+        try:
+            x = float(sympy.N(sympy.sympify(val).subs(centre), 30))
+        except (TypeError, ValueError):
+            return None
+        lo, hi = box[names[v]]
+        if not lo <= x <= hi:
+            return None
+        p[names[v]] = x
+    return p
+
+
+def _box_volume(box, names: dict) -> Fraction:
+    """The volume of ``box`` in its free variables (exact)."""
+    v = Fraction(1)
+    for i in names.values():
+        v *= Fraction(box[i][1]) - Fraction(box[i][0])
+    return v
+
+
 def _nonzero_at(d, sym, where) -> bool:
     """Whether the expression ``d`` is clearly nonzero at the point ``where`` (30 digits)."""
     pairs = zip(sym, where, strict=True)
@@ -1414,7 +1635,7 @@ def check_inequality(
 
         cov = intervals.branch_cover(G, _ranges(domain), on_decided=on_decided, priority=_upper_priority)
         if not hit:
-            sym = _sym_vars(domain)
+            sym = sym_vars(domain)
             # the whole box first: the points where sympy's form is undefined (atan2(0, 0)) lie on no branch boundary
             boxes = [(_ranges(domain), None, None)] + cov["undecided"][:MAX_BOUNDARY_BOXES]
             for box, outs, _ in boxes:
