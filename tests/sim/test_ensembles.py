@@ -15,7 +15,7 @@ from wheelbot_cas.config.scenario import load_scenario
 from wheelbot_cas.sim.ensembles import critical
 from wheelbot_cas.sim.ensembles.basin import BasinSettings, outcome_agreement, run_basin
 from wheelbot_cas.sim.ensembles.runner import EnsembleError, dask_client
-from wheelbot_cas.sim.ensembles.sweep import SweepSettings, pareto_front, parse_param, run_sweep
+from wheelbot_cas.sim.ensembles.sweep import SweepSettings, check_sweep, pareto_front, parse_param, run_sweep
 from wheelbot_cas.sim.problem import build_problem
 
 FIG12 = "fig12-two-obstacles"
@@ -229,6 +229,32 @@ def test_a_sweep_parameter_given_twice_is_rejected(fig12):
     with pytest.raises(EnsembleError, match="'K1' is given twice") as err:
         run_sweep(fig12, st)
     assert err.value.key == "--param"
+
+
+@pytest.mark.parametrize(
+    ("settings", "option", "text"),
+    [
+        (SweepSettings(params=()), "--param", "at least one"),
+        (SweepSettings(params=(parse_param("K1=1:2:2"),), starts=(5, 5)), "--starts", "NX NY K"),
+        (SweepSettings(params=(parse_param("K1=1:2:2"),), starts=(5, 0, 2)), "--starts", "integers >= 1"),
+        (SweepSettings(params=(parse_param("K1=1:2:2"),), starts=(5, True, 2)), "--starts", "integers >= 1"),
+        (SweepSettings(params=(parse_param("K1=1:2:2"),), starts=(5, 2.0, 2)), "--starts", "integers >= 1"),
+        (SweepSettings(params=(parse_param("K1=1:2:2"),), chunk_size=0), "--chunk", "integer >= 1"),
+        (SweepSettings(params=(parse_param("K1=1:2:2"),), chunk_size=True), "--chunk", "integer >= 1"),
+        (SweepSettings(params=(parse_param("K1=1:2:2"),), chunk_size=2.5), "--chunk", "integer >= 1"),
+    ],
+)
+def test_bad_sweep_settings(fig12, settings, option, text):
+    """Each sweep setting's own check, naming its option (a bool is no integer here, as for --grid)."""
+    with pytest.raises(EnsembleError, match=text) as err:
+        check_sweep(fig12, settings)
+    assert err.value.key == option
+
+
+def test_sweep_settings_at_their_edges_are_accepted(fig12):
+    """The smallest valid starts and chunk size pass the check (it returns the scenario at the sweep's step)."""
+    s = check_sweep(fig12, SweepSettings(params=(parse_param("K1=1:2:2"),), starts=(1, 1, 1), chunk_size=1))
+    assert s.law == fig12.law
 
 
 def test_unreachable_scheduler():
