@@ -235,6 +235,7 @@ def test_a_sweep_parameter_given_twice_is_rejected(fig12):
     ("settings", "option", "text"),
     [
         (SweepSettings(params=()), "--param", "at least one"),
+        (SweepSettings(params=(parse_param("Kp=1:2:2"),)), "--param", "law 'avoidance' has no parameter 'Kp'"),
         (SweepSettings(params=(parse_param("K1=1:2:2"),), starts=(5, 5)), "--starts", "NX NY K"),
         (SweepSettings(params=(parse_param("K1=1:2:2"),), starts=(5, 0, 2)), "--starts", "integers >= 1"),
         (SweepSettings(params=(parse_param("K1=1:2:2"),), starts=(5, True, 2)), "--starts", "integers >= 1"),
