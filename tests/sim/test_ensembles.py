@@ -320,7 +320,8 @@ def test_point_metrics_at_hand_computed_values():
 
 def test_sweep_store_is_written_and_reused(fig12, tmp_path):
     """run_sweep(store=...) keeps its chunks in the store: the store gets one key folder whose manifest has
-    every chunk done, and the same sweep again (from the store) has the same outcomes."""
+    every chunk done, and the same sweep again (from the store) has the same outcomes; its timings count the
+    chunks simulated and reused."""
     st = SweepSettings(params=(parse_param("K1=1:7:2", "avoidance"),), starts=(2, 1, 1), dt=0.25)
     first = run_sweep(fig12, st, store=tmp_path)
     (key_dir,) = tmp_path.iterdir()
@@ -329,3 +330,8 @@ def test_sweep_store_is_written_and_reused(fig12, tmp_path):
     again = run_sweep(fig12, st, store=tmp_path)
     assert [p.name for p in tmp_path.iterdir()] == [key_dir.name]
     np.testing.assert_array_equal(again.runs["status"], first.runs["status"])
+    # the timings say where the runs came from: every chunk simulated first, every chunk read back again
+    assert first.timings["chunks"] == again.timings["chunks"] == manifest["chunks"]
+    assert first.timings["chunks_reused"] == 0
+    assert again.timings["chunks_reused"] == manifest["chunks"]
+    assert again.timings["steps_total"] == int(np.sum(first.runs["steps"])) > 0
