@@ -266,6 +266,14 @@ def test_identity_with_one_side_undefined_where_the_other_is_defined_is_refuted(
     p = r.counterexample
     assert BOX.lo[0] <= p["x"] <= BOX.hi[0] and BOX.lo[1] <= p["y"] <= BOX.hi[1]
     assert np.isnan(float(lhs(p["x"], p["y"]))) and np.isfinite(float(rhs(p["x"], p["y"])))
+    # the audit's words for it name the count, the point and both sides' values (audit.evidence_text)
+    from wheelbot_cas.verify import audit
+
+    c = r.evidence["counterexample"]
+    line = audit.evidence_text(r.evidence, r.verdict)[-1]
+    assert line.startswith("- 100 of 100 points not finite; at ")
+    for part in (f"x = {p['x']:.6g}, y = {p['y']:.6g}", "printed = nan", f"derived = {c['rhs'][0]}", c["certified"]):
+        assert part in line, part
     # the same, the undefined side on the right: the rule is symmetric
     assert checkers.check_identity(rhs, lhs, BOX, n_points=100).verdict == "refuted"
 
