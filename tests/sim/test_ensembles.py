@@ -15,7 +15,14 @@ from wheelbot_cas.config.scenario import load_scenario
 from wheelbot_cas.sim.ensembles import critical
 from wheelbot_cas.sim.ensembles.basin import BasinSettings, outcome_agreement, run_basin
 from wheelbot_cas.sim.ensembles.runner import EnsembleError, dask_client
-from wheelbot_cas.sim.ensembles.sweep import SweepSettings, check_sweep, pareto_front, parse_param, run_sweep
+from wheelbot_cas.sim.ensembles.sweep import (
+    SweepSettings,
+    check_sweep,
+    pareto_front,
+    parse_param,
+    run_sweep,
+    sweep_points,
+)
 from wheelbot_cas.sim.problem import build_problem
 
 FIG12 = "fig12-two-obstacles"
@@ -256,6 +263,20 @@ def test_sweep_settings_at_their_edges_are_accepted(fig12):
     """The smallest valid starts and chunk size pass the check (it returns the scenario at the sweep's step)."""
     s = check_sweep(fig12, SweepSettings(params=(parse_param("K1=1:2:2"),), starts=(1, 1, 1), chunk_size=1))
     assert s.law == fig12.law
+
+
+def test_sweep_points_put_each_value_where_it_belongs(fig12):
+    """A gain, a robot limit, a field key and an obstacle key each land in their own table; the rest is the base."""
+    params = tuple(parse_param(t, "avoidance") for t in ("K1=1:2:2", "u_max=0.1:0.3:2", "chi_a=2.5:3:2", "beta=2:4:2"))
+    points, scenarios = sweep_points(fig12, params)
+    assert len(points) == len(scenarios) == 16
+    for v, s in zip(points, scenarios, strict=True):
+        assert s.gains == {**fig12.gains, "K1": v["K1"]}
+        assert s.robot == dataclasses.replace(fig12.robot, u_max=v["u_max"])
+        assert s.field == dataclasses.replace(fig12.field, chi_a=v["chi_a"], beta=v["beta"])
+        assert [o.beta for o in s.obstacles] == [v["beta"]] * len(fig12.obstacles)
+    assert points[0] == {"K1": 1.0, "u_max": 0.1, "chi_a": 2.5, "beta": 2.0}
+    assert points[-1] == {"K1": 2.0, "u_max": 0.3, "chi_a": 3.0, "beta": 4.0}
 
 
 def test_unreachable_scheduler():
