@@ -112,3 +112,17 @@ def test_positioning_integral_state_is_integral_of_heading_error(bundled_results
 def test_simulate_takes_a_scenario_and_says_so(bad):
     with pytest.raises(TypeError, match="takes a Scenario"):
         simulate(bad)
+
+
+def test_plant_model_noises_only_the_axes_with_a_positive_sigma():
+    """The measured (x, y, ψ) get noise only where σ > 0 (σ = 0 adds nothing, not a zero sample); the plant of
+    the MPC (zoh) measures with the noise itself, so its model noises no axis."""
+    import dataclasses
+
+    from wheelbot_cas.config.plant import PlantSettings
+    from wheelbot_cas.sim.plant import plant_model
+
+    s = load_scenario("fig07-positioning")
+    s = dataclasses.replace(s, plant=PlantSettings(sigma_x=0.05, sigma_psi=0.01))
+    assert plant_model(s, 0).noise_axes == (True, False, True)
+    assert plant_model(s, 0, zoh=True).noise_axes == (False, False, False)
