@@ -196,6 +196,11 @@ def test_coarse_step_gives_the_outcomes_of_dt_001(fig12):
         (BasinSettings(extent=(5.0, 1.0, 0.0, 1.0)), "--extent", "reversed"),
         (BasinSettings(extent=(1.0, 1.0, 0.0, 1.0)), "--extent", "XMIN < XMAX"),
         (BasinSettings(dt=0.0), "--dt", "must be in"),
+        (BasinSettings(extent=(0.0, 1.0, float("nan"), 1.0)), "--extent", "four finite numbers"),
+        (BasinSettings(extent=(0.0, 1.0, 0.0)), "--extent", "four finite numbers"),
+        (BasinSettings(stall_radius=-0.01), "--stall", "radius must be >= 0"),
+        (BasinSettings(stall_radius=float("inf")), "--stall", "radius must be >= 0"),
+        (BasinSettings(stall_time=0.0), "--stall", "time must be > 0"),
     ],
 )
 def test_bad_basin_settings(fig12, settings, option, text, tmp_path):
