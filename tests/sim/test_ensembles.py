@@ -144,6 +144,15 @@ def test_dask_local_cluster_matches_local_run(fig12, small_basin, tmp_path):
         np.testing.assert_array_equal(getattr(r, k), getattr(small_basin, k))
 
 
+def test_outcome_agreement_of_a_step_with_itself_is_one(fig12):
+    """The convergence check's subgrid (sub × sub of the grid, × headings) run twice at the same step agrees
+    everywhere; n counts the subgrid's starts."""
+    frac, n, a, b = outcome_agreement(fig12, BasinSettings(nx=9, ny=7, headings=2), dt=0.25, dt_ref=0.25, sub=3)
+    assert n == 3 * 3 * 2 == a.size
+    assert frac == 1.0
+    np.testing.assert_array_equal(a, b)
+
+
 def test_critical_points_of_fig12(fig12):
     pts = critical.critical_points(build_problem(fig12), (-2, 12, -2, 12))
     kinds = sorted(p.kind for p in pts)

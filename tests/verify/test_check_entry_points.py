@@ -53,3 +53,26 @@ def test_bad_boxes_are_rejected():
         check_identity(f, g, {"x": (0, 1), "z": (0, 1)})
     with pytest.raises(ValueError, match="lo must be"):
         check_identity(f, g, {"x": (1, 0)})
+
+
+def test_audit_record_carries_the_claim_its_verdict_and_both_latex_forms():
+    """audit's JSON record of one claim: the claim's fields, the verdict and evidence, the printed and derived
+    LaTeX each under its own key, the correction only for a refuted claim (with its own verdict)."""
+    from wheelbot_cas.verify import audit, claims
+    from wheelbot_cas.verify.checkers import Result
+
+    c = next(c for c in claims.registry() if c.correction)
+    latex = {"printed": "p-latex", "derived": "d-latex"}
+    run = {"claim": c, "result": Result("refuted", {"a": 1}), "correction_result": Result("proved", {"b": 2})}
+    rec = audit._record({**run, "seconds": 1.23456}, latex)
+    assert (rec["id"], rec["equation"], rec["kind"], rec["statement"]) == (c.id, c.equation, c.kind, c.statement)
+    assert (rec["verdict"], rec["evidence"]) == ("refuted", {"a": 1})
+    assert (rec["printed_latex"], rec["derived_latex"]) == ("p-latex", "d-latex")
+    assert (rec["correction"], rec["correction_verdict"], rec["correction_evidence"]) == (
+        c.correction,
+        "proved",
+        {"b": 2},
+    )
+    assert rec["seconds"] == 1.235
+    held = audit._record({**run, "result": Result("proved"), "correction_result": None, "seconds": 0.0}, latex)
+    assert (held["correction"], held["correction_verdict"], held["correction_evidence"]) == (None, None, None)
