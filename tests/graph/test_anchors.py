@@ -114,6 +114,9 @@ def test_eq19_switch_h(n):
     assert close(_out(h, float(chi), chi_a, chi_b)[0], want, rel=1e-13)
     if n == 2:
         assert close(_out(h, float(chi), chi_a, chi_b)[0], 0.5, rel=1e-13)
+    # off Table 1's χ_a = 2 (where χ_a² = 2χ_a): χ_a = 3, χ_b = 1, χ² = 5: ϖ = (π/2)(5 − 1)/(9 − 1) = π/4 again
+    assert close(_out(h, float(MP.sqrt(5)), 3.0, 1.0)[0], want, rel=1e-13)
+    assert _out(h, 1.0, 3.0, 1.0) == [1.0] and _out(h, 3.5, 3.0, 1.0) == [0.0]
 
 
 def _printed_field(q, obstacles, beta, delta, chi_a, chi_b, n):
