@@ -144,6 +144,21 @@ def test_skipping_far_obstacles_changes_nothing():
     assert np.nanmin(fast.metrics["min_clearance"]) < s.field.chi_a  # some trajectories do come near
 
 
+def test_skip_far_obstacles_reaches_the_library_choice(monkeypatch):
+    """The comparison above is not skip against skip: ``skip_far_obstacles`` picks the library it runs."""
+    s = _short("fig12-two-obstacles", 5.0)
+    seen, real = [], batch.batch_library
+
+    def spy(*args, **kw):
+        seen.append(kw["skip"])
+        return real(*args, **kw)
+
+    monkeypatch.setattr(batch, "batch_library", spy)
+    for flag in (True, False):
+        batch.simulate_batch(s, np.array([[3.0, 5.5, 0.0]]), skip_far_obstacles=flag)
+    assert seen == [True, False]
+
+
 ISAS = available_isas()
 
 
