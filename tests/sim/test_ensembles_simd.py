@@ -8,7 +8,7 @@ import pytest
 from wheelbot_cas.config.scenario import Sim, load_scenario
 from wheelbot_cas.sim import batch
 from wheelbot_cas.sim.ensembles.basin import stall_settings
-from wheelbot_cas.sim.ensembles.runner import Block, EnsembleError, ensemble_key, run_ensemble
+from wheelbot_cas.sim.ensembles.runner import Block, EnsembleError, ensemble_key, make_chunks, run_ensemble
 
 
 def _grid_block(n=12, headings=2):
@@ -43,3 +43,16 @@ def test_simd_ensemble_needs_simd(monkeypatch):
     monkeypatch.setattr(batch, "simd_isa", lambda: None)
     with pytest.raises(EnsembleError, match="no AVX2"):
         run_ensemble([blk], stall=None, progress=False, simd=True)
+
+
+def test_chunks_carry_the_instruction_set_only_for_the_ideal_plant():
+    """make_chunks hands each chunk the SIMD lanes' instruction set, block by block in chunk_size runs; a
+    scenario with a plant gets the scalar driver (False: the SIMD driver has no plant)."""
+    s, blk = _grid_block(n=3, headings=1)
+    chunks = make_chunks([blk], 4, None, simd="avx2")
+    assert [(c.index, c.lo, c.hi) for c in chunks] == [(0, 0, 4), (1, 4, 8), (2, 8, 9)]
+    assert [c.simd for c in chunks] == ["avx2"] * 3
+    p = load_scenario("plant-fig12-saturating")
+    assert not p.plant.ideal
+    mixed = make_chunks([blk, Block(p, blk.starts)], 9, None, simd="avx2")
+    assert [(c.block, c.simd) for c in mixed] == [(0, "avx2"), (1, False)]
