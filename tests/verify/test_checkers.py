@@ -291,3 +291,10 @@ def test_both_sides_undefined_or_an_undefined_value_that_does_not_reach_the_outp
     assert intervals.certify_undefined(h, [3.0, 1.0]) is None  # if_else is not strict: may be, not certain
     k = ca.Function("k", [x, y], [ca.sqrt(-1 - x**2) * (y - 1) + y, y], ["x", "y"], ["l", "r"])
     assert intervals.certify_undefined(k, [0.5, 1.0]) == 0  # NaN · 0 is NaN: × and + are strict
+
+
+def test_point_dict_rounds_to_8_digits_and_zeroes_only_below_1e_9():
+    """A shown point: 8 significant digits, |v| < 1e-9 as 0 (optimiser noise), 1e-9 itself kept."""
+    dom = checkers.Domain("four", (("a", -1.0, 1.0), ("b", -1.0, 1.0), ("c", -1.0, 1.0), ("d", -1.0, 1.0)), dict)
+    shown = checkers._point_dict(dom, [1e-9, -1e-9, 9.99e-10, 0.123456789])
+    assert shown == {"a": 1e-9, "b": -1e-9, "c": 0.0, "d": 0.12345679}
