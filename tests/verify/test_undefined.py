@@ -153,7 +153,19 @@ def test_chain_with_a_refuted_lemma_and_no_direct_check_is_inconclusive():
     bad = decompose.Lemma("x^2 - 0.6 <= 0", "wrong", checkers.check_inequality(g, line(-1.0, 1.0), **FAST))
     assert bad.result.verdict == "refuted"
     ok = decompose.fact("fact", "something", "by definition")
-    assert decompose.chain("x^2 - 0.6 <= 0", [ok, bad]).verdict == "inconclusive"
+    r = decompose.chain("x^2 - 0.6 <= 0", [ok, bad])
+    assert r.verdict == "inconclusive"
+    # the audit's words for the chain: the conclusion, what is not proved, each lemma with its verdict and evidence
+    from wheelbot_cas.verify import audit
+
+    text = audit.evidence_text(r.evidence, r.verdict)
+    assert text[:2] == [
+        "- Proof from lemmas of: x^2 - 0.6 <= 0.",
+        "- Not proved: x^2 - 0.6 <= 0 (so neither is the conclusion).",
+    ]
+    lemmas = [t for t in text if t.startswith("- Lemma")]
+    assert lemmas == ["- Lemma `fact` — something: **proved**", "- Lemma `x^2 - 0.6 <= 0` — wrong: **refuted**"]
+    assert "  - By by definition." in text and any(t.startswith("  - Counterexample (stable at") for t in text)
     numeric = decompose.Lemma("n", "n", checkers.Result("holds-numerically", {}))
     assert decompose.chain("c", [ok, numeric]).verdict == "holds-numerically"
 
