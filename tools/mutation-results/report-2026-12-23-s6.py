@@ -6,8 +6,9 @@ ORDER: the judging order (one mutant a line); RESULTS: judge-2026-12-23-s6.sh's 
 seconds, load; a later line for the same name replaces an earlier one, e.g. a timeout judged again with a longer
 limit); UNCOVERED: JSON list of the sampled mutants whose function no selected test executes (coverage of the
 clean selection); JUDGEMENTS: JSON {name: "equivalent: ..." | "killed by ... (kill checked)" | "left: ..."}.
-The judged part of a layer is its order up to the last mutant run; a
-mutant with no covering test in it is judged without a run (it cannot be killed), and is not killed: "score" counts it as survived, "score_reached" leaves it out.
+The judged part of a layer is its order up to the last mutant run; a mutant with no covering test in it is
+judged without a run (it cannot be killed) and is not killed: "score" counts it as survived, "score_reached"
+leaves it out.
 """
 
 import json
