@@ -21,10 +21,17 @@ import coverage
 
 
 def main(db, tree, order_path, out_sample, out_population=None):
-    root = Path(tree)
-    cov = coverage.Coverage(data_file=db)
-    cov.load()
-    data = cov.get_data()
+    # several runs (e.g. the selection, then only the new tests in another copy): "db1,db2" and "tree1,tree2";
+    # a line counts as run if any run ran it; the sources (and mutants/) are read from the first tree
+    runs = []
+    for d, t in zip(db.split(","), tree.split(","), strict=True):
+        cov = coverage.Coverage(data_file=d)
+        cov.load()
+        runs.append((cov.get_data(), Path(t)))
+    root = runs[0][1]
+
+    def ran(path):
+        return set().union(*[set(data.lines(str((t / path).resolve())) or []) for data, t in runs])
 
     def split(name):
         parts = name.split(".")
@@ -45,7 +52,7 @@ def main(db, tree, order_path, out_sample, out_population=None):
             scope = next(n for n in tree_.body if isinstance(n, ast.ClassDef) and n.name == cls).body
         f = next(n for n in scope if isinstance(n, ast.FunctionDef | ast.AsyncFunctionDef) and n.name == fn)
         body = set(range(f.body[0].lineno, f.end_lineno + 1))
-        return bool(body & set(data.lines(str((root / path).resolve())) or []))
+        return bool(body & ran(path))
 
     order = [ln.strip() for ln in open(order_path) if ln.strip()]
     unc = [n for n in order if not covered(*split(n))]
