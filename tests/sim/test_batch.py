@@ -159,6 +159,21 @@ def test_skip_far_obstacles_reaches_the_library_choice(monkeypatch):
     assert seen == [True, False]
 
 
+def test_per_run_noise_seeds_equal_to_the_plants_give_the_shared_noise_runs():
+    """A noisy plant in the batch engine: the shared noise rows (N + 1, 3) and per-run rows (M, N + 1, 3) drawn
+    from the plant's own seed give bit-identical runs; another seed gives other runs."""
+    from wheelbot_cas.config.plant import PlantSettings
+
+    s = _short("fig07-positioning", 2.0)
+    s = dataclasses.replace(s, plant=PlantSettings(sigma_x=0.05, sigma_psi=0.01, seed=3))
+    starts = np.array([[1.0, 2.0, 0.3], [-1.0, 0.5, 1.0]])
+    shared = batch.simulate_batch(s, starts, stride=1)
+    same = batch.simulate_batch(s, starts, stride=1, noise_seeds=[3, 3])
+    other = batch.simulate_batch(s, starts, stride=1, noise_seeds=[4, 4])
+    np.testing.assert_array_equal(same.trajectory, shared.trajectory)
+    assert not np.array_equal(other.trajectory, shared.trajectory)
+
+
 ISAS = available_isas()
 
 
