@@ -174,6 +174,14 @@ def test_per_run_noise_seeds_equal_to_the_plants_give_the_shared_noise_runs():
     assert not np.array_equal(other.trajectory, shared.trajectory)
 
 
+def test_batch_sources_skip_far_obstacles_by_default():
+    """batch_sources' default is the skipping step of law (22), as simulate_batch's."""
+    p = build_problem(load_scenario("fig12-two-obstacles"))
+    default = batch.batch_sources(p.law, spec=p.spec, n=p.scenario.field.n)
+    assert default == batch.batch_sources(p.law, True, spec=p.spec, n=p.scenario.field.n)
+    assert default != batch.batch_sources(p.law, False, spec=p.spec, n=p.scenario.field.n)
+
+
 ISAS = available_isas()
 
 
