@@ -166,6 +166,18 @@ def test_critical_points_of_fig12(fig12):
             assert min(np.hypot(p.x - o.x, p.y - o.y) for o in fig12.obstacles) < fig12.field.chi_a
 
 
+def test_critical_points_at_the_same_height_are_kept_apart(fig12):
+    """Obstacles mirrored in x (the target at the origin): V is symmetric, its maxima and saddles come in pairs
+    at the same y and opposite x; only points close in x *and* y are merged."""
+    o = fig12.obstacles
+    mirrored = (dataclasses.replace(o[0], x=4.0, y=4.0), dataclasses.replace(o[1], x=-4.0, y=4.0))
+    pts = critical.critical_points(build_problem(dataclasses.replace(fig12, obstacles=mirrored)), (-8, 8, -2, 8))
+    assert sorted(p.kind for p in pts) == ["maximum", "maximum", "minimum", "saddle", "saddle"]
+    for kind in ("maximum", "saddle"):
+        a, b = sorted((p for p in pts if p.kind == kind), key=lambda p: p.x)
+        assert a.x == pytest.approx(-b.x, abs=1e-9) and a.y == pytest.approx(b.y, abs=1e-9) and b.x > 1
+
+
 def test_sweep_metrics_pareto_and_constraint(fig12):
     st = SweepSettings(params=(parse_param("K1=1:7:3", "avoidance"), parse_param("Ks=0.5:2:2")), starts=(2, 2, 1),
                        dt=0.25)  # fmt: skip
