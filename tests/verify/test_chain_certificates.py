@@ -127,3 +127,13 @@ def test_not_replayed_lists_every_uncertified_lemma_after_a_certified_one():
         "lemma: c": {"verdict": "proved", "by": "exact cover"},
     }
     assert certificates._not_replayed(ev) == ["b: proved — x - x = 0 [sympy: 0]", "c: proved [exact cover]"]
+
+
+def test_claim_proofs_of_a_proved_inequality_is_its_one_prover_record():
+    """certificates.claim_proofs runs one claim in a fresh context and returns its prover calls: remark3_bounded
+    (an inequality proved directly, not from lemmas) gives one record, every leaf a proved cell, no chain."""
+    log = certificates.claim_proofs(claims.by_id("remark3_bounded"))
+    (rec,) = log
+    assert rec["domain"].name == "obstacle-all"
+    assert rec["leaves"] and len(rec["proved_cells"]) == len(rec["leaves"])
+    assert rec["violated_cells"] == [] and rec["open_cells"] == []
