@@ -186,3 +186,24 @@ def test_non_finite_trajectory_stops_with_time_and_state(tmp_path, capsys):
     assert code == 3
     assert "non-finite at t =" in err and "last finite state" in err
     assert not out.exists() or not any(out.iterdir())
+
+
+def test_a_table_given_as_a_value_names_the_table():
+    import tomllib
+
+    data = tomllib.loads(FIG12)
+    data["robot"] = 5
+    with pytest.raises(ScenarioError, match="must be a table, got int") as info:
+        parse_scenario(data)
+    assert info.value.key == "robot"
+
+
+def test_an_mpc_table_is_read_into_the_scenario():
+    """[mpc] of an MPC scenario becomes its MPCSettings (N, terminal), not the defaults or nothing."""
+    import tomllib
+
+    data = tomllib.loads(FIG12)
+    data["law"], data["gains"] = "mpc", {}
+    data["mpc"] = {"N": 10, "terminal": "blf"}
+    s = parse_scenario(data)
+    assert s.mpc is not None and (s.mpc.N, s.mpc.terminal) == (10, "blf")
