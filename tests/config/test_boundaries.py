@@ -222,6 +222,9 @@ def test_mpc_codegen_step_limit_at_its_edge():
         MPCSettings(N=81, substeps=4, codegen="c")  # 324
     assert e.value.key == "substeps" and "codegen" in e.value.condition  # N alone is within the limit
     MPCSettings(N=81, substeps=4, codegen="vm")
+    with pytest.raises(MPCSettingsError) as e:
+        MPCSettings(N=321, substeps=1, codegen="c")  # N alone is over the limit: N is named
+    assert e.value.key == "N" and "codegen" in e.value.condition
 
 
 @pytest.mark.parametrize("name", ["Ts", "tol", "w_pos", "w_terminal", "max_solve_time", "deadline"])
