@@ -76,3 +76,24 @@ def test_audit_record_carries_the_claim_its_verdict_and_both_latex_forms():
     assert rec["seconds"] == 1.235
     held = audit._record({**run, "result": Result("proved"), "correction_result": None, "seconds": 0.0}, latex)
     assert (held["correction"], held["correction_verdict"], held["correction_evidence"]) == (None, None, None)
+
+
+def test_audit_words_for_per_order_smoothness_give_every_order():
+    """A smoothness result per switch order (sub-results with per-breakpoint counts): one block per order, each with
+    its breakpoints, and the first jump where there is one (audit.evidence_markdown)."""
+    from wheelbot_cas.verify import audit
+    from wheelbot_cas.verify.checkers import Result
+
+    bp = [{"chi": 1.0, "continuous_derivatives": 1}, {"chi": 2.0, "continuous_derivatives": 2}]
+    jump = {"derivative": 1, "breakpoint": 1.0, "left": "0", "right": "1", "left_value": 0.0, "right_value": 1.0}
+    ev = {
+        "n = 1": {"verdict": "proved", "order_found": 1, "breakpoints": bp},
+        "n = 2": {"verdict": "refuted", "order_found": 0, "breakpoints": bp[:1], "first_jump": jump},
+    }
+    assert audit.evidence_markdown(Result("refuted", ev)) == [
+        "- **n = 1**: proved",
+        "  - continuous derivatives per breakpoint: χ = 1: 1, χ = 2: 2",
+        "- **n = 2**: refuted",
+        "  - continuous derivatives per breakpoint: χ = 1: 1",
+        "  - first jump: derivative 1 at χ = 1: left 0 (0), right 1 (1)",
+    ]

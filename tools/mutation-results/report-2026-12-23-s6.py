@@ -40,6 +40,8 @@ def main(order_path, results_path, uncovered_path, judgements_path):
         # the judged part of the layer's random order: up to its last judged mutant (an uncovered one needs no
         # run and is judged where the order reaches it, so the judged ones stay a uniform random subset)
         last = max((i for i, n in enumerate(names) if n in res), default=-1)
+        if all(n in res or n in unc for n in names):  # the whole order was reached
+            last = len(names) - 1
         nocov = [n for n in names[: last + 1] if n in unc]
         judged = {n: res[n] for n in names if n in res and n not in unc}
         # exit 1: a test failed; 128 + signal (139 SIGSEGV, 134 SIGABRT): the test process crashed, also a kill
