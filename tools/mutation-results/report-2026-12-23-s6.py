@@ -1,11 +1,12 @@
 """Per-layer report of the session-6 direct judgement (2026-12-23-s6.json).
 
-usage: report-2026-12-23-s6.py ORDER RESULTS UNCOVERED JUDGEMENTS > 2026-12-23-s6.json
+usage: report-2026-12-23-s6.py ORDER RESULTS UNCOVERED JUDGEMENTS [POP_BEFORE POP_AFTER] > 2026-12-23-s6.json
 
 ORDER: the judging order (one mutant a line); RESULTS: judge-2026-12-23-s6.sh's results.txt (name, exit code,
 seconds, load; a later line for the same name replaces an earlier one, e.g. a timeout judged again with a longer
 limit); UNCOVERED: JSON list of the sampled mutants whose function no selected test executes (coverage of the
-clean selection); JUDGEMENTS: JSON {name: "equivalent: ..." | "killed by ... (kill checked)" | "left: ..."}.
+clean selection); POP_BEFORE/POP_AFTER: uncovered-2026-12-23-s6.py's whole-population counts before and after
+the new tests; JUDGEMENTS: JSON {name: "equivalent: ..." | "killed by ... (kill checked)" | "left: ..."}.
 The judged part of a layer is its order up to the last mutant run; a mutant with no covering test in it is
 judged without a run (it cannot be killed) and is not killed: "score" counts it as survived, "score_reached"
 leaves it out.
@@ -26,7 +27,7 @@ def ci(a, b):
     return [round(c.low, 3), round(c.high, 3)]
 
 
-def main(order_path, results_path, uncovered_path, judgements_path):
+def main(order_path, results_path, uncovered_path, judgements_path, pop_before=None, pop_after=None):
     order = [ln.strip() for ln in open(order_path) if ln.strip()]
     res = {}
     for ln in open(results_path):
@@ -78,9 +79,23 @@ def main(order_path, results_path, uncovered_path, judgements_path):
             "wilson95_reached_after": ci(*after_r),
             "seconds": {n: t for n, (_, t) in judged.items()},
         }
+    if pop_before:
+        before, after = json.load(open(pop_before)), json.load(open(pop_after))
+        out["no_covering_test_population"] = {
+            layer: {
+                "mutants": before[layer]["mutants"],
+                "before": before[layer]["no_covering_test"],
+                "after_new_tests": after[layer]["no_covering_test"],
+                "max_score_before": round(1 - before[layer]["no_covering_test"] / before[layer]["mutants"], 4),
+                "max_score_after": round(1 - after[layer]["no_covering_test"] / after[layer]["mutants"], 4),
+                "by_file_before": before[layer]["by_file"],
+                "by_file_after": after[layer]["by_file"],
+            }
+            for layer in LAYERS
+        }
     out["survivor_judgement"] = extra
     return out
 
 
 if __name__ == "__main__":
-    print(json.dumps(main(*sys.argv[1:5]), indent=1, ensure_ascii=False))
+    print(json.dumps(main(*sys.argv[1:7]), indent=1, ensure_ascii=False))
