@@ -145,6 +145,44 @@ def test_skipping_far_obstacles_changes_nothing():
     assert np.nanmin(fast.metrics["min_clearance"]) < s.field.chi_a  # some trajectories do come near
 
 
+def test_skip_far_obstacles_reaches_the_library_choice(monkeypatch):
+    """The comparison above is not skip against skip: ``skip_far_obstacles`` picks the library it runs."""
+    s = _short("fig12-two-obstacles", 5.0)
+    seen, real = [], batch.batch_library
+
+    def spy(*args, **kw):
+        seen.append(kw["skip"])
+        return real(*args, **kw)
+
+    monkeypatch.setattr(batch, "batch_library", spy)
+    for flag in (True, False):
+        batch.simulate_batch(s, np.array([[3.0, 5.5, 0.0]]), skip_far_obstacles=flag)
+    assert seen == [True, False]
+
+
+def test_per_run_noise_seeds_equal_to_the_plants_give_the_shared_noise_runs():
+    """A noisy plant in the batch engine: the shared noise rows (N + 1, 3) and per-run rows (M, N + 1, 3) drawn
+    from the plant's own seed give bit-identical runs; another seed gives other runs."""
+    from wheelbot_cas.config.plant import PlantSettings
+
+    s = _short("fig07-positioning", 2.0)
+    s = dataclasses.replace(s, plant=PlantSettings(sigma_x=0.05, sigma_psi=0.01, seed=3))
+    starts = np.array([[1.0, 2.0, 0.3], [-1.0, 0.5, 1.0]])
+    shared = batch.simulate_batch(s, starts, stride=1)
+    same = batch.simulate_batch(s, starts, stride=1, noise_seeds=[3, 3])
+    other = batch.simulate_batch(s, starts, stride=1, noise_seeds=[4, 4])
+    np.testing.assert_array_equal(same.trajectory, shared.trajectory)
+    assert not np.array_equal(other.trajectory, shared.trajectory)
+
+
+def test_batch_sources_skip_far_obstacles_by_default():
+    """batch_sources' default is the skipping step of law (22), as simulate_batch's."""
+    p = build_problem(load_scenario("fig12-two-obstacles"))
+    default = batch.batch_sources(p.law, spec=p.spec, n=p.scenario.field.n)
+    assert default == batch.batch_sources(p.law, True, spec=p.spec, n=p.scenario.field.n)
+    assert default != batch.batch_sources(p.law, False, spec=p.spec, n=p.scenario.field.n)
+
+
 ISAS = available_isas()
 
 

@@ -15,7 +15,14 @@ from wheelbot_cas.config.scenario import load_scenario
 from wheelbot_cas.sim.ensembles import critical
 from wheelbot_cas.sim.ensembles.basin import BasinSettings, outcome_agreement, run_basin
 from wheelbot_cas.sim.ensembles.runner import EnsembleError, dask_client
-from wheelbot_cas.sim.ensembles.sweep import SweepSettings, pareto_front, parse_param, run_sweep
+from wheelbot_cas.sim.ensembles.sweep import (
+    SweepSettings,
+    check_sweep,
+    pareto_front,
+    parse_param,
+    run_sweep,
+    sweep_points,
+)
 from wheelbot_cas.sim.problem import build_problem
 
 FIG12 = "fig12-two-obstacles"
@@ -137,6 +144,15 @@ def test_dask_local_cluster_matches_local_run(fig12, small_basin, tmp_path):
         np.testing.assert_array_equal(getattr(r, k), getattr(small_basin, k))
 
 
+def test_outcome_agreement_of_a_step_with_itself_is_one(fig12):
+    """The convergence check's subgrid (sub × sub of the grid, × headings) run twice at the same step agrees
+    everywhere; n counts the subgrid's starts."""
+    frac, n, a, b = outcome_agreement(fig12, BasinSettings(nx=9, ny=7, headings=2), dt=0.25, dt_ref=0.25, sub=3)
+    assert n == 3 * 3 * 2 == a.size
+    assert frac == 1.0
+    np.testing.assert_array_equal(a, b)
+
+
 def test_critical_points_of_fig12(fig12):
     pts = critical.critical_points(build_problem(fig12), (-2, 12, -2, 12))
     kinds = sorted(p.kind for p in pts)
@@ -148,6 +164,18 @@ def test_critical_points_of_fig12(fig12):
         if p.kind == "saddle":  # behind each obstacle, on the diagonal through the target
             assert p.x == pytest.approx(p.y, abs=1e-9) and p.det < 0
             assert min(np.hypot(p.x - o.x, p.y - o.y) for o in fig12.obstacles) < fig12.field.chi_a
+
+
+def test_critical_points_at_the_same_height_are_kept_apart(fig12):
+    """Obstacles mirrored in x (the target at the origin): V is symmetric, its maxima and saddles come in pairs
+    at the same y and opposite x; only points close in x *and* y are merged."""
+    o = fig12.obstacles
+    mirrored = (dataclasses.replace(o[0], x=4.0, y=4.0), dataclasses.replace(o[1], x=-4.0, y=4.0))
+    pts = critical.critical_points(build_problem(dataclasses.replace(fig12, obstacles=mirrored)), (-8, 8, -2, 8))
+    assert sorted(p.kind for p in pts) == ["maximum", "maximum", "minimum", "saddle", "saddle"]
+    for kind in ("maximum", "saddle"):
+        a, b = sorted((p for p in pts if p.kind == kind), key=lambda p: p.x)
+        assert a.x == pytest.approx(-b.x, abs=1e-9) and a.y == pytest.approx(b.y, abs=1e-9) and b.x > 1
 
 
 def test_sweep_metrics_pareto_and_constraint(fig12):
@@ -189,6 +217,11 @@ def test_coarse_step_gives_the_outcomes_of_dt_001(fig12):
         (BasinSettings(extent=(5.0, 1.0, 0.0, 1.0)), "--extent", "reversed"),
         (BasinSettings(extent=(1.0, 1.0, 0.0, 1.0)), "--extent", "XMIN < XMAX"),
         (BasinSettings(dt=0.0), "--dt", "must be in"),
+        (BasinSettings(extent=(0.0, 1.0, float("nan"), 1.0)), "--extent", "four finite numbers"),
+        (BasinSettings(extent=(0.0, 1.0, 0.0)), "--extent", "four finite numbers"),
+        (BasinSettings(stall_radius=-0.01), "--stall", "radius must be >= 0"),
+        (BasinSettings(stall_radius=float("inf")), "--stall", "radius must be >= 0"),
+        (BasinSettings(stall_time=0.0), "--stall", "time must be > 0"),
     ],
 )
 def test_bad_basin_settings(fig12, settings, option, text, tmp_path):
@@ -229,6 +262,47 @@ def test_a_sweep_parameter_given_twice_is_rejected(fig12):
     with pytest.raises(EnsembleError, match="'K1' is given twice") as err:
         run_sweep(fig12, st)
     assert err.value.key == "--param"
+
+
+@pytest.mark.parametrize(
+    ("settings", "option", "text"),
+    [
+        (SweepSettings(params=()), "--param", "at least one"),
+        (SweepSettings(params=(parse_param("Kp=1:2:2"),)), "--param", "law 'avoidance' has no parameter 'Kp'"),
+        (SweepSettings(params=(parse_param("K1=1:2:2"),), starts=(5, 5)), "--starts", "NX NY K"),
+        (SweepSettings(params=(parse_param("K1=1:2:2"),), starts=(5, 0, 2)), "--starts", "integers >= 1"),
+        (SweepSettings(params=(parse_param("K1=1:2:2"),), starts=(5, True, 2)), "--starts", "integers >= 1"),
+        (SweepSettings(params=(parse_param("K1=1:2:2"),), starts=(5, 2.0, 2)), "--starts", "integers >= 1"),
+        (SweepSettings(params=(parse_param("K1=1:2:2"),), chunk_size=0), "--chunk", "integer >= 1"),
+        (SweepSettings(params=(parse_param("K1=1:2:2"),), chunk_size=True), "--chunk", "integer >= 1"),
+        (SweepSettings(params=(parse_param("K1=1:2:2"),), chunk_size=2.5), "--chunk", "integer >= 1"),
+    ],
+)
+def test_bad_sweep_settings(fig12, settings, option, text):
+    """Each sweep setting's own check, naming its option (a bool is no integer here, as for --grid)."""
+    with pytest.raises(EnsembleError, match=text) as err:
+        check_sweep(fig12, settings)
+    assert err.value.key == option
+
+
+def test_sweep_settings_at_their_edges_are_accepted(fig12):
+    """The smallest valid starts and chunk size pass the check (it returns the scenario at the sweep's step)."""
+    s = check_sweep(fig12, SweepSettings(params=(parse_param("K1=1:2:2"),), starts=(1, 1, 1), chunk_size=1))
+    assert s.law == fig12.law
+
+
+def test_sweep_points_put_each_value_where_it_belongs(fig12):
+    """A gain, a robot limit, a field key and an obstacle key each land in their own table; the rest is the base."""
+    params = tuple(parse_param(t, "avoidance") for t in ("K1=1:2:2", "u_max=0.1:0.3:2", "chi_a=2.5:3:2", "beta=2:4:2"))
+    points, scenarios = sweep_points(fig12, params)
+    assert len(points) == len(scenarios) == 16
+    for v, s in zip(points, scenarios, strict=True):
+        assert s.gains == {**fig12.gains, "K1": v["K1"]}
+        assert s.robot == dataclasses.replace(fig12.robot, u_max=v["u_max"])
+        assert s.field == dataclasses.replace(fig12.field, chi_a=v["chi_a"], beta=v["beta"])
+        assert [o.beta for o in s.obstacles] == [v["beta"]] * len(fig12.obstacles)
+    assert points[0] == {"K1": 1.0, "u_max": 0.1, "chi_a": 2.5, "beta": 2.0}
+    assert points[-1] == {"K1": 2.0, "u_max": 0.3, "chi_a": 3.0, "beta": 4.0}
 
 
 def test_unreachable_scheduler():
@@ -293,7 +367,8 @@ def test_point_metrics_at_hand_computed_values():
 
 def test_sweep_store_is_written_and_reused(fig12, tmp_path):
     """run_sweep(store=...) keeps its chunks in the store: the store gets one key folder whose manifest has
-    every chunk done, and the same sweep again (from the store) has the same outcomes."""
+    every chunk done, and the same sweep again (from the store) has the same outcomes; its timings count the
+    chunks simulated and reused."""
     st = SweepSettings(params=(parse_param("K1=1:7:2", "avoidance"),), starts=(2, 1, 1), dt=0.25)
     first = run_sweep(fig12, st, store=tmp_path)
     (key_dir,) = tmp_path.iterdir()
@@ -302,3 +377,8 @@ def test_sweep_store_is_written_and_reused(fig12, tmp_path):
     again = run_sweep(fig12, st, store=tmp_path)
     assert [p.name for p in tmp_path.iterdir()] == [key_dir.name]
     np.testing.assert_array_equal(again.runs["status"], first.runs["status"])
+    # the timings say where the runs came from: every chunk simulated first, every chunk read back again
+    assert first.timings["chunks"] == again.timings["chunks"] == manifest["chunks"]
+    assert first.timings["chunks_reused"] == 0
+    assert again.timings["chunks_reused"] == manifest["chunks"]
+    assert again.timings["steps_total"] == int(np.sum(first.runs["steps"])) > 0

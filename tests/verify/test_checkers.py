@@ -266,6 +266,14 @@ def test_identity_with_one_side_undefined_where_the_other_is_defined_is_refuted(
     p = r.counterexample
     assert BOX.lo[0] <= p["x"] <= BOX.hi[0] and BOX.lo[1] <= p["y"] <= BOX.hi[1]
     assert np.isnan(float(lhs(p["x"], p["y"]))) and np.isfinite(float(rhs(p["x"], p["y"])))
+    # the audit's words for it name the count, the point and both sides' values (audit.evidence_text)
+    from wheelbot_cas.verify import audit
+
+    c = r.evidence["counterexample"]
+    line = audit.evidence_text(r.evidence, r.verdict)[-1]
+    assert line.startswith("- 100 of 100 points not finite; at ")
+    for part in (f"x = {p['x']:.6g}, y = {p['y']:.6g}", "printed = nan", f"derived = {c['rhs'][0]}", c["certified"]):
+        assert part in line, part
     # the same, the undefined side on the right: the rule is symmetric
     assert checkers.check_identity(rhs, lhs, BOX, n_points=100).verdict == "refuted"
 
@@ -283,3 +291,23 @@ def test_both_sides_undefined_or_an_undefined_value_that_does_not_reach_the_outp
     assert intervals.certify_undefined(h, [3.0, 1.0]) is None  # if_else is not strict: may be, not certain
     k = ca.Function("k", [x, y], [ca.sqrt(-1 - x**2) * (y - 1) + y, y], ["x", "y"], ["l", "r"])
     assert intervals.certify_undefined(k, [0.5, 1.0]) == 0  # NaN · 0 is NaN: × and + are strict
+
+
+def test_point_dict_rounds_to_8_digits_and_zeroes_only_below_1e_9():
+    """A shown point: 8 significant digits, |v| < 1e-9 as 0 (optimiser noise), 1e-9 itself kept."""
+    dom = checkers.Domain("four", (("a", -1.0, 1.0), ("b", -1.0, 1.0), ("c", -1.0, 1.0), ("d", -1.0, 1.0)), dict)
+    shown = checkers._point_dict(dom, [1e-9, -1e-9, 9.99e-10, 0.123456789])
+    assert shown == {"a": 1e-9, "b": -1e-9, "c": 0.0, "d": 0.12345679}
+
+
+def test_vdot_map_fractions_are_floored_to_6_significant_digits():
+    """The V̇ map's volume fractions are exact rationals shown floored (never above the certified value)."""
+    from fractions import Fraction
+
+    from wheelbot_cas.verify import vdot_map
+
+    assert vdot_map._floor6(Fraction(0)) == 0.0
+    assert vdot_map._floor6(Fraction(2, 3)) == 0.666666  # 0.6666666… floored, not rounded up to 0.666667
+    assert vdot_map._floor6(Fraction(1)) == 1.0
+    assert vdot_map._floor6(Fraction(123456789, 10**12)) == 0.000123456
+    assert vdot_map._floor6(Fraction(999999999, 10**9)) == 0.999999
