@@ -1,0 +1,357 @@
+"""Adversarial tests of branch pinning in ``check_identity`` and of its certificate replay.
+
+Each identity below is false exactly on a tie set (a set of measure zero, or a face of the box) that only
+the branch analysis can reach, or is undefined on one side exactly there; branch pinning must never make
+one of them ``proved``. The true companions check that the attack is about the tie and not about an
+identity the checker cannot prove anyway. The replay tests tamper with branch-pinning certificates.
+"""
+
+import copy
+import json
+
+import casadi as ca
+import pytest
+
+from wheelbot_cas.verify import certificates, check_identity
+
+#: the switch domain of test_pinning (χ = χ_b + s·w): the tie s = 0 is inside the box, not at a sample's centre
+SWITCH = {"chi_b": (0.5, 1.5), "w": (0.25, 2.0), "s": (-0.4, 1.3)}
+#: two variables whose ties x = 0, y = 0, x = y lie inside the box, off the centres of halvings
+XY = {"x": (-0.7, 1.1), "y": (-0.6, 1.3)}
+
+
+def _pair(box, build):
+    v = {n: ca.SX.sym(n) for n in box}
+    lhs, rhs = build(v)
+    syms = [v[n] for n in box]
+    return (
+        ca.Function("lhs", syms, [ca.SX(lhs)], list(box), ["out"]),
+        ca.Function("rhs", syms, [ca.SX(rhs)], list(box), ["out"]),
+    )
+
+
+def _chi(v):
+    return v["chi_b"] + v["s"] * v["w"]
+
+
+def _value(f, box, point):
+    return float(f(*[point[n] for n in box]))
+
+
+def _differs(lhs, rhs, box, point) -> bool:
+    a, b = _value(lhs, box, point), _value(rhs, box, point)
+    return not (a == b or abs(a - b) <= 1e-12)  # NaN on one side counts as a difference
+
+
+def _not_proved_and_honest(box, build, tie_point):
+    """The identity differs at ``tie_point`` (ground truth); the checker must not prove it, and a refutation
+    must come with a real counterexample."""
+    lhs, rhs = _pair(box, build)
+    assert _differs(lhs, rhs, box, tie_point), "ground truth: the attack must be a false identity"
+    r = check_identity(lhs, rhs, box)
+    assert r.verdict != "proved", r.evidence
+    if r.verdict == "refuted":
+        assert _differs(lhs, rhs, box, r.counterexample), r.evidence
+    return r
+
+
+# -- ties in two variables, and ties on the box's face ---------------------------------------------------------
+def test_product_tie_on_two_crossing_lines_is_not_proved():
+    """x·y > 0 vs x·y ≥ 0: the tie x·y = 0 is two crossing lines; no single linear pin holds on a box."""
+    r = _not_proved_and_honest(
+        XY,
+        lambda v: (ca.if_else(v["x"] * v["y"] > 0, 1, 0), ca.if_else(v["x"] * v["y"] >= 0, 1, 0)),
+        {"x": 0.0, "y": 0.5},
+    )
+    assert r.verdict == "refuted", r.evidence
+
+
+def test_tie_on_a_diagonal_slice_x_equals_y_is_not_proved():
+    """(x − y)·w > 0 vs ≥ 0 with w > 0: pinning divides w out and pins the non-numeric slice x = y."""
+    box = {"x": (-0.7, 1.1), "y": (-0.6, 1.3), "w": (0.25, 2.0)}
+    r = _not_proved_and_honest(
+        box,
+        lambda v: (
+            ca.if_else((v["x"] - v["y"]) * v["w"] > 0, 1, 0),
+            ca.if_else((v["x"] - v["y"]) * v["w"] >= 0, 1, 0),
+        ),
+        {"x": 0.3, "y": 0.3, "w": 1.0},
+    )
+    assert r.verdict == "refuted", r.evidence
+
+
+def test_difference_on_the_box_face_where_a_factor_vanishes_is_not_proved():
+    """x·y > 0 vs y > 0 on x ∈ [0, 1]: equal wherever x > 0, differ on the face x = 0 (y > 0), where the
+    factor x that pinning would divide out vanishes: no sub-box touching the face has x of strict sign."""
+    box = {"x": (0.0, 1.0), "y": (-0.6, 1.1)}
+    _not_proved_and_honest(
+        box,
+        lambda v: (ca.if_else(v["x"] * v["y"] > 0, 1, 0), ca.if_else(v["y"] > 0, 1, 0)),
+        {"x": 0.0, "y": 0.5},
+    )
+
+
+def test_factor_vanishing_on_a_face_true_and_false():
+    """s·w ≥ 0 vs s ≥ 0: true where w > 0 on the whole box (pinning may prove it), false with w = 0 on a face."""
+    build = lambda v: (ca.if_else(v["s"] * v["w"] >= 0, 1, 0), ca.if_else(v["s"] >= 0, 1, 0))  # noqa: E731
+    r = check_identity(*_pair({"s": (-1.0, 1.3), "w": (0.25, 2.0)}, build), {"s": (-1.0, 1.3), "w": (0.25, 2.0)})
+    assert r.verdict in ("proved", "holds-numerically", "inconclusive"), r.evidence  # true: never refuted
+    _not_proved_and_honest({"s": (-1.0, 1.3), "w": (0.0, 2.0)}, build, {"s": -0.5, "w": 0.0})
+
+
+def test_tie_on_the_face_of_the_box_is_not_proved():
+    """The strict-vs-closed identity of test_pinning with the tie s = 0 on the box's face instead of inside."""
+    box = dict(SWITCH, s=(0.0, 1.3))
+    _not_proved_and_honest(
+        box,
+        lambda v: (ca.if_else(_chi(v) > v["chi_b"], 1, 0), ca.if_else(_chi(v) >= v["chi_b"], 1, 0)),
+        {"chi_b": 1.0, "w": 1.0, "s": 0.0},
+    )
+
+
+# -- signs the conditions require -----------------------------------------------------------------------------
+def test_a_non_strict_product_does_not_make_its_factor_nonzero():
+    """x·y ≤ 0 and x ≥ 0 do not give x > 0 (only a strict product would): the identities differ at x = 0."""
+    _not_proved_and_honest(
+        XY,
+        lambda v: (
+            ca.if_else(v["x"] * v["y"] <= 0, ca.if_else(v["x"] >= 0, 1, 0), 0),
+            ca.if_else(v["x"] * v["y"] <= 0, ca.if_else(v["x"] > 0, 1, 0), 0),
+        ),
+        {"x": 0.0, "y": 0.5},
+    )
+
+
+def test_a_strict_product_with_the_tie_in_the_other_factor_is_not_proved():
+    """x·y < 0 makes x ≠ 0, but the identities differ at the tie y = 0 of the other condition."""
+    _not_proved_and_honest(
+        XY,
+        lambda v: (
+            ca.if_else(v["x"] * (v["y"] - 0.3) < 0, ca.if_else(v["x"] * v["y"] >= 0, 1, 0), 0),
+            ca.if_else(v["x"] * (v["y"] - 0.3) < 0, ca.if_else(v["x"] * v["y"] > 0, 1, 0), 0),
+        ),
+        {"x": 0.5, "y": 0.0},
+    )
+
+
+# -- the difference on the pinned slice --------------------------------------------------------------------------
+def test_slice_difference_nonzero_on_part_of_the_slice_is_refuted():
+    """On the tie s = 0 the difference is max(w − 1, 0): zero on half the slice, not on the other half."""
+    r = _not_proved_and_honest(
+        SWITCH,
+        lambda v: (
+            ca.if_else(_chi(v) > v["chi_b"], 0, ca.if_else(_chi(v) >= v["chi_b"], ca.fmax(v["w"] - 1, 0), 0)),
+            ca.SX(0),
+        ),
+        {"chi_b": 1.0, "w": 1.5, "s": 0.0},
+    )
+    assert r.verdict == "refuted", r.evidence
+    assert r.counterexample["s"] == 0.0
+
+
+def test_sign_squared_is_not_one_at_its_tie():
+    """sign(s·w)² = 1 except at s = 0 (sign = 0 there)."""
+    r = _not_proved_and_honest(
+        SWITCH, lambda v: (ca.sign(v["s"] * v["w"]) ** 2, ca.SX(1)), {"chi_b": 1.0, "w": 1.0, "s": 0.0}
+    )
+    assert r.verdict == "refuted", r.evidence
+
+
+def test_fabs_tie_is_not_proved():
+    """|χ − χ_b| > 0 is false exactly at the tie s = 0."""
+    r = _not_proved_and_honest(
+        SWITCH,
+        lambda v: (ca.if_else(ca.fabs(_chi(v) - v["chi_b"]) > 0, 1, 0), ca.SX(1)),
+        {"chi_b": 1.0, "w": 1.0, "s": 0.0},
+    )
+    assert r.verdict == "refuted", r.evidence
+
+
+def test_fmax_derivative_at_its_tie_is_not_proved():
+    """d/dχ fmax(χ, χ_b) by AD vs the step χ > χ_b: CasADi's AD takes half at the tie, the step 0."""
+
+    def build(v):
+        c = ca.SX.sym("c")
+        d = ca.substitute(ca.jacobian(ca.fmax(c, v["chi_b"]), c), c, _chi(v))
+        return d, ca.if_else(_chi(v) > v["chi_b"], 1, 0)
+
+    r = _not_proved_and_honest(SWITCH, build, {"chi_b": 1.0, "w": 1.0, "s": 0.0})
+    assert r.verdict == "refuted", r.evidence
+
+
+# -- undefined on the tie --------------------------------------------------------------------------------------
+#: the unsoundness found: ``checkers.joint`` builds the tape it checks with ``{"cse": True}``; CasADi's common
+#: subexpression elimination merges w·(s·w) and (s·w)·w into one node and the quotient becomes x/x, which SX
+#: simplifies to 1. The checked tape is 1 where the user's lhs is 0/0 = NaN, so a false identity is proved (on
+#: main too: not a branch-pinning flaw)
+JOINT_CSE = pytest.mark.xfail(
+    strict=True,
+    raises=AssertionError,
+    reason="FOUND (pre-existing, checkers.joint): cse=True turns (s·w·w)/(w·(s·w)) into 1, so lhs = NaN on s = 0"
+    " is not seen and the false identity is proved",
+)
+
+
+@JOINT_CSE
+def test_nan_at_the_tie_nonlinear_denominator_is_not_proved():
+    """(s·w·w)/(w·(χ − χ_b)) is 1 off the tie and 0/0 = NaN on it: lhs is undefined where rhs = 1."""
+    _not_proved_and_honest(
+        SWITCH,
+        lambda v: (
+            # (s·w·w)/(w·(χ − χ_b)): two SX nodes, so that CasADi does not cancel them to 1
+            ca.if_else(_chi(v) >= v["chi_b"], (v["s"] * v["w"] * v["w"]) / (v["w"] * (_chi(v) - v["chi_b"])), 1),
+            ca.SX(1),
+        ),
+        {"chi_b": 1.0, "w": 1.0, "s": 0.0},
+    )
+
+
+def test_nan_at_the_tie_linear_denominator_is_not_proved():
+    """(s/2)/(s/2) on the branch s·w ≥ 0: NaN exactly at the tie s = 0, where the branch conditions pin s = 0."""
+
+    def build(v):
+        s, w = v["s"], v["w"]
+        half = (s * w - (0.5 * s) * w) / w  # s/2 as another SX node than 0.5·s (CasADi would cancel x/x)
+        return ca.if_else(s * w >= 0, half / (0.5 * s), 1), ca.SX(1)
+
+    _not_proved_and_honest(
+        SWITCH,
+        build,
+        {"chi_b": 1.0, "w": 1.0, "s": 0.0},
+    )
+
+
+@JOINT_CSE
+def test_nan_on_a_line_without_any_branch_is_not_proved():
+    """The smallest reproducer: no branch at all; (x·y·y)/(y·(x·y)) is NaN on the line x = 0, rhs is 1."""
+    box = {"x": (-0.7, 1.1), "y": (0.5, 2.0)}
+    _not_proved_and_honest(
+        box, lambda v: ((v["x"] * v["y"] * v["y"]) / (v["y"] * (v["x"] * v["y"])), ca.SX(1)), {"x": 0.0, "y": 1.0}
+    )
+
+
+@JOINT_CSE
+def test_the_checked_joint_tape_has_the_values_of_lhs():
+    """The diagnosis: the joint tape the checker works on is not the lhs it was given (NaN vs 1 at x = 0)."""
+    from wheelbot_cas.verify import checkers
+
+    lhs, rhs = _pair({"x": 0, "y": 0}, lambda v: ((v["x"] * v["y"] * v["y"]) / (v["y"] * (v["x"] * v["y"])), ca.SX(1)))
+    joint_lhs = float(checkers.joint(lhs, rhs)(0.0, 1.0)[0])
+    own = float(lhs(0.0, 1.0))
+    assert own != own  # lhs is NaN there (ground truth)
+    assert joint_lhs != joint_lhs, f"the joint tape gives {joint_lhs} where lhs is NaN"
+
+
+# -- the certificate replay --------------------------------------------------------------------------------------
+def _strict_vs_closed_true(v):
+    d2 = (_chi(v) - v["chi_b"]) ** 2
+    return ca.if_else(_chi(v) > v["chi_b"], d2, 0), ca.if_else(_chi(v) >= v["chi_b"], d2, 0)
+
+
+def _strict_vs_closed_true_other(v):
+    d3 = (_chi(v) - v["chi_b"]) ** 3
+    return ca.if_else(_chi(v) > v["chi_b"], d3, 0), ca.if_else(_chi(v) >= v["chi_b"], d3, 0)
+
+
+@pytest.fixture(scope="module")
+def two_pinned():
+    """One claim ``toy`` with two identities proved by branch pinning: its log and its certificate documents."""
+    with certificates.collect() as log:
+        for build in (_strict_vs_closed_true, _strict_vs_closed_true_other):
+            r = check_identity(*_pair(SWITCH, build), SWITCH)
+            assert r.verdict == "proved", r.evidence
+    docs = json.loads(json.dumps(certificates.documents({"toy": log})))
+    assert sorted(docs) == ["toy-pin0", "toy-pin1"]
+    return log, docs
+
+
+def _replay_folder(tmp_path, monkeypatch, log, docs):
+    """``certificates.replay`` of a folder with ``docs``, the claim's run rebuilt as ``log`` (no claim registry)."""
+    cdir = tmp_path / "certificates"
+    cdir.mkdir()
+    for cid, d in docs.items():
+        (cdir / f"{cid}.json").write_text(json.dumps(d))
+    index = {
+        "format": certificates.FORMAT,
+        "certificates": [{"id": cid, "claim": d["claim"], "boxes": 0} for cid, d in docs.items()],
+    }
+    (cdir / "index.json").write_text(json.dumps(index))
+
+    def rebuild(claim_ids, pinning=None):
+        if pinning is not None:
+            pinning["toy"] = list(log.pinning)
+        return {"toy": []}
+
+    monkeypatch.setattr(certificates, "rebuild", rebuild)
+    return certificates.replay(tmp_path)
+
+
+def test_replay_of_untampered_pinning_certificates_passes(two_pinned, tmp_path, monkeypatch):
+    log, docs = two_pinned
+    out = _replay_folder(tmp_path, monkeypatch, log, docs)
+    assert [o["id"] for o in out] == ["toy-pin0", "toy-pin1"]
+
+
+def test_replay_rejects_a_missing_pinning_certificate(two_pinned, tmp_path, monkeypatch):
+    log, docs = two_pinned
+    with pytest.raises(certificates.ReplayError):
+        _replay_folder(tmp_path, monkeypatch, log, {"toy-pin0": docs["toy-pin0"]})
+
+
+@pytest.mark.xfail(
+    strict=True,
+    raises=pytest.fail.Exception,
+    reason="FOUND: replay() does not tie a pinning certificate's file/index id to its 'index' field, nor check"
+    " the indices are distinct: pin0's content under the name toy-pin1 replays record 0 twice and record 1"
+    " (the second identity) is never replayed",
+)
+def test_replay_rejects_a_duplicate_standing_in_for_another_identity(two_pinned, tmp_path, monkeypatch):
+    log, docs = two_pinned
+    fake = copy.deepcopy(docs["toy-pin0"])
+    fake["id"] = "toy-pin1"  # the index (and file name) say toy-pin1; "index" stays 0
+    with pytest.raises(certificates.ReplayError):
+        _replay_folder(tmp_path, monkeypatch, log, {"toy-pin0": docs["toy-pin0"], "toy-pin1": fake})
+
+
+@pytest.mark.xfail(
+    strict=True,
+    raises=pytest.fail.Exception,
+    reason="FOUND: the same with the id left as toy-pin0 inside the file toy-pin1.json (id not checked"
+    " against the file name)",
+)
+def test_replay_rejects_a_duplicate_file_with_its_own_id(two_pinned, tmp_path, monkeypatch):
+    log, docs = two_pinned
+    with pytest.raises(certificates.ReplayError):
+        _replay_folder(
+            tmp_path, monkeypatch, log, {"toy-pin0": docs["toy-pin0"], "toy-pin1": copy.deepcopy(docs["toy-pin0"])}
+        )
+
+
+def test_replay_rejects_a_certificate_of_the_other_identity_with_swapped_index(two_pinned):
+    """pin1's cells against record 0 (its index changed to 0): a different tape."""
+    log, docs = two_pinned
+    fake = copy.deepcopy(docs["toy-pin1"])
+    fake["index"] = 0
+    with pytest.raises(certificates.ReplayError):
+        certificates.replay_pinning(fake, log.pinning[0])
+
+
+def test_replay_accepts_a_pinned_cell_split_in_two(two_pinned):
+    """A pinned cell replaced by its two halves is a finer tiling whose every cell arb dismisses again (one
+    half pinned to the slice, or both if it lies on their common face): a valid certificate, accepted."""
+    log, docs = two_pinned
+    doc = docs["toy-pin0"]
+    rec = log.pinning[0]
+    k = next(i for i, c in enumerate(doc["combinations"]) if any(e["by"].startswith("pinned") for e in c["leaves"]))
+    d = copy.deepcopy(doc)
+    leaves = d["combinations"][k]["leaves"]
+    j = next(i for i, e in enumerate(leaves) if e["by"].startswith("pinned"))
+    e = leaves.pop(j)
+    s_lo, s_hi = (certificates.parse_dyadic(t) for t in e["cell"]["2"])
+    mid = certificates.dyadic_text((s_lo + s_hi) / 2)
+    lo_half, hi_half = copy.deepcopy(e), copy.deepcopy(e)
+    lo_half["cell"]["2"][1] = mid
+    hi_half["cell"]["2"][0] = mid
+    leaves.extend([lo_half, hi_half])
+    out = certificates.replay_pinning(d, rec)  # a finer tiling whose cells arb dismisses is a valid certificate
+    assert out["boxes"] == sum(len(c["leaves"]) for c in doc["combinations"]) + 1
