@@ -179,6 +179,21 @@ def test_fmax_derivative_at_its_tie_is_not_proved():
     assert r.verdict == "refuted", r.evidence
 
 
+def test_equality_test_at_its_tie_is_not_proved():
+    """(s·w == 0) is true only at the tie s = 0 (w > 0 divides out): 5 there, 1 elsewhere."""
+    r = _not_proved_and_honest(
+        SWITCH, lambda v: (ca.if_else(v["s"] * v["w"] == 0, 5, 1), ca.SX(1)), {"chi_b": 1.0, "w": 1.0, "s": 0.0}
+    )
+    assert r.verdict == "refuted", r.evidence
+
+
+def test_if_else_on_a_non_boolean_is_not_proved_at_its_zero():
+    """if_else(s·w, 1, 0): its taken side records no condition (s·w ≠ 0 is no interval); false at s = 0."""
+    _not_proved_and_honest(
+        SWITCH, lambda v: (ca.if_else(v["s"] * v["w"], 1, 0), ca.SX(1)), {"chi_b": 1.0, "w": 1.0, "s": 0.0}
+    )
+
+
 # -- undefined on the tie --------------------------------------------------------------------------------------
 #: the unsoundness found: ``checkers.joint`` builds the tape it checks with ``{"cse": True}``; CasADi's common
 #: subexpression elimination merges w·(s·w) and (s·w)·w into one node and the quotient becomes x/x, which SX
@@ -240,6 +255,15 @@ def test_the_checked_joint_tape_has_the_values_of_lhs():
     own = float(lhs(0.0, 1.0))
     assert own != own  # lhs is NaN there (ground truth)
     assert joint_lhs != joint_lhs, f"the joint tape gives {joint_lhs} where lhs is NaN"
+
+
+def test_division_by_the_pinned_variable_cancelled_by_sympy_is_not_proved():
+    """(s·w + s)/s on the branch χ ≥ χ_b: sympy reduces it to w + 1, the tape is 0/0 = NaN on the tie s = 0."""
+    _not_proved_and_honest(
+        SWITCH,
+        lambda v: (ca.if_else(_chi(v) >= v["chi_b"], (v["s"] * v["w"] + v["s"]) / v["s"], v["w"] + 1), v["w"] + 1),
+        {"chi_b": 1.0, "w": 1.0, "s": 0.0},
+    )
 
 
 # -- the certificate replay --------------------------------------------------------------------------------------
