@@ -253,3 +253,57 @@ def test_a_forged_monotone_step_across_a_kink_is_rejected():
     bad["boxes"][0]["monotone"] = [[[0, "hi"]]]  # |x| is not monotone on [-1, 1]: its derivative jumps at 0
     with pytest.raises(certificates.ReplayError, match="monotone step on a box where g may be undefined or"):
         certificates.replay_certificate(bad, G, dom)
+
+
+@pytest.fixture(scope="module")
+def two_proved():
+    """One claim ``toy`` whose run proves two inequalities: its prover calls and their certificate documents."""
+    from types import SimpleNamespace
+
+    x, y = ca.SX.sym("x"), ca.SX.sym("y")
+    dom = _domain([("x", -2.0, 2.0), ("y", -1.0, 1.0)])
+    with certificates.collect() as log:
+        for g in (ca.sin(3 * x) * y - 1.2, 0.3 * x * y - 1):
+            assert intervals.prove_inequality(ca.Function("g", [x, y], [g], ["x", "y"], ["g"]), dom)["proved"]
+    docs = json.loads(json.dumps(certificates.documents({"toy": log})))
+    assert sorted(docs) == ["toy-0", "toy-1"]
+    calls = [
+        SimpleNamespace(function=r["function"], domain=r["domain"], chain=None, claim_chain=None, proved=True)
+        for r in log
+    ]
+    return calls, docs
+
+
+def _replay(tmp_path, monkeypatch, calls, docs, files=None):
+    """``certificates.replay`` of a folder with ``docs`` saved under ``files`` (default: their ids)."""
+    cdir = tmp_path / "certificates"
+    cdir.mkdir()
+    names = files or list(docs)
+    for name, d in zip(names, docs.values(), strict=True):
+        (cdir / f"{name}.json").write_text(json.dumps(d))
+    index = {"format": certificates.FORMAT, "certificates": [{"id": n, "claim": "toy", "boxes": 0} for n in names]}
+    (cdir / "index.json").write_text(json.dumps(index))
+    monkeypatch.setattr(certificates, "rebuild", lambda claim_ids, pinning=None: {"toy": calls})
+    return certificates.replay(tmp_path)
+
+
+def test_two_untampered_certificates_replay(two_proved, tmp_path, monkeypatch):
+    calls, docs = two_proved
+    assert [o["id"] for o in _replay(tmp_path, monkeypatch, calls, docs)] == ["toy-0", "toy-1"]
+
+
+@pytest.mark.parametrize("rename_id", [True, False])
+def test_a_copy_of_one_certificate_cannot_stand_in_for_another(two_proved, tmp_path, monkeypatch, rename_id):
+    """toy-0's document saved as toy-1.json (its id changed to toy-1 or not): toy-1 would never be replayed."""
+    calls, docs = two_proved
+    fake = copy.deepcopy(docs["toy-0"])
+    if rename_id:
+        fake["id"] = "toy-1"
+    with pytest.raises(certificates.ReplayError, match="toy-1"):
+        _replay(tmp_path, monkeypatch, calls, {"toy-0": docs["toy-0"], "toy-1": fake})
+
+
+def test_a_certificate_listed_twice_is_rejected(two_proved, tmp_path, monkeypatch):
+    calls, docs = two_proved
+    with pytest.raises(certificates.ReplayError, match="twice"):
+        _replay(tmp_path, monkeypatch, calls, {"a": docs["toy-0"], "b": docs["toy-0"]}, files=["toy-0", "toy-0"])

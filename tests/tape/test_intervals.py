@@ -238,3 +238,20 @@ def test_an_arithmetic_failure_leaves_the_box_undecided(monkeypatch):
     monkeypatch.setattr(intervals.IntervalArithmetic, "_sqrt", broken)
     ev = intervals.prove_inequality(fn(ca.sqrt(x) - 2, "broken"), UNIT, max_boxes=20)
     assert not ev["proved"] and ev["proved_volume_fraction"] == 0 and ev["boxes"] == 20
+
+
+def test_the_enclosed_tape_keeps_the_points_where_g_is_undefined():
+    """(x·y·y)/(y·(x·y)) − 2 is −1 except on x = 0, where it is 0/0: g ≤ 0 is not proved on a box across x = 0.
+
+    The two products are equal but distinct SX nodes; a tape rebuilt with cse merged them and SX made the
+    quotient the constant 1 (the enclosure then said −1 everywhere: proved).
+    """
+    g = fn((x * y * y) / (y * (x * y)) - 2)
+    assert math.isnan(float(g(0.0, 1.0)))
+    box = checkers.Domain("across", (("x", -0.7, 1.1), ("y", 0.5, 2.0)), lambda v: v, "x ∈ [−0.7, 1.1], y ∈ [½, 2]")
+    for mono in (True, False):
+        ev = intervals.prove_inequality(g, box, monotonicity=mono, max_boxes=400)
+        assert not ev["proved"], ev
+    # off x = 0 it is proved: the undefined line is what stops it
+    right = checkers.Domain("right", (("x", 0.25, 1.1), ("y", 0.5, 2.0)), lambda v: v, "x ∈ [¼, 1.1], y ∈ [½, 2]")
+    assert intervals.prove_inequality(g, right)["proved"]

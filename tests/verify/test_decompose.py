@@ -190,3 +190,28 @@ def test_atan2_sides_only_false_identity_still_refuted():
     assert r.verdict == "refuted"
     r = checkers.check_identity(lhs, rhs, domain((("x", 0.5, 2.0), ("y", -1.0, 1.0))))
     assert r.verdict != "refuted"  # true for x > 0 (sympy may or may not reduce atan2 − atan there)
+
+
+def test_a_cut_whose_cse_simplified_a_quotient_does_not_relink():
+    """f = (x·y·y)/(y·(x·y)) + sin(x·y) is NaN on x = 0; cut at x·y (found with cse) it became 1 + sin(G).
+
+    The cut's tape no longer has f's values there (1 at x = 0, y = 1 where f is NaN), so the lemma that it
+    relinks to f must not be proved (cse on both sides of the old comparison hid the difference).
+    """
+    f = fn("f", (X * Y * Y) / (Y * (X * Y)) + ca.sin(X * Y), [X, Y])
+    fc, lemma = decompose.cut_lemma("cut", f, {"G": X * Y}, "f = fc(x, y, x·y)")
+    assert math.isnan(float(f(0.0, 1.0))) and not math.isnan(float(fc(0.0, 1.0, 0.0)))
+    assert not lemma.proved
+    assert not decompose.relinks(fc, f, {"G": X * Y})
+
+
+def test_value_numbers_identify_trees_not_tapes():
+    """The same tree computed by another tape (operands of + and · swapped, a node computed twice) gets the same
+    numbers; a tree with a different operation or constant does not."""
+    t = {}
+    a = decompose.value_numbers(fn("a", (X * Y) * (X * Y) + 2 * X, [X, Y]), t)
+    p = X * Y
+    b = decompose.value_numbers(fn("b", X * 2 + p * p, [X, Y]), t)
+    c = decompose.value_numbers(fn("c", X * 2 - p * p, [X, Y]), t)
+    d = decompose.value_numbers(fn("d", X * 2.0000000000000004 + p * p, [X, Y]), t)
+    assert a == b and a != c and a != d

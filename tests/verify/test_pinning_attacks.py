@@ -195,19 +195,12 @@ def test_if_else_on_a_non_boolean_is_not_proved_at_its_zero():
 
 
 # -- undefined on the tie --------------------------------------------------------------------------------------
-#: the unsoundness found: ``checkers.joint`` builds the tape it checks with ``{"cse": True}``; CasADi's common
-#: subexpression elimination merges w·(s·w) and (s·w)·w into one node and the quotient becomes x/x, which SX
-#: simplifies to 1. The checked tape is 1 where the user's lhs is 0/0 = NaN, so a false identity is proved (on
-#: main too: not a branch-pinning flaw)
-JOINT_CSE = pytest.mark.xfail(
-    strict=True,
-    raises=AssertionError,
-    reason="FOUND (pre-existing, checkers.joint): cse=True turns (s·w·w)/(w·(s·w)) into 1, so lhs = NaN on s = 0"
-    " is not seen and the false identity is proved",
-)
+#: found by review (pre-existing): ``checkers.joint`` built the tape it checks with ``{"cse": True}``; CasADi's
+#: common subexpression elimination merged w·(s·w) and (s·w)·w into one node and the quotient became x/x, which SX
+#: simplifies to 1: the checked tape was 1 where the user's lhs is 0/0 = NaN, and a false identity was proved.
+#: joint is built without cse now; these are its regression tests
 
 
-@JOINT_CSE
 def test_nan_at_the_tie_nonlinear_denominator_is_not_proved():
     """(s·w·w)/(w·(χ − χ_b)) is 1 off the tie and 0/0 = NaN on it: lhs is undefined where rhs = 1."""
     _not_proved_and_honest(
@@ -236,7 +229,6 @@ def test_nan_at_the_tie_linear_denominator_is_not_proved():
     )
 
 
-@JOINT_CSE
 def test_nan_on_a_line_without_any_branch_is_not_proved():
     """The smallest reproducer: no branch at all; (x·y·y)/(y·(x·y)) is NaN on the line x = 0, rhs is 1."""
     box = {"x": (-0.7, 1.1), "y": (0.5, 2.0)}
@@ -245,7 +237,6 @@ def test_nan_on_a_line_without_any_branch_is_not_proved():
     )
 
 
-@JOINT_CSE
 def test_the_checked_joint_tape_has_the_values_of_lhs():
     """The diagnosis: the joint tape the checker works on is not the lhs it was given (NaN vs 1 at x = 0)."""
     from wheelbot_cas.verify import checkers
@@ -322,13 +313,6 @@ def test_replay_rejects_a_missing_pinning_certificate(two_pinned, tmp_path, monk
         _replay_folder(tmp_path, monkeypatch, log, {"toy-pin0": docs["toy-pin0"]})
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=pytest.fail.Exception,
-    reason="FOUND: replay() does not tie a pinning certificate's file/index id to its 'index' field, nor check"
-    " the indices are distinct: pin0's content under the name toy-pin1 replays record 0 twice and record 1"
-    " (the second identity) is never replayed",
-)
 def test_replay_rejects_a_duplicate_standing_in_for_another_identity(two_pinned, tmp_path, monkeypatch):
     log, docs = two_pinned
     fake = copy.deepcopy(docs["toy-pin0"])
@@ -337,12 +321,6 @@ def test_replay_rejects_a_duplicate_standing_in_for_another_identity(two_pinned,
         _replay_folder(tmp_path, monkeypatch, log, {"toy-pin0": docs["toy-pin0"], "toy-pin1": fake})
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=pytest.fail.Exception,
-    reason="FOUND: the same with the id left as toy-pin0 inside the file toy-pin1.json (id not checked"
-    " against the file name)",
-)
 def test_replay_rejects_a_duplicate_file_with_its_own_id(two_pinned, tmp_path, monkeypatch):
     log, docs = two_pinned
     with pytest.raises(certificates.ReplayError):

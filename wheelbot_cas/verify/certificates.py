@@ -870,6 +870,35 @@ def _chain_claims(claims_doc: dict) -> list[str]:
     ]
 
 
+def _check_ids(ids: list, docs: dict) -> None:
+    """Each certificate's id is its file name and names its claim and index; no id twice in the index.
+
+    ``<claim>-<index>`` (an inequality), ``<claim>-pin<index>`` (branch pinning), ``<claim>-chain`` (a claim
+    proved from lemmas). Without this a copy of one certificate saved under another's name would be replayed
+    twice and the other never (:class:`ReplayError` names the file and the field).
+    """
+    if len(set(ids)) != len(ids):
+        raise ReplayError(f"index.json lists the certificate(s) {sorted({i for i in ids if ids.count(i) > 1})} twice")
+    for i in ids:
+        d = docs[i]
+        if not isinstance(d, dict):
+            raise ReplayError(f"certificate {i}.json: not a JSON object")
+        claim, j = d.get("claim"), d.get("index")
+        if not isinstance(claim, str) or not isinstance(j, int) or isinstance(j, bool) or j < 0:
+            raise ReplayError(f"certificate {i}.json: 'claim' {claim!r} / 'index' {j!r} is not a claim id / an index")
+        if d.get("format") == PIN_FORMAT:
+            want = f"{claim}-pin{j}"
+        elif d.get("format") == FORMAT and "claims" in d:
+            want = f"{claim}-{CHAIN}"
+        else:
+            want = f"{claim}-{j}"
+        if d.get("id") != i or i != want:
+            raise ReplayError(
+                f"certificate {i}.json: its 'id' {d.get('id')!r} and its file name must both be {want!r}"
+                f" (its claim {claim!r} and index {j})"
+            )
+
+
 def replay(folder: str | Path = "symbolic", progress=None) -> list[dict]:
     """Replay every certificate of ``folder/certificates`` (``wheelbot-cas verify --replay``).
 
@@ -884,6 +913,7 @@ def replay(folder: str | Path = "symbolic", progress=None) -> list[dict]:
     index = _read_json(cdir / "index.json")
     ids = [e["id"] for e in index.get("certificates", [])]
     docs = {i: _read_json(cdir / f"{i}.json") for i in ids}
+    _check_ids(ids, docs)
     claims_file = folder / "claims.json"
     needed: set = set()
     if claims_file.exists():
@@ -898,15 +928,23 @@ def replay(folder: str | Path = "symbolic", progress=None) -> list[dict]:
     for cid, calls in built.items():
         # the claim's run rebuilt from the graph says how many inequalities it proves (claims.json may show
         # one lemma under several chains): each needs its certificate, so a removed file is found
-        n = sum(c.proved for c in calls)
-        have = sum(d["claim"] == cid and "lemmas" not in d and d.get("format") == FORMAT for d in docs.values())
-        if have != n:
-            raise ReplayError(f"claim {cid}: its run proves {n} inequalities, {have} certificates")
-        n_pin = len(pinning.get(cid, []))
-        have_pin = sum(d["claim"] == cid and d.get("format") == PIN_FORMAT for d in docs.values())
-        if have_pin != n_pin:
+        # … by index: the ids are distinct and name their index (_check_ids), so equal index sets mean each
+        # proved call / pinned identity has exactly one certificate (a copy under another name cannot stand in)
+        proved = sorted(k for k, c in enumerate(calls) if c.proved)
+        have = sorted(
+            d["index"] for d in docs.values() if d["claim"] == cid and "lemmas" not in d and d.get("format") == FORMAT
+        )
+        if have != proved:
             raise ReplayError(
-                f"claim {cid}: its run proves {n_pin} identities by branch pinning, {have_pin} pinning certificates"
+                f"claim {cid}: its run proves {len(proved)} inequalities (prover calls {proved}),"
+                f" certificates for calls {have}"
+            )
+        n_pin = len(pinning.get(cid, []))
+        have_pin = sorted(d["index"] for d in docs.values() if d["claim"] == cid and d.get("format") == PIN_FORMAT)
+        if have_pin != list(range(n_pin)):
+            raise ReplayError(
+                f"claim {cid}: its run proves {n_pin} identities by branch pinning, pinning certificates for"
+                f" identities {have_pin}"
             )
     done: dict = {}
     active: set = set()

@@ -431,9 +431,15 @@ def _zero_modulo_relations(expr) -> bool:
 
 
 def joint(L: ca.Function, R: ca.Function) -> ca.Function:
-    """One Function of both sides of an identity (outputs ``lhs``, ``rhs``) on ``L``'s inputs, for joint sampling."""
+    """One Function of both sides of an identity (outputs ``lhs``, ``rhs``) on ``L``'s inputs, for joint sampling.
+
+    Built without common subexpression elimination: CasADi's cse rebuilds the graph through SX's
+    simplifying constructors, so two equal but distinct nodes ``t``, ``t'`` merged into one make
+    ``t/t'`` the constant 1 and ``t - t'`` the constant 0, and the tape would no longer be undefined
+    (NaN) where lhs or rhs is. Every verdict is decided on this tape: it must have exactly their values.
+    """
     v = [ca.SX.sym(L.name_in(i)) for i in range(L.n_in())]
-    return ca.Function(f"{L.name()}_vs_{R.name()}", v, [L(*v), R(*v)], L.name_in(), ["lhs", "rhs"], {"cse": True})
+    return ca.Function(f"{L.name()}_vs_{R.name()}", v, [L(*v), R(*v)], L.name_in(), ["lhs", "rhs"])
 
 
 def _rel_errors(lo, ro, floor):
