@@ -14,6 +14,7 @@ import casadi as ca
 import pytest
 import sympy
 
+from wheelbot_cas.tape import interpreter
 from wheelbot_cas.verify import checkers, decompose
 
 X, Y, A, B, XI = (ca.SX.sym(n) for n in ("x", "y", "a", "b", "xi"))
@@ -209,9 +210,9 @@ def test_value_numbers_identify_trees_not_tapes():
     """The same tree computed by another tape (operands of + and · swapped, a node computed twice) gets the same
     numbers; a tree with a different operation or constant does not."""
     t = {}
-    a = decompose.value_numbers(fn("a", (X * Y) * (X * Y) + 2 * X, [X, Y]), t)
+    a = interpreter.value_numbers(fn("a", (X * Y) * (X * Y) + 2 * X, [X, Y]), t)
     p = X * Y
-    b = decompose.value_numbers(fn("b", X * 2 + p * p, [X, Y]), t)
-    c = decompose.value_numbers(fn("c", X * 2 - p * p, [X, Y]), t)
-    d = decompose.value_numbers(fn("d", X * 2.0000000000000004 + p * p, [X, Y]), t)
+    b = interpreter.value_numbers(fn("b", X * 2 + p * p, [X, Y]), t)
+    c = interpreter.value_numbers(fn("c", X * 2 - p * p, [X, Y]), t)
+    d = interpreter.value_numbers(fn("d", X * 2.0000000000000004 + p * p, [X, Y]), t)
     assert a == b and a != c and a != d

@@ -35,6 +35,9 @@ import mpmath
 import sympy
 
 __all__ = [
+    "value_numbers",
+    "same_trees",
+    "merged",
     "Tape",
     "OP_NAMES",
     "INFIX",
@@ -627,6 +630,72 @@ class BranchedSympyArithmetic:
 def tape(f: ca.Function) -> Tape:
     """The (cached) :class:`Tape` of ``f``."""
     return Tape(f)
+
+
+#: operations whose two operands commute exactly in IEEE arithmetic (NaN included); fmin/fmax are not
+#: among them (the sign of a zero result may depend on the order)
+_COMMUTATIVE = frozenset({ca.OP_ADD, ca.OP_MUL, ca.OP_EQ, ca.OP_NE, ca.OP_AND, ca.OP_OR})
+
+
+def value_numbers(f: ca.Function, table: dict, inputs: list | None = None) -> list | None:
+    """The value number of each nonzero of each output of ``f``'s tape (one list per output), or None.
+
+    A value number stands for one expression tree: the operation and the value numbers of its
+    operands (sorted for :data:`_COMMUTATIVE` operations), a constant by its exact bits, input
+    ``i``'s nonzero ``j`` by the number ``inputs[i][j]`` (default: the number of the key
+    ``("in", i, j)``). ``table`` interns the keys, so two tapes numbered with one table have an
+    output with the same number only when it is the same tree, which computes the same value at
+    every point in IEEE arithmetic (NaN and ±0 included): a structural proof that does not depend
+    on the order of the instructions nor on a node being computed once or twice, and (unlike
+    CasADi's cse, which rebuilds through SX's simplifying constructors) merges nothing into a
+    simplification. None for an instruction it cannot number (not a scalar operation).
+    """
+
+    def intern(key):
+        return table.setdefault(key, len(table))
+
+    work: dict = {}
+    outs = [[None] * f.nnz_out(i) for i in range(f.n_out())]
+    for op, a, r, c in tape(f).program:
+        if op == ca.OP_INPUT:
+            work[r[0]] = intern(("in", a[0], a[1])) if inputs is None else inputs[a[0]][a[1]]
+        elif op == ca.OP_OUTPUT:
+            outs[r[0]][r[1]] = work[a[0]]
+        elif op == ca.OP_CONST:
+            work[r[0]] = intern(("c", float(c).hex()))
+        elif len(a) in (1, 2) and len(r) == 1:
+            ops = [work[i] for i in a]
+            if op in _COMMUTATIVE:
+                ops.sort()
+            work[r[0]] = intern((op, *ops))
+        else:
+            return None
+    return outs
+
+
+def same_trees(f: ca.Function, g: ca.Function) -> bool:
+    """Whether ``f`` and ``g`` compute the same expression trees (:func:`value_numbers`): equal at every point."""
+    if f.n_in() != g.n_in() or f.n_out() != g.n_out():
+        return False
+    if any(f.sparsity_in(i) != g.sparsity_in(i) for i in range(f.n_in())):
+        return False
+    if any(f.sparsity_out(i) != g.sparsity_out(i) for i in range(f.n_out())):
+        return False
+    table: dict = {}
+    a = value_numbers(f, table)
+    return a is not None and a == value_numbers(g, table)
+
+
+def merged(f: ca.Function) -> ca.Function:
+    """``f`` with equal nodes computed once (CasADi's cse) when that changes no expression tree, else ``f``.
+
+    CasADi's cse rebuilds the graph through SX's simplifying constructors, so merging two equal nodes
+    ``t``, ``t'`` can turn ``t/t'`` into 1 (defined where ``f`` is 0/0): the merged Function is used only
+    when it has ``f``'s trees (:func:`same_trees`), i.e. only the merging happened.
+    """
+    args = f.sx_in()
+    g = ca.Function(f.name(), args, f.call(args), list(f.name_in()), list(f.name_out()), {"cse": True})
+    return g if same_trees(f, g) else f
 
 
 def symbols_for(f: ca.Function, assumptions: dict | None = None) -> list[list[sympy.Symbol]]:

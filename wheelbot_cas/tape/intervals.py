@@ -656,9 +656,9 @@ def prove_inequality(
     outs = [out]
     if monotonicity and free:
         outs.append(ca.densify(ca.gradient(out, ca.vertcat(*[args[i] for i in free]))))
-    # no cse: it rebuilds through SX's simplifying constructors (t/t' -> 1 for equal nodes t, t'), which
-    # would make the enclosed tape defined where g is not
-    H = ca.Function(f"{G.name()}_grad", args, outs)
+    # cse only where it changes no expression tree: it rebuilds through SX's simplifying constructors
+    # (t/t' -> 1 for equal nodes t, t'), which would make the enclosed tape defined where g is not
+    H = interpreter.merged(ca.Function(f"{G.name()}_grad", args, outs))
     arith, run = _runner(H, prec)
     outs_nnz = [H.nnz_out(k) for k in range(H.n_out())]
     n_ins = max(H.n_instructions(), 1)

@@ -433,13 +433,21 @@ def _zero_modulo_relations(expr) -> bool:
 def joint(L: ca.Function, R: ca.Function) -> ca.Function:
     """One Function of both sides of an identity (outputs ``lhs``, ``rhs``) on ``L``'s inputs, for joint sampling.
 
-    Built without common subexpression elimination: CasADi's cse rebuilds the graph through SX's
-    simplifying constructors, so two equal but distinct nodes ``t``, ``t'`` merged into one make
-    ``t/t'`` the constant 1 and ``t - t'`` the constant 0, and the tape would no longer be undefined
-    (NaN) where lhs or rhs is. Every verdict is decided on this tape: it must have exactly their values.
+    Every verdict is decided on this tape: it must have exactly the values of lhs and rhs, NaN included.
+    CasADi's cse rebuilds the graph through SX's simplifying constructors, so two equal but distinct
+    nodes ``t``, ``t'`` merged into one make ``t/t'`` the constant 1, defined where lhs is 0/0: the
+    nodes lhs and rhs share are merged only when no tree changes (:func:`interpreter.merged`).
+    Calling ``L`` and ``R`` on fresh symbols rebuilds their graphs through SX's constructors too; the
+    result is checked to have the expression trees of ``L`` and ``R`` (:func:`interpreter.value_numbers`),
+    a ``RuntimeError`` otherwise (never a tape with other values).
     """
     v = [ca.SX.sym(L.name_in(i)) for i in range(L.n_in())]
-    return ca.Function(f"{L.name()}_vs_{R.name()}", v, [L(*v), R(*v)], L.name_in(), ["lhs", "rhs"])
+    J = ca.Function(f"{L.name()}_vs_{R.name()}", v, [L(*v), R(*v)], L.name_in(), ["lhs", "rhs"])
+    table: dict = {}
+    both = [*(interpreter.value_numbers(L, table) or [None]), *(interpreter.value_numbers(R, table) or [None])]
+    if interpreter.value_numbers(J, table) != both:
+        raise RuntimeError(f"joint: the tape of {J.name()} does not have the expression trees of lhs and rhs")
+    return interpreter.merged(J)
 
 
 def _rel_errors(lo, ro, floor):
@@ -675,8 +683,11 @@ def check_identity(
     def search():
         """No proof: look for a sub-box on which interval arithmetic shows |lhs − rhs| well above 0 (certified)."""
         args = J.sx_in()
-        lo_, ro_ = J.call(args)
-        D = ca.Function("difference", args, [lo_ - ro_])  # SX cancels what the two sides share: (x + s) − x is s
+        # with cse the two sides share their equal nodes, so SX cancels them in the difference: (x + s) − x
+        # is s. cse may also simplify where a side is undefined (t/t' -> 1): harmless here, this only finds
+        # a candidate sub-box; its centre is refuted (or not) on J itself (refute_at)
+        lo_, ro_ = ca.Function("joint_cse", args, J.call(args), {"cse": True}).call(args)
+        D = ca.Function("difference", args, [lo_ - ro_])
         thr = 1e-30 * scale_f + 1e-300
 
         def priority(enc):

@@ -63,7 +63,6 @@ __all__ = [
     "rate",
     "relinked",
     "relinks",
-    "value_numbers",
     "same_tape",
     "bound_through_node",
 ]
@@ -486,7 +485,7 @@ def cut(f: ca.Function, nodes: dict, name: str | None = None) -> ca.Function:
 
     The joint tape is built with cse (to find the nodes on ``f``'s tape), which may simplify, so
     ``f(v) = cut(f)(v, nodes(v))`` is not by construction: :func:`relinks` checks it on the expression
-    trees (:func:`value_numbers`). A node that is not
+    trees (:func:`interpreter.value_numbers`). A node that is not
     on the tape (an input, a constant) or that the outputs are not computed through raises ``ValueError``.
     """
     args = f.sx_in()
@@ -533,49 +532,8 @@ def relinked(fc: ca.Function, f: ca.Function, nodes: dict) -> ca.Function:
     return ca.Function(f"{f.name()}_relinked", args, vals, list(f.name_in()), list(f.name_out()))
 
 
-#: operations whose two operands commute exactly in IEEE arithmetic (NaN included); fmin/fmax are not
-#: among them (the sign of a zero result may depend on the order)
-_COMMUTATIVE = frozenset({ca.OP_ADD, ca.OP_MUL, ca.OP_EQ, ca.OP_NE, ca.OP_AND, ca.OP_OR})
-
-
-def value_numbers(f: ca.Function, table: dict, inputs: Sequence | None = None) -> list | None:
-    """The value number of each nonzero of each output of ``f``'s tape (one list per output), or None.
-
-    A value number stands for one expression tree: the operation and the value numbers of its
-    operands (sorted for :data:`_COMMUTATIVE` operations), a constant by its exact bits, input
-    ``i``'s nonzero ``j`` by the number ``inputs[i][j]`` (default: the number of the key
-    ``("in", i, j)``). ``table`` interns the keys, so two tapes numbered with one table have an
-    output with the same number only when it is the same tree, which computes the same value at
-    every point in IEEE arithmetic (NaN and ±0 included): a structural proof that does not depend
-    on the order of the instructions nor on a node being computed once or twice, and (unlike
-    CasADi's cse, which rebuilds through SX's simplifying constructors) merges nothing into a
-    simplification. None for an instruction it cannot number (not a scalar operation).
-    """
-
-    def intern(key):
-        return table.setdefault(key, len(table))
-
-    work: dict = {}
-    outs = [[None] * f.nnz_out(i) for i in range(f.n_out())]
-    for op, a, r, c in interpreter.tape(f).program:
-        if op == ca.OP_INPUT:
-            work[r[0]] = intern(("in", a[0], a[1])) if inputs is None else inputs[a[0]][a[1]]
-        elif op == ca.OP_OUTPUT:
-            outs[r[0]][r[1]] = work[a[0]]
-        elif op == ca.OP_CONST:
-            work[r[0]] = intern(("c", float(c).hex()))
-        elif len(a) in (1, 2) and len(r) == 1:
-            ops = [work[i] for i in a]
-            if op in _COMMUTATIVE:
-                ops.sort()
-            work[r[0]] = intern((op, *ops))
-        else:
-            return None
-    return outs
-
-
 def relinks(fc: ca.Function, f: ca.Function, nodes: dict) -> bool:
-    """Whether ``fc`` with the nodes' values as its node inputs is ``f``: the same :func:`value_numbers`.
+    """Whether ``fc`` with the nodes' values as its node inputs is ``f``: the same :func:`interpreter.value_numbers`.
 
     ``fc``'s tape is numbered with its node inputs standing for the nodes' own expression trees (numbered
     on ``f``'s inputs), so this is exactly the composition ``fc(v, nodes(v))``, nothing rebuilt through SX.
@@ -585,14 +543,14 @@ def relinks(fc: ca.Function, f: ca.Function, nodes: dict) -> bool:
         return False
     table: dict = {}
     node_fn = ca.Function("nodes", args, [ca.SX(nodes[k]) for k in nodes])
-    node_vn = value_numbers(node_fn, table)
-    own = value_numbers(f, table)
+    node_vn = interpreter.value_numbers(node_fn, table)
+    own = interpreter.value_numbers(f, table)
     if node_vn is None or own is None or any(None in v for v in node_vn):
         return False
     ins = [[table.setdefault(("in", i, j), len(table)) for j in range(f.nnz_in(i))] for i in range(f.n_in())]
     if len(node_vn) != fc.n_in() - f.n_in() or any(len(v) != 1 for v in node_vn):
         return False
-    return value_numbers(fc, table, [*ins, *node_vn]) == own
+    return interpreter.value_numbers(fc, table, [*ins, *node_vn]) == own
 
 
 def cut_lemma(name: str, f: ca.Function, nodes: dict, statement: str) -> tuple[ca.Function, Lemma]:
