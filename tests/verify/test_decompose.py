@@ -216,3 +216,15 @@ def test_value_numbers_identify_trees_not_tapes():
     c = interpreter.value_numbers(fn("c", X * 2 - p * p, [X, Y]), t)
     d = interpreter.value_numbers(fn("d", X * 2.0000000000000004 + p * p, [X, Y]), t)
     assert a == b and a != c and a != d
+
+
+def test_merged_keeps_cse_only_where_no_tree_changes():
+    """cse merges x·y and y·x (the trees are the same); for (x·y·y)/(y·(x·y)) it would make the quotient 1 (NaN at
+    x = 0): there the plain tape is kept."""
+    shared = fn("s", ca.sin(X * Y) + ca.if_else(X * Y > 0, 1, 2) * ca.cos(Y * X), [X, Y])
+    m = interpreter.merged(shared)
+    assert m is not shared and m.n_instructions() < shared.n_instructions()
+    assert interpreter.same_trees(m, shared)
+    quotient = fn("q", (X * Y * Y) / (Y * (X * Y)), [X, Y])
+    assert interpreter.merged(quotient) is quotient
+    assert math.isnan(float(interpreter.merged(quotient)(0.0, 1.0)))
