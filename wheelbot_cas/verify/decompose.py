@@ -483,8 +483,9 @@ def cut(f: ca.Function, nodes: dict, name: str | None = None) -> ca.Function:
     the new input is used instead, so every later use of the node sees the input. The result
     has inputs ``f``'s inputs + the node names and ``f``'s outputs.
 
-    By construction ``f(v) = cut(f)(v, nodes(v))``; :func:`relinked` rebuilds that composition
-    and :func:`same_tape` compares it with ``f`` instruction by instruction. A node that is not
+    The joint tape is built with cse (to find the nodes on ``f``'s tape), which may simplify, so
+    ``f(v) = cut(f)(v, nodes(v))`` is not by construction: :func:`relinks` checks it on the expression
+    trees (:func:`interpreter.value_numbers`). A node that is not
     on the tape (an input, a constant) or that the outputs are not computed through raises ``ValueError``.
     """
     args = f.sx_in()
@@ -521,17 +522,35 @@ def cut(f: ca.Function, nodes: dict, name: str | None = None) -> ca.Function:
 
 
 def relinked(fc: ca.Function, f: ca.Function, nodes: dict) -> ca.Function:
-    """``fc`` (a :func:`cut` of ``f``) with its node inputs set to the nodes' expressions: ``f`` again."""
+    """``fc`` (a :func:`cut` of ``f``) with its node inputs set to the nodes' expressions: ``f`` again.
+
+    For display and tests; the lemma :func:`relinks` does not rely on it (SX's constructors simplify while the
+    composition is rebuilt, so its tape need not have the values of ``fc`` ∘ nodes).
+    """
     args = f.sx_in()
     vals = fc.call([*args, *[ca.SX(nodes[k]) for k in nodes]])
-    return ca.Function(f"{f.name()}_relinked", args, vals, list(f.name_in()), list(f.name_out()), {"cse": True})
+    return ca.Function(f"{f.name()}_relinked", args, vals, list(f.name_in()), list(f.name_out()))
 
 
 def relinks(fc: ca.Function, f: ca.Function, nodes: dict) -> bool:
-    """Whether ``fc`` with the nodes put back has ``f``'s tape (both with common subexpressions merged)."""
+    """Whether ``fc`` with the nodes' values as its node inputs is ``f``: the same :func:`interpreter.value_numbers`.
+
+    ``fc``'s tape is numbered with its node inputs standing for the nodes' own expression trees (numbered
+    on ``f``'s inputs), so this is exactly the composition ``fc(v, nodes(v))``, nothing rebuilt through SX.
+    """
     args = f.sx_in()
-    g = ca.Function("original", args, f.call(args), {"cse": True})
-    return same_tape(relinked(fc, f, nodes), g)
+    if fc.n_out() != f.n_out() or any(fc.sparsity_out(i) != f.sparsity_out(i) for i in range(f.n_out())):
+        return False
+    table: dict = {}
+    node_fn = ca.Function("nodes", args, [ca.SX(nodes[k]) for k in nodes])
+    node_vn = interpreter.value_numbers(node_fn, table)
+    own = interpreter.value_numbers(f, table)
+    if node_vn is None or own is None or any(None in v for v in node_vn):
+        return False
+    ins = [[table.setdefault(("in", i, j), len(table)) for j in range(f.nnz_in(i))] for i in range(f.n_in())]
+    if len(node_vn) != fc.n_in() - f.n_in() or any(len(v) != 1 for v in node_vn):
+        return False
+    return interpreter.value_numbers(fc, table, [*ins, *node_vn]) == own
 
 
 def cut_lemma(name: str, f: ca.Function, nodes: dict, statement: str) -> tuple[ca.Function, Lemma]:
@@ -541,8 +560,9 @@ def cut_lemma(name: str, f: ca.Function, nodes: dict, statement: str) -> tuple[c
     ev = {
         "by": "the tape read back with the nodes' values as inputs ("
         + ", ".join(nodes)
-        + "); with the nodes put back, the same tape instruction by instruction"
-        + ("" if ok else " — NOT the same tape"),
+        + "); with the nodes' expressions as those inputs, the same expression trees as the original tape"
+        + " (value numbers, no cse)"
+        + ("" if ok else " — NOT the same trees"),
         "instructions": [f.n_instructions(), fc.n_instructions()],
     }
     return fc, Lemma(name, statement, Result("proved" if ok else "inconclusive", ev))
