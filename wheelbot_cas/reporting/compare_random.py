@@ -695,7 +695,10 @@ def tuned_row(case: str, name: str, m: dict, rob: dict) -> dict:
         "omega_commanded": _num(float(m["max_abs_omega"]) / rob["omega_max"]),
         "omega_applied": _num(float(m["max_abs_omega_applied"]) / rob["omega_max"]),
         "omega_at_bound": _num(float(m["omega_saturated_fraction"])),
+        "omega_at_bound_time": _num(float(m["omega_saturated_time"])),
         "saturation_u_applied": _num(float(m["max_abs_u_applied"]) / rob["u_max"]),
+        "u_at_bound": _num(float(m["u_saturated_fraction"])),
+        "u_at_bound_time": _num(float(m["u_saturated_time"])),
         "failed_updates": None if m.get("failed_updates") is None else int(m["failed_updates"]),
     }
 

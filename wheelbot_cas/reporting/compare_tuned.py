@@ -57,7 +57,10 @@ RESULT_KEYS = (
     "omega_commanded",
     "omega_applied",
     "omega_at_bound",
+    "omega_at_bound_time",
     "saturation_u_applied",
+    "u_at_bound",
+    "u_at_bound_time",
     "failed_updates",
 )
 #: Keys of one ``tuned.spread`` entry (min / median / max over the seeds; reached = number of seeds).
@@ -298,11 +301,12 @@ def markdown(compare_obj: dict) -> list[str]:
     L += ["", "What changed from the paper-gains table, and why:", "", *verdicts(compare_obj), ""]
     L += [
         "Columns: cmd ω = the controller's max |ω|/ω_max (what it asks for); applied ω = the plant's (clipped);",
-        "ω at bound = fraction of the samples where |ω| commanded > ω_max; applied u = max |u applied|/u_max.",
+        "ω at bound = fraction of the samples where |ω| commanded > ω_max, and their time [s]; applied u = max |u "
+        "applied|/u_max; u at bound = the same for |u| commanded > u_max.",
         "",
         "| case | controller | gains | reached | t_reach | path | min clearance | cmd ω | applied ω | ω at bound | "
-        "applied u | failed |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "ω at bound [s] | applied u | u at bound | u at bound [s] | failed |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     gains = {k["name"]: k["gains"] for k in t["controllers"]}
     for r in t["results"]:
@@ -312,7 +316,8 @@ def markdown(compare_obj: dict) -> list[str]:
             f"| {r['case']} | `{r['controller']}` | {gtxt} | {cell(r['reached'])} | {cell(r['t_reach'])} | "
             f"{cell(r['path_length'])} | {cell(r['min_clearance'])} | {cell(r['omega_commanded'])} | "
             f"{cell(r['omega_applied'])} | "
-            f"{percent(r['omega_at_bound'])} | {cell(r['saturation_u_applied'])} | {cell(r['failed_updates'])} |"
+            f"{percent(r['omega_at_bound'])} | {cell(r['omega_at_bound_time'])} | {cell(r['saturation_u_applied'])} | "
+            f"{percent(r['u_at_bound'])} | {cell(r['u_at_bound_time'])} | {cell(r['failed_updates'])} |"
         )
     n_seeds = len(t["seeds"])
     L += [
