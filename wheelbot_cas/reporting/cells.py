@@ -37,3 +37,20 @@ def min_median_max(d: dict | None) -> str:
 def percent(v: float | None) -> str:
     """A fraction as a percentage to 3 significant digits; ``—`` for None."""
     return "—" if v is None else f"{100 * v:.3g} %"
+
+
+def tuning_table(tuning: dict) -> list[str]:
+    """The markdown table of a tuning result: per law its gains, cases reached and median t_reach.
+
+    Parameters
+    ----------
+    tuning : dict
+        ``{law: {"K1", "Ks", "reached", "of", "median_t_reach", "points"}}``, as
+        :func:`~wheelbot_cas.reporting.compare_random.tune` returns it (the tuned sections of compare.md
+        and compare-random.md).
+    """
+    rows = ["| law | K1 | Ks | reached (tuning) | median t_reach [s] | grid points |", "|---|---|---|---|---|---|"]
+    for law, t in tuning.items():
+        rows.append(f"| `{law}` | {t['K1']:g} | {t['Ks']:g} | {t['reached']}/{t['of']} | {cell(t['median_t_reach'])} | "
+                    f"{t['points']} |")  # fmt: skip
+    return rows

@@ -35,7 +35,7 @@ import numpy as np
 
 from wheelbot_cas.base.atomic import AtomicWriter
 from wheelbot_cas.config.scenario import ScenarioError, parse_scenario
-from wheelbot_cas.reporting.cells import cell, min_median_max, percent
+from wheelbot_cas.reporting.cells import cell, min_median_max, percent, tuning_table
 from wheelbot_cas.reporting.compare import CONTROLLERS, Case, Controller, round_significant, scenario_data, table1
 
 SCHEMA = "wheelbot-cas/compare-random/2"
@@ -1260,12 +1260,8 @@ def saturating_markdown(obj: dict) -> list[str]:
         f"{s['test']} test cases on the saturating plant: each law with these gains and with the paper's (batch",
         f"engine, the exits above) and `{sec['mpc']}` as it is. Wilson, McNemar and bootstrap as above.",
         "",
-        "| law | K1 | Ks | reached (tuning) | median t_reach [s] | grid points |",
-        "|---|---|---|---|---|---|",
+        *tuning_table(sec["tuning"]),
     ]
-    for law, t in sec["tuning"].items():
-        L.append(f"| `{law}` | {t['K1']:g} | {t['Ks']:g} | {t['reached']}/{t['of']} | {cell(t['median_t_reach'])} | "
-                 f"{t['points']} |")  # fmt: skip
     L += ["", "What changed from the paper-gains table, and why:", "", *saturating_verdicts(obj), ""]
     L += [
         "### Success and t_reach on the saturating plant (test cases)",

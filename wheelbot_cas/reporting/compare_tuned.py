@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from wheelbot_cas.reporting.cells import cell, min_median_max, percent
+from wheelbot_cas.reporting.cells import cell, min_median_max, percent, tuning_table
 
 #: The saturating plant of the section (``[plant]``: u and ω clipped to the robot's limits).
 SATURATING = {"saturate": True}
@@ -292,12 +292,8 @@ def markdown(compare_obj: dict) -> list[str]:
         f"different cases). The MPC (`{t['mpc']}`) as it is. Laws: batch C engine (all steps, bit-identical to",
         "`simulate`); MPC: `simulate`.",
         "",
-        "| law | K1 | Ks | reached (tuning) | median t_reach [s] | grid points |",
-        "|---|---|---|---|---|---|",
+        *tuning_table(t["tuning"]),
     ]
-    for law, v in t["tuning"].items():
-        L.append(f"| `{law}` | {v['K1']:g} | {v['Ks']:g} | {v['reached']}/{v['of']} | {cell(v['median_t_reach'])} | "
-                 f"{v['points']} |")  # fmt: skip
     L += ["", "What changed from the paper-gains table, and why:", "", *verdicts(compare_obj), ""]
     L += [
         "Columns: cmd ω = the controller's max |ω|/ω_max (what it asks for); applied ω = the plant's (clipped);",
