@@ -28,3 +28,18 @@ def _builders_uncached_for_mutmut_statistics():
                     if callable(getattr(obj, "cache_clear", None)):
                         obj.cache_clear()
     yield
+
+
+@pytest.fixture
+def without_dask(monkeypatch):
+    """``import dask`` / ``import distributed`` (and submodules) raise ImportError: a machine without the extra."""
+    import builtins
+
+    real = builtins.__import__
+
+    def no_distributed(name, *a, **k):
+        if name.split(".")[0] in ("distributed", "dask"):
+            raise ImportError(name)
+        return real(name, *a, **k)
+
+    monkeypatch.setattr(builtins, "__import__", no_distributed)

@@ -314,17 +314,7 @@ def test_unreachable_scheduler():
         dask_client("local:zero")
 
 
-def test_dask_missing_says_how_to_install(monkeypatch):
-    import builtins
-
-    real = builtins.__import__
-
-    def no_distributed(name, *a, **k):
-        if name.split(".")[0] in ("distributed", "dask"):
-            raise ImportError(name)
-        return real(name, *a, **k)
-
-    monkeypatch.setattr(builtins, "__import__", no_distributed)
+def test_dask_missing_says_how_to_install(without_dask):
     with pytest.raises(EnsembleError, match=r"pip install .*cluster") as err:
         dask_client("local:2")
     assert err.value.key == "--dask"

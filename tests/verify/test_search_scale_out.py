@@ -79,17 +79,7 @@ def test_verify_refuses_a_bad_dask_before_any_work(spec, tmp_path, capsys):
     assert not out.exists()
 
 
-def test_verify_dask_without_distributed_says_how_to_install(monkeypatch, tmp_path, capsys):
-    import builtins
-
-    real = builtins.__import__
-
-    def no_distributed(name, *a, **k):
-        if name.split(".")[0] in ("distributed", "dask"):
-            raise ImportError(name)
-        return real(name, *a, **k)
-
-    monkeypatch.setattr(builtins, "__import__", no_distributed)
+def test_verify_dask_without_distributed_says_how_to_install(without_dask, tmp_path, capsys):
     assert main(["verify", "--out", str(tmp_path / "s"), "--dask", "local:2"]) == 2
     assert "pip install" in capsys.readouterr().err and not (tmp_path / "s").exists()
     with pytest.raises(EnsembleError, match="cluster"), search.scale_out("local"):
