@@ -348,8 +348,12 @@ class ArbIntervalArithmetic:
         vals = [f(x[0]), f(x[1])]
         if not _finite(*vals):
             return UNDEFINED
-        k0 = math.floor(float(x[0].mid()) / (2 * math.pi)) - 1
-        k1 = math.ceil(float(x[1].mid()) / (2 * math.pi)) + 1
+        # the period indices in arb, not doubles: at 1e22 a double quotient is off by ~1e5 periods
+        # (found in review: sin on [1e22, 1e22 + 6] was enclosed without its maximum)
+        k0 = int((x[0] / two_pi).lower().floor().unique_fmpz()) - 1
+        k1 = int((x[1] / two_pi).upper().ceil().unique_fmpz()) + 1
+        if k1 - k0 > 8:  # the quotients' balls are wider than a period: no extremum can be ruled out
+            return (_MONE, _ONE)
         for phase, extreme in ((at_max, _ONE), (at_min, _MONE)):
             for k in range(k0, k1 + 1):
                 c = arb.pi() * arb(phase) + two_pi * k

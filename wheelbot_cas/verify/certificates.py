@@ -729,6 +729,13 @@ def _replay(cert: dict, G: ca.Function, domain, resolve) -> dict:
                 _fail(cert, f"{where}: lemma {entry['lemma']!r} cannot be resolved")
             if lemma["tape_sha256"] != cert["tape_sha256"]:
                 _fail(cert, f"{where}: lemma {entry['lemma']} is about another tape")
+            # every input counts, the fixed ones too: a lemma at another value of a fixed input proves nothing
+            # (found in review: x − a ≤ 0 with a = 2 was accepted for a box with a = 0.5)
+            fixed_text = _domain_text(domain)
+            if [d[0] for d in lemma["domain"]] != [d[0] for d in fixed_text] or any(
+                lemma["domain"][i] != fixed_text[i] for i in range(len(fixed_text)) if i not in free
+            ):
+                _fail(cert, f"{where}: lemma {entry['lemma']} is about other values of the fixed inputs")
             for i in free:
                 lo, hi = (parse_dyadic(t) for t in lemma["domain"][i][1:])
                 if not lo <= cell[i][0] <= cell[i][1] <= hi:
