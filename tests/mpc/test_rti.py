@@ -133,11 +133,13 @@ def _stagewise(H: np.ndarray, st) -> np.ndarray:
     return out
 
 
-def test_rti_first_input_within_tolerance_of_converged_ipopt_on_sampled_states():
+@pytest.mark.parametrize("extra", [{}, {"qp_tol": 1e-4}], ids=["default", "qp_tol-1e-4"])
+def test_rti_first_input_within_tolerance_of_converged_ipopt_on_sampled_states(extra):
     """Along IPOPT's closed loop (Fig. 12, two obstacles), one real-time iteration from the shifted
-    plan gives IPOPT's converged first input to 1e-3 of the bounds at every sampled state."""
+    plan gives IPOPT's converged first input to 1e-3 of the bounds at every sampled state (also with
+    the QP solved to ``qp_tol = 1e-4`` instead of ``tol``)."""
     sc_i = parse_scenario(fig12(15.0, solver="ipopt", codegen="vm"))
-    sc_r = parse_scenario(fig12(15.0, solver="rti", codegen="vm"))
+    sc_r = parse_scenario(fig12(15.0, solver="rti", codegen="vm", **extra))
     ipopt, real_time = controller.MPCController(sc_i), controller.MPCController(sc_r)
     r = closed_loop.simulate_mpc(sc_i, controller=ipopt)
     bounds = np.array([sc_i.robot.u_max, sc_i.robot.omega_max])
@@ -477,3 +479,26 @@ def test_residual_linearisation_holds_the_target_near_blf_pair_within_one_percen
     per_s = round(1 / sc.mpc.Ts)
     assert not steps[: 60 * per_s].any()
     assert steps[round((m["t_reach"] + 20) * per_s) :].all()
+
+
+def test_qp_tol_reaches_hpipm_and_defaults_to_tol():
+    """``[mpc] qp_tol`` sets HPIPM's four residual tolerances of the RTI's QP (``tol`` when 0), and the QP
+    solver built from the record uses them: on the same prepared QP (the first update of Fig. 12) a loose
+    tolerance stops HPIPM earlier, with the first input still near the tight solve's."""
+    from wheelbot_cas.config.mpc_solvers import HPIPM_TOLERANCES, SOLVER_RECORDS
+
+    record = SOLVER_RECORDS["rti"]
+    structure = controller.MPCController(parse_scenario(fig12(1.0, solver="rti", codegen="vm"))).nlp.rti.condensing
+    for settings, expected in [(MPCSettings(solver="rti"), 1e-6), (MPCSettings(solver="rti", qp_tol=1e-4), 1e-4)]:
+        hpipm = record.options(settings, structure.structure, warm=False)["hpipm"]
+        assert {k: hpipm[k] for k in HPIPM_TOLERANCES} == dict.fromkeys(HPIPM_TOLERANCES, expected)
+    steps = {}
+    for qp_tol in (0.0, 1e-2):
+        sc = parse_scenario(fig12(1.0, solver="rti", codegen="vm", qp_tol=qp_tol))
+        ctrl = controller.MPCController(sc)
+        ctrl.update(np.array(sc.start), np.zeros(2))  # cold IPOPT solve, then the first QP prepared
+        steps[qp_tol] = ctrl.nlp.rti.feedback(ctrl._plan[ctrl.nlp.layout.q(0)].copy())
+    assert steps[0.0].success and steps[1e-2].success
+    assert steps[1e-2].iterations < steps[0.0].iterations
+    v0 = ctrl.nlp.layout.v(0)
+    assert np.max(np.abs(steps[1e-2].w[v0] - steps[0.0].w[v0])) < 1e-2

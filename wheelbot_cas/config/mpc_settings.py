@@ -155,6 +155,12 @@ class MPCSettings:
         pairs within 1 % of converged IPOPT instead of 13 (16 with ``convexify = "reduced"``,
         ``rti_iterations = 2``), feedback CPU 0.95× and update CPU 1.03× of ``"shifted"`` on the benchmark,
         but TV ω up to 1.24× (fig12) where the unshifted plan is picked during the arrival: not the default.
+    qp_tol : float
+        ``solver = "rti"`` only: HPIPM's residual tolerances of the RTI's QP (``res_g_max``, ``res_b_max``,
+        ``res_d_max``, ``res_m_max``; 0 ≤ qp_tol < 1; 0, the default: ``tol``). The QP's tolerances are
+        absolute, while its gradient is of order 40 on the benchmark (17–80): ``tol`` = 1e-6 asks 2.5e-8 of
+        it relative to that scale. 1e-4 takes 7 HPIPM iterations instead of 8 (the first input within 1e-4
+        of the tol-converged QP's).
     deadline : float
         Reporting only: the fraction of ``Ts`` (0 < deadline ≤ 1) a solve should take at most;
         the comparison counts the updates whose solve exceeded it (it never changes a trajectory).
@@ -185,6 +191,7 @@ class MPCSettings:
     convexify: str = "stage"
     rti_iterations: int = 1
     linearisation: str = "shifted"
+    qp_tol: float = 0.0
     deadline: float = 0.01
 
     def __post_init__(self):
@@ -206,6 +213,13 @@ class MPCSettings:
         for name in ("Ts", "tol", "w_pos", "w_terminal", "deadline"):
             _check_number(self, name, positive=True)
         _check_number(self, "max_solve_time", nonnegative=True)
+        _check_number(self, "qp_tol", nonnegative=True)
+        if self.qp_tol >= 1:
+            raise MPCSettingsError(
+                "qp_tol",
+                f"must be < 1 (0: tol), got {self.qp_tol!r}: HPIPM's residuals are absolute, and the QP's step "
+                "is of order 1 (m, rad, the inputs' bounds), so a tolerance of 1 stops it before it is a step",
+            )
         _check_number(self, "max_iter_warm", integer=True, nonnegative=True)
         for name in ("w_u", "w_omega", "w_du", "w_domega", "margin", "w_slack"):
             _check_number(self, name, nonnegative=True)

@@ -28,6 +28,7 @@ class SolverLimits(Protocol):
     max_iter_warm: int
     tol: float
     max_solve_time: float
+    qp_tol: float
 
 
 @dataclass(frozen=True)
@@ -218,6 +219,10 @@ FATROP = SolverRecord(
     ),
 )
 
+#: HPIPM's residual tolerances (stationarity, equalities, inequalities, complementarity): the RTI's QP
+#: takes ``[mpc] qp_tol`` for all four (``tol`` when it is 0).
+HPIPM_TOLERANCES = ("res_g_max", "res_b_max", "res_d_max", "res_m_max")
+
 RTI = SolverRecord(
     name="rti",
     plugin="hpipm",
@@ -228,10 +233,7 @@ RTI = SolverRecord(
     plugin_options=lambda s, _st: {
         "mode": "speed",
         "iter_max": s.max_iter,
-        "res_g_max": s.tol,
-        "res_b_max": s.tol,
-        "res_d_max": s.tol,
-        "res_m_max": s.tol,
+        **dict.fromkeys(HPIPM_TOLERANCES, s.qp_tol or s.tol),
     },
     solver_options=lambda _s, st: {
         "N": st.N,
@@ -261,6 +263,7 @@ RTI = SolverRecord(
             "reduced-Hessian projection, up to 2 QPs per update, linearisation = residual",
             {"convexify": "reduced", "rti_iterations": 2, "linearisation": "residual"},
         ),
+        ("QP tolerance 1e-4 (qp_tol = 1e-4)", {"qp_tol": 1e-4}),
     ),
     kind="rti",
 )

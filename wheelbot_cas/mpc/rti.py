@@ -316,6 +316,14 @@ def condensed_preparation(prep: ca.Function, cond: Condensing, convexify: str = 
     )
 
 
+def _index(idx: np.ndarray) -> slice | np.ndarray:
+    """``idx`` as a slice when it is a contiguous ascending run (indexing then is a view), else itself."""
+    idx = np.asarray(idx, dtype=int)
+    if idx.size and np.array_equal(idx, np.arange(idx[0], idx[0] + idx.size)):
+        return slice(int(idx[0]), int(idx[0]) + idx.size)
+    return idx
+
+
 class _Buffered:
     """A Function evaluated in place on numpy arrays (``Function.buffer``), some shared with others."""
 
@@ -409,12 +417,13 @@ class RTI:
         self._qp = _Buffered(self.qp, qp_in, {})
         self._expand = _Buffered(expand, {n: full_qp[f"{n}_full"] for n in QP_NAMES[:4]}, {})
         self.sign = gap_signs(lay)  # multipliers: QP rows = sign * NLP rows
-        self._q0 = lay.q(0)
-        # where x̃_0's position and v_0 sit in the condensed variables (the block-0 start and first inputs)
+        # where x̃_0's position and v_0 sit in the condensed variables (the block-0 start and first inputs),
+        # as slices where contiguous (they are: the feedback then writes and reads views, no index arrays)
         z_pos = {int(c): i for i, c in enumerate(cond.z_index)}
-        self._z_q0 = np.array([z_pos[int(c)] for c in lay.q(0)])
-        self._z_v0 = np.array([z_pos[int(c)] for c in lay.v(0)])
-        self._v0 = lay.v(0)
+        self._z_q0 = _index(np.array([z_pos[int(c)] for c in lay.q(0)]))
+        self._z_v0 = _index(np.array([z_pos[int(c)] for c in lay.v(0)]))
+        self._q0, self._v0 = _index(lay.q(0)), _index(lay.v(0))
+        self._dx0 = np.zeros(len(lay.q(0)))
 
     def candidate(
         self, w: np.ndarray, lam_g: np.ndarray, p: np.ndarray, lbw: np.ndarray, ubw: np.ndarray, *, tail: bool
@@ -456,8 +465,8 @@ class RTI:
         solution); the expansion to every stage's step and multiplier is timed apart.
         """
         t0 = time.perf_counter()
-        args = self._qp.args
-        dx0 = q - self.w_bar[self._q0]
+        args, dx0 = self._qp.args, self._dx0
+        np.subtract(q, self.w_bar[self._q0], out=dx0)
         args["lbx"][self._z_q0] = dx0
         args["ubx"][self._z_q0] = dx0
         self._qp.eval()
