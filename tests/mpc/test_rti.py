@@ -502,3 +502,32 @@ def test_qp_tol_reaches_hpipm_and_defaults_to_tol():
     assert steps[1e-2].iterations < steps[0.0].iterations
     v0 = ctrl.nlp.layout.v(0)
     assert np.max(np.abs(steps[1e-2].w[v0] - steps[0.0].w[v0])) < 1e-2
+
+
+def test_merged_preparation_is_bit_identical_with_fewer_instructions(monkeypatch):
+    """:func:`rti.merge_common` (``ca.cse``) of the condensed preparation: fewer instructions, and the same
+    bits in every output at every preparation of a closed loop (Fig. 12, two obstacles, 10 s)."""
+    sc = parse_scenario(fig12(10.0, solver="rti", codegen="vm"))
+    inputs = []
+    prepare = rti.RTI.prepare
+
+    def recording(self, w, lam, p, lbw, ubw):
+        inputs.append([w.copy(), p.copy(), lam.copy(), lbw.copy(), ubw.copy()])
+        return prepare(self, w, lam, p, lbw, ubw)
+
+    monkeypatch.setattr(rti.RTI, "prepare", recording)
+    ctrl = controller.MPCController(sc)
+    closed_loop.simulate_mpc(sc, controller=ctrl)
+    assert len(inputs) >= 19
+    from wheelbot_cas.mpc.ocp import build_ocp
+
+    ocp = build_ocp(sc.mpc, sc.field.n, len(sc.obstacles))
+    full = rti.preparation_function(ocp)
+    cond = rti.condensing(ocp.layout, sc.mpc.condensing, rti.hessian_sparsity(ocp.layout), full.a_sparsity)
+    plain = rti.condensed_preparation(full, cond)
+    merged = rti.merge_common(plain)
+    assert merged.n_instructions() < 0.9 * plain.n_instructions()
+    assert merged.name_in() == plain.name_in() and merged.name_out() == plain.name_out()
+    for args in inputs:
+        for a, b in zip(plain.call(args), merged.call(args), strict=True):
+            assert np.array_equal(np.array(a), np.array(b))

@@ -283,6 +283,20 @@ def candidate_function(ocp: OCP) -> ca.Function:
     )
 
 
+def merge_common(fn: ca.Function) -> ca.Function:
+    """``fn`` (SX) with its common subexpressions merged (``ca.cse``), same inputs and outputs.
+
+    The preparation's graph is built block by block (each stage's Hessian, the condensing's products),
+    so equal subexpressions are built more than once: merged, the preparation Function has 0.82× the
+    instructions (36 789 → 30 046 at N = 40, two obstacles; the candidate Function 0.84×; the expansion
+    has none to merge). Its values stayed
+    bit-identical on the benchmark's preparations (tested): cse only merges equal expressions, which can
+    change a value only where one of them is not finite (e.g. t/t′ with t = t′ = 0 read as 1).
+    """
+    ins = [ca.SX.sym(fn.name_in(i), fn.sparsity_in(i)) for i in range(fn.n_in())]
+    return ca.Function(fn.name(), ins, ca.cse(fn.call(ins)), fn.name_in(), fn.name_out())
+
+
 def compile_functions(fns: list[ca.Function], name: str) -> list[ca.Function] | None:
     """``fns`` as CasADi-generated C in the build cache, loaded back (``None`` after a warning)."""
     lib = compile_generated(fns, name, RTI_FLAGS, "the RTI's preparation runs")
@@ -385,9 +399,9 @@ class RTI:
         self.convexify, self.linearisation = convexify, linearisation
         full = preparation_function(ocp, convexify)
         self.condensing = cond = condensing(lay, min(block, lay.N), hessian_sparsity(lay), full.a_sparsity)
-        fns = [condensed_preparation(full, cond, convexify), cond.expand]
+        fns = [merge_common(condensed_preparation(full, cond, convexify)), cond.expand]
         if linearisation == "residual":  # only then: the shifted default compiles the library it had
-            fns.append(candidate_function(ocp))
+            fns.append(merge_common(candidate_function(ocp)))
         compiled = compile_functions(fns, "wb_mpc_rti_prep") if codegen == "c" else None
         self.functions = "vm" if compiled is None else "c"
         prep, expand, *candidate = compiled or fns
