@@ -19,7 +19,7 @@ import numpy as np
 
 from wheelbot_cas.config.mpc_settings import MPCSettings
 from wheelbot_cas.config.scenario import Scenario, ScenarioError
-from wheelbot_cas.mpc.ocp import prediction_step, shift_g_indices, shift_w_indices
+from wheelbot_cas.mpc.ocp import as_slice, prediction_step, shift_g_indices, shift_w_indices
 from wheelbot_cas.mpc.solvers import build_nlp
 
 #: Status recorded when the solver raised instead of returning.
@@ -123,6 +123,10 @@ class MPCController:
             "warm": _BufferedCall(self.nlp.warm_solver, bounds),
         }
         self._w_src = shift_w_indices(lay)
+        # the shift's gather and the per-update index sets, computed once (were ~20 µs of every update)
+        self._w_take, self._w_zero = np.maximum(self._w_src, 0), np.flatnonzero(self._w_src < 0)
+        self._i_q0, self._i_v0 = as_slice(lay.q(0)), as_slice(lay.v(0))
+        self._i_qN, self._i_vN1, self._i_xN = as_slice(lay.q(s.N)), as_slice(lay.v(s.N - 1)), as_slice(lay.x(s.N))
         # the prediction of the shifted plan's last state, evaluated in place (a keyword call with its
         # DM conversions took ~40 µs of every update)
         predict = prediction_step(s.substeps)
@@ -179,14 +183,13 @@ class MPCController:
 
         The appended last state is the prediction of the repeated input.
         """
-        lay = self.nlp.layout
-        src = self._w_src
-        out = np.where(src >= 0, w[np.maximum(src, 0)], 0.0)
+        out = w[self._w_take]
+        out[self._w_zero] = 0.0
         q_in, v_in, q_next = self._predict_io
-        q_in[:] = w[lay.q(lay.N)]
-        v_in[:] = w[lay.v(lay.N - 1)]
+        q_in[:] = w[self._i_qN]
+        v_in[:] = w[self._i_vN1]
         self._predict()
-        out[lay.x(lay.N)] = np.concatenate([q_next, v_in])
+        out[self._i_xN] = np.concatenate([q_next, v_in])
         return out
 
     def shift_multipliers_x(self, lam: np.ndarray) -> np.ndarray:
@@ -239,10 +242,9 @@ class MPCController:
         elapsed = time.perf_counter() - t0
         if success and _over_time(elapsed, s):
             success, status = False, STATUS_SOLVE_LIMIT
-        lay = self.nlp.layout
         if success:
             self._plan_age = 0
-            v = w[lay.v(0)].copy()
+            v = w[self._i_v0].copy()
             self._plan = self.shift(w)
             self._lam = (self.shift_multipliers_x(lam_x), self.shift_multipliers_g(lam_g))
         else:
@@ -292,7 +294,7 @@ class MPCController:
         lay = self.nlp.layout
         if self._plan is not None and self._plan_age < lay.N - 1:
             self._plan_age += 1
-            v = self._plan[lay.v(0)].copy()
+            v = self._plan[self._i_v0].copy()
             self._plan = self.shift(self._plan)
             if self.nlp.rti is not None and self._lam is not None:  # the RTI keeps linearising at the shifted plan
                 self._lam = (self._lam[0], self.shift_multipliers_g(self._lam[1]))
@@ -317,7 +319,7 @@ class MPCController:
         """
         from wheelbot_cas.mpc.rti import NONCONVEX
 
-        rti, lay = self.nlp.rti, self.nlp.layout
+        rti = self.nlp.rti
         unshifted, self._unshifted = self._unshifted, None
         self.last_unshifted = False
         if self._plan is None or self._lam is None:
@@ -329,10 +331,10 @@ class MPCController:
             self._choose_linearisation(unshifted, v)
         w = self._plan
         lam_g = rti.sign * self._lam[1]
-        elapsed = (time.perf_counter() - t0) + rti.prepare(w, lam_g, self.params(w[lay.q(0)], v), self.lbw, self.ubw)
+        elapsed = (time.perf_counter() - t0) + rti.prepare(w, lam_g, self.params(w[self._i_q0], v), self.lbw, self.ubw)
         its = 1
         while its < self.settings.rti_iterations and rti.raised[0] > NONCONVEX:
-            q0 = w[lay.q(0)].copy()
+            q0 = w[self._i_q0].copy()
             step = rti.feedback(q0)
             elapsed += step.time_feedback + step.time_expand
             if not step.success:
@@ -356,8 +358,8 @@ class MPCController:
         solution itself, and its shift is off by a step of that motion. The shifted plan's appended stage
         alone would give it a residual of order the terminal cost's gradient, hence the stationary tail.
         """
-        rti, lay = self.nlp.rti, self.nlp.layout
-        p = self.params(self._plan[lay.q(0)], v)
+        rti = self.nlp.rti
+        p = self.params(self._plan[self._i_q0], v)
         lam_s, r_s = rti.candidate(self._plan, self._lam[1], p, self.lbw, self.ubw, tail=True)
         lam_u, r_u = rti.candidate(unshifted[0], unshifted[1], p, self.lbw, self.ubw, tail=False)
         if r_u < r_s:
@@ -378,7 +380,7 @@ class MPCController:
         t0 = time.perf_counter()
         if success:
             self._plan_age = 0
-            v = step.w[lay.v(0)].copy()
+            v = step.w[self._i_v0].copy()
             self._plan = self.shift(step.w)
             self._lam = (np.zeros(lay.n_w), self.shift_multipliers_g(rti.sign * step.lam_g))
             if rti.linearisation == "residual":

@@ -240,6 +240,15 @@ def build_ocp(settings: MPCSettings, n: int, m: int) -> OCP:
     return OCP(nlp, lay, lbg, ubg)
 
 
+def as_slice(idx: np.ndarray) -> slice | np.ndarray:
+    """``idx`` as a slice when it is a contiguous ascending run (indexing with it is then a view and
+    costs no index array per call; a stage's x̃_k, q_k, v_k are), else ``idx`` itself."""
+    idx = np.asarray(idx, dtype=int)
+    if idx.size and np.array_equal(idx, np.arange(idx[0], idx[0] + idx.size)):
+        return slice(int(idx[0]), int(idx[0]) + idx.size)
+    return idx
+
+
 def shift_w_indices(lay: Layout) -> np.ndarray:
     """Source index of every entry of the shifted w (−1: the predicted last state)."""
     src = np.empty(lay.n_w, int)

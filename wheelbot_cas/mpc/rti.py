@@ -50,7 +50,7 @@ from wheelbot_cas.config.mpc_settings import CONVEXIFY, LINEARISATION
 from wheelbot_cas.config.mpc_solvers import StageStructure
 from wheelbot_cas.mpc.condensing import QP_NAMES, Condensing, condensing
 from wheelbot_cas.mpc.generated import compile_generated
-from wheelbot_cas.mpc.ocp import OCP, Layout, param_layout
+from wheelbot_cas.mpc.ocp import OCP, Layout, as_slice, param_layout
 
 #: Smallest pivot of the modified Cholesky (the smallest curvature the QP sees in a direction
 #: the exact Hessian has none, e.g. the heading in the terminal stage).
@@ -330,14 +330,6 @@ def condensed_preparation(prep: ca.Function, cond: Condensing, convexify: str = 
     )
 
 
-def _index(idx: np.ndarray) -> slice | np.ndarray:
-    """``idx`` as a slice when it is a contiguous ascending run (indexing then is a view), else itself."""
-    idx = np.asarray(idx, dtype=int)
-    if idx.size and np.array_equal(idx, np.arange(idx[0], idx[0] + idx.size)):
-        return slice(int(idx[0]), int(idx[0]) + idx.size)
-    return idx
-
-
 class _Buffered:
     """A Function evaluated in place on numpy arrays (``Function.buffer``), some shared with others."""
 
@@ -434,9 +426,9 @@ class RTI:
         # where x̃_0's position and v_0 sit in the condensed variables (the block-0 start and first inputs),
         # as slices where contiguous (they are: the feedback then writes and reads views, no index arrays)
         z_pos = {int(c): i for i, c in enumerate(cond.z_index)}
-        self._z_q0 = _index(np.array([z_pos[int(c)] for c in lay.q(0)]))
-        self._z_v0 = _index(np.array([z_pos[int(c)] for c in lay.v(0)]))
-        self._q0, self._v0 = _index(lay.q(0)), _index(lay.v(0))
+        self._z_q0 = as_slice(np.array([z_pos[int(c)] for c in lay.q(0)]))
+        self._z_v0 = as_slice(np.array([z_pos[int(c)] for c in lay.v(0)]))
+        self._q0, self._v0 = as_slice(lay.q(0)), as_slice(lay.v(0))
         self._dx0 = np.zeros(len(lay.q(0)))
 
     def candidate(
