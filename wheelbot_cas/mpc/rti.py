@@ -337,15 +337,18 @@ class _Buffered:
         self._fn = fn
         self.args = {fn.name_in(i): args.get(fn.name_in(i), np.zeros(fn.nnz_in(i))) for i in range(fn.n_in())}
         self.res = {fn.name_out(i): res.get(fn.name_out(i), np.zeros(fn.nnz_out(i))) for i in range(fn.n_out())}
+        # the arrays' views, made once: a renewal binds them again (the QP's 16 per preparation)
+        self._views = [memoryview(a) for a in self.args.values()], [memoryview(r) for r in self.res.values()]
         self.renew()
 
     def renew(self) -> None:
         """A fresh buffer (its own memory) on the same arrays."""
         self._buffer, self.eval = self._fn.buffer()
-        for i, arr in enumerate(self.args.values()):
-            self._buffer.set_arg(i, memoryview(arr))
-        for i, arr in enumerate(self.res.values()):
-            self._buffer.set_res(i, memoryview(arr))
+        args, res = self._views
+        for i, view in enumerate(args):
+            self._buffer.set_arg(i, view)
+        for i, view in enumerate(res):
+            self._buffer.set_res(i, view)
 
     def stats(self) -> dict:
         return self._buffer.stats()
