@@ -289,9 +289,9 @@ def merge_common(fn: ca.Function) -> ca.Function:
     The preparation's graph is built block by block (each stage's Hessian, the condensing's products),
     so equal subexpressions are built more than once: merged, the preparation Function has 0.82× the
     instructions (36 789 → 30 046 at N = 40, two obstacles; the candidate Function 0.84×; the expansion
-    has none to merge). Its values stayed
-    bit-identical on the benchmark's preparations (tested): cse only merges equal expressions, which can
-    change a value only where one of them is not finite (e.g. t/t′ with t = t′ = 0 read as 1).
+    has none to merge) and the whole RTI update ≈ 0.93× the CPU time. Its values stay bit-identical on a
+    closed loop's preparations (tested): cse only merges equal expressions, which can change a value only
+    where one of them is not finite (e.g. t/t′ with t = t′ = 0 read as 1; the QP then fails either way).
     """
     ins = [ca.SX.sym(fn.name_in(i), fn.sparsity_in(i)) for i in range(fn.n_in())]
     return ca.Function(fn.name(), ins, ca.cse(fn.call(ins)), fn.name_in(), fn.name_out())
