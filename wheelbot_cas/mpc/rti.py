@@ -50,7 +50,7 @@ from wheelbot_cas.config.mpc_settings import CONVEXIFY, LINEARISATION
 from wheelbot_cas.config.mpc_solvers import StageStructure
 from wheelbot_cas.mpc.condensing import QP_NAMES, Condensing, condensing
 from wheelbot_cas.mpc.generated import compile_generated
-from wheelbot_cas.mpc.ocp import OCP, Layout, param_layout
+from wheelbot_cas.mpc.ocp import OCP, Layout, as_slice, param_layout
 
 #: Smallest pivot of the modified Cholesky (the smallest curvature the QP sees in a direction
 #: the exact Hessian has none, e.g. the heading in the terminal stage).
@@ -283,6 +283,20 @@ def candidate_function(ocp: OCP) -> ca.Function:
     )
 
 
+def merge_common(fn: ca.Function) -> ca.Function:
+    """``fn`` (SX) with its common subexpressions merged (``ca.cse``), same inputs and outputs.
+
+    The preparation's graph is built block by block (each stage's Hessian, the condensing's products),
+    so equal subexpressions are built more than once: merged, the preparation Function has 0.82× the
+    instructions (36 789 → 30 046 at N = 40, two obstacles; the candidate Function 0.84×; the expansion
+    has none to merge) and the whole RTI update ≈ 0.93× the CPU time. Its values stay bit-identical on a
+    closed loop's preparations (tested): cse only merges equal expressions, which can change a value only
+    where one of them is not finite (e.g. t/t′ with t = t′ = 0 read as 1; the QP then fails either way).
+    """
+    ins = [ca.SX.sym(fn.name_in(i), fn.sparsity_in(i)) for i in range(fn.n_in())]
+    return ca.Function(fn.name(), ins, ca.cse(fn.call(ins)), fn.name_in(), fn.name_out())
+
+
 def compile_functions(fns: list[ca.Function], name: str) -> list[ca.Function] | None:
     """``fns`` as CasADi-generated C in the build cache, loaded back (``None`` after a warning)."""
     lib = compile_generated(fns, name, RTI_FLAGS, "the RTI's preparation runs")
@@ -323,15 +337,18 @@ class _Buffered:
         self._fn = fn
         self.args = {fn.name_in(i): args.get(fn.name_in(i), np.zeros(fn.nnz_in(i))) for i in range(fn.n_in())}
         self.res = {fn.name_out(i): res.get(fn.name_out(i), np.zeros(fn.nnz_out(i))) for i in range(fn.n_out())}
+        # the arrays' views, made once: a renewal binds them again (the QP's 16 per preparation)
+        self._views = [memoryview(a) for a in self.args.values()], [memoryview(r) for r in self.res.values()]
         self.renew()
 
     def renew(self) -> None:
         """A fresh buffer (its own memory) on the same arrays."""
         self._buffer, self.eval = self._fn.buffer()
-        for i, arr in enumerate(self.args.values()):
-            self._buffer.set_arg(i, memoryview(arr))
-        for i, arr in enumerate(self.res.values()):
-            self._buffer.set_res(i, memoryview(arr))
+        args, res = self._views
+        for i, view in enumerate(args):
+            self._buffer.set_arg(i, view)
+        for i, view in enumerate(res):
+            self._buffer.set_res(i, view)
 
     def stats(self) -> dict:
         return self._buffer.stats()
@@ -377,9 +394,9 @@ class RTI:
         self.convexify, self.linearisation = convexify, linearisation
         full = preparation_function(ocp, convexify)
         self.condensing = cond = condensing(lay, min(block, lay.N), hessian_sparsity(lay), full.a_sparsity)
-        fns = [condensed_preparation(full, cond, convexify), cond.expand]
+        fns = [merge_common(condensed_preparation(full, cond, convexify)), cond.expand]
         if linearisation == "residual":  # only then: the shifted default compiles the library it had
-            fns.append(candidate_function(ocp))
+            fns.append(merge_common(candidate_function(ocp)))
         compiled = compile_functions(fns, "wb_mpc_rti_prep") if codegen == "c" else None
         self.functions = "vm" if compiled is None else "c"
         prep, expand, *candidate = compiled or fns
@@ -409,12 +426,13 @@ class RTI:
         self._qp = _Buffered(self.qp, qp_in, {})
         self._expand = _Buffered(expand, {n: full_qp[f"{n}_full"] for n in QP_NAMES[:4]}, {})
         self.sign = gap_signs(lay)  # multipliers: QP rows = sign * NLP rows
-        self._q0 = lay.q(0)
-        # where x̃_0's position and v_0 sit in the condensed variables (the block-0 start and first inputs)
+        # where x̃_0's position and v_0 sit in the condensed variables (the block-0 start and first inputs),
+        # as slices where contiguous (they are: the feedback then writes and reads views, no index arrays)
         z_pos = {int(c): i for i, c in enumerate(cond.z_index)}
-        self._z_q0 = np.array([z_pos[int(c)] for c in lay.q(0)])
-        self._z_v0 = np.array([z_pos[int(c)] for c in lay.v(0)])
-        self._v0 = lay.v(0)
+        self._z_q0 = as_slice(np.array([z_pos[int(c)] for c in lay.q(0)]))
+        self._z_v0 = as_slice(np.array([z_pos[int(c)] for c in lay.v(0)]))
+        self._q0, self._v0 = as_slice(lay.q(0)), as_slice(lay.v(0))
+        self._dx0 = np.zeros(len(lay.q(0)))
 
     def candidate(
         self, w: np.ndarray, lam_g: np.ndarray, p: np.ndarray, lbw: np.ndarray, ubw: np.ndarray, *, tail: bool
@@ -456,8 +474,8 @@ class RTI:
         solution); the expansion to every stage's step and multiplier is timed apart.
         """
         t0 = time.perf_counter()
-        args = self._qp.args
-        dx0 = q - self.w_bar[self._q0]
+        args, dx0 = self._qp.args, self._dx0
+        np.subtract(q, self.w_bar[self._q0], out=dx0)
         args["lbx"][self._z_q0] = dx0
         args["ubx"][self._z_q0] = dx0
         self._qp.eval()
