@@ -144,7 +144,9 @@ def test_static_stack_resolves_the_indirect_call_to_every_graph_function(tmp_pat
 )
 def test_static_stack_is_bounded_only_for_static_frames(tmp_path, kind, bounded):
     ci = tmp_path / "a.ci"
-    ci.write_text(_node("top", 8) + _node("mid", 16, kind) + _node("leaf", 4) + _edge("top", "mid") + _edge("mid", "leaf"))
+    ci.write_text(
+        _node("top", 8) + _node("mid", 16, kind) + _node("leaf", 4) + _edge("top", "mid") + _edge("mid", "leaf")
+    )
     st = footprint.static_stack([ci])
     assert st["top"] == (8 + 16 + 4, bounded, [])
     assert st["mid"][1] is bounded
@@ -371,10 +373,32 @@ def test_render_puts_every_figure_in_its_column():
                 for v in vs
             ]
         assert "… with 1 obstacle(s) near" not in text
+        # the rows of the section, in order: per-k rows only under the avoidance law
+        section = text.split(f"## `-{opt}`")[1].split("## `-")[0]
+        labels = [ln.split(" | ")[0].lstrip("| ") for ln in section.splitlines()[4:] if ln.startswith("| law")]
+        per_law = [
+            "flash, objects [B]",
+            "flash, linked with libm [B]",
+            "RAM, objects / linked [B]",
+            "stack, static (library) [B]",
+            "stack, measured [B]",
+            "instructions/call, mean (max) over the rows",
+        ]
+        assert labels == [
+            *(f"law (9) positioning: {r}" for r in per_law),
+            "law (9) positioning: M4F double / M4F float, instructions",
+            *(f"law (22) avoidance: {r}" for r in per_law),
+            "law (22) avoidance: … with 0 obstacle(s) near",
+            "law (22) avoidance: … with 2 obstacle(s) near",
+            "law (22) avoidance: M4F double / M4F float, instructions",
+        ]
     ext = sorted({e for v in results.values() for law in LAWS for e in v.stack_static[law][2]})
-    assert "External callees of the step functions (not in the static stack figure): " + ", ".join(
-        f"`{e}`" for e in ext
-    ) + "." in text
+    assert (
+        "External callees of the step functions (not in the static stack figure): "
+        + ", ".join(f"`{e}`" for e in ext)
+        + "."
+        in text
+    )
     assert text.endswith(f"<!-- {footprint.DIGEST_MARK} {'0' * 64} -->\n")
 
 
@@ -428,6 +452,13 @@ def test_main_writes_the_table_with_the_digest_of_the_folder(monkeypatch, tmp_pa
     assert footprint.recorded_digest(text) == footprint.digest_files(files)
     assert text == footprint.render(_results(), footprint.digest_files(files), "gcc X; qemu Y")
     assert str(cg / "FOOTPRINT.md") in capsys.readouterr().out
+    # without --codegen: the folder codegen/ of the working directory
+    (cg / "FOOTPRINT.md").unlink()
+    monkeypatch.chdir(tmp_path)
+    cg.rename(tmp_path / "codegen")
+    assert footprint.main([]) == 0
+    assert (tmp_path / "codegen" / "FOOTPRINT.md").read_text() == text
+    (tmp_path / "codegen").rename(cg)
     other = tmp_path / "elsewhere.md"
     assert footprint.main(["--codegen", str(cg), "--out", str(other)]) == 0
     assert seen["args"] == (cg, 4)  # the documented default -j

@@ -12,11 +12,11 @@ fresh generation passing in both precisions and failing on a corrupted vector.
 from __future__ import annotations
 
 import os
-from importlib import resources
 import re
 import shutil
 import string
 import subprocess
+from importlib import resources
 from pathlib import Path
 
 import numpy as np

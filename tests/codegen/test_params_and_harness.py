@@ -258,3 +258,34 @@ def test_the_slot_limit_says_why():
             ControllerSpec(max_obstacles=bad)
     with pytest.raises(ValueError, match="n must be an integer >= 1"):
         dataclasses.replace(ControllerSpec(), n=0)
+
+
+def test_rel_error_is_relative_where_large_and_absolute_near_zero():
+    c = np.array([1.5, 0.0, 1e-9, -2.0])
+    g = np.array([1.0, 0.0, 0.0, 2.0])
+    s = np.array([1.0, 1.0, 0.5, 3.0])
+    want = [0.5 / (1.0 + 1.0), 0.0, 1e-9 / 0.5, 4.0 / (2.0 + 3.0)]
+    assert reference.rel_error(c, g, s).tolist() == want
+
+
+def test_latency_is_the_time_of_the_repeat_loop_per_call(monkeypatch):
+    from wheelbot_cas.codegen import harness
+
+    calls = []
+
+    class FakeLib:
+        def wbh_positioning_repeat(self, reps, n, states, rec):
+            calls.append(("positioning", reps.value, n))
+
+        def wbh_avoidance_repeat(self, reps, n, states, rec):
+            calls.append(("avoidance", reps.value, n))
+
+    real = controller_library("double")
+    lib = harness.ControllerLibrary(FakeLib(), "double", real.spec, real.build)
+    clock = iter([10.0, 10.5, 20.0, 26.0])
+    monkeypatch.setattr(harness.time, "perf_counter", lambda: next(clock))
+    states = np.zeros((6, 4))
+    param = _pos().record()
+    assert lib.latency_ns("positioning", states, param, reps=1000) == pytest.approx(0.5 / 1000 * 1e9, rel=1e-12)
+    assert lib.latency_ns("avoidance", np.zeros((4, 3)), _avo().record(), reps=3) == pytest.approx(2e9, rel=1e-12)
+    assert calls == [("positioning", 1000, 6), ("avoidance", 3, 4)]

@@ -322,3 +322,73 @@ def test_nan_is_not_a_value_of_the_mpc_settings():
     with pytest.raises(MPCSettingsError) as info:
         MPCSettings(Ts=math.nan)
     assert info.value.key == "Ts"
+
+
+# ------------------------------------------------------------------ the [plant] table
+@pytest.mark.parametrize(
+    ("table", "keys"),
+    [
+        ({"tau": -0.1}, ["plant.tau"]),
+        ({"saturate": 1}, ["plant.saturate"]),
+        ({"delay_steps": 1.5}, ["plant.delay_steps"]),
+        ({"sigma_psi": -1e-300}, ["plant.sigma_psi"]),
+        ({"seed": 2**63}, ["plant.seed"]),
+        ({"control_period": math.inf}, ["plant.control_period"]),
+        ({"tau": -1.0, "sigma_x": -1.0, "colour": "red"}, ["plant.colour", "plant.tau", "plant.sigma_x"]),
+    ],
+)
+def test_bad_plant_values_are_all_named_in_the_scenario(table, keys):
+    err = _error(_fig12(**table))
+    assert [e.key for e in err.errors] == keys
+
+
+def test_a_plant_table_that_is_not_a_table_is_named():
+    data = _data("fig12-two-obstacles")
+    data["plant"] = 3
+    err = _error(data)
+    assert err.key == "plant" and "must be a table, got int" in err.condition
+
+
+def test_plant_settings_error_pairs_and_scenario_keys():
+    from wheelbot_cas.config.plant import PlantSettingsError
+
+    err = PlantSettingsError("tau", "must be >= 0", others=(("seed", "must be an integer"), ("", "must be a table")))
+    assert err.pairs == (("tau", "must be >= 0"), ("seed", "must be an integer"), ("", "must be a table"))
+    assert err.scenario_keys == (
+        ("plant.tau", "must be >= 0"),
+        ("plant.seed", "must be an integer"),
+        ("plant", "must be a table"),
+    )
+    assert str(err).splitlines() == [
+        "[plant.tau] must be >= 0",
+        "[plant.seed] must be an integer",
+        "[plant] must be a table",
+    ]
+    with pytest.raises(PlantSettingsError) as info:
+        PlantSettings(tau=-1.0, seed=-1)
+    assert [k for k, _c in info.value.pairs] == ["tau", "seed"]
+    assert PlantSettings(seed=2**63 - 1).seed == 2**63 - 1  # the largest seed is allowed
+
+
+@pytest.mark.parametrize(
+    ("settings", "sampled"),
+    [
+        (PlantSettings(), False),
+        (PlantSettings(saturate=True, tau=0.5), False),
+        (PlantSettings(control_period=0.1), True),
+        (PlantSettings(delay_steps=1), True),
+        (PlantSettings(sigma_y=1e-9), True),
+    ],
+)
+def test_plant_sampled_when_a_period_a_delay_or_noise_is_given(settings, sampled):
+    assert settings.sampled is sampled
+    assert settings.noisy is (settings.sigma_y > 0)
+    assert settings.ideal is (settings == PlantSettings())
+
+
+def test_plant_settings_round_trip_through_their_table():
+    p = PlantSettings(saturate=True, tau=0.2, delay_steps=3, sigma_x=0.01, seed=5, control_period=0.5)
+    table = p.to_dict()
+    assert set(table) == {f.name for f in __import__("dataclasses").fields(PlantSettings)}
+    assert PlantSettings.from_table(table) == p
+    assert table["tau"] == 0.2 and table["delay_steps"] == 3 and table["saturate"] is True
