@@ -471,3 +471,16 @@ def test_module_runs_as_a_program():
     )
     assert proc.returncode == 0 and "--codegen" in proc.stdout
     assert " ".join(footprint.__doc__.splitlines()[0].split()) in " ".join(proc.stdout.split())
+
+
+def test_render_writes_well_formed_markdown_tables():
+    """Every table: a header, the separator with one right-aligned column per target, rows of as many cells."""
+    text = footprint.render(_results(), "0" * 64, "v")
+    n = len(footprint.TARGETS)
+    for opt in footprint.OPTS:
+        table = text.split(f"## `-{opt}`\n\n")[1].split("\n\n")[0].splitlines()
+        assert table[0] == "| | " + " | ".join(label for label, _c, _p in footprint.TARGETS) + " |"
+        assert table[1] == "|---|" + "---:|" * n
+        body = table[2:]
+        assert body and all(ln.startswith("| ") and ln.endswith(" |") for ln in body), body
+        assert all(ln.count("|") == n + 2 for ln in body)

@@ -289,3 +289,17 @@ def test_latency_is_the_time_of_the_repeat_loop_per_call(monkeypatch):
     assert lib.latency_ns("positioning", states, param, reps=1000) == pytest.approx(0.5 / 1000 * 1e9, rel=1e-12)
     assert lib.latency_ns("avoidance", np.zeros((4, 3)), _avo().record(), reps=3) == pytest.approx(2e9, rel=1e-12)
     assert calls == [("positioning", 1000, 6), ("avoidance", 3, 4)]
+
+
+def test_the_avoidance_cases_fill_the_band_between_chi_b_and_chi_a():
+    """Not only on the circles: many active-obstacle cases strictly inside the chi_b-chi_a band and inside chi_b."""
+    rng = np.random.default_rng(0)
+    n = 4000
+    s, p = reference.avoidance_inputs(rng, n)
+    active = p["n_obstacles"] > 0
+    chi = np.hypot(s[:, 0] - p["obstacles"]["x"][:, 0], s[:, 1] - p["obstacles"]["y"][:, 0])
+    a, b = p["chi_a"], p["chi_b"]
+    band = active & (chi > b * (1 + 1e-3)) & (chi < a * (1 - 1e-3))
+    inside = active & (chi > 0) & (chi < b * (1 - 1e-3))
+    # the 28 m x 28 m box alone puts ~0.5 % of the rows there; the near-obstacle family several per cent
+    assert band.sum() > 0.02 * n and inside.sum() > 0.01 * n

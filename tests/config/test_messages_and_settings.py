@@ -10,7 +10,9 @@ from __future__ import annotations
 
 import copy
 import math
+import os
 import tomllib
+import warnings
 
 import numpy as np
 import pytest
@@ -30,6 +32,7 @@ from wheelbot_cas.config.scenario import (
     Robot,
     Scenario,
     ScenarioError,
+    ScenarioWarning,
     Sim,
     check_gain_constraints,
     load_scenario,
@@ -392,3 +395,36 @@ def test_plant_settings_round_trip_through_their_table():
     assert set(table) == {f.name for f in __import__("dataclasses").fields(PlantSettings)}
     assert PlantSettings.from_table(table) == p
     assert table["tau"] == 0.2 and table["delay_steps"] == 3 and table["saturate"] is True
+
+
+def test_a_description_that_is_not_a_string_is_named():
+    with pytest.raises(ScenarioError) as info:
+        fig12_by_hand(description=5)
+    assert info.value.key == "description" and "string" in info.value.condition
+    data = _data("fig12-two-obstacles")
+    data["description"] = ["a", "list"]
+    assert _error(data).key == "description"
+
+
+@pytest.mark.skipif(
+    "MUTANT_UNDER_TEST" in os.environ, reason="mutmut's trampolines add stack frames between the caller and the warning"
+)
+def test_a_scenario_warning_points_at_the_line_that_built_the_scenario():
+    import inspect
+
+    kwargs = dataclasses_fields_of(fig12_by_hand(), target=(2.0, 2.0))  # within chi_a of obstacles[0]: a warning
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", ScenarioWarning)
+        line = inspect.currentframe().f_lineno + 1
+        Scenario(**kwargs)
+    (w,) = [w for w in caught if issubclass(w.category, ScenarioWarning)]
+    assert (w.filename, w.lineno) == (__file__, line)
+
+
+def dataclasses_fields_of(s: Scenario, **changes) -> dict:
+    """The constructor arguments of ``s`` with ``changes``."""
+    import dataclasses
+
+    out = {f.name: getattr(s, f.name) for f in dataclasses.fields(s) if f.init}
+    out.update(changes)
+    return out
