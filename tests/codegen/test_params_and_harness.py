@@ -303,3 +303,16 @@ def test_the_avoidance_cases_fill_the_band_between_chi_b_and_chi_a():
     inside = active & (chi > 0) & (chi < b * (1 - 1e-3))
     # the 28 m x 28 m box alone puts ~0.5 % of the rows there; the near-obstacle family several per cent
     assert band.sum() > 0.02 * n and inside.sum() > 0.01 * n
+
+
+@pytest.mark.parametrize("radius", ["chi_a", "chi_b"])
+@pytest.mark.parametrize("offset", [1e-12, -1e-12, 1e-6, -1e-6])
+def test_the_avoidance_cases_sit_just_inside_and_just_outside_each_circle(radius, offset):
+    """χ = χ_a or χ_b times (1 + offset), on both sides of each circle (the module docstring's "around")."""
+    rng = np.random.default_rng(0)
+    s, p = reference.avoidance_inputs(rng, 4000)
+    active = p["n_obstacles"] > 0
+    chi = np.hypot(s[:, 0] - p["obstacles"]["x"][:, 0], s[:, 1] - p["obstacles"]["y"][:, 0])
+    q = chi / p[radius] - 1
+    near = active & (np.abs(q - offset) < 0.25 * abs(offset))
+    assert near.sum() >= 10

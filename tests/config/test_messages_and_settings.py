@@ -428,3 +428,17 @@ def dataclasses_fields_of(s: Scenario, **changes) -> dict:
     out = {f.name: getattr(s, f.name) for f in dataclasses.fields(s) if f.init}
     out.update(changes)
     return out
+
+
+@pytest.mark.parametrize("value", [1, "yes", None])
+def test_allow_constraint_violation_must_be_a_bool(value):
+    with pytest.raises(ScenarioError) as info:
+        fig12_by_hand(allow_constraint_violation=value)
+    assert info.value.key == "allow_constraint_violation" and "true or false" in info.value.condition
+
+
+@pytest.mark.parametrize("data", [[1, 2], "law = 'avoidance'", 5, None])
+def test_a_scenario_that_is_not_a_table_is_bad_input_not_a_traceback(data):
+    with pytest.raises(ScenarioError) as info:
+        parse_scenario(data, source="x.toml")
+    assert info.value.file == "x.toml" and f"must be a table, got {type(data).__name__}" in info.value.condition

@@ -51,6 +51,9 @@ def _layer(names, res, unc, extra):
     score = [len(k), len(k) + len(s) + len(nocov) + len(to)]
     score_eq = [len(k), score[1] - len(eq)]
     reached = [len(k), len(k) + len(s) + len(to)]
+    # the survivors' own tests, written after the judgement (biased upward: see the notes)
+    kt = [n for n in s + nocov if extra.get(n, "").startswith("killed")]
+    after = [len(k) + len(kt), score_eq[1]]
     return {
         "sample": len(names),
         "killed": k,
@@ -66,6 +69,8 @@ def _layer(names, res, unc, extra):
         "wilson95_equivalent_out": ci(*score_eq),
         "score_reached": reached,
         "wilson95_reached": ci(*reached),
+        "score_after_survivor_tests_equivalent_out": after,
+        "wilson95_after_survivor_tests": ci(*after),
         "seconds": {n: t for n, (_, t) in judged.items()},
     }
 
