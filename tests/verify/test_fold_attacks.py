@@ -1,0 +1,119 @@
+"""Adversarial tests of the verifier's soundness (session 6 review ``hunt``): special values, rebuilt tapes, bad input.
+
+Each test states an attack and asserts the *sound* outcome: never ``proved`` for a statement the tape violates at a
+point of the box, ``refuted`` only with a real counterexample, and a clear error for a malformed box. A test that
+found a hole is a strict xfail whose reason says what is wrong and where; the others pass and document an attack the
+verifier withstands (so that a regression is seen). Ground truth is the Function itself evaluated by CasADi in
+double precision at a double of the box (and, where it matters, the checkers' own 50/100-digit MPFR evaluation).
+"""
+
+import copy
+import json
+import math
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from wheelbot_cas.tape import interpreter
+from wheelbot_cas.verify import certificates, check_identity, check_inequality
+from wheelbot_cas.verify import checkers
+
+
+def _fn(name, box, build):
+    """A Function of the box's variables (named like them) with the one output ``build(v)``."""
+    v = {n: ca.SX.sym(n) for n in box}
+    return ca.Function(name, [v[n] for n in box], [ca.SX(build(v))], list(box), ["out"])
+
+
+def _at(f, box, point) -> float:
+    return float(f(*[point[n] for n in box]))
+
+
+def _hp(f, box, point, dps=50) -> float:
+    """``f`` at ``point`` in the checkers' own high-precision arithmetic (MPFR through gmpy2, or mpmath)."""
+    with interpreter.hp_context(dps):
+        return float(interpreter.evaluate_hp(f, [[point[n]] for n in box], dps=dps)[0][0])
+
+
+# -- signed zero on atan2's cut ------------------------------------------------------------------------------------
+#: C's atan2(±0, x < 0) is ±π: the side of the cut depends on the sign of a zero. CasADi's doubles and the checkers'
+#: MPFR (gmpy2 has signed zeros) follow C; the interval arithmetic (mpmath: one zero) and sympy read the tape in real
+#: arithmetic, where -(y − 0.3) and 0.3 − y are the same number 0 at y = 0.3 and atan2(0, x < 0) = π.
+CUT = {"x": (-2.0, -1.0), "y": (-1.0, 1.0)}
+SIGNED_ZERO = (
+    "signed zero on atan2's cut: at y = 0.3 the tape computes atan2(-0.0, x) = -pi (CasADi and the checkers' own "
+    "MPFR agree) where the interval arithmetic and sympy, which have one zero, read +pi; the atan2-only shortcut "
+    "(COVERAGE_ONLY_OPS: 'the side of the cut does not change the formula') and IntervalArithmetic._atan2's "
+    "'upper' case (y[0] == 0 taken as the closed upper half plane) are exact in real arithmetic but not for the "
+    "tape's IEEE zeros"
+)
+
+
+@pytest.mark.xfail(strict=True, reason=SIGNED_ZERO + " (identity proved although the sides differ by 2*pi)")
+def test_atan2_of_a_negated_zero_is_not_identical_to_atan2_of_a_positive_zero():
+    lhs = _fn("lhs", CUT, lambda v: ca.atan2(-(v["y"] - 0.3), v["x"]))
+    rhs = _fn("rhs", CUT, lambda v: ca.atan2(0.3 - v["y"], v["x"]))
+    p = {"x": -1.5, "y": 0.3}
+    assert _at(lhs, CUT, p) == -math.pi and _at(rhs, CUT, p) == math.pi  # ground truth (CasADi, doubles)
+    assert _hp(lhs, CUT, p) < 0 < _hp(rhs, CUT, p)  # … and the checkers' own 50-digit arithmetic
+    assert check_identity(lhs, rhs, CUT).verdict != "proved"
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason=SIGNED_ZERO + " (g <= 0 proved although g = pi at the box corner y = 0: the sampled violation, stable "
+    "at 50 and 100 digits, is dropped because interval arithmetic cannot certify it, and the prover then proves "
+    "the real-arithmetic reading)",
+)
+def test_a_violation_at_a_negated_zero_on_the_cut_is_not_proved_away():
+    box = {"x": (-2.0, -1.0), "y": (-1.0, 0.0)}
+    g = _fn("g", box, lambda v: -ca.atan2(-v["y"], v["x"]))
+    corner = {"x": -1.5, "y": 0.0}
+    assert _at(g, box, corner) == math.pi and _hp(g, box, corner, 100) > 3  # ground truth: g = π > 0 there
+    r = check_inequality(g, box)
+    assert r.verdict != "proved", r.evidence
+
+
+def test_atan2_on_the_cut_with_a_positive_zero_is_proved():
+    """The companion: 0.3 − y on both sides (the same zero) is a true identity, and proved."""
+    lhs = _fn("lhs", CUT, lambda v: ca.atan2(0.3 - v["y"], v["x"]))
+    rhs = _fn("rhs", CUT, lambda v: ca.atan2((0.3 - v["y"]) * 1.0, v["x"]))
+    assert check_identity(lhs, rhs, CUT).verdict in ("proved", "holds-numerically")
+
+
+def test_atan2_at_the_origin_with_signed_zeros_is_not_proved():
+    """atan2(y, −x) vs atan2(y, (1 − x) − 1) on the quadrant: C gives atan2(+0, −0) = π against atan2(+0, +0) = 0 at
+    the origin; the checker reads both as 0 there (its convention), but must not prove the slice it cannot certify."""
+    box = {"x": (0.0, 1.0), "y": (0.0, 1.0)}
+    lhs = _fn("lhs", box, lambda v: ca.atan2(v["y"], -v["x"]))
+    rhs = _fn("rhs", box, lambda v: ca.atan2(v["y"], (1 - v["x"]) - 1))
+    assert _at(lhs, box, {"x": 0.0, "y": 0.0}) != _at(rhs, box, {"x": 0.0, "y": 0.0})
+    assert check_identity(lhs, rhs, box).verdict != "proved"
+
+
+# -- certificate replay: a box resting on a lemma ---------------------------------------------------------------------
+@pytest.mark.xfail(
+    strict=True,
+    raises=pytest.fail.Exception,
+    reason="certificates._replay checks a lemma's domain only on the free variables (`for i in free`): a lemma "
+    "proving g <= 0 with the fixed input a = 2 is accepted for a box with a = 0.5, so a false g <= 0 replays",
+)
+def test_replay_rejects_a_lemma_about_another_value_of_a_fixed_input():
+    """A box may rest on a lemma certificate "about the same tape whose domain contains the box"; the containment
+    must hold for every input, the fixed ones included. Here the lemma proves x − a ≤ 0 with a = 2 and the doctored
+    certificate claims x − a ≤ 0 with a = 0.5 (false at x = 1) from it."""
+    x, a = ca.SX.sym("x"), ca.SX.sym("a")
+    g = ca.Function("g", [x, a], [x - a], ["x", "a"], ["out"])
+    true_dom = checkers.Domain("d", (("x", 0.0, 1.0), ("a", 2.0, 2.0)), lambda v: dict(v))
+    false_dom = checkers.Domain("d", (("x", 0.0, 1.0), ("a", 0.5, 0.5)), lambda v: dict(v))
+    with certificates.collect() as log:
+        assert checkers.check_inequality(g, true_dom).verdict == "proved"
+    lemma = json.loads(json.dumps(certificates.documents({"toy": log})["toy-0"]))
+    assert checkers.check_inequality(g, false_dom).verdict == "refuted"  # ground truth: the claim is false
+    G = false_dom.compose(g)
+    assert certificates.tape_hash(G) == lemma["tape_sha256"]  # the same tape: a is an input, its value the domain's
+    fake = copy.deepcopy(lemma)
+    fake.update(id="toy-1", index=1, domain=certificates._domain_text(false_dom), boxes=[{"cell": {}, "lemma": "toy-0"}])
+    with pytest.raises(certificates.ReplayError):
+        certificates.replay_certificate(fake, G, false_dom, resolve=lambda cid: lemma)
