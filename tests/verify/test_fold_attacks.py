@@ -117,3 +117,81 @@ def test_replay_rejects_a_lemma_about_another_value_of_a_fixed_input():
     fake.update(id="toy-1", index=1, domain=certificates._domain_text(false_dom), boxes=[{"cell": {}, "lemma": "toy-0"}])
     with pytest.raises(certificates.ReplayError):
         certificates.replay_certificate(fake, G, false_dom, resolve=lambda cid: lemma)
+
+
+# -- a box with an exact end: the samples must stay inside it -------------------------------------------------------
+#: x ∈ [π, 4] with π exact (README, "Check your own formula": a box end may be an ExactConstant). Its double
+#: fl(π) = 3.141592653589793 is *below* π, outside the box; Domain.points puts the box corners and face centres at
+#: the doubles of the ends, and the counterexample is certified at that double.
+OUTSIDE = (
+    "a box end that is an ExactConstant is sampled at its double: fl(pi) < pi lies outside x in [pi, 4], and the "
+    "checker certifies a 'counterexample' there (Domain.points uses float(lo); exact_point keeps the exact number "
+    "only for a fixed input; refute_at / violation never check that the point lies in the exact box)"
+)
+
+
+@pytest.mark.xfail(strict=True, reason=OUTSIDE + ": a true g <= 0 is refuted")
+def test_a_true_inequality_on_a_box_with_an_exact_lower_end_is_not_refuted():
+    from wheelbot_cas.verify import PI
+
+    x, p = ca.SX.sym("x"), ca.SX.sym("pi")
+    g = ca.Function("g", [x, p], [p - x], ["x", "pi"], ["out"])  # π − x ≤ 0 for every x ≥ π: true
+    r = check_inequality(g, {"x": (PI, 4.0), "pi": PI})
+    assert r.verdict != "refuted", r.evidence.get("counterexample")
+
+
+@pytest.mark.xfail(strict=True, reason=OUTSIDE + ": a true identity is refuted")
+def test_a_true_identity_on_a_box_with_an_exact_lower_end_is_not_refuted():
+    from wheelbot_cas.verify import PI
+
+    x, p = ca.SX.sym("x"), ca.SX.sym("pi")
+    lhs = ca.Function("lhs", [x, p], [ca.if_else(x >= p, 1, 0)], ["x", "pi"], ["out"])  # 1 on all of [π, 4]
+    rhs = ca.Function("rhs", [x, p], [ca.SX(1)], ["x", "pi"], ["out"])
+    r = check_identity(lhs, rhs, {"x": (PI, 4.0), "pi": PI})
+    assert r.verdict != "refuted", r.evidence.get("counterexample")
+
+
+def test_a_false_inequality_on_a_box_with_an_exact_end_is_refuted_inside():
+    """The companion: x − π − 0.5 ≤ 0 on [π, 4] is false at x = 4; the counterexample lies in the box."""
+    from wheelbot_cas.verify import PI
+
+    x, p = ca.SX.sym("x"), ca.SX.sym("pi")
+    g = ca.Function("g", [x, p], [x - p - 0.5], ["x", "pi"], ["out"])
+    r = check_inequality(g, {"x": (PI, 4.0), "pi": PI})
+    assert r.verdict == "refuted" and r.counterexample["x"] > math.pi
+
+
+# -- bad boxes: a clear error, never a verdict ----------------------------------------------------------------------
+@pytest.mark.xfail(
+    strict=True,
+    raises=pytest.fail.Exception,
+    reason="verify._domain accepts infinite ends (-inf <= inf): the samples are NaN, and g = x on (-inf, inf) comes "
+    "back 'refuted' with the fake evidence 'g > 0 on the whole box [inf, inf], which holds no double' (a monotone "
+    "face at x = +inf); a box end must be a finite number",
+)
+def test_an_infinite_box_end_is_a_clear_error():
+    g = _fn("g", {"x": 0}, lambda v: v["x"])
+    with pytest.raises(ValueError, match="x"):
+        check_inequality(g, {"x": (-math.inf, math.inf)})
+
+
+@pytest.mark.parametrize("lo, hi", [(1.0, -1.0), (math.nan, 1.0)])
+@pytest.mark.xfail(
+    strict=True,
+    raises=pytest.fail.Exception,
+    reason="checkers.Domain does not check its box: lo > hi gives 'refuted' (the samples lie in [hi, lo]) and a NaN "
+    "end 'inconclusive' instead of an error naming the variable (verify._domain checks this; Domain, used by every "
+    "claim, does not)",
+)
+def test_a_domain_with_a_reversed_or_nan_range_is_a_clear_error(lo, hi):
+    f = _fn("f", {"x": 0}, lambda v: v["x"])
+    g = _fn("g", {"x": 0}, lambda v: v["x"] * v["x"])
+    with pytest.raises(ValueError, match="x"):
+        checkers.check_identity(f, g, checkers.Domain("bad", (("x", lo, hi),), lambda v: dict(v)))
+
+
+def test_public_box_with_a_reversed_or_nan_range_is_a_clear_error():
+    f = _fn("f", {"x": 0}, lambda v: v["x"])
+    for r in ((1.0, -1.0), (math.nan, 1.0), (0.0, math.nan)):
+        with pytest.raises(ValueError, match="x"):
+            check_identity(f, f, {"x": r})
