@@ -195,3 +195,69 @@ def test_public_box_with_a_reversed_or_nan_range_is_a_clear_error():
     for r in ((1.0, -1.0), (math.nan, 1.0), (0.0, math.nan)):
         with pytest.raises(ValueError, match="x"):
             check_identity(f, f, {"x": r})
+
+
+# -- the replay's arb arithmetic: sin/cos of a large argument --------------------------------------------------------
+#: ArbIntervalArithmetic._periodic looks for the extrema of sin/cos in [lo, hi] at π·phase + 2πk for k between
+#: floor(float(lo.mid()) / (2·math.pi)) − 1 and ceil(float(hi.mid()) / (2·math.pi)) + 1: in doubles. At lo = 1e22 the
+#: double quotient is off by ~1e5 periods, so no candidate lies in [lo, hi] and the enclosure is the hull of the two
+#: endpoint values: sin on [1e22, 1e22 + 6] is "enclosed" in [−0.96, −0.85] although it reaches 0.9999995.
+LARGE_ARG = (
+    "arb_intervals.ArbIntervalArithmetic._periodic computes the period index k of the extrema in double "
+    "precision (float(x.mid()) / (2*math.pi)): for an argument near 1e22 it is off by ~1e5 periods and the "
+    "maximum of sin inside the interval is missed"
+)
+
+
+def _sin_far():
+    x = ca.SX.sym("x")
+    g = ca.Function("g", [x], [ca.sin(x + 1e22) - 0.9], ["x"], ["out"])  # max ≈ +0.1 on [0, 6]: false
+    dom = checkers.Domain("d", (("x", 0.0, 6.0),), lambda v: dict(v))
+    return g, dom, dom.compose(g)
+
+
+def _hp_max(G, lo, hi, n=600):
+    with interpreter.hp_context(50):
+        return max(
+            float(interpreter.evaluate_hp(G, [[lo + (hi - lo) * k / n]], dps=50)[0][0]) for k in range(n + 1)
+        )
+
+
+@pytest.mark.xfail(strict=True, reason=LARGE_ARG + " (the enclosure excludes values the tape takes)")
+def test_arb_encloses_sin_of_a_large_argument():
+    from wheelbot_cas.tape import arb_intervals
+
+    _, _, G = _sin_far()
+    assert _hp_max(G, 0.0, 6.0) > 0.09  # ground truth at 50 digits (1e22 + x is exact there)
+    hi = arb_intervals.enclose_arb(G, [(0.0, 6.0)])[0][0][1]
+    assert hi >= 0.09
+
+
+@pytest.mark.xfail(
+    strict=True,
+    raises=pytest.fail.Exception,
+    reason=LARGE_ARG + ": a doctored certificate (one cell, upper bound -1) of a false g <= 0 replays",
+)
+def test_replay_rejects_a_certificate_of_a_false_inequality_with_a_large_sine_argument():
+    g, dom, G = _sin_far()
+    assert _hp_max(G, 0.0, 6.0) > 0.09  # ground truth: g ≤ 0 is false
+    cert = {
+        "format": certificates.FORMAT,
+        "id": "toy-0",
+        "claim": "toy",
+        "index": 0,
+        "function": G.name(),
+        "statement": "g <= 0",
+        "tape_sha256": certificates.tape_hash(G),
+        "domain": certificates._domain_text(dom),
+        "prover": {"arithmetic": "doctored", "prec": 100},
+        "boxes": [{"cell": {}, "upper": certificates.dyadic_text(-1)}],
+    }
+    with pytest.raises(certificates.ReplayError):
+        certificates.replay_certificate(cert, G, dom)
+
+
+def test_the_prover_does_not_prove_the_false_inequality_with_a_large_sine_argument():
+    """mpmath's interval sine reduces the argument exactly: the prover itself is not fooled."""
+    g, dom, _ = _sin_far()
+    assert checkers.check_inequality(g, dom).verdict != "proved"
