@@ -282,3 +282,24 @@ def test_a_box_between_two_exact_ends_within_one_double_is_not_read_as_a_point()
     lhs = ca.Function("lhs", [x, p], [ca.if_else(x > p, 1, 0)], ["x", "pi"], ["out"])  # 1 on (π, π + 1e-20]
     rhs = ca.Function("rhs", [x, p], [ca.SX(0)], ["x", "pi"], ["out"])
     assert check_identity(lhs, rhs, {"x": (PI, hi), "pi": PI}).verdict != "proved"
+
+
+# -- smoothness: the branch beside a breakpoint ----------------------------------------------------------------------
+@pytest.mark.xfail(
+    strict=True,
+    reason="checkers.one_sided_derivatives reads 'the branch just right of the breakpoint' at b + 1e-6*max(1, |b|): "
+    "a branch narrower than that offset (here (0, 5e-7), where f = 1) is skipped, and a jump at b is 'proved' C^1 "
+    "(nothing checks that the branch at the offset is the one on all of (b, b + offset])",
+)
+def test_a_jump_next_to_the_breakpoint_is_not_proved_continuous():
+    x = ca.SX.sym("x")
+    f = ca.Function("f", [x], [ca.if_else(x <= 0, 0, ca.if_else(x < 5e-7, 1, 0))], ["x"], ["out"])
+    assert float(f(-1e-9)) == 0 and float(f(1e-9)) == 1  # ground truth: f jumps at 0
+    assert checkers.check_smoothness(f, "x", [0.0], {}, 0).verdict == "refuted"
+
+
+def test_a_jump_at_the_breakpoint_is_refuted():
+    """The companion: the same jump with the right-hand branch wider than the offset is refuted."""
+    x = ca.SX.sym("x")
+    f = ca.Function("f", [x], [ca.if_else(x <= 0, 0, 1)], ["x"], ["out"])
+    assert checkers.check_smoothness(f, "x", [0.0], {}, 0).verdict == "refuted"
