@@ -303,3 +303,17 @@ def test_a_jump_at_the_breakpoint_is_refuted():
     x = ca.SX.sym("x")
     f = ca.Function("f", [x], [ca.if_else(x <= 0, 0, 1)], ["x"], ["out"])
     assert checkers.check_smoothness(f, "x", [0.0], {}, 0).verdict == "refuted"
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="check_smoothness refutes whenever sympy.simplify(left - right) != 0: atan(1/2) + atan(1/3) - pi/4 does "
+    "not simplify, so a continuous f is 'refuted' with left_value == right_value in its own evidence (a refutation "
+    "needs the difference shown nonzero, e.g. enclosed away from 0)",
+)
+def test_a_continuous_join_that_sympy_cannot_simplify_is_not_refuted():
+    x = ca.SX.sym("x")
+    # atan(x/2) + atan(x/3) = atan(x) at x = 1 (both π/4): f is continuous at 1
+    f = ca.Function("f", [x], [ca.if_else(x <= 1, ca.atan(x / 2) + ca.atan(x / 3), ca.atan(x))], ["x"], ["out"])
+    assert abs(float(f(1.0)) - float(f(np.nextafter(1.0, 2.0)))) < 1e-15  # ground truth
+    assert checkers.check_smoothness(f, "x", [1.0], {}, 0).verdict != "refuted"
