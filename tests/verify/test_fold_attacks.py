@@ -317,3 +317,35 @@ def test_a_continuous_join_that_sympy_cannot_simplify_is_not_refuted():
     f = ca.Function("f", [x], [ca.if_else(x <= 1, ca.atan(x / 2) + ca.atan(x / 3), ca.atan(x))], ["x"], ["out"])
     assert abs(float(f(1.0)) - float(f(np.nextafter(1.0, 2.0)))) < 1e-15  # ground truth
     assert checkers.check_smoothness(f, "x", [1.0], {}, 0).verdict != "refuted"
+
+
+# -- NaN inside fmin: C's fmin(NaN, y) = y ---------------------------------------------------------------------------
+@pytest.mark.xfail(
+    strict=True,
+    reason="g = fmin(sqrt(x), 1) is 1 > 0 at every double of x in [-1, -0.5] (C's fmin drops the NaN; the checkers' "
+    "MPFR agrees at 50 and 100 digits), but certify_positive cannot enclose sqrt of a negative number, so the "
+    "stable violation is dropped (with the false note 'g > 0 at one precision only') and the verdict is "
+    "'holds-numerically'; where g's value rests on C's NaN rules it should be refuted or inconclusive",
+)
+def test_fmin_dropping_a_nan_is_not_holds_numerically():
+    box = {"x": (-1.0, -0.5)}
+    g = _fn("g", box, lambda v: ca.fmin(ca.sqrt(v["x"]), 1))
+    assert _at(g, box, {"x": -0.7}) == 1.0 and _hp(g, box, {"x": -0.7}) == 1.0  # ground truth
+    assert check_inequality(g, box).verdict in ("refuted", "inconclusive")
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="interpreter._RecordingArithmetic reads fmin(x, y) as x if x <= y else y: fmin(1, NaN) is NaN in the "
+    "checkers' high-precision arithmetic, 1 in C (and fmin(NaN, 1) is 1 in both)",
+)
+def test_fmin_argument_order_with_a_nan_is_c_s():
+    """C's fmin(1, NaN) is 1, like fmin(NaN, 1); the checkers' high-precision interpreter must agree with CasADi
+    whichever side the NaN is on."""
+    box = {"x": (-1.0, -0.5)}
+    first = _fn("g", box, lambda v: ca.fmin(ca.sqrt(v["x"]), 1))
+    second = _fn("g", box, lambda v: ca.fmin(1, ca.sqrt(v["x"])))
+    p = {"x": -0.7}
+    assert _at(first, box, p) == _at(second, box, p) == 1.0  # ground truth (CasADi)
+    assert _hp(first, box, p) == 1.0
+    assert _hp(second, box, p) == 1.0
