@@ -349,3 +349,23 @@ def test_fmin_argument_order_with_a_nan_is_c_s():
     assert _at(first, box, p) == _at(second, box, p) == 1.0  # ground truth (CasADi)
     assert _hp(first, box, p) == 1.0
     assert _hp(second, box, p) == 1.0
+
+
+# -- the reported counterexample must lie in the box ------------------------------------------------------------------
+@pytest.mark.xfail(
+    strict=True,
+    reason="the counterexample is shown rounded to 8 digits (checkers._point_dict: |v| < 1e-9 as 0) and kept when "
+    "it is a counterexample itself, without checking that the rounded point lies in the box: x = 0.12345678 is "
+    "reported for x in [0.123456781, 0.2], x = 0 for x in [1e-10, 0.2]",
+)
+@pytest.mark.parametrize("lo", [0.123456781, 1e-10])
+def test_a_refutation_reports_a_point_of_the_box(lo):
+    box = {"x": (lo, 0.2)}
+    g = _fn("g", box, lambda v: 0.5 - v["x"])  # false everywhere on the box
+    r = check_inequality(g, box)
+    assert r.verdict == "refuted"
+    assert lo <= r.counterexample["x"] <= 0.2, r.counterexample
+    lhs, rhs = _fn("lhs", box, lambda v: v["x"]), _fn("rhs", box, lambda v: v["x"] + 1)
+    r = check_identity(lhs, rhs, box)
+    assert r.verdict == "refuted"
+    assert lo <= r.counterexample["x"] <= 0.2, r.counterexample
