@@ -369,3 +369,26 @@ def test_a_refutation_reports_a_point_of_the_box(lo):
     r = check_identity(lhs, rhs, box)
     assert r.verdict == "refuted"
     assert lo <= r.counterexample["x"] <= 0.2, r.counterexample
+
+
+# -- an ExactConstant that is exactly 0 but not recognised as 0 by sympy -----------------------------------------------
+@pytest.mark.xfail(
+    strict=True,
+    reason="intervals._sympy_enclosure encloses an ExactConstant by sympy.N(e, digits) widened by one unit of prec "
+    "bits *relative* to the value: for atan(1/2) + atan(1/3) - pi/4 (exactly 0) N returns noise (2.8e-191 at 100 "
+    "bits, -5.5e-281 at 200, 2.1e-550 at 800), so every enclosure excludes 0 and a false g <= 0 is proved (the "
+    "50/100-digit samples, which read c as 0, see g = 0.5 and are dropped as 'not certified'); sympy's evalf with "
+    "strict=True, or arb ball arithmetic on the expression (arb_intervals.arb_enclosure), would enclose 0",
+)
+def test_a_hidden_zero_exact_constant_is_enclosed_with_its_value():
+    import sympy
+
+    from wheelbot_cas.verify import ExactConstant
+
+    zero = ExactConstant("c", sympy.atan(sympy.Rational(1, 2)) + sympy.atan(sympy.Rational(1, 3)) - sympy.pi / 4)
+    assert sympy.N(sympy.tan(zero.exact.args[0] + zero.exact.args[1]), 50) == 1  # ground truth: c = 0 exactly
+    x, c = ca.SX.sym("x"), ca.SX.sym("c")
+    # with c = 0, g = 0.5 > 0 everywhere: g ≤ 0 is false (the factor exp(1290) only magnifies a wrong enclosure)
+    g = ca.Function("g", [x, c], [0.5 - ca.fmin(ca.fabs(c) * ca.exp(1290 + x * x), 1)], ["x", "c"], ["out"])
+    r = check_inequality(g, {"x": (0.0, 1.0), "c": zero})
+    assert r.verdict != "proved", r.evidence
