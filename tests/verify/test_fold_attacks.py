@@ -386,7 +386,8 @@ def test_a_hidden_zero_exact_constant_is_enclosed_with_its_value():
     from wheelbot_cas.verify import ExactConstant
 
     zero = ExactConstant("c", sympy.atan(sympy.Rational(1, 2)) + sympy.atan(sympy.Rational(1, 3)) - sympy.pi / 4)
-    assert sympy.N(sympy.tan(zero.exact.args[0] + zero.exact.args[1]), 50) == 1  # ground truth: c = 0 exactly
+    half, third = sympy.atan(sympy.Rational(1, 2)), sympy.atan(sympy.Rational(1, 3))
+    assert sympy.expand_trig(sympy.tan(half + third)) == 1  # ground truth: the two angles (in (0, π/4)) sum to π/4
     x, c = ca.SX.sym("x"), ca.SX.sym("c")
     # with c = 0, g = 0.5 > 0 everywhere: g ≤ 0 is false (the factor exp(1290) only magnifies a wrong enclosure)
     g = ca.Function("g", [x, c], [0.5 - ca.fmin(ca.fabs(c) * ca.exp(1290 + x * x), 1)], ["x", "c"], ["out"])
