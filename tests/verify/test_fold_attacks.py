@@ -393,3 +393,23 @@ def test_a_hidden_zero_exact_constant_is_enclosed_with_its_value():
     g = ca.Function("g", [x, c], [0.5 - ca.fmin(ca.fabs(c) * ca.exp(1290 + x * x), 1)], ["x", "c"], ["out"])
     r = check_inequality(g, {"x": (0.0, 1.0), "c": zero})
     assert r.verdict != "proved", r.evidence
+
+
+# -- huge boxes: the samples overflow ---------------------------------------------------------------------------------
+@pytest.mark.xfail(
+    strict=True,
+    reason="Domain.points computes the centre as (lo + hi) / 2 and random points as lo + (hi - lo) * u: for x in "
+    "[1e308, 1.7e308] the centre is inf and for [-1e308, 1e308] every random point is inf, outside the box (a true "
+    "identity x = (3x - x)/2 ends 'inconclusive' there for a non-finite sample); lo / 2 + hi / 2 and "
+    "lo * (1 - u) + hi * u stay inside",
+)
+@pytest.mark.parametrize("lo, hi", [(1e308, 1.7e308), (-1e308, 1e308)])
+def test_domain_points_lie_in_a_huge_box(lo, hi):
+    pts = checkers.Domain("huge", (("x", lo, hi),), lambda v: dict(v)).points(50)
+    assert np.all((pts >= lo) & (pts <= hi)), pts[~((pts >= lo) & (pts <= hi))][:3]
+
+
+def test_a_true_identity_on_a_huge_box_is_never_refuted():
+    box = {"x": (1e308, 1.7e308)}
+    lhs, rhs = _fn("lhs", box, lambda v: v["x"]), _fn("rhs", box, lambda v: (3 * v["x"] - v["x"]) / 2)
+    assert check_identity(lhs, rhs, box).verdict != "refuted"
