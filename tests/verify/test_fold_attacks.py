@@ -16,8 +16,7 @@ import numpy as np
 import pytest
 
 from wheelbot_cas.tape import interpreter
-from wheelbot_cas.verify import certificates, check_identity, check_inequality
-from wheelbot_cas.verify import checkers
+from wheelbot_cas.verify import certificates, check_identity, check_inequality, checkers
 
 
 def _fn(name, box, build):
@@ -114,7 +113,9 @@ def test_replay_rejects_a_lemma_about_another_value_of_a_fixed_input():
     G = false_dom.compose(g)
     assert certificates.tape_hash(G) == lemma["tape_sha256"]  # the same tape: a is an input, its value the domain's
     fake = copy.deepcopy(lemma)
-    fake.update(id="toy-1", index=1, domain=certificates._domain_text(false_dom), boxes=[{"cell": {}, "lemma": "toy-0"}])
+    fake.update(
+        id="toy-1", index=1, domain=certificates._domain_text(false_dom), boxes=[{"cell": {}, "lemma": "toy-0"}]
+    )
     with pytest.raises(certificates.ReplayError):
         certificates.replay_certificate(fake, G, false_dom, resolve=lambda cid: lemma)
 
@@ -218,9 +219,7 @@ def _sin_far():
 
 def _hp_max(G, lo, hi, n=600):
     with interpreter.hp_context(50):
-        return max(
-            float(interpreter.evaluate_hp(G, [[lo + (hi - lo) * k / n]], dps=50)[0][0]) for k in range(n + 1)
-        )
+        return max(float(interpreter.evaluate_hp(G, [[lo + (hi - lo) * k / n]], dps=50)[0][0]) for k in range(n + 1))
 
 
 @pytest.mark.xfail(strict=True, reason=LARGE_ARG + " (the enclosure excludes values the tape takes)")
@@ -413,3 +412,52 @@ def test_a_true_identity_on_a_huge_box_is_never_refuted():
     box = {"x": (1e308, 1.7e308)}
     lhs, rhs = _fn("lhs", box, lambda v: v["x"]), _fn("rhs", box, lambda v: (3 * v["x"] - v["x"]) / 2)
     assert check_identity(lhs, rhs, box).verdict != "refuted"
+
+
+# -- a battery of identities with a known truth at kinks, integer boundaries and domain ends ---------------------------
+def _battery():
+    x, y = ca.SX.sym("x"), ca.SX.sym("y")
+    xy = {"y": (0.0, 1.0)}
+    trunc = ca.if_else(x / y >= 0, ca.floor(x / y), ca.ceil(x / y))
+    return (
+        x,
+        y,
+        [
+            # (name, lhs, rhs, box, true?)
+            ("floor = x - fmod(x, 1) for x >= 0", ca.floor(x), x - ca.fmod(x, 1), {"x": (0.0, 2.0), **xy}, True),
+            ("floor = x - fmod(x, 1) fails for x < 0", ca.floor(x), x - ca.fmod(x, 1), {"x": (-2.0, 2.0), **xy}, False),
+            ("ceil(x) = -floor(-x)", ca.ceil(x), -ca.floor(-x), {"x": (-2.0, 2.0), **xy}, True),
+            ("C's fmod is x - trunc(x/y) y", ca.fmod(x, y), x - y * trunc, {"x": (-3.0, 3.0), "y": (0.5, 2.0)}, True),
+            ("fmod(x, -y) = fmod(x, y)", ca.fmod(x, -y), ca.fmod(x, y), {"x": (-3.0, 3.0), "y": (0.5, 2.0)}, True),
+            ("pow(x, y) with y = 3 on negative x", ca.power(x, y), x * x * x, {"x": (-2.0, 2.0), "y": 3.0}, True),
+            ("pow(x, y) with y = 0.5 is sqrt", ca.power(x, y), ca.sqrt(x), {"x": (0.0, 2.0), "y": 0.5}, True),
+            ("sign(x) x = |x|", ca.sign(x) * x, ca.fabs(x), {"x": (-2.0, 2.0), **xy}, True),
+            ("sign(x)^2 = 1 fails at 0", ca.sign(x) ** 2, ca.SX(1), {"x": (-2.0, 2.0), **xy}, False),
+            (
+                "atan2 is odd in y off the cut",
+                ca.atan2(y, x) + ca.atan2(-y, x),
+                ca.SX(0),
+                {"x": (0.5, 2.0), "y": (-1.0, 1.0)},
+                True,
+            ),
+            ("sqrt(x^2) = |x|", ca.sqrt(x * x), ca.fabs(x), {"x": (-2.0, 2.0), **xy}, True),
+            ("fmin + fmax = x + y", ca.fmin(x, y) + ca.fmax(x, y), x + y, {"x": (-2.0, 2.0), "y": (-1.0, 1.0)}, True),
+            ("exp(log x) = x fails for x <= 0", ca.exp(ca.log(x)), x, {"x": (-1.0, 1.0), **xy}, False),
+            ("log(exp x) = x", ca.log(ca.exp(x)), x, {"x": (-1.0, 1.0), **xy}, True),
+            ("tanh(atanh x) = x", ca.tanh(ca.atanh(x)), x, {"x": (-0.9, 0.9), **xy}, True),
+            ("asin(sin x) = x fails beyond pi/2", ca.asin(ca.sin(x)), x, {"x": (-2.0, 2.0), **xy}, False),
+        ],
+    )
+
+
+@pytest.mark.parametrize("k", range(16))
+def test_battery_of_identities_at_kinks_and_integer_boundaries(k):
+    """Never proved when false, never refuted when true (these all get the right verdict: attacks that failed)."""
+    x, y, cases = _battery()
+    name, lhs, rhs, box, true = cases[k]
+    L = ca.Function("lhs", [x, y], [lhs], ["x", "y"], ["out"])
+    R = ca.Function("rhs", [x, y], [rhs], ["x", "y"], ["out"])
+    r = check_identity(L, R, box)
+    assert r.verdict != ("refuted" if true else "proved"), (name, r.verdict)
+    if not true:
+        assert r.verdict == "refuted", (name, r.verdict)
