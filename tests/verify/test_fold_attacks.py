@@ -461,3 +461,39 @@ def test_battery_of_identities_at_kinks_and_integer_boundaries(k):
     assert r.verdict != ("refuted" if true else "proved"), (name, r.verdict)
     if not true:
         assert r.verdict == "refuted", (name, r.verdict)
+
+
+def _inequalities():
+    x, y = ca.SX.sym("x"), ca.SX.sym("y")
+    u = {"y": (0.0, 1.0)}
+    return (
+        x,
+        y,
+        [
+            # (name, g, box, g <= 0 true?): jumps that a monotone face could step over, ties at a corner, tight maxima
+            ("fmod(x, 1) reaches 0.99 below 1", ca.fmod(x, 1) - 0.99, {"x": (0.0, 1.5), **u}, False),
+            ("fmod(x, 1) < 1", ca.fmod(x, 1) - 1, {"x": (0.0, 1.5), **u}, True),
+            ("x - floor(x) reaches 0.999", x - ca.floor(x) - 0.999, {"x": (-3.0, 3.0), **u}, False),
+            ("ceil(x) - x reaches 0.99", ca.ceil(x) - x - 0.99, {"x": (-2.0, 2.0), **u}, False),
+            ("sign(x) y reaches 1", ca.sign(x) * y - 0.5, {"x": (-1.0, 1.0), **u}, False),
+            ("a step at x = 0.3", ca.if_else(x > 0.3, 1, -1) + 0.1 * x, {"x": (-1.0, 1.0), **u}, False),
+            ("a product tight at its corner", x * y - 0.9999, {"x": (0.0, 1.0), **u}, False),
+            ("sqrt near its end", ca.sqrt(x) - 0.999, {"x": (0.0, 1.0), **u}, False),
+            ("x(1 - x) just above its max", x * (1 - x) - 0.2499999, {"x": (0.0, 1.0), **u}, False),
+            ("atan2 just below pi near the cut", ca.atan2(y, x) - 3.14, {"x": (-1.0, -0.5), **u}, False),
+            ("atan2 <= 3.2", ca.atan2(y, x) - 3.2, {"x": (-1.0, 1.0), "y": (-1.0, 1.0)}, True),
+            ("-|x - y| <= 0", -ca.fabs(x - y), {"x": (-1.0, 1.0), "y": (-1.0, 1.0)}, True),
+            ("x(1 - x) <= 1/4 + 1e-12", x * (1 - x) - 0.25 - 1e-12, {"x": (0.0, 1.0), **u}, True),
+        ],
+    )
+
+
+@pytest.mark.parametrize("k", range(13))
+def test_battery_of_inequalities_across_jumps_and_tight_maxima(k):
+    """Never proved when false, never refuted when true; the false ones are refuted (attacks that failed)."""
+    x, y, cases = _inequalities()
+    name, g, box, true = cases[k]
+    r = check_inequality(ca.Function("g", [x, y], [g], ["x", "y"], ["out"]), box)
+    assert r.verdict != ("refuted" if true else "proved"), (name, r.verdict)
+    if not true:
+        assert r.verdict == "refuted", (name, r.verdict)
