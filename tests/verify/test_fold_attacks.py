@@ -497,3 +497,28 @@ def test_battery_of_inequalities_across_jumps_and_tight_maxima(k):
     assert r.verdict != ("refuted" if true else "proved"), (name, r.verdict)
     if not true:
         assert r.verdict == "refuted", (name, r.verdict)
+
+
+# -- the mismatch threshold is relative to the largest value on the whole box ----------------------------------------
+@pytest.mark.xfail(
+    strict=True,
+    reason="check_identity measures |lhs - rhs| / max(|lhs|, |rhs|, 1e-12 * S) with S the largest |value| on the "
+    "whole box: a side that reaches 1e300 on x > 0.5 makes the floor 1e288, so lhs = 0, rhs = 1 on all of "
+    "[0, 0.5] is 'rounding noise' (max_rel_error '< 1e-30') and the verdict is holds-numerically; the interval "
+    "search uses the same global threshold (1e-30 * S)",
+)
+def test_a_difference_of_one_beside_huge_values_is_refuted():
+    box = {"x": (0.0, 1.0)}
+    big = lambda v: ca.if_else(v["x"] > 0.5, 1e300, 0)  # noqa: E731
+    lhs = _fn("lhs", box, lambda v: v["x"] + big(v))
+    rhs = _fn("rhs", box, lambda v: v["x"] + 1 + big(v))
+    assert _at(lhs, box, {"x": 0.25}) == 0.25 and _at(rhs, box, {"x": 0.25}) == 1.25  # ground truth
+    assert check_identity(lhs, rhs, box).verdict == "refuted"
+
+
+def test_a_difference_of_one_beside_large_values_is_refuted():
+    """The companion: with values up to 1e27 (the floor 1e15) the same difference is refuted."""
+    box = {"x": (0.0, 1.0)}
+    lhs = _fn("lhs", box, lambda v: v["x"] + 1e14 * ca.exp(30 * v["x"]))
+    rhs = _fn("rhs", box, lambda v: v["x"] + 1 + 1e14 * ca.exp(30 * v["x"]))
+    assert check_identity(lhs, rhs, box).verdict == "refuted"
