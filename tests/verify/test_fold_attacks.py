@@ -522,3 +522,26 @@ def test_a_difference_of_one_beside_large_values_is_refuted():
     lhs = _fn("lhs", box, lambda v: v["x"] + 1e14 * ca.exp(30 * v["x"]))
     rhs = _fn("rhs", box, lambda v: v["x"] + 1 + 1e14 * ca.exp(30 * v["x"]))
     assert check_identity(lhs, rhs, box).verdict == "refuted"
+
+
+DISPLAY = (
+    "checkers.one_sided_derivatives reads the branches with interpreter.to_sympy(f, values, reference=ref), whose "
+    "default constants='display' reads 0.1 as 1/10 and 3.1415926535897936 as pi (README: display constants are "
+    "for printing only); constants='exact' is what a proof needs"
+)
+
+
+@pytest.mark.xfail(strict=True, reason=DISPLAY + ": a continuous clamp at 0.1 is refuted (fl(0.1) vs 1/10)")
+def test_a_continuous_clamp_at_a_decimal_breakpoint_is_not_refuted():
+    x = ca.SX.sym("x")
+    f = ca.Function("f", [x], [ca.if_else(x <= 0.1, x, 0.1)], ["x"], ["out"])  # x up to 0.1, then the same 0.1
+    assert float(f(0.1)) == float(f(np.nextafter(0.1, 1.0))) == 0.1  # ground truth: no jump at the breakpoint
+    assert checkers.check_smoothness(f, "x", [0.1], {}, 0).verdict != "refuted"
+
+
+@pytest.mark.xfail(strict=True, reason=DISPLAY + ": a jump of one ulp at 1 is proved continuous (both sides 'pi')")
+def test_a_jump_of_one_ulp_is_not_proved_continuous():
+    x = ca.SX.sym("x")
+    f = ca.Function("f", [x], [ca.if_else(x <= 1, x * ca.pi, 3.1415926535897936)], ["x"], ["out"])
+    assert float(f(1.0)) != float(f(np.nextafter(1.0, 2.0)))  # ground truth: fl(π) on the left, one ulp more right
+    assert checkers.check_smoothness(f, "x", [1.0], {}, 0).verdict == "refuted"
