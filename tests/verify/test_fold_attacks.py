@@ -545,3 +545,23 @@ def test_a_jump_of_one_ulp_is_not_proved_continuous():
     f = ca.Function("f", [x], [ca.if_else(x <= 1, x * ca.pi, 3.1415926535897936)], ["x"], ["out"])
     assert float(f(1.0)) != float(f(np.nextafter(1.0, 2.0)))  # ground truth: fl(π) on the left, one ulp more right
     assert checkers.check_smoothness(f, "x", [1.0], {}, 0).verdict == "refuted"
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(
+    strict=True,
+    reason=DISPLAY + ": the paper's switch h (n = 2, 3) is 'proved' C^2 at chi_b, chi_a only because the tape's "
+    "ca.pi is read as pi; with its exact double the branches do not even meet (order_found -1)",
+)
+def test_the_switch_h_smoothness_proof_does_not_rest_on_display_constants():
+    import functools
+
+    from wheelbot_cas.graph.fields import switch_h
+
+    params = {"chi_a": 2.0, "chi_b": 1.0}
+    shown = checkers.check_smoothness(switch_h(2), "chi", [1.0, 2.0], params, 2).verdict
+    exact_read = functools.partial(interpreter.to_sympy, constants="exact")
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(interpreter, "to_sympy", exact_read)
+        exact = checkers.check_smoothness(switch_h(2), "chi", [1.0, 2.0], params, 2).verdict
+    assert shown == exact, (shown, exact)
