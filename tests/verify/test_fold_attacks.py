@@ -565,3 +565,21 @@ def test_the_switch_h_smoothness_proof_does_not_rest_on_display_constants():
         mp.setattr(interpreter, "to_sympy", exact_read)
         exact = checkers.check_smoothness(switch_h(2), "chi", [1.0, 2.0], params, 2).verdict
     assert shown == exact, (shown, exact)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="prove_inequality's monotone step replaces the box by the face at its upper end, which for an "
+    "ExactConstant end is the *outward enclosure* of pi (a point above pi, outside the box); g > 0 there counts "
+    "as a violated box, and its centre, the double above pi, is certified as the counterexample: a true "
+    "x^16 - pi^16 <= 0 on [3, pi] is refuted at x = 3.1415927",
+)
+def test_a_true_tight_inequality_up_to_an_exact_end_is_not_refuted():
+    import sympy
+
+    from wheelbot_cas.verify import PI, ExactConstant
+
+    x, q = ca.SX.sym("x"), ca.SX.sym("p16")
+    g = ca.Function("g", [x, q], [x**16 - q], ["x", "p16"], ["out"])  # max 0 at x = π: true
+    r = check_inequality(g, {"x": (3.0, PI), "p16": ExactConstant("p16", sympy.pi**16)})
+    assert r.verdict != "refuted", r.evidence.get("counterexample")
