@@ -583,3 +583,19 @@ def test_a_true_tight_inequality_up_to_an_exact_end_is_not_refuted():
     g = ca.Function("g", [x, q], [x**16 - q], ["x", "p16"], ["out"])  # max 0 at x = π: true
     r = check_inequality(g, {"x": (3.0, PI), "p16": ExactConstant("p16", sympy.pi**16)})
     assert r.verdict != "refuted", r.evidence.get("counterexample")
+
+
+@pytest.mark.xfail(
+    strict=True,
+    raises=pytest.fail.Exception,
+    reason="check_identity compares the outputs nonzero by nonzero (column-major) and never their shapes: a 4x1 "
+    "vector is 'proved' identical to the 2x2 matrix of the same entries (the docstring requires the same shape)",
+)
+def test_outputs_of_different_shapes_are_a_clear_error():
+    x, y = ca.SX.sym("x"), ca.SX.sym("y")
+    entries = ca.vertcat(x, y, x * y, y)
+    lhs = ca.Function("lhs", [x, y], [entries], ["x", "y"], ["out"])
+    rhs = ca.Function("rhs", [x, y], [ca.reshape(entries, 2, 2)], ["x", "y"], ["out"])
+    assert lhs.size_out(0) != rhs.size_out(0)  # ground truth: a 4x1 vector is not a 2x2 matrix
+    with pytest.raises(ValueError):
+        check_identity(lhs, rhs, {"x": (0.0, 1.0), "y": (0.0, 1.0)})
