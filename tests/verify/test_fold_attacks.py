@@ -599,3 +599,22 @@ def test_outputs_of_different_shapes_are_a_clear_error():
     assert lhs.size_out(0) != rhs.size_out(0)  # ground truth: a 4x1 vector is not a 2x2 matrix
     with pytest.raises(ValueError):
         check_identity(lhs, rhs, {"x": (0.0, 1.0), "y": (0.0, 1.0)})
+
+
+# -- floor/ceil of NaN or inf in the high-precision arithmetic --------------------------------------------------------
+@pytest.mark.xfail(
+    strict=True,
+    raises=(ValueError, OverflowError),
+    reason="interpreter.GmpyArithmetic's floor/ceil of a NaN or infinite mpfr raise (\"'mpz' does not support NaN\" / "
+    '"... Infinity") out of evaluate_hp, so check_identity / check_inequality crash on floor(sqrt(x)) or '
+    "ceil(log(x)) where x <= 0 is in the box; C gives NaN / -inf there (record None and return the value)",
+)
+@pytest.mark.parametrize("which", ["floor_sqrt_identity", "ceil_log_inequality"])
+def test_floor_or_ceil_of_an_undefined_value_gives_a_verdict(which):
+    box = {"x": (-1.0, 1.0)}
+    if which == "floor_sqrt_identity":
+        lhs = _fn("lhs", box, lambda v: ca.floor(ca.sqrt(v["x"])))
+        r = check_identity(lhs, _fn("rhs", box, lambda v: ca.SX(0)), box)
+    else:
+        r = check_inequality(_fn("g", box, lambda v: ca.ceil(ca.log(v["x"]))), box)
+    assert r.verdict != "proved"
