@@ -618,3 +618,20 @@ def test_floor_or_ceil_of_an_undefined_value_gives_a_verdict(which):
     else:
         r = check_inequality(_fn("g", box, lambda v: ca.ceil(ca.log(v["x"]))), box)
     assert r.verdict != "proved"
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="the same face outside the box, where no double lies: a true fmin(x^8 - pi^8, pi^8 + 1e-13 - x^8) <= 0 "
+    "on [3, pi] is refuted with counterexample None and the evidence 'g > 0 on the whole box, which holds no "
+    "double' (the box is the outward enclosure of pi, above the domain)",
+)
+def test_a_true_inequality_is_not_refuted_by_a_box_outside_the_domain():
+    import sympy
+
+    from wheelbot_cas.verify import PI, ExactConstant
+
+    x, q = ca.SX.sym("x"), ca.SX.sym("q")
+    g = ca.Function("g", [x, q], [ca.fmin(x**8 - q, q + 1e-13 - x**8)], ["x", "q"], ["out"])  # x⁸ ≤ π⁸ on [3, π]
+    r = check_inequality(g, {"x": (3.0, PI), "q": ExactConstant("q", sympy.pi**8)})
+    assert r.verdict != "refuted", r.evidence.get("counterexample")
