@@ -92,12 +92,8 @@ def test_atan2_at_the_origin_with_signed_zeros_is_not_proved():
 
 
 # -- certificate replay: a box resting on a lemma ---------------------------------------------------------------------
-@pytest.mark.xfail(
-    strict=True,
-    raises=pytest.fail.Exception,
-    reason="certificates._replay checks a lemma's domain only on the free variables (`for i in free`): a lemma "
-    "proving g <= 0 with the fixed input a = 2 is accepted for a box with a = 0.5, so a false g <= 0 replays",
-)
+#: found by this review (certificates._replay compared a lemma's domain on the free variables only); fixed on main
+#: in 2f2f80b: this is its regression test
 def test_replay_rejects_a_lemma_about_another_value_of_a_fixed_input():
     """A box may rest on a lemma certificate "about the same tape whose domain contains the box"; the containment
     must hold for every input, the fixed ones included. Here the lemma proves x − a ≤ 0 with a = 2 and the doctored
@@ -203,6 +199,7 @@ def test_public_box_with_a_reversed_or_nan_range_is_a_clear_error():
 #: floor(float(lo.mid()) / (2·math.pi)) − 1 and ceil(float(hi.mid()) / (2·math.pi)) + 1: in doubles. At lo = 1e22 the
 #: double quotient is off by ~1e5 periods, so no candidate lies in [lo, hi] and the enclosure is the hull of the two
 #: endpoint values: sin on [1e22, 1e22 + 6] is "enclosed" in [−0.96, −0.85] although it reaches 0.9999995.
+#: Found by this review; fixed on main in 2f2f80b (the period indices are computed in arb): regression tests.
 LARGE_ARG = (
     "arb_intervals.ArbIntervalArithmetic._periodic computes the period index k of the extrema in double "
     "precision (float(x.mid()) / (2*math.pi)): for an argument near 1e22 it is off by ~1e5 periods and the "
@@ -222,7 +219,6 @@ def _hp_max(G, lo, hi, n=600):
         return max(float(interpreter.evaluate_hp(G, [[lo + (hi - lo) * k / n]], dps=50)[0][0]) for k in range(n + 1))
 
 
-@pytest.mark.xfail(strict=True, reason=LARGE_ARG + " (the enclosure excludes values the tape takes)")
 def test_arb_encloses_sin_of_a_large_argument():
     from wheelbot_cas.tape import arb_intervals
 
@@ -232,11 +228,6 @@ def test_arb_encloses_sin_of_a_large_argument():
     assert hi >= 0.09
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=pytest.fail.Exception,
-    reason=LARGE_ARG + ": a doctored certificate (one cell, upper bound -1) of a false g <= 0 replays",
-)
 def test_replay_rejects_a_certificate_of_a_false_inequality_with_a_large_sine_argument():
     g, dom, G = _sin_far()
     assert _hp_max(G, 0.0, 6.0) > 0.09  # ground truth: g ≤ 0 is false
