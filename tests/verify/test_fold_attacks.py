@@ -669,3 +669,18 @@ def test_compose_keeps_x_over_x_when_two_inputs_are_one_variable():
     lhs, rhs = _ab("lhs", lambda a, b: a / b), _ab("rhs", lambda a, b: ca.SX(1))
     assert math.isnan(float(lhs(0.0, 0.0)))  # ground truth: 0/0 at x = 0
     assert checkers.check_identity(lhs, rhs, A_IS_B).verdict != "proved"
+
+
+def test_sqrt_of_a_square_that_rounds_below_zero_is_never_refuted():
+    """√((x − y)⁴ expanded) ≡ (x − y)²: at x = y the expanded quartic needs more bits than the samples carry, so it
+    may round below 0 (√ of a tiny negative); the true identity and −√q ≤ 0 must never be refuted for it."""
+    box = {"x": (0.1, 0.3), "y": (0.1, 0.3)}
+
+    def q(v):
+        x, y = v["x"], v["y"]
+        return x**4 - 4 * x**3 * y + 6 * x**2 * y**2 - 4 * x * y**3 + y**4
+
+    lhs = _fn("lhs", box, lambda v: ca.sqrt(q(v)))
+    rhs = _fn("rhs", box, lambda v: (v["x"] - v["y"]) ** 2)
+    assert check_identity(lhs, rhs, box).verdict != "refuted"
+    assert check_inequality(_fn("g", box, lambda v: -ca.sqrt(q(v))), box).verdict != "refuted"
