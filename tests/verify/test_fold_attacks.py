@@ -576,13 +576,9 @@ def test_a_true_tight_inequality_up_to_an_exact_end_is_not_refuted():
     assert r.verdict != "refuted", r.evidence.get("counterexample")
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=pytest.fail.Exception,
-    reason="check_identity compares the outputs nonzero by nonzero (column-major) and never their shapes: a 4x1 "
-    "vector is 'proved' identical to the 2x2 matrix of the same entries (the docstring requires the same shape)",
-)
 def test_outputs_of_different_shapes_are_a_clear_error():
+    """check_identity compared the outputs nonzero by nonzero (column-major) and never their shapes: a 4x1 vector was
+    'proved' identical to the 2x2 matrix of the same entries (found in review; now a ValueError naming the shapes)."""
     x, y = ca.SX.sym("x"), ca.SX.sym("y")
     entries = ca.vertcat(x, y, x * y, y)
     lhs = ca.Function("lhs", [x, y], [entries], ["x", "y"], ["out"])

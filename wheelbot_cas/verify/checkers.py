@@ -186,6 +186,23 @@ class Domain:
         }
 
 
+def _same_outputs(lhs: ca.Function, rhs: ca.Function) -> None:
+    """Both sides have the same outputs: number, shapes and sparsity (entries are compared nonzero by nonzero,
+    so a 4×1 vector must not pass for the 2×2 matrix of the same entries — found in review)."""
+    if lhs.n_out() != rhs.n_out():
+        raise ValueError(f"lhs {lhs.name()} has {lhs.n_out()} outputs, rhs {rhs.name()} {rhs.n_out()}")
+    for i in range(lhs.n_out()):
+        a, b = lhs.sparsity_out(i), rhs.sparsity_out(i)
+        if a.size() != b.size():
+            raise ValueError(
+                f"output {i} ({lhs.name_out(i)}): lhs is {a.size1()}x{a.size2()}, rhs {b.size1()}x{b.size2()}"
+            )
+        if a != b:
+            raise ValueError(
+                f"output {i} ({lhs.name_out(i)}): lhs and rhs have different sparsity patterns (densify both sides)"
+            )
+
+
 def eval_float(F: ca.Function, pts: np.ndarray) -> list[np.ndarray]:
     """Outputs of ``F`` (scalar inputs) at every row of ``pts``; one (n_pts, nnz) array per output."""
     Fm = F.map(pts.shape[0])
@@ -595,6 +612,7 @@ def check_identity(
        difference is not 0 at the box's centre makes the verdict ``inconclusive``;
        otherwise ``holds-numerically``, with the undecided volume in the evidence.
     """
+    _same_outputs(lhs, rhs)
     J = joint(domain.compose(lhs), domain.compose(rhs))
     pts = domain.points(n_points, seed)
     lf, rf = eval_float(J, pts)
