@@ -1669,28 +1669,322 @@ def check_inequality(
 
 
 # ---------------------------------------------------------------------------
-def one_sided_derivatives(f: ca.Function, var: str, point, params: dict, order: int, side: int, offset=1e-6):
-    """Exact derivatives 0 … ``order`` of the branch of ``f`` active just ``side`` (±1) of ``point``.
+class UnsettledBranch(ValueError):
+    """A step of a smoothness proof that could not be settled exactly (the message says which and why)."""
 
-    The branch expression comes from the tape (branches resolved at point + side·offset),
-    is differentiated by sympy in ``var`` and evaluated at ``point``; the other inputs
-    are the exact numbers ``params``.
+
+#: derivatives of a branch condition tried at a breakpoint before its one-sided sign is given up
+SIGN_ORDERS = 8
+#: bits of the arb enclosures that decide the sign of an exact number (the last one also bounds an undecided one)
+SIGN_PRECS = (128, 1024)
+#: functions analytic on the whole real line (a branch built of them and + − × needs no domain check)
+_ENTIRE = (sympy.exp, sympy.sin, sympy.cos, sympy.atan, sympy.sinh, sympy.cosh, sympy.tanh, sympy.asinh, sympy.erf)
+
+
+def _short(e, n: int = 120) -> str:
+    s = str(e)
+    return s if len(s) <= n else s[: n - 1] + "…"
+
+
+def _exact_input(name: str, params: dict):
+    """The exact number an input stands for: an :class:`interpreter.ExactConstant`'s ``exact``, else its double."""
+    if name not in params:
+        raise ValueError(f"check_smoothness: no value for the input {name!r} in params (has {sorted(params)})")
+    v = params[name]
+    if isinstance(v, interpreter.ExactConstant):
+        return v.exact
+    return interpreter.exact_constant(float(v))
+
+
+def _number_sign(c) -> tuple:
+    """``(sign, how, bound)`` of an exact real number ``c`` (a sympy expression without symbols).
+
+    ``sign`` is 1 or −1 when an arb enclosure of ``c`` (:data:`SIGN_PRECS` bits) lies on one side of
+    0, 0 when sympy shows ``c`` = 0 (:func:`is_zero`, the enclosure showing ``c`` real and finite), and
+    None when neither: ``bound`` is then ``max |enclosure|`` (a float; None when ``c`` cannot be enclosed,
+    e.g. complex, infinite or a function without an arb rule), ``how`` says why.
     """
-    x = sympy.Symbol(var, real=True)
-    p_exact = interpreter.exact_constant(float(point))
-    values, ref = [], []
-    for i in range(f.n_in()):
-        name = f.name_in(i)
-        if name == var:
-            values.append([x])
-            ref.append([float(point) + side * offset * max(1.0, abs(float(point)))])
+    from wheelbot_cas.tape import arb_intervals
+
+    c = sympy.sympify(c)
+    if c.free_symbols:
+        return None, f"{_short(c)} is not a number (free symbols {sorted(map(str, c.free_symbols))})", None
+    if c.is_Rational:
+        return int(sympy.sign(c)), "exact rational", None
+    if c.has(sympy.nan, sympy.zoo, sympy.oo, -sympy.oo, sympy.I):
+        return None, f"{_short(c)} is not a finite real number", None
+    enc = None
+    for prec in SIGN_PRECS:
+        enc = arb_intervals.arb_enclosure(c, prec)
+        if enc is arb_intervals.UNDEFINED:
+            return None, f"{_short(c)} has no arb enclosure (not finite and real, or no arb rule)", None
+        lo, hi = enc
+        if lo > 0:
+            return 1, f"enclosure > 0 at {prec} bits", None
+        if hi < 0:
+            return -1, f"enclosure < 0 at {prec} bits", None
+    zero, how = is_zero(c)
+    if zero:
+        return 0, how, None
+    bound = max(abs(arb_intervals.to_fraction(enc[0])), abs(arb_intervals.to_fraction(enc[1])))
+    return None, f"{_short(c)}: its enclosure at {SIGN_PRECS[-1]} bits holds 0 and sympy does not show it is 0", bound
+
+
+def _settled_sign(c, what: str) -> int:
+    s, how, _ = _number_sign(c)
+    if s is None:
+        raise UnsettledBranch(f"{what}: {how}")
+    return s
+
+
+def _require_analytic(e, x, b, what: str) -> None:
+    """Raise :class:`UnsettledBranch` unless ``e`` is analytic on an open interval around ``x = b``.
+
+    Every operation on ``x`` must be at an interior point of its domain at ``b`` (decided exactly,
+    :func:`_number_sign`): + − × and :data:`_ENTIRE` functions anywhere, an integer power ≥ 0
+    anywhere, a negative one of a base ≠ 0, any other power of a base > 0, log of > 0, |u| of u ≠ 0,
+    tan where cos ≠ 0, asin/acos/atanh of |u| < 1, acosh of > 1; anything else is not known analytic.
+    Then every derivative of ``e`` is continuous at ``b``: its one-sided limits are its values there.
+    """
+    seen: set = set()
+    stack = [sympy.sympify(e)]
+
+    def at(u):
+        return u.xreplace({x: b})
+
+    def need(cond, why):
+        s = _settled_sign(cond, f"{what}: {why}")
+        if s <= 0:
+            raise UnsettledBranch(f"{what}: {why} fails at the breakpoint ({_short(cond)} is not > 0)")
+
+    while stack:
+        node = stack.pop()
+        if node in seen or x not in node.free_symbols:
+            continue
+        seen.add(node)
+        stack.extend(node.args)
+        if node.is_Symbol or node.is_Add or node.is_Mul or node.func in _ENTIRE:
+            continue
+        u = node.args[0] if node.args else None
+        if node.is_Pow:
+            base, p = node.args
+            if p.is_Integer:
+                if p < 0:
+                    need(at(base) ** 2, f"a division by {_short(base, 60)}, which is 0")
+            else:
+                need(at(base), f"the power {_short(node, 60)} of a base that is not positive")
+        elif node.func == sympy.log:
+            need(at(u), f"log of {_short(u, 60)}, not positive")
+        elif node.func == sympy.Abs:
+            need(at(u) ** 2, f"|{_short(u, 60)}| at 0")
+        elif node.func == sympy.tan:
+            need(sympy.cos(at(u)) ** 2, f"tan at a pole ({_short(u, 60)})")
+        elif node.func in (sympy.asin, sympy.acos, sympy.atanh):
+            need(1 - at(u) ** 2, f"{node.func.__name__} of {_short(u, 60)}, not inside (−1, 1)")
+        elif node.func == sympy.acosh:
+            need(at(u) - 1, f"acosh of {_short(u, 60)}, not > 1")
         else:
-            values.append([interpreter.exact_constant(float(params[name]))])
-            ref.append([float(params[name])])
-    expr = interpreter.to_sympy(f, values, reference=ref)[0][0]
-    out = []
-    for j in range(order + 1):
-        out.append(sympy.simplify(sympy.diff(expr, x, j).subs(x, p_exact)))
+            raise UnsettledBranch(f"{what}: {node.func.__name__} is not an operation known analytic ({_short(node)})")
+
+
+def _side_sign(g, x, b, side: int, what: str) -> int:
+    """The sign of ``g`` on a one-sided neighbourhood of ``b``: (b, b + δ] (side 1), [b − δ, b) (−1), {b} (0).
+
+    Exact: ``g`` analytic at ``b`` (:func:`_require_analytic`) has the sign of its first nonzero
+    derivative g⁽ᵐ⁾(b) times side^m there (at most :data:`SIGN_ORDERS`); 0 when sympy shows g ≡ 0.
+    """
+    g = sympy.sympify(g)
+    if x not in g.free_symbols:
+        return _settled_sign(g, what)
+    if side == 0:
+        return _settled_sign(g.xreplace({x: b}), f"{what} at the breakpoint")
+    _require_analytic(g, x, b, what)
+    d = g
+    for m in range(SIGN_ORDERS + 1):
+        s = _settled_sign(d.xreplace({x: b}), f"{what} (derivative {m} at the breakpoint)")
+        if s:
+            return s * side**m
+        d = sympy.diff(d, x)
+    if is_zero(g)[0]:
+        return 0
+    raise UnsettledBranch(f"{what}: {_short(g)} and its first {SIGN_ORDERS} derivatives vanish at the breakpoint")
+
+
+class _OneSidedArithmetic:
+    """Exact symbolic arithmetic on a tape whose every branch is decided on one side of a point.
+
+    Values are sympy expressions in ``x`` (the other inputs exact numbers). Each comparison,
+    ``fmin``/``fmax``/``fabs``/``sign``, ``if_else_zero``, ``floor``/``ceil`` and ``atan2`` is
+    decided by the exact sign of its operand expression on the one-sided neighbourhood of ``b``
+    (:func:`_side_sign`), not at a sample point: the result is the branch of the whole
+    neighbourhood, however narrow the branch. Tape constants are their doubles' exact values
+    (:func:`interpreter.exact_constant`). ``decided`` counts the decisions; ``fmod`` is not decided.
+    """
+
+    def __init__(self, x, b, side: int):
+        self.x, self.b, self.side = x, b, side
+        self.decided = 0
+        self._cache: dict = {}
+        self._const = interpreter.exact_constant
+        t = dict(interpreter.SympyArithmetic(interpreter.exact_constant).table)
+        one, zero = sympy.Integer(1), sympy.Integer(0)
+
+        def flag(v):
+            return one if v else zero
+
+        t[ca.OP_LT] = lambda a, c: flag(self.sign(a - c, "a < b") < 0)
+        t[ca.OP_LE] = lambda a, c: flag(self.sign(a - c, "a <= b") <= 0)
+        t[ca.OP_EQ] = lambda a, c: flag(self.sign(a - c, "a == b") == 0)
+        t[ca.OP_NE] = lambda a, c: flag(self.sign(a - c, "a != b") != 0)
+        t[ca.OP_NOT] = lambda a: flag(self.sign(a, "not") == 0)
+        t[ca.OP_AND] = lambda a, c: flag(self.sign(a, "and") != 0 and self.sign(c, "and") != 0)
+        t[ca.OP_OR] = lambda a, c: flag(self.sign(a, "or") != 0 or self.sign(c, "or") != 0)
+        t[ca.OP_FABS] = lambda a: a if self.sign(a, "fabs") >= 0 else -a
+        t[ca.OP_SIGN] = lambda a: sympy.Integer(self.sign(a, "sign"))
+        t[ca.OP_IF_ELSE_ZERO] = lambda c, a: a if self.sign(c, "if_else condition") != 0 else zero
+        t[ca.OP_FMIN] = lambda a, c: a if self.sign(a - c, "fmin") <= 0 else c
+        t[ca.OP_FMAX] = lambda a, c: a if self.sign(a - c, "fmax") >= 0 else c
+        t[ca.OP_FLOOR] = self._floor
+        t[ca.OP_CEIL] = lambda a: -self._floor(-a)
+        t[ca.OP_FMOD] = self._fmod
+        t[ca.OP_ATAN2] = self._atan2
+        self.table = t
+
+    def const(self, c):
+        return self._const(c)
+
+    def sign(self, g, what: str) -> int:
+        g = sympy.sympify(g)
+        if g not in self._cache:
+            self._cache[g] = _side_sign(g, self.x, self.b, self.side, f"branch condition ({what}) on {_short(g, 80)}")
+            self.decided += 1
+        return self._cache[g]
+
+    def _floor(self, a):
+        from wheelbot_cas.tape import arb_intervals
+
+        enc = arb_intervals.arb_enclosure(sympy.sympify(a).xreplace({self.x: self.b}))
+        if enc is arb_intervals.UNDEFINED:
+            raise UnsettledBranch(f"floor of {_short(a)}: no enclosure at the breakpoint")
+        k0 = math.floor(arb_intervals.to_fraction(enc[0]))
+        for k in range(k0 - 1, math.ceil(arb_intervals.to_fraction(enc[1])) + 1):
+            if self.sign(a - k, "floor") >= 0 and self.sign(a - k - 1, "floor") < 0:
+                return sympy.Integer(k)
+        raise UnsettledBranch(f"floor of {_short(a)}: no integer settled on the side of the breakpoint")
+
+    def _fmod(self, a, c):
+        raise UnsettledBranch("fmod in the tape: its branches are not decided by the smoothness checker")
+
+    def _atan2(self, y, x_):
+        pi, at = sympy.pi, sympy.atan
+        x0 = _settled_sign(sympy.sympify(x_).xreplace({self.x: self.b}), "atan2: x at the breakpoint")
+        y0 = _settled_sign(sympy.sympify(y).xreplace({self.x: self.b}), "atan2: y at the breakpoint")
+        if x0 == 0 and y0 != 0:  # off the cut with x = 0 at b: the form analytic there
+            return y0 * pi / 2 - at(x_ / y)
+        sx, sy = self.sign(x_, "atan2 x"), self.sign(y, "atan2 y")
+        if sx > 0:
+            return at(y / x_)
+        if sx < 0:
+            return at(y / x_) + (pi if sy >= 0 else -pi)
+        return {1: pi / 2, -1: -pi / 2, 0: sympy.Integer(0)}[sy]
+
+
+def _branch_expression(f: ca.Function, var: str, point, params: dict, side: int):
+    """``(x, b, expr, decided)``: the branch of output 0 of ``f`` on the ``side`` (±1, 0 = at) of ``point``."""
+    x = sympy.Symbol(var, real=True)
+    b = point.exact if isinstance(point, interpreter.ExactConstant) else interpreter.exact_constant(float(point))
+    if var not in list(f.name_in()):
+        raise ValueError(f"check_smoothness: {f.name()} has no input {var!r} (inputs {list(f.name_in())})")
+    values = [[x] if f.name_in(i) == var else [_exact_input(f.name_in(i), params)] for i in range(f.n_in())]
+    arith = _OneSidedArithmetic(x, b, side)
+    t = interpreter.tape(f)
+    expr = sympy.sympify(t.dense(arith, t.evaluate(arith, values))[0][0])
+    return x, b, expr, arith.decided
+
+
+def one_sided_derivatives(f: ca.Function, var: str, point, params: dict, order: int, side: int):
+    """Exact one-sided limits of the derivatives 0 … ``order`` of ``f`` in ``var`` at ``point`` (``side`` ±1).
+
+    The branch of the tape on the whole one-sided neighbourhood of ``point`` is found exactly
+    (:class:`_OneSidedArithmetic`: every branch condition's sign there settled from its exact
+    expression and its derivatives at ``point``; tape constants are their doubles, an input
+    given as an :class:`interpreter.ExactConstant`, such as π, its exact number). The branch must
+    be analytic at ``point`` (:func:`_require_analytic`), so its derivatives there, by sympy, are
+    the one-sided limits of f's. ``point`` is its double's exact value (or an ExactConstant's).
+
+    Raises
+    ------
+    UnsettledBranch
+        When a branch condition, or the branch's analyticity, cannot be settled exactly.
+    """
+    if side not in (-1, 1):
+        raise ValueError(f"one_sided_derivatives: side must be -1 or 1, got {side!r}")
+    x, b, expr, _ = _branch_expression(f, var, point, params, side)
+    _require_analytic(expr, x, b, f"the branch {'right' if side > 0 else 'left'} of {point}")
+    out, d = [], expr
+    for _ in range(order + 1):
+        out.append(d.xreplace({x: b}))
+        d = sympy.diff(d, x)
+    return out
+
+
+def _compare_exact(a, c) -> tuple:
+    """``("equal" | "different" | "undecided", how, bound)`` of two exact numbers (:func:`_number_sign`)."""
+    s, how, bound = _number_sign(sympy.sympify(a - c))
+    if s == 0:
+        return "equal", how, None
+    if s is None:
+        return "undecided", how, bound
+    return "different", how, None
+
+
+def _shown(v) -> str:
+    """An exact value as text (simplified when small; the comparisons use the value itself)."""
+    return str(sympy.simplify(v) if sympy.count_ops(v) <= SIMPLIFY_MAX_OPS else v)
+
+
+def _breakpoint_check(f, var, b, params, claimed_order: int, dps: int) -> dict:
+    """One breakpoint of :func:`check_smoothness`: what is proved, refuted and undecided there."""
+    import mpmath
+
+    out = {"breakpoint": num(b)}
+    try:
+        x, b_exact, at, _ = _branch_expression(f, var, b, params, 0)
+        at = at.xreplace({x: b_exact})
+        left = one_sided_derivatives(f, var, b, params, claimed_order + 1, -1)
+        right = one_sided_derivatives(f, var, b, params, claimed_order + 1, +1)
+    except UnsettledBranch as exc:
+        out.update(continuous_derivatives=None, unsettled=str(exc))
+        return out
+    out["value"] = _shown(at)
+    out["left"] = [_shown(v) for v in left]
+    out["right"] = [_shown(v) for v in right]
+    sides = (("left", left), ("right", right))
+    # (label, derivative order, (name, a), (name, c)): f(b) against both one-sided limits, then f^(j) left vs right
+    pairs = [(f"f(b) vs its {w} limit", 0, ("value_at_breakpoint", at), (f"{w}_limit", v[0])) for w, v in sides]
+    pairs += [
+        (f"derivative {j}: left vs right limit", j, ("left", a), ("right", c))
+        for j, (a, c) in enumerate(zip(left, right, strict=True))
+    ]
+    k, open_ = claimed_order + 1, None
+    for label, j, (na, a), (nc, c) in pairs:
+        state, how, bound = _compare_exact(a, c)
+        if state == "equal":
+            continue
+        k = min(k, j - 1)
+        entry = {"at": label, "derivative": j, na: _shown(a), nc: _shown(c), "how": how}
+        entry[f"{na}_value"], entry[f"{nc}_value"] = num(sympy.N(a, dps)), num(sympy.N(c, dps))
+        if state == "different":
+            out.setdefault("jump", entry)
+        else:
+            entry["difference_bound"] = (
+                None if bound is None else mpmath.nstr(mpmath.mpf(bound.numerator) / bound.denominator, 3)
+            )
+            if open_ is None:
+                open_ = entry
+    out["continuous_derivatives"] = k
+    if open_ is not None and (open_["derivative"] <= claimed_order):
+        out["undecided"] = open_
     return out
 
 
@@ -1703,50 +1997,54 @@ def check_smoothness(
     *,
     dps: int = 50,
 ) -> Result:
-    """Check that ``f`` is C^claimed_order in ``var`` across each breakpoint.
+    """Check that ``f`` is C^claimed_order in ``var`` across each breakpoint (the other inputs fixed).
 
-    At every breakpoint the one-sided derivatives 0 … claimed_order + 1 of the branches
-    left and right are computed exactly (:func:`one_sided_derivatives`). The order of
-    continuity found is the largest k with equal derivatives 0 … k at every breakpoint.
-    ``proved`` when k ≥ claimed_order (exact equality), ``refuted`` otherwise, naming the
-    breakpoint, the derivative order and both one-sided values.
+    At every breakpoint b the branch of the tape on each one-sided neighbourhood of b is found
+    exactly (:func:`one_sided_derivatives`: every branch condition's sign there is settled from its
+    exact expression, however narrow the branch), and so is f(b). f is C^k across b when f(b) and
+    the one-sided limits of f, f', …, f⁽ᵏ⁾ agree (by the mean value theorem, the derivatives then
+    exist at b). Tape constants are their doubles' exact values; a claim about π passes it as an
+    input set to :data:`interpreter.PI` (``params``), and a breakpoint may be an
+    :class:`interpreter.ExactConstant` too.
+
+    ``proved`` when, at every breakpoint, f(b) and the derivatives 0 … claimed_order are shown equal
+    exactly (:func:`is_zero`); ``refuted`` when a difference is shown nonzero (an arb enclosure away
+    from 0) for some order ≤ claimed_order, naming the breakpoint, the order and both values;
+    ``holds-numerically`` when the only open differences are enclosed within 2^-1000-ish of 0 but not
+    shown 0; ``inconclusive`` when a branch condition, the analyticity of a branch or a difference
+    cannot be settled (the reason is in the evidence). ``order_found`` is the largest k with
+    derivatives 0 … k shown equal at every breakpoint (−1: f itself is not shown continuous; None:
+    a breakpoint is unsettled), checked up to claimed_order + 1.
     """
-    per_bp = []
-    order_found = claimed_order + 1
-    first_jump = None
-    for b in breakpoints:
-        left = one_sided_derivatives(f, var, b, params, claimed_order + 1, -1)
-        right = one_sided_derivatives(f, var, b, params, claimed_order + 1, +1)
-        k_here = claimed_order + 1
-        for j, (a, c) in enumerate(zip(left, right, strict=True)):
-            if sympy.simplify(a - c) != 0:
-                k_here = j - 1
-                if first_jump is None or j - 1 < order_found:
-                    first_jump = {"breakpoint": num(b), "derivative": j, "left": str(a), "right": str(c)}
-                    first_jump["left_value"] = num(sympy.N(a, dps))
-                    first_jump["right_value"] = num(sympy.N(c, dps))
-                break
-        order_found = min(order_found, k_here)
-        per_bp.append(
-            {
-                "breakpoint": num(b),
-                "continuous_derivatives": k_here,
-                "left": [str(v) for v in left],
-                "right": [str(v) for v in right],
-            }
-        )
+    per_bp = [_breakpoint_check(f, var, b, params, claimed_order, dps) for b in breakpoints]
+    ks = [p["continuous_derivatives"] for p in per_bp]
+    order_found = None if None in ks else min(ks)
     ev = {
         "variable": var,
-        "params": {k: num(v) for k, v in params.items()},
+        "params": {k: (v.name if isinstance(v, interpreter.ExactConstant) else num(v)) for k, v in params.items()},
         "claimed_order": claimed_order,
         "order_found": order_found,
         "breakpoints": per_bp,
-        "method": "branch expressions from the tape; sympy derivatives evaluated exactly at the breakpoint",
+        "method": "the tape's branch on each side of a breakpoint, every branch condition's sign there settled "
+        "exactly (tape constants are their doubles); sympy derivatives at the breakpoint, differences shown 0 by "
+        "sympy or nonzero by arb enclosures",
     }
-    if order_found >= claimed_order:
+    jumps = [
+        p["jump"] | {"breakpoint": p["breakpoint"]}
+        for p in per_bp
+        if p.get("jump", {}).get("derivative", 99) <= claimed_order
+    ]
+    if jumps:
+        ev["counterexample"] = min(jumps, key=lambda e: e["derivative"])
+        return Result("refuted", ev)
+    if order_found is not None and order_found >= claimed_order:
         return Result("proved", ev)
-    ev["counterexample"] = first_jump
-    return Result("refuted", ev)
+    open_ = [p.get("unsettled") or p.get("undecided") for p in per_bp]
+    ev["not_proved"] = next(o for o in open_ if o)
+    numeric = all(
+        "unsettled" not in p and p.get("undecided", {}).get("difference_bound", 0) is not None for p in per_bp
+    )
+    return Result("holds-numerically" if numeric else "inconclusive", ev)
 
 
 # ---------------------------------------------------------------------------
