@@ -12,6 +12,7 @@ from wheelbot_cas.verify import checkers
 from wheelbot_cas.verify.claims.common import (
     BAND,
     PI,
+    PI_EXACT,
     TABLE1,
     TABLE1_N,
     F,
@@ -101,11 +102,30 @@ def _d2h_correct(ctx):
     )
 
 
+#: (19) with Table 1's χ_a, χ_b and π exact: the graph's switch with π as an input fixed to π (the paper's h is
+#: about π; the graph that runs bakes in the double ``ca.pi``, whose branches meet only up to its rounding)
+H_PARAMS = {"chi_a": TABLE1["chi_a"], "chi_b": TABLE1["chi_b"], "pi": PI_EXACT}
+
+
+def _h_smoothness(n: int) -> checkers.Result:
+    """check_smoothness of (19) for order n at χ_b = 1 and χ_a = 2, C² claimed, π read exactly."""
+    return checkers.check_smoothness(graph_fields.switch_h(n, pi_input=True), "chi", [1.0, 2.0], H_PARAMS, 2)
+
+
 def _h_smooth_correct(ctx):
+    return checkers.combine({f"n={n}": _h_smoothness(n) for n in (2, 3)})
+
+
+def _tape_with_double_pi(n: int) -> dict:
+    """What the graph's own switch (π the double ``ca.pi``) is, read exactly: the evidence that (19)'s verdict is
+    for π exact, and that the tape's branches meet only up to the rounding of π."""
     params = {"chi_a": TABLE1["chi_a"], "chi_b": TABLE1["chi_b"]}
-    return checkers.combine(
-        {f"n={n}": checkers.check_smoothness(graph_fields.switch_h(n), "chi", [1.0, 2.0], params, 2) for n in (2, 3)}
-    )
+    r = checkers.check_smoothness(graph_fields.switch_h(n), "chi", [1.0, 2.0], params, 2)
+    out = {"verdict": r.verdict, "order_found": r.evidence["order_found"]}
+    if "counterexample" in r.evidence:
+        cex = r.evidence["counterexample"]
+        out["first_jump"] = {k: v for k, v in cex.items() if k in ("breakpoint", "at", "derivative") or "value" in k}
+    return out
 
 
 def _khatib_domain():
@@ -245,19 +265,16 @@ def _d2h_claim(ctx):
     kind="smoothness",
     statement="h is second-order continuously differentiable (C²)",
     printed=lambda: (Formula("h n=1 (band)", graph_fields.switch_h(1), BAND),),
-    assumptions="χ_a = 2, χ_b = 1 (Table 1); verdict for n = 1, evidence for n = 1, 2, 3",
+    assumptions="χ_a = 2, χ_b = 1 (Table 1), π exact; verdict for n = 1, evidence for n = 1, 2, 3",
     correct=_h_smooth_correct,
     correction=r"h \in C^1 \text{ for } n = 1 \text{ (} h'' \text{ jumps at } \chi_b \text{ and } \chi_a\text{)}; h"
     r" \in C^2 \text{ for } n \ge 2",
     erratum="(19): with n = 1 (Table 1) h is only C¹ — d²h/dχ² jumps at χ_b and at χ_a; n ≥ 2 is needed for C².",
 )
 def _h_smooth(ctx):
-    params = {"chi_a": TABLE1["chi_a"], "chi_b": TABLE1["chi_b"]}
-    per_n = {}
-    for n in (1, 2, 3):
-        per_n[n] = checkers.check_smoothness(graph_fields.switch_h(n), "chi", [1.0, 2.0], params, 2)
+    per_n = {n: _h_smoothness(n) for n in (1, 2, 3)}
     r = per_n[TABLE1_N]
-    ev = {"verdict_for": f"n = {TABLE1_N} (Table 1)"}
+    ev = {"verdict_for": f"n = {TABLE1_N} (Table 1), π exact (the graph's switch with π as an input fixed to π)"}
     for n, x in per_n.items():
         ev[f"n={n}"] = {
             "verdict": x.verdict,
@@ -269,6 +286,12 @@ def _h_smooth(ctx):
         }
         if "counterexample" in x.evidence:
             ev[f"n={n}"]["first_jump"] = x.evidence["counterexample"]
+    ev["graph tape with the double ca.pi"] = {
+        "note": "the graph that runs uses the double ca.pi: read exactly, its band branch does not reach 0 at χ_a "
+        "(cosⁿ((fl(π)/2)·sinⁿ(fl(π)/2)) ≠ 0), so the tape is continuous only up to the rounding of π; the verdict "
+        "above is about (19), with π exact",
+        **{f"n={n}": _tape_with_double_pi(n) for n in (1, 2, 3)},
+    }
     return checkers.Result(r.verdict, ev)
 
 
@@ -282,13 +305,12 @@ def _h_smooth(ctx):
     ),
 )
 def _fig5_order(ctx):
-    params = {"chi_a": 2.0, "chi_b": 1.0}
     vals = {}
     d2 = {n: fn(f"d2h{n}", d2h_sym(n)) for n in (1, 2, 3)}
     for n in (1, 2, 3):
-        f = graph_fields.switch_h(n)
-        at_b = checkers.one_sided_derivatives(f, "chi", 1.0, params, 2, +1)[2]
-        at_a = checkers.one_sided_derivatives(f, "chi", 2.0, params, 2, -1)[2]
+        f = graph_fields.switch_h(n, pi_input=True)  # (19) with π exact (H_PARAMS)
+        at_b = checkers.one_sided_derivatives(f, "chi", 1.0, H_PARAMS, 2, +1)[2]
+        at_a = checkers.one_sided_derivatives(f, "chi", 2.0, H_PARAMS, 2, -1)[2]
         vals[f"|h''(chi_b+)| n={n}"] = abs(float(at_b))
         vals[f"|h''(chi_a-)| n={n}"] = abs(float(at_a))
         vals[f"|h''(chi_b+0.05)| n={n}"] = abs(float(d2[n](1.05, 2.0, 1.0, math.pi)))
