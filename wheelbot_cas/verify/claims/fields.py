@@ -4,6 +4,7 @@ Fig. 5, and the BLF (21) (Remark 3)."""
 from __future__ import annotations
 
 import math
+from functools import cache
 
 import casadi as ca
 
@@ -107,6 +108,7 @@ def _d2h_correct(ctx):
 H_PARAMS = {"chi_a": TABLE1["chi_a"], "chi_b": TABLE1["chi_b"], "pi": PI_EXACT}
 
 
+@cache  # the claim and its correction ask for n = 2, 3 alike
 def _h_smoothness(n: int) -> checkers.Result:
     """check_smoothness of (19) for order n at χ_b = 1 and χ_a = 2, C² claimed, π read exactly."""
     return checkers.check_smoothness(graph_fields.switch_h(n, pi_input=True), "chi", [1.0, 2.0], H_PARAMS, 2)
