@@ -128,3 +128,19 @@ def test_a_missing_input_value_is_a_clear_error():
         checkers.check_smoothness(f, "x", [0.0], {}, 0)
     with pytest.raises(ValueError, match="'z'"):
         checkers.check_smoothness(f, "z", [0.0], {"a": 1.0}, 0)
+
+
+def test_atan2_across_its_cut_jumps_by_two_pi():
+    f = _fn(ca.atan2(x, -1))  # y = x crosses 0 with x = -1 < 0: -π from below, π at and above
+    r = checkers.check_smoothness(f, "x", [0.0], {}, 0)
+    assert r.verdict == "refuted"
+    cex = r.evidence["counterexample"]
+    assert sorted([cex["value_at_breakpoint_value"], cex["left_limit_value"]]) == [-3.14159, 3.14159]
+    assert checkers.check_smoothness(_fn(ca.atan2(x, 1)), "x", [0.0], {}, 3).verdict == "proved"
+
+
+def test_floor_is_settled_on_each_side():
+    f = _fn(ca.floor(x))
+    r = checkers.check_smoothness(f, "x", [1.0], {}, 0)
+    assert r.verdict == "refuted" and r.evidence["order_found"] == -1
+    assert checkers.check_smoothness(f, "x", [0.5], {}, 3).verdict == "proved"  # constant 0 around 0.5
