@@ -275,12 +275,7 @@ def test_a_box_between_two_exact_ends_within_one_double_is_not_read_as_a_point()
 
 
 # -- smoothness: the branch beside a breakpoint ----------------------------------------------------------------------
-@pytest.mark.xfail(
-    strict=True,
-    reason="checkers.one_sided_derivatives reads 'the branch just right of the breakpoint' at b + 1e-6*max(1, |b|): "
-    "a branch narrower than that offset (here (0, 5e-7), where f = 1) is skipped, and a jump at b is 'proved' C^1 "
-    "(nothing checks that the branch at the offset is the one on all of (b, b + offset])",
-)
+# a strict xfail until session 7 (a hole found in review), fixed: a regression test now
 def test_a_jump_next_to_the_breakpoint_is_not_proved_continuous():
     x = ca.SX.sym("x")
     f = ca.Function("f", [x], [ca.if_else(x <= 0, 0, ca.if_else(x < 5e-7, 1, 0))], ["x"], ["out"])
@@ -295,12 +290,7 @@ def test_a_jump_at_the_breakpoint_is_refuted():
     assert checkers.check_smoothness(f, "x", [0.0], {}, 0).verdict == "refuted"
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="check_smoothness refutes whenever sympy.simplify(left - right) != 0: atan(1/2) + atan(1/3) - pi/4 does "
-    "not simplify, so a continuous f is 'refuted' with left_value == right_value in its own evidence (a refutation "
-    "needs the difference shown nonzero, e.g. enclosed away from 0)",
-)
+# a strict xfail until session 7 (a hole found in review), fixed: a regression test now
 def test_a_continuous_join_that_sympy_cannot_simplify_is_not_refuted():
     x = ca.SX.sym("x")
     # atan(x/2) + atan(x/3) = atan(x) at x = 1 (both π/4): f is continuous at 1
@@ -522,7 +512,7 @@ DISPLAY = (
 )
 
 
-@pytest.mark.xfail(strict=True, reason=DISPLAY + ": a continuous clamp at 0.1 is refuted (fl(0.1) vs 1/10)")
+# a strict xfail until session 7 (a hole found in review), fixed: a regression test now
 def test_a_continuous_clamp_at_a_decimal_breakpoint_is_not_refuted():
     x = ca.SX.sym("x")
     f = ca.Function("f", [x], [ca.if_else(x <= 0.1, x, 0.1)], ["x"], ["out"])  # x up to 0.1, then the same 0.1
@@ -530,7 +520,7 @@ def test_a_continuous_clamp_at_a_decimal_breakpoint_is_not_refuted():
     assert checkers.check_smoothness(f, "x", [0.1], {}, 0).verdict != "refuted"
 
 
-@pytest.mark.xfail(strict=True, reason=DISPLAY + ": a jump of one ulp at 1 is proved continuous (both sides 'pi')")
+# a strict xfail until session 7 (a hole found in review), fixed: a regression test now
 def test_a_jump_of_one_ulp_is_not_proved_continuous():
     x = ca.SX.sym("x")
     f = ca.Function("f", [x], [ca.if_else(x <= 1, x * ca.pi, 3.1415926535897936)], ["x"], ["out"])
@@ -539,11 +529,7 @@ def test_a_jump_of_one_ulp_is_not_proved_continuous():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    strict=True,
-    reason=DISPLAY + ": the paper's switch h (n = 2, 3) is 'proved' C^2 at chi_b, chi_a only because the tape's "
-    "ca.pi is read as pi; with its exact double the branches do not even meet (order_found -1)",
-)
+# a strict xfail until session 7 (a hole found in review), fixed: a regression test now
 def test_the_switch_h_smoothness_proof_does_not_rest_on_display_constants():
     import functools
 
