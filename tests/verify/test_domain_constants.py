@@ -1,15 +1,15 @@
 """A domain that maps an input to a number: the composed Function must keep the tape's undefined points.
 
-Found in review (session 6), **not fixed yet**: ``Domain.compose`` calls the claim's Function on SX
-arguments, and SX's simplifying constructors fold ``0 * t`` to 0, ``t / t`` to 1 and ``t - t`` to 0
-whatever ``t`` is. With an input fixed to the number 0 by the domain, ``a * (1 / b)`` becomes 0 on the
-whole box, although the tape gives 0 · inf = NaN at b = 0 — the same identity with ``a`` as a box variable
-of width 0 is refuted there (one side undefined, the other a number). The strict xfail turns into a failure
-the day the composition keeps those points, so the marker must then be removed.
+Found in review (session 6): ``Domain.compose`` called the claim's Function on SX arguments, and SX's
+simplifying constructors fold ``0 * t`` to 0, ``t / t`` to 1 and ``t - t`` to 0 whatever ``t`` is. With an
+input fixed to the number 0 by the domain, ``a * (1 / b)`` became 0 on the whole box, although the tape
+gives 0 · inf = NaN at b = 0 — the same identity with ``a`` as a box variable of width 0 is refuted there
+(one side undefined, the other a number). The composition is now :func:`interpreter.exact_call` (f's
+expression trees, checked), and :meth:`Domain.exact` turns the map's numbers into fixed box variables when
+an operation on them would fold to a rounded double; both identities below are refuted.
 """
 
 import casadi as ca
-import pytest
 
 from wheelbot_cas.verify.checkers import Domain, check_identity
 
@@ -23,11 +23,9 @@ def test_with_the_input_as_a_box_variable_of_width_zero_the_identity_is_refuted(
     assert check_identity(LHS, RHS, box).verdict == "refuted"
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="Domain.compose folds 0 * (1/b) to 0 through SX's constructors: a false identity is proved "
-    "(open soundness finding, session 6 closing note)",
-)
 def test_with_the_input_mapped_to_the_number_zero_the_identity_is_not_proved():
     fixed = Domain("a_fixed_0", (("y", -1.0, 1.0),), lambda v: {"a": 0.0, "b": v["y"]})
-    assert check_identity(LHS, RHS, fixed).verdict != "proved"
+    r = check_identity(LHS, RHS, fixed)
+    assert r.verdict == "refuted"
+    assert r.evidence["counterexample"]["point"] == {"y": 0.0}
+    assert r.evidence["counterexample"]["lhs"] == ["nan"]

@@ -26,6 +26,7 @@ Float constants of the tape are the exact binary values of their doubles
 
 from __future__ import annotations
 
+import contextlib
 import math
 from fractions import Fraction
 from functools import cache, cached_property
@@ -37,6 +38,8 @@ import sympy
 __all__ = [
     "value_numbers",
     "same_trees",
+    "exact_call",
+    "exact_fold",
     "merged",
     "Tape",
     "OP_NAMES",
@@ -637,7 +640,77 @@ def tape(f: ca.Function) -> Tape:
 _COMMUTATIVE = frozenset({ca.OP_ADD, ca.OP_MUL, ca.OP_EQ, ca.OP_NE, ca.OP_AND, ca.OP_OR})
 
 
-def value_numbers(f: ca.Function, table: dict, inputs: list | None = None) -> list | None:
+#: operations :func:`exact_fold` evaluates on constants (in exact rational arithmetic)
+_EXACT_FOLDS = {
+    ca.OP_ASSIGN: lambda x: x,
+    ca.OP_ADD: lambda x, y: x + y,
+    ca.OP_SUB: lambda x, y: x - y,
+    ca.OP_MUL: lambda x, y: x * y,
+    ca.OP_DIV: lambda x, y: x / y,
+    ca.OP_NEG: lambda x: -x,
+    ca.OP_SQ: lambda x: x * x,
+    ca.OP_TWICE: lambda x: 2 * x,
+    ca.OP_INV: lambda x: 1 / x,
+    ca.OP_FABS: abs,
+    ca.OP_FMIN: min,
+    ca.OP_FMAX: max,
+    ca.OP_LT: lambda x, y: Fraction(x < y),
+    ca.OP_LE: lambda x, y: Fraction(x <= y),
+    ca.OP_EQ: lambda x, y: Fraction(x == y),
+    ca.OP_NE: lambda x, y: Fraction(x != y),
+    ca.OP_NOT: lambda x: Fraction(x == 0),
+    ca.OP_AND: lambda x, y: Fraction(x != 0 and y != 0),
+    ca.OP_OR: lambda x, y: Fraction(x != 0 or y != 0),
+    ca.OP_IF_ELSE_ZERO: lambda c, x: x if c != 0 else Fraction(0),
+    ca.OP_SIGN: lambda x: Fraction((x > 0) - (x < 0)),
+    ca.OP_FLOOR: lambda x: Fraction(math.floor(x)),
+}
+
+
+def exact_fold(op: int, operands) -> float | None:
+    """The double an operation on constant operands (doubles) gives, when it is the exact result, else None.
+
+    CasADi evaluates an operation whose operands are all constants when it builds it (in double
+    arithmetic, whatever the simplification options). Tape constants stand for their exact binary
+    values (:func:`exact_constant`), so such a fold keeps the tape's meaning only when the double it
+    gives *is* the exact real result: computed here in rational arithmetic (:data:`_EXACT_FOLDS`; √ of
+    a perfect square; an integer power), it must be a finite double, and not a negative zero (SX
+    stores every zero as +0, IEEE arithmetic may give −0: 0 · (−3)). None otherwise (a rounded
+    result, a transcendental function, a division by 0, an infinite or NaN operand), and for ±0
+    operands of an operation that may see the sign of a zero.
+    """
+    if not all(math.isfinite(x) for x in operands):
+        return None
+    q = [Fraction(x) for x in operands]
+    try:
+        if op in _EXACT_FOLDS:
+            r = _EXACT_FOLDS[op](*q)
+        elif op == ca.OP_SQRT and q[0] >= 0:
+            r = Fraction(math.isqrt(q[0].numerator), math.isqrt(q[0].denominator))
+            if r * r != q[0]:
+                return None
+        elif op in (ca.OP_POW, ca.OP_CONSTPOW) and q[1].denominator == 1 and abs(q[1]) <= 64:
+            r = q[0] ** int(q[1])
+        else:
+            return None
+    except ZeroDivisionError:
+        return None
+    d = float(r)
+    if not math.isfinite(d) or Fraction(d) != r:
+        return None
+    if d == 0:
+        try:  # the IEEE sign of a zero result: only +0 is what SX stores
+            ieee = {ca.OP_MUL: lambda x, y: x * y, ca.OP_DIV: lambda x, y: x / y, ca.OP_NEG: lambda x: -x}
+            ieee |= {ca.OP_ADD: lambda x, y: x + y, ca.OP_SUB: lambda x, y: x - y, ca.OP_TWICE: lambda x: 2 * x}
+            z = ieee[op](*operands) if op in ieee else (0.0 if op not in (ca.OP_FMIN, ca.OP_FMAX) else None)
+        except ZeroDivisionError:
+            return None
+        if z is None or math.copysign(1.0, z) < 0:
+            return None
+    return d
+
+
+def value_numbers(f: ca.Function, table: dict, inputs: list | None = None, *, fold: bool = False) -> list | None:
     """The value number of each nonzero of each output of ``f``'s tape (one list per output), or None.
 
     A value number stands for one expression tree: the operation and the value numbers of its
@@ -649,11 +722,27 @@ def value_numbers(f: ca.Function, table: dict, inputs: list | None = None) -> li
     on the order of the instructions nor on a node being computed once or twice, and (unlike
     CasADi's cse, which rebuilds through SX's simplifying constructors) merges nothing into a
     simplification. None for an instruction it cannot number (not a scalar operation).
+
+    ``fold``: an operation whose operands are all constants is numbered as the constant
+    :func:`exact_fold` gives, when there is one (the tree CasADi builds for that operation on
+    those constants, if it folds exactly); otherwise as the operation (a fold that rounds is then
+    another tree). It also numbers ``twice(x)`` as ``2 * x``, ``inv(x)`` as ``1 / x`` and ``−(−x)`` as
+    ``x``: what SX builds when it evaluates those operations with its simplification off, the same
+    number in every arithmetic (IEEE, exact, intervals).
     """
 
     def intern(key):
         return table.setdefault(key, len(table))
 
+    constants = {n: float.fromhex(k[1]) for k, n in table.items() if k[0] == "c"} if fold else {}
+
+    def constant(c):
+        n = intern(("c", float(c).hex()))
+        if fold:
+            constants[n] = float(c)
+        return n
+
+    negated = {n: k[1] for k, n in table.items() if k[0] == ca.OP_NEG} if fold else {}  # number of −x -> of x
     work: dict = {}
     outs = [[None] * f.nnz_out(i) for i in range(f.n_out())]
     for op, a, r, c in tape(f).program:
@@ -662,12 +751,25 @@ def value_numbers(f: ca.Function, table: dict, inputs: list | None = None) -> li
         elif op == ca.OP_OUTPUT:
             outs[r[0]][r[1]] = work[a[0]]
         elif op == ca.OP_CONST:
-            work[r[0]] = intern(("c", float(c).hex()))
+            work[r[0]] = constant(c)
         elif len(a) in (1, 2) and len(r) == 1:
             ops = [work[i] for i in a]
+            folded = exact_fold(op, [constants[n] for n in ops]) if fold and all(n in constants for n in ops) else None
+            if folded is not None:
+                work[r[0]] = constant(folded)
+                continue
+            if fold and op == ca.OP_TWICE:  # what SX evaluates it as: 2 * x (the same double)
+                op, ops = ca.OP_MUL, [constant(2.0), *ops]
+            elif fold and op == ca.OP_INV:  # … and 1 / x
+                op, ops = ca.OP_DIV, [constant(1.0), *ops]
+            if fold and op == ca.OP_NEG and ops[0] in negated:  # −(−x) is x (SX's negation, in IEEE too)
+                work[r[0]] = negated[ops[0]]
+                continue
             if op in _COMMUTATIVE:
                 ops.sort()
             work[r[0]] = intern((op, *ops))
+            if fold and op == ca.OP_NEG:
+                negated[work[r[0]]] = ops[0]
         else:
             return None
     return outs
@@ -686,16 +788,66 @@ def same_trees(f: ca.Function, g: ca.Function) -> bool:
     return a is not None and a == value_numbers(g, table)
 
 
+@contextlib.contextmanager
+def _simplification(on: bool):
+    """CasADi's on-the-fly simplification of SX (a global option) set to ``on``, restored afterwards."""
+    before = ca.GlobalOptions.getSimplificationOnTheFly()
+    ca.GlobalOptions.setSimplificationOnTheFly(on)
+    try:
+        yield
+    finally:
+        ca.GlobalOptions.setSimplificationOnTheFly(before)
+
+
+def exact_call(f: ca.Function, args: list) -> list:
+    """``f``'s outputs on the SX expressions (or numbers) ``args``, with the expression trees of ``f``'s tape.
+
+    ``f.call`` rebuilds the tape through SX's constructors, which simplify on the fly whatever the
+    operands are: ``0 * t -> 0``, ``t / t -> 1``, ``t - t -> 0`` for equal nodes (to SX's ``eq_depth``),
+    so an argument that is a number, or two arguments that are the same expression, may remove a
+    point where the tape is undefined (0 · ∞, 0/0, ∞ − ∞) or change the branch of a comparison. The
+    result is checked, tree by tree (:func:`value_numbers`, ``f``'s inputs numbered as the trees of
+    ``args``), to be ``f``'s tape on ``args``: CasADi's ordinary call when it passes (the usual case: no
+    simplification applied), else the call with the on-the-fly simplification off (only an operation
+    on constants is still folded, in double arithmetic; it passes when every such fold is exact,
+    :func:`exact_fold`). A ``RuntimeError`` when neither has ``f``'s trees (a fold that rounds: the
+    caller must not use a constant there), never outputs with other values.
+    """
+    if not f.is_a("SXFunction"):
+        f = f.expand()
+    args = [a if isinstance(a, ca.SX) else ca.SX(a) for a in args]
+    free = ca.symvar(ca.veccat(*args)) if args else []
+    table: dict = {}
+    of_args = value_numbers(ca.Function("args", free, args), table, fold=True)
+    want = value_numbers(f, table, of_args, fold=True) if of_args is not None else None
+    for on in (True, False):
+        with _simplification(on):
+            outs = f.call(args)
+        got = value_numbers(ca.Function("composed", free, outs), table, fold=True)
+        if want is not None and got == want:
+            return outs
+    raise RuntimeError(
+        f"{f.name()}: its tape cannot be composed with these arguments without changing an expression tree "
+        "(an operation on constants whose double is not the exact result: pass such a number as a variable)"
+    )
+
+
 def merged(f: ca.Function) -> ca.Function:
     """``f`` with equal nodes computed once (CasADi's cse) when that changes no expression tree, else ``f``.
 
     CasADi's cse rebuilds the graph through SX's simplifying constructors, so merging two equal nodes
     ``t``, ``t'`` can turn ``t/t'`` into 1 (defined where ``f`` is 0/0): the merged Function is used only
-    when it has ``f``'s trees (:func:`same_trees`), i.e. only the merging happened.
+    when it has ``f``'s trees (:func:`same_trees`), i.e. only the merging happened. When the ordinary
+    rebuild changes a tree (``f`` holds what SX would simplify: an :func:`exact_call` composition keeps
+    ``0 * t`` or ``t − t``), the same with SX's on-the-fly simplification off, checked alike.
     """
     args = f.sx_in()
-    g = ca.Function(f.name(), args, f.call(args), list(f.name_in()), list(f.name_out()), {"cse": True})
-    return g if same_trees(f, g) else f
+    for on in (True, False):
+        with _simplification(on):
+            g = ca.Function(f.name(), args, f.call(args), list(f.name_in()), list(f.name_out()), {"cse": True})
+        if same_trees(f, g):
+            return g
+    return f
 
 
 def symbols_for(f: ca.Function, assumptions: dict | None = None) -> list[list[sympy.Symbol]]:

@@ -646,11 +646,12 @@ def prove_inequality(
         ``tape_instructions`` (of g and its gradient), ``budget`` and ``excluded`` (the
         domain's exclusions).
     """
+    domain = domain.exact(g)
     G = domain.compose(g)
     if G.n_out() != 1 or G.nnz_out(0) != 1:
         raise ValueError(f"prove_inequality: {g.name()} must have one scalar output")
     args = G.sx_in()
-    out = G.call(args)[0]
+    out = interpreter.exact_call(G, args)[0]  # G's trees: a plain call could fold 0 * t, t - t, … again
     # only the variables g depends on are split (the others keep their whole range)
     free = [i for i, (_, lo, hi) in enumerate(domain.box) if hi > lo and ca.depends_on(out, args[i])]
     outs = [out]

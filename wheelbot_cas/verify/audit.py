@@ -663,12 +663,14 @@ def _fig_vdot(ctx, records, path):
     import matplotlib.pyplot as plt
 
     vdot = claims.vdot_law()
-    dom = claims.obstacle_domain(e=(-np.pi, np.pi))
-    f = dom.compose(claims.fn("vdot", vdot))
+    g = claims.fn("vdot", vdot)
+    dom = claims.obstacle_domain(e=(-np.pi, np.pi)).exact(g)
+    f = dom.compose(g)
     e = np.linspace(-np.pi, np.pi, 721)
     fig, ax = plt.subplots(figsize=(6, 3.6))
     for chi in (1.5, 2.5, 3.5):
-        args = {"chi": chi, "theta": np.pi / 4, "e_psi": e, "u": -0.1, "omega": 0.0, "pi": np.pi, "sqrt2": np.sqrt(2)}
+        args = dict(zip(dom.names, dom.lo, strict=True))  # the fixed variables (Domain.exact), then the plot's
+        args |= {"chi": chi, "theta": np.pi / 4, "e_psi": e, "u": -0.1, "omega": 0.0, "pi": np.pi, "sqrt2": np.sqrt(2)}
         vals = f.map(e.size)(*[args[n] if n != "e_psi" else e for n in f.name_in()])
         ax.plot(e, np.array(ca.DM(vals)).ravel(), label=f"χ = {chi:g}, θ = π/4")
     ax.axhline(0, color="k", lw=0.5)

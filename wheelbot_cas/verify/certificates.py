@@ -57,7 +57,7 @@ import sympy
 from mpmath import libmp
 
 from wheelbot_cas.tape import arb_intervals, intervals
-from wheelbot_cas.tape.interpreter import OP_NAMES, ExactConstant, tape
+from wheelbot_cas.tape.interpreter import OP_NAMES, ExactConstant, exact_call, tape
 
 __all__ = [
     "FORMAT",
@@ -655,7 +655,7 @@ def _describe(box, free) -> str:
 
 def _gradient_function(G: ca.Function, free: list) -> ca.Function:
     args = G.sx_in()
-    out = G.call(args)[0]
+    out = exact_call(G, args)[0]  # G's trees, as the prover enclosed them (intervals.prove_inequality)
     grad = ca.densify(ca.gradient(out, ca.vertcat(*[args[i] for i in free]))) if free else ca.SX(0, 1)
     return ca.Function(f"{G.name()}_replay_grad", args, [out, grad])
 

@@ -144,9 +144,8 @@ class Domain:
     def hi(self) -> np.ndarray:
         return np.array([b[2] for b in self.box], float)
 
-    def compose(self, f: ca.Function) -> ca.Function:
-        """``f`` as a Function of the box variables (each a scalar input)."""
-        v = {n: ca.SX.sym(n) for n in self.names}
+    def _args(self, f: ca.Function, v: dict) -> list:
+        """The values the map gives ``f``'s inputs (in ``f``'s order) for the box variables ``v``."""
         values = self.inputs(dict(v))
         args = []
         for i in range(f.n_in()):
@@ -154,9 +153,71 @@ class Domain:
             if name not in values:
                 raise KeyError(f"domain {self.name!r} gives no value for input {name!r} of {f.name()}")
             args.append(values[name])
-        outs = f.call(args)
+        return args
+
+    def compose(self, f: ca.Function) -> ca.Function:
+        """``f`` as a Function of the box variables (each a scalar input), with ``f``'s expression trees.
+
+        The composition is :func:`interpreter.exact_call`: it has the values of ``f``'s tape at the
+        map's values, undefined points (0 · ∞, 0/0, ∞ − ∞) included, whatever SX's simplifying
+        constructors would fold (``0 * t``, ``t / t``, ``t − t`` for a number or for two inputs mapped
+        to one expression). A ``RuntimeError`` when that needs a number of the map to be a variable
+        (an operation of ``f`` on it and a constant would be folded to a rounded double): use
+        :meth:`exact` first.
+        """
+        v = {n: ca.SX.sym(n) for n in self.names}
+        outs = interpreter.exact_call(f, self._args(f, v))
         label = re.sub(r"[^A-Za-z0-9]+", "_", f"{f.name()}_on_{self.name}").strip("_")
         return ca.Function(label, list(v.values()), outs, self.names, list(f.name_out()))
+
+    def exact(self, *fs: ca.Function) -> Domain:
+        """This domain, or — when it must be — the same with the numbers of its map as fixed variables.
+
+        Every :class:`interpreter.ExactConstant` the map gives an input (π, √2 read exactly: a tape
+        constant can only be a double), and, when some ``f`` of ``fs`` cannot be composed exactly with
+        the map's numbers as tape constants (:meth:`compose`: an operation on them and a constant of
+        ``f`` would fold to a rounded double), every number the map gives an input of ``fs``, becomes a box
+        variable of width 0 named after the input (``("beta", 100.0, 100.0)``), appended to the box; the
+        map then passes that variable. Those variables are read as the exact numbers (the fixed
+        variables' path: :func:`exact_point`, :func:`sym_vars`, intervals of width 0), so no
+        operation on them is folded. A domain whose compositions are exact is returned as it is
+        (its records do not change). The description says which inputs were fixed and why.
+        """
+        v = {n: ca.SX.sym(n) for n in self.names}
+        used = {f.name_in(i) for f in fs for i in range(f.n_in())}
+        values = {k: x for k, x in self.inputs(dict(v)).items() if k in used}
+        try:
+            for f in fs:
+                self.compose(f)
+            numbers = sorted(k for k, x in values.items() if isinstance(x, interpreter.ExactConstant))
+        except RuntimeError:
+            numbers = sorted(k for k, x in values.items() if _is_number(x))
+        if not numbers:
+            return self
+        taken = set(self.names)
+        clash = sorted(taken.intersection(numbers))
+        if clash:
+            raise ValueError(f"domain {self.name!r}: the inputs {clash} the map fixes are also box variables")
+        fixed = {
+            k: values[k] if isinstance(values[k], interpreter.ExactConstant) else _number(values[k]) for k in numbers
+        }
+        inputs = self.inputs
+
+        def with_variables(w):
+            out = dict(inputs({n: w[n] for n in self.names}))
+            out.update({k: w[k] for k in fixed})
+            return out
+
+        box = (*self.box, *((k, c, c) for k, c in fixed.items()))
+        words = ", ".join(f"{k} = {c}" for k, c in fixed.items())
+        text = f"{self.description} Inputs fixed as variables of width 0 (read exactly, never folded): {words}."
+        return Domain(self.name, box, with_variables, text.strip())
+
+    def lift(self, pts: np.ndarray) -> np.ndarray:
+        """Points (rows) of the domain :meth:`exact` started from, as points of this one (its fixed variables
+        appended: their values)."""
+        extra = len(self.box) - pts.shape[1]
+        return pts if extra == 0 else np.hstack([pts, np.tile(self.lo[-extra:], (pts.shape[0], 1))])
 
     def points(self, n: int, seed: int = 0) -> np.ndarray:
         """At least ``n`` points (rows): box corners (at most 256), face centres, centre, then uniform random."""
@@ -184,6 +245,19 @@ class Domain:
             "box": {b[0]: [num(b[1]), num(b[2])] for b in self.box},
             "description": self.description,
         }
+
+
+def _is_number(x) -> bool:
+    """Whether a value of a domain's map is a number (a Python or numpy number, or a constant SX/DM scalar)."""
+    if isinstance(x, int | float | np.number):
+        return True
+    if isinstance(x, ca.SX | ca.DM):
+        return x.numel() == 1 and x.nnz() == 1 and (isinstance(x, ca.DM) or x.is_constant())
+    return False
+
+
+def _number(x) -> float:
+    return float(ca.DM(x)) if isinstance(x, ca.SX | ca.DM) else float(x)
 
 
 def eval_float(F: ca.Function, pts: np.ndarray) -> list[np.ndarray]:
@@ -442,7 +516,8 @@ def joint(L: ca.Function, R: ca.Function) -> ca.Function:
     a ``RuntimeError`` otherwise (never a tape with other values).
     """
     v = [ca.SX.sym(L.name_in(i)) for i in range(L.n_in())]
-    J = ca.Function(f"{L.name()}_vs_{R.name()}", v, [L(*v), R(*v)], L.name_in(), ["lhs", "rhs"])
+    outs = [*interpreter.exact_call(L, v), *interpreter.exact_call(R, v)]
+    J = ca.Function(f"{L.name()}_vs_{R.name()}", v, outs, L.name_in(), ["lhs", "rhs"])
     table: dict = {}
     both = [*(interpreter.value_numbers(L, table) or [None]), *(interpreter.value_numbers(R, table) or [None])]
     if interpreter.value_numbers(J, table) != both:
@@ -594,7 +669,11 @@ def check_identity(
        the box is left uncovered; a branch only possible on undecided boxes whose
        difference is not 0 at the box's centre makes the verdict ``inconclusive``;
        otherwise ``holds-numerically``, with the undecided volume in the evidence.
+
+    The domain is :meth:`Domain.exact` for both sides first (its numbers as fixed variables when an
+    operation on them would otherwise be folded to a rounded double).
     """
+    domain = domain.exact(lhs, rhs)
     J = joint(domain.compose(lhs), domain.compose(rhs))
     pts = domain.points(n_points, seed)
     lf, rf = eval_float(J, pts)
@@ -1555,8 +1634,10 @@ def check_inequality(
     :func:`intervals.prove_inequality`; None: no proof attempt) is asked only when no
     counterexample was found. It returns the evidence of its attempt (a dict, recorded
     under ``proof``) with ``proved`` True when g ≤ 0 is shown on the whole box — only
-    then is the verdict ``proved`` — or None when it has nothing to say.
+    then is the verdict ``proved`` — or None when it has nothing to say. The domain is
+    :meth:`Domain.exact` for ``g`` first (the prover gets that domain).
     """
+    domain = domain.exact(g)
     G = domain.compose(g)
     pts = domain.points(n_samples, seed)
     vals = eval_float(G, pts)[0][:, 0]

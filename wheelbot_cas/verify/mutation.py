@@ -386,9 +386,12 @@ def _certified_point(domain: checkers.Domain, pts: np.ndarray, score: np.ndarray
 
 def _differs(a: ca.Function, b: ca.Function, domain: checkers.Domain, pts: np.ndarray) -> dict | None:
     """A point of ``pts`` at which interval arithmetic proves ``a`` ≠ ``b`` (both composed on ``domain``), or None."""
-    J = checkers.joint(domain.compose(a), domain.compose(b))
+    ext = domain.exact(a, b)  # the map's numbers as fixed variables if composing would round (Domain.exact)
+    J = checkers.joint(ext.compose(a), ext.compose(b))
+    pts = ext.lift(pts)
     lf, rf = checkers.eval_float(J, pts)
-    return _certified_point(domain, pts, _rel_mismatch(lf, rf), SCREEN_RTOL, lambda p: intervals.certify_mismatch(J, p))
+    found = _certified_point(ext, pts, _rel_mismatch(lf, rf), SCREEN_RTOL, lambda p: intervals.certify_mismatch(J, p))
+    return None if found is None else {n: found[n] for n in domain.names}
 
 
 def _screen_points(check: Check) -> np.ndarray:
@@ -406,10 +409,12 @@ def _screen(check: Check, mutant: Mutant) -> tuple[dict | None, dict | None]:
     if check.kind == "identity":
         refuted_at = _differs(mutant.function, check.derived, dom, pts)
     else:
-        G = dom.compose(mutant.function)
-        g = checkers.eval_float(G, pts)[0][:, 0]
+        ext = dom.exact(mutant.function)
+        G = ext.compose(mutant.function)
+        g = checkers.eval_float(G, ext.lift(pts))[0][:, 0]
         g = np.where(np.isfinite(g), g, -np.inf)
-        refuted_at = _certified_point(dom, pts, g, 0.0, lambda p: intervals.certify_positive(G, p))
+        found = _certified_point(ext, ext.lift(pts), g, 0.0, lambda p: intervals.certify_positive(G, p))
+        refuted_at = None if found is None else {n: found[n] for n in dom.names}
     return refuted_at, _differs(mutant.function, check.printed, dom, pts)
 
 
