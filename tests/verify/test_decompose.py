@@ -219,12 +219,15 @@ def test_value_numbers_identify_trees_not_tapes():
 
 
 def test_merged_keeps_cse_only_where_no_tree_changes():
-    """cse merges x·y and y·x (the trees are the same); for (x·y·y)/(y·(x·y)) it would make the quotient 1 (NaN at
-    x = 0): there the plain tape is kept."""
+    """cse merges x·y and y·x (the trees are the same); for (x·y·y)/(y·(x·y)) CasADi's cse would make the quotient 1
+    (NaN at x = 0): there only the cse with SX's simplification off (which keeps t/t) is taken, or the plain tape."""
     shared = fn("s", ca.sin(X * Y) + ca.if_else(X * Y > 0, 1, 2) * ca.cos(Y * X), [X, Y])
     m = interpreter.merged(shared)
     assert m is not shared and m.n_instructions() < shared.n_instructions()
     assert interpreter.same_trees(m, shared)
     quotient = fn("q", (X * Y * Y) / (Y * (X * Y)), [X, Y])
-    assert interpreter.merged(quotient) is quotient
+    with interpreter._simplification(True):  # the ordinary cse folds the quotient to 1
+        folded = ca.Function("q", quotient.sx_in(), quotient.call(quotient.sx_in()), {"cse": True})
+    assert not interpreter.same_trees(folded, quotient)
+    assert interpreter.same_trees(interpreter.merged(quotient), quotient)
     assert math.isnan(float(interpreter.merged(quotient)(0.0, 1.0)))
