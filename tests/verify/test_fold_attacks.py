@@ -159,13 +159,7 @@ def test_a_false_inequality_on_a_box_with_an_exact_end_is_refuted_inside():
 
 
 # -- bad boxes: a clear error, never a verdict ----------------------------------------------------------------------
-@pytest.mark.xfail(
-    strict=True,
-    raises=pytest.fail.Exception,
-    reason="verify._domain accepts infinite ends (-inf <= inf): the samples are NaN, and g = x on (-inf, inf) comes "
-    "back 'refuted' with the fake evidence 'g > 0 on the whole box [inf, inf], which holds no double' (a monotone "
-    "face at x = +inf); a box end must be a finite number",
-)
+# a strict xfail until session 7 (a hole found in review), fixed: a regression test now
 def test_an_infinite_box_end_is_a_clear_error():
     g = _fn("g", {"x": 0}, lambda v: v["x"])
     with pytest.raises(ValueError, match="x"):
@@ -173,13 +167,7 @@ def test_an_infinite_box_end_is_a_clear_error():
 
 
 @pytest.mark.parametrize("lo, hi", [(1.0, -1.0), (math.nan, 1.0)])
-@pytest.mark.xfail(
-    strict=True,
-    raises=pytest.fail.Exception,
-    reason="checkers.Domain does not check its box: lo > hi gives 'refuted' (the samples lie in [hi, lo]) and a NaN "
-    "end 'inconclusive' instead of an error naming the variable (verify._domain checks this; Domain, used by every "
-    "claim, does not)",
-)
+# a strict xfail until session 7 (a hole found in review), fixed: a regression test now
 def test_a_domain_with_a_reversed_or_nan_range_is_a_clear_error(lo, hi):
     f = _fn("f", {"x": 0}, lambda v: v["x"])
     g = _fn("g", {"x": 0}, lambda v: v["x"] * v["x"])

@@ -109,6 +109,25 @@ def num(x, digits: int = 6):
     return float(f"{x:.{digits}g}")
 
 
+def _exact_le(lo, hi) -> bool:
+    """lo <= hi for two finite box ends, read exactly (an :class:`interpreter.ExactConstant` by its value)."""
+    a, b = float(lo), float(hi)
+    if a != b:  # rounding to the nearest double is monotone: distinct doubles order the exact values
+        return a < b
+    exact = [x.exact if isinstance(x, interpreter.ExactConstant) else sympy.Rational(float(x)) for x in (lo, hi)]
+    d = sympy.simplify(exact[1] - exact[0])
+    if d == 0:
+        return True
+    from wheelbot_cas.tape.arb_intervals import arb_enclosure
+
+    enc = arb_enclosure(d, 512)  # rigorous (ball arithmetic)
+    if enc is not None and enc[0] > 0:
+        return True
+    if enc is not None and enc[1] < 0:
+        return False
+    raise ValueError(f"cannot order the box ends {lo!r} and {hi!r} exactly")
+
+
 # ---------------------------------------------------------------------------
 # domains
 @dataclass(frozen=True)
@@ -131,6 +150,19 @@ class Domain:
     box: tuple
     inputs: Callable
     description: str = ""
+
+    def __post_init__(self):
+        # a malformed box gives a clear error, never a verdict (found in review: lo > hi was refuted on [hi, lo],
+        # a NaN end came back inconclusive, an infinite end refuted g = x with samples at inf)
+        for entry in self.box:
+            if len(entry) != 3:
+                raise ValueError(f"domain {self.name!r}: box entry {entry!r} must be (name, lo, hi)")
+            n, lo, hi = entry
+            for side, v in (("lo", lo), ("hi", hi)):
+                if not isinstance(v, int | float | np.integer | np.floating) or not np.isfinite(float(v)):
+                    raise ValueError(f"domain {self.name!r}: variable {n!r}: {side} = {v!r} must be a finite number")
+            if not _exact_le(lo, hi):
+                raise ValueError(f"domain {self.name!r}: variable {n!r}: lo = {lo!r} must be <= hi = {hi!r}")
 
     @property
     def names(self) -> list[str]:
