@@ -364,13 +364,7 @@ def test_a_hidden_zero_exact_constant_is_enclosed_with_its_value():
 
 
 # -- huge boxes: the samples overflow ---------------------------------------------------------------------------------
-@pytest.mark.xfail(
-    strict=True,
-    reason="Domain.points computes the centre as (lo + hi) / 2 and random points as lo + (hi - lo) * u: for x in "
-    "[1e308, 1.7e308] the centre is inf and for [-1e308, 1e308] every random point is inf, outside the box (a true "
-    "identity x = (3x - x)/2 ends 'inconclusive' there for a non-finite sample); lo / 2 + hi / 2 and "
-    "lo * (1 - u) + hi * u stay inside",
-)
+# a strict xfail until session 7 (a hole found in review), fixed: a regression test now
 @pytest.mark.parametrize("lo, hi", [(1e308, 1.7e308), (-1e308, 1e308)])
 def test_domain_points_lie_in_a_huge_box(lo, hi):
     pts = checkers.Domain("huge", (("x", lo, hi),), lambda v: dict(v)).points(50)

@@ -259,7 +259,7 @@ class Domain:
         pts = []
         corners = itertools.product(*[(lo[i], hi[i]) if i in free else (lo[i],) for i in range(k)])
         pts.extend(np.array(c) for c in itertools.islice(corners, 256))
-        mid = (lo + hi) / 2
+        mid = lo / 2 + hi / 2  # = (lo + hi) / 2 bit for bit, without its overflow on a huge box
         for i in free:
             for side in (lo[i], hi[i]):
                 p = mid.copy()
@@ -268,7 +268,11 @@ class Domain:
         pts.append(mid)
         rng = np.random.default_rng(seed)
         rest = max(n - len(pts), 0)
-        pts.extend(lo + (hi - lo) * rng.random((rest, k)))
+        u = rng.random((rest, k))
+        with np.errstate(over="ignore", invalid="ignore"):
+            width = hi - lo
+            inner = np.where(np.isfinite(width), lo + width * u, lo * (1 - u) + hi * u)  # huge box: no inf
+        pts.extend(np.clip(inner, lo, hi))  # rounding never leaves the box
         return np.array(pts)
 
     def describe(self) -> dict:
