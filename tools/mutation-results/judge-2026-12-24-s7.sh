@@ -1,0 +1,32 @@
+#!/bin/bash
+# Judge one mutant directly (session 7): MUTANT_UNDER_TEST=<name> pytest -x on its layer's [tool.mutmut] tests,
+# inside mutmut's generated (and byte-compiled) mutants/ tree. Exit 1 = killed, 0 = survived, 124 = timeout.
+# usage: judge-2026-12-24-s7.sh NAME [TREE] [OUT]   (TREE: the mutants/ folder, OUT: the results folder)
+# The layer's tests: every [tool.mutmut] selected file that reaches the layer (verify: the selected tests/verify
+# files and tests/test_certificates*.py; sim: tests/sim, tests/test_plant.py, tests/test_simulation.py; graph:
+# tests/graph), with the selection's --deselects (the comparisons with committed generated text).
+n=$1; tree=${2:-/tmp/mut-mut4/mutants}; out=${3:-/tmp/mut4-judge}
+cd "$tree" || exit 3
+. /work/wt/mutmut-venv/bin/activate
+sel=$(python - <<'P'
+import tomllib
+print(" ".join(tomllib.load(open("/work/wt/mut4/pyproject.toml", "rb"))["tool"]["mutmut"]["pytest_add_cli_args_test_selection"]))
+P
+)
+pick() { for f in $sel; do case $f in $1) echo -n "$f ";; esac; done; }
+case $n in
+ wheelbot_cas.graph.*) t=$(pick 'tests/graph*');;
+ wheelbot_cas.config.*) t=$(pick 'tests/config*');;
+ wheelbot_cas.sim.*) t="$(pick 'tests/sim*') tests/test_plant.py tests/test_simulation.py";;
+ wheelbot_cas.codegen.*) t=$(pick 'tests/codegen/*');;
+ wheelbot_cas.verify.*) t="$(pick 'tests/verify/*') $(pick 'tests/test_certificates*')";;
+esac
+s=$(date +%s)
+MUTANT_UNDER_TEST=$n timeout ${JUDGE_TIMEOUT:-600} nice -n 10 python -m pytest -x -q -m "not slow" -p no:cacheprovider \
+  --deselect tests/graph/test_registry.py::test_readme_law_tables_are_the_registrys \
+  --deselect tests/verify/test_chain_certificates.py::test_committed_chains_replay_and_say_what_they_do_not_replay \
+  --deselect tests/test_certificates.py::test_committed_certificates_are_what_the_claims_regenerate \
+  --deselect tests/test_certificates_vdot_map.py::test_committed_vdot_map_is_what_the_code_regenerates \
+  $t > "$out/$n.log" 2>&1
+rc=$?
+echo "$n $rc $(( $(date +%s) - s ))s $(cut -d' ' -f1 /proc/loadavg)" >> "$out/results.txt"
