@@ -1,0 +1,100 @@
+"""The certified V̇ map's helpers and its per-order driver (verify/vdot_map.py) on a tiny budget.
+
+Issue 17 item 5: the map was reached only by the committed-map regeneration (slow, byte-compared). The cells of
+a bisection tile the domain's box exactly, so their volumes (exact dyadic fractions) add up to 1; the fractions
+are rounded *down* to 6 significant digits (module docstring), so they add up to at most 1 and each is within
+1e-6 relative of the exact volume below it.
+"""
+
+import math
+from fractions import Fraction
+
+import pytest
+from mpmath import mpf
+
+from wheelbot_cas.verify import vdot_map
+
+
+def test_floor6_rounds_down_to_six_significant_digits():
+    assert vdot_map._floor6(Fraction(0)) == 0.0
+    assert vdot_map._floor6(Fraction(1, 3)) == 0.333333
+    assert vdot_map._floor6(Fraction(2, 3)) == 0.666666  # down, not to nearest (0.666667)
+    assert vdot_map._floor6(Fraction(1)) == 1.0
+    assert vdot_map._floor6(Fraction(999_999_9, 10**7)) == 0.999999
+    assert vdot_map._floor6(Fraction(123_456_789, 10**12)) == 0.000123456
+    assert vdot_map._floor6(Fraction(5, 4)) == 1.25
+
+
+def _raw(x):
+    return mpf(float(x))._mpf_
+
+
+def test_volume_and_centre_of_a_cell_are_exact():
+    root = [(Fraction(-1), Fraction(9)), (Fraction(-1), Fraction(9)), (Fraction(-4), Fraction(4))]
+    cell = [(_raw(-1), _raw(4)), (_raw(4), _raw(9)), (_raw(0), _raw(1))]  # the prover's raw mpmath ends
+    # (5/10) · (5/10) · (1/8)
+    assert vdot_map._volume(cell, root) == Fraction(1, 32)
+    assert vdot_map._volume([(_raw(a), _raw(b)) for a, b in root], root) == 1
+    assert vdot_map._q(_raw(0.75)) == Fraction(3, 4)
+    dom = vdot_map._domain(1)
+    full = [(_raw(float(lo)), _raw(float(hi))) for _, lo, hi in dom.box]
+    centre = vdot_map._centre(full, dom)
+    assert centre[:2] == [4.0, 4.0]  # the middle of [-1, 9]
+    assert centre[2] == pytest.approx(0.0, abs=1e-15)
+    assert centre[3:] == [lo for _, lo, _ in dom.box[3:]]  # fixed inputs as the domain fixes them
+
+
+def test_the_domain_is_the_stated_box():
+    for n in vdot_map.ORDERS:
+        dom = vdot_map._domain(n)
+        assert dom.name == f"plane-n{n}"
+        names = [b[0] for b in dom.box[:3]]
+        assert names == ["x", "y", "e_psi"]
+        assert [float(v) for v in dom.box[0][1:]] == list(vdot_map.EXTENT) == [float(v) for v in dom.box[1][1:]]
+        assert float(dom.box[2][1]) == -math.pi and float(dom.box[2][2]) == math.pi
+        assert f"n = {n}" in dom.describe()["description"] and "x, y ∈ [-1, 9] m" in dom.describe()["description"]
+
+
+@pytest.fixture(scope="module")
+def maps():
+    lines = []
+    return vdot_map.vdot_maps(max_boxes=120, progress=lines.append), lines
+
+
+def test_maps_per_order_with_progress_lines(maps):
+    out, lines = maps
+    assert [m["n"] for m in out] == list(vdot_map.ORDERS) == [1, 2]
+    assert len(lines) == 2
+    for m, line in zip(out, lines, strict=True):
+        f = m["fractions"]
+        assert line == (
+            f"  n = {m['n']}: proved {f['proved']:.4f}, positive {f['positive']:.4f}, undecided {f['undecided']:.4f}"
+        )
+
+
+def test_cells_tile_the_box_and_fractions_are_floored(maps):
+    out, _ = maps
+    for m in out:
+        assert m["prover"]["boxes"] <= 120 and m["prover"]["budget"]["max_boxes"] == 120
+        assert m["prover"]["budget"]["max_work"] == 120 * 10**6
+        cells = m["cells"]
+        assert m["counts"] == {s: sum(c[6] == s for c in cells) for s in vdot_map.STATUSES}
+        # exact volumes of the cells (their ends are dyadic doubles) add up to the whole box
+        w = [(-1.0, 9.0), (-1.0, 9.0), (-math.pi, math.pi)]
+        vol = {s: Fraction(0) for s in vdot_map.STATUSES}
+        for c in cells:
+            v = Fraction(1)
+            for (lo, hi), (a, b) in zip(((c[0], c[1]), (c[2], c[3]), (c[4], c[5])), w, strict=True):
+                v *= (Fraction(hi) - Fraction(lo)) / (Fraction(b) - Fraction(a))
+            vol[c[6]] += v
+        assert sum(vol.values()) == pytest.approx(1, abs=1e-12)
+        for s in vdot_map.STATUSES:
+            assert m["fractions"][s] <= float(vol[s]) * (1 + 1e-15)
+            assert float(vol[s]) - m["fractions"][s] <= 1e-6 * max(float(vol[s]), 1e-300) + 1e-300
+        keys = [(c[4], c[2], c[0], c[5], c[3], c[1]) for c in cells]
+        assert keys == sorted(keys)
+        for c in cells:
+            if c[6] == "positive":  # V̇ > 0 needs cos e_ψs < 0 (−tanh(K1 d_s p) d_s u_max cos e_ψs)
+                assert abs((c[4] + c[5]) / 2) > math.pi / 2
+        assert m["vdot"].startswith("dV/dt of the BLF (21) along the law (22)")
+        assert m["domain"] == vdot_map._domain(m["n"]).describe()
