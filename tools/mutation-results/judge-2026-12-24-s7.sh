@@ -1,10 +1,14 @@
 #!/bin/bash
 # Judge one mutant directly (session 7): MUTANT_UNDER_TEST=<name> pytest -x on its layer's [tool.mutmut] tests,
-# inside mutmut's generated (and byte-compiled) mutants/ tree. Exit 1 = killed, 0 = survived, 124 = timeout.
+# inside mutmut's generated (and byte-compiled) mutants/ tree. Exit 1 = killed, 0 = survived, 124 = timeout (1200 s).
 # usage: judge-2026-12-24-s7.sh NAME [TREE] [OUT]   (TREE: the mutants/ folder, OUT: the results folder)
 # The layer's tests: every [tool.mutmut] selected file that reaches the layer (verify: the selected tests/verify
 # files and tests/test_certificates*.py; sim: tests/sim, tests/test_plant.py, tests/test_simulation.py; graph:
-# tests/graph), with the selection's --deselects (the comparisons with committed generated text).
+# tests/graph), with the selection's --deselects (the comparisons with committed generated text), and two more:
+# test_mutation.py's committed-measured-run and check-origin tests FAIL in mutmut's mutants/ tree with no mutant
+# active (mutation._origin reads the call stack, and the trampolines add frames), so they cannot judge a mutant
+# there (found in session 7: they "killed" 20 of 38 verify mutants in a first pass; 18 of session 6's verify kills
+# were by the first of them).
 n=$1; tree=${2:-/tmp/mut-mut4/mutants}; out=${3:-/tmp/mut4-judge}
 cd "$tree" || exit 3
 . /work/wt/mutmut-venv/bin/activate
@@ -22,11 +26,13 @@ case $n in
  wheelbot_cas.verify.*) t="$(pick 'tests/verify/*') $(pick 'tests/test_certificates*')";;
 esac
 s=$(date +%s)
-MUTANT_UNDER_TEST=$n timeout ${JUDGE_TIMEOUT:-600} nice -n 10 python -m pytest -x -q -m "not slow" -p no:cacheprovider \
+MUTANT_UNDER_TEST=$n timeout ${JUDGE_TIMEOUT:-1200} nice -n 10 python -m pytest -x -q -m "not slow" -p no:cacheprovider \
   --deselect tests/graph/test_registry.py::test_readme_law_tables_are_the_registrys \
   --deselect tests/verify/test_chain_certificates.py::test_committed_chains_replay_and_say_what_they_do_not_replay \
   --deselect tests/test_certificates.py::test_committed_certificates_are_what_the_claims_regenerate \
   --deselect tests/test_certificates_vdot_map.py::test_committed_vdot_map_is_what_the_code_regenerates \
+  --deselect tests/verify/test_mutation.py::test_committed_measured_run_is_what_its_rows_say_and_its_rows_are_the_seeded_sample \
+  --deselect tests/verify/test_mutation.py::test_check_origin_is_who_called_the_checker \
   $t > "$out/$n.log" 2>&1
 rc=$?
 echo "$n $rc $(( $(date +%s) - s ))s $(cut -d' ' -f1 /proc/loadavg)" >> "$out/results.txt"

@@ -1,0 +1,119 @@
+"""Per-layer report of the session-7 direct judgement (2026-12-24-s7.json); the session-6 report plus, per killed
+mutant, the first failing test (read from its judge log in LOGS) so that a kill by a test file added in this
+session (NEW, comma-separated file names) is told apart.
+
+usage: report-2026-12-24-s7.py ORDER RESULTS UNCOVERED JUDGEMENTS POP_BEFORE POP_AFTER LOGS NEW > 2026-12-24-s7.json
+
+ORDER: the judging order (one mutant a line); RESULTS: judge-2026-12-24-s7.sh's results.txt (name, exit code,
+seconds, load; a later line for the same name replaces an earlier one, e.g. a timeout judged again with a longer
+limit); UNCOVERED: JSON list of the sampled mutants whose function no selected test executes (coverage of the
+clean selection); POP_BEFORE/POP_AFTER: uncovered-2026-12-23-s6.py's whole-population counts before and after
+the new tests; JUDGEMENTS: JSON {name: "equivalent: ..." | "killed by ... (kill checked)" | "left: ..."}.
+The judged part of a layer is its order up to the last mutant run; a mutant with no covering test in it is
+judged without a run (it cannot be killed) and is not killed: "score" counts it as survived, "score_reached"
+leaves it out.
+"""
+
+import json
+import re
+import sys
+from pathlib import Path
+
+from scipy.stats import binomtest
+
+LAYERS = ("graph", "sim", "verify", "config", "codegen")
+
+
+def ci(a, b):
+    if not b:
+        return None
+    c = binomtest(a, b).proportion_ci(0.95, method="wilson")
+    return [round(c.low, 3), round(c.high, 3)]
+
+
+def first_failure(log: Path) -> str | None:
+    """The first ``FAILED tests/...::test`` (or ``ERROR``) line of a pytest -x log, as ``file::test``."""
+    if not log.exists():
+        return None
+    m = re.search(r"^(?:FAILED|ERROR) (\S+)", log.read_text(errors="replace"), re.M)
+    return m.group(1) if m else None
+
+
+def main(order_path, results_path, uncovered_path, judgements_path, pop_before=None, pop_after=None, logs=None, new=""):
+    order = [ln.strip() for ln in open(order_path) if ln.strip()]
+    res = {}
+    for ln in open(results_path):
+        n, rc, t, *_ = ln.split()
+        res[n] = (int(rc), int(t[:-1]))
+    unc = set(json.load(open(uncovered_path)))
+    extra = json.load(open(judgements_path))
+    out = {"layers": {}}
+    for layer in LAYERS:
+        names = [n for n in order if n.startswith(f"wheelbot_cas.{layer}.")]
+        # the judged part of the layer's random order: up to its last judged mutant (an uncovered one needs no
+        # run and is judged where the order reaches it, so the judged ones stay a uniform random subset)
+        last = max((i for i, n in enumerate(names) if n in res), default=-1)
+        if all(n in res or n in unc for n in names):  # the whole order was reached
+            last = len(names) - 1
+        nocov = [n for n in names[: last + 1] if n in unc]
+        judged = {n: res[n] for n in names if n in res and n not in unc}
+        # exit 1: a test failed; 128 + signal (139 SIGSEGV, 134 SIGABRT): the test process crashed, also a kill
+        k = [n for n, (rc, _) in judged.items() if rc in (1, 134, 139)]
+        s = [n for n, (rc, _) in judged.items() if rc == 0]
+        to = [n for n, (rc, _) in judged.items() if rc == 124]
+        oth = [n for n, (rc, _) in judged.items() if rc not in (0, 1, 124, 134, 139)]
+        lost = s + nocov
+        eq = [n for n in lost if extra.get(n, "").startswith("equivalent")]
+        kt = [n for n in lost if extra.get(n, "").startswith("killed")]
+        kt_reached = [n for n in kt if n not in unc]
+        eq_reached = [n for n in eq if n not in unc]
+        before = [len(k), len(k) + len(s) + len(nocov)]
+        after = [len(k) + len(kt), before[1] - len(eq)]
+        before_r = [len(k), len(k) + len(s)]
+        after_r = [len(k) + len(kt_reached), before_r[1] - len(eq_reached)]
+        out["layers"][layer] = {
+            "sample": len(names),
+            "judged": len(judged) + len(nocov),
+            "killed": k,
+            "survived": s,
+            "no_covering_test": nocov,
+            "timeout": to,
+            "other": oth,
+            "not_judged": [n for n in names if n not in res and n not in nocov],
+            "no_covering_test_in_whole_sample": sum(n in unc for n in names),
+            "score_before": before,
+            "wilson95_before": ci(*before),
+            "score_after_new_tests_excluding_equivalent": after,
+            "wilson95_after": ci(*after),
+            "score_reached_before": before_r,
+            "wilson95_reached_before": ci(*before_r),
+            "score_reached_after": after_r,
+            "wilson95_reached_after": ci(*after_r),
+            "seconds": {n: t for n, (_, t) in judged.items()},
+        }
+        if logs:
+            first = {n: first_failure(Path(logs) / f"{n}.log") for n in k}
+            new_files = [f for f in new.split(",") if f]
+            by_new = [n for n, f in first.items() if f and any(f.startswith(x) for x in new_files)]
+            out["layers"][layer]["first_failing_test"] = first
+            out["layers"][layer]["killed_first_by_a_new_test_file"] = by_new
+    if pop_before:
+        before, after = json.load(open(pop_before)), json.load(open(pop_after))
+        out["no_covering_test_population"] = {
+            layer: {
+                "mutants": before[layer]["mutants"],
+                "before": before[layer]["no_covering_test"],
+                "after_new_tests": after[layer]["no_covering_test"],
+                "max_score_before": round(1 - before[layer]["no_covering_test"] / before[layer]["mutants"], 4),
+                "max_score_after": round(1 - after[layer]["no_covering_test"] / after[layer]["mutants"], 4),
+                "by_file_before": before[layer]["by_file"],
+                "by_file_after": after[layer]["by_file"],
+            }
+            for layer in LAYERS
+        }
+    out["survivor_judgement"] = extra
+    return out
+
+
+if __name__ == "__main__":
+    print(json.dumps(main(*sys.argv[1:9]), indent=1, ensure_ascii=False))
