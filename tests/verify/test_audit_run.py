@@ -96,7 +96,7 @@ def test_records_of_the_pool_run_in_claims_json(toys, tmp_path, monkeypatch):
     assert list(doc["summary"]) == list(VERDICTS)
     assert doc["total_seconds"] >= 0
     assert doc["mutation_score"]["total"] == "t" and doc["mutation_score"]["measured"] is None
-    assert doc["mutation_score"]["seconds"] >= 0
+    assert isinstance(doc["mutation_score"]["seconds"], float) and doc["mutation_score"]["seconds"] >= 0  # 3 decimals
     rec = doc["claims"][0]
     assert (rec["verdict"], rec["correction"], rec["correction_verdict"]) == ("refuted", "a = 1", None)
     assert doc["claims"][2]["extra"] is True and doc["claims"][0]["extra"] is False
