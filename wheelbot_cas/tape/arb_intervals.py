@@ -120,7 +120,9 @@ def _strict(f):
 
 
 def _sympy_arb(e) -> arb:
-    """A ball enclosing the real number of a sympy expression (numbers, π, e, + × ^, √, exp, log, sin, cos, atan)."""
+    """A ball enclosing the real number of a sympy expression (numbers, π, e, + × ^, √, exp, log, the trigonometric
+    and hyperbolic functions and their inverses, abs); a NaN ball where the expression leaves the reals (√ of a
+    negative ball), a ``NotImplementedError`` for anything else."""
     if e.is_Integer:
         return arb(fmpz(int(e)))
     if e.is_Rational:
@@ -146,7 +148,25 @@ def _sympy_arb(e) -> arb:
         if p == sympy.Rational(1, 2):
             return _sympy_arb(b).sqrt()
         return (_sympy_arb(p) * _sympy_arb(b).log()).exp()
-    funcs = {sympy.exp: arb.exp, sympy.log: arb.log, sympy.sin: arb.sin, sympy.cos: arb.cos, sympy.atan: arb.atan}
+    if e.is_Float:  # a binary float: its exact value
+        return _sympy_arb(sympy.Rational(e))
+    funcs = {
+        sympy.exp: arb.exp,
+        sympy.log: arb.log,
+        sympy.sin: arb.sin,
+        sympy.cos: arb.cos,
+        sympy.tan: arb.tan,
+        sympy.atan: arb.atan,
+        sympy.asin: arb.asin,
+        sympy.acos: arb.acos,
+        sympy.sinh: arb.sinh,
+        sympy.cosh: arb.cosh,
+        sympy.tanh: arb.tanh,
+        sympy.asinh: arb.asinh,
+        sympy.acosh: arb.acosh,
+        sympy.atanh: arb.atanh,
+        sympy.Abs: abs,
+    }
     if e.func in funcs and len(e.args) == 1:
         return funcs[e.func](_sympy_arb(e.args[0]))
     raise NotImplementedError(f"arb_enclosure: no arb rule for {e!r}")

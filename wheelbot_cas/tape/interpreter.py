@@ -347,7 +347,8 @@ class _RecordingArithmetic:
     untaken branch may be NaN or infinite without harm, as in CasADi). When ``record`` is a
     list, the outcome of every branch operation (:data:`BRANCH_OPS`, in tape order) is appended
     to it — the *branch signature* of the point: a bool for a comparison (``x < y``), for
-    ``fmin``/``fmax`` whether the first argument wins (``x ≤ y`` / ``x ≥ y``), for ``fabs(x)``
+    ``fmin``/``fmax`` whether the first argument wins (``x ≤ y`` / ``x ≥ y``, or ``y`` is NaN: C's fmin and
+    fmax drop a NaN argument, fmin(x, NaN) = x = fmin(NaN, x)), for ``fabs(x)``
     ``x ≥ 0``, for ``if_else_zero(c, x)`` ``c ≠ 0``; an int for ``sign`` (−1, 0, 1), ``floor``,
     ``ceil`` (the value) and ``fmod(x, y)`` (the quotient trunc(x / y)); for ``atan2`` the
     region of :func:`atan2_region`; None where an argument is not a finite number.
@@ -366,8 +367,9 @@ class _RecordingArithmetic:
         t[ca.OP_FABS] = lambda x: self._pick(x >= 0, x, -x)
         t[ca.OP_SIGN] = lambda x: self._rec_int(sign(x), x)
         t[ca.OP_IF_ELSE_ZERO] = self._if_else_zero
-        t[ca.OP_FMIN] = lambda x, y: self._pick(x <= y, x, y)
-        t[ca.OP_FMAX] = lambda x, y: self._pick(x >= y, x, y)
+        # C's fmin / fmax: a NaN argument is dropped (fmin(x, NaN) = x = fmin(NaN, x)), both NaN give NaN
+        t[ca.OP_FMIN] = lambda x, y: self._pick(x <= y or y != y, x, y)
+        t[ca.OP_FMAX] = lambda x, y: self._pick(x >= y or y != y, x, y)
         t[ca.OP_FLOOR] = lambda x: self._rec_int(floor(x), x)
         t[ca.OP_CEIL] = lambda x: self._rec_int(ceil(x), x)
         t[ca.OP_FMOD] = lambda x, y: self._fmod(fmod, x, y)
@@ -556,8 +558,9 @@ class BranchedSympyArithmetic:
         }
         for op, f in cmp.items():
             self.table[op] = self._compare(f)
-        self.table[ca.OP_FMIN] = self._choose(lambda a, b: a.v <= b.v)
-        self.table[ca.OP_FMAX] = self._choose(lambda a, b: a.v >= b.v)
+        # C's fmin / fmax, as in _RecordingArithmetic: the first argument wins when the second is NaN
+        self.table[ca.OP_FMIN] = self._choose(lambda a, b: a.v <= b.v or b.v != b.v)
+        self.table[ca.OP_FMAX] = self._choose(lambda a, b: a.v >= b.v or b.v != b.v)
         self.table[ca.OP_FABS] = self._abs
         self.table[ca.OP_IF_ELSE_ZERO] = self._if_else_zero
         self.table[ca.OP_SIGN] = self._sign

@@ -26,7 +26,6 @@ from collections import deque
 from fractions import Fraction
 
 import casadi as ca
-import sympy
 from mpmath import libmp
 from mpmath.libmp import libmpi
 
@@ -42,6 +41,8 @@ __all__ = [
     "certify_mismatch",
     "certify_positive",
     "certify_undefined",
+    "certify_not_real",
+    "no_real_value",
     "disjoint_outputs",
     "to_floats",
     "PROOF_PREC",
@@ -303,8 +304,10 @@ class IntervalArithmetic:
         return (a[0], b[1])
 
     def exact(self, c):
-        """An enclosure of the real number of an :class:`interpreter.ExactConstant`."""
-        return _sympy_enclosure(c.exact, self.prec)
+        """An enclosure of the real number of an :class:`interpreter.ExactConstant` (the whole line when it cannot be
+        enclosed rigorously: every value computed from it is then undecided)."""
+        enc = _sympy_enclosure(c.exact, self.prec)
+        return (_NINF, _INF) if enc is UNDEFINED else enc
 
     # -- operations -----------------------------------------------------------
     def _div(self, x, y):
@@ -514,20 +517,32 @@ def _const_enclosure(c: float, prec: int):
 
 
 def _sympy_enclosure(e, prec: int):
-    """An enclosure of the real number ``e`` (a sympy number) at ``prec`` bits."""
+    """An enclosure of the real number ``e`` (a sympy number) at ``prec`` bits, or :data:`UNDEFINED`.
+
+    A rational is divided with directed rounding. Any other number is enclosed by ball arithmetic on its
+    expression (:func:`arb_intervals.arb_enclosure`: FLINT's rigorous error bounds), never from a decimal
+    approximation: sympy's ``N`` has no absolute error bound, and for a number that is exactly 0 but not
+    written as 0 (atan(1/2) + atan(1/3) − π/4) it returns noise such as 2.8e-191, so "one unit either side"
+    of it excluded the number itself. An expression arb has no rule for, or whose ball is not finite, is
+    :data:`UNDEFINED` (undecided, never a guess).
+    """
     key = (e, prec)
     if key not in _CONSTS:
         if e.is_Rational:
             p, q = libmp.from_int(int(e.p)), libmp.from_int(int(e.q))
             enc = (libmp.mpf_div(p, q, prec, _FLOOR), libmp.mpf_div(p, q, prec, _CEIL))
-        elif e.is_finite and e.is_real:
-            # sympy's N gives the digits asked for (relative error < 10^(1 - digits) ≪ 2^-prec);
-            # one unit of prec bits either side then encloses the exact number
-            v = sympy.Float(sympy.N(e, int(prec * 0.302) + 30))._mpf_
-            rel = libmp.mpf_shift(libmp.mpf_abs(v), -prec)
-            enc = (libmp.mpf_sub(v, rel, prec, _FLOOR), libmp.mpf_add(v, rel, prec, _CEIL))
         else:
-            enc = UNDEFINED
+            from wheelbot_cas.tape import arb_intervals  # python-flint, imported only for such a number
+
+            ball = arb_intervals.arb_enclosure(e, prec + 32)
+            if ball is arb_intervals.UNDEFINED:
+                enc = UNDEFINED
+            else:
+                (m0, e0), (m1, e1) = (b.man_exp() for b in ball)
+                enc = (
+                    libmp.from_man_exp(int(m0), int(e0), prec, _FLOOR),
+                    libmp.from_man_exp(int(m1), int(e1), prec, _CEIL),
+                )
         _CONSTS[key] = enc
     return _CONSTS[key]
 
@@ -663,6 +678,25 @@ def prove_inequality(
     outs_nnz = [H.nnz_out(k) for k in range(H.n_out())]
     n_ins = max(H.n_instructions(), 1)
     root = [arith.interval(lo, hi) for _, lo, hi in domain.box]
+    # an ExactConstant end (π) is enclosed, not a double: the face "x_i = that end" of a monotone step would be a
+    # point of its enclosure outside the box (fl above π), where g > 0 is no violation; no face is taken there
+    # (and the bisection's boxes beyond the exact number, inside its enclosure, are not part of the claim: g > 0
+    # on such a box is no violation, the box stays undecided)
+    exact_end = {
+        (i, k): root[i][k]
+        for i, (_, lo, hi) in enumerate(domain.box)
+        for k, end in ((0, lo), (1, hi))
+        if isinstance(end, interpreter.ExactConstant) and lo != hi
+    }
+    exact_enc = {(i, k): arith.exact(domain.box[i][1 + k]) for i, k in exact_end}
+
+    def meets_the_box(box) -> bool:
+        """Whether ``box`` certainly holds a point of the domain's box (its exact ends read as their numbers)."""
+        for (i, k), enc in exact_enc.items():
+            if (k == 1 and not libmp.mpf_le(box[i][0], enc[0])) or (k == 0 and not libmp.mpf_le(enc[1], box[i][1])):
+                return False
+        return True
+
     widths = {i: domain.box[i][2] - domain.box[i][1] for i in free}
     queue = deque([(root, 0, [0] * len(root), ())])  # box, depth, splits per variable, monotone steps taken
     log = PROOF_LOG.get()
@@ -685,7 +719,7 @@ def prove_inequality(
 
     def settle(r, depth, box=None, steps=()) -> bool:
         """Count a box (of bisection depth ``depth``) proved or violated by the enclosure ``r`` of g."""
-        nonlocal proved_vol, n_proved, n_violated, margin
+        nonlocal proved_vol, n_proved, n_violated, margin, undecided
         if r is not UNDEFINED and libmp.mpf_le(r[1], _ZERO):
             if log is not None:
                 leaves.append((_cell(box, steps), steps, r[1]))
@@ -695,6 +729,11 @@ def prove_inequality(
             margin = m if margin is None or libmp.mpf_lt(m, margin) else margin
             return True
         if r is not UNDEFINED and libmp.mpf_lt(_ZERO, r[0]):
+            if not meets_the_box(box):
+                undecided += 1  # beyond an exact end (see exact_end): not a violation, and not proved
+                if log is not None:
+                    open_cells.append(_cell(box, steps))
+                return True
             if log is not None:
                 violated_cells.append(_cell(box, steps))
             n_violated += 1
@@ -721,6 +760,10 @@ def prove_inequality(
             face, step = list(box), []
             for i, d in zip(free, res[1], strict=True):
                 if d is UNDEFINED or box[i][0] == box[i][1]:
+                    continue
+                if exact_end.get((i, 1)) == box[i][1] and libmp.mpf_le(_ZERO, d[0]):
+                    continue  # the face would be at an exact end (see exact_end)
+                if exact_end.get((i, 0)) == box[i][0] and libmp.mpf_le(d[1], _ZERO):
                     continue
                 if libmp.mpf_le(_ZERO, d[0]):
                     face[i] = (box[i][1], box[i][1])
@@ -1036,12 +1079,15 @@ class _CertainlyUndefinedArithmetic(IntervalArithmetic):
     (log: ≤ 0), asin / acos beyond [−1, 1], acosh below 1, atanh outside (−1, 1), x / 0 and 1 / 0 with 0
     exactly, a negative base to a non-integer exponent) gives :data:`_NOT_REAL`, and so does every
     operation of :data:`_STRICT_OPS` with such an argument; any other operation with such an argument
-    gives :data:`UNDEFINED` (may be anything). The rest is :class:`IntervalArithmetic`'s.
+    gives :data:`UNDEFINED` (may be anything). The rest is :class:`IntervalArithmetic`'s. :attr:`outside` says
+    whether an operation of the last run was certainly outside its domain (its value may still be dropped on the
+    way to the output, by C's fmin(NaN, y) = y or an untaken branch).
     """
 
     def __init__(self, prec: int = PROOF_PREC):
         super().__init__(prec)
         base = self.table
+        self.outside = False  # whether some operation of the last run was certainly outside its domain
 
         def rule(op, f):
             def g(*args):
@@ -1050,6 +1096,7 @@ class _CertainlyUndefinedArithmetic(IntervalArithmetic):
                 if any(a is UNDEFINED for a in args):
                     return f(*args)
                 if _certainly_outside(op, args):
+                    self.outside = True
                     return _NOT_REAL
                 return f(*args)
 
@@ -1072,15 +1119,8 @@ def certify_undefined(f: ca.Function, point, precs=CERTIFY_PRECS) -> int | None:
     function there.
     """
     for prec in precs:
-        key = (id(f), prec)
-        if key not in _UNDEF_RUNS:
-            arith = _CertainlyUndefinedArithmetic(prec)
-            _UNDEF_RUNS[key] = (f, arith, interpreter.tape(f).compile(arith))
-        _, arith, run = _UNDEF_RUNS[key]
-        arith.jump = False
-        try:
-            out = run([[arith.interval(v, v)] for v in point])
-        except (ArithmeticError, ValueError):
+        out = _not_real_outputs(f, point, prec)
+        if out is None:
             continue
         for k, (a, b) in enumerate(zip(out[0], out[1], strict=True)):
             if (a is _NOT_REAL and b is not UNDEFINED and b is not _NOT_REAL) or (
@@ -1088,6 +1128,51 @@ def certify_undefined(f: ca.Function, point, precs=CERTIFY_PRECS) -> int | None:
             ):
                 return k
     return None
+
+
+def _not_real_outputs(f: ca.Function, point, prec: int):
+    """The outputs of ``f`` at ``point`` in :class:`_CertainlyUndefinedArithmetic` (None when the run fails)."""
+    key = (id(f), prec)
+    if key not in _UNDEF_RUNS:
+        arith = _CertainlyUndefinedArithmetic(prec)
+        _UNDEF_RUNS[key] = (f, arith, interpreter.tape(f).compile(arith))
+    _, arith, run = _UNDEF_RUNS[key]
+    arith.jump = arith.outside = False
+    try:
+        return run([[arith.interval(v, v)] for v in point])
+    except (ArithmeticError, ValueError):
+        return None
+
+
+def certify_not_real(f: ca.Function, point, precs=CERTIFY_PRECS) -> bool:
+    """Whether interval arithmetic shows the (scalar) output of ``f`` is certainly not a real number at ``point``.
+
+    True is a proof that, in exact real arithmetic, the value rests on an operation outside its domain (√ of a
+    negative number, …) through operations undefined on an undefined argument (:data:`_STRICT_OPS`): g has no
+    value there, so g ≤ 0 does not hold there.
+    """
+    for prec in precs:
+        out = _not_real_outputs(f, point, prec)
+        if out is not None and out[0][0] is _NOT_REAL:
+            return True
+    return False
+
+
+def no_real_value(f: ca.Function, point, precs=CERTIFY_PRECS) -> bool:
+    """Whether interval arithmetic finds no real enclosure of the (scalar) output of ``f`` at ``point``, at every
+    precision of ``precs``, while some operation there is certainly outside its domain.
+
+    Such a value (finite in C, e.g. fmin(√−0.7, 1) = 1: C's fmin drops the NaN) is not a value of the formula in real
+    arithmetic: neither a counterexample nor evidence that g ≤ 0 holds.
+    """
+    for prec in precs:
+        out = _point_outputs(f, point, prec)
+        if out is None or out[0][0] is not UNDEFINED:
+            return False
+    key = (id(f), precs[-1])
+    if _not_real_outputs(f, point, precs[-1]) is None:
+        return False
+    return _UNDEF_RUNS[key][1].outside
 
 
 def certify_positive(f: ca.Function, point, precs=CERTIFY_PRECS) -> bool:

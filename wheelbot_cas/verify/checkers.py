@@ -223,6 +223,49 @@ def _point_dict(domain: Domain, p) -> dict:
     return {n: (0.0 if abs(v) < 1e-9 else num(v, 8)) for n, v in zip(domain.names, p, strict=True)}
 
 
+def _exact_fraction_bounds(v) -> tuple | None:
+    """(lower, upper) Fractions enclosing a float (its double, exactly) or an ExactConstant (arb), or None."""
+    if isinstance(v, interpreter.ExactConstant):
+        from wheelbot_cas.tape import arb_intervals
+
+        ball = arb_intervals.arb_enclosure(v.exact)
+        return None if ball is arb_intervals.UNDEFINED else tuple(arb_intervals.to_fraction(b) for b in ball)
+    v = float(v)
+    return (Fraction(v), Fraction(v)) if math.isfinite(v) else None
+
+
+def _certainly_le(a, b) -> bool:
+    """Whether a ≤ b for certain (floats as their doubles, ExactConstants as their numbers)."""
+    if not isinstance(a, interpreter.ExactConstant) and not isinstance(b, interpreter.ExactConstant):
+        return float(a) <= float(b)
+    ea, eb = _exact_fraction_bounds(a), _exact_fraction_bounds(b)
+    return ea is not None and eb is not None and ea[1] <= eb[0]
+
+
+def in_box(domain: Domain, p) -> bool:
+    """Whether the point ``p`` (read as :func:`exact_point` reads it) lies in the domain's box, exact ends exactly.
+
+    A counterexample must be a point of the claim's box: the double of an exact end (fl(π) < π) is not in [π, 4],
+    a point rounded for display may leave the box, and a fixed input must have its value.
+    """
+    for (_, lo, hi), v in zip(domain.box, exact_point(domain, p), strict=True):
+        if isinstance(v, interpreter.ExactConstant) and v is lo:
+            continue  # a fixed exact input: the constant itself
+        if not (_certainly_le(lo, v) and _certainly_le(v, hi)):
+            return False
+    return True
+
+
+def _shown_point(domain: Domain, p) -> dict:
+    """A counterexample for display: each free variable to 8 significant digits (|v| < 1e-9 as 0), each fixed one
+    as its value (the double of a fixed :class:`interpreter.ExactConstant`, which :func:`exact_point` reads as the
+    constant). Used only when this point itself lies in the box and is certified; else every digit is shown."""
+    return {
+        n: float(lo) if lo == hi else (0.0 if abs(v) < 1e-9 else num(v, 8))
+        for (n, lo, hi), v in zip(domain.box, p, strict=True)
+    }
+
+
 def sym_vars(domain: Domain):
     """The domain's box variables for sympy: a real Symbol per free variable, the exact number of a fixed one."""
     out = []
@@ -619,6 +662,8 @@ def check_identity(
         """The counterexample among ``points`` with the largest real mismatch, or None."""
         best = None
         for p in points:
+            if not in_box(domain, p):
+                continue  # not a point of the claim (the double of an exact end, fl(π) < π): no counterexample
             e1, _ = mismatch(p, dps)
             if e1 is None or not e1 > noise:
                 continue
@@ -632,11 +677,11 @@ def check_identity(
         if best is None:
             return None
         e2, p, out2 = best
-        shown = _point_dict(domain, p)  # 8 digits: kept only when it is a counterexample itself
+        shown = _shown_point(domain, p)  # 8 digits: kept only when it is a counterexample itself, in the box
         p_shown = [shown[n] for n in domain.names]
         e_shown, _ = mismatch(p_shown, 2 * dps)
         real = e_shown is not None and e_shown > noise and abs(e_shown - e2) <= 1e-3 * max(e2, e_shown)
-        if not (real and intervals.certify_mismatch(J, exact_point(domain, p_shown))):
+        if not (real and in_box(domain, p_shown) and intervals.certify_mismatch(J, exact_point(domain, p_shown))):
             shown = _full_point(domain, p)
         else:
             p = [shown[n] for n in domain.names]
@@ -662,7 +707,7 @@ def check_identity(
         (an operation certainly outside its domain: √ of a negative enclosure, division by exactly 0, …,
         :func:`intervals.certify_undefined`) while the other side is a finite real number; else None."""
         for p in points:
-            k = intervals.certify_undefined(J, exact_point(domain, p))
+            k = intervals.certify_undefined(J, exact_point(domain, p)) if in_box(domain, p) else None
             if k is None:
                 continue
             with interpreter.hp_context(2 * dps):
@@ -1582,20 +1627,31 @@ def check_inequality(
     if (~finite).any():
         ev["non_finite_samples"] = int((~finite).sum())
 
-    def violation(p):
-        """(g at dps, g at 2·dps) when g > 0 at ``p`` stably under twice the digits, else None."""
+    def screen(p):
+        """(status, (g at dps, g at 2·dps)): ``certified`` when g > 0 at ``p`` stably under twice the digits and
+        interval arithmetic certifies g > 0 there (a counterexample); else ``outside`` (not a point of the box),
+        ``not positive``, ``unstable`` (rounding noise) or ``uncertified`` (no proof that g > 0)."""
+        if not in_box(domain, p):
+            return "outside", None
         with interpreter.hp_context(2 * dps):
             g1 = _mp_point(G, p, dps, None, domain)[0][0]
             if not (interpreter.hp_isfinite(g1) and g1 > 0):
-                return None
+                return "not positive", None
             g2 = _mp_point(G, p, 2 * dps, None, domain)[0][0]
             stable_ = g2 > 0 and abs(g2 - g1) <= interpreter.hp_number("1e-6") * abs(g2)
-        if stable_ and intervals.certify_positive(G, exact_point(domain, p)):
-            return g1, g2
-        return None
+        if not stable_:
+            return "unstable", None
+        if intervals.certify_positive(G, exact_point(domain, p)):
+            return "certified", (g1, g2)
+        return "uncertified", (g1, g2)
+
+    def violation(p):
+        """(g at dps, g at 2·dps) when ``p`` is a certified counterexample (:func:`screen`), else None."""
+        status, found = screen(p)
+        return found if status == "certified" else None
 
     def refuted(p, found, **extra):
-        shown = _point_dict(domain, p)  # 8 digits, kept only when it is a counterexample itself
+        shown = _shown_point(domain, p)  # 8 digits, kept only when it is a counterexample itself (in the box)
         again = violation([shown[n] for n in domain.names])
         if again is None:
             shown = _full_point(domain, p)
@@ -1610,12 +1666,45 @@ def check_inequality(
         }
         return Result("refuted", ev, {n: float(v) for n, v in zip(domain.names, p, strict=True)})
 
+    # why the numbers do not settle the claim when nothing is proved (then inconclusive, never holds-numerically)
+    unsettled = None
     if g_mp > 0:
         # a real violation is stable under more digits; rounding noise of a max g = 0 is not
-        found = violation(x_best)
-        if found is not None:
+        status, found = screen(x_best)
+        if status == "certified":
             return refuted(x_best, found)
-        ev["note"] = "max g = 0 within rounding (g > 0 at one precision only: not stable under twice the digits)"
+        if status == "outside":
+            ev["note"] = "the best point found is not a point of the box (the double of an exact end)"
+        elif status == "uncertified" and intervals.no_real_value(G, exact_point(domain, x_best)):
+            # README "Real numbers, not IEEE doubles": C's value there (fmin(NaN, y) = y) is not the formula's
+            unsettled = (
+                f"g > 0 at {dps} and {2 * dps} digits at {_full_point(domain, x_best)}, but g has no real value "
+                "there: an operation is outside its domain (√ of a negative number, …) and C's arithmetic drops "
+                "the NaN (fmin(NaN, y) = y, pow(NaN, 0) = 1); neither a counterexample nor evidence for g ≤ 0"
+            )
+        elif status == "uncertified":
+            ev["note"] = (
+                f"g > 0 at {dps} and {2 * dps} digits at the best point, but interval arithmetic does not certify "
+                "it: no counterexample over the reals (e.g. a signed zero on atan2's cut)"
+            )
+        else:
+            ev["note"] = "max g = 0 within rounding (g > 0 at one precision only: not stable under twice the digits)"
+    if (~finite).any():
+        # g is not a finite number at some samples: refuted where g is certainly not a real number (the formula is
+        # undefined there, as an identity's side is refuted when undefined), else the samples leave it open
+        bad = np.flatnonzero(~finite)
+        for i in bad[:5]:
+            p = pts[i]
+            if in_box(domain, p) and intervals.certify_not_real(G, exact_point(domain, p)):
+                ev["counterexample"] = {
+                    "point": _full_point(domain, p),
+                    "g": "not a real number",
+                    "certified": "an operation certainly outside its domain at the point (interval arithmetic), "
+                    "whose value reaches g through operations undefined on an undefined argument",
+                }
+                ev["found_by"] = "a sample point where g is not a real number"
+                return Result("refuted", ev, {n: float(v) for n, v in zip(domain.names, p, strict=True)})
+        unsettled = unsettled or f"g is not a finite number at {int(bad.size)} of the samples (doubles)"
     # a max of g within double rounding of 0 is reported as margin 0 (the bound is attained)
     ev["margin"] = 0.0 if g_best > -1e-12 else num(-g_best)
     proof = prover(g, domain) if prover is not None else None
@@ -1631,13 +1720,16 @@ def check_inequality(
             found = violation(p)
             if found is not None:
                 return refuted(p, found, found_by="interval arithmetic: g > 0 on a whole box (its centre re-evaluated)")
-            # g > 0 on a whole box of reals that holds no double (narrower than the float grid there):
-            # false on the reals, and certified so, but no floating-point counterexample exists
-            ev["counterexample"] = {
-                "box": {n: list(b) for n, b in zip(domain.names, proof["violated_box"], strict=True)},
-                "why": "interval arithmetic: g > 0 on the whole box, which holds no double",
-            }
-            return Result("refuted", ev, None)
+            vbox = proof["violated_box"]
+            meets = zip(domain.box, vbox, strict=True)
+            if all(_certainly_le(lo, b[1]) and _certainly_le(b[0], hi) for (_, lo, hi), b in meets):
+                # g > 0 on a whole box of reals that holds no double (narrower than the float grid there) and meets
+                # the claim's box: false on the reals, and certified so, but no floating-point counterexample exists
+                ev["counterexample"] = {
+                    "box": {n: list(b) for n, b in zip(domain.names, vbox, strict=True)},
+                    "why": "interval arithmetic: g > 0 on the whole box, which holds no double",
+                }
+                return Result("refuted", ev, None)
     ops = _branch_ops(G)
     if ops and G.n_instructions() <= SYMBOLIC_MAX_TAPE:
         # branches no sample met: the centre of each branch's box, and points on undecided boundaries
@@ -1665,6 +1757,9 @@ def check_inequality(
                     break
         if hit:
             return refuted(*hit[0], found_by="branch cover (a point of a branch no sample met)")
+    if unsettled is not None:
+        ev["why_inconclusive"] = unsettled
+        return Result("inconclusive", ev)
     return Result("holds-numerically", ev)
 
 
