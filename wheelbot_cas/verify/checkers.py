@@ -650,24 +650,27 @@ def check_identity(
     ev = {"points": len(pts), "digits": dps, "domain": domain.describe()}
     noise = _noise(dps)
 
-    def mismatch(p, digits):
+    def mismatch(p, digits, local=False):
+        """(relative mismatch, outputs) at ``p``: relative to max(|l|, |r|, 1e-12·S), or with ``local`` to the
+        point's own values only (a difference of 1 beside values of 1e300 elsewhere on the box is no noise)."""
         with interpreter.hp_context(digits):
-            floor = interpreter.hp_number(1e-12 * scale_f + 1e-300)
+            floor = interpreter.hp_number(1e-300 if local else 1e-12 * scale_f + 1e-300)
             out = _mp_point(J, p, digits, None, domain)
             if not all(interpreter.hp_isfinite(a) for a in out[0] + out[1]):
                 return None, out
             return _rel_errors(out[0], out[1], floor), out
 
-    def refute_at(points):
-        """The counterexample among ``points`` with the largest real mismatch, or None."""
+    def refute_at(points, local=False):
+        """The counterexample among ``points`` with the largest real mismatch, or None (``local``: see mismatch;
+        the mismatch must be stable under twice the digits and certified by interval arithmetic either way)."""
         best = None
         for p in points:
             if not in_box(domain, p):
                 continue  # not a point of the claim (the double of an exact end, fl(π) < π): no counterexample
-            e1, _ = mismatch(p, dps)
+            e1, _ = mismatch(p, dps, local)
             if e1 is None or not e1 > noise:
                 continue
-            e2, out2 = mismatch(p, 2 * dps)
+            e2, out2 = mismatch(p, 2 * dps, local)
             if e2 is None or not (e2 > noise and abs(e1 - e2) <= 1e-3 * e2):
                 continue
             if not intervals.certify_mismatch(J, exact_point(domain, p)):
@@ -679,13 +682,13 @@ def check_identity(
         e2, p, out2 = best
         shown = _shown_point(domain, p)  # 8 digits: kept only when it is a counterexample itself, in the box
         p_shown = [shown[n] for n in domain.names]
-        e_shown, _ = mismatch(p_shown, 2 * dps)
+        e_shown, _ = mismatch(p_shown, 2 * dps, local)
         real = e_shown is not None and e_shown > noise and abs(e_shown - e2) <= 1e-3 * max(e2, e_shown)
         if not (real and in_box(domain, p_shown) and intervals.certify_mismatch(J, exact_point(domain, p_shown))):
             shown = _full_point(domain, p)
         else:
             p = [shown[n] for n in domain.names]
-            e2, out2 = mismatch(p, 2 * dps)
+            e2, out2 = mismatch(p, 2 * dps, local)
         cex = {
             "point": shown,
             "lhs": [interpreter.hp_str(a) for a in out2[0]],
@@ -767,8 +770,10 @@ def check_identity(
     ops = _branch_ops(J)
     samples: dict = {}  # projected signature -> a point of it
     errs: dict = {}  # errs: point index -> relative error, finite points only
+    errs_local: dict = {}  # … relative to the point's own values (mismatch(local=True))
     with interpreter.hp_context(dps):
         floor = interpreter.hp_number(1e-12 * scale_f + 1e-300)
+        tiny = interpreter.hp_number(1e-300)
         n_bad = 0
         bad_points: list = []  # indices where exactly one side is finite at every nonzero
         for i, p in enumerate(pts):
@@ -782,6 +787,7 @@ def check_identity(
                     bad_points.append(i)
                 continue
             errs[i] = float(_rel_errors(lo, ro, floor))
+            errs_local[i] = float(_rel_errors(lo, ro, tiny))
     max_err = max(errs.values()) if errs else float("inf")
     # below NOISE the value is rounding noise of the arithmetic (MPFR or mpmath): report the bound only
     ev["max_rel_error"] = num(max_err, 3) if max_err >= NOISE else f"< {NOISE:g}"
@@ -790,6 +796,14 @@ def check_identity(
     if max_err > noise:
         keys = list(errs)
         found = refute_at([pts[keys[i]] for i in stable.stable_order([errs[k] for k in keys], descending=True)[:5]])
+        if found is not None:
+            return refuted(found)
+    if any(e > noise for e in errs_local.values()):
+        # the floor 1e-12·S hides a difference small beside the largest value S on the box; rounding noise
+        # where the values are small is not stable under twice the digits, a real difference is (and certified)
+        keys = [k for k in errs_local if errs_local[k] > noise]
+        order = stable.stable_order([errs_local[k] for k in keys], descending=True)[:5]
+        found = refute_at([pts[keys[i]] for i in order], local=True)
         if found is not None:
             return refuted(found)
     if n_bad:
