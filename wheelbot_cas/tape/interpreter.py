@@ -365,13 +365,15 @@ class _RecordingArithmetic:
         t[ca.OP_AND] = lambda x, y: one if (x != 0 and y != 0) else zero
         t[ca.OP_OR] = lambda x, y: one if (x != 0 or y != 0) else zero
         t[ca.OP_FABS] = lambda x: self._pick(x >= 0, x, -x)
-        t[ca.OP_SIGN] = lambda x: self._rec_int(sign(x), x)
+        # C's sign / floor / ceil of NaN is NaN, floor / ceil of ±inf is ±inf (gmpy2 raises on both: "'mpz' does
+        # not support NaN"); the outcome is recorded as None there (_rec_int)
+        t[ca.OP_SIGN] = lambda x: self._rec_int(sign(x) if x == x else x, x)
         t[ca.OP_IF_ELSE_ZERO] = self._if_else_zero
         # C's fmin / fmax: a NaN argument is dropped (fmin(x, NaN) = x = fmin(NaN, x)), both NaN give NaN
         t[ca.OP_FMIN] = lambda x, y: self._pick(x <= y or y != y, x, y)
         t[ca.OP_FMAX] = lambda x, y: self._pick(x >= y or y != y, x, y)
-        t[ca.OP_FLOOR] = lambda x: self._rec_int(floor(x), x)
-        t[ca.OP_CEIL] = lambda x: self._rec_int(ceil(x), x)
+        t[ca.OP_FLOOR] = lambda x: self._rec_int(floor(x) if isfinite(x) else x, x)
+        t[ca.OP_CEIL] = lambda x: self._rec_int(ceil(x) if isfinite(x) else x, x)
         t[ca.OP_FMOD] = lambda x, y: self._fmod(fmod, x, y)
         atan2 = t[ca.OP_ATAN2]
         t[ca.OP_ATAN2] = lambda y, x: self._atan2(atan2, y, x)
