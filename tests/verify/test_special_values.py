@@ -179,3 +179,32 @@ def test_a_true_identity_with_a_zero_crossing_beside_huge_values_is_not_refuted(
     rhs = _fn("rhs", box, lambda v: v["x"] * big(v) - big(v) * 0.25)
     assert check_identity(lhs, rhs, box).verdict != "refuted"
     assert math.isfinite(float(lhs(0.5)))
+
+
+# -- C's sign / floor / ceil of NaN and ±inf in the high-precision interpreter ----------------------------------------
+@pytest.mark.parametrize(
+    "op, arg, v",
+    [
+        (ca.floor, ca.sqrt, -1.0),  # floor(NaN)
+        (ca.ceil, ca.sqrt, -1.0),
+        (ca.sign, ca.sqrt, -1.0),  # sign(NaN)
+        (ca.floor, ca.log, 0.0),  # floor(-inf)
+        (ca.ceil, ca.log, 0.0),
+    ],
+)
+def test_sign_floor_ceil_of_nan_or_inf_are_c_s(op, arg, v):
+    x = ca.SX.sym("x")
+    f = ca.Function("f", [x], [op(arg(x))], ["x"], ["out"])
+    want = float(f(v))  # ground truth: CasADi
+    with interpreter.hp_context(50):
+        rec: list = []
+        got = float(interpreter.evaluate_hp(f, [[v]], record=rec)[0][0])
+    assert (math.isnan(want) and math.isnan(got)) or got == want
+    assert rec == [None]  # no branch outcome for a value that is not a finite number
+
+
+def test_a_true_inequality_with_floor_and_an_untaken_undefined_branch_is_proved():
+    """floor(x) − x − 1e-3 − (√x if x > 0 else 0) ≤ 0 holds everywhere; √ of a negative x only in the untaken branch."""
+    box = {"x": (-2.0, 2.0)}
+    g = _fn("g", box, lambda v: ca.floor(v["x"]) - v["x"] - 1e-3 - ca.if_else(v["x"] > 0, ca.sqrt(v["x"]), 0))
+    assert check_inequality(g, box).verdict == "proved"
