@@ -127,7 +127,7 @@ OUTSIDE = (
 )
 
 
-@pytest.mark.xfail(strict=True, reason=OUTSIDE + ": a true g <= 0 is refuted")
+# a strict xfail until session 7 (a hole found in review), fixed: a regression test now
 def test_a_true_inequality_on_a_box_with_an_exact_lower_end_is_not_refuted():
     from wheelbot_cas.verify import PI
 
@@ -137,7 +137,7 @@ def test_a_true_inequality_on_a_box_with_an_exact_lower_end_is_not_refuted():
     assert r.verdict != "refuted", r.evidence.get("counterexample")
 
 
-@pytest.mark.xfail(strict=True, reason=OUTSIDE + ": a true identity is refuted")
+# a strict xfail until session 7 (a hole found in review), fixed: a regression test now
 def test_a_true_identity_on_a_box_with_an_exact_lower_end_is_not_refuted():
     from wheelbot_cas.verify import PI
 
@@ -288,13 +288,7 @@ def test_a_continuous_join_that_sympy_cannot_simplify_is_not_refuted():
 
 
 # -- NaN inside fmin: C's fmin(NaN, y) = y ---------------------------------------------------------------------------
-@pytest.mark.xfail(
-    strict=True,
-    reason="g = fmin(sqrt(x), 1) is 1 > 0 at every double of x in [-1, -0.5] (C's fmin drops the NaN; the checkers' "
-    "MPFR agrees at 50 and 100 digits), but certify_positive cannot enclose sqrt of a negative number, so the "
-    "stable violation is dropped (with the false note 'g > 0 at one precision only') and the verdict is "
-    "'holds-numerically'; where g's value rests on C's NaN rules it should be refuted or inconclusive",
-)
+# a strict xfail until session 7 (a hole found in review), fixed: a regression test now
 def test_fmin_dropping_a_nan_is_not_holds_numerically():
     box = {"x": (-1.0, -0.5)}
     g = _fn("g", box, lambda v: ca.fmin(ca.sqrt(v["x"]), 1))
@@ -302,11 +296,7 @@ def test_fmin_dropping_a_nan_is_not_holds_numerically():
     assert check_inequality(g, box).verdict in ("refuted", "inconclusive")
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="interpreter._RecordingArithmetic reads fmin(x, y) as x if x <= y else y: fmin(1, NaN) is NaN in the "
-    "checkers' high-precision arithmetic, 1 in C (and fmin(NaN, 1) is 1 in both)",
-)
+# a strict xfail until session 7 (a hole found in review), fixed: a regression test now
 def test_fmin_argument_order_with_a_nan_is_c_s():
     """C's fmin(1, NaN) is 1, like fmin(NaN, 1); the checkers' high-precision interpreter must agree with CasADi
     whichever side the NaN is on."""
@@ -320,12 +310,7 @@ def test_fmin_argument_order_with_a_nan_is_c_s():
 
 
 # -- the reported counterexample must lie in the box ------------------------------------------------------------------
-@pytest.mark.xfail(
-    strict=True,
-    reason="the counterexample is shown rounded to 8 digits (checkers._point_dict: |v| < 1e-9 as 0) and kept when "
-    "it is a counterexample itself, without checking that the rounded point lies in the box: x = 0.12345678 is "
-    "reported for x in [0.123456781, 0.2], x = 0 for x in [1e-10, 0.2]",
-)
+# a strict xfail until session 7 (a hole found in review), fixed: a regression test now
 @pytest.mark.parametrize("lo", [0.123456781, 1e-10])
 def test_a_refutation_reports_a_point_of_the_box(lo):
     box = {"x": (lo, 0.2)}
@@ -340,14 +325,7 @@ def test_a_refutation_reports_a_point_of_the_box(lo):
 
 
 # -- an ExactConstant that is exactly 0 but not recognised as 0 by sympy -----------------------------------------------
-@pytest.mark.xfail(
-    strict=True,
-    reason="intervals._sympy_enclosure encloses an ExactConstant by sympy.N(e, digits) widened by one unit of prec "
-    "bits *relative* to the value: for atan(1/2) + atan(1/3) - pi/4 (exactly 0) N returns noise (2.8e-191 at 100 "
-    "bits, -5.5e-281 at 200, 2.1e-550 at 800), so every enclosure excludes 0 and a false g <= 0 is proved (the "
-    "50/100-digit samples, which read c as 0, see g = 0.5 and are dropped as 'not certified'); sympy's evalf with "
-    "strict=True, or arb ball arithmetic on the expression (arb_intervals.arb_enclosure), would enclose 0",
-)
+# a strict xfail until session 7 (a hole found in review), fixed: a regression test now
 def test_a_hidden_zero_exact_constant_is_enclosed_with_its_value():
     import sympy
 
@@ -463,13 +441,7 @@ def test_battery_of_inequalities_across_jumps_and_tight_maxima(k):
 
 
 # -- the mismatch threshold is relative to the largest value on the whole box ----------------------------------------
-@pytest.mark.xfail(
-    strict=True,
-    reason="check_identity measures |lhs - rhs| / max(|lhs|, |rhs|, 1e-12 * S) with S the largest |value| on the "
-    "whole box: a side that reaches 1e300 on x > 0.5 makes the floor 1e288, so lhs = 0, rhs = 1 on all of "
-    "[0, 0.5] is 'rounding noise' (max_rel_error '< 1e-30') and the verdict is holds-numerically; the interval "
-    "search uses the same global threshold (1e-30 * S)",
-)
+# a strict xfail until session 7 (a hole found in review), fixed: a regression test now
 def test_a_difference_of_one_beside_huge_values_is_refuted():
     box = {"x": (0.0, 1.0)}
     big = lambda v: ca.if_else(v["x"] > 0.5, 1e300, 0)  # noqa: E731
@@ -526,13 +498,7 @@ def test_the_switch_h_smoothness_proof_does_not_rest_on_display_constants():
     assert shown == exact, (shown, exact)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="prove_inequality's monotone step replaces the box by the face at its upper end, which for an "
-    "ExactConstant end is the *outward enclosure* of pi (a point above pi, outside the box); g > 0 there counts "
-    "as a violated box, and its centre, the double above pi, is certified as the counterexample: a true "
-    "x^16 - pi^16 <= 0 on [3, pi] is refuted at x = 3.1415927",
-)
+# a strict xfail until session 7 (a hole found in review), fixed: a regression test now
 def test_a_true_tight_inequality_up_to_an_exact_end_is_not_refuted():
     import sympy
 
@@ -557,13 +523,7 @@ def test_outputs_of_different_shapes_are_a_clear_error():
 
 
 # -- floor/ceil of NaN or inf in the high-precision arithmetic --------------------------------------------------------
-@pytest.mark.xfail(
-    strict=True,
-    raises=(ValueError, OverflowError),
-    reason="interpreter.GmpyArithmetic's floor/ceil of a NaN or infinite mpfr raise (\"'mpz' does not support NaN\" / "
-    '"... Infinity") out of evaluate_hp, so check_identity / check_inequality crash on floor(sqrt(x)) or '
-    "ceil(log(x)) where x <= 0 is in the box; C gives NaN / -inf there (record None and return the value)",
-)
+# a strict xfail until session 7 (a hole found in review), fixed: a regression test now
 @pytest.mark.parametrize("which", ["floor_sqrt_identity", "ceil_log_inequality"])
 def test_floor_or_ceil_of_an_undefined_value_gives_a_verdict(which):
     box = {"x": (-1.0, 1.0)}
@@ -575,12 +535,7 @@ def test_floor_or_ceil_of_an_undefined_value_gives_a_verdict(which):
     assert r.verdict != "proved"
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="the same face outside the box, where no double lies: a true fmin(x^8 - pi^8, pi^8 + 1e-13 - x^8) <= 0 "
-    "on [3, pi] is refuted with counterexample None and the evidence 'g > 0 on the whole box, which holds no "
-    "double' (the box is the outward enclosure of pi, above the domain)",
-)
+# a strict xfail until session 7 (a hole found in review), fixed: a regression test now
 def test_a_true_inequality_is_not_refuted_by_a_box_outside_the_domain():
     import sympy
 
