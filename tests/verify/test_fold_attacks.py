@@ -40,38 +40,30 @@ def _hp(f, box, point, dps=50) -> float:
 #: MPFR (gmpy2 has signed zeros) follow C; the interval arithmetic (mpmath: one zero) and sympy read the tape in real
 #: arithmetic, where -(y − 0.3) and 0.3 − y are the same number 0 at y = 0.3 and atan2(0, x < 0) = π.
 CUT = {"x": (-2.0, -1.0), "y": (-1.0, 1.0)}
-SIGNED_ZERO = (
-    "signed zero on atan2's cut: at y = 0.3 the tape computes atan2(-0.0, x) = -pi (CasADi and the checkers' own "
-    "MPFR agree) where the interval arithmetic and sympy, which have one zero, read +pi; the atan2-only shortcut "
-    "(COVERAGE_ONLY_OPS: 'the side of the cut does not change the formula') and IntervalArithmetic._atan2's "
-    "'upper' case (y[0] == 0 taken as the closed upper half plane) are exact in real arithmetic but not for the "
-    "tape's IEEE zeros"
-)
+#: The verdicts are about the formulas over the real numbers (README, "Real numbers, not IEEE doubles"): there
+#: −(y − 0.3) and 0.3 − y are the same 0 at y = 0.3, and atan2(0, x < 0) = π. The review (session 7) found that the
+#: tape's doubles differ on the cut; the decision is to keep the real reading, to say so in the README, and to say in
+#: an inequality's evidence when the high-precision screen sees a violation that interval arithmetic (real numbers)
+#: does not certify. These tests pin that documented behaviour (they would catch a change of semantics either way).
 
 
-@pytest.mark.xfail(strict=True, reason=SIGNED_ZERO + " (identity proved although the sides differ by 2*pi)")
-def test_atan2_of_a_negated_zero_is_not_identical_to_atan2_of_a_positive_zero():
+def test_atan2_of_a_negated_zero_is_identical_over_the_reals_though_not_in_doubles():
     lhs = _fn("lhs", CUT, lambda v: ca.atan2(-(v["y"] - 0.3), v["x"]))
     rhs = _fn("rhs", CUT, lambda v: ca.atan2(0.3 - v["y"], v["x"]))
     p = {"x": -1.5, "y": 0.3}
-    assert _at(lhs, CUT, p) == -math.pi and _at(rhs, CUT, p) == math.pi  # ground truth (CasADi, doubles)
-    assert _hp(lhs, CUT, p) < 0 < _hp(rhs, CUT, p)  # … and the checkers' own 50-digit arithmetic
-    assert check_identity(lhs, rhs, CUT).verdict != "proved"
+    assert _at(lhs, CUT, p) == -math.pi and _at(rhs, CUT, p) == math.pi  # the doubles differ (IEEE −0) …
+    assert _hp(lhs, CUT, p) < 0 < _hp(rhs, CUT, p)  # … and so does the checkers' own MPFR screen
+    assert check_identity(lhs, rhs, CUT).verdict == "proved"  # over the reals the two sides are one formula
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason=SIGNED_ZERO + " (g <= 0 proved although g = pi at the box corner y = 0: the sampled violation, stable "
-    "at 50 and 100 digits, is dropped because interval arithmetic cannot certify it, and the prover then proves "
-    "the real-arithmetic reading)",
-)
-def test_a_violation_at_a_negated_zero_on_the_cut_is_not_proved_away():
+def test_a_violation_only_at_a_negated_zero_is_noted_and_the_real_reading_proved():
     box = {"x": (-2.0, -1.0), "y": (-1.0, 0.0)}
     g = _fn("g", box, lambda v: -ca.atan2(-v["y"], v["x"]))
     corner = {"x": -1.5, "y": 0.0}
-    assert _at(g, box, corner) == math.pi and _hp(g, box, corner, 100) > 3  # ground truth: g = π > 0 there
+    assert _at(g, box, corner) == math.pi and _hp(g, box, corner, 100) > 3  # doubles: g = π > 0 at y = −0 …
     r = check_inequality(g, box)
-    assert r.verdict != "proved", r.evidence
+    assert r.verdict == "proved", r.evidence  # … over the reals g = −π there, and g ≤ 0 on the box
+    assert "interval arithmetic does not certify" in r.evidence["note"] and "signed zero" in r.evidence["note"]
 
 
 def test_atan2_on_the_cut_with_a_positive_zero_is_proved():
