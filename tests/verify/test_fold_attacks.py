@@ -234,13 +234,7 @@ def test_the_prover_does_not_prove_the_false_inequality_with_a_large_sine_argume
 
 
 # -- two exact ends within one double -------------------------------------------------------------------------------
-@pytest.mark.xfail(
-    strict=True,
-    reason="an ExactConstant is a float subclass and the box's 'fixed' tests compare ends as floats (lo == hi in "
-    "checkers.sym_vars, exact_point and Domain.points): x in [pi, pi + 1e-20] is read as x = pi exactly, so the "
-    "identity is proved although lhs = 1 on (pi, pi + 1e-20] in real arithmetic (README: such a claim must end "
-    "inconclusive, never proved)",
-)
+# a strict xfail until session 7 (a hole found in review), fixed: a regression test now
 def test_a_box_between_two_exact_ends_within_one_double_is_not_read_as_a_point():
     import sympy
 
@@ -251,7 +245,8 @@ def test_a_box_between_two_exact_ends_within_one_double_is_not_read_as_a_point()
     assert float(hi) == float(PI) and hi.exact > PI.exact  # a box of positive width holding no double
     lhs = ca.Function("lhs", [x, p], [ca.if_else(x > p, 1, 0)], ["x", "pi"], ["out"])  # 1 on (π, π + 1e-20]
     rhs = ca.Function("rhs", [x, p], [ca.SX(0)], ["x", "pi"], ["out"])
-    assert check_identity(lhs, rhs, {"x": (PI, hi), "pi": PI}).verdict != "proved"
+    with pytest.raises(ValueError, match="holds at most one double"):  # a clear error, never a verdict
+        check_identity(lhs, rhs, {"x": (PI, hi), "pi": PI})
 
 
 # -- smoothness: the branch beside a breakpoint ----------------------------------------------------------------------

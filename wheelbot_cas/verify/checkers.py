@@ -163,6 +163,13 @@ class Domain:
                     raise ValueError(f"domain {self.name!r}: variable {n!r}: {side} = {v!r} must be a finite number")
             if not _exact_le(lo, hi):
                 raise ValueError(f"domain {self.name!r}: variable {n!r}: lo = {lo!r} must be <= hi = {hi!r}")
+            if float(lo) == float(hi) and not _exact_le(hi, lo):
+                # sampling and the interval ranges work on doubles, and "fixed" means lo == hi: such a box would be
+                # read as one point (found in review: if_else(x > π, 1, 0) ≡ 0 proved on [π, π + 1e-20])
+                raise ValueError(
+                    f"domain {self.name!r}: variable {n!r}: [{lo!r}, {hi!r}] has positive width but holds at most "
+                    "one double; a box narrower than the float grid is not supported"
+                )
 
     @property
     def names(self) -> list[str]:
