@@ -9,9 +9,11 @@ Verdicts (:data:`VERDICTS`): ``proved`` (symbolic, or exact), ``holds-numericall
 * :func:`check_inequality` — g ≤ 0 on a domain: dense sampling plus multi-start IPOPT
   maximising g on the same graph; a violation is re-checked in mpmath; without one, an
   interval-arithmetic branch and bound (:func:`intervals.prove_inequality`) tries a proof.
-* :func:`check_smoothness` — one-sided derivatives of each branch at each breakpoint
-  (the branch expressions come from the tape, differentiated in sympy and evaluated
-  exactly at the breakpoint; no ``limit`` of a ``Piecewise``).
+* :func:`check_smoothness` — one-sided derivatives of each branch at each breakpoint:
+  the branch of each whole one-sided neighbourhood, every condition's sign settled exactly
+  from its expression and derivatives at the breakpoint (tape constants read as their
+  doubles), differentiated in sympy and evaluated exactly there, f(b) compared too; a
+  refutation needs an arb enclosure of the difference away from 0.
 * :func:`check_runs` — a stability claim by simulation: every run must reach the
   target (an equilibrium elsewhere is a counterexample) and keep its clearance.
 * :func:`check_relations` — a figure's comparison (named numbers, named relations).
