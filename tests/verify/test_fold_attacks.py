@@ -535,11 +535,9 @@ def test_a_true_inequality_is_not_refuted_by_a_box_outside_the_domain():
 
 
 # -- the Domain.compose class beyond the known reproducer (helper dom's fix: interpreter.exact_call) -----------------
-#: On main (a0e7c7d … 2f2f80b) Domain.compose calls the Function through SX's simplifying constructors; helper dom
-#: fixes it with interpreter.exact_call (a composition checked tree by tree). These attacks are strict xfails
-#: while that fix is absent and must pass once it is merged.
-NO_EXACT_COMPOSE = not hasattr(interpreter, "exact_call")
-FOLDED = "Domain.compose rebuilds the Function through SX's constructors, which fold "
+#: Domain.compose called the Function through SX's simplifying constructors, which fold 0 * log(b), 0 - b and a / b
+#: for a number or two inputs mapped to one variable; since session 7 it is interpreter.exact_call (a composition
+#: checked tree by tree), and these attacks are regression tests.
 
 
 def _ab(name, e):
@@ -551,7 +549,6 @@ A_ZERO = checkers.Domain("a_is_0", (("y", -1.0, 1.0),), lambda v: {"a": 0.0, "b"
 A_IS_B = checkers.Domain("a_is_b", (("x", -1.0, 1.0),), lambda v: {"a": v["x"], "b": v["x"]})
 
 
-@pytest.mark.xfail(NO_EXACT_COMPOSE, strict=True, reason=FOLDED + "0 * log(b) to 0 (NaN for b < 0 on the tape)")
 def test_compose_keeps_zero_times_log_of_a_negative_number():
     lhs, rhs = _ab("lhs", lambda a, b: a * ca.log(b)), _ab("rhs", lambda a, b: 0 * a)
     assert math.isnan(float(lhs(0.0, -0.5)))  # ground truth: 0 · log(−0.5) is NaN on the tape
@@ -560,9 +557,6 @@ def test_compose_keeps_zero_times_log_of_a_negative_number():
     assert checkers.check_inequality(g, A_ZERO).verdict != "proved"
 
 
-@pytest.mark.xfail(
-    NO_EXACT_COMPOSE, strict=True, reason=FOLDED + "0 - b to -b: at b = 0 the tape's atan2(+0, -1.5) = pi, -b is -0"
-)
 def test_compose_keeps_the_sign_of_zero_of_zero_minus_b():
     lhs = _ab("lhs", lambda a, b: ca.atan2(a - b, -1.5))
     rhs = _ab("rhs", lambda a, b: ca.atan2(-b, -1.5) + 0 * a)
@@ -570,7 +564,6 @@ def test_compose_keeps_the_sign_of_zero_of_zero_minus_b():
     assert checkers.check_identity(lhs, rhs, A_ZERO).verdict != "proved"
 
 
-@pytest.mark.xfail(NO_EXACT_COMPOSE, strict=True, reason=FOLDED + "a / b to 1 when a and b are mapped to one x")
 def test_compose_keeps_x_over_x_when_two_inputs_are_one_variable():
     lhs, rhs = _ab("lhs", lambda a, b: a / b), _ab("rhs", lambda a, b: ca.SX(1))
     assert math.isnan(float(lhs(0.0, 0.0)))  # ground truth: 0/0 at x = 0
