@@ -4,8 +4,9 @@ Each test states an attack and asserts the *sound* outcome: never ``proved`` for
 point of the box, ``refuted`` only with a real counterexample, and a clear error for a malformed box. A test that
 finds a hole is added as a strict xfail whose reason says what is wrong and where, until the hole is fixed; the
 holes the review found are fixed (session 7), so every test here is a regression test, and the others document
-attacks the verifier withstood (so that a regression is seen). Ground truth is the Function itself evaluated by CasADi in
-double precision at a double of the box (and, where it matters, the checkers' own 50/100-digit MPFR evaluation).
+attacks the verifier withstood (so that a regression is seen). Ground truth is the Function itself evaluated by
+CasADi in double precision at a double of the box (and, where it matters, the checkers' own 50/100-digit MPFR
+evaluation).
 """
 
 import copy
