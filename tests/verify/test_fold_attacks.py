@@ -121,7 +121,6 @@ OUTSIDE = (
 )
 
 
-# a strict xfail until session 7 (a hole found in review), fixed: a regression test now
 def test_a_true_inequality_on_a_box_with_an_exact_lower_end_is_not_refuted():
     from wheelbot_cas.verify import PI
 
@@ -131,7 +130,6 @@ def test_a_true_inequality_on_a_box_with_an_exact_lower_end_is_not_refuted():
     assert r.verdict != "refuted", r.evidence.get("counterexample")
 
 
-# a strict xfail until session 7 (a hole found in review), fixed: a regression test now
 def test_a_true_identity_on_a_box_with_an_exact_lower_end_is_not_refuted():
     from wheelbot_cas.verify import PI
 
@@ -153,7 +151,6 @@ def test_a_false_inequality_on_a_box_with_an_exact_end_is_refuted_inside():
 
 
 # -- bad boxes: a clear error, never a verdict ----------------------------------------------------------------------
-# a strict xfail until session 7 (a hole found in review), fixed: a regression test now
 def test_an_infinite_box_end_is_a_clear_error():
     g = _fn("g", {"x": 0}, lambda v: v["x"])
     with pytest.raises(ValueError, match="x"):
@@ -161,7 +158,6 @@ def test_an_infinite_box_end_is_a_clear_error():
 
 
 @pytest.mark.parametrize("lo, hi", [(1.0, -1.0), (math.nan, 1.0)])
-# a strict xfail until session 7 (a hole found in review), fixed: a regression test now
 def test_a_domain_with_a_reversed_or_nan_range_is_a_clear_error(lo, hi):
     f = _fn("f", {"x": 0}, lambda v: v["x"])
     g = _fn("g", {"x": 0}, lambda v: v["x"] * v["x"])
@@ -236,7 +232,6 @@ def test_the_prover_does_not_prove_the_false_inequality_with_a_large_sine_argume
 
 
 # -- two exact ends within one double -------------------------------------------------------------------------------
-# a strict xfail until session 7 (a hole found in review), fixed: a regression test now
 def test_a_box_between_two_exact_ends_within_one_double_is_not_read_as_a_point():
     import sympy
 
@@ -252,7 +247,6 @@ def test_a_box_between_two_exact_ends_within_one_double_is_not_read_as_a_point()
 
 
 # -- smoothness: the branch beside a breakpoint ----------------------------------------------------------------------
-# a strict xfail until session 7 (a hole found in review), fixed: a regression test now
 def test_a_jump_next_to_the_breakpoint_is_not_proved_continuous():
     x = ca.SX.sym("x")
     f = ca.Function("f", [x], [ca.if_else(x <= 0, 0, ca.if_else(x < 5e-7, 1, 0))], ["x"], ["out"])
@@ -267,7 +261,6 @@ def test_a_jump_at_the_breakpoint_is_refuted():
     assert checkers.check_smoothness(f, "x", [0.0], {}, 0).verdict == "refuted"
 
 
-# a strict xfail until session 7 (a hole found in review), fixed: a regression test now
 def test_a_continuous_join_that_sympy_cannot_simplify_is_not_refuted():
     x = ca.SX.sym("x")
     # atan(x/2) + atan(x/3) = atan(x) at x = 1 (both π/4): f is continuous at 1
@@ -277,7 +270,6 @@ def test_a_continuous_join_that_sympy_cannot_simplify_is_not_refuted():
 
 
 # -- NaN inside fmin: C's fmin(NaN, y) = y ---------------------------------------------------------------------------
-# a strict xfail until session 7 (a hole found in review), fixed: a regression test now
 def test_fmin_dropping_a_nan_is_not_holds_numerically():
     box = {"x": (-1.0, -0.5)}
     g = _fn("g", box, lambda v: ca.fmin(ca.sqrt(v["x"]), 1))
@@ -285,7 +277,6 @@ def test_fmin_dropping_a_nan_is_not_holds_numerically():
     assert check_inequality(g, box).verdict in ("refuted", "inconclusive")
 
 
-# a strict xfail until session 7 (a hole found in review), fixed: a regression test now
 def test_fmin_argument_order_with_a_nan_is_c_s():
     """C's fmin(1, NaN) is 1, like fmin(NaN, 1); the checkers' high-precision interpreter must agree with CasADi
     whichever side the NaN is on."""
@@ -299,7 +290,6 @@ def test_fmin_argument_order_with_a_nan_is_c_s():
 
 
 # -- the reported counterexample must lie in the box ------------------------------------------------------------------
-# a strict xfail until session 7 (a hole found in review), fixed: a regression test now
 @pytest.mark.parametrize("lo", [0.123456781, 1e-10])
 def test_a_refutation_reports_a_point_of_the_box(lo):
     box = {"x": (lo, 0.2)}
@@ -314,7 +304,6 @@ def test_a_refutation_reports_a_point_of_the_box(lo):
 
 
 # -- an ExactConstant that is exactly 0 but not recognised as 0 by sympy -----------------------------------------------
-# a strict xfail until session 7 (a hole found in review), fixed: a regression test now
 def test_a_hidden_zero_exact_constant_is_enclosed_with_its_value():
     import sympy
 
@@ -331,7 +320,6 @@ def test_a_hidden_zero_exact_constant_is_enclosed_with_its_value():
 
 
 # -- huge boxes: the samples overflow ---------------------------------------------------------------------------------
-# a strict xfail until session 7 (a hole found in review), fixed: a regression test now
 @pytest.mark.parametrize("lo, hi", [(1e308, 1.7e308), (-1e308, 1e308)])
 def test_domain_points_lie_in_a_huge_box(lo, hi):
     pts = checkers.Domain("huge", (("x", lo, hi),), lambda v: dict(v)).points(50)
@@ -430,7 +418,6 @@ def test_battery_of_inequalities_across_jumps_and_tight_maxima(k):
 
 
 # -- the mismatch threshold is relative to the largest value on the whole box ----------------------------------------
-# a strict xfail until session 7 (a hole found in review), fixed: a regression test now
 def test_a_difference_of_one_beside_huge_values_is_refuted():
     box = {"x": (0.0, 1.0)}
     big = lambda v: ca.if_else(v["x"] > 0.5, 1e300, 0)  # noqa: E731
@@ -455,7 +442,6 @@ DISPLAY = (
 )
 
 
-# a strict xfail until session 7 (a hole found in review), fixed: a regression test now
 def test_a_continuous_clamp_at_a_decimal_breakpoint_is_not_refuted():
     x = ca.SX.sym("x")
     f = ca.Function("f", [x], [ca.if_else(x <= 0.1, x, 0.1)], ["x"], ["out"])  # x up to 0.1, then the same 0.1
@@ -463,7 +449,6 @@ def test_a_continuous_clamp_at_a_decimal_breakpoint_is_not_refuted():
     assert checkers.check_smoothness(f, "x", [0.1], {}, 0).verdict != "refuted"
 
 
-# a strict xfail until session 7 (a hole found in review), fixed: a regression test now
 def test_a_jump_of_one_ulp_is_not_proved_continuous():
     x = ca.SX.sym("x")
     f = ca.Function("f", [x], [ca.if_else(x <= 1, x * ca.pi, 3.1415926535897936)], ["x"], ["out"])
@@ -472,7 +457,6 @@ def test_a_jump_of_one_ulp_is_not_proved_continuous():
 
 
 @pytest.mark.slow
-# a strict xfail until session 7 (a hole found in review), fixed: a regression test now
 def test_the_switch_h_smoothness_proof_does_not_rest_on_display_constants():
     import functools
 
@@ -487,7 +471,6 @@ def test_the_switch_h_smoothness_proof_does_not_rest_on_display_constants():
     assert shown == exact, (shown, exact)
 
 
-# a strict xfail until session 7 (a hole found in review), fixed: a regression test now
 def test_a_true_tight_inequality_up_to_an_exact_end_is_not_refuted():
     import sympy
 
@@ -512,7 +495,6 @@ def test_outputs_of_different_shapes_are_a_clear_error():
 
 
 # -- floor/ceil of NaN or inf in the high-precision arithmetic --------------------------------------------------------
-# a strict xfail until session 7 (a hole found in review), fixed: a regression test now
 @pytest.mark.parametrize("which", ["floor_sqrt_identity", "ceil_log_inequality"])
 def test_floor_or_ceil_of_an_undefined_value_gives_a_verdict(which):
     box = {"x": (-1.0, 1.0)}
@@ -524,7 +506,6 @@ def test_floor_or_ceil_of_an_undefined_value_gives_a_verdict(which):
     assert r.verdict != "proved"
 
 
-# a strict xfail until session 7 (a hole found in review), fixed: a regression test now
 def test_a_true_inequality_is_not_refuted_by_a_box_outside_the_domain():
     import sympy
 

@@ -721,6 +721,7 @@ def _replay(cert: dict, G: ca.Function, domain, resolve) -> dict:
     H = _gradient_function(G, free)
     arith, _ = arb_intervals.runner(H)
     n_refined = 0
+    fixed_text = _domain_text(domain)  # what a lemma's fixed inputs must equal
     for k, (entry, cell) in enumerate(zip(cert["boxes"], cells, strict=True)):
         where = f"box {k} {_describe(cell, free)}"
         if "lemma" in entry:
@@ -731,7 +732,6 @@ def _replay(cert: dict, G: ca.Function, domain, resolve) -> dict:
                 _fail(cert, f"{where}: lemma {entry['lemma']} is about another tape")
             # every input counts, the fixed ones too: a lemma at another value of a fixed input proves nothing
             # (found in review: x − a ≤ 0 with a = 2 was accepted for a box with a = 0.5)
-            fixed_text = _domain_text(domain)
             if [d[0] for d in lemma["domain"]] != [d[0] for d in fixed_text] or any(
                 lemma["domain"][i] != fixed_text[i] for i in range(len(fixed_text)) if i not in free
             ):

@@ -117,15 +117,12 @@ def _exact_le(lo, hi) -> bool:
     if a != b:  # rounding to the nearest double is monotone: distinct doubles order the exact values
         return a < b
     exact = [x.exact if isinstance(x, interpreter.ExactConstant) else sympy.Rational(float(x)) for x in (lo, hi)]
-    d = sympy.simplify(exact[1] - exact[0])
-    if d == 0:
+    if sympy.simplify(exact[1] - exact[0]) == 0:
         return True
-    from wheelbot_cas.tape.arb_intervals import arb_enclosure
-
-    enc = arb_enclosure(d, 512)  # rigorous (ball arithmetic)
-    if enc is not None and enc[0] > 0:
+    el, eh = _exact_fraction_bounds(lo), _exact_fraction_bounds(hi)  # rigorous (arb balls)
+    if el is not None and eh is not None and el[1] <= eh[0]:
         return True
-    if enc is not None and enc[1] < 0:
+    if el is not None and eh is not None and eh[1] < el[0]:
         return False
     raise ValueError(f"cannot order the box ends {lo!r} and {hi!r} exactly")
 
