@@ -17,6 +17,7 @@ import warnings
 import numpy as np
 import pytest
 
+from tests.config.scenarios_by_hand import fig12_by_hand
 from wheelbot_cas.config.mpc_settings import MPCSettings, MPCSettingsError
 from wheelbot_cas.config.mpc_solvers import (
     NLP_FUNCTIONS,
@@ -28,7 +29,6 @@ from wheelbot_cas.config.mpc_solvers import (
 from wheelbot_cas.config.plant import PlantSettings
 from wheelbot_cas.config.scenario import (
     Field,
-    Obstacle,
     Robot,
     Scenario,
     ScenarioError,
@@ -44,23 +44,6 @@ from wheelbot_cas.config.scenario import (
 def _data(name: str) -> dict:
     with open(resolve_scenario(name), "rb") as fh:
         return tomllib.load(fh)
-
-
-def fig12_by_hand(**changes) -> Scenario:
-    """Fig. 12 (law (22), two obstacles) written out in Python, with ``changes``."""
-    kwargs = dict(
-        name="fig12-by-hand",
-        law="avoidance",
-        robot=Robot(u_max=0.2, omega_max=1.0),
-        start=(10.0, 10.0, 0.0),
-        target=(0.0, 0.0),
-        gains={"K1": 0.1, "Ks": 1.0},
-        sim=Sim(t_final=400.0, dt=0.01, tol=0.05),
-        field=Field(beta=100.0, delta=1.0, n=1, chi_a=2.0, chi_b=1.0),
-        obstacles=(Obstacle(3.0, 3.0), Obstacle(8.0, 8.0)),
-    )
-    kwargs.update(changes)
-    return Scenario(**kwargs)
 
 
 def _error(data: dict) -> ScenarioError:
