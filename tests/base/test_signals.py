@@ -45,6 +45,22 @@ def test_sigterm_kills_a_running_child_and_removes_its_folder(tmp_path):
     assert list(tmp_path.iterdir()) == []  # the child was killed before its folder was removed
 
 
+def _wait_until_it_catches_sigterm(proc: subprocess.Popen, timeout: float = 300.0) -> None:
+    """Return once ``proc`` has a SIGTERM handler (Linux: bit 15 of SigCgt in /proc/PID/status)."""
+    import signal
+    import time
+
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        assert proc.poll() is None, "the CLI ended before it installed its SIGTERM handler"
+        with open(f"/proc/{proc.pid}/status") as fh:
+            caught = next(int(line.split()[1], 16) for line in fh if line.startswith("SigCgt:"))
+        if caught >> (signal.SIGTERM - 1) & 1:
+            return
+        time.sleep(0.05)
+    raise AssertionError(f"no SIGTERM handler after {timeout} s")
+
+
 def test_the_cli_cleans_up_on_sigterm_and_says_so_in_one_line(tmp_path):
     """A long simulation killed mid-run: exit 143, one line on stderr, nothing in --out."""
     import signal
@@ -62,7 +78,8 @@ def test_the_cli_cleans_up_on_sigterm_and_says_so_in_one_line(tmp_path):
         stderr=subprocess.PIPE,
         text=True,
     )
-    time.sleep(4.0)
+    _wait_until_it_catches_sigterm(proc)  # its handler is installed: the run is under way (imports can be slow)
+    time.sleep(1.0)
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == EXIT_TERMINATED
