@@ -30,6 +30,9 @@ CODEGEN = ("c", "vm")
 CONVEXIFY = ("stage", "reduced")
 #: Where the RTI linearises the next update (``[mpc] linearisation``; :mod:`wheelbot_cas.mpc.rti`).
 LINEARISATION = ("shifted", "residual")
+#: How the RTI calls HPIPM (``[mpc] qp_interface``): through CasADi's ``conic`` or directly
+#: (:mod:`wheelbot_cas.mpc.hpipm_direct`: HPIPM's structures made once, only the real bounds declared).
+QP_INTERFACE = ("casadi", "direct")
 
 #: Most RK4 steps in the prediction, N·substeps: the OCP is built (and compiled) as one graph,
 #: about 4.5 ms of building per step; a horizon of 10¹¹ ran out of memory (``std::bad_alloc``).
@@ -161,6 +164,14 @@ class MPCSettings:
         absolute, while its gradient is of order 40 on the benchmark (17–80): ``tol`` = 1e-6 asks 2.5e-8 of
         it relative to that scale. 1e-4 takes 7 HPIPM iterations instead of 8 (the first input within 1e-4
         of the tol-converged QP's).
+    qp_interface : {"casadi", "direct"}
+        ``solver = "rti"`` only: how the QP reaches HPIPM (:data:`QP_INTERFACE`). ``"casadi"``:
+        ``ca.conic(..., "hpipm")``, which builds HPIPM's structures at every call and boxes every variable
+        and row (±1e8 where a bound is infinite). ``"direct"``: the same HPIPM library of the casadi wheel
+        called through a small C file compiled into the build cache (:mod:`wheelbot_cas.mpc.hpipm_direct`;
+        needs a C compiler, refused without one): its structures made once, only the finite bounds and the
+        rows with a bound declared, the same QP, options and tolerances. HPIPM call 0.83–0.88× CPU on the
+        benchmark's QPs, same iterations, the first input within 1e-6 of the conic's.
     deadline : float
         Reporting only: the fraction of ``Ts`` (0 < deadline ≤ 1) a solve should take at most;
         the comparison counts the updates whose solve exceeded it (it never changes a trajectory).
@@ -192,6 +203,7 @@ class MPCSettings:
     rti_iterations: int = 1
     linearisation: str = "shifted"
     qp_tol: float = 0.0
+    qp_interface: str = "casadi"
     deadline: float = 0.01
 
     def __post_init__(self):
@@ -246,6 +258,10 @@ class MPCSettings:
         if self.linearisation not in LINEARISATION:
             raise MPCSettingsError(
                 "linearisation", f"must be one of {', '.join(LINEARISATION)}, got {self.linearisation!r}"
+            )
+        if self.qp_interface not in QP_INTERFACE:
+            raise MPCSettingsError(
+                "qp_interface", f"must be one of {', '.join(QP_INTERFACE)}, got {self.qp_interface!r}"
             )
         if self.rti_iterations > 1 and self.convexify != "reduced":
             raise MPCSettingsError(

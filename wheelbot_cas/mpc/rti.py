@@ -46,10 +46,14 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from wheelbot_cas.config.mpc_settings import CONVEXIFY, LINEARISATION
+from wheelbot_cas.build import compiler as cbuild
+from wheelbot_cas.config.mpc_settings import CONVEXIFY, LINEARISATION, QP_INTERFACE
 from wheelbot_cas.config.mpc_solvers import StageStructure
 from wheelbot_cas.mpc.condensing import QP_NAMES, Condensing, condensing
 from wheelbot_cas.mpc.generated import compile_generated
+from wheelbot_cas.mpc.hpipm_direct import STATUS as HPIPM_STATUS
+from wheelbot_cas.mpc.hpipm_direct import DirectHPIPM, DirectOptions
+from wheelbot_cas.mpc.hpipm_direct import library as hpipm_library
 from wheelbot_cas.mpc.ocp import OCP, Layout, as_slice, param_layout
 
 #: Smallest pivot of the modified Cholesky (the smallest curvature the QP sees in a direction
@@ -354,6 +358,25 @@ class _Buffered:
         return self._buffer.stats()
 
 
+#: :meth:`DirectHPIPM.solve`'s return codes as statuses (HPIPM's, and −1 of the bound check).
+DIRECT_STATUS = {
+    -1: "a bound undeclared to HPIPM became finite",
+    **{k: f"hpipm {v}" for k, v in HPIPM_STATUS.items() if k},
+    0: "Solve_Succeeded",
+}
+
+
+def direct_options(qp_options: dict) -> DirectOptions:
+    """:class:`DirectOptions` of the ``ca.conic`` options of plugin ``hpipm`` (the solver record's):
+    the same mode, iteration limit, the four residual tolerances and the replacement of infinite bounds."""
+    own = dict(qp_options.get("hpipm", {}))
+    known = {"mode", "iter_max", "res_g_max", "res_b_max", "res_d_max", "res_m_max", "warm_start"}
+    unknown = sorted(set(own) - known)
+    if unknown:
+        raise ValueError(f'RTI qp_interface = "direct" does not pass the hpipm options {unknown}')
+    return DirectOptions(**own, inf=float(qp_options.get("inf", 1e8)))
+
+
 @dataclass
 class RTIStep:
     """One feedback phase: the new plan (not yet shifted), its multipliers, status and timing."""
@@ -373,7 +396,9 @@ class RTI:
     ``conic_options`` gives the ``ca.conic`` options of the QP solver for the condensed QP's stage
     structure (the solver record's); ``block`` intervals are merged into one QP stage
     (:mod:`wheelbot_cas.mpc.condensing`; at most N); ``codegen`` ``"c"`` compiles the preparation and
-    expansion Functions (the VM after a warning when that fails).
+    expansion Functions (the VM after a warning when that fails). ``qp_interface = "direct"`` solves the
+    QP by :class:`~wheelbot_cas.mpc.hpipm_direct.DirectHPIPM` (plugin ``hpipm`` only; its structures made at
+    the first preparation, from that QP's finite bounds) instead of the ``ca.conic`` Function.
     """
 
     def __init__(
@@ -385,13 +410,18 @@ class RTI:
         block: int = 1,
         convexify: str = "stage",
         linearisation: str = "shifted",
+        qp_interface: str = "casadi",
     ):
         if convexify not in CONVEXIFY:
             raise ValueError(f"RTI convexify must be one of {CONVEXIFY}, got {convexify!r}")
         if linearisation not in LINEARISATION:
             raise ValueError(f"RTI linearisation must be one of {LINEARISATION}, got {linearisation!r}")
+        if qp_interface not in QP_INTERFACE:
+            raise ValueError(f"RTI qp_interface must be one of {QP_INTERFACE}, got {qp_interface!r}")
+        if qp_interface == "direct" and plugin != "hpipm":
+            raise ValueError(f'RTI qp_interface = "direct" calls HPIPM, not the QP solver {plugin!r}')
         lay = self.layout = ocp.layout
-        self.convexify, self.linearisation = convexify, linearisation
+        self.convexify, self.linearisation, self.qp_interface = convexify, linearisation, qp_interface
         full = preparation_function(ocp, convexify)
         self.condensing = cond = condensing(lay, min(block, lay.N), hessian_sparsity(lay), full.a_sparsity)
         fns = [merge_common(condensed_preparation(full, cond, convexify)), cond.expand]
@@ -404,9 +434,16 @@ class RTI:
         if candidate:
             arrays = {"w": np.zeros(lay.n_w), "lam_g": np.zeros(lay.n_g), "tail": np.zeros(1)}
             self._candidate = _Buffered(candidate[0], arrays, {})
-        self.qp = ca.conic(
-            "mpc_rti_qp", plugin, {"h": cond.h_sparsity, "a": cond.a_sparsity}, conic_options(cond.structure)
-        )
+        qp_options = conic_options(cond.structure)
+        self.qp = ca.conic("mpc_rti_qp", plugin, {"h": cond.h_sparsity, "a": cond.a_sparsity}, qp_options)
+        self._direct: DirectHPIPM | None = None
+        self._direct_options = None
+        if qp_interface == "direct":
+            self._direct_options = direct_options(qp_options)
+            try:  # compiled (or found in the build cache) now: no compiler is an error before any update
+                hpipm_library()
+            except (cbuild.CompilerNotFoundError, cbuild.CompileError) as err:
+                raise RuntimeError(f'[mpc] qp_interface = "direct": {err}; use qp_interface = "casadi"') from None
         qp_in = {self.qp.name_in(i): np.zeros(self.qp.nnz_in(i)) for i in range(self.qp.n_in())}
         self.w_bar = np.zeros(lay.n_w)
         self.p = np.zeros(full.nnz_in(1))
@@ -462,6 +499,12 @@ class RTI:
         if not np.all(np.isinf(lbw[self.condensing.eliminated]) & np.isinf(ubw[self.condensing.eliminated])):
             raise ValueError("RTI condensing: the eliminated states must be unbounded")
         self._prep.eval()
+        if self.qp_interface == "direct":
+            if self._direct is None:  # HPIPM's structures, once: the bounds finite on this first QP are declared
+                c = self.condensing
+                self._direct = DirectHPIPM(c.h_sparsity, c.a_sparsity, c.structure, self._qp.args, self._direct_options)
+                self._direct.bind(self._qp.args)
+            return time.perf_counter() - t0
         # A fresh buffer per QP: a reused buffer of CasADi 3.8.2's HPIPM conic (also as generated C)
         # returned its second solution on every later call, whatever the inputs (measured; ~25 µs).
         self._qp.renew()
@@ -478,19 +521,30 @@ class RTI:
         np.subtract(q, self.w_bar[self._q0], out=dx0)
         args["lbx"][self._z_q0] = dx0
         args["ubx"][self._z_q0] = dx0
-        self._qp.eval()
-        z = self._qp.res["x"]
+        direct = self._direct
+        if direct is not None:
+            code = direct.solve()
+            z, lam_a = direct.z, direct.lam_a
+        else:
+            self._qp.eval()
+            z, lam_a = self._qp.res["x"], self._qp.res["lam_a"]
         self.v0 = self.w_bar[self._v0] + z[self._z_v0]  # the input to send (w's v_0 after the expansion)
         elapsed = time.perf_counter() - t0
         t1 = time.perf_counter()
         ex = self._expand
         ex.args["z"][:] = z
-        ex.args["lam_a"][:] = self._qp.res["lam_a"]
+        ex.args["lam_a"][:] = lam_a
         ex.eval()
         w = self.w_bar + ex.res["dw"]
-        st = self._qp.stats()
-        success = bool(st.get("success", False)) and bool(np.all(np.isfinite(w)))
-        iters = int(st.get("iter_count", -1))
-        raw = st.get("return_status", "unknown")
+        if direct is not None:
+            finite = bool(np.all(np.isfinite(w)))
+            success = code == 0 and finite
+            iters = int(direct.stats[1])
+            raw = DIRECT_STATUS.get(code, f"hpipm return code {code}")
+        else:
+            st = self._qp.stats()
+            success = bool(st.get("success", False)) and bool(np.all(np.isfinite(w)))
+            iters = int(st.get("iter_count", -1))
+            raw = st.get("return_status", "unknown")
         status = "Solve_Succeeded" if success else (raw if isinstance(raw, str) else f"hpipm return code {raw}")
         return RTIStep(w, ex.res["lam_g"].copy(), success, status, iters, elapsed, time.perf_counter() - t1)

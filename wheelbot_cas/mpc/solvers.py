@@ -108,6 +108,7 @@ def build_nlp(settings: MPCSettings, n: int, m: int) -> NLP:
             settings.condensing,
             settings.convexify,
             settings.linearisation,
+            settings.qp_interface,
         )
         return NLP(solver, warm, ocp.layout, ocp.lbg, ocp.ubg, settings, rti.functions, record, rti)
     solver, warm, functions = make_solvers(record, ocp, settings)
