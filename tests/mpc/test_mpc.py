@@ -55,6 +55,7 @@ def test_settings_defaults_are_valid_and_fail_loudly():
         ("max_solve_time", -0.5),  # 0 = no limit; negative is no limit either: refused
         ("qp_tol", -1e-4),  # 0 = tol
         ("qp_tol", 1.0),  # absolute residuals of a step of order 1
+        ("qp_interface", "hpipm"),  # casadi or direct
     ]:
         with pytest.raises(MPCSettingsError) as err:
             MPCSettings(**{key: value})
@@ -73,6 +74,7 @@ def test_settings_defaults_are_valid_and_fail_loudly():
         ({"rti_iterations": 1.5, "convexify": "reduced"}, "mpc.rti_iterations"),
         ({"linearisation": 1}, "mpc.linearisation"),
         ({"qp_tol": "tight"}, "mpc.qp_tol"),
+        ({"qp_interface": True}, "mpc.qp_interface"),
         ({"N": 10**11}, "mpc.N"),  # was std::bad_alloc while building the OCP
         ({"N": 100, "substeps": 101}, "mpc.substeps"),
         ({"substeps": 10**6}, "mpc.substeps"),

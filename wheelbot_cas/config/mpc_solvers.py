@@ -264,6 +264,8 @@ RTI = SolverRecord(
             {"convexify": "reduced", "rti_iterations": 2, "linearisation": "residual"},
         ),
         ("QP tolerance 1e-4 (qp_tol = 1e-4)", {"qp_tol": 1e-4}),
+        ("HPIPM called directly (qp_interface = direct)", {"qp_interface": "direct"}),
+        ("HPIPM called directly, QP tolerance 1e-4", {"qp_interface": "direct", "qp_tol": 1e-4}),
     ),
     kind="rti",
 )

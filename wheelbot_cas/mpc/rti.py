@@ -434,7 +434,7 @@ class RTI:
         if candidate:
             arrays = {"w": np.zeros(lay.n_w), "lam_g": np.zeros(lay.n_g), "tail": np.zeros(1)}
             self._candidate = _Buffered(candidate[0], arrays, {})
-        qp_options = conic_options(cond.structure)
+        self.qp_options = qp_options = conic_options(cond.structure)
         self.qp = ca.conic("mpc_rti_qp", plugin, {"h": cond.h_sparsity, "a": cond.a_sparsity}, qp_options)
         self._direct: DirectHPIPM | None = None
         self._direct_options = None

@@ -1,0 +1,155 @@
+"""HPIPM called directly (``[mpc] qp_interface = "direct"``, wheelbot_cas.mpc.hpipm_direct) against CasADi's conic."""
+
+from __future__ import annotations
+
+import dataclasses
+import tomllib
+
+import numpy as np
+import pytest
+
+from wheelbot_cas.config.scenario import parse_scenario, resolve_scenario
+from wheelbot_cas.mpc import closed_loop, controller, rti, solvers
+from wheelbot_cas.mpc.hpipm_direct import DirectHPIPM
+from wheelbot_cas.mpc.rti import _Buffered
+
+QP_INPUTS = ("h", "g", "a", "lba", "uba", "lbx", "ubx")
+
+
+def fig12(t_final: float, **table) -> dict:
+    with open(resolve_scenario("fig12-two-obstacles"), "rb") as fh:
+        data = tomllib.load(fh)
+    data["law"] = "mpc"
+    data.pop("gains")
+    data["sim"]["t_final"] = t_final
+    data["mpc"] = {"solver": "rti", "codegen": "vm", **table}
+    return data
+
+
+@pytest.fixture(scope="module")
+def captured():
+    """The condensed QPs a 10 s Fig. 12 closed loop (ca.conic path) solved, with its RTI."""
+    sc = parse_scenario(fig12(10.0))
+    ctrl = controller.MPCController(sc)
+    qps = []
+    feedback = rti.RTI.feedback
+
+    def recording(self, q):
+        step = feedback(self, q)
+        args = self._qp.args
+        qps.append({k: args[k].copy() for k in QP_INPUTS})  # lbx/ubx as the feedback wrote them
+        return step
+
+    rti.RTI.feedback = recording
+    try:
+        closed_loop.simulate_mpc(sc, controller=ctrl)
+    finally:
+        rti.RTI.feedback = feedback
+    return ctrl.nlp.rti, qps
+
+
+def _conic(r: rti.RTI, qp: dict) -> tuple[dict, np.ndarray, np.ndarray]:
+    b = _Buffered(r.qp, {k: qp[k].copy() for k in QP_INPUTS}, {})
+    b.eval()
+    return b.stats(), b.res["x"].copy(), b.res["lam_a"].copy()
+
+
+def _direct(r: rti.RTI, qps: list[dict], **over) -> tuple[DirectHPIPM, dict]:
+    """A direct solver of ``r``'s QP structure with the record's options (mode, limits, tolerances)."""
+    arrays = {k: qps[0][k].copy() for k in QP_INPUTS}
+    opts = dataclasses.replace(rti.direct_options(r.qp_options), **over)
+    d = DirectHPIPM(r.condensing.h_sparsity, r.condensing.a_sparsity, r.condensing.structure, arrays, opts)
+    d.bind(arrays)
+    return d, arrays
+
+
+def test_direct_with_every_bound_declared_is_casadis_solve(captured):
+    """Boxing every variable and keeping every row (what CasADi's interface does), the direct solve is
+    CasADi's: the same iterations and the same solution to round-off on every QP of the closed loop."""
+    r, qps = captured
+    d, arrays = _direct(r, qps, declare_all=True)
+    assert d.dims["nbx"] == list(r.condensing.structure.nx)
+    for qp in qps:
+        st, z, lam = _conic(r, qp)
+        for k in QP_INPUTS:
+            arrays[k][:] = qp[k]
+        assert d.solve() == 0 and st["success"]
+        assert int(d.stats[1]) == st["iter_count"]
+        np.testing.assert_allclose(d.z, z, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(d.lam_a, lam, rtol=0, atol=1e-9)
+
+
+def test_direct_solves_the_same_qp_with_only_the_real_bounds(captured):
+    """Only the finite bounds declared (x̃₀ fixed, the inputs boxed, the obstacle rows; the free states and
+    x̃₀'s freed rows left out): fewer inequalities, the same QP — every QP solved, the step within the QP's
+    tolerance of the conic's, the first input within 1e-5, iterations within one."""
+    r, qps = captured
+    d, arrays = _direct(r, qps)
+    nx = r.condensing.structure.nx
+    assert d.dims["nbx"][0] == nx[0] and sum(d.dims["nbx"][1:]) == 0  # only x̃₀'s bounds
+    assert sum(d.dims["ng"]) < sum(r.condensing.structure.ng)  # x̃₀'s freed rows left out
+    v0 = r._z_v0
+    for qp in qps:
+        st, z, lam = _conic(r, qp)
+        for k in QP_INPUTS:
+            arrays[k][:] = qp[k]
+        assert d.solve() == 0 and st["success"]
+        assert abs(int(d.stats[1]) - st["iter_count"]) <= 1
+        assert np.max(np.abs(d.z - z)) < 1e-4
+        assert np.max(np.abs(d.z[v0] - z[v0])) < 1e-5
+        assert np.max(np.abs(d.lam_a - lam)) < 1e-2
+
+
+def test_a_bound_undeclared_to_hpipm_that_becomes_finite_is_refused(captured):
+    r, qps = captured
+    d, arrays = _direct(r, qps)
+    free = int(np.flatnonzero(~np.isfinite(arrays["lbx"]))[0])  # a state after x̃₀
+    arrays["lbx"][free] = -1.0
+    assert d.solve() == -1
+    arrays["lbx"][free] = -np.inf
+    assert d.solve() == 0
+
+
+def test_direct_closed_loop_matches_the_conic():
+    """A 10 s Fig. 12 closed loop with ``qp_interface = "direct"``: the same inputs as through ca.conic
+    (within 1e-5), every QP solved, the same HPIPM iterations to within one per update."""
+    logs = {}
+    for interface in ("casadi", "direct"):
+        sc = parse_scenario(fig12(10.0, qp_interface=interface))
+        ctrl = controller.MPCController(sc)
+        steps = []
+        feedback = ctrl.nlp.rti.feedback
+
+        def recorded(q, feedback=feedback, steps=steps):
+            step = feedback(q)
+            steps.append(step)
+            return step
+
+        ctrl.nlp.rti.feedback = recorded
+        try:
+            out = closed_loop.simulate_mpc(sc, controller=ctrl)
+        finally:
+            del ctrl.nlp.rti.feedback
+        logs[interface] = out.log.v, steps
+    (v_c, s_c), (v_d, s_d) = logs["casadi"], logs["direct"]
+    assert len(s_c) == len(s_d) > 10 and all(s.success for s in s_c + s_d)
+    assert max(abs(a.iterations - b.iterations) for a, b in zip(s_c, s_d, strict=True)) <= 1
+    assert np.max(np.abs(v_c - v_d)) < 1e-5
+    assert np.max(np.abs(v_c - v_d)) > 0  # two interfaces, not one solve
+
+
+def test_direct_without_a_c_compiler_is_refused_naming_the_key(monkeypatch, tmp_path):
+    monkeypatch.setenv("CC", str(tmp_path / "no-such-cc"))
+    solvers.build_nlp.cache_clear()
+    try:
+        with pytest.raises(RuntimeError, match=r'qp_interface = "direct".*no C compiler'):
+            controller.MPCController(parse_scenario(fig12(1.0, qp_interface="direct")))
+    finally:
+        solvers.build_nlp.cache_clear()
+
+
+def test_direct_refuses_options_it_does_not_pass(captured):
+    with pytest.raises(ValueError, match="mu0"):
+        rti.direct_options({"hpipm": {"mode": "speed", "mu0": 1.0}})
+    with pytest.raises(ValueError, match="mode"):
+        _direct(*captured, mode="fast")
