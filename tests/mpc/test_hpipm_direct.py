@@ -100,6 +100,31 @@ def test_direct_solves_the_same_qp_with_only_the_real_bounds(captured):
         assert np.max(np.abs(d.lam_a - lam)) < 1e-2
 
 
+def test_eliminated_initial_state_solves_the_same_qp(captured):
+    """``eliminate_x0``: x̃₀ (fixed by its bounds) taken out of HPIPM's stage 0 (nx₀ = 0, its columns moved into
+    b₀, r₀ and the row bounds at each solve): the step within the QP's tolerance of the conic's, x̃₀'s step the
+    fixed one exactly, never more iterations; a x̃₀ that is not fixed is refused (status −2)."""
+    r, qps = captured
+    d, arrays = _direct(r, qps, eliminate_x0=True)
+    nx0 = r.condensing.structure.nx[0]
+    assert d.dims["nx"][0] == 0 and d.dims["nbx"][0] == 0
+    v0, fewer = r._z_v0, 0
+    for qp in qps:
+        st, z, lam = _conic(r, qp)
+        for k in QP_INPUTS:
+            arrays[k][:] = qp[k]
+        assert d.solve() == 0 and st["success"]
+        assert int(d.stats[1]) <= st["iter_count"]
+        fewer += int(d.stats[1]) < st["iter_count"]
+        np.testing.assert_array_equal(d.z[:nx0], qp["lbx"][:nx0])
+        assert np.max(np.abs(d.z - z)) < 1e-3
+        assert np.max(np.abs(d.z[v0] - z[v0])) < 2e-5
+        assert np.max(np.abs(d.lam_a - lam)) < 0.5
+    assert fewer > 0
+    arrays["ubx"][0] += 1e-3
+    assert d.solve() == -2
+
+
 def test_a_bound_undeclared_to_hpipm_that_becomes_finite_is_refused(captured):
     r, qps = captured
     d, arrays = _direct(r, qps)

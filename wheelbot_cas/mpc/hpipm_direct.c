@@ -31,7 +31,7 @@
 #define WB_NS 7
 
 typedef struct {
-    int N, n_dense, n_sol, n_z, n_lam, n_chk, n_I, use_mask, n_in;
+    int N, n_dense, n_sol, n_z, n_lam, n_chk, n_I, use_mask, n_in, nx0e;
     int *nx, *nu, *nbx, *nbu, *ng, *ns, *idxbx, *idxbu, *off_dense, *off_sol;
     int *src, *idx, *rowI, *i_idx, *z_map, *lam_pos, *lam_neg, *lam_rowI, *chk_src, *chk_idx;
     double *fac, *lam_fac, *dense, *mask, *sol, *Ivals, inf;
@@ -74,7 +74,10 @@ void wb_hpipm_free(wb_hpipm *h) {
     free(h);
 }
 
-/* ints: N, n_dense, n_sol, n_z, n_lam, n_chk, n_I, use_mask, mode, iter_max, warm_start, n_in, ric_alg (< 0: mode's).
+/* ints: N, n_dense, n_sol, n_z, n_lam, n_chk, n_I, use_mask, mode, iter_max, warm_start, n_in, ric_alg (< 0: mode's),
+ * nbxe0 (stage 0's first nbxe0 state bounds are equalities, HPIPM's idxe), nx0e (> 0: stage 0's fixed state
+ * of this size eliminated; after the last stage's fields dense holds its A0, S0, C0 columns, then x0 from lbx and
+ * from ubx).
  * tol: res_g, res_b, res_d, res_m, inf.  Returns NULL when out of memory. */
 wb_hpipm *wb_hpipm_create(const int *ints, const double *tol, const int *nx, const int *nu, const int *nbx,
                           const int *nbu, const int *ng, const int *idxbx, const int *idxbu, const int *off_dense,
@@ -88,7 +91,7 @@ wb_hpipm *wb_hpipm_create(const int *ints, const double *tol, const int *nx, con
     if (!h) return NULL;
     h->N = ints[0]; h->n_dense = ints[1]; h->n_sol = ints[2]; h->n_z = ints[3]; h->n_lam = ints[4];
     h->n_chk = ints[5]; h->n_I = ints[6]; h->use_mask = ints[7]; mode_i = ints[8]; iter_max = ints[9];
-    warm = ints[10]; h->n_in = ints[11]; h->inf = tol[4];
+    warm = ints[10]; h->n_in = ints[11]; h->nx0e = ints[14]; h->inf = tol[4];
     mode = mode_i == 0 ? SPEED_ABS : mode_i == 1 ? SPEED : mode_i == 2 ? BALANCE : ROBUST;
     for (k = 0; k <= h->N; ++k) { nb_x += nbx[k]; nb_u += nbu[k]; }
     h->nx = copy_int(nx, h->N + 1); h->nu = copy_int(nu, h->N + 1); h->nbx = copy_int(nbx, h->N + 1);
@@ -133,6 +136,7 @@ wb_hpipm *wb_hpipm_create(const int *ints, const double *tol, const int *nx, con
     if (!h->dim_mem) { wb_hpipm_free(h); return NULL; }
     d_ocp_qp_dim_create(h->N, &h->dim, h->dim_mem);
     d_ocp_qp_dim_set_all(h->nx, h->nu, h->nbx, h->nbu, h->ng, h->ns, &h->dim);
+    if (ints[13] > 0) d_ocp_qp_dim_set_nbxe(0, ints[13], &h->dim); /* stage 0's first state bounds: equalities */
     h->qp_mem = malloc(d_ocp_qp_memsize(&h->dim));
     h->sol_mem = malloc(d_ocp_qp_sol_memsize(&h->dim));
     h->arg_mem = malloc(d_ocp_qp_ipm_arg_memsize(&h->dim));
@@ -141,6 +145,13 @@ wb_hpipm *wb_hpipm_create(const int *ints, const double *tol, const int *nx, con
     for (k = 0; k <= h->N; ++k) {
         if (h->nbx[k]) d_ocp_qp_set_idxbx(k, h->hidxbx[k], &h->qp);
         if (h->nbu[k]) d_ocp_qp_set_idxbu(k, h->hidxbu[k], &h->qp);
+    }
+    if (ints[13] > 0) {
+        int *idxe = malloc(sizeof(int) * (size_t)ints[13]);
+        if (!idxe) { wb_hpipm_free(h); return NULL; }
+        for (j = 0; j < ints[13]; ++j) idxe[j] = h->nbu[0] + j;  /* within [bu, bx, g] */
+        d_ocp_qp_set_idxe(0, idxe, &h->qp);
+        free(idxe);
     }
     d_ocp_qp_sol_create(&h->dim, &h->qp_sol, h->sol_mem);
     d_ocp_qp_ipm_arg_create(&h->dim, &h->arg, h->arg_mem);
@@ -151,7 +162,10 @@ wb_hpipm *wb_hpipm_create(const int *ints, const double *tol, const int *nx, con
     r = tol[2]; d_ocp_qp_ipm_arg_set_tol_ineq(&r, &h->arg);
     r = tol[3]; d_ocp_qp_ipm_arg_set_tol_comp(&r, &h->arg);
     d_ocp_qp_ipm_arg_set_warm_start(&warm, &h->arg);
-    if (ints[12] >= 0) d_ocp_qp_ipm_arg_set_ric_alg(&ints[12], &h->arg);
+    if (ints[12] >= 0) {
+        int ric_alg = ints[12];
+        d_ocp_qp_ipm_arg_set_ric_alg(&ric_alg, &h->arg);
+    }
     h->ws_mem = malloc(d_ocp_qp_ipm_ws_memsize(&h->dim, &h->arg));
     if (!h->ws_mem) { wb_hpipm_free(h); return NULL; }
     d_ocp_qp_ipm_ws_create(&h->dim, &h->arg, &h->ws, h->ws_mem);
@@ -183,6 +197,20 @@ int wb_hpipm_solve(wb_hpipm *h, const double *const *in, double *z, double *lam,
                 h->mask[i] = h->use_mask ? 0.0 : 1.0;
             } else {
                 h->mask[i] = 1.0;
+            }
+        }
+    }
+    if (h->nx0e) { /* x0 fixed: b0 += A0 x0, r0 += S0 x0, lg0 -= C0 x0, ug0 -= C0 x0 */
+        int nx0 = h->nx0e, nx1 = h->N ? h->nx[1] : 0, nu0 = h->nu[0], ng0 = h->ng[0];
+        const double *A0 = h->dense + h->off_dense[WB_NF * (h->N + 1)], *S0 = A0 + nx1 * nx0, *C0 = S0 + nu0 * nx0;
+        const double *xl = C0 + ng0 * nx0, *xu = xl + nx0;
+        for (j = 0; j < nx0; ++j) if (xl[j] != xu[j]) return -2;
+        for (j = 0; j < nx0; ++j) {
+            for (i = 0; i < nx1; ++i) h->p[2][0][i] += A0[i + j * nx1] * xl[j];
+            for (i = 0; i < nu0; ++i) h->p[7][0][i] += S0[i + j * nu0] * xl[j];
+            for (i = 0; i < ng0; ++i) {
+                h->p[10][0][i] -= C0[i + j * ng0] * xl[j];
+                h->p[11][0][i] -= C0[i + j * ng0] * xl[j];
             }
         }
     }
@@ -240,13 +268,17 @@ int wb_hpipm_solve(wb_hpipm *h, const double *const *in, double *z, double *lam,
     d_ocp_qp_sol_get_all(&h->qp_sol, h->ps[0], h->ps[1], h->hnull, h->hnull, h->ps[2], h->ps[3], h->ps[4], h->ps[5],
                          h->ps[6], h->hnull, h->hnull);
     for (i = 0; i < h->n_z; ++i) z[i] = h->sol[h->z_map[i]];
+    if (h->nx0e) {
+        const double *xl = h->dense + h->off_dense[WB_NF * (h->N + 1)] +
+                           (size_t)h->nx0e * ((h->N ? h->nx[1] : 0) + h->nu[0] + h->ng[0]);
+        for (i = 0; i < h->nx0e; ++i) z[i] = xl[i];  /* stage 0 starts the variables */
+    }
     for (i = 0; i < h->n_lam; ++i) {
         v = (h->lam_pos[i] < 0 ? 0.0 : h->sol[h->lam_pos[i]]) - (h->lam_neg[i] < 0 ? 0.0 : h->sol[h->lam_neg[i]]);
         v *= h->lam_fac[i];
         if (h->lam_rowI[i] >= 0) v *= -1.0 / h->Ivals[h->lam_rowI[i]];
         lam[i] = v;
     }
-    (void)j;
     return 0;
 }
 

@@ -106,6 +106,8 @@ class DirectOptions:
     warm_start: int = 0
     declare_all: bool = False  # box every variable and keep every row, as CasADi's interface does
     ric_alg: int = -1  # HPIPM's Riccati algorithm (0 classical, 1 square root); < 0: the mode's
+    x0_equality: bool = False  # stage 0's state bounds declared equalities (HPIPM's nbxe, idxe)
+    eliminate_x0: bool = False  # stage 0's fixed state eliminated (HPIPM's nx[0] = 0), as acados does
 
 
 def _nz_index(sp: ca.Sparsity) -> dict[tuple[int, int], int]:
@@ -163,7 +165,10 @@ class DirectHPIPM:
             bx, bu = [], []
             for i in range(nx[k] + nu[k]):
                 c = int(zo[k]) + i
-                if o.declare_all or finite(first["lbx"][c]) or finite(first["ubx"][c]):
+                if k == 0 and i < nx[0] and o.eliminate_x0:
+                    if not (finite(first["lbx"][c]) and first["lbx"][c] == first["ubx"][c]):
+                        raise ValueError("direct HPIPM: eliminate_x0 needs the first stage's state fixed (lbx = ubx)")
+                elif o.declare_all or finite(first["lbx"][c]) or finite(first["ubx"][c]):
                     (bx if i < nx[k] else bu).append(i if i < nx[k] else i - nx[k])
                 else:
                     chk += [(5, c), (6, c)]
@@ -198,13 +203,14 @@ class DirectHPIPM:
                 ids.append(len(i_idx))
                 i_idx.append(n)
             gap_I.append(ids)
+        hx = [0 if (k == 0 and o.eliminate_x0) else nx[k] for k in range(N + 1)]  # HPIPM's state sizes
         for k in range(N + 1):
-            z0, r0, nxk, nuk = int(zo[k]), int(ro[k]), nx[k], nu[k]
+            z0, r0, nxk, nuk, nxh = int(zo[k]), int(ro[k]), nx[k], nu[k], hx[k]
             nx1 = nx[k + 1] if k < N else 0
             for field in DENSE_FIELDS:
                 off_dense.append(len(src))
                 if field == "A":
-                    for j in range(nxk if k < N else 0):
+                    for j in range(nxh if k < N else 0):
                         for i in range(nx1):
                             put_a(r0 + i, z0 + j, gap_I[k][i])
                 elif field == "B":
@@ -215,11 +221,11 @@ class DirectHPIPM:
                     for i in range(nx1):
                         put(3, r0 + i, -1.0, gap_I[k][i])
                 elif field == "Q":
-                    for j in range(nxk):
-                        for i in range(nxk):
+                    for j in range(nxh):
+                        for i in range(nxh):
                             put_h(z0 + i, z0 + j)
                 elif field == "S":
-                    for j in range(nxk):
+                    for j in range(nxh):
                         for i in range(nuk):
                             put_h(z0 + nxk + i, z0 + j)
                 elif field == "R":
@@ -227,13 +233,13 @@ class DirectHPIPM:
                         for i in range(nuk):
                             put_h(z0 + nxk + i, z0 + nxk + j)
                 elif field == "q":
-                    for i in range(nxk):
+                    for i in range(nxh):
                         put(1, z0 + i, o.scale)
                 elif field == "r":
                     for i in range(nuk):
                         put(1, z0 + nxk + i, o.scale)
                 elif field == "C":
-                    for j in range(nxk):
+                    for j in range(nxh):
                         for r in rows_kept[k]:
                             put_a(r, z0 + j)
                 elif field == "D":
@@ -250,11 +256,24 @@ class DirectHPIPM:
                     for i in idxbu[k]:
                         put(5 if field == "lbu" else 6, z0 + nxk + i)
         off_dense.append(len(src))
+        if o.eliminate_x0:  # stage 0's x-columns and fixed state, for the feedback's b0, r0, lg0, ug0
+            for j in range(nx[0]):
+                for i in range(nx[1] if N else 0):
+                    put_a(i, j, gap_I[0][i])
+            for j in range(nx[0]):
+                for i in range(nu[0]):
+                    put_h(nx[0] + i, j)
+            for j in range(nx[0]):
+                for r in rows_kept[0]:
+                    put_a(r, j)
+            for field in (5, 6):
+                for i in range(nx[0]):
+                    put(field, i)
 
         off_sol, n_sol = [], 0
         for k in range(N + 1):
             nb = nbx[k] + nbu[k]
-            for size in (nu[k], nx[k], nx[k + 1] if k < N else 0, nb, nb, ng[k], ng[k]):
+            for size in (nu[k], hx[k], nx[k + 1] if k < N else 0, nb, nb, ng[k], ng[k]):
                 off_sol.append(n_sol)
                 n_sol += size
         off_sol.append(n_sol)
@@ -265,7 +284,7 @@ class DirectHPIPM:
         n_z = int(zo[-1])
         z_map = np.zeros(n_z, dtype=np.int32)
         for k in range(N + 1):
-            for i in range(nx[k]):
+            for i in range(hx[k]):  # an eliminated x̃₀: written by the C file (its fixed value)
                 z_map[zo[k] + i] = sol_at(k, "x", i)
             for i in range(nu[k]):
                 z_map[zo[k] + nx[k] + i] = sol_at(k, "u", i)
@@ -285,10 +304,11 @@ class DirectHPIPM:
         f64 = lambda v: np.ascontiguousarray(np.asarray(v, dtype=np.float64).reshape(-1))  # noqa: E731
         chk_src, chk_idx = [c[0] for c in chk], [c[1] for c in chk]
         ints = [N, len(src), n_sol, n_z, n_lam, len(chk), len(i_idx), int(o.mask), MODES[o.mode], o.iter_max]
-        ints += [o.warm_start, len(INPUTS), o.ric_alg]
+        ints += [o.warm_start, len(INPUTS), o.ric_alg, nbx[0] if o.x0_equality else 0]
+        ints += [nx[0] if o.eliminate_x0 else 0]
         tol = [o.res_g_max, o.res_b_max, o.res_d_max, o.res_m_max, o.inf]
         keep = [
-            i32(ints), f64(tol), i32(nx), i32(nu), i32(nbx), i32(nbu), i32(ng),
+            i32(ints), f64(tol), i32(hx), i32(nu), i32(nbx), i32(nbu), i32(ng),
             i32(sum(idxbx, []) or [0]), i32(sum(idxbu, []) or [0]), i32(off_dense), i32(off_sol),
             i32(src), i32(idx), f64(fac), i32(rowI), i32(i_idx or [0]), i32(z_map), i32(lam_pos), i32(lam_neg),
             f64(lam_fac), i32(lam_rowI), i32(chk_src or [0]), i32(chk_idx or [0]),
@@ -297,7 +317,7 @@ class DirectHPIPM:
         if not handle:
             raise MemoryError("direct HPIPM: out of memory creating its structures")
         self._handle = ctypes.c_void_p(handle)
-        self.dims = {"nx": nx, "nu": nu, "nbx": nbx, "nbu": nbu, "ng": ng}
+        self.dims = {"nx": hx, "nu": nu, "nbx": nbx, "nbu": nbu, "ng": ng}
         self.z = np.zeros(n_z)
         self.lam_a = np.zeros(n_lam)
         self.stats = np.zeros(6)
@@ -322,10 +342,10 @@ class DirectHPIPM:
 
     def solve(self) -> int:
         """Solve the bound QP into :attr:`z`, :attr:`lam_a`, :attr:`stats` (HPIPM's status, iterations,
-        residuals); returns HPIPM's status (0 success), −1 if a bound undeclared to HPIPM is finite."""
-        if self._lib.wb_hpipm_solve(*self._args) != 0:
-            return -1
-        return int(self.stats[0])
+        residuals); returns HPIPM's status (0 success), −1 if a bound undeclared to HPIPM is finite, −2 if
+        an eliminated x̃₀ is not fixed (lbx ≠ ubx)."""
+        code = self._lib.wb_hpipm_solve(*self._args)
+        return code if code else int(self.stats[0])
 
     def shift(self, src: np.ndarray, lam_min: float, t_min: float) -> None:
         """The next solve's dual warm start (``warm_start = 2``): stage k's multipliers and slacks from
