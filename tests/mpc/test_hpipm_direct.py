@@ -135,30 +135,35 @@ def test_a_bound_undeclared_to_hpipm_that_becomes_finite_is_refused(captured):
     assert d.solve() == 0
 
 
-def test_direct_closed_loop_matches_the_conic():
-    """A 10 s Fig. 12 closed loop with ``qp_interface = "direct"``: the same inputs as through ca.conic
-    (within 1e-5), every QP solved, the same HPIPM iterations to within one per update."""
-    logs = {}
-    for interface in ("casadi", "direct"):
-        sc = parse_scenario(fig12(10.0, qp_interface=interface))
-        ctrl = controller.MPCController(sc)
-        steps = []
-        feedback = ctrl.nlp.rti.feedback
+def _closed_loop(**table) -> tuple[np.ndarray, list]:
+    sc = parse_scenario(fig12(10.0, **table))
+    ctrl = controller.MPCController(sc)
+    steps = []
+    feedback = ctrl.nlp.rti.feedback
 
-        def recorded(q, feedback=feedback, steps=steps):
-            step = feedback(q)
-            steps.append(step)
-            return step
+    def recorded(q):
+        step = feedback(q)
+        steps.append(step)
+        return step
 
-        ctrl.nlp.rti.feedback = recorded
-        try:
-            out = closed_loop.simulate_mpc(sc, controller=ctrl)
-        finally:
-            del ctrl.nlp.rti.feedback
-        logs[interface] = out.log.v, steps
-    (v_c, s_c), (v_d, s_d) = logs["casadi"], logs["direct"]
+    ctrl.nlp.rti.feedback = recorded
+    try:
+        out = closed_loop.simulate_mpc(sc, controller=ctrl)
+    finally:
+        del ctrl.nlp.rti.feedback
+    return out.log.v, steps
+
+
+@pytest.mark.parametrize("eliminate", [False, True])
+def test_direct_closed_loop_matches_the_conic(eliminate):
+    """A 10 s Fig. 12 closed loop with ``qp_interface = "direct"`` (and x̃₀ eliminated): the same inputs as
+    through ca.conic (within 1e-5), every QP solved, the same HPIPM iterations to within one per update
+    (never more with x̃₀ eliminated)."""
+    v_c, s_c = _closed_loop()
+    v_d, s_d = _closed_loop(qp_interface="direct", qp_eliminate_x0=eliminate)
     assert len(s_c) == len(s_d) > 10 and all(s.success for s in s_c + s_d)
-    assert max(abs(a.iterations - b.iterations) for a, b in zip(s_c, s_d, strict=True)) <= 1
+    diff = [b.iterations - a.iterations for a, b in zip(s_c, s_d, strict=True)]
+    assert max(diff) <= (0 if eliminate else 1) and min(diff) >= (-3 if eliminate else -1)
     assert np.max(np.abs(v_c - v_d)) < 1e-5
     assert np.max(np.abs(v_c - v_d)) > 0  # two interfaces, not one solve
 

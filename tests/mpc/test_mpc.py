@@ -56,6 +56,7 @@ def test_settings_defaults_are_valid_and_fail_loudly():
         ("qp_tol", -1e-4),  # 0 = tol
         ("qp_tol", 1.0),  # absolute residuals of a step of order 1
         ("qp_interface", "hpipm"),  # casadi or direct
+        ("qp_eliminate_x0", True),  # needs qp_interface = "direct"
     ]:
         with pytest.raises(MPCSettingsError) as err:
             MPCSettings(**{key: value})
@@ -75,6 +76,7 @@ def test_settings_defaults_are_valid_and_fail_loudly():
         ({"linearisation": 1}, "mpc.linearisation"),
         ({"qp_tol": "tight"}, "mpc.qp_tol"),
         ({"qp_interface": True}, "mpc.qp_interface"),
+        ({"qp_interface": "direct", "qp_eliminate_x0": 1}, "mpc.qp_eliminate_x0"),
         ({"N": 10**11}, "mpc.N"),  # was std::bad_alloc while building the OCP
         ({"N": 100, "substeps": 101}, "mpc.substeps"),
         ({"substeps": 10**6}, "mpc.substeps"),

@@ -172,6 +172,12 @@ class MPCSettings:
         needs a C compiler, refused without one): its structures made once, only the finite bounds and the
         rows with a bound declared, the same QP, options and tolerances. HPIPM call 0.83–0.88× CPU on the
         benchmark's QPs, same iterations, the first input within 1e-6 of the conic's.
+    qp_eliminate_x0 : bool
+        ``qp_interface = "direct"`` only: x̃₀ (fixed by its bounds, lb = ub) taken out of HPIPM's first stage
+        (HPIPM's nx₀ = 0; its columns folded into the stage's gap offset, gradient and row bounds at each solve,
+        as acados does) instead of two inequalities per component. 7 HPIPM iterations instead of 8 on the
+        benchmark (feedback ≈ 0.93× CPU of ``"direct"``), the first input within 1e-5 of the conic's; compare
+        rows move in the 4th digit of TV ω. Default false.
     deadline : float
         Reporting only: the fraction of ``Ts`` (0 < deadline ≤ 1) a solve should take at most;
         the comparison counts the updates whose solve exceeded it (it never changes a trajectory).
@@ -204,6 +210,7 @@ class MPCSettings:
     linearisation: str = "shifted"
     qp_tol: float = 0.0
     qp_interface: str = "casadi"
+    qp_eliminate_x0: bool = False
     deadline: float = 0.01
 
     def __post_init__(self):
@@ -246,7 +253,7 @@ class MPCSettings:
                     "scaled to order 1 (positions in m, inputs by their bounds), and weights 1e6 apart from "
                     'the others already leave the solvers\' tolerances below round-off (README, "MPC")',
                 )
-        for name in ("slack", "warm_start", "warm_duals"):
+        for name in ("slack", "warm_start", "warm_duals", "qp_eliminate_x0"):
             if not isinstance(getattr(self, name), bool):
                 raise MPCSettingsError(name, f"must be true or false, got {getattr(self, name)!r}")
         if self.terminal not in TERMINALS:
@@ -262,6 +269,11 @@ class MPCSettings:
         if self.qp_interface not in QP_INTERFACE:
             raise MPCSettingsError(
                 "qp_interface", f"must be one of {', '.join(QP_INTERFACE)}, got {self.qp_interface!r}"
+            )
+        if self.qp_eliminate_x0 and self.qp_interface != "direct":
+            raise MPCSettingsError(
+                "qp_eliminate_x0",
+                f'true needs qp_interface = "direct" (CasADi\'s conic fixes x̃₀ by bounds), got {self.qp_interface!r}',
             )
         if self.rti_iterations > 1 and self.convexify != "reduced":
             raise MPCSettingsError(

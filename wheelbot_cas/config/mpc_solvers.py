@@ -266,6 +266,10 @@ RTI = SolverRecord(
         ("QP tolerance 1e-4 (qp_tol = 1e-4)", {"qp_tol": 1e-4}),
         ("HPIPM called directly (qp_interface = direct)", {"qp_interface": "direct"}),
         ("HPIPM called directly, QP tolerance 1e-4", {"qp_interface": "direct", "qp_tol": 1e-4}),
+        (
+            "HPIPM called directly, x0 eliminated (qp_eliminate_x0 = true)",
+            {"qp_interface": "direct", "qp_eliminate_x0": True},
+        ),
     ),
     kind="rti",
 )

@@ -39,6 +39,7 @@ when it has none — is linearised at instead (:class:`~wheelbot_cas.mpc.control
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -398,7 +399,8 @@ class RTI:
     (:mod:`wheelbot_cas.mpc.condensing`; at most N); ``codegen`` ``"c"`` compiles the preparation and
     expansion Functions (the VM after a warning when that fails). ``qp_interface = "direct"`` solves the
     QP by :class:`~wheelbot_cas.mpc.hpipm_direct.DirectHPIPM` (plugin ``hpipm`` only; its structures made at
-    the first preparation, from that QP's finite bounds) instead of the ``ca.conic`` Function.
+    the first preparation, from that QP's finite bounds) instead of the ``ca.conic`` Function, with
+    ``eliminate_x0`` x̃₀ taken out of HPIPM's first stage.
     """
 
     def __init__(
@@ -411,6 +413,7 @@ class RTI:
         convexify: str = "stage",
         linearisation: str = "shifted",
         qp_interface: str = "casadi",
+        eliminate_x0: bool = False,
     ):
         if convexify not in CONVEXIFY:
             raise ValueError(f"RTI convexify must be one of {CONVEXIFY}, got {convexify!r}")
@@ -418,6 +421,8 @@ class RTI:
             raise ValueError(f"RTI linearisation must be one of {LINEARISATION}, got {linearisation!r}")
         if qp_interface not in QP_INTERFACE:
             raise ValueError(f"RTI qp_interface must be one of {QP_INTERFACE}, got {qp_interface!r}")
+        if eliminate_x0 and qp_interface != "direct":
+            raise ValueError('RTI eliminate_x0 needs qp_interface = "direct"')
         if qp_interface == "direct" and plugin != "hpipm":
             raise ValueError(f'RTI qp_interface = "direct" calls HPIPM, not the QP solver {plugin!r}')
         lay = self.layout = ocp.layout
@@ -439,7 +444,7 @@ class RTI:
         self._direct: DirectHPIPM | None = None
         self._direct_options = None
         if qp_interface == "direct":
-            self._direct_options = direct_options(qp_options)
+            self._direct_options = dataclasses.replace(direct_options(qp_options), eliminate_x0=eliminate_x0)
             try:  # compiled (or found in the build cache) now: no compiler is an error before any update
                 hpipm_library()
             except (cbuild.CompilerNotFoundError, cbuild.CompileError) as err:
