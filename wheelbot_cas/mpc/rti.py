@@ -447,7 +447,13 @@ class RTI:
             self._direct_options = dataclasses.replace(direct_options(qp_options), eliminate_x0=eliminate_x0)
             try:  # compiled (or found in the build cache) now: no compiler is an error before any update
                 hpipm_library()
-            except (cbuild.CompilerNotFoundError, cbuild.CompileError) as err:
+            except cbuild.CompilerNotFoundError as err:  # its hint (the VM) is not this key's way out
+                said = str(err).split(";")[0]
+                raise RuntimeError(
+                    f'[mpc] qp_interface = "direct" compiles its HPIPM call: {said}; install gcc or clang, set CC, '
+                    'or use qp_interface = "casadi"'
+                ) from None
+            except cbuild.CompileError as err:
                 raise RuntimeError(f'[mpc] qp_interface = "direct": {err}; use qp_interface = "casadi"') from None
         qp_in = {self.qp.name_in(i): np.zeros(self.qp.nnz_in(i)) for i in range(self.qp.n_in())}
         self.w_bar = np.zeros(lay.n_w)
