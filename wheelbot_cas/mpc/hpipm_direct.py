@@ -15,6 +15,15 @@ it means there), gaps divided by −I, infinite bounds clipped to ±``inf`` — 
 same iterations run. Only the bounds that are finite on the first QP are declared to HPIPM (``idxbx``,
 ``idxbu``), and the rows with no finite bound (x̃₀'s freed path rows) are left out; a later QP with a
 finite bound where the first had none is refused (:class:`DirectHPIPM.solve` returns status −1).
+
+Measured on the benchmark's 99 condensed QPs (Fig. 12 start, N = 40, blocks of 5; process CPU time, replayed
+side by side in one process against ``ca.conic``; README, "Real-time iteration"): 0.84× the conic's CPU, the
+same iterations, the first input within 2.5e-7; with every bound declared as CasADi does
+(``declare_all``) the conic's solution to the bit at 0.87×. ``eliminate_x0`` (``[mpc] qp_eliminate_x0``)
+takes the fixed x̃₀ out of HPIPM's first stage (nx₀ = 0, as acados does): its two inequalities per
+component cost an interior-point iteration — 7 instead of 8, 0.78×. HPIPM's dual warm start from the
+previous solution (``warm_start = 2``, :meth:`DirectHPIPM.shift`) failed 90–97 of the 99 QPs (minimum
+step after one or two iterations, shifted or not, with floors 1e-6 … 1e-1): measured, not used.
 """
 
 from __future__ import annotations
