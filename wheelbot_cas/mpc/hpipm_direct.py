@@ -22,8 +22,9 @@ same iterations, the first input within 2.5e-7; with every bound declared as Cas
 (``declare_all``) the conic's solution to the bit at 0.87×. ``eliminate_x0`` (``[mpc] qp_eliminate_x0``)
 takes the fixed x̃₀ out of HPIPM's first stage (nx₀ = 0, as acados does): its two inequalities per
 component cost an interior-point iteration — 7 instead of 8, 0.78×. HPIPM's dual warm start from the
-previous solution (``warm_start = 2``, :meth:`DirectHPIPM.shift`) failed 90–97 of the 99 QPs (minimum
-step after one or two iterations, shifted or not, with floors 1e-6 … 1e-1): measured, not used.
+previous QP's solution (``warm_start = 2``, :meth:`DirectHPIPM.shift`, shifted by a stage or not) saved no
+iteration (7 = cold with masked infinite sides, 13–14.5 with the ±1e8 sides) and, chained along the closed
+loop, one failed solve poisoned the next (90–97 of 99 failed): measured, not used.
 """
 
 from __future__ import annotations
