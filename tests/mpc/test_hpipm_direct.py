@@ -125,6 +125,42 @@ def test_eliminated_initial_state_solves_the_same_qp(captured):
     assert d.solve() == -2
 
 
+@pytest.mark.parametrize(
+    "over", [{"mask": True}, {"x0_equality": True}, {"ric_alg": 0}, {"warm_start": 1}], ids=lambda o: next(iter(o))
+)
+def test_measured_variants_solve_the_same_qp(captured, over):
+    """The variants kept for measurement (README, "Variants tried"): every QP solved, the first input within 1e-5."""
+    r, qps = captured
+    d, arrays = _direct(r, qps, **over)
+    for qp in qps:
+        _, z, _ = _conic(r, qp)
+        for k in QP_INPUTS:
+            arrays[k][:] = qp[k]
+        assert d.solve() == 0
+        assert np.max(np.abs(d.z[r._z_v0] - z[r._z_v0])) < 1e-5
+
+
+def test_dual_warm_start_from_the_previous_solution_solves_the_next_qp(captured):
+    """``warm_start = 2`` after a cold solve of the QP before (its multipliers shifted by a stage where the
+    stage sizes match): the next QP solved, the first input within 1e-5 of the conic's."""
+    r, qps = captured
+    d, arrays = _direct(r, qps, eliminate_x0=True, mask=True)
+    N = r.condensing.structure.N
+    src = np.array([-1, *range(2, N), -1, -1])
+    for before, qp in zip(qps[:-1], qps[1:], strict=True):
+        d.set_warm_start(0)
+        for k in QP_INPUTS:
+            arrays[k][:] = before[k]
+        assert d.solve() == 0
+        d.set_warm_start(2)
+        d.shift(src, 1e-8, 1e-8)
+        for k in QP_INPUTS:
+            arrays[k][:] = qp[k]
+        assert d.solve() == 0
+        _, z, _ = _conic(r, qp)
+        assert np.max(np.abs(d.z[r._z_v0] - z[r._z_v0])) < 1e-5
+
+
 def test_a_bound_undeclared_to_hpipm_that_becomes_finite_is_refused(captured):
     r, qps = captured
     d, arrays = _direct(r, qps)
