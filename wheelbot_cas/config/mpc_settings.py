@@ -30,6 +30,9 @@ CODEGEN = ("c", "vm")
 CONVEXIFY = ("stage", "reduced")
 #: Where the RTI linearises the next update (``[mpc] linearisation``; :mod:`wheelbot_cas.mpc.rti`).
 LINEARISATION = ("shifted", "residual")
+#: How the RTI calls HPIPM (``[mpc] qp_interface``): through CasADi's ``conic`` or directly
+#: (:mod:`wheelbot_cas.mpc.hpipm_direct`: HPIPM's structures made once, only the real bounds declared).
+QP_INTERFACE = ("casadi", "direct")
 
 #: Most RK4 steps in the prediction, N·substeps: the OCP is built (and compiled) as one graph,
 #: about 4.5 ms of building per step; a horizon of 10¹¹ ran out of memory (``std::bad_alloc``).
@@ -161,6 +164,20 @@ class MPCSettings:
         absolute, while its gradient is of order 40 on the benchmark (17–80): ``tol`` = 1e-6 asks 2.5e-8 of
         it relative to that scale. 1e-4 takes 7 HPIPM iterations instead of 8 (the first input within 1e-4
         of the tol-converged QP's).
+    qp_interface : {"casadi", "direct"}
+        ``solver = "rti"`` only: how the QP reaches HPIPM (:data:`QP_INTERFACE`). ``"casadi"``:
+        ``ca.conic(..., "hpipm")``, which builds HPIPM's structures at every call and boxes every variable
+        and row (±1e8 where a bound is infinite). ``"direct"``: the same HPIPM library of the casadi wheel
+        called through a small C file compiled into the build cache (:mod:`wheelbot_cas.mpc.hpipm_direct`;
+        needs a C compiler, refused without one): its structures made once, only the finite bounds and the
+        rows with a bound declared, the same QP, options and tolerances. HPIPM call 0.83–0.88× CPU on the
+        benchmark's QPs, same iterations, the first input within 1e-6 of the conic's.
+    qp_eliminate_x0 : bool
+        ``qp_interface = "direct"`` only: x̃₀ (fixed by its bounds, lb = ub) taken out of HPIPM's first stage
+        (HPIPM's nx₀ = 0; its columns folded into the stage's gap offset, gradient and row bounds at each solve,
+        as acados does) instead of two inequalities per component. 7 HPIPM iterations instead of 8 on the
+        benchmark (feedback ≈ 0.93× CPU of ``"direct"``), the first input within 1e-5 of the conic's; compare
+        rows move in the 4th digit of TV ω. Default false.
     deadline : float
         Reporting only: the fraction of ``Ts`` (0 < deadline ≤ 1) a solve should take at most;
         the comparison counts the updates whose solve exceeded it (it never changes a trajectory).
@@ -192,6 +209,8 @@ class MPCSettings:
     rti_iterations: int = 1
     linearisation: str = "shifted"
     qp_tol: float = 0.0
+    qp_interface: str = "casadi"
+    qp_eliminate_x0: bool = False
     deadline: float = 0.01
 
     def __post_init__(self):
@@ -234,7 +253,7 @@ class MPCSettings:
                     "scaled to order 1 (positions in m, inputs by their bounds), and weights 1e6 apart from "
                     'the others already leave the solvers\' tolerances below round-off (README, "MPC")',
                 )
-        for name in ("slack", "warm_start", "warm_duals"):
+        for name in ("slack", "warm_start", "warm_duals", "qp_eliminate_x0"):
             if not isinstance(getattr(self, name), bool):
                 raise MPCSettingsError(name, f"must be true or false, got {getattr(self, name)!r}")
         if self.terminal not in TERMINALS:
@@ -246,6 +265,15 @@ class MPCSettings:
         if self.linearisation not in LINEARISATION:
             raise MPCSettingsError(
                 "linearisation", f"must be one of {', '.join(LINEARISATION)}, got {self.linearisation!r}"
+            )
+        if self.qp_interface not in QP_INTERFACE:
+            raise MPCSettingsError(
+                "qp_interface", f"must be one of {', '.join(QP_INTERFACE)}, got {self.qp_interface!r}"
+            )
+        if self.qp_eliminate_x0 and self.qp_interface != "direct":
+            raise MPCSettingsError(
+                "qp_eliminate_x0",
+                f'true needs qp_interface = "direct" (CasADi\'s conic fixes x̃₀ by bounds), got {self.qp_interface!r}',
             )
         if self.rti_iterations > 1 and self.convexify != "reduced":
             raise MPCSettingsError(
