@@ -29,7 +29,7 @@ def fig12(t_final: float, **table) -> dict:
 @pytest.fixture(scope="module")
 def captured():
     """The condensed QPs a 10 s Fig. 12 closed loop (ca.conic path) solved, with its RTI."""
-    sc = parse_scenario(fig12(10.0))
+    sc = parse_scenario(fig12(10.0, qp_interface="casadi"))
     ctrl = controller.MPCController(sc)
     qps = []
     feedback = rti.RTI.feedback
@@ -195,7 +195,7 @@ def test_direct_closed_loop_matches_the_conic(eliminate):
     """A 10 s Fig. 12 closed loop with ``qp_interface = "direct"`` (and x̃₀ eliminated): the same inputs as
     through ca.conic (within 1e-5), every QP solved, the same HPIPM iterations to within one per update
     (never more with x̃₀ eliminated)."""
-    v_c, s_c = _closed_loop()
+    v_c, s_c = _closed_loop(qp_interface="casadi")
     v_d, s_d = _closed_loop(qp_interface="direct", qp_eliminate_x0=eliminate)
     assert len(s_c) == len(s_d) > 10 and all(s.success for s in s_c + s_d)
     diff = [b.iterations - a.iterations for a, b in zip(s_c, s_d, strict=True)]
@@ -219,3 +219,20 @@ def test_direct_refuses_options_it_does_not_pass(captured):
         rti.direct_options({"hpipm": {"mode": "speed", "mu0": 1.0}})
     with pytest.raises(ValueError, match="mode"):
         _direct(*captured, mode="fast")
+
+
+def test_auto_is_direct_with_a_compiler_and_the_conic_after_a_warning_without(monkeypatch, tmp_path):
+    """The default ``qp_interface = "auto"``: HPIPM called directly where its C builds; without a compiler the
+    same QP through ``ca.conic``, after a RuntimeWarning that says so (as ``codegen = "c"`` falls back to the VM)."""
+    solvers.build_nlp.cache_clear()
+    try:
+        ctrl = controller.MPCController(parse_scenario(fig12(1.0)))
+        assert ctrl.settings.qp_interface == "auto" and ctrl.nlp.rti.qp_interface == "direct"
+        monkeypatch.setenv("CC", str(tmp_path / "no-such-cc"))
+        monkeypatch.setenv("WHEELBOT_CAS_CACHE", str(tmp_path / "empty-cache"))  # nothing built to find
+        solvers.build_nlp.cache_clear()
+        with pytest.warns(RuntimeWarning, match=r"no C compiler.*ca\.conic instead"):
+            ctrl = controller.MPCController(parse_scenario(fig12(1.0)))
+        assert ctrl.nlp.rti.qp_interface == "casadi"
+    finally:
+        solvers.build_nlp.cache_clear()

@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -397,7 +398,8 @@ class RTI:
     ``conic_options`` gives the ``ca.conic`` options of the QP solver for the condensed QP's stage
     structure (the solver record's); ``block`` intervals are merged into one QP stage
     (:mod:`wheelbot_cas.mpc.condensing`; at most N); ``codegen`` ``"c"`` compiles the preparation and
-    expansion Functions (the VM after a warning when that fails). ``qp_interface = "direct"`` solves the
+    expansion Functions (the VM after a warning when that fails). ``qp_interface = "direct"`` (``"auto"``: where
+    its C builds, else ``"casadi"`` after a warning) solves the
     QP by :class:`~wheelbot_cas.mpc.hpipm_direct.DirectHPIPM` (plugin ``hpipm`` only; its structures made at
     the first preparation, from that QP's finite bounds) instead of the ``ca.conic`` Function, with
     ``eliminate_x0`` x̃₀ taken out of HPIPM's first stage.
@@ -412,7 +414,7 @@ class RTI:
         block: int = 1,
         convexify: str = "stage",
         linearisation: str = "shifted",
-        qp_interface: str = "casadi",
+        qp_interface: str = "auto",
         eliminate_x0: bool = False,
     ):
         if convexify not in CONVEXIFY:
@@ -426,7 +428,7 @@ class RTI:
         if qp_interface == "direct" and plugin != "hpipm":
             raise ValueError(f'RTI qp_interface = "direct" calls HPIPM, not the QP solver {plugin!r}')
         lay = self.layout = ocp.layout
-        self.convexify, self.linearisation, self.qp_interface = convexify, linearisation, qp_interface
+        self.convexify, self.linearisation = convexify, linearisation
         full = preparation_function(ocp, convexify)
         self.condensing = cond = condensing(lay, min(block, lay.N), hessian_sparsity(lay), full.a_sparsity)
         fns = [merge_common(condensed_preparation(full, cond, convexify)), cond.expand]
@@ -443,6 +445,22 @@ class RTI:
         self.qp = ca.conic("mpc_rti_qp", plugin, {"h": cond.h_sparsity, "a": cond.a_sparsity}, qp_options)
         self._direct: DirectHPIPM | None = None
         self._direct_options = None
+        if qp_interface == "auto" and plugin != "hpipm":  # the direct call is HPIPM's
+            qp_interface = "casadi"
+        if qp_interface == "auto":  # directly where its call builds, else the conic after a warning
+            try:
+                hpipm_library()
+                qp_interface = "direct"
+            except (cbuild.CompilerNotFoundError, cbuild.CompileError) as err:
+                warnings.warn(
+                    f"mpc rti: {err}; the QP goes to HPIPM through ca.conic instead (the same QP and tolerances, "
+                    'slower; set [mpc] qp_interface = "casadi" to silence this)',
+                    RuntimeWarning,
+                    stacklevel=2,
+                )
+                qp_interface = "casadi"
+        #: the interface that runs ("auto" resolved)
+        self.qp_interface = qp_interface
         if qp_interface == "direct":
             self._direct_options = dataclasses.replace(direct_options(qp_options), eliminate_x0=eliminate_x0)
             try:  # compiled (or found in the build cache) now: no compiler is an error before any update
@@ -451,7 +469,7 @@ class RTI:
                 said = str(err).split(";")[0]
                 raise RuntimeError(
                     f'[mpc] qp_interface = "direct" compiles its HPIPM call: {said}; install gcc or clang, set CC, '
-                    'or use qp_interface = "casadi"'
+                    'or use qp_interface = "casadi" (or "auto": the conic after a warning)'
                 ) from None
             except cbuild.CompileError as err:
                 raise RuntimeError(f'[mpc] qp_interface = "direct": {err}; use qp_interface = "casadi"') from None
