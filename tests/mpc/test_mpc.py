@@ -77,6 +77,7 @@ def test_settings_defaults_are_valid_and_fail_loudly():
         ({"qp_tol": "tight"}, "mpc.qp_tol"),
         ({"qp_interface": True}, "mpc.qp_interface"),
         ({"qp_interface": "direct", "qp_eliminate_x0": 1}, "mpc.qp_eliminate_x0"),
+        ({"solver": "rti", "slack": True}, "mpc.slack"),  # was an assertion inside CasADi's HPIPM init
         ({"N": 10**11}, "mpc.N"),  # was std::bad_alloc while building the OCP
         ({"N": 100, "substeps": 101}, "mpc.substeps"),
         ({"substeps": 10**6}, "mpc.substeps"),

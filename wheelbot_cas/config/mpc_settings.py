@@ -288,6 +288,12 @@ class MPCSettings:
             raise MPCSettingsError("solver", f"must be one of {', '.join(SOLVERS)}, got {self.solver!r}")
         if self.slack and self.w_slack <= 0:
             raise MPCSettingsError("w_slack", f"must be > 0 when slack = true, got {self.w_slack!r}")
+        if self.slack and self.solver == "rti":
+            raise MPCSettingsError(
+                "slack",
+                'true is not available with solver = "rti": the slacks are inputs of the last stage, which '
+                "CasADi's HPIPM interface cannot take (its init asserts); use hard constraints or another solver",
+            )
 
     @classmethod
     def from_table(cls, table: dict) -> MPCSettings:
