@@ -203,6 +203,32 @@ def _check_dead(c_text: str, pos: int, reg: str) -> None:
         raise RuntimeError(f"wrap fast path: {reg} is read after the wrap ({line.strip()!r})")
 
 
+#: A helper CasADi writes into a generated file (``casadi_sq``, ``casadi_fmax``, …): a global
+#: function of the file, named through the file's ``CASADI_PREFIX``.
+_HELPER_DEF = re.compile(r"^casadi_real (casadi_\w+)\(", re.MULTILINE)
+
+
+def static_helpers(c_text: str) -> str:
+    """CasADi's C with its helper functions (``casadi_sq``, ``casadi_fmax``, …) made ``static``.
+
+    CasADi defines them as global functions. In a shared library (``-fPIC``, how the harness and
+    any host-side user builds it) a global function may be interposed, so the compiler calls
+    ``x*x`` through the PLT instead of inlining it, and spills every live value around each call.
+    ``static`` changes the linkage only: each helper is used in its own file alone (the header
+    declares none of them; a declaration there would make the build fail), and the arithmetic is
+    the same expression.
+
+    Raises
+    ------
+    RuntimeError
+        If the text defines no helper as CasADi writes them (CasADi changed its output).
+    """
+    names = _HELPER_DEF.findall(c_text)
+    if not names:
+        raise RuntimeError("static_helpers: no CasADi helper definition in the C text")
+    return _HELPER_DEF.sub(r"static casadi_real \1(", c_text)
+
+
 def _check_input_order(fn: ca.Function, expected: list[str]) -> None:
     if fn.name_in() != expected:
         raise RuntimeError(f"{fn.name()}: inputs {fn.name_in()} changed; the wrapper expects {expected}")
@@ -231,8 +257,8 @@ def controller_files(spec: ControllerSpec = DEFAULT_SPEC) -> dict[str, str]:
     }
     files.update(csource.generate(pos))
     files.update(csource.generate(avo, "wheelbot_avoidance_graph"))
-    files["wheelbot_positioning_graph.c"] = wrap_fast_path(files["wheelbot_positioning_graph.c"], [pos])
-    files["wheelbot_avoidance_graph.c"] = wrap_fast_path(files["wheelbot_avoidance_graph.c"], avo)
+    files["wheelbot_positioning_graph.c"] = static_helpers(wrap_fast_path(files["wheelbot_positioning_graph.c"], [pos]))
+    files["wheelbot_avoidance_graph.c"] = static_helpers(wrap_fast_path(files["wheelbot_avoidance_graph.c"], avo))
     return files
 
 

@@ -84,9 +84,20 @@ def _check_layout(lib: ctypes.CDLL, precision: str, spec: ControllerSpec) -> Non
         raise RuntimeError(f"C struct layout {got} differs from the numpy dtypes {want} ({precision})")
 
 
+#: Compiler flags of the controller library beyond the project's own (``-O3 -fPIC``): the libm calls
+#: need not set ``errno`` (the controllers never read it), so the compiler may treat them as pure
+#: functions and schedule them early, where their latency overlaps the rest of the call. It changes
+#: no bit of any output (tested against a build without it); measured about 7 % less CPU per call.
+BUILD_FLAGS = ("-fno-math-errno",)
+
+
 @cache
-def controller_library(precision: str = "double", spec: ControllerSpec = DEFAULT_SPEC) -> ControllerLibrary:
+def controller_library(
+    precision: str = "double", spec: ControllerSpec = DEFAULT_SPEC, build_flags: tuple[str, ...] = BUILD_FLAGS
+) -> ControllerLibrary:
     """Compile (or reuse from the cache) and load the controllers in ``precision``.
+
+    ``build_flags`` replace :data:`BUILD_FLAGS` (the tests build without them to compare).
 
     Raises
     ------
@@ -95,8 +106,10 @@ def controller_library(precision: str = "double", spec: ControllerSpec = DEFAULT
     """
     real_dtype(precision)
     sources = {**controller_files(spec), "wbh_harness.c": template("wbh_harness.c")}
-    flags = ("-DWHEELBOT_FLOAT",) if precision == "float" else ()
+    flags = (*build_flags, *(("-DWHEELBOT_FLOAT",) if precision == "float" else ()))
     variant = f"{precision}, switch order n = {spec.n}, {spec.max_obstacles} obstacle slots"
+    if build_flags != BUILD_FLAGS:
+        variant += f", flags {' '.join(build_flags) or 'none extra'}"
     build = cbuild.build_shared(f"wheelbot_controllers_{precision}", sources, flags, variant=variant)
     lib = cbuild.load(build)
     restype = ctypes.c_double if precision == "double" else ctypes.c_float

@@ -1,0 +1,158 @@
+"""What makes a controller call cheaper must change nothing else (issue 12, controller latency).
+
+Three changes cut the cost of a call of the generated controllers; each is checked here against
+what it must keep:
+
+* the parameter check of law (22) is written with few instructions: it must accept exactly the
+  structs the header documents (every used field finite; K1, Ks, u_max, chi_b, delta_i > 0;
+  chi_a > chi_b; omega_max, beta_i >= 0; 0 <= n_obstacles <= the slots), checked field by field
+  with the values where a shortcut would go wrong (±0, subnormals, the largest finite, ±inf, NaN);
+* CasADi's helpers (``casadi_sq``, ``casadi_fmax``, …) are ``static``: nothing exported, same bits;
+* the controller library is built with ``-fno-math-errno``: not one output bit may differ from a
+  build without it, in either precision, on the equivalence tests' kinds of states.
+"""
+
+import re
+import subprocess
+
+import numpy as np
+import pytest
+
+from wheelbot_cas.codegen import reference
+from wheelbot_cas.codegen.controllers import controller_files, static_helpers
+from wheelbot_cas.codegen.harness import BUILD_FLAGS, controller_library
+from wheelbot_cas.codegen.params import avoidance_dtype, positioning_dtype
+
+EPARAM = -1
+M = 4  # obstacle slots of the default generation
+
+#: Values where a cheap finiteness or sign test could differ from the documented one.
+SPECIAL = {
+    "double": [0.0, -0.0, 5e-324, -5e-324, 1e-300, 1.0, -1.0, 1.7976931348623157e308, -1.7976931348623157e308],
+    "float": [0.0, -0.0, 1e-45, -1e-45, 1e-38, 1.0, -1.0, 3.4028235e38, -3.4028235e38],
+}
+NONFINITE = [np.inf, -np.inf, np.nan]
+
+
+def _documented_ok(p: np.ndarray) -> np.ndarray:
+    """The header's conditions on a struct (``wheelbot_avoidance.h``), as the test's oracle."""
+    fin = np.isfinite
+    n = p["n_obstacles"]
+    ok = (n >= 0) & (n <= M)
+    for f in ("target_x", "target_y", "chi_a", "omega_max"):
+        ok &= fin(p[f])
+    for f in ("K1", "Ks", "u_max", "chi_b"):
+        ok &= fin(p[f]) & (p[f] > 0)
+    ok &= p["chi_a"] > p["chi_b"]
+    ok &= p["omega_max"] >= 0
+    obs = p["obstacles"]
+    for i in range(M):
+        used = i < n
+        good = fin(obs["x"][:, i]) & fin(obs["y"][:, i]) & fin(obs["beta"][:, i]) & fin(obs["delta"][:, i])
+        good &= (obs["beta"][:, i] >= 0) & (obs["delta"][:, i] > 0)
+        ok &= ~used | good
+    return ok
+
+
+def _valid(prec: str, n: int, rng) -> tuple[np.ndarray, np.ndarray]:
+    s, p = reference.avoidance_inputs(rng, n)
+    return s, p.astype(avoidance_dtype(prec, M))
+
+
+def _fields(p):
+    """(setter, name) of every scalar of a record, obstacle slots included."""
+    out = [(lambda q, v, f=f: q.__setitem__(f, v), f) for f in p.dtype.names if f not in ("obstacles", "n_obstacles")]
+    for i in range(M):
+        for f in ("x", "y", "beta", "delta"):
+            setter = lambda q, v, f=f, i=i: q["obstacles"][f].__setitem__((slice(None), i), v)  # noqa: E731
+            out.append((setter, f"obstacles[{i}].{f}"))
+    return out
+
+
+@pytest.mark.parametrize("prec", ["double", "float"])
+def test_the_check_accepts_exactly_the_documented_structs_field_by_field(prec):
+    lib = controller_library(prec)
+    values = SPECIAL[prec] + NONFINITE
+    rng = np.random.default_rng(11)
+    s, base = _valid(prec, 1, rng)
+    base["n_obstacles"] = 2  # slots 0, 1 used, 2, 3 not: a bad value there must not matter
+    rows = []
+    for setter, _name in _fields(base):
+        for v in values:
+            q = base.copy()
+            setter(q, v)
+            rows.append(q)
+    for n in (-1, 0, 1, M, M + 1, 2**31 - 1, -(2**31)):
+        q = base.copy()
+        q["n_obstacles"] = n
+        rows.append(q)
+    for d in (0.0, 1e-12, -1e-12):  # chi_a at, just above, just below chi_b
+        q = base.copy()
+        q["chi_a"] = q["chi_b"] * (1 + d)
+        rows.append(q)
+    p = np.concatenate(rows)
+    _, rc = lib.avoidance(np.repeat(s, p.size, axis=0), p)
+    want = _documented_ok(p)
+    assert 0.2 * p.size < want.sum() < 0.8 * p.size  # both outcomes well represented
+    bad = np.flatnonzero((rc == EPARAM) == want)
+    assert bad.size == 0, f"{bad.size} structs judged differently, e.g. row {bad[:5]}"
+
+
+@pytest.mark.parametrize("prec", ["double", "float"])
+def test_the_check_agrees_with_the_documented_conditions_on_random_mixtures(prec):
+    """Several fields special at once (the check sums and takes minima over all of them)."""
+    lib = controller_library(prec)
+    rng = np.random.default_rng(12)
+    N = 6000
+    s, p = _valid(prec, N, rng)
+    values = np.array(SPECIAL[prec] + NONFINITE, dtype=p["K1"].dtype)
+    for setter, _name in _fields(p):
+        hit = rng.random(N) < 0.04
+        cur = p.copy()
+        setter(cur, rng.choice(values, N))
+        for f in p.dtype.names:
+            p[f][hit] = cur[f][hit]
+    p["n_obstacles"] = np.where(rng.random(N) < 0.02, rng.choice([-1, M + 1], N), p["n_obstacles"])
+    _, rc = lib.avoidance(s, p)
+    want = _documented_ok(p)
+    assert 0.2 * N < want.sum() < 0.8 * N
+    assert np.array_equal(rc == EPARAM, ~want)
+
+
+def test_casadi_helpers_are_static_and_not_exported():
+    files = controller_files()
+    for name in ("wheelbot_positioning_graph.c", "wheelbot_avoidance_graph.c"):
+        text = files[name]
+        assert re.search(r"^static casadi_real casadi_sq\(", text, re.MULTILINE), name
+        assert not re.search(r"^casadi_real casadi_", text, re.MULTILINE), name
+    with pytest.raises(RuntimeError, match="no CasADi helper"):
+        static_helpers("int f(void) { return 0; }\n")
+    lib = controller_library("double")
+    syms = subprocess.run(["nm", "-D", "--defined-only", str(lib.build.path)], capture_output=True, text=True)
+    if syms.returncode != 0:
+        pytest.skip("nm is not available")
+    exported = {line.split()[-1] for line in syms.stdout.splitlines() if line.strip()}
+    assert "wheelbot_avoidance_step" in exported
+    assert not [s for s in exported if re.search(r"_graph_(sq|fmax|fmin)$", s)]
+
+
+def _states(prec, rng):
+    """States of the equivalence tests' kinds, with headings at e_psi_s = ±pi (the wrap's slow path)."""
+    s, p = reference.avoidance_inputs(rng, 20_000)
+    s = reference.avoidance_flip_headings(rng, s, reference.avoidance_graph(s, p))
+    t, q = reference.positioning_inputs(rng, 20_000)
+    return (s, p.astype(avoidance_dtype(prec, M))), (t, q.astype(positioning_dtype(prec)))
+
+
+@pytest.mark.parametrize("prec", ["double", "float"])
+def test_no_math_errno_changes_no_output_bit(prec):
+    assert "-fno-math-errno" in BUILD_FLAGS
+    fast, plain = controller_library(prec), controller_library(prec, build_flags=())
+    assert fast.build.path != plain.build.path
+    rng = np.random.default_rng(13)
+    (s, p), (t, q) = _states(prec, rng)
+    for law, x, r in (("avoidance", s, p), ("positioning", t, q)):
+        a, rca = getattr(fast, law)(x, r)
+        b, rcb = getattr(plain, law)(x, r)
+        assert np.array_equal(rca, rcb)
+        assert np.array_equal(a.view(np.uint8), b.view(np.uint8)), law  # bit for bit, NaN payloads included
