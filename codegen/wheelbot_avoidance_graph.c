@@ -53,21 +53,13 @@ extern "C" {
 static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
 static casadi_real casadi_fmax(casadi_real x, casadi_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x>y ? x : y;
-#else
-  return WB_MATH(fmax)(x, y);
-#endif
+/* fmax without libm: x if x > y or y is NaN, else y (C99's fmax; glibc's bit for bit) */
+  return (x > y || y != y) ? x : y;
 }
 
 static casadi_real casadi_fmin(casadi_real x, casadi_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x<y ? x : y;
-#else
-  return WB_MATH(fmin)(x, y);
-#endif
+/* fmin without libm: x if x < y or y is NaN, else y (C99's fmin; glibc's bit for bit) */
+  return (x < y || y != y) ? x : y;
 }
 
 /* Configuration this file was compiled with */

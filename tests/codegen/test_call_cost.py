@@ -156,3 +156,49 @@ def test_no_math_errno_changes_no_output_bit(prec):
         b, rcb = getattr(plain, law)(x, r)
         assert np.array_equal(rca, rcb)
         assert np.array_equal(a.view(np.uint8), b.view(np.uint8)), law  # bit for bit, NaN payloads included
+
+
+def _helpers_library(prec: str):
+    """The generated casadi_fmax / casadi_fmin helpers, compiled alone and exported for the test."""
+    from wheelbot_cas.build import compiler as cbuild
+    from wheelbot_cas.build import csource
+
+    text = controller_files()["wheelbot_avoidance_graph.c"]
+    helpers = [m.group(0) for m in re.finditer(r"^static casadi_real casadi_f(max|min)\(.*?^}\n", text, re.S | re.M)]
+    assert len(helpers) == 2
+    src = '#include "wheelbot_real.h"\n#define casadi_real wb_real\n' + "".join(helpers)
+    src += "wb_real t_fmax(wb_real x, wb_real y) { return casadi_fmax(x, y); }\n"
+    src += "wb_real t_fmin(wb_real x, wb_real y) { return casadi_fmin(x, y); }\n"
+    flags = ("-DWHEELBOT_FLOAT",) if prec == "float" else ()
+    b = cbuild.build_shared(f"wbt_minmax_{prec}", {"t.c": src, "wheelbot_real.h": csource.REAL_HEADER}, flags)
+    return cbuild.load(b)
+
+
+@pytest.mark.parametrize("prec", ["double", "float"])
+def test_the_inline_fmax_fmin_give_libms_bits(prec):
+    import ctypes
+    import ctypes.util
+    import platform
+
+    import casadi as ca
+
+    real, c_real, suffix = (np.float64, ctypes.c_double, "") if prec == "double" else (np.float32, ctypes.c_float, "f")
+    lib = _helpers_library(prec)
+    libm = ctypes.CDLL(ctypes.util.find_library("m"))
+    tiny = np.finfo(real).smallest_subnormal
+    big = np.finfo(real).max
+    vals = [0.0, -0.0, tiny, -tiny, 1.0, -1.0, 1.5, big, -big, np.inf, -np.inf, np.nan, -np.nan]
+    glibc = platform.libc_ver()[0] == "glibc"
+    for op in ("fmax", "fmin"):
+        ours, theirs = getattr(lib, f"t_{op}"), getattr(libm, op + suffix)
+        for f in (ours, theirs):
+            f.restype, f.argtypes = c_real, (c_real, c_real)
+        for x in vals:
+            for y in vals:
+                a, b = real(ours(x, y)), real(theirs(x, y))
+                if not glibc and a == 0 and b == 0:
+                    continue  # C99 leaves the sign of fmax(+0, -0) to the library
+                assert a.tobytes() == b.tobytes(), (op, x, y, a, b)
+                if prec == "double":  # the graph's own fmax / fmin (CasADi's VM)
+                    v = float(getattr(ca, op)(ca.DM(x), ca.DM(y)))
+                    assert real(v).tobytes() == a.tobytes() or (glibc is False and a == 0), (op, x, y, v, a)

@@ -229,6 +229,51 @@ def static_helpers(c_text: str) -> str:
     return _HELPER_DEF.sub(r"static casadi_real \1(", c_text)
 
 
+#: CasADi's body of its fmax / fmin helpers (after the precision-generic rewrite): a libm call.
+_MINMAX_BODY = (
+    "casadi_real casadi_f{op}(casadi_real x, casadi_real y) {{\n"
+    "/* Pre-c99 compatibility */\n"
+    "#if __STDC_VERSION__ < 199901L\n"
+    "  return x{cmp}y ? x : y;\n"
+    "#else\n"
+    "  return WB_MATH(f{op})(x, y);\n"
+    "#endif\n"
+    "}}\n"
+)
+
+
+def inline_fmin_fmax(c_text: str) -> str:
+    """CasADi's ``casadi_fmax`` / ``casadi_fmin`` helpers without the libm call.
+
+    C99's fmax(x, y) is y if x is NaN, x if y is NaN, else the larger of the two; glibc's x86-64
+    fmax returns y when they compare equal (±0). ``(x > y || y != y) ? x : y`` is that, bit for bit
+    (both NaN: x, a NaN), and likewise fmin with ``<``; the tests compare the generated helpers with
+    the platform's libm and with CasADi's VM on ±0, subnormals, ±inf and NaN, in both precisions.
+    The call of libm's fmax through the PLT is what it saves (one per call of law (22) with no
+    obstacle near, three with one).
+
+    Raises
+    ------
+    RuntimeError
+        If the text defines a helper in a form other than CasADi's known one.
+    """
+    for op, cmp in (("max", ">"), ("min", "<")):
+        known = _MINMAX_BODY.format(op=op, cmp=cmp)
+        defined = re.search(rf"^(static )?casadi_real casadi_f{op}\(", c_text, re.MULTILINE)
+        if defined is None:
+            continue
+        if known not in c_text:
+            raise RuntimeError(f"inline_fmin_fmax: casadi_f{op} is not written as CasADi's known helper")
+        lean = (
+            f"casadi_real casadi_f{op}(casadi_real x, casadi_real y) {{\n"
+            f"/* f{op} without libm: x if x {cmp} y or y is NaN, else y (C99's f{op}; glibc's bit for bit) */\n"
+            f"  return (x {cmp} y || y != y) ? x : y;\n"
+            "}\n"
+        )
+        c_text = c_text.replace(known, lean)
+    return c_text
+
+
 def _check_input_order(fn: ca.Function, expected: list[str]) -> None:
     if fn.name_in() != expected:
         raise RuntimeError(f"{fn.name()}: inputs {fn.name_in()} changed; the wrapper expects {expected}")
@@ -257,8 +302,8 @@ def controller_files(spec: ControllerSpec = DEFAULT_SPEC) -> dict[str, str]:
     }
     files.update(csource.generate(pos))
     files.update(csource.generate(avo, "wheelbot_avoidance_graph"))
-    files["wheelbot_positioning_graph.c"] = static_helpers(wrap_fast_path(files["wheelbot_positioning_graph.c"], [pos]))
-    files["wheelbot_avoidance_graph.c"] = static_helpers(wrap_fast_path(files["wheelbot_avoidance_graph.c"], avo))
+    for name, fns in (("wheelbot_positioning_graph.c", [pos]), ("wheelbot_avoidance_graph.c", avo)):
+        files[name] = static_helpers(inline_fmin_fmax(wrap_fast_path(files[name], fns)))
     return files
 
 
