@@ -31,6 +31,11 @@ it evaluates the graph's round trip as before. The two differ by the round trip'
 only (measured ≤ 1 ulp: 1.1e-16 in double, 2.4e-7 in float, over 2·10⁷ angles in
 [−3, 3]; 96 % bit-equal in double), far from the jump of the wrap at ±π, which keeps
 the graph's own arithmetic.
+
+Two more rewrites change no bit, only what a call costs: CasADi's helper functions become
+``static`` (:func:`static_helpers`: in a shared library a global helper is called through the
+PLT instead of inlined), and its ``casadi_fmax``/``casadi_fmin`` compute C99's fmax/fmin
+without the libm call (:func:`inline_fmin_fmax`; glibc's bits, NaN and ±0 included).
 """
 
 from __future__ import annotations

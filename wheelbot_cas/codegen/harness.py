@@ -87,7 +87,7 @@ def _check_layout(lib: ctypes.CDLL, precision: str, spec: ControllerSpec) -> Non
 #: Compiler flags of the controller library beyond the project's own (``-O3 -fPIC``): the libm calls
 #: need not set ``errno`` (the controllers never read it), so the compiler may treat them as pure
 #: functions and schedule them early, where their latency overlaps the rest of the call. It changes
-#: no bit of any output (tested against a build without it); measured about 7 % less CPU per call.
+#: no bit of any output (tested against a build without it); measured 6–9 % less CPU per call.
 BUILD_FLAGS = ("-fno-math-errno",)
 
 
