@@ -31,6 +31,11 @@ it evaluates the graph's round trip as before. The two differ by the round trip'
 only (measured ≤ 1 ulp: 1.1e-16 in double, 2.4e-7 in float, over 2·10⁷ angles in
 [−3, 3]; 96 % bit-equal in double), far from the jump of the wrap at ±π, which keeps
 the graph's own arithmetic.
+
+Two more rewrites change no bit, only what a call costs: CasADi's helper functions become
+``static`` (:func:`static_helpers`: in a shared library a global helper is called through the
+PLT instead of inlined), and its ``casadi_fmax``/``casadi_fmin`` compute C99's fmax/fmin
+without the libm call (:func:`inline_fmin_fmax`; glibc's bits, NaN and ±0 included).
 """
 
 from __future__ import annotations
@@ -203,6 +208,77 @@ def _check_dead(c_text: str, pos: int, reg: str) -> None:
         raise RuntimeError(f"wrap fast path: {reg} is read after the wrap ({line.strip()!r})")
 
 
+#: A helper CasADi writes into a generated file (``casadi_sq``, ``casadi_fmax``, …): a global
+#: function of the file, named through the file's ``CASADI_PREFIX``.
+_HELPER_DEF = re.compile(r"^casadi_real (casadi_\w+)\(", re.MULTILINE)
+
+
+def static_helpers(c_text: str) -> str:
+    """CasADi's C with its helper functions (``casadi_sq``, ``casadi_fmax``, …) made ``static``.
+
+    CasADi defines them as global functions. In a shared library (``-fPIC``, how the harness and
+    any host-side user builds it) a global function may be interposed, so the compiler calls
+    ``x*x`` through the PLT instead of inlining it, and spills every live value around each call.
+    ``static`` changes the linkage only: each helper is used in its own file alone (the header
+    declares none of them; a declaration there would make the build fail), and the arithmetic is
+    the same expression.
+
+    Raises
+    ------
+    RuntimeError
+        If the text defines no helper as CasADi writes them (CasADi changed its output).
+    """
+    names = _HELPER_DEF.findall(c_text)
+    if not names:
+        raise RuntimeError("static_helpers: no CasADi helper definition in the C text")
+    return _HELPER_DEF.sub(r"static casadi_real \1(", c_text)
+
+
+#: CasADi's body of its fmax / fmin helpers (after the precision-generic rewrite): a libm call.
+_MINMAX_BODY = (
+    "casadi_real casadi_f{op}(casadi_real x, casadi_real y) {{\n"
+    "/* Pre-c99 compatibility */\n"
+    "#if __STDC_VERSION__ < 199901L\n"
+    "  return x{cmp}y ? x : y;\n"
+    "#else\n"
+    "  return WB_MATH(f{op})(x, y);\n"
+    "#endif\n"
+    "}}\n"
+)
+
+
+def inline_fmin_fmax(c_text: str) -> str:
+    """CasADi's ``casadi_fmax`` / ``casadi_fmin`` helpers without the libm call.
+
+    C99's fmax(x, y) is y if x is NaN, x if y is NaN, else the larger of the two; glibc's x86-64
+    fmax returns y when they compare equal (±0). ``(x > y || y != y) ? x : y`` is that, bit for bit
+    (both NaN: x, a NaN), and likewise fmin with ``<``; the tests compare the generated helpers with
+    the platform's libm and with CasADi's VM on ±0, subnormals, ±inf and NaN, in both precisions.
+    The call of libm's fmax through the PLT is what it saves (one per call of law (22) with no
+    obstacle near, three with one).
+
+    Raises
+    ------
+    RuntimeError
+        If the text defines a helper in a form other than CasADi's known one.
+    """
+    for op, cmp in (("max", ">"), ("min", "<")):
+        known = _MINMAX_BODY.format(op=op, cmp=cmp)
+        defined = re.search(rf"^(static )?casadi_real casadi_f{op}\(", c_text, re.MULTILINE)
+        if defined is None:
+            continue
+        if known not in c_text:
+            raise RuntimeError(f"inline_fmin_fmax: casadi_f{op} is not written as CasADi's known helper")
+        lean = (
+            f"casadi_real casadi_f{op}(casadi_real x, casadi_real y) {{\n"
+            f"/* f{op} without libm: x if x {cmp} y or y is NaN, else y (C99's f{op}; glibc's bit for bit) */\n"
+            f"  return (x {cmp} y || y != y) ? x : y;\n"
+            "}\n"
+        )
+        c_text = c_text.replace(known, lean)
+    return c_text
+
+
 def _check_input_order(fn: ca.Function, expected: list[str]) -> None:
     if fn.name_in() != expected:
         raise RuntimeError(f"{fn.name()}: inputs {fn.name_in()} changed; the wrapper expects {expected}")
@@ -231,8 +307,8 @@ def controller_files(spec: ControllerSpec = DEFAULT_SPEC) -> dict[str, str]:
     }
     files.update(csource.generate(pos))
     files.update(csource.generate(avo, "wheelbot_avoidance_graph"))
-    files["wheelbot_positioning_graph.c"] = wrap_fast_path(files["wheelbot_positioning_graph.c"], [pos])
-    files["wheelbot_avoidance_graph.c"] = wrap_fast_path(files["wheelbot_avoidance_graph.c"], avo)
+    for name, fns in (("wheelbot_positioning_graph.c", [pos]), ("wheelbot_avoidance_graph.c", avo)):
+        files[name] = static_helpers(inline_fmin_fmax(wrap_fast_path(files[name], fns)))
     return files
 
 
