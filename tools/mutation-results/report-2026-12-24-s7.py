@@ -2,7 +2,16 @@
 mutant, the first failing test (read from its judge log in LOGS) so that a kill by a test file added in this
 session (NEW, comma-separated file names) is told apart.
 
-usage: report-2026-12-24-s7.py ORDER RESULTS UNCOVERED JUDGEMENTS POP_BEFORE POP_AFTER LOGS NEW > 2026-12-24-s7.json
+usage: report-2026-12-24-s7.py ORDER RESULTS UNCOVERED JUDGEMENTS POP_BEFORE POP_AFTER LOGS NEW [HEADER] > out.json
+
+Session 8 (2026-12-24-s8.json) extends it: RESULTS and LOGS may be comma-separated lists (the session-7 and the
+session-8 judge outputs of the same tree, later ones first-class: a later line for a name replaces an earlier
+one, a log is read from the last folder that has it); a results line ``NAME nocov …`` (session 8's judge found
+no selected test executing the function: no run) counts as no covering test; a run that stopped at collection
+(exit 2 or 4) with the mutant's own function in the traceback (the mutant breaks the import) is a kill; a fifth
+field of a results line says which selection ran (``whole`` or ``reduced``) and is reported; HEADER (a JSON
+object) is written first; and per layer the equivalents, the score without them and the whole sample's bounds
+(every mutant not judged counted as survived / as killed) are added.
 
 ORDER: the judging order (one mutant a line); RESULTS: judge-2026-12-24-s7.sh's results.txt (name, exit code,
 seconds, load; a later line for the same name replaces an earlier one, e.g. a timeout judged again with a longer
@@ -31,23 +40,50 @@ def ci(a, b):
     return [round(c.low, 3), round(c.high, 3)]
 
 
-def first_failure(log: Path) -> str | None:
+def find_log(logs, name: str) -> Path | None:
+    """The judge log of ``name`` from the last folder of ``logs`` (comma-separated) that has one."""
+    found = [Path(d) / f"{name}.log" for d in (logs or "").split(",") if d and (Path(d) / f"{name}.log").exists()]
+    return found[-1] if found else None
+
+
+def breaks_import(log: Path | None, name: str) -> bool:
+    """A collection/usage error (exit 2 or 4) raised from the mutant's own function: the mutant breaks the import."""
+    if log is None:
+        return False
+    short = name.rsplit(".", 1)[-1]
+    return re.search(rf"in {re.escape(short)}\b", log.read_text(errors="replace")) is not None
+
+
+def first_failure(log: Path | None) -> str | None:
     """The first ``FAILED tests/...::test`` (or ``ERROR``) line of a pytest -x log, as ``file::test``."""
-    if not log.exists():
+    if log is None or not log.exists():
         return None
     m = re.search(r"^(?:FAILED|ERROR) (\S+)", log.read_text(errors="replace"), re.M)
     return m.group(1) if m else None
 
 
-def main(order_path, results_path, uncovered_path, judgements_path, pop_before=None, pop_after=None, logs=None, new=""):
+def main(
+    order_path, results_path, uncovered_path, judgements_path, pop_before=None, pop_after=None, logs=None, new="",
+    header=None,
+):  # fmt: skip
     order = [ln.strip() for ln in open(order_path) if ln.strip()]
-    res = {}
-    for ln in open(results_path):
-        n, rc, t, *_ = ln.split()
-        res[n] = (int(rc), int(t[:-1]))
+    res, mode = {}, {}
     unc = set(json.load(open(uncovered_path)))
+    for path in results_path.split(","):
+        for ln in open(path):
+            n, rc, t, *rest = ln.split()
+            if rc == "nocov":
+                unc.add(n)
+                continue
+            rc = int(rc)
+            if rc in (2, 4) and breaks_import(find_log(logs, n), n):
+                rc = 1
+            res[n] = (rc, int(t[:-1]))
+            if len(rest) > 1:
+                mode[n] = rest[1]
     extra = json.load(open(judgements_path))
-    out = {"layers": {}}
+    out = dict(json.load(open(header))) if header else {}
+    out["layers"] = {}
     for layer in LAYERS:
         names = [n for n in order if n.startswith(f"wheelbot_cas.{layer}.")]
         # the judged part of the layer's random order: up to its last judged mutant (an uncovered one needs no
@@ -91,8 +127,21 @@ def main(order_path, results_path, uncovered_path, judgements_path, pop_before=N
             "wilson95_reached_after": ci(*after_r),
             "seconds": {n: t for n, (_, t) in judged.items()},
         }
+        if mode:
+            out["layers"][layer]["selection_run"] = {n: mode.get(n, "whole") for n in judged}
+            not_judged = len(names) - len(judged) - len(nocov)
+            eq_all = [n for n in names if extra.get(n, "").startswith("equivalent")]
+            out["layers"][layer].update({
+                "equivalent": eq,
+                "score_excluding_equivalent": [len(k), before[1] - len(eq)],
+                "wilson95_excluding_equivalent": ci(len(k), before[1] - len(eq)),
+                "whole_sample_not_judged_as_survived": [len(k), len(names) - len(eq_all)],
+                "wilson95_whole_sample_lower": ci(len(k), len(names) - len(eq_all)),
+                "whole_sample_not_judged_as_killed": [len(k) + not_judged, len(names) - len(eq_all)],
+                "wilson95_whole_sample_upper": ci(len(k) + not_judged, len(names) - len(eq_all)),
+            })  # fmt: skip
         if logs:
-            first = {n: first_failure(Path(logs) / f"{n}.log") for n in k}
+            first = {n: first_failure(find_log(logs, n)) for n in k}
             new_files = [f for f in new.split(",") if f]
             by_new = [n for n, f in first.items() if f and any(f.startswith(x) for x in new_files)]
             out["layers"][layer]["first_failing_test"] = first
@@ -116,4 +165,4 @@ def main(order_path, results_path, uncovered_path, judgements_path, pop_before=N
 
 
 if __name__ == "__main__":
-    print(json.dumps(main(*sys.argv[1:9]), indent=1, ensure_ascii=False))
+    print(json.dumps(main(*sys.argv[1:10]), indent=1, ensure_ascii=False))

@@ -1,0 +1,98 @@
+"""The counterexample search's confirmation step (verify.search): the collision boundary and every failure kind.
+
+The search module states its failure definition: "A run fails by collision (χ < χ_b for some obstacle)".
+A batch failure counts only once the ``vm`` backend confirms it (``_confirm``); these tests pin that the
+confirmation uses that stated boundary, and that a failure of the kind "non-finite state" (the only kind whose
+name has a space) is confirmed through a valid scenario (issue 17 item 5: two survivors of the session-7
+mutation sample).
+"""
+
+import types
+
+import numpy as np
+import pytest
+
+from wheelbot_cas import simulation
+from wheelbot_cas.sim import batch
+from wheelbot_cas.verify import search
+
+
+def _one_theorem2_run():
+    """One run of Theorem 2's family (the centre of the unit cube) and a batch outcome saying 'collision'."""
+    run = search.theorem2_runs(np.full((1, search.THM2.dim), 0.5))
+    o = search.SearchOutcome(
+        status=np.array([2]),
+        min_clearance=np.array([0.0]),
+        final_distance=np.array([1.0]),
+        t_reach=np.array([np.nan]),
+        steps=np.array([5]),
+    )
+    return run, o
+
+
+@pytest.mark.parametrize(
+    ("where", "confirmed"),
+    [("below", True), ("at", False), ("above", False)],
+)
+def test_collision_is_confirmed_only_strictly_inside_chi_b(monkeypatch, where, confirmed):
+    """The vm run's minimum clearance one ulp below χ_b, exactly χ_b and one ulp above: χ < χ_b only."""
+    run, o = _one_theorem2_run()
+    seen = []
+
+    def fake_simulate(s, backend):
+        # the vm run's metrics, with its minimum clearance placed relative to the scenario's own χ_b
+        chi_b = s.field.chi_b
+        clearance = {"below": np.nextafter(chi_b, 0.0), "at": chi_b, "above": np.nextafter(chi_b, np.inf)}[where]
+        seen.append((backend, s))
+        return types.SimpleNamespace(
+            metrics={"final_distance": 1.0, "reached": False, "min_clearance": float(clearance)}, trajectory=None
+        )
+
+    monkeypatch.setattr(simulation, "simulate", fake_simulate)
+    s, conf = search._confirm(run, 0, o, "boundary")
+    assert [b for b, _ in seen] == ["vm"] and seen[0][1] is s
+    assert s.field.chi_b == search._num(run.values["chi_b"][0])
+    assert conf["confirmed"] is confirmed
+
+
+def _planted(U, family=search.THM2):
+    """Theorem 2's family pinned where the field must lose (as tests/verify/test_search.py plants it)."""
+    U = np.array(U, float)
+    U[:, 1] = 0.0  # one obstacle
+    U[:, 7] = 1.0  # D = 200 m from the target
+    U[:, 10] = 0.05  # collinear, heading at the target
+    U[:, 12] = 0.0  # beta = 1
+    return search.theorem2_runs(U, family)
+
+
+def test_a_non_finite_state_failure_is_confirmed_through_a_valid_scenario(monkeypatch):
+    """The batch reports a non-finite state for the first sampled run (crafted: the outcome arrays of the real
+    batch with that one status changed); the search must re-simulate it on the vm backend as a valid scenario
+    (a scenario name is a file stem: no spaces) and report it with its kind."""
+    real = search.simulate_runs
+    calls = []
+
+    def simulate_runs(run, threads=None):
+        o = real(run, threads)
+        calls.append(run)
+        if len(calls) == 1:  # the sampled runs
+            o.status[0] = 3
+        return o
+
+    confirmed = {}
+    real_confirm = search._confirm
+
+    def confirm(run, i, o, name):
+        out = real_confirm(run, i, o, name)
+        confirmed[batch.STATUS[int(o.status[i])]] = (name, *out)
+        return out
+
+    monkeypatch.setattr(search, "simulate_runs", simulate_runs)
+    monkeypatch.setattr(search, "_confirm", confirm)
+    r = search._search(search.THM2, _planted, search.MIN_BUDGET, 0, None, False, 2, "planted")
+    assert "non-finite state" in confirmed
+    name, s, conf = confirmed["non-finite state"]
+    assert " " not in name and name.startswith("planted-") and s.name == name
+    # the vm re-run of that (finite) run has no non-finite state: not confirmed, so it is no counterexample
+    assert conf["confirmed"] is False
+    assert all(e["kind"] != "non-finite state" for e in r.evidence.get("counterexamples", []))
