@@ -4,18 +4,25 @@ Survivors of the session-8 mutation sample: ``run_sweep`` returning ``outcome_fr
 read them; reporting/sweep.py writes them to the CSV and JSON), ``check_simd``'s message for a machine
 without AVX2 (this machine has it, so no test reached the refusal), ``parse_param``'s refusal of non-finite
 bounds naming no option (tests/sim/test_ensembles.py's bad ranges have no non-finite one), and ``--dask local``'s
-worker count where ``os.cpu_count()`` is None.
+worker count where ``os.cpu_count()`` is None; a critical point's determinant (its kind was right on fig12 with a
+wrong determinant), a sweep of a Function law (MPC) refused with a message instead of a TypeError, and the
+stall exit's default time 4/(K₁·u_max) (README: "for 4/(K₁·u_max) s, at most 100 s").
 """
+
+import dataclasses
+import math
+import tomllib
 
 import numpy as np
 import pytest
 
-from wheelbot_cas.config.scenario import load_scenario
+from wheelbot_cas.config.scenario import load_scenario, parse_scenario, resolve_scenario
 from wheelbot_cas.sim import batch
-from wheelbot_cas.sim.ensembles import runner
-from wheelbot_cas.sim.ensembles.basin import OUTCOMES
+from wheelbot_cas.sim.ensembles import critical, runner
+from wheelbot_cas.sim.ensembles.basin import OUTCOMES, stall_settings
 from wheelbot_cas.sim.ensembles.runner import EnsembleError, check_simd
-from wheelbot_cas.sim.ensembles.sweep import SweepSettings, parse_param, run_sweep
+from wheelbot_cas.sim.ensembles.sweep import SweepSettings, check_sweep, parse_param, run_sweep
+from wheelbot_cas.sim.problem import build_problem
 
 
 @pytest.fixture(scope="module")
@@ -68,3 +75,55 @@ def test_dask_local_without_a_known_core_count_starts_one_worker(monkeypatch):
     monkeypatch.setattr(runner.os, "cpu_count", lambda: 3)
     assert runner._dask_spec("local") == ("local", 3)
     assert runner._dask_spec("local:2") == ("local", 2)  # an explicit N is not the core count
+
+
+def test_critical_points_carry_their_hessians_determinant_and_trace(fig12):
+    """det and trace of each critical point are those of ∇²V at the point (the Hessian of the graph's V by
+    CasADi's AD, evaluated anew here), and the kind follows the eigenvalues' signs."""
+    problem = build_problem(fig12)
+    pts = critical.critical_points(problem, (-2, 12, -2, 12))
+    assert pts
+    gh = critical.gradient_hessian(problem.law)
+    for p in pts:
+        _, _, H = gh(np.array([p.x, p.y]), problem.param_vector())
+        H = np.array(H)
+        ev = np.linalg.eigvalsh((H + H.T) / 2)
+        assert p.det == pytest.approx(float(np.prod(ev)), rel=1e-9)
+        assert p.trace == pytest.approx(float(np.sum(ev)), rel=1e-12)
+        want = "saddle" if ev[0] < 0 < ev[1] else "minimum" if ev[0] > 0 else "maximum" if ev[1] < 0 else "degenerate"
+        assert p.kind == want
+
+
+def test_a_sweep_of_a_function_law_is_refused_naming_the_scenario(fig12):
+    """The MPC law (a receding-horizon Function law) does not run in the batch engine: an EnsembleError for
+    SCENARIO saying so, before any work."""
+    with open(resolve_scenario("fig12-two-obstacles"), "rb") as fh:
+        data = tomllib.load(fh)
+    data["law"] = "mpc"
+    data.pop("gains")
+    mpc = parse_scenario(data)
+    st = SweepSettings(params=(parse_param("u_max=0.1:0.2:2"),), starts=(1, 1, 1))
+    with pytest.raises(EnsembleError, match="batch engine") as err:
+        check_sweep(mpc, st)
+    assert err.value.key == "SCENARIO" and "'mpc'" in str(err.value)
+
+
+@pytest.mark.parametrize(
+    ("name", "t_final"),
+    [
+        ("fig07-positioning", None),  # K₁ u_max = 4 · 0.05 = 0.2: 4/0.2 = 20 s
+        ("fig12-two-obstacles", None),  # K₁ u_max = 0.1 · 0.2 = 0.02: 4/0.02 = 200 s, capped at 100 s
+        ("fig07-positioning", 10.0),  # the run itself is shorter: the run's t_final
+    ],
+)
+def test_stall_time_is_four_time_constants_capped(name, t_final):
+    """The stall exit's default (radius, time, distance): time = min(4/(K₁ u_max), 100 s, t_final), and the
+    distance is 1.05·radius/(1 − e^{−K₁ u_max · time}) (a robot converging at that rate is never stalled)."""
+    s = load_scenario(name)
+    if t_final is not None:
+        s = dataclasses.replace(s, sim=dataclasses.replace(s.sim, t_final=t_final))
+    c = s.gains["K1"] * s.robot.u_max
+    radius, t, d = stall_settings(s)
+    assert radius == 0.01
+    assert t == pytest.approx(min(4.0 / c, 100.0, s.sim.t_final), rel=1e-15)
+    assert d * (1.0 - math.exp(-c * t)) == pytest.approx(1.05 * radius, rel=1e-12)

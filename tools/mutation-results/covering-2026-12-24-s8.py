@@ -1,9 +1,12 @@
 """The selected tests that execute a mutant's function (session 8): what mutmut itself runs per mutant.
 
-usage: covering-2026-12-24-s8.py COVERAGE_DB SRC_ROOT NODEIDS NAME...   (prints ``NAME<TAB>ids`` a line)
+usage: covering-2026-12-24-s8.py [--files] COVERAGE_DB SRC_ROOT NODEIDS NAME...   (prints ``NAME<TAB>ids`` a line)
 
-COVERAGE_DB: a combined coverage data file of the clean (unmutated) selection run with
-``dynamic_context = test_function``; SRC_ROOT: the clean copy holding ``wheelbot_cas/``; NODEIDS: the
+COVERAGE_DB: a combined coverage data file of the clean (unmutated) selection run with per-test contexts: either
+coverage's ``dynamic_context = test_function`` (contexts ``tests.verify.test_x.test_f``: a test's own frames
+only, its fixtures run under ``""``) or the node id of each test for its setup, call and teardown (session 8's
+plugin judge_ctx.py, as pytest-cov's ``--cov-context=test``: a module fixture counts for the test that built
+it); SRC_ROOT: the clean copy holding ``wheelbot_cas/``; NODEIDS: the
 selection's ``pytest --collect-only -q`` output (node ids, one a line). NAME: a mutmut mutant name,
 ``wheelbot_cas.<module>.x_<func>__mutmut_<N>`` or, for a method, ``…xǁ<Class>ǁ<method>__mutmut_<N>``.
 
@@ -11,7 +14,9 @@ The function's lines are found with ast in the clean source (the body without it
 selected when its context executed one of them, as ``file::function`` (every parametrisation). Prints
 ``WHOLE`` instead of ids when a body line was executed outside any test (context ``""``: at import or
 collection, or in a worker process that is not a fork of the test) — the reduced selection could then miss
-the kill — and ``NONE`` when no test executes the function (no covering test).
+the kill — and ``NONE`` when no test executes the function (no covering test). ``--files``: the whole test files
+holding a covering test instead of the tests (a module fixture built by one test and used by the next ones keeps
+its users in the run).
 """
 
 import ast
@@ -47,11 +52,11 @@ def locate(name: str, root: Path):
     return path, body[0].lineno, node.end_lineno
 
 
-def main(db, root, nodeids_path, *names):
+def main(db, root, nodeids_path, *names, files=False):
     root = Path(root)
     data = CoverageData(basename=db)
     data.read()
-    files = {Path(f).resolve(): f for f in data.measured_files()}
+    measured = {Path(f).resolve(): f for f in data.measured_files()}
     # a context "tests.verify.test_x.test_f" (or with a class: "...test_x.TestC.test_f") -> node ids "file::test_f"
     ids = [ln.strip() for ln in open(nodeids_path) if "::" in ln]
     by_context = {}
@@ -62,7 +67,7 @@ def main(db, root, nodeids_path, *names):
         by_context.setdefault(key, set()).add(f"{file}::{rest.split('[')[0]}")
     for name in names:
         path, lo, hi = locate(name, root)
-        f = files.get(path.resolve())
+        f = measured.get(path.resolve())
         ctx = set()
         if f is not None:
             for line, cs in data.contexts_by_lineno(f).items():
@@ -76,13 +81,19 @@ def main(db, root, nodeids_path, *names):
             continue
         sel = set()
         for c in ctx:
+            if "::" in c:  # a node id context
+                sel.add(c.split("[")[0])
+                continue
             hit = [v for k, v in by_context.items() if k == c or k.endswith("." + c) or c.endswith("." + k)]
             if not hit:
                 sys.exit(f"context {c!r} of {name} matches no collected test")
             for v in hit:
                 sel |= v
+        if files:
+            sel = {i.split("::")[0] for i in sel}
         print(f"{name}\t{' '.join(sorted(sel))}")
 
 
 if __name__ == "__main__":
-    main(*sys.argv[1:])
+    args = sys.argv[1:]
+    main(*[a for a in args if a != "--files"], files="--files" in args)
