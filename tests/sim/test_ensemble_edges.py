@@ -6,11 +6,15 @@ without AVX2 (this machine has it, so no test reached the refusal), ``parse_para
 bounds naming no option (tests/sim/test_ensembles.py's bad ranges have no non-finite one), and ``--dask local``'s
 worker count where ``os.cpu_count()`` is None; a critical point's determinant (its kind was right on fig12 with a
 wrong determinant), a sweep of a Function law (MPC) refused with a message instead of a TypeError, and the
-stall exit's default time 4/(K₁·u_max) (README: "for 4/(K₁·u_max) s, at most 100 s").
+stall exit's default time 4/(K₁·u_max) (README: "for 4/(K₁·u_max) s, at most 100 s"), and a plant block of a
+SIMD single-precision ensemble run on the scalar driver in double; a TCP address that accepts a connection but
+is no dask scheduler refused as ``--dask``; a basin's chunk count in its timings; per-run obstacles given as
+integers simulate as the same doubles.
 """
 
 import dataclasses
 import math
+import socket
 import tomllib
 
 import numpy as np
@@ -19,7 +23,7 @@ import pytest
 from wheelbot_cas.config.scenario import load_scenario, parse_scenario, resolve_scenario
 from wheelbot_cas.sim import batch
 from wheelbot_cas.sim.ensembles import critical, runner
-from wheelbot_cas.sim.ensembles.basin import OUTCOMES, stall_settings
+from wheelbot_cas.sim.ensembles.basin import OUTCOMES, BasinSettings, run_basin, stall_settings
 from wheelbot_cas.sim.ensembles.runner import EnsembleError, check_simd
 from wheelbot_cas.sim.ensembles.sweep import SweepSettings, check_sweep, parse_param, run_sweep
 from wheelbot_cas.sim.problem import build_problem
@@ -127,3 +131,61 @@ def test_stall_time_is_four_time_constants_capped(name, t_final):
     assert radius == 0.01
     assert t == pytest.approx(min(4.0 / c, 100.0, s.sim.t_final), rel=1e-15)
     assert d * (1.0 - math.exp(-c * t)) == pytest.approx(1.05 * radius, rel=1e-12)
+
+
+def test_a_plant_block_of_a_simd_single_ensemble_runs_scalar_in_double(fig12):
+    """The SIMD driver has no plant: make_chunks gives a block with a [plant] the scalar driver (simd False) and
+    so double precision, while the ideal block keeps the lanes and their precision (no SIMD hardware needed:
+    only the chunk records are built)."""
+    with open(resolve_scenario("fig12-two-obstacles"), "rb") as fh:
+        data = tomllib.load(fh)
+    data["plant"] = {"tau": 0.1}
+    plant = parse_scenario(data)
+    assert not plant.plant.ideal and fig12.plant.ideal
+    starts = np.array([[9.0, 9.0, 0.0], [8.0, 9.0, 0.5], [9.0, 8.0, 1.0]])
+    blocks = [runner.Block(fig12, starts), runner.Block(plant, starts)]
+    chunks = runner.make_chunks(blocks, 2, None, simd="avx2", precision="single")
+    assert [(c.block, c.simd, c.precision) for c in chunks] == [
+        (0, "avx2", "single"), (0, "avx2", "single"), (1, False, "double"), (1, False, "double")
+    ]  # fmt: skip
+
+
+def test_a_tcp_address_that_is_no_scheduler_is_refused_naming_the_option(monkeypatch):
+    """A listening socket passes the TCP pre-check; when the client then cannot connect (crafted: the client
+    raises the TimeoutError distributed raises when no scheduler answers) the error is an EnsembleError for
+    ``--dask`` naming the address, not a bare exception."""
+    distributed = pytest.importorskip("distributed")
+
+    def no_scheduler(address, timeout):
+        raise TimeoutError(f"no scheduler answered at {address} within {timeout}")
+
+    monkeypatch.setattr(distributed, "Client", no_scheduler)
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as srv:
+        srv.bind(("127.0.0.1", 0))
+        srv.listen(4)
+        spec = f"127.0.0.1:{srv.getsockname()[1]}"
+        with pytest.raises(EnsembleError, match="cannot reach a dask scheduler") as err:
+            runner.dask_client(spec, timeout=0.5)
+    assert err.value.key == "--dask" and spec in str(err.value)
+
+
+def test_basin_timings_count_its_chunks(fig12):
+    """7 × 6 starts × 2 headings = 84 runs in chunks of 16: 6 chunks, none reused without a store."""
+    r = run_basin(fig12, BasinSettings(nx=7, ny=6, headings=2, dt=0.25, chunk_size=16))
+    assert r.timings["chunks"] == math.ceil(7 * 6 * 2 / 16) and r.timings["chunks_reused"] == 0
+
+
+def test_integer_per_run_obstacles_are_the_same_doubles(fig12):
+    """``obstacles=`` (M, n_obs, 2) given as an integer array (fig12's centres (3, 3), (8, 8) are integers) runs
+    exactly as the same positions given as floats."""
+    s = dataclasses.replace(fig12, sim=dataclasses.replace(fig12.sim, t_final=20.0))
+    starts = np.array([[10.0, 10.0, 0.0], [9.0, 6.0, 1.0], [2.0, 9.0, -1.0]])
+    ints = np.array([[[3, 3], [8, 8]]] * len(starts))
+    assert ints.dtype.kind == "i"
+    a = batch.simulate_batch(s, starts, obstacles=ints)
+    b = batch.simulate_batch(s, starts, obstacles=ints.astype(float))
+    np.testing.assert_array_equal(a.status, b.status)
+    np.testing.assert_array_equal(a.final, b.final)
+    assert set(a.metrics) == set(b.metrics)
+    for k in a.metrics:
+        np.testing.assert_array_equal(a.metrics[k], b.metrics[k])
