@@ -55,16 +55,6 @@ def test_collision_is_confirmed_only_strictly_inside_chi_b(monkeypatch, where, c
     assert conf["confirmed"] is confirmed
 
 
-def _planted(U, family=search.THM2):
-    """Theorem 2's family pinned where the field must lose (as tests/verify/test_search.py plants it)."""
-    U = np.array(U, float)
-    U[:, 1] = 0.0  # one obstacle
-    U[:, 7] = 1.0  # D = 200 m from the target
-    U[:, 10] = 0.05  # collinear, heading at the target
-    U[:, 12] = 0.0  # beta = 1
-    return search.theorem2_runs(U, family)
-
-
 def test_a_non_finite_state_failure_is_confirmed_through_a_valid_scenario(monkeypatch):
     """The batch reports a non-finite state for the first sampled run (crafted: the outcome arrays of the real
     batch with that one status changed); the search must re-simulate it on the vm backend as a valid scenario
@@ -89,10 +79,10 @@ def test_a_non_finite_state_failure_is_confirmed_through_a_valid_scenario(monkey
 
     monkeypatch.setattr(search, "simulate_runs", simulate_runs)
     monkeypatch.setattr(search, "_confirm", confirm)
-    r = search._search(search.THM2, _planted, search.MIN_BUDGET, 0, None, False, 2, "planted")
+    r = search._search(search.THM2, search.theorem2_runs, search.MIN_BUDGET, 0, None, False, 2, "family")
     assert "non-finite state" in confirmed
     name, s, conf = confirmed["non-finite state"]
-    assert " " not in name and name.startswith("planted-") and s.name == name
+    assert " " not in name and name.startswith("family-") and s.name == name
     # the vm re-run of that (finite) run has no non-finite state: not confirmed, so it is no counterexample
     assert conf["confirmed"] is False
     assert all(e["kind"] != "non-finite state" for e in r.evidence.get("counterexamples", []))
