@@ -37,3 +37,27 @@ def test_each_coordinate_moves_only_the_values_that_depend_on_it():
         moved = _values(**{coord: 0.9})
         changed = {k for k in base if moved[k] != base[k]}
         assert changed == names, coord
+
+
+def test_a_theorem1_failure_with_z0_is_confirmed_from_that_z0():
+    """A start with z(0) ≠ 0 (not a scenario key) is confirmed by the vm integrator from (x, y, ψ, z0): the
+    confirmation states that z0 and the final distance of that run (issue 17 item 5: ``_confirm_z``'s evidence
+    had no test; a mutant writing z0 = None survived)."""
+    U = np.full((1, search.THM1.dim), 0.5)
+    U[:, COORD.index("z0_kind")] = 0.9  # ≥ 0.25: z(0) ≠ 0
+    U[:, COORD.index("z0")] = 0.8
+    run = search.theorem1_runs(U)
+    z0 = run.starts[0, 3]
+    assert z0 != 0.0
+    o = search.SearchOutcome(
+        status=np.array([4]), min_clearance=np.array([np.nan]), final_distance=np.array([1.0]),
+        t_reach=np.array([np.nan]), steps=np.array([20]),
+    )  # fmt: skip
+    s, conf = search._confirm(run, 0, o, "z0-run")
+    assert s is None  # no scenario can hold z(0)
+    assert conf["z0"] == search.checkers.num(z0)
+    t_final = (20 + 1) * search.THM1.dt
+    samples = search.integrate_from(search.run_scenario(run, 0, "again", t_final=t_final), run.starts[0])
+    d = float(np.hypot(samples[0, -1], samples[1, -1]))
+    assert conf["vm_final_distance"] == search.checkers.num(d)
+    assert conf["confirmed"] is (d > search.THM1.tol)
