@@ -4,9 +4,9 @@ usage: covering-2026-12-24-s8.py [--files] COVERAGE_DB SRC_ROOT NODEIDS NAME... 
 
 COVERAGE_DB: a combined coverage data file of the clean (unmutated) selection run with per-test contexts: either
 coverage's ``dynamic_context = test_function`` (contexts ``tests.verify.test_x.test_f``: a test's own frames
-only, its fixtures run under ``""``) or the node id of each test for its setup, call and teardown (session 8's
-plugin judge_ctx.py, as pytest-cov's ``--cov-context=test``: a module fixture counts for the test that built
-it); SRC_ROOT: the clean copy holding ``wheelbot_cas/``; NODEIDS: the
+only, its fixtures run under ``""``) or the node id of each test for its setup, call and teardown (the pytest
+plugin judge_ctx.py of this folder, as pytest-cov's ``--cov-context=test``: a module fixture counts for the test
+that built it); SRC_ROOT: the clean copy holding ``wheelbot_cas/``; NODEIDS: the
 selection's ``pytest --collect-only -q`` output (node ids, one a line). NAME: a mutmut mutant name,
 ``wheelbot_cas.<module>.x_<func>__mutmut_<N>`` or, for a method, ``…xǁ<Class>ǁ<method>__mutmut_<N>``.
 
