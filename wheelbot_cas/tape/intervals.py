@@ -36,6 +36,7 @@ __all__ = [
     "IntervalArithmetic",
     "enclose",
     "prove_inequality",
+    "gradient_tape",
     "branch_cover",
     "search_box",
     "certify_mismatch",
@@ -620,6 +621,56 @@ def _cell(box, steps):
     return cell
 
 
+def gradient_tape(G: ca.Function, free: list, name: str | None = None) -> tuple[ca.Function, list]:
+    """``H(x, c, s) = (g, s·∂g/∂x_free)``: ``G``'s value with its trees and an AD gradient in which nothing is rounded.
+
+    CasADi's AD builds the derivative through SX's constructors, which evaluate every operation on constants
+    in double arithmetic: ``0.1·(3·x) − 0.30000000000000004·x`` has the real slope 3·fl(0.1) − fl(0.3…04) =
+    −2.8e-17, but ``ca.gradient`` adds its constant adjoints 0.1·3 and −0.30000000000000004 in doubles and gives
+    exactly 0, so a monotone step to the face x = hi would skip the maximum at x = lo (found in review: a false
+    g ≤ 0 was *proved*). Here the derivative is taken of ``G``'s tape read back with every tape constant a
+    fresh symbol ``c_k`` and the AD seed a symbol ``s`` (SX's on-the-fly simplification off): every adjoint is
+    then an expression in ``s``, so no operation of the derivative has only constant operands and none is folded.
+    The interval arithmetic evaluates ``H`` at ``c_k`` = the constants (exact point intervals) and ``s = 1``.
+
+    Returns ``(H, extra)``: ``extra`` the doubles of the extra inputs (the constants, then 1.0 for ``s``); the
+    value output is :func:`interpreter.exact_call` of ``G`` (``G``'s own trees). ``ValueError`` for a tape that
+    is not a sequence of scalar operations.
+    """
+    if not G.is_a("SXFunction"):
+        G = G.expand()
+    args = G.sx_in()
+    out = interpreter.exact_call(G, args)[0]
+    consts: list = []
+    syms: list = []
+    work: dict = {}
+    read = None
+    with interpreter._simplification(False):
+        for op, a, r, c in interpreter.tape(G).program:
+            if op == ca.OP_INPUT:
+                work[r[0]] = args[a[0]][a[1]]
+            elif op == ca.OP_OUTPUT:
+                if r[0] == 0 and r[1] == 0:
+                    read = work[a[0]]
+            elif op == ca.OP_CONST:
+                syms.append(ca.SX.sym(f"c{len(syms)}"))
+                consts.append(float(c))
+                work[r[0]] = syms[-1]
+            elif len(a) == 1 and len(r) == 1:
+                work[r[0]] = ca.SX.unary(op, work[a[0]])
+            elif len(a) == 2 and len(r) == 1:
+                work[r[0]] = ca.SX.binary(op, work[a[0]], work[a[1]])
+            else:
+                raise ValueError(f"gradient_tape: {G.name()} has an instruction that is not a scalar operation")
+    if read is None:
+        read = ca.SX(0)
+    seed = ca.SX.sym("seed")
+    xs = ca.vertcat(*[args[i] for i in free])
+    grad = ca.densify(ca.jtimes(read, xs, seed, True)) if free else ca.SX(0, 1)
+    H = ca.Function(name or f"{G.name()}_grad", [*args, *syms, seed], [out, grad])
+    return H, [*consts, 1.0]
+
+
 def prove_inequality(
     g: ca.Function,
     domain,
@@ -670,12 +721,18 @@ def prove_inequality(
     # only the variables g depends on are split (the others keep their whole range)
     free = [i for i, (_, lo, hi) in enumerate(domain.box) if hi > lo and ca.depends_on(out, args[i])]
     outs = [out]
+    extra: list = []
     if monotonicity and free:
-        outs.append(ca.densify(ca.gradient(out, ca.vertcat(*[args[i] for i in free]))))
+        # not ca.gradient: its constant adjoints are added in doubles (a rounded slope; see gradient_tape)
+        H, extra = gradient_tape(G, free)
+        outs.append(None)
+    else:
+        H = ca.Function(f"{G.name()}_grad", args, outs)
     # cse only where it changes no expression tree: it rebuilds through SX's simplifying constructors
     # (t/t' -> 1 for equal nodes t, t'), which would make the enclosed tape defined where g is not
-    H = interpreter.merged(ca.Function(f"{G.name()}_grad", args, outs))
+    H = interpreter.merged(H)
     arith, run = _runner(H, prec)
+    extra_in = [[arith.interval(c, c)] for c in extra]  # the tape's constants (exact) and the AD seed 1
     outs_nnz = [H.nnz_out(k) for k in range(H.n_out())]
     n_ins = max(H.n_instructions(), 1)
     root = [arith.interval(lo, hi) for _, lo, hi in domain.box]
@@ -713,7 +770,7 @@ def prove_inequality(
         """g (and its gradient) enclosed on ``box``; an arithmetic failure there leaves the box undecided."""
         arith.jump = False
         try:
-            return run([[b] for b in box])
+            return run([[b] for b in box] + extra_in)
         except (ArithmeticError, ValueError):  # e.g. mpmath's ComplexResult: sound to decide nothing
             arith.jump = True
             return [[UNDEFINED] * n for n in outs_nnz]

@@ -57,7 +57,7 @@ import sympy
 from mpmath import libmp
 
 from wheelbot_cas.tape import arb_intervals, intervals
-from wheelbot_cas.tape.interpreter import OP_NAMES, ExactConstant, exact_call, tape
+from wheelbot_cas.tape.interpreter import OP_NAMES, ExactConstant, tape
 
 __all__ = [
     "FORMAT",
@@ -653,11 +653,11 @@ def _describe(box, free) -> str:
     return "{" + ", ".join(f"{i}: [{float(box[i][0]):.9g}, {float(box[i][1]):.9g}]" for i in free) + "}"
 
 
-def _gradient_function(G: ca.Function, free: list) -> ca.Function:
-    args = G.sx_in()
-    out = exact_call(G, args)[0]  # G's trees, as the prover enclosed them (intervals.prove_inequality)
-    grad = ca.densify(ca.gradient(out, ca.vertcat(*[args[i] for i in free]))) if free else ca.SX(0, 1)
-    return ca.Function(f"{G.name()}_replay_grad", args, [out, grad])
+def _gradient_function(G: ca.Function, free: list) -> tuple[ca.Function, list]:
+    """g with G's trees and ∂g/∂x_free by AD in which no constant is rounded (:func:`intervals.gradient_tape`: a
+    plain ``ca.gradient`` adds its constant adjoints in doubles, so a doctored monotone step could replay on a
+    rounded slope); with the values of its extra inputs (the tape's constants, the seed 1)."""
+    return intervals.gradient_tape(G, free, f"{G.name()}_replay_grad")
 
 
 def _upper_ok(G, box, bound: Fraction, depth: int, free: list) -> bool:
@@ -718,7 +718,8 @@ def _replay(cert: dict, G: ca.Function, domain, resolve) -> dict:
     root, free = _box_fractions(cert, domain)
     cells = _cells(cert, root, free)
     _tile(cert, list(root), list(range(len(cells))), cells, free)
-    H = _gradient_function(G, free)
+    H, extra = _gradient_function(G, free)
+    extra_box = [(c, c) for c in extra]
     arith, _ = arb_intervals.runner(H)
     n_refined = 0
     fixed_text = _domain_text(domain)  # what a lemma's fixed inputs must equal
@@ -749,7 +750,7 @@ def _replay(cert: dict, G: ca.Function, domain, resolve) -> dict:
             _fail(cert, f"{where}: stated upper bound {float(bound):.6g} > 0 is no proof of g <= 0")
         box = list(cell)
         for step in entry.get("monotone", []):
-            enc = arb_intervals.enclose_arb(H, box)
+            enc = arb_intervals.enclose_arb(H, box + extra_box)
             if arith.jump or enc[0][0] is None:
                 _fail(cert, f"{where}: a monotone step on a box where g may be undefined or an operation may jump")
             grad = enc[1]

@@ -620,9 +620,13 @@ def joint(L: ca.Function, R: ca.Function) -> ca.Function:
     v = [ca.SX.sym(L.name_in(i)) for i in range(L.n_in())]
     outs = [*interpreter.exact_call(L, v), *interpreter.exact_call(R, v)]
     J = ca.Function(f"{L.name()}_vs_{R.name()}", v, outs, L.name_in(), ["lhs", "rhs"])
+    # numbered as exact_call numbers them (fold=True: exact folds, twice(x) as 2·x, −(−x) as x — the same value in
+    # every arithmetic): a composition such as a − b with a = 2x, b = x + x is twice(x) − twice(x) on L's tape and
+    # (2·x) − (2·x) when rebuilt, the same trees (found in review: it raised this RuntimeError instead of a verdict)
     table: dict = {}
-    both = [*(interpreter.value_numbers(L, table) or [None]), *(interpreter.value_numbers(R, table) or [None])]
-    if interpreter.value_numbers(J, table) != both:
+    trees = [interpreter.value_numbers(F, table, fold=True) for F in (L, R)]
+    both = [*(trees[0] or [None]), *(trees[1] or [None])]
+    if interpreter.value_numbers(J, table, fold=True) != both:
         raise RuntimeError(f"joint: the tape of {J.name()} does not have the expression trees of lhs and rhs")
     return interpreter.merged(J)
 

@@ -252,14 +252,6 @@ class Factor:
             raise ValueError(f"factor {self.label!r}: the function must have one scalar output")
 
 
-def _call_by_name(f: ca.Function, values: dict):
-    """``f``'s (first) output with every input taken from ``values`` by name."""
-    missing = [f.name_in(i) for i in range(f.n_in()) if f.name_in(i) not in values]
-    if missing:
-        raise KeyError(f"{f.name()}: no value for input(s) {missing}")
-    return f.call([values[f.name_in(i)] for i in range(f.n_in())])[0]
-
-
 def _input_names(fs) -> list[str]:
     names: list[str] = []
     for f in fs:
@@ -269,26 +261,51 @@ def _input_names(fs) -> list[str]:
     return names
 
 
+def _exact_by_name(f: ca.Function, values: dict):
+    """``f``'s (first) output with every input taken from ``values`` by name, with ``f``'s expression trees
+    (:func:`interpreter.exact_call`: ``RuntimeError`` when SX would fold an operation on constants to a rounded
+    double)."""
+    missing = [f.name_in(i) for i in range(f.n_in()) if f.name_in(i) not in values]
+    if missing:
+        raise KeyError(f"{f.name()}: no value for input(s) {missing}")
+    return interpreter.exact_call(f, [values[f.name_in(i)] for i in range(f.n_in())])[0]
+
+
 def substituted(f: ca.Function, abstractions: Sequence[Abstraction], name: str | None = None) -> ca.Function:
-    """``f`` with each abstraction's input replaced by its definition (a Function of the domain's inputs)."""
+    """``f`` with each abstraction's input replaced by its definition (a Function of the domain's inputs).
+
+    Composed by :func:`interpreter.exact_call`, not ``f.call``: SX's constructors fold an operation on constants to
+    its rounded double (a definition 0.1 in a factor (3a − 0.3) − 4e-17 gives the tape 1.55e-17, where the factor at
+    a = 0.1 is −1.2e-17 < 0; found in review: a false g ≤ 0 was *proved* by :func:`factor_bound` through it) and
+    simplify 0·t, t/t, t − t. ``RuntimeError`` when the composition cannot keep the trees (pass such a constant as
+    a variable of the domain).
+    """
     by_name = {a.name: a for a in abstractions}
     names = [n for n in _input_names([f, *[a.definition for a in abstractions]]) if n not in by_name]
     v = {n: ca.SX.sym(n) for n in names}
     vals = dict(v)
     for a in abstractions:
-        vals[a.name] = _call_by_name(a.definition, v)
-    out = _call_by_name(f, vals)
+        vals[a.name] = _exact_by_name(a.definition, v)
+    out = _exact_by_name(f, vals)
     return ca.Function(name or f"{f.name()}_substituted", list(v.values()), [out], names, ["out"])
 
 
 def product(factors: Sequence[Factor], name: str = "product") -> ca.Function:
-    """The product of the factors (abstractions substituted by their definitions), inputs by name."""
+    """The product of the factors (abstractions substituted by their definitions), inputs by name.
+
+    Composed with the factors' expression trees (:func:`substituted`; the product itself through
+    :func:`interpreter.exact_call` of p₁·…·p_k on symbols), so its tape is exactly ∏ fᵢ(x, a(x)); ``RuntimeError``
+    when SX would round a fold on the way.
+    """
     fs = [substituted(fa.function, fa.abstractions, f"{name}_{k}") for k, fa in enumerate(factors)]
     names = _input_names(fs)
     v = {n: ca.SX.sym(n) for n in names}
-    out = ca.SX(1)
-    for f in fs:
-        out = out * _call_by_name(f, v)
+    ps = [ca.SX.sym(f"p{k}") for k in range(len(fs))]
+    times = ps[0]
+    for p in ps[1:]:
+        times = times * p
+    mul = ca.Function(f"{name}_times", ps, [times])
+    out = interpreter.exact_call(mul, [_exact_by_name(f, v) for f in fs])[0]
     return ca.Function(name, list(v.values()), [out], names, ["out"])
 
 
@@ -317,9 +334,15 @@ def extended_domain(domain: Domain, abstractions: Sequence[Abstraction]) -> Doma
 
 
 def _scalar_fn(name: str, f: ca.Function, transform: Callable) -> ca.Function:
-    """A Function with ``f``'s inputs and output ``transform(f(...))``."""
+    """A Function with ``f``'s inputs and output ``transform(f(...))``.
+
+    ``f`` is read with its own trees (:func:`interpreter.exact_call`: a plain call could simplify 0·t or t − t away,
+    where ``f`` is undefined); ``transform`` is a sign change or a shift by a constant (lo − s, s − hi, ±s), whose
+    fold on a constant ``s`` may round but keeps the sign the lemma is about (a correctly rounded difference of
+    doubles is ≤ 0 exactly when the difference is).
+    """
     args = [ca.SX.sym(f.name_in(i)) for i in range(f.n_in())]
-    return ca.Function(name, args, [transform(f.call(args)[0])], list(f.name_in()), ["g"])
+    return ca.Function(name, args, [transform(interpreter.exact_call(f, args)[0])], list(f.name_in()), ["g"])
 
 
 def range_lemmas(a: Abstraction, domain: Domain, **kw) -> list[Lemma]:
@@ -390,8 +413,16 @@ def factor_bound(
     labels = [f.label for f in factors]
     if identity_domain is not None:
         _require_contains(identity_domain, domain)
-    prod = product(factors, f"{g.name()}_factored")
-    ident = timed(checkers.check_identity, g, prod, identity_domain or domain, **(identity_options or {}))
+    try:
+        prod = product(factors, f"{g.name()}_factored")
+    except RuntimeError as err:  # the factors cannot be composed keeping their trees: the link cannot be checked
+        prod = None
+        ident = Result(
+            "inconclusive",
+            {"why": f"the product of the factors cannot be composed exactly ({err}); no link identity checked"},
+        )
+    if prod is not None:
+        ident = timed(checkers.check_identity, g, prod, identity_domain or domain, **(identity_options or {}))
     lemmas = [
         Lemma(
             "g = " + " · ".join(f"({x})" for x in labels),
