@@ -14,7 +14,7 @@ import casadi as ca
 import pytest
 
 from wheelbot_cas.tape import interpreter, intervals
-from wheelbot_cas.verify import certificates, check_identity, check_inequality, checkers, decompose
+from wheelbot_cas.verify import certificates, check_inequality, checkers, decompose
 from wheelbot_cas.verify.checkers import Domain
 
 
@@ -179,3 +179,36 @@ def test_aliased_inputs_keep_the_undefined_points(expr, rhs, bad):
         v = interpreter.evaluate_hp(f, [[2 * bad], [bad + bad]], dps=50)[0][0]
     assert not interpreter.hp_isfinite(v)
     assert checkers.check_identity(f, _ab("r", rhs), ALIAS).verdict != "proved"
+
+
+# -- (b) the variables the prover and the branch cover split ----------------------------------------------------------
+def test_a_variable_whose_dependence_sx_folds_away_never_gives_a_proof():
+    """``intervals._used_inputs`` reads dependence off ``f.call`` (SX folds 1/x − 1/x to 0), so x is never split;
+    an unsplit variable keeps its whole range in every box, which can only leave a claim undecided. The identity
+    if_else(1/x − 1/x + y > 0, y, −y) ≡ |y| fails at x = 0 (1/0: not a real number; in MPFR a NaN and −y)."""
+    lhs = _unsimplified(
+        "lhs", ["x", "y"], lambda v: ca.if_else((1 / v["x"] - 1 / v["x"]) + v["y"] > 0, v["y"], -v["y"])
+    )
+    rhs = _unsimplified("rhs", ["x", "y"], lambda v: ca.fabs(v["y"]))
+    assert intervals._used_inputs(lhs) == {1}  # the premise: x is not seen
+    assert _hp(lhs, [0.0, 0.5]) == -0.5 != _hp(rhs, [0.0, 0.5])
+    box = _box_domain({"x": (-1.0, 1.0), "y": (-1.0, 1.0)})
+    assert checkers.check_identity(lhs, rhs, box).verdict != "proved"
+    g = _unsimplified("g", ["x", "y"], lambda v: (1 / v["x"] - 1 / v["x"]) + v["y"] - 1)
+    assert not intervals.prove_inequality(g, box)["proved"]  # g ≤ 0 is undefined at x = 0
+
+
+# -- the chain rule's rate ---------------------------------------------------------------------------------------------
+def test_the_chain_rule_rate_is_the_derivative_of_the_tape_or_refused():
+    """rate of fc = 3x at x' = 0.1: 3·fl(0.1) exactly; CasADi's jtimes folds it to fl(0.30000000000000004)."""
+    x = ca.SX.sym("x")
+    fc = ca.Function("fc", [x], [3 * x], ["x"], ["out"])
+    assert float(ca.evalf(ca.jtimes(fc.call([x])[0], x, ca.SX(0.1)))) == 0.30000000000000004  # the premise
+    with pytest.raises(RuntimeError):
+        decompose.rate(fc, {"x": ca.SX(0.1)}, {"x": x})
+    xd = ca.SX.sym("xd")
+    r = ca.Function("r", [x, xd], [decompose.rate(fc, {"x": xd}, {"x": x})])
+    with interpreter.hp_context(50):
+        v = interpreter.evaluate_hp(r, [[0.5], [0.1]], dps=50)[0][0]
+        exact = interpreter.hp_number(3) * interpreter.hp_number(0.1)  # 3·fl(0.1), exact in 166 bits
+        assert v == exact != interpreter.hp_number(0.30000000000000004)  # symbolic rates: exact

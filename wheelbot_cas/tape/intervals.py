@@ -37,6 +37,7 @@ __all__ = [
     "enclose",
     "prove_inequality",
     "gradient_tape",
+    "symbolic_constants",
     "branch_cover",
     "search_box",
     "certify_mismatch",
@@ -621,37 +622,28 @@ def _cell(box, steps):
     return cell
 
 
-def gradient_tape(G: ca.Function, free: list, name: str | None = None) -> tuple[ca.Function, list]:
-    """``H(x, c, s) = (g, s·∂g/∂x_free)``: ``G``'s value with its trees and an AD gradient in which nothing is rounded.
+def symbolic_constants(f: ca.Function) -> tuple[list, list, list, list]:
+    """``f``'s tape read back into SX with every tape constant a fresh symbol: (inputs, symbols, doubles, outputs).
 
-    CasADi's AD builds the derivative through SX's constructors, which evaluate every operation on constants
-    in double arithmetic: ``0.1·(3·x) − 0.30000000000000004·x`` has the real slope 3·fl(0.1) − fl(0.3…04) =
-    −2.8e-17, but ``ca.gradient`` adds its constant adjoints 0.1·3 and −0.30000000000000004 in doubles and gives
-    exactly 0, so a monotone step to the face x = hi would skip the maximum at x = lo (found in review: a false
-    g ≤ 0 was *proved*). Here the derivative is taken of ``G``'s tape read back with every tape constant a
-    fresh symbol ``c_k`` and the AD seed a symbol ``s`` (SX's on-the-fly simplification off): every adjoint is
-    then an expression in ``s``, so no operation of the derivative has only constant operands and none is folded.
-    The interval arithmetic evaluates ``H`` at ``c_k`` = the constants (exact point intervals) and ``s = 1``.
-
-    Returns ``(H, extra)``: ``extra`` the doubles of the extra inputs (the constants, then 1.0 for ``s``); the
-    value output is :func:`interpreter.exact_call` of ``G`` (``G``'s own trees). ``ValueError`` for a tape that
-    is not a sequence of scalar operations.
+    ``inputs`` are ``f.sx_in()``; ``symbols[k]`` stands for the constant ``doubles[k]``; ``outputs`` one SX per
+    output, built with SX's on-the-fly simplification off. An expression built on these (an AD derivative)
+    then has no operation on two constants, so SX folds nothing to a rounded double in it; the constants are
+    given back exactly as point intervals (:func:`gradient_tape`) or through :func:`interpreter.exact_call`.
+    ``ValueError`` for a tape that is not a sequence of scalar operations.
     """
-    if not G.is_a("SXFunction"):
-        G = G.expand()
-    args = G.sx_in()
-    out = interpreter.exact_call(G, args)[0]
+    if not f.is_a("SXFunction"):
+        f = f.expand()
+    args = f.sx_in()
     consts: list = []
     syms: list = []
     work: dict = {}
-    read = None
+    outs = [[ca.SX(0)] * f.nnz_out(i) for i in range(f.n_out())]
     with interpreter._simplification(False):
-        for op, a, r, c in interpreter.tape(G).program:
+        for op, a, r, c in interpreter.tape(f).program:
             if op == ca.OP_INPUT:
                 work[r[0]] = args[a[0]][a[1]]
             elif op == ca.OP_OUTPUT:
-                if r[0] == 0 and r[1] == 0:
-                    read = work[a[0]]
+                outs[r[0]][r[1]] = work[a[0]]
             elif op == ca.OP_CONST:
                 syms.append(ca.SX.sym(f"c{len(syms)}"))
                 consts.append(float(c))
@@ -661,7 +653,31 @@ def gradient_tape(G: ca.Function, free: list, name: str | None = None) -> tuple[
             elif len(a) == 2 and len(r) == 1:
                 work[r[0]] = ca.SX.binary(op, work[a[0]], work[a[1]])
             else:
-                raise ValueError(f"gradient_tape: {G.name()} has an instruction that is not a scalar operation")
+                raise ValueError(f"{f.name()}: an instruction that is not a scalar operation")
+    sx_outs = [ca.SX(f.sparsity_out(i), ca.vertcat(*o)) if o else ca.SX(f.sparsity_out(i)) for i, o in enumerate(outs)]
+    return args, syms, consts, sx_outs
+
+
+def gradient_tape(G: ca.Function, free: list, name: str | None = None) -> tuple[ca.Function, list]:
+    """``H(x, c, s) = (g, s·∂g/∂x_free)``: ``G``'s value with its trees and an AD gradient in which nothing is rounded.
+
+    CasADi's AD builds the derivative through SX's constructors, which evaluate every operation on constants
+    in double arithmetic: ``0.1·(3·x) − 0.30000000000000004·x`` has the real slope 3·fl(0.1) − fl(0.3…04) =
+    −2.8e-17, but ``ca.gradient`` adds its constant adjoints 0.1·3 and −0.30000000000000004 in doubles and gives
+    exactly 0, so a monotone step to the face x = hi would skip the maximum at x = lo (found in review: a false
+    g ≤ 0 was *proved*). Here the derivative is taken of ``G``'s tape read back with every tape constant a
+    fresh symbol ``c_k`` (:func:`symbolic_constants`) and the AD seed a symbol ``s``: every adjoint is then an
+    expression in ``s``, so no operation of the derivative has only constant operands and none is folded.
+    The interval arithmetic evaluates ``H`` at ``c_k`` = the constants (exact point intervals) and ``s = 1``.
+
+    Returns ``(H, extra)``: ``extra`` the doubles of the extra inputs (the constants, then 1.0 for ``s``); the
+    value output is :func:`interpreter.exact_call` of ``G`` (``G``'s own trees).
+    """
+    if not G.is_a("SXFunction"):
+        G = G.expand()
+    args, syms, consts, sx_outs = symbolic_constants(G)
+    out = interpreter.exact_call(G, args)[0]
+    read = sx_outs[0][0] if sx_outs and sx_outs[0].nnz() else None
     if read is None:
         read = ca.SX(0)
     seed = ca.SX.sym("seed")

@@ -40,7 +40,7 @@ from dataclasses import dataclass, field
 
 import casadi as ca
 
-from wheelbot_cas.tape import interpreter
+from wheelbot_cas.tape import interpreter, intervals
 from wheelbot_cas.verify import checkers
 from wheelbot_cas.verify.checkers import Domain, Result
 
@@ -618,9 +618,17 @@ def rate(fc: ca.Function, rates: dict, values: dict, constant: Sequence[str] = (
     ]
     if missing:
         raise ValueError(f"rate: {fc.name()} depends on {missing}, which have no rate and are not declared constant")
-    out = fc.call([values[fc.name_in(i)] for i in range(fc.n_in())])[0]
     names = [n for n in rates if n in inputs]
-    return ca.jtimes(out, ca.vertcat(*[values[n] for n in names]), ca.vertcat(*[rates[n] for n in names]))
+    # not ca.jtimes on fc's output: AD folds its operations on constants to rounded doubles (3x + 0.1x has the
+    # slope 3 + fl(0.1), AD gives fl(3.1)), so the rate would not be the derivative of fc's tape. The derivative is
+    # taken of fc's tape with its constants as symbols and symbolic seeds (nothing folded), then composed with
+    # the constants, values and rates by exact_call (RuntimeError when a fold there would round)
+    fargs, syms, consts, outs = intervals.symbolic_constants(fc)
+    seeds = [ca.SX.sym(f"rate_{n}") for n in names]
+    d = ca.jtimes(outs[0][0], ca.vertcat(*[fargs[inputs.index(n)] for n in names]), ca.vertcat(*seeds))
+    D = ca.Function(f"{fc.name()}_rate", [*fargs, *syms, *seeds], [d])
+    given = [values[fc.name_in(i)] for i in range(fc.n_in())]
+    return interpreter.exact_call(D, [*given, *consts, *[rates[n] for n in names]])[0]
 
 
 def same_tape_lemma(name: str, statement: str, pairs: Sequence[tuple[ca.Function, ca.Function]], by: str) -> Lemma:
