@@ -8,13 +8,14 @@ exact rational arithmetic on the tape's doubles (``fractions.Fraction``), the ch
 """
 
 import copy
+import math
 from fractions import Fraction
 
 import casadi as ca
 import pytest
 
 from wheelbot_cas.tape import interpreter, intervals
-from wheelbot_cas.verify import certificates, check_inequality, checkers, decompose
+from wheelbot_cas.verify import PI, certificates, check_inequality, checkers, decompose
 from wheelbot_cas.verify.checkers import Domain
 
 
@@ -81,6 +82,20 @@ def test_the_product_of_factors_is_exact_when_nothing_rounds():
         assert float(prod(xv)) == (xv * xv - 1) * (xv + 2)
     g = ca.Function("g", [x], [(x * x - 1) * (x + 2)], ["x"], ["out"])
     assert decompose.factor_bound(g, [fa1, fa2], _box_domain({"x": (-1.0, 1.0)})).verdict == "proved"
+
+
+def test_an_abstraction_with_an_exact_end_is_a_clear_error():
+    """Abstraction a := x on [π, 4] (π exact) and the factor fl(π) − a + 1e-16 (≤ 0 for a ≥ π): the range lemma read
+    π as fl(π), the factor's sign lemma as π, so g = fl(π) − x + 1e-16 ≤ 0 was *proved* on x ∈ [fl(π), 4] although
+    g(fl(π)) = 1e-16 (MPFR)."""
+    x = ca.SX.sym("x")
+    g = ca.Function("g", [x], [(math.pi - x) + 1e-16], ["x"], ["out"])
+    assert _hp(g, [math.pi]) > 0
+    defn = ca.Function("def_a", [x], [x], ["x"], ["out"])
+    with pytest.raises(ValueError, match="must be a finite double"):
+        decompose.Abstraction("a", defn, PI, 4.0)
+    with pytest.raises(ValueError, match="must be a finite double"):
+        decompose.Abstraction("a", defn, 0.0, math.inf)
 
 
 # -- (c) the AD of the prover's monotone step and of the replay --------------------------------------------------------
@@ -212,3 +227,12 @@ def test_the_chain_rule_rate_is_the_derivative_of_the_tape_or_refused():
         v = interpreter.evaluate_hp(r, [[0.5], [0.1]], dps=50)[0][0]
         exact = interpreter.hp_number(3) * interpreter.hp_number(0.1)  # 3·fl(0.1), exact in 166 bits
         assert v == exact != interpreter.hp_number(0.30000000000000004)  # symbolic rates: exact
+
+
+# -- (e) the public entry points ---------------------------------------------------------------------------------------
+@pytest.mark.parametrize("entry", [(0.0, 1.0, 2.0), "ab", None, (None, 1.0), ("0", "1"), True], ids=repr)
+def test_a_malformed_public_box_entry_is_a_clear_error(entry):
+    x = ca.SX.sym("x")
+    g = ca.Function("g", [x], [x - 2], ["x"], ["out"])
+    with pytest.raises(ValueError, match=r"box\['x'\] = .*must be a number \(a fixed input\) or a pair"):
+        check_inequality(g, {"x": entry})

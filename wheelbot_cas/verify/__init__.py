@@ -23,6 +23,7 @@ needs the exact π takes it as an input and fixes it in the box: ``{"pi": PI}``.
 from __future__ import annotations
 
 import casadi as ca
+import numpy as np
 
 from wheelbot_cas.tape.interpreter import PI, SQRT2, E, ExactConstant
 from wheelbot_cas.verify import checkers
@@ -51,12 +52,17 @@ def _domain(fs: list[ca.Function], box: dict) -> checkers.Domain:
     entries = []
     for n in names:
         r = box[n]
-        if isinstance(r, int | float):  # a fixed value (an ExactConstant is a float)
-            lo = hi = r if isinstance(r, ExactConstant) else float(r)
-        else:
-            lo, hi = r
-            lo = lo if isinstance(lo, ExactConstant) else float(lo)
-            hi = hi if isinstance(hi, ExactConstant) else float(hi)
+        pair = isinstance(r, tuple | list) and len(r) == 2
+        ends = r if pair else (r, r)
+        # a number (an ExactConstant is a float) fixes the input, a pair (lo, hi) is its range; anything else (a
+        # string, None, a 3-tuple, a bool) is a clear error, not a Python unpacking message or a silent float("0.1")
+        if (
+            isinstance(r, bool)
+            or not (pair or isinstance(r, int | float | np.integer | np.floating))
+            or not all(isinstance(e, int | float | np.integer | np.floating) and not isinstance(e, bool) for e in ends)
+        ):
+            raise ValueError(f"box[{n!r}] = {r!r}: must be a number (a fixed input) or a pair (lo, hi) of numbers")
+        lo, hi = (e if isinstance(e, ExactConstant) else float(e) for e in ends)
         if not lo <= hi:
             raise ValueError(f"box[{n!r}] = ({lo!r}, {hi!r}): lo must be ≤ hi")
         entries.append((n, lo, hi))

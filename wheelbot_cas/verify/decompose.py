@@ -34,6 +34,7 @@ A lemma may be the result of another claim (the audit keeps every claim's result
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -226,6 +227,16 @@ class Abstraction:
     text: str = ""
 
     def __post_init__(self):
+        for side, v in (("lo", self.lo), ("hi", self.hi)):
+            # the range lemmas compare the definition with the end as a tape constant (its double), the factor's
+            # sign is proved on the extended domain, which reads an ExactConstant exactly: with lo = π the factor
+            # was proved on [π, hi] and the definition only shown ≥ fl(π) < π (found in review: a false g ≤ 0
+            # proved)
+            if isinstance(v, interpreter.ExactConstant) or not isinstance(v, int | float) or not math.isfinite(v):
+                raise ValueError(
+                    f"abstraction {self.name!r}: {side} = {v!r} must be a finite double (not an ExactConstant: the"
+                    " range lemmas and the factor's domain must read the same number)"
+                )
         if not self.lo <= self.hi:
             raise ValueError(f"abstraction {self.name!r}: lo = {self.lo!r} must be ≤ hi = {self.hi!r}")
         if self.definition.n_out() != 1 or self.definition.nnz_out(0) != 1:
