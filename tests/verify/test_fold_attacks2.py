@@ -15,7 +15,7 @@ import casadi as ca
 import pytest
 
 from wheelbot_cas.tape import interpreter, intervals
-from wheelbot_cas.verify import PI, certificates, check_inequality, checkers, decompose
+from wheelbot_cas.verify import PI, certificates, check_identity, check_inequality, checkers, decompose
 from wheelbot_cas.verify.checkers import Domain
 
 
@@ -236,3 +236,13 @@ def test_a_malformed_public_box_entry_is_a_clear_error(entry):
     g = ca.Function("g", [x], [x - 2], ["x"], ["out"])
     with pytest.raises(ValueError, match=r"box\['x'\] = .*must be a number \(a fixed input\) or a pair"):
         check_inequality(g, {"x": entry})
+
+
+def test_the_public_identity_keeps_a_side_whose_inputs_come_in_another_order():
+    """rhs(y, x) = 0·log(x) + 0·y as its tape holds it (NaN for x ≤ 0) vs lhs(x, y) = 0: the public entry point put
+    rhs's inputs in lhs's order with ``f.call``, whose simplifying constructors made it 0, and *proved* it."""
+    lhs = _unsimplified("lhs", ["x", "y"], lambda v: ca.SX(0) * v["y"])
+    rhs = _unsimplified("rhs", ["y", "x"], lambda v: ca.SX(0) * ca.log(v["x"]) + v["y"] * 0)
+    assert math.isnan(float(rhs(0.0, -1.0)))  # CasADi in doubles: 0·log(−1) = NaN
+    r = check_identity(lhs, rhs, {"x": (-1.0, 1.0), "y": (0.0, 1.0)})
+    assert r.verdict == "refuted" and r.counterexample["x"] <= 0, r.evidence

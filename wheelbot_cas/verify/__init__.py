@@ -25,6 +25,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from wheelbot_cas.tape import interpreter
 from wheelbot_cas.tape.interpreter import PI, SQRT2, E, ExactConstant
 from wheelbot_cas.verify import checkers
 from wheelbot_cas.verify.checkers import VERDICTS, Result
@@ -148,5 +149,8 @@ def _on(f: ca.Function, names: list[str]) -> ca.Function:
     if list(f.name_in()) == names:
         return f
     v = {n: ca.SX.sym(n) for n in names}
-    out = f.call({f.name_in(i): v[f.name_in(i)] for i in range(f.n_in())})
-    return ca.Function(f.name(), list(v.values()), [out[k] for k in f.name_out()], names, list(f.name_out()))
+    # f's own trees (interpreter.exact_call), not f.call: a rebuild through SX's simplifying constructors turns a
+    # tape's 0·log(x) into 0 (found in review: 0 ≡ 0·log(x) was *proved* on x ∈ [−1, 1] when the two sides' inputs
+    # came in different orders)
+    out = interpreter.exact_call(f, [v[f.name_in(i)] for i in range(f.n_in())])
+    return ca.Function(f.name(), list(v.values()), out, names, list(f.name_out()))
