@@ -246,3 +246,12 @@ def test_the_public_identity_keeps_a_side_whose_inputs_come_in_another_order():
     assert math.isnan(float(rhs(0.0, -1.0)))  # CasADi in doubles: 0·log(−1) = NaN
     r = check_identity(lhs, rhs, {"x": (-1.0, 1.0), "y": (0.0, 1.0)})
     assert r.verdict == "refuted" and r.counterexample["x"] <= 0, r.evidence
+
+
+@pytest.mark.parametrize("outs", ["vector", "two", "structural-zero"])
+def test_an_inequality_of_a_non_scalar_function_is_a_clear_error(outs):
+    x = ca.SX.sym("x")
+    out = {"vector": [ca.vertcat(x - 2, x)], "two": [x - 2, x], "structural-zero": [ca.SX(ca.Sparsity(1, 1))]}[outs]
+    g = ca.Function("g", [x], out, ["x"], [f"o{k}" for k in range(len(out))])
+    with pytest.raises(ValueError, match="must have one output, a scalar"):
+        check_inequality(g, {"x": (0.0, 1.0)})

@@ -1760,6 +1760,14 @@ def check_inequality(
     then is the verdict ``proved`` — or None when it has nothing to say. The domain is
     :meth:`Domain.exact` for ``g`` first (the prover gets that domain).
     """
+    if g.n_out() != 1 or g.numel_out(0) != 1 or g.nnz_out(0) != 1:
+        # a clear error, not IPOPT's "gradient only defined for scalar outputs" or a reshape error (found in review)
+        shapes = ", ".join(
+            f"{g.name_out(k)}: {g.size1_out(k)}x{g.size2_out(k)}, {g.nnz_out(k)} nonzeros" for k in range(g.n_out())
+        )
+        raise ValueError(
+            f"check_inequality: {g.name()} must have one output, a scalar (1x1, one nonzero); it has {shapes or 'none'}"
+        )
     domain = domain.exact(g)
     G = domain.compose(g)
     pts = domain.points(n_samples, seed)
