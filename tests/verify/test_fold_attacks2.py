@@ -255,3 +255,11 @@ def test_an_inequality_of_a_non_scalar_function_is_a_clear_error(outs):
     g = ca.Function("g", [x], out, ["x"], [f"o{k}" for k in range(len(out))])
     with pytest.raises(ValueError, match="must have one output, a scalar"):
         check_inequality(g, {"x": (0.0, 1.0)})
+
+
+def test_an_identity_of_functions_with_several_outputs_is_a_clear_error():
+    x = ca.SX.sym("x")
+    f = ca.Function("f", [x], [x, x + 1], ["x"], ["a", "b"])
+    g = ca.Function("g", [x], [x, x + 2], ["x"], ["a", "b"])
+    with pytest.raises(ValueError, match="an identity compares one"):
+        check_identity(f, g, {"x": (0.0, 1.0)})

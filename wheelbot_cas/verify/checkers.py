@@ -294,6 +294,8 @@ def _same_outputs(lhs: ca.Function, rhs: ca.Function) -> None:
     so a 4×1 vector must not pass for the 2×2 matrix of the same entries — found in review)."""
     if lhs.n_out() != rhs.n_out():
         raise ValueError(f"lhs {lhs.name()} has {lhs.n_out()} outputs, rhs {rhs.name()} {rhs.n_out()}")
+    if lhs.n_out() != 1:  # joint's tape is (lhs, rhs): a clear error, not CasADi's assertion on its output names
+        raise ValueError(f"lhs {lhs.name()} and rhs {rhs.name()} have {lhs.n_out()} outputs: an identity compares one")
     for i in range(lhs.n_out()):
         a, b = lhs.sparsity_out(i), rhs.sparsity_out(i)
         if a.size() != b.size():
