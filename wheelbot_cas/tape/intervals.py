@@ -736,14 +736,13 @@ def prove_inequality(
     out = interpreter.exact_call(G, args)[0]  # G's trees: a plain call could fold 0 * t, t - t, … again
     # only the variables g depends on are split (the others keep their whole range)
     free = [i for i, (_, lo, hi) in enumerate(domain.box) if hi > lo and ca.depends_on(out, args[i])]
-    outs = [out]
+    with_gradient = bool(monotonicity and free)
     extra: list = []
-    if monotonicity and free:
+    if with_gradient:
         # not ca.gradient: its constant adjoints are added in doubles (a rounded slope; see gradient_tape)
         H, extra = gradient_tape(G, free)
-        outs.append(None)
     else:
-        H = ca.Function(f"{G.name()}_grad", args, outs)
+        H = ca.Function(f"{G.name()}_grad", args, [out])
     # cse only where it changes no expression tree: it rebuilds through SX's simplifying constructors
     # (t/t' -> 1 for equal nodes t, t'), which would make the enclosed tape defined where g is not
     H = interpreter.merged(H)
@@ -830,7 +829,7 @@ def prove_inequality(
         if settle(r, depth, box, steps):
             continue
         split = [i for i in free if box[i][0] != box[i][1]]
-        if len(outs) > 1 and r is not UNDEFINED and not arith.jump:
+        if with_gradient and r is not UNDEFINED and not arith.jump:
             face, step = list(box), []
             for i, d in zip(free, res[1], strict=True):
                 if d is UNDEFINED or box[i][0] == box[i][1]:
@@ -888,7 +887,7 @@ def prove_inequality(
         "method": (
             f"interval arithmetic on the SX tape ({prec}-bit outward rounding, mpmath libmpi; tape constants as"
             " exact numbers), branch and bound by bisection of the domain's box (its double endpoints)"
-            + (", monotone variables fixed at a face by the gradient's enclosure" if len(outs) > 1 else "")
+            + (", monotone variables fixed at a face by the gradient's enclosure" if with_gradient else "")
         ),
         "boxes": n_eval,
         "proved_boxes": n_proved,
