@@ -36,6 +36,7 @@ import mpmath
 import sympy
 
 __all__ = [
+    "simplification",
     "value_numbers",
     "same_trees",
     "exact_call",
@@ -835,6 +836,10 @@ def exact_call(f: ca.Function, args: list) -> list:
         f"{f.name()}: its tape cannot be composed with these arguments without changing an expression tree "
         "(an operation on constants whose double is not the exact result: pass such a number as a variable)"
     )
+
+
+#: the context manager setting SX's on-the-fly simplification, for other modules (intervals.symbolic_constants)
+simplification = _simplification
 
 
 def merged(f: ca.Function) -> ca.Function:

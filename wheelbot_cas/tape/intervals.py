@@ -638,7 +638,7 @@ def symbolic_constants(f: ca.Function) -> tuple[list, list, list, list]:
     syms: list = []
     work: dict = {}
     outs = [[ca.SX(0)] * f.nnz_out(i) for i in range(f.n_out())]
-    with interpreter._simplification(False):
+    with interpreter.simplification(False):
         for op, a, r, c in interpreter.tape(f).program:
             if op == ca.OP_INPUT:
                 work[r[0]] = args[a[0]][a[1]]
