@@ -36,6 +36,8 @@ __all__ = [
     "IntervalArithmetic",
     "enclose",
     "prove_inequality",
+    "gradient_tape",
+    "symbolic_constants",
     "branch_cover",
     "search_box",
     "certify_mismatch",
@@ -620,6 +622,71 @@ def _cell(box, steps):
     return cell
 
 
+def symbolic_constants(f: ca.Function) -> tuple[list, list, list, list]:
+    """``f``'s tape read back into SX with every tape constant a fresh symbol: (inputs, symbols, doubles, outputs).
+
+    ``inputs`` are ``f.sx_in()``; ``symbols[k]`` stands for the constant ``doubles[k]``; ``outputs`` one SX per
+    output, built with SX's on-the-fly simplification off. An expression built on these (an AD derivative)
+    then has no operation on two constants, so SX folds nothing to a rounded double in it; the constants are
+    given back exactly as point intervals (:func:`gradient_tape`) or through :func:`interpreter.exact_call`.
+    ``ValueError`` for a tape that is not a sequence of scalar operations.
+    """
+    if not f.is_a("SXFunction"):
+        f = f.expand()
+    args = f.sx_in()
+    consts: list = []
+    syms: list = []
+    work: dict = {}
+    outs = [[ca.SX(0)] * f.nnz_out(i) for i in range(f.n_out())]
+    with interpreter.simplification(False):
+        for op, a, r, c in interpreter.tape(f).program:
+            if op == ca.OP_INPUT:
+                work[r[0]] = args[a[0]][a[1]]
+            elif op == ca.OP_OUTPUT:
+                outs[r[0]][r[1]] = work[a[0]]
+            elif op == ca.OP_CONST:
+                syms.append(ca.SX.sym(f"c{len(syms)}"))
+                consts.append(float(c))
+                work[r[0]] = syms[-1]
+            elif len(a) == 1 and len(r) == 1:
+                work[r[0]] = ca.SX.unary(op, work[a[0]])
+            elif len(a) == 2 and len(r) == 1:
+                work[r[0]] = ca.SX.binary(op, work[a[0]], work[a[1]])
+            else:
+                raise ValueError(f"{f.name()}: an instruction that is not a scalar operation")
+    sx_outs = [ca.SX(f.sparsity_out(i), ca.vertcat(*o)) if o else ca.SX(f.sparsity_out(i)) for i, o in enumerate(outs)]
+    return args, syms, consts, sx_outs
+
+
+def gradient_tape(G: ca.Function, free: list, name: str | None = None) -> tuple[ca.Function, list]:
+    """``H(x, c, s) = (g, s·∂g/∂x_free)``: ``G``'s value with its trees and an AD gradient in which nothing is rounded.
+
+    CasADi's AD builds the derivative through SX's constructors, which evaluate every operation on constants
+    in double arithmetic: ``0.1·(3·x) − 0.30000000000000004·x`` has the real slope 3·fl(0.1) − fl(0.3…04) =
+    −2.8e-17, but ``ca.gradient`` adds its constant adjoints 0.1·3 and −0.30000000000000004 in doubles and gives
+    exactly 0, so a monotone step to the face x = hi would skip the maximum at x = lo (found in review: a false
+    g ≤ 0 was *proved*). Here the derivative is taken of ``G``'s tape read back with every tape constant a
+    fresh symbol ``c_k`` (:func:`symbolic_constants`) and the AD seed a symbol ``s``: every adjoint is then an
+    expression in ``s``, so no operation of the derivative has only constant operands and none is folded.
+    The interval arithmetic evaluates ``H`` at ``c_k`` = the constants (exact point intervals) and ``s = 1``.
+
+    Returns ``(H, extra)``: ``extra`` the doubles of the extra inputs (the constants, then 1.0 for ``s``); the
+    value output is :func:`interpreter.exact_call` of ``G`` (``G``'s own trees).
+    """
+    if not G.is_a("SXFunction"):
+        G = G.expand()
+    args, syms, consts, sx_outs = symbolic_constants(G)
+    out = interpreter.exact_call(G, args)[0]
+    read = sx_outs[0][0] if sx_outs and sx_outs[0].nnz() else None
+    if read is None:
+        read = ca.SX(0)
+    seed = ca.SX.sym("seed")
+    xs = ca.vertcat(*[args[i] for i in free])
+    grad = ca.densify(ca.jtimes(read, xs, seed, True)) if free else ca.SX(0, 1)
+    H = ca.Function(name or f"{G.name()}_grad", [*args, *syms, seed], [out, grad])
+    return H, [*consts, 1.0]
+
+
 def prove_inequality(
     g: ca.Function,
     domain,
@@ -669,13 +736,18 @@ def prove_inequality(
     out = interpreter.exact_call(G, args)[0]  # G's trees: a plain call could fold 0 * t, t - t, … again
     # only the variables g depends on are split (the others keep their whole range)
     free = [i for i, (_, lo, hi) in enumerate(domain.box) if hi > lo and ca.depends_on(out, args[i])]
-    outs = [out]
-    if monotonicity and free:
-        outs.append(ca.densify(ca.gradient(out, ca.vertcat(*[args[i] for i in free]))))
+    with_gradient = bool(monotonicity and free)
+    extra: list = []
+    if with_gradient:
+        # not ca.gradient: its constant adjoints are added in doubles (a rounded slope; see gradient_tape)
+        H, extra = gradient_tape(G, free)
+    else:
+        H = ca.Function(f"{G.name()}_grad", args, [out])
     # cse only where it changes no expression tree: it rebuilds through SX's simplifying constructors
     # (t/t' -> 1 for equal nodes t, t'), which would make the enclosed tape defined where g is not
-    H = interpreter.merged(ca.Function(f"{G.name()}_grad", args, outs))
+    H = interpreter.merged(H)
     arith, run = _runner(H, prec)
+    extra_in = [[arith.interval(c, c)] for c in extra]  # the tape's constants (exact) and the AD seed 1
     outs_nnz = [H.nnz_out(k) for k in range(H.n_out())]
     n_ins = max(H.n_instructions(), 1)
     root = [arith.interval(lo, hi) for _, lo, hi in domain.box]
@@ -713,7 +785,7 @@ def prove_inequality(
         """g (and its gradient) enclosed on ``box``; an arithmetic failure there leaves the box undecided."""
         arith.jump = False
         try:
-            return run([[b] for b in box])
+            return run([[b] for b in box] + extra_in)
         except (ArithmeticError, ValueError):  # e.g. mpmath's ComplexResult: sound to decide nothing
             arith.jump = True
             return [[UNDEFINED] * n for n in outs_nnz]
@@ -757,7 +829,7 @@ def prove_inequality(
         if settle(r, depth, box, steps):
             continue
         split = [i for i in free if box[i][0] != box[i][1]]
-        if len(outs) > 1 and r is not UNDEFINED and not arith.jump:
+        if with_gradient and r is not UNDEFINED and not arith.jump:
             face, step = list(box), []
             for i, d in zip(free, res[1], strict=True):
                 if d is UNDEFINED or box[i][0] == box[i][1]:
@@ -815,7 +887,7 @@ def prove_inequality(
         "method": (
             f"interval arithmetic on the SX tape ({prec}-bit outward rounding, mpmath libmpi; tape constants as"
             " exact numbers), branch and bound by bisection of the domain's box (its double endpoints)"
-            + (", monotone variables fixed at a face by the gradient's enclosure" if len(outs) > 1 else "")
+            + (", monotone variables fixed at a face by the gradient's enclosure" if with_gradient else "")
         ),
         "boxes": n_eval,
         "proved_boxes": n_proved,

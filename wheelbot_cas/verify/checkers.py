@@ -294,6 +294,8 @@ def _same_outputs(lhs: ca.Function, rhs: ca.Function) -> None:
     so a 4×1 vector must not pass for the 2×2 matrix of the same entries — found in review)."""
     if lhs.n_out() != rhs.n_out():
         raise ValueError(f"lhs {lhs.name()} has {lhs.n_out()} outputs, rhs {rhs.name()} {rhs.n_out()}")
+    if lhs.n_out() != 1:  # joint's tape is (lhs, rhs): a clear error, not CasADi's assertion on its output names
+        raise ValueError(f"lhs {lhs.name()} and rhs {rhs.name()} have {lhs.n_out()} outputs: an identity compares one")
     for i in range(lhs.n_out()):
         a, b = lhs.sparsity_out(i), rhs.sparsity_out(i)
         if a.size() != b.size():
@@ -620,9 +622,13 @@ def joint(L: ca.Function, R: ca.Function) -> ca.Function:
     v = [ca.SX.sym(L.name_in(i)) for i in range(L.n_in())]
     outs = [*interpreter.exact_call(L, v), *interpreter.exact_call(R, v)]
     J = ca.Function(f"{L.name()}_vs_{R.name()}", v, outs, L.name_in(), ["lhs", "rhs"])
+    # numbered as exact_call numbers them (fold=True: exact folds, twice(x) as 2·x, −(−x) as x — the same value in
+    # every arithmetic): a composition such as a − b with a = 2x, b = x + x is twice(x) − twice(x) on L's tape and
+    # (2·x) − (2·x) when rebuilt, the same trees (found in review: it raised this RuntimeError instead of a verdict)
     table: dict = {}
-    both = [*(interpreter.value_numbers(L, table) or [None]), *(interpreter.value_numbers(R, table) or [None])]
-    if interpreter.value_numbers(J, table) != both:
+    trees = [interpreter.value_numbers(F, table, fold=True) for F in (L, R)]
+    both = [*(trees[0] or [None]), *(trees[1] or [None])]
+    if interpreter.value_numbers(J, table, fold=True) != both:
         raise RuntimeError(f"joint: the tape of {J.name()} does not have the expression trees of lhs and rhs")
     return interpreter.merged(J)
 
@@ -1756,6 +1762,14 @@ def check_inequality(
     then is the verdict ``proved`` — or None when it has nothing to say. The domain is
     :meth:`Domain.exact` for ``g`` first (the prover gets that domain).
     """
+    if g.n_out() != 1 or g.numel_out(0) != 1 or g.nnz_out(0) != 1:
+        # a clear error, not IPOPT's "gradient only defined for scalar outputs" or a reshape error (found in review)
+        shapes = ", ".join(
+            f"{g.name_out(k)}: {g.size1_out(k)}x{g.size2_out(k)}, {g.nnz_out(k)} nonzeros" for k in range(g.n_out())
+        )
+        raise ValueError(
+            f"check_inequality: {g.name()} must have one output, a scalar (1x1, one nonzero); it has {shapes or 'none'}"
+        )
     domain = domain.exact(g)
     G = domain.compose(g)
     pts = domain.points(n_samples, seed)

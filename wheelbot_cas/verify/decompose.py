@@ -34,13 +34,14 @@ A lemma may be the result of another claim (the audit keeps every claim's result
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import casadi as ca
 
-from wheelbot_cas.tape import interpreter
+from wheelbot_cas.tape import interpreter, intervals
 from wheelbot_cas.verify import checkers
 from wheelbot_cas.verify.checkers import Domain, Result
 
@@ -226,6 +227,16 @@ class Abstraction:
     text: str = ""
 
     def __post_init__(self):
+        for side, v in (("lo", self.lo), ("hi", self.hi)):
+            # the range lemmas compare the definition with the end as a tape constant (its double), the factor's
+            # sign is proved on the extended domain, which reads an ExactConstant exactly: with lo = π the factor
+            # was proved on [π, hi] and the definition only shown ≥ fl(π) < π (found in review: a false g ≤ 0
+            # proved)
+            if isinstance(v, interpreter.ExactConstant) or not isinstance(v, int | float) or not math.isfinite(v):
+                raise ValueError(
+                    f"abstraction {self.name!r}: {side} = {v!r} must be a finite double (not an ExactConstant: the"
+                    " range lemmas and the factor's domain must read the same number)"
+                )
         if not self.lo <= self.hi:
             raise ValueError(f"abstraction {self.name!r}: lo = {self.lo!r} must be ≤ hi = {self.hi!r}")
         if self.definition.n_out() != 1 or self.definition.nnz_out(0) != 1:
@@ -252,14 +263,6 @@ class Factor:
             raise ValueError(f"factor {self.label!r}: the function must have one scalar output")
 
 
-def _call_by_name(f: ca.Function, values: dict):
-    """``f``'s (first) output with every input taken from ``values`` by name."""
-    missing = [f.name_in(i) for i in range(f.n_in()) if f.name_in(i) not in values]
-    if missing:
-        raise KeyError(f"{f.name()}: no value for input(s) {missing}")
-    return f.call([values[f.name_in(i)] for i in range(f.n_in())])[0]
-
-
 def _input_names(fs) -> list[str]:
     names: list[str] = []
     for f in fs:
@@ -269,26 +272,51 @@ def _input_names(fs) -> list[str]:
     return names
 
 
+def _exact_by_name(f: ca.Function, values: dict):
+    """``f``'s (first) output with every input taken from ``values`` by name, with ``f``'s expression trees
+    (:func:`interpreter.exact_call`: ``RuntimeError`` when SX would fold an operation on constants to a rounded
+    double)."""
+    missing = [f.name_in(i) for i in range(f.n_in()) if f.name_in(i) not in values]
+    if missing:
+        raise KeyError(f"{f.name()}: no value for input(s) {missing}")
+    return interpreter.exact_call(f, [values[f.name_in(i)] for i in range(f.n_in())])[0]
+
+
 def substituted(f: ca.Function, abstractions: Sequence[Abstraction], name: str | None = None) -> ca.Function:
-    """``f`` with each abstraction's input replaced by its definition (a Function of the domain's inputs)."""
+    """``f`` with each abstraction's input replaced by its definition (a Function of the domain's inputs).
+
+    Composed by :func:`interpreter.exact_call`, not ``f.call``: SX's constructors fold an operation on constants to
+    its rounded double (a definition 0.1 in a factor (3a − 0.3) − 4e-17 gives the tape 1.55e-17, where the factor at
+    a = 0.1 is −1.2e-17 < 0; found in review: a false g ≤ 0 was *proved* by :func:`factor_bound` through it) and
+    simplify 0·t, t/t, t − t. ``RuntimeError`` when the composition cannot keep the trees (pass such a constant as
+    a variable of the domain).
+    """
     by_name = {a.name: a for a in abstractions}
     names = [n for n in _input_names([f, *[a.definition for a in abstractions]]) if n not in by_name]
     v = {n: ca.SX.sym(n) for n in names}
     vals = dict(v)
     for a in abstractions:
-        vals[a.name] = _call_by_name(a.definition, v)
-    out = _call_by_name(f, vals)
+        vals[a.name] = _exact_by_name(a.definition, v)
+    out = _exact_by_name(f, vals)
     return ca.Function(name or f"{f.name()}_substituted", list(v.values()), [out], names, ["out"])
 
 
 def product(factors: Sequence[Factor], name: str = "product") -> ca.Function:
-    """The product of the factors (abstractions substituted by their definitions), inputs by name."""
+    """The product of the factors (abstractions substituted by their definitions), inputs by name.
+
+    Composed with the factors' expression trees (:func:`substituted`; the product itself through
+    :func:`interpreter.exact_call` of p₁·…·p_k on symbols), so its tape is exactly ∏ fᵢ(x, a(x)); ``RuntimeError``
+    when SX would round a fold on the way.
+    """
     fs = [substituted(fa.function, fa.abstractions, f"{name}_{k}") for k, fa in enumerate(factors)]
     names = _input_names(fs)
     v = {n: ca.SX.sym(n) for n in names}
-    out = ca.SX(1)
-    for f in fs:
-        out = out * _call_by_name(f, v)
+    ps = [ca.SX.sym(f"p{k}") for k in range(len(fs))]
+    times = ps[0]
+    for p in ps[1:]:
+        times = times * p
+    mul = ca.Function(f"{name}_times", ps, [times])
+    out = interpreter.exact_call(mul, [_exact_by_name(f, v) for f in fs])[0]
     return ca.Function(name, list(v.values()), [out], names, ["out"])
 
 
@@ -317,9 +345,15 @@ def extended_domain(domain: Domain, abstractions: Sequence[Abstraction]) -> Doma
 
 
 def _scalar_fn(name: str, f: ca.Function, transform: Callable) -> ca.Function:
-    """A Function with ``f``'s inputs and output ``transform(f(...))``."""
+    """A Function with ``f``'s inputs and output ``transform(f(...))``.
+
+    ``f`` is read with its own trees (:func:`interpreter.exact_call`: a plain call could simplify 0·t or t − t away,
+    where ``f`` is undefined); ``transform`` is a sign change or a shift by a constant (lo − s, s − hi, ±s), whose
+    fold on a constant ``s`` may round but keeps the sign the lemma is about (a correctly rounded difference of
+    doubles is ≤ 0 exactly when the difference is).
+    """
     args = [ca.SX.sym(f.name_in(i)) for i in range(f.n_in())]
-    return ca.Function(name, args, [transform(f.call(args)[0])], list(f.name_in()), ["g"])
+    return ca.Function(name, args, [transform(interpreter.exact_call(f, args)[0])], list(f.name_in()), ["g"])
 
 
 def range_lemmas(a: Abstraction, domain: Domain, **kw) -> list[Lemma]:
@@ -390,8 +424,16 @@ def factor_bound(
     labels = [f.label for f in factors]
     if identity_domain is not None:
         _require_contains(identity_domain, domain)
-    prod = product(factors, f"{g.name()}_factored")
-    ident = timed(checkers.check_identity, g, prod, identity_domain or domain, **(identity_options or {}))
+    try:
+        prod = product(factors, f"{g.name()}_factored")
+    except RuntimeError as err:  # the factors cannot be composed keeping their trees: the link cannot be checked
+        prod = None
+        ident = Result(
+            "inconclusive",
+            {"why": f"the product of the factors cannot be composed exactly ({err}); no link identity checked"},
+        )
+    if prod is not None:
+        ident = timed(checkers.check_identity, g, prod, identity_domain or domain, **(identity_options or {}))
     lemmas = [
         Lemma(
             "g = " + " · ".join(f"({x})" for x in labels),
@@ -587,9 +629,17 @@ def rate(fc: ca.Function, rates: dict, values: dict, constant: Sequence[str] = (
     ]
     if missing:
         raise ValueError(f"rate: {fc.name()} depends on {missing}, which have no rate and are not declared constant")
-    out = fc.call([values[fc.name_in(i)] for i in range(fc.n_in())])[0]
     names = [n for n in rates if n in inputs]
-    return ca.jtimes(out, ca.vertcat(*[values[n] for n in names]), ca.vertcat(*[rates[n] for n in names]))
+    # not ca.jtimes on fc's output: AD folds its operations on constants to rounded doubles (3x + 0.1x has the
+    # slope 3 + fl(0.1), AD gives fl(3.1)), so the rate would not be the derivative of fc's tape. The derivative is
+    # taken of fc's tape with its constants as symbols and symbolic seeds (nothing folded), then composed with
+    # the constants, values and rates by exact_call (RuntimeError when a fold there would round)
+    fargs, syms, consts, outs = intervals.symbolic_constants(fc)
+    seeds = [ca.SX.sym(f"rate_{n}") for n in names]
+    d = ca.jtimes(outs[0][0], ca.vertcat(*[fargs[inputs.index(n)] for n in names]), ca.vertcat(*seeds))
+    D = ca.Function(f"{fc.name()}_rate", [*fargs, *syms, *seeds], [d])
+    given = [values[fc.name_in(i)] for i in range(fc.n_in())]
+    return interpreter.exact_call(D, [*given, *consts, *[rates[n] for n in names]])[0]
 
 
 def same_tape_lemma(name: str, statement: str, pairs: Sequence[tuple[ca.Function, ca.Function]], by: str) -> Lemma:
