@@ -4,6 +4,7 @@ import json
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from wheelbot_cas.cli import _all_steps, main
@@ -42,13 +43,13 @@ def test_bench_json_schema(quick_bench):
     choices = data["batch_choices_ns_per_step"]
     assert {"scalar, all obstacles", "scalar, skip far obstacles", "simd avx2 (4 doubles), lean step"} <= set(choices)
     assert all(_positive(v) for v in choices.values())  # this machine has AVX2 + libmvec
-    assert data["per_core_vs_casadi_c"] == pytest.approx(
-        data["sim_ns_per_step"]["casadi-c"] / data["sim_ns_per_step"]["batch-c-1-thread"]
-    )
+    # the headline ratios: the median of the per-round ratios of interleaved rounds (one machine state each)
+    rounds = data["per_core_vs_casadi_c_rounds"]
+    assert len(rounds) >= 3 and all(_positive(r) for r in rounds)
+    assert data["per_core_vs_casadi_c"] == pytest.approx(float(np.median(rounds)))
     sc = data["scaling"]
-    assert sc["wall_ratio"] == pytest.approx(
-        data["sim_ns_per_step"]["batch-c-1-thread"] / data["sim_ns_per_step"]["batch-c-all-threads"]
-    )
+    assert len(sc["wall_ratio_rounds"]) == len(rounds) and all(_positive(r) for r in sc["wall_ratio_rounds"])
+    assert sc["wall_ratio"] == pytest.approx(float(np.median(sc["wall_ratio_rounds"])))
     assert _positive(sc["cpu_ns_per_step_all_threads"]) and _positive(sc["cores_busy_all_threads"])
     pr = sc["machine_probe"]
     assert set(pr) == {"throughput", "latency"}

@@ -17,7 +17,10 @@ Fig. 12 trajectory — generated C in double and float (a C loop of calls,
 :mod:`wheelbot_cas.codegen.harness`), the CasADi VM called from Python, and the VM's
 ``map`` (per evaluation).
 
-Each number is the best of a few repeats. Timings differ between runs and machines:
+Each number is the best of a few repeats; CasADi's C and the batch integrator on 1 and on all threads run in
+interleaved rounds, and the headline ratios (``per_core_vs_casadi_c``, ``scaling.wall_ratio``) are the medians
+of the per-round ratios (a round's runs are seconds apart: one state of a shared host, whose speed drifts over
+tens of seconds). Timings differ between runs and machines:
 ``bench.json``/``bench.md`` are checked by schema only, never byte-compared.
 """
 
@@ -108,12 +111,25 @@ def _best(fn, repeats: int) -> tuple[float, float]:
     return best
 
 
+def _rounds(fns: dict[str, Callable[[], object]], rounds: int) -> dict[str, list[tuple[float, float]]]:
+    """(wall, CPU) seconds of every function in each of ``rounds`` rounds, the functions one after another
+    within a round (the order reversed every other round), so a round's runs see one state of the machine."""
+    out: dict[str, list[tuple[float, float]]] = {k: [] for k in fns}
+    names = list(fns)
+    for r in range(rounds):
+        for k in names if r % 2 == 0 else reversed(names):
+            t0, c0 = time.perf_counter(), time.process_time()
+            fns[k]()
+            out[k].append((time.perf_counter() - t0, time.process_time() - c0))
+    return out
+
+
 def _sizes(quick: bool) -> dict:
     if quick:
         return {"scipy_steps": 50, "vm_steps": 500, "c_steps": 2000, "batch_traj": 16, "batch_steps": 1000,
-                "ctrl_reps": 200_000, "vm_calls": 300, "vm_map": 2000, "repeats": 2}  # fmt: skip
+                "ctrl_reps": 200_000, "vm_calls": 300, "vm_map": 2000, "repeats": 2, "rounds": 3}  # fmt: skip
     return {"scipy_steps": 500, "vm_steps": 4000, "c_steps": 20000, "batch_traj": 256, "batch_steps": 4000,
-            "ctrl_reps": 2_000_000, "vm_calls": 3000, "vm_map": 20000, "repeats": 3}  # fmt: skip
+            "ctrl_reps": 2_000_000, "vm_calls": 3000, "vm_map": 20000, "repeats": 3, "rounds": 9}  # fmt: skip
 
 
 def _compiler_line() -> str:
@@ -299,12 +315,9 @@ def measure(quick: bool = False, progress: Callable[[str], None] = lambda _m: No
     F(x0, p, dt)
     put(sim, "casadi-vm", _best(lambda: F(x0, p, dt), reps), z["vm_steps"])
 
-    progress("bench: casadi generated C of the mapaccum")
+    progress("bench: casadi generated C of the mapaccum and the batch C integrator, in interleaved rounds")
     G = _casadi_c_mapaccum(law, z["c_steps"])
     G(x0, p, dt)
-    put(sim, "casadi-c", _best(lambda: G(x0, p, dt), reps), z["c_steps"])
-
-    progress("bench: batch C integrator")
     threads = batch.default_threads()
     rng = np.random.default_rng(0)
     M = z["batch_traj"]
@@ -315,9 +328,25 @@ def measure(quick: bool = False, progress: Callable[[str], None] = lambda _m: No
 
     sb = dataclasses.replace(s, sim=Sim(z["batch_steps"] * dt, dt, s.sim.tol))
     batch.simulate_batch(sb, starts[:2], early_exit=False)
-    for key, th in (("batch-c-1-thread", 1), ("batch-c-all-threads", threads)):
-        t = _best(lambda th=th: batch.simulate_batch(sb, starts, early_exit=False, threads=th), reps)
-        put(sim, key, t, M * z["batch_steps"])
+    headline = {
+        "casadi-c": (lambda: G(x0, p, dt), z["c_steps"]),
+        "batch-c-1-thread": (
+            lambda: batch.simulate_batch(sb, starts, early_exit=False, threads=1),
+            M * z["batch_steps"],
+        ),
+        "batch-c-all-threads": (
+            lambda: batch.simulate_batch(sb, starts, early_exit=False, threads=threads),
+            M * z["batch_steps"],
+        ),
+    }
+    rounds = _rounds({k: fn for k, (fn, _n) in headline.items()}, z["rounds"])
+    for key, (_fn, n) in headline.items():
+        put(sim, key, min(rounds[key]), n)
+    # the ratios of each round (its three runs seconds apart, so in one state of a shared host), then their median
+    per_core_rounds = [c[0] / b[0] for c, b in zip(rounds["casadi-c"], rounds["batch-c-1-thread"], strict=True)]
+    scaling_rounds = [
+        b[0] / a[0] for b, a in zip(rounds["batch-c-1-thread"], rounds["batch-c-all-threads"], strict=True)
+    ]
     progress("bench: machine probe (register-only loop, 1 thread and all)")
     probe = machine_probe(threads, quick, reps)  # right after the batch runs: the same machine state
     tg = batch.simd_target()
@@ -394,8 +423,8 @@ def measure(quick: bool = False, progress: Callable[[str], None] = lambda _m: No
     vm = sim["casadi-vm"]
     ratio = {k: (None if v is None else vm / v) for k, v in sim.items()}
     speedup = ratio["batch-c-all-threads"]
-    per_core = sim["casadi-c"] / sim["batch-c-1-thread"]
-    scaling = sim["batch-c-1-thread"] / sim["batch-c-all-threads"]
+    per_core = float(np.median(per_core_rounds))
+    scaling = float(np.median(scaling_rounds))
     # the wall-time scaling the parallel work allows with every core to itself: 1-thread CPU time
     # against the all-thread CPU time spread over the threads
     cpu_scaling = threads * cpu_sim["batch-c-1-thread"] / cpu_sim["batch-c-all-threads"]
@@ -420,10 +449,12 @@ def measure(quick: bool = False, progress: Callable[[str], None] = lambda _m: No
         "sim_cpu_ns_per_step": {k: cpu_sim[k] for k in sim},
         "controller_cpu_ns_per_call": {k: cpu_ctrl[k] for k in ctrl},
         "per_core_vs_casadi_c": per_core,
+        "per_core_vs_casadi_c_rounds": per_core_rounds,
         "per_core_vs_casadi_c_cpu": cpu_sim["casadi-c"] / cpu_sim["batch-c-1-thread"],
         "scaling": {
             "threads": threads,
             "wall_ratio": scaling,
+            "wall_ratio_rounds": scaling_rounds,
             "cpu_bound_ratio": cpu_scaling,
             "cpu_ns_per_step_1_thread": cpu_sim["batch-c-1-thread"],
             "cpu_ns_per_step_all_threads": cpu_sim["batch-c-all-threads"],
@@ -459,6 +490,13 @@ def measure(quick: bool = False, progress: Callable[[str], None] = lambda _m: No
             "platform": platform.platform(),
         },
     }
+
+
+def _spread(rounds: list[float] | None, fmt: str = ".3g") -> str:
+    """`` (median of N interleaved rounds, a–b)`` for a headline ratio; empty for an older bench.json."""
+    if not rounds:
+        return ""
+    return f" (median of {len(rounds)} interleaved rounds, {min(rounds):{fmt}}–{max(rounds):{fmt}})"
 
 
 def _fmt_ns(v) -> str:
@@ -541,16 +579,17 @@ def markdown(result: dict) -> str:
         f"Machine load (1-minute average): {ld(sc['load_average_1min_start'])} at the start, "
         f"{ld(sc['load_average_1min_end'])} at the end, on {m['cores']} cores.",
         "Timings vary between runs and machines; this file and `bench.json` are regenerated, not byte-compared. "
-        "ns = wall time (best of the repeats); CPU ns = process time of that repeat, summed over threads "
+        "ns = wall time (best of the repeats or rounds); CPU ns = process time of that repeat, summed over threads "
         "(on a shared machine wall > CPU when the process waited for a core).",
         "",
         "## Headline",
         "",
         f"- **Per core vs CasADi's generated C** (`per_core_vs_casadi_c`, batch 1 thread vs `casadi-c`, same run): "
-        f"**{result['per_core_vs_casadi_c']:.3g}×** wall ({result['per_core_vs_casadi_c_cpu']:.3g}× in CPU time); "
+        f"**{result['per_core_vs_casadi_c']:.3g}×** wall{_spread(result.get('per_core_vs_casadi_c_rounds'))} "
+        f"({result['per_core_vs_casadi_c_cpu']:.3g}× in CPU time); "
         f"SIMD width used: {width}.",
-        f"- **Scaling** (`scaling`, {sc['threads']} threads vs 1): **{sc['wall_ratio']:.3f}×** wall; "
-        + scaling_sentence(result),
+        f"- **Scaling** (`scaling`, {sc['threads']} threads vs 1): **{sc['wall_ratio']:.3f}×** wall"
+        f"{_spread(sc.get('wall_ratio_rounds'), '.3f')}; " + scaling_sentence(result),
         "",
         f"## Closed loop of {result['scenario']} (law (22), RK4, dt = {result['dt']} s)",
         "",
