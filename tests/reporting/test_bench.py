@@ -50,6 +50,14 @@ def test_bench_json_schema(quick_bench):
     sc = data["scaling"]
     assert len(sc["wall_ratio_rounds"]) == len(rounds) and all(_positive(r) for r in sc["wall_ratio_rounds"])
     assert sc["wall_ratio"] == pytest.approx(float(np.median(sc["wall_ratio_rounds"])))
+    # the per-step rows are each backend's best round: their ratio lies within the per-round ratios' range
+    # (min c / min b is at most c_k / b_k and at least c_j / b_j for the rounds j, k of the two minima)
+    best = data["sim_ns_per_step"]
+    for ratios, (num, den) in (
+        (rounds, ("casadi-c", "batch-c-1-thread")),
+        (sc["wall_ratio_rounds"], ("batch-c-1-thread", "batch-c-all-threads")),
+    ):
+        assert min(ratios) * (1 - 1e-9) <= best[num] / best[den] <= max(ratios) * (1 + 1e-9)
     assert _positive(sc["cpu_ns_per_step_all_threads"]) and _positive(sc["cores_busy_all_threads"])
     pr = sc["machine_probe"]
     assert set(pr) == {"throughput", "latency"}

@@ -343,10 +343,10 @@ def measure(quick: bool = False, progress: Callable[[str], None] = lambda _m: No
     for key, (_fn, n) in headline.items():
         put(sim, key, min(rounds[key]), n)
     # the ratios of each round (its three runs seconds apart, so in one state of a shared host), then their median
-    per_core_rounds = [c[0] / b[0] for c, b in zip(rounds["casadi-c"], rounds["batch-c-1-thread"], strict=True)]
-    scaling_rounds = [
-        b[0] / a[0] for b, a in zip(rounds["batch-c-1-thread"], rounds["batch-c-all-threads"], strict=True)
-    ]
+    per_step = {k: [wall / n for wall, _cpu in rounds[k]] for k, (_fn, n) in headline.items()}
+    one, every = per_step["batch-c-1-thread"], per_step["batch-c-all-threads"]
+    per_core_rounds = [c / b for c, b in zip(per_step["casadi-c"], one, strict=True)]
+    scaling_rounds = [b / a for b, a in zip(one, every, strict=True)]
     progress("bench: machine probe (register-only loop, 1 thread and all)")
     probe = machine_probe(threads, quick, reps)  # right after the batch runs: the same machine state
     tg = batch.simd_target()
