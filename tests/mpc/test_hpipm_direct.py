@@ -222,17 +222,19 @@ def test_direct_refuses_options_it_does_not_pass(captured):
 
 
 def test_auto_is_direct_with_a_compiler_and_the_conic_after_a_warning_without(monkeypatch, tmp_path):
-    """The default ``qp_interface = "auto"``: HPIPM called directly where its C builds; without a compiler the
-    same QP through ``ca.conic``, after a RuntimeWarning that says so (as ``codegen = "c"`` falls back to the VM)."""
+    """``qp_interface = "auto"``: HPIPM called directly where its C builds; without a compiler the same QP
+    through ``ca.conic``, after a RuntimeWarning that says so (as ``codegen = "c"`` falls back to the VM).
+    The default is ``"casadi"``."""
     solvers.build_nlp.cache_clear()
     try:
-        ctrl = controller.MPCController(parse_scenario(fig12(1.0)))
+        assert controller.MPCController(parse_scenario(fig12(1.0))).nlp.rti.qp_interface == "casadi"
+        ctrl = controller.MPCController(parse_scenario(fig12(1.0, qp_interface="auto")))
         assert ctrl.settings.qp_interface == "auto" and ctrl.nlp.rti.qp_interface == "direct"
         monkeypatch.setenv("CC", str(tmp_path / "no-such-cc"))
         monkeypatch.setenv("WHEELBOT_CAS_CACHE", str(tmp_path / "empty-cache"))  # nothing built to find
         solvers.build_nlp.cache_clear()
         with pytest.warns(RuntimeWarning, match=r"no C compiler.*ca\.conic instead"):
-            ctrl = controller.MPCController(parse_scenario(fig12(1.0)))
+            ctrl = controller.MPCController(parse_scenario(fig12(1.0, qp_interface="auto")))
         assert ctrl.nlp.rti.qp_interface == "casadi"
     finally:
         solvers.build_nlp.cache_clear()

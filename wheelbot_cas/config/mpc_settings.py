@@ -32,7 +32,7 @@ CONVEXIFY = ("stage", "reduced")
 LINEARISATION = ("shifted", "residual")
 #: How the RTI calls HPIPM (``[mpc] qp_interface``): through CasADi's ``conic`` or directly
 #: (:mod:`wheelbot_cas.mpc.hpipm_direct`: HPIPM's structures made once, only the real bounds declared);
-#: ``"auto"`` (the default): directly where a C compiler builds the call, else the conic after a warning.
+#: ``"auto"``: directly where a C compiler builds the call, else the conic after a warning. Default ``"casadi"``.
 QP_INTERFACE = ("auto", "casadi", "direct")
 
 #: Most RK4 steps in the prediction, N·substeps: the OCP is built (and compiled) as one graph,
@@ -166,9 +166,10 @@ class MPCSettings:
         it relative to that scale. 1e-4 takes 7 HPIPM iterations instead of 8 (the first input within 1e-4
         of the tol-converged QP's).
     qp_interface : {"auto", "casadi", "direct"}
-        ``solver = "rti"`` only: how the QP reaches HPIPM (:data:`QP_INTERFACE`). ``"auto"`` (the default):
-        ``"direct"`` where a C compiler builds its call, else ``"casadi"`` after a warning (as ``codegen = "c"``
-        falls back to the VM). ``"casadi"``:
+        ``solver = "rti"`` only: how the QP reaches HPIPM (:data:`QP_INTERFACE`). ``"auto"``: ``"direct"``
+        where a C compiler builds its call, else ``"casadi"`` after a warning (as ``codegen = "c"`` falls back
+        to the VM). ``"casadi"`` (the default; the options' quality results near the head-on saddle and the
+        target-near/blf pair were measured with it and do not all hold with ``"direct"``, README):
         ``ca.conic(..., "hpipm")``, which builds HPIPM's structures at every call and boxes every variable
         and row (±1e8 where a bound is infinite). ``"direct"``: the same HPIPM library of the casadi wheel
         called through a small C file compiled into the build cache (:mod:`wheelbot_cas.mpc.hpipm_direct`;
@@ -212,7 +213,7 @@ class MPCSettings:
     rti_iterations: int = 1
     linearisation: str = "shifted"
     qp_tol: float = 0.0
-    qp_interface: str = "auto"
+    qp_interface: str = "casadi"
     qp_eliminate_x0: bool = False
     deadline: float = 0.01
 

@@ -264,7 +264,7 @@ RTI = SolverRecord(
             {"convexify": "reduced", "rti_iterations": 2, "linearisation": "residual"},
         ),
         ("QP tolerance 1e-4 (qp_tol = 1e-4)", {"qp_tol": 1e-4}),
-        ("HPIPM through ca.conic (qp_interface = casadi), as before the direct call", {"qp_interface": "casadi"}),
+        ("HPIPM called directly (qp_interface = direct)", {"qp_interface": "direct"}),
         ("HPIPM called directly, QP tolerance 1e-4", {"qp_interface": "direct", "qp_tol": 1e-4}),
         (
             "HPIPM called directly, x0 eliminated (qp_eliminate_x0 = true)",

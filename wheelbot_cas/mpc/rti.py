@@ -414,7 +414,7 @@ class RTI:
         block: int = 1,
         convexify: str = "stage",
         linearisation: str = "shifted",
-        qp_interface: str = "auto",
+        qp_interface: str = "casadi",
         eliminate_x0: bool = False,
     ):
         if convexify not in CONVEXIFY:
