@@ -447,11 +447,18 @@ class RTI:
         self._direct_options = None
         if qp_interface == "auto" and plugin != "hpipm":  # the direct call is HPIPM's
             qp_interface = "casadi"
-        if qp_interface == "auto":  # directly where its call builds, else the conic after a warning
+        if qp_interface != "casadi":  # compiled (or found in the build cache) now, before any update
             try:
                 hpipm_library()
-                qp_interface = "direct"
             except (cbuild.CompilerNotFoundError, cbuild.CompileError) as err:
+                if qp_interface == "direct":  # asked for: an error; "auto": the conic after a warning
+                    if isinstance(err, cbuild.CompilerNotFoundError):  # its hint (the VM) is not this key's way out
+                        said = str(err).split(";")[0]
+                        raise RuntimeError(
+                            f'[mpc] qp_interface = "direct" compiles its HPIPM call: {said}; install gcc or clang, '
+                            'set CC, or use qp_interface = "casadi" (or "auto": the conic after a warning)'
+                        ) from None
+                    raise RuntimeError(f'[mpc] qp_interface = "direct": {err}; use qp_interface = "casadi"') from None
                 warnings.warn(
                     f"mpc rti: {err}; the QP goes to HPIPM through ca.conic instead (the same QP and tolerances, "
                     'slower; set [mpc] qp_interface = "casadi" to silence this)',
@@ -459,20 +466,12 @@ class RTI:
                     stacklevel=2,
                 )
                 qp_interface = "casadi"
+            else:
+                qp_interface = "direct"
         #: the interface that runs ("auto" resolved)
         self.qp_interface = qp_interface
         if qp_interface == "direct":
             self._direct_options = dataclasses.replace(direct_options(qp_options), eliminate_x0=eliminate_x0)
-            try:  # compiled (or found in the build cache) now: no compiler is an error before any update
-                hpipm_library()
-            except cbuild.CompilerNotFoundError as err:  # its hint (the VM) is not this key's way out
-                said = str(err).split(";")[0]
-                raise RuntimeError(
-                    f'[mpc] qp_interface = "direct" compiles its HPIPM call: {said}; install gcc or clang, set CC, '
-                    'or use qp_interface = "casadi" (or "auto": the conic after a warning)'
-                ) from None
-            except cbuild.CompileError as err:
-                raise RuntimeError(f'[mpc] qp_interface = "direct": {err}; use qp_interface = "casadi"') from None
         qp_in = {self.qp.name_in(i): np.zeros(self.qp.nnz_in(i)) for i in range(self.qp.n_in())}
         self.w_bar = np.zeros(lay.n_w)
         self.p = np.zeros(full.nnz_in(1))

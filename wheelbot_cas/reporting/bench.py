@@ -27,7 +27,6 @@ tens of seconds). Timings differ between runs and machines:
 from __future__ import annotations
 
 import json
-import math
 import os
 import platform
 import tempfile
@@ -103,12 +102,7 @@ double wb_probe(long n, int chains, int threads, double m, double c, double *che
 def _best(fn, repeats: int) -> tuple[float, float]:
     """(wall, CPU) seconds of the repeat with the least wall time; CPU is the process time
     (all threads), which excludes time the process waited for a core on a shared machine."""
-    best = (math.inf, math.inf)
-    for _ in range(repeats):
-        t0, c0 = time.perf_counter(), time.process_time()
-        fn()
-        best = min(best, (time.perf_counter() - t0, time.process_time() - c0))
-    return best
+    return min(_rounds({"fn": fn}, repeats)["fn"])
 
 
 def _rounds(fns: dict[str, Callable[[], object]], rounds: int) -> dict[str, list[tuple[float, float]]]:
