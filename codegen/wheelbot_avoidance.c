@@ -11,11 +11,11 @@
 typedef int (*wheelbot_avoidance_graph_fn)(const wb_real **arg, wb_real **res, int *iw, wb_real *w, int mem);
 
 static const wheelbot_avoidance_graph_fn wheelbot_avoidance_graphs[WHEELBOT_AVOIDANCE_MAX_OBSTACLES + 1] = {
-    wheelbot_avoidance_graph_k0,
-    wheelbot_avoidance_graph_k1,
-    wheelbot_avoidance_graph_k2,
-    wheelbot_avoidance_graph_k3,
-    wheelbot_avoidance_graph_k4,
+    wheelbot_avoidance_graph_k0_direct,
+    wheelbot_avoidance_graph_k1_direct,
+    wheelbot_avoidance_graph_k2_direct,
+    wheelbot_avoidance_graph_k3_direct,
+    wheelbot_avoidance_graph_k4_direct,
 };
 
 /* The check runs on every step, so it is written to cost few instructions (they delay the law's

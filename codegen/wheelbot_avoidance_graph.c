@@ -84,13 +84,13 @@ static const casadi_int casadi_s8[3] = {4, 1, 1};
 /* wheelbot_avoidance_graph_k0:(q[3],target[2],obstacles[2x0],beta[0],delta[0],chi_a,chi_b,K1,Ks,u_max)->(u,omega) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) { (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7;
-  a0=arg[7]? arg[7][0] : 0;
-  a1=arg[0]? arg[0][0] : 0;
-  a2=arg[1]? arg[1][0] : 0;
+  a0=arg[7][0];
+  a1=arg[0][0];
+  a2=arg[1][0];
   a1=(a1-a2);
   a2=casadi_sq(a1);
-  a3=arg[0]? arg[0][1] : 0;
-  a4=arg[1]? arg[1][1] : 0;
+  a3=arg[0][1];
+  a4=arg[1][1];
   a3=(a3-a4);
   a4=casadi_sq(a3);
   a2=(a2+a4);
@@ -98,7 +98,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a0=(a0*a4);
   a4=WB_C(9.8696044010893580e+00);
   a5=WB_MATH(atan2)(a3,a1);
-  a6=arg[0]? arg[0][2] : 0;
+  a6=arg[0][2];
   a5=(a5-a6);
   /* wrap(a) = a for |a| <= 3 (< pi): no sin, cos, atan2 round trip */
   if (WB_MATH(fabs)(a5) <= WB_C(3.0)) a7=a5;
@@ -108,10 +108,10 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a5=(a5/a4);
   a0=(a0*a5);
   a0=WB_MATH(tanh)(a0);
-  a5=arg[9]? arg[9][0] : 0;
+  a5=arg[9][0];
   a0=(a0*a5);
   a5=(-a0);
-  if (res[0]!=0) res[0][0]=a5;
+  res[0][0]=a5;
   a5=WB_MATH(cos)(a6);
   a5=(a0*a5);
   a3=(a3*a5);
@@ -122,15 +122,28 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a0=WB_C(9.9999999999999998e-13);
   a2=casadi_fmax(a2,a0);
   a3=(a3/a2);
-  a2=arg[8]? arg[8][0] : 0;
+  a2=arg[8][0];
   a7=WB_MATH(tanh)(a7);
   a2=(a2*a7);
   a3=(a3+a2);
-  if (res[1]!=0) res[1][0]=a3;
+  res[1][0]=a3;
   return 0;
 }
 
 int wheelbot_avoidance_graph_k0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  /* CasADi's convention: a NULL input reads as zeros, a NULL output is not written */
+  static const casadi_real zeros[3] = {0};
+  const casadi_real* a[10];
+  casadi_real* r[2];
+  casadi_real skip[1];
+  casadi_int i;
+  for (i = 0; i < 10; ++i) a[i] = arg[i] ? arg[i] : zeros;
+  for (i = 0; i < 2; ++i) r[i] = res[i] ? res[i] : skip;
+  return casadi_f0(a, r, iw, w, mem);
+}
+
+/* every pointer of arg and res non-NULL (the wrapper's call) */
+int wheelbot_avoidance_graph_k0_direct(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f0(arg, res, iw, w, mem);
 }
 
@@ -226,22 +239,22 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28;
-  a00=arg[7]? arg[7][0] : 0;
-  a01=arg[5]? arg[5][0] : 0;
+  a00=arg[7][0];
+  a01=arg[5][0];
   a01=casadi_sq(a01);
-  a02=arg[0]? arg[0][0] : 0;
-  a03=arg[2]? arg[2][0] : 0;
+  a02=arg[0][0];
+  a03=arg[2][0];
   a03=(a02-a03);
   a04=casadi_sq(a03);
-  a05=arg[0]? arg[0][1] : 0;
-  a06=arg[2]? arg[2][1] : 0;
+  a05=arg[0][1];
+  a06=arg[2][1];
   a06=(a05-a06);
   a07=casadi_sq(a06);
   a04=(a04+a07);
   a07=(a01<=a04);
   a07=(!a07);
   a03=(WB_C(2.)*a03);
-  a08=arg[6]? arg[6][0] : 0;
+  a08=arg[6][0];
   a08=casadi_sq(a08);
   a09=(a08<=a04);
   a10=(a04<=a08);
@@ -262,8 +275,8 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a10=WB_MATH(sin)(a10);
   a13=(a12*a10);
   a14=WB_MATH(sin)(a13);
-  a15=arg[3]? arg[3][0] : 0;
-  a16=arg[4]? arg[4][0] : 0;
+  a15=arg[3][0];
+  a16=arg[4][0];
   a04=(a04/a16);
   a04=(-a04);
   a04=WB_MATH(exp)(a04);
@@ -283,7 +296,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a21=(a03*a19);
   a21=(-a21);
   a21=(a07?a21:0);
-  a22=arg[1]? arg[1][0] : 0;
+  a22=arg[1][0];
   a02=(a02-a22);
   a21=(a21+a02);
   a02=casadi_sq(a21);
@@ -291,7 +304,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a22=(a06*a19);
   a22=(-a22);
   a22=(a07?a22:0);
-  a23=arg[1]? arg[1][1] : 0;
+  a23=arg[1][1];
   a05=(a05-a23);
   a22=(a22+a05);
   a05=casadi_sq(a22);
@@ -300,7 +313,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a00=(a00*a05);
   a05=WB_C(9.8696044010893580e+00);
   a23=WB_MATH(atan2)(a22,a21);
-  a24=arg[0]? arg[0][2] : 0;
+  a24=arg[0][2];
   a23=(a23-a24);
   /* wrap(a) = a for |a| <= 3 (< pi): no sin, cos, atan2 round trip */
   if (WB_MATH(fabs)(a23) <= WB_C(3.0)) a25=a23;
@@ -310,10 +323,10 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a23=(a23/a05);
   a00=(a00*a23);
   a00=WB_MATH(tanh)(a00);
-  a23=arg[9]? arg[9][0] : 0;
+  a23=arg[9][0];
   a00=(a00*a23);
   a23=(-a00);
-  if (res[0]!=0) res[0][0]=a23;
+  res[0][0]=a23;
   a23=(a09*a06);
   a23=(a11*a23);
   a23=(a12*a23);
@@ -403,15 +416,28 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a22=WB_C(9.9999999999999998e-13);
   a02=casadi_fmax(a02,a22);
   a23=(a23/a02);
-  a02=arg[8]? arg[8][0] : 0;
+  a02=arg[8][0];
   a25=WB_MATH(tanh)(a25);
   a02=(a02*a25);
   a23=(a23+a02);
-  if (res[1]!=0) res[1][0]=a23;
+  res[1][0]=a23;
   return 0;
 }
 
 int wheelbot_avoidance_graph_k1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  /* CasADi's convention: a NULL input reads as zeros, a NULL output is not written */
+  static const casadi_real zeros[3] = {0};
+  const casadi_real* a[10];
+  casadi_real* r[2];
+  casadi_real skip[1];
+  casadi_int i;
+  for (i = 0; i < 10; ++i) a[i] = arg[i] ? arg[i] : zeros;
+  for (i = 0; i < 2; ++i) r[i] = res[i] ? res[i] : skip;
+  return casadi_f1(a, r, iw, w, mem);
+}
+
+/* every pointer of arg and res non-NULL (the wrapper's call) */
+int wheelbot_avoidance_graph_k1_direct(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f1(arg, res, iw, w, mem);
 }
 
@@ -508,22 +534,22 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
   casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45;
-  a00=arg[7]? arg[7][0] : 0;
-  a01=arg[5]? arg[5][0] : 0;
+  a00=arg[7][0];
+  a01=arg[5][0];
   a01=casadi_sq(a01);
-  a02=arg[0]? arg[0][0] : 0;
-  a03=arg[2]? arg[2][2] : 0;
+  a02=arg[0][0];
+  a03=arg[2][2];
   a03=(a02-a03);
   a04=casadi_sq(a03);
-  a05=arg[0]? arg[0][1] : 0;
-  a06=arg[2]? arg[2][3] : 0;
+  a05=arg[0][1];
+  a06=arg[2][3];
   a06=(a05-a06);
   a07=casadi_sq(a06);
   a04=(a04+a07);
   a07=(a01<=a04);
   a07=(!a07);
   a03=(WB_C(2.)*a03);
-  a08=arg[6]? arg[6][0] : 0;
+  a08=arg[6][0];
   a08=casadi_sq(a08);
   a09=(a08<=a04);
   a10=(a04<=a08);
@@ -544,8 +570,8 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a10=WB_MATH(sin)(a10);
   a15=(a12*a10);
   a16=WB_MATH(sin)(a15);
-  a17=arg[3]? arg[3][1] : 0;
-  a18=arg[4]? arg[4][1] : 0;
+  a17=arg[3][1];
+  a18=arg[4][1];
   a04=(a04/a18);
   a04=(-a04);
   a04=WB_MATH(exp)(a04);
@@ -565,10 +591,10 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a23=(a03*a21);
   a23=(-a23);
   a23=(a07?a23:0);
-  a24=arg[2]? arg[2][0] : 0;
+  a24=arg[2][0];
   a24=(a02-a24);
   a25=casadi_sq(a24);
-  a26=arg[2]? arg[2][1] : 0;
+  a26=arg[2][1];
   a26=(a05-a26);
   a27=casadi_sq(a26);
   a25=(a25+a27);
@@ -592,8 +618,8 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a29=WB_MATH(sin)(a29);
   a01=(a12*a29);
   a31=WB_MATH(sin)(a01);
-  a32=arg[3]? arg[3][0] : 0;
-  a33=arg[4]? arg[4][0] : 0;
+  a32=arg[3][0];
+  a33=arg[4][0];
   a25=(a25/a33);
   a25=(-a25);
   a25=WB_MATH(exp)(a25);
@@ -614,7 +640,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a38=(-a38);
   a38=(a27?a38:0);
   a23=(a23+a38);
-  a38=arg[1]? arg[1][0] : 0;
+  a38=arg[1][0];
   a02=(a02-a38);
   a23=(a23+a02);
   a02=casadi_sq(a23);
@@ -627,7 +653,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a39=(-a39);
   a39=(a27?a39:0);
   a38=(a38+a39);
-  a39=arg[1]? arg[1][1] : 0;
+  a39=arg[1][1];
   a05=(a05-a39);
   a38=(a38+a05);
   a05=casadi_sq(a38);
@@ -636,7 +662,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a00=(a00*a05);
   a05=WB_C(9.8696044010893580e+00);
   a39=WB_MATH(atan2)(a38,a23);
-  a40=arg[0]? arg[0][2] : 0;
+  a40=arg[0][2];
   a39=(a39-a40);
   /* wrap(a) = a for |a| <= 3 (< pi): no sin, cos, atan2 round trip */
   if (WB_MATH(fabs)(a39) <= WB_C(3.0)) a41=a39;
@@ -646,10 +672,10 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a39=(a39/a05);
   a00=(a00*a39);
   a00=WB_MATH(tanh)(a00);
-  a39=arg[9]? arg[9][0] : 0;
+  a39=arg[9][0];
   a00=(a00*a39);
   a39=(-a00);
-  if (res[0]!=0) res[0][0]=a39;
+  res[0][0]=a39;
   a21=(WB_C(2.)*a21);
   a39=(a09*a03);
   a39=(a11*a39);
@@ -812,15 +838,28 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a03=WB_C(9.9999999999999998e-13);
   a02=casadi_fmax(a02,a03);
   a38=(a38/a02);
-  a02=arg[8]? arg[8][0] : 0;
+  a02=arg[8][0];
   a41=WB_MATH(tanh)(a41);
   a02=(a02*a41);
   a38=(a38+a02);
-  if (res[1]!=0) res[1][0]=a38;
+  res[1][0]=a38;
   return 0;
 }
 
 int wheelbot_avoidance_graph_k2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  /* CasADi's convention: a NULL input reads as zeros, a NULL output is not written */
+  static const casadi_real zeros[4] = {0};
+  const casadi_real* a[10];
+  casadi_real* r[2];
+  casadi_real skip[1];
+  casadi_int i;
+  for (i = 0; i < 10; ++i) a[i] = arg[i] ? arg[i] : zeros;
+  for (i = 0; i < 2; ++i) r[i] = res[i] ? res[i] : skip;
+  return casadi_f2(a, r, iw, w, mem);
+}
+
+/* every pointer of arg and res non-NULL (the wrapper's call) */
+int wheelbot_avoidance_graph_k2_direct(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f2(arg, res, iw, w, mem);
 }
 
@@ -919,22 +958,22 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
   casadi_real a48, a49, a50, a51, a52, a53, a54, a55, a56, a57, a58, a59;
   casadi_real a60, a61;
-  a00=arg[7]? arg[7][0] : 0;
-  a01=arg[5]? arg[5][0] : 0;
+  a00=arg[7][0];
+  a01=arg[5][0];
   a01=casadi_sq(a01);
-  a02=arg[0]? arg[0][0] : 0;
-  a03=arg[2]? arg[2][4] : 0;
+  a02=arg[0][0];
+  a03=arg[2][4];
   a03=(a02-a03);
   a04=casadi_sq(a03);
-  a05=arg[0]? arg[0][1] : 0;
-  a06=arg[2]? arg[2][5] : 0;
+  a05=arg[0][1];
+  a06=arg[2][5];
   a06=(a05-a06);
   a07=casadi_sq(a06);
   a04=(a04+a07);
   a07=(a01<=a04);
   a07=(!a07);
   a03=(WB_C(2.)*a03);
-  a08=arg[6]? arg[6][0] : 0;
+  a08=arg[6][0];
   a08=casadi_sq(a08);
   a09=(a08<=a04);
   a10=(a04<=a08);
@@ -955,8 +994,8 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a10=WB_MATH(sin)(a10);
   a15=(a12*a10);
   a16=WB_MATH(sin)(a15);
-  a17=arg[3]? arg[3][2] : 0;
-  a18=arg[4]? arg[4][2] : 0;
+  a17=arg[3][2];
+  a18=arg[4][2];
   a04=(a04/a18);
   a04=(-a04);
   a04=WB_MATH(exp)(a04);
@@ -976,10 +1015,10 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a23=(a03*a21);
   a23=(-a23);
   a23=(a07?a23:0);
-  a24=arg[2]? arg[2][2] : 0;
+  a24=arg[2][2];
   a24=(a02-a24);
   a25=casadi_sq(a24);
-  a26=arg[2]? arg[2][3] : 0;
+  a26=arg[2][3];
   a26=(a05-a26);
   a27=casadi_sq(a26);
   a25=(a25+a27);
@@ -1003,8 +1042,8 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a29=WB_MATH(sin)(a29);
   a32=(a12*a29);
   a33=WB_MATH(sin)(a32);
-  a34=arg[3]? arg[3][1] : 0;
-  a35=arg[4]? arg[4][1] : 0;
+  a34=arg[3][1];
+  a35=arg[4][1];
   a25=(a25/a35);
   a25=(-a25);
   a25=WB_MATH(exp)(a25);
@@ -1025,10 +1064,10 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a40=(-a40);
   a40=(a27?a40:0);
   a23=(a23+a40);
-  a40=arg[2]? arg[2][0] : 0;
+  a40=arg[2][0];
   a40=(a02-a40);
   a41=casadi_sq(a40);
-  a42=arg[2]? arg[2][1] : 0;
+  a42=arg[2][1];
   a42=(a05-a42);
   a43=casadi_sq(a42);
   a41=(a41+a43);
@@ -1052,8 +1091,8 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a45=WB_MATH(sin)(a45);
   a01=(a12*a45);
   a47=WB_MATH(sin)(a01);
-  a48=arg[3]? arg[3][0] : 0;
-  a49=arg[4]? arg[4][0] : 0;
+  a48=arg[3][0];
+  a49=arg[4][0];
   a41=(a41/a49);
   a41=(-a41);
   a41=WB_MATH(exp)(a41);
@@ -1074,7 +1113,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a54=(-a54);
   a54=(a43?a54:0);
   a23=(a23+a54);
-  a54=arg[1]? arg[1][0] : 0;
+  a54=arg[1][0];
   a02=(a02-a54);
   a23=(a23+a02);
   a02=casadi_sq(a23);
@@ -1092,7 +1131,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a55=(-a55);
   a55=(a43?a55:0);
   a54=(a54+a55);
-  a55=arg[1]? arg[1][1] : 0;
+  a55=arg[1][1];
   a05=(a05-a55);
   a54=(a54+a05);
   a05=casadi_sq(a54);
@@ -1101,7 +1140,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a00=(a00*a05);
   a05=WB_C(9.8696044010893580e+00);
   a55=WB_MATH(atan2)(a54,a23);
-  a56=arg[0]? arg[0][2] : 0;
+  a56=arg[0][2];
   a55=(a55-a56);
   /* wrap(a) = a for |a| <= 3 (< pi): no sin, cos, atan2 round trip */
   if (WB_MATH(fabs)(a55) <= WB_C(3.0)) a57=a55;
@@ -1111,10 +1150,10 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a55=(a55/a05);
   a00=(a00*a55);
   a00=WB_MATH(tanh)(a00);
-  a55=arg[9]? arg[9][0] : 0;
+  a55=arg[9][0];
   a00=(a00*a55);
   a55=(-a00);
-  if (res[0]!=0) res[0][0]=a55;
+  res[0][0]=a55;
   a21=(WB_C(2.)*a21);
   a55=(a09*a03);
   a55=(a11*a55);
@@ -1350,15 +1389,28 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a03=WB_C(9.9999999999999998e-13);
   a02=casadi_fmax(a02,a03);
   a54=(a54/a02);
-  a02=arg[8]? arg[8][0] : 0;
+  a02=arg[8][0];
   a57=WB_MATH(tanh)(a57);
   a02=(a02*a57);
   a54=(a54+a02);
-  if (res[1]!=0) res[1][0]=a54;
+  res[1][0]=a54;
   return 0;
 }
 
 int wheelbot_avoidance_graph_k3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  /* CasADi's convention: a NULL input reads as zeros, a NULL output is not written */
+  static const casadi_real zeros[6] = {0};
+  const casadi_real* a[10];
+  casadi_real* r[2];
+  casadi_real skip[1];
+  casadi_int i;
+  for (i = 0; i < 10; ++i) a[i] = arg[i] ? arg[i] : zeros;
+  for (i = 0; i < 2; ++i) r[i] = res[i] ? res[i] : skip;
+  return casadi_f3(a, r, iw, w, mem);
+}
+
+/* every pointer of arg and res non-NULL (the wrapper's call) */
+int wheelbot_avoidance_graph_k3_direct(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f3(arg, res, iw, w, mem);
 }
 
@@ -1458,22 +1510,22 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a48, a49, a50, a51, a52, a53, a54, a55, a56, a57, a58, a59;
   casadi_real a60, a61, a62, a63, a64, a65, a66, a67, a68, a69, a70, a71;
   casadi_real a72, a73, a74, a75, a76, a77;
-  a00=arg[7]? arg[7][0] : 0;
-  a01=arg[5]? arg[5][0] : 0;
+  a00=arg[7][0];
+  a01=arg[5][0];
   a01=casadi_sq(a01);
-  a02=arg[0]? arg[0][0] : 0;
-  a03=arg[2]? arg[2][6] : 0;
+  a02=arg[0][0];
+  a03=arg[2][6];
   a03=(a02-a03);
   a04=casadi_sq(a03);
-  a05=arg[0]? arg[0][1] : 0;
-  a06=arg[2]? arg[2][7] : 0;
+  a05=arg[0][1];
+  a06=arg[2][7];
   a06=(a05-a06);
   a07=casadi_sq(a06);
   a04=(a04+a07);
   a07=(a01<=a04);
   a07=(!a07);
   a03=(WB_C(2.)*a03);
-  a08=arg[6]? arg[6][0] : 0;
+  a08=arg[6][0];
   a08=casadi_sq(a08);
   a09=(a08<=a04);
   a10=(a04<=a08);
@@ -1494,8 +1546,8 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a10=WB_MATH(sin)(a10);
   a15=(a12*a10);
   a16=WB_MATH(sin)(a15);
-  a17=arg[3]? arg[3][3] : 0;
-  a18=arg[4]? arg[4][3] : 0;
+  a17=arg[3][3];
+  a18=arg[4][3];
   a04=(a04/a18);
   a04=(-a04);
   a04=WB_MATH(exp)(a04);
@@ -1515,10 +1567,10 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a23=(a03*a21);
   a23=(-a23);
   a23=(a07?a23:0);
-  a24=arg[2]? arg[2][4] : 0;
+  a24=arg[2][4];
   a24=(a02-a24);
   a25=casadi_sq(a24);
-  a26=arg[2]? arg[2][5] : 0;
+  a26=arg[2][5];
   a26=(a05-a26);
   a27=casadi_sq(a26);
   a25=(a25+a27);
@@ -1542,8 +1594,8 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a29=WB_MATH(sin)(a29);
   a32=(a12*a29);
   a33=WB_MATH(sin)(a32);
-  a34=arg[3]? arg[3][2] : 0;
-  a35=arg[4]? arg[4][2] : 0;
+  a34=arg[3][2];
+  a35=arg[4][2];
   a25=(a25/a35);
   a25=(-a25);
   a25=WB_MATH(exp)(a25);
@@ -1564,10 +1616,10 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a40=(-a40);
   a40=(a27?a40:0);
   a23=(a23+a40);
-  a40=arg[2]? arg[2][2] : 0;
+  a40=arg[2][2];
   a40=(a02-a40);
   a41=casadi_sq(a40);
-  a42=arg[2]? arg[2][3] : 0;
+  a42=arg[2][3];
   a42=(a05-a42);
   a43=casadi_sq(a42);
   a41=(a41+a43);
@@ -1591,8 +1643,8 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a45=WB_MATH(sin)(a45);
   a48=(a12*a45);
   a49=WB_MATH(sin)(a48);
-  a50=arg[3]? arg[3][1] : 0;
-  a51=arg[4]? arg[4][1] : 0;
+  a50=arg[3][1];
+  a51=arg[4][1];
   a41=(a41/a51);
   a41=(-a41);
   a41=WB_MATH(exp)(a41);
@@ -1613,10 +1665,10 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a56=(-a56);
   a56=(a43?a56:0);
   a23=(a23+a56);
-  a56=arg[2]? arg[2][0] : 0;
+  a56=arg[2][0];
   a56=(a02-a56);
   a57=casadi_sq(a56);
-  a58=arg[2]? arg[2][1] : 0;
+  a58=arg[2][1];
   a58=(a05-a58);
   a59=casadi_sq(a58);
   a57=(a57+a59);
@@ -1640,8 +1692,8 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a61=WB_MATH(sin)(a61);
   a01=(a12*a61);
   a63=WB_MATH(sin)(a01);
-  a64=arg[3]? arg[3][0] : 0;
-  a65=arg[4]? arg[4][0] : 0;
+  a64=arg[3][0];
+  a65=arg[4][0];
   a57=(a57/a65);
   a57=(-a57);
   a57=WB_MATH(exp)(a57);
@@ -1662,7 +1714,7 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a70=(-a70);
   a70=(a59?a70:0);
   a23=(a23+a70);
-  a70=arg[1]? arg[1][0] : 0;
+  a70=arg[1][0];
   a02=(a02-a70);
   a23=(a23+a02);
   a02=casadi_sq(a23);
@@ -1685,7 +1737,7 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a71=(-a71);
   a71=(a59?a71:0);
   a70=(a70+a71);
-  a71=arg[1]? arg[1][1] : 0;
+  a71=arg[1][1];
   a05=(a05-a71);
   a70=(a70+a05);
   a05=casadi_sq(a70);
@@ -1694,7 +1746,7 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a00=(a00*a05);
   a05=WB_C(9.8696044010893580e+00);
   a71=WB_MATH(atan2)(a70,a23);
-  a72=arg[0]? arg[0][2] : 0;
+  a72=arg[0][2];
   a71=(a71-a72);
   /* wrap(a) = a for |a| <= 3 (< pi): no sin, cos, atan2 round trip */
   if (WB_MATH(fabs)(a71) <= WB_C(3.0)) a73=a71;
@@ -1704,10 +1756,10 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a71=(a71/a05);
   a00=(a00*a71);
   a00=WB_MATH(tanh)(a00);
-  a71=arg[9]? arg[9][0] : 0;
+  a71=arg[9][0];
   a00=(a00*a71);
   a71=(-a00);
-  if (res[0]!=0) res[0][0]=a71;
+  res[0][0]=a71;
   a21=(WB_C(2.)*a21);
   a71=(a09*a03);
   a71=(a11*a71);
@@ -2016,15 +2068,28 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a03=WB_C(9.9999999999999998e-13);
   a02=casadi_fmax(a02,a03);
   a70=(a70/a02);
-  a02=arg[8]? arg[8][0] : 0;
+  a02=arg[8][0];
   a73=WB_MATH(tanh)(a73);
   a02=(a02*a73);
   a70=(a70+a02);
-  if (res[1]!=0) res[1][0]=a70;
+  res[1][0]=a70;
   return 0;
 }
 
 int wheelbot_avoidance_graph_k4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  /* CasADi's convention: a NULL input reads as zeros, a NULL output is not written */
+  static const casadi_real zeros[8] = {0};
+  const casadi_real* a[10];
+  casadi_real* r[2];
+  casadi_real skip[1];
+  casadi_int i;
+  for (i = 0; i < 10; ++i) a[i] = arg[i] ? arg[i] : zeros;
+  for (i = 0; i < 2; ++i) r[i] = res[i] ? res[i] : skip;
+  return casadi_f4(a, r, iw, w, mem);
+}
+
+/* every pointer of arg and res non-NULL (the wrapper's call) */
+int wheelbot_avoidance_graph_k4_direct(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f4(arg, res, iw, w, mem);
 }
 

@@ -23,6 +23,8 @@ extern "C" {
 #endif
 
 int wheelbot_avoidance_graph_k0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+/* the same with every pointer of arg and res non-NULL (no NULL tests) */
+int wheelbot_avoidance_graph_k0_direct(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int wheelbot_avoidance_graph_k0_checkout(void);
 void wheelbot_avoidance_graph_k0_release(int mem);
 void wheelbot_avoidance_graph_k0_incref(void);
@@ -41,6 +43,8 @@ int wheelbot_avoidance_graph_k0_work_bytes(casadi_int *sz_arg, casadi_int* sz_re
 #define wheelbot_avoidance_graph_k0_SZ_IW 0
 #define wheelbot_avoidance_graph_k0_SZ_W 0
 int wheelbot_avoidance_graph_k1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+/* the same with every pointer of arg and res non-NULL (no NULL tests) */
+int wheelbot_avoidance_graph_k1_direct(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int wheelbot_avoidance_graph_k1_checkout(void);
 void wheelbot_avoidance_graph_k1_release(int mem);
 void wheelbot_avoidance_graph_k1_incref(void);
@@ -59,6 +63,8 @@ int wheelbot_avoidance_graph_k1_work_bytes(casadi_int *sz_arg, casadi_int* sz_re
 #define wheelbot_avoidance_graph_k1_SZ_IW 0
 #define wheelbot_avoidance_graph_k1_SZ_W 0
 int wheelbot_avoidance_graph_k2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+/* the same with every pointer of arg and res non-NULL (no NULL tests) */
+int wheelbot_avoidance_graph_k2_direct(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int wheelbot_avoidance_graph_k2_checkout(void);
 void wheelbot_avoidance_graph_k2_release(int mem);
 void wheelbot_avoidance_graph_k2_incref(void);
@@ -77,6 +83,8 @@ int wheelbot_avoidance_graph_k2_work_bytes(casadi_int *sz_arg, casadi_int* sz_re
 #define wheelbot_avoidance_graph_k2_SZ_IW 0
 #define wheelbot_avoidance_graph_k2_SZ_W 0
 int wheelbot_avoidance_graph_k3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+/* the same with every pointer of arg and res non-NULL (no NULL tests) */
+int wheelbot_avoidance_graph_k3_direct(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int wheelbot_avoidance_graph_k3_checkout(void);
 void wheelbot_avoidance_graph_k3_release(int mem);
 void wheelbot_avoidance_graph_k3_incref(void);
@@ -95,6 +103,8 @@ int wheelbot_avoidance_graph_k3_work_bytes(casadi_int *sz_arg, casadi_int* sz_re
 #define wheelbot_avoidance_graph_k3_SZ_IW 0
 #define wheelbot_avoidance_graph_k3_SZ_W 0
 int wheelbot_avoidance_graph_k4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+/* the same with every pointer of arg and res non-NULL (no NULL tests) */
+int wheelbot_avoidance_graph_k4_direct(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int wheelbot_avoidance_graph_k4_checkout(void);
 void wheelbot_avoidance_graph_k4_release(int mem);
 void wheelbot_avoidance_graph_k4_incref(void);

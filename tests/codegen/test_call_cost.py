@@ -202,3 +202,70 @@ def test_the_inline_fmax_fmin_give_libms_bits(prec):
                 if prec == "double":  # the graph's own fmax / fmin (CasADi's VM)
                     v = float(getattr(ca, op)(ca.DM(x), ca.DM(y)))
                     assert real(v).tobytes() == a.tobytes() or (glibc is False and a == 0), (op, x, y, v, a)
+
+
+def _graph_call(lib, name, prec, ins, outs):
+    """Call ``name`` of the library with CasADi's pointer arrays (None: a NULL pointer)."""
+    import ctypes
+
+    real = ctypes.c_double if prec == "double" else ctypes.c_float
+    fn = getattr(lib.lib, name)
+    fn.restype = ctypes.c_int
+    arg = (ctypes.POINTER(real) * len(ins))(
+        *[None if a is None else a.ctypes.data_as(ctypes.POINTER(real)) for a in ins]
+    )
+    res = (ctypes.POINTER(real) * len(outs))(
+        *[None if a is None else a.ctypes.data_as(ctypes.POINTER(real)) for a in outs]
+    )
+    return fn(arg, res, None, None, 0)
+
+
+@pytest.mark.parametrize("prec", ["double", "float"])
+def test_direct_entries_give_casadis_bits_and_the_public_entries_keep_its_null_convention(prec, monkeypatch):
+    """The wrapper calls ``wheelbot_avoidance_graph_k<k>_direct`` (no NULL tests): every output bit of the
+    step equals a build of CasADi's own entries; the public ``_k<k>`` still reads a NULL input as zeros
+    and leaves a NULL output unwritten, bit for bit as the same call with a zero input."""
+    from wheelbot_cas.codegen import controllers, harness
+
+    files = controller_files()
+    assert files["wheelbot_avoidance.c"].count(controllers.DIRECT + ",") == M + 1
+    assert "arg[0]? arg[0][0] : 0" not in files["wheelbot_avoidance_graph.c"]
+    assert files["wheelbot_avoidance_graph.h"].count(controllers.DIRECT + "(") == M + 1
+    with pytest.raises(RuntimeError, match="not CasADi's known entry"):
+        controllers.direct_entries("int f(void);\n", "", [controllers.avoidance_function(k=0)])
+    new = controller_library(prec)
+    monkeypatch.setattr(controllers, "direct_entries", lambda c, h, fns: (c, h))
+    monkeypatch.setattr(controllers, "DIRECT", "")
+    old = harness.controller_library.__wrapped__(prec)
+    monkeypatch.undo()
+    assert old.build.path != new.build.path
+    rng = np.random.default_rng(17)
+    (s, p), _ = _states(prec, rng)
+    a, rca = new.avoidance(s, p)
+    b, rcb = old.avoidance(s, p)
+    assert np.array_equal(rca, rcb) and np.array_equal(a.view(np.uint8), b.view(np.uint8))
+    dtype = np.float64 if prec == "double" else np.float32
+    for k in (0, 1, 2):
+        f = controllers.avoidance_function(k=k)
+        for trial in range(4):
+            ins = [rng.uniform(0.5, 3, f.nnz_in(i)).astype(dtype) for i in range(f.n_in())]
+            outs = [np.full(f.nnz_out(i), 7.0, dtype) for i in range(f.n_out())]
+            name = f.name()
+            assert _graph_call(new, name, prec, ins, outs) == 0
+            direct = [np.full_like(o, 7.0) for o in outs]
+            assert _graph_call(new, name + controllers.DIRECT, prec, ins, direct) == 0
+            for o, d in zip(outs, direct, strict=True):
+                assert o.view(np.uint8).tobytes() == d.view(np.uint8).tobytes()
+            i = trial % f.n_in()  # a NULL input: the same bits as zeros there
+            with_null = [np.full_like(o, 7.0) for o in outs]
+            with_zero = [np.full_like(o, 7.0) for o in outs]
+            _graph_call(new, name, prec, [None if j == i else x for j, x in enumerate(ins)], with_null)
+            _graph_call(new, name, prec, [np.zeros_like(x) if j == i else x for j, x in enumerate(ins)], with_zero)
+            for o, z in zip(with_null, with_zero, strict=True):
+                assert o.view(np.uint8).tobytes() == z.view(np.uint8).tobytes()
+            j = trial % f.n_out()  # a NULL output: the others written as before
+            part = [np.full_like(o, 7.0) for o in outs]
+            _graph_call(new, name, prec, ins, [None if m == j else o for m, o in enumerate(part)])
+            for m, (o, q) in enumerate(zip(part, outs, strict=True)):
+                if m != j:
+                    assert o.view(np.uint8).tobytes() == q.view(np.uint8).tobytes()

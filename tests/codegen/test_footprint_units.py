@@ -124,14 +124,15 @@ def test_static_stack_resolves_the_indirect_call_to_every_graph_function(tmp_pat
     ci = tmp_path / "a.ci"
     ci.write_text(
         _node("wheelbot_avoidance_step", 16)
-        + _node("wheelbot_avoidance_graph_k0", 10)
-        + _node("wheelbot_avoidance_graph_k12", 300)
-        + _node("wheelbot_avoidance_graph_kx", 5000)  # not a k-obstacle law: not a target of the indirect call
+        + _node("wheelbot_avoidance_graph_k0_direct", 10)
+        + _node("wheelbot_avoidance_graph_k12_direct", 300)
+        + _node("wheelbot_avoidance_graph_kx_direct", 5000)  # not a k-obstacle law: not a target of the indirect call
         + _node("wheelbot_avoidance_graph_k3_helper", 7000)
+        + _node("wheelbot_avoidance_graph_k3", 6000)  # the public NULL-tolerant entry: the wrapper calls _direct
         + _edge("wheelbot_avoidance_step", "__indirect_call")
-        + _edge("wheelbot_avoidance_graph_k12", "expf")
-        + _edge("wheelbot_avoidance_graph_k12", "expf")
-        + _edge("wheelbot_avoidance_graph_k0", "atan2f")
+        + _edge("wheelbot_avoidance_graph_k12_direct", "expf")
+        + _edge("wheelbot_avoidance_graph_k12_direct", "expf")
+        + _edge("wheelbot_avoidance_graph_k0_direct", "atan2f")
     )
     size, bounded, ext = footprint.static_stack([ci])["wheelbot_avoidance_step"]
     assert size == 16 + 300

@@ -35,7 +35,9 @@ the graph's own arithmetic.
 Two more rewrites change no bit, only what a call costs: CasADi's helper functions become
 ``static`` (:func:`static_helpers`: in a shared library a global helper is called through the
 PLT instead of inlined), and its ``casadi_fmax``/``casadi_fmin`` compute C99's fmax/fmin
-without the libm call (:func:`inline_fmin_fmax`; glibc's bits, NaN and ±0 included).
+without the libm call (:func:`inline_fmin_fmax`; glibc's bits, NaN and ±0 included). And the
+avoidance wrapper calls ``wheelbot_avoidance_graph_k<k>_direct``, CasADi's body without its tests
+of NULL pointers (:func:`direct_entries`; the public ``_k<k>`` entries keep CasADi's convention).
 """
 
 from __future__ import annotations
@@ -279,6 +281,83 @@ def inline_fmin_fmax(c_text: str) -> str:
     return c_text
 
 
+#: A null-checked read of CasADi's C (``arg[i]? arg[i][j] : 0``) and write (``if (res[i]!=0) ``).
+_NULL_READ = re.compile(r"arg\[(\d+)\]\? arg\[\1\]\[(\d+)\] : 0")
+_NULL_WRITE = re.compile(r"if \(res\[\d+\]!=0\) ")
+_ENTRY = (
+    "int {name}(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){{\n"
+    "  return {body}(arg, res, iw, w, mem);\n"
+    "}}\n"
+)
+_DECL = "int {name}(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);\n"
+#: Suffix of the entry that takes every pointer non-NULL (:func:`direct_entries`).
+DIRECT = "_direct"
+
+
+def direct_entries(c_text: str, h_text: str, fns: list[ca.Function]) -> tuple[str, str]:
+    """CasADi's C and header of ``fns`` with an entry ``<name>_direct`` whose pointers are all non-NULL.
+
+    CasADi's body reads each input as ``arg[i]? arg[i][j] : 0`` and writes each output under
+    ``if (res[i]!=0)`` (its convention: a NULL input reads as zeros, a NULL output is not written).
+    The wrapper never passes NULL, so those tests are pure cost on every call (a load, a test and a
+    branch per read: 2–3 % of the instructions of a call of law (22)). The body loses them, the
+    public ``<name>`` keeps the convention by passing its own pointers (an all-zero array for a NULL
+    input, a scratch for a NULL output), and ``<name>_direct`` calls the body with the caller's. Same
+    arithmetic, same bits; only the pointers' handling moves.
+
+    Raises
+    ------
+    RuntimeError
+        If a Function's entry or body is not in CasADi's known form.
+    """
+    for f in fns:
+        name = f.name()
+        m = re.search(
+            rf"int {re.escape(name)}\(const casadi_real\*\* arg, casadi_real\*\* res, casadi_int\* iw, "
+            r"casadi_real\* w, int mem\)\{\n  return (casadi_f\d+)\(arg, res, iw, w, mem\);\n\}\n",
+            c_text,
+        )
+        if m is None:
+            raise RuntimeError(f"direct_entries: {name} is not CasADi's known entry")
+        body = m.group(1)
+        start = c_text.index(f"static int {body}(const casadi_real** arg, casadi_real** res,")
+        end = c_text.index("\n}\n", start)
+        code = c_text[start:end]
+        if not _NULL_READ.search(code):
+            raise RuntimeError(f"direct_entries: no null-checked read in {name}'s body")
+        code = _NULL_WRITE.sub("", _NULL_READ.sub(r"arg[\1][\2]", code))
+        c_text = c_text[:start] + code + c_text[end:]
+        n_in = max([f.nnz_in(i) for i in range(f.n_in())] + [1])
+        n_out = max([f.nnz_out(i) for i in range(f.n_out())] + [1])
+        public = (
+            f"int {name}(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){{\n"
+            "  /* CasADi's convention: a NULL input reads as zeros, a NULL output is not written */\n"
+            f"  static const casadi_real zeros[{n_in}] = {{0}};\n"
+            f"  const casadi_real* a[{f.sz_arg()}];\n"
+            f"  casadi_real* r[{f.sz_res()}];\n"
+            f"  casadi_real skip[{n_out}];\n"
+            "  casadi_int i;\n"
+            f"  for (i = 0; i < {f.sz_arg()}; ++i) a[i] = arg[i] ? arg[i] : zeros;\n"
+            f"  for (i = 0; i < {f.sz_res()}; ++i) r[i] = res[i] ? res[i] : skip;\n"
+            f"  return {body}(a, r, iw, w, mem);\n"
+            "}\n"
+            "\n"
+            "/* every pointer of arg and res non-NULL (the wrapper's call) */\n"
+            + _ENTRY.format(name=name + DIRECT, body=body)
+        )
+        c_text = c_text.replace(m.group(0), public)
+        decl = _DECL.format(name=name)
+        if decl not in h_text:
+            raise RuntimeError(f"direct_entries: the header does not declare {name} in CasADi's form")
+        h_text = h_text.replace(
+            decl,
+            decl
+            + "/* the same with every pointer of arg and res non-NULL (no NULL tests) */\n"
+            + _DECL.format(name=name + DIRECT),
+        )
+    return c_text, h_text
+
+
 def _check_input_order(fn: ca.Function, expected: list[str]) -> None:
     if fn.name_in() != expected:
         raise RuntimeError(f"{fn.name()}: inputs {fn.name_in()} changed; the wrapper expects {expected}")
@@ -300,7 +379,7 @@ def controller_files(spec: ControllerSpec = DEFAULT_SPEC) -> dict[str, str]:
         "wheelbot_positioning.c": template("wheelbot_positioning.c"),
         "wheelbot_avoidance.h": template("wheelbot_avoidance.h.in").format(m=spec.max_obstacles, n=spec.n),
         "wheelbot_avoidance.c": template("wheelbot_avoidance.c.in").format(
-            table="\n".join(f"    {f.name()}," for f in avo),
+            table="\n".join(f"    {f.name()}{DIRECT}," for f in avo),
             sz_arg=max(f.sz_arg() for f in avo),
             sz_res=max(f.sz_res() for f in avo),
         ),
@@ -309,6 +388,9 @@ def controller_files(spec: ControllerSpec = DEFAULT_SPEC) -> dict[str, str]:
     files.update(csource.generate(avo, "wheelbot_avoidance_graph"))
     for name, fns in (("wheelbot_positioning_graph.c", [pos]), ("wheelbot_avoidance_graph.c", avo)):
         files[name] = static_helpers(inline_fmin_fmax(wrap_fast_path(files[name], fns)))
+    files["wheelbot_avoidance_graph.c"], files["wheelbot_avoidance_graph.h"] = direct_entries(
+        files["wheelbot_avoidance_graph.c"], files["wheelbot_avoidance_graph.h"], avo
+    )
     return files
 
 

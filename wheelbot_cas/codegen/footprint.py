@@ -10,7 +10,7 @@ is single precision) and for Cortex-M0+ (no FPU) in both precisions, at ``-Os`` 
   controller with every libm and run-time routine it pulls in (``--gc-sections``);
 * the worst-case stack of each step function from ``-fstack-usage``/``-fcallgraph-info``
   along the call graph through the generated graph code (the wrapper's indirect call of the
-  avoidance law resolved to all ``wheelbot_avoidance_graph_k*``), library frames only, and
+  avoidance law resolved to all ``wheelbot_avoidance_graph_k*_direct``), library frames only, and
   the stack high-water mark measured on the emulator (``arm/bench.c``, libm included);
 * the instructions executed per call on ``qemu-system-arm -M mps2-an386 -icount shift=6``,
   over the rows of the reference vectors (avoidance: per number k of obstacles within χ_a,
@@ -99,9 +99,9 @@ def static_stack(ci_files) -> dict[str, tuple[int, bool, list[str]]]:
     """Worst-case stack per function from ``.ci`` call graphs: ``{fn: (bytes, bounded, external callees)}``.
 
     A function's figure is its frame plus the deepest callee; an indirect call from the avoidance
-    wrapper is any ``wheelbot_avoidance_graph_k*``; callees without a node (libm, the compiler's
-    run-time) count 0 and are listed. ``bounded`` is False if a frame on the path is dynamic or
-    the graph has a cycle.
+    wrapper is any ``wheelbot_avoidance_graph_k*_direct`` (the entries it calls); callees without a
+    node (libm, the compiler's run-time) count 0 and are listed. ``bounded`` is False if a frame on
+    the path is dynamic or the graph has a cycle.
     """
     frames, edges = {}, {}
     for ci in ci_files:
@@ -110,7 +110,7 @@ def static_stack(ci_files) -> dict[str, tuple[int, bool, list[str]]]:
             frames[name] = (int(size), kind == "static" or kind == "dynamic,bounded")
         for a, b in _EDGE.findall(text):
             edges.setdefault(a, []).append(b)
-    graphs = sorted(f for f in frames if re.fullmatch(r"wheelbot_avoidance_graph_k\d+", f))
+    graphs = sorted(f for f in frames if re.fullmatch(r"wheelbot_avoidance_graph_k\d+_direct", f))
 
     def callees(fn):
         out = []
