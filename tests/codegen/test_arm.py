@@ -232,11 +232,12 @@ def test_static_stack_follows_the_call_graph(tmp_path):
     ci.write_text(
         'node: { title: "wheelbot_avoidance_step" label: "s\\nf.c:1:1\\n40 bytes (static)" }\n'
         'node: { title: "wheelbot_avoidance_check" label: "c\\nf.c:1:1\\n8 bytes (static)" }\n'
-        'node: { title: "wheelbot_avoidance_graph_k0" label: "g\\nf.c:1:1\\n16 bytes (static)" }\n'
-        'node: { title: "wheelbot_avoidance_graph_k1" label: "g\\nf.c:1:1\\n64 bytes (static)" }\n'
+        'node: { title: "wheelbot_avoidance_graph_k0_direct" label: "g\\nf.c:1:1\\n16 bytes (static)" }\n'
+        'node: { title: "wheelbot_avoidance_graph_k1_direct" label: "g\\nf.c:1:1\\n64 bytes (static)" }\n'
+        'node: { title: "wheelbot_avoidance_graph_k1" label: "g\\nf.c:1:1\\n900 bytes (static)" }\n'
         'edge: { sourcename: "wheelbot_avoidance_step" targetname: "wheelbot_avoidance_check" label: "x" }\n'
         'edge: { sourcename: "wheelbot_avoidance_step" targetname: "__indirect_call" label: "x" }\n'
-        'edge: { sourcename: "wheelbot_avoidance_graph_k1" targetname: "sinf" label: "x" }\n'
+        'edge: { sourcename: "wheelbot_avoidance_graph_k1_direct" targetname: "sinf" label: "x" }\n'
     )
     size, bounded, ext = footprint.static_stack([ci])["wheelbot_avoidance_step"]
     assert (size, bounded, ext) == (104, True, ["sinf"])
