@@ -21,6 +21,7 @@ from __future__ import annotations
 import contextvars
 import heapq
 import math
+import sys
 import time
 from collections import deque
 from fractions import Fraction
@@ -583,7 +584,31 @@ def enclose(f: ca.Function, box, prec: int = PROOF_PREC):
 
 
 def _to_float(v, rnd):
-    return libmp.to_float(libmp.mpf_pos(v, 53, rnd))
+    """The raw mpf ``v`` as a double rounded down (``rnd`` = floor) or up (ceiling), over the whole double range.
+
+    ``mpf_pos(v, 53, rnd)`` rounds the mantissa only: mpmath's exponent is unbounded, and ``to_float`` then
+    rounds to nearest where the double range ends (found in review: 2^-2000 "rounded up" was 0.0, −2^-2000
+    rounded down −0.0, 0.75·2^-1074 rounded down 2^-1074, 2^3000 rounded down inf), so a "lower bound" could lie
+    above the number and an "upper bound" below it. The double is therefore compared with ``v`` exactly and
+    stepped once towards the rounding direction when it lies on the wrong side (a finite ``v`` beyond the
+    largest double rounds down to the largest double, up to inf; the mirror for negative ``v``).
+    """
+    f = libmp.to_float(libmp.mpf_pos(v, 53, rnd))
+    if v in (libmp.finf, libmp.fninf, libmp.fnan):
+        return f
+    if math.isinf(f):
+        # mpmath gives ±inf for a finite number beyond the double range
+        if rnd == _FLOOR and f > 0:
+            return sys.float_info.max
+        if rnd == _CEIL and f < 0:
+            return -sys.float_info.max
+        return f
+    w = libmp.from_float(f)
+    if rnd == _FLOOR and libmp.mpf_lt(v, w):
+        return math.nextafter(f, -math.inf)
+    if rnd == _CEIL and libmp.mpf_lt(w, v):
+        return math.nextafter(f, math.inf)
+    return f
 
 
 def _floor6(x: Fraction) -> float:
