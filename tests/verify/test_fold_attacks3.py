@@ -77,3 +77,16 @@ def test_a_condition_true_on_the_whole_box_is_not_shown_impossible():
 
 def test_max_double_end_of_an_overflowing_lower_bound():
     assert intervals.to_floats((_raw(Fraction(2**3000)),) * 2) == (sys.float_info.max, math.inf)
+
+
+# -- 2. an undecided volume fraction in the evidence is rounded up, never to nearest ----------------------------------
+@pytest.mark.parametrize(
+    "v", [Fraction(1, 3), Fraction(12349, 100000), Fraction(3, 2**20), Fraction(1, 7), Fraction(1, 2**1100)]
+)
+def test_an_undecided_volume_is_not_understated(v):
+    """``checkers._volume`` says "rounded up: an undecided volume is not understated", but rounded to nearest
+    (1/3 of the box undecided was reported as 0.333). Ground truth: the exact Fraction, compared with the decimal
+    the evidence shows."""
+    shown = checkers._volume(v)
+    assert Fraction(repr(shown)) >= v, (shown, float(v))
+    assert Fraction(repr(shown)) <= v * Fraction(101, 100) or v < Fraction(1, 2**1000)  # still 3 digits, not 1

@@ -680,8 +680,24 @@ def _combinations(outs, ops):
 
 
 def _volume(v) -> float:
-    """A volume fraction for the evidence (rounded up: an undecided volume is not understated)."""
-    return 0.0 if v == 0 else float(f"{float(v) * (1 + 1e-9):.3g}")
+    """A volume fraction for the evidence, rounded up to 3 significant digits (an undecided volume is not understated).
+
+    Exact: ``v`` (a Fraction or a float) is rounded up in rational arithmetic (found in review: the former
+    ``f"{v * (1 + 1e-9):.3g}"`` rounded to nearest, so an undecided third of the box was shown as 0.333). The
+    double of the rounded decimal is the shortest text of it (what the JSON shows), and it is ≥ ``v`` when ``v``
+    is a double (rounding to nearest is monotone).
+    """
+    q = Fraction(v)
+    if q <= 0:
+        return 0.0 if q == 0 else -_volume(-q)
+    e = math.floor((q.numerator.bit_length() - q.denominator.bit_length()) * math.log10(2)) - 2  # then corrected
+    while q >= Fraction(10) ** (e + 3):
+        e += 1
+    while q < Fraction(10) ** (e + 2):
+        e -= 1
+    step = Fraction(10) ** e
+    r = float(f"{float(math.ceil(q / step) * step):.3g}")
+    return r if r > 0 else math.ulp(0.0)  # below the doubles: the least positive one, never 0
 
 
 def _boundary_points(F: ca.Function, domain: Domain, box, outs, ops, sym, dps) -> list:
