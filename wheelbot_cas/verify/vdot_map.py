@@ -14,7 +14,8 @@ fixed box budget); each final box is
 * ``undecided`` — neither, within the budget (boxes across V̇ = 0, e.g. |e_ψs| = π/2, and around the
   singular points: the obstacle's centre, the target and the saddle of V where ψ_s is undefined).
 
-Volume fractions are exact from the bisection (rounded down to 6 digits). Deterministic: the prover
+Volume fractions are exact from the bisection, rounded to 6 digits: down for ``proved`` and ``positive``, up for
+``undecided`` (a proved or positive share is never overstated, an undecided one never understated). The prover
 is pure-Python multiple precision and its budget counts boxes, not seconds.
 """
 
@@ -79,11 +80,22 @@ def _volume(cell, root) -> Fraction:
 
 
 def _floor6(x: Fraction) -> float:
+    """``x`` rounded down to 6 significant digits (a proved or certified-positive volume is not overstated)."""
+    return _round6(x, math.floor)
+
+
+def _ceil6(x: Fraction) -> float:
+    """``x`` rounded up to 6 significant digits: the undecided volume is not understated (found in review: it was
+    rounded down too, 0.2568359375 of the box shown as 0.256835)."""
+    return _round6(x, math.ceil)
+
+
+def _round6(x: Fraction, rnd) -> float:
     if x == 0:
         return 0.0
     e = math.floor(math.log10(float(x))) - 5
     q = Fraction(10) ** e
-    return float(math.floor(x / q) * q)
+    return float(rnd(x / q) * q)
 
 
 def vdot_map(n: int, max_boxes: int = MAX_BOXES) -> dict:
@@ -111,7 +123,7 @@ def vdot_map(n: int, max_boxes: int = MAX_BOXES) -> dict:
         "domain": dom.describe(),
         "vdot": "dV/dt of the BLF (21) along the law (22), from the graph (claims.vdot_law)",
         "prover": {k: ev[k] for k in ("method", "boxes", "budget")},
-        "fractions": {s: _floor6(vol[s]) for s in STATUSES},
+        "fractions": {s: (_ceil6 if s == "undecided" else _floor6)(vol[s]) for s in STATUSES},
         "counts": {s: sum(c[6] == s for c in cells) for s in STATUSES},
         "cells": cells,
     }
