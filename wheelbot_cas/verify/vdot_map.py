@@ -15,8 +15,8 @@ fixed box budget); each final box is
   singular points: the obstacle's centre, the target and the saddle of V where ψ_s is undefined).
 
 Volume fractions are exact from the bisection, rounded to 6 digits: down for ``proved`` and ``positive``, up for
-``undecided`` (a proved or positive share is never overstated, an undecided one never understated). Deterministic: the prover
-is pure-Python multiple precision and its budget counts boxes, not seconds.
+``undecided`` (a proved or positive share is never overstated, an undecided one never understated).
+Deterministic: the prover is pure-Python multiple precision and its budget counts boxes, not seconds.
 """
 
 from __future__ import annotations
