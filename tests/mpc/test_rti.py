@@ -158,9 +158,15 @@ def test_rti_first_input_within_tolerance_of_converged_ipopt_on_sampled_states(e
 
 #: (case, terminal) where the RTI is NOT within 1 % of IPOPT (open, issue "MPC in real time"): with
 #: the quadratic terminal and the obstacle on the start-target line the RTI stalls in front of it
-#: (not reached, path 6.0 / 7.4 m against 14.4 m; closed by ``convexify = "reduced"``, ``rti_iterations = 2``).
+#: (not reached, path 6.0 / 7.4 m against 14.4 m; a stable fixed point, not a round-off tie: it stalls with the
+#: obstacle 1e-9 m off the line too, :func:`test_head_on_stall_is_structural_and_converged_ipopt_escapes_by_structure`).
+#: ``convexify = "reduced"``, ``rti_iterations = 2`` escapes it, but when depends on the size of the asymmetry it
+#: amplifies (round-off, or the obstacle ±1e-9 m off the line: t_reach 0.3–0.5 % or 1.9–2.1 % late, the conic and the
+#: direct HPIPM call alike), so that result is pinned only for the conic at the exact geometry.
 #: target-near with the BLF terminal (wandering at the target, path 17.5 against 15.1 m) is closed by
-#: ``linearisation = "residual"`` (both convexifications). The test fails when one of them changes, either way.
+#: ``linearisation = "residual"`` (both convexifications) with the conic; that result is round-off sensitive too
+#: (direct HPIPM call, x̃₀ eliminated: within 1 % at the exact geometry and with the obstacle −1e-9 m off, 1.8 %
+#: late at +1e-9; converged IPOPT itself moves 2.9 % at ±1e-6). The test fails when one of them changes, either way.
 KNOWN_GAPS = {("on-line", "quadratic"), ("facing-away", "quadratic"), ("target-near", "blf")}
 
 
@@ -190,7 +196,8 @@ def test_rti_closed_loop_within_one_percent_of_ipopt_in_the_committed_comparison
 def test_reduced_projection_with_a_second_qp_leaves_the_head_on_saddle():
     """on-line / quadratic (obstacle met head-on): the default RTI stops in front of it (:data:`KNOWN_GAPS`);
     with the reduced-Hessian projection and up to 2 QPs per update where it is indefinite, it goes round,
-    within 1 % of the committed converged IPOPT run."""
+    within 1 % of the committed converged IPOPT run (with the conic, at the exact geometry: the escape amplifies
+    round-off asymmetry, and with the obstacle 1e-9 m off the line it came 2.0 % late, see :data:`KNOWN_GAPS`)."""
     from wheelbot_cas.reporting import compare
 
     obj = json.loads((REPORTS / "compare.json").read_text())
@@ -204,6 +211,30 @@ def test_reduced_projection_with_a_second_qp_leaves_the_head_on_saddle():
     )
     r = closed_loop.simulate_mpc(parse_scenario(compare.scenario_data(case, ctrl)))
     assert _within(compare.result_metrics(case, ctrl, r), ref)
+
+
+@pytest.mark.parametrize("offset", [1e-9, -1e-9], ids=["plus", "minus"])
+def test_head_on_stall_is_structural_and_converged_ipopt_escapes_by_structure(offset):
+    """on-line / quadratic with the obstacle moved 1e-9 m off the start-target line (either side): the
+    asymmetry is then ~1e7× round-off, and still the default RTI (stage-wise convexification) stalls in
+    front of the obstacle — the per-stage modified Cholesky makes the saddle a minimum of every QP, so
+    the stall is a stable fixed point of the iteration, not a round-off tie. Converged IPOPT goes round
+    within 1 % of its committed (unmoved) row either way: its escape does not hang on round-off."""
+    import dataclasses
+
+    from wheelbot_cas.reporting import compare
+
+    obj = json.loads((REPORTS / "compare.json").read_text())
+    ref = next(r for r in obj["results"] if r["case"] == "on-line" and r["controller"] == "mpc-ipopt-quadratic")
+    base = next(c for c in compare.CASES if c.name == "on-line")
+    case = dataclasses.replace(base, obstacles=tuple((x + offset, y) for x, y in base.obstacles))
+    metrics = {}
+    for solver in ("rti", "ipopt"):
+        ctrl = compare.Controller(f"mpc-{solver}-quadratic", "mpc", solver, {"solver": solver, "codegen": "vm"})
+        r = closed_loop.simulate_mpc(parse_scenario(compare.scenario_data(case, ctrl)))
+        metrics[solver] = compare.result_metrics(case, ctrl, r)
+    assert not metrics["rti"]["reached"] and metrics["rti"]["path_length"] < 0.5 * ref["path_length"]
+    assert _within(metrics["ipopt"], ref), metrics["ipopt"]
 
 
 def test_extra_qps_only_in_the_preparation_and_only_where_the_reduced_hessian_is_indefinite():
