@@ -218,8 +218,9 @@ def test_head_on_stall_is_structural_and_converged_ipopt_escapes_by_structure(of
     """on-line / quadratic with the obstacle moved 1e-9 m off the start-target line (either side): the
     asymmetry is then ~1e7× round-off, and still the default RTI (stage-wise convexification) stalls in
     front of the obstacle — the per-stage modified Cholesky makes the saddle a minimum of every QP, so
-    the stall is a stable fixed point of the iteration, not a round-off tie. Converged IPOPT goes round
-    within 1 % of its committed (unmoved) row either way: its escape does not hang on round-off."""
+    the stall attracts the iteration, not a round-off tie (measured: it stalls at 1e-12 and 1e-9 off the
+    line and goes round at 1e-6, 1.0 % late). Converged IPOPT goes round within 1 % of its committed
+    (unmoved) row either way: its escape does not hang on round-off."""
     import dataclasses
 
     from wheelbot_cas.reporting import compare
