@@ -13,6 +13,11 @@ field of a results line says which selection ran (``whole`` or ``reduced``) and 
 object) is written first; and per layer the equivalents, the score without them and the whole sample's bounds
 (every mutant not judged counted as survived / as killed) are added.
 
+Session 9 (2026-12-24-s9.json): a tenth argument ``prefix`` counts, per layer, only the longest complete prefix of
+the layer's order (every mutant in it judged, or without a covering test): since the order is a seeded random
+permutation, that prefix is a uniform random sub-sample of the layer whatever the stop time; mutants judged beyond
+it are listed (``judged_beyond_prefix``) and not counted.
+
 ORDER: the judging order (one mutant a line); RESULTS: judge-2026-12-24-s7.sh's results.txt (name, exit code,
 seconds, load; a later line for the same name replaces an earlier one, e.g. a timeout judged again with a longer
 limit); UNCOVERED: JSON list of the sampled mutants whose function no selected test executes (coverage of the
@@ -64,7 +69,7 @@ def first_failure(log: Path | None) -> str | None:
 
 def main(
     order_path, results_path, uncovered_path, judgements_path, pop_before=None, pop_after=None, logs=None, new="",
-    header=None,
+    header=None, prefix="",
 ):  # fmt: skip
     order = [ln.strip() for ln in open(order_path) if ln.strip()]
     res, mode = {}, {}
@@ -91,8 +96,12 @@ def main(
         last = max((i for i, n in enumerate(names) if n in res), default=-1)
         if all(n in res or n in unc for n in names):  # the whole order was reached
             last = len(names) - 1
+        beyond = []
+        if prefix:  # the longest complete prefix of the layer's order
+            last = next((i for i, n in enumerate(names) if n not in res and n not in unc), len(names)) - 1
+            beyond = [n for n in names[last + 1 :] if n in res or n in unc]
         nocov = [n for n in names[: last + 1] if n in unc]
-        judged = {n: res[n] for n in names if n in res and n not in unc}
+        judged = {n: res[n] for n in names[: last + 1] if n in res and n not in unc}
         # exit 1: a test failed; 128 + signal (139 SIGSEGV, 134 SIGABRT): the test process crashed, also a kill
         k = [n for n, (rc, _) in judged.items() if rc in (1, 134, 139)]
         s = [n for n, (rc, _) in judged.items() if rc == 0]
@@ -115,7 +124,7 @@ def main(
             "no_covering_test": nocov,
             "timeout": to,
             "other": oth,
-            "not_judged": [n for n in names if n not in res and n not in nocov],
+            "not_judged": [n for n in names if n not in judged and n not in nocov],
             "no_covering_test_in_whole_sample": sum(n in unc for n in names),
             "score_before": before,
             "wilson95_before": ci(*before),
@@ -140,6 +149,8 @@ def main(
                 "whole_sample_not_judged_as_killed": [len(k) + not_judged, len(names) - len(eq_all)],
                 "wilson95_whole_sample_upper": ci(len(k) + not_judged, len(names) - len(eq_all)),
             })  # fmt: skip
+        if prefix:
+            out["layers"][layer]["judged_beyond_prefix"] = beyond
         if logs:
             first = {n: first_failure(find_log(logs, n)) for n in k}
             new_files = [f for f in new.split(",") if f]
@@ -165,4 +176,4 @@ def main(
 
 
 if __name__ == "__main__":
-    print(json.dumps(main(*sys.argv[1:10]), indent=1, ensure_ascii=False))
+    print(json.dumps(main(*sys.argv[1:11]), indent=1, ensure_ascii=False))
