@@ -31,7 +31,7 @@ import numpy as np
 
 from wheelbot_cas.config.scenario import Scenario, ScenarioError, ScenarioWarning
 from wheelbot_cas.graph.registry import LAW_SPECS
-from wheelbot_cas.sim.ensembles.basin import OUTCOMES, check_basin, default_extent, headings, stall_settings
+from wheelbot_cas.sim.ensembles.basin import OUTCOMES, check_basin, headings, stall_settings
 from wheelbot_cas.sim.ensembles.basin import BasinSettings as _Grid
 from wheelbot_cas.sim.ensembles.runner import (
     Block,
@@ -379,8 +379,3 @@ def pareto_front(t_reach, clearance, saturation) -> np.ndarray:
         if not dominated.any():
             front.append(int(i))
     return np.array(front, dtype=int)
-
-
-def default_sweep_extent(base: Scenario):
-    """The start family's rectangle: :func:`wheelbot_cas.sim.ensembles.basin.default_extent`."""
-    return default_extent(base)
