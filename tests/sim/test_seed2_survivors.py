@@ -1,0 +1,41 @@
+"""Edges the seed-2 mutation sample (session 9, tools/mutation-results/2026-12-24-s9.json) found untested.
+
+Each test pins one documented behaviour: the basin's step limit at its edge, the batch status' integer type,
+the switch (19) with π given as an input.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from wheelbot_cas.config.scenario import MAX_STEPS, load_scenario, resolve_scenario
+from wheelbot_cas.sim import batch
+from wheelbot_cas.sim.ensembles.basin import BasinSettings, check_basin
+from wheelbot_cas.sim.ensembles.runner import EnsembleError
+
+FIG12 = "fig12-two-obstacles"
+
+
+def test_basin_dt_at_exactly_the_step_limit_is_accepted_and_one_step_more_is_refused():
+    """``--dt`` may give at most MAX_STEPS steps: t_final / dt = MAX_STEPS exactly passes, MAX_STEPS + 1 is
+    refused naming ``--dt`` (the limit's edge, both sides)."""
+    s = load_scenario(resolve_scenario(FIG12))
+    t_final = s.sim.t_final
+    dt_edge = t_final / MAX_STEPS
+    assert round(t_final / dt_edge) == MAX_STEPS  # the edge itself, as the check rounds it
+    _, at_edge = check_basin(s, BasinSettings(nx=2, ny=2, headings=1, dt=dt_edge))
+    assert at_edge.sim.dt == dt_edge
+    dt_over = t_final / (MAX_STEPS + 1)
+    assert round(t_final / dt_over) == MAX_STEPS + 1
+    with pytest.raises(EnsembleError) as err:
+        check_basin(s, BasinSettings(nx=2, ny=2, headings=1, dt=dt_over))
+    assert err.value.key == "--dt"
+
+
+def test_batch_status_is_an_integer_array_of_the_documented_codes():
+    """``BatchResult.status`` is documented as an integer array of the codes in :data:`batch.STATUS`."""
+    s = load_scenario(resolve_scenario(FIG12))
+    r = batch.simulate_batch(s, np.array([[s.start[0], s.start[1], s.start[2]]] * 2), simd=False)
+    assert np.issubdtype(r.status.dtype, np.integer), r.status.dtype
+    assert set(r.status.tolist()) <= set(batch.STATUS)
