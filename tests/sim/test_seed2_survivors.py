@@ -1,7 +1,7 @@
 """Edges the seed-2 mutation sample (session 9, tools/mutation-results/2026-12-24-s9.json) found untested.
 
 Each test pins one documented behaviour: the basin's step limit at its edge, the batch status' integer type,
-the switch (19) with π given as an input.
+a sweep whose switch-order blocks hold one point each.
 """
 
 from __future__ import annotations
@@ -39,3 +39,17 @@ def test_batch_status_is_an_integer_array_of_the_documented_codes():
     r = batch.simulate_batch(s, np.array([[s.start[0], s.start[1], s.start[2]]] * 2), simd=False)
     assert np.issubdtype(r.status.dtype, np.integer), r.status.dtype
     assert set(r.status.tolist()) <= set(batch.STATUS)
+
+
+def test_a_sweep_over_the_switch_order_alone_runs_one_point_per_order_block():
+    """``n=1:2:2``: each switch order is a block of one point (one compiled law per order); every run of a
+    point is that point's scenario, the same as a sweep of that single point."""
+    from wheelbot_cas.sim.ensembles.sweep import SweepSettings, parse_param, run_sweep
+
+    s = load_scenario(resolve_scenario(FIG12))
+    both = run_sweep(s, SweepSettings(params=(parse_param("n=1:2:2"),), starts=(2, 1, 1), dt=0.25))
+    assert [int(p["n"]) for p in both.points] == [1, 2]
+    for i, n in enumerate((1, 2)):
+        alone = run_sweep(s, SweepSettings(params=(parse_param(f"n={n}:{n}:1"),), starts=(2, 1, 1), dt=0.25))
+        for k, v in alone.runs.items():
+            np.testing.assert_array_equal(both.runs[k][i], v[0], err_msg=k)
