@@ -298,16 +298,3 @@ def test_point_dict_rounds_to_8_digits_and_zeroes_only_below_1e_9():
     dom = checkers.Domain("four", (("a", -1.0, 1.0), ("b", -1.0, 1.0), ("c", -1.0, 1.0), ("d", -1.0, 1.0)), dict)
     shown = checkers._point_dict(dom, [1e-9, -1e-9, 9.99e-10, 0.123456789])
     assert shown == {"a": 1e-9, "b": -1e-9, "c": 0.0, "d": 0.12345679}
-
-
-def test_vdot_map_fractions_are_floored_to_6_significant_digits():
-    """The V̇ map's volume fractions are exact rationals shown floored (never above the certified value)."""
-    from fractions import Fraction
-
-    from wheelbot_cas.verify import vdot_map
-
-    assert vdot_map._floor6(Fraction(0)) == 0.0
-    assert vdot_map._floor6(Fraction(2, 3)) == 0.666666  # 0.6666666… floored, not rounded up to 0.666667
-    assert vdot_map._floor6(Fraction(1)) == 1.0
-    assert vdot_map._floor6(Fraction(123456789, 10**12)) == 0.000123456
-    assert vdot_map._floor6(Fraction(999999999, 10**9)) == 0.999999

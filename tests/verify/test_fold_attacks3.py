@@ -90,14 +90,3 @@ def test_an_undecided_volume_is_not_understated(v):
     shown = checkers._volume(v)
     assert Fraction(repr(shown)) >= v, (shown, float(v))
     assert Fraction(repr(shown)) <= v * Fraction(101, 100) or v < Fraction(1, 2**1000)  # still 3 digits, not 1
-
-
-def test_the_vdot_maps_undecided_fraction_is_rounded_up():
-    """The certified V̇ map printed its undecided volume rounded *down* (0.2568359375 of the box as 0.256835). Ground
-    truth: exact Fractions; proved stays rounded down."""
-    from wheelbot_cas.verify import vdot_map
-
-    undecided = Fraction(2568359375, 10**10)
-    assert Fraction(repr(vdot_map._ceil6(undecided))) >= undecided
-    assert vdot_map._ceil6(undecided) == 0.256836
-    assert Fraction(repr(vdot_map._floor6(Fraction(2431640625, 10**10)))) <= Fraction(2431640625, 10**10)

@@ -15,16 +15,6 @@ from mpmath import mpf
 from wheelbot_cas.verify import vdot_map
 
 
-def test_floor6_rounds_down_to_six_significant_digits():
-    assert vdot_map._floor6(Fraction(0)) == 0.0
-    assert vdot_map._floor6(Fraction(1, 3)) == 0.333333
-    assert vdot_map._floor6(Fraction(2, 3)) == 0.666666  # down, not to nearest (0.666667)
-    assert vdot_map._floor6(Fraction(1)) == 1.0
-    assert vdot_map._floor6(Fraction(999_999_9, 10**7)) == 0.999999
-    assert vdot_map._floor6(Fraction(123_456_789, 10**12)) == 0.000123456
-    assert vdot_map._floor6(Fraction(5, 4)) == 1.25
-
-
 def _raw(x):
     return mpf(float(x))._mpf_
 
@@ -72,7 +62,7 @@ def test_maps_per_order_with_progress_lines(maps):
         )
 
 
-def test_cells_tile_the_box_and_fractions_are_floored(maps):
+def test_cells_tile_the_box_and_fractions_are_rounded_outward(maps):
     out, _ = maps
     for m in out:
         assert m["prover"]["boxes"] <= 120 and m["prover"]["budget"]["max_boxes"] == 120
@@ -89,8 +79,11 @@ def test_cells_tile_the_box_and_fractions_are_floored(maps):
             vol[c[6]] += v
         assert sum(vol.values()) == pytest.approx(1, abs=1e-12)
         for s in vdot_map.STATUSES:
-            assert m["fractions"][s] <= float(vol[s]) * (1 + 1e-15)
-            assert float(vol[s]) - m["fractions"][s] <= 1e-6 * max(float(vol[s]), 1e-300) + 1e-300
+            shown = Fraction(repr(m["fractions"][s]))  # the decimal the file shows
+            if s == "undecided":  # rounded up: the undecided volume is not understated
+                assert vol[s] <= shown <= vol[s] * (1 + Fraction(1, 10**5))
+            else:  # rounded down: a proved or certified-positive volume is not overstated
+                assert vol[s] * (1 - Fraction(1, 10**5)) <= shown <= vol[s]
         keys = [(c[4], c[2], c[0], c[5], c[3], c[1]) for c in cells]
         assert keys == sorted(keys)
         for c in cells:
@@ -98,3 +91,21 @@ def test_cells_tile_the_box_and_fractions_are_floored(maps):
                 assert abs((c[4] + c[5]) / 2) > math.pi / 2
         assert m["vdot"].startswith("dV/dt of the BLF (21) along the law (22)")
         assert m["domain"] == vdot_map._domain(m["n"]).describe()
+
+
+def test_each_fraction_is_rounded_towards_its_safe_side(monkeypatch):
+    """Proved and positive volumes are shown rounded down, the undecided volume up (found in review: the undecided
+    one was rounded down too). Every cell is given a volume of 1/3 of the box, so each status' exact volume is
+    (its cells)/3, whose decimal never ends: the direction shows in the 6th digit."""
+    monkeypatch.setattr(vdot_map, "_volume", lambda cell, root: Fraction(1, 3))
+    m = vdot_map.vdot_map(1, max_boxes=60)
+    for s in vdot_map.STATUSES:
+        exact = Fraction(m["counts"][s], 3)
+        shown = Fraction(repr(m["fractions"][s]))
+        if m["counts"][s] % 3 == 0:
+            assert shown == exact
+        elif s == "undecided":
+            assert exact < shown <= exact * (1 + Fraction(1, 10**5))
+        else:
+            assert exact * (1 - Fraction(1, 10**5)) <= shown < exact
+    assert m["counts"]["positive"] % 3 and m["counts"]["undecided"] % 3  # both directions are exercised

@@ -45,12 +45,23 @@ __all__ = [
     "enclose_arb",
     "to_fraction",
     "runner",
+    "MAX_FRACTION_BITS",
+    "TooLargeForFraction",
 ]
 
 #: bits of arb's working precision in the replay (the mpmath prover uses 100)
 ARB_PREC = 128
 #: the value of an operation that may be undefined (or infinite) somewhere on its box
 UNDEFINED = None
+#: the largest binary exponent (in magnitude) :func:`to_fraction` turns into a Fraction: a double's is at most
+#: 1074; an exact arb as large as exp(1e10) (exponent ≈ 1.4e10) would take hours and gigabytes to build
+MAX_FRACTION_BITS = 1 << 16
+
+
+class TooLargeForFraction(ValueError):
+    """An exact arb number whose exponent exceeds :data:`MAX_FRACTION_BITS` (the caller leaves its question
+    undecided)."""
+
 
 _ZERO, _ONE, _MONE = arb(0), arb(1), arb(-1)
 _I0, _I1, _I01 = (_ZERO, _ZERO), (_ONE, _ONE), (_ZERO, _ONE)
@@ -105,8 +116,18 @@ def _hull(balls):
 
 
 def to_fraction(x: arb):
-    """The exact rational value of an exact arb number."""
+    """The exact rational value of an exact arb number.
+
+    Raises
+    ------
+    TooLargeForFraction
+        When the number's binary exponent, or its mantissa's length, exceeds :data:`MAX_FRACTION_BITS` (found in
+        review: building the Fraction of exp(1e10) made a replay hang).
+    """
     m, e = x.man_exp()
+    if abs(int(e)) > MAX_FRACTION_BITS or int(m).bit_length() > MAX_FRACTION_BITS:
+        size = int(e) + int(m).bit_length()
+        raise TooLargeForFraction(f"an exact number of about 2^{size} is too large to read as a fraction")
     return Fraction(int(m)) * (Fraction(2) ** int(e))
 
 

@@ -30,6 +30,7 @@ import casadi as ca
 from mpmath import libmp
 from mpmath.libmp import libmpi
 
+from wheelbot_cas.base.directed import round_down
 from wheelbot_cas.tape import interpreter
 
 __all__ = [
@@ -611,15 +612,6 @@ def _to_float(v, rnd):
     return f
 
 
-def _floor6(x: Fraction) -> float:
-    """``x`` rounded down to 6 significant digits (a rounded lower bound stays a lower bound)."""
-    if x == 0:
-        return 0.0
-    e = math.floor(math.log10(abs(float(x)))) - 5
-    q = Fraction(10) ** e
-    return float(math.floor(x / q) * q)
-
-
 def _excluded(domain) -> str:
     """What the domain excludes, as its description states it (the text after "Excluded:")."""
     text = domain.description or ""
@@ -917,8 +909,8 @@ def prove_inequality(
         "boxes": n_eval,
         "proved_boxes": n_proved,
         "monotone_faces": n_faces,
-        "proved_volume_fraction": _floor6(proved_vol),
-        "min_margin_lower_bound": None if margin is None else _floor6(Fraction(_to_float(margin, _FLOOR))),
+        "proved_volume_fraction": round_down(proved_vol, 6),
+        "min_margin_lower_bound": None if margin is None else round_down(_to_float(margin, _FLOOR), 6),
         "unresolved_boxes": len(queue) + undecided,
         "violated_boxes": n_violated,
         "tape_instructions": n_ins,

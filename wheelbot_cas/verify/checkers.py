@@ -39,6 +39,7 @@ import numpy as np
 import sympy
 
 from wheelbot_cas.base import stable
+from wheelbot_cas.base.directed import round_up
 from wheelbot_cas.tape import branches, interpreter, intervals
 
 VERDICTS = ("proved", "holds-numerically", "refuted", "inconclusive")
@@ -364,7 +365,12 @@ def _exact_fraction_bounds(v) -> tuple | None:
         from wheelbot_cas.tape import arb_intervals
 
         ball = arb_intervals.arb_enclosure(v.exact)
-        return None if ball is arb_intervals.UNDEFINED else tuple(arb_intervals.to_fraction(b) for b in ball)
+        if ball is arb_intervals.UNDEFINED:
+            return None
+        try:
+            return tuple(arb_intervals.to_fraction(b) for b in ball)
+        except arb_intervals.TooLargeForFraction:
+            return None
     v = float(v)
     return (Fraction(v), Fraction(v)) if math.isfinite(v) else None
 
@@ -682,22 +688,10 @@ def _combinations(outs, ops):
 def _volume(v) -> float:
     """A volume fraction for the evidence, rounded up to 3 significant digits (an undecided volume is not understated).
 
-    Exact: ``v`` (a Fraction or a float) is rounded up in rational arithmetic (found in review: the former
-    ``f"{v * (1 + 1e-9):.3g}"`` rounded to nearest, so an undecided third of the box was shown as 0.333). The
-    double of the rounded decimal is the shortest text of it (what the JSON shows), and it is ≥ ``v`` when ``v``
-    is a double (rounding to nearest is monotone).
+    Exact (:func:`wheelbot_cas.base.directed.round_up`): found in review, the former ``f"{v * (1 + 1e-9):.3g}"``
+    rounded to nearest, so an undecided third of the box was shown as 0.333. A positive volume is never shown as 0.
     """
-    q = Fraction(v)
-    if q <= 0:
-        return 0.0 if q == 0 else -_volume(-q)
-    e = math.floor((q.numerator.bit_length() - q.denominator.bit_length()) * math.log10(2)) - 2  # then corrected
-    while q >= Fraction(10) ** (e + 3):
-        e += 1
-    while q < Fraction(10) ** (e + 2):
-        e -= 1
-    step = Fraction(10) ** e
-    r = float(f"{float(math.ceil(q / step) * step):.3g}")
-    return r if r > 0 else math.ulp(0.0)  # below the doubles: the least positive one, never 0
+    return round_up(Fraction(v), 3)
 
 
 def _boundary_points(F: ca.Function, domain: Domain, box, outs, ops, sym, dps) -> list:
@@ -1957,6 +1951,8 @@ class UnsettledBranch(ValueError):
 SIGN_ORDERS = 8
 #: bits of the arb enclosures that decide the sign of an exact number (the last one also bounds an undecided one)
 SIGN_PRECS = (128, 1024)
+#: integers a floor's enclosure may span at a breakpoint before its value is left undecided (each is a sign test)
+MAX_FLOOR_CANDIDATES = 64
 #: functions analytic on the whole real line (a branch built of them and + − × needs no domain check)
 _ENTIRE = (sympy.exp, sympy.sin, sympy.cos, sympy.atan, sympy.sinh, sympy.cosh, sympy.tanh, sympy.asinh, sympy.erf)
 
@@ -2006,7 +2002,10 @@ def _number_sign(c) -> tuple:
     zero, how = is_zero(c)
     if zero:
         return 0, how, None
-    bound = max(abs(arb_intervals.to_fraction(enc[0])), abs(arb_intervals.to_fraction(enc[1])))
+    try:
+        bound = max(abs(arb_intervals.to_fraction(enc[0])), abs(arb_intervals.to_fraction(enc[1])))
+    except arb_intervals.TooLargeForFraction:
+        bound = None
     return None, f"{_short(c)}: its enclosure at {SIGN_PRECS[-1]} bits holds 0 and sympy does not show it is 0", bound
 
 
@@ -2146,8 +2145,13 @@ class _OneSidedArithmetic:
         enc = arb_intervals.arb_enclosure(sympy.sympify(a).xreplace({self.x: self.b}))
         if enc is arb_intervals.UNDEFINED:
             raise UnsettledBranch(f"floor of {_short(a)}: no enclosure at the breakpoint")
-        k0 = math.floor(arb_intervals.to_fraction(enc[0]))
-        for k in range(k0 - 1, math.ceil(arb_intervals.to_fraction(enc[1])) + 1):
+        try:
+            k0, k1 = math.floor(arb_intervals.to_fraction(enc[0])), math.ceil(arb_intervals.to_fraction(enc[1]))
+        except arb_intervals.TooLargeForFraction as exc:
+            raise UnsettledBranch(f"floor of {_short(a)}: {exc}") from None
+        if k1 - k0 > MAX_FLOOR_CANDIDATES:
+            raise UnsettledBranch(f"floor of {_short(a)}: its enclosure spans {k1 - k0} integers")
+        for k in range(k0 - 1, k1 + 1):
             if self.sign(a - k, "floor") >= 0 and self.sign(a - k - 1, "floor") < 0:
                 return sympy.Integer(k)
         raise UnsettledBranch(f"floor of {_short(a)}: no integer settled on the side of the breakpoint")

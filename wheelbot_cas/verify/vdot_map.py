@@ -26,6 +26,7 @@ from fractions import Fraction
 
 from mpmath import libmp
 
+from wheelbot_cas.base.directed import round_down, round_up
 from wheelbot_cas.tape import intervals
 from wheelbot_cas.verify import certificates, checkers, claims
 from wheelbot_cas.verify.claims import common
@@ -79,25 +80,6 @@ def _volume(cell, root) -> Fraction:
     return v
 
 
-def _floor6(x: Fraction) -> float:
-    """``x`` rounded down to 6 significant digits (a proved or certified-positive volume is not overstated)."""
-    return _round6(x, math.floor)
-
-
-def _ceil6(x: Fraction) -> float:
-    """``x`` rounded up to 6 significant digits: the undecided volume is not understated (found in review: it was
-    rounded down too, 0.2568359375 of the box shown as 0.256835)."""
-    return _round6(x, math.ceil)
-
-
-def _round6(x: Fraction, rnd) -> float:
-    if x == 0:
-        return 0.0
-    e = math.floor(math.log10(float(x))) - 5
-    q = Fraction(10) ** e
-    return float(rnd(x / q) * q)
-
-
 def vdot_map(n: int, max_boxes: int = MAX_BOXES) -> dict:
     """The certified map for switch order ``n``: cells (x_lo, x_hi, y_lo, y_hi, e_lo, e_hi, status) and fractions."""
     dom = _domain(n)
@@ -123,7 +105,7 @@ def vdot_map(n: int, max_boxes: int = MAX_BOXES) -> dict:
         "domain": dom.describe(),
         "vdot": "dV/dt of the BLF (21) along the law (22), from the graph (claims.vdot_law)",
         "prover": {k: ev[k] for k in ("method", "boxes", "budget")},
-        "fractions": {s: (_ceil6 if s == "undecided" else _floor6)(vol[s]) for s in STATUSES},
+        "fractions": {s: (round_up if s == "undecided" else round_down)(vol[s], 6) for s in STATUSES},
         "counts": {s: sum(c[6] == s for c in cells) for s in STATUSES},
         "cells": cells,
     }
