@@ -385,3 +385,78 @@ def test_sweep_starts_put_the_scenarios_start_first_and_leave_out_starts_near_ob
     st2 = dataclasses.replace(st, starts=(3, 3, 2))
     S = sweep_starts(one, st2, 1.0)
     assert S.tolist() == start + corners + [[c[0], c[1], math.pi] for c in corners]
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# the memory estimate (BYTES_BASE + runs (BYTES_PER_RUN + per-run extra), refused above 3/4 of the machine's)
+
+
+def _at_the_edge(monkeypatch, runs: int, extra: int = 0) -> int:
+    """Set BYTES_BASE so that the estimate for ``runs`` is 3 · 2**28 = 3/4 of 2**30 exactly; the machine: 2**30."""
+    from wheelbot_cas.sim.ensembles import runner
+
+    need = 3 * 2**28
+    monkeypatch.setattr(runner, "BYTES_BASE", need - runs * (runner.BYTES_PER_RUN + extra))
+    monkeypatch.setattr(runner, "machine_memory", lambda: 2**30)
+    return need
+
+
+def test_check_memory_allows_exactly_three_quarters_and_refuses_above(monkeypatch):
+    from wheelbot_cas.sim.ensembles import runner
+
+    need = _at_the_edge(monkeypatch, 10, 8)
+    assert runner.check_memory("--x", 10, per_run_extra=8) == need
+    monkeypatch.setattr(runner, "machine_memory", lambda: 2**30 - 4)  # 3/4 of it: need - 3
+    e = _refusal(runner.check_memory, "--x", 10, per_run_extra=8)
+    msg = (f"asks for 10 closed-loop runs: about {need / 2**30:.3g} GiB of memory, more than 3/4 of this machine's "
+           f"{(2**30 - 4) / 2**30:.3g} GiB (nothing run, nothing written)")  # fmt: skip
+    assert (e.key, e.condition) == ("--x", msg)
+    e = _refusal(runner.check_memory, "--y", 12_345, per_run_extra=8)
+    assert e.key == "--y" and e.condition.startswith("asks for 12,345 closed-loop runs: about ")
+
+
+def test_machine_memory_is_the_physical_memory():
+    import os
+
+    from wheelbot_cas.sim.ensembles import runner
+
+    assert runner.machine_memory() == os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+
+
+def test_basin_memory_estimate_counts_grid_times_headings_runs(monkeypatch, fig12):
+    st = BasinSettings(nx=2, ny=3, headings=2)  # 12 runs
+    _at_the_edge(monkeypatch, 12)
+    check_basin(fig12, st)
+    _at_the_edge(monkeypatch, 11)  # one run fewer fits exactly: 12 is above
+    e = _refusal(check_basin, fig12, st)
+    assert e.key == "--grid" and e.condition.startswith("asks for 12 closed-loop runs")
+
+
+def test_sweep_memory_estimate_counts_each_points_starts_plus_its_own_start(monkeypatch, fig12):
+    from wheelbot_cas.sim.problem import build_problem
+
+    n_p = build_problem(fig12).param_vector().size
+    st = _sweep("K1=1:2:2", "Ks=1:3:3", starts=(2, 3, 1))  # 6 points x (2 * 3 * 1 + 1) = 42 runs
+    _at_the_edge(monkeypatch, 42, 8 * n_p)
+    check_sweep(fig12, st)
+    _at_the_edge(monkeypatch, 41, 8 * n_p)
+    e = _refusal(check_sweep, fig12, st)
+    assert e.key == "--param" and e.condition.startswith("asks for 42 closed-loop runs")
+    _at_the_edge(monkeypatch, 42, 8 * n_p - 1)  # the per-run parameter row (8 bytes per parameter) counts
+    e = _refusal(check_sweep, fig12, st)
+    assert e.key == "--param"
+
+
+def test_simd_is_refused_for_a_scenario_with_a_plant_and_not_checked_without_simd(fig12):
+    from wheelbot_cas.config.plant import PlantSettings
+    from wheelbot_cas.sim.ensembles.runner import check_simd
+
+    plant = dataclasses.replace(fig12, plant=PlantSettings(saturate=True))
+    assert check_simd([plant], False) is None
+    e = _refusal(check_simd, [fig12, plant], True)
+    msg = "scenario 'fig12-two-obstacles' has a [plant]: a plant runs on the scalar driver only (run without --simd)"
+    assert (e.key, e.condition) == ("--simd", msg)
+    e = _refusal(check_basin, plant, BasinSettings(nx=1, ny=1, headings=1, single=True))
+    assert (e.key, e.condition) == ("--simd", msg)
+    e = _refusal(check_sweep, plant, _sweep("K1=1:2:2", single=True))
+    assert (e.key, e.condition) == ("--simd", msg)
