@@ -460,3 +460,93 @@ def test_simd_is_refused_for_a_scenario_with_a_plant_and_not_checked_without_sim
     assert (e.key, e.condition) == ("--simd", msg)
     e = _refusal(check_sweep, plant, _sweep("K1=1:2:2", single=True))
     assert (e.key, e.condition) == ("--simd", msg)
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# critical points on a crafted potential with hand-known critical points
+
+
+def _toy_problem(V_of, centre=(0.0, 0.5)):
+    """A Problem whose law outputs V(q − c) and its gradient, c a parameter input (so P reaches every seed)."""
+    import casadi as ca
+
+    from wheelbot_cas.sim.problem import Problem
+
+    q, c = ca.SX.sym("q", 3), ca.SX.sym("c", 2)
+    V = V_of(q[0] - c[0], q[1] - c[1])
+    law = ca.Function("toy", [q, c], [V, ca.gradient(V, q[:2])], ["q", "c"], ["V", "grad_V"])
+    return Problem(SimpleNamespace(law="toy"), law, {"c": np.array(centre)}, 0)
+
+
+def _double_well(x, y):
+    # (x^2 - 1)^2 + 2 y^2: minima at x = ±1 (V 0, Hessian diag(8, 4): det 32, trace 12), a saddle at x = 0
+    # (V 1, Hessian diag(-4, 4): det -16, trace 0); here shifted by c = (0, 0.5)
+    return (x**2 - 1) ** 2 + 2 * y**2
+
+
+def test_critical_points_of_a_double_well_by_hand():
+    from wheelbot_cas.sim.ensembles.critical import critical_points
+
+    pts = critical_points(_toy_problem(_double_well), (-2.0, 2.0, -2.0, 2.0), seeds=8, iterations=60)
+    # one row of merge cells (y = 0.5): ordered by x
+    assert [p.kind for p in pts] == ["minimum", "saddle", "minimum"]
+    want = [(-1.0, 0.0, 32.0, 12.0), (0.0, 1.0, -16.0, 0.0), (1.0, 0.0, 32.0, 12.0)]
+    for p, (x, V, det, tr) in zip(pts, want, strict=True):
+        assert p.x == pytest.approx(x, abs=1e-12) and p.y == pytest.approx(0.5, abs=1e-12)
+        assert p.V == pytest.approx(V, abs=1e-12)
+        assert p.det == pytest.approx(det, rel=1e-9) and p.trace == pytest.approx(tr, abs=1e-9)
+        assert 0.0 <= p.grad_norm <= 1e-9
+        assert p.as_dict() == {"x": p.x, "y": p.y, "kind": p.kind, "V": p.V, "grad_norm": p.grad_norm, "det": p.det,
+                               "trace": p.trace}  # fmt: skip
+        assert all(type(v) is float for k, v in p.as_dict().items() if k != "kind")
+
+
+def test_critical_points_maximum_and_the_extent_edge_inclusive():
+    from wheelbot_cas.sim.ensembles.critical import critical_points
+
+    # -((x - 1)^2 + 3 (y - 0.5)^2): a maximum at c = (1, 0.5), Hessian diag(-2, -6): det 12, trace -8
+    pb = _toy_problem(lambda x, y: -(x**2 + 3 * y**2), centre=(1.0, 0.5))
+    (p,) = critical_points(pb, (-3.0, 3.0, -3.0, 3.0), seeds=4)
+    assert (p.kind, p.x, p.y) == ("maximum", 1.0, 0.5)  # Newton on a quadratic lands on it exactly
+    assert p.det == 12.0 and p.trace == -8.0 and p.V == 0.0 and p.grad_norm == 0.0
+    # the extent's edges belong to it: x = 1 = xmax, y = 0.5 = ymin
+    assert len(critical_points(pb, (-3.0, 1.0, 0.5, 3.0), seeds=4)) == 1
+    assert len(critical_points(pb, (1.0, 3.0, -3.0, 0.5), seeds=4)) == 1
+    assert critical_points(pb, (-3.0, np.nextafter(1.0, 0.0), -3.0, 3.0), seeds=4) == []
+    assert critical_points(pb, (-3.0, 3.0, np.nextafter(0.5, 1.0), 3.0), seeds=4) == []
+    assert critical_points(pb, (np.nextafter(1.0, 2.0), 3.0, -3.0, 3.0), seeds=4) == []
+    assert critical_points(pb, (-3.0, 3.0, -3.0, np.nextafter(0.5, 0.0)), seeds=4) == []
+
+
+def test_critical_points_of_a_degenerate_potential_stay_at_their_seeds():
+    from wheelbot_cas.sim.ensembles.critical import critical_points, newton_step
+
+    pb = _toy_problem(lambda x, y: x**2, centre=(0.0, 0.0))  # Hessian diag(2, 0): singular everywhere
+    step = newton_step(pb.law)
+    q_next, g = step(np.array([0.3, 0.7]), pb.param_vector())
+    assert np.array(q_next).ravel().tolist() == [0.3, 0.7] and float(g) == 0.6  # no move; |grad| = |2 x|
+    pts = critical_points(pb, (-1.0, 1.0, -1.0, 1.0), seeds=3)  # seeds on x = 0 have grad 0: three points
+    assert [(p.x, p.y, p.kind, p.det) for p in pts] == [(0.0, -1.0, "degenerate", 0.0), (0.0, 0.0, "degenerate", 0.0),
+                                                        (0.0, 1.0, "degenerate", 0.0)]  # fmt: skip
+
+
+def test_newton_step_is_damped_to_max_step():
+    from wheelbot_cas.sim.ensembles.critical import newton_step
+
+    pb = _toy_problem(lambda x, y: x**2 + y**2, centre=(10.0, 0.0))  # the full Newton step from 0 is (10, 0)
+    p = pb.param_vector()
+    q, g = newton_step(pb.law)(np.array([0.0, 0.0]), p)
+    assert np.array(q).ravel().tolist() == pytest.approx([0.5, 0.0], abs=1e-15) and float(g) == 20.0
+    q, _ = newton_step(pb.law, 2.0)(np.array([0.0, 0.0]), p)
+    assert np.array(q).ravel().tolist() == pytest.approx([2.0, 0.0], abs=1e-15)
+    q, _ = newton_step(pb.law)(np.array([9.75, 0.0]), p)  # within max_step: the whole step
+    assert np.array(q).ravel().tolist() == [10.0, 0.0]
+
+
+def test_critical_points_need_a_potential():
+    from wheelbot_cas.sim.ensembles.critical import critical_points
+    from wheelbot_cas.sim.problem import build_problem
+
+    with pytest.raises(ValueError) as err:
+        critical_points(build_problem(_scenario("fig06-start1")), (0.0, 1.0, 0.0, 1.0))
+    assert str(err.value) == "law 'positioning' has no potential (no grad_V output)"
