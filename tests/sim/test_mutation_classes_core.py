@@ -403,3 +403,61 @@ def test_plant_model_of_a_scenario_and_of_a_zero_order_hold_controller():
     noisy = _short(plant=PlantSettings(sigma_x=0.01))
     assert plant_model(noisy, 0).sampled is True and plant_model(noisy, 0).noise_axes == (True, False, False)
     assert plant_model(noisy, 0, zoh=True).sampled is False  # no delay: the held input goes straight in
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# the RK4 step and the batch engine's step Functions
+
+
+def test_rk4_step_of_a_linear_ode_is_the_fourth_order_taylor_polynomial():
+    x, p = ca.SX.sym("x"), ca.SX.sym("p")
+    f = ca.Function("f", [x, p], [p * x])
+    step = integrator.rk4(f, "step")
+    assert step.name() == "step" and step.name_in() == ["x", "p", "dt"]
+    # x' = p x: one RK4 step multiplies by 1 + hp + (hp)^2/2 + (hp)^3/6 + (hp)^4/24; hp = 1/2: 633/384
+    assert float(step(1.0, 1.0, 0.5)) == pytest.approx(633 / 384, rel=4e-16)
+    assert float(step(2.0, 0.5, 1.0)) == pytest.approx(2 * 633 / 384, rel=4e-16)  # the same hp: p reaches every stage
+
+
+def test_rk4_step_of_a_nonlinear_ode_by_its_stages():
+    x, p = ca.SX.sym("x"), ca.SX.sym("p")
+    step = integrator.rk4(ca.Function("f", [x, p], [p * x**2]), "step")
+    # x' = 2 x^2 from x = 1, h = 1/4: the classic stages, worked out
+    h, k1 = 0.25, 2.0
+    k2 = 2 * (1 + h / 2 * k1) ** 2
+    k3 = 2 * (1 + h / 2 * k2) ** 2
+    k4 = 2 * (1 + h * k3) ** 2
+    assert float(step(1.0, 2.0, h)) == pytest.approx(1 + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4), rel=1e-15)
+
+
+def test_batch_step_function_is_the_rk4_step_and_the_laws_inputs_at_x():
+    from wheelbot_cas.sim.batch import step_function
+
+    pr = build_problem(_short())
+    f = step_function(pr.law)
+    assert f.name() == "wb_batch_step" and f.name_in() == ["x", "p", "dt"] and step_function(pr.law, "n").name() == "n"
+    x = np.array([0.3, -0.2, 1.0, 0.05])
+    p = pr.param_vector()
+    x_next, u, w = f(x, p, 0.25)
+    np.testing.assert_array_equal(np.array(x_next).ravel(), np.array(integrator.rk4_step(pr.law)(x, p, 0.25)).ravel())
+    res = pr.law.call({"q": x[:3], "z": x[3:], **pr.params})
+    assert (float(u), float(w)) == (float(res["u"]), float(res["omega"]))
+    vil = build_problem(_short("extra-villela"))  # no controller state
+    g = step_function(vil.law)
+    xv = np.array([0.3, -0.2, 1.0])
+    _, u, w = g(xv, vil.param_vector(), 0.25)
+    res = vil.law.call({"q": xv, **vil.params})
+    assert (float(u), float(w)) == (float(res["u"]), float(res["omega"]))
+
+
+def test_batch_plant_step_function_is_the_plant_step_renamed():
+    from wheelbot_cas.sim.batch import plant_step_function
+    from wheelbot_cas.sim.plant_graph import STEP_OUTPUTS, plant_step
+
+    pr = build_problem(_short(plant=PlantSettings(saturate=True, delay_steps=1)))
+    f, ref = plant_step_function(pr.law, pr.plant), plant_step(pr.law, pr.plant)
+    assert f.name() == "wb_batch_step" and f.name_in() == ref.name_in() and f.name_out() == list(STEP_OUTPUTS)
+    x = np.linspace(0.1, 0.9, pr.nx)
+    args = (x, pr.param_vector(), 0.25, np.array([0.0, 0.0, 0.0]))
+    for a, b in zip(f(*args), ref(*args), strict=True):
+        np.testing.assert_array_equal(np.array(a), np.array(b))
