@@ -249,6 +249,10 @@ def test_check_basin_dt_bounds_and_messages(fig12):
         assert (e.key, e.condition) == ("--dt", f"must be in (0, sim.t_final = 400), got {dt!r}")
     e = _refusal(check_basin, fig12, dataclasses.replace(base, dt=t_final / (MAX_STEPS + 1)))
     assert (e.key, e.condition) == ("--dt", "gives more than 1e+07 steps")
+    # a subnormal step: t_final / dt overflows to inf (was an OverflowError from round(inf), not the option's error)
+    for tiny in (5e-324, 1e-310):
+        e = _refusal(check_basin, fig12, dataclasses.replace(base, dt=tiny))
+        assert (e.key, e.condition) == ("--dt", "gives more than 1e+07 steps")
     # an integer step just inside (0, t_final) is taken, as a float; the rest of the scenario unchanged
     _, s = check_basin(fig12, dataclasses.replace(base, dt=399))
     assert type(s.sim.dt) is float and s.sim.dt == 399.0 and s.sim.steps == 1

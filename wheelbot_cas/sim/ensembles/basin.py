@@ -166,7 +166,8 @@ def check_basin(scenario: Scenario, settings: BasinSettings) -> tuple[BasinSetti
         dt = settings.dt
         if not (isinstance(dt, int | float) and math.isfinite(dt) and 0 < dt < s.sim.t_final):
             raise EnsembleError("--dt", f"must be in (0, sim.t_final = {s.sim.t_final:g}), got {dt!r}")
-        if round(s.sim.t_final / dt) > MAX_STEPS:
+        ratio = s.sim.t_final / dt
+        if not math.isfinite(ratio) or round(ratio) > MAX_STEPS:  # inf: a subnormal dt (round would overflow)
             raise EnsembleError("--dt", f"gives more than {MAX_STEPS:.0e} steps")
         try:
             s = dataclasses.replace(s, sim=Sim(s.sim.t_final, float(dt), s.sim.tol))
