@@ -173,3 +173,67 @@ def test_plant_batch_metrics_are_the_single_runs():
               "omega_saturated_time", "omega_saturated_fraction"):  # fmt: skip
         assert r.metrics[k][0] == ref[k], k
     assert r.metrics["steps"][0] == 4
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# batch_sources: the driver's defines against the documented parameter layout
+
+
+def _defines(text: str) -> dict[str, str]:
+    out = {}
+    for line in text.splitlines():
+        if line.startswith("#define "):
+            _, name, *value = line.split(maxsplit=2)
+            out.setdefault(name, value[0] if value else "")
+    return out
+
+
+def test_skip_driver_defines_point_at_chi_a_and_u_max_in_the_parameter_vector():
+    s = _short("fig12-two-obstacles")  # m = 2 obstacles
+    pr = build_problem(s)
+    files = batch.batch_sources(pr.law, True, False, pr.spec, 1)
+    assert {"wheelbot_real.h", "wb_batch.c", "wb_batch_step.h"} <= set(files)
+    c = files["wb_batch.c"]
+    d = _defines(c)
+    # layout target(2), obstacles(2m), beta(m), delta(m), then chi_a, chi_b, K1, Ks, u_max
+    assert (d["NX"], d["WB_SKIP"], d["WB_PLANT"], d["WB_M"], d["WB_NTAIL"]) == ("3", "1", "0", "2", "5")
+    assert (d["WB_IDX_CHI_A"], d["WB_IDX_U_MAX"]) == ("10", "14")
+    p = pr.param_vector()
+    assert p[10] == s.field.chi_a and p[14] == s.robot.u_max  # the indices name what they say
+    assert "wb_steps[WB_M + 1] = { wb_batch_step_k0, wb_batch_step_k1, wb_batch_step_k2 };" in c
+    assert '#include "wb_batch_step.h"' in c and c.endswith(batch.BATCH_RUN_C)
+    assert batch.PACK_SELECTED_C in c
+    # without the skip: one step of the law, no table
+    d0 = _defines(batch.batch_sources(pr.law, False, False, pr.spec, 1)["wb_batch.c"])
+    assert (d0["WB_SKIP"], d0["WB_M"], d0["WB_NTAIL"], d0["WB_IDX_CHI_A"], d0["WB_IDX_U_MAX"]) == ("0",) * 5
+    assert batch.batch_sources(pr.law, True, False, None, 1)["wb_batch.c"].count("wb_steps[WB_M + 1] = {  };") == 1
+
+
+def test_batch_sources_refusals():
+    pr = build_problem(_short("fig12-two-obstacles"))
+    with pytest.raises(ValueError) as err:
+        batch.batch_sources(pr.law, True, False, pr.spec, 2)  # the Function of n = 1 given as n = 2's
+    assert str(err.value) == f"{pr.law.name()} is not the Function of law 'avoidance' for n = 2, m = 2"
+    plant = build_problem(_short(plant=PlantSettings(saturate=True)))
+    with pytest.raises(ValueError) as err:
+        batch.batch_sources(plant.law, True, True, plant.spec, 1, plant=plant.plant)
+    assert str(err.value) == "a plant ([plant]) runs on the scalar driver only (simd=False)"
+    d = _defines(batch.batch_sources(plant.law, True, False, plant.spec, 1, plant=plant.plant)["wb_batch.c"])
+    assert (d["WB_PLANT"], d["WB_SKIP"], d["NX"]) == ("1", "0", str(plant.nx))
+
+
+def test_simd_sources_name_every_step_and_the_lean_rewrite_is_applied():
+    from wheelbot_cas.tape.vector_c import TARGETS
+
+    pr = build_problem(_short("fig12-two-obstacles"))
+    lean = batch.batch_sources(pr.law, True, TARGETS["avx2", "double"], pr.spec, 1)["wb_batch.c"]
+    d = _defines(lean)
+    assert (d["WB_SKIP"], d["WB_M"], d["WB_NTAIL"], d["WB_IDX_CHI_A"], d["WB_IDX_U_MAX"]) == ("1", "2", "5", "10", "14")
+    assert d["WB_NP"] == str(pr.param_vector().size) and int(d["WB_NPRE"]) >= 0
+    assert "wb_prep_tab[] = { wb_lanes_k0_prep, wb_lanes_k1_prep, wb_lanes_k2_prep };" in lean
+    assert "wb_lanes_tab[] = { wb_lanes_k0, wb_lanes_k1, wb_lanes_k2 };" in lean
+    assert "wb_steps_tab[] = { wb_batch_step_k0, wb_batch_step_k1, wb_batch_step_k2 };" in lean
+    assert lean.endswith(batch.BATCH_RUN_C)
+    assert batch.batch_sources(pr.law, True, True, pr.spec, 1)["wb_batch.c"] == lean  # True: AVX2 double
+    plain = batch.batch_sources(pr.law, True, TARGETS["avx2", "double"], pr.spec, 1, lean=False)["wb_batch.c"]
+    assert plain != lean  # lean=False generates other lanes (no rewrite), lean=True the rewritten ones
