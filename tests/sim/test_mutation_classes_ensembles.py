@@ -554,3 +554,47 @@ def test_critical_points_need_a_potential():
     with pytest.raises(ValueError) as err:
         critical_points(build_problem(_scenario("fig06-start1")), (0.0, 1.0, 0.0, 1.0))
     assert str(err.value) == "law 'positioning' has no potential (no grad_V output)"
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# sweep points and their constraint margins
+
+
+def test_a_sweep_point_that_is_no_scenario_names_the_point_and_the_violated_key(fig12):
+    from wheelbot_cas.config.scenario import ScenarioError
+    from wheelbot_cas.sim.ensembles.sweep import sweep_points
+
+    with pytest.raises(ScenarioError) as why:  # the scenario's own error for chi_b = 3 > chi_a = 2
+        dataclasses.replace(fig12.field, chi_b=3.0)
+    e = _refusal(sweep_points, fig12, (parse_param("K1=0.1:0.2:2"), parse_param("chi_b=1:3:2")))
+    assert e.key == "--param"
+    assert (
+        e.condition == f"the point K1 = 0.1, chi_b = 3 is not a valid scenario: [{why.value.key}] {why.value.condition}"
+    )
+
+
+def test_sweep_points_first_parameter_slowest_and_each_value_in_its_place(fig12):
+    from wheelbot_cas.sim.ensembles.sweep import sweep_points
+
+    pts, scen = sweep_points(
+        fig12, (parse_param("u_max=0.1:0.2:2"), parse_param("n=1:2:2"), parse_param("beta=50:60:2"))
+    )
+    assert pts == [{"u_max": u, "n": n, "beta": b} for u in (0.1, 0.2) for n in (1.0, 2.0) for b in (50.0, 60.0)]
+    for p, s in zip(pts, scen, strict=True):
+        assert s.robot.u_max == p["u_max"] and s.robot.omega_max == fig12.robot.omega_max
+        assert s.field.n == int(p["n"]) and type(s.field.n) is int and s.field.beta == p["beta"]
+        assert all(o.beta == p["beta"] and o.delta == fig12.obstacles[0].delta for o in s.obstacles)
+        assert s.gains == fig12.gains and s.start == fig12.start
+
+
+def test_constraint_margins_are_the_registrys_margins_at_each_point():
+    from wheelbot_cas.sim.ensembles.sweep import _constraint_margins, sweep_points
+
+    s6 = _scenario("fig06-start1")  # positioning: (11) u_max K1 < Kp and Kp + sqrt(Ki) pi < omega_max
+    _, scen = sweep_points(s6, (parse_param("Kp=0.5:0.75:2"),))
+    m = _constraint_margins(scen)
+    assert list(m) == ["(11) u_max*K1 < Kp", "(11) Kp + sqrt(Ki)*pi < omega_max"]
+    # margins > 0 where the constraint holds: Kp - u_max K1 = Kp - 0.2; omega_max - Kp - sqrt(Ki) pi
+    np.testing.assert_allclose(m["(11) u_max*K1 < Kp"], [0.5 - 0.2, 0.75 - 0.2], rtol=1e-14)
+    r = math.sqrt(7e-5) * math.pi
+    np.testing.assert_allclose(m["(11) Kp + sqrt(Ki)*pi < omega_max"], [1 - 0.5 - r, 1 - 0.75 - r], rtol=1e-14)

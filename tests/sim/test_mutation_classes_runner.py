@@ -12,6 +12,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import sys
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -254,3 +255,62 @@ def test_run_chunk_is_the_batch_runs_metrics(fig12):
     np.testing.assert_array_equal(out["status"], ref.status)
     for k in RESULT_KEYS[1:]:
         np.testing.assert_array_equal(out[k], ref.metrics[k])
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# --dask: the spec and the check before any work (no cluster started)
+
+
+def test_dask_spec_forms_and_refusals(monkeypatch):
+    assert runner._dask_spec("local:3") == ("local", 3)
+    assert runner._dask_spec("local:1") == ("local", 1)  # N >= 1: one worker allowed
+    monkeypatch.setattr(runner.os, "cpu_count", lambda: 5)
+    assert runner._dask_spec("local") == ("local", 5) and runner._dask_spec("local:") == ("local", 5)
+    assert runner._dask_spec("10.0.0.1:8786") == ("address", "tcp://10.0.0.1:8786")
+    assert runner._dask_spec("tls://h:1") == ("address", "tls://h:1")
+    for spec in ("local:0", "local:-2", "local:x", "local:1.5"):
+        with pytest.raises(EnsembleError) as err:
+            runner._dask_spec(spec)
+        assert (err.value.key, err.value.condition) == (
+            "--dask",
+            f"local:N needs an integer N >= 1 (workers), got {spec!r}",
+        )
+    monkeypatch.setitem(sys.modules, "distributed", None)
+    with pytest.raises(EnsembleError) as err:
+        runner._dask_spec("local")
+    msg = (
+        "needs dask and distributed, which are not installed: "
+        'pip install "wheelbot-cas[cluster]"  (or: pip install dask distributed)'
+    )
+    assert (err.value.key, err.value.condition) == ("--dask", msg)
+
+
+def test_check_dask_connects_only_to_tcp_addresses():
+    import socket
+
+    assert runner.check_dask("local:2") is None and runner.check_dask("tls://nowhere.invalid:1") is None
+    with socket.socket() as srv:  # a listening TCP port: accepted
+        srv.bind(("127.0.0.1", 0))
+        srv.listen(1)
+        port = srv.getsockname()[1]
+        assert runner.check_dask(f"127.0.0.1:{port}", timeout=2.0) is None
+        assert runner.check_dask(f"tcp://127.0.0.1:{port}", timeout=2.0) is None
+    with pytest.raises(EnsembleError) as err:
+        runner.check_dask("tcp://127.0.0.1:port")
+    msg = "a scheduler address is HOST:PORT or tcp://HOST:PORT, got 'tcp://127.0.0.1:port'"
+    assert (err.value.key, err.value.condition) == ("--dask", msg)
+    with pytest.raises(EnsembleError) as err:
+        runner.check_dask("127.0.0.1:9", timeout=1.0)  # discard port: refused
+    assert err.value.key == "--dask" and err.value.condition.startswith(
+        "cannot reach a dask scheduler at '127.0.0.1:9': "
+    )
+
+
+def test_close_client_closes_the_client_and_its_own_cluster():
+    closed = []
+    cluster = SimpleNamespace(close=lambda: closed.append("cluster"))
+    runner.close_client(SimpleNamespace(cluster=cluster, close=lambda: closed.append("client")))
+    assert closed == ["client", "cluster"]
+    closed.clear()
+    runner.close_client(SimpleNamespace(close=lambda: closed.append("client")))
+    assert closed == ["client"]
