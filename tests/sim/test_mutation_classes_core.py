@@ -461,3 +461,43 @@ def test_batch_plant_step_function_is_the_plant_step_renamed():
     args = (x, pr.param_vector(), 0.25, np.array([0.0, 0.0, 0.0]))
     for a, b in zip(f(*args), ref(*args), strict=True):
         np.testing.assert_array_equal(np.array(a), np.array(b))
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# plant_graph: the inputs of a plant run and its VM integration, whatever the chunks
+
+
+def test_plant_inputs_are_the_plant_steps_outputs_at_dt_zero_whatever_the_chunk(monkeypatch):
+    from wheelbot_cas.sim import plant_graph
+
+    s = _short(plant=PlantSettings(saturate=True, delay_steps=1, sigma_x=0.01, seed=3))
+    pr = build_problem(s)
+    X = plant_graph.integrate_plant_vm(pr)
+    noise = pr.noise()
+    assert noise.shape == (5, 3) and np.any(noise[:, 0])
+    step = plant_graph.plant_step(pr.law, pr.plant)
+    got = plant_inputs(pr, X)
+    assert list(got) == ["u", "omega", "u_applied", "omega_applied"]
+    for k in range(5):
+        out = step(X[:, k], pr.param_vector(), 0.0, noise[k])
+        for name, v in zip(("u", "omega", "u_applied", "omega_applied"), out[1:], strict=True):
+            assert got[name][k] == float(v), (name, k)
+    monkeypatch.setattr(plant_graph, "INPUT_CHUNK", 2)
+    for name, v in plant_inputs(pr, X).items():
+        np.testing.assert_array_equal(v, got[name])
+    # the noise given explicitly is the one used: another seed's noise gives other commands
+    other = plant_inputs(pr, X, pr.noise(99))
+    assert not np.array_equal(other["u"], got["u"]) or not np.array_equal(other["omega"], got["omega"])
+
+
+def test_plant_vm_integration_uses_the_given_noise_and_is_chunk_independent(monkeypatch):
+    from wheelbot_cas.sim import plant_graph
+
+    s = _short(plant=PlantSettings(saturate=True, delay_steps=1, sigma_x=0.01, seed=3))
+    pr = build_problem(s)
+    X = plant_graph.integrate_plant_vm(pr)
+    np.testing.assert_array_equal(plant_graph.integrate_plant_vm(pr, pr.noise()), X)
+    assert not np.array_equal(plant_graph.integrate_plant_vm(pr, pr.noise(99)), X)
+    monkeypatch.setattr(integrator, "CHUNK_STEPS", 3)
+    np.testing.assert_array_equal(plant_graph.integrate_plant_vm(pr), X)
+    assert X.shape == (pr.nx, 5)

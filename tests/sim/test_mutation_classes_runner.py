@@ -314,3 +314,32 @@ def test_close_client_closes_the_client_and_its_own_cluster():
     closed.clear()
     runner.close_client(SimpleNamespace(close=lambda: closed.append("client")))
     assert closed == ["client"]
+
+
+def test_progress_with_tqdm_drives_one_bar(monkeypatch):
+    made = []
+
+    class FakeBar:
+        def __init__(self, **kw):
+            self.kw, self.steps, self.closed = kw, [], False
+            made.append(self)
+
+        def update(self, n):
+            self.steps.append(n)
+
+        def close(self):
+            self.closed = True
+
+    monkeypatch.setitem(sys.modules, "tqdm", SimpleNamespace(tqdm=FakeBar))
+    bar = runner._Progress(5, 2, "sweep", True)
+    bar.update()
+    bar.update()
+    bar.close()
+    (b,) = made
+    assert {k: b.kw[k] for k in ("total", "initial", "desc", "unit", "file")} == {
+        "total": 5, "initial": 2, "desc": "sweep", "unit": "chunk", "file": sys.stderr
+    }  # fmt: skip
+    assert b.steps == [1, 1] and b.closed and bar.n == 4
+    made.clear()
+    runner._Progress(5, 0, "sweep", False).close()
+    assert made == []  # disabled: no bar
