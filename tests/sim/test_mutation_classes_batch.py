@@ -237,3 +237,31 @@ def test_simd_sources_name_every_step_and_the_lean_rewrite_is_applied():
     assert batch.batch_sources(pr.law, True, True, pr.spec, 1)["wb_batch.c"] == lean  # True: AVX2 double
     plain = batch.batch_sources(pr.law, True, TARGETS["avx2", "double"], pr.spec, 1, lean=False)["wb_batch.c"]
     assert plain != lean  # lean=False generates other lanes (no rewrite), lean=True the rewritten ones
+
+
+def test_plant_saturation_metrics_count_the_samples_up_to_the_exit():
+    import warnings
+
+    from wheelbot_cas.config.scenario import Robot, ScenarioWarning
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ScenarioWarning)  # omega_max below K1 u_max: (25) violated on purpose
+        s = _short("fig12-two-obstacles", plant=PlantSettings(saturate=True), robot=Robot(0.2, 1e-3),
+                   allow_constraint_violation=True)  # fmt: skip
+    starts = np.array([[3.5, 3.0, 0.0], [10.0, 10.0, 0.0]])  # 0: within chi_b = 1 of (3, 3): a collision at t = 0
+    r = batch.simulate_batch(s, starts, collision_radius=1.0)
+    assert r.status.tolist() == [2, 0] and r.metrics["steps"].tolist() == [0, 4]
+    from wheelbot_cas.sim.plant_graph import plant_inputs
+
+    pr = build_problem(s)
+    run1 = simulate(s).trajectory  # the scenario's start is run 1's
+    x0 = np.zeros((pr.nx, 1))
+    x0[:3, 0] = starts[0]  # run 0 (no scenario may start there): the commands at its one sample
+    cmd = [plant_inputs(pr, x0), {"u": run1.u, "omega": run1.omega}]
+    for i in range(2):
+        n = int(r.metrics["steps"][i]) + 1  # the samples up to the exit
+        for name, lim in (("u", 0.2), ("omega", 1e-3)):
+            count = int(np.count_nonzero(np.abs(cmd[i][name][:n]) > lim))
+            assert r.metrics[f"{name}_saturated_time"][i] == count * 0.25
+            assert r.metrics[f"{name}_saturated_fraction"][i] == count / n
+    assert r.metrics["omega_saturated_fraction"].tolist() == [1.0, 1.0]  # every sample above 1e-3 rad/s
