@@ -343,3 +343,50 @@ def test_progress_with_tqdm_drives_one_bar(monkeypatch):
     made.clear()
     runner._Progress(5, 0, "sweep", False).close()
     assert made == []  # disabled: no bar
+
+
+def test_run_chunk_passes_every_field_of_the_chunk_to_the_batch_engine(fig12, monkeypatch):
+    from wheelbot_cas.sim import batch
+
+    seen = {}
+
+    def fake(scenario, starts, **kw):
+        seen.update(kw, scenario=scenario, starts=starts)
+        m = starts.shape[0]
+        metrics = {k: np.arange(m) + 0.5 for k in RESULT_KEYS[1:]}
+        metrics["steps"] = np.arange(m)
+        return SimpleNamespace(status=np.array([1, 2][:m]), metrics=metrics)
+
+    monkeypatch.setattr(batch, "simulate_batch", fake)
+    P, R, Ob = np.zeros((2, 3)), np.array([1.0, 2.0]), np.zeros((2, 2, 2))
+    (c,) = make_chunks([Block(fig12, _starts(2), P, R, Ob, stall=(0.1, 2.0, 0.3))], 4, None, "avx2", "single")
+    out = run_chunk(c, threads=3)
+    assert seen["scenario"] is fig12 and seen["starts"] is c.starts
+    assert seen["params"] is c.params and seen["collision_radius"] is c.collision_radius
+    assert seen["obstacles"] is c.obstacles and seen["stall"] == (0.1, 2.0, 0.3)
+    assert (seen["threads"], seen["simd"], seen["precision"]) == (3, "avx2", "single")
+    assert out["status"].dtype == np.int8 and out["status"].tolist() == [1, 2]
+    assert out["steps"].dtype == np.int32 and out["steps"].tolist() == [0, 1]
+    assert all(out[k].dtype == np.float64 and out[k].tolist() == [0.5, 1.5] for k in RESULT_KEYS[2:])
+    (c,) = make_chunks([Block(fig12, _starts(1))], 4, None)
+    run_chunk(c)
+    assert (seen["threads"], seen["simd"], seen["precision"]) == (1, False, "double")  # the defaults
+
+
+def test_warm_up_builds_each_blocks_library_for_its_driver(fig12, monkeypatch):
+    from wheelbot_cas.sim import batch
+    from wheelbot_cas.sim.problem import build_problem
+    from wheelbot_cas.tape.vector_c import TARGETS
+
+    calls = []
+    monkeypatch.setattr(batch, "batch_library", lambda law, **kw: calls.append((law.name(), kw)))
+    plant = _short(plant=PlantSettings(saturate=True))
+    runner._warm_up([Block(fig12, _starts(1)), Block(plant, _starts(1))], "avx2", "single")
+    p0, p1 = build_problem(fig12), build_problem(plant)
+    assert calls == [
+        (p0.law.name(), {"skip": True, "simd": TARGETS["avx2", "single"], "spec": p0.spec, "n": 1, "plant": None}),
+        (p1.law.name(), {"skip": False, "simd": False, "spec": p1.spec, "n": 1, "plant": p1.plant}),
+    ]
+    calls.clear()
+    runner._warm_up([Block(fig12, _starts(1))])
+    assert calls == [(p0.law.name(), {"skip": True, "simd": False, "spec": p0.spec, "n": 1, "plant": None})]
