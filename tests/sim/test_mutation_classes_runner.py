@@ -390,3 +390,13 @@ def test_warm_up_builds_each_blocks_library_for_its_driver(fig12, monkeypatch):
     calls.clear()
     runner._warm_up([Block(fig12, _starts(1))])
     assert calls == [(p0.law.name(), {"skip": True, "simd": False, "spec": p0.spec, "n": 1, "plant": None})]
+
+
+def test_chunk_store_temporaries_are_hidden_beside_their_destination(tmp_path):
+    st = ChunkStore(tmp_path, "k", 1, {})
+    seen = []
+    st._atomic(st.path(0), lambda tmp: (seen.append(tmp), tmp.write_bytes(b"x")))
+    (tmp,) = seen
+    assert tmp.parent == st.dir  # the same folder: os.replace is an atomic rename
+    assert tmp.name.startswith(".chunk-00000.npz.") and tmp.name.endswith(".tmp")  # hidden, named after it
+    assert not tmp.exists() and st.path(0).read_bytes() == b"x"
