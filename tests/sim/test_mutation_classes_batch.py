@@ -265,3 +265,17 @@ def test_plant_saturation_metrics_count_the_samples_up_to_the_exit():
             assert r.metrics[f"{name}_saturated_time"][i] == count * 0.25
             assert r.metrics[f"{name}_saturated_fraction"][i] == count / n
     assert r.metrics["omega_saturated_fraction"].tolist() == [1.0, 1.0]  # every sample above 1e-3 rad/s
+
+
+def test_a_start_on_the_target_is_reached_at_t_0_with_and_without_the_early_exit():
+    s = _short()  # target (0, 0), tol 0.01
+    starts = np.array([[0.0, 0.0, 0.0], [0.0, 0.01, 0.0], [0.0, np.nextafter(0.01, 1.0), 0.0]])
+    r = batch.simulate_batch(s, starts, simd=False)
+    # d = 0 and d = tol: reached at sample 0 (status 1, no step); just outside tol: not at t = 0
+    assert r.status[:2].tolist() == [1, 1] and r.metrics["steps"][:2].tolist() == [0, 0]
+    assert r.metrics["t_reach"][:2].tolist() == [0.0, 0.0] and r.metrics["reached"][:2].tolist() == [True, True]
+    assert r.metrics["t_reach"][2] != 0.0
+    np.testing.assert_array_equal(r.final[:2, :3], starts[:2])  # the state at the exit: the start
+    full = batch.simulate_batch(s, starts[:1], early_exit=False, simd=False)
+    assert full.status.tolist() == [0] and full.metrics["steps"].tolist() == [4]
+    assert full.metrics["t_reach"].tolist() == [0.0] and full.metrics["reached"].tolist() == [True]
