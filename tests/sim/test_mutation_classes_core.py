@@ -501,3 +501,15 @@ def test_plant_vm_integration_uses_the_given_noise_and_is_chunk_independent(monk
     monkeypatch.setattr(integrator, "CHUNK_STEPS", 3)
     np.testing.assert_array_equal(plant_graph.integrate_plant_vm(pr), X)
     assert X.shape == (pr.nx, 5)
+
+
+def test_a_plant_problem_state_and_its_integrator():
+    from wheelbot_cas.sim import plant_graph
+
+    s = _short(plant=PlantSettings(saturate=True, tau=0.5, delay_steps=2, sigma_y=0.01, seed=4))
+    pr = build_problem(s)
+    assert pr.plant == plant_model(s, 1) and pr.nx == pr.plant.layout.size == 4 + 2 + 4
+    assert pr.x0.tolist() == [-0.4, 0.0, 0.0] + [0.0] * 7  # z, the actuator and the commands in flight start at 0
+    np.testing.assert_array_equal(pr.noise(), measurement_noise(s.plant, 4))
+    np.testing.assert_array_equal(pr.noise(8), measurement_noise(s.plant, 4, 8))
+    np.testing.assert_array_equal(integrate(pr), plant_graph.integrate_plant_vm(pr))  # the plant's integrator
