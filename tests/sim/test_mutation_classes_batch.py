@@ -279,3 +279,16 @@ def test_a_start_on_the_target_is_reached_at_t_0_with_and_without_the_early_exit
     full = batch.simulate_batch(s, starts[:1], early_exit=False, simd=False)
     assert full.status.tolist() == [0] and full.metrics["steps"].tolist() == [4]
     assert full.metrics["t_reach"].tolist() == [0.0] and full.metrics["reached"].tolist() == [True]
+
+
+def test_simd_target_picks_the_driver(monkeypatch):
+    from wheelbot_cas.tape.vector_c import TARGETS
+
+    monkeypatch.setenv("WHEELBOT_CAS_SIMD", "avx2")  # this machine's widest, as far as the package is concerned
+    assert batch.simd_target() is TARGETS["avx2", "double"] and batch.simd_target(True) is TARGETS["avx2", "double"]
+    assert batch.simd_target(None, precision="single") is TARGETS["avx2", "single"]
+    assert batch.simd_target("avx512", precision="single") is TARGETS["avx512", "single"]  # by name: that one
+    assert batch.simd_target("avx2", per_run=True) is TARGETS["avx2", "double"]  # asked for: even with per-run inputs
+    assert batch.simd_target(None, per_run=True) is None and batch.simd_target(False) is None
+    monkeypatch.setenv("WHEELBOT_CAS_SIMD", "off")
+    assert batch.simd_target(None) is None
