@@ -513,3 +513,31 @@ def test_a_plant_problem_state_and_its_integrator():
     np.testing.assert_array_equal(pr.noise(), measurement_noise(s.plant, 4))
     np.testing.assert_array_equal(pr.noise(8), measurement_noise(s.plant, 4, 8))
     np.testing.assert_array_equal(integrate(pr), plant_graph.integrate_plant_vm(pr))  # the plant's integrator
+
+
+def test_saturation_clips_each_input_to_its_own_limit_and_keeps_nan():
+    from wheelbot_cas.sim.plant_graph import saturation
+
+    v = ca.SX.sym("v", 2)
+    m = _model(saturate=True, u_max=0.2, omega_max=1.0)
+    f = ca.Function("sat", [v], [saturation(m, v)])
+    clip = lambda u, w: np.array(f(np.array([u, w]))).ravel().tolist()  # noqa: E731
+    assert clip(0.3, -1.5) == [0.2, -1.0] and clip(-0.3, 1.5) == [-0.2, 1.0]
+    assert clip(0.2, -1.0) == [0.2, -1.0] and clip(0.1, 0.5) == [0.1, 0.5]  # at and inside the limits: unchanged
+    assert clip(np.nextafter(0.2, 1), np.nextafter(-1.0, -2)) == [0.2, -1.0]
+    u, w = clip(math.nan, 0.0)
+    assert math.isnan(u) and w == 0.0
+    assert saturation(_model(saturate=False), v) is v  # no saturation: the input itself
+
+
+def test_actuated_dynamics_with_and_without_a_lag():
+    from wheelbot_cas.sim.plant_graph import _actuated
+
+    q, a, v, zd = ca.SX.sym("q", 3), ca.SX.sym("a", 2), ca.SX.sym("v", 2), ca.SX.sym("zd", 1)
+    lag = ca.Function("f", [q, a, v, zd], [_actuated(_model(tau=0.5), q, a, v, zd)])
+    # psi = 0: the unicycle moves along x at the actuator's u_a, turns at its omega_a; a' = (v - a) / tau
+    out = np.array(lag([1.0, 2.0, 0.0], [0.25, -0.5], [0.75, 0.5], [3.0])).ravel().tolist()
+    assert out == [0.25, 0.0, -0.5, 3.0, (0.75 - 0.25) / 0.5, (0.5 + 0.5) / 0.5]
+    direct = ca.Function("g", [q, a, v, zd], [_actuated(_model(), q, a, v, zd)])
+    out = np.array(direct([1.0, 2.0, 0.0], [0.25, -0.5], [0.75, 0.5], [3.0])).ravel().tolist()
+    assert out == [0.75, 0.0, 0.5, 3.0]  # no lag: the unicycle driven by v itself
