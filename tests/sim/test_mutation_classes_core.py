@@ -541,3 +541,16 @@ def test_actuated_dynamics_with_and_without_a_lag():
     direct = ca.Function("g", [q, a, v, zd], [_actuated(_model(), q, a, v, zd)])
     out = np.array(direct([1.0, 2.0, 0.0], [0.25, -0.5], [0.75, 0.5], [3.0])).ravel().tolist()
     assert out == [0.75, 0.0, 0.5, 3.0]  # no lag: the unicycle driven by v itself
+
+
+def test_seed_spread_takes_any_shape_of_seeds_and_runs_each_once_without_early_exit():
+    s = _scenario("fig07-positioning", sim=Sim(0.5, 0.01, 0.01), plant=PlantSettings(sigma_x=0.05, sigma_y=0.05,
+                                                                                     sigma_psi=0.05))  # fmt: skip
+    sp = seed_spread(s, [[3], [4]], threads=1)
+    assert sp.seeds.tolist() == [3, 4] and sp.seeds.dtype == np.int64
+    for i, seed in enumerate((3, 4)):
+        m = simulate_feedback(dataclasses.replace(s, plant=dataclasses.replace(s.plant, seed=seed))).metrics
+        assert sp.metrics["steps"][i] == 50  # all steps (no early exit)
+        assert sp.metrics["final_distance"][i] == m["final_distance"]  # the same states, bit for bit
+        assert sp.metrics["max_abs_omega"][i] == m["max_abs_omega"]
+        assert sp.metrics["path_length"][i] == pytest.approx(m["path_length"], rel=1e-12)  # summed in C's order
