@@ -554,3 +554,9 @@ def test_seed_spread_takes_any_shape_of_seeds_and_runs_each_once_without_early_e
         assert sp.metrics["final_distance"][i] == m["final_distance"]  # the same states, bit for bit
         assert sp.metrics["max_abs_omega"][i] == m["max_abs_omega"]
         assert sp.metrics["path_length"][i] == pytest.approx(m["path_length"], rel=1e-12)  # summed in C's order
+
+
+def test_non_finite_error_gives_times_to_six_significant_digits():
+    pr = build_problem(_scenario("extra-villela", sim=Sim(1.0, 1 / 3, 0.025)))
+    e = integrator.non_finite_error(pr, 1, np.array([1.0, 2.0, 3.0]))
+    assert "non-finite at t = 0.666667 s;" in str(e) and str(e).endswith(" at t = 0.333333 s")
