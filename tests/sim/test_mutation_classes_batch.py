@@ -292,3 +292,19 @@ def test_simd_target_picks_the_driver(monkeypatch):
     assert batch.simd_target(None, per_run=True) is None and batch.simd_target(False) is None
     monkeypatch.setenv("WHEELBOT_CAS_SIMD", "off")
     assert batch.simd_target(None) is None
+
+
+def test_obstacle_count_and_the_memory_limits_without_sysconf(monkeypatch):
+    import os
+
+    from wheelbot_cas.sim.ensembles import runner
+
+    assert batch._obstacle_count(build_problem(_short("fig12-two-obstacles")).law) == 2
+    assert batch._obstacle_count(build_problem(_short("extra-villela")).law) == 0
+
+    def no_sysconf(name):
+        raise ValueError(name)
+
+    monkeypatch.setattr(os, "sysconf", no_sysconf)
+    assert batch.memory_limit() == 2**62  # no limit known
+    assert runner.machine_memory() == 8 << 30  # 8 GiB assumed
