@@ -308,3 +308,12 @@ def test_obstacle_count_and_the_memory_limits_without_sysconf(monkeypatch):
     monkeypatch.setattr(os, "sysconf", no_sysconf)
     assert batch.memory_limit() == 2**62  # no limit known
     assert runner.machine_memory() == 8 << 30  # 8 GiB assumed
+
+
+def test_default_threads_are_the_cores_or_one(monkeypatch):
+    import os
+
+    monkeypatch.setattr(os, "cpu_count", lambda: 6)
+    assert batch.default_threads() == 6
+    monkeypatch.setattr(os, "cpu_count", lambda: None)
+    assert batch.default_threads() == 1

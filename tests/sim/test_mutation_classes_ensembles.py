@@ -598,3 +598,8 @@ def test_constraint_margins_are_the_registrys_margins_at_each_point():
     np.testing.assert_allclose(m["(11) u_max*K1 < Kp"], [0.5 - 0.2, 0.75 - 0.2], rtol=1e-14)
     r = math.sqrt(7e-5) * math.pi
     np.testing.assert_allclose(m["(11) Kp + sqrt(Ki)*pi < omega_max"], [1 - 0.5 - r, 1 - 0.75 - r], rtol=1e-14)
+
+
+def test_basin_settings_count_grid_times_headings_runs():
+    assert BasinSettings(nx=3, ny=5, headings=7).runs == 105
+    assert BasinSettings().runs == 64 * 64 * 4
