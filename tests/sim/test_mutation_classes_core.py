@@ -560,3 +560,17 @@ def test_non_finite_error_gives_times_to_six_significant_digits():
     pr = build_problem(_scenario("extra-villela", sim=Sim(1.0, 1 / 3, 0.025)))
     e = integrator.non_finite_error(pr, 1, np.array([1.0, 2.0, 3.0]))
     assert "non-finite at t = 0.666667 s;" in str(e) and str(e).endswith(" at t = 0.333333 s")
+
+
+def test_closed_loop_is_the_unicycle_driven_by_the_law_and_its_controller_state():
+    pr = build_problem(_short())  # positioning: z of dimension 1
+    f = integrator.closed_loop(pr.law)
+    assert f.name_in() == ["x", "p"] and f.name_out() == ["xdot"] and f.size1_in(0) == 4
+    x = np.array([0.3, -0.2, 0.7, 0.05])
+    xdot = np.array(f(x, pr.param_vector())).ravel()
+    res = pr.law.call({"q": x[:3], "z": x[3:], **pr.params})
+    u, w = float(res["u"]), float(res["omega"])
+    assert xdot.tolist() == [u * math.cos(0.7), u * math.sin(0.7), w, float(res["z_dot"])]  # (1) and z' = z_dot
+    vil = build_problem(_short("extra-villela"))
+    g = integrator.closed_loop(vil.law)
+    assert g.size1_in(0) == 3 and g.size1_out(0) == 3
