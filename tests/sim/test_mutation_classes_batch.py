@@ -20,6 +20,10 @@ from wheelbot_cas.sim import batch
 from wheelbot_cas.sim.problem import build_problem
 from wheelbot_cas.sim.simulate import integrate
 from wheelbot_cas.simulation import simulate
+from wheelbot_cas.tape.vector_c import available_isas
+
+#: the SIMD tests cap this machine's instruction sets to AVX2 (``$WHEELBOT_CAS_SIMD``): they need it
+needs_avx2 = pytest.mark.skipif("avx2" not in available_isas(), reason="needs x86-64 with AVX2 and libmvec")
 
 
 def _short(name="fig06-start1", **kw):
@@ -69,6 +73,7 @@ def test_simulate_batch_argument_messages():
     assert got == "noise_seeds must have shape (M,) = (2,), got (3,)"
 
 
+@needs_avx2
 def test_simd_by_name_is_refused_naming_what_the_machine_runs(monkeypatch):
     s = _short()
     one = np.array([s.start])
@@ -281,6 +286,7 @@ def test_a_start_on_the_target_is_reached_at_t_0_with_and_without_the_early_exit
     assert full.metrics["t_reach"].tolist() == [0.0] and full.metrics["reached"].tolist() == [True]
 
 
+@needs_avx2
 def test_simd_target_picks_the_driver(monkeypatch):
     from wheelbot_cas.tape.vector_c import TARGETS
 
