@@ -400,3 +400,16 @@ def test_chunk_store_temporaries_are_hidden_beside_their_destination(tmp_path):
     assert tmp.parent == st.dir  # the same folder: os.replace is an atomic rename
     assert tmp.name.startswith(".chunk-00000.npz.") and tmp.name.endswith(".tmp")  # hidden, named after it
     assert not tmp.exists() and st.path(0).read_bytes() == b"x"
+
+
+def test_progress_eta_is_the_remaining_chunks_at_this_runs_rate(monkeypatch, capsys):
+    """A fake clock (no wall time): 1 chunk stored before, 1 run in 10 s -> 3 left at 0.1 chunk/s = 30 s."""
+    monkeypatch.setitem(sys.modules, "tqdm", None)
+    clock = iter([100.0, 110.0, 115.0])
+    monkeypatch.setattr(runner.time, "perf_counter", lambda: next(clock))
+    bar = runner._Progress(5, 1, "basin", True)
+    capsys.readouterr()
+    bar.update()
+    assert capsys.readouterr().err == "basin: 2/5 chunks, ETA 30 s\n"
+    bar.update()  # 2 run in 15 s: 2 left at 2/15 chunk/s = 15 s
+    assert capsys.readouterr().err == "basin: 3/5 chunks, ETA 15 s\n"
