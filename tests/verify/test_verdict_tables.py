@@ -1,0 +1,121 @@
+"""The verdict tables of ``checkers.combine`` and ``decompose.chain``, case by case (issue 17 item 5, ``mver``).
+
+Soundness rests on these two tables: a combination is proved only when every part is, a chain only when every
+lemma is (or its direct check proved the conclusion alone), and a refutation anywhere wins with its
+counterexample. Every row of both tables and every evidence key a reader of claims.json uses (``chain``,
+``not_proved``, ``undecided``, ``direct check``, ``no_proof_attempt``, the per-lemma records) is pinned here
+on hand-made results.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import pytest
+
+from wheelbot_cas.verify import checkers, decompose
+from wheelbot_cas.verify.checkers import VERDICTS, Result
+
+P, H, R, I = "proved", "holds-numerically", "refuted", "inconclusive"
+
+
+def _expected_combination(vs):
+    # the documented order: refuted if any is, proved if all are, inconclusive if any is, else holds-numerically
+    if R in vs:
+        return R
+    if all(v == P for v in vs):
+        return P
+    if I in vs:
+        return I
+    return H
+
+
+@pytest.mark.parametrize("vs", list(itertools.product(VERDICTS, repeat=2)) + [(P,), (H,), (I,), (R,), (P, H, I)])
+def test_combine_every_pair_of_verdicts(vs):
+    parts = {f"k{i}": Result(v, {"n": i}) for i, v in enumerate(vs)}
+    r = checkers.combine(parts)
+    assert r.verdict == _expected_combination(vs)
+    assert r.evidence == {f"k{i}": {"verdict": v, "n": i} for i, v in enumerate(vs)}
+
+
+def test_combine_keeps_the_first_refutations_counterexample():
+    parts = {
+        "a": Result(P, {}),
+        "b": Result(R, {}, None),  # a refutation without a point
+        "c": Result(R, {}, {"x": 1.0}),
+        "d": Result(R, {}, {"x": 2.0}),
+    }
+    r = checkers.combine(parts)
+    assert r.verdict == R and r.counterexample == {"x": 1.0}
+    assert checkers.combine({"a": Result(H, {}, {"x": 3.0})}).counterexample is None  # only a refutation's point
+
+
+def _lem(name, verdict, uses=()):
+    return decompose.Lemma(name, f"statement {name}", Result(verdict, {"e": name}), tuple(uses))
+
+
+def test_a_chain_of_proved_lemmas_is_proved_and_records_each_lemma():
+    r = decompose.chain("C", [_lem("a", P), _lem("b", P, ["a"])], rule="the rule")
+    assert r.verdict == P
+    assert r.evidence["conclusion"] == "C" and r.evidence["rule"] == "the rule"
+    assert r.evidence["chain"] == ["a: proved", "b: proved (uses a)"]
+    assert r.evidence["lemma: a"] == {"verdict": P, "statement": "statement a", "uses": [], "e": "a"}
+    assert r.evidence["lemma: b"] == {"verdict": P, "statement": "statement b", "uses": ["a"], "e": "b"}
+    assert "not_proved" not in r.evidence and "direct check" not in r.evidence and "undecided" not in r.evidence
+
+
+def test_a_lemmas_uses_are_listed_in_order():
+    r = decompose.chain("C", [_lem("a", P), _lem("b", P), _lem("c", P, ["b", "a"])])
+    assert r.evidence["chain"][2] == "c: proved (uses b, a)"
+
+
+@pytest.mark.parametrize(
+    "open_verdict, expected",
+    [(H, H), (I, I), (R, I)],  # without a direct check an open lemma gives at best holds-numerically
+)
+def test_a_chain_without_a_direct_check_and_an_open_lemma(open_verdict, expected):
+    r = decompose.chain("C", [_lem("a", P), _lem("b", open_verdict)])
+    assert r.verdict == expected
+    assert r.evidence["not_proved"] == ["b"]
+    assert ("undecided" in r.evidence) == (expected == I)
+    assert r.evidence["chain"] == ["a: proved", f"b: {open_verdict}"]
+
+
+def test_two_open_lemmas_are_both_listed_in_chain_order():
+    r = decompose.chain("C", [_lem("z", H), _lem("a", P), _lem("m", H)])
+    assert r.verdict == H and r.evidence["not_proved"] == ["z", "m"]
+
+
+@pytest.mark.parametrize("lemma_verdict", VERDICTS)
+def test_a_refuting_direct_check_refutes_the_chain_whatever_its_lemmas(lemma_verdict):
+    direct = Result(R, {"proof": {"proved": False}, "d": 1}, {"x": 0.5})
+    r = decompose.chain("C", [_lem("a", lemma_verdict)], direct)
+    assert r.verdict == R and r.counterexample == {"x": 0.5}
+    assert r.evidence["direct check"] == {"verdict": R, "proof": {"proved": False}, "d": 1}
+
+
+@pytest.mark.parametrize("direct_verdict", [P, H, I])
+def test_a_chain_with_an_open_lemma_takes_its_direct_checks_verdict(direct_verdict):
+    r = decompose.chain("C", [_lem("a", I)], Result(direct_verdict, {}))
+    assert r.verdict == direct_verdict
+    assert r.evidence["not_proved"] == ["a"]
+
+
+@pytest.mark.parametrize("direct_verdict", [H, I])
+def test_proved_lemmas_prove_the_chain_whatever_the_direct_check_short_of_a_refutation(direct_verdict):
+    r = decompose.chain("C", [_lem("a", P)], Result(direct_verdict, {}))
+    assert r.verdict == P
+
+
+def test_a_direct_check_without_a_proof_attempt_says_so():
+    r = decompose.chain("C", [_lem("a", P)], Result(H, {"samples": 10}))
+    assert r.evidence["direct check"]["samples"] == 10
+    assert "no_proof_attempt" in r.evidence["direct check"]
+    r = decompose.chain("C", [_lem("a", P)], Result(H, {"proof": {"proved": False}}))
+    assert "no_proof_attempt" not in r.evidence["direct check"]
+
+
+def test_a_fact_is_a_proved_lemma_with_its_reason():
+    f = decompose.fact("f", "s", "because", ("g",))
+    assert (f.name, f.statement, f.uses, f.proved) == ("f", "s", ("g",), True)
+    assert f.result.evidence == {"by": "because"}  # the sheet prints a fact's reason under "by"
