@@ -16,7 +16,7 @@ import pytest
 from wheelbot_cas.verify import checkers, decompose
 from wheelbot_cas.verify.checkers import VERDICTS, Result
 
-P, H, R, I = "proved", "holds-numerically", "refuted", "inconclusive"
+P, H, R, INC = "proved", "holds-numerically", "refuted", "inconclusive"
 
 
 def _expected_combination(vs):
@@ -25,12 +25,12 @@ def _expected_combination(vs):
         return R
     if all(v == P for v in vs):
         return P
-    if I in vs:
-        return I
+    if INC in vs:
+        return INC
     return H
 
 
-@pytest.mark.parametrize("vs", list(itertools.product(VERDICTS, repeat=2)) + [(P,), (H,), (I,), (R,), (P, H, I)])
+@pytest.mark.parametrize("vs", list(itertools.product(VERDICTS, repeat=2)) + [(P,), (H,), (INC,), (R,), (P, H, INC)])
 def test_combine_every_pair_of_verdicts(vs):
     parts = {f"k{i}": Result(v, {"n": i}) for i, v in enumerate(vs)}
     r = checkers.combine(parts)
@@ -71,13 +71,13 @@ def test_a_lemmas_uses_are_listed_in_order():
 
 @pytest.mark.parametrize(
     "open_verdict, expected",
-    [(H, H), (I, I), (R, I)],  # without a direct check an open lemma gives at best holds-numerically
+    [(H, H), (INC, INC), (R, INC)],  # without a direct check an open lemma gives at best holds-numerically
 )
 def test_a_chain_without_a_direct_check_and_an_open_lemma(open_verdict, expected):
     r = decompose.chain("C", [_lem("a", P), _lem("b", open_verdict)])
     assert r.verdict == expected
     assert r.evidence["not_proved"] == ["b"]
-    assert ("undecided" in r.evidence) == (expected == I)
+    assert ("undecided" in r.evidence) == (expected == INC)
     assert r.evidence["chain"] == ["a: proved", f"b: {open_verdict}"]
 
 
@@ -94,14 +94,14 @@ def test_a_refuting_direct_check_refutes_the_chain_whatever_its_lemmas(lemma_ver
     assert r.evidence["direct check"] == {"verdict": R, "proof": {"proved": False}, "d": 1}
 
 
-@pytest.mark.parametrize("direct_verdict", [P, H, I])
+@pytest.mark.parametrize("direct_verdict", [P, H, INC])
 def test_a_chain_with_an_open_lemma_takes_its_direct_checks_verdict(direct_verdict):
-    r = decompose.chain("C", [_lem("a", I)], Result(direct_verdict, {}))
+    r = decompose.chain("C", [_lem("a", INC)], Result(direct_verdict, {}))
     assert r.verdict == direct_verdict
     assert r.evidence["not_proved"] == ["a"]
 
 
-@pytest.mark.parametrize("direct_verdict", [H, I])
+@pytest.mark.parametrize("direct_verdict", [H, INC])
 def test_proved_lemmas_prove_the_chain_whatever_the_direct_check_short_of_a_refutation(direct_verdict):
     r = decompose.chain("C", [_lem("a", P)], Result(direct_verdict, {}))
     assert r.verdict == P
