@@ -74,6 +74,11 @@ def test_num_rounds_to_significant_digits(x, digits, out):
     assert type(checkers.num(x, digits)) is float
 
 
+def test_num_rounds_to_6_significant_digits_by_default():
+    assert checkers.num(1.23456789) == 1.23457
+    assert checkers.num(-98765.4321) == -98765.4
+
+
 def test_num_of_none_and_of_non_finite_values():
     assert checkers.num(None) is None
     assert checkers.num(float("inf")) == "inf" and checkers.num(float("-inf")) == "-inf"
