@@ -119,3 +119,28 @@ def test_a_fact_is_a_proved_lemma_with_its_reason():
     f = decompose.fact("f", "s", "because", ("g",))
     assert (f.name, f.statement, f.uses, f.proved) == ("f", "s", ("g",), True)
     assert f.result.evidence == {"by": "because"}  # the sheet prints a fact's reason under "by"
+
+
+def test_a_chain_in_words_has_the_rule_each_lemma_with_its_uses_and_the_direct_check():
+    from wheelbot_cas.verify import audit
+
+    lemmas = [decompose.fact("a", "A holds", "definition"), _lem("b", H, ["a"])]
+    r = decompose.chain("C", lemmas, Result(H, {"proof": {"proved": False}}), rule="A and B give C")
+    lines = audit.chain_text(r.evidence)
+    assert lines[0] == "- Proof from lemmas of: C. Rule: A and B give C."
+    assert lines[1] == "- Not proved: b (so neither is the conclusion)."
+    top = [ln for ln in lines if not ln.startswith("  ")]
+    assert top[2:] == [
+        "- Lemma `a` — A holds: **proved**",
+        "- Lemma `b` — statement b (uses a): **holds-numerically**",
+        "- Direct check: holds-numerically",  # the key, capitalised
+    ]
+    assert all(ln.startswith("  ") for ln in lines if ln not in top)  # each record's own words indented under it
+
+
+def test_a_chain_without_a_rule_or_an_open_lemma_has_no_such_lines():
+    from wheelbot_cas.verify import audit
+
+    lines = audit.chain_text(decompose.chain("C", [_lem("a", P)]).evidence)
+    assert lines[0] == "- Proof from lemmas of: C."
+    assert not any(ln.startswith("- Not proved") for ln in lines)
