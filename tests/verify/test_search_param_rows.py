@@ -9,6 +9,8 @@ its numbers to 10 significant digits (a relative 5e-11; checked at 1e-9).
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 
@@ -29,3 +31,31 @@ def test_param_rows_are_the_scenarios_parameter_vectors(family, make):
         pv = build_problem(search.run_scenario(run, int(i), f"r{i}")).param_vector()
         assert r.shape == pv.shape
         np.testing.assert_allclose(r, pv, rtol=1e-9, atol=0)
+
+
+def test_simulate_runs_puts_each_groups_results_at_its_runs(monkeypatch):
+    """The outcome arrays are assembled from the batch engine's groups at the runs' own indices (a fake engine that
+    returns each run's start x as every metric and its index parity as the status: any misplacement shows)."""
+    calls = []
+
+    def fake(s, starts, params, stall, threads, simd, **kw):
+        calls.append(len(starts))
+        m = len(starts)
+        x0 = starts[:, 0].astype(float)
+        metrics = {k: x0 + j for j, k in enumerate(("min_clearance", "final_distance", "t_reach", "max_abs_u"))}
+        metrics.update(max_abs_omega=-x0, steps=np.full(m, 3))
+        status = np.where(x0 > np.median(run.starts[:, 0]), 1, 4)
+        return SimpleNamespace(status=status, metrics=metrics)
+
+    run = search.theorem1_runs(np.random.default_rng(9).random((12, search.THM1.dim)), search.THM1)
+    monkeypatch.setattr(search.batch, "simulate_batch", fake)
+    o = search.simulate_runs(run)
+    assert sum(calls) == 12
+    x0 = run.starts[:, 0]
+    assert o.status.dtype.kind == "i"  # the batch engine's integer codes (batch.STATUS), not floats
+    np.testing.assert_array_equal(o.status, np.where(x0 > np.median(x0), 1, 4))
+    for j, k in enumerate(("min_clearance", "final_distance", "t_reach", "max_abs_u")):
+        np.testing.assert_array_equal(getattr(o, k), x0 + j)
+    np.testing.assert_array_equal(o.max_abs_omega, -x0)
+    assert o.steps.dtype.kind == "i"
+    assert o.runs == 12 and o.steps_total == 36 and type(o.steps_total) is int
