@@ -144,3 +144,17 @@ def test_a_chain_without_a_rule_or_an_open_lemma_has_no_such_lines():
     lines = audit.chain_text(decompose.chain("C", [_lem("a", P)]).evidence)
     assert lines[0] == "- Proof from lemmas of: C."
     assert not any(ln.startswith("- Not proved") for ln in lines)
+
+
+def test_relations_evidence_lists_every_relation_the_failed_ones_and_the_rounded_values():
+    rel = [("a < b", lambda v: v["a"] < v["b"]), ("b < c", lambda v: v["b"] < v["c"]), ("a > 0", lambda v: v["a"] > 0)]
+    values = {"a": 1.23456789, "b": 2, "c": 1.5, "name": "run"}
+    r = checkers.check_relations(values, rel)
+    assert r.verdict == R
+    assert r.evidence == {
+        "values": {"a": 1.23457, "b": 2.0, "c": 1.5, "name": "run"},  # numbers to 6 digits, other values as they are
+        "relations": ["a < b", "b < c", "a > 0"],
+        "failed": ["b < c"],
+    }
+    ok = checkers.check_relations({"a": 1.0, "b": 2.0, "c": 3.0}, rel)
+    assert ok.verdict == H and "failed" not in ok.evidence and ok.evidence["relations"] == ["a < b", "b < c", "a > 0"]
