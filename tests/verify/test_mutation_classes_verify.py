@@ -237,3 +237,45 @@ def test_the_theorem2_figure_is_written_at_the_path_it_is_given(monkeypatch, tmp
     target = tmp_path / "t.png"
     audit._fig_thm2(SimpleNamespace(sims={"thm2-a": run}), [{"id": "thm2_convergence", "evidence": ev}], target)
     assert paths == [target]
+
+
+# -- exact order of box ends (checkers._exact_le) ----------------------------------------------------------------
+def test_box_ends_are_ordered_exactly_when_their_doubles_tie():
+    import math
+
+    pi = interpreter.ExactConstant("pi", sympy.pi)
+    # fl(π) = 3.141592653589793115997… < π = 3.141592653589793238…: the same double, different numbers
+    assert checkers._exact_le(math.pi, pi) is True
+    assert checkers._exact_le(pi, math.pi) is False
+    assert checkers._exact_le(pi, pi) is True  # equal numbers
+    assert checkers._exact_le(1.0, 1.0) is True
+    assert checkers._exact_le(1.0, 2.0) is True and checkers._exact_le(2.0, 1.0) is False
+
+
+# -- the pieces of e_ψ ∈ [−π, π] in the proof of (16) (claims/positioning._piece_domain) --------------------------
+@pytest.mark.parametrize(
+    "piece, ends, words",
+    [
+        ("middle", (-1, 1), "e_ψ ∈ [−1, 1]"),
+        ("right", (1, sympy.pi), "e_ψ = π − η"),
+        ("left", (-sympy.pi, -1), "e_ψ = η − π"),
+    ],
+)
+def test_each_piece_domain_maps_its_variable_onto_its_span_of_e_psi(piece, ends, words):
+    from wheelbot_cas.verify.claims import positioning
+
+    d = positioning._piece_domain(piece)
+    assert d.name == f"eq16-{piece}"
+    assert d.description.startswith(words)
+    first, lo, hi = d.box[0]
+    pi = next(b[1] for b in d.box if b[0] == "pi")
+    pi = sympy.pi if isinstance(pi, interpreter.ExactConstant) else sympy.Rational(pi)
+    gains = {"K1": 2.0, "u_max": 0.5, "t": 0.25, "d": 1.0}
+    e = []
+    for end in (lo, hi):
+        end = end.exact if isinstance(end, interpreter.ExactConstant) else sympy.nsimplify(end)
+        v = d.inputs({first: end, "pi": pi, **gains})
+        e.append(sympy.simplify(v["e_psi"]))
+        assert v["Kp"] == 2.0 * 0.5 * (1 + 0.25)  # (11): Kp = K1 u_max (1 + t)
+    assert sympy.simplify(min(e, key=lambda z: float(z)) - ends[0]) == 0
+    assert sympy.simplify(max(e, key=lambda z: float(z)) - ends[1]) == 0
