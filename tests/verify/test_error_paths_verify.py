@@ -167,7 +167,13 @@ def test_three_non_positive_factors_bound_their_product_and_not_a_false_one():
     m = ca.Function("m", [x], [-x], ["x"], ["out"])  # −x ≤ 0 on [0, 1]
     three = [decompose.Factor(f"f{i}", m, -1) for i in range(3)]
     g = ca.Function("g", [x], [-x * x * x], ["x"], ["out"])  # −x³ = (−x)³ ≤ 0
-    assert decompose.factor_bound(g, three, dom).verdict == "proved"
+    r = decompose.factor_bound(g, three, dom)
+    assert r.verdict == "proved"
+    assert "3 factors" in r.evidence["rule"] and "(3 of them ≤ 0)" in r.evidence["rule"]  # the sign rule, counted
+    one = decompose.factor_bound(
+        g, [decompose.Factor("m3", ca.Function("m3", [x], [-x * x * x], ["x"], ["o"]), -1)], dom
+    )
+    assert one.verdict == "proved" and "sign rule" not in one.evidence["rule"]
     g_false = ca.Function("g", [x], [-x * x * x + 1e-3], ["x"], ["out"])  # 1e-3 > 0 at x = 0: not ≤ 0
     assert decompose.factor_bound(g_false, three, dom).verdict != "proved"
 
