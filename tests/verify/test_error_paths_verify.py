@@ -174,6 +174,9 @@ def test_three_non_positive_factors_bound_their_product_and_not_a_false_one():
         g, [decompose.Factor("m3", ca.Function("m3", [x], [-x * x * x], ["x"], ["o"]), -1)], dom
     )
     assert one.verdict == "proved" and "sign rule" not in one.evidence["rule"]
+    pos = decompose.Factor("p", ca.Function("p", [x], [x], ["x"], ["o"]), 1)  # x ≥ 0 on [0, 1]
+    two = decompose.factor_bound(ca.Function("g2", [x], [-x * x], ["x"], ["out"]), [pos, three[0]], dom)  # x·(−x)
+    assert two.verdict == "proved" and "2 factors" in two.evidence["rule"] and "(1 of them ≤ 0)" in two.evidence["rule"]
     g_false = ca.Function("g", [x], [-x * x * x + 1e-3], ["x"], ["out"])  # 1e-3 > 0 at x = 0: not ≤ 0
     assert decompose.factor_bound(g_false, three, dom).verdict != "proved"
 
