@@ -83,3 +83,35 @@ def test_num_of_none_and_of_non_finite_values():
     assert checkers.num(None) is None
     assert checkers.num(float("inf")) == "inf" and checkers.num(float("-inf")) == "-inf"
     assert checkers.num(float("nan")) == "nan"
+
+
+def test_the_measured_mutation_run_as_claims_json_quotes_it(tmp_path):
+    import json
+
+    from wheelbot_cas.verify import mutation
+
+    assert mutation.measured_summary(None) is None
+    measured = {
+        "mode": "m",
+        "mutants": 3,
+        "population": 9,
+        "per_origin": {"printed": 1},
+        "total": {"killed": 2},
+        "rows": [1, 2, 3],  # the rows are not quoted
+    }
+    s = mutation.measured_summary(measured)
+    assert s == {
+        "source": s["source"],
+        "mode": "m",
+        "mutants": 3,
+        "population": 9,
+        "per_origin": {"printed": 1},
+        "total": {"killed": 2},
+    }
+    assert mutation.measured_summary({"mode": "m"}) == {"source": s["source"], "mode": "m"}  # absent keys left out
+    # the source named is the file load_measured reads, in the committed symbolic/ folder
+    folder = tmp_path / "symbolic"
+    rel = s["source"].split("/", 1)[1]
+    (folder / rel).parent.mkdir(parents=True)
+    (folder / rel).write_text(json.dumps(measured))
+    assert s["source"].startswith("symbolic/") and mutation.load_measured(folder) == measured
