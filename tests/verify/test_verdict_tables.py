@@ -158,3 +158,40 @@ def test_relations_evidence_lists_every_relation_the_failed_ones_and_the_rounded
     }
     ok = checkers.check_relations({"a": 1.0, "b": 2.0, "c": 3.0}, rel)
     assert ok.verdict == H and "failed" not in ok.evidence and ok.evidence["relations"] == ["a < b", "b < c", "a > 0"]
+
+
+def _tally(killed, survived, equivalent=0, true=0, corrects=0, left=0, ci=None):
+    n = killed + survived
+    t = {"killed": killed, "survived": survived, "equivalent": equivalent, "true": true, "corrects": corrects}
+    t |= {"left": left, "score": killed / n if n else None}
+    return t | ({"wilson95": ci} if ci else {})
+
+
+def test_the_mutation_headline_with_mutants_left_is_a_lower_bound():
+    from wheelbot_cas.verify import mutation
+
+    h = mutation._headline({"mutants": 8, "total": _tally(2, 3, left=3)})
+    assert h.startswith("**Killed by the screen: 2 / 8 = 40.0 %**")  # 2 of 2 + 3 judged = 40 %; 8 mutants in all
+    assert "the 3 left include" in h
+
+
+def test_the_mutation_headline_counts_each_origin_and_the_total():
+    from wheelbot_cas.verify import mutation
+
+    printed = _tally(3, 1, equivalent=1, ci=(0.25, 0.75))  # 3 / 4 = 75 %, 5 judged
+    lemma = _tally(1, 1, true=2, left=1)  # 1 / 2 = 50 %, 5 mutants (1 left unjudged counts among them)
+    total = _tally(4, 2, equivalent=1, true=2)  # 4 / 6 = 66.7 %, 9 mutants
+    h = mutation._headline({"mutants": 9, "total": total, "per_origin": {"printed": printed, "lemma": lemma}})
+    assert h.startswith(
+        "**Score of the printed formulas: 3 / 4 = 75.0 %, 95 % Wilson interval [25.0 %, 75.0 %] (5 mutants judged:"
+        " 3 killed, 1 survived, 1 equivalent, 0 true, 0 corrects).**"
+    )
+    assert "apart: score: 1 / 2 = 50.0 % (5 mutants judged: 1 killed, 1 survived, 0 equivalent, 2 true" in h
+    assert h.endswith(
+        "All checks together: score: 4 / 6 = 66.7 % (9 mutants judged: 4 killed, 2 survived, 1 equivalent, 2 true,"
+        " 0 corrects)."
+    )
+    plain = mutation._headline({"mutants": 6, "total": _tally(4, 2)})
+    assert (
+        plain == "**Score: 4 / 6 = 66.7 % (6 mutants judged: 4 killed, 2 survived, 0 equivalent, 0 true, 0 corrects)**."
+    )
