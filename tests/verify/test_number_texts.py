@@ -115,3 +115,17 @@ def test_the_measured_mutation_run_as_claims_json_quotes_it(tmp_path):
     (folder / rel).parent.mkdir(parents=True)
     (folder / rel).write_text(json.dumps(measured))
     assert s["source"].startswith("symbolic/") and mutation.load_measured(folder) == measured
+
+
+def test_a_certificates_domain_text_is_each_variable_with_its_exact_ends():
+    import sympy
+
+    from wheelbot_cas.tape import interpreter
+
+    pi = interpreter.ExactConstant("pi", sympy.pi)
+    d = checkers.Domain("D", (("x", -0.375, 12.0), ("p", pi, pi)), lambda v: dict(v))
+    # −0.375 = −3·2⁻³, 12 = 3·2²; an exact constant by its name and its value's text
+    assert certificates._domain_text(d) == [
+        ["x", "-0x3p-3", "0x3p2"],
+        ["p", {"exact": "pi", "value": "pi"}, {"exact": "pi", "value": "pi"}],
+    ]
