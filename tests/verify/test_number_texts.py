@@ -129,3 +129,16 @@ def test_a_certificates_domain_text_is_each_variable_with_its_exact_ends():
         ["x", "-0x3p-3", "0x3p2"],
         ["p", {"exact": "pi", "value": "pi"}, {"exact": "pi", "value": "pi"}],
     ]
+
+
+def test_a_domain_describes_its_box_rounded_and_gives_its_ends_as_doubles():
+    import sympy
+
+    from wheelbot_cas.tape import interpreter
+
+    pi = interpreter.ExactConstant("pi", sympy.pi)
+    d = checkers.Domain("D", (("x", -1.23456789, 2.0), ("p", pi, pi)), lambda v: dict(v), "words")
+    assert d.describe() == {"name": "D", "box": {"x": [-1.23457, 2.0], "p": [3.14159, 3.14159]}, "description": "words"}
+    assert d.names == ["x", "p"]
+    assert d.lo.tolist() == [-1.23456789, math.pi] and d.hi.tolist() == [2.0, math.pi]
+    assert d.lo.dtype == float and d.hi.dtype == float
