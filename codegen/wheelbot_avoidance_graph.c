@@ -130,16 +130,25 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int wheelbot_avoidance_graph_k0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  /* CasADi's convention: a NULL input reads as zeros, a NULL output is not written */
-  static const casadi_real zeros[3] = {0};
+/* CasADi's convention of the public entries: a NULL input reads as zeros, a NULL output is not
+   written (the body gets the caller's pointers, an all-zero array and a scratch for NULL) */
+typedef struct {
   const casadi_real* a[10];
   casadi_real* r[2];
   casadi_real skip[1];
+} wb_null_convention_ptrs;
+static void wb_null_convention(const casadi_real** arg, casadi_real** res, wb_null_convention_ptrs* p,
+    casadi_int n_arg, casadi_int n_res){
+  static const casadi_real zeros[8] = {0};
   casadi_int i;
-  for (i = 0; i < 10; ++i) a[i] = arg[i] ? arg[i] : zeros;
-  for (i = 0; i < 2; ++i) r[i] = res[i] ? res[i] : skip;
-  return casadi_f0(a, r, iw, w, mem);
+  for (i = 0; i < n_arg; ++i) p->a[i] = arg[i] ? arg[i] : zeros;
+  for (i = 0; i < n_res; ++i) p->r[i] = res[i] ? res[i] : p->skip;
+}
+
+int wheelbot_avoidance_graph_k0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  wb_null_convention_ptrs p;
+  wb_null_convention(arg, res, &p, 10, 2);
+  return casadi_f0(p.a, p.r, iw, w, mem);
 }
 
 /* every pointer of arg and res non-NULL (the wrapper's call) */
@@ -425,15 +434,9 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 int wheelbot_avoidance_graph_k1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  /* CasADi's convention: a NULL input reads as zeros, a NULL output is not written */
-  static const casadi_real zeros[3] = {0};
-  const casadi_real* a[10];
-  casadi_real* r[2];
-  casadi_real skip[1];
-  casadi_int i;
-  for (i = 0; i < 10; ++i) a[i] = arg[i] ? arg[i] : zeros;
-  for (i = 0; i < 2; ++i) r[i] = res[i] ? res[i] : skip;
-  return casadi_f1(a, r, iw, w, mem);
+  wb_null_convention_ptrs p;
+  wb_null_convention(arg, res, &p, 10, 2);
+  return casadi_f1(p.a, p.r, iw, w, mem);
 }
 
 /* every pointer of arg and res non-NULL (the wrapper's call) */
@@ -847,15 +850,9 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 int wheelbot_avoidance_graph_k2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  /* CasADi's convention: a NULL input reads as zeros, a NULL output is not written */
-  static const casadi_real zeros[4] = {0};
-  const casadi_real* a[10];
-  casadi_real* r[2];
-  casadi_real skip[1];
-  casadi_int i;
-  for (i = 0; i < 10; ++i) a[i] = arg[i] ? arg[i] : zeros;
-  for (i = 0; i < 2; ++i) r[i] = res[i] ? res[i] : skip;
-  return casadi_f2(a, r, iw, w, mem);
+  wb_null_convention_ptrs p;
+  wb_null_convention(arg, res, &p, 10, 2);
+  return casadi_f2(p.a, p.r, iw, w, mem);
 }
 
 /* every pointer of arg and res non-NULL (the wrapper's call) */
@@ -1398,15 +1395,9 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 int wheelbot_avoidance_graph_k3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  /* CasADi's convention: a NULL input reads as zeros, a NULL output is not written */
-  static const casadi_real zeros[6] = {0};
-  const casadi_real* a[10];
-  casadi_real* r[2];
-  casadi_real skip[1];
-  casadi_int i;
-  for (i = 0; i < 10; ++i) a[i] = arg[i] ? arg[i] : zeros;
-  for (i = 0; i < 2; ++i) r[i] = res[i] ? res[i] : skip;
-  return casadi_f3(a, r, iw, w, mem);
+  wb_null_convention_ptrs p;
+  wb_null_convention(arg, res, &p, 10, 2);
+  return casadi_f3(p.a, p.r, iw, w, mem);
 }
 
 /* every pointer of arg and res non-NULL (the wrapper's call) */
@@ -2077,15 +2068,9 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 int wheelbot_avoidance_graph_k4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  /* CasADi's convention: a NULL input reads as zeros, a NULL output is not written */
-  static const casadi_real zeros[8] = {0};
-  const casadi_real* a[10];
-  casadi_real* r[2];
-  casadi_real skip[1];
-  casadi_int i;
-  for (i = 0; i < 10; ++i) a[i] = arg[i] ? arg[i] : zeros;
-  for (i = 0; i < 2; ++i) r[i] = res[i] ? res[i] : skip;
-  return casadi_f4(a, r, iw, w, mem);
+  wb_null_convention_ptrs p;
+  wb_null_convention(arg, res, &p, 10, 2);
+  return casadi_f4(p.a, p.r, iw, w, mem);
 }
 
 /* every pointer of arg and res non-NULL (the wrapper's call) */

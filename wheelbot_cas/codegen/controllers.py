@@ -292,6 +292,24 @@ _ENTRY = (
 _DECL = "int {name}(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);\n"
 #: Suffix of the entry that takes every pointer non-NULL (:func:`direct_entries`).
 DIRECT = "_direct"
+#: The one static helper through which every public entry keeps CasADi's NULL convention.
+_NULL_HELPER = "wb_null_convention"
+_NULL_HELPER_C = (
+    "/* CasADi's convention of the public entries: a NULL input reads as zeros, a NULL output is not\n"
+    "   written (the body gets the caller's pointers, an all-zero array and a scratch for NULL) */\n"
+    "typedef struct {{\n"
+    "  const casadi_real* a[{sz_arg}];\n"
+    "  casadi_real* r[{sz_res}];\n"
+    "  casadi_real skip[{n_out}];\n"
+    "}} {helper}_ptrs;\n"
+    "static void {helper}(const casadi_real** arg, casadi_real** res, {helper}_ptrs* p,\n"
+    "    casadi_int n_arg, casadi_int n_res){{\n"
+    "  static const casadi_real zeros[{n_in}] = {{0}};\n"
+    "  casadi_int i;\n"
+    "  for (i = 0; i < n_arg; ++i) p->a[i] = arg[i] ? arg[i] : zeros;\n"
+    "  for (i = 0; i < n_res; ++i) p->r[i] = res[i] ? res[i] : p->skip;\n"
+    "}}\n"
+)
 
 
 def direct_entries(c_text: str, h_text: str, fns: list[ca.Function]) -> tuple[str, str]:
@@ -301,9 +319,10 @@ def direct_entries(c_text: str, h_text: str, fns: list[ca.Function]) -> tuple[st
     ``if (res[i]!=0)`` (its convention: a NULL input reads as zeros, a NULL output is not written).
     The wrapper never passes NULL, so those tests are pure cost on every call (a load, a test and a
     branch per read: 2–3 % of the instructions of a call of law (22)). The body loses them, the
-    public ``<name>`` keeps the convention by passing its own pointers (an all-zero array for a NULL
-    input, a scratch for a NULL output), and ``<name>_direct`` calls the body with the caller's. Same
-    arithmetic, same bits; only the pointers' handling moves.
+    public ``<name>`` keeps the convention through one static helper shared by every entry (written
+    once, before the first entry), which passes the body its own pointers (an all-zero array for a
+    NULL input, a scratch for a NULL output), and ``<name>_direct`` calls the body with the caller's.
+    Same arithmetic, same bits; only the pointers' handling moves.
 
     Raises
     ------
@@ -327,19 +346,11 @@ def direct_entries(c_text: str, h_text: str, fns: list[ca.Function]) -> tuple[st
             raise RuntimeError(f"direct_entries: no null-checked read in {name}'s body")
         code = _NULL_WRITE.sub("", _NULL_READ.sub(r"arg[\1][\2]", code))
         c_text = c_text[:start] + code + c_text[end:]
-        n_in = max([f.nnz_in(i) for i in range(f.n_in())] + [1])
-        n_out = max([f.nnz_out(i) for i in range(f.n_out())] + [1])
         public = (
             f"int {name}(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){{\n"
-            "  /* CasADi's convention: a NULL input reads as zeros, a NULL output is not written */\n"
-            f"  static const casadi_real zeros[{n_in}] = {{0}};\n"
-            f"  const casadi_real* a[{f.sz_arg()}];\n"
-            f"  casadi_real* r[{f.sz_res()}];\n"
-            f"  casadi_real skip[{n_out}];\n"
-            "  casadi_int i;\n"
-            f"  for (i = 0; i < {f.sz_arg()}; ++i) a[i] = arg[i] ? arg[i] : zeros;\n"
-            f"  for (i = 0; i < {f.sz_res()}; ++i) r[i] = res[i] ? res[i] : skip;\n"
-            f"  return {body}(a, r, iw, w, mem);\n"
+            f"  {_NULL_HELPER}_ptrs p;\n"
+            f"  {_NULL_HELPER}(arg, res, &p, {f.sz_arg()}, {f.sz_res()});\n"
+            f"  return {body}(p.a, p.r, iw, w, mem);\n"
             "}\n"
             "\n"
             "/* every pointer of arg and res non-NULL (the wrapper's call) */\n"
@@ -355,7 +366,15 @@ def direct_entries(c_text: str, h_text: str, fns: list[ca.Function]) -> tuple[st
             + "/* the same with every pointer of arg and res non-NULL (no NULL tests) */\n"
             + _DECL.format(name=name + DIRECT),
         )
-    return c_text, h_text
+    first = c_text.index(f"\nint {fns[0].name()}(const casadi_real** arg,") + 1
+    helper = _NULL_HELPER_C.format(
+        helper=_NULL_HELPER,
+        n_in=max([f.nnz_in(i) for f in fns for i in range(f.n_in())] + [1]),
+        n_out=max([f.nnz_out(i) for f in fns for i in range(f.n_out())] + [1]),
+        sz_arg=max(f.sz_arg() for f in fns),
+        sz_res=max(f.sz_res() for f in fns),
+    )
+    return c_text[:first] + helper + "\n" + c_text[first:], h_text
 
 
 def _check_input_order(fn: ca.Function, expected: list[str]) -> None:
