@@ -64,6 +64,29 @@ def test_bench_json_schema(quick_bench):
     for v in pr.values():
         assert all(_positive(x) for x in v.values())
         assert v["rise"] == pytest.approx(v["cpu_ns_per_iter_all_threads"] / v["cpu_ns_per_iter_1_thread"])
+    # the C controller calls: medians of rounds shared with the reference workload
+    cr = data["controller_rounds"]
+    n_rounds = cr["rounds"]
+    assert n_rounds == data["sizes"]["rounds"]
+    ref = cr["reference"]
+    assert ref["iterations"] > 0
+    assert len(ref["ns_per_iter_rounds"]) == len(ref["cpu_ns_per_iter_rounds"]) == n_rounds
+    assert all(_positive(v) for v in (*ref["ns_per_iter_rounds"], *ref["cpu_ns_per_iter_rounds"]))
+    assert ref["ns_per_iter"] == pytest.approx(float(np.median(ref["ns_per_iter_rounds"])))
+    assert ref["cpu_ns_per_iter"] == pytest.approx(float(np.median(ref["cpu_ns_per_iter_rounds"])))
+    for k in ("c-double", "c-float"):
+        c = cr[k]
+        assert len(c["ns_rounds"]) == len(c["cpu_ns_rounds"]) == len(c["in_reference_units_rounds"]) == n_rounds
+        assert data["controller_ns_per_call"][k] == c["ns_per_call"] == pytest.approx(float(np.median(c["ns_rounds"])))
+        assert data["controller_cpu_ns_per_call"][k] == c["cpu_ns_per_call"]
+        assert c["cpu_ns_per_call"] == pytest.approx(float(np.median(c["cpu_ns_rounds"])))
+        assert c["best_ns"] == min(c["ns_rounds"])
+        # round by round: the call's CPU time over the reference's of the same round
+        assert c["in_reference_units_rounds"] == pytest.approx(
+            [a / b for a, b in zip(c["cpu_ns_rounds"], ref["cpu_ns_per_iter_rounds"], strict=True)]
+        )
+        assert c["in_reference_units"] == pytest.approx(float(np.median(c["in_reference_units_rounds"])))
+    assert data["targets"]["controller_c_double_ns"]["measured"] == cr["c-double"]["ns_per_call"]
     assert data["simd"]["isa"] == data["simd"]["available"][0] and data["simd"]["lanes"] in (4, 8)
     assert "avx2" in data["machine"]["vector_features"]
     ir = data["callgrind_ir_per_step"]
@@ -80,6 +103,42 @@ def test_bench_md_reports_every_backend_and_the_targets(quick_bench):
         assert f"`{k}`" in md
     assert "## Targets" in md and "15×" in md and "100 ns" in md and "1.8×" in md and "50×" in md
     assert "per_core_vs_casadi_c" in md and "load" in md and "callgrind" in md
+    assert "in reference units" in md and "reference workload" in md
+
+
+def test_the_controller_calls_and_the_reference_run_in_the_same_rounds():
+    """Every round runs each C call and the reference once, in alternating order (one machine state per round);
+    the figures are per call / per iteration of what each run did."""
+    log = []
+
+    def run(name):
+        return lambda: log.append(name)
+
+    out = bench.controller_rounds({"c-double": (run("d"), 10), "c-float": (run("f"), 20)}, (run("ref"), 5), 4)
+    assert log == ["d", "f", "ref", "ref", "f", "d", "d", "f", "ref", "ref", "f", "d"]
+    assert out["rounds"] == 4 and out["reference"]["iterations"] == 5 and out["c-float"]["calls"] == 20
+    for k in ("c-double", "c-float"):
+        assert len(out[k]["ns_rounds"]) == len(out[k]["in_reference_units_rounds"]) == 4
+    assert len(out["reference"]["cpu_ns_per_iter_rounds"]) == 4
+
+
+def test_the_reference_workload_runs_its_iterations():
+    ref = bench.reference_workload()
+    a, b = ref(10), ref(11)
+    assert math.isfinite(a) and math.isfinite(b) and a != b  # the loop ran (n decides the result)
+    assert ref(10) == a  # a fixed workload
+
+
+def test_the_reference_sentence_states_the_host_speed_and_the_calls_in_its_units():
+    r = {"controller_rounds": {
+        "rounds": 3,
+        "reference": {"iterations": 100, "ns_per_iter": 72.5, "cpu_ns_per_iter": 72.0,
+                      "ns_per_iter_rounds": [72.5, 73.0, 71.0], "cpu_ns_per_iter_rounds": [72.0, 74.0, 70.5]},
+        "c-double": {"in_reference_units": 1.466, "in_reference_units_rounds": [1.466, 1.41, 1.52]},
+    }}  # fmt: skip
+    text = bench.reference_sentence(r)
+    assert "3 interleaved rounds" in text and "72.5 ns per iteration" in text and "70.5–74.0" in text
+    assert "`c-double` 1.466 (rounds 1.410–1.520)" in text and "c-float" not in text
 
 
 def test_all_runs_codegen_and_a_quick_bench(tmp_path, monkeypatch):

@@ -20,7 +20,10 @@ Fig. 12 trajectory — generated C in double and float (a C loop of calls,
 Each number is the best of a few repeats; CasADi's C and the batch integrator on 1 and on all threads run in
 interleaved rounds, and the headline ratios (``per_core_vs_casadi_c``, ``scaling.wall_ratio``) are the medians
 of the per-round ratios (a round's runs are seconds apart: one state of a shared host, whose speed drifts over
-tens of seconds). Timings differ between runs and machines:
+tens of seconds). The C controller calls run in interleaved rounds too, with a fixed reference workload
+(:data:`REFERENCE_C`) in the same rounds: their figure is the median of the rounds (the 100 ns target's
+measure), the reference's time says how fast the host was in the run, and the call is also stated in units
+of the reference (:func:`controller_rounds`). Timings differ between runs and machines:
 ``bench.json``/``bench.md`` are checked by schema only, never byte-compared.
 """
 
@@ -97,6 +100,108 @@ double wb_probe(long n, int chains, int threads, double m, double c, double *che
     return cpu;
 }
 """
+
+
+#: C of the controller's reference workload: a fixed scalar loop of the kind of work a controller call does
+#: (atan2, tanh, sin, cos, exp and a division per iteration, each iteration depending on the last), built
+#: with the controller library's flags. It never changes, so its time per iteration measures the host's
+#: speed in the run: the controller call is also stated in these units (:func:`controller_rounds`).
+REFERENCE_C = """\
+#include <math.h>
+double wb_reference(long n, double x0);
+double wb_reference(long n, double x0)
+{
+    double x = x0, s = 0;
+    long i;
+    for (i = 0; i < n; ++i) {
+        double a = atan2(x, 1.25), t = tanh(2.0 * a - 0.5), c = cos(x), d = sin(x);
+        s += c * d + exp(-t * t);
+        x = 0.5 + 0.4 * t + 1e-3 * (c - d) / (1.5 + x);
+    }
+    return x + s;
+}
+"""
+#: What the reference is, in bench.md
+REFERENCE_TEXT = (
+    "`bench.REFERENCE_C`, a scalar C loop: per iteration atan2, tanh, sin, cos, exp and a division, each "
+    "iteration depending on the last"
+)
+
+
+def reference_workload() -> Callable[[int], float]:
+    """The compiled :data:`REFERENCE_C`: ``fn(n)`` runs ``n`` iterations (and returns their sum, so that the
+    loop is not optimised away). Built with :data:`wheelbot_cas.codegen.harness.BUILD_FLAGS`, as the controller.
+
+    Raises
+    ------
+    CompilerNotFoundError, CompileError
+        As :func:`wheelbot_cas.build.compiler.build_shared`.
+    """
+    import ctypes
+
+    from wheelbot_cas.build import compiler as cbuild
+    from wheelbot_cas.codegen.harness import BUILD_FLAGS
+
+    build = cbuild.build_shared("wb_reference", {"wb_reference.c": REFERENCE_C}, BUILD_FLAGS, variant="reference")
+    fn = cbuild.load(build).wb_reference
+    fn.argtypes = [ctypes.c_long, ctypes.c_double]
+    fn.restype = ctypes.c_double
+    return lambda n: fn(n, 0.3)
+
+
+def controller_rounds(
+    calls: dict[str, tuple[Callable[[], object], int]], reference: tuple[Callable[[], object], int], rounds: int
+) -> dict:
+    """Controller calls and the reference workload in the same interleaved rounds (:func:`_rounds`).
+
+    Parameters
+    ----------
+    calls : dict
+        ``{variant: (run, number of calls one run makes)}``.
+    reference : tuple
+        ``(run, iterations one run makes)`` of :func:`reference_workload`.
+    rounds : int
+        Number of rounds; each runs every variant and the reference once, seconds apart.
+
+    Returns
+    -------
+    dict
+        ``rounds``; ``reference``: ``{iterations, ns_per_iter, cpu_ns_per_iter}`` (medians over the rounds) and
+        ``ns_per_iter_rounds``, ``cpu_ns_per_iter_rounds``; per variant: ``ns_per_call`` (median of the rounds'
+        wall time per call: the target's measure), ``cpu_ns_per_call``, their per-round lists ``ns_rounds`` and
+        ``cpu_ns_rounds``, ``best_ns``, and ``in_reference_units`` (median of the per-round ratios of CPU time
+        per call to the reference's CPU time per iteration; ``in_reference_units_rounds``). A host that runs
+        slower in one run shows as a higher reference time, while the call in reference units stays.
+    """
+    fns = {k: fn for k, (fn, _n) in calls.items()}
+    fns["reference"] = reference[0]
+    raw = _rounds(fns, rounds)
+    counts = {k: n for k, (_fn, n) in calls.items()} | {"reference": reference[1]}
+    wall = {k: [w / counts[k] * 1e9 for w, _c in v] for k, v in raw.items()}
+    cpu = {k: [c / counts[k] * 1e9 for _w, c in v] for k, v in raw.items()}
+    out: dict = {
+        "rounds": rounds,
+        "reference": {
+            "iterations": reference[1],
+            "ns_per_iter": float(np.median(wall["reference"])),
+            "cpu_ns_per_iter": float(np.median(cpu["reference"])),
+            "ns_per_iter_rounds": wall["reference"],
+            "cpu_ns_per_iter_rounds": cpu["reference"],
+        },
+    }
+    for k in calls:
+        units = [c / r for c, r in zip(cpu[k], cpu["reference"], strict=True)]
+        out[k] = {
+            "calls": counts[k],
+            "ns_per_call": float(np.median(wall[k])),
+            "cpu_ns_per_call": float(np.median(cpu[k])),
+            "best_ns": min(wall[k]),
+            "ns_rounds": wall[k],
+            "cpu_ns_rounds": cpu[k],
+            "in_reference_units": float(np.median(units)),
+            "in_reference_units_rounds": units,
+        }
+    return out
 
 
 def _best(fn, repeats: int) -> tuple[float, float]:
@@ -397,12 +502,20 @@ def measure(quick: bool = False, progress: Callable[[str], None] = lambda _m: No
     tr = simulate(s, backend="vm").trajectory
     pick = np.linspace(0, tr.t.size - 1, 256).astype(int)
     states = np.column_stack([tr.x[pick], tr.y[pick], tr.psi[pick]])
+    calls = {}
     for prec in ("double", "float"):
         lib = controller_library(prec)
         r = rec.record(prec, lib.spec.max_obstacles)
         lib.latency_ns("avoidance", states, r, 1000)
-        t = _best(lambda lib=lib, r=r: lib.latency_ns("avoidance", states, r, z["ctrl_reps"]), reps)
-        put(ctrl, f"c-{prec}", t, z["ctrl_reps"])
+        n = z["ctrl_reps"]
+        calls[f"c-{prec}"] = (lambda lib=lib, r=r, n=n: lib.latency_ns("avoidance", states, r, n), n)
+    ref = reference_workload()
+    ref(1000)
+    # the C calls and the reference in the same interleaved rounds: the median is the target's measure,
+    # the reference's time says how fast the host was in this run
+    ctrl_rounds = controller_rounds(calls, (lambda: ref(z["ctrl_reps"]), z["ctrl_reps"]), z["rounds"])
+    for k in calls:
+        ctrl[k], cpu_ctrl[k] = ctrl_rounds[k]["ns_per_call"], ctrl_rounds[k]["cpu_ns_per_call"]
     # parameters converted to DM once, as a controller loop would hold them; the state
     # (a numpy array) is converted on every call
     args = [ca.DM(problem.params[n]) for n in problem.param_names]
@@ -442,6 +555,7 @@ def measure(quick: bool = False, progress: Callable[[str], None] = lambda _m: No
         "controller_ns_per_call": ctrl,
         "sim_cpu_ns_per_step": {k: cpu_sim[k] for k in sim},
         "controller_cpu_ns_per_call": {k: cpu_ctrl[k] for k in ctrl},
+        "controller_rounds": ctrl_rounds,
         "per_core_vs_casadi_c": per_core,
         "per_core_vs_casadi_c_rounds": per_core_rounds,
         "per_core_vs_casadi_c_cpu": cpu_sim["casadi-c"] / cpu_sim["batch-c-1-thread"],
@@ -552,6 +666,29 @@ def probe_sentence(result: dict) -> str:
     return text + f": the engine's {rise:+.0f} % is more, its own overhead beyond the machine's."
 
 
+def reference_sentence(result: dict) -> str:
+    """How fast the host was in the run of a :func:`measure` result, from its controller rounds: the reference
+    workload's time per iteration and the C calls in its units (CPU time per call / CPU time per iteration)."""
+    cr = result["controller_rounds"]
+    ref = cr["reference"]
+    calls = [k for k in CONTROLLER_KEYS if k in cr]
+    units = ", ".join(
+        f"`{k}` {cr[k]['in_reference_units']:.3f} (rounds {min(cr[k]['in_reference_units_rounds']):.3f}–"
+        f"{max(cr[k]['in_reference_units_rounds']):.3f})"
+        for k in calls
+    )
+    return (
+        f"The C calls ran in {cr['rounds']} interleaved rounds with a fixed reference workload ({REFERENCE_TEXT}): "
+        f"{ref['ns_per_iter']:.1f} ns per iteration in this run (CPU {ref['cpu_ns_per_iter']:.1f}, rounds "
+        f"{min(ref['cpu_ns_per_iter_rounds']):.1f}–{max(ref['cpu_ns_per_iter_rounds']):.1f}). ns per call: the "
+        "median of the rounds' wall time (the target's measure), which moves with the host's speed; in reference "
+        "units: CPU time per call over CPU time per reference iteration of the same round (median of the rounds): "
+        f"{units}. Between two runs, a longer reference time means a slower host; the same code on a slower host "
+        "gives about the same reference units (both are scalar libm-bound loops), so a change in reference units "
+        "is the code's, or a slowdown that hits the call differently from the reference."
+    )
+
+
 def markdown(result: dict) -> str:
     """``bench.md`` text of a :func:`measure` result."""
     m, sim, ratio, ctrl, tg = (result[k] for k in ("machine", "sim_ns_per_step", "ratio_vs_vm",
@@ -573,7 +710,8 @@ def markdown(result: dict) -> str:
         f"Machine load (1-minute average): {ld(sc['load_average_1min_start'])} at the start, "
         f"{ld(sc['load_average_1min_end'])} at the end, on {m['cores']} cores.",
         "Timings vary between runs and machines; this file and `bench.json` are regenerated, not byte-compared. "
-        "ns = wall time (best of the repeats or rounds); CPU ns = process time of that repeat, summed over threads "
+        "ns = wall time (best of the repeats or rounds; the C controller calls: the median of their rounds); "
+        "CPU ns = process time of that repeat, summed over threads "
         "(on a shared machine wall > CPU when the process waited for a core).",
         "",
         "## Headline",
@@ -609,13 +747,27 @@ def markdown(result: dict) -> str:
         "| variant | ns per call | CPU ns per call |",
         "|---|---:|---:|",
     ]
-    lines += [f"| `{k}` | {_fmt_ns(ctrl[k])} | {_fmt_ns(cc[k])} |" for k in CONTROLLER_KEYS]
+    cr = result.get("controller_rounds")
+    if cr:
+        lines[-2:] = [
+            "| variant | ns per call | CPU ns per call | in reference units (CPU) |",
+            "|---|---:|---:|---:|",
+        ]
+        lines += [
+            f"| `{k}` | {_fmt_ns(ctrl[k])}{_spread(cr[k]['ns_rounds'], '.0f') if k in cr else ''} | "
+            f"{_fmt_ns(cc[k])} | " + (f"{cr[k]['in_reference_units']:.3f}" if k in cr else "—") + " |"
+            for k in CONTROLLER_KEYS
+        ]
+    else:
+        lines += [f"| `{k}` | {_fmt_ns(ctrl[k])} | {_fmt_ns(cc[k])} |" for k in CONTROLLER_KEYS]
     lines += [
         "",
         "`casadi-vm-call`: one positional call of the law Function from Python per state, the parameters "
         "held as `DM` (converting them from numpy on every call would triple it); `casadi-vm-map`: "
         "the 256 states in one mapped call, per state. `c-*`: the generated step function, per call, from C.",
     ]
+    if cr:
+        lines += ["", reference_sentence(result)]
     ch, chc = result["batch_choices_ns_per_step"], result["batch_choices_cpu_ns_per_step"]
     lines += [
         "",
@@ -668,8 +820,14 @@ def markdown(result: dict) -> str:
     }
     for key, (text, val) in names.items():
         t = tg[key]
+        how = ""
+        if key == "controller_c_double_ns" and cr:
+            how = (
+                f" (median of {cr['rounds']} rounds; {cr['c-double']['in_reference_units']:.3f} iterations of the "
+                f"reference, {cr['reference']['cpu_ns_per_iter']:.1f} CPU ns each in this run)"
+            )
         lines.append(
-            f"- {text.format(t=t['target'])}: measured {val.format(v=t['measured'])} — "
+            f"- {text.format(t=t['target'])}: measured {val.format(v=t['measured'])}{how} — "
             + ("met." if t["met"] else "**missed**.")
         )
     if not tg["scaling"]["met"]:
@@ -677,7 +835,9 @@ def markdown(result: dict) -> str:
     if not tg["controller_c_double_ns"]["met"]:
         lines += [
             "",
-            f"Controller: {ctrl['c-double']:.0f} ns per call in double ({cc['c-double']:.0f} ns CPU), "
+            f"Controller: {ctrl['c-double']:.0f} ns per call in double ({cc['c-double']:.0f} ns CPU"
+            + (f"; {cr['c-double']['in_reference_units']:.3f} reference iterations" if cr else "")
+            + "), "
             f"{ctrl['c-float']:.0f} ns in float (the generated controllers of `codegen/`, not the batch engine). "
             "A call is bound by the latency of its libm calls in sequence: atan2 (ψ_s), sincos ψ and two tanh "
             "on every call, and per obstacle within χ_a two sincos, an exp and about fourteen divisions; the "
