@@ -129,8 +129,9 @@ REFERENCE_TEXT = (
 
 
 def reference_workload() -> Callable[[int], float]:
-    """The compiled :data:`REFERENCE_C`: ``fn(n)`` runs ``n`` iterations (and returns their sum, so that the
-    loop is not optimised away). Built with :data:`wheelbot_cas.codegen.harness.BUILD_FLAGS`, as the controller.
+    """The compiled :data:`REFERENCE_C`: ``fn(n)`` runs ``n`` iterations (and returns a value that depends on
+    every iteration, so that the loop is not optimised away). Built with
+    :data:`wheelbot_cas.codegen.harness.BUILD_FLAGS`, as the controller.
 
     Raises
     ------
@@ -171,7 +172,8 @@ def controller_rounds(
         wall time per call: the target's measure), ``cpu_ns_per_call``, their per-round lists ``ns_rounds`` and
         ``cpu_ns_rounds``, ``best_ns``, and ``in_reference_units`` (median of the per-round ratios of CPU time
         per call to the reference's CPU time per iteration; ``in_reference_units_rounds``). A host that runs
-        slower in one run shows as a higher reference time, while the call in reference units stays.
+        slower in one run shows as a higher reference time, while the call in reference units stays about the
+        same (measured: 1.46–1.50 for the double call over runs whose reference differed by 12 %).
     """
     fns = {k: fn for k, (fn, _n) in calls.items()}
     fns["reference"] = reference[0]
