@@ -224,10 +224,17 @@ def test_direct_refuses_options_it_does_not_pass(captured):
 def test_auto_is_direct_with_a_compiler_and_the_conic_after_a_warning_without(monkeypatch, tmp_path):
     """``qp_interface = "auto"``: HPIPM called directly where its C builds; without a compiler the same QP
     through ``ca.conic``, after a RuntimeWarning that says so (as ``codegen = "c"`` falls back to the VM).
-    The default is ``"casadi"``."""
+    ``"auto"`` with x̃₀ eliminated is the default; ``"casadi"`` runs the conic with the default
+    ``qp_eliminate_x0 = true`` (a key of the direct call only), and ``"direct"`` eliminates x̃₀ by default."""
     solvers.build_nlp.cache_clear()
     try:
-        assert controller.MPCController(parse_scenario(fig12(1.0))).nlp.rti.qp_interface == "casadi"
+        ctrl = controller.MPCController(parse_scenario(fig12(1.0)))
+        assert ctrl.settings.qp_interface == "auto" and ctrl.settings.qp_eliminate_x0
+        assert ctrl.nlp.rti.qp_interface == "direct" and ctrl.nlp.rti._direct_options.eliminate_x0
+        conic = controller.MPCController(parse_scenario(fig12(1.0, qp_interface="casadi")))
+        assert conic.nlp.rti.qp_interface == "casadi" and conic.nlp.rti._direct_options is None
+        kept = controller.MPCController(parse_scenario(fig12(1.0, qp_interface="direct", qp_eliminate_x0=False)))
+        assert kept.nlp.rti.qp_interface == "direct" and not kept.nlp.rti._direct_options.eliminate_x0
         ctrl = controller.MPCController(parse_scenario(fig12(1.0, qp_interface="auto")))
         assert ctrl.settings.qp_interface == "auto" and ctrl.nlp.rti.qp_interface == "direct"
         monkeypatch.setenv("CC", str(tmp_path / "no-such-cc"))

@@ -56,7 +56,7 @@ def test_settings_defaults_are_valid_and_fail_loudly():
         ("qp_tol", -1e-4),  # 0 = tol
         ("qp_tol", 1.0),  # absolute residuals of a step of order 1
         ("qp_interface", "hpipm"),  # casadi or direct
-        ("qp_eliminate_x0", True),  # needs qp_interface = "direct"
+        ("qp_eliminate_x0", 1),  # true or false (the conic ignores it: no longer refused with "casadi")
     ]:
         with pytest.raises(MPCSettingsError) as err:
             MPCSettings(**{key: value})

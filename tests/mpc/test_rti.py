@@ -156,7 +156,8 @@ def test_rti_first_input_within_tolerance_of_converged_ipopt_on_sampled_states(e
     assert real_time.last_feedback_time > 0 and not real_time.last_cold
 
 
-#: (case, terminal) where the RTI is NOT within 1 % of IPOPT (open, issue "MPC in real time"): with
+#: (case, terminal) where the RTI with the defaults (HPIPM called directly, x̃₀ eliminated; the conic gave the same
+#: three) is NOT within 1 % of IPOPT (open, issue "MPC in real time"): with
 #: the quadratic terminal and the obstacle on the start-target line the RTI stalls in front of it
 #: (not reached, path 6.0 / 7.4 m against 14.4 m; a stable fixed point, not a round-off tie: it stalls with the
 #: obstacle 1e-9 m off the line too, :func:`test_head_on_stall_is_structural_and_converged_ipopt_escapes_by_structure`).
@@ -196,8 +197,9 @@ def test_rti_closed_loop_within_one_percent_of_ipopt_in_the_committed_comparison
 def test_reduced_projection_with_a_second_qp_leaves_the_head_on_saddle():
     """on-line / quadratic (obstacle met head-on): the default RTI stops in front of it (:data:`KNOWN_GAPS`);
     with the reduced-Hessian projection and up to 2 QPs per update where it is indefinite, it goes round,
-    within 1 % of the committed converged IPOPT run (with the conic, at the exact geometry: the escape amplifies
-    round-off asymmetry, and with the obstacle 1e-9 m off the line it came 2.0 % late, see :data:`KNOWN_GAPS`)."""
+    within 1 % of the committed converged IPOPT run (with the conic, ``qp_interface = "casadi"``, named here since
+    the default is the direct call; at the exact geometry: the escape amplifies round-off asymmetry, and with the
+    obstacle 1e-9 m off the line it came 2.0 % late, with the direct call 2.1 % late, see :data:`KNOWN_GAPS`)."""
     from wheelbot_cas.reporting import compare
 
     obj = json.loads((REPORTS / "compare.json").read_text())
@@ -207,7 +209,8 @@ def test_reduced_projection_with_a_second_qp_leaves_the_head_on_saddle():
         "mpc-rti-quadratic",
         "mpc",
         "rti, reduced, 2",
-        {"solver": "rti", "codegen": "vm", "convexify": "reduced", "rti_iterations": 2},
+        # the conic named: this pins a measured result of that configuration (the direct call came 2.1 % late)
+        {"solver": "rti", "codegen": "vm", "convexify": "reduced", "rti_iterations": 2, "qp_interface": "casadi"},
     )
     r = closed_loop.simulate_mpc(parse_scenario(compare.scenario_data(case, ctrl)))
     assert _within(compare.result_metrics(case, ctrl, r), ref)
@@ -479,7 +482,8 @@ def test_candidate_makes_the_appended_stage_stationary_and_measures_the_kkt_resi
 @pytest.mark.parametrize("extra", [{}, {"convexify": "reduced", "rti_iterations": 2}], ids=["stage", "reduced-2"])
 def test_residual_linearisation_holds_the_target_near_blf_pair_within_one_percent(extra):
     """target-near / BLF terminal (the one pair :data:`KNOWN_GAPS` keeps with every convexification): with
-    ``linearisation = "residual"`` the RTI is within 1 % of the committed converged IPOPT row. It linearises
+    ``linearisation = "residual"`` the RTI is within 1 % of the committed converged IPOPT row (with the conic,
+    ``qp_interface = "casadi"``, the configuration this was measured with; round-off sensitive). It linearises
     at the shifted plan while it moves (the first 60 s) and at the unshifted plan once it rests (from
     t_reach + 20 s on: the plan postpones its motion to the horizon's end, so it is its own next solution)."""
     from wheelbot_cas.reporting import compare
@@ -491,7 +495,9 @@ def test_residual_linearisation_holds_the_target_near_blf_pair_within_one_percen
         "mpc-rti-blf",
         "mpc",
         "rti, residual",
-        {"solver": "rti", "terminal": "blf", "codegen": "vm", "linearisation": "residual", **extra},
+        # the conic named: a measured result of that configuration (round-off sensitive, see KNOWN_GAPS)
+        {"solver": "rti", "terminal": "blf", "codegen": "vm", "linearisation": "residual", "qp_interface": "casadi"}
+        | extra,
     )
     sc = parse_scenario(compare.scenario_data(case, ctrl))
     mpc = controller.MPCController(sc)

@@ -32,7 +32,7 @@ CONVEXIFY = ("stage", "reduced")
 LINEARISATION = ("shifted", "residual")
 #: How the RTI calls HPIPM (``[mpc] qp_interface``): through CasADi's ``conic`` or directly
 #: (:mod:`wheelbot_cas.mpc.hpipm_direct`: HPIPM's structures made once, only the real bounds declared);
-#: ``"auto"``: directly where a C compiler builds the call, else the conic after a warning. Default ``"casadi"``.
+#: ``"auto"`` (the default): directly where a C compiler builds the call, else the conic after a warning.
 QP_INTERFACE = ("auto", "casadi", "direct")
 
 #: Most RK4 steps in the prediction, N·substeps: the OCP is built (and compiled) as one graph,
@@ -166,22 +166,26 @@ class MPCSettings:
         it relative to that scale. 1e-4 takes 7 HPIPM iterations instead of 8 (the first input within 1e-4
         of the tol-converged QP's).
     qp_interface : {"auto", "casadi", "direct"}
-        ``solver = "rti"`` only: how the QP reaches HPIPM (:data:`QP_INTERFACE`). ``"auto"``: ``"direct"``
-        where a C compiler builds its call, else ``"casadi"`` after a warning (as ``codegen = "c"`` falls back
-        to the VM). ``"casadi"`` (the default; the options' quality results near the head-on saddle and the
-        target-near/blf pair were measured with it and do not all hold with ``"direct"``, README):
-        ``ca.conic(..., "hpipm")``, which builds HPIPM's structures at every call and boxes every variable
-        and row (±1e8 where a bound is infinite). ``"direct"``: the same HPIPM library of the casadi wheel
-        called through a small C file compiled into the build cache (:mod:`wheelbot_cas.mpc.hpipm_direct`;
-        needs a C compiler, refused without one): its structures made once, only the finite bounds and the
-        rows with a bound declared, the same QP, options and tolerances. HPIPM call 0.83–0.88× CPU on the
-        benchmark's QPs, same iterations, the first input within 1e-6 of the conic's.
+        ``solver = "rti"`` only: how the QP reaches HPIPM (:data:`QP_INTERFACE`). ``"auto"`` (the default):
+        ``"direct"`` where a C compiler builds its call, else ``"casadi"`` after a warning (as ``codegen = "c"``
+        falls back to the VM). ``"casadi"``: ``ca.conic(..., "hpipm")``, which builds HPIPM's structures at every
+        call and boxes every variable and row (±1e8 where a bound is infinite). ``"direct"``: the same HPIPM
+        library of the casadi wheel called through a small C file compiled into the build cache
+        (:mod:`wheelbot_cas.mpc.hpipm_direct`; needs a C compiler, refused without one): its structures made once,
+        only the finite bounds and the rows with a bound declared, the same QP, options and tolerances. HPIPM
+        call 0.83–0.88× CPU on the benchmark's QPs, same iterations, the first input within 1e-6 of the conic's.
+        The default since session 10: with x̃₀ eliminated it meets the update and feedback targets of the
+        comparison's benchmark (the conic does not) with the same 13 of 16 compare pairs within 1 % of converged
+        IPOPT; the options' escape results near the head-on saddle (``convexify = "reduced"``,
+        ``rti_iterations = 2``) and on target-near/blf (``linearisation = "residual"``) were measured with the
+        conic and amplify round-off, so their tests name ``"casadi"`` (README, "Real-time iteration").
     qp_eliminate_x0 : bool
-        ``qp_interface = "direct"`` only: x̃₀ (fixed by its bounds, lb = ub) taken out of HPIPM's first stage
-        (HPIPM's nx₀ = 0; its columns folded into the stage's gap offset, gradient and row bounds at each solve,
-        as acados does) instead of two inequalities per component. 7 HPIPM iterations instead of 8 on the
-        benchmark (feedback ≈ 0.93× CPU of ``"direct"``), the first input within 1e-5 of the conic's; compare
-        rows move in the 4th digit of TV ω. Default false.
+        Where the direct call runs (``qp_interface = "direct"``, or ``"auto"`` with a C compiler; the conic fixes
+        x̃₀ by its bounds and ignores this key): x̃₀ (fixed by its bounds, lb = ub) taken out of HPIPM's first
+        stage (HPIPM's nx₀ = 0; its columns folded into the stage's gap offset, gradient and row bounds at each
+        solve, as acados does) instead of two inequalities per component. 7 HPIPM iterations instead of 8 on the
+        benchmark (feedback ≈ 0.93× CPU of the direct call without it), the first input within 1e-5 of the
+        conic's; compare rows move in the 4th digit of TV ω. Default true.
     deadline : float
         Reporting only: the fraction of ``Ts`` (0 < deadline ≤ 1) a solve should take at most;
         the comparison counts the updates whose solve exceeded it (it never changes a trajectory).
@@ -213,8 +217,8 @@ class MPCSettings:
     rti_iterations: int = 1
     linearisation: str = "shifted"
     qp_tol: float = 0.0
-    qp_interface: str = "casadi"
-    qp_eliminate_x0: bool = False
+    qp_interface: str = "auto"
+    qp_eliminate_x0: bool = True
     deadline: float = 0.01
 
     def __post_init__(self):
@@ -273,11 +277,6 @@ class MPCSettings:
         if self.qp_interface not in QP_INTERFACE:
             raise MPCSettingsError(
                 "qp_interface", f"must be one of {', '.join(QP_INTERFACE)}, got {self.qp_interface!r}"
-            )
-        if self.qp_eliminate_x0 and self.qp_interface != "direct":
-            raise MPCSettingsError(
-                "qp_eliminate_x0",
-                f'true needs qp_interface = "direct" (CasADi\'s conic fixes x̃₀ by bounds), got {self.qp_interface!r}',
             )
         if self.rti_iterations > 1 and self.convexify != "reduced":
             raise MPCSettingsError(

@@ -264,12 +264,11 @@ RTI = SolverRecord(
             {"convexify": "reduced", "rti_iterations": 2, "linearisation": "residual"},
         ),
         ("QP tolerance 1e-4 (qp_tol = 1e-4)", {"qp_tol": 1e-4}),
-        ("HPIPM called directly (qp_interface = direct)", {"qp_interface": "direct"}),
-        ("HPIPM called directly, QP tolerance 1e-4", {"qp_interface": "direct", "qp_tol": 1e-4}),
         (
-            "HPIPM called directly, x0 eliminated (qp_eliminate_x0 = true)",
-            {"qp_interface": "direct", "qp_eliminate_x0": True},
+            "HPIPM called directly, x0 not eliminated (qp_eliminate_x0 = false)",
+            {"qp_interface": "direct", "qp_eliminate_x0": False},
         ),
+        ("QP through ca.conic (qp_interface = casadi; the default before session 10)", {"qp_interface": "casadi"}),
     ),
     kind="rti",
 )

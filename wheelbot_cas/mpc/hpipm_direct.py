@@ -50,8 +50,10 @@ SOL_FIELDS = ("u", "x", "pi", "lam_lb", "lam_ub", "lam_lg", "lam_ug")
 MODES = {"speed_abs": 0, "speed": 1, "balance": 2, "robust": 3}
 #: HPIPM's return statuses.
 STATUS = {0: "SUCCESS", 1: "MAX_ITER", 2: "MIN_STEP", 3: "NAN_SOL", 4: "INCONS_EQ"}
-#: Compiler flags of the library (the HPIPM headers are third-party C: no strict flags).
-FLAGS = ("-O2",)
+#: Compiler flags of the library (the HPIPM headers are third-party C: no strict flags). No ``-march``: the x86-64
+#: baseline (SSE2), so the same instructions run on every CPU; ``-ffp-contract=off`` keeps gcc from fusing a
+#: multiply and an add where the target has FMA (aarch64), so x̃₀'s elimination rounds the same everywhere.
+FLAGS = ("-O2", "-ffp-contract=off")
 
 
 def casadi_dir() -> Path:

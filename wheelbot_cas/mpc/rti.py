@@ -402,7 +402,8 @@ class RTI:
     its C builds, else ``"casadi"`` after a warning) solves the
     QP by :class:`~wheelbot_cas.mpc.hpipm_direct.DirectHPIPM` (plugin ``hpipm`` only; its structures made at
     the first preparation, from that QP's finite bounds) instead of the ``ca.conic`` Function, with
-    ``eliminate_x0`` x̃₀ taken out of HPIPM's first stage.
+    ``eliminate_x0`` x̃₀ taken out of HPIPM's first stage (the conic ignores it: it fixes x̃₀ by bounds).
+    The defaults are the ``[mpc]`` table's: ``"auto"``, x̃₀ eliminated.
     """
 
     def __init__(
@@ -414,8 +415,8 @@ class RTI:
         block: int = 1,
         convexify: str = "stage",
         linearisation: str = "shifted",
-        qp_interface: str = "casadi",
-        eliminate_x0: bool = False,
+        qp_interface: str = "auto",
+        eliminate_x0: bool = True,
     ):
         if convexify not in CONVEXIFY:
             raise ValueError(f"RTI convexify must be one of {CONVEXIFY}, got {convexify!r}")
@@ -423,8 +424,6 @@ class RTI:
             raise ValueError(f"RTI linearisation must be one of {LINEARISATION}, got {linearisation!r}")
         if qp_interface not in QP_INTERFACE:
             raise ValueError(f"RTI qp_interface must be one of {QP_INTERFACE}, got {qp_interface!r}")
-        if eliminate_x0 and qp_interface != "direct":
-            raise ValueError('RTI eliminate_x0 needs qp_interface = "direct"')
         if qp_interface == "direct" and plugin != "hpipm":
             raise ValueError(f'RTI qp_interface = "direct" calls HPIPM, not the QP solver {plugin!r}')
         lay = self.layout = ocp.layout
@@ -461,7 +460,7 @@ class RTI:
                     raise RuntimeError(f'[mpc] qp_interface = "direct": {err}; use qp_interface = "casadi"') from None
                 warnings.warn(
                     f"mpc rti: {err}; the QP goes to HPIPM through ca.conic instead (the same QP and tolerances, "
-                    'slower; set [mpc] qp_interface = "casadi" to silence this)',
+                    'x̃₀ fixed by bounds, slower; set [mpc] qp_interface = "casadi" to silence this)',
                     RuntimeWarning,
                     stacklevel=2,
                 )
