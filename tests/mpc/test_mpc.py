@@ -56,6 +56,8 @@ def test_settings_defaults_are_valid_and_fail_loudly():
         ("qp_tol", -1e-4),  # 0 = tol
         ("qp_tol", 1.0),  # absolute residuals of a step of order 1
         ("qp_interface", "hpipm"),  # casadi or direct
+        ("saddle_escape", -1.0),  # 0 = off
+        ("saddle_escape", 1e3),  # a weight of order 1, not an override of the QP
         ("qp_eliminate_x0", 1),  # true or false (the conic ignores it: no longer refused with "casadi")
     ]:
         with pytest.raises(MPCSettingsError) as err:
@@ -76,6 +78,7 @@ def test_settings_defaults_are_valid_and_fail_loudly():
         ({"linearisation": 1}, "mpc.linearisation"),
         ({"qp_tol": "tight"}, "mpc.qp_tol"),
         ({"qp_interface": True}, "mpc.qp_interface"),
+        ({"saddle_escape": "on"}, "mpc.saddle_escape"),
         ({"qp_interface": "direct", "qp_eliminate_x0": 1}, "mpc.qp_eliminate_x0"),
         ({"solver": "rti", "slack": True}, "mpc.slack"),  # was an assertion inside CasADi's HPIPM init
         ({"N": 10**11}, "mpc.N"),  # was std::bad_alloc while building the OCP

@@ -156,19 +156,23 @@ def test_rti_first_input_within_tolerance_of_converged_ipopt_on_sampled_states(e
     assert real_time.last_feedback_time > 0 and not real_time.last_cold
 
 
-#: (case, terminal) where the RTI with the defaults (HPIPM called directly, x̃₀ eliminated; the conic gave the same
-#: three) is NOT within 1 % of IPOPT (open, issue "MPC in real time"): with
-#: the quadratic terminal and the obstacle on the start-target line the RTI stalls in front of it
-#: (not reached, path 6.0 / 7.4 m against 14.4 m; a stable fixed point, not a round-off tie: it stalls with the
-#: obstacle 1e-9 m off the line too, :func:`test_head_on_stall_is_structural_and_converged_ipopt_escapes_by_structure`).
-#: ``convexify = "reduced"``, ``rti_iterations = 2`` escapes it, but when depends on the size of the asymmetry it
-#: amplifies (round-off, or the obstacle ±1e-9 m off the line: t_reach 0.3–0.5 % or 1.9–2.1 % late, the conic and the
-#: direct HPIPM call alike), so that result is pinned only for the conic at the exact geometry.
+#: (case, terminal) where the RTI with the defaults (HPIPM called directly, x̃₀ eliminated, ``saddle_escape = 1``)
+#: is NOT within 1 % of IPOPT (open, issue "MPC in real time"). The two head-on pairs (on-line and facing-away
+#: with the quadratic terminal) were gaps until session 10: without the saddle escape the RTI stalls in front of
+#: the obstacle (not reached, path 6.0 / 7.4 m against 14.4 m; a stable fixed point, not a round-off tie: it stalls
+#: with the obstacle 1e-9 m off the line too,
+#: :func:`test_head_on_stall_is_structural_and_converged_ipopt_escapes_by_structure`); the escape's tilt turns it by
+#: a size of its own, the same with the obstacle ±1e-9 m off the line
+#: (:func:`test_saddle_escape_goes_round_head_on_within_one_percent_whatever_the_asymmetry`).
+#: ``convexify = "reduced"``, ``rti_iterations = 2`` also escapes, but when depends on the size of the asymmetry it
+#: amplifies (t_reach 0.3–0.5 % or 1.9–2.1 % late with the obstacle ±1e-9 m off), so that result is pinned only for
+#: the conic at the exact geometry, without the tilt.
 #: target-near with the BLF terminal (wandering at the target, path 17.5 against 15.1 m) is closed by
-#: ``linearisation = "residual"`` (both convexifications) with the conic; that result is round-off sensitive too
-#: (direct HPIPM call, x̃₀ eliminated: within 1 % at the exact geometry and with the obstacle −1e-9 m off, 1.8 %
-#: late at +1e-9; converged IPOPT itself moves 2.9 % at ±1e-6). The test fails when one of them changes, either way.
-KNOWN_GAPS = {("on-line", "quadratic"), ("facing-away", "quadratic"), ("target-near", "blf")}
+#: ``linearisation = "residual"`` (both convexifications) with the conic; that result is round-off sensitive
+#: (direct HPIPM call, x̃₀ eliminated, with or without the tilt: within 1 % at the exact geometry and with the
+#: obstacle −1e-9 m off, 1.8 % late at +1e-9; converged IPOPT itself moves 2.9 % at ±1e-6). The test fails when
+#: one of them changes, either way.
+KNOWN_GAPS = {("target-near", "blf")}
 
 
 def _within(a: dict, b: dict) -> bool:
@@ -195,7 +199,7 @@ def test_rti_closed_loop_within_one_percent_of_ipopt_in_the_committed_comparison
 
 
 def test_reduced_projection_with_a_second_qp_leaves_the_head_on_saddle():
-    """on-line / quadratic (obstacle met head-on): the default RTI stops in front of it (:data:`KNOWN_GAPS`);
+    """on-line / quadratic (obstacle met head-on): without the saddle escape the RTI stops in front of it;
     with the reduced-Hessian projection and up to 2 QPs per update where it is indefinite, it goes round,
     within 1 % of the committed converged IPOPT run (with the conic, ``qp_interface = "casadi"``, named here since
     the default is the direct call; at the exact geometry: the escape amplifies round-off asymmetry, and with the
@@ -210,7 +214,14 @@ def test_reduced_projection_with_a_second_qp_leaves_the_head_on_saddle():
         "mpc",
         "rti, reduced, 2",
         # the conic named: this pins a measured result of that configuration (the direct call came 2.1 % late)
-        {"solver": "rti", "codegen": "vm", "convexify": "reduced", "rti_iterations": 2, "qp_interface": "casadi"},
+        {
+            "solver": "rti",
+            "codegen": "vm",
+            "convexify": "reduced",
+            "rti_iterations": 2,
+            "qp_interface": "casadi",
+            "saddle_escape": 0.0,
+        },
     )
     r = closed_loop.simulate_mpc(parse_scenario(compare.scenario_data(case, ctrl)))
     assert _within(compare.result_metrics(case, ctrl, r), ref)
@@ -219,7 +230,8 @@ def test_reduced_projection_with_a_second_qp_leaves_the_head_on_saddle():
 @pytest.mark.parametrize("offset", [1e-9, -1e-9], ids=["plus", "minus"])
 def test_head_on_stall_is_structural_and_converged_ipopt_escapes_by_structure(offset):
     """on-line / quadratic with the obstacle moved 1e-9 m off the start-target line (either side): the
-    asymmetry is then ~1e7× round-off, and still the default RTI (stage-wise convexification) stalls in
+    asymmetry is then ~1e7× round-off, and still the RTI without the saddle escape (``saddle_escape = 0``;
+    stage-wise convexification) stalls in
     front of the obstacle — the per-stage modified Cholesky makes the saddle a minimum of every QP, so
     the stall attracts the iteration, not a round-off tie (measured: it stalls at 1e-12 and 1e-9 off the
     line and goes round at 1e-6, 1.0 % late). Converged IPOPT goes round within 1 % of its committed
@@ -234,11 +246,85 @@ def test_head_on_stall_is_structural_and_converged_ipopt_escapes_by_structure(of
     case = dataclasses.replace(base, obstacles=tuple((x + offset, y) for x, y in base.obstacles))
     metrics = {}
     for solver in ("rti", "ipopt"):
-        ctrl = compare.Controller(f"mpc-{solver}-quadratic", "mpc", solver, {"solver": solver, "codegen": "vm"})
+        extra = {"saddle_escape": 0.0} if solver == "rti" else {}
+        ctrl = compare.Controller(
+            f"mpc-{solver}-quadratic", "mpc", solver, {"solver": solver, "codegen": "vm", **extra}
+        )
         r = closed_loop.simulate_mpc(parse_scenario(compare.scenario_data(case, ctrl)))
         metrics[solver] = compare.result_metrics(case, ctrl, r)
     assert not metrics["rti"]["reached"] and metrics["rti"]["path_length"] < 0.5 * ref["path_length"]
     assert _within(metrics["ipopt"], ref), metrics["ipopt"]
+
+
+def test_saddle_escape_goes_round_head_on_within_one_percent_whatever_the_asymmetry():
+    """on-line / quadratic with the defaults (``saddle_escape = 1``), the obstacle on the start-target line and
+    1e-9 m off it either way: the RTI goes round, within 1 % of the committed converged IPOPT row, and when it
+    turns does not depend on the asymmetry (t_reach and path of the three runs within 0.1 % of each other; the
+    amplifying escape of ``convexify = "reduced"`` moved by 1.5 % between such runs). The tilt acts on few
+    updates (a straight plan against an active obstacle), each to the left: the obstacle is straight ahead."""
+    import dataclasses
+
+    from wheelbot_cas.reporting import compare
+
+    obj = json.loads((REPORTS / "compare.json").read_text())
+    ref = next(r for r in obj["results"] if r["case"] == "on-line" and r["controller"] == "mpc-ipopt-quadratic")
+    base = next(c for c in compare.CASES if c.name == "on-line")
+    ctrl = compare.Controller("mpc-rti-quadratic", "mpc", "rti", {"solver": "rti", "codegen": "vm"})
+    runs = []
+    for offset in (0.0, 1e-9, -1e-9):
+        case = dataclasses.replace(base, obstacles=tuple((x + offset, y) for x, y in base.obstacles))
+        sc = parse_scenario(compare.scenario_data(case, ctrl))
+        assert sc.mpc.saddle_escape > 0
+        mpc = controller.MPCController(sc)
+        sides = []
+        prepare = mpc.nlp.rti.prepare
+
+        def recording(*args, prepare=prepare, rt=mpc.nlp.rti, sides=sides):
+            out = prepare(*args)
+            if rt.escaped:
+                sides.append(rt.escaped)
+            return out
+
+        mpc.nlp.rti.prepare = recording
+        m = compare.result_metrics(case, ctrl, closed_loop.simulate_mpc(sc, controller=mpc))
+        assert _within(m, ref), (offset, m)
+        assert 1 <= len(sides) <= 5 and set(sides) == {1.0}, sides
+        runs.append(m)
+    for m in runs[1:]:
+        for key in ("t_reach", "path_length"):
+            assert abs(m[key] - runs[0][key]) <= 1e-3 * runs[0][key], (key, m[key], runs[0][key])
+
+
+def test_saddle_side_turns_away_from_the_obstacle_and_left_when_it_is_straight_ahead():
+    """:meth:`rti.RTI.saddle_side` on a prepared QP of Fig. 12 (two obstacles) with a straight plan and the
+    first obstacle's constraint active: away from that obstacle as seen towards the target, left (+1) when it
+    lies on that line (also 1e-9 m off it), 0 when the plan turns or no obstacle row is active; the tilt changes
+    the ω entries of the QP's gradient only, by ∓saddle_escape/ω_max."""
+    sc = parse_scenario(fig12(1.0, solver="rti", codegen="vm"))
+    mpc = controller.MPCController(sc)
+    mpc.update(np.array(sc.start), np.zeros(2))  # the cold solve, then a QP prepared
+    rt, lay = mpc.nlp.rti, mpc.nlp.layout
+    at = rt._p_at
+    omega_max = sc.robot.omega_max
+    rt.w_bar[rt._w_omega] = 0.0
+    rt.lam_bar[rt._obstacle_rows] = 0.0
+    rt.lam_bar[rt._obstacle_rows[0, 3]] = 1.0  # obstacle 0 active in the plan
+    rt.p[at["q0"] : at["q0"] + 2] = (0.0, 0.0)
+    rt.p[at["target"] : at["target"] + 2] = (10.0, 0.0)
+    for oy, side in ((1.0, -1.0), (-1.0, 1.0), (0.0, 1.0), (1e-9, 1.0), (-1e-9, 1.0)):
+        rt.p[at["obstacles"] : at["obstacles"] + 2] = (5.0, oy)
+        assert rt.saddle_side() == side, oy
+    rt.p[at["obstacles"] : at["obstacles"] + 2] = (5.0, 1.0)
+    g = rt._qp.args["g"].copy()
+    assert rt.saddle_tilt() == -1.0
+    delta = rt._qp.args["g"] - g
+    np.testing.assert_array_equal(delta[rt._z_omega], sc.mpc.saddle_escape / omega_max)
+    assert np.count_nonzero(delta) == lay.N
+    rt.w_bar[rt._w_omega[5]] = 0.01 * omega_max  # the plan turns: no tilt
+    assert rt.saddle_side() == 0.0
+    rt.w_bar[rt._w_omega] = 0.0
+    rt.lam_bar[rt._obstacle_rows] = 0.0  # no obstacle row active: no tilt
+    assert rt.saddle_side() == 0.0
 
 
 def test_extra_qps_only_in_the_preparation_and_only_where_the_reduced_hessian_is_indefinite():
@@ -496,7 +582,14 @@ def test_residual_linearisation_holds_the_target_near_blf_pair_within_one_percen
         "mpc",
         "rti, residual",
         # the conic named: a measured result of that configuration (round-off sensitive, see KNOWN_GAPS)
-        {"solver": "rti", "terminal": "blf", "codegen": "vm", "linearisation": "residual", "qp_interface": "casadi"}
+        {
+            "solver": "rti",
+            "terminal": "blf",
+            "codegen": "vm",
+            "linearisation": "residual",
+            "qp_interface": "casadi",
+            "saddle_escape": 0.0,
+        }
         | extra,
     )
     sc = parse_scenario(compare.scenario_data(case, ctrl))

@@ -44,6 +44,9 @@ MAX_PREDICTION_STEPS = 10_000
 MAX_CODEGEN_STEPS = 320
 
 
+#: Largest ``saddle_escape`` (a weight of ω/ω_max in one QP, like the cost weights of order 1 at the defaults).
+MAX_SADDLE_ESCAPE = 100.0
+
 #: The cost weights, each 0 or within [MIN_WEIGHT, MAX_WEIGHT] (w_pos, w_terminal > 0).
 WEIGHTS = ("w_pos", "w_u", "w_omega", "w_du", "w_domega", "w_terminal", "w_slack")
 #: Largest and smallest nonzero weight. The cost terms are of order 1 at the default weights
@@ -155,10 +158,11 @@ class MPCSettings:
         and the unshifted one, the one with the smaller KKT residual of the next OCP at the predicted
         state: after arrival, where the plan postpones its motion to the horizon's end (the BLF (21)
         terminal's minimum is not the target), the unshifted plan is the next solution, the shifted
-        one is a step off it. Preparation only: the feedback is unchanged. ``"residual"``: 14 of 16 compare
-        pairs within 1 % of converged IPOPT instead of 13 (16 with ``convexify = "reduced"``,
-        ``rti_iterations = 2``), feedback CPU 0.95× and update CPU 1.03× of ``"shifted"`` on the benchmark,
-        but TV ω up to 1.24× (fig12) where the unshifted plan is picked during the arrival: not the default.
+        one is a step off it. Preparation only: the feedback is unchanged. ``"residual"``: with the saddle
+        escape 16 of 16 compare pairs within 1 % of converged IPOPT instead of 15 (target-near/blf closed; 15 with
+        the obstacles 1e-9 m off one way: that pair's arrival is round-off sensitive), update CPU 1.12× of
+        ``"shifted"`` with the direct call (two candidate evaluations), and TV ω up to 1.24× (fig12) where the
+        unshifted plan is picked during the arrival: not the default.
     qp_tol : float
         ``solver = "rti"`` only: HPIPM's residual tolerances of the RTI's QP (``res_g_max``, ``res_b_max``,
         ``res_d_max``, ``res_m_max``; 0 ≤ qp_tol < 1; 0, the default: ``tol``). The QP's tolerances are
@@ -186,6 +190,16 @@ class MPCSettings:
         solve, as acados does) instead of two inequalities per component. 7 HPIPM iterations instead of 8 on the
         benchmark (feedback ≈ 0.93× CPU of the direct call without it), the first input within 1e-5 of the
         conic's; compare rows move in the 4th digit of TV ω. Default true.
+    saddle_escape : float
+        ``solver = "rti"`` only (0 ≤ saddle_escape ≤ :data:`MAX_SADDLE_ESCAPE`; 0: off; default 1): where the
+        plan is straight (every |ω_k| < ``wheelbot_cas.mpc.rti.STRAIGHT``·ω_max) against an active obstacle
+        constraint — the head-on stop, a saddle that the stage-wise convexification makes a minimum of every
+        QP, so one SQP step per update never leaves it — that update's QP gets the linear cost
+        −side·saddle_escape·Σ_k ω_k/ω_max, side = away from the obstacle seen towards the target, left where
+        it is straight ahead (:meth:`wheelbot_cas.mpc.rti.RTI.saddle_side`). The turn it starts has a size set
+        by this weight, not by the round-off or the geometric asymmetry the RTI would otherwise have to
+        amplify: 15 of 16 compare pairs within 1 % of converged IPOPT (16 with ``linearisation =
+        "residual"``), the same rows with the obstacles moved ±1e-9 m; it acts on 0–2 updates per 400 s run.
     deadline : float
         Reporting only: the fraction of ``Ts`` (0 < deadline ≤ 1) a solve should take at most;
         the comparison counts the updates whose solve exceeded it (it never changes a trajectory).
@@ -219,6 +233,7 @@ class MPCSettings:
     qp_tol: float = 0.0
     qp_interface: str = "auto"
     qp_eliminate_x0: bool = True
+    saddle_escape: float = 1.0
     deadline: float = 0.01
 
     def __post_init__(self):
@@ -241,6 +256,14 @@ class MPCSettings:
             _check_number(self, name, positive=True)
         _check_number(self, "max_solve_time", nonnegative=True)
         _check_number(self, "qp_tol", nonnegative=True)
+        _check_number(self, "saddle_escape", nonnegative=True)
+        if self.saddle_escape > MAX_SADDLE_ESCAPE:
+            raise MPCSettingsError(
+                "saddle_escape",
+                f"must be <= {MAX_SADDLE_ESCAPE:g} (0: off), got {self.saddle_escape!r}: it is a weight of the "
+                "turning inputs ω/ω_max in one QP, of the order of the cost terms (1 at the defaults); a larger one "
+                "overrides the QP's own step instead of breaking a tie",
+            )
         if self.qp_tol >= 1:
             raise MPCSettingsError(
                 "qp_tol",

@@ -269,6 +269,7 @@ RTI = SolverRecord(
             {"qp_interface": "direct", "qp_eliminate_x0": False},
         ),
         ("QP through ca.conic (qp_interface = casadi; the default before session 10)", {"qp_interface": "casadi"}),
+        ("without the saddle escape (saddle_escape = 0)", {"saddle_escape": 0.0}),
     ),
     kind="rti",
 )

@@ -18,7 +18,11 @@ at the predicted state and prepares again where that projection had to raise a p
 ``[mpc] linearisation = "residual"`` the next linearisation point is the shifted plan (its appended
 stage's multipliers made stationary) or the unshifted one, whichever has the smaller KKT residual of
 the next OCP (:func:`candidate_function`): at rest after arrival, where the plan postpones its motion
-to the horizon's end, the unshifted plan is the next solution (preparation only).
+to the horizon's end, the unshifted plan is the next solution (preparation only). With ``[mpc]
+saddle_escape`` > 0 (the default 1) a QP prepared at a straight plan against an active obstacle constraint — the
+head-on stop, a saddle that the stage-wise convexification turns into a minimum of every QP — gets a linear cost
+on the turning inputs towards a side chosen by a geometric rule (:meth:`RTI.saddle_tilt`), so the RTI turns by
+an amount of its own instead of amplifying round-off asymmetry (which it does not, from a stage-convexified QP).
 The QP goes to HPIPM (``ca.conic(..., "hpipm")``, a structure-exploiting interior point method
 bundled with CasADi), condensed into blocks of consecutive intervals
 (:mod:`wheelbot_cas.mpc.condensing`: fewer, larger stages for HPIPM's Riccati recursion).
@@ -195,6 +199,16 @@ def gap_signs(lay: Layout) -> np.ndarray:
 #: rti_iterations``). 100× the pivot floor, so the floor itself (the terminal heading, which no cost
 #: curves) does not count.
 NONCONVEX = 100 * REGULARISATION
+
+#: ``[mpc] saddle_escape``: a plan counts as straight when every planned |ω_k| is below this fraction of
+#: ω_max (a plan symmetric up to round-off, or up to a 1e-6 m asymmetry of the geometry, has |ω| ≈ 1e-6 ω_max
+#: and less; a planned turn round an obstacle has order 0.1–1).
+STRAIGHT = 1e-3
+#: ... and an obstacle constraint counts as active in the plan when one of its multipliers exceeds this.
+ACTIVE = 1e-6
+#: ... and the obstacle counts as straight ahead (on the line from the predicted position to the target)
+#: when the sine of the angle between the two directions is at most this (1e-9 m off the line at 5 m: 2e-10).
+AHEAD = 1e-6
 
 
 def preparation_function(ocp: OCP, convexify: str = "stage") -> ca.Function:
@@ -403,7 +417,8 @@ class RTI:
     QP by :class:`~wheelbot_cas.mpc.hpipm_direct.DirectHPIPM` (plugin ``hpipm`` only; its structures made at
     the first preparation, from that QP's finite bounds) instead of the ``ca.conic`` Function, with
     ``eliminate_x0`` x̃₀ taken out of HPIPM's first stage (the conic ignores it: it fixes x̃₀ by bounds).
-    The defaults are the ``[mpc]`` table's: ``"auto"``, x̃₀ eliminated.
+    The defaults are the ``[mpc]`` table's: ``"auto"``, x̃₀ eliminated. ``saddle_escape`` > 0 tilts a QP
+    prepared at a straight plan against an obstacle straight ahead (:meth:`saddle_tilt`; 0: off).
     """
 
     def __init__(
@@ -417,6 +432,7 @@ class RTI:
         linearisation: str = "shifted",
         qp_interface: str = "auto",
         eliminate_x0: bool = True,
+        saddle_escape: float = 0.0,
     ):
         if convexify not in CONVEXIFY:
             raise ValueError(f"RTI convexify must be one of {CONVEXIFY}, got {convexify!r}")
@@ -497,6 +513,17 @@ class RTI:
         self._z_v0 = as_slice(np.array([z_pos[int(c)] for c in lay.v(0)]))
         self._q0, self._v0 = as_slice(lay.q(0)), as_slice(lay.v(0))
         self._dx0 = np.zeros(len(lay.q(0)))
+        if saddle_escape < 0 or not np.isfinite(saddle_escape):
+            raise ValueError(f"RTI saddle_escape must be finite and >= 0, got {saddle_escape!r}")
+        self.saddle_escape = float(saddle_escape)
+        #: the side (+1 left, −1 right) the last preparation's QP was tilted to; 0: not tilted
+        self.escaped = 0.0
+        self._w_omega = np.array([lay.v(k)[1] for k in range(lay.N)])
+        self._z_omega = np.array([z_pos[int(c)] for c in self._w_omega])
+        self._obstacle_rows = np.array([[lay.path(k)[i] for k in range(1, lay.N + 1)] for i in range(lay.m)])
+        sizes = param_layout(lay.m)
+        starts = dict(zip(sizes, np.cumsum([0, *sizes.values()]).tolist(), strict=False))
+        self._p_at = {name: int(starts[name]) for name in sizes}
 
     def candidate(
         self, w: np.ndarray, lam_g: np.ndarray, p: np.ndarray, lbw: np.ndarray, ubw: np.ndarray, *, tail: bool
@@ -526,6 +553,7 @@ class RTI:
         if not np.all(np.isinf(lbw[self.condensing.eliminated]) & np.isinf(ubw[self.condensing.eliminated])):
             raise ValueError("RTI condensing: the eliminated states must be unbounded")
         self._prep.eval()
+        self.escaped = self.saddle_tilt() if self.saddle_escape > 0 else 0.0
         if self.qp_interface == "direct":
             if self._direct is None:  # HPIPM's structures, once: the bounds finite on this first QP are declared
                 c = self.condensing
@@ -536,6 +564,47 @@ class RTI:
         # returned its second solution on every later call, whatever the inputs (measured; ~25 µs).
         self._qp.renew()
         return time.perf_counter() - t0
+
+    def saddle_side(self) -> float:
+        """The side to turn to at the prepared linearisation point: +1 (left, ω > 0), −1 (right), 0 (no tilt).
+
+        Not 0 only when the plan is straight (every |ω_k| < :data:`STRAIGHT`·ω_max) and an obstacle
+        constraint is active in it (a multiplier above :data:`ACTIVE`): the head-on stop in front of an
+        obstacle, a KKT point where the turn has no first-order effect (u = 0) and the stage-wise
+        convexification makes the saddle a minimum of every QP. The side: away from the obstacle with the
+        largest multiplier, seen from the predicted position towards the target (the obstacle left of that
+        line: right); where it is straight ahead (the sine of the angle ≤ :data:`AHEAD`, far above the
+        round-off of an exactly aligned case) always left — a documented rule, not a last-bit tie. Only
+        exact operations (max, |·|, products compared, no sum of many terms, no libm): the same on every CPU.
+        """
+        if self.layout.m == 0:
+            return 0.0
+        p, at = self.p, self._p_at
+        omega_max = float(p[at["omega_max"]])
+        if float(np.max(np.abs(self.w_bar[self._w_omega]))) >= STRAIGHT * omega_max:
+            return 0.0
+        lam = np.max(np.abs(self.lam_bar[self._obstacle_rows]), axis=1)
+        i = int(np.argmax(lam))  # the first of equal ones
+        if not lam[i] > ACTIVE:
+            return 0.0
+        x, y = float(p[at["q0"]]), float(p[at["q0"] + 1])
+        ax, ay = float(p[at["target"]]) - x, float(p[at["target"] + 1]) - y
+        bx, by = float(p[at["obstacles"] + 2 * i]) - x, float(p[at["obstacles"] + 2 * i + 1]) - y
+        cross = ax * by - ay * bx  # > 0: the obstacle lies left of the line towards the target
+        if cross * cross <= AHEAD * AHEAD * (ax * ax + ay * ay) * (bx * bx + by * by):
+            return 1.0
+        return -1.0 if cross > 0 else 1.0
+
+    def saddle_tilt(self) -> float:
+        """``[mpc] saddle_escape`` = ε: where :meth:`saddle_side` gives a side, the prepared QP's gradient of
+        every input ω_k gets −side·ε/ω_max (the linear cost −side·ε·Σ ω_k/ω_max for this one QP), so its step
+        turns to that side by an amount set by ε and the QP's curvature — not by the size of the asymmetry
+        round-off or the geometry left (the escape the RTI otherwise lacks, README "Real-time iteration").
+        Returns the side (0: the QP is unchanged)."""
+        side = self.saddle_side()
+        if side:
+            self._qp.args["g"][self._z_omega] -= side * self.saddle_escape / float(self.p[self._p_at["omega_max"]])
+        return side
 
     def feedback(self, q: np.ndarray) -> RTIStep:
         """Solve the prepared QP with the measured state ``q``; the new plan w̄ + Δw.
