@@ -199,7 +199,8 @@ class MPCSettings:
         it is straight ahead (:meth:`wheelbot_cas.mpc.rti.RTI.saddle_side`). The turn it starts has a size set
         by this weight, not by the round-off or the geometric asymmetry the RTI would otherwise have to
         amplify: 15 of 16 compare pairs within 1 % of converged IPOPT (16 with ``linearisation =
-        "residual"``), the same rows with the obstacles moved ±1e-9 m; it acts on 0–2 updates per 400 s run.
+        "residual"``), the same rows with the obstacles moved ±1e-9 m; it acted on 1 update of a 400 s
+        compare run on 5 of the 16 pairs, on none of the others.
     deadline : float
         Reporting only: the fraction of ``Ts`` (0 < deadline ≤ 1) a solve should take at most;
         the comparison counts the updates whose solve exceeded it (it never changes a trajectory).

@@ -201,8 +201,8 @@ def gap_signs(lay: Layout) -> np.ndarray:
 NONCONVEX = 100 * REGULARISATION
 
 #: ``[mpc] saddle_escape``: a plan counts as straight when every planned |ω_k| is below this fraction of
-#: ω_max (a plan symmetric up to round-off, or up to a 1e-6 m asymmetry of the geometry, has |ω| ≈ 1e-6 ω_max
-#: and less; a planned turn round an obstacle has order 0.1–1).
+#: ω_max (on the compare suite the trigger acted on one update of each head-on run, where the plan first met the
+#: obstacle straight; a plan that passes an obstacle turns by more).
 STRAIGHT = 1e-3
 #: ... and an obstacle constraint counts as active in the plan when one of its multipliers exceeds this.
 ACTIVE = 1e-6
