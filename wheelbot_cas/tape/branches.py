@@ -41,6 +41,7 @@ __all__ = [
     "keyed",
     "pinned_values",
     "sign_reduced",
+    "tape_node",
 ]
 
 _OO = sympy.oo
@@ -491,6 +492,19 @@ _TAPE_NODE = {
     ca.OP_ATANH: lambda a: sympy.atanh(a, evaluate=False),
     ca.OP_ACOSH: lambda a: sympy.acosh(a, evaluate=False),
 }
+
+
+def tape_node(op: int, *args):
+    """The tape operation ``op`` on ``args`` as an unevaluated sympy node (x/x stays 1/x times x), or None.
+
+    Only the operations undefined somewhere in real arithmetic (division, roots and powers, log, tan, asin, acos,
+    atanh, acosh): sympy rewrites their results as it builds (``sqrt(x)**2`` is ``x``), so where a result is
+    undefined must be read off this node, before the rewrite.
+    """
+    node = _TAPE_NODE.get(op)
+    return None if node is None else node(*(sympy.sympify(a) for a in args))
+
+
 #: sin, cos, tan of an atan2 are kept unevaluated: sympy would write cos(atan2(y, x)) as x/√(x² + y²), whose
 #: undefined set (x² + y² = 0) is the origin again but not as a linear condition the checkers can pin
 _UNEVALUATED_OF_ATAN2 = {ca.OP_SIN: sympy.sin, ca.OP_COS: sympy.cos, ca.OP_TAN: sympy.tan}

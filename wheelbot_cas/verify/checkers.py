@@ -2016,7 +2016,7 @@ def _settled_sign(c, what: str) -> int:
     return s
 
 
-def _require_analytic(e, x, b, what: str) -> None:
+def _require_analytic(e, x, b, what: str, numbers: bool = False) -> None:
     """Raise :class:`UnsettledBranch` unless ``e`` is analytic on an open interval around ``x = b``.
 
     Every operation on ``x`` must be at an interior point of its domain at ``b`` (decided exactly,
@@ -2024,6 +2024,7 @@ def _require_analytic(e, x, b, what: str) -> None:
     anywhere, a negative one of a base ≠ 0, any other power of a base > 0, log of > 0, |u| of u ≠ 0,
     tan where cos ≠ 0, asin/acos/atanh of |u| < 1, acosh of > 1; anything else is not known analytic.
     Then every derivative of ``e`` is continuous at ``b``: its one-sided limits are its values there.
+    ``numbers``: the operations on numbers alone are held to the same rules (a tape's √c with c = −1 an input).
     """
     seen: set = set()
     stack = [sympy.sympify(e)]
@@ -2038,7 +2039,7 @@ def _require_analytic(e, x, b, what: str) -> None:
 
     while stack:
         node = stack.pop()
-        if node in seen or x not in node.free_symbols:
+        if node in seen or node.is_Atom or (x not in node.free_symbols and not numbers):
             continue
         seen.add(node)
         stack.extend(node.args)
@@ -2089,6 +2090,23 @@ def _side_sign(g, x, b, side: int, what: str) -> int:
     raise UnsettledBranch(f"{what}: {_short(g)} and its first {SIGN_ORDERS} derivatives vanish at the breakpoint")
 
 
+@dataclass(frozen=True)
+class _Required:
+    """A value of :class:`_OneSidedArithmetic`: its sympy expression ``e`` and ``needs``, the tape's operations it
+    rests on that are undefined somewhere (:func:`branches.tape_node`, unevaluated)."""
+
+    e: object
+    needs: frozenset
+
+
+def _require_defined(needs, x, b, what: str) -> None:
+    """Raise :class:`UnsettledBranch` unless every node of ``needs`` is analytic at ``x = b``
+    (:func:`_require_analytic`; a node without ``x`` has its arguments inside the operation's domain, shown
+    exactly), so that the tape's operations are defined, as sympy read them, on a neighbourhood of ``b``."""
+    for node in sorted(needs, key=str):
+        _require_analytic(node, x, b, what, numbers=True)
+
+
 class _OneSidedArithmetic:
     """Exact symbolic arithmetic on a tape whose every branch is decided on one side of a point.
 
@@ -2127,10 +2145,26 @@ class _OneSidedArithmetic:
         t[ca.OP_CEIL] = lambda a: -self._floor(-a)
         t[ca.OP_FMOD] = self._fmod
         t[ca.OP_ATAN2] = self._atan2
-        self.table = t
+        self.table = {op: self._required(op, f) for op, f in t.items()}
+
+    def _required(self, op, f):
+        """``f`` on :class:`_Required` values: the result with the operations it rests on (found in review: sympy
+        rewrites as it builds, x²/x is x and sin(asin x) is x, so a branch read off the rewritten form was
+        "analytic" where the tape's value is NaN: x²/x at 0, exp(log x) left of 0, sin(asin x) right of 1).
+        ``if_else_zero`` not taken keeps only its condition's: C's value there is 0 whatever the other operand."""
+
+        def g(*args):
+            es = [a.e for a in args]
+            r = f(*es)
+            if op == ca.OP_IF_ELSE_ZERO and self.sign(es[0], "if_else condition") == 0:
+                return _Required(r, args[0].needs)
+            node = branches.tape_node(op, *es)
+            return _Required(r, frozenset().union(*(a.needs for a in args), () if node is None else (node,)))
+
+        return g
 
     def const(self, c):
-        return self._const(c)
+        return _Required(self._const(c), frozenset())
 
     def sign(self, g, what: str) -> int:
         g = sympy.sympify(g)
@@ -2182,8 +2216,10 @@ def _branch_expression(f: ca.Function, var: str, point, params: dict, side: int)
     values = [[x] if f.name_in(i) == var else [_exact_input(f.name_in(i), params)] for i in range(f.n_in())]
     arith = _OneSidedArithmetic(x, b, side)
     t = interpreter.tape(f)
-    expr = sympy.sympify(t.dense(arith, t.evaluate(arith, values))[0][0])
-    return x, b, expr, arith.decided
+    out = t.dense(arith, t.evaluate(arith, [[_Required(v, frozenset()) for v in vs] for vs in values]))[0][0]
+    where = {1: "right of", -1: "left of", 0: "at"}[side]
+    _require_defined(out.needs, x, b, f"an operation of the tape {where} {num(float(b))}")
+    return x, b, sympy.sympify(out.e), arith.decided
 
 
 def one_sided_derivatives(f: ca.Function, var: str, point, params: dict, order: int, side: int):

@@ -1,0 +1,65 @@
+"""Fourth adversarial soundness review of the verifier (helper hunt4): false statements built to be *proved*.
+
+Each test states its ground truth independently of the code under test (CasADi's own evaluation of the tape in
+doubles, exact arithmetic) and then asserts that the checker does not say ``proved``. The earlier reviews'
+cases are in ``test_fold_attacks.py``, ``test_fold_attacks2.py`` and ``test_fold_attacks3.py``.
+"""
+
+import math
+
+import casadi as ca
+import pytest
+
+from wheelbot_cas.verify import checkers
+
+x = ca.SX.sym("x")
+
+
+def _fn(expr):
+    return ca.Function("f", [x], [expr], ["x"], ["out"])
+
+
+# -- 1. check_smoothness read the branch through sympy's rewrites --------------------------------------------------
+# sympy rewrites as it builds: x²/x is x, sin(asin x) is x, exp(log x) is x, (√(x − 1))² is x − 1. The smoothness
+# checker read each branch from that rewritten form, found it analytic and proved f C² across b although the tape's
+# value is NaN at b or on a whole side of it (not C⁰ there). Fix: every tape operation that is undefined somewhere
+# (division, roots, log, asin, …) and whose value reaches the output must be analytic at b, read off the operation
+# before sympy's rewrite; otherwise the breakpoint is unsettled (inconclusive).
+NOT_SMOOTH = {
+    # f(0) is 0/0 = NaN on the tape, x elsewhere
+    "x*x/x at 0": ((x * x) / x, 0.0, [0.0], [-1e-3, 1e-3]),
+    # log x is NaN left of 0
+    "exp(log x) at 0": (ca.exp(ca.log(x)), 0.0, [-1e-3], [1e-3]),
+    # asin x is NaN right of 1
+    "sin(asin x) at 1": (ca.sin(ca.asin(x)), 1.0, [1.001], [0.999]),
+    # atanh x is NaN right of 1
+    "tanh(atanh x) at 1": (ca.tanh(ca.atanh(x)), 1.0, [1.001], [0.999]),
+    # x left of 0; right of it √(x − 1)·√(x − 1) + 1 (two nodes: CasADi keeps them), NaN on (0, 1), which sympy
+    # writes (x − 1) + 1 = x
+    "if_else(x <= 0, x, sqrt(x - 1)*sqrt(x - 1) + 1) at 0": (
+        ca.if_else(x <= 0, x, ca.sqrt(x - 1) * ca.sqrt(x - 1) + 1),
+        0.0,
+        [1e-3],
+        [-1e-3],
+    ),
+}
+
+
+@pytest.mark.parametrize("name", sorted(NOT_SMOOTH))
+def test_a_branch_sympy_rewrites_into_an_analytic_one_is_not_proved_smooth(name):
+    expr, b, nan_at, finite_at = NOT_SMOOTH[name]
+    f = _fn(expr)
+    # ground truth: the tape is NaN at these points of every neighbourhood of b (or at b), a number elsewhere
+    assert all(math.isnan(float(f(p))) for p in nan_at)
+    assert all(math.isfinite(float(f(p))) for p in finite_at)
+    r = checkers.check_smoothness(f, "x", [b], {}, 2)
+    assert r.verdict not in ("proved", "holds-numerically"), (name, r.verdict)
+    assert r.verdict == "inconclusive"
+    assert "not_proved" in r.evidence
+
+
+def test_an_operation_on_a_side_branch_not_taken_does_not_block_a_proof():
+    """A NaN in the operand of an ``if_else`` not taken is C's 0 there (the tape's if_else_zero): still proved."""
+    f = _fn(ca.if_else(x > 0, x**3, 0) + ca.if_else(x < -1, ca.sqrt(-x - 2), 0))
+    assert float(f(-0.5)) == 0.0 and math.isnan(float(ca.sqrt(-1.5)))  # ground truth: √ of a negative not taken
+    assert checkers.check_smoothness(f, "x", [0.0], {}, 2).verdict == "proved"
