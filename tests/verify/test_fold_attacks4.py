@@ -9,7 +9,9 @@ import math
 
 import casadi as ca
 import pytest
+import sympy
 
+from wheelbot_cas.tape.interpreter import PI, ExactConstant
 from wheelbot_cas.verify import checkers
 
 x = ca.SX.sym("x")
@@ -63,3 +65,23 @@ def test_an_operation_on_a_side_branch_not_taken_does_not_block_a_proof():
     f = _fn(ca.if_else(x > 0, x**3, 0) + ca.if_else(x < -1, ca.sqrt(-x - 2), 0))
     assert float(f(-0.5)) == 0.0 and math.isnan(float(ca.sqrt(-1.5)))  # ground truth: √ of a negative not taken
     assert checkers.check_smoothness(f, "x", [0.0], {}, 2).verdict == "proved"
+
+
+# -- 2. a box end that is an ExactConstant exactly 0 but not written as 0 --------------------------------------------
+# Its double (float(N(c, 30))) is noise, 2e-165 > 0, and sym_vars made the box variable a *positive* symbol from that
+# double: sympy then wrote the tape's atan2(x, x) as π/4, its undefined set (the origin) vanished with it, and
+# atan2(x, x) ≡ π/4 was proved on [c, 1] = [0, 1], although the tape's atan2(0, 0) is 0. Fix: a variable's sign
+# assumption comes from its ends' exact values (arb enclosures), never from their doubles.
+def test_a_hidden_zero_end_does_not_make_the_variable_positive():
+    a, b = sympy.atan(sympy.Rational(1, 2)), sympy.atan(sympy.Rational(1, 3))
+    # ground truth: tan(a + b) = (1/2 + 1/3) / (1 − 1/6) = 1 exactly and 0 < a + b < π/2, so a + b − π/4 = 0
+    assert sympy.simplify(sympy.expand_trig(sympy.tan(a + b))) == 1
+    c = ExactConstant("c", a + b - sympy.pi / 4)
+    assert float(c) != 0.0  # the noisy double the old sign assumption was read from
+    p = ca.SX.sym("pi")
+    lhs = ca.Function("l", [x, p], [ca.atan2(x, x)], ["x", "pi"], ["o"])
+    rhs = ca.Function("r", [x, p], [p / 4 + 0 * x], ["x", "pi"], ["o"])
+    assert float(lhs(0.0, 1.0)) == 0.0 and float(lhs(0.5, 1.0)) == pytest.approx(math.pi / 4)  # tape at x = 0 and 0.5
+    dom = checkers.Domain("hidden_zero_end", (("x", c, 1.0), ("pi", PI, PI)), lambda v: v)
+    assert not checkers.sym_vars(dom)[0].is_positive
+    assert checkers.check_identity(lhs, rhs, dom).verdict != "proved"

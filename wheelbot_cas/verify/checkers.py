@@ -416,7 +416,12 @@ def sym_vars(domain: Domain):
         elif lo == hi:
             out.append(interpreter.exact_constant(lo))
         else:
-            extra = {"positive": True} if lo > 0 else ({"negative": True} if hi < 0 else {})
+            # the sign from the exact ends (found in review: an ExactConstant end that is exactly 0 but not written
+            # as 0 has a noisy positive double, 2e-165; a positive symbol let sympy write atan2(x, x) as π/4, and
+            # atan2(x, x) ≡ π/4 was proved on [0, 1] although the tape's atan2(0, 0) is 0)
+            lo_b, hi_b = _exact_fraction_bounds(lo), _exact_fraction_bounds(hi)
+            positive, negative = lo_b is not None and lo_b[0] > 0, hi_b is not None and hi_b[1] < 0
+            extra = {"positive": True} if positive else ({"negative": True} if negative else {})
             out.append(sympy.Symbol(name, real=True, **extra))
     return out
 
