@@ -11,7 +11,7 @@ import casadi as ca
 import pytest
 import sympy
 
-from wheelbot_cas.tape.interpreter import PI, ExactConstant
+from wheelbot_cas.tape.interpreter import PI, SQRT2, ExactConstant
 from wheelbot_cas.verify import checkers
 
 x = ca.SX.sym("x")
@@ -84,4 +84,23 @@ def test_a_hidden_zero_end_does_not_make_the_variable_positive():
     assert float(lhs(0.0, 1.0)) == 0.0 and float(lhs(0.5, 1.0)) == pytest.approx(math.pi / 4)  # tape at x = 0 and 0.5
     dom = checkers.Domain("hidden_zero_end", (("x", c, 1.0), ("pi", PI, PI)), lambda v: v)
     assert not checkers.sym_vars(dom)[0].is_positive
+    assert checkers.check_identity(lhs, rhs, dom).verdict != "proved"
+
+
+# -- 3. a pinned slice placed by sympy.nsimplify ---------------------------------------------------------------------
+# Where sympy's form is undefined on a linear set (a division by d = x − 0.1·a with a = √2 fixed), the identity is
+# checked again on the slice that set pins. The pinned value fl(0.1)·√2 was passed through sympy.nsimplify, which
+# returned √2/10 (8e-18 away): the slice checked was not the set, and (d·y)/d ≡ y was proved, although the box holds
+# x = fl(0.1)·√2 where the lhs is 0/0. Fix: the slice at the value exactly as solved.
+def test_a_pinned_slice_is_where_the_form_is_undefined():
+    y, a = ca.SX.sym("y"), ca.SX.sym("a")
+    d1, d2 = x - 0.1 * a, x - 0.1 * a  # two nodes: CasADi does not fold their quotient
+    lhs = ca.Function("l", [x, y, a], [(d1 * y) / d2], ["x", "y", "a"], ["o"])
+    rhs = ca.Function("r", [x, y, a], [y + 0 * x], ["x", "y", "a"], ["o"])
+    # ground truth (exact): d = 0 at x0 = fl(0.1)·√2, inside [0, 1], and that is not √2/10
+    x0 = sympy.Rational(0.1) * sympy.sqrt(2)
+    assert 0 < x0 < 1 and sympy.sqrt(2) / 10 - x0 != 0
+    assert sympy.simplify(x0 - sympy.Rational(0.1) * sympy.sqrt(2)) == 0
+    assert sympy.nsimplify(x0) != x0  # what the slice used to be placed at
+    dom = checkers.Domain("slice_at_sqrt2", (("x", 0.0, 1.0), ("y", -1.0, 1.0), ("a", SQRT2, SQRT2)), lambda v: v)
     assert checkers.check_identity(lhs, rhs, dom).verdict != "proved"

@@ -1460,7 +1460,10 @@ def _pinned_domain(cond, domain: Domain, sym):
         if v not in sol:
             box.append((n, lo, hi))
             continue
-        x = sympy.nsimplify(sol[v]) if not sol[v].is_Rational else sol[v]
+        # the pinned value exactly as solved (found in review: sympy.nsimplify replaced fl(0.1)·√2 by √2/10, 8e-18
+        # away, so the slice checked was not where sympy's form is undefined, and (d·y)/d ≡ y with d = x − 0.1·√2
+        # was proved on a box holding d = 0, where the lhs is 0/0)
+        x = sol[v]
         lo_, hi_ = (b.exact if isinstance(b, interpreter.ExactConstant) else sympy.Rational(b) for b in (lo, hi))
         try:
             if bool(x < lo_) or bool(x > hi_):
