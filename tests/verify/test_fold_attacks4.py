@@ -11,6 +11,7 @@ import casadi as ca
 import pytest
 import sympy
 
+from wheelbot_cas.tape import branches
 from wheelbot_cas.tape.interpreter import PI, SQRT2, ExactConstant
 from wheelbot_cas.verify import checkers
 
@@ -104,3 +105,23 @@ def test_a_pinned_slice_is_where_the_form_is_undefined():
     assert sympy.nsimplify(x0) != x0  # what the slice used to be placed at
     dom = checkers.Domain("slice_at_sqrt2", (("x", 0.0, 1.0), ("y", -1.0, 1.0), ("a", SQRT2, SQRT2)), lambda v: v)
     assert checkers.check_identity(lhs, rhs, dom).verdict != "proved"
+
+
+# -- 4. branch pinning compared a pinned value with an exact box end's double ----------------------------------------
+# pin_fact dismisses a sub-box ("outside") when the value a combination pins lies outside it; the ends were read with
+# sympy.Rational, which takes an ExactConstant end π as its double fl(π) < π, so y = π was "outside" [3, π] and a
+# sub-box holding the combination's only point would have been dismissed (the replay of pinning uses the same
+# function). Fix: an ExactConstant end is compared as its exact number.
+def test_a_pinned_value_at_an_exact_end_is_inside_the_box():
+    ys = sympy.Symbol("y", real=True)
+    assert 3 <= sympy.pi <= sympy.pi  # ground truth: y = π lies in [3, π]
+    names = {ys: 0}
+    conds = [(ys - sympy.pi, branches.interval_zero())]
+    cache: dict = {}
+
+    def enclose(e, b):
+        return checkers._enclosure_of(e, names, b, cache)
+
+    fact, _ = checkers.pin_fact(conds, [sympy.Integer(1)], names, [(3.0, PI), (PI, PI)], enclose, {})
+    assert fact != "outside"
+    assert fact is None  # not dismissed: 1 ≠ 0 on the slice y = π

@@ -1675,9 +1675,9 @@ def pin_fact(conditions, diffs, names: dict, b, enclose, zero_cache: dict) -> tu
     for x, val in sol.items():
         if not val.is_number:  # a slice x = f(others): no end of the box to compare with
             continue
-        lo, hi = b[names[x]]
-        try:
-            if bool(val < sympy.Rational(lo)) or bool(val > sympy.Rational(hi)):
+        lo, hi = (e.exact if isinstance(e, interpreter.ExactConstant) else sympy.Rational(e) for e in b[names[x]])
+        try:  # the ends exactly (found in review: an end π was its double fl(π) < π, so y = π was "outside" [3, π])
+            if bool(val < lo) or bool(val > hi):
                 return "outside", None
         except TypeError:
             pass
