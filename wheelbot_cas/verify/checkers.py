@@ -2335,6 +2335,9 @@ def check_smoothness(
     input set to :data:`interpreter.PI` (``params``), and a breakpoint may be an
     :class:`interpreter.ExactConstant` too.
 
+    The statement checked is C^k *across the listed breakpoints* (evidence ``scope``): that they are the tape's only
+    switches and that each branch is analytic between them is the caller's to show (found in review hunt4).
+
     ``proved`` when, at every breakpoint, f(b) and the derivatives 0 … claimed_order are shown equal
     exactly (:func:`is_zero`); ``refuted`` when a difference is shown nonzero (an arb enclosure away
     from 0) for some order ≤ claimed_order, naming the breakpoint, the order and both values;
@@ -2353,6 +2356,8 @@ def check_smoothness(
         "claimed_order": claimed_order,
         "order_found": order_found,
         "breakpoints": per_bp,
+        "scope": "C^k across the listed breakpoints only: that the tape has no other switch and that each branch is "
+        "analytic between them is not shown by this check",
         "method": "the tape's branch on each side of a breakpoint, every branch condition's sign there settled "
         "exactly (tape constants are their doubles); sympy derivatives at the breakpoint, differences shown 0 by "
         "sympy or nonzero by arb enclosures",

@@ -270,7 +270,9 @@ def _d2h_claim(ctx):
     assumptions="χ_a = 2, χ_b = 1 (Table 1), π exact; verdict for n = 1, evidence for n = 1, 2, 3",
     correct=_h_smooth_correct,
     correction=r"h \in C^1 \text{ for } n = 1 \text{ (} h'' \text{ jumps at } \chi_b \text{ and } \chi_a\text{)}; h"
-    r" \in C^2 \text{ for } n \ge 2",
+    r" \in C^2 \text{ across } \chi_b \text{ and } \chi_a \text{ for } n \ge 2 \text{ (checked there; on each piece"
+    r" (below } \chi_b \text{, the band, above } \chi_a \text{) h is one branch of entire functions, by the graph's"
+    r" construction)}",
     erratum="(19): with n = 1 (Table 1) h is only C¹ — d²h/dχ² jumps at χ_b and at χ_a; n ≥ 2 is needed for C².",
 )
 def _h_smooth(ctx):
