@@ -44,6 +44,7 @@ when it has none — is linearised at instead (:class:`~wheelbot_cas.mpc.control
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 import warnings
 from collections.abc import Callable
@@ -569,13 +570,23 @@ class RTI:
         """The side to turn to at the prepared linearisation point: +1 (left, ω > 0), −1 (right), 0 (no tilt).
 
         Not 0 only when the plan is straight (every |ω_k| < :data:`STRAIGHT`·ω_max) and an obstacle
-        constraint is active in it (a multiplier above :data:`ACTIVE`): the head-on stop in front of an
-        obstacle, a KKT point where the turn has no first-order effect (u = 0) and the stage-wise
-        convexification makes the saddle a minimum of every QP. The side: away from the obstacle with the
-        largest multiplier, seen from the predicted position towards the target (the obstacle left of that
-        line: right); where it is straight ahead (the sine of the angle ≤ :data:`AHEAD`, far above the
-        round-off of an exactly aligned case) always left — a documented rule, not a last-bit tie. Only
-        exact operations (max, |·|, products compared, no sum of many terms, no libm): the same on every CPU.
+        constraint is active in it (a multiplier above :data:`ACTIVE`) for an obstacle that lies *between* the
+        predicted position and the target (its centre projects onto that segment's interior): the head-on stop
+        in front of an obstacle, a KKT point where the turn has no first-order effect (u = 0) and the
+        stage-wise convexification makes the saddle a minimum of every QP. An active obstacle beyond the target
+        (the target inside its constraint circle, the robot resting on the circle's point nearest to it) or
+        behind the robot is a minimum, not that saddle: a tilt there only turned the robot on the spot, again
+        at every later rest (review, target (0, 0) inside the circle of an obstacle at (0.5, 0.5): 6 tilts,
+        TV ω 8.8 rad/s; converged IPOPT 0.78).
+
+        The side: away from those obstacles, seen from the predicted position towards the target — the sign
+        of −Σᵢ λᵢ·sin φᵢ (λᵢ obstacle i's largest multiplier in the plan, φᵢ the angle from the target
+        direction to obstacle i; > 0: the obstacles lie left, turn right); where that sum is at most
+        :data:`AHEAD`·Σᵢ λᵢ in size (one obstacle straight ahead, or two placed symmetrically about the line,
+        whose multipliers then differ by round-off only) always left — a documented rule, not a tie broken by
+        the last bit of the multipliers (the ``argmax`` over them before the review was). Only correctly
+        rounded operations (products, quotients, ``sqrt``, ``math.fsum`` in a fixed order):
+        the same on every CPU.
         """
         if self.layout.m == 0:
             return 0.0
@@ -584,16 +595,26 @@ class RTI:
         if float(np.max(np.abs(self.w_bar[self._w_omega]))) >= STRAIGHT * omega_max:
             return 0.0
         lam = np.max(np.abs(self.lam_bar[self._obstacle_rows]), axis=1)
-        i = int(np.argmax(lam))  # the first of equal ones
-        if not lam[i] > ACTIVE:
+        active = [i for i in range(self.layout.m) if lam[i] > ACTIVE]
+        if not active:
             return 0.0
         x, y = float(p[at["q0"]]), float(p[at["q0"] + 1])
         ax, ay = float(p[at["target"]]) - x, float(p[at["target"] + 1]) - y
-        bx, by = float(p[at["obstacles"] + 2 * i]) - x, float(p[at["obstacles"] + 2 * i + 1]) - y
-        cross = ax * by - ay * bx  # > 0: the obstacle lies left of the line towards the target
-        if cross * cross <= AHEAD * AHEAD * (ax * ax + ay * ay) * (bx * bx + by * by):
+        norm_a = math.sqrt(ax * ax + ay * ay)
+        weighted, total = [], []
+        for i in active:
+            bx = float(p[at["obstacles"] + 2 * i]) - x
+            by = float(p[at["obstacles"] + 2 * i + 1]) - y
+            if not 0 < ax * bx + ay * by < ax * ax + ay * ay:  # not between the robot and the target
+                continue
+            weighted.append(float(lam[i]) * ((ax * by - ay * bx) / (norm_a * math.sqrt(bx * bx + by * by))))
+            total.append(float(lam[i]))  # λᵢ sin φᵢ above: > 0 where obstacle i lies left of the line
+        if not total:
+            return 0.0
+        s = math.fsum(weighted)
+        if abs(s) <= AHEAD * math.fsum(total):
             return 1.0
-        return -1.0 if cross > 0 else 1.0
+        return -1.0 if s > 0 else 1.0
 
     def saddle_tilt(self) -> float:
         """``[mpc] saddle_escape`` = ε: where :meth:`saddle_side` gives a side, the prepared QP's gradient of
