@@ -170,19 +170,19 @@ class MPCSettings:
         it relative to that scale. 1e-4 takes 7 HPIPM iterations instead of 8 (the first input within 1e-4
         of the tol-converged QP's).
     qp_interface : {"auto", "casadi", "direct"}
-        ``solver = "rti"`` only: how the QP reaches HPIPM (:data:`QP_INTERFACE`). ``"auto"`` (the default):
-        ``"direct"`` where a C compiler builds its call, else ``"casadi"`` after a warning (as ``codegen = "c"``
-        falls back to the VM). ``"casadi"``: ``ca.conic(..., "hpipm")``, which builds HPIPM's structures at every
-        call and boxes every variable and row (±1e8 where a bound is infinite). ``"direct"``: the same HPIPM
-        library of the casadi wheel called through a small C file compiled into the build cache
-        (:mod:`wheelbot_cas.mpc.hpipm_direct`; needs a C compiler, refused without one): its structures made once,
-        only the finite bounds and the rows with a bound declared, the same QP, options and tolerances. HPIPM
-        call 0.83–0.88× CPU on the benchmark's QPs, same iterations, the first input within 1e-6 of the conic's.
-        The default since session 10: with x̃₀ eliminated it meets the update and feedback targets of the
-        comparison's benchmark (the conic does not) with the same 13 of 16 compare pairs within 1 % of converged
-        IPOPT; the options' escape results near the head-on saddle (``convexify = "reduced"``,
-        ``rti_iterations = 2``) and on target-near/blf (``linearisation = "residual"``) were measured with the
-        conic and amplify round-off, so their tests name ``"casadi"`` (README, "Real-time iteration").
+        ``solver = "rti"`` only: how the QP reaches HPIPM (:data:`QP_INTERFACE`). ``"auto"`` (the default): ``"direct"``
+        where a C compiler builds its call, else ``"casadi"`` after a warning (as ``codegen = "c"`` falls back to the
+        VM). ``"casadi"``: ``ca.conic(..., "hpipm")``, which builds HPIPM's structures at every call and boxes every
+        variable and row (±1e8 where a bound is infinite). ``"direct"``: the same HPIPM library of the casadi wheel
+        called through a small C file compiled into the build cache (:mod:`wheelbot_cas.mpc.hpipm_direct`; needs a C
+        compiler, refused without one): its structures made once, only the finite bounds and the rows with a bound
+        declared, the same QP, options and tolerances. HPIPM call 0.83–0.88× CPU on the benchmark's QPs, same
+        iterations, the first input within 1e-6 of the conic's. The default since session 10: with x̃₀ eliminated it
+        meets the update and feedback targets of the comparison's benchmark (the conic does not) with the same compare
+        quality as the conic (13 of 16 pairs within 1 % of converged IPOPT without the saddle escape); the options'
+        escape results near the head-on saddle (``convexify = "reduced"``, ``rti_iterations = 2``) and on
+        target-near/blf (``linearisation = "residual"``) were measured with the conic and amplify round-off, so their
+        tests name ``"casadi"`` (README, "Real-time iteration").
     qp_eliminate_x0 : bool
         Where the direct call runs (``qp_interface = "direct"``, or ``"auto"`` with a C compiler; the conic fixes
         x̃₀ by its bounds and ignores this key): x̃₀ (fixed by its bounds, lb = ub) taken out of HPIPM's first
@@ -191,16 +191,16 @@ class MPCSettings:
         benchmark (feedback ≈ 0.93× CPU of the direct call without it), the first input within 1e-5 of the
         conic's; compare rows move in the 4th digit of TV ω. Default true.
     saddle_escape : float
-        ``solver = "rti"`` only (0 ≤ saddle_escape ≤ :data:`MAX_SADDLE_ESCAPE`; 0: off; default 1): where the
-        plan is straight (every |ω_k| < ``wheelbot_cas.mpc.rti.STRAIGHT``·ω_max) against an active obstacle
-        constraint — the head-on stop, a saddle that the stage-wise convexification makes a minimum of every
-        QP, so one SQP step per update never leaves it — that update's QP gets the linear cost
-        −side·saddle_escape·Σ_k ω_k/ω_max, side = away from the obstacle seen towards the target, left where
-        it is straight ahead (:meth:`wheelbot_cas.mpc.rti.RTI.saddle_side`). The turn it starts has a size set
-        by this weight, not by the round-off or the geometric asymmetry the RTI would otherwise have to
-        amplify: 15 of 16 compare pairs within 1 % of converged IPOPT (16 with ``linearisation =
-        "residual"``), the same rows with the obstacles moved ±1e-9 m; it acted on 1 update of a 400 s
-        compare run on 5 of the 16 pairs, on none of the others.
+        ``solver = "rti"`` only (0 ≤ saddle_escape ≤ :data:`MAX_SADDLE_ESCAPE`; 0: off; default 1): where the plan is
+        straight (every |ω_k| < ``wheelbot_cas.mpc.rti.STRAIGHT``·ω_max) against an active constraint of an obstacle
+        between the robot and the target — the head-on stop, a saddle that the stage-wise convexification makes a
+        minimum of every QP, so one SQP step per update never leaves it — that update's QP gets the linear cost
+        −side·saddle_escape·Σ_k ω_k/ω_max, side = away from those obstacles (multiplier-weighted) seen towards the
+        target, left where they are straight ahead (:meth:`wheelbot_cas.mpc.rti.RTI.saddle_side`). The turn it starts
+        has a size set by this weight, not by the round-off or the geometric asymmetry the RTI would otherwise have to
+        amplify: 15 of 16 compare pairs within 1 % of converged IPOPT (16 with ``linearisation = "residual"``), the same
+        rows with the obstacles moved ±1e-9 m; it acted on 1 update of a 400 s compare run on 5 of the 16 pairs, on none
+        of the others.
     deadline : float
         Reporting only: the fraction of ``Ts`` (0 < deadline ≤ 1) a solve should take at most;
         the comparison counts the updates whose solve exceeded it (it never changes a trajectory).
