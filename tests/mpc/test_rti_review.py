@@ -121,17 +121,28 @@ def test_target_inside_an_obstacle_circle_the_escape_does_not_spin_the_robot_at_
     assert abs(m_rti["final_distance"] - m_ip["final_distance"]) <= 0.01 * m_ip["final_distance"], (m_rti, m_ip)
 
 
-@pytest.mark.xfail(strict=True, reason="open (rev10): the trigger fires on a grazing, correct straight plan")
-def test_no_tilt_where_the_straight_plan_passes_an_obstacle_tangentially():
-    """Obstacle 1.0501 m off the start-target line (the straight path clears the constraint circle of radius
-    1.05 by 1e-4 m): the straight plan is the solution, the constraint is (nearly) active at the side. Measured:
-    the tilt acts on every 4th update while the robot passes (12 times; TV ω 0.023 against 1e-4 without the
-    escape and 3e-5 for converged IPOPT): the interior point's multiplier (up to 1e-3) exceeds ``rti.ACTIVE``
-    and a tilted plan returns straight within 3 updates, so the trigger fires again."""
-    d = 1.0501
+@pytest.mark.parametrize("d", [1.0499, -1.0501])
+def test_no_tilt_where_the_straight_plan_passes_an_obstacle_tangentially(d):
+    """Obstacle 1.0499 / 1.0501 m off the start-target line (the straight path cuts / clears the constraint circle
+    of radius 1.05 by 1e-4 m): the straight plan is (nearly) the solution, the constraint (nearly) active beside
+    it. Before the review the tilt acted on every 4th update while the robot passed (12 times; TV ω 0.019–0.023
+    against 1e-4–2e-4 without the escape and 3e-5–5e-5 for converged IPOPT): the interior point's multiplier (up
+    to 1e-3) exceeds ``rti.ACTIVE`` and a tilted plan returns straight within 3 updates, so it fired again."""
     obstacles = [tuple(np.array([5.0, 5.0]) + d * _LEFT)]
     m, sides = _run((10.0, 10.0, _DIAG), obstacles, solver="rti")
     assert sides == [], sides
+    assert m["reached"]
+
+
+@pytest.mark.xfail(strict=True, reason="open (rev10): in a narrow closed gap the tilts turn the robot in place")
+def test_closed_gap_the_escape_does_not_turn_the_robot_in_place():
+    """Two obstacles mirrored 0.5 m either side of the line (the gap closed): no controller gets through; converged
+    IPOPT (and the RTI without the escape) stand still in front (TV ω 0). Measured: the RTI with the escape tilts 5
+    times there, turning the robot in place (TV ω 1.08 rad/s; the sides alternate once it has turned)."""
+    obstacles = [tuple(np.array([5.0, 5.0]) + s * 0.5 * _LEFT) for s in (1.0, -1.0)]
+    m_rti, sides = _run((10.0, 10.0, _DIAG), obstacles, solver="rti")
+    m_ip, _ = _run((10.0, 10.0, _DIAG), obstacles, solver="ipopt")
+    assert m_rti["tv_omega"] <= 2 * m_ip["tv_omega"] + 1e-3, (m_rti, m_ip, sides)
 
 
 @pytest.mark.xfail(strict=True, reason="open (rev10): the tilt over-turns a head-on approach from another heading")

@@ -522,6 +522,7 @@ class RTI:
         self._w_omega = np.array([lay.v(k)[1] for k in range(lay.N)])
         self._z_omega = np.array([z_pos[int(c)] for c in self._w_omega])
         self._obstacle_rows = np.array([[lay.path(k)[i] for k in range(1, lay.N + 1)] for i in range(lay.m)])
+        self._w_xy = np.array([lay.q(k)[:2] for k in range(1, lay.N + 1)])  # the nodes of those rows
         sizes = param_layout(lay.m)
         starts = dict(zip(sizes, np.cumsum([0, *sizes.values()]).tolist(), strict=False))
         self._p_at = {name: int(starts[name]) for name in sizes}
@@ -577,7 +578,13 @@ class RTI:
         (the target inside its constraint circle, the robot resting on the circle's point nearest to it) or
         behind the robot is a minimum, not that saddle: a tilt there only turned the robot on the spot, again
         at every later rest (review, target (0, 0) inside the circle of an obstacle at (0.5, 0.5): 6 tilts,
-        TV ω 8.8 rad/s; converged IPOPT 0.78).
+        TV ω 8.8 rad/s; converged IPOPT 0.78). Nor is a plan that passes *beside* an obstacle: the obstacle must
+        lie within 45° of the way to the target from the plan's node where its constraint pushes most (its
+        largest multiplier; the push then more along that way than across it). A straight plan grazing an
+        obstacle (its constraint active, or inactive by 1e-4 m with an interior-point multiplier above
+        :data:`ACTIVE`) is the solution, and tilting it made the trigger fire again on every 4th update while the
+        robot passed (review: 12 tilts, TV ω 100× converged IPOPT's); in a closed gap between two obstacles
+        0.8 m either side of the line, it turned the robot in place.
 
         The side: away from those obstacles, seen from the predicted position towards the target — the sign
         of −Σᵢ λᵢ·sin φᵢ (λᵢ obstacle i's largest multiplier in the plan, φᵢ the angle from the target
@@ -602,10 +609,20 @@ class RTI:
         ax, ay = float(p[at["target"]]) - x, float(p[at["target"] + 1]) - y
         norm_a = math.sqrt(ax * ax + ay * ay)
         weighted, total = [], []
+        rows = np.abs(self.lam_bar[self._obstacle_rows])
         for i in active:
-            bx = float(p[at["obstacles"] + 2 * i]) - x
-            by = float(p[at["obstacles"] + 2 * i + 1]) - y
+            ox, oy = float(p[at["obstacles"] + 2 * i]), float(p[at["obstacles"] + 2 * i + 1])
+            bx, by = ox - x, oy - y
             if not 0 < ax * bx + ay * by < ax * ax + ay * ay:  # not between the robot and the target
+                continue
+            # head-on at the node where the constraint pushes most: the obstacle within 45° of that node's way to
+            # the target (the push more along it than across it); a plan passing beside it is not the saddle
+            k = int(np.argmax(rows[i]))
+            nx, ny = (float(c) for c in self.w_bar[self._w_xy[k]])
+            cx, cy = ax + x - nx, ay + y - ny
+            dx, dy = ox - nx, oy - ny
+            along = cx * dx + cy * dy
+            if not abs(cx * dy - cy * dx) <= along:
                 continue
             weighted.append(float(lam[i]) * ((ax * by - ay * bx) / (norm_a * math.sqrt(bx * bx + by * by))))
             total.append(float(lam[i]))  # λᵢ sin φᵢ above: > 0 where obstacle i lies left of the line
