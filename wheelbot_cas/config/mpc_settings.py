@@ -193,14 +193,14 @@ class MPCSettings:
     saddle_escape : float
         ``solver = "rti"`` only (0 ≤ saddle_escape ≤ :data:`MAX_SADDLE_ESCAPE`; 0: off; default 1): where the plan is
         straight (every |ω_k| < ``wheelbot_cas.mpc.rti.STRAIGHT``·ω_max) against an active constraint of an obstacle
-        between the robot and the target — the head-on stop, a saddle that the stage-wise convexification makes a
-        minimum of every QP, so one SQP step per update never leaves it — that update's QP gets the linear cost
-        −side·saddle_escape·Σ_k ω_k/ω_max, side = away from those obstacles (multiplier-weighted) seen towards the
-        target, left where they are straight ahead (:meth:`wheelbot_cas.mpc.rti.RTI.saddle_side`). The turn it starts
-        has a size set by this weight, not by the round-off or the geometric asymmetry the RTI would otherwise have to
-        amplify: 15 of 16 compare pairs within 1 % of converged IPOPT (16 with ``linearisation = "residual"``), the same
-        rows with the obstacles moved ±1e-9 m; it acted on 1 update of a 400 s compare run on 5 of the 16 pairs, on none
-        of the others.
+        between the robot and the target and head-on (``RTI.saddle_side``) — the head-on stop, a saddle that the
+        stage-wise convexification makes a minimum of every QP, so one SQP step per update never leaves it — that
+        update's QP gets the linear cost −side·saddle_escape·Σ_k ω_k/ω_max, side = away from those obstacles
+        (multiplier-weighted) seen towards the target, left where they are straight ahead
+        (:meth:`wheelbot_cas.mpc.rti.RTI.saddle_side`). The turn it starts has a size set by this weight, not by the
+        round-off or the geometric asymmetry the RTI would otherwise have to amplify: 15 of 16 compare pairs within 1 %
+        of converged IPOPT (16 with ``linearisation = "residual"``), the same rows with the obstacles moved ±1e-9 m; it
+        acted on 1 update of a 400 s compare run on 5 of the 16 pairs, on none of the others.
     deadline : float
         Reporting only: the fraction of ``Ts`` (0 < deadline ≤ 1) a solve should take at most;
         the comparison counts the updates whose solve exceeded it (it never changes a trajectory).
