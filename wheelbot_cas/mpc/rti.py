@@ -601,15 +601,16 @@ class RTI:
         omega_max = float(p[at["omega_max"]])
         if float(np.max(np.abs(self.w_bar[self._w_omega]))) >= STRAIGHT * omega_max:
             return 0.0
-        lam = np.max(np.abs(self.lam_bar[self._obstacle_rows]), axis=1)
+        rows = np.abs(self.lam_bar[self._obstacle_rows])
+        lam = np.max(rows, axis=1)
         active = [i for i in range(self.layout.m) if lam[i] > ACTIVE]
         if not active:
             return 0.0
         x, y = float(p[at["q0"]]), float(p[at["q0"] + 1])
-        ax, ay = float(p[at["target"]]) - x, float(p[at["target"] + 1]) - y
+        tx, ty = float(p[at["target"]]), float(p[at["target"] + 1])
+        ax, ay = tx - x, ty - y
         norm_a = math.sqrt(ax * ax + ay * ay)
         weighted, total = [], []
-        rows = np.abs(self.lam_bar[self._obstacle_rows])
         for i in active:
             ox, oy = float(p[at["obstacles"] + 2 * i]), float(p[at["obstacles"] + 2 * i + 1])
             bx, by = ox - x, oy - y
@@ -619,7 +620,7 @@ class RTI:
             # the target (the push more along it than across it); a plan passing beside it is not the saddle
             k = int(np.argmax(rows[i]))
             nx, ny = (float(c) for c in self.w_bar[self._w_xy[k]])
-            cx, cy = ax + x - nx, ay + y - ny
+            cx, cy = tx - nx, ty - ny
             dx, dy = ox - nx, oy - ny
             along = cx * dx + cy * dy
             if not abs(cx * dy - cy * dx) <= along:
