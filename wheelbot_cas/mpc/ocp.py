@@ -147,6 +147,12 @@ def param_layout(m: int) -> dict[str, int]:
     }
 
 
+def param_offsets(m: int) -> dict[str, int]:
+    """Where each NLP parameter of :func:`param_layout` starts in p (its index of the first element)."""
+    sizes = param_layout(m)
+    return dict(zip(sizes, np.cumsum([0, *sizes.values()]).tolist(), strict=False))
+
+
 @dataclass(frozen=True, eq=False)
 class OCP:
     """The NLP of one OCP: ``nlp`` (``x``, ``p``, ``f``, ``g`` for ``nlpsol``), its layout and constraint bounds."""
@@ -172,12 +178,9 @@ def build_ocp(settings: MPCSettings, n: int, m: int) -> OCP:
     """
     s = settings
     N, lay = s.N, Layout(s.N, m, s.slack)
-    sizes = param_layout(m)
+    sizes, starts = param_layout(m), param_offsets(m)
     P = ca.MX.sym("p", sum(sizes.values()))
-    par, k0 = {}, 0
-    for name, size in sizes.items():
-        par[name] = P[k0 : k0 + size]
-        k0 += size
+    par = {name: P[starts[name] : starts[name] + size] for name, size in sizes.items()}
     obstacles = ca.reshape(par["obstacles"], 2, m)
     W = ca.MX.sym("w", lay.n_w)
     F = prediction_step(s.substeps)

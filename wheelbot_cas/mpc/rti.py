@@ -61,7 +61,7 @@ from wheelbot_cas.mpc.generated import compile_generated
 from wheelbot_cas.mpc.hpipm_direct import STATUS as HPIPM_STATUS
 from wheelbot_cas.mpc.hpipm_direct import DirectHPIPM, DirectOptions
 from wheelbot_cas.mpc.hpipm_direct import library as hpipm_library
-from wheelbot_cas.mpc.ocp import OCP, Layout, as_slice, param_layout
+from wheelbot_cas.mpc.ocp import OCP, Layout, as_slice, param_layout, param_offsets
 
 #: Smallest pivot of the modified Cholesky (the smallest curvature the QP sees in a direction
 #: the exact Hessian has none, e.g. the heading in the terminal stage).
@@ -244,10 +244,9 @@ def preparation_function(ocp: OCP, convexify: str = "stage") -> ca.Function:
     lba, uba = lbg - g, ubg - g
     free = lay.path(0).tolist()
     lba[free], uba[free] = -np.inf, np.inf
-    offsets = np.cumsum([0, *param_layout(lay.m).values()])
-    names = list(param_layout(lay.m))
-    q0 = p[offsets[names.index("q0")] : offsets[names.index("q0")] + 3]
-    v_prev = p[offsets[names.index("v_prev")] : offsets[names.index("v_prev")] + 2]
+    at, sizes = param_offsets(lay.m), param_layout(lay.m)
+    q0 = p[at["q0"] : at["q0"] + sizes["q0"]]
+    v_prev = p[at["v_prev"] : at["v_prev"] + sizes["v_prev"]]
     lbx, ubx = lbw - w, ubw - w
     x0 = lay.x(0).tolist()
     lbx[x0] = ca.vertcat(q0, v_prev) - w[x0]
@@ -523,9 +522,7 @@ class RTI:
         self._z_omega = np.array([z_pos[int(c)] for c in self._w_omega])
         self._obstacle_rows = np.array([[lay.path(k)[i] for k in range(1, lay.N + 1)] for i in range(lay.m)])
         self._w_xy = np.array([lay.q(k)[:2] for k in range(1, lay.N + 1)])  # the nodes of those rows
-        sizes = param_layout(lay.m)
-        starts = dict(zip(sizes, np.cumsum([0, *sizes.values()]).tolist(), strict=False))
-        self._p_at = {name: int(starts[name]) for name in sizes}
+        self._p_at = param_offsets(lay.m)
 
     def candidate(
         self, w: np.ndarray, lam_g: np.ndarray, p: np.ndarray, lbw: np.ndarray, ubw: np.ndarray, *, tail: bool
