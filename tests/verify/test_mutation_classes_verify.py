@@ -207,19 +207,12 @@ def test_a_composed_function_is_named_after_the_function_and_the_domain():
 
 
 # -- every audit figure is written at its path (audit.FIGURES) -------------------------------------------------------
-def test_the_switch_figure_is_written_at_the_path_it_is_given(monkeypatch, tmp_path):
+@pytest.mark.parametrize("figure", ["_fig_h", "_fig_vdot"])  # the switch (Fig. 5) and the V̇ figures
+def test_the_figure_is_written_at_the_path_it_is_given(figure, monkeypatch, tmp_path):
     paths = []
     monkeypatch.setattr(matplotlib.figure.Figure, "savefig", lambda self, path, **kw: paths.append(path))
-    target = tmp_path / "h.png"
-    audit._fig_h(None, [], target)
-    assert paths == [target]
-
-
-def test_the_vdot_figure_is_written_at_the_path_it_is_given(monkeypatch, tmp_path):
-    paths = []
-    monkeypatch.setattr(matplotlib.figure.Figure, "savefig", lambda self, path, **kw: paths.append(path))
-    target = tmp_path / "v.png"
-    audit._fig_vdot(None, [], target)
+    target = tmp_path / f"{figure}.png"
+    getattr(audit, figure)(None, [], target)
     assert paths == [target]
 
 
