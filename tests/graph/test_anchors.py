@@ -119,18 +119,23 @@ def test_eq19_switch_h(n):
     assert _out(h, 1.0, 3.0, 1.0) == [1.0] and _out(h, 3.5, 3.0, 1.0) == [0.0]
 
 
-def _printed_field(q, obstacles, beta, delta, chi_a, chi_b, n):
-    """(20) as printed: Σᵢ βᵢ e^{−χᵢ²/δᵢ} h(χᵢ), with (19) as printed (mpmath)."""
+def _printed_field(q, obstacles, beta, delta, chi_a, chi_b, n, pi=PI):
+    """(20) as printed: Σᵢ βᵢ e^{−χᵢ²/δᵢ} h(χᵢ), with (19) as printed (mpmath).
+
+    ``delta``: one δ for every obstacle or one per obstacle; ``pi``: the number written for π.
+    """
+    deltas = list(delta) if isinstance(delta, list | tuple) else [delta] * len(obstacles)
     total = MP.mpf(0)
-    for (ox, oy), b in zip(obstacles, beta, strict=True):
-        c2 = (q[0] - ox) ** 2 + (q[1] - oy) ** 2
-        if c2 <= chi_b**2:
+    for (ox, oy), b, dl in zip(obstacles, beta, deltas, strict=True):
+        c2 = (MP.mpf(q[0]) - ox) ** 2 + (MP.mpf(q[1]) - oy) ** 2
+        if c2 <= MP.mpf(chi_b) ** 2:
             h = 1
-        elif c2 >= chi_a**2:
+        elif c2 >= MP.mpf(chi_a) ** 2:
             h = 0
         else:
-            h = MP.cos(PI / 2 * MP.sin(PI / 2 * (c2 - chi_b**2) / (chi_a**2 - chi_b**2)) ** n) ** n
-        total += b * MP.exp(-c2 / delta) * h
+            varpi = pi / 2 * (c2 - MP.mpf(chi_b) ** 2) / (MP.mpf(chi_a) ** 2 - MP.mpf(chi_b) ** 2)
+            h = MP.cos(pi / 2 * MP.sin(varpi) ** n) ** n
+        total += b * MP.exp(-c2 / dl) * h
     return total
 
 
@@ -181,6 +186,63 @@ def _printed_avoidance(q, psi, target, obstacle, beta, delta, chi_a, chi_b, n, K
 )
 def test_eq22_to_24_avoidance_law(q, psi):
     target, obstacle, beta, delta, chi_a, chi_b, n, K1, Ks, u_max = (0.0, 0.0), (4.0, 4.0), 100, 1, 2, 1, 1, 0.1, 1, 0.2
+    f = laws.avoidance(n, 1)
+    res = f(ca.DM([q[0], q[1], psi]), ca.DM(target), ca.DM(obstacle), beta, delta, chi_a, chi_b, K1, Ks, u_max)
+    u, omega, psi_s = (float(res[i]) for i in (0, 1, 4))
+    want_u, want_omega, want_psi_s = _printed_avoidance(
+        q, psi, target, obstacle, beta, delta, chi_a, chi_b, n, K1, Ks, u_max
+    )
+    assert close(psi_s, want_psi_s, rel=1e-11, abs_=1e-12)
+    assert close(u, want_u, rel=1e-10, abs_=1e-14)
+    assert close(omega, want_omega, rel=1e-9, abs_=1e-12)
+
+
+# ------------------------------------------------- (19)-(24) off the parameter values 0, 1 and 2
+# Table 1's χ_b = 1 hides every exponent of χ_b (χ_b² = χ_b³ = 1), and δ = 1, K1 = 1 hide
+# a missing factor: the anchors below use parameters where no power or product coincides
+# (a seed-3 survivor of fields._h_of_chi2 wrote χ_b³ for χ_b² and passed every test at χ_b = 1).
+GENERIC = dict(chi_a=2.3, chi_b=0.7)
+
+
+@pytest.mark.parametrize("n", [1, 2, 3])
+def test_eq19_switch_h_off_chi_b_one(n):
+    chi_a, chi_b = GENERIC["chi_a"], GENERIC["chi_b"]
+    h = fields.switch_h(n)
+    # χ = 1.7: ϖ = (π/2)(2.89 − 0.49)/(5.29 − 0.49) = (π/2)(2.4/4.8) = π/4, h = cosⁿ[(π/2) sinⁿ(π/4)]
+    want = MP.cos(PI / 2 * MP.sin(PI / 4) ** n) ** n
+    assert close(_out(h, 1.7, chi_a, chi_b)[0], want, rel=1e-13)
+    # χ = 1.2: ϖ = (π/2)(1.44 − 0.49)/4.8 = (π/2)(0.95/4.8)
+    want = MP.cos(PI / 2 * MP.sin(PI / 2 * MP.mpf("0.95") / MP.mpf("4.8")) ** n) ** n
+    assert close(_out(h, 1.2, chi_a, chi_b)[0], want, rel=1e-13)
+    # the breakpoints are χ_b and χ_a themselves: 1 up to χ_b, 0 from χ_a
+    assert _out(h, 0.69, chi_a, chi_b) == [1.0] and _out(h, chi_b, chi_a, chi_b) == [1.0]
+    assert _out(h, 2.31, chi_a, chi_b) == [0.0] and _out(h, -2.31, chi_a, chi_b) == [0.0]
+    assert 0.0 < _out(h, 0.71, chi_a, chi_b)[0] < 1.0 and 0.0 < _out(h, 2.29, chi_a, chi_b)[0] < 1.0
+
+
+def test_eq20_field_and_eq21_blf_off_the_unit_parameters():
+    # two obstacles both in the band, each with its own β and δ, n = 3, χ_a = 2.3, χ_b = 0.7
+    obstacles, beta, delta, n = [(4.0, 4.0), (5.5, 3.0)], [3.0, 7.0], [0.8, 2.5], 3
+    q = (4.0 + 1.2, 4.0 + 0.5)  # χ₁² = 1.69, χ₂² = 0.09 + 2.25 = 2.34: both in (0.49, 5.29)
+    args = (ca.DM(q), ca.DM(obstacles).T, ca.DM(beta).T, ca.DM(delta).T, GENERIC["chi_a"], GENERIC["chi_b"])
+    want = _printed_field(q, obstacles, beta, delta, GENERIC["chi_a"], GENERIC["chi_b"], n)
+    assert close(_out(fields.field(n, 2), *args)[0], want, rel=1e-12)
+    target = (1.5, -2.0)
+    V_want = ((q[0] - target[0]) ** 2 + (q[1] - target[1]) ** 2) / 2 + want
+    assert close(_out(fields.blf(n, 2), ca.DM(q), ca.DM(target), *args[1:])[0], V_want, rel=1e-12)
+    # with π as an input, the π of (19) inside the field is that input: at p = 3 the print with 3 for π
+    blf_pi = fields.blf(n, 2, pi_input=True)
+    field3 = _printed_field(q, obstacles, beta, delta, GENERIC["chi_a"], GENERIC["chi_b"], n, pi=MP.mpf(3))
+    V3 = ((q[0] - target[0]) ** 2 + (q[1] - target[1]) ** 2) / 2 + field3
+    assert abs(float(field3 - want)) > 1e-3  # the π of the field is visible in V at this point
+    assert close(_out(blf_pi, ca.DM(q), ca.DM(target), *args[1:], 3.0)[0], V3, rel=1e-12)
+
+
+@pytest.mark.parametrize("q, psi", [((4.0 + 1.1, 4.0 + 0.9), 2.5), ((4.0 - 1.5, 4.0 - 0.4), -0.7)])
+def test_eq22_to_24_avoidance_law_off_the_unit_parameters(q, psi):
+    # χ² = 2.02 and 2.41, inside (0.64, 6.76); K1, Ks, u_max, β, δ all different from 1 and from each other
+    target, obstacle, beta, delta, chi_a, chi_b, n = (0.5, -1.0), (4.0, 4.0), 37.0, 0.8, 2.6, 0.8, 2
+    K1, Ks, u_max = 0.37, 1.7, 0.45
     f = laws.avoidance(n, 1)
     res = f(ca.DM([q[0], q[1], psi]), ca.DM(target), ca.DM(obstacle), beta, delta, chi_a, chi_b, K1, Ks, u_max)
     u, omega, psi_s = (float(res[i]) for i in (0, 1, 4))
