@@ -1,0 +1,340 @@
+"""The evidence a reader reads, checker by checker, on small statements built here (issue 17 item 5).
+
+Session 10's seed-3 sample left verify/ at 79 %: among its survivors were evidence texts and keys that only the
+byte-compared claims.json sees (a sign's message without the operation it came from, a positioning
+counterexample's ``z0`` key, a domain name's case), and rare paths never reached (the symbolic tape limit at
+equality, the certified refutation by a box that holds no double, a certificate's cells that miss the domain).
+These tests pin each *class*, for every checker and every branch operation, on statements crafted here; every
+expected value is worked out from the inputs in the test (never copied from claims.json).
+"""
+
+from __future__ import annotations
+
+from fractions import Fraction
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from wheelbot_cas.tape import interpreter
+from wheelbot_cas.verify import certificates, checkers, search
+
+X = ca.SX.sym("x")
+
+
+def _f(expr, name="f"):
+    return ca.Function(name, [X], [expr], ["x"], ["o"])
+
+
+def _box(name="My Box", lo=0.0, hi=1.0, text="x in a box"):
+    """A one-variable domain whose name has capitals and a space: the evidence must show it as given."""
+    return checkers.Domain(name, (("x", lo, hi),), lambda v: v, text)
+
+
+# ---------------------------------------------------------------------------
+# check_identity
+def test_identity_proved_evidence_is_exactly_what_was_done():
+    """x + x ≡ 2x on [0, 1]: no branch operation, so the evidence is the sampling, the digits, the domain as given,
+    the (noise-level) mismatch, one branch group and sympy's reduction — and nothing else."""
+    r = checkers.check_identity(_f(X + X, "L"), _f(2 * X, "R"), _box(), n_points=50)
+    assert r.verdict == "proved" and r.counterexample is None
+    assert set(r.evidence) == {"points", "digits", "domain", "max_rel_error", "branch_groups", "symbolic"}
+    # 50 points asked: 2 corners + 2 face centres + the centre + 45 random ones
+    assert r.evidence["points"] == 50 and r.evidence["digits"] == 50
+    assert r.evidence["domain"] == {"name": "My Box", "box": {"x": [0.0, 1.0]}, "description": "x in a box"}
+    assert r.evidence["max_rel_error"] == f"< {checkers.NOISE:g}"  # both sides are the same numbers
+    assert r.evidence["branch_groups"] == 1
+    assert r.evidence["symbolic"].startswith("difference reduced to 0 by sympy on every branch (")
+
+
+def test_identity_refuted_evidence_names_the_point_both_values_and_the_certificate():
+    """2x against 2x + 1/1000 on [0, 1]: every sample mismatches; the worst is x = 0 (relative error
+    |0 − 0.001| / 0.001 = 1), screened in doubles, confirmed at 50 and 100 digits, certified by intervals."""
+    r = checkers.check_identity(_f(X + X, "L"), _f(2 * X + 1e-3, "R"), _box(), n_points=50)
+    assert r.verdict == "refuted"
+    ev = r.evidence
+    assert set(ev) == {
+        "points",
+        "digits",
+        "domain",
+        "screen",
+        "mismatching_points",
+        "max_rel_error_double",
+        "counterexample",
+    }
+    assert ev["screen"] == "double precision"
+    assert ev["mismatching_points"] == 50  # 0.001 / (2x + 0.001) ≥ 0.001 / 2.001 > 1e-6 at every point
+    assert ev["max_rel_error_double"] == 1.0
+    cex = ev["counterexample"]
+    assert set(cex) == {"point", "lhs", "rhs", "rel_error", "digits", "certified"}
+    assert cex["point"] == {"x": 0.0} and r.counterexample == {"x": 0.0}
+    assert float(cex["lhs"][0]) == 0.0 and float(cex["rhs"][0]) == pytest.approx(1e-3, rel=1e-15)
+    assert cex["rel_error"] == 1.0 and cex["digits"] == [50, 100]
+    assert "interval arithmetic" in cex["certified"]
+
+
+def _fmax_pair():
+    return _f(ca.fmax(X, 0), "L"), _f((X + ca.fabs(X)) / 2, "R")
+
+
+@pytest.mark.parametrize("pair", ["plain", "branches"])
+def test_identity_at_the_symbolic_tape_limit_and_one_above(monkeypatch, pair):
+    """The symbolic proof is tried up to SYMBOLIC_MAX_TAPE instructions, inclusive: a tape of exactly the limit is
+    proved, one instruction more is not tried and says so with both numbers (the seed-3 survivor ``>`` → ``>=``)."""
+    L, R = (_f(X + X, "L"), _f(2 * X, "R")) if pair == "plain" else _fmax_pair()
+    dom = _box(lo=-1.0) if pair == "branches" else _box()
+    n = checkers.joint(dom.compose(L), dom.compose(R)).n_instructions()
+    monkeypatch.setattr(checkers, "SYMBOLIC_MAX_TAPE", n)
+    assert checkers.check_identity(L, R, dom, n_points=50).verdict == "proved"
+    monkeypatch.setattr(checkers, "SYMBOLIC_MAX_TAPE", n - 1)
+    r = checkers.check_identity(L, R, dom, n_points=50)
+    assert r.verdict == "holds-numerically"
+    assert r.evidence["symbolic"] == f"not tried: the tape has {n} instructions (> {n - 1})"
+
+
+# ---------------------------------------------------------------------------
+# check_inequality
+def test_inequality_proved_evidence_has_the_best_sample_and_the_margin():
+    """x − 2 ≤ 0 on [0, 1]: the largest g is at x = 1 (g = −1), the margin 1; the prover's record under ``proof``."""
+    r = checkers.check_inequality(_f(X - 2), _box(), n_samples=50)
+    assert r.verdict == "proved"
+    ev = r.evidence
+    assert set(ev) == {"samples", "starts", "max_g", "max_g_hp", "argmax", "domain", "margin", "proof"}
+    assert ev["samples"] == 50 and ev["starts"] == 6
+    assert ev["max_g"] == -1.0 and ev["margin"] == 1.0 and ev["argmax"] == {"x": 1.0}
+    assert float(ev["max_g_hp"]) == -1.0
+    assert ev["domain"]["name"] == "My Box"
+    assert ev["proof"]["proved"] is True
+
+
+def _prover(**record):
+    return lambda g, domain: {"proved": False, "why": "a test prover", **record}
+
+
+def test_inequality_refuted_by_a_box_that_holds_no_double():
+    """A prover's violated box [1/4, 3/4] that meets [0, 1], whose centre (0.5) is no counterexample (g = −1.5
+    there): certified false on the reals with no floating-point point — refuted, the box and why in the evidence,
+    no counterexample point, and the prover's record without its internal keys."""
+    r = checkers.check_inequality(
+        _f(X - 2), _box(), n_samples=50, prover=_prover(violated_at=[0.5], violated_box=[(0.25, 0.75)])
+    )
+    assert r.verdict == "refuted" and r.counterexample is None
+    assert r.evidence["counterexample"] == {
+        "box": {"x": [0.25, 0.75]},
+        "why": "interval arithmetic: g > 0 on the whole box, which holds no double",
+    }
+    assert r.evidence["proof"] == {"proved": False, "why": "a test prover"}
+
+
+@pytest.mark.parametrize("vbox", [[(1.5, 2.5)], [(-2.0, -0.5)]])
+def test_inequality_a_violated_box_beside_the_domain_refutes_nothing(vbox):
+    """The same prover's box entirely right or left of [0, 1]: not a part of the claim — no refutation."""
+    r = checkers.check_inequality(_f(X - 2), _box(), n_samples=50, prover=_prover(violated_at=[0.5], violated_box=vbox))
+    assert r.verdict == "holds-numerically" and "counterexample" not in r.evidence
+
+
+def test_inequality_a_violated_box_touching_the_domain_at_an_end_meets_it():
+    """[1, 2] meets [0, 1] at x = 1 (closed boxes): ≤ at both ends, not <."""
+    r = checkers.check_inequality(
+        _f(X - 2), _box(), n_samples=50, prover=_prover(violated_at=[0.5], violated_box=[(1.0, 2.0)])
+    )
+    assert r.verdict == "refuted" and r.evidence["counterexample"]["box"] == {"x": [1.0, 2.0]}
+
+
+# ---------------------------------------------------------------------------
+# check_smoothness
+def test_smoothness_of_a_kink_evidence_and_counterexample():
+    """c·|x| at 0 with c = 5/2: continuous (order 0 proved), the first derivative jumps from −5/2 to 5/2."""
+    c = ca.SX.sym("c")
+    f = ca.Function("f", [X, c], [ca.fabs(X) * c], ["x", "c"], ["o"])
+    r0 = checkers.check_smoothness(f, "x", [0.0], {"c": 2.5}, 0)
+    assert r0.verdict == "proved"
+    assert set(r0.evidence) == {"variable", "params", "claimed_order", "order_found", "breakpoints", "scope", "method"}
+    assert r0.evidence["variable"] == "x" and r0.evidence["params"] == {"c": 2.5}
+    assert r0.evidence["claimed_order"] == 0 and r0.evidence["order_found"] == 0
+    r1 = checkers.check_smoothness(f, "x", [0.0], {"c": 2.5}, 1)
+    assert r1.verdict == "refuted" and r1.evidence["order_found"] == 0
+    assert r1.evidence["counterexample"] == {
+        "at": "derivative 1: left vs right limit",
+        "derivative": 1,
+        "left": "-5/2",
+        "right": "5/2",
+        "how": "exact rational",
+        "left_value": -2.5,
+        "right_value": 2.5,
+        "breakpoint": 0.0,
+    }
+    bp = r1.evidence["breakpoints"][0]
+    assert bp["value"] == "0" and bp["left"] == ["0", "-5/2", "0"] and bp["right"] == ["0", "5/2", "0"]
+    assert bp["continuous_derivatives"] == 0
+
+
+def test_smoothness_params_show_an_exact_constant_by_name():
+    """π passed exactly is shown as its name, a double to 6 digits."""
+    p = ca.SX.sym("pi")
+    f = ca.Function("f", [X, p], [ca.fabs(X) * p], ["x", "pi"], ["o"])
+    r = checkers.check_smoothness(f, "x", [0.0], {"pi": interpreter.PI}, 0)
+    assert r.evidence["params"] == {"pi": interpreter.PI.name}
+
+
+#: g = x¹⁰ + x¹¹ vanishes at 0 with its first 9 derivatives: its sign beside 0 needs the 10th, past SIGN_ORDERS
+_G = X**10 + X**11
+#: every branch operation of the one-sided arithmetic and the name its sign test gives in the message
+BRANCH_OPS = {
+    "a < b": _G < 0,
+    "a <= b": _G <= 0,
+    "a == b": _G == 0,
+    "a != b": _G != 0,
+    "not": ca.logic_not(_G),
+    "and": ca.logic_and(_G, _G + 1),
+    "or": ca.logic_or(_G, 0 * X),
+    "fabs": ca.fabs(_G),
+    "sign": ca.sign(_G),
+    "fmin": ca.fmin(_G, 0),
+    "fmax": ca.fmax(_G, 0),
+    "floor": ca.floor(_G),
+    "atan2 x": ca.atan2(_G, _G),
+    "atan2 y": ca.atan2(_G, _G - 1),
+    "if_else condition": ca.if_else(_G, X, 2 * X),
+}
+
+
+@pytest.mark.parametrize("what", sorted(BRANCH_OPS))
+def test_an_unsettled_branch_names_its_operation_and_why(what):
+    """Each branch operation whose sign cannot be settled beside the breakpoint says which operation, on what
+    expression, and why (its first SIGN_ORDERS derivatives vanish) — in the exception and in the evidence."""
+    f = _f(BRANCH_OPS[what])
+    g = "x**11 + x**10"
+    msg = f"branch condition ({what}) on {g}: {g} and its first {checkers.SIGN_ORDERS} derivatives vanish at the"
+    with pytest.raises(checkers.UnsettledBranch) as exc:
+        checkers.one_sided_derivatives(f, "x", 0.0, {}, 0, 1)
+    assert str(exc.value) == msg + " breakpoint"
+    r = checkers.check_smoothness(f, "x", [0.0], {}, 0)
+    assert r.verdict == "inconclusive"
+    assert r.evidence["breakpoints"] == [
+        {"breakpoint": 0.0, "continuous_derivatives": None, "unsettled": msg + " breakpoint"}
+    ]
+    assert r.evidence["not_proved"] == msg + " breakpoint"
+
+
+def test_ceil_is_decided_as_a_floor_of_the_negation():
+    """ceil(a) = −floor(−a): its message is the floor's, on −a."""
+    with pytest.raises(checkers.UnsettledBranch, match=r"^branch condition \(floor\) on "):
+        checkers.one_sided_derivatives(_f(ca.ceil(_G)), "x", 0.0, {}, 0, 1)
+
+
+@pytest.mark.parametrize("side", [-1, 1])
+def test_a_sign_needs_at_most_sign_orders_derivatives(side):
+    """x^SIGN_ORDERS beside 0 is settled by its derivative of order SIGN_ORDERS (8! > 0, times side^8 = 1):
+    fabs takes it as it is; x^(SIGN_ORDERS + 1) is not settled (the edge of the derivative loop)."""
+    k = checkers.SIGN_ORDERS
+    g = X**k + X ** (k + 3)  # not simplified away by CasADi; its first nonzero derivative at 0 is the k-th
+    d = checkers.one_sided_derivatives(_f(ca.fabs(g)), "x", 0.0, {}, 0, side)
+    assert d == [0]
+    with pytest.raises(checkers.UnsettledBranch, match="derivatives vanish"):
+        checkers.one_sided_derivatives(_f(ca.fabs(X ** (k + 1) + X ** (k + 3))), "x", 0.0, {}, 0, side)
+
+
+# ---------------------------------------------------------------------------
+# certificates: a free variable with an exact end
+def _exact_end_domain():
+    return checkers.Domain("eta-box", (("eta", 0.0, interpreter.PI),), lambda v: v, "η ∈ [0, π]")
+
+
+def _dyadic(v: float) -> str:
+    return certificates.dyadic_text(Fraction(v))
+
+
+def _cert(cells):
+    return {"id": "claim-x-0", "boxes": [{"cell": c} if c is not None else {} for c in cells]}
+
+
+def test_cells_that_miss_part_of_an_exact_end_refuse_the_certificate():
+    """η ∈ [0, π]: cells covering [0, 3] miss (3, π] — the refusal names the certificate, the range and the
+    variable (a ReplayError, not a TypeError)."""
+    d = _dyadic
+    cert = _cert([{"0": [d(0.0), d(1.5)]}, {"0": [d(1.5), d(3.0)]}])
+    with pytest.raises(certificates.ReplayError) as exc:
+        certificates._box_fractions(cert, _exact_end_domain())
+    assert str(exc.value) == ("certificate claim-x-0: the cells' range [0, 3] of eta misses part of its domain")
+
+
+def test_cells_that_contain_the_exact_end_are_the_root():
+    """Cells covering [0, 4] ⊇ [0, π]: the root box is their hull, η free."""
+    d = _dyadic
+    root, free = certificates._box_fractions(
+        _cert([{"0": [d(0.0), d(2.0)]}, {"0": [d(2.0), d(4.0)]}]), _exact_end_domain()
+    )
+    assert root == [(Fraction(0), Fraction(4))] and free == [0]
+
+
+def test_a_cell_without_the_exact_variable_or_no_cells_refuse_the_certificate():
+    d = _dyadic
+    with pytest.raises(certificates.ReplayError, match=r"^certificate claim-x-0: box 1: no range of eta \("):
+        certificates._box_fractions(_cert([{"0": [d(0.0), d(4.0)]}, None]), _exact_end_domain())
+    with pytest.raises(certificates.ReplayError, match=r"^certificate claim-x-0: no boxes to cover eta$"):
+        certificates._box_fractions(_cert([]), _exact_end_domain())
+
+
+# ---------------------------------------------------------------------------
+# search: a counterexample's record
+def _outcome(n_runs=1, **kw):
+    base = dict(
+        status=np.zeros(n_runs, int),
+        min_clearance=np.full(n_runs, 0.25),
+        final_distance=np.full(n_runs, 1.5),
+        t_reach=np.full(n_runs, np.nan),
+        steps=np.full(n_runs, 40),
+    )
+    base.update(kw)
+    return search.SearchOutcome(**base)
+
+
+def test_a_positioning_counterexample_records_the_law_gains_and_z0():
+    """Theorem 1's record: the start (x, y, ψ), the gains K1, u_max, ω_max, Kp, Ki and the integrator's start z0
+    (the 4th start coordinate), each to 8 digits; the batch's steps, exit time and final distance."""
+    run = search.theorem1_runs(np.full((1, search.THM1.dim), 0.7))
+    ex = search._example(run, 0, _outcome(), None, {"confirmed": True}, "stalled")
+    assert set(ex) == {"kind", "start", "params", "batch", "confirmation"}
+    assert ex["kind"] == "stalled" and ex["confirmation"] == {"confirmed": True}
+    assert ex["start"] == [checkers.num(v, 8) for v in run.starts[0, :3]]
+    v = run.values
+    want = {k: checkers.num(v[k][0], 8) for k in ("K1", "u_max", "omega_max", "Kp", "Ki")}
+    assert ex["params"] == {**want, "z0": checkers.num(run.starts[0, 3], 8)}
+    assert ex["batch"] == {"steps": 40, "t_exit": checkers.num(40 * search.THM1.dt), "final_distance": 1.5}
+
+
+def test_an_avoidance_counterexample_records_every_obstacle_and_why():
+    run = search.theorem2_runs(np.full((1, search.THM2.dim), 0.3))
+    ex = search._example(run, 0, _outcome(), None, {"confirmed": False}, "collision")
+    assert set(ex) == {"kind", "start", "params", "batch", "confirmation", "why"}
+    v = run.values
+    m = int(v["m"][0])
+    p = ex["params"]
+    assert set(p) == {"K1", "u_max", "omega_max", "Ks", "chi_a", "chi_b", "n", "obstacles",
+                      "obstacle_distance_from_target"}  # fmt: skip
+    assert p["n"] == int(v["n"][0]) and len(p["obstacles"]) == m
+    for j in range(m):
+        ox, oy = float(v["ox"][0, j]), float(v["oy"][0, j])
+        assert p["obstacles"][j][:2] == [checkers.num(ox, 8), checkers.num(oy, 8)]
+        assert p["obstacle_distance_from_target"][j] == pytest.approx(np.hypot(ox, oy), rel=1e-5)
+    assert ex["batch"]["min_clearance"] == 0.25
+    assert isinstance(ex["why"], str) and ex["why"]
+
+
+def test_a_scenario_counterexample_carries_its_unit_cube_point():
+    run = search.theorem1_runs(np.full((1, search.THM1.dim), 0.7))
+    s = search.run_scenario(run, 0, "cex-name")
+    ex = search._example(run, 0, _outcome(), s, {}, "stalled")
+    assert ex["scenario"] == {"name": "cex-name", "t_final": s.sim.t_final, "U": [0.7] * search.THM1.dim}
+
+
+# ---------------------------------------------------------------------------
+# domains as the evidence shows them
+def test_a_domain_is_described_with_its_name_and_words_as_given():
+    d = checkers.Domain("Polar-Ki-Z", (("x", -0.5, 0.25), ("k", 2.0, 2.0)), lambda v: v, "Some Words.")
+    assert d.describe() == {
+        "name": "Polar-Ki-Z",
+        "box": {"x": [-0.5, 0.25], "k": [2.0, 2.0]},
+        "description": "Some Words.",
+    }
