@@ -73,6 +73,15 @@ def test_identity_refuted_evidence_names_the_point_both_values_and_the_certifica
     assert "interval arithmetic" in cex["certified"]
 
 
+def test_identity_refuted_relative_error_is_rounded_to_three_digits():
+    """2x against 2x + 0.00123 on [1, 2]: the worst point is x = 1, relative error 0.00123 / 2.00123 =
+    6.1462…e-4, shown to 3 significant digits (0.000615) in doubles and at high precision."""
+    r = checkers.check_identity(_f(X + X, "L"), _f(2 * X + 0.00123, "R"), _box(lo=1.0, hi=2.0), n_points=50)
+    assert r.verdict == "refuted" and r.counterexample == {"x": 1.0}
+    assert r.evidence["max_rel_error_double"] == 0.000615
+    assert r.evidence["counterexample"]["rel_error"] == 0.000615
+
+
 def _fmax_pair():
     return _f(ca.fmax(X, 0), "L"), _f((X + ca.fabs(X)) / 2, "R")
 
