@@ -1,0 +1,277 @@
+"""Claim domains against the ranges their words state, and printed formulas at hand-computed points (issue 17).
+
+A claim's domain is printed in claims.json and the sheet as its box *and* its description; only the golden
+claims.json compared the two, so a box end changed alone (seed 3: (7)'s Khatib domain with x_i ∈ [−2, 3] under the
+words "obstacle in [−2, 2]²") survived every other test. Here every range a domain's words state is read from the
+words (:func:`_stated`) and compared with the box, for each domain the claims build — the words are the claim's
+statement of what it covers. Where the paper (EQUATIONS.md) fixes a range or a value the domain uses (Table 1's
+χ_a, χ_b, β, δ, …; (4)'s e_ψ ∈ [−π, π]), that is checked as well.
+
+The transcribed prints of (20)'s λ and Θ₁ + Θ₂ + Θ₃ and of (7)'s F_r are evaluated at a point worked out here, in
+mpmath from the printed text (EQUATIONS.md), not from the code.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+
+import casadi as ca
+import mpmath
+import pytest
+
+from wheelbot_cas.tape import interpreter
+from wheelbot_cas.verify import checkers
+from wheelbot_cas.verify.claims import avoidance, common, fields, positioning
+
+_NUMBER = r"[−\-]?(?:[0-9.]+(?:e[−\-]?[0-9]+)?π?|π|χ_b|χ_a)"
+
+
+def _value(token: str) -> float:
+    """A stated end: a decimal, ±π, 2π or Table 1's χ_a, χ_b (the paper's names for the band's ends)."""
+    t = token.replace("−", "-")
+    if t.lstrip("-") in ("χ_a", "χ_b"):
+        return common.TABLE1[t.lstrip("-").replace("χ", "chi")] * (-1 if t.startswith("-") else 1)
+    if t.endswith("π"):
+        k = t[:-1]
+        return (float(k) if k not in ("", "-") else float(k + "1")) * math.pi
+    return float(t)
+
+
+def _decimals(token: str) -> int | None:
+    """Decimal places a decimal token shows ("−3.142": 3); None for an integer, 1e-5, π or a named end (exact)."""
+    t = token.replace("−", "-").lstrip("-")
+    if "." not in t or "e" in t or "π" in t or "χ" in t:
+        return None
+    return len(t.split(".")[1])
+
+
+def _stated(text: str, label: str) -> tuple[str, str]:
+    """The two ends the words give ``label``: "label ∈ [a, b]" or "label in [a, b]²" (exactly one statement)."""
+    pat = r"(?<!\w)(?<!− )" + re.escape(label) + r" (?:∈|in) \[(" + _NUMBER + r"), (" + _NUMBER + r")\]"
+    found = re.findall(pat, text)
+    assert len(found) == 1, f"{label!r}: {len(found)} statements of its range in {text!r}"
+    return found[0]
+
+
+def _agrees(token: str, v) -> bool:
+    """The box end ``v`` is the stated end: exactly, or rounded to the decimals the words show (−3.142 for −π)."""
+    k = _decimals(token)
+    return (float(v) if k is None else round(float(v), k)) == _value(token)
+
+
+def _check(domain: checkers.Domain, labels: dict) -> None:
+    """Each stated range (words label -> box variables) is the box's, both ends."""
+    box = {b[0]: (b[1], b[2]) for b in domain.box}
+    for label, names in labels.items():
+        lo_t, hi_t = _stated(domain.description, label)
+        for n in (names,) if isinstance(names, str) else names:
+            lo, hi = box[n]
+            assert _agrees(lo_t, lo) and _agrees(hi_t, hi), (
+                f"{domain.name}: {n} = [{lo}, {hi}] but {label} ∈ [{lo_t}, {hi_t}]"
+            )
+
+
+def _any_angle(domain: checkers.Domain, *names: str) -> None:
+    """ "any angle/bearing/heading": the whole circle [−π, π] (the doubles of ±π)."""
+    box = {b[0]: (b[1], b[2]) for b in domain.box}
+    for n in names:
+        assert box[n] == (-math.pi, math.pi), (domain.name, n)
+
+
+def _exact_pi_fixed(domain: checkers.Domain) -> None:
+    box = {b[0]: (b[1], b[2]) for b in domain.box}
+    assert box["pi"] == (interpreter.PI, interpreter.PI) and box["sqrt2"] == (interpreter.SQRT2, interpreter.SQRT2)
+
+
+class _Stop(Exception):
+    pass
+
+
+def _domain_of(monkeypatch, module, checker_name: str, run):
+    """The domain a claim's run hands its checker (the checker replaced by one that records it and stops)."""
+    seen = []
+
+    def record(*args, **kw):
+        seen.append(next(a for a in args if isinstance(a, checkers.Domain)))
+        raise _Stop
+
+    monkeypatch.setattr(module, checker_name, record)
+    with pytest.raises(_Stop):
+        run(None)
+    return seen[0]
+
+
+# ---------------------------------------------------------------------------
+def test_khatib_domain_of_7_is_the_range_its_words_state():
+    d = fields._khatib_domain()
+    assert d.name == "khatib"
+    _check(d, {"s": "s", "δ₀": "delta0", "β": "beta", "obstacle": ("x_i", "y_i")})
+    _any_angle(d, "theta")
+    _exact_pi_fixed(d)
+    # the map: the robot at χ = s δ₀ from the obstacle (the words' "robot at χ = s δ₀"), goal and µ at 0
+    v = {n: ca.SX.sym(n) for n in d.names}
+    out = d.inputs(v)
+    f = ca.Function("m", list(v.values()), [out["chi"], out["x"], out["y"]], d.names, ["chi", "x", "y"])
+    chi, x, y = (float(o) for o in f(0.5, 0.0, 2.0, 10.0, 1.0, -1.0, math.pi, math.sqrt(2)))
+    assert chi == 1.0 and x == 2.0 and y == -1.0  # s δ₀ = 0.5·2; x_i + χ cos 0, y_i + χ sin 0
+
+
+def test_attractive_domain_of_6_is_the_range_its_words_state(monkeypatch):
+    d = _domain_of(monkeypatch, fields, "ident2", fields._eq6)
+    _check(d, {"robot": ("x", "y"), "goal": ("x_p", "y_p"), "µ": "mu"})
+    _exact_pi_fixed(d)
+
+
+def test_omega_bound_domain_of_25_is_the_range_its_words_state(monkeypatch):
+    d = _domain_of(monkeypatch, avoidance, "ineq", avoidance._eq25_omega)
+    _check(d, {"χ": "chi"})  # χ ∈ [χ_b, 6] with Table 1's χ_b = 1
+    _any_angle(d, "theta", "psi")
+
+
+@pytest.mark.parametrize("region", sorted(common.REGIONS))
+@pytest.mark.parametrize("e", [None, (-1.0, 1.0)])
+def test_obstacle_domains_are_the_ranges_their_words_state(region, e):
+    d = common.obstacle_domain(region, e=e)
+    labels = {"χ": "chi", "u": "u", "ω": "omega"}
+    if e is not None:
+        labels["e_ψs"] = "e_psi"
+    _check(d, labels)
+    _any_angle(d, "theta", *(("psi",) if e is None else ()))
+    _exact_pi_fixed(d)
+
+
+def test_obstacle_regions_lie_where_table_1_puts_the_band():
+    """(19) with Table 1 (χ_b = 1, χ_a = 2): inner below χ_b, band strictly inside (χ_b, χ_a), outer above χ_a,
+    each end inset by 1e-9 as the words say; "all" spans them."""
+    chi_b, chi_a = 1.0, 2.0  # Table 1 of the paper
+    assert (common.TABLE1["chi_b"], common.TABLE1["chi_a"]) == (chi_b, chi_a)
+    r = common.REGIONS
+    assert r["inner"][:2] == (0.05, chi_b - 1e-9)
+    assert r["band"][:2] == (chi_b + 1e-9, chi_a - 1e-9)
+    assert r["outer"][0] == chi_a + 1e-9 and r["all"][:2] == (r["inner"][0], r["outer"][1])
+
+
+def test_obstacle_domain_words_state_the_table_1_values_its_map_uses():
+    """The words' "Table 1 (β = 100, δ = 1, …)" and the obstacle at (4, 4) are the values the map gives."""
+    d = common.obstacle_domain("band")
+    stated = dict(re.findall(r"(β|δ|χ_a|χ_b|K1|u_max|K_s) = ([0-9.]+)", d.description))
+    names = {"β": "beta", "δ": "delta", "χ_a": "chi_a", "χ_b": "chi_b", "K1": "K1", "u_max": "u_max", "K_s": "Ks"}
+    assert len(stated) == len(names)
+    v = {n: ca.SX.sym(n) for n in d.names}
+    out = d.inputs(v)
+    for word, key in names.items():
+        assert float(out[key]) == float(stated[word]), word
+    assert (out["x_i"], out["y_i"]) == (4.0, 4.0) and "obstacle at (4, 4)" in d.description
+
+
+@pytest.mark.parametrize("s", [(-0.5, 1.5), (1e-6, 1 - 1e-6)])
+def test_switch_domain_is_the_range_its_words_state(s):
+    d = common.switch_domain(s)
+    _check(d, {"s": "s", "χ_b": "chi_b", "χ_a − χ_b": "w"})
+
+
+_POLAR = {"d": "d", "(x_p, y_p)": ("x_p", "y_p"), "u": "u", "ω": "omega"}
+
+
+@pytest.mark.parametrize("gains", ["box", "eq11", "fig6"])
+def test_positioning_domains_are_the_ranges_their_words_state(gains):
+    d = common.positioning_domain(gains=gains)
+    labels = {**_POLAR, "e_ψ": "e_psi", "z": "z"}
+    if gains == "box":
+        labels.update({"K1": "K1", "Kp": "Kp", "Ki": "Ki", "u_max": "u_max"})
+    elif gains == "eq11":
+        labels.update({"t": "t", "K1": "K1", "Ki": "Ki", "u_max": "u_max"})
+    _check(d, labels)
+    _any_angle(d, "theta")
+    if gains == "fig6":
+        box = {b[0]: (b[1], b[2]) for b in d.box}
+        stated = dict(re.findall(r"(K1|Kp|Ki|u_max) = ([0-9]+(?:\.[0-9]+)?(?:e-[0-9]+)?)", d.description))
+        assert {k: (float(v), float(v)) for k, v in stated.items()} == {k: box[k] for k in ("K1", "Kp", "Ki", "u_max")}
+
+
+def test_omega_set_domain_is_k_i_z2_le_pi2_with_exact_heading_ends():
+    """Ω of Theorem 1's proof: K_i z² ≤ π² as z = s π/√K_i with s ∈ [−1, 1]; e_ψ ∈ [−π, π] with the exact π
+    ((4)'s claimed range); the name as the sheet shows it (capital K of K_i kept)."""
+    d = common.omega_set_domain(positioning.EQ16_D, positioning.EQ16_T)
+    assert d.name == "polar-Ki-z2-le-pi2"
+    _check(d, {**_POLAR, "s": "s", "t": "t", "K1": "K1", "Ki": "Ki", "u_max": "u_max"})
+    box = {b[0]: (b[1], b[2]) for b in d.box}
+    assert "z" not in box
+    lo, hi = box["e_psi"]
+    assert isinstance(lo, interpreter.ExactConstant) and isinstance(hi, interpreter.ExactConstant)
+    assert (lo.exact, hi.exact) == (-interpreter.PI.exact, interpreter.PI.exact)
+    assert "e_ψ ∈ [−π, π] (exact ends)" in d.description and "z ∈ [−50, 50]" not in d.description
+    assert (box["d"], box["t"]) == (positioning.EQ16_D, positioning.EQ16_T)
+    # z = s π / √K_i: at s = ±1, K_i z² = π²; at s = 1/2 and K_i = 1/4, z = π
+    v = {n: ca.SX.sym(n) for n in d.names}
+    z = ca.Function("z", [v["s"], v["Ki"], v["pi"]], [d.inputs(v)["z"]])
+    assert float(z(0.5, 0.25, math.pi)) == pytest.approx(math.pi, rel=1e-15)
+    for s in (-1.0, 1.0):
+        assert 0.09 * float(z(s, 0.09, math.pi)) ** 2 == pytest.approx(math.pi**2, rel=1e-14)
+
+
+def test_abstract_domains_are_the_ranges_their_words_state():
+    d = avoidance._abstract_domain()
+    _check(d, {"r": "r", "ψ": "psi", "u": "u", "ω": "omega", "ẋ_s, ẏ_s": ("Gdx", "Gdy")})
+    box = {b[0]: (b[1], b[2]) for b in d.box}
+    assert "φ ∈ [−π, π]" in d.description and [x.exact for x in box["phi"]] == [
+        -interpreter.PI.exact,
+        interpreter.PI.exact,
+    ]
+    d = avoidance._law_abstract_domain()
+    _check(d, {"r": "r", "ψ": "psi", "the four entries of ∇²V": ("H00", "H01", "H10", "H11")})
+
+
+# ---------------------------------------------------------------------------
+# printed formulas at a hand-computed point
+def _band_values(n: int, chi: float, chi_a: float = 2.0, chi_b: float = 1.0):
+    """λ and −(Θ₁ + Θ₂ + Θ₃) as EQUATIONS.md prints them below (20), in mpmath at 40 digits."""
+    mpmath.mp.dps = 40
+    pi = mpmath.pi
+    c, a, b = mpmath.mpf(chi), mpmath.mpf(chi_a), mpmath.mpf(chi_b)
+    rho = pi * c**2 / (b**2 - a**2)  # ρ = πχᵢ²/(χ_b² − χ_a²)
+    w = pi / 2 * (c**2 - b**2) / (a**2 - b**2)  # ϖ = (π/2)(χᵢ² − χ_b²)/(χ_a² − χ_b²)
+    s = pi / 2 * mpmath.sin(w) ** n  # ς = (π/2) sinⁿ(ϖ)
+    sin, cos = mpmath.sin, mpmath.cos
+    # λ = −(π²/2) n² cosⁿ⁻¹(ς) sin(ς) sinⁿ⁻¹(ϖ) cos(ϖ) · χᵢ/(χ_a² − χ_b²)
+    lam = -(pi**2 / 2) * n**2 * cos(s) ** (n - 1) * sin(s) * sin(w) ** (n - 1) * cos(w) * c / (a**2 - b**2)
+    t1 = (n - 1) * rho * cos(w) ** 2 * (cos(s) * sin(s) - sin(s) ** 2 * sin(w) ** n)  # Θ₁
+    t2 = sin(w) * cos(s) * sin(s) * (cos(w) - (n - 1) * sin(w) * rho)  # Θ₂
+    t3 = n * pi / 2 * cos(s) ** 2 * sin(w) ** n * cos(w) ** 2 * rho  # Θ₃
+    return float(lam), float(-(t1 + t2 + t3))
+
+
+def _at(expr, **values):
+    f = common.fn("printed", expr)
+    args = {**values, "pi": math.pi}
+    return float(f(*[args[f.name_in(i)] for i in range(f.n_in())]))
+
+
+@pytest.mark.parametrize("n", [1, 2, 3])
+@pytest.mark.parametrize("chi", [1.25, 1.5, 1.875])
+def test_printed_lambda_and_d2h_in_the_band_are_the_print(n, chi):
+    """The claim's "as printed" λ and d²h/dχ² (fields.lambda_printed, d2h_printed) are the print's formulas: at
+    χ in the band with χ_b = 1, χ_a = 2 they equal the print evaluated in mpmath (double rounding only)."""
+    lam, d2h = _band_values(n, chi)
+    pt = {"chi": chi, "chi_a": 2.0, "chi_b": 1.0}
+    assert _at(fields.lambda_printed(n), **pt) == pytest.approx(lam, rel=1e-13, abs=1e-15)
+    assert _at(fields.d2h_printed(n), **pt) == pytest.approx(d2h, rel=1e-13, abs=1e-15)
+
+
+@pytest.mark.parametrize("chi", [0.5, 2.5, -2.5])
+def test_printed_derivatives_are_zero_outside_the_band(chi):
+    """ "for χ_b ≤ |χᵢ| ≤ χ_a (0 otherwise)"."""
+    pt = {"chi": chi, "chi_a": 2.0, "chi_b": 1.0}
+    assert _at(fields.lambda_printed(2), **pt) == 0.0 and _at(fields.d2h_printed(2), **pt) == 0.0
+
+
+def test_printed_khatib_force_of_7_is_the_print():
+    """(7) as printed: F_r = β · 1/(2(χ − δ₀)χ²) · ∂χ/∂q, ∂χ/∂x = (x − x_i)/χ. At the robot (3, 4) with the
+    obstacle at the origin: χ = 5; β = 2, δ₀ = 10: coefficient 2/(2·(5 − 10)·25) = −1/125, so
+    F_x = −1/125 · 3/5 = −3/625 and F_y = −4/625. The corrected reading β(1/χ − 1/δ₀)/χ² = 2·(1/10)/25 = 1/125."""
+    pt = {"x": 3.0, "y": 4.0, "x_i": 0.0, "y_i": 0.0, "beta": 2.0, "delta0": 10.0}
+    fx, fy = fields._eq7_printed()
+    assert _at(fx, **pt) == pytest.approx(-3 / 625, rel=1e-15) and _at(fy, **pt) == pytest.approx(-4 / 625, rel=1e-15)
+    cx, cy = fields._eq7_printed(True)
+    assert _at(cx, **pt) == pytest.approx(3 / 625, rel=1e-15) and _at(cy, **pt) == pytest.approx(4 / 625, rel=1e-15)
