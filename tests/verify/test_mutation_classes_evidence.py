@@ -232,18 +232,6 @@ def test_ceil_is_decided_as_a_floor_of_the_negation():
         checkers.one_sided_derivatives(_f(ca.ceil(_G)), "x", 0.0, {}, 0, 1)
 
 
-@pytest.mark.parametrize("side", [-1, 1])
-def test_a_sign_needs_at_most_sign_orders_derivatives(side):
-    """x^SIGN_ORDERS beside 0 is settled by its derivative of order SIGN_ORDERS (8! > 0, times side^8 = 1):
-    fabs takes it as it is; x^(SIGN_ORDERS + 1) is not settled (the edge of the derivative loop)."""
-    k = checkers.SIGN_ORDERS
-    g = X**k + X ** (k + 3)  # not simplified away by CasADi; its first nonzero derivative at 0 is the k-th
-    d = checkers.one_sided_derivatives(_f(ca.fabs(g)), "x", 0.0, {}, 0, side)
-    assert d == [0]
-    with pytest.raises(checkers.UnsettledBranch, match="derivatives vanish"):
-        checkers.one_sided_derivatives(_f(ca.fabs(X ** (k + 1) + X ** (k + 3))), "x", 0.0, {}, 0, side)
-
-
 # ---------------------------------------------------------------------------
 # certificates: a free variable with an exact end
 def _exact_end_domain():

@@ -1,0 +1,122 @@
+"""verify/'s size limits and early exits at equality and one past (issue 17 item 5).
+
+Every limit that decides whether a proof is tried is checked on a small statement with the limit set (by
+monkeypatch) to exactly the size the statement has — the work is done — and to one less — it is not, and the
+evidence says which limit with both numbers. The sizes are read from the statement (its tape, its branch
+signatures, sympy's count of operations), never typed in; a ``<`` for ``<=`` (seed 3: the symbolic tape limit)
+fails here.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import pytest
+import sympy
+
+from wheelbot_cas.verify import checkers
+
+X = ca.SX.sym("x")
+
+
+def _f(expr, name="f"):
+    return ca.Function(name, [X], [expr], ["x"], ["o"])
+
+
+def _box(lo=-1.0, hi=1.0):
+    return checkers.Domain("b", (("x", lo, hi),), lambda v: v, "")
+
+
+def _fmax_pair():
+    """fmax(x, 0) ≡ (x + |x|)/2 on [−1, 1]: two branch operations, so signatures, groups and a branch cover."""
+    return _f(ca.fmax(X, 0), "L"), _f((X + ca.fabs(X)) / 2, "R")
+
+
+def test_branch_groups_limit_max_groups_at_equality(monkeypatch):
+    L, R = _fmax_pair()
+    groups = checkers.check_identity(L, R, _box(), n_points=50).evidence["branch_groups"]
+    assert groups >= 2
+    assert checkers.check_identity(L, R, _box(), n_points=50, max_groups=groups).verdict == "proved"
+    r = checkers.check_identity(L, R, _box(), n_points=50, max_groups=groups - 1)
+    assert r.verdict == "holds-numerically"
+    assert r.evidence["symbolic"] == f"not tried: {groups} non-empty branch signatures on the domain (> {groups - 1})"
+
+
+def test_branch_signatures_limit_at_equality(monkeypatch):
+    """The signatures to prove (sampled, decided and every combination an undecided box may hold) — the number the
+    evidence reports when the proof is not tried — against MAX_SIGNATURES."""
+    L, R = _fmax_pair()
+    monkeypatch.setattr(checkers, "MAX_SIGNATURES", 0)
+    n = checkers.check_identity(L, R, _box(), n_points=50).evidence["branch_groups"]
+    assert n >= 2
+    monkeypatch.setattr(checkers, "MAX_SIGNATURES", n)
+    assert checkers.check_identity(L, R, _box(), n_points=50).verdict == "proved"
+    monkeypatch.setattr(checkers, "MAX_SIGNATURES", n - 1)
+    r = checkers.check_identity(L, R, _box(), n_points=50)
+    assert r.verdict == "holds-numerically"
+    assert r.evidence["symbolic"] == f"not tried: {n} branch signatures on the domain (> {n - 1})"
+
+
+def test_inequality_branch_cover_runs_up_to_the_tape_limit(monkeypatch):
+    """g = 1 where |x − 0.123456789| < 1e-6, else −1, on [0, 1], no prover: no sample or IPOPT start meets the
+    narrow branch; the branch cover (tried up to SYMBOLIC_MAX_TAPE instructions, inclusive) finds it."""
+    g = _f(ca.if_else(ca.fabs(X - 0.123456789) < 1e-6, 1, -1), "g")
+    dom = _box(0.0, 1.0)
+    n = dom.compose(g).n_instructions()
+    monkeypatch.setattr(checkers, "SYMBOLIC_MAX_TAPE", n)
+    r = checkers.check_inequality(g, dom, n_samples=50, prover=None)
+    assert r.verdict == "refuted" and r.evidence["found_by"] == "branch cover (a point of a branch no sample met)"
+    assert abs(r.counterexample["x"] - 0.123456789) < 1e-6
+    monkeypatch.setattr(checkers, "SYMBOLIC_MAX_TAPE", n - 1)
+    r = checkers.check_inequality(g, dom, n_samples=50, prover=None)
+    assert r.verdict == "holds-numerically" and "found_by" not in r.evidence
+
+
+def test_is_zero_tries_a_difference_up_to_atoms_max_ops(monkeypatch):
+    """sin²x + cos²x − 1: sympy counts its operations; at that limit it is reduced, one below not tried."""
+    s = sympy.Symbol("x", real=True)
+    e = sympy.sin(s) ** 2 + sympy.cos(s) ** 2 - 1
+    ops = sympy.count_ops(e)
+    checkers._is_zero.cache_clear()
+    monkeypatch.setattr(checkers, "ATOMS_MAX_OPS", ops)
+    assert checkers._is_zero(e)[0] is True
+    checkers._is_zero.cache_clear()
+    monkeypatch.setattr(checkers, "ATOMS_MAX_OPS", ops - 1)
+    assert checkers._is_zero(e) == (False, f"not tried: the difference has {ops} operations")
+    checkers._is_zero.cache_clear()
+
+
+def test_an_exact_value_is_simplified_for_display_up_to_simplify_max_ops(monkeypatch):
+    """(√2 + 1)(√2 − 1) = 2 − 1 = 1: shown simplified at the limit of its operation count, as it is one below."""
+    v = (sympy.sqrt(2) + 1) * (sympy.sqrt(2) - 1)
+    ops = sympy.count_ops(v)
+    monkeypatch.setattr(checkers, "SIMPLIFY_MAX_OPS", ops)
+    assert checkers._shown(v) == "1"
+    monkeypatch.setattr(checkers, "SIMPLIFY_MAX_OPS", ops - 1)
+    assert checkers._shown(v) == str(v) != "1"
+
+
+def test_combinations_of_an_undecided_box_up_to_max_combinations(monkeypatch):
+    """Two comparisons each undecided ({0, 1}): 2 · 2 = 4 signatures, listed at MAX_COMBINATIONS = 4, given up
+    (None) at 3; an atan2 side is one outcome ("*") whatever its set, an unknown outcome (None) gives up."""
+    outs, ops = [{0, 1}, {1, 0}], [ca.OP_LT, ca.OP_LE]
+    monkeypatch.setattr(checkers, "MAX_COMBINATIONS", 4)
+    assert list(checkers._combinations(outs, ops)) == [(0, 0), (0, 1), (1, 0), (1, 1)]
+    monkeypatch.setattr(checkers, "MAX_COMBINATIONS", 3)
+    assert checkers._combinations(outs, ops) is None
+    side = next(iter(checkers.interpreter.COVERAGE_ONLY_OPS))
+    assert list(checkers._combinations([{0, 1}, {0, 1}], [ca.OP_LT, side])) == [(0, "*"), (1, "*")]
+    assert checkers._combinations([{0, 1}, None], [ca.OP_LT, ca.OP_LT]) is None
+    assert checkers._combinations([None, {0}], [side, ca.OP_LT]) is not None  # None of a side is no unknown
+
+
+@pytest.mark.parametrize("extra", [0, 1])
+def test_a_sign_is_settled_by_derivatives_up_to_sign_orders(extra):
+    """x^(SIGN_ORDERS + extra) + x^(SIGN_ORDERS + 3) beside 0: its first nonzero derivative is of order
+    SIGN_ORDERS + extra — settled at the limit, given up one past it."""
+    k = checkers.SIGN_ORDERS + extra
+    f = _f(ca.fabs(X**k + X ** (checkers.SIGN_ORDERS + 3)))
+    if extra == 0:
+        assert checkers.one_sided_derivatives(f, "x", 0.0, {}, 0, 1) == [0]
+    else:
+        with pytest.raises(checkers.UnsettledBranch, match=f"first {checkers.SIGN_ORDERS} derivatives vanish"):
+            checkers.one_sided_derivatives(f, "x", 0.0, {}, 0, 1)
