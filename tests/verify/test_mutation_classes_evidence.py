@@ -150,6 +150,58 @@ def test_inequality_a_violated_box_touching_the_domain_at_an_end_meets_it():
     assert r.verdict == "refuted" and r.evidence["counterexample"]["box"] == {"x": [1.0, 2.0]}
 
 
+def _negative_samples(domain, n):
+    return int((domain.points(n)[:, 0] < 0).sum())
+
+
+def test_inequality_refuted_where_g_is_not_a_real_number():
+    """√x − 2 ≤ 0 on [−1, 1]: NaN (C's √ of a negative double) at every sample x < 0; the first such sample,
+    the corner x = −1, is certified not real — refuted there, with the count of non-finite samples."""
+    dom = _box(lo=-1.0)
+    r = checkers.check_inequality(_f(ca.sqrt(X) - 2), dom, n_samples=50)
+    assert r.verdict == "refuted" and r.counterexample == {"x": -1.0}
+    ev = r.evidence
+    assert ev["non_finite_samples"] == _negative_samples(dom, 50)
+    assert ev["found_by"] == "a sample point where g is not a real number"
+    assert set(ev["counterexample"]) == {"point", "g", "certified"}
+    assert ev["counterexample"]["point"] == {"x": -1.0} and ev["counterexample"]["g"] == "not a real number"
+    assert ev["max_g"] == -1.0 and ev["argmax"] == {"x": 1.0}  # the finite samples: √1 − 2 at x = 1
+
+
+def test_inequality_positive_only_through_cs_nan_rule_is_inconclusive_and_says_why():
+    """fmin(√x, 1) ≤ 0 on [−1, −1/2]: C's fmin(NaN, 1) = 1 > 0 at every double, but g has no real value there —
+    neither a counterexample nor evidence: inconclusive, the digits (dps, 2·dps) and the point in the reason."""
+    r = checkers.check_inequality(_f(ca.fmin(ca.sqrt(X), 1)), _box(lo=-1.0, hi=-0.5), n_samples=50, dps=30, prover=None)
+    assert r.verdict == "inconclusive" and r.counterexample is None
+    why = r.evidence["why_inconclusive"]
+    assert why.startswith("g > 0 at 30 and 60 digits at {'x': -1.0}, but g has no real value there")
+    assert "fmin(NaN, y) = y" in why
+    assert r.evidence["max_g"] == 1.0 and r.evidence["margin"] == 0.0 and "proof" not in r.evidence
+
+
+def test_identity_refuted_where_one_side_is_undefined():
+    """√x against √|x| on [−1, 1]: the left side is not real at x < 0, the right is; at the corner x = −1 the
+    values are NaN and √1 = 1, at twice the digits."""
+    dom = _box(lo=-1.0)
+    r = checkers.check_identity(_f(ca.sqrt(X), "L"), _f(ca.sqrt(ca.fabs(X)), "R"), dom, n_points=50, dps=30)
+    assert r.verdict == "refuted" and r.counterexample == {"x": -1.0}
+    ev = r.evidence
+    assert ev["non_finite_points"] == _negative_samples(dom, 50)
+    assert ev["found_by"] == "a sample point where one side is undefined and the other defined"
+    cex = ev["counterexample"]
+    assert set(cex) == {"point", "lhs", "rhs", "nonzero", "digits", "certified"}
+    assert cex["point"] == {"x": -1.0} and cex["lhs"] == ["nan"] and float(cex["rhs"][0]) == 1.0
+    assert cex["digits"] == [60] and cex["nonzero"] == 0  # the output's first (only) nonzero
+
+
+def test_identity_undefined_on_both_sides_is_inconclusive():
+    dom = _box(lo=-1.0)
+    r = checkers.check_identity(_f(ca.sqrt(X), "L"), _f(ca.sqrt(X) * 1.0, "R"), dom, n_points=50)
+    assert r.verdict == "inconclusive"
+    assert set(r.evidence) == {"points", "digits", "domain", "max_rel_error", "non_finite_points"}
+    assert r.evidence["non_finite_points"] == _negative_samples(dom, 50)
+
+
 # ---------------------------------------------------------------------------
 # check_smoothness
 def test_smoothness_of_a_kink_evidence_and_counterexample():
