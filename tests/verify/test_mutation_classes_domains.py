@@ -275,3 +275,44 @@ def test_printed_khatib_force_of_7_is_the_print():
     assert _at(fx, **pt) == pytest.approx(-3 / 625, rel=1e-15) and _at(fy, **pt) == pytest.approx(-4 / 625, rel=1e-15)
     cx, cy = fields._eq7_printed(True)
     assert _at(cx, **pt) == pytest.approx(3 / 625, rel=1e-15) and _at(cy, **pt) == pytest.approx(4 / 625, rel=1e-15)
+
+
+def _avoidance_print(n: int, pt: dict):
+    """(19), λ below (20), Δ_s, (23)'s x_s, y_s and (26)'s ḣ and V̇ as EQUATIONS.md prints them, in mpmath."""
+    mpmath.mp.dps = 40
+    pi, sin, cos, exp = mpmath.pi, mpmath.sin, mpmath.cos, mpmath.exp
+    m = {k: mpmath.mpf(v) for k, v in pt.items()}
+    x, y, xi, yi, a, b = m["x"], m["y"], m["x_i"], m["y_i"], m["chi_a"], m["chi_b"]
+    chi = mpmath.sqrt((x - xi) ** 2 + (y - yi) ** 2)
+    assert b < chi < a  # the band: h = cosⁿ[(π/2) sinⁿ((π/2)(χ² − χ_b²)/(χ_a² − χ_b²))]
+    w = pi / 2 * (chi**2 - b**2) / (a**2 - b**2)
+    s = pi / 2 * sin(w) ** n
+    h = cos(s) ** n
+    lam = -(pi**2 / 2) * n**2 * cos(s) ** (n - 1) * sin(s) * sin(w) ** (n - 1) * cos(w) * chi / (a**2 - b**2)
+    ds = lam / chi  # Δ_s = (dh/dχᵢ)(1/χᵢ)
+    sigma = ((x - xi) ** 2 + (y - yi) ** 2) / m["delta"]  # σᵢ
+    k = m["beta"] * exp(-sigma) * (-2 * h / m["delta"] - ds)  # (23): βᵢ e^{−σᵢ} (−2h/δᵢ − Δ_s)
+    xs, ys = x + k * (x - xi), y + k * (y - yi)
+    u, psi = m["u"], m["psi"]
+    radial = (x - xi) * u * cos(psi) + (y - yi) * u * sin(psi)
+    hdot = -ds * radial  # (26): ḣ = −Δ_s [(x − xᵢ) u cos ψ + (y − yᵢ) u sin ψ]
+    vdot = x * u * cos(psi) + y * u * sin(psi) + m["beta"] * exp(-sigma) * (-(2 * h / m["delta"]) * radial + hdot)
+    return {"delta_s": ds, "xs": xs, "ys": ys, "hdot": hdot, "vdot": vdot}
+
+
+@pytest.mark.parametrize("n", [1, 2])
+def test_printed_23_and_26_are_the_print(n):
+    """The claims' "as printed" Δ_s, x_s, y_s of (23), ḣ and V̇ of (26) at a point in the band (χ = 1.5:
+    robot (1.1, 1.1), obstacle (0.2, −0.1)), against the print in mpmath; (19)'s h enters as printed too."""
+    pt = {"x": 1.1, "y": 1.1, "x_i": 0.2, "y_i": -0.1, "chi_a": 2.0, "chi_b": 1.0, "beta": 3.0, "delta": 1.5}
+    pt.update(u=0.7, psi=0.4)
+    want = _avoidance_print(n, pt)
+    got = {
+        "delta_s": _at(avoidance.delta_s_printed(n), **pt),
+        "xs": _at(avoidance.xs_ys_printed(n)[0], **pt),
+        "ys": _at(avoidance.xs_ys_printed(n)[1], **pt),
+        "hdot": _at(avoidance.hdot_printed(n), **pt),
+    }
+    got["vdot"] = _at(avoidance.vdot_printed(n, avoidance.hdot_printed(n)), **pt)
+    for k, v in want.items():
+        assert got[k] == pytest.approx(float(v), rel=1e-12, abs=1e-15), k
