@@ -316,3 +316,47 @@ def test_printed_23_and_26_are_the_print(n):
     got["vdot"] = _at(avoidance.vdot_printed(n, avoidance.hdot_printed(n)), **pt)
     for k, v in want.items():
         assert got[k] == pytest.approx(float(v), rel=1e-12, abs=1e-15), k
+
+
+def _eq29_print(n: int, pt: dict):
+    """(29)'s Δṡ (with (26)'s printed ḣ) and x_s1, y_s1 (reading 4ϱ/δᵢ) as EQUATIONS.md prints them, in mpmath."""
+    base = _avoidance_print(n, pt)
+    pi, sin, cos, exp = mpmath.pi, mpmath.sin, mpmath.cos, mpmath.exp
+    m = {k: mpmath.mpf(v) for k, v in pt.items()}
+    x, y, xi, yi, a, b, u, psi = (m[k] for k in ("x", "y", "x_i", "y_i", "chi_a", "chi_b", "u", "psi"))
+    chi = mpmath.sqrt((x - xi) ** 2 + (y - yi) ** 2)
+    w = pi / 2 * (chi**2 - b**2) / (a**2 - b**2)
+    s = pi / 2 * sin(w) ** n
+    h = cos(s) ** n
+    rho = (x - xi) * cos(psi) + (y - yi) * sin(psi)  # ϱ
+    chidot = u * rho / chi  # χ̇ᵢ = u ϱ/χᵢ
+    g = 1 / (a**2 - b**2)  # γ
+    A = sin(s) * sin(w) ** (n - 1) * cos(w) * g
+    B = cos(s) ** (n - 1) * sin(w) ** (n - 1) * cos(w) * g
+    C = cos(s) ** (n - 1) * sin(s) * cos(w) * g
+    D = cos(s) ** (n - 1) * sin(s) * sin(w) ** (n - 1) * g
+    bracket = (
+        A * (pi**2 / 2) * n * (n - 1) * cos(s) ** (n - 2) * sin(w) ** (n - 1) * g
+        + B * (pi**2 / 2) * n * cos(s) * sin(w) ** (n - 1) * g
+        + C * pi * (n - 1) * sin(w) ** (n - 2) * g
+        - D * pi * sin(w) * g
+    )
+    dsdot = -(pi**2 / 2) * n**2 * bracket * chidot - base["hdot"] / chi**2
+    ds, d = base["delta_s"], m["delta"]
+    k = m["beta"] * exp(-((x - xi) ** 2 + (y - yi) ** 2) / d)  # βᵢ e^{−σᵢ}
+    lead = (4 * rho / d) * (h / d + ds) - dsdot / u
+    xs1 = cos(psi) + k * (lead * (x - xi) - (2 * h / d + ds) * cos(psi))
+    ys1 = sin(psi) + k * (lead * (y - yi) - (2 * h / d + ds) * sin(psi))
+    return {"dsdot": dsdot, "xs1": xs1, "ys1": ys1}
+
+
+@pytest.mark.parametrize("n", [1, 2, 3])
+def test_printed_29_is_the_print(n):
+    """The claims' printed Δṡ (A, B, C, D, γ) and x_s1, y_s1 of (29) at the same point in the band."""
+    pt = {"x": 1.1, "y": 1.1, "x_i": 0.2, "y_i": -0.1, "chi_a": 2.0, "chi_b": 1.0, "beta": 3.0, "delta": 1.5}
+    pt.update(u=0.7, psi=0.4)
+    want = _eq29_print(n, pt)
+    xs1, ys1 = avoidance.xs1_ys1_printed(n)
+    got = {"dsdot": _at(avoidance.delta_s_dot_printed(n), **pt), "xs1": _at(xs1, **pt), "ys1": _at(ys1, **pt)}
+    for k, v in want.items():
+        assert got[k] == pytest.approx(float(v), rel=1e-12, abs=1e-15), k
