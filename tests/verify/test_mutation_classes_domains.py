@@ -360,3 +360,40 @@ def test_printed_29_is_the_print(n):
     got = {"dsdot": _at(avoidance.delta_s_dot_printed(n), **pt), "xs1": _at(xs1, **pt), "ys1": _at(ys1, **pt)}
     for k, v in want.items():
         assert got[k] == pytest.approx(float(v), rel=1e-12, abs=1e-15), k
+
+
+@pytest.mark.parametrize(("x", "p"), [(0.0, 1.0), (math.pi / 2, 0.75), (-math.pi / 2, 0.75), (math.pi, 0.0)])
+def test_printed_p_of_10_at_hand_computed_points(x, p):
+    """(10) p(x) = (π² − x²)/π²: p(0) = 1, p(±π/2) = (π² − π²/4)/π² = 3/4, p(π) = 0."""
+    assert _at(common.p_printed(common.S["e_psi"]), e_psi=x) == pytest.approx(p, rel=1e-15, abs=1e-16)
+
+
+def _positioning_print(e, d, K1, Kp, um):
+    """(15)'s L̇₁, (16)'s bound −W, (17)'s L̇₂ and its bound, as printed, in mpmath (p of (10))."""
+    mpmath.mp.dps = 40
+    pi = mpmath.pi
+    e, d, K1, Kp, um = (mpmath.mpf(v) for v in (e, d, K1, Kp, um))
+    p = (pi**2 - e**2) / pi**2
+    t = mpmath.tanh(K1 * d * p)
+    return {
+        "L1dot": e * (um * t / d - Kp) * mpmath.sin(e),  # (15)
+        "bound16": e * (um * K1 * p - Kp) * mpmath.sin(e),  # (16): e_ψ [u_max K₁ p(e_ψ) − K_p] sin(e_ψ)
+        "L2dot": -d * um * t * mpmath.cos(e),  # (17)
+        "bound17": -(mpmath.sqrt(2) / 2) * d * um * t,
+    }
+
+
+def test_printed_15_16_and_17_are_the_print():
+    """The positioning claims' printed L̇₁ (15), bound (16) (in e_ψ, d) and L̇₂ (17) with its bound (through the
+    graph's polar d, e_ψ): robot (3, 4), target (0, 0), ψ = −2: d = 5, α = atan2(−4, −3), e_ψ = α + 2."""
+    K1, Kp, um, Ki = 0.4, 0.9, 0.3, 0.01
+    e = math.atan2(-4.0, -3.0) + 2.0
+    want = _positioning_print(e, 5.0, K1, Kp, um)
+    _, printed, bound = positioning._L1dot_parts(common.S["e_psi"])
+    pt = {"e_psi": e, "d": 5.0, "K1": K1, "Kp": Kp, "u_max": um, "Ki": Ki}
+    assert _at(printed, **pt) == pytest.approx(float(want["L1dot"]), rel=1e-12)
+    assert _at(bound, **pt) == pytest.approx(float(want["bound16"]), rel=1e-12)
+    _, printed2, bound2 = positioning._L2_parts()
+    q = {"x": 3.0, "y": 4.0, "psi": -2.0, "x_p": 0.0, "y_p": 0.0, "K1": K1, "u_max": um, "sqrt2": math.sqrt(2)}
+    assert _at(printed2, **q) == pytest.approx(float(want["L2dot"]), rel=1e-12)
+    assert _at(bound2, **q) == pytest.approx(float(want["bound17"]), rel=1e-12)
