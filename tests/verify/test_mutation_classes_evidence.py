@@ -387,3 +387,41 @@ def test_a_domain_is_described_with_its_name_and_words_as_given():
         "box": {"x": [-0.5, 0.25], "k": [2.0, 2.0]},
         "description": "Some Words.",
     }
+
+
+# ---------------------------------------------------------------------------
+# check_runs: its edges
+def _run(label, reached=True, stalled=False, clearance=None, final=0.0):
+    return checkers.RunOutcome(label, reached, stalled, clearance, final, {"k": label})
+
+
+def test_runs_a_clearance_equal_to_the_limit_is_no_collision():
+    """min clearance = clearance is allowed (<, not ≤); the next double below is a collision, named with 4 digits."""
+    at = _run("at", clearance=0.5)
+    assert checkers.check_runs([at], clearance=0.5).verdict == "holds-numerically"
+    below = _run("below", clearance=float(np.nextafter(0.5, 0)))
+    r = checkers.check_runs([below], clearance=0.5)
+    assert r.verdict == "refuted" and r.evidence["counterexample"] == {
+        "run": "below",
+        "why": "clearance 0.5 < 0.5",
+        "k": "below",
+    }
+
+
+def test_runs_a_stall_refutes_only_when_reaching_is_claimed():
+    """need_reach=False (a collision-only claim): a stalled or still-moving run says nothing; with it, the stall
+    is named with its distance to 4 digits."""
+    runs = [_run("a", clearance=2.0), _run("stuck", reached=False, stalled=True, final=1.234567)]
+    r = checkers.check_runs(runs, clearance=1.0, need_reach=False)
+    assert r.verdict == "holds-numerically" and r.evidence == {"runs": 2, "failures": 0, "min_clearance": 2.0}
+    assert checkers.check_runs([_run("slow", reached=False)], need_reach=False).verdict == "holds-numerically"
+    r = checkers.check_runs(runs)
+    assert r.evidence["counterexample"]["why"] == "stalls at an equilibrium at distance 1.235"
+
+
+def test_runs_without_clearances_report_none_and_a_collision_beats_a_stall_in_one_run():
+    r = checkers.check_runs([_run("a"), _run("b")])
+    assert r.evidence == {"runs": 2, "failures": 0}
+    both = _run("both", reached=False, stalled=True, clearance=0.1, final=2.0)
+    r = checkers.check_runs([both], clearance=0.2)
+    assert r.evidence["counterexample"]["why"] == "clearance 0.1 < 0.2" and r.evidence["failures"] == 1
