@@ -24,6 +24,14 @@ from wheelbot_cas.tape import interpreter
 from wheelbot_cas.verify import checkers
 from wheelbot_cas.verify.claims import avoidance, common, fields, positioning
 
+
+@pytest.fixture(autouse=True)
+def _forty_digits():
+    """The prints below are evaluated at 40 digits; mpmath's global precision is left as it was."""
+    with mpmath.workdps(40):
+        yield
+
+
 _NUMBER = r"[−\-]?(?:[0-9.]+(?:e[−\-]?[0-9]+)?π?|π|χ_b|χ_a)"
 
 
@@ -227,7 +235,6 @@ def test_abstract_domains_are_the_ranges_their_words_state():
 # printed formulas at a hand-computed point
 def _band_values(n: int, chi: float, chi_a: float = 2.0, chi_b: float = 1.0):
     """λ and −(Θ₁ + Θ₂ + Θ₃) as EQUATIONS.md prints them below (20), in mpmath at 40 digits."""
-    mpmath.mp.dps = 40
     pi = mpmath.pi
     c, a, b = mpmath.mpf(chi), mpmath.mpf(chi_a), mpmath.mpf(chi_b)
     rho = pi * c**2 / (b**2 - a**2)  # ρ = πχᵢ²/(χ_b² − χ_a²)
@@ -279,7 +286,6 @@ def test_printed_khatib_force_of_7_is_the_print():
 
 def _avoidance_print(n: int, pt: dict):
     """(19), λ below (20), Δ_s, (23)'s x_s, y_s and (26)'s ḣ and V̇ as EQUATIONS.md prints them, in mpmath."""
-    mpmath.mp.dps = 40
     pi, sin, cos, exp = mpmath.pi, mpmath.sin, mpmath.cos, mpmath.exp
     m = {k: mpmath.mpf(v) for k, v in pt.items()}
     x, y, xi, yi, a, b = m["x"], m["y"], m["x_i"], m["y_i"], m["chi_a"], m["chi_b"]
@@ -370,7 +376,6 @@ def test_printed_p_of_10_at_hand_computed_points(x, p):
 
 def _positioning_print(e, d, K1, Kp, um):
     """(15)'s L̇₁, (16)'s bound −W, (17)'s L̇₂ and its bound, as printed, in mpmath (p of (10))."""
-    mpmath.mp.dps = 40
     pi = mpmath.pi
     e, d, K1, Kp, um = (mpmath.mpf(v) for v in (e, d, K1, Kp, um))
     p = (pi**2 - e**2) / pi**2
