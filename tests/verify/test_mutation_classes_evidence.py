@@ -325,6 +325,58 @@ def test_a_cell_without_the_exact_variable_or_no_cells_refuse_the_certificate():
         certificates._box_fractions(_cert([]), _exact_end_domain())
 
 
+def _one_var_cert(*ranges):
+    return {"id": "t", "boxes": [{"cell": {k: [_dyadic(a), _dyadic(b)] for k, (a, b) in r.items()}} for r in ranges]}
+
+
+_ROOT = [(Fraction(0), Fraction(1))]
+
+
+def test_cells_of_a_bisection_tile_the_root():
+    """[0, 1/2] and [1/2, 1]: the cells are the exact ranges, and they tile [0, 1] (one bisection)."""
+    cert = _one_var_cert({"0": (0.0, 0.5)}, {"0": (0.5, 1.0)})
+    cells = certificates._cells(cert, _ROOT, [0])
+    assert cells == [[(Fraction(0), Fraction(1, 2))], [(Fraction(1, 2), Fraction(1))]]
+    certificates._tile(cert, list(_ROOT), [0, 1], cells, [0])  # no refusal
+
+
+@pytest.mark.parametrize(
+    ("cell", "msg"),
+    [
+        ({"1": (0.0, 1.0)}, "certificate t: box 0: variable 1 is not a free variable of the domain"),
+        ({"0": (0.0, 2.0)}, "certificate t: box 0: variable 0 range 0x0p0, 0x1p1 is not inside the domain"),
+        ({"0": (-0.5, 1.0)}, "certificate t: box 0: variable 0 range -0x1p-1, 0x1p0 is not inside the domain"),
+        ({"0": (0.5, 0.5)}, "certificate t: box 0: variable 0 range 0x1p-1, 0x1p-1 is not inside the domain"),
+    ],
+)
+def test_a_cell_outside_the_free_box_is_refused_by_name(cell, msg):
+    """A cell of a fixed or unknown variable, beyond either end of the box, or of width 0 (a cell is a box)."""
+    with pytest.raises(certificates.ReplayError) as exc:
+        certificates._cells(_one_var_cert(cell), _ROOT, [0])
+    assert str(exc.value) == msg
+
+
+def test_cells_that_leave_a_gap_or_overlap_are_refused_with_the_part_uncovered():
+    cells = [[(Fraction(0), Fraction(1, 2))]]
+    with pytest.raises(certificates.ReplayError) as exc:
+        certificates._tile({"id": "t"}, list(_ROOT), [0], cells, [0])
+    assert str(exc.value) == "certificate t: gap: no box covers {0: [0.5, 1]} (root)"
+    overlap = [[(Fraction(0), Fraction(3, 4))], [(Fraction(1, 2), Fraction(1))]]
+    with pytest.raises(certificates.ReplayError) as exc:
+        certificates._tile({"id": "t"}, list(_ROOT), [0, 1], overlap, [0])
+    assert str(exc.value) == "certificate t: boxes [0, 1] overlap or do not bisect {0: [0, 1]} (root)"
+    with pytest.raises(certificates.ReplayError, match=r"^certificate t: gap: no box covers \{0: \[0, 1\]\} \(root\)$"):
+        certificates._tile({"id": "t"}, list(_ROOT), [], [], [0])
+
+
+def test_a_deeper_gap_names_its_path():
+    """[0, 1/2] and [1/2, 3/4]: the gap [3/4, 1] is under the upper half (path root/0hi)."""
+    cells = [[(Fraction(0), Fraction(1, 2))], [(Fraction(1, 2), Fraction(3, 4))]]
+    with pytest.raises(certificates.ReplayError) as exc:
+        certificates._tile({"id": "t"}, list(_ROOT), [0, 1], cells, [0])
+    assert str(exc.value) == "certificate t: gap: no box covers {0: [0.75, 1]} (root/0hi)"
+
+
 # ---------------------------------------------------------------------------
 # search: a counterexample's record
 def _outcome(n_runs=1, **kw):
