@@ -477,3 +477,12 @@ def test_runs_without_clearances_report_none_and_a_collision_beats_a_stall_in_on
     both = _run("both", reached=False, stalled=True, clearance=0.1, final=2.0)
     r = checkers.check_runs([both], clearance=0.2)
     assert r.evidence["counterexample"]["why"] == "clearance 0.1 < 0.2" and r.evidence["failures"] == 1
+
+
+def test_a_cell_of_a_fixed_variable_is_refused():
+    """Variable 1 fixed (width 0, not free): a cell may not give it a range, even one that contains its value."""
+    root = [(Fraction(0), Fraction(1)), (Fraction(2), Fraction(2))]
+    cert = _one_var_cert({"0": (0.0, 1.0), "1": (1.0, 3.0)})
+    with pytest.raises(certificates.ReplayError) as exc:
+        certificates._cells(cert, root, [0])
+    assert str(exc.value) == "certificate t: box 0: variable 1 is not a free variable of the domain"
