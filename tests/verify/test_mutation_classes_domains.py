@@ -137,6 +137,23 @@ def test_omega_bound_domain_of_25_is_the_range_its_words_state(monkeypatch):
     _any_angle(d, "theta", "psi")
 
 
+def test_unwrapped_heading_domain_of_4_is_the_range_its_words_state(monkeypatch):
+    d = _domain_of(monkeypatch, positioning, "ineq", positioning._eq4)
+    _check(d, {"robot anywhere": ("x", "y"), "heading ψ": "psi"})  # ψ ∈ [−2π, 2π]: the doubles of ±2π
+    box = {b[0]: (b[1], b[2]) for b in d.box}
+    assert box["x_p"] == box["y_p"] == (0.0, 0.0) and "target at the origin" in d.description
+
+
+def test_p_domain_of_10_is_the_claimed_range(monkeypatch):
+    """(10) claims 0 ≤ p ≤ 1 on [−π, π]; the domain's words say e ∈ [−π, π] (its ends are the doubles of ±π)."""
+    d = _domain_of(monkeypatch, positioning, "ineq_by_factors", positioning._eq10)
+    _check(d, {"e": "e_psi"})
+    from wheelbot_cas.verify import claims
+
+    statement = claims.by_id("eq10").statement
+    assert re.search(r"on \[(.+?)\]$", statement).group(1) == ", ".join(_stated(d.description, "e"))
+
+
 @pytest.mark.parametrize("region", sorted(common.REGIONS))
 @pytest.mark.parametrize("e", [None, (-1.0, 1.0)])
 def test_obstacle_domains_are_the_ranges_their_words_state(region, e):
