@@ -486,3 +486,21 @@ def test_a_cell_of_a_fixed_variable_is_refused():
     with pytest.raises(certificates.ReplayError) as exc:
         certificates._cells(cert, root, [0])
     assert str(exc.value) == "certificate t: box 0: variable 1 is not a free variable of the domain"
+
+
+def test_exact_fixes_the_exact_numbers_of_the_map_as_width_0_variables_and_says_so():
+    """A map that gives input c the exact π: c becomes a box variable [π, π] (the constant itself), the name is
+    kept, the words say which input was fixed; an input no Function uses is not fixed; a map of doubles that
+    compose exactly leaves the domain as it is."""
+    c = ca.SX.sym("c")
+    f = ca.Function("f", [X, c], [X * c], ["x", "c"], ["o"])
+    d = checkers.Domain(
+        "Dom", (("x", 0.0, 1.0),), lambda v: {"x": v["x"], "c": interpreter.PI, "u": interpreter.SQRT2}, "Words."
+    )
+    e = d.exact(f)
+    assert e.name == "Dom" and e.names == ["x", "c"]
+    assert e.box[1][1] is interpreter.PI and e.box[1][2] is interpreter.PI
+    assert e.description.startswith("Words. Inputs fixed as variables of width 0 (read exactly, never folded): c = ")
+    assert "pi" in e.description and "u =" not in e.description
+    plain = checkers.Domain("Dom", (("x", 0.0, 1.0),), lambda v: {"x": v["x"], "c": 2.0}, "Words.")
+    assert plain.exact(f) is plain
