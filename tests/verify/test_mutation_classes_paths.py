@@ -72,17 +72,15 @@ def test_inequality_branch_cover_runs_up_to_the_tape_limit(monkeypatch):
 
 
 def test_is_zero_tries_a_difference_up_to_atoms_max_ops(monkeypatch):
-    """sin²x + cos²x − 1: sympy counts its operations; at that limit it is reduced, one below not tried."""
-    s = sympy.Symbol("x", real=True)
-    e = sympy.sin(s) ** 2 + sympy.cos(s) ** 2 - 1
-    ops = sympy.count_ops(e)
-    checkers._is_zero.cache_clear()
+    """sin²x + cos²x − 1: sympy counts its operations; at that limit it is reduced, one below not tried. (Two
+    symbols, one per call: _is_zero is cached by expression, so neither call can see the other's result.)"""
+    es = [sympy.sin(s) ** 2 + sympy.cos(s) ** 2 - 1 for s in sympy.symbols("x_at x_below", real=True)]
+    ops = sympy.count_ops(es[0])
+    assert sympy.count_ops(es[1]) == ops
     monkeypatch.setattr(checkers, "ATOMS_MAX_OPS", ops)
-    assert checkers._is_zero(e)[0] is True
-    checkers._is_zero.cache_clear()
+    assert checkers._is_zero(es[0])[0] is True
     monkeypatch.setattr(checkers, "ATOMS_MAX_OPS", ops - 1)
-    assert checkers._is_zero(e) == (False, f"not tried: the difference has {ops} operations")
-    checkers._is_zero.cache_clear()
+    assert checkers._is_zero(es[1]) == (False, f"not tried: the difference has {ops} operations")
 
 
 def test_an_exact_value_is_simplified_for_display_up_to_simplify_max_ops(monkeypatch):
