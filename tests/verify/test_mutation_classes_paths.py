@@ -10,6 +10,7 @@ fails here.
 from __future__ import annotations
 
 import casadi as ca
+import numpy as np
 import pytest
 import sympy
 
@@ -118,3 +119,46 @@ def test_a_sign_is_settled_by_derivatives_up_to_sign_orders(extra):
     else:
         with pytest.raises(checkers.UnsettledBranch, match=f"first {checkers.SIGN_ORDERS} derivatives vanish"):
             checkers.one_sided_derivatives(f, "x", 0.0, {}, 0, 1)
+
+
+# ---------------------------------------------------------------------------
+# the transcription-mutant screen (verify/mutation.py): its mismatch and its candidate cap
+def test_screen_mismatch_is_the_checkers_relative_mismatch():
+    """Per point max |l − r| / max(|l|, |r|, 1e-12·S), S the largest finite |value|: 0.5/1.5 = 1/3, 0, and for a
+    point whose values are tiny beside S = 2 the floor 1e-12·2: 1e-15 / 2e-12 = 5e-4; a non-finite side: −inf."""
+    from wheelbot_cas.verify import mutation
+
+    lf = np.array([[1.0], [2.0], [0.0], [np.nan]])
+    rf = np.array([[1.5], [2.0], [1e-15], [1.0]])
+    err = mutation._rel_mismatch(lf, rf)
+    assert err[0] == pytest.approx(1 / 3, rel=1e-15) and err[1] == 0.0
+    assert err[2] == pytest.approx(5e-4, rel=1e-9) and err[3] == -np.inf
+
+
+@pytest.mark.parametrize("rank", [1, "cap", "cap+1"])
+def test_screen_certifies_at_most_screen_candidates_points(rank):
+    """Points ranked by score (largest first); only the point of the given rank can be certified: found up to
+    rank SCREEN_CANDIDATES, not past it; a score equal to the threshold is no candidate."""
+    from wheelbot_cas.verify import mutation
+
+    cap = mutation.SCREEN_CANDIDATES
+    k = {1: 1, "cap": cap, "cap+1": cap + 1}[rank]
+    n = cap + 3
+    pts = np.linspace(0.0, 1.0, n)[:, None]
+    score = np.arange(n, 0, -1, dtype=float)  # point i has rank i + 1
+    dom = checkers.Domain("b", (("x", 0.0, 1.0),), lambda v: v, "")
+    target = float(pts[k - 1, 0])
+    found = mutation._certified_point(dom, pts, score, 0.0, lambda p: float(p[0]) == target)
+    assert found == ({"x": target} if k <= cap else None)
+    assert mutation._certified_point(dom, pts, np.zeros(n), 0.0, lambda p: True) is None
+
+
+def test_mutation_page_texts():
+    from wheelbot_cas.verify import mutation
+
+    assert mutation._pct(None) == "–" and mutation._pct(0.5) == "50.0 %" and mutation._pct(1 / 3) == "33.3 %"
+    assert mutation._op_name(ca.OP_ADD) == mutation.OP_NAMES[ca.OP_ADD] and mutation._op_name(10**6) == "1000000"
+    own = mutation.Checkers()
+    assert own.get("identity") is checkers.check_identity and own.get("inequality") is checkers.check_inequality
+    weak = mutation.Checkers(identity=len)
+    assert weak.get("identity") is len and weak.get("inequality") is checkers.check_inequality
