@@ -1748,10 +1748,13 @@ def _nlp_maximise(G: ca.Function, domain: Domain, starts: np.ndarray):
             sol = solver(x0=s[free], lbx=lo, ubx=hi)
         except RuntimeError:
             continue
-        gx = -float(sol["f"])
+        x = s.copy()
+        x[free] = np.clip(np.array(sol["x"]).ravel(), lo, hi)
+        # g where the point is reported, in the box: IPOPT relaxes the bounds (bound_relax_factor, 1e-8 relative),
+        # so its own objective can be g just outside the box — at a tight end of the box that is a g > 0 the
+        # domain does not contain (found: (10)'s p ≥ 0 reported max_g 1.7e-8 beside its proof)
+        gx = float(eval_float(G, x[None, :])[0][0, 0])
         if np.isfinite(gx) and gx > best_g:
-            x = s.copy()
-            x[free] = np.clip(np.array(sol["x"]).ravel(), lo, hi)
             best_x, best_g = x, gx
     return best_x, best_g
 
