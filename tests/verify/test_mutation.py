@@ -52,8 +52,10 @@ def test_captured_checks_are_the_claims_checker_calls():
     assert [c.kind for c in eq5] == ["identity"]
     assert eq5[0].derived is not None and eq5[0].domain.name == "polar"
     eq10 = mutation.captured_checks(claims.by_id("eq10"))
-    # p >= 0 by the prover; p <= 1 through the rewrite p - 1 = -e^2/pi^2 (a link identity, then the prover)
-    assert [c.kind for c in eq10] == ["inequality", "identity", "inequality", "inequality"]
+    # p >= 0 through the rewrite -p = (s_e - 1)(s_e + 1) (direct search, link identity, two factor signs); p <= 1
+    # through p - 1 = -e^2/pi^2 (direct search, link identity, the prover)
+    kinds = ["inequality", "identity", "inequality", "inequality", "identity", "inequality", "inequality"]
+    assert [c.kind for c in eq10] == kinds
     # a lemma chain that rests on another claim's result (eq11 on eq16): capture stops there
     assert mutation.captured_checks(claims.by_id("eq11_omega_bound")) == []
     # a claim that simulates after its inequality check: the check is still captured, nothing is simulated

@@ -19,6 +19,7 @@ import re
 import casadi as ca
 import mpmath
 import pytest
+import sympy
 
 from wheelbot_cas.tape import interpreter
 from wheelbot_cas.verify import checkers
@@ -80,11 +81,17 @@ def _check(domain: checkers.Domain, labels: dict) -> None:
             )
 
 
+def _exact_ends(lo, hi, want_lo, want_hi) -> bool:
+    """Both ends are ExactConstants of the real numbers wanted (a double of ±π would leave out the angles within
+    1.2e-16 of ±π: fl(π) < π)."""
+    return all(isinstance(v, interpreter.ExactConstant) and v.exact == w for v, w in ((lo, want_lo), (hi, want_hi)))
+
+
 def _any_angle(domain: checkers.Domain, *names: str) -> None:
-    """ "any angle/bearing/heading": the whole circle [−π, π] (the doubles of ±π)."""
+    """ "any angle/bearing/heading": the whole circle [−π, π], both ends the exact ±π."""
     box = {b[0]: (b[1], b[2]) for b in domain.box}
     for n in names:
-        assert box[n] == (-math.pi, math.pi), (domain.name, n)
+        assert _exact_ends(*box[n], -sympy.pi, sympy.pi), (domain.name, n, box[n])
 
 
 def _exact_pi_fixed(domain: checkers.Domain) -> None:
@@ -139,15 +146,24 @@ def test_omega_bound_domain_of_25_is_the_range_its_words_state(monkeypatch):
 
 def test_unwrapped_heading_domain_of_4_is_the_range_its_words_state(monkeypatch):
     d = _domain_of(monkeypatch, positioning, "ineq", positioning._eq4)
-    _check(d, {"robot anywhere": ("x", "y"), "heading ψ": "psi"})  # ψ ∈ [−2π, 2π]: the doubles of ±2π
+    _check(d, {"robot anywhere": ("x", "y"), "heading ψ": "psi"})  # ψ ∈ [−2π, 2π]
     box = {b[0]: (b[1], b[2]) for b in d.box}
+    assert _exact_ends(*box["psi"], -2 * sympy.pi, 2 * sympy.pi)
     assert box["x_p"] == box["y_p"] == (0.0, 0.0) and "target at the origin" in d.description
 
 
 def test_p_domain_of_10_is_the_claimed_range(monkeypatch):
-    """(10) claims 0 ≤ p ≤ 1 on [−π, π]; the domain's words say e ∈ [−π, π] (its ends are the doubles of ±π)."""
+    """(10) claims 0 ≤ p ≤ 1 on [−π, π]; the domain is e = π·s_e with s_e ∈ [−1, 1] — the range with exact ends,
+    where p ≥ 0 is tight (p(±π) = 0) — and its words say e ∈ [−π, π]."""
     d = _domain_of(monkeypatch, positioning, "ineq_by_factors", positioning._eq10)
-    _check(d, {"e": "e_psi"})
+    _check(d, {"s_e": "s_e"})
+    _exact_pi_fixed(d)
+    v = {n: ca.SX.sym(n) for n in d.names}
+    e = ca.Function("e", list(v.values()), [d.inputs(v)["e_psi"]], d.names, ["e"])
+    assert float(e(-1.0, math.pi, math.sqrt(2))) == -math.pi and float(e(0.5, 3.0, math.sqrt(2))) == 1.5
+    from wheelbot_cas.verify import claims
+
+    assert claims.by_id("eq10").statement.endswith("on [−π, π]") and "e ∈ [−π, π]" in d.description
     from wheelbot_cas.verify import claims
 
     statement = claims.by_id("eq10").statement

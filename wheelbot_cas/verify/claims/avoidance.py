@@ -14,6 +14,7 @@ from wheelbot_cas.graph.model import EPS
 from wheelbot_cas.tape.interpreter import ExactConstant
 from wheelbot_cas.verify import checkers, decompose, search
 from wheelbot_cas.verify.claims.common import (
+    ANY_ANGLE,
     BAND_REF,
     OBSTACLE,
     OMEGA_MAX,
@@ -389,7 +390,7 @@ def _abstract_domain():
         ("phi", _MINUS_PI, PI_EXACT),
         ("Gdx", -RATE_MAX, RATE_MAX),
         ("Gdy", -RATE_MAX, RATE_MAX),
-        ("psi", -math.pi, math.pi),
+        ("psi", *ANY_ANGLE),
         ("u", -0.2, -0.01),
         ("omega", -1.0, 1.0),
     )
@@ -633,7 +634,7 @@ def _law_abstract_domain():
         ("r", LAW_GRAD_MIN, GRAD_MAX),
         ("phi", _MINUS_PI, PI_EXACT),
         *((h, -HESS_MAX, HESS_MAX) for h in ("H00", "H01", "H10", "H11")),
-        ("psi", -math.pi, math.pi),
+        ("psi", *ANY_ANGLE),
     )
 
     def inputs(v):
@@ -761,7 +762,7 @@ def _eq25_omega(ctx):
     _, w = _law_uw()
     dom = checkers.Domain(
         "obstacle-field",
-        with_exact_pi((("chi", 1.0, 6.0), ("theta", -math.pi, math.pi), ("psi", -math.pi, math.pi))),
+        with_exact_pi((("chi", 1.0, 6.0), ("theta", *ANY_ANGLE), ("psi", *ANY_ANGLE))),
         obstacle_inputs,
         "robot at χ ∈ [χ_b, 6] from the obstacle at (4, 4), any angle and heading; Table 1, n = 1, "
         f"ω_max = {OMEGA_MAX:g} rad/s (the bundled scenarios' choice; (25) asks K1 u_max = 0.02 ≤ ω_max).",

@@ -11,7 +11,6 @@ automatic differentiation or substitution; the two are compared by a checker of
 from __future__ import annotations
 
 import dataclasses
-import math
 import re
 from functools import cache
 
@@ -32,6 +31,9 @@ PI = None  # set below, once the pool exists
 PI_EXACT = interpreter.PI
 #: −π exactly, for a box that must reach the heading errors ±π themselves (the graph's e_ψ = atan2(…) can be π)
 MINUS_PI_EXACT = interpreter.ExactConstant("-pi", -sympy.pi)
+#: an angle's whole range [−π, π] with exact ends: a box from −fl(π) to fl(π) would leave out the angles within
+#: 1.2e-16 of ±π (fl(π) < π), so a proof on it would not be about "any angle" or "e ∈ [−π, π]"
+ANY_ANGLE = (MINUS_PI_EXACT, PI_EXACT)
 #: √2 of the printed (17), likewise a symbol fixed to the exact √2
 SQRT2 = None  # set below
 
@@ -39,11 +41,12 @@ SQRT2 = None  # set below
 # symbols shared by every claim (the paper's names)
 NAMES = (
     "x y psi x_p y_p u omega z d e_psi K1 Kp Ki u_max x_i y_i beta delta chi chi_a chi_b delta0 Ks mu pi sqrt2"
-    " t xi eta s"
+    " t xi eta s s_e"
 ).split()
 #: ``t`` is the gain variable of (11) in the domains (K_p = K₁u_max(1 + t)); ``xi`` a variable that stands for
 #: a sub-expression in a decomposed proof (:class:`wheelbot_cas.verify.decompose.Abstraction`), ``eta`` a variable a
-#: piece of a domain is parametrised by (e_ψ = π − η near π), ``s`` the integrator's state in units of π/√K_i
+#: piece of a domain is parametrised by (e_ψ = π − η near π), ``s`` the integrator's state in units of π/√K_i,
+#: ``s_e`` a heading error in units of π (e_ψ = π·s_e: s_e ∈ [−1, 1] is e_ψ ∈ [−π, π] with exact ends)
 S = {n: ca.SX.sym(n) for n in NAMES}
 PI = S["pi"]
 SQRT2 = S["sqrt2"]
@@ -193,12 +196,12 @@ def _positioning_inputs(v):
 
 
 def positioning_domain(
-    name="polar", e=(-math.pi, math.pi), d=(0.05, 3.0), gains="box", description="", z=(-50.0, 50.0), t=(0.01, 2.0)
+    name="polar", e=ANY_ANGLE, d=(0.05, 3.0), gains="box", description="", z=(-50.0, 50.0), t=(0.01, 2.0)
 ):
     """The sampling domain of the positioning claims (polar about the target); ``z``, ``t``: their ranges."""
     box = [
         ("d", *d),
-        ("theta", -math.pi, math.pi),
+        ("theta", *ANY_ANGLE),
         ("e_psi", *e),
         ("x_p", -1.0, 1.0),
         ("y_p", -1.0, 1.0),
@@ -268,9 +271,9 @@ REGIONS = {
 def obstacle_domain(region="all", extra=(), e=None, u=(-0.2, -0.01)):
     """The sampling domain of the avoidance claims: around the obstacle at (4, 4), Table 1."""
     lo, hi, words = REGIONS[region]
-    box = [("chi", lo, hi), ("theta", -math.pi, math.pi)]
+    box = [("chi", lo, hi), ("theta", *ANY_ANGLE)]
     if e is None:
-        box.append(("psi", -math.pi, math.pi))
+        box.append(("psi", *ANY_ANGLE))
     else:
         box.append(("e_psi", *e))
     box += [("u", *u), ("omega", -1.0, 1.0), *extra]

@@ -11,6 +11,7 @@ import casadi as ca
 from wheelbot_cas.graph import fields as graph_fields
 from wheelbot_cas.verify import checkers
 from wheelbot_cas.verify.claims.common import (
+    ANY_ANGLE,
     BAND,
     PI,
     PI_EXACT,
@@ -142,7 +143,7 @@ def _khatib_domain():
 
     box = (
         ("s", 0.05, 0.95),
-        ("theta", -math.pi, math.pi),
+        ("theta", *ANY_ANGLE),
         ("delta0", 1.0, 5.0),
         ("beta", 1.0, 100.0),
         ("x_i", -2.0, 2.0),

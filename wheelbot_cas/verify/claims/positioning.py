@@ -52,9 +52,13 @@ def _t():
     return ca.tanh(S["K1"] * S["d"] * _pe())
 
 
+#: ψ ∈ [−2π, 2π] with exact ends (±fl(2π) would leave out the headings within 2.4e-16 of ±2π)
+_TWO_PI_RANGE = (ExactConstant("-2*pi", -2 * sympy.pi), ExactConstant("2*pi", 2 * sympy.pi))
+
+
 def _angles_domain(description):
     """The robot in [−1, 1]², unwrapped heading ψ ∈ [−2π, 2π], target at the origin (for (4))."""
-    box = (("x", -1.0, 1.0), ("y", -1.0, 1.0), ("psi", -2 * math.pi, 2 * math.pi), ("x_p", 0.0, 0.0), ("y_p", 0.0, 0.0))
+    box = (("x", -1.0, 1.0), ("y", -1.0, 1.0), ("psi", *_TWO_PI_RANGE), ("x_p", 0.0, 0.0), ("y_p", 0.0, 0.0))
     return checkers.Domain("angles", with_exact_pi(box), lambda v: v, description)
 
 
@@ -154,6 +158,11 @@ def _eq5(ctx):
     return ident2(printed, derived, positioning_domain(gains="fig6"), "eq5")
 
 
+def _e_of_s(v):
+    """e_ψ = π·s_e (the domain of (10): s_e ∈ [−1, 1] is e ∈ [−π, π] exactly)."""
+    return {**v, "e_psi": v["s_e"] * v["pi"]}
+
+
 @claim(
     id="eq10",
     equation="(10)",
@@ -165,11 +174,20 @@ def _eq5(ctx):
 def _eq10(ctx):
     p = p_printed(S["e_psi"])
     e = S["e_psi"]
-    dom = checkers.Domain("e", with_exact_pi((("e_psi", -math.pi, math.pi),)), lambda v: v, "e ∈ [−π, π]")
+    # e = π·s with s ∈ [−1, 1] is the printed range with exact ends. A box from −fl(π) to fl(π) leaves out the 1.2e-16
+    # next to ±π, where p ≥ 0 is tight (p(±π) = 0): the interval proof of p ≥ 0 then rests on that gap (session 11)
+    dom = checkers.Domain(
+        "e", with_exact_pi((("s_e", -1.0, 1.0),)), _e_of_s, "e = π·s_e, s_e ∈ [−1, 1]: e ∈ [−π, π] with exact ends"
+    )
     # π² enclosed once in the numerator and once in the denominator never gives p − 1 ≤ 0 at e = 0: the
     # rewrite p − 1 = −e²/π² (a proved identity) cancels it before it is enclosed
     upper = ineq_by_factors(p - 1, [factor("-e^2/pi^2", -(e**2) / PI**2, -1)], dom, "eq10_upper", "p ≤ 1")
-    return checkers.combine({"p >= 0": ineq(-p, dom, "eq10_lower"), "p <= 1": upper})
+    # p ≥ 0 is tight at e = ±π, where no interval enclosure of π² − e² (π enclosed twice) is ≥ 0: the rewrite
+    # −p = (s_e − 1)(s_e + 1) (a proved identity on the domain) has factors whose signs hold with exact ends
+    s_e = S["s_e"]
+    lower_factors = [factor("s_e - 1", s_e - 1, -1), factor("s_e + 1", s_e + 1, +1)]
+    lower = ineq_by_factors(-p, lower_factors, dom, "eq10_lower", "p ≥ 0")
+    return checkers.combine({"p >= 0": lower, "p <= 1": upper})
 
 
 @claim(
