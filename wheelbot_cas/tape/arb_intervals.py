@@ -140,10 +140,15 @@ def _strict(f):
     return g
 
 
-def _sympy_arb(e) -> arb:
+def _sympy_arb(e, values=None) -> arb:
     """A ball enclosing the real number of a sympy expression (numbers, π, e, + × ^, √, exp, log, the trigonometric
     and hyperbolic functions and their inverses, abs); a NaN ball where the expression leaves the reals (√ of a
-    negative ball), a ``NotImplementedError`` for anything else."""
+    negative ball), a ``NotImplementedError`` for anything else. ``values``: a ball for each symbol (then the ball
+    encloses the expression's values for every point of those balls)."""
+    if e.is_Symbol:
+        if values is None or e not in values:
+            raise NotImplementedError(f"arb_enclosure: no ball for the symbol {e}")
+        return values[e]
     if e.is_Integer:
         return arb(fmpz(int(e)))
     if e.is_Rational:
@@ -155,20 +160,20 @@ def _sympy_arb(e) -> arb:
     if e.is_Add:
         out = _ZERO
         for a in e.args:
-            out = out + _sympy_arb(a)
+            out = out + _sympy_arb(a, values)
         return out
     if e.is_Mul:
         out = _ONE
         for a in e.args:
-            out = out * _sympy_arb(a)
+            out = out * _sympy_arb(a, values)
         return out
     if e.is_Pow:
         b, p = e.args
         if p.is_Integer:
-            return _sympy_arb(b) ** int(p)
+            return _sympy_arb(b, values) ** int(p)
         if p == sympy.Rational(1, 2):
-            return _sympy_arb(b).sqrt()
-        return (_sympy_arb(p) * _sympy_arb(b).log()).exp()
+            return _sympy_arb(b, values).sqrt()
+        return (_sympy_arb(p, values) * _sympy_arb(b, values).log()).exp()
     if e.is_Float:  # a binary float: its exact value
         return _sympy_arb(sympy.Rational(e))
     funcs = {
@@ -189,15 +194,25 @@ def _sympy_arb(e) -> arb:
         sympy.Abs: abs,
     }
     if e.func in funcs and len(e.args) == 1:
-        return funcs[e.func](_sympy_arb(e.args[0]))
+        return funcs[e.func](_sympy_arb(e.args[0], values))
     raise NotImplementedError(f"arb_enclosure: no arb rule for {e!r}")
 
 
-def arb_enclosure(e, prec: int = ARB_PREC):
-    """An enclosure (exact arb endpoints) of the real number ``e`` (a sympy expression) at ``prec`` bits, or None."""
+def _range_ball(lo, hi) -> arb:
+    """A ball holding every real number between the sympy numbers ``lo`` ≤ ``hi`` (their enclosures' union)."""
+    return _sympy_arb(sympy.sympify(lo)).union(_sympy_arb(sympy.sympify(hi)))
+
+
+def arb_enclosure(e, prec: int = ARB_PREC, values=None):
+    """An enclosure (exact arb endpoints) of the real number ``e`` (a sympy expression) at ``prec`` bits, or None.
+
+    ``values``: a mapping symbol -> (lo, hi) (sympy numbers) for the symbols of ``e``: the enclosure then holds
+    ``e``'s value at every point of that box (ball arithmetic on the ball spanning each range).
+    """
     with flint.ctx.workprec(prec):
         try:
-            b = _sympy_arb(sympy.sympify(e))
+            balls = None if values is None else {v: _range_ball(lo, hi) for v, (lo, hi) in values.items()}
+            b = _sympy_arb(sympy.sympify(e), balls)
         except NotImplementedError:
             return UNDEFINED
         return _hull([b])

@@ -513,6 +513,58 @@ class IntervalArithmetic:
         return (_min_max([x[0], _ZERO])[0], _min_max([x[1], _ZERO])[1])
 
 
+#: operations analytic on the whole real line (or plane): no domain to leave, no switch
+_ENTIRE_OPS = frozenset(
+    (
+        ca.OP_ASSIGN, ca.OP_ADD, ca.OP_SUB, ca.OP_MUL, ca.OP_NEG, ca.OP_SQ, ca.OP_TWICE, ca.OP_EXP, ca.OP_SIN,
+        ca.OP_COS, ca.OP_ATAN, ca.OP_SINH, ca.OP_COSH, ca.OP_TANH, ca.OP_ASINH,
+    )
+)  # fmt: skip
+#: operations analytic on the open interior of the set where IntervalArithmetic defines them already
+#: (÷ and 1/x: 0 outside the denominator; log: > 0; atanh: (−1, 1); tan: cos ≠ 0, through ÷)
+_OPEN_DOMAIN_OPS = frozenset((ca.OP_DIV, ca.OP_INV, ca.OP_LOG, ca.OP_ATANH, ca.OP_TAN))
+
+
+class AnalyticIntervalArithmetic(IntervalArithmetic):
+    """:class:`IntervalArithmetic` whose defined values are analytic: every operation strictly inside its domain.
+
+    A value that is not :data:`UNDEFINED` is then an enclosure of an analytic function of the box, as long as
+    every branch operation is decided on it (one outcome, :meth:`outcomes_of`, and :attr:`jump` not set): each
+    branch operation is then one analytic formula there (fmin: one argument; fabs: x or −x; atan2 off its cut:
+    atan(y/x) (+ π, − π) or a constant; floor, sign, comparisons: constants; if_else_zero: x or 0).
+    Compared with :class:`IntervalArithmetic`, √ (and x^½) needs X > 0, asin and acos |X| < 1, acosh X > 1 (they
+    are defined but not analytic at the ends of their domains); ÷, 1/x, log, atanh and tan already need their
+    argument in the open domain; every other operation is entire or a branch operation. An operation of none
+    of these kinds (none exists today) would be :data:`UNDEFINED`.
+    """
+
+    def __init__(self, prec: int = PROOF_PREC):
+        super().__init__(prec)
+        t = self.table
+        S = _strict
+        t[ca.OP_SQRT] = S(self._open_sqrt)
+        for op in (ca.OP_POW, ca.OP_CONSTPOW):
+            t[op] = S(self._open_pow)
+        t[ca.OP_ASIN] = S(self._on(self._mono(libmp.mpf_asin), lo=_MONE, hi=_ONE, lo_open=True, hi_open=True))
+        t[ca.OP_ACOS] = S(
+            self._on(self._mono(libmp.mpf_acos, increasing=False), lo=_MONE, hi=_ONE, lo_open=True, hi_open=True)
+        )
+        t[ca.OP_ACOSH] = S(self._on(self._mono(libmp.mpf_acosh), lo=_ONE, lo_open=True))
+        known = _ENTIRE_OPS | _OPEN_DOMAIN_OPS | interpreter.BRANCH_OPS
+        known |= {ca.OP_SQRT, ca.OP_POW, ca.OP_CONSTPOW, ca.OP_ASIN, ca.OP_ACOS, ca.OP_ACOSH}
+        known |= {ca.OP_NOT, ca.OP_AND, ca.OP_OR}  # logic: constant where decided, else jump is set
+        for op in set(t) - known:  # pragma: no cover - a new tape operation must be classified first
+            t[op] = lambda *args: UNDEFINED
+
+    def _open_sqrt(self, x):
+        return self._sqrt(x) if _lt(_ZERO, x[0]) else UNDEFINED
+
+    def _open_pow(self, x, y):
+        if y[0] == y[1] and y[0] == libmp.fhalf:
+            return self._open_sqrt(x)
+        return self._pow(x, y)  # integer powers: ≥ 0 entire, < 0 need 0 ∉ X; any other: X > 0
+
+
 _CONSTS: dict = {}
 
 
@@ -555,11 +607,12 @@ def _sympy_enclosure(e, prec: int):
 _RUNS: dict = {}
 
 
-def _runner(f: ca.Function, prec: int):
-    """The tape of ``f`` compiled over :class:`IntervalArithmetic` (cached per Function and precision)."""
-    key = (id(f), prec)
+def _runner(f: ca.Function, prec: int, analytic: bool = False):
+    """The tape of ``f`` compiled over :class:`IntervalArithmetic` (:class:`AnalyticIntervalArithmetic` when
+    ``analytic``), cached per Function, precision and arithmetic."""
+    key = (id(f), prec, analytic)
     if key not in _RUNS:
-        arith = IntervalArithmetic(prec)
+        arith = (AnalyticIntervalArithmetic if analytic else IntervalArithmetic)(prec)
         _RUNS[key] = (f, arith, interpreter.tape(f).compile(arith))  # f kept alive: its id stays unique
     return _RUNS[key][1:]
 
@@ -991,6 +1044,7 @@ def branch_cover(
     prec: int = PROOF_PREC,
     on_decided=None,
     priority=None,
+    analytic: bool = False,
 ) -> dict:
     """Where each branch of ``f``'s tape is taken on a box: bisection until every branch operation is decided.
 
@@ -1016,6 +1070,10 @@ def branch_cover(
         pairs or None): its sub-boxes are split first when larger (e.g. how far lhs − rhs may be
         from 0 there), so a small region where the claim may fail is reached within the budget.
         Default: breadth first.
+    analytic : bool
+        A box is decided only when, besides its branch operations, every output is defined in
+        :class:`AnalyticIntervalArithmetic` (every operation strictly inside its domain) and no logic
+        operation may jump: each output is then one analytic function on the box (its signature's).
 
     Returns
     -------
@@ -1027,7 +1085,7 @@ def branch_cover(
         ``boxes`` (evaluated), ``complete`` (no box left by the budget), ``stopped``. Only the
         inputs the outputs depend on are split; the volumes are fractions of the box in those.
     """
-    arith, run = _runner(f, prec)
+    arith, run = _runner(f, prec, analytic)
     n_ins = max(f.n_instructions(), 1)
     root = [arith.interval(lo, hi) for lo, hi in box]
     free = [i for i, (lo, hi) in enumerate(box) if hi > lo and i in _used_inputs(f)]
@@ -1053,7 +1111,8 @@ def branch_cover(
         finally:
             arith.outcomes = None
         open_ = outs is None or any(o is None or len(o) != 1 for o in outs)
-        if not open_:
+        not_analytic = analytic and (res is None or arith.jump or any(v is UNDEFINED for o in res for v in o))
+        if not open_ and not not_analytic:
             sig = tuple(next(iter(o)) for o in outs)
             vol = Fraction(1, 2**depth)
             if sig in decided:
@@ -1066,7 +1125,7 @@ def branch_cover(
                 break
             continue
         split = [i for i in free if b[i][0] != b[i][1] and splits[i] < max_depth]
-        if outs is not None and len(outs) == len(op_inputs):  # only what the undecided operations depend on
+        if not not_analytic and outs is not None and len(outs) == len(op_inputs):  # what undecided ops depend on
             need = frozenset().union(*(d for o, d in zip(outs, op_inputs, strict=True) if o is None or len(o) != 1))
             split = [i for i in split if i in need]
         if not split:

@@ -2024,7 +2024,7 @@ def _settled_sign(c, what: str) -> int:
     return s
 
 
-def _require_analytic(e, x, b, what: str, numbers: bool = False) -> None:
+def _require_analytic(e, x, b, what: str, numbers: bool = False, box=None) -> None:
     """Raise :class:`UnsettledBranch` unless ``e`` is analytic on an open interval around ``x = b``.
 
     Every operation on ``x`` must be at an interior point of its domain at ``b`` (decided exactly,
@@ -2033,21 +2033,28 @@ def _require_analytic(e, x, b, what: str, numbers: bool = False) -> None:
     tan where cos ≠ 0, asin/acos/atanh of |u| < 1, acosh of > 1; anything else is not known analytic.
     Then every derivative of ``e`` is continuous at ``b``: its one-sided limits are its values there.
     ``numbers``: the operations on numbers alone are held to the same rules (a tape's √c with c = −1 an input).
+    ``box``: ``(lo, hi)`` (exact numbers): the same rules on every point of [lo, hi] instead of at ``b``, each
+    shown by an arb ball enclosure over the interval (:func:`_positive_on`); ``e`` is then analytic on an open
+    interval containing [lo, hi]. The operations on numbers alone are skipped (they are the same at ``b``).
     """
     seen: set = set()
     stack = [sympy.sympify(e)]
 
     def at(u):
-        return u.xreplace({x: b})
+        return u if box is not None else u.xreplace({x: b})
 
     def need(cond, why):
+        if box is not None:
+            if not _positive_on(cond, x, box):
+                raise UnsettledBranch(f"{what}: {why}: not shown on [{num(box[0])}, {num(box[1])}]")
+            return
         s = _settled_sign(cond, f"{what}: {why}")
         if s <= 0:
             raise UnsettledBranch(f"{what}: {why} fails at the breakpoint ({_short(cond)} is not > 0)")
 
     while stack:
         node = stack.pop()
-        if node in seen or node.is_Atom or (x not in node.free_symbols and not numbers):
+        if node in seen or node.is_Atom or (x not in node.free_symbols and (box is not None or not numbers)):
             continue
         seen.add(node)
         stack.extend(node.args)
@@ -2075,27 +2082,53 @@ def _require_analytic(e, x, b, what: str, numbers: bool = False) -> None:
             raise UnsettledBranch(f"{what}: {node.func.__name__} is not an operation known analytic ({_short(node)})")
 
 
-def _side_sign(g, x, b, side: int, what: str) -> int:
-    """The sign of ``g`` on a one-sided neighbourhood of ``b``: (b, b + δ] (side 1), [b − δ, b) (−1), {b} (0).
+def _side_sign(g, x, b, side: int, what: str) -> tuple:
+    """``(sign, m)``: the sign of ``g`` on a one-sided neighbourhood of ``b``: (b, b + δ] (side 1), [b − δ, b) (−1),
+    {b} (0), and how it was found.
 
     Exact: ``g`` analytic at ``b`` (:func:`_require_analytic`) has the sign of its first nonzero
-    derivative g⁽ᵐ⁾(b) times side^m there (at most :data:`SIGN_ORDERS`); 0 when sympy shows g ≡ 0.
+    derivative g⁽ᵐ⁾(b) times side^m there (at most :data:`SIGN_ORDERS`; g, …, g⁽ᵐ⁻¹⁾ are 0 at ``b``);
+    0 when sympy shows g ≡ 0 (``m`` = ``"zero"``). ``m`` is None when ``g`` has no ``x`` or ``side`` is 0.
     """
     g = sympy.sympify(g)
     if x not in g.free_symbols:
-        return _settled_sign(g, what)
+        return _settled_sign(g, what), None
     if side == 0:
-        return _settled_sign(g.xreplace({x: b}), f"{what} at the breakpoint")
+        return _settled_sign(g.xreplace({x: b}), f"{what} at the breakpoint"), None
     _require_analytic(g, x, b, what)
     d = g
     for m in range(SIGN_ORDERS + 1):
         s = _settled_sign(d.xreplace({x: b}), f"{what} (derivative {m} at the breakpoint)")
         if s:
-            return s * side**m
+            return s * side**m, m
         d = sympy.diff(d, x)
     if is_zero(g)[0]:
-        return 0
+        return 0, "zero"
     raise UnsettledBranch(f"{what}: {_short(g)} and its first {SIGN_ORDERS} derivatives vanish at the breakpoint")
+
+
+#: bits of the arb balls that bound a condition, a derivative or an operation's argument on an interval
+GLUE_PREC = 192
+
+
+def _ball_sign(e, x, box) -> int | None:
+    """1 or −1 when an arb ball enclosure of ``e`` over every ``x`` in ``box`` = (lo, hi) lies on one side of 0,
+    else None (0 inside, or no enclosure: undefined somewhere on the interval, or no arb rule)."""
+    from wheelbot_cas.tape import arb_intervals
+
+    enc = arb_intervals.arb_enclosure(sympy.sympify(e), GLUE_PREC, values={x: box})
+    if enc is arb_intervals.UNDEFINED:
+        return None
+    if enc[0] > 0:
+        return 1
+    if enc[1] < 0:
+        return -1
+    return None
+
+
+def _positive_on(e, x, box) -> bool:
+    """Whether an arb ball enclosure shows ``e`` > 0 at every ``x`` in ``box`` = (lo, hi)."""
+    return _ball_sign(e, x, box) == 1
 
 
 @dataclass(frozen=True)
@@ -2130,6 +2163,8 @@ class _OneSidedArithmetic:
         self.x, self.b, self.side = x, b, side
         self.decided = 0
         self._cache: dict = {}
+        #: every sign fact the branch rests on: condition expression -> (sign on the side, how: :func:`_side_sign`'s m)
+        self.facts: dict = {}
         self._const = interpreter.exact_constant
         t = dict(interpreter.SympyArithmetic(interpreter.exact_constant).table)
         one, zero = sympy.Integer(1), sympy.Integer(0)
@@ -2177,7 +2212,9 @@ class _OneSidedArithmetic:
     def sign(self, g, what: str) -> int:
         g = sympy.sympify(g)
         if g not in self._cache:
-            self._cache[g] = _side_sign(g, self.x, self.b, self.side, f"branch condition ({what}) on {_short(g, 80)}")
+            s, m = _side_sign(g, self.x, self.b, self.side, f"branch condition ({what}) on {_short(g, 80)}")
+            self._cache[g] = s
+            self.facts[g] = (s, m)
             self.decided += 1
         return self._cache[g]
 
@@ -2205,7 +2242,8 @@ class _OneSidedArithmetic:
         pi, at = sympy.pi, sympy.atan
         x0 = _settled_sign(sympy.sympify(x_).xreplace({self.x: self.b}), "atan2: x at the breakpoint")
         y0 = _settled_sign(sympy.sympify(y).xreplace({self.x: self.b}), "atan2: y at the breakpoint")
-        if x0 == 0 and y0 != 0:  # off the cut with x = 0 at b: the form analytic there
+        if x0 == 0 and y0 != 0:  # off the cut with x = 0 at b: the form analytic there (it needs y of sign y0)
+            self.facts.setdefault(sympy.sympify(y), (y0, 0))
             return y0 * pi / 2 - at(x_ / y)
         sx, sy = self.sign(x_, "atan2 x"), self.sign(y, "atan2 y")
         if sx > 0:
@@ -2215,10 +2253,17 @@ class _OneSidedArithmetic:
         return {1: pi / 2, -1: -pi / 2, 0: sympy.Integer(0)}[sy]
 
 
-def _branch_expression(f: ca.Function, var: str, point, params: dict, side: int):
-    """``(x, b, expr, decided)``: the branch of output 0 of ``f`` on the ``side`` (±1, 0 = at) of ``point``."""
+def _exact_point(point):
+    """The exact number of a breakpoint or domain end: an ExactConstant's, else its double's."""
+    return point.exact if isinstance(point, interpreter.ExactConstant) else interpreter.exact_constant(float(point))
+
+
+def _side_branch(f: ca.Function, var: str, point, params: dict, side: int):
+    """``(x, b, out, arith)``: the branch of output 0 of ``f`` on the ``side`` (±1, 0 = at) of ``point``:
+    ``out`` its :class:`_Required` value (every operation undefined somewhere it rests on shown analytic at
+    ``point``), ``arith`` the :class:`_OneSidedArithmetic` that found it (its sign facts)."""
     x = sympy.Symbol(var, real=True)
-    b = point.exact if isinstance(point, interpreter.ExactConstant) else interpreter.exact_constant(float(point))
+    b = _exact_point(point)
     if var not in list(f.name_in()):
         raise ValueError(f"check_smoothness: {f.name()} has no input {var!r} (inputs {list(f.name_in())})")
     values = [[x] if f.name_in(i) == var else [_exact_input(f.name_in(i), params)] for i in range(f.n_in())]
@@ -2227,7 +2272,23 @@ def _branch_expression(f: ca.Function, var: str, point, params: dict, side: int)
     out = t.dense(arith, t.evaluate(arith, [[_Required(v, frozenset()) for v in vs] for vs in values]))[0][0]
     where = {1: "right of", -1: "left of", 0: "at"}[side]
     _require_defined(out.needs, x, b, f"an operation of the tape {where} {num(float(b))}")
+    return x, b, out, arith
+
+
+def _branch_expression(f: ca.Function, var: str, point, params: dict, side: int):
+    """``(x, b, expr, decided)``: the branch of output 0 of ``f`` on the ``side`` (±1, 0 = at) of ``point``."""
+    x, b, out, arith = _side_branch(f, var, point, params, side)
     return x, b, sympy.sympify(out.e), arith.decided
+
+
+def _derivatives_at(expr, x, b, order: int, what: str) -> list:
+    """The values at ``b`` of ``expr`` and its derivatives 1 … ``order`` (``expr`` shown analytic at ``b`` first)."""
+    _require_analytic(expr, x, b, what)
+    out, d = [], expr
+    for _ in range(order + 1):
+        out.append(d.xreplace({x: b}))
+        d = sympy.diff(d, x)
+    return out
 
 
 def one_sided_derivatives(f: ca.Function, var: str, point, params: dict, order: int, side: int):
@@ -2248,11 +2309,145 @@ def one_sided_derivatives(f: ca.Function, var: str, point, params: dict, order: 
     if side not in (-1, 1):
         raise ValueError(f"one_sided_derivatives: side must be -1 or 1, got {side!r}")
     x, b, expr, _ = _branch_expression(f, var, point, params, side)
-    _require_analytic(expr, x, b, f"the branch {'right' if side > 0 else 'left'} of {point}")
-    out, d = [], expr
-    for _ in range(order + 1):
-        out.append(d.xreplace({x: b}))
-        d = sympy.diff(d, x)
+    return _derivatives_at(expr, x, b, order, f"the branch {'right' if side > 0 else 'left'} of {point}")
+
+
+#: the part of a piece within 2^-k of its length of a breakpoint is glued to the breakpoint's one-sided branch
+#: (:func:`_glue`), for each k in turn until one succeeds; the rest of the piece is covered by the tape itself
+GLUE_SHIFTS = (3, 6, 12, 24)
+#: box budget of the interval cover of one piece (:func:`intervals.branch_cover`, analytic)
+PIECE_MAX_BOXES = 2000
+
+
+def _glue(found, side: int, w) -> dict:
+    """Show that the one-sided branch found at a breakpoint b is f on all of (b, b + w] (side 1) or [b − w, b) (−1)
+    and analytic on an open interval holding its closure (``found``: :func:`_side_branch`'s result; ``w`` exact).
+
+    The one-sided analysis settles each branch condition g on *some* neighbourhood beside b; here on the stated
+    width. Each condition with x (in tape order, each built on the branches settled before it) keeps its sign on
+    the interval J: an arb ball enclosure of g over J away from 0 (with that sign), or, when g(b) = 0, g analytic
+    on J (:func:`_require_analytic` on the ball) and its first derivative g⁽ᵐ⁾ not 0 at b (g, …, g⁽ᵐ⁻¹⁾ are 0
+    there exactly) enclosed away from 0 on J with sign(g⁽ᵐ⁾)·side^m = the side's sign: by Taylor's theorem
+    g(x) = g⁽ᵐ⁾(ξ)(x − b)^m/m! with ξ between b and x, so g has that sign on J without b. A condition sympy shows
+    ≡ 0 is 0 everywhere. Then every operation undefined somewhere that the branch rests on (:class:`_Required`) is
+    strictly inside its domain on J (ball enclosures). Raises :class:`UnsettledBranch` with the reason.
+    """
+    x, b, out, arith = found
+    box = (b, b + w) if side > 0 else (b - w, b)
+    what = f"{'right' if side > 0 else 'left'} of {num(float(b))} within {num(float(w))}"
+    n, orders = 0, []
+    for g, (s, m) in arith.facts.items():
+        if x not in g.free_symbols or m == "zero":
+            continue
+        n += 1
+        bs = _ball_sign(g, x, box)
+        if bs is not None:
+            if bs != s:  # pragma: no cover - the one-sided sign and the enclosure disagree: never expected
+                raise UnsettledBranch(f"{what}: branch condition {_short(g, 80)}: enclosure sign {bs}, side sign {s}")
+            orders.append(0)
+            continue
+        if not m:
+            raise UnsettledBranch(f"{what}: branch condition {_short(g, 80)}: its enclosure holds 0")
+        _require_analytic(g, x, b, f"{what}: branch condition {_short(g, 60)}", box=box)
+        ds = _ball_sign(sympy.diff(g, x, m), x, box)
+        if ds is None or ds * side**m != s:
+            raise UnsettledBranch(
+                f"{what}: branch condition {_short(g, 80)}: its derivative {m} (the first not 0 at the breakpoint) "
+                "is not enclosed away from 0"
+            )
+        orders.append(m)
+    for node in sorted(out.needs, key=str):
+        _require_analytic(node, x, b, f"{what}: an operation of the tape", box=box)
+    return {
+        "breakpoint": num(float(b)),
+        "side": "right" if side > 0 else "left",
+        "width": num(float(w)),
+        "conditions": n,
+        "highest_derivative_used": max(orders, default=0),
+        "operations_in_domain": len(out.needs),
+    }
+
+
+def _cover_end(var: str, e):
+    """A piece's cover end as an input value: the exact number ``e`` (an :class:`interpreter.ExactConstant`)."""
+    return interpreter.ExactConstant(var, e)
+
+
+def _piece_check(f, var, params, lo, hi, glue_lo, glue_hi) -> dict:
+    """One open piece (lo, hi) of :func:`check_smoothness`'s domain: is f one analytic branch on it?
+
+    ``lo``/``hi``: exact ends; ``glue_lo``/``glue_hi``: None for a domain end, else the breakpoint's one-sided
+    branch on the piece's side (:func:`_side_branch`), or a string when it is unsettled. Near each breakpoint
+    end a width is glued (:func:`_glue`); the rest, a closed interval, is covered by the tape in
+    :class:`intervals.AnalyticIntervalArithmetic` (:func:`intervals.branch_cover` with ``analytic``): every box
+    with every branch operation decided and every operation strictly inside its domain, one signature for all.
+    """
+    L = hi - lo
+    out = {"piece": [num(float(lo)), num(float(hi))], "near": [], "undecided": []}
+    inner = [lo, hi]
+    for end, side, found in ((lo, 1, glue_lo), (hi, -1, glue_hi)):
+        if found is None:
+            continue
+        where = f"{'right' if side > 0 else 'left'} of the breakpoint {num(float(end))}"
+        w = L / 2 ** GLUE_SHIFTS[-1]
+        if isinstance(found, str):
+            reason = f"the one-sided branch {where} is not settled ({found})"
+        else:
+            reason = None
+            for k in GLUE_SHIFTS:
+                try:
+                    out["near"].append(_glue(found, side, L / 2**k))
+                except UnsettledBranch as exc:
+                    reason = f"not glued to the one-sided branch {where} down to 2^-{k} of the piece: {exc}"
+                else:
+                    w, reason = L / 2**k, None
+                    break
+        if reason is not None:
+            out["undecided"].append({"where": where, "width": num(float(w / 2)), "why": reason})
+        inner[0 if side > 0 else 1] = end + side * w / 2
+    box = []
+    for i in range(f.n_in()):
+        name = f.name_in(i)
+        if name == var:
+            box.append((_cover_end(var, inner[0]), _cover_end(var, inner[1])))
+        else:
+            _exact_input(name, params)  # the clear error for a missing value
+            box.append((params[name], params[name]))
+    seen: list = []
+
+    def second_branch(sig, _box, centre):
+        seen.append(num(centre[list(f.name_in()).index(var)]))
+        return len(seen) > 1
+
+    cov = intervals.branch_cover(f, box, analytic=True, on_decided=second_branch, max_boxes=PIECE_MAX_BOXES)
+    out["interior"] = {"from": num(float(inner[0])), "to": num(float(inner[1])), "boxes": cov["boxes"]}
+    if cov["stopped"]:
+        u, v = sorted(seen[:2])
+        out["undecided"].append(
+            {
+                "where": f"between {u} and {v}",
+                "why": f"the tape takes one branch at {u} and another at {v}, inside the piece: a switch not among the "
+                "breakpoints",
+            }
+        )
+    k = list(f.name_in()).index(var)
+    left = cov["undecided"]
+    if left:
+        width = float(sum(v for _, _, v in left)) * float(inner[1] - inner[0])
+        ops = sorted({j for _, outs, _ in left if outs for j, o in enumerate(outs) if o is None or len(o) != 1})
+        out["undecided"].append(
+            {
+                "where": f"{len(left)} boxes in [{num(min(u[0][k][0] for u in left))}, "
+                f"{num(max(u[0][k][1] for u in left))}]" + ("" if cov["complete"] else " (box budget spent)"),
+                "width": num(float(width)),
+                "why": (f"branch operations {ops} (in tape order) not decided, or " if ops else "")
+                + "an operation not shown strictly inside its domain (√ at 0, log ≤ 0, ÷ 0, asin at ±1, …) or a "
+                "logic operation undecided",
+            }
+        )
+    out["settled"] = not out["undecided"] and len(cov["decided"]) == 1
+    if out["settled"]:
+        del out["undecided"]
     return out
 
 
@@ -2271,19 +2466,27 @@ def _shown(v) -> str:
     return str(sympy.simplify(v) if sympy.count_ops(v) <= SIMPLIFY_MAX_OPS else v)
 
 
-def _breakpoint_check(f, var, b, params, claimed_order: int, dps: int) -> dict:
-    """One breakpoint of :func:`check_smoothness`: what is proved, refuted and undecided there."""
+def _breakpoint_check(f, var, b, params, claimed_order: int, dps: int, sides: dict | None = None) -> dict:
+    """One breakpoint of :func:`check_smoothness`: what is proved, refuted and undecided there.
+
+    ``sides``: filled with side (±1) -> :func:`_side_branch`'s result, for gluing the pieces beside ``b``.
+    """
     import mpmath
 
     out = {"breakpoint": num(b)}
     try:
         x, b_exact, at, _ = _branch_expression(f, var, b, params, 0)
         at = at.xreplace({x: b_exact})
-        left = one_sided_derivatives(f, var, b, params, claimed_order + 1, -1)
-        right = one_sided_derivatives(f, var, b, params, claimed_order + 1, +1)
+        found = {side: _side_branch(f, var, b, params, side) for side in (-1, 1)}
+        left, right = (
+            _derivatives_at(sympy.sympify(found[side][2].e), x, b_exact, claimed_order + 1, f"the branch {w} of {b}")
+            for side, w in ((-1, "left"), (1, "right"))
+        )
     except UnsettledBranch as exc:
         out.update(continuous_derivatives=None, unsettled=str(exc))
         return out
+    if sides is not None:
+        sides.update(found)
     out["value"] = _shown(at)
     out["left"] = [_shown(v) for v in left]
     out["right"] = [_shown(v) for v in right]
@@ -2323,9 +2526,10 @@ def check_smoothness(
     params: dict,
     claimed_order: int,
     *,
+    domain=None,
     dps: int = 50,
 ) -> Result:
-    """Check that ``f`` is C^claimed_order in ``var`` across each breakpoint (the other inputs fixed).
+    """Check that ``f`` is C^claimed_order in ``var`` on ``domain`` = (a, b), switching only at the breakpoints.
 
     At every breakpoint b the branch of the tape on each one-sided neighbourhood of b is found
     exactly (:func:`one_sided_derivatives`: every branch condition's sign there is settled from its
@@ -2335,33 +2539,73 @@ def check_smoothness(
     input set to :data:`interpreter.PI` (``params``), and a breakpoint may be an
     :class:`interpreter.ExactConstant` too.
 
-    The statement checked is C^k *across the listed breakpoints* (evidence ``scope``): that they are the tape's only
-    switches and that each branch is analytic between them is the caller's to show (found in review hunt4).
+    With ``domain`` = (a, b) (ends as breakpoints are read; every breakpoint strictly inside), the statement is
+    "f is C^k on [a, b]": besides the breakpoints, every open piece between consecutive points of a, the
+    breakpoints and b is shown to be one analytic branch of the tape (:func:`_piece_check`, evidence
+    ``pieces``): no branch operation of the tape (comparisons, if_else, fmin/fmax, fabs, sign, floor/ceil, fmod,
+    atan2's side of its cut, logic) changes its outcome on it, and every operation undefined or not analytic
+    somewhere (÷, √, powers, log, tan, asin, acos, acosh, atanh) is strictly inside its domain there. Beside a
+    breakpoint, where a condition is 0 at the breakpoint itself, a width is glued to the breakpoint's one-sided
+    branch (:func:`_glue`: each condition's first nonzero derivative there enclosed away from 0 on that width);
+    the rest of the piece is covered by the tape in interval arithmetic. A piece not settled so (an unlisted
+    switch, an operation at the edge of its domain, a width not glued) leaves the verdict not proved, with
+    which piece, where and how wide (found in review hunt4: with the breakpoints only, a wrong list was proved).
+    Without ``domain`` the statement is only "C^k on a neighbourhood of each breakpoint" (evidence ``scope``).
 
     ``proved`` when, at every breakpoint, f(b) and the derivatives 0 … claimed_order are shown equal
     exactly (:func:`is_zero`); ``refuted`` when a difference is shown nonzero (an arb enclosure away
     from 0) for some order ≤ claimed_order, naming the breakpoint, the order and both values;
     ``holds-numerically`` when the only open differences are enclosed within 2^-1000-ish of 0 but not
-    shown 0; ``inconclusive`` when a branch condition, the analyticity of a branch or a difference
-    cannot be settled (the reason is in the evidence). ``order_found`` is the largest k with
+    shown 0; ``inconclusive`` when a branch condition, the analyticity of a branch, a difference or a
+    piece cannot be settled (the reason is in the evidence). ``order_found`` is the largest k with
     derivatives 0 … k shown equal at every breakpoint (−1: f itself is not shown continuous; None:
-    a breakpoint is unsettled), checked up to claimed_order + 1.
+    a breakpoint or a piece is unsettled), checked up to claimed_order + 1.
     """
-    per_bp = [_breakpoint_check(f, var, b, params, claimed_order, dps) for b in breakpoints]
+    points = _domain_points(breakpoints, domain)
+    sides: list = [{} for _ in breakpoints]
+    per_bp = [_breakpoint_check(f, var, b, params, claimed_order, dps, sides[i]) for i, b in enumerate(breakpoints)]
     ks = [p["continuous_derivatives"] for p in per_bp]
-    order_found = None if None in ks else min(ks)
+    order_found = None if None in ks else min(ks, default=claimed_order + 1)
+    pieces = None
+    if domain is not None:
+        pieces = []
+
+        def glue(i, side):
+            if i is None:
+                return None
+            return sides[i].get(side) or per_bp[i].get("unsettled", "its one-sided branch is not settled")
+
+        for (e0, i0), (e1, i1) in itertools.pairwise(points):
+            pieces.append(_piece_check(f, var, params, e0, e1, glue(i0, 1), glue(i1, -1)))
+        if not all(p["settled"] for p in pieces):
+            order_found = None
     ev = {
         "variable": var,
         "params": {k: (v.name if isinstance(v, interpreter.ExactConstant) else num(v)) for k, v in params.items()},
         "claimed_order": claimed_order,
         "order_found": order_found,
         "breakpoints": per_bp,
-        "scope": "C^k across the listed breakpoints only: that the tape has no other switch and that each branch is "
-        "analytic between them is not shown by this check",
+        "scope": (
+            "C^k across the listed breakpoints, on a neighbourhood of each only (no domain given): nothing is shown "
+            "between them"
+            if domain is None
+            else f"C^k on [{num(float(points[0][0]))}, {num(float(points[-1][0]))}]: C^k across each listed "
+            "breakpoint, and on each open piece between the breakpoints and the domain's ends one branch of the tape "
+            "(no branch operation changes its outcome) with every operation strictly inside its domain (analytic)"
+        ),
         "method": "the tape's branch on each side of a breakpoint, every branch condition's sign there settled "
         "exactly (tape constants are their doubles); sympy derivatives at the breakpoint, differences shown 0 by "
-        "sympy or nonzero by arb enclosures",
+        "sympy or nonzero by arb enclosures"
+        + (
+            ""
+            if domain is None
+            else "; each piece: the tape in interval arithmetic (every operation strictly inside its domain, every "
+            "branch decided) on boxes covering it, and within a width of a breakpoint the breakpoint's one-sided "
+            "branch, each condition's first nonzero derivative there enclosed away from 0 by arb balls on that width"
+        ),
     }
+    if pieces is not None:
+        ev["pieces"] = pieces
     jumps = [
         p["jump"] | {"breakpoint": p["breakpoint"]}
         for p in per_bp
@@ -2373,11 +2617,40 @@ def check_smoothness(
     if order_found is not None and order_found >= claimed_order:
         return Result("proved", ev)
     open_ = [p.get("unsettled") or p.get("undecided") for p in per_bp]
+    open_ += [{"piece": p["piece"], **p["undecided"][0]} for p in pieces or () if not p["settled"] and p["undecided"]]
+    open_ += [{"piece": p["piece"], "why": "more than one branch"} for p in pieces or () if not p["settled"]]
     ev["not_proved"] = next(o for o in open_ if o)
-    numeric = all(
+    numeric = all(p["settled"] for p in pieces or ()) and all(
         "unsettled" not in p and p.get("undecided", {}).get("difference_bound", 0) is not None for p in per_bp
     )
     return Result("holds-numerically" if numeric else "inconclusive", ev)
+
+
+def _domain_points(breakpoints, domain) -> list:
+    """The domain's ends and the breakpoints in increasing order, as ``(exact value, index of the breakpoint or
+    None)`` (``[]`` without a domain). ``ValueError`` unless a < every breakpoint < b, all distinct (exactly)."""
+    if domain is None:
+        return []
+    try:
+        a, b = domain
+    except (TypeError, ValueError):
+        raise ValueError(f"check_smoothness: domain must be a pair (a, b), got {domain!r}") from None
+    ends = [(_exact_point(a), None), (_exact_point(b), None)]
+    inner = [(_exact_point(p), i) for i, p in enumerate(breakpoints)]
+
+    def less(u, v) -> bool:
+        return _settled_sign(v - u, "check_smoothness: the order of the domain's ends and breakpoints") > 0
+
+    if not less(ends[0][0], ends[1][0]):
+        raise ValueError(f"check_smoothness: domain {domain!r}: need a < b")
+    for e, i in inner:
+        if not (less(ends[0][0], e) and less(e, ends[1][0])):
+            raise ValueError(f"check_smoothness: breakpoint {breakpoints[i]!r} is not strictly inside {domain!r}")
+    inner.sort(key=functools.cmp_to_key(lambda u, v: -1 if less(u[0], v[0]) else (1 if less(v[0], u[0]) else 0)))
+    for (u, i), (v, _) in itertools.pairwise(inner):
+        if not less(u, v):
+            raise ValueError(f"check_smoothness: breakpoint {breakpoints[i]!r} is listed twice")
+    return [ends[0], *inner, ends[1]]
 
 
 # ---------------------------------------------------------------------------
