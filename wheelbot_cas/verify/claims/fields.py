@@ -106,12 +106,16 @@ def _d2h_correct(ctx):
 #: (19) with Table 1's χ_a, χ_b and π exact: the graph's switch with π as an input fixed to π (the paper's h is
 #: about π; the graph that runs bakes in the double ``ca.pi``, whose branches meet only up to its rounding)
 H_PARAMS = {"chi_a": TABLE1["chi_a"], "chi_b": TABLE1["chi_b"], "pi": PI_EXACT}
+#: where (19) is claimed C²: χ ≥ 0 (a distance) up to 2χ_a, so the pieces below χ_b, the band and beyond χ_a are
+#: each checked to be one analytic branch of the tape (check_smoothness's ``domain``), not only the breakpoints
+H_DOMAIN = (0.0, 2 * TABLE1["chi_a"])
 
 
 @cache  # the claim and its correction ask for n = 2, 3 alike
 def _h_smoothness(n: int) -> checkers.Result:
-    """check_smoothness of (19) for order n at χ_b = 1 and χ_a = 2, C² claimed, π read exactly."""
-    return checkers.check_smoothness(graph_fields.switch_h(n, pi_input=True), "chi", [1.0, 2.0], H_PARAMS, 2)
+    """check_smoothness of (19) for order n on 0 ≤ χ ≤ 2χ_a, breakpoints χ_b = 1 and χ_a = 2, C² claimed, π exact."""
+    f = graph_fields.switch_h(n, pi_input=True)
+    return checkers.check_smoothness(f, "chi", [1.0, 2.0], H_PARAMS, 2, domain=H_DOMAIN)
 
 
 def _h_smooth_correct(ctx):
@@ -267,12 +271,13 @@ def _d2h_claim(ctx):
     kind="smoothness",
     statement="h is second-order continuously differentiable (C²)",
     printed=lambda: (Formula("h n=1 (band)", graph_fields.switch_h(1), BAND),),
-    assumptions="χ_a = 2, χ_b = 1 (Table 1), π exact; verdict for n = 1, evidence for n = 1, 2, 3",
+    assumptions="χ_a = 2, χ_b = 1 (Table 1), π exact, on 0 ≤ χ ≤ 2χ_a = 4 (across χ_b and χ_a, and one analytic "
+    "branch of the tape on each piece between and beside them); verdict for n = 1, evidence for n = 1, 2, 3",
     correct=_h_smooth_correct,
     correction=r"h \in C^1 \text{ for } n = 1 \text{ (} h'' \text{ jumps at } \chi_b \text{ and } \chi_a\text{)}; h"
-    r" \in C^2 \text{ across } \chi_b \text{ and } \chi_a \text{ for } n \ge 2 \text{ (checked there; on each piece"
-    r" (below } \chi_b \text{, the band, above } \chi_a \text{) h is one branch of entire functions, by the graph's"
-    r" construction)}",
+    r" \in C^2 \text{ on } 0 \le \chi \le 2\chi_a \text{ for } n \ge 2 \text{ (checked across } \chi_b \text{ and }"
+    r" \chi_a \text{, and on each piece (below } \chi_b \text{, the band, above } \chi_a \text{) one analytic branch of"
+    r" the tape)}",
     erratum="(19): with n = 1 (Table 1) h is only C¹ — d²h/dχ² jumps at χ_b and at χ_a; n ≥ 2 is needed for C².",
 )
 def _h_smooth(ctx):
@@ -287,6 +292,11 @@ def _h_smooth(ctx):
                 {"chi": b["breakpoint"], "continuous_derivatives": b["continuous_derivatives"]}
                 for b in x.evidence["breakpoints"]
             ],
+            "pieces": [
+                {"chi": p["piece"], "one_analytic_branch": p["settled"], **({} if p["settled"] else p["undecided"][0])}
+                for p in x.evidence["pieces"]
+            ],
+            "scope": x.evidence["scope"],
         }
         if "counterexample" in x.evidence:
             ev[f"n={n}"]["first_jump"] = x.evidence["counterexample"]
