@@ -166,3 +166,11 @@ def test_domain_errors():
         smooth(f, [0.5, 0.5], 2, (0.0, 1.0))
     with pytest.raises(ValueError, match="pair"):
         smooth(f, [], 2, (0.0,))
+
+
+def test_switch_at_a_domain_end_is_found():
+    """[0, 1] is closed: if_else(x > 0, 1, 0) is 0 at 0 and 1 right of it, not continuous on [0, 1]; max(x, 0) is
+    one branch (x) on all of [0, 1], C^∞ there (one-sided at 0)."""
+    jump = smooth(fn(ca.if_else(x > 0, 1, 0)), [], 0, (0.0, 1.0))
+    assert jump.verdict == "inconclusive" and piece_of(jump) == [0.0, 1.0]
+    assert smooth(fn(ca.fmax(x, 0)), [], 3, (0.0, 1.0)).verdict == "proved"
