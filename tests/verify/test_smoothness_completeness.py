@@ -67,6 +67,7 @@ def test_unlisted_kink_is_not_proved():
         ("fabs", lambda: ca.fabs(x - 1), (0.5, 1.5)),
         ("if_else", lambda: ca.if_else(x < 1, x, 2 * x), (0.5, 1.5)),
         ("fmin", lambda: ca.fmin(x, 1), (0.5, 1.5)),
+        ("fmod", lambda: ca.fmod(x, 1.0), (0.5, 1.5)),
         ("atan2 cut", lambda: ca.atan2(ca.sin(x), ca.cos(x)), (2.5, 4.0)),  # crosses its cut at x = π
     ],
 )
@@ -174,3 +175,21 @@ def test_switch_at_a_domain_end_is_found():
     jump = smooth(fn(ca.if_else(x > 0, 1, 0)), [], 0, (0.0, 1.0))
     assert jump.verdict == "inconclusive" and piece_of(jump) == [0.0, 1.0]
     assert smooth(fn(ca.fmax(x, 0)), [], 3, (0.0, 1.0)).verdict == "proved"
+
+
+def test_a_width_that_cannot_be_glued_is_reported():
+    """The condition (x − 1)²(x − 1 − 10⁻⁹) is 0 twice at 1 (its second derivative decides the side), but changes
+    sign again at 1 + 10⁻⁹, closer than any width tried: that width is left undecided, named, not proved."""
+    f = fn(ca.if_else((x - 1) ** 2 * (x - 1 - 1e-9) > 0, 1, 0) * (x - 1) ** 3)
+    r = smooth(f, [1.0], 2, (0.0, 2.0))
+    assert r.verdict == "inconclusive" and piece_of(r) == [1.0, 2.0]
+    assert r.evidence["not_proved"]["where"] == "right of the breakpoint 1.0"
+    assert 0 < r.evidence["not_proved"]["width"] < 1e-7
+
+
+def test_singularity_at_a_domain_end_and_strictly_inside():
+    """asin(x) is not C¹ on [−1, 1] (its derivative is unbounded at ±1); asin(x/2) is analytic there."""
+    end = smooth(fn(ca.asin(x)), [], 1, (-1.0, 1.0))
+    assert end.verdict == "inconclusive" and end.evidence["not_proved"]["where"].startswith("2 boxes: [-1.0, ")
+    assert smooth(fn(ca.asin(x / 2)), [], 3, (-1.0, 1.0)).verdict == "proved"
+    assert smooth(fn(ca.fmod(x, 1.0)), [], 3, (0.25, 0.75)).verdict == "proved"  # one quotient on the piece

@@ -2437,8 +2437,13 @@ def _piece_check(f, var, params, lo, hi, glue_lo, glue_hi) -> dict:
         ops = sorted({j for _, outs, _ in left if outs for j, o in enumerate(outs) if o is None or len(o) != 1})
         out["undecided"].append(
             {
-                "where": f"{len(left)} boxes in [{num(min(u[0][k][0] for u in left))}, "
-                f"{num(max(u[0][k][1] for u in left))}]" + ("" if cov["complete"] else " (box budget spent)"),
+                "where": f"{len(left)} boxes"
+                + (
+                    ": " + ", ".join(f"[{num(u[0][k][0], 17)}, {num(u[0][k][1], 17)}]" for u in left)
+                    if len(left) <= 4
+                    else f" in [{num(min(u[0][k][0] for u in left))}, {num(max(u[0][k][1] for u in left))}]"
+                )
+                + ("" if cov["complete"] else " (box budget spent)"),
                 "width": num(float(width)),
                 "why": (f"branch operations {ops} (in tape order) not decided, or " if ops else "")
                 + "an operation not shown strictly inside its domain (√ at 0, log ≤ 0, ÷ 0, asin at ±1, …) or a "
