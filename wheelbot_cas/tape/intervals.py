@@ -36,6 +36,7 @@ from wheelbot_cas.tape import interpreter
 __all__ = [
     "UNDEFINED",
     "IntervalArithmetic",
+    "AnalyticIntervalArithmetic",
     "enclose",
     "prove_inequality",
     "gradient_tape",
