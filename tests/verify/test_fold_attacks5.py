@@ -1,0 +1,87 @@
+"""Adversarial tests of the verifier's soundness (session 11 review ``hunt5``): replay's coverage, search verdicts.
+
+Each test states an attack and asserts the sound outcome. Ground truth is set up by the test itself (a claims.json
+that records a proved inequality, a batch outcome with a planted failure), never computed by the code under test.
+"""
+
+import json
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from wheelbot_cas.verify import certificates, search
+
+
+# -- replay: a proved inequality in claims.json whose run, rebuilt from the graph, proves nothing ----------------------
+def _folder(tmp_path, claims_doc, docs=()):
+    """An output folder with ``claims.json`` = ``claims_doc`` and the certificate documents ``docs``."""
+    cdir = tmp_path / "certificates"
+    cdir.mkdir()
+    for d in docs:
+        (cdir / f"{d['id']}.json").write_text(json.dumps(d))
+    index = {"format": certificates.FORMAT, "certificates": [{"id": d["id"], "claim": d["claim"]} for d in docs]}
+    (cdir / "index.json").write_text(json.dumps(index))
+    (tmp_path / "claims.json").write_text(json.dumps(claims_doc))
+    return tmp_path
+
+
+def test_replay_rejects_a_proved_inequality_of_claims_json_that_no_certificate_stands_for(tmp_path, monkeypatch):
+    """claims.json records claim ``toy`` as proved by the interval prover (``proof.proved`` true), but the claim's run
+    rebuilt from the graph proves no inequality and there is no certificate: README "Certificates and replay", step 1
+    ("every proved inequality recorded in claims.json has its certificate"). The replay compared the certificates
+    with the *rebuilt* run's proved calls only, so a stale or edited claims.json (the graph changed, the certificate
+    files were removed) replayed with exit 0."""
+    claims_doc = {
+        "claims": [
+            {"id": "toy", "verdict": "proved", "evidence": {"proof": {"proved": True, "method": "interval arithmetic"}}}
+        ]
+    }
+    folder = _folder(tmp_path, claims_doc)
+    rebuilt_calls = [SimpleNamespace(function=None, domain=None, chain=None, claim_chain=None, proved=False)]
+    monkeypatch.setattr(certificates, "rebuild", lambda claim_ids, pinning=None: {c: rebuilt_calls for c in claim_ids})
+    with pytest.raises(certificates.ReplayError, match="toy"):
+        certificates.replay(folder)
+
+
+# -- search: a failure the vm did not confirm is dropped as soon as a failure of another kind is confirmed ------------
+def _outcome(M, chi_b):
+    """Every run reached the target with clearance 2·χ_b (status 1)."""
+    return search.SearchOutcome(
+        status=np.ones(M, int),
+        min_clearance=2.0 * np.asarray(chi_b, float),
+        final_distance=np.zeros(M),
+        t_reach=np.ones(M),
+        steps=np.full(M, 10),
+        runs=M,
+        steps_total=10 * M,
+    )
+
+
+def test_an_unconfirmed_stall_keeps_convergence_open_when_a_collision_is_confirmed(monkeypatch):
+    """The sampled runs hold a collision (run 0) and a stall (run 1); the vm confirms the collision and not the stall.
+    Convergence (STALL_KINDS) then rests on an unconfirmed failure of its own kind: that is *inconclusive* when no
+    collision is confirmed (``part_against``'s ``others``), and must stay so when one is — the search dropped the
+    unconfirmed examples from its evidence whenever some failure was confirmed, and convergence came back
+    ``holds-numerically`` although the search had met a stall it could not settle."""
+    calls = []
+
+    def simulate_runs(run, threads=None):
+        o = _outcome(run.U.shape[0], run.values["chi_b"])
+        calls.append(run)
+        if len(calls) == 1:  # the sampled runs
+            o.status[0], o.min_clearance[0] = 2, 0.0
+            o.status[1] = 4
+        return o
+
+    def confirm(run, i, o, name):
+        return None, {"confirmed": int(o.status[i]) == 2}
+
+    monkeypatch.setattr(search, "simulate_runs", simulate_runs)
+    monkeypatch.setattr(search, "_confirm", confirm)
+    full = search._search(search.THM2, search.theorem2_runs, search.MIN_BUDGET, 0, None, False, 1, "family")
+    assert full.verdict == "refuted"  # the confirmed collision
+    assert [e["kind"] for e in full.evidence["counterexamples"]] == ["collision"]
+    assert search.part_against(full, search.COLLISION_KINDS).verdict == "refuted"
+    convergence = search.part_against(full, search.STALL_KINDS)
+    assert convergence.verdict == "inconclusive", convergence.evidence
