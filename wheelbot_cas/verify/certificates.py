@@ -924,9 +924,11 @@ def replay(folder: str | Path = "symbolic", progress=None) -> list[dict]:
     _check_ids(ids, docs)
     claims_file = folder / "claims.json"
     needed: set = set()
+    recorded: dict = {}
     if claims_file.exists():
         claims_doc = _read_json(claims_file)
-        needed = set(_proved_counts(claims_doc))  # claims whose evidence records a proved inequality
+        recorded = _proved_counts(claims_doc)
+        needed = set(recorded)  # claims whose evidence records a proved inequality
         for cid in _chain_claims(claims_doc):
             if f"{cid}-{CHAIN}" not in docs:
                 raise ReplayError(f"claim {cid}: proved from lemmas in claims.json, but no certificate {cid}-{CHAIN}")
@@ -939,6 +941,14 @@ def replay(folder: str | Path = "symbolic", progress=None) -> list[dict]:
         # … by index: the ids are distinct and name their index (_check_ids), so equal index sets mean each
         # proved call / pinned identity has exactly one certificate (a copy under another name cannot stand in)
         proved = sorted(k for k, c in enumerate(calls) if c.proved)
+        if recorded.get(cid) and not proved:
+            # claims.json may count one lemma twice (so no count is compared), but a proved inequality it records
+            # must be one the rebuilt run proves: else no certificate can stand for it (found in review: a stale or
+            # edited claims.json whose certificates were removed replayed with exit 0)
+            raise ReplayError(
+                f"claim {cid}: claims.json records {recorded[cid]} proved inequalities, but its run rebuilt from the"
+                " graph proves none (no certificate stands for them)"
+            )
         have = sorted(
             d["index"] for d in docs.values() if d["claim"] == cid and "lemmas" not in d and d.get("format") == FORMAT
         )
