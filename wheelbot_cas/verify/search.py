@@ -737,13 +737,16 @@ def _search(family: Family, make: Callable, budget, seed, progress, deep, thread
         "confirmation": checkers.num(t4 - t3, 3),
     }
     confirmed = [e for e in examples if e["confirmation"].get("confirmed")]
+    unconfirmed = [e for e in examples if not e["confirmation"].get("confirmed")]
+    if unconfirmed:
+        # kept beside confirmed ones too: a claim counting only their kind (part_against) is left open by them
+        # (found in review: a confirmed collision dropped an unconfirmed stall, and convergence held numerically)
+        ev["unconfirmed_failures"] = unconfirmed
     if confirmed:
         ev["counterexample"] = confirmed[0]
         ev["counterexamples"] = confirmed
         result = checkers.Result("refuted", ev)
     else:
-        if examples:
-            ev["unconfirmed_failures"] = examples
         verdict = "inconclusive" if examples or counts["ran all steps"] > 0.01 * n_sample else "holds-numerically"
         result = checkers.Result(verdict, ev)
     return result
