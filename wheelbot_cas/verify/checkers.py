@@ -2432,35 +2432,48 @@ def check_bound_along(samples: dict[str, np.ndarray], bound: dict[str, float]) -
     """max |sample| ≤ bound for every named run (e.g. |ω(t)| along closed-loop trajectories).
 
     ``refuted`` names the run and the sample index of the largest excess; otherwise
-    ``holds-numerically`` with the smallest margin over all runs. Raises ``ValueError`` when
-    there are no runs, a run has no samples or no bound.
+    ``holds-numerically`` with the smallest margin over all runs, or ``inconclusive`` when some
+    sample is NaN (the bound is not shown there; ``non_finite_samples`` counts them per run). An
+    infinite sample exceeds every finite bound. Raises ``ValueError`` when there are no runs, a run
+    has no samples, or no bound, or a NaN bound.
     """
     if not samples:
         raise ValueError("check_bound_along: no runs")
     for name, vals in samples.items():
         if name not in bound:
             raise ValueError(f"check_bound_along: run {name!r} has no bound")
+        if np.isnan(float(bound[name])):
+            raise ValueError(f"check_bound_along: run {name!r} has the bound NaN")
         if np.size(vals) == 0:
             raise ValueError(f"check_bound_along: run {name!r} has no samples")
-    worst, excess = None, -np.inf
+    worst, excess, nan_samples = None, -np.inf, {}
     for name, vals in samples.items():
-        over = np.abs(np.asarray(vals, float)) - bound[name]
+        a = np.abs(np.asarray(vals, float)).ravel()
+        nan = np.isnan(a)
+        if nan.any():
+            # np.argmax returns a NaN's index and NaN > excess is False: the run's real excess was skipped (found in
+            # review: samples [NaN, 100] under the bound 1 held numerically)
+            nan_samples[name] = int(nan.sum())
+            if nan.all():
+                continue
+        over = np.where(nan, -np.inf, a - bound[name])
         k = int(np.argmax(over))
-        if over[k] > excess:
-            excess, worst = float(over[k]), (name, k, float(np.abs(vals[k])), bound[name])
-    name, k, value, b = worst
-    ev = {
-        "runs": len(samples),
-        "trajectory_samples": int(sum(np.size(v) for v in samples.values())),
-        "bound": num(b),
-        "max_abs": num(value),
-        "worst_run": name,
-        "worst_sample": k,
-        "margin": num(-excess),
-    }
-    if excess > 0:
+        if worst is None or over[k] > excess:
+            excess, worst = float(over[k]), (name, k, float(a[k]), bound[name])
+    ev = {"runs": len(samples), "trajectory_samples": int(sum(np.size(v) for v in samples.values()))}
+    if worst is not None:
+        name, k, value, b = worst
+        ev.update(
+            {"bound": num(b), "max_abs": num(value), "worst_run": name, "worst_sample": k, "margin": num(-excess)}
+        )
+    if nan_samples:
+        ev["non_finite_samples"] = nan_samples
+    if worst is not None and excess > 0:
         ev["counterexample"] = {"run": name, "sample": k, "value": num(value), "bound": num(b)}
         return Result("refuted", ev)
+    if nan_samples:
+        ev["why_inconclusive"] = "some samples are NaN: the bound is not shown there"
+        return Result("inconclusive", ev)
     return Result("holds-numerically", ev)
 
 
