@@ -10,7 +10,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from wheelbot_cas.verify import certificates, search
+from wheelbot_cas.verify import certificates, checkers, search
 
 
 # -- replay: a proved inequality in claims.json whose run, rebuilt from the graph, proves nothing ----------------------
@@ -85,3 +85,28 @@ def test_an_unconfirmed_stall_keeps_convergence_open_when_a_collision_is_confirm
     assert search.part_against(full, search.COLLISION_KINDS).verdict == "refuted"
     convergence = search.part_against(full, search.STALL_KINDS)
     assert convergence.verdict == "inconclusive", convergence.evidence
+
+
+# -- check_bound_along: a NaN sample hid the run's excess ------------------------------------------------------------
+def test_a_nan_sample_does_not_hide_an_excess_of_the_bound():
+    """|x| ≤ 1 along run a with samples (NaN, 100): sample 1 exceeds the bound by 99. ``np.argmax`` of |x| − 1 returned
+    the NaN's index and ``NaN > excess`` is False, so the run was skipped and the claim held numerically on run b."""
+    samples = {"a": np.array([np.nan, 100.0]), "b": np.array([0.1])}
+    assert abs(samples["a"][1]) > 1.0  # the ground truth: a finite sample above the bound
+    r = checkers.check_bound_along(samples, {"a": 1.0, "b": 1.0})
+    assert r.verdict == "refuted"
+    assert r.evidence["counterexample"] == {"run": "a", "sample": 1, "value": 100.0, "bound": 1.0}
+
+
+def test_nan_samples_within_the_bound_are_not_holds_numerically():
+    """Run a's other samples are within the bound, but at sample 0 |x| is NaN: nothing shows |x| ≤ 1 there (it
+    raised a TypeError when every sample of every run was NaN)."""
+    r = checkers.check_bound_along({"a": np.array([np.nan, 0.5]), "b": np.array([0.1])}, {"a": 1.0, "b": 1.0})
+    assert r.verdict == "inconclusive" and r.evidence["non_finite_samples"] == {"a": 1}
+    r = checkers.check_bound_along({"a": np.array([np.nan, np.nan])}, {"a": 1.0})
+    assert r.verdict == "inconclusive" and r.evidence["non_finite_samples"] == {"a": 2}
+
+
+def test_a_nan_bound_is_a_clear_error():
+    with pytest.raises(ValueError, match="'b'"):
+        checkers.check_bound_along({"a": np.array([0.5]), "b": np.array([1.0])}, {"a": 1.0, "b": float("nan")})
