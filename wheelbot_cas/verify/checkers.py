@@ -2398,7 +2398,8 @@ def check_runs(outcomes: list[RunOutcome], *, clearance: float | None = None, ne
 
     ``refuted`` by a run that stalls at an equilibrium away from the target (when
     ``need_reach``) or comes closer than ``clearance`` to an obstacle; ``inconclusive``
-    when a run neither reaches nor stalls (still moving at the horizon); otherwise
+    when a run neither reaches nor stalls (still moving at the horizon) or its clearance
+    is NaN; otherwise
     ``holds-numerically`` with the number of runs.
     """
     if not outcomes:
@@ -2414,8 +2415,11 @@ def check_runs(outcomes: list[RunOutcome], *, clearance: float | None = None, ne
                 )
             else:
                 open_.append({"run": o.label, "why": "still moving at the horizon", **o.details})
+        elif clearance is not None and o.min_clearance is not None and math.isnan(o.min_clearance):
+            # NaN < clearance is False: such a run counted as clear (found in review)
+            open_.append({"run": o.label, "why": "its minimum clearance is NaN", **o.details})
     ev = {"runs": len(outcomes), "failures": len(fails)}
-    clear = [o.min_clearance for o in outcomes if o.min_clearance is not None]
+    clear = [o.min_clearance for o in outcomes if o.min_clearance is not None and not math.isnan(o.min_clearance)]
     if clear:
         ev["min_clearance"] = num(min(clear))
     if fails:
