@@ -110,3 +110,18 @@ def test_nan_samples_within_the_bound_are_not_holds_numerically():
 def test_a_nan_bound_is_a_clear_error():
     with pytest.raises(ValueError, match="'b'"):
         checkers.check_bound_along({"a": np.array([0.5]), "b": np.array([1.0])}, {"a": 1.0, "b": float("nan")})
+
+
+# -- check_runs: a NaN clearance passed as clear of the obstacle -------------------------------------------------------
+@pytest.mark.parametrize("order", [1, -1])
+def test_a_run_with_a_nan_clearance_is_not_collision_free(order):
+    """Collision-freedom (``need_reach=False``, as thm2's hand-picked runs) over a run whose minimum clearance is NaN:
+    ``NaN < χ_b`` is False, so the run counted as clear and the claim held numerically (and the reported minimum
+    clearance depended on the runs' order: ``min`` with a NaN)."""
+    runs = [
+        checkers.RunOutcome("a", True, False, float("nan"), 0.0, {}),
+        checkers.RunOutcome("b", True, False, 0.5, 0.0, {}),
+    ][::order]
+    r = checkers.check_runs(runs, clearance=0.2, need_reach=False)
+    assert r.verdict == "inconclusive", r.evidence
+    assert r.evidence["min_clearance"] == 0.5 and r.evidence["open_runs"][0]["run"] == "a"
