@@ -957,6 +957,11 @@ def replay(folder: str | Path = "symbolic", progress=None) -> list[dict]:
                 f"claim {cid}: its run proves {len(proved)} inequalities (prover calls {proved}),"
                 f" certificates for calls {have}"
             )
+        if any(c.claim_chain is not None for c in calls) and f"{cid}-{CHAIN}" not in docs:
+            # the rebuilt run, not claims.json, says the claim is a proved chain (claims.json may be stale or edited)
+            raise ReplayError(
+                f"claim {cid}: its run rebuilt from the graph is proved from lemmas, but no {cid}-{CHAIN}"
+            )
         n_pin = len(pinning.get(cid, []))
         have_pin = sorted(d["index"] for d in docs.values() if d["claim"] == cid and d.get("format") == PIN_FORMAT)
         if have_pin != list(range(n_pin)):
