@@ -125,3 +125,17 @@ def test_a_run_with_a_nan_clearance_is_not_collision_free(order):
     r = checkers.check_runs(runs, clearance=0.2, need_reach=False)
     assert r.verdict == "inconclusive", r.evidence
     assert r.evidence["min_clearance"] == 0.5 and r.evidence["open_runs"][0]["run"] == "a"
+
+
+def test_replay_requires_the_chain_certificate_of_a_claim_its_rebuilt_run_proves_from_lemmas(tmp_path, monkeypatch):
+    """The claim's run rebuilt from the graph is a proved chain of lemmas (a claim-chain record), but neither
+    claims.json (here: no such claim) nor the index has ``toy-chain``: the chain's list of steps not replayed was
+    never checked or printed, and the replay passed (it required the chain certificate only of chains claims.json
+    records)."""
+    folder = _folder(tmp_path, {"claims": []})
+    chain = SimpleNamespace(
+        function=None, domain=None, chain=([], "rule"), claim_chain={"not_replayed": []}, proved=False
+    )
+    monkeypatch.setattr(certificates, "rebuild", lambda claim_ids, pinning=None: {"toy": [chain]})
+    with pytest.raises(certificates.ReplayError, match="toy-chain"):
+        certificates.replay(folder)
