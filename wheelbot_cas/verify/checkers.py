@@ -112,6 +112,14 @@ def num(x, digits: int = 6):
     return float(f"{x:.{digits}g}")
 
 
+def _finite_double(v) -> bool:
+    """Whether the number ``v`` has a finite double (an int beyond the double range has none: OverflowError)."""
+    try:
+        return bool(np.isfinite(float(v)))
+    except OverflowError:
+        return False
+
+
 def _exact_le(lo, hi) -> bool:
     """lo <= hi for two finite box ends, read exactly (an :class:`interpreter.ExactConstant` by its value)."""
     a, b = float(lo), float(hi)
@@ -159,8 +167,15 @@ class Domain:
                 raise ValueError(f"domain {self.name!r}: box entry {entry!r} must be (name, lo, hi)")
             n, lo, hi = entry
             for side, v in (("lo", lo), ("hi", hi)):
-                if not isinstance(v, int | float | np.integer | np.floating) or not np.isfinite(float(v)):
+                if not isinstance(v, int | float | np.integer | np.floating) or not _finite_double(v):
                     raise ValueError(f"domain {self.name!r}: variable {n!r}: {side} = {v!r} must be a finite number")
+                if not isinstance(v, interpreter.ExactConstant) and float(v) != v:
+                    # every arithmetic reads an end as its double (found in review: x − 2⁵³ ≤ 0 was proved on
+                    # [0, 2⁵³ + 1], read as [0, 2⁵³]); an exact number that is not a double is an ExactConstant
+                    raise ValueError(
+                        f"domain {self.name!r}: variable {n!r}: {side} = {v!r} is not a double (the nearest is "
+                        f"{float(v)!r}); give a double, or an ExactConstant for an exact number"
+                    )
             if not _exact_le(lo, hi):
                 raise ValueError(f"domain {self.name!r}: variable {n!r}: lo = {lo!r} must be <= hi = {hi!r}")
             if float(lo) == float(hi) and not _exact_le(hi, lo):
