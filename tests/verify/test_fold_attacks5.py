@@ -7,10 +7,11 @@ that records a proved inequality, a batch outcome with a planted failure), never
 import json
 from types import SimpleNamespace
 
+import casadi as ca
 import numpy as np
 import pytest
 
-from wheelbot_cas.verify import certificates, checkers, search
+from wheelbot_cas.verify import certificates, check_identity, check_inequality, checkers, search
 
 
 # -- replay: a proved inequality in claims.json whose run, rebuilt from the graph, proves nothing ----------------------
@@ -139,3 +140,40 @@ def test_replay_requires_the_chain_certificate_of_a_claim_its_rebuilt_run_proves
     monkeypatch.setattr(certificates, "rebuild", lambda claim_ids, pinning=None: {"toy": [chain]})
     with pytest.raises(certificates.ReplayError, match="toy-chain"):
         certificates.replay(folder)
+
+
+# -- box ends that are not doubles: read as their nearest double, so the verdict was about another box -----------------
+def _g_below_two_to_53():
+    x = ca.SX.sym("x")
+    return ca.Function("g", [x], [x - 2.0**53], ["x"], ["out"])
+
+
+def test_an_integer_box_end_that_is_no_double_is_a_clear_error():
+    """x − 2⁵³ ≤ 0 on x ∈ [0, 2⁵³ + 1] is false (x = 2⁵³ + 1, an integer of the box); the box end 2⁵³ + 1 is no double
+    and was read as 2⁵³, and the claim was *proved*. Ground truth: exact integer arithmetic."""
+    end = 2**53 + 1
+    assert end - 2**53 > 0 and float(end) == 2.0**53  # g(end) = 1 > 0, and the end's double is 2⁵³
+    with pytest.raises(ValueError, match="not a double"):
+        check_inequality(_g_below_two_to_53(), {"x": (0, end)})
+    with pytest.raises(ValueError, match="not a double"):
+        checkers.check_inequality(_g_below_two_to_53(), checkers.Domain("d", (("x", 0, end),), lambda v: v))
+
+
+def test_an_identity_on_a_box_with_a_long_double_end_is_a_clear_error():
+    """if_else(x > 1, 1, 0) ≡ 0 on [0, 1 + 2⁻⁶⁰]: false on (1, 1 + 2⁻⁶⁰]; a long double end 1 + 2⁻⁶⁰ (on x86-64 Linux:
+    64-bit mantissa) was read as 1.0, and the identity proved."""
+    end = np.longdouble(1) + np.longdouble(2.0**-60)
+    if end == 1:
+        pytest.skip("np.longdouble is a double on this platform")
+    x = ca.SX.sym("x")
+    lhs = ca.Function("l", [x], [ca.if_else(x > 1, 1, 0)], ["x"], ["out"])
+    rhs = ca.Function("r", [x], [ca.SX(0)], ["x"], ["out"])
+    with pytest.raises(ValueError, match="not a double"):
+        check_identity(lhs, rhs, {"x": (0.0, end)})
+
+
+def test_an_integer_box_end_beyond_the_doubles_is_a_clear_error():
+    with pytest.raises(ValueError, match="double range"):
+        check_inequality(_g_below_two_to_53(), {"x": (0, 10**400)})
+    with pytest.raises(ValueError, match="finite number"):
+        checkers.Domain("d", (("x", 0, 10**400),), lambda v: v)
