@@ -131,7 +131,7 @@ def record_chain(G: ca.Function, domain, lemmas: list[int], link: str) -> None:
     log = intervals.PROOF_LOG.get()
     if log is None:
         return
-    if any(not 0 <= k < len(log) or log[k].get("leaves") is None for k in lemmas):
+    if not lemmas or any(not 0 <= k < len(log) or log[k].get("leaves") is None for k in lemmas):
         raise ValueError(f"record_chain: lemmas {lemmas} must be earlier proved calls (0 … {len(log) - 1})")
     log.append({"function": G, "domain": domain, "prec": None, "leaves": None, "chain": (list(lemmas), link)})
 
@@ -711,6 +711,9 @@ def _replay(cert: dict, G: ca.Function, domain, resolve) -> dict:
     if cert.get("domain") != _domain_text(domain):
         _fail(cert, "domain differs from the claim's domain rebuilt from the graph")
     if "lemmas" in cert:
+        if not cert["lemmas"]:
+            # found in review: "lemmas": [] added to any certificate replayed with no box and no lemma
+            _fail(cert, "a chain of no lemmas proves nothing (no box and no lemma stands for g <= 0)")
         for lemma in cert["lemmas"]:
             if resolve is None or resolve(lemma) is None:
                 _fail(cert, f"lemma {lemma!r} cannot be resolved")
