@@ -11,6 +11,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
+from wheelbot_cas.tape import intervals
 from wheelbot_cas.verify import certificates, check_identity, check_inequality, checkers, search
 
 
@@ -177,3 +178,20 @@ def test_an_integer_box_end_beyond_the_doubles_is_a_clear_error():
         check_inequality(_g_below_two_to_53(), {"x": (0, 10**400)})
     with pytest.raises(ValueError, match="finite number"):
         checkers.Domain("d", (("x", 0, 10**400),), lambda v: v)
+
+
+# -- a prover certificate turned into a chain of no lemmas -----------------------------------------------------------
+def test_a_certificate_with_an_empty_lemma_list_does_not_replay():
+    """A true g ≤ 0's certificate with its boxes replaced by ``"lemmas": []``: the replay took the lemma path, resolved
+    the (no) lemmas and accepted a certificate with no box and no lemma — any tape's certificate could be emptied so.
+    Ground truth: nothing in the document stands for g ≤ 0."""
+    x = ca.SX.sym("x")
+    dom = checkers.Domain("toy", (("x", 0.0, 1.0),), lambda v: v, "toy")
+    g = ca.Function("g", [x], [x - 2], ["x"], ["g"])
+    with certificates.collect() as log:
+        assert intervals.prove_inequality(g, dom)["proved"]
+    cert = json.loads(json.dumps(certificates.certificate("toy", 0, log[0])))
+    certificates.replay_certificate(cert, log[0]["function"], dom)  # the untampered certificate replays
+    cert["boxes"], cert["lemmas"] = [], []
+    with pytest.raises(certificates.ReplayError, match="no lemmas"):
+        certificates.replay_certificate(cert, log[0]["function"], dom)
