@@ -263,7 +263,11 @@ def parse_dyadic(s: str) -> Fraction:
     if not body.startswith("0x") or "p" not in body:
         raise ValueError(f"not an exact dyadic text: {s!r}")
     man, exp = body[2:].split("p")
-    q = Fraction(int(man, 16)) * Fraction(2) ** int(exp)
+    m, e = int(man, 16), int(exp)
+    if abs(e) > arb_intervals.MAX_FRACTION_BITS or m.bit_length() > arb_intervals.MAX_FRACTION_BITS:
+        # a certificate's numbers are doubles and bisection midpoints of them; 2^(3·10⁹) would hang the replay
+        raise ValueError(f"dyadic text {s[:40]!r}: its exponent or mantissa is beyond any certificate's numbers")
+    q = Fraction(m) * Fraction(2) ** e
     return -q if neg else q
 
 
