@@ -5,6 +5,7 @@ that records a proved inequality, a batch outcome with a planted failure), never
 """
 
 import json
+from fractions import Fraction
 from types import SimpleNamespace
 
 import casadi as ca
@@ -195,3 +196,12 @@ def test_a_certificate_with_an_empty_lemma_list_does_not_replay():
     cert["boxes"], cert["lemmas"] = [], []
     with pytest.raises(certificates.ReplayError, match="no lemmas"):
         certificates.replay_certificate(cert, log[0]["function"], dom)
+
+
+def test_a_dyadic_text_with_a_huge_exponent_is_malformed():
+    """``0x1p-3000000000`` in a hand-made certificate made the replay build 2^(3·10⁹) (it hung); a certificate's
+    numbers are doubles and bisection midpoints of them, far inside 2^±65536. (Exponent 10⁶ here: the old code
+    parsed it, slowly.)"""
+    assert certificates.parse_dyadic("-0x1p-1074") == -Fraction(1, 2**1074)  # the least double still parses
+    with pytest.raises(ValueError, match="beyond"):
+        certificates.parse_dyadic("0x1p-1000000")
