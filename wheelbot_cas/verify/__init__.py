@@ -66,14 +66,10 @@ def _domain(fs: list[ca.Function], box: dict) -> checkers.Domain:
         for e in ends:
             # float(e) would move an end that is not a double (2**53 + 1, a long double): the verdict would be about
             # another box (found in review: x − 2⁵³ ≤ 0 was proved on [0, 2⁵³ + 1])
-            try:
-                moved = not isinstance(e, ExactConstant) and float(e) != e
-            except OverflowError:
-                raise ValueError(f"box[{n!r}] = {r!r}: {e!r} is beyond the double range") from None
-            if moved:
+            if not isinstance(e, float) and checkers.box_end_double(e) is None:  # a float (np.float64) is a double
                 raise ValueError(
-                    f"box[{n!r}] = {r!r}: {e!r} is not a double (the nearest is {float(e)!r}); give a double, or an"
-                    " ExactConstant for an exact number"
+                    f"box[{n!r}] = {r!r}: {e!r} is not a double (beyond the double range, or between two doubles);"
+                    " give a double, or an ExactConstant for an exact number"
                 )
         lo, hi = (e if isinstance(e, ExactConstant) else float(e) for e in ends)
         if not lo <= hi:

@@ -112,6 +112,24 @@ def num(x, digits: int = 6):
     return float(f"{x:.{digits}g}")
 
 
+def box_end_double(v) -> float | None:
+    """The double of the number ``v`` when ``v`` is exactly that double, else None.
+
+    Compared exactly: a Python int with a float (Python compares them exactly), a numpy integer as a Python int (numpy
+    would compare it as a rounded float64: ``np.int64(2**53 + 1) == 2.0**53``), a numpy float in long double (which
+    holds float16/32/64 exactly). An int beyond the double range has no double (None).
+    """
+    try:
+        f = float(v)
+    except OverflowError:
+        return None
+    if isinstance(v, np.integer):
+        v = int(v)
+    if isinstance(v, np.floating):
+        return f if np.longdouble(f) == np.longdouble(v) else None
+    return f if f == v else None
+
+
 def _finite_double(v) -> bool:
     """Whether the number ``v`` has a finite double (an int beyond the double range has none: OverflowError)."""
     try:
@@ -169,7 +187,7 @@ class Domain:
             for side, v in (("lo", lo), ("hi", hi)):
                 if not isinstance(v, int | float | np.integer | np.floating) or not _finite_double(v):
                     raise ValueError(f"domain {self.name!r}: variable {n!r}: {side} = {v!r} must be a finite number")
-                if not isinstance(v, interpreter.ExactConstant) and float(v) != v:
+                if not isinstance(v, interpreter.ExactConstant) and box_end_double(v) is None:
                     # every arithmetic reads an end as its double (found in review: x − 2⁵³ ≤ 0 was proved on
                     # [0, 2⁵³ + 1], read as [0, 2⁵³]); an exact number that is not a double is an ExactConstant
                     raise ValueError(
