@@ -205,3 +205,15 @@ def test_a_dyadic_text_with_a_huge_exponent_is_malformed():
     assert certificates.parse_dyadic("-0x1p-1074") == -Fraction(1, 2**1074)  # the least double still parses
     with pytest.raises(ValueError, match="beyond"):
         certificates.parse_dyadic("0x1p-1000000")
+
+
+def test_a_numpy_integer_box_end_that_is_no_double_is_a_clear_error():
+    """numpy compares ``np.int64(2**53 + 1)`` with a float as a rounded float64 (equal to 2.0**53), so a check
+    ``float(v) != v`` let it through and x − 2⁵³ ≤ 0 was proved on [0, 2⁵³ + 1] again."""
+    end = np.int64(2**53 + 1)
+    assert int(end) - 2**53 == 1 and float(end) == end  # the ground truth, and numpy's rounded comparison
+    with pytest.raises(ValueError, match="not a double"):
+        check_inequality(_g_below_two_to_53(), {"x": (0, end)})
+    with pytest.raises(ValueError, match="not a double"):
+        checkers.Domain("d", (("x", 0, end),), lambda v: v)
+    assert checkers.box_end_double(np.int64(2**53)) == 2.0**53 and checkers.box_end_double(np.float32(0.1)) is not None
