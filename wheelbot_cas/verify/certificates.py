@@ -131,7 +131,7 @@ def record_chain(G: ca.Function, domain, lemmas: list[int], link: str) -> None:
     log = intervals.PROOF_LOG.get()
     if log is None:
         return
-    if any(not 0 <= k < len(log) or log[k].get("leaves") is None for k in lemmas):
+    if not lemmas or any(not 0 <= k < len(log) or log[k].get("leaves") is None for k in lemmas):
         raise ValueError(f"record_chain: lemmas {lemmas} must be earlier proved calls (0 … {len(log) - 1})")
     log.append({"function": G, "domain": domain, "prec": None, "leaves": None, "chain": (list(lemmas), link)})
 
@@ -263,7 +263,11 @@ def parse_dyadic(s: str) -> Fraction:
     if not body.startswith("0x") or "p" not in body:
         raise ValueError(f"not an exact dyadic text: {s!r}")
     man, exp = body[2:].split("p")
-    q = Fraction(int(man, 16)) * Fraction(2) ** int(exp)
+    m, e = int(man, 16), int(exp)
+    if abs(e) > arb_intervals.MAX_FRACTION_BITS or m.bit_length() > arb_intervals.MAX_FRACTION_BITS:
+        # a certificate's numbers are doubles and bisection midpoints of them; 2^(3·10⁹) would hang the replay
+        raise ValueError(f"dyadic text {s[:40]!r}: its exponent or mantissa is beyond any certificate's numbers")
+    q = Fraction(m) * Fraction(2) ** e
     return -q if neg else q
 
 
@@ -711,6 +715,9 @@ def _replay(cert: dict, G: ca.Function, domain, resolve) -> dict:
     if cert.get("domain") != _domain_text(domain):
         _fail(cert, "domain differs from the claim's domain rebuilt from the graph")
     if "lemmas" in cert:
+        if not cert["lemmas"]:
+            # found in review: "lemmas": [] added to any certificate replayed with no box and no lemma
+            _fail(cert, "a chain of no lemmas proves nothing (no box and no lemma stands for g <= 0)")
         for lemma in cert["lemmas"]:
             if resolve is None or resolve(lemma) is None:
                 _fail(cert, f"lemma {lemma!r} cannot be resolved")
@@ -924,9 +931,11 @@ def replay(folder: str | Path = "symbolic", progress=None) -> list[dict]:
     _check_ids(ids, docs)
     claims_file = folder / "claims.json"
     needed: set = set()
+    recorded: dict = {}
     if claims_file.exists():
         claims_doc = _read_json(claims_file)
-        needed = set(_proved_counts(claims_doc))  # claims whose evidence records a proved inequality
+        recorded = _proved_counts(claims_doc)
+        needed = set(recorded)  # claims whose evidence records a proved inequality
         for cid in _chain_claims(claims_doc):
             if f"{cid}-{CHAIN}" not in docs:
                 raise ReplayError(f"claim {cid}: proved from lemmas in claims.json, but no certificate {cid}-{CHAIN}")
@@ -939,6 +948,14 @@ def replay(folder: str | Path = "symbolic", progress=None) -> list[dict]:
         # … by index: the ids are distinct and name their index (_check_ids), so equal index sets mean each
         # proved call / pinned identity has exactly one certificate (a copy under another name cannot stand in)
         proved = sorted(k for k, c in enumerate(calls) if c.proved)
+        if recorded.get(cid) and not proved:
+            # claims.json may count one lemma twice (so no count is compared), but a proved inequality it records
+            # must be one the rebuilt run proves: else no certificate can stand for it (found in review: a stale or
+            # edited claims.json whose certificates were removed replayed with exit 0)
+            raise ReplayError(
+                f"claim {cid}: claims.json records {recorded[cid]} proved inequalities, but its run rebuilt from the"
+                " graph proves none (no certificate stands for them)"
+            )
         have = sorted(
             d["index"] for d in docs.values() if d["claim"] == cid and "lemmas" not in d and d.get("format") == FORMAT
         )
@@ -946,6 +963,11 @@ def replay(folder: str | Path = "symbolic", progress=None) -> list[dict]:
             raise ReplayError(
                 f"claim {cid}: its run proves {len(proved)} inequalities (prover calls {proved}),"
                 f" certificates for calls {have}"
+            )
+        if any(c.claim_chain is not None for c in calls) and f"{cid}-{CHAIN}" not in docs:
+            # the rebuilt run, not claims.json, says the claim is a proved chain (claims.json may be stale or edited)
+            raise ReplayError(
+                f"claim {cid}: its run rebuilt from the graph is proved from lemmas, but no {cid}-{CHAIN}"
             )
         n_pin = len(pinning.get(cid, []))
         have_pin = sorted(d["index"] for d in docs.values() if d["claim"] == cid and d.get("format") == PIN_FORMAT)

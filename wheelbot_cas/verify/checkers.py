@@ -112,6 +112,32 @@ def num(x, digits: int = 6):
     return float(f"{x:.{digits}g}")
 
 
+def box_end_double(v) -> float | None:
+    """The double of the number ``v`` when ``v`` is exactly that double, else None.
+
+    Compared exactly: a Python int with a float (Python compares them exactly), a numpy integer as a Python int (numpy
+    would compare it as a rounded float64: ``np.int64(2**53 + 1) == 2.0**53``), a numpy float in long double (which
+    holds float16/32/64 exactly). An int beyond the double range has no double (None).
+    """
+    try:
+        f = float(v)
+    except OverflowError:
+        return None
+    if isinstance(v, np.integer):
+        v = int(v)
+    if isinstance(v, np.floating):
+        return f if np.longdouble(f) == np.longdouble(v) else None
+    return f if f == v else None
+
+
+def _finite_double(v) -> bool:
+    """Whether the number ``v`` has a finite double (an int beyond the double range has none: OverflowError)."""
+    try:
+        return bool(np.isfinite(float(v)))
+    except OverflowError:
+        return False
+
+
 def _exact_le(lo, hi) -> bool:
     """lo <= hi for two finite box ends, read exactly (an :class:`interpreter.ExactConstant` by its value)."""
     a, b = float(lo), float(hi)
@@ -159,8 +185,15 @@ class Domain:
                 raise ValueError(f"domain {self.name!r}: box entry {entry!r} must be (name, lo, hi)")
             n, lo, hi = entry
             for side, v in (("lo", lo), ("hi", hi)):
-                if not isinstance(v, int | float | np.integer | np.floating) or not np.isfinite(float(v)):
+                if not isinstance(v, int | float | np.integer | np.floating) or not _finite_double(v):
                     raise ValueError(f"domain {self.name!r}: variable {n!r}: {side} = {v!r} must be a finite number")
+                if not isinstance(v, interpreter.ExactConstant) and box_end_double(v) is None:
+                    # every arithmetic reads an end as its double (found in review: x − 2⁵³ ≤ 0 was proved on
+                    # [0, 2⁵³ + 1], read as [0, 2⁵³]); an exact number that is not a double is an ExactConstant
+                    raise ValueError(
+                        f"domain {self.name!r}: variable {n!r}: {side} = {v!r} is not a double (the nearest is "
+                        f"{float(v)!r}); give a double, or an ExactConstant for an exact number"
+                    )
             if not _exact_le(lo, hi):
                 raise ValueError(f"domain {self.name!r}: variable {n!r}: lo = {lo!r} must be <= hi = {hi!r}")
             if float(lo) == float(hi) and not _exact_le(hi, lo):
@@ -2679,7 +2712,8 @@ def check_runs(outcomes: list[RunOutcome], *, clearance: float | None = None, ne
 
     ``refuted`` by a run that stalls at an equilibrium away from the target (when
     ``need_reach``) or comes closer than ``clearance`` to an obstacle; ``inconclusive``
-    when a run neither reaches nor stalls (still moving at the horizon); otherwise
+    when a run neither reaches nor stalls (still moving at the horizon) or its clearance
+    is NaN; otherwise
     ``holds-numerically`` with the number of runs.
     """
     if not outcomes:
@@ -2695,8 +2729,11 @@ def check_runs(outcomes: list[RunOutcome], *, clearance: float | None = None, ne
                 )
             else:
                 open_.append({"run": o.label, "why": "still moving at the horizon", **o.details})
+        elif clearance is not None and o.min_clearance is not None and math.isnan(o.min_clearance):
+            # NaN < clearance is False: such a run counted as clear (found in review)
+            open_.append({"run": o.label, "why": "its minimum clearance is NaN", **o.details})
     ev = {"runs": len(outcomes), "failures": len(fails)}
-    clear = [o.min_clearance for o in outcomes if o.min_clearance is not None]
+    clear = [o.min_clearance for o in outcomes if o.min_clearance is not None and not math.isnan(o.min_clearance)]
     if clear:
         ev["min_clearance"] = num(min(clear))
     if fails:
@@ -2713,35 +2750,48 @@ def check_bound_along(samples: dict[str, np.ndarray], bound: dict[str, float]) -
     """max |sample| ≤ bound for every named run (e.g. |ω(t)| along closed-loop trajectories).
 
     ``refuted`` names the run and the sample index of the largest excess; otherwise
-    ``holds-numerically`` with the smallest margin over all runs. Raises ``ValueError`` when
-    there are no runs, a run has no samples or no bound.
+    ``holds-numerically`` with the smallest margin over all runs, or ``inconclusive`` when some
+    sample is NaN (the bound is not shown there; ``non_finite_samples`` counts them per run). An
+    infinite sample exceeds every finite bound. Raises ``ValueError`` when there are no runs, a run
+    has no samples, or no bound, or a NaN bound.
     """
     if not samples:
         raise ValueError("check_bound_along: no runs")
     for name, vals in samples.items():
         if name not in bound:
             raise ValueError(f"check_bound_along: run {name!r} has no bound")
+        if np.isnan(float(bound[name])):
+            raise ValueError(f"check_bound_along: run {name!r} has the bound NaN")
         if np.size(vals) == 0:
             raise ValueError(f"check_bound_along: run {name!r} has no samples")
-    worst, excess = None, -np.inf
+    worst, excess, nan_samples = None, -np.inf, {}
     for name, vals in samples.items():
-        over = np.abs(np.asarray(vals, float)) - bound[name]
+        a = np.abs(np.asarray(vals, float)).ravel()
+        nan = np.isnan(a)
+        if nan.any():
+            # np.argmax returns a NaN's index and NaN > excess is False: the run's real excess was skipped (found in
+            # review: samples [NaN, 100] under the bound 1 held numerically)
+            nan_samples[name] = int(nan.sum())
+            if nan.all():
+                continue
+        over = np.where(nan, -np.inf, a - bound[name])
         k = int(np.argmax(over))
-        if over[k] > excess:
-            excess, worst = float(over[k]), (name, k, float(np.abs(vals[k])), bound[name])
-    name, k, value, b = worst
-    ev = {
-        "runs": len(samples),
-        "trajectory_samples": int(sum(np.size(v) for v in samples.values())),
-        "bound": num(b),
-        "max_abs": num(value),
-        "worst_run": name,
-        "worst_sample": k,
-        "margin": num(-excess),
-    }
-    if excess > 0:
+        if worst is None or over[k] > excess:
+            excess, worst = float(over[k]), (name, k, float(a[k]), bound[name])
+    ev = {"runs": len(samples), "trajectory_samples": int(sum(np.size(v) for v in samples.values()))}
+    if worst is not None:
+        name, k, value, b = worst
+        ev.update(
+            {"bound": num(b), "max_abs": num(value), "worst_run": name, "worst_sample": k, "margin": num(-excess)}
+        )
+    if nan_samples:
+        ev["non_finite_samples"] = nan_samples
+    if worst is not None and excess > 0:
         ev["counterexample"] = {"run": name, "sample": k, "value": num(value), "bound": num(b)}
         return Result("refuted", ev)
+    if nan_samples:
+        ev["why_inconclusive"] = "some samples are NaN: the bound is not shown there"
+        return Result("inconclusive", ev)
     return Result("holds-numerically", ev)
 
 
