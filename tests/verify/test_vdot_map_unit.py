@@ -109,3 +109,28 @@ def test_each_fraction_is_rounded_towards_its_safe_side(monkeypatch):
         else:
             assert exact * (1 - Fraction(1, 10**5)) <= shown < exact
     assert m["counts"]["positive"] % 3 and m["counts"]["undecided"] % 3  # both directions are exercised
+
+
+def test_cells_are_shown_inward_when_proved_and_outward_when_undecided():
+    """A proved or positive cell is never shown larger than what was proved, an undecided one never smaller: an end
+    that is no double (1 + 2⁻⁶⁰, as a bisection of non-dyadic-aligned ends can give) is rounded toward the inside,
+    resp. the outside, of the cell."""
+    from mpmath import libmp
+
+    end = libmp.mpf_add(_raw(1.0), libmp.from_man_exp(1, -60), 80)  # 1 + 2⁻⁶⁰ exactly: not a double
+    cell = [(_raw(0), _raw(1)), (_raw(0), _raw(1)), (_raw(0), end)]
+    out_hi = vdot_map._floats(cell)[5]
+    in_hi = vdot_map._floats(cell, inward=True)[5]
+    assert in_hi == 1.0 and out_hi == math.nextafter(1.0, math.inf)
+    assert vdot_map._floats(cell, inward=True)[:5] == vdot_map._floats(cell)[:5] == [0.0, 1.0, 0.0, 1.0, 0.0]
+    # a range that holds no double (strictly between two neighbours) cannot be shown inward
+    lo = libmp.mpf_add(_raw(1.0), libmp.from_man_exp(1, -60), 80)
+    hi = libmp.mpf_add(_raw(1.0), libmp.from_man_exp(1, -59), 80)
+    assert vdot_map._floats([(lo, hi), (_raw(0), _raw(1)), (_raw(0), _raw(1))], inward=True) is None
+
+
+def test_the_domain_says_it_stops_at_the_doubles_of_pi():
+    for n in vdot_map.ORDERS:
+        dom = vdot_map._domain(n)
+        box = {b[0]: (b[1], b[2]) for b in dom.box}
+        assert box["e_psi"] == (-math.pi, math.pi) and "e_ψs ∈ [−fl(π), fl(π)]" in dom.description

@@ -1021,6 +1021,15 @@ def to_floats(v):
 _floats = to_floats
 
 
+def to_floats_inward(v):
+    """A raw enclosure (lo, hi) as doubles rounded inward: the largest range of doubles inside it (None when
+    it holds no double, or for None)."""
+    if v is None:
+        return None
+    lo, hi = _to_float(v[0], _CEIL), _to_float(v[1], _FLOOR)
+    return (lo, hi) if lo <= hi else None
+
+
 def _box_floats(box):
     return [(_to_float(a, _FLOOR), _to_float(b, _CEIL)) for a, b in box]
 

@@ -4,7 +4,7 @@ The paper's final step after (30), V̇ = −tanh[K₁ d_s p(e_ψs)] d_s u_max co
 |e_ψs| > π/2 (claim ``eq_vdot_final``). This map shows where it does hold, certified: V̇ is the
 closed-loop derivative of the BLF (21) along the law (22) taken from the graph
 (:func:`claims.vdot_law`, as the claims build it), Table 1 with one obstacle at (4, 4), target at the
-origin, n = 1 and 2. The box x, y ∈ :data:`EXTENT`, e_ψs ∈ [−π, π] (heading ψ = ψ_s − e_ψs, ψ_s from
+origin, n = 1 and 2. The box x, y ∈ :data:`EXTENT`, e_ψs ∈ [−fl(π), fl(π)] (heading ψ = ψ_s − e_ψs, ψ_s from
 the graph) is bisected by the interval prover (:func:`intervals.prove_inequality`, breadth first, a
 fixed box budget); each final box is
 
@@ -53,18 +53,23 @@ def _domain(n: int) -> checkers.Domain:
 
     box = (("x", *EXTENT), ("y", *EXTENT), ("e_psi", -math.pi, math.pi))
     text = (
-        f"robot anywhere in x, y ∈ [{EXTENT[0]:g}, {EXTENT[1]:g}] m with heading error e_ψs ∈ [−π, π] "
+        f"robot anywhere in x, y ∈ [{EXTENT[0]:g}, {EXTENT[1]:g}] m with heading error e_ψs ∈ [−fl(π), fl(π)] "
         f"(ψ = ψ_s − e_ψs); Table 1, n = {n}, obstacle at (4, 4), target at the origin. Excluded: nothing; "
-        "boxes around the singular points stay undecided."
+        "boxes around the singular points stay undecided; not mapped: the 1.2e-16 between fl(π) and π at each end "
+        "(the volume fractions are exact dyadic fractions of the double box)."
     )
     return checkers.Domain(f"plane-n{n}", common.with_exact_pi(box), inputs, text)
 
 
-def _floats(cell) -> list[float]:
+def _floats(cell, inward: bool = False) -> list[float] | None:
+    """The cell's x, y, e_ψs ranges as doubles: outward (an undecided cell is never shown smaller), or ``inward``
+    (a proved or positive cell is never shown larger than shown; None when a range holds no double)."""
     out = []
     for a, b in cell[:3]:
-        lo, hi = intervals.to_floats((a, b))
-        out += [lo, hi]
+        r = intervals.to_floats_inward((a, b)) if inward else intervals.to_floats((a, b))
+        if r is None:
+            return None
+        out += list(r)
     return out
 
 
@@ -97,7 +102,10 @@ def vdot_map(n: int, max_boxes: int = MAX_BOXES) -> dict:
                 status_ = "positive" if intervals.certify_positive(G, _centre(cell, dom), precs=(200,)) else "undecided"
             else:
                 status_ = status
-            cells.append([*_floats(cell), status_])
+            shown = _floats(cell, inward=status_ != "undecided")
+            if shown is None:  # a proved/positive cell too thin to hold a double range: shown (and counted) undecided
+                status_, shown = "undecided", _floats(cell)
+            cells.append([*shown, status_])
             vol[status_] += _volume(cell, root)
     cells.sort(key=lambda c: (c[4], c[2], c[0], c[5], c[3], c[1]))
     return {
