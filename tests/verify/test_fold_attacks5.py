@@ -217,3 +217,24 @@ def test_a_numpy_integer_box_end_that_is_no_double_is_a_clear_error():
     with pytest.raises(ValueError, match="not a double"):
         checkers.Domain("d", (("x", 0, end),), lambda v: v)
     assert checkers.box_end_double(np.int64(2**53)) == 2.0**53 and checkers.box_end_double(np.float32(0.1)) is not None
+
+
+def test_a_hidden_zero_end_is_not_ordered_by_its_double():
+    """hunt5's open item, fixed by the lead: an ExactConstant's double comes from a 30-digit evaluation, so
+    atan ½ + atan ⅓ − π/4 (exactly 0) is 2.2e-165 as a double; the box [1e-170, c] is empty (c = 0 < 1e-170) but was
+    accepted because the doubles were ordered. Now an exact end is ordered by arb enclosures, then sympy, else a
+    clear error — never by its double."""
+    import sympy
+
+    from wheelbot_cas.tape import interpreter
+
+    c = interpreter.ExactConstant(
+        "hidden0", sympy.atan(sympy.Rational(1, 2)) + sympy.atan(sympy.Rational(1, 3)) - sympy.pi / 4
+    )
+    assert float(c) > 1e-170  # the trap: its double says c > 1e-170
+    x = ca.SX.sym("x")
+    g = ca.Function("g", [x], [x - 1], ["x"], ["g"])
+    with pytest.raises(ValueError, match="cannot order the box ends"):
+        check_inequality(g, {"x": (1e-170, c)})
+    # ends the enclosures separate are still ordered: [−1, c] and [c, 1] are boxes
+    assert checkers._exact_le(-1.0, c) and checkers._exact_le(c, 1.0) and not checkers._exact_le(c, -1.0)

@@ -141,16 +141,21 @@ def _finite_double(v) -> bool:
 def _exact_le(lo, hi) -> bool:
     """lo <= hi for two finite box ends, read exactly (an :class:`interpreter.ExactConstant` by its value)."""
     a, b = float(lo), float(hi)
-    if a != b:  # rounding to the nearest double is monotone: distinct doubles order the exact values
+    exact_end = any(isinstance(x, interpreter.ExactConstant) for x in (lo, hi))
+    if a != b and not exact_end:  # two doubles: their order
         return a < b
-    exact = [x.exact if isinstance(x, interpreter.ExactConstant) else sympy.Rational(float(x)) for x in (lo, hi)]
-    if sympy.simplify(exact[1] - exact[0]) == 0:
-        return True
-    el, eh = _exact_fraction_bounds(lo), _exact_fraction_bounds(hi)  # rigorous (arb balls)
-    if el is not None and eh is not None and el[1] <= eh[0]:
+    # an ExactConstant's double comes from a 30-digit evaluation, not a correctly rounded one (a hidden zero such as
+    # atan ½ + atan ⅓ − π/4 evaluates to 1e-165): its order is decided by arb enclosures first, then exactly
+    el, eh = _exact_fraction_bounds(lo), _exact_fraction_bounds(hi)
+    if el is not None and eh is not None and el[1] < eh[0]:
         return True
     if el is not None and eh is not None and eh[1] < el[0]:
         return False
+    exact = [x.exact if isinstance(x, interpreter.ExactConstant) else sympy.Rational(float(x)) for x in (lo, hi)]
+    if sympy.simplify(exact[1] - exact[0]) == 0:
+        return True
+    if el is not None and eh is not None and el[1] <= eh[0]:  # touching enclosures: lo ≤ hi still certain
+        return True
     raise ValueError(f"cannot order the box ends {lo!r} and {hi!r} exactly")
 
 
