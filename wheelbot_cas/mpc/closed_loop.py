@@ -26,6 +26,7 @@ from wheelbot_cas.sim.result import SimulationError, SimulationResult, Trajector
 #: ``solve_time_*`` are wall-clock seconds per control update (machine dependent).
 MPC_METRIC_KEYS = (
     "solver",
+    "qp_interface",
     "terminal",
     "updates",
     "failed_updates",
@@ -151,14 +152,18 @@ def simulate_mpc(
     met = metrics(scenario, traj)
     if not scenario.plant.ideal:
         met.update(plant_metrics(scenario, traj))
-    met.update(mpc_metrics(s, log))
+    met.update(mpc_metrics(s, log, None if ctrl.nlp.rti is None else ctrl.nlp.rti.qp_interface))
     return MPCSimulationResult(scenario, traj, met, log)
 
 
-def mpc_metrics(s: MPCSettings, log: UpdateLog) -> dict:
-    """The :data:`MPC_METRIC_KEYS` of a run: solver, terminal, update counts, status counts, times.
+def mpc_metrics(s: MPCSettings, log: UpdateLog, qp_interface: str | None = None) -> dict:
+    """The :data:`MPC_METRIC_KEYS` of a run: solver, the RTI's QP interface, terminal, update counts, status
+    counts, times.
 
-    The iteration counts are over the solves that returned (a solver that raised has no count).
+    ``qp_interface`` is the interface the RTI ran (``[mpc] qp_interface`` resolved: ``"direct"`` or
+    ``"casadi"``; ``"auto"`` is ``"casadi"`` without a C compiler, and its results differ in round-off from
+    the direct call's), None for the NLP solvers. The iteration counts are over the solves that returned (a
+    solver that raised has no count).
     """
     counts: dict[str, int] = {}
     for st in log.status:
@@ -167,6 +172,7 @@ def mpc_metrics(s: MPCSettings, log: UpdateLog) -> dict:
     its = log.iterations[log.iterations >= 0]
     return {
         "solver": s.solver,
+        "qp_interface": qp_interface,
         "terminal": s.terminal,
         "updates": int(log.t.size),
         "failed_updates": int(np.count_nonzero(~log.success)),

@@ -141,6 +141,12 @@ CASES = (
 #: How the MPC controllers of the suite describe their terminal cost (one per ``[mpc] terminal``).
 TERMINAL_LABELS = {"quadratic": "quadratic terminal cost", "blf": "BLF (21) terminal cost"}
 
+#: ``[mpc]`` keys the suite sets for the RTI controllers beyond the defaults. ``qp_interface = "direct"``: the
+#: default ``"auto"`` runs the conic where no C compiler builds the direct call, and the conic's round-off moved 10
+#: of the 16 RTI rows (session 10) — the committed compare would then change with the machine. Named, a machine (or
+#: a Dask worker of the random suite) without a compiler is refused before any run (:func:`require_direct_hpipm`).
+PINNED_RTI = {"qp_interface": "direct"}
+
 #: The laws of the suite, then the MPC with every solver of the registry and every terminal cost.
 CONTROLLERS = (
     Controller("avoidance", "avoidance", "the paper's law (22)-(24) on the BLF (21)"),
@@ -151,7 +157,7 @@ CONTROLLERS = (
             f"mpc-{r.name}-{terminal}",
             "mpc",
             f"NMPC, {r.label}, {TERMINAL_LABELS[terminal]}",
-            {"solver": r.name, "terminal": terminal},
+            {"solver": r.name, "terminal": terminal, **(PINNED_RTI if r.kind == "rti" else {})},
         )
         for r in SOLVER_RECORDS.values()
         for terminal in TERMINALS
@@ -344,7 +350,13 @@ def validate_compare(obj: dict) -> None:
     for c in obj["cases"]:
         _check_entry(c, ("name", "description", "start", "target", "obstacles"), f"cases[{c.get('name')}]")
     for k in obj["controllers"]:
-        _check_entry(k, ("name", "law", "description", "mpc"), f"controllers[{k.get('name')}]")
+        _check_entry(k, ("name", "law", "description", "mpc", "qp_interface"), f"controllers[{k.get('name')}]")
+        rti = k["law"] == "mpc" and isinstance(k["mpc"], dict) and k["mpc"].get("solver") == "rti"
+        if k["qp_interface"] not in (("direct", "casadi") if rti else (None,)):
+            _fail(
+                f"controllers[{k.get('name')}].qp_interface",
+                "must be the interface the RTI ran (direct or casadi), null for a law or an NLP solver",
+            )
     pairs = [(r.get("case"), r.get("controller")) for r in obj["results"]]
     if sorted(pairs) != sorted((c, k) for c in names_c for k in names_k):
         _fail("compare.json results", "must hold exactly one entry per case x controller")
@@ -564,6 +576,42 @@ def run_suite(cases=CASES, controllers=CONTROLLERS, t_final: float | None = None
     return results
 
 
+def ran_qp_interface(ctrl: Controller, runs: list[SimulationResult]) -> str | None:
+    """The QP interface ``ctrl``'s runs used (the RTI's ``[mpc] qp_interface`` resolved: ``"direct"`` or
+    ``"casadi"``; the run metric of :func:`wheelbot_cas.mpc.closed_loop.mpc_metrics`), None for a law or an
+    NLP solver. Raises ValueError when the runs disagree (one table, one interface)."""
+    used = {r.metrics.get("qp_interface") for r in runs} if ctrl.law == "mpc" else {None}
+    if len(used) != 1:
+        raise ValueError(f"compare: the runs of {ctrl.name} used different QP interfaces {sorted(map(str, used))}")
+    return used.pop()
+
+
+def require_direct_hpipm(controllers) -> None:
+    """Refuse, before any run, a suite that names ``qp_interface = "direct"`` (:data:`PINNED_RTI`) on a machine
+    where the direct HPIPM call does not build (no C compiler, or the casadi wheel lacks HPIPM's headers).
+
+    Raises :class:`~wheelbot_cas.config.scenario.ScenarioError` on key ``mpc.qp_interface`` (the CLI exits 2,
+    nothing written), naming the controllers and what is missing.
+    """
+    names = [k.name for k in controllers if k.law == "mpc" and k.mpc.get("qp_interface") == "direct"]
+    if not names:
+        return
+    from wheelbot_cas.build import compiler as cbuild
+    from wheelbot_cas.mpc.hpipm_direct import library
+
+    try:
+        library()
+    except (cbuild.CompilerNotFoundError, cbuild.CompileError) as err:
+        said = str(err).split(";")[0]  # a missing compiler's hint (the VM) is not this key's way out
+        raise ScenarioError(
+            "mpc.qp_interface",
+            f'the comparison runs {", ".join(names)} with qp_interface = "direct" (so that its rows do not depend '
+            f"on the machine: the conic's round-off moves them), and the direct HPIPM call does not build here: "
+            f"{said}; install gcc or clang, or set CC",
+            None,
+        ) from None
+
+
 def compare_json(cases, controllers, results, tuned: dict | None = None) -> dict:
     """``compare.json``: the suite's cases, controllers and rounded results, and the section "tuned, on a
     saturating plant" (``tuned``: :func:`wheelbot_cas.reporting.compare_tuned.run_tuned`'s object, or None)."""
@@ -589,6 +637,7 @@ def compare_json(cases, controllers, results, tuned: dict | None = None) -> dict
                 "law": k.law,
                 "description": k.description,
                 "mpc": parse_scenario(scenario_data(cases[0], k)).mpc.to_dict() if k.law == "mpc" else None,
+                "qp_interface": ran_qp_interface(k, [results[c.name, k.name] for c in cases]),
             }
             for k in controllers
         ],
@@ -1000,14 +1049,16 @@ def write_compare(
     plant" (``compare.json``'s ``tuned``; :mod:`wheelbot_cas.reporting.compare_tuned`); ``wheelbot-cas
     compare`` passes :func:`wheelbot_cas.reporting.compare_random.run_tuned`. None: no section.
 
-    Raises :class:`~wheelbot_cas.config.scenario.ScenarioError` on key ``--out`` before any run when
-    ``out`` is an existing file (the CLI exits 2, nothing written).
+    Raises :class:`~wheelbot_cas.config.scenario.ScenarioError` before any run (the CLI exits 2, nothing
+    written) on key ``--out`` when ``out`` is an existing file, and on key ``mpc.qp_interface`` when the RTI's
+    direct HPIPM call does not build here (:func:`require_direct_hpipm`).
     """
     import matplotlib.pyplot as plt
 
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise ScenarioError("--out", f"must be a folder, but {out} is a file", None)
+    require_direct_hpipm(controllers)
     results = run_suite(cases, controllers, t_final, progress)
     tuned = None if section is None else section(cases, controllers, t_final, progress)
     obj = compare_json(cases, controllers, results, tuned)

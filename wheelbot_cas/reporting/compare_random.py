@@ -36,7 +36,15 @@ import numpy as np
 from wheelbot_cas.base.atomic import AtomicWriter
 from wheelbot_cas.config.scenario import ScenarioError, parse_scenario
 from wheelbot_cas.reporting.cells import cell, min_median_max, percent, tuning_table
-from wheelbot_cas.reporting.compare import CONTROLLERS, Case, Controller, round_significant, scenario_data, table1
+from wheelbot_cas.reporting.compare import (
+    CONTROLLERS,
+    Case,
+    Controller,
+    require_direct_hpipm,
+    round_significant,
+    scenario_data,
+    table1,
+)
 
 SCHEMA = "wheelbot-cas/compare-random/2"
 #: Default number of cases (a third tunes, the rest tests): a few minutes on 2 cores.
@@ -1424,7 +1432,9 @@ def write_random(out: Path, progress: Callable[[str], None] | None = None, *, ca
     to start over).
 
     Raises :class:`~wheelbot_cas.config.scenario.ScenarioError` (``--cases``, ``--seed``, ``--mpc``, ``--out``,
-    ``--dask``) before any run and before anything is written, on bad settings or an unreachable scheduler.
+    ``--dask``, ``mpc.qp_interface``) before any run and before anything is written, on bad settings, an
+    unreachable scheduler, or an RTI whose direct HPIPM call does not build here
+    (:func:`~wheelbot_cas.reporting.compare.require_direct_hpipm`).
     """
     import matplotlib.pyplot as plt
 
@@ -1439,6 +1449,7 @@ def write_random(out: Path, progress: Callable[[str], None] | None = None, *, ca
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise ScenarioError("--out", f"must be a folder, but {out} is a file", None)
+    require_direct_hpipm([k for k in CONTROLLERS if k.name in mpc])  # the RTI's pinned direct call builds here
     client = None
     if dask is not None:
         from wheelbot_cas.sim.ensembles.runner import close_client, dask_client
