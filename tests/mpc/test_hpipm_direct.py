@@ -161,6 +161,38 @@ def test_dual_warm_start_from_the_previous_solution_solves_the_next_qp(captured)
         assert np.max(np.abs(d.z[r._z_v0] - z[r._z_v0])) < 1e-5
 
 
+@pytest.mark.parametrize("over", [{"eliminate_x0": True}, {}, {"eliminate_x0": True, "mask": True}], ids=str)
+def test_load_in_the_preparation_then_feedback_is_the_solve_bit_for_bit(captured, over):
+    """The RTI's split (:meth:`DirectHPIPM.load` in the preparation, :meth:`DirectHPIPM.feedback` with the state):
+    on every QP of the closed loop the same bits and iterations as the one-call :meth:`DirectHPIPM.solve`, with the
+    state's bounds written after the load (as the feedback does) and for a second state on the same load (the
+    feedback reads x̃₀ again, the other numbers stay as loaded); an undeclared finite bound found by the load makes
+    the feedback −1 (no solve)."""
+    r, qps = captured
+    one, a1 = _direct(r, qps, **over)
+    two, a2 = _direct(r, qps, **over)
+    x0 = r._z_q0
+    for qp in qps:
+        for k in QP_INPUTS:
+            a1[k][:] = qp[k]
+            a2[k][:] = qp[k]
+        a2["lbx"][x0] = a2["ubx"][x0] = qp["lbx"][x0] + 0.25  # the load sees another state than the feedback
+        assert two.load() == 0
+        a2["lbx"][x0] = a2["ubx"][x0] = qp["lbx"][x0]
+        for shift in (0.0, 1e-3):  # two feedbacks on one load
+            a1["lbx"][x0] = a1["ubx"][x0] = qp["lbx"][x0] + shift
+            a2["lbx"][x0] = a2["ubx"][x0] = qp["lbx"][x0] + shift
+            assert one.solve() == 0 and two.feedback() == 0
+            np.testing.assert_array_equal(two.z, one.z)
+            np.testing.assert_array_equal(two.lam_a, one.lam_a)
+            np.testing.assert_array_equal(two.stats, one.stats)
+    free = int(np.flatnonzero(~np.isfinite(a2["lbx"]))[0])
+    a2["lbx"][free] = -1.0
+    assert two.load() == -1 and two.feedback() == -1
+    a2["lbx"][free] = -np.inf
+    assert two.load() == 0 and two.feedback() == 0
+
+
 def test_a_bound_undeclared_to_hpipm_that_becomes_finite_is_refused(captured):
     r, qps = captured
     d, arrays = _direct(r, qps)

@@ -31,7 +31,9 @@
 #define WB_NS 7
 
 typedef struct {
-    int N, n_dense, n_sol, n_z, n_lam, n_chk, n_I, use_mask, n_in, nx0e;
+    int N, n_dense, n_sol, n_z, n_lam, n_chk, n_I, use_mask, n_in, nx0e, n_x0d, n_base, loaded;
+    int *x0d; /* the dense entries read from stage 0's state bounds (lbx, ubx): the feedback's inputs */
+    double *base; /* with nx0e: stage 0's b, r, lg, ug as loaded, before x0's elimination */
     int *nx, *nu, *nbx, *nbu, *ng, *ns, *idxbx, *idxbu, *off_dense, *off_sol;
     int *src, *idx, *rowI, *i_idx, *z_map, *lam_pos, *lam_neg, *lam_rowI, *chk_src, *chk_idx;
     double *fac, *lam_fac, *dense, *mask, *sol, *Ivals, inf;
@@ -65,6 +67,7 @@ void wb_hpipm_free(wb_hpipm *h) {
     free(h->idxbx); free(h->idxbu); free(h->off_dense); free(h->off_sol);
     free(h->src); free(h->idx); free(h->rowI); free(h->i_idx); free(h->z_map);
     free(h->lam_pos); free(h->lam_neg); free(h->lam_rowI); free(h->chk_src); free(h->chk_idx);
+    free(h->x0d); free(h->base);
     free(h->fac); free(h->lam_fac); free(h->dense); free(h->mask); free(h->sol); free(h->Ivals);
     for (j = 0; j < WB_NF; ++j) free(h->p[j]);
     for (j = 0; j < WB_NS; ++j) free(h->ps[j]);
@@ -131,6 +134,16 @@ wb_hpipm *wb_hpipm_create(const int *ints, const double *tol, const int *nx, con
         h->hidxbu[k] = h->idxbu + nb_u; nb_u += nbu[k];
     }
     for (j = 0; j < h->n_dense; ++j) h->mask[j] = 1.0;
+    { /* the entries of stage 0's state bounds: the columns 0 ... nx0 - 1 of lbx (in[5]) and ubx (in[6]) */
+        int nx0 = h->nx0e ? h->nx0e : h->nx[0], n = 0;
+        for (j = 0; j < h->n_dense; ++j) n += (h->src[j] == 5 || h->src[j] == 6) && h->idx[j] < nx0;
+        h->x0d = malloc(sizeof(int) * (size_t)(n > 0 ? n : 1));
+        h->n_base = h->nx0e ? (h->N ? h->nx[1] : 0) + h->nu[0] + 2 * h->ng[0] : 0;
+        h->base = malloc(sizeof(double) * (size_t)(h->n_base > 0 ? h->n_base : 1));
+        if (!h->x0d || !h->base) { wb_hpipm_free(h); return NULL; }
+        for (j = 0; j < h->n_dense; ++j)
+            if ((h->src[j] == 5 || h->src[j] == 6) && h->idx[j] < nx0) h->x0d[h->n_x0d++] = j;
+    }
 
     h->dim_mem = malloc(d_ocp_qp_dim_memsize(h->N));
     if (!h->dim_mem) { wb_hpipm_free(h); return NULL; }
@@ -172,12 +185,25 @@ wb_hpipm *wb_hpipm_create(const int *ints, const double *tol, const int *nx, con
     return h;
 }
 
-/* in: the n_in arrays of the QP (CasADi's conic inputs h, g, a, lba, uba, lbx, ubx).
- * stats: status, iterations, res_stat, res_eq, res_ineq, res_comp.
- * Returns 0 after a solve (HPIPM's status in stats[0]), -1 where an entry declared unbounded is finite. */
-int wb_hpipm_solve(wb_hpipm *h, const double *const *in, double *z, double *lam, double *stats) {
-    int i, k, j, st, it;
+/* Clip entry i of dense to [-inf, inf] (its mask 0 where it was beyond, with use_mask). */
+static void clip(wb_hpipm *h, int i) {
+    double v = h->dense[i], inf = h->inf;
+    if (v >= inf || v <= -inf) {
+        h->dense[i] = v > 0 ? inf : -inf;
+        h->mask[i] = h->use_mask ? 0.0 : 1.0;
+    } else {
+        h->mask[i] = 1.0;
+    }
+}
+
+/* The preparation's part (RTI): every number of the QP except those of stage 0's state bounds is gathered, clipped
+ * and set into HPIPM's QP, and the entries undeclared to HPIPM are checked.  in: the n_in arrays of the QP (CasADi's
+ * conic inputs h, g, a, lba, uba, lbx, ubx).  Returns 0, or -1 where an entry declared unbounded is finite (then
+ * wb_hpipm_feedback returns -1 too, until the next load). */
+int wb_hpipm_load(wb_hpipm *h, const double *const *in) {
+    int i, k;
     double v, inf = h->inf;
+    h->loaded = -1;
     for (i = 0; i < h->n_chk; ++i) {
         v = in[h->chk_src[i]][h->chk_idx[i]];
         if (v > -inf && v < inf) return -1;
@@ -190,29 +216,14 @@ int wb_hpipm_solve(wb_hpipm *h, const double *const *in, double *z, double *lam,
     }
     for (k = 0; k <= h->N; ++k) {
         int a = h->off_dense[WB_NF * k + 10], b = h->off_dense[WB_NF * k + 16];  /* lg ... ubu of stage k */
-        for (i = a; i < b; ++i) {
-            v = h->dense[i];
-            if (v >= inf || v <= -inf) {
-                h->dense[i] = v > 0 ? inf : -inf;
-                h->mask[i] = h->use_mask ? 0.0 : 1.0;
-            } else {
-                h->mask[i] = 1.0;
-            }
-        }
+        for (i = a; i < b; ++i) clip(h, i);
     }
-    if (h->nx0e) { /* x0 fixed: b0 += A0 x0, r0 += S0 x0, lg0 -= C0 x0, ug0 -= C0 x0 */
-        int nx0 = h->nx0e, nx1 = h->N ? h->nx[1] : 0, nu0 = h->nu[0], ng0 = h->ng[0];
-        const double *A0 = h->dense + h->off_dense[WB_NF * (h->N + 1)], *S0 = A0 + nx1 * nx0, *C0 = S0 + nu0 * nx0;
-        const double *xl = C0 + ng0 * nx0, *xu = xl + nx0;
-        for (j = 0; j < nx0; ++j) if (xl[j] != xu[j]) return -2;
-        for (j = 0; j < nx0; ++j) {
-            for (i = 0; i < nx1; ++i) h->p[2][0][i] += A0[i + j * nx1] * xl[j];
-            for (i = 0; i < nu0; ++i) h->p[7][0][i] += S0[i + j * nu0] * xl[j];
-            for (i = 0; i < ng0; ++i) {
-                h->p[10][0][i] -= C0[i + j * ng0] * xl[j];
-                h->p[11][0][i] -= C0[i + j * ng0] * xl[j];
-            }
-        }
+    if (h->nx0e) { /* stage 0's b, r, lg, ug before the elimination of x0, which the feedback adds */
+        int nx1 = h->N ? h->nx[1] : 0, nu0 = h->nu[0], ng0 = h->ng[0];
+        memcpy(h->base, h->p[2][0], sizeof(double) * (size_t)nx1);
+        memcpy(h->base + nx1, h->p[7][0], sizeof(double) * (size_t)nu0);
+        memcpy(h->base + nx1 + nu0, h->p[10][0], sizeof(double) * (size_t)ng0);
+        memcpy(h->base + nx1 + nu0 + ng0, h->p[11][0], sizeof(double) * (size_t)ng0);
     }
     for (k = 0; k <= h->N; ++k) {
         if (k < h->N) {
@@ -256,6 +267,58 @@ int wb_hpipm_solve(wb_hpipm *h, const double *const *in, double *z, double *lam,
             }
         }
     }
+    h->loaded = 0;
+    return 0;
+}
+
+/* The feedback's part (RTI), after wb_hpipm_load of the same QP: stage 0's state bounds read again from in (the
+ * measured state; the other numbers as loaded), x0 eliminated where nx0e > 0, solved.  The arithmetic of every
+ * number is that of the load-and-solve in one (wb_hpipm_solve).  stats: status, iterations, res_stat, res_eq,
+ * res_ineq, res_comp.  Returns 0 after a solve (HPIPM's status in stats[0]), -1 where the load found an entry
+ * declared unbounded finite (or no QP was loaded), -2 where an eliminated x0 is not fixed (lbx != ubx). */
+int wb_hpipm_feedback(wb_hpipm *h, const double *const *in, double *z, double *lam, double *stats) {
+    int i, j, st, it, n;
+    double v;
+    if (h->loaded) return -1;
+    for (n = 0; n < h->n_x0d; ++n) {
+        i = h->x0d[n];
+        v = h->fac[i] * in[h->src[i]][h->idx[i]];
+        if (h->rowI[i] >= 0) v *= -1.0 / h->Ivals[h->rowI[i]];
+        h->dense[i] = v;
+        if (i >= h->off_dense[10] && i < h->off_dense[16]) clip(h, i);  /* within stage 0's lg ... ubu */
+    }
+    if (h->nx0e) { /* x0 fixed: b0 += A0 x0, r0 += S0 x0, lg0 -= C0 x0, ug0 -= C0 x0 */
+        int nx0 = h->nx0e, nx1 = h->N ? h->nx[1] : 0, nu0 = h->nu[0], ng0 = h->ng[0];
+        const double *A0 = h->dense + h->off_dense[WB_NF * (h->N + 1)], *S0 = A0 + nx1 * nx0, *C0 = S0 + nu0 * nx0;
+        const double *xl = C0 + ng0 * nx0, *xu = xl + nx0;
+        for (j = 0; j < nx0; ++j) if (xl[j] != xu[j]) return -2;
+        memcpy(h->p[2][0], h->base, sizeof(double) * (size_t)nx1);
+        memcpy(h->p[7][0], h->base + nx1, sizeof(double) * (size_t)nu0);
+        memcpy(h->p[10][0], h->base + nx1 + nu0, sizeof(double) * (size_t)ng0);
+        memcpy(h->p[11][0], h->base + nx1 + nu0 + ng0, sizeof(double) * (size_t)ng0);
+        for (j = 0; j < nx0; ++j) {
+            for (i = 0; i < nx1; ++i) h->p[2][0][i] += A0[i + j * nx1] * xl[j];
+            for (i = 0; i < nu0; ++i) h->p[7][0][i] += S0[i + j * nu0] * xl[j];
+            for (i = 0; i < ng0; ++i) {
+                h->p[10][0][i] -= C0[i + j * ng0] * xl[j];
+                h->p[11][0][i] -= C0[i + j * ng0] * xl[j];
+            }
+        }
+        if (h->N) d_ocp_qp_set_b(0, h->p[2][0], &h->qp);
+        d_ocp_qp_set_r(0, h->p[7][0], &h->qp);
+        if (h->ng[0]) {
+            d_ocp_qp_set_lg(0, h->p[10][0], &h->qp);
+            d_ocp_qp_set_ug(0, h->p[11][0], &h->qp);
+        }
+    }
+    if (h->nbx[0]) {
+        d_ocp_qp_set_lbx(0, h->p[12][0], &h->qp);
+        d_ocp_qp_set_ubx(0, h->p[13][0], &h->qp);
+        if (h->use_mask) {
+            d_ocp_qp_set_lbx_mask(0, h->mp[2][0], &h->qp);
+            d_ocp_qp_set_ubx_mask(0, h->mp[3][0], &h->qp);
+        }
+    }
     d_ocp_qp_ipm_solve(&h->qp, &h->qp_sol, &h->arg, &h->ws);
     d_ocp_qp_ipm_get_status(&h->ws, &st);
     d_ocp_qp_ipm_get_iter(&h->ws, &it);
@@ -280,6 +343,12 @@ int wb_hpipm_solve(wb_hpipm *h, const double *const *in, double *z, double *lam,
         lam[i] = v;
     }
     return 0;
+}
+
+/* Load and solve in one: wb_hpipm_load, then wb_hpipm_feedback (returns theirs). */
+int wb_hpipm_solve(wb_hpipm *h, const double *const *in, double *z, double *lam, double *stats) {
+    int code = wb_hpipm_load(h, in);
+    return code ? code : wb_hpipm_feedback(h, in, z, lam, stats);
 }
 
 /* The dual warm start of the next solve (HPIPM's warm_start = 2): the primal guess the zero step, and

@@ -30,6 +30,7 @@ loop, one failed solve poisoned the next (90–97 of 99 failed): measured, not u
 from __future__ import annotations
 
 import ctypes
+import functools
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -88,6 +89,10 @@ def library() -> ctypes.CDLL:
     lib.wb_hpipm_create.argtypes = [p] * 23
     lib.wb_hpipm_solve.restype = ctypes.c_int
     lib.wb_hpipm_solve.argtypes = [p, p, p, p, p]
+    lib.wb_hpipm_load.restype = ctypes.c_int
+    lib.wb_hpipm_load.argtypes = [p, p]
+    lib.wb_hpipm_feedback.restype = ctypes.c_int
+    lib.wb_hpipm_feedback.argtypes = [p, p, p, p, p]
     lib.wb_hpipm_shift.restype = None
     lib.wb_hpipm_shift.argtypes = [p, p, ctypes.c_double, ctypes.c_double]
     lib.wb_hpipm_set_warm_start.restype = None
@@ -351,12 +356,27 @@ class DirectHPIPM:
             self.lam_a.ctypes.data,
             self.stats.ctypes.data,
         )
+        # the bound C functions with their arguments, looked up once (the feedback calls one per update)
+        self._load = functools.partial(self._lib.wb_hpipm_load, *self._args[:2])
+        self._feedback = functools.partial(self._lib.wb_hpipm_feedback, *self._args)
 
     def solve(self) -> int:
         """Solve the bound QP into :attr:`z`, :attr:`lam_a`, :attr:`stats` (HPIPM's status, iterations,
         residuals); returns HPIPM's status (0 success), −1 if a bound undeclared to HPIPM is finite, −2 if
-        an eliminated x̃₀ is not fixed (lbx ≠ ubx)."""
+        an eliminated x̃₀ is not fixed (lbx ≠ ubx). The same as :meth:`load` and then :meth:`feedback`."""
         code = self._lib.wb_hpipm_solve(*self._args)
+        return code if code else int(self.stats[0])
+
+    def load(self) -> int:
+        """The RTI's preparation part of :meth:`solve`: every number of the bound QP but stage 0's state bounds
+        gathered into HPIPM's QP (and the undeclared bounds checked); returns 0, or −1 as :meth:`solve`."""
+        return self._load()
+
+    def feedback(self) -> int:
+        """The rest of :meth:`solve` after :meth:`load`: stage 0's state bounds (the measured state) read again,
+        x̃₀ eliminated, solved — the same arithmetic as :meth:`solve`, so the same bits. Returns as :meth:`solve`
+        (−1 also when the last load found an undeclared finite bound)."""
+        code = self._feedback()
         return code if code else int(self.stats[0])
 
     def shift(self, src: np.ndarray, lam_min: float, t_min: float) -> None:

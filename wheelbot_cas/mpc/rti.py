@@ -558,6 +558,9 @@ class RTI:
                 c = self.condensing
                 self._direct = DirectHPIPM(c.h_sparsity, c.a_sparsity, c.structure, self._qp.args, self._direct_options)
                 self._direct.bind(self._qp.args)
+            # everything but x̃₀'s bounds goes into HPIPM's QP now, before the state is known (the feedback then
+            # only reads x̃₀ and solves: the same arithmetic as gathering it all there, ≈ 0.9× its instructions)
+            self._direct.load()
             return time.perf_counter() - t0
         # A fresh buffer per QP: a reused buffer of CasADi 3.8.2's HPIPM conic (also as generated C)
         # returned its second solution on every later call, whatever the inputs (measured; ~25 µs).
@@ -655,7 +658,7 @@ class RTI:
         args["ubx"][self._z_q0] = dx0
         direct = self._direct
         if direct is not None:
-            code = direct.solve()
+            code = direct.feedback()  # on the QP :meth:`prepare` loaded (everything but x̃₀'s bounds)
             z, lam_a = direct.z, direct.lam_a
         else:
             self._qp.eval()
