@@ -512,7 +512,12 @@ class RTI:
         self._z_q0 = as_slice(np.array([z_pos[int(c)] for c in lay.q(0)]))
         self._z_v0 = as_slice(np.array([z_pos[int(c)] for c in lay.v(0)]))
         self._q0, self._v0 = as_slice(lay.q(0)), as_slice(lay.v(0))
-        self._dx0 = np.zeros(len(lay.q(0)))
+        if not all(isinstance(s, slice) for s in (self._z_q0, self._z_v0, self._q0, self._v0)):
+            raise ValueError("RTI: x̃₀'s position and v₀ must be contiguous in w and in the condensed variables")
+        # the feedback's views, made once (the arrays stay: a QP buffer's renewal rebinds the same ones): x̃₀'s
+        # position in the plan and in the QP's bounds, v₀ in the plan (≈ 0.7 µs of each feedback, measured)
+        w, z0 = self.w_bar, self._z_q0
+        self._fb_views = (w[self._q0], qp_in["lbx"][z0], qp_in["ubx"][z0], w[self._v0])
         if saddle_escape < 0 or not np.isfinite(saddle_escape):
             raise ValueError(f"RTI saddle_escape must be finite and >= 0, got {saddle_escape!r}")
         self.saddle_escape = float(saddle_escape)
@@ -652,10 +657,9 @@ class RTI:
         solution); the expansion to every stage's step and multiplier is timed apart.
         """
         t0 = time.perf_counter()
-        args, dx0 = self._qp.args, self._dx0
-        np.subtract(q, self.w_bar[self._q0], out=dx0)
-        args["lbx"][self._z_q0] = dx0
-        args["ubx"][self._z_q0] = dx0
+        w_q0, lbx_q0, ubx_q0, w_v0 = self._fb_views
+        np.subtract(q, w_q0, out=lbx_q0)  # Δx̃₀'s position, fixed by its bounds
+        ubx_q0[:] = lbx_q0
         direct = self._direct
         if direct is not None:
             code = direct.feedback()  # on the QP :meth:`prepare` loaded (everything but x̃₀'s bounds)
@@ -663,7 +667,7 @@ class RTI:
         else:
             self._qp.eval()
             z, lam_a = self._qp.res["x"], self._qp.res["lam_a"]
-        self.v0 = self.w_bar[self._v0] + z[self._z_v0]  # the input to send (w's v_0 after the expansion)
+        self.v0 = np.add(w_v0, z[self._z_v0])  # the input to send (w's v_0 after the expansion)
         elapsed = time.perf_counter() - t0
         t1 = time.perf_counter()
         ex = self._expand
