@@ -49,6 +49,8 @@ def test_settings_defaults_are_valid_and_fail_loudly():
         ("slack", 1),
         ("codegen", "gcc"),
         ("convexify", "eigen"),
+        ("pivots", "mirror"),  # reflect or clip
+        ("pivots", True),
         ("rti_iterations", 0),
         ("rti_iterations", 2),  # needs convexify = "reduced"
         ("linearisation", "unshifted"),
@@ -73,7 +75,8 @@ def test_settings_defaults_are_valid_and_fail_loudly():
         ({"Ts": 0.105}, "mpc.Ts"),  # not a multiple of sim.dt = 0.01
         ({"w_u": -1.0}, "mpc.w_u"),
         ({"terminal": "blff"}, "mpc.terminal"),
-        ({"convexify": "clip"}, "mpc.convexify"),
+        ({"convexify": "clip"}, "mpc.convexify"),  # a value of pivots, not of convexify
+        ({"pivots": "Clip"}, "mpc.pivots"),
         ({"rti_iterations": 1.5, "convexify": "reduced"}, "mpc.rti_iterations"),
         ({"linearisation": 1}, "mpc.linearisation"),
         ({"qp_tol": "tight"}, "mpc.qp_tol"),

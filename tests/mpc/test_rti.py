@@ -41,6 +41,24 @@ def test_modified_cholesky_keeps_a_positive_definite_block_and_convexifies_an_in
     assert np.linalg.eigvalsh(fn(indefinite).full()).min() >= rti.REGULARISATION * 0.5
 
 
+def test_clipped_pivots_raise_an_indefinite_block_less_than_reflected_ones():
+    """``[mpc] pivots = "clip"``: a positive definite block unchanged (as with ``"reflect"``); an indefinite one
+    made positive definite with a smaller raise: on [[4, 1], [1, −2]] the last pivot c = −2 − 1/4 becomes the
+    smallest pivot δ (the factor's bound θ²/β² is 0 in the last column) instead of |c|, so the diagonal rises by
+    |c| + δ instead of 2|c|; the first pivot (4, above its bound 1/4) stays."""
+    H = ca.SX.sym("H", 2, 2)
+    fns = {r: ca.Function("mc", [H], [rti.modified_cholesky(H, reflect=r)]) for r in (True, False)}
+    pd = np.array([[4.0, 1.0], [1.0, 3.0]])
+    for fn in fns.values():
+        np.testing.assert_allclose(fn(pd).full(), pd, atol=1e-12)
+    ind = np.array([[4.0, 1.0], [1.0, -2.0]])
+    c = -2.0 - 1.0 / 4.0
+    reflected, clipped = fns[True](ind).full(), fns[False](ind).full()
+    np.testing.assert_allclose(reflected - ind, [[0, 0], [0, 2 * abs(c)]], atol=1e-12)
+    np.testing.assert_allclose(clipped - ind, [[0, 0], [0, abs(c) + rti.REGULARISATION]], atol=1e-12)
+    assert np.linalg.eigvalsh(clipped).min() > 0
+
+
 def _chain_qp(rng, n_st: int, nx: int, nu: int, negative: float):
     """A random QP of a stage chain (HPIPM's layout: per stage (x, u), gap rows A x + B u − x⁺):
     the Hessian blocks, A, the structure, and the dense reduced Hessian in the inputs (x_0 fixed)."""

@@ -28,6 +28,11 @@ SOLVERS = tuple(SOLVER_RECORDS)
 CODEGEN = ("c", "vm")
 #: How the RTI makes its QP convex (``[mpc] convexify``; :mod:`wheelbot_cas.mpc.rti`).
 CONVEXIFY = ("stage", "reduced")
+#: What the RTI's modified Cholesky does with a negative pivot c (``[mpc] pivots``;
+#: :func:`wheelbot_cas.mpc.rti.modified_cholesky`): ``"reflect"`` makes it |c| (Gill–Murray), ``"clip"`` raises it
+#: only to the bound that keeps the factor bounded (and to the smallest pivot): the least change that makes the block
+#: positive definite.
+PIVOTS = ("reflect", "clip")
 #: Where the RTI linearises the next update (``[mpc] linearisation``; :mod:`wheelbot_cas.mpc.rti`).
 LINEARISATION = ("shifted", "residual")
 #: How the RTI calls HPIPM (``[mpc] qp_interface``): through CasADi's ``conic`` or directly
@@ -145,6 +150,11 @@ class MPCSettings:
         ``"stage"`` modifies every stage block alone (Gill–Murray modified Cholesky), ``"reduced"``
         projects the reduced Hessian of the condensed QP (its Riccati pivots, as acados'
         ``PROJECT_REDUC_HESS``), leaving the exact Hessian where it is positive definite on the dynamics.
+    pivots : {"reflect", "clip"}
+        ``solver = "rti"`` only: what the modified Cholesky of either convexification does with a negative pivot c
+        (:data:`PIVOTS`): ``"reflect"`` (Gill–Murray) makes it |c|, ``"clip"`` raises it just to
+        max(θ²/β², 1e-6), the bound that keeps the factor bounded — the QP then keeps as little of the
+        Hessian's negative curvature turned into positive curvature as the factorisation allows.
     rti_iterations : int
         ``solver = "rti"`` with ``convexify = "reduced"`` only (≥ 1): QPs per update at most. Past the
         first, the preparation solves its QP at the predicted state and prepares again at the solution
@@ -229,6 +239,7 @@ class MPCSettings:
     max_solve_time: float = 0.0
     condensing: int = 5
     convexify: str = "stage"
+    pivots: str = "reflect"
     rti_iterations: int = 1
     linearisation: str = "shifted"
     qp_tol: float = 0.0
@@ -294,6 +305,8 @@ class MPCSettings:
             raise MPCSettingsError("codegen", f"must be one of {', '.join(CODEGEN)}, got {self.codegen!r}")
         if self.convexify not in CONVEXIFY:
             raise MPCSettingsError("convexify", f"must be one of {', '.join(CONVEXIFY)}, got {self.convexify!r}")
+        if self.pivots not in PIVOTS:
+            raise MPCSettingsError("pivots", f"must be one of {', '.join(PIVOTS)}, got {self.pivots!r}")
         if self.linearisation not in LINEARISATION:
             raise MPCSettingsError(
                 "linearisation", f"must be one of {', '.join(LINEARISATION)}, got {self.linearisation!r}"

@@ -54,7 +54,7 @@ import casadi as ca
 import numpy as np
 
 from wheelbot_cas.build import compiler as cbuild
-from wheelbot_cas.config.mpc_settings import CONVEXIFY, LINEARISATION, QP_INTERFACE
+from wheelbot_cas.config.mpc_settings import CONVEXIFY, LINEARISATION, PIVOTS, QP_INTERFACE
 from wheelbot_cas.config.mpc_solvers import StageStructure
 from wheelbot_cas.mpc.condensing import QP_NAMES, Condensing, condensing
 from wheelbot_cas.mpc.generated import compile_generated
@@ -108,15 +108,16 @@ def _ldl_product(L: list[list], d: list, rows: range) -> ca.SX:
     return ca.mtimes([Lm, ca.diag(ca.vertcat(*d)), Lm.T])
 
 
-def modified_cholesky(H: ca.SX, delta: float = REGULARISATION) -> ca.SX:
+def modified_cholesky(H: ca.SX, delta: float = REGULARISATION, reflect: bool = True) -> ca.SX:
     """Positive definite L·D·Lᵀ ≈ H (Gill–Murray–Wright modified Cholesky), as an expression.
 
     H itself (up to round-off) when H is positive definite enough; otherwise the diagonal is
     raised just as much as keeps every pivot ≥ ``delta`` and the factor bounded (β, as in
     Gill, Murray & Wright, *Practical Optimization*, 4.4.2.2). Only ``fmax``/``fabs``: no branch,
-    so it compiles into the preparation Function.
+    so it compiles into the preparation Function. ``reflect`` (``[mpc] pivots = "reflect"``): a negative pivot c
+    becomes |c| (Gill–Murray); otherwise (``"clip"``) it is raised only to max(θ²/β², ``delta``).
     """
-    L, d, _ = _modified_ldl(H, delta)
+    L, d, _ = _modified_ldl(H, delta, reflect)
     return ca.densify(_ldl_product(L, d, range(H.size1())))
 
 
@@ -212,12 +213,13 @@ ACTIVE = 1e-6
 AHEAD = 1e-6
 
 
-def preparation_function(ocp: OCP, convexify: str = "stage") -> ca.Function:
+def preparation_function(ocp: OCP, convexify: str = "stage", pivots: str = "reflect") -> ca.Function:
     """``(w, p, lam_g, lbw, ubw) -> (h, g, a, lba, uba, lbx, ubx)``: the RTI's QP at w (SX, expanded).
 
     ``h`` holds the nonzeros of :func:`hessian_sparsity` (each stage's block of the Lagrangian's
     Hessian, modified by :func:`modified_cholesky` when ``convexify`` is ``"stage"``, exact when it is
-    ``"reduced"``: :func:`condensed_preparation` projects it then), ``g`` = ∇f(w), ``a`` = J(w) of the rows
+    ``"reduced"``: :func:`condensed_preparation` projects it then; ``pivots``: its negative pivots reflected or
+    clipped), ``g`` = ∇f(w), ``a`` = J(w) of the rows
     ``sign·g`` (:func:`gap_signs`; ``lam_g`` are their multipliers), and the bounds are those of
     the step Δw.
     """
@@ -237,7 +239,8 @@ def preparation_function(ocp: OCP, convexify: str = "stage") -> ca.Function:
         wk = w[idx.tolist()]
         Hk = ca.hessian(lagrangian, wk)[0]
         Hk = ca.densify(Hk)
-        blocks.append(ca.vec(modified_cholesky(Hk) if convexify == "stage" else Hk))
+        reflect = pivots == "reflect"
+        blocks.append(ca.vec(modified_cholesky(Hk, reflect=reflect) if convexify == "stage" else Hk))
     a = ca.jacobian(g, w)
     # x̃₀ = (q0, v_prev) as bounds of stage 0 (HPIPM's own way of fixing the initial state; as
     # general rows the QP steps missed it by up to 1e-2): those rows are left free in the QP.
@@ -323,7 +326,9 @@ def compile_functions(fns: list[ca.Function], name: str) -> list[ca.Function] | 
     return None if lib is None else [ca.external(fn.name(), str(lib)) for fn in fns]
 
 
-def condensed_preparation(prep: ca.Function, cond: Condensing, convexify: str = "stage") -> ca.Function:
+def condensed_preparation(
+    prep: ca.Function, cond: Condensing, convexify: str = "stage", pivots: str = "reflect"
+) -> ca.Function:
     """``prep`` followed by the condensing: the condensed QP (named as the QP solver's inputs) and,
     for the expansion, the uncondensed ``h_full``, ``g_full``, ``a_full``, ``lba_full``.
 
@@ -336,7 +341,10 @@ def condensed_preparation(prep: ca.Function, cond: Condensing, convexify: str = 
     condensed = list(cond.condense(*full))
     if convexify == "reduced":
         Hc, raised = project_reduced_hessian(
-            ca.SX(cond.h_sparsity, condensed[0]), ca.SX(cond.a_sparsity, condensed[2]), cond.structure
+            ca.SX(cond.h_sparsity, condensed[0]),
+            ca.SX(cond.a_sparsity, condensed[2]),
+            cond.structure,
+            reflect=pivots == "reflect",
         )
         condensed[0] = ca.vertcat(*ca.project(Hc, cond.h_sparsity).nonzeros())
     else:
@@ -433,9 +441,12 @@ class RTI:
         qp_interface: str = "auto",
         eliminate_x0: bool = True,
         saddle_escape: float = 0.0,
+        pivots: str = "reflect",
     ):
         if convexify not in CONVEXIFY:
             raise ValueError(f"RTI convexify must be one of {CONVEXIFY}, got {convexify!r}")
+        if pivots not in PIVOTS:
+            raise ValueError(f"RTI pivots must be one of {PIVOTS}, got {pivots!r}")
         if linearisation not in LINEARISATION:
             raise ValueError(f"RTI linearisation must be one of {LINEARISATION}, got {linearisation!r}")
         if qp_interface not in QP_INTERFACE:
@@ -443,10 +454,10 @@ class RTI:
         if qp_interface == "direct" and plugin != "hpipm":
             raise ValueError(f'RTI qp_interface = "direct" calls HPIPM, not the QP solver {plugin!r}')
         lay = self.layout = ocp.layout
-        self.convexify, self.linearisation = convexify, linearisation
-        full = preparation_function(ocp, convexify)
+        self.convexify, self.linearisation, self.pivots = convexify, linearisation, pivots
+        full = preparation_function(ocp, convexify, pivots)
         self.condensing = cond = condensing(lay, min(block, lay.N), hessian_sparsity(lay), full.a_sparsity)
-        fns = [merge_common(condensed_preparation(full, cond, convexify)), cond.expand]
+        fns = [merge_common(condensed_preparation(full, cond, convexify, pivots)), cond.expand]
         if linearisation == "residual":  # only then: the shifted default compiles the library it had
             fns.append(merge_common(candidate_function(ocp)))
         compiled = compile_functions(fns, "wb_mpc_rti_prep") if codegen == "c" else None

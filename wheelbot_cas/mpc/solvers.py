@@ -111,6 +111,7 @@ def build_nlp(settings: MPCSettings, n: int, m: int) -> NLP:
             settings.qp_interface,
             settings.qp_eliminate_x0,
             settings.saddle_escape,
+            settings.pivots,
         )
         return NLP(solver, warm, ocp.layout, ocp.lbg, ocp.ubg, settings, rti.functions, record, rti)
     solver, warm, functions = make_solvers(record, ocp, settings)
