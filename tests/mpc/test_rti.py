@@ -583,6 +583,31 @@ def test_candidate_makes_the_appended_stage_stationary_and_measures_the_kkt_resi
         assert res == pytest.approx(max(np.abs(stat).max(), viol.max()), rel=1e-9, abs=1e-12)
 
 
+def test_clipped_pivots_and_the_residual_linearisation_hold_target_near_blf_whatever_the_round_off():
+    """target-near / BLF terminal with ``pivots = "clip"`` and ``linearisation = "residual"`` (the direct call, the
+    saddle escape on), the obstacle where it is and 1e-9 m off either way (which changes the early trajectory by
+    centimetres: converged IPOPT's path differs by 1e-2 m at 3.8 s, its row not at all): within 1 % of the
+    committed converged IPOPT row each time. Measured (session 11): with reflected pivots (the default) and
+    ``"residual"`` 1.8 % late at +1e-9 m; with the defaults the RTI turns in place at the target (path +18 %).
+    Not the default: at a rest against an obstacle's constraint (the target inside its circle,
+    ``test_rti_review``) the clipped pivot leaves the heading a curvature of 1e-6 and the robot turns on the spot
+    (TV ω 7.4 against converged IPOPT's 0.78; reflected 0.82)."""
+    import dataclasses
+
+    from wheelbot_cas.reporting import compare
+
+    obj = json.loads((REPORTS / "compare.json").read_text())
+    ref = next(r for r in obj["results"] if r["case"] == "target-near" and r["controller"] == "mpc-ipopt-blf")
+    base = next(c for c in compare.CASES if c.name == "target-near")
+    table = {"solver": "rti", "terminal": "blf", "codegen": "vm", "pivots": "clip", "linearisation": "residual"}
+    ctrl = compare.Controller("mpc-rti-blf", "mpc", "rti, clip, residual", table)
+    for offset in (0.0, 1e-9, -1e-9):
+        case = dataclasses.replace(base, obstacles=tuple((x + offset, y) for x, y in base.obstacles))
+        sc = parse_scenario(compare.scenario_data(case, ctrl))
+        m = compare.result_metrics(case, ctrl, closed_loop.simulate_mpc(sc))
+        assert _within(m, ref), (offset, m, ref)
+
+
 @pytest.mark.parametrize("extra", [{}, {"convexify": "reduced", "rti_iterations": 2}], ids=["stage", "reduced-2"])
 def test_residual_linearisation_holds_the_target_near_blf_pair_within_one_percent(extra):
     """target-near / BLF terminal (the one pair :data:`KNOWN_GAPS` keeps with every convexification): with
