@@ -426,7 +426,8 @@ class RTI:
     the first preparation, from that QP's finite bounds) instead of the ``ca.conic`` Function, with
     ``eliminate_x0`` x̃₀ taken out of HPIPM's first stage (the conic ignores it: it fixes x̃₀ by bounds).
     The defaults are the ``[mpc]`` table's: ``"auto"``, x̃₀ eliminated. ``saddle_escape`` > 0 tilts a QP
-    prepared at a straight plan against an obstacle straight ahead (:meth:`saddle_tilt`; 0: off).
+    prepared at a straight plan against an obstacle straight ahead (:meth:`saddle_tilt`; 0: off). ``pivots``
+    (``[mpc] pivots``): the modified Cholesky's negative pivots reflected (``"reflect"``) or clipped (``"clip"``).
     """
 
     def __init__(
