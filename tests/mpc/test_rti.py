@@ -705,3 +705,21 @@ def test_merged_preparation_is_bit_identical_with_fewer_instructions(monkeypatch
     for args in inputs:
         for a, b in zip(plain.call(args), merged.call(args), strict=True):
             assert np.array_equal(np.array(a), np.array(b))
+
+
+@pytest.mark.xfail(
+    strict=True, reason="open (rti6): reduced projection + x̃₀ eliminated: 40 HPIPM MIN_STEP on target-near/blf"
+)
+def test_reduced_projection_with_the_eliminated_initial_state_solves_every_qp_of_target_near_blf():
+    """``convexify = "reduced"`` with the direct call's default ``qp_eliminate_x0 = true``: on target-near / BLF
+    terminal 40 consecutive QPs fail from t = 65 s (HPIPM ``MIN_STEP`` after 21–37 iterations; then the safe stop
+    and a cold solve). Measured (session 11): 0 failures with ``qp_eliminate_x0 = false``, with the conic, with
+    ``linearisation = "residual"`` or ``pivots = "clip"`` — the elimination is exact algebra, so HPIPM meets a
+    harder stage 0 there; not investigated. The default stage convexification fails no QP on the 16 compare pairs."""
+    from wheelbot_cas.reporting import compare
+
+    case = next(c for c in compare.CASES if c.name == "target-near")
+    table = {"solver": "rti", "terminal": "blf", "codegen": "vm", "convexify": "reduced", "qp_interface": "direct"}
+    ctrl = compare.Controller("mpc-rti-blf", "mpc", "rti, reduced", table)
+    r = closed_loop.simulate_mpc(parse_scenario(compare.scenario_data(case, ctrl)))
+    assert r.metrics["failed_updates"] == 0, r.metrics["status_counts"]
