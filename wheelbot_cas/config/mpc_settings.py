@@ -152,9 +152,13 @@ class MPCSettings:
         ``PROJECT_REDUC_HESS``), leaving the exact Hessian where it is positive definite on the dynamics.
     pivots : {"reflect", "clip"}
         ``solver = "rti"`` only: what the modified Cholesky of either convexification does with a negative pivot c
-        (:data:`PIVOTS`): ``"reflect"`` (Gill–Murray) makes it |c|, ``"clip"`` raises it just to
-        max(θ²/β², 1e-6), the bound that keeps the factor bounded — the QP then keeps as little of the
-        Hessian's negative curvature turned into positive curvature as the factorisation allows.
+        (:data:`PIVOTS`): ``"reflect"`` (Gill–Murray, the default) makes it |c|, ``"clip"`` raises it just to
+        max(θ²/β², 1e-6), the bound that keeps the factor bounded — the QP then turns as little of the Hessian's
+        negative curvature into positive curvature as the factorisation allows. Measured (session 11): with
+        ``linearisation = "residual"``, ``"clip"`` holds all 16 compare pairs within 1 % of converged IPOPT, also
+        with the obstacles ±1e-9 m off (target-near/blf included); not the default, because at a rest against an
+        obstacle's constraint (the target inside its circle) it leaves the heading a curvature of 1e-6 and the
+        robot turns on the spot (TV ω 7.4 against converged IPOPT's 0.78).
     rti_iterations : int
         ``solver = "rti"`` with ``convexify = "reduced"`` only (≥ 1): QPs per update at most. Past the
         first, the preparation solves its QP at the predicted state and prepares again at the solution
