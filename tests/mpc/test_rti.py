@@ -41,6 +41,24 @@ def test_modified_cholesky_keeps_a_positive_definite_block_and_convexifies_an_in
     assert np.linalg.eigvalsh(fn(indefinite).full()).min() >= rti.REGULARISATION * 0.5
 
 
+def test_clipped_pivots_raise_an_indefinite_block_less_than_reflected_ones():
+    """``[mpc] pivots = "clip"``: a positive definite block unchanged (as with ``"reflect"``); an indefinite one
+    made positive definite with a smaller raise: on [[4, 1], [1, −2]] the last pivot c = −2 − 1/4 becomes the
+    smallest pivot δ (the factor's bound θ²/β² is 0 in the last column) instead of |c|, so the diagonal rises by
+    |c| + δ instead of 2|c|; the first pivot (4, above its bound 1/4) stays."""
+    H = ca.SX.sym("H", 2, 2)
+    fns = {r: ca.Function("mc", [H], [rti.modified_cholesky(H, reflect=r)]) for r in (True, False)}
+    pd = np.array([[4.0, 1.0], [1.0, 3.0]])
+    for fn in fns.values():
+        np.testing.assert_allclose(fn(pd).full(), pd, atol=1e-12)
+    ind = np.array([[4.0, 1.0], [1.0, -2.0]])
+    c = -2.0 - 1.0 / 4.0
+    reflected, clipped = fns[True](ind).full(), fns[False](ind).full()
+    np.testing.assert_allclose(reflected - ind, [[0, 0], [0, 2 * abs(c)]], atol=1e-12)
+    np.testing.assert_allclose(clipped - ind, [[0, 0], [0, abs(c) + rti.REGULARISATION]], atol=1e-12)
+    assert np.linalg.eigvalsh(clipped).min() > 0
+
+
 def _chain_qp(rng, n_st: int, nx: int, nu: int, negative: float):
     """A random QP of a stage chain (HPIPM's layout: per stage (x, u), gap rows A x + B u − x⁺):
     the Hessian blocks, A, the structure, and the dense reduced Hessian in the inputs (x_0 fixed)."""
@@ -565,6 +583,31 @@ def test_candidate_makes_the_appended_stage_stationary_and_measures_the_kkt_resi
         assert res == pytest.approx(max(np.abs(stat).max(), viol.max()), rel=1e-9, abs=1e-12)
 
 
+def test_clipped_pivots_and_the_residual_linearisation_hold_target_near_blf_whatever_the_round_off():
+    """target-near / BLF terminal with ``pivots = "clip"`` and ``linearisation = "residual"`` (the direct call, the
+    saddle escape on), the obstacle where it is and 1e-9 m off either way (which changes the early trajectory by
+    centimetres: converged IPOPT's path differs by 1e-2 m at 3.8 s, its row not at all): within 1 % of the
+    committed converged IPOPT row each time. Measured (session 11): with reflected pivots (the default) and
+    ``"residual"`` 1.8 % late at +1e-9 m; with the defaults the RTI turns in place at the target (path +18 %).
+    Not the default: at a rest against an obstacle's constraint (the target inside its circle,
+    ``test_rti_review``) the clipped pivot leaves the heading a curvature of 1e-6 and the robot turns on the spot
+    (TV ω 7.4 against converged IPOPT's 0.78; reflected 0.82)."""
+    import dataclasses
+
+    from wheelbot_cas.reporting import compare
+
+    obj = json.loads((REPORTS / "compare.json").read_text())
+    ref = next(r for r in obj["results"] if r["case"] == "target-near" and r["controller"] == "mpc-ipopt-blf")
+    base = next(c for c in compare.CASES if c.name == "target-near")
+    table = {"solver": "rti", "terminal": "blf", "codegen": "vm", "pivots": "clip", "linearisation": "residual"}
+    ctrl = compare.Controller("mpc-rti-blf", "mpc", "rti, clip, residual", table)
+    for offset in (0.0, 1e-9, -1e-9):
+        case = dataclasses.replace(base, obstacles=tuple((x + offset, y) for x, y in base.obstacles))
+        sc = parse_scenario(compare.scenario_data(case, ctrl))
+        m = compare.result_metrics(case, ctrl, closed_loop.simulate_mpc(sc))
+        assert _within(m, ref), (offset, m, ref)
+
+
 @pytest.mark.parametrize("extra", [{}, {"convexify": "reduced", "rti_iterations": 2}], ids=["stage", "reduced-2"])
 def test_residual_linearisation_holds_the_target_near_blf_pair_within_one_percent(extra):
     """target-near / BLF terminal (the one pair :data:`KNOWN_GAPS` keeps with every convexification): with
@@ -662,3 +705,21 @@ def test_merged_preparation_is_bit_identical_with_fewer_instructions(monkeypatch
     for args in inputs:
         for a, b in zip(plain.call(args), merged.call(args), strict=True):
             assert np.array_equal(np.array(a), np.array(b))
+
+
+@pytest.mark.xfail(
+    strict=True, reason="open (rti6): reduced projection + x̃₀ eliminated: 40 HPIPM MIN_STEP on target-near/blf"
+)
+def test_reduced_projection_with_the_eliminated_initial_state_solves_every_qp_of_target_near_blf():
+    """``convexify = "reduced"`` with the direct call's default ``qp_eliminate_x0 = true``: on target-near / BLF
+    terminal 40 consecutive QPs fail from t = 65 s (HPIPM ``MIN_STEP`` after 21–37 iterations; then the safe stop
+    and a cold solve). Measured (session 11): 0 failures with ``qp_eliminate_x0 = false``, with the conic, with
+    ``linearisation = "residual"`` or ``pivots = "clip"`` — the elimination is exact algebra, so HPIPM meets a
+    harder stage 0 there; not investigated. The default stage convexification fails no QP on the 16 compare pairs."""
+    from wheelbot_cas.reporting import compare
+
+    case = next(c for c in compare.CASES if c.name == "target-near")
+    table = {"solver": "rti", "terminal": "blf", "codegen": "vm", "convexify": "reduced", "qp_interface": "direct"}
+    ctrl = compare.Controller("mpc-rti-blf", "mpc", "rti, reduced", table)
+    r = closed_loop.simulate_mpc(parse_scenario(compare.scenario_data(case, ctrl)))
+    assert r.metrics["failed_updates"] == 0, r.metrics["status_counts"]

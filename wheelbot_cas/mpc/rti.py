@@ -54,7 +54,7 @@ import casadi as ca
 import numpy as np
 
 from wheelbot_cas.build import compiler as cbuild
-from wheelbot_cas.config.mpc_settings import CONVEXIFY, LINEARISATION, QP_INTERFACE
+from wheelbot_cas.config.mpc_settings import CONVEXIFY, LINEARISATION, PIVOTS, QP_INTERFACE
 from wheelbot_cas.config.mpc_solvers import StageStructure
 from wheelbot_cas.mpc.condensing import QP_NAMES, Condensing, condensing
 from wheelbot_cas.mpc.generated import compile_generated
@@ -108,15 +108,16 @@ def _ldl_product(L: list[list], d: list, rows: range) -> ca.SX:
     return ca.mtimes([Lm, ca.diag(ca.vertcat(*d)), Lm.T])
 
 
-def modified_cholesky(H: ca.SX, delta: float = REGULARISATION) -> ca.SX:
+def modified_cholesky(H: ca.SX, delta: float = REGULARISATION, reflect: bool = True) -> ca.SX:
     """Positive definite L·D·Lᵀ ≈ H (Gill–Murray–Wright modified Cholesky), as an expression.
 
     H itself (up to round-off) when H is positive definite enough; otherwise the diagonal is
     raised just as much as keeps every pivot ≥ ``delta`` and the factor bounded (β, as in
     Gill, Murray & Wright, *Practical Optimization*, 4.4.2.2). Only ``fmax``/``fabs``: no branch,
-    so it compiles into the preparation Function.
+    so it compiles into the preparation Function. ``reflect`` (``[mpc] pivots = "reflect"``): a negative pivot c
+    becomes |c| (Gill–Murray); otherwise (``"clip"``) it is raised only to max(θ²/β², ``delta``).
     """
-    L, d, _ = _modified_ldl(H, delta)
+    L, d, _ = _modified_ldl(H, delta, reflect)
     return ca.densify(_ldl_product(L, d, range(H.size1())))
 
 
@@ -212,12 +213,13 @@ ACTIVE = 1e-6
 AHEAD = 1e-6
 
 
-def preparation_function(ocp: OCP, convexify: str = "stage") -> ca.Function:
+def preparation_function(ocp: OCP, convexify: str = "stage", pivots: str = "reflect") -> ca.Function:
     """``(w, p, lam_g, lbw, ubw) -> (h, g, a, lba, uba, lbx, ubx)``: the RTI's QP at w (SX, expanded).
 
     ``h`` holds the nonzeros of :func:`hessian_sparsity` (each stage's block of the Lagrangian's
     Hessian, modified by :func:`modified_cholesky` when ``convexify`` is ``"stage"``, exact when it is
-    ``"reduced"``: :func:`condensed_preparation` projects it then), ``g`` = ∇f(w), ``a`` = J(w) of the rows
+    ``"reduced"``: :func:`condensed_preparation` projects it then; ``pivots``: its negative pivots reflected or
+    clipped), ``g`` = ∇f(w), ``a`` = J(w) of the rows
     ``sign·g`` (:func:`gap_signs`; ``lam_g`` are their multipliers), and the bounds are those of
     the step Δw.
     """
@@ -237,7 +239,8 @@ def preparation_function(ocp: OCP, convexify: str = "stage") -> ca.Function:
         wk = w[idx.tolist()]
         Hk = ca.hessian(lagrangian, wk)[0]
         Hk = ca.densify(Hk)
-        blocks.append(ca.vec(modified_cholesky(Hk) if convexify == "stage" else Hk))
+        reflect = pivots == "reflect"
+        blocks.append(ca.vec(modified_cholesky(Hk, reflect=reflect) if convexify == "stage" else Hk))
     a = ca.jacobian(g, w)
     # x̃₀ = (q0, v_prev) as bounds of stage 0 (HPIPM's own way of fixing the initial state; as
     # general rows the QP steps missed it by up to 1e-2): those rows are left free in the QP.
@@ -323,7 +326,9 @@ def compile_functions(fns: list[ca.Function], name: str) -> list[ca.Function] | 
     return None if lib is None else [ca.external(fn.name(), str(lib)) for fn in fns]
 
 
-def condensed_preparation(prep: ca.Function, cond: Condensing, convexify: str = "stage") -> ca.Function:
+def condensed_preparation(
+    prep: ca.Function, cond: Condensing, convexify: str = "stage", pivots: str = "reflect"
+) -> ca.Function:
     """``prep`` followed by the condensing: the condensed QP (named as the QP solver's inputs) and,
     for the expansion, the uncondensed ``h_full``, ``g_full``, ``a_full``, ``lba_full``.
 
@@ -336,7 +341,10 @@ def condensed_preparation(prep: ca.Function, cond: Condensing, convexify: str = 
     condensed = list(cond.condense(*full))
     if convexify == "reduced":
         Hc, raised = project_reduced_hessian(
-            ca.SX(cond.h_sparsity, condensed[0]), ca.SX(cond.a_sparsity, condensed[2]), cond.structure
+            ca.SX(cond.h_sparsity, condensed[0]),
+            ca.SX(cond.a_sparsity, condensed[2]),
+            cond.structure,
+            reflect=pivots == "reflect",
         )
         condensed[0] = ca.vertcat(*ca.project(Hc, cond.h_sparsity).nonzeros())
     else:
@@ -418,7 +426,8 @@ class RTI:
     the first preparation, from that QP's finite bounds) instead of the ``ca.conic`` Function, with
     ``eliminate_x0`` x̃₀ taken out of HPIPM's first stage (the conic ignores it: it fixes x̃₀ by bounds).
     The defaults are the ``[mpc]`` table's: ``"auto"``, x̃₀ eliminated. ``saddle_escape`` > 0 tilts a QP
-    prepared at a straight plan against an obstacle straight ahead (:meth:`saddle_tilt`; 0: off).
+    prepared at a straight plan against an obstacle straight ahead (:meth:`saddle_tilt`; 0: off). ``pivots``
+    (``[mpc] pivots``): the modified Cholesky's negative pivots reflected (``"reflect"``) or clipped (``"clip"``).
     """
 
     def __init__(
@@ -433,9 +442,12 @@ class RTI:
         qp_interface: str = "auto",
         eliminate_x0: bool = True,
         saddle_escape: float = 0.0,
+        pivots: str = "reflect",
     ):
         if convexify not in CONVEXIFY:
             raise ValueError(f"RTI convexify must be one of {CONVEXIFY}, got {convexify!r}")
+        if pivots not in PIVOTS:
+            raise ValueError(f"RTI pivots must be one of {PIVOTS}, got {pivots!r}")
         if linearisation not in LINEARISATION:
             raise ValueError(f"RTI linearisation must be one of {LINEARISATION}, got {linearisation!r}")
         if qp_interface not in QP_INTERFACE:
@@ -443,10 +455,10 @@ class RTI:
         if qp_interface == "direct" and plugin != "hpipm":
             raise ValueError(f'RTI qp_interface = "direct" calls HPIPM, not the QP solver {plugin!r}')
         lay = self.layout = ocp.layout
-        self.convexify, self.linearisation = convexify, linearisation
-        full = preparation_function(ocp, convexify)
+        self.convexify, self.linearisation, self.pivots = convexify, linearisation, pivots
+        full = preparation_function(ocp, convexify, pivots)
         self.condensing = cond = condensing(lay, min(block, lay.N), hessian_sparsity(lay), full.a_sparsity)
-        fns = [merge_common(condensed_preparation(full, cond, convexify)), cond.expand]
+        fns = [merge_common(condensed_preparation(full, cond, convexify, pivots)), cond.expand]
         if linearisation == "residual":  # only then: the shifted default compiles the library it had
             fns.append(merge_common(candidate_function(ocp)))
         compiled = compile_functions(fns, "wb_mpc_rti_prep") if codegen == "c" else None
@@ -512,7 +524,12 @@ class RTI:
         self._z_q0 = as_slice(np.array([z_pos[int(c)] for c in lay.q(0)]))
         self._z_v0 = as_slice(np.array([z_pos[int(c)] for c in lay.v(0)]))
         self._q0, self._v0 = as_slice(lay.q(0)), as_slice(lay.v(0))
-        self._dx0 = np.zeros(len(lay.q(0)))
+        if not all(isinstance(s, slice) for s in (self._z_q0, self._z_v0, self._q0, self._v0)):
+            raise ValueError("RTI: x̃₀'s position and v₀ must be contiguous in w and in the condensed variables")
+        # the feedback's views, made once (the arrays stay: a QP buffer's renewal rebinds the same ones): x̃₀'s
+        # position in the plan and in the QP's bounds, v₀ in the plan (≈ 0.7 µs of each feedback, measured)
+        w, z0 = self.w_bar, self._z_q0
+        self._fb_views = (w[self._q0], qp_in["lbx"][z0], qp_in["ubx"][z0], w[self._v0])
         if saddle_escape < 0 or not np.isfinite(saddle_escape):
             raise ValueError(f"RTI saddle_escape must be finite and >= 0, got {saddle_escape!r}")
         self.saddle_escape = float(saddle_escape)
@@ -558,6 +575,9 @@ class RTI:
                 c = self.condensing
                 self._direct = DirectHPIPM(c.h_sparsity, c.a_sparsity, c.structure, self._qp.args, self._direct_options)
                 self._direct.bind(self._qp.args)
+            # everything but x̃₀'s bounds goes into HPIPM's QP now, before the state is known (the feedback then
+            # only reads x̃₀ and solves: the same arithmetic as gathering it all there, ≈ 0.9× its instructions)
+            self._direct.load()
             return time.perf_counter() - t0
         # A fresh buffer per QP: a reused buffer of CasADi 3.8.2's HPIPM conic (also as generated C)
         # returned its second solution on every later call, whatever the inputs (measured; ~25 µs).
@@ -649,18 +669,17 @@ class RTI:
         solution); the expansion to every stage's step and multiplier is timed apart.
         """
         t0 = time.perf_counter()
-        args, dx0 = self._qp.args, self._dx0
-        np.subtract(q, self.w_bar[self._q0], out=dx0)
-        args["lbx"][self._z_q0] = dx0
-        args["ubx"][self._z_q0] = dx0
+        w_q0, lbx_q0, ubx_q0, w_v0 = self._fb_views
+        np.subtract(q, w_q0, out=lbx_q0)  # Δx̃₀'s position, fixed by its bounds
+        ubx_q0[:] = lbx_q0
         direct = self._direct
         if direct is not None:
-            code = direct.solve()
+            code = direct.feedback()  # on the QP :meth:`prepare` loaded (everything but x̃₀'s bounds)
             z, lam_a = direct.z, direct.lam_a
         else:
             self._qp.eval()
             z, lam_a = self._qp.res["x"], self._qp.res["lam_a"]
-        self.v0 = self.w_bar[self._v0] + z[self._z_v0]  # the input to send (w's v_0 after the expansion)
+        self.v0 = np.add(w_v0, z[self._z_v0])  # the input to send (w's v_0 after the expansion)
         elapsed = time.perf_counter() - t0
         t1 = time.perf_counter()
         ex = self._expand
