@@ -336,3 +336,20 @@ def test_single_precision_needs_the_simd_driver():
         batch.simulate_batch(s, np.zeros((1, 3)), simd=False, precision="single")
     with pytest.raises(ValueError, match="precision must be"):
         batch.simulate_batch(s, np.zeros((1, 3)), precision="half")
+
+
+@pytest.mark.parametrize(
+    ("radius", "as_double"), [(3, 3.0), (np.array([3, 3]), np.array([3.0, 3.0])), ([3, 3], [3.0, 3.0])]
+)
+def test_an_integer_collision_radius_is_the_same_radius_as_a_double(radius, as_double):
+    """The radius is a number of metres whatever its Python/numpy type: an int (or int array, or list of ints)
+    gives the runs of the same double radius, bit for bit (a seed-4 survivor passed the int64 array to C, which
+    reads doubles: every trajectory's exit radius became a denormal)."""
+    s = _short("fig12-two-obstacles", 100.0)
+    starts = np.array([(8.0, 12.0, -np.pi / 2), s.start])
+    want = batch.simulate_batch(s, starts, collision_radius=as_double, stride=100)
+    got = batch.simulate_batch(s, starts, collision_radius=radius, stride=100)
+    assert list(got.status) == list(want.status) == [2, 2]
+    np.testing.assert_array_equal(got.trajectory, want.trajectory)
+    for k in want.metrics:
+        np.testing.assert_array_equal(got.metrics[k], want.metrics[k])
