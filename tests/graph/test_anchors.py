@@ -153,20 +153,18 @@ def test_eq20_field_and_eq21_blf():
 
 
 # ---------------------------------------------------------------------------- (22)-(24)
-def _printed_avoidance(q, psi, target, obstacle, beta, delta, chi_a, chi_b, n, K1, Ks, u_max):
-    """(22)–(24) as printed, with (x_s, y_s) = ∇V of the printed (21) by mpmath differentiation."""
+def wrap(a):
+    """An angle wrapped to (−π, π], like every angle error of the paper ((4): e ∈ [−π, π])."""
+    return a - 2 * PI * MP.floor((a + PI) / (2 * PI))
 
-    def V(x, y):
-        return ((x - target[0]) ** 2 + (y - target[1]) ** 2) / 2 + _printed_field(
-            (x, y), [obstacle], [beta], delta, chi_a, chi_b, n
-        )
 
+def printed_gradient_law(V, q, psi, K1, Ks, u_max):
+    """(22)–(24) as printed on a potential V(x, y) written with mpmath: (x_s, y_s) = ∇V and the Hessian of V by
+    mpmath differentiation; (u, ω, ψ_s)."""
     x, y = MP.mpf(q[0]), MP.mpf(q[1])
     xs, ys = MP.diff(V, (x, y), (1, 0)), MP.diff(V, (x, y), (0, 1))
     psi_s = MP.atan2(ys, xs)
-    # e_ψs = ψ_s − ψ (28), wrapped to (−π, π] like every angle error of the paper ((4): e ∈ [−π, π])
-    e = psi_s - psi
-    e = e - 2 * PI * MP.floor((e + PI) / (2 * PI))
+    e = wrap(psi_s - psi)  # e_ψs = ψ_s − ψ (28)
     u = -MP.tanh(K1 * MP.sqrt(xs**2 + ys**2) * (PI**2 - e**2) / PI**2) * u_max
     # ẋ_s, ẏ_s: the time derivative of ∇V along q̇ = (u cos ψ, u sin ψ): the Hessian of V times q̇
     vx, vy = u * MP.cos(psi), u * MP.sin(psi)
@@ -178,6 +176,28 @@ def _printed_avoidance(q, psi, target, obstacle, beta, delta, chi_a, chi_b, n, K
     return u, omega, psi_s
 
 
+def assert_gradient_law_is_printed(res, V, q, psi, K1, Ks, u_max):
+    """A gradient law's u, ω, ψ_s (its outputs 0, 1, 4 in ``res``) are the printed (22)–(24) on V at (q, ψ)."""
+    u, omega, psi_s = (float(res[i]) for i in (0, 1, 4))
+    want_u, want_omega, want_psi_s = printed_gradient_law(V, q, psi, K1, Ks, u_max)
+    assert close(psi_s, want_psi_s, rel=1e-11, abs_=1e-12)
+    assert close(u, want_u, rel=1e-10, abs_=1e-14)
+    assert close(omega, want_omega, rel=1e-9, abs_=1e-12)
+
+
+def _check_avoidance(q, psi, target, obstacle, beta, delta, chi_a, chi_b, n, K1, Ks, u_max):
+    """laws.avoidance at (q, ψ) against (22)–(24) as printed on the printed (21), one obstacle."""
+
+    def V(x, y):
+        return ((x - target[0]) ** 2 + (y - target[1]) ** 2) / 2 + _printed_field(
+            (x, y), [obstacle], [beta], delta, chi_a, chi_b, n
+        )
+
+    f = laws.avoidance(n, 1)
+    res = f(ca.DM([q[0], q[1], psi]), ca.DM(target), ca.DM(obstacle), beta, delta, chi_a, chi_b, K1, Ks, u_max)
+    assert_gradient_law_is_printed(res, V, q, psi, K1, Ks, u_max)
+
+
 @pytest.mark.parametrize(
     "q, psi",
     # away from the breakpoints χ_b, χ_a, where V's Hessian jumps for n = 1 (MP.diff would straddle them)
@@ -185,16 +205,8 @@ def _printed_avoidance(q, psi, target, obstacle, beta, delta, chi_a, chi_b, n, K
     ids=["outside-every-field", "in-the-band", "band-heading-error-wrapped", "inside-chi-b"],
 )
 def test_eq22_to_24_avoidance_law(q, psi):
-    target, obstacle, beta, delta, chi_a, chi_b, n, K1, Ks, u_max = (0.0, 0.0), (4.0, 4.0), 100, 1, 2, 1, 1, 0.1, 1, 0.2
-    f = laws.avoidance(n, 1)
-    res = f(ca.DM([q[0], q[1], psi]), ca.DM(target), ca.DM(obstacle), beta, delta, chi_a, chi_b, K1, Ks, u_max)
-    u, omega, psi_s = (float(res[i]) for i in (0, 1, 4))
-    want_u, want_omega, want_psi_s = _printed_avoidance(
-        q, psi, target, obstacle, beta, delta, chi_a, chi_b, n, K1, Ks, u_max
-    )
-    assert close(psi_s, want_psi_s, rel=1e-11, abs_=1e-12)
-    assert close(u, want_u, rel=1e-10, abs_=1e-14)
-    assert close(omega, want_omega, rel=1e-9, abs_=1e-12)
+    # Table 1: target (0, 0), obstacle (4, 4), β = 100, δ = 1, χ_a = 2, χ_b = 1, n = 1, K1 = 0.1, K_s = 1, u_max = 0.2
+    _check_avoidance(q, psi, (0.0, 0.0), (4.0, 4.0), 100, 1, 2, 1, 1, 0.1, 1, 0.2)
 
 
 # ------------------------------------------------- (19)-(24) off the parameter values 0, 1 and 2
@@ -241,14 +253,4 @@ def test_eq20_field_and_eq21_blf_off_the_unit_parameters():
 @pytest.mark.parametrize("q, psi", [((4.0 + 1.1, 4.0 + 0.9), 2.5), ((4.0 - 1.5, 4.0 - 0.4), -0.7)])
 def test_eq22_to_24_avoidance_law_off_the_unit_parameters(q, psi):
     # χ² = 2.02 and 2.41, inside (0.64, 6.76); K1, Ks, u_max, β, δ all different from 1 and from each other
-    target, obstacle, beta, delta, chi_a, chi_b, n = (0.5, -1.0), (4.0, 4.0), 37.0, 0.8, 2.6, 0.8, 2
-    K1, Ks, u_max = 0.37, 1.7, 0.45
-    f = laws.avoidance(n, 1)
-    res = f(ca.DM([q[0], q[1], psi]), ca.DM(target), ca.DM(obstacle), beta, delta, chi_a, chi_b, K1, Ks, u_max)
-    u, omega, psi_s = (float(res[i]) for i in (0, 1, 4))
-    want_u, want_omega, want_psi_s = _printed_avoidance(
-        q, psi, target, obstacle, beta, delta, chi_a, chi_b, n, K1, Ks, u_max
-    )
-    assert close(psi_s, want_psi_s, rel=1e-11, abs_=1e-12)
-    assert close(u, want_u, rel=1e-10, abs_=1e-14)
-    assert close(omega, want_omega, rel=1e-9, abs_=1e-12)
+    _check_avoidance(q, psi, (0.5, -1.0), (4.0, 4.0), 37.0, 0.8, 2.6, 0.8, 2, 0.37, 1.7, 0.45)

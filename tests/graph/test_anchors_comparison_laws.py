@@ -11,30 +11,10 @@ other, so that a swapped gain, a dropped factor or a wrong power shows.
 from __future__ import annotations
 
 import casadi as ca
-import mpmath
 import pytest
 
+from tests.graph.test_anchors import MP, PI, _out, assert_gradient_law_is_printed, close, wrap
 from wheelbot_cas.graph import laws
-
-MP = mpmath.MPContext()
-MP.dps = 40
-PI = MP.pi
-
-
-def _out(f: ca.Function, *args) -> list[float]:
-    res = f(*args)
-    res = res if isinstance(res, tuple | list) else [res]
-    return [float(v) for r in res for v in ca.DM(r).full().ravel()]
-
-
-def close(got: float, want, rel: float = 1e-13, abs_: float = 1e-15) -> bool:
-    return abs(got - float(want)) <= rel * abs(float(want)) + abs_
-
-
-def _wrap(a):
-    """wrap(a) into (−π, π] (EQUATIONS.md's wrap)."""
-    return a - 2 * PI * MP.floor((a + PI) / (2 * PI))
-
 
 # robot at the origin, target (3, 4): d = 5 exactly, bearing α = atan2(4, 3) (sin α = 4/5, cos α = 3/5)
 ALPHA = MP.atan2(4, 3)
@@ -58,9 +38,9 @@ def test_ipc_slow_branch_is_k1_d_p_below_u_max():
     u, omega, z_dot = _ipc(0.0, 0.4)
     p = (PI - ALPHA) / PI
     assert 0.013 * 5 * p < 0.05  # the unclamped branch
-    assert close(u, 0.013 * 5 * p)
-    assert close(omega, MP.mpf(0.75) * MP.mpf(4) / 5 + MP.mpf(0.031) * MP.mpf(0.4))
-    assert close(z_dot, ALPHA / MP.mpf(0.05))
+    assert close(u, 0.013 * 5 * p, rel=1e-13)
+    assert close(omega, MP.mpf(0.75) * MP.mpf(4) / 5 + MP.mpf(0.031) * MP.mpf(0.4), rel=1e-13)
+    assert close(z_dot, ALPHA / MP.mpf(0.05), rel=1e-13)
 
 
 def test_ipc_slow_branch_clamps_at_u_max():
@@ -74,7 +54,7 @@ def test_ipc_fast_branch_when_p_above_0_9_and_d_above_k_r():
     u, omega, z_dot = _ipc(psi, -0.3)
     e = ALPHA - MP.mpf(psi)
     assert u == 0.05
-    assert close(omega, MP.mpf(0.75) * MP.sin(e) + MP.mpf(0.031) * MP.mpf(-0.3))
+    assert close(omega, MP.mpf(0.75) * MP.sin(e) + MP.mpf(0.031) * MP.mpf(-0.3), rel=1e-13)
     assert close(z_dot, e / MP.mpf(0.05), rel=1e-12)
     # the same heading with d = K_r exactly (K_r = 5): neither d < K_r nor d > K_r, so the slow branch
     # min(K₁ d p, u_max), with K₁ = 0.009 below the clamp: 0.009·5·0.936 = 0.0421
@@ -87,7 +67,7 @@ def test_ipc_fast_branch_when_p_above_0_9_and_d_above_k_r():
 def test_ipc_heading_error_is_wrapped():
     # ψ = −3: α − ψ = 3.927 > π, wrapped to 3.927 − 2π = −2.356; p = (π − 2.356)/π = 0.25
     u, omega, z_dot = _ipc(-3.0, 0.0)
-    e = _wrap(ALPHA + 3)
+    e = wrap(ALPHA + 3)
     assert e < 0 and close(z_dot, e / MP.mpf(0.05), rel=1e-12)
     assert close(u, 0.013 * 5 * (PI - abs(e)) / PI, rel=1e-12)
     assert close(omega, MP.mpf(0.75) * MP.sin(e), rel=1e-12)
@@ -100,8 +80,8 @@ def test_villela(K_r, u_factor):
     u_max, omega_max, psi = 0.3, 1.7, 0.4
     u, omega = _out(laws.villela(), ca.DM([*ROBOT_AT_0, psi]), TARGET, K_r, u_max, omega_max)
     # d = 5: above K_r = 2.5 → u_max; below K_r = 8 → u_max·5/8; at K_r = 5 both forms give u_max
-    assert close(u, MP.mpf(u_max) * u_factor)
-    assert close(omega, MP.mpf(omega_max) * MP.sin(ALPHA - MP.mpf(psi)))
+    assert close(u, MP.mpf(u_max) * u_factor, rel=1e-13)
+    assert close(omega, MP.mpf(omega_max) * MP.sin(ALPHA - MP.mpf(psi)), rel=1e-13)
 
 
 # ---------------------------------------------------------------------------- [8] Siegwart
@@ -114,10 +94,10 @@ SIEGWART = dict(k_rho=0.3, k_alpha=0.8, k_beta=-0.15, psi_goal=0.5)
 def test_siegwart_forwards(psi):
     g = SIEGWART
     u, omega = _out(laws.siegwart(), ca.DM([*ROBOT_AT_0, psi]), TARGET, *g.values())
-    alpha = _wrap(ALPHA - MP.mpf(psi))
-    beta = _wrap(MP.mpf(g["psi_goal"]) - MP.mpf(psi) - alpha)
+    alpha = wrap(ALPHA - MP.mpf(psi))
+    beta = wrap(MP.mpf(g["psi_goal"]) - MP.mpf(psi) - alpha)
     assert abs(alpha) < PI / 2
-    assert close(u, MP.mpf(g["k_rho"]) * 5)
+    assert close(u, MP.mpf(g["k_rho"]) * 5, rel=1e-13)
     assert close(omega, MP.mpf(g["k_alpha"]) * alpha + MP.mpf(g["k_beta"]) * beta, rel=1e-12)
 
 
@@ -126,27 +106,14 @@ def test_siegwart_backwards(psi):
     # ψ = 3: α = wrap(0.927 − 3) = −2.073, |α| > π/2: v = −k_ρ·5, α' = wrap(−2.073 − π) = 1.069
     g = SIEGWART
     u, omega = _out(laws.siegwart(), ca.DM([*ROBOT_AT_0, psi]), TARGET, *g.values())
-    alpha = _wrap(ALPHA - MP.mpf(psi))
-    beta = _wrap(MP.mpf(g["psi_goal"]) - MP.mpf(psi) - alpha)
+    alpha = wrap(ALPHA - MP.mpf(psi))
+    beta = wrap(MP.mpf(g["psi_goal"]) - MP.mpf(psi) - alpha)
     assert abs(alpha) > PI / 2
-    assert close(u, -MP.mpf(g["k_rho"]) * 5)
-    assert close(omega, MP.mpf(g["k_alpha"]) * _wrap(alpha - PI) + MP.mpf(g["k_beta"]) * beta, rel=1e-12)
+    assert close(u, -MP.mpf(g["k_rho"]) * 5, rel=1e-13)
+    assert close(omega, MP.mpf(g["k_alpha"]) * wrap(alpha - PI) + MP.mpf(g["k_beta"]) * beta, rel=1e-12)
 
 
 # ------------------------------------------------------------- the field laws of Figs. 10 and 13
-def _printed_gradient_law(V, q, psi, K1, Ks, u_max):
-    """(22)–(24) on a potential V(x, y) written with mpmath: ∇V and ∇²V by mpmath differentiation."""
-    x, y = MP.mpf(q[0]), MP.mpf(q[1])
-    xs, ys = MP.diff(V, (x, y), (1, 0)), MP.diff(V, (x, y), (0, 1))
-    e = _wrap(MP.atan2(ys, xs) - psi)
-    u = -MP.tanh(K1 * MP.sqrt(xs**2 + ys**2) * (PI**2 - e**2) / PI**2) * u_max
-    vx, vy = u * MP.cos(psi), u * MP.sin(psi)
-    Hxx, Hxy, Hyy = (MP.diff(V, (x, y), k) for k in ((2, 0), (1, 1), (0, 2)))
-    xsd, ysd = Hxx * vx + Hxy * vy, Hxy * vx + Hyy * vy
-    omega = (ysd * xs - ys * xsd) / (xs**2 + ys**2) + Ks * MP.tanh(e)
-    return u, omega, MP.atan2(ys, xs)
-
-
 GAINS = dict(K1=0.37, Ks=1.7, u_max=0.45)
 
 
@@ -162,12 +129,8 @@ def test_apf_law_is_22_on_the_fields_6_and_7(q, psi):
 
     f = laws.apf(1)
     res = f(ca.DM([*q, psi]), ca.DM(target), mu, ca.DM(obstacle), beta, delta0, *GAINS.values())
-    u, omega, V, psi_s = (float(res[i]) for i in (0, 1, 2, 4))
-    want_u, want_omega, want_psi_s = _printed_gradient_law(U, q, MP.mpf(psi), *GAINS.values())
-    assert close(V, U(MP.mpf(q[0]), MP.mpf(q[1])), rel=1e-12)
-    assert close(psi_s, want_psi_s, rel=1e-11, abs_=1e-12)
-    assert close(u, want_u, rel=1e-10, abs_=1e-14)
-    assert close(omega, want_omega, rel=1e-9, abs_=1e-12)
+    assert close(float(res[2]), U(MP.mpf(q[0]), MP.mpf(q[1])), rel=1e-12)
+    assert_gradient_law_is_printed(res, U, q, MP.mpf(psi), *GAINS.values())
 
 
 @pytest.mark.parametrize(("q", "psi"), [((4.6, 3.5), 0.3), ((5.2, 5.9), 2.9)])
@@ -182,9 +145,5 @@ def test_gaussian_law_is_22_on_the_field_18(q, psi):
 
     f = laws.gaussian(1)
     res = f(ca.DM([*q, psi]), ca.DM(target), ca.DM(obstacle), beta, delta, delta0, *GAINS.values())
-    u, omega, Vg, psi_s = (float(res[i]) for i in (0, 1, 2, 4))
-    want_u, want_omega, want_psi_s = _printed_gradient_law(V, q, MP.mpf(psi), *GAINS.values())
-    assert close(Vg, V(MP.mpf(q[0]), MP.mpf(q[1])), rel=1e-12)
-    assert close(psi_s, want_psi_s, rel=1e-11, abs_=1e-12)
-    assert close(u, want_u, rel=1e-10, abs_=1e-14)
-    assert close(omega, want_omega, rel=1e-9, abs_=1e-12)
+    assert close(float(res[2]), V(MP.mpf(q[0]), MP.mpf(q[1])), rel=1e-12)
+    assert_gradient_law_is_printed(res, V, q, MP.mpf(psi), *GAINS.values())
