@@ -196,6 +196,14 @@ static void clip(wb_hpipm *h, int i) {
     }
 }
 
+/* Entry i of dense from the bound inputs, as the header says: fac[i] * in[src[i]][idx[i]] (src[i] < 0: 0), then,
+ * where rowI[i] >= 0, times -1/I (load and feedback fill dense with it). */
+static double dense_value(const wb_hpipm *h, const double *const *in, int i) {
+    double v = h->src[i] < 0 ? 0.0 : h->fac[i] * in[h->src[i]][h->idx[i]];
+    if (h->rowI[i] >= 0) v *= -1.0 / h->Ivals[h->rowI[i]];
+    return v;
+}
+
 /* The preparation's part (RTI): every number of the QP except those of stage 0's state bounds is gathered, clipped
  * and set into HPIPM's QP, and the entries undeclared to HPIPM are checked.  in: the n_in arrays of the QP (CasADi's
  * conic inputs h, g, a, lba, uba, lbx, ubx).  Returns 0, or -1 where an entry declared unbounded is finite (then
@@ -209,11 +217,7 @@ int wb_hpipm_load(wb_hpipm *h, const double *const *in) {
         if (v > -inf && v < inf) return -1;
     }
     for (i = 0; i < h->n_I; ++i) h->Ivals[i] = in[2][h->i_idx[i]];
-    for (i = 0; i < h->n_dense; ++i) {
-        v = h->src[i] < 0 ? 0.0 : h->fac[i] * in[h->src[i]][h->idx[i]];
-        if (h->rowI[i] >= 0) v *= -1.0 / h->Ivals[h->rowI[i]];
-        h->dense[i] = v;
-    }
+    for (i = 0; i < h->n_dense; ++i) h->dense[i] = dense_value(h, in, i);
     for (k = 0; k <= h->N; ++k) {
         int a = h->off_dense[WB_NF * k + 10], b = h->off_dense[WB_NF * k + 16];  /* lg ... ubu of stage k */
         for (i = a; i < b; ++i) clip(h, i);
@@ -282,9 +286,7 @@ int wb_hpipm_feedback(wb_hpipm *h, const double *const *in, double *z, double *l
     if (h->loaded) return -1;
     for (n = 0; n < h->n_x0d; ++n) {
         i = h->x0d[n];
-        v = h->fac[i] * in[h->src[i]][h->idx[i]];
-        if (h->rowI[i] >= 0) v *= -1.0 / h->Ivals[h->rowI[i]];
-        h->dense[i] = v;
+        h->dense[i] = dense_value(h, in, i);
         if (i >= h->off_dense[10] && i < h->off_dense[16]) clip(h, i);  /* within stage 0's lg ... ubu */
     }
     if (h->nx0e) { /* x0 fixed: b0 += A0 x0, r0 += S0 x0, lg0 -= C0 x0, ug0 -= C0 x0 */
