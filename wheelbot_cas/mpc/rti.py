@@ -234,12 +234,11 @@ def preparation_function(ocp: OCP, convexify: str = "stage", pivots: str = "refl
     g = g * ca.DM(sign)
     lbg, ubg = sign * ocp.lbg, sign * ocp.ubg  # equal on the negated rows
     lagrangian = f + ca.dot(lam, g)
-    blocks = []
+    blocks, reflect = [], pivots == "reflect"
     for idx in stage_blocks(lay):
         wk = w[idx.tolist()]
         Hk = ca.hessian(lagrangian, wk)[0]
         Hk = ca.densify(Hk)
-        reflect = pivots == "reflect"
         blocks.append(ca.vec(modified_cholesky(Hk, reflect=reflect) if convexify == "stage" else Hk))
     a = ca.jacobian(g, w)
     # x̃₀ = (q0, v_prev) as bounds of stage 0 (HPIPM's own way of fixing the initial state; as
