@@ -63,7 +63,7 @@ def _domain(n: int) -> checkers.Domain:
 
 def _floats(cell, inward: bool = False) -> list[float] | None:
     """The cell's x, y, e_ψs ranges as doubles: outward (an undecided cell is never shown smaller), or ``inward``
-    (a proved or positive cell is never shown larger than shown; None when a range holds no double)."""
+    (a proved or positive cell is never shown larger than what was proved; None when a range holds no double)."""
     out = []
     for a, b in cell[:3]:
         r = intervals.to_floats_inward((a, b)) if inward else intervals.to_floats((a, b))
