@@ -330,6 +330,20 @@ def test_single_precision_outcomes_equal_double_on_a_grid():
     np.testing.assert_allclose(f.final[ok & (d.status == 1), :2], d.final[ok & (d.status == 1), :2], atol=1e-3)
 
 
+def test_single_precision_runs_in_float32_and_double_does_not():
+    """precision='single' runs the SIMD driver's float lanes: every final state is a float32 number (its
+    double is exact), and differs from the double run's; the double run's states are not all float32
+    numbers (a single-precision request run on the double target, or the reverse, fails this)."""
+    s = _short("fig12-two-obstacles", 30.0)
+    starts = np.array([[1.0, 1.0, 0.3], [2.0, 9.0, -1.0], [10.0, 1.0, 2.0]])
+    d = batch.simulate_batch(s, starts)
+    f = batch.simulate_batch(s, starts, precision="single")
+    assert np.array_equal(f.final.astype(np.float32).astype(np.float64), f.final)
+    assert not np.array_equal(d.final.astype(np.float32).astype(np.float64), d.final)
+    assert not np.array_equal(f.final, d.final)
+    np.testing.assert_allclose(f.final, d.final, atol=1e-3)  # the same closed loop, in float32
+
+
 def test_single_precision_needs_the_simd_driver():
     s = _short("fig07-positioning", 1.0)
     with pytest.raises(ValueError, match="precision='single' needs the SIMD driver"):
