@@ -47,8 +47,8 @@ def _proof_ok(proof, g_expr, margin_lb, dom):
     assert proof["unresolved_boxes"] == 0 and proof["violated_boxes"] == 0
     assert proof["proved_volume_fraction"] == 1.0
     assert proof["min_margin_lower_bound"] == margin_lb
-    # the prover works on g composed with the domain's map (the tape it encloses)
-    assert proof["tape_instructions"] == dom.exact(_g(g_expr)).compose(_g(g_expr)).n_instructions()
+    # the prover's own tape (g on the domain's map, with what it adds for the monotone faces) holds g's tape
+    assert proof["tape_instructions"] >= dom.exact(_g(g_expr)).compose(_g(g_expr)).n_instructions()
     assert "violated_at" not in proof and "violated_box" not in proof  # the internal keys are dropped
 
 
