@@ -201,7 +201,18 @@ def test_claim_chain_whole_document_and_replay(toy):
     assert len(log) == 3  # the two factor lemmas and the claim chain appended
     rec = log[2]
     doc = _json(certificates.certificate("toy", 2, rec))
-    assert set(doc) == {"format", "id", "claim", "index", "statement", "lemmas", "claims", "link", "not_replayed", "boxes"}
+    assert set(doc) == {
+        "format",
+        "id",
+        "claim",
+        "index",
+        "statement",
+        "lemmas",
+        "claims",
+        "link",
+        "not_replayed",
+        "boxes",
+    }
     assert doc["format"] == FORMAT and doc["id"] == "toy-chain" and doc["claim"] == "toy" and doc["index"] == 2
     assert doc["statement"] == f"claim toy (proved from lemmas): {rec['claim_chain']['conclusion']}"
     assert doc["lemmas"] == ["toy-0", "toy-1"]  # the two proved calls of the run, in order
@@ -233,8 +244,16 @@ def test_pinning_evidence_counts_add_up(pin):
     assert bp["sub_boxes"] == sum(d["sub_boxes"] for d in bp["detail"])
     assert bp["undecided_volume_fraction"] == 0.0
     for d in bp["detail"]:
-        assert set(d) == {"outcomes", "from", "undecided_boxes", "settled", "sub_boxes", "empty", "pinned",
-                          "undecided_volume_fraction"}
+        assert set(d) == {
+            "outcomes",
+            "from",
+            "undecided_boxes",
+            "settled",
+            "sub_boxes",
+            "empty",
+            "pinned",
+            "undecided_volume_fraction",
+        }
         assert d["from"] in ("boundary", "sampled") and d["undecided_volume_fraction"] == 0.0
         # the bisection is a binary tree whose leaves are each empty or pinned (settled: none left): every split
         # adds two sub-boxes to the hull, so sub_boxes = 2·leaves − 1 (seed-4 survivor: "empty" counted from 1)
@@ -248,8 +267,19 @@ def test_pinning_certificate_whole_document_and_replay(pin):
     log, r = pin
     (rec,) = log.pinning
     doc = _json(certificates.pinning_certificate("pin", 0, rec))
-    assert set(doc) == {"format", "id", "claim", "index", "function", "statement", "tape_sha256", "domain",
-                        "combinations", "not_replayed", "boxes"}
+    assert set(doc) == {
+        "format",
+        "id",
+        "claim",
+        "index",
+        "function",
+        "statement",
+        "tape_sha256",
+        "domain",
+        "combinations",
+        "not_replayed",
+        "boxes",
+    }
     assert doc["format"] == PIN_FORMAT and doc["id"] == "pin-pin0" and doc["claim"] == "pin" and doc["index"] == 0
     assert doc["tape_sha256"] == tape_hash(rec["function"]) and doc["function"] == rec["function"].name()
     assert doc["not_replayed"] == list(PIN_NOT_REPLAYED) and doc["boxes"] == []
@@ -321,7 +351,10 @@ def test_replay_of_every_kind_with_its_progress_lines(tmp_path, monkeypatch, ine
             for lemma in ("link-0", "link-1"):
                 if box_line(lemma) not in expected:
                     expected.append(box_line(lemma))
-            expected += [f"  {i:28s} replayed: rests on link-0, link-1", f"{pad}NOT replayed (algebraic step): a crafted link"]
+            expected += [
+                f"  {i:28s} replayed: rests on link-0, link-1",
+                f"{pad}NOT replayed (algebraic step): a crafted link",
+            ]
         elif i == "toy-chain":
             for lemma in ("toy-0", "toy-1"):
                 if box_line(lemma) not in expected:
@@ -348,5 +381,6 @@ def test_replay_refuses_a_certificate_under_another_name(tmp_path, monkeypatch, 
     with pytest.raises(certificates.ReplayError) as e:
         certificates.replay(tmp_path)
     assert str(e.value) == (
-        "certificate ineq-1.json: its 'id' 'ineq-0' and its file name must both be 'ineq-0' (its claim 'ineq' and index 0)"
+        "certificate ineq-1.json: its 'id' 'ineq-0' and its file name must both be 'ineq-0'"
+        " (its claim 'ineq' and index 0)"
     )

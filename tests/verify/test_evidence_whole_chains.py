@@ -24,7 +24,10 @@ UNDECIDED = "a lemma is refuted or inconclusive and there is no direct check of 
 
 def _lemmas(verdicts, uses=None):
     uses = uses or [()] * len(verdicts)
-    return [Lemma(f"L{i}", f"statement {i}", Result(v, {"k": i}), u) for i, (v, u) in enumerate(zip(verdicts, uses))]
+    return [
+        Lemma(f"L{i}", f"statement {i}", Result(v, {"k": i}), u)
+        for i, (v, u) in enumerate(zip(verdicts, uses, strict=True))
+    ]
 
 
 # (lemma verdicts, direct verdict or None, direct has "proof", expected verdict)
@@ -47,8 +50,11 @@ def test_chain_whole_evidence(verdicts, direct, with_proof, expected):
     lemmas = _lemmas(verdicts, uses)
     d = None
     if direct is not None:
-        d = Result(direct, {"samples": 7, **({"proof": {"proved": direct == "proved"}} if with_proof else {})},
-                   {"x": 1.5} if direct == "refuted" else None)
+        d = Result(
+            direct,
+            {"samples": 7, **({"proof": {"proved": direct == "proved"}} if with_proof else {})},
+            {"x": 1.5} if direct == "refuted" else None,
+        )
     r = decompose.chain("the conclusion", lemmas, d, rule="the rule")
     assert r.verdict == expected
     ev = {
@@ -169,8 +175,9 @@ def test_factor_bound_refusals():
 
 def test_factor_bound_with_one_factor_has_the_single_rule():
     g = ca.Function("g", [X], [X - 3], ["x"], ["o"])
-    r = decompose.factor_bound(g, [decompose.Factor("x - 3", g, -1)], _dom(0.5, 2.0), conclusion="x ≤ 3",
-                               inequality_options=FAST)
+    r = decompose.factor_bound(
+        g, [decompose.Factor("x - 3", g, -1)], _dom(0.5, 2.0), conclusion="x ≤ 3", inequality_options=FAST
+    )
     assert r.verdict == "proved"
     assert r.evidence["rule"] == "g equals a function proved ≤ 0" and r.evidence["conclusion"] == "x ≤ 3"
 
@@ -180,8 +187,9 @@ def test_bound_through_node_whole_evidence():
     # range (two inequalities), the cover, gc ≤ 0 on each piece (max −1 at v = 4)
     node = X * X
     g = ca.Function("g", [X], [node - 5], ["x"], ["o"])
-    r = decompose.bound_through_node(g, "v", node, [(0.0, 1.0), (1.0, 4.0)], _dom(-2.0, 2.0), conclusion="g < 0",
-                                     inequality_options=FAST)
+    r = decompose.bound_through_node(
+        g, "v", node, [(0.0, 1.0), (1.0, 4.0)], _dom(-2.0, 2.0), conclusion="g < 0", inequality_options=FAST
+    )
     names = ["g = gc(v, v)", "v >= 0", "v <= 4", "pieces cover v", "piece 0: v in [0, 1]", "piece 1: v in [1, 4]"]
     assert r.verdict == "proved"
     ev = r.evidence

@@ -200,7 +200,13 @@ def test_proved_through_the_branch_cover():
     r = _check(*FMAX, -1.0, 1.0)
     assert r.verdict == "proved"
     ev = r.evidence
-    assert set(ev) == set(_base(-1, 1)) | {"max_rel_error", "branch_cover", "branch_groups", "empty_branches", "symbolic"}
+    assert set(ev) == set(_base(-1, 1)) | {
+        "max_rel_error",
+        "branch_cover",
+        "branch_groups",
+        "empty_branches",
+        "symbolic",
+    }
     assert set(ev["branch_cover"]) == {
         "branch_operations",
         "boxes",

@@ -154,7 +154,9 @@ def test_prover_returning_none_is_no_proof():
 
 @pytest.mark.parametrize("bad", [{"proved": 1}, {"why": "no flag"}, ["proved"]])
 def test_prover_contract(bad):
-    with pytest.raises(TypeError, match=r"^prover must return its evidence \(a dict with a boolean 'proved'\) or None$"):
+    with pytest.raises(
+        TypeError, match=r"^prover must return its evidence \(a dict with a boolean 'proved'\) or None$"
+    ):
         _check(X - 2, 0.0, 1.0, prover=lambda g, d: bad)
 
 
@@ -162,4 +164,7 @@ def test_not_a_scalar_g():
     g = ca.Function("two", [X], [ca.vertcat(X, X)], ["x"], ["o"])
     with pytest.raises(ValueError) as e:
         checkers.check_inequality(g, _dom(0.0, 1.0), n_samples=10)
-    assert str(e.value) == "check_inequality: two must have one output, a scalar (1x1, one nonzero); it has o: 2x1, 2 nonzeros"
+    assert (
+        str(e.value)
+        == "check_inequality: two must have one output, a scalar (1x1, one nonzero); it has o: 2x1, 2 nonzeros"
+    )

@@ -156,8 +156,15 @@ BOUNDS = [
         {"a": np.array([1.0, -2.0, 0.5]), "b": np.array([3.0])},
         {"a": 4.0, "b": 10.0},
         "holds-numerically",
-        {"runs": 2, "trajectory_samples": 4, "bound": 4.0, "max_abs": 2.0, "worst_run": "a", "worst_sample": 1,
-         "margin": 2.0},
+        {
+            "runs": 2,
+            "trajectory_samples": 4,
+            "bound": 4.0,
+            "max_abs": 2.0,
+            "worst_run": "a",
+            "worst_sample": 1,
+            "margin": 2.0,
+        },
         id="holds",
     ),
     pytest.param(
@@ -165,8 +172,16 @@ BOUNDS = [
         {"a": np.array([1.0, 2.0]), "b": np.array([-12.0, 1.0])},
         {"a": 4.0, "b": 10.0},
         "refuted",
-        {"runs": 2, "trajectory_samples": 4, "bound": 10.0, "max_abs": 12.0, "worst_run": "b", "worst_sample": 0,
-         "margin": -2.0, "counterexample": {"run": "b", "sample": 0, "value": 12.0, "bound": 10.0}},
+        {
+            "runs": 2,
+            "trajectory_samples": 4,
+            "bound": 10.0,
+            "max_abs": 12.0,
+            "worst_run": "b",
+            "worst_sample": 0,
+            "margin": -2.0,
+            "counterexample": {"run": "b", "sample": 0, "value": 12.0, "bound": 10.0},
+        },
         id="refuted",
     ),
     pytest.param(
@@ -174,9 +189,17 @@ BOUNDS = [
         {"a": np.array([math.nan, 100.0])},
         {"a": 1.0},
         "refuted",
-        {"runs": 1, "trajectory_samples": 2, "bound": 1.0, "max_abs": 100.0, "worst_run": "a", "worst_sample": 1,
-         "margin": -99.0, "non_finite_samples": {"a": 1},
-         "counterexample": {"run": "a", "sample": 1, "value": 100.0, "bound": 1.0}},
+        {
+            "runs": 1,
+            "trajectory_samples": 2,
+            "bound": 1.0,
+            "max_abs": 100.0,
+            "worst_run": "a",
+            "worst_sample": 1,
+            "margin": -99.0,
+            "non_finite_samples": {"a": 1},
+            "counterexample": {"run": "a", "sample": 1, "value": 100.0, "bound": 1.0},
+        },
         id="nan-beside-excess",
     ),
     pytest.param(
@@ -184,9 +207,17 @@ BOUNDS = [
         {"a": np.array([math.nan, math.nan, 0.5])},
         {"a": 1.0},
         "inconclusive",
-        {"runs": 1, "trajectory_samples": 3, "bound": 1.0, "max_abs": 0.5, "worst_run": "a", "worst_sample": 2,
-         "margin": 0.5, "non_finite_samples": {"a": 2},
-         "why_inconclusive": "some samples are NaN: the bound is not shown there"},
+        {
+            "runs": 1,
+            "trajectory_samples": 3,
+            "bound": 1.0,
+            "max_abs": 0.5,
+            "worst_run": "a",
+            "worst_sample": 2,
+            "margin": 0.5,
+            "non_finite_samples": {"a": 2},
+            "why_inconclusive": "some samples are NaN: the bound is not shown there",
+        },
         id="nan-inconclusive",
     ),
     pytest.param(
@@ -194,8 +225,12 @@ BOUNDS = [
         {"a": np.array([math.nan])},
         {"a": 1.0},
         "inconclusive",
-        {"runs": 1, "trajectory_samples": 1, "non_finite_samples": {"a": 1},
-         "why_inconclusive": "some samples are NaN: the bound is not shown there"},
+        {
+            "runs": 1,
+            "trajectory_samples": 1,
+            "non_finite_samples": {"a": 1},
+            "why_inconclusive": "some samples are NaN: the bound is not shown there",
+        },
         id="all-nan",
     ),
     pytest.param(
@@ -203,8 +238,16 @@ BOUNDS = [
         {"a": np.array([0.0, -math.inf])},
         {"a": 1.0},
         "refuted",
-        {"runs": 1, "trajectory_samples": 2, "bound": 1.0, "max_abs": "inf", "worst_run": "a", "worst_sample": 1,
-         "margin": "-inf", "counterexample": {"run": "a", "sample": 1, "value": "inf", "bound": 1.0}},
+        {
+            "runs": 1,
+            "trajectory_samples": 2,
+            "bound": 1.0,
+            "max_abs": "inf",
+            "worst_run": "a",
+            "worst_sample": 1,
+            "margin": "-inf",
+            "counterexample": {"run": "a", "sample": 1, "value": "inf", "bound": 1.0},
+        },
         id="infinite",
     ),
     pytest.param(
@@ -212,8 +255,15 @@ BOUNDS = [
         {"a": np.array([-3.0, 3.0])},
         {"a": 3.0},
         "holds-numerically",
-        {"runs": 1, "trajectory_samples": 2, "bound": 3.0, "max_abs": 3.0, "worst_run": "a", "worst_sample": 0,
-         "margin": 0.0},
+        {
+            "runs": 1,
+            "trajectory_samples": 2,
+            "bound": 3.0,
+            "max_abs": 3.0,
+            "worst_run": "a",
+            "worst_sample": 0,
+            "margin": 0.0,
+        },
         id="at-the-bound",
     ),
     pytest.param(
@@ -221,8 +271,16 @@ BOUNDS = [
         {"a": np.array([[1.0, 2.0], [3.0, -5.0]])},
         {"a": 4.5},
         "refuted",
-        {"runs": 1, "trajectory_samples": 4, "bound": 4.5, "max_abs": 5.0, "worst_run": "a", "worst_sample": 3,
-         "margin": -0.5, "counterexample": {"run": "a", "sample": 3, "value": 5.0, "bound": 4.5}},
+        {
+            "runs": 1,
+            "trajectory_samples": 4,
+            "bound": 4.5,
+            "max_abs": 5.0,
+            "worst_run": "a",
+            "worst_sample": 3,
+            "margin": -0.5,
+            "counterexample": {"run": "a", "sample": 3, "value": 5.0, "bound": 4.5},
+        },
         id="2d",
     ),
 ]
@@ -299,7 +357,11 @@ def test_combine_whole_evidence(verdicts, expected):
 
 def test_combine_takes_the_first_refuted_part_with_a_point():
     # the first refuted part has no point (refuted by a box): the counterexample is the next refuted one's point
-    parts = {"a": Result("refuted", {}, None), "b": Result("refuted", {}, {"x": 2.0}), "c": Result("refuted", {}, {"x": 3.0})}
+    parts = {
+        "a": Result("refuted", {}, None),
+        "b": Result("refuted", {}, {"x": 2.0}),
+        "c": Result("refuted", {}, {"x": 3.0}),
+    }
     assert checkers.combine(parts).counterexample == {"x": 2.0}
     with pytest.raises(ValueError, match=r"^combine: no sub-checks \(a verdict needs at least one\)$"):
         checkers.combine({})
@@ -308,8 +370,16 @@ def test_combine_takes_the_first_refuted_part_with_a_point():
 @pytest.mark.parametrize(
     ("x", "digits", "shown"),
     # num: 6 significant digits by default; None stays None; non-finite as its text
-    [(1 / 3, 6, 0.333333), (123456789.0, 6, 123457000.0), (2 / 3, 3, 0.667), (None, 6, None), (math.inf, 6, "inf"),
-     (-math.inf, 6, "-inf"), (math.nan, 6, "nan"), (5, 6, 5.0)],
+    [
+        (1 / 3, 6, 0.333333),
+        (123456789.0, 6, 123457000.0),
+        (2 / 3, 3, 0.667),
+        (None, 6, None),
+        (math.inf, 6, "inf"),
+        (-math.inf, 6, "-inf"),
+        (math.nan, 6, "nan"),
+        (5, 6, 5.0),
+    ],
 )
 def test_num(x, digits, shown):
     assert checkers.num(x, digits) == shown or (shown is None and checkers.num(x, digits) is None)

@@ -29,8 +29,18 @@ def thm2():
     return search.search_theorem2(search.MIN_BUDGET, SEED)
 
 
-TOP_KEYS = {"family", "law", "ranges", "size", "outcomes", "open_fraction", "dt_check", "local_search_best_score",
-            "failures", "seconds"}
+TOP_KEYS = {
+    "family",
+    "law",
+    "ranges",
+    "size",
+    "outcomes",
+    "open_fraction",
+    "dt_check",
+    "local_search_best_score",
+    "failures",
+    "seconds",
+}
 
 
 def _common(r, family):
@@ -40,15 +50,24 @@ def _common(r, family):
     # budget 200: the local search is 4 starts × (1 + 4 iterations × 12) = 196 runs at most, so the sample is
     # max(200 − 196, 200 // 2) = 100 runs
     size = ev["size"]
-    assert set(size) == {"sampled_runs", "local_search_runs", "total_runs", "local_search", "seed", "dt", "tol",
-                         "horizon", "rk4_steps"}
+    assert set(size) == {
+        "sampled_runs",
+        "local_search_runs",
+        "total_runs",
+        "local_search",
+        "seed",
+        "dt",
+        "tol",
+        "horizon",
+        "rk4_steps",
+    }
     assert size["sampled_runs"] == 100
     assert 0 < size["local_search_runs"] <= 196
     assert size["total_runs"] == 100 + size["local_search_runs"]
     assert size["local_search"] == "(1+12) Gaussian steps in the unit cube, 4 iterations, from the 4 worst sampled runs"
     assert size["seed"] == SEED and size["dt"] == family.dt and size["tol"] == family.tol
     assert size["horizon"] == (
-        "per run 1.5·d0/u_max + 1.5·ln(1 + d0/tol)/(K1·u_max) + transients, at most " f"{family.t_cap:g} s"
+        f"per run 1.5·d0/u_max + 1.5·ln(1 + d0/tol)/(K1·u_max) + transients, at most {family.t_cap:g} s"
     )
     assert size["rk4_steps"] >= 100  # every run takes at least one step
     # one count per status, summing to the sampled runs; the failures are the failing statuses
@@ -82,8 +101,12 @@ def test_theorem2_search_is_refuted_by_a_confirmed_collision(thm2):
     ev = thm2.evidence
     assert thm2.verdict == "refuted" and thm2.counterexample is None  # runs, not a point
     assert set(ev) >= TOP_KEYS | {"min_clearance_over_chi_b", "counterexample", "counterexamples"}
-    assert set(ev) <= TOP_KEYS | {"min_clearance_over_chi_b", "counterexample", "counterexamples",
-                                  "unconfirmed_failures"}
+    assert set(ev) <= TOP_KEYS | {
+        "min_clearance_over_chi_b",
+        "counterexample",
+        "counterexamples",
+        "unconfirmed_failures",
+    }
     assert ev["failures"] >= 1
     cexs = ev["counterexamples"]
     assert ev["counterexample"] == cexs[0]
@@ -94,8 +117,17 @@ def test_theorem2_search_is_refuted_by_a_confirmed_collision(thm2):
     e = cexs[0]
     assert set(e) == {"kind", "start", "params", "batch", "confirmation", "why", "scenario"}
     p = e["params"]
-    assert set(p) == {"K1", "u_max", "omega_max", "Ks", "chi_a", "chi_b", "n", "obstacles",
-                      "obstacle_distance_from_target"}
+    assert set(p) == {
+        "K1",
+        "u_max",
+        "omega_max",
+        "Ks",
+        "chi_a",
+        "chi_b",
+        "n",
+        "obstacles",
+        "obstacle_distance_from_target",
+    }
     assert len(e["start"]) == 3 and len(p["obstacles"]) == len(p["obstacle_distance_from_target"]) >= 1
     for (ox, oy, _, _), d in zip(p["obstacles"], p["obstacle_distance_from_target"], strict=True):
         assert d == pytest.approx(math.hypot(ox, oy), rel=1e-6)  # 6 digits of the distance from the target
@@ -112,7 +144,8 @@ def test_theorem2_search_is_refuted_by_a_confirmed_collision(thm2):
         push = beta * math.sqrt(2.0 / delta) * math.exp(-0.5)
         dist = p["obstacle_distance_from_target"][j]
         assert e["why"].startswith(
-            "inside chi_b the field's term of (23) is (2 beta/delta) chi e^(-chi^2/delta) <= beta sqrt(2/delta) e^(-1/2) = "
+            "inside chi_b the field's term of (23) is (2 beta/delta) chi e^(-chi^2/delta) <= beta sqrt(2/delta)"
+            " e^(-1/2) = "
         )
         assert f"= {push:.4g} m, while the attraction |(x, y)| near the obstacle is about {dist:.4g} m: " in e["why"]
         tail = (

@@ -14,7 +14,8 @@ from wheelbot_cas.verify import checkers
 
 X, C = ca.SX.sym("x"), ca.SX.sym("c")
 SCOPE_NEAR = (
-    "C^k across the listed breakpoints, on a neighbourhood of each only (no domain given): nothing is shown between them"
+    "C^k across the listed breakpoints, on a neighbourhood of each only (no domain given):"
+    " nothing is shown between them"
 )
 METHOD = (
     "the tape's branch on each side of a breakpoint, every branch condition's sign there settled exactly (tape "
@@ -121,10 +122,18 @@ def test_c1_on_a_domain_whole_evidence():
         "pieces": [
             # the interior: from the domain end to the glued width's half, 0.125 / 2 = 0.0625 from the breakpoint,
             # one analytic box (no branch changes on [−1, −1/16] nor on [1/16, 1])
-            {"piece": [-1.0, 0.0], "near": [_near("left", 1)], "interior": {"from": -1.0, "to": -0.0625, "boxes": 1},
-             "settled": True},
-            {"piece": [0.0, 1.0], "near": [_near("right", 1)], "interior": {"from": 0.0625, "to": 1.0, "boxes": 1},
-             "settled": True},
+            {
+                "piece": [-1.0, 0.0],
+                "near": [_near("left", 1)],
+                "interior": {"from": -1.0, "to": -0.0625, "boxes": 1},
+                "settled": True,
+            },
+            {
+                "piece": [0.0, 1.0],
+                "near": [_near("right", 1)],
+                "interior": {"from": 0.0625, "to": 1.0, "boxes": 1},
+                "settled": True,
+            },
         ],
     }
 
@@ -135,13 +144,28 @@ def test_an_unlisted_switch_leaves_the_piece_open():
     r = checkers.check_smoothness(_f(ca.fmax(X, 0) ** 2 + (X > 0.5)), "x", [0.0], {"c": 2.5}, 1, domain=(-1.0, 1.0))
     assert r.verdict == "inconclusive"
     ev = r.evidence
-    assert set(ev) == {"variable", "params", "claimed_order", "order_found", "breakpoints", "scope", "method", "pieces",
-                       "not_proved"}
+    assert set(ev) == {
+        "variable",
+        "params",
+        "claimed_order",
+        "order_found",
+        "breakpoints",
+        "scope",
+        "method",
+        "pieces",
+        "not_proved",
+    }
     assert ev["order_found"] is None  # a piece is not settled
-    assert ev["breakpoints"] == [SQ_BP] and ev["scope"] == _scope_on(-1.0, 1.0) and ev["method"] == METHOD + METHOD_PIECES
+    assert (
+        ev["breakpoints"] == [SQ_BP] and ev["scope"] == _scope_on(-1.0, 1.0) and ev["method"] == METHOD + METHOD_PIECES
+    )
     left, right = ev["pieces"]
-    assert left == {"piece": [-1.0, 0.0], "near": [_near("left", 2)],
-                    "interior": {"from": -1.0, "to": -0.0625, "boxes": 1}, "settled": True}
+    assert left == {
+        "piece": [-1.0, 0.0],
+        "near": [_near("left", 2)],
+        "interior": {"from": -1.0, "to": -0.0625, "boxes": 1},
+        "settled": True,
+    }
     assert set(right) == {"piece", "near", "undecided", "interior", "settled"}
     assert right["piece"] == [0.0, 1.0] and right["near"] == [_near("right", 2)] and right["settled"] is False
     assert right["interior"]["from"] == 0.0625 and right["interior"]["to"] == 1.0 and right["interior"]["boxes"] > 1

@@ -47,11 +47,19 @@ def test_vdot_map_whole_record(m1):
     # the shown doubles are the exact ends), rounded down for proved/positive and up for undecided, to 6 digits
     root = (Fraction(x1) - Fraction(x0)) * (Fraction(y1) - Fraction(y0)) * 2 * Fraction(math.pi)
     for s in vm.STATUSES:
-        vol = sum(
-            ((Fraction(c[1]) - Fraction(c[0])) * (Fraction(c[3]) - Fraction(c[2])) * (Fraction(c[5]) - Fraction(c[4]))
-             for c in cells if c[6] == s),
-            Fraction(0),
-        ) / root
+        vol = (
+            sum(
+                (
+                    (Fraction(c[1]) - Fraction(c[0]))
+                    * (Fraction(c[3]) - Fraction(c[2]))
+                    * (Fraction(c[5]) - Fraction(c[4]))
+                    for c in cells
+                    if c[6] == s
+                ),
+                Fraction(0),
+            )
+            / root
+        )
         f = m1["fractions"][s]
         if s == "undecided":
             assert vol <= Fraction(f) < vol + Fraction(1, 10**6)
@@ -73,7 +81,5 @@ def test_vdot_maps_progress_lines(monkeypatch):
     lines: list[str] = []
     out = vm.vdot_maps(7, progress=lines.append)
     assert calls == [(n, 7) for n in vm.ORDERS] and [o["n"] for o in out] == list(vm.ORDERS)
-    assert lines == [
-        f"  n = {n}: proved {0.5 / n:.4f}, positive 0.1250, undecided 0.3750" for n in vm.ORDERS
-    ]
+    assert lines == [f"  n = {n}: proved {0.5 / n:.4f}, positive 0.1250, undecided 0.3750" for n in vm.ORDERS]
     assert vm.vdot_maps(7) == out  # no progress: the same maps, nothing said
