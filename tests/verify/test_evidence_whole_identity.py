@@ -79,23 +79,24 @@ def test_proved_without_branches():
 
 
 def test_refuted_by_the_double_screen():
-    # x/|x| (NaN at x = 0, 1 elsewhere) against 1.001 on [0, 1]: every finite point mismatches by
-    # 0.001/1.001 = 9.99000…e-4 (3 digits: 0.000999) > 1e-6, and x = 0 (a corner) is non-finite on one side
+    # x/|x| (NaN at x = 0, 1 elsewhere) against 1.00123 on [0, 1]: every finite point mismatches by
+    # 0.00123/1.00123 = 1.228489…e-3 (3 digits: 0.00123, not 4: 0.001228) > 1e-6, and x = 0 (a corner) is non-finite
+    # on one side
     # (infinite error): 50 of 50 mismatching. The worst five: x = 0 first (infinite, no refutation there: lhs NaN),
-    # then finite ties; the refutation at a finite point shows lhs 1, rhs 1.001.
+    # then finite ties; the refutation at a finite point shows lhs 1, rhs 1.00123.
     # (A sample with one side non-finite must not spoil the screen: seed-4 survivor check_identity 41 made the
     # scale NaN, every double error NaN, and this refutation came from the later stage with other evidence keys.)
-    r = _check(X / ca.fabs(X), ca.SX(1.001), 0.0, 1.0)
+    r = _check(X / ca.fabs(X), ca.SX(1.00123), 0.0, 1.0)
     assert r.verdict == "refuted"
     ev = r.evidence
     assert set(ev) == set(_base(0, 1)) | {"screen", "mismatching_points", "max_rel_error_double", "counterexample"}
     assert {k: ev[k] for k in _base(0, 1)} == _base(0.0, 1.0)
     assert ev["screen"] == "double precision"
     assert ev["mismatching_points"] == 50
-    assert ev["max_rel_error_double"] == 0.000999
+    assert ev["max_rel_error_double"] == 0.00123
     x = r.counterexample["x"]
     assert 0.0 < x <= 1.0  # not the undefined corner
-    _assert_cex(ev["counterexample"], {"x": x}, [1.0], [1.001], 0.000999)
+    _assert_cex(ev["counterexample"], {"x": x}, [1.0], [1.00123], 0.00123)
     _consistent(r)
 
 
@@ -327,3 +328,17 @@ def test_atoms_limit_whole_evidence(monkeypatch):
     assert r.evidence["symbolic"].startswith("not tried: a branch group's difference has ")
     n = int(r.evidence["symbolic"].split(" has ")[1].split()[0])
     assert n > 0 and r.evidence["symbolic"] == f"not tried: a branch group's difference has {n} operations"
+
+
+def test_atan2_sides_only_skip_the_cover():
+    # atan2(x, 2) + atan2(x, 3) ≡ atan2(x, 3) + atan2(x, 2): the tape's only branch operations are the two atan2s'
+    # sides of their cut (x's sign), which do not change the formula: one symbolic proof for all sides, one group,
+    # and the cover's record says it was skipped and why (two operations)
+    r = _check(ca.atan2(X, 2) + ca.atan2(X, 3), ca.atan2(X, 3) + ca.atan2(X, 2), -1.0, 1.0)
+    assert r.verdict == "proved"
+    assert r.evidence == _base(-1.0, 1.0) | {
+        "max_rel_error": f"< {checkers.NOISE:g}",
+        "branch_cover": {"branch_operations": 2, "skipped": checkers.SIDES_ONLY},
+        "branch_groups": 1,
+        "symbolic": "difference reduced to 0 by sympy on every branch (identical)",
+    }

@@ -70,6 +70,17 @@ def test_no_prover_holds_numerically():
     assert r.evidence["margin"] == 1.0
 
 
+def test_max_g_and_margin_are_shown_to_six_digits():
+    # x/3 − 2 on [0, 1]: the largest g is at x = 1, 1/3 − 2 = −1.6666…67 in doubles, shown to 6 significant digits
+    # (−1.66667; 3 digits would be −1.67), the margin its negation
+    r = _check(X / 3 - 2, 0.0, 1.0, prover=None)
+    assert r.verdict == "holds-numerically"
+    assert set(r.evidence) == BASE_KEYS | {"margin"}
+    _base(r, 0.0, 1.0, -1.66667, 1.0, hp=r.evidence["max_g_hp"])
+    assert float(r.evidence["max_g_hp"]) == pytest.approx(1 / 3 - 2, rel=1e-15)
+    assert r.evidence["margin"] == 1.66667
+
+
 def test_refuted_at_the_best_sample():
     # x − 1/2 on [0, 1]: g = 1/2 > 0 at the corner x = 1, at 50 and 100 digits, certified; no margin, no proof
     r = _check(X - 0.5, 0.0, 1.0)
