@@ -76,8 +76,8 @@ def test_max_g_and_margin_are_shown_to_six_digits():
     r = _check(X / 3 - 2, 0.0, 1.0, prover=None)
     assert r.verdict == "holds-numerically"
     assert set(r.evidence) == BASE_KEYS | {"margin"}
-    _base(r, 0.0, 1.0, -1.66667, 1.0, hp=r.evidence["max_g_hp"])
-    assert float(r.evidence["max_g_hp"]) == pytest.approx(1 / 3 - 2, rel=1e-15)
+    # at high precision x/3 − 2 at x = 1 is −5/3 exactly (the constants are exact), shown to 12 digits
+    _base(r, 0.0, 1.0, -1.66667, 1.0, hp="-1.66666666667")
     assert r.evidence["margin"] == 1.66667
 
 
