@@ -23,6 +23,8 @@ from wheelbot_cas.verify.certificates import FORMAT, PIN_FORMAT, PIN_NOT_REPLAYE
 
 X = ca.SX.sym("x")
 FAST = {"n_samples": 100, "n_starts": 1}
+#: the keys every certificate of a tape has (an inequality's adds its prover, a pinning one its combinations)
+DOC_KEYS = {"format", "id", "claim", "index", "function", "statement", "tape_sha256", "domain", "boxes"}
 INEQ_STATEMENT = "g <= 0 on the domain's box: the tape's output over the box variables (its constants exact)"
 
 
@@ -98,18 +100,7 @@ def pin():
 def test_inequality_certificate_whole_document(ineq):
     (rec,) = ineq
     doc = _json(certificates.certificate("ineq", 0, rec))
-    assert set(doc) == {
-        "format",
-        "id",
-        "claim",
-        "index",
-        "function",
-        "statement",
-        "tape_sha256",
-        "domain",
-        "prover",
-        "boxes",
-    }
+    assert set(doc) == DOC_KEYS | {"prover"}
     assert doc["format"] == FORMAT and doc["id"] == "ineq-0" and doc["claim"] == "ineq" and doc["index"] == 0
     assert doc["function"] == rec["function"].name()
     assert doc["statement"] == INEQ_STATEMENT
@@ -267,19 +258,7 @@ def test_pinning_certificate_whole_document_and_replay(pin):
     log, r = pin
     (rec,) = log.pinning
     doc = _json(certificates.pinning_certificate("pin", 0, rec))
-    assert set(doc) == {
-        "format",
-        "id",
-        "claim",
-        "index",
-        "function",
-        "statement",
-        "tape_sha256",
-        "domain",
-        "combinations",
-        "not_replayed",
-        "boxes",
-    }
+    assert set(doc) == DOC_KEYS | {"combinations", "not_replayed"}
     assert doc["format"] == PIN_FORMAT and doc["id"] == "pin-pin0" and doc["claim"] == "pin" and doc["index"] == 0
     assert doc["tape_sha256"] == tape_hash(rec["function"]) and doc["function"] == rec["function"].name()
     assert doc["not_replayed"] == list(PIN_NOT_REPLAYED) and doc["boxes"] == []

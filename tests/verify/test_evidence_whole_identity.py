@@ -22,6 +22,15 @@ UNDEFINED_CERTIFIED = (
     " other a finite real number"
 )
 CEX_KEYS = {"point", "lhs", "rhs", "rel_error", "digits", "certified"}
+#: the branch cover's record (the proof's stage adds uncovered_volume_fraction)
+COVER_KEYS = {
+    "branch_operations",
+    "boxes",
+    "signatures_decided",
+    "undecided_boxes",
+    "undecided_volume_fraction",
+    "complete",
+}
 
 
 def _f(expr, name):
@@ -175,14 +184,7 @@ def test_holds_numerically_without_a_symbolic_proof():
 
 def _cover_ok(cover, n_ops, undecided):
     """The branch cover's record: the counts that follow from the input, and the bisection's own invariants."""
-    assert set(cover) >= {
-        "branch_operations",
-        "boxes",
-        "signatures_decided",
-        "undecided_boxes",
-        "undecided_volume_fraction",
-        "complete",
-    }
+    assert set(cover) >= COVER_KEYS
     assert cover["branch_operations"] == n_ops
     assert cover["undecided_boxes"] == undecided
     assert cover["boxes"] % 2 == 1  # a bisection tree: every split adds two boxes to the root
@@ -208,15 +210,7 @@ def test_proved_through_the_branch_cover():
         "empty_branches",
         "symbolic",
     }
-    assert set(ev["branch_cover"]) == {
-        "branch_operations",
-        "boxes",
-        "signatures_decided",
-        "undecided_boxes",
-        "undecided_volume_fraction",
-        "complete",
-        "uncovered_volume_fraction",
-    }
+    assert set(ev["branch_cover"]) == COVER_KEYS | {"uncovered_volume_fraction"}
     _cover_ok(ev["branch_cover"], 2, 1)
     assert ev["branch_cover"]["signatures_decided"] == 2
     assert ev["branch_cover"]["uncovered_volume_fraction"] == 0.0
