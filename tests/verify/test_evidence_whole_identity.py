@@ -336,3 +336,46 @@ def test_atan2_sides_only_skip_the_cover():
         "branch_groups": 1,
         "symbolic": "difference reduced to 0 by sympy on every branch (identical)",
     }
+
+
+def test_refuted_where_the_values_are_small_beside_the_largest():
+    # 10³⁰x⁸ against 10³⁰x⁸ + 10⁻²⁴ on [0, 1]: S = 10³⁰, so the floor 10⁻¹²·S = 10¹⁸ hides the difference 10⁻²⁴
+    # everywhere (relative 10⁻⁴², below the noise 10⁻⁴⁰ of 50 digits; max_rel_error shown as the NOISE bound); at
+    # x = 0 (a corner) the values themselves are 0 and 10⁻²⁴: relative to the point's own values the error is 1,
+    # stable at 100 digits and certified — the refutation relative to the point (mismatch(local=True))
+    r = _check(1e30 * X**8, 1e30 * X**8 + 1e-24, 0.0, 1.0)
+    assert r.verdict == "refuted" and r.counterexample == {"x": 0.0}
+    assert set(r.evidence) == set(_base(0, 1)) | {"max_rel_error", "counterexample"}
+    assert r.evidence["max_rel_error"] == f"< {checkers.NOISE:g}"
+    _assert_cex(r.evidence["counterexample"], {"x": 0.0}, [0.0], [1e-24], 1.0)
+
+
+def test_a_difference_sympy_cannot_reduce_holds_numerically():
+    # atan(tan x) against x on [0, 1]: equal (|x| < π/2) but sympy's fixed rewrites do not reduce atan(tan x) − x;
+    # no branch operation, so the one combination (no outcomes, from the samples) goes to branch pinning, which has
+    # no condition to settle it with: one sub-box (the whole box, nothing to bisect), not settled, the whole
+    # volume undecided; the interval search finds no box away from 0
+    r = _check(ca.atan(ca.tan(X)), X, 0.0, 1.0)
+    assert r.verdict == "holds-numerically"
+    detail = {
+        "outcomes": "",
+        "from": "sampled",
+        "undecided_boxes": 0,
+        "settled": False,
+        "sub_boxes": 1,
+        "empty": 0,
+        "pinned": {},
+        "undecided_volume_fraction": 1.0,
+    }
+    assert r.evidence == _base(0.0, 1.0) | {
+        "max_rel_error": f"< {checkers.NOISE:g}",
+        "branch_groups": 1,
+        "branch_pinning": {
+            "combinations": 1,
+            "settled": 0,
+            "sub_boxes": 1,
+            "undecided_volume_fraction": 1.0,
+            "detail": [detail],
+        },
+        "symbolic": "sympy's fixed rewrites did not reduce the difference to 0",
+    }
