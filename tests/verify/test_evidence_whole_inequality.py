@@ -179,3 +179,27 @@ def test_not_a_scalar_g():
         str(e.value)
         == "check_inequality: two must have one output, a scalar (1x1, one nonzero); it has o: 2x1, 2 nonzeros"
     )
+
+
+def test_best_point_outside_an_exact_end_is_a_note_not_a_counterexample():
+    # x² − 2 on [0, √2] with √2 exact: the best sample is the box's end as a double, fl(√2) = √2 + 9.67e-17 > √2,
+    # where g = fl(√2)² − 2 = 2.734…e-16 > 0 exactly — but that double is not a point of the box: no refutation, a
+    # note; max_g within 1e-12 of 0 is 0, margin 0; the argmax shown to 8 digits
+    from fractions import Fraction
+
+    from wheelbot_cas.tape import interpreter
+
+    dom = checkers.Domain("Crafted Box", (("x", 0.0, interpreter.SQRT2),), lambda v: v, "the crafted box")
+    r = checkers.check_inequality(_g(X * X - 2), dom, n_samples=50, prover=None)
+    assert r.verdict == "holds-numerically" and r.counterexample is None
+    excess = Fraction(float(interpreter.SQRT2)) ** 2 - 2
+    assert r.evidence == {
+        "samples": 50,
+        "starts": 6,
+        "max_g": 0.0,
+        "max_g_hp": f"{float(excess):.12g}",
+        "argmax": {"x": 1.4142136},
+        "domain": {"name": "Crafted Box", "box": {"x": [0.0, 1.41421]}, "description": "the crafted box"},
+        "note": "the best point found is not a point of the box (the double of an exact end)",
+        "margin": 0.0,
+    }
