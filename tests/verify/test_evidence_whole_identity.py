@@ -379,3 +379,68 @@ def test_a_difference_sympy_cannot_reduce_holds_numerically():
         },
         "symbolic": "sympy's fixed rewrites did not reduce the difference to 0",
     }
+
+
+DEFINED = (
+    "1 condition(s) where sympy's form (or an operation in real arithmetic) is undefined: each empty on the box"
+    " (interval arithmetic) or proved on its own slice"
+)
+
+
+def test_proved_where_sympys_form_is_defined_on_the_whole_box():
+    # x²/x against x on [1/2, 1]: sympy cancels x²/x to x (identical), recording the one condition x = 0 where its
+    # form is undefined; interval arithmetic shows x = 0 holds nowhere on [1/2, 1]: proved, and the evidence says so
+    r = _check((X * X) / X, X, 0.5, 1.0)
+    assert r.verdict == "proved"
+    assert r.evidence == _base(0.5, 1.0) | {
+        "max_rel_error": f"< {checkers.NOISE:g}",
+        "branch_groups": 1,
+        "defined": DEFINED,
+        "symbolic": "difference reduced to 0 by sympy on every branch (identical)",
+    }
+
+
+def test_refuted_at_the_one_sample_where_a_side_is_undefined():
+    # the same on [−1, 1]: the centre x = 0 is a sample, where x²/x is 0/0 (NaN) and x is 0: the only non-finite
+    # sample (the others are x ≠ 0), refuted there
+    r = _check((X * X) / X, X, -1.0, 1.0)
+    pts = _dom(-1.0, 1.0).points(50)
+    assert int(np.sum(pts[:, 0] == 0)) == 1
+    assert r.verdict == "refuted" and r.counterexample == {"x": 0.0}
+    ev = r.evidence
+    assert set(ev) == set(_base(-1, 1)) | {"max_rel_error", "non_finite_points", "counterexample", "found_by"}
+    assert ev["non_finite_points"] == 1
+    assert ev["counterexample"] == {
+        "point": {"x": 0.0},
+        "lhs": ["nan"],
+        "rhs": ["0.0"],
+        "nonzero": 0,
+        "digits": [2 * DIGITS],
+        "certified": UNDEFINED_CERTIFIED,
+    }
+
+
+def test_inconclusive_where_sympys_form_may_be_undefined():
+    # atan2(x², x) on both sides (the right one with a second atan2 that adds 0): atan2's sides only, one symbolic
+    # proof (identical); but sympy's atan2 is undefined at x² = x = 0, which lies in [−1, 1] and pins no linear
+    # slice, and the tape's C value there (atan2(0, 0) = 0) agrees: no counterexample, inconclusive, the one condition
+    # named
+    a = ca.atan2(X * X, X)
+    r = _check(a, ca.atan2(X, 1) * 0 + a, -1.0, 1.0)
+    assert r.verdict == "inconclusive"
+    ev = r.evidence
+    assert set(ev) == set(_base(-1, 1)) | {
+        "max_rel_error",
+        "branch_cover",
+        "branch_groups",
+        "undefined_in_sympy",
+        "symbolic",
+    }
+    assert ev["branch_cover"] == {"branch_operations": 1, "skipped": checkers.SIDES_ONLY}
+    assert ev["branch_groups"] == 1
+    (cond,) = ev["undefined_in_sympy"]
+    assert "x in [0, 0]" in cond  # x = 0, as an interval the expression must lie in
+    assert ev["symbolic"] == (
+        "difference reduced to 0 by sympy (identical) only where sympy's form is defined: 1 condition(s) where it is"
+        " undefined (the tape may be defined there) not shown empty on the box"
+    )
