@@ -363,3 +363,16 @@ def test_replay_refuses_a_certificate_under_another_name(tmp_path, monkeypatch, 
         "certificate ineq-1.json: its 'id' 'ineq-0' and its file name must both be 'ineq-0'"
         " (its claim 'ineq' and index 0)"
     )
+
+
+def test_a_box_arb_proves_only_after_refinement_is_counted(ineq):
+    # one cell, the whole [0, 1], no monotone step, stated bound 0: arb's plain enclosure of x(1 − x) − 0.3 on [0, 1]
+    # is [0, 1] − 0.3, upper 0.7 > 0, so the replay bisects (REFINE_DEPTH levels): on 16 cells of width 1/16 the
+    # product x·(1 − x) is at most 1/2 · 9/16 = 0.28125 < 0.3 (the cells beside 1/2 are the worst), so g ≤ 0 there:
+    # replayed, with that one box counted as refined
+    (rec,) = ineq
+    doc = _json(certificates.certificate("ineq", 0, rec))
+    doc["boxes"] = [{"cell": {}, "upper": certificates.dyadic_text(Fraction(0))}]
+    assert certificates.REFINE_DEPTH == 4
+    out = certificates.replay_certificate(doc, rec["function"], rec["domain"])
+    assert out == {"id": "ineq-0", "boxes": 1, "refined": 1}
