@@ -159,6 +159,38 @@ def _exact_le(lo, hi) -> bool:
     raise ValueError(f"cannot order the box ends {lo!r} and {hi!r} exactly")
 
 
+def _map_number(domain: str, key: str, x) -> None:
+    """Raise a ``ValueError`` unless the value ``x`` a domain's map gives the input ``key`` is read as it is.
+
+    CasADi values (SX, DM, MX: their numbers are doubles) and :class:`interpreter.ExactConstant` are; a Python or
+    numpy number must be exactly a finite double (:func:`box_end_double`), a list, tuple or numpy array holds such
+    numbers; anything else (Fraction, Decimal, sympy numbers, a long double, NaN, ±inf) is refused.
+    """
+    if isinstance(x, interpreter.ExactConstant | ca.SX | ca.DM | ca.MX):
+        return
+    if isinstance(x, list | tuple):
+        for y in x:
+            _map_number(domain, key, y)
+        return
+    if isinstance(x, np.ndarray) and x.dtype.kind in "biuf":
+        for y in x.ravel():
+            _map_number(domain, key, y)
+        return
+    if isinstance(x, bool | int | float | np.integer | np.floating):
+        d = box_end_double(x)
+        if d is not None and math.isfinite(d):
+            return
+        near = f"the nearest double is {float(x)!r}" if _finite_double(x) else "it has no finite double"
+        raise ValueError(
+            f"domain {domain!r}: the map gives input {key!r} the number {x!r}, which is not a finite double ({near});"
+            " a tape reads it as a double: give a double, or an ExactConstant for an exact number"
+        )
+    raise ValueError(
+        f"domain {domain!r}: the map gives input {key!r} {x!r} (a {type(x).__name__}): give a double, an"
+        " ExactConstant (an exact number) or a CasADi expression"
+    )
+
+
 # ---------------------------------------------------------------------------
 # domains
 @dataclass(frozen=True)
@@ -221,9 +253,23 @@ class Domain:
     def hi(self) -> np.ndarray:
         return np.array([b[2] for b in self.box], float)
 
+    def _values(self, v: dict) -> dict:
+        """The map's values for the box variables ``v``, each number checked to be exactly a double.
+
+        A tape reads a number of the map as its double (CasADi converts it silently), so a number that is not
+        one (a Python int such as 2**53 + 1, a long double, a Fraction, a Decimal) would be checked as another
+        number (found in review: a − b ≤ 0 with a = 2**53 + 1 mapped and b = 2⁵³ was proved, read as 0 ≤ 0;
+        a long double crashed CasADi). A ``ValueError`` naming the domain and the input; an exact number
+        that is no double is an :class:`interpreter.ExactConstant`.
+        """
+        values = self.inputs(dict(v))
+        for k, x in values.items():
+            _map_number(self.name, k, x)
+        return values
+
     def _args(self, f: ca.Function, v: dict) -> list:
         """The values the map gives ``f``'s inputs (in ``f``'s order) for the box variables ``v``."""
-        values = self.inputs(dict(v))
+        values = self._values(v)
         args = []
         for i in range(f.n_in()):
             name = f.name_in(i)
@@ -262,7 +308,7 @@ class Domain:
         """
         v = {n: ca.SX.sym(n) for n in self.names}
         used = {f.name_in(i) for f in fs for i in range(f.n_in())}
-        values = {k: x for k, x in self.inputs(dict(v)).items() if k in used}
+        values = {k: x for k, x in self._values(v).items() if k in used}
         try:
             for f in fs:
                 self.compose(f)

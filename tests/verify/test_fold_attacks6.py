@@ -1,0 +1,80 @@
+"""Adversarial tests of the verifier's soundness (session 12 review ``hunt6``): a domain map's numbers, corrections'
+certificates.
+
+Each test states an attack and asserts the sound outcome. Ground truth is set up by the test itself (exact integer
+arithmetic, a toy claim whose correction is a true inequality), never computed by the code under test.
+"""
+
+from decimal import Decimal
+from fractions import Fraction
+
+import casadi as ca
+import numpy as np
+import pytest
+import sympy
+
+from wheelbot_cas.verify import checkers
+
+
+# -- a number in a domain's input map that is no double was read as its double -------------------------------------
+def _difference():
+    """g = a − b (inputs a, b): the statement g ≤ 0 is a ≤ b."""
+    a, b = ca.SX.sym("a"), ca.SX.sym("b")
+    return ca.Function("g", [a, b], [a - b], ["a", "b"], ["g"])
+
+
+def _mapping_a_to(value):
+    """b fixed at 2⁵³ by the box, a = ``value`` given by the map (not a box end)."""
+    return checkers.Domain("d", (("b", 2.0**53, 2.0**53),), lambda v: {"a": value, "b": v["b"]})
+
+
+def test_an_integer_of_the_input_map_that_is_no_double_is_a_clear_error():
+    """a − b ≤ 0 with a = 2⁵³ + 1 (mapped) and b = 2⁵³ is false: 2⁵³ + 1 − 2⁵³ = 1 in exact integers. CasADi read
+    the map's int as its double 2⁵³, and the statement was *proved* (0 ≤ 0). hunt5 closed this for box ends only."""
+    a = 2**53 + 1
+    assert a - 2**53 == 1  # the ground truth, in Python's exact integers
+    assert float(a) == 2.0**53  # and the double a tape would read
+    with pytest.raises(ValueError, match=r"'a'.*not a finite double.*9007199254740992\.0"):
+        checkers.check_inequality(_difference(), _mapping_a_to(a))
+    with pytest.raises(ValueError, match=r"'a'.*not a finite double"):
+        checkers.check_inequality(_difference(), _mapping_a_to(np.int64(a)))
+
+
+def test_an_identity_on_a_map_with_an_integer_that_is_no_double_is_a_clear_error():
+    """The identity a ≡ b (same map) is false; read as doubles both sides are 2⁵³."""
+    a, b = ca.SX.sym("a"), ca.SX.sym("b")
+    lhs = ca.Function("lhs", [a, b], [a], ["a", "b"], ["y"])
+    rhs = ca.Function("rhs", [a, b], [b], ["a", "b"], ["y"])
+    with pytest.raises(ValueError, match=r"'a'.*not a finite double"):
+        checkers.check_identity(lhs, rhs, _mapping_a_to(2**53 + 1))
+
+
+@pytest.mark.parametrize("value", [Fraction(1, 3), Decimal("0.1"), sympy.Rational(1, 3)], ids=type)
+def test_an_exact_number_of_the_input_map_is_a_clear_error(value):
+    """A Fraction, Decimal or sympy number in the map raised CasADi's bare 'Wrong number or type of arguments'."""
+    with pytest.raises(ValueError, match=r"domain 'd'.*input 'a'.*ExactConstant"):
+        checkers.check_inequality(_difference(), _mapping_a_to(value))
+
+
+@pytest.mark.parametrize("value", [float("nan"), float("inf")])
+def test_a_non_finite_number_of_the_input_map_is_a_clear_error(value):
+    """A NaN or an infinity in the map is no input value to check a statement at (a NaN makes every sample NaN)."""
+    with pytest.raises(ValueError, match=r"'a'.*no finite double"):
+        checkers.check_inequality(_difference(), _mapping_a_to(value))
+
+
+@pytest.mark.skipif(np.finfo(np.longdouble).nmant <= 52, reason="long double is double here")
+def test_a_long_double_of_the_input_map_is_a_clear_error():
+    """1 + 2⁻⁶⁰ as a long double: CasADi crashed (segmentation fault) on it."""
+    value = np.longdouble(1) + np.longdouble(2) ** -60
+    assert value != np.longdouble(1.0)
+    with pytest.raises(ValueError, match=r"'a'.*not a finite double"):
+        checkers.check_inequality(_difference(), _mapping_a_to(value))
+
+
+def test_doubles_and_exact_constants_of_the_input_map_are_read_as_they_are():
+    """The map's doubles, numpy doubles, bools and ExactConstants are still accepted (a true a − b ≤ 0 is proved)."""
+    from wheelbot_cas.tape import interpreter
+
+    for value in (2.0**53, np.float32(2.0**53), 2**53, True, interpreter.PI):
+        assert checkers.check_inequality(_difference(), _mapping_a_to(value)).verdict == "proved", value
