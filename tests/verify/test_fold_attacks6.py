@@ -5,6 +5,7 @@ Each test states an attack and asserts the sound outcome. Ground truth is set up
 arithmetic, a toy claim whose correction is a true inequality), never computed by the code under test.
 """
 
+import json
 from decimal import Decimal
 from fractions import Fraction
 
@@ -13,7 +14,7 @@ import numpy as np
 import pytest
 import sympy
 
-from wheelbot_cas.verify import checkers
+from wheelbot_cas.verify import certificates, checkers
 
 
 # -- a number in a domain's input map that is no double was read as its double -------------------------------------
@@ -78,3 +79,69 @@ def test_doubles_and_exact_constants_of_the_input_map_are_read_as_they_are():
 
     for value in (2.0**53, np.float32(2.0**53), 2**53, True, interpreter.PI):
         assert checkers.check_inequality(_difference(), _mapping_a_to(value)).verdict == "proved", value
+
+
+# -- a correction proved by the prover left no certificate ---------------------------------------------------------
+def _toy_claim():
+    """A claim "x − 1 ≤ 0 on [0, 2]" (false: x = 2 gives 1) whose correction "x − 2 ≤ 0 on [0, 2]" is true."""
+    from wheelbot_cas.verify import claims
+
+    x = ca.SX.sym("x")
+    box = checkers.Domain("x02", (("x", 0.0, 2.0),), lambda v: {"x": v["x"]})
+
+    def g(c):
+        return ca.Function(f"g{int(c)}", [x], [x - c], ["x"], ["g"])
+
+    return claims.Claim(
+        id="toy",
+        equation="(toy)",
+        kind="inequality",
+        statement="x ≤ 1 on [0, 2]",
+        run=lambda ctx: checkers.check_inequality(g(1.0), box),
+        correction="x ≤ 2 on [0, 2]",
+        correct=lambda ctx: checkers.check_inequality(g(2.0), box),
+    )
+
+
+def _write(folder, claims_doc, docs):
+    cdir = folder / "certificates"
+    cdir.mkdir(exist_ok=True)
+    for f in cdir.iterdir():
+        f.unlink()
+    for d in docs.values():
+        (cdir / f"{d['id']}.json").write_text(json.dumps(d))
+    index = {"format": certificates.FORMAT, "certificates": [{"id": i, "claim": d["claim"]} for i, d in docs.items()]}
+    (cdir / "index.json").write_text(json.dumps(index))
+    (folder / "claims.json").write_text(json.dumps(claims_doc))
+    return folder
+
+
+def test_a_correction_proved_by_the_prover_has_a_certificate_the_replay_requires(tmp_path, monkeypatch):
+    """audit.run_claim ran ``claim.correct(ctx)`` outside ``certificates.collect()``: a correction proved by the
+    interval prover was "proved" in claims.json with no certificate, and the replay (which counted only ``evidence``)
+    exited 0 without replaying it. Ground truth: x − 2 ≤ 0 on [0, 2] (the correction) is true, x − 1 ≤ 0 is not."""
+    from wheelbot_cas.verify import audit, claims
+
+    toy = _toy_claim()
+    monkeypatch.setattr(claims, "by_id", lambda cid: toy if cid == "toy" else pytest.fail(f"asked for {cid}"))
+    r = audit.run_claim(toy, claims.Context())
+    assert r["result"].verdict == "refuted" and r["correction_result"].verdict == "proved"
+    docs = audit._certificate_documents([r])
+    assert len(docs) == 1, "the correction's certificate (the refuted claim proves nothing)"
+    corr = certificates.correction_id("toy")
+    assert [d["claim"] for d in docs.values()] == [corr], docs.keys()  # the correction's, and nothing for the claim
+    claims_doc = {
+        "claims": [
+            {
+                "id": "toy",
+                "verdict": "refuted",
+                "evidence": {"proof": {"proved": False}},
+                "correction_verdict": "proved",
+                "correction_evidence": {"proof": {"proved": True, "method": "interval arithmetic"}},
+            }
+        ]
+    }
+    out = certificates.replay(_write(tmp_path, claims_doc, docs))  # rebuilt from the claim: the correction replays
+    assert [o["id"] for o in out] == list(docs)
+    with pytest.raises(certificates.ReplayError, match=r"toy\.correction"):
+        certificates.replay(_write(tmp_path, claims_doc, {}))  # its certificate removed: no exit 0

@@ -297,9 +297,30 @@ def run_claim(claim: claims.Claim, ctx: claims.Context) -> dict:
         proofs = ctx.proofs[claim.id]
     certificates.add_claim_chain(claim.id, result, proofs)  # a claim proved from lemmas: its chain certificate
     ctx.results[claim.id] = result
-    corr = claim.correct(ctx) if claim.correct is not None and result.verdict == "refuted" else None
+    corr, corr_proofs = None, None
+    if claim.correct is not None and result.verdict == "refuted":
+        # the correction's prover calls have certificates too, under certificates.correction_id (found in review: a
+        # correction proved by the prover was "proved" with nothing written to replay)
+        with certificates.collect() as corr_proofs:
+            corr = claim.correct(ctx)
+        certificates.add_claim_chain(certificates.correction_id(claim.id), corr, corr_proofs)
     seconds = time.perf_counter() - t0
-    return {"claim": claim, "result": result, "correction_result": corr, "seconds": seconds, "proofs": proofs}
+    return {
+        "claim": claim,
+        "result": result,
+        "correction_result": corr,
+        "seconds": seconds,
+        "proofs": proofs,
+        "correction_proofs": corr_proofs,
+    }
+
+
+def _proof_logs(claim_id: str, r: dict) -> dict:
+    """``{certificate claim id: prover records}`` of a :func:`run_claim` result: the claim's, its correction's."""
+    logs = {claim_id: r["proofs"]}
+    if r.get("correction_proofs"):
+        logs[certificates.correction_id(claim_id)] = r["correction_proofs"]
+    return logs
 
 
 def _record(r: dict, latex: dict) -> dict:
@@ -359,8 +380,8 @@ def _run_in_worker(claim_id: str, deep: bool, search_budget: int) -> dict | None
         r = run_claim(claim, _WorkerContext(search_budget=search_budget, deep=deep))
     except _NeedsSharedContext:
         return None
-    r["certificates"] = certificates.documents({claim_id: r.pop("proofs")})
-    r["proofs"] = None
+    r["certificates"] = certificates.documents(_proof_logs(claim_id, r))
+    r["proofs"] = r["correction_proofs"] = None
     r["claim"] = claim_id
     return r
 
@@ -484,7 +505,7 @@ def _certificate_documents(results: list[dict]) -> dict:
         if r.get("certificates") is not None:
             docs.update(r["certificates"])
         else:
-            docs.update(certificates.documents({r["claim"].id: r["proofs"]}))
+            docs.update(certificates.documents(_proof_logs(r["claim"].id, r)))
     return docs
 
 

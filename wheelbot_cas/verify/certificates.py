@@ -72,6 +72,9 @@ __all__ = [
     "add_certificate_files",
     "record_chain",
     "CHAIN",
+    "CORRECTION",
+    "correction_id",
+    "correction_proofs",
     "claim_chain",
     "add_claim_chain",
     "claim_proofs",
@@ -138,6 +141,19 @@ def record_chain(G: ca.Function, domain, lemmas: list[int], link: str) -> None:
 
 #: the id suffix of a claim's chain certificate (``<claim>-chain``)
 CHAIN = "chain"
+#: the suffix of the pseudo-claim id under which a refuted claim's correction has its certificates
+#: (``<claim>.correction-<k>``, ``<claim>.correction-chain``, …): a correction proved by the prover is replayed too
+CORRECTION = ".correction"
+
+
+def correction_id(claim_id: str) -> str:
+    """The id under which the correction of claim ``claim_id`` has its certificates (``<claim>.correction``)."""
+    return claim_id + CORRECTION
+
+
+def _claim_of(cid: str) -> tuple[str, bool]:
+    """(claim id, whether ``cid`` names its correction) of a certificate's ``claim`` field."""
+    return (cid[: -len(CORRECTION)], True) if cid.endswith(CORRECTION) else (cid, False)
 
 
 def _is_chain(ev) -> bool:
@@ -830,6 +846,7 @@ def _proved_counts(claims_doc: dict) -> dict:
 
     for c in claims_doc.get("claims", []):
         walk(c.get("evidence"), c["id"])
+        walk(c.get("correction_evidence"), correction_id(c["id"]))  # a correction's proofs: certificates too
     return counts
 
 
@@ -842,7 +859,8 @@ def rebuild(claim_ids, pinning: dict | None = None) -> dict:
 
     out = {}
     for cid in claim_ids:
-        log = claim_proofs(claims.by_id(cid))
+        base, is_correction = _claim_of(cid)
+        log = (correction_proofs if is_correction else claim_proofs)(claims.by_id(base))
         out[cid] = [
             _Rebuilt(r["function"], r["domain"], r.get("chain"), r.get("claim_chain"), r.get("leaves") is not None)
             for r in log
@@ -862,6 +880,19 @@ def claim_proofs(claim) -> list:
     return log
 
 
+def correction_proofs(claim) -> list:
+    """The prover-call records of the correction of one claim (run in a fresh audit context after the claim itself,
+    as the audit does, when the claim is refuted), with its chain record; empty when no correction is run."""
+    from wheelbot_cas.verify import claims
+
+    ctx = claims.Context()
+    result = claim.run(ctx)
+    with collect() as log:
+        if claim.correct is not None and result.verdict == "refuted":
+            add_claim_chain(correction_id(claim.id), claim.correct(ctx), log)
+    return log
+
+
 def _pinned_claims(claims_doc: dict) -> list[str]:
     """Ids of the claims in ``claims.json`` with a proved identity that branch pinning settled (``branch_pinning``)."""
 
@@ -875,14 +906,25 @@ def _pinned_claims(claims_doc: dict) -> list[str]:
             return any(walk(v) for v in e)
         return False
 
-    return [c["id"] for c in claims_doc.get("claims", []) if c.get("verdict") == "proved" and walk(c.get("evidence"))]
+    return [cid for cid, ev in _proved_results(claims_doc) if walk(ev)]
+
+
+def _proved_results(claims_doc: dict) -> list[tuple[str, dict]]:
+    """(id, evidence) of every proved claim of ``claims.json`` and of every proved correction (its
+    :func:`correction_id`): both have certificates."""
+    out = []
+    for c in claims_doc.get("claims", []):
+        if c.get("verdict") == "proved":
+            out.append((c["id"], c.get("evidence")))
+        if c.get("correction_verdict") == "proved":
+            out.append((correction_id(c["id"]), c.get("correction_evidence")))
+    return out
 
 
 def _chain_claims(claims_doc: dict) -> list[str]:
-    """Ids of the claims in ``claims.json`` proved from lemmas (a chain in the evidence): each needs a certificate."""
-    return [
-        c["id"] for c in claims_doc.get("claims", []) if c.get("verdict") == "proved" and _has_chain(c.get("evidence"))
-    ]
+    """Ids of the claims (and corrections) in ``claims.json`` proved from lemmas (a chain in the evidence): each
+    needs a certificate."""
+    return [cid for cid, ev in _proved_results(claims_doc) if _has_chain(ev)]
 
 
 def _check_ids(ids: list, docs: dict) -> None:
