@@ -145,3 +145,30 @@ def test_a_correction_proved_by_the_prover_has_a_certificate_the_replay_requires
     assert [o["id"] for o in out] == list(docs)
     with pytest.raises(certificates.ReplayError, match=r"toy\.correction"):
         certificates.replay(_write(tmp_path, claims_doc, {}))  # its certificate removed: no exit 0
+
+
+# -- check_smoothness read a parameter, breakpoint or domain end that is no double as its double ----------------------
+def _kink_at_a_minus_b():
+    """f = max(x − (a − b), 0): one kink, at x = a − b."""
+    x, a, b = ca.SX.sym("x"), ca.SX.sym("a"), ca.SX.sym("b")
+    return ca.Function("f", [x, a, b], [ca.fmax(x - (a - b), 0)], ["x", "a", "b"], ["f"])
+
+
+@pytest.mark.parametrize("a", [2**53 + 1, np.int64(2**53 + 1)], ids=type)
+def test_a_smoothness_parameter_that_is_no_double_is_a_clear_error(a):
+    """With a = 2⁵³ + 1 and b = 2⁵³ the kink of max(x − (a − b), 0) is at x = 1, inside [0.5, 2]: "C¹ on [0.5, 2]"
+    is false. The parameter was read as its double 2⁵³ (kink at 0, outside) and the claim was *proved*."""
+    assert int(a) - 2**53 == 1  # the kink, in exact integers
+    with pytest.raises(ValueError, match=r"'a'.*not a finite double"):
+        checkers.check_smoothness(_kink_at_a_minus_b(), "x", [], {"a": a, "b": 2.0**53}, 1, domain=(0.5, 2.0))
+
+
+def test_a_smoothness_breakpoint_or_domain_end_that_is_no_double_is_a_clear_error():
+    """A breakpoint or a domain end is an exact number too: an int beyond 2⁵³ or a long double was read as its
+    double."""
+    f = _kink_at_a_minus_b()
+    with pytest.raises(ValueError, match=r"breakpoint.*not a finite double"):
+        checkers.check_smoothness(f, "x", [2**53 + 1], {"a": 2.0**53, "b": 0.0}, 1)
+    with pytest.raises(ValueError, match=r"domain end.*not a finite double"):
+        checkers.check_smoothness(f, "x", [], {"a": 1.0, "b": 0.0}, 1, domain=(0.5, 2**53 + 1))
+    assert checkers.check_smoothness(f, "x", [1], {"a": 1, "b": 0}, 1, domain=(0, 2)).verdict == "refuted"  # ints

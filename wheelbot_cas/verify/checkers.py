@@ -2064,7 +2064,22 @@ def _exact_input(name: str, params: dict):
     v = params[name]
     if isinstance(v, interpreter.ExactConstant):
         return v.exact
-    return interpreter.exact_constant(float(v))
+    return interpreter.exact_constant(_smoothness_double(f"the input {name!r}", v))
+
+
+def _smoothness_double(what: str, v) -> float:
+    """The double a number of :func:`check_smoothness` (a parameter, a breakpoint, a domain end) is exactly.
+
+    A ``ValueError`` when it is none (found in review: a = 2**53 + 1 was read as 2⁵³, moving the kink of
+    max(x − (a − b), 0) out of [0.5, 2], and "C¹ on [0.5, 2]" was proved); an exact number is an ExactConstant.
+    """
+    d = box_end_double(v) if isinstance(v, bool | int | float | np.integer | np.floating) else None
+    if d is None or not math.isfinite(d):
+        raise ValueError(
+            f"check_smoothness: {what} = {v!r} is not a finite double: give a double, or an ExactConstant for an"
+            " exact number"
+        )
+    return d
 
 
 def _number_sign(c) -> tuple:
@@ -2340,9 +2355,11 @@ class _OneSidedArithmetic:
         return {1: pi / 2, -1: -pi / 2, 0: sympy.Integer(0)}[sy]
 
 
-def _exact_point(point):
-    """The exact number of a breakpoint or domain end: an ExactConstant's, else its double's."""
-    return point.exact if isinstance(point, interpreter.ExactConstant) else interpreter.exact_constant(float(point))
+def _exact_point(point, what: str = "the breakpoint"):
+    """The exact number of a breakpoint or domain end: an ExactConstant's, else its double's (which it must be)."""
+    if isinstance(point, interpreter.ExactConstant):
+        return point.exact
+    return interpreter.exact_constant(_smoothness_double(what, point))
 
 
 def _side_branch(f: ca.Function, var: str, point, params: dict, side: int):
@@ -2727,7 +2744,7 @@ def _domain_points(breakpoints, domain) -> list:
         a, b = domain
     except (TypeError, ValueError):
         raise ValueError(f"check_smoothness: domain must be a pair (a, b), got {domain!r}") from None
-    ends = [(_exact_point(a), None), (_exact_point(b), None)]
+    ends = [(_exact_point(a, "the domain end"), None), (_exact_point(b, "the domain end"), None)]
     inner = [(_exact_point(p), i) for i, p in enumerate(breakpoints)]
 
     def less(u, v) -> bool:
