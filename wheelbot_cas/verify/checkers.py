@@ -191,6 +191,17 @@ def _map_number(domain: str, key: str, x) -> None:
     )
 
 
+def _require_scalar_output(who: str, g: ca.Function) -> None:
+    """A ``ValueError`` unless ``g`` has one output, a scalar (1x1, one nonzero)."""
+    if g.n_out() != 1 or g.numel_out(0) != 1 or g.nnz_out(0) != 1:
+        shapes = ", ".join(
+            f"{g.name_out(k)}: {g.size1_out(k)}x{g.size2_out(k)}, {g.nnz_out(k)} nonzeros" for k in range(g.n_out())
+        )
+        raise ValueError(
+            f"{who}: {g.name()} must have one output, a scalar (1x1, one nonzero); it has {shapes or 'none'}"
+        )
+
+
 # ---------------------------------------------------------------------------
 # domains
 @dataclass(frozen=True)
@@ -1867,14 +1878,8 @@ def check_inequality(
     then is the verdict ``proved`` — or None when it has nothing to say. The domain is
     :meth:`Domain.exact` for ``g`` first (the prover gets that domain).
     """
-    if g.n_out() != 1 or g.numel_out(0) != 1 or g.nnz_out(0) != 1:
-        # a clear error, not IPOPT's "gradient only defined for scalar outputs" or a reshape error (found in review)
-        shapes = ", ".join(
-            f"{g.name_out(k)}: {g.size1_out(k)}x{g.size2_out(k)}, {g.nnz_out(k)} nonzeros" for k in range(g.n_out())
-        )
-        raise ValueError(
-            f"check_inequality: {g.name()} must have one output, a scalar (1x1, one nonzero); it has {shapes or 'none'}"
-        )
+    # a clear error, not IPOPT's "gradient only defined for scalar outputs" or a reshape error (found in review)
+    _require_scalar_output("check_inequality", g)
     domain = domain.exact(g)
     G = domain.compose(g)
     pts = domain.points(n_samples, seed)
@@ -2362,14 +2367,27 @@ def _exact_point(point, what: str = "the breakpoint"):
     return interpreter.exact_constant(_smoothness_double(what, point))
 
 
+def _smoothness_function(f: ca.Function, var: str) -> None:
+    """A ``ValueError`` unless ``f`` is a scalar function of scalar inputs, one of them ``var``.
+
+    The smoothness analysis reads entry 0 of output 0 (found in review: f = (x², |x − 1|) was proved C¹ on [0, 2]
+    from x² alone, and an output whose entry 0 is a structural zero from that zero) and one value per input.
+    """
+    _require_scalar_output("check_smoothness", f)
+    if var not in list(f.name_in()):
+        raise ValueError(f"check_smoothness: {f.name()} has no input {var!r} (inputs {list(f.name_in())})")
+    wide = [f.name_in(i) for i in range(f.n_in()) if f.numel_in(i) != 1 or f.nnz_in(i) != 1]
+    if wide:
+        raise ValueError(f"check_smoothness: the inputs {wide} of {f.name()} are not scalars")
+
+
 def _side_branch(f: ca.Function, var: str, point, params: dict, side: int):
     """``(x, b, out, arith)``: the branch of output 0 of ``f`` on the ``side`` (±1, 0 = at) of ``point``:
     ``out`` its :class:`_Required` value (every operation undefined somewhere it rests on shown analytic at
     ``point``), ``arith`` the :class:`_OneSidedArithmetic` that found it (its sign facts)."""
     x = sympy.Symbol(var, real=True)
     b = _exact_point(point)
-    if var not in list(f.name_in()):
-        raise ValueError(f"check_smoothness: {f.name()} has no input {var!r} (inputs {list(f.name_in())})")
+    _smoothness_function(f, var)
     values = [[x] if f.name_in(i) == var else [_exact_input(f.name_in(i), params)] for i in range(f.n_in())]
     arith = _OneSidedArithmetic(x, b, side)
     t = interpreter.tape(f)
@@ -2670,6 +2688,7 @@ def check_smoothness(
     derivatives 0 … k shown equal at every breakpoint (−1: f itself is not shown continuous; None:
     a breakpoint or a piece is unsettled), checked up to claimed_order + 1.
     """
+    _smoothness_function(f, var)
     points = _domain_points(breakpoints, domain)
     sides: list = [{} for _ in breakpoints]
     per_bp = [_breakpoint_check(f, var, b, params, claimed_order, dps, sides[i]) for i, b in enumerate(breakpoints)]
