@@ -172,3 +172,53 @@ def test_a_smoothness_breakpoint_or_domain_end_that_is_no_double_is_a_clear_erro
     with pytest.raises(ValueError, match=r"domain end.*not a finite double"):
         checkers.check_smoothness(f, "x", [], {"a": 1.0, "b": 0.0}, 1, domain=(0.5, 2**53 + 1))
     assert checkers.check_smoothness(f, "x", [1], {"a": 1, "b": 0}, 1, domain=(0, 2)).verdict == "refuted"  # ints
+
+
+# -- check_smoothness read only entry 0 of output 0 ------------------------------------------------------------------
+def _x_squared_and_a_kink_at_one():
+    x = ca.SX.sym("x")
+    kink = ca.fabs(x - 1)
+    yield "two outputs", ca.Function("f", [x], [x * x, kink], ["x"], ["a", "b"])
+    yield "a vector output", ca.Function("f", [x], [ca.vertcat(x * x, kink)], ["x"], ["a"])
+    # entry 0 a structural zero, entry 1 the kink: one nonzero, but not a scalar
+    yield "a sparse output", ca.Function("f", [x], [ca.SX(ca.Sparsity.triplet(2, 1, [1], [0]), kink)], ["x"], ["a"])
+
+
+@pytest.mark.parametrize("domain", [(0.0, 2.0), None], ids=["on [0, 2]", "at the breakpoint"])
+@pytest.mark.parametrize("case", list(_x_squared_and_a_kink_at_one()), ids=lambda c: c[0])
+def test_smoothness_of_a_function_with_several_outputs_is_a_clear_error(case, domain):
+    """f = (x², |x − 1|) is not C¹ at 1: |x − 1| has one-sided slopes −1 and 1 there (by hand). The checker read entry
+    0 of output 0 only (x², or the structural zero of a sparse output) and *proved* C¹ across 1, and on [0, 2]."""
+    _, f = case
+    with pytest.raises(ValueError, match="must have one output, a scalar"):
+        checkers.check_smoothness(f, "x", [1.0], {}, 1, domain=domain)
+    with pytest.raises(ValueError, match="must have one output, a scalar"):
+        checkers.one_sided_derivatives(f, "x", 1.0, {}, 1, 1)
+
+
+def test_smoothness_in_a_vector_input_is_a_clear_error():
+    """A vector input gave an IndexError from the tape reader."""
+    v = ca.SX.sym("v", 2)
+    f = ca.Function("f", [v], [v[0] * v[0] + ca.fabs(v[1])], ["v"], ["a"])
+    with pytest.raises(ValueError, match=r"inputs \['v'\].*not scalars"):
+        checkers.check_smoothness(f, "v", [], {}, 1, domain=(0.0, 2.0))
+
+
+# -- decompose.same_tape compared the instructions only -------------------------------------------------------------
+def test_same_tape_needs_the_same_input_names_and_output_shapes():
+    """Every checker matches inputs by name and compares outputs as matrices, so "the same tape" must too.
+
+    f(x, y) = x − y and g(y, x) = y − x (by name: f(x=1, y=0) = 1, g(x=1, y=0) = −1) have one instruction list, as
+    do the column (x, 0)ᵀ and the row (x, 0); same_tape_lemma *proved* each pair identical."""
+    from wheelbot_cas.verify import decompose
+
+    x, y = ca.SX.sym("x"), ca.SX.sym("y")
+    f = ca.Function("f", [x, y], [x - y], ["x", "y"], ["o"])
+    g = ca.Function("g", [y, x], [y - x], ["y", "x"], ["o"])
+    assert float(f(x=1, y=0)["o"]) == 1 and float(g(x=1, y=0)["o"]) == -1  # the ground truth, by name
+    col = ca.Function("c", [x], [ca.vertcat(x, 0)], ["x"], ["o"])
+    row = ca.Function("r", [x], [ca.horzcat(x, 0)], ["x"], ["o"])
+    for a, b in ((f, g), (col, row)):
+        assert not decompose.same_tape(a, b)
+        assert decompose.same_tape_lemma("same", "a ≡ b", [(a, b)], "the tapes").result.verdict != "proved"
+    assert decompose.same_tape(f, ca.Function("f2", [x, y], [x - y], ["x", "y"], ["p"]))  # output names are free

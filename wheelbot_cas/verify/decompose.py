@@ -658,9 +658,15 @@ def same_tape(f: ca.Function, g: ca.Function) -> bool:
     """Whether two Functions have the same tape: the same instructions on the same work slots, the same constants.
 
     Identical tapes compute identical values at every point in every arithmetic (a structural proof
-    of f ≡ g).
+    of f ≡ g). The inputs must have the same names and shapes, and the outputs the same shapes and sparsity, as
+    every checker matches inputs by name and compares outputs as matrices (found in review: f(x, y) = x − y and
+    g(y, x) = y − x, or a column and a row of the same entries, were "the same tape").
     """
-    if f.n_in() != g.n_in() or f.n_out() != g.n_out():
+    if f.n_in() != g.n_in() or f.n_out() != g.n_out() or list(f.name_in()) != list(g.name_in()):
+        return False
+    if any(f.sparsity_in(i) != g.sparsity_in(i) for i in range(f.n_in())):
+        return False
+    if any(f.sparsity_out(i) != g.sparsity_out(i) for i in range(f.n_out())):
         return False
     a, b = interpreter.tape(f).program, interpreter.tape(g).program
     return len(a) == len(b) and all(x == y for x, y in zip(a, b, strict=True))
