@@ -222,3 +222,9 @@ def test_same_tape_needs_the_same_input_names_and_output_shapes():
         assert not decompose.same_tape(a, b)
         assert decompose.same_tape_lemma("same", "a ≡ b", [(a, b)], "the tapes").result.verdict != "proved"
     assert decompose.same_tape(f, ca.Function("f2", [x, y], [x - y], ["x", "y"], ["p"]))  # output names are free
+
+
+def test_a_box_that_ranges_a_variable_twice_is_a_clear_error():
+    """x ∈ [0, 1] and x ∈ [2, 3] in one box reached CasADi's "Mismatching number of input names" assertion."""
+    with pytest.raises(ValueError, match=r"domain 'd'.*\['x'\].*more than one range"):
+        checkers.Domain("d", (("x", 0.0, 1.0), ("x", 2.0, 3.0)), lambda v: v)

@@ -228,6 +228,10 @@ class Domain:
     def __post_init__(self):
         # a malformed box gives a clear error, never a verdict (found in review: lo > hi was refuted on [hi, lo],
         # a NaN end came back inconclusive, an infinite end refuted g = x with samples at inf)
+        names = [entry[0] if len(entry) == 3 else None for entry in self.box]
+        twice = sorted({n for n in names if n is not None and names.count(n) > 1})
+        if twice:  # one symbol per name: a second range of it would be CasADi's "mismatching number of input names"
+            raise ValueError(f"domain {self.name!r}: the variables {twice} have more than one range in the box")
         for entry in self.box:
             if len(entry) != 3:
                 raise ValueError(f"domain {self.name!r}: box entry {entry!r} must be (name, lo, hi)")
