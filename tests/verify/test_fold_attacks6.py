@@ -228,3 +228,11 @@ def test_a_box_that_ranges_a_variable_twice_is_a_clear_error():
     """x ∈ [0, 1] and x ∈ [2, 3] in one box reached CasADi's "Mismatching number of input names" assertion."""
     with pytest.raises(ValueError, match=r"domain 'd'.*\['x'\].*more than one range"):
         checkers.Domain("d", (("x", 0.0, 1.0), ("x", 2.0, 3.0)), lambda v: v)
+
+
+def test_a_nan_clearance_threshold_is_a_clear_error():
+    """A run 0.01 from the obstacle under the clearance NaN: "0.01 < NaN" is False, so it held numerically."""
+    runs = [checkers.RunOutcome("a", True, False, 0.01, 0.0, {})]
+    assert checkers.check_runs(runs, clearance=0.2, need_reach=False).verdict == "refuted"  # the ground truth
+    with pytest.raises(ValueError, match="clearance is NaN"):
+        checkers.check_runs(runs, clearance=float("nan"), need_reach=False)

@@ -2809,6 +2809,9 @@ def check_runs(outcomes: list[RunOutcome], *, clearance: float | None = None, ne
     """
     if not outcomes:
         raise ValueError("check_runs: no runs (a verdict needs at least one)")
+    if clearance is not None and math.isnan(clearance):
+        # every "min_clearance < NaN" is False: each run would count as clear of the obstacles (found in review)
+        raise ValueError("check_runs: the clearance is NaN")
     fails, open_ = [], []
     for o in outcomes:
         if clearance is not None and o.min_clearance is not None and o.min_clearance < clearance:
