@@ -236,3 +236,13 @@ def test_a_nan_clearance_threshold_is_a_clear_error():
     assert checkers.check_runs(runs, clearance=0.2, need_reach=False).verdict == "refuted"  # the ground truth
     with pytest.raises(ValueError, match="clearance is NaN"):
         checkers.check_runs(runs, clearance=float("nan"), need_reach=False)
+
+
+def test_a_bound_along_runs_that_is_no_double_is_a_clear_error():
+    """The sample 2⁵³ + 4 exceeds the bound 2⁵³ + 3 by 1 (exact integers), but the int bound was read as its double
+    2⁵³ + 4, and |ω| ≤ bound held numerically."""
+    bound, sample = 2**53 + 3, 2.0**53 + 4
+    assert int(sample) - bound == 1 and float(bound) == sample  # the ground truth, and the double it was read as
+    with pytest.raises(ValueError, match=r"bound 9007199254740995, which is not a double"):
+        checkers.check_bound_along({"run": np.array([sample])}, {"run": bound})
+    assert checkers.check_bound_along({"run": np.array([sample])}, {"run": 2**53}).verdict == "refuted"  # an exact int

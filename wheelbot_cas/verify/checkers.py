@@ -2856,6 +2856,13 @@ def check_bound_along(samples: dict[str, np.ndarray], bound: dict[str, float]) -
             raise ValueError(f"check_bound_along: run {name!r} has no bound")
         if np.isnan(float(bound[name])):
             raise ValueError(f"check_bound_along: run {name!r} has the bound NaN")
+        if box_end_double(bound[name]) is None:
+            # the samples are doubles and the excess is taken in doubles: a bound between two doubles was moved
+            # (found in review: 2⁵³ + 4 under the bound 2⁵³ + 3, an int read as 2⁵³ + 4, held numerically)
+            raise ValueError(
+                f"check_bound_along: run {name!r} has the bound {bound[name]!r}, which is not a double (the nearest is"
+                f" {float(bound[name])!r})"
+            )
         if np.size(vals) == 0:
             raise ValueError(f"check_bound_along: run {name!r} has no samples")
     worst, excess, nan_samples = None, -np.inf, {}
