@@ -246,3 +246,9 @@ def test_a_bound_along_runs_that_is_no_double_is_a_clear_error():
     with pytest.raises(ValueError, match=r"bound 9007199254740995, which is not a double"):
         checkers.check_bound_along({"run": np.array([sample])}, {"run": bound})
     assert checkers.check_bound_along({"run": np.array([sample])}, {"run": 2**53}).verdict == "refuted"  # an exact int
+
+
+def test_a_box_without_variables_is_a_clear_error():
+    """An empty box reached CasADi's "Wrong number or type of arguments" (an empty sample array)."""
+    with pytest.raises(ValueError, match=r"domain 'd': the box has no variables"):
+        checkers.Domain("d", (), lambda v: {"a": 1.0})

@@ -228,6 +228,8 @@ class Domain:
     def __post_init__(self):
         # a malformed box gives a clear error, never a verdict (found in review: lo > hi was refuted on [hi, lo],
         # a NaN end came back inconclusive, an infinite end refuted g = x with samples at inf)
+        if not self.box:  # a clear error, not CasADi's "wrong number or type of arguments" from an empty sample array
+            raise ValueError(f"domain {self.name!r}: the box has no variables (fix an input with lo == hi)")
         names = [entry[0] if len(entry) == 3 else None for entry in self.box]
         twice = sorted({n for n in names if n is not None and names.count(n) > 1})
         if twice:  # one symbol per name: a second range of it would be CasADi's "mismatching number of input names"
