@@ -252,3 +252,14 @@ def test_a_box_without_variables_is_a_clear_error():
     """An empty box reached CasADi's "Wrong number or type of arguments" (an empty sample array)."""
     with pytest.raises(ValueError, match=r"domain 'd': the box has no variables"):
         checkers.Domain("d", (), lambda v: {"a": 1.0})
+
+
+@pytest.mark.parametrize("order", [-1, True, 1.0])
+def test_a_smoothness_order_that_is_no_integer_k_at_least_0_is_a_clear_error(order):
+    """if_else(x > 1, 1, 0) jumps at 1 (by hand: 0 left of it, 1 right). Claimed C^-1, it was *proved* (no
+    difference compared); True was read as C¹, 1.0 gave a bare TypeError."""
+    x = ca.SX.sym("x")
+    f = ca.Function("f", [x], [ca.if_else(x > 1, 1.0, 0.0)], ["x"], ["o"])
+    assert checkers.check_smoothness(f, "x", [1.0], {}, 0, domain=(0.0, 2.0)).verdict == "refuted"  # the jump
+    with pytest.raises(ValueError, match=r"claimed_order = .* must be an integer k ≥ 0"):
+        checkers.check_smoothness(f, "x", [1.0], {}, order, domain=(0.0, 2.0))

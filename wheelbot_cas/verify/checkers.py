@@ -2695,6 +2695,9 @@ def check_smoothness(
     a breakpoint or a piece is unsettled), checked up to claimed_order + 1.
     """
     _smoothness_function(f, var)
+    if isinstance(claimed_order, bool) or not isinstance(claimed_order, int | np.integer) or claimed_order < 0:
+        # C^k needs k ≥ 0: with k = −1 no difference was compared and a jump was "proved" (found in review)
+        raise ValueError(f"check_smoothness: claimed_order = {claimed_order!r} must be an integer k ≥ 0 (C^k)")
     points = _domain_points(breakpoints, domain)
     sides: list = [{} for _ in breakpoints]
     per_bp = [_breakpoint_check(f, var, b, params, claimed_order, dps, sides[i]) for i, b in enumerate(breakpoints)]
