@@ -263,3 +263,22 @@ def test_a_smoothness_order_that_is_no_integer_k_at_least_0_is_a_clear_error(ord
     assert checkers.check_smoothness(f, "x", [1.0], {}, 0, domain=(0.0, 2.0)).verdict == "refuted"  # the jump
     with pytest.raises(ValueError, match=r"claimed_order = .* must be an integer k ≥ 0"):
         checkers.check_smoothness(f, "x", [1.0], {}, order, domain=(0.0, 2.0))
+
+
+# -- a chain's abstract lemma proved on other ranges of the conclusion's own variables -------------------------------
+def test_a_conclusion_domain_outside_the_abstract_box_is_refused():
+    """eq29 and eq30 prove an identity in abstract variables, ψ, u, ω among them, on a box whose ranges repeat the
+    obstacle domain's as literals. A conclusion domain with u ∈ [−0.3, −0.01] is not covered by a lemma on
+    u ∈ [−0.2, −0.01] (u = −0.25 lies outside it), and nothing checked that."""
+    from wheelbot_cas.verify import decompose
+    from wheelbot_cas.verify.claims import avoidance, common
+
+    wide = common.obstacle_domain(u=(-0.3, -0.01))
+    assert not -0.2 <= -0.25 <= -0.01  # a u of the wide domain the abstract box misses
+    with pytest.raises(ValueError, match=r"u ∈ \[-0.2, -0.01\] does not contain \[-0.3, -0.01\]"):
+        decompose.require_within(wide, avoidance._abstract_domain(), ("psi", "u", "omega"))
+    # the committed domains are contained (eq29, eq30 as they run)
+    decompose.require_within(common.obstacle_domain(), avoidance._abstract_domain(), ("psi", "u", "omega"))
+    decompose.require_within(common.obstacle_domain(), avoidance._law_abstract_domain(), ("psi",))
+    with pytest.raises(ValueError, match="has no variables"):
+        decompose.require_within(common.obstacle_domain(), avoidance._abstract_domain(), ("nope",))

@@ -66,6 +66,7 @@ __all__ = [
     "relinks",
     "same_tape",
     "bound_through_node",
+    "require_within",
 ]
 
 
@@ -465,6 +466,30 @@ def _require_contains(outer: Domain, inner: Domain) -> None:
             )
     if outer.inputs is not inner.inputs:
         raise ValueError(f"identity_domain {outer.name!r} maps its variables onto the inputs unlike {inner.name!r}")
+
+
+def require_within(inner: Domain, outer: Domain, names: Sequence[str]) -> None:
+    """``ValueError`` unless each box variable ``names`` of ``inner`` ranges within the same variable of ``outer``.
+
+    For a chain whose conclusion is on ``inner`` and whose lemma is proved on ``outer`` in abstract variables, some
+    of them the conclusion domain's own (ψ, u, ω of eqs. (29), (30)): the lemma covers the conclusion only where
+    those ranges are contained, compared exactly (found in review: the abstract boxes repeated the obstacle
+    domain's ranges as literals, and nothing checked that they still agree).
+    """
+    ranges = {n: (lo, hi) for n, lo, hi in outer.box}
+    for n, lo, hi in inner.box:
+        if n not in names:
+            continue
+        if n not in ranges:
+            raise ValueError(f"domain {outer.name!r} has no variable {n!r} of domain {inner.name!r}")
+        olo, ohi = ranges[n]
+        if not (_exact(olo) <= _exact(lo) and _exact(hi) <= _exact(ohi)):
+            raise ValueError(
+                f"domain {outer.name!r}: {n} ∈ [{olo}, {ohi}] does not contain [{lo}, {hi}] of {inner.name!r}"
+            )
+    missing = sorted(set(names) - {n for n, _, _ in inner.box})
+    if missing:
+        raise ValueError(f"domain {inner.name!r} has no variables {missing}")
 
 
 def _exact(x):

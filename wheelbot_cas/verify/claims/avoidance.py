@@ -340,6 +340,8 @@ def _eq29(ctx):
     ds = ca.sqrt(xs**2 + ys**2)
     form2 = S["u"] * (ys1 * ca.cos(psi_s) - xs1 * ca.sin(psi_s)) / ds - S["omega"]
     dom = obstacle_domain()
+    # the abstract identity is proved for ψ, u, ω in the abstract box: the conclusion's ranges must lie in it
+    decompose.require_within(dom, _abstract_domain(), ("psi", "u", "omega"))
     labels = ("first form", "second form (x_s1 := x_s'/u)")
     if ctx.deep:  # the direct comparison on the graph (1000 points, branch cover; no proof: too large for sympy)
         direct = {
@@ -704,6 +706,7 @@ def _eq30_chain(dom, direct):
         if k != "H10"  # the same tape as H01 (lemma H10 = H01)
     ]
     lhs, rhs = _law_abstract_fns()
+    decompose.require_within(dom, _law_abstract_domain(), ("psi",))  # the abstract identity's ψ covers the domain's
     ident_abs = decompose.timed(checkers.check_identity, lhs, rhs, _law_abstract_domain())
     lemmas = [
         *_law_link_lemmas(o),
