@@ -31,7 +31,11 @@ the exact binary value; the bounds are doubles), so the files do not depend on t
    certificate stands for (identities reduced by sympy, facts, tape cuts, exact covers). The replay
    rebuilds the chain from the graph and requires the same lemmas, claims and list (a lemma dropped or
    renamed, a step hidden, is rejected), replays every lemma and used claim, and prints each step it
-   does **not** replay, with a count at the end.
+   does **not** replay, with a count at the end;
+6. a refuted claim's correction is a claim of its own here (:func:`correction_id`: ``<claim>.correction``): its
+   proved prover calls and its chain have certificates ``<claim>.correction-<k>`` / ``-chain``, rebuilt by
+   running the claim and then its correction (:func:`correction_proofs`), and required when ``claims.json``
+   records the correction proved.
 
 Identities proved symbolically are not inequalities and have no certificate: their evidence is
 the sympy reduction recorded in ``claims.json`` (evaluating both sides at points in arb would not
