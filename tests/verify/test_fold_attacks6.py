@@ -282,3 +282,21 @@ def test_a_conclusion_domain_outside_the_abstract_box_is_refused():
     decompose.require_within(common.obstacle_domain(), avoidance._law_abstract_domain(), ("psi",))
     with pytest.raises(ValueError, match="has no variables"):
         decompose.require_within(common.obstacle_domain(), avoidance._abstract_domain(), ("nope",))
+
+
+def test_an_exact_constant_inside_a_vector_input_is_a_clear_error():
+    """x + p₀ − fl(π) ≤ 0 at x = 0 with p = [PI, 0] is π − fl(π) ≤ 0: false (π > fl(π) = 3.141592653589793…1). A
+    scalar input given PI is read exactly and refuted; inside a vector PI was read as its double and *proved*."""
+    import math
+
+    from wheelbot_cas.tape import interpreter
+
+    assert sympy.pi - sympy.Rational(math.pi) > 0  # the ground truth: fl(π) < π
+    x, p, a = ca.SX.sym("x"), ca.SX.sym("p", 2), ca.SX.sym("a")
+    g = ca.Function("g", [x, p], [x + p[0] - math.pi], ["x", "p"], ["g"])
+    vector = checkers.Domain("d", (("x", 0.0, 0.0),), lambda v: {"x": v["x"], "p": [interpreter.PI, 0.0]})
+    with pytest.raises(ValueError, match=r"input 'p'.*ExactConstant.*inside a vector"):
+        checkers.check_inequality(g, vector)
+    g1 = ca.Function("g1", [x, a], [x + a - math.pi], ["x", "a"], ["g"])
+    scalar = checkers.Domain("d", (("x", 0.0, 0.0),), lambda v: {"x": v["x"], "a": interpreter.PI})
+    assert checkers.check_inequality(g1, scalar).verdict == "refuted"

@@ -164,12 +164,20 @@ def _map_number(domain: str, key: str, x) -> None:
 
     CasADi values (SX, DM, MX: their numbers are doubles) and :class:`interpreter.ExactConstant` are; a Python or
     numpy number must be exactly a finite double (:func:`box_end_double`), a list, tuple or numpy array holds such
-    numbers; anything else (Fraction, Decimal, sympy numbers, a long double, NaN, ±inf) is refused.
+    numbers (and no ExactConstant: only a scalar input's is read exactly); anything else (Fraction, Decimal, sympy
+    numbers, a long double, NaN, ±inf) is refused.
     """
     if isinstance(x, interpreter.ExactConstant | ca.SX | ca.DM | ca.MX):
         return
     if isinstance(x, list | tuple):
         for y in x:
+            if isinstance(y, interpreter.ExactConstant):
+                # only a scalar input's ExactConstant becomes an exact fixed variable (Domain.exact); in a vector it
+                # was read as its double (found in review: π − fl(π) ≤ 0 was proved with p = [PI, 0])
+                raise ValueError(
+                    f"domain {domain!r}: the map gives input {key!r} the ExactConstant {y.name!r} inside a vector:"
+                    " it would be read as its double; give it to a scalar input"
+                )
             _map_number(domain, key, y)
         return
     if isinstance(x, np.ndarray) and x.dtype.kind in "biuf":
