@@ -159,6 +159,57 @@ def _exact_le(lo, hi) -> bool:
     raise ValueError(f"cannot order the box ends {lo!r} and {hi!r} exactly")
 
 
+def _map_number(domain: str, key: str, x) -> None:
+    """Raise a ``ValueError`` unless the value ``x`` a domain's map gives the input ``key`` is read as it is.
+
+    CasADi values (SX, DM, MX: their numbers are doubles) and :class:`interpreter.ExactConstant` are; a Python or
+    numpy number must be exactly a finite double (:func:`box_end_double`), a list, tuple or numpy array holds such
+    numbers (and no ExactConstant: only a scalar input's is read exactly); anything else (Fraction, Decimal, sympy
+    numbers, a long double, NaN, ±inf) is refused.
+    """
+    if isinstance(x, interpreter.ExactConstant | ca.SX | ca.DM | ca.MX):
+        return
+    if isinstance(x, list | tuple):
+        for y in x:
+            if isinstance(y, interpreter.ExactConstant):
+                # only a scalar input's ExactConstant becomes an exact fixed variable (Domain.exact); in a vector it
+                # was read as its double (found in review: π − fl(π) ≤ 0 was proved with p = [PI, 0])
+                raise ValueError(
+                    f"domain {domain!r}: the map gives input {key!r} the ExactConstant {y.name!r} inside a vector:"
+                    " it would be read as its double; give it to a scalar input"
+                )
+            _map_number(domain, key, y)
+        return
+    if isinstance(x, np.ndarray) and x.dtype.kind in "biuf":
+        for y in x.ravel():
+            _map_number(domain, key, y)
+        return
+    if isinstance(x, bool | int | float | np.integer | np.floating):
+        d = box_end_double(x)
+        if d is not None and math.isfinite(d):
+            return
+        near = f"the nearest double is {float(x)!r}" if _finite_double(x) else "it has no finite double"
+        raise ValueError(
+            f"domain {domain!r}: the map gives input {key!r} the number {x!r}, which is not a finite double ({near});"
+            " a tape reads it as a double: give a double, or an ExactConstant for an exact number"
+        )
+    raise ValueError(
+        f"domain {domain!r}: the map gives input {key!r} {x!r} (a {type(x).__name__}): give a double, an"
+        " ExactConstant (an exact number) or a CasADi expression"
+    )
+
+
+def _require_scalar_output(who: str, g: ca.Function) -> None:
+    """A ``ValueError`` unless ``g`` has one output, a scalar (1x1, one nonzero)."""
+    if g.n_out() != 1 or g.numel_out(0) != 1 or g.nnz_out(0) != 1:
+        shapes = ", ".join(
+            f"{g.name_out(k)}: {g.size1_out(k)}x{g.size2_out(k)}, {g.nnz_out(k)} nonzeros" for k in range(g.n_out())
+        )
+        raise ValueError(
+            f"{who}: {g.name()} must have one output, a scalar (1x1, one nonzero); it has {shapes or 'none'}"
+        )
+
+
 # ---------------------------------------------------------------------------
 # domains
 @dataclass(frozen=True)
@@ -185,6 +236,12 @@ class Domain:
     def __post_init__(self):
         # a malformed box gives a clear error, never a verdict (found in review: lo > hi was refuted on [hi, lo],
         # a NaN end came back inconclusive, an infinite end refuted g = x with samples at inf)
+        if not self.box:  # a clear error, not CasADi's "wrong number or type of arguments" from an empty sample array
+            raise ValueError(f"domain {self.name!r}: the box has no variables (fix an input with lo == hi)")
+        names = [entry[0] if len(entry) == 3 else None for entry in self.box]
+        twice = sorted({n for n in names if n is not None and names.count(n) > 1})
+        if twice:  # one symbol per name: a second range of it would be CasADi's "mismatching number of input names"
+            raise ValueError(f"domain {self.name!r}: the variables {twice} have more than one range in the box")
         for entry in self.box:
             if len(entry) != 3:
                 raise ValueError(f"domain {self.name!r}: box entry {entry!r} must be (name, lo, hi)")
@@ -221,9 +278,23 @@ class Domain:
     def hi(self) -> np.ndarray:
         return np.array([b[2] for b in self.box], float)
 
+    def _values(self, v: dict) -> dict:
+        """The map's values for the box variables ``v``, each number checked to be exactly a double.
+
+        A tape reads a number of the map as its double (CasADi converts it silently), so a number that is not
+        one (a Python int such as 2**53 + 1, a long double, a Fraction, a Decimal) would be checked as another
+        number (found in review: a − b ≤ 0 with a = 2**53 + 1 mapped and b = 2⁵³ was proved, read as 0 ≤ 0;
+        a long double crashed CasADi). A ``ValueError`` naming the domain and the input; an exact number
+        that is no double is an :class:`interpreter.ExactConstant`.
+        """
+        values = self.inputs(dict(v))
+        for k, x in values.items():
+            _map_number(self.name, k, x)
+        return values
+
     def _args(self, f: ca.Function, v: dict) -> list:
         """The values the map gives ``f``'s inputs (in ``f``'s order) for the box variables ``v``."""
-        values = self.inputs(dict(v))
+        values = self._values(v)
         args = []
         for i in range(f.n_in()):
             name = f.name_in(i)
@@ -262,7 +333,7 @@ class Domain:
         """
         v = {n: ca.SX.sym(n) for n in self.names}
         used = {f.name_in(i) for f in fs for i in range(f.n_in())}
-        values = {k: x for k, x in self.inputs(dict(v)).items() if k in used}
+        values = {k: x for k, x in self._values(v).items() if k in used}
         try:
             for f in fs:
                 self.compose(f)
@@ -1821,14 +1892,8 @@ def check_inequality(
     then is the verdict ``proved`` — or None when it has nothing to say. The domain is
     :meth:`Domain.exact` for ``g`` first (the prover gets that domain).
     """
-    if g.n_out() != 1 or g.numel_out(0) != 1 or g.nnz_out(0) != 1:
-        # a clear error, not IPOPT's "gradient only defined for scalar outputs" or a reshape error (found in review)
-        shapes = ", ".join(
-            f"{g.name_out(k)}: {g.size1_out(k)}x{g.size2_out(k)}, {g.nnz_out(k)} nonzeros" for k in range(g.n_out())
-        )
-        raise ValueError(
-            f"check_inequality: {g.name()} must have one output, a scalar (1x1, one nonzero); it has {shapes or 'none'}"
-        )
+    # a clear error, not IPOPT's "gradient only defined for scalar outputs" or a reshape error (found in review)
+    _require_scalar_output("check_inequality", g)
     domain = domain.exact(g)
     G = domain.compose(g)
     pts = domain.points(n_samples, seed)
@@ -2018,7 +2083,22 @@ def _exact_input(name: str, params: dict):
     v = params[name]
     if isinstance(v, interpreter.ExactConstant):
         return v.exact
-    return interpreter.exact_constant(float(v))
+    return interpreter.exact_constant(_smoothness_double(f"the input {name!r}", v))
+
+
+def _smoothness_double(what: str, v) -> float:
+    """The double a number of :func:`check_smoothness` (a parameter, a breakpoint, a domain end) is exactly.
+
+    A ``ValueError`` when it is none (found in review: a = 2**53 + 1 was read as 2⁵³, moving the kink of
+    max(x − (a − b), 0) out of [0.5, 2], and "C¹ on [0.5, 2]" was proved); an exact number is an ExactConstant.
+    """
+    d = box_end_double(v) if isinstance(v, bool | int | float | np.integer | np.floating) else None
+    if d is None or not math.isfinite(d):
+        raise ValueError(
+            f"check_smoothness: {what} = {v!r} is not a finite double: give a double, or an ExactConstant for an"
+            " exact number"
+        )
+    return d
 
 
 def _number_sign(c) -> tuple:
@@ -2294,9 +2374,25 @@ class _OneSidedArithmetic:
         return {1: pi / 2, -1: -pi / 2, 0: sympy.Integer(0)}[sy]
 
 
-def _exact_point(point):
-    """The exact number of a breakpoint or domain end: an ExactConstant's, else its double's."""
-    return point.exact if isinstance(point, interpreter.ExactConstant) else interpreter.exact_constant(float(point))
+def _exact_point(point, what: str = "the breakpoint"):
+    """The exact number of a breakpoint or domain end: an ExactConstant's, else its double's (which it must be)."""
+    if isinstance(point, interpreter.ExactConstant):
+        return point.exact
+    return interpreter.exact_constant(_smoothness_double(what, point))
+
+
+def _smoothness_function(f: ca.Function, var: str) -> None:
+    """A ``ValueError`` unless ``f`` is a scalar function of scalar inputs, one of them ``var``.
+
+    The smoothness analysis reads entry 0 of output 0 (found in review: f = (x², |x − 1|) was proved C¹ on [0, 2]
+    from x² alone, and an output whose entry 0 is a structural zero from that zero) and one value per input.
+    """
+    _require_scalar_output("check_smoothness", f)
+    if var not in list(f.name_in()):
+        raise ValueError(f"check_smoothness: {f.name()} has no input {var!r} (inputs {list(f.name_in())})")
+    wide = [f.name_in(i) for i in range(f.n_in()) if f.numel_in(i) != 1 or f.nnz_in(i) != 1]
+    if wide:
+        raise ValueError(f"check_smoothness: the inputs {wide} of {f.name()} are not scalars")
 
 
 def _side_branch(f: ca.Function, var: str, point, params: dict, side: int):
@@ -2305,8 +2401,7 @@ def _side_branch(f: ca.Function, var: str, point, params: dict, side: int):
     ``point``), ``arith`` the :class:`_OneSidedArithmetic` that found it (its sign facts)."""
     x = sympy.Symbol(var, real=True)
     b = _exact_point(point)
-    if var not in list(f.name_in()):
-        raise ValueError(f"check_smoothness: {f.name()} has no input {var!r} (inputs {list(f.name_in())})")
+    _smoothness_function(f, var)
     values = [[x] if f.name_in(i) == var else [_exact_input(f.name_in(i), params)] for i in range(f.n_in())]
     arith = _OneSidedArithmetic(x, b, side)
     t = interpreter.tape(f)
@@ -2607,6 +2702,10 @@ def check_smoothness(
     derivatives 0 … k shown equal at every breakpoint (−1: f itself is not shown continuous; None:
     a breakpoint or a piece is unsettled), checked up to claimed_order + 1.
     """
+    _smoothness_function(f, var)
+    if isinstance(claimed_order, bool) or not isinstance(claimed_order, int | np.integer) or claimed_order < 0:
+        # C^k needs k ≥ 0: with k = −1 no difference was compared and a jump was "proved" (found in review)
+        raise ValueError(f"check_smoothness: claimed_order = {claimed_order!r} must be an integer k ≥ 0 (C^k)")
     points = _domain_points(breakpoints, domain)
     sides: list = [{} for _ in breakpoints]
     per_bp = [_breakpoint_check(f, var, b, params, claimed_order, dps, sides[i]) for i, b in enumerate(breakpoints)]
@@ -2681,7 +2780,7 @@ def _domain_points(breakpoints, domain) -> list:
         a, b = domain
     except (TypeError, ValueError):
         raise ValueError(f"check_smoothness: domain must be a pair (a, b), got {domain!r}") from None
-    ends = [(_exact_point(a), None), (_exact_point(b), None)]
+    ends = [(_exact_point(a, "the domain end"), None), (_exact_point(b, "the domain end"), None)]
     inner = [(_exact_point(p), i) for i, p in enumerate(breakpoints)]
 
     def less(u, v) -> bool:
@@ -2723,6 +2822,9 @@ def check_runs(outcomes: list[RunOutcome], *, clearance: float | None = None, ne
     """
     if not outcomes:
         raise ValueError("check_runs: no runs (a verdict needs at least one)")
+    if clearance is not None and math.isnan(clearance):
+        # every "min_clearance < NaN" is False: each run would count as clear of the obstacles (found in review)
+        raise ValueError("check_runs: the clearance is NaN")
     fails, open_ = [], []
     for o in outcomes:
         if clearance is not None and o.min_clearance is not None and o.min_clearance < clearance:
@@ -2767,6 +2869,13 @@ def check_bound_along(samples: dict[str, np.ndarray], bound: dict[str, float]) -
             raise ValueError(f"check_bound_along: run {name!r} has no bound")
         if np.isnan(float(bound[name])):
             raise ValueError(f"check_bound_along: run {name!r} has the bound NaN")
+        if box_end_double(bound[name]) is None:
+            # the samples are doubles and the excess is taken in doubles: a bound between two doubles was moved
+            # (found in review: 2⁵³ + 4 under the bound 2⁵³ + 3, an int read as 2⁵³ + 4, held numerically)
+            raise ValueError(
+                f"check_bound_along: run {name!r} has the bound {bound[name]!r}, which is not a double (the nearest is"
+                f" {float(bound[name])!r})"
+            )
         if np.size(vals) == 0:
             raise ValueError(f"check_bound_along: run {name!r} has no samples")
     worst, excess, nan_samples = None, -np.inf, {}

@@ -66,6 +66,7 @@ __all__ = [
     "relinks",
     "same_tape",
     "bound_through_node",
+    "require_within",
 ]
 
 
@@ -467,6 +468,30 @@ def _require_contains(outer: Domain, inner: Domain) -> None:
         raise ValueError(f"identity_domain {outer.name!r} maps its variables onto the inputs unlike {inner.name!r}")
 
 
+def require_within(inner: Domain, outer: Domain, names: Sequence[str]) -> None:
+    """``ValueError`` unless each box variable ``names`` of ``inner`` ranges within the same variable of ``outer``.
+
+    For a chain whose conclusion is on ``inner`` and whose lemma is proved on ``outer`` in abstract variables, some
+    of them the conclusion domain's own (ψ, u, ω of eqs. (29), (30)): the lemma covers the conclusion only where
+    those ranges are contained, compared exactly (found in review: the abstract boxes repeated the obstacle
+    domain's ranges as literals, and nothing checked that they still agree).
+    """
+    ranges = {n: (lo, hi) for n, lo, hi in outer.box}
+    for n, lo, hi in inner.box:
+        if n not in names:
+            continue
+        if n not in ranges:
+            raise ValueError(f"domain {outer.name!r} has no variable {n!r} of domain {inner.name!r}")
+        olo, ohi = ranges[n]
+        if not (_exact(olo) <= _exact(lo) and _exact(hi) <= _exact(ohi)):
+            raise ValueError(
+                f"domain {outer.name!r}: {n} ∈ [{olo}, {ohi}] does not contain [{lo}, {hi}] of {inner.name!r}"
+            )
+    missing = sorted(set(names) - {n for n, _, _ in inner.box})
+    if missing:
+        raise ValueError(f"domain {inner.name!r} has no variables {missing}")
+
+
 def _exact(x):
     import sympy
 
@@ -658,9 +683,15 @@ def same_tape(f: ca.Function, g: ca.Function) -> bool:
     """Whether two Functions have the same tape: the same instructions on the same work slots, the same constants.
 
     Identical tapes compute identical values at every point in every arithmetic (a structural proof
-    of f ≡ g).
+    of f ≡ g). The inputs must have the same names and shapes, and the outputs the same shapes and sparsity, as
+    every checker matches inputs by name and compares outputs as matrices (found in review: f(x, y) = x − y and
+    g(y, x) = y − x, or a column and a row of the same entries, were "the same tape").
     """
-    if f.n_in() != g.n_in() or f.n_out() != g.n_out():
+    if f.n_in() != g.n_in() or f.n_out() != g.n_out() or list(f.name_in()) != list(g.name_in()):
+        return False
+    if any(f.sparsity_in(i) != g.sparsity_in(i) for i in range(f.n_in())):
+        return False
+    if any(f.sparsity_out(i) != g.sparsity_out(i) for i in range(f.n_out())):
         return False
     a, b = interpreter.tape(f).program, interpreter.tape(g).program
     return len(a) == len(b) and all(x == y for x, y in zip(a, b, strict=True))
