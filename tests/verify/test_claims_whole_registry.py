@@ -1,0 +1,413 @@
+"""Every claim of the registry, table-driven: its domains' words against their boxes, its lemmas' texts (issue 17).
+
+Class tests written for one mutation sample's survivors killed none of the next sample's (session 11): the
+survivors are spread over rare paths and over evidence texts. So here nothing is a hand list of claims: every
+claim's ``run`` and ``correct`` is run once with the checkers replaced by recorders (a ``holds-numerically``
+stub; simulations and searches stop the run, as :class:`mutation._CaptureContext` does), and
+
+* every domain any claim hands a checker is read back: each range its words state ("d ∈ [0.05, 3]",
+  "robot in [−3, 3]²", "e_ψ ∈ [−π, π]", "χ ∈ [χ_b, 6]") is the box's, each value they fix ("K1 = 4", Table 1's
+  "β = 100") is the value the map passes, each region phrase ("the band's interior", "inside, across and outside
+  the band") is what the box is, and each free box variable is stated (a range, or "any angle" with exact ±π);
+* every lemma chain a claim builds: each lemma's ``uses`` names a lemma of its chain or a claim, and each bound a
+  lemma's name gives ("|H00| <= 10000", "chi2 in [0, 1]") is the bound its statement gives.
+
+The expectations are read from the words and the box, never from a committed output.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+
+import casadi as ca
+import pytest
+import sympy
+
+from wheelbot_cas.tape import interpreter
+from wheelbot_cas.verify import checkers, decompose, mutation
+from wheelbot_cas.verify import claims as claims_pkg
+from wheelbot_cas.verify.claims import common
+
+_CHECKERS = ("check_identity", "check_inequality", "check_smoothness", "check_bound_along", "check_relations")
+
+
+class _Ctx(mutation._CaptureContext):
+    """The capture context; a search with a family's own run (plant.py) stops the run as well."""
+
+    def search(self, theorem, run=None):
+        raise mutation._StopCapture
+
+
+def _capture():
+    """(claim id, "run"/"correct", checker name, domain) per domain handed a checker, and (claim id, lemmas) per
+    chain, over every claim of the registry."""
+    domains, chains = [], []
+    saved = {n: getattr(checkers, n) for n in _CHECKERS}
+    real_chain = decompose.chain
+    where = [None]
+
+    def recorder(name):
+        def rec(*args, **kw):
+            for a in (*args, *kw.values()):
+                if isinstance(a, checkers.Domain):
+                    domains.append((*where[0], name, a))
+            return checkers.Result("holds-numerically", {})
+
+        return rec
+
+    def chain(conclusion, lemmas, direct=None, *, rule=""):
+        chains.append((where[0][0], tuple(lemmas)))
+        return real_chain(conclusion, lemmas, direct, rule=rule)
+
+    try:
+        for n in _CHECKERS:
+            setattr(checkers, n, recorder(n))
+        decompose.chain = chain
+        for c in claims_pkg.registry():
+            for which in ("run", "correct"):
+                f = getattr(c, which)
+                if f is None:
+                    continue
+                where[0] = (c.id, which)
+                try:
+                    f(_Ctx())
+                except mutation._StopCapture:
+                    pass
+                except (KeyError, TypeError):
+                    pass  # a claim reading a stub's evidence (h_smooth_c2's "order_found"): what it built is kept
+    finally:
+        for n, f in saved.items():
+            setattr(checkers, n, f)
+        decompose.chain = real_chain
+    return domains, chains
+
+
+_DOMAINS, _CHAINS = _capture()
+
+
+def _unique_domains():
+    out, seen = [], set()
+    for cid, which, _, d in _DOMAINS:
+        key = (d.name, d.description, tuple((b[0], repr(b[1]), repr(b[2])) for b in d.box))
+        if key not in seen:
+            seen.add(key)
+            out.append(pytest.param(d, id=f"{cid}-{which}-{d.name}-{len(out)}"))
+    return out
+
+
+def _extra_domains():
+    """The domain builders with every option the claims may use (regions, gains, switch ranges)."""
+    out = [common.obstacle_domain(r) for r in common.REGIONS]
+    out += [common.obstacle_domain(r, e=(-0.5, 0.25)) for r in ("all", "band")]
+    out += [common.positioning_domain(gains=g) for g in ("box", "eq11", "fig6")]
+    out += [common.positioning_domain(gains="eq11", t=(0.5, 3.0), z=(-7.0, 2.0), d=(0.2, 9.0))]
+    out += [common.omega_set_domain((0.05, 3.0), (0.01, 2.0))]
+    out += [common.switch_domain(s) for s in ((-0.5, 1.5), (0.25, 0.75), (1e-6, 0.999999))]
+    return [pytest.param(d, id=f"builder-{d.name}-{i}") for i, d in enumerate(out)]
+
+
+# ---------------------------------------------------------------------------
+# the words' labels: which box variables (or map inputs) a label in a domain's words stands for
+LABELS = {
+    "(x_p, y_p)": ("x_p", "y_p"),
+    "robot anywhere": ("x", "y"),
+    "robot": ("x", "y"),
+    "goal": ("x_p", "y_p"),
+    "obstacle": ("x_i", "y_i"),
+    "χ_a − χ_b": ("w",),
+    "ẋ_s, ẏ_s": ("Gdx", "Gdy"),
+    "∇²V": ("H00", "H01", "H10", "H11"),
+    "e_ψs": ("e_psi",),
+    "e_ψ": ("e_psi",),
+    "u_max": ("u_max",),
+    "s_e": ("s_e",),
+    "χ_b": ("chi_b",),
+    "chi2": ("chi2",),
+    "xi": ("xi",),
+    "K1": ("K1",),
+    "Kp": ("Kp",),
+    "Ki": ("Ki",),
+    "δ₀": ("delta0",),
+    "d": ("d",),
+    "e": ("e_psi",),  # in (10)'s domain a map input (e_ψ = π·s_e): compared through the map
+    "t": ("t",),
+    "s": ("s",),
+    "u": ("u",),
+    "z": ("z",),
+    "r": ("r",),
+    "ω": ("omega",),
+    "ψ": ("psi",),
+    "χ": ("chi",),
+    "η": ("eta",),
+    "φ": ("phi",),
+    "µ": ("mu",),
+    "β": ("beta",),
+}
+#: values a domain's words fix ("K1 = 4", Table 1's "β = 100"): label -> the map's input
+FIXED = {
+    "K1": "K1",
+    "Kp": "Kp",
+    "Ki": "Ki",
+    "u_max": "u_max",
+    "β": "beta",
+    "δ": "delta",
+    "χ_a": "chi_a",
+    "χ_b": "chi_b",
+}
+FIXED["K_s"] = "Ks"
+_NUM = r"[−-]?(?:\d+(?:\.\d+)?(?:e[−-]?\d+)?)"
+_END = rf"(?:{_NUM}|[−-]?\d*π(?: − \d+)?|χ_b|χ_a)"
+_RANGE = re.compile(rf"(∈|in) \[({_END}), ({_END})\]")
+
+
+def _exact(token: str):
+    """A stated end as an exact sympy number (a decimal as written) and the decimals it shows (None: exact)."""
+    t = token.replace("−", "-")
+    if t in ("χ_b", "χ_a"):
+        return sympy.nsimplify(common.TABLE1[t.replace("χ", "chi")]), None
+    if "π" in t:
+        head, _, tail = t.partition("π")
+        k = {"": 1, "-": -1}.get(head, None)
+        k = sympy.Integer(head) if k is None else k
+        return k * sympy.pi - (sympy.Integer(tail.split("-")[1]) if "-" in tail else 0), None
+    shown = None if ("e" in t or "." not in t) else len(t.split(".")[1])
+    return sympy.Rational(t), shown
+
+
+def _agrees(token: str, v) -> bool:
+    """The box end ``v`` is the stated end: an exact ±π-end is that ExactConstant; a decimal, ``v`` rounded to the
+    decimals shown (−3.142 for −π); an integer or 1e-5 the double of it."""
+    want, shown = _exact(token)
+    if "π" in token:
+        return isinstance(v, interpreter.ExactConstant) and sympy.simplify(v.exact - want) == 0
+    if shown is not None:
+        return round(float(v), shown) == float(want)
+    return float(v) == float(want)
+
+
+def _label_before(text: str, pos: int) -> str:
+    """The longest known label ending just before ``pos`` (the words "label ∈ [" / "label in [")."""
+    before = text[:pos].rstrip()
+    for label in sorted(LABELS, key=len, reverse=True):
+        if before.endswith(label) and (len(before) == len(label) or not before[-len(label) - 1].isalnum()):
+            return label
+    raise AssertionError(f"unknown label before {text[pos : pos + 20]!r} in {text!r}")
+
+
+def _map_values(d: checkers.Domain, at: str) -> dict:
+    """The map's inputs (doubles) at the box's lo (or hi) corner; π, √2 and fixed variables at their values."""
+    v = {n: ca.SX.sym(n) for n in d.names}
+    out = d.inputs(dict(v))
+    ends = {b[0]: float(b[1] if at == "lo" else b[2]) for b in d.box}
+    vals = {}
+    for k, x in out.items():
+        e = ca.SX(x) if not isinstance(x, interpreter.ExactConstant) else ca.SX(float(x))
+        f = ca.Function("m", list(v.values()), [e])
+        vals[k] = float(f(*[ends[n] for n in d.names]))
+    return vals
+
+
+def _statements(d: checkers.Domain):
+    """(label, lo token, hi token) of every range the words state."""
+    return [(_label_before(d.description, m.start()), m.group(2), m.group(3)) for m in _RANGE.finditer(d.description)]
+
+
+ALL = _unique_domains() + _extra_domains()
+
+
+def test_the_capture_reached_the_claims_with_domains():
+    """Every identity/inequality/smoothness claim hands at least one domain to a checker, or stops for a
+    simulation (counted here from the registry, not a list)."""
+    with_domain = {cid for cid, *_ in _DOMAINS}
+    symbolic = {c.id for c in claims_pkg.registry() if c.kind in ("identity", "inequality")}
+    stopped = {"eq11_omega_bound", "thm1"}  # ask for simulations before their inequality
+    missing = symbolic - with_domain - stopped
+    assert not missing, missing
+    assert len(ALL) >= 30
+
+
+def test_as_for_the_print_is_the_prints_box():
+    """A corrected form's domain worded "as for the print" has the box of the print's domain of that claim."""
+    runs = {(cid, d.name): d for cid, which, _, d in _DOMAINS if which == "run"}
+    n = 0
+    for cid, which, _, d in _DOMAINS:
+        if d.description == "as for the print":
+            assert which == "correct" and runs[(cid, d.name)].box == d.box, (cid, d.name)
+            n += 1
+    assert n >= 1
+
+
+_AS_PRINTED = [p for p in ALL if p.values[0].description != "as for the print"]
+
+
+@pytest.mark.parametrize("d", _AS_PRINTED)
+def test_every_stated_range_is_the_box(d):
+    box = {b[0]: (b[1], b[2]) for b in d.box}
+    stated = _statements(d)
+    for label, lo_t, hi_t in stated:
+        for name in LABELS[label]:
+            if name in box:
+                lo, hi = box[name]
+                assert _agrees(lo_t, lo) and _agrees(hi_t, hi), (
+                    f"{d.name}: {name} = [{lo}, {hi}], words {label} ∈ [{lo_t}, {hi_t}]"
+                )
+            else:  # a map input (e = π·s_e): the map's values at the box's ends are the stated ends
+                lo_v, hi_v = sorted((_map_values(d, "lo")[name], _map_values(d, "hi")[name]))
+                assert lo_v == float(_exact(lo_t)[0]) and hi_v == float(_exact(hi_t)[0]), (d.name, name, lo_v, hi_v)
+
+
+_ANY = {"theta": ("any bearing θ", "any angle"), "psi": ("any heading", "angle and heading")}
+
+
+@pytest.mark.parametrize("d", _AS_PRINTED)
+def test_every_free_variable_is_stated(d):
+    """A box variable of positive width (π and √2 are fixed) is in a stated range, or is an angle the words
+    call "any" — then its ends are the exact ±π."""
+    stated = {n for label, *_ in _statements(d) for n in LABELS[label]}
+    for n, lo, hi in d.box:
+        if float(lo) == float(hi) or n in stated:
+            continue
+        phrases = _ANY.get(n, ())
+        assert any(p in d.description for p in phrases), f"{d.name}: {n} ∈ [{lo}, {hi}] is not in the words"
+        assert _agrees("−π", lo) and _agrees("π", hi), (d.name, n, lo, hi)
+
+
+@pytest.mark.parametrize("d", ALL)
+def test_every_fixed_value_is_the_maps(d):
+    """ "K1 = 4", "β = 100", …: the map passes that value (a box variable of width 0 or a number of the map)."""
+    found = re.findall(rf"(?:^|\(|, |gains )({'|'.join(map(re.escape, FIXED))}) = ({_NUM})(?![\d.])", d.description)
+    lo, hi = _map_values(d, "lo"), _map_values(d, "hi")
+    for label, value in found:
+        want = float(value.replace("−", "-"))
+        assert lo[FIXED[label]] == want == hi[FIXED[label]], (d.name, label, value, lo[FIXED[label]])
+    if "target at the origin" in d.description and "x_p" in lo:  # (the avoidance law's target is the graph's)
+        assert lo["x_p"] == lo["y_p"] == hi["x_p"] == hi["y_p"] == 0.0, d.name
+    m = re.search(r"obstacle at \((\d+), (\d+)\)", d.description)
+    if m:
+        assert (lo["x_i"], lo["y_i"]) == (hi["x_i"], hi["y_i"]) == (float(m.group(1)), float(m.group(2))), d.name
+
+
+@pytest.mark.parametrize("d", ALL)
+def test_excluded_and_inset_are_the_box(d):
+    box = {b[0]: (float(b[1]), float(b[2])) for b in d.box}
+    for label, value in re.findall(rf"Excluded: (\S+) < ({_NUM})", d.description):
+        (name,) = LABELS[label]
+        assert box[name][0] >= float(value), (d.name, label, value)  # a region box may start further out
+    m = re.search(rf"inset by ({_NUM}) in the region boxes", d.description)
+    if m:
+        inset, (cb, ca_) = float(m.group(1)), (common.TABLE1["chi_b"], common.TABLE1["chi_a"])
+        lo, hi = box["chi"]
+        for end in (lo, hi):  # an end near a breakpoint is the breakpoint ± the inset
+            for bp in (cb, ca_):
+                if 0 < abs(end - bp) < 1e-6:
+                    assert abs(end - bp) == pytest.approx(inset, rel=1e-6), (d.name, end, bp)
+
+
+def _region_of(d):
+    """Where the box's χ lies against the band [χ_b, χ_a]: (below χ_b, inside, above χ_a) as booleans."""
+    box = {b[0]: (float(b[1]), float(b[2])) for b in d.box}
+    if "chi" in box:
+        lo, hi = box["chi"]
+        cb, ca_ = common.TABLE1["chi_b"], common.TABLE1["chi_a"]
+        return lo < cb, hi > cb and lo < ca_, hi > ca_
+    if {"s", "chi_b", "w"} <= set(box):  # χ = χ_b + s(χ_a − χ_b): the band is s ∈ [0, 1]
+        lo, hi = box["s"]
+        return lo < 0, hi > 0 and lo < 1, hi > 1
+    return None
+
+
+_PHRASES = {
+    "inside, across and outside the band": (True, True, True),
+    "the band's interior": (False, True, False),
+    "the switching band χ_b < χ < χ_a": (False, True, False),
+    "inside χ_b (h = 1)": (True, False, False),
+    "outside χ_a (h = 0)": (False, False, True),
+}
+
+
+@pytest.mark.parametrize("d", ALL)
+def test_the_region_phrase_is_where_the_box_is(d):
+    region = _region_of(d)
+    said = [p for p in _PHRASES if p in d.description]
+    if region is None or not said:
+        assert region is None or d.name in ("khatib",) or "χ ∈ [χ_b" in d.description, (d.name, d.description)
+        return
+    assert len(said) == 1, (d.name, said)
+    assert _PHRASES[said[0]] == region, (d.name, said[0], region)
+
+
+# ---------------------------------------------------------------------------
+# lemmas
+_IDS = {c.id for c in claims_pkg.registry()}
+
+
+def _chains():
+    return [pytest.param(lemmas, id=f"{cid}-{i}") for i, (cid, lemmas) in enumerate(_CHAINS)]
+
+
+def test_the_capture_reached_the_chains():
+    """The chained claims (those whose run builds a chain) each built one: counted from the capture."""
+    assert {cid for cid, _ in _CHAINS} >= {"eq10", "eq16", "eq29", "eq30"}
+
+
+@pytest.mark.parametrize("lemmas", _chains())
+def test_every_use_names_a_lemma_of_the_chain_or_a_claim(lemmas):
+    names = [lem.name for lem in lemmas]
+    for i, lem in enumerate(lemmas):
+        for u in lem.uses:
+            assert u in names[:i] or u in names or u in _IDS, f"{lem.name!r} uses {u!r}: not in {names}"
+
+
+_ASCII = {"<=": "≤", ">=": "≥"}
+
+
+def _bounds(text: str):
+    """The bounds a text gives: ("≤", "10000"), ("∈", "[0, 1]")."""
+    t = text
+    for a, b in _ASCII.items():
+        t = t.replace(a, b)
+    out = [(op, n) for op, n in re.findall(rf"([≤≥]) ({_NUM})(?![\d.])", t)]
+    out += [("∈", r) for r in re.findall(r"(?:∈|in) (\[[^\]]+\])", t)]
+    return [(op, b.replace("−", "-").replace("pi", "π")) for op, b in out]
+
+
+@pytest.mark.parametrize("lemmas", _chains())
+def test_every_bound_a_lemma_name_gives_is_its_statements(lemmas):
+    for lem in lemmas:
+        for op, bound in _bounds(lem.name):
+            assert (op, bound) in _bounds(lem.statement), f"{lem.name!r} gives {op} {bound}: {lem.statement!r}"
+
+
+@pytest.mark.parametrize("lemmas", _chains())
+def test_a_hessian_entry_lemma_names_its_entry(lemmas):
+    """ "Hij = …" / "|Hij| <= …": the statement names entry (i, j) — as "Hij", "(i, j) entry" or ∂²V/∂·∂·."""
+    d2 = {"00": "∂²V/∂x²", "01": "∂²V/∂x∂y", "11": "∂²V/∂y²", "10": "(1, 0) entry"}
+    for lem in lemmas:
+        for ij in re.findall(r"(?<![\w])H(\d\d)(?!\d)", lem.name):
+            s = lem.statement
+            assert f"H{ij}" in s or d2[ij] in s or f"({ij[0]}, {ij[1]}) entry" in s, (lem.name, s)
+
+
+def test_every_sign_lemma_of_a_factor_chain_is_a_factor_of_its_link():
+    """decompose's link "g = (f₁) · (f₂) …" names exactly the factors whose sign lemmas follow it."""
+    checked = 0
+    for _, lemmas in _CHAINS:
+        link = [lem for lem in lemmas if lem.name.startswith("g = (")]
+        if not link:
+            continue
+        signs = [lem.name[: -len(" ≥ 0")] for lem in lemmas if re.search(r" [≥≤] 0$", lem.name) and " " in lem.name]
+        signs = [s for s in signs if not re.fullmatch(r"\w+ [<>]=? ?\S*", s)]
+        assert link[0].name == "g = " + " · ".join(f"({s})" for s in signs), (link[0].name, signs)
+        checked += 1
+    assert checked >= 4
+
+
+def test_pi_is_exact_in_every_domain():
+    """Every claim domain (the captured ones) fixes π and √2 to the exact numbers, when it has them."""
+    for _, _, _, d in _DOMAINS:
+        box = {b[0]: (b[1], b[2]) for b in d.box}
+        if "pi" in box:
+            assert box["pi"] == (interpreter.PI, interpreter.PI), d.name
+            assert box["sqrt2"] == (interpreter.SQRT2, interpreter.SQRT2), d.name
+    assert math.isclose(float(interpreter.PI), math.pi)
