@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 import re
+from types import SimpleNamespace
 
 import casadi as ca
 import pytest
@@ -83,12 +84,9 @@ def _capture():
     return domains, chains
 
 
-_DOMAINS, _CHAINS = _capture()
-
-
-def _unique_domains():
+def _unique_domains(captured):
     out, seen = [], set()
-    for cid, which, _, d in _DOMAINS:
+    for cid, which, _, d in captured:
         key = (d.name, d.description, tuple((b[0], repr(b[1]), repr(b[2])) for b in d.box))
         if key not in seen:
             seen.add(key)
@@ -213,36 +211,62 @@ def _statements(d: checkers.Domain):
     return [(_label_before(d.description, m.start()), m.group(2), m.group(3)) for m in _RANGE.finditer(d.description)]
 
 
-ALL = _unique_domains() + _extra_domains()
+def _everything():
+    """The capture, the domains to check (captured, then the builders'), those worded on their own, the ids."""
+    domains, chains = _capture()
+    every = _unique_domains(domains) + _extra_domains()
+    own = [p for p in every if p.values[0].description != "as for the print"]
+    return SimpleNamespace(
+        domains=domains, chains=chains, all=every, own=own, ids={c.id for c in claims_pkg.registry()}
+    )
 
 
-def test_the_capture_reached_the_claims_with_domains():
+#: at collection: the test ids and counts only. Every test reads the claims afresh (the ``cap`` fixture, at run
+#: time), so a mutant of the package active only while tests run is what they read; a different number of
+#: domains or chains than at collection fails (:func:`_at`)
+_COLLECTED = _everything()
+
+
+@pytest.fixture(scope="module")
+def cap():
+    return _everything()
+
+
+def _at(cap, key: str, i: int):
+    now, then = getattr(cap, key), getattr(_COLLECTED, key)
+    assert [p.id for p in now] == [p.id for p in then], f"the claims now build other {key} than at collection"
+    return now[i].values[0]
+
+
+def _ids(key):
+    return {"argvalues": range(len(getattr(_COLLECTED, key))), "ids": [p.id for p in getattr(_COLLECTED, key)]}
+
+
+def test_the_capture_reached_the_claims_with_domains(cap):
     """Every identity/inequality/smoothness claim hands at least one domain to a checker, or stops for a
     simulation (counted here from the registry, not a list)."""
-    with_domain = {cid for cid, *_ in _DOMAINS}
+    with_domain = {cid for cid, *_ in cap.domains}
     symbolic = {c.id for c in claims_pkg.registry() if c.kind in ("identity", "inequality")}
     stopped = {"eq11_omega_bound", "thm1"}  # ask for simulations before their inequality
     missing = symbolic - with_domain - stopped
     assert not missing, missing
-    assert len(ALL) >= 30
+    assert len(cap.all) >= 30
 
 
-def test_as_for_the_print_is_the_prints_box():
+def test_as_for_the_print_is_the_prints_box(cap):
     """A corrected form's domain worded "as for the print" has the box of the print's domain of that claim."""
-    runs = {(cid, d.name): d for cid, which, _, d in _DOMAINS if which == "run"}
+    runs = {(cid, d.name): d for cid, which, _, d in cap.domains if which == "run"}
     n = 0
-    for cid, which, _, d in _DOMAINS:
+    for cid, which, _, d in cap.domains:
         if d.description == "as for the print":
             assert which == "correct" and runs[(cid, d.name)].box == d.box, (cid, d.name)
             n += 1
     assert n >= 1
 
 
-_AS_PRINTED = [p for p in ALL if p.values[0].description != "as for the print"]
-
-
-@pytest.mark.parametrize("d", _AS_PRINTED)
-def test_every_stated_range_is_the_box(d):
+@pytest.mark.parametrize("i", **_ids("own"))
+def test_every_stated_range_is_the_box(cap, i):
+    d = _at(cap, "own", i)
     box = {b[0]: (b[1], b[2]) for b in d.box}
     stated = _statements(d)
     for label, lo_t, hi_t in stated:
@@ -260,8 +284,9 @@ def test_every_stated_range_is_the_box(d):
 _ANY = {"theta": ("any bearing θ", "any angle"), "psi": ("any heading", "angle and heading")}
 
 
-@pytest.mark.parametrize("d", _AS_PRINTED)
-def test_every_free_variable_is_stated(d):
+@pytest.mark.parametrize("i", **_ids("own"))
+def test_every_free_variable_is_stated(cap, i):
+    d = _at(cap, "own", i)
     """A box variable of positive width (π and √2 are fixed) is in a stated range, or is an angle the words
     call "any" — then its ends are the exact ±π."""
     stated = {n for label, *_ in _statements(d) for n in LABELS[label]}
@@ -273,8 +298,9 @@ def test_every_free_variable_is_stated(d):
         assert _agrees("−π", lo) and _agrees("π", hi), (d.name, n, lo, hi)
 
 
-@pytest.mark.parametrize("d", ALL)
-def test_every_fixed_value_is_the_maps(d):
+@pytest.mark.parametrize("i", **_ids("all"))
+def test_every_fixed_value_is_the_maps(cap, i):
+    d = _at(cap, "all", i)
     """ "K1 = 4", "β = 100", …: the map passes that value (a box variable of width 0 or a number of the map)."""
     found = re.findall(rf"(?:^|\(|, |gains )({'|'.join(map(re.escape, FIXED))}) = ({_NUM})(?![\d.])", d.description)
     lo, hi = _map_values(d, "lo"), _map_values(d, "hi")
@@ -288,8 +314,9 @@ def test_every_fixed_value_is_the_maps(d):
         assert (lo["x_i"], lo["y_i"]) == (hi["x_i"], hi["y_i"]) == (float(m.group(1)), float(m.group(2))), d.name
 
 
-@pytest.mark.parametrize("d", ALL)
-def test_excluded_and_inset_are_the_box(d):
+@pytest.mark.parametrize("i", **_ids("all"))
+def test_excluded_and_inset_are_the_box(cap, i):
+    d = _at(cap, "all", i)
     box = {b[0]: (float(b[1]), float(b[2])) for b in d.box}
     for label, value in re.findall(rf"Excluded: (\S+) < ({_NUM})", d.description):
         (name,) = LABELS[label]
@@ -326,8 +353,9 @@ _PHRASES = {
 }
 
 
-@pytest.mark.parametrize("d", ALL)
-def test_the_region_phrase_is_where_the_box_is(d):
+@pytest.mark.parametrize("i", **_ids("all"))
+def test_the_region_phrase_is_where_the_box_is(cap, i):
+    d = _at(cap, "all", i)
     region = _region_of(d)
     said = [p for p in _PHRASES if p in d.description]
     if region is None or not said:
@@ -339,24 +367,29 @@ def test_the_region_phrase_is_where_the_box_is(d):
 
 # ---------------------------------------------------------------------------
 # lemmas
-_IDS = {c.id for c in claims_pkg.registry()}
+def _chain_at(cap, i):
+    assert len(cap.chains) == len(_COLLECTED.chains), "the claims now build another number of chains"
+    return cap.chains[i][1]
 
 
-def _chains():
-    return [pytest.param(lemmas, id=f"{cid}-{i}") for i, (cid, lemmas) in enumerate(_CHAINS)]
+_CHAIN_IDS = {
+    "argvalues": range(len(_COLLECTED.chains)),
+    "ids": [f"{c}-{i}" for i, (c, _) in enumerate(_COLLECTED.chains)],
+}
 
 
-def test_the_capture_reached_the_chains():
+def test_the_capture_reached_the_chains(cap):
     """The chained claims (those whose run builds a chain) each built one: counted from the capture."""
-    assert {cid for cid, _ in _CHAINS} >= {"eq10", "eq16", "eq29", "eq30"}
+    assert {cid for cid, _ in cap.chains} >= {"eq10", "eq16", "eq29", "eq30"}
 
 
-@pytest.mark.parametrize("lemmas", _chains())
-def test_every_use_names_a_lemma_of_the_chain_or_a_claim(lemmas):
+@pytest.mark.parametrize("i", **_CHAIN_IDS)
+def test_every_use_names_a_lemma_of_the_chain_or_a_claim(cap, i):
+    lemmas = _chain_at(cap, i)
     names = [lem.name for lem in lemmas]
     for i, lem in enumerate(lemmas):
         for u in lem.uses:
-            assert u in names[:i] or u in names or u in _IDS, f"{lem.name!r} uses {u!r}: not in {names}"
+            assert u in names[:i] or u in names or u in cap.ids, f"{lem.name!r} uses {u!r}: not in {names}"
 
 
 _ASCII = {"<=": "≤", ">=": "≥"}
@@ -372,15 +405,17 @@ def _bounds(text: str):
     return [(op, b.replace("−", "-").replace("pi", "π")) for op, b in out]
 
 
-@pytest.mark.parametrize("lemmas", _chains())
-def test_every_bound_a_lemma_name_gives_is_its_statements(lemmas):
+@pytest.mark.parametrize("i", **_CHAIN_IDS)
+def test_every_bound_a_lemma_name_gives_is_its_statements(cap, i):
+    lemmas = _chain_at(cap, i)
     for lem in lemmas:
         for op, bound in _bounds(lem.name):
             assert (op, bound) in _bounds(lem.statement), f"{lem.name!r} gives {op} {bound}: {lem.statement!r}"
 
 
-@pytest.mark.parametrize("lemmas", _chains())
-def test_a_hessian_entry_lemma_names_its_entry(lemmas):
+@pytest.mark.parametrize("i", **_CHAIN_IDS)
+def test_a_hessian_entry_lemma_names_its_entry(cap, i):
+    lemmas = _chain_at(cap, i)
     """ "Hij = …" / "|Hij| <= …": the statement names entry (i, j) — as "Hij", "(i, j) entry" or ∂²V/∂·∂·."""
     d2 = {"00": "∂²V/∂x²", "01": "∂²V/∂x∂y", "11": "∂²V/∂y²", "10": "(1, 0) entry"}
     for lem in lemmas:
@@ -389,10 +424,10 @@ def test_a_hessian_entry_lemma_names_its_entry(lemmas):
             assert f"H{ij}" in s or d2[ij] in s or f"({ij[0]}, {ij[1]}) entry" in s, (lem.name, s)
 
 
-def test_every_sign_lemma_of_a_factor_chain_is_a_factor_of_its_link():
+def test_every_sign_lemma_of_a_factor_chain_is_a_factor_of_its_link(cap):
     """decompose's link "g = (f₁) · (f₂) …" names exactly the factors whose sign lemmas follow it."""
     checked = 0
-    for _, lemmas in _CHAINS:
+    for _, lemmas in cap.chains:
         link = [lem for lem in lemmas if lem.name.startswith("g = (")]
         if not link:
             continue
@@ -403,9 +438,9 @@ def test_every_sign_lemma_of_a_factor_chain_is_a_factor_of_its_link():
     assert checked >= 4
 
 
-def test_pi_is_exact_in_every_domain():
+def test_pi_is_exact_in_every_domain(cap):
     """Every claim domain (the captured ones) fixes π and √2 to the exact numbers, when it has them."""
-    for _, _, _, d in _DOMAINS:
+    for _, _, _, d in cap.domains:
         box = {b[0]: (b[1], b[2]) for b in d.box}
         if "pi" in box:
             assert box["pi"] == (interpreter.PI, interpreter.PI), d.name
