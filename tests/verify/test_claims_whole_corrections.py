@@ -194,7 +194,7 @@ def case_xs1_ys1():
     ]
     _close(_at(lhs, PT), want)
     # right: x_s1 = ẋ_s/u with x_s the corrected (23) = ∇V
-    rate = [along(lambda x, y: xs_corrected(x, y)[i]) / u for i in (0, 1)]
+    rate = [along(lambda x, y, i=i: xs_corrected(x, y)[i]) / u for i in (0, 1)]
     _same(want, rate, 1e-20)
     _close(_at(rhs, PT), rate)
 
