@@ -22,6 +22,7 @@ import pytest
 
 from wheelbot_cas.verify import checkers, mutation
 from wheelbot_cas.verify import claims as claims_pkg
+from wheelbot_cas.verify.claims import fields
 
 _CHECKERS = ("check_identity", "check_inequality", "check_smoothness")
 
@@ -44,6 +45,7 @@ def _corrected_calls(claim_id):
 
         return rec
 
+    fields._h_smoothness.cache_clear()  # (19)'s smoothness result is cached: recorded afresh, not kept
     try:
         for n in _CHECKERS:
             setattr(checkers, n, recorder(n))
@@ -51,6 +53,7 @@ def _corrected_calls(claim_id):
     finally:
         for n, f in saved.items():
             setattr(checkers, n, f)
+        fields._h_smoothness.cache_clear()
     return calls
 
 

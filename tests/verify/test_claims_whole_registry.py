@@ -28,7 +28,7 @@ import sympy
 from wheelbot_cas.tape import interpreter
 from wheelbot_cas.verify import checkers, decompose, mutation
 from wheelbot_cas.verify import claims as claims_pkg
-from wheelbot_cas.verify.claims import common
+from wheelbot_cas.verify.claims import common, fields
 
 _CHECKERS = ("check_identity", "check_inequality", "check_smoothness", "check_bound_along", "check_relations")
 
@@ -61,6 +61,7 @@ def _capture():
         chains.append((where[0][0], tuple(lemmas)))
         return real_chain(conclusion, lemmas, direct, rule=rule)
 
+    fields._h_smoothness.cache_clear()  # a cached checker result: the stubs' must not outlive the capture
     try:
         for n in _CHECKERS:
             setattr(checkers, n, recorder(n))
@@ -81,6 +82,7 @@ def _capture():
         for n, f in saved.items():
             setattr(checkers, n, f)
         decompose.chain = real_chain
+        fields._h_smoothness.cache_clear()
     return domains, chains
 
 
