@@ -27,7 +27,9 @@ def _trajectory(scenario, k: int, n_z: int = 1):
     """Four samples: x, y, ψ and z end at (1.5 k, −0.25, 0.5, 0.125 k); u, ω from ``k`` (see the module doc)."""
     dt = scenario.sim.dt
     um = scenario.robot.u_max
-    u = um * (np.array([0.0, 0.5, 0.96, 0.2]) if k == 1 else np.array([0.0, 0.96, 0.5, 0.2]))
+    # |u| ≥ 0.95 u_max first at sample 2 (k = 1), 1 (k = 2), 2 (k = 3: 0.93 u_max at sample 1, above 0.9 only)
+    profile = {1: [0.0, 0.5, 0.96, 0.2], 2: [0.0, 0.96, 0.5, 0.2], 3: [0.0, 0.93, 0.96, 0.2]}[k]
+    u = um * np.array(profile)
     omega = k * np.array([0.0, 0.5, -0.5, 0.0])
     return Trajectory(
         t=np.arange(4) * dt,
@@ -98,6 +100,25 @@ def test_run_outcome_rounds_to_the_digits_it_states(monkeypatch):
     monkeypatch.setattr(integrator, "closed_loop", lambda law: lambda x, p: np.array([1.23456, 0, 0, 0][: len(x)]))
     d = common.run_outcome(res).details
     assert d["final"] == [1.23457, -9.87654] and d["final_speed"] == 1.23
+
+
+def test_run_outcome_gives_the_start_to_eight_digits(monkeypatch):
+    sc = common.with_start(_fig6(), "long-start", (1.234567891234, -0.123456789123, 2.718281828459))
+    monkeypatch.setattr(integrator, "closed_loop", lambda law: lambda x, p: np.zeros(len(x)))
+    d = common.run_outcome(_result(sc, 1)).details
+    assert d["start"] == [1.2345679, -0.12345679, 2.7182818]
+
+
+def test_reaching_u_max_is_judged_at_95_percent():
+    """k = 3 is at 0.93 u_max at sample 1 and 0.96 at sample 2: at 95 % it reaches u_max at 2 dt, after k = 2's
+    1 dt (sooner holds); at 90 % it would be a tie at 1 dt."""
+    spec = {"fig07-positioning": (2, {}), "fig07-ipc": (3, {})}
+    r = claims_pkg.by_id("fig7_umax_sooner").run(_Ctx(spec))
+    from wheelbot_cas.config.scenario import load_scenario
+
+    dt = load_scenario("fig07-ipc").sim.dt
+    assert r.evidence["values"]["t(|u| >= 0.95 u_max) [17]"] == checkers.num(2 * dt)
+    assert r.verdict == "holds-numerically"
 
 
 def test_run_outcome_on_the_real_closed_loop_is_a_finite_speed():

@@ -58,8 +58,9 @@ def _capture():
         return rec
 
     def chain(conclusion, lemmas, direct=None, *, rule=""):
-        chains.append((where[0][0], tuple(lemmas)))
-        return real_chain(conclusion, lemmas, direct, rule=rule)
+        r = real_chain(conclusion, lemmas, direct, rule=rule)
+        chains.append((where[0][0], tuple(lemmas), r))
+        return r
 
     fields._h_smoothness.cache_clear()  # a cached checker result: the stubs' must not outlive the capture
     try:
@@ -195,11 +196,12 @@ def _label_before(text: str, pos: int) -> str:
     raise AssertionError(f"unknown label before {text[pos : pos + 20]!r} in {text!r}")
 
 
-def _map_values(d: checkers.Domain, at: str) -> dict:
-    """The map's inputs (doubles) at the box's lo (or hi) corner; π, √2 and fixed variables at their values."""
+def _map_values(d: checkers.Domain, at) -> dict:
+    """The map's inputs (doubles) at the box's lo (or hi) corner, or at a point (a dict of the box's variables);
+    π, √2 and fixed variables at their values."""
     v = {n: ca.SX.sym(n) for n in d.names}
     out = d.inputs(dict(v))
-    ends = {b[0]: float(b[1] if at == "lo" else b[2]) for b in d.box}
+    ends = at if isinstance(at, dict) else {b[0]: float(b[1] if at == "lo" else b[2]) for b in d.box}
     vals = {}
     for k, x in out.items():
         e = ca.SX(x) if not isinstance(x, interpreter.ExactConstant) else ca.SX(float(x))
@@ -374,15 +376,20 @@ def _chain_at(cap, i):
     return cap.chains[i][1]
 
 
+def _chain_result_at(cap, i):
+    _chain_at(cap, i)
+    return cap.chains[i][2]
+
+
 _CHAIN_IDS = {
     "argvalues": range(len(_COLLECTED.chains)),
-    "ids": [f"{c}-{i}" for i, (c, _) in enumerate(_COLLECTED.chains)],
+    "ids": [f"{c}-{i}" for i, (c, *_) in enumerate(_COLLECTED.chains)],
 }
 
 
 def test_the_capture_reached_the_chains(cap):
     """The chained claims (those whose run builds a chain) each built one: counted from the capture."""
-    assert {cid for cid, _ in cap.chains} >= {"eq10", "eq16", "eq29", "eq30"}
+    assert {cid for cid, *_ in cap.chains} >= {"eq10", "eq16", "eq29", "eq30"}
 
 
 @pytest.mark.parametrize("i", **_CHAIN_IDS)
@@ -429,7 +436,7 @@ def test_a_hessian_entry_lemma_names_its_entry(cap, i):
 def test_every_sign_lemma_of_a_factor_chain_is_a_factor_of_its_link(cap):
     """decompose's link "g = (f₁) · (f₂) …" names exactly the factors whose sign lemmas follow it."""
     checked = 0
-    for _, lemmas in cap.chains:
+    for _, lemmas, _ in cap.chains:
         link = [lem for lem in lemmas if lem.name.startswith("g = (")]
         if not link:
             continue
@@ -448,3 +455,90 @@ def test_pi_is_exact_in_every_domain(cap):
             assert box["pi"] == (interpreter.PI, interpreter.PI), d.name
             assert box["sqrt2"] == (interpreter.SQRT2, interpreter.SQRT2), d.name
     assert math.isclose(float(interpreter.PI), math.pi)
+
+
+# ---------------------------------------------------------------------------
+# what the words say the map does ("robot at distance d and any bearing θ from the target", "χ = χ_b + s(χ_a − χ_b)")
+def _inner(d):
+    """A point inside the box (37 % of each range from its lower end) and the map's inputs there."""
+    p = {n: float(lo) + 0.37 * (float(hi) - float(lo)) for n, lo, hi in d.box}
+    return p, _map_values(d, p)
+
+
+def _angle_eq(a, b):
+    return abs(math.remainder(a - b, 2 * math.pi)) < 1e-12
+
+
+def _near(a, b):
+    return abs(a - b) <= 1e-12 * max(1.0, abs(b))
+
+
+def _robot_from_obstacle(d, p, m):
+    at = re.search(r"obstacle at \((\d+), (\d+)\)", d.description)
+    ox, oy = (float(at.group(1)), float(at.group(2))) if at else (m["x_i"], m["y_i"])
+    assert _near(math.hypot(m["x"] - ox, m["y"] - oy), p["chi"]), (d.name, "distance χ")
+    assert _angle_eq(math.atan2(m["y"] - oy, m["x"] - ox), p["theta"]), (d.name, "angle θ")
+
+
+def _robot_from_target(d, p, m):
+    dx, dy = m["x"] - m["x_p"], m["y"] - m["y_p"]
+    assert _near(math.hypot(dx, dy), p["d"]), (d.name, "distance d")
+    assert _angle_eq(math.atan2(dy, dx), p["theta"]), (d.name, "bearing θ")
+    if "e_psi" in p:  # "heading error e_ψ": α − ψ with α the bearing of the target from the robot
+        assert _angle_eq(math.atan2(-dy, -dx) - m["psi"], p["e_psi"]), (d.name, "heading error")
+
+
+def _khatib_robot(d, p, m):
+    assert _near(math.hypot(m["x"] - m["x_i"], m["y"] - m["y_i"]), p["s"] * p["delta0"]), d.name
+    assert _angle_eq(math.atan2(m["y"] - m["y_i"], m["x"] - m["x_i"]), p["theta"]), d.name
+
+
+_MAP_PHRASES = {
+    "robot at distance χ": _robot_from_obstacle,
+    "and any bearing θ from the target": _robot_from_target,
+    "robot at χ = s δ₀": _khatib_robot,
+    "χ = χ_b + s(χ_a − χ_b)": lambda d, p, m: (
+        (_near(m["chi"], p["chi_b"] + p["s"] * p["w"]) and _near(m["chi_a"] - m["chi_b"], p["w"]))
+        or pytest.fail(d.name)
+    ),
+    "e_ψ = π − η": lambda d, p, m: _near(m["e_psi"], math.pi - p["eta"]) or pytest.fail(d.name),
+    "e_ψ = η − π": lambda d, p, m: _near(m["e_psi"], p["eta"] - math.pi) or pytest.fail(d.name),
+    "e = π·s_e": lambda d, p, m: _near(m["e_psi"], math.pi * p["s_e"]) or pytest.fail(d.name),
+    "∇V = r (cos φ, sin φ)": lambda d, p, m: (
+        (_near(m["Gx"], p["r"] * math.cos(p["phi"])) and _near(m["Gy"], p["r"] * math.sin(p["phi"])))
+        or pytest.fail(d.name)
+    ),
+    "Kp = K1 u_max (1 + t)": lambda d, p, m: _near(m["Kp"], m["K1"] * m["u_max"] * (1 + p["t"])) or pytest.fail(d.name),
+    "z = s π/√K_i": lambda d, p, m: _near(m["z"], p["s"] * math.pi / math.sqrt(m["Ki"])) or pytest.fail(d.name),
+}
+
+
+@pytest.mark.parametrize("i", **_ids("all"))
+def test_the_map_is_what_the_words_say(cap, i):
+    """Each map phrase of the words holds at a point inside the box (the map evaluated there)."""
+    d = _at(cap, "all", i)
+    p, m = _inner(d)
+    for phrase, holds in _MAP_PHRASES.items():
+        if phrase in d.description:
+            holds(d, p, m)
+
+
+def test_every_map_phrase_is_met():
+    """Each phrase of the table is in some domain's words (a phrase no domain says would test nothing)."""
+    said = {ph for p in _COLLECTED.all for ph in _MAP_PHRASES if ph in p.values[0].description}
+    assert said == set(_MAP_PHRASES)
+
+
+@pytest.mark.parametrize("i", **_CHAIN_IDS)
+def test_the_sheet_shows_every_lemma_of_the_chain(cap, i):
+    """audit.chain_text of a claim's chain: the conclusion, then one line per lemma with its name, statement, uses
+    and verdict (rebuilt here from the lemma's own data)."""
+    from wheelbot_cas.verify import audit
+
+    lemmas, r = _chain_at(cap, i), _chain_result_at(cap, i)
+    lines = audit.chain_text(r.evidence)
+    assert lines[0].startswith(f"- Proof from lemmas of: {r.evidence['conclusion']}.")
+    for lem in lemmas:
+        uses = f" (uses {', '.join(lem.uses)})" if lem.uses else ""
+        want = f"- Lemma `{lem.name}` — {lem.statement}{uses}: **{lem.result.verdict}**"
+        assert lines.count(want) == 1, want
