@@ -51,7 +51,8 @@ def test_the_domain_is_the_box(box, fs, want):
 BAD = [
     ([("x", 0, 1)], [F], TypeError, "box must be a dict input name -> (lo, hi), got list"),
     ({"x": (0, 1)}, [F], KeyError, "box gives no range for input(s) ['y'] of f"),
-    ({"x": (0, 1), "y": (0, 1), "w": 1, "a": 2}, [F], KeyError, "box names ['a', 'w'], which are not inputs of f"),
+    # eight extra names: their set's order is sorted only by a 1-in-40320 chance of the string hash seed
+    ({"x": (0, 1), "y": (0, 1), **dict.fromkeys("wahqbkce", 1)}, [F], KeyError, "box names ['a', 'b', 'c', 'e', 'h',"),
     ({"x": (0, 1), "y": "0.1"}, [F], ValueError, "box['y'] = '0.1': must be a number (a fixed input) or a pair"),
     ({"x": (0, 1), "y": True}, [F], ValueError, "box['y'] = True: must be a number"),
     ({"x": (0, 1), "y": (0, 1, 2)}, [F], ValueError, "box['y'] = (0, 1, 2): must be a number"),
