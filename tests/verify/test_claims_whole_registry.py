@@ -542,3 +542,39 @@ def test_the_sheet_shows_every_lemma_of_the_chain(cap, i):
         uses = f" (uses {', '.join(lem.uses)})" if lem.uses else ""
         want = f"- Lemma `{lem.name}` — {lem.statement}{uses}: **{lem.result.verdict}**"
         assert lines.count(want) == 1, want
+
+
+def _interval(text: str):
+    """ "[a, b]" with a, b numbers or expressions in pi, as exact sympy numbers."""
+    a, b = (sympy.sympify(x.strip().replace("π", "pi").replace("−", "-")) for x in text.strip()[1:-1].split(","))
+    return a, b
+
+
+@pytest.mark.parametrize("i", **_CHAIN_IDS)
+def test_a_cover_lemma_says_pieces_that_cover_its_target(cap, i):
+    """ "pieces cover T": its statement "I₁ ∪ I₂ ∪ … covers T" names the target of its name, and those intervals
+    (read exactly) do cover T; a "piece P" lemma says it is about the piece P."""
+    for lem in _chain_at(cap, i):
+        m = re.fullmatch(r"pieces cover (.+)", lem.name)
+        if m:
+            union, _, target = lem.statement.partition(" covers ")
+            if target.startswith("["):
+                lo, hi = _interval(target)
+                if m.group(1).startswith("["):
+                    assert _interval(m.group(1)) == (lo, hi), (lem.name, lem.statement)
+                pieces = sorted((_interval(p) for p in union.split(" ∪ ")), key=lambda ab: float(ab[0]))
+                reach = pieces[0][0]
+                assert sympy.simplify(reach - lo) <= 0, lem.statement
+                reach = lo
+                for a, b in pieces:
+                    assert sympy.simplify(a - reach) <= 0, f"gap before {a} in {lem.statement!r}"
+                    reach = b if sympy.simplify(b - reach) > 0 else reach
+                assert sympy.simplify(reach - hi) >= 0, lem.statement
+        m = re.fullmatch(r"piece (\w+)", lem.name)
+        if m:
+            assert lem.statement.endswith(f"on the piece {m.group(1)}"), (lem.name, lem.statement)
+
+
+def test_the_cover_lemmas_were_met(cap):
+    names = [lem.name for _, lemmas, _ in cap.chains for lem in lemmas]
+    assert any(n.startswith("pieces cover [") for n in names) and any(re.fullmatch(r"piece \w+", n) for n in names)
