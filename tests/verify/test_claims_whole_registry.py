@@ -578,3 +578,35 @@ def test_a_cover_lemma_says_pieces_that_cover_its_target(cap, i):
 def test_the_cover_lemmas_were_met(cap):
     names = [lem.name for _, lemmas, _ in cap.chains for lem in lemmas]
     assert any(n.startswith("pieces cover [") for n in names) and any(re.fullmatch(r"piece \w+", n) for n in names)
+
+
+# ---------------------------------------------------------------------------
+# the records themselves
+_EQUATION = r"(?:\(\d+\)(?:-\(\d+\))?|Theorem \d|Figs?\. \d+(?:-\d+)?|Remark \d|(?:below|after) \(\d+\))"
+
+
+def test_every_record_is_consistent_with_itself():
+    """For every claim: its equation is a paper reference, its erratum begins with it, a correction text comes with
+    a correction check (and corrected formulas only with both), and the derived lists are the records'."""
+    reg = claims_pkg.registry()
+    for c in reg:
+        assert re.fullmatch(rf"{_EQUATION}(?:, {_EQUATION})*", c.equation), (c.id, c.equation)
+        assert c.statement.strip() and c.kind in claims_pkg.KINDS, c.id
+        if c.erratum:
+            first = c.equation.split(", ")[0]
+            assert c.erratum.replace("–", "-").startswith(first), (c.id, c.equation, c.erratum[:30])
+        assert (c.correction is None) == (c.correct is None), c.id
+        assert not c.corrected or c.correction is not None, c.id
+        assert c.extra == (not c.required)
+    assert claims_pkg.ERRATA == {c.id: c.erratum for c in reg if c.erratum}
+    assert claims_pkg.REQUIRED_IDS == [c.id for c in reg if c.required]
+    assert [claims_pkg.by_id(c.id) for c in reg] == list(reg)
+    with pytest.raises(KeyError) as e:
+        claims_pkg.by_id("no-such-claim")
+    assert e.value.args[0] == "no claim 'no-such-claim'; known: " + ", ".join(c.id for c in reg)
+
+
+def test_the_registry_is_in_paper_order_of_the_sections():
+    mods = [c.run.__module__ for c in claims_pkg.registry()]
+    rank = [[m.__name__ for m in claims_pkg.SECTIONS].index(m) for m in mods]
+    assert rank == sorted(rank) and set(rank) == set(range(len(claims_pkg.SECTIONS)))
