@@ -3,7 +3,8 @@
 Class tests written for one mutation sample's survivors killed none of the next sample's (session 11): the
 survivors are spread over rare paths and over evidence texts. So here nothing is a hand list of claims: every
 claim's ``run`` and ``correct`` is run once with the checkers replaced by recorders (a ``holds-numerically``
-stub; simulations and searches stop the run, as :class:`mutation._CaptureContext` does), and
+stub; simulations, searches and other claims' results are stubs too — a run at rest, a holds-numerically
+result — so a claim runs on to the checks after them: Theorem 1's, (11)'s lemma chain, Theorem 2's), and
 
 * every domain any claim hands a checker is read back: each range its words state ("d ∈ [0.05, 3]",
   "robot in [−3, 3]²", "e_ψ ∈ [−π, π]", "χ ∈ [χ_b, 6]") is the box's, each value they fix ("K1 = 4", Table 1's
@@ -22,22 +23,55 @@ import re
 from types import SimpleNamespace
 
 import casadi as ca
+import numpy as np
 import pytest
 import sympy
 
+from wheelbot_cas.sim import integrator, problem
+from wheelbot_cas.sim.result import Trajectory
 from wheelbot_cas.tape import interpreter
-from wheelbot_cas.verify import checkers, decompose, mutation
+from wheelbot_cas.verify import checkers, decompose
 from wheelbot_cas.verify import claims as claims_pkg
 from wheelbot_cas.verify.claims import common, fields
 
-_CHECKERS = ("check_identity", "check_inequality", "check_smoothness", "check_bound_along", "check_relations")
+_CHECKERS = (
+    "check_identity",
+    "check_inequality",
+    "check_smoothness",
+    "check_bound_along",
+    "check_relations",
+    "check_runs",
+)
 
 
-class _Ctx(mutation._CaptureContext):
-    """The capture context; a search with a family's own run (plant.py) stops the run as well."""
+def _stub_run(scenario):
+    """A run of four samples at rest at the origin (what a claim's own numbers are built from is not checked here:
+    only what it hands the checkers after its simulations)."""
+    z = np.zeros(4)
+    tr = Trajectory(t=np.arange(4) * scenario.sim.dt, x=z, y=z, psi=z, u=z, omega=z, z=np.zeros((1, 4)))
+    metrics = {"reached": True, "min_clearance": 2.0, "final_distance": 0.0, "t_reach": 1.0, "path_length": 1.0}
+    return SimpleNamespace(scenario=scenario, trajectory=tr, metrics=metrics)
+
+
+class _Ctx:
+    """A claims context whose simulations, searches and other claims' results are stubs: a claim runs on to the
+    checks after them (Theorem 1's, (11)'s chain, Theorem 2's)."""
+
+    sims: dict = {}
+    searches: dict = {}
+    results: dict = {}
+    proofs: dict = {}
+    deep = False
+    search_budget, search_seed = 10, 0
+
+    def sim(self, scenario):
+        return _stub_run(scenario)
+
+    def result(self, claim_id):
+        return checkers.Result("holds-numerically", {})
 
     def search(self, theorem, run=None):
-        raise mutation._StopCapture
+        return checkers.Result("holds-numerically", {})
 
 
 def _capture():
@@ -63,10 +97,14 @@ def _capture():
         return r
 
     fields._h_smoothness.cache_clear()  # a cached checker result: the stubs' must not outlive the capture
+    real_loop, real_problem = integrator.closed_loop, problem.build_problem
     try:
         for n in _CHECKERS:
             setattr(checkers, n, recorder(n))
         decompose.chain = chain
+        # run_outcome's final speed of a stub run: 0, without building the scenario's law
+        integrator.closed_loop = lambda law: lambda x, p: np.zeros(np.size(x))
+        problem.build_problem = lambda sc: SimpleNamespace(law=None, param_vector=lambda: np.zeros(0))
         for c in claims_pkg.registry():
             for which in ("run", "correct"):
                 f = getattr(c, which)
@@ -75,14 +113,13 @@ def _capture():
                 where[0] = (c.id, which)
                 try:
                     f(_Ctx())
-                except mutation._StopCapture:
-                    pass
-                except (KeyError, TypeError):
+                except KeyError:
                     pass  # a claim reading a stub's evidence (h_smooth_c2's "order_found"): what it built is kept
     finally:
         for n, f in saved.items():
             setattr(checkers, n, f)
         decompose.chain = real_chain
+        integrator.closed_loop, problem.build_problem = real_loop, real_problem
         fields._h_smoothness.cache_clear()
     return domains, chains
 
@@ -251,8 +288,7 @@ def test_the_capture_reached_the_claims_with_domains(cap):
     simulation (counted here from the registry, not a list)."""
     with_domain = {cid for cid, *_ in cap.domains}
     symbolic = {c.id for c in claims_pkg.registry() if c.kind in ("identity", "inequality")}
-    stopped = {"eq11_omega_bound", "thm1"}  # ask for simulations before their inequality
-    missing = symbolic - with_domain - stopped
+    missing = symbolic - with_domain
     assert not missing, missing
     assert len(cap.all) >= 30
 
