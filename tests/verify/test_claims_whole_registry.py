@@ -646,3 +646,26 @@ def test_the_registry_is_in_paper_order_of_the_sections():
     mods = [c.run.__module__ for c in claims_pkg.registry()]
     rank = [[m.__name__ for m in claims_pkg.SECTIONS].index(m) for m in mods]
     assert rank == sorted(rank) and set(rank) == set(range(len(claims_pkg.SECTIONS)))
+
+
+_SYMBOLS = (("sqrt(Ki)", "√K_i"), ("Kp", "K_p"), ("^2", "²"), ("pi", "π"))
+
+
+@pytest.mark.parametrize("i", **_CHAIN_IDS)
+def test_a_symbolic_bound_in_a_lemma_name_is_its_statements(cap, i):
+    """ "omega <= Kp + sqrt(Ki) pi", "K_i z^2 <= pi^2": the statement bounds by the same expression (in its
+    symbols: "≤ K_p + √K_i π", "≤ π²")."""
+    for lem in _chain_at(cap, i):
+        m = re.fullmatch(r"(.+?) (<=|>=) (.+)", lem.name)
+        if not m or re.fullmatch(_NUM, m.group(3)):
+            continue
+        rhs = m.group(3)
+        for a, b in _SYMBOLS:
+            rhs = rhs.replace(a, b)
+        op = "≤" if m.group(2) == "<=" else "≥"
+        assert re.search(rf"{op} {re.escape(rhs)}(?![\w²])", lem.statement), (lem.name, lem.statement)
+
+
+def test_symbolic_bounds_were_met(cap):
+    names = {lem.name for _, lemmas, _ in cap.chains for lem in lemmas}
+    assert {"omega <= Kp + sqrt(Ki) pi", "-omega <= Kp + sqrt(Ki) pi", "K_i z^2 <= pi^2"} <= names
