@@ -669,3 +669,34 @@ def test_a_symbolic_bound_in_a_lemma_name_is_its_statements(cap, i):
 def test_symbolic_bounds_were_met(cap):
     names = {lem.name for _, lemmas, _ in cap.chains for lem in lemmas}
     assert {"omega <= Kp + sqrt(Ki) pi", "-omega <= Kp + sqrt(Ki) pi", "K_i z^2 <= pi^2"} <= names
+
+
+def _formulas():
+    out = []
+    for c in claims_pkg.registry():
+        for part in ("printed", "derived", "corrected"):
+            out += [(c.id, part, f) for f in getattr(c, part)]
+    return out
+
+
+def test_every_formula_of_the_sheet_is_on_the_pool_and_picks_the_band_at_its_reference():
+    """Each printed/derived/corrected Formula of every claim: a Function of the claims' symbols, labels unique per
+    claim, and a reference point that is where its words put it — in the band χ_b < χ < χ_a, the robot's (x, y)
+    at that χ from the obstacle (BAND_REF: (4 + 0.9, 4 + 1.2) is χ = 1.5 from (4, 4)), or (7)'s 0 < s < 1."""
+    forms = _formulas()
+    assert len(forms) >= 15
+    labels: dict = {}
+    for cid, _part, f in forms:
+        assert set(f.function.name_in()) <= set(common.NAMES), (cid, f.label)
+        labels.setdefault(cid, []).append(f.label)
+        ref = f.reference
+        if ref is None:
+            continue
+        if "chi" not in ref:  # (7)'s χ = s δ₀: inside the influence distance, where the force is nonzero
+            assert set(ref) == {"s"} and 0 < ref["s"] < 1, (cid, f.label, ref)
+            continue
+        assert ref["chi_b"] < ref["chi"] < ref["chi_a"], (cid, f.label, ref)
+        if "x" in ref:
+            assert math.isclose(math.hypot(ref["x"] - ref["x_i"], ref["y"] - ref["y_i"]), ref["chi"]), (cid, ref)
+    for cid, ls in labels.items():
+        assert len(ls) == len(set(ls)), (cid, ls)
