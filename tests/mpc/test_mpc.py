@@ -224,6 +224,7 @@ def test_ipopt_and_fatrop_solve_the_same_ocp():
         *((s, {}) for s in SOLVERS),
         ("rti", {"convexify": "reduced", "rti_iterations": 2}),
         ("rti", {"linearisation": "residual"}),
+        ("rti", {"linearisation": "spliced"}),
     ],
 )
 def test_compiled_and_vm_functions_give_the_same_closed_loop(solver, extra):

@@ -608,6 +608,79 @@ def test_clipped_pivots_and_the_residual_linearisation_hold_target_near_blf_what
         assert _within(m, ref), (offset, m, ref)
 
 
+def test_splice_shifts_the_head_keeps_the_tail_and_is_exact_where_the_plan_rests():
+    """:func:`ocp.splice_indices`: at node j the stages k < j are the plan's k + 1, the stages k ≥ j its own (w
+    and the multipliers alike), j = 0 is the plan itself; a plan that rests at node j (x̃_{j+1} = x̃_j, zero
+    input there) spliced at j satisfies every gap it satisfied, with the gap into stage j exact."""
+    from wheelbot_cas.mpc.ocp import Layout, splice_indices
+
+    lay = Layout(N=6, m=2, slack=True)
+    w, g = splice_indices(lay, 0)
+    np.testing.assert_array_equal(w, np.arange(lay.n_w))
+    np.testing.assert_array_equal(g, np.arange(lay.n_g))
+    j = 4
+    w, g = splice_indices(lay, j)
+    for k in range(lay.N + 1):
+        src = k + 1 if k < j else k
+        np.testing.assert_array_equal(w[lay.x(k)], lay.x(src))
+        if k < lay.N:
+            np.testing.assert_array_equal(w[lay.v(k)], lay.v(src))
+        np.testing.assert_array_equal(w[lay.s(k)], lay.s(0 if k == 0 else src))
+        np.testing.assert_array_equal(g[lay.path(k)], lay.path(0 if k == 0 else src))
+    for k in range(lay.N):
+        np.testing.assert_array_equal(g[lay.gap(k)], lay.gap(k + 1 if k < j - 1 else k))
+    with pytest.raises(IndexError):
+        splice_indices(lay, lay.N)
+    # a plan of Fig. 12 made to rest at node j: its gaps (RK4 of the OCP's graph) stay satisfied after the splice
+    sc = parse_scenario(fig12(1.0, solver="rti", codegen="vm", linearisation="spliced"))
+    mpc = controller.MPCController(sc)
+    from wheelbot_cas.mpc.ocp import build_ocp
+
+    lay = mpc.nlp.layout
+    ocp = build_ocp(mpc.settings, sc.field.n, len(sc.obstacles))
+    g_fn = ca.Function("g", [ocp.nlp["x"], ocp.nlp["p"]], [ocp.nlp["g"]])
+    plan = np.zeros(lay.n_w)
+    q, v_prev = np.array(sc.start, float), np.zeros(2)
+    rng = np.random.default_rng(0)
+    for k in range(lay.N):
+        v = np.zeros(2) if k in (j - 1, j) else rng.uniform(-0.1, 0.1, 2)
+        plan[lay.x(k)], plan[lay.v(k)] = np.concatenate([q, v_prev]), v
+        p = mpc.params(plan[lay.q(0)], plan[lay.x(0)][3:])
+        # the next node from the OCP's own gap rows: g_gap = x̃_{k+1} − (RK4(q_k, v_k), v_k) at x̃_{k+1} = 0
+        nxt = -np.ravel(g_fn(plan, p).full())[lay.gap(k)]
+        q, v_prev = nxt[:3], nxt[3:]
+    plan[lay.x(lay.N)] = np.concatenate([q, v_prev])
+    p = mpc.params(plan[lay.q(0)], plan[lay.x(0)][3:])
+    gaps = np.concatenate([lay.gap(k) for k in range(lay.N)])
+    assert np.abs(np.ravel(g_fn(plan, p).full())[gaps]).max() < 1e-12
+    ws, _ = splice_indices(lay, j)
+    spliced = plan[ws]
+    assert np.abs(np.ravel(g_fn(spliced, p).full())[gaps]).max() < 1e-12
+    assert not np.array_equal(spliced, plan)  # the head did move on
+
+
+@pytest.mark.parametrize("offset", [0.0, 1e-9, -1e-9])
+def test_spliced_linearisation_holds_target_near_blf_whatever_the_round_off(offset):
+    """target-near / BLF terminal (the pair :data:`KNOWN_GAPS` keeps with the defaults: the robot turns in place
+    at the target, path +18 %) with ``linearisation = "spliced"`` (direct call, saddle escape on): within 1 % of
+    the committed converged IPOPT row with the obstacle where it is and 1e-9 m off either way ("residual":
+    1.8 % late at +1e-9 m). The next update is linearised at the plan spliced at its slowest node, its tail
+    kept where the BLF terminal anchors it (the horizon's end), not at the plan a step behind the robot."""
+    import dataclasses
+
+    from wheelbot_cas.reporting import compare
+
+    obj = json.loads((REPORTS / "compare.json").read_text())
+    ref = next(r for r in obj["results"] if r["case"] == "target-near" and r["controller"] == "mpc-ipopt-blf")
+    base = next(c for c in compare.CASES if c.name == "target-near")
+    table = {"solver": "rti", "terminal": "blf", "codegen": "vm", "linearisation": "spliced"}
+    ctrl = compare.Controller("mpc-rti-blf", "mpc", "rti, spliced", table)
+    case = dataclasses.replace(base, obstacles=tuple((x + offset, y) for x, y in base.obstacles))
+    sc = parse_scenario(compare.scenario_data(case, ctrl))
+    m = compare.result_metrics(case, ctrl, closed_loop.simulate_mpc(sc))
+    assert _within(m, ref), (offset, m, ref)
+
+
 @pytest.mark.parametrize("extra", [{}, {"convexify": "reduced", "rti_iterations": 2}], ids=["stage", "reduced-2"])
 def test_residual_linearisation_holds_the_target_near_blf_pair_within_one_percent(extra):
     """target-near / BLF terminal (the one pair :data:`KNOWN_GAPS` keeps with every convexification): with

@@ -107,14 +107,20 @@ def test_no_tilt_from_an_active_obstacle_beyond_the_target_or_behind_the_robot()
         assert rt.saddle_side() == expected, ox
 
 
-def test_target_inside_an_obstacle_circle_the_escape_does_not_spin_the_robot_at_rest():
+@pytest.mark.parametrize("linearisation", ["shifted", "spliced"])
+def test_target_inside_an_obstacle_circle_the_escape_does_not_spin_the_robot_at_rest(linearisation):
     """Target (0, 0) inside the constraint circle (χ_b + margin = 1.05) of an obstacle at (0.5, 0.5) on the
     line: the plan ends at rest on the circle, straight and against an active constraint — a minimum. The
     escape may act on the approach (the head-on stop in front), but not at the rest: before the review it
     tilted 6 times there, turning the robot on the spot (TV ω 8.8 rad/s, ω saturated to 0.94 ω_max). The
-    closed loop's TV ω and final distance must be those of converged IPOPT within a factor of 2 and 1 %."""
+    closed loop's TV ω and final distance must be those of converged IPOPT within a factor of 2 and 1 %.
+
+    Also with ``linearisation = "spliced"``: ``"residual"`` fails here (TV ω 1.87, session 12: it picks the
+    unshifted plan while the robot drives at full speed, a step off the next initial state, where both KKT
+    residuals are ≈ 5 and their comparison says nothing; the first input then jumps by 0.19 rad/s for one
+    update); the splice at the plan's resting tail does not (measured 0.81)."""
     obstacles = [(0.5, 0.5)]
-    m_rti, sides = _run((10.0, 10.0, _DIAG), obstacles, solver="rti")
+    m_rti, sides = _run((10.0, 10.0, _DIAG), obstacles, solver="rti", linearisation=linearisation)
     m_ip, _ = _run((10.0, 10.0, _DIAG), obstacles, solver="ipopt")
     assert len(sides) <= 1, sides
     assert m_rti["tv_omega"] <= 2 * m_ip["tv_omega"], (m_rti, m_ip)

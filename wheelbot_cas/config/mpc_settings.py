@@ -34,7 +34,7 @@ CONVEXIFY = ("stage", "reduced")
 #: positive definite.
 PIVOTS = ("reflect", "clip")
 #: Where the RTI linearises the next update (``[mpc] linearisation``; :mod:`wheelbot_cas.mpc.rti`).
-LINEARISATION = ("shifted", "residual")
+LINEARISATION = ("shifted", "residual", "spliced")
 #: How the RTI calls HPIPM (``[mpc] qp_interface``): through CasADi's ``conic`` or directly
 #: (:mod:`wheelbot_cas.mpc.hpipm_direct`: HPIPM's structures made once, only the real bounds declared);
 #: ``"auto"`` (the default): directly where a C compiler builds the call, else the conic after a warning.
@@ -165,7 +165,7 @@ class MPCSettings:
         while the reduced Hessian is not positive definite (a pivot raised by more than
         ``wheelbot_cas.mpc.rti.NONCONVEX``: near a saddle of the OCP, which one step a sample leaves
         only slowly); the feedback stays one QP. 1 = one SQP iteration per update.
-    linearisation : {"shifted", "residual"}
+    linearisation : {"shifted", "residual", "spliced"}
         ``solver = "rti"`` only: the next update's linearisation point (:data:`LINEARISATION`).
         ``"shifted"``: the plan shifted by one interval. ``"residual"``: of the shifted plan (its
         appended stage's multipliers made stationary, :func:`wheelbot_cas.mpc.rti.candidate_function`)
@@ -176,7 +176,14 @@ class MPCSettings:
         escape 16 of 16 compare pairs within 1 % of converged IPOPT instead of 15 (target-near/blf closed; 15 with
         the obstacles 1e-9 m off one way: that pair's arrival is round-off sensitive), update CPU 1.12× of
         ``"shifted"`` with the direct call (two candidate evaluations), and TV ω up to 1.24× (fig12) where the
-        unshifted plan is picked during the arrival: not the default.
+        unshifted plan is picked during the arrival: not the default. ``"spliced"``: as ``"residual"``, with the
+        unshifted plan spliced at its slowest node (:func:`wheelbot_cas.mpc.ocp.splice_indices`: the head shifted
+        on, the tail kept at the horizon's end — the OCP does not depend on time) in place of the unshifted
+        plan. Measured (session 12): 16 of 16 compare pairs within 1 % of converged IPOPT at the exact geometry
+        and with the obstacles ±1e-9 m off (target-near/blf −0.14 % t_reach, +0.13 % path), the rest at a target
+        inside an obstacle's circle kept (TV ω 0.81; ``"residual"`` 1.87 against IPOPT's 0.78); not the default:
+        where no node of the plan rests, a single pick of a splice a step behind (both residuals far from a KKT
+        point) raises TV ω on 6 pairs (up to 1.43×, facing-away/blf).
     qp_tol : float
         ``solver = "rti"`` only: HPIPM's residual tolerances of the RTI's QP (``res_g_max``, ``res_b_max``,
         ``res_d_max``, ``res_m_max``; 0 ≤ qp_tol < 1; 0, the default: ``tol``). The QP's tolerances are

@@ -19,7 +19,7 @@ import numpy as np
 
 from wheelbot_cas.config.mpc_settings import MPCSettings
 from wheelbot_cas.config.scenario import Scenario, ScenarioError
-from wheelbot_cas.mpc.ocp import as_slice, prediction_step, shift_g_indices, shift_w_indices
+from wheelbot_cas.mpc.ocp import as_slice, prediction_step, shift_g_indices, shift_w_indices, splice_indices
 from wheelbot_cas.mpc.solvers import build_nlp
 
 #: Status recorded when the solver raised instead of returning.
@@ -137,6 +137,8 @@ class MPCController:
             self._predict_buffer.set_arg(i, memoryview(arr))
         self._predict_buffer.set_res(0, memoryview(self._predict_io[2]))
         self._g_src = shift_g_indices(lay)
+        self._splices: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # linearisation = "spliced": node -> maps
+        self._i_x = np.concatenate([lay.x(k) for k in range(s.N + 1)])  # every node's x̃, in order
         self.last_stats: dict = {}  # the solver's stats() of the last solve
         self._plan: np.ndarray | None = None  # decision vector valid at the *current* update
         self._lam: tuple[np.ndarray, np.ndarray] | None = None
@@ -357,8 +359,12 @@ class MPCController:
         minimum is not the target: the robot rests and the plan moves only at the horizon's end) is the next
         solution itself, and its shift is off by a step of that motion. The shifted plan's appended stage
         alone would give it a residual of order the terminal cost's gradient, hence the stationary tail.
+        With ``linearisation = "spliced"`` the second candidate is ``unshifted`` spliced at its slowest node
+        (:meth:`_spliced`).
         """
         rti = self.nlp.rti
+        if rti.linearisation == "spliced":
+            unshifted = self._spliced(*unshifted)
         p = self.params(self._plan[self._i_q0], v)
         lam_s, r_s = rti.candidate(self._plan, self._lam[1], p, self.lbw, self.ubw, tail=True)
         lam_u, r_u = rti.candidate(unshifted[0], unshifted[1], p, self.lbw, self.ubw, tail=False)
@@ -367,6 +373,26 @@ class MPCController:
             self.last_unshifted = True
         else:
             self._lam = (self._lam[0], lam_s)
+
+    def _spliced(self, w: np.ndarray, lam_g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``[mpc] linearisation = "spliced"``: the plan ``w`` (and its multipliers) spliced at its node of least
+        motion (:func:`~wheelbot_cas.mpc.ocp.splice_indices`): j = argmin_j ‖x̃_{j+1} − x̃_j‖∞ over j = 0 … N − 1
+        (the first such node).
+
+        The OCP does not depend on time, so the next solution keeps what the plan anchors to the horizon's end (a
+        motion it postpones there: after arrival with the BLF (21) terminal) in place, and moves on by a step
+        what it anchors to the present state (the motion from it). Where the plan rests at a node both halves
+        meet there exactly; the candidate is off only by the plan's motion over that interval. At j = 0 it is
+        the unshifted plan (``"residual"``'s candidate), off by the motion over the first interval — a step of
+        the robot while it drives, which ``"residual"``'s comparison of residuals far from a KKT point can still
+        pick (measured: at a rest against an obstacle's circle, picks at full speed spun the robot).
+        """
+        x = w[self._i_x].reshape(-1, 5)
+        j = int(np.argmin(np.max(np.abs(np.diff(x, axis=0)), axis=1)))
+        maps = self._splices.get(j)
+        if maps is None:
+            maps = self._splices[j] = splice_indices(self.nlp.layout, j)
+        return w[maps[0]], lam_g[maps[1]]
 
     def _rti_update(self, q: np.ndarray, v_prev: np.ndarray):
         """One real-time iteration: feedback with ``q`` (timed apart), then the next preparation."""
@@ -383,7 +409,7 @@ class MPCController:
             v = step.w[self._i_v0].copy()
             self._plan = self.shift(step.w)
             self._lam = (np.zeros(lay.n_w), self.shift_multipliers_g(rti.sign * step.lam_g))
-            if rti.linearisation == "residual":
+            if rti.linearisation in ("residual", "spliced"):
                 self._unshifted = (step.w.copy(), rti.sign * step.lam_g)
         else:
             v = self._fallback()

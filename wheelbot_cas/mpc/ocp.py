@@ -265,6 +265,29 @@ def shift_w_indices(lay: Layout) -> np.ndarray:
     return src
 
 
+def splice_indices(lay: Layout, j: int) -> tuple[np.ndarray, np.ndarray]:
+    """Source indices (of w, of the constraint multipliers) of a plan spliced at node ``j`` (0 ≤ j < N).
+
+    Stages k < j are the plan's stages k + 1 (the head shifted on, as :func:`shift_w_indices`), stages
+    k ≥ j its own stages k (the tail kept in place: anchored to the horizon's end, not to time). Node j's
+    lifted state x̃_j therefore appears twice, as stages j − 1 and j, and the one gap between them is off by
+    the plan's motion over interval j, x̃_{j+1} − x̃_j (exact where the plan rests there); j = 0 is the plan
+    itself (its initial state off by the motion over interval 0). The multipliers follow the same map; the
+    gap into stage j keeps the costate of x̃_j (the plan's gap j − 1).
+    """
+    if not 0 <= j < lay.N:
+        raise IndexError(j)
+    w, g = np.arange(lay.n_w), np.arange(lay.n_g)
+    for k in range(j):
+        w[lay.x(k)], w[lay.v(k)] = lay.x(k + 1), lay.v(k + 1)
+        if k + 1 < j:
+            g[lay.gap(k)] = lay.gap(k + 1)
+    for k in range(1, j):
+        w[lay.s(k)] = lay.s(k + 1)
+        g[lay.path(k)] = lay.path(k + 1)
+    return w, g
+
+
 def shift_g_indices(lay: Layout) -> np.ndarray:
     """Source row of every constraint multiplier after a shift (the last stage repeated)."""
     src = np.empty(lay.n_g, int)

@@ -18,7 +18,9 @@ at the predicted state and prepares again where that projection had to raise a p
 ``[mpc] linearisation = "residual"`` the next linearisation point is the shifted plan (its appended
 stage's multipliers made stationary) or the unshifted one, whichever has the smaller KKT residual of
 the next OCP (:func:`candidate_function`): at rest after arrival, where the plan postpones its motion
-to the horizon's end, the unshifted plan is the next solution (preparation only). With ``[mpc]
+to the horizon's end, the unshifted plan is the next solution (preparation only); ``"spliced"`` compares the
+shifted plan with the unshifted one spliced at its slowest node instead (head shifted on, tail kept at the
+horizon's end: :func:`~wheelbot_cas.mpc.ocp.splice_indices`). With ``[mpc]
 saddle_escape`` > 0 (the default 1) a QP prepared at a straight plan against an active obstacle constraint — the
 head-on stop, a saddle that the stage-wise convexification turns into a minimum of every QP — gets a linear cost
 on the turning inputs towards a side chosen by a geometric rule (:meth:`RTI.saddle_tilt`), so the RTI turns by
@@ -458,7 +460,7 @@ class RTI:
         full = preparation_function(ocp, convexify, pivots)
         self.condensing = cond = condensing(lay, min(block, lay.N), hessian_sparsity(lay), full.a_sparsity)
         fns = [merge_common(condensed_preparation(full, cond, convexify, pivots)), cond.expand]
-        if linearisation == "residual":  # only then: the shifted default compiles the library it had
+        if linearisation != "shifted":  # only then: the shifted default compiles the library it had
             fns.append(merge_common(candidate_function(ocp)))
         compiled = compile_functions(fns, "wb_mpc_rti_prep") if codegen == "c" else None
         self.functions = "vm" if compiled is None else "c"
@@ -544,9 +546,10 @@ class RTI:
         self, w: np.ndarray, lam_g: np.ndarray, p: np.ndarray, lbw: np.ndarray, ubw: np.ndarray, *, tail: bool
     ) -> tuple[np.ndarray, float]:
         """The multipliers (NLP signs; the last gap's made stationary with ``tail``) and the KKT residual
-        of the linearisation point ``w`` (:func:`candidate_function`); ``linearisation = "residual"`` only."""
+        of the linearisation point ``w`` (:func:`candidate_function`); ``linearisation = "residual"`` or
+        ``"spliced"`` only."""
         if self._candidate is None:
-            raise RuntimeError('RTI.candidate needs linearisation = "residual"')
+            raise RuntimeError('RTI.candidate needs linearisation = "residual" or "spliced"')
         c = self._candidate
         c.args["w"][:] = w
         c.args["lam_g"][:] = lam_g
