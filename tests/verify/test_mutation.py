@@ -270,3 +270,20 @@ def test_check_origin_is_who_called_the_checker():
     finally:
         mutation.checkers.check_inequality = real
     assert calls == ["printed", "printed"]
+
+
+def test_the_page_lists_each_kind_with_its_count_or_none():
+    """The transcription page's lists: an empty kind reads "none." (no colon, no list), a kind with rows its count,
+    a colon and one line per row, in the order asked."""
+    row = {"check": "eq10_p", "origin": "printed", "operator": "sign", "site": "x - y", "verdict": "holds-numerically"}
+    score = {"lists": {"survived": [row], "equivalent": []}}
+    assert mutation._listing(score, ("equivalent", "survived", "true")) == [
+        "",
+        "Equivalent (proved ≡ the print; excluded): none.",
+        "",
+        "Survived (the claim's checker did not refute them): 1:",
+        "",
+        "- `eq10_p` (printed) sign at x - y — holds-numerically",
+        "",
+        "True (the claim's checker proves the mutated claim; excluded): none.",
+    ]

@@ -61,8 +61,15 @@ def test_interrupted_run_resumes_from_the_store(sample, tmp_path):
     with pytest.raises(_Stop), interrupted:
         search.simulate_runs(run)
     (key_dir,) = tmp_path.iterdir()
-    total = json.loads((key_dir / "manifest.json").read_text())["chunks"]
+    manifest = json.loads((key_dir / "manifest.json").read_text())
+    total = manifest["chunks"]
     assert total > 3
+    # the store says what it holds: the search and its family (the store key hashes these settings)
+    assert manifest["settings"] == {
+        "kind": f"search {run.family.name}",
+        "family": run.family.name,
+        "runs": len(plain.status),
+    }
     again = []
     with search.scale_out(store=tmp_path, chunk_size=16, progress=False, on_chunk=again.append):
         _same(search.simulate_runs(run), plain)
