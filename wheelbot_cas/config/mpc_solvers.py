@@ -260,6 +260,11 @@ RTI = SolverRecord(
             {"linearisation": "residual"},
         ),
         (
+            "linearised at the shifted plan or the plan spliced at its slowest node by KKT residual"
+            " (linearisation = spliced)",
+            {"linearisation": "spliced"},
+        ),
+        (
             "reduced-Hessian projection, up to 2 QPs per update, linearisation = residual",
             {"convexify": "reduced", "rti_iterations": 2, "linearisation": "residual"},
         ),
