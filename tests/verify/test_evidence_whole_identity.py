@@ -315,7 +315,11 @@ def test_atoms_limit_whole_evidence(monkeypatch):
     # x·(x + 1) against x² + x: sympy's difference x·(x + 1) − x² − x is not 0 before expanding (a few
     # operations); ATOMS_MAX_OPS = 0 refuses any group with an operation
     monkeypatch.setattr(checkers, "ATOMS_MAX_OPS", 0)
-    r = _check(X * (X + 1), X * X + X, 0.0, 1.0)
+    checkers._is_zero.cache_clear()  # its cached results depend on the limits: none made under 0 may be served later
+    try:
+        r = _check(X * (X + 1), X * X + X, 0.0, 1.0)
+    finally:
+        checkers._is_zero.cache_clear()
     assert r.verdict == "holds-numerically"
     assert set(r.evidence) == set(_base(0, 1)) | {"max_rel_error", "branch_groups", "symbolic"}
     assert r.evidence["branch_groups"] == 1

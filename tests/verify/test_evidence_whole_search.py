@@ -135,8 +135,8 @@ def test_theorem2_search_is_refuted_by_a_confirmed_collision(thm2):
     assert set(b) == {"steps", "t_exit", "final_distance", "min_clearance"}
     assert b["t_exit"] == pytest.approx(b["steps"] * fam.dt)
     if e["kind"] == "collision":
-        # the confirmation's clearance (vm) and the batch's are both of a collision: below 0 … χ_b
-        assert e["confirmation"]["vm_min_clearance"] < p["chi_b"] or e["confirmation"]["vm_min_clearance"] < 0.5
+        # the confirmation's clearance (vm) is of a collision: a confirmed collision is min_clearance < χ_b
+        assert e["confirmation"]["vm_min_clearance"] < p["chi_b"]
         # why: the field's push β·√(2/δ)·e^(−1/2) against the distance of the obstacle nearest the start
         sx, sy = e["start"][:2]
         j = int(np.argmin([math.hypot(ox - sx, oy - sy) for ox, oy, _, _ in p["obstacles"]]))

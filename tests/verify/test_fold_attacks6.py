@@ -246,6 +246,9 @@ def test_a_bound_along_runs_that_is_no_double_is_a_clear_error():
     with pytest.raises(ValueError, match=r"bound 9007199254740995, which is not a double"):
         checkers.check_bound_along({"run": np.array([sample])}, {"run": bound})
     assert checkers.check_bound_along({"run": np.array([sample])}, {"run": 2**53}).verdict == "refuted"  # an exact int
+    # an int beyond the double range: the same clear error, not float()'s OverflowError
+    with pytest.raises(ValueError, match=r"which is not a double \(it has no finite double\)"):
+        checkers.check_bound_along({"run": np.array([sample])}, {"run": 10**400})
 
 
 def test_a_box_without_variables_is_a_clear_error():

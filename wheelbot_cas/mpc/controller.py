@@ -377,7 +377,8 @@ class MPCController:
     def _spliced(self, w: np.ndarray, lam_g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``[mpc] linearisation = "spliced"``: the plan ``w`` (and its multipliers) spliced at its node of least
         motion (:func:`~wheelbot_cas.mpc.ocp.splice_indices`): j = argmin_j ‖x̃_{j+1} − x̃_j‖∞ over j = 0 … N − 1
-        (the first such node; differences, |·| and max are exact operations, so the node is the same on every CPU).
+        (the first such node; the differences are correctly rounded, |·| and max exact and order-free, argmin takes the
+        first minimum, so the node is the same on every CPU).
 
         The OCP does not depend on time, so the next solution keeps what the plan anchors to the horizon's end (a
         motion it postpones there: after arrival with the BLF (21) terminal) in place, and moves on by a step
