@@ -2867,18 +2867,21 @@ def check_bound_along(samples: dict[str, np.ndarray], bound: dict[str, float]) -
     for name, vals in samples.items():
         if name not in bound:
             raise ValueError(f"check_bound_along: run {name!r} has no bound")
+        try:
+            is_nan = bool(np.isnan(float(bound[name])))
+        except OverflowError:  # an int beyond the double range: not NaN, and not a double (below)
+            is_nan = False
+        if is_nan:
+            raise ValueError(f"check_bound_along: run {name!r} has the bound NaN")
         if box_end_double(bound[name]) is None:
             # the samples are doubles and the excess is taken in doubles: a bound between two doubles was moved
-            # (found in review: 2⁵³ + 4 under the bound 2⁵³ + 3, an int read as 2⁵³ + 4, held numerically); checked
-            # before the NaN test, whose float() of an int beyond the double range would raise OverflowError
+            # (found in review: 2⁵³ + 4 under the bound 2⁵³ + 3, an int read as 2⁵³ + 4, held numerically)
             near = (
                 f"the nearest is {float(bound[name])!r}" if _finite_double(bound[name]) else "it has no finite double"
             )
             raise ValueError(
                 f"check_bound_along: run {name!r} has the bound {bound[name]!r}, which is not a double ({near})"
             )
-        if np.isnan(float(bound[name])):
-            raise ValueError(f"check_bound_along: run {name!r} has the bound NaN")
         if np.size(vals) == 0:
             raise ValueError(f"check_bound_along: run {name!r} has no samples")
     worst, excess, nan_samples = None, -np.inf, {}
