@@ -127,7 +127,7 @@ def test_an_abstraction_range_and_definition_are_checked_by_name():
     d = ca.Function("d", [x], [x], ["x"], ["out"])
     with pytest.raises(ValueError, match=r"abstraction 'xi': lo = 2.0 must be ≤ hi = 1.0"):
         decompose.Abstraction("xi", d, 2.0, 1.0)
-    with pytest.raises(ValueError, match=r"abstraction 'xi': hi = inf must be a finite double"):
+    with pytest.raises(ValueError, match=r"abstraction 'xi': hi = inf is not a finite double \(it is infinite\)"):
         decompose.Abstraction("xi", d, 0.0, float("inf"))
     vec = ca.Function("v", [x], [ca.vertcat(x, x)], ["x"], ["out"])
     with pytest.raises(ValueError, match=r"abstraction 'xi': the definition must have one scalar output"):

@@ -304,7 +304,12 @@ def test_check_bound_along_whole_evidence(samples, bound, verdict, evidence):
     [
         ({}, {}, "check_bound_along: no runs"),
         ({"a": np.array([1.0])}, {}, "check_bound_along: run 'a' has no bound"),
-        ({"a": np.array([1.0])}, {"a": math.nan}, "check_bound_along: run 'a' has the bound NaN"),
+        (
+            {"a": np.array([1.0])},
+            {"a": math.nan},
+            "check_bound_along: run 'a': the bound = nan is not a finite double (it is NaN); give a double, or an"
+            " ExactConstant for an exact number",
+        ),
         ({"a": np.array([])}, {"a": 1.0}, "check_bound_along: run 'a' has no samples"),
     ],
 )

@@ -94,7 +94,7 @@ def test_an_abstraction_with_an_exact_end_is_a_clear_error():
     defn = ca.Function("def_a", [x], [x], ["x"], ["out"])
     with pytest.raises(ValueError, match="must be a finite double"):
         decompose.Abstraction("a", defn, PI, 4.0)
-    with pytest.raises(ValueError, match="must be a finite double"):
+    with pytest.raises(ValueError, match=r"hi = inf is not a finite double \(it is infinite\)"):
         decompose.Abstraction("a", defn, 0.0, math.inf)
 
 

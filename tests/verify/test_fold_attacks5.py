@@ -157,7 +157,7 @@ def test_an_integer_box_end_that_is_no_double_is_a_clear_error():
     assert end - 2**53 > 0 and float(end) == 2.0**53  # g(end) = 1 > 0, and the end's double is 2⁵³
     with pytest.raises(ValueError, match="not a double"):
         check_inequality(_g_below_two_to_53(), {"x": (0, end)})
-    with pytest.raises(ValueError, match="not a double"):
+    with pytest.raises(ValueError, match=r"'x': hi = 9007199254740993 is not a finite double \(between two doubles"):
         checkers.check_inequality(_g_below_two_to_53(), checkers.Domain("d", (("x", 0, end),), lambda v: v))
 
 
@@ -177,7 +177,7 @@ def test_an_identity_on_a_box_with_a_long_double_end_is_a_clear_error():
 def test_an_integer_box_end_beyond_the_doubles_is_a_clear_error():
     with pytest.raises(ValueError, match="double range"):
         check_inequality(_g_below_two_to_53(), {"x": (0, 10**400)})
-    with pytest.raises(ValueError, match="finite number"):
+    with pytest.raises(ValueError, match=r"'x': hi = 10+ is not a finite double \(beyond the double range\)"):
         checkers.Domain("d", (("x", 0, 10**400),), lambda v: v)
 
 
@@ -214,7 +214,7 @@ def test_a_numpy_integer_box_end_that_is_no_double_is_a_clear_error():
     assert int(end) - 2**53 == 1 and float(end) == end  # the ground truth, and numpy's rounded comparison
     with pytest.raises(ValueError, match="not a double"):
         check_inequality(_g_below_two_to_53(), {"x": (0, end)})
-    with pytest.raises(ValueError, match="not a double"):
+    with pytest.raises(ValueError, match=r"hi = .*9007199254740993.* is not a finite double \(between two doubles"):
         checkers.Domain("d", (("x", 0, end),), lambda v: v)
     assert checkers.box_end_double(np.int64(2**53)) == 2.0**53 and checkers.box_end_double(np.float32(0.1)) is not None
 

@@ -57,10 +57,10 @@ def test_an_exact_number_of_the_input_map_is_a_clear_error(value):
         checkers.check_inequality(_difference(), _mapping_a_to(value))
 
 
-@pytest.mark.parametrize("value", [float("nan"), float("inf")])
-def test_a_non_finite_number_of_the_input_map_is_a_clear_error(value):
+@pytest.mark.parametrize(("value", "why"), [(float("nan"), "it is NaN"), (float("inf"), "it is infinite")])
+def test_a_non_finite_number_of_the_input_map_is_a_clear_error(value, why):
     """A NaN or an infinity in the map is no input value to check a statement at (a NaN makes every sample NaN)."""
-    with pytest.raises(ValueError, match=r"'a'.*no finite double"):
+    with pytest.raises(ValueError, match=rf"'a' = {value!r} is not a finite double \({why}\)"):
         checkers.check_inequality(_difference(), _mapping_a_to(value))
 
 
@@ -243,11 +243,11 @@ def test_a_bound_along_runs_that_is_no_double_is_a_clear_error():
     2⁵³ + 4, and |ω| ≤ bound held numerically."""
     bound, sample = 2**53 + 3, 2.0**53 + 4
     assert int(sample) - bound == 1 and float(bound) == sample  # the ground truth, and the double it was read as
-    with pytest.raises(ValueError, match=r"bound 9007199254740995, which is not a double"):
+    with pytest.raises(ValueError, match=r"the bound = 9007199254740995 is not a finite double \(between two doubles"):
         checkers.check_bound_along({"run": np.array([sample])}, {"run": bound})
     assert checkers.check_bound_along({"run": np.array([sample])}, {"run": 2**53}).verdict == "refuted"  # an exact int
     # an int beyond the double range: the same clear error, not float()'s OverflowError
-    with pytest.raises(ValueError, match=r"which is not a double \(it has no finite double\)"):
+    with pytest.raises(ValueError, match=r"the bound = 10+ is not a finite double \(beyond the double range\)"):
         checkers.check_bound_along({"run": np.array([sample])}, {"run": 10**400})
 
 

@@ -130,12 +130,47 @@ def box_end_double(v) -> float | None:
     return f if f == v else None
 
 
-def _finite_double(v) -> bool:
-    """Whether the number ``v`` has a finite double (an int beyond the double range has none: OverflowError)."""
-    try:
-        return bool(np.isfinite(float(v)))
-    except OverflowError:
-        return False
+def _require_double(what: str, v) -> float:
+    """The double the number ``v`` is exactly (:func:`box_end_double`), else a ``ValueError`` naming ``what``.
+
+    One rule for every number a checker reads as a double: a box end (:class:`Domain`), a number of a domain's
+    input map, a parameter, breakpoint or domain end of :func:`check_smoothness`, a bound of
+    :func:`check_bound_along`. A Python or numpy number must be exactly a finite double; the message says why not:
+    NaN, infinite, beyond the double range (an int), between two doubles (the nearest is given) or no number at all
+    (a Fraction, a Decimal, a sympy number, a string). An exact number that is no double is an
+    :class:`interpreter.ExactConstant`, which a caller reading it exactly handles before calling.
+
+    Parameters
+    ----------
+    what : str
+        The number's place, as the message starts (``"domain 'd': variable 'x': lo"``).
+    v : object
+        The number.
+
+    Returns
+    -------
+    float
+        ``v``'s double (equal to ``v``).
+    """
+    if not isinstance(v, bool | int | float | np.integer | np.floating):
+        why = f"a {type(v).__name__}, not a Python or numpy number"
+    else:
+        try:
+            near = float(v)
+        except OverflowError:  # an int beyond the double range
+            near = math.inf
+        d = box_end_double(v)
+        if math.isnan(near):
+            why = "it is NaN"
+        elif math.isinf(near):
+            why = "it is infinite" if near == v else "beyond the double range"
+        elif d is None:
+            why = f"between two doubles; the nearest double is {near!r}"
+        else:
+            return d
+    raise ValueError(
+        f"{what} = {v!r} is not a finite double ({why}); give a double, or an ExactConstant for an exact number"
+    )
 
 
 def _exact_le(lo, hi) -> bool:
@@ -185,14 +220,9 @@ def _map_number(domain: str, key: str, x) -> None:
             _map_number(domain, key, y)
         return
     if isinstance(x, bool | int | float | np.integer | np.floating):
-        d = box_end_double(x)
-        if d is not None and math.isfinite(d):
-            return
-        near = f"the nearest double is {float(x)!r}" if _finite_double(x) else "it has no finite double"
-        raise ValueError(
-            f"domain {domain!r}: the map gives input {key!r} the number {x!r}, which is not a finite double ({near});"
-            " a tape reads it as a double: give a double, or an ExactConstant for an exact number"
-        )
+        # a tape reads it as its double
+        _require_double(f"domain {domain!r}: the map's value of input {key!r}", x)
+        return
     raise ValueError(
         f"domain {domain!r}: the map gives input {key!r} {x!r} (a {type(x).__name__}): give a double, an"
         " ExactConstant (an exact number) or a CasADi expression"
@@ -247,15 +277,12 @@ class Domain:
                 raise ValueError(f"domain {self.name!r}: box entry {entry!r} must be (name, lo, hi)")
             n, lo, hi = entry
             for side, v in (("lo", lo), ("hi", hi)):
-                if not isinstance(v, int | float | np.integer | np.floating) or not _finite_double(v):
-                    raise ValueError(f"domain {self.name!r}: variable {n!r}: {side} = {v!r} must be a finite number")
-                if not isinstance(v, interpreter.ExactConstant) and box_end_double(v) is None:
+                if not isinstance(v, interpreter.ExactConstant):
                     # every arithmetic reads an end as its double (found in review: x − 2⁵³ ≤ 0 was proved on
                     # [0, 2⁵³ + 1], read as [0, 2⁵³]); an exact number that is not a double is an ExactConstant
-                    raise ValueError(
-                        f"domain {self.name!r}: variable {n!r}: {side} = {v!r} is not a double (the nearest is "
-                        f"{float(v)!r}); give a double, or an ExactConstant for an exact number"
-                    )
+                    _require_double(f"domain {self.name!r}: variable {n!r}: {side}", v)
+                elif not math.isfinite(v):
+                    raise ValueError(f"domain {self.name!r}: variable {n!r}: {side} = {v!r} must be finite")
             if not _exact_le(lo, hi):
                 raise ValueError(f"domain {self.name!r}: variable {n!r}: lo = {lo!r} must be <= hi = {hi!r}")
             if float(lo) == float(hi) and not _exact_le(hi, lo):
@@ -2092,13 +2119,7 @@ def _smoothness_double(what: str, v) -> float:
     A ``ValueError`` when it is none (found in review: a = 2**53 + 1 was read as 2⁵³, moving the kink of
     max(x − (a − b), 0) out of [0.5, 2], and "C¹ on [0.5, 2]" was proved); an exact number is an ExactConstant.
     """
-    d = box_end_double(v) if isinstance(v, bool | int | float | np.integer | np.floating) else None
-    if d is None or not math.isfinite(d):
-        raise ValueError(
-            f"check_smoothness: {what} = {v!r} is not a finite double: give a double, or an ExactConstant for an"
-            " exact number"
-        )
-    return d
+    return _require_double(f"check_smoothness: {what}", v)
 
 
 def _number_sign(c) -> tuple:
@@ -2867,21 +2888,9 @@ def check_bound_along(samples: dict[str, np.ndarray], bound: dict[str, float]) -
     for name, vals in samples.items():
         if name not in bound:
             raise ValueError(f"check_bound_along: run {name!r} has no bound")
-        try:
-            is_nan = bool(np.isnan(float(bound[name])))
-        except OverflowError:  # an int beyond the double range: not NaN, and not a double (below)
-            is_nan = False
-        if is_nan:
-            raise ValueError(f"check_bound_along: run {name!r} has the bound NaN")
-        if box_end_double(bound[name]) is None:
-            # the samples are doubles and the excess is taken in doubles: a bound between two doubles was moved
-            # (found in review: 2⁵³ + 4 under the bound 2⁵³ + 3, an int read as 2⁵³ + 4, held numerically)
-            near = (
-                f"the nearest is {float(bound[name])!r}" if _finite_double(bound[name]) else "it has no finite double"
-            )
-            raise ValueError(
-                f"check_bound_along: run {name!r} has the bound {bound[name]!r}, which is not a double ({near})"
-            )
+        # the samples are doubles and the excess is taken in doubles: a bound between two doubles was moved (found
+        # in review: 2⁵³ + 4 under the bound 2⁵³ + 3, an int read as 2⁵³ + 4, held numerically)
+        _require_double(f"check_bound_along: run {name!r}: the bound", bound[name])
         if np.size(vals) == 0:
             raise ValueError(f"check_bound_along: run {name!r} has no samples")
     worst, excess, nan_samples = None, -np.inf, {}

@@ -34,7 +34,6 @@ A lemma may be the result of another claim (the audit keeps every claim's result
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -233,11 +232,12 @@ class Abstraction:
             # sign is proved on the extended domain, which reads an ExactConstant exactly: with lo = π the factor
             # was proved on [π, hi] and the definition only shown ≥ fl(π) < π (found in review: a false g ≤ 0
             # proved)
-            if isinstance(v, interpreter.ExactConstant) or not isinstance(v, int | float) or not math.isfinite(v):
+            if isinstance(v, interpreter.ExactConstant):
                 raise ValueError(
                     f"abstraction {self.name!r}: {side} = {v!r} must be a finite double (not an ExactConstant: the"
                     " range lemmas and the factor's domain must read the same number)"
                 )
+            checkers._require_double(f"abstraction {self.name!r}: {side}", v)
         if not self.lo <= self.hi:
             raise ValueError(f"abstraction {self.name!r}: lo = {self.lo!r} must be ≤ hi = {self.hi!r}")
         if self.definition.n_out() != 1 or self.definition.nnz_out(0) != 1:
