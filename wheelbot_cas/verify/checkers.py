@@ -35,6 +35,7 @@ from dataclasses import dataclass, field
 from fractions import Fraction
 
 import casadi as ca
+import mpmath
 import numpy as np
 import sympy
 
@@ -475,9 +476,28 @@ def exact_point(domain: Domain, p) -> list:
     return out
 
 
-def _mp_point(F: ca.Function, p, dps, record=None, domain: Domain | None = None):
+def _mp_point(F: ca.Function, p, dps, record=None, domain: Domain | None = None, real: bool = False):
+    """``F``'s outputs at the point ``p`` at ``dps`` digits: in MPFR (:func:`interpreter.evaluate_hp`), which has
+    C's signed zeros, or with ``real`` in mpmath, whose one zero is the real reading the verdicts are about
+    (atan2(−y, x) at y = 0 and x < 0 is atan2(0, x) = π, where C's −0 gives −π)."""
     vals = exact_point(domain, p) if domain is not None else [float(v) for v in p]
-    return interpreter.evaluate_hp(F, [[v] for v in vals], dps=dps, record=record)
+    if not real:
+        return interpreter.evaluate_hp(F, [[v] for v in vals], dps=dps, record=record)
+    with mpmath.workdps(dps):
+        exact = interpreter.ExactConstant
+        args = [[mpmath.mpf(v.digits(dps)) if isinstance(v, exact) else mpmath.mpf(v)] for v in vals]
+    return interpreter.evaluate_mp(F, args, dps=dps, record=record)
+
+
+#: atan2's regions (:func:`interpreter.atan2_region`) where C's value depends on the sign of a zero: the cut (x < 0,
+#: y = ±0: ±π) lies in ``U``, the origin (atan2(±0, −0) = ±π) is ``O``; the real reading has one zero (π, 0)
+SIGNED_ZERO_REGIONS = frozenset("UO")
+
+
+def _meets_atan2_cut(record) -> bool:
+    """Whether a branch signature (``record`` of :func:`_mp_point`) has an atan2 on its cut's side or at the origin:
+    there MPFR's signed zeros may differ from the real reading (the only outcomes that are strings are atan2's)."""
+    return any(isinstance(o, str) and o in SIGNED_ZERO_REGIONS for o in record)
 
 
 def _ranges(domain: Domain) -> list:
@@ -946,27 +966,31 @@ def check_identity(
     ev = {"points": len(pts), "digits": dps, "domain": domain.describe()}
     noise = _noise(dps)
 
-    def mismatch(p, digits, local=False):
+    def mismatch(p, digits, local=False, real=False):
         """(relative mismatch, outputs) at ``p``: relative to max(|l|, |r|, 1e-12·S), or with ``local`` to the
-        point's own values only (a difference of 1 beside values of 1e300 elsewhere on the box is no noise)."""
-        with interpreter.hp_context(digits):
-            floor = interpreter.hp_number(1e-300 if local else 1e-12 * scale_f + 1e-300)
-            out = _mp_point(J, p, digits, None, domain)
+        point's own values only (a difference of 1 beside values of 1e300 elsewhere on the box is no noise);
+        ``real``: read with one zero (:func:`_mp_point`)."""
+        context = mpmath.workdps(digits) if real else interpreter.hp_context(digits)
+        with context:
+            bound = 1e-300 if local else 1e-12 * scale_f + 1e-300
+            floor = mpmath.mpf(bound) if real else interpreter.hp_number(bound)
+            out = _mp_point(J, p, digits, None, domain, real)
             if not all(interpreter.hp_isfinite(a) for a in out[0] + out[1]):
                 return None, out
             return _rel_errors(out[0], out[1], floor), out
 
-    def refute_at(points, local=False):
+    def refute_at(points, local=False, real=False):
         """The counterexample among ``points`` with the largest real mismatch, or None (``local``: see mismatch;
-        the mismatch must be stable under twice the digits and certified by interval arithmetic either way)."""
+        the mismatch must be stable under twice the digits and certified by interval arithmetic either way;
+        ``real``: the mismatch read with one zero, :func:`_mp_point`)."""
         best = None
         for p in points:
             if not in_box(domain, p):
                 continue  # not a point of the claim (the double of an exact end, fl(π) < π): no counterexample
-            e1, _ = mismatch(p, dps, local)
+            e1, _ = mismatch(p, dps, local, real)
             if e1 is None or not e1 > noise:
                 continue
-            e2, out2 = mismatch(p, 2 * dps, local)
+            e2, out2 = mismatch(p, 2 * dps, local, real)
             if e2 is None or not (e2 > noise and abs(e1 - e2) <= 1e-3 * e2):
                 continue
             if not intervals.certify_mismatch(J, exact_point(domain, p)):
@@ -978,13 +1002,13 @@ def check_identity(
         e2, p, out2 = best
         shown = _shown_point(domain, p)  # 8 digits: kept only when it is a counterexample itself, in the box
         p_shown = [shown[n] for n in domain.names]
-        e_shown, _ = mismatch(p_shown, 2 * dps, local)
+        e_shown, _ = mismatch(p_shown, 2 * dps, local, real)
         real = e_shown is not None and e_shown > noise and abs(e_shown - e2) <= 1e-3 * max(e2, e_shown)
         if not (real and in_box(domain, p_shown) and intervals.certify_mismatch(J, exact_point(domain, p_shown))):
             shown = _full_point(domain, p)
         else:
             p = [shown[n] for n in domain.names]
-            e2, out2 = mismatch(p, 2 * dps, local)
+            e2, out2 = mismatch(p, 2 * dps, local, real)
         cex = {
             "point": shown,
             "lhs": [interpreter.hp_str(a) for a in out2[0]],
@@ -1023,6 +1047,19 @@ def check_identity(
             ev["found_by"] = "a sample point where one side is undefined and the other defined"
             return Result("refuted", ev, {n: float(v) for n, v in zip(domain.names, p, strict=True)})
         return None
+
+    def finish(result):
+        """``result`` (neither proved nor refuted), unless C's arithmetic hid a refutation at a sample point.
+
+        MPFR has C's signed zeros: at y = 0 it computes −y = −0 and atan2(−0, x < 0) = −π, where the real reading
+        has π (found in review: atan2(y, x) + atan2(−y, x) ≡ 0, 2π on the cut, held numerically — the corner
+        (−1, 0) showed 0): the points with an atan2 on its cut are read again with one zero.
+        """
+        if on_cut:
+            found = refute_at([pts[i] for i in on_cut], real=True)
+            if found is not None:
+                return refuted(found, found_by=ONE_ZERO)
+        return result
 
     def search():
         """No proof: look for a sub-box on which interval arithmetic shows |lhs − rhs| well above 0 (certified)."""
@@ -1064,6 +1101,7 @@ def check_identity(
                 max_rel_error_double=num(float(np.max(np.where(np.isfinite(err_f), err_f, 0))), 3),
             )
     ops = _branch_ops(J)
+    on_cut: list = []  # sample indices where an atan2 is on its cut or at the origin (signed zeros matter there)
     samples: dict = {}  # projected signature -> a point of it
     errs: dict = {}  # errs: point index -> relative error, finite points only
     errs_local: dict = {}  # … relative to the point's own values (mismatch(local=True))
@@ -1075,6 +1113,8 @@ def check_identity(
         for i, p in enumerate(pts):
             rec: list = []
             lo, ro = _mp_point(J, p, dps, rec, domain)
+            if _meets_atan2_cut(rec):
+                on_cut.append(i)
             if None not in rec:
                 samples.setdefault(_project(rec, ops), list(p))
             if not all(interpreter.hp_isfinite(a) for a in lo + ro):
@@ -1107,7 +1147,7 @@ def check_identity(
         if found is not None:
             return found
     if max_err > HOLD_RTOL or n_bad:
-        return Result("inconclusive", ev)
+        return finish(Result("inconclusive", ev))
 
     def where_undefined(undefined, how):
         """None when sympy's forms are defined on the whole box (the proof stands), else the verdict without it.
@@ -1164,7 +1204,7 @@ def check_identity(
             f"difference reduced to 0 by sympy ({how}) only where sympy's form is defined: {len(left)} condition(s)"
             " where it is undefined (the tape may be defined there) not shown empty on the box"
         )
-        return Result("inconclusive", ev)
+        return finish(Result("inconclusive", ev))
 
     if cover and symbolic:
         shortcut = _proof_on_every_side(J, domain, ops)
@@ -1214,7 +1254,7 @@ def check_identity(
             if found is not None:
                 return refuted(found, found_by="branch cover (a point on a branch boundary)")
     if not symbolic:
-        return search() or Result("holds-numerically", ev)
+        return search() or finish(Result("holds-numerically", ev))
     # -- symbolic proof, branch by branch ----------------------------------------------
     to_prove: dict = {sig: ("sampled", p) for sig, p in samples.items()}
     uncovered = Fraction(0)
@@ -1239,11 +1279,11 @@ def check_identity(
     if len(to_prove) > MAX_SIGNATURES:
         ev["branch_groups"] = len(to_prove)
         ev["symbolic"] = f"not tried: {len(to_prove)} branch signatures on the domain (> {MAX_SIGNATURES})"
-        return search() or Result("holds-numerically", ev)
+        return search() or finish(Result("holds-numerically", ev))
     if J.n_instructions() > SYMBOLIC_MAX_TAPE:
         ev["branch_groups"] = len(to_prove)
         ev["symbolic"] = f"not tried: the tape has {J.n_instructions()} instructions (> {SYMBOLIC_MAX_TAPE})"
-        return search() or Result("holds-numerically", ev)
+        return search() or finish(Result("holds-numerically", ev))
     sym = sym_vars(domain)
     names = [v for v in sym if isinstance(v, sympy.Symbol)]
     work = []  # (kind, where, differences, conditions, boxes, signature)
@@ -1261,7 +1301,7 @@ def check_identity(
             continue
         except branches.NoBranch as e:
             ev["symbolic"] = f"a branch cannot be written symbolically ({e})"
-            return search() or Result("holds-numerically", ev)
+            return search() or finish(Result("holds-numerically", ev))
         if not arith.feasible():
             n_empty += 1
             continue
@@ -1278,13 +1318,13 @@ def check_identity(
     ev["branch_groups"] = len(work)
     if len(work) > max_groups:
         ev["symbolic"] = f"not tried: {len(work)} non-empty branch signatures on the domain (> {max_groups})"
-        return search() or Result("holds-numerically", ev)
+        return search() or finish(Result("holds-numerically", ev))
     if n_empty:
         ev["empty_branches"] = n_empty
     largest = max((sympy.count_ops(d) for _, _, ds, *_ in work for d in ds), default=0)
     if largest > ATOMS_MAX_OPS:  # one group too large: the others are not worth the time
         ev["symbolic"] = f"not tried: a branch group's difference has {largest} operations"
-        return search() or Result("holds-numerically", ev)
+        return search() or finish(Result("holds-numerically", ev))
     methods, open_nonzero, failed = [], 0, None
     pinning: list = []  # the combinations settled (or not) by pinning, for the evidence
     dom_volume = _box_volume(_ranges(domain), {v: i for i, v in enumerate(sym) if isinstance(v, sympy.Symbol)})
@@ -1343,13 +1383,13 @@ def check_identity(
             f"{open_nonzero} branch combination(s) possible on undecided boxes have a nonzero difference"
             " (no point of them found)"
         )
-        return Result("inconclusive", ev)
+        return finish(Result("inconclusive", ev))
     if failed is not None:
         ev["symbolic"] = failed
-        return Result("holds-numerically", ev)
+        return finish(Result("holds-numerically", ev))
     if uncovered:
         ev["symbolic"] = "every branch found reduces to 0, but part of the box is not covered by the branch analysis"
-        return Result("holds-numerically", ev)
+        return finish(Result("holds-numerically", ev))
     how = ", ".join(sorted(set(methods))) or "identical"
     not_defined = where_undefined(undefined, how)
     if not_defined is not None:
@@ -1359,6 +1399,13 @@ def check_identity(
     if pin_records and log is not None:
         log.append({"function": J, "domain": domain, "combinations": pin_records})
     return Result("proved", ev)
+
+
+#: how a counterexample on atan2's cut was found (C's −0 hides it from the MPFR screen)
+ONE_ZERO = (
+    "a sample point where an atan2 is on its cut or at the origin, read with one zero (the real reading: C's and MPFR's"
+    " −0 give atan2(−0, x < 0) = −π, the real atan2(0, x < 0) is π)"
+)
 
 
 #: why an identity whose only branch operations are atan2's sides is proved without the branch cover
@@ -1947,18 +1994,23 @@ def check_inequality(
     if (~finite).any():
         ev["non_finite_samples"] = int((~finite).sum())
 
-    def screen(p):
+    def screen(p, real=False):
         """(status, (g at dps, g at 2·dps)): ``certified`` when g > 0 at ``p`` stably under twice the digits and
         interval arithmetic certifies g > 0 there (a counterexample); else ``outside`` (not a point of the box),
-        ``not positive``, ``unstable`` (rounding noise) or ``uncertified`` (no proof that g > 0)."""
+        ``not positive``, ``unstable`` (rounding noise) or ``uncertified`` (no proof that g > 0). Where MPFR finds
+        g ≤ 0 with an atan2 on its cut, g is read again with one zero (``real``, :func:`_mp_point`)."""
         if not in_box(domain, p):
             return "outside", None
-        with interpreter.hp_context(2 * dps):
-            g1 = _mp_point(G, p, dps, None, domain)[0][0]
+        rec: list = []
+        with mpmath.workdps(2 * dps) if real else interpreter.hp_context(2 * dps):
+            g1 = _mp_point(G, p, dps, rec, domain, real)[0][0]
             if not (interpreter.hp_isfinite(g1) and g1 > 0):
+                if not real and _meets_atan2_cut(rec):
+                    return screen(p, real=True)  # C's −0 may hide g > 0 there (found in review, see ONE_ZERO)
                 return "not positive", None
-            g2 = _mp_point(G, p, 2 * dps, None, domain)[0][0]
-            stable_ = g2 > 0 and abs(g2 - g1) <= interpreter.hp_number("1e-6") * abs(g2)
+            g2 = _mp_point(G, p, 2 * dps, None, domain, real)[0][0]
+            tol = mpmath.mpf("1e-6") if real else interpreter.hp_number("1e-6")
+            stable_ = g2 > 0 and abs(g2 - g1) <= tol * abs(g2)
         if not stable_:
             return "unstable", None
         if intervals.certify_positive(G, exact_point(domain, p)):
@@ -2009,6 +2061,16 @@ def check_inequality(
             )
         else:
             ev["note"] = "max g = 0 within rounding (g > 0 at one precision only: not stable under twice the digits)"
+    if ca.OP_ATAN2 in interpreter.tape(G).ops:
+        # the samples are doubles, with C's signed zeros: on atan2's cut g may be > 0 over the reals where the doubles
+        # show g ≤ 0 (found in review: atan2(y, x) + atan2(−y, x) − 1 ≤ 0, 2π − 1 on the cut, held numerically). The
+        # corners, face centres and centre (where a box end or its middle puts a zero) are screened in MPFR, then on
+        # the cut with one zero (screen)
+        for p in domain.points(0):
+            found = violation(p)
+            if found is not None:
+                return refuted(p, found, found_by=ONE_ZERO)
+
     if (~finite).any():
         # g is not a finite number at some samples: refuted where g is certainly not a real number (the formula is
         # undefined there, as an identity's side is refuted when undefined), else the samples leave it open

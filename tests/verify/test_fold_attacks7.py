@@ -1,0 +1,67 @@
+"""Adversarial tests of the verifier's soundness (session 13 review ``hunt7``).
+
+Each test states an attack and asserts the sound outcome. Ground truth is set up by the test itself (sympy's exact
+atan2, exact rationals), never computed by the code under test.
+"""
+
+import casadi as ca
+import pytest
+import sympy
+
+from wheelbot_cas.verify import check_identity, check_inequality
+
+# -- atan2's cut: C's signed zero hid a real counterexample from the screens ----------------------------------------
+#: The verdicts are about the real numbers (README "Real numbers, not IEEE doubles"): there −y at y = 0 is the one
+#: zero, and atan2(0, x) = π for x < 0, so atan2(y, x) + atan2(−y, x) = 2π on the cut y = 0, x < 0 — a segment of
+#: the box that holds doubles (the corner (−1, 0)). C and the checkers' MPFR screen compute −y = −0 there and
+#: atan2(−0, x) = −π: the sum is 0, and no point was ever seen to fail.
+x, y = ca.SX.sym("x"), ca.SX.sym("y")
+ON_THE_CUT = {"x": (-1.0, 1.0), "y": (0.0, 1.0)}
+SYMMETRIC = {"x": (-1.0, 1.0), "y": (-1.0, 1.0)}
+
+
+def _xy(name, e):
+    return ca.Function(name, [x, y], [e], ["x", "y"], ["out"])
+
+
+def _both_sides():
+    return ca.atan2(y, x) + ca.atan2(-y, x)
+
+
+def test_the_ground_truth_on_the_cut():
+    assert sympy.atan2(0, -1) + sympy.atan2(-0, -1) == 2 * sympy.pi  # the real reading: one zero
+    assert float(ca.Function("f", [x, y], [_both_sides()])(-1.0, 0.0)) == 0.0  # C's signed zero: −π + π
+
+
+@pytest.mark.parametrize("box", [ON_THE_CUT, SYMMETRIC], ids=["corner", "face-centre"])
+def test_an_identity_false_on_atan2s_cut_is_refuted_there(box):
+    """atan2(y, x) + atan2(−y, x) ≡ 0 is false on the cut (2π there); it came back *holds-numerically*: the 50-digit
+    screen (MPFR, C's signed zeros) saw 0 at the corner (−1, 0), so the point never reached interval arithmetic."""
+    r = check_identity(_xy("l", _both_sides()), _xy("r", 0 * x), box)
+    assert r.verdict == "refuted", r.evidence
+    assert r.counterexample["y"] == 0.0 and r.counterexample["x"] < 0  # a point of the cut
+    assert "one zero" in r.evidence["found_by"]
+
+
+@pytest.mark.parametrize("box", [ON_THE_CUT, SYMMETRIC], ids=["corner", "face-centre"])
+def test_an_inequality_false_on_atan2s_cut_is_refuted_there(box):
+    """atan2(y, x) + atan2(−y, x) − 1 ≤ 0 is false on the cut (2π − 1 > 0); the samples are doubles (g = −1 there)
+    and the prover cannot close the boxes around the cut: it came back *holds-numerically*."""
+    r = check_inequality(_xy("g", _both_sides() - 1), box)
+    assert r.verdict == "refuted", r.evidence
+    assert r.counterexample["y"] == 0.0 and r.counterexample["x"] < 0
+
+
+def test_odd_symmetry_of_atan2_is_refuted_on_its_cut():
+    """atan2(−y, x) ≡ −atan2(y, x) fails on the cut (π against −π over the reals); C's −0 makes both sides −π."""
+    r = check_identity(_xy("l", ca.atan2(-y, x)), _xy("r", -ca.atan2(y, x)), ON_THE_CUT)
+    assert r.verdict == "refuted", r.evidence
+    assert r.counterexample["y"] == 0.0 and r.counterexample["x"] < 0
+
+
+def test_a_true_identity_on_the_cut_is_still_proved():
+    """The companion: atan2(y, x) + (x − 1)(x + 1) ≡ atan2(y, x) + x² − 1 is true, with points on the cut — no
+    refutation from the reading with one zero (a mismatch there is certified by interval arithmetic, as every one)."""
+    lhs = _xy("l", ca.atan2(y, x) + (x - 1) * (x + 1))
+    r = check_identity(lhs, _xy("r", ca.atan2(y, x) + x * x - 1), ON_THE_CUT)
+    assert r.verdict == "proved", r.evidence
