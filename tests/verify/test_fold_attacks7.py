@@ -8,7 +8,7 @@ import casadi as ca
 import pytest
 import sympy
 
-from wheelbot_cas.verify import check_identity, check_inequality
+from wheelbot_cas.verify import PI, check_identity, check_inequality
 
 # -- atan2's cut: C's signed zero hid a real counterexample from the screens ----------------------------------------
 #: The verdicts are about the real numbers (README "Real numbers, not IEEE doubles"): there −y at y = 0 is the one
@@ -65,3 +65,44 @@ def test_a_true_identity_on_the_cut_is_still_proved():
     lhs = _xy("l", ca.atan2(y, x) + (x - 1) * (x + 1))
     r = check_identity(lhs, _xy("r", ca.atan2(y, x) + x * x - 1), ON_THE_CUT)
     assert r.verdict == "proved", r.evidence
+
+
+# -- a side undefined over the reals whose C value is finite (1/0 = inf, atan(inf) = π/2) ------------------------------
+#: Over the reals 1/x has no value at x = 0. C's 1/0 = inf carries on to a finite value (atan(inf) = π/2,
+#: exp(−inf) = 0), so no sample was non-finite and only non-finite samples were asked whether the formula is
+#: defined there: the checks held numerically. The rule for a point where a side is certainly no real number
+#: (README, "refuted"; an identity's side undefined, an inequality's g undefined) now applies at the box's corners,
+#: face centres and centre too.
+t, p = ca.SX.sym("t"), ca.SX.sym("p")
+UNIT = {"t": (0.0, 1.0), "p": PI}
+
+
+def _tp(name, e):
+    return ca.Function(name, [t, p], [e + 0 * p], ["t", "p"], ["out"])
+
+
+def test_the_ground_truth_at_zero():
+    assert sympy.Integer(1) / 0 is sympy.zoo  # 1/0 is no real number (sympy: complex infinity)
+    assert float(ca.Function("f", [t], [ca.atan(1 / t)])(0.0)) == pytest.approx(1.5707963267948966)  # C's π/2
+
+
+def test_an_inequality_undefined_at_a_corner_is_refuted_there():
+    """atan(1/t) − 1.6 ≤ 0 on [0, 1]: at t = 0 the formula has no value (1/0); C gives atan(inf) − 1.6 < 0."""
+    r = check_inequality(_tp("g", ca.atan(1 / t) - 1.6), UNIT)
+    assert r.verdict == "refuted", r.evidence
+    assert r.counterexample["t"] == 0.0 and r.evidence["counterexample"]["g"] == "not a real number"
+
+
+def test_an_identity_with_a_side_undefined_at_a_corner_is_refuted_there():
+    """atan(1/t) + atan(t) ≡ π/2 holds for t > 0 only: at t = 0 the left side has no value, the right side is π/2."""
+    r = check_identity(_tp("l", ca.atan(1 / t) + ca.atan(t)), _tp("r", p / 2), UNIT)
+    assert r.verdict == "refuted", r.evidence
+    assert r.counterexample["t"] == 0.0
+
+
+def test_a_formula_with_no_real_value_on_the_box_does_not_hold_numerically():
+    """fmin(√(t − 2), 1) − 1 ≤ 0 on [0, 1]: √ of a negative number everywhere, so no value anywhere; C's fmin drops
+    the NaN (g = 0). Not a counterexample either (fmin is no strict operation): the numbers do not settle it."""
+    r = check_inequality(_tp("g", ca.fmin(ca.sqrt(t - 2), 1) - 1), UNIT)
+    assert r.verdict == "inconclusive", r.evidence
+    assert "no real value" in r.evidence["why_inconclusive"]

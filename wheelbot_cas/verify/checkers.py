@@ -1053,13 +1053,16 @@ def check_identity(
 
         MPFR has C's signed zeros: at y = 0 it computes −y = −0 and atan2(−0, x < 0) = −π, where the real reading
         has π (found in review: atan2(y, x) + atan2(−y, x) ≡ 0, 2π on the cut, held numerically — the corner
-        (−1, 0) showed 0): the points with an atan2 on its cut are read again with one zero.
+        (−1, 0) showed 0): the points with an atan2 on its cut are read again with one zero. And C's value may be
+        finite where a side has none (1/0 = inf, atan(inf) = π/2; found in review: atan(1/t) + atan(t) ≡ π/2 on
+        [0, 1] held numerically, no value at t = 0): the corners, face centres and centre are asked whether a side
+        is certainly no real number (:func:`intervals.certify_undefined`), as the non-finite points are.
         """
         if on_cut:
             found = refute_at([pts[i] for i in on_cut], real=True)
             if found is not None:
                 return refuted(found, found_by=ONE_ZERO)
-        return result
+        return undefined_at(list(domain.points(0))) or result
 
     def search():
         """No proof: look for a sub-box on which interval arithmetic shows |lhs − rhs| well above 0 (certified)."""
@@ -2061,22 +2064,11 @@ def check_inequality(
             )
         else:
             ev["note"] = "max g = 0 within rounding (g > 0 at one precision only: not stable under twice the digits)"
-    if ca.OP_ATAN2 in interpreter.tape(G).ops:
-        # the samples are doubles, with C's signed zeros: on atan2's cut g may be > 0 over the reals where the doubles
-        # show g ≤ 0 (found in review: atan2(y, x) + atan2(−y, x) − 1 ≤ 0, 2π − 1 on the cut, held numerically). The
-        # corners, face centres and centre (where a box end or its middle puts a zero) are screened in MPFR, then on
-        # the cut with one zero (screen)
-        for p in domain.points(0):
-            found = violation(p)
-            if found is not None:
-                return refuted(p, found, found_by=ONE_ZERO)
 
-    if (~finite).any():
-        # g is not a finite number at some samples: refuted where g is certainly not a real number (the formula is
-        # undefined there, as an identity's side is refuted when undefined), else the samples leave it open
-        bad = np.flatnonzero(~finite)
-        for i in bad[:5]:
-            p = pts[i]
+    def not_real_at(points):
+        """``refuted`` at the first of ``points`` where g is certainly not a real number (the formula is undefined
+        there, as an identity's side is refuted when undefined), else None."""
+        for p in points:
             if in_box(domain, p) and intervals.certify_not_real(G, exact_point(domain, p)):
                 ev["counterexample"] = {
                     "point": _full_point(domain, p),
@@ -2086,6 +2078,15 @@ def check_inequality(
                 }
                 ev["found_by"] = "a sample point where g is not a real number"
                 return Result("refuted", ev, {n: float(v) for n, v in zip(domain.names, p, strict=True)})
+        return None
+
+    if (~finite).any():
+        # g is not a finite number at some samples: refuted where g is certainly not a real number, else the
+        # samples leave it open
+        bad = np.flatnonzero(~finite)
+        found = not_real_at([pts[i] for i in bad[:5]])
+        if found is not None:
+            return found
         unsettled = unsettled or f"g is not a finite number at {int(bad.size)} of the samples (doubles)"
     # a max of g within double rounding of 0 is reported as margin 0 (the bound is attained)
     ev["margin"] = 0.0 if g_best > -1e-12 else num(-g_best)
@@ -2139,6 +2140,33 @@ def check_inequality(
                     break
         if hit:
             return refuted(*hit[0], found_by="branch cover (a point of a branch no sample met)")
+    # no proof, no counterexample yet: C's arithmetic may hide one at the corners, face centres and centre (where a
+    # box end or its middle puts a zero) or at the best point
+    structured = [*domain.points(0), x_best]
+    if ca.OP_ATAN2 in interpreter.tape(G).ops:
+        # the samples are doubles, with C's signed zeros: on atan2's cut g may be > 0 over the reals where the doubles
+        # show g ≤ 0 (found in review: atan2(y, x) + atan2(−y, x) − 1 ≤ 0, 2π − 1 on the cut, held numerically);
+        # screened in MPFR, then on the cut with one zero (screen)
+        for p in structured:
+            found = violation(p)
+            if found is not None:
+                return refuted(p, found, found_by=ONE_ZERO)
+    if unsettled is None:
+        # C's value may be finite where the formula has none (1/0 = inf, atan(inf) = π/2; fmin drops a NaN), so a
+        # finite sample is no evidence there (found in review: atan(1/t) − 1.6 ≤ 0 on [0, 1] held numerically, no
+        # value at t = 0)
+        found = not_real_at(structured)
+        if found is not None:
+            return found
+        nowhere = next(
+            (q for q in structured if in_box(domain, q) and intervals.no_real_value(G, exact_point(domain, q))), None
+        )
+        if nowhere is not None:
+            unsettled = (
+                f"g has no real value at {_full_point(domain, nowhere)} (an operation outside its domain), where C's"
+                " value is finite (a NaN dropped by fmin/fmax, pow(NaN, 0) = 1): neither a counterexample nor"
+                " evidence for g ≤ 0"
+            )
     if unsettled is not None:
         ev["why_inconclusive"] = unsettled
         return Result("inconclusive", ev)
