@@ -307,8 +307,7 @@ def test_check_bound_along_whole_evidence(samples, bound, verdict, evidence):
         (
             {"a": np.array([1.0])},
             {"a": math.nan},
-            "check_bound_along: run 'a': the bound = nan is not a finite double (it is NaN); give a double, or an"
-            " ExactConstant for an exact number",
+            "check_bound_along: run 'a': the bound = nan is not a finite double (it is NaN); give a double",
         ),
         ({"a": np.array([])}, {"a": 1.0}, "check_bound_along: run 'a' has no samples"),
     ],

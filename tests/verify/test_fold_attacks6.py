@@ -234,7 +234,7 @@ def test_a_nan_clearance_threshold_is_a_clear_error():
     """A run 0.01 from the obstacle under the clearance NaN: "0.01 < NaN" is False, so it held numerically."""
     runs = [checkers.RunOutcome("a", True, False, 0.01, 0.0, {})]
     assert checkers.check_runs(runs, clearance=0.2, need_reach=False).verdict == "refuted"  # the ground truth
-    with pytest.raises(ValueError, match="clearance is NaN"):
+    with pytest.raises(ValueError, match=r"clearance = nan is not a finite double \(it is NaN\)"):
         checkers.check_runs(runs, clearance=float("nan"), need_reach=False)
 
 

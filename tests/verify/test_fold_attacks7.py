@@ -4,11 +4,15 @@ Each test states an attack and asserts the sound outcome. Ground truth is set up
 atan2, exact rationals), never computed by the code under test.
 """
 
+import math
+from fractions import Fraction
+
 import casadi as ca
+import numpy as np
 import pytest
 import sympy
 
-from wheelbot_cas.verify import PI, check_identity, check_inequality
+from wheelbot_cas.verify import PI, SQRT2, check_identity, check_inequality, checkers
 
 # -- atan2's cut: C's signed zero hid a real counterexample from the screens ----------------------------------------
 #: The verdicts are about the real numbers (README "Real numbers, not IEEE doubles"): there −y at y = 0 is the one
@@ -106,3 +110,34 @@ def test_a_formula_with_no_real_value_on_the_box_does_not_hold_numerically():
     r = check_inequality(_tp("g", ca.fmin(ca.sqrt(t - 2), 1) - 1), UNIT)
     assert r.verdict == "inconclusive", r.evidence
     assert "no real value" in r.evidence["why_inconclusive"]
+
+
+# -- an exact number as a bound of runs was read as its double ---------------------------------------------------------
+def test_an_exact_bound_along_runs_is_a_clear_error():
+    """|fl(√2)| ≤ √2 is false (fl(√2) > √2, exact rationals); the ExactConstant √2 as a bound was read as its double
+    fl(√2), and the run held numerically. The samples are doubles: a bound is a double too."""
+    sample = math.sqrt(2)
+    assert sympy.Rational(Fraction(sample)) > sympy.sqrt(2)  # the ground truth: the sample exceeds √2
+    assert float(SQRT2) == sample  # … and the double the bound was read as
+    with pytest.raises(ValueError, match=r"run 'r': the bound = .*sqrt2.* is not a finite double \(an ExactConstant"):
+        checkers.check_bound_along({"r": np.array([sample])}, {"r": SQRT2})
+
+
+def test_an_exact_clearance_of_runs_is_a_clear_error():
+    """A run whose minimum clearance is fl(π) comes closer than π (fl(π) < π); with the clearance PI read as its
+    double, fl(π) < fl(π) was False and the claim held numerically."""
+    assert sympy.Rational(Fraction(math.pi)) < sympy.pi  # the ground truth: the run is closer than π
+    run = checkers.RunOutcome("r", True, False, math.pi, 0.0, {})
+    with pytest.raises(ValueError, match=r"the clearance = .*pi.* is not a finite double \(an ExactConstant"):
+        checkers.check_runs([run], clearance=PI)
+
+
+@pytest.mark.parametrize("clearance", [2**53 + 1, np.int64(2**53 + 1)], ids=type)
+def test_a_clearance_that_is_no_double_is_a_clear_error(clearance):
+    """A minimum clearance 2⁵³ (a numpy double) is below the clearance 2⁵³ + 1 (exact integers), but numpy compares
+    np.float64(2⁵³) < 2⁵³ + 1 in doubles (False): the run counted as clear and the claim held numerically."""
+    assert 2**53 < int(clearance) and not np.float64(2.0**53) < clearance  # the ground truth, and numpy's reading
+    run = checkers.RunOutcome("r", True, False, np.float64(2.0**53), 0.0, {})
+    with pytest.raises(ValueError, match=r"check_runs: the clearance = .*9007199254740993.* \(between two doubles"):
+        checkers.check_runs([run], clearance=clearance)
+    assert checkers.check_runs([run], clearance=2.0**53 + 2).verdict == "refuted"  # a double: compared exactly

@@ -131,7 +131,7 @@ def box_end_double(v) -> float | None:
     return f if f == v else None
 
 
-def _require_double(what: str, v) -> float:
+def _require_double(what: str, v, *, exact: bool = True) -> float:
     """The double the number ``v`` is exactly (:func:`box_end_double`), else a ``ValueError`` naming ``what``.
 
     One rule for every number a checker reads as a double: a box end (:class:`Domain`), a number of a domain's
@@ -139,7 +139,9 @@ def _require_double(what: str, v) -> float:
     :func:`check_bound_along`. A Python or numpy number must be exactly a finite double; the message says why not:
     NaN, infinite, beyond the double range (an int), between two doubles (the nearest is given) or no number at all
     (a Fraction, a Decimal, a sympy number, a string). An exact number that is no double is an
-    :class:`interpreter.ExactConstant`, which a caller reading it exactly handles before calling.
+    :class:`interpreter.ExactConstant`, which a caller reading it exactly handles before calling; a caller that
+    reads its numbers as doubles only passes ``exact=False``, and an ExactConstant is refused (its double is not the
+    number it stands for: found in review, the bound √2 of :func:`check_bound_along` was read as fl(√2) > √2).
 
     Parameters
     ----------
@@ -147,13 +149,18 @@ def _require_double(what: str, v) -> float:
         The number's place, as the message starts (``"domain 'd': variable 'x': lo"``).
     v : object
         The number.
+    exact : bool
+        Whether the caller reads an ExactConstant exactly (else it is refused, and no message offers one).
 
     Returns
     -------
     float
         ``v``'s double (equal to ``v``).
     """
-    if not isinstance(v, bool | int | float | np.integer | np.floating):
+    offer = "give a double, or an ExactConstant for an exact number" if exact else "give a double"
+    if isinstance(v, interpreter.ExactConstant) and not exact:
+        why = f"an ExactConstant, {v.exact}, which would be read as its double {float(v)!r}"
+    elif not isinstance(v, bool | int | float | np.integer | np.floating):
         why = f"a {type(v).__name__}, not a Python or numpy number"
     else:
         try:
@@ -169,9 +176,7 @@ def _require_double(what: str, v) -> float:
             why = f"between two doubles; the nearest double is {near!r}"
         else:
             return d
-    raise ValueError(
-        f"{what} = {v!r} is not a finite double ({why}); give a double, or an ExactConstant for an exact number"
-    )
+    raise ValueError(f"{what} = {v!r} is not a finite double ({why}); {offer}")
 
 
 def _exact_le(lo, hi) -> bool:
@@ -2933,9 +2938,11 @@ def check_runs(outcomes: list[RunOutcome], *, clearance: float | None = None, ne
     """
     if not outcomes:
         raise ValueError("check_runs: no runs (a verdict needs at least one)")
-    if clearance is not None and math.isnan(clearance):
-        # every "min_clearance < NaN" is False: each run would count as clear of the obstacles (found in review)
-        raise ValueError("check_runs: the clearance is NaN")
+    if clearance is not None:
+        # every "min_clearance < NaN" is False: each run would count as clear of the obstacles (found in review); an
+        # int or an exact number is compared as a double by numpy's min_clearance (found in review: a run at
+        # clearance fl(π) < π was clear of the clearance PI, np.float64(2⁵³) of the clearance 2⁵³ + 1)
+        clearance = _require_double("check_runs: the clearance", clearance, exact=False)
     fails, open_ = [], []
     for o in outcomes:
         if clearance is not None and o.min_clearance is not None and o.min_clearance < clearance:
@@ -2980,7 +2987,7 @@ def check_bound_along(samples: dict[str, np.ndarray], bound: dict[str, float]) -
             raise ValueError(f"check_bound_along: run {name!r} has no bound")
         # the samples are doubles and the excess is taken in doubles: a bound between two doubles was moved (found
         # in review: 2⁵³ + 4 under the bound 2⁵³ + 3, an int read as 2⁵³ + 4, held numerically)
-        _require_double(f"check_bound_along: run {name!r}: the bound", bound[name])
+        _require_double(f"check_bound_along: run {name!r}: the bound", bound[name], exact=False)
         if np.size(vals) == 0:
             raise ValueError(f"check_bound_along: run {name!r} has no samples")
     worst, excess, nan_samples = None, -np.inf, {}
