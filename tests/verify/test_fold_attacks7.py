@@ -141,3 +141,24 @@ def test_a_clearance_that_is_no_double_is_a_clear_error(clearance):
     with pytest.raises(ValueError, match=r"check_runs: the clearance = .*9007199254740993.* \(between two doubles"):
         checkers.check_runs([run], clearance=clearance)
     assert checkers.check_runs([run], clearance=2.0**53 + 2).verdict == "refuted"  # a double: compared exactly
+
+
+# -- free symbols: CasADi's "Initialization failed since variables [...] are free" -------------------------------------
+def test_a_free_symbol_in_the_input_map_is_a_clear_error():
+    """A map's value with a symbol that is no box variable left no verdict, but CasADi's message named a Function
+    the user never built (g_on_d) and not the domain or the input."""
+    stray = ca.SX.sym("stray")
+    g = ca.Function("g", [x], [x - 1], ["x"], ["out"])
+    d = checkers.Domain("d", (("u", 0.0, 1.0),), lambda v: {"x": v["u"] + stray})
+    with pytest.raises(
+        ValueError, match=r"domain 'd': the map's value of input 'x' has the free symbol\(s\) \['stray'\]"
+    ):
+        checkers.check_inequality(g, d)
+
+
+def test_a_function_with_free_variables_is_a_clear_error():
+    """A Function built with allow_free: CasADi's message named the composed tape, not the Function."""
+    stray = ca.SX.sym("stray")
+    f = ca.Function("f", [x], [x + stray], ["x"], ["out"], {"allow_free": True})
+    with pytest.raises(ValueError, match=r"f has free variables \['stray'\]"):
+        check_inequality(f, {"x": (0.0, 1.0)})

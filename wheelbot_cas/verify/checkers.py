@@ -321,12 +321,23 @@ class Domain:
         that is no double is an :class:`interpreter.ExactConstant`.
         """
         values = self.inputs(dict(v))
+        box = ca.veccat(*v.values())
         for k, x in values.items():
             _map_number(self.name, k, x)
+            free = [str(s) for s in ca.symvar(x) if not ca.depends_on(box, s)] if isinstance(x, ca.SX) else []
+            if free:  # a clear error, not CasADi's "variables [...] are free" about a Function the user never built
+                raise ValueError(
+                    f"domain {self.name!r}: the map's value of input {k!r} has the free symbol(s) {free}, which are"
+                    f" no box variables (the box has {self.names})"
+                )
         return values
 
     def _args(self, f: ca.Function, v: dict) -> list:
         """The values the map gives ``f``'s inputs (in ``f``'s order) for the box variables ``v``."""
+        if f.has_free():  # built with allow_free: CasADi's message would name the composed tape, not f
+            raise ValueError(
+                f"domain {self.name!r}: {f.name()} has free variables {list(f.get_free())}; make them inputs"
+            )
         values = self._values(v)
         args = []
         for i in range(f.n_in()):
