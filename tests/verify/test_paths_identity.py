@@ -1,0 +1,133 @@
+"""check_identity's rarest paths (issue 17 item 5, session 13: branch coverage of verify/).
+
+The branches of :func:`checkers.is_zero`'s rewrite ladder past the Gröbner step (``expand``, the hyperbolic
+functions as exponentials, ``simplify``), and the input errors of a domain and of the two sides, which the
+mutmut selection did not reach (coverage with ``--cov-branch``). Each identity is true and needs exactly the
+rewrite named (worked out in the comments); the whole evidence dict is asserted, as in
+``test_evidence_whole_identity.py``.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import pytest
+
+from wheelbot_cas.tape import interpreter
+from wheelbot_cas.verify import checkers
+
+X, Y = ca.SX.sym("x"), ca.SX.sym("y")
+DIGITS = 50  # check_identity's default dps
+#: the 'defined' record when sympy's forms have one condition where they are undefined, empty on the box
+ONE_CONDITION = (
+    "1 condition(s) where sympy's form (or an operation in real arithmetic) is undefined: each empty on the box"
+    " (interval arithmetic) or proved on its own slice"
+)
+
+
+def _f(expr, name):
+    return ca.Function(name, [X], [expr], ["x"], ["o"])
+
+
+def _dom(lo, hi):
+    return checkers.Domain("Crafted Box", (("x", lo, hi),), lambda v: v, f"x in [{lo}, {hi}]")
+
+
+def _base(lo, hi):
+    # 50 sample points, the digits, the domain as given; the two sides agree to the digits at every sample
+    # (a true identity without branches, no sample where a side is undefined): max error below NOISE
+    return {
+        "points": 50,
+        "digits": DIGITS,
+        "domain": {"name": "Crafted Box", "box": {"x": [lo, hi]}, "description": f"x in [{lo}, {hi}]"},
+        "max_rel_error": f"< {checkers.NOISE:g}",
+        "branch_groups": 1,
+    }
+
+
+def _proved_by(how):
+    return f"difference reduced to 0 by sympy on every branch ({how})"
+
+
+def test_proved_by_expand():
+    """exp(x + y) ≡ exp(x)·exp(y) on [0, 1]²: with exp(x + y) and exp(x), exp(y) as three unrelated atoms the
+    difference is no rational zero, and no sin/cos/√ relation links them (Gröbner step), but sympy's expand writes
+    exp(x + y) as exp(x)·exp(y) (its power_exp rule): 'expand'. No branch operation (one group), no operation
+    undefined anywhere (no 'defined' record)."""
+    lhs = ca.Function("L", [X, Y], [ca.exp(X + Y)], ["x", "y"], ["o"])
+    rhs = ca.Function("R", [X, Y], [ca.exp(X) * ca.exp(Y)], ["x", "y"], ["o"])
+    dom = checkers.Domain("Sq", (("x", 0.0, 1.0), ("y", 0.0, 1.0)), lambda v: v, "")
+    r = checkers.check_identity(lhs, rhs, dom, n_points=50)
+    assert r.verdict == "proved" and r.counterexample is None
+    assert r.evidence == {
+        "points": 50,
+        "digits": DIGITS,
+        "domain": {"name": "Sq", "box": {"x": [0.0, 1.0], "y": [0.0, 1.0]}, "description": ""},
+        "max_rel_error": f"< {checkers.NOISE:g}",
+        "branch_groups": 1,
+        "symbolic": _proved_by("expand"),
+    }
+
+
+def test_proved_by_hyperbolic_functions_as_exponentials():
+    """tanh x ≡ (e^{2x} − 1)/(e^{2x} + 1) on [0, 1]: tanh x and e^{2x} are unrelated atoms for every step before
+    (expand and expand_trig leave tanh as it is), only tanh rewritten as (eˣ − e⁻ˣ)/(eˣ + e⁻ˣ) and cancelled
+    reduces it. One condition where a form is undefined: the division, e^{2x} + 1 = 0, empty on the box."""
+    r = checkers.check_identity(
+        _f(ca.tanh(X), "L"), _f((ca.exp(2 * X) - 1) / (ca.exp(2 * X) + 1), "R"), _dom(0.0, 1.0), n_points=50
+    )
+    assert r.verdict == "proved" and r.counterexample is None
+    assert r.evidence == _base(0.0, 1.0) | {
+        "defined": ONE_CONDITION,
+        "symbolic": _proved_by("hyperbolic functions as exponentials + cancel"),
+    }
+
+
+def test_proved_by_simplify():
+    """exp(asinh x) ≡ x + √(x² + 1) on [1, 2] (asinh x = log(x + √(x² + 1))): asinh is an atom of its own for the
+    rational, Gröbner, expand and expand_trig steps, no hyperbolic function of the list (tanh, sinh, cosh) is in
+    the difference, and the difference is small (8 operations ≤ SIMPLIFY_MAX_OPS = 60): only simplify, which
+    knows exp(asinh x), reduces it. One condition: the √ of x² + 1 < 0, empty on the box."""
+    r = checkers.check_identity(
+        _f(ca.exp(ca.asinh(X)), "L"), _f(X + ca.sqrt(X * X + 1), "R"), _dom(1.0, 2.0), n_points=50
+    )
+    assert r.verdict == "proved" and r.counterexample is None
+    assert r.evidence == _base(1.0, 2.0) | {"defined": ONE_CONDITION, "symbolic": _proved_by("simplify")}
+
+
+# -- input errors -----------------------------------------------------------------------------------------------
+def test_sides_of_one_shape_but_other_sparsity_are_a_clear_error():
+    """lhs (x, ·) with the second entry structurally empty, rhs (x, x) dense: both 2x1, but compared nonzero by
+    nonzero they would not line up: refused before any evaluation, naming the output."""
+    half = ca.SX(2, 1)
+    half[0] = X
+    lhs = ca.Function("L", [X], [half], ["x"], ["o"])
+    rhs = ca.Function("R", [X], [ca.vertcat(X, X)], ["x"], ["o"])
+    assert lhs.size_out(0) == rhs.size_out(0) and lhs.nnz_out(0) == 1 and rhs.nnz_out(0) == 2
+    with pytest.raises(ValueError) as e:
+        checkers.check_identity(lhs, rhs, _dom(1.0, 2.0))
+    assert str(e.value) == "output 0 (o): lhs and rhs have different sparsity patterns (densify both sides)"
+
+
+def test_a_map_that_fixes_a_box_variable_is_a_clear_error():
+    """The map gives the box variable x the ExactConstant π: Domain.exact would append x again as a fixed
+    variable of width 0, a second range of x: refused, naming the domain and the input."""
+    d = checkers.Domain("clash", (("x", 1.0, 2.0),), lambda v: {"x": interpreter.PI}, "")
+    with pytest.raises(ValueError) as e:
+        checkers.check_identity(_f(X, "L"), _f(X, "R"), d)
+    assert str(e.value) == "domain 'clash': the inputs ['x'] the map fixes are also box variables"
+
+
+def test_a_map_without_a_value_for_an_input_is_a_clear_error():
+    """Both sides take an input a; the domain's map gives only x: a KeyError naming the domain, the input and the
+    Function."""
+    a = ca.SX.sym("a")
+    lhs, rhs = (ca.Function(n, [a], [a], ["a"], ["o"]) for n in ("L", "R"))
+    with pytest.raises(KeyError) as e:
+        checkers.check_identity(lhs, rhs, _dom(1.0, 2.0))
+    assert e.value.args == ("domain 'Crafted Box' gives no value for input 'a' of L",)
+
+
+def test_a_box_entry_that_is_no_triple_is_a_clear_error():
+    with pytest.raises(ValueError) as e:
+        checkers.Domain("pairs", (("x", 1.0),), lambda v: v, "")
+    assert str(e.value) == "domain 'pairs': box entry ('x', 1.0) must be (name, lo, hi)"
