@@ -13,6 +13,8 @@ from __future__ import annotations
 
 from fractions import Fraction
 
+import casadi as ca
+import numpy as np
 import pytest
 import sympy
 
@@ -110,3 +112,26 @@ def test_breakpoint_sort_evaluates_only_the_signs_it_needs():
     # listed in decreasing order: the sort puts them back (the comparator's "less" answer, -1)
     pts = checkers._domain_points([2.0, c], (0.0, 3.0))
     assert pts == [(0, None), (1 + H, 1), (2, 0), (3, None)]
+
+
+# -- a domain map's numpy arrays ------------------------------------------------------------------------------
+def _difference():
+    a, b = ca.SX.sym("a"), ca.SX.sym("b")
+    return ca.Function("g", [a, b], [a - b], ["a", "b"], ["g"])
+
+
+def test_a_numpy_array_of_the_map_is_read_number_by_number():
+    """The map gives a an int64 array [2⁵³ + 1]: the tape would read its entry as the double 2⁵³ (a − b ≤ 0 with
+    b = 2⁵³ would be checked as 0 ≤ 0): its entry is no double, refused naming the domain, the input and the nearest
+    double. The same array of a double, [2⁵³], is accepted, entry by entry, as it is."""
+    entry = np.array([2**53 + 1])[0]  # np.int64(9007199254740993)
+    d = checkers.Domain("d", (("b", 2.0**53, 2.0**53),), lambda v: {"a": np.array([2**53 + 1]), "b": v["b"]})
+    with pytest.raises(ValueError) as e:
+        checkers.check_inequality(_difference(), d, n_samples=10, n_starts=1)
+    assert str(e.value) == (
+        f"domain 'd': the map gives input 'a' the number {entry!r}, which is not a finite double (the nearest double"
+        " is 9007199254740992.0); a tape reads it as a double: give a double, or an ExactConstant for an exact number"
+    )
+    ok = checkers.Domain("d", (("b", 2.0**53, 2.0**53),), lambda v: {"a": np.array([2.0**53]), "b": v["b"]})
+    assert checkers._map_number("d", "a", np.array([2.0**53])) is None  # accepted
+    assert ok._values({"b": 2.0**53})["a"].tolist() == [2.0**53]
