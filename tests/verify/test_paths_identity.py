@@ -131,3 +131,45 @@ def test_a_box_entry_that_is_no_triple_is_a_clear_error():
     with pytest.raises(ValueError) as e:
         checkers.Domain("pairs", (("x", 1.0),), lambda v: v, "")
     assert str(e.value) == "domain 'pairs': box entry ('x', 1.0) must be (name, lo, hi)"
+
+
+# -- the atan2-sides shortcut at its size limits ------------------------------------------------------------------
+RELATIONS = "zero modulo sin² + cos² = 1 and (√A)² = A (polynomial reduction, Gröbner basis)"
+
+
+@pytest.fixture
+def sides_only():
+    """sin(2a) ≡ 2 sin a cos a with a = atan2(x, 1) on [−1, 1]: the joint tape's only branch operation is the atan2's
+    side of its cut; sympy writes the difference as sin(2 atan x) − 2x/(x² + 1) (8 operations: −, ·, /, +, ², sin,
+    2·, atan), which the Gröbner step reduces to 0 (expand_trig, then sin² + cos² = 1 and (√A)² = A)."""
+    dom = checkers.Domain("d", (("x", -1.0, 1.0),), lambda v: v, "")
+    a = ca.atan2(X, 1)
+    lhs, rhs = _f(ca.sin(2 * a), "L"), _f(2 * ca.sin(a) * ca.cos(a), "R")
+    J = checkers.joint(dom.compose(lhs), dom.compose(rhs))
+    ops = checkers._branch_ops(J)
+    assert ops == [ca.OP_ATAN2]
+    return J, dom, ops
+
+
+def test_the_sides_shortcut_at_its_tape_limit(sides_only, monkeypatch):
+    # the shortcut is tried on a tape of at most SYMBOLIC_MAX_TAPE instructions: at the tape's own size it proves,
+    # one below it it gives way to the cover (None)
+    J, dom, ops = sides_only
+    monkeypatch.setattr(checkers, "SYMBOLIC_MAX_TAPE", J.n_instructions())
+    assert checkers._proof_on_every_side(J, dom, ops)[0] == RELATIONS
+    monkeypatch.setattr(checkers, "SYMBOLIC_MAX_TAPE", J.n_instructions() - 1)
+    assert checkers._proof_on_every_side(J, dom, ops) is None
+
+
+def test_the_sides_shortcut_at_its_difference_limit(sides_only, monkeypatch):
+    # a difference of at most ATOMS_MAX_OPS operations is reduced: 8 proves, 7 gives way (is_zero's cache cleared
+    # around the patch, as it keys on the expression only)
+    J, dom, ops = sides_only
+    checkers._is_zero.cache_clear()
+    try:
+        monkeypatch.setattr(checkers, "ATOMS_MAX_OPS", 8)
+        assert checkers._proof_on_every_side(J, dom, ops)[0] == RELATIONS
+        monkeypatch.setattr(checkers, "ATOMS_MAX_OPS", 7)
+        assert checkers._proof_on_every_side(J, dom, ops) is None
+    finally:
+        checkers._is_zero.cache_clear()

@@ -80,3 +80,37 @@ def test_inequality_positive_at_one_precision_only_is_noise():
         "note": "max g = 0 within rounding (g > 0 at one precision only: not stable under twice the digits)",
         "margin": 0.0,
     }
+
+
+def test_smoothness_left_open_by_a_bounded_or_an_unbounded_difference():
+    """fmax(x, 0)·c at 0, claimed C¹, c = h = atan ½ + atan ⅓ − π/4 (= 0, hidden from sympy and arb) or c = h·e^100000.
+
+    Left of 0 the branch is 0 (derivatives 0, 0, 0), right of it x·c (0, c, 0), f(0) = 0: derivative 1 compares 0
+    with c, whose sign is not settled (its 1024-bit enclosure holds 0, sympy does not show it 0): undecided, so
+    C⁰ shown and C¹ open. For c = h the enclosure bounds |c| by about 2^-1024 (< 1e-300): holds-numerically, the
+    bound in the record. For c = h·e^100000 the enclosure's ends are about 2^(144 000 − 1024), beyond the 2^16-bit
+    Fractions: no bound, so nothing says the difference is small: inconclusive."""
+    import sympy
+
+    from wheelbot_cas.tape import interpreter
+
+    h = sympy.atan(sympy.Rational(1, 2)) + sympy.atan(sympy.Rational(1, 3)) - sympy.pi / 4
+    f = ca.Function("f", [X, Y], [ca.fmax(X, 0) * Y], ["x", "c"], ["o"])
+    for c, verdict in ((h, "holds-numerically"), (h * sympy.exp(10**5), "inconclusive")):
+        r = checkers.check_smoothness(f, "x", [0.0], {"c": interpreter.ExactConstant("k", c)}, 1)
+        assert r.verdict == verdict
+        ev = r.evidence
+        assert set(ev) == {"variable", "params", "claimed_order", "order_found", "breakpoints", "scope", "method"} | {
+            "not_proved"
+        }
+        assert ev["order_found"] == 0 and ev["claimed_order"] == 1 and ev["params"] == {"c": "k"}
+        (bp,) = ev["breakpoints"]
+        assert set(bp) == {"breakpoint", "value", "left", "right", "continuous_derivatives", "undecided"}
+        assert bp["value"] == "0" and bp["left"] == ["0", "0", "0"] and bp["continuous_derivatives"] == 0
+        und = bp["undecided"]
+        assert ev["not_proved"] == und
+        assert und["at"] == "derivative 1: left vs right limit" and und["derivative"] == 1 and und["left"] == "0"
+        if verdict == "inconclusive":
+            assert und["difference_bound"] is None
+        else:
+            assert float(und["difference_bound"]) < 1e-300
