@@ -135,3 +135,16 @@ def test_a_numpy_array_of_the_map_is_read_number_by_number():
     ok = checkers.Domain("d", (("b", 2.0**53, 2.0**53),), lambda v: {"a": np.array([2.0**53]), "b": v["b"]})
     assert checkers._map_number("d", "a", np.array([2.0**53])) is None  # accepted
     assert ok._values({"b": 2.0**53})["a"].tolist() == [2.0**53]
+
+
+def test_a_list_of_the_map_is_read_number_by_number():
+    # the same for a Python list: [2⁵³ + 1] refused (its int is no double), [2⁵³, 1.5] accepted entry by entry
+    d = checkers.Domain("d", (("b", 2.0**53, 2.0**53),), lambda v: {"a": [2**53 + 1], "b": v["b"]})
+    with pytest.raises(ValueError) as e:
+        checkers.check_inequality(_difference(), d, n_samples=10, n_starts=1)
+    assert str(e.value) == (
+        "domain 'd': the map gives input 'a' the number 9007199254740993, which is not a finite double (the nearest"
+        " double is 9007199254740992.0); a tape reads it as a double: give a double, or an ExactConstant for an exact"
+        " number"
+    )
+    assert checkers._map_number("d", "a", [2.0**53, 1.5]) is None

@@ -173,3 +173,41 @@ def test_the_sides_shortcut_at_its_difference_limit(sides_only, monkeypatch):
         assert checkers._proof_on_every_side(J, dom, ops) is None
     finally:
         checkers._is_zero.cache_clear()
+
+
+def test_proved_with_the_doubles_long_rationals_as_symbols():
+    """(0.1·x + 0.1)/(x + 1) ≡ 0.1 on [0, 1]: the tape's constant 0.1 is the long rational fl(0.1) =
+    3602879701896397/2^55; with it as a positive symbol c the difference (c·x + c)/(x + 1) − c is 0 as a rational
+    function, the first rewrite is_zero tries (sound: 0 for every c > 0, so at fl(0.1)). One condition: the division,
+    x + 1 = 0, empty on the box."""
+    r = checkers.check_identity(_f((0.1 * X + 0.1) / (X + 1), "L"), _f(ca.SX(0.1), "R"), _dom(0.0, 1.0), n_points=50)
+    assert r.verdict == "proved" and r.counterexample is None
+    how = "rational in its transcendental atoms, with the doubles' long rationals as symbols"
+    assert r.evidence == _base(0.0, 1.0) | {"defined": ONE_CONDITION, "symbolic": _proved_by(how)}
+
+
+# -- is_zero's size limits, at equality and one past ----------------------------------------------------------
+def test_is_zero_size_limits(monkeypatch):
+    """(x + y + 1)¹⁰ − x¹⁰ (not 0): 5 operations as written, 261 once expanded (66 terms). No rational or Gröbner
+    reduction makes it 0, so the size limits decide what is tried next: with SYMBOLIC_MAX_OPS = 5 (equal) the
+    rewrites go on, with 4 it is 'too large (5 operations)'; the expanded form is tried further while 261 ≤
+    20·SYMBOLIC_MAX_OPS (14: 280), not with 13 (260 < 261). Every path ends not reduced (the difference is no
+    zero). is_zero's cache is cleared around each patch (it keys on the expression only)."""
+    import sympy
+
+    x, y = sympy.symbols("x y", real=True)
+    e = (x + y + 1) ** 10 - x**10
+    assert sympy.count_ops(e) == 5 and sympy.count_ops(sympy.expand(e)) == 261
+    last = "sympy's fixed rewrites did not reduce the difference to 0"
+    try:
+        for limit, why in (
+            (4, "not reduced with transcendental atoms; too large (5 operations) for further rewrites"),
+            (5, "not tried further: the expanded difference is too large"),  # 261 > 100
+            (13, "not tried further: the expanded difference is too large"),  # 261 > 260
+            (14, last),  # 261 ≤ 280
+        ):
+            checkers._is_zero.cache_clear()
+            monkeypatch.setattr(checkers, "SYMBOLIC_MAX_OPS", limit)
+            assert checkers.is_zero(e) == (False, why), limit
+    finally:
+        checkers._is_zero.cache_clear()
