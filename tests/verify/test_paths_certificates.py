@@ -208,3 +208,88 @@ def test_progress_without_chains_has_no_closing_line(tmp_path, monkeypatch, ineq
     out = certificates.replay(tmp_path, progress=lines.append)
     assert out == [{"id": "ineq-0", "boxes": len(doc["boxes"]), "refined": 0}]
     assert lines == [f"  {'ineq-0':28s} replayed: {len(doc['boxes'])} boxes (0 refined in arb)"]
+
+
+def _with_first_leaf(doc, **change):
+    """The pinning document with its first combination's first leaf changed (``cell`` / ``by``)."""
+    combo = doc["combinations"][0]
+    leaves = [combo["leaves"][0] | change, *combo["leaves"][1:]]
+    return doc | {"combinations": [combo | {"leaves": leaves}, *doc["combinations"][1:]]}
+
+
+def test_a_pinning_cell_of_other_variables_or_an_empty_range_is_refused(pin):
+    (rec,) = pin[0].pinning
+    doc = _json(certificates.pinning_certificate("pin", 0, rec))
+    combo = doc["combinations"][0]
+    cell = combo["leaves"][0]["cell"]
+    where = f"certificate pin-pin0: combination 0 ({combo['outcomes']}) cell 0"
+    free = sorted(int(k) for k in cell)  # the free variables' indices, as the document gives them
+    first = sorted(cell)[0]
+    # one variable left out
+    fewer = {k: v for k, v in cell.items() if k != first}
+    assert _refused(certificates.replay_pinning, _with_first_leaf(doc, cell=fewer), rec) == (
+        f"{where}: the cell must give exactly the free variables {free}"
+    )
+    # the range of a variable reversed (its upper end below its lower end), when it has width
+    key = next(k for k, (a, b) in cell.items() if certificates.parse_dyadic(a) < certificates.parse_dyadic(b))
+    reversed_ = cell | {key: [cell[key][1], cell[key][0]]}
+    assert _refused(certificates.replay_pinning, _with_first_leaf(doc, cell=reversed_), rec) == (
+        f"{where}: empty range of variable {key}"
+    )
+
+
+def test_pinning_cells_that_do_not_tile_the_hull_are_refused(pin):
+    """The first combination's leaves with its first leaf twice. The tiling is checked by cutting the hull where a
+    cell ends strictly inside it; two copies of one cell go to the same side of every cut, so some (sub-)box is
+    left with exactly those two cells, both the box itself, and no cut strictly inside: "cells [0, 1] overlap or
+    leave a gap" in that box, named by the path of cuts from the combination's hull."""
+    (rec,) = pin[0].pinning
+    doc = _json(certificates.pinning_certificate("pin", 0, rec))
+    combo = doc["combinations"][0]
+    leaves = [combo["leaves"][0], *combo["leaves"]]
+    twice = doc | {"combinations": [combo | {"leaves": leaves}, *doc["combinations"][1:]]}
+    msg = _refused(certificates.replay_pinning, twice, rec)
+    assert msg.startswith("certificate pin-pin0: cells [0, 1] overlap or leave a gap in {")
+    assert f"(combination 0 ({combo['outcomes']})" in msg
+
+
+def test_a_link_chain_with_another_link_is_refused(link):
+    # link-2 rests on link-0 and link-1 by "a crafted link"; the same lemmas with another link text are refused
+    docs = {k: _json(v) for k, v in certificates.documents({"link": link}).items()}
+    doc = docs["link-2"] | {"link": "another link"}
+    msg = _refused(certificates.replay_certificate, doc, None, None, rebuilt=link[2])
+    assert msg == "certificate link-2: its link differs from the chain rebuilt from the graph"
+
+
+def test_record_chain_outside_collect_records_nothing():
+    # no proof log is active outside certificates.collect(): the call is a no-op (a claim run without certificates)
+    import casadi as ca
+
+    from wheelbot_cas.tape import intervals
+
+    x = ca.SX.sym("x")
+    assert intervals.PROOF_LOG.get() is None
+    assert certificates.record_chain(ca.Function("g", [x], [x], ["x"], ["g"]), None, [0], "a link") is None
+    assert intervals.PROOF_LOG.get() is None
+
+
+def test_certificate_files_are_the_documents_and_their_index(tmp_path, ineq):
+    # the writer receives each document under its id, then index.json listing id, claim and box count of each
+    written: list = []
+
+    class Writer:
+        def json(self, path, doc):
+            written.append((path, doc))
+
+    certificates.add_certificate_files(Writer(), tmp_path, {"ineq": ineq})
+    docs = certificates.documents({"ineq": ineq})
+    assert written == [
+        (tmp_path / "ineq-0.json", docs["ineq-0"]),
+        (
+            tmp_path / "index.json",
+            {
+                "format": FORMAT,
+                "certificates": [{"id": "ineq-0", "claim": "ineq", "boxes": len(docs["ineq-0"]["boxes"])}],
+            },
+        ),
+    ]
