@@ -105,3 +105,42 @@ def test_the_context_runs_a_theorems_default_search_once(monkeypatch):
     first = ctx.search("theorem1")
     assert ctx.search("theorem1") is first
     assert calls == [(12, 3)] and first.evidence == {"n": 1}
+
+
+# -- the transcription-mutation score's modes ---------------------------------------------------------------------
+def _never_refutes(*args, **kw):
+    return checkers.Result("holds-numerically", {})
+
+
+def test_mutation_score_sample_mode_with_progress():
+    """A sample of 3 mutants of eq10, seed 0, judged by checkers that never refute (nor prove): each is 'survived'
+    (not refuted; not shown equivalent, true or corrects), so 0 killed of 3 judged; the 95 % Wilson interval of 0/3
+    is [0, z²/(3 + z²)] = [0, 3.8415/6.8415] = [0, 0.5615]. One progress line per mutant, in the drawing order of
+    mutation.sampled (the same seeded draw), each naming the check, operator, site and outcome."""
+    registry = [claims.by_id("eq10")]
+    lines: list[str] = []
+    weak = mutation.Checkers(_never_refutes, _never_refutes)
+    s = mutation.mutation_score(registry, sample=(3, 0), by=weak, progress=lines.append)
+    assert s["mode"] == "sample 3 seed 0" and s["mutants"] == 3
+    assert s["total"] == {
+        "killed": 0,
+        "survived": 3,
+        "equivalent": 0,
+        "true": 0,
+        "corrects": 0,
+        "left": 0,
+        "score": 0.0,
+        "wilson95": [0.0, 0.5615],
+    }
+    drawn = mutation.sampled(mutation.all_checks(registry), 3, 0)
+    assert lines == [f"  mutant {ch.label:22s} {m.operator:6s} {m.site:32s} survived" for ch, m in drawn]
+
+
+def test_mutation_score_full_mode_judges_every_mutant():
+    # deep: every mutant of every check (mutation.mutants of each printed side), mode "full", no Wilson interval
+    registry = [claims.by_id("eq10")]
+    weak = mutation.Checkers(_never_refutes, _never_refutes)
+    s = mutation.mutation_score(registry, deep=True, by=weak)
+    n = sum(len(mutation.mutants(ch.printed)) for ch in mutation.all_checks(registry))
+    assert s["mode"] == "full" and s["mutants"] == n > 0
+    assert s["total"]["survived"] == n and s["total"]["killed"] == 0 and "wilson95" not in s["total"]
