@@ -115,3 +115,25 @@ def test_a_condition_arb_cannot_sign_but_sympy_shows_zero():
         "scope": SCOPE_NEAR,
         "method": METHOD,
     }
+
+
+def test_a_condition_that_is_identically_zero_is_settled_by_sympy():
+    """x + fmax(g, 0) at 1/2 with g = sin 2x − 2 sin x cos x (≡ 0, written so that neither CasADi nor sympy folds
+    it): at the breakpoint g and each of its first 8 derivatives is a hidden zero (arb cannot sign them, sympy shows
+    each 0), so the one-sided sign of g is that of no derivative; sympy then shows g ≡ 0 itself, so g's sign is 0 on
+    both sides and fmax takes g there: the branch x + g on both sides, f(1/2) = 1/2 + g(1/2) = 1/2, derivatives
+    1 + g' = 1 and g'' = 0. Everything agrees up to order claimed + 1 = 2: C² found, C¹ proved."""
+    g = ca.sin(2 * X) - 2 * ca.sin(X) * ca.cos(X)
+    f = ca.Function("f", [X], [X + ca.fmax(g, 0)], ["x"], ["o"])
+    r = checkers.check_smoothness(f, "x", [0.5], {}, 1)
+    assert r.verdict == "proved" and r.counterexample is None
+    bp = {"breakpoint": 0.5, "value": "1/2", "left": ["1/2", "1", "0"], "right": ["1/2", "1", "0"]}
+    assert r.evidence == {
+        "variable": "x",
+        "params": {},
+        "claimed_order": 1,
+        "order_found": 2,
+        "breakpoints": [bp | {"continuous_derivatives": 2}],
+        "scope": SCOPE_NEAR,
+        "method": METHOD,
+    }
