@@ -137,3 +137,29 @@ def test_a_condition_that_is_identically_zero_is_settled_by_sympy():
         "scope": SCOPE_NEAR,
         "method": METHOD,
     }
+
+
+def test_a_piece_beside_an_unsettled_breakpoint_is_not_glued():
+    """fmod(x, 2) on [0.5, 1.5] with the breakpoint 1: the breakpoint is unsettled (fmod, above), so neither piece
+    can be glued to its one-sided branch; each piece records that, on the glue's narrowest width (half of
+    L/2^24, L = 0.5: 2^-26 = 1.49012e-08), and its interior — [0.5, 1 − 2^-26] and [1 + 2^-26, 1.5], shown to
+    6 digits as [0.5, 1] and [1, 1.5] — is one branch (x/2 lies in [1/4, 1/2) or (1/2, 3/4]: fmod's floor 0 on the
+    first box). Not settled, so no order is found: inconclusive, for the breakpoint's reason."""
+    why = "fmod in the tape: its branches are not decided by the smoothness checker"
+    r = checkers.check_smoothness(_f(ca.fmod(X, 2)), "x", [1.0], {"c": 0.0}, 0, domain=(0.5, 1.5))
+    assert r.verdict == "inconclusive"
+    assert r.evidence["order_found"] is None and r.evidence["not_proved"] == why
+
+    def piece(lo, hi, side):
+        where = f"{side} of the breakpoint 1.0"
+        return {
+            "piece": [lo, hi],
+            "near": [],
+            "undecided": [
+                {"where": where, "width": 1.49012e-08, "why": f"the one-sided branch {where} is not settled ({why})"}
+            ],
+            "interior": {"from": lo, "to": hi, "boxes": 1},
+            "settled": False,
+        }
+
+    assert r.evidence["pieces"] == [piece(0.5, 1.0, "left"), piece(1.0, 1.5, "right")]
