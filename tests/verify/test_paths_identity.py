@@ -211,3 +211,27 @@ def test_is_zero_size_limits(monkeypatch):
             assert checkers.is_zero(e) == (False, why), limit
     finally:
         checkers._is_zero.cache_clear()
+
+
+def test_proved_with_sin_of_atan2_as_y_over_r():
+    """sin(atan2(y, x))·√(x² + y²) ≡ y on y ∈ [0.5, 2], x ∈ [−1, 2] (the origin is not in the box): sympy itself
+    writes sin(atan2(y, x)) as y/r with r = √(x² + y²) when it builds the expression (so _zero_modulo_relations'
+    own atan2 rewrite is not needed), and the Gröbner step with r² = x² + y² reduces y/r·r − y to 0. The only
+    branch operation is atan2's side of its cut (the shortcut: one group, the cover skipped). Two conditions where a
+    form is undefined — atan2 at y = x = 0 and the √ of x² + y² < 0 — both empty on the box (y ≥ 0.5)."""
+    y = ca.SX.sym("y")
+    lhs = ca.Function("L", [y, X], [ca.sin(ca.atan2(y, X)) * ca.sqrt(X * X + y * y)], ["y", "x"], ["o"])
+    rhs = ca.Function("R", [y, X], [y], ["y", "x"], ["o"])
+    dom = checkers.Domain("b", (("y", 0.5, 2.0), ("x", -1.0, 2.0)), lambda v: dict(v), "")
+    r = checkers.check_identity(lhs, rhs, dom, n_points=50)
+    assert r.verdict == "proved" and r.counterexample is None
+    assert r.evidence == {
+        "points": 50,
+        "digits": DIGITS,
+        "domain": {"name": "b", "box": {"y": [0.5, 2.0], "x": [-1.0, 2.0]}, "description": ""},
+        "max_rel_error": f"< {checkers.NOISE:g}",
+        "branch_cover": {"branch_operations": 1, "skipped": checkers.SIDES_ONLY},
+        "branch_groups": 1,
+        "defined": ONE_CONDITION.replace("1 condition(s)", "2 condition(s)"),
+        "symbolic": _proved_by(RELATIONS),
+    }
