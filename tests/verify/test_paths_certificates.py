@@ -293,3 +293,33 @@ def test_certificate_files_are_the_documents_and_their_index(tmp_path, ineq):
             },
         ),
     ]
+
+
+def test_an_inequality_with_a_fixed_exact_input_replays():
+    """x − π ≤ 0 on x ∈ [0, 3] with π given to the input pi as the ExactConstant: Domain.exact appends pi as a fixed
+    variable of width 0, which the certificate states by its exact value ('pi'), not by a dyadic range. The prover's
+    enclosure on the whole box is [−π, 3 − π], below 0: one cell. The replay reads the fixed input as that exact
+    number (the root box's range (π, π)) and arb's enclosure of the cell at its precision lies within the stated
+    (double, outward-rounded) bound: replayed, one box, nothing refined."""
+    import casadi as ca
+
+    from wheelbot_cas.tape import interpreter
+    from wheelbot_cas.verify import checkers
+
+    x, p = ca.SX.sym("x"), ca.SX.sym("pi")
+    g = ca.Function("g", [x, p], [x - p], ["x", "pi"], ["g"])
+    dom = checkers.Domain("d", (("x", 0.0, 3.0),), lambda v: {"x": v["x"], "pi": interpreter.PI}, "")
+    with certificates.collect() as log:
+        assert checkers.check_inequality(g, dom, n_samples=100, n_starts=1).verdict == "proved"
+    (rec,) = log
+    doc = _json(certificates.certificate("c", 0, rec))
+    assert doc["domain"] == [
+        ["x", "0x0p0", "0x3p0"],
+        ["pi", {"exact": "pi", "value": "pi"}, {"exact": "pi", "value": "pi"}],
+    ]
+    assert len(doc["boxes"]) == 1
+    assert certificates.replay_certificate(doc, rec["function"], rec["domain"]) == {
+        "id": "c-0",
+        "boxes": 1,
+        "refined": 0,
+    }
