@@ -235,3 +235,30 @@ def test_proved_with_sin_of_atan2_as_y_over_r():
         "defined": ONE_CONDITION.replace("1 condition(s)", "2 condition(s)"),
         "symbolic": _proved_by(RELATIONS),
     }
+
+
+def test_logic_sympy_cannot_write_is_never_proved():
+    """x·(1 + not x) ≡ x + x·(not x) on [0.5, 1]: not x is 0 there (x ≠ 0), both sides are x exactly at every sample.
+    The tape's logical not is no branch operation (no outcome is recorded for it), so the one branch expression
+    meets a logic operation on the symbol x, which sympy's reading cannot write: no proof is tried, the interval
+    search finds no sub-box where the sides differ (they never do), and the verdict stays holds-numerically."""
+    r = checkers.check_identity(
+        _f(X * (1 + ca.logic_not(X)), "L"), _f(X + X * ca.logic_not(X), "R"), _dom(0.5, 1.0), n_points=50
+    )
+    assert r.verdict == "holds-numerically" and r.counterexample is None
+    base = {k: v for k, v in _base(0.5, 1.0).items() if k != "branch_groups"}  # no group was formed
+    assert r.evidence == base | {"symbolic": "a branch cannot be written symbolically (logic on a non-constant value)"}
+
+
+def test_long_rationals_that_are_no_small_multiples_get_their_own_symbols():
+    """(r₁x + r₁)/(x + 1) + (r₃x + r₃)/(x + 1) − r₁ − r₃ with r₁ = fl(0.1), r₃ = fl(0.3) (exact binary values):
+    r₃/r₁ and (r₁ + r₃)/r₁, (r₁ + r₃)/r₃ have numerators and denominators far above 1000, so each of r₁, r₃ and
+    the sum sympy forms, r₁ + r₃, becomes its own symbol; as a function of three independent symbols the difference
+    is not 0 (the sum's link to r₁, r₃ is lost), so that step fails, and the exact rational function — 0 — proves it
+    on the next step (without the 'long rationals as symbols' words)."""
+    import sympy
+
+    r1, r3 = sympy.Rational(0.1), sympy.Rational(0.3)
+    x = sympy.Symbol("x", real=True)
+    e = (r1 * x + r1) / (x + 1) + (r3 * x + r3) / (x + 1) - r1 - r3
+    assert checkers.is_zero(e) == (True, "rational in its transcendental atoms")
