@@ -144,3 +144,26 @@ def test_mutation_score_full_mode_judges_every_mutant():
     n = sum(len(mutation.mutants(ch.printed)) for ch in mutation.all_checks(registry))
     assert s["mode"] == "full" and s["mutants"] == n > 0
     assert s["total"]["survived"] == n and s["total"]["killed"] == 0 and "wilson95" not in s["total"]
+
+
+def test_an_abstract_function_with_other_inputs_is_refused():
+    # avoidance's abstract-variable Functions take ∇V, its rate, ψ, u, ω only: a cut with an input q is refused
+    from wheelbot_cas.verify.claims import avoidance
+
+    q = ca.SX.sym("q")
+    fc = ca.Function("fc", [q], [q * 2], ["q"], ["o"])
+    with pytest.raises(ValueError) as e:
+        avoidance._abstract_fn("toy", fc)
+    assert str(e.value) == "toy: depends on ['q'] besides ∇V, its rate, ψ, u, ω"
+
+
+def test_the_evidence_of_a_chain_is_written_as_a_chain():
+    # a result whose evidence is a proof from lemmas ('chain', with its lemmas' own results as decompose.chain
+    # writes them) is rendered by chain_text, not as a result combined of parts (each lemma has a verdict)
+    from wheelbot_cas.verify import audit
+
+    lemma = {"verdict": "proved", "by": "definition", "statement": "a holds", "uses": []}
+    ev = {"chain": ["a: proved"], "conclusion": "g ≤ 0", "rule": "a rule", "lemma: a": lemma}
+    r = checkers.Result("proved", ev)
+    assert audit.evidence_markdown(r) == audit.chain_text(ev)
+    assert audit.evidence_markdown(r)[0] == "- Proof from lemmas of: g ≤ 0. Rule: a rule."
