@@ -129,8 +129,8 @@ def test_a_numpy_array_of_the_map_is_read_number_by_number():
     with pytest.raises(ValueError) as e:
         checkers.check_inequality(_difference(), d, n_samples=10, n_starts=1)
     assert str(e.value) == (
-        f"domain 'd': the map gives input 'a' the number {entry!r}, which is not a finite double (the nearest double"
-        " is 9007199254740992.0); a tape reads it as a double: give a double, or an ExactConstant for an exact number"
+        f"domain 'd': the map's value of input 'a' = {entry!r} is not a finite double (between two doubles; the"
+        " nearest double is 9007199254740992.0); give a double, or an ExactConstant for an exact number"
     )
     ok = checkers.Domain("d", (("b", 2.0**53, 2.0**53),), lambda v: {"a": np.array([2.0**53]), "b": v["b"]})
     assert checkers._map_number("d", "a", np.array([2.0**53])) is None  # accepted
@@ -143,8 +143,7 @@ def test_a_list_of_the_map_is_read_number_by_number():
     with pytest.raises(ValueError) as e:
         checkers.check_inequality(_difference(), d, n_samples=10, n_starts=1)
     assert str(e.value) == (
-        "domain 'd': the map gives input 'a' the number 9007199254740993, which is not a finite double (the nearest"
-        " double is 9007199254740992.0); a tape reads it as a double: give a double, or an ExactConstant for an exact"
-        " number"
+        "domain 'd': the map's value of input 'a' = 9007199254740993 is not a finite double (between two doubles;"
+        " the nearest double is 9007199254740992.0); give a double, or an ExactConstant for an exact number"
     )
     assert checkers._map_number("d", "a", [2.0**53, 1.5]) is None
