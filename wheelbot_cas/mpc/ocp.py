@@ -274,18 +274,35 @@ def splice_indices(lay: Layout, j: int) -> tuple[np.ndarray, np.ndarray]:
     the plan's motion over interval j, x̃_{j+1} − x̃_j (exact where the plan rests there); j = 0 is the plan
     itself (its initial state off by the motion over interval 0). The multipliers follow the same map; the
     gap into stage j keeps the costate of x̃_j (the plan's gap j − 1).
+
+    Two ``np.where`` on the maps of :func:`_splice_maps` (made once per layout): built stage by stage for
+    every call, the maps took 0.2–1 ms, and ``linearisation = "spliced"`` met a new node on 39 of the
+    benchmark's 100 updates (session 13).
     """
     if not 0 <= j < lay.N:
         raise IndexError(j)
-    w, g = np.arange(lay.n_w), np.arange(lay.n_g)
-    for k in range(j):
-        w[lay.x(k)], w[lay.v(k)] = lay.x(k + 1), lay.v(k + 1)
-        if k + 1 < j:
-            g[lay.gap(k)] = lay.gap(k + 1)
-    for k in range(1, j):
-        w[lay.s(k)] = lay.s(k + 1)
-        g[lay.path(k)] = lay.path(k + 1)
-    return w, g
+    w_src, w_at, g_src, g_at = _splice_maps(lay)
+    return np.where(w_at <= j, w_src, np.arange(lay.n_w)), np.where(g_at <= j, g_src, np.arange(lay.n_g))
+
+
+@cache
+def _splice_maps(lay: Layout) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Per entry of w and of g: its source in the shifted head (the next stage's entry) and the least node
+    j at which :func:`splice_indices` takes it from there (N: never; stage k's entries move from j = k + 1
+    on, the gap of stage k from j = k + 2 on, s_0 and the x̃₀ rows never). Read only (cached)."""
+    w_src, w_at = np.arange(lay.n_w), np.full(lay.n_w, lay.N)
+    g_src, g_at = np.arange(lay.n_g), np.full(lay.n_g, lay.N)
+    for k in range(lay.N - 1):
+        for a, b in ((lay.x(k), lay.x(k + 1)), (lay.v(k), lay.v(k + 1))):
+            w_src[a], w_at[a] = b, k + 1
+        if k >= 1:
+            w_src[lay.s(k)], w_at[lay.s(k)] = lay.s(k + 1), k + 1
+            g_src[lay.path(k)], g_at[lay.path(k)] = lay.path(k + 1), k + 1
+        if k + 1 < lay.N - 1:
+            g_src[lay.gap(k)], g_at[lay.gap(k)] = lay.gap(k + 1), k + 2
+    for a in (w_src, w_at, g_src, g_at):
+        a.flags.writeable = False
+    return w_src, w_at, g_src, g_at
 
 
 def shift_g_indices(lay: Layout) -> np.ndarray:
