@@ -681,6 +681,55 @@ def test_spliced_linearisation_holds_target_near_blf_whatever_the_round_off(offs
     assert _within(m, ref), (offset, m, ref)
 
 
+#: The pairs on which session 12's ``"spliced"`` (the choice by KKT residual alone) picked a splice a step behind the
+#: robot once while it drove (TV ω 1.07–1.43× the default's): the QP step check rejects it (session 13).
+SPLICE_WHILE_DRIVING = (
+    ("fig10", "blf"),
+    ("fig12", "quadratic"),
+    ("fig12", "blf"),
+    ("on-line", "quadratic"),
+    ("narrow-gap", "blf"),
+    ("facing-away", "blf"),
+)
+
+
+@pytest.mark.parametrize(("case_name", "terminal"), SPLICE_WHILE_DRIVING)
+def test_spliced_linearisation_picks_no_splice_while_the_robot_drives(case_name, terminal):
+    """``linearisation = "spliced"`` on the pairs of :data:`SPLICE_WHILE_DRIVING`: where the splice's KKT residual is
+    the smaller one, two trial QPs run in the preparation (:meth:`MPCController._splice_step_shorter`, counted in
+    ``last_sqp_iterations``), and no splice is chosen before the robot arrives (with the residual alone: one, at
+    t ≈ 35–50 s, each). The run is within 1 % of the committed converged IPOPT row, and its TV ω within 2 % of
+    the committed default RTI row (session 12's: up to 1.43×)."""
+    from wheelbot_cas.reporting import compare
+
+    obj = json.loads((REPORTS / "compare.json").read_text())
+    rows = {(r["case"], r["controller"]): r for r in obj["results"]}
+    case = next(c for c in compare.CASES if c.name == case_name)
+    table = {"solver": "rti", "terminal": terminal, "codegen": "vm", "linearisation": "spliced"}
+    ctrl = compare.Controller(f"mpc-rti-{terminal}", "mpc", "rti, spliced", table | compare.PINNED_RTI)
+    sc = parse_scenario(compare.scenario_data(case, ctrl))
+    mpc = controller.MPCController(sc)
+    picks, qps = [], []
+    prepare = mpc._rti_prepare
+
+    def recording(v):
+        out = prepare(v)
+        picks.append(mpc.last_unshifted)
+        qps.append(mpc.last_sqp_iterations)
+        return out
+
+    mpc._rti_prepare = recording
+    r = closed_loop.simulate_mpc(sc, controller=mpc)
+    m = compare.result_metrics(case, ctrl, r)
+    assert _within(m, rows[case_name, f"mpc-ipopt-{terminal}"]), m
+    assert m["tv_omega"] <= 1.02 * rows[case_name, f"mpc-rti-{terminal}"]["tv_omega"], m
+    assert set(qps) <= {1, 3}, sorted(set(qps))
+    arrived = round(m["t_reach"] / sc.mpc.Ts)
+    assert not any(picks[:arrived]), [k for k, p in enumerate(picks[:arrived]) if p]
+    if (case_name, terminal) == ("narrow-gap", "blf"):  # the residual said splice there once (t = 43 s): rejected
+        assert 3 in qps[:arrived]
+
+
 @pytest.mark.parametrize("extra", [{}, {"convexify": "reduced", "rti_iterations": 2}], ids=["stage", "reduced-2"])
 def test_residual_linearisation_holds_the_target_near_blf_pair_within_one_percent(extra):
     """target-near / BLF terminal (the one pair :data:`KNOWN_GAPS` keeps with every convexification): with

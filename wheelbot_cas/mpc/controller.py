@@ -12,6 +12,7 @@ does not depend on a converged first NLP solve. The closed loop around it is
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 
 import casadi as ca
@@ -147,6 +148,7 @@ class MPCController:
         self._restart: np.ndarray | None = None  # the next cold solve's guess (a failed cold solve's iterate)
         self.last_feedback_time = 0.0
         self.last_sqp_iterations = 0  # RTI: SQP iterations of the last update (QPs solved)
+        self._trial_qps = 0  # RTI "spliced": QPs of the last preparation's choice of its linearisation point
         self._unshifted: tuple[np.ndarray, np.ndarray] | None = None  # RTI "residual": this update's plan, unshifted
         self.last_unshifted = False  # RTI "residual": the last preparation linearised at the unshifted plan
         self.last_cold = True
@@ -329,6 +331,7 @@ class MPCController:
             return 0.0
         self._prepared = True
         t0 = time.perf_counter()
+        self._trial_qps = 0  # linearisation = "spliced": the QPs of its choice (:meth:`_splice_step_shorter`)
         if unshifted is not None:
             self._choose_linearisation(unshifted, v)
         w = self._plan
@@ -345,7 +348,7 @@ class MPCController:
             w, lam_g, its = step.w, step.lam_g, its + 1
             self._plan, self._lam = w, (self._lam[0], rti.sign * lam_g)
             elapsed += rti.prepare(w, lam_g, self.params(q0, v), self.lbw, self.ubw)
-        self.last_sqp_iterations = its
+        self.last_sqp_iterations = its + self._trial_qps
         return elapsed
 
     def _choose_linearisation(self, unshifted: tuple[np.ndarray, np.ndarray], v: np.ndarray) -> None:
@@ -360,19 +363,45 @@ class MPCController:
         solution itself, and its shift is off by a step of that motion. The shifted plan's appended stage
         alone would give it a residual of order the terminal cost's gradient, hence the stationary tail.
         With ``linearisation = "spliced"`` the second candidate is ``unshifted`` spliced at its slowest node
-        (:meth:`_spliced`).
+        (:meth:`_spliced`), and where its residual is the smaller one the choice is confirmed by one QP step from
+        each candidate (:meth:`_splice_step_shorter`).
         """
         rti = self.nlp.rti
-        if rti.linearisation == "spliced":
+        spliced = rti.linearisation == "spliced"
+        if spliced:
             unshifted = self._spliced(*unshifted)
         p = self.params(self._plan[self._i_q0], v)
         lam_s, r_s = rti.candidate(self._plan, self._lam[1], p, self.lbw, self.ubw, tail=True)
         lam_u, r_u = rti.candidate(unshifted[0], unshifted[1], p, self.lbw, self.ubw, tail=False)
-        if r_u < r_s:
+        if r_u < r_s and (not spliced or self._splice_step_shorter(p, lam_s, unshifted[0], lam_u)):
             self._plan, self._lam = unshifted[0], (self._lam[0], lam_u)
             self.last_unshifted = True
         else:
             self._lam = (self._lam[0], lam_s)
+
+    def _splice_step_shorter(self, p: np.ndarray, lam_s: np.ndarray, w_u: np.ndarray, lam_u: np.ndarray) -> bool:
+        """``[mpc] linearisation = "spliced"``, where the splice ``w_u`` (multipliers ``lam_u``) has the smaller KKT
+        residual: whether the QP step from it is shorter than the one from the shifted plan (multipliers ``lam_s``).
+
+        Each candidate's QP is prepared and solved at the predicted state (the shifted plan's first node, the
+        parameters ``p``), as the next update would; the step's length is ‖Δw‖∞ (a failed QP's: ∞, so two failed
+        QPs keep the shifted plan). The candidate nearer to the next SQP iterate needs the shorter step. The KKT
+        residuals alone compare two points far from a KKT point while the robot drives (r ≈ 5 … 760), and there
+        picked a splice a step behind the robot once or a few times per run (TV ω up to 1.43× on 6 of the 16
+        compare pairs, session 12); the step from that splice is longer (e.g. narrow-gap / BLF: 3.52 against
+        1.94), while at a rest after arrival (target-near / BLF) the splice's is the shorter one. Two more QPs
+        (preparation and solve each) on such updates only, counted in :attr:`last_sqp_iterations`; the
+        preparation that follows sets up the chosen one again.
+        """
+        rti = self.nlp.rti
+        q0 = self._plan[self._i_q0].copy()
+        lengths = []
+        for w, lam in ((self._plan, lam_s), (w_u, lam_u)):
+            rti.prepare(w, rti.sign * lam, p, self.lbw, self.ubw)
+            step = rti.feedback(q0)
+            lengths.append(float(np.max(np.abs(step.w - w))) if step.success else math.inf)
+        self._trial_qps += 2
+        return lengths[1] < lengths[0]
 
     def _spliced(self, w: np.ndarray, lam_g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``[mpc] linearisation = "spliced"``: the plan ``w`` (and its multipliers) spliced at its node of least
@@ -389,7 +418,7 @@ class MPCController:
         pick (measured: at a rest against an obstacle's circle, picks at full speed spun the robot).
         """
         x = w[self._i_x].reshape(-1, 5)
-        j = int(np.argmin(np.max(np.abs(np.diff(x, axis=0)), axis=1)))
+        j = int(np.argmin(np.max(np.abs(x[1:] - x[:-1]), axis=1)))  # np.diff's arithmetic without its Python
         maps = self._splices.get(j)
         if maps is None:
             maps = self._splices[j] = splice_indices(self.nlp.layout, j)
