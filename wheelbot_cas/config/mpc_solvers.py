@@ -260,8 +260,8 @@ RTI = SolverRecord(
             {"linearisation": "residual"},
         ),
         (
-            "linearised at the shifted plan or the plan spliced at its slowest node by KKT residual"
-            " (linearisation = spliced)",
+            "linearised at the shifted plan or the plan spliced at its slowest node by KKT residual, a splice"
+            " confirmed by the shorter QP step from each (linearisation = spliced)",
             {"linearisation": "spliced"},
         ),
         (

@@ -20,7 +20,9 @@ stage's multipliers made stationary) or the unshifted one, whichever has the sma
 the next OCP (:func:`candidate_function`): at rest after arrival, where the plan postpones its motion
 to the horizon's end, the unshifted plan is the next solution (preparation only); ``"spliced"`` compares the
 shifted plan with the unshifted one spliced at its slowest node instead (head shifted on, tail kept at the
-horizon's end: :func:`~wheelbot_cas.mpc.ocp.splice_indices`). With ``[mpc]
+horizon's end: :func:`~wheelbot_cas.mpc.ocp.splice_indices`) and takes a splice that the residual prefers only
+where its QP step is the shorter one (two trial QPs in that preparation:
+:meth:`~wheelbot_cas.mpc.controller.MPCController._splice_step_shorter`). With ``[mpc]
 saddle_escape`` > 0 (the default 1) a QP prepared at a straight plan against an active obstacle constraint — the
 head-on stop, a saddle that the stage-wise convexification turns into a minimum of every QP — gets a linear cost
 on the turning inputs towards a side chosen by a geometric rule (:meth:`RTI.saddle_tilt`), so the RTI turns by
