@@ -118,7 +118,7 @@ def test_target_inside_an_obstacle_circle_the_escape_does_not_spin_the_robot_at_
     Also with ``linearisation = "spliced"``: ``"residual"`` fails here (TV ω 1.87, session 12: it picks the
     unshifted plan while the robot drives at full speed, a step off the next initial state, where both KKT
     residuals are ≈ 5 and their comparison says nothing; the first input then jumps by 0.19 rad/s for one
-    update); the splice at the plan's resting tail does not (measured 0.81)."""
+    update); the splice at the plan's resting tail does not (measured 0.81; 0.80 with session 13's QP step check)."""
     obstacles = [(0.5, 0.5)]
     m_rti, sides = _run((10.0, 10.0, _DIAG), obstacles, solver="rti", linearisation=linearisation)
     m_ip, _ = _run((10.0, 10.0, _DIAG), obstacles, solver="ipopt")
