@@ -618,19 +618,22 @@ def test_splice_shifts_the_head_keeps_the_tail_and_is_exact_where_the_plan_rests
     w, g = splice_indices(lay, 0)
     np.testing.assert_array_equal(w, np.arange(lay.n_w))
     np.testing.assert_array_equal(g, np.arange(lay.n_g))
+    # every node of layouts with and without slacks (the maps are made once per layout and read by np.where)
+    for other in (Layout(N=5, m=1, slack=False), Layout(N=3, m=0, slack=True), lay):
+        for j in range(other.N):
+            w, g = splice_indices(other, j)
+            for k in range(other.N + 1):
+                src = k + 1 if k < j else k
+                np.testing.assert_array_equal(w[other.x(k)], other.x(src))
+                if k < other.N:
+                    np.testing.assert_array_equal(w[other.v(k)], other.v(src))
+                np.testing.assert_array_equal(w[other.s(k)], other.s(0 if k == 0 else src))
+                np.testing.assert_array_equal(g[other.path(k)], other.path(0 if k == 0 else src))
+            for k in range(other.N):
+                np.testing.assert_array_equal(g[other.gap(k)], other.gap(k + 1 if k < j - 1 else k))
+        with pytest.raises(IndexError):
+            splice_indices(other, other.N)
     j = 4
-    w, g = splice_indices(lay, j)
-    for k in range(lay.N + 1):
-        src = k + 1 if k < j else k
-        np.testing.assert_array_equal(w[lay.x(k)], lay.x(src))
-        if k < lay.N:
-            np.testing.assert_array_equal(w[lay.v(k)], lay.v(src))
-        np.testing.assert_array_equal(w[lay.s(k)], lay.s(0 if k == 0 else src))
-        np.testing.assert_array_equal(g[lay.path(k)], lay.path(0 if k == 0 else src))
-    for k in range(lay.N):
-        np.testing.assert_array_equal(g[lay.gap(k)], lay.gap(k + 1 if k < j - 1 else k))
-    with pytest.raises(IndexError):
-        splice_indices(lay, lay.N)
     # a plan of Fig. 12 made to rest at node j: its gaps (RK4 of the OCP's graph) stay satisfied after the splice
     sc = parse_scenario(fig12(1.0, solver="rti", codegen="vm", linearisation="spliced"))
     mpc = controller.MPCController(sc)
