@@ -618,19 +618,22 @@ def test_splice_shifts_the_head_keeps_the_tail_and_is_exact_where_the_plan_rests
     w, g = splice_indices(lay, 0)
     np.testing.assert_array_equal(w, np.arange(lay.n_w))
     np.testing.assert_array_equal(g, np.arange(lay.n_g))
+    # every node of layouts with and without slacks (the maps are made once per layout and read by np.where)
+    for other in (Layout(N=5, m=1, slack=False), Layout(N=3, m=0, slack=True), lay):
+        for j in range(other.N):
+            w, g = splice_indices(other, j)
+            for k in range(other.N + 1):
+                src = k + 1 if k < j else k
+                np.testing.assert_array_equal(w[other.x(k)], other.x(src))
+                if k < other.N:
+                    np.testing.assert_array_equal(w[other.v(k)], other.v(src))
+                np.testing.assert_array_equal(w[other.s(k)], other.s(0 if k == 0 else src))
+                np.testing.assert_array_equal(g[other.path(k)], other.path(0 if k == 0 else src))
+            for k in range(other.N):
+                np.testing.assert_array_equal(g[other.gap(k)], other.gap(k + 1 if k < j - 1 else k))
+        with pytest.raises(IndexError):
+            splice_indices(other, other.N)
     j = 4
-    w, g = splice_indices(lay, j)
-    for k in range(lay.N + 1):
-        src = k + 1 if k < j else k
-        np.testing.assert_array_equal(w[lay.x(k)], lay.x(src))
-        if k < lay.N:
-            np.testing.assert_array_equal(w[lay.v(k)], lay.v(src))
-        np.testing.assert_array_equal(w[lay.s(k)], lay.s(0 if k == 0 else src))
-        np.testing.assert_array_equal(g[lay.path(k)], lay.path(0 if k == 0 else src))
-    for k in range(lay.N):
-        np.testing.assert_array_equal(g[lay.gap(k)], lay.gap(k + 1 if k < j - 1 else k))
-    with pytest.raises(IndexError):
-        splice_indices(lay, lay.N)
     # a plan of Fig. 12 made to rest at node j: its gaps (RK4 of the OCP's graph) stay satisfied after the splice
     sc = parse_scenario(fig12(1.0, solver="rti", codegen="vm", linearisation="spliced"))
     mpc = controller.MPCController(sc)
@@ -679,6 +682,55 @@ def test_spliced_linearisation_holds_target_near_blf_whatever_the_round_off(offs
     sc = parse_scenario(compare.scenario_data(case, ctrl))
     m = compare.result_metrics(case, ctrl, closed_loop.simulate_mpc(sc))
     assert _within(m, ref), (offset, m, ref)
+
+
+#: The pairs on which session 12's ``"spliced"`` (the choice by KKT residual alone) picked a splice a step behind the
+#: robot once while it drove (TV ω 1.07–1.43× the default's): the QP step check rejects it (session 13).
+SPLICE_WHILE_DRIVING = (
+    ("fig10", "blf"),
+    ("fig12", "quadratic"),
+    ("fig12", "blf"),
+    ("on-line", "quadratic"),
+    ("narrow-gap", "blf"),
+    ("facing-away", "blf"),
+)
+
+
+@pytest.mark.parametrize(("case_name", "terminal"), SPLICE_WHILE_DRIVING)
+def test_spliced_linearisation_picks_no_splice_while_the_robot_drives(case_name, terminal):
+    """``linearisation = "spliced"`` on the pairs of :data:`SPLICE_WHILE_DRIVING`: where the splice's KKT residual is
+    the smaller one, two trial QPs run in the preparation (:meth:`MPCController._splice_step_shorter`, counted in
+    ``last_sqp_iterations``), and no splice is chosen before the robot arrives (with the residual alone: one, at
+    t ≈ 35–50 s, each). The run is within 1 % of the committed converged IPOPT row, and its TV ω within 2 % of
+    the committed default RTI row (session 12's: up to 1.43×)."""
+    from wheelbot_cas.reporting import compare
+
+    obj = json.loads((REPORTS / "compare.json").read_text())
+    rows = {(r["case"], r["controller"]): r for r in obj["results"]}
+    case = next(c for c in compare.CASES if c.name == case_name)
+    table = {"solver": "rti", "terminal": terminal, "codegen": "vm", "linearisation": "spliced"}
+    ctrl = compare.Controller(f"mpc-rti-{terminal}", "mpc", "rti, spliced", table | compare.PINNED_RTI)
+    sc = parse_scenario(compare.scenario_data(case, ctrl))
+    mpc = controller.MPCController(sc)
+    picks, qps = [], []
+    prepare = mpc._rti_prepare
+
+    def recording(v):
+        out = prepare(v)
+        picks.append(mpc.last_unshifted)
+        qps.append(mpc.last_sqp_iterations)
+        return out
+
+    mpc._rti_prepare = recording
+    r = closed_loop.simulate_mpc(sc, controller=mpc)
+    m = compare.result_metrics(case, ctrl, r)
+    assert _within(m, rows[case_name, f"mpc-ipopt-{terminal}"]), m
+    assert m["tv_omega"] <= 1.02 * rows[case_name, f"mpc-rti-{terminal}"]["tv_omega"], m
+    assert set(qps) <= {1, 3}, sorted(set(qps))
+    arrived = round(m["t_reach"] / sc.mpc.Ts)
+    assert not any(picks[:arrived]), [k for k, p in enumerate(picks[:arrived]) if p]
+    if (case_name, terminal) == ("narrow-gap", "blf"):  # the residual said splice there once (t = 43 s): rejected
+        assert 3 in qps[:arrived]
 
 
 @pytest.mark.parametrize("extra", [{}, {"convexify": "reduced", "rti_iterations": 2}], ids=["stage", "reduced-2"])
