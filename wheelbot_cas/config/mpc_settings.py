@@ -181,9 +181,12 @@ class MPCSettings:
         on, the tail kept at the horizon's end — the OCP does not depend on time) in place of the unshifted
         plan. Measured (session 12): 16 of 16 compare pairs within 1 % of converged IPOPT at the exact geometry
         and with the obstacles ±1e-9 m off (target-near/blf −0.14 % t_reach, +0.13 % path), the rest at a target
-        inside an obstacle's circle kept (TV ω 0.81; ``"residual"`` 1.87 against IPOPT's 0.78); not the default:
-        where no node of the plan rests, a single pick of a splice a step behind (both residuals far from a KKT
-        point) raises TV ω on 6 pairs (up to 1.43×, facing-away/blf).
+        inside an obstacle's circle kept (TV ω 0.81; ``"residual"`` 1.87 against IPOPT's 0.78), but where no node
+        of the plan rests a single pick of a splice a step behind (both residuals far from a KKT point) raised TV ω
+        on 6 pairs (up to 1.43×, facing-away/blf). Since session 13 a splice the residual prefers is taken only
+        where its QP step, solved in the preparation, is the shorter: 16 of 16 within 1 % at 0 and ±1e-9 m, TV ω
+        within 1.5 % of ``"shifted"``'s on every pair, rest test 0.80; update 1.17–1.39× ``"shifted"``'s in the
+        benchmark (the two residual evaluations and the splice), three QPs per update at a rest.
     qp_tol : float
         ``solver = "rti"`` only: HPIPM's residual tolerances of the RTI's QP (``res_g_max``, ``res_b_max``,
         ``res_d_max``, ``res_m_max``; 0 ≤ qp_tol < 1; 0, the default: ``tol``). The QP's tolerances are
