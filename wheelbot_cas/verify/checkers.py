@@ -877,7 +877,10 @@ def _boundary_points(F: ca.Function, domain: Domain, box, outs, ops, sym, dps) -
     The tape is read symbolically on the branch of the box's centre; for every branch operation
     undecided on the box, its argument is set to each value where the outcome changes (0 for a
     comparison, integers for floor/ceil/fmod) and solved for a variable it is linear in (the others
-    at the centre). The points (and their neighbouring doubles) are candidates, re-evaluated as any.
+    at the centre). So is the first argument of every atan2 left in the branch's expressions (its cut
+    y = 0: found in review, a cut met only inside the box — atan2(−(y − 0.3), x) at y = 0.3 — was no
+    sample point, and C's −0 hides the real value π there, see :data:`ONE_ZERO`). The points (and their
+    neighbouring doubles) are candidates, re-evaluated as any.
     """
     centre = [(a + b) / 2 for a, b in box]
     rec: list = []
@@ -886,16 +889,21 @@ def _boundary_points(F: ca.Function, domain: Domain, box, outs, ops, sym, dps) -
     if any(o is None for o in rec) or len(rec) != len(ops):
         return []
     try:
-        _, arith = branches.branch_expressions(F, [[v] for v in sym], _project(rec, ops))
+        exprs, arith = branches.branch_expressions(F, [[v] for v in sym], _project(rec, ops))
     except (branches.Infeasible, branches.NoBranch):
         return []
     names = {v: i for i, v in enumerate(sym) if isinstance(v, sympy.Symbol)}
     out = []
-    for i, (e, values) in enumerate(arith.boundaries):
-        o = outs[i] if outs is not None else None
+    atoms = set().union(*(sympy.sympify(e).atoms(sympy.atan2) for o in exprs for e in o))
+    cuts = [(a.args[0], (0,), None, ca.OP_ATAN2) for a in sorted(atoms, key=sympy.default_sort_key)]
+    lines = [
+        (e, values, outs[i] if outs is not None else None, ops[i] if i < len(ops) else None)
+        for i, (e, values) in enumerate(arith.boundaries)
+    ]
+    for e, values, o, op in lines + cuts:
         if o is not None and len(o) == 1:
             continue
-        if ops[i] in (ca.OP_FLOOR, ca.OP_CEIL, ca.OP_FMOD) and o:
+        if op in (ca.OP_FLOOR, ca.OP_CEIL, ca.OP_FMOD) and o:
             values = range(min(o) - 1, max(o) + 2)
         for v in values:
             sol = branches.linear_solution(sympy.sympify(e), sympy.Integer(v), list(names))
@@ -1063,6 +1071,13 @@ def check_identity(
             ev["found_by"] = "a sample point where one side is undefined and the other defined"
             return Result("refuted", ev, {n: float(v) for n, v in zip(domain.names, p, strict=True)})
         return None
+
+    def on_the_cut(p) -> bool:
+        """Whether an atan2 is on its cut or at the origin at ``p`` (:func:`_meets_atan2_cut`)."""
+        rec: list = []
+        with interpreter.hp_context(dps):
+            _mp_point(J, p, dps, rec, domain)
+        return _meets_atan2_cut(rec)
 
     def finish(result):
         """``result`` (neither proved nor refuted), unless C's arithmetic hid a refutation at a sample point.
@@ -1272,6 +1287,9 @@ def check_identity(
             found = refute_at(cands)
             if found is not None:
                 return refuted(found, found_by="branch cover (a point on a branch boundary)")
+            found = refute_at([c for c in cands if in_box(domain, c) and on_the_cut(c)], real=True)
+            if found is not None:  # on an atan2's cut inside the box (found in review): C's −0 hid it
+                return refuted(found, found_by=f"branch cover (a point on a branch boundary); {ONE_ZERO}")
     if not symbolic:
         return search() or finish(Result("holds-numerically", ev))
     # -- symbolic proof, branch by branch ----------------------------------------------
