@@ -5,6 +5,7 @@ atan2, Python's exact double arithmetic), never computed by the code under test.
 """
 
 import casadi as ca
+import pytest
 import sympy
 
 from wheelbot_cas.verify import check_identity, check_inequality
@@ -55,3 +56,40 @@ def test_a_true_inequality_with_a_cut_inside_the_box_is_not_refuted():
     y = 0.3, x < 0 — no counterexample (interval arithmetic certifies none)."""
     r = check_inequality(_xy("g", ca.atan2(0.3 - y, x) - ca.atan2(-(y - 0.3), x) - 1), INSIDE)
     assert r.verdict != "refuted", r.evidence
+
+
+# -- (b) a guarded singularity: if_else(t == 0, 0, exp(−1/t²)) -------------------------------------------------------
+#: Over the reals exp(−1/t²) has no value at t = 0 (−1/0); C's exp(−inf) = 0. CasADi's if_else_zero takes the value
+#: 0 when its condition is false whatever its other argument (IntervalArithmetic reads it so: "X may then be
+#: undefined, as in CasADi"), so the guarded form is 0 at t = 0. The sound verdict of exp(−1/t²) ≡ the guarded form
+#: on a box holding 0 is therefore *refuted* at t = 0 (one side no real number, the other 0), as hunt7's
+#: atan(1/t) + atan(t) ≡ π/2; *proved* would be false. It is *holds-numerically*: certify_undefined reads
+#: if_else_zero(false, no real number) as "may be anything" (if_else_zero is not strict). The fix belongs in
+#: tape/intervals.py (_CertainlyUndefinedArithmetic), outside this review's scope: proposed in
+#: docs/verification-reviews.md, "Session 13".
+t = ca.SX.sym("t")
+GUARDED = ca.if_else(t == 0, 0, ca.exp(-1 / t**2))
+
+
+def _t(name, e):
+    return ca.Function(name, [t], [e], ["t"], ["out"])
+
+
+def test_the_ground_truth_of_the_guard():
+    assert sympy.Integer(-1) / 0 is sympy.zoo  # −1/0 is no real number
+    assert float(_t("g", GUARDED)(0.0)) == 0.0 and float(_t("e", ca.exp(-1 / t**2))(0.0)) == 0.0  # C: both 0
+
+
+@pytest.mark.xfail(strict=True, reason="if_else_zero(false, not a real number) is 'may be' in tape/intervals.py")
+def test_an_identity_with_a_guarded_singularity_is_refuted_at_the_guard():
+    r = check_identity(_t("l", ca.exp(-1 / t**2)), _t("r", GUARDED), {"t": (0.0, 1.0)})
+    assert r.verdict == "refuted", r.evidence
+    assert r.counterexample["t"] == 0.0
+
+
+@pytest.mark.xfail(strict=True, reason="if_else_zero(true, not a real number) is 'may be' in tape/intervals.py")
+def test_a_taken_branch_with_no_value_is_refuted_there():
+    """if_else(t == 0, exp(−1/t²), 0) ≡ 0: at t = 0 the branch taken has no real value (C: exp(−inf) = 0)."""
+    r = check_identity(_t("l", ca.if_else(t == 0, ca.exp(-1 / t**2), 0)), _t("r", 0 * t), {"t": (0.0, 1.0)})
+    assert r.verdict == "refuted", r.evidence
+    assert r.counterexample["t"] == 0.0
