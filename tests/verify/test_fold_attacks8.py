@@ -8,7 +8,7 @@ import casadi as ca
 import pytest
 import sympy
 
-from wheelbot_cas.verify import check_identity, check_inequality
+from wheelbot_cas.verify import PI, check_identity, check_inequality
 
 x, y = ca.SX.sym("x"), ca.SX.sym("y")
 #: y − 0.3 is exactly 0 at the double y = 0.3 (Sterbenz): the cut of atan2(−(y − 0.3), x) meets the box inside it,
@@ -56,6 +56,43 @@ def test_a_true_inequality_with_a_cut_inside_the_box_is_not_refuted():
     y = 0.3, x < 0 — no counterexample (interval arithmetic certifies none)."""
     r = check_inequality(_xy("g", ca.atan2(0.3 - y, x) - ca.atan2(-(y - 0.3), x) - 1), INSIDE)
     assert r.verdict != "refuted", r.evidence
+
+
+# -- a formula with no real value only inside the box (C's value finite there) ----------------------------------------
+#: hunt7 asked the corners, face centres and centre whether a side / g is certainly no real number; a divisor that is
+#: 0 only inside the box was never asked: t − 0.3 = 0 at the double t = 0.3, where 1/0 has no real value and C's
+#: atan(1/0) = atan(inf) = π/2 is finite, so no sample was non-finite either.
+u = ca.SX.sym("u")
+UNIT = {"u": (0.0, 1.0)}
+
+
+def _u(name, e):
+    return ca.Function(name, [u], [e], ["u"], ["out"])
+
+
+def test_the_ground_truth_of_the_inner_singularity():
+    assert 0.3 - 0.3 == 0.0 and sympy.Integer(1) / 0 is sympy.zoo
+    assert float(_u("g", ca.atan(1 / (u - 0.3)))(0.3)) == 1.5707963267948966  # C: atan(inf)
+
+
+def test_an_inequality_undefined_only_inside_the_box_is_refuted_there():
+    """atan(1/(u − 0.3)) − 1.6 ≤ 0 on [0, 1]: no value at u = 0.3; it held numerically (no branch operation, so no
+    branch cover; the undefined point is no structured point)."""
+    r = check_inequality(_u("g", ca.atan(1 / (u - 0.3)) - 1.6), UNIT)
+    assert r.verdict == "refuted", r.evidence
+    assert r.counterexample["u"] == 0.3 and r.evidence["counterexample"]["g"] == "not a real number"
+
+
+def test_an_identity_with_a_side_undefined_only_inside_the_box_is_refuted_there():
+    """atan(1/(u − 0.3)²) ≡ π/2 − atan((u − 0.3)²) holds for u ≠ 0.3 only: at u = 0.3 the left side has no value
+    (C: atan(inf) = π/2, the right side's value), the right side is π/2."""
+    q = ca.SX.sym("q")
+    a = (u - 0.3) ** 2
+    lhs = ca.Function("l", [u, q], [ca.atan(1 / a) + 0 * q], ["u", "q"], ["out"])
+    rhs = ca.Function("r", [u, q], [q / 2 - ca.atan(a)], ["u", "q"], ["out"])
+    r = check_identity(lhs, rhs, {"u": (0.0, 1.0), "q": PI})
+    assert r.verdict == "refuted", r.evidence
+    assert r.counterexample["u"] == 0.3
 
 
 # -- (b) a guarded singularity: if_else(t == 0, 0, exp(−1/t²)) -------------------------------------------------------

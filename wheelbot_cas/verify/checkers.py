@@ -871,16 +871,41 @@ def _volume(v) -> float:
     return round_up(Fraction(v), 3)
 
 
+def _zero_lines(exprs) -> list:
+    """Expressions of a branch's outputs ``exprs`` (lists of sympy expressions) whose zeros C's arithmetic reads
+    otherwise than the reals: the first argument of an atan2 (its cut: C's −0 gives −π where the real atan2(0, x < 0)
+    is π, :data:`ONE_ZERO`), a divisor and a log's argument (no real value at 0, where C's ±inf may carry on to a
+    finite value: atan(1/0) = π/2, exp(log 0) = 0). Found in review: atan2(−(y − 0.3), x) ≡ −atan2(y − 0.3, x) and
+    atan(1/(t − 0.3)) − 1.6 ≤ 0 held numerically, false only on the line y = 0.3 / at t = 0.3 inside the box.
+    """
+    found = set()
+    for e in (sympy.sympify(e) for o in exprs for e in o):
+        for a in e.atoms(sympy.atan2, sympy.log, sympy.Pow):
+            if isinstance(a, (sympy.atan2, sympy.log)):
+                found.add(a.args[0])
+            elif a.exp.is_number and a.exp.is_negative:
+                found.add(a.base)
+    return sorted((e for e in found if not e.is_number), key=sympy.default_sort_key)
+
+
+def _line_points(F: ca.Function, domain: Domain, ops, dps) -> list:
+    """Points of the whole box on the lines of :func:`_zero_lines` (and the other branch boundaries), read on the
+    branch of the box's centre (:func:`_boundary_points`); none for a tape too large to read symbolically."""
+    if F.n_instructions() > SYMBOLIC_MAX_TAPE:
+        return []
+    return _boundary_points(F, domain, _ranges(domain), None, ops, sym_vars(domain), dps)
+
+
 def _boundary_points(F: ca.Function, domain: Domain, box, outs, ops, sym, dps) -> list:
     """Candidate points on the branch boundaries crossing an undecided box.
 
     The tape is read symbolically on the branch of the box's centre; for every branch operation
     undecided on the box, its argument is set to each value where the outcome changes (0 for a
     comparison, integers for floor/ceil/fmod) and solved for a variable it is linear in (the others
-    at the centre). So is the first argument of every atan2 left in the branch's expressions (its cut
-    y = 0: found in review, a cut met only inside the box — atan2(−(y − 0.3), x) at y = 0.3 — was no
-    sample point, and C's −0 hides the real value π there, see :data:`ONE_ZERO`). The points (and their
-    neighbouring doubles) are candidates, re-evaluated as any.
+    at the centre). So is every expression of :func:`_zero_lines` (atan2's cut, a divisor, a log's
+    argument = 0: found in review, such a line met only inside the box was no sample point, and C's
+    arithmetic hides what happens on it). The points (and their neighbouring doubles) are candidates,
+    re-evaluated as any.
     """
     centre = [(a + b) / 2 for a, b in box]
     rec: list = []
@@ -894,8 +919,7 @@ def _boundary_points(F: ca.Function, domain: Domain, box, outs, ops, sym, dps) -
         return []
     names = {v: i for i, v in enumerate(sym) if isinstance(v, sympy.Symbol)}
     out = []
-    atoms = set().union(*(sympy.sympify(e).atoms(sympy.atan2) for o in exprs for e in o))
-    cuts = [(a.args[0], (0,), None, ca.OP_ATAN2) for a in sorted(atoms, key=sympy.default_sort_key)]
+    cuts = [(e, (0,), None, None) for e in _zero_lines(exprs)]
     lines = [
         (e, values, outs[i] if outs is not None else None, ops[i] if i < len(ops) else None)
         for i, (e, values) in enumerate(arith.boundaries)
@@ -1093,7 +1117,11 @@ def check_identity(
             found = refute_at([pts[i] for i in on_cut], real=True)
             if found is not None:
                 return refuted(found, found_by=ONE_ZERO)
-        return undefined_at(list(domain.points(0))) or result
+        lines = _line_points(J, domain, ops, dps)  # the zeros of atan2's y, a divisor, a log's argument (review)
+        found = refute_at([c for c in lines if in_box(domain, c) and on_the_cut(c)], real=True)
+        if found is not None:
+            return refuted(found, found_by=f"a point where an atan2's first argument is 0 inside the box; {ONE_ZERO}")
+        return undefined_at(list(domain.points(0)) + lines) or result
 
     def search():
         """No proof: look for a sub-box on which interval arithmetic shows |lhs − rhs| well above 0 (certified)."""
@@ -2189,7 +2217,7 @@ def check_inequality(
         # C's value may be finite where the formula has none (1/0 = inf, atan(inf) = π/2; fmin drops a NaN), so a
         # finite sample is no evidence there (found in review: atan(1/t) − 1.6 ≤ 0 on [0, 1] held numerically, no
         # value at t = 0)
-        found = not_real_at(structured)
+        found = not_real_at(structured + _line_points(G, domain, ops, dps))  # + inside the box (found in review)
         if found is not None:
             return found
         nowhere = next(
