@@ -60,7 +60,7 @@ def test_a_true_inequality_with_a_cut_inside_the_box_is_not_refuted():
 
 # -- a formula with no real value only inside the box (C's value finite there) ----------------------------------------
 #: hunt7 asked the corners, face centres and centre whether a side / g is certainly no real number; a divisor that is
-#: 0 only inside the box was never asked: t − 0.3 = 0 at the double t = 0.3, where 1/0 has no real value and C's
+#: 0 only inside the box was never asked: u − 0.3 = 0 at the double u = 0.3, where 1/0 has no real value and C's
 #: atan(1/0) = atan(inf) = π/2 is finite, so no sample was non-finite either.
 u = ca.SX.sym("u")
 UNIT = {"u": (0.0, 1.0)}
@@ -81,6 +81,15 @@ def test_an_inequality_undefined_only_inside_the_box_is_refuted_there():
     r = check_inequality(_u("g", ca.atan(1 / (u - 0.3)) - 1.6), UNIT)
     assert r.verdict == "refuted", r.evidence
     assert r.counterexample["u"] == 0.3 and r.evidence["counterexample"]["g"] == "not a real number"
+
+
+def test_a_log_of_a_product_is_solved_factor_by_factor():
+    """atan(log(((u − 0.3)(u − 0.6))²)) − 1.6 ≤ 0: no value where a factor is 0 (log 0; C: atan(−inf) = −π/2). The
+    log's argument is nonlinear in u; its factors are not (0.3 and 0.6 are doubles where a factor is exactly 0)."""
+    assert 0.6 - 0.6 == 0.0  # the ground truth: a zero of the log's argument at a double
+    r = check_inequality(_u("g", ca.atan(ca.log(((u - 0.3) * (u - 0.6)) ** 2)) - 1.6), UNIT)
+    assert r.verdict == "refuted", r.evidence
+    assert r.counterexample["u"] in (0.3, 0.6) and r.evidence["counterexample"]["g"] == "not a real number"
 
 
 def test_an_identity_with_a_side_undefined_only_inside_the_box_is_refuted_there():

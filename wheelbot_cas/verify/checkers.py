@@ -885,7 +885,12 @@ def _zero_lines(exprs) -> list:
                 found.add(a.args[0])
             elif a.exp.is_number and a.exp.is_negative:
                 found.add(a.base)
-    return sorted((e for e in found if not e.is_number), key=sympy.default_sort_key)
+    # a product is 0 where a factor is, a power where its base is: the factors are the lines to solve
+    factors = set()
+    for e in found:
+        for f in sympy.Mul.make_args(e):
+            factors.add(f.base if isinstance(f, sympy.Pow) and f.exp.is_number and f.exp.is_positive else f)
+    return sorted((e for e in factors if not e.is_number), key=sympy.default_sort_key)
 
 
 def _line_points(F: ca.Function, domain: Domain, ops, dps) -> list:
