@@ -871,13 +871,46 @@ def _volume(v) -> float:
     return round_up(Fraction(v), 3)
 
 
+def _zero_lines(exprs) -> list:
+    """Expressions of a branch's outputs ``exprs`` (lists of sympy expressions) whose zeros C's arithmetic reads
+    otherwise than the reals: the first argument of an atan2 (its cut: C's −0 gives −π where the real atan2(0, x < 0)
+    is π, :data:`ONE_ZERO`), a divisor and a log's argument (no real value at 0, where C's ±inf may carry on to a
+    finite value: atan(1/0) = π/2, exp(log 0) = 0). Found in review: atan2(−(y − 0.3), x) ≡ −atan2(y − 0.3, x) and
+    atan(1/(t − 0.3)) − 1.6 ≤ 0 held numerically, false only on the line y = 0.3 / at t = 0.3 inside the box.
+    """
+    found = set()
+    for e in (sympy.sympify(e) for o in exprs for e in o):
+        for a in e.atoms(sympy.atan2, sympy.log, sympy.Pow):
+            if isinstance(a, (sympy.atan2, sympy.log)):
+                found.add(a.args[0])
+            elif a.exp.is_number and a.exp.is_negative:
+                found.add(a.base)
+    # a product is 0 where a factor is, a power where its base is: the factors are the lines to solve
+    factors = set()
+    for e in found:
+        for f in sympy.Mul.make_args(e):
+            factors.add(f.base if isinstance(f, sympy.Pow) and f.exp.is_number and f.exp.is_positive else f)
+    return sorted((e for e in factors if not e.is_number), key=sympy.default_sort_key)
+
+
+def _line_points(F: ca.Function, domain: Domain, ops, dps) -> list:
+    """Points of the whole box on the lines of :func:`_zero_lines` (and the other branch boundaries), read on the
+    branch of the box's centre (:func:`_boundary_points`); none for a tape too large to read symbolically."""
+    if F.n_instructions() > SYMBOLIC_MAX_TAPE:
+        return []
+    return _boundary_points(F, domain, _ranges(domain), None, ops, sym_vars(domain), dps)
+
+
 def _boundary_points(F: ca.Function, domain: Domain, box, outs, ops, sym, dps) -> list:
     """Candidate points on the branch boundaries crossing an undecided box.
 
     The tape is read symbolically on the branch of the box's centre; for every branch operation
     undecided on the box, its argument is set to each value where the outcome changes (0 for a
     comparison, integers for floor/ceil/fmod) and solved for a variable it is linear in (the others
-    at the centre). The points (and their neighbouring doubles) are candidates, re-evaluated as any.
+    at the centre). So is every expression of :func:`_zero_lines` (atan2's cut, a divisor, a log's
+    argument = 0: found in review, such a line met only inside the box was no sample point, and C's
+    arithmetic hides what happens on it). The points (and their neighbouring doubles) are candidates,
+    re-evaluated as any.
     """
     centre = [(a + b) / 2 for a, b in box]
     rec: list = []
@@ -886,16 +919,20 @@ def _boundary_points(F: ca.Function, domain: Domain, box, outs, ops, sym, dps) -
     if any(o is None for o in rec) or len(rec) != len(ops):
         return []
     try:
-        _, arith = branches.branch_expressions(F, [[v] for v in sym], _project(rec, ops))
+        exprs, arith = branches.branch_expressions(F, [[v] for v in sym], _project(rec, ops))
     except (branches.Infeasible, branches.NoBranch):
         return []
     names = {v: i for i, v in enumerate(sym) if isinstance(v, sympy.Symbol)}
     out = []
-    for i, (e, values) in enumerate(arith.boundaries):
-        o = outs[i] if outs is not None else None
+    cuts = [(e, (0,), None, None) for e in _zero_lines(exprs)]
+    lines = [
+        (e, values, outs[i] if outs is not None else None, ops[i] if i < len(ops) else None)
+        for i, (e, values) in enumerate(arith.boundaries)
+    ]
+    for e, values, o, op in lines + cuts:
         if o is not None and len(o) == 1:
             continue
-        if ops[i] in (ca.OP_FLOOR, ca.OP_CEIL, ca.OP_FMOD) and o:
+        if op in (ca.OP_FLOOR, ca.OP_CEIL, ca.OP_FMOD) and o:
             values = range(min(o) - 1, max(o) + 2)
         for v in values:
             sol = branches.linear_solution(sympy.sympify(e), sympy.Integer(v), list(names))
@@ -1064,6 +1101,13 @@ def check_identity(
             return Result("refuted", ev, {n: float(v) for n, v in zip(domain.names, p, strict=True)})
         return None
 
+    def on_the_cut(p) -> bool:
+        """Whether an atan2 is on its cut or at the origin at ``p`` (:func:`_meets_atan2_cut`)."""
+        rec: list = []
+        with interpreter.hp_context(dps):
+            _mp_point(J, p, dps, rec, domain)
+        return _meets_atan2_cut(rec)
+
     def finish(result):
         """``result`` (neither proved nor refuted), unless C's arithmetic hid a refutation at a sample point.
 
@@ -1078,7 +1122,11 @@ def check_identity(
             found = refute_at([pts[i] for i in on_cut], real=True)
             if found is not None:
                 return refuted(found, found_by=ONE_ZERO)
-        return undefined_at(list(domain.points(0))) or result
+        lines = _line_points(J, domain, ops, dps)  # the zeros of atan2's y, a divisor, a log's argument (review)
+        found = refute_at([c for c in lines if in_box(domain, c) and on_the_cut(c)], real=True)
+        if found is not None:
+            return refuted(found, found_by=f"a point where an atan2's first argument is 0 inside the box; {ONE_ZERO}")
+        return undefined_at(list(domain.points(0)) + lines) or result
 
     def search():
         """No proof: look for a sub-box on which interval arithmetic shows |lhs − rhs| well above 0 (certified)."""
@@ -1272,6 +1320,9 @@ def check_identity(
             found = refute_at(cands)
             if found is not None:
                 return refuted(found, found_by="branch cover (a point on a branch boundary)")
+            found = refute_at([c for c in cands if in_box(domain, c) and on_the_cut(c)], real=True)
+            if found is not None:  # on an atan2's cut inside the box (found in review): C's −0 hid it
+                return refuted(found, found_by=f"branch cover (a point on a branch boundary); {ONE_ZERO}")
     if not symbolic:
         return search() or finish(Result("holds-numerically", ev))
     # -- symbolic proof, branch by branch ----------------------------------------------
@@ -2171,7 +2222,7 @@ def check_inequality(
         # C's value may be finite where the formula has none (1/0 = inf, atan(inf) = π/2; fmin drops a NaN), so a
         # finite sample is no evidence there (found in review: atan(1/t) − 1.6 ≤ 0 on [0, 1] held numerically, no
         # value at t = 0)
-        found = not_real_at(structured)
+        found = not_real_at(structured + _line_points(G, domain, ops, dps))  # + inside the box (found in review)
         if found is not None:
             return found
         nowhere = next(
