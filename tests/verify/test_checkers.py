@@ -288,7 +288,13 @@ def test_both_sides_undefined_or_an_undefined_value_that_does_not_reach_the_outp
     # if_else picks the defined branch at x = 0.5: no certificate there; at x = 3 the undefined one is taken
     h = ca.Function("h", [x, y], [ca.if_else(x > 2, ca.sqrt(-1 - x**2), y), y], ["x", "y"], ["l", "r"])
     assert intervals.certify_undefined(h, [0.5, 1.0]) is None
-    assert intervals.certify_undefined(h, [3.0, 1.0]) is None  # if_else is not strict: may be, not certain
+    # at x = 3 the branch taken (x > 2 certainly true) is √(−10): certainly no real value (since session 13; until
+    # then "may be", as for a condition the enclosures do not decide)
+    assert intervals.certify_undefined(h, [3.0, 1.0]) == 0
+    # a condition that is itself no real number (if_else(√(−1 − x²), …)): may be, not certain, and no crash
+    c = ca.sqrt(-1 - x**2)
+    hc = ca.Function("hc", [x, y], [ca.if_else(c, c, y), y], ["x", "y"], ["l", "r"])
+    assert intervals.certify_undefined(hc, [3.0, 1.0]) is None
     k = ca.Function("k", [x, y], [ca.sqrt(-1 - x**2) * (y - 1) + y, y], ["x", "y"], ["l", "r"])
     assert intervals.certify_undefined(k, [0.5, 1.0]) == 0  # NaN · 0 is NaN: × and + are strict
 

@@ -109,10 +109,10 @@ def test_an_identity_with_a_side_undefined_only_inside_the_box_is_refuted_there(
 #: 0 when its condition is false whatever its other argument (IntervalArithmetic reads it so: "X may then be
 #: undefined, as in CasADi"), so the guarded form is 0 at t = 0. The sound verdict of exp(−1/t²) ≡ the guarded form
 #: on a box holding 0 is therefore *refuted* at t = 0 (one side no real number, the other 0), as hunt7's
-#: atan(1/t) + atan(t) ≡ π/2; *proved* would be false. It is *holds-numerically*: certify_undefined reads
-#: if_else_zero(false, no real number) as "may be anything" (if_else_zero is not strict). The fix belongs in
-#: tape/intervals.py (_CertainlyUndefinedArithmetic), outside this review's scope: proposed in
-#: docs/verification-reviews.md, "Session 13".
+#: atan(1/t) + atan(t) ≡ π/2; *proved* would be false. It was *holds-numerically*: certify_undefined read
+#: if_else_zero(c, no real number) as "may be anything" (if_else_zero is not strict). Since session 13
+#: tape/intervals.py's _CertainlyUndefinedArithmetic decides it by the condition: 0 where c is certainly false,
+#: no real number where c is certainly true, else "may be".
 t = ca.SX.sym("t")
 GUARDED = ca.if_else(t == 0, 0, ca.exp(-1 / t**2))
 
@@ -126,14 +126,12 @@ def test_the_ground_truth_of_the_guard():
     assert float(_t("g", GUARDED)(0.0)) == 0.0 and float(_t("e", ca.exp(-1 / t**2))(0.0)) == 0.0  # C: both 0
 
 
-@pytest.mark.xfail(strict=True, reason="if_else_zero(false, not a real number) is 'may be' in tape/intervals.py")
 def test_an_identity_with_a_guarded_singularity_is_refuted_at_the_guard():
     r = check_identity(_t("l", ca.exp(-1 / t**2)), _t("r", GUARDED), {"t": (0.0, 1.0)})
     assert r.verdict == "refuted", r.evidence
     assert r.counterexample["t"] == 0.0
 
 
-@pytest.mark.xfail(strict=True, reason="if_else_zero(true, not a real number) is 'may be' in tape/intervals.py")
 def test_a_taken_branch_with_no_value_is_refuted_there():
     """if_else(t == 0, exp(−1/t²), 0) ≡ 0: at t = 0 the branch taken has no real value (C: exp(−inf) = 0)."""
     r = check_identity(_t("l", ca.if_else(t == 0, ca.exp(-1 / t**2), 0)), _t("r", 0 * t), {"t": (0.0, 1.0)})

@@ -1250,6 +1250,12 @@ class _CertainlyUndefinedArithmetic(IntervalArithmetic):
 
         def rule(op, f):
             def g(*args):
+                if op == ca.OP_IF_ELSE_ZERO and args[1] is _NOT_REAL and args[0] is not _NOT_REAL and _bounded(args[0]):
+                    # if_else_zero(c, X) with X no real number: 0 where c is certainly false (the untaken branch, as
+                    # in CasADi and IntervalArithmetic), not a real number where c is certainly true, else may be
+                    # (a condition that is itself no real number: the rule below, may be)
+                    truth = self._truth(args[0])
+                    return f(args[0], _I0) if truth == 0 else (_NOT_REAL if truth == 1 else UNDEFINED)
                 if any(a is _NOT_REAL for a in args):
                     return _NOT_REAL if op in _STRICT_OPS else UNDEFINED
                 if any(a is UNDEFINED for a in args):
