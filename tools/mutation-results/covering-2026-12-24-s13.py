@@ -1,7 +1,7 @@
-"""Session 13 (meas10): covering-2026-12-24-s8.py plus ``--split``: for a mutant whose function also ran outside any test
-(context ``""``) print ``WHOLE:`` followed by the covering files of the tests that did execute it (session 13 judges
-such a mutant on those files first; a kill there is a kill, a survival is re-run on the whole selection or recorded
-as a reduced run).
+"""Session 13 (meas10): covering-2026-12-24-s8.py plus ``--split``: for a mutant whose function also ran outside
+any test (context ``""``) print ``WHOLE:`` followed by the covering files of the tests that did execute it (session
+13 judged such a mutant on those files: a kill there is a kill, a survivor is counted as survived, the conservative
+side, since a reduced run can only miss kills).
 
 The selected tests that execute a mutant's function (session 8): what mutmut itself runs per mutant.
 
