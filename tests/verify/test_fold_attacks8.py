@@ -5,7 +5,6 @@ atan2, Python's exact double arithmetic), never computed by the code under test.
 """
 
 import casadi as ca
-import pytest
 import sympy
 
 from wheelbot_cas.verify import PI, check_identity, check_inequality
