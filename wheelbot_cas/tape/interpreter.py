@@ -128,11 +128,18 @@ class ExactConstant(float):
     name : str
         For the evidence (``"pi"``).
     exact : sympy.Expr
-        The real number (``sympy.pi``); its double is ``float(exact)``.
+        The real number (``sympy.pi``); its double is ``float(exact)``. A float in it (a sympy ``Float``: what
+        ``sympify`` makes of a Python, numpy or mpmath float) is its exact binary value, a Rational (as arb reads it).
     """
 
     def __new__(cls, name: str, exact):
         exact = sympy.sympify(exact)
+        # a sympy Float (what sympify makes of a Python, numpy or mpmath float) is its binary value, as arb reads it;
+        # kept a Float, sympy's arithmetic on it rounds to the Float's precision (found in review hunt9: a breakpoint
+        # fl(√2) given as a float made b·b − fl(b·b) "= 0", and check_smoothness proved C¹ across a jump)
+        floats = exact.atoms(sympy.Float)
+        if floats:
+            exact = exact.xreplace({v: sympy.Rational(v) for v in floats})
         obj = super().__new__(cls, float(sympy.N(exact, 30)))
         obj.name, obj.exact = name, exact
         return obj

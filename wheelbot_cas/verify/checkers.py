@@ -2881,6 +2881,9 @@ def check_smoothness(
     a breakpoint or a piece is unsettled), checked up to claimed_order + 1.
     """
     _smoothness_function(f, var)
+    # read once (found in review hunt9: an iterator was used up by the domain's order, and without a domain by the
+    # list of sides, so no breakpoint was checked and |x| was "proved" C¹ across 0)
+    breakpoints = tuple(breakpoints)
     if isinstance(claimed_order, bool) or not isinstance(claimed_order, int | np.integer) or claimed_order < 0:
         # C^k needs k ≥ 0: with k = −1 no difference was compared and a jump was "proved" (found in review)
         raise ValueError(f"check_smoothness: claimed_order = {claimed_order!r} must be an integer k ≥ 0 (C^k)")
