@@ -107,3 +107,42 @@ def test_breakpoints_as_an_iterator(domain):
     r = checkers.check_smoothness(_f(ca.fabs(X)), "x", iter([0.0]), {}, 1, domain=domain)
     assert r.verdict == "refuted", r.evidence
     assert len(r.evidence["breakpoints"]) == 1
+
+
+#: atan ½ + atan ⅓ − π/4 = 0 (tan of the sum is (½ + ⅓)/(1 − ⅙) = 1), hidden from sympy and from arb's enclosures
+H = sympy.atan(sympy.Rational(1, 2)) + sympy.atan(sympy.Rational(1, 3)) - sympy.pi / 4
+
+
+def test_the_ground_truth_of_the_hidden_zero():
+    a, b = Fraction(1, 2), Fraction(1, 3)
+    assert (a + b) / (1 - a * b) == 1  # tan(atan ½ + atan ⅓) = 1, and the sum is in (0, π/2): it is π/4
+
+
+@pytest.mark.parametrize("domain", [None, (-1.0, 1.0)])
+def test_a_large_difference_bound_does_not_hold_numerically(domain):
+    """max(x, 0)·c with c = H·e¹⁰⁰⁰ + e⁻²⁰⁰⁰ = e⁻²⁰⁰⁰ > 0: the right derivative at 0 is c, the left 0 — not C¹. The
+    1024-bit enclosure of c is ±2e126 (H's ball times e¹⁰⁰⁰): any finite bound was read as "within 2^-1000-ish of 0",
+    and the verdict was *holds-numerically* (difference_bound 2.14e+126)."""
+    c = ca.SX.sym("c")
+    f = ca.Function("f", [X, c], [ca.fmax(X, 0) * c], ["x", "c"], ["y"])
+    k = interpreter.ExactConstant("k", H * sympy.exp(1000) + sympy.exp(-2000))
+    r = checkers.check_smoothness(f, "x", [0.0], {"c": k}, 1, domain=domain)
+    assert r.verdict == "inconclusive", r.evidence
+    assert r.evidence["not_proved"]["numerically_zero"] is False
+
+
+def test_every_open_difference_must_be_small():
+    """f = 0 left of 0, c₁ + c₂·x from 0 on, c₁ = H (= 0: C⁰, the open differences of order 0 bounded by 2^-1020) and
+    c₂ = H·e¹⁰⁰⁰⁰⁰ + e⁻¹⁰ (= e⁻¹⁰: a jump of f′, its enclosure beyond any Fraction, no bound): only the first open
+    difference was asked for a bound, and C¹ *held numerically*."""
+    c1, c2 = ca.SX.sym("c1"), ca.SX.sym("c2")
+    f = ca.Function("f", [X, c1, c2], [ca.if_else(X < 0, 0, c1 + c2 * X)], ["x", "c1", "c2"], ["y"])
+    params = {
+        "c1": interpreter.ExactConstant("h", H),
+        "c2": interpreter.ExactConstant("k", H * sympy.exp(10**5) + sympy.exp(-10)),
+    }
+    r = checkers.check_smoothness(f, "x", [0.0], params, 1, domain=(-1.0, 1.0))
+    assert r.verdict == "inconclusive", r.evidence
+    # the same with c₂ = 0 (C¹ where the hidden zeros are zeros): still holds numerically
+    params["c2"] = 0.0
+    assert checkers.check_smoothness(f, "x", [0.0], params, 1, domain=(-1.0, 1.0)).verdict == "holds-numerically"

@@ -2249,6 +2249,10 @@ class UnsettledBranch(ValueError):
 SIGN_ORDERS = 8
 #: bits of the arb enclosures that decide the sign of an exact number (the last one also bounds an undecided one)
 SIGN_PRECS = (128, 1024)
+#: an open difference of check_smoothness (its sign not settled) holds numerically only when its enclosure at
+#: SIGN_PRECS[-1] bits bounds it by this (found in review hunt9: any finite bound was taken, a difference
+#: enclosed in ±2e126 — nonzero, the claim false — gave holds-numerically; and only the first open difference counted)
+SMOOTH_HOLD_BOUND = Fraction(1, 2**512)
 #: integers a floor's enclosure may span at a breakpoint before its value is left undecided (each is a sign test)
 MAX_FLOOR_CANDIDATES = 64
 #: functions analytic on the whole real line (a branch built of them and + − × needs no domain check)
@@ -2816,7 +2820,7 @@ def _breakpoint_check(f, var, b, params, claimed_order: int, dps: int, sides: di
         (f"derivative {j}: left vs right limit", j, ("left", a), ("right", c))
         for j, (a, c) in enumerate(zip(left, right, strict=True))
     ]
-    k, open_ = claimed_order + 1, None
+    k, open_, small = claimed_order + 1, None, True
     for label, j, (na, a), (nc, c) in pairs:
         state, how, bound = _compare_exact(a, c)
         if state == "equal":
@@ -2830,11 +2834,15 @@ def _breakpoint_check(f, var, b, params, claimed_order: int, dps: int, sides: di
             entry["difference_bound"] = (
                 None if bound is None else mpmath.nstr(mpmath.mpf(bound.numerator) / bound.denominator, 3)
             )
+            if j <= claimed_order:  # every open difference of the claim, not only the first (found in review hunt9)
+                small = small and bound is not None and bound <= SMOOTH_HOLD_BOUND
             if open_ is None:
                 open_ = entry
     out["continuous_derivatives"] = k
     if open_ is not None and (open_["derivative"] <= claimed_order):
         out["undecided"] = open_
+        # holds numerically only when every open difference is within SMOOTH_HOLD_BOUND of 0
+        open_["numerically_zero"] = small
     return out
 
 
@@ -2874,11 +2882,11 @@ def check_smoothness(
     ``proved`` when, at every breakpoint, f(b) and the derivatives 0 … claimed_order are shown equal
     exactly (:func:`is_zero`); ``refuted`` when a difference is shown nonzero (an arb enclosure away
     from 0) for some order ≤ claimed_order, naming the breakpoint, the order and both values;
-    ``holds-numerically`` when the only open differences are enclosed within 2^-1000-ish of 0 but not
-    shown 0; ``inconclusive`` when a branch condition, the analyticity of a branch, a difference or a
-    piece cannot be settled (the reason is in the evidence). ``order_found`` is the largest k with
-    derivatives 0 … k shown equal at every breakpoint (−1: f itself is not shown continuous; None:
-    a breakpoint or a piece is unsettled), checked up to claimed_order + 1.
+    ``holds-numerically`` when the only open differences are enclosed within :data:`SMOOTH_HOLD_BOUND` (2⁻⁵¹²) of 0
+    but not shown 0 (each one; the evidence's ``numerically_zero``); ``inconclusive`` when a branch condition, the
+    analyticity of a branch, a difference or a piece cannot be settled (the reason is in the evidence).
+    ``order_found`` is the largest k with derivatives 0 … k shown equal at every breakpoint (−1: f itself is not
+    shown continuous; None: a breakpoint or a piece is unsettled), checked up to claimed_order + 1.
     """
     _smoothness_function(f, var)
     # read once (found in review hunt9: an iterator was used up by the domain's order, and without a domain by the
@@ -2947,7 +2955,7 @@ def check_smoothness(
     open_ += [{"piece": p["piece"], "why": "more than one branch"} for p in pieces or () if not p["settled"]]
     ev["not_proved"] = next(o for o in open_ if o)
     numeric = all(p["settled"] for p in pieces or ()) and all(
-        "unsettled" not in p and p.get("undecided", {}).get("difference_bound", 0) is not None for p in per_bp
+        "unsettled" not in p and p.get("undecided", {}).get("numerically_zero", True) for p in per_bp
     )
     return Result("holds-numerically" if numeric else "inconclusive", ev)
 
