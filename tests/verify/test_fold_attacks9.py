@@ -3,7 +3,8 @@
 Each test states an attack and asserts the sound outcome. Ground truth is set up by the test itself (Python's exact
 double and Fraction arithmetic, sympy Rationals), never computed by the code under test.
 
-**Holes** (each test fails on b3181c3): (1) a breakpoint (or parameter, or domain end) given as an
+**Holes** (each test fails on b3181c3; no committed claim uses a Float ExactConstant or an open smoothness
+difference): (1) a breakpoint (or parameter, or domain end) given as an
 :class:`interpreter.ExactConstant` of a float kept its exact value a sympy ``Float``, and sympy's arithmetic on a
 Float rounds to its precision: with b = fl(√2) as a float, the condition x·x − fl(b·b) was "0" at b (it is
 −1.7e-16), its sign beside b came from its derivative, and the glue of :func:`checkers._glue` (Taylor from an exact
@@ -14,7 +15,12 @@ x − (1 + 2⁻⁵²); and f ≡ x² + 2x + 1 written (x + 1)² on one side was 
 polynomials). Fixed in :class:`interpreter.ExactConstant`: a Float in ``exact`` is replaced by its exact Rational (its
 binary value, which is how arb already read it). (2) ``breakpoints`` given as an iterator was used up by the first
 pass over it: without a domain no breakpoint was checked and |x| was *proved* C¹ (across nothing), with a domain an
-IndexError; now read once into a tuple.
+IndexError; now read once into a tuple. (3) *holds-numerically* over a false claim: a difference whose sign is not
+settled held numerically whenever its 1024-bit enclosure had *any* finite bound (the docstring said "within
+2^-1000-ish of 0"): max(x, 0)·c with c = H·e¹⁰⁰⁰ + e⁻²⁰⁰⁰ (H the hidden zero atan ½ + atan ⅓ − π/4), a jump of f′ of
+e⁻²⁰⁰⁰ enclosed in ±2e126, held C¹; and only the first open difference was asked (a tiny f(0) − f(0−) hid an unbounded
+jump of f′). Now every open difference of order ≤ k must be enclosed within ``checkers.SMOOTH_HOLD_BOUND`` = 2⁻⁵¹²
+(the evidence's ``numerically_zero``), else inconclusive.
 
 **Held** (each attack's verdict right, run as scripts on b3181c3): switches at exact non-doubles listed exactly
 (|3x − 1| at 1/3, |x² − 2| and max(x² − 2, 0)² at √2, if_else(x < p, sin x, 0) at π with p = π an input: C^k proved
