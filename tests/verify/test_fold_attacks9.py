@@ -32,7 +32,13 @@ x < π on [3, π]: inconclusive; x ≤ 1 on [0, 1], x < π on [3, fl(π)]: prove
 fmin(x, NaN); 1/(x − 1) up to the double below 1 (proved) and to 1 (inconclusive); √(1 − x) on [0, 1]; removable
 singularities (sin x / x at a breakpoint: inconclusive); sign(x)·x² (C¹ proved, C² refuted); floor(3x) at 1/3
 (jump refuted; (3x − 1)·floor(3x) C⁰ proved); fmod(x, 1) across 1 and atan2(x − ½, −1) across ½ unlisted
-(inconclusive) and listed (refuted); atan2(x², x) at 0 (refuted: π on the left).
+(inconclusive) and listed (refuted); atan2(x², x) at 0 (refuted: π on the left); atan2(1 ± 100x, x) with x = 0 at the
+breakpoint (the form sign(y)·π/2 − atan(x/y), glued only where y keeps its sign: the cut at x = −0.01 inconclusive).
+Three random differential runs (scratch scripts, ~7800 cases, truth from the exact polynomials: a switch of odd
+multiplicity m at r costs the order of p₁ − p₂ (if_else) or of d·p₁ (|d|·p₁) at r, a tangency only a value): max(d, 0)
++ p, if_else(d > 0, p₁, p₂) and |d|·p₁ + p₂ with d, p₁, p₂ dyadic polynomials of degree ≤ 3, roots listed exactly
+(a double, or an ExactConstant of the algebraic root, with π from an input p = π), one in five left out, roots at the
+domain's ends: every *proved* true, every *refuted* false.
 """
 
 from fractions import Fraction
