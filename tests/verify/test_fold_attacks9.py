@@ -1,4 +1,4 @@
-"""Adversarial tests of ``check_smoothness`` (session 13 review ``hunt9``: its ``domain=`` path).
+"""Adversarial tests of ``check_smoothness`` (session 14 review ``hunt9``: its ``domain=`` path).
 
 Each test states an attack and asserts the sound outcome. Ground truth is set up by the test itself (Python's exact
 double and Fraction arithmetic, sympy Rationals), never computed by the code under test.
