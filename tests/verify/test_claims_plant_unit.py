@@ -82,13 +82,16 @@ def test_the_ideal_plant_counterexamples_are_rerun_and_said_in_words(sat):
     cx = ideal["counterexamples_on_the_ideal_plant"]
     assert [c["name"] for c in cx] == [s.name for s, _ in scenarios]
     assert len(cx) >= 1  # the saturating search collides at seed 0 (Theorem 2 does on the ideal plant too)
+    said = []
     for c, (s, _) in zip(cx, scenarios, strict=True):
         assert c["collides"] == (c["vm_min_clearance"] < s.field.chi_b)
-        said = (
+        said.append(
             f"`{c['name']}` on the ideal plant (vm): min clearance {c['vm_min_clearance']:.6g} m, "
             f"{'collides' if c['collides'] else 'no collision'}, {'reaches' if c['vm_reached'] else 'does not reach'}."
         )
-        assert said in words
+    # whole: the head, then one sentence per counterexample, one space apart (session 14's mutation sample: another
+    # separator survived the head and the sentences asserted one by one)
+    assert words == " ".join([head + "."] + said)
     # rerun on the ideal plant: the vm run of the counterexample scenario with the plant reset
     s0 = dataclasses.replace(scenarios[0][0], plant=PlantSettings())
     from wheelbot_cas.simulation import simulate

@@ -309,8 +309,12 @@ def test_replay_of_untampered_pinning_certificates_passes(two_pinned, tmp_path, 
 
 def test_replay_rejects_a_missing_pinning_certificate(two_pinned, tmp_path, monkeypatch):
     log, docs = two_pinned
-    with pytest.raises(certificates.ReplayError):
+    with pytest.raises(certificates.ReplayError) as err:
         _replay_folder(tmp_path, monkeypatch, log, {"toy-pin0": docs["toy-pin0"]})
+    assert (
+        str(err.value)
+        == "claim toy: its run proves 2 identities by branch pinning, pinning certificates for identities [0]"
+    )
 
 
 def test_replay_rejects_a_duplicate_standing_in_for_another_identity(two_pinned, tmp_path, monkeypatch):
@@ -357,3 +361,105 @@ def test_replay_accepts_a_pinned_cell_split_in_two(two_pinned):
     leaves.extend([lo_half, hi_half])
     out = certificates.replay_pinning(d, rec)  # a finer tiling whose cells arb dismisses is a valid certificate
     assert out["boxes"] == sum(len(c["leaves"]) for c in doc["combinations"]) + 1
+
+
+def _claims_with_pinned_toy(tmp_path):
+    """claims.json recording the claim ``toy`` as proved, its identity settled by branch pinning."""
+    doc = {
+        "claims": [
+            {
+                "id": "toy",
+                "verdict": "proved",
+                "evidence": {"identity": {"verdict": "proved", "branch_pinning": {"settled": True}}},
+            }
+        ]
+    }
+    (tmp_path / "claims.json").write_text(json.dumps(doc))
+
+
+def test_replay_rejects_a_pinned_claim_whose_certificates_were_all_removed(two_pinned, tmp_path, monkeypatch):
+    """claims.json says ``toy`` was proved by branch pinning and the folder has none of its certificates: the claim
+    is rebuilt anyway (claims.json names it) and refused, naming it (session 14's mutation sample: with the claims
+    of claims.json not read as pinned, this folder replayed with no error)."""
+    log, _ = two_pinned
+    _claims_with_pinned_toy(tmp_path)
+    with pytest.raises(certificates.ReplayError) as err:
+        _replay_folder(tmp_path, monkeypatch, log, {})
+    assert (
+        str(err.value)
+        == "claim toy: its run proves 2 identities by branch pinning, pinning certificates for identities []"
+    )
+
+
+def test_replay_rejects_a_missing_pinning_certificate_naming_the_ones_left(two_pinned, tmp_path, monkeypatch):
+    log, docs = two_pinned
+    _claims_with_pinned_toy(tmp_path)
+    with pytest.raises(certificates.ReplayError) as err:
+        _replay_folder(tmp_path, monkeypatch, log, {"toy-pin1": docs["toy-pin1"]})
+    assert (
+        str(err.value)
+        == "claim toy: its run proves 2 identities by branch pinning, pinning certificates for identities [1]"
+    )
+
+
+@pytest.mark.parametrize(
+    "doc, pinned",
+    [
+        ({"claims": [{"id": "a", "verdict": "proved", "evidence": {"branch_pinning": {"settled": True}}}]}, ["a"]),
+        # nested under a proved identity, or in a list of parts
+        (
+            {"claims": [{"id": "a", "verdict": "proved", "evidence": {"p": [{"branch_pinning": {"settled": True}}]}}]},
+            ["a"],
+        ),  # fmt: skip
+        # not settled, or under an identity that is not proved, or a claim that is not proved: no pinning to replay
+        ({"claims": [{"id": "a", "verdict": "proved", "evidence": {"branch_pinning": {"settled": False}}}]}, []),
+        (
+            {
+                "claims": [
+                    {
+                        "id": "a",
+                        "verdict": "proved",
+                        "evidence": {"i": {"verdict": "refuted", "branch_pinning": {"settled": True}}},
+                    }
+                ]
+            },
+            [],
+        ),  # fmt: skip
+        ({"claims": [{"id": "a", "verdict": "refuted", "evidence": {"branch_pinning": {"settled": True}}}]}, []),
+        # a proved correction is its own certificate claim
+        (
+            {
+                "claims": [
+                    {
+                        "id": "a",
+                        "verdict": "refuted",
+                        "correction_verdict": "proved",
+                        "correction_evidence": {"branch_pinning": {"settled": True}},
+                    }
+                ]
+            },
+            [certificates.correction_id("a")],
+        ),  # fmt: skip
+    ],
+)
+def test_the_pinned_claims_of_claims_json(doc, pinned):
+    assert certificates._pinned_claims(doc) == pinned
+
+
+def test_a_pinned_cell_the_rebuilt_identity_no_longer_vanishes_on_is_refused_naming_it(two_pinned):
+    """The graph changed under a committed certificate: the rebuilt identity's difference on the pinned slice is
+    no longer 0 (here −s²w² + 1, which is 1 on s = 0). arb does not dismiss the cell; the refusal names the
+    certificate, the combination, the cell and the reason the certificate stated."""
+    log, docs = two_pinned
+    rec = copy.deepcopy(log.pinning[0])
+    (diff,) = rec["combinations"][0]["diffs"]
+    rec["combinations"][0]["diffs"] = [diff + 1]
+    doc = docs["toy-pin0"]
+    stated = doc["combinations"][0]["leaves"][0]["by"]
+    assert stated.startswith("pinned")
+    with pytest.raises(certificates.ReplayError) as err:
+        certificates.replay_pinning(doc, rec)
+    msg = str(err.value)
+    head = f"certificate toy-pin0: combination 0 ({doc['combinations'][0]['outcomes']}) cell 0 "
+    assert msg.startswith(head) and msg.endswith(f": arb does not dismiss it (stated: {stated})"), msg
+    assert certificates.replay_pinning(doc, log.pinning[0])["boxes"] >= 1  # the untampered record replays

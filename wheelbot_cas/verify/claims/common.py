@@ -195,10 +195,21 @@ def _positioning_inputs(v):
     return out
 
 
+#: the gain sets of :func:`positioning_domain`
+GAINS_CHOICES = ("box", "eq11", "fig6")
+
+
 def positioning_domain(
     name="polar", e=ANY_ANGLE, d=(0.05, 3.0), gains="box", description="", z=(-50.0, 50.0), t=(0.01, 2.0)
 ):
-    """The sampling domain of the positioning claims (polar about the target); ``z``, ``t``: their ranges."""
+    """The sampling domain of the positioning claims (polar about the target); ``z``, ``t``: their ranges.
+
+    ``gains``: ``"box"`` (the default: K1, Kp, Ki, u_max each over a range), ``"eq11"`` (Kp tied to K1 and u_max by
+    (11) through t) or ``"fig6"`` (the point of Fig. 6); anything else is refused (found by session 14's mutation
+    sample: any other string silently meant the Fig. 6 point, so a misspelt default checked a box claim at one point).
+    """
+    if gains not in GAINS_CHOICES:
+        raise ValueError(f"positioning_domain: gains = {gains!r} must be one of {', '.join(map(repr, GAINS_CHOICES))}")
     box = [
         ("d", *d),
         ("theta", *ANY_ANGLE),
