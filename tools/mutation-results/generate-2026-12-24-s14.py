@@ -2,6 +2,7 @@
 copy_also_copy_files, setup_source_paths, create_mutants(2)), with config().only_mutate set to
 ["wheelbot_cas/verify/*"] in memory (the copy's pyproject.toml is left unchanged): only verify's files are mutated,
 every other file is copied as is. Run in the measurement copy: python /tmp/mut-s14-generate.py"""
+
 import os
 from pathlib import Path
 
