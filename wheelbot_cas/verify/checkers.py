@@ -131,7 +131,7 @@ def box_end_double(v) -> float | None:
     return f if f == v else None
 
 
-def _require_double(what: str, v, *, exact: bool = True) -> float:
+def require_double(what: str, v, *, exact: bool = True) -> float:
     """The double the number ``v`` is exactly (:func:`box_end_double`), else a ``ValueError`` naming ``what``.
 
     One rule for every number a checker reads as a double: a box end (:class:`Domain`), a number of a domain's
@@ -227,7 +227,7 @@ def _map_number(domain: str, key: str, x) -> None:
         return
     if isinstance(x, bool | int | float | np.integer | np.floating):
         # a tape reads it as its double
-        _require_double(f"domain {domain!r}: the map's value of input {key!r}", x)
+        require_double(f"domain {domain!r}: the map's value of input {key!r}", x)
         return
     raise ValueError(
         f"domain {domain!r}: the map gives input {key!r} {x!r} (a {type(x).__name__}): give a double, an"
@@ -286,7 +286,7 @@ class Domain:
                 if not isinstance(v, interpreter.ExactConstant):
                     # every arithmetic reads an end as its double (found in review: x − 2⁵³ ≤ 0 was proved on
                     # [0, 2⁵³ + 1], read as [0, 2⁵³]); an exact number that is not a double is an ExactConstant
-                    _require_double(f"domain {self.name!r}: variable {n!r}: {side}", v)
+                    require_double(f"domain {self.name!r}: variable {n!r}: {side}", v)
                 elif not math.isfinite(v):
                     raise ValueError(f"domain {self.name!r}: variable {n!r}: {side} = {v!r} must be finite")
             if not _exact_le(lo, hi):
@@ -2280,7 +2280,7 @@ def _smoothness_double(what: str, v) -> float:
     A ``ValueError`` when it is none (found in review: a = 2**53 + 1 was read as 2⁵³, moving the kink of
     max(x − (a − b), 0) out of [0.5, 2], and "C¹ on [0.5, 2]" was proved); an exact number is an ExactConstant.
     """
-    return _require_double(f"check_smoothness: {what}", v)
+    return require_double(f"check_smoothness: {what}", v)
 
 
 def _number_sign(c) -> tuple:
@@ -3015,7 +3015,7 @@ def check_runs(outcomes: list[RunOutcome], *, clearance: float | None = None, ne
         # every "min_clearance < NaN" is False: each run would count as clear of the obstacles (found in review); an
         # int or an exact number is compared as a double by numpy's min_clearance (found in review: a run at
         # clearance fl(π) < π was clear of the clearance PI, np.float64(2⁵³) of the clearance 2⁵³ + 1)
-        clearance = _require_double("check_runs: the clearance", clearance, exact=False)
+        clearance = require_double("check_runs: the clearance", clearance, exact=False)
     fails, open_ = [], []
     for o in outcomes:
         if clearance is not None and o.min_clearance is not None and o.min_clearance < clearance:
@@ -3060,7 +3060,7 @@ def check_bound_along(samples: dict[str, np.ndarray], bound: dict[str, float]) -
             raise ValueError(f"check_bound_along: run {name!r} has no bound")
         # the samples are doubles and the excess is taken in doubles: a bound between two doubles was moved (found
         # in review: 2⁵³ + 4 under the bound 2⁵³ + 3, an int read as 2⁵³ + 4, held numerically)
-        _require_double(f"check_bound_along: run {name!r}: the bound", bound[name], exact=False)
+        require_double(f"check_bound_along: run {name!r}: the bound", bound[name], exact=False)
         if np.size(vals) == 0:
             raise ValueError(f"check_bound_along: run {name!r} has no samples")
     worst, excess, nan_samples = None, -np.inf, {}

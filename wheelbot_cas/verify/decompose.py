@@ -237,7 +237,7 @@ class Abstraction:
                     f"abstraction {self.name!r}: {side} = {v!r} must be a finite double (not an ExactConstant: the"
                     " range lemmas and the factor's domain must read the same number)"
                 )
-            checkers._require_double(f"abstraction {self.name!r}: {side}", v)
+            checkers.require_double(f"abstraction {self.name!r}: {side}", v)
         if not self.lo <= self.hi:
             raise ValueError(f"abstraction {self.name!r}: lo = {self.lo!r} must be ≤ hi = {self.hi!r}")
         if self.definition.n_out() != 1 or self.definition.nnz_out(0) != 1:
