@@ -11,7 +11,7 @@
 # Stops before the next mutant when OUT/stop exists.
 #
 # usage: ORDER=order.txt TREE=/tmp/mut-sN/mutants OUT=/tmp/mut-sN-judge [COVER=cover-verify.tsv]
-#        [SEL=…] [TESTS="…"] [JUDGE_TIMEOUT=1200] drive.sh
+#        [SEL=…] [TESTS="…"] [JUDGE_TIMEOUT=1200] [NICE=10] drive.sh
 usage() {
   sed -n '/^# usage:/,/^#        \[SEL/p' "$0" | sed 's/^# \{0,1\}//' >&2
   exit 2
@@ -23,7 +23,7 @@ usage() {
 # verify mutants are then judged on the whole selection until it exists)
 [ -z "$COVER" ] || [ -f "$COVER" ] || echo "drive.sh: COVER=$COVER does not exist yet: whole selections until it does" >&2
 judge="$(dirname "$(readlink -f "$0")")/judge.sh"
-export TREE OUT SEL JUDGE_TIMEOUT VENV
+export TREE OUT SEL JUDGE_TIMEOUT VENV NICE
 mkdir -p "$OUT/claim" || exit 2
 fixed=$TESTS
 while read -r n; do

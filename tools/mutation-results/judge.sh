@@ -1,9 +1,10 @@
 #!/bin/bash
-# Judge one mutmut mutant directly: MUTANT_UNDER_TEST=NAME pytest -x -m "not slow" in the mutants tree, nice 10,
+# Judge one mutmut mutant directly: MUTANT_UNDER_TEST=NAME pytest -x -m "not slow" in the mutants tree, nice NICE,
 # a time limit, the [tool.mutmut] --deselects; one line "NAME EXIT SECONDSs LOAD MODE" appended to OUT/results.txt
 # and pytest's output in OUT/NAME.log. Session 11 (helper meas8): the dated copies judge-2026-12-24-s10.sh and
 # earlier, with their session's paths written in, made into one script whose paths come from the environment
-# (the dated copies stay as the records of their sessions).
+# (the dated copies stay as the records of their sessions). Session 14: the nice level from NICE (default 10), as
+# session 13's judge-2026-12-24-s13.sh had it, so no dated copy is needed for it.
 #
 # Which tests judge the mutant is its layer's part of the selection SEL (a pyproject.toml whose [tool.mutmut]
 # pytest_add_cli_args_test_selection lists the test files/folders; the mutants tree's tests/ are that tree's):
@@ -15,7 +16,7 @@
 # Exit 1 (a test failed or collection failed), 134/139 (crash) = killed, 0 = survived, 124 = timeout.
 #
 # usage: TREE=/tmp/mut-sN/mutants OUT=/tmp/mut-sN-judge [SEL=/tmp/mut-sN/pyproject.toml] [TESTS="…"]
-#        [JUDGE_TIMEOUT=1200] [VENV=/work/wt/mutmut-venv] judge.sh NAME
+#        [JUDGE_TIMEOUT=1200] [VENV=/work/wt/mutmut-venv] [NICE=10] judge.sh NAME
 #   SEL defaults to TREE/../pyproject.toml (the measurement copy's own selection).
 usage() {
   sed -n '/^# usage:/,/^#   SEL/p' "$0" | sed 's/^# \{0,1\}//' >&2
@@ -50,7 +51,7 @@ esac
 mode=whole
 if [ -n "$TESTS" ]; then t=$TESTS; mode=reduced; fi
 s=$(date +%s)
-MUTANT_UNDER_TEST=$n timeout "${JUDGE_TIMEOUT:-1200}" nice -n 10 python -m pytest -x -q -m "not slow" -p no:cacheprovider \
+MUTANT_UNDER_TEST=$n timeout "${JUDGE_TIMEOUT:-1200}" nice -n "${NICE:-10}" python -m pytest -x -q -m "not slow" -p no:cacheprovider \
   --deselect tests/graph/test_registry.py::test_readme_law_tables_are_the_registrys \
   --deselect tests/verify/test_chain_certificates.py::test_committed_chains_replay_and_say_what_they_do_not_replay \
   --deselect tests/test_certificates.py::test_committed_certificates_are_what_the_claims_regenerate \
