@@ -262,3 +262,20 @@ def test_long_rationals_that_are_no_small_multiples_get_their_own_symbols():
     x = sympy.Symbol("x", real=True)
     e = (r1 * x + r1) / (x + 1) + (r3 * x + r3) / (x + 1) - r1 - r3
     assert checkers.is_zero(e) == (True, "rational in its transcendental atoms")
+
+
+def test_a_kept_short_counterexample_is_read_as_the_search_read_it(monkeypatch):
+    # sin x against sin x + 1e-3 x on [0, 1] is refuted at x = 1 (8 digits: the point is kept as printed); no atan2,
+    # so every reading is MPFR's (real=False); the kept point's re-reading used to take the one-zero mpmath reading
+    readings = []
+    mp_point = checkers._mp_point
+
+    def spy(F, p, dps, record=None, domain=None, real=False):
+        readings.append(real)
+        return mp_point(F, p, dps, record, domain, real)
+
+    monkeypatch.setattr(checkers, "_mp_point", spy)
+    res = checkers.check_identity(_f(ca.sin(X), "l"), _f(ca.sin(X) + 1e-3 * X, "r"), _dom(0.0, 1.0), n_points=50)
+    assert res.verdict == "refuted"
+    assert res.evidence["counterexample"]["point"] == {"x": 1.0}
+    assert readings and not any(readings)

@@ -1056,8 +1056,8 @@ def check_identity(
         shown = _shown_point(domain, p)  # 8 digits: kept only when it is a counterexample itself, in the box
         p_shown = [shown[n] for n in domain.names]
         e_shown, _ = mismatch(p_shown, 2 * dps, local, real)
-        real = e_shown is not None and e_shown > noise and abs(e_shown - e2) <= 1e-3 * max(e2, e_shown)
-        if not (real and in_box(domain, p_shown) and intervals.certify_mismatch(J, exact_point(domain, p_shown))):
+        kept = e_shown is not None and e_shown > noise and abs(e_shown - e2) <= 1e-3 * max(e2, e_shown)
+        if not (kept and in_box(domain, p_shown) and intervals.certify_mismatch(J, exact_point(domain, p_shown))):
             shown = _full_point(domain, p)
         else:
             p = [shown[n] for n in domain.names]
