@@ -848,3 +848,34 @@ def test_reduced_projection_with_the_eliminated_initial_state_solves_every_qp_of
     ctrl = compare.Controller("mpc-rti-blf", "mpc", "rti, reduced", table)
     r = closed_loop.simulate_mpc(parse_scenario(compare.scenario_data(case, ctrl)))
     assert r.metrics["failed_updates"] == 0, r.metrics["status_counts"]
+
+
+@pytest.mark.parametrize("codegen", ["vm", "c"])
+def test_the_candidate_pair_and_the_plan_motion_are_the_single_functions_bit_for_bit(codegen):
+    """``linearisation = "spliced"`` measures both candidates' KKT residuals in one call of the mapped candidate
+    Function (:func:`rti.candidate_pair`, session 15) and splices at the node of least motion computed by
+    :func:`rti.motion_function`: on a closed loop's shifted and unshifted plans of Fig. 12 (BLF terminal) the
+    pair's outputs equal two evaluations of :func:`rti.candidate_function` itself, and the motion equals the
+    plan's own ‖x̃_{j+1} − x̃_j‖∞ in numpy, bit for bit (subtraction, |·| and max: no rounding but the
+    subtraction's), in the VM and compiled."""
+    from wheelbot_cas.mpc.ocp import build_ocp
+
+    sc = parse_scenario(fig12(3.0, solver="rti", codegen=codegen, terminal="blf", linearisation="spliced"))
+    mpc = controller.MPCController(sc)
+    closed_loop.simulate_mpc(sc, controller=mpc)
+    lay, o = mpc.nlp.layout, mpc.nlp.rti
+    assert o.functions == codegen
+    single = rti.candidate_function(build_ocp(mpc.settings, sc.field.n, len(sc.obstacles)))
+    w_u, lam_u = mpc._plan, mpc._lam[1]
+    w_s, lam_s = mpc.shift(w_u), mpc.shift_multipliers_g(lam_u)
+    p = mpc.params(w_s[lay.q(0)], w_s[lay.v(0)])
+    lam_t, r_s, r_u = o.candidates((w_s, lam_s, True), (w_u, lam_u, False), p, mpc.lbw, mpc.ubw)
+    ref_s = single(w=w_s, p=p, lam_g=lam_s, lbw=mpc.lbw, ubw=mpc.ubw, tail=1)
+    ref_u = single(w=w_u, p=p, lam_g=lam_u, lbw=mpc.lbw, ubw=mpc.ubw, tail=0)
+    np.testing.assert_array_equal(lam_t, np.ravel(ref_s["lam_tail"].full()))
+    assert (r_s, r_u) == (float(ref_s["residual"]), float(ref_u["residual"]))
+    assert r_s != r_u
+    x = np.array([w_u[lay.x(k)] for k in range(lay.N + 1)])
+    motion = np.abs(x[1:] - x[:-1]).max(axis=1)
+    np.testing.assert_array_equal(o.motion(w_u), motion)
+    assert np.unique(motion).size > 1

@@ -139,7 +139,6 @@ class MPCController:
         self._predict_buffer.set_res(0, memoryview(self._predict_io[2]))
         self._g_src = shift_g_indices(lay)
         self._splices: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # linearisation = "spliced": node -> maps
-        self._i_x = np.concatenate([lay.x(k) for k in range(s.N + 1)])  # every node's x̃, in order
         self.last_stats: dict = {}  # the solver's stats() of the last solve
         self._plan: np.ndarray | None = None  # decision vector valid at the *current* update
         self._lam: tuple[np.ndarray, np.ndarray] | None = None
@@ -371,10 +370,10 @@ class MPCController:
         if spliced:
             unshifted = self._spliced(*unshifted)
         p = self.params(self._plan[self._i_q0], v)
-        lam_s, r_s = rti.candidate(self._plan, self._lam[1], p, self.lbw, self.ubw, tail=True)
-        lam_u, r_u = rti.candidate(unshifted[0], unshifted[1], p, self.lbw, self.ubw, tail=False)
-        if r_u < r_s and (not spliced or self._splice_step_shorter(p, lam_s, unshifted[0], lam_u)):
-            self._plan, self._lam = unshifted[0], (self._lam[0], lam_u)
+        w_u, lam_u = unshifted
+        lam_s, r_s, r_u = rti.candidates((self._plan, self._lam[1], True), (w_u, lam_u, False), p, self.lbw, self.ubw)
+        if r_u < r_s and (not spliced or self._splice_step_shorter(p, lam_s, w_u, lam_u)):
+            self._plan, self._lam = w_u, (self._lam[0], lam_u)
             self.last_unshifted = True
         else:
             self._lam = (self._lam[0], lam_s)
@@ -417,8 +416,7 @@ class MPCController:
         the robot while it drives, which ``"residual"``'s comparison of residuals far from a KKT point can still
         pick (measured: at a rest against an obstacle's circle, picks at full speed spun the robot).
         """
-        x = w[self._i_x].reshape(-1, 5)
-        j = int(np.argmin(np.max(np.abs(x[1:] - x[:-1]), axis=1)))  # np.diff's arithmetic without its Python
+        j = int(np.argmin(self.nlp.rti.motion(w)))  # compiled with the preparation (numpy's took ≈ 10 µs)
         maps = self._splices.get(j)
         if maps is None:
             maps = self._splices[j] = splice_indices(self.nlp.layout, j)

@@ -309,6 +309,33 @@ def candidate_function(ocp: OCP) -> ca.Function:
     )
 
 
+def candidate_pair(candidate: ca.Function) -> ca.Function:
+    """``candidate`` (:func:`candidate_function`) mapped over two linearisation points in one call: ``w``,
+    ``lam_g`` and ``tail`` get one column per point, ``p``, ``lbw`` and ``ubw`` are shared; ``lam_tail`` and
+    ``residual`` come back with one column each.
+
+    One call and one copy of the generated code, looped over the two (``Function.map``): 0.64× two calls of
+    the single Function, where one Function with both points inlined takes 1.46× (measured, session 15: the
+    inlined code is twice as long and runs slower per instruction; the same holds for the preparation).
+    """
+    shared = [n in ("p", "lbw", "ubw") for n in candidate.name_in()]
+    return candidate.map(2, shared, [False] * candidate.n_out())
+
+
+def motion_function(lay: Layout) -> ca.Function:
+    """``(w) -> (motion)``: a plan's motion over each interval, motion_j = ‖x̃_{j+1} − x̃_j‖∞ for j = 0 … N − 1 (SX).
+
+    ``linearisation = "spliced"`` splices the plan at its first node of least motion
+    (:meth:`~wheelbot_cas.mpc.controller.MPCController._spliced`). The differences are correctly rounded, |·| and
+    max exact and order-free, so the values (and the node) are the same in C, in the VM and in numpy, on every CPU;
+    compiled with the preparation it costs one call instead of numpy's five array operations (≈ 10 µs).
+    """
+    w = ca.SX.sym("w", lay.n_w)
+    nodes = [w[lay.x(k).tolist()] for k in range(lay.N + 1)]
+    motion = [ca.mmax(ca.fabs(nodes[j + 1] - nodes[j])) for j in range(lay.N)]
+    return ca.Function("rti_motion", [w], [ca.vertcat(*motion)], ["w"], ["motion"])
+
+
 def merge_common(fn: ca.Function) -> ca.Function:
     """``fn`` (SX) with its common subexpressions merged (``ca.cse``), same inputs and outputs.
 
@@ -463,14 +490,14 @@ class RTI:
         self.condensing = cond = condensing(lay, min(block, lay.N), hessian_sparsity(lay), full.a_sparsity)
         fns = [merge_common(condensed_preparation(full, cond, convexify, pivots)), cond.expand]
         if linearisation != "shifted":  # only then: the shifted default compiles the library it had
-            fns.append(merge_common(candidate_function(ocp)))
+            fns.append(candidate_pair(merge_common(candidate_function(ocp))))
+            if linearisation == "spliced":
+                fns.append(motion_function(lay))
         compiled = compile_functions(fns, "wb_mpc_rti_prep") if codegen == "c" else None
         self.functions = "vm" if compiled is None else "c"
-        prep, expand, *candidate = compiled or fns
-        self._candidate = None
-        if candidate:
-            arrays = {"w": np.zeros(lay.n_w), "lam_g": np.zeros(lay.n_g), "tail": np.zeros(1)}
-            self._candidate = _Buffered(candidate[0], arrays, {})
+        prep, expand, *extra = compiled or fns
+        self._candidate = _Buffered(extra[0], {}, {}) if extra else None
+        self._motion = _Buffered(extra[1], {}, {}) if len(extra) > 1 else None
         self.qp_options = qp_options = conic_options(cond.structure)
         self.qp = ca.conic("mpc_rti_qp", plugin, {"h": cond.h_sparsity, "a": cond.a_sparsity}, qp_options)
         self._direct: DirectHPIPM | None = None
@@ -550,17 +577,43 @@ class RTI:
         """The multipliers (NLP signs; the last gap's made stationary with ``tail``) and the KKT residual
         of the linearisation point ``w`` (:func:`candidate_function`); ``linearisation = "residual"`` or
         ``"spliced"`` only."""
+        lam, residual, _ = self.candidates((w, lam_g, tail), (w, lam_g, False), p, lbw, ubw)
+        return lam, residual
+
+    def candidates(
+        self,
+        first: tuple[np.ndarray, np.ndarray, bool],
+        second: tuple[np.ndarray, np.ndarray, bool],
+        p: np.ndarray,
+        lbw: np.ndarray,
+        ubw: np.ndarray,
+    ) -> tuple[np.ndarray, float, float]:
+        """Two linearisation points (w, multipliers in the NLP's signs, ``tail``: see :meth:`candidate`) in one
+        call (:func:`candidate_pair`): the first's multipliers as returned and both KKT residuals (the second's
+        multipliers are its own where its ``tail`` is false)."""
         if self._candidate is None:
             raise RuntimeError('RTI.candidate needs linearisation = "residual" or "spliced"')
-        c = self._candidate
-        c.args["w"][:] = w
-        c.args["lam_g"][:] = lam_g
+        c, n_w, n_g = self._candidate, self.layout.n_w, self.layout.n_g
+        w, lam, tail = c.args["w"], c.args["lam_g"], c.args["tail"]
+        for i, (w_i, lam_i, tail_i) in enumerate((first, second)):
+            w[i * n_w : (i + 1) * n_w] = w_i
+            lam[i * n_g : (i + 1) * n_g] = lam_i
+            tail[i] = 1.0 if tail_i else 0.0
         c.args["p"][:] = p
         c.args["lbw"][:] = lbw
         c.args["ubw"][:] = ubw
-        c.args["tail"][:] = 1.0 if tail else 0.0
         c.eval()
-        return c.res["lam_tail"].copy(), float(c.res["residual"][0])
+        r = c.res["residual"]
+        return c.res["lam_tail"][:n_g].copy(), float(r[0]), float(r[1])
+
+    def motion(self, w: np.ndarray) -> np.ndarray:
+        """The plan ``w``'s motion over each interval (:func:`motion_function`; ``linearisation = "spliced"``
+        only): a view of the result, valid until the next call."""
+        if self._motion is None:
+            raise RuntimeError('RTI.motion needs linearisation = "spliced"')
+        self._motion.args["w"][:] = w
+        self._motion.eval()
+        return self._motion.res["motion"]
 
     def prepare(self, w_bar: np.ndarray, lam_g: np.ndarray, p: np.ndarray, lbw: np.ndarray, ubw: np.ndarray) -> float:
         """Linearise at ``w_bar`` with multipliers ``lam_g`` and parameters ``p``; returns its wall time [s]."""
