@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -38,6 +40,7 @@ def test_the_bound_itself_is_allowed():
     # |x| ≤ bound: a sample on the bound holds, with margin 0
     r = checkers.check_bound_along({"a": np.array([-0.5, 0.25])}, {"a": 0.5})
     assert r.verdict == "holds-numerically" and r.evidence["margin"] == 0.0 and r.evidence["worst_sample"] == 0
+    assert math.copysign(1.0, r.evidence["margin"]) == 1.0  # +0: printed "0.0", not "-0.0" (the committed evidence)
 
 
 def test_a_tie_keeps_the_first_run():

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import sys
 from fractions import Fraction
 from functools import cache, cached_property
 
@@ -132,6 +133,8 @@ class ExactConstant(float):
         ``sympify`` makes of a Python, numpy or mpmath float) is its exact binary value, a Rational (as arb reads it).
     """
 
+    __slots__ = ("_name", "_exact")
+
     def __new__(cls, name: str, exact):
         exact = sympy.sympify(exact)
         # a sympy Float (what sympify makes of a Python, numpy or mpmath float) is its binary value, as arb reads it;
@@ -140,9 +143,36 @@ class ExactConstant(float):
         floats = exact.atoms(sympy.Float)
         if floats:
             exact = exact.xreplace({v: sympy.Rational(v) for v in floats})
+        try:
+            str(exact)  # the evidence prints every exact value (review hunt9: sin(10**10000) crashed a check)
+        except ValueError:
+            raise ValueError(
+                f"ExactConstant {name!r}: its expression holds an integer of more than {sys.get_int_max_str_digits()}"
+                " digits, which Python does not print (sys.set_int_max_str_digits); the evidence prints every exact"
+                " value"
+            ) from None
         obj = super().__new__(cls, float(sympy.N(exact, 30)))
-        obj.name, obj.exact = name, exact
+        object.__setattr__(obj, "_name", name)
+        object.__setattr__(obj, "_exact", exact)
         return obj
+
+    @property
+    def name(self) -> str:
+        """For the evidence (``"pi"``)."""
+        return self._name
+
+    @property
+    def exact(self):
+        """The real number (sympy), fixed when the constant is made: its double is this number's."""
+        return self._exact
+
+    def __setattr__(self, key, value):
+        # read-only (review hunt9): a reassigned exact would leave the float (the double every sampling and IPOPT
+        # use) the old number's, and the exact arithmetics reading another
+        raise AttributeError(f"ExactConstant {self._name!r} is read-only: {key!r} cannot be set (make a new one)")
+
+    def __delattr__(self, key):
+        raise AttributeError(f"ExactConstant {self._name!r} is read-only: {key!r} cannot be deleted")
 
     def __repr__(self):
         return f"ExactConstant({self.name!r}, {self.exact})"

@@ -30,6 +30,7 @@ import functools
 import itertools
 import math
 import re
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from fractions import Fraction
@@ -2846,6 +2847,19 @@ def _breakpoint_check(f, var, b, params, claimed_order: int, dps: int, sides: di
     return out
 
 
+def _require_printable(v, what: str) -> None:
+    """A clear error where a sympy value cannot be printed (the evidence prints every exact value): an integer of
+    more than ``sys.get_int_max_str_digits()`` digits in it (review hunt9: sin(10**10000) crashed a check)."""
+    if isinstance(v, sympy.Basic):
+        try:
+            str(v)
+        except ValueError:
+            raise ValueError(
+                f"{what}: its expression holds an integer of more than {sys.get_int_max_str_digits()} digits, which"
+                " Python does not print (sys.set_int_max_str_digits); the evidence prints every exact value"
+            ) from None
+
+
 def check_smoothness(
     f: ca.Function,
     var: str,
@@ -2892,6 +2906,10 @@ def check_smoothness(
     # read once (found in review hunt9: an iterator was used up by the domain's order, and without a domain by the
     # list of sides, so no breakpoint was checked and |x| was "proved" C¹ across 0)
     breakpoints = tuple(breakpoints)
+    for i, b in enumerate(breakpoints):
+        _require_printable(b, f"check_smoothness: breakpoints[{i}]")
+    for end, v in zip(("a", "b"), domain or (), strict=False):  # its shape is checked with the domain
+        _require_printable(v, f"check_smoothness: domain end {end}")
     if isinstance(claimed_order, bool) or not isinstance(claimed_order, int | np.integer) or claimed_order < 0:
         # C^k needs k ≥ 0: with k = −1 no difference was compared and a jump was "proved" (found in review)
         raise ValueError(f"check_smoothness: claimed_order = {claimed_order!r} must be an integer k ≥ 0 (C^k)")
@@ -3081,7 +3099,8 @@ def check_bound_along(samples: dict[str, np.ndarray], bound: dict[str, float]) -
     if worst is not None:
         name, k, value, b = worst
         ev.update(
-            {"bound": num(b), "max_abs": num(value), "worst_run": name, "worst_sample": k, "margin": num(-excess)}
+            # b − |u| is −(|u| − b) exactly (round to nearest is symmetric) but +0, not −0, where the max is the bound
+            {"bound": num(b), "max_abs": num(value), "worst_run": name, "worst_sample": k, "margin": num(b - value)}
         )
     if nan_samples:
         ev["non_finite_samples"] = nan_samples
