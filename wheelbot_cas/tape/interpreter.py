@@ -971,6 +971,15 @@ def hp_number(x):
     return mpmath.mpf(x)
 
 
+def reading(dps: int, real: bool = False):
+    """The precision context and the number type of one high-precision reading at ``dps`` digits: MPFR's
+    (:func:`hp_context`, :func:`hp_number`; C's signed zeros, :func:`evaluate_hp`) or, with ``real``, mpmath's (one
+    zero: the real reading of :func:`evaluate_mp`)."""
+    if real:
+        return mpmath.workdps(dps), mpmath.mpf
+    return hp_context(dps), hp_number
+
+
 def evaluate_hp(f: ca.Function, values, dps: int = 50, record: list | None = None):
     """Outputs of ``f`` at ``values`` (floats, one sequence per input) at ``dps`` digits.
 

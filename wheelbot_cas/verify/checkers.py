@@ -1024,10 +1024,9 @@ def check_identity(
         """(relative mismatch, outputs) at ``p``: relative to max(|l|, |r|, 1e-12·S), or with ``local`` to the
         point's own values only (a difference of 1 beside values of 1e300 elsewhere on the box is no noise);
         ``real``: read with one zero (:func:`_mp_point`)."""
-        context = mpmath.workdps(digits) if real else interpreter.hp_context(digits)
+        context, number = interpreter.reading(digits, real)
         with context:
-            bound = 1e-300 if local else 1e-12 * scale_f + 1e-300
-            floor = mpmath.mpf(bound) if real else interpreter.hp_number(bound)
+            floor = number(1e-300 if local else 1e-12 * scale_f + 1e-300)
             out = _mp_point(J, p, digits, None, domain, real)
             if not all(interpreter.hp_isfinite(a) for a in out[0] + out[1]):
                 return None, out
@@ -2073,14 +2072,15 @@ def check_inequality(
         if not in_box(domain, p):
             return "outside", None
         rec: list = []
-        with mpmath.workdps(2 * dps) if real else interpreter.hp_context(2 * dps):
+        context, number = interpreter.reading(2 * dps, real)
+        with context:
             g1 = _mp_point(G, p, dps, rec, domain, real)[0][0]
             if not (interpreter.hp_isfinite(g1) and g1 > 0):
                 if not real and _meets_atan2_cut(rec):
                     return screen(p, real=True)  # C's −0 may hide g > 0 there (found in review, see ONE_ZERO)
                 return "not positive", None
             g2 = _mp_point(G, p, 2 * dps, None, domain, real)[0][0]
-            tol = mpmath.mpf("1e-6") if real else interpreter.hp_number("1e-6")
+            tol = number("1e-6")
             stable_ = g2 > 0 and abs(g2 - g1) <= tol * abs(g2)
         if not stable_:
             return "unstable", None
