@@ -549,11 +549,54 @@ def _exact_fraction_bounds(v) -> tuple | None:
 
 
 def _certainly_le(a, b) -> bool:
-    """Whether a ≤ b for certain (floats as their doubles, ExactConstants as their numbers)."""
+    """Whether a ≤ b for certain (floats as their doubles, ExactConstants as their numbers).
+
+    Decided by arb enclosures, and where they overlap by an exact equality (sympy, as :func:`_exact_le`): a point
+    equal to an exact end that is not written as that number ((√2 + 1)(√2 − 1) = 1) is in the box (found in review
+    hunt10: the sample x = 1.0, where g > 0, was "outside" [(√2 + 1)(√2 − 1), 2] and g ≤ 0 held numerically)."""
     if not isinstance(a, interpreter.ExactConstant) and not isinstance(b, interpreter.ExactConstant):
         return float(a) <= float(b)
     ea, eb = _exact_fraction_bounds(a), _exact_fraction_bounds(b)
-    return ea is not None and eb is not None and ea[1] <= eb[0]
+    if ea is not None and eb is not None and ea[1] <= eb[0]:
+        return True
+    if ea is not None and eb is not None and eb[1] < ea[0]:
+        return False
+    return _exact_equal(a, b)
+
+
+def _exact_value(v):
+    """The exact number of a box end or a point's coordinate (an ExactConstant's value, a double's binary value)."""
+    return v.exact if isinstance(v, interpreter.ExactConstant) else sympy.Rational(float(v))
+
+
+def _exact_equal(a, b) -> bool:
+    """Whether a = b is shown exactly (sympy's simplification; False when it cannot tell)."""
+    try:
+        return sympy.simplify(_exact_value(b) - _exact_value(a)) == 0
+    except (TypeError, ValueError, ArithmeticError):
+        return False
+
+
+def _certainly_lt(a, b) -> bool:
+    """Whether a < b for certain (floats as their doubles, ExactConstants as their numbers, by arb enclosures)."""
+    if not isinstance(a, interpreter.ExactConstant) and not isinstance(b, interpreter.ExactConstant):
+        return float(a) < float(b)
+    ea, eb = _exact_fraction_bounds(a), _exact_fraction_bounds(b)
+    return ea is not None and eb is not None and ea[1] < eb[0]
+
+
+def certainly_outside(domain: Domain, p) -> bool:
+    """Whether the point ``p`` (read as :func:`exact_point` reads it) is certainly not a point of the domain's box.
+
+    Not :func:`in_box` negated: next to an exact end whose order with the point neither arb nor sympy decides
+    (a hidden zero such as atan ½ + atan ⅓ − π/4 beside 0.0) a point may be in the box; a failure seen there is no
+    counterexample, and no evidence for the claim either (found in review hunt10)."""
+    for (_, lo, hi), v in zip(domain.box, exact_point(domain, p), strict=True):
+        if isinstance(v, interpreter.ExactConstant) and v is lo:
+            continue
+        if _certainly_lt(v, lo) or _certainly_lt(hi, v):
+            return True
+    return False
 
 
 def in_box(domain: Domain, p) -> bool:
@@ -2070,6 +2113,8 @@ def check_inequality(
         ``not positive``, ``unstable`` (rounding noise) or ``uncertified`` (no proof that g > 0). Where MPFR finds
         g ≤ 0 with an atan2 on its cut, g is read again with one zero (``real``, :func:`_mp_point`)."""
         if not in_box(domain, p):
+            if not certainly_outside(domain, p):
+                doubtful.append(p)  # perhaps a point of the box (beside an exact end): see certainly_outside
             return "outside", None
         rec: list = []
         context, number = interpreter.reading(2 * dps, real)
@@ -2087,6 +2132,8 @@ def check_inequality(
         if intervals.certify_positive(G, exact_point(domain, p)):
             return "certified", (g1, g2)
         return "uncertified", (g1, g2)
+
+    doubtful: list = []  # points screened that may be in the box, or not (certainly_outside)
 
     def violation(p):
         """(g at dps, g at 2·dps) when ``p`` is a certified counterexample (:func:`screen`), else None."""
@@ -2235,10 +2282,26 @@ def check_inequality(
                 " value is finite (a NaN dropped by fmin/fmax, pow(NaN, 0) = 1): neither a counterexample nor"
                 " evidence for g ≤ 0"
             )
+    if unsettled is None:
+        # a point where g may be > 0 that cannot be placed inside or outside the box is neither a counterexample nor
+        # evidence (found in review hunt10: g > 0 at x = 0.0, beside the box end atan ½ + atan ⅓ − π/4 = 0)
+        positive = next((q for q in doubtful if _positive_maybe(G, domain, q, dps)), None)
+        if positive is not None:
+            unsettled = (
+                f"g > 0 or not a finite number at {_full_point(domain, positive)}, a point that may lie in the box:"
+                " its order with an exact box end is not decided (arb, sympy)"
+            )
     if unsettled is not None:
         ev["why_inconclusive"] = unsettled
         return Result("inconclusive", ev)
     return Result("holds-numerically", ev)
+
+
+def _positive_maybe(G: ca.Function, domain: Domain, p, dps: int) -> bool:
+    """Whether g may be > 0 at ``p``: > 0 or not finite at ``dps`` digits (MPFR)."""
+    with interpreter.hp_context(dps):
+        g = _mp_point(G, p, dps, None, domain)[0][0]
+        return not (interpreter.hp_isfinite(g) and g <= 0)
 
 
 # ---------------------------------------------------------------------------
