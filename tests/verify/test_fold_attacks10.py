@@ -13,9 +13,19 @@ came out inconclusive). Now an overlap is settled by sympy's exact equality (as 
 H = atan ½ + atan ⅓ − π/4, whose ExactConstant double is 2.2e-165, not 0): g > 0 at the best sample, which may lie in
 the box, was put aside as "outside" and g ≤ 0 held numerically; false at x = 0. A point not *certainly outside*
 (``checkers.certainly_outside``) where g may be > 0 now leaves the verdict inconclusive.
+(3) ``check_bound_along`` read its samples with ``np.asarray(vals, float)``, ``check_runs`` compared a run's minimum
+clearance in numpy: an int sample 2⁵³ + 1 (an np.int64, or a Python int in a list) under the bound 2⁵³, a long double
+1 + 2⁻⁶⁰ under 1 and an np.int64 clearance 2⁵³ + 3 against 2⁵³ + 4 were rounded onto the bound and *held
+numerically*; a complex sample 1 + 100i under 2 lost its imaginary part (numpy's ComplexWarning only). Every sample
+(and minimum clearance) must now be exactly a double, NaN and ±inf kept (``checkers._sample_doubles``), else a
+ValueError naming the run.
 """
 
+from fractions import Fraction
+
 import casadi as ca
+import numpy as np
+import pytest
 import sympy as sp
 
 from wheelbot_cas.tape.interpreter import ExactConstant
@@ -49,3 +59,54 @@ def test_point_that_may_be_in_the_box_is_no_evidence():
     g = _fn("g", ca.if_else(x < 1e-100, 1, -1))  # g(0) = 1 > 0
     r = C.check_inequality(g, d)
     assert r.verdict in ("refuted", "inconclusive"), r.evidence
+
+
+# (3) check_bound_along / check_runs: samples that are no doubles were rounded before the comparison
+@pytest.mark.parametrize(
+    "vals, bound",
+    [
+        (np.array([2**53 + 1], dtype=np.int64), 2.0**53),  # |2⁵³ + 1| > 2⁵³: read as 2⁵³, margin 0
+        ([2**53 + 1], 2.0**53),  # a Python int (numpy makes it an int64)
+        ([np.longdouble(1) + np.longdouble(2) ** -60], 1.0),  # a long double above 1
+        (np.array([1 + 100j]), 2.0),  # |1 + 100i| = 100.005 > 2; the imaginary part was dropped
+    ],
+)
+def test_bound_along_samples_that_are_no_doubles(vals, bound):
+    v = np.asarray(vals).ravel()[0]
+    if np.iscomplexobj(v):  # |v|² > bound², in Fractions
+        re, im = (Fraction(*float(t).as_integer_ratio()) for t in (v.real, v.imag))
+        assert re * re + im * im > Fraction(bound) ** 2
+    else:  # the sample's exact value (an int, a long double's ratio) exceeds the bound
+        assert (Fraction(int(v)) if isinstance(v, np.integer) else Fraction(*v.as_integer_ratio())) > Fraction(bound)
+    try:
+        r = C.check_bound_along({"run": vals}, {"run": bound})
+    except ValueError as e:
+        assert "run 'run'" in str(e)
+    else:
+        assert r.verdict == "refuted", r.evidence
+
+
+def test_bound_along_samples_that_are_doubles_still_read():
+    assert C.check_bound_along({"r": np.array([1, 2**53, -(2**63)], dtype=np.int64)}, {"r": 2.0**63}).verdict == (
+        "holds-numerically"
+    )
+    r = C.check_bound_along({"r": [[1.0, np.float32(1.5)], [np.nan, 0]]}, {"r": 2.0})
+    assert r.verdict == "inconclusive"
+    assert C.check_bound_along({"r": [1.0, np.inf]}, {"r": 2.0}).verdict == "refuted"
+    assert C.check_bound_along({"r": np.array([1, 2**70], dtype=object)}, {"r": 2.0**70}).verdict == "holds-numerically"
+
+
+def test_runs_clearance_that_is_no_double():
+    # the run came within 2⁵³ + 3 < 2⁵³ + 4 = the clearance: it fails; numpy compared fl(2⁵³ + 3) = 2⁵³ + 4
+    assert 2**53 + 3 < 2**53 + 4 == int(2.0**53 + 4)
+    run = C.RunOutcome("a", True, False, np.int64(2**53 + 3), 0.0, {})
+    try:
+        r = C.check_runs([run], clearance=2.0**53 + 4)
+    except ValueError as e:
+        assert "run 'a'" in str(e)
+    else:
+        assert r.verdict == "refuted", r.evidence
+    ok = C.RunOutcome("b", True, False, np.float32(0.5), 0.0, {})
+    assert C.check_runs([ok], clearance=1.0).verdict == "refuted"
+    nan = C.RunOutcome("c", True, False, float("nan"), 0.0, {})
+    assert C.check_runs([nan], clearance=1.0).verdict == "inconclusive"

@@ -3081,6 +3081,36 @@ class RunOutcome:
     details: dict
 
 
+def _sample_doubles(what: str, vals) -> np.ndarray:
+    """``vals`` as an array of doubles, each exactly the number given (NaN and ±inf kept), else a ``ValueError``.
+
+    A sample is compared in doubles with a bound that is a double; a number that is no double would be rounded first
+    and may round onto the bound (found in review hunt10: the sample 2⁵³ + 1, an int, under the bound 2⁵³ held
+    numerically, as did a long double 1 + 2⁻⁶⁰ under 1 and an np.int64 clearance 2⁵³ + 3 against 2⁵³ + 4); a complex
+    sample lost its imaginary part (|1 + 100j| ≤ 2 held)."""
+    a = np.asarray(vals)
+    if a.dtype.kind == "c":
+        raise ValueError(f"{what}: complex samples; give real numbers (np.abs of them for a modulus)")
+    if a.dtype.kind == "b" or (a.dtype.kind == "f" and a.dtype.itemsize <= 8):
+        return a.astype(float)
+    if a.dtype.kind in "iu":
+        small = (a >= -(2**53)) & (a <= 2**53)  # compared as integers: every int of at most 53 bits is a double
+        for v in a[~small].ravel():
+            require_double(what, v, exact=False)
+        return a.astype(float)
+    if a.dtype.kind == "f":  # a long double
+        f = a.astype(float)
+        bad = ~((f.astype(a.dtype) == a) | np.isnan(a))
+        for v in a[bad].ravel()[:1]:
+            require_double(what, v, exact=False)
+        return f
+    out = np.empty(a.shape, float)
+    for i, v in np.ndenumerate(a):
+        isfloat = isinstance(v, float | np.floating) and not isinstance(v, interpreter.ExactConstant)
+        out[i] = float(v) if isfloat and not math.isfinite(v) else require_double(what, v, exact=False)
+    return out
+
+
 def check_runs(outcomes: list[RunOutcome], *, clearance: float | None = None, need_reach=True) -> Result:
     """A stability claim over simulated runs.
 
@@ -3099,6 +3129,8 @@ def check_runs(outcomes: list[RunOutcome], *, clearance: float | None = None, ne
         clearance = require_double("check_runs: the clearance", clearance, exact=False)
     fails, open_ = [], []
     for o in outcomes:
+        if o.min_clearance is not None:  # compared in doubles below (found in review hunt10: an np.int64 was rounded)
+            _sample_doubles(f"check_runs: run {o.label!r}: the minimum clearance", o.min_clearance)
         if clearance is not None and o.min_clearance is not None and o.min_clearance < clearance:
             fails.append({"run": o.label, "why": f"clearance {o.min_clearance:.4g} < {clearance:g}", **o.details})
         elif need_reach and not o.reached:
@@ -3144,9 +3176,10 @@ def check_bound_along(samples: dict[str, np.ndarray], bound: dict[str, float]) -
         require_double(f"check_bound_along: run {name!r}: the bound", bound[name], exact=False)
         if np.size(vals) == 0:
             raise ValueError(f"check_bound_along: run {name!r} has no samples")
+    doubles = {name: _sample_doubles(f"check_bound_along: run {name!r}: a sample", v) for name, v in samples.items()}
     worst, excess, nan_samples = None, -np.inf, {}
-    for name, vals in samples.items():
-        a = np.abs(np.asarray(vals, float)).ravel()
+    for name, vals in doubles.items():
+        a = np.abs(vals).ravel()
         nan = np.isnan(a)
         if nan.any():
             # np.argmax returns a NaN's index and NaN > excess is False: the run's real excess was skipped (found in
