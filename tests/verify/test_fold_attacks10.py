@@ -19,6 +19,10 @@ clearance in numpy: an int sample 2⁵³ + 1 (an np.int64, or a Python int in a 
 numerically*; a complex sample 1 + 100i under 2 lost its imaginary part (numpy's ComplexWarning only). Every sample
 (and minimum clearance) must now be exactly a double, NaN and ±inf kept (``checkers._sample_doubles``), else a
 ValueError naming the run.
+(4) ``search.part_against`` gave a claim that does not count a non-finite run as a failure (collision-freedom) the
+search's *holds-numerically* when a run's state became NaN: its trajectory after that step is unknown, so the claim
+is not shown on it (``check_runs`` leaves a run with a NaN clearance open for the same reason). Now inconclusive.
+No committed search has a non-finite run (claims.json: ``"non-finite state": 0`` throughout).
 """
 
 from fractions import Fraction
@@ -110,3 +114,27 @@ def test_runs_clearance_that_is_no_double():
     assert C.check_runs([ok], clearance=1.0).verdict == "refuted"
     nan = C.RunOutcome("c", True, False, float("nan"), 0.0, {})
     assert C.check_runs([nan], clearance=1.0).verdict == "inconclusive"
+
+
+# (4) search.part_against: a run whose state became non-finite counted for no claim but convergence
+def test_part_against_non_finite_run_leaves_collision_freedom_open():
+    from wheelbot_cas.verify import search
+
+    # a search of 100 runs: 99 reached the target, one blew up (NaN state) before either colliding or arriving
+    blown = {"kind": "non-finite state", "confirmation": {"confirmed": True}}
+    ev = {
+        "outcomes": {"ran all steps": 0, "reached": 99, "collision": 0, "non-finite state": 1, "stalled": 0},
+        "open_fraction": 0.0,
+        "counterexample": blown,
+        "counterexamples": [blown],
+    }
+    full = C.Result("refuted", ev)
+    assert search.part_against(full, search.STALL_KINDS).verdict == "refuted"  # convergence: refuted by it
+    # collision-freedom: its trajectory after the blow-up is unknown, so no evidence that it stays clear
+    assert search.part_against(full, search.COLLISION_KINDS).verdict == "inconclusive"
+    # the same search without the blow-up still holds numerically for collision-freedom
+    clean = {**ev, "outcomes": {**ev["outcomes"], "reached": 100, "non-finite state": 0}}
+    clean.pop("counterexample"), clean.pop("counterexamples")
+    assert search.part_against(C.Result("holds-numerically", clean), search.COLLISION_KINDS).verdict == (
+        "holds-numerically"
+    )

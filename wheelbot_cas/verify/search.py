@@ -928,7 +928,9 @@ def counterexample_scenarios(result: checkers.Result) -> list[tuple[Scenario, st
 
 
 #: failure kinds of the Theorem 2 search that refute convergence / collision-freedom
-STALL_KINDS = ("stalled", "non-finite state")
+#: the failure kind of a run whose state became non-finite (batch.STATUS[3])
+NON_FINITE = "non-finite state"
+STALL_KINDS = ("stalled", NON_FINITE)
 COLLISION_KINDS = ("collision",)
 
 
@@ -948,7 +950,23 @@ def part_against(full: checkers.Result, kinds: tuple[str, ...]) -> checkers.Resu
         return checkers.Result("refuted", ev)
     others = [e for e in full.evidence.get("unconfirmed_failures", []) if e["kind"] in kinds]
     open_fraction = full.evidence.get("open_fraction", 0) or 0
+    # a run whose state became non-finite has no trajectory after that step: a claim that does not count it as a
+    # failure (collision-freedom) is not shown on it either, as check_runs leaves a run with a NaN clearance open
+    # (found in review hunt10: a search whose only failure was a non-finite run gave collision-freedom
+    # holds-numerically)
+    lost = NON_FINITE not in kinds and (
+        (full.evidence.get("outcomes") or {}).get(NON_FINITE, 0) > 0
+        or any(e.get("kind") == NON_FINITE for e in full.evidence.get("counterexamples", []))
+        or any(e.get("kind") == NON_FINITE for e in full.evidence.get("unconfirmed_failures", []))
+    )
+    if lost:
+        ev["why_inconclusive"] = (
+            "a run's state became non-finite (NaN or inf): its trajectory after that step is unknown, so this claim"
+            " is not shown on it"
+        )
     verdict = (
-        "inconclusive" if others or full.verdict == "inconclusive" or open_fraction > 0.01 else "holds-numerically"
+        "inconclusive"
+        if others or lost or full.verdict == "inconclusive" or open_fraction > 0.01
+        else "holds-numerically"
     )
     return checkers.Result(verdict, ev)
