@@ -23,6 +23,11 @@ ValueError naming the run.
 search's *holds-numerically* when a run's state became NaN: its trajectory after that step is unknown, so the claim
 is not shown on it (``check_runs`` leaves a run with a NaN clearance open for the same reason). Now inconclusive.
 No committed search has a non-finite run (claims.json: ``"non-finite state": 0`` throughout).
+(5) A box whose :class:`interpreter.ExactConstant` ends round to *different* doubles but that holds no double between
+them ([1 + 2⁻⁵⁴, 1 + 3·2⁻⁵⁴], read as [1, 1 + 2⁻⁵²]) passed the rule "a box of positive width whose ends round to one
+double is not supported": every corner and sample was outside it, and g = if_else(x == m, 1, −1) ≤ 0 (false at
+m = 1 + 2⁻⁵³) *held numerically* on no point of the box. A box holding at most one double is now refused whatever its
+ends round to (``checkers._holds_at_most_one_double``, by arb; a box arb cannot decide is read as before).
 """
 
 from fractions import Fraction
@@ -138,3 +143,27 @@ def test_part_against_non_finite_run_leaves_collision_freedom_open():
     assert search.part_against(C.Result("holds-numerically", clean), search.COLLISION_KINDS).verdict == (
         "holds-numerically"
     )
+
+
+# (5) a box with exact ends that round apart but hold no double between them
+def test_box_of_exact_ends_holding_no_double_is_refused():
+    u = sp.Rational(1, 2**54)
+    lo, hi, m = ExactConstant("lo", 1 + u), ExactConstant("hi", 1 + 3 * u), ExactConstant("m", 1 + 2 * u)
+    # the ground truth: the doubles next to the box are 1 and 1 + 2⁻⁵² = 1 + 4u, both outside [1 + u, 1 + 3u]
+    assert Fraction(1.0) < Fraction(1) + Fraction(1, 2**54) and Fraction(1 + 2**-52) > 1 + Fraction(3, 2**54)
+    assert float(lo) != float(hi)  # the ends round apart: the rule for ends of one double did not apply
+    p = ca.SX.sym("p")
+    g = ca.Function("g", [x, p], [ca.if_else(x == p, 1, -1)], ["x", "p"], ["g"])  # g(m) = 1 > 0, m in the box
+    try:
+        d = C.Domain("d", (("x", lo, hi),), lambda v: {"x": v["x"], "p": m})
+    except ValueError as e:
+        assert "holds at most one double" in str(e)
+    else:  # before the fix: every sample and corner outside the box, and g ≤ 0 held numerically on no point of it
+        assert C.check_inequality(g, d).verdict != "holds-numerically"
+    with pytest.raises(ValueError, match="holds at most one double"):  # a box of exactly one double (1.0), too
+        C.Domain("d", (("x", 1.0, hi),), lambda v: {"x": v["x"]})
+    # wide exact boxes, and one whose end arb cannot order against its double, are read as before
+    assert C.Domain("d", (("x", 3.0, ExactConstant("pi", sp.pi)),), lambda v: {"x": v["x"]}).names == ["x"]
+    h = ExactConstant("h", sp.atan(sp.Rational(1, 2)) + sp.atan(sp.Rational(1, 3)) - sp.pi / 4)
+    assert C.Domain("d", (("x", h, 1.0),), lambda v: {"x": v["x"]}).names == ["x"]
+    assert C.Domain("d", (("x", lo, ExactConstant("b", 1 + 9 * u)),), lambda v: {"x": v["x"]}).names == ["x"]

@@ -201,6 +201,35 @@ def _exact_le(lo, hi) -> bool:
     raise ValueError(f"cannot order the box ends {lo!r} and {hi!r} exactly")
 
 
+def _holds_at_most_one_double(lo, hi) -> bool:
+    """Whether the box [lo, hi] with an :class:`interpreter.ExactConstant` end and ends that round to different doubles
+    holds at most one double (shown by arb; False when it cannot tell).
+
+    An ExactConstant's double is the nearest one only roughly (a 30-digit evaluation), and either neighbour of an
+    exact end may be its double: [1 + 2⁻⁵⁴, 1 + 3·2⁻⁵⁴] reads as [1, 1 + 2⁻⁵²] and holds no double, so every sample
+    and corner lay outside it and a claim false at 1 + 2⁻⁵³ held numerically on no point of the box (found in review
+    hunt10). Such a box is as unsupported as one whose ends round to the same double."""
+    if not any(isinstance(v, interpreter.ExactConstant) for v in (lo, hi)) or float(lo) == float(hi):
+        return False
+
+    def inside(end, step):
+        """The double nearest ``end`` on the box's side of it (``step`` +inf: the first ≥ lo), or None."""
+        d = float(end)
+        for _ in range(4):  # the double is within an ulp or two of the number unless arb cannot order them
+            if _certainly_lt(d, end) if step > 0 else _certainly_lt(end, d):
+                d = math.nextafter(d, step)
+                continue
+            back = math.nextafter(d, -step)
+            if _certainly_le(end, back) if step > 0 else _certainly_le(back, end):
+                d = back
+                continue
+            return d if (_certainly_le(end, d) if step > 0 else _certainly_le(d, end)) else None
+        return None
+
+    first, last = inside(lo, math.inf), inside(hi, -math.inf)
+    return first is not None and last is not None and not first < last
+
+
 def _map_number(domain: str, key: str, x) -> None:
     """Raise a ``ValueError`` unless the value ``x`` a domain's map gives the input ``key`` is read as it is.
 
@@ -292,7 +321,7 @@ class Domain:
                     raise ValueError(f"domain {self.name!r}: variable {n!r}: {side} = {v!r} must be finite")
             if not _exact_le(lo, hi):
                 raise ValueError(f"domain {self.name!r}: variable {n!r}: lo = {lo!r} must be <= hi = {hi!r}")
-            if float(lo) == float(hi) and not _exact_le(hi, lo):
+            if (float(lo) == float(hi) and not _exact_le(hi, lo)) or _holds_at_most_one_double(lo, hi):
                 # sampling and the interval ranges work on doubles, and "fixed" means lo == hi: such a box would be
                 # read as one point (found in review: if_else(x > π, 1, 0) ≡ 0 proved on [π, π + 1e-20])
                 raise ValueError(
