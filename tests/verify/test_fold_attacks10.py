@@ -28,8 +28,11 @@ them ([1 + 2⁻⁵⁴, 1 + 3·2⁻⁵⁴], read as [1, 1 + 2⁻⁵²]) passed th
 double is not supported": every corner and sample was outside it, and g = if_else(x == m, 1, −1) ≤ 0 (false at
 m = 1 + 2⁻⁵³) *held numerically* on no point of the box. A box holding at most one double is now refused whatever its
 ends round to (``checkers._holds_at_most_one_double``, by arb; a box arb cannot decide is read as before).
+(6) ``check_relations`` over a NaN value: every comparison with NaN is False, so t < 1 was *refuted* (a NaN for a
+counterexample) and not t ≥ 1 *held numerically*; now inconclusive (a run that never arrives is inf, a number).
 """
 
+import math
 from fractions import Fraction
 
 import casadi as ca
@@ -167,3 +170,16 @@ def test_box_of_exact_ends_holding_no_double_is_refused():
     h = ExactConstant("h", sp.atan(sp.Rational(1, 2)) + sp.atan(sp.Rational(1, 3)) - sp.pi / 4)
     assert C.Domain("d", (("x", h, 1.0),), lambda v: {"x": v["x"]}).names == ["x"]
     assert C.Domain("d", (("x", lo, ExactConstant("b", 1 + 9 * u)),), lambda v: {"x": v["x"]}).names == ["x"]
+
+
+# (6) check_relations over a NaN value: the verdict was how the relation is written
+def test_relations_over_a_nan_settle_nothing():
+    nan = float("nan")
+    assert not nan < 1 and not nan >= 1  # the ground truth: NaN is no number, each comparison is False
+    r = C.check_relations({"t": nan}, [("t < 1", lambda v: v["t"] < 1)])
+    assert r.verdict == "inconclusive", r.evidence  # was refuted, with a NaN as its "counterexample"
+    r = C.check_relations({"t": np.float64(nan)}, [("not t >= 1", lambda v: not v["t"] >= 1)])
+    assert r.verdict == "inconclusive", r.evidence  # was holds-numerically
+    # a run that never arrives has t = inf (figures._t_at_fraction): a number, compared as one
+    assert C.check_relations({"t": math.inf}, [("t < 1", lambda v: v["t"] < 1)]).verdict == "refuted"
+    assert C.check_relations({"t": 0.5, "s": "text"}, [("t < 1", lambda v: v["t"] < 1)]).verdict == "holds-numerically"

@@ -3245,6 +3245,12 @@ def check_relations(values: dict, relations: list[tuple[str, Callable[[dict], bo
     failed = [text for text, rel in relations if not rel(values)]
     ev = {"values": {k: num(v) if isinstance(v, float | int) else v for k, v in values.items()}}
     ev["relations"] = [text for text, _ in relations]
+    nan = sorted(k for k, v in values.items() if isinstance(v, float | np.floating) and math.isnan(v))
+    if nan:
+        # every comparison with NaN is False, so the verdict was how the relation is written (a < 1 refuted, not
+        # a >= 1 held; found in review hunt10): a number that is not one settles no relation ("never" is inf)
+        ev["why_inconclusive"] = f"the values {nan} are NaN: no relation over them is shown or refuted"
+        return Result("inconclusive", ev)
     if failed:
         ev["failed"] = failed
         return Result("refuted", ev)
