@@ -201,6 +201,35 @@ def _exact_le(lo, hi) -> bool:
     raise ValueError(f"cannot order the box ends {lo!r} and {hi!r} exactly")
 
 
+def _holds_at_most_one_double(lo, hi) -> bool:
+    """Whether the box [lo, hi] with an :class:`interpreter.ExactConstant` end and ends that round to different doubles
+    holds at most one double (shown by arb; False when it cannot tell).
+
+    An ExactConstant's double is the nearest one only roughly (a 30-digit evaluation), and either neighbour of an
+    exact end may be its double: [1 + 2⁻⁵⁴, 1 + 3·2⁻⁵⁴] reads as [1, 1 + 2⁻⁵²] and holds no double, so every sample
+    and corner lay outside it and a claim false at 1 + 2⁻⁵³ held numerically on no point of the box (found in review
+    hunt10). Such a box is as unsupported as one whose ends round to the same double."""
+    if not any(isinstance(v, interpreter.ExactConstant) for v in (lo, hi)) or float(lo) == float(hi):
+        return False
+
+    def inside(end, step):
+        """The double nearest ``end`` on the box's side of it (``step`` +inf: the first ≥ lo), or None."""
+        d = float(end)
+        for _ in range(4):  # the double is within an ulp or two of the number unless arb cannot order them
+            if _certainly_lt(d, end) if step > 0 else _certainly_lt(end, d):
+                d = math.nextafter(d, step)
+                continue
+            back = math.nextafter(d, -step)
+            if _certainly_le(end, back) if step > 0 else _certainly_le(back, end):
+                d = back
+                continue
+            return d if (_certainly_le(end, d) if step > 0 else _certainly_le(d, end)) else None
+        return None
+
+    first, last = inside(lo, math.inf), inside(hi, -math.inf)
+    return first is not None and last is not None and not first < last
+
+
 def _map_number(domain: str, key: str, x) -> None:
     """Raise a ``ValueError`` unless the value ``x`` a domain's map gives the input ``key`` is read as it is.
 
@@ -292,7 +321,7 @@ class Domain:
                     raise ValueError(f"domain {self.name!r}: variable {n!r}: {side} = {v!r} must be finite")
             if not _exact_le(lo, hi):
                 raise ValueError(f"domain {self.name!r}: variable {n!r}: lo = {lo!r} must be <= hi = {hi!r}")
-            if float(lo) == float(hi) and not _exact_le(hi, lo):
+            if (float(lo) == float(hi) and not _exact_le(hi, lo)) or _holds_at_most_one_double(lo, hi):
                 # sampling and the interval ranges work on doubles, and "fixed" means lo == hi: such a box would be
                 # read as one point (found in review: if_else(x > π, 1, 0) ≡ 0 proved on [π, π + 1e-20])
                 raise ValueError(
@@ -549,11 +578,54 @@ def _exact_fraction_bounds(v) -> tuple | None:
 
 
 def _certainly_le(a, b) -> bool:
-    """Whether a ≤ b for certain (floats as their doubles, ExactConstants as their numbers)."""
+    """Whether a ≤ b for certain (floats as their doubles, ExactConstants as their numbers).
+
+    Decided by arb enclosures, and where they overlap by an exact equality (sympy, as :func:`_exact_le`): a point
+    equal to an exact end that is not written as that number ((√2 + 1)(√2 − 1) = 1) is in the box (found in review
+    hunt10: the sample x = 1.0, where g > 0, was "outside" [(√2 + 1)(√2 − 1), 2] and g ≤ 0 held numerically)."""
     if not isinstance(a, interpreter.ExactConstant) and not isinstance(b, interpreter.ExactConstant):
         return float(a) <= float(b)
     ea, eb = _exact_fraction_bounds(a), _exact_fraction_bounds(b)
-    return ea is not None and eb is not None and ea[1] <= eb[0]
+    if ea is not None and eb is not None and ea[1] <= eb[0]:
+        return True
+    if ea is not None and eb is not None and eb[1] < ea[0]:
+        return False
+    return _exact_equal(a, b)
+
+
+def _exact_value(v):
+    """The exact number of a box end or a point's coordinate (an ExactConstant's value, a double's binary value)."""
+    return v.exact if isinstance(v, interpreter.ExactConstant) else sympy.Rational(float(v))
+
+
+def _exact_equal(a, b) -> bool:
+    """Whether a = b is shown exactly (sympy's simplification; False when it cannot tell)."""
+    try:
+        return sympy.simplify(_exact_value(b) - _exact_value(a)) == 0
+    except (TypeError, ValueError, ArithmeticError):
+        return False
+
+
+def _certainly_lt(a, b) -> bool:
+    """Whether a < b for certain (floats as their doubles, ExactConstants as their numbers, by arb enclosures)."""
+    if not isinstance(a, interpreter.ExactConstant) and not isinstance(b, interpreter.ExactConstant):
+        return float(a) < float(b)
+    ea, eb = _exact_fraction_bounds(a), _exact_fraction_bounds(b)
+    return ea is not None and eb is not None and ea[1] < eb[0]
+
+
+def certainly_outside(domain: Domain, p) -> bool:
+    """Whether the point ``p`` (read as :func:`exact_point` reads it) is certainly not a point of the domain's box.
+
+    Not :func:`in_box` negated: next to an exact end whose order with the point neither arb nor sympy decides
+    (a hidden zero such as atan ½ + atan ⅓ − π/4 beside 0.0) a point may be in the box; a failure seen there is no
+    counterexample, and no evidence for the claim either (found in review hunt10)."""
+    for (_, lo, hi), v in zip(domain.box, exact_point(domain, p), strict=True):
+        if isinstance(v, interpreter.ExactConstant) and v is lo:
+            continue
+        if _certainly_lt(v, lo) or _certainly_lt(hi, v):
+            return True
+    return False
 
 
 def in_box(domain: Domain, p) -> bool:
@@ -2070,6 +2142,8 @@ def check_inequality(
         ``not positive``, ``unstable`` (rounding noise) or ``uncertified`` (no proof that g > 0). Where MPFR finds
         g ≤ 0 with an atan2 on its cut, g is read again with one zero (``real``, :func:`_mp_point`)."""
         if not in_box(domain, p):
+            if not certainly_outside(domain, p):
+                doubtful.append(p)  # perhaps a point of the box (beside an exact end): see certainly_outside
             return "outside", None
         rec: list = []
         context, number = interpreter.reading(2 * dps, real)
@@ -2087,6 +2161,8 @@ def check_inequality(
         if intervals.certify_positive(G, exact_point(domain, p)):
             return "certified", (g1, g2)
         return "uncertified", (g1, g2)
+
+    doubtful: list = []  # points screened that may be in the box, or not (certainly_outside)
 
     def violation(p):
         """(g at dps, g at 2·dps) when ``p`` is a certified counterexample (:func:`screen`), else None."""
@@ -2235,10 +2311,26 @@ def check_inequality(
                 " value is finite (a NaN dropped by fmin/fmax, pow(NaN, 0) = 1): neither a counterexample nor"
                 " evidence for g ≤ 0"
             )
+    if unsettled is None:
+        # a point where g may be > 0 that cannot be placed inside or outside the box is neither a counterexample nor
+        # evidence (found in review hunt10: g > 0 at x = 0.0, beside the box end atan ½ + atan ⅓ − π/4 = 0)
+        positive = next((q for q in doubtful if _positive_maybe(G, domain, q, dps)), None)
+        if positive is not None:
+            unsettled = (
+                f"g > 0 or not a finite number at {_full_point(domain, positive)}, a point that may lie in the box:"
+                " its order with an exact box end is not decided (arb, sympy)"
+            )
     if unsettled is not None:
         ev["why_inconclusive"] = unsettled
         return Result("inconclusive", ev)
     return Result("holds-numerically", ev)
+
+
+def _positive_maybe(G: ca.Function, domain: Domain, p, dps: int) -> bool:
+    """Whether g may be > 0 at ``p``: > 0 or not finite at ``dps`` digits (MPFR)."""
+    with interpreter.hp_context(dps):
+        g = _mp_point(G, p, dps, None, domain)[0][0]
+        return not (interpreter.hp_isfinite(g) and g <= 0)
 
 
 # ---------------------------------------------------------------------------
@@ -3018,6 +3110,36 @@ class RunOutcome:
     details: dict
 
 
+def _sample_doubles(what: str, vals) -> np.ndarray:
+    """``vals`` as an array of doubles, each exactly the number given (NaN and ±inf kept), else a ``ValueError``.
+
+    A sample is compared in doubles with a bound that is a double; a number that is no double would be rounded first
+    and may round onto the bound (found in review hunt10: the sample 2⁵³ + 1, an int, under the bound 2⁵³ held
+    numerically, as did a long double 1 + 2⁻⁶⁰ under 1 and an np.int64 clearance 2⁵³ + 3 against 2⁵³ + 4); a complex
+    sample lost its imaginary part (|1 + 100j| ≤ 2 held)."""
+    a = np.asarray(vals)
+    if a.dtype.kind == "c":
+        raise ValueError(f"{what}: complex samples; give real numbers (np.abs of them for a modulus)")
+    if a.dtype.kind == "b" or (a.dtype.kind == "f" and a.dtype.itemsize <= 8):
+        return a.astype(float)
+    if a.dtype.kind in "iu":
+        small = (a >= -(2**53)) & (a <= 2**53)  # compared as integers: every int of at most 53 bits is a double
+        for v in a[~small].ravel():
+            require_double(what, v, exact=False)
+        return a.astype(float)
+    if a.dtype.kind == "f":  # a long double
+        f = a.astype(float)
+        bad = ~((f.astype(a.dtype) == a) | np.isnan(a))
+        for v in a[bad].ravel()[:1]:
+            require_double(what, v, exact=False)
+        return f
+    out = np.empty(a.shape, float)
+    for i, v in np.ndenumerate(a):
+        isfloat = isinstance(v, float | np.floating) and not isinstance(v, interpreter.ExactConstant)
+        out[i] = float(v) if isfloat and not math.isfinite(v) else require_double(what, v, exact=False)
+    return out
+
+
 def check_runs(outcomes: list[RunOutcome], *, clearance: float | None = None, need_reach=True) -> Result:
     """A stability claim over simulated runs.
 
@@ -3036,6 +3158,8 @@ def check_runs(outcomes: list[RunOutcome], *, clearance: float | None = None, ne
         clearance = require_double("check_runs: the clearance", clearance, exact=False)
     fails, open_ = [], []
     for o in outcomes:
+        if o.min_clearance is not None:  # compared in doubles below (found in review hunt10: an np.int64 was rounded)
+            _sample_doubles(f"check_runs: run {o.label!r}: the minimum clearance", o.min_clearance)
         if clearance is not None and o.min_clearance is not None and o.min_clearance < clearance:
             fails.append({"run": o.label, "why": f"clearance {o.min_clearance:.4g} < {clearance:g}", **o.details})
         elif need_reach and not o.reached:
@@ -3081,9 +3205,10 @@ def check_bound_along(samples: dict[str, np.ndarray], bound: dict[str, float]) -
         require_double(f"check_bound_along: run {name!r}: the bound", bound[name], exact=False)
         if np.size(vals) == 0:
             raise ValueError(f"check_bound_along: run {name!r} has no samples")
+    doubles = {name: _sample_doubles(f"check_bound_along: run {name!r}: a sample", v) for name, v in samples.items()}
     worst, excess, nan_samples = None, -np.inf, {}
-    for name, vals in samples.items():
-        a = np.abs(np.asarray(vals, float)).ravel()
+    for name, vals in doubles.items():
+        a = np.abs(vals).ravel()
         nan = np.isnan(a)
         if nan.any():
             # np.argmax returns a NaN's index and NaN > excess is False: the run's real excess was skipped (found in
@@ -3120,6 +3245,12 @@ def check_relations(values: dict, relations: list[tuple[str, Callable[[dict], bo
     failed = [text for text, rel in relations if not rel(values)]
     ev = {"values": {k: num(v) if isinstance(v, float | int) else v for k, v in values.items()}}
     ev["relations"] = [text for text, _ in relations]
+    nan = sorted(k for k, v in values.items() if isinstance(v, float | np.floating) and math.isnan(v))
+    if nan:
+        # every comparison with NaN is False, so the verdict was how the relation is written (a < 1 refuted, not
+        # a >= 1 held; found in review hunt10): a number that is not one settles no relation ("never" is inf)
+        ev["why_inconclusive"] = f"the values {nan} are NaN: no relation over them is shown or refuted"
+        return Result("inconclusive", ev)
     if failed:
         ev["failed"] = failed
         return Result("refuted", ev)
