@@ -90,11 +90,11 @@ RUNS = [
         id="still-moving",
     ),
     pytest.param(
-        # need_reach=False: a stalled run is neither a failure nor open
-        [_run("a", reached=False, stalled=True, final=3.0), _run("b", reached=False)],
-        {"need_reach": False},
+        # need_reach=False (collision-freedom only): a stalled run is neither a failure nor open
+        [_run("a", reached=False, stalled=True, final=3.0, clearance=0.5), _run("b", reached=False, clearance=0.4)],
+        {"need_reach": False, "clearance": 0.1},
         "holds-numerically",
-        {"runs": 2, "failures": 0},
+        {"runs": 2, "failures": 0, "min_clearance": 0.4},
         id="no-reach-needed",
     ),
     pytest.param(

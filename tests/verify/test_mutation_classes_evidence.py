@@ -466,7 +466,9 @@ def test_runs_a_stall_refutes_only_when_reaching_is_claimed():
     runs = [_run("a", clearance=2.0), _run("stuck", reached=False, stalled=True, final=1.234567)]
     r = checkers.check_runs(runs, clearance=1.0, need_reach=False)
     assert r.verdict == "holds-numerically" and r.evidence == {"runs": 2, "failures": 0, "min_clearance": 2.0}
-    assert checkers.check_runs([_run("slow", reached=False)], need_reach=False).verdict == "holds-numerically"
+    # with neither a clearance nor reaching claimed nothing is compared: a clear error, not a vacuous "holds"
+    with pytest.raises(ValueError, match="nothing to check: no clearance and need_reach=False"):
+        checkers.check_runs([_run("slow", reached=False)], need_reach=False)
     r = checkers.check_runs(runs)
     assert r.evidence["counterexample"]["why"] == "stalls at an equilibrium at distance 1.235"
 

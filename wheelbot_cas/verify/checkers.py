@@ -3151,6 +3151,9 @@ def check_runs(outcomes: list[RunOutcome], *, clearance: float | None = None, ne
     """
     if not outcomes:
         raise ValueError("check_runs: no runs (a verdict needs at least one)")
+    if clearance is None and not need_reach:
+        # nothing of the runs would be compared with anything: "holds" would be vacuous (review hunt10's note)
+        raise ValueError("check_runs: nothing to check: no clearance and need_reach=False (give either)")
     if clearance is not None:
         # every "min_clearance < NaN" is False: each run would count as clear of the obstacles (found in review); an
         # int or an exact number is compared as a double by numpy's min_clearance (found in review: a run at
