@@ -144,12 +144,11 @@ def test_sx_of_names_the_function_it_cannot_translate(fn):
 # --- check_bound_along reads its samples as doubles ---------------------------------------------------------
 
 
-def test_a_none_sample_is_not_a_number():
-    # None read as a double is NaN: inconclusive (counted), the other sample's margin kept
-    r = checkers.check_bound_along({"r": [None, 0.5]}, {"r": 1.0})
-    assert r.verdict == "inconclusive"
-    assert r.evidence["non_finite_samples"] == {"r": 1}
-    assert r.evidence["max_abs"] == 0.5 and r.evidence["margin"] == 0.5
+def test_a_none_sample_is_a_clear_error():
+    # None is no number: refused, naming the run (session 13 read it as NaN, inconclusive; review hunt10 made every
+    # sample that is not exactly a double a ValueError)
+    with pytest.raises(ValueError, match=r"run 'r': a sample = None is not a finite double"):
+        checkers.check_bound_along({"r": [None, 0.5]}, {"r": 1.0})
 
 
 def test_an_int_beyond_int64_is_a_double_over_the_bound():
@@ -161,12 +160,15 @@ def test_an_int_beyond_int64_is_a_double_over_the_bound():
 
 @pytest.mark.parametrize("bound", [2**53, float(2**53)])
 def test_int64_samples_are_compared_as_doubles(bound):
-    # 2⁵³ + 1 is not a double: read as one it is 2⁵³ (ties to even), exactly the bound: held, margin 0; in
-    # int64 arithmetic its excess over the bound 2⁵³ would be 1 (refuted): the docstring's "the samples are
-    # doubles"
-    r = checkers.check_bound_along({"r": np.array([2**53 + 1], np.int64)}, {"r": bound})
+    # 2⁵³ + 1 is not a double: refused (review hunt10: read as one it was 2⁵³, the bound, and held); 2⁵³ and 2⁵³ + 2
+    # are doubles and compared as such: 2⁵³ holds with margin 0, 2⁵³ + 2 is over the bound by 2
+    with pytest.raises(ValueError, match=r"run 'r': a sample = np.int64\(9007199254740993\) is not a finite double"):
+        checkers.check_bound_along({"r": np.array([2**53 + 1], np.int64)}, {"r": bound})
+    r = checkers.check_bound_along({"r": np.array([2**53], np.int64)}, {"r": bound})
     assert r.verdict == "holds-numerically", r.evidence
     assert r.evidence["max_abs"] == checkers.num(2.0**53) and r.evidence["margin"] == 0.0
+    r = checkers.check_bound_along({"r": np.array([1, 2**53 + 2], np.int64)}, {"r": bound})
+    assert r.verdict == "refuted" and r.evidence["margin"] == -2.0 and r.evidence["worst_sample"] == 1
 
 
 # --- a tampered certificate's message -----------------------------------------------------------------------
