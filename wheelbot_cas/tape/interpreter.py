@@ -52,6 +52,8 @@ __all__ = [
     "exact_constant",
     "display_constant",
     "ExactConstant",
+    "exact_value",
+    "require_printable",
     "PI",
     "tape",
     "to_sympy",
@@ -143,14 +145,7 @@ class ExactConstant(float):
         floats = exact.atoms(sympy.Float)
         if floats:
             exact = exact.xreplace({v: sympy.Rational(v) for v in floats})
-        try:
-            str(exact)  # the evidence prints every exact value (review hunt9: sin(10**10000) crashed a check)
-        except ValueError:
-            raise ValueError(
-                f"ExactConstant {name!r}: its expression holds an integer of more than {sys.get_int_max_str_digits()}"
-                " digits, which Python does not print (sys.set_int_max_str_digits); the evidence prints every exact"
-                " value"
-            ) from None
+        require_printable(exact, f"ExactConstant {name!r}")
         obj = super().__new__(cls, float(sympy.N(exact, 30)))
         object.__setattr__(obj, "_name", name)
         object.__setattr__(obj, "_exact", exact)
@@ -183,6 +178,25 @@ class ExactConstant(float):
     def digits(self, dps: int) -> str:
         """The number's decimal expansion to ``dps`` + 10 significant digits."""
         return str(sympy.N(self.exact, dps + 10))
+
+
+def exact_value(v):
+    """The exact number (sympy) of a box end or a point's coordinate: an :class:`ExactConstant`'s value, a double's
+    binary value."""
+    return v.exact if isinstance(v, ExactConstant) else sympy.Rational(float(v))
+
+
+def require_printable(v, what: str) -> None:
+    """A clear error where a sympy value cannot be printed (the evidence prints every exact value): an integer of
+    more than ``sys.get_int_max_str_digits()`` digits in it (review hunt9: sin(10**10000) crashed a check)."""
+    if isinstance(v, sympy.Basic):
+        try:
+            str(v)
+        except ValueError:
+            raise ValueError(
+                f"{what}: its expression holds an integer of more than {sys.get_int_max_str_digits()} digits, which"
+                " Python does not print (sys.set_int_max_str_digits); the evidence prints every exact value"
+            ) from None
 
 
 #: π read exactly (for a claim input; a tape constant ``3.141592653589793`` is not π)

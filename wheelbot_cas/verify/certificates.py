@@ -61,7 +61,7 @@ import sympy
 from mpmath import libmp
 
 from wheelbot_cas.tape import arb_intervals, intervals
-from wheelbot_cas.tape.interpreter import OP_NAMES, ExactConstant, tape
+from wheelbot_cas.tape.interpreter import OP_NAMES, ExactConstant, exact_value, tape
 
 __all__ = [
     "FORMAT",
@@ -343,7 +343,7 @@ def certificate(claim_id: str, index: int, record: dict) -> dict:
             text = [dyadic_text(a), dyadic_text(b)]
             fixed = domain.box[i][1] is domain.box[i][2] or (
                 isinstance(domain.box[i][1], ExactConstant)
-                and _exact_value(domain.box[i][1]) == _exact_value(domain.box[i][2])
+                and exact_value(domain.box[i][1]) == exact_value(domain.box[i][2])
             )
             if not fixed and text != root[i][1:]:
                 changed[str(i)] = text
@@ -604,7 +604,7 @@ def _box_fractions(cert: dict, domain) -> tuple[list, list]:
     root, free = [], []
     for i, (name, lo, hi) in enumerate(domain.box):
         exact_end = isinstance(lo, ExactConstant) or isinstance(hi, ExactConstant)
-        if exact_end and (lo is hi or _exact_value(lo) == _exact_value(hi)):
+        if exact_end and (lo is hi or exact_value(lo) == exact_value(hi)):
             root.append((lo, hi))  # a fixed exact input
             continue
         if exact_end:
@@ -618,7 +618,7 @@ def _box_fractions(cert: dict, domain) -> tuple[list, list]:
             if not ranges:
                 _fail(cert, f"no boxes to cover {name}")
             a, b = min(r[0] for r in ranges), max(r[1] for r in ranges)
-            if not (sympy.Rational(a) <= _exact_value(lo) and _exact_value(hi) <= sympy.Rational(b)):
+            if not (sympy.Rational(a) <= exact_value(lo) and exact_value(hi) <= sympy.Rational(b)):
                 _fail(cert, f"the cells' range [{float(a):.17g}, {float(b):.17g}] of {name} misses part of its domain")
             root.append((a, b))
             free.append(i)
@@ -627,11 +627,6 @@ def _box_fractions(cert: dict, domain) -> tuple[list, list]:
         if float(hi) > float(lo):
             free.append(i)
     return root, free
-
-
-def _exact_value(v):
-    """An endpoint as an exact sympy number (an ExactConstant's expression, a double's binary value)."""
-    return v.exact if isinstance(v, ExactConstant) else sympy.Rational(float(v))
 
 
 def _cells(cert: dict, root: list, free: list) -> list:

@@ -30,7 +30,6 @@ import functools
 import itertools
 import math
 import re
-import sys
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from fractions import Fraction
@@ -193,8 +192,7 @@ def _exact_le(lo, hi) -> bool:
         return True
     if el is not None and eh is not None and eh[1] < el[0]:
         return False
-    exact = [x.exact if isinstance(x, interpreter.ExactConstant) else sympy.Rational(float(x)) for x in (lo, hi)]
-    if sympy.simplify(exact[1] - exact[0]) == 0:
+    if sympy.simplify(interpreter.exact_value(hi) - interpreter.exact_value(lo)) == 0:
         return True
     if el is not None and eh is not None and el[1] <= eh[0]:  # touching enclosures: lo ≤ hi still certain
         return True
@@ -580,29 +578,14 @@ def _exact_fraction_bounds(v) -> tuple | None:
 def _certainly_le(a, b) -> bool:
     """Whether a ≤ b for certain (floats as their doubles, ExactConstants as their numbers).
 
-    Decided by arb enclosures, and where they overlap by an exact equality (sympy, as :func:`_exact_le`): a point
+    Decided as :func:`_exact_le` decides (arb enclosures, where they overlap an exact equality by sympy): a point
     equal to an exact end that is not written as that number ((√2 + 1)(√2 − 1) = 1) is in the box (found in review
     hunt10: the sample x = 1.0, where g > 0, was "outside" [(√2 + 1)(√2 − 1), 2] and g ≤ 0 held numerically)."""
     if not isinstance(a, interpreter.ExactConstant) and not isinstance(b, interpreter.ExactConstant):
         return float(a) <= float(b)
-    ea, eb = _exact_fraction_bounds(a), _exact_fraction_bounds(b)
-    if ea is not None and eb is not None and ea[1] <= eb[0]:
-        return True
-    if ea is not None and eb is not None and eb[1] < ea[0]:
-        return False
-    return _exact_equal(a, b)
-
-
-def _exact_value(v):
-    """The exact number of a box end or a point's coordinate (an ExactConstant's value, a double's binary value)."""
-    return v.exact if isinstance(v, interpreter.ExactConstant) else sympy.Rational(float(v))
-
-
-def _exact_equal(a, b) -> bool:
-    """Whether a = b is shown exactly (sympy's simplification; False when it cannot tell)."""
     try:
-        return sympy.simplify(_exact_value(b) - _exact_value(a)) == 0
-    except (TypeError, ValueError, ArithmeticError):
+        return _exact_le(a, b)
+    except (TypeError, ValueError, ArithmeticError):  # not decided (or not a number): not certain
         return False
 
 
@@ -1789,7 +1772,7 @@ def _pinned_domain(cond, domain: Domain, sym):
         # away, so the slice checked was not where sympy's form is undefined, and (d·y)/d ≡ y with d = x − 0.1·√2
         # was proved on a box holding d = 0, where the lhs is 0/0)
         x = sol[v]
-        lo_, hi_ = (b.exact if isinstance(b, interpreter.ExactConstant) else sympy.Rational(b) for b in (lo, hi))
+        lo_, hi_ = (interpreter.exact_value(b) for b in (lo, hi))
         try:
             if bool(x < lo_) or bool(x > hi_):
                 return "outside"
@@ -2000,7 +1983,7 @@ def pin_fact(conditions, diffs, names: dict, b, enclose, zero_cache: dict) -> tu
     for x, val in sol.items():
         if not val.is_number:  # a slice x = f(others): no end of the box to compare with
             continue
-        lo, hi = (e.exact if isinstance(e, interpreter.ExactConstant) else sympy.Rational(e) for e in b[names[x]])
+        lo, hi = (interpreter.exact_value(e) for e in b[names[x]])
         try:  # the ends exactly (found in review: an end π was its double fl(π) < π, so y = π was "outside" [3, π])
             if bool(val < lo) or bool(val > hi):
                 return "outside", None
@@ -2939,19 +2922,6 @@ def _breakpoint_check(f, var, b, params, claimed_order: int, dps: int, sides: di
     return out
 
 
-def _require_printable(v, what: str) -> None:
-    """A clear error where a sympy value cannot be printed (the evidence prints every exact value): an integer of
-    more than ``sys.get_int_max_str_digits()`` digits in it (review hunt9: sin(10**10000) crashed a check)."""
-    if isinstance(v, sympy.Basic):
-        try:
-            str(v)
-        except ValueError:
-            raise ValueError(
-                f"{what}: its expression holds an integer of more than {sys.get_int_max_str_digits()} digits, which"
-                " Python does not print (sys.set_int_max_str_digits); the evidence prints every exact value"
-            ) from None
-
-
 def check_smoothness(
     f: ca.Function,
     var: str,
@@ -2999,9 +2969,9 @@ def check_smoothness(
     # list of sides, so no breakpoint was checked and |x| was "proved" C¹ across 0)
     breakpoints = tuple(breakpoints)
     for i, b in enumerate(breakpoints):
-        _require_printable(b, f"check_smoothness: breakpoints[{i}]")
+        interpreter.require_printable(b, f"check_smoothness: breakpoints[{i}]")
     for end, v in zip(("a", "b"), domain or (), strict=False):  # its shape is checked with the domain
-        _require_printable(v, f"check_smoothness: domain end {end}")
+        interpreter.require_printable(v, f"check_smoothness: domain end {end}")
     if isinstance(claimed_order, bool) or not isinstance(claimed_order, int | np.integer) or claimed_order < 0:
         # C^k needs k ≥ 0: with k = −1 no difference was compared and a jump was "proved" (found in review)
         raise ValueError(f"check_smoothness: claimed_order = {claimed_order!r} must be an integer k ≥ 0 (C^k)")

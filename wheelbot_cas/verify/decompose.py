@@ -458,8 +458,9 @@ def _require_contains(outer: Domain, inner: Domain) -> None:
     and the same map onto the inputs (the same callable: a link proved on ``outer`` then holds on ``inner``)."""
     if [n for n, _, _ in outer.box] != [n for n, _, _ in inner.box]:
         raise ValueError(f"identity_domain {outer.name!r} has other variables than domain {inner.name!r}")
+    exact = interpreter.exact_value
     for (n, olo, ohi), (_, ilo, ihi) in zip(outer.box, inner.box, strict=True):
-        if not (_exact(olo) <= _exact(ilo) and _exact(ihi) <= _exact(ohi)):
+        if not (exact(olo) <= exact(ilo) and exact(ihi) <= exact(ohi)):
             raise ValueError(
                 f"identity_domain {outer.name!r}: {n} ∈ [{olo}, {ohi}] does not contain"
                 f" [{ilo}, {ihi}] of {inner.name!r}"
@@ -476,26 +477,20 @@ def require_within(inner: Domain, outer: Domain, names: Sequence[str]) -> None:
     those ranges are contained, compared exactly (found in review: the abstract boxes repeated the obstacle
     domain's ranges as literals, and nothing checked that they still agree).
     """
-    ranges = {n: (lo, hi) for n, lo, hi in outer.box}
+    ranges, exact = {n: (lo, hi) for n, lo, hi in outer.box}, interpreter.exact_value
     for n, lo, hi in inner.box:
         if n not in names:
             continue
         if n not in ranges:
             raise ValueError(f"domain {outer.name!r} has no variable {n!r} of domain {inner.name!r}")
         olo, ohi = ranges[n]
-        if not (_exact(olo) <= _exact(lo) and _exact(hi) <= _exact(ohi)):
+        if not (exact(olo) <= exact(lo) and exact(hi) <= exact(ohi)):
             raise ValueError(
                 f"domain {outer.name!r}: {n} ∈ [{olo}, {ohi}] does not contain [{lo}, {hi}] of {inner.name!r}"
             )
     missing = sorted(set(names) - {n for n, _, _ in inner.box})
     if missing:
         raise ValueError(f"domain {inner.name!r} has no variables {missing}")
-
-
-def _exact(x):
-    import sympy
-
-    return x.exact if isinstance(x, interpreter.ExactConstant) else sympy.Rational(x)
 
 
 # ---------------------------------------------------------------------------

@@ -928,10 +928,10 @@ def counterexample_scenarios(result: checkers.Result) -> list[tuple[Scenario, st
 
 
 #: failure kinds of the Theorem 2 search that refute convergence / collision-freedom
-#: the failure kind of a run whose state became non-finite (batch.STATUS[3])
-NON_FINITE = "non-finite state"
-STALL_KINDS = ("stalled", NON_FINITE)
-COLLISION_KINDS = ("collision",)
+#: the failure kind of a run whose state became non-finite
+NON_FINITE = batch.STATUS[3]
+STALL_KINDS = (batch.STATUS[4], NON_FINITE)
+COLLISION_KINDS = (batch.STATUS[2],)
 
 
 def part_against(full: checkers.Result, kinds: tuple[str, ...]) -> checkers.Result:
