@@ -60,6 +60,7 @@ import numpy as np
 from wheelbot_cas.build import compiler as cbuild
 from wheelbot_cas.config.mpc_settings import CONVEXIFY, LINEARISATION, PIVOTS, QP_INTERFACE
 from wheelbot_cas.config.mpc_solvers import StageStructure
+from wheelbot_cas.mpc.blockwise import blockwise, expansion_owners, preparation_owners
 from wheelbot_cas.mpc.condensing import QP_NAMES, Condensing, condensing
 from wheelbot_cas.mpc.generated import compile_generated
 from wheelbot_cas.mpc.hpipm_direct import STATUS as HPIPM_STATUS
@@ -488,7 +489,10 @@ class RTI:
         self.convexify, self.linearisation, self.pivots = convexify, linearisation, pivots
         full = preparation_function(ocp, convexify, pivots)
         self.condensing = cond = condensing(lay, min(block, lay.N), hessian_sparsity(lay), full.a_sparsity)
-        fns = [merge_common(condensed_preparation(full, cond, convexify, pivots)), cond.expand]
+        prep = merge_common(condensed_preparation(full, cond, convexify, pivots))
+        if convexify == "stage":  # the reduced projection's recursion couples every block: one graph then
+            prep = blockwise(prep, preparation_owners(lay, cond, prep, hessian_sparsity(lay), full.a_sparsity))
+        fns = [prep, blockwise(cond.expand, expansion_owners(lay, cond))]
         if linearisation != "shifted":  # only then: the shifted default compiles the library it had
             fns.append(candidate_pair(merge_common(candidate_function(ocp))))
             if linearisation == "spliced":

@@ -1,0 +1,166 @@
+"""A Function of the RTI split into per-block Functions, the blocks with one tape evaluated by one ``map``.
+
+The RTI's preparation (:func:`wheelbot_cas.mpc.rti.condensed_preparation`) is one SX graph of ≈ 30 000
+instructions at N = 40: generated as C it is ≈ 500 KB of straight-line code, run once per update, so it
+streams through the instruction cache and evicts HPIPM's code and data, which the feedback then reloads.
+Yet most of it is the same computation on other numbers: every condensing block but the first (whose
+stage holds the initial-state rows) and the terminal stage builds its part of the QP by the same
+operations. :func:`blockwise` finds that out from the graph itself — no assumption about the layout's
+periodicity:
+
+1. every output entry is given the block that owns it (:func:`preparation_owners`: the block of its stage
+   or row);
+2. per block, the owned entries as an SX Function of exactly the input entries they read (sorted by their
+   place in the inputs);
+3. blocks whose Functions have the same tape (every instruction's operation, operands, result and
+   constant equal) are one Function evaluated by ``Function.map`` on a matrix of their inputs;
+4. an MX Function gathers each group's inputs, calls it, and scatters the owned entries back to the
+   original outputs' places.
+
+Each output entry is computed by the very instructions that computed it in the original graph (the
+block's sub-graph of it), on the same numbers: the values are bit-identical (tested on closed loops, in
+the VM and compiled). At N = 40 in blocks of 5: three distinct tapes (first block, the seven others,
+the terminal stage) of 3 769, 3 802 and 155 instructions, against 30 046 for the whole graph.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import casadi as ca
+import numpy as np
+
+from wheelbot_cas.mpc.condensing import QP_NAMES, Condensing, blocks_of
+from wheelbot_cas.mpc.ocp import Layout
+
+
+def tape(fn: ca.Function) -> tuple:
+    """``fn``'s algorithm (SX): per instruction its operation, operands, result and constant."""
+    f = fn
+    return tuple(
+        (f.instruction_id(k), tuple(f.instruction_input(k)), tuple(f.instruction_output(k)), f.instruction_constant(k))
+        for k in range(f.n_instructions())
+    )
+
+
+def _stage_blocks(lay: Layout, cond: Condensing) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The block of each shooting stage (B: the terminal stage), the stage of each entry of w and of each row."""
+    blocks = blocks_of(lay.N, cond.M)
+    block_of_stage = np.array([j for j, b in enumerate(blocks) for _ in b] + [len(blocks)])
+    stage_of_w = np.minimum(np.arange(lay.n_w) // lay.stage, lay.N)
+    stage_of_row = np.empty(lay.n_g, int)
+    for k in range(lay.N + 1):
+        if k < lay.N:
+            stage_of_row[lay.gap(k)] = k
+        stage_of_row[lay.path(k)] = k
+    return block_of_stage, stage_of_w, stage_of_row
+
+
+def _rows(sp: ca.Sparsity) -> np.ndarray:
+    """The row of each nonzero of ``sp`` (column-major, CasADi's nonzero order)."""
+    return np.array(sp.get_triplet()[0], int)
+
+
+def _check(fn: ca.Function, owners: dict[str, np.ndarray], expected: list[str]) -> dict[str, np.ndarray]:
+    if fn.name_out() != expected:
+        raise ValueError(f"blockwise: the outputs of {fn.name()} must be {expected}, got {fn.name_out()}")
+    for i, name in enumerate(expected):
+        if owners[name].size != fn.nnz_out(i):
+            raise ValueError(f"blockwise: {owners[name].size} owners for the {fn.nnz_out(i)} entries of {name!r}")
+    return owners
+
+
+def preparation_owners(
+    lay: Layout, cond: Condensing, fn: ca.Function, h_full: ca.Sparsity, a_full: ca.Sparsity
+) -> dict[str, np.ndarray]:
+    """The block (0 … B − 1 of :func:`~wheelbot_cas.mpc.condensing.blocks_of`; B: the terminal stage) owning
+    each output entry of the condensed preparation ``fn`` (:func:`~wheelbot_cas.mpc.rti.condensed_preparation`).
+
+    A condensed variable, row or Hessian entry belongs to its QP stage; an uncondensed entry (``*_full``) to the
+    block of its shooting stage (a variable's stage, a row's: gap k and the constraints at node k are stage k's);
+    ``raised`` (one number for the whole QP) to the terminal stage. ``h_full``, ``a_full``: the uncondensed
+    Hessian's and constraint matrix' patterns (whose nonzeros ``h_full`` and ``a_full`` are).
+    """
+    block_of_stage, stage_of_w, stage_of_row = _stage_blocks(lay, cond)
+    z_block = block_of_stage[stage_of_w[cond.z_index]]
+    row_block = block_of_stage[stage_of_row[cond.rows]]
+    sizes = [nx + nu for nx, nu in zip(cond.structure.nx, cond.structure.nu, strict=True)]
+    owners = {
+        "h": np.repeat(np.arange(len(sizes)), np.square(sizes)),
+        "g": z_block,
+        "a": row_block[_rows(cond.a_sparsity)],
+        "lba": row_block,
+        "uba": row_block,
+        "lbx": z_block,
+        "ubx": z_block,
+        "h_full": block_of_stage[stage_of_w[_rows(h_full)]],
+        "g_full": block_of_stage[stage_of_w],
+        "a_full": block_of_stage[stage_of_row[_rows(a_full)]],
+        "lba_full": block_of_stage[stage_of_row],
+        "raised": np.array([len(sizes) - 1]),
+    }
+    return _check(fn, owners, [*QP_NAMES, *(f"{n}_full" for n in QP_NAMES[:4]), "raised"])
+
+
+def expansion_owners(lay: Layout, cond: Condensing) -> dict[str, np.ndarray]:
+    """The block owning each output entry of the expansion :attr:`~wheelbot_cas.mpc.condensing.Condensing.expand`:
+    a step entry its variable's, a multiplier its row's (as :func:`preparation_owners`)."""
+    block_of_stage, stage_of_w, stage_of_row = _stage_blocks(lay, cond)
+    owners = {"dw": block_of_stage[stage_of_w], "lam_g": block_of_stage[stage_of_row]}
+    return _check(cond.expand, owners, ["dw", "lam_g"])
+
+
+def blockwise(fn: ca.Function, owners: dict[str, Sequence[int]]) -> ca.Function:
+    """``fn`` (SX) as an MX Function of per-block SX Functions, blocks of equal tape under one ``map`` (module
+    docstring); same name, inputs and outputs, the same values bit for bit.
+
+    ``owners[name][e]`` is the block of output ``name``'s entry e (any integers). The result's attribute
+    ``groups`` lists each tape's blocks and its Function (mapped where it has more than one block). Raises
+    ValueError where an output has no owner list or one of the wrong length.
+    """
+    x = [ca.SX.sym(fn.name_in(i), fn.sparsity_in(i)) for i in range(fn.n_in())]
+    outs = fn.call(x)
+    flat = ca.vertcat(*[ca.vec(v) for v in x])
+    place = {str(flat[i]): i for i in range(flat.numel())}
+    if len(place) != flat.numel():
+        raise ValueError(f"blockwise: the input entries of {fn.name()} need distinct names, {fn.name_in()}")
+    owner = []
+    for i, name in enumerate(fn.name_out()):
+        if name not in owners or len(owners[name]) != fn.nnz_out(i):
+            raise ValueError(f"blockwise: output {name!r} of {fn.name()} needs one owner per entry ({fn.nnz_out(i)})")
+        owner.append(np.asarray(owners[name], int))
+    labels = sorted(set(np.concatenate(owner).tolist()))
+    parts = {}  # block -> (input places, its Function)
+    for b in labels:
+        owned = ca.vertcat(*[outs[i].nz[e] for i in range(fn.n_out()) for e in np.flatnonzero(owner[i] == b)])
+        reads = sorted(place[str(v)] for v in ca.symvar(owned))
+        parts[b] = (np.array(reads, int), ca.Function(f"{fn.name()}_b{b}", [flat[reads]], [owned]))
+    groups: dict[tuple, list] = {}
+    for b in labels:
+        groups.setdefault(tape(parts[b][1]), []).append(b)
+    X = [ca.MX.sym(fn.name_in(i), fn.sparsity_in(i)) for i in range(fn.n_in())]
+    flat_mx = ca.vertcat(*[ca.vec(v) for v in X])
+    pieces, start, at = [], {}, 0
+    for members in groups.values():
+        f = parts[members[0]][1]
+        reads = np.concatenate([parts[b][0] for b in members])
+        if len(members) == 1:
+            y = f(flat_mx[reads.tolist()])
+        else:
+            y = f.map(len(members))(ca.reshape(flat_mx[reads.tolist()], f.nnz_in(0), len(members)))
+        pieces.append(ca.vec(y))
+        for c, b in enumerate(members):
+            start[b] = at + c * f.nnz_out(0)
+        at += f.nnz_out(0) * len(members)
+    every = ca.vertcat(*pieces)
+    taken = dict.fromkeys(labels, 0)
+    results = []
+    for i in range(fn.n_out()):
+        where = []
+        for b in owner[i]:
+            where.append(start[b] + taken[b])
+            taken[b] += 1
+        results.append(ca.MX(fn.sparsity_out(i), every[where]))
+    out = ca.Function(fn.name(), X, results, fn.name_in(), fn.name_out())
+    out.groups = [(members, parts[members[0]][1]) for members in groups.values()]  # for checks
+    return out
