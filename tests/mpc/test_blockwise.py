@@ -93,3 +93,26 @@ def test_blockwise_preparation_and_expansion_are_the_whole_graphs_bit_for_bit(co
             ref = cond.expand.call([e_in[n] for n in cond.expand.name_in()])
             for name, value in zip(cond.expand.name_out(), ref, strict=True):
                 np.testing.assert_array_equal(e_out[name], np.ravel(np.array(value)), err_msg=name)
+
+
+def test_the_candidate_residual_is_the_largest_stage_part_and_the_middle_stages_share_one_function():
+    """:func:`rti.blockwise_candidate` (what ``linearisation = "residual"`` / ``"spliced"`` run): the middle
+    stages 1 … N − 2 are one mapped Function, the first, the last two (the tail's stationary multipliers read
+    stage N) their own; its residual is the largest of the per-stage parts, and both outputs equal the whole
+    graph's at random points with and without the tail (bit for bit: |·| and max are exact)."""
+    sc = parse_scenario(fig12(3.0, solver="rti", codegen="vm", terminal="blf"))
+    ocp = build_ocp(sc.mpc, sc.field.n, len(sc.obstacles))
+    N = ocp.layout.N
+    whole = rti.candidate_function(ocp)
+    staged = rti.blockwise_candidate(ocp)
+    parts = rti.candidate_function(ocp, per_stage=True)
+    assert sorted(m for m, _ in staged.groups) == sorted([[0], list(range(1, N - 1)), [N - 1], [N]])
+    rng = np.random.default_rng(7)
+    for tail in (0.0, 1.0):
+        args = [rng.standard_normal(whole.nnz_in(i)) for i in range(whole.n_in() - 1)] + [np.array([tail])]
+        args[3], args[4] = -np.ones(ocp.layout.n_w), np.ones(ocp.layout.n_w)  # some entries outside the bounds
+        (lam_w, r_w), (lam_s, r_s) = whole.call(args), staged.call(args)
+        by_stage = parts.call(args)[1].full().ravel()
+        assert by_stage.size == N + 1 and np.unique(by_stage).size > 1
+        np.testing.assert_array_equal(lam_s.full(), lam_w.full())
+        assert float(r_s) == float(r_w) == by_stage.max()

@@ -43,9 +43,10 @@ def tape(fn: ca.Function) -> tuple:
     )
 
 
-def _stage_blocks(lay: Layout, cond: Condensing) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The block of each shooting stage (B: the terminal stage), the stage of each entry of w and of each row."""
-    blocks = blocks_of(lay.N, cond.M)
+def _stage_blocks(lay: Layout, cond: Condensing | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The block of each shooting stage (B: the terminal stage; without ``cond`` each stage its own), the
+    stage of each entry of w and of each row."""
+    blocks = blocks_of(lay.N, cond.M if cond is not None else 1)
     block_of_stage = np.array([j for j, b in enumerate(blocks) for _ in b] + [len(blocks)])
     stage_of_w = np.minimum(np.arange(lay.n_w) // lay.stage, lay.N)
     stage_of_row = np.empty(lay.n_g, int)
@@ -108,6 +109,14 @@ def expansion_owners(lay: Layout, cond: Condensing) -> dict[str, np.ndarray]:
     block_of_stage, stage_of_w, stage_of_row = _stage_blocks(lay, cond)
     owners = {"dw": block_of_stage[stage_of_w], "lam_g": block_of_stage[stage_of_row]}
     return _check(cond.expand, owners, ["dw", "lam_g"])
+
+
+def candidate_owners(lay: Layout) -> dict[str, np.ndarray]:
+    """The shooting stage (0 … N) owning each output entry of the per-stage candidate Function
+    (:func:`~wheelbot_cas.mpc.rti.candidate_function` with ``per_stage``): a multiplier its row's stage, a
+    residual part its own."""
+    _, _, stage_of_row = _stage_blocks(lay, None)
+    return {"lam_tail": stage_of_row, "residual_parts": np.arange(lay.N + 1)}
 
 
 def blockwise(fn: ca.Function, owners: dict[str, Sequence[int]]) -> ca.Function:

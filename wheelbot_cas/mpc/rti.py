@@ -60,7 +60,7 @@ import numpy as np
 from wheelbot_cas.build import compiler as cbuild
 from wheelbot_cas.config.mpc_settings import CONVEXIFY, LINEARISATION, PIVOTS, QP_INTERFACE
 from wheelbot_cas.config.mpc_solvers import StageStructure
-from wheelbot_cas.mpc.blockwise import blockwise, expansion_owners, preparation_owners
+from wheelbot_cas.mpc.blockwise import blockwise, candidate_owners, expansion_owners, preparation_owners
 from wheelbot_cas.mpc.condensing import QP_NAMES, Condensing, condensing
 from wheelbot_cas.mpc.generated import compile_generated
 from wheelbot_cas.mpc.hpipm_direct import STATUS as HPIPM_STATUS
@@ -271,7 +271,7 @@ def preparation_function(ocp: OCP, convexify: str = "stage", pivots: str = "refl
     return fn
 
 
-def candidate_function(ocp: OCP) -> ca.Function:
+def candidate_function(ocp: OCP, per_stage: bool = False) -> ca.Function:
     """``(w, p, lam_g, lbw, ubw, tail) -> (lam_tail, residual)``: a linearisation point's KKT residual (SX, expanded).
 
     ``lam_g`` are the NLP's constraint multipliers (its signs, not the QP's). With ``tail`` = 1 the
@@ -282,7 +282,9 @@ def candidate_function(ocp: OCP) -> ca.Function:
     gradient change. ``residual`` = max(‖w − Π_[lbw, ubw](w − ∇_w L)‖∞, ‖violation of lbg ≤ g ≤ ubg‖∞)
     with the returned multipliers (projected stationarity: no bound multipliers needed) — the
     measure :class:`~wheelbot_cas.mpc.controller.MPCController` compares candidates by
-    (``[mpc] linearisation = "residual"``).
+    (``[mpc] linearisation = "residual"``). It is the largest of N + 1 stage parts (stage k's variables and
+    rows: gap k and the constraints at node k); with ``per_stage`` the Function returns those parts
+    (``residual_parts``) instead, for :func:`blockwise_candidate` (max is exact: the same number either way).
     """
     lay = ocp.layout
     nlp = ca.Function("nlp", [ocp.nlp["x"], ocp.nlp["p"]], [ocp.nlp["f"], ocp.nlp["g"]]).expand()
@@ -298,16 +300,33 @@ def candidate_function(ocp: OCP) -> ca.Function:
     for row, col in zip(last, x_n, strict=True):
         fixed[row] = lam[row] - tail * grad_l[col]
     grad_fixed = grad_f + ca.mtimes(jac_g.T, fixed)
-    stationarity = w - ca.fmin(ca.fmax(w - grad_fixed, lbw), ubw)
+    stationarity = ca.fabs(w - ca.fmin(ca.fmax(w - grad_fixed, lbw), ubw))
     violation = ca.fmax(ca.fmax(ca.DM(ocp.lbg) - g, g - ca.DM(ocp.ubg)), 0)
-    residual = ca.fmax(ca.mmax(ca.fabs(stationarity)), ca.mmax(violation))
+    parts = []
+    for k, cols in enumerate(stage_blocks(lay)):
+        rows = np.r_[lay.gap(k) if k < lay.N else [], lay.path(k)].astype(int).tolist()
+        parts.append(ca.mmax(ca.vertcat(stationarity[cols.tolist()], violation[rows])))
+    out = ca.vertcat(*parts) if per_stage else ca.mmax(ca.vertcat(*parts))
     return ca.Function(
         "rti_candidate",
         [w, p, lam, lbw, ubw, tail],
-        [fixed, residual],
+        [fixed, out],
         ["w", "p", "lam_g", "lbw", "ubw", "tail"],
-        ["lam_tail", "residual"],
+        ["lam_tail", "residual_parts" if per_stage else "residual"],
     )
+
+
+def blockwise_candidate(ocp: OCP) -> ca.Function:
+    """:func:`candidate_function` (merged by :func:`merge_common`) computed stage by stage by
+    :func:`~wheelbot_cas.mpc.blockwise.blockwise` (the stages of equal tape under one ``map``), its residual the
+    largest stage part: the same inputs, outputs and numbers as the whole graph's (max and |·| exact; tested)."""
+    parts = merge_common(candidate_function(ocp, per_stage=True))
+    staged = blockwise(parts, candidate_owners(ocp.layout))
+    x = [ca.MX.sym(parts.name_in(i), parts.sparsity_in(i)) for i in range(parts.n_in())]
+    lam_tail, by_stage = staged.call(x)
+    fn = ca.Function("rti_candidate", x, [lam_tail, ca.mmax(by_stage)], parts.name_in(), ["lam_tail", "residual"])
+    fn.groups = staged.groups
+    return fn
 
 
 def candidate_pair(candidate: ca.Function) -> ca.Function:
@@ -494,7 +513,7 @@ class RTI:
             prep = blockwise(prep, preparation_owners(lay, cond, prep, hessian_sparsity(lay), full.a_sparsity))
         fns = [prep, blockwise(cond.expand, expansion_owners(lay, cond))]
         if linearisation != "shifted":  # only then: the shifted default compiles the library it had
-            fns.append(candidate_pair(merge_common(candidate_function(ocp))))
+            fns.append(candidate_pair(blockwise_candidate(ocp)))
             if linearisation == "spliced":
                 fns.append(motion_function(lay))
         compiled = compile_functions(fns, "wb_mpc_rti_prep") if codegen == "c" else None
