@@ -103,6 +103,22 @@ def test_timings_json_follows_schema(small):
     bad["benchmark"][0]["cpu_p99"] = bad["benchmark"][0]["cpu_max"] * 2 + 1
     with pytest.raises(ValueError, match="cpu"):
         compare.validate_timings(bad)
+    # each round's own medians: one per round, each between the round's fastest and slowest warm update
+    assert all(
+        len(b["round_medians"]) == len(b["feedback_round_medians"]) == compare.BENCH_ROUNDS for b in obj["benchmark"]
+    )
+    for b in obj["benchmark"]:
+        assert min(b["round_medians"]) <= b["time_max"] and max(b["round_medians"]) >= min(b["round_medians"]) > 0
+        assert all(f <= t for f, t in zip(b["feedback_round_medians"], b["round_medians"], strict=True))
+    for key, value, match in (
+        ("round_medians", [], "non-empty list"),
+        ("round_medians", [None, 1e-3, 1e-3], r"round_medians\[0\].*number"),
+        ("feedback_round_medians", [1e-3], "one entry per round"),
+    ):
+        bad = copy.deepcopy(obj)
+        bad["benchmark"][0][key] = value
+        with pytest.raises(ValueError, match=match):
+            compare.validate_timings(bad)
 
 
 def test_byte_compared_files_hold_no_timings(small):

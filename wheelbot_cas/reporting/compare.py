@@ -39,7 +39,7 @@ from wheelbot_cas.sim.result import SimulationResult, total_variation
 from wheelbot_cas.simulation import simulate
 
 SCHEMA = "wheelbot-cas/compare/2"
-TIMINGS_SCHEMA = "wheelbot-cas/compare-timings/1"
+TIMINGS_SCHEMA = "wheelbot-cas/compare-timings/2"
 #: Folder (under the output folder) of the comparison figures.
 FIGURES = "compare-figures"
 #: Significant digits of the numbers in the byte-compared files.
@@ -417,6 +417,15 @@ def validate_timings(obj: dict) -> None:
         for key in ("iterations_max", "sqp_iterations_max"):
             if b[key] is not None and (not isinstance(b[key], int) or b[key] < 0):
                 _fail(f"benchmark.{key}", "must be an integer >= 0 or null")
+        for key in ("round_medians", "feedback_round_medians"):
+            if not isinstance(b[key], list) or not b[key]:
+                _fail(f"benchmark.{key}", f"must be a non-empty list of numbers (one per round), got {b[key]!r}")
+            for i, v in enumerate(b[key]):
+                _num_or_null(v, f"benchmark.{key}[{i}]")
+                if v is None:
+                    _fail(f"benchmark.{key}[{i}]", "must be a number")
+        if len(b["feedback_round_medians"]) != len(b["round_medians"]):
+            _fail("benchmark.feedback_round_medians", "must have one entry per round, as round_medians")
         if b["functions"] not in ("c", "vm"):
             _fail("benchmark.functions", f"must be 'c' or 'vm', got {b['functions']!r}")
 
@@ -464,6 +473,8 @@ BENCH_KEYS = (
     "time_linsol_median",
     "target",
     "load",
+    "round_medians",
+    "feedback_round_medians",
 )
 
 
@@ -478,7 +489,10 @@ def benchmark(variants=BENCH_VARIANTS, N: int = 40, solves: int = 100, rounds: i
     Each variant runs the closed loop from the start of Fig. 12 for ``solves`` updates
     (the approach phase, where the plan changes most), once in each of ``rounds`` rounds (all
     variants per round, in turn); its entry pools the rounds' updates (the first, cold, update
-    of the first round reported apart, the other rounds' cold updates left out). Besides the
+    of the first round reported apart, the other rounds' cold updates left out), and
+    ``round_medians`` / ``feedback_round_medians`` give each round's own medians (over its warm updates): the host's
+    speed drifts between rounds by more than the targets' margins (session 15: ×2 within minutes, in CPU time as in
+    wall time), which a pooled median alone hides. Besides the
     wall time of the solve call, each entry splits it (medians over the solves, from the solver's
     ``stats()``): ``time_solver_median`` inside the solver, ``time_functions_median`` in the NLP
     functions (:data:`NLP_FUNCTIONS`), ``time_linsol_median`` in fatrop's search direction (its
@@ -557,6 +571,8 @@ def benchmark(variants=BENCH_VARIANTS, N: int = 40, solves: int = 100, rounds: i
                 "time_linsol_median": median([x.time_linsol for x in st]),
                 "target": BENCH_TARGETS[sc.mpc.solver],
                 "load": loads[name],
+                "round_medians": [float(np.median(log.solve_time[1:])) for log in logs],
+                "feedback_round_medians": [float(np.median(log.feedback_time[1:])) for log in logs],
             }
         )
     return out
@@ -903,15 +919,17 @@ def timings_markdown(obj: dict) -> str:
         "",
         "## Benchmark: solve time at N = 40, two obstacles (Fig. 12 start, closed loop)",
         "",
-        f"Every variant once per round, {BENCH_ROUNDS} rounds one after another; each row pools its rounds' updates.",
+        f"Every variant once per round, {BENCH_ROUNDS} rounds one after another; each row pools its rounds' updates, "
+        "and its round medians show how far the machine's speed moved between rounds (a target is met robustly only "
+        "where every round meets it).",
         "",
     ]
     L += [
         "| variant | functions | solves | failed | iterations (median) | first [ms] | median [ms] | p95 [ms] | "
         "p99 [ms] | max [ms] | p99 / median | misses | feedback median [ms] | feedback p99 [ms] | "
         "ratio to first | target [ms] | median / target | in solver [ms] | NLP functions [ms] | "
-        "linear algebra [ms] | load (1 min) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "linear algebra [ms] | load (1 min) | round medians [ms] | feedback round medians [ms] |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     ref = obj["benchmark"][0]["time_median"] if obj["benchmark"] else None
     for b in obj["benchmark"]:
@@ -922,7 +940,8 @@ def timings_markdown(obj: dict) -> str:
             f"{cell(b['deadline_misses'])} | {ms(b['feedback_median'])} | {ms(b['feedback_p99'])} | "
             f"{b['time_median'] / ref:.2f} | {b['target'] * 1e3:g} | {b['time_median'] / b['target']:.2f} | "
             f"{ms(b['time_solver_median'])} | {ms(b['time_functions_median'])} | {ms(b['time_linsol_median'])} | "
-            f"{b['load'][0]:.2f} |"
+            f"{b['load'][0]:.2f} | {' / '.join(ms(v) for v in b['round_medians'])} | "
+            f"{' / '.join(ms(v) for v in b['feedback_round_medians'])} |"
         )
     L += [
         "",
