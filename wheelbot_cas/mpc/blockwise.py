@@ -62,6 +62,11 @@ def _rows(sp: ca.Sparsity) -> np.ndarray:
     return np.array(sp.get_triplet()[0], int)
 
 
+def _cols(sp: ca.Sparsity) -> np.ndarray:
+    """The column of each nonzero of ``sp`` (column-major: ascending)."""
+    return np.array(sp.get_triplet()[1], int)
+
+
 def _check(fn: ca.Function, owners: dict[str, np.ndarray], expected: list[str]) -> dict[str, np.ndarray]:
     if fn.name_out() != expected:
         raise ValueError(f"blockwise: the outputs of {fn.name()} must be {expected}, got {fn.name_out()}")
@@ -77,8 +82,10 @@ def preparation_owners(
     """The block (0 … B − 1 of :func:`~wheelbot_cas.mpc.condensing.blocks_of`; B: the terminal stage) owning
     each output entry of the condensed preparation ``fn`` (:func:`~wheelbot_cas.mpc.rti.condensed_preparation`).
 
-    A condensed variable, row or Hessian entry belongs to its QP stage; an uncondensed entry (``*_full``) to the
-    block of its shooting stage (a variable's stage, a row's: gap k and the constraints at node k are stage k's);
+    A condensed variable, row or Hessian entry belongs to its QP stage, a constraint matrix entry to its column's;
+    an uncondensed entry (``*_full``) to the block of its shooting stage (a variable's stage, a row's: gap k and the
+    constraints at node k are stage k's; a Jacobian entry its column's), so that each output's entries come block
+    after block (the blocks' outputs are then concatenated, not gathered);
     ``raised`` (one number for the whole QP) to the terminal stage. ``h_full``, ``a_full``: the uncondensed
     Hessian's and constraint matrix' patterns (whose nonzeros ``h_full`` and ``a_full`` are).
     """
@@ -89,14 +96,14 @@ def preparation_owners(
     owners = {
         "h": np.repeat(np.arange(len(sizes)), np.square(sizes)),
         "g": z_block,
-        "a": row_block[_rows(cond.a_sparsity)],
+        "a": z_block[_cols(cond.a_sparsity)],
         "lba": row_block,
         "uba": row_block,
         "lbx": z_block,
         "ubx": z_block,
         "h_full": block_of_stage[stage_of_w[_rows(h_full)]],
         "g_full": block_of_stage[stage_of_w],
-        "a_full": block_of_stage[stage_of_row[_rows(a_full)]],
+        "a_full": block_of_stage[stage_of_w[_cols(a_full)]],
         "lba_full": block_of_stage[stage_of_row],
         "raised": np.array([len(sizes) - 1]),
     }
@@ -138,38 +145,44 @@ def blockwise(fn: ca.Function, owners: dict[str, Sequence[int]]) -> ca.Function:
         if name not in owners or len(owners[name]) != fn.nnz_out(i):
             raise ValueError(f"blockwise: output {name!r} of {fn.name()} needs one owner per entry ({fn.nnz_out(i)})")
         owner.append(np.asarray(owners[name], int))
-    labels = sorted(set(np.concatenate(owner).tolist()))
-    parts = {}  # block -> (input places, its Function)
+    labels = list(dict.fromkeys(np.concatenate(owner).tolist()))  # in order of first appearance
+    parts = {}  # block -> (input places, its Function: one output per output of fn, its owned entries in order)
     for b in labels:
-        owned = ca.vertcat(*[outs[i].nz[e] for i in range(fn.n_out()) for e in np.flatnonzero(owner[i] == b)])
-        reads = sorted(place[str(v)] for v in ca.symvar(owned))
-        parts[b] = (np.array(reads, int), ca.Function(f"{fn.name()}_b{b}", [flat[reads]], [owned]))
+        owned = [ca.vertcat(*[outs[i].nz[e] for e in np.flatnonzero(owner[i] == b)]) for i in range(fn.n_out())]
+        owned = [o if o.numel() else ca.SX(0, 1) for o in owned]
+        reads = sorted(place[str(v)] for v in ca.symvar(ca.vertcat(*owned)))
+        parts[b] = (np.array(reads, int), ca.Function(f"{fn.name()}_b{b}", [flat[reads]], owned))
     groups: dict[tuple, list] = {}
     for b in labels:
         groups.setdefault(tape(parts[b][1]), []).append(b)
     X = [ca.MX.sym(fn.name_in(i), fn.sparsity_in(i)) for i in range(fn.n_in())]
     flat_mx = ca.vertcat(*[ca.vec(v) for v in X])
-    pieces, start, at = [], {}, 0
+    pieces = [[] for _ in range(fn.n_out())]  # per output: each group's entries (its blocks' in member order)
+    start = [{} for _ in range(fn.n_out())]  # per output: where each block's entries begin in the pieces
+    at = [0] * fn.n_out()
     for members in groups.values():
         f = parts[members[0]][1]
         reads = np.concatenate([parts[b][0] for b in members])
         if len(members) == 1:
-            y = f(flat_mx[reads.tolist()])
+            ys = f.call([flat_mx[reads.tolist()]])
         else:
-            y = f.map(len(members))(ca.reshape(flat_mx[reads.tolist()], f.nnz_in(0), len(members)))
-        pieces.append(ca.vec(y))
-        for c, b in enumerate(members):
-            start[b] = at + c * f.nnz_out(0)
-        at += f.nnz_out(0) * len(members)
-    every = ca.vertcat(*pieces)
-    taken = dict.fromkeys(labels, 0)
+            ys = f.map(len(members)).call([ca.reshape(flat_mx[reads.tolist()], f.nnz_in(0), len(members))])
+        for i, y in enumerate(ys):
+            pieces[i].append(ca.vec(y))
+            for c, b in enumerate(members):
+                start[i][b] = at[i] + c * f.nnz_out(i)
+            at[i] += f.nnz_out(i) * len(members)
     results = []
     for i in range(fn.n_out()):
+        taken = dict.fromkeys(labels, 0)
         where = []
         for b in owner[i]:
-            where.append(start[b] + taken[b])
+            where.append(start[i][b] + taken[b])
             taken[b] += 1
-        results.append(ca.MX(fn.sparsity_out(i), every[where]))
+        every = ca.vertcat(*pieces[i])
+        if where != list(range(len(where))):  # the entries not in the pieces' order: gathered
+            every = every[where]
+        results.append(ca.MX(fn.sparsity_out(i), every))
     out = ca.Function(fn.name(), X, results, fn.name_in(), fn.name_out())
     out.groups = [(members, parts[members[0]][1]) for members in groups.values()]  # for checks
     return out
