@@ -49,6 +49,13 @@ def _copies(arrays: dict) -> dict:
     return {k: v.copy() for k, v in arrays.items()}
 
 
+def test_a_sparse_input_is_refused():
+    x = ca.SX.sym("x", ca.Sparsity.diag(2))
+    f = ca.Function("f", [x], [ca.vertcat(x[0, 0], x[1, 1])], ["x"], ["y"])
+    with pytest.raises(ValueError, match="must be dense, 'x'"):
+        blockwise.blockwise(f, {"y": [0, 1]})
+
+
 @pytest.mark.parametrize("codegen", ["vm", "c"])
 def test_blockwise_preparation_and_expansion_are_the_whole_graphs_bit_for_bit(codegen, monkeypatch):
     """What the RTI runs (blockwise, compiled or in the VM) equals the whole SX graphs of

@@ -25,6 +25,7 @@ the terminal stage) of 3 769, 3 802 and 155 instructions, against 30 046 for the
 
 from __future__ import annotations
 
+import struct
 from collections.abc import Sequence
 
 import casadi as ca
@@ -35,10 +36,16 @@ from wheelbot_cas.mpc.ocp import Layout
 
 
 def tape(fn: ca.Function) -> tuple:
-    """``fn``'s algorithm (SX): per instruction its operation, operands, result and constant."""
+    """``fn``'s algorithm (SX): per instruction its operation, operands, result and constant (its bits: −0.0 and
+    0.0, or two NaNs, are told apart as the arithmetic would)."""
     f = fn
     return tuple(
-        (f.instruction_id(k), tuple(f.instruction_input(k)), tuple(f.instruction_output(k)), f.instruction_constant(k))
+        (
+            f.instruction_id(k),
+            tuple(f.instruction_input(k)),
+            tuple(f.instruction_output(k)),
+            struct.pack("<d", f.instruction_constant(k)),
+        )
         for k in range(f.n_instructions())
     )
 
@@ -132,8 +139,13 @@ def blockwise(fn: ca.Function, owners: dict[str, Sequence[int]]) -> ca.Function:
 
     ``owners[name][e]`` is the block of output ``name``'s entry e (any integers). The result's attribute
     ``groups`` lists each tape's blocks and its Function (mapped where it has more than one block). Raises
-    ValueError where an output has no owner list or one of the wrong length.
+    ValueError where an output has no owner list or one of the wrong length, or an input is not dense (an entry's
+    place in the inputs is its index).
     """
+    dense = [fn.sparsity_in(i).is_dense() for i in range(fn.n_in())]
+    if not all(dense):
+        sparse = fn.name_in(dense.index(False))
+        raise ValueError(f"blockwise: the inputs of {fn.name()} must be dense, {sparse!r} is not")
     x = [ca.SX.sym(fn.name_in(i), fn.sparsity_in(i)) for i in range(fn.n_in())]
     outs = fn.call(x)
     flat = ca.vertcat(*[ca.vec(v) for v in x])
