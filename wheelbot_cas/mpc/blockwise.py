@@ -159,11 +159,11 @@ def blockwise(fn: ca.Function, owners: dict[str, Sequence[int]]) -> ca.Function:
         owner.append(np.asarray(owners[name], int))
     labels = list(dict.fromkeys(np.concatenate(owner).tolist()))  # in order of first appearance
     parts = {}  # block -> (input places, its Function: one output per output of fn, its owned entries in order)
-    for b in labels:
+    for j, b in enumerate(labels):  # named by position (a label may be negative) and valid if fn's name ends in _
         owned = [ca.vertcat(*[outs[i].nz[e] for e in np.flatnonzero(owner[i] == b)]) for i in range(fn.n_out())]
         owned = [o if o.numel() else ca.SX(0, 1) for o in owned]
         reads = sorted(place[str(v)] for v in ca.symvar(ca.vertcat(*owned)))
-        parts[b] = (np.array(reads, int), ca.Function(f"{fn.name()}_b{b}", [flat[reads]], owned))
+        parts[b] = (np.array(reads, int), ca.Function(f"{fn.name().rstrip('_')}_b{j}", [flat[reads]], owned))
     groups: dict[tuple, list] = {}
     for b in labels:
         groups.setdefault(tape(parts[b][1]), []).append(b)

@@ -1,0 +1,57 @@
+"""Attacks on :func:`wheelbot_cas.mpc.blockwise.blockwise` (review 16): any owner labels, Functions it must refuse,
+outputs its MX graph must keep whole."""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from wheelbot_cas.mpc import blockwise
+
+
+def _bits(a) -> list[int]:
+    return np.ascontiguousarray(np.asarray(a, float).ravel()).view(np.uint64).tolist()
+
+
+def _buffered(fn: ca.Function, args: list[np.ndarray]) -> list[np.ndarray]:
+    """``fn`` evaluated as the RTI does (:class:`wheelbot_cas.mpc.rti._Buffered`): in place, by ``Function.buffer``."""
+    buf, run = fn.buffer()
+    ins = [np.ascontiguousarray(a, float) for a in args]
+    res = [np.full(fn.nnz_out(i), 12345.0) for i in range(fn.n_out())]
+    for i, a in enumerate(ins):
+        buf.set_arg(i, memoryview(a))
+    for i, r in enumerate(res):
+        buf.set_res(i, memoryview(r))
+    run()
+    return res
+
+
+def _same(fn: ca.Function, fb: ca.Function, args: list[np.ndarray]) -> None:
+    """``fb`` has ``fn``'s name, inputs and outputs (sparsity too), and its values bit for bit, called and buffered."""
+    assert (fb.name(), fb.name_in(), fb.name_out()) == (fn.name(), fn.name_in(), fn.name_out())
+    assert all(fb.sparsity_in(i) == fn.sparsity_in(i) for i in range(fn.n_in()))
+    assert all(fb.sparsity_out(i) == fn.sparsity_out(i) for i in range(fn.n_out()))
+    ref = [np.array(v.nonzeros()) for v in fn.call([ca.DM(fn.sparsity_in(i), a) for i, a in enumerate(args)])]
+    got = [np.array(v.nonzeros()) for v in fb.call([ca.DM(fb.sparsity_in(i), a) for i, a in enumerate(args)])]
+    for r, g, b in zip(ref, got, _buffered(fb, args), strict=True):
+        assert _bits(g) == _bits(r)
+        assert _bits(b) == _bits(r)
+
+
+@pytest.mark.parametrize("labels", [[-1, -2, -1, -2], [-7, 3, -7, 3]], ids=["negative", "mixed"])
+def test_negative_owner_labels(labels):
+    """Owners are any integers: a negative label only names a block (it was put in the block Function's name,
+    which CasADi refused: 'f_b-1' is not a valid Function name)."""
+    x = ca.SX.sym("x", 4)
+    f = ca.Function("f", [x], [ca.vertcat(2 * x[0], 3 * x[1], 2 * x[2], 3 * x[3])], ["x"], ["y"])
+    fb = blockwise.blockwise(f, {"y": labels})
+    assert sorted(m for m, _ in fb.groups) == sorted([[labels[0]], [labels[1]]])
+    _same(f, fb, [np.array([0.5, -1.25, np.inf, -0.0])])
+
+
+def test_a_function_name_ending_in_an_underscore():
+    """``f_`` is a valid Function name; ``f__b0`` (two underscores) is not."""
+    x = ca.SX.sym("x", 2)
+    f = ca.Function("f_", [x], [2 * x], ["x"], ["y"])
+    _same(f, blockwise.blockwise(f, {"y": [0, 1]}), [np.array([1.5, -0.0])])
