@@ -55,3 +55,31 @@ def test_a_function_name_ending_in_an_underscore():
     x = ca.SX.sym("x", 2)
     f = ca.Function("f_", [x], [2 * x], ["x"], ["y"])
     _same(f, blockwise.blockwise(f, {"y": [0, 1]}), [np.array([1.5, -0.0])])
+
+
+def test_an_mx_function_is_refused():
+    """Evaluated as SX an MX Function's numbers change: its product A x sums from +0.0 (−0 · 1 → +0.0), the SX
+    expansion from the first term (−0.0). That blockwise gave −0.0 where ``fn`` gives +0.0."""
+    A, x = ca.MX.sym("A", 3, 3), ca.MX.sym("x", 3)
+    f = ca.Function("f", [A, x], [A @ x], ["A", "x"], ["y"])
+    with pytest.raises(ValueError, match="must be an SX Function"):
+        blockwise.blockwise(f, {"y": [0, 1, 2]})
+
+
+def test_an_sx_function_calling_other_functions_is_refused():
+    """A call's tape (OP_CALL, operands, results) does not say which Function it calls: sin(x0) and cos(x1)
+    had equal tapes, one map computed sin(x1) for the second entry."""
+    u = ca.SX.sym("u")
+    g1 = ca.Function("g1", [u], [ca.sin(u)], {"never_inline": True})
+    g2 = ca.Function("g2", [u], [ca.cos(u)], {"never_inline": True})
+    x = ca.SX.sym("x", 2)
+    f = ca.Function("f", [x], [ca.vertcat(g1(x[0]), g2(x[1]))], ["x"], ["y"])
+    with pytest.raises(ValueError, match="calls other Functions"):
+        blockwise.blockwise(f, {"y": [0, 1]})
+
+
+def test_free_variables_are_refused():
+    x, p = ca.SX.sym("x", 2), ca.SX.sym("p")
+    f = ca.Function("f", [x], [x * p], ["x"], ["y"], {"allow_free": True})
+    with pytest.raises(ValueError, match="free variables"):
+        blockwise.blockwise(f, {"y": [0, 1]})

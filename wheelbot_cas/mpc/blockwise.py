@@ -139,9 +139,17 @@ def blockwise(fn: ca.Function, owners: dict[str, Sequence[int]]) -> ca.Function:
 
     ``owners[name][e]`` is the block of output ``name``'s entry e (any integers). The result's attribute
     ``groups`` lists each tape's blocks and its Function (mapped where it has more than one block). Raises
-    ValueError where an output has no owner list or one of the wrong length, or an input is not dense (an entry's
-    place in the inputs is its index).
+    ValueError where ``fn`` is not an SX Function (an MX one evaluated as SX need not give its numbers), calls
+    other Functions (a call's tape does not say which Function it calls) or has free variables, where an output
+    has no owner list or one of the wrong length, or an input is not dense (an entry's place in the inputs is
+    its index).
     """
+    if not fn.is_a("SXFunction"):
+        raise ValueError(f"blockwise: {fn.name()} must be an SX Function, not {fn.class_name()}")
+    if any(fn.instruction_id(k) == ca.OP_CALL for k in range(fn.n_instructions())):
+        raise ValueError(f"blockwise: {fn.name()} calls other Functions; expand them first")
+    if fn.has_free():
+        raise ValueError(f"blockwise: {fn.name()} has free variables {fn.get_free()}")
     dense = [fn.sparsity_in(i).is_dense() for i in range(fn.n_in())]
     if not all(dense):
         sparse = fn.name_in(dense.index(False))
