@@ -83,3 +83,17 @@ def test_free_variables_are_refused():
     f = ca.Function("f", [x], [x * p], ["x"], ["y"], {"allow_free": True})
     with pytest.raises(ValueError, match="free variables"):
         blockwise.blockwise(f, {"y": [0, 1]})
+
+
+def test_owners_of_another_shape_are_refused():
+    x = ca.SX.sym("x", 2)
+    f = ca.Function("f", [x], [2 * x], ["x"], ["y"])
+    with pytest.raises(ValueError, match="'y'.*one owner per entry"):
+        blockwise.blockwise(f, {"y": [[0], [1]]})
+
+
+def test_a_function_without_outputs():
+    x = ca.SX.sym("x", 2)
+    f = ca.Function("f", [x], [], ["x"], [])
+    fb = blockwise.blockwise(f, {})
+    assert fb.n_out() == 0 and fb.groups == []

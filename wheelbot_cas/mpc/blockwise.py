@@ -141,8 +141,8 @@ def blockwise(fn: ca.Function, owners: dict[str, Sequence[int]]) -> ca.Function:
     ``groups`` lists each tape's blocks and its Function (mapped where it has more than one block). Raises
     ValueError where ``fn`` is not an SX Function (an MX one evaluated as SX need not give its numbers), calls
     other Functions (a call's tape does not say which Function it calls) or has free variables, where an output
-    has no owner list or one of the wrong length, or an input is not dense (an entry's place in the inputs is
-    its index).
+    has no owner list or one of the wrong length or shape, or an input is not dense (an entry's place in the
+    inputs is its index).
     """
     if not fn.is_a("SXFunction"):
         raise ValueError(f"blockwise: {fn.name()} must be an SX Function, not {fn.class_name()}")
@@ -162,10 +162,11 @@ def blockwise(fn: ca.Function, owners: dict[str, Sequence[int]]) -> ca.Function:
         raise ValueError(f"blockwise: the input entries of {fn.name()} need distinct names, {fn.name_in()}")
     owner = []
     for i, name in enumerate(fn.name_out()):
-        if name not in owners or len(owners[name]) != fn.nnz_out(i):
+        given = np.asarray(owners[name], int) if name in owners else None
+        if given is None or given.shape != (fn.nnz_out(i),):
             raise ValueError(f"blockwise: output {name!r} of {fn.name()} needs one owner per entry ({fn.nnz_out(i)})")
-        owner.append(np.asarray(owners[name], int))
-    labels = list(dict.fromkeys(np.concatenate(owner).tolist()))  # in order of first appearance
+        owner.append(given)
+    labels = list(dict.fromkeys(np.concatenate([np.zeros(0, int), *owner]).tolist()))  # in order of first appearance
     parts = {}  # block -> (input places, its Function: one output per output of fn, its owned entries in order)
     for j, b in enumerate(labels):  # named by position (a label may be negative) and valid if fn's name ends in _
         owned = [ca.vertcat(*[outs[i].nz[e] for e in np.flatnonzero(owner[i] == b)]) for i in range(fn.n_out())]
