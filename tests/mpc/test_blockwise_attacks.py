@@ -97,3 +97,85 @@ def test_a_function_without_outputs():
     f = ca.Function("f", [x], [], ["x"], [])
     fb = blockwise.blockwise(f, {})
     assert fb.n_out() == 0 and fb.groups == []
+
+
+@pytest.mark.parametrize(
+    "out",
+    [ca.SX(ca.Sparsity.dense(1, 1), 0), ca.SX(ca.Sparsity.triplet(3, 3, [2], [1]), 0)],
+    ids=["scalar", "one-nonzero-matrix"],
+)
+def test_a_block_of_constant_zeros_keeps_its_entries(out):
+    """A block reading no input whose entries are all the constant 0 is called on an empty input; CasADi returns
+    that call's output as a structural zero, and the output lost its nonzero (fb's sparsity 1x1,0nz against
+    fn's 1x1: the buffer's result array one entry short, the RTI's shared array left as it was)."""
+    x = ca.SX.sym("x", 2)
+    f = ca.Function("f", [x], [out, 2 * x], ["x"], ["y", "z"])
+    fb = blockwise.blockwise(f, {"y": [7], "z": [0, 1]})
+    _same(f, fb, [np.array([1.5, -2.0])])
+
+
+_SPECIAL = np.array([0.0, -0.0, np.nan, np.inf, -np.inf, 1.0, -1.0, 0.5, 3.0, 1e308, 5e-324])
+_UNARY = [ca.sin, ca.exp, ca.log, ca.sqrt, ca.fabs, lambda a: -a, ca.floor, ca.sign, lambda a: 1 / a, ca.logic_not]
+_BINARY = [
+    lambda a, b: a + b,
+    lambda a, b: a - b,
+    lambda a, b: a * b,
+    lambda a, b: a / b,
+    ca.fmin,
+    ca.fmax,
+    lambda a, b: a < b,
+    lambda a, b: a == b,
+    ca.fmod,
+    lambda a, b: ca.if_else(a > 0, a, b),
+    ca.copysign,
+]
+
+
+def _random_function(rng: np.random.Generator) -> tuple[ca.Function, dict]:
+    """Random SX: inputs of 0 … 3 rows and 1 … 2 columns, ops on them and on constants (0, ±inf, NaN, …),
+    outputs of any shape and sparsity (empty ones too), each entry a random node; owners of one of four kinds."""
+    ins = [ca.SX.sym(f"i{j}", int(rng.integers(0, 4)), int(rng.integers(1, 3))) for j in range(rng.integers(1, 4))]
+    pool = [e for v in ins for e in ca.vertsplit(ca.vec(v))] or [ca.SX(1.0)]
+    for _ in range(rng.integers(3, 25)):
+        r = rng.random()
+        if r < 0.15:
+            pool.append(ca.SX(float(rng.choice([0.0, 1.0, -1.0, 0.5, 2.0, np.inf, np.nan]))))
+        elif r < 0.45:
+            pool.append(_UNARY[rng.integers(len(_UNARY))](pool[rng.integers(len(pool))]))
+        else:
+            pool.append(
+                _BINARY[rng.integers(len(_BINARY))](pool[rng.integers(len(pool))], pool[rng.integers(len(pool))])
+            )
+    outs = []
+    for _ in range(rng.integers(0, 4)):
+        rows, cols = int(rng.integers(0, 4)), int(rng.integers(1, 3))
+        sp = ca.DM(rng.random((rows, cols)) < 0.6).sparsity() if rows else ca.Sparsity(0, cols)
+        sp = ca.Sparsity(rows, cols, sp.colind(), sp.row())  # the pattern, not the values
+        vals = [pool[rng.integers(len(pool))] for _ in range(sp.nnz())]
+        outs.append(ca.SX(sp, ca.vertcat(*vals)) if vals else ca.SX(sp))
+    f = ca.Function("f", ins, outs, [f"i{j}" for j in range(len(ins))], [f"o{o}" for o in range(len(outs))])
+    kind = rng.integers(0, 4)
+    labels = {
+        0: lambda n: rng.integers(-3, 3, n),
+        1: lambda n: np.zeros(n, int),
+        2: lambda n: np.arange(n),
+        3: lambda n: np.arange(n) % 2,
+    }[int(kind)]
+    return f, {f"o{o}": labels(f.nnz_out(o)).tolist() for o in range(len(outs))}
+
+
+def test_random_functions_and_owners_bit_for_bit():
+    """Random SX Functions and owner labels, evaluated at points holding ±0, ±inf, NaN, subnormals: the same
+    outputs (sparsity included) and bits, called and buffered."""
+    rng = np.random.default_rng(16)
+    for _ in range(150):
+        f, owners = _random_function(rng)
+        fb = blockwise.blockwise(f, owners)
+        for _ in range(4):
+            args = []
+            for i in range(f.n_in()):
+                v = rng.standard_normal(f.nnz_in(i))
+                special = rng.random(v.size) < 0.3
+                v[special] = rng.choice(_SPECIAL, special.sum())
+                args.append(v)
+            _same(f, fb, args)

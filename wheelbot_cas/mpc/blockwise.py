@@ -203,7 +203,9 @@ def blockwise(fn: ca.Function, owners: dict[str, Sequence[int]]) -> ca.Function:
         every = ca.vertcat(*pieces[i])
         if where != list(range(len(where))):  # the entries not in the pieces' order: gathered
             every = every[where]
-        results.append(ca.MX(fn.sparsity_out(i), every))
+        # densified: a call reading no input whose entries are all 0 comes back as a structural zero, which would
+        # drop those entries from the output's sparsity (their value, the constant 0, is +0.0 either way)
+        results.append(ca.MX(fn.sparsity_out(i), ca.densify(every)))
     out = ca.Function(fn.name(), X, results, fn.name_in(), fn.name_out())
     out.groups = [(members, parts[members[0]][1]) for members in groups.values()]  # for checks
     return out
