@@ -179,3 +179,11 @@ def test_random_functions_and_owners_bit_for_bit():
                 v[special] = rng.choice(_SPECIAL, special.sum())
                 args.append(v)
             _same(f, fb, args)
+
+
+@pytest.mark.parametrize("values", [[1.0, 0.0, 2.0], [0.0]], ids=["constants", "zero"])
+def test_a_function_without_inputs(values):
+    """No inputs: ``fn.call([])`` evaluates numerically (DM), and ``symvar`` of a DM raised a RuntimeError."""
+    f = ca.Function("f", [], [ca.SX(ca.DM(values))], [], ["y"])
+    fb = blockwise.blockwise(f, {"y": [k % 2 for k in range(len(values))]})
+    _same(f, fb, [])

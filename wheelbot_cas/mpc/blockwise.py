@@ -155,8 +155,8 @@ def blockwise(fn: ca.Function, owners: dict[str, Sequence[int]]) -> ca.Function:
         sparse = fn.name_in(dense.index(False))
         raise ValueError(f"blockwise: the inputs of {fn.name()} must be dense, {sparse!r} is not")
     x = [ca.SX.sym(fn.name_in(i), fn.sparsity_in(i)) for i in range(fn.n_in())]
-    outs = fn.call(x)
-    flat = ca.vertcat(*[ca.vec(v) for v in x])
+    outs = [ca.SX(o) for o in fn.call(x)]  # SX even without inputs (fn.call([]) evaluates numerically, as DM)
+    flat = ca.vertcat(ca.SX(0, 1), *[ca.vec(v) for v in x])
     place = {str(flat[i]): i for i in range(flat.numel())}
     if len(place) != flat.numel():
         raise ValueError(f"blockwise: the input entries of {fn.name()} need distinct names, {fn.name_in()}")
@@ -177,7 +177,7 @@ def blockwise(fn: ca.Function, owners: dict[str, Sequence[int]]) -> ca.Function:
     for b in labels:
         groups.setdefault(tape(parts[b][1]), []).append(b)
     X = [ca.MX.sym(fn.name_in(i), fn.sparsity_in(i)) for i in range(fn.n_in())]
-    flat_mx = ca.vertcat(*[ca.vec(v) for v in X])
+    flat_mx = ca.vertcat(ca.MX(0, 1), *[ca.vec(v) for v in X])
     pieces = [[] for _ in range(fn.n_out())]  # per output: each group's entries (its blocks' in member order)
     start = [{} for _ in range(fn.n_out())]  # per output: where each block's entries begin in the pieces
     at = [0] * fn.n_out()
