@@ -23,16 +23,17 @@ with certificates.collect() as log:
     checkers.check_inequality(g, dom)
 doc = json.loads(json.dumps(certificates.certificate("ineq", 0, log[0])))
 doc["boxes"][0] = {"cell": doc["boxes"][0]["cell"], "lemma": "ineq-0"}
-folder = Path(tempfile.mkdtemp())
-(folder / "certificates").mkdir()
-(folder / "certificates" / "ineq-0.json").write_text(json.dumps(doc))
-(folder / "certificates" / "index.json").write_text(json.dumps({"certificates": [{"id": "ineq-0"}]}))
 certificates.rebuild = lambda ids, pinning=None: {
     c: [certificates._Rebuilt(r["function"], r["domain"], r.get("chain"), r.get("claim_chain"), True) for r in log]
     for c in ids
 }
-try:
-    certificates.replay(folder)
-    print("accepted")
-except (certificates.ReplayError, RecursionError) as exc:
-    print(type(exc).__name__, str(exc)[:120])
+with tempfile.TemporaryDirectory() as tmp:  # removed afterwards
+    folder = Path(tmp)
+    (folder / "certificates").mkdir()
+    (folder / "certificates" / "ineq-0.json").write_text(json.dumps(doc))
+    (folder / "certificates" / "index.json").write_text(json.dumps({"certificates": [{"id": "ineq-0"}]}))
+    try:
+        certificates.replay(folder)
+        print("accepted")
+    except (certificates.ReplayError, RecursionError) as exc:
+        print(type(exc).__name__, str(exc)[:120])
