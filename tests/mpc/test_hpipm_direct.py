@@ -225,13 +225,17 @@ def _closed_loop(**table) -> tuple[np.ndarray, list]:
 @pytest.mark.parametrize("eliminate", [False, True])
 def test_direct_closed_loop_matches_the_conic(eliminate):
     """A 10 s Fig. 12 closed loop with ``qp_interface = "direct"`` (and x̃₀ eliminated): the same inputs as
-    through ca.conic (within 1e-5), every QP solved, the same HPIPM iterations to within one per update
-    (never more with x̃₀ eliminated)."""
+    through ca.conic (within 1e-5), every QP solved, the same HPIPM iterations to within one per update; with x̃₀
+    eliminated one fewer in the median and at most one more on any QP (measured: 1 of the 19 QPs with the spliced
+    linearisation, the default since session 16, whose stationary tail multipliers make other QPs; none of 19 with
+    ``"shifted"``; session 10 pinned "never more" on the shifted sequence)."""
     v_c, s_c = _closed_loop(qp_interface="casadi")
     v_d, s_d = _closed_loop(qp_interface="direct", qp_eliminate_x0=eliminate)
     assert len(s_c) == len(s_d) > 10 and all(s.success for s in s_c + s_d)
     diff = [b.iterations - a.iterations for a, b in zip(s_c, s_d, strict=True)]
-    assert max(diff) <= (0 if eliminate else 1) and min(diff) >= (-3 if eliminate else -1)
+    assert max(diff) <= 1 and min(diff) >= (-3 if eliminate else -1)
+    if eliminate:
+        assert np.median(diff) <= -1
     assert np.max(np.abs(v_c - v_d)) < 1e-5
     assert np.max(np.abs(v_c - v_d)) > 0  # two interfaces, not one solve
 

@@ -702,7 +702,7 @@ def test_spliced_linearisation_picks_no_splice_while_the_robot_drives(case_name,
     the smaller one, two trial QPs run in the preparation (:meth:`MPCController._splice_step_shorter`, counted in
     ``last_sqp_iterations``), and no splice is chosen before the robot arrives (with the residual alone: one, at
     t ≈ 35–50 s, each). The run is within 1 % of the committed converged IPOPT row, and its TV ω within 2 % of
-    the committed default RTI row (session 12's: up to 1.43×)."""
+    the same RTI with ``linearisation = "shifted"`` (the default before session 16; session 12's: up to 1.43×)."""
     from wheelbot_cas.reporting import compare
 
     obj = json.loads((REPORTS / "compare.json").read_text())
@@ -725,7 +725,9 @@ def test_spliced_linearisation_picks_no_splice_while_the_robot_drives(case_name,
     r = closed_loop.simulate_mpc(sc, controller=mpc)
     m = compare.result_metrics(case, ctrl, r)
     assert _within(m, rows[case_name, f"mpc-ipopt-{terminal}"]), m
-    assert m["tv_omega"] <= 1.02 * rows[case_name, f"mpc-rti-{terminal}"]["tv_omega"], m
+    shifted_ctrl = compare.Controller(ctrl.name, "mpc", "rti, shifted", ctrl.mpc | {"linearisation": "shifted"})
+    shifted = closed_loop.simulate_mpc(parse_scenario(compare.scenario_data(case, shifted_ctrl)))
+    assert m["tv_omega"] <= 1.02 * compare.result_metrics(case, shifted_ctrl, shifted)["tv_omega"], m
     assert set(qps) <= {1, 3}, sorted(set(qps))
     arrived = round(m["t_reach"] / sc.mpc.Ts)
     assert not any(picks[:arrived]), [k for k, p in enumerate(picks[:arrived]) if p]
@@ -832,19 +834,32 @@ def test_merged_preparation_is_bit_identical_with_fewer_instructions(monkeypatch
             assert np.array_equal(np.array(a), np.array(b))
 
 
-@pytest.mark.xfail(
-    strict=True, reason="open (rti6): reduced projection + x̃₀ eliminated: 40 HPIPM MIN_STEP on target-near/blf"
+@pytest.mark.parametrize(
+    "linearisation",
+    [
+        "spliced",
+        pytest.param(
+            "shifted",
+            marks=pytest.mark.xfail(
+                strict=True,
+                reason="open (rti6): reduced + x̃₀ eliminated + shifted: 40 HPIPM MIN_STEP on target-near/blf",
+            ),
+        ),
+    ],
 )
-def test_reduced_projection_with_the_eliminated_initial_state_solves_every_qp_of_target_near_blf():
+def test_reduced_projection_with_the_eliminated_initial_state_solves_every_qp_of_target_near_blf(linearisation):
     """``convexify = "reduced"`` with the direct call's default ``qp_eliminate_x0 = true``: on target-near / BLF
     terminal 40 consecutive QPs fail from t = 65 s (HPIPM ``MIN_STEP`` after 21–37 iterations; then the safe stop
     and a cold solve). Measured (session 11): 0 failures with ``qp_eliminate_x0 = false``, with the conic, with
     ``linearisation = "residual"`` or ``pivots = "clip"`` — the elimination is exact algebra, so HPIPM meets a
-    harder stage 0 there; not investigated. The default stage convexification fails no QP on the 16 compare pairs."""
+    harder stage 0 there; not investigated. The default stage convexification fails no QP on the 16 compare pairs.
+    With ``linearisation = "spliced"`` (the default since session 16; the failures above are with ``"shifted"``, the
+    default before) no QP fails: the rest after arrival, where they began, is linearised at the splice."""
     from wheelbot_cas.reporting import compare
 
     case = next(c for c in compare.CASES if c.name == "target-near")
     table = {"solver": "rti", "terminal": "blf", "codegen": "vm", "convexify": "reduced", "qp_interface": "direct"}
+    table["linearisation"] = linearisation
     ctrl = compare.Controller("mpc-rti-blf", "mpc", "rti, reduced", table)
     r = closed_loop.simulate_mpc(parse_scenario(compare.scenario_data(case, ctrl)))
     assert r.metrics["failed_updates"] == 0, r.metrics["status_counts"]

@@ -151,14 +151,27 @@ def test_closed_gap_the_escape_does_not_turn_the_robot_in_place():
     assert m_rti["tv_omega"] <= 2 * m_ip["tv_omega"] + 1e-3, (m_rti, m_ip, sides)
 
 
-@pytest.mark.xfail(strict=True, reason="open (rev10): the tilt over-turns a head-on approach from another heading")
-def test_head_on_from_a_start_heading_off_the_line_is_within_one_percent_of_ipopt():
-    """on-line's geometry (obstacle at (5, 5) on the line) started 0.3 rad off the target heading: without the
-    escape the RTI arrives 0.07 % after converged IPOPT (74.35 / 74.30 s); with it (default), the tilt acts once
-    where the plan first meets the obstacle straight (the robot 0.015 m off the line) and the RTI arrives 2.2 %
-    late (75.97 s, ω saturated, TV ω 2.94 against IPOPT's 1.07): worse than ``saddle_escape = 0``. An isolated
-    spot (measured: headings 0.1 … 0.8 rad off and ε = 0.01, 0.1, 10 at 0.3 rad are all within 0.1 %)."""
+@pytest.mark.parametrize(
+    "linearisation",
+    [
+        "spliced",
+        pytest.param(
+            "shifted",
+            marks=pytest.mark.xfail(
+                strict=True, reason="open (rev10): the tilt over-turns a head-on approach from another heading"
+            ),
+        ),
+    ],
+)
+def test_head_on_from_a_start_heading_off_the_line_is_within_one_percent_of_ipopt(linearisation):
+    """on-line's geometry (obstacle at (5, 5) on the line) started 0.3 rad off the target heading. With
+    ``linearisation = "shifted"`` (the default until session 16): without the escape the RTI arrives 0.07 % after
+    converged IPOPT (74.35 / 74.30 s); with it, the tilt acts once where the plan first meets the obstacle straight
+    (the robot 0.015 m off the line) and the RTI arrives 2.2 % late (75.97 s, ω saturated, TV ω 2.94 against
+    IPOPT's 1.07): worse than ``saddle_escape = 0``. An isolated spot (measured: headings 0.1 … 0.8 rad off and
+    ε = 0.01, 0.1, 10 at 0.3 rad are all within 0.1 %). With ``"spliced"`` (the default since session 16) within
+    1 % (session 13 measured it so; the strict xfail of the shifted run stays: that defect is open)."""
     start = (10.0, 10.0, _DIAG + 0.3)
-    m_rti, sides = _run(start, [(5.0, 5.0)], solver="rti")
+    m_rti, sides = _run(start, [(5.0, 5.0)], solver="rti", linearisation=linearisation)
     m_ip, _ = _run(start, [(5.0, 5.0)], solver="ipopt")
     assert _within(m_rti, m_ip), (m_rti, m_ip, sides)

@@ -165,8 +165,8 @@ class MPCSettings:
         while the reduced Hessian is not positive definite (a pivot raised by more than
         ``wheelbot_cas.mpc.rti.NONCONVEX``: near a saddle of the OCP, which one step a sample leaves
         only slowly); the feedback stays one QP. 1 = one SQP iteration per update.
-    linearisation : {"shifted", "residual", "spliced"}
-        ``solver = "rti"`` only: the next update's linearisation point (:data:`LINEARISATION`).
+    linearisation : {"spliced", "shifted", "residual"}
+        ``solver = "rti"`` only: the next update's linearisation point (:data:`LINEARISATION`; default ``"spliced"``).
         ``"shifted"``: the plan shifted by one interval. ``"residual"``: of the shifted plan (its
         appended stage's multipliers made stationary, :func:`wheelbot_cas.mpc.rti.candidate_function`)
         and the unshifted one, the one with the smaller KKT residual of the next OCP at the predicted
@@ -186,7 +186,10 @@ class MPCSettings:
         on 6 pairs (up to 1.43×, facing-away/blf). Since session 13 a splice the residual prefers is taken only
         where its QP step, solved in the preparation, is the shorter: 16 of 16 within 1 % at 0 and ±1e-9 m, TV ω
         within 1.5 % of ``"shifted"``'s on every pair, rest test 0.80; update 1.17–1.39× ``"shifted"``'s in the
-        benchmark (the two residual evaluations and the splice), three QPs per update at a rest.
+        benchmark (the two residual evaluations and the splice), three QPs per update at a rest. The default since
+        session 16, when the residuals computed stage by stage (:mod:`wheelbot_cas.mpc.blockwise`) brought its update
+        within issue 13's targets; ``"shifted"`` was the default before (15 of the 16 pairs: target-near/blf turns in
+        place at the target, path +17.6 %).
     qp_tol : float
         ``solver = "rti"`` only: HPIPM's residual tolerances of the RTI's QP (``res_g_max``, ``res_b_max``,
         ``res_d_max``, ``res_m_max``; 0 ≤ qp_tol < 1; 0, the default: ``tol``). The QP's tolerances are
@@ -255,7 +258,7 @@ class MPCSettings:
     convexify: str = "stage"
     pivots: str = "reflect"
     rti_iterations: int = 1
-    linearisation: str = "shifted"
+    linearisation: str = "spliced"
     qp_tol: float = 0.0
     qp_interface: str = "auto"
     qp_eliminate_x0: bool = True

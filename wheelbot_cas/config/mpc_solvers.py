@@ -246,7 +246,7 @@ RTI = SolverRecord(
     warm_options={},
     bench_target=0.5e-3,
     bench_variants=(
-        ("(default: 5 intervals per QP stage)", {}),
+        ("(default: 5 intervals per QP stage, spliced linearisation)", {}),
         ("VM functions", {"codegen": "vm"}),
         ("no condensing (condensing = 1)", {"condensing": 1}),
         ("10 intervals per QP stage", {"condensing": 10}),
@@ -260,9 +260,8 @@ RTI = SolverRecord(
             {"linearisation": "residual"},
         ),
         (
-            "linearised at the shifted plan or the plan spliced at its slowest node by KKT residual, a splice"
-            " confirmed by the shorter QP step from each (linearisation = spliced)",
-            {"linearisation": "spliced"},
+            "linearised at the shifted plan only (linearisation = shifted; the default before session 16)",
+            {"linearisation": "shifted"},
         ),
         (
             "reduced-Hessian projection, up to 2 QPs per update, linearisation = residual",

@@ -488,7 +488,7 @@ class RTI:
         codegen: str,
         block: int = 1,
         convexify: str = "stage",
-        linearisation: str = "shifted",
+        linearisation: str = "spliced",
         qp_interface: str = "auto",
         eliminate_x0: bool = True,
         saddle_escape: float = 0.0,
