@@ -188,9 +188,11 @@ def test_rti_first_input_within_tolerance_of_converged_ipopt_on_sampled_states(e
 #: target-near with the BLF terminal (wandering at the target, path 17.5 against 15.1 m) is closed by
 #: ``linearisation = "residual"`` (both convexifications) with the conic; that result is round-off sensitive
 #: (direct HPIPM call, x̃₀ eliminated, with or without the tilt: within 1 % at the exact geometry and with the
-#: obstacle −1e-9 m off, 1.8 % late at +1e-9; converged IPOPT itself moves 2.9 % at ±1e-6). The test fails when
-#: one of them changes, either way.
-KNOWN_GAPS = {("target-near", "blf")}
+#: obstacle −1e-9 m off, 1.8 % late at +1e-9; converged IPOPT itself moves 2.9 % at ±1e-6), and by
+#: ``linearisation = "spliced"`` at 0 and ±1e-9 m — the default since session 16, so no pair is left (with
+#: ``"shifted"``, the default before, target-near/blf stays outside: path +17.6 %). The test fails when one of them
+#: changes, either way.
+KNOWN_GAPS: set[tuple[str, str]] = set()
 
 
 def _within(a: dict, b: dict) -> bool:
@@ -664,8 +666,9 @@ def test_splice_shifts_the_head_keeps_the_tail_and_is_exact_where_the_plan_rests
 
 @pytest.mark.parametrize("offset", [0.0, 1e-9, -1e-9])
 def test_spliced_linearisation_holds_target_near_blf_whatever_the_round_off(offset):
-    """target-near / BLF terminal (the pair :data:`KNOWN_GAPS` keeps with the defaults: the robot turns in place
-    at the target, path +18 %) with ``linearisation = "spliced"`` (direct call, saddle escape on): within 1 % of
+    """target-near / BLF terminal (the pair ``linearisation = "shifted"`` leaves outside 1 %: the robot turns in place
+    at the target, path +18 %) with ``linearisation = "spliced"`` (the default since session 16; direct call,
+    saddle escape on): within 1 % of
     the committed converged IPOPT row with the obstacle where it is and 1e-9 m off either way ("residual":
     1.8 % late at +1e-9 m). The next update is linearised at the plan spliced at its slowest node, its tail
     kept where the BLF terminal anchors it (the horizon's end), not at the plan a step behind the robot."""
@@ -737,7 +740,8 @@ def test_spliced_linearisation_picks_no_splice_while_the_robot_drives(case_name,
 
 @pytest.mark.parametrize("extra", [{}, {"convexify": "reduced", "rti_iterations": 2}], ids=["stage", "reduced-2"])
 def test_residual_linearisation_holds_the_target_near_blf_pair_within_one_percent(extra):
-    """target-near / BLF terminal (the one pair :data:`KNOWN_GAPS` keeps with every convexification): with
+    """target-near / BLF terminal (the one pair ``linearisation = "shifted"`` leaves outside 1 % with every
+    convexification): with
     ``linearisation = "residual"`` the RTI is within 1 % of the committed converged IPOPT row (with the conic,
     ``qp_interface = "casadi"``, the configuration this was measured with; round-off sensitive). It linearises
     at the shifted plan while it moves (the first 60 s) and at the unshifted plan once it rests (from
