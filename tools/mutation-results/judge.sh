@@ -14,6 +14,8 @@
 # TESTS (space-separated test files or node ids) replaces the layer's part: a reduced selection, recorded as
 # MODE "reduced" (e.g. the covering files of covering-2026-12-24-s8.py --files); without it MODE is "whole".
 # Exit 1 (a test failed or collection failed), 134/139 (crash) = killed, 0 = survived, 124 = timeout.
+# The --deselects are the tests that compare with byte-compared generated files (issue 17 does not count their
+# kills); session 16 added session 16's preamble test, which compares the sheet's preamble with symbolic/README.md.
 #
 # usage: TREE=/tmp/mut-sN/mutants OUT=/tmp/mut-sN-judge [SEL=/tmp/mut-sN/pyproject.toml] [TESTS="…"]
 #        [JUDGE_TIMEOUT=1200] [VENV=/work/wt/mutmut-venv] [NICE=10] judge.sh NAME
@@ -58,6 +60,7 @@ MUTANT_UNDER_TEST=$n timeout "${JUDGE_TIMEOUT:-1200}" nice -n "${NICE:-10}" pyth
   --deselect tests/test_certificates_vdot_map.py::test_committed_vdot_map_is_what_the_code_regenerates \
   --deselect tests/verify/test_mutation.py::test_committed_measured_run_is_what_its_rows_say_and_its_rows_are_the_seeded_sample \
   --deselect tests/verify/test_mutation.py::test_check_origin_is_who_called_the_checker \
+  --deselect tests/verify/test_mutation_classes_s16.py::test_the_sheets_preamble_and_verdict_meanings_are_the_committed_sheets \
   $t > "$OUT/$n.log" 2>&1
 rc=$?
 echo "$n $rc $(( $(date +%s) - s ))s $(cut -d' ' -f1 /proc/loadavg) $mode" >> "$OUT/results.txt"
