@@ -1,26 +1,26 @@
 """A Function of the RTI split into per-block Functions, the blocks with one tape evaluated by one ``map``.
 
 The RTI's preparation (:func:`wheelbot_cas.mpc.rti.condensed_preparation`) is one SX graph of ≈ 30 000
-instructions at N = 40: generated as C it is ≈ 500 KB of straight-line code, run once per update, so it
-streams through the instruction cache and evicts HPIPM's code and data, which the feedback then reloads.
-Yet most of it is the same computation on other numbers: every condensing block but the first (whose
+instructions at N = 40: generated as C it is ≈ 530 KB of straight-line code, run once per update and
+compiled in ≈ 13 s. Yet most of it is the same computation on other numbers: every condensing block but the first (whose
 stage holds the initial-state rows) and the terminal stage builds its part of the QP by the same
 operations. :func:`blockwise` finds that out from the graph itself — no assumption about the layout's
 periodicity:
 
-1. every output entry is given the block that owns it (:func:`preparation_owners`: the block of its stage
-   or row);
+1. every output entry is given the block that owns it (:func:`preparation_owners`: the block of its stage,
+   row or, for a Jacobian entry, column — so that each output's entries come block after block);
 2. per block, the owned entries as an SX Function of exactly the input entries they read (sorted by their
    place in the inputs);
 3. blocks whose Functions have the same tape (every instruction's operation, operands, result and
-   constant equal) are one Function evaluated by ``Function.map`` on a matrix of their inputs;
-4. an MX Function gathers each group's inputs, calls it, and scatters the owned entries back to the
-   original outputs' places.
+   constant's bits equal) are one Function evaluated by ``Function.map`` on a matrix of their inputs;
+4. an MX Function gathers each group's inputs, calls it, and concatenates the groups' outputs (gathering
+   them only where an output's owners do not come block after block).
 
 Each output entry is computed by the very instructions that computed it in the original graph (the
 block's sub-graph of it), on the same numbers: the values are bit-identical (tested on closed loops, in
 the VM and compiled). At N = 40 in blocks of 5: three distinct tapes (first block, the seven others,
-the terminal stage) of 3 769, 3 802 and 155 instructions, against 30 046 for the whole graph.
+the terminal stage) of 3 759, 3 802 and 166 instructions, against 30 046 for the whole graph: a 152 KB
+library compiled in 1.8 s. In the closed loop it is not measurably faster (docs/rti-history.md, session 16).
 """
 
 from __future__ import annotations
@@ -38,15 +38,14 @@ from wheelbot_cas.mpc.ocp import Layout
 def tape(fn: ca.Function) -> tuple:
     """``fn``'s algorithm (SX): per instruction its operation, operands, result and constant (its bits: −0.0 and
     0.0, or two NaNs, are told apart as the arithmetic would)."""
-    f = fn
     return tuple(
         (
-            f.instruction_id(k),
-            tuple(f.instruction_input(k)),
-            tuple(f.instruction_output(k)),
-            struct.pack("<d", f.instruction_constant(k)),
+            fn.instruction_id(k),
+            tuple(fn.instruction_input(k)),
+            tuple(fn.instruction_output(k)),
+            struct.pack("<d", fn.instruction_constant(k)),
         )
-        for k in range(f.n_instructions())
+        for k in range(fn.n_instructions())
     )
 
 

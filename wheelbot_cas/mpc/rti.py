@@ -507,10 +507,11 @@ class RTI:
         lay = self.layout = ocp.layout
         self.convexify, self.linearisation, self.pivots = convexify, linearisation, pivots
         full = preparation_function(ocp, convexify, pivots)
-        self.condensing = cond = condensing(lay, min(block, lay.N), hessian_sparsity(lay), full.a_sparsity)
+        h_sp = hessian_sparsity(lay)
+        self.condensing = cond = condensing(lay, min(block, lay.N), h_sp, full.a_sparsity)
         prep = merge_common(condensed_preparation(full, cond, convexify, pivots))
         if convexify == "stage":  # the reduced projection's recursion couples every block: one graph then
-            prep = blockwise(prep, preparation_owners(lay, cond, prep, hessian_sparsity(lay), full.a_sparsity))
+            prep = blockwise(prep, preparation_owners(lay, cond, prep, h_sp, full.a_sparsity))
         fns = [prep, blockwise(cond.expand, expansion_owners(lay, cond))]
         if linearisation != "shifted":  # only then: the shifted default compiles the library it had
             fns.append(candidate_pair(blockwise_candidate(ocp)))
@@ -560,7 +561,7 @@ class RTI:
         full_qp = {f"{n}_full": np.zeros(full.nnz_out(i)) for i, n in enumerate(QP_NAMES[:4])}
         #: the last prepared uncondensed QP's h, g, a, lba (nonzeros of ``full_sparsity``), for checks
         self.full = {n: full_qp[f"{n}_full"] for n in QP_NAMES[:4]}
-        self.full_sparsity = {"h": hessian_sparsity(lay), "a": full.a_sparsity}
+        self.full_sparsity = {"h": h_sp, "a": full.a_sparsity}
         #: the largest pivot raise of the last preparation's reduced-Hessian projection (0: convex there)
         self.raised = np.zeros(1)
         self._prep = _Buffered(

@@ -340,6 +340,13 @@ def _num_or_null(v, where, *, nonneg=True):
         _fail(where, f"must be a finite number{' >= 0' if nonneg else ''} or null, got {v!r}")
 
 
+def _number(v, where):
+    """A finite number >= 0 (:func:`_num_or_null` without null)."""
+    _num_or_null(v, where)
+    if v is None:
+        _fail(where, "must be a number")
+
+
 def validate_compare(obj: dict) -> None:
     """Check ``compare.json`` against its schema (README, "Comparison outputs"); raises ValueError."""
     if not isinstance(obj, dict) or obj.get("schema") != SCHEMA:
@@ -389,9 +396,7 @@ def validate_timings(obj: dict) -> None:
         if not isinstance(r["updates"], int) or r["updates"] < 1:
             _fail(where + ".updates", "must be an integer >= 1")
         for key in ("time_first", "time_median", "time_p95", "time_p99", "time_max"):
-            _num_or_null(r[key], f"{where}.{key}")
-            if r[key] is None:
-                _fail(f"{where}.{key}", "must be a number")
+            _number(r[key], f"{where}.{key}")
         if not r["time_median"] <= r["time_p95"] <= r["time_p99"] <= r["time_max"]:
             _fail(where, "must have time_median <= time_p95 <= time_p99 <= time_max")
         _num_or_null(r["deadline"], where + ".deadline")
@@ -421,9 +426,7 @@ def validate_timings(obj: dict) -> None:
             if not isinstance(b[key], list) or not b[key]:
                 _fail(f"benchmark.{key}", f"must be a non-empty list of numbers (one per round), got {b[key]!r}")
             for i, v in enumerate(b[key]):
-                _num_or_null(v, f"benchmark.{key}[{i}]")
-                if v is None:
-                    _fail(f"benchmark.{key}[{i}]", "must be a number")
+                _number(v, f"benchmark.{key}[{i}]")
         if len(b["feedback_round_medians"]) != len(b["round_medians"]):
             _fail("benchmark.feedback_round_medians", "must have one entry per round, as round_medians")
         if b["functions"] not in ("c", "vm"):
