@@ -19,6 +19,12 @@ from wheelbot_cas.sim.result import SimulationError
 REPORTS = Path(__file__).resolve().parents[2] / "reports"
 
 
+def spliced_and_open_shifted(reason: str) -> list:
+    """Parameters ``linearisation``: ``"spliced"`` (the default since session 16) must pass, ``"shifted"`` (the default
+    before) is a strict xfail with ``reason`` — a defect of the shifted linearisation that stays open."""
+    return ["spliced", pytest.param("shifted", marks=pytest.mark.xfail(strict=True, reason=reason))]
+
+
 def fig12(t_final: float, obstacles: bool = True, **table) -> dict:
     with open(resolve_scenario("fig12-two-obstacles"), "rb") as fh:
         data = tomllib.load(fh)
@@ -840,16 +846,7 @@ def test_merged_preparation_is_bit_identical_with_fewer_instructions(monkeypatch
 
 @pytest.mark.parametrize(
     "linearisation",
-    [
-        "spliced",
-        pytest.param(
-            "shifted",
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="open (rti6): reduced + x̃₀ eliminated + shifted: 40 HPIPM MIN_STEP on target-near/blf",
-            ),
-        ),
-    ],
+    spliced_and_open_shifted("open (rti6): reduced + x̃₀ eliminated + shifted: 40 HPIPM MIN_STEP on target-near/blf"),
 )
 def test_reduced_projection_with_the_eliminated_initial_state_solves_every_qp_of_target_near_blf(linearisation):
     """``convexify = "reduced"`` with the direct call's default ``qp_eliminate_x0 = true``: on target-near / BLF

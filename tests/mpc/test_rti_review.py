@@ -16,6 +16,8 @@ import pytest
 from wheelbot_cas.config.scenario import parse_scenario, resolve_scenario
 from wheelbot_cas.mpc import closed_loop, controller
 
+from .test_rti import spliced_and_open_shifted
+
 _DIAG = -3 * math.pi / 4  # heading from (10, 10) straight at the target (0, 0)
 _LEFT = np.array([1.0, -1.0]) / math.sqrt(2)  # left of the travel direction (−1, −1)/√2
 
@@ -153,15 +155,7 @@ def test_closed_gap_the_escape_does_not_turn_the_robot_in_place():
 
 @pytest.mark.parametrize(
     "linearisation",
-    [
-        "spliced",
-        pytest.param(
-            "shifted",
-            marks=pytest.mark.xfail(
-                strict=True, reason="open (rev10): the tilt over-turns a head-on approach from another heading"
-            ),
-        ),
-    ],
+    spliced_and_open_shifted("open (rev10): the tilt over-turns a head-on approach from another heading"),
 )
 def test_head_on_from_a_start_heading_off_the_line_is_within_one_percent_of_ipopt(linearisation):
     """on-line's geometry (obstacle at (5, 5) on the line) started 0.3 rad off the target heading. With
