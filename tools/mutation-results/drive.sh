@@ -8,6 +8,8 @@
 # judged on those test files (reduced selection); NONE is recorded as "nocov" (no covering test) with no run; WHOLE
 # or no line (or no COVER file): the layer's whole selection. Graph, sim, config and codegen mutants: always the whole
 # selection. TESTS set in the environment overrides all of that (every mutant judged on exactly those tests).
+# Session 17: a COVER line may also be NAME<TAB>@FILE (cover_contexts.py: the tests whose coverage contexts ran the
+# mutated statements, as a pytest argument file), judged on those tests (judge.sh's MODE "contexts").
 # Stops before the next mutant when OUT/stop exists.
 #
 # usage: ORDER=order.txt TREE=/tmp/mut-sN/mutants OUT=/tmp/mut-sN-judge [COVER=cover-verify.tsv]

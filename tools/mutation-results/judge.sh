@@ -12,7 +12,8 @@
 #   sim: tests/sim* + the selected tests/reporting/* + tests/test_plant.py + tests/test_simulation.py;
 #   verify: the selected tests/verify/* + tests/test_certificates*.
 # TESTS (space-separated test files or node ids) replaces the layer's part: a reduced selection, recorded as
-# MODE "reduced" (e.g. the covering files of covering-2026-12-24-s8.py --files); without it MODE is "whole".
+# MODE "reduced" (e.g. the covering files of covering-2026-12-24-s8.py --files); without it MODE is "whole";
+# TESTS="@FILE" (pytest's argument file, from cover_contexts.py) is recorded as MODE "contexts".
 # Exit 1 (a test failed or collection failed), 134/139 (crash) = killed, 0 = survived, 124 = timeout.
 # The --deselects are the tests that compare with byte-compared generated files (issue 17 does not count their
 # kills); session 16 added session 16's preamble test, which compares the sheet's preamble with symbolic/README.md.
@@ -52,6 +53,9 @@ case $n in
 esac
 mode=whole
 if [ -n "$TESTS" ]; then t=$TESTS; mode=reduced; fi
+# session 17: TESTS="@FILE" is pytest's argument file (one test id or file a line, from cover_contexts.py): the tests
+# whose coverage contexts ran the mutated statements, recorded as MODE "contexts"
+case $TESTS in @*) mode=contexts;; esac
 s=$(date +%s)
 MUTANT_UNDER_TEST=$n timeout "${JUDGE_TIMEOUT:-1200}" nice -n "${NICE:-10}" python -m pytest -x -q -m "not slow" -p no:cacheprovider \
   --deselect tests/graph/test_registry.py::test_readme_law_tables_are_the_registrys \
