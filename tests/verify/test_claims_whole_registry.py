@@ -27,10 +27,10 @@ import numpy as np
 import pytest
 import sympy
 
-from wheelbot_cas.sim import integrator, problem
+from wheelbot_cas.sim import integrator, problem, result
 from wheelbot_cas.sim.result import Trajectory
 from wheelbot_cas.tape import interpreter
-from wheelbot_cas.verify import checkers, decompose
+from wheelbot_cas.verify import checkers, decompose, search
 from wheelbot_cas.verify import claims as claims_pkg
 from wheelbot_cas.verify.claims import common, fields
 
@@ -49,7 +49,14 @@ def _stub_run(scenario):
     only what it hands the checkers after its simulations)."""
     z = np.zeros(4)
     tr = Trajectory(t=np.arange(4) * scenario.sim.dt, x=z, y=z, psi=z, u=z, omega=z, z=np.zeros((1, 4)))
-    metrics = {"reached": True, "min_clearance": 2.0, "final_distance": 0.0, "t_reach": 1.0, "path_length": 1.0}
+    # every metric a run has (sim.result.metrics of the stub's samples), the outcome set by hand
+    metrics = result.metrics(scenario, tr) | {
+        "reached": True,
+        "min_clearance": 2.0,
+        "final_distance": 0.0,
+        "t_reach": 1.0,
+        "path_length": 1.0,
+    }
     return SimpleNamespace(scenario=scenario, trajectory=tr, metrics=metrics)
 
 
@@ -74,6 +81,21 @@ class _Ctx:
         return checkers.Result("holds-numerically", {})
 
 
+#: the evidence keys a claim reads from a checker's result, given by the stubs (h_smooth_c2 reads
+#: check_smoothness's order, breakpoints, pieces and scope): no claim stops half-way on a stub
+STUB_EVIDENCE = {"check_smoothness": {"order_found": 0, "breakpoints": [], "pieces": [], "scope": "stub"}}
+
+
+class _AtTheBatch(Exception):
+    """Raised by the stubbed ``search.simulate_runs``: a claim that simulates a sampled family in the batch engine
+    (the saturating-plant families) is stopped there, explicitly — its checks on the batch's outcomes are tested
+    on crafted outcomes in test_claims_plant_unit.py."""
+
+
+def _at_the_batch(*args, **kw):
+    raise _AtTheBatch
+
+
 def _capture():
     """(claim id, "run"/"correct", checker name, domain) per domain handed a checker, and (claim id, lemmas) per
     chain, over every claim of the registry."""
@@ -87,7 +109,7 @@ def _capture():
             for a in (*args, *kw.values()):
                 if isinstance(a, checkers.Domain):
                     domains.append((*where[0], name, a))
-            return checkers.Result("holds-numerically", {})
+            return checkers.Result("holds-numerically", STUB_EVIDENCE.get(name, {}))
 
         return rec
 
@@ -97,7 +119,7 @@ def _capture():
         return r
 
     fields._h_smoothness.cache_clear()  # a cached checker result: the stubs' must not outlive the capture
-    real_loop, real_problem = integrator.closed_loop, problem.build_problem
+    real_loop, real_problem, real_runs = integrator.closed_loop, problem.build_problem, search.simulate_runs
     try:
         for n in _CHECKERS:
             setattr(checkers, n, recorder(n))
@@ -105,6 +127,7 @@ def _capture():
         # run_outcome's final speed of a stub run: 0, without building the scenario's law
         integrator.closed_loop = lambda law: lambda x, p: np.zeros(np.size(x))
         problem.build_problem = lambda sc: SimpleNamespace(law=None, param_vector=lambda: np.zeros(0))
+        search.simulate_runs = _at_the_batch
         for c in claims_pkg.registry():
             for which in ("run", "correct"):
                 f = getattr(c, which)
@@ -112,14 +135,14 @@ def _capture():
                     continue
                 where[0] = (c.id, which)
                 try:
-                    f(_Ctx())
-                except KeyError:
-                    pass  # a claim reading a stub's evidence (h_smooth_c2's "order_found"): what it built is kept
+                    f(_Ctx())  # every claim runs to its end on the stubs (an error is the claim's, not swallowed)
+                except _AtTheBatch:
+                    pass  # only a sampled family's batch simulation stops a claim (what it built before is kept)
     finally:
         for n, f in saved.items():
             setattr(checkers, n, f)
         decompose.chain = real_chain
-        integrator.closed_loop, problem.build_problem = real_loop, real_problem
+        integrator.closed_loop, problem.build_problem, search.simulate_runs = real_loop, real_problem, real_runs
         fields._h_smoothness.cache_clear()
     return domains, chains
 
