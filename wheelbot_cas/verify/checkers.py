@@ -1880,8 +1880,9 @@ def _settle_by_pinning(diffs, conditions, sym, boxes, domain_volume, cache, zero
        that slice; the differences with the pinned values substituted must reduce to 0 (:func:`is_zero`): the
        identity holds on the combination there. A pinned value outside the sub-box: no point.
 
-    Otherwise the sub-box is bisected (its widest variable among the conditions'), at most
-    :data:`PIN_MAX_BOXES` sub-boxes. Sound: a sub-box is dismissed only when every point of the combination in it
+    Otherwise the sub-box is bisected (its widest variable among the conditions') while the sub-boxes examined
+    and queued are fewer than :data:`PIN_MAX_BOXES` (a bisection at PIN_MAX_BOXES − 1 queues two, so at most
+    PIN_MAX_BOXES + 1 are examined; the rest are left undecided). Sound: a sub-box is dismissed only when every point of the combination in it
     is shown absent (an enclosure misses, or the reduced conditions contradict, which is exact where the divided
     factors have their strict signs) or is a point of a slice on which sympy reduced lhs − rhs to 0 (where
     sympy's forms are defined: the caller checks where they are not, as for every branch).
