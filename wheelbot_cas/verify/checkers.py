@@ -1882,10 +1882,11 @@ def _settle_by_pinning(diffs, conditions, sym, boxes, domain_volume, cache, zero
 
     Otherwise the sub-box is bisected (its widest variable among the conditions') while the sub-boxes examined
     and queued are fewer than :data:`PIN_MAX_BOXES` (a bisection at PIN_MAX_BOXES − 1 queues two, so at most
-    PIN_MAX_BOXES + 1 are examined; the rest are left undecided). Sound: a sub-box is dismissed only when every point of the combination in it
-    is shown absent (an enclosure misses, or the reduced conditions contradict, which is exact where the divided
-    factors have their strict signs) or is a point of a slice on which sympy reduced lhs − rhs to 0 (where
-    sympy's forms are defined: the caller checks where they are not, as for every branch).
+    PIN_MAX_BOXES + 1 are examined; the rest are left undecided). Sound: a sub-box is dismissed only when every
+    point of the combination in it is shown absent (an enclosure misses, or the reduced conditions contradict,
+    which is exact where the divided factors have their strict signs) or is a point of a slice on which sympy
+    reduced lhs − rhs to 0 (where sympy's forms are defined: the caller checks where they are not, as for every
+    branch).
 
     Returns ``{"settled": bool, "sub_boxes", "empty", "pinned": {"s = 0": count}, "undecided_volume_fraction"}``.
     """
