@@ -93,7 +93,7 @@ def component(f: str) -> set:
     return seen
 
 
-stmts, funcs = {}, {}
+stmts, funcs, contexts = {}, {}, {}
 os.makedirs(args_dir, exist_ok=True)
 stats = collections.Counter()
 with open(out_f, "w") as out:
@@ -102,6 +102,7 @@ with open(out_f, "w") as out:
         path = ROOT + rel
         if path not in stmts:
             stmts[path] = sorted(cov.analysis2(path)[1])
+            contexts[path] = data.contexts_by_lineno(path)
             t = ast.parse(open(path).read())
             funcs[path] = [
                 (x.lineno, x.end_lineno, x.body[0].lineno)
@@ -117,9 +118,8 @@ with open(out_f, "w") as out:
             else:
                 targets.add(max(s for s in st if s <= ln))
         ids, files, whole, in_child = set(), set(), False, set()
-        by_line = data.contexts_by_lineno(path)
         for s in targets:
-            for x in by_line.get(s, []):
+            for x in contexts[path].get(s, []):
                 if x == "":
                     whole = True
                 elif x.startswith("collect:"):

@@ -52,10 +52,11 @@ case $n in
  *) echo "judge.sh: $n is not a mutant of graph, config, sim, codegen or verify" >&2; exit 2;;
 esac
 mode=whole
-if [ -n "$TESTS" ]; then t=$TESTS; mode=reduced; fi
-# session 17: TESTS="@FILE" is pytest's argument file (one test id or file a line, from cover_contexts.py): the tests
-# whose coverage contexts ran the mutated statements, recorded as MODE "contexts"
-case $TESTS in @*) mode=contexts;; esac
+case $TESTS in
+  "") ;;
+  @*) t=$TESTS; mode=contexts;;
+  *) t=$TESTS; mode=reduced;;
+esac
 s=$(date +%s)
 MUTANT_UNDER_TEST=$n timeout "${JUDGE_TIMEOUT:-1200}" nice -n "${NICE:-10}" python -m pytest -x -q -m "not slow" -p no:cacheprovider \
   --deselect tests/graph/test_registry.py::test_readme_law_tables_are_the_registrys \
