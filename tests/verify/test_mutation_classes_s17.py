@@ -176,27 +176,27 @@ def test_an_undefined_condition_is_shown_empty_by_bisecting_its_widest_variable(
 # --- certificates: an index listing a certificate more than once -----------------------------------------------------
 
 
-def test_every_certificate_listed_more_than_once_is_named(tmp_path):
-    """index.json lists a-0 twice, c-2 three times, b-1 once: the refusal names a-0 and c-2 (each more than once),
-    not b-1."""
+def _index_listing(tmp_path, ids):
+    """A certificates folder whose index.json lists ``ids`` in that order, each with an (empty) file."""
     cdir = tmp_path / "certificates"
     cdir.mkdir()
-    ids = ["a-0", "b-1", "c-2", "a-0", "c-2", "c-2"]
     (cdir / "index.json").write_text(json.dumps({"certificates": [{"id": i} for i in ids]}))
     for i in set(ids):
         (cdir / f"{i}.json").write_text("{}")
+    return tmp_path
+
+
+def test_every_certificate_listed_more_than_once_is_named(tmp_path):
+    """index.json lists a-0 twice, c-2 three times, b-1 once: the refusal names a-0 and c-2 (each more than once),
+    not b-1."""
     with pytest.raises(ReplayError) as e:
-        certificates.replay(tmp_path)
+        certificates.replay(_index_listing(tmp_path, ["a-0", "b-1", "c-2", "a-0", "c-2", "c-2"]))
     assert str(e.value) == "index.json lists the certificate(s) ['a-0', 'c-2'] twice"
 
 
 def test_a_certificate_listed_exactly_twice_is_named(tmp_path):
-    cdir = tmp_path / "certificates"
-    cdir.mkdir()
-    (cdir / "index.json").write_text(json.dumps({"certificates": [{"id": "z-1"}, {"id": "z-1"}]}))
-    (cdir / "z-1.json").write_text("{}")
     with pytest.raises(ReplayError) as e:
-        certificates.replay(tmp_path)
+        certificates.replay(_index_listing(tmp_path, ["z-1", "z-1"]))
     assert "['z-1']" in str(e.value)
 
 
