@@ -35,7 +35,6 @@ import collections
 import glob
 import json
 import os
-import re
 import sys
 import tomllib
 
@@ -67,19 +66,26 @@ for main_f in glob.glob(os.path.join(child_dir, "*", "main.json")):
 sel = tomllib.load(open(ROOT + "pyproject.toml", "rb"))["tool"]["mutmut"]["pytest_add_cli_args_test_selection"]
 SELECTED = {f for f in sel if f.startswith(("tests/verify/", "tests/test_certificates"))}
 
-# test modules that import each other share module state
+# test modules that import each other share module state (session 18: the imports read with ast, not a regex)
 links = collections.defaultdict(set)
-IMPORT = re.compile(r"^from (tests(?:\.\w+)*) import ([\w, ]+)$|^from \.(test_\w+) import", re.M)
 for f in glob.glob(ROOT + "tests/**/test_*.py", recursive=True):
     rel = f[len(ROOT) :]
-    for m in IMPORT.finditer(open(f).read()):
-        if m.group(1):
-            pkg = m.group(1).replace(".", "/")
-            cands = [pkg + ".py"] + [pkg + "/" + x.strip().split(" as ")[0] + ".py" for x in m.group(2).split(",")]
+    for node in ast.walk(ast.parse(open(f).read())):
+        if not isinstance(node, ast.ImportFrom | ast.Import):
+            continue
+        if isinstance(node, ast.Import):
+            mods = [a.name for a in node.names]
+        elif node.level:  # from .test_x import y / from . import test_x
+            base = os.path.dirname(rel)
+            for _ in range(node.level - 1):
+                base = os.path.dirname(base)
+            pre = (base + "/" + node.module.replace(".", "/")) if node.module else base
+            mods = [pre.replace("/", ".")] + [pre.replace("/", ".") + "." + a.name for a in node.names]
         else:
-            cands = [os.path.dirname(rel) + "/" + m.group(3) + ".py"]
-        for c in cands:
-            if os.path.exists(ROOT + c) and os.path.basename(c).startswith("test_"):
+            mods = [node.module] + [node.module + "." + a.name for a in node.names]
+        for m in mods:
+            c = m.replace(".", "/") + ".py"
+            if c.startswith("tests/") and os.path.exists(ROOT + c) and os.path.basename(c).startswith("test_"):
                 links[rel].add(c)
                 links[c].add(rel)
 
@@ -93,7 +99,32 @@ def component(f: str) -> set:
     return seen
 
 
-stmts, funcs, contexts = {}, {}, {}
+# the selection's collection order (coverage_contexts.py writes it beside the data): the argument files list their
+# tests in it, so a test judged alone runs after the same tests as in the layer's run (session 18)
+order = json.load(open(ctx_file + ".order.json"))
+position = {nid: i for i, nid in enumerate(order)}
+
+
+def spans(tree) -> dict:
+    """First line -> the lines of that statement (a compound statement: its header, up to its first body line)."""
+    out = {}
+    for x in ast.walk(tree):
+        if isinstance(x, ast.stmt):
+            end = x.end_lineno
+            for field in ("body", "orelse", "finalbody", "handlers", "cases"):
+                sub = getattr(x, field, None)
+                first = getattr(sub[0], "lineno", None) if sub else None  # a match_case has no lineno
+                if first is None and sub and field == "cases":
+                    first = sub[0].pattern.lineno
+                if first is not None:
+                    end = min(end, first - 1)
+            if isinstance(x, ast.FunctionDef | ast.AsyncFunctionDef | ast.ClassDef) and x.decorator_list:
+                out.setdefault(x.decorator_list[0].lineno, set()).update(range(x.decorator_list[0].lineno, x.lineno))
+            out.setdefault(x.lineno, set()).update(range(x.lineno, max(end, x.lineno) + 1))
+    return out
+
+
+stmts, funcs, contexts, stmt_lines, excluded = {}, {}, {}, {}, {}
 os.makedirs(args_dir, exist_ok=True)
 stats = collections.Counter()
 with open(out_f, "w") as out:
@@ -101,9 +132,12 @@ with open(out_f, "w") as out:
         rel, lines = ml[n]
         path = ROOT + rel
         if path not in stmts:
-            stmts[path] = sorted(cov.analysis2(path)[1])
+            analysis = cov.analysis2(path)
+            stmts[path] = sorted(analysis[1])
+            excluded[path] = set(analysis[2])  # "pragma: no cover" statements: not in the statement list
             contexts[path] = data.contexts_by_lineno(path)
             t = ast.parse(open(path).read())
+            stmt_lines[path] = spans(t)
             funcs[path] = [
                 (x.lineno, x.end_lineno, x.body[0].lineno)
                 for x in ast.walk(t)
@@ -112,6 +146,12 @@ with open(out_f, "w") as out:
         st = stmts[path]
         lo, hi, body0 = max((r for r in funcs[path] if r[0] <= lines[0] <= r[1]), key=lambda r: r[0])
         targets = set()
+        if any(ln in excluded[path] for ln in lines):
+            # a line coverage leaves out of its statements would map onto a neighbouring statement's tests
+            # (helper-88's review): judged on the whole selection
+            out.write(f"{n}\tWHOLE\n")
+            stats["WHOLE (an excluded line)"] += 1
+            continue
         for ln in lines:
             if ln < body0:
                 targets |= {s for s in st if body0 <= s <= hi}
@@ -119,7 +159,11 @@ with open(out_f, "w") as out:
                 targets.add(max(s for s in st if s <= ln))
         ids, files, whole, in_child = set(), set(), False, set()
         for s in targets:
-            for x in contexts[path].get(s, []):
+            # a statement's contexts: those of every line it spans (a continuation line may carry other contexts)
+            ctxs = set()
+            for ln in stmt_lines[path].get(s, {s}):
+                ctxs |= set(contexts[path].get(ln, []))
+            for x in ctxs:
                 if x == "":
                     whole = True
                 elif x.startswith("collect:"):
@@ -130,14 +174,30 @@ with open(out_f, "w") as out:
                         ids.add(nid)
                     else:
                         files |= component(nid.split("::")[0])
-            in_child |= {tf for tf, lines_of in child.items() if s in lines_of.get(path, ())}
+            span = stmt_lines[path].get(s, {s})  # a child's data too may record a statement on a later line
+            in_child |= {tf for tf, lines_of in child.items() if span & set(lines_of.get(path, ()))}
         if whole:
             out.write(f"{n}\tWHOLE\n")
             stats["WHOLE"] += 1
             continue
-        files |= in_child
+        files |= {tf for tf in in_child if "::" not in tf}
+        ids |= {tf for tf in in_child if "::" in tf}  # a process-starting test's id: placed in the order as an id
         files = {f for f in files if f.split("::")[0] in SELECTED}
-        chosen = sorted(files) + sorted(i for i in ids if i.split("::")[0] not in files)
+        # in the collection order: a whole file where its first test runs, an id at its place; files with no
+        # collected test (every test deselected) at the end
+        chosen, placed = [], set()
+        for nid in order:
+            f = nid.split("::")[0]
+            if f in files:
+                if f not in placed:
+                    chosen.append(f)
+                    placed.add(f)
+            elif nid in ids:
+                chosen.append(nid)
+        unknown = sorted(i for i in ids if i not in position and i.split("::")[0] not in files)
+        if unknown:
+            sys.exit(f"cover_contexts.py: {n}: ids not in the collection order {ctx_file}.order.json: {unknown[:3]}")
+        chosen += sorted(files - placed)
         if not chosen:
             out.write(f"{n}\tNONE\n")
             stats["NONE"] += 1

@@ -3,10 +3,14 @@ over the cores, pytest-cov with test contexts and branches, every ``functools.ca
 each test (tests/conftest.py does it when MUTANT_UNDER_TEST is "stats", as in mutmut's statistics run) and the
 collection contexts of collect_contexts.py. About 5 min on 2 cores for verify (1 679 tests).
 
+Session 18: the collection order is written to OUT_DATA.order.json (every worker's order must agree).
+
 usage: cd SOURCE_ROOT && python tools/mutation-results/coverage_contexts.py OUT_DATA [WORKERS]
        e.g. /tmp/s17/contexts.coverage 2   (needs pytest-cov and pytest-xdist in the venv)
 """
 
+import glob
+import json
 import os
 import subprocess
 import sys
@@ -23,6 +27,7 @@ env = dict(
     os.environ,
     MUTANT_UNDER_TEST="stats",
     COVERAGE_FILE=data,
+    CONTEXTS_ORDER=data + ".order",
     PYTHONPATH=os.pathsep.join(p for p in (here, os.environ.get("PYTHONPATH")) if p),
 )
 cmd = [
@@ -40,4 +45,12 @@ cmd = [
     *sel["pytest_add_cli_args"],
     *files,
 ]
-sys.exit(subprocess.call(cmd, env=env))
+for f in glob.glob(data + ".order.*.json"):
+    os.remove(f)
+rc = subprocess.call(cmd, env=env)
+orders = {f: json.load(open(f)) for f in sorted(glob.glob(data + ".order.*.json"))}
+if len(orders) != int(workers) or any(o != next(iter(orders.values())) for o in orders.values()):
+    sys.exit(f"coverage_contexts.py: not one collection order per worker, or they differ: {sorted(orders)}")
+with open(data + ".order.json", "w") as f:
+    json.dump(next(iter(orders.values())), f)
+sys.exit(rc)
