@@ -85,3 +85,22 @@ def test_theorem2_search_small_budget_runs_theorem2s_family():
     assert ev["family"] == search.THM2.name != search.THM1.name
     assert ev["size"]["total_runs"] >= 300
     assert sum(ev["outcomes"].values()) == ev["size"]["sampled_runs"]
+
+
+def test_theorem2_starts_lie_beyond_the_farthest_obstacle_by_the_stated_gap():
+    """THM2's "start" range: on the line, beyond the farthest obstacle by χ_b·1.1 … 3·χ_a; so every obstacle is at
+    least 1.1 χ_b from the start (its distance ≥ r0 − D_j along the line), which is why no start needs moving."""
+    U = np.random.default_rng(18).random((4000, search.THM2.dim))
+    run = search.theorem2_runs(U)
+    v = run.values
+    x0, y0 = run.starts[:, 0], run.starts[:, 1]
+    r0 = np.hypot(x0, y0)
+    ex, ey = x0 / r0, y0 / r0
+    used = np.arange(3)[None, :] < v["m"][:, None]
+    along = np.where(used, v["ox"] * ex[:, None] + v["oy"] * ey[:, None], -np.inf)  # D_j: the obstacle along the line
+    gap = r0 - along.max(axis=1)
+    chi_b, chi_a = v["chi_b"], v["chi_a"]
+    assert np.all(gap >= 1.1 * chi_b * (1 - 1e-9)) and np.all(gap <= 3.0 * chi_a * (1 + 1e-9))
+    assert (gap / chi_b).min() < 1.2  # the range's low end is reached, not only stated
+    clear = np.where(used, np.hypot(x0[:, None] - v["ox"], y0[:, None] - v["oy"]), np.inf).min(axis=1)
+    assert np.all(clear >= gap * (1 - 1e-9))

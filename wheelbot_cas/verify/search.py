@@ -256,10 +256,9 @@ def theorem2_runs(U: np.ndarray, family: Family = THM2) -> Run:
     ox = np.where(used, ex[:, None] * D - ey[:, None] * lat, _FAR * (1 + np.arange(3)))
     oy = np.where(used, ey[:, None] * D + ex[:, None] * lat, _FAR)
     r0 = np.max(np.where(used, D, 0.0), axis=1) + _uniform(U[:, 9], 1.1 * chi_b, 3.0 * chi_a)
-    x0, y0 = ex * r0, ey * r0
-    clear = np.min(np.where(used, np.sqrt((x0[:, None] - ox) ** 2 + (y0[:, None] - oy) ** 2), np.inf), axis=1)
-    fix = clear <= 1.02 * chi_b  # lateral offsets put an obstacle near the start: start farther out
-    r0 = np.where(fix, np.max(np.where(used, D, 0.0), axis=1) + 3.0 * chi_a + 1.0, r0)
+    # the start is at least the gap (≥ 1.1 χ_b) from every obstacle it uses: obstacle j lies D_j along the bearing
+    # (plus a lateral offset), the start r0 ≥ D_j + gap along it, so their distance is ≥ r0 − D_j (session 18: a
+    # line moving starts within 1.02 χ_b of an obstacle farther out never fired, and was removed)
     x0, y0 = ex * r0, ey * r0
     at_target = stable.wrap_angle(bearing + math.pi)
     psi0 = np.where(kind < 0.1, at_target, _uniform(U[:, 11], -math.pi, math.pi))
