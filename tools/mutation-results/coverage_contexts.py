@@ -27,7 +27,8 @@ env = dict(
     os.environ,
     MUTANT_UNDER_TEST="stats",
     COVERAGE_FILE=data,
-    CONTEXTS_ORDER=data + ".order",
+    # not "<data>.*": coverage's combine step reads and removes the files of that pattern (a worker's order was lost)
+    CONTEXTS_ORDER=data + "-order",
     PYTHONPATH=os.pathsep.join(p for p in (here, os.environ.get("PYTHONPATH")) if p),
 )
 cmd = [
@@ -45,10 +46,10 @@ cmd = [
     *sel["pytest_add_cli_args"],
     *files,
 ]
-for f in glob.glob(data + ".order.*.json"):
+for f in glob.glob(data + "-order.*.json"):
     os.remove(f)
 rc = subprocess.call(cmd, env=env)
-orders = {f: json.load(open(f)) for f in sorted(glob.glob(data + ".order.*.json"))}
+orders = {f: json.load(open(f)) for f in sorted(glob.glob(data + "-order.*.json"))}
 if len(orders) != int(workers) or any(o != next(iter(orders.values())) for o in orders.values()):
     sys.exit(f"coverage_contexts.py: not one collection order per worker, or they differ: {sorted(orders)}")
 with open(data + ".order.json", "w") as f:
