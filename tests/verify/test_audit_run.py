@@ -125,3 +125,32 @@ def test_nothing_is_written_when_a_part_fails(toys, tmp_path, monkeypatch):
     with pytest.raises(RuntimeError, match="extra failed"):
         audit.write_verification(tmp_path / "out", jobs=1, extra=extra)
     assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
+
+
+def test_each_figure_is_made_from_the_context_and_records_at_figures_its_claim_png(toys, tmp_path, monkeypatch):
+    """write_verification calls every audit.FIGURES maker with the audit's context, the claims.json records and
+    the path ``figures/<claim id>.png`` (the sheet links them there); the file is written with the others."""
+    calls = []
+
+    def make(name):
+        def draw(ctx, records, path):
+            # the writer hands a temporary file beside the destination (renamed on commit)
+            calls.append((name, type(ctx).__name__, [r["id"] for r in records], path.suffix, path.parent.name))
+            path.write_bytes(name.encode())
+
+        return draw
+
+    monkeypatch.setattr(audit, "FIGURES", {"toy_ineq": make("second"), "toy_id": make("first")})
+    monkeypatch.setattr(mutation, "mutation_score", lambda reg, deep=False, progress=None: {"total": "t"})
+    monkeypatch.setattr(mutation, "markdown", lambda score, measured=None: [])
+    monkeypatch.setattr(mutation, "load_measured", lambda out: None)
+    monkeypatch.setattr(audit, "formula_latex", lambda f: "L")
+    written = audit.write_verification(tmp_path / "out", jobs=1)
+    ids = ["toy_id", "toy_ineq", "toy_stab"]
+    assert calls == [
+        ("second", "_Sims", ids, ".png", "figures"),
+        ("first", "_Sims", ids, ".png", "figures"),
+    ]
+    fig = tmp_path / "out" / "figures"
+    assert (fig / "toy_id.png").read_bytes() == b"first" and (fig / "toy_ineq.png").read_bytes() == b"second"
+    assert {fig / "toy_id.png", fig / "toy_ineq.png"} <= set(written)

@@ -86,3 +86,62 @@ def test_a_non_finite_state_failure_is_confirmed_through_a_valid_scenario(monkey
     # the vm re-run of that (finite) run has no non-finite state: not confirmed, so it is no counterexample
     assert conf["confirmed"] is False
     assert all(e["kind"] != "non-finite state" for e in r.evidence.get("counterexamples", []))
+
+
+@pytest.mark.parametrize(("status", "confirmed"), [(3, True), (2, False), (4, False)])
+def test_a_vm_rerun_that_stops_on_a_non_finite_state_confirms_only_that_kind(monkeypatch, status, confirmed):
+    """The vm backend raising SimulationError (a state became non-finite) confirms a batch failure of the kind
+    "non-finite state" (status 3) and no other; the confirmation quotes the error."""
+    from wheelbot_cas.sim.result import SimulationError
+
+    run, o = _one_theorem2_run()
+    o.status[0] = status
+
+    def fake_simulate(s, backend):
+        raise SimulationError("state x is nan at t = 1.2")
+
+    monkeypatch.setattr(simulation, "simulate", fake_simulate)
+    s, conf = search._confirm(run, 0, o, "blowup")
+    assert s is not None and s.name == "blowup"
+    assert conf == {"confirmed": confirmed, "vm": "non-finite state: state x is nan at t = 1.2"}
+
+
+def _one_theorem1_run_from_rest():
+    """One run of Theorem 1's family with z(0) = 0 (a scenario holds it): confirmed through a vm scenario run."""
+    U = np.full((1, search.THM1.dim), 0.5)
+    U[:, search.THM1.coordinates.index("z0_kind")] = 0.1  # < 0.25: z(0) = 0
+    run = search.theorem1_runs(U)
+    assert run.starts[0, 3] == 0.0
+    return run
+
+
+@pytest.mark.parametrize(
+    ("status", "reached", "confirmed"),
+    [(4, False, True), (4, True, False), (2, False, False), (0, False, False)],
+)
+def test_a_theorem1_failure_is_confirmed_only_as_a_vm_run_that_stalls_short_of_the_target(
+    monkeypatch, status, reached, confirmed
+):
+    """Law (9)'s only failure is not reaching the target (status 4, "stalled"): the vm run of the scenario must
+    not reach it either; its final distance and reach are stated, no clearance (no obstacles)."""
+    run = _one_theorem1_run_from_rest()
+    o = search.SearchOutcome(
+        status=np.array([status]), min_clearance=np.array([np.nan]), final_distance=np.array([1.0]),
+        t_reach=np.array([np.nan]), steps=np.array([20]),
+    )  # fmt: skip
+    seen = []
+
+    def fake_simulate(s, backend):
+        seen.append((backend, s.sim.t_final))
+        return types.SimpleNamespace(
+            metrics={"final_distance": 0.123456789012, "reached": reached, "min_clearance": np.nan}, trajectory=None
+        )
+
+    monkeypatch.setattr(simulation, "simulate", fake_simulate)
+    s, conf = search._confirm(run, 0, o, "t1")
+    assert s is not None and s.name == "t1" and [b for b, _ in seen] == ["vm"]
+    assert conf == {
+        "vm_final_distance": search.checkers.num(0.123456789012),
+        "vm_reached": reached,
+        "confirmed": confirmed,
+    }
