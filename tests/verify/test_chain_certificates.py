@@ -137,3 +137,37 @@ def test_claim_proofs_of_a_proved_inequality_is_its_one_prover_record():
     assert rec["domain"].name == "obstacle-all"
     assert rec["leaves"] and len(rec["proved_cells"]) == len(rec["leaves"])
     assert rec["violated_cells"] == [] and rec["open_cells"] == []
+
+
+@pytest.fixture(scope="module")
+def eq11_chain():
+    """eq11_omega_bound's run (its chain uses eq16's result): its certificate documents, eq16's left out."""
+    ctx = claims.Context()
+    proofs = audit.run_claim(claims.by_id("eq11_omega_bound"), ctx)["proofs"]
+    assert proofs[-1]["claim_chain"]["claims"] == ["eq16"]
+    return certificates.documents({"eq11_omega_bound": proofs}), proofs
+
+
+def test_a_chain_whose_used_claim_does_not_replay_is_rejected(eq11_chain):
+    docs, proofs = eq11_chain
+    chain = docs["eq11_omega_bound-chain"]
+
+    def resolve(cid):  # every lemma of eq11's own replays; eq16 has none that does
+        return None if isinstance(cid, tuple) else docs[cid]
+
+    with pytest.raises(certificates.ReplayError) as e:
+        certificates.replay_certificate(chain, None, None, resolve, proofs[-1])
+    assert str(e.value) == "certificate eq11_omega_bound-chain: claim 'eq16' it uses has no certificate that replays"
+
+
+def test_the_folder_replay_rejects_a_chain_whose_used_claim_has_no_certificate(eq11_chain, tmp_path, monkeypatch):
+    """``verify --replay`` on a folder holding eq11's certificates but none of eq16's: the chain's used claim is
+    named, not skipped."""
+    from tests.verify import test_paths_certificates as paths
+
+    docs, proofs = eq11_chain
+    paths._write(tmp_path, docs)
+    monkeypatch.setattr(certificates, "rebuild", paths._rebuild_from({"eq11_omega_bound": proofs}))
+    with pytest.raises(certificates.ReplayError) as e:
+        certificates.replay(tmp_path)
+    assert str(e.value) == "claim 'eq16' is used by a chain but has no certificate"
