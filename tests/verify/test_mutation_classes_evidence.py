@@ -198,8 +198,15 @@ def test_identity_undefined_on_both_sides_is_inconclusive():
     dom = _box(lo=-1.0)
     r = checkers.check_identity(_f(ca.sqrt(X), "L"), _f(ca.sqrt(X) * 1.0, "R"), dom, n_points=50)
     assert r.verdict == "inconclusive"
-    assert set(r.evidence) == {"points", "digits", "domain", "max_rel_error", "non_finite_points"}
-    assert r.evidence["non_finite_points"] == _negative_samples(dom, 50)
+    keys = {"points", "digits", "domain", "max_rel_error", "non_finite_points", "why_inconclusive"}
+    assert set(r.evidence) == keys
+    n = _negative_samples(dom, 50)
+    assert r.evidence["non_finite_points"] == n
+    # the verdict says why (session 18: it gave no reason); both sides are NaN there, so no point has only one
+    assert r.evidence["why_inconclusive"] == (
+        f"{n} of the 50 sample points have a side that is not a finite number (0 of them only one side), and none"
+        " is a certified counterexample: the symbolic proof is not tried"
+    )
 
 
 # ---------------------------------------------------------------------------

@@ -1,9 +1,12 @@
-"""checkers._zero_modulo_relations step 1: sin, cos and tan of atan2(Y, X) read as Y/√(X² + Y²), X/√(X² + Y²) and
-Y/X (valid off the origin), so identities between an angle's atan2 and its sine, cosine or tangent reduce to 0.
+"""checkers._zero_modulo_relations and the trigonometry of an atan2: sin, cos and tan of atan2(Y, X) are Y/√(X² + Y²),
+X/√(X² + Y²) and Y/X (valid off the origin), so identities between an angle's atan2 and its sine, cosine or
+tangent reduce to 0, and wrong ratios do not.
 
-Session 18 (issue 17): the in-process coverage of the mutmut selection showed no selected test reaching this
-rewrite (its three statements' mutants had no test that could see them). Ground truth: the definitions of atan2 —
-for (X, Y) ≠ 0, atan2(Y, X) is the angle θ with cos θ = X/√(X² + Y²) and sin θ = Y/√(X² + Y²).
+Session 18 (issue 17): the reduction had a rewrite of its own for these, which no test reached — sympy (1.14)
+already writes them so when the expression is built or expanded (``expand_trig``), so the rewrite never fired and
+was removed. These tests pin that the reduction still proves them (with a sympy that stopped doing so they would
+fail, and the rewrite would be needed again), including from an unevaluated sin(atan2(…)). Ground truth: for
+(X, Y) ≠ 0, atan2(Y, X) is the angle θ with cos θ = X/√(X² + Y²) and sin θ = Y/√(X² + Y²).
 """
 
 import pytest
@@ -16,19 +19,35 @@ R = sympy.sqrt(x**2 + y**2)
 T = sympy.atan2(y, x)
 
 
+def _unevaluated(f, arg):
+    return f(arg, evaluate=False)
+
+
 @pytest.mark.parametrize(
-    "expr",
-    [sympy.sin(T) - y / R, sympy.cos(T) - x / R, sympy.tan(T) - y / x, sympy.sin(2 * T) - 2 * x * y / R**2],
-    ids=["sin", "cos", "tan", "sin of twice"],
+    ("lhs", "rhs"),
+    [
+        (_unevaluated(sympy.sin, T), y / R),
+        (_unevaluated(sympy.cos, T), x / R),
+        (_unevaluated(sympy.tan, T), y / x),
+        (_unevaluated(sympy.sin, 2 * T), 2 * x * y / R**2),
+        (_unevaluated(sympy.cos, T + x), (x * sympy.cos(x) - y * sympy.sin(x)) / R),
+    ],
+    ids=["sin", "cos", "tan", "sin of twice", "cos of a sum"],
 )
-def test_trig_of_an_atan2_is_the_ratio_of_its_arguments(expr):
-    assert checkers._zero_modulo_relations(expr) is True
+def test_trig_of_an_atan2_is_the_ratio_of_its_arguments(lhs, rhs):
+    assert isinstance(lhs.args[0], sympy.atan2) or lhs.args[0].has(sympy.atan2)  # not evaluated on construction
+    assert checkers._zero_modulo_relations(lhs - rhs) is True
 
 
 @pytest.mark.parametrize(
-    "expr",
-    [sympy.sin(T) - x / R, sympy.cos(T) - y / R, sympy.tan(T) - x / y, sympy.sin(T) + y / R],
+    ("lhs", "rhs"),
+    [
+        (_unevaluated(sympy.sin, T), x / R),
+        (_unevaluated(sympy.cos, T), y / R),
+        (_unevaluated(sympy.tan, T), x / y),
+        (_unevaluated(sympy.sin, T), -y / R),
+    ],
     ids=["sin as cos", "cos as sin", "tan inverted", "sin negated"],
 )
-def test_a_wrong_ratio_is_not_reduced_to_zero(expr):
-    assert checkers._zero_modulo_relations(expr) is False
+def test_a_wrong_ratio_is_not_reduced_to_zero(lhs, rhs):
+    assert checkers._zero_modulo_relations(lhs - rhs) is False

@@ -477,9 +477,29 @@ class MpArithmetic(_RecordingArithmetic):
         self.record = record
         m = mpmath.mp
         t = _common_table(m)
-        t[ca.OP_POW] = lambda x, y: m.power(x, y)
-        t[ca.OP_CONSTPOW] = lambda x, y: m.power(x, y) if y != int(y) else x ** int(y)
-        fmod = lambda x, y: m.sign(x) * m.fmod(abs(x), abs(y))  # noqa: E731 - C's fmod (mpmath's is floored)
+
+        def ieee(f, at_zero):
+            """``f``, with IEEE's value (C's and MPFR's, at +0: mpmath has one zero) where mpmath raises
+            ZeroDivisionError (x/0, 0^y with y < 0, fmod(x, 0)): a pole or 0/0 is then ±inf or NaN, a non-finite
+            value as in the other arithmetics, not an exception in the middle of a check (found in session 18: an
+            identity with 1/(x + 1) at a corner x = −1 on atan2's cut crashed check_identity)."""
+
+            def g(*a):
+                try:
+                    return f(*a)
+                except ZeroDivisionError:
+                    return at_zero(*a)
+
+            return g
+
+        def pole(x, _y=None):
+            return m.nan if x == 0 or m.isnan(x) else m.inf * m.sign(x)
+
+        t[ca.OP_DIV] = ieee(t[ca.OP_DIV], pole)
+        t[ca.OP_INV] = ieee(t[ca.OP_INV], lambda x: m.inf)  # 1/(+0)
+        t[ca.OP_POW] = ieee(lambda x, y: m.power(x, y), lambda x, y: m.inf)  # pow(+0, y < 0) = +inf
+        t[ca.OP_CONSTPOW] = ieee(lambda x, y: m.power(x, y) if y != int(y) else x ** int(y), lambda x, y: m.inf)
+        fmod = ieee(lambda x, y: m.sign(x) * m.fmod(abs(x), abs(y)), lambda x, y: m.nan)  # C's fmod; fmod(x, 0) NaN
         self._branch_ops(t, m.mpf(1), m.mpf(0), m.sign, m.floor, m.ceil, fmod, m.isfinite)
         self.table = t
 

@@ -756,8 +756,9 @@ def _rational_in_atoms(expr):
 def _zero_modulo_relations(expr) -> bool:
     """Whether ``expr`` is 0 as a polynomial modulo the algebraic relations between its atoms.
 
-    1. ``expand_trig`` (sin/cos of sums and multiples as products), and sin, cos, tan of
-       ``atan2(Y, X)`` as Y/√(X² + Y²), X/√(X² + Y²), Y/X (valid off the origin).
+    1. ``expand_trig`` (sin/cos of sums and multiples as products; sympy itself writes sin, cos, tan of
+       ``atan2(Y, X)`` as Y/√(X² + Y²), X/√(X² + Y²), Y/X, valid off the origin — session 18: a rewrite of its
+       own here never fired, sympy having evaluated them first, and was removed).
     2. Every sin a / cos a becomes a pair of fresh symbols (s, c) with s² + c² = 1; every
        √A a fresh r with r² = A — A first reduced modulo the relations met so far, and a
        √A that sympy can take exactly (√(d²) = d for a positive d) taken; every other
@@ -770,15 +771,7 @@ def _zero_modulo_relations(expr) -> bool:
     Gives up (False) on more than :data:`RELATIONS_MAX` relations.
     """
     s = sympy
-
-    def of_atan2(e):
-        y_, x_ = e.args[0].args
-        r = s.sqrt(x_**2 + y_**2)
-        return {s.sin: y_ / r, s.cos: x_ / r, s.tan: y_ / x_}[e.func]
-
     e = s.expand_trig(expr)
-    e = e.replace(lambda z: isinstance(z, s.sin | s.cos | s.tan) and isinstance(z.args[0], s.atan2), of_atan2)
-    e = s.expand_trig(e)
     atoms, trig, roots, rels = {}, {}, {}, []
 
     def is_root(z):
@@ -1269,6 +1262,20 @@ def check_identity(
         if found is not None:
             return found
     if max_err > HOLD_RTOL or n_bad:
+        # the verdict says why (found in session 18: an identity whose sides both have a pole came back
+        # inconclusive with no reason)
+        why = []
+        if n_bad:
+            why.append(
+                f"{n_bad} of the {len(pts)} sample points have a side that is not a finite number"
+                f" ({len(bad_points)} of them only one side), and none is a certified counterexample"
+            )
+        if errs and max_err > HOLD_RTOL:
+            why.append(
+                f"the sides differ at the samples by up to {num(max_err, 3)} (relative, > {HOLD_RTOL:g}), a"
+                " difference not certified at any point"
+            )
+        ev["why_inconclusive"] = "; ".join(why) + ": the symbolic proof is not tried"
         return finish(Result("inconclusive", ev))
 
     def where_undefined(undefined, how):
@@ -1465,7 +1472,7 @@ def check_identity(
             # is the combination empty, or pinned to slices (a tie of a clamp) on which the difference is 0? Its
             # points lie in the undecided boxes that may hold it (a combination only those boxes may hold), or
             # anywhere in the domain (a signature met at a point or decided on a box, which may be a tie point)
-            region = boxes if kind == "boundary" and boxes else [_ranges(domain)]
+            region = boxes if kind == "boundary" else [_ranges(domain)]  # a boundary signature has ≥ 1 box
             settled = _settle_by_pinning(diffs, conditions, sym, region, dom_volume, cache, zero_cache)
             slice_points.extend(settled.pop("points"))
             pin_records.append(
