@@ -798,7 +798,8 @@ def value_numbers(f: ca.Function, table: dict, inputs: list | None = None, *, fo
     every point in IEEE arithmetic (NaN and ±0 included): a structural proof that does not depend
     on the order of the instructions nor on a node being computed once or twice, and (unlike
     CasADi's cse, which rebuilds through SX's simplifying constructors) merges nothing into a
-    simplification. None for an instruction it cannot number (not a scalar operation).
+    simplification. None for an instruction it cannot number (not a scalar operation: a call of another
+    Function included, whatever its number of operands).
 
     ``fold``: an operation whose operands are all constants is numbered as the constant
     :func:`exact_fold` gives, when there is one (the tree CasADi builds for that operation on
@@ -829,7 +830,10 @@ def value_numbers(f: ca.Function, table: dict, inputs: list | None = None, *, fo
             outs[r[0]][r[1]] = work[a[0]]
         elif op == ca.OP_CONST:
             work[r[0]] = constant(c)
-        elif len(a) in (1, 2) and len(r) == 1:
+        elif op != ca.OP_CALL and len(a) in (1, 2) and len(r) == 1:
+            # (a call of another Function with one or two scalar operands has this shape too, but its value is
+            # not its operands': numbered as (OP_CALL, x) it was the same tree whatever Function it calls —
+            # found in session 18, helper-90: sin(x) and cos(x) as never_inline calls were "the same trees")
             ops = [work[i] for i in a]
             folded = exact_fold(op, [constants[n] for n in ops]) if fold and all(n in constants for n in ops) else None
             if folded is not None:

@@ -635,6 +635,13 @@ def _shown_point(domain: Domain, p) -> dict:
     }
 
 
+def _midpoint(a, b) -> float:
+    """(a + b)/2 of two doubles without the overflow of a + b on a huge box (found in session 18, helper-90: the
+    centre of [1e308, DMAX] was inf, and Fraction(inf) crashed check_identity): a/2 + b/2, which is (a + b)/2 bit for
+    bit whenever neither overflows nor a half is subnormal (halving is exact, and one rounding scales with 2)."""
+    return a / 2 + b / 2
+
+
 def sym_vars(domain: Domain):
     """The domain's box variables for sympy: a real Symbol per free variable, the exact number of a fixed one."""
     out = []
@@ -961,7 +968,7 @@ def _boundary_points(F: ca.Function, domain: Domain, box, outs, ops, sym, dps) -
     arithmetic hides what happens on it). The points (and their neighbouring doubles) are candidates,
     re-evaluated as any.
     """
-    centre = [(a + b) / 2 for a, b in box]
+    centre = [_midpoint(a, b) for a, b in box]
     rec: list = []
     with interpreter.hp_context(dps):
         _mp_point(F, centre, dps, rec, domain)
@@ -1722,7 +1729,7 @@ def _undefined_left(undefined, sym, box, cache) -> list:
                 ok = False
                 break
             i = max(sorted(widths), key=lambda k: widths[k])
-            m = (b[i][0] + b[i][1]) / 2
+            m = _midpoint(b[i][0], b[i][1])
             queue.extend([b[:i] + [(b[i][0], m)] + b[i + 1 :], b[:i] + [(m, b[i][1])] + b[i + 1 :]])
         if not ok:
             left.append(cond)
@@ -1814,7 +1821,7 @@ def _on_undefined(cond, box, sym) -> list | None:
     if not sol:
         return None
     centre = {
-        v: sympy.Rational(Fraction((lo + hi) / 2))
+        v: sympy.Rational(Fraction(_midpoint(lo, hi)))
         for v, (lo, hi) in zip(sym, box, strict=True)
         if isinstance(v, sympy.Symbol)
     }
@@ -2009,8 +2016,8 @@ def pin_fact(conditions, diffs, names: dict, b, enclose, zero_cache: dict) -> tu
 
 def _slice_point(sol: dict, box, names: dict) -> list | None:
     """The point of ``box`` at its centre with the pinned variables at their values (``sol``), or None if outside."""
-    centre = {v: sympy.Rational(Fraction((box[i][0] + box[i][1]) / 2)) for v, i in names.items() if v not in sol}
-    p = [lo if isinstance(lo, interpreter.ExactConstant) else (lo + hi) / 2 for lo, hi in box]
+    centre = {v: sympy.Rational(Fraction(_midpoint(*box[i]))) for v, i in names.items() if v not in sol}
+    p = [lo if isinstance(lo, interpreter.ExactConstant) else _midpoint(lo, hi) for lo, hi in box]
     for v, val in sol.items():
         try:
             x = float(sympy.N(sympy.sympify(val).subs(centre), 30))
