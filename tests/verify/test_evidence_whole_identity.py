@@ -448,3 +448,29 @@ def test_inconclusive_where_sympys_form_may_be_undefined():
         "difference reduced to 0 by sympy (identical) only where sympy's form is defined: 1 condition(s) where it is"
         " undefined (the tape may be defined there) not shown empty on the box"
     )
+
+
+def test_inconclusive_after_the_branch_by_branch_proof_names_its_method():
+    # the same undefined condition of atan2(x², x) (x² = x = 0, inside [−1, 1], no linear slice), now past the
+    # branch cover (the fmax makes the sides-only shortcut inapplicable): each branch's difference 2·max(x, 0) −
+    # max(x, 0) − max(x, 0) + sin²x + cos²x − 1 reduces to 0 modulo sin² + cos² = 1, and the words name that method
+    # (session 18's sample: a mutant that dropped it, "(None)", survived)
+    a = ca.atan2(X * X, X)
+    r = _check(
+        a + 2 * ca.fmax(X, 0), a + ca.fmax(X, 0) + ca.fmax(X, 0) * 1.0 + ca.sin(X) ** 2 + ca.cos(X) ** 2 - 1, -1.0, 1.0
+    )
+    assert r.verdict == "inconclusive"
+    ev = r.evidence
+    assert set(ev) == set(_base(-1, 1)) | {
+        "max_rel_error",
+        "branch_cover",
+        "branch_groups",
+        "undefined_in_sympy",
+        "symbolic",
+    }
+    assert ev["branch_cover"]["complete"] is True and "skipped" not in ev["branch_cover"]
+    assert ev["symbolic"] == (
+        "difference reduced to 0 by sympy (zero modulo sin² + cos² = 1 and (√A)² = A (polynomial reduction, Gröbner"
+        " basis)) only where sympy's form is defined: 1 condition(s) where it is undefined (the tape may be defined"
+        " there) not shown empty on the box"
+    )
