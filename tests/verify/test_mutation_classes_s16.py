@@ -319,18 +319,21 @@ class _Budget(Exception):
 
 
 @pytest.mark.parametrize("which", ["theorem1", "theorem2", "family"])
-@pytest.mark.parametrize("deep", [False, True])
+@pytest.mark.parametrize("deep", [False, True, None], ids=["False", "True", "default"])
 def test_deep_raises_each_searchs_budget_to_the_deep_budget(monkeypatch, which, deep):
+    """``deep=True`` raises the budget to DEEP_BUDGET; False and the default keep the budget asked for (session 18:
+    a mutant defaulting search_family to deep ran a million runs per call, a timeout, not a failure)."""
     check = search._check_budget
 
     def spy(budget, deep_):
         raise _Budget(check(budget, deep_))
 
     monkeypatch.setattr(search, "_check_budget", spy)
+    kw = {} if deep is None else {"deep": deep}
     call = {
-        "theorem1": lambda: search.search_theorem1(search.MIN_BUDGET, 0, deep=deep),
-        "theorem2": lambda: search.search_theorem2(search.MIN_BUDGET, 0, deep=deep),
-        "family": lambda: search.search_family(search.THM1, search.MIN_BUDGET, 0, label="t", deep=deep),
+        "theorem1": lambda: search.search_theorem1(search.MIN_BUDGET, 0, **kw),
+        "theorem2": lambda: search.search_theorem2(search.MIN_BUDGET, 0, **kw),
+        "family": lambda: search.search_family(search.THM1, search.MIN_BUDGET, 0, label="t", **kw),
     }[which]
     with pytest.raises(_Budget) as e:
         call()
