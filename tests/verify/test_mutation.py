@@ -287,3 +287,29 @@ def test_the_page_lists_each_kind_with_its_count_or_none():
         "",
         "True (the claim's checker proves the mutated claim; excluded): none.",
     ]
+
+
+@pytest.mark.parametrize(
+    ("kind", "options"),
+    [
+        ("identity", {}),  # check_identity's own defaults
+        ("identity", {"n_points": 37, "seed": 5}),
+        ("inequality", {}),  # check_inequality's
+        ("inequality", {"n_samples": 29, "seed": 3}),
+    ],
+)
+def test_the_screen_samples_the_checkers_own_points(kind, options):
+    """The screen's points are the ones the claim's checker samples first: its sample count and seed, or the
+    checker's defaults (session 18's sample: a mutant passing the seed as the count survived)."""
+    import inspect
+
+    fn = checkers.check_identity if kind == "identity" else checkers.check_inequality
+    key = "n_points" if kind == "identity" else "n_samples"
+    params = inspect.signature(fn).parameters
+    n, seed = options.get(key, params[key].default), options.get("seed", params["seed"].default)
+    assert n != seed  # the count and the seed are told apart
+    g = _f(X * Y)
+    check = mutation.Check("toy", 0, kind, g, g if kind == "identity" else None, BOX, options)
+    pts = mutation._screen_points(check)
+    assert pts.shape[0] == n
+    assert np.array_equal(pts, BOX.points(n, seed))
