@@ -169,9 +169,15 @@ def test_inconclusive_where_both_sides_are_undefined():
     r = _check(ca.log(X), 2 * ca.log(ca.sqrt(X)), -1.0, 1.0)
     pts = _dom(-1.0, 1.0).points(50)
     assert r.verdict == "inconclusive" and r.counterexample is None
+    n = int(np.sum(pts[:, 0] <= 0))
     assert r.evidence == _base(-1.0, 1.0) | {
         "max_rel_error": f"< {checkers.NOISE:g}",
-        "non_finite_points": int(np.sum(pts[:, 0] <= 0)),
+        "non_finite_points": n,
+        # the reason (session 18): both sides are non-finite together, so no point has only one side so
+        "why_inconclusive": (
+            f"{n} of the 50 sample points have a side that is not a finite number (0 of them only one side), and"
+            " none is a certified counterexample: the symbolic proof is not tried"
+        ),
     }
 
 
