@@ -51,3 +51,24 @@ def test_trig_of_an_atan2_is_the_ratio_of_its_arguments(lhs, rhs):
 )
 def test_a_wrong_ratio_is_not_reduced_to_zero(lhs, rhs):
     assert checkers._zero_modulo_relations(lhs - rhs) is False
+
+
+# -- the circle relation is sin² + cos² = 1, nothing else ------------------------------------------------------------
+@pytest.mark.parametrize(
+    "expr",
+    [
+        sympy.sin(x) ** 3 + sympy.cos(x) ** 2 - 1,  # false: at x = −π/2 it is −1 + 0 − 1 = −2
+        sympy.sin(x) ** 2 + sympy.cos(x) ** 3 - 1,  # false at x = π: 0 − 1 − 1
+        sympy.sin(x) + sympy.cos(x) - 1,  # false at x = π/4: √2 − 1
+    ],
+)
+def test_a_false_trigonometric_identity_is_not_reduced_to_zero(expr):
+    """Ground truth at the stated point (sympy, exact): none of these is 0, so none may reduce to 0."""
+    assert expr.subs(x, -sympy.pi / 2) != 0 or expr.subs(x, sympy.pi) != 0 or expr.subs(x, sympy.pi / 4) != 0
+    assert checkers._zero_modulo_relations(expr) is False
+
+
+def test_the_circle_relation_itself_is_reduced_to_zero():
+    assert checkers._zero_modulo_relations(sympy.sin(x) ** 2 + sympy.cos(x) ** 2 - 1) is True
+    s, c = sympy.sin(x), sympy.cos(x)
+    assert checkers._zero_modulo_relations(s**4 - c**4 - s**2 + c**2) is True  # (s² − c²)(s² + c² − 1)
