@@ -447,7 +447,7 @@ class Domain:
         pts = []
         corners = itertools.product(*[(lo[i], hi[i]) if i in free else (lo[i],) for i in range(k)])
         pts.extend(np.array(c) for c in itertools.islice(corners, 256))
-        mid = lo / 2 + hi / 2  # = (lo + hi) / 2 bit for bit, without its overflow on a huge box
+        mid = _midpoint(lo, hi)  # elementwise on the arrays
         for i in free:
             for side in (lo[i], hi[i]):
                 p = mid.copy()
