@@ -95,20 +95,23 @@ def pytest_pycollect_makemodule(module_path, parent):
     module._getobj = _getobj
 
 
+def _clear_caches(mod) -> None:
+    """Every ``functools`` cache at the top level of module ``mod``."""
+    for obj in list(vars(mod).values()):
+        if callable(getattr(obj, "cache_clear", None)):
+            obj.cache_clear()
+
+
 @pytest.hookimpl(tryfirst=True)
 def pytest_runtest_setup(item):
     for name, mod in list(sys.modules.items()):
         if name.startswith(PACKAGE) and mod is not None:
-            for obj in list(vars(mod).values()):
-                if callable(getattr(obj, "cache_clear", None)):
-                    obj.cache_clear()
+            _clear_caches(mod)
     for name, snapshots in _memos.items():
         mod = sys.modules.get(name)
         if mod is None:
             continue
-        for obj in list(vars(mod).values()):
-            if callable(getattr(obj, "cache_clear", None)):
-                obj.cache_clear()
+        _clear_caches(mod)
         for m, snap in snapshots.items():
             c = getattr(mod, m, None)
             if isinstance(c, dict | list | set) and c != snap:
