@@ -430,6 +430,10 @@ def test_refuted_at_the_one_sample_where_a_side_is_undefined():
     }
 
 
+#: an identity reduced to 0 only where sympy's form is defined, a condition left: the evidence keys past the sampling
+UNDEFINED_IN_SYMPY_KEYS = {"max_rel_error", "branch_cover", "branch_groups", "undefined_in_sympy", "symbolic"}
+
+
 def test_inconclusive_where_sympys_form_may_be_undefined():
     # atan2(x², x) on both sides (the right one with a second atan2 that adds 0): atan2's sides only, one symbolic
     # proof (identical); but sympy's atan2 is undefined at x² = x = 0, which lies in [−1, 1] and pins no linear
@@ -439,13 +443,7 @@ def test_inconclusive_where_sympys_form_may_be_undefined():
     r = _check(a, ca.atan2(X, 1) * 0 + a, -1.0, 1.0)
     assert r.verdict == "inconclusive"
     ev = r.evidence
-    assert set(ev) == set(_base(-1, 1)) | {
-        "max_rel_error",
-        "branch_cover",
-        "branch_groups",
-        "undefined_in_sympy",
-        "symbolic",
-    }
+    assert set(ev) == set(_base(-1, 1)) | UNDEFINED_IN_SYMPY_KEYS
     assert ev["branch_cover"] == {"branch_operations": 1, "skipped": checkers.SIDES_ONLY}
     assert ev["branch_groups"] == 1
     (cond,) = ev["undefined_in_sympy"]
@@ -467,13 +465,7 @@ def test_inconclusive_after_the_branch_by_branch_proof_names_its_method():
     )
     assert r.verdict == "inconclusive"
     ev = r.evidence
-    assert set(ev) == set(_base(-1, 1)) | {
-        "max_rel_error",
-        "branch_cover",
-        "branch_groups",
-        "undefined_in_sympy",
-        "symbolic",
-    }
+    assert set(ev) == set(_base(-1, 1)) | UNDEFINED_IN_SYMPY_KEYS
     assert ev["branch_cover"]["complete"] is True and "skipped" not in ev["branch_cover"]
     assert ev["symbolic"] == (
         "difference reduced to 0 by sympy (zero modulo sin² + cos² = 1 and (√A)² = A (polynomial reduction, Gröbner"

@@ -284,15 +284,9 @@ ineq = whole.ineq  # x(1 − x) − 0.3 ≤ 0 on [0, 1], proved in several boxes
 
 
 def test_a_certificate_whose_box_rests_on_itself_is_a_circular_lemma_chain(tmp_path, monkeypatch, ineq):
-    doc = whole._json(certificates.certificate("ineq", 0, ineq[0]))
-    assert len(doc["boxes"]) >= 2
-    # its first box stood for by a lemma: the certificate itself (its cell kept, the enclosure dropped)
-    doc["boxes"][0] = {"cell": doc["boxes"][0]["cell"], "lemma": "ineq-0"}
-    paths._write(tmp_path, {"ineq-0": doc})
-    monkeypatch.setattr(certificates, "rebuild", paths._rebuild_from({"ineq": ineq}))
-    with pytest.raises(certificates.ReplayError) as e:
-        certificates.replay(tmp_path)
-    assert str(e.value) == "certificate ineq-0: a circular lemma chain"
+    # its first box stood for by a lemma: the certificate itself
+    message = paths._replay_with_box0_resting_on(tmp_path, monkeypatch, "ineq", ineq, "ineq-0")
+    assert message == "certificate ineq-0: a circular lemma chain"
 
 
 # --- a search's unconfirmed failures are only the examples its confirmation did not confirm ---------------------------

@@ -148,6 +148,20 @@ def _rebuild_from(logs):
     return rebuild
 
 
+def _replay_with_box0_resting_on(folder, monkeypatch, claim, log, lemma) -> str:
+    """The ReplayError message of ``verify --replay`` on a folder holding ``<claim>-0`` (the certificate of ``log``'s
+    first record, read back from JSON) with its box 0 resting on the lemma id ``lemma`` (its cell kept, its bound
+    dropped), the rebuild being ``log``'s own."""
+    doc = json.loads(json.dumps(certificates.certificate(claim, 0, log[0])))
+    assert len(doc["boxes"]) >= 2
+    doc["boxes"][0] = {"cell": doc["boxes"][0]["cell"], "lemma": lemma}
+    _write(folder, {f"{claim}-0": doc})
+    monkeypatch.setattr(certificates, "rebuild", _rebuild_from({claim: log}))
+    with pytest.raises(certificates.ReplayError) as e:
+        certificates.replay(folder)
+    return str(e.value)
+
+
 def test_a_folder_without_an_index_or_with_one_that_is_no_json(tmp_path):
     path = tmp_path / "certificates" / "index.json"
     with pytest.raises(FileNotFoundError) as e:

@@ -13,8 +13,12 @@ from fractions import Fraction
 import casadi as ca
 import pytest
 
+from tests.verify import test_evidence_whole_certificates as whole
+from tests.verify import test_paths_certificates as paths
 from wheelbot_cas.tape import intervals
 from wheelbot_cas.verify import certificates, checkers
+
+ineq = whole.ineq  # x(1 − x) − 0.3 ≤ 0 on [0, 1], proved in several boxes (a module fixture, built once)
 
 X, Y, A = ca.SX.sym("x"), ca.SX.sym("y"), ca.SX.sym("a")
 #: g = sin(3x) y + 0.3 x y − a ≤ 0 on x ∈ [−2, 2], y ∈ [−1, 1] with the fixed input a = 1.2 (max ≈ −0.05): the prover
@@ -133,20 +137,8 @@ def test_the_box_is_named_by_its_index_and_its_free_inputs_ends(proved):
     assert where.startswith(f"box 0 {{0: [{lo_x:.9g}, {hi_x:.9g}], 1: [")
 
 
-def test_the_replay_of_a_folder_refuses_a_lemma_that_is_not_in_its_index(tmp_path, monkeypatch):
+def test_the_replay_of_a_folder_refuses_a_lemma_that_is_not_in_its_index(tmp_path, monkeypatch, ineq):
     """certificates.replay (``verify --replay``) resolves a box's lemma in the folder's index: an id that is not
-    there is refused by name (a crafted folder as in test_mutation_classes_s16's circular-chain test)."""
-    from tests.verify import test_evidence_whole_certificates as whole
-    from tests.verify import test_paths_certificates as paths
-
-    # x(1 − x) − 0.3 ≤ 0 on [0, 1] (max −0.05 at x = 1/2), proved in several boxes
-    with certificates.collect() as log:
-        g = whole._g(whole.X * (1 - whole.X) - 0.3)
-        assert checkers.check_inequality(g, whole._dom(0.0, 1.0), **whole.FAST).verdict == "proved"
-    doc = whole._json(certificates.certificate("ineq", 0, log[0]))
-    doc["boxes"][0] = {"cell": doc["boxes"][0]["cell"], "lemma": "ineq-9"}
-    paths._write(tmp_path, {"ineq-0": doc})
-    monkeypatch.setattr(certificates, "rebuild", paths._rebuild_from({"ineq": log}))
-    with pytest.raises(certificates.ReplayError) as e:
-        certificates.replay(tmp_path)
-    assert str(e.value) == "certificate 'ineq-9' is referenced but not in the index"
+    there is refused by name (the crafted folder of test_mutation_classes_s16's circular-chain test)."""
+    message = paths._replay_with_box0_resting_on(tmp_path, monkeypatch, "ineq", ineq, "ineq-9")
+    assert message == "certificate 'ineq-9' is referenced but not in the index"
