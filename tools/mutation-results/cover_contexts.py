@@ -159,9 +159,11 @@ with open(out_f, "w") as out:
                 targets.add(max(s for s in st if s <= ln))
         ids, files, whole, in_child = set(), set(), False, set()
         for s in targets:
-            # a statement's contexts: those of every line it spans (a continuation line may carry other contexts)
+            # a statement's contexts and child lines: those of every line it spans (a continuation line may carry
+            # other contexts, and a child's data may record the statement on a later line)
+            span = stmt_lines[path].get(s, {s})
             ctxs = set()
-            for ln in stmt_lines[path].get(s, {s}):
+            for ln in span:
                 ctxs |= set(contexts[path].get(ln, []))
             for x in ctxs:
                 if x == "":
@@ -174,8 +176,7 @@ with open(out_f, "w") as out:
                         ids.add(nid)
                     else:
                         files |= component(nid.split("::")[0])
-            span = stmt_lines[path].get(s, {s})  # a child's data too may record a statement on a later line
-            in_child |= {tf for tf, lines_of in child.items() if span & set(lines_of.get(path, ()))}
+            in_child |= {tf for tf, lines_of in child.items() if span & lines_of.get(path, set())}
         if whole:
             out.write(f"{n}\tWHOLE\n")
             stats["WHOLE"] += 1
