@@ -42,6 +42,7 @@ import numpy as np
 from wheelbot_cas.base import stable
 from wheelbot_cas.config.plant import PlantSettings
 from wheelbot_cas.config.scenario import Field, Obstacle, Robot, Scenario, Sim
+from wheelbot_cas.graph import registry
 from wheelbot_cas.sim import batch
 from wheelbot_cas.sim.problem import Problem, build_problem
 from wheelbot_cas.verify import checkers
@@ -122,6 +123,35 @@ class Run:
     starts: np.ndarray  # (M, 3 + n_z)
     horizon: np.ndarray  # (M,) seconds
 
+    def __post_init__(self):
+        _check_hypothesis(self)
+
+
+def _check_hypothesis(run: Run) -> None:
+    """Every run satisfies its law's gain constraints ((11) or (25), the graph's margin Functions): a family whose
+    map leaves them would search outside the theorem's hypothesis, and a "counterexample" there refutes nothing.
+
+    Raises
+    ------
+    RuntimeError
+        naming the family, the constraint, how many runs violate it and the first one's unit-cube point.
+    """
+    M = run.U.shape[0]
+    if M == 0:
+        return
+    for c in registry.gain_constraints(run.family.law):
+        f = c.margin
+        args = [np.broadcast_to(np.asarray(run.values[name], float), (M,)).reshape(1, M) for name in f.name_in()]
+        margin = np.asarray(f.map(M)(*args)).ravel()
+        bad = ~(margin > 0) if c.strict else ~(margin >= 0)
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            raise RuntimeError(
+                f"family {run.family.name}: {int(bad.sum())} of {M} runs violate {c.equation} {c.text} "
+                f"(the first at U = {run.U[i].tolist()}, margin {margin[i]!r}): the family's map must stay inside "
+                "the theorem's hypothesis"
+            )
+
 
 def _log_uniform(u, lo, hi):
     """lo·(hi/lo)^u (correctly rounded exp/log: the same doubles on every CPU)."""
@@ -142,7 +172,7 @@ THM1 = Family(
         "u_max": "log-uniform [0.02, 1] m/s",
         "K1": "K1 = f·Kp/u_max with f log-uniform [max(0.02, 0.02/Kp), 0.98] (0 < u_max·K1 < Kp; K1·u_max ≥ 0.02/s)",
         "omega_max": "Kp·(1.02 … 4), uniform",
-        "Ki": "log-uniform [1e-6, 0.98·((omega_max − Kp)/π)²] (Kp + √Ki·π < omega_max)",
+        "Ki": "log-uniform [min(1e-6, k/2), k], k = 0.98·((omega_max − Kp)/π)² (Kp + √Ki·π < omega_max)",
         "d0": "log-uniform [0.02, 20] m from the target (the origin), bearing uniform [−π, π)",
         "psi0": "uniform [−π, π)",
         "z0": "0 for a quarter of the runs, else Ki·z0 uniform in ±0.9·(Kp − K1·u_max)",
@@ -161,7 +191,9 @@ def theorem1_runs(U: np.ndarray, family: Family = THM1) -> Run:
     u_max = _log_uniform(U[:, 2], 0.02, 1.0)
     K1 = f * Kp / u_max
     omega_max = Kp * _uniform(U[:, 3], 1.02, 4.0)
-    Ki = _log_uniform(U[:, 4], 1e-6, 0.98 * ((omega_max - Kp) / math.pi) ** 2)
+    # below 2e-6 the upper end sets the range: a fixed low end 1e-6 above it would invert it and leave (11)
+    Ki_hi = 0.98 * ((omega_max - Kp) / math.pi) ** 2
+    Ki = _log_uniform(U[:, 4], np.minimum(1e-6, 0.5 * Ki_hi), Ki_hi)
     d0 = _log_uniform(U[:, 5], 0.02, 20.0)
     bearing = _uniform(U[:, 6], -math.pi, math.pi)
     psi0 = _uniform(U[:, 7], -math.pi, math.pi)
