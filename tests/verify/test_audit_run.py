@@ -154,3 +154,19 @@ def test_each_figure_is_made_from_the_context_and_records_at_figures_its_claim_p
     fig = tmp_path / "out" / "figures"
     assert (fig / "toy_id.png").read_bytes() == b"first" and (fig / "toy_ineq.png").read_bytes() == b"second"
     assert {fig / "toy_id.png", fig / "toy_ineq.png"} <= set(written)
+
+
+# --- the audit's default number of processes ----------------------------------------------------------------
+
+
+@pytest.mark.parametrize("cpus", [1, 2])
+def test_the_audit_without_jobs_runs_default_jobs_processes(toys, monkeypatch, cpus):
+    """``audit(jobs=None)`` (the CLI's default) runs ``default_jobs()`` processes: the pool only when that is > 1
+    (seed 11's audit 12 kept None and failed at ``None > 1``; no selected test called the default)."""
+    asked, pools = [], []
+    monkeypatch.setattr(audit, "default_jobs", lambda: asked.append(1) or cpus)
+    real = audit._fork_context
+    monkeypatch.setattr(audit, "_fork_context", lambda: pools.append(1) or real())
+    done, _, _ = audit.audit()
+    assert asked == [1] and len(pools) == (1 if cpus > 1 else 0)
+    assert [r["claim"].id for r in done] == ["toy_id", "toy_ineq", "toy_stab"]
