@@ -1,0 +1,98 @@
+"""Tests for the classes of seed 11's survivors judged in session 19 (issue 17), each written for the class of a
+surviving mutant of the committed order's extension past 160, not for the mutant alone."""
+
+import math
+import types
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from wheelbot_cas.base import stable
+from wheelbot_cas.verify import mutation, search
+
+
+def _three_obstacle_run():
+    U = np.full((1, search.THM2.dim), 0.5)
+    U[0, 1] = 0.9  # m = 3
+    U[0, 10] = 0.9  # a lateral offset of up to 1.5·chi_a: the obstacles' distances from the start differ
+    U[0, 12:15] = (0.1, 0.5, 0.9)  # distinct beta per obstacle
+    U[0, 15:18] = (0.8, 0.3, 0.6)  # distinct delta
+    U[0, 18:20] = (0.1, 0.95)  # D2 = 0.6·D1, D3 = 1.45·D1
+    U[0, 20:23] = (0.2, 0.7, 0.4)
+    return search.theorem2_runs(U)
+
+
+def test_a_collisions_reason_names_the_obstacle_nearest_the_start():
+    """The start lies beyond the farthest obstacle along the line: the obstacle nearest the start is the first the
+    robot meets, and the reason's push β·√(2/δ)·e^(−1/2) and distance |(x, y)| are that obstacle's (seed 11's
+    _why_theorem2 15 took the farthest from the start and survived)."""
+    run = _three_obstacle_run()
+    v = run.values
+    assert int(v["m"][0]) == 3
+    dist = np.hypot(v["ox"][0] - run.starts[0, 0], v["oy"][0] - run.starts[0, 1])
+    near, far = int(np.argmin(dist)), int(np.argmax(dist))
+    assert near != far
+
+    def parts(j):
+        push = float(v["beta"][0, j]) * math.sqrt(2.0 / float(v["delta"][0, j])) * math.exp(-0.5)
+        return f"= {push:.4g} m", f"about {float(stable.hypot(v['ox'][0, j], v['oy'][0, j])):.4g} m"
+
+    text = search._why_theorem2(run, 0, "collision")
+    assert all(p in text for p in parts(near)), (text, parts(near))
+    assert not any(p in text for p in parts(far)), (text, parts(far))
+
+
+# --- a theorem-2 stall's confirmation states the distance moved over its last seconds ------------------------
+
+
+@pytest.mark.parametrize(
+    ("moved", "reached", "confirmed"), [(0.015, False, True), (0.025, False, False), (0.0, True, False)]
+)
+def test_a_theorem2_stall_is_confirmed_by_the_distance_it_moved_over_its_last_seconds(
+    monkeypatch, moved, reached, confirmed
+):
+    """Status 4 (stalled): the vm run must not reach the target and must move at most 2·STALL_RADIUS (0.02 m for
+    law (22)) over its last min(STALL_TIME_CAP, 50) s = 250 samples at dt = 0.2; the evidence states that window
+    and the distance, rounded to 3 digits (seed 11's _confirm 131 showed None for the distance and survived).
+    Crafted trajectory: the robot moves ``moved`` metres along x within the window, then rests."""
+    from wheelbot_cas import simulation
+
+    run = search.theorem2_runs(np.full((1, search.THM2.dim), 0.5))
+    o = search.SearchOutcome(
+        status=np.array([4]), min_clearance=np.array([5.0]), final_distance=np.array([3.0]),
+        t_reach=np.array([np.nan]), steps=np.array([400]),
+    )  # fmt: skip
+    x = np.full(1000, 3.0)
+    x[-250:] = 3.0 + moved * np.minimum(np.arange(250) / 100.0, 1.0)  # moves from sample −250 to −150, then rests
+    traj = types.SimpleNamespace(x=x, y=np.zeros_like(x))
+
+    def fake_simulate(s, backend):
+        return types.SimpleNamespace(
+            metrics={"final_distance": 3.0, "reached": reached, "min_clearance": 5.0}, trajectory=traj
+        )
+
+    monkeypatch.setattr(simulation, "simulate", fake_simulate)
+    _, conf = search._confirm(run, 0, o, "stall")
+    assert search.THM2.dt == 0.2 and search.STALL_RADIUS["avoidance"] == 0.01
+    assert conf["vm_moved_last_seconds"] == [50.0, search.checkers.num(moved, 3)]
+    assert conf["confirmed"] is confirmed
+
+
+# --- the transcription mutants' power operator on a general integer power ------------------------------------
+
+
+@pytest.mark.parametrize("p", [1000, -1000, 4097])
+def test_the_power_operator_raises_a_general_integer_exponent_by_one(p):
+    """CasADi keeps x^p for a large integer p as one constpow instruction (small ones become sq/mul chains, whose
+    sq the operator cubes); the module docstring's power operator raises the exponent by one: x^p → x^(p+1)
+    (seed 11's mutation.build 35 read every such exponent as no integer and left the tape unchanged)."""
+    x, y = ca.SX.sym("x"), ca.SX.sym("y")
+    f = ca.Function("f", [x, y], [x**p + y], ["x", "y"], ["o"])
+    (site,) = [s for s in mutation.sites(f) if s[0] == "power"]
+    assert f.instruction_id(site[1]) == ca.OP_CONSTPOW
+    m = mutation.build(f, site)
+    assert m is not None and m.operator == "power" and m.site == f"instruction {site[1]} (constpow)"
+    xv = 1.0005
+    assert float(m.function(xv, 0.25)) == pytest.approx(xv ** (p + 1) + 0.25, rel=1e-12)
+    assert float(f(xv, 0.25)) == pytest.approx(xv**p + 0.25, rel=1e-12)
