@@ -96,3 +96,30 @@ def test_the_power_operator_raises_a_general_integer_exponent_by_one(p):
     xv = 1.0005
     assert float(m.function(xv, 0.25)) == pytest.approx(xv ** (p + 1) + 0.25, rel=1e-12)
     assert float(f(xv, 0.25)) == pytest.approx(xv**p + 0.25, rel=1e-12)
+
+
+# --- the counterexample files' names are the README's ---------------------------------------------------------
+
+
+def test_the_saturated_search_names_its_counterexamples_as_the_readme_documents(monkeypatch):
+    """The README documents the saturated search's counterexample files as ``symbolic/counterexamples/sat2-*.toml``:
+    the search's label is that prefix (seed 11's _search_saturated 17 labelled it "SAT2" and survived: the file
+    names appear only in the byte-compared folder)."""
+    import re
+    from pathlib import Path
+
+    from wheelbot_cas.verify import checkers, claims
+    from wheelbot_cas.verify.claims import plant
+
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text(encoding="utf-8")
+    (documented,) = set(re.findall(r"symbolic/counterexamples/([a-z0-9]+)-\*\.toml", readme))
+    labels = []
+
+    def family_search(family, budget, seed, progress=None, *, label, **kw):
+        labels.append((family.name, label))
+        return checkers.Result("holds-numerically", {})
+
+    monkeypatch.setattr(search, "search_family", family_search)
+    monkeypatch.setattr(plant, "_on_the_ideal_plant", lambda r, seed: {"in_words": "-"})
+    plant._search_saturated(claims.Context())
+    assert labels == [(plant.SAT2.name, documented)]
