@@ -101,10 +101,12 @@ def test_the_power_operator_raises_a_general_integer_exponent_by_one(p):
 # --- the counterexample files' names are the README's ---------------------------------------------------------
 
 
-def test_the_saturated_search_names_its_counterexamples_as_the_readme_documents(monkeypatch):
+@pytest.mark.parametrize("seed", [0, 7])
+def test_the_saturated_search_names_its_counterexamples_as_the_readme_documents(monkeypatch, seed):
     """The README documents the saturated search's counterexample files as ``symbolic/counterexamples/sat2-*.toml``:
     the search's label is that prefix (seed 11's _search_saturated 17 labelled it "SAT2" and survived: the file
-    names appear only in the byte-compared folder)."""
+    names appear only in the byte-compared folder); and it searches with the audit's seed (_search_saturated 14
+    dropped it: the family's default seed 0, the audit's default too)."""
     import re
     from pathlib import Path
 
@@ -115,11 +117,33 @@ def test_the_saturated_search_names_its_counterexamples_as_the_readme_documents(
     (documented,) = set(re.findall(r"symbolic/counterexamples/([a-z0-9]+)-\*\.toml", readme))
     labels = []
 
-    def family_search(family, budget, seed, progress=None, *, label, **kw):
-        labels.append((family.name, label))
+    def family_search(family, budget, seed=0, progress=None, *, label, **kw):  # search_family's default seed
+        labels.append((family.name, label, seed))
         return checkers.Result("holds-numerically", {})
 
     monkeypatch.setattr(search, "search_family", family_search)
     monkeypatch.setattr(plant, "_on_the_ideal_plant", lambda r, seed: {"in_words": "-"})
-    plant._search_saturated(claims.Context())
-    assert labels == [(plant.SAT2.name, documented)]
+    ctx = claims.Context()
+    ctx.search_seed = seed
+    plant._search_saturated(ctx)
+    assert labels == [(plant.SAT2.name, documented, seed)]
+
+
+# --- a radicand met after another root keeps its denominator -----------------------------------------------------
+
+
+def test_a_fractional_radicand_after_another_root_keeps_its_denominator():
+    """Once a root is met, reduce_ rewrites the numerator and denominator of every later expression through the roots'
+    powers and divides them again. Seed 11's _zero_modulo_relations 59 multiplied them: √(1/x), met after √2, got the
+    relation of √x, so √2·(√(1/x) − √x) — not 0 (at x = 4: √2·(1/2 − 2)) — came out "0 modulo the relations", a
+    false proof; and the true √2·(x·(1/x)^(3/2) − √(1/x)) = 0 (r²·x = 1 for r = √(1/x)) was lost."""
+    import sympy
+
+    from wheelbot_cas.verify import checkers
+
+    x = sympy.Symbol("x")
+    false = sympy.sqrt(2) * (sympy.sqrt(1 / x) - sympy.sqrt(x))
+    true = sympy.sqrt(2) * (x * sympy.sqrt(1 / x) ** 3 - sympy.sqrt(1 / x))
+    assert false.subs(x, 4) != 0 and sympy.N(true.subs(x, sympy.Rational(7, 3)), 30) == 0
+    assert checkers._zero_modulo_relations(false) is False
+    assert checkers._zero_modulo_relations(true) is True
