@@ -7,9 +7,10 @@ import types
 import casadi as ca
 import numpy as np
 import pytest
+import sympy
 
 from wheelbot_cas.base import stable
-from wheelbot_cas.verify import mutation, search
+from wheelbot_cas.verify import checkers, mutation, search
 
 
 def _three_obstacle_run():
@@ -110,7 +111,7 @@ def test_the_saturated_search_names_its_counterexamples_as_the_readme_documents(
     import re
     from pathlib import Path
 
-    from wheelbot_cas.verify import checkers, claims
+    from wheelbot_cas.verify import claims
     from wheelbot_cas.verify.claims import plant
 
     readme = (Path(__file__).resolve().parents[2] / "README.md").read_text(encoding="utf-8")
@@ -137,13 +138,42 @@ def test_a_fractional_radicand_after_another_root_keeps_its_denominator():
     powers and divides them again. Seed 11's _zero_modulo_relations 59 multiplied them: √(1/x), met after √2, got the
     relation of √x, so √2·(√(1/x) − √x) — not 0 (at x = 4: √2·(1/2 − 2)) — came out "0 modulo the relations", a
     false proof; and the true √2·(x·(1/x)^(3/2) − √(1/x)) = 0 (r²·x = 1 for r = √(1/x)) was lost."""
-    import sympy
-
-    from wheelbot_cas.verify import checkers
-
     x = sympy.Symbol("x")
     false = sympy.sqrt(2) * (sympy.sqrt(1 / x) - sympy.sqrt(x))
     true = sympy.sqrt(2) * (x * sympy.sqrt(1 / x) ** 3 - sympy.sqrt(1 / x))
     assert false.subs(x, 4) != 0 and sympy.N(true.subs(x, sympy.Rational(7, 3)), 30) == 0
     assert checkers._zero_modulo_relations(false) is False
     assert checkers._zero_modulo_relations(true) is True
+
+
+# --- the final Gröbner step's circle relation (helper-92's analysis of seed 11's _zero_modulo_relations 119) ------
+
+
+def _nested_root_case():
+    """B = √(cos x)·(1 + cos x): a root whose radicand holds another root r1 = √(cos x).
+
+    B^(5/2) walks to r2⁵ and reduce_ rewrites it once, to B²·r2, leaving r1²·(2 + 2c − s²)·r2: only the final
+    Gröbner step turns r1² into c, and then c² needs the circle relation s² + c² = 1. (Without nested roots the
+    final step never needs it: reduce_ has already reduced modulo the circle relations, and a reduced numerator
+    of degree ≤ 1 in c and in every root is zero modulo the relations only if it is 0.)
+    """
+    x = sympy.Symbol("x")
+    s, c = sympy.sin(x), sympy.cos(x)
+    return x, sympy.sqrt(c) * (1 + c), s, c
+
+
+def test_a_nested_root_identity_needs_the_circle_relation_in_the_groebner_step():
+    """Seed 11's mutant 119 gave the final step s³ + c² − 1: this true identity (B² = cos x·(1 + cos x)²) was lost."""
+    x, B, s, c = _nested_root_case()
+    identity = B ** sympy.Rational(5, 2) - c * (1 + c) ** 2 * sympy.sqrt(B)
+    assert abs(complex(identity.subs(x, sympy.Rational(7, 10)).evalf(50))) < 1e-40
+    assert checkers._zero_modulo_relations(identity) is True
+
+
+def test_a_nested_root_non_identity_is_not_proved():
+    """It differs from the identity by 2 sin²x·(sin x − 1)·√B, not 0, but is zero modulo s³ + c² − 1: mutant 119
+    proved it (a false proof)."""
+    x, B, s, c = _nested_root_case()
+    non_identity = B ** sympy.Rational(5, 2) - (c * (1 + c) ** 2 + 2 * s**2 - 2 * s**3) * sympy.sqrt(B)
+    assert abs(complex(non_identity.subs(x, sympy.Rational(7, 10)).evalf(50))) > 0.1
+    assert checkers._zero_modulo_relations(non_identity) is False
