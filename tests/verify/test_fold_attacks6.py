@@ -190,9 +190,10 @@ def test_smoothness_of_a_function_with_several_outputs_is_a_clear_error(case, do
     """f = (x², |x − 1|) is not C¹ at 1: |x − 1| has one-sided slopes −1 and 1 there (by hand). The checker read entry
     0 of output 0 only (x², or the structural zero of a sparse output) and *proved* C¹ across 1, and on [0, 2]."""
     _, f = case
-    with pytest.raises(ValueError, match="must have one output, a scalar"):
+    # the error names the checker (seed 11's _smoothness_function 1 named None)
+    with pytest.raises(ValueError, match=rf"^check_smoothness: {f.name()} must have one output, a scalar"):
         checkers.check_smoothness(f, "x", [1.0], {}, 1, domain=domain)
-    with pytest.raises(ValueError, match="must have one output, a scalar"):
+    with pytest.raises(ValueError, match=rf"^check_smoothness: {f.name()} must have one output, a scalar"):
         checkers.one_sided_derivatives(f, "x", 1.0, {}, 1, 1)
 
 

@@ -2,6 +2,7 @@
 surviving mutant of the committed order's extension past 160, not for the mutant alone."""
 
 import math
+import sys
 import types
 
 import casadi as ca
@@ -177,3 +178,26 @@ def test_a_nested_root_non_identity_is_not_proved():
     non_identity = B ** sympy.Rational(5, 2) - (c * (1 + c) ** 2 + 2 * s**2 - 2 * s**3) * sympy.sqrt(B)
     assert abs(complex(non_identity.subs(x, sympy.Rational(7, 10)).evalf(50))) > 0.1
     assert checkers._zero_modulo_relations(non_identity) is False
+
+
+# --- a branch combination possible on undecided boxes, its difference nonzero -----------------------------------
+
+
+@pytest.mark.parametrize("x_range", [(0.0, 2.0), (1e308, sys.float_info.max)], ids=["[0, 2]", "near DMAX"])
+def test_a_possible_combination_with_a_nonzero_difference_leaves_a_true_identity_inconclusive(x_range):
+    """if_else(y > 0, x − 1, 0) = if_else(sin y > 0, x − 1, 0) on y ∈ [−1, 1] is true (sin y > 0 ⇔ y > 0 there),
+    but intervals cannot separate the two conditions near y = 0 and branch pinning cannot show the mixed
+    combinations empty: their difference ±(x − 1) is nonzero at their boxes' centres, no point of them exists, so
+    the verdict is inconclusive, saying why — never proved. No selected test reached this verdict (seed 11's
+    check_identity 1144 moved the centre to (a + b)/3); near DMAX the centre (a + b)/2 was inf and crashed
+    (Fraction(inf)): it is a/2 + b/2 now, as the sample points' since session 18."""
+    x, y = ca.SX.sym("x"), ca.SX.sym("y")
+    L = ca.Function("L", [x, y], [ca.if_else(y > 0, x - 1, 0)], ["x", "y"], ["o"])
+    R = ca.Function("R", [x, y], [ca.if_else(ca.sin(y) > 0, x - 1, 0)], ["x", "y"], ["o"])
+    dom = checkers.Domain("toy", (("x", *x_range), ("y", -1.0, 1.0)), lambda v: v, "toy box")
+    r = checkers.check_identity(L, R, dom)
+    assert r.verdict == "inconclusive", r.evidence.get("symbolic")
+    assert r.evidence["symbolic"] == (
+        "2 branch combination(s) possible on undecided boxes have a nonzero difference (no point of them found)"
+    )
+    assert r.evidence["branch_pinning"]["settled"] == 0

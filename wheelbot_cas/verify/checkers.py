@@ -1432,7 +1432,7 @@ def check_identity(
     for sig in stable_signatures(to_prove):
         kind, where = to_prove[sig]
         boxes = where if kind == "boundary" else None
-        where = [(a + b) / 2 for a, b in where[0]] if kind == "boundary" else where
+        where = [_midpoint(a, b) for a, b in where[0]] if kind == "boundary" else where  # no overflow near DMAX
         try:
             (le, re_), arith = branches.branch_expressions(J, [[v] for v in sym], sig)
         except branches.Infeasible:
