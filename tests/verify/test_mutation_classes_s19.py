@@ -201,3 +201,36 @@ def test_a_possible_combination_with_a_nonzero_difference_leaves_a_true_identity
         "2 branch combination(s) possible on undecided boxes have a nonzero difference (no point of them found)"
     )
     assert r.evidence["branch_pinning"]["settled"] == 0
+
+
+# --- the local search's score: every failure kind scores ≤ −1 ---------------------------------------------------
+
+
+@pytest.mark.parametrize("law", ["avoidance", "positioning"])
+def test_every_failure_kind_scores_below_every_run_that_did_not_fail(law):
+    """Smaller is worse, ≤ 0 a failure: a collision (2), a non-finite state (3) and a stall (4) each score ≤ −1,
+    below every reached (1) or open (0) run, so the local search starts from failures first (seed 11's _score 7
+    dropped the non-finite state from the failures: its NaN clearance scored 0, as an unremarkable run)."""
+    from wheelbot_cas.sim import batch
+
+    family, make = (search.THM2, search.theorem2_runs) if law == "avoidance" else (search.THM1, search.theorem1_runs)
+    run = make(np.full((5, family.dim), 0.5))
+    assert [batch.STATUS[k] for k in range(5)][2:] == ["collision", "non-finite state", "stalled"]
+    o = search.SearchOutcome(
+        status=np.array([0, 1, 2, 3, 4]),
+        min_clearance=np.array([3.0, 3.0, 0.5, np.nan, 2.0]) * run.values.get("chi_b", np.ones(5)),
+        final_distance=np.array([1.0, 0.0, 1.0, np.nan, 1.0]),
+        t_reach=np.array([np.nan, 10.0, np.nan, np.nan, np.nan]),
+        steps=np.array([100, 50, 20, 20, 100]),
+    )
+    score = search._score(run, o)
+    assert np.all(score[2:] <= -1.0), score
+    assert np.all(score[:2] >= 0.0), score
+
+
+@pytest.mark.parametrize("name", [None, "", 3])
+def test_a_domain_without_a_name_is_refused(name):
+    """A domain's name is in its claim's evidence, the errors about it and its certificates' file names: a missing
+    one is a clear error when the domain is made (seed 11's _abstract_domain 51 gave None, and every check ran)."""
+    with pytest.raises(ValueError, match=r"^a domain's name must be a non-empty string, got "):
+        checkers.Domain(name, (("x", 0.0, 1.0),), lambda v: v, "the unit interval")

@@ -300,6 +300,8 @@ class Domain:
     def __post_init__(self):
         # a malformed box gives a clear error, never a verdict (found in review: lo > hi was refuted on [hi, lo],
         # a NaN end came back inconclusive, an infinite end refuted g = x with samples at inf)
+        if not isinstance(self.name, str) or not self.name:  # the evidence, errors and certificates name it
+            raise ValueError(f"a domain's name must be a non-empty string, got {self.name!r} ({self.description!r})")
         if not self.box:  # a clear error, not CasADi's "wrong number or type of arguments" from an empty sample array
             raise ValueError(f"domain {self.name!r}: the box has no variables (fix an input with lo == hi)")
         names = [entry[0] if len(entry) == 3 else None for entry in self.box]
