@@ -234,3 +234,50 @@ def test_a_domain_without_a_name_is_refused(name):
     one is a clear error when the domain is made (seed 11's _abstract_domain 51 gave None, and every check ran)."""
     with pytest.raises(ValueError, match=r"^a domain's name must be a non-empty string, got "):
         checkers.Domain(name, (("x", 0.0, 1.0),), lambda v: v, "the unit interval")
+
+
+# --- an operation on the fixed inputs alone, outside its domain, at a breakpoint ---------------------------------
+
+
+@pytest.mark.parametrize(
+    ("make", "why"),
+    [
+        (lambda x, c: ca.sqrt(c) * x, "the power sqrt(-1) of a base that is not positive fails at the breakpoint"),
+        (lambda x, c: ca.log(c) + ca.fmax(x, 1) ** 2, "log of -1, not positive fails at the breakpoint"),
+    ],
+    ids=["sqrt(c)·x", "log(c) + max(x, 1)²"],
+)
+@pytest.mark.parametrize("domain", [None, (0.0, 2.0)], ids=["at the breakpoint", "on [0, 2]"])
+def test_an_operation_of_the_fixed_inputs_outside_its_domain_is_never_smooth(make, why, domain):
+    """With c = −1 the tape's √c (or log c) is NaN at every x: f is defined nowhere, so it is C¹ nowhere. sympy reads
+    √(−1) as i, a constant, and the derivatives on both sides agree; only the check that every operation of the
+    tape — on numbers alone too — is defined at the breakpoint stops a proof. Seed 11's _require_defined 9 skipped
+    the numbers-only operations: √c·x was "proved" C¹ across 1 (a false proof) and log c + max(x, 1)² refuted
+    with complex values."""
+    x, c = ca.SX.sym("x"), ca.SX.sym("c")
+    f = ca.Function("f", [x, c], [make(x, c)], ["x", "c"], ["o"])
+    r = checkers.check_smoothness(f, "x", [1.0], {"c": -1.0}, 1, domain=domain)
+    assert r.verdict == "inconclusive"
+    (bp,) = r.evidence["breakpoints"]
+    assert bp["continuous_derivatives"] is None
+    assert bp["unsettled"] == f"an operation of the tape at 1.0: {why} (-1 is not > 0)"
+
+
+# --- sympy forms with rational constants and π are enclosed, their constants exactly ------------------------------
+
+
+@pytest.mark.parametrize(
+    ("expr", "lo", "hi"),
+    [("x/3 + 1/2", sympy.Rational(1, 2), sympy.Rational(3, 2)), ("pi*x - x/7", 0, 3 * sympy.pi - sympy.Rational(3, 7))],
+)
+def test_a_condition_with_rational_constants_is_enclosed_tightly(expr, lo, hi):
+    """_enclosure_of turns a sympy form into SX with each non-integer rational and π an input fixed to its exact
+    value (sx_of); the enclosure over x ∈ [0, 3] contains the exact range and is tight to ~1e-12. Seed 11's sx_of 8
+    gave those constants no symbol: the conversion failed (a caught TypeError) and no enclosure was known, so no
+    branch condition with a rational constant could be shown impossible on a box."""
+    x = sympy.Symbol("x")
+    e = sympy.sympify(expr, locals={"x": x})
+    enc = checkers._enclosure_of(e, {x: 0}, [(0.0, 3.0)], {})
+    assert enc is not None
+    assert enc[0] <= lo and enc[1] >= hi
+    assert float(enc[0]) == pytest.approx(float(lo), abs=1e-12) and float(enc[1]) == pytest.approx(float(hi), rel=1e-12)
