@@ -268,11 +268,17 @@ def test_an_operation_of_the_fixed_inputs_outside_its_domain_is_never_smooth(mak
 
 @pytest.mark.parametrize(
     ("expr", "lo", "hi"),
-    [("x/3 + 1/2", sympy.Rational(1, 2), sympy.Rational(3, 2)), ("pi*x - x/7", 0, 3 * sympy.pi - sympy.Rational(3, 7))],
+    [
+        ("x/3 + 1/2", sympy.Rational(1, 2), sympy.Rational(3, 2)),
+        ("pi*x - x/7", 0, 3 * sympy.pi - sympy.Rational(3, 7)),
+        ("(x + 1)**(3/2)", 1, 8),  # a general power: base ** exponent (sx_of 54, reached by no test)
+        ("(x + 1)**x", 1, 64),
+    ],
 )
 def test_a_condition_with_rational_constants_is_enclosed_tightly(expr, lo, hi):
     """_enclosure_of turns a sympy form into SX with each non-integer rational and π an input fixed to its exact
-    value (sx_of); the enclosure over x ∈ [0, 3] contains the exact range and is tight to ~1e-12. Seed 11's sx_of 8
+    value, a general power as base ** exponent (sx_of); the enclosure over x ∈ [0, 3] contains the exact range and
+    is tight to ~1e-12. Seed 11's sx_of 8
     gave those constants no symbol: the conversion failed (a caught TypeError) and no enclosure was known, so no
     branch condition with a rational constant could be shown impossible on a box."""
     x = sympy.Symbol("x")
