@@ -242,3 +242,44 @@ def test_random_draws_stay_inside_the_ranges():
     v = search.theorem2_runs(np.random.default_rng(2).random((500, search.THM2.dim))).values
     assert v["delta"].min() >= 0.1 and v["delta"].max() <= 10.0
     assert v["beta"].min() >= 1.0 and v["beta"].max() <= 1000.0
+
+
+@pytest.mark.parametrize(
+    ("family", "make", "reads"),
+    [
+        (
+            search.THM2,
+            search.theorem2_runs,
+            {
+                "n": "n", "m": "m", "chi_b": "chi_b", "u_max": "u_max", "Ks": "Ks",
+                "beta[0]": "beta1", "beta[1]": "beta2", "beta[2]": "beta3",
+                "delta[0]": "delta1", "delta[1]": "delta2", "delta[2]": "delta3",
+            },
+        ),
+        (search.THM1, search.theorem1_runs, {"Kp": "Kp", "u_max": "u_max"}),
+    ],
+    ids=["theorem2", "theorem1"],
+)  # fmt: skip
+def test_each_parameter_reads_its_own_coordinate(family, make, reads):
+    """A parameter drawn by itself from one unit-cube coordinate (the family's ``coordinates`` names them) changes
+    when that coordinate moves and stays when any other moves: the sample is uniform in the cube, so the stated
+    ranges are drawn independently (seed 11's theorem2_runs 81 drew Ks from D1's coordinate: Ks's own range was
+    still right, but Ks and the obstacle distance moved together and Ks's coordinate did nothing)."""
+    U0 = np.random.default_rng(7).random((50, family.dim))
+
+    def value(run, key):
+        name, _, j = key.partition("[")
+        v = run.values[name]
+        return v[:, int(j[:-1])] if j else v
+
+    base = make(U0)
+    for k, coordinate in enumerate(family.coordinates):
+        U = U0.copy()
+        U[:, k] = (U[:, k] + 0.5) % 1.0  # another third of [0, 1) for a three-way choice
+        moved = make(U)
+        for key, own in reads.items():
+            changed = value(moved, key) != value(base, key)
+            if coordinate == own:
+                assert changed.all(), (key, coordinate)
+            else:
+                assert not changed.any(), (key, coordinate)
