@@ -51,6 +51,11 @@ def _assert_spread(x, lo, hi, log, what):
     assert np.all(x >= lo - slack) and np.all(x <= hi + slack), (what, x.min(), x.max(), lo, hi)
     w = (np.log(x / lo) / math.log(hi / lo)) if log else (x - lo) / (hi - lo)
     assert w.min() < 0.02 and w.max() > 0.98, (what, w.min(), w.max())
+    _assert_quarters(w, what)
+
+
+def _assert_quarters(w, what):
+    """A quarter of ``w`` (positions in [0, 1]) lies in each quarter of [0, 1]."""
     shares = np.histogram(w, bins=4, range=(0.0, 1.0))[0] / w.size
     assert np.all(np.abs(shares - 0.25) < SHARE_TOL), (what, shares)
 
@@ -125,9 +130,7 @@ def test_theorem2_first_obstacle_distance_and_the_others_follow_the_stated_range
     D1 = along[:, 0]
     assert np.all(D1 >= d_min * (1 - 1e-9)) and np.all(D1 <= hi * (1 + 1e-9))
     # log-uniform on [d_min, 200]: the position in the log of its own range is uniform
-    w = np.log(D1 / d_min) / np.log(hi / d_min)
-    shares = np.histogram(w, bins=4, range=(0.0, 1.0))[0] / w.size
-    assert np.all(np.abs(shares - 0.25) < SHARE_TOL), shares
+    _assert_quarters(np.log(D1 / d_min) / np.log(hi / d_min), "D1")
     lo_f, hi_f = _stated(search.THM2, "D", r"D1·\(([\d.]+) … ([\d.]+)\)")
     for j in (1, 2):
         u = used[:, j]
